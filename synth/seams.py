@@ -1,0 +1,89 @@
+"""Seam costs recomputed from a provenance map.
+
+The cost of the seam edge between neighbouring output pixels s and t, copied from
+two different places of the exemplar, is Kwatra et al.'s matching quality cost
+
+    M(s, t, A, B) = ||A(s) - B(s)|| + ||A(t) - B(t)||,
+
+where A is the copy that put s in the output and B the copy that put t: A(t) is
+the pixel that A's copy would have placed at t, that is the exemplar at
+``source[s] + (t - s)``. The norm is the Euclidean norm over channels. This works
+for any method that records provenance, so graph-cut seams, quilting seams and
+pixel-synthesis discontinuities are measured on one scale.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["seam_costs_from_source"]
+
+
+def _lookup(exemplar, rows, cols, wrap):
+    h, w = exemplar.shape[:2]
+    if wrap:
+        rows, cols = rows % h, cols % w
+    else:
+        # A shifted coordinate can fall off the exemplar when the copy did not
+        # reach the neighbour; its nearest available pixel is the best stand-in.
+        rows, cols = np.clip(rows, 0, h - 1), np.clip(cols, 0, w - 1)
+    return exemplar[rows, cols]
+
+
+def seam_costs_from_source(
+    source: np.ndarray,
+    exemplar: np.ndarray,
+    *,
+    tileable: bool = False,
+    exemplar_tileable: bool = False,
+) -> np.ndarray:
+    """Cost of every seam edge implied by a provenance map.
+
+    Parameters
+    ----------
+    source : ndarray of int, (H, W, 2)
+        Exemplar (row, col) of each output pixel.
+    exemplar : ndarray, (h, w) or (h, w, C)
+        The exemplar (float, [0, 1]).
+    tileable : bool
+        Also score the wrap-around edges of the output (last column to first,
+        last row to first).
+    exemplar_tileable : bool
+        Shifted exemplar coordinates wrap instead of clamping.
+
+    Returns
+    -------
+    cost : ndarray of float32, (H, W, 2)
+        ``cost[..., 0]``: edge to the right neighbour, ``cost[..., 1]``: edge to the
+        lower neighbour; zero where both pixels continue the same copy (equal
+        offsets ``source - position``). The last column (row) is the wrap-around
+        edge when ``tileable`` and zero otherwise.
+
+    References
+    ----------
+    Kwatra, Schoedl, Essa, Turk, Bobick. Graphcut Textures: Image and Video
+    Synthesis Using Graph Cuts. SIGGRAPH 2003, section 3.
+    """
+    ex = np.asarray(exemplar, dtype=np.float32)
+    if ex.ndim == 2:
+        ex = ex[..., None]
+    src = np.asarray(source).astype(np.int64)
+    H, W = src.shape[:2]
+    out = np.zeros((H, W, 2), np.float32)
+    for axis, (dy, dx) in enumerate(((0, 1), (1, 0))):
+        s = src
+        t = np.roll(src, shift=(-dy, -dx), axis=(0, 1))  # neighbour's source
+        # A(s), B(t) are the output values; A(t) = ex[s + d], B(s) = ex[t - d].
+        a_s = _lookup(ex, s[..., 0], s[..., 1], exemplar_tileable)
+        b_t = _lookup(ex, t[..., 0], t[..., 1], exemplar_tileable)
+        a_t = _lookup(ex, s[..., 0] + dy, s[..., 1] + dx, exemplar_tileable)
+        b_s = _lookup(ex, t[..., 0] - dy, t[..., 1] - dx, exemplar_tileable)
+        cost = np.linalg.norm(a_s - b_s, axis=-1) + np.linalg.norm(a_t - b_t, axis=-1)
+        same = (t[..., 0] - s[..., 0] == dy) & (t[..., 1] - s[..., 1] == dx)
+        cost[same] = 0.0
+        if not tileable:
+            if axis == 0:
+                cost[:, -1] = 0.0
+            else:
+                cost[-1, :] = 0.0
+        out[..., axis] = cost
+    return out

@@ -1,0 +1,170 @@
+"""The command line on good and bad input: exit codes, one-line errors, nothing lost."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from texsynth.cli import COMMANDS, build_parser
+
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLE = ROOT / "samples" / "pebbles.png"
+
+
+def texsynth(*args, cwd=None, timeout=120):
+    return subprocess.run(
+        [sys.executable, "-m", "texsynth.cli", *map(str, args)],
+        capture_output=True, text=True, cwd=cwd, timeout=timeout,
+        env={**os.environ, "TEXSYNTH_DEBUG": ""},
+    )
+
+
+def assert_clean_error(proc, *needles):
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("texsynth: error: ")
+    assert "Traceback" not in proc.stderr
+    for n in needles:
+        assert n in lines[0], lines[0]
+
+
+@pytest.fixture
+def exemplar(tmp_path):
+    p = tmp_path / "ex.png"
+    p.write_bytes(SAMPLE.read_bytes())
+    return p
+
+
+def _bad_file(tmp_path, kind):
+    p = tmp_path / "bad.png"
+    if kind == "missing":
+        return tmp_path / "missing.png"
+    if kind == "folder":
+        return tmp_path
+    if kind == "empty":
+        p.write_bytes(b"")
+    elif kind == "text":
+        p.write_text("I am text, not a PNG\n")
+    elif kind == "truncated":
+        data = SAMPLE.read_bytes()
+        p.write_bytes(data[: len(data) // 3])
+    return p
+
+
+@pytest.mark.parametrize("kind,needle", [
+    ("missing", "no such file"), ("folder", "folder"), ("empty", "empty"),
+    ("text", "decode"), ("truncated", "truncated"),
+])
+def test_bad_input_file(tmp_path, kind, needle):
+    bad = _bad_file(tmp_path, kind)
+    out = tmp_path / "out.png"
+    proc = texsynth("synth", bad, "-o", out, "--size", "32x32")
+    assert_clean_error(proc, needle)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--size", "12"], None),  # a bare N means NxN: not an error (checked below)
+    (["--size", "axb"], "--size"),
+    (["--size", "0x10"], "at least"),
+    (["--size", "10x"], "--size"),
+    (["--seed", "x"], "--seed"),
+    (["--method", "nope"], "--method"),
+    (["--window", "5"], "does not apply"),
+    (["--mask", "missing.png", "--method", "efros-leung"], "no such file"),
+])
+def test_malformed_options(tmp_path, exemplar, args, needle):
+    out = tmp_path / "out.png"
+    proc = texsynth("synth", exemplar, "-o", out, *args, "--method", "quilting") if "--method" not in args \
+        else texsynth("synth", exemplar, "-o", out, *args)
+    if needle is None:
+        assert proc.returncode == 0, proc.stderr
+        assert cv2.imread(str(out)).shape[:2] == (12, 12)
+        return
+    assert_clean_error(proc, needle)
+    assert not out.exists()
+
+
+def test_output_problems(tmp_path, exemplar):
+    before = exemplar.read_bytes()
+    assert_clean_error(texsynth("synth", exemplar, "-o", exemplar), "refusing to overwrite")
+    assert exemplar.read_bytes() == before
+    assert_clean_error(texsynth("synth", exemplar, "-o", tmp_path / "nodir" / "o.png"), "does not exist")
+    assert_clean_error(texsynth("synth", exemplar, "-o", tmp_path / "o.xyz"), "unsupported format")
+    # the same file through another name
+    os.symlink(exemplar, tmp_path / "link.png")
+    assert_clean_error(texsynth("synth", exemplar, "-o", tmp_path / "link.png"), "refusing to overwrite")
+    assert exemplar.read_bytes() == before
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root ignores file permissions")
+def test_read_only_output_folder(tmp_path, exemplar):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        assert_clean_error(texsynth("synth", exemplar, "-o", ro / "o.png"), "not writable")
+    finally:
+        ro.chmod(0o700)
+
+
+def test_mask_of_wrong_size(tmp_path, exemplar):
+    mask = tmp_path / "mask.png"
+    cv2.imwrite(str(mask), np.zeros((10, 10), np.uint8))
+    proc = texsynth("synth", exemplar, "-o", tmp_path / "o.png", "--method", "efros-leung", "--mask", mask)
+    assert_clean_error(proc, "mask", "must match")
+
+
+def test_help_lists_every_command_and_defaults():
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    assert set(sub.choices) == set(COMMANDS)
+    for name, p in sub.choices.items():
+        for action in p._actions:
+            if action.dest in ("help",) or action.option_strings == []:
+                continue
+            assert action.help, f"{name} {action.option_strings} has no help"
+            assert "default" in action.help or "required" in action.help, \
+                f"texsynth {name} {action.option_strings[0]}: help does not state its default"
+
+
+def test_synth_is_deterministic(tmp_path, exemplar):
+    a, b = tmp_path / "a.png", tmp_path / "b.png"
+    for out in (a, b):
+        proc = texsynth("synth", exemplar, "-o", out, "--size", "64x48", "--method", "quilting", "--seed", "3")
+        assert proc.returncode == 0, proc.stderr
+    assert a.read_bytes() == b.read_bytes()
+    assert cv2.imread(str(a)).shape == (48, 64, 3)
+
+
+def test_sixteen_bit_in_sixteen_bit_out(tmp_path):
+    x = (cv2.imread(str(SAMPLE)).astype(np.uint16) * 257)
+    src = tmp_path / "x16.png"
+    cv2.imwrite(str(src), x)
+    out = tmp_path / "y16.png"
+    proc = texsynth("synth", src, "-o", out, "--size", "40x40", "--method", "quilting")
+    assert proc.returncode == 0, proc.stderr
+    assert cv2.imread(str(out), cv2.IMREAD_UNCHANGED).dtype == np.uint16
+
+
+def test_sigint_leaves_no_partial_output(tmp_path, exemplar):
+    out = tmp_path / "o.png"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "texsynth.cli", "synth", str(exemplar), "-o", str(out),
+         "--method", "efros-leung", "--size", "400x400"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    time.sleep(3.0)  # past the imports, inside the synthesis
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    assert list(tmp_path.iterdir()) == [exemplar]

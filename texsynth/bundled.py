@@ -1,0 +1,39 @@
+"""The sample exemplars that ship with the package (the root ``samples/`` folder)."""
+from __future__ import annotations
+
+import importlib.resources
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["sample_dir", "sample_paths", "load_sample", "DEFAULT_SAMPLE"]
+
+#: The sample ``texsynth demo`` uses by default (colour, so RGB order shows).
+DEFAULT_SAMPLE = "pebbles"
+
+
+def sample_dir() -> Path:
+    """Folder holding the bundled samples (installed package data, or the source tree)."""
+    try:
+        path = Path(str(importlib.resources.files("texsynth.samples")))
+        if path.is_dir() and any(path.glob("*.png")):
+            return path
+    except ModuleNotFoundError:
+        pass
+    # An editable install maps only the texsynth folder; the samples sit beside it.
+    return Path(__file__).resolve().parents[1] / "samples"
+
+
+def sample_paths() -> dict[str, Path]:
+    """``{name: path}`` of every bundled sample, sorted by name."""
+    return {p.stem: p for p in sorted(sample_dir().glob("*.png"))}
+
+
+def load_sample(name: str = DEFAULT_SAMPLE) -> np.ndarray:
+    """A bundled sample as a float32 array (grey (H, W) or RGB (H, W, 3))."""
+    from .io import read_image
+
+    paths = sample_paths()
+    if name not in paths:
+        raise ValueError(f"no bundled sample {name!r}; choose one of {', '.join(paths)}")
+    return read_image(paths[name])

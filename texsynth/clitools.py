@@ -1,0 +1,134 @@
+"""Helpers shared by the subcommands: argument parsing, input and output files."""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .io import WRITABLE_EXTENSIONS, ImageFileError, read_image, write_image
+
+__all__ = [
+    "UsageError",
+    "add_common",
+    "parse_wh",
+    "read_image_arg",
+    "check_output_arg",
+    "write_image_arg",
+    "print_json",
+    "warn",
+]
+
+
+class UsageError(Exception):
+    """Bad usage or bad input: the CLI prints one line and exits with status 2."""
+
+
+def add_common(parser: argparse.ArgumentParser, *, output: bool = True, output_help: str | None = None) -> None:
+    """Add the options every subcommand shares: --seed, --quiet and -o/--output."""
+    parser.add_argument(
+        "--seed", type=int, default=0, metavar="N",
+        help="random seed; the same command and seed give the same bytes (default: %(default)s)",
+    )
+    parser.add_argument(
+        "-q", "--quiet", action="store_true",
+        help="no progress bars or warnings on stderr (default: off; bars also hide when stderr is not a terminal)",
+    )
+    if output:
+        parser.add_argument(
+            "-o", "--output", required=True, metavar="PATH",
+            help=output_help or "output file (.png, .jpg, .bmp, .tif); written atomically, never over an input (required)",
+        )
+
+
+_WH = re.compile(r"^\s*(\d+)\s*[xX×]\s*(\d+)\s*$")
+
+
+def parse_wh(text: str, *, option: str = "--size") -> tuple[int, int]:
+    """Parse ``WxH`` (or a single ``N`` for a square) into ``(height, width)``."""
+    text = str(text)
+    m = _WH.match(text)
+    if m:
+        w, h = int(m.group(1)), int(m.group(2))
+    elif text.strip().isdigit():
+        w = h = int(text)
+    else:
+        raise UsageError(f"{option} must look like WIDTHxHEIGHT, e.g. 256x256; got {text!r}")
+    if w < 1 or h < 1:
+        raise UsageError(f"{option} must be at least 1x1, got {text!r}")
+    return h, w
+
+
+def read_image_arg(path: str, what: str = "input") -> tuple[np.ndarray, int]:
+    """Read an image given on the command line; errors become :class:`UsageError`."""
+    try:
+        return read_image(path, return_depth=True)
+    except ImageFileError as exc:
+        raise UsageError(f"{what} {exc}") from None
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.exists() and b.exists() and os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def check_output_arg(path: str, *, inputs=(), extensions=WRITABLE_EXTENSIONS) -> Path:
+    """Validate an output path before any long work starts.
+
+    Refuses a path equal to an input, a missing or read-only folder, and an
+    unsupported extension, so a user never waits for a run that cannot be saved.
+    """
+    out = Path(path)
+    if out.suffix.lower() not in extensions:
+        raise UsageError(
+            f"output {out}: unsupported format {out.suffix or '(none)'}; use one of {', '.join(extensions)}"
+        )
+    for src in inputs:
+        if src is not None and (_same_file(out, Path(src)) or out.resolve() == Path(src).resolve()):
+            raise UsageError(f"output {out} is the input file; refusing to overwrite it")
+    folder = out.parent if str(out.parent) else Path(".")
+    if not folder.is_dir():
+        raise UsageError(f"output folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise UsageError(f"output folder {folder} is not writable")
+    if out.is_dir():
+        raise UsageError(f"output {out} is a folder; give a file name")
+    if out.exists() and not os.access(out, os.W_OK):
+        raise UsageError(f"output {out} is read-only")
+    return out
+
+
+def write_image_arg(path: str, image: np.ndarray, *, bit_depth: int = 8, inputs=()) -> Path:
+    """Write an output image atomically, refusing to overwrite any input."""
+    out = check_output_arg(path, inputs=inputs)
+    try:
+        return write_image(out, image, bit_depth=bit_depth)
+    except ImageFileError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def print_json(obj) -> None:
+    """Print ``obj`` as indented JSON on stdout (NumPy scalars converted)."""
+
+    def default(o):
+        if isinstance(o, np.generic):
+            return o.item()
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+        if isinstance(o, Path):
+            return str(o)
+        raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+    print(json.dumps(obj, indent=2, default=default, sort_keys=True))
+
+
+def warn(message: str, *, quiet: bool = False) -> None:
+    """One warning line on stderr, unless quiet."""
+    if message and not quiet:
+        print(f"texsynth: warning: {message}", file=sys.stderr)

@@ -1,0 +1,1 @@
+"""Subcommands of the texsynth CLI, one module each."""

@@ -1,0 +1,219 @@
+"""Image files in and out: the one place where OpenCV's BGR order is converted.
+
+Images in the library are float32 arrays in [0, 1], (H, W) for grayscale or
+(H, W, C) with RGB(A) channel order. Files keep their bit depth: 8-bit in gives
+8-bit out, 16-bit in gives 16-bit out.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+__all__ = ["ImageFileError", "read_image", "write_image", "encode_png", "atomic_write_text", "WRITABLE_EXTENSIONS"]
+
+#: File extensions ``write_image`` can produce.
+WRITABLE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
+_SIXTEEN_BIT_OK = (".png", ".tif", ".tiff")
+_ALPHA_OK = (".png", ".tif", ".tiff", ".bmp")
+#: Refuse to decode images larger than this many pixels (a decompression bomb guard).
+MAX_PIXELS = 1 << 28
+
+
+class ImageFileError(ValueError):
+    """An image file that cannot be read or written; the message says why."""
+
+
+def _check_readable(path: Path) -> bytes:
+    if not path.exists():
+        raise ImageFileError(f"{path}: no such file")
+    if path.is_dir():
+        raise ImageFileError(f"{path}: is a folder, not an image file")
+    try:
+        data = path.read_bytes()
+    except PermissionError:
+        raise ImageFileError(f"{path}: permission denied") from None
+    except OSError as exc:
+        raise ImageFileError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    if not data:
+        raise ImageFileError(f"{path}: empty file")
+    return data
+
+
+def _png_complete(data: bytes) -> bool:
+    # libpng decodes a truncated file into a partly black image without failing;
+    # a complete PNG ends with its IEND chunk.
+    return data.rstrip(b"\x00")[-8:-4] == b"IEND"
+
+
+def read_image(path, *, return_depth: bool = False):
+    """Read an image file into a float32 array in [0, 1].
+
+    Parameters
+    ----------
+    path : str or Path
+        A PNG, JPEG, BMP or TIFF file.
+    return_depth : bool
+        Also return the file's bit depth per channel (8 or 16).
+
+    Returns
+    -------
+    image : ndarray of float32
+        (H, W) for grayscale, (H, W, 3) RGB, (H, W, 4) RGBA (alpha kept).
+    depth : int
+        Only with ``return_depth``.
+
+    Raises
+    ------
+    ImageFileError
+        Missing, unreadable, empty, truncated, corrupt or zero-pixel files.
+
+    Examples
+    --------
+    >>> img = read_image("samples/pebbles.png")   # doctest: +SKIP
+    >>> img.shape, img.dtype                       # doctest: +SKIP
+    ((96, 96, 3), dtype('float32'))
+    """
+    path = Path(path)
+    data = _check_readable(path)
+    if data[:8] == b"\x89PNG\r\n\x1a\n" and not _png_complete(data):
+        raise ImageFileError(f"{path}: truncated PNG file")
+    buf = np.frombuffer(data, np.uint8)
+    img = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+    if img is None:
+        raise ImageFileError(f"{path}: not an image file OpenCV can decode (corrupt or unsupported)")
+    if img.size == 0:
+        raise ImageFileError(f"{path}: image has 0 pixels")
+    if img.shape[0] * img.shape[1] > MAX_PIXELS:
+        raise ImageFileError(f"{path}: {img.shape[1]}x{img.shape[0]} is too large to load")
+    if img.dtype == np.uint8:
+        depth, scale = 8, 255.0
+    elif img.dtype == np.uint16:
+        depth, scale = 16, 65535.0
+    elif img.dtype in (np.float32, np.float64):
+        depth, scale = 16, 1.0  # float TIFF: keep precision on the way out
+    else:
+        raise ImageFileError(f"{path}: unsupported pixel type {img.dtype}")
+    out = img.astype(np.float32) / np.float32(scale)
+    if not np.isfinite(out).all():
+        raise ImageFileError(f"{path}: image contains NaN or infinity")
+    out = np.clip(out, 0.0, 1.0)
+    if out.ndim == 3:
+        if out.shape[2] == 1:
+            out = out[..., 0]
+        elif out.shape[2] == 3:
+            out = cv2.cvtColor(out, cv2.COLOR_BGR2RGB)
+        elif out.shape[2] == 4:
+            out = cv2.cvtColor(out, cv2.COLOR_BGRA2RGBA)
+    out = np.ascontiguousarray(out)
+    return (out, depth) if return_depth else out
+
+
+def _to_file_layout(image: np.ndarray, bit_depth: int) -> np.ndarray:
+    img = np.asarray(image, dtype=np.float32)
+    if img.ndim == 3 and img.shape[2] == 1:
+        img = img[..., 0]
+    if img.ndim == 3 and img.shape[2] == 2:  # grey + alpha: files store it as RGBA
+        img = np.dstack([img[..., 0]] * 3 + [img[..., 1]])
+    if img.ndim not in (2, 3) or (img.ndim == 3 and img.shape[2] not in (3, 4)):
+        raise ImageFileError(f"cannot store an image of shape {img.shape} in a file")
+    if not np.isfinite(img).all():
+        raise ImageFileError("image contains NaN or infinity")
+    scale = 65535.0 if bit_depth == 16 else 255.0
+    dtype = np.uint16 if bit_depth == 16 else np.uint8
+    q = np.round(np.clip(img, 0.0, 1.0) * scale).astype(dtype)
+    if q.ndim == 3:
+        q = cv2.cvtColor(q, cv2.COLOR_RGB2BGR if q.shape[2] == 3 else cv2.COLOR_RGBA2BGRA)
+    return q
+
+
+def encode_png(image: np.ndarray, *, bit_depth: int = 8) -> bytes:
+    """PNG bytes of a float image (for reports that embed images)."""
+    ok, buf = cv2.imencode(".png", _to_file_layout(image, bit_depth))
+    if not ok:  # pragma: no cover - OpenCV failure
+        raise ImageFileError("PNG encoding failed")
+    return buf.tobytes()
+
+
+def write_image(path, image: np.ndarray, *, bit_depth: int = 8) -> Path:
+    """Write a float image atomically: a temporary file in the target folder, then a rename.
+
+    An interrupted or failed write never leaves a half-written file at ``path``.
+
+    Parameters
+    ----------
+    path : str or Path
+        Target file; the extension picks the format (PNG, JPEG, BMP, TIFF).
+    image : ndarray
+        Float in [0, 1], (H, W), (H, W, 3) RGB or (H, W, 4) RGBA.
+    bit_depth : {8, 16}
+        16 is kept for PNG and TIFF; other formats store 8 bits.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    path = Path(path)
+    ext = path.suffix.lower()
+    if ext not in WRITABLE_EXTENSIONS:
+        raise ImageFileError(
+            f"{path}: unsupported output format {ext or '(none)'}; use one of {', '.join(WRITABLE_EXTENSIONS)}"
+        )
+    if bit_depth not in (8, 16):
+        raise ImageFileError(f"bit_depth must be 8 or 16, got {bit_depth}")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise ImageFileError(f"{path}: output folder {folder} does not exist")
+    img = np.asarray(image)
+    if img.ndim == 3 and img.shape[2] in (2, 4) and ext not in _ALPHA_OK:
+        raise ImageFileError(f"{path}: {ext} cannot store an alpha channel; use .png")
+    depth = bit_depth if ext in _SIXTEEN_BIT_OK else 8
+    ok, buf = cv2.imencode(ext, _to_file_layout(img, depth))
+    if not ok:
+        raise ImageFileError(f"{path}: OpenCV could not encode the image as {ext}")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=folder)
+    except PermissionError:
+        raise ImageFileError(f"{path}: permission denied (cannot write in {folder})") from None
+    except OSError as exc:
+        raise ImageFileError(f"{path}: cannot write in {folder} ({exc.strerror or exc})") from None
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(buf.tobytes())
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException as exc:
+        # KeyboardInterrupt included: the partial temporary file must not survive.
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        if isinstance(exc, OSError):
+            raise ImageFileError(f"{path}: cannot write ({exc.strerror or exc})") from None
+        raise
+    return path
+
+
+def atomic_write_text(path, text: str) -> Path:
+    """Write a text file atomically (temporary file in the same folder, then rename)."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=folder)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
