@@ -8,6 +8,8 @@ pixel_fast
     Multiresolution k-coherence pixel synthesis, for large outputs.
 quilt
     Image quilting (Efros & Freeman 2001).
+transfer
+    Texture transfer by quilting (Efros & Freeman 2001, section 3).
 graphcut
     Graph-cut textures (Kwatra et al. 2003).
 
@@ -27,6 +29,7 @@ _LAZY = {
     "efros_leung_reference": "efros_leung",
     "pixel_fast": "pixel_fast",
     "quilt": "quilting",
+    "transfer": "quilting",
     "graphcut": "graphcut",
     "metrics": None,
     "detect": None,
@@ -41,7 +44,11 @@ __all__ = ["SynthesisResult", "METHODS", "synthesize", *list(_LAZY)]
 def __getattr__(name):
     if name in _LAZY:
         mod = importlib.import_module(f".{_LAZY[name] or name}", __name__)
-        return mod if _LAZY[name] is None else getattr(mod, name)
+        value = mod if _LAZY[name] is None else getattr(mod, name)
+        # Importing submodule synth.graphcut binds the *module* to synth.graphcut;
+        # rebind the function so the public name stays callable.
+        globals()[name] = value
+        return value
     raise AttributeError(f"module 'synth' has no attribute {name!r}")
 
 

@@ -12,6 +12,7 @@ from ..clitools import (UsageError, add_common, check_output_arg, parse_wh, read
 # CLI option -> (keyword of the method's function, methods it applies to).
 # Options left at None are not passed, so each method keeps its own default.
 _METHOD_OPTIONS = {
+    "exemplar_tileable": ("exemplar_tileable", {"efros-leung", "quilting"}),
     "window": ("window", {"efros-leung", "pixel-fast"}),
     "err_threshold": ("err_threshold", {"efros-leung"}),
     "max_err_threshold": ("max_err_threshold", {"efros-leung"}),
@@ -50,6 +51,8 @@ def register(subparsers) -> None:
                    help="output size, e.g. 256x256 (default: twice the exemplar in each direction)")
     p.add_argument("--tileable", action="store_true",
                    help="make the output tile seamlessly (wraps left-right and top-bottom) (default: off)")
+    p.add_argument("--exemplar-tileable", action="store_true", default=None,
+                   help="efros-leung, quilting: the exemplar itself tiles, so windows may wrap around it (default: off)")
     p.add_argument("--mask", metavar="MASK", default=None,
                    help="hole filling (efros-leung only): white pixels of this image (same size as INPUT) are "
                         "synthesized from the rest of INPUT; the output has INPUT's size (default: none)")
@@ -149,15 +152,9 @@ def run(args) -> int:
             atomic_write_text(args.diagnostics, json.dumps(record, indent=2, default=_jsonable))
         except OSError as exc:
             raise UsageError(f"diagnostics {args.diagnostics}: {exc.strerror or exc}") from None
-    flagged = [k for k, v in (result.flags or {}).items() if v]
-    if flagged:
-        try:
-            from synth.detect import describe_flags
+    from synth.detect import describe_flags
 
-            msg = describe_flags(result.flags)
-        except ImportError:
-            msg = "possible failure: " + ", ".join(flagged)
-        warn(msg, quiet=args.quiet)
+    warn(describe_flags(result.flags, result.diagnostics.get("failure_scores")), quiet=args.quiet)
     if not args.quiet:
         print(f"wrote {out_path} ({result.image.shape[1]}x{result.image.shape[0]}, "
               f"{args.method}, {result.elapsed:.2f} s)", file=sys.stderr)

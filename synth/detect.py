@@ -1,0 +1,404 @@
+"""Failure detectors: garbage, visible seams, verbatim copying and repetition.
+
+Every synthesis method ends with ``result.flags = detect_failures(result, exemplar)``.
+The detectors read the result's provenance map and a bounded sample of its
+patches, so the cost does not grow with the output beyond the linear provenance
+passes (well under a second for 512x512).
+
+Scores and thresholds
+---------------------
+garbage_ratio
+    Mean RMS distance (per pixel-channel) from ``DETECT_QUERIES`` random output
+    patches to their nearest exemplar patch, divided by the exemplar's own scale:
+    the same distance measured *within* the exemplar from held-out content, that
+    is, patches of one half of the exemplar against the other half (both
+    ways). A perfect synthesis is a new sample of the same texture, and a new
+    sample is explained by the exemplar about as well as one half of the
+    exemplar is explained by the other (a little better, since the full
+    exemplar is a larger database), so a good result scores <= 1; methods that
+    copy score below 1. Flagged above ``2``: output patches on average twice as
+    far (four times the squared error) from anything in the exemplar as unseen
+    content of the exemplar itself. The scale is floored at a tenth of the RMS
+    distance between random exemplar patches and at two 8-bit levels, so a
+    periodic or constant exemplar (whose halves match exactly) does not turn
+    every rounding difference into "garbage".
+seam_ratio
+    :func:`synth.metrics.seam_visibility`: mean Kwatra seam cost per seam edge
+    over the cost of a one-pixel slip of the exemplar (its own neighbour steps).
+    1 means seams as faint as the texture's own pixel-to-pixel steps, which is
+    what a seam routed where the copies agree (graph cut, minimum-error
+    boundary cut, pixel-by-pixel matching) achieves. Flagged above ``1.5``, with
+    at least ``MIN_SEAM_EDGES`` seam edges: steps half as large again as the
+    texture's own, lined up along a seam, which the eye picks out easily (line
+    contrast thresholds are a few percent). In a Gaussian model of the texture
+    with neighbour correlation rho an unmatched (random) seam scores
+    1 / sqrt(1 - rho), so 1.5 is exceeded by unmatched seams once rho > 0.56,
+    true of smooth and structured textures, while in a nearly uncorrelated
+    texture (white noise, rho = 0) even random seams score 1 and, correctly,
+    are not flagged: they cannot be seen.
+verbatim_share
+    The largest single verbatim copy (4-connected, one offset) as a share of
+    what could be copied at most: the smaller of the output and exemplar areas.
+    Flagged above ``0.5``: more than half of the exemplar (or of the output)
+    reproduced as one piece. Patch methods use patches of at most about half the
+    exemplar side (a quarter of its area) and cut them further, so it is reached
+    by lock-in (Efros-Leung's growing verbatim copies), by a crop, or when a
+    method keeps continuing one copy across neighbouring patches (the exact
+    continuation matches an overlap perfectly, so quilting and graph cut pick
+    it whenever it is available): all are verbatim copying in fact.
+repeated_share
+    Share of the output lying in large copies (each at least a quarter of the
+    exemplar area, and at least ``MIN_COPY_PIXELS``) whose exemplar content is
+    also reproduced by another large copy: the same recognisable region shown
+    twice or more. A 2x2 or 4x4 tiling scores 1, a crop 0 (one copy), pixel
+    synthesis 0. Flagged above ``0.5``: most of the output is visibly repeated.
+
+Seams, verbatim copying and repetition are not flagged for a (near-)constant
+exemplar (standard deviation below one 8-bit level), where no copy can be seen.
+
+Limits
+------
+The seam score is per pixel: a seam that the cut routed through low-cost
+pixels but that breaks a structure (misaligned mortar lines of a brick wall)
+scores near 1 and is not flagged. Repetition is judged from provenance, so
+content repeated by a method without provenance (``source`` None) is not seen.
+The garbage score uses ``DETECT_QUERIES`` patches: a garbage region smaller than
+a few percent of the output may be missed.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+
+import numpy as np
+
+from . import metrics as _m
+from ._validate import as_image, make_rng
+
+__all__ = ["detect_failures", "failure_scores", "flags_from_scores", "describe_flags", "THRESHOLDS"]
+
+#: Score above which each flag is raised (see the module docstring for why).
+THRESHOLDS = {
+    "garbage": 2.0,       # garbage_ratio
+    "seams": 1.5,         # seam_ratio
+    "verbatim": 0.5,      # verbatim_share
+    "repetition": 0.5,    # repeated_share
+}
+#: Output patches sampled for the garbage score.
+DETECT_QUERIES = 512
+#: Exemplar patches sampled from each half for the garbage reference.
+REFERENCE_QUERIES = 256
+#: Most exemplar patch positions searched (a regular stride beyond that).
+MAX_DATABASE = 16384
+#: Patch side of the garbage score (clamped to small images).
+DETECT_PATCH = 7
+#: A copy smaller than this (a 4x4 region) is not a recognisable copy.
+MIN_COPY_PIXELS = 16
+#: Large copies, for repetition: at least this share of the exemplar area.
+LARGE_COPY = 0.25
+#: Fewer seam edges than this do not make a visible seam.
+MIN_SEAM_EDGES = 8
+
+_LEVEL = 1.0 / 255.0
+# Exemplar references by content: sweeps call the detector on one exemplar many times.
+_REFERENCE_CACHE: dict = {}
+
+
+def _images(result, exemplar):
+    out, _ = as_image(result.image, name="result.image")
+    ex = np.asarray(exemplar)
+    if ex.ndim == 3 and ex.shape[2] != out.shape[2] and ex.shape[0] == out.shape[2]:
+        ex = np.moveaxis(ex, 0, -1)  # a channels-first exemplar from channel_axis=0
+    ex, _ = as_image(ex, name="exemplar")
+    if ex.shape[2] != out.shape[2]:
+        raise ValueError(
+            f"result has {out.shape[2]} channels but the exemplar has {ex.shape[2]}"
+        )
+    return out, ex
+
+
+def _is_hole_filling(result) -> bool:
+    params = getattr(result, "params", None) or {}
+    diag = getattr(result, "diagnostics", None) or {}
+    mask = params.get("mask", None)
+    return bool(params.get("hole_filling") or diag.get("hole_filling")
+                or (mask is not None and mask is not False))
+
+
+def _strided_grid(ny, nx, step):
+    return _m._grid(ny, nx, step)
+
+
+def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None) -> dict:
+    h, w = ex.shape[:2]
+    axis = 0 if h >= w else 1
+    n = ex.shape[axis]
+    if n < 2:
+        return {"coherence_sample": 0.0, "coherence_reference": 0.0,
+                "random_patch_distance": 0.0, "garbage_ratio": 0.0}
+    half = n // 2
+    sl_a = [slice(None)] * 2
+    sl_b = [slice(None)] * 2
+    sl_a[axis], sl_b[axis] = slice(0, half), slice(half, n)
+    ex_a, ex_b = ex[tuple(sl_a)], ex[tuple(sl_b)]
+    p = DETECT_PATCH
+    for img, wrap in ((out, tileable), (ex, ex_tileable), (ex_a, False), (ex_b, False)):
+        if not wrap:
+            p = min(p, img.shape[0], img.shape[1])
+    rng = make_rng(0)
+
+    def db_positions(view):
+        ny, nx = view.shape[:2]
+        step = max(1, math.ceil(math.sqrt(ny * nx / MAX_DATABASE)))
+        return _strided_grid(ny, nx, step), step
+
+    # Output patches against the whole exemplar.
+    qv = _m._patch_view(out, p, tileable)
+    qy, qx = _m._grid(*qv.shape[:2])
+    if query_mask is not None:
+        keep = query_mask[qy + p // 2, qx + p // 2] if not tileable else query_mask[
+            (qy + p // 2) % out.shape[0], (qx + p // 2) % out.shape[1]]
+        if keep.any():
+            qy, qx = qy[keep], qx[keep]
+    if qy.size > DETECT_QUERIES:
+        pick = np.sort(rng.choice(qy.size, DETECT_QUERIES, replace=False))
+        qy, qx = qy[pick], qx[pick]
+    dv = _m._patch_view(ex, p, ex_tileable)
+    (dy, dx), step = db_positions(dv)
+    dim = p * p * out.shape[2]
+    coh = np.sqrt(_m._nearest_ssd(qv, qy, qx, dv, dy, dx) / dim)
+
+    ref_key = (hashlib.blake2b(ex.tobytes(), digest_size=16).digest(), ex.shape, p, step)
+    if ref_key in _REFERENCE_CACHE:
+        reference, random_pairs = _REFERENCE_CACHE[ref_key]
+    else:
+        # Its own generator: the reference depends on the exemplar alone.
+        reference, random_pairs = _reference(ex_a, ex_b, p, step, dim, make_rng(1))
+        if len(_REFERENCE_CACHE) >= 8:
+            _REFERENCE_CACHE.pop(next(iter(_REFERENCE_CACHE)))
+        _REFERENCE_CACHE[ref_key] = (reference, random_pairs)
+    scale = max(reference, 0.1 * random_pairs, 2 * _LEVEL)
+    c = float(coh.mean()) if coh.size else 0.0
+    return {
+        "coherence_sample": c,
+        "coherence_reference": reference,
+        "random_patch_distance": random_pairs,
+        "garbage_ratio": c / scale,
+    }
+
+
+def _reference(ex_a, ex_b, p, step, dim, rng):
+    """Held-out reference: each half of the exemplar against the other."""
+    ref, spread = [], []
+    for qa, db in ((ex_a, ex_b), (ex_b, ex_a)):
+        av, bv = _m._patch_view(qa, p, False), _m._patch_view(db, p, False)
+        ay, ax = _m._grid(*av.shape[:2])
+        if ay.size > REFERENCE_QUERIES:
+            pick = np.sort(rng.choice(ay.size, REFERENCE_QUERIES, replace=False))
+            ay, ax = ay[pick], ax[pick]
+        by, bx = _strided_grid(bv.shape[0], bv.shape[1], step)
+        ref.append(np.sqrt(_m._nearest_ssd(av, ay, ax, bv, by, bx) / dim))
+        # Unrelated pairs: each sampled patch against a random other-half patch.
+        j = rng.integers(0, by.size, size=ay.size)
+        a = _m._gather(av, ay, ax).astype(np.float64)
+        b = _m._gather(bv, by[j], bx[j]).astype(np.float64)
+        spread.append(np.sqrt(((a - b) ** 2).sum(axis=1) / dim))
+    return float(np.concatenate(ref).mean()), float(np.concatenate(spread).mean())
+
+
+def _copy_scores(src, ex_shape, *, ex_tileable, hole) -> dict:
+    h, w = ex_shape[:2]
+    H, W = src.shape[:2]
+    valid = None
+    if hole:
+        # Known pixels of a hole-filling result point at themselves by design.
+        yy, xx = np.mgrid[0:H, 0:W]
+        valid = ~((src[..., 0] == yy) & (src[..., 1] == xx))
+    labels, sizes, _ = _m.copy_components(src, (h, w), exemplar_tileable=ex_tileable, valid=valid)
+    n_valid = int(labels.size - sizes[0]) if sizes.size else 0
+    if n_valid == 0:
+        return {"largest_copy": 0, "verbatim_share": 0.0, "repeated_share": 0.0,
+                "large_copies": 0, "coverage": 0.0}
+    comp = sizes.copy()
+    comp[0] = 0
+    largest = int(comp.max())
+    verbatim = largest / float(min(n_valid, h * w))
+    large_min = max(MIN_COPY_PIXELS, LARGE_COPY * h * w)
+    is_large = comp >= large_min
+    in_large = is_large[labels]
+    ex_idx = (src[..., 0].astype(np.int64) % h) * w + (src[..., 1].astype(np.int64) % w)
+    uses = np.bincount(ex_idx[in_large], minlength=h * w)
+    repeated = in_large & (uses[ex_idx] >= 2)
+    used = np.zeros(h * w, bool)
+    used[ex_idx[labels > 0]] = True
+    return {
+        "largest_copy": largest,
+        "verbatim_share": min(1.0, float(verbatim)) if largest >= MIN_COPY_PIXELS else 0.0,
+        "repeated_share": float(repeated.sum()) / n_valid,
+        "large_copies": int(is_large.sum()),
+        "coverage": float(used.mean()),
+    }
+
+
+def failure_scores(result, exemplar) -> dict:
+    """The numbers behind :func:`detect_failures` (JSON-friendly floats and ints).
+
+    Parameters
+    ----------
+    result : SynthesisResult
+        Its ``image``, ``source``, ``params["tileable"]``,
+        ``params["exemplar_tileable"]`` and (for hole filling)
+        ``params["mask"]`` / ``params["hole_filling"]`` are read.
+    exemplar : ndarray, (h, w) or (h, w, C)
+        The exemplar the result was made from (for hole filling, the input image).
+
+    Returns
+    -------
+    dict
+        ``garbage_ratio``, ``coherence_sample``, ``coherence_reference``,
+        ``random_patch_distance``, ``seam_ratio``, ``seam_mean_cost``,
+        ``seam_edges``, ``exemplar_neighbour_diff``, ``verbatim_share``,
+        ``largest_copy``, ``repeated_share``, ``large_copies``, ``coverage``,
+        ``exemplar_std``, and ``method_mean_error`` when the method reported a
+        ``mean_error`` diagnostic (recorded, not used: its units are the method's).
+
+    References
+    ----------
+    Simakov, Caspi, Shechtman, Irani. Summarizing Visual Data Using
+    Bidirectional Similarity. CVPR 2008 (patch coherence).
+    Kwatra, Schoedl, Essa, Turk, Bobick. Graphcut Textures. SIGGRAPH 2003 (seam cost).
+    Efros, Leung. Texture Synthesis by Non-parametric Sampling. ICCV 1999
+    (garbage and verbatim failure modes).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from synth.result import SynthesisResult
+    >>> ex = np.random.default_rng(0).random((32, 32), dtype=np.float32)
+    >>> yy, xx = np.mgrid[0:24, 0:24]
+    >>> r = SynthesisResult(ex[:24, :24], np.stack([yy, xx], -1).astype(np.int32), "crop")
+    >>> failure_scores(r, ex)["verbatim_share"]
+    1.0
+    """
+    out, ex = _images(result, exemplar)
+    params = getattr(result, "params", None) or {}
+    diag = getattr(result, "diagnostics", None) or {}
+    tileable = bool(params.get("tileable", False))
+    ex_tileable = bool(params.get("exemplar_tileable", False))
+    hole = _is_hole_filling(result)
+    src = getattr(result, "source", None)
+    if src is not None:
+        src = np.asarray(src)
+        if src.shape != out.shape[:2] + (2,) or not np.issubdtype(src.dtype, np.integer):
+            src = None
+
+    filled = None
+    if hole and src is not None:
+        H, W = src.shape[:2]
+        yy, xx = np.mgrid[0:H, 0:W]
+        filled = ~((src[..., 0] == yy) & (src[..., 1] == xx))
+    scores = _garbage_scores(out, ex, tileable=tileable, ex_tileable=ex_tileable,
+                             query_mask=filled)
+    if src is not None:
+        sv = _m.seam_visibility(src, ex, tileable=tileable, exemplar_tileable=ex_tileable)
+        scores.update(seam_ratio=sv["ratio"], seam_mean_cost=sv["mean_seam_cost"],
+                      seam_edges=sv["seam_edges"],
+                      exemplar_neighbour_diff=sv["exemplar_neighbour_diff"])
+        scores.update(_copy_scores(src, ex.shape, ex_tileable=ex_tileable, hole=hole))
+    else:
+        scores.update(seam_ratio=0.0, seam_mean_cost=0.0, seam_edges=0,
+                      exemplar_neighbour_diff=0.0, largest_copy=0, verbatim_share=0.0,
+                      repeated_share=0.0, large_copies=0, coverage=0.0)
+    scores["exemplar_std"] = float(ex.std())
+    me = diag.get("mean_error")
+    if isinstance(me, (int, float, np.floating, np.integer)) and not isinstance(me, bool):
+        scores["method_mean_error"] = float(me)
+    return {k: (int(v) if isinstance(v, (int, np.integer)) else float(v)) for k, v in scores.items()}
+
+
+def flags_from_scores(scores: dict) -> dict:
+    """Apply :data:`THRESHOLDS` to :func:`failure_scores`' numbers."""
+    visible = scores.get("exemplar_std", 1.0) >= _LEVEL
+    return {
+        "garbage": bool(scores.get("garbage_ratio", 0.0) > THRESHOLDS["garbage"]),
+        "seams": bool(visible and scores.get("seam_edges", 0) >= MIN_SEAM_EDGES
+                      and scores.get("seam_ratio", 0.0) > THRESHOLDS["seams"]),
+        "verbatim": bool(visible and scores.get("verbatim_share", 0.0) > THRESHOLDS["verbatim"]),
+        "repetition": bool(visible and scores.get("repeated_share", 0.0) > THRESHOLDS["repetition"]),
+    }
+
+
+def detect_failures(result, exemplar) -> dict:
+    """Flag garbage, visible seams, verbatim copying and repetition in a result.
+
+    Cheap enough to run at the end of every synthesis: a fixed number of patch
+    comparisons plus linear passes over the provenance map (well under a second
+    for 512x512). The scores and thresholds are explained in :mod:`synth.detect`;
+    :func:`failure_scores` returns the numbers.
+
+    Parameters
+    ----------
+    result : SynthesisResult
+    exemplar : ndarray, (h, w) or (h, w, C)
+        The exemplar the result was made from, in the result's channel layout.
+
+    Returns
+    -------
+    dict of str to bool
+        ``garbage``, ``seams``, ``verbatim``, ``repetition``. The numbers
+        behind them (:func:`failure_scores`) are also stored in
+        ``result.diagnostics["failure_scores"]``.
+
+    References
+    ----------
+    Efros, Leung. Texture Synthesis by Non-parametric Sampling. ICCV 1999.
+    Kwatra, Schoedl, Essa, Turk, Bobick. Graphcut Textures. SIGGRAPH 2003.
+    Simakov, Caspi, Shechtman, Irani. Bidirectional Similarity. CVPR 2008.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from synth.result import SynthesisResult
+    >>> ex = np.random.default_rng(0).random((32, 32), dtype=np.float32)
+    >>> yy, xx = np.mgrid[0:128, 0:128]
+    >>> tiled = SynthesisResult(np.tile(ex, (4, 4)), np.stack([yy % 32, xx % 32], -1), "tile")
+    >>> detect_failures(tiled, ex)["repetition"]
+    True
+    """
+    scores = failure_scores(result, exemplar)
+    diag = getattr(result, "diagnostics", None)
+    if isinstance(diag, dict):
+        # Kept with the result so the CLI and report can explain a flag without
+        # recomputing: describe_flags(result.flags, result.diagnostics["failure_scores"]).
+        diag["failure_scores"] = scores
+    return flags_from_scores(scores)
+
+
+def describe_flags(flags: dict, scores: dict | None = None) -> str:
+    """One line for the CLI warning; ``""`` when nothing is flagged.
+
+    Examples
+    --------
+    >>> print(describe_flags({"garbage": False, "seams": True}, {"seam_ratio": 3.21}))
+    possible failure: visible seams (seam cost 3.2x the exemplar's own neighbour steps)
+    >>> describe_flags({"garbage": False})
+    ''
+    """
+    s = scores or {}
+    parts = []
+    if flags.get("garbage"):
+        r = s.get("garbage_ratio")
+        parts.append("garbage" + (f" (patch error {r:.1f}x the exemplar's own)" if r is not None else ""))
+    if flags.get("seams"):
+        r = s.get("seam_ratio")
+        parts.append("visible seams" + (
+            f" (seam cost {r:.1f}x the exemplar's own neighbour steps)" if r is not None else ""))
+    if flags.get("verbatim"):
+        r = s.get("verbatim_share")
+        parts.append("verbatim copying" + (
+            f" (one copy covers {100 * r:.0f}% of the exemplar or output)" if r is not None else ""))
+    if flags.get("repetition"):
+        r = s.get("repeated_share")
+        parts.append("repetition" + (
+            f" ({100 * r:.0f}% of the output repeats large copies)" if r is not None else ""))
+    return ("possible failure: " + "; ".join(parts)) if parts else ""

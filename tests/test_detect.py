@@ -1,0 +1,188 @@
+"""Failure detectors on constructed results whose failure is known by construction."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import sample, shared_texture
+from synth import detect as D
+from synth.result import SynthesisResult
+
+
+def _grid(h, w):
+    return np.mgrid[0:h, 0:w]
+
+
+def result_from_source(ex, src, method="test", **params):
+    img = np.ascontiguousarray(ex[src[..., 0], src[..., 1]])
+    return SynthesisResult(img, src.astype(np.int32), method, params=params)
+
+
+def crop(ex, h, w, y0, x0):
+    yy, xx = _grid(h, w)
+    return result_from_source(ex, np.stack([yy + y0, xx + x0], -1), "crop")
+
+
+def tiling(ex, n):
+    h, w = ex.shape[:2]
+    yy, xx = _grid(n * h, n * w)
+    return result_from_source(ex, np.stack([yy % h, xx % w], -1), "tile")
+
+
+def block_shuffle(ex, out_hw, block, seed=0):
+    rng = np.random.default_rng(seed)
+    h, w = ex.shape[:2]
+    yy, xx = _grid(*out_hw)
+    by, bx = yy // block, xx // block
+    oy = rng.integers(0, h - block + 1, (by.max() + 1, bx.max() + 1))
+    ox = rng.integers(0, w - block + 1, (by.max() + 1, bx.max() + 1))
+    return result_from_source(ex, np.stack([oy[by, bx] + yy % block, ox[by, bx] + xx % block], -1),
+                              "shuffle")
+
+
+def pixel_permutation(ex, out_hw, seed=0):
+    rng = np.random.default_rng(seed)
+    h, w = ex.shape[:2]
+    src = np.stack([rng.integers(0, h, out_hw), rng.integers(0, w, out_hw)], -1)
+    return result_from_source(ex, src, "permutation")
+
+
+def raised(flags):
+    return {k for k, v in flags.items() if v}
+
+
+def test_verbatim_crop_is_flagged_verbatim_only():
+    ex = sample("pebbles")
+    r = crop(ex, 64, 64, 10, 20)
+    assert raised(D.detect_failures(r, ex)) == {"verbatim"}
+    s = D.failure_scores(r, ex)
+    assert s["verbatim_share"] == 1.0 and s["coherence_sample"] == 0.0 and s["seam_edges"] == 0
+
+
+def test_white_noise_output_is_flagged_garbage():
+    ex = sample("pebbles")
+    rng = np.random.default_rng(0)
+    noise = rng.random((128, 128, 3), dtype=np.float32)
+    src = np.stack([rng.integers(0, 96, (128, 128)), rng.integers(0, 96, (128, 128))], -1)
+    r = SynthesisResult(noise, src.astype(np.int32), "noise")
+    s = D.failure_scores(r, ex)
+    # Uniform noise is at least sqrt(1/12) = 0.29 (RMS) from any patch, less a
+    # little for the nearest-neighbour search, while held-out pebbles content
+    # is explained to better than 0.1: a ratio of about 3 or more.
+    assert s["coherence_reference"] < 0.1
+    assert s["coherence_sample"] > 0.25
+    assert D.detect_failures(r, ex)["garbage"]
+
+
+def test_block_shuffle_of_brick_is_flagged_seams():
+    ex = shared_texture("brick")
+    r = block_shuffle(ex, (192, 192), 16)
+    flags = D.detect_failures(r, ex)
+    assert flags["seams"]
+    # The blocks themselves are exact copies: no garbage, nothing repeated at scale.
+    assert not flags["garbage"] and not flags["verbatim"] and not flags["repetition"]
+
+
+def test_tiling_is_flagged_repetition():
+    ex = sample("gravel")
+    r = tiling(ex, 4)
+    s = D.failure_scores(r, ex)
+    assert s["repeated_share"] == 1.0 and s["large_copies"] == 16
+    assert D.detect_failures(r, ex)["repetition"]
+    # One crop is one copy: verbatim, not repeated.
+    assert D.failure_scores(crop(ex, 90, 90, 3, 3), ex)["repeated_share"] == 0.0
+
+
+def test_stochastic_synthesis_stand_in_is_not_flagged():
+    # For a texture of independent pixels every permutation of its pixels is a
+    # perfect new sample of the same texture: nothing may be flagged.
+    rng = np.random.default_rng(4)
+    ex = rng.random((64, 64, 3), dtype=np.float32)
+    r = pixel_permutation(ex, (160, 160))
+    s = D.failure_scores(r, ex)
+    assert raised(D.detect_failures(r, ex)) == set()
+    assert s["garbage_ratio"] == pytest.approx(1.0, abs=0.15)
+    assert s["seam_ratio"] == pytest.approx(1.0, abs=0.05)
+    # The same for block copies of it: copies explain the texture exactly.
+    r = block_shuffle(ex, (160, 160), 8, seed=1)
+    assert raised(D.detect_failures(r, ex)) == set()
+
+
+def test_scores_and_flags_are_json_and_describe():
+    ex = sample("gravel")
+    r = tiling(ex, 2)
+    flags = D.detect_failures(r, ex)
+    scores = D.failure_scores(r, ex)
+    json.dumps(flags)
+    json.dumps(scores)
+    assert set(flags) == {"garbage", "seams", "verbatim", "repetition"}
+    assert all(isinstance(v, bool) for v in flags.values())
+    assert r.diagnostics["failure_scores"] == scores  # kept with the result
+    line = D.describe_flags(flags, r.diagnostics["failure_scores"])
+    assert "repetition" in line and "\n" not in line
+    assert "repetition" in D.describe_flags(flags)
+    assert D.describe_flags({k: False for k in flags}) == ""
+    assert D.describe_flags({}) == ""
+
+
+def test_constant_exemplar_raises_no_copy_flags():
+    ex = np.full((24, 24), 0.4, np.float32)
+    assert raised(D.detect_failures(tiling(ex, 3), ex)) == set()
+
+
+def test_hole_filling_known_pixels_are_not_verbatim_copies():
+    ex = sample("gravel")
+    H, W = ex.shape
+    yy, xx = _grid(H, W)
+    src = np.stack([yy, xx], -1)
+    # Fill a hole from scattered single pixels elsewhere.
+    rng = np.random.default_rng(0)
+    hole = (slice(30, 60), slice(30, 60))
+    src[hole] = np.stack([rng.integers(0, 30, (30, 30)), rng.integers(0, 96, (30, 30))], -1)
+    r = result_from_source(ex, src, "efros-leung", hole_filling=True)
+    assert not D.detect_failures(r, ex)["verbatim"]
+    plain = result_from_source(ex, src, "efros-leung")
+    assert D.detect_failures(plain, ex)["verbatim"]  # without the hint it is a copy
+
+
+def test_degenerate_inputs_do_not_crash():
+    one = np.full((1, 1, 3), 0.5, np.float32)
+    r = tiling(one, 5)
+    assert set(D.detect_failures(r, one)) == {"garbage", "seams", "verbatim", "repetition"}
+    row = np.random.default_rng(0).random((1, 9), dtype=np.float32)
+    D.detect_failures(tiling(row, 3), row)
+    tiny = np.random.default_rng(0).random((2, 2), dtype=np.float32)
+    D.detect_failures(crop(tiny, 1, 2, 1, 0), tiny)
+    # No provenance at all: only the image-based score is computed.
+    ex = sample("pebbles")
+    r = SynthesisResult(ex[:40, :40].copy(), None, "peer")
+    flags = D.detect_failures(r, ex)
+    assert not flags["verbatim"] and not flags["seams"]
+    # Grayscale result against a grayscale exemplar; channels-first exemplar.
+    g = sample("gravel")
+    D.detect_failures(crop(g, 30, 30, 0, 0), g)
+    c = crop(ex, 30, 30, 0, 0)
+    assert D.detect_failures(c, np.moveaxis(ex, -1, 0))["verbatim"]
+    with pytest.raises(ValueError, match="channels"):
+        D.detect_failures(c, g)
+
+
+def test_work_is_bounded():
+    # The garbage score samples a fixed number of patches: a 4x larger output
+    # costs only the linear provenance passes more, not 4x the patch searches.
+    ex = sample("pebbles")
+    calls = []
+    orig = D._m._nearest_ssd
+
+    def counting(qv, qy, qx, dv, dy, dx):
+        calls.append((qy.size, dy.size))
+        return orig(qv, qy, qx, dv, dy, dx)
+
+    D._m._nearest_ssd, saved = counting, D._m._nearest_ssd
+    try:
+        D.failure_scores(block_shuffle(ex, (512, 512), 32), ex)
+    finally:
+        D._m._nearest_ssd = saved
+    assert all(q <= D.DETECT_QUERIES and d <= D.MAX_DATABASE for q, d in calls)

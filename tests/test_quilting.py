@@ -1,0 +1,455 @@
+"""Image quilting: DP cuts against brute force, consistent L / loop cuts, exact
+provenance, determinism, tileable wrap-around, parameter checking."""
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+import synth
+from conftest import sample, shared_texture
+from synth.quilting import boundary_mask, min_error_cut, quilt
+from synth.seams import seam_costs_from_source
+
+rng = np.random.default_rng(1234)
+
+
+@pytest.fixture(autouse=True)
+def no_detector(monkeypatch):
+    """Skip the failure detector (it scores patch coherence, the bulk of the time
+    of a small output); test_failure_flags_are_filled undoes this."""
+    try:
+        import synth.detect as detect
+    except ImportError:
+        return
+    monkeypatch.setattr(detect, "detect_failures", lambda result, exemplar: {})
+
+
+# ------------------------------------------------------------------ brute force
+def monotone_paths(rows, width):
+    """Every 8-connected path with one pixel per row through a rows x width strip."""
+    for first in range(width):
+        for moves in itertools.product((-1, 0, 1), repeat=rows - 1):
+            path = [first]
+            for m in moves:
+                path.append(path[-1] + m)
+            if all(0 <= c < width for c in path):
+                yield path
+
+
+def test_min_error_cut_rejects_bad_input():
+    with pytest.raises(ValueError):
+        min_error_cut(np.zeros((0, 3)))
+    with pytest.raises(ValueError):
+        min_error_cut(np.zeros(5))
+
+
+def brute_cut(e):
+    return min(sum(e[r, c] for r, c in enumerate(p)) for p in monotone_paths(*e.shape))
+
+
+@pytest.mark.parametrize("rows,width", [(1, 3), (4, 1), (5, 2), (6, 3), (7, 4)])
+def test_vertical_cut_matches_brute_force(rows, width):
+    for _ in range(5):
+        e = rng.random((rows, width))
+        path, cost = min_error_cut(e)
+        assert cost == pytest.approx(brute_cut(e), abs=1e-12)
+        assert np.all(np.abs(np.diff(path)) <= 1) and path.min() >= 0 and path.max() < width
+        assert cost == pytest.approx(e[np.arange(rows), path].sum(), abs=1e-12)
+
+
+@pytest.mark.parametrize("rows,width", [(5, 2), (6, 3)])
+def test_horizontal_cut_matches_brute_force(rows, width):
+    # A horizontal cut of a top strip (width x rows) is the vertical cut of its transpose;
+    # boundary_mask with only a top strip must reach the same optimum.
+    for _ in range(5):
+        strip = rng.random((width, rows))
+        n = rows
+        e = np.zeros((n, n))
+        e[:width] = strip
+        _, cost = boundary_mask(e, top=width)
+        assert cost == pytest.approx(brute_cut(strip.T), abs=1e-12)
+        _, cost_b = boundary_mask(e[::-1], bottom=width)
+        assert cost_b == pytest.approx(cost, abs=1e-12)
+
+
+def brute_l_cut(e, wl, wt):
+    """Optimum of the L-cut rule: a vertical cut from the bottom row to a diagonal
+    meeting pixel (d, d) with x <= y in the corner rows, plus a horizontal cut from
+    the right column to (d, d) with y <= x in the corner columns."""
+    n = e.shape[0]
+    best = np.inf
+    for d in range(min(wl, wt)):
+        vbest = np.inf
+        for p in monotone_paths(n - d, wl):  # p[k] = column at row d + k
+            if p[0] != d:
+                continue
+            if any(c > d + k for k, c in enumerate(p) if d + k < wt):
+                continue
+            vbest = min(vbest, sum(e[d + k, c] for k, c in enumerate(p)))
+        hbest = np.inf
+        for p in monotone_paths(n - d, wt):  # p[k] = row at column d + k
+            if p[0] != d:
+                continue
+            if any(r > d + k for k, r in enumerate(p) if d + k < wl):
+                continue
+            hbest = min(hbest, sum(e[r, d + k] for k, r in enumerate(p)))
+        best = min(best, vbest + hbest - e[d, d])
+    return best
+
+
+@pytest.mark.parametrize("n,wl,wt", [(5, 2, 2), (6, 3, 3), (6, 2, 3), (7, 3, 2)])
+def test_l_cut_matches_brute_force(n, wl, wt):
+    for _ in range(4):
+        e = rng.random((n, n))
+        _, cost = boundary_mask(e, left=wl, top=wt)
+        assert cost == pytest.approx(brute_l_cut(e, wl, wt), abs=1e-12)
+
+
+def assert_consistent(new, widths):
+    n = new.shape[0]
+    four = ndimage.generate_binary_structure(2, 1)
+    lab, k = ndimage.label(new, four)
+    assert k == 1, "the new region must be one 4-connected piece"
+    # Pixels outside every strip are new.
+    inner = np.ones_like(new)
+    inner[:, : widths.get("left", 0)] = False
+    inner[: widths.get("top", 0), :] = False
+    if widths.get("right", 0):
+        inner[:, n - widths["right"]:] = False
+    if widths.get("bottom", 0):
+        inner[n - widths["bottom"]:, :] = False
+    assert new[inner].all()
+    # Every old piece reaches an outer edge that has a strip.
+    edge = np.zeros_like(new)
+    if widths.get("left", 0):
+        edge[:, 0] = True
+    if widths.get("top", 0):
+        edge[0, :] = True
+    if widths.get("right", 0):
+        edge[:, -1] = True
+    if widths.get("bottom", 0):
+        edge[-1, :] = True
+    lab, k = ndimage.label(~new, four)
+    for i in range(1, k + 1):
+        assert (edge & (lab == i)).any(), "an old island inside the new block"
+    # Old pixels only inside strips.
+    assert not (~new & inner).any()
+
+
+@pytest.mark.parametrize("widths", [
+    dict(left=3, top=3), dict(left=2, top=4), dict(left=5, top=5),
+    dict(left=3, top=3, right=3), dict(top=2, left=3, bottom=3),
+    dict(left=3, right=2), dict(left=3, top=3, right=3, bottom=3),
+    dict(left=2, top=3, right=4, bottom=2),
+])
+def test_multi_side_cuts_are_consistent(widths):
+    n = 12
+    for trial in range(30):
+        e = rng.random((n, n)) ** 3
+        if trial % 3 == 0:
+            e[rng.random((n, n)) < 0.5] = 0.0  # ties
+        new, cost = boundary_mask(e, **widths)
+        assert_consistent(new, widths)
+        assert cost >= 0
+        assert new[n // 2, n // 2]
+
+
+def test_random_side_combinations_are_consistent():
+    n = 10
+    local = np.random.default_rng(7)
+    for trial in range(600):
+        e = local.random((n, n)) ** 3
+        if trial % 4 == 0:
+            e[local.random((n, n)) < 0.5] = 0.0
+        elif trial % 4 == 1:
+            e[:] = 0.0
+        w = local.integers(0, 5, 4) * (local.random(4) < 0.7)
+        if w[0] + w[2] > n - 1 or w[1] + w[3] > n - 1:
+            continue
+        widths = {s: int(v) for s, v in zip(("left", "top", "right", "bottom"), w) if v}
+        new, _ = boundary_mask(e, **widths)
+        if widths:
+            assert_consistent(new, widths)
+        else:
+            assert new.all()
+
+
+def test_l_cut_old_region_hugs_corner():
+    # Zero-cost channels along column 1 and row 1: both cuts follow them and meet
+    # on the corner diagonal at (1, 1); the corner's outer pixels stay old.
+    n, w = 10, 3
+    e = np.ones((n, n))
+    e[:, 1] = 0
+    e[1, :] = 0
+    new, cost = boundary_mask(e, left=w, top=w)
+    assert cost == 0
+    assert not new[0, 0] and not new[0, 5] and not new[5, 0] and new[1, 1] and new[5, 5]
+
+
+# -------------------------------------------------------------------- synthesis
+def exact_provenance(res, ex):
+    img = res.image.reshape(*res.image.shape[:2], -1)
+    exf = ex.reshape(*ex.shape[:2], -1)
+    np.testing.assert_array_equal(img, exf[res.source[..., 0], res.source[..., 1]])
+
+
+@pytest.mark.parametrize("tileable", [False, True])
+def test_image_is_exemplar_at_source_and_seams_match(tileable):
+    ex = sample("pebbles")
+    res = quilt(ex, (70, 83), block=20, tileable=tileable, seed=3)
+    assert res.image.shape == (70, 83, 3) and res.image.dtype == np.float32
+    assert res.source.dtype == np.int32 and res.source.shape == (70, 83, 2)
+    exact_provenance(res, ex)
+    np.testing.assert_array_equal(
+        res.seam_cost, seam_costs_from_source(res.source, ex, tileable=tileable))
+    d = res.diagnostics
+    assert d["blocks"] == d["grid"][0] * d["grid"][1]
+    assert d["total_cut_cost"] >= 0 and d["mean_overlap_error"] >= 0
+    assert res.method == "quilting"
+    import json
+    json.dumps(res.params), json.dumps(res.diagnostics)
+
+
+def test_failure_flags_are_filled(monkeypatch):
+    monkeypatch.undo()  # the real detector
+    pytest.importorskip("synth.detect")
+    res = quilt(sample("pebbles"), 48, block=16)
+    assert set(res.flags) >= {"garbage", "seams", "verbatim", "repetition"}
+
+
+def test_grayscale_and_exemplar_tileable_and_dispatch():
+    ex = sample("brick")
+    assert ex.ndim == 2
+    res = synth.synthesize(ex, 50, method="quilting", block=16, exemplar_tileable=True, seed=1)
+    assert res.image.shape == (50, 50)
+    exact_provenance(res, ex)
+    np.testing.assert_array_equal(
+        res.seam_cost, seam_costs_from_source(res.source, ex, exemplar_tileable=True))
+
+
+def test_same_seed_same_bytes_other_seed_differs():
+    ex = sample("pebbles")
+    a = quilt(ex, 64, block=16, seed=7)
+    b = quilt(ex, 64, block=16, seed=7)
+    c = quilt(ex, 64, block=16, seed=8)
+    assert a.image.tobytes() == b.image.tobytes()
+    assert a.source.tobytes() == b.source.tobytes()
+    assert a.image.tobytes() != c.image.tobytes()
+
+
+def wrap_jumps(img):
+    img = img.reshape(*img.shape[:2], -1).astype(np.float64)
+    cols = ((img[:, 1:] - img[:, :-1]) ** 2).mean(axis=(0, 2))
+    rows = ((img[1:] - img[:-1]) ** 2).mean(axis=(1, 2))
+    wc = ((img[:, 0] - img[:, -1]) ** 2).mean()
+    wr = ((img[0] - img[-1]) ** 2).mean()
+    return wc, np.percentile(cols, 95), wr, np.percentile(rows, 95)
+
+
+def wrap_ranks(img):
+    """Fraction of interior columns (rows) whose jump is below the wrap-around one."""
+    img = img.reshape(*img.shape[:2], -1).astype(np.float64)
+    cols = ((img[:, 1:] - img[:, :-1]) ** 2).mean(axis=(0, 2))
+    rows = ((img[1:] - img[:-1]) ** 2).mean(axis=(1, 2))
+    wc = ((img[:, 0] - img[:, -1]) ** 2).mean()
+    wr = ((img[0] - img[-1]) ** 2).mean()
+    return (cols < wc).mean(), (rows < wr).mean()
+
+
+@pytest.mark.parametrize("name", ["brick", "pink_marble", "rock"])
+def test_tileable_wraps_like_an_interior_line(name):
+    # The wrap-around border must look like any interior line: its mean squared
+    # jump no larger than the 95th percentile of the interior ones. A truly
+    # interior-like line exceeds that percentile 5% of the time by chance, so over
+    # six seeds at most one may, and the wrap's rank must not be skewed high.
+    ex = shared_texture(name, crop=96)
+    ranks = []
+    for seed in range(6):
+        res = quilt(ex, (96, 112), block=24, tileable=True, seed=seed)
+        exact_provenance(res, ex)
+        ranks.append(wrap_ranks(res.image))
+    ranks = np.array(ranks)
+    assert (ranks > 0.95).sum(axis=0).max() <= 1, ranks
+    assert np.median(ranks) < 0.8, ranks
+    # Control: without tileable=True the wrap column is a visible seam.
+    plain = np.array([wrap_ranks(quilt(ex, (96, 112), block=24, seed=s).image) for s in range(3)])
+    assert plain[:, 0].mean() > 0.9
+
+
+def test_tileable_wraps_on_bundled_sample():
+    ex = sample("pebbles")
+    res = quilt(ex, 90, block=18, tileable=True, seed=0)
+    wc, pc, wr, pr = wrap_jumps(res.image)
+    assert wc <= pc and wr <= pr
+    # the wrap-around edges are scored like any other seam
+    np.testing.assert_array_equal(
+        res.seam_cost, seam_costs_from_source(res.source, ex, tileable=True))
+
+
+def test_constant_exemplar():
+    ex = np.full((16, 16, 3), 0.25, np.float32)
+    res = quilt(ex, 40, block=8)
+    assert np.all(res.image == np.float32(0.25))
+
+
+# ------------------------------------------------------------------- degenerate
+@pytest.mark.parametrize("shape", [(2, 2), (2, 2, 3), (3, 3), (2, 9)])
+def test_tiny_exemplars(shape):
+    ex = rng.random(shape).astype(np.float32)
+    res = quilt(ex, (9, 7))
+    assert res.image.shape[:2] == (9, 7)
+    exact_provenance(res, ex)
+
+
+def test_one_pixel_exemplar_is_a_clear_error():
+    with pytest.raises(ValueError, match="at least 2x2"):
+        quilt(np.zeros((1, 1), np.float32), 8)
+    with pytest.raises(ValueError, match="at least 2x2"):
+        quilt(np.zeros((1, 16, 3), np.float32), 8)
+
+
+@pytest.mark.parametrize("size", [(1, 1), (3, 5), (20, 1)])
+def test_output_smaller_than_a_block(size):
+    ex = sample("pebbles")
+    res = quilt(ex, size, block=32)
+    assert res.image.shape[:2] == size
+    exact_provenance(res, ex)
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    (dict(block=1), "block"),
+    (dict(block=97), "block"),
+    (dict(block=0), "block"),
+    (dict(block=8.0), "block"),
+    (dict(block=True), "block"),
+    (dict(block=8, overlap=8), "overlap"),
+    (dict(block=8, overlap=0), "overlap"),
+    (dict(block=8, overlap=-1), "overlap"),
+    (dict(tolerance=float("nan")), "tolerance"),
+    (dict(tolerance=-0.1), "tolerance"),
+    (dict(tolerance=float("inf")), "tolerance"),
+    (dict(seed=-1), "seed"),
+])
+def test_bad_parameters(kwargs, match):
+    ex = sample("pebbles")
+    with pytest.raises(ValueError, match=match):
+        quilt(ex, 40, **kwargs)
+
+
+@pytest.mark.parametrize("size", [0, (0, 4), (4, -1), (2.5, 3), "8x8"])
+def test_bad_sizes(size):
+    with pytest.raises(ValueError):
+        quilt(sample("pebbles"), size)
+
+
+def test_bad_images():
+    ex = sample("pebbles").copy()
+    ex[1, 1, 0] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        quilt(ex, 8)
+
+
+def test_tileable_too_small_is_a_clear_error():
+    with pytest.raises(ValueError, match="tileable"):
+        quilt(sample("pebbles"), 12, block=16, tileable=True)
+    with pytest.raises(ValueError, match="overlap"):
+        quilt(sample("pebbles"), 40, block=16, overlap=10, tileable=True)
+
+
+def test_memory_guard():
+    with pytest.raises(ValueError, match="GiB"):
+        quilt(sample("pebbles"), 30000)
+
+
+@pytest.mark.parametrize("shape", [(1, 16), (16, 1), (3, 3, 3), (6, 6, 3)])
+def test_degenerate_shapes_valid_or_clear_error(shape):
+    ex = rng.random(shape).astype(np.float32)
+    for kwargs in ({}, {"block": 6}, {"block": 19}, {"tileable": True}):
+        try:
+            res = quilt(ex, (12, 12), **kwargs)
+        except ValueError as exc:
+            assert str(exc)
+            continue
+        assert res.image.shape[:2] == (12, 12)
+        exact_provenance(res, ex)
+
+
+def test_layouts_and_dtypes():
+    rgba = rng.random((16, 16, 4)).astype(np.float32)
+    rgba[:8, :, 3] = 0.0
+    res = quilt(rgba, 20, block=8)
+    assert res.image.shape == (20, 20, 4)
+    exact_provenance(res, rgba)
+    many = rng.random((16, 16, 16)).astype(np.float32)
+    exact_provenance(quilt(many, 20, block=8), many)
+    chw = np.moveaxis(rgba, -1, 0)
+    res2 = quilt(chw, 20, block=8, channel_axis=0)
+    np.testing.assert_array_equal(res2.image, res.image)
+    u16 = rng.integers(0, 65536, (16, 16, 3), dtype=np.uint16)
+    exact_provenance(quilt(u16, 12, block=8), u16.astype(np.float32) / 65535)
+    view = rng.integers(0, 256, (32, 32, 3), dtype=np.uint8)[::2, ::-2]
+    exact_provenance(quilt(view, 12, block=8), view.astype(np.float32) / 255)
+
+
+def test_random_parameters_never_crash():
+    ex = rng.random((12, 12, 3)).astype(np.float32)
+    local = np.random.default_rng(3)
+    for _ in range(40):
+        h, w = (int(v) for v in local.integers(1, 30, 2))
+        kwargs = dict(block=int(local.integers(2, 13)), tolerance=float(local.random()),
+                      tileable=bool(local.random() < 0.5),
+                      exemplar_tileable=bool(local.random() < 0.3), seed=int(local.integers(1 << 30)))
+        try:
+            res = quilt(ex, (h, w), **kwargs)
+        except ValueError as exc:
+            assert "tileable" in str(exc)
+            continue
+        assert res.image.shape == (h, w, 3)
+        exact_provenance(res, ex)
+
+
+# --------------------------------------------------------------------- transfer
+def _target(h=60, w=80):
+    yy, xx = np.mgrid[0:h, 0:w]
+    return ((np.hypot(yy - h / 2, xx - w / 2) < h / 3) * 0.8 + 0.1).astype(np.float32)
+
+
+def test_transfer_follows_target_and_keeps_provenance():
+    from synth.quilting import _luminance, transfer
+    ex = sample("pebbles")
+    target = _target()
+    res = transfer(ex, target, block=12, iterations=2, seed=1)
+    assert res.image.shape == (60, 80, 3) and res.method == "quilting-transfer"
+    exact_provenance(res, ex)
+    np.testing.assert_array_equal(res.seam_cost, seam_costs_from_source(res.source, ex))
+    lum = _luminance(res.image)
+    plain = _luminance(quilt(ex, (60, 80), block=12, seed=1).image)
+    r_t = np.corrcoef(lum.ravel(), target.ravel())[0, 1]
+    r_p = np.corrcoef(plain.ravel(), target.ravel())[0, 1]
+    assert r_t > 0.6 and r_t > r_p + 0.4, (r_t, r_p)
+    assert [d["alpha"] for d in res.diagnostics["iterations"]] == pytest.approx([0.1, 0.9])
+    again = transfer(ex, target, block=12, iterations=2, seed=1)
+    assert again.image.tobytes() == res.image.tobytes()
+    import json
+    json.dumps(res.params), json.dumps(res.diagnostics)
+
+
+def test_transfer_alpha_one_ignores_target_and_bad_params():
+    from synth.quilting import transfer
+    ex = sample("brick")
+    res = transfer(ex, _target(30, 30), block=10, alpha=1.0)
+    assert res.image.shape == (30, 30)
+    exact_provenance(res, ex)
+    rgb_target = np.repeat(_target(20, 24)[..., None], 3, axis=-1)
+    assert transfer(ex, rgb_target, block=8).image.shape == (20, 24)
+    for kwargs, match in [(dict(alpha=1.5), "alpha"), (dict(alpha=float("nan")), "alpha"),
+                          (dict(iterations=0), "iterations"), (dict(block=1), "block")]:
+        with pytest.raises(ValueError, match=match):
+            transfer(ex, _target(20, 20), **kwargs)
+    bad = _target(20, 20)
+    bad[0, 0] = np.nan
+    with pytest.raises(ValueError, match="target"):
+        transfer(ex, bad)

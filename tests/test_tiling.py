@@ -1,0 +1,178 @@
+"""Tileability checks: tileable textures pass, photo crops fail, on objects and in texture space."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import sample, shared_texture
+from mapping import procedural as P
+from mapping.tiling import POLE_LIMIT, tiling_scores, verdict
+
+
+def _photo_crop(y=40, x=200, size=128):
+    skd = pytest.importorskip("skimage.data")
+    return np.ascontiguousarray(skd.brick()[y:y + size, x:x + size].astype(np.float32) / 255.0)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_periodic_procedural_noise_passes(seed):
+    img = P.periodic_noise((96, 128), period=(5, 3), seed=seed, channels=3)
+    ok, reasons = verdict(tiling_scores(img))
+    assert ok, reasons
+    assert len(reasons) == 6
+
+
+def test_checkerboard_image_passes():
+    for n in (4, 8):
+        ok, reasons = verdict(tiling_scores(P.checkerboard_image(128, n)))
+        assert ok, reasons
+
+
+def test_photo_crop_fails():
+    s = tiling_scores(_photo_crop())
+    ok, reasons = verdict(s)
+    assert not ok
+    assert any(r.startswith("FAIL") for r in reasons)
+    assert s["v"]["worst_z"] > 3 or s["u"]["worst_z"] > 3
+
+
+@pytest.mark.parametrize("name", ["gravel", "grass"])
+def test_bundled_photo_crops_fail(name):
+    ok, reasons = verdict(tiling_scores(sample(name)))
+    assert not ok, reasons
+
+
+def test_shared_photo_crop_fails():
+    img = shared_texture("crinklepaper", crop=96)
+    ok, _ = verdict(tiling_scores(img))
+    assert not ok
+
+
+def test_object_scores_agree_with_texture_space_and_find_the_seam():
+    img = _photo_crop()
+    s = tiling_scores(img)
+    # At scale 1 the cylinder rings sample texel centres: the same jumps as in texture space.
+    assert s["cylinder_seam"]["ratio"] == pytest.approx(s["u"]["ratio"], rel=1e-3)
+    # Rolling the image moves the seam into the interior: u = 0 becomes continuous.
+    rolled = np.roll(np.concatenate([img, img[:, ::-1]], axis=1), 17, axis=1)
+    r = tiling_scores(rolled)
+    assert not r["cylinder_seam"]["exceeds_max"] or r["cylinder_seam"]["worst_z"] <= 3
+    assert verdict(r)[0] is False  # the v border of the photo is still a seam
+
+
+def test_pole_pinching():
+    img = P.periodic_noise((64, 64), period=4, seed=3)
+    s = tiling_scores(img)
+    assert s["poles"]["north"] > POLE_LIMIT and s["poles"]["south"] > POLE_LIMIT
+    assert verdict(s)[0] is True
+    ok, reasons = verdict(s, strict_poles=True)
+    assert not ok and any("pole" in r and r.startswith("FAIL") for r in reasons)
+    # Constant first and last rows: nothing to pinch.
+    flat = img.copy()
+    flat[0] = 0.5
+    flat[-1] = 0.25
+    f = tiling_scores(flat)
+    assert f["poles"]["north"] < 1e-12 and f["poles"]["south"] < 1e-12
+
+
+def test_scores_json_and_validation():
+    s = tiling_scores(P.periodic_noise(32, period=2))
+    json.dumps(s, allow_nan=False)
+    for key in ("u", "v", "cylinder_seam", "sphere_seam"):
+        assert {"ratio", "z", "percentile", "exceeds_max", "scales", "worst_z"} <= set(s[key])
+    assert s["shape"] == [32, 32]
+    ok, _ = verdict(json.loads(json.dumps(s)))
+    assert ok
+    const = tiling_scores(np.full((20, 20), 0.5, np.float32))
+    assert verdict(const)[0]
+    json.dumps(const, allow_nan=False)
+    with pytest.raises(ValueError, match="at least"):
+        tiling_scores(np.zeros((8, 64), np.float32))
+    with pytest.raises(ValueError):
+        tiling_scores(np.full((32, 32), 2.0))
+
+
+def _synth_method(name):
+    try:
+        mod = __import__(f"synth.{name}", fromlist=[name])
+    except ImportError as exc:
+        pytest.skip(f"synth.{name} not available: {exc}")
+    return mod
+
+
+@pytest.mark.parametrize("exemplar", ["pebbles", "gravel"])
+def test_tileable_quilting_output_passes(exemplar):
+    mod = _synth_method("quilting")
+    res = mod.quilt(sample(exemplar), (96, 96), block=24, tileable=True, seed=0)
+    ok, reasons = verdict(tiling_scores(res.image))
+    assert ok, reasons
+
+
+@pytest.mark.parametrize("exemplar", ["pebbles", "gravel"])
+def test_tileable_graphcut_output_passes(exemplar):
+    mod = _synth_method("graphcut")
+    res = mod.graphcut(sample(exemplar), (96, 96), tileable=True, seed=0)
+    ok, reasons = verdict(tiling_scores(res.image))
+    assert ok, reasons
+
+
+def test_tileable_efros_leung_output_passes():
+    mod = _synth_method("efros_leung")
+    res = mod.efros_leung(sample("gravel")[:48, :48], (48, 48), window=9, tileable=True, seed=0)
+    ok, reasons = verdict(tiling_scores(res.image))
+    assert ok, reasons
+
+
+def test_tileable_pixel_fast_output_passes():
+    mod = _synth_method("pixel_fast")
+    res = mod.pixel_fast(sample("gravel"), (64, 64), tileable=True, seed=0)
+    ok, reasons = verdict(tiling_scores(res.image))
+    assert ok, reasons
+
+
+# ---------------------------------------------------------------- CLI
+
+def _cli():
+    try:
+        from texsynth.cli import main
+        from texsynth.io import write_image
+    except ImportError as exc:  # the lead's CLI may not be there yet
+        pytest.skip(f"texsynth CLI not available: {exc}")
+    return main, write_image
+
+
+def test_cli_exit_status_and_json(tmp_path, capsys):
+    main, write_image = _cli()
+    good = tmp_path / "noise.png"
+    bad = tmp_path / "photo.png"
+    write_image(good, P.periodic_noise((64, 80), period=(4, 3), channels=3))
+    write_image(bad, _photo_crop())
+    assert main(["tiling", str(good)]) == 0
+    out = capsys.readouterr().out
+    assert "verdict: tiles" in out
+    assert main(["tiling", str(bad)]) == 1
+    assert "does not tile" in capsys.readouterr().out
+    assert main(["tiling", str(good), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["tiles"] is True and "u" in doc["scores"]
+    assert main(["tiling", str(good), "--strict-poles"]) == 1
+    capsys.readouterr()
+    assert main(["tiling", str(tmp_path / "missing.png")]) == 2
+    tiny = tmp_path / "tiny.png"
+    write_image(tiny, np.zeros((8, 8), np.float32))
+    assert main(["tiling", str(tiny)]) == 2
+    assert main(["tiling", str(good), "--scales", "0"]) == 2
+
+
+def test_random_phase_version_of_a_photo_passes():
+    # Random-phase noise (Galerne et al. 2011) keeps the photo's spectrum and is
+    # periodic by construction: a tileable texture with natural statistics.
+    img = _photo_crop().astype(np.float64)
+    rng = np.random.default_rng(0)
+    phase = np.angle(np.fft.fft2(rng.random(img.shape)))
+    f = np.fft.fft2(img - img.mean())
+    rpn = np.real(np.fft.ifft2(np.abs(f) * np.exp(1j * (np.angle(f) + phase)))) + img.mean()
+    ok, reasons = verdict(tiling_scores(np.clip(rpn, 0, 1).astype(np.float32)))
+    assert ok, reasons

@@ -1,0 +1,56 @@
+"""``texsynth demo``: the main job on a bundled sample, end to end."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ..clitools import UsageError, add_common, parse_wh
+
+
+def register(subparsers) -> None:
+    from ..bundled import DEFAULT_SAMPLE, sample_paths
+
+    p = subparsers.add_parser(
+        "demo",
+        help="synthesize a bundled sample with every method and write a comparison report",
+        description=(
+            "Synthesize a bundled sample with each method (graph-cut, quilting, exact Efros-Leung, fast pixel "
+            "synthesis), save each output, render them on a sphere and a cylinder, and write a self-contained "
+            "HTML comparison report into a folder. Needs nothing but the installed package."
+        ),
+    )
+    add_common(p, output=False)
+    p.add_argument("-o", "--output", default="texsynth-demo", metavar="DIR",
+                   help="folder for the report and the images, created if missing (default: ./%(default)s)")
+    p.add_argument("--sample", default=DEFAULT_SAMPLE, choices=sorted(sample_paths()),
+                   help="bundled exemplar to use (default: %(default)s)")
+    p.add_argument("--size", default="128x128", metavar="WxH",
+                   help="output size of every method (default: %(default)s)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--peer", metavar="PATH", default=None,
+                   help="also run this Rust texture-synthesis binary (default: include it when found on PATH)")
+    g.add_argument("--no-peer", action="store_true", help="leave the Rust peer out (default: off)")
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    import synth
+    from ..bundled import load_sample
+    from ..report import build_report
+
+    size = parse_wh(args.size)
+    out = Path(args.output)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"output {out} exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"cannot create output folder {out}: {exc.strerror or exc}") from None
+    exemplar = load_sample(args.sample)
+    peer = False if args.no_peer else (args.peer or None)
+    index = build_report({args.sample: exemplar}, size=size, methods=list(synth.METHODS), seed=args.seed,
+                         out_dir=out, progress=not args.quiet, peer=peer,
+                         title=f"texsynth demo: {args.sample}")
+    print(f"report: {index.resolve()}")
+    print(f"open it in a browser: file://{index.resolve()}", file=sys.stderr if args.quiet else sys.stdout)
+    return 0
