@@ -1,0 +1,122 @@
+"""``texsynth render``: a texture on a plane, a cylinder or a sphere, ray cast and shaded."""
+from __future__ import annotations
+
+import argparse
+
+from ..clitools import UsageError, add_common, check_output_arg, parse_wh, read_image_arg, write_image_arg
+
+SHAPE_VIEWS = "sphere: azimuth -60, elevation 20, distance 3.6, fov 38; " \
+              "cylinder: -60, 25, 3.9, 38; plane: -90, 50, 2.2, 45"
+
+
+def _floats(text: str, n: int | None, option: str) -> tuple[float, ...]:
+    try:
+        vals = tuple(float(x) for x in str(text).replace(" ", "").split(","))
+    except ValueError:
+        vals = ()
+    if not vals or (n is not None and len(vals) != n):
+        want = f"{n} comma-separated numbers" if n else "comma-separated numbers"
+        raise UsageError(f"{option} must be {want}, got {text!r}")
+    return vals
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "render",
+        help="render a texture on a plane, cylinder or sphere (ray casting, Phong shading, bump mapping)",
+        description=(
+            "Ray cast one textured object with a pinhole camera, filter the texture with "
+            "the chosen filter (footprint from ray differentials), shade it with the "
+            "Phong / Blinn-Phong model (texture colour as Kd) and optionally bump map it "
+            "(Blinn 1978) with the luminance of a height image. World z is up; the camera "
+            "orbits the object; the light is given in view space."
+        ),
+    )
+    p.add_argument("texture", metavar="TEXTURE", help="texture image (gray or colour)")
+    add_common(p)
+    p.add_argument("--shape", choices=("plane", "cylinder", "sphere"), default="sphere",
+                   help="object to render (default: %(default)s)")
+    p.add_argument("--filter", choices=("nearest", "bilinear", "mipmap", "ripmap"), default="mipmap",
+                   help="texture filter (default: %(default)s)")
+    p.add_argument("--wrap", choices=("repeat", "clamp", "mirror"), default="repeat",
+                   help="texture wrap mode outside [0, 1] (default: %(default)s)")
+    p.add_argument("--size", default="512x512", metavar="WxH",
+                   help="output size in pixels (default: %(default)s)")
+    p.add_argument("--repeat", default=None, metavar="U,V",
+                   help="texture repeats in u and v; whole numbers in u on the cylinder and sphere "
+                        "(default: per shape, keeping texels square: sphere 2,1; cylinder 6,1; plane 1,1)")
+    p.add_argument("--bump", default=None, metavar="HEIGHT.png",
+                   help="height image for bump mapping, its luminance is the height "
+                        "(default: none; may be the texture itself)")
+    p.add_argument("--bump-scale", type=float, default=0.02, metavar="S",
+                   help="bump height in world units per unit of luminance; the sphere has radius 1 "
+                        "(default: %(default)s)")
+    p.add_argument("--light", default="-1,1,1", metavar="X,Y,Z",
+                   help="direction towards the light in view space: x right, y up, z towards the viewer "
+                        "(default: %(default)s, upper left)")
+    p.add_argument("--light-intensity", type=float, default=1.0, metavar="IP",
+                   help="light intensity Ip (default: %(default)s)")
+    p.add_argument("--azimuth", type=float, default=None, metavar="DEG",
+                   help="camera azimuth, counter-clockwise from +x seen from above; the seam u=0 is at 0 "
+                        f"(default: per shape; {SHAPE_VIEWS})")
+    p.add_argument("--elevation", type=float, default=None, metavar="DEG",
+                   help="camera elevation above the horizon, in (-90, 90) (default: per shape, see --azimuth)")
+    p.add_argument("--distance", type=float, default=None, metavar="D",
+                   help="camera distance from the object centre (default: per shape, see --azimuth)")
+    p.add_argument("--fov", type=float, default=None, metavar="DEG",
+                   help="vertical field of view (default: per shape, see --azimuth)")
+    p.add_argument("--ambient", type=float, default=0.25, metavar="IA",
+                   help="ambient intensity Ia, with Ka = texture colour (default: %(default)s)")
+    p.add_argument("--kd", type=float, default=0.85,
+                   help="diffuse factor: Kd = kd * texture colour (default: %(default)s)")
+    p.add_argument("--ks", type=float, default=0.25, help="specular reflectance Ks (default: %(default)s)")
+    p.add_argument("--shininess", type=float, default=24.0, metavar="N",
+                   help="specular exponent n (default: %(default)s)")
+    p.add_argument("--model", choices=("blinn", "phong"), default="blinn",
+                   help="specular term: Blinn-Phong (N.H)^n or Phong (R.V)^n (default: %(default)s)")
+    p.add_argument("--background", default="0", metavar="V|R,G,B",
+                   help="background colour in [0, 1], one value or one per channel (default: %(default)s)")
+    p.add_argument("--supersample", type=int, default=2, metavar="K",
+                   help="K x K rays per pixel, for antialiased silhouettes, 1 to 8 (default: %(default)s)")
+    p.add_argument("--bit-depth", type=int, choices=(8, 16), default=8,
+                   help="bits per channel of the output (default: %(default)s)")
+    p.add_argument("--allow-large", action="store_true",
+                   help="skip the free-memory check for huge outputs (default: off)")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from render.scene import View, default_view, render
+
+    h, w = parse_wh(args.size)
+    inputs = [args.texture] + ([args.bump] if args.bump else [])
+    check_output_arg(args.output, inputs=inputs)
+    texture, _depth = read_image_arg(args.texture, "texture")
+    bump = None
+    if args.bump:
+        bump, _ = read_image_arg(args.bump, "bump image")
+    repeat = None if args.repeat is None else _floats(args.repeat, 2, "--repeat")
+    light = _floats(args.light, 3, "--light")
+    background = _floats(args.background, None, "--background")
+    background = background[0] if len(background) == 1 else background
+    base = default_view(args.shape)
+    view = View(
+        azimuth=base.azimuth if args.azimuth is None else args.azimuth,
+        elevation=base.elevation if args.elevation is None else args.elevation,
+        distance=base.distance if args.distance is None else args.distance,
+        fov=base.fov if args.fov is None else args.fov,
+    )
+    image = render(
+        texture, args.shape, size=(h, w), filter=args.filter, wrap=args.wrap, repeat=repeat,
+        bump=bump, bump_scale=args.bump_scale, light=light, light_intensity=args.light_intensity,
+        view=view, ambient=args.ambient, kd=args.kd, ks=args.ks, shininess=args.shininess,
+        model=args.model, background=background, supersample=args.supersample,
+        allow_large=args.allow_large,
+    )
+    write_image_arg(args.output, image, bit_depth=args.bit_depth, inputs=inputs)
+    if not args.quiet:
+        import sys
+
+        print(f"wrote {args.output} ({w}x{h}, {args.shape}, {args.filter}"
+              f"{', bump' if bump is not None else ''})", file=sys.stderr)
+    return 0
