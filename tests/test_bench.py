@@ -1,0 +1,345 @@
+"""texsynth bench: sweep records, JSON/CSV, the chart, the Rust peer, the CLI.
+
+Most tests run with small stand-ins for the methods, the metrics and the detectors
+(fast and deterministic, and independent of those modules' progress); the
+``real`` tests use the library's own modules where they exist.
+"""
+from __future__ import annotations
+
+import csv
+import importlib
+import json
+import os
+import sys
+import textwrap
+import time
+import types
+
+import numpy as np
+import pytest
+
+import synth
+from synth.result import SynthesisResult
+from synth.seams import seam_costs_from_source
+
+from conftest import sample
+
+from texsynth import sweep
+from texsynth.charts import chart_png_bytes, metric_key, pareto_front, speed_accuracy_chart
+from texsynth.peer import PEER_METHOD, find_peer, run_peer
+
+_MODULES = {"efros-leung": "efros_leung", "pixel-fast": "pixel_fast", "quilting": "quilting",
+            "graphcut": "graphcut"}
+
+
+# ---------------------------------------------------------------------------
+# Stand-ins (also imported by test_report.py)
+# ---------------------------------------------------------------------------
+
+def fake_synthesize(exemplar, size, *, method="graphcut", seed=0, **params):
+    """Copies random blocks: a valid result with provenance and seam costs."""
+    if method not in synth.METHODS:
+        raise ValueError(f"unknown method {method!r}")
+    if params.get("fail"):
+        raise ValueError("stand-in asked to fail")
+    h, w = synth._validate.parse_size(size)
+    ex = np.asarray(exemplar, np.float32)
+    eh, ew = ex.shape[:2]
+    rng = np.random.default_rng(seed)
+    b = int(params.get("block", params.get("patch", params.get("window", 8))))
+    src = np.zeros((h, w, 2), np.int32)
+    for y in range(0, h, b):
+        for x in range(0, w, b):
+            oy, ox = rng.integers(0, max(eh - b, 1)), rng.integers(0, max(ew - b, 1))
+            yy, xx = np.mgrid[y:min(y + b, h), x:min(x + b, w)]
+            src[y:y + b, x:x + b, 0] = np.minimum(oy + yy - y, eh - 1)
+            src[y:y + b, x:x + b, 1] = np.minimum(ox + xx - x, ew - 1)
+    time.sleep(0.002 * (1 + synth.METHODS.index(method)))
+    return SynthesisResult(image=ex[src[..., 0], src[..., 1]], source=src, method=method,
+                           params=dict(params), seam_cost=seam_costs_from_source(src, ex))
+
+
+def fake_evaluate(result, exemplar, *, full=True):
+    """A few metrics under the planned names; refuses results without provenance."""
+    if result.source is None:
+        raise TypeError("stand-in evaluate needs provenance")
+    img = np.asarray(result.image, np.float32)
+    src = result.source
+    return {
+        "coherence_mean": float(img.std()),
+        "coherence_p95": float(2 * img.std()),
+        "completeness_mean": float(abs(img.mean() - float(np.mean(exemplar)))),
+        "coverage": float(len(np.unique(src[..., 0] * 10000 + src[..., 1])) / np.prod(np.shape(exemplar)[:2])),
+        "largest_copy_share": float(src[0, 0, 0] + 1) / 100,
+        "wrap_ratio": 1.0,
+    }
+
+
+def fake_detect(result, exemplar):
+    return {"garbage": False, "seams": result.method == "quilting", "verbatim": False, "repetition": False}
+
+
+def install_standins(mp: pytest.MonkeyPatch) -> None:
+    """Replace synth.synthesize, synth.metrics and synth.detect by the stand-ins."""
+    metrics = types.ModuleType("synth.metrics")
+    metrics.evaluate = fake_evaluate
+    detect = types.ModuleType("synth.detect")
+    detect.detect_failures = fake_detect
+    detect.describe_flags = lambda f: ", ".join(k for k, v in f.items() if v)
+    mp.setattr(synth, "synthesize", fake_synthesize)
+    mp.setitem(sys.modules, "synth.metrics", metrics)
+    mp.setitem(sys.modules, "synth.detect", detect)
+    mp.setattr(synth, "metrics", metrics, raising=False)
+    mp.setattr(synth, "detect", detect, raising=False)
+
+
+@pytest.fixture
+def standins(monkeypatch):
+    install_standins(monkeypatch)
+
+
+def available(module: str) -> bool:
+    try:
+        importlib.import_module(module)
+        return True
+    except ImportError:
+        return False
+
+
+@pytest.fixture
+def real_or_standins(monkeypatch):
+    """The library's own methods, metrics and detectors where they exist, stand-ins elsewhere.
+
+    Returns the methods that are real.
+    """
+    real = synth.synthesize
+    landed = [m for m, mod in _MODULES.items() if available(f"synth.{mod}")]
+
+    def synthesize(exemplar, size, *, method="graphcut", **params):
+        if method in landed:
+            return real(exemplar, size, method=method, **params)
+        return fake_synthesize(exemplar, size, method=method, **params)
+
+    monkeypatch.setattr(synth, "synthesize", synthesize)
+    if not available("synth.metrics"):
+        metrics = types.ModuleType("synth.metrics")
+        metrics.evaluate = fake_evaluate
+        monkeypatch.setitem(sys.modules, "synth.metrics", metrics)
+        monkeypatch.setattr(synth, "metrics", metrics, raising=False)
+    if not available("synth.detect"):
+        detect = types.ModuleType("synth.detect")
+        detect.detect_failures = fake_detect
+        detect.describe_flags = lambda f: ", ".join(k for k, v in f.items() if v)
+        monkeypatch.setitem(sys.modules, "synth.detect", detect)
+        monkeypatch.setattr(synth, "detect", detect, raising=False)
+    return landed
+
+
+FAKE_PEER = textwrap.dedent("""\
+    #!{python}
+    # A stand-in texture-synthesis: writes an RGBA PNG of --out-size to -o.
+    import sys
+    import cv2, numpy as np
+    a = sys.argv[1:]
+    if "--version" in a:
+        print("texture-synthesis 0.0.0-fake"); sys.exit(0)
+    w, h = map(int, a[a.index("--out-size") + 1].split("x"))
+    seed = int(a[a.index("--seed") + 1])
+    ex = cv2.imread(a[-1], cv2.IMREAD_UNCHANGED)
+    img = np.random.default_rng(seed).integers(0, 256, (h, w, 4), dtype=np.uint8)
+    img[..., 3] = 255
+    cv2.imwrite(a[a.index("-o") + 1], img)
+""")
+
+
+def make_fake_peer(folder) -> str:
+    """An executable stand-in for the texture-synthesis binary in ``folder``."""
+    path = folder / "texture-synthesis"
+    path.write_text(FAKE_PEER.format(python=sys.executable))
+    path.chmod(0o755)
+    return str(path)
+
+
+@pytest.fixture
+def fake_peer(tmp_path):
+    (tmp_path / "bin").mkdir()
+    return make_fake_peer(tmp_path / "bin")
+
+
+# ---------------------------------------------------------------------------
+# Settings and records
+# ---------------------------------------------------------------------------
+
+def test_default_settings_cover_every_method_with_per_method_sizes():
+    settings = sweep.default_settings()
+    assert {s.method for s in settings} == set(synth.METHODS)
+    labels = [(s.method, s.label) for s in settings]
+    assert len(labels) == len(set(labels))
+    el = {s.size for s in settings if s.method == "efros-leung"}
+    others = {s.size for s in settings if s.method != "efros-leung"}
+    assert max(el)[0] < min(others)[0]  # Efros-Leung runs smaller: it is slow
+    assert all(len(s.size) == 2 for s in settings)
+    json.dumps([s.params for s in settings])
+
+    quick = sweep.default_settings(quick=True)
+    assert len(quick) == len(synth.METHODS) and all(s.size == (24, 24) for s in quick)
+    assert {s.method for s in sweep.default_settings(["quilting"])} == {"quilting"}
+    assert {s.size for s in sweep.default_settings(size=(20, 30))} == {(20, 30)}
+    with pytest.raises(ValueError, match="unknown method"):
+        sweep.default_settings(["nope"])
+
+
+def test_run_sweep_records_every_run(standins):
+    exemplars = {"pebbles": sample("pebbles")[:32, :32], "brick": sample("brick")[:32, :32]}
+    settings = sweep.default_settings(quick=True)
+    seen = []
+    records = sweep.run_sweep(exemplars, settings, seed=3, on_record=seen.append)
+    assert len(records) == len(exemplars) * len(settings) == len(seen)
+    for rec in records:
+        assert set(sweep.BASE_FIELDS) <= set(rec)
+        assert rec["error"] is None and rec["seed"] == 3 and (rec["height"], rec["width"]) == (24, 24)
+        assert rec["time_s"] > 0 and rec["s_per_mpx"] == pytest.approx(rec["time_s"] / (24 * 24 / 1e6))
+        assert {"coherence_mean", "completeness_mean", "coverage"} <= set(rec)
+        assert {f"flag_{n}" for n in sweep.FLAG_NAMES} <= set(rec)
+    assert [r["flag_seams"] for r in records if r["method"] == "quilting"] == [True, True]
+    # Same seed, same records (times aside).
+    again = sweep.run_sweep(exemplars, settings, seed=3)
+    strip = lambda rs: [{k: v for k, v in r.items() if k not in ("time_s", "s_per_mpx")} for r in rs]
+    assert strip(again) == strip(records)
+
+
+def test_a_failing_setting_is_recorded_and_the_sweep_goes_on(standins):
+    settings = [sweep.Setting("quilting", "bad", {"fail": True}, (16, 16)),
+                sweep.Setting("quilting", "good", {"block": 8}, (16, 16))]
+    bad, good = sweep.run_sweep({"g": sample("gravel")[:24, :24]}, settings)
+    assert "stand-in asked to fail" in bad["error"] and bad["time_s"] is None
+    assert good["error"] is None and good["coherence_mean"] is not None
+
+
+def test_json_and_csv_have_the_expected_columns(standins, tmp_path):
+    records = sweep.run_sweep({"p": sample("pebbles")[:24, :24]}, sweep.default_settings(quick=True))
+    sweep.write_json(records, tmp_path / "b.json", meta={"seed": 0})
+    sweep.write_csv(records, tmp_path / "b.csv")
+    payload = json.loads((tmp_path / "b.json").read_text())
+    assert payload["meta"] == {"seed": 0} and len(payload["records"]) == len(records)
+    with (tmp_path / "b.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    cols = list(rows[0])
+    assert cols[:len(sweep.BASE_FIELDS)] == list(sweep.BASE_FIELDS)
+    assert cols[-len(sweep.FLAG_NAMES):] == [f"flag_{n}" for n in sweep.FLAG_NAMES]
+    assert "coherence_mean" in cols and len(rows) == len(records)
+    assert json.loads(rows[0]["params"]) == records[0]["params"]
+    assert float(rows[0]["time_s"]) == pytest.approx(records[0]["time_s"])
+
+
+# ---------------------------------------------------------------------------
+# Chart
+# ---------------------------------------------------------------------------
+
+def test_pareto_front():
+    assert pareto_front([1, 2, 3, 4], [4, 2, 3, 1]) == [0, 1, 3]
+    assert pareto_front([1, 1, 2], [2, 1, 0]) == [1, 2]
+    assert pareto_front([], []) == []
+
+
+def test_chart_files_exist(tmp_path):
+    recs = [{"method": m, "setting": f"s{i}", "time_s": 0.1 * (i + 1) * (j + 1), "height": 32, "width": 32,
+             "coherence_mean": 1.0 / (i + 1 + j), "completeness_mean": 0.1 * i, "error": None}
+            for i in range(3) for j, m in enumerate(["quilting", "graphcut", PEER_METHOD])]
+    assert metric_key(recs, "coherence") == "coherence_mean"
+    png, svg = speed_accuracy_chart(recs, tmp_path / "chart")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+    assert "<svg" in svg.read_text()[:2000]
+    # No usable data still gives a (labelled) chart rather than a crash.
+    assert chart_png_bytes([{"method": "quilting", "setting": "x", "error": "boom"}], dpi=20)[:4] == b"\x89PNG"
+
+
+# ---------------------------------------------------------------------------
+# Peer
+# ---------------------------------------------------------------------------
+
+def test_find_peer_explicit_path(tmp_path, fake_peer):
+    assert find_peer(tmp_path / "missing") is None
+    assert find_peer(fake_peer) == fake_peer
+    assert find_peer(os.path.dirname(fake_peer)) == fake_peer
+
+
+def test_peer_runs_and_its_provenance_metrics_are_none(standins, fake_peer):
+    grey = sample("brick")[:32, :32]
+    res = run_peer(grey, (20, 28), seed=1, binary=fake_peer)
+    assert res.image.shape == (20, 28) and res.image.dtype == np.float32 and res.source is None
+    assert res.method == PEER_METHOD and res.elapsed > 0
+    assert run_peer(sample("pebbles")[:32, :32], 16, binary=fake_peer).image.shape == (16, 16, 3)
+    rec, _ = sweep.run_peer_case("brick", grey, (20, 28), binary=fake_peer)
+    assert rec["error"] is None and rec["method"] == PEER_METHOD
+    assert rec["coverage"] is None and rec["largest_copy_share"] is None  # need provenance
+    assert rec["coherence_mean"] is not None and rec["wrap_ratio"] is not None
+    assert all(rec[f"flag_{n}"] is None for n in ("seams", "verbatim", "repetition"))
+    assert rec["flag_garbage"] is False  # the stand-in detector reads the image only
+    missing, _ = sweep.run_peer_case("brick", grey, 8, binary="/nonexistent/texture-synthesis")
+    assert "not found" in missing["error"]
+
+
+@pytest.mark.skipif(find_peer() is None, reason="texture-synthesis binary not installed")
+def test_real_peer_output_has_the_exemplar_layout():
+    res = run_peer(sample("pebbles")[:48, :48], (24, 40), seed=0, threads=1)
+    assert res.image.shape == (24, 40, 3) and 0 <= res.image.min() <= res.image.max() <= 1
+
+
+# ---------------------------------------------------------------------------
+# CLI
+# ---------------------------------------------------------------------------
+
+def _cli(argv):
+    from texsynth.cli import main
+
+    return main(argv)
+
+
+def test_cli_bench_quick_on_the_bundled_samples(standins, tmp_path, fake_peer, capsys):
+    out = tmp_path / "out" / "bench"
+    assert _cli(["bench", "--quick", "-o", str(out), "--peer", fake_peer, "-q",
+                 "--methods", "quilting", "graphcut"]) == 0
+    payload = json.loads((out / "bench.json").read_text())
+    records = payload["records"]
+    names = {r["exemplar"] for r in records}
+    assert names == {"brick", "grass", "gravel", "pebbles"}  # the bundled samples
+    assert len(records) == 4 * (2 + 1)
+    assert {r["method"] for r in records} == {"quilting", "graphcut", PEER_METHOD}
+    assert payload["meta"]["quick"] is True and payload["meta"]["peer"] == "texture-synthesis 0.0.0-fake"
+    with (out / "bench.csv").open() as fh:
+        assert len(list(csv.DictReader(fh))) == len(records)
+    assert (out / "speed_accuracy.png").stat().st_size > 0 and (out / "speed_accuracy.svg").exists()
+    assert "bench.json" in capsys.readouterr().out
+
+
+def test_cli_bench_options(standins, tmp_path, capsys):
+    ex = tmp_path / "ex.png"
+    from texsynth.io import write_image
+
+    write_image(ex, sample("grass")[:32, :32])
+    out = tmp_path / "o"
+    assert _cli(["bench", str(ex), "-o", str(out), "--quick", "--methods", "quilting,graphcut",
+                 "--size", "20x16", "--no-peer", "--seed", "5"]) == 0
+    recs = json.loads((out / "bench.json").read_text())["records"]
+    assert {r["method"] for r in recs} == {"quilting", "graphcut"}
+    assert {(r["height"], r["width"], r["seed"], r["exemplar"]) for r in recs} == {(16, 20, 5, "ex")}
+    capsys.readouterr()
+    assert _cli(["bench", "-o", str(out), "--methods", "bogus"]) == 2
+    assert "unknown method" in capsys.readouterr().err
+    assert _cli(["bench", "-o", str(out), "--peer", str(tmp_path / "nope")]) == 2
+    assert _cli(["bench", str(tmp_path / "missing.png"), "-o", str(out)]) == 2
+    assert _cli(["bench", "-o", str(ex), "--quick"]) == 2  # a file, not a folder
+
+
+def test_cli_bench_quick_with_the_real_library(real_or_standins, tmp_path):
+    """End to end on one sample with every module that has landed."""
+    out = tmp_path / "real"
+    path = tmp_path / "pebbles.png"
+    from texsynth.io import write_image
+
+    write_image(path, sample("pebbles")[:48, :48])
+    assert _cli(["bench", str(path), "--quick", "-o", str(out), "-q"]) == 0
+    recs = json.loads((out / "bench.json").read_text())["records"]
+    errors = {r["method"]: r["error"] for r in recs if r["error"]}
+    assert not errors, errors

@@ -1,0 +1,50 @@
+"""``texsynth report``: a self-contained HTML page comparing the methods."""
+from __future__ import annotations
+
+from ..clitools import UsageError, add_common, parse_wh
+from .bench import load_exemplars, output_dir, parse_methods
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "report",
+        help="write a self-contained HTML page comparing the methods on exemplars",
+        description=(
+            "Run each method on each exemplar at the same size and seed and write DIR/index.html: one "
+            "self-contained page (images embedded, no network) with the outputs, 2x2 tilings, provenance "
+            "and seam maps, 3-D views, metrics with times, failure flags and the speed-versus-accuracy chart. "
+            "Also writes DIR/speed_accuracy.png/.svg and DIR/report.json. Prints the page's path."
+        ),
+    )
+    p.add_argument("exemplars", nargs="*", metavar="EXEMPLAR", help="exemplar images (default: the bundled samples)")
+    add_common(p, output=False)
+    p.add_argument("-o", "--output", required=True, metavar="DIR",
+                   help="output folder, created if missing (required)")
+    p.add_argument("--size", metavar="WxH", default="96x96",
+                   help="output size of every method (default: %(default)s; efros-leung is slow beyond that)")
+    p.add_argument("--methods", nargs="+", metavar="METHOD", default=None,
+                   help="methods, space- or comma-separated (default: all)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--peer", metavar="PATH", default=None,
+                   help="the texture-synthesis binary (default: found on PATH or in ~/.cargo/bin)")
+    g.add_argument("--no-peer", action="store_true", help="leave the Rust peer out (default: include it when found)")
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from ..peer import find_peer
+    from ..report import build_report
+
+    methods = parse_methods(args.methods)
+    size = parse_wh(args.size)
+    exemplars = load_exemplars(args.exemplars)
+    out = output_dir(args.output)
+    peer = False if args.no_peer else None
+    if args.peer:
+        peer = find_peer(args.peer)
+        if peer is None:
+            raise UsageError(f"--peer {args.peer}: not found or not executable")
+    index = build_report(exemplars, size=size, methods=methods, seed=args.seed, out_dir=out,
+                         progress=not args.quiet, peer=peer)
+    print(index)
+    return 0
