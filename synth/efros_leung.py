@@ -1,0 +1,843 @@
+"""Efros-Leung non-parametric pixel synthesis, exact, with a batched fast path.
+
+Two implementations of one algorithm live here:
+
+* :func:`efros_leung_reference` visits the pixels one at a time, exactly as the
+  authors' pseudo-code does, and compares each neighbourhood with every candidate
+  window of the exemplar. It is slow and meant to be obviously correct.
+* :func:`efros_leung` gives the same bytes for the same seed, but processes many
+  pixels per step and screens all windows for them with one float32 matrix product.
+
+The algorithm (both implementations)
+------------------------------------
+1. Seed: a 3x3 patch (smaller for a smaller exemplar or output) from a uniformly
+   random place of the exemplar, at the output centre; for tileable output it is
+   centred on the wrap-around corner instead (every place of a torus is alike, and
+   there the line where the growth fronts meet runs through the middle of the image,
+   not along the wrap-around seam). Hole filling has no seed: the known pixels are.
+2. Each pass lists the unfilled pixels with at least one filled 8-neighbour
+   (toroidal for tileable output), applies ``rng.permutation``, then stable-sorts
+   by decreasing number of filled 8-neighbours (counted at the start of the pass).
+   One uniform draw ``u`` per listed pixel follows (``rng.random(n)``).
+3. Each listed pixel, in order, compares its neighbourhood with every candidate
+   window: windows wholly inside the exemplar (all h x w centres, wrapped, with
+   ``exemplar_tileable``; for hole filling, only windows wholly in the known
+   pixels). Positions outside a non-tileable output count as unknown.
+4. Candidates: windows with error ``d <= (1 + err_threshold) * min d``, in raster
+   order of their centres; the pixel takes candidate number
+   ``min(floor(u * count), count - 1)``, if its error ``< max_err_threshold``.
+5. A pass that fills nothing multiplies ``max_err_threshold`` by 1.1.
+
+How the fast path stays identical to the reference
+--------------------------------------------------
+*Order.* Within a growth pass the reference visits the pixel list in order, and a
+pixel's neighbourhood sees the pixels filled earlier in the same pass. Pixel ``j``
+can only be influenced by an earlier pixel ``i`` of the pass when ``i`` lies in
+``j``'s window (Chebyshev distance <= window // 2, toroidal for tileable output);
+the relation is symmetric. The fast path gives every pixel of the pass a *level*,
+``1 + max(level of the earlier pixels in its window)``, and processes the levels in
+increasing order, all pixels of one level in one batch. Pixels of one level never
+lie in each other's windows, and every earlier pixel that a pixel depends on has a
+lower level, so each pixel sees exactly the canvas the reference shows it.
+
+*Randomness.* The generator is used in the same order by both: the seed position,
+then per pass one permutation of the pixel list and one uniform draw per listed
+pixel, in visit order, drawn before any pixel of the pass is matched. The draw of
+the ``i``-th visited pixel picks its candidate whatever batch it lands in.
+
+*Arithmetic.* The candidate set ``{d <= (1 + err_threshold) * min d}`` is decided on
+distances from :func:`_exact_distances`, a float64 direct sum of weighted squared
+differences whose result for one (pixel, window) pair does not depend on the other
+pairs in the call (elementwise operations and sequential ``cumsum`` only). The
+reference calls it on every window; the fast path calls it only on a shortlist
+picked by the float32 matrix product, using a rigorous bound on the product's
+rounding error (Higham's gamma_n) so that no window that could be a candidate is
+left out. Both therefore decide on bit-identical numbers. (So the reference
+shares the distance routine with the fast path, by design; what the equality
+tests check is the batching, the ordering, the random draws and the screening.)
+
+Speed
+-----
+The exemplar's window matrix (M x (D + L + 1), D = window^2 * C, L = window^2) is
+built once: the cross term needs the D patch values, the energy term only one
+|P|^2 per window position (the channels share the known-pixel mask), so a product
+has D + L + 1 columns where the floor's has 2D. The exactness of the order limits
+a batch to one level, on average 15 pixels for 128x128 at window 11: such small
+products run at about half the speed of a large one, so they run on one BLAS thread
+(OpenBLAS's own threads cost more than they save here) and, for large window
+matrices, are split by columns over up to 4 of our threads when timing shows
+that to be faster.
+
+Error definition
+----------------
+The error of a window is the Gaussian-weighted SSD over the known pixels of the
+neighbourhood, summed over channels, divided by the total weight of the known
+pixels and by the number of channels (a weighted mean squared difference per
+channel, in [0, 1]): ``max_err_threshold`` means the same for gray, RGB and RGBA.
+``max_err_threshold`` is compared (strictly, ``error < max_err_threshold``) with the
+error of the *picked* window, as in the pseudo-code (``BestMatch.error``).
+A neighbourhood with no known pixel (``window=1``) has error 0 for every window.
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+from numbers import Real
+
+import numpy as np
+
+from ._progress import progress_bar
+from ._validate import (
+    as_image,
+    check_memory,
+    check_odd_window,
+    make_rng,
+    parse_size,
+    restore_layout,
+)
+from .result import SynthesisResult
+from .seams import seam_costs_from_source
+
+__all__ = ["efros_leung", "efros_leung_reference"]
+
+METHOD = "efros-leung"
+_U32 = 2.0 ** -24          # unit roundoff of float32
+_MAX_BATCH = 2048          # rows of one matrix product
+_PAIR_ELEMS = 1 << 20      # float64 elements per exact-distance chunk
+
+
+# ------------------------------------------------------------------- BLAS threads
+_BLAS = []
+
+
+def _blas_set_threads():
+    """``openblas_set_num_threads_local`` of NumPy's bundled OpenBLAS, or None."""
+    if not _BLAS:
+        fn = None
+        try:
+            import ctypes
+            import glob
+
+            libdir = os.path.join(os.path.dirname(os.path.dirname(np.__file__)), "numpy.libs")
+            for path in glob.glob(os.path.join(libdir, "*openblas*")):
+                lib = ctypes.CDLL(path)
+                if hasattr(lib, "openblas_set_num_threads_local"):
+                    fn = lib.openblas_set_num_threads_local
+                    fn.argtypes, fn.restype = [ctypes.c_int], ctypes.c_int
+                    break
+        except OSError:  # pragma: no cover - unusual NumPy builds
+            fn = None
+        _BLAS.append(fn)
+    return _BLAS[0]
+
+
+def _blas_one_thread():
+    fn = _blas_set_threads()
+    if fn is not None:
+        fn(1)
+
+
+#: Threads of the fast path's matrix products (None: one per CPU, at most 4).
+THREADS = None
+#: Window-matrix size (M x K) below which one thread does all the work.
+_SPLIT_MIN = 1 << 18
+#: Batches timed each way (alternately) at the start of every _PROBE_EVERY.
+_PROBE, _PROBE_EVERY = 24, 400
+
+
+def _threads():
+    if THREADS is not None:
+        return max(1, int(THREADS))
+    return max(1, min(4, os.cpu_count() or 1))
+
+
+class _single_thread_blas:
+    """Run small matrix products on one thread.
+
+    The batches here have tens of rows; OpenBLAS splits such products over its
+    threads, and waking them costs more than the product itself (ten times more
+    on a loaded machine). Without NumPy's bundled OpenBLAS this does nothing.
+    """
+
+    def __enter__(self):
+        fn = _blas_set_threads()
+        self.prev = fn(1) if fn is not None else None
+        return self
+
+    def __exit__(self, *exc):
+        if self.prev is not None:
+            _blas_set_threads()(self.prev)
+        return False
+
+
+# --------------------------------------------------------------------------- setup
+class _State:
+    """Everything both implementations share: validated inputs, canvas, candidates."""
+
+
+def _check_real(value, name, *, low, low_ok, what):
+    if not isinstance(value, Real) or isinstance(value, bool) or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number {what}, got {value!r}")
+    value = float(value)
+    if value < low or (value == low and not low_ok):
+        raise ValueError(f"{name} must be {what}, got {value!r}")
+    return value
+
+
+def _check_mask(mask, shape):
+    m = np.asarray(mask)
+    if m.ndim == 3 and m.shape[2] == 1:
+        m = m[..., 0]
+    if m.shape != tuple(shape):
+        raise ValueError(
+            f"mask must have the exemplar's shape (height, width) = {tuple(shape)}, "
+            f"got {np.asarray(mask).shape}"
+        )
+    if m.dtype != bool:
+        if not (np.issubdtype(m.dtype, np.number)) or np.iscomplexobj(m):
+            raise ValueError(f"mask must be boolean or numeric, got dtype {m.dtype}")
+        if not np.isfinite(m).all():
+            raise ValueError("mask contains NaN or infinity")
+        m = m != 0
+    return np.ascontiguousarray(m)
+
+
+def _gaussian(window, sigma):
+    r = np.arange(window, dtype=np.float64) - window // 2
+    g1 = np.exp(-(r * r) / (2.0 * sigma * sigma))
+    return np.outer(g1, g1).ravel()
+
+
+def _windows(img, window, wrap):
+    """All windows of ``img`` (h, w, C): patches (M, L, C) and centres (M, 2)."""
+    h, w, c = img.shape
+    half = window // 2
+    if wrap:
+        rows = (np.arange(h)[:, None] + np.arange(-half, half + 1)[None, :]) % h
+        cols = (np.arange(w)[:, None] + np.arange(-half, half + 1)[None, :]) % w
+        centres_r, centres_c = np.arange(h), np.arange(w)
+    else:
+        nh, nw = h - window + 1, w - window + 1
+        rows = np.arange(nh)[:, None] + np.arange(window)[None, :]
+        cols = np.arange(nw)[:, None] + np.arange(window)[None, :]
+        centres_r, centres_c = np.arange(nh) + half, np.arange(nw) + half
+    return rows, cols, centres_r, centres_c
+
+
+def _prepare(exemplar, size, window, err_threshold, max_err_threshold, sigma, seed,
+             tileable, exemplar_tileable, mask, channel_axis, allow_large):
+    st = _State()
+    ex, st.was_2d = as_image(exemplar, name="exemplar", channel_axis=channel_axis)
+    h, w, C = ex.shape
+    window = check_odd_window(window)
+    if not exemplar_tileable and window > min(h, w):
+        raise ValueError(
+            f"window={window} is larger than the exemplar ({h}x{w}): candidate windows "
+            f"must lie wholly inside it, so window must be an odd int <= {min(h, w)} "
+            "(or pass exemplar_tileable=True to let windows wrap around the exemplar)"
+        )
+    st.err_threshold = _check_real(err_threshold, "err_threshold", low=0.0, low_ok=True,
+                                   what=">= 0")
+    # Below 1e-6 (a 0.1 % RMS difference) the threshold only adds passes that fill
+    # nothing while it grows by 10 % a pass.
+    st.max_err_threshold0 = _check_real(max_err_threshold, "max_err_threshold", low=1e-6,
+                                        low_ok=True, what=">= 1e-6")
+    if sigma is None:
+        sigma = window / 6.4
+    st.sigma = _check_real(sigma, "sigma", low=0.0, low_ok=False, what="> 0")
+    st.tileable, st.exemplar_tileable = bool(tileable), bool(exemplar_tileable)
+    st.rng = make_rng(seed)
+    st.seed_param = seed if not isinstance(seed, np.random.Generator) else "generator"
+    st.window, st.half, st.C = window, window // 2, C
+    st.L = window * window
+    st.g = _gaussian(window, st.sigma)
+    st.hole = mask is not None
+
+    if st.hole:
+        if size is not None and parse_size(size) != (h, w):
+            raise ValueError(
+                f"with a mask, the output is the exemplar itself ({h}x{w}); "
+                f"size must be None or ({h}, {w}), got {size!r}"
+            )
+        hole = _check_mask(mask, (h, w))
+        H, W = h, w
+        known = ~hole
+    else:
+        H, W = parse_size(size)
+        known = None
+
+    # Candidate windows: wholly inside the exemplar (or wrapped), and for hole
+    # filling wholly inside the known region.
+    rows, cols, cr, cc = _windows(ex, window, st.exemplar_tileable)
+    rr = np.repeat(np.arange(len(cr)), len(cc))
+    ci = np.tile(np.arange(len(cc)), len(cr))
+    if known is not None:
+        # Unknown pixels per window from an integral image, in the same raster
+        # order as (rr, ci).
+        unk = (~known).astype(np.int64)
+        if st.exemplar_tileable:
+            unk = np.pad(unk, window // 2, mode="wrap")
+        ii = np.zeros((unk.shape[0] + 1, unk.shape[1] + 1), np.int64)
+        ii[1:, 1:] = unk.cumsum(0).cumsum(1)
+        k = window
+        sums = ii[k:, k:] - ii[:-k, k:] - ii[k:, :-k] + ii[:-k, :-k]
+        inside = (sums == 0).ravel()
+        rr, ci = rr[inside], ci[inside]
+    M = len(rr)
+    if M == 0:
+        raise ValueError(
+            f"no candidate window: no {window}x{window} window lies wholly in the known "
+            "(unmasked) pixels; use a smaller window or a smaller mask"
+        )
+    D = st.L * C
+    est = M * D * 4 * 2 + M * (D + st.L) * 4 + min(_MAX_BATCH, H * W) * M * 4 * 3 \
+        + (H + window) * (W + window) * (C * 4 + 8) + _PAIR_ELEMS * 8 * 6
+    check_memory(est, what=f"Efros-Leung synthesis with {M} candidate windows of "
+                 f"{window}x{window}x{C}", allow_large=allow_large)
+    st.patches = np.ascontiguousarray(
+        ex[rows[rr][:, :, None], cols[ci][:, None, :]].reshape(M, st.L, C))
+    st.cand_src = np.stack([cr[rr], cc[ci]], axis=1).astype(np.int32)
+    st.cand_val = np.ascontiguousarray(st.patches[:, st.L // 2, :])
+    st.M, st.D, st.H, st.W = M, D, H, W
+    st.ex = ex
+
+    # Padded canvas: the border is never written, so it reads as unknown.
+    hp = st.half
+    st.canvas = np.zeros((H + 2 * hp, W + 2 * hp, C), np.float32)
+    st.filled = np.zeros((H + 2 * hp, W + 2 * hp), bool)
+    st.source = np.full((H, W, 2), -1, np.int32)
+    inner = (slice(hp, hp + H), slice(hp, hp + W))
+    if st.hole:
+        st.canvas[inner] = np.where(known[..., None], ex, 0.0)
+        st.filled[inner] = known
+        yy, xx = np.nonzero(known)
+        st.source[yy, xx, 0], st.source[yy, xx, 1] = yy, xx
+    else:
+        # The 3x3 seed from a random place of the exemplar, at the output centre.
+        # On a torus every place is the centre; there the seed straddles the
+        # wrap-around corner, so the line where the growth fronts finally meet
+        # (opposite the seed) runs through the middle of the image and the
+        # wrap-around seam lies in the earliest, best-constrained growth.
+        sh, sw = min(3, h, H), min(3, w, W)
+        r0 = int(st.rng.integers(0, h - sh + 1))
+        c0 = int(st.rng.integers(0, w - sw + 1))
+        if st.tileable:
+            y0, x0 = -(sh // 2), -(sw // 2)
+        else:
+            y0, x0 = (H - sh) // 2, (W - sw) // 2
+        gy, gx = np.mgrid[0:sh, 0:sw]
+        oy, ox = (y0 + gy) % H, (x0 + gx) % W
+        st.canvas[hp + oy, hp + ox] = ex[r0 + gy, c0 + gx]
+        st.filled[hp + oy, hp + ox] = True
+        st.source[oy, ox, 0] = r0 + gy
+        st.source[oy, ox, 1] = c0 + gx
+    st.inner = inner
+    st.canvas_flat = st.canvas.reshape(-1, C)      # views: writes go to both
+    st.filled_flat = st.filled.reshape(-1)
+    wp = W + 2 * hp
+    st.flat_offsets = (np.arange(window)[:, None] * wp + np.arange(window)[None, :]).ravel()
+    st.to_fill = int(H * W - st.filled[inner].sum())
+    st.max_err = st.max_err_threshold0
+    st.relaxations = 0
+    st.passes = 0
+    st.errors = []
+    st.params = {
+        "size": [H, W], "window": window, "err_threshold": st.err_threshold,
+        "max_err_threshold": st.max_err_threshold0, "sigma": st.sigma,
+        "seed": st.seed_param, "tileable": st.tileable,
+        "exemplar_tileable": st.exemplar_tileable, "mask": st.hole,
+    }
+    return st
+
+
+# ------------------------------------------------------------------ shared pieces
+def _pass_list(st):
+    """This pass's pixels in visit order and their uniform draws (uses the rng)."""
+    f = st.filled[st.inner]
+    count = np.zeros(f.shape, np.int8)
+    fi = f.astype(np.int8)
+    H, W = f.shape
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            if dy == 0 and dx == 0:
+                continue
+            if st.tileable:
+                count += np.roll(fi, (dy, dx), axis=(0, 1))
+            else:
+                sy = slice(max(dy, 0), H + min(dy, 0))
+                sx = slice(max(dx, 0), W + min(dx, 0))
+                ty = slice(max(-dy, 0), H + min(-dy, 0))
+                tx = slice(max(-dx, 0), W + min(-dx, 0))
+                count[sy, sx] += fi[ty, tx]
+    ys, xs = np.nonzero(~f & (count > 0))
+    perm = st.rng.permutation(len(ys))
+    order = perm[np.argsort(-count[ys[perm], xs[perm]], kind="stable")]
+    u = st.rng.random(len(ys))
+    return ys[order], xs[order], u
+
+
+def _window_index(st, ys, xs):
+    """Flat indices (N, L) into the padded canvas of the pixels' windows."""
+    wp = st.W + 2 * st.half
+    if not st.tileable:
+        return (ys * wp + xs)[:, None] + st.flat_offsets[None, :]
+    off = np.arange(-st.half, st.half + 1)
+    r = (ys[:, None] + off[None, :]) % st.H + st.half
+    c = (xs[:, None] + off[None, :]) % st.W + st.half
+    return (r[:, :, None] * wp + c[:, None, :]).reshape(len(ys), st.L)
+
+
+def _templates(st, ys, xs):
+    """Neighbourhoods (N, L, C) float32, weights m*g (N, L) float64, W*C (N,)."""
+    idx = _window_index(st, ys, xs)
+    tmpl = st.canvas_flat[idx]
+    weight = st.filled_flat[idx] * st.g[None, :]
+    wc = np.cumsum(weight, axis=1)[:, -1] * st.C
+    return tmpl, weight, wc
+
+
+def _exact_distances(tmpl, weight, wc, patches):
+    """Normalised masked SSD of paired rows, float64, independent of the other rows.
+
+    ``tmpl`` (K or 1, L, C), ``weight`` (K or 1, L), ``wc`` (K or 1,) and
+    ``patches`` (K, L, C) are paired row by row (size-1 rows broadcast). Only
+    elementwise operations and sequential accumulations (explicit channel sum,
+    ``cumsum``) are used, so a pair's value is the same bit for bit whatever else
+    is in the call: the reference and the fast path decide on identical numbers.
+    """
+    diff = tmpl.astype(np.float64) - patches.astype(np.float64)
+    diff *= diff
+    sq = diff[..., 0] * weight if diff.shape[2] == 1 else diff[..., 0] + diff[..., 1]
+    for ch in range(2, diff.shape[2]):
+        sq += diff[..., ch]
+    if diff.shape[2] > 1:
+        sq *= weight
+    ssd = np.cumsum(sq, axis=1)[:, -1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        d = ssd / wc
+    return np.where(wc > 0, d, 0.0)
+
+
+def _pick(d, u, err_threshold):
+    """Index into ``d`` of the window picked by draw ``u`` among the candidates."""
+    best = d.min()
+    cands = np.flatnonzero(d <= best * (1.0 + err_threshold))
+    n = len(cands)
+    return int(cands[min(int(u * n), n - 1)])
+
+
+def _finish(st, t0, extra):
+    """The SynthesisResult, with diagnostics, seam costs and failure flags."""
+    image = st.canvas[st.inner].copy()
+    errors = np.concatenate(st.errors) if st.errors else np.zeros(0)
+    diag = {
+        "relaxations": int(st.relaxations),
+        "max_err_threshold": float(st.max_err),
+        "mean_error": float(np.mean(errors)) if len(errors) else 0.0,
+        "passes": int(st.passes),
+        "pixels_synthesized": int(len(errors)),
+        "candidate_windows": int(st.M),
+    }
+    diag.update(extra)
+    seam_ex = image if st.hole else st.ex
+    result = SynthesisResult(
+        image=restore_layout(image, st.was_2d),
+        source=st.source,
+        method=METHOD,
+        params=dict(st.params),
+        diagnostics=diag,
+        seam_cost=seam_costs_from_source(st.source, seam_ex, tileable=st.tileable,
+                                         exemplar_tileable=st.exemplar_tileable
+                                         or (st.hole and st.tileable)),
+        elapsed=0.0,
+    )
+    t1 = time.perf_counter()
+    try:
+        from .detect import detect_failures
+    except ImportError:
+        pass
+    else:
+        result.flags = detect_failures(result, restore_layout(st.ex, st.was_2d))
+    result.elapsed = time.perf_counter() - t0
+    result.diagnostics["detect_seconds"] = time.perf_counter() - t1
+    return result
+
+
+def _write(st, ys, xs, cand):
+    hp = st.half
+    st.canvas[ys + hp, xs + hp] = st.cand_val[cand]
+    st.filled[ys + hp, xs + hp] = True
+    st.source[ys, xs] = st.cand_src[cand]
+
+
+# ---------------------------------------------------------------------- reference
+def efros_leung_reference(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
+                          max_err_threshold: float = 0.3, sigma: float | None = None,
+                          seed=0, tileable: bool = False, exemplar_tileable: bool = False,
+                          mask=None, channel_axis: int | None = -1, progress: bool = False,
+                          allow_large: bool = False) -> SynthesisResult:
+    """Efros-Leung synthesis one pixel at a time (slow, obviously correct).
+
+    Same parameters and same output bytes as :func:`efros_leung`; kept to check
+    the fast path. Each visited pixel is compared with every candidate window.
+
+    References
+    ----------
+    Efros, Leung. Texture Synthesis by Non-parametric Sampling. ICCV 1999.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ex = np.random.default_rng(1).random((12, 12), dtype=np.float32)
+    >>> efros_leung_reference(ex, 8, window=5).image.shape
+    (8, 8)
+    """
+    t0 = time.perf_counter()
+    st = _prepare(exemplar, size, window, err_threshold, max_err_threshold, sigma, seed,
+                  tileable, exemplar_tileable, mask, channel_axis, allow_large)
+    patches64 = st.patches.astype(np.float64)
+    with progress_bar(st.to_fill, "efros-leung (reference)", progress) as bar:
+        remaining = st.to_fill
+        while remaining:
+            ys, xs, u = _pass_list(st)
+            st.passes += 1
+            errs, filled_now = [], 0
+            for i in range(len(ys)):
+                y, x = ys[i:i + 1], xs[i:i + 1]
+                tmpl, weight, wc = _templates(st, y, x)
+                d = _exact_distances(tmpl, weight, wc, patches64)
+                j = _pick(d, u[i], st.err_threshold)
+                if d[j] < st.max_err:
+                    _write(st, y, x, np.array([j]))
+                    errs.append(d[j])
+                    filled_now += 1
+            st.errors.append(np.array(errs, np.float64))
+            remaining -= filled_now
+            bar.update(filled_now)
+            if filled_now == 0:
+                st.max_err *= 1.1
+                st.relaxations += 1
+    return _finish(st, t0, {})
+
+
+# ---------------------------------------------------------------------- fast path
+def _segment_starts(keys):
+    """Start of each run of equal values in a sorted 1-D array."""
+    flags = np.empty(len(keys), bool)
+    flags[:1] = True
+    np.not_equal(keys[1:], keys[:-1], out=flags[1:])
+    return np.flatnonzero(flags)
+
+
+def _levels(st, ys, xs):
+    """Batch level of each pixel: 1 + max level of the earlier pixels in its window.
+
+    The pairs (pixel, earlier pixel of the pass in its window) come from one
+    gather of a rank map; the longest-chain levels then follow by relaxing all
+    pairs at once until nothing changes (as many sweeps as the chain is long).
+    """
+    n = len(ys)
+    hp = st.half
+    rank = np.full(st.filled.shape, -1, np.int64)
+    rank[ys + hp, xs + hp] = np.arange(n)
+    nb = rank.reshape(-1)[_window_index(st, ys, xs)]
+    later, earlier = np.nonzero((nb >= 0) & (nb < np.arange(n)[:, None]))
+    earlier = nb[later, earlier]
+    lev = np.ones(n, np.int64)
+    if len(later) == 0:
+        return lev
+    starts = _segment_starts(later)
+    rows = later[starts]
+    while True:
+        new = np.maximum.reduceat(lev[earlier], starts) + 1
+        if np.array_equal(new, lev[rows]):
+            return lev
+        lev[rows] = new
+
+
+class _Matcher:
+    """Float32 matrix-product screening of all windows, then exact distances."""
+
+    def __init__(self, st):
+        self.st = st
+        M, L, C, D = st.M, st.L, st.C, st.D
+        # Centring both sides on the exemplar mean leaves the SSD unchanged and
+        # shrinks the magnitudes that the float32 error bound scales with.
+        self.mu = st.patches.reshape(-1, C).mean(axis=0, dtype=np.float64).astype(np.float32)
+        pc = st.patches - self.mu
+        p2 = np.einsum("mlc,mlc->ml", pc, pc)
+        # Rows: the cross term's patch values, the energy term's |P|^2 per window
+        # position (shared by the channels: D + L rows, not 2D), and ones that add
+        # the template's own energy.
+        self.bt = np.empty((D + L + 1, M), np.float32)
+        self.bt[:D] = pc.reshape(M, D).T
+        self.bt[D:D + L] = p2.T
+        self.bt[D + L] = 1.0
+        self.maxp2 = float(p2.max(initial=0.0)) * (1 + 1e-5) + 1e-30
+        n = D + 2 * L + C + 16
+        self.gamma = n * _U32 / (1 - n * _U32)
+        self.shortlisted = 0
+        self.gemm_seconds = 0.0
+        self.split_batches = 0
+        # The batches are too small for OpenBLAS's own threads (see
+        # _single_thread_blas); the windows are split between our threads instead,
+        # each multiplying its column block on one BLAS thread.
+        # On a busy machine the threads mostly wait for each other, so both ways
+        # are timed on the first batches of every _PROBE_EVERY and the faster
+        # one is used until the next probe. The choice never changes the result.
+        parts = _threads() if M * (D + L) >= _SPLIT_MIN else 1
+        cuts = np.linspace(0, M, parts + 1).astype(int)
+        self.whole = [(0, self.bt)]
+        self.blocks = [(int(lo), self.bt[:, lo:hi]) for lo, hi in zip(cuts[:-1], cuts[1:])]
+        self.pool = None
+        self.batch_no = 0
+        self.split = False
+        self.probe = {False: [0.0, 0], True: [0.0, 0]}
+        if parts > 1:
+            from concurrent.futures import ThreadPoolExecutor
+            self.pool = ThreadPoolExecutor(parts - 1, initializer=_blas_one_thread)
+
+    def _choose(self):
+        """Split over threads for this batch? (Probing alternates both ways.)"""
+        if self.pool is None:
+            return False
+        k = self.batch_no % _PROBE_EVERY
+        self.batch_no += 1
+        if k == 0:
+            self.probe = {False: [0.0, 0], True: [0.0, 0]}
+        if k < _PROBE:
+            return bool(k % 2)
+        if k == _PROBE:
+            (t1, n1), (t2, n2) = self.probe[False], self.probe[True]
+            self.split = t2 / max(n2, 1) < t1 / max(n1, 1)
+        return self.split
+
+    def close(self):
+        if self.pool is not None:
+            self.pool.shutdown()
+            self.pool = None
+
+    @staticmethod
+    def _block(a, bt):
+        g = a @ bt
+        return g, g.min(axis=1)
+
+    def match(self, tmpl, weight, wc, u):
+        """Picked candidate index and its error for each row."""
+        st = self.st
+        n, L, C, D = len(tmpl), st.L, st.C, st.D
+        tc = tmpl - self.mu
+        s = np.divide(1.0, wc, out=np.zeros_like(wc), where=wc > 0)
+        sw = (weight * s[:, None]).astype(np.float32)
+        a = np.empty((n, D + L + 1), np.float32)
+        a[:, :D] = (tc * (-2.0 * sw)[:, :, None]).reshape(n, D)
+        a[:, D:D + L] = sw
+        es = np.einsum("nlc,nlc,nl->n", tc, tc, sw)
+        a[:, D + L] = es
+        # Normalised SSD = s * (E_T - 2 T.P + m.P^2), for every window at once.
+        split = self._choose()
+        blocks = self.blocks if split else self.whole
+        t = time.perf_counter()
+        futures = [self.pool.submit(self._block, a, bt) for _, bt in blocks[1:]]
+        results = [self._block(a, blocks[0][1])] + [f.result() for f in futures]
+        dt = time.perf_counter() - t
+        self.gemm_seconds += dt
+        self.probe[split][0] += dt
+        self.probe[split][1] += n
+        self.split_batches += split
+        # |g - exact| <= tol: gamma_n times the sum of the magnitudes of the terms,
+        # which Cauchy-Schwarz bounds by s (sqrt(E_T) + sqrt(W max|P|^2))^2 (W s = 1/C);
+        # tripled to cover the rounding of the inputs, centring and E_T itself.
+        es64 = np.maximum(es.astype(np.float64), 0.0)
+        tol = 3.0 * self.gamma * (np.sqrt(es64) + math.sqrt(self.maxp2 / C)) ** 2 * 1.01 + 1e-12
+        # The SSD is clamped at 0 (the expanded form can dip below it); clamping the
+        # row minimum is the same as clamping every entry for what follows.
+        best = results[0][1] if len(results) == 1 else np.min([r[1] for r in results], axis=0)
+        best = np.maximum(best.astype(np.float64), 0.0)
+        bound = ((1.0 + st.err_threshold) * (best + tol) + tol) * (1 + 4 * _U32)
+        bound = bound.astype(np.float32)[:, None]
+        # (flatnonzero + divmod: ten times faster than a 2-D nonzero here.)
+        pieces = []
+        for (lo, bt), (g, _) in zip(blocks, results):
+            p, c = np.divmod(np.flatnonzero(g <= bound), bt.shape[1])
+            pieces.append((p, c + lo))
+        if len(pieces) == 1:
+            pix, cand = pieces[0]
+        else:
+            pix = np.concatenate([p for p, _ in pieces])
+            cand = np.concatenate([c for _, c in pieces])
+            order = np.argsort(pix * st.M + cand, kind="stable")
+            pix, cand = pix[order], cand[order]
+        self.shortlisted += len(pix)
+        if len(pix) <= _PAIR_ELEMS // max(1, D):
+            d = _exact_distances(tmpl[pix], weight[pix], wc[pix], st.patches[cand])
+        else:
+            d = np.empty(len(pix), np.float64)
+            step = max(1, _PAIR_ELEMS // max(1, D))
+            for a0 in range(0, len(pix), step):
+                p, c = pix[a0:a0 + step], cand[a0:a0 + step]
+                d[a0:a0 + step] = _exact_distances(tmpl[p], weight[p], wc[p],
+                                                   st.patches[c])
+        # Segmented version of _pick: the shortlist is sorted by (pixel, window).
+        if len(pix) == n:                     # one shortlisted window per pixel
+            return cand, d
+        starts = _segment_starts(pix)
+        best = np.minimum.reduceat(d, starts)
+        ok = d <= (best * (1.0 + st.err_threshold))[pix]
+        counts = np.add.reduceat(ok.astype(np.int64), starts)
+        okpos = np.flatnonzero(ok)
+        first = np.cumsum(counts) - counts
+        k = np.minimum((u * counts).astype(np.int64), counts - 1)
+        chosen = okpos[first + k]
+        return cand[chosen], d[chosen]
+
+
+def _grow(st, matcher, progress):
+    """The growth passes of the fast path; returns the number of batches."""
+    batches = 0
+    cap = max(1, min(_MAX_BATCH, (64 << 20) // (4 * st.M)))
+    with progress_bar(st.to_fill, "efros-leung", progress) as bar, _single_thread_blas():
+        remaining = st.to_fill
+        while remaining:
+            ys, xs, u = _pass_list(st)
+            st.passes += 1
+            n = len(ys)
+            lev = _levels(st, ys, xs)
+            err = np.full(n, np.nan)
+            by_level = np.argsort(lev, kind="stable")
+            bounds = np.flatnonzero(np.diff(lev[by_level])) + 1
+            for group in np.split(by_level, bounds):
+                for b0 in range(0, len(group), cap):
+                    idx = group[b0:b0 + cap]
+                    by, bx = ys[idx], xs[idx]
+                    tmpl, weight, wc = _templates(st, by, bx)
+                    cand, d = matcher.match(tmpl, weight, wc, u[idx])
+                    acc = d < st.max_err
+                    if acc.all():
+                        _write(st, by, bx, cand)
+                        err[idx] = d
+                    else:
+                        _write(st, by[acc], bx[acc], cand[acc])
+                        err[idx[acc]] = d[acc]
+                    batches += 1
+            done = ~np.isnan(err)
+            st.errors.append(err[done])
+            filled_now = int(done.sum())
+            remaining -= filled_now
+            bar.update(filled_now)
+            if filled_now == 0:
+                st.max_err *= 1.1
+                st.relaxations += 1
+    return batches
+
+
+def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
+                max_err_threshold: float = 0.3, sigma: float | None = None, seed=0,
+                tileable: bool = False, exemplar_tileable: bool = False, mask=None,
+                channel_axis: int | None = -1, progress: bool = False,
+                allow_large: bool = False) -> SynthesisResult:
+    """Texture synthesis by non-parametric sampling (Efros & Leung), exact and batched.
+
+    Grows the output from a 3x3 seed taken at a random place of the exemplar,
+    layer by layer: each pass lists the unfilled pixels that touch filled ones
+    (8-neighbourhood), permutes them randomly, then stable-sorts them by decreasing
+    number of filled neighbours. Each pixel takes the centre of a window picked
+    uniformly among those whose error (Gaussian-weighted SSD over the known pixels
+    of its neighbourhood, see the module docstring) is within
+    ``(1 + err_threshold)`` of the best. Gives the same bytes as
+    :func:`efros_leung_reference` for the same seed, many pixels per matrix product.
+
+    Parameters
+    ----------
+    exemplar : array_like, (h, w) or (h, w, C)
+        The example texture, float in [0, 1] (or integers, scaled); any C in 1..16
+        (alpha is synthesized like colour). With ``mask`` it is the image to repair.
+        A 1x1 exemplar works with ``window=1`` or ``exemplar_tileable``.
+    size : int or (height, width)
+        Output size. With ``mask``: None or the exemplar's own (h, w).
+    window : int
+        Odd neighbourhood side (default 11). Without ``exemplar_tileable`` it must
+        be <= min(h, w) (ValueError otherwise, no silent clamping); a window as
+        large as the exemplar leaves one candidate (per axis).
+    err_threshold : float
+        Candidates are the windows with error <= (1 + err_threshold) x the best.
+    max_err_threshold : float
+        A pixel is filled only when its picked window's error (module docstring:
+        a weighted mean squared difference per channel) is below this; when a
+        whole pass fills nothing it grows by 10 % (``diagnostics["relaxations"]``).
+        At least 1e-6.
+    sigma : float or None
+        Gaussian weight's standard deviation in pixels; None: ``window / 6.4``.
+    seed : int or numpy.random.Generator
+        Same input, parameters and seed give the same bytes.
+    tileable : bool
+        Toroidal neighbourhoods on the output, so it tiles seamlessly.
+    exemplar_tileable : bool
+        Candidate windows wrap around the exemplar (all h x w centres).
+    mask : array_like of bool, (h, w), optional
+        Hole filling: True marks the pixels of ``exemplar`` to synthesize, from the
+        windows lying wholly in its unmasked pixels (ValueError when there are
+        none). Unmasked pixels come out bit-identical; their ``source`` is
+        themselves.
+    channel_axis : int or None
+        Axis of the channels of a 3-D exemplar; None for 2-D.
+    progress : bool
+        Show a progress bar on stderr (only on a terminal).
+    allow_large : bool
+        Skip the memory check.
+
+    Returns
+    -------
+    SynthesisResult
+        ``image`` (layout of the exemplar), ``source`` (exemplar (row, col) of every
+        pixel: ``image[y, x] == exemplar[source[y, x]]``), ``diagnostics`` with
+        ``relaxations`` (times ``max_err_threshold`` grew), ``max_err_threshold``
+        (final), ``mean_error`` (mean error of the picked windows of the synthesized
+        pixels), ``passes``, ``pixels_synthesized``, ``candidate_windows`` (M),
+        ``batches``, ``mean_batch``, ``mean_shortlist`` (windows per pixel given an
+        exact distance), ``gemm_seconds``, ``threaded_batches``, ``detect_seconds``.
+        ``seam_cost`` from :func:`synth.seams.seam_costs_from_source`; ``flags`` from
+        :func:`synth.detect.detect_failures` when it exists.
+
+    Raises
+    ------
+    ValueError
+        Even or too large window, size < 1, non-finite input, bad thresholds, a
+        mask of the wrong shape or without any candidate window.
+
+    References
+    ----------
+    Efros, Leung. Texture Synthesis by Non-parametric Sampling. ICCV 1999; and the
+    authors' pseudo-code (https://people.eecs.berkeley.edu/~efros/research/NPS/alg.html).
+    Higham. Accuracy and Stability of Numerical Algorithms, 2nd ed., 2002, ch. 3
+    (the dot-product error bound used to screen windows safely).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ex = np.random.default_rng(1).random((24, 24, 3), dtype=np.float32)
+    >>> res = efros_leung(ex, (16, 20), window=7, seed=3)
+    >>> res.image.shape, res.source.shape
+    ((16, 20, 3), (16, 20, 2))
+    >>> bool((res.image == ex[res.source[..., 0], res.source[..., 1]]).all())
+    True
+    """
+    t0 = time.perf_counter()
+    st = _prepare(exemplar, size, window, err_threshold, max_err_threshold, sigma, seed,
+                  tileable, exemplar_tileable, mask, channel_axis, allow_large)
+    matcher = _Matcher(st) if st.to_fill else None
+    try:
+        batches = _grow(st, matcher, progress)
+    finally:
+        if matcher is not None:
+            matcher.close()
+    synthesized = sum(len(e) for e in st.errors)
+    extra = {
+        "batches": int(batches),
+        "mean_batch": float(synthesized / batches) if batches else 0.0,
+        "mean_shortlist": float(matcher.shortlisted / max(1, synthesized)) if matcher else 0.0,
+        "gemm_seconds": float(matcher.gemm_seconds) if matcher else 0.0,
+        "threaded_batches": int(matcher.split_batches) if matcher else 0,
+    }
+    return _finish(st, t0, extra)
