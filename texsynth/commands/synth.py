@@ -27,6 +27,7 @@ _METHOD_OPTIONS = {
     "refine": ("refine", {"graphcut"}),
     "gradient_cost": ("gradient_cost", {"graphcut"}),
     "feather": ("feather", {"graphcut"}),
+    "backend": ("backend", {"graphcut"}),
 }
 
 METHOD_CHOICES = ("graphcut", "quilting", "efros-leung", "pixel-fast")
@@ -73,23 +74,25 @@ def register(subparsers) -> None:
                    help="pixel-fast: pyramid levels (default: as many as the exemplar allows)")
     g = p.add_argument_group("quilting and graphcut")
     g.add_argument("--block", type=int, default=None, metavar="N",
-                   help="quilting: block side in pixels (default: the method's own, about a third of the exemplar)")
+                   help="quilting: block side in pixels (default: min(32, exemplar side))")
     g.add_argument("--overlap", type=int, default=None, metavar="N",
-                   help="overlap in pixels (default: block/6 for quilting, the method's own for graphcut)")
+                   help="overlap in pixels (default: block/6 for quilting, patch/3 for graphcut)")
     g.add_argument("--tolerance", type=float, default=None, metavar="T",
                    help="quilting: blocks within (1+T) of the best overlap error are candidates (default: 0.1)")
     g.add_argument("--patch", type=int, default=None, metavar="N",
-                   help="graphcut: patch side in pixels (default: the method's own)")
+                   help="graphcut: patch side in pixels (default: min(64, 2/3 of the exemplar side))")
     g.add_argument("--placement", choices=("random", "entire", "subpatch"), default=None,
                    help="graphcut: patch placement strategy (default: entire)")
     g.add_argument("--k", type=float, default=None, metavar="K",
-                   help="graphcut: placement temperature, P ~ exp(-C/(k sigma^2)) (default: the method's own)")
+                   help="graphcut: placement temperature, P ~ exp(-C/(k sigma^2)) (default: 0.1)")
     g.add_argument("--refine", type=int, default=None, metavar="N",
-                   help="graphcut: refinement patches over the worst seams (default: the method's own)")
+                   help="graphcut: refinement passes over the worst seams, stopping early when the seam cost stops falling (default: 2)")
     g.add_argument("--gradient-cost", action="store_true", default=None,
                    help="graphcut: gradient-normalised seam cost, eq. 5 of the paper (default: off)")
     g.add_argument("--feather", type=int, default=None, metavar="N",
                    help="graphcut: feather seams over N pixels (default: 0, exact copies)")
+    g.add_argument("--backend", choices=("pymaxflow", "networkx"), default=None,
+                   help="graphcut: min-cut engine; networkx is the slow reference (default: pymaxflow)")
     p.set_defaults(run=run)
 
 

@@ -1,0 +1,625 @@
+"""Graph-cut textures (Kwatra, Schoedl, Essa, Turk, Bobick, SIGGRAPH 2003).
+
+The output is built by pasting exemplar blocks ("patches"). Each new patch B is
+merged with the current output by a minimum cut over the bounding box of its
+overlap with already covered pixels:
+
+* every 4-neighbour edge (s, t) costs Kwatra's matching quality
+  M(s, t, A, B) = ||A(s) - B(s)|| + ||A(t) - B(t)|| (Euclidean norm over
+  channels, the same M as :mod:`synth.seams`), where A(t) is what copy A would
+  have put at t (the exemplar at ``source[s] + (t - s)``);
+* pixels the output does not cover yet are constrained to B, pixels of the
+  window whose outside neighbour is covered are constrained to the old output
+  (so seams never leave the graph); this is also how a patch surrounded by
+  covered output (section 3.2) is handled during refinement;
+* an edge that already is a seam between two old copies A_s and A_t gets a seam
+  node (section 3.1) with arcs M(s, t, A_s, B), M(s, t, B, A_t) and, to the
+  sink, the old seam cost M(s, t, A_s, A_t); cutting the latter keeps the old
+  seam, so new patches can remove or replace earlier seams and the recorded
+  seam costs stay exact.
+
+Placement: ``"random"`` (uniform exemplar block), ``"entire"`` (entire-patch
+matching: cost C = mean squared difference over the overlap, block drawn with
+probability ~ exp(-C / (k sigma^2))) and ``"subpatch"`` (only a sub-patch of
+the overlap is matched). The covering pass places windows on a regular grid
+with the requested overlap; refinement passes then re-patch the cells of
+highest seam cost, matched on the sub-patch around the error. Costs for all exemplar positions
+are computed at once by masked cross-correlation (:mod:`synth.placement`), over
+a window of the output around the region being filled, so the work per patch
+does not depend on the output size.
+"""
+from __future__ import annotations
+
+import math
+import time
+from numbers import Integral, Real
+
+import numpy as np
+
+from ._progress import progress_bar
+from ._validate import as_image, check_memory, make_rng, parse_size, restore_layout
+from .mincut import BACKENDS, min_cut
+from .placement import choose_offset, masked_ssd
+from .result import SynthesisResult
+from .seams import seam_costs_from_source
+
+__all__ = ["graphcut", "PLACEMENTS"]
+
+#: Placement strategies accepted by :func:`graphcut`.
+PLACEMENTS = ("random", "entire", "subpatch")
+
+_DIRS = ((0, 1), (1, 0))  # seam_cost[..., 0]: right neighbour, [..., 1]: lower
+_GRAD_EPS = 1e-3  # keeps the gradient-normalised cost finite in flat regions
+_REFINE_SHARE = 0.25  # share of the patch-sized cells re-patched per refinement pass
+
+
+class _Canvas:
+    """The growing output with its provenance, coverage and seam costs."""
+
+    def __init__(self, ex, H, W, tileable, gradient_cost):
+        self.ex = ex
+        self.h, self.w, self.c = ex.shape
+        self.H, self.W = H, W
+        self.tileable = tileable
+        self.img = np.zeros((H, W, self.c), np.float32)
+        self.src = np.full((H, W, 2), -1, np.int32)
+        self.pid = np.full((H, W), -1, np.int32)
+        self.covered = np.zeros((H, W), bool)
+        self.seam = np.zeros((H, W, 2), np.float32)
+        self.patches = 0
+        # Edge-replicated copy: a coordinate one step off the exemplar reads its
+        # nearest pixel, exactly as synth.seams clamps.
+        pad = np.pad(ex, ((1, 1), (1, 1), (0, 0)), mode="edge")
+        self._flat = pad.reshape(-1, self.c)
+        self._pw = self.w + 2
+        self.grad = None
+        if gradient_cost:
+            # Gradient magnitude of the exemplar along x (horizontal edges) and
+            # along y (vertical edges), for eq. 5.
+            gy, gx = np.gradient(ex, axis=(0, 1))
+            self.grad = tuple(
+                np.pad(np.linalg.norm(g, axis=-1), 1, mode="edge").ravel().astype(np.float32)
+                for g in (gx, gy)
+            )
+
+    # -- lookups ---------------------------------------------------------
+    def _index(self, coords):
+        return (coords[..., 0] + 1) * self._pw + (coords[..., 1] + 1)
+
+    def ex_at(self, coords):
+        """Exemplar at (..., 2) coordinates at most one step outside it."""
+        return self._flat[self._index(coords)]
+
+    def grad_at(self, axis, coords):
+        return self.grad[axis][self._index(coords)]
+
+    def window(self, q, size):
+        """Index of the window: slices when it does not wrap, else np.ix_."""
+        (qy, qx), (wh, ww) = q, size
+        if qy + wh <= self.H and qx + ww <= self.W:
+            return (slice(qy, qy + wh), slice(qx, qx + ww))
+        rows = (qy + np.arange(wh)) % self.H
+        cols = (qx + np.arange(ww)) % self.W
+        return np.ix_(rows, cols)
+
+    def pinned(self, q, size):
+        """Window pixels whose neighbour outside the window is covered output."""
+        (qy, qx), (wh, ww) = q, size
+        H, W = self.H, self.W
+        cols = (qx + np.arange(ww)) % W
+        rows = (qy + np.arange(wh)) % H
+        pin = np.zeros((wh, ww), bool)
+        for v, lim, sl, line in ((qy - 1, H, (0, slice(None)), "r"),
+                                 (qy + wh, H, (-1, slice(None)), "r"),
+                                 (qx - 1, W, (slice(None), 0), "c"),
+                                 (qx + ww, W, (slice(None), -1), "c")):
+            if not self.tileable and not 0 <= v < lim:
+                continue
+            v %= lim
+            pin[sl] |= self.covered[v, cols] if line == "r" else self.covered[rows, v]
+        return pin
+
+    # -- costs -----------------------------------------------------------
+    def pair_cost(self, axis, xs, xt, ys, yt, cxs=None, cxt=None, cys=None, cyt=None):
+        """M(s, t, X, Y) from the values X(s), X(t), Y(s), Y(t); gradient
+        normalised when enabled (then the exemplar coordinates c.. are used)."""
+        d1, d2 = xs - ys, xt - yt
+        m = (np.sqrt(np.einsum("...c,...c->...", d1, d1))
+             + np.sqrt(np.einsum("...c,...c->...", d2, d2)))
+        if self.grad is not None:
+            den = (self.grad_at(axis, cxs) + self.grad_at(axis, cxt)
+                   + self.grad_at(axis, cys) + self.grad_at(axis, cyt))
+            m = m / (den + _GRAD_EPS)
+        return m.astype(np.float64)
+
+    # -- one patch -------------------------------------------------------
+    def place(self, q, size, e, backend):
+        """Merge the exemplar block at ``e`` into the window at ``q`` by min-cut.
+
+        Returns the cut value (seam cost of the chosen labeling over the graph's
+        edges and constrained neighbours) and the number of pixels taken.
+        ``self.seam`` is not updated here: see :meth:`recompute_seams`.
+        """
+        wh, ww = size
+        R = self.window(q, size)
+        cov = self.covered[R]
+        ey, ex_ = e
+        bval = self.ex[ey:ey + wh, ex_:ex_ + ww]
+        gy, gx = np.mgrid[0:wh, 0:ww].astype(np.int32)
+        bsrc = np.stack([gy + ey, gx + ex_], axis=-1)
+        new = np.ones((wh, ww), bool)
+        cut = 0.0
+        if cov.any():
+            new, cut = self._cut(self.img[R], self.src[R], cov, self.pinned(q, size),
+                                 bval, bsrc, backend)
+        self._paste(R, new, bval, bsrc)
+        return cut, int(new.sum())
+
+    def _cut(self, img, src, cov, pin, bval, bsrc, backend):
+        wh, ww = cov.shape
+        ys = np.flatnonzero(cov.any(1))
+        xs = np.flatnonzero(cov.any(0))
+        # The overlap's bounding box plus a one-pixel ring (within the window)
+        # of uncovered neighbours, which are fixed to the new patch.
+        y0, y1 = max(ys[0] - 1, 0), min(ys[-1] + 2, wh)
+        x0, x1 = max(xs[0] - 1, 0), min(xs[-1] + 2, ww)
+        bb = (slice(y0, y1), slice(x0, x1))
+        img, src, cv, B, Bs = img[bb], src[bb], cov[bb], bval[bb], bsrc[bb]
+        n_pix = int(cv.sum())
+        ids = np.full(cv.shape, -1, np.int64)
+        ids[cv] = np.arange(n_pix)
+        src_cap = np.zeros(n_pix)
+        snk_cap = np.zeros(n_pix)
+        g = self.grad is not None
+        us, vs, cuv, cvu = [], [], [], []
+        seam_s, seam_t, seam_a, seam_b, seam_old = [], [], [], [], []
+        bh, bw = cv.shape
+        for axis, (dy, dx) in enumerate(_DIRS):
+            S = (slice(0, bh - dy), slice(0, bw - dx))
+            T = (slice(dy, bh), slice(dx, bw))
+            d = np.array([dy, dx], np.int32)
+            cs, ct = cv[S], cv[T]
+            if not (cs | ct).any():
+                continue
+            src_s, src_t = src[S], src[T]
+            a_ss, a_tt = img[S], img[T]          # A_s(s), A_t(t)
+            a_st = self.ex_at(src_s + d)         # A_s(t): copy at s continued to t
+            a_ts = self.ex_at(src_t - d)         # A_t(s)
+            b_s, b_t = B[S], B[T]
+            m_sb = self.pair_cost(axis, a_ss, a_st, b_s, b_t,
+                                  *((src_s, src_s + d, Bs[S], Bs[T]) if g else ()))
+            m_bt = self.pair_cost(axis, b_s, b_t, a_ts, a_tt,
+                                  *((Bs[S], Bs[T], src_t - d, src_t) if g else ()))
+            ids_s, ids_t = ids[S], ids[T]
+            # One side uncovered: it takes B, so keeping the other side old
+            # costs the seam between that old copy and B.
+            only_s, only_t = cs & ~ct, ct & ~cs
+            snk_cap[ids_s[only_s]] += m_sb[only_s]
+            snk_cap[ids_t[only_t]] += m_bt[only_t]
+            both = cs & ct
+            same = both & np.all(src_t - src_s == d, axis=-1)
+            seam = both & ~same
+            us.append(ids_s[same])
+            vs.append(ids_t[same])
+            cuv.append(m_sb[same])
+            cvu.append(m_bt[same])
+            if seam.any():
+                m_old = self.pair_cost(axis, a_ss, a_st, a_ts, a_tt,
+                                       *((src_s, src_s + d, src_t - d, src_t) if g else ()))
+                seam_s.append(ids_s[seam])
+                seam_t.append(ids_t[seam])
+                seam_a.append(m_sb[seam])
+                seam_b.append(m_bt[seam])
+                seam_old.append(m_old[seam])
+        # Window pixels next to covered output outside the window stay old, so
+        # every seam the cut creates lies inside the graph.
+        src_cap[ids[pin[bb] & cv]] = np.inf
+        n_seam = int(sum(a.size for a in seam_s))
+        if n_seam:
+            nodes = n_pix + np.arange(n_seam)
+            ca, cb = np.concatenate(seam_a), np.concatenate(seam_b)
+            us += [np.concatenate(seam_s), nodes]
+            vs += [nodes, np.concatenate(seam_t)]
+            cuv += [ca, cb]
+            cvu += [ca, cb]
+            src_cap = np.concatenate([src_cap, np.zeros(n_seam)])
+            snk_cap = np.concatenate([snk_cap, np.concatenate(seam_old)])
+        empty = [np.zeros(0)]
+        res = min_cut(n_pix + n_seam, np.concatenate(us or empty), np.concatenate(vs or empty),
+                      np.concatenate(cuv or empty), np.concatenate(cvu or empty),
+                      src_cap, snk_cap, backend=backend)
+        new = np.ones((wh, ww), bool)
+        sub = new[bb]
+        sub[cv] = res.labels[:n_pix].astype(bool)
+        return new, res.value
+
+    def _paste(self, R, new, bval, bsrc):
+        views = isinstance(R[0], slice)
+        for arr, val in ((self.img, bval), (self.src, bsrc), (self.pid, self.patches),
+                         (self.covered, True)):
+            sub = arr[R]
+            mask = new[..., None] if sub.ndim == 3 else new
+            np.copyto(sub, val, where=mask)
+            if not views:
+                arr[R] = sub
+        self.patches += 1
+
+    def recompute_seams(self):
+        """Seam costs of the whole output from its provenance (synth.seams)."""
+        self.seam = seam_costs_from_source(self.src, self.ex, tileable=self.tileable)
+        return self.seam
+
+
+def _count_seam_edges(src: np.ndarray, tileable: bool) -> int:
+    """Edges between neighbours copied with different offsets (seam edges)."""
+    n = 0
+    for axis in (0, 1):
+        diff = np.any(np.roll(src, -1, axis=axis) - src != np.eye(2, dtype=src.dtype)[axis], axis=-1)
+        if not tileable:
+            diff = diff[:-1] if axis == 0 else diff[:, :-1]
+        n += int(diff.sum())
+    return n
+
+
+def _starts(n_out: int, win: int, step: int, tileable: bool) -> list[int]:
+    """Window start positions covering [0, n_out) (a torus when tileable)."""
+    if tileable:
+        n = max(1, math.ceil(n_out / step))
+        return [int(round(k * n_out / n)) for k in range(n)]
+    if win >= n_out:
+        return [0]
+    n = math.ceil((n_out - win) / step) + 1
+    return [int(round(k * (n_out - win) / (n - 1))) for k in range(n)]
+
+
+def _pixel_error(seam: np.ndarray) -> np.ndarray:
+    """Seam cost of each pixel: the sum over its four incident edges."""
+    right, down = seam[..., 0], seam[..., 1]
+    return right + down + np.roll(right, 1, axis=1) + np.roll(down, 1, axis=0)
+
+
+def _refine_targets(seam, cell, share, stale):
+    """Worst patch-sized cells, worst first: (cell, error, centre) triples.
+
+    The centre is the cell's seam-cost centroid. Cells in ``stale`` (cell ->
+    error when a refinement patch there changed nothing) are skipped while
+    their error is unchanged, so passes move on instead of retrying them.
+    """
+    H, W = seam.shape[:2]
+    ch, cw = cell
+    err = _pixel_error(seam).astype(np.float64)
+    ny, nx = math.ceil(H / ch), math.ceil(W / cw)
+    pad = np.zeros((ny * ch, nx * cw))
+    pad[:H, :W] = err
+    yy, xx = np.ogrid[0:ny * ch, 0:nx * cw]
+    blocks = lambda a: a.reshape(ny, ch, nx, cw).sum(axis=(1, 3))  # noqa: E731
+    tot, sy, sx = blocks(pad), blocks(pad * yy), blocks(pad * xx)
+    order = np.argsort(-tot, axis=None, kind="stable")
+    count = max(1, int(round(share * ny * nx)))
+    out = []
+    for idx in order:
+        if len(out) == count:
+            break
+        i, j = divmod(int(idx), nx)
+        e = float(tot[i, j])
+        if e <= 0:
+            break
+        if stale.get((i, j)) == e:
+            continue
+        out.append(((i, j), e, (int(round(sy[i, j] / e)), int(round(sx[i, j] / e)))))
+    return out
+
+
+def _feather(canvas: _Canvas, radius: int):
+    """Average, near seams, the values every nearby copy would put at a pixel."""
+    H, W = canvas.H, canvas.W
+    src = canvas.src.astype(np.int64)
+    acc = np.zeros_like(canvas.img, dtype=np.float64)
+    wsum = np.zeros((H, W))
+    mixed = np.zeros((H, W), bool)
+    off = src - np.stack(np.mgrid[0:H, 0:W], axis=-1)
+    sigma = max(radius / 2.0, 0.5)
+    for dy in range(-radius, radius + 1):
+        for dx in range(-radius, radius + 1):
+            if dy * dy + dx * dx > radius * radius:
+                continue
+            # Neighbour q = p + (dy, dx) and the value its copy puts at p.
+            src_q = np.roll(src, (-dy, -dx), axis=(0, 1))
+            off_q = np.roll(off, (-dy, -dx), axis=(0, 1))
+            valid = np.ones((H, W), bool)
+            if not canvas.tileable:
+                if dy > 0:
+                    valid[H - dy:, :] = False
+                elif dy < 0:
+                    valid[:-dy, :] = False
+                if dx > 0:
+                    valid[:, W - dx:] = False
+                elif dx < 0:
+                    valid[:, :-dx] = False
+            wgt = math.exp(-(dy * dy + dx * dx) / (2 * sigma * sigma)) * valid
+            # Clamped like synth.seams (ex_at only reaches one step off the exemplar).
+            r = np.clip(src_q[..., 0] - dy, 0, canvas.h - 1)
+            c = np.clip(src_q[..., 1] - dx, 0, canvas.w - 1)
+            val = canvas.ex[r, c]
+            acc += wgt[..., None] * val
+            wsum += wgt
+            mixed |= valid & np.any(off_q != off, axis=-1)
+    blended = (acc / wsum[..., None]).astype(np.float32)
+    img = np.where(mixed[..., None], blended, canvas.img)
+    src_out = canvas.src.copy()
+    src_out[mixed] = -1
+    return img, src_out, int(mixed.sum())
+
+
+def _check_params(patch, overlap, placement, k, refine, feather, backend):
+    def is_int(x):
+        return isinstance(x, Integral) and not isinstance(x, bool)
+
+    if placement not in PLACEMENTS:
+        raise ValueError(f"unknown placement {placement!r}; choose one of {', '.join(PLACEMENTS)}")
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    if patch is not None:
+        if is_int(patch):
+            ok = patch >= 1
+        else:
+            ok = (isinstance(patch, (tuple, list)) and len(patch) == 2
+                  and all(is_int(p) and p >= 1 for p in patch))
+        if not ok:
+            raise ValueError(f"patch must be an int >= 1 or a (height, width) pair, got {patch!r}")
+    if overlap is not None and (not is_int(overlap) or overlap < 0):
+        raise ValueError(f"overlap must be an int >= 0 (pixels), got {overlap!r}")
+    if (not isinstance(k, Real) or isinstance(k, bool) or not math.isfinite(k) or k <= 0):
+        raise ValueError(f"k must be a finite number > 0 (the paper uses 0.001..1), got {k!r}")
+    if not is_int(refine) or refine < 0:
+        raise ValueError(f"refine must be an int >= 0 (refinement passes), got {refine!r}")
+    if not is_int(feather) or not 0 <= feather <= 16:
+        raise ValueError(f"feather must be an int in [0, 16] (pixels), got {feather!r}")
+
+
+def graphcut(
+    exemplar: np.ndarray,
+    size,
+    *,
+    patch=None,
+    overlap: int | None = None,
+    placement: str = "entire",
+    k: float = 0.1,
+    refine: int = 2,
+    tileable: bool = False,
+    gradient_cost: bool = False,
+    feather: int = 0,
+    backend: str = "pymaxflow",
+    seed=0,
+    channel_axis: int | None = -1,
+    progress: bool = False,
+    allow_large: bool = False,
+) -> SynthesisResult:
+    """Synthesize a texture with graph-cut patch merging.
+
+    Parameters
+    ----------
+    exemplar : ndarray, (h, w) or (h, w, C)
+        Example texture, float in [0, 1] (integer dtypes are scaled).
+    size : int or (int, int)
+        Output (height, width); an int means square.
+    patch : int or (int, int), optional
+        Patch (window) size. Default ``min(64, 2/3 of the exemplar side)``, so
+        matching has many exemplar blocks to choose from. Clamped to the
+        exemplar and to the output (tileable: output side - 1); not an error.
+    overlap : int, optional
+        Minimum overlap of neighbouring patches in the covering pass, where the
+        seams are cut. Default a third of the patch side; clamped to ``patch - 1``.
+    placement : {"entire", "random", "subpatch"}
+        ``"random"``: uniform exemplar block. ``"entire"``: entire-patch
+        matching, block drawn with probability ~ ``exp(-C / (k sigma^2))``,
+        C the mean squared difference over the whole overlap of the window
+        (partial overlaps included). ``"subpatch"``: the same rule on a
+        sub-patch only: the window's top-left quadrant, where the overlap
+        strips meet. Refinement patches of both matching strategies are
+        matched on the half-size sub-patch around the error centre: matching
+        a fully covered window as a whole favours blocks that agree with the
+        copy already dominating it, and their cut keeps the old output.
+        Refinement patches never re-place the copy already at the centre.
+    k : float
+        Temperature of the placement rule, in units of the exemplar's pixel
+        variance sigma^2 (paper: 0.001 .. 1). Smaller is greedier.
+    refine : int
+        Maximum number of refinement passes after the output is covered. Each
+        pass re-patches the worst quarter of the patch-sized cells (window
+        centred on their seam-cost centroid); stops early when the total seam
+        cost stops falling.
+    tileable : bool
+        Patch offsets live on a torus and the graph has wrap-around edges, so
+        the output tiles seamlessly (needs each output side >= 2).
+    gradient_cost : bool
+        Optimise the gradient-normalised cost of eq. 5,
+        M / (||G_A(s)|| + ||G_A(t)|| + ||G_B(s)|| + ||G_B(t)||). It is not a
+        metric, so the seam-node cut is then no longer guaranteed optimal with
+        old seams. ``seam_cost`` always records the plain M.
+    feather : int
+        Radius of a blend across seams (0: off). Blended pixels get
+        ``source = -1``; ``seam_cost`` then describes the cut before blending.
+    backend : {"pymaxflow", "networkx"}
+        Min-cut solver (networkx is a slow reference).
+    seed : int or numpy.random.Generator
+    channel_axis : int or None
+        Axis of the channels in a 3-D exemplar; None for 2-D.
+    progress : bool
+        Progress bar on stderr.
+    allow_large : bool
+        Skip the memory check.
+
+    Returns
+    -------
+    SynthesisResult
+        ``method="graphcut"``; ``source`` is exact (every pixel equals the
+        exemplar at its source unless feathered); ``seam_cost`` (H, W, 2) as in
+        :mod:`synth.result`; diagnostics ``patches``, ``fill_patches``,
+        ``refine_patches``, ``refine_passes``, ``seam_cost_total``,
+        ``seam_cost_history`` (after covering, then after each pass),
+        ``seam_edges``, ``mean_seam_cost``, ``patch``, ``overlap``, ``sigma``.
+
+    Raises
+    ------
+    ValueError
+        Bad exemplar (NaN, out of range, empty), size < 1, unknown placement or
+        backend, k <= 0 or not finite, negative refine/overlap, bad patch,
+        tileable output with a side below 2, or not enough memory.
+
+    References
+    ----------
+    Kwatra, Schoedl, Essa, Turk, Bobick. Graphcut Textures: Image and Video
+    Synthesis Using Graph Cuts. ACM SIGGRAPH 2003 (TOG 22(3)), 277-286.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ex = np.random.default_rng(0).random((32, 32, 3), dtype=np.float32)
+    >>> r = graphcut(ex, (48, 64), patch=16, refine=1)
+    >>> r.image.shape, r.source.shape
+    ((48, 64, 3), (48, 64, 2))
+    >>> bool((ex[r.source[..., 0], r.source[..., 1]] == r.image).all())
+    True
+    """
+    t0 = time.perf_counter()
+    ex, was_2d = as_image(exemplar, name="exemplar", channel_axis=channel_axis)
+    H, W = parse_size(size)
+    _check_params(patch, overlap, placement, k, refine, feather, backend)
+    tileable = bool(tileable)
+    if tileable and min(H, W) < 2:
+        raise ValueError(f"tileable output needs each side >= 2, got {H}x{W}")
+    rng = make_rng(seed)
+    h, w, C = ex.shape
+    # Peak: the canvas, plus synth.seams' full-size temporaries when seam costs
+    # are recomputed (about 800 MB at 2048x2048 RGB, measured).
+    check_memory(H * W * (32 * C + 100) + (H * W * 8 * (2 * feather + 1) ** 2 if feather else 0),
+                 what=f"a {H}x{W} graph-cut output", allow_large=allow_large)
+
+    if patch is None:
+        ph = min(64, max(1, (2 * h) // 3)) if h > 2 else h
+        pw = min(64, max(1, (2 * w) // 3)) if w > 2 else w
+    elif isinstance(patch, Integral):
+        ph = pw = int(patch)
+    else:
+        ph, pw = (int(p) for p in patch)
+    ph, pw = min(ph, h), min(pw, w)
+    lim_h, lim_w = (H - 1, W - 1) if tileable else (H, W)
+    wh, ww = min(ph, lim_h), min(pw, lim_w)
+    ov_y, ov_x = (wh // 3, ww // 3) if overlap is None else (int(overlap), int(overlap))
+    ov_y, ov_x = min(ov_y, wh - 1), min(ov_x, ww - 1)
+    sigma = float(ex.std())
+    sigma2 = sigma * sigma
+    ex_sq = np.ascontiguousarray((ex.astype(np.float32) ** 2).sum(-1))
+
+    canvas = _Canvas(ex, H, W, tileable, gradient_cost)
+    cand = (h - wh + 1, w - ww + 1)
+    match = placement != "random"
+
+    def pick(q, mask, exclude=None):
+        cost = None
+        if match:
+            cost = masked_ssd(ex, ex_sq, canvas.img[canvas.window(q, (wh, ww))], mask)
+        return choose_offset(cost, cand, strategy=placement, k=float(k), sigma2=sigma2,
+                             rng=rng, exclude=exclude)
+
+    ys = _starts(H, wh, wh - ov_y, tileable)
+    xs = _starts(W, ww, ww - ov_x, tileable)
+    bar = progress_bar(len(ys) * len(xs), "graphcut", progress)
+    for qy in ys:
+        for qx in xs:
+            q = (qy, qx)
+            mask = canvas.covered[canvas.window(q, (wh, ww))]
+            if placement == "subpatch":
+                # Sub-patch matching: only the window's top-left quadrant,
+                # where the overlap strips of earlier patches meet, is matched.
+                sub = np.zeros_like(mask)
+                sub[:max(1, wh // 2), :max(1, ww // 2)] = True
+                if (mask & sub).any():
+                    mask = mask & sub
+            canvas.place(q, (wh, ww), pick(q, mask), backend)
+            bar.update(1)
+    fill_patches = canvas.patches
+
+    history = [float(canvas.recompute_seams().sum(dtype=np.float64))]
+    passes = 0
+    stale: dict = {}
+    for _ in range(refine):
+        targets = _refine_targets(canvas.seam, (wh, ww), _REFINE_SHARE, stale)
+        if not targets:
+            break
+        bar.total = (bar.total or 0) + len(targets)
+        for cell, err, (cy, cx) in targets:
+            qy, qx = cy - wh // 2, cx - ww // 2
+            if tileable:
+                qy, qx = qy % H, qx % W
+            else:
+                qy, qx = min(max(qy, 0), H - wh), min(max(qx, 0), W - ww)
+            ly, lx = (cy - qy) % H, (cx - qx) % W  # centre in window coordinates
+            ly, lx = min(ly, wh - 1), min(lx, ww - 1)
+            # Matched on the half-size sub-patch around the error centre, for
+            # "entire" too: matching the whole (fully covered) window favours
+            # blocks that agree with the copy already dominating it, whose cut
+            # then keeps the old output (measured: no pixel changed).
+            mask = np.zeros((wh, ww), bool)
+            ry, rx = max(1, wh // 4), max(1, ww // 4)
+            mask[max(0, ly - ry):ly + ry + 1, max(0, lx - rx):lx + rx + 1] = True
+            sy, sx = canvas.src[cy % H, cx % W]
+            exclude = (int(sy) - ly, int(sx) - lx)
+            _, n_new = canvas.place((qy, qx), (wh, ww), pick((qy, qx), mask, exclude), backend)
+            if n_new == 0:
+                stale[cell] = err
+            bar.update(1)
+        passes += 1
+        history.append(float(canvas.recompute_seams().sum(dtype=np.float64)))
+        if history[-1] >= history[-2] * (1 - 1e-6):
+            break
+    bar.close()
+
+    seam = canvas.seam
+    img, src, blended = canvas.img, canvas.src, 0
+    if feather:
+        img, src, blended = _feather(canvas, int(feather))
+    n_edges = _count_seam_edges(canvas.src, tileable)
+    total = float(seam.sum(dtype=np.float64))
+    result = SynthesisResult(
+        image=restore_layout(img, was_2d),
+        source=src,
+        method="graphcut",
+        params={
+            "patch": [int(wh), int(ww)],
+            "overlap": [int(ov_y), int(ov_x)],
+            "placement": placement,
+            "k": float(k),
+            "refine": int(refine),
+            "tileable": tileable,
+            "gradient_cost": bool(gradient_cost),
+            "feather": int(feather),
+            "backend": backend,
+            "seed": int(seed) if isinstance(seed, Integral) else None,
+        },
+        diagnostics={
+            "patches": int(canvas.patches),
+            "fill_patches": int(fill_patches),
+            "refine_patches": int(canvas.patches - fill_patches),
+            "refine_passes": int(passes),
+            "seam_cost_total": total,
+            "seam_cost_history": history,
+            "seam_edges": n_edges,
+            "mean_seam_cost": total / n_edges if n_edges else 0.0,
+            "patch": [int(wh), int(ww)],
+            "overlap": [int(ov_y), int(ov_x)],
+            "sigma": sigma,
+            "feathered_pixels": int(blended),
+        },
+        seam_cost=seam,
+        elapsed=0.0,
+    )
+    try:
+        from .detect import detect_failures
+    except ImportError:
+        pass
+    else:
+        result.flags = detect_failures(result, restore_layout(ex, was_2d))
+    result.elapsed = time.perf_counter() - t0
+    return result

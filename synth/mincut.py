@@ -1,0 +1,195 @@
+"""Minimum s-t cuts of graphs given as vectorised edge arrays.
+
+The graph-cut texture synthesis builds one small graph per placed patch. Graphs
+are described by flat arrays so that construction never loops over pixels:
+
+* ``n_nodes`` non-terminal nodes ``0 .. n_nodes - 1``;
+* edges ``u[i] -> v[i]`` with capacity ``cap_uv[i]`` and the reverse arc
+  ``v[i] -> u[i]`` with capacity ``cap_vu[i]``;
+* terminal capacities ``source_cap[j]`` (arc source -> j) and ``sink_cap[j]``
+  (arc j -> sink).
+
+A node's label is 0 when it ends on the source side of the minimum cut and 1 on
+the sink side. The cut value counts ``source_cap[j]`` for nodes labelled 1,
+``sink_cap[j]`` for nodes labelled 0, ``cap_uv`` for edges with ``u`` labelled 0
+and ``v`` labelled 1, and ``cap_vu`` for the opposite case. Capacities may be
+``np.inf`` (a hard constraint); they are replaced by a finite value larger than
+the sum of all finite capacities, so no finite cut ever uses them.
+
+Two solvers: ``"pymaxflow"`` (PyMaxflow, Boykov-Kolmogorov; the engine) and
+``"networkx"`` (``networkx.minimum_cut``; the slow reference used in tests).
+:func:`brute_force_cut` enumerates every labeling of tiny graphs.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["CutResult", "min_cut", "cut_value", "brute_force_cut", "BACKENDS"]
+
+#: Solver names accepted by :func:`min_cut`.
+BACKENDS = ("pymaxflow", "networkx")
+
+
+@dataclass
+class CutResult:
+    """A minimum cut: its value and the side of every node (0 source, 1 sink)."""
+
+    value: float
+    labels: np.ndarray
+
+
+def _prepare(n_nodes, u, v, cap_uv, cap_vu, source_cap, sink_cap):
+    n = int(n_nodes)
+    if n < 0:
+        raise ValueError(f"n_nodes must be >= 0, got {n_nodes}")
+    u = np.asarray(u, dtype=np.int64).ravel()
+    v = np.asarray(v, dtype=np.int64).ravel()
+    cap_uv = np.asarray(cap_uv, dtype=np.float64).ravel()
+    cap_vu = np.asarray(cap_vu, dtype=np.float64).ravel()
+    if not (u.shape == v.shape == cap_uv.shape == cap_vu.shape):
+        raise ValueError(
+            "u, v, cap_uv and cap_vu must have the same length, got "
+            f"{u.size}, {v.size}, {cap_uv.size}, {cap_vu.size}"
+        )
+    source_cap = np.broadcast_to(np.asarray(source_cap, np.float64), (n,)).copy()
+    sink_cap = np.broadcast_to(np.asarray(sink_cap, np.float64), (n,)).copy()
+    if u.size and (u.min() < 0 or v.min() < 0 or u.max() >= n or v.max() >= n):
+        raise ValueError(f"edge endpoints must lie in [0, {n - 1}]")
+    caps = (cap_uv, cap_vu, source_cap, sink_cap)
+    for c in caps:
+        if np.isnan(c).any() or (c < 0).any():
+            raise ValueError("capacities must be non-negative numbers (inf allowed)")
+    finite = sum(float(c[np.isfinite(c)].sum()) for c in caps)
+    big = 2.0 * finite + 1.0
+    for c in caps:
+        c[~np.isfinite(c)] = big
+    return n, u, v, cap_uv, cap_vu, source_cap, sink_cap
+
+
+def cut_value(labels, u, v, cap_uv, cap_vu, source_cap, sink_cap) -> float:
+    """Value of the cut given by ``labels`` (0 source side, 1 sink side)."""
+    lab = np.asarray(labels).astype(bool)
+    u = np.asarray(u, np.int64)
+    v = np.asarray(v, np.int64)
+    val = np.sum(np.asarray(source_cap, np.float64) * lab)
+    val += np.sum(np.asarray(sink_cap, np.float64) * ~lab)
+    val += np.sum(np.asarray(cap_uv, np.float64) * (~lab[u] & lab[v]))
+    val += np.sum(np.asarray(cap_vu, np.float64) * (lab[u] & ~lab[v]))
+    return float(val)
+
+
+def _solve_pymaxflow(n, u, v, cap_uv, cap_vu, source_cap, sink_cap):
+    import maxflow
+
+    g = maxflow.Graph[float](n, max(u.size, 1))
+    ids = g.add_nodes(n)
+    if u.size:
+        g.add_edges(u, v, cap_uv, cap_vu)
+    g.add_grid_tedges(ids, source_cap, sink_cap)
+    value = g.maxflow()
+    labels = g.get_grid_segments(ids).astype(np.uint8)
+    return float(value), labels
+
+
+def _solve_networkx(n, u, v, cap_uv, cap_vu, source_cap, sink_cap):
+    import networkx as nx
+
+    S, T = "s", "t"
+    cap: dict[tuple, float] = {}
+
+    def add(a, b, c):
+        if c > 0:
+            cap[(a, b)] = cap.get((a, b), 0.0) + c
+
+    for a, b, c1, c2 in zip(u.tolist(), v.tolist(), cap_uv.tolist(), cap_vu.tolist()):
+        add(a, b, c1)
+        add(b, a, c2)
+    for j, (cs, ct) in enumerate(zip(source_cap.tolist(), sink_cap.tolist())):
+        add(S, j, cs)
+        add(j, T, ct)
+    g = nx.DiGraph()
+    g.add_nodes_from([S, T, *range(n)])
+    g.add_edges_from((a, b, {"capacity": c}) for (a, b), c in cap.items())
+    value, (_, sink_side) = nx.minimum_cut(g, S, T)
+    labels = np.zeros(n, np.uint8)
+    idx = [j for j in sink_side if j != T]
+    labels[idx] = 1
+    return float(value), labels
+
+
+def min_cut(
+    n_nodes: int,
+    u,
+    v,
+    cap_uv,
+    cap_vu,
+    source_cap,
+    sink_cap,
+    *,
+    backend: str = "pymaxflow",
+) -> CutResult:
+    """Minimum s-t cut of a graph given as edge arrays.
+
+    Parameters
+    ----------
+    n_nodes : int
+        Number of non-terminal nodes.
+    u, v : array_like of int, (E,)
+        Edge endpoints.
+    cap_uv, cap_vu : array_like of float, (E,)
+        Capacities of the arcs ``u -> v`` and ``v -> u`` (``np.inf`` allowed).
+    source_cap, sink_cap : array_like of float, (n_nodes,) or scalar
+        Capacities of the arcs source -> node and node -> sink.
+    backend : {"pymaxflow", "networkx"}
+        PyMaxflow's Boykov-Kolmogorov solver, or networkx's reference.
+
+    Returns
+    -------
+    CutResult
+        ``value`` (float) and ``labels`` (uint8, 0 = source side, 1 = sink side).
+        With ties, the two backends may return different optimal labelings.
+
+    References
+    ----------
+    Boykov, Kolmogorov. An Experimental Comparison of Min-Cut/Max-Flow Algorithms
+    for Energy Minimization in Vision. IEEE TPAMI 26(9), 2004.
+
+    Examples
+    --------
+    >>> r = min_cut(2, [0], [1], [1.0], [1.0], [5.0, 0.0], [0.0, 5.0])
+    >>> r.value, r.labels.tolist()
+    (1.0, [0, 1])
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown min-cut backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    args = _prepare(n_nodes, u, v, cap_uv, cap_vu, source_cap, sink_cap)
+    if args[0] == 0:
+        return CutResult(0.0, np.zeros(0, np.uint8))
+    solve = _solve_pymaxflow if backend == "pymaxflow" else _solve_networkx
+    value, labels = solve(*args)
+    return CutResult(value, labels)
+
+
+def brute_force_cut(n_nodes, u, v, cap_uv, cap_vu, source_cap, sink_cap) -> CutResult:
+    """Exhaustive minimum cut over all ``2**n_nodes`` labelings (n_nodes <= 20).
+
+    Examples
+    --------
+    >>> brute_force_cut(2, [0], [1], [1.0], [1.0], [5.0, 0.0], [0.0, 5.0]).value
+    1.0
+    """
+    n, u, v, cap_uv, cap_vu, source_cap, sink_cap = _prepare(
+        n_nodes, u, v, cap_uv, cap_vu, source_cap, sink_cap
+    )
+    if n > 20:
+        raise ValueError(f"brute_force_cut enumerates 2**n labelings; n_nodes={n} > 20")
+    codes = np.arange(1 << n, dtype=np.int64)
+    lab = ((codes[:, None] >> np.arange(n)) & 1).astype(bool)  # (2^n, n)
+    vals = (lab * source_cap).sum(1) + (~lab * sink_cap).sum(1)
+    if u.size:
+        lu, lv = lab[:, u], lab[:, v]
+        vals = vals + ((~lu & lv) * cap_uv).sum(1) + ((lu & ~lv) * cap_vu).sum(1)
+    best = int(np.argmin(vals))
+    return CutResult(float(vals[best]), lab[best].astype(np.uint8))

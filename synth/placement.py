@@ -1,0 +1,139 @@
+"""Patch placement for graph-cut textures: matching costs and sampling.
+
+For a window ``O`` of the output (shape (ph, pw, C)) with a mask ``m`` of the
+pixels that count (covered output pixels, optionally restricted to a sub-patch),
+the cost of copying the exemplar block at ``e`` into the window is the mean
+squared difference over the masked pixels,
+
+    C(e) = sum_m (O - E_e)^2 / (|m| C)
+         = (sum m O^2 - 2 (mO * E)(e) + (m * sum_c E^2)(e)) / (|m| C),
+
+where ``*`` is cross-correlation. The three terms are computed for every
+exemplar position at once with ``cv2.matchTemplate`` (TM_CCORR, DFT based for
+large templates), so partial overlaps of any shape cost the same as full ones.
+Only the window around the region being filled is read, which keeps the work
+per patch independent of the output size.
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+__all__ = ["masked_ssd", "sample_log_weights", "choose_offset"]
+
+
+def _ccorr(image: np.ndarray, templ: np.ndarray) -> np.ndarray:
+    """Valid cross-correlation summed over channels (cv2 handles <= 4 per call)."""
+    if image.ndim == 2:
+        return cv2.matchTemplate(image, templ, cv2.TM_CCORR)
+    c = image.shape[2]
+    out = None
+    for k in range(0, c, 4):
+        sl = slice(k, min(c, k + 4))
+        a = np.ascontiguousarray(image[..., sl])
+        b = np.ascontiguousarray(templ[..., sl])
+        r = cv2.matchTemplate(a, b, cv2.TM_CCORR)
+        out = r if out is None else out + r
+    return out
+
+
+def masked_ssd(
+    exemplar: np.ndarray,
+    exemplar_sq: np.ndarray,
+    window: np.ndarray,
+    mask: np.ndarray,
+) -> np.ndarray:
+    """Mean squared difference between a masked window and every exemplar block.
+
+    Parameters
+    ----------
+    exemplar : ndarray of float32, (h, w, C)
+    exemplar_sq : ndarray of float32, (h, w)
+        ``(exemplar ** 2).sum(-1)``, precomputed once.
+    window : ndarray of float32, (ph, pw, C)
+        Output pixels (any value where ``mask`` is 0).
+    mask : ndarray, (ph, pw)
+        1 where the pixel counts.
+
+    Returns
+    -------
+    cost : ndarray of float64, (h - ph + 1, w - pw + 1)
+        ``C(e)`` for each top-left exemplar position ``e``; zeros when the mask
+        is empty (every placement is then equally good).
+
+    References
+    ----------
+    Kwatra, Schoedl, Essa, Turk, Bobick. Graphcut Textures: Image and Video
+    Synthesis Using Graph Cuts. SIGGRAPH 2003, sections 4 and 5 (FFT-based
+    matching with partial overlaps).
+
+    Examples
+    --------
+    >>> ex = np.random.default_rng(0).random((8, 8, 3), dtype=np.float32)
+    >>> c = masked_ssd(ex, (ex ** 2).sum(-1), ex[2:6, 1:5], np.ones((4, 4), np.float32))
+    >>> tuple(int(i) for i in np.unravel_index(np.argmin(c), c.shape))
+    (2, 1)
+    """
+    h, w = exemplar.shape[:2]
+    ph, pw = mask.shape
+    m = mask.astype(np.float32)
+    n = float(m.sum())
+    out_shape = (h - ph + 1, w - pw + 1)
+    if n == 0:
+        return np.zeros(out_shape)
+    mw = np.ascontiguousarray(window * m[..., None], dtype=np.float32)
+    const = float((mw.astype(np.float64) * window).sum())
+    cross = _ccorr(exemplar, mw).astype(np.float64)
+    energy = cv2.matchTemplate(exemplar_sq, m, cv2.TM_CCORR).astype(np.float64)
+    ssd = const - 2.0 * cross + energy
+    np.maximum(ssd, 0.0, out=ssd)  # DFT round-off can dip below zero
+    return ssd / (n * exemplar.shape[2])
+
+
+def sample_log_weights(logw: np.ndarray, rng: np.random.Generator) -> int:
+    """Draw a flat index with probability proportional to ``exp(logw)``.
+
+    Entries equal to ``-inf`` are never drawn (unless all are, then uniform).
+    Works in the log domain: subtracting the maximum first means nothing
+    underflows to an all-zero distribution, however small ``k`` is.
+    """
+    flat = np.asarray(logw, np.float64).ravel()
+    top = flat.max()
+    if not np.isfinite(top):
+        return int(rng.integers(flat.size))
+    p = np.exp(flat - top)
+    c = np.cumsum(p)
+    return int(min(np.searchsorted(c, rng.random() * c[-1], side="right"), flat.size - 1))
+
+
+def choose_offset(
+    cost: np.ndarray | None,
+    shape: tuple[int, int],
+    *,
+    strategy: str,
+    k: float,
+    sigma2: float,
+    rng: np.random.Generator,
+    exclude: tuple[int, int] | None = None,
+) -> tuple[int, int]:
+    """Pick an exemplar block position from matching costs.
+
+    ``strategy="random"`` ignores ``cost`` (uniform). Otherwise the position is
+    drawn with probability proportional to ``exp(-C / (k sigma^2))``, Kwatra et
+    al.'s rule. ``exclude`` (a position) is never drawn when other positions
+    exist: re-placing the copy already at the target cannot improve the seams.
+    """
+    ny, nx = shape
+    if strategy == "random" or cost is None:
+        logw = np.zeros(shape)
+    elif sigma2 <= 0:
+        logw = np.zeros(shape)  # constant exemplar: every block is the same
+    else:
+        logw = -cost / (k * sigma2)
+    if exclude is not None and ny * nx > 1:
+        ey, ex = exclude
+        if 0 <= ey < ny and 0 <= ex < nx:
+            logw = np.array(logw, dtype=np.float64, copy=True)
+            logw[ey, ex] = -np.inf
+    idx = sample_log_weights(logw, rng)
+    return divmod(idx, nx)

@@ -1,0 +1,274 @@
+"""Graph-cut textures: provenance, seam bookkeeping, seam-node optimality, tiling."""
+import itertools
+
+import numpy as np
+import pytest
+from conftest import sample, shared_texture
+
+from synth.graphcut import _Canvas, graphcut
+from synth.seams import seam_costs_from_source
+
+
+def rand_ex(shape=(24, 24, 3), seed=0):
+    return np.random.default_rng(seed).random(shape, dtype=np.float32)
+
+
+def copied_exactly(res, ex):
+    ex3 = ex if ex.ndim == 3 else ex[..., None]
+    img = res.image if res.image.ndim == 3 else res.image[..., None]
+    src = res.source
+    return np.array_equal(ex3[src[..., 0], src[..., 1]], img)
+
+
+@pytest.mark.parametrize("placement", ["entire", "random", "subpatch"])
+def test_provenance_and_seam_costs_exact(placement):
+    ex = sample("pebbles")
+    res = graphcut(ex, (100, 130), patch=32, placement=placement, refine=2, seed=3)
+    assert res.image.shape == (100, 130, 3) and res.image.dtype == np.float32
+    assert res.source.dtype == np.int32 and res.source.shape == (100, 130, 2)
+    assert (res.source >= 0).all()
+    assert copied_exactly(res, ex)
+    ref = seam_costs_from_source(res.source, ex)
+    np.testing.assert_allclose(res.seam_cost, ref, rtol=1e-5, atol=1e-5)
+    d = res.diagnostics
+    assert d["patches"] == d["fill_patches"] + d["refine_patches"]
+    assert d["seam_cost_total"] == pytest.approx(float(ref.sum()), rel=1e-4)
+    assert len(d["seam_cost_history"]) == d["refine_passes"] + 1
+    # With a metric cost, a refinement patch can always keep the old output, so
+    # the total seam cost never rises.
+    assert all(b <= a + 1e-6 for a, b in zip(d["seam_cost_history"], d["seam_cost_history"][1:]))
+    # Patch ids: each output pixel belongs to one copy; offsets agree within it.
+    assert d["patches"] > 1
+
+
+def test_grayscale_in_grayscale_out():
+    ex = sample("brick")
+    res = graphcut(ex, 64, patch=24, seed=1)
+    assert res.image.shape == (64, 64)
+    assert copied_exactly(res, ex)
+
+
+# ---------------------------------------------------------------- seam nodes
+def _exhaustive(canvas, q, size, e, free):
+    """Least total seam cost over every labeling of the free window pixels.
+
+    All labelings are scored in one call of seam_costs_from_source: the
+    candidate outputs are stacked vertically, and the vertical edges between
+    one candidate's last row and the next one's first row are dropped.
+    """
+    H, W = canvas.src.shape[:2]
+    rows = q[0] + np.arange(size[0])
+    cols = q[1] + np.arange(size[1])
+    gy, gx = np.mgrid[0:size[0], 0:size[1]]
+    bsrc = np.stack([gy + e[0], gx + e[1]], -1)
+    win_old = canvas.src[np.ix_(rows, cols)]
+    cov = canvas.covered[np.ix_(rows, cols)]
+    idx = np.argwhere(free)
+    bits = np.array(list(itertools.product((0, 1), repeat=len(idx))), bool).reshape(-1, len(idx))
+    take = np.broadcast_to(~cov, (len(bits),) + cov.shape).copy()  # uncovered take B
+    take[:, idx[:, 0], idx[:, 1]] = bits
+    stack = np.broadcast_to(canvas.src, (len(bits), H, W, 2)).copy()
+    stack[:, rows[0]:rows[-1] + 1, cols[0]:cols[-1] + 1] = np.where(take[..., None], bsrc, win_old)
+    cost = seam_costs_from_source(stack.reshape(-1, W, 2), canvas.ex).reshape(len(bits), H, W, 2)
+    totals = cost[..., 0].sum((1, 2), dtype=np.float64) + cost[:, :-1, :, 1].sum((1, 2), dtype=np.float64)
+    return float(totals.min())
+
+
+def _canvas_with_copies(ex, H, W, offsets_map, covered):
+    """A canvas whose pixel (y, x) copies offset offsets_map[label] (if covered)."""
+    c = _Canvas(ex, H, W, False, False)
+    yy, xx = np.mgrid[0:H, 0:W]
+    for lab, (oy, ox) in offsets_map.items():
+        sel = (covered == lab)
+        c.src[sel, 0] = yy[sel] + oy
+        c.src[sel, 1] = xx[sel] + ox
+    c.covered = covered >= 0
+    c.img[c.covered] = ex[c.src[c.covered, 0], c.src[c.covered, 1]]
+    c.recompute_seams()
+    return c
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_seam_node_graph_is_optimal_on_tiny_overlaps(seed):
+    rng = np.random.default_rng(seed)
+    ex = rng.random((12, 12, 3), dtype=np.float32)
+    H, W = (4, 4) if seed < 2 else (3, 4)
+    # Old output: two or three copies meeting at old seams; some pixels uncovered.
+    labels = rng.integers(0, 3, size=(H, W))
+    labels[0, 0] = 0
+    if seed % 2:
+        labels[rng.random((H, W)) < 0.25] = -1  # partial overlap
+    offs = {i: (int(rng.integers(0, 8)), int(rng.integers(0, 7))) for i in range(3)}
+    canvas = _canvas_with_copies(ex, H, W, offs, labels)
+    e = (int(rng.integers(0, 9)), int(rng.integers(0, 8)))
+    best = _exhaustive(canvas, (0, 0), (H, W), e, canvas.covered.copy())
+    canvas.place((0, 0), (H, W), e, "pymaxflow")
+    canvas.recompute_seams()
+    got = float(canvas.seam.sum(dtype=np.float64))
+    assert got == pytest.approx(best, rel=1e-5, abs=1e-5)
+    # The recorded seam costs are the true ones.
+    np.testing.assert_allclose(canvas.seam, seam_costs_from_source(canvas.src, ex), atol=1e-5)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_surrounded_patch_keeps_border_and_is_optimal(seed):
+    rng = np.random.default_rng(50 + seed)
+    ex = rng.random((12, 12), dtype=np.float32)[..., None]
+    H, W = 5, 5
+    labels = rng.integers(0, 2, size=(H, W))
+    offs = {0: (1, 2), 1: (4, 0)}
+    canvas = _canvas_with_copies(ex, H, W, offs, labels)
+    q, size = (0, 0), (4, 4)  # window touching the output's top-left corner
+    free = np.zeros(size, bool)
+    free[:3, :3] = True  # window pixels next to covered output outside stay old
+    e = (int(rng.integers(0, 9)), int(rng.integers(0, 9)))
+    best = _exhaustive(canvas, q, size, e, free)
+    before = canvas.src.copy()
+    canvas.place(q, size, e, "networkx" if seed % 2 else "pymaxflow")
+    canvas.recompute_seams()
+    assert np.array_equal(canvas.src[3, :4], before[3, :4])
+    assert np.array_equal(canvas.src[:4, 3], before[:4, 3])
+    assert float(canvas.seam.sum(dtype=np.float64)) == pytest.approx(best, rel=1e-5, abs=1e-5)
+
+
+# ------------------------------------------------------------------ tiling
+def _jumps(img, axis):
+    """Mean squared jump across each line between neighbouring columns (axis=1) or rows."""
+    d = np.diff(img, axis=axis, append=np.take(img, [0], axis=axis))
+    other = 0 if axis == 1 else 1
+    return (d ** 2).sum(-1).mean(axis=other)  # last entry: the wrap border
+
+
+@pytest.mark.parametrize("name", ["brick", "pebbles"])
+def test_tileable_output_wraps(name):
+    ex = shared_texture("brick") if name == "brick" else sample("pebbles")
+    res = graphcut(ex, (96, 128), patch=32, tileable=True, seed=2)
+    assert copied_exactly(res, ex)
+    np.testing.assert_allclose(
+        res.seam_cost, seam_costs_from_source(res.source, ex, tileable=True), atol=1e-5
+    )
+    for axis in (0, 1):
+        j = _jumps(res.image, axis)
+        assert j[-1] <= np.percentile(j[:-1], 95), (axis, j[-1], np.percentile(j[:-1], 95))
+    # The wrap edges carry seam costs like any other (the last column/row is used).
+    assert res.params["tileable"] is True
+
+
+def test_tileable_small_output():
+    ex = rand_ex((16, 16, 3))
+    res = graphcut(ex, (5, 7), tileable=True)
+    assert copied_exactly(res, ex)
+    np.testing.assert_allclose(
+        res.seam_cost, seam_costs_from_source(res.source, ex, tileable=True), atol=1e-5
+    )
+
+
+# ------------------------------------------------------------ determinism
+def test_same_seed_same_bytes():
+    ex = sample("pebbles")
+    a = graphcut(ex, 80, patch=24, seed=7)
+    b = graphcut(ex, 80, patch=24, seed=7)
+    c = graphcut(ex, 80, patch=24, seed=8)
+    assert a.image.tobytes() == b.image.tobytes()
+    assert a.source.tobytes() == b.source.tobytes()
+    assert a.seam_cost.tobytes() == b.seam_cost.tobytes()
+    assert a.source.tobytes() != c.source.tobytes()
+
+
+def test_backends_give_same_total():
+    ex = rand_ex((16, 16, 3), seed=4)
+    a = graphcut(ex, 30, patch=10, refine=1, backend="pymaxflow")
+    b = graphcut(ex, 30, patch=10, refine=1, backend="networkx")
+    # Same placements as long as the cuts agree; ties may split differently.
+    assert a.diagnostics["seam_cost_history"][0] == pytest.approx(
+        b.diagnostics["seam_cost_history"][0], rel=1e-4
+    )
+
+
+# ----------------------------------------------------------------- options
+def test_gradient_cost_and_feather():
+    ex = sample("pebbles")
+    g = graphcut(ex, 64, patch=24, gradient_cost=True, seed=1)
+    assert copied_exactly(g, ex)
+    np.testing.assert_allclose(g.seam_cost, seam_costs_from_source(g.source, ex), atol=1e-5)
+    f = graphcut(ex, 64, patch=24, feather=2, seed=1)
+    blended = f.source[..., 0] < 0
+    assert blended.any() and not blended.all()
+    assert f.diagnostics["feathered_pixels"] == int(blended.sum())
+    keep = ~blended
+    plain = graphcut(ex, 64, patch=24, seed=1)
+    assert np.array_equal(f.image[keep], plain.image[keep])
+    assert 0.0 <= f.image.min() and f.image.max() <= 1.0
+    # A blended pixel is the Gaussian-weighted mean of what the copies of its
+    # neighbours within the radius put there (clamped at the exemplar border).
+    rad, sig = 2, 1.0
+    for y, x in np.argwhere(blended)[::97][:5]:
+        acc, ws = 0.0, 0.0
+        for dy in range(-rad, rad + 1):
+            for dx in range(-rad, rad + 1):
+                qy, qx = y + dy, x + dx
+                if dy * dy + dx * dx > rad * rad or not (0 <= qy < 64 and 0 <= qx < 64):
+                    continue
+                wgt = np.exp(-(dy * dy + dx * dx) / (2 * sig * sig))
+                sy, sx = np.clip(plain.source[qy, qx] - (dy, dx), 0, np.array(ex.shape[:2]) - 1)
+                acc, ws = acc + wgt * ex[sy, sx], ws + wgt
+        np.testing.assert_allclose(f.image[y, x], acc / ws, atol=1e-5)
+
+
+def test_placement_costs_prefer_matching_blocks():
+    ex = shared_texture("brick")
+    ent = graphcut(ex, 128, placement="entire", k=0.01, refine=0, seed=0)
+    rnd = graphcut(ex, 128, placement="random", refine=0, seed=0)
+    assert ent.diagnostics["mean_seam_cost"] < rnd.diagnostics["mean_seam_cost"]
+
+
+# ---------------------------------------------------------------- tiny cases
+def test_tiny_cases():
+    one = np.full((1, 1, 3), 0.25, np.float32)
+    r = graphcut(one, (9, 11))
+    assert np.all(r.image == 0.25) and (r.source == 0).all()
+    assert float(r.seam_cost.sum()) == 0.0
+    two = rand_ex((2, 2, 3))
+    r = graphcut(two, 12)
+    assert copied_exactly(r, two)
+    np.testing.assert_allclose(r.seam_cost, seam_costs_from_source(r.source, two), atol=1e-5)
+    ex = rand_ex((40, 40, 3))
+    r = graphcut(ex, (5, 3))  # output smaller than a patch
+    assert r.image.shape == (5, 3, 3) and copied_exactly(r, ex)
+    r = graphcut(ex, 1)
+    assert r.image.shape == (1, 1, 3) and copied_exactly(r, ex)
+    r = graphcut(ex, 50, patch=100)  # patch clamped to the exemplar
+    assert r.params["patch"] == [40, 40] and copied_exactly(r, ex)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"size": 0}, "size"),
+        ({"size": (10, -1)}, "size"),
+        ({"placement": "best"}, "placement"),
+        ({"k": 0}, "k must"),
+        ({"k": float("nan")}, "k must"),
+        ({"refine": -1}, "refine"),
+        ({"patch": 0}, "patch"),
+        ({"patch": (8, 0)}, "patch"),
+        ({"overlap": -2}, "overlap"),
+        ({"feather": -1}, "feather"),
+        ({"backend": "gurobi"}, "backend"),
+        ({"size": (1, 10), "tileable": True}, "tileable"),
+    ],
+)
+def test_bad_parameters(kwargs, match):
+    ex = rand_ex((16, 16, 3))
+    size = kwargs.pop("size", 20)
+    with pytest.raises(ValueError, match=match):
+        graphcut(ex, size, **kwargs)
+
+
+def test_bad_exemplar():
+    ex = rand_ex((16, 16, 3))
+    ex[3, 3, 0] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        graphcut(ex, 20)
+    with pytest.raises(ValueError):
+        graphcut(np.zeros((0, 4, 3), np.float32), 20)

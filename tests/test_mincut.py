@@ -1,0 +1,76 @@
+"""Min-cut engines: PyMaxflow and networkx agree, and both match brute force."""
+import numpy as np
+import pytest
+
+from synth.mincut import brute_force_cut, cut_value, min_cut
+
+
+def random_graph(rng, n, density=0.4, inf_share=0.0):
+    pairs = [(a, b) for a in range(n) for b in range(a + 1, n) if rng.random() < density]
+    u = np.array([p[0] for p in pairs], np.int64)
+    v = np.array([p[1] for p in pairs], np.int64)
+    cuv = rng.random(u.size) * (rng.random(u.size) > 0.2)
+    cvu = rng.random(u.size) * (rng.random(u.size) > 0.2)
+    src = rng.random(n) * (rng.random(n) > 0.5)
+    snk = rng.random(n) * (rng.random(n) > 0.5)
+    if inf_share:
+        src[rng.random(n) < inf_share] = np.inf
+        snk[(rng.random(n) < inf_share) & np.isfinite(src)] = np.inf
+    return n, u, v, cuv, cvu, src, snk
+
+
+def finite_caps(graph):
+    n, u, v, cuv, cvu, src, snk = graph
+    big = 1e6
+    return (n, u, v, *(np.where(np.isfinite(c), c, big) for c in (cuv, cvu, src, snk)))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_backends_agree_on_random_graphs(seed):
+    rng = np.random.default_rng(seed)
+    g = random_graph(rng, int(rng.integers(5, 40)), density=0.3, inf_share=0.1 * (seed % 2))
+    a = min_cut(*g, backend="pymaxflow")
+    b = min_cut(*g, backend="networkx")
+    assert a.value == pytest.approx(b.value, rel=1e-9, abs=1e-9)
+    # Labels may differ on ties, but each must realise the optimum.
+    fg = finite_caps(g)
+    assert cut_value(a.labels, *fg[1:]) == pytest.approx(a.value, rel=1e-9, abs=1e-9)
+    assert cut_value(b.labels, *fg[1:]) == pytest.approx(a.value, rel=1e-9, abs=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_matches_brute_force_on_tiny_graphs(seed):
+    rng = np.random.default_rng(100 + seed)
+    g = random_graph(rng, int(rng.integers(1, 11)), density=0.5)
+    best = brute_force_cut(*g)
+    for backend in ("pymaxflow", "networkx"):
+        r = min_cut(*g, backend=backend)
+        assert r.value == pytest.approx(best.value, rel=1e-9, abs=1e-12)
+        assert cut_value(r.labels, *g[1:]) == pytest.approx(best.value, rel=1e-9, abs=1e-12)
+
+
+def test_hard_constraints_and_grid():
+    # A 1-D chain: node 0 tied to the source, last to the sink; cheapest edge cut.
+    n = 6
+    u, v = np.arange(n - 1), np.arange(1, n)
+    caps = np.array([5.0, 4.0, 0.5, 3.0, 2.0])
+    src = np.zeros(n)
+    snk = np.zeros(n)
+    src[0], snk[-1] = np.inf, np.inf
+    for backend in ("pymaxflow", "networkx"):
+        r = min_cut(n, u, v, caps, caps, src, snk, backend=backend)
+        assert r.value == pytest.approx(0.5)
+        assert r.labels.tolist() == [0, 0, 0, 1, 1, 1]
+
+
+def test_empty_and_bad_input():
+    r = min_cut(0, [], [], [], [], [], [])
+    assert r.value == 0.0 and r.labels.size == 0
+    with pytest.raises(ValueError, match="backend"):
+        min_cut(1, [], [], [], [], [0.0], [0.0], backend="boykov")
+    with pytest.raises(ValueError, match="non-negative"):
+        min_cut(2, [0], [1], [-1.0], [1.0], [0, 0], [0, 0])
+    with pytest.raises(ValueError, match="endpoints"):
+        min_cut(2, [0], [2], [1.0], [1.0], [0, 0], [0, 0])
+    with pytest.raises(ValueError, match="same length"):
+        min_cut(2, [0], [1], [1.0, 2.0], [1.0], [0, 0], [0, 0])
