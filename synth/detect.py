@@ -38,7 +38,13 @@ seam_ratio
     are not flagged: they cannot be seen.
 verbatim_share
     The largest single verbatim copy (4-connected, one offset) as a share of
-    what could be copied at most: the smaller of the output and exemplar areas.
+    what could be copied at most: the smaller of the output area and the area
+    of the exemplar region the sources were drawn from (the bounding box of
+    the source coordinates; the whole exemplar when it is tileable). The
+    region matters for Efros-Leung: with a window w only the centres at least
+    w // 2 from the border are candidates, so complete lock-in with
+    window=23 on a 64x64 exemplar copies all of a region of about 42x42
+    (under half the exemplar), which must count as 1, not 0.43.
     Flagged above ``0.5``: more than half of the exemplar (or of the output)
     reproduced as one piece. Patch methods use patches of at most about half the
     exemplar side (a quarter of its area) and cut them further, so it is reached
@@ -54,7 +60,14 @@ repeated_share
     synthesis 0. Flagged above ``0.5``: most of the output is visibly repeated.
 
 Seams, verbatim copying and repetition are not flagged for a (near-)constant
-exemplar (standard deviation below one 8-bit level), where no copy can be seen.
+exemplar (standard deviation below two 8-bit levels, the floor of the garbage
+scale), where no seam or copy can be seen on a display.
+Verbatim copying and repetition are not flagged for a periodic exemplar
+(stripes, a checkerboard): when each half of the exemplar explains the other
+to within ``PERIODIC`` (a tenth) of the distance between random patches, for
+the split into top/bottom and into left/right halves (``self_similarity``), the
+texture already repeats itself exactly, and a repeated or verbatim copy of it
+cannot be told from new content. Misaligned periods are still seams.
 
 Limits
 ------
@@ -98,6 +111,8 @@ MIN_COPY_PIXELS = 16
 LARGE_COPY = 0.25
 #: Fewer seam edges than this do not make a visible seam.
 MIN_SEAM_EDGES = 8
+#: Held-out / random-pair patch distance below which the exemplar is periodic.
+PERIODIC = 0.1
 
 _LEVEL = 1.0 / 255.0
 # Exemplar references by content: sweeps call the detector on one exemplar many times.
@@ -135,7 +150,7 @@ def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None) -> dict:
     n = ex.shape[axis]
     if n < 2:
         return {"coherence_sample": 0.0, "coherence_reference": 0.0,
-                "random_patch_distance": 0.0, "garbage_ratio": 0.0}
+                "random_patch_distance": 0.0, "garbage_ratio": 0.0, "self_similarity": 1.0}
     half = n // 2
     sl_a = [slice(None)] * 2
     sl_b = [slice(None)] * 2
@@ -174,17 +189,43 @@ def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None) -> dict:
     else:
         # Its own generator: the reference depends on the exemplar alone.
         reference, random_pairs = _reference(ex_a, ex_b, p, step, dim, make_rng(1))
-        if len(_REFERENCE_CACHE) >= 8:
+        if len(_REFERENCE_CACHE) >= 16:
             _REFERENCE_CACHE.pop(next(iter(_REFERENCE_CACHE)))
         _REFERENCE_CACHE[ref_key] = (reference, random_pairs)
     scale = max(reference, 0.1 * random_pairs, 2 * _LEVEL)
     c = float(coh.mean()) if coh.size else 0.0
+    cross = _cross_reference(ex, 1 - axis, ref_key)
+    held_out = max(reference, cross) if cross is not None else reference
     return {
         "coherence_sample": c,
         "coherence_reference": reference,
         "random_patch_distance": random_pairs,
         "garbage_ratio": c / scale,
+        # Held-out error of the worse of the two splits (rows, columns) over the
+        # random-pair distance: near 0 only if the exemplar repeats itself both ways.
+        "self_similarity": held_out / random_pairs if random_pairs > 0 else 0.0,
     }
+
+
+def _cross_reference(ex, axis, key):
+    """Held-out error for the split along the other axis (None if it is too thin)."""
+    n = ex.shape[axis]
+    if n < 4:
+        return None
+    ck = ("cross",) + key
+    if ck in _REFERENCE_CACHE:
+        return _REFERENCE_CACHE[ck]
+    half = n // 2
+    a = ex[:half] if axis == 0 else ex[:, :half]
+    b = ex[half:] if axis == 0 else ex[:, half:]
+    p = min(DETECT_PATCH, *a.shape[:2], *b.shape[:2])
+    ny, nx = b.shape[0] - p + 1, b.shape[1] - p + 1
+    step = max(1, math.ceil(math.sqrt(ny * nx / MAX_DATABASE)))
+    ref, _ = _reference(a, b, p, step, p * p * ex.shape[2], make_rng(2))
+    if len(_REFERENCE_CACHE) >= 16:
+        _REFERENCE_CACHE.pop(next(iter(_REFERENCE_CACHE)))
+    _REFERENCE_CACHE[ck] = ref
+    return ref
 
 
 def _reference(ex_a, ex_b, p, step, dim, rng):
@@ -222,7 +263,16 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole) -> dict:
     comp = sizes.copy()
     comp[0] = 0
     largest = int(comp.max())
-    verbatim = largest / float(min(n_valid, h * w))
+    # What could be copied at most: the exemplar region the sources were drawn
+    # from (its bounding box), not the whole exemplar. Efros-Leung with a
+    # window k only has the (h - k + 1) x (w - k + 1) centres away from the
+    # border to copy from, so complete lock-in covers just that region.
+    ys, xs = src[..., 0][labels > 0], src[..., 1][labels > 0]
+    if ex_tileable or ys.size == 0:
+        reachable = h * w
+    else:
+        reachable = int((int(ys.max()) - int(ys.min()) + 1) * (int(xs.max()) - int(xs.min()) + 1))
+    verbatim = largest / float(max(1, min(n_valid, reachable)))
     large_min = max(MIN_COPY_PIXELS, LARGE_COPY * h * w)
     is_large = comp >= large_min
     in_large = is_large[labels]
@@ -237,6 +287,7 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole) -> dict:
         "repeated_share": float(repeated.sum()) / n_valid,
         "large_copies": int(is_large.sum()),
         "coverage": float(used.mean()),
+        "reachable_share": float(reachable) / (h * w),
     }
 
 
@@ -259,7 +310,8 @@ def failure_scores(result, exemplar) -> dict:
         ``random_patch_distance``, ``seam_ratio``, ``seam_mean_cost``,
         ``seam_edges``, ``exemplar_neighbour_diff``, ``verbatim_share``,
         ``largest_copy``, ``repeated_share``, ``large_copies``, ``coverage``,
-        ``exemplar_std``, and ``method_mean_error`` when the method reported a
+        ``exemplar_std``, ``self_similarity`` (periodicity test), ``reachable_share``
+        (exemplar region the sources span), and ``method_mean_error`` when the method reported a
         ``mean_error`` diagnostic (recorded, not used: its units are the method's).
 
     References
@@ -308,7 +360,7 @@ def failure_scores(result, exemplar) -> dict:
     else:
         scores.update(seam_ratio=0.0, seam_mean_cost=0.0, seam_edges=0,
                       exemplar_neighbour_diff=0.0, largest_copy=0, verbatim_share=0.0,
-                      repeated_share=0.0, large_copies=0, coverage=0.0)
+                      repeated_share=0.0, large_copies=0, coverage=0.0, reachable_share=0.0)
     scores["exemplar_std"] = float(ex.std())
     me = diag.get("mean_error")
     if isinstance(me, (int, float, np.floating, np.integer)) and not isinstance(me, bool):
@@ -318,13 +370,22 @@ def failure_scores(result, exemplar) -> dict:
 
 def flags_from_scores(scores: dict) -> dict:
     """Apply :data:`THRESHOLDS` to :func:`failure_scores`' numbers."""
-    visible = scores.get("exemplar_std", 1.0) >= _LEVEL
+    # Below two 8-bit levels of contrast (the floor of the garbage scale too)
+    # neither a seam nor a copy can be seen on a display.
+    visible = scores.get("exemplar_std", 1.0) >= 2 * _LEVEL
+    # A periodic exemplar already repeats itself: each half explains the other
+    # almost exactly, for both splits (held-out error under PERIODIC x the
+    # random-pair distance), so copying or repeating it is indistinguishable
+    # from new content.
+    periodic = scores.get("self_similarity", 1.0) < PERIODIC
+    copies_visible = visible and not periodic
     return {
         "garbage": bool(scores.get("garbage_ratio", 0.0) > THRESHOLDS["garbage"]),
         "seams": bool(visible and scores.get("seam_edges", 0) >= MIN_SEAM_EDGES
                       and scores.get("seam_ratio", 0.0) > THRESHOLDS["seams"]),
-        "verbatim": bool(visible and scores.get("verbatim_share", 0.0) > THRESHOLDS["verbatim"]),
-        "repetition": bool(visible and scores.get("repeated_share", 0.0) > THRESHOLDS["repetition"]),
+        "verbatim": bool(copies_visible and scores.get("verbatim_share", 0.0) > THRESHOLDS["verbatim"]),
+        "repetition": bool(copies_visible
+                           and scores.get("repeated_share", 0.0) > THRESHOLDS["repetition"]),
     }
 
 

@@ -186,3 +186,40 @@ def test_work_is_bounded():
     finally:
         D._m._nearest_ssd = saved
     assert all(q <= D.DETECT_QUERIES and d <= D.MAX_DATABASE for q, d in calls)
+
+
+def test_lock_in_on_the_reachable_region_is_verbatim():
+    # Efros-Leung with window w copies only from the centres at least w // 2 from
+    # the border: a complete lock-in copies that interior region and no more.
+    ex = sample("pebbles")  # 96x96
+    r = crop(ex, 64, 64, 16, 16)  # all of the 64x64 interior of a window-33 search
+    s = D.failure_scores(r, ex)
+    assert s["verbatim_share"] == 1.0 and s["reachable_share"] == pytest.approx((64 / 96) ** 2)
+    # Two disjoint halves of the interior: each is half of what was reachable.
+    yy, xx = _grid(64, 64)
+    src = np.stack([yy + 16, xx + 16], -1)
+    src[:, 32:, 0] = (yy[:, 32:] + 40) % 64 + 16  # another offset on the right
+    s = D.failure_scores(result_from_source(ex, src), ex)
+    assert s["verbatim_share"] < 0.6
+
+
+def test_periodic_exemplar_copies_are_not_flagged_but_one_way_periodic_are():
+    yy, xx = _grid(48, 48)
+    checker = (((yy // 6) + (xx // 6)) % 2).astype(np.float32)
+    r = tiling(checker, 3)
+    s = D.failure_scores(r, checker)
+    assert s["repeated_share"] == 1.0 and s["self_similarity"] < D.PERIODIC
+    assert not {"verbatim", "repetition"} & raised(D.detect_failures(r, checker))
+    # A ramp is constant along y only: tiling it repeats a visible ramp.
+    ramp = np.repeat((xx / 47.0).astype(np.float32)[..., None], 3, axis=2)
+    s = D.failure_scores(tiling(ramp, 3), ramp)
+    assert s["self_similarity"] > D.PERIODIC
+    assert D.detect_failures(tiling(ramp, 3), ramp)["repetition"]
+
+
+def test_noise_of_one_level_is_not_visible():
+    rng = np.random.default_rng(0)
+    ex = (0.5 + 0.004 * rng.standard_normal((32, 32))).astype(np.float32)
+    assert raised(D.detect_failures(tiling(ex, 3), ex)) == set()
+    ex = (0.5 + 0.05 * rng.standard_normal((32, 32))).astype(np.float32)
+    assert "repetition" in raised(D.detect_failures(tiling(ex, 3), ex))
