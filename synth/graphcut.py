@@ -404,8 +404,9 @@ def graphcut(
     size : int or (int, int)
         Output (height, width); an int means square.
     patch : int or (int, int), optional
-        Patch (window) size. Default ``min(64, 2/3 of the exemplar side)``, so
-        matching has many exemplar blocks to choose from. Clamped to the
+        Patch (window) size. Default ``min(64, half the exemplar side)``, so
+        matching has many exemplar blocks to choose from and a 2x output does
+        not repeat large verbatim copies. Clamped to the
         exemplar and to the output (tileable: output side - 1); not an error.
     overlap : int, optional
         Minimum overlap of neighbouring patches in the covering pass, where the
@@ -497,8 +498,11 @@ def graphcut(
                  what=f"a {H}x{W} graph-cut output", allow_large=allow_large)
 
     if patch is None:
-        ph = min(64, max(1, (2 * h) // 3)) if h > 2 else h
-        pw = min(64, max(1, (2 * w) // 3)) if w > 2 else w
+        # Half the exemplar side: larger patches repeat big verbatim copies in a
+        # 2x output (repetition flagged on 6 of 12 bundled-sample runs at 2/3 of
+        # the side, 0-1 of 12 at a half), smaller ones show more seams.
+        ph = min(64, max(1, h // 2)) if h > 2 else h
+        pw = min(64, max(1, w // 2)) if w > 2 else w
     elif isinstance(patch, Integral):
         ph = pw = int(patch)
     else:

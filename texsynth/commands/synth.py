@@ -80,7 +80,7 @@ def register(subparsers) -> None:
     g.add_argument("--tolerance", type=float, default=None, metavar="T",
                    help="quilting: blocks within (1+T) of the best overlap error are candidates (default: 0.1)")
     g.add_argument("--patch", type=int, default=None, metavar="N",
-                   help="graphcut: patch side in pixels (default: min(64, 2/3 of the exemplar side))")
+                   help="graphcut: patch side in pixels (default: min(64, half the exemplar side))")
     g.add_argument("--placement", choices=("random", "entire", "subpatch"), default=None,
                    help="graphcut: patch placement strategy (default: entire)")
     g.add_argument("--k", type=float, default=None, metavar="K",
