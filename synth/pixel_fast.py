@@ -1,0 +1,656 @@
+"""Fast multiresolution pixel synthesis with (k-)coherence, parallel and vectorised.
+
+The output is held as a map of exemplar coordinates ``S`` (which is directly the
+provenance map), refined coarse to fine over a Gaussian pyramid of the exemplar,
+in the manner of Lefebvre & Hoppe's parallel synthesis:
+
+1. *Coarsest level*: every output pixel gets a uniformly random exemplar
+   coordinate; structure then emerges from the correction passes.
+2. *Upsampling*: a child pixel ``(2y + dy, 2x + dx)`` inherits its parent's
+   coordinate as ``2 S[y, x] + (dy, dx)``, so coherent patches stay coherent
+   and grow with the resolution.
+3. *Jitter* (``jitter=0.1`` of the pixels): a coordinate is displaced by one
+   exemplar pixel, which breaks up long verbatim copies and lets the
+   correction move seams to where the copies agree.
+4. *Correction passes*: every output pixel gathers candidates from its 3x3
+   neighbours ``p + d``: the neighbour's source shifted back, ``S[p + d] - d``
+   (coherence, Ashikhmin), plus, for ``k > 1``, that location's precomputed
+   similarity set (the ``k - 1`` exemplar locations with the most similar
+   neighbourhoods; k-coherence, Tong et al.). It takes the candidate whose
+   exemplar neighbourhood best matches the current output neighbourhood.
+   Pixels are split into 2x2 interleaved subsets updated one after the other
+   (Lefebvre & Hoppe's sub-passes), each subset one vectorised NumPy step.
+
+Neighbourhoods are compared in a PCA-reduced space (``pca_dims`` components of
+the ``window**2 * C`` colours), which turns candidate scoring into gathers of
+short precomputed vectors plus one matrix product per subset. The similarity
+sets are an exact k-nearest-neighbour search (k-d tree) in the leading PCA
+components, excluding each location's own vicinity so the alternatives really
+lie elsewhere.
+
+A pixel whose whole window is one verbatim copy already matches its source
+exactly (distance 0, the best possible), so the correction skips it: the work
+follows the seams, not the area. A coherent candidate that would fall off the
+exemplar is dropped rather than clamped, and exemplar neighbourhoods are
+mirrored at the border: clamping plus edge replication made runs of one
+repeated border column match perfectly and grow into streaks.
+
+Every output pixel is a bit-exact copy: ``image == exemplar[source]``.
+
+Defaults (window 7, k 1, 2 passes, jitter 0.1, 24 PCA dimensions, coarsest level
+>= 12 pixels) were chosen on 128x128 exemplars -> 512x512 (crinklepaper, walnut,
+nops) for patch coherence error together with the failure detectors of
+:mod:`synth.detect`: one more level or no jitter lowered the coherence error
+further but produced verbatim copies of over half the exemplar (flagged), and
+``k = 4`` cost about twice the time for no lower error. See
+``benchmarks/bench_pixel_fast.py``.
+
+Limits: the exemplar is taken as non-tileable (no ``exemplar_tileable``); on
+small exemplars (48x48 -> 64x64) the patch coherence error was 1.2-1.5x that
+of exact Efros-Leung (window 11); like every coherence method the output is a
+mosaic of verbatim copies joined at seams, with no blending.
+"""
+from __future__ import annotations
+
+import time
+from numbers import Integral, Real
+
+import cv2
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ._progress import progress_bar
+from ._validate import (
+    as_image,
+    check_memory,
+    check_odd_window,
+    make_rng,
+    parse_size,
+    restore_layout,
+)
+from .result import SynthesisResult
+from .seams import seam_costs_from_source
+
+__all__ = ["pixel_fast"]
+
+#: The coarsest exemplar level keeps at least this many pixels per side, so the
+#: random initialisation has enough distinct neighbourhoods to organise.
+_MIN_COARSE_SIDE = 12
+#: Pixels scored per vectorised step; bounds the candidate-feature buffer.
+_CHUNK = 1 << 15
+#: Interleaving of the parallel subpasses (2x2 subsets).
+_SUB = 2
+#: PCA dimensions used for the similarity-set search (a k-d tree is fast only in
+#: few dimensions; the leading components carry most of the variance).
+_SEARCH_DIMS = 8
+
+
+_BLAS: list = []
+
+
+def _blas_set_threads():
+    """``openblas_set_num_threads_local`` of NumPy's bundled OpenBLAS, or None."""
+    if not _BLAS:
+        fn = None
+        try:
+            import ctypes
+            import glob
+            import os
+
+            libdir = os.path.join(os.path.dirname(os.path.dirname(np.__file__)), "numpy.libs")
+            for path in glob.glob(os.path.join(libdir, "*openblas*")):
+                lib = ctypes.CDLL(path)
+                if hasattr(lib, "openblas_set_num_threads_local"):
+                    fn = lib.openblas_set_num_threads_local
+                    fn.argtypes, fn.restype = [ctypes.c_int], ctypes.c_int
+                    break
+        except OSError:  # pragma: no cover - unusual NumPy builds
+            fn = None
+        _BLAS.append(fn)
+    return _BLAS[0]
+
+
+class _one_blas_thread:
+    """Run this thread's matrix products on one BLAS thread.
+
+    The products here are thin ((pixels x window*C) by (window*C x pca_dims));
+    OpenBLAS splits them over its threads, whose spin-waiting on a loaded
+    machine cost 1.5-2.5x the wall time of one thread (measured at 512x512).
+    Without NumPy's bundled OpenBLAS this does nothing. Results do not depend on
+    it: each output element is computed by one thread either way.
+    """
+
+    def __enter__(self):
+        fn = _blas_set_threads()
+        self.prev = fn(1) if fn is not None else None
+        return self
+
+    def __exit__(self, *exc):
+        if self.prev is not None:
+            _blas_set_threads()(self.prev)
+        return False
+
+
+def _check_int(value, name, low):
+    if not isinstance(value, Integral) or isinstance(value, bool) or value < low:
+        raise ValueError(f"{name} must be an int >= {low}, got {value!r}")
+    return int(value)
+
+
+def _check_unit(value, name):
+    if not isinstance(value, Real) or isinstance(value, bool) or not np.isfinite(value) \
+            or not 0.0 <= float(value) <= 1.0:
+        raise ValueError(f"{name} must be a number in [0, 1], got {value!r}")
+    return float(value)
+
+
+def _largest_odd(n: int) -> int:
+    return n if n % 2 else n - 1
+
+
+def _pyramid(ex: np.ndarray, levels: int) -> list[np.ndarray]:
+    """Gaussian pyramid, finest first (cv2.pyrDown, any channel count)."""
+    pyr = [ex]
+    for _ in range(levels - 1):
+        cur = pyr[-1]
+        down = np.stack(
+            [cv2.pyrDown(np.ascontiguousarray(cur[..., c])) for c in range(cur.shape[2])],
+            axis=-1,
+        )
+        pyr.append(down.astype(np.float32))
+    return pyr
+
+
+def _neighbourhoods(ex: np.ndarray, window: int) -> np.ndarray:
+    """(h*w, window*window*C) neighbourhood vectors, mirrored at the borders.
+
+    Mirroring (rather than replicating the edge) keeps a run of one repeated
+    border column from matching the exemplar perfectly, so such streaks are not
+    self-reinforcing.
+    """
+    r = window // 2
+    h, w, c = ex.shape
+    pad = np.pad(ex, ((r, r), (r, r), (0, 0)), mode="reflect" if min(h, w) > r else "symmetric")
+    view = np.lib.stride_tricks.sliding_window_view(pad, (window, window), axis=(0, 1))
+    # view: (h, w, C, win, win) -> order (dy, dx, channel) to match the output gather.
+    return np.ascontiguousarray(view.transpose(0, 1, 3, 4, 2).reshape(h * w, window * window * c))
+
+
+def _pca(x: np.ndarray, dims: int):
+    """Mean and the top ``dims`` principal axes (D, dims) of the rows of ``x``."""
+    mu = x.mean(axis=0, dtype=np.float64)
+    xc = x - mu.astype(np.float32)
+    cov = (xc.T.astype(np.float64) @ xc.astype(np.float64)) / max(len(x), 1)
+    vals, vecs = np.linalg.eigh(cov)
+    order = np.argsort(vals)[::-1][:dims]
+    return mu.astype(np.float32), np.ascontiguousarray(vecs[:, order], dtype=np.float32)
+
+
+def _similarity_sets(feat: np.ndarray, shape, k: int, exclude: int) -> np.ndarray:
+    """(h*w, k) linear exemplar indices: each location itself, then its ``k - 1``
+    nearest neighbourhoods in feature space lying outside its own vicinity
+    (Chebyshev distance > ``exclude``). Where the exemplar is too small to offer
+    enough such locations the set is padded with the location itself."""
+    h, w = shape
+    n = h * w
+    sets = np.repeat(np.arange(n, dtype=np.int64)[:, None], k, axis=1)
+    if k == 1 or n == 1:
+        return sets
+    vicinity = (2 * exclude + 1) ** 2
+    kq = min(n, k - 1 + vicinity)
+    # Exact search in the reduced space; the tree is deterministic.
+    _, nn = cKDTree(feat.astype(np.float64)).query(feat.astype(np.float64), k=kq)
+    nn = nn.reshape(n, kq)
+    own = np.arange(n)
+    far = (np.abs(nn // w - (own // w)[:, None]) > exclude) | (
+        np.abs(nn % w - (own % w)[:, None]) > exclude
+    )
+    # Stable sort keeps the distance order among the far neighbours.
+    order = np.argsort(~far, axis=1, kind="stable")[:, : k - 1]
+    picked = np.take_along_axis(nn, order, axis=1)
+    ok = np.take_along_axis(far, order, axis=1)
+    sets[:, 1:] = np.where(ok, picked, own[:, None])
+    return sets
+
+
+def _padded_coords(S: np.ndarray, R: int, shape, tileable: bool) -> np.ndarray:
+    """Coordinate map padded by ``R`` pixels on each side.
+
+    Toroidal output wraps. Otherwise the padding continues each border pixel's
+    copy (its coordinate plus the offset past the edge, clamped to the
+    exemplar), so border pixels are judged on a plausible, not an arbitrary,
+    neighbourhood.
+    """
+    if tileable:
+        return np.pad(S, ((R, R), (R, R), (0, 0)), mode="wrap")
+    oh, ow = S.shape[:2]
+    pad = np.pad(S, ((R, R), (R, R), (0, 0)), mode="edge")
+    yy = np.arange(-R, oh + R)
+    xx = np.arange(-R, ow + R)
+    pad[..., 0] += (yy - np.clip(yy, 0, oh - 1))[:, None].astype(np.int32)
+    pad[..., 1] += (xx - np.clip(xx, 0, ow - 1))[None, :].astype(np.int32)
+    pad[..., 0] = np.clip(pad[..., 0], 0, shape[0] - 1)
+    pad[..., 1] = np.clip(pad[..., 1], 0, shape[1] - 1)
+    return pad
+
+
+class _Level:
+    """Precomputed data of one exemplar level."""
+
+    def __init__(self, ex: np.ndarray, window: int, k: int, dims: int):
+        self.ex = ex
+        self.h, self.w, self.c = ex.shape
+        self.window = window
+        self.flat = ex.reshape(-1, self.c)
+        nb = _neighbourhoods(ex, window)
+        self.mu, self.axes = _pca(nb, min(dims, nb.shape[1]))
+        self.mu_proj = self.mu @ self.axes
+        self.feat = np.ascontiguousarray(nb @ self.axes - self.mu_proj)
+        self.sets = _similarity_sets(
+            self.feat[:, :_SEARCH_DIMS], (self.h, self.w), k, max(window // 2, 1)
+        )
+        self.set_feat = np.ascontiguousarray(self.feat[self.sets])  # (N, k, d)
+        self.set_norm = np.einsum("nkd,nkd->nk", self.set_feat, self.set_feat)
+        # Similarity-set alternatives (not the shifted neighbour source itself).
+        self.penal = np.tile((np.arange(k) > 0).astype(np.float32), 9)
+        offs = np.arange(window) - window // 2
+        self.offsets = [(int(dy), int(dx)) for dy in offs for dx in offs]
+
+
+def _broken_map(pad: np.ndarray, R: int, window: int, sy: int = 0, sx: int = 0,
+                step: int = 1) -> np.ndarray:
+    """Bool map of the pixels ``(sy + step*i, sx + step*j)``: True where the
+    pixel's window is not one verbatim copy.
+
+    A window is one copy (S[p + d] == S[p] + d for every d in it) exactly when
+    every horizontally and vertically adjacent pair inside it continues the copy,
+    so counting broken pairs with box sums over the padded map decides it for all
+    pixels at once. Unbroken pixels are fixed points of a correction pass (their
+    source matches their neighbourhood exactly, at distance 0) and are skipped.
+    """
+    r = window // 2
+    ph, pw = pad.shape[:2]
+    bh = np.zeros((ph + 1, pw + 1), np.int32)
+    bv = np.zeros((ph + 1, pw + 1), np.int32)
+    bh[1:, 1:-1] = (pad[:, 1:, 0] != pad[:, :-1, 0]) | (pad[:, 1:, 1] != pad[:, :-1, 1] + 1)
+    bv[1:-1, 1:] = (pad[1:, :, 0] != pad[:-1, :, 0] + 1) | (pad[1:, :, 1] != pad[:-1, :, 1])
+    # bh[y+1, x+1]: pair (y, x)-(y, x+1) broken; bv[y+1, x+1]: pair (y, x)-(y+1, x).
+    ih, iv = bh.cumsum(0).cumsum(1), bv.cumsum(0).cumsum(1)
+    oh, ow = ph - 2 * R, pw - 2 * R
+    ny, nx = len(range(sy, oh, step)), len(range(sx, ow, step))
+
+    def box(ii, y0, y1, x0, x1):  # pair-map sum over rows [y+y0, y+y1), cols [x+x0, x+x1)
+        rows = lambda o: slice(R + sy + o, R + sy + o + step * ny, step)  # noqa: E731
+        cols = lambda o: slice(R + sx + o, R + sx + o + step * nx, step)  # noqa: E731
+        return (ii[rows(y1), cols(x1)] - ii[rows(y0), cols(x1)]
+                - ii[rows(y1), cols(x0)] + ii[rows(y0), cols(x0)])
+
+    # Horizontal pairs with left pixel at rows y-r..y+r, cols x-r..x+r-1.
+    nh = box(ih, -r, r + 1, -r, r)
+    # Vertical pairs with top pixel at rows y-r..y+r-1, cols x-r..x+r.
+    nv = box(iv, -r, r, -r, r + 1)
+    return (nh + nv) > 0
+
+
+def _gather_nb(lin_flat: np.ndarray, base: np.ndarray, lev: _Level, pw: int) -> np.ndarray:
+    """(m, window*window*C) output neighbourhood colours, (dy, dx, channel) order,
+    of the pixels at flat padded positions ``base``."""
+    offs = np.array([dy * pw + dx for dy, dx in lev.offsets], np.int64)
+    idx = np.take(lin_flat, base[:, None] + offs[None, :])
+    return np.take(lev.flat, idx, axis=0).reshape(len(base), -1)
+
+
+def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float):
+    """One correction pass over all pixels, in 2x2 interleaved subsets (in place)."""
+    oh, ow = S.shape[:2]
+    R = max(lev.window // 2, 1)
+    k = lev.sets.shape[1]
+    shifts = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)]
+    coherent_hits = 0.0
+    pw = ow + 2 * R
+    sh_off = np.array([dy * pw + dx for dy, dx in shifts], np.int64)
+    sh_dy = np.array([dy for dy, _ in shifts], np.int32)
+    sh_dx = np.array([dx for _, dx in shifts], np.int32)
+    for sy in range(_SUB):
+        for sx in range(_SUB):
+            pad = _padded_coords(S, R, (lev.h, lev.w), tileable)
+            broken = _broken_map(pad, R, lev.window, sy, sx, _SUB)
+            # Output pixels of this subset that need work, as (y, x).
+            yy, xx = np.nonzero(broken)
+            yy, xx = yy * _SUB + sy, xx * _SUB + sx
+            coherent_hits += broken.size - len(yy)
+            if len(yy) == 0:
+                continue
+            base = (yy + R).astype(np.int64) * pw + (xx + R)
+            pad_y, pad_x = pad[..., 0].ravel(), pad[..., 1].ravel()
+            lin_flat = pad_y.astype(np.int64) * lev.w + pad_x
+            f = _gather_nb(lin_flat, base, lev, pw) @ lev.axes - lev.mu_proj
+            # Coherent candidates: each 3x3 neighbour's source shifted back.
+            q = base[:, None] + sh_off[None, :]
+            qy = np.take(pad_y, q) - sh_dy
+            qx = np.take(pad_x, q) - sh_dx
+            # A shift that leaves the exemplar has no source; clamping it instead
+            # would repeat the border column and grow streaks.
+            off = (qy < 0) | (qy >= lev.h) | (qx < 0) | (qx >= lev.w)
+            coh = np.clip(qy, 0, lev.h - 1).astype(np.int64) * lev.w + np.clip(qx, 0, lev.w - 1)
+            best = np.empty(len(yy), np.int64)
+            for c0 in range(0, len(yy), _CHUNK):
+                sl = slice(c0, c0 + _CHUNK)
+                cs, fc = coh[sl], f[sl]
+                m = len(cs)
+                cand = np.take(lev.sets, cs, axis=0).reshape(m, 9 * k)
+                # |F - f|^2 = |F|^2 - 2 F.f + |f|^2.
+                fs = np.take(lev.set_feat, cs, axis=0).reshape(m, 9 * k, -1)
+                dist = np.take(lev.set_norm, cs, axis=0).reshape(m, 9 * k)
+                dist -= 2 * np.einsum("nkd,nd->nk", fs, fc)
+                dist += np.einsum("nd,nd->n", fc, fc)[:, None]
+                np.maximum(dist, 0, out=dist)
+                dist[np.repeat(off[sl], k, axis=1)] = np.inf
+                if kappa > 0 and k > 1:
+                    # Favour continuing a neighbour's copy (Hertzmann's kappa).
+                    dist *= 1 + kappa * lev.penal
+                arg = dist.argmin(axis=1)
+                best[sl] = cand[np.arange(m), arg]
+            if stats is not None:
+                coherent_hits += float(((coh == best[:, None]) & ~off).any(axis=1).sum())
+            S[yy, xx, 0] = best // lev.w
+            S[yy, xx, 1] = best % lev.w
+    if stats is not None:
+        stats["coherent_fraction"] = coherent_hits / (oh * ow)
+
+
+def _match_error(S, lev: _Level, tileable: bool) -> float:
+    """Mean squared colour difference (per window pixel and channel) between each
+    output neighbourhood and the exemplar neighbourhood of its source; pixels
+    inside a verbatim copy contribute exactly 0 and are skipped."""
+    R = max(lev.window // 2, 1)
+    oh, ow = S.shape[:2]
+    pw = ow + 2 * R
+    pad = _padded_coords(S, R, (lev.h, lev.w), tileable)
+    yy, xx = np.nonzero(_broken_map(pad, R, lev.window))
+    if len(yy) == 0:
+        return 0.0
+    lin_flat = pad[..., 0].ravel().astype(np.int64) * lev.w + pad[..., 1].ravel()
+    table = _neighbourhoods(lev.ex, lev.window)
+    base = (yy + R).astype(np.int64) * pw + (xx + R)
+    src = S[yy, xx, 0].astype(np.int64) * lev.w + S[yy, xx, 1]
+    total = 0.0
+    for c0 in range(0, len(base), _CHUNK):
+        sl = slice(c0, c0 + _CHUNK)
+        out = _gather_nb(lin_flat, base[sl], lev, pw)
+        total += float(np.square(out - np.take(table, src[sl], axis=0), dtype=np.float64).sum())
+    return total / (oh * ow * len(lev.offsets) * lev.c)
+
+
+def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileable, rng, bar,
+                windows, level_passes, stats):
+    """The coarse-to-fine loop; returns the final coordinate map and finest level."""
+    S = None
+    lev = None
+    for li, (exl, (oh, ow)) in enumerate(zip(pyr, shapes)):
+        lh, lw = exl.shape[:2]
+        lev = _Level(exl, _largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims)
+        windows.append(lev.window)
+        if S is None:
+            S = np.stack(
+                [rng.integers(0, lh, size=(oh, ow)), rng.integers(0, lw, size=(oh, ow))],
+                axis=-1,
+            ).astype(np.int32)
+            npass = passes + 2
+        else:
+            # Child (2y + dy, 2x + dx) continues its parent's copy at 2 S + (dy, dx).
+            up = np.repeat(np.repeat(S, 2, axis=0), 2, axis=1)[:oh, :ow] * 2
+            up[..., 0] += (np.arange(oh) % 2)[:, None].astype(np.int32)
+            up[..., 1] += (np.arange(ow) % 2)[None, :].astype(np.int32)
+            if jitter > 0:
+                moved = rng.random((oh, ow)) < jitter
+                step = rng.integers(-1, 2, size=(oh, ow, 2)).astype(np.int32)
+                up += step * moved[..., None].astype(np.int32)
+            up[..., 0] = np.clip(up[..., 0], 0, lh - 1)
+            up[..., 1] = np.clip(up[..., 1], 0, lw - 1)
+            S = np.ascontiguousarray(up)
+            npass = passes
+        level_passes.append(npass)
+        last = li == len(pyr) - 1
+        for p in range(npass):
+            _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa)
+        bar.update(1)
+    return S, lev
+
+
+def _verbatim_fraction(S, lev: _Level, tileable: bool) -> float:
+    """Share of output pixels whose whole window is one verbatim copy."""
+    R = max(lev.window // 2, 1)
+    pad = _padded_coords(S, R, (lev.h, lev.w), tileable)
+    return float(1.0 - _broken_map(pad, R, lev.window).mean())
+
+
+def pixel_fast(
+    exemplar,
+    size,
+    *,
+    window: int = 7,
+    k: int = 1,
+    levels: int | None = None,
+    passes: int = 2,
+    jitter: float = 0.1,
+    kappa: float = 1.0,
+    pca_dims: int = 24,
+    tileable: bool = False,
+    seed=0,
+    channel_axis: int | None = -1,
+    progress: bool = False,
+    allow_large: bool = False,
+) -> SynthesisResult:
+    """Synthesize a texture quickly with parallel multiresolution (k-)coherence.
+
+    Parameters
+    ----------
+    exemplar : array_like, (h, w) or (h, w, C)
+        Example texture, float in [0, 1] (or integer, scaled by its dtype), any
+        channel count 1..16 (alpha is synthesized like colour).
+    size : int or (int, int)
+        Output ``(height, width)``; an int means square.
+    window : int
+        Odd side of the neighbourhood compared at every level (default 7). It is
+        clamped, per level, to the largest odd number that fits the exemplar
+        level (so a 1x1 or 2xN exemplar runs with ``window=1``, which is plain
+        random sampling of pixels); the values used are in
+        ``diagnostics["windows"]``.
+    k : int
+        Size of each exemplar location's similarity set, counting the location
+        itself (Lefebvre & Hoppe's convention). ``k=1`` (default) is pure
+        coherence (Ashikhmin): 9 candidates per pixel, the shifted sources of
+        its 3x3 neighbours. ``k > 1`` adds each one's ``k - 1`` most similar
+        exemplar locations (k-coherence, 9k candidates). On the benchmark
+        textures ``k > 1`` cost 1.5-2.5x the time without lowering patch
+        coherence error, hence the default. Clamped to the exemplar's pixel count.
+    levels : int or None
+        Pyramid levels. ``None`` picks the most levels whose coarsest exemplar
+        keeps both sides >= 12 pixels (so 4 for 128x128, 3 for 48x48 and 64x64,
+        1 for exemplars under 24 pixels a side); an explicit value is clamped so
+        no level is below 1x1.
+        More levels give larger verbatim copies (lower patch coherence error but
+        flagged as verbatim copying by :mod:`synth.detect`); fewer, smaller
+        structures.
+    passes : int
+        Correction passes per level (default 2). The coarsest level, which
+        starts from random coordinates, gets ``passes + 2``.
+    jitter : float
+        Fraction in [0, 1] of coordinates displaced by one exemplar pixel (in a
+        random direction) after each upsampling, before the correction
+        (default 0.1). It shortens verbatim copies and lets the correction move
+        seams to where the copies agree (on the benchmark textures it lowered
+        the seam visibility ratio from 1.3-2.5 to 1.1-1.3), at some cost
+        in patch coherence.
+    kappa : float
+        Coherence bias for ``k > 1`` (Hertzmann et al.'s kappa): the distance of
+        a similarity-set alternative is multiplied by ``1 + kappa``, so it wins
+        only when clearly better than continuing a neighbour's copy. Default 1.
+        No effect when ``k == 1``.
+    pca_dims : int
+        Dimensions of the PCA space in which neighbourhoods are compared
+        (default 24; capped at ``window**2 * C``). The share of neighbourhood
+        variance kept is ``diagnostics["pca_variance"]``.
+    tileable : bool
+        Toroidal output neighbourhoods, so the result wraps seamlessly
+        (horizontally and vertically).
+    seed : int or numpy.random.Generator
+        Randomness; same input, parameters and seed give the same bytes.
+    channel_axis : int or None
+        Channel axis of a 3-D exemplar; ``None`` for 2-D grayscale.
+    progress : bool
+        Show a progress bar (over the levels) on stderr when it is a terminal.
+    allow_large : bool
+        Skip the memory check.
+
+    Returns
+    -------
+    SynthesisResult
+        ``method="pixel-fast"``; ``source`` is the final coordinate map and
+        ``image == exemplar[source]`` exactly. Diagnostics:
+
+        - ``levels``, ``passes`` (per level, coarse to fine), ``windows`` (per
+          level), ``k`` (effective);
+        - ``match_error``: mean squared colour difference per window pixel and
+          channel between each output neighbourhood and its source's exemplar
+          neighbourhood, at the finest level (0 for a verbatim copy);
+        - ``coherent_fraction``: share of pixels whose choice in the last pass
+          was a coherent candidate ``S[p + d] - d`` (1 when ``k == 1``);
+        - ``verbatim_fraction``: share of pixels whose whole window is one
+          verbatim copy of the exemplar;
+        - ``pca_variance``: share of neighbourhood variance kept by the PCA
+          space at the finest level.
+
+        ``seam_cost`` holds the Kwatra seam costs implied by the provenance.
+
+    Raises
+    ------
+    ValueError
+        Bad exemplar (empty, NaN, out of range), size < 1, even or non-int
+        window, ``k < 1``, ``levels < 1``, ``passes < 0``, ``jitter`` outside
+        [0, 1], ``kappa < 0``, ``pca_dims < 1``, or too little memory.
+
+    Notes
+    -----
+    Time is linear in the output area (the skipped verbatim interiors make it
+    sub-linear in practice). Exemplar preprocessing (PCA per level; for
+    ``k > 1`` the k-d tree search) is linear-ish in the exemplar area.
+
+    References
+    ----------
+    Lefebvre, Hoppe. Parallel Controllable Texture Synthesis. SIGGRAPH 2005.
+    Tong, Zhang, Liu, Wang, Guo, Shum. Synthesis of Bidirectional Texture
+    Functions on Arbitrary Surfaces. SIGGRAPH 2002 (k-coherence search).
+    Ashikhmin. Synthesizing Natural Textures. I3D 2001.
+    Hertzmann, Jacobs, Oliver, Curless, Salesin. Image Analogies. SIGGRAPH 2001.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from synth.pixel_fast import pixel_fast
+    >>> ex = np.random.default_rng(0).random((32, 32, 3), dtype=np.float32)
+    >>> res = pixel_fast(ex, (64, 48), seed=1)
+    >>> res.image.shape, bool((res.image == ex[res.source[..., 0], res.source[..., 1]]).all())
+    ((64, 48, 3), True)
+    """
+    t0 = time.perf_counter()
+    ex, was_2d = as_image(exemplar, name="exemplar", channel_axis=channel_axis)
+    H, W = parse_size(size)
+    window = check_odd_window(window)
+    k = _check_int(k, "k", 1)
+    passes = _check_int(passes, "passes", 0)
+    pca_dims = _check_int(pca_dims, "pca_dims", 1)
+    jitter = _check_unit(jitter, "jitter")
+    if not isinstance(kappa, Real) or isinstance(kappa, bool) or not np.isfinite(kappa) \
+            or kappa < 0:
+        raise ValueError(f"kappa must be a finite number >= 0, got {kappa!r}")
+    kappa = float(kappa)
+    if levels is not None:
+        levels = _check_int(levels, "levels", 1)
+    if not isinstance(tileable, (bool, np.bool_)):
+        raise ValueError(f"tileable must be a bool, got {tileable!r}")
+    rng = make_rng(seed)
+    h, w, C = ex.shape
+
+    # Each pyrDown halves a side, rounding up: the most levels before 1x1.
+    max_levels = 1 + int(np.ceil(np.log2(max(h, w)))) if max(h, w) > 1 else 1
+    if levels is None:
+        levels = 1
+        while min(h, w) >> levels >= _MIN_COARSE_SIDE:
+            levels += 1
+    levels = min(levels, max_levels)
+    k_eff = min(k, h * w)
+    win_eff = _largest_odd(min(window, h, w))
+    D = win_eff * win_eff * C
+    d = min(pca_dims, D)
+    # Peak memory: coordinate maps and their padded/integral copies, the result
+    # (image, seam costs and their temporaries), one chunk of candidates, and
+    # the finest exemplar level's tables (about 400 bytes per output pixel were
+    # measured at 1024x1024 RGB, detector included).
+    nbytes = (
+        H * W * (200 + 64 * C)
+        + _CHUNK * (9 * k_eff * (d * 4 + 16) + D * 12)
+        + h * w * (D * 8 + (k_eff + 1) * (d * 4 + 8) + 64)
+    )
+    check_memory(nbytes, what=f"a {H}x{W} pixel-fast output", allow_large=allow_large)
+
+    pyr = _pyramid(ex, levels)[::-1]  # coarse to fine
+    shapes = [(H, W)]
+    for _ in range(levels - 1):
+        ph, pw = shapes[-1]
+        shapes.append(((ph + 1) // 2, (pw + 1) // 2))
+    shapes = shapes[::-1]
+
+    windows, level_passes = [], []
+    stats: dict = {}
+    bar = progress_bar(levels, "pixel-fast", progress)
+    try:
+        with _one_blas_thread():
+            S, lev = _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims,
+                                 tileable, rng, bar, windows, level_passes, stats)
+    finally:
+        bar.close()
+
+    source = np.ascontiguousarray(S, dtype=np.int32)
+    image = ex[source[..., 0], source[..., 1]]
+    nb = _neighbourhoods(lev.ex, lev.window)
+    total_var = float(nb.var(axis=0, dtype=np.float64).sum())
+    kept = float(lev.feat.var(axis=0, dtype=np.float64).sum())
+    diagnostics = {
+        "levels": int(levels),
+        "passes": [int(x) for x in level_passes],
+        "windows": [int(x) for x in windows],
+        "k": int(lev.sets.shape[1]),
+        "match_error": float(_match_error(S, lev, tileable)),
+        "coherent_fraction": float(stats.get("coherent_fraction", 1.0)),
+        "verbatim_fraction": _verbatim_fraction(S, lev, tileable),
+        "pca_variance": min(1.0, kept / total_var) if total_var > 0 else 1.0,
+    }
+    params = {
+        "window": int(window),
+        "k": int(k),
+        "levels": int(levels),
+        "passes": int(passes),
+        "jitter": float(jitter),
+        "kappa": float(kappa),
+        "pca_dims": int(pca_dims),
+        "tileable": bool(tileable),
+        "seed": int(seed) if isinstance(seed, Integral) else None,
+    }
+    result = SynthesisResult(
+        image=restore_layout(image, was_2d),
+        source=source,
+        method="pixel-fast",
+        params=params,
+        diagnostics=diagnostics,
+        seam_cost=seam_costs_from_source(source, ex, tileable=tileable),
+    )
+    try:
+        from .detect import detect_failures
+    except ImportError:  # written concurrently by another issue
+        pass
+    else:
+        result.flags = detect_failures(result, restore_layout(ex, was_2d))
+    result.elapsed = time.perf_counter() - t0
+    return result

@@ -1,0 +1,229 @@
+"""Tests of the fast multiresolution pixel synthesizer (synth.pixel_fast)."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from conftest import STOCHASTIC, sample, shared_texture
+
+import synth
+from synth.pixel_fast import pixel_fast
+
+
+def _copied(res, ex):
+    ex3 = ex if ex.ndim == 3 else ex[..., None]
+    img3 = res.image if res.image.ndim == 3 else res.image[..., None]
+    return np.array_equal(img3, ex3[res.source[..., 0], res.source[..., 1]])
+
+
+def _coherence(out, ex, patch=7):
+    """Mean RMS distance from each output patch to its nearest exemplar patch."""
+    try:
+        from synth.metrics import patch_coherence
+    except ImportError:  # pragma: no cover - metrics written concurrently
+        pass
+    else:
+        return patch_coherence(out, ex, patch=patch)["mean"]
+    from numpy.lib.stride_tricks import sliding_window_view as swv
+    out = out if out.ndim == 3 else out[..., None]
+    ex = ex if ex.ndim == 3 else ex[..., None]
+    d = patch * patch * ex.shape[2]
+    E = swv(ex, (patch, patch), axis=(0, 1)).reshape(-1, d).astype(np.float64)
+    O = swv(out, (patch, patch), axis=(0, 1)).reshape(-1, d).astype(np.float64)
+    dist = (O**2).sum(1)[:, None] + (E**2).sum(1)[None] - 2 * O @ E.T
+    return float(np.sqrt(np.maximum(dist.min(1), 0) / d).mean())
+
+
+@pytest.mark.parametrize("name", ["pebbles", "gravel"])
+def test_every_pixel_is_an_exact_exemplar_copy(name):
+    ex = sample(name)
+    res = pixel_fast(ex, (80, 72), seed=3)
+    assert res.method == "pixel-fast"
+    assert res.image.shape == (80, 72) + ex.shape[2:]
+    assert res.image.dtype == np.float32
+    assert res.source.dtype == np.int32 and res.source.shape == (80, 72, 2)
+    assert res.source[..., 0].min() >= 0 and res.source[..., 0].max() < ex.shape[0]
+    assert res.source[..., 1].min() >= 0 and res.source[..., 1].max() < ex.shape[1]
+    assert _copied(res, ex)
+    assert res.seam_cost is not None and res.seam_cost.shape == (80, 72, 2)
+
+
+def test_same_seed_same_bytes_and_seeds_differ():
+    ex = sample("pebbles")
+    a = pixel_fast(ex, 64, seed=7)
+    b = pixel_fast(ex, 64, seed=7)
+    c = pixel_fast(ex, 64, seed=8)
+    assert a.image.tobytes() == b.image.tobytes()
+    assert np.array_equal(a.source, b.source)
+    assert not np.array_equal(a.source, c.source)
+    g = pixel_fast(ex, 64, seed=np.random.default_rng(7))
+    assert g.image.shape == a.image.shape
+
+
+def test_constant_exemplar_gives_constant_output():
+    ex = np.full((40, 40, 3), 0.25, np.float32)
+    res = pixel_fast(ex, (50, 60))
+    assert np.all(res.image == np.float32(0.25))
+    assert _copied(res, ex)
+
+
+@pytest.mark.parametrize("channels", [None, 1, 3, 4])
+def test_gray_rgb_rgba_shapes(channels):
+    rng = np.random.default_rng(0)
+    shape = (36, 40) if channels is None else (36, 40, channels)
+    ex = rng.random(shape, dtype=np.float32)
+    res = pixel_fast(ex, (45, 50), seed=1)
+    assert res.image.shape == (45, 50) + shape[2:]
+    assert _copied(res, ex)
+
+
+def test_channel_axis_first_and_uint8_input():
+    rng = np.random.default_rng(1)
+    ex = rng.integers(0, 256, (3, 32, 32), dtype=np.uint8)
+    res = pixel_fast(ex, 40, channel_axis=0)
+    hwc = np.moveaxis(ex, 0, -1).astype(np.float32) / 255
+    assert res.image.shape == (40, 40, 3)
+    assert _copied(res, hwc)
+
+
+@pytest.mark.parametrize("shape", [(1, 1), (1, 7), (2, 2), (3, 5, 3), (6, 6, 4)])
+def test_tiny_exemplars(shape):
+    ex = np.random.default_rng(2).random(shape, dtype=np.float32)
+    res = pixel_fast(ex, (9, 11), window=7, k=4, levels=6)
+    assert res.image.shape == (9, 11) + shape[2:]
+    assert _copied(res, ex)
+    assert all(w <= min(shape[:2]) and w % 2 == 1 for w in res.diagnostics["windows"])
+
+
+def test_output_smaller_than_exemplar_and_one_pixel():
+    ex = sample("pebbles")
+    assert pixel_fast(ex, (1, 1)).image.shape == (1, 1, 3)
+    assert pixel_fast(ex, (5, 200)).image.shape == (5, 200, 3)
+
+
+def _wrap_checks(img):
+    """For columns then rows: (is the wrap-around jump, last line to first, within
+    the 95th percentile of the interior jumps; its rank among them in [0, 1])."""
+    img = img if img.ndim == 3 else img[..., None]
+    img = img.astype(np.float64)
+    out = []
+    for axis in (1, 0):
+        a = np.moveaxis(img, axis, 0)  # lines along the first axis
+        interior = ((a[1:] - a[:-1]) ** 2).sum(-1).mean(axis=1)
+        wrap = ((a[0] - a[-1]) ** 2).sum(-1).mean()
+        out.append((bool(wrap <= np.percentile(interior, 95)), float((interior < wrap).mean())))
+    return out
+
+
+@pytest.mark.parametrize("source", ["gravel", "shared"])
+def test_tileable_wrap_seam_looks_like_an_interior_line(source):
+    # The issue's criterion: the wrap line's mean squared jump is no larger than
+    # the 95th percentile of the interior lines' jumps. A wrap line that truly
+    # looks like any interior line is exchangeable with them: its rank is
+    # uniform, so it still exceeds that percentile in 5% of runs per direction
+    # (interior lines include seams too). Over 6 seeds x 2 directions the mean
+    # rank is then 0.5 +- 0.083; require <= 0.75 (3 sigma), and the literal
+    # criterion on at least 4 of the 6 seeds.
+    ex = sample("gravel") if source == "gravel" else shared_texture(STOCHASTIC[0])
+    passed, ranks = 0, []
+    for seed in range(6):
+        res = pixel_fast(ex, (96, 112), tileable=True, seed=seed)
+        assert _copied(res, ex)
+        checks = _wrap_checks(res.image)
+        passed += all(ok for ok, _ in checks)
+        ranks += [r for _, r in checks]
+    assert np.mean(ranks) <= 0.75, ranks
+    assert passed >= 4, ranks
+
+
+def test_non_tileable_output_does_not_wrap():
+    # The criterion above has teeth: without toroidal neighbourhoods the wrap
+    # line is an unmatched seam, ranked at the top.
+    ex = sample("gravel")
+    ranks = [r for s in range(3) for _, r in _wrap_checks(pixel_fast(ex, (96, 112), seed=s).image)]
+    assert np.mean(ranks) > 0.9, ranks
+
+
+def test_much_more_coherent_than_random_pixels():
+    # Random pixels from the same exemplar have the right histogram but no
+    # structure: their 7x7 patches lie about as far from the exemplar's as two
+    # unrelated patches do. A synthesis made of coherent copies with matched
+    # seams has most patches (near-)identical to exemplar patches, so demanding
+    # less than half of the noise's error leaves a wide margin.
+    ex = sample("pebbles")
+    res = pixel_fast(ex, 96, seed=0)
+    rng = np.random.default_rng(0)
+    noise = ex[rng.integers(0, ex.shape[0], (96, 96)), rng.integers(0, ex.shape[1], (96, 96))]
+    ours, rand = _coherence(res.image, ex), _coherence(noise, ex)
+    assert ours < 0.5 * rand, (ours, rand)
+
+
+def test_k_coherence_path_and_diagnostics_are_json():
+    ex = sample("brick")
+    res = pixel_fast(ex, 64, k=3, kappa=0.5, passes=1, jitter=0.2, seed=5)
+    assert _copied(res, ex)
+    d = res.diagnostics
+    for key in ("levels", "passes", "windows", "k", "match_error", "coherent_fraction",
+                "verbatim_fraction", "pca_variance"):
+        assert key in d
+    assert d["k"] == 3 and len(d["passes"]) == d["levels"]
+    assert 0.0 <= d["coherent_fraction"] <= 1.0 and 0.0 <= d["pca_variance"] <= 1.0
+    assert d["match_error"] >= 0
+    json.dumps(res.params)
+    json.dumps(d)
+    again = pixel_fast(ex, 64, k=3, kappa=0.5, passes=1, jitter=0.2, seed=5)
+    assert np.array_equal(again.source, res.source)
+
+
+def test_no_passes_is_upsampled_random_init():
+    ex = sample("pebbles")
+    res = pixel_fast(ex, 48, passes=0, levels=1)
+    assert _copied(res, ex)
+
+
+def test_dispatch_by_name():
+    ex = sample("grass")
+    res = synth.synthesize(ex, (40, 40), method="pixel-fast", seed=2)
+    assert res.method == "pixel-fast" and res.image.shape == (40, 40)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"size": 0}, "size"),
+        ({"size": (10, -1)}, "size"),
+        ({"size": 2.5}, "size"),
+        ({"window": 4}, "window"),
+        ({"window": 0}, "window"),
+        ({"k": 0}, "k must"),
+        ({"levels": 0}, "levels"),
+        ({"passes": -1}, "passes"),
+        ({"jitter": 1.5}, "jitter"),
+        ({"jitter": float("nan")}, "jitter"),
+        ({"kappa": -1.0}, "kappa"),
+        ({"pca_dims": 0}, "pca_dims"),
+        ({"seed": -3}, "seed"),
+    ],
+)
+def test_bad_parameters_raise(kwargs, match):
+    ex = sample("pebbles")
+    args = {"size": 16, **kwargs}
+    size = args.pop("size")
+    with pytest.raises(ValueError, match=match):
+        pixel_fast(ex, size, **args)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_non_finite_exemplar_raises(bad):
+    ex = sample("pebbles").copy()
+    ex[3, 4, 1] = bad
+    with pytest.raises(ValueError, match="NaN or infinity"):
+        pixel_fast(ex, 16)
+
+
+def test_empty_exemplar_and_memory_guard():
+    with pytest.raises(ValueError, match="empty"):
+        pixel_fast(np.zeros((0, 5), np.float32), 8)
+    with pytest.raises(ValueError, match="memory"):
+        pixel_fast(sample("gravel"), 30000)
