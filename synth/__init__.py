@@ -3,9 +3,9 @@
 Methods
 -------
 efros_leung
-    Non-parametric pixel synthesis (Efros & Leung 1999), exact.
+    Non-parametric pixel synthesis (Efros & Leung 1999), exact; also hole filling.
 pixel_fast
-    Multiresolution k-coherence pixel synthesis, for large outputs.
+    Multiresolution (k-)coherence pixel synthesis, for large outputs.
 quilt
     Image quilting (Efros & Freeman 2001).
 transfer
@@ -14,46 +14,36 @@ graphcut
     Graph-cut textures (Kwatra et al. 2003).
 
 Every method takes a float32 exemplar (H, W[, C]) in [0, 1] and returns a
-:class:`SynthesisResult` with the image, its provenance map and diagnostics.
+:class:`SynthesisResult` with the image, its provenance map, diagnostics and
+failure flags. :mod:`synth.metrics` measures quality, :mod:`synth.detect` flags
+failures.
 """
 from __future__ import annotations
 
-import importlib
-
+# Imported eagerly: the function names equal their modules' names, and a lazy
+# attribute would be replaced by the module the first time someone imports
+# e.g. ``synth.graphcut`` as a module.
+from . import detect, metrics, mincut
+from .efros_leung import efros_leung, efros_leung_reference
+from .graphcut import graphcut
+from .pixel_fast import pixel_fast
+from .quilting import quilt, transfer
 from .result import SynthesisResult
 
-# Lazy loading (as scikit-image does) keeps `import synth` cheap and lets each
-# method's module import only what it needs.
-_LAZY = {
-    "efros_leung": "efros_leung",
-    "efros_leung_reference": "efros_leung",
-    "pixel_fast": "pixel_fast",
-    "quilt": "quilting",
-    "transfer": "quilting",
-    "graphcut": "graphcut",
-    "metrics": None,
-    "detect": None,
-    "mincut": None,
-}
-
+#: Method names accepted by :func:`synthesize` and the CLI.
 METHODS = ("efros-leung", "pixel-fast", "quilting", "graphcut")
 
-__all__ = ["SynthesisResult", "METHODS", "synthesize", *list(_LAZY)]
+_FUNCTIONS = {
+    "efros-leung": efros_leung,
+    "pixel-fast": pixel_fast,
+    "quilting": quilt,
+    "graphcut": graphcut,
+}
 
-
-def __getattr__(name):
-    if name in _LAZY:
-        mod = importlib.import_module(f".{_LAZY[name] or name}", __name__)
-        value = mod if _LAZY[name] is None else getattr(mod, name)
-        # Importing submodule synth.graphcut binds the *module* to synth.graphcut;
-        # rebind the function so the public name stays callable.
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'synth' has no attribute {name!r}")
-
-
-def __dir__():
-    return __all__
+__all__ = [
+    "SynthesisResult", "METHODS", "synthesize", "efros_leung", "efros_leung_reference",
+    "pixel_fast", "quilt", "transfer", "graphcut", "metrics", "detect", "mincut",
+]
 
 
 def synthesize(exemplar, size, *, method: str = "graphcut", **params) -> SynthesisResult:
@@ -69,12 +59,6 @@ def synthesize(exemplar, size, *, method: str = "graphcut", **params) -> Synthes
     >>> synth.synthesize(ex, (48, 48), method="quilting", block=16).image.shape
     (48, 48, 3)
     """
-    funcs = {
-        "efros-leung": "efros_leung",
-        "pixel-fast": "pixel_fast",
-        "quilting": "quilt",
-        "graphcut": "graphcut",
-    }
-    if method not in funcs:
+    if method not in _FUNCTIONS:
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
-    return __getattr__(funcs[method])(exemplar, size, **params)
+    return _FUNCTIONS[method](exemplar, size, **params)

@@ -87,6 +87,7 @@ from numbers import Real
 
 import numpy as np
 
+from ._blas import single_thread_blas, use_one_blas_thread
 from ._progress import progress_bar
 from ._validate import (
     as_image,
@@ -107,37 +108,7 @@ _MAX_BATCH = 2048          # rows of one matrix product
 _PAIR_ELEMS = 1 << 20      # float64 elements per exact-distance chunk
 
 
-# ------------------------------------------------------------------- BLAS threads
-_BLAS = []
-
-
-def _blas_set_threads():
-    """``openblas_set_num_threads_local`` of NumPy's bundled OpenBLAS, or None."""
-    if not _BLAS:
-        fn = None
-        try:
-            import ctypes
-            import glob
-
-            libdir = os.path.join(os.path.dirname(os.path.dirname(np.__file__)), "numpy.libs")
-            for path in glob.glob(os.path.join(libdir, "*openblas*")):
-                lib = ctypes.CDLL(path)
-                if hasattr(lib, "openblas_set_num_threads_local"):
-                    fn = lib.openblas_set_num_threads_local
-                    fn.argtypes, fn.restype = [ctypes.c_int], ctypes.c_int
-                    break
-        except OSError:  # pragma: no cover - unusual NumPy builds
-            fn = None
-        _BLAS.append(fn)
-    return _BLAS[0]
-
-
-def _blas_one_thread():
-    fn = _blas_set_threads()
-    if fn is not None:
-        fn(1)
-
-
+# ------------------------------------------------------------------- threads
 #: Threads of the fast path's matrix products (None: one per CPU, at most 4).
 THREADS = None
 #: Window-matrix size (M x K) below which one thread does all the work.
@@ -150,25 +121,6 @@ def _threads():
     if THREADS is not None:
         return max(1, int(THREADS))
     return max(1, min(4, os.cpu_count() or 1))
-
-
-class _single_thread_blas:
-    """Run small matrix products on one thread.
-
-    The batches here have tens of rows; OpenBLAS splits such products over its
-    threads, and waking them costs more than the product itself (ten times more
-    on a loaded machine). Without NumPy's bundled OpenBLAS this does nothing.
-    """
-
-    def __enter__(self):
-        fn = _blas_set_threads()
-        self.prev = fn(1) if fn is not None else None
-        return self
-
-    def __exit__(self, *exc):
-        if self.prev is not None:
-            _blas_set_threads()(self.prev)
-        return False
 
 
 # --------------------------------------------------------------------------- setup
@@ -581,7 +533,7 @@ class _Matcher:
         self.gemm_seconds = 0.0
         self.split_batches = 0
         # The batches are too small for OpenBLAS's own threads (see
-        # _single_thread_blas); the windows are split between our threads instead,
+        # single_thread_blas); the windows are split between our threads instead,
         # each multiplying its column block on one BLAS thread.
         # On a busy machine the threads mostly wait for each other, so both ways
         # are timed on the first batches of every _PROBE_EVERY and the faster
@@ -596,7 +548,7 @@ class _Matcher:
         self.probe = {False: [0.0, 0], True: [0.0, 0]}
         if parts > 1:
             from concurrent.futures import ThreadPoolExecutor
-            self.pool = ThreadPoolExecutor(parts - 1, initializer=_blas_one_thread)
+            self.pool = ThreadPoolExecutor(parts - 1, initializer=use_one_blas_thread)
 
     def _choose(self):
         """Split over threads for this batch? (Probing alternates both ways.)"""
@@ -697,7 +649,7 @@ def _grow(st, matcher, progress):
     """The growth passes of the fast path; returns the number of batches."""
     batches = 0
     cap = max(1, min(_MAX_BATCH, (64 << 20) // (4 * st.M)))
-    with progress_bar(st.to_fill, "efros-leung", progress) as bar, _single_thread_blas():
+    with progress_bar(st.to_fill, "efros-leung", progress) as bar, single_thread_blas():
         remaining = st.to_fill
         while remaining:
             ys, xs, u = _pass_list(st)

@@ -59,6 +59,7 @@ import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ._blas import single_thread_blas
 from ._progress import progress_bar
 from ._validate import (
     as_image,
@@ -83,52 +84,6 @@ _SUB = 2
 #: PCA dimensions used for the similarity-set search (a k-d tree is fast only in
 #: few dimensions; the leading components carry most of the variance).
 _SEARCH_DIMS = 8
-
-
-_BLAS: list = []
-
-
-def _blas_set_threads():
-    """``openblas_set_num_threads_local`` of NumPy's bundled OpenBLAS, or None."""
-    if not _BLAS:
-        fn = None
-        try:
-            import ctypes
-            import glob
-            import os
-
-            libdir = os.path.join(os.path.dirname(os.path.dirname(np.__file__)), "numpy.libs")
-            for path in glob.glob(os.path.join(libdir, "*openblas*")):
-                lib = ctypes.CDLL(path)
-                if hasattr(lib, "openblas_set_num_threads_local"):
-                    fn = lib.openblas_set_num_threads_local
-                    fn.argtypes, fn.restype = [ctypes.c_int], ctypes.c_int
-                    break
-        except OSError:  # pragma: no cover - unusual NumPy builds
-            fn = None
-        _BLAS.append(fn)
-    return _BLAS[0]
-
-
-class _one_blas_thread:
-    """Run this thread's matrix products on one BLAS thread.
-
-    The products here are thin ((pixels x window*C) by (window*C x pca_dims));
-    OpenBLAS splits them over its threads, whose spin-waiting on a loaded
-    machine cost 1.5-2.5x the wall time of one thread (measured at 512x512).
-    Without NumPy's bundled OpenBLAS this does nothing. Results do not depend on
-    it: each output element is computed by one thread either way.
-    """
-
-    def __enter__(self):
-        fn = _blas_set_threads()
-        self.prev = fn(1) if fn is not None else None
-        return self
-
-    def __exit__(self, *exc):
-        if self.prev is not None:
-            _blas_set_threads()(self.prev)
-        return False
 
 
 def _check_int(value, name, low):
@@ -606,7 +561,7 @@ def pixel_fast(
     stats: dict = {}
     bar = progress_bar(levels, "pixel-fast", progress)
     try:
-        with _one_blas_thread():
+        with single_thread_blas():
             S, lev = _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims,
                                  tileable, rng, bar, windows, level_passes, stats)
     finally:

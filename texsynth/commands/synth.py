@@ -18,6 +18,8 @@ _METHOD_OPTIONS = {
     "max_err_threshold": ("max_err_threshold", {"efros-leung"}),
     "candidates": ("k", {"pixel-fast"}),
     "levels": ("levels", {"pixel-fast"}),
+    "passes": ("passes", {"pixel-fast"}),
+    "jitter": ("jitter", {"pixel-fast"}),
     "block": ("block", {"quilting"}),
     "overlap": ("overlap", {"quilting", "graphcut"}),
     "tolerance": ("tolerance", {"quilting"}),
@@ -63,15 +65,19 @@ def register(subparsers) -> None:
                    help="also write parameters, diagnostics and failure flags to this JSON file (default: none)")
     g = p.add_argument_group("efros-leung and pixel-fast")
     g.add_argument("--window", type=int, default=None, metavar="N",
-                   help="odd neighbourhood side in pixels (default: 11 for efros-leung, the method's own for pixel-fast)")
+                   help="odd neighbourhood side in pixels (default: 11 for efros-leung, 7 for pixel-fast)")
     g.add_argument("--err-threshold", type=float, default=None, metavar="E",
                    help="efros-leung: candidates within (1+E) of the best match (default: 0.1)")
     g.add_argument("--max-err-threshold", type=float, default=None, metavar="E",
                    help="efros-leung: a pixel is filled only if its match error is below E (default: 0.3)")
     g.add_argument("--candidates", type=int, default=None, metavar="K",
-                   help="pixel-fast: k-coherence candidates per neighbour (default: the method's own)")
+                   help="pixel-fast: k-coherence candidates per neighbour; 1 is plain coherence (default: 1)")
     g.add_argument("--levels", type=int, default=None, metavar="L",
-                   help="pixel-fast: pyramid levels (default: as many as the exemplar allows)")
+                   help="pixel-fast: pyramid levels (default: as many as keep the coarsest exemplar level >= 12 px)")
+    g.add_argument("--passes", type=int, default=None, metavar="N",
+                   help="pixel-fast: correction passes per level (default: 2)")
+    g.add_argument("--jitter", type=float, default=None, metavar="J",
+                   help="pixel-fast: share of coordinates jittered after each upsampling, in [0, 1] (default: 0.1)")
     g = p.add_argument_group("quilting and graphcut")
     g.add_argument("--block", type=int, default=None, metavar="N",
                    help="quilting: block side in pixels (default: min(32, exemplar side))")

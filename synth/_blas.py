@@ -1,0 +1,58 @@
+"""Running small matrix products on one BLAS thread.
+
+The pixel methods issue many thin matrix products (tens of rows). OpenBLAS
+splits each over its threads, and waking them costs more than the product
+itself: 1.5-10x the wall time of one thread on a loaded 2-core machine
+(measured in ``benchmarks/bench_efros_leung.py`` and ``bench_pixel_fast.py``).
+OpenBLAS's *thread-local* setting changes only the calling thread, so other
+threads, and other libraries, keep their own. Results do not depend on it:
+each output element is computed by one thread either way. Without NumPy's
+bundled OpenBLAS these helpers do nothing.
+"""
+from __future__ import annotations
+
+import ctypes
+import glob
+import os
+from functools import lru_cache
+
+import numpy as np
+
+__all__ = ["single_thread_blas", "use_one_blas_thread"]
+
+
+@lru_cache(maxsize=1)
+def _set_threads_local():
+    """``openblas_set_num_threads_local`` of NumPy's bundled OpenBLAS, or None."""
+    libdir = os.path.join(os.path.dirname(os.path.dirname(np.__file__)), "numpy.libs")
+    for path in glob.glob(os.path.join(libdir, "*openblas*")):
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:  # pragma: no cover - unusual NumPy builds
+            continue
+        if hasattr(lib, "openblas_set_num_threads_local"):
+            fn = lib.openblas_set_num_threads_local
+            fn.argtypes, fn.restype = [ctypes.c_int], ctypes.c_int
+            return fn
+    return None
+
+
+def use_one_blas_thread() -> None:
+    """Make this thread's matrix products single-threaded (a thread-pool initializer)."""
+    fn = _set_threads_local()
+    if fn is not None:
+        fn(1)
+
+
+class single_thread_blas:
+    """Context manager: this thread's matrix products run on one BLAS thread."""
+
+    def __enter__(self):
+        fn = _set_threads_local()
+        self.prev = fn(1) if fn is not None else None
+        return self
+
+    def __exit__(self, *exc):
+        if self.prev is not None:
+            _set_threads_local()(self.prev)
+        return False
