@@ -37,7 +37,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from synth.efros_leung import _single_thread_blas, efros_leung, efros_leung_reference  # noqa: E402
+from synth._blas import single_thread_blas  # noqa: E402
+from synth.efros_leung import efros_leung, efros_leung_reference  # noqa: E402
 
 SHARED = ROOT.parent / "shared" / "textures"
 
@@ -66,7 +67,7 @@ def floor_time(n: int, d2: int, m: int, reps: int = 3) -> tuple[float, float]:
         return min(ts)
 
     multi = best()
-    with _single_thread_blas():
+    with single_thread_blas():
         single = best()
     return multi, single
 
