@@ -1,7 +1,7 @@
 """The sample exemplars that ship with the package (the root ``samples/`` folder)."""
 from __future__ import annotations
 
-import importlib.resources
+import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -14,12 +14,11 @@ DEFAULT_SAMPLE = "pebbles"
 
 def sample_dir() -> Path:
     """Folder holding the bundled samples (installed package data, or the source tree)."""
-    try:
-        path = Path(str(importlib.resources.files("texsynth.samples")))
-        if path.is_dir() and any(path.glob("*.png")):
-            return path
-    except ModuleNotFoundError:
-        pass
+    # texsynth.samples is a data-only (namespace) package: find its folder from its spec.
+    spec = importlib.util.find_spec("texsynth.samples")
+    for location in (spec.submodule_search_locations or []) if spec else []:
+        if any(Path(location).glob("*.png")):
+            return Path(location)
     # An editable install maps only the texsynth folder; the samples sit beside it.
     return Path(__file__).resolve().parents[1] / "samples"
 
