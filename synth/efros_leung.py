@@ -68,6 +68,21 @@ products run at about half the speed of a large one, so they run on one BLAS thr
 matrices, are split by columns over up to 4 of our threads when timing shows
 that to be faster.
 
+For windows of 9 and more the screening has two stages, because such thin
+products are bound by reading the window matrix: first a product over the
+central (window - 4)^2 positions only (40 % of the matrix at window 11, small
+enough for a core's L2 cache). The weighted SSD over the known pixels of that
+core, divided by the weight of *all* the known pixels, is a lower bound of each
+window's error; the full product of the window with the best lower bound gives
+an upper bound U of the row's minimum. Only windows whose lower bound, less its
+rounding bound, is within ``(1 + err_threshold) U`` can be candidates (about 20 of
+2916 per pixel at window 11), and the full product is taken on their union
+only (its outer positions: the core part is already there), then screened
+and decided exactly as in the one-stage path. (Bigger
+speculative batches with exact incremental updates were considered: each pixel
+has about 5 earlier pixels of its pass in its window, and updating all M
+windows for each costs, in NumPy, about what the thin product saves.)
+
 Error definition
 ----------------
 The error of a window is the Gaussian-weighted SSD over the known pixels of the
@@ -106,6 +121,8 @@ METHOD = "efros-leung"
 _U32 = 2.0 ** -24          # unit roundoff of float32
 _MAX_BATCH = 2048          # rows of one matrix product
 _PAIR_ELEMS = 1 << 20      # float64 elements per exact-distance chunk
+_CORE_MIN = 9              # smallest window screened in two stages (module docstring)
+_CORE_MARGIN = 4           # the core is the central (window - _CORE_MARGIN)^2 positions
 
 
 # ------------------------------------------------------------------- threads
@@ -529,6 +546,33 @@ class _Matcher:
         self.maxp2 = float(p2.max(initial=0.0)) * (1 + 1e-5) + 1e-30
         n = D + 2 * L + C + 16
         self.gamma = n * _U32 / (1 - n * _U32)
+        # Two-stage screening (windows >= _CORE_MIN): a product over the central
+        # (window - 4)^2 positions only gives a lower bound of every window's error
+        # (the weighted SSD of a subset of the known pixels, over the same total
+        # weight); the full product, plus its rounding bound, of the window with
+        # the row's best lower bound is an upper bound U of the minimum. Only the
+        # windows whose lower bound (less its rounding bound) is within
+        # (1 + err_threshold) U can be candidates; the full product is taken on
+        # their union only. The core holds most of the Gaussian weight, so the
+        # bound is tight (about 20 windows of 2916 survive per pixel at window 11),
+        # and its window matrix (40 % of the full one) fits a core's L2 cache.
+        w = st.window
+        self.core = w >= _CORE_MIN
+        if self.core:
+            r = np.abs(np.arange(w) - w // 2)
+            inner = (np.maximum(r[:, None], r[None, :]) <= (w - _CORE_MARGIN) // 2).ravel()
+            self.core_pos = np.flatnonzero(inner)
+            cross = (self.core_pos[:, None] * C + np.arange(C)[None, :]).ravel()
+            self.core_cols = np.concatenate([cross, D + self.core_pos, [D + L]])
+            screen = np.ascontiguousarray(self.bt[self.core_cols])
+            # The rest of the product (the other positions and their energy) for
+            # the survivors, gathered by window: (M, K_outer).
+            self.outer_pos = np.flatnonzero(~inner)
+            cross = (self.outer_pos[:, None] * C + np.arange(C)[None, :]).ravel()
+            self.outer_cols = np.concatenate([cross, D + self.outer_pos, [D + L]])
+            self.outer = np.ascontiguousarray(self.bt[self.outer_cols].T)
+        else:
+            screen = self.bt
         self.shortlisted = 0
         self.gemm_seconds = 0.0
         self.split_batches = 0
@@ -538,10 +582,10 @@ class _Matcher:
         # On a busy machine the threads mostly wait for each other, so both ways
         # are timed on the first batches of every _PROBE_EVERY and the faster
         # one is used until the next probe. The choice never changes the result.
-        parts = _threads() if M * (D + L) >= _SPLIT_MIN else 1
+        parts = _threads() if M * screen.shape[0] >= _SPLIT_MIN else 1
         cuts = np.linspace(0, M, parts + 1).astype(int)
-        self.whole = [(0, self.bt)]
-        self.blocks = [(int(lo), self.bt[:, lo:hi]) for lo, hi in zip(cuts[:-1], cuts[1:])]
+        self.whole = [(0, screen)]
+        self.blocks = [(int(lo), screen[:, lo:hi]) for lo, hi in zip(cuts[:-1], cuts[1:])]
         self.pool = None
         self.batch_no = 0
         self.split = False
@@ -571,9 +615,33 @@ class _Matcher:
             self.pool = None
 
     @staticmethod
-    def _block(a, bt):
-        g = a @ bt
-        return g, g.min(axis=1)
+    def _block(a, bt, out):
+        np.matmul(a, bt, out=out)
+
+    def _product(self, a):
+        """``a @ screen`` (split over threads when that is faster) and its time."""
+        split = self._choose()
+        blocks = self.blocks if split else self.whole
+        g = np.empty((len(a), self.st.M), np.float32)
+        t = time.perf_counter()
+        futures = [self.pool.submit(self._block, a, bt, g[:, lo:lo + bt.shape[1]])
+                   for lo, bt in blocks[1:]]
+        lo, bt = blocks[0]
+        self._block(a, bt, g[:, lo:lo + bt.shape[1]])
+        for f in futures:
+            f.result()
+        dt = time.perf_counter() - t
+        self.gemm_seconds += dt
+        self.probe[split][0] += dt
+        self.probe[split][1] += len(a)
+        self.split_batches += split
+        return g
+
+    def _tol(self, es):
+        """Bound of |computed - exact| of a row's products (see match)."""
+        es64 = np.maximum(es.astype(np.float64), 0.0)
+        return 3.0 * self.gamma * (np.sqrt(es64) + math.sqrt(self.maxp2 / self.st.C)) ** 2 \
+            * 1.01 + 1e-12
 
     def match(self, tmpl, weight, wc, u):
         """Picked candidate index and its error for each row."""
@@ -585,42 +653,55 @@ class _Matcher:
         a = np.empty((n, D + L + 1), np.float32)
         a[:, :D] = (tc * (-2.0 * sw)[:, :, None]).reshape(n, D)
         a[:, D:D + L] = sw
-        es = np.einsum("nlc,nlc,nl->n", tc, tc, sw)
+        e_pos = np.einsum("nlc,nlc->nl", tc, tc) * sw
+        es = e_pos.sum(axis=1)
         a[:, D + L] = es
         # Normalised SSD = s * (E_T - 2 T.P + m.P^2), for every window at once.
-        split = self._choose()
-        blocks = self.blocks if split else self.whole
-        t = time.perf_counter()
-        futures = [self.pool.submit(self._block, a, bt) for _, bt in blocks[1:]]
-        results = [self._block(a, blocks[0][1])] + [f.result() for f in futures]
-        dt = time.perf_counter() - t
-        self.gemm_seconds += dt
-        self.probe[split][0] += dt
-        self.probe[split][1] += n
-        self.split_batches += split
         # |g - exact| <= tol: gamma_n times the sum of the magnitudes of the terms,
         # which Cauchy-Schwarz bounds by s (sqrt(E_T) + sqrt(W max|P|^2))^2 (W s = 1/C);
         # tripled to cover the rounding of the inputs, centring and E_T itself.
-        es64 = np.maximum(es.astype(np.float64), 0.0)
-        tol = 3.0 * self.gamma * (np.sqrt(es64) + math.sqrt(self.maxp2 / C)) ** 2 * 1.01 + 1e-12
-        # The SSD is clamped at 0 (the expanded form can dip below it); clamping the
-        # row minimum is the same as clamping every entry for what follows.
-        best = results[0][1] if len(results) == 1 else np.min([r[1] for r in results], axis=0)
-        best = np.maximum(best.astype(np.float64), 0.0)
-        bound = ((1.0 + st.err_threshold) * (best + tol) + tol) * (1 + 4 * _U32)
-        bound = bound.astype(np.float32)[:, None]
-        # (flatnonzero + divmod: ten times faster than a 2-D nonzero here.)
-        pieces = []
-        for (lo, bt), (g, _) in zip(blocks, results):
-            p, c = np.divmod(np.flatnonzero(g <= bound), bt.shape[1])
-            pieces.append((p, c + lo))
-        if len(pieces) == 1:
-            pix, cand = pieces[0]
+        # (The same bound holds for the core's products: a subset of the terms.)
+        tol = self._tol(es)
+        if self.core:
+            a1 = a[:, self.core_cols]
+            es1 = e_pos[:, self.core_pos].sum(axis=1)
+            a1[:, -1] = es1
+            g1 = self._product(a1)
+            # g1 ~ a lower bound of each window's error (within tol1); the full
+            # product of the row's best lower bound (within tol of that window's
+            # error) bounds the minimum error from above. A full product is the
+            # core part (g1) plus the outer part: one more rounding, well inside
+            # tol's margin (its n counts far more terms than a row has).
+            a2 = a[:, self.outer_cols]
+            a2[:, -1] = e_pos[:, self.outer_pos].sum(axis=1)
+            j0 = g1.argmin(axis=1)
+            top = g1[np.arange(n), j0] + np.einsum("nk,nk->n", a2, self.outer[j0])
+            top = np.maximum(top.astype(np.float64), 0.0) + tol
+            bound1 = ((1.0 + st.err_threshold) * top + self._tol(es1)) * (1 + 4 * _U32)
+            keep = g1 <= bound1.astype(np.float32)[:, None]
+            # The survivors hold the window of the minimum and every candidate: the
+            # full product on their union (sorted: raster order kept) shortlists them.
+            cols = np.flatnonzero(keep.any(axis=0))
+            t = time.perf_counter()
+            g = self.outer[cols] @ np.ascontiguousarray(a2.T)  # (2x faster than a2.T)
+            g += g1[:, cols].T
+            self.gemm_seconds += time.perf_counter() - t
+            # The minimum over the union is no smaller than the true one, so the
+            # bound below still admits every candidate.
+            best = np.maximum(g.min(axis=0).astype(np.float64), 0.0)
+            bound = ((1.0 + st.err_threshold) * (best + tol) + tol) * (1 + 4 * _U32)
+            pix, c = np.divmod(np.flatnonzero(g.T <= bound.astype(np.float32)[:, None]),
+                               len(cols))
+            cand = cols[c]
         else:
-            pix = np.concatenate([p for p, _ in pieces])
-            cand = np.concatenate([c for _, c in pieces])
-            order = np.argsort(pix * st.M + cand, kind="stable")
-            pix, cand = pix[order], cand[order]
+            g = self._product(a)
+            # The SSD is clamped at 0 (the expanded form can dip below it); clamping
+            # the row minimum is the same as clamping every entry for what follows.
+            best = np.maximum(g.min(axis=1).astype(np.float64), 0.0)
+            bound = ((1.0 + st.err_threshold) * (best + tol) + tol) * (1 + 4 * _U32)
+            bound = bound.astype(np.float32)[:, None]
+            # (flatnonzero + divmod: ten times faster than a 2-D nonzero here.)
+            pix, cand = np.divmod(np.flatnonzero(g <= bound), st.M)
         self.shortlisted += len(pix)
         if len(pix) <= _PAIR_ELEMS // max(1, D):
             d = _exact_distances(tmpl[pix], weight[pix], wc[pix], st.patches[cand])

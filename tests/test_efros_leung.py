@@ -351,3 +351,73 @@ def test_templates_match_a_naive_gather(tileable):
             if known:
                 assert (tmpl[i, k] == canvas[yy, xx]).all()
     assert np.allclose(wc, weight.sum(axis=1) * 3)
+
+
+# ------------------------------------------------- two-stage screening (window >= 9)
+TWO_STAGE_CASES = {
+    "rgb-w9": (crop(sample("pebbles"), 24), (14, 13), dict(window=9, seed=1)),
+    "gray-w11": (crop(sample("gravel"), 26), (13, 12), dict(window=11, seed=2)),
+    "rgba-w9-loose": (np.concatenate([crop(sample("pebbles"), 22), _rng.random(
+        (22, 22, 1), dtype=np.float32)], axis=2), (12, 12),
+        dict(window=9, err_threshold=0.5, seed=3)),
+    "tileable-w9": (crop(sample("pebbles"), 20), (12, 14), dict(window=9, tileable=True)),
+    "exemplar-tileable-w11": (crop(sample("grass"), 14), (12, 12),
+                              dict(window=11, exemplar_tileable=True, seed=4)),
+    "noise-w9": (_rng.random((20, 20, 3), dtype=np.float32), (11, 11), dict(window=9)),
+    "relaxations-w9": (_rng.random((18, 18), dtype=np.float32), (10, 10),
+                       dict(window=9, max_err_threshold=1e-3, seed=6)),
+}
+
+
+@pytest.mark.parametrize("case", list(TWO_STAGE_CASES))
+def test_two_stage_screening_matches_reference(case):
+    # Windows >= _CORE_MIN are screened by a lower bound over the central
+    # (window - 4)^2 positions, then a full product on the survivors only.
+    ex, size, kw = TWO_STAGE_CASES[case]
+    assert kw["window"] >= el_mod._CORE_MIN
+    fast = efros_leung(ex, size, **kw)
+    ref = efros_leung_reference(ex, size, **kw)
+    same(fast, ref)
+    provenance_holds(fast, ex)
+    if case.startswith("relaxations"):
+        assert fast.diagnostics["relaxations"] > 0
+
+
+@pytest.mark.parametrize("case", ["rgb", "rgba", "tileable", "exemplar-tileable",
+                                  "window-1", "relaxations", "rgb-window7-sigma"])
+def test_two_stage_screening_forced_on_small_windows(case, monkeypatch):
+    # With a tiny core (even none: window <= 3) the lower bound is weak or 0 and
+    # many or all windows survive; the result must not change.
+    monkeypatch.setattr(el_mod, "_CORE_MIN", 1)
+    ex, size, kw = CASES[case]
+    same(efros_leung(ex, size, **kw), efros_leung_reference(ex, size, **kw))
+
+
+def test_two_stage_screening_on_near_ties_and_holes(monkeypatch):
+    # Near-ties below float32's resolution (as in the one-stage bound test) and
+    # hole filling, with the two stages forced.
+    monkeypatch.setattr(el_mod, "_CORE_MIN", 1)
+    rng = np.random.default_rng(3)
+    base = np.tile(rng.random((4, 4, 3)), (5, 5, 1))[:18, :18]
+    ex = np.clip(base + 3e-5 * rng.standard_normal(base.shape), 0, 1).astype(np.float32)
+    kw = dict(window=7, err_threshold=0.05, seed=2)
+    same(efros_leung(ex, (14, 14), **kw), efros_leung_reference(ex, (14, 14), **kw))
+    img = crop(sample("pebbles"), 24)
+    mask = np.zeros((24, 24), bool)
+    mask[8:15, 9:17] = True
+    kw = dict(window=9, mask=mask, seed=1)
+    same(efros_leung(img, None, **kw), efros_leung_reference(img, None, **kw))
+
+
+def test_one_stage_screening_still_matches_reference(monkeypatch):
+    monkeypatch.setattr(el_mod, "_CORE_MIN", 10 ** 6)
+    ex, size, kw = TWO_STAGE_CASES["rgb-w9"]
+    same(efros_leung(ex, size, **kw), efros_leung_reference(ex, size, **kw))
+
+
+@pytest.mark.parametrize("case", ["rgb-w9", "tileable-w9"])
+def test_two_stage_screening_split_over_threads(case, monkeypatch):
+    monkeypatch.setattr(el_mod, "_SPLIT_MIN", 0)
+    monkeypatch.setattr(el_mod, "THREADS", 3)
+    ex, size, kw = TWO_STAGE_CASES[case]
+    same(efros_leung(ex, size, **kw), efros_leung_reference(ex, size, **kw))
