@@ -29,8 +29,9 @@ def as_image(image, *, name: str = "exemplar", channel_axis: int | None = -1):
 
     Accepts 2-D grayscale (``channel_axis=None`` or a 2-D array), or 3-D arrays
     with the channels on ``channel_axis``. Integer input is scaled by its dtype's
-    maximum (uint8 / 255, uint16 / 65535), bool to {0, 1}; floats must lie in
-    [0, 1]. Non-contiguous views are copied.
+    maximum (uint8 / 255, uint16 / 65535), bool to {0, 1}; other integer types
+    raise (their range is ambiguous); floats must lie in [0, 1]. Non-contiguous
+    views are copied.
 
     Returns
     -------
@@ -74,11 +75,14 @@ def as_image(image, *, name: str = "exemplar", channel_axis: int | None = -1):
         )
     if arr.dtype == bool:
         out = arr.astype(np.float32)
+    elif arr.dtype in (np.uint8, np.uint16):
+        out = arr.astype(np.float32) / np.float32(np.iinfo(arr.dtype).max)
     elif np.issubdtype(arr.dtype, np.integer):
-        info = np.iinfo(arr.dtype)
-        if arr.min() < 0:
-            raise ValueError(f"{name} has negative integer values")
-        out = arr.astype(np.float32) / np.float32(info.max)
+        # Other integer types have no agreed range (dividing an int64 by its
+        # maximum would silently give a black image).
+        raise ValueError(
+            f"{name} has dtype {arr.dtype}; pass uint8 or uint16 images, or floats in [0, 1]"
+        )
     else:
         out = arr.astype(np.float32, copy=False)
         if not np.isfinite(out).all():

@@ -217,7 +217,7 @@ def _prepare(exemplar, size, window, err_threshold, max_err_threshold, sigma, se
     st.sigma = _check_real(sigma, "sigma", low=0.0, low_ok=False, what="> 0")
     st.tileable, st.exemplar_tileable = bool(tileable), bool(exemplar_tileable)
     st.rng = make_rng(seed)
-    st.seed_param = seed if not isinstance(seed, np.random.Generator) else "generator"
+    st.seed_param = None if isinstance(seed, np.random.Generator) else (None if seed is None else int(seed))
     st.window, st.half, st.C = window, window // 2, C
     st.L = window * window
     st.g = _gaussian(window, st.sigma)

@@ -758,8 +758,9 @@ def transfer(
             e_ov = energy
             if _prev is not None:
                 pb = np.ascontiguousarray(_prev[win])
-                ov = ov + np.maximum(
-                    cv2.matchTemplate(ex_pad, pb, cv2.TM_SQDIFF)[: n_pos[0], : n_pos[1]], 0.0)
+                # The expanded form: cv2's TM_SQDIFF takes at most 4 channels.
+                ex_sq = np.ascontiguousarray((ex_pad * ex_pad).sum(axis=-1))
+                ov = ov + _overlap_ssd(ex_pad, ex_sq, pb, np.ones(pb.shape[:2], np.float32), n_pos)
                 n_alpha += _b * _b * C
                 e_ov += 2.0 * float((pb * pb).sum())
             err = (1.0 - _a) * corr

@@ -126,3 +126,11 @@ def test_empty_and_wrong_dimensions():
     for bad in [np.zeros((0, 5, 3)), np.zeros((5,)), np.zeros((2, 2, 2, 2)), np.array([["a"]])]:
         with pytest.raises(ValueError):
             synth.synthesize(bad, 8, method="quilting")
+
+
+def test_ambiguous_integer_types_are_refused():
+    # An int64 array divided by its dtype's maximum would silently become black.
+    with pytest.raises(ValueError, match="uint8 or uint16"):
+        synth.synthesize(np.full((16, 16), 200).tolist(), 8, method="quilting")
+    with pytest.raises(ValueError, match="uint8 or uint16"):
+        synth.synthesize(np.full((16, 16), 200, np.int32), 8, method="graphcut")
