@@ -299,7 +299,7 @@ def _cli(argv):
 def test_cli_bench_quick_on_the_bundled_samples(standins, tmp_path, fake_peer, capsys):
     out = tmp_path / "out" / "bench"
     assert _cli(["bench", "--quick", "-o", str(out), "--peer", fake_peer, "-q",
-                 "--methods", "quilting", "graphcut"]) == 0
+                 "--methods", "quilting,graphcut"]) == 0
     payload = json.loads((out / "bench.json").read_text())
     records = payload["records"]
     names = {r["exemplar"] for r in records}

@@ -168,3 +168,65 @@ def test_sigint_leaves_no_partial_output(tmp_path, exemplar):
     assert proc.returncode == 130, err
     assert "Traceback" not in err
     assert list(tmp_path.iterdir()) == [exemplar]
+
+
+def _corrupt(tmp_path, kind):
+    img = (np.random.default_rng(0).random((64, 64, 3)) * 255).astype(np.uint8)
+    ext = {"png": ".png", "jpeg": ".jpg"}[kind]
+    good = tmp_path / f"good{ext}"
+    cv2.imwrite(str(good), img)
+    data = bytearray(good.read_bytes())
+    n = len(data) // 2
+    if kind == "png":
+        data[200:260] = b"\0" * 60  # IDAT CRC no longer matches
+    else:
+        data[n:n + 40] = b"\xff\x00" * 20  # libjpeg decodes this with only a warning
+    bad = tmp_path / f"bad{ext}"
+    bad.write_bytes(bytes(data))
+    return bad
+
+
+@pytest.mark.parametrize("kind", ["png", "jpeg"])
+def test_corrupt_data_is_one_clean_line(tmp_path, kind):
+    bad = _corrupt(tmp_path, kind)
+    out = tmp_path / "o.png"
+    assert_clean_error(texsynth("synth", bad, "-o", out, "--size", "16x16", "--method", "quilting"), str(bad))
+    assert not out.exists()
+
+
+def test_diagnostics_path_is_checked_first(tmp_path, exemplar):
+    before = exemplar.read_bytes()
+    out = tmp_path / "o.png"
+    for diag, needle in [(exemplar, "unsupported format"), (tmp_path / "no" / "d.json", "does not exist"),
+                         (out.with_suffix(".json").with_name("o.png.json"), None)]:
+        proc = texsynth("synth", exemplar, "-o", out, "--size", "16x16", "--method", "quilting",
+                        "--diagnostics", diag)
+        if needle is None:
+            assert proc.returncode == 0, proc.stderr
+            assert '"method": "quilting"' in Path(diag).read_text()
+        else:
+            assert_clean_error(proc, needle)
+            assert not out.exists()
+    assert exemplar.read_bytes() == before
+
+
+def test_alpha_to_jpeg_refused_before_work(tmp_path):
+    rgba = tmp_path / "rgba.png"
+    cv2.imwrite(str(rgba), np.full((16, 16, 4), 128, np.uint8))
+    proc = texsynth("synth", rgba, "-o", tmp_path / "o.jpg", "--size", "16x16")
+    assert_clean_error(proc, "alpha")
+    assert "wrote" not in proc.stderr
+
+
+def test_report_refuses_to_overwrite_its_exemplar(tmp_path, exemplar):
+    folder = tmp_path / "rep"
+    folder.mkdir()
+    victim = folder / "speed_accuracy.png"
+    victim.write_bytes(exemplar.read_bytes())
+    proc = texsynth("report", victim, "-o", folder, "--size", "16x16", "--methods", "quilting", "--no-peer")
+    assert_clean_error(proc, "overwritten")
+    assert victim.read_bytes() == exemplar.read_bytes()
+
+
+def test_no_command_is_a_one_line_error():
+    assert_clean_error(texsynth(), "no command")

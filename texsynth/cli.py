@@ -54,8 +54,7 @@ def main(argv=None) -> int:
         parser = build_parser()
         args = parser.parse_args(argv)
         if not getattr(args, "run", None):
-            parser.print_help(sys.stderr)
-            return 2
+            raise UsageError("no command given (see 'texsynth --help')")
         return int(args.run(args) or 0)
     except UsageError as exc:
         print(f"texsynth: error: {exc}", file=sys.stderr)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import WRITABLE_EXTENSIONS, ImageFileError, read_image, write_image
+from .io import ALPHA_EXTENSIONS, WRITABLE_EXTENSIONS, ImageFileError, read_image, write_image
 
 __all__ = [
     "UsageError",
@@ -78,17 +78,22 @@ def _same_file(a: Path, b: Path) -> bool:
         return False
 
 
-def check_output_arg(path: str, *, inputs=(), extensions=WRITABLE_EXTENSIONS) -> Path:
+def check_output_arg(path: str, *, inputs=(), extensions=WRITABLE_EXTENSIONS,
+                     channels: int | None = None) -> Path:
     """Validate an output path before any long work starts.
 
-    Refuses a path equal to an input, a missing or read-only folder, and an
-    unsupported extension, so a user never waits for a run that cannot be saved.
+    Refuses a path equal to an input, a missing or read-only folder, an
+    unsupported extension, and a format that cannot hold the image's alpha
+    channel (``channels`` 2 or 4), so a user never waits for a run that cannot
+    be saved.
     """
     out = Path(path)
     if out.suffix.lower() not in extensions:
         raise UsageError(
             f"output {out}: unsupported format {out.suffix or '(none)'}; use one of {', '.join(extensions)}"
         )
+    if channels in (2, 4) and out.suffix.lower() in WRITABLE_EXTENSIONS and out.suffix.lower() not in ALPHA_EXTENSIONS:
+        raise UsageError(f"output {out}: {out.suffix} cannot store the alpha channel of the input; use .png")
     for src in inputs:
         if src is not None and (_same_file(out, Path(src)) or out.resolve() == Path(src).resolve()):
             raise UsageError(f"output {out} is the input file; refusing to overwrite it")

@@ -7,6 +7,8 @@ Images in the library are float32 arrays in [0, 1], (H, W) for grayscale or
 from __future__ import annotations
 
 import os
+import re
+import sys
 import tempfile
 from pathlib import Path
 
@@ -18,7 +20,8 @@ __all__ = ["ImageFileError", "read_image", "write_image", "encode_png", "atomic_
 #: File extensions ``write_image`` can produce.
 WRITABLE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 _SIXTEEN_BIT_OK = (".png", ".tif", ".tiff")
-_ALPHA_OK = (".png", ".tif", ".tiff", ".bmp")
+#: Extensions whose files can hold an alpha channel.
+ALPHA_EXTENSIONS = (".png", ".tif", ".tiff", ".bmp")
 #: Refuse to decode images larger than this many pixels (a decompression bomb guard).
 MAX_PIXELS = 1 << 28
 
@@ -41,6 +44,32 @@ def _check_readable(path: Path) -> bytes:
     if not data:
         raise ImageFileError(f"{path}: empty file")
     return data
+
+
+_DECODER_ERRORS = re.compile(r"corrupt|error|premature|invalid|bad ", re.IGNORECASE)
+
+
+def _decode_quietly(buf: np.ndarray):
+    """``cv2.imdecode`` with the decoders' own stderr messages captured, not printed.
+
+    libpng, libjpeg, libtiff and OpenCV's logger write to file descriptor 2; the
+    CLI promises one error line, so they are collected and returned instead.
+    """
+    try:
+        sys.stderr.flush()
+    except (AttributeError, ValueError):
+        pass
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            img = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        sink.seek(0)
+        messages = sink.read().decode("utf-8", "replace").strip()
+    return img, messages
 
 
 def _png_complete(data: bytes) -> bool:
@@ -81,10 +110,14 @@ def read_image(path, *, return_depth: bool = False):
     data = _check_readable(path)
     if data[:8] == b"\x89PNG\r\n\x1a\n" and not _png_complete(data):
         raise ImageFileError(f"{path}: truncated PNG file")
-    buf = np.frombuffer(data, np.uint8)
-    img = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+    img, messages = _decode_quietly(np.frombuffer(data, np.uint8))
     if img is None:
-        raise ImageFileError(f"{path}: not an image file OpenCV can decode (corrupt or unsupported)")
+        detail = f" ({messages.splitlines()[0]})" if messages else ""
+        raise ImageFileError(f"{path}: not an image file OpenCV can decode (corrupt or unsupported){detail}")
+    if _DECODER_ERRORS.search(messages):
+        # libjpeg and libtiff decode damaged data into a wrong image and only
+        # say so on stderr.
+        raise ImageFileError(f"{path}: corrupt image data ({messages.splitlines()[0]})")
     if img.size == 0:
         raise ImageFileError(f"{path}: image has 0 pixels")
     if img.shape[0] * img.shape[1] > MAX_PIXELS:
@@ -169,7 +202,7 @@ def write_image(path, image: np.ndarray, *, bit_depth: int = 8) -> Path:
     if not folder.is_dir():
         raise ImageFileError(f"{path}: output folder {folder} does not exist")
     img = np.asarray(image)
-    if img.ndim == 3 and img.shape[2] in (2, 4) and ext not in _ALPHA_OK:
+    if img.ndim == 3 and img.shape[2] in (2, 4) and ext not in ALPHA_EXTENSIONS:
         raise ImageFileError(f"{path}: {ext} cannot store an alpha channel; use .png")
     depth = bit_depth if ext in _SIXTEEN_BIT_OK else 8
     ok, buf = cv2.imencode(ext, _to_file_layout(img, depth))

@@ -28,8 +28,8 @@ def register(subparsers) -> None:
     add_common(p, output=False)
     p.add_argument("-o", "--output", required=True, metavar="DIR",
                    help="output folder, created if missing (required)")
-    p.add_argument("--methods", nargs="+", metavar="METHOD", default=None,
-                   help="methods to run, space- or comma-separated: efros-leung, pixel-fast, quilting, graphcut "
+    p.add_argument("--methods", metavar="M1,M2", default=None,
+                   help="methods to run, comma-separated: efros-leung, pixel-fast, quilting, graphcut "
                         "(default: all)")
     p.add_argument("--size", metavar="WxH", default=None,
                    help="one output size for every method (default: per method, efros-leung 48x48, the others "
@@ -43,13 +43,17 @@ def register(subparsers) -> None:
     p.set_defaults(run=run)
 
 
-def parse_methods(values) -> list[str] | None:
-    """``--methods a b,c`` -> ``["a", "b", "c"]``, checked against synth.METHODS."""
+#: Files ``texsynth bench`` writes into its folder.
+BENCH_FILES = ("bench.json", "bench.csv", "speed_accuracy.png", "speed_accuracy.svg")
+
+
+def parse_methods(value) -> list[str] | None:
+    """``--methods a,b`` -> ``["a", "b"]``, checked against synth.METHODS."""
     import synth
 
-    if values is None:
+    if value is None:
         return None
-    names = [n.strip() for v in values for n in v.split(",") if n.strip()]
+    names = [n.strip() for n in value.split(",") if n.strip()]
     bad = [n for n in names if n not in synth.METHODS]
     if bad or not names:
         raise UsageError(f"--methods: unknown method {', '.join(bad) or '(none)'}; choose from "
@@ -75,11 +79,20 @@ def load_exemplars(paths) -> dict:
     return out
 
 
-def output_dir(path: str) -> Path:
-    """Create the output folder (and parents) or raise a UsageError that says why not."""
+def output_dir(path: str, *, inputs=(), writes=()) -> Path:
+    """Create the output folder (and parents) or raise a UsageError that says why not.
+
+    ``writes`` are the file names the command will write there; an input that is
+    one of them is refused, so no run overwrites its own exemplar.
+    """
     import os
 
     out = Path(path)
+    for src in inputs:
+        for name in writes:
+            if Path(src).resolve() == (out / name).resolve():
+                raise UsageError(f"input {src} would be overwritten by the output {out / name}; "
+                                 "choose another output folder")
     if out.exists() and not out.is_dir():
         raise UsageError(f"output {out} exists and is not a folder")
     try:
@@ -101,7 +114,7 @@ def run(args) -> int:
     methods = parse_methods(args.methods)
     size = parse_wh(args.size) if args.size else None
     exemplars = load_exemplars(args.exemplars)
-    out = output_dir(args.output)
+    out = output_dir(args.output, inputs=args.exemplars, writes=BENCH_FILES)
     peer = None
     if args.peer:
         peer = find_peer(args.peer)

@@ -15,8 +15,9 @@ def register(subparsers) -> None:
         help="synthesize a bundled sample with every method and write a comparison report",
         description=(
             "Synthesize a bundled sample with each method (graph-cut, quilting, exact Efros-Leung, fast pixel "
-            "synthesis), save each output, render them on a sphere and a cylinder, and write a self-contained "
-            "HTML comparison report into a folder. Needs nothing but the installed package."
+            "synthesis), render the results on a sphere and a cylinder, and write a self-contained HTML "
+            "comparison report (index.html, with report.json and the speed-versus-accuracy chart) into a "
+            "folder. Needs nothing but the installed package."
         ),
     )
     add_common(p, output=False)
@@ -37,8 +38,11 @@ def run(args) -> int:
     import synth
     from ..bundled import load_sample
     from ..report import build_report
+    from .report import warn_failed_runs
 
-    size = parse_wh(args.size)
+    from synth._validate import parse_size
+
+    size = parse_size(parse_wh(args.size))
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         raise UsageError(f"output {out} exists and is not a folder")
@@ -51,6 +55,8 @@ def run(args) -> int:
     index = build_report({args.sample: exemplar}, size=size, methods=list(synth.METHODS), seed=args.seed,
                          out_dir=out, progress=not args.quiet, peer=peer,
                          title=f"texsynth demo: {args.sample}")
+    warn_failed_runs(out / "report.json", quiet=args.quiet)
     print(f"report: {index.resolve()}")
-    print(f"open it in a browser: file://{index.resolve()}", file=sys.stderr if args.quiet else sys.stdout)
+    if not args.quiet:
+        print(f"open it in a browser: file://{index.resolve()}", file=sys.stderr)
     return 0

@@ -92,12 +92,15 @@ def run(args: argparse.Namespace) -> int:
     inputs = [args.texture] + ([args.bump] if args.bump else [])
     check_output_arg(args.output, inputs=inputs)
     texture, _depth = read_image_arg(args.texture, "texture")
+    check_output_arg(args.output, inputs=inputs, channels=1 if texture.ndim == 2 else texture.shape[2])
     bump = None
     if args.bump:
         bump, _ = read_image_arg(args.bump, "bump image")
     repeat = None if args.repeat is None else _floats(args.repeat, 2, "--repeat")
     light = _floats(args.light, 3, "--light")
     background = _floats(args.background, None, "--background")
+    if any(not 0.0 <= b <= 1.0 for b in background):
+        raise UsageError(f"--background values must lie in [0, 1], got {args.background}")
     background = background[0] if len(background) == 1 else background
     base = default_view(args.shape)
     view = View(

@@ -1,8 +1,13 @@
 """``texsynth report``: a self-contained HTML page comparing the methods."""
 from __future__ import annotations
 
-from ..clitools import UsageError, add_common, parse_wh
+from pathlib import Path
+
+from ..clitools import UsageError, add_common, parse_wh, warn
 from .bench import load_exemplars, output_dir, parse_methods
+
+#: Files ``texsynth report`` writes into its folder.
+REPORT_FILES = ("index.html", "report.json", "speed_accuracy.png", "speed_accuracy.svg")
 
 
 def register(subparsers) -> None:
@@ -22,8 +27,8 @@ def register(subparsers) -> None:
                    help="output folder, created if missing (required)")
     p.add_argument("--size", metavar="WxH", default="96x96",
                    help="output size of every method (default: %(default)s; efros-leung is slow beyond that)")
-    p.add_argument("--methods", nargs="+", metavar="METHOD", default=None,
-                   help="methods, space- or comma-separated (default: all)")
+    p.add_argument("--methods", metavar="M1,M2", default=None,
+                   help="methods, comma-separated: efros-leung, pixel-fast, quilting, graphcut (default: all)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--peer", metavar="PATH", default=None,
                    help="the texture-synthesis binary (default: found on PATH or in ~/.cargo/bin)")
@@ -38,7 +43,7 @@ def run(args) -> int:
     methods = parse_methods(args.methods)
     size = parse_wh(args.size)
     exemplars = load_exemplars(args.exemplars)
-    out = output_dir(args.output)
+    out = output_dir(args.output, inputs=args.exemplars, writes=REPORT_FILES)
     peer = False if args.no_peer else None
     if args.peer:
         peer = find_peer(args.peer)
@@ -46,5 +51,15 @@ def run(args) -> int:
             raise UsageError(f"--peer {args.peer}: not found or not executable")
     index = build_report(exemplars, size=size, methods=methods, seed=args.seed, out_dir=out,
                          progress=not args.quiet, peer=peer)
+    warn_failed_runs(out / "report.json", quiet=args.quiet)
     print(index)
     return 0
+
+
+def warn_failed_runs(records_json, *, quiet: bool) -> None:
+    """One warning line per run that failed (the report shows them too)."""
+    import json
+
+    for r in json.loads(Path(records_json).read_text())["records"]:
+        if r.get("error"):
+            warn(f"{r['exemplar']}: {r['method']} {r.get('setting', '')}: {r['error']}", quiet=quiet)

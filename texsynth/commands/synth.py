@@ -61,8 +61,9 @@ def register(subparsers) -> None:
                         "synthesized from the rest of INPUT; the output has INPUT's size (default: none)")
     p.add_argument("--allow-large", action="store_true",
                    help="skip the guard against outputs needing more than half the free memory (default: off)")
-    p.add_argument("--diagnostics", metavar="JSON", default=None,
-                   help="also write parameters, diagnostics and failure flags to this JSON file (default: none)")
+    p.add_argument("--diagnostics", metavar="FILE.json", default=None,
+                   help="also write parameters, diagnostics and failure flags to this .json file, atomically "
+                        "(default: none)")
     g = p.add_argument_group("efros-leung and pixel-fast")
     g.add_argument("--window", type=int, default=None, metavar="N",
                    help="odd neighbourhood side in pixels (default: 11 for efros-leung, 7 for pixel-fast)")
@@ -118,11 +119,14 @@ def method_params(args) -> dict:
 
 def run(args) -> int:
     import synth  # imported here so `texsynth --help` stays fast
-    from synth._validate import check_memory
+    from synth._validate import check_memory, parse_size
 
     exemplar, depth = read_image_arg(args.input)
     inputs = [args.input] + ([args.mask] if args.mask else [])
-    out_path = check_output_arg(args.output, inputs=inputs)
+    channels = 1 if exemplar.ndim == 2 else exemplar.shape[2]
+    out_path = check_output_arg(args.output, inputs=inputs, channels=channels)
+    if args.diagnostics:
+        check_output_arg(args.diagnostics, inputs=inputs + [args.output], extensions=(".json",))
     params = method_params(args)
     if args.mask is not None:
         if args.method != "efros-leung":
@@ -139,12 +143,11 @@ def run(args) -> int:
         params["mask"] = gray > 0.5
         size = exemplar.shape[:2]
     elif args.size is not None:
-        size = parse_wh(args.size)
+        size = parse_size(parse_wh(args.size))
     else:
         size = (2 * exemplar.shape[0], 2 * exemplar.shape[1])
     # The methods check memory too; checking the output buffer here fails fast
     # before anything is loaded or allocated.
-    channels = 1 if exemplar.ndim == 2 else exemplar.shape[2]
     check_memory(size[0] * size[1] * (channels * 4 + 16), what=f"a {size[1]}x{size[0]} output",
                  allow_large=args.allow_large)
     result = synth.synthesize(
