@@ -123,7 +123,7 @@ def parse_size(size, *, name: str = "size") -> tuple[int, int]:
         raise ValueError(f"{name} must be at least 1x1, got height={h}, width={w}")
     if h > MAX_SIDE or w > MAX_SIDE:
         raise ValueError(
-            f"{name} {h}x{w} is absurd: each side must be at most {MAX_SIDE} pixels"
+            f"{name} of height {h} and width {w} is absurd: each side must be at most {MAX_SIDE} pixels"
         )
     return h, w
 
