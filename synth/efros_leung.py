@@ -103,6 +103,7 @@ from numbers import Real
 import numpy as np
 
 from ._blas import single_thread_blas, use_one_blas_thread
+from ._finish import finish
 from ._progress import progress_bar
 from ._validate import (
     as_image,
@@ -421,16 +422,7 @@ def _finish(st, t0, extra):
                                          or (st.hole and st.tileable)),
         elapsed=0.0,
     )
-    t1 = time.perf_counter()
-    try:
-        from .detect import detect_failures
-    except ImportError:
-        pass
-    else:
-        result.flags = detect_failures(result, restore_layout(st.ex, st.was_2d))
-    result.elapsed = time.perf_counter() - t0
-    result.diagnostics["detect_seconds"] = time.perf_counter() - t1
-    return result
+    return finish(result, restore_layout(st.ex, st.was_2d), t0)
 
 
 def _write(st, ys, xs, cand):
@@ -831,7 +823,7 @@ def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
         ``batches``, ``mean_batch``, ``mean_shortlist`` (windows per pixel given an
         exact distance), ``gemm_seconds``, ``threaded_batches``, ``detect_seconds``.
         ``seam_cost`` from :func:`synth.seams.seam_costs_from_source`; ``flags`` from
-        :func:`synth.detect.detect_failures` when it exists.
+        :func:`synth.detect.detect_failures`.
 
     Raises
     ------

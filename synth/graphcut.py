@@ -36,6 +36,7 @@ from numbers import Integral, Real
 
 import numpy as np
 
+from ._finish import finish
 from ._progress import progress_bar
 from ._validate import as_image, check_memory, make_rng, parse_size, restore_layout
 from .mincut import BACKENDS, min_cut
@@ -619,11 +620,4 @@ def graphcut(
         seam_cost=seam,
         elapsed=0.0,
     )
-    try:
-        from .detect import detect_failures
-    except ImportError:
-        pass
-    else:
-        result.flags = detect_failures(result, restore_layout(ex, was_2d))
-    result.elapsed = time.perf_counter() - t0
-    return result
+    return finish(result, restore_layout(ex, was_2d), t0)

@@ -60,6 +60,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ._blas import single_thread_blas
+from ._finish import finish
 from ._progress import progress_bar
 from ._validate import (
     as_image,
@@ -601,11 +602,4 @@ def pixel_fast(
         diagnostics=diagnostics,
         seam_cost=seam_costs_from_source(source, ex, tileable=tileable),
     )
-    try:
-        from .detect import detect_failures
-    except ImportError:  # written concurrently by another issue
-        pass
-    else:
-        result.flags = detect_failures(result, restore_layout(ex, was_2d))
-    result.elapsed = time.perf_counter() - t0
-    return result
+    return finish(result, restore_layout(ex, was_2d), t0)

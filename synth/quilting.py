@@ -37,6 +37,7 @@ from numbers import Integral, Real
 import cv2
 import numpy as np
 
+from ._finish import finish
 from ._progress import progress_bar
 from ._validate import as_image, check_memory, make_rng, parse_size, restore_layout
 from .result import SynthesisResult
@@ -607,14 +608,7 @@ def quilt(
         seam_cost=seam,
         elapsed=0.0,
     )
-    try:
-        from .detect import detect_failures
-    except ImportError:
-        pass
-    else:
-        result.flags = detect_failures(result, ex)
-    result.elapsed = time.perf_counter() - t_start
-    return result
+    return finish(result, ex, t_start)
 
 
 # ----------------------------------------------------------------------- transfer
@@ -801,11 +795,4 @@ def transfer(
         ),
         seam_cost=seam,
     )
-    try:
-        from .detect import detect_failures
-    except ImportError:
-        pass
-    else:
-        result.flags = detect_failures(result, ex)
-    result.elapsed = time.perf_counter() - t_start
-    return result
+    return finish(result, ex, t_start)
