@@ -32,21 +32,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._arrays import TWO_PI, as_points, as_uv
+
 __all__ = ["forward", "inverse", "tangents", "normal", "lecture_inverse", "angle_to_u"]
-
-TWO_PI = 2.0 * np.pi
-
-
-def _uv(u, v):
-    return np.broadcast_arrays(np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64))
-
-
-def _points(points) -> np.ndarray:
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim < 1 or p.shape[-1] != 3:
-        raise ValueError(f"points must have shape (..., 3), got {p.shape}")
-    return p
-
 
 def angle_to_u(x, y) -> np.ndarray:
     """u = atan2(y, x) / 2π in [0, 1), with u := 0 where x = y = 0.
@@ -79,7 +67,7 @@ def forward(u, v) -> np.ndarray:
     >>> np.round(forward(0.25, 0.5), 12)
     array([0. , 1. , 0.5])
     """
-    u, v = _uv(u, v)
+    u, v = as_uv(u, v)
     a = TWO_PI * u
     return np.stack([np.cos(a), np.sin(a), v], axis=-1)
 
@@ -92,7 +80,7 @@ def inverse(points) -> tuple[np.ndarray, np.ndarray]:
     >>> u, v = inverse([0.0, -1.0, 0.3]); float(u), float(v)
     (0.75, 0.3)
     """
-    p = _points(points)
+    p = as_points(points)
     return angle_to_u(p[..., 0], p[..., 1]), p[..., 2].copy()
 
 
@@ -104,7 +92,7 @@ def tangents(u, v) -> tuple[np.ndarray, np.ndarray]:
     >>> pu, pv = tangents(0.0, 0.0); np.round(pu / (2 * np.pi), 12) + 0.0, pv
     (array([0., 1., 0.]), array([0., 0., 1.]))
     """
-    u, v = _uv(u, v)
+    u, v = as_uv(u, v)
     a = TWO_PI * u
     pu = np.stack([-TWO_PI * np.sin(a), TWO_PI * np.cos(a), np.zeros_like(a)], axis=-1)
     pv = np.zeros_like(pu)
@@ -120,7 +108,7 @@ def normal(u, v) -> np.ndarray:
     >>> np.round(normal(0.5, 0.0), 12)
     array([-1.,  0.,  0.])
     """
-    u, v = _uv(u, v)
+    u, v = as_uv(u, v)
     a = TWO_PI * u
     return np.stack([np.cos(a), np.sin(a), np.zeros_like(a)], axis=-1)
 
@@ -154,7 +142,7 @@ def lecture_inverse(points) -> tuple[np.ndarray, np.ndarray]:
     >>> u, v = lecture_inverse([1.0, 0.0, 0.5]); float(u), float(v)
     (1.0, 0.5)
     """
-    p = _points(points)
+    p = as_points(points)
     x, y = p[..., 0], p[..., 1]
     with np.errstate(divide="ignore", invalid="ignore"):
         u = (np.sqrt(x * x + y * y) - np.abs(y)) / x

@@ -28,19 +28,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._arrays import as_points, as_uv
+
 __all__ = ["forward", "inverse", "tangents", "normal"]
-
-
-def _uv(u, v):
-    u, v = np.broadcast_arrays(np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64))
-    return u, v
-
-
-def _points(points) -> np.ndarray:
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim < 1 or p.shape[-1] != 3:
-        raise ValueError(f"points must have shape (..., 3), got {p.shape}")
-    return p
 
 
 def forward(u, v) -> np.ndarray:
@@ -60,7 +50,7 @@ def forward(u, v) -> np.ndarray:
     >>> forward(0.25, 0.5)
     array([0.25, 0.5 , 0.  ])
     """
-    u, v = _uv(u, v)
+    u, v = as_uv(u, v)
     return np.stack([u, v, np.zeros_like(u)], axis=-1)
 
 
@@ -74,7 +64,7 @@ def inverse(points) -> tuple[np.ndarray, np.ndarray]:
     >>> inverse([[0.25, 0.5, 0.0]])
     (array([0.25]), array([0.5]))
     """
-    p = _points(points)
+    p = as_points(points)
     return p[..., 0].copy(), p[..., 1].copy()
 
 
@@ -86,7 +76,7 @@ def tangents(u, v) -> tuple[np.ndarray, np.ndarray]:
     >>> tangents(0.5, 0.5)[0]
     array([1., 0., 0.])
     """
-    u, v = _uv(u, v)
+    u, v = as_uv(u, v)
     z = np.zeros(u.shape + (3,))
     pu, pv = z.copy(), z
     pu[..., 0] = 1.0
@@ -102,7 +92,7 @@ def normal(u, v) -> np.ndarray:
     >>> normal(0.5, 0.5)
     array([0., 0., 1.])
     """
-    u, v = _uv(u, v)
+    u, v = as_uv(u, v)
     n = np.zeros(u.shape + (3,))
     n[..., 2] = 1.0
     return n

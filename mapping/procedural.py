@@ -31,6 +31,8 @@ from numbers import Integral
 
 import numpy as np
 
+from ._arrays import as_points
+
 __all__ = [
     "checkerboard",
     "checkerboard_image",
@@ -302,13 +304,6 @@ def periodic_noise(size, *, period=4, octaves: int = 4, gain: float = 0.5, seed=
     return img[..., 0] if channels == 1 else img
 
 
-def _points(points) -> np.ndarray:
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim < 1 or p.shape[-1] != 3:
-        raise ValueError(f"points must have shape (..., 3), got {p.shape}")
-    return p
-
-
 def _ramp(t, stops, colours) -> np.ndarray:
     t = np.clip(t, 0.0, 1.0)
     colours = np.asarray(colours, dtype=np.float64)
@@ -337,7 +332,7 @@ def marble(points, *, scale: float = 2.0, veins: float = 4.0, distortion: float 
     ----------
     K. Perlin, "An image synthesizer", SIGGRAPH 1985.
     """
-    p = _points(points)
+    p = as_points(points)
     t = turbulence(*(scale * p[..., k] for k in range(3)), octaves=5, seed=seed)
     s = 0.5 + 0.5 * np.sin(veins * p[..., 0] + distortion * t)
     return _ramp(s ** 0.7, [0.0, 0.25, 0.6, 1.0],
@@ -364,7 +359,7 @@ def wood(points, *, rings: float = 6.0, distortion: float = 0.25, scale: float =
     ----------
     D. Peachey, in Ebert et al., "Texturing and Modeling", 2003, ch. 2 (wood).
     """
-    p = _points(points)
+    p = as_points(points)
     r = np.hypot(p[..., 0], p[..., 1])
     n = fbm(*(scale * p[..., k] for k in range(3)), octaves=4, seed=seed)
     ring = rings * r + distortion * rings * n
@@ -386,7 +381,7 @@ def stucco_height(points, *, scale: float = 12.0, seed=0) -> np.ndarray:
     ----------
     S. Worley, in Ebert et al., "Texturing and Modeling", 2003, ch. 6 (stucco).
     """
-    p = _points(points)
+    p = as_points(points)
     n = fbm(*(scale * p[..., k] for k in range(3)), octaves=4, gain=0.55, seed=seed)
     t = np.clip((n + 0.15) / 0.5, 0.0, 1.0)
     return t * t * (3.0 - 2.0 * t)
@@ -405,6 +400,6 @@ def stucco(points, *, scale: float = 12.0, seed=0) -> np.ndarray:
     (1, 3)
     """
     h = stucco_height(points, scale=scale, seed=seed)
-    fine = fbm(*(4.0 * scale * _points(points)[..., k] for k in range(3)), octaves=2, seed=seed + 1)
+    fine = fbm(*(4.0 * scale * as_points(points)[..., k] for k in range(3)), octaves=2, seed=seed + 1)
     t = np.clip(0.75 * h + 0.25 * (0.5 + 0.5 * fine), 0.0, 1.0)
     return _ramp(t, [0.0, 1.0], [[0.62, 0.58, 0.52], [0.93, 0.91, 0.86]])

@@ -46,6 +46,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._arrays import TWO_PI, as_points, as_uv
+
 from .cylinder import angle_to_u
 
 __all__ = [
@@ -58,20 +60,6 @@ __all__ = [
     "stereographic_inverse",
     "stereographic_forward",
 ]
-
-TWO_PI = 2.0 * np.pi
-
-
-def _uv(u, v):
-    return np.broadcast_arrays(np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64))
-
-
-def _points(points) -> np.ndarray:
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim < 1 or p.shape[-1] != 3:
-        raise ValueError(f"points must have shape (..., 3), got {p.shape}")
-    return p
-
 
 def latitude(v) -> np.ndarray:
     """θ = π(v - ½), in [-π/2, π/2] for v in [0, 1].
@@ -94,7 +82,7 @@ def forward(u, v) -> np.ndarray:
     >>> np.round(forward(0.3, 1.0), 12) + 0.0
     array([0., 0., 1.])
     """
-    u, v = _uv(u, v)
+    u, v = as_uv(u, v)
     a, t = TWO_PI * u, latitude(v)
     c = np.cos(t)
     return np.stack([c * np.cos(a), c * np.sin(a), np.sin(t)], axis=-1)
@@ -112,7 +100,7 @@ def inverse(points) -> tuple[np.ndarray, np.ndarray]:
     >>> u, v = inverse([-1.0, 0.0, 0.0]); float(u), float(v)
     (0.5, 0.5)
     """
-    p = _points(points)
+    p = as_points(points)
     x, y, z = p[..., 0], p[..., 1], p[..., 2]
     v = np.arctan2(z, np.hypot(x, y)) / np.pi + 0.5
     return angle_to_u(x, y), np.clip(v, 0.0, 1.0)
@@ -127,7 +115,7 @@ def tangents(u, v) -> tuple[np.ndarray, np.ndarray]:
     >>> np.round(pu / (2 * np.pi), 12) + 0.0, np.round(pv / np.pi, 12) + 0.0
     (array([0., 1., 0.]), array([0., 0., 1.]))
     """
-    u, v = _uv(u, v)
+    u, v = as_uv(u, v)
     a, t = TWO_PI * u, latitude(v)
     ca, sa, ct, st = np.cos(a), np.sin(a), np.cos(t), np.sin(t)
     pu = np.stack([-TWO_PI * ct * sa, TWO_PI * ct * ca, np.zeros_like(a)], axis=-1)
@@ -179,7 +167,7 @@ def lecture_inverse(points) -> tuple[np.ndarray, np.ndarray]:
     >>> u, v = lecture_inverse([1.0, 0.0, 0.0]); float(u), float(v)
     (1.0, 0.0)
     """
-    p = _points(points)
+    p = as_points(points)
     x, y = p[..., 0], p[..., 1]
     r2 = x * x + y * y
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -206,7 +194,7 @@ def stereographic_inverse(points) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     >>> u, v, h = stereographic_inverse([0.0, 0.0, 1.0]); float(u), float(v), int(h)
     (0.5, 0.5, 1)
     """
-    p = _points(points)
+    p = as_points(points)
     x, y, z = p[..., 0], p[..., 1], p[..., 2]
     f = 1.0 / (1.0 + np.abs(z))
     hem = np.where(z >= 0.0, 1, -1).astype(np.int8)
@@ -225,7 +213,7 @@ def stereographic_forward(u, v, hemisphere=1) -> np.ndarray:
     >>> np.round(stereographic_forward(1.0, 0.5), 12)
     array([1., 0., 0.])
     """
-    u, v = _uv(u, v)
+    u, v = as_uv(u, v)
     sx, sy = 2.0 * u - 1.0, 2.0 * v - 1.0
     r2 = sx * sx + sy * sy
     h = np.broadcast_to(np.asarray(hemisphere, dtype=np.float64), r2.shape)

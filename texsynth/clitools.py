@@ -15,6 +15,7 @@ from .io import ALPHA_EXTENSIONS, WRITABLE_EXTENSIONS, ImageFileError, read_imag
 __all__ = [
     "UsageError",
     "add_common",
+    "add_peer_options",
     "parse_wh",
     "read_image_arg",
     "check_output_arg",
@@ -43,6 +44,14 @@ def add_common(parser: argparse.ArgumentParser, *, output: bool = True, output_h
             "-o", "--output", required=True, metavar="PATH",
             help=output_help or "output file (.png, .jpg, .bmp, .tif); written atomically, never over an input (required)",
         )
+
+
+def add_peer_options(parser: argparse.ArgumentParser) -> None:
+    """--peer PATH / --no-peer: the Rust texture-synthesis command line as a peer."""
+    g = parser.add_mutually_exclusive_group()
+    g.add_argument("--peer", metavar="PATH", default=None,
+                   help="the texture-synthesis binary (default: found on PATH or in ~/.cargo/bin)")
+    g.add_argument("--no-peer", action="store_true", help="leave the Rust peer out (default: include it when found)")
 
 
 _WH = re.compile(r"^\s*(\d+)\s*[xX×]\s*(\d+)\s*$")

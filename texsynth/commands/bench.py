@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..clitools import UsageError, add_common, parse_wh, read_image_arg, warn
+from ..clitools import UsageError, add_common, add_peer_options, parse_wh, read_image_arg, warn
 
 _EPILOG = (
     "Writes DIR/bench.json (records and run settings), DIR/bench.csv (one row per run: method, setting, "
@@ -36,10 +36,7 @@ def register(subparsers) -> None:
                         "128x128; --quick: 24x24)")
     p.add_argument("--quick", action="store_true",
                    help="a tiny sweep, one setting per method at 24x24, for smoke tests (default: off)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--peer", metavar="PATH", default=None,
-                   help="the texture-synthesis binary (default: found on PATH or in ~/.cargo/bin)")
-    g.add_argument("--no-peer", action="store_true", help="leave the Rust peer out (default: include it when found)")
+    add_peer_options(p)
     p.set_defaults(run=run)
 
 

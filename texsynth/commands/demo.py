@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..clitools import UsageError, add_common, parse_wh
+from ..clitools import UsageError, add_common, add_peer_options, parse_wh
 
 
 def register(subparsers) -> None:
@@ -27,10 +27,7 @@ def register(subparsers) -> None:
                    help="bundled exemplar to use (default: %(default)s)")
     p.add_argument("--size", default="128x128", metavar="WxH",
                    help="output size of every method (default: %(default)s)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--peer", metavar="PATH", default=None,
-                   help="also run this Rust texture-synthesis binary (default: include it when found on PATH)")
-    g.add_argument("--no-peer", action="store_true", help="leave the Rust peer out (default: off)")
+    add_peer_options(p)
     p.set_defaults(run=run)
 
 

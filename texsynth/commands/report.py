@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..clitools import UsageError, add_common, parse_wh, warn
+from ..clitools import UsageError, add_common, add_peer_options, parse_wh, warn
 from .bench import load_exemplars, output_dir, parse_methods
 
 #: Files ``texsynth report`` writes into its folder.
@@ -29,10 +29,7 @@ def register(subparsers) -> None:
                    help="output size of every method (default: %(default)s; efros-leung is slow beyond that)")
     p.add_argument("--methods", metavar="M1,M2", default=None,
                    help="methods, comma-separated: efros-leung, pixel-fast, quilting, graphcut (default: all)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--peer", metavar="PATH", default=None,
-                   help="the texture-synthesis binary (default: found on PATH or in ~/.cargo/bin)")
-    g.add_argument("--no-peer", action="store_true", help="leave the Rust peer out (default: include it when found)")
+    add_peer_options(p)
     p.set_defaults(run=run)
 
 
