@@ -620,4 +620,5 @@ def graphcut(
         seam_cost=seam,
         elapsed=0.0,
     )
-    return finish(result, restore_layout(ex, was_2d), t0)
+    # Feathered seam pixels have source -1; the detectors judge the cut itself.
+    return finish(result, restore_layout(ex, was_2d), t0, judged_source=canvas.src if feather else None)

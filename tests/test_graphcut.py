@@ -272,3 +272,17 @@ def test_bad_exemplar():
         graphcut(ex, 20)
     with pytest.raises(ValueError):
         graphcut(np.zeros((0, 4, 3), np.float32), 20)
+
+
+def test_feathering_keeps_seams_visible_to_the_detector():
+    # Blended pixels have no single source (-1); the detectors must judge the cut
+    # before blending, so feathering cannot hide a mosaic of tiny patches.
+    rng = np.random.default_rng(0)
+    ex = rng.random((32, 32, 3), dtype=np.float32)
+    ex = np.ascontiguousarray(np.repeat(np.repeat(ex[:8, :8], 4, 0), 4, 1))  # blocky: seams show
+    plain = graphcut(ex, 64, patch=5, placement="random", seed=1)
+    feathered = graphcut(ex, 64, patch=5, placement="random", seed=1, feather=2)
+    assert (feathered.source[..., 0] < 0).any()
+    assert feathered.flags["seams"] == plain.flags["seams"]
+    assert feathered.diagnostics["failure_scores"]["seam_ratio"] == pytest.approx(
+        plain.diagnostics["failure_scores"]["seam_ratio"])
