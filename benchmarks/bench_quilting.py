@@ -34,7 +34,6 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import synth  # noqa: E402
 from synth.quilting import quilt  # noqa: E402
 
 SHARED = ROOT.parent / "shared" / "textures"

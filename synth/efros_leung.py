@@ -638,7 +638,7 @@ class _Matcher:
     def match(self, tmpl, weight, wc, u):
         """Picked candidate index and its error for each row."""
         st = self.st
-        n, L, C, D = len(tmpl), st.L, st.C, st.D
+        n, L, D = len(tmpl), st.L, st.D
         tc = tmpl - self.mu
         s = np.divide(1.0, wc, out=np.zeros_like(wc), where=wc > 0)
         sw = (weight * s[:, None]).astype(np.float32)

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import io
 import math
-import os
 from collections import defaultdict
 from pathlib import Path
 
@@ -19,6 +18,8 @@ import matplotlib
 matplotlib.use("Agg")  # headless: never needs a display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from .io import atomic_write_bytes  # noqa: E402
 
 __all__ = ["metric_key", "pareto_front", "aggregate", "speed_accuracy_figure", "speed_accuracy_chart",
            "chart_png_bytes", "METHOD_STYLE"]
@@ -196,13 +197,9 @@ def speed_accuracy_chart(records: list[dict], out_base, *, title: str | None = N
     try:
         paths = [base.with_name(base.name + ".png"), base.with_name(base.name + ".svg")]
         for path in paths:
-            # Via a temporary file, so an interrupted run leaves no half-written chart.
-            tmp = path.with_name(f".{path.name}.part")
-            try:
-                fig.savefig(tmp, format=path.suffix[1:])
-                os.replace(tmp, path)
-            finally:
-                tmp.unlink(missing_ok=True)
+            buf = io.BytesIO()
+            fig.savefig(buf, format=path.suffix[1:])
+            atomic_write_bytes(path, buf.getvalue())
     finally:
         plt.close(fig)
     return paths

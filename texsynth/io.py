@@ -15,7 +15,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-__all__ = ["ImageFileError", "read_image", "write_image", "encode_png", "atomic_write_text", "WRITABLE_EXTENSIONS"]
+__all__ = ["ImageFileError", "read_image", "write_image", "encode_png", "atomic_write_bytes", "atomic_write_text", "WRITABLE_EXTENSIONS"]
 
 #: File extensions ``write_image`` can produce.
 WRITABLE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
@@ -209,38 +209,27 @@ def write_image(path, image: np.ndarray, *, bit_depth: int = 8) -> Path:
     if not ok:
         raise ImageFileError(f"{path}: OpenCV could not encode the image as {ext}")
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=folder)
+        return atomic_write_bytes(path, buf.tobytes())
     except PermissionError:
         raise ImageFileError(f"{path}: permission denied (cannot write in {folder})") from None
     except OSError as exc:
-        raise ImageFileError(f"{path}: cannot write in {folder} ({exc.strerror or exc})") from None
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(buf.tobytes())
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        # KeyboardInterrupt included: the partial temporary file must not survive.
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        if isinstance(exc, OSError):
-            raise ImageFileError(f"{path}: cannot write ({exc.strerror or exc})") from None
-        raise
-    return path
+        raise ImageFileError(f"{path}: cannot write ({exc.strerror or exc})") from None
 
 
-def atomic_write_text(path, text: str) -> Path:
-    """Write a text file atomically (temporary file in the same folder, then rename)."""
+def atomic_write_bytes(path, data: bytes) -> Path:
+    """Write a file atomically: a temporary file in the target folder, then a rename.
+
+    An interrupted or failed write (KeyboardInterrupt included) never leaves a
+    half-written file at ``path`` nor the temporary file.
+    """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=folder)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
@@ -250,3 +239,8 @@ def atomic_write_text(path, text: str) -> Path:
             pass
         raise
     return path
+
+
+def atomic_write_text(path, text: str) -> Path:
+    """Write a UTF-8 text file atomically (see :func:`atomic_write_bytes`)."""
+    return atomic_write_bytes(path, text.encode("utf-8"))

@@ -29,8 +29,8 @@ from synth.seams import seam_costs_from_source
 
 from . import __version__
 from .charts import chart_png_bytes, speed_accuracy_chart
-from .io import encode_png
-from .sweep import FLAG_NAMES, Setting, _replace_atomically, run_case, run_peer_case, write_json
+from .io import atomic_write_text, encode_png
+from .sweep import FLAG_NAMES, Setting, run_case, run_peer_case, write_json
 
 __all__ = [
     "MethodRun",
@@ -636,4 +636,4 @@ def build_report(
             f"chart files: {_e(files[0].name)}, {_e(files[1].name)} · numbers: report.json · "
             "self-contained page: no network access needed.")
     page = _page(title, intro + "\n".join(sections), meta)
-    return _replace_atomically(out_dir / "index.html", page)
+    return atomic_write_text(out_dir / "index.html", page)

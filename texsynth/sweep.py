@@ -16,7 +16,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 import math
 import time
 from dataclasses import dataclass, field
@@ -28,6 +27,8 @@ import numpy as np
 import synth
 from synth._progress import progress_bar
 from synth._validate import parse_size
+
+from .io import atomic_write_text
 
 __all__ = [
     "Setting",
@@ -435,18 +436,6 @@ def record_columns(records: list[dict]) -> list[str]:
     return cols + metric_cols + flag_cols
 
 
-def _replace_atomically(path: Path, text: str) -> Path:
-    # An interrupted write must not leave a half-written file where a good one was.
-    tmp = path.with_name(f".{path.name}.part")
-    try:
-        tmp.write_text(text, encoding="utf-8", newline="")
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
-
-
 def write_json(records: list[dict], path, *, meta: dict | None = None) -> Path:
     """Write ``{"meta": ..., "records": [...]}`` as indented JSON (NaN written as null), atomically.
 
@@ -456,7 +445,7 @@ def write_json(records: list[dict], path, *, meta: dict | None = None) -> Path:
     'b.json'
     """
     payload = {"meta": _jsonable(meta or {}), "records": _jsonable(records)}
-    return _replace_atomically(Path(path), json.dumps(payload, indent=1, allow_nan=False) + "\n")
+    return atomic_write_text(Path(path), json.dumps(payload, indent=1, allow_nan=False) + "\n")
 
 
 def write_csv(records: list[dict], path) -> Path:
@@ -475,4 +464,4 @@ def write_csv(records: list[dict], path) -> Path:
                 v = json.dumps(_jsonable(v), separators=(",", ":"))
             row[k] = "" if v is None else v
         writer.writerow(row)
-    return _replace_atomically(Path(path), fh.getvalue())
+    return atomic_write_text(Path(path), fh.getvalue())
