@@ -19,22 +19,29 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["masked_ssd", "sample_log_weights", "choose_offset"]
+__all__ = ["masked_ssd", "masked_ssd_sum", "sample_log_weights", "choose_offset"]
 
 
-def _ccorr(image: np.ndarray, templ: np.ndarray) -> np.ndarray:
-    """Valid cross-correlation summed over channels (cv2 handles <= 4 per call)."""
-    if image.ndim == 2:
-        return cv2.matchTemplate(image, templ, cv2.TM_CCORR)
-    c = image.shape[2]
-    out = None
-    for k in range(0, c, 4):
-        sl = slice(k, min(c, k + 4))
-        a = np.ascontiguousarray(image[..., sl])
-        b = np.ascontiguousarray(templ[..., sl])
-        r = cv2.matchTemplate(a, b, cv2.TM_CCORR)
-        out = r if out is None else out + r
-    return out
+def masked_ssd_sum(
+    exemplar: np.ndarray,
+    exemplar_sq: np.ndarray,
+    window: np.ndarray,
+    mask: np.ndarray,
+) -> np.ndarray:
+    """Sum of squared differences over the masked window pixels, for every exemplar block.
+
+    The expanded form sum(M E^2) - 2 sum(M T E) + sum(M T^2): two plain
+    correlations (cv2.matchTemplate picks direct or DFT, any channel count),
+    about twice as fast as cv2's masked TM_SQDIFF. Clamped at 0, where DFT
+    round-off dips below it. Shapes as in :func:`masked_ssd`; float64.
+    """
+    m = np.ascontiguousarray(mask, dtype=np.float32)
+    mw = np.ascontiguousarray(window * m[..., None], dtype=np.float32)
+    const = float((mw.astype(np.float64) * window).sum())
+    cross = cv2.matchTemplate(exemplar, mw, cv2.TM_CCORR).astype(np.float64)
+    energy = cv2.matchTemplate(exemplar_sq, m, cv2.TM_CCORR).astype(np.float64)
+    ssd = const - 2.0 * cross + energy
+    return np.maximum(ssd, 0.0, out=ssd)
 
 
 def masked_ssd(
@@ -81,13 +88,7 @@ def masked_ssd(
     out_shape = (h - ph + 1, w - pw + 1)
     if n == 0:
         return np.zeros(out_shape)
-    mw = np.ascontiguousarray(window * m[..., None], dtype=np.float32)
-    const = float((mw.astype(np.float64) * window).sum())
-    cross = _ccorr(exemplar, mw).astype(np.float64)
-    energy = cv2.matchTemplate(exemplar_sq, m, cv2.TM_CCORR).astype(np.float64)
-    ssd = const - 2.0 * cross + energy
-    np.maximum(ssd, 0.0, out=ssd)  # DFT round-off can dip below zero
-    return ssd / (n * exemplar.shape[2])
+    return masked_ssd_sum(exemplar, exemplar_sq, window, m) / (n * exemplar.shape[2])
 
 
 def sample_log_weights(logw: np.ndarray, rng: np.random.Generator) -> int:

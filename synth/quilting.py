@@ -39,6 +39,7 @@ import numpy as np
 
 from ._finish import finish
 from ._progress import progress_bar
+from .placement import masked_ssd_sum
 from ._validate import as_image, check_memory, make_rng, parse_size, restore_layout
 from .result import SynthesisResult
 from .seams import seam_costs_from_source
@@ -359,17 +360,8 @@ def _positions(extent: int, block: int, step: int, tileable: bool, name: str) ->
 
 
 def _overlap_ssd(ex_pad, ex_sq, template, mask, n_pos):
-    """SSD of ``template`` over the masked pixels, for every exemplar position.
-
-    Expanded form sum(M E^2) - 2 sum(M T E) + sum(M T^2): two plain correlations
-    (cv2 picks direct or DFT), about twice as fast as cv2's masked TM_SQDIFF.
-    ``ex_sq`` is the exemplar's squared norm over channels.
-    """
-    mt = template * mask[..., None]
-    err = cv2.matchTemplate(ex_sq, mask, cv2.TM_CCORR)
-    err -= 2.0 * cv2.matchTemplate(ex_pad, mt, cv2.TM_CCORR)
-    err += float((mt * template).sum())
-    return np.maximum(err[: n_pos[0], : n_pos[1]], 0.0)
+    """SSD of ``template`` over the masked pixels at each of the ``n_pos`` block positions."""
+    return masked_ssd_sum(ex_pad, ex_sq, template, mask)[: n_pos[0], : n_pos[1]]
 
 
 def _validate_common(exemplar, block, overlap, tolerance, seed, channel_axis):
