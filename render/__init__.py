@@ -11,11 +11,14 @@ shading
     The Phong / Blinn-Phong illumination model.
 bump
     Blinn's bump mapping from a height image or function.
+normal_map
+    Tangent-space normal maps (OpenGL or DirectX green) in the surface frame.
 scene
     :func:`render`, the convenience used by the CLI, the report and the demo.
 """
 from __future__ import annotations
 
+from . import normal_map
 from .bump import bump_normals, height_field, height_gradient, perturb_normal
 from .camera import Camera
 from .intersect import SHAPES, Hits, cast, intersect
@@ -24,6 +27,6 @@ from .shading import Light, shade
 
 __all__ = [
     "Camera", "Hits", "SHAPES", "intersect", "cast", "Light", "shade",
-    "bump_normals", "height_field", "height_gradient", "perturb_normal",
+    "bump_normals", "height_field", "height_gradient", "perturb_normal", "normal_map",
     "render", "View", "default_view", "default_repeat", "FILTERS",
 ]

@@ -21,6 +21,7 @@ from synth._validate import as_image, check_memory, parse_size, restore_layout
 from .bump import height_field, height_gradient, perturb_normal
 from .camera import Camera
 from .intersect import SHAPES, PERIODIC_U, intersect
+from .normal_map import CONVENTIONS, decode, mirrored_repeat, perturb
 from .shading import MODELS, Light, shade
 
 __all__ = ["render", "View", "default_view", "default_repeat", "FILTERS", "WRAPS"]
@@ -44,7 +45,9 @@ class View:
     azimuth, elevation : float
         Degrees; azimuth counter-clockwise from +x seen from +z, elevation in (-90, 90).
     distance : float
-        From the centre, > 0 (outside the object for the sphere and the cylinder).
+        From the centre, > 0; > 1 for the sphere (a camera inside the closed sphere
+        would see only its inside). The open cylinder may be looked into from any
+        distance: its inner wall is shaded two-sided.
     fov : float
         Vertical field of view, degrees.
     """
@@ -59,6 +62,9 @@ class View:
             raise ValueError(f"view elevation must be in (-90, 90) degrees, got {self.elevation!r}")
         if not float(self.distance) > 0:
             raise ValueError(f"view distance must be > 0, got {self.distance!r}")
+        if shape == "sphere" and not float(self.distance) > 1.0:
+            raise ValueError(f"view distance {self.distance!r} puts the camera inside the sphere (radius 1); "
+                             "use a distance > 1")
         az, el = np.radians(float(self.azimuth)), np.radians(float(self.elevation))
         c = np.asarray(_CENTRE[shape], float)
         eye = c + float(self.distance) * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
@@ -110,8 +116,38 @@ def _check_range(name, value, lo, hi=None, *, open_lo=False):
         raise ValueError(f"{name} must be in {rng}, got {value!r}")
 
 
+def _tangent_normals(nmap, u, v, filter, wrap, convention, hits, ru, rv):
+    """Filtered, decoded tangent-space normals at the hit rays' (u, v).
+
+    For ``wrap="mirror"`` ``nmap`` is the 2 x 2 period of ``normal_map.mirrored_repeat``.
+    """
+    from mapping.filtering import sample
+
+    s = 0.5 if wrap == "mirror" else 1.0
+    c = sample(nmap, u * s, v * s, filter=filter, wrap="repeat" if wrap == "mirror" else wrap,
+               dudx=hits.dudx * ru * s, dudy=hits.dudy * ru * s,
+               dvdx=hits.dvdx * rv * s, dvdy=hits.dvdy * rv * s)
+    return decode(np.asarray(c).reshape(u.shape[0], nmap.shape[2]), convention=convention)
+
+
+def _downsample(out, h, w, k, nc):
+    """Box-filter k x k samples per pixel; with alpha (``nc`` colour channels) weight colour by alpha."""
+    nch = out.shape[2]
+    blocks = out.reshape(h, k, w, k, nch)
+    mean = blocks.mean(axis=(1, 3))
+    if nc is None:
+        return mean
+    alpha = blocks[..., nc:]
+    weighted = (blocks[..., :nc] * alpha).mean(axis=(1, 3))
+    a = mean[..., nc:]
+    # Where no sample has any alpha the colour is just the plain mean (it is invisible anyway).
+    mean[..., :nc] = np.where(a > 0, weighted / np.where(a > 0, a, 1.0), mean[..., :nc])
+    return mean
+
+
 def render(texture, shape: str = "sphere", *, size=(256, 256), filter: str = "mipmap",
            wrap: str = "repeat", repeat=None, bump=None, bump_scale: float = 0.02,
+           normal_map=None, normal_convention: str = "opengl",
            light=(-1.0, 1.0, 1.0), light_intensity: float = 1.0, view: View | None = None,
            ambient: float = 0.25, kd: float = 0.85, ks: float = 0.25, shininess: float = 24.0,
            model: str = "blinn", background=0.0, supersample: int = 1,
@@ -121,9 +157,12 @@ def render(texture, shape: str = "sphere", *, size=(256, 256), filter: str = "mi
     Parameters
     ----------
     texture : array (H, W[, C])
-        Float in [0, 1] (or integer). The output has the same channels; every
-        channel is shaded alike (an alpha channel too: it is not treated as
-        coverage).
+        Float in [0, 1] (or integer). The output has the same channels. With 2
+        (gray + alpha) or 4 (RGBA) channels the last one is alpha: it is not
+        shaded; the output alpha is the filtered texture alpha times the pixel's
+        coverage (1 on an opaque object, 0 where the background shows), and the
+        colour of partly covered pixels is the alpha-weighted mean of their
+        samples (straight, not premultiplied, alpha).
     shape : {"plane", "cylinder", "sphere"}
     size : int or (height, width)
         Output size in pixels.
@@ -139,6 +178,15 @@ def render(texture, shape: str = "sphere", *, size=(256, 256), filter: str = "mi
         function of the texture coordinates (after ``repeat``).
     bump_scale : float
         Height in world units per unit of luminance (the sphere has radius 1).
+    normal_map : array (H', W', 3 or 4), optional
+        Tangent-space normal map, RGB = (n + 1) / 2 (a fourth channel is ignored),
+        looked up at the same (u, v) as the texture with the same filter and wrap
+        (so its size need not match the texture's), decoded and renormalised,
+        then expressed in the frame (P_u, P_v, n) of the surface (see
+        :mod:`render.normal_map`); in mirrored copies (``wrap="mirror"``) the
+        frame is mirrored with the texture. Exclusive with ``bump``.
+    normal_convention : {"opengl", "directx"}
+        Green up (+v, OpenGL, the default) or green down (DirectX).
     light : 3-vector or Light or list of Light
         A 3-vector is the direction towards a white directional light in view
         space (x right, y up, z towards the viewer); Lights are in world space.
@@ -151,7 +199,9 @@ def render(texture, shape: str = "sphere", *, size=(256, 256), filter: str = "mi
         the specular reflectance and exponent.
     model : {"blinn", "phong"}
     background : float or sequence
-        Colour where no object is hit.
+        Colour where no object is hit: one value, one per colour channel, or one
+        per channel (then the last is the background's alpha; otherwise the
+        background of a texture with alpha is transparent, alpha 0).
     supersample : int
         Rays per pixel side (1 to 8): renders ``supersample`` times larger and
         averages, which antialiases the silhouette.
@@ -169,7 +219,8 @@ def render(texture, shape: str = "sphere", *, size=(256, 256), filter: str = "mi
     ----------
     J. F. Blinn and M. E. Newell, "Texture and reflection in computer generated
     images", CACM 1976; J. F. Blinn, "Simulation of wrinkled surfaces",
-    SIGGRAPH 1978; B. T. Phong, CACM 1975; H. Igehy, SIGGRAPH 1999.
+    SIGGRAPH 1978; B. T. Phong, CACM 1975; H. Igehy, SIGGRAPH 1999;
+    M. S. Mikkelsen, "Simulation of wrinkled surfaces revisited", 2008.
 
     Examples
     --------
@@ -190,6 +241,10 @@ def render(texture, shape: str = "sphere", *, size=(256, 256), filter: str = "mi
         _check_range(name, val, 0.0)
     _check_range("shininess", shininess, 0.0, open_lo=True)
     _check_range("bump_scale", bump_scale, -1e6, 1e6)
+    if normal_convention not in CONVENTIONS:
+        raise ValueError(f"normal_convention must be one of {', '.join(CONVENTIONS)}; got {normal_convention!r}")
+    if normal_map is not None and bump is not None:
+        raise ValueError("bump and normal_map both replace the shading normal; give one of them")
     if not isinstance(supersample, int) or isinstance(supersample, bool) or not 1 <= supersample <= 8:
         raise ValueError(f"supersample must be an int in [1, 8], got {supersample!r}")
     tex, was_2d = as_image(texture, name="texture", channel_axis=channel_axis)
@@ -204,9 +259,29 @@ def render(texture, shape: str = "sphere", *, size=(256, 256), filter: str = "mi
     if PERIODIC_U[shape] and ru != round(ru):
         raise ValueError(f"repeat in u must be a whole number on the {shape} (u wraps around), got {ru}")
     nch = tex.shape[2]
-    bg = np.broadcast_to(np.asarray(background, np.float64).reshape(-1), (nch,)) if np.size(background) in (1, nch) else None
-    if bg is None or not np.isfinite(bg).all():
-        raise ValueError(f"background must be one number or {nch} numbers, got {background!r}")
+    # Gray + alpha and RGBA: the last channel is coverage, never lit.
+    has_alpha = nch in (2, 4)
+    nc = nch - 1 if has_alpha else nch
+    bg_in = np.asarray(background, np.float64).reshape(-1)
+    counts = sorted({1, nc, nch})
+    if bg_in.size not in counts or not np.isfinite(bg_in).all():
+        raise ValueError(f"background must be {' or '.join(map(str, counts))} numbers, got {background!r}")
+    bg = np.zeros(nch)
+    bg[:nc] = np.broadcast_to(bg_in[:nc], (nc,))
+    if has_alpha and bg_in.size == nch:
+        bg[-1] = bg_in[-1]
+    nmap = None
+    if normal_map is not None:
+        nmap, nmap_2d = as_image(normal_map, name="normal map")
+        if nmap_2d or nmap.shape[2] not in (3, 4):
+            raise ValueError(f"normal map must be RGB (3 channels, or 4 with an ignored alpha), "
+                             f"got {1 if nmap_2d else nmap.shape[2]} channel(s)")
+        if (nmap[..., 0] == nmap[..., 1]).all() and (nmap[..., 1] == nmap[..., 2]).all():
+            # What a grey image (or a gray + alpha PNG, decoded as RGBA) gives: never a normal map.
+            raise ValueError("normal map is grey (R = G = B everywhere); a tangent-space normal map is RGB, "
+                             "flat = (0.5, 0.5, 1)")
+        if wrap == "mirror":
+            nmap = mirrored_repeat(nmap)
 
     from mapping.filtering import sample
 
@@ -242,13 +317,17 @@ def render(texture, shape: str = "sphere", *, size=(256, 256), filter: str = "mi
             fu, fv = height_gradient(F, u, v, step=step)
             # Tangents with respect to the repeated coordinates u' = ru u, v' = rv v.
             normal = perturb_normal(normal, hits.dpdu / ru, hits.dpdv / rv, fu, fv)
+        elif nmap is not None:
+            normal = perturb(normal, hits.dpdu, hits.dpdv, _tangent_normals(
+                nmap, u, v, filter, wrap, normal_convention, hits, ru, rv))
         normal = np.where(hits.backface[:, None], -normal, normal)
         block = out[r0:r1]
-        block[m] = shade(normal, -hits.direction, lights, kd=kd * colour, ka=colour, ks=ks,
-                         shininess=shininess, ia=ambient, model=model, points=hits.point)
+        lit = shade(normal, -hits.direction, lights, kd=kd * colour[:, :nc], ka=colour[:, :nc], ks=ks,
+                    shininess=shininess, ia=ambient, model=model, points=hits.point)
+        block[m] = np.concatenate([lit, colour[:, nc:]], axis=1) if has_alpha else lit
     # Clip before averaging: a display pixel averages displayed (saturated) samples.
     out = np.clip(out, 0.0, 1.0)
     if k > 1:
-        out = out.reshape(h, k, w, k, nch).mean(axis=(1, 3))
+        out = _downsample(out, h, w, k, nc if has_alpha else None)
     img = np.clip(out, 0.0, 1.0).astype(np.float32)
     return restore_layout(img, was_2d)

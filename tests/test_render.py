@@ -493,3 +493,151 @@ def test_compact_hits_equal_the_full_fields_over_the_mask(shape):
     for name in ("t", "point", "normal", "shading_normal", "backface", "u", "v", "dpdu", "dpdv",
                  "dudx", "dudy", "dvdx", "dvdy", "direction"):
         np.testing.assert_array_equal(getattr(full, name)[full.mask], getattr(comp, name), err_msg=name)
+
+
+# ------------------------------------------------------------------- alpha (issue 14)
+
+def _opaque_rgba(h=16, w=16, alpha=1.0):
+    tex = np.zeros((h, w, 4), np.float32)
+    tex[..., :3] = np.random.default_rng(5).random((h, w, 3))
+    tex[..., 3] = alpha
+    return tex
+
+
+def test_render_does_not_light_the_alpha_channel():
+    """An opaque RGBA texture: alpha 1 on the object (whatever the light), 0 on the background."""
+    tex = _opaque_rgba()
+    img = render(tex, "sphere", size=48, ks=0.0, ambient=0.0, supersample=1, filter="bilinear")
+    hit = cast(default_view("sphere").camera("sphere", (48, 48)), "sphere").mask
+    assert hit.any() and (~hit).any()
+    # 1 to the float32 filter's rounding (its bilinear weights sum to 1 within an ulp): 255 in a file.
+    np.testing.assert_allclose(img[..., 3][hit], 1.0, atol=2e-7)
+    np.testing.assert_array_equal(img[..., 3][~hit], 0.0)
+    # The colour is shaded exactly as the RGB texture alone.
+    rgb = render(tex[..., :3], "sphere", size=48, ks=0.0, ambient=0.0, supersample=1, filter="bilinear")
+    np.testing.assert_array_equal(img[..., :3], rgb)
+
+
+def test_render_alpha_is_texture_alpha_times_coverage():
+    tex = _opaque_rgba(alpha=0.5)
+    white = np.ones((8, 8, 2), np.float32)  # gray + alpha
+    white[..., 1] = 0.5
+    for t in (tex, white):
+        img = render(t, "sphere", size=32, supersample=4, ambient=1.0, kd=0.0, ks=0.0, filter="bilinear")
+        a = img[..., -1]
+        assert a.max() == pytest.approx(0.5, abs=1e-6) and a.min() == 0.0
+        edge = (a > 0) & (a < 0.5 - 1e-6)
+        assert edge.sum() > 10  # antialiased silhouette: partial coverage
+        # Coverage is a multiple of 1 / 16 (4 x 4 samples) of the texture alpha.
+        np.testing.assert_allclose(np.round(a / 0.5 * 16), a / 0.5 * 16, atol=1e-4)
+    # Straight alpha: with ambient-only shading of white, partly covered pixels stay white, not darkened.
+    img = render(white, "sphere", size=32, supersample=4, ambient=1.0, kd=0.0, ks=0.0, filter="bilinear")
+    np.testing.assert_allclose(img[..., 0][img[..., 1] > 0], 1.0, atol=1e-6)
+
+
+def test_render_alpha_background():
+    tex = _opaque_rgba()
+    img = render(tex, "sphere", size=24, background=(0.2, 0.4, 0.6))
+    np.testing.assert_allclose(img[0, 0], [0.2, 0.4, 0.6, 0.0], atol=1e-7)
+    img = render(tex, "sphere", size=24, background=(0.2, 0.4, 0.6, 1.0))  # an opaque background
+    np.testing.assert_allclose(img[0, 0], [0.2, 0.4, 0.6, 1.0], atol=1e-7)
+    np.testing.assert_allclose(img[..., 3], 1.0, atol=2e-7)
+    np.testing.assert_allclose(render(tex, "sphere", size=24, background=0.3)[0, 0], [0.3, 0.3, 0.3, 0.0],
+                               atol=1e-7)
+    with pytest.raises(ValueError, match="background must be 1 or 3 or 4"):
+        render(tex, "sphere", size=24, background=(0.1, 0.2))
+
+
+def test_cli_render_rgba_texture_keeps_alpha(tmp_path):
+    """Issue 14's reproduction: --ks 0 --ambient 0 on an opaque RGBA texture."""
+    from texsynth.io import read_image, write_image
+
+    src = tmp_path / "rgba.png"
+    write_image(src, _opaque_rgba(32, 32))
+    out = tmp_path / "r.png"
+    assert _cli("render", str(src), "-o", str(out), "--size", "48x48", "--ks", "0", "--ambient", "0", "-q") == 0
+    import cv2
+
+    alpha = cv2.imread(str(out), cv2.IMREAD_UNCHANGED)[..., 3]
+    assert alpha[24, 24] == 255 and alpha[0, 0] == 0
+    inner = cast(default_view("sphere").camera("sphere", (48, 48)), "sphere").mask
+    inner = inner & np.roll(inner, 1, 0) & np.roll(inner, -1, 0) & np.roll(inner, 1, 1) & np.roll(inner, -1, 1)
+    assert (alpha[inner] == 255).all()
+    assert read_image(out).shape == (48, 48, 4)
+
+
+# -------------------------------------------------------------- camera placement
+
+def test_view_inside_the_sphere_is_refused():
+    for d in (0.5, 1.0):
+        with pytest.raises(ValueError, match="inside the sphere"):
+            View(distance=d).camera("sphere", (8, 8))
+    View(distance=1.05).camera("sphere", (8, 8))
+    # The open cylinder may be looked into (its inner wall is shaded two-sided).
+    img = render(np.ones((4, 4), np.float32), "cylinder", size=16, view=View(distance=0.5))
+    assert img.max() > 0
+
+
+def test_cli_render_distance_inside_sphere_exits_2(tmp_path, capsys):
+    out = tmp_path / "x.png"
+    assert _cli("render", "samples/pebbles.png", "-o", str(out), "--distance", "0.5") == 2
+    err = capsys.readouterr().err
+    assert err.startswith("texsynth: error:") and "inside the sphere" in err and err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_cli_render_has_no_seed(tmp_path, capsys):
+    """render draws no random numbers: no --seed (it would change nothing), said in --help."""
+    out = tmp_path / "x.png"
+    assert _cli("render", "samples/pebbles.png", "-o", str(out), "--seed", "3") == 2
+    assert "--seed" in capsys.readouterr().err and not out.exists()
+    with pytest.raises(SystemExit):
+        _cli("render", "--help")
+    assert "no --seed" in " ".join(capsys.readouterr().out.split())
+
+
+# ------------------------------------------------------------------ normal maps (CLI)
+
+def test_cli_render_normal_map(tmp_path):
+    from texsynth.io import read_image, write_image
+
+    from render.normal_map import from_height
+
+    hgt = read_image("samples/pebbles.png")
+    nm = tmp_path / "n.png"
+    write_image(nm, from_height(hgt[:48, :64], scale=0.03), bit_depth=16)  # another size than the texture
+    outs = {}
+    for conv in ("opengl", "directx"):
+        out = tmp_path / f"{conv}.png"
+        assert _cli("render", "samples/pebbles.png", "-o", str(out), "--size", "40x40", "--normal-map", str(nm),
+                    "--normal-convention", conv, "-q") == 0
+        outs[conv] = read_image(out)
+    flat = tmp_path / "flat.png"
+    assert _cli("render", "samples/pebbles.png", "-o", str(flat), "--size", "40x40", "-q") == 0
+    assert np.abs(outs["opengl"] - outs["directx"]).max() > 0.05
+    assert np.abs(outs["opengl"] - read_image(flat)).max() > 0.05
+
+
+@pytest.mark.parametrize("kind, needle", [
+    ("gray", "needs RGB"), ("gray_alpha", "grey"), ("gray_rgb", "grey"), ("both", "--bump and --normal-map"),
+    ("missing", "no such file"),
+])
+def test_cli_render_bad_normal_map_exits_2(tmp_path, capsys, kind, needle):
+    from texsynth.io import write_image
+
+    nm = tmp_path / "n.png"
+    if kind == "gray":
+        write_image(nm, np.full((8, 8), 0.5, np.float32))
+    elif kind == "gray_alpha":  # read back as RGBA with R = G = B
+        Image = pytest.importorskip("PIL.Image")
+        Image.fromarray(np.full((8, 8, 2), 128, np.uint8), "LA").save(nm)
+    elif kind == "gray_rgb":
+        write_image(nm, np.full((8, 8, 3), 0.7, np.float32))
+    elif kind == "both":
+        write_image(nm, np.full((8, 8, 3), 0.5, np.float32))
+    out = tmp_path / "x.png"
+    extra = ["--bump", "samples/pebbles.png"] if kind == "both" else []
+    assert _cli("render", "samples/pebbles.png", "-o", str(out), "--normal-map", str(nm), *extra) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("texsynth: error:") and needle in err and err.count("\n") == 1, err
+    assert not out.exists()

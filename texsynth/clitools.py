@@ -29,12 +29,18 @@ class UsageError(Exception):
     """Bad usage or bad input: the CLI prints one line and exits with status 2."""
 
 
-def add_common(parser: argparse.ArgumentParser, *, output: bool = True, output_help: str | None = None) -> None:
-    """Add the options every subcommand shares: --seed, --quiet and -o/--output."""
-    parser.add_argument(
-        "--seed", type=int, default=0, metavar="N",
-        help="random seed; the same command and seed give the same bytes (default: %(default)s)",
-    )
+def add_common(parser: argparse.ArgumentParser, *, output: bool = True, output_help: str | None = None,
+               seed: bool = True) -> None:
+    """Add the options every subcommand shares: --seed, --quiet and -o/--output.
+
+    ``seed=False`` leaves --seed out, for a command that draws no random numbers
+    (a --seed that changes nothing would mislead).
+    """
+    if seed:
+        parser.add_argument(
+            "--seed", type=int, default=0, metavar="N",
+            help="random seed; the same command and seed give the same bytes (default: %(default)s)",
+        )
     parser.add_argument(
         "-q", "--quiet", action="store_true",
         help="no progress bars or warnings on stderr (default: off; bars also hide when stderr is not a terminal)",

@@ -23,17 +23,20 @@ def _floats(text: str, n: int | None, option: str) -> tuple[float, ...]:
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "render",
-        help="render a texture on a plane, cylinder or sphere (ray casting, Phong shading, bump mapping)",
+        help="render a texture on a plane, cylinder or sphere (ray casting, Phong shading, bump or normal maps)",
         description=(
             "Ray cast one textured object with a pinhole camera, filter the texture with "
             "the chosen filter (footprint from ray differentials), shade it with the "
             "Phong / Blinn-Phong model (texture colour as Kd) and optionally bump map it "
-            "(Blinn 1978) with the luminance of a height image. World z is up; the camera "
-            "orbits the object; the light is given in view space."
+            "(Blinn 1978) with the luminance of a height image, or shade it with a tangent-space "
+            "normal map. World z is up; the camera orbits the object; the light is given in view "
+            "space. Rendering draws no random numbers, so there is no --seed: the same command "
+            "gives the same bytes. An RGBA (or gray + alpha) texture keeps its alpha, unshaded: "
+            "alpha = texture alpha x coverage, 0 on the background."
         ),
     )
     p.add_argument("texture", metavar="TEXTURE", help="texture image (gray or colour)")
-    add_common(p)
+    add_common(p, seed=False)
     p.add_argument("--shape", choices=("plane", "cylinder", "sphere"), default="sphere",
                    help="object to render (default: %(default)s)")
     p.add_argument("--filter", choices=("nearest", "bilinear", "mipmap", "ripmap"), default="mipmap",
@@ -51,6 +54,13 @@ def register(subparsers) -> None:
     p.add_argument("--bump-scale", type=float, default=0.02, metavar="S",
                    help="bump height in world units per unit of luminance; the sphere has radius 1 "
                         "(default: %(default)s)")
+    p.add_argument("--normal-map", default=None, metavar="NORMAL.png",
+                   help="tangent-space normal map, RGB = (n + 1) / 2 (an alpha channel is ignored), sampled "
+                        "at the texture's (u, v) with its filter and wrap, so its size need not match the "
+                        "texture's; not together with --bump (default: none)")
+    p.add_argument("--normal-convention", choices=("opengl", "directx"), default="opengl",
+                   help="green channel of --normal-map: opengl = +Y up the image (Blender, most of the "
+                        "Nexuiz maps), directx = +Y down (3ds Max, Unreal) (default: %(default)s)")
     p.add_argument("--light", default="-1,1,1", metavar="X,Y,Z",
                    help="direction towards the light in view space: x right, y up, z towards the viewer "
                         "(default: %(default)s, upper left)")
@@ -62,7 +72,8 @@ def register(subparsers) -> None:
     p.add_argument("--elevation", type=float, default=None, metavar="DEG",
                    help="camera elevation above the horizon, in (-90, 90) (default: per shape, see --azimuth)")
     p.add_argument("--distance", type=float, default=None, metavar="D",
-                   help="camera distance from the object centre (default: per shape, see --azimuth)")
+                   help="camera distance from the object centre; > 1 for the sphere, whose radius is 1 "
+                        "(default: per shape, see --azimuth)")
     p.add_argument("--fov", type=float, default=None, metavar="DEG",
                    help="vertical field of view (default: per shape, see --azimuth)")
     p.add_argument("--ambient", type=float, default=0.25, metavar="IA",
@@ -89,13 +100,21 @@ def run(args: argparse.Namespace) -> int:
     from render.scene import View, default_view, render
 
     h, w = parse_wh(args.size)
-    inputs = [args.texture] + ([args.bump] if args.bump else [])
+    if args.bump and args.normal_map:
+        raise UsageError("--bump and --normal-map both set the shading normal; give one of them")
+    inputs = [args.texture] + [x for x in (args.bump, args.normal_map) if x]
     check_output_arg(args.output, inputs=inputs)
     texture, _depth = read_image_arg(args.texture, "texture")
     check_output_arg(args.output, inputs=inputs, channels=1 if texture.ndim == 2 else texture.shape[2])
-    bump = None
+    bump = normal_map = None
     if args.bump:
         bump, _ = read_image_arg(args.bump, "bump image")
+    if args.normal_map:
+        normal_map, _ = read_image_arg(args.normal_map, "normal map")
+        channels = 1 if normal_map.ndim == 2 else normal_map.shape[2]
+        if channels not in (3, 4):
+            raise UsageError(f"normal map {args.normal_map}: needs RGB (3 channels, or 4 with an ignored "
+                             f"alpha), got {'gray' if channels == 1 else f'{channels} channels'}")
     repeat = None if args.repeat is None else _floats(args.repeat, 2, "--repeat")
     light = _floats(args.light, 3, "--light")
     background = _floats(args.background, None, "--background")
@@ -111,7 +130,8 @@ def run(args: argparse.Namespace) -> int:
     )
     image = render(
         texture, args.shape, size=(h, w), filter=args.filter, wrap=args.wrap, repeat=repeat,
-        bump=bump, bump_scale=args.bump_scale, light=light, light_intensity=args.light_intensity,
+        bump=bump, bump_scale=args.bump_scale, normal_map=normal_map,
+        normal_convention=args.normal_convention, light=light, light_intensity=args.light_intensity,
         view=view, ambient=args.ambient, kd=args.kd, ks=args.ks, shininess=args.shininess,
         model=args.model, background=background, supersample=args.supersample,
         allow_large=args.allow_large,
@@ -121,5 +141,6 @@ def run(args: argparse.Namespace) -> int:
         import sys
 
         print(f"wrote {args.output} ({w}x{h}, {args.shape}, {args.filter}"
-              f"{', bump' if bump is not None else ''})", file=sys.stderr)
+              f"{', bump' if bump is not None else ''}{', normal map' if normal_map is not None else ''})",
+              file=sys.stderr)
     return 0
