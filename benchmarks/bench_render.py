@@ -6,7 +6,9 @@ Scenes (1024 x 1024 output; --quick: 128 x 128), one ray per pixel, no supersamp
   towards the horizon), a 512 x 512 synthesized texture repeated 8 x 8;
 * ``sphere``: the default sphere view (38 degree field of view, about half of
   the pixels hit), the same texture;
-* ``sphere+bump``: the same with Blinn bump mapping from the texture's luminance.
+* ``sphere+bump``: the same with Blinn bump mapping from the texture's luminance;
+* ``sphere+normal``: the same relief as a tangent-space normal map baked from that
+  luminance (``render.normal_map.from_height``), read with the scene's filter.
 
 Mpixel/s counts output pixels (hit or not) per second of the whole render call
 (ray generation, intersection with ray differentials, texture filtering, bump
@@ -37,6 +39,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from bench_filtering import synthesized_texture  # noqa: E402
 from render.intersect import cast  # noqa: E402
+from render.normal_map import from_height  # noqa: E402
 from render.scene import View, default_view, render  # noqa: E402
 
 FILTERS = ("nearest", "bilinear", "mipmap", "ripmap")
@@ -58,6 +61,9 @@ def main(argv=None) -> int:
                         repeat=(8, 8)),
         "sphere": dict(shape="sphere", view=default_view("sphere")),
         "sphere+bump": dict(shape="sphere", view=default_view("sphere"), bump=tex, bump_scale=0.02),
+        # extent (pi, pi): |P_u|, |P_v| per repeat of the sphere's default 2 x 1 repeats, at the equator.
+        "sphere+normal": dict(shape="sphere", view=default_view("sphere"),
+                              normal_map=from_height(tex, scale=0.02, extent=(np.pi, np.pi))),
     }
     results = {}
     for name, kw in scenes.items():
@@ -77,17 +83,21 @@ def main(argv=None) -> int:
                                 "hit_mpix_per_s": mpix * hit_fraction / best}
 
     print(f"render throughput, {size}x{size}, texture {tex_desc}")
-    head = f"{'scene':>12} {'hit %':>6} | " + " | ".join(f"{f:>17}" for f in FILTERS)
+    head = f"{'scene':>13} {'hit %':>6} | " + " | ".join(f"{f:>17}" for f in FILTERS)
     print(head)
-    print(f"{'':>12} {'':>6} | " + " | ".join(f"{'Mpx/s (hit Mpx/s)':>17}" for _ in FILTERS))
+    print(f"{'':>13} {'':>6} | " + " | ".join(f"{'Mpx/s (hit Mpx/s)':>17}" for _ in FILTERS))
     print("-" * len(head))
     for name, r in results.items():
-        print(f"{name:>12} {100 * r['hit_fraction']:6.1f} | " + " | ".join(
+        print(f"{name:>13} {100 * r['hit_fraction']:6.1f} | " + " | ".join(
             f"{r[f]['mpix_per_s']:8.2f} ({r[f]['hit_mpix_per_s']:6.2f})" for f in FILTERS))
     for name, r in results.items():
         base = r["bilinear"]["time_s"]
-        print(f"{name:>12} time relative to bilinear: " + ", ".join(
+        print(f"{name:>13} time relative to bilinear: " + ", ".join(
             f"{f} {r[f]['time_s'] / base:.2f}" for f in FILTERS))
+
+    b, n = results["sphere+bump"], results["sphere+normal"]
+    print(f"{'':>13} normal map / bump time: " + ", ".join(
+        f"{f} {n[f]['time_s'] / b[f]['time_s']:.2f}" for f in FILTERS))
 
     payload = {"config": {"size": size, "timing_repeats": repeat, "quick": args.quick, "texture": tex_desc,
                           "supersample": 1, "timer": "time.process_time (CPU s), best of timing_repeats; wall_s too",

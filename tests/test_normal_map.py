@@ -390,3 +390,18 @@ def test_shared_normal_maps_follow_their_height_maps():
         dhdu = (np.roll(hgt, -1, axis=1) - np.roll(hgt, 1, axis=1)) / 2
         x = 2.0 * nm[..., 0] - 1.0
         assert np.corrcoef(x.ravel(), -dhdu.ravel())[0, 1] > 0.3, d.name
+
+
+@pytest.mark.parametrize("shape", ["cylinder", "sphere"])
+def test_normal_map_has_no_seam(shape):
+    """Seen across the u = 0 seam, a periodic map shades as the map rolled by half a period seen
+    from the opposite side, where there is no seam (the frame follows P_u across u = 0)."""
+    nm = from_height(_height(32, 32), scale=0.03, extent=(1.0, 1.0))
+    rolled = np.roll(nm, 16, axis=1)
+    white = np.ones((4, 4), np.float32)
+    kw = dict(size=48, repeat=(1, 1), filter="mipmap", ks=0.2)
+    dist = 3.6 if shape == "sphere" else 4.6
+    seam = render(white, shape, view=View(azimuth=0.0, elevation=10.0, distance=dist), normal_map=nm, **kw)
+    back = render(white, shape, view=View(azimuth=180.0, elevation=10.0, distance=dist), normal_map=rolled, **kw)
+    np.testing.assert_allclose(seam, back, atol=2e-5)
+    assert np.abs(seam - render(white, shape, view=View(azimuth=0.0, elevation=10.0, distance=dist), **kw)).max() > 0.05
