@@ -86,7 +86,9 @@ def register(subparsers) -> None:
     p.add_argument("--model", choices=("blinn", "phong"), default="blinn",
                    help="specular term: Blinn-Phong (N.H)^n or Phong (R.V)^n (default: %(default)s)")
     p.add_argument("--background", default="0", metavar="V|R,G,B",
-                   help="background colour in [0, 1], one value or one per channel (default: %(default)s)")
+                   help="background colour in [0, 1]: one value or one per colour channel; with an alpha "
+                        "texture the background is transparent unless a value for alpha is given too "
+                        "(default: %(default)s)")
     p.add_argument("--supersample", type=int, default=2, metavar="K",
                    help="K x K rays per pixel, for antialiased silhouettes, 1 to 8 (default: %(default)s)")
     p.add_argument("--bit-depth", type=int, choices=(8, 16), default=8,
