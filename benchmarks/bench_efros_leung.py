@@ -37,8 +37,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from synth._blas import single_thread_blas  # noqa: E402
-from synth.efros_leung import efros_leung, efros_leung_reference  # noqa: E402
+from texcore.blas import single_thread_blas  # noqa: E402
+from synth._efros_leung import efros_leung, efros_leung_reference  # noqa: E402
 
 SHARED = ROOT.parent / "shared" / "textures"
 

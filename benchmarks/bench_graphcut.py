@@ -106,7 +106,7 @@ def worker(npy: str, size: int, trace: bool) -> None:
     import resource
     import tracemalloc
 
-    from synth.graphcut import graphcut
+    from synth import graphcut
 
     ex = np.load(npy)
     graphcut(ex, 128, refine=1)  # warm-up: imports, cv2 DFT and maxflow initialisation
@@ -148,7 +148,7 @@ def in_subprocess(npy: Path, size: int, trace: bool = False) -> dict:
 
 # ------------------------------------------------------------------ sections
 def peer_comparison(peer, ex, size, tmp, repeats):
-    from synth.graphcut import graphcut
+    from synth import graphcut
 
     graphcut(ex, 128, refine=1)
     ours, ours_cpu = [], []
@@ -198,7 +198,7 @@ def scaling(ex, sizes, tmp, trace_size):
 
 
 def quality(peer, names, size, tmp):
-    from synth.graphcut import graphcut
+    from synth import graphcut
     from synth.metrics import patch_coherence, seam_visibility
 
     rows = []
@@ -227,7 +227,7 @@ def quality(peer, names, size, tmp):
 
 
 def placements_figure(path: Path, size: int):
-    from synth.graphcut import graphcut
+    from synth import graphcut
 
     ex, _, _ = load_exemplar("brick")
     panels, info = [], {}

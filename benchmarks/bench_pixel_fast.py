@@ -46,7 +46,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from synth.pixel_fast import pixel_fast  # noqa: E402
+from synth import pixel_fast  # noqa: E402
 
 SHARED = ROOT.parent / "shared" / "textures"
 SHARED_NAMES = [("crinklepaper", "stochastic"), ("walnut", "semi-structured"),
@@ -220,7 +220,7 @@ def main(argv=None) -> int:
               f"{res.diagnostics['coherent_fraction']:.3f}")
 
     try:
-        from synth.efros_leung import efros_leung
+        from synth import efros_leung
     except ImportError:
         efros_leung = None
         print("\nsynth.efros_leung absent: quality comparison skipped")

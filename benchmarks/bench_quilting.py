@@ -34,7 +34,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from synth.quilting import quilt  # noqa: E402
+from synth import quilt  # noqa: E402
 
 SHARED = ROOT.parent / "shared" / "textures"
 SAMPLES = ROOT / "samples"
@@ -116,7 +116,7 @@ def wrap_ratio(image) -> float:
 
 
 def no_cut(ex, side, block, tileable, seed):
-    import synth.quilting as q
+    import synth._quilting as q  # the module that calls boundary_mask
     real = q.boundary_mask
     q.boundary_mask = lambda errors, **widths: (np.ones(errors.shape, bool), 0.0)
     try:

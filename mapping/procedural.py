@@ -84,7 +84,7 @@ def checkerboard_image(size, n: int = 8) -> np.ndarray:
     >>> checkerboard_image(4, n=2).tolist()
     [[0.0, 0.0, 1.0, 1.0], [0.0, 0.0, 1.0, 1.0], [1.0, 1.0, 0.0, 0.0], [1.0, 1.0, 0.0, 0.0]]
     """
-    from synth._validate import parse_size
+    from texcore.arrays import parse_size
 
     h, w = parse_size(size)
     v = (h - np.arange(h) - 0.5) / h
@@ -285,7 +285,7 @@ def periodic_noise(size, *, period=4, octaves: int = 4, gain: float = 0.5, seed=
     >>> img.shape, img.dtype.name, float(img.min()), float(img.max())
     ((32, 48), 'float32', 0.0, 1.0)
     """
-    from synth._validate import parse_size
+    from texcore.arrays import parse_size
 
     h, w = parse_size(size)
     per = _periods(period, 2)

@@ -71,7 +71,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from synth._validate import as_image
+from texcore.arrays import as_image
 
 from . import cylinder, filtering, sphere
 

@@ -36,22 +36,9 @@ from typing import Callable
 
 import numpy as np
 
+from texcore.colour import luminance
+
 __all__ = ["height_field", "height_gradient", "perturb_normal", "bump_normals", "luminance"]
-
-#: Rec. 709 luma weights, for the height of an RGB image.
-LUMA = np.array([0.2126, 0.7152, 0.0722])
-
-
-def luminance(image) -> np.ndarray:
-    """Luminance (H, W) of a gray (H, W) / (H, W, 1) or RGB(A) (H, W, >=3) image."""
-    img = np.asarray(image, dtype=np.float64)
-    if img.ndim == 2:
-        return img
-    if img.ndim != 3:
-        raise ValueError(f"height image must be (H, W) or (H, W, C), got shape {img.shape}")
-    if img.shape[2] >= 3:
-        return img[..., :3] @ LUMA
-    return img.mean(axis=2)
 
 
 def height_field(source, *, scale: float = 1.0) -> tuple[Callable, float | tuple[float, float]]:
@@ -83,7 +70,7 @@ def height_field(source, *, scale: float = 1.0) -> tuple[Callable, float | tuple
         raise ValueError(f"bump scale must be finite, got {scale!r}")
     if callable(source):
         return (lambda u, v: scale * np.asarray(source(u, v), np.float64)), 1e-4
-    from synth._validate import as_image
+    from texcore.arrays import as_image
     from mapping.filtering import sample
 
     img, _ = as_image(source, name="height image")

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from synth._validate import parse_size
+from texcore.arrays import parse_size
 
 __all__ = ["Camera"]
 

@@ -16,7 +16,7 @@ from numbers import Real
 
 import numpy as np
 
-from synth._validate import as_image, check_memory, parse_size, restore_layout
+from texcore import as_image, check_memory, parse_size, restore_layout
 
 from .bump import height_field, height_gradient, perturb_normal
 from .camera import Camera

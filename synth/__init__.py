@@ -15,34 +15,57 @@ graphcut
 
 Every method takes a float32 exemplar (H, W[, C]) in [0, 1] and returns a
 :class:`SynthesisResult` with the image, its provenance map, diagnostics and
-failure flags. :mod:`synth.metrics` measures quality, :mod:`synth.detect` flags
-failures.
+failure flags. Each method's parameters are specified once in
+:mod:`synth.spec`; every method runs through one skeleton (``synth._method``).
+:mod:`synth.metrics` measures quality, :mod:`synth.detect` flags failures and
+:mod:`synth.boundary_cut` holds quilting's minimum error boundary cut.
 """
 from __future__ import annotations
 
-# Imported eagerly: the function names equal their modules' names, and a lazy
-# attribute would be replaced by the module the first time someone imports
-# e.g. ``synth.graphcut`` as a module.
-from . import detect, metrics, mincut
-from .efros_leung import efros_leung, efros_leung_reference
-from .graphcut import graphcut
-from .pixel_fast import pixel_fast
-from .quilting import quilt, transfer
+import importlib
+
+from . import spec
 from .result import SynthesisResult
+from .spec import SPECS
 
 #: Method names accepted by :func:`synthesize` and the CLI.
 METHODS = ("efros-leung", "pixel-fast", "quilting", "graphcut")
+assert set(SPECS) == set(METHODS)
 
-_FUNCTIONS = {
-    "efros-leung": efros_leung,
-    "pixel-fast": pixel_fast,
-    "quilting": quilt,
-    "graphcut": graphcut,
+# The methods and modules load on first use, so ``texsynth --help`` (which reads
+# the specs) stays fast. No function shares a name with a module.
+_LAZY = {
+    "efros_leung": ("._efros_leung", "efros_leung"),
+    "pixel_fast": ("._pixel_fast", "pixel_fast"),
+    "quilt": ("._quilting", "quilt"),
+    "transfer": ("._transfer", "transfer"),
+    "graphcut": ("._graphcut", "graphcut"),
+    "metrics": (".metrics", None),
+    "detect": (".detect", None),
+    "mincut": (".mincut", None),
+    "boundary_cut": (".boundary_cut", None),
 }
+_FUNCTIONS = {"efros-leung": "efros_leung", "pixel-fast": "pixel_fast", "quilting": "quilt",
+              "graphcut": "graphcut"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        module, attr = _LAZY[name]
+        mod = importlib.import_module(module, __name__)
+        value = mod if attr is None else getattr(mod, attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
-    "SynthesisResult", "METHODS", "synthesize", "efros_leung", "efros_leung_reference",
-    "pixel_fast", "quilt", "transfer", "graphcut", "metrics", "detect", "mincut",
+    "SynthesisResult", "METHODS", "SPECS", "synthesize", "efros_leung", "pixel_fast", "quilt",
+    "transfer", "graphcut", "metrics", "detect", "mincut", "spec", "boundary_cut",
 ]
 
 
@@ -60,5 +83,10 @@ def synthesize(exemplar, size, *, method: str = "graphcut", **params) -> Synthes
     (48, 48, 3)
     """
     if method not in _FUNCTIONS:
-        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
-    return _FUNCTIONS[method](exemplar, size, **params)
+        from texcore.params import ParameterError
+
+        raise ParameterError("method", f"unknown {{method}} {method!r}; choose one of "
+                             f"{', '.join(METHODS)}")
+    name = _FUNCTIONS[method]
+    function = globals()[name] if name in globals() else __getattr__(name)
+    return function(exemplar, size, **params)

@@ -86,7 +86,7 @@ import math
 import numpy as np
 
 from . import metrics as _m
-from ._validate import as_image, make_rng
+from texcore import as_image, make_rng
 
 __all__ = ["detect_failures", "failure_scores", "flags_from_scores", "describe_flags", "THRESHOLDS"]
 

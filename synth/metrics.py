@@ -46,7 +46,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from ._validate import as_image, make_rng
+from texcore import as_image, make_rng
+from texcore.colour import luminance as _luminance
 from .seams import seam_costs_from_source
 
 __all__ = [
@@ -721,9 +722,7 @@ def luminance(image) -> np.ndarray:
     four or more as RGB + extra channels, whose extras are ignored.
     """
     img, _ = as_image(image, name="image")
-    if img.shape[2] < 3:
-        return img[..., 0]
-    return np.clip(img[..., :3] @ np.array([0.2126, 0.7152, 0.0722], np.float32), 0.0, 1.0)
+    return _luminance(img)
 
 
 def _chi_square(p: np.ndarray, q: np.ndarray) -> float:

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 import synth
+from texcore.arrays import parse_size
 from synth.result import SynthesisResult
 from synth.seams import seam_costs_from_source
 
@@ -42,7 +43,7 @@ def fake_synthesize(exemplar, size, *, method="graphcut", seed=0, **params):
         raise ValueError(f"unknown method {method!r}")
     if params.get("fail"):
         raise ValueError("stand-in asked to fail")
-    h, w = synth._validate.parse_size(size)
+    h, w = parse_size(size)
     ex = np.asarray(exemplar, np.float32)
     eh, ew = ex.shape[:2]
     rng = np.random.default_rng(seed)

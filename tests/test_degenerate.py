@@ -2,11 +2,14 @@
 a clear ValueError, never a crash or a hang (every case is tiny, so bounded in time)."""
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
 import synth
-from synth._validate import as_image
+from texcore.arrays import as_image
+from texcore.params import ClampWarning, TexsynthWarning
 
 # Small settings per method, so each case runs in well under a second.
 FAST = {
@@ -38,11 +41,18 @@ def assert_valid(result, ex, size):
 
 
 def valid_or_value_error(method, ex, size=(12, 12), **extra):
-    try:
-        result = run(method, ex, size, **extra)
-    except ValueError as exc:
-        assert str(exc), "a ValueError must say what is wrong"
-        return None
+    """Run; a ValueError must say what is wrong, and every warning must be one of
+    the project's, each clamp recorded in the diagnostics (the one rule)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            result = run(method, ex, size, **extra)
+        except ValueError as exc:
+            assert str(exc), "a ValueError must say what is wrong"
+            return None
+    assert all(issubclass(w.category, TexsynthWarning) for w in caught), [str(w.message) for w in caught]
+    clamps = [w.message.name for w in caught if issubclass(w.category, ClampWarning)]
+    assert sorted(clamps) == sorted(result.diagnostics["clamped"])
     assert_valid(result, ex, size)
     return result
 

@@ -11,10 +11,11 @@ import pytest
 
 import synth
 from conftest import sample, shared_texture
-from synth.efros_leung import efros_leung, efros_leung_reference
+from synth._efros_leung import efros_leung, efros_leung_reference
+from texcore.params import ClampWarning, InputWarning
 
-# The module (``synth.efros_leung`` the attribute is the function).
-el_mod = importlib.import_module("synth.efros_leung")
+# The implementation module, reached by its own name.
+el_mod = importlib.import_module("synth._efros_leung")
 
 
 @pytest.fixture(autouse=True)
@@ -155,7 +156,8 @@ def test_grayscale_in_grayscale_out_and_channel_axis():
     chw = np.moveaxis(RGB, -1, 0)
     a = efros_leung(chw, 10, window=5, channel_axis=0)
     b = efros_leung(RGB, 10, window=5)
-    assert a.image.tobytes() == b.image.tobytes()
+    assert a.image.shape == (3, 10, 10)  # the caller's channel axis comes back
+    assert np.moveaxis(a.image, 0, -1).tobytes() == b.image.tobytes()
 
 
 def test_same_seed_same_bytes_different_seed_differs():
@@ -221,7 +223,8 @@ def test_hole_filling_keeps_known_pixels():
 
 def test_hole_filling_edge_cases():
     img = crop(sample("pebbles"), 16)
-    none = efros_leung(img, None, window=5, mask=np.zeros((16, 16), bool))
+    with pytest.warns(InputWarning, match="mask selects no pixel"):
+        none = efros_leung(img, None, window=5, mask=np.zeros((16, 16), bool))
     assert none.image.tobytes() == img.tobytes()
     with pytest.raises(ValueError, match="no candidate window"):
         efros_leung(img, None, window=5, mask=np.ones((16, 16), bool))
@@ -256,12 +259,16 @@ def test_tileable_wrap_seam_looks_like_an_interior_line(name):
 # ------------------------------------------------------------- degenerate input
 def test_one_pixel_exemplar():
     ex = np.full((1, 1, 3), 0.7, np.float32)
-    res = efros_leung(ex, (5, 4), window=1)
+    with pytest.warns(InputWarning, match="1x1"):
+        res = efros_leung(ex, (5, 4), window=1)
     assert (res.image == np.float32(0.7)).all() and (res.source == 0).all()
-    res = efros_leung(ex, (5, 4), window=3, exemplar_tileable=True)
+    with pytest.warns(InputWarning, match="1x1"):
+        res = efros_leung(ex, (5, 4), window=3, exemplar_tileable=True)
     assert (res.image == np.float32(0.7)).all()
-    with pytest.raises(ValueError, match="larger than the exemplar"):
-        efros_leung(ex, 4)
+    with pytest.warns(ClampWarning, match="window=11 is larger than the 1x1 exemplar"), \
+            pytest.warns(InputWarning):
+        res = efros_leung(ex, 4)
+    assert res.params["window"] == 1 and (res.image == np.float32(0.7)).all()
 
 
 def test_tiny_outputs():
@@ -283,7 +290,6 @@ def test_window_as_large_as_exemplar_has_one_candidate():
 @pytest.mark.parametrize("kw, match", [
     (dict(window=4), "odd"),
     (dict(window=0), "odd"),
-    (dict(window=21), "larger than the exemplar"),
     (dict(window=5.0), "odd int"),
     (dict(err_threshold=-0.1), "err_threshold"),
     (dict(err_threshold=float("nan")), "err_threshold"),
@@ -333,7 +339,10 @@ def test_fast_path_split_over_threads_matches_reference(case, monkeypatch):
 @pytest.mark.parametrize("tileable", [False, True])
 def test_templates_match_a_naive_gather(tileable):
     # _templates is shared by both implementations, so check it on its own.
-    st = el_mod._prepare(RGB, (9, 11), 5, 0.1, 0.3, None, 0, tileable, False, None, -1, False)
+    from synth._method import make_job
+    from synth.spec import EFROS_LEUNG
+
+    st = el_mod._prepare(make_job(EFROS_LEUNG, RGB, (9, 11), tileable=tileable, params=dict(window=5)))
     rng = np.random.default_rng(0)
     st.canvas[st.inner] = rng.random((9, 11, 3), dtype=np.float32)
     st.filled[st.inner] = rng.random((9, 11)) < 0.5

@@ -2,6 +2,7 @@
 Only clean errors (ImageFileError / ValueError) or valid outputs are allowed."""
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import synth
+from texcore.params import TexsynthWarning
 from texsynth.io import ImageFileError, read_image
 
 PNG = (Path(__file__).resolve().parents[1] / "samples" / "brick.png").read_bytes()
@@ -47,7 +49,7 @@ EX = np.random.default_rng(5).random((12, 12, 3)).astype(np.float32)
 PARAMS = {
     "efros-leung": st.fixed_dictionaries({"window": st.integers(-3, 15), "err_threshold": st.floats(-1, 2),
                                           "max_err_threshold": st.floats(-1, 2)}),
-    "pixel-fast": st.fixed_dictionaries({"window": st.integers(-3, 15), "k": st.integers(-1, 8)}),
+    "pixel-fast": st.fixed_dictionaries({"window": st.integers(-3, 15), "candidates": st.integers(-1, 8)}),
     "quilting": st.fixed_dictionaries({"block": st.integers(-2, 20), "tolerance": st.floats(-1, 2)}),
     "graphcut": st.fixed_dictionaries({"patch": st.integers(-2, 20), "k": st.floats(-1, 2),
                                        "placement": st.sampled_from(["random", "entire", "subpatch", "bogus"])}),
@@ -61,7 +63,10 @@ PARAMS = {
 def test_random_parameters(method, data, h, w, seed, tileable):
     params = data.draw(PARAMS[method])
     try:
-        res = synth.synthesize(EX, (h, w), method=method, seed=seed, tileable=tileable, **params)
+        with warnings.catch_warnings():
+            # Windows and blocks larger than the 12x12 exemplar are clamped with a warning.
+            warnings.simplefilter("ignore", TexsynthWarning)
+            res = synth.synthesize(EX, (h, w), method=method, seed=seed, tileable=tileable, **params)
     except ValueError as exc:
         assert str(exc)
         return

@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 from conftest import sample, shared_texture
 
-from synth.graphcut import _Canvas, graphcut
+from synth._graphcut import _Canvas, graphcut
 from synth.seams import seam_costs_from_source
+from texcore.params import ClampWarning, InputWarning
 
 
 def rand_ex(shape=(24, 24, 3), seed=0):
@@ -225,7 +226,8 @@ def test_placement_costs_prefer_matching_blocks():
 # ---------------------------------------------------------------- tiny cases
 def test_tiny_cases():
     one = np.full((1, 1, 3), 0.25, np.float32)
-    r = graphcut(one, (9, 11))
+    with pytest.warns(InputWarning, match="1x1"):
+        r = graphcut(one, (9, 11))
     assert np.all(r.image == 0.25) and (r.source == 0).all()
     assert float(r.seam_cost.sum()) == 0.0
     two = rand_ex((2, 2, 3))
@@ -237,8 +239,10 @@ def test_tiny_cases():
     assert r.image.shape == (5, 3, 3) and copied_exactly(r, ex)
     r = graphcut(ex, 1)
     assert r.image.shape == (1, 1, 3) and copied_exactly(r, ex)
-    r = graphcut(ex, 50, patch=100)  # patch clamped to the exemplar
+    with pytest.warns(ClampWarning, match="patch=100 is larger than the 40x40 exemplar; using 40"):
+        r = graphcut(ex, 50, patch=100)  # patch clamped to the exemplar
     assert r.params["patch"] == [40, 40] and copied_exactly(r, ex)
+    assert r.diagnostics["clamped"] == {"patch": {"requested": 100, "used": 40}}
 
 
 @pytest.mark.parametrize(

@@ -2,13 +2,15 @@
 from __future__ import annotations
 
 import json
+import warnings
 
 import numpy as np
 import pytest
 from conftest import STOCHASTIC, sample, shared_texture
 
 import synth
-from synth.pixel_fast import pixel_fast
+from synth import pixel_fast
+from texcore.params import ClampWarning
 
 
 def _copied(res, ex):
@@ -83,14 +85,22 @@ def test_channel_axis_first_and_uint8_input():
     ex = rng.integers(0, 256, (3, 32, 32), dtype=np.uint8)
     res = pixel_fast(ex, 40, channel_axis=0)
     hwc = np.moveaxis(ex, 0, -1).astype(np.float32) / 255
-    assert res.image.shape == (40, 40, 3)
+    assert res.image.shape == (3, 40, 40)  # the caller's channel axis comes back
+    res.image = np.moveaxis(res.image, 0, -1)
     assert _copied(res, hwc)
 
 
 @pytest.mark.parametrize("shape", [(1, 1), (1, 7), (2, 2), (3, 5, 3), (6, 6, 4)])
 def test_tiny_exemplars(shape):
     ex = np.random.default_rng(2).random(shape, dtype=np.float32)
-    res = pixel_fast(ex, (9, 11), window=7, k=4, levels=6)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = pixel_fast(ex, (9, 11), window=7, candidates=4, levels=6)
+    # The window (and the levels, where the pyramid is shorter) are clamped to
+    # the exemplar with one warning each, recorded in the diagnostics.
+    assert sorted(w.message.name for w in caught if w.category is ClampWarning) == sorted(
+        res.diagnostics["clamped"])
+    assert "window" in res.diagnostics["clamped"]
     assert res.image.shape == (9, 11) + shape[2:]
     assert _copied(res, ex)
     assert all(w <= min(shape[:2]) and w % 2 == 1 for w in res.diagnostics["windows"])
@@ -161,18 +171,18 @@ def test_much_more_coherent_than_random_pixels():
 
 def test_k_coherence_path_and_diagnostics_are_json():
     ex = sample("brick")
-    res = pixel_fast(ex, 64, k=3, kappa=0.5, passes=1, jitter=0.2, seed=5)
+    res = pixel_fast(ex, 64, candidates=3, kappa=0.5, passes=1, jitter=0.2, seed=5)
     assert _copied(res, ex)
     d = res.diagnostics
-    for key in ("levels", "passes", "windows", "k", "match_error", "coherent_fraction",
+    for key in ("levels", "passes", "windows", "candidates", "match_error", "coherent_fraction",
                 "verbatim_fraction", "pca_variance"):
         assert key in d
-    assert d["k"] == 3 and len(d["passes"]) == d["levels"]
+    assert d["candidates"] == 3 and len(d["passes"]) == d["levels"]
     assert 0.0 <= d["coherent_fraction"] <= 1.0 and 0.0 <= d["pca_variance"] <= 1.0
     assert d["match_error"] >= 0
     json.dumps(res.params)
     json.dumps(d)
-    again = pixel_fast(ex, 64, k=3, kappa=0.5, passes=1, jitter=0.2, seed=5)
+    again = pixel_fast(ex, 64, candidates=3, kappa=0.5, passes=1, jitter=0.2, seed=5)
     assert np.array_equal(again.source, res.source)
 
 
@@ -196,7 +206,7 @@ def test_dispatch_by_name():
         ({"size": 2.5}, "size"),
         ({"window": 4}, "window"),
         ({"window": 0}, "window"),
-        ({"k": 0}, "k must"),
+        ({"candidates": 0}, "candidates must"),
         ({"levels": 0}, "levels"),
         ({"passes": -1}, "passes"),
         ({"jitter": 1.5}, "jitter"),

@@ -3,6 +3,7 @@ provenance, determinism, tileable wrap-around, parameter checking."""
 from __future__ import annotations
 
 import itertools
+import warnings
 
 import numpy as np
 import pytest
@@ -10,8 +11,10 @@ from scipy import ndimage
 
 import synth
 from conftest import sample, shared_texture
-from synth.quilting import boundary_mask, min_error_cut, quilt
+from synth import quilt
+from synth.boundary_cut import boundary_mask, min_error_cut
 from synth.seams import seam_costs_from_source
+from texcore.params import ClampWarning
 
 rng = np.random.default_rng(1234)
 
@@ -321,7 +324,6 @@ def test_output_smaller_than_a_block(size):
 
 @pytest.mark.parametrize("kwargs,match", [
     (dict(block=1), "block"),
-    (dict(block=97), "block"),
     (dict(block=0), "block"),
     (dict(block=8.0), "block"),
     (dict(block=True), "block"),
@@ -337,6 +339,17 @@ def test_bad_parameters(kwargs, match):
     ex = sample("pebbles")
     with pytest.raises(ValueError, match=match):
         quilt(ex, 40, **kwargs)
+
+
+def test_block_larger_than_the_exemplar_is_clamped_with_one_warning():
+    from texcore.params import ClampWarning
+
+    ex = sample("pebbles")
+    with pytest.warns(ClampWarning, match=r"block=97 is larger than the 96x96 exemplar; using 96") as rec:
+        res = quilt(ex, 40, block=97)
+    assert len(rec) == 1
+    assert res.params["block"] == 96
+    assert res.diagnostics["clamped"] == {"block": {"requested": 97, "used": 96}}
 
 
 @pytest.mark.parametrize("size", [0, (0, 4), (4, -1), (2.5, 3), "8x8"])
@@ -369,7 +382,9 @@ def test_degenerate_shapes_valid_or_clear_error(shape):
     ex = rng.random(shape).astype(np.float32)
     for kwargs in ({}, {"block": 6}, {"block": 19}, {"tileable": True}):
         try:
-            res = quilt(ex, (12, 12), **kwargs)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ClampWarning)  # blocks larger than the exemplar
+                res = quilt(ex, (12, 12), **kwargs)
         except ValueError as exc:
             assert str(exc)
             continue
@@ -387,7 +402,8 @@ def test_layouts_and_dtypes():
     exact_provenance(quilt(many, 20, block=8), many)
     chw = np.moveaxis(rgba, -1, 0)
     res2 = quilt(chw, 20, block=8, channel_axis=0)
-    np.testing.assert_array_equal(res2.image, res.image)
+    assert res2.image.shape == (4, 20, 20)  # the caller's channel axis comes back
+    np.testing.assert_array_equal(np.moveaxis(res2.image, 0, -1), res.image)
     u16 = rng.integers(0, 65536, (16, 16, 3), dtype=np.uint16)
     exact_provenance(quilt(u16, 12, block=8), u16.astype(np.float32) / 65535)
     view = rng.integers(0, 256, (32, 32, 3), dtype=np.uint8)[::2, ::-2]
@@ -418,7 +434,8 @@ def _target(h=60, w=80):
 
 
 def test_transfer_follows_target_and_keeps_provenance():
-    from synth.quilting import _luminance, transfer
+    from synth import transfer
+    from texcore.colour import luminance as _luminance
     ex = sample("pebbles")
     target = _target()
     res = transfer(ex, target, block=12, iterations=2, seed=1)
@@ -438,7 +455,7 @@ def test_transfer_follows_target_and_keeps_provenance():
 
 
 def test_transfer_alpha_one_ignores_target_and_bad_params():
-    from synth.quilting import transfer
+    from synth import transfer
     ex = sample("brick")
     res = transfer(ex, _target(30, 30), block=10, alpha=1.0)
     assert res.image.shape == (30, 30)

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from conftest import sample, shared_texture
+import synth
 from mapping import procedural as P
 from mapping.tiling import POLE_LIMIT, tiling_scores, verdict
 
@@ -94,40 +95,28 @@ def test_scores_json_and_validation():
         tiling_scores(np.full((32, 32), 2.0))
 
 
-def _synth_method(name):
-    try:
-        mod = __import__(f"synth.{name}", fromlist=[name])
-    except ImportError as exc:
-        pytest.skip(f"synth.{name} not available: {exc}")
-    return mod
-
-
 @pytest.mark.parametrize("exemplar", ["pebbles", "gravel"])
 def test_tileable_quilting_output_passes(exemplar):
-    mod = _synth_method("quilting")
-    res = mod.quilt(sample(exemplar), (96, 96), block=24, tileable=True, seed=0)
+    res = synth.quilt(sample(exemplar), (96, 96), block=24, tileable=True, seed=0)
     ok, reasons = verdict(tiling_scores(res.image))
     assert ok, reasons
 
 
 @pytest.mark.parametrize("exemplar", ["pebbles", "gravel"])
 def test_tileable_graphcut_output_passes(exemplar):
-    mod = _synth_method("graphcut")
-    res = mod.graphcut(sample(exemplar), (96, 96), tileable=True, seed=0)
+    res = synth.graphcut(sample(exemplar), (96, 96), tileable=True, seed=0)
     ok, reasons = verdict(tiling_scores(res.image))
     assert ok, reasons
 
 
 def test_tileable_efros_leung_output_passes():
-    mod = _synth_method("efros_leung")
-    res = mod.efros_leung(sample("gravel")[:48, :48], (48, 48), window=9, tileable=True, seed=0)
+    res = synth.efros_leung(sample("gravel")[:48, :48], (48, 48), window=9, tileable=True, seed=0)
     ok, reasons = verdict(tiling_scores(res.image))
     assert ok, reasons
 
 
 def test_tileable_pixel_fast_output_passes():
-    mod = _synth_method("pixel_fast")
-    res = mod.pixel_fast(sample("gravel"), (64, 64), tileable=True, seed=0)
+    res = synth.pixel_fast(sample("gravel"), (64, 64), tileable=True, seed=0)
     ok, reasons = verdict(tiling_scores(res.image))
     assert ok, reasons
 

@@ -9,7 +9,11 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import re
 import sys
+import warnings
+
+from texcore.params import NamedMessage, ParameterError, TexsynthWarning
 
 from . import __version__
 from .clitools import UsageError
@@ -38,26 +42,76 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"texsynth {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMANDS:
-        try:
-            module = importlib.import_module(f".commands.{name}", __package__)
-        except ModuleNotFoundError as exc:
-            if exc.name != f"{__package__}.commands.{name}":
-                raise
-            continue  # a subcommand that is not installed is simply not offered
-        module.register(sub)
+        # A subcommand that fails to import is a broken install: let it show.
+        importlib.import_module(f".commands.{name}", __package__).register(sub)
     return parser
+
+
+def flag_names(parser: argparse.ArgumentParser) -> dict:
+    """Parameter name (argparse ``dest``) -> its long flag, over every subcommand,
+    so library messages can be printed in command-line terms."""
+    names: dict = {}
+    todo = [parser]
+    while todo:
+        p = todo.pop()
+        for action in p._actions:  # argparse has no public accessor
+            if isinstance(action, argparse._SubParsersAction):
+                todo.extend(action.choices.values())
+            elif action.option_strings:
+                names[action.dest] = max(action.option_strings, key=len)
+            elif action.dest not in (None, argparse.SUPPRESS):
+                names.setdefault(action.dest, action.metavar or action.dest.upper())
+    names.setdefault("exemplar", "INPUT")
+    return names
+
+
+def _flag_function(parser):
+    names = flag_names(parser) if parser is not None else {}
+    return lambda name: names.get(name, name)
+
+
+def cli_text(message, parser=None) -> str:
+    """A library error or warning in command-line terms (``--allow-large``, not
+    ``allow_large=True``)."""
+    if isinstance(message, NamedMessage):
+        return message.cli_message(_flag_function(parser))
+    return str(message)
+
+
+# An option value that starts with "-" and a digit ("--size -5x10") reads to
+# argparse as an unknown option: glue it to its option so the option's own
+# check refuses it with a clear message.
+_NEGATIVE_VALUE = re.compile(r"^-\d")
+
+
+def _glue_negative_values(argv):
+    out = []
+    for arg in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and _NEGATIVE_VALUE.match(arg):
+            out[-1] = f"{out[-1]}={arg}"
+        else:
+            out.append(arg)
+    return out
 
 
 def main(argv=None) -> int:
     """Entry point of the ``texsynth`` console script."""
+    parser = None
     try:
         parser = build_parser()
+        argv = _glue_negative_values(list(sys.argv[1:] if argv is None else argv))
         args = parser.parse_args(argv)
         if not getattr(args, "run", None):
             raise UsageError("no command given (see 'texsynth --help')")
-        return int(args.run(args) or 0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", TexsynthWarning)
+            warnings.showwarning = _warning_printer(parser, getattr(args, "quiet", False))
+            return int(args.run(args) or 0)
     except UsageError as exc:
         print(f"texsynth: error: {exc}", file=sys.stderr)
+        return 2
+    except ParameterError as exc:  # the library's validation, named in CLI terms
+        print(f"texsynth: error: {cli_text(exc, parser)}", file=sys.stderr)
         return 2
     except ValueError as exc:  # the library's validation: bad input, not a bug
         print(f"texsynth: error: {exc}", file=sys.stderr)
@@ -79,6 +133,20 @@ def main(argv=None) -> int:
             file=sys.stderr,
         )
         return 1
+
+
+def _warning_printer(parser, quiet: bool):
+    """Project warnings as one ``texsynth: warning:`` line in CLI terms; others as usual."""
+    default = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, TexsynthWarning):
+            if not quiet:
+                print(f"texsynth: warning: {cli_text(message, parser)}", file=sys.stderr)
+            return
+        default(message, category, filename, lineno, file, line)
+
+    return show
 
 
 if __name__ == "__main__":  # pragma: no cover

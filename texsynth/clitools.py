@@ -54,7 +54,7 @@ def add_peer_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--no-peer", action="store_true", help="leave the Rust peer out (default: include it when found)")
 
 
-_WH = re.compile(r"^\s*(\d+)\s*[xX×]\s*(\d+)\s*$")
+_WH = re.compile(r"^\s*(-?\d+)\s*[xX×]\s*(-?\d+)\s*$")
 
 
 def parse_wh(text: str, *, option: str = "--size") -> tuple[int, int]:
@@ -63,7 +63,7 @@ def parse_wh(text: str, *, option: str = "--size") -> tuple[int, int]:
     m = _WH.match(text)
     if m:
         w, h = int(m.group(1)), int(m.group(2))
-    elif text.strip().isdigit():
+    elif re.fullmatch(r"\s*-?\d+\s*", text):
         w = h = int(text)
     else:
         raise UsageError(f"{option} must look like WIDTHxHEIGHT, e.g. 256x256; got {text!r}")

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from synth._validate import as_image, parse_size, restore_layout
+from texcore import as_image, parse_size, restore_layout
 from synth.result import SynthesisResult
 
 __all__ = ["PEER_METHOD", "PeerError", "find_peer", "peer_version", "run_peer"]

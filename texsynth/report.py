@@ -23,8 +23,8 @@ from typing import Mapping, Sequence
 import numpy as np
 
 import synth
-from synth._progress import progress_bar
-from synth._validate import parse_size
+from texcore.progress import progress_bar
+from texcore.arrays import parse_size
 from synth.seams import seam_costs_from_source
 
 from . import __version__

@@ -25,8 +25,8 @@ from typing import Callable, Iterable, Mapping
 import numpy as np
 
 import synth
-from synth._progress import progress_bar
-from synth._validate import parse_size
+from texcore.arrays import parse_size
+from texcore.progress import progress_bar
 
 from .io import atomic_write_text
 
@@ -76,32 +76,18 @@ class Setting:
     size: tuple[int, int] = (128, 128)
 
 
-# (method, label, params) of the default and quick sweeps, and the output side
-# used for each method (Efros-Leung is sequential per pixel: keep it small).
-_DEFAULT = [
-    ("efros-leung", "window=7", {"window": 7}),
-    ("efros-leung", "window=11", {"window": 11}),
-    ("pixel-fast", "window=5 k=1", {"window": 5, "k": 1}),
-    ("pixel-fast", "window=5 k=4", {"window": 5, "k": 4}),
-    ("pixel-fast", "window=7 k=4", {"window": 7, "k": 4}),
-    ("quilting", "block=16", {"block": 16}),
-    ("quilting", "block=24", {"block": 24}),
-    ("quilting", "block=32", {"block": 32}),
-    ("graphcut", "patch=32 random", {"patch": 32, "placement": "random"}),
-    ("graphcut", "patch=32 entire", {"patch": 32, "placement": "entire"}),
-    ("graphcut", "patch=48 entire", {"patch": 48, "placement": "entire"}),
-    ("graphcut", "patch=32 subpatch", {"patch": 32, "placement": "subpatch"}),
-    ("graphcut", "patch=32 entire k=0.01", {"patch": 32, "placement": "entire", "k": 0.01}),
-]
-_DEFAULT_SIDE = {"efros-leung": 48, "pixel-fast": 128, "quilting": 128, "graphcut": 128}
-
-_QUICK = [
-    ("efros-leung", "window=5", {"window": 5}),
-    ("pixel-fast", "window=5 k=1", {"window": 5, "k": 1}),
-    ("quilting", "block=8", {"block": 8}),
-    ("graphcut", "patch=12 random", {"patch": 12, "placement": "random"}),
-]
+#: Output side of the quick sweep (the default sweep's sides are in the specs).
 _QUICK_SIDE = 24
+
+
+def setting_label(method: str, params: Mapping) -> str:
+    """Short label of a setting: ``name=value`` pairs, choices by value alone.
+
+    >>> setting_label("graphcut", {"patch": 32, "placement": "entire", "k": 0.01})
+    'patch=32 entire k=0.01'
+    """
+    spec = synth.spec.spec_for(method)
+    return " ".join(str(v) if spec.param(k).kind == "choice" else f"{k}={v}" for k, v in params.items())
 
 
 def default_settings(
@@ -110,7 +96,8 @@ def default_settings(
     quick: bool = False,
     size=None,
 ) -> list[Setting]:
-    """The bench's sweep of each method's main parameters.
+    """The bench's sweep of each method's main parameters, from the method specs
+    (:attr:`synth.spec.MethodSpec.sweep` and ``quick``).
 
     Parameters
     ----------
@@ -136,13 +123,14 @@ def default_settings(
     if unknown:
         raise ValueError(f"unknown method(s) {', '.join(unknown)}; choose from {', '.join(synth.METHODS)}")
     fixed = parse_size(size) if size is not None else None
-    table = _QUICK if quick else _DEFAULT
     out = []
-    for method, label, params in table:
+    for method in synth.METHODS:  # the specs' sweeps, in the methods' order
         if method not in chosen:
             continue
-        side = _QUICK_SIDE if quick else _DEFAULT_SIDE[method]
-        out.append(Setting(method, label, dict(params), fixed or (side, side)))
+        spec = synth.SPECS[method]
+        side = _QUICK_SIDE if quick else spec.sweep_side
+        for params in spec.quick if quick else spec.sweep:
+            out.append(Setting(method, setting_label(method, params), dict(params), fixed or (side, side)))
     return out
 
 

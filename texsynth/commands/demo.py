@@ -37,7 +37,7 @@ def run(args) -> int:
     from ..report import build_report
     from .report import warn_failed_runs
 
-    from synth._validate import parse_size
+    from texcore.arrays import parse_size
 
     size = parse_size(parse_wh(args.size))
     out = Path(args.output)

@@ -9,30 +9,77 @@ import numpy as np
 from ..clitools import (UsageError, add_common, check_output_arg, parse_wh, read_image_arg,
                         warn, write_image_arg)
 
-# CLI option -> (keyword of the method's function, methods it applies to).
-# Options left at None are not passed, so each method keeps its own default.
-_METHOD_OPTIONS = {
-    "exemplar_tileable": ("exemplar_tileable", {"efros-leung", "quilting"}),
-    "window": ("window", {"efros-leung", "pixel-fast"}),
-    "err_threshold": ("err_threshold", {"efros-leung"}),
-    "max_err_threshold": ("max_err_threshold", {"efros-leung"}),
-    "candidates": ("k", {"pixel-fast"}),
-    "levels": ("levels", {"pixel-fast"}),
-    "passes": ("passes", {"pixel-fast"}),
-    "jitter": ("jitter", {"pixel-fast"}),
-    "block": ("block", {"quilting"}),
-    "overlap": ("overlap", {"quilting", "graphcut"}),
-    "tolerance": ("tolerance", {"quilting"}),
-    "patch": ("patch", {"graphcut"}),
-    "placement": ("placement", {"graphcut"}),
-    "k": ("k", {"graphcut"}),
-    "refine": ("refine", {"graphcut"}),
-    "gradient_cost": ("gradient_cost", {"graphcut"}),
-    "feather": ("feather", {"graphcut"}),
-    "backend": ("backend", {"graphcut"}),
-}
-
 METHOD_CHOICES = ("graphcut", "quilting", "efros-leung", "pixel-fast")
+
+#: How bad arguments are treated: the same rule for every method (texcore.params).
+ARGUMENT_RULE = (
+    "Bad arguments, the same rule for every method: a wrong type or a value outside its "
+    "mathematical range (an even --window, a negative --overlap) is an error; a value valid by "
+    "itself but larger than the data allows (--window, --block or --patch larger than the "
+    "exemplar, more --levels than its pyramid has) is clamped with one warning line and recorded "
+    "in the --diagnostics file; an inconsistent pair (--overlap >= --block or --patch) is an error."
+)
+
+
+def _spec(method: str):
+    from synth.spec import SPECS
+
+    return SPECS[method]
+
+
+def method_options() -> dict:
+    """Every method parameter offered on the command line, merged across methods:
+    name -> [(method, Param), ...], in the order of METHOD_CHOICES."""
+    from synth.spec import SPECS
+
+    merged: dict = {}
+    for method in METHOD_CHOICES:
+        for param in SPECS[method].params:
+            if param.cli:
+                merged.setdefault(param.name, []).append((method, param))
+    return merged
+
+
+def _option_help(uses) -> str:
+    """One help line: which methods, what, and every default."""
+    methods = ", ".join(m for m, _ in uses)
+    helps = {p.help for _, p in uses}
+    if len(helps) == 1:
+        text = f"{methods}: {uses[0][1].help}"
+    else:
+        text = "; ".join(f"{m}: {p.help}" for m, p in uses)
+    lows, highs = {p.low for _, p in uses}, {p.high for _, p in uses}
+    if len(lows) == len(highs) == 1 and None not in lows | highs:
+        text += f", in [{lows.pop():g}, {highs.pop():g}]"
+    defaults = {p.default_help for _, p in uses}
+    if len(defaults) == 1:
+        text += f" (default: {defaults.pop()})"
+    else:
+        text += " (default: " + "; ".join(f"{m} {p.default_help}" for m, p in uses) + ")"
+    choices = uses[0][1].choices
+    if choices:
+        text = text.replace(" (default:", f"; one of {', '.join(choices)} (default:", 1)
+    return text.replace("%", "%%")
+
+
+def _add_method_options(parser) -> None:
+    g = parser.add_argument_group(
+        "method options", "derived from each method's specification (synth.spec); an option "
+        "left unset keeps the method's own default")
+    for name, uses in method_options().items():
+        p = uses[0][1]
+        kinds = {q.kind for _, q in uses}
+        if len(kinds) != 1:  # pragma: no cover - a spec error, caught by the tests
+            raise TypeError(f"parameter {name} has different kinds across methods: {kinds}")
+        kw = dict(default=None, help=_option_help(uses), dest=name)
+        if p.kind == "bool":
+            kw["action"] = "store_true"
+        elif p.kind == "choice":
+            kw["choices"] = p.choices
+        else:
+            kw["type"] = float if p.kind == "float" else int
+            kw["metavar"] = p.metavar or "N"
+        g.add_argument(p.cli_flag, **kw)
 
 
 def register(subparsers) -> None:
@@ -43,7 +90,7 @@ def register(subparsers) -> None:
             "Synthesize a texture from an exemplar. Methods: graphcut (Kwatra et al. 2003, the default), "
             "quilting (Efros & Freeman 2001), efros-leung (exact pixel synthesis, Efros & Leung 1999; "
             "slow, use small sizes), pixel-fast (multiresolution k-coherence pixel synthesis). "
-            "Method options left unset keep the method's own default, listed in its docstring."
+            "Method options left unset keep the method's own default. " + ARGUMENT_RULE
         ),
     )
     p.add_argument("input", metavar="INPUT", help="exemplar image (PNG, JPEG, BMP, TIFF; grey, RGB or RGBA; 8 or 16 bit)")
@@ -51,75 +98,43 @@ def register(subparsers) -> None:
     p.add_argument("--method", choices=METHOD_CHOICES, default="graphcut",
                    help="synthesis method (default: %(default)s)")
     p.add_argument("--size", metavar="WxH", default=None,
-                   help="output size, e.g. 256x256 (default: twice the exemplar in each direction)")
+                   help="output size WIDTHxHEIGHT, e.g. 320x256; a single N means NxN "
+                        "(default: twice the exemplar in each direction)")
     p.add_argument("--tileable", action="store_true",
                    help="make the output tile seamlessly (wraps left-right and top-bottom) (default: off)")
-    p.add_argument("--exemplar-tileable", action="store_true", default=None,
-                   help="efros-leung, quilting: the exemplar itself tiles, so windows may wrap around it (default: off)")
     p.add_argument("--mask", metavar="MASK", default=None,
-                   help="hole filling (efros-leung only): white pixels of this image (same size as INPUT) are "
-                        "synthesized from the rest of INPUT; the output has INPUT's size (default: none)")
+                   help="hole filling (" + ", ".join(m for m in METHOD_CHOICES if _spec(m).mask)
+                        + "): white pixels of this image (same size as INPUT) are synthesized from the "
+                        "rest of INPUT; the output has INPUT's size. An all-black mask selects nothing: "
+                        "the output is INPUT unchanged, with a warning (default: none)")
     p.add_argument("--allow-large", action="store_true",
                    help="skip the guard against outputs needing more than half the free memory (default: off)")
     p.add_argument("--diagnostics", metavar="FILE.json", default=None,
                    help="also write parameters, diagnostics and failure flags to this .json file, atomically "
                         "(default: none)")
-    g = p.add_argument_group("efros-leung and pixel-fast")
-    g.add_argument("--window", type=int, default=None, metavar="N",
-                   help="odd neighbourhood side in pixels (default: 11 for efros-leung, 7 for pixel-fast)")
-    g.add_argument("--err-threshold", type=float, default=None, metavar="E",
-                   help="efros-leung: candidates within (1+E) of the best match (default: 0.1)")
-    g.add_argument("--max-err-threshold", type=float, default=None, metavar="E",
-                   help="efros-leung: a pixel is filled only if its match error is below E (default: 0.3)")
-    g.add_argument("--candidates", type=int, default=None, metavar="K",
-                   help="pixel-fast: k-coherence candidates per neighbour; 1 is plain coherence (default: 1)")
-    g.add_argument("--levels", type=int, default=None, metavar="L",
-                   help="pixel-fast: pyramid levels (default: as many as keep the coarsest exemplar level >= 12 px)")
-    g.add_argument("--passes", type=int, default=None, metavar="N",
-                   help="pixel-fast: correction passes per level (default: 2)")
-    g.add_argument("--jitter", type=float, default=None, metavar="J",
-                   help="pixel-fast: share of coordinates jittered after each upsampling, in [0, 1] (default: 0.1)")
-    g = p.add_argument_group("quilting and graphcut")
-    g.add_argument("--block", type=int, default=None, metavar="N",
-                   help="quilting: block side in pixels (default: min(32, exemplar side))")
-    g.add_argument("--overlap", type=int, default=None, metavar="N",
-                   help="overlap in pixels (default: block/6 for quilting, patch/3 for graphcut)")
-    g.add_argument("--tolerance", type=float, default=None, metavar="T",
-                   help="quilting: blocks within (1+T) of the best overlap error are candidates (default: 0.1)")
-    g.add_argument("--patch", type=int, default=None, metavar="N",
-                   help="graphcut: patch side in pixels (default: min(64, half the exemplar side))")
-    g.add_argument("--placement", choices=("random", "entire", "subpatch"), default=None,
-                   help="graphcut: patch placement strategy (default: entire)")
-    g.add_argument("--k", type=float, default=None, metavar="K",
-                   help="graphcut: placement temperature, P ~ exp(-C/(k sigma^2)) (default: 0.1)")
-    g.add_argument("--refine", type=int, default=None, metavar="N",
-                   help="graphcut: refinement passes over the worst seams, stopping early when the seam cost stops falling (default: 2)")
-    g.add_argument("--gradient-cost", action="store_true", default=None,
-                   help="graphcut: gradient-normalised seam cost, eq. 5 of the paper (default: off)")
-    g.add_argument("--feather", type=int, default=None, metavar="N",
-                   help="graphcut: feather seams over N pixels (default: 0, exact copies)")
-    g.add_argument("--backend", choices=("pymaxflow", "networkx"), default=None,
-                   help="graphcut: min-cut engine; networkx is the slow reference (default: pymaxflow)")
+    _add_method_options(p)
     p.set_defaults(run=run)
 
 
 def method_params(args) -> dict:
     """Keyword arguments for the chosen method from the options that were set."""
     params = {}
-    for dest, (kw, methods) in _METHOD_OPTIONS.items():
-        value = getattr(args, dest)
+    for name, uses in method_options().items():
+        value = getattr(args, name)
         if value is None:
             continue
+        methods = [m for m, _ in uses]
         if args.method not in methods:
-            flag = "--" + dest.replace("_", "-")
-            raise UsageError(f"{flag} does not apply to --method {args.method} (it is for {', '.join(sorted(methods))})")
-        params[kw] = value
+            flag = uses[0][1].cli_flag
+            raise UsageError(f"{flag} does not apply to --method {args.method} "
+                             f"(it is for {', '.join(sorted(methods))})")
+        params[name] = value
     return params
 
 
 def run(args) -> int:
     import synth  # imported here so `texsynth --help` stays fast
-    from synth._validate import check_memory, parse_size
+    from texcore import check_memory, parse_size
 
     exemplar, depth = read_image_arg(args.input)
     inputs = [args.input] + ([args.mask] if args.mask else [])
@@ -129,8 +144,11 @@ def run(args) -> int:
         check_output_arg(args.diagnostics, inputs=inputs + [args.output], extensions=(".json",))
     params = method_params(args)
     if args.mask is not None:
-        if args.method != "efros-leung":
-            raise UsageError("--mask (hole filling) is available with --method efros-leung only")
+        spec = synth.SPECS[args.method]
+        if not spec.mask:
+            with_mask = ", ".join(m for m in METHOD_CHOICES if synth.SPECS[m].mask)
+            raise UsageError(f"--mask (hole filling) is not available with --method {args.method}; "
+                             f"use --method {with_mask}")
         if args.size is not None:
             raise UsageError("--size cannot be combined with --mask: the output has the input's size")
         mask, _ = read_image_arg(args.mask, what="mask")

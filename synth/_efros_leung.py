@@ -1,124 +1,34 @@
 """Efros-Leung non-parametric pixel synthesis, exact, with a batched fast path.
 
-Two implementations of one algorithm live here:
-
-* :func:`efros_leung_reference` visits the pixels one at a time, exactly as the
-  authors' pseudo-code does, and compares each neighbourhood with every candidate
-  window of the exemplar. It is slow and meant to be obviously correct.
-* :func:`efros_leung` gives the same bytes for the same seed, but processes many
-  pixels per step and screens all windows for them with one float32 matrix product.
-
-The algorithm (both implementations)
-------------------------------------
-1. Seed: a 3x3 patch (smaller for a smaller exemplar or output) from a uniformly
-   random place of the exemplar, at the output centre; for tileable output it is
-   centred on the wrap-around corner instead (every place of a torus is alike, and
-   there the line where the growth fronts meet runs through the middle of the image,
-   not along the wrap-around seam). Hole filling has no seed: the known pixels are.
-2. Each pass lists the unfilled pixels with at least one filled 8-neighbour
-   (toroidal for tileable output), applies ``rng.permutation``, then stable-sorts
-   by decreasing number of filled 8-neighbours (counted at the start of the pass).
-   One uniform draw ``u`` per listed pixel follows (``rng.random(n)``).
-3. Each listed pixel, in order, compares its neighbourhood with every candidate
-   window: windows wholly inside the exemplar (all h x w centres, wrapped, with
-   ``exemplar_tileable``; for hole filling, only windows wholly in the known
-   pixels). Positions outside a non-tileable output count as unknown.
-4. Candidates: windows with error ``d <= (1 + err_threshold) * min d``, in raster
-   order of their centres; the pixel takes candidate number
-   ``min(floor(u * count), count - 1)``, if its error ``< max_err_threshold``.
-5. A pass that fills nothing multiplies ``max_err_threshold`` by 1.1.
-
-How the fast path stays identical to the reference
---------------------------------------------------
-*Order.* Within a growth pass the reference visits the pixel list in order, and a
-pixel's neighbourhood sees the pixels filled earlier in the same pass. Pixel ``j``
-can only be influenced by an earlier pixel ``i`` of the pass when ``i`` lies in
-``j``'s window (Chebyshev distance <= window // 2, toroidal for tileable output);
-the relation is symmetric. The fast path gives every pixel of the pass a *level*,
-``1 + max(level of the earlier pixels in its window)``, and processes the levels in
-increasing order, all pixels of one level in one batch. Pixels of one level never
-lie in each other's windows, and every earlier pixel that a pixel depends on has a
-lower level, so each pixel sees exactly the canvas the reference shows it.
-
-*Randomness.* The generator is used in the same order by both: the seed position,
-then per pass one permutation of the pixel list and one uniform draw per listed
-pixel, in visit order, drawn before any pixel of the pass is matched. The draw of
-the ``i``-th visited pixel picks its candidate whatever batch it lands in.
-
-*Arithmetic.* The candidate set ``{d <= (1 + err_threshold) * min d}`` is decided on
-distances from :func:`_exact_distances`, a float64 direct sum of weighted squared
-differences whose result for one (pixel, window) pair does not depend on the other
-pairs in the call (elementwise operations and sequential ``cumsum`` only). The
-reference calls it on every window; the fast path calls it only on a shortlist
-picked by the float32 matrix product, using a rigorous bound on the product's
-rounding error (Higham's gamma_n) so that no window that could be a candidate is
-left out. Both therefore decide on bit-identical numbers. (So the reference
-shares the distance routine with the fast path, by design; what the equality
-tests check is the batching, the ordering, the random draws and the screening.)
-
-Speed
------
-The exemplar's window matrix (M x (D + L + 1), D = window^2 * C, L = window^2) is
-built once: the cross term needs the D patch values, the energy term only one
-|P|^2 per window position (the channels share the known-pixel mask), so a product
-has D + L + 1 columns where the floor's has 2D. The exactness of the order limits
-a batch to one level, on average 15 pixels for 128x128 at window 11: such small
-products run at about half the speed of a large one, so they run on one BLAS thread
-(OpenBLAS's own threads cost more than they save here) and, for large window
-matrices, are split by columns over up to 4 of our threads when timing shows
-that to be faster.
-
-For windows of 9 and more the screening has two stages, because such thin
-products are bound by reading the window matrix: first a product over the
-central (window - 4)^2 positions only (40 % of the matrix at window 11, small
-enough for a core's L2 cache). The weighted SSD over the known pixels of that
-core, divided by the weight of *all* the known pixels, is a lower bound of each
-window's error; the full product of the window with the best lower bound gives
-an upper bound U of the row's minimum. Only windows whose lower bound, less its
-rounding bound, is within ``(1 + err_threshold) U`` can be candidates (about 20 of
-2916 per pixel at window 11), and the full product is taken on their union
-only (its outer positions: the core part is already there), then screened
-and decided exactly as in the one-stage path. (Bigger
-speculative batches with exact incremental updates were considered: each pixel
-has about 5 earlier pixels of its pass in its window, and updating all M
-windows for each costs, in NumPy, about what the thin product saves.)
-
-Error definition
-----------------
-The error of a window is the Gaussian-weighted SSD over the known pixels of the
-neighbourhood, summed over channels, divided by the total weight of the known
-pixels and by the number of channels (a weighted mean squared difference per
-channel, in [0, 1]): ``max_err_threshold`` means the same for gray, RGB and RGBA.
-``max_err_threshold`` is compared (strictly, ``error < max_err_threshold``) with the
-error of the *picked* window, as in the pseudo-code (``BestMatch.error``).
-A neighbourhood with no known pixel (``window=1``) has error 0 for every window.
+:func:`efros_leung_reference` visits the pixels one at a time, as the authors'
+pseudo-code does (slow, obviously correct; a test oracle, private);
+:func:`efros_leung` gives the same bytes for the same seed, but processes many
+pixels per step and screens all candidate windows for them with one float32
+matrix product, a rigorous rounding bound (Higham's gamma_n) keeping every
+window that could be a candidate. How the batching keeps the visit order, the
+random draws and the arithmetic identical, the speed design and the error
+definition are in ``docs/efros_leung.md``.
 """
 from __future__ import annotations
 
 import math
 import os
 import time
-from numbers import Real
 
 import numpy as np
 
-from ._blas import single_thread_blas, use_one_blas_thread
-from ._finish import finish
-from ._progress import progress_bar
-from ._validate import (
-    as_image,
-    check_memory,
-    check_odd_window,
-    make_rng,
-    parse_size,
-    restore_layout,
-)
+from texcore.blas import single_thread_blas, use_one_blas_thread
+from texcore.memory import check_memory
+from texcore.params import ParameterError, largest_odd
+from texcore.progress import progress_bar
+
+from ._method import Job, Output, run_method
 from .result import SynthesisResult
 from .seams import seam_costs_from_source
+from .spec import EFROS_LEUNG
 
 __all__ = ["efros_leung", "efros_leung_reference"]
 
-METHOD = "efros-leung"
 _U32 = 2.0 ** -24          # unit roundoff of float32
 _MAX_BATCH = 2048          # rows of one matrix product
 _PAIR_ELEMS = 1 << 20      # float64 elements per exact-distance chunk
@@ -146,33 +56,6 @@ class _State:
     """Everything both implementations share: validated inputs, canvas, candidates."""
 
 
-def _check_real(value, name, *, low, low_ok, what):
-    if not isinstance(value, Real) or isinstance(value, bool) or not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number {what}, got {value!r}")
-    value = float(value)
-    if value < low or (value == low and not low_ok):
-        raise ValueError(f"{name} must be {what}, got {value!r}")
-    return value
-
-
-def _check_mask(mask, shape):
-    m = np.asarray(mask)
-    if m.ndim == 3 and m.shape[2] == 1:
-        m = m[..., 0]
-    if m.shape != tuple(shape):
-        raise ValueError(
-            f"mask must have the exemplar's shape (height, width) = {tuple(shape)}, "
-            f"got {np.asarray(mask).shape}"
-        )
-    if m.dtype != bool:
-        if not (np.issubdtype(m.dtype, np.number)) or np.iscomplexobj(m):
-            raise ValueError(f"mask must be boolean or numeric, got dtype {m.dtype}")
-        if not np.isfinite(m).all():
-            raise ValueError("mask contains NaN or infinity")
-        m = m != 0
-    return np.ascontiguousarray(m)
-
-
 def _gaussian(window, sigma):
     r = np.arange(window, dtype=np.float64) - window // 2
     g1 = np.exp(-(r * r) / (2.0 * sigma * sigma))
@@ -195,57 +78,46 @@ def _windows(img, window, wrap):
     return rows, cols, centres_r, centres_c
 
 
-def _prepare(exemplar, size, window, err_threshold, max_err_threshold, sigma, seed,
-             tileable, exemplar_tileable, mask, channel_axis, allow_large):
+def _prepare(job: Job):
     st = _State()
-    ex, st.was_2d = as_image(exemplar, name="exemplar", channel_axis=channel_axis)
+    p = job.params
+    ex = job.exemplar
     h, w, C = ex.shape
-    window = check_odd_window(window)
-    if not exemplar_tileable and window > min(h, w):
-        raise ValueError(
-            f"window={window} is larger than the exemplar ({h}x{w}): candidate windows "
-            f"must lie wholly inside it, so window must be an odd int <= {min(h, w)} "
-            "(or pass exemplar_tileable=True to let windows wrap around the exemplar)"
-        )
-    st.err_threshold = _check_real(err_threshold, "err_threshold", low=0.0, low_ok=True,
-                                   what=">= 0")
-    # Below 1e-6 (a 0.1 % RMS difference) the threshold only adds passes that fill
-    # nothing while it grows by 10 % a pass.
-    st.max_err_threshold0 = _check_real(max_err_threshold, "max_err_threshold", low=1e-6,
-                                        low_ok=True, what=">= 1e-6")
-    if sigma is None:
-        sigma = window / 6.4
-    st.sigma = _check_real(sigma, "sigma", low=0.0, low_ok=False, what="> 0")
-    st.tileable, st.exemplar_tileable = bool(tileable), bool(exemplar_tileable)
-    st.rng = make_rng(seed)
-    st.seed_param = None if isinstance(seed, np.random.Generator) else (None if seed is None else int(seed))
+    window = p["window"]
+    st.tileable, st.exemplar_tileable = job.tileable, p["exemplar_tileable"]
+    if not st.exemplar_tileable:
+        # Candidate windows must lie wholly inside the exemplar.
+        window = job.clamp("window", window, largest_odd(min(h, w)),
+                           f"the {job.shape_text} exemplar (windows lie inside it unless "
+                           "{exemplar_tileable=})", values={"exemplar_tileable": True})
+    st.err_threshold = p["err_threshold"]
+    st.max_err_threshold0 = p["max_err_threshold"]
+    st.sigma = window / 6.4 if p["sigma"] is None else p["sigma"]
+    st.rng = job.rng
     st.window, st.half, st.C = window, window // 2, C
     st.L = window * window
     st.g = _gaussian(window, st.sigma)
-    st.hole = mask is not None
-
-    if st.hole:
-        if size is not None and parse_size(size) != (h, w):
-            raise ValueError(
-                f"with a mask, the output is the exemplar itself ({h}x{w}); "
-                f"size must be None or ({h}, {w}), got {size!r}"
-            )
-        hole = _check_mask(mask, (h, w))
-        H, W = h, w
-        known = ~hole
-    else:
-        H, W = parse_size(size)
-        known = None
+    st.hole = job.mask is not None
+    H, W = job.size
+    known = ~job.mask if st.hole else None
+    hidden = job.exemplar_mask
+    blocked = None
+    if known is not None or hidden is not None:
+        blocked = np.zeros((h, w), bool)
+        if known is not None:
+            blocked |= ~known
+        if hidden is not None:
+            blocked |= hidden
 
     # Candidate windows: wholly inside the exemplar (or wrapped), and for hole
     # filling wholly inside the known region.
     rows, cols, cr, cc = _windows(ex, window, st.exemplar_tileable)
     rr = np.repeat(np.arange(len(cr)), len(cc))
     ci = np.tile(np.arange(len(cc)), len(cr))
-    if known is not None:
-        # Unknown pixels per window from an integral image, in the same raster
-        # order as (rr, ci).
-        unk = (~known).astype(np.int64)
+    if blocked is not None:
+        # Unknown or hidden pixels per window from an integral image, in the
+        # same raster order as (rr, ci).
+        unk = blocked.astype(np.int64)
         if st.exemplar_tileable:
             unk = np.pad(unk, window // 2, mode="wrap")
         ii = np.zeros((unk.shape[0] + 1, unk.shape[1] + 1), np.int64)
@@ -256,15 +128,14 @@ def _prepare(exemplar, size, window, err_threshold, max_err_threshold, sigma, se
         rr, ci = rr[inside], ci[inside]
     M = len(rr)
     if M == 0:
-        raise ValueError(
-            f"no candidate window: no {window}x{window} window lies wholly in the known "
-            "(unmasked) pixels; use a smaller window or a smaller mask"
-        )
+        raise ParameterError(
+            "window", f"no candidate window: no {window}x{window} window lies wholly in the known "
+            "(unmasked, not hidden) pixels; use a smaller {window} or a smaller {mask}")
     D = st.L * C
     est = M * D * 4 * 2 + M * (D + st.L) * 4 + min(_MAX_BATCH, H * W) * M * 4 * 3 \
         + (H + window) * (W + window) * (C * 4 + 8) + _PAIR_ELEMS * 8 * 6
     check_memory(est, what=f"Efros-Leung synthesis with {M} candidate windows of "
-                 f"{window}x{window}x{C}", allow_large=allow_large)
+                 f"{window}x{window}x{C}", allow_large=job.allow_large)
     st.patches = np.ascontiguousarray(
         ex[rows[rr][:, :, None], cols[ci][:, None, :]].reshape(M, st.L, C))
     st.cand_src = np.stack([cr[rr], cc[ci]], axis=1).astype(np.int32)
@@ -290,18 +161,27 @@ def _prepare(exemplar, size, window, err_threshold, max_err_threshold, sigma, se
         # (opposite the seed) runs through the middle of the image and the
         # wrap-around seam lies in the earliest, best-constrained growth.
         sh, sw = min(3, h, H), min(3, w, W)
-        r0 = int(st.rng.integers(0, h - sh + 1))
-        c0 = int(st.rng.integers(0, w - sw + 1))
+        if hidden is None:
+            r0 = int(st.rng.integers(0, h - sh + 1))
+            c0 = int(st.rng.integers(0, w - sw + 1))
+        else:
+            # The seed comes from the centre of a random candidate window, which
+            # holds no hidden pixel (a 1x1 seed for windows below 3).
+            if window < 3:
+                sh = sw = 1
+            cy, cx = (int(v) for v in st.cand_src[int(st.rng.integers(0, M))])
+            r0, c0 = (cy - sh // 2) % h, (cx - sw // 2) % w
         if st.tileable:
             y0, x0 = -(sh // 2), -(sw // 2)
         else:
             y0, x0 = (H - sh) // 2, (W - sw) // 2
         gy, gx = np.mgrid[0:sh, 0:sw]
         oy, ox = (y0 + gy) % H, (x0 + gx) % W
-        st.canvas[hp + oy, hp + ox] = ex[r0 + gy, c0 + gx]
+        ry, rx = (r0 + gy) % h, (c0 + gx) % w
+        st.canvas[hp + oy, hp + ox] = ex[ry, rx]
         st.filled[hp + oy, hp + ox] = True
-        st.source[oy, ox, 0] = r0 + gy
-        st.source[oy, ox, 1] = c0 + gx
+        st.source[oy, ox, 0] = ry
+        st.source[oy, ox, 1] = rx
     st.inner = inner
     st.canvas_flat = st.canvas.reshape(-1, C)      # views: writes go to both
     st.filled_flat = st.filled.reshape(-1)
@@ -313,10 +193,9 @@ def _prepare(exemplar, size, window, err_threshold, max_err_threshold, sigma, se
     st.passes = 0
     st.errors = []
     st.params = {
-        "size": [H, W], "window": window, "err_threshold": st.err_threshold,
+        "window": window, "err_threshold": st.err_threshold,
         "max_err_threshold": st.max_err_threshold0, "sigma": st.sigma,
-        "seed": st.seed_param, "tileable": st.tileable,
-        "exemplar_tileable": st.exemplar_tileable, "mask": st.hole,
+        "exemplar_tileable": st.exemplar_tileable,
     }
     return st
 
@@ -397,8 +276,8 @@ def _pick(d, u, err_threshold):
     return int(cands[min(int(u * n), n - 1)])
 
 
-def _finish(st, t0, extra):
-    """The SynthesisResult, with diagnostics, seam costs and failure flags."""
+def _output(st, extra) -> Output:
+    """The core's output, with diagnostics and seam costs."""
     image = st.canvas[st.inner].copy()
     errors = np.concatenate(st.errors) if st.errors else np.zeros(0)
     diag = {
@@ -411,18 +290,10 @@ def _finish(st, t0, extra):
     }
     diag.update(extra)
     seam_ex = image if st.hole else st.ex
-    result = SynthesisResult(
-        image=restore_layout(image, st.was_2d),
-        source=st.source,
-        method=METHOD,
-        params=dict(st.params),
-        diagnostics=diag,
-        seam_cost=seam_costs_from_source(st.source, seam_ex, tileable=st.tileable,
-                                         exemplar_tileable=st.exemplar_tileable
-                                         or (st.hole and st.tileable)),
-        elapsed=0.0,
-    )
-    return finish(result, restore_layout(st.ex, st.was_2d), t0)
+    seam = seam_costs_from_source(st.source, seam_ex, tileable=st.tileable,
+                                  exemplar_tileable=st.exemplar_tileable or (st.hole and st.tileable))
+    return Output(image=image, source=st.source, seam_cost=seam, diagnostics=diag,
+                  params=dict(st.params))
 
 
 def _write(st, ys, xs, cand):
@@ -436,8 +307,8 @@ def _write(st, ys, xs, cand):
 def efros_leung_reference(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
                           max_err_threshold: float = 0.3, sigma: float | None = None,
                           seed=0, tileable: bool = False, exemplar_tileable: bool = False,
-                          mask=None, channel_axis: int | None = -1, progress: bool = False,
-                          allow_large: bool = False) -> SynthesisResult:
+                          mask=None, exemplar_mask=None, channel_axis: int | None = -1,
+                          progress: bool = False, allow_large: bool = False) -> SynthesisResult:
     """Efros-Leung synthesis one pixel at a time (slow, obviously correct).
 
     Same parameters and same output bytes as :func:`efros_leung`; kept to check
@@ -454,11 +325,20 @@ def efros_leung_reference(exemplar, size, *, window: int = 11, err_threshold: fl
     >>> efros_leung_reference(ex, 8, window=5).image.shape
     (8, 8)
     """
-    t0 = time.perf_counter()
-    st = _prepare(exemplar, size, window, err_threshold, max_err_threshold, sigma, seed,
-                  tileable, exemplar_tileable, mask, channel_axis, allow_large)
+    return run_method(
+        EFROS_LEUNG, _reference_core, exemplar, size, seed=seed, tileable=tileable,
+        channel_axis=channel_axis, progress=progress, allow_large=allow_large, mask=mask,
+        exemplar_mask=exemplar_mask,
+        params=dict(window=window, err_threshold=err_threshold,
+                    max_err_threshold=max_err_threshold, sigma=sigma,
+                    exemplar_tileable=exemplar_tileable),
+    )
+
+
+def _reference_core(job: Job) -> Output:
+    st = _prepare(job)
     patches64 = st.patches.astype(np.float64)
-    with progress_bar(st.to_fill, "efros-leung (reference)", progress) as bar:
+    with progress_bar(st.to_fill, "efros-leung (reference)", job.progress) as bar:
         remaining = st.to_fill
         while remaining:
             ys, xs, u = _pass_list(st)
@@ -479,7 +359,7 @@ def efros_leung_reference(exemplar, size, *, window: int = 11, err_threshold: fl
             if filled_now == 0:
                 st.max_err *= 1.1
                 st.relaxations += 1
-    return _finish(st, t0, {})
+    return _output(st, {})
 
 
 # ---------------------------------------------------------------------- fast path
@@ -760,7 +640,7 @@ def _grow(st, matcher, progress):
 def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
                 max_err_threshold: float = 0.3, sigma: float | None = None, seed=0,
                 tileable: bool = False, exemplar_tileable: bool = False, mask=None,
-                channel_axis: int | None = -1, progress: bool = False,
+                exemplar_mask=None, channel_axis: int | None = -1, progress: bool = False,
                 allow_large: bool = False) -> SynthesisResult:
     """Texture synthesis by non-parametric sampling (Efros & Leung), exact and batched.
 
@@ -782,9 +662,11 @@ def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
     size : int or (height, width)
         Output size. With ``mask``: None or the exemplar's own (h, w).
     window : int
-        Odd neighbourhood side (default 11). Without ``exemplar_tileable`` it must
-        be <= min(h, w) (ValueError otherwise, no silent clamping); a window as
-        large as the exemplar leaves one candidate (per axis).
+        Odd neighbourhood side (default 11). Without ``exemplar_tileable`` a
+        window larger than the exemplar is clamped to the largest odd side that
+        fits, with a :class:`~texcore.params.ClampWarning` (recorded in
+        ``diagnostics["clamped"]``); a window as large as the exemplar leaves
+        one candidate (per axis).
     err_threshold : float
         Candidates are the windows with error <= (1 + err_threshold) x the best.
     max_err_threshold : float
@@ -804,7 +686,11 @@ def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
         Hole filling: True marks the pixels of ``exemplar`` to synthesize, from the
         windows lying wholly in its unmasked pixels (ValueError when there are
         none). Unmasked pixels come out bit-identical; their ``source`` is
-        themselves.
+        themselves. A mask selecting no pixel returns the input unchanged, with
+        an :class:`~texcore.params.InputWarning`.
+    exemplar_mask : array_like of bool, (h, w), optional
+        True marks exemplar pixels that must never be copied: candidate windows
+        avoid them. A mask hiding every pixel is an error.
     channel_axis : int or None
         Axis of the channels of a 3-D exemplar; None for 2-D.
     progress : bool
@@ -828,8 +714,8 @@ def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
     Raises
     ------
     ValueError
-        Even or too large window, size < 1, non-finite input, bad thresholds, a
-        mask of the wrong shape or without any candidate window.
+        Even window, size < 1, non-finite input, bad thresholds, a mask of the
+        wrong shape or without any candidate window (:class:`~texcore.params.ParameterError`).
 
     References
     ----------
@@ -848,12 +734,21 @@ def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
     >>> bool((res.image == ex[res.source[..., 0], res.source[..., 1]]).all())
     True
     """
-    t0 = time.perf_counter()
-    st = _prepare(exemplar, size, window, err_threshold, max_err_threshold, sigma, seed,
-                  tileable, exemplar_tileable, mask, channel_axis, allow_large)
+    return run_method(
+        EFROS_LEUNG, _core, exemplar, size, seed=seed, tileable=tileable,
+        channel_axis=channel_axis, progress=progress, allow_large=allow_large, mask=mask,
+        exemplar_mask=exemplar_mask,
+        params=dict(window=window, err_threshold=err_threshold,
+                    max_err_threshold=max_err_threshold, sigma=sigma,
+                    exemplar_tileable=exemplar_tileable),
+    )
+
+
+def _core(job: Job) -> Output:
+    st = _prepare(job)
     matcher = _Matcher(st) if st.to_fill else None
     try:
-        batches = _grow(st, matcher, progress)
+        batches = _grow(st, matcher, job.progress)
     finally:
         if matcher is not None:
             matcher.close()
@@ -865,4 +760,4 @@ def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
         "gemm_seconds": float(matcher.gemm_seconds) if matcher else 0.0,
         "threaded_batches": int(matcher.split_batches) if matcher else 0,
     }
-    return _finish(st, t0, extra)
+    return _output(st, extra)

@@ -31,23 +31,21 @@ does not depend on the output size.
 from __future__ import annotations
 
 import math
-import time
-from numbers import Integral, Real
 
 import numpy as np
 
-from ._finish import finish
-from ._progress import progress_bar
-from ._validate import as_image, check_memory, make_rng, parse_size, restore_layout
-from .mincut import BACKENDS, min_cut
+from texcore.memory import check_memory
+from texcore.params import ParameterError
+from texcore.progress import progress_bar
+
+from ._method import Job, Output, run_method
+from .mincut import min_cut
 from .placement import choose_offset, masked_ssd
 from .result import SynthesisResult
 from .seams import seam_costs_from_source
+from .spec import GRAPHCUT, PLACEMENTS
 
 __all__ = ["graphcut", "PLACEMENTS"]
-
-#: Placement strategies accepted by :func:`graphcut`.
-PLACEMENTS = ("random", "entire", "subpatch")
 
 _DIRS = ((0, 1), (1, 0))  # seam_cost[..., 0]: right neighbour, [..., 1]: lower
 _GRAD_EPS = 1e-3  # keeps the gradient-normalised cost finite in flat regions
@@ -352,32 +350,6 @@ def _feather(canvas: _Canvas, radius: int):
     return img, src_out, int(mixed.sum())
 
 
-def _check_params(patch, overlap, placement, k, refine, feather, backend):
-    def is_int(x):
-        return isinstance(x, Integral) and not isinstance(x, bool)
-
-    if placement not in PLACEMENTS:
-        raise ValueError(f"unknown placement {placement!r}; choose one of {', '.join(PLACEMENTS)}")
-    if backend not in BACKENDS:
-        raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
-    if patch is not None:
-        if is_int(patch):
-            ok = patch >= 1
-        else:
-            ok = (isinstance(patch, (tuple, list)) and len(patch) == 2
-                  and all(is_int(p) and p >= 1 for p in patch))
-        if not ok:
-            raise ValueError(f"patch must be an int >= 1 or a (height, width) pair, got {patch!r}")
-    if overlap is not None and (not is_int(overlap) or overlap < 0):
-        raise ValueError(f"overlap must be an int >= 0 (pixels), got {overlap!r}")
-    if (not isinstance(k, Real) or isinstance(k, bool) or not math.isfinite(k) or k <= 0):
-        raise ValueError(f"k must be a finite number > 0 (the paper uses 0.001..1), got {k!r}")
-    if not is_int(refine) or refine < 0:
-        raise ValueError(f"refine must be an int >= 0 (refinement passes), got {refine!r}")
-    if not is_int(feather) or not 0 <= feather <= 16:
-        raise ValueError(f"feather must be an int in [0, 16] (pixels), got {feather!r}")
-
-
 def graphcut(
     exemplar: np.ndarray,
     size,
@@ -407,11 +379,14 @@ def graphcut(
     patch : int or (int, int), optional
         Patch (window) size. Default ``min(64, half the exemplar side)``, so
         matching has many exemplar blocks to choose from and a 2x output does
-        not repeat large verbatim copies. Clamped to the
-        exemplar and to the output (tileable: output side - 1); not an error.
+        not repeat large verbatim copies. A patch larger than the exemplar is
+        clamped to it with a :class:`~texcore.params.ClampWarning` (recorded in
+        ``diagnostics["clamped"]``); one larger than the output is cropped to it
+        (tileable: output side - 1).
     overlap : int, optional
         Minimum overlap of neighbouring patches in the covering pass, where the
-        seams are cut. Default a third of the patch side; clamped to ``patch - 1``.
+        seams are cut. Default a third of the patch side; an overlap at least as
+        large as the patch is an error (the step would be 0).
     placement : {"entire", "random", "subpatch"}
         ``"random"``: uniform exemplar block. ``"entire"``: entire-patch
         matching, block drawn with probability ~ ``exp(-C / (k sigma^2))``,
@@ -467,7 +442,8 @@ def graphcut(
     ValueError
         Bad exemplar (NaN, out of range, empty), size < 1, unknown placement or
         backend, k <= 0 or not finite, negative refine/overlap, bad patch,
-        tileable output with a side below 2, or not enough memory.
+        overlap >= patch, tileable output with a side below 2, or not enough
+        memory (all :class:`~texcore.params.ParameterError`).
 
     References
     ----------
@@ -484,35 +460,64 @@ def graphcut(
     >>> bool((ex[r.source[..., 0], r.source[..., 1]] == r.image).all())
     True
     """
-    t0 = time.perf_counter()
-    ex, was_2d = as_image(exemplar, name="exemplar", channel_axis=channel_axis)
-    H, W = parse_size(size)
-    _check_params(patch, overlap, placement, k, refine, feather, backend)
-    tileable = bool(tileable)
-    if tileable and min(H, W) < 2:
-        raise ValueError(f"tileable output needs each side >= 2, got {H}x{W}")
-    rng = make_rng(seed)
-    h, w, C = ex.shape
-    # Peak: the canvas, plus synth.seams' full-size temporaries when seam costs
-    # are recomputed (about 800 MB at 2048x2048 RGB, measured).
-    check_memory(H * W * (32 * C + 100) + (H * W * 8 * (2 * feather + 1) ** 2 if feather else 0),
-                 what=f"a {H}x{W} graph-cut output", allow_large=allow_large)
+    return run_method(
+        GRAPHCUT, _core, exemplar, size, seed=seed, tileable=tileable, channel_axis=channel_axis,
+        progress=progress, allow_large=allow_large,
+        params=dict(patch=patch, overlap=overlap, placement=placement, k=k, refine=refine,
+                    gradient_cost=gradient_cost, feather=feather, backend=backend),
+    )
 
+
+def _resolve_sizes(job: Job):
+    """Window side and overlap: the patch clamped to the data (with a warning), the
+    overlap checked against it (an overlap >= the patch is an error)."""
+    ex = job.exemplar
+    h, w = ex.shape[:2]
+    H, W = job.size
+    patch, overlap = job.params["patch"], job.params["overlap"]
+    tileable = job.tileable
     if patch is None:
         # Half the exemplar side: larger patches repeat big verbatim copies in a
         # 2x output (repetition flagged on 6 of 12 bundled-sample runs at 2/3 of
         # the side, 0-1 of 12 at a half), smaller ones show more seams.
         ph = min(64, max(1, h // 2)) if h > 2 else h
         pw = min(64, max(1, w // 2)) if w > 2 else w
-    elif isinstance(patch, Integral):
-        ph = pw = int(patch)
+        ph, pw = min(ph, h), min(pw, w)
     else:
-        ph, pw = (int(p) for p in patch)
-    ph, pw = min(ph, h), min(pw, w)
+        used = job.clamp("patch", patch, (h, w), f"the {job.shape_text} exemplar")
+        ph, pw = (used, used) if isinstance(used, int) else used
     lim_h, lim_w = (H - 1, W - 1) if tileable else (H, W)
     wh, ww = min(ph, lim_h), min(pw, lim_w)
-    ov_y, ov_x = (wh // 3, ww // 3) if overlap is None else (int(overlap), int(overlap))
-    ov_y, ov_x = min(ov_y, wh - 1), min(ov_x, ww - 1)
+    if overlap is None:
+        ov_y, ov_x = wh // 3, ww // 3
+        ov_y, ov_x = min(ov_y, max(wh - 1, 0)), min(ov_x, max(ww - 1, 0))
+    else:
+        side = min(wh, ww)
+        if overlap >= side and side > 1:
+            raise ParameterError(
+                "overlap", f"{{overlap=}} must be smaller than the {side}-pixel {{patch}} "
+                "(each new patch must reach past the last one); use a smaller {overlap} or a "
+                "larger {patch}", {"overlap": overlap})
+        ov_y = ov_x = min(overlap, max(side - 1, 0))
+    return wh, ww, ov_y, ov_x
+
+
+def _core(job: Job) -> Output:
+    p = job.params
+    placement, k, refine, feather, backend = (p["placement"], p["k"], p["refine"], p["feather"],
+                                              p["backend"])
+    gradient_cost, tileable = p["gradient_cost"], job.tileable
+    ex = job.exemplar
+    H, W = job.size
+    if tileable and min(H, W) < 2:
+        raise ParameterError("tileable", f"{{tileable}} output needs each side >= 2, got {H}x{W}")
+    rng = job.rng
+    h, w, C = ex.shape
+    # Peak: the canvas, plus synth.seams' full-size temporaries when seam costs
+    # are recomputed (about 800 MB at 2048x2048 RGB, measured).
+    check_memory(H * W * (32 * C + 100) + (H * W * 8 * (2 * feather + 1) ** 2 if feather else 0),
+                 what=f"a {W}x{H} graph-cut output", allow_large=job.allow_large)
+    wh, ww, ov_y, ov_x = _resolve_sizes(job)
     sigma = float(ex.std())
     sigma2 = sigma * sigma
     ex_sq = np.ascontiguousarray((ex.astype(np.float32) ** 2).sum(-1))
@@ -530,7 +535,7 @@ def graphcut(
 
     ys = _starts(H, wh, wh - ov_y, tileable)
     xs = _starts(W, ww, ww - ov_x, tileable)
-    bar = progress_bar(len(ys) * len(xs), "graphcut", progress)
+    bar = progress_bar(len(ys) * len(xs), "graphcut", job.progress)
     for qy in ys:
         for qx in xs:
             q = (qy, qx)
@@ -587,28 +592,25 @@ def graphcut(
         img, src, blended = _feather(canvas, int(feather))
     n_edges = _count_seam_edges(canvas.src, tileable)
     total = float(seam.sum(dtype=np.float64))
-    result = SynthesisResult(
-        image=restore_layout(img, was_2d),
+    return Output(
+        image=img,
         source=src,
-        method="graphcut",
+        seam_cost=seam,
         params={
             "patch": [int(wh), int(ww)],
             "overlap": [int(ov_y), int(ov_x)],
             "placement": placement,
             "k": float(k),
             "refine": int(refine),
-            "tileable": tileable,
             "gradient_cost": bool(gradient_cost),
             "feather": int(feather),
             "backend": backend,
-            "seed": int(seed) if isinstance(seed, Integral) else None,
         },
         diagnostics={
             "patches": int(canvas.patches),
             "fill_patches": int(fill_patches),
             "refine_patches": int(canvas.patches - fill_patches),
             "refine_passes": int(passes),
-            "seam_cost_total": total,
             "seam_cost_history": history,
             "seam_edges": n_edges,
             "mean_seam_cost": total / n_edges if n_edges else 0.0,
@@ -617,8 +619,6 @@ def graphcut(
             "sigma": sigma,
             "feathered_pixels": int(blended),
         },
-        seam_cost=seam,
-        elapsed=0.0,
+        # Feathered seam pixels have source -1; the detectors judge the cut itself.
+        judged_source=canvas.src if feather else None,
     )
-    # Feathered seam pixels have source -1; the detectors judge the cut itself.
-    return finish(result, restore_layout(ex, was_2d), t0, judged_source=canvas.src if feather else None)

@@ -52,26 +52,19 @@ mosaic of verbatim copies joined at seams, with no blending.
 """
 from __future__ import annotations
 
-import time
-from numbers import Integral, Real
-
 import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ._blas import single_thread_blas
-from ._finish import finish
-from ._progress import progress_bar
-from ._validate import (
-    as_image,
-    check_memory,
-    check_odd_window,
-    make_rng,
-    parse_size,
-    restore_layout,
-)
+from texcore.blas import single_thread_blas
+from texcore.memory import check_memory
+from texcore.params import largest_odd
+from texcore.progress import progress_bar
+
+from ._method import Job, Output, run_method
 from .result import SynthesisResult
 from .seams import seam_costs_from_source
+from .spec import PIXEL_FAST
 
 __all__ = ["pixel_fast"]
 
@@ -85,23 +78,6 @@ _SUB = 2
 #: PCA dimensions used for the similarity-set search (a k-d tree is fast only in
 #: few dimensions; the leading components carry most of the variance).
 _SEARCH_DIMS = 8
-
-
-def _check_int(value, name, low):
-    if not isinstance(value, Integral) or isinstance(value, bool) or value < low:
-        raise ValueError(f"{name} must be an int >= {low}, got {value!r}")
-    return int(value)
-
-
-def _check_unit(value, name):
-    if not isinstance(value, Real) or isinstance(value, bool) or not np.isfinite(value) \
-            or not 0.0 <= float(value) <= 1.0:
-        raise ValueError(f"{name} must be a number in [0, 1], got {value!r}")
-    return float(value)
-
-
-def _largest_odd(n: int) -> int:
-    return n if n % 2 else n - 1
 
 
 def _pyramid(ex: np.ndarray, levels: int) -> list[np.ndarray]:
@@ -345,7 +321,7 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
     lev = None
     for li, (exl, (oh, ow)) in enumerate(zip(pyr, shapes)):
         lh, lw = exl.shape[:2]
-        lev = _Level(exl, _largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims)
+        lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims)
         windows.append(lev.window)
         if S is None:
             S = np.stack(
@@ -386,7 +362,7 @@ def pixel_fast(
     size,
     *,
     window: int = 7,
-    k: int = 1,
+    candidates: int = 1,
     levels: int | None = None,
     passes: int = 2,
     jitter: float = 0.1,
@@ -408,14 +384,16 @@ def pixel_fast(
     size : int or (int, int)
         Output ``(height, width)``; an int means square.
     window : int
-        Odd side of the neighbourhood compared at every level (default 7). It is
-        clamped, per level, to the largest odd number that fits the exemplar
-        level (so a 1x1 or 2xN exemplar runs with ``window=1``, which is plain
-        random sampling of pixels); the values used are in
-        ``diagnostics["windows"]``.
-    k : int
-        Size of each exemplar location's similarity set, counting the location
-        itself (Lefebvre & Hoppe's convention). ``k=1`` (default) is pure
+        Odd side of the neighbourhood compared at every level (default 7). A
+        window larger than the exemplar is clamped to the largest odd side that
+        fits, with a :class:`~texcore.params.ClampWarning`; per level it is
+        further clamped to the level (so a 1x1 or 2xN exemplar runs with
+        ``window=1``, which is plain random sampling of pixels); the values used
+        are in ``diagnostics["windows"]``.
+    candidates : int
+        ``k`` of k-coherence (renamed from ``k``, which graph cut uses for its
+        temperature): the size of each exemplar location's similarity set,
+        counting the location itself (Lefebvre & Hoppe's convention). ``1`` (default) is pure
         coherence (Ashikhmin): 9 candidates per pixel, the shifted sources of
         its 3x3 neighbours. ``k > 1`` adds each one's ``k - 1`` most similar
         exemplar locations (k-coherence, 9k candidates). On the benchmark
@@ -425,7 +403,7 @@ def pixel_fast(
         Pyramid levels. ``None`` picks the most levels whose coarsest exemplar
         keeps both sides >= 12 pixels (so 4 for 128x128, 3 for 48x48 and 64x64,
         1 for exemplars under 24 pixels a side); an explicit value is clamped so
-        no level is below 1x1.
+        no level is below 1x1, with a :class:`~texcore.params.ClampWarning`.
         More levels give larger verbatim copies (lower patch coherence error but
         flagged as verbatim copying by :mod:`synth.detect`); fewer, smaller
         structures.
@@ -467,7 +445,7 @@ def pixel_fast(
         ``image == exemplar[source]`` exactly. Diagnostics:
 
         - ``levels``, ``passes`` (per level, coarse to fine), ``windows`` (per
-          level), ``k`` (effective);
+          level), ``candidates`` (effective);
         - ``match_error``: mean squared colour difference per window pixel and
           channel between each output neighbourhood and its source's exemplar
           neighbourhood, at the finest level (0 for a verbatim copy);
@@ -484,7 +462,7 @@ def pixel_fast(
     ------
     ValueError
         Bad exemplar (empty, NaN, out of range), size < 1, even or non-int
-        window, ``k < 1``, ``levels < 1``, ``passes < 0``, ``jitter`` outside
+        window, ``candidates < 1``, ``levels < 1``, ``passes < 0``, ``jitter`` outside
         [0, 1], ``kappa < 0``, ``pca_dims < 1``, or too little memory.
 
     Notes
@@ -504,52 +482,63 @@ def pixel_fast(
     Examples
     --------
     >>> import numpy as np
-    >>> from synth.pixel_fast import pixel_fast
+    >>> from synth import pixel_fast
     >>> ex = np.random.default_rng(0).random((32, 32, 3), dtype=np.float32)
     >>> res = pixel_fast(ex, (64, 48), seed=1)
     >>> res.image.shape, bool((res.image == ex[res.source[..., 0], res.source[..., 1]]).all())
     ((64, 48, 3), True)
     """
-    t0 = time.perf_counter()
-    ex, was_2d = as_image(exemplar, name="exemplar", channel_axis=channel_axis)
-    H, W = parse_size(size)
-    window = check_odd_window(window)
-    k = _check_int(k, "k", 1)
-    passes = _check_int(passes, "passes", 0)
-    pca_dims = _check_int(pca_dims, "pca_dims", 1)
-    jitter = _check_unit(jitter, "jitter")
-    if not isinstance(kappa, Real) or isinstance(kappa, bool) or not np.isfinite(kappa) \
-            or kappa < 0:
-        raise ValueError(f"kappa must be a finite number >= 0, got {kappa!r}")
-    kappa = float(kappa)
-    if levels is not None:
-        levels = _check_int(levels, "levels", 1)
-    if not isinstance(tileable, (bool, np.bool_)):
-        raise ValueError(f"tileable must be a bool, got {tileable!r}")
-    rng = make_rng(seed)
-    h, w, C = ex.shape
+    return run_method(
+        PIXEL_FAST, _core, exemplar, size, seed=seed, tileable=tileable,
+        channel_axis=channel_axis, progress=progress, allow_large=allow_large,
+        params=dict(window=window, candidates=candidates, levels=levels, passes=passes,
+                    jitter=jitter, kappa=kappa, pca_dims=pca_dims),
+    )
 
+
+def _memory(H, W, C, h, w, window, k, pca_dims) -> int:
+    """Peak bytes: coordinate maps and their padded/integral copies, the result
+    (image, seam costs and their temporaries), one chunk of candidates, and the
+    finest exemplar level's tables (about 400 bytes per output pixel were
+    measured at 1024x1024 RGB, detector included)."""
+    D = window * window * C
+    d = min(pca_dims, D)
+    return (
+        H * W * (200 + 64 * C)
+        + _CHUNK * (9 * k * (d * 4 + 16) + D * 12)
+        + h * w * (D * 8 + (k + 1) * (d * 4 + 8) + 64)
+    )
+
+
+def _core(job: Job) -> Output:
+    p = job.params
+    window, k, levels, passes = p["window"], p["candidates"], p["levels"], p["passes"]
+    jitter, kappa, pca_dims, tileable = p["jitter"], p["kappa"], p["pca_dims"], job.tileable
+    ex, rng = job.exemplar, job.rng
+    H, W = job.size
+    h, w, C = ex.shape
+    # A window larger than the exemplar is clamped (and, per level, to each
+    # smaller pyramid level: that is by design and not warned about).
+    window = job.clamp("window", window, largest_odd(min(h, w)),
+                       f"the {job.shape_text} exemplar")
     # Each pyrDown halves a side, rounding up: the most levels before 1x1.
     max_levels = 1 + int(np.ceil(np.log2(max(h, w)))) if max(h, w) > 1 else 1
     if levels is None:
         levels = 1
         while min(h, w) >> levels >= _MIN_COARSE_SIDE:
             levels += 1
-    levels = min(levels, max_levels)
+    else:
+        levels = job.clamp("levels", levels, max_levels,
+                           f"the {max_levels} pyramid levels of the {job.shape_text} exemplar")
     k_eff = min(k, h * w)
-    win_eff = _largest_odd(min(window, h, w))
-    D = win_eff * win_eff * C
-    d = min(pca_dims, D)
-    # Peak memory: coordinate maps and their padded/integral copies, the result
-    # (image, seam costs and their temporaries), one chunk of candidates, and
-    # the finest exemplar level's tables (about 400 bytes per output pixel were
-    # measured at 1024x1024 RGB, detector included).
-    nbytes = (
-        H * W * (200 + 64 * C)
-        + _CHUNK * (9 * k_eff * (d * 4 + 16) + D * 12)
-        + h * w * (D * 8 + (k_eff + 1) * (d * 4 + 8) + 64)
-    )
-    check_memory(nbytes, what=f"a {H}x{W} pixel-fast output", allow_large=allow_large)
+    nbytes = _memory(H, W, C, h, w, window, k_eff, pca_dims)
+    # Name the cause: the window (its exemplar tables) or the output size.
+    small = _memory(H, W, C, h, w, min(window, 7), k_eff, pca_dims)
+    if window > 7 and small * 2 < nbytes and not job.allow_large:
+        check_memory(nbytes, what=f"pixel-fast with {{window=}} (a {window}x{window} "
+                     f"neighbourhood of {window * window * C} values per exemplar pixel)",
+                     allow_large=job.allow_large, cause="window", values={"window": window})
+    check_memory(nbytes, what=f"a {W}x{H} pixel-fast output", allow_large=job.allow_large)
 
     pyr = _pyramid(ex, levels)[::-1]  # coarse to fine
     shapes = [(H, W)]
@@ -560,7 +549,7 @@ def pixel_fast(
 
     windows, level_passes = [], []
     stats: dict = {}
-    bar = progress_bar(levels, "pixel-fast", progress)
+    bar = progress_bar(levels, "pixel-fast", job.progress)
     try:
         with single_thread_blas():
             S, lev = _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims,
@@ -577,7 +566,7 @@ def pixel_fast(
         "levels": int(levels),
         "passes": [int(x) for x in level_passes],
         "windows": [int(x) for x in windows],
-        "k": int(lev.sets.shape[1]),
+        "candidates": int(lev.sets.shape[1]),
         "match_error": float(_match_error(S, lev, tileable)),
         "coherent_fraction": float(stats.get("coherent_fraction", 1.0)),
         "verbatim_fraction": _verbatim_fraction(S, lev, tileable),
@@ -585,21 +574,12 @@ def pixel_fast(
     }
     params = {
         "window": int(window),
-        "k": int(k),
+        "candidates": int(k),
         "levels": int(levels),
         "passes": int(passes),
         "jitter": float(jitter),
         "kappa": float(kappa),
         "pca_dims": int(pca_dims),
-        "tileable": bool(tileable),
-        "seed": int(seed) if isinstance(seed, Integral) else None,
     }
-    result = SynthesisResult(
-        image=restore_layout(image, was_2d),
-        source=source,
-        method="pixel-fast",
-        params=params,
-        diagnostics=diagnostics,
-        seam_cost=seam_costs_from_source(source, ex, tileable=tileable),
-    )
-    return finish(result, restore_layout(ex, was_2d), t0)
+    return Output(image=image, source=source, params=params, diagnostics=diagnostics,
+                  seam_cost=seam_costs_from_source(source, ex, tileable=tileable))

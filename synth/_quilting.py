@@ -1,0 +1,304 @@
+"""Image quilting (Efros & Freeman 2001): blocks stitched along minimum-error cuts.
+
+The output is covered by square blocks in raster order on a grid with a fixed
+overlap. Each new block is one of the exemplar blocks whose overlap error
+(sum of squared differences with what is already in the output) lies within
+``1 + tolerance`` of the best, chosen uniformly at random. It is then stitched in
+along a minimum-error boundary cut through the overlap, found by dynamic
+programming, so every output pixel is a verbatim copy of one exemplar pixel.
+
+The boundary cut itself lives in :mod:`synth.boundary_cut`, texture transfer in
+:mod:`synth._transfer`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from texcore.memory import check_memory
+from texcore.params import ParameterError
+from texcore.progress import progress_bar
+
+from ._method import Job, Output, run_method
+from .boundary_cut import boundary_mask
+from .placement import masked_ssd_sum
+from .result import SynthesisResult
+from .seams import seam_costs_from_source
+from .spec import QUILTING
+
+__all__ = ["quilt"]
+
+# Relative rounding of cv2.matchTemplate's expanded-form SSD in float32 (measured
+# about 1e-7 of the summed energy, i.e. < 1 ulp); 64 ulps is a safe margin.
+_SSD_REL_EPS = 64 * float(np.finfo(np.float32).eps)
+
+def _positions(extent: int, block: int, step: int, tileable: bool, name: str) -> list[int]:
+    """Block origins along one axis, and the canvas extent they cover."""
+    if not tileable:
+        n = 1 if extent <= block else math.ceil((extent - block) / step) + 1
+        return [i * step for i in range(n)]
+    # On a torus the last block must overlap the first one, so the steps are
+    # spread evenly (each <= step, hence overlaps >= the requested one).
+    n = max(2, math.ceil(extent / step))
+    pos = [(i * extent) // n for i in range(n)]
+    steps = [pos[(i + 1) % n] - pos[i] if i < n - 1 else extent - pos[i] for i in range(n)]
+    if min(steps) < 1 or steps[-1] + steps[-2] < block:
+        raise ValueError(
+            f"tileable {name} {extent} is too small for block={block} with overlap "
+            f"{block - step}: the wrap-around overlaps would collide; use {name} >= "
+            f"{2 * block}, a smaller block, or overlap <= block // 2"
+        )
+    return pos
+
+
+def _overlap_ssd(ex_pad, ex_sq, template, mask, n_pos):
+    """SSD of ``template`` over the masked pixels at each of the ``n_pos`` block positions."""
+    return masked_ssd_sum(ex_pad, ex_sq, template, mask)[: n_pos[0], : n_pos[1]]
+
+
+def block_sizes(job: Job, block, overlap, default_block: int) -> tuple[int, int]:
+    """Block and overlap under the one rule: a block larger than the exemplar is
+    clamped (warning), an overlap >= the block is an error."""
+    eh, ew = job.exemplar.shape[:2]
+    side = min(eh, ew)
+    if side < 2:
+        raise ParameterError(
+            "exemplar", f"the exemplar is {ew}x{eh}; quilting needs at least 2x2 pixels "
+            "(blocks of at least 2)")
+    if block is None:
+        block = min(default_block, side)
+    else:
+        block = job.clamp("block", block, side, f"the {job.shape_text} exemplar")
+    if overlap is None:
+        overlap = max(1, block // 6)
+    elif overlap >= block:
+        raise ParameterError(
+            "overlap", f"{{overlap=}} must be smaller than the {block}-pixel {{block}}; use a "
+            "smaller {overlap} or a larger {block}", {"overlap": overlap})
+    return block, overlap
+
+
+def _pick(err, tolerance, energy, rng):
+    """Index of a candidate within (1 + tolerance) of the best error."""
+    best = float(err.min())
+    # When the best match is exact (best == 0) the relative rule alone would keep
+    # only positions whose float32 rounding happened to give 0, so an absolute
+    # margin of a few ulps of the summed energy is added.
+    thr = best * (1.0 + tolerance) + _SSD_REL_EPS * energy
+    cand = np.flatnonzero(err.ravel() <= thr)
+    return int(cand[rng.integers(len(cand))]), best, len(cand)
+
+
+# -------------------------------------------------------------------------- quilt
+def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_tileable,
+                  rng, progress, guide=None, desc="quilting"):
+    """Cover a (Hc, Wc) canvas with blocks at origins ys x xs; returns (source, stats).
+
+    ``guide(ex_pad, n_pos, win, mask, ov_err, energy) -> (err, energy)`` may
+    replace the overlap error of every candidate (texture transfer); without it
+    the error is the overlap SSD alone. ``energy`` scales the rounding margin.
+    """
+    eh, ew, C = ex.shape
+    if exemplar_tileable:
+        ex_pad = np.pad(ex, ((0, block - 1), (0, block - 1), (0, 0)), mode="wrap")
+        n_pos = (eh, ew)
+    else:
+        ex_pad = ex
+        n_pos = (eh - block + 1, ew - block + 1)
+
+    ex_sq = np.ascontiguousarray((ex_pad * ex_pad).sum(axis=-1))
+    out = np.zeros((Hc, Wc, C), np.float32)
+    src = np.zeros((Hc, Wc, 2), np.int32)
+    filled = np.zeros((Hc, Wc), bool)
+    ar = np.arange(block)
+    n_y, n_x = len(ys), len(xs)
+    total_cut = 0.0
+    err_sum, err_px, n_cand, n_matched, exact = 0.0, 0, 0, 0, 0
+    bar = progress_bar(n_y * n_x, desc, progress)
+    for by, y0 in enumerate(ys):
+        rows = (y0 + ar) % Hc
+        for bx, x0 in enumerate(xs):
+            cols = (x0 + ar) % Wc
+            widths = dict(
+                left=(xs[bx - 1] + block - x0) if bx > 0 else 0,
+                top=(ys[by - 1] + block - y0) if by > 0 else 0,
+                right=(x0 + block - Wc) if tileable and bx == n_x - 1 else 0,
+                bottom=(y0 + block - Hc) if tileable and by == n_y - 1 else 0,
+            )
+            if tileable:
+                win = np.ix_(rows, cols)
+            else:  # plain slices are views: no gather
+                win = (slice(y0, y0 + block), slice(x0, x0 + block))
+            cur = np.ascontiguousarray(out[win])
+            mask = filled[win]
+            if mask.any():
+                m32 = mask.astype(np.float32)
+                err = _overlap_ssd(ex_pad, ex_sq, cur, m32, n_pos)
+                energy = 2.0 * float((cur * cur)[mask].sum())
+            else:
+                err = np.zeros(n_pos, np.float32)
+                energy = 0.0
+            if guide is not None:
+                err, energy = guide(ex_pad, n_pos, win, mask, err, energy)
+            idx, best, k = _pick(err, tolerance, energy, rng)
+            sy, sx = divmod(idx, n_pos[1])
+            patch = ex_pad[sy: sy + block, sx: sx + block]
+            if mask.any():
+                e = ((patch - cur) ** 2).sum(axis=-1)
+                new, cut_cost = boundary_mask(e, **widths)
+                new |= ~mask  # defensive: nothing unfilled may stay empty
+                total_cut += cut_cost
+                n_ov = int(mask.sum())
+                err_sum += float(e[mask].sum())
+                err_px += n_ov
+                exact += best <= _SSD_REL_EPS * energy
+                n_cand += k
+                n_matched += 1
+            else:
+                new = np.ones((block, block), bool)
+            ny, nx = np.nonzero(new)
+            oy, ox = rows[ny], cols[nx]
+            out[oy, ox] = patch[ny, nx]
+            src[oy, ox, 0] = (sy + ny) % eh
+            src[oy, ox, 1] = (sx + nx) % ew
+            filled[win] = True
+            bar.update(1)
+    bar.close()
+
+    stats = dict(
+        blocks=n_y * n_x,
+        grid=[n_y, n_x],
+        mean_overlap_error=err_sum / err_px if err_px else 0.0,
+        total_cut_cost=total_cut,
+        mean_candidates=n_cand / n_matched if n_matched else 0.0,
+        exact_matches=int(exact),
+    )
+    return src, stats
+
+
+def quilt(
+    exemplar,
+    size,
+    *,
+    block: int | None = None,
+    overlap: int | None = None,
+    tolerance: float = 0.1,
+    tileable: bool = False,
+    exemplar_tileable: bool = False,
+    seed=0,
+    channel_axis: int | None = -1,
+    progress: bool = False,
+    allow_large: bool = False,
+) -> SynthesisResult:
+    """Synthesize a texture by image quilting.
+
+    Parameters
+    ----------
+    exemplar : array_like, (h, w) or (h, w, C)
+        The example texture (float in [0, 1], or integers scaled by their range).
+    size : int or (int, int)
+        Output (height, width); an int means square. Any size: the grid of blocks
+        is synthesized larger and cropped.
+    block : int, optional
+        Block side, >= 2. Default ``min(32, h, w)``. A block larger than the
+        exemplar is clamped to its smaller side with a
+        :class:`~texcore.params.ClampWarning` (recorded in ``diagnostics["clamped"]``).
+    overlap : int, optional
+        Overlap between neighbouring blocks, 1..block-1 (an overlap >= the block
+        is an error). Default ``block // 6`` (at least 1), as in the paper.
+    tolerance : float
+        Candidates are the exemplar blocks whose overlap error is at most
+        ``best * (1 + tolerance) + eps``; one is chosen uniformly. ``eps`` is
+        64 float32 ulps of the overlap's energy (``2 * sum(overlap**2)``), above
+        the rounding of the float32 expanded-form SSD, so that when the best match
+        is exact (``best == 0``, e.g. the exemplar's own continuation) every exact
+        match is kept rather than only those whose rounding happened to give 0.
+        Default 0.1 (the paper's value); must be finite and >= 0.
+    tileable : bool
+        Make the output tile seamlessly: the last column (row) of blocks also
+        overlaps the first one across the wrap-around and is cut against it. The
+        block steps are then spread evenly over the output size (overlaps are at
+        least ``overlap``); each side must be large enough that the wrap overlaps
+        do not collide (about ``2 * block``).
+    exemplar_tileable : bool
+        The exemplar itself tiles: blocks may wrap around its border.
+    seed : int or numpy.random.Generator
+        Randomness; same input, parameters and seed give the same bytes.
+    channel_axis : int or None
+        Axis of the channels (None: 2-D grayscale).
+    progress : bool
+        Show a progress bar on stderr (when it is a terminal).
+    allow_large : bool
+        Skip the memory guard.
+
+    Returns
+    -------
+    SynthesisResult
+        ``image == exemplar[source]`` exactly (no blending); ``seam_cost`` from
+        :func:`synth.seams.seam_costs_from_source`; diagnostics ``blocks``,
+        ``grid``, ``mean_overlap_error`` (mean squared error per overlap pixel of
+        the chosen blocks, summed over channels), ``total_cut_cost`` (sum of the
+        squared-difference error along all cuts), ``mean_candidates`` (per block
+        with an overlap), ``exact_matches`` (blocks whose best overlap error was 0,
+        typically the exemplar's own continuation), ``seam_cost_total`` (sum of
+        ``seam_cost``).
+
+    Raises
+    ------
+    ValueError
+        Bad image, size or parameters (block, overlap out of range, negative or
+        non-finite tolerance, tileable output too small for the block), or too much
+        memory needed.
+
+    References
+    ----------
+    Efros, Freeman. Image Quilting for Texture Synthesis and Transfer.
+    SIGGRAPH 2001.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ex = np.random.default_rng(0).random((48, 48, 3), dtype=np.float32)
+    >>> res = quilt(ex, (64, 80), block=16, seed=1)
+    >>> res.image.shape, bool((res.image == ex[res.source[..., 0], res.source[..., 1]]).all())
+    ((64, 80, 3), True)
+    """
+    return run_method(
+        QUILTING, _core, exemplar, size, seed=seed, tileable=tileable, channel_axis=channel_axis,
+        progress=progress, allow_large=allow_large,
+        params=dict(block=block, overlap=overlap, tolerance=tolerance,
+                    exemplar_tileable=exemplar_tileable),
+    )
+
+
+def _core(job: Job) -> Output:
+    p = job.params
+    ex = job.exemplar
+    block, overlap = block_sizes(job, p["block"], p["overlap"], 32)
+    tolerance, exemplar_tileable, tileable = p["tolerance"], p["exemplar_tileable"], job.tileable
+    H, W = job.size
+    eh, ew, C = ex.shape
+    step = block - overlap
+    ys = _positions(H, block, step, tileable, "height")
+    xs = _positions(W, block, step, tileable, "width")
+    Hc = H if tileable else ys[-1] + block
+    Wc = W if tileable else xs[-1] + block
+    check_memory(
+        Hc * Wc * (24 * C + 64), what=f"a {W}x{H} quilted output", allow_large=job.allow_large
+    )
+
+    src, stats = _quilt_canvas(
+        ex, ys, xs, Hc, Wc, block=block, tolerance=tolerance, tileable=tileable,
+        exemplar_tileable=exemplar_tileable, rng=job.rng, progress=job.progress,
+    )
+    src = np.ascontiguousarray(src[:H, :W])
+    image = ex[src[..., 0], src[..., 1]]  # exact provenance by construction
+    seam = seam_costs_from_source(
+        src, ex, tileable=tileable, exemplar_tileable=exemplar_tileable
+    )
+    return Output(
+        image=image, source=src, seam_cost=seam, diagnostics=stats,
+        params=dict(block=block, overlap=overlap, tolerance=tolerance,
+                    exemplar_tileable=exemplar_tileable),
+    )

@@ -1,0 +1,69 @@
+"""The memory guard: refuse work that would need more than half of the free memory."""
+from __future__ import annotations
+
+import os
+
+from .params import ParameterError
+
+__all__ = ["check_memory", "available_memory"]
+
+
+def available_memory() -> int:
+    """Free physical memory in bytes (8 GiB where the system cannot say)."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - non-POSIX
+        return 8 << 30
+
+
+def check_memory(nbytes: int, *, what: str, allow_large: bool = False, cause: str = "size",
+                 values=None) -> None:
+    """Refuse work that would need more than half of the free memory.
+
+    Parameters
+    ----------
+    nbytes : int
+        Estimated peak bytes of the work.
+    what : str
+        Description used in the message, e.g. ``"a 20000x20000 graph-cut output"``;
+        may name parameters as ``{name}`` / ``{name=}`` placeholders
+        (:func:`texcore.params.render_message`).
+    allow_large : bool
+        Skip the check (the caller takes the risk).
+    cause : str
+        The parameter to make smaller (``"size"``, or e.g. ``"window"`` when the
+        window is what costs the memory); the error's ``name``.
+    values : dict, optional
+        Values of the parameters named in ``what``.
+
+    Raises
+    ------
+    ParameterError
+        Named ``cause``; its message says ``allow_large=True`` in API terms and
+        ``--allow-large`` on the command line.
+
+    Examples
+    --------
+    >>> check_memory(1 << 20, what="a 512x512 output")
+    >>> try:
+    ...     check_memory(1 << 60, what="a huge output")
+    ... except ValueError as e:
+    ...     print(str(e).split(";")[1])
+    ...     print(e.cli_message(lambda n: "--" + n.replace("_", "-")).split(";")[1])
+    ...     print(e.name)
+    ... # doctest: +ELLIPSIS
+     use a smaller size or allow_large=True
+     use a smaller --size or --allow-large
+    size
+    """
+    if allow_large:
+        return
+    avail = available_memory()
+    if nbytes > avail // 2:
+        raise ParameterError(
+            cause,
+            f"{what} would need about {nbytes / 2**30:.1f} GiB of memory, "
+            f"more than half of the {avail / 2**30:.1f} GiB free; "
+            f"use a smaller {{{cause}}} or {{allow_large=}}",
+            {**(values or {}), "allow_large": True},
+        )
