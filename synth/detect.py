@@ -46,9 +46,10 @@ verbatim_share
     window=23 on a 64x64 exemplar copies all of a region of about 42x42
     (under half the exemplar), which must count as 1, not 0.43.
     Flagged above ``0.5``: more than half of the exemplar (or of the output)
-    reproduced as one piece. Patch methods use patches of at most about half the
-    exemplar side (a quarter of its area) and cut them further, so it is reached
-    by lock-in (Efros-Leung's growing verbatim copies), by a crop, or when a
+    reproduced as one piece, unless the output fits inside that exemplar
+    region (``output_fits``): a copy is then the expected answer. Patch
+    methods use patches of at most about half the exemplar side (a quarter
+    of its area) and cut them further, so it is reached by lock-in (Efros-Leung's growing verbatim copies), by a crop, or when a
     method keeps continuing one copy across neighbouring patches (the exact
     continuation matches an overlap perfectly, so quilting and graph cut pick
     it whenever it is available): all are verbatim copying in fact.
@@ -269,9 +270,10 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole) -> dict:
     # border to copy from, so complete lock-in covers just that region.
     ys, xs = src[..., 0][labels > 0], src[..., 1][labels > 0]
     if ex_tileable or ys.size == 0:
-        reachable = h * w
+        region = (h, w)
     else:
-        reachable = int((int(ys.max()) - int(ys.min()) + 1) * (int(xs.max()) - int(xs.min()) + 1))
+        region = (int(ys.max()) - int(ys.min()) + 1, int(xs.max()) - int(xs.min()) + 1)
+    reachable = region[0] * region[1]
     verbatim = largest / float(max(1, min(n_valid, reachable)))
     large_min = max(MIN_COPY_PIXELS, LARGE_COPY * h * w)
     is_large = comp >= large_min
@@ -288,6 +290,8 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole) -> dict:
         "large_copies": int(is_large.sum()),
         "coverage": float(used.mean()),
         "reachable_share": float(reachable) / (h * w),
+        # A crop of the region is then a right answer, so a large copy is no failure.
+        "output_fits": int(not hole and H <= region[0] and W <= region[1]),
     }
 
 
@@ -383,7 +387,8 @@ def flags_from_scores(scores: dict) -> dict:
         "garbage": bool(scores.get("garbage_ratio", 0.0) > THRESHOLDS["garbage"]),
         "seams": bool(visible and scores.get("seam_edges", 0) >= MIN_SEAM_EDGES
                       and scores.get("seam_ratio", 0.0) > THRESHOLDS["seams"]),
-        "verbatim": bool(copies_visible and scores.get("verbatim_share", 0.0) > THRESHOLDS["verbatim"]),
+        "verbatim": bool(copies_visible and not scores.get("output_fits", 0)
+                         and scores.get("verbatim_share", 0.0) > THRESHOLDS["verbatim"]),
         "repetition": bool(copies_visible
                            and scores.get("repeated_share", 0.0) > THRESHOLDS["repetition"]),
     }
@@ -457,7 +462,8 @@ def describe_flags(flags: dict, scores: dict | None = None) -> str:
     if flags.get("verbatim"):
         r = s.get("verbatim_share")
         parts.append("verbatim copying" + (
-            f" (one copy covers {100 * r:.0f}% of the exemplar or output)" if r is not None else ""))
+            f" (one unchanged piece fills {100 * r:.0f}% of the largest copy possible: the exemplar region "
+            "used, or the output where that is smaller)" if r is not None else ""))
     if flags.get("repetition"):
         r = s.get("repeated_share")
         parts.append("repetition" + (

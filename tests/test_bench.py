@@ -344,3 +344,36 @@ def test_cli_bench_quick_with_the_real_library(real_or_standins, tmp_path):
     recs = json.loads((out / "bench.json").read_text())["records"]
     errors = {r["method"]: r["error"] for r in recs if r["error"]}
     assert not errors, errors
+
+
+def _interrupt(*a, **k):
+    raise KeyboardInterrupt
+
+
+def test_cli_bench_interrupted_leaves_nothing_it_created(standins, tmp_path, monkeypatch, capsys):
+    # bench.json is written, then Ctrl-C arrives while the CSV is written.
+    monkeypatch.setattr(sweep, "write_csv", _interrupt)
+    out = tmp_path / "new" / "bench"
+    assert _cli(["bench", "--quick", "-o", str(out), "--no-peer", "-q", "--methods", "quilting"]) == 130
+    assert "interrupted" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []  # neither the folders nor bench.json
+    # A folder that was there is kept, with the user's file in it; only this run's files go.
+    keep = tmp_path / "mine"
+    keep.mkdir()
+    (keep / "notes.txt").write_text("mine")
+    assert _cli(["bench", "--quick", "-o", str(keep), "--no-peer", "-q", "--methods", "quilting"]) == 130
+    assert sorted(p.name for p in keep.iterdir()) == ["notes.txt"]
+
+
+def test_cli_bench_quick_refuses_sizes_that_take_minutes(standins, tmp_path, capsys):
+    out = tmp_path / "q"
+    assert _cli(["bench", "--quick", "--methods", "efros-leung", "--size", "2000x2000", "-o", str(out),
+                 "--no-peer"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "--quick" in err and "2000x2000" in err
+    assert not out.exists()
+    from texsynth.commands.bench import QUICK_MAX_SIDE
+
+    side = f"{QUICK_MAX_SIDE}x{QUICK_MAX_SIDE}"
+    assert _cli(["bench", "--quick", "--methods", "quilting", "--size", side, "-o", str(out), "--no-peer",
+                 "-q"]) == 0

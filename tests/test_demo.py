@@ -33,3 +33,18 @@ def test_demo_writes_a_report(tmp_path):
         assert method in page
     assert "data:image/png;base64," in page and "http://" not in page
     assert (tmp_path / "out" / "speed_accuracy.png").exists()
+
+
+def test_samples_are_a_regular_package_reachable_when_installed(tmp_path):
+    """The installed layout (samples/ as texsynth.samples): it has a __file__ and the loader uses it."""
+    root = Path(__file__).resolve().parents[1]
+    site = tmp_path / "site"
+    shutil.copytree(root / "texsynth", site / "texsynth", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(root / "samples", site / "texsynth" / "samples")
+    code = ("import texsynth.samples as s, texsynth.bundled as b; from pathlib import Path; "
+            "print(Path(s.__file__).parent == b.sample_dir(), b.load_sample('pebbles').shape)")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), str(root)])}
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True,
+                          env=env, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["True", "(96,", "96,", "3)"]

@@ -53,12 +53,25 @@ def raised(flags):
     return {k for k, v in flags.items() if v}
 
 
-def test_verbatim_crop_is_flagged_verbatim_only():
+def test_verbatim_crop_is_scored_but_not_flagged_when_the_output_fits():
+    # An output smaller than the exemplar may rightly be a crop of it: one copy, no failure.
     ex = sample("pebbles")
     r = crop(ex, 64, 64, 10, 20)
-    assert raised(D.detect_failures(r, ex)) == {"verbatim"}
+    assert raised(D.detect_failures(r, ex)) == set()
     s = D.failure_scores(r, ex)
     assert s["verbatim_share"] == 1.0 and s["coherence_sample"] == 0.0 and s["seam_edges"] == 0
+    assert s["output_fits"] == 1
+
+
+def test_one_copy_in_a_larger_output_is_flagged_verbatim_only():
+    ex = sample("pebbles")  # 96x96
+    yy, xx = _grid(128, 128)
+    src = np.stack([yy % 96, xx % 96], -1)  # one 96x96 copy, then a wrap of it elsewhere
+    src[:96, 96:] = np.stack([yy[:96, 96:] - 90, xx[:96, 96:] - 60], -1) % 96
+    s = D.failure_scores(result_from_source(ex, src), ex)
+    assert s["output_fits"] == 0 and s["verbatim_share"] > 0.5
+    assert "verbatim" in raised(D.detect_failures(result_from_source(ex, src), ex))
+    assert "of the largest copy possible" in D.describe_flags({"verbatim": True}, s)
 
 
 def test_white_noise_output_is_flagged_garbage():
@@ -144,7 +157,7 @@ def test_hole_filling_known_pixels_are_not_verbatim_copies():
     r = result_from_source(ex, src, "efros-leung", hole_filling=True)
     assert not D.detect_failures(r, ex)["verbatim"]
     plain = result_from_source(ex, src, "efros-leung")
-    assert D.detect_failures(plain, ex)["verbatim"]  # without the hint it is a copy
+    assert D.failure_scores(plain, ex)["verbatim_share"] > 0.5  # without the hint it scores as a copy
 
 
 def test_degenerate_inputs_do_not_crash():
@@ -164,7 +177,7 @@ def test_degenerate_inputs_do_not_crash():
     g = sample("gravel")
     D.detect_failures(crop(g, 30, 30, 0, 0), g)
     c = crop(ex, 30, 30, 0, 0)
-    assert D.detect_failures(c, np.moveaxis(ex, -1, 0))["verbatim"]
+    assert D.failure_scores(c, np.moveaxis(ex, -1, 0))["verbatim_share"] == 1.0
     with pytest.raises(ValueError, match="channels"):
         D.detect_failures(c, g)
 

@@ -105,3 +105,46 @@ def test_write_refuses_bad_targets(tmp_path):
         write_image(tmp_path / "x.gif", img)
     with pytest.raises(ImageFileError, match="NaN"):
         write_image(tmp_path / "x.png", np.full((2, 2), np.nan, np.float32))
+
+
+@pytest.mark.parametrize("ext", [".jpg", ".bmp"])
+def test_sixteen_bits_into_an_eight_bit_format_is_refused(tmp_path, ext):
+    # JPEG and BMP hold 8 bits: writing 16 would silently drop half of them.
+    with pytest.raises(ImageFileError, match="8 bits"):
+        write_image(tmp_path / f"x{ext}", np.zeros((4, 4, 3), np.float32), bit_depth=16)
+    assert list(tmp_path.iterdir()) == []
+    write_image(tmp_path / f"x{ext}", np.zeros((4, 4, 3), np.float32), bit_depth=8)
+
+
+def _run_cli(argv):
+    from texsynth.cli import main
+
+    return main(argv)
+
+
+@pytest.mark.parametrize("ext", [".jpg", ".jpeg", ".bmp"])
+def test_cli_synth_refuses_16_bit_input_into_an_8_bit_format(tmp_path, ext, capsys, monkeypatch):
+    import synth
+
+    src = tmp_path / "in16.png"
+    cv2.imwrite(str(src), np.random.default_rng(0).integers(0, 65536, (24, 24, 3), dtype=np.uint16))
+    calls = []
+    monkeypatch.setattr(synth, "synthesize", lambda *a, **k: calls.append(1))  # must not be reached
+    out = tmp_path / f"out{ext}"
+    assert _run_cli(["synth", str(src), "-o", str(out), "--size", "32x32"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and err.startswith("texsynth: error:") and "16" in err and ".png" in err
+    assert not out.exists() and not calls and sorted(p.name for p in tmp_path.iterdir()) == ["in16.png"]
+
+
+def test_cli_render_refuses_bit_depth_16_into_jpeg(tmp_path, capsys, monkeypatch):
+    import render.scene
+
+    src = tmp_path / "tex.png"
+    cv2.imwrite(str(src), np.full((16, 16, 3), 128, np.uint8))
+    monkeypatch.setattr(render.scene, "render", lambda *a, **k: pytest.fail("rendered before refusing"))
+    for ext in (".jpg", ".bmp"):
+        out = tmp_path / f"r{ext}"
+        assert _run_cli(["render", str(src), "-o", str(out), "--bit-depth", "16", "--size", "16x16"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.count("\n") == 0 and "--bit-depth 16" in err and not out.exists()

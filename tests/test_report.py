@@ -187,3 +187,22 @@ def test_page_loads_in_headless_chromium(report, tmp_path):
     img = cv2.imread(str(shot), cv2.IMREAD_COLOR)
     assert img.shape[:2] == (1600, 1280)
     assert img.std() > 10  # something was drawn, not a blank page
+
+
+def test_cli_report_interrupted_leaves_nothing_it_created(standins, tmp_path, monkeypatch, capsys):  # noqa: F811
+    import texsynth.report
+    from texsynth.cli import main
+    from texsynth.io import write_image
+
+    ex = tmp_path / "grass.png"
+    write_image(ex, sample("grass")[:32, :32])
+
+    def interrupt(*a, **k):  # the chart files are written, then Ctrl-C
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(texsynth.report, "write_json", interrupt)
+    out = tmp_path / "a" / "r"
+    argv = [str(ex), "--size", "24x16", "--methods", "quilting", "--no-peer", "-q"]
+    assert main(["report", *argv, "-o", str(out)]) == 130
+    assert "interrupted" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["grass.png"]

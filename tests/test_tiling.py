@@ -165,3 +165,28 @@ def test_random_phase_version_of_a_photo_passes():
     rpn = np.real(np.fft.ifft2(np.abs(f) * np.exp(1j * (np.angle(f) + phase)))) + img.mean()
     ok, reasons = verdict(tiling_scores(np.clip(rpn, 0, 1).astype(np.float32)))
     assert ok, reasons
+
+
+def test_cli_notes_jpeg_compression_when_a_jpeg_fails_narrowly(tmp_path, capsys, monkeypatch):
+    import copy
+
+    import mapping.tiling as T
+
+    main, write_image = _cli()
+    tex = P.periodic_noise((64, 64), period=4, channels=3)
+    real = T.tiling_scores(tex)
+    narrow = copy.deepcopy(real)  # the sphere seam just over the limit, as quilting --tileable as JPEG
+    narrow["sphere_seam"]["scales"][0].update(z=3.8, exceeds_max=True)
+    far = copy.deepcopy(real)
+    far["u"]["scales"][0].update(z=9.0, exceeds_max=True)
+    for ext in (".jpg", ".png"):
+        write_image(tmp_path / f"t{ext}", tex)
+    cases = [(".jpg", narrow, True), (".png", narrow, False), (".jpg", far, False), (".jpg", real, False)]
+    for ext, scores, noted in cases:
+        monkeypatch.setattr(T, "tiling_scores", lambda *a, s=scores, **k: s)
+        status = main(["tiling", str(tmp_path / f"t{ext}")])
+        out = capsys.readouterr().out
+        assert status == (0 if scores is real else 1)
+        assert ("8x8 blocks" in out and "PNG" in out) == noted, (ext, out)
+    assert main(["tiling", str(tmp_path / "t.jpg"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["note"] is None

@@ -1,7 +1,6 @@
 """The sample exemplars that ship with the package (the root ``samples/`` folder)."""
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -13,13 +12,22 @@ DEFAULT_SAMPLE = "pebbles"
 
 
 def sample_dir() -> Path:
-    """Folder holding the bundled samples (installed package data, or the source tree)."""
-    # texsynth.samples is a data-only (namespace) package: find its folder from its spec.
-    spec = importlib.util.find_spec("texsynth.samples")
-    for location in (spec.submodule_search_locations or []) if spec else []:
-        if any(Path(location).glob("*.png")):
-            return Path(location)
-    # An editable install maps only the texsynth folder; the samples sit beside it.
+    """Folder holding the bundled samples (the installed ``texsynth.samples``, or the clone's ``samples/``).
+
+    Examples
+    --------
+    >>> sorted(p.name for p in sample_dir().glob("*.png"))[:2]
+    ['brick.png', 'grass.png']
+    """
+    try:
+        from . import samples  # installed: samples/ is the package texsynth.samples
+    except ImportError:
+        samples = None
+    if samples is not None and getattr(samples, "__file__", None):
+        folder = Path(samples.__file__).resolve().parent
+        if any(folder.glob("*.png")):
+            return folder
+    # In a clone (or an editable install that maps only texsynth/) the samples sit beside the package.
     return Path(__file__).resolve().parents[1] / "samples"
 
 
@@ -29,7 +37,16 @@ def sample_paths() -> dict[str, Path]:
 
 
 def load_sample(name: str = DEFAULT_SAMPLE) -> np.ndarray:
-    """A bundled sample as a float32 array (grey (H, W) or RGB (H, W, 3))."""
+    """A bundled sample as a float32 array (grey (H, W) or RGB (H, W, 3)).
+
+    The way to reach the samples from an installed package (``samples/pebbles.png``
+    exists only in a clone).
+
+    Examples
+    --------
+    >>> load_sample("pebbles").shape
+    (96, 96, 3)
+    """
     from .io import read_image
 
     paths = sample_paths()

@@ -2,15 +2,24 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import re
 import sys
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 
-from .io import ALPHA_EXTENSIONS, WRITABLE_EXTENSIONS, ImageFileError, read_image, write_image
+from .io import (
+    ALPHA_EXTENSIONS,
+    SIXTEEN_BIT_EXTENSIONS,
+    WRITABLE_EXTENSIONS,
+    ImageFileError,
+    read_image,
+    write_image,
+)
 
 __all__ = [
     "UsageError",
@@ -20,6 +29,7 @@ __all__ = [
     "read_image_arg",
     "check_output_arg",
     "write_image_arg",
+    "output_folder",
     "print_json",
     "warn",
 ]
@@ -94,13 +104,15 @@ def _same_file(a: Path, b: Path) -> bool:
 
 
 def check_output_arg(path: str, *, inputs=(), extensions=WRITABLE_EXTENSIONS,
-                     channels: int | None = None) -> Path:
+                     channels: int | None = None, bit_depth: int | None = None,
+                     depth_source: str = "the input's 16 bits") -> Path:
     """Validate an output path before any long work starts.
 
     Refuses a path equal to an input, a missing or read-only folder, an
     unsupported extension, and a format that cannot hold the image's alpha
-    channel (``channels`` 2 or 4), so a user never waits for a run that cannot
-    be saved.
+    channel (``channels`` 2 or 4) or its 16 bits (``bit_depth`` 16; the message
+    names ``depth_source``, e.g. "--bit-depth 16"), so a user never waits for a
+    run that cannot be saved as asked.
     """
     out = Path(path)
     if out.suffix.lower() not in extensions:
@@ -109,6 +121,10 @@ def check_output_arg(path: str, *, inputs=(), extensions=WRITABLE_EXTENSIONS,
         )
     if channels in (2, 4) and out.suffix.lower() in WRITABLE_EXTENSIONS and out.suffix.lower() not in ALPHA_EXTENSIONS:
         raise UsageError(f"output {out}: {out.suffix} cannot store the alpha channel of the input; use .png")
+    if (bit_depth == 16 and out.suffix.lower() in WRITABLE_EXTENSIONS
+            and out.suffix.lower() not in SIXTEEN_BIT_EXTENSIONS):
+        raise UsageError(f"output {out}: {out.suffix} holds only 8 bits per channel, so {depth_source} "
+                         "would be lost; use .png or .tif")
     for src in inputs:
         if src is not None and (_same_file(out, Path(src)) or out.resolve() == Path(src).resolve()):
             raise UsageError(f"output {out} is the input file; refusing to overwrite it")
@@ -131,6 +147,54 @@ def write_image_arg(path: str, image: np.ndarray, *, bit_depth: int = 8, inputs=
         return write_image(out, image, bit_depth=bit_depth)
     except ImageFileError as exc:
         raise UsageError(str(exc)) from None
+
+
+def _check_output_folder(out: Path, inputs, writes) -> None:
+    for src in inputs:
+        for name in writes:
+            if Path(src).resolve() == (out / name).resolve():
+                raise UsageError(f"input {src} would be overwritten by the output {out / name}; "
+                                 "choose another output folder")
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"output {out} exists and is not a folder")
+    if out.is_dir() and not os.access(out, os.W_OK | os.X_OK):
+        raise UsageError(f"output folder {out} is not writable")
+
+
+@contextlib.contextmanager
+def output_folder(path: str, *, inputs=(), writes=()) -> Iterator[Path]:
+    """The output folder of a command that writes several files, created if missing.
+
+    ``writes`` are the file names the command writes there; an input that is
+    one of them is refused, so no run overwrites its own exemplar. When the
+    body fails or is interrupted (Ctrl-C), everything this run created is
+    removed again: those of ``writes`` that did not exist before, then the
+    folders it made (when empty), so an interrupted run leaves nothing behind,
+    as a single-file command leaves no partial file. Files that were there
+    before are kept (each was replaced atomically, or not at all).
+    """
+    out = Path(path)
+    _check_output_folder(out, inputs, writes)
+    made = []  # folders this run creates, outermost first
+    for folder in reversed([out, *out.parents]):
+        if not folder.exists():
+            made.append(folder)
+    existed = {name for name in writes if (out / name).exists()}
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"cannot create output folder {out}: {exc.strerror or exc}") from None
+    try:
+        yield out
+    except BaseException:
+        for name in writes:
+            if name not in existed:
+                with contextlib.suppress(FileNotFoundError, IsADirectoryError, PermissionError):
+                    (out / name).unlink()
+        for folder in reversed(made):
+            with contextlib.suppress(OSError):  # not empty: someone else's files, keep them
+                folder.rmdir()
+        raise
 
 
 def print_json(obj) -> None:

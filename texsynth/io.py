@@ -15,11 +15,13 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-__all__ = ["ImageFileError", "read_image", "write_image", "encode_png", "atomic_write_bytes", "atomic_write_text", "WRITABLE_EXTENSIONS"]
+__all__ = ["ImageFileError", "read_image", "write_image", "encode_png", "atomic_write_bytes", "atomic_write_text", "WRITABLE_EXTENSIONS",
+           "ALPHA_EXTENSIONS", "SIXTEEN_BIT_EXTENSIONS"]
 
 #: File extensions ``write_image`` can produce.
 WRITABLE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
-_SIXTEEN_BIT_OK = (".png", ".tif", ".tiff")
+#: Extensions whose files can hold 16 bits per channel.
+SIXTEEN_BIT_EXTENSIONS = (".png", ".tif", ".tiff")
 #: Extensions whose files can hold an alpha channel.
 ALPHA_EXTENSIONS = (".png", ".tif", ".tiff", ".bmp")
 #: Refuse to decode images larger than this many pixels (a decompression bomb guard).
@@ -183,12 +185,19 @@ def write_image(path, image: np.ndarray, *, bit_depth: int = 8) -> Path:
     image : ndarray
         Float in [0, 1], (H, W), (H, W, 3) RGB or (H, W, 4) RGBA.
     bit_depth : {8, 16}
-        16 is kept for PNG and TIFF; other formats store 8 bits.
+        16 needs PNG or TIFF; JPEG and BMP hold 8 bits only, so 16 into them is
+        refused rather than silently quantized.
 
     Returns
     -------
     Path
         The written file.
+
+    Raises
+    ------
+    ImageFileError
+        Unsupported extension, missing folder, alpha or 16 bits into a format
+        that cannot hold them, or a failed write.
     """
     path = Path(path)
     ext = path.suffix.lower()
@@ -204,8 +213,9 @@ def write_image(path, image: np.ndarray, *, bit_depth: int = 8) -> Path:
     img = np.asarray(image)
     if img.ndim == 3 and img.shape[2] in (2, 4) and ext not in ALPHA_EXTENSIONS:
         raise ImageFileError(f"{path}: {ext} cannot store an alpha channel; use .png")
-    depth = bit_depth if ext in _SIXTEEN_BIT_OK else 8
-    ok, buf = cv2.imencode(ext, _to_file_layout(img, depth))
+    if bit_depth == 16 and ext not in SIXTEEN_BIT_EXTENSIONS:
+        raise ImageFileError(f"{path}: {ext} stores 8 bits per channel, not 16; use .png or .tif")
+    ok, buf = cv2.imencode(ext, _to_file_layout(img, bit_depth))
     if not ok:
         raise ImageFileError(f"{path}: OpenCV could not encode the image as {ext}")
     try:

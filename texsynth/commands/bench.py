@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..clitools import UsageError, add_common, add_peer_options, parse_wh, read_image_arg, warn
+from ..clitools import UsageError, add_common, add_peer_options, output_folder, parse_wh, read_image_arg, warn
 
 _EPILOG = (
     "Writes DIR/bench.json (records and run settings), DIR/bench.csv (one row per run: method, setting, "
@@ -35,10 +35,15 @@ def register(subparsers) -> None:
                    help="one output size for every method (default: per method, efros-leung 48x48, the others "
                         "128x128; --quick: 24x24)")
     p.add_argument("--quick", action="store_true",
-                   help="a tiny sweep, one setting per method at 24x24, for smoke tests (default: off)")
+                   help="a tiny sweep, one setting per method at 24x24, for smoke tests; with --size at most "
+                        "128x128 (default: off)")
     add_peer_options(p)
     p.set_defaults(run=run)
 
+
+#: The largest output area (as a square side) ``--quick`` accepts: exact Efros-Leung is
+#: quadratic, so a large ``--size`` would turn the seconds-long smoke test into minutes or hours.
+QUICK_MAX_SIDE = 128
 
 #: Files ``texsynth bench`` writes into its folder.
 BENCH_FILES = ("bench.json", "bench.csv", "speed_accuracy.png", "speed_accuracy.svg")
@@ -76,31 +81,6 @@ def load_exemplars(paths) -> dict:
     return out
 
 
-def output_dir(path: str, *, inputs=(), writes=()) -> Path:
-    """Create the output folder (and parents) or raise a UsageError that says why not.
-
-    ``writes`` are the file names the command will write there; an input that is
-    one of them is refused, so no run overwrites its own exemplar.
-    """
-    import os
-
-    out = Path(path)
-    for src in inputs:
-        for name in writes:
-            if Path(src).resolve() == (out / name).resolve():
-                raise UsageError(f"input {src} would be overwritten by the output {out / name}; "
-                                 "choose another output folder")
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"output {out} exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(f"cannot create output folder {out}: {exc.strerror or exc}") from None
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise UsageError(f"output folder {out} is not writable")
-    return out
-
-
 def run(args) -> int:
     import synth
 
@@ -111,7 +91,6 @@ def run(args) -> int:
     methods = parse_methods(args.methods)
     size = parse_wh(args.size) if args.size else None
     exemplars = load_exemplars(args.exemplars)
-    out = output_dir(args.output, inputs=args.exemplars, writes=BENCH_FILES)
     peer = None
     if args.peer:
         peer = find_peer(args.peer)
@@ -122,28 +101,32 @@ def run(args) -> int:
         if peer is None:
             warn("texture-synthesis not found on PATH or in ~/.cargo/bin: peer columns skipped "
                  "(cargo install texture-synthesis-cli, or --peer PATH)", quiet=args.quiet)
+    if args.quick and size is not None and size[0] * size[1] > QUICK_MAX_SIDE ** 2:
+        raise UsageError(f"--quick is a smoke test that takes seconds, for sizes up to {QUICK_MAX_SIDE}x"
+                         f"{QUICK_MAX_SIDE}; got --size {size[1]}x{size[0]}: drop --quick to bench that size")
     settings = default_settings(methods, quick=args.quick, size=size)
-    records = run_sweep(exemplars, settings, seed=args.seed, peer=peer, progress=not args.quiet)
-    meta = {
-        "size": args.size,
-        "exemplars": {n: list(img.shape) for n, img in exemplars.items()},
-        "methods": methods or list(synth.METHODS),
-        "quick": bool(args.quick),
-        "seed": args.seed,
-        "settings": [{"method": s.method, "setting": s.label, "params": s.params, "size": list(s.size)}
-                     for s in settings],
-        "peer": peer_version(peer) if peer else None,
-    }
-    write_json(records, out / "bench.json", meta=meta)
-    write_csv(records, out / "bench.csv")
-    charts = speed_accuracy_chart(records, out / "speed_accuracy",
-                                  title=f"Speed versus accuracy, mean over {len(exemplars)} exemplar(s)")
-    failed = [r for r in records if r.get("error")]
-    for r in failed:
-        warn(f"{r['exemplar']}: {r['method']} {r['setting']}: {r['error']}", quiet=args.quiet)
-    _print_summary(records)
-    print(f"wrote {out / 'bench.json'}, {out / 'bench.csv'}, {charts[0]}, {charts[1]}")
-    return 0
+    with output_folder(args.output, inputs=args.exemplars, writes=BENCH_FILES) as out:
+        records = run_sweep(exemplars, settings, seed=args.seed, peer=peer, progress=not args.quiet)
+        meta = {
+            "size": args.size,
+            "exemplars": {n: list(img.shape) for n, img in exemplars.items()},
+            "methods": methods or list(synth.METHODS),
+            "quick": bool(args.quick),
+            "seed": args.seed,
+            "settings": [{"method": s.method, "setting": s.label, "params": s.params, "size": list(s.size)}
+                         for s in settings],
+            "peer": peer_version(peer) if peer else None,
+        }
+        write_json(records, out / "bench.json", meta=meta)
+        write_csv(records, out / "bench.csv")
+        charts = speed_accuracy_chart(records, out / "speed_accuracy",
+                                      title=f"Speed versus accuracy, mean over {len(exemplars)} exemplar(s)")
+        failed = [r for r in records if r.get("error")]
+        for r in failed:
+            warn(f"{r['exemplar']}: {r['method']} {r['setting']}: {r['error']}", quiet=args.quiet)
+        _print_summary(records)
+        print(f"wrote {out / 'bench.json'}, {out / 'bench.csv'}, {charts[0]}, {charts[1]}")
+        return 0
 
 
 def _print_summary(records) -> None:

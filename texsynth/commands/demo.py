@@ -22,7 +22,9 @@ def register(subparsers) -> None:
     )
     add_common(p, output=False)
     p.add_argument("-o", "--output", default="texsynth-demo", metavar="DIR",
-                   help="folder for the report and the images, created if missing (default: ./%(default)s)")
+                   help="folder for the report, created if missing: index.html (every image is embedded in "
+                        "the page), report.json and the speed-versus-accuracy chart (PNG, SVG) "
+                        "(default: ./%(default)s)")
     p.add_argument("--sample", default=DEFAULT_SAMPLE, choices=sorted(sample_paths()),
                    help="bundled exemplar to use (default: %(default)s)")
     p.add_argument("--size", default="128x128", metavar="WxH",

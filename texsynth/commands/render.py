@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
     if args.bump and args.normal_map:
         raise UsageError("--bump and --normal-map both set the shading normal; give one of them")
     inputs = [args.texture] + [x for x in (args.bump, args.normal_map) if x]
-    check_output_arg(args.output, inputs=inputs)
+    check_output_arg(args.output, inputs=inputs, bit_depth=args.bit_depth, depth_source="--bit-depth 16")
     texture, _depth = read_image_arg(args.texture, "texture")
     check_output_arg(args.output, inputs=inputs, channels=1 if texture.ndim == 2 else texture.shape[2])
     bump = normal_map = None

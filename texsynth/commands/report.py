@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..clitools import UsageError, add_common, add_peer_options, parse_wh, warn
-from .bench import load_exemplars, output_dir, parse_methods
+from ..clitools import UsageError, add_common, add_peer_options, output_folder, parse_wh, warn
+from .bench import load_exemplars, parse_methods
 
 #: Files ``texsynth report`` writes into its folder.
 REPORT_FILES = ("index.html", "report.json", "speed_accuracy.png", "speed_accuracy.svg")
@@ -40,14 +40,14 @@ def run(args) -> int:
     methods = parse_methods(args.methods)
     size = parse_wh(args.size)
     exemplars = load_exemplars(args.exemplars)
-    out = output_dir(args.output, inputs=args.exemplars, writes=REPORT_FILES)
     peer = False if args.no_peer else None
     if args.peer:
         peer = find_peer(args.peer)
         if peer is None:
             raise UsageError(f"--peer {args.peer}: not found or not executable")
-    index = build_report(exemplars, size=size, methods=methods, seed=args.seed, out_dir=out,
-                         progress=not args.quiet, peer=peer)
+    with output_folder(args.output, inputs=args.exemplars, writes=REPORT_FILES) as out:
+        index = build_report(exemplars, size=size, methods=methods, seed=args.seed, out_dir=out,
+                             progress=not args.quiet, peer=peer)
     warn_failed_runs(out / "report.json", quiet=args.quiet)
     print(index)
     return 0

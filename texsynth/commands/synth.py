@@ -139,7 +139,7 @@ def run(args) -> int:
     exemplar, depth = read_image_arg(args.input)
     inputs = [args.input] + ([args.mask] if args.mask else [])
     channels = 1 if exemplar.ndim == 2 else exemplar.shape[2]
-    out_path = check_output_arg(args.output, inputs=inputs, channels=channels)
+    out_path = check_output_arg(args.output, inputs=inputs, channels=channels, bit_depth=depth)
     if args.diagnostics:
         check_output_arg(args.diagnostics, inputs=inputs + [args.output], extensions=(".json",))
     params = method_params(args)

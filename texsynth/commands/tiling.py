@@ -5,8 +5,44 @@ Exit status: 0 when it tiles, 1 when it does not, 2 on bad input.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from ..clitools import UsageError, print_json, read_image_arg
+
+#: A JPEG failing by at most this many times the z limit gets the compression note.
+JPEG_NEAR = 2.0
+
+_CHECKS = ("u", "v", "cylinder_seam", "sphere_seam")
+
+
+def _is_jpeg(path) -> bool:
+    try:
+        with open(path, "rb") as fh:
+            return fh.read(3) == b"\xff\xd8\xff"
+    except OSError:
+        return False
+
+
+def jpeg_note(path, scores: dict, tiles: bool) -> str | None:
+    """Why a JPEG that narrowly fails may tile as PNG; ``None`` when that does not apply.
+
+    JPEG smooths neighbouring pixels inside its 8x8 blocks, which start at the
+    image's top-left corner and do not wrap: the wrap pair (last and first
+    column or row) never shares a block, so it keeps its step while the interior
+    pairs it is measured against get smoother, and its z rises (pebbles quilted
+    with ``--tileable``: sphere seam z 2.4 as PNG, 3.8 as JPEG). A failure far
+    beyond the limit is a real seam and gets no note.
+    """
+    if tiles or not _is_jpeg(path):
+        return None
+    limit = scores["thresholds"]["z"]
+    failing = [r["z"] for key in _CHECKS for r in scores[key]["scales"] if r["z"] > limit and r["exceeds_max"]]
+    if not failing or max(failing) > JPEG_NEAR * limit:
+        return None
+    return (f"{Path(path).name} is a JPEG and fails narrowly (worst z={max(failing):.1f}, limit {limit:g}): "
+            "JPEG smooths pixels inside its 8x8 blocks, which do not wrap around the borders, so the wrap "
+            "seam keeps its step while the interior it is compared with gets smoother. Compression may be "
+            "what breaks the wrap: save tileable textures as PNG and check that file.")
 
 
 def register(subparsers) -> None:
@@ -19,8 +55,9 @@ def register(subparsers) -> None:
             "the discontinuity across the u = 0 seam when mapped on a cylinder and a sphere, "
             "and the pinching at the sphere's poles. A border or seam fails when its jump is "
             "more than 3 interior spreads (p95 - median) above the interior median and larger "
-            "than every interior jump. Exit status 0 when it tiles, 1 when it does not, "
-            "2 on bad input."
+            "than every interior jump. A JPEG that fails narrowly gets a note: its 8x8 compression "
+            "blocks do not wrap, which alone can push a tileable texture over the limit; check the PNG. "
+            "Exit status 0 when it tiles, 1 when it does not, 2 on bad input."
         ),
     )
     p.add_argument("texture", metavar="TEXTURE", help="texture image (gray or colour), at least 16x16")
@@ -43,12 +80,16 @@ def run(args: argparse.Namespace) -> int:
     image, _ = read_image_arg(args.texture, what="texture")
     scores = tiling_scores(image, scales=args.scales)
     tiles, reasons = verdict(scores, strict_poles=args.strict_poles)
+    note = jpeg_note(args.texture, scores, tiles)
     if args.json:
-        print_json({"texture": str(args.texture), "tiles": tiles, "reasons": reasons, "scores": scores})
+        print_json({"texture": str(args.texture), "tiles": tiles, "reasons": reasons, "scores": scores,
+                    "note": note})
     else:
         h, w = scores["shape"]
         print(f"{args.texture} ({w}x{h})")
         for line in reasons:
             print(f"  {line}")
         print(f"verdict: {'tiles' if tiles else 'does not tile'}")
+        if note:
+            print(f"note: {note}")
     return 0 if tiles else 1
