@@ -33,6 +33,17 @@ def test_demo_writes_a_report(tmp_path):
         assert method in page
     assert "data:image/png;base64," in page and "http://" not in page
     assert (tmp_path / "out" / "speed_accuracy.png").exists()
+    # Tileable outputs, each with the tiling verdict beside its 3-D views and in report.json.
+    import json
+
+    doc = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert doc["meta"]["tileable"] is True
+    records = [r for r in doc["records"] if r["method"] != "texture-synthesis"]
+    assert len(records) == 4 and page.count("Tiling check") == 4
+    for r in records:
+        assert r["params"].get("tileable") is True
+        assert set(r["tiling"]["checks"]) == {"u", "v", "cylinder_seam", "sphere_seam"}
+        assert isinstance(r["tiling"]["tiles"], bool)
 
 
 def test_samples_are_a_regular_package_reachable_when_installed(tmp_path):

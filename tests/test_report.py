@@ -206,3 +206,97 @@ def test_cli_report_interrupted_leaves_nothing_it_created(standins, tmp_path, mo
     assert main(["report", *argv, "-o", str(out)]) == 130
     assert "interrupted" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["grass.png"]
+
+
+# ---------------------------------------------------------------------------
+# Sizes, time budgets and the tiling check (texsynth.plan)
+# ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("shape", [(16, 16), (96, 96), (400, 400), (300, 520), (1024, 1024)])
+def test_report_size_is_larger_than_the_exemplar(shape):
+    from texsynth.plan import MAX_AUTO_SIDE, report_size
+
+    h, w = report_size(shape)
+    assert h > shape[0] and w > shape[1]  # a crop of the exemplar cannot be the answer
+    assert h % 8 == 0 and w % 8 == 0
+    for side, out in ((shape[0], h), (shape[1], w)):
+        assert out == max(-(-2 * side // 8) * 8 if 2 * side <= MAX_AUTO_SIDE else MAX_AUTO_SIDE,
+                          -(-5 * side // 32) * 8)
+
+
+def test_exact_efros_leung_is_downscaled_or_skipped_to_fit_its_budget():
+    from texsynth.plan import MIN_EL_EXEMPLAR, estimate_seconds, plan_run
+
+    # The issue's case: a 400 px photo took 102 s to 96x96.
+    assert 102 / 2 <= estimate_seconds("efros-leung", (400, 400), (96, 96)) <= 2 * 102
+    p = plan_run("efros-leung", (400, 400), (512, 512), budget_s=20)
+    assert p.scale > 1 and not p.skipped and p.estimate_s <= 20
+    assert p.size == (round(512 / p.scale), round(512 / p.scale))
+    assert estimate_seconds("efros-leung", (400 // (p.scale - 1),) * 2, (512 // (p.scale - 1),) * 2) > 20
+    assert "downscaled" in p.note and "budget" in p.note
+    small = plan_run("efros-leung", (96, 96), (192, 192), budget_s=20)
+    assert small.scale == 1 and small.note == ""
+    skip = plan_run("efros-leung", (40, 40), (80, 80), budget_s=1e-4)
+    assert skip.skipped and "skipped" in skip.note and 40 // 2 < MIN_EL_EXEMPLAR
+    # The linear methods run at the size asked, with a note when over budget.
+    fast = plan_run("graphcut", (400, 400), (512, 512), budget_s=20)
+    assert fast.scale == 1 and fast.size == (512, 512) and not fast.skipped
+
+
+def test_scoring_queries_bound_the_patch_searches():
+    from texsynth.plan import SCORING_WORK, scoring_queries
+
+    assert scoring_queries((96, 96), (192, 192)) == (32768, 512)  # the metrics' defaults
+    coh, com = scoring_queries((400, 400), (512, 512))
+    assert coh * 394 * 394 <= SCORING_WORK and coh >= 256 and com == 512
+
+
+def test_report_on_a_photo_sized_exemplar_plans_and_checks_tiling(standins, tmp_path):  # noqa: F811
+    import json
+
+    ex = np.clip(cv2.resize(sample("gravel"), (160, 160)), 0, 1)
+    index = build_report({"photo": ex}, out_dir=tmp_path, peer=False, render_size=32, budget_s=0.5,
+                         params={"quilting": {"block": 16}, "graphcut": {"patch": 16}})
+    doc = json.loads((tmp_path / "report.json").read_text())
+    assert doc["meta"]["sizes"] == {"photo": [320, 320]} and doc["meta"]["budget_s"] == 0.5
+    recs = {r["method"]: r for r in doc["records"]}
+    el = recs["efros-leung"]
+    assert el["plan"]["scale"] > 1 and (el["height"], el["width"]) == tuple(el["plan"]["size"])
+    assert el["height"] < 320 and doc["meta"]["plans"]["photo"]["efros-leung"]["scale"] == el["plan"]["scale"]
+    for m in ("pixel-fast", "quilting", "graphcut"):
+        assert (recs[m]["height"], recs[m]["width"]) == (320, 320) and recs[m]["plan"]["scale"] == 1
+    for r in recs.values():
+        t = r["tiling"]
+        assert isinstance(t["tiles"], bool) and set(t["checks"]) == {"u", "v", "cylinder_seam", "sphere_seam"}
+        assert {"north", "south", "pinch"} <= set(t["poles"]) and t["reasons"]
+    page = index.read_text()
+    assert page.count("Tiling check") == len(recs) and "u wrap (left/right)" in page and "sphere poles" in page
+    assert "downscaled" in page and "320×320" in page and "0.5 s time budget" in page
+    for attrs in _parse(page).imgs:
+        _decode_png(attrs["src"])
+
+
+def test_report_skips_exact_efros_leung_when_no_downscale_fits(standins, tmp_path):  # noqa: F811
+    import json
+
+    index = build_report({"g": sample("gravel")[:40, :40]}, methods=["efros-leung", "quilting"],
+                         params={"quilting": {"block": 8}}, out_dir=tmp_path, peer=False, budget_s=1e-6)
+    recs = {r["method"]: r for r in json.loads((tmp_path / "report.json").read_text())["records"]}
+    assert recs["efros-leung"]["skipped"] and recs["efros-leung"]["time_s"] is None
+    assert recs["quilting"]["time_s"] is not None  # linear methods still run, noted as over budget
+    page = index.read_text()
+    assert "skipped: time budget" in page and "use pixel-fast" in page
+
+
+def test_tiling_check_agrees_with_mapping_tiling():
+    from mapping.procedural import periodic_noise
+    from mapping.tiling import tiling_scores, verdict
+    from texsynth.report import tiling_check
+
+    good = periodic_noise(48, period=4)
+    ramp = np.tile(np.linspace(0, 1, 48, dtype=np.float32), (48, 1))
+    for img, tiles in ((good, True), (ramp, False)):
+        t = tiling_check(img)
+        assert t["tiles"] is tiles and t["reasons"] == verdict(tiling_scores(img))[1]
+    assert not tiling_check(ramp)["checks"]["u"]["ok"] and tiling_check(ramp)["checks"]["v"]["ok"]
+    assert tiling_check(np.zeros((8, 8), np.float32))["tiles"] is None

@@ -5,8 +5,12 @@ styles and the small load check are inline. Per exemplar it shows the exemplar;
 each method's output at the same size and seed; a 2x2 tiling of each (seams
 that would show when the texture repeats jump out there); the provenance map
 (source row -> red, source column -> green) and the seam map; the texture on a
-sphere and a cylinder (when :mod:`render.scene` is available); the metric table
-with times; the failure flags; and the speed-versus-accuracy chart.
+sphere and a cylinder (when :mod:`render.scene` is available) beside the verdict
+of :mod:`mapping.tiling` (u/v wrap, cylinder and sphere seams, poles); the metric
+table with times; the failure flags; and the speed-versus-accuracy chart.
+Output sizes and per-method time budgets come from :mod:`texsynth.plan` (an
+output larger than the exemplar; exact Efros-Leung downscaled or skipped when
+it would not fit its budget), and the page says what was chosen.
 
 Images are shown at their true pixel size; where they are enlarged, by whole
 factors and with ``image-rendering: pixelated``, the caption says so.
@@ -30,6 +34,7 @@ from synth.seams import seam_costs_from_source
 from . import __version__
 from .charts import chart_png_bytes, speed_accuracy_chart
 from .io import atomic_write_text, encode_png
+from .plan import DEFAULT_BUDGET_S, MAX_AUTO_SIDE, RunPlan, budget_evaluate, downscale, plan_run, report_size
 from .sweep import FLAG_NAMES, Setting, run_case, run_peer_case, write_json
 
 __all__ = [
@@ -41,6 +46,7 @@ __all__ = [
     "seam_image",
     "tile2x2",
     "render_views",
+    "tiling_check",
 ]
 
 #: Images narrower than this are enlarged by a whole factor for display.
@@ -54,7 +60,10 @@ class MethodRun:
     method: str
     label: str
     record: dict
-    result: object | None  # SynthesisResult, None when the run failed
+    result: object | None  # SynthesisResult, None when the run failed or was skipped
+    exemplar: np.ndarray | None = None  # what it ran on, when not the section's exemplar (downscaled)
+    plan: RunPlan | None = None
+    tiling: dict | None = None  # tiling_check of the output
 
 
 # ---------------------------------------------------------------------------
@@ -224,6 +233,77 @@ def render_views(texture: np.ndarray, *, size: int = 160) -> dict[str, np.ndarra
     return views
 
 
+_TILING_CHECKS = (("u", "u wrap (left/right)"), ("v", "v wrap (top/bottom)"),
+                  ("cylinder_seam", "cylinder seam"), ("sphere_seam", "sphere seam"))
+
+
+def tiling_check(texture: np.ndarray) -> dict:
+    """The verdict of :mod:`mapping.tiling` on a texture, JSON-friendly, for the report.
+
+    Returns
+    -------
+    dict
+        ``tiles`` (bool), ``checks`` (``u``, ``v``, ``cylinder_seam``,
+        ``sphere_seam``: each ``ok`` and its worst ``z`` over the scales),
+        ``poles`` (``north``, ``south`` ring-variance ratios, ``pinch``),
+        ``z_limit`` and ``reasons`` (the verdict's lines); or ``error`` when the
+        check cannot run (a texture under 16 px).
+
+    References
+    ----------
+    Kwatra et al., Graphcut Textures, SIGGRAPH 2003 (tileable output); see :mod:`mapping.tiling`.
+
+    Examples
+    --------
+    >>> from mapping.procedural import periodic_noise
+    >>> t = tiling_check(periodic_noise(32, period=4))
+    >>> t["tiles"], sorted(t["checks"])
+    (True, ['cylinder_seam', 'sphere_seam', 'u', 'v'])
+    """
+    from mapping.tiling import tiling_scores, verdict
+
+    try:
+        scores = tiling_scores(texture)
+    except ValueError as exc:
+        return {"tiles": None, "error": str(exc)}
+    tiles, reasons = verdict(scores)
+    limit = scores["thresholds"]["z"]
+    checks = {}
+    for key, _ in _TILING_CHECKS:
+        rows = scores[key]["scales"]
+        ok = not any(r["z"] > limit and r["exceeds_max"] for r in rows)
+        checks[key] = {"ok": bool(ok), "z": float(max(r["z"] for r in rows))}
+    p = scores["poles"]
+    pl = scores["thresholds"]["pole"]
+    return {"tiles": bool(tiles), "checks": checks,
+            "poles": {"north": float(p["north"]), "south": float(p["south"]),
+                      "pinch": bool(max(p["north"], p["south"]) > pl)},
+            "z_limit": float(limit), "reasons": reasons}
+
+
+def _tiling_html(t: dict | None, tileable: bool) -> str:
+    if not t:
+        return ""
+    if t.get("error"):
+        return f'<div class="tiling"><b>Tiling check</b><p class="note">not run: {_e(t["error"])}</p></div>'
+    verdict = ('<span class="badge ok">tiles</span>' if t["tiles"]
+               else '<span class="badge bad">does not tile</span>')
+    rows = "".join(
+        f'<tr><td class="l">{_e(label)}</td><td>{t["checks"][key]["z"]:.1f}</td>'
+        f'<td class="l">{"ok" if t["checks"][key]["ok"] else "<b class=err>seam</b>"}</td></tr>'
+        for key, label in _TILING_CHECKS)
+    p = t["poles"]
+    rows += (f'<tr><td class="l">sphere poles</td><td>{max(p["north"], p["south"]):.2f}</td>'
+             f'<td class="l">{"pinch (note)" if p["pinch"] else "ok"}</td></tr>')
+    why = ("synthesized tileable, so every check should pass" if tileable
+           else "synthesized without --tileable, so wrap seams are expected")
+    return (f'<div class="tiling"><b>Tiling check</b> {verdict}'
+            f'<table><tr><th class="l">mapping.tiling</th><th>z</th><th class="l"></th></tr>{rows}</table>'
+            f'<p class="note">z: the jump across the wrap or seam in spreads of the interior jumps; a seam '
+            f'fails above {t["z_limit"]:g} when it also beats every interior jump. Poles: ring variance '
+            f'at the pole (pinching is noted, not failed). Output {why}.</p></div>')
+
+
 # ---------------------------------------------------------------------------
 # HTML pieces
 # ---------------------------------------------------------------------------
@@ -263,6 +343,11 @@ summary { cursor: pointer; color: var(--muted); }
 .legend { display: flex; gap: 10px; align-items: center; font-size: 12px; color: var(--muted); }
 .err { color: var(--bad); }
 footer { margin-top: 40px; color: var(--muted); font-size: 12px; }
+.tiling { max-width: 260px; font-size: 12px; }
+.row.objects { flex-wrap: nowrap; }
+.tiling table { margin: 4px 0; }
+.tiling p.note { margin: 2px 0; font-size: 11px; }
+ul.plan { margin: 4px 0 12px; color: var(--muted); max-width: 1100px; }
 """
 
 # Runs before the body is parsed so that it also sees image load errors, then
@@ -390,13 +475,19 @@ def _metric_table(runs: list[MethodRun]) -> str:
         if lower and len(vals) > 1:
             best[key] = min(vals)
     head = ('<tr><th class="l">method, setting</th><th class="l">failure flags</th>'
-            '<th>time (s)</th><th>× fastest</th>'
+            '<th class="l" title="mapping.tiling verdict on the output">tiles?</th>'
+            '<th>output</th><th>time (s)</th><th>× fastest</th>'
             + "".join(f'<th title="{_e(k)}">{_e(h)}</th>' for h, k, _ in cols) + "</tr>")
     rows = []
     for run in runs:
         r = run.record
+        t_ok = (r.get("tiling") or {}).get("tiles")
+        tiles = "–" if t_ok is None else ("yes" if t_ok else '<span class="err">no</span>')
+        skipped = r.get("skipped")
         cells = [f'<td class="l"><b>{_e(run.method)}</b> <span class="muted">{_e(run.label)}</span></td>',
-                 f'<td class="l">{_flag_badges(r, run.result, text_line=False)}</td>']
+                 f'<td class="l">{_flag_badges(r, run.result, text_line=False)}</td>' if not skipped
+                 else '<td class="l"><span class="badge na">skipped (time budget)</span></td>',
+                 f'<td class="l">{tiles}</td>', f"<td>{r.get('width')}×{r.get('height')}</td>"]
         t = r.get("time_s")
         cells.append(f'<td class="{"best" if t is not None and best.get("time_s") == t else ""}">{_fmt(t)}</td>')
         cells.append(f"<td>{_fmt(t / fastest) if t and fastest else '–'}</td>")
@@ -408,7 +499,8 @@ def _metric_table(runs: list[MethodRun]) -> str:
     # Every metric, for whoever wants the numbers behind the headline columns.
     keys = []
     for r in records:
-        keys += [k for k in r if k not in keys and k not in ("exemplar", "params", "error")]
+        keys += [k for k in r if k not in keys and k not in ("exemplar", "params", "error", "tiling", "plan",
+                                                              "skipped")]
     full_head = "<tr>" + "".join(f'<th class="l">{_e(k)}</th>' if i < 2 else f"<th>{_e(k)}</th>"
                                  for i, k in enumerate(["method", "setting"] + [k for k in keys if k not in ("method", "setting")])) + "</tr>"
     full_rows = []
@@ -426,33 +518,50 @@ def _metric_table(runs: list[MethodRun]) -> str:
             f"{''.join(full_rows)}</table></div></details>")
 
 
-def _method_card(run: MethodRun, exemplar, views, seam_scale: float, zoom: int) -> str:
+#: Tilings of outputs wider or taller than this are shown at half resolution (the page stays small).
+_TILE_FULL_SIDE = 256
+
+
+def _method_card(run: MethodRun, exemplar, views, seam_scale: float, tileable: bool) -> str:
     r, res = run.record, run.result
     t = r.get("time_s")
+    plan_note = f'<p class="note">{_e(run.plan.note)}</p>' if run.plan is not None and run.plan.note else ""
+    if r.get("skipped"):
+        head = (f"<header><h3>{_e(run.method)}</h3><span class=\"muted\">{_e(run.label)}</span>"
+                '<span class="badge na">skipped: time budget</span></header>')
+        return f'<div class="card">{head}{plan_note}</div>'
     head = (f"<header><h3>{_e(run.method)}</h3><span class=\"muted\">{_e(run.label)}"
             f"{' · ' + format(t, '.3g') + ' s' if t is not None else ''}</span>{_flag_badges(r, res)}</header>")
     if res is None:
-        return f'<div class="card">{head}<p class="err">Failed: {_e(r.get("error"))}</p></div>'
+        return f'<div class="card">{head}<p class="err">Failed: {_e(r.get("error"))}</p>{plan_note}</div>'
+    ex = run.exemplar if run.exemplar is not None else exemplar
     img = res.image
+    zoom = _zoom(img.shape)
+    tiled, tile_note = tile2x2(img), ""
+    if max(img.shape[:2]) > _TILE_FULL_SIDE:
+        tiled, tile_note = downscale(tiled, 2), " Shown at half resolution."
     figs = [
         _figure(img, f"{run.method} output", "Output.", zoom=zoom),
-        _figure(tile2x2(img), f"{run.method} tiled 2x2",
-                "Tiled 2×2: repeats and wrap-around seams show here."),
+        _figure(tiled, f"{run.method} tiled 2x2",
+                "Tiled 2×2: repeats and wrap-around seams show here." + tile_note),
     ]
     if res.source is not None:
-        figs.append(_figure(provenance_image(res.source, exemplar.shape), f"{run.method} provenance",
+        figs.append(_figure(provenance_image(res.source, ex.shape), f"{run.method} provenance",
                             "Provenance: source row → red, column → green. Smooth ramps = verbatim copies.",
                             zoom=zoom))
-        strength = _seam_strength(res, exemplar)
+        strength = _seam_strength(res, ex)
         figs.append(_figure(seam_image(strength, img, scale=seam_scale), f"{run.method} seams",
                             "Seams: bright = costly seam edge (same scale for all methods).", zoom=zoom))
     else:
         figs.append('<p class="note" style="max-width:220px">No provenance or seam map: this method '
                     "does not report where its pixels came from.</p>")
-    if isinstance(views, dict):
-        for shape, view in views.items():
-            figs.append(_figure(view, f"{run.method} on a {shape}", f"On a {shape}."))
+    # The 3-D views and the tiling verdict stay together: the verdict explains the seams they show.
+    on_objects = [_figure(view, f"{run.method} on a {shape}", f"On a {shape}.")
+                  for shape, view in (views.items() if isinstance(views, dict) else ())]
+    on_objects.append(_tiling_html(run.tiling, tileable and run.method in synth.METHODS))
+    figs.append(f'<div class="row objects">{"".join(on_objects)}</div>')
     note = "" if isinstance(views, dict) else f'<p class="note">{_e(views)}</p>'
+    note += plan_note
     used = {k: v for k, v in (r.get("params") or {}).items()
             if k not in ("progress", "allow_large", "channel_axis") and not isinstance(v, dict)}
     if used:
@@ -461,11 +570,31 @@ def _method_card(run: MethodRun, exemplar, views, seam_scale: float, zoom: int) 
     return f'<div class="card">{head}<div class="row">{"".join(figs)}</div>{note}</div>'
 
 
+def _plan_list(runs: list[MethodRun], size, budget_s: float) -> str:
+    h, w = size
+    items = []
+    for run in runs:
+        p = run.plan
+        if p is None:
+            continue
+        if p.skipped:
+            what = "skipped"
+        elif p.scale > 1:
+            what = f"{p.size[1]}×{p.size[0]} from the exemplar downscaled {p.scale}×"
+        else:
+            what = f"{p.size[1]}×{p.size[0]}"
+        items.append(f"<li><b>{_e(run.method)}</b>: {_e(what)}, estimated {p.estimate_s:.2g} s"
+                     + (f" — {_e(p.note)}" if p.note else "") + "</li>")
+    return (f'<p class="note">What ran: {w}×{h} outputs, each method with a {budget_s:g} s time budget '
+            f"(texsynth.plan).</p><ul class=\"plan\">{''.join(items)}</ul>")
+
+
 def _exemplar_section(name: str, exemplar: np.ndarray, runs: list[MethodRun], size, seed: int,
-                      render_size: int) -> str:
+                      render_size: int, *, budget_s: float = DEFAULT_BUDGET_S, tileable: bool = False,
+                      size_note: str = "") -> str:
     zoom_ex = _zoom(exemplar.shape)
     key = provenance_key(exemplar.shape)
-    strengths = [_seam_strength(r.result, exemplar) for r in runs]
+    strengths = [_seam_strength(r.result, r.exemplar if r.exemplar is not None else exemplar) for r in runs]
     nonzero = np.concatenate([s[s > 0] for s in strengths if s is not None] or [np.zeros(0)])
     seam_scale = float(np.percentile(nonzero, 99)) if nonzero.size else 1.0
     h, w = size
@@ -477,25 +606,34 @@ def _exemplar_section(name: str, exemplar: np.ndarray, runs: list[MethodRun], si
                 "gives to the output pixels copied from it.", zoom=zoom_ex),
         f'<p class="note" style="max-width:340px">{exemplar.shape[1]}×{exemplar.shape[0]} px, '
         f"{1 if exemplar.ndim == 2 else exemplar.shape[2]} channel(s). Every method below synthesized a "
-        f"{w}×{h} output with seed {seed}. Seam maps share one colour scale "
+        f"{w}×{h}{' tileable' if tileable else ''} output with seed {seed} (unless its plan below says "
+        f"otherwise). {_e(size_note)} Seam maps share one colour scale "
         f"(full brightness = seam cost {seam_scale:.3g}).</p>",
         "</div>",
+        _plan_list(runs, size, budget_s),
     ]
-    zoom = _zoom((h, w))
-    side = [_figure(exemplar, f"exemplar {name} enlarged", "<b>exemplar</b>", zoom=zoom)]
+    side = [_figure(exemplar, f"exemplar {name} enlarged", "<b>exemplar</b>", zoom=_zoom((h, w)))]
     for run in runs:
         t = run.record.get("time_s")
         cap = f"<b>{_e(run.method)}</b>" + (f" · {t:.3g} s" if t is not None else "")
+        if run.plan is not None and run.plan.scale > 1:
+            cap += f" · exemplar downscaled {run.plan.scale}×"
         if run.result is not None:
-            side.append(_figure(run.result.image, f"{run.method} output", cap, zoom=zoom))
+            tv = (run.tiling or {}).get("tiles")
+            if tv is not None:
+                cap += " · tiles" if tv else ' · <span class="err">does not tile</span>'
+            side.append(_figure(run.result.image, f"{run.method} output", cap, zoom=_zoom(run.result.image.shape)))
+        elif run.record.get("skipped"):
+            side.append(f'<p class="note" style="max-width:200px">{cap}: skipped (time budget)</p>')
         else:
             side.append(f'<p class="err" style="max-width:200px">{cap}: failed ({_e(run.record.get("error"))})</p>')
     parts += ["<h3>Side by side</h3>", f'<div class="row">{"".join(side)}</div>',
               "<h3>Metrics and times</h3>", _metric_table(runs), "<h3>Each method in detail</h3>"]
     for run in runs:
         views = render_views(run.result.image, size=render_size) if run.result is not None else {}
-        parts.append(_method_card(run, exemplar, views, seam_scale, zoom))
-    chart = chart_png_bytes([r.record for r in runs], title=f"{name}: speed versus accuracy ({w}×{h}, seed {seed})")
+        parts.append(_method_card(run, exemplar, views, seam_scale, tileable))
+    chart = chart_png_bytes([r.record for r in runs if not r.record.get("skipped")],
+                            title=f"{name}: speed versus accuracy ({w}×{h}, seed {seed})")
     uri = "data:image/png;base64," + base64.b64encode(chart).decode("ascii")
     parts.append(f'<h3>Speed versus accuracy</h3><figure><img src="{uri}" alt="speed versus accuracy chart '
                  f'for {_e(name)}"><figcaption style="max-width:900px">Wall time (log scale) against patch '
@@ -521,10 +659,16 @@ def _label(params: dict) -> str:
     return " ".join(f"{k}={v}" for k, v in params.items()) or "defaults"
 
 
+def _skipped_record(name, method, label, params, plan: RunPlan, seed: int) -> dict:
+    h, w = plan.size
+    return {"exemplar": name, "method": method, "setting": label, "params": dict(params), "height": h,
+            "width": w, "seed": seed, "time_s": None, "s_per_mpx": None, "error": None, "skipped": plan.note}
+
+
 def build_report(
     exemplars: Mapping[str, np.ndarray],
     *,
-    size=(96, 96),
+    size=None,
     methods: Sequence[str] | None = None,
     seed: int = 0,
     out_dir,
@@ -533,18 +677,24 @@ def build_report(
     peer: str | bool | None = None,
     render_size: int = 160,
     title: str = "texsynth: texture synthesis comparison",
+    tileable: bool = False,
+    budget_s: float = DEFAULT_BUDGET_S,
 ) -> Path:
     """Run the methods on each exemplar and write a self-contained HTML report.
 
     Writes ``out_dir/index.html``, ``out_dir/speed_accuracy.png`` and ``.svg``
-    (all exemplars) and ``out_dir/report.json`` (the records behind the tables).
+    (all exemplars) and ``out_dir/report.json`` (the records behind the tables,
+    each with its ``tiling`` verdict and the ``plan`` it ran under; ``meta``
+    has the sizes, budget and plans chosen).
 
     Parameters
     ----------
     exemplars : mapping of name to ndarray
         Float images in [0, 1], (H, W) or (H, W, C).
-    size : int or (height, width)
-        The output size of every method.
+    size : int or (height, width), optional
+        The output size of every method. By default each exemplar gets
+        :func:`texsynth.plan.report_size`: larger than the exemplar (twice its
+        side up to 512 px), so that a verbatim crop is no answer.
     methods : sequence of str, optional
         Names from :data:`synth.METHODS` (all by default).
     seed : int
@@ -562,6 +712,12 @@ def build_report(
         Side of the sphere and cylinder views.
     title : str
         Page title.
+    tileable : bool
+        Synthesize tileable outputs (the peer runs with its defaults, not tiling).
+    budget_s : float
+        Time budget of each method on each exemplar (:func:`texsynth.plan.plan_run`):
+        exact Efros-Leung runs downscaled, or is skipped, when its estimate exceeds it.
+        Scoring is bounded too (:func:`texsynth.plan.budget_evaluate`).
 
     Returns
     -------
@@ -584,11 +740,13 @@ def build_report(
 
     if not exemplars:
         raise ValueError("build_report needs at least one exemplar")
-    size = parse_size(size)
+    fixed = parse_size(size) if size is not None else None
     chosen = list(synth.METHODS) if methods is None else list(methods)
     unknown = [m for m in chosen if m not in synth.METHODS]
     if unknown:
         raise ValueError(f"unknown method(s) {', '.join(unknown)}; choose from {', '.join(synth.METHODS)}")
+    if not budget_s > 0:
+        raise ValueError(f"budget_s must be > 0 seconds, got {budget_s!r}")
     params = dict(params or {})
     peer_bin = None if peer is False else find_peer(None if peer in (None, True) else peer)
     if isinstance(peer, (str, Path)) and peer_bin is None:
@@ -597,42 +755,77 @@ def build_report(
     out_dir.mkdir(parents=True, exist_ok=True)
 
     total = len(exemplars) * (len(chosen) + (peer_bin is not None))
-    sections, all_records = [], []
+    sections, all_records, sizes, plans = [], [], {}, {}
     with progress_bar(total, "report", progress) as bar:
         for name, exemplar in exemplars.items():
             exemplar = np.asarray(exemplar, np.float32)
+            ex_size = fixed or report_size(exemplar.shape)
+            sizes[name] = list(ex_size)
             runs = []
             for method in chosen:
                 p = dict(params.get(method, {}))
+                label = _label(p)
+                if tileable:
+                    p.setdefault("tileable", True)
+                plan = plan_run(method, exemplar.shape, ex_size, params=p, budget_s=budget_s)
                 bar.set_postfix_str(f"{name}: {method}")
-                rec, res = run_case(name, exemplar, Setting(method, _label(p), p, size), seed=seed)
-                runs.append(MethodRun(method, _label(p), rec, res))
+                if plan.skipped:
+                    runs.append(MethodRun(method, label, _skipped_record(name, method, label, p, plan, seed),
+                                          None, None, plan))
+                else:
+                    ex = downscale(exemplar, plan.scale) if plan.scale > 1 else exemplar
+                    rec, res = run_case(name, ex, Setting(method, label, p, plan.size), seed=seed,
+                                        evaluate=budget_evaluate)
+                    runs.append(MethodRun(method, label, rec, res, ex if plan.scale > 1 else None, plan))
                 bar.update(1)
             if peer_bin is not None:
                 bar.set_postfix_str(f"{name}: texture-synthesis")
-                rec, res = run_peer_case(name, exemplar, size, seed=seed, binary=peer_bin)
+                rec, res = run_peer_case(name, exemplar, ex_size, seed=seed, binary=peer_bin,
+                                         evaluate=budget_evaluate)
                 runs.append(MethodRun("texture-synthesis", "defaults", rec, res))
                 bar.update(1)
+            for run in runs:
+                if run.result is not None:
+                    run.tiling = tiling_check(run.result.image)
+                run.record["tiling"] = run.tiling
+                run.record["plan"] = run.plan.as_dict() if run.plan is not None else None
+            plans[name] = {r.method: r.record["plan"] for r in runs if r.plan is not None}
             all_records += [r.record for r in runs]
-            sections.append(_exemplar_section(name, exemplar, runs, size, seed, render_size))
+            size_note = ""
+            if max(ex_size[0] - exemplar.shape[0], ex_size[1] - exemplar.shape[1]) <= 0:
+                size_note = ("The output fits inside the exemplar, so a verbatim copy is a right answer and "
+                             "the methods cannot be told apart well; a larger --size compares them better.")
+            sections.append(_exemplar_section(name, exemplar, runs, ex_size, seed, render_size,
+                                              budget_s=budget_s, tileable=tileable, size_note=size_note))
 
-    h, w = size
+    shown = sorted({f"{w}×{h}" for h, w in sizes.values()})
     peer_note = (f"Peer: {_e(peer_version(peer_bin))} with its default settings (it does not report "
-                 "provenance, so its copy and seam metrics and all flags but garbage are not available)." if peer_bin else
+                 "provenance, so its copy and seam metrics and all flags but garbage are not available"
+                 + ("; it ran without its tiling mode" if tileable else "") + ")." if peer_bin else
                  "Peer: the Rust texture-synthesis command line was not included (not found or turned off).")
-    intro = (f'<p class="lead">Each method synthesized a {w}×{h} texture from each exemplar with seed {seed}. '
+    size_text = (f"a {shown[0]}" if len(shown) == 1 else "an output (" + ", ".join(shown) + ")")
+    intro = (f'<p class="lead">Each method synthesized {size_text}{" tileable" if tileable else ""} texture '
+             f"from each exemplar with seed {seed}"
+             + ("" if fixed else ", larger than the exemplar (twice its side, at most "
+                f"{MAX_AUTO_SIDE} px, at least 1.25×)")
+             + f", within a {budget_s:g} s time budget per method (exact Efros-Leung on a downscaled "
+             "exemplar, or skipped, when it would take longer; each section lists what ran). "
              "Read each row left to right: the output, the output tiled 2×2 (repeats and seams that appear "
              "when it is used as a repeating texture), where each output pixel was copied from, where the "
-             "seams are and how costly, and the texture on 3-D shapes. "
-             f"{peer_note}</p>"
+             "seams are and how costly, the texture on 3-D shapes and the tiling check of mapping.tiling "
+             f"(wrap, cylinder and sphere seams, poles). {peer_note}</p>"
              '<p class="lead">Exemplars: ' + " · ".join(f'<a href="#{_e(n)}">{_e(n)}</a>' for n in exemplars)
              + "</p>")
-    files = speed_accuracy_chart(all_records, out_dir / "speed_accuracy",
+    files = speed_accuracy_chart([r for r in all_records if not r.get("skipped")], out_dir / "speed_accuracy",
                                  title=f"Speed versus accuracy, mean over {len(exemplars)} exemplar(s)")
+    first = next(iter(sizes.values()))
     write_json(all_records, out_dir / "report.json",
-               meta={"size": [h, w], "seed": seed, "methods": chosen, "texsynth": __version__,
+               meta={"size": first, "sizes": sizes, "size_rule": "fixed" if fixed else "plan.report_size",
+                     "seed": seed, "methods": chosen, "texsynth": __version__, "tileable": bool(tileable),
+                     "budget_s": float(budget_s), "plans": plans,
                      "peer": peer_version(peer_bin) if peer_bin else None})
-    meta = (f"texsynth {__version__} · methods: {_e(', '.join(chosen))} · size {w}×{h} · seed {seed} · "
+    meta = (f"texsynth {__version__} · methods: {_e(', '.join(chosen))} · size {_e(', '.join(shown))} · "
+            f"seed {seed} · budget {budget_s:g} s per method · "
             f"chart files: {_e(files[0].name)}, {_e(files[1].name)} · numbers: report.json · "
             "self-contained page: no network access needed.")
     page = _page(title, intro + "\n".join(sections), meta)

@@ -174,7 +174,8 @@ def _probe_provenance_keys(result, exemplar) -> set[str]:
     return {k for k in set(a) | set(b) if a.get(k) != b.get(k)}
 
 
-def evaluate_result(result, exemplar: np.ndarray, *, full: bool = True) -> dict:
+def evaluate_result(result, exemplar: np.ndarray, *, full: bool = True,
+                    evaluate: Callable | None = None) -> dict:
     """Every metric of :func:`synth.metrics.evaluate`, JSON-friendly.
 
     For a result without provenance (``result.source is None``, the peer) the
@@ -186,6 +187,9 @@ def evaluate_result(result, exemplar: np.ndarray, *, full: bool = True) -> dict:
     exemplar : ndarray
     full : bool
         Passed to :func:`synth.metrics.evaluate`.
+    evaluate : callable, optional
+        Used instead of :func:`synth.metrics.evaluate` (same signature), e.g.
+        :func:`texsynth.plan.budget_evaluate` to bound the scoring time.
 
     Returns
     -------
@@ -198,18 +202,19 @@ def evaluate_result(result, exemplar: np.ndarray, *, full: bool = True) -> dict:
     """
     from synth import metrics
 
+    evaluate = evaluate or metrics.evaluate
     if result.source is not None:
-        return _jsonable(metrics.evaluate(result, exemplar, full=full))
+        return _jsonable(evaluate(result, exemplar, full=full))
     blank = _probe_provenance_keys(result, exemplar)
     try:
-        scores = _jsonable(metrics.evaluate(result, exemplar, full=full))
+        scores = _jsonable(evaluate(result, exemplar, full=full))
     except (TypeError, AttributeError, ValueError, IndexError):
         # This evaluate() insists on provenance: score with a stand-in instead.
         h, w = result.image.shape[:2]
         stand_in = synth.SynthesisResult(
             image=result.image, source=np.zeros((h, w, 2), np.int32), method=result.method
         )
-        scores = _jsonable(metrics.evaluate(stand_in, exemplar, full=full))
+        scores = _jsonable(evaluate(stand_in, exemplar, full=full))
     return {**{k: None for k in sorted(blank)}, **{k: v for k, v in scores.items() if k not in blank}}
 
 
@@ -253,9 +258,10 @@ def _record(name, method, label, params, size, seed, elapsed, metrics, flags, er
     return rec
 
 
-def _score(result, exemplar, full):
+def _score(result, exemplar, full, evaluate=None):
     try:
-        return evaluate_result(result, exemplar, full=full), flags_for(result, exemplar), None
+        return (evaluate_result(result, exemplar, full=full, evaluate=evaluate), flags_for(result, exemplar),
+                None)
     except ImportError as exc:
         return {}, flags_for(result, exemplar), f"metrics unavailable: {exc}"
     except (KeyboardInterrupt, MemoryError):
@@ -271,8 +277,9 @@ def run_case(
     *,
     seed: int = 0,
     full_metrics: bool = True,
+    evaluate: Callable | None = None,
 ) -> tuple[dict, "synth.SynthesisResult | None"]:
-    """Run one setting on one exemplar, timed and scored.
+    """Run one setting on one exemplar, timed and scored (``evaluate``: see :func:`evaluate_result`).
 
     Returns
     -------
@@ -291,7 +298,7 @@ def run_case(
         return _record(name, setting.method, setting.label, setting.params, setting.size, seed,
                        None, {}, {}, err), None
     elapsed = time.perf_counter() - t0
-    metrics, flags, err = _score(result, exemplar, full_metrics)
+    metrics, flags, err = _score(result, exemplar, full_metrics, evaluate)
     params = {**setting.params, **{k: v for k, v in (result.params or {}).items() if k != "seed"}}
     return _record(name, setting.method, setting.label, params, setting.size, seed,
                    elapsed, metrics, flags, err), result
@@ -305,6 +312,7 @@ def run_peer_case(
     seed: int = 0,
     binary: str | None = None,
     full_metrics: bool = True,
+    evaluate: Callable | None = None,
 ) -> tuple[dict, "synth.SynthesisResult | None"]:
     """Run the ``texture-synthesis`` peer on one exemplar; like :func:`run_case`.
 
@@ -318,7 +326,7 @@ def run_peer_case(
         result = run_peer(exemplar, size, seed=seed, binary=binary)
     except (PeerError, ValueError) as exc:
         return _record(name, PEER_METHOD, "defaults", {}, size, seed, None, {}, {}, str(exc)), None
-    metrics, _, err = _score(result, exemplar, full_metrics)
+    metrics, _, err = _score(result, exemplar, full_metrics, evaluate)
     return _record(name, PEER_METHOD, "defaults", result.params, size, seed, result.elapsed,
                    metrics, _peer_flags(result, exemplar), err), result
 

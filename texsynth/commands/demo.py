@@ -2,9 +2,8 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
-from ..clitools import UsageError, add_common, add_peer_options, parse_wh
+from ..clitools import add_common, add_peer_options, output_folder, parse_wh
 
 
 def register(subparsers) -> None:
@@ -15,9 +14,10 @@ def register(subparsers) -> None:
         help="synthesize a bundled sample with every method and write a comparison report",
         description=(
             "Synthesize a bundled sample with each method (graph-cut, quilting, exact Efros-Leung, fast pixel "
-            "synthesis), render the results on a sphere and a cylinder, and write a self-contained HTML "
-            "comparison report (index.html, with report.json and the speed-versus-accuracy chart) into a "
-            "folder. Needs nothing but the installed package."
+            "synthesis) as tileable textures, render the results on a sphere and a cylinder, check that they "
+            "tile (mapping.tiling: u/v wrap, cylinder and sphere seams, poles), and write a self-contained "
+            "HTML comparison report (index.html, with report.json and the speed-versus-accuracy chart) into a "
+            "folder. Needs nothing but the installed package; takes about half a minute on two cores."
         ),
     )
     add_common(p, output=False)
@@ -27,33 +27,28 @@ def register(subparsers) -> None:
                         "(default: ./%(default)s)")
     p.add_argument("--sample", default=DEFAULT_SAMPLE, choices=sorted(sample_paths()),
                    help="bundled exemplar to use (default: %(default)s)")
-    p.add_argument("--size", default="128x128", metavar="WxH",
-                   help="output size of every method (default: %(default)s)")
+    p.add_argument("--size", default=None, metavar="WxH",
+                   help="output size of every method (default: twice the sample's side, 192x192)")
     add_peer_options(p)
     p.set_defaults(run=run)
 
 
 def run(args) -> int:
     import synth
-    from ..bundled import load_sample
-    from ..report import build_report
-    from .report import warn_failed_runs
-
     from texcore.arrays import parse_size
 
-    size = parse_size(parse_wh(args.size))
-    out = Path(args.output)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"output {out} exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(f"cannot create output folder {out}: {exc.strerror or exc}") from None
+    from ..bundled import load_sample
+    from ..report import build_report
+    from .report import REPORT_FILES, warn_failed_runs
+
+    size = parse_size(parse_wh(args.size)) if args.size is not None else None
     exemplar = load_sample(args.sample)
     peer = False if args.no_peer else (args.peer or None)
-    index = build_report({args.sample: exemplar}, size=size, methods=list(synth.METHODS), seed=args.seed,
-                         out_dir=out, progress=not args.quiet, peer=peer,
-                         title=f"texsynth demo: {args.sample}")
+    with output_folder(args.output, writes=REPORT_FILES) as out:
+        # Tileable: the demo's job ends on a sphere and a cylinder, where a wrap seam would show.
+        index = build_report({args.sample: exemplar}, size=size, methods=list(synth.METHODS), seed=args.seed,
+                             out_dir=out, progress=not args.quiet, peer=peer, tileable=True,
+                             title=f"texsynth demo: {args.sample} (tileable)")
     warn_failed_runs(out / "report.json", quiet=args.quiet)
     print(f"report: {index.resolve()}")
     if not args.quiet:
