@@ -377,3 +377,15 @@ def test_cli_bench_quick_refuses_sizes_that_take_minutes(standins, tmp_path, cap
     side = f"{QUICK_MAX_SIDE}x{QUICK_MAX_SIDE}"
     assert _cli(["bench", "--quick", "--methods", "quilting", "--size", side, "-o", str(out), "--no-peer",
                  "-q"]) == 0
+
+
+def test_cli_bench_warns_when_exact_efros_leung_would_take_minutes(standins, tmp_path, capsys, monkeypatch):
+    import texsynth.sweep
+
+    monkeypatch.setattr(texsynth.sweep, "run_sweep", lambda *a, **k: [])  # the warning comes first
+    out = tmp_path / "b"
+    assert _cli(["bench", "--methods", "efros-leung", "--size", "400x400", "-o", str(out), "--no-peer"]) == 0
+    err = capsys.readouterr().err
+    assert "efros-leung" in err and "min per exemplar" in err
+    assert _cli(["bench", "--methods", "efros-leung", "-o", str(out), "--no-peer"]) == 0  # 48x48: no warning
+    assert "min per exemplar" not in capsys.readouterr().err

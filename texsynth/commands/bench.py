@@ -105,6 +105,7 @@ def run(args) -> int:
         raise UsageError(f"--quick is a smoke test that takes seconds, for sizes up to {QUICK_MAX_SIDE}x"
                          f"{QUICK_MAX_SIDE}; got --size {size[1]}x{size[0]}: drop --quick to bench that size")
     settings = default_settings(methods, quick=args.quick, size=size)
+    _warn_slow(settings, exemplars, quiet=args.quiet)
     with output_folder(args.output, inputs=args.exemplars, writes=BENCH_FILES) as out:
         records = run_sweep(exemplars, settings, seed=args.seed, peer=peer, progress=not args.quiet)
         meta = {
@@ -127,6 +128,18 @@ def run(args) -> int:
         _print_summary(records)
         print(f"wrote {out / 'bench.json'}, {out / 'bench.csv'}, {charts[0]}, {charts[1]}")
         return 0
+
+
+def _warn_slow(settings, exemplars, *, quiet: bool) -> None:
+    """One warning per setting estimated to take over a minute per exemplar (exact Efros-Leung)."""
+    from ..plan import estimate_seconds
+
+    for s in settings:
+        est = max(estimate_seconds(s.method, img.shape, s.size, s.params) for img in exemplars.values())
+        if est > 60:
+            warn(f"{s.method} {s.label} at {s.size[1]}x{s.size[0]}: estimated {est / 60:.0f} min per exemplar "
+                 "(exact synthesis grows with output pixels x exemplar windows); a smaller --size is faster",
+                 quiet=quiet)
 
 
 def _print_summary(records) -> None:
