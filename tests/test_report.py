@@ -270,7 +270,8 @@ def test_report_on_a_photo_sized_exemplar_plans_and_checks_tiling(standins, tmp_
         assert isinstance(t["tiles"], bool) and set(t["checks"]) == {"u", "v", "cylinder_seam", "sphere_seam"}
         assert {"north", "south", "pinch"} <= set(t["poles"]) and t["reasons"]
     page = index.read_text()
-    assert page.count("Tiling check") == len(recs) and "u wrap (left/right)" in page and "sphere poles" in page
+    assert page.count("Tiling check") == len(recs)
+    assert "u wrap (left/right)" in page and "sphere poles" in page
     assert "downscaled" in page and "320×320" in page and "0.5 s time budget" in page
     for attrs in _parse(page).imgs:
         _decode_png(attrs["src"])

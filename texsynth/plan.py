@@ -174,7 +174,8 @@ def plan_run(method: str, exemplar_shape, size, *, params: dict | None = None,
     if method != "efros-leung":
         return RunPlan(method, size, 1, False, est, budget_s,
                        f"{method}: estimated {_duration(est)} for {size[1]}×{size[0]}, over the "
-                       f"{budget_s:g} s budget; run at the size asked (its time is linear in the output area).")
+                       f"{budget_s:g} s budget; run at the size asked (its time is linear in the output "
+                       "area).")
     window = int((params or {}).get("window", 11))
     smallest = max(MIN_EL_EXEMPLAR, window + 2)
     for f in range(2, max(eh, ew) + 1):
@@ -184,10 +185,10 @@ def plan_run(method: str, exemplar_shape, size, *, params: dict | None = None,
         out = (max(1, round(size[0] / f)), max(1, round(size[1] / f)))
         e = estimate_seconds(method, (fh, fw), out, params)
         if e <= budget_s:
-            return RunPlan(method, out, f, False, e, budget_s,
-                           f"efros-leung (exact, time ∝ output pixels × exemplar windows) at {size[1]}×{size[0]} "
-                           f"from {ew}×{eh} was estimated at {_duration(est)}, over the {budget_s:g} s budget: "
-                           f"it ran on the exemplar downscaled {f}× ({fw}×{fh}) to a {out[1]}×{out[0]} output.")
+            note = (f"efros-leung (exact, time ∝ output pixels × exemplar windows) at {size[1]}×{size[0]} "
+                    f"from {ew}×{eh} was estimated at {_duration(est)}, over the {budget_s:g} s budget: it "
+                    f"ran on the exemplar downscaled {f}× ({fw}×{fh}) to a {out[1]}×{out[0]} output.")
+            return RunPlan(method, out, f, False, e, budget_s, note)
     return RunPlan(method, size, 1, True, est, budget_s,
                    f"efros-leung (exact) skipped: estimated {_duration(est)} at {size[1]}×{size[0]} from "
                    f"{ew}×{eh}, over the {budget_s:g} s budget even on an exemplar downscaled to "
@@ -208,7 +209,8 @@ def downscale(image: np.ndarray, factor: int) -> np.ndarray:
     if factor == 1:
         return img
     h, w = img.shape[:2]
-    out = cv2.resize(img, (max(1, round(w / factor)), max(1, round(h / factor))), interpolation=cv2.INTER_AREA)
+    size = (max(1, round(w / factor)), max(1, round(h / factor)))
+    out = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
     if img.ndim == 3 and out.ndim == 2:  # OpenCV drops a single channel
         out = out[..., None]
     return np.clip(out, 0.0, 1.0)

@@ -622,11 +622,13 @@ def _exemplar_section(name: str, exemplar: np.ndarray, runs: list[MethodRun], si
             tv = (run.tiling or {}).get("tiles")
             if tv is not None:
                 cap += " · tiles" if tv else ' · <span class="err">does not tile</span>'
-            side.append(_figure(run.result.image, f"{run.method} output", cap, zoom=_zoom(run.result.image.shape)))
+            img = run.result.image
+            side.append(_figure(img, f"{run.method} output", cap, zoom=_zoom(img.shape)))
         elif run.record.get("skipped"):
             side.append(f'<p class="note" style="max-width:200px">{cap}: skipped (time budget)</p>')
         else:
-            side.append(f'<p class="err" style="max-width:200px">{cap}: failed ({_e(run.record.get("error"))})</p>')
+            err = _e(run.record.get("error"))
+            side.append(f'<p class="err" style="max-width:200px">{cap}: failed ({err})</p>')
     parts += ["<h3>Side by side</h3>", f'<div class="row">{"".join(side)}</div>',
               "<h3>Metrics and times</h3>", _metric_table(runs), "<h3>Each method in detail</h3>"]
     for run in runs:

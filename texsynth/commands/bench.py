@@ -137,8 +137,8 @@ def _warn_slow(settings, exemplars, *, quiet: bool) -> None:
     for s in settings:
         est = max(estimate_seconds(s.method, img.shape, s.size, s.params) for img in exemplars.values())
         if est > 60:
-            warn(f"{s.method} {s.label} at {s.size[1]}x{s.size[0]}: estimated {est / 60:.0f} min per exemplar "
-                 "(exact synthesis grows with output pixels x exemplar windows); a smaller --size is faster",
+            warn(f"{s.method} {s.label} at {s.size[1]}x{s.size[0]}: estimated {est / 60:.0f} min per "
+                 "exemplar (exact synthesis grows with output pixels x exemplar windows); a smaller --size is faster",
                  quiet=quiet)
 
 

@@ -13,11 +13,11 @@ def register(subparsers) -> None:
         "demo",
         help="synthesize a bundled sample with every method and write a comparison report",
         description=(
-            "Synthesize a bundled sample with each method (graph-cut, quilting, exact Efros-Leung, fast pixel "
-            "synthesis) as tileable textures, render the results on a sphere and a cylinder, check that they "
-            "tile (mapping.tiling: u/v wrap, cylinder and sphere seams, poles), and write a self-contained "
-            "HTML comparison report (index.html, with report.json and the speed-versus-accuracy chart) into a "
-            "folder. Needs nothing but the installed package; takes about half a minute on two cores."
+            "Synthesize a bundled sample with each method (graph-cut, quilting, exact Efros-Leung, fast "
+            "pixel synthesis) as tileable textures, render the results on a sphere and a cylinder, check "
+            "that they tile (mapping.tiling: u/v wrap, cylinder and sphere seams, poles), and write a "
+            "self-contained HTML comparison report (index.html, with report.json and the speed-versus-"
+            "accuracy chart) into a folder. Needs nothing but the installed package; takes seconds."
         ),
     )
     add_common(p, output=False)

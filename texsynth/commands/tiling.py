@@ -36,7 +36,8 @@ def jpeg_note(path, scores: dict, tiles: bool) -> str | None:
     if tiles or not _is_jpeg(path):
         return None
     limit = scores["thresholds"]["z"]
-    failing = [r["z"] for key in _CHECKS for r in scores[key]["scales"] if r["z"] > limit and r["exceeds_max"]]
+    failing = [r["z"] for key in _CHECKS for r in scores[key]["scales"]
+               if r["z"] > limit and r["exceeds_max"]]
     if not failing or max(failing) > JPEG_NEAR * limit:
         return None
     return (f"{Path(path).name} is a JPEG and fails narrowly (worst z={max(failing):.1f}, limit {limit:g}): "
