@@ -25,3 +25,31 @@ for _ in range(70):
     img[m] = (col * (0.45 + 0.55 * shade))[m]
 img += rng.normal(0, 0.02, img.shape).astype(np.float32)
 save("pebbles", (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8))
+# material/: "cobbles", a colour + 16-bit height material set aligned pixel for pixel (made for this
+# project, CC0): Voronoi stones on a torus (so it tiles), domed by the distance to the cell border.
+import os
+from scipy.ndimage import gaussian_filter
+os.makedirs("samples/material", exist_ok=True)
+rng = np.random.default_rng(11)
+n, k = 128, 36
+pts = rng.uniform(0, n, (k, 2))
+yy, xx = np.mgrid[0:n, 0:n].astype(np.float64)
+d = np.full((k, n, n), np.inf)
+for i, (py, px) in enumerate(pts):
+    for oy in (-n, 0, n):
+        for ox in (-n, 0, n):
+            d[i] = np.minimum(d[i], np.hypot(yy - py - oy, xx - px - ox))
+order = np.sort(d, axis=0)
+cell = np.argmin(d, axis=0)
+edge = (order[1] - order[0]) / 2  # distance to the cell border
+dome = np.sqrt(np.clip(edge / 6.0, 0, 1))  # rounded stones, flat mortar between them
+grain = gaussian_filter(rng.normal(0, 1, (n, n)), 1.0, mode="wrap")
+grain /= grain.std()
+height = np.clip(0.1 + 0.8 * dome * rng.uniform(0.75, 1.0, k)[cell] + 0.03 * grain, 0, 1)
+base = rng.uniform(0.35, 0.65, (k, 1)) * np.array([1.0, 0.92, 0.82]) + rng.uniform(-0.025, 0.025, (k, 3))
+stone = base[cell] * (0.7 + 0.3 * dome[..., None]) + 0.03 * grain[..., None]
+mortar = np.array([0.22, 0.2, 0.18]) + 0.02 * grain[..., None]
+w = np.clip(edge / 1.5, 0, 1)[..., None]
+colour = np.clip(w * stone + (1 - w) * mortar, 0, 1)
+cv2.imwrite("samples/material/color.png", cv2.cvtColor((colour * 255 + 0.5).astype(np.uint8), cv2.COLOR_RGB2BGR))
+cv2.imwrite("samples/material/height.png", (height * 65535 + 0.5).astype(np.uint16))

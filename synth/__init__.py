@@ -13,6 +13,17 @@ transfer
 graphcut
     Graph-cut textures (Kwatra et al. 2003).
 
+Materials, several exemplars, guidance
+--------------------------------------
+apply_provenance
+    Synthesize any aligned map the way a result synthesized its exemplar.
+synthesize_material
+    A material set (colour, normal, height, ...) with one provenance.
+synthesize_exemplars
+    One texture drawing from several exemplars.
+:mod:`synth.guidance`
+    Guided graph-cut synthesis and graph-cut texture transfer.
+
 Every method takes a float32 exemplar (H, W[, C]) in [0, 1] and returns a
 :class:`SynthesisResult` with the image, its provenance map, diagnostics and
 failure flags. Each method's parameters are specified once in
@@ -44,6 +55,10 @@ _LAZY = {
     "detect": (".detect", None),
     "mincut": (".mincut", None),
     "boundary_cut": (".boundary_cut", None),
+    "apply_provenance": (".provenance", "apply_provenance"),
+    "synthesize_material": (".material", "synthesize_material"),
+    "MaterialResult": (".material", "MaterialResult"),
+    "synthesize_exemplars": (".exemplars", "synthesize_exemplars"),
 }
 _FUNCTIONS = {"efros-leung": "efros_leung", "pixel-fast": "pixel_fast", "quilting": "quilt",
               "graphcut": "graphcut"}
@@ -66,14 +81,17 @@ def __dir__():
 __all__ = [
     "SynthesisResult", "METHODS", "SPECS", "synthesize", "efros_leung", "pixel_fast", "quilt",
     "transfer", "graphcut", "metrics", "detect", "mincut", "spec", "boundary_cut",
+    "apply_provenance", "synthesize_material", "MaterialResult", "synthesize_exemplars",
 ]
 
 
-def synthesize(exemplar, size, *, method: str = "graphcut", **params) -> SynthesisResult:
+def synthesize(exemplar, size, *, method: str = "graphcut", exemplars=None, **params) -> SynthesisResult:
     """Run the synthesis method named ``method`` (one of :data:`METHODS`).
 
     A thin dispatcher for the CLI, benchmarks and reports; ``params`` go to the
-    method's own function unchanged.
+    method's own function unchanged. ``exemplars=[a, b, ...]`` (with
+    ``exemplar=None``) draws from several exemplars
+    (:func:`synth.exemplars.synthesize_exemplars`).
 
     Examples
     --------
@@ -87,6 +105,10 @@ def synthesize(exemplar, size, *, method: str = "graphcut", **params) -> Synthes
 
         raise ParameterError("method", f"unknown {{method}} {method!r}; choose one of "
                              f"{', '.join(METHODS)}")
+    if exemplars is not None:
+        if exemplar is not None:
+            raise ValueError("give either exemplar or exemplars=[...], not both")
+        return __getattr__("synthesize_exemplars")(exemplars, size, method=method, **params)
     name = _FUNCTIONS[method]
     function = globals()[name] if name in globals() else __getattr__(name)
     return function(exemplar, size, **params)

@@ -30,6 +30,7 @@ does not depend on the output size.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -367,6 +368,7 @@ def graphcut(
     channel_axis: int | None = -1,
     progress: bool = False,
     allow_large: bool = False,
+    guide=None,
 ) -> SynthesisResult:
     """Synthesize a texture with graph-cut patch merging.
 
@@ -426,6 +428,9 @@ def graphcut(
         Progress bar on stderr.
     allow_large : bool
         Skip the memory check.
+    guide : synth.guidance.PlacementGuide, optional
+        A guide term added to the placement cost (guided synthesis and texture
+        transfer, :mod:`synth.guidance`); needs matched placement.
 
     Returns
     -------
@@ -460,8 +465,9 @@ def graphcut(
     >>> bool((ex[r.source[..., 0], r.source[..., 1]] == r.image).all())
     True
     """
+    core = _core if guide is None else functools.partial(_core, guide=guide)  # synth.guidance
     return run_method(
-        GRAPHCUT, _core, exemplar, size, seed=seed, tileable=tileable, channel_axis=channel_axis,
+        GRAPHCUT, core, exemplar, size, seed=seed, tileable=tileable, channel_axis=channel_axis,
         progress=progress, allow_large=allow_large,
         params=dict(patch=patch, overlap=overlap, placement=placement, k=k, refine=refine,
                     gradient_cost=gradient_cost, feather=feather, backend=backend),
@@ -502,7 +508,7 @@ def _resolve_sizes(job: Job):
     return wh, ww, ov_y, ov_x
 
 
-def _core(job: Job) -> Output:
+def _core(job: Job, guide=None) -> Output:
     p = job.params
     placement, k, refine, feather, backend = (p["placement"], p["k"], p["refine"], p["feather"],
                                               p["backend"])
@@ -530,6 +536,8 @@ def _core(job: Job) -> Output:
         cost = None
         if match:
             cost = masked_ssd(ex, ex_sq, canvas.img[canvas.window(q, (wh, ww))], mask)
+        if guide is not None:  # synth.guidance: guided synthesis / transfer
+            cost = guide.cost(cost, q, (wh, ww))
         return choose_offset(cost, cand, strategy=placement, k=float(k), sigma2=sigma2,
                              rng=rng, exclude=exclude)
 

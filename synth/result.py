@@ -39,6 +39,11 @@ class SynthesisResult:
         ``repetition``), filled by :func:`synth.detect.detect_failures`.
     elapsed : float
         Wall time of the synthesis in seconds.
+    source_exemplar : ndarray of int32, (H, W) or None
+        Synthesis from several exemplars (:mod:`synth.exemplars`): the index of
+        the exemplar each output pixel was copied from (``source`` then holds
+        coordinates inside that exemplar; ``-1`` where blended). None for one
+        exemplar.
     """
 
     image: np.ndarray
@@ -49,3 +54,4 @@ class SynthesisResult:
     seam_cost: np.ndarray | None = None
     flags: dict = field(default_factory=dict)
     elapsed: float = 0.0
+    source_exemplar: np.ndarray | None = None

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["sample_dir", "sample_paths", "load_sample", "DEFAULT_SAMPLE"]
+__all__ = ["DEFAULT_SAMPLE", "load_material", "load_sample", "sample_dir", "sample_paths"]
 
 #: The sample ``texsynth demo`` uses by default (colour, so RGB order shows).
 DEFAULT_SAMPLE = "pebbles"
@@ -36,3 +36,11 @@ def load_sample(name: str = DEFAULT_SAMPLE) -> np.ndarray:
     if name not in paths:
         raise ValueError(f"no bundled sample {name!r}; choose one of {', '.join(paths)}")
     return read_image(paths[name])
+
+
+def load_material() -> dict[str, tuple[np.ndarray, int]]:
+    """The bundled material set (``samples/material``): ``{name: (image, bit depth)}``, colour first."""
+    from .io import read_image
+
+    folder = sample_dir() / "material"
+    return {name: read_image(folder / f"{name}.png", return_depth=True) for name in ("color", "height")}

@@ -533,6 +533,7 @@ def build_report(
     peer: str | bool | None = None,
     render_size: int = 160,
     title: str = "texsynth: texture synthesis comparison",
+    extra_sections: Sequence[str] = (),
 ) -> Path:
     """Run the methods on each exemplar and write a self-contained HTML report.
 
@@ -562,6 +563,9 @@ def build_report(
         Side of the sphere and cylinder views.
     title : str
         Page title.
+    extra_sections : sequence of str
+        HTML sections appended after the exemplars' (e.g. the demo's material
+        section, :func:`texsynth.material_report.material_section`).
 
     Returns
     -------
@@ -635,5 +639,5 @@ def build_report(
     meta = (f"texsynth {__version__} · methods: {_e(', '.join(chosen))} · size {w}×{h} · seed {seed} · "
             f"chart files: {_e(files[0].name)}, {_e(files[1].name)} · numbers: report.json · "
             "self-contained page: no network access needed.")
-    page = _page(title, intro + "\n".join(sections), meta)
+    page = _page(title, intro + "\n".join([*sections, *extra_sections]), meta)
     return atomic_write_text(out_dir / "index.html", page)

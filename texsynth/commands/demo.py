@@ -15,7 +15,9 @@ def register(subparsers) -> None:
         help="synthesize a bundled sample with every method and write a comparison report",
         description=(
             "Synthesize a bundled sample with each method (graph-cut, quilting, exact Efros-Leung, fast pixel "
-            "synthesis), render the results on a sphere and a cylinder, and write a self-contained HTML "
+            "synthesis), render the results on a sphere and a cylinder, synthesize the bundled colour + height "
+            "material as one set (material-color.png, material-height.png) and render it bump-mapped, "
+            "and write a self-contained HTML "
             "comparison report (index.html, with report.json and the speed-versus-accuracy chart) into a "
             "folder. Needs nothing but the installed package."
         ),
@@ -29,6 +31,13 @@ def register(subparsers) -> None:
                    help="output size of every method (default: %(default)s)")
     add_peer_options(p)
     p.set_defaults(run=run)
+
+
+def demo_material_section(out: Path, size, seed: int) -> str:
+    """The material part of the demo: the bundled colour + height set, synthesized as one."""
+    from ..material_report import material_section
+
+    return material_section(out, size=size, seed=seed)
 
 
 def run(args) -> int:
@@ -51,7 +60,8 @@ def run(args) -> int:
     peer = False if args.no_peer else (args.peer or None)
     index = build_report({args.sample: exemplar}, size=size, methods=list(synth.METHODS), seed=args.seed,
                          out_dir=out, progress=not args.quiet, peer=peer,
-                         title=f"texsynth demo: {args.sample}")
+                         title=f"texsynth demo: {args.sample}",
+                         extra_sections=[demo_material_section(out, size, args.seed)])
     warn_failed_runs(out / "report.json", quiet=args.quiet)
     print(f"report: {index.resolve()}")
     if not args.quiet:

@@ -6,8 +6,9 @@ import sys
 
 import numpy as np
 
-from ..clitools import (UsageError, add_common, check_output_arg, parse_wh, read_image_arg,
-                        warn, write_image_arg)
+from ..clitools import UsageError, add_common, check_output_arg, parse_wh, read_image_arg, warn
+from ..guided import add_guide_options, guide_inputs
+from ..material_set import add_material_options, material_inputs, read_exemplars, write_image_set
 
 METHOD_CHOICES = ("graphcut", "quilting", "efros-leung", "pixel-fast")
 
@@ -93,7 +94,9 @@ def register(subparsers) -> None:
             "Method options left unset keep the method's own default. " + ARGUMENT_RULE
         ),
     )
-    p.add_argument("input", metavar="INPUT", help="exemplar image (PNG, JPEG, BMP, TIFF; grey, RGB or RGBA; 8 or 16 bit)")
+    p.add_argument("input", metavar="INPUT", nargs="+",
+                   help="exemplar image (PNG, JPEG, BMP, TIFF; grey, RGB or RGBA; 8 or 16 bit); several "
+                        "exemplars: one output drawing from all of them")
     add_common(p)
     p.add_argument("--method", choices=METHOD_CHOICES, default="graphcut",
                    help="synthesis method (default: %(default)s)")
@@ -112,6 +115,8 @@ def register(subparsers) -> None:
     p.add_argument("--diagnostics", metavar="FILE.json", default=None,
                    help="also write parameters, diagnostics and failure flags to this .json file, atomically "
                         "(default: none)")
+    add_material_options(p)
+    add_guide_options(p)
     _add_method_options(p)
     p.set_defaults(run=run)
 
@@ -136,14 +141,20 @@ def run(args) -> int:
     import synth  # imported here so `texsynth --help` stays fast
     from texcore import check_memory, parse_size
 
-    exemplar, depth = read_image_arg(args.input)
-    inputs = [args.input] + ([args.mask] if args.mask else [])
+    exemplars, depths = read_exemplars(args.input)
+    exemplar, depth = exemplars[0], max(depths)
+    material = material_inputs(args, exemplar, depth)
+    guide_params, guide_size, guide_paths = guide_inputs(args, exemplar, len(exemplars))
+    inputs = list(args.input) + ([args.mask] if args.mask else []) + material.input_paths() + guide_paths
     channels = 1 if exemplar.ndim == 2 else exemplar.shape[2]
     out_path = check_output_arg(args.output, inputs=inputs, channels=channels)
+    outputs = material.check_outputs(out_path, inputs)
     if args.diagnostics:
-        check_output_arg(args.diagnostics, inputs=inputs + [args.output], extensions=(".json",))
-    params = method_params(args)
+        check_output_arg(args.diagnostics, inputs=inputs + outputs, extensions=(".json",))
+    params = {**method_params(args), **guide_params}
     if args.mask is not None:
+        if len(exemplars) > 1:
+            raise UsageError("--mask (hole filling) takes one INPUT")
         spec = synth.SPECS[args.method]
         if not spec.mask:
             with_mask = ", ".join(m for m in METHOD_CHOICES if synth.SPECS[m].mask)
@@ -160,6 +171,8 @@ def run(args) -> int:
         gray = mask if mask.ndim == 2 else mask[..., :3].mean(axis=-1)
         params["mask"] = gray > 0.5
         size = exemplar.shape[:2]
+    elif guide_size is not None:
+        size = parse_size(guide_size)
     elif args.size is not None:
         size = parse_size(parse_wh(args.size))
     else:
@@ -168,16 +181,22 @@ def run(args) -> int:
     # before anything is loaded or allocated.
     check_memory(size[0] * size[1] * (channels * 4 + 16), what=f"a {size[1]}x{size[0]} output",
                  allow_large=args.allow_large)
-    result = synth.synthesize(
-        exemplar, size, method=args.method, seed=args.seed, tileable=args.tileable,
-        progress=not args.quiet, allow_large=args.allow_large, **params,
-    )
-    write_image_arg(str(out_path), result.image, bit_depth=depth, inputs=inputs)
+    common = {"method": args.method, "seed": args.seed, "tileable": args.tileable,
+              "progress": not args.quiet, "allow_large": args.allow_large, **params}
+    if material.extra:
+        result, images = material.synthesize(size, **common)
+    elif len(exemplars) > 1:
+        result = synth.synthesize(None, size, exemplars=exemplars, **common)
+        images = [result.image]
+    else:
+        result = synth.synthesize(exemplar, size, **common)
+        images = [result.image]
+    write_image_set(list(zip(outputs, images, material.depths())), inputs=inputs)
     if args.diagnostics:
         from ..io import atomic_write_text
 
         record = {"method": result.method, "params": result.params, "diagnostics": result.diagnostics,
-                  "flags": result.flags, "elapsed": result.elapsed}
+                  "flags": result.flags, "elapsed": result.elapsed, **material.record(outputs)}
         try:
             atomic_write_text(args.diagnostics, json.dumps(record, indent=2, default=_jsonable))
         except OSError as exc:
@@ -186,7 +205,8 @@ def run(args) -> int:
 
     warn(describe_flags(result.flags, result.diagnostics.get("failure_scores")), quiet=args.quiet)
     if not args.quiet:
-        print(f"wrote {out_path} ({result.image.shape[1]}x{result.image.shape[0]}, "
+        extra = f" and {', '.join(str(o) for o in outputs[1:])}" if len(outputs) > 1 else ""
+        print(f"wrote {out_path}{extra} ({result.image.shape[1]}x{result.image.shape[0]}, "
               f"{args.method}, {result.elapsed:.2f} s)", file=sys.stderr)
     return 0
 

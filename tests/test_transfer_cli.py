@@ -1,0 +1,135 @@
+"""``texsynth transfer`` and guided synthesis: the guide's size, following the guide, bad input."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+import synth
+from synth.guidance import graphcut_transfer, guided_graphcut
+from synth.metrics import luminance
+
+ROOT = Path(__file__).resolve().parents[1]
+STYLE = ROOT / "samples" / "pebbles.png"
+BLOCK = 12
+
+
+def guide_image(h=96, w=120):
+    """A disc and a bar on black, softened: large shapes a transfer must reproduce."""
+    g = np.zeros((h, w), np.uint8)
+    cv2.circle(g, (w // 3, h // 2), h // 3, 255, -1)
+    cv2.rectangle(g, (w * 2 // 3, h // 6), (w * 2 // 3 + w // 8, h * 5 // 6), 160, -1)
+    return cv2.GaussianBlur(g, (0, 0), 1.5)
+
+
+def corr(a, b):
+    return float(np.corrcoef(np.ravel(a), np.ravel(b))[0, 1])
+
+
+def null_bound(h, w, block=BLOCK):
+    """Five standard deviations of the correlation under independence.
+
+    An output that ignored the guide would have a correlation with it of mean 0
+    and standard deviation 1/sqrt(N), N the number of independent samples; the
+    luminance inside one block comes from one exemplar block, so N is about the
+    number of blocks, (h / step) (w / step) with step = block - overlap.
+    """
+    step = block - max(1, block // 6)
+    n = (h / step) * (w / step)
+    return 5.0 / np.sqrt(n)
+
+
+def texsynth(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "texsynth.cli", *map(str, args)], check=False,
+                          capture_output=True, text=True, cwd=cwd, timeout=300,
+                          env={**os.environ, "PYTHONPATH": str(ROOT), "TEXSYNTH_DEBUG": ""})
+
+
+@pytest.fixture
+def files(tmp_path):
+    cv2.imwrite(str(tmp_path / "guide.png"), guide_image())
+    cv2.imwrite(str(tmp_path / "style.png"), cv2.imread(str(STYLE)))
+    return tmp_path
+
+
+@pytest.mark.parametrize("method", ["quilting", "graphcut"])
+def test_transfer_has_the_guide_size_and_follows_it(files, method):
+    p = texsynth("transfer", "style.png", "--guide", "guide.png", "--method", method, "--alpha", "0.2",
+                 "--block", BLOCK, "-q", "-o", "out.png", cwd=files)
+    assert p.returncode == 0, p.stderr
+    out = cv2.imread(str(files / "out.png"), cv2.IMREAD_UNCHANGED)
+    g = guide_image()
+    assert out.shape == g.shape + (3,) and out.dtype == np.uint8
+    r = corr(luminance(out[..., ::-1]), g)
+    bound = null_bound(*g.shape)
+    assert r > bound, (r, bound)
+    # The bound separates: plain synthesis, which ignores the guide, stays below it.
+    style = cv2.imread(str(STYLE))[..., ::-1].astype(np.float32) / 255
+    plain = synth.quilt(style, g.shape, block=BLOCK, seed=0)
+    assert abs(corr(luminance(plain.image), g)) < bound
+
+
+def test_lower_alpha_follows_the_guide_more():
+    style = cv2.imread(str(STYLE))[..., ::-1].astype(np.float32) / 255
+    g = guide_image().astype(np.float32) / 255
+    for run in (lambda a: synth.transfer(style, g, alpha=a, block=BLOCK, seed=0),
+                lambda a: graphcut_transfer(style, g, alpha=a, patch=BLOCK, seed=0)):
+        close, loose = run(0.1), run(0.9)
+        assert close.image.shape[:2] == g.shape
+        assert corr(luminance(close.image), g) > corr(luminance(loose.image), g)
+        # Every pixel is still a copy of the style.
+        s = close.source
+        np.testing.assert_array_equal(close.image, style[s[..., 0], s[..., 1]])
+
+
+def test_guided_graphcut_puts_labels_where_the_target_asks():
+    # Exemplar: left half one texture, right half another; the label map says which.
+    rng = np.random.default_rng(0)
+    ex = np.zeros((48, 48, 3), np.float32)
+    ex[:, :24] = rng.random((48, 24, 3)) * 0.3
+    ex[:, 24:] = 0.7 + rng.random((48, 24, 3)) * 0.3
+    labels = np.zeros((48, 48), np.float32)
+    labels[:, 24:] = 1
+    target = np.zeros((64, 80), np.float32)
+    target[16:48, 20:60] = 1
+    r = guided_graphcut(ex, labels, target, alpha=0.3, patch=8, seed=0)
+    carried = synth.apply_provenance(r, labels)
+    # Patches of 8 follow the label edges to within a patch: most pixels agree.
+    assert (carried == target).mean() > 0.9
+    assert r.diagnostics["guide_error"] == pytest.approx(float(((carried - target) ** 2).mean()))
+    with pytest.raises(ValueError, match="must match"):
+        guided_graphcut(ex, labels[:40], target)
+    with pytest.raises(ValueError, match="random"):
+        guided_graphcut(ex, labels, target, placement="random")
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["transfer", "style.png", "--guide", "guide.png", "--alpha", "1.5"], "--alpha"),
+    (["transfer", "style.png", "--guide", "missing.png"], "no such file"),
+    (["transfer", "style.png", "--guide", "guide.png", "--block", "500"], "--block"),
+    (["transfer", "style.png", "--guide", "guide.png", "--method", "graphcut", "--iterations", "2"],
+     "does not apply"),
+    (["transfer", "style.png", "--guide", "style.png", "-o", "style.png"], "input file"),
+    (["transfer", "style.png"], "--guide"),
+    (["synth", "style.png", "--guide-exemplar", "small.png", "--guide-target", "guide.png"], "must match"),
+    (["synth", "style.png", "--guide-exemplar", "style.png"], "both"),
+    (["synth", "style.png", "--guide-exemplar", "style.png", "--guide-target", "guide.png", "--size", "8x8"],
+     "disagrees"),
+    (["synth", "style.png", "--guide-exemplar", "style.png", "--guide-target", "guide.png",
+      "--method", "quilting"], "graphcut"),
+])
+def test_bad_guides_are_one_line_and_write_nothing(files, args, needle):
+    cv2.imwrite(str(files / "small.png"), np.zeros((20, 20), np.uint8))
+    before = sorted(os.listdir(files))
+    if "-o" not in args:
+        args = [*args, "-o", "out.png"]
+    p = texsynth(*args, cwd=files)
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("texsynth: error: ") and needle in lines[0], p.stderr
+    assert sorted(os.listdir(files)) == before
