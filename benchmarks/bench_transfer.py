@@ -1,4 +1,4 @@
-"""Benchmark: texture transfer, how closely the output follows the guide against how much it looks like the style.
+"""Benchmark: texture transfer, following the guide against looking like the style.
 
 For two guides (``skimage.data.camera()``, CC0, resized to 160x160, and a
 drawn disc-and-bar image, 128x160) and the bundled ``pebbles`` style (96x96),

@@ -9,14 +9,14 @@ of its pixels: a method run on the atlas copies only exemplar pixels, and its
 provenance maps back to ``(exemplar, row, col)`` exactly, for any method.
 
 The padding is handed to the method as ``exemplar_mask`` (True = never copy)
-where the method accepts one, so no patch or pixel straddles two exemplars
+where the method's specification says it accepts one (``synth.spec``), so no
+patch or pixel straddles two exemplars
 or copies mirrored content. A method without ``exemplar_mask`` still gives
 exact per-exemplar provenance, but a patch may then straddle the padding
 (diagnostics ``padding_pixels`` counts the output pixels copied from it).
 """
 from __future__ import annotations
 
-import inspect
 import math
 from dataclasses import dataclass
 from numbers import Integral
@@ -158,10 +158,10 @@ def map_to_exemplars(source: np.ndarray, atlas: Atlas):
     return ex, local
 
 
-def _accepts(method: str, name: str) -> bool:
-    from . import _FUNCTIONS
+def _accepts_exemplar_mask(method: str) -> bool:
+    from .spec import SPECS
 
-    return name in inspect.signature(_FUNCTIONS[method]).parameters
+    return method in SPECS and SPECS[method].exemplar_mask
 
 
 def synthesize_exemplars(exemplars, size, *, method: str = "graphcut", pad: int = DEFAULT_PAD,
@@ -221,7 +221,7 @@ def synthesize_exemplars(exemplars, size, *, method: str = "graphcut", pad: int 
     imgs = [as_image(e, name=f"exemplar {i}", channel_axis=channel_axis) for i, e in enumerate(exemplars)]
     was_2d = all(w for _, w in imgs)
     atlas = pack_atlas([im for im, _ in imgs], pad=pad, channel_axis=-1)
-    masked = _accepts(method, "exemplar_mask")
+    masked = _accepts_exemplar_mask(method)
     if masked:
         params["exemplar_mask"] = atlas.mask
     res = synthesize(atlas.image, size, method=method, **params)

@@ -21,7 +21,7 @@ from numbers import Real
 import numpy as np
 
 from texcore.arrays import as_image, parse_size
-from .metrics import luminance
+from texcore.colour import luminance
 from .placement import masked_ssd
 from .result import SynthesisResult
 
@@ -161,7 +161,7 @@ def guided_graphcut(exemplar, guide_exemplar, guide_target, *, alpha: float = 0.
     >>> guided_graphcut(ex, ge, gt, patch=8, refine=0).image.shape
     (40, 48, 3)
     """
-    from .graphcut import graphcut
+    from ._graphcut import graphcut
     from .provenance import apply_provenance
 
     ex, _ = as_image(exemplar, name="exemplar", channel_axis=channel_axis)

@@ -18,7 +18,8 @@ def add_guide_options(parser) -> None:
     g.add_argument("--guide-target", default=None, metavar="GUIDE.png",
                    help="the same kind of map for the output, which gets its size (default: none)")
     g.add_argument("--guide-alpha", type=float, default=None, metavar="A",
-                   help="weight of the texture (overlap) term in [0, 1]; 1 - A weighs the guide (default: 0.5; "
+                   help="weight of the texture (overlap) term in [0, 1]; 1 - A weighs the guide "
+                        "(default: 0.5; "
                         "with guides --k defaults to 0.01 and --patch to min(16, INPUT side))")
 
 

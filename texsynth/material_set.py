@@ -45,7 +45,8 @@ def add_material_options(parser) -> None:
     g.add_argument("--with", dest="with_maps", action="append", default=None, metavar="NAME=PATH",
                    help="another map of the material, same size as INPUT; repeatable (default: none)")
     g.add_argument("--weight", dest="weights", action="append", default=None, metavar="NAME=W",
-                   help=f"weight of a map in matching and cuts, W >= 0; the exemplar is '{PRIMARY}'; repeatable "
+                   help=f"weight of a map in matching and cuts, W >= 0; the exemplar is '{PRIMARY}'; "
+                        "repeatable "
                         f"(default: {PRIMARY}=1, every other map 0: colour alone)")
     g.add_argument("--normal-maps", default=None, metavar="NAME[,NAME]",
                    help="maps holding tangent-space normals RGB=(n+1)/2, renormalised where blended "
@@ -59,7 +60,8 @@ def parse_assignments(items, option: str) -> list[tuple[str, str]]:
         name, sep, value = str(item).partition("=")
         name = name.strip()
         if not sep or not name or not value:
-            raise UsageError(f"{option} must look like NAME=VALUE, e.g. {option} normal=normal.png; got {item!r}")
+            raise UsageError(f"{option} must look like NAME=VALUE, e.g. {option} normal=normal.png; "
+                             f"got {item!r}")
         out.append((name, value))
     return out
 
@@ -136,7 +138,8 @@ def material_inputs(args, exemplar: np.ndarray, depth: int) -> MaterialInputs:
     if not pairs:
         return mat
     if len(args.input) > 1:
-        raise UsageError("--with (material sets) takes one exemplar; several INPUTs are not supported with it")
+        raise UsageError("--with (material sets) takes one exemplar; several INPUTs are not supported "
+                         "with it")
     for name, path in pairs:
         if not _NAME.match(name):
             raise UsageError(f"--with name {name!r} must be letters, digits, '-', '_' or '.' (it becomes "

@@ -51,7 +51,8 @@ def register(subparsers) -> None:
                    help="compare the guide's luminance as it is, without first remapping it to the style's "
                         "mean and spread (default: remap)")
     p.add_argument("--allow-large", action="store_true",
-                   help="skip the guard against outputs needing more than half the free memory (default: off)")
+                   help="skip the guard against outputs needing more than half the free memory "
+                        "(default: off)")
     p.set_defaults(run=run)
 
 
@@ -94,6 +95,6 @@ def run(args) -> int:
 
     warn(describe_flags(result.flags, result.diagnostics.get("failure_scores")), quiet=args.quiet)
     if not args.quiet:
-        print(f"wrote {args.output} ({result.image.shape[1]}x{result.image.shape[0]}, {args.method} transfer, "
-              f"{result.elapsed:.2f} s)", file=sys.stderr)
+        print(f"wrote {args.output} ({result.image.shape[1]}x{result.image.shape[0]}, "
+              f"{args.method} transfer, {result.elapsed:.2f} s)", file=sys.stderr)
     return 0
