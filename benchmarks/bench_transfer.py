@@ -1,7 +1,9 @@
 """Benchmark: texture transfer, following the guide against looking like the style.
 
 For two guides (``skimage.data.camera()``, CC0, resized to 160x160, and a
-drawn disc-and-bar image, 128x160) and the bundled ``pebbles`` style (96x96),
+drawn disc-and-bar image, 128x160) and the bundled ``gravel`` style (96x96,
+CC0; a grey photograph with a continuous range of tones, which transfer needs:
+the two-tone ``pebbles`` drawing reproduced only light and dark regions),
 runs Efros-Freeman transfer (``synth.transfer``, one iteration, block 12) and
 graph-cut transfer (``synth.guidance.graphcut_transfer``, patch 12) for
 alpha = 0.1, 0.3, 0.5, 0.7, 0.9, 1.0 (1.0: the guide term is off, plain
@@ -57,7 +59,7 @@ def main(argv=None) -> int:
     ap.add_argument("--no-figure", action="store_true")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "transfer.json")
     args = ap.parse_args(argv)
-    style = load_sample("pebbles")
+    style = load_sample("gravel")
     methods = {
         "quilting": lambda g, a: synth.transfer(style, g, alpha=a, block=BLOCK, seed=0),
         "graphcut": lambda g, a: graphcut_transfer(style, g, alpha=a, patch=BLOCK, seed=0),
@@ -74,7 +76,7 @@ def main(argv=None) -> int:
                 rows.append({"guide": gname, "method": method, "alpha": a, "corr": r, "coherence": coh,
                              "cpu_s": cpu, "size": list(g.shape)})
                 images[(gname, method, a)] = res.image
-    print(f"texture transfer: pebbles style, block/patch {BLOCK}, one run each (alpha 1.0 = guide off)")
+    print(f"texture transfer: gravel style, block/patch {BLOCK}, one run each (alpha 1.0 = guide off)")
     print(f"{'guide':<8} {'method':<9} {'alpha':>5} {'corr':>6} {'coherence':>9} {'cpu s':>6}")
     for r in rows:
         print(f"{r['guide']:<8} {r['method']:<9} {r['alpha']:5.1f} {r['corr']:6.3f} {r['coherence']:9.4f} "
@@ -83,14 +85,14 @@ def main(argv=None) -> int:
     args.out.write_text(json.dumps({"benchmark": "transfer", "block": BLOCK, "rows": rows}, indent=2))
     print(f"wrote {args.out}")
     if not args.no_figure:
+        # One grey channel: the style and the guide are grey, and it keeps the PNG small.
         g = guides()["camera"]
-        grey = np.dstack([g] * 3)
-        pad = np.ones((g.shape[0], 4, 3), np.float32)
+        pad = np.ones((g.shape[0], 4), np.float32)
         strips = []
         for method in methods:
-            cells = [grey] + [images[("camera", method, a)] for a in (0.1, 0.5, 0.9)]
+            cells = [g] + [images[("camera", method, a)] for a in (0.1, 0.5, 0.9)]
             strips.append(np.hstack([x for c in cells for x in (c, pad)][:-1]))
-        fig = np.vstack([strips[0], np.ones((4, strips[0].shape[1], 3), np.float32), strips[1]])
+        fig = np.vstack([strips[0], np.ones((4, strips[0].shape[1]), np.float32), strips[1]])
         from texsynth.io import write_image
 
         path = write_image(ROOT / "docs" / "transfer.png", fig)

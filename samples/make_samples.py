@@ -53,3 +53,11 @@ w = np.clip(edge / 1.5, 0, 1)[..., None]
 colour = np.clip(w * stone + (1 - w) * mortar, 0, 1)
 cv2.imwrite("samples/material/color.png", cv2.cvtColor((colour * 255 + 0.5).astype(np.uint8), cv2.COLOR_RGB2BGR))
 cv2.imwrite("samples/material/height.png", (height * 65535 + 0.5).astype(np.uint16))
+# The matching tangent-space normal map (OpenGL green), baked from the height with the renderer's own
+# differences; scale and extent as on the demo's sphere (one copy spans about pi x pi world units).
+import sys
+sys.path.insert(0, ".")
+from render.normal_map import from_height  # noqa: E402
+height16 = (height * 65535 + 0.5).astype(np.uint16)  # the height file's own values
+normal = from_height(height16.astype(np.float32) / 65535, scale=0.06, extent=(np.pi, np.pi))
+cv2.imwrite("samples/material/normal.png", cv2.cvtColor((normal * 255 + 0.5).astype(np.uint8), cv2.COLOR_RGB2BGR))

@@ -331,11 +331,11 @@ def test_bundled_material_section(tmp_path):
     from texsynth.material_report import material_section
 
     mat = load_material()
-    assert list(mat) == ["color", "height"] and mat["height"][1] == 16
+    assert list(mat) == ["color", "normal", "height"] and mat["height"][1] == 16
     assert mat["color"][0].shape[:2] == mat["height"][0].shape[:2]
     html = material_section(tmp_path, size=(48, 64), seed=0, render_size=32)
     assert "every map is bit-exact at the recorded source" in html and "MISMATCH" not in html
-    assert html.count("data:image/png;base64,") == 6  # 4 maps, sphere, cylinder
+    assert html.count("data:image/png;base64,") == 8  # 6 maps, sphere, cylinder
     height = cv2.imread(str(tmp_path / "material-height.png"), cv2.IMREAD_UNCHANGED)
     assert height.dtype == np.uint16 and height.shape == (48, 64)
     # The synthesized stones of the two maps coincide: where the colour shows mortar
@@ -345,3 +345,8 @@ def test_bundled_material_section(tmp_path):
     r_ex = np.corrcoef(ex_c.mean(-1).ravel(), ex_h.ravel())[0, 1]
     r_out = np.corrcoef(colour.mean(-1).ravel(), height.ravel().astype(np.float64))[0, 1]
     assert r_out > 0.8 * r_ex > 0
+    # The normal map: unit length (within 8-bit rounding, sqrt(3)/255 plus the file's own) and aligned.
+    normal = cv2.imread(str(tmp_path / "material-normal.png"))[..., ::-1].astype(np.float64) / 255
+    ex_n = mat["normal"][0].astype(np.float64)
+    slack = np.abs(np.linalg.norm(2 * ex_n - 1, axis=-1) - 1).max()
+    assert np.abs(np.linalg.norm(2 * normal - 1, axis=-1) - 1).max() <= slack + 1e-9

@@ -39,8 +39,13 @@ def load_sample(name: str = DEFAULT_SAMPLE) -> np.ndarray:
 
 
 def load_material() -> dict[str, tuple[np.ndarray, int]]:
-    """The bundled material set (``samples/material``): ``{name: (image, bit depth)}``, colour first."""
+    """The bundled material set (``samples/material``): ``{name: (image, bit depth)}``, colour first.
+
+    Colour (8-bit RGB), tangent-space normal map (8-bit RGB, OpenGL green) and height (16 bit),
+    aligned pixel for pixel; drawn by ``samples/make_samples.py`` (CC0).
+    """
     from .io import read_image
 
     folder = sample_dir() / "material"
-    return {name: read_image(folder / f"{name}.png", return_depth=True) for name in ("color", "height")}
+    return {name: read_image(folder / f"{name}.png", return_depth=True)
+            for name in ("color", "normal", "height")}

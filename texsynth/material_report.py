@@ -1,12 +1,12 @@
-"""The material section of the demo report: a colour + height set synthesized as one.
+"""The material section of the demo report: a colour + normal + height set synthesized as one.
 
 The bundled "cobbles" material (``samples/material``, CC0, drawn by
 ``samples/make_samples.py``) is synthesized as a set (one graph-cut
-provenance for both maps, :func:`synth.material.synthesize_material`), written
-next to the report (``material-color.png``, ``material-height.png``, 16 bit),
-checked bit for bit against the exemplar at the recorded source, and rendered
-on a sphere and a cylinder with the synthesized height as a bump map (Blinn
-1978). The renderer's normal-map input (issue 11, part 4) is not used yet.
+provenance for all maps, :func:`synth.material.synthesize_material`), written
+next to the report (``material-color.png``, ``material-normal.png``,
+``material-height.png`` at 16 bit), checked bit for bit against the exemplar
+at the recorded source, and rendered on a sphere and a cylinder with the
+synthesized normal map (tangent space, OpenGL green, ``render(normal_map=)``).
 """
 from __future__ import annotations
 
@@ -14,15 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["BUMP_SCALE", "material_section"]
-
-#: Height in world units per unit of the height map. On the unit sphere (the
-#: texture repeated twice around it) a 128 px map has texels of about 0.025
-#: units and a stone's rim rises by 0.8 over about 6 texels, so 0.06 tilts the
-#: rims by about 18 degrees: visible grooves, not exaggerated (0.03 was barely
-#: visible by eye, 0.1 looked carved on the cylinder, whose texels are 3x smaller).
-BUMP_SCALE = 0.06
-
+__all__ = ["material_section"]
 
 def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
                      method: str = "graphcut") -> str:
@@ -54,6 +46,7 @@ def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
     out_dir = Path(out_dir)
     maps = load_material()
     images = {n: img for n, (img, _) in maps.items()}
+    # Height enters matching and cuts (the stones' shapes), the normals follow it.
     m = synth.synthesize_material(images, size, method=method, seed=seed, weights={"color": 1, "height": 0.5})
     src = m.result.source
     exact = all(np.array_equal(m.maps[n], images[n][src[..., 0], src[..., 1]]) for n in images)
@@ -63,30 +56,32 @@ def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
         from render.scene import render
 
         for shape in ("sphere", "cylinder"):
-            views[shape] = render(m.maps["color"], shape, size=render_size, bump=m.maps["height"],
-                                  bump_scale=BUMP_SCALE, supersample=2)
+            views[shape] = render(m.maps["color"], shape, size=render_size, normal_map=m.maps["normal"],
+                                  supersample=2)
     except Exception as exc:  # noqa: BLE001 - a broken renderer must not cost the report
         note = f"3-D views omitted: {type(exc).__name__}: {exc}."
     zoom = _zoom(images["color"].shape)
     h, w = size
     figs = [
         _figure(images["color"], "exemplar colour", "exemplar: colour", zoom=zoom),
+        _figure(images["normal"], "exemplar normal map", "exemplar: normal map", zoom=zoom),
         _figure(images["height"], "exemplar height", "exemplar: height (16 bit)", zoom=zoom),
         _figure(m.maps["color"], "synthesized colour", f"set: colour {w}×{h}", zoom=zoom),
+        _figure(m.maps["normal"], "synthesized normal map", f"set: normal map {w}×{h}", zoom=zoom),
         _figure(m.maps["height"], "synthesized height", f"set: height {w}×{h}", zoom=zoom),
     ]
-    figs += [_figure(v, f"material on a {s}", f"{s}, bump-mapped with the set's height")
+    figs += [_figure(v, f"material on a {s}", f"{s}, shaded with the set's normal map")
              for s, v in views.items()]
     verdict = ("every map is bit-exact at the recorded source" if exact
                else "MISMATCH: a map differs from the exemplar at the recorded source")
     return (
-        '<section id="material"><h2>Material set: colour + height</h2>'
+        '<section id="material"><h2>Material set: colour + normal map + height</h2>'
         '<p class="lead">A material is several maps aligned pixel for pixel. The bundled "cobbles" set '
         "(drawn procedurally by <code>samples/make_samples.py</code>, CC0) was synthesized as one: "
-        f"{_e(method)} ran once on the weighted stack (colour 1, height 0.5) and both maps were read through "
-        f"its provenance, so the stones of the colour and of the height coincide. Check: {_e(verdict)}. "
-        f"Files: {', '.join(_e(p.name) for p in files)}. The views shade the synthesized colour, "
-        "bump-mapped with the synthesized height (the renderer's normal-map input is not used yet). "
+        f"{_e(method)} ran once on the weighted stack (colour 1, height 0.5, normal 0) and every map was "
+        "read through its provenance, so the stones of the colour, the normals and the height coincide. "
+        f"Check: {_e(verdict)}. Files: {', '.join(_e(p.name) for p in files)}. The views shade the "
+        "synthesized colour with the synthesized normal map (tangent space, OpenGL green). "
         f"{_e(note)}</p>"
         f'<div class="row">{"".join(figs)}</div></section>'
     )

@@ -15,8 +15,9 @@ def register(subparsers) -> None:
         help="synthesize a bundled sample with every method and write a comparison report",
         description=(
             "Synthesize a bundled sample with each method (graph-cut, quilting, exact Efros-Leung, fast pixel "
-            "synthesis), render the results on a sphere and a cylinder, synthesize the bundled colour + height "
-            "material as one set (material-color.png, material-height.png) and render it bump-mapped, "
+            "synthesis), render the results on a sphere and a cylinder, synthesize the bundled colour + normal + "
+            "height material as one set (material-color.png, material-normal.png, material-height.png) and "
+            "render it with its normal map, "
             "and write a self-contained HTML "
             "comparison report (index.html, with report.json and the speed-versus-accuracy chart) into a "
             "folder. Needs nothing but the installed package."
@@ -34,7 +35,7 @@ def register(subparsers) -> None:
 
 
 def demo_material_section(out: Path, size, seed: int) -> str:
-    """The material part of the demo: the bundled colour + height set, synthesized as one."""
+    """The material part of the demo: the bundled colour + normal + height set, synthesized as one."""
     from ..material_report import material_section
 
     return material_section(out, size=size, seed=seed)
