@@ -220,6 +220,17 @@ def test_several_exemplars_cover_every_exemplar(method, params):
         assert r.diagnostics["padding_pixels"] == 0
 
 
+def test_exemplar_mask_keeps_copies_off_the_padding():
+    # efros-leung takes exemplar_mask (synth.spec): nothing is copied from the mirror padding.
+    g = sample("gravel")
+    exs = [g[:32, :32], g[48:80, :32], g[:32, 48:80]]
+    r = synth.synthesize(None, (40, 40), exemplars=exs, method="efros-leung", window=7, seed=0)
+    assert r.diagnostics["exemplar_masked"] and r.diagnostics["padding_pixels"] == 0
+    assert min(r.diagnostics["exemplar_shares"]) > 0.05
+    k, sy, sx = r.source_exemplar, r.source[..., 0], r.source[..., 1]
+    np.testing.assert_array_equal(np.choose(k, [e[sy, sx] for e in exs]), r.image)
+
+
 def test_material_of_several_exemplars(colour):
     a, b = colour, np.ascontiguousarray(colour[::-1])
     ca, cb = coord_map(48, 48), coord_map(48, 48) + np.array([0, 0, 1], np.uint16)
