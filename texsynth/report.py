@@ -681,6 +681,7 @@ def build_report(
     title: str = "texsynth: texture synthesis comparison",
     tileable: bool = False,
     budget_s: float = DEFAULT_BUDGET_S,
+    extra_sections: Sequence[str] = (),
 ) -> Path:
     """Run the methods on each exemplar and write a self-contained HTML report.
 
@@ -720,6 +721,9 @@ def build_report(
         Time budget of each method on each exemplar (:func:`texsynth.plan.plan_run`):
         exact Efros-Leung runs downscaled, or is skipped, when its estimate exceeds it.
         Scoring is bounded too (:func:`texsynth.plan.budget_evaluate`).
+    extra_sections : sequence of str
+        HTML sections appended after the exemplars' (e.g. the demo's material
+        section, :func:`texsynth.material_report.material_section`).
 
     Returns
     -------
@@ -830,5 +834,5 @@ def build_report(
             f"seed {seed} · budget {budget_s:g} s per method · "
             f"chart files: {_e(files[0].name)}, {_e(files[1].name)} · numbers: report.json · "
             "self-contained page: no network access needed.")
-    page = _page(title, intro + "\n".join(sections), meta)
+    page = _page(title, intro + "\n".join([*sections, *extra_sections]), meta)
     return atomic_write_text(out_dir / "index.html", page)

@@ -1,0 +1,89 @@
+"""The material section of the demo report: a colour + normal + height set synthesized as one.
+
+The bundled "cobbles" material (``samples/material``, CC0, drawn by
+``samples/make_samples.py``) is synthesized as a set (one graph-cut
+provenance for all maps, :func:`synth.material.synthesize_material`), written
+next to the report (``material-color.png``, ``material-normal.png``,
+``material-height.png`` at 16 bit), checked bit for bit against the exemplar
+at the recorded source, and rendered on a sphere and a cylinder with the
+synthesized normal map (tangent space, OpenGL green, ``render(normal_map=)``).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["material_section", "MATERIAL_FILES"]
+
+#: The files the section writes next to the report.
+MATERIAL_FILES = ("material-color.png", "material-normal.png", "material-height.png")
+
+def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
+                     method: str = "graphcut") -> str:
+    """Synthesize the bundled material, write its maps into ``out_dir``; return the HTML section.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Existing folder (the report's).
+    size : (int, int) or None
+        Output (height, width) of the maps; None: twice the material's side.
+    seed : int
+    render_size : int
+        Side of the sphere and cylinder views.
+    method : str
+        A method of :data:`synth.METHODS`.
+
+    Returns
+    -------
+    str
+        An HTML ``<section>`` for :func:`texsynth.report.build_report`'s ``extra_sections``.
+    """
+    import synth
+
+    from .bundled import load_material
+    from .material_set import write_image_set
+    from .report import _e, _figure, _zoom
+
+    out_dir = Path(out_dir)
+    maps = load_material()
+    images = {n: img for n, (img, _) in maps.items()}
+    if size is None:
+        size = (2 * images["color"].shape[0], 2 * images["color"].shape[1])
+    # Height enters matching and cuts (the stones' shapes), the normals follow it.
+    m = synth.synthesize_material(images, size, method=method, seed=seed, weights={"color": 1, "height": 0.5},
+                                  tileable=True)
+    src = m.result.source
+    exact = all(np.array_equal(m.maps[n], images[n][src[..., 0], src[..., 1]]) for n in images)
+    files = write_image_set([(out_dir / f"material-{n}.png", m.maps[n], maps[n][1]) for n in images])
+    from render.scene import render
+
+    views = {shape: render(m.maps["color"], shape, size=render_size, normal_map=m.maps["normal"],
+                           supersample=2)
+             for shape in ("sphere", "cylinder")}
+    zoom = _zoom(images["color"].shape)
+    h, w = size
+    figs = [
+        _figure(images["color"], "exemplar colour", "exemplar: colour", zoom=zoom),
+        _figure(images["normal"], "exemplar normal map", "exemplar: normal map", zoom=zoom),
+        _figure(images["height"], "exemplar height", "exemplar: height (16 bit)", zoom=zoom),
+        _figure(m.maps["color"], "synthesized colour", f"set: colour {w}×{h}", zoom=zoom),
+        _figure(m.maps["normal"], "synthesized normal map", f"set: normal map {w}×{h}", zoom=zoom),
+        _figure(m.maps["height"], "synthesized height", f"set: height {w}×{h}", zoom=zoom),
+    ]
+    figs += [_figure(v, f"material on a {s}", f"{s}, shaded with the set's normal map")
+             for s, v in views.items()]
+    verdict = ("every map is bit-exact at the recorded source" if exact
+               else "MISMATCH: a map differs from the exemplar at the recorded source")
+    return (
+        '<section id="material"><h2>Material set: colour + normal map + height</h2>'
+        '<p class="lead">A material is several maps aligned pixel for pixel. The bundled "cobbles" set '
+        "(drawn procedurally by <code>samples/make_samples.py</code>, CC0) was synthesized as one: "
+        f"{_e(method)} ran once on the weighted stack (colour 1, height 0.5, normal 0) and every map was "
+        "read through its provenance, so the stones of the colour, the normals and the height coincide. "
+        f"Check: {_e(verdict)}. Files: {', '.join(_e(p.name) for p in files)}. The views shade the "
+        "synthesized colour with the synthesized normal map (tangent space, OpenGL green); the set "
+        "is tileable, so the sphere and cylinder show no wrap seam.</p>"
+        f'<div class="row">{"".join(figs)}</div></section>'
+    )
