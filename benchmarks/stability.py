@@ -28,12 +28,14 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import synth  # noqa: E402
+import synth.detect  # noqa: E402
 from synth import metrics  # noqa: E402
 from texsynth.bundled import load_sample  # noqa: E402
 from texsynth.io import read_image  # noqa: E402
 
 SHARED = ROOT.parent / "shared" / "textures"
-FLAGS = ("garbage", "seams", "verbatim", "repetition")
+MATERIALS = ROOT.parent / "shared" / "materials"
+FLAGS = synth.detect.FLAGS
 
 
 def shared_or_sample(name: str, fallback: str) -> tuple[str, np.ndarray]:
@@ -88,40 +90,141 @@ def cases(quick: bool) -> list[dict]:
 
     return [
         c("el-garbage", "EL garbage: small window, structured", "brick", "efros-leung",
-          {"window": 5}, el_big, {"garbage", "verbatim"},
-          "top: verbatim copy of the exemplar; bottom: shards of mortar (garbage)"),
+          {"window": 5}, el_big, {"structure", "verbatim"},
+          "top: verbatim copy of the exemplar; bottom: shards of mortar (EL's garbage; every 7x7 patch "
+          "exists, the structure does not)"),
         c("el-verbatim", "EL lock-in: window too large", "brick", "efros-leung",
           {"window": 23}, el, {"verbatim"}, "the whole reachable region copied as one piece"),
         c("el-good", "EL, stochastic texture (control)", "leather", "efros-leung",
           {"window": 7}, el, set()),
         c("quilt-seams", "quilting seams: block too small, structured", "brick", "quilting",
-          {"block": 6}, big, {"seams"}, "bricks broken and misaligned along the block seams"),
+          {"block": 6}, big, {"structure"}, "bricks broken and misaligned along the block seams (a maze); "
+          "the cut hides the per-pixel steps"),
         c("gc-seams", "graph-cut seams: patch too small, structured", "brick", "graphcut",
-          {"patch": 6, "placement": "random"}, big, {"seams"}, "a mosaic of unrelated 6x6 pieces"),
+          {"patch": 6, "placement": "random"}, big, {"seams", "structure"}, "a mosaic of unrelated 6x6 pieces"),
         c("gc-good", "graph cut, default patch (control)", "brick", "graphcut", {}, big, set()),
         c("gc-repetition", "repetition: output >> exemplar", "small brick", "graphcut",
           {}, big, {"repetition"}, "the same brick corner everywhere"),
         c("quilt-repetition", "repetition: output >> exemplar", "small brick", "quilting",
           {}, big, {"repetition", "verbatim"}, "a near-regular tiling of the whole exemplar"),
         c("pf-small", "small exemplar: structure lost", "small brick", "pixel-fast",
-          {}, big, {"garbage"}, "one pyramid level under 32 px: brick structure dissolves into grain"),
+          {}, big, {"structure"}, "one pyramid level under 32 px: brick structure dissolves into grain"),
         c("pf-brick", "pixel-fast, structured: structure lost", "brick", "pixel-fast", {}, big,
-          {"garbage"}, "bricks dissolve into shards and grain: the structure is lost"),
+          {"structure"}, "bricks dissolve into shards and grain: the structure is lost"),
         c("quilt-gradient", "non-stationary: gradient", "gradient", "quilting", {}, big,
-          {"seams", "repetition"}, "ramps restart at every block column"),
-        c("pf-gradient", "non-stationary: gradient", "gradient", "pixel-fast", {}, big, {"seams"},
+          {"seams", "repetition", "structure"}, "ramps restart at every block column"),
+        c("pf-gradient", "non-stationary: gradient", "gradient", "pixel-fast", {}, big, {"seams", "structure"},
           "the ramp is lost (grey field) with faint wavy seams"),
         c("gc-photo", "non-stationary: photo (camera crop)", "camera", "graphcut", {}, big,
           {"seams", "repetition"}, "the face repeated all over, cut through"),
         c("gc-stripes", "periodic: stripes", "stripes", "graphcut", {}, big, set(),
           "clean but for one short phase break (a few pixels) near the middle"),
         c("el-checker", "periodic: checkerboard, EL small window", "checkerboard", "efros-leung",
-          {"window": 5}, el, {"garbage"}, "window smaller than a square: squares merge into blobs"),
+          {"window": 5}, el, {"garbage", "structure"}, "window smaller than a square: squares merge into blobs"),
         c("quilt-checker", "periodic: checkerboard", "checkerboard", "quilting", {}, big, set()),
         c("pf-noise", "pure noise", "noise", "pixel-fast", {}, big, set()),
         c("gc-noise", "pure noise", "noise", "graphcut", {}, big, set()),
         c("quilt-const", "near-constant", "near-constant", "quilting", {}, big, set()),
         c("el-const", "near-constant", "near-constant", "efros-leung", {"window": 7}, el, set()),
+    ]
+
+
+def material_or_sample(name: str, fallback: str) -> tuple[str, np.ndarray]:
+    path = MATERIALS / name / "color.png"
+    if path.exists():
+        return name, read_image(path)
+    return fallback, load_sample(fallback)
+
+
+def diamond_plate(n: int, cell: int = 12) -> np.ndarray:
+    """A periodic tread plate: raised lozenges, alternately at +45 and -45 degrees, on grey steel.
+
+    The pattern repeats every ``2 * cell`` pixels both ways; ``n`` should be a multiple of that.
+    """
+    yy, xx = np.mgrid[0:n, 0:n].astype(np.float32)
+    u, v = (xx % cell) / cell - 0.5, (yy % cell) / cell - 0.5
+    flip = ((xx // cell + yy // cell) % 2) * 2 - 1
+    a, b = (u + flip * v) / np.sqrt(2), (u - flip * v) / np.sqrt(2)
+    lozenge = np.abs(a) / 0.4 + np.abs(b) / 0.11
+    ridge = np.clip((1.0 - lozenge) * 4, 0, 1)
+    # Lit from the top left: the upper flank of each lozenge brighter.
+    g = 0.42 + 0.28 * ridge - 0.12 * ridge * np.sign(b * flip + 1e-6) * (lozenge > 0.4)
+    return np.dstack([g, g, 1.04 * g]).clip(0, 1).astype(np.float32)
+
+
+def second_exemplars(quick: bool) -> dict[str, np.ndarray]:
+    """Textures other than the suite's: Nexuiz materials, other GIMP patterns, scikit-image photos.
+
+    Fallbacks (bundled samples) keep the script running without ../shared; the
+    ``visible`` column was judged with ../shared present.
+    """
+    from skimage import data
+
+    n = 48 if quick else 64
+    _, grid = material_or_sample("floor_holes", "pebbles")
+    _, blocks = material_or_sample("stone_blocks", "brick")
+    _, stained = material_or_sample("concrete_stained", "gravel")
+    _, squares = shared_or_sample("bluesquares", "pebbles")
+    _, parquet = shared_or_sample("parque1", "brick")
+    _, walnut = shared_or_sample("walnut", "pebbles")
+    grass = data.grass()[::4, ::4][:n, :n].astype(np.float32) / 255
+    cat = data.chelsea()[60:60 + 64:2, 180:180 + 64:2].astype(np.float32) / 255  # fur and an ear tip, 32 px
+    rng = np.random.default_rng(7)
+    return {
+        "metal grid": crop(grid, n),
+        "diamond plate": diamond_plate(48),
+        "white noise": rng.random((n, n), dtype=np.float32),
+        "stone blocks": np.ascontiguousarray(blocks[::2, ::2][:n, :n]),
+        "stained concrete": np.ascontiguousarray(stained[::4, ::4][:n, :n]),
+        "blue squares": crop(squares, n),
+        "parquet": crop(parquet, n),
+        "walnut": crop(walnut, n),
+        "grass": np.ascontiguousarray(grass),
+        "cat fur": np.ascontiguousarray(cat),
+    }
+
+
+def second_cases(quick: bool) -> list[dict]:
+    """The second set: the same failure modes on other textures, judged by eye the same way."""
+    el = 48 if quick else 64
+    big = 128 if quick else 256
+
+    def c(cid, mode, ex, method, params, side, expected, note=""):
+        return {"id": cid, "mode": mode, "exemplar": ex, "method": method, "params": params,
+                "side": side, "expected": set(expected), "note": note}
+
+    return [
+        c("grid-quilt6", "quilting block 6 on a metal grid", "metal grid", "quilting", {"block": 6}, big,
+          {"structure"}, "block under one 8 px period: the grid breaks along the seams"),
+        c("grid-pf", "pixel-fast on a metal grid", "metal grid", "pixel-fast", {}, big, {"structure"},
+          "bars broken, holes merged in patches"),
+        c("grid-gc", "graph cut on a metal grid (control)", "metal grid", "graphcut", {}, big, set()),
+        c("grid-quilt", "quilting on a metal grid (control)", "metal grid", "quilting", {}, big, set()),
+        c("diamond-gc", "periodic: small diamond plate", "diamond plate", "graphcut", {}, big, {"structure"},
+          "lattice phase breaks (cut, crowded lozenges) along some seams; copies themselves invisible"),
+        c("diamond-quilt", "periodic: small diamond plate", "diamond plate", "quilting", {}, big, {"structure"},
+          "a column of cut lozenges; copies themselves invisible"),
+        c("wnoise-gc", "white noise", "white noise", "graphcut", {}, big, set()),
+        c("wnoise-quilt", "white noise", "white noise", "quilting", {}, big, set()),
+        c("blocks-quilt6", "quilting block 6 on stone blocks", "stone blocks", "quilting", {"block": 6}, big,
+          {"structure"}, "a maze of blocks"),
+        c("blocks-gc", "graph cut on stone blocks (control)", "stone blocks", "graphcut", {}, big, set()),
+        c("blocks-pf", "pixel-fast on stone blocks", "stone blocks", "pixel-fast", {}, big, {"structure"},
+          "courses break, mortar stubs"),
+        c("concrete-gc", "graph cut on stained concrete (control)", "stained concrete", "graphcut", {}, big,
+          set(), "slab joints of varied length, as in the exemplar"),
+        c("squares-pf", "pixel-fast on blue squares", "blue squares", "pixel-fast", {}, big, {"structure"},
+          "squares lose their straight edges and corners"),
+        c("squares-gc", "graph cut on blue squares (control)", "blue squares", "graphcut", {}, big, set()),
+        c("parquet-quilt6", "quilting block 6 on parquet", "parquet", "quilting", {"block": 6}, big,
+          {"structure"}),
+        c("parquet-gc", "graph cut on parquet (control)", "parquet", "graphcut", {}, big, set()),
+        c("walnut-el23", "EL lock-in: window too large", "walnut", "efros-leung", {"window": 23}, el,
+          {"verbatim"}),
+        c("grass-quilt", "quilting on grass (control)", "grass", "quilting", {}, big, set()),
+        c("cat-gc", "repetition: a 32 px photo crop", "cat fur", "graphcut", {}, big, {"repetition"}),
+        c("cat-quilt", "repetition: a 32 px photo crop", "cat fur", "quilting", {}, big,
+          {"repetition", "verbatim"}),
     ]
 
 
@@ -164,49 +267,100 @@ def run_row(case: dict, exs: dict, seed: int = 0):
     return row, res
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="smaller exemplars and outputs (default: off)")
-    ap.add_argument("--seeds", type=int, default=None, help="seeds per stability cell (default: 3 quick, 5 full)")
-    ap.add_argument("--montage", default=None,
-                    help="save exemplar|output of every failure-mode case to this PNG (default: %(default)s)")
-    args = ap.parse_args(argv)
-    seeds = args.seeds or (3 if args.quick else 5)
-    exs = exemplars(args.quick)
+def confusion(rows: list[dict]) -> dict:
+    """Case verdicts and, per flag, hits / misses / false alarms (raised on a clean control)."""
+    verdicts = {v: sum(r["detected"] == v for r in rows) for v in ("yes", "partial", "NO", "FALSE ALARM")}
+    per_flag = {}
+    for f in FLAGS:
+        per_flag[f] = {
+            "visible": sum(f in r["expected"] for r in rows),
+            "hit": sum(f in r["expected"] and f in r["raised"] for r in rows),
+            "missed": sum(f in r["expected"] and f not in r["raised"] for r in rows),
+            "false_alarm": sum(not r["expected"] and f in r["raised"] for r in rows),
+        }
+    return {"cases": len(rows), "verdicts": verdicts, "flags": per_flag}
 
+
+def print_confusion(name: str, conf: dict) -> None:
+    v = conf["verdicts"]
+    print(f"{name}: {v['yes']}/{conf['cases']} fully right (partial {v['partial']}, missed {v['NO']}, "
+          f"false alarm {v['FALSE ALARM']})")
+    print(f"  {'flag':11s} {'visible':>7s} {'hit':>4s} {'missed':>6s} {'false alarm (clean)':>19s}")
+    for f, c in conf["flags"].items():
+        print(f"  {f:11s} {c['visible']:7d} {c['hit']:4d} {c['missed']:6d} {c['false_alarm']:19d}")
+
+
+def failure_table(title: str, case_list: list[dict], exs: dict, montage_path=None) -> list[dict]:
     rows, shots = [], []
-    hdr = (f"{'failure mode':46s} {'method':11s} {'setting':24s} {'out':>4s} {'visible':16s} "
-           f"{'raised':22s} {'detected':11s} {'garb':>5s} {'seam':>5s} {'verb':>5s} {'rep':>5s} {'s':>5s}")
+    print(f"\n{title}")
+    hdr = (f"{'case':16s} {'method':11s} {'setting':24s} {'out':>4s} {'visible':24s} "
+           f"{'raised':30s} {'detected':11s} {'garb':>5s} {'seam':>5s} {'strc':>5s} {'tail':>5s} "
+           f"{'ctr':>5s} {'verb':>5s} {'rep':>5s} {'recog':>5s} {'s':>5s}")
     print(hdr)
-    for case in cases(args.quick):
+    for case in case_list:
         row, res = run_row(case, exs)
         rows.append(row)
         s = row["scores"]
-        print(f"{row['mode']:46s} {row['method']:11s} {row['setting']:24s} {row['side']:4d} "
-              f"{','.join(row['expected']) or '(clean)':16s} {','.join(row['raised']) or '(none)':22s} "
+        print(f"{row['id']:16s} {row['method']:11s} {row['setting']:24s} {row['side']:4d} "
+              f"{','.join(row['expected']) or '(clean)':24s} {','.join(row['raised']) or '(none)':30s} "
               f"{row['detected']:11s} {s.get('garbage_ratio', 0):5.2f} {s.get('seam_ratio', 0):5.2f} "
-              f"{s.get('verbatim_share', 0):5.2f} {s.get('repeated_share', 0):5.2f} {row['time_s']:5.1f}")
-        if args.montage:
+              f"{s.get('structure_ratio', 0):5.2f} {s.get('structure_tail', 0):5.2f} "
+              f"{s.get('coarse_contrast', 1):5.2f} {s.get('verbatim_visible', 0):5.2f} "
+              f"{s.get('repeated_share', 0):5.2f} {s.get('recognisability', 0):5.2f} {row['time_s']:5.1f}")
+        if montage_path:
             shots.append({"exemplar": exs[case["exemplar"]], "output": res.image,
                           "title": f"{case['id']}: {row['method']} {row['setting']}\n"
                                    f"visible: {','.join(row['expected']) or 'clean'}; "
                                    f"raised: {','.join(row['raised']) or 'none'}"})
-    if args.quick:
-        print("NOTE --quick: the 'visible' column was judged by eye at the full sizes; at these "
-              "smaller sizes some outputs differ (a smoke run, not the measurement)")
-    print("visible = the failure seen in the output (by eye, from the --montage picture); "
-          "detected: yes = all of it raised (control: nothing raised), partial = some, NO = none")
-    print("scores: garb = garbage_ratio (flag > 2), seam = seam_ratio (> 1.5), "
-          "verb = verbatim_share (> 0.5), rep = repeated_share (> 0.5); s = seconds")
-    print("photo = skimage.data.camera() crop, standing in for a non-stationary photo "
-          "(no lightning photo offline)")
     for row in rows:
         if row["note"]:
             print(f"  {row['id']:16s} {row['note']}")
-    if args.montage:
+    if montage_path:
         sys.path.insert(0, str(ROOT / "benchmarks"))
         from failure_gallery import montage
-        print(f"montage: {montage(shots, args.montage, ncols=4)}")
+        print(f"montage: {montage(shots, montage_path, ncols=4)}")
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="smaller exemplars and outputs (default: off)")
+    ap.add_argument("--seeds", type=int, default=None, help="seeds per stability cell (default: 3 quick, 5 full)")
+    ap.add_argument("--no-spread", action="store_true", help="skip the stability-over-seeds table (default: off)")
+    ap.add_argument("--montage", default=None,
+                    help="save exemplar|output of every failure-mode case to this PNG; the second set "
+                         "goes to NAME-second.png (default: %(default)s)")
+    args = ap.parse_args(argv)
+    seeds = args.seeds or (3 if args.quick else 5)
+    exs = exemplars(args.quick)
+
+    second_path = None
+    if args.montage:
+        m = Path(args.montage)
+        second_path = m.with_name(m.stem + "-second" + m.suffix)
+    rows = failure_table("failure-mode suite", cases(args.quick), exs, args.montage)
+    rows2 = failure_table("second set (other textures: Nexuiz materials, other GIMP patterns, scikit-image "
+                          "photos, a synthetic diamond plate)", second_cases(args.quick),
+                          second_exemplars(args.quick), second_path)
+    if args.quick:
+        print("NOTE --quick: the 'visible' column was judged by eye at the full sizes; at these "
+              "smaller sizes some outputs differ (a smoke run, not the measurement)")
+    print("visible = the failure seen in the output (by eye, from the --montage pictures); "
+          "detected: yes = all of it raised (control: nothing raised), partial = some, NO = none")
+    print("scores: garb = garbage_ratio (flag > 2), seam = seam_ratio (> 1.5), strc = structure_ratio (> 0.8), "
+          "tail = structure_tail (> 1.15), ctr = coarse_contrast (< 0.75; structure flags need "
+          "structure_content >= 0.4), verb = verbatim_visible (> 0.5), rep = repeated_share of recognisable "
+          "copies (> 0.5), recog = recognisability; s = seconds")
+    print("photo = skimage.data.camera() crop, standing in for a non-stationary photo "
+          "(no lightning photo offline)")
+    conf, conf2 = confusion(rows), confusion(rows2)
+    print()
+    print_confusion("failure-mode suite", conf)
+    print_confusion("second set", conf2)
+    spread = []
+    if args.no_spread:
+        _write(args, rows, rows2, conf, conf2, spread)
+        return 0
 
     kinds = ["brick", "leather", "noise"]
     n_ex = exs["brick"].shape[0]
@@ -241,14 +395,17 @@ def main(argv=None) -> int:
             tags = ",".join(k for k, v in which.items() if v)
             print(line + f" {flagged / seeds:8.0%}" + (f" [{tags}]" if tags else ""))
 
+    _write(args, rows, rows2, conf, conf2, spread)
+    return 0
+
+
+def _write(args, rows, rows2, conf, conf2, spread):
     out = ROOT / "benchmarks" / "results"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "stability.json").write_text(json.dumps({"quick": args.quick, "failure_modes": rows,
-                                                    "seed_spread": spread}, indent=2, default=float))
-    n_ok = sum(r["detected"] == "yes" for r in rows)
-    print(f"\n{n_ok}/{len(rows)} failure-mode cases detected as expected "
-          f"(visible failure flagged, or clean control not flagged); wrote {out / 'stability.json'}")
-    return 0
+    (out / "stability.json").write_text(json.dumps(
+        {"quick": args.quick, "failure_modes": rows, "second_set": rows2,
+         "confusion": {"suite": conf, "second": conf2}, "seed_spread": spread}, indent=2, default=float))
+    print(f"wrote {out / 'stability.json'}")
 
 
 if __name__ == "__main__":

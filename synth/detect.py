@@ -89,15 +89,29 @@ import numpy as np
 from . import metrics as _m
 from texcore import as_image, make_rng
 
-__all__ = ["detect_failures", "failure_scores", "flags_from_scores", "describe_flags", "THRESHOLDS"]
+from .structure import structure_scores
+from .visibility import large_copy_share, recognisability, visibility_factor
+
+__all__ = ["FLAGS", "THRESHOLDS", "describe_flags", "detect_failures", "failure_scores", "flags_from_scores"]
+
+#: Every flag the detectors raise, in the order of the warning line.
+FLAGS = ("garbage", "seams", "structure", "verbatim", "repetition")
 
 #: Score above which each flag is raised (see the module docstring for why).
 THRESHOLDS = {
     "garbage": 2.0,       # garbage_ratio
     "seams": 1.5,         # seam_ratio
-    "verbatim": 0.5,      # verbatim_share
-    "repetition": 0.5,    # repeated_share
+    "verbatim": 0.5,      # verbatim_visible
+    "repetition": 0.5,    # repeated_share (large = recognisable copies only)
+    "structure": 0.8,     # structure_ratio (coarse coherence / completeness)
 }
+#: Tail (90th percentile) of the coarse coherence above which structure is broken.
+STRUCTURE_TAIL = 1.15
+#: Coarse contrast of the output below this share of the exemplar's: structure dissolved.
+COARSE_CONTRAST = 0.75
+#: Exemplars whose coarse contrast is under this share of their contrast have no
+#: structure to break (white noise: 1/4 at the 4 px scale).
+STRUCTURE_CONTENT = 0.4
 #: Output patches sampled for the garbage score.
 DETECT_QUERIES = 512
 #: Exemplar patches sampled from each half for the garbage reference.
@@ -248,7 +262,7 @@ def _reference(ex_a, ex_b, p, step, dim, rng):
     return float(np.concatenate(ref).mean()), float(np.concatenate(spread).mean())
 
 
-def _copy_scores(src, ex_shape, *, ex_tileable, hole) -> dict:
+def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) -> dict:
     h, w = ex_shape[:2]
     H, W = src.shape[:2]
     valid = None
@@ -260,7 +274,7 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole) -> dict:
     n_valid = int(labels.size - sizes[0]) if sizes.size else 0
     if n_valid == 0:
         return {"largest_copy": 0, "verbatim_share": 0.0, "repeated_share": 0.0,
-                "large_copies": 0, "coverage": 0.0}
+                "large_copies": 0, "coverage": 0.0, "output_fits": 0}
     comp = sizes.copy()
     comp[0] = 0
     largest = int(comp.max())
@@ -275,7 +289,10 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole) -> dict:
         region = (int(ys.max()) - int(ys.min()) + 1, int(xs.max()) - int(xs.min()) + 1)
     reachable = region[0] * region[1]
     verbatim = largest / float(max(1, min(n_valid, reachable)))
-    large_min = max(MIN_COPY_PIXELS, LARGE_COPY * h * w)
+    # A copy counts as large (recognisable) from a size that depends on its
+    # content (synth.visibility.large_copy_share): a quarter of the exemplar
+    # for a brick wall, a sixteenth for a photo, never for noise.
+    large_min = max(MIN_COPY_PIXELS, large_share * h * w)
     is_large = comp >= large_min
     in_large = is_large[labels]
     ex_idx = (src[..., 0].astype(np.int64) % h) * w + (src[..., 1].astype(np.int64) % w)
@@ -288,6 +305,7 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole) -> dict:
         "verbatim_share": min(1.0, float(verbatim)) if largest >= MIN_COPY_PIXELS else 0.0,
         "repeated_share": float(repeated.sum()) / n_valid,
         "large_copies": int(is_large.sum()),
+        "large_copy_share": float(large_share),
         "coverage": float(used.mean()),
         "reachable_share": float(reachable) / (h * w),
         # A crop of the region is then a right answer, so a large copy is no failure.
@@ -355,16 +373,22 @@ def failure_scores(result, exemplar) -> dict:
         filled = ~((src[..., 0] == yy) & (src[..., 1] == xx))
     scores = _garbage_scores(out, ex, tileable=tileable, ex_tileable=ex_tileable,
                              query_mask=filled)
+    scores.update(structure_scores(out, ex, query_mask=filled))
+    rec = recognisability(ex)
+    scores["recognisability"] = rec
     if src is not None:
         sv = _m.seam_visibility(src, ex, tileable=tileable, exemplar_tileable=ex_tileable)
         scores.update(seam_ratio=sv["ratio"], seam_mean_cost=sv["mean_seam_cost"],
                       seam_edges=sv["seam_edges"],
                       exemplar_neighbour_diff=sv["exemplar_neighbour_diff"])
-        scores.update(_copy_scores(src, ex.shape, ex_tileable=ex_tileable, hole=hole))
+        scores.update(_copy_scores(src, ex.shape, ex_tileable=ex_tileable, hole=hole,
+                                   large_share=large_copy_share(rec)))
     else:
         scores.update(seam_ratio=0.0, seam_mean_cost=0.0, seam_edges=0,
                       exemplar_neighbour_diff=0.0, largest_copy=0, verbatim_share=0.0,
-                      repeated_share=0.0, large_copies=0, coverage=0.0, reachable_share=0.0)
+                      repeated_share=0.0, large_copies=0, coverage=0.0, reachable_share=0.0,
+                      output_fits=0, large_copy_share=large_copy_share(rec))
+    scores["verbatim_visible"] = scores["verbatim_share"] * visibility_factor(rec)
     scores["exemplar_std"] = float(ex.std())
     me = diag.get("mean_error")
     if isinstance(me, (int, float, np.floating, np.integer)) and not isinstance(me, bool):
@@ -380,16 +404,21 @@ def flags_from_scores(scores: dict) -> dict:
     # A periodic exemplar already repeats itself: each half explains the other
     # almost exactly, for both splits (held-out error under PERIODIC x the
     # random-pair distance), so copying or repeating it is indistinguishable
-    # from new content.
+    # from new content. Other unrecognisable content (noise) is handled by
+    # the recognisability in verbatim_visible and the large-copy size.
     periodic = scores.get("self_similarity", 1.0) < PERIODIC
-    copies_visible = visible and not periodic
+    copies_visible = visible and not periodic and not scores.get("output_fits", 0)
+    has_structure = visible and scores.get("structure_content", 0.0) >= STRUCTURE_CONTENT
     return {
         "garbage": bool(scores.get("garbage_ratio", 0.0) > THRESHOLDS["garbage"]),
         "seams": bool(visible and scores.get("seam_edges", 0) >= MIN_SEAM_EDGES
                       and scores.get("seam_ratio", 0.0) > THRESHOLDS["seams"]),
-        "verbatim": bool(copies_visible and not scores.get("output_fits", 0)
-                         and scores.get("verbatim_share", 0.0) > THRESHOLDS["verbatim"]),
-        "repetition": bool(copies_visible
+        "structure": bool(has_structure and (
+            scores.get("structure_ratio", 0.0) > THRESHOLDS["structure"]
+            or scores.get("structure_tail", 0.0) > STRUCTURE_TAIL
+            or scores.get("coarse_contrast", 1.0) < COARSE_CONTRAST)),
+        "verbatim": bool(copies_visible and scores.get("verbatim_visible", 0.0) > THRESHOLDS["verbatim"]),
+        "repetition": bool(visible and not periodic
                            and scores.get("repeated_share", 0.0) > THRESHOLDS["repetition"]),
     }
 
@@ -425,11 +454,15 @@ def detect_failures(result, exemplar) -> dict:
     --------
     >>> import numpy as np
     >>> from synth.result import SynthesisResult
-    >>> ex = np.random.default_rng(0).random((32, 32), dtype=np.float32)
+    >>> ey, ex_ = np.mgrid[0:32, 0:32] / 31.0
+    >>> ex = (ey * ex_).astype(np.float32)            # one shaded corner: recognisable
     >>> yy, xx = np.mgrid[0:128, 0:128]
     >>> tiled = SynthesisResult(np.tile(ex, (4, 4)), np.stack([yy % 32, xx % 32], -1), "tile")
     >>> detect_failures(tiled, ex)["repetition"]
     True
+    >>> noise = np.random.default_rng(0).random((32, 32), dtype=np.float32)
+    >>> detect_failures(SynthesisResult(np.tile(noise, (4, 4)), tiled.source, "tile"), noise)["repetition"]
+    False
     """
     scores = failure_scores(result, exemplar)
     diag = getattr(result, "diagnostics", None)
@@ -440,32 +473,71 @@ def detect_failures(result, exemplar) -> dict:
     return flags_from_scores(scores)
 
 
-def describe_flags(flags: dict, scores: dict | None = None) -> str:
-    """One line for the CLI warning; ``""`` when nothing is flagged.
+#: What to try for each flag, per method (``None``: any method).
+REMEDIES = {
+    "garbage": {"efros-leung": "try a larger window", None: "try a larger patch or block, or graph cut"},
+    "seams": {"quilting": "try a larger overlap or block, or graph cut",
+              "graphcut": "try a larger patch or overlap",
+              None: "try a larger block or patch, or graph cut"},
+    "structure": {"pixel-fast": "try quilting or graph cut with a block or patch of at least one texture element",
+                  "efros-leung": "try a larger window, or quilting or graph cut",
+                  "quilting": "try a block of at least one texture element, or graph cut",
+                  "graphcut": "try a patch of at least one texture element",
+                  None: "try a larger block or patch (at least one texture element), or another method"},
+    "verbatim": {"efros-leung": "try a smaller window or a larger exemplar",
+                 None: "try a smaller block or patch, another method, or a larger exemplar"},
+    "repetition": {None: "use a larger exemplar (or a smaller output)"},
+}
+
+
+def _remedy(flag: str, method: str | None) -> str:
+    options = REMEDIES[flag]
+    return options.get(method, options[None])
+
+
+def describe_flags(flags: dict, scores: dict | None = None, *, method: str | None = None) -> str:
+    """One line for the CLI warning, saying what to try; ``""`` when nothing is flagged.
+
+    ``method`` (the result's ``method``) makes the advice name that method's
+    parameters; without it the advice names the options of every method.
 
     Examples
     --------
     >>> print(describe_flags({"garbage": False, "seams": True}, {"seam_ratio": 3.21}))
-    possible failure: visible seams (seam cost 3.2x the exemplar's own neighbour steps)
+    possible failure: visible seams (seam cost 3.2x the exemplar's own neighbour steps): try a larger \
+block or patch, or graph cut
+    >>> print(describe_flags({"structure": True}, {"coarse_contrast": 0.4}, method="pixel-fast"))
+    possible failure: structure lost (coarse contrast 40% of the exemplar's): try quilting or graph cut \
+with a block or patch of at least one texture element
     >>> describe_flags({"garbage": False})
     ''
     """
     s = scores or {}
     parts = []
+
+    def add(flag, what, detail):
+        parts.append(what + (f" ({detail})" if detail else "") + ": " + _remedy(flag, method))
+
     if flags.get("garbage"):
         r = s.get("garbage_ratio")
-        parts.append("garbage" + (f" (patch error {r:.1f}x the exemplar's own)" if r is not None else ""))
+        add("garbage", "garbage", f"patch error {r:.1f}x the exemplar's own" if r is not None else "")
     if flags.get("seams"):
         r = s.get("seam_ratio")
-        parts.append("visible seams" + (
-            f" (seam cost {r:.1f}x the exemplar's own neighbour steps)" if r is not None else ""))
+        add("seams", "visible seams", f"seam cost {r:.1f}x the exemplar's own neighbour steps"
+            if r is not None else "")
+    if flags.get("structure"):
+        c, r = s.get("coarse_contrast"), s.get("structure_ratio")
+        if c is not None and c < COARSE_CONTRAST:
+            add("structure", "structure lost", f"coarse contrast {100 * c:.0f}% of the exemplar's")
+        else:
+            add("structure", "structure broken", f"coarse patches {r:.1f}x as far from the exemplar as "
+                "its own halves" if r is not None else "")
     if flags.get("verbatim"):
         r = s.get("verbatim_share")
-        parts.append("verbatim copying" + (
-            f" (one unchanged piece fills {100 * r:.0f}% of the largest copy possible: the exemplar region "
-            "used, or the output where that is smaller)" if r is not None else ""))
+        add("verbatim", "verbatim copying", f"one unchanged piece fills {100 * r:.0f}% of the largest copy "
+            "possible: the exemplar region used, or the output where that is smaller" if r is not None else "")
     if flags.get("repetition"):
         r = s.get("repeated_share")
-        parts.append("repetition" + (
-            f" ({100 * r:.0f}% of the output repeats large copies)" if r is not None else ""))
+        add("repetition", "repetition", f"{100 * r:.0f}% of the output repeats recognisable copies"
+            if r is not None else "")
     return ("possible failure: " + "; ".join(parts)) if parts else ""

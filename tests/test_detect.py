@@ -130,7 +130,7 @@ def test_scores_and_flags_are_json_and_describe():
     scores = D.failure_scores(r, ex)
     json.dumps(flags)
     json.dumps(scores)
-    assert set(flags) == {"garbage", "seams", "verbatim", "repetition"}
+    assert set(flags) == set(D.FLAGS)
     assert all(isinstance(v, bool) for v in flags.values())
     assert r.diagnostics["failure_scores"] == scores  # kept with the result
     line = D.describe_flags(flags, r.diagnostics["failure_scores"])
@@ -163,7 +163,7 @@ def test_hole_filling_known_pixels_are_not_verbatim_copies():
 def test_degenerate_inputs_do_not_crash():
     one = np.full((1, 1, 3), 0.5, np.float32)
     r = tiling(one, 5)
-    assert set(D.detect_failures(r, one)) == {"garbage", "seams", "verbatim", "repetition"}
+    assert set(D.detect_failures(r, one)) == set(D.FLAGS)
     row = np.random.default_rng(0).random((1, 9), dtype=np.float32)
     D.detect_failures(tiling(row, 3), row)
     tiny = np.random.default_rng(0).random((2, 2), dtype=np.float32)
@@ -221,7 +221,9 @@ def test_periodic_exemplar_copies_are_not_flagged_but_one_way_periodic_are():
     checker = (((yy // 6) + (xx // 6)) % 2).astype(np.float32)
     r = tiling(checker, 3)
     s = D.failure_scores(r, checker)
-    assert s["repeated_share"] == 1.0 and s["self_similarity"] < D.PERIODIC
+    # Each tile is one period of the pattern: no copy is large enough to be recognised.
+    assert s["self_similarity"] < D.PERIODIC and s["recognisability"] < 0.05
+    assert s["repeated_share"] == 0.0 and s["verbatim_share"] == 1.0
     assert not {"verbatim", "repetition"} & raised(D.detect_failures(r, checker))
     # A ramp is constant along y only: tiling it repeats a visible ramp.
     ramp = np.repeat((xx / 47.0).astype(np.float32)[..., None], 3, axis=2)
@@ -230,9 +232,111 @@ def test_periodic_exemplar_copies_are_not_flagged_but_one_way_periodic_are():
     assert D.detect_failures(tiling(ramp, 3), ramp)["repetition"]
 
 
+def _smooth_noise(n, seed=0):
+    """Low-pass noise: blobs a few pixels wide, distinctive at a coarse scale (unlike white noise)."""
+    from scipy.ndimage import gaussian_filter
+
+    f = gaussian_filter(np.random.default_rng(seed).standard_normal((n, n)), 3, mode="wrap")
+    return (0.5 + 0.3 * f / f.std()).clip(0, 1).astype(np.float32)
+
+
 def test_noise_of_one_level_is_not_visible():
     rng = np.random.default_rng(0)
     ex = (0.5 + 0.004 * rng.standard_normal((32, 32))).astype(np.float32)
     assert raised(D.detect_failures(tiling(ex, 3), ex)) == set()
-    ex = (0.5 + 0.05 * rng.standard_normal((32, 32))).astype(np.float32)
+    # The same blobs with visible contrast: a 3x3 tiling of them is seen.
+    ex = _smooth_noise(32)
     assert "repetition" in raised(D.detect_failures(tiling(ex, 3), ex))
+
+
+def test_copy_flags_stay_off_for_white_noise_and_periodic_exemplars():
+    yy, xx = _grid(32, 32)
+    unrecognisable = {
+        "white noise": np.random.default_rng(1).random((32, 32, 3), dtype=np.float32),
+        "checkerboard": (((yy // 4) + (xx // 4)) % 2).astype(np.float32),
+        "stripes": ((xx // 4) % 2).astype(np.float32),
+    }
+    for name, ex in unrecognisable.items():
+        r = tiling(ex, 8)
+        s = D.failure_scores(r, ex)
+        flags = D.detect_failures(r, ex)
+        # Scored as what it is, one copy repeated 64 times ...
+        assert s["verbatim_share"] == 1.0, name
+        # ... but nothing in it can be recognised as the same thing seen twice.
+        assert not flags["verbatim"] and not flags["repetition"], name
+        assert s["recognisability"] < 0.1, name
+
+
+def test_copy_flags_are_on_for_a_distinctive_exemplar_tiled_8x():
+    for ex in (np.ascontiguousarray(sample("pebbles")[:32, :32]), _smooth_noise(32, seed=3)):
+        r = tiling(ex, 8)
+        flags = D.detect_failures(r, ex)
+        assert flags["verbatim"] and flags["repetition"]
+        assert D.failure_scores(r, ex)["recognisability"] > 0.3
+
+
+def _bar_grid(n=64, period=8, bar=3):
+    """A metal grid: bright bars every ``period`` px both ways, shaded, on a dark ground, with grain."""
+    yy, xx = _grid(n, n)
+    bars = ((yy % period) < bar) | ((xx % period) < bar)
+    g = np.where(bars, 0.75 - 0.05 * (yy % period), 0.15).astype(np.float32)
+    g += 0.03 * np.random.default_rng(0).standard_normal((n, n)).astype(np.float32)
+    return np.repeat(g.clip(0, 1)[..., None], 3, axis=2)
+
+
+def test_structure_score_sees_a_grid_broken_by_tiny_quilting_blocks():
+    import synth
+
+    ex = _bar_grid()
+    tiny = synth.quilt(ex, (160, 160), block=4, seed=0)
+    default = synth.quilt(ex, (160, 160), seed=0)
+    st = tiny.diagnostics["failure_scores"]
+    sd = default.diagnostics["failure_scores"]
+    assert st["structure_tail"] > sd["structure_tail"]
+    assert st["structure_ratio"] > sd["structure_ratio"]
+    assert not default.flags["structure"]
+
+
+def test_structure_score_is_higher_for_shuffled_blocks_than_for_the_exemplar():
+    ex = sample("pebbles")
+    yy, xx = _grid(*ex.shape[:2])
+    itself = result_from_source(ex, np.stack([yy, xx], -1), "identity")
+    shuffled = block_shuffle(ex, (192, 192), 8)
+    si, ss = D.failure_scores(itself, ex), D.failure_scores(shuffled, ex)
+    # The exemplar is explained by itself better than by its own halves (the
+    # reference), up to the strided database: well under 1.
+    assert si["structure_ratio"] < 0.6
+    assert ss["structure_ratio"] > si["structure_ratio"] and ss["structure_tail"] > si["structure_tail"]
+    assert D.detect_failures(shuffled, ex)["structure"]
+    assert not D.detect_failures(itself, ex)["structure"]
+
+
+def test_structure_is_not_judged_on_white_noise():
+    # Box-filtering 4x4 independent pixels divides their contrast by 4: no coarse structure.
+    ex = np.random.default_rng(2).random((48, 48, 3), dtype=np.float32)
+    r = block_shuffle(ex, (128, 128), 4)
+    s = D.failure_scores(r, ex)
+    assert s["structure_content"] == pytest.approx(0.25, abs=0.05)
+    assert not D.detect_failures(r, ex)["structure"]
+
+
+def test_pixel_scrambled_structure_is_lost():
+    # Every pixel from the exemplar, none of its shapes: coarse contrast collapses.
+    ex = _smooth_noise(48, seed=5)[..., None]
+    r = pixel_permutation(ex, (128, 128))
+    s = D.failure_scores(r, ex)
+    assert s["coarse_contrast"] < 0.5
+    assert D.detect_failures(r, ex)["structure"]
+
+
+def test_warning_lines_say_what_to_try():
+    every = {k: True for k in D.FLAGS}
+    line = D.describe_flags(every, {})
+    for flag in D.FLAGS:
+        assert D.describe_flags({flag: True}, {}).count(": try") + D.describe_flags(
+            {flag: True}, {}).count(": use") == 1, flag
+    assert "larger exemplar" in D.describe_flags({"repetition": True})
+    assert "quilting or graph cut" in D.describe_flags({"structure": True}, {}, method="pixel-fast")
+    assert "window" in D.describe_flags({"verbatim": True}, {}, method="efros-leung")
+    assert "block" in D.describe_flags({"seams": True}, {}, method="quilting")
+    assert "\n" not in line and line.count(";") == len(D.FLAGS) - 1

@@ -1,0 +1,298 @@
+"""Coarse-scale structure scores: is the exemplar's structure kept, broken or dissolved?
+
+The failure detectors' patch score (``garbage``) compares 7x7 patches: a
+quilt whose seams were routed through matching pixels, or a pixel method
+that rebuilt the exemplar's grain but not its bricks, passes it, because
+every small patch of such an output does occur in the exemplar. What the eye
+sees there is structure at the scale of whole texture elements: mortar lines
+that stop, bars that break, shapes that dissolve into grain. This module
+compares output and exemplar at that scale.
+
+Coarse patches
+--------------
+At scale ``s`` (2 and 4) an image is box-filtered over s x s pixels and a
+patch is the ``p x p`` samples taken ``s`` pixels apart (a dilated patch,
+covering ``p * s`` pixels): the patch of the image downscaled by ``s``, but
+at every pixel position, so that content copied at any offset finds its
+own phase in the database. (Downscaling once, on one grid, would let every
+periodic exemplar's copies at the "wrong" phase look like new content.)
+
+Scores
+------
+coarse coherence (broken structure)
+    The RMS distance from a sample of output coarse patches to the nearest
+    exemplar coarse patch (Simakov et al.'s coherence term at scale ``s``),
+    over the exemplar's held-out distance at the same scale: each half of
+    the exemplar against the other half, for the split into rows and into
+    columns, the worse split counting. A new sample of the texture scores
+    about 1 or less; structure broken along seams leaves coarse patches
+    (line ends, offset junctions) that nothing in the exemplar explains. The
+    mean and the 90th percentile are kept: seams cover a part of the output
+    only, so a failure shows first in the tail.
+coarse completeness (missing structure)
+    The same from a sample of exemplar coarse patches to the nearest coarse
+    patch of an exemplar-sized window of the output (Simakov et al.'s
+    completeness term): coarse content of the exemplar that the output lacks.
+coarse contrast (dissolved structure)
+    The standard deviation of the box-filtered output over that of the
+    box-filtered exemplar: a texture rebuilt as fine grain keeps its
+    full-resolution contrast but loses the contrast of its large shapes.
+structure content
+    The same box-filtered contrast of the exemplar over its own
+    full-resolution contrast: about ``1 / s`` for white noise (box-filtering
+    ``s x s`` independent pixels divides their standard deviation by ``s``),
+    near 1 for a photograph or a ramp. An exemplar without coarse contrast has
+    no structure to break or lose.
+
+Cost: ``QUERIES`` output patches against at most ``MAX_DATABASE`` exemplar
+positions per scale, and two box filters of the output, so it does not grow
+with the output beyond the linear filtering.
+
+References
+----------
+Simakov, Caspi, Shechtman, Irani. Summarizing Visual Data Using
+Bidirectional Similarity. CVPR 2008 (coherence and completeness).
+Wei, Levoy. Fast Texture Synthesis using Tree-structured Vector
+Quantization. SIGGRAPH 2000 (texture structure lives at coarse levels).
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+
+import numpy as np
+
+__all__ = ["COARSE_PATCH", "SCALES", "exemplar_structure", "structure_scores"]
+
+#: Box-filter widths at which structure is compared.
+SCALES = (2, 4)
+#: Side of a coarse patch in samples (it covers COARSE_PATCH * s pixels).
+COARSE_PATCH = 5
+#: Output coarse patches sampled per scale (coherence).
+QUERIES = 384
+#: Exemplar coarse patches sampled per scale (completeness, held-out reference).
+REFERENCE_QUERIES = 192
+#: Most exemplar positions searched per scale (a regular stride beyond that).
+MAX_DATABASE = 6144
+#: Floor of the held-out reference, as a share of the random-pair distance at the
+#: same scale: a periodic exemplar's halves explain each other exactly, and one
+#: phase break of a few pixels must not count as broken structure.
+REFERENCE_FLOOR = 0.25
+
+_LEVEL = 1.0 / 255.0
+_CACHE: dict = {}
+
+
+def _box(img: np.ndarray, s: int) -> np.ndarray:
+    """Mean over the s x s window whose top-left corner is each pixel (valid part)."""
+    if s == 1:
+        return img
+    c = np.cumsum(np.cumsum(img, axis=0, dtype=np.float64), axis=1)
+    c = np.pad(c, ((1, 0), (1, 0), (0, 0)))
+    box = c[s:, s:] - c[:-s, s:] - c[s:, :-s] + c[:-s, :-s]
+    return (box / (s * s)).astype(np.float32)
+
+
+def _patch_fits(shape, s: int, p: int) -> bool:
+    return shape[0] - s * (p - 1) >= 1 and shape[1] - s * (p - 1) >= 1
+
+
+def _positions(shape, s, p, *, cap=None, n=None, rng=None):
+    """Top-left corners of dilated patches of a box-filtered image: a capped strided grid or n random ones."""
+    ny, nx = shape[0] - s * (p - 1), shape[1] - s * (p - 1)
+    if ny < 1 or nx < 1:
+        return np.zeros(0, np.intp), np.zeros(0, np.intp)
+    if n is not None:
+        k = np.sort(rng.choice(ny * nx, min(n, ny * nx), replace=False))
+        return k // nx, k % nx
+    step = max(1, math.ceil(math.sqrt(ny * nx / cap)))
+    yy, xx = np.mgrid[0:ny:step, 0:nx:step]
+    return yy.ravel(), xx.ravel()
+
+
+def _describe(box: np.ndarray, s: int, p: int, ys, xs) -> np.ndarray:
+    off = np.arange(p) * s
+    return box[ys[:, None, None] + off[None, :, None], xs[:, None, None] + off[None, None, :]].reshape(len(ys), -1)
+
+
+def _nearest(q: np.ndarray, db: np.ndarray) -> np.ndarray:
+    """RMS distance (per sample) from each row of q to its nearest row of db.
+
+    Ranked with float32 matrix products (``||q||^2 - 2 q.d + ||d||^2``); the
+    rounding (about 1e-6 of the squared norms) is far below the differences
+    these ratios resolve, so no exact re-measurement is needed here.
+    """
+    if len(q) == 0 or len(db) == 0:
+        return np.zeros(len(q))
+    mu = db.mean(axis=0)
+    q, db = q - mu, db - mu
+    dn = np.einsum("ij,ij->i", db, db)
+    best = np.full(len(q), np.inf, np.float32)
+    for j in range(0, len(db), 4096):
+        d = dn[None, j:j + 4096] - 2.0 * (q @ db[j:j + 4096].T)
+        np.minimum(best, d.min(axis=1), out=best)
+    ssd = np.maximum(best.astype(np.float64) + np.einsum("ij,ij->i", q, q), 0.0)
+    return np.sqrt(ssd / q.shape[1])
+
+
+def _patch_side(shape, s: int) -> int | None:
+    """COARSE_PATCH, or less so that a patch fits each half of the exemplar; None if even 2 does not."""
+    half = (shape[0] // 2, shape[1])
+    other = (shape[0], shape[1] // 2)
+    for p in range(COARSE_PATCH, 1, -1):
+        if _patch_fits(half, s, p) and _patch_fits(other, s, p):
+            return p
+    return None
+
+
+def _std(img: np.ndarray) -> float:
+    return float(np.sqrt(img.reshape(-1, img.shape[-1]).var(axis=0).mean())) if img.size else 0.0
+
+
+def exemplar_structure(ex: np.ndarray) -> dict:
+    """Per-scale numbers of the exemplar alone (cached by content).
+
+    Parameters
+    ----------
+    ex : ndarray of float32, (h, w, C)
+
+    Returns
+    -------
+    dict
+        ``{s: {"p", "heldout", "random_pairs", "contrast", "content", "db"}}``
+        for each scale of :data:`SCALES` at which a patch fits, and
+        ``"contrast"`` (the full-resolution standard deviation) and
+        ``"random_pairs"`` (the full-resolution random-pair distance,
+        ``sqrt(2)`` times it). ``heldout`` is the worse split's held-out
+        coarse patch distance, ``content`` the coarse contrast share.
+    """
+    key = (hashlib.blake2b(ex.tobytes(), digest_size=16).digest(), ex.shape)
+    if key in _CACHE:
+        return _CACHE[key]
+    sd = _std(ex)
+    info: dict = {"contrast": sd, "random_pairs": math.sqrt(2.0) * sd}
+    rng = np.random.default_rng(0)
+    for s in SCALES:
+        p = _patch_side(ex.shape, s)
+        if p is None:
+            continue
+        box = _box(ex, s)
+        db_pos = _positions(box.shape, s, p, cap=MAX_DATABASE)
+        held = []
+        for axis in (0, 1):
+            n = box.shape[axis] // 2
+            a = box[:n] if axis == 0 else box[:, :n]
+            b = box[n:] if axis == 0 else box[:, n:]
+            d = []
+            for qa, qb in ((a, b), (b, a)):
+                if not (_patch_fits(qa.shape, s, p) and _patch_fits(qb.shape, s, p)):
+                    continue
+                qy, qx = _positions(qa.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
+                dy, dx = _positions(qb.shape, s, p, cap=MAX_DATABASE)
+                d.append(_nearest(_describe(qa, s, p, qy, qx), _describe(qb, s, p, dy, dx)))
+            if d:
+                held.append(float(np.concatenate(d).mean()))
+        ay, ax = _positions(box.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
+        by, bx = _positions(box.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
+        by, bx = by[rng.permutation(by.size)], bx[rng.permutation(bx.size)]
+        m = min(ay.size, by.size)
+        diff = _describe(box, s, p, ay[:m], ax[:m]) - _describe(box, s, p, by[:m], bx[:m])
+        random_pairs = float(np.sqrt((diff.astype(np.float64) ** 2).mean(axis=1)).mean()) if m else 0.0
+        coarse_sd = _std(box)
+        info[s] = {
+            "p": p,
+            "heldout": max(held) if held else 0.0,
+            "random_pairs": random_pairs,
+            "contrast": coarse_sd,
+            "content": coarse_sd / sd if sd > 0 else 0.0,
+            "db": _describe(box, s, p, *db_pos),
+        }
+    if len(_CACHE) >= 16:
+        _CACHE.pop(next(iter(_CACHE)))
+    _CACHE[key] = info
+    return info
+
+
+def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, seed: int = 0) -> dict:
+    """Coarse coherence, completeness and contrast of an output against its exemplar.
+
+    Parameters
+    ----------
+    out, ex : ndarray of float32, (H, W, C) and (h, w, C)
+        Output and exemplar, same channel count, values in [0, 1].
+    query_mask : ndarray of bool, (H, W), optional
+        Only output patches whose centre is True are sampled (hole filling:
+        the synthesized pixels).
+    seed : int
+        Chooses the sampled patches.
+
+    Returns
+    -------
+    dict
+        For each scale ``s`` that fits: ``structure_coherence_s{s}`` (mean
+        coarse coherence over the held-out reference), ``structure_tail_s{s}``
+        (its 90th percentile over the same), ``structure_completeness_s{s}``,
+        ``coarse_contrast_s{s}``; and ``structure_ratio`` (the largest
+        coherence or completeness ratio), ``structure_tail`` (the largest tail
+        ratio), ``coarse_contrast`` (the smallest contrast ratio) and
+        ``structure_content`` (the exemplar's coarse contrast share at the
+        largest scale; 0 when no scale fits).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> ex = np.repeat(np.linspace(0, 1, 48, dtype=np.float32)[None, :, None], 48, 0)
+    >>> s = structure_scores(ex, ex)
+    >>> s["structure_ratio"] < 0.5, round(s["coarse_contrast"], 2)
+    (True, 1.0)
+    """
+    info = exemplar_structure(ex)
+    rng = np.random.default_rng(seed)
+    scores = {"structure_ratio": 0.0, "structure_tail": 0.0, "coarse_contrast": 1.0,
+              "structure_content": 0.0}
+    for s in SCALES:
+        if s not in info:
+            continue
+        e = info[s]
+        p = e["p"]
+        scores["structure_content"] = e["content"]
+        if not _patch_fits(out.shape, s, p):
+            continue
+        box = _box(out, s)
+        ref = max(e["heldout"], REFERENCE_FLOOR * e["random_pairs"], 2 * _LEVEL)
+        qy, qx = _sample(box.shape, s, p, rng, query_mask)
+        coh = _nearest(_describe(box, s, p, qy, qx), e["db"])
+        # Completeness against an exemplar-sized window of the output: a good
+        # output explains the exemplar there as well as the other half does.
+        h, w = ex.shape[:2]
+        y0, x0 = max(0, (box.shape[0] - h) // 2), max(0, (box.shape[1] - w) // 2)
+        win = box[y0:y0 + h, x0:x0 + w]
+        comp = np.zeros(0)
+        if _patch_fits(win.shape, s, p):
+            wy, wx = _positions(win.shape, s, p, cap=MAX_DATABASE)
+            ebox = _box(ex, s)
+            ey, ex_ = _positions(ebox.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
+            comp = _nearest(_describe(ebox, s, p, ey, ex_), _describe(win, s, p, wy, wx))
+        c_mean = float(coh.mean()) / ref if coh.size else 0.0
+        c_tail = float(np.percentile(coh, 90)) / ref if coh.size else 0.0
+        k_mean = float(comp.mean()) / ref if comp.size else 0.0
+        contrast = _std(box) / e["contrast"] if e["contrast"] > 2 * _LEVEL else 1.0
+        scores.update({f"structure_coherence_s{s}": c_mean, f"structure_tail_s{s}": c_tail,
+                       f"structure_completeness_s{s}": k_mean, f"coarse_contrast_s{s}": contrast})
+        scores["structure_ratio"] = max(scores["structure_ratio"], c_mean, k_mean)
+        scores["structure_tail"] = max(scores["structure_tail"], c_tail)
+        scores["coarse_contrast"] = min(scores["coarse_contrast"], contrast)
+    return scores
+
+
+def _sample(shape, s, p, rng, mask):
+    ys, xs = _positions(shape, s, p, n=QUERIES * 8 if mask is not None else QUERIES, rng=rng)
+    if mask is not None:
+        c = (p - 1) * s // 2 + s // 2
+        keep = mask[np.minimum(ys + c, mask.shape[0] - 1), np.minimum(xs + c, mask.shape[1] - 1)]
+        if keep.any():
+            ys, xs = ys[keep][:QUERIES], xs[keep][:QUERIES]
+        else:
+            ys, xs = ys[:QUERIES], xs[:QUERIES]
+    return ys, xs
