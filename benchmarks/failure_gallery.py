@@ -25,6 +25,8 @@ GALLERY = [
     "gc-repetition", "quilt-repetition", "pf-brick",
     "quilt-gradient", "gc-photo", "gc-stripes",
 ]
+#: Case ids of the stability benchmark's second set shown below them (structured textures, noise).
+GALLERY_SECOND = ["grid-quilt6", "grid-pf", "grid-gc", "blocks-quilt6", "parquet-quilt6", "wnoise-gc"]
 
 
 def _rgb(img: np.ndarray) -> np.ndarray:
@@ -92,11 +94,12 @@ def main(argv=None) -> int:
     ap.add_argument("-o", "--output", default=str(ROOT / "docs" / "failures.png"),
                     help="output PNG (default: %(default)s)")
     args = ap.parse_args(argv)
-    exs = S.exemplars(args.quick)
-    by_id = {c["id"]: c for c in S.cases(args.quick)}
+    exs, exs2 = S.exemplars(args.quick), S.second_exemplars(args.quick)
+    by_id = {c["id"]: (c, exs) for c in S.cases(args.quick)}
+    by_id.update({c["id"]: (c, exs2) for c in S.second_cases(args.quick)})
     entries = []
-    for cid in GALLERY:
-        case = by_id[cid]
+    for cid in GALLERY + GALLERY_SECOND:
+        case, exs = by_id[cid]
         row, res = S.run_row(case, exs)
         entries.append({"exemplar": exs[case["exemplar"]], "output": res.image, "title": title_of(row),
                         "color": {"yes": "darkgreen", "partial": "darkorange"}.get(row["detected"], "firebrick")})

@@ -45,8 +45,8 @@ structure content
     no structure to break or lose.
 
 Cost: ``QUERIES`` output patches against at most ``MAX_DATABASE`` exemplar
-positions per scale, and two box filters of the output, so it does not grow
-with the output beyond the linear filtering.
+positions per scale, read from ``WINDOWS`` windows of ``WINDOW`` px (box
+filters of those windows only), so it does not grow with the output.
 
 References
 ----------
@@ -74,6 +74,11 @@ QUERIES = 384
 REFERENCE_QUERIES = 192
 #: Most exemplar positions searched per scale (a regular stride beyond that).
 MAX_DATABASE = 6144
+#: Side of the output windows the scores read, and how many: the cost stays that of
+#: a few 384 px windows however large the output (a uniform texture is judged from a
+#: sample of it, as the garbage score samples its patches).
+WINDOW = 384
+WINDOWS = 4
 #: Floor of the held-out reference, as a share of the random-pair distance at the
 #: same scale: a periodic exemplar's halves explain each other exactly, and one
 #: phase break of a few pixels must not count as broken structure.
@@ -87,10 +92,22 @@ def _box(img: np.ndarray, s: int) -> np.ndarray:
     """Mean over the s x s window whose top-left corner is each pixel (valid part)."""
     if s == 1:
         return img
-    c = np.cumsum(np.cumsum(img, axis=0, dtype=np.float64), axis=1)
-    c = np.pad(c, ((1, 0), (1, 0), (0, 0)))
-    box = c[s:, s:] - c[:-s, s:] - c[s:, :-s] + c[:-s, :-s]
-    return (box / (s * s)).astype(np.float32)
+    import cv2
+
+    chans = [cv2.blur(np.ascontiguousarray(img[..., c]), (s, s), anchor=(0, 0),
+                      borderType=cv2.BORDER_REPLICATE) for c in range(img.shape[2])]
+    return np.stack(chans, axis=-1)[:img.shape[0] - s + 1, :img.shape[1] - s + 1]
+
+
+def _crops(shape, side: int, k: int, rng):
+    """Up to k seeded side x side windows of an image (the whole image when it is small)."""
+    H, W = shape[:2]
+    if H <= side and W <= side:
+        return [(0, 0, H, W)]
+    h, w = min(H, side), min(W, side)
+    first = ((H - h) // 2, (W - w) // 2)
+    rest = [(int(rng.integers(0, H - h + 1)), int(rng.integers(0, W - w + 1))) for _ in range(k - 1)]
+    return [(y, x, h, w) for y, x in [first, *rest]]
 
 
 def _patch_fits(shape, s: int, p: int) -> bool:
@@ -251,23 +268,30 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, seed: 
     rng = np.random.default_rng(seed)
     scores = {"structure_ratio": 0.0, "structure_tail": 0.0, "coarse_contrast": 1.0,
               "structure_content": 0.0}
+    windows = _crops(out.shape, WINDOW, WINDOWS, rng)
+    h, w = ex.shape[:2]
     for s in SCALES:
         if s not in info:
             continue
         e = info[s]
         p = e["p"]
         scores["structure_content"] = e["content"]
-        if not _patch_fits(out.shape, s, p):
+        boxes = [(_box(out[y:y + hh, x:x + ww], s), None if query_mask is None
+                  else query_mask[y:y + hh, x:x + ww]) for y, x, hh, ww in windows]
+        boxes = [(b, m) for b, m in boxes if _patch_fits(b.shape, s, p)]
+        if not boxes:
             continue
-        box = _box(out, s)
         ref = max(e["heldout"], REFERENCE_FLOOR * e["random_pairs"], 2 * _LEVEL)
-        qy, qx = _sample(box.shape, s, p, rng, query_mask)
-        coh = _nearest(_describe(box, s, p, qy, qx), e["db"])
-        # Completeness against an exemplar-sized window of the output: a good
-        # output explains the exemplar there as well as the other half does.
-        h, w = ex.shape[:2]
-        y0, x0 = max(0, (box.shape[0] - h) // 2), max(0, (box.shape[1] - w) // 2)
-        win = box[y0:y0 + h, x0:x0 + w]
+        coh = []
+        for box, mask in boxes:
+            qy, qx = _sample(box.shape, s, p, rng, mask, -(-QUERIES // len(boxes)))
+            coh.append(_nearest(_describe(box, s, p, qy, qx), e["db"]))
+        coh = np.concatenate(coh)
+        # Completeness against an exemplar-sized part of the first (central) window:
+        # a good output explains the exemplar there as well as the other half does.
+        box0 = boxes[0][0]
+        y0, x0 = max(0, (box0.shape[0] - h) // 2), max(0, (box0.shape[1] - w) // 2)
+        win = box0[y0:y0 + h, x0:x0 + w]
         comp = np.zeros(0)
         if _patch_fits(win.shape, s, p):
             wy, wx = _positions(win.shape, s, p, cap=MAX_DATABASE)
@@ -277,7 +301,8 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, seed: 
         c_mean = float(coh.mean()) / ref if coh.size else 0.0
         c_tail = float(np.percentile(coh, 90)) / ref if coh.size else 0.0
         k_mean = float(comp.mean()) / ref if comp.size else 0.0
-        contrast = _std(box) / e["contrast"] if e["contrast"] > 2 * _LEVEL else 1.0
+        pooled = np.concatenate([b.reshape(-1, b.shape[-1]) for b, _ in boxes])
+        contrast = _std(pooled) / e["contrast"] if e["contrast"] > 2 * _LEVEL else 1.0
         scores.update({f"structure_coherence_s{s}": c_mean, f"structure_tail_s{s}": c_tail,
                        f"structure_completeness_s{s}": k_mean, f"coarse_contrast_s{s}": contrast})
         scores["structure_ratio"] = max(scores["structure_ratio"], c_mean, k_mean)
@@ -286,13 +311,13 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, seed: 
     return scores
 
 
-def _sample(shape, s, p, rng, mask):
-    ys, xs = _positions(shape, s, p, n=QUERIES * 8 if mask is not None else QUERIES, rng=rng)
+def _sample(shape, s, p, rng, mask, n):
+    ys, xs = _positions(shape, s, p, n=n * 8 if mask is not None else n, rng=rng)
     if mask is not None:
         c = (p - 1) * s // 2 + s // 2
         keep = mask[np.minimum(ys + c, mask.shape[0] - 1), np.minimum(xs + c, mask.shape[1] - 1)]
         if keep.any():
-            ys, xs = ys[keep][:QUERIES], xs[keep][:QUERIES]
+            ys, xs = ys[keep][:n], xs[keep][:n]
         else:
-            ys, xs = ys[:QUERIES], xs[:QUERIES]
+            ys, xs = ys[:n], xs[:n]
     return ys, xs

@@ -1,0 +1,59 @@
+"""The failure detectors' share of a synthesis: they run on every result, so they must stay cheap.
+
+For each method and output size, synthesizes from a 128 px exemplar and reports
+the synthesis time without the detectors, the detectors' time
+(``detect_seconds``, measured inside the run) and its share; the structure
+score's own part is timed separately on the same result. Prints a table and
+writes benchmarks/results/bench_detect.json.
+
+    python benchmarks/bench_detect.py [--sizes 1024 2048] [--methods quilting graphcut pixel-fast]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import synth  # noqa: E402
+from synth import detect, structure  # noqa: E402
+from texsynth.bundled import load_sample  # noqa: E402
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1024, 2048], help="output sides (default: %(default)s)")
+    ap.add_argument("--methods", nargs="+", default=["quilting", "graphcut", "pixel-fast"],
+                    help="methods (default: %(default)s)")
+    args = ap.parse_args(argv)
+    ex = np.ascontiguousarray(np.tile(load_sample("pebbles"), (2, 2, 1))[:128, :128])
+    rows = []
+    print(f"{'method':11s} {'out':>5s} {'synthesis s':>11s} {'detect s':>9s} {'share':>6s} {'structure s':>11s}")
+    for side in args.sizes:
+        for method in args.methods:
+            res = synth.synthesize(ex, (side, side), method=method, seed=0)
+            det = float(res.diagnostics["detect_seconds"])
+            syn = float(res.elapsed) - det
+            out = np.asarray(res.image, np.float32)
+            t = time.perf_counter()
+            structure.structure_scores(out, ex)
+            st = time.perf_counter() - t
+            rows.append({"method": method, "side": side, "synthesis_s": syn, "detect_s": det,
+                         "share": det / (syn + det), "structure_s": st})
+            print(f"{method:11s} {side:5d} {syn:11.2f} {det:9.2f} {det / (syn + det):6.1%} {st:11.2f}")
+    print("share = detect / (synthesis + detect); exemplar 128x128 RGB (pebbles, tiled); one run each")
+    out = ROOT / "benchmarks" / "results"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "bench_detect.json").write_text(json.dumps({"rows": rows, "thresholds": detect.THRESHOLDS}, indent=2))
+    print(f"wrote {out / 'bench_detect.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
