@@ -85,10 +85,9 @@ import hashlib
 import math
 
 import numpy as np
-
-from . import metrics as _m
 from texcore import as_image, make_rng
 
+from . import metrics as _m
 from .structure import structure_scores
 from .visibility import large_copy_share, recognisability, visibility_factor
 
