@@ -1,9 +1,11 @@
-"""Failure detectors: garbage, visible seams, verbatim copying and repetition.
+"""Failure detectors: garbage, visible seams, broken structure, verbatim copying and repetition.
 
 Every synthesis method ends with ``result.flags = detect_failures(result, exemplar)``.
-The detectors read the result's provenance map and a bounded sample of its
-patches, so the cost does not grow with the output beyond the linear provenance
-passes (well under a second for 512x512).
+The detectors read the result's provenance map and bounded samples of its
+patches; above about 1.2 Mpx the seam and structure scores read a few sample
+windows instead of the whole output, so what grows with the output is the
+copy labelling only (about 6 s for 2048x2048 in all, on the project's shared
+2-core machine; see benchmarks/bench_detect.py).
 
 Scores and thresholds
 ---------------------
@@ -45,20 +47,45 @@ verbatim_share
     w // 2 from the border are candidates, so complete lock-in with
     window=23 on a 64x64 exemplar copies all of a region of about 42x42
     (under half the exemplar), which must count as 1, not 0.43.
-    Flagged above ``0.5``: more than half of the exemplar (or of the output)
-    reproduced as one piece, unless the output fits inside that exemplar
-    region (``output_fits``): a copy is then the expected answer. Patch
-    methods use patches of at most about half the exemplar side (a quarter
-    of its area) and cut them further, so it is reached by lock-in (Efros-Leung's growing verbatim copies), by a crop, or when a
+    Flagged when ``verbatim_visible`` (below) exceeds ``0.5``: more than half
+    of a recognisable exemplar (or of the output) reproduced as one piece,
+    unless the output fits inside that exemplar region (``output_fits``): a
+    copy is then the expected answer. Patch methods use patches of at most about half the
+    exemplar side (a quarter of its area) and cut them further, so it is reached
+    by lock-in (Efros-Leung's growing verbatim copies), by a crop, or when a
     method keeps continuing one copy across neighbouring patches (the exact
     continuation matches an overlap perfectly, so quilting and graph cut pick
     it whenever it is available): all are verbatim copying in fact.
+verbatim_visible
+    ``verbatim_share`` x :func:`synth.visibility.visibility_factor` of the
+    exemplar's ``recognisability`` (its distinctive coarse contrast; see
+    :mod:`synth.visibility`): a verbatim copy of white noise or of one
+    period of a pattern cannot be recognised, one of a brick wall or a photo can.
 repeated_share
-    Share of the output lying in large copies (each at least a quarter of the
-    exemplar area, and at least ``MIN_COPY_PIXELS``) whose exemplar content is
-    also reproduced by another large copy: the same recognisable region shown
-    twice or more. A 2x2 or 4x4 tiling scores 1, a crop 0 (one copy), pixel
-    synthesis 0. Flagged above ``0.5``: most of the output is visibly repeated.
+    Share of the output lying in large copies (each at least
+    ``large_copy_share`` of the exemplar area, :func:`synth.visibility.large_copy_share`:
+    a quarter for a brick wall, a sixteenth for a photo or a ramp, more than
+    the exemplar for noise, and at least ``MIN_COPY_PIXELS``) whose exemplar
+    content is also reproduced by another large copy: the same recognisable
+    region shown twice or more. A 2x2 or 4x4 tiling of a recognisable
+    exemplar scores 1, a crop 0 (one copy), pixel synthesis 0. Flagged above
+    ``0.5``: most of the output is visibly repeated.
+structure_ratio, structure_tail, coarse_contrast
+    :func:`synth.structure.structure_scores`: at box-filter scales of 2 and
+    4 px (dilated 5x5 patches covering 10 and 20 px), output patches against
+    the exemplar (coherence) and exemplar patches against an exemplar-sized
+    part of the output (completeness), over the exemplar's held-out distance
+    at the same scale; and the box-filtered output's contrast over the
+    exemplar's. ``structure`` is flagged when the exemplar has coarse
+    structure (``structure_content`` >= ``STRUCTURE_CONTENT``, 0.4; white
+    noise has 0.25) and the mean ratio exceeds ``0.8``, or its 90th
+    percentile ``STRUCTURE_TAIL`` (1.15; seams cover part of the output, so
+    broken structure shows first in the tail), or the coarse contrast falls
+    under ``COARSE_CONTRAST`` (0.75: structure dissolved into grain). A new
+    sample of the texture is explained by the whole exemplar better than one
+    half of the exemplar by the other, so good results score 0.2-0.7 (mean)
+    and under 1.05 (tail) on the stability benchmark's 40 cases; these
+    thresholds were set on those cases.
 
 Seams, verbatim copying and repetition are not flagged for a (near-)constant
 exemplar (standard deviation below two 8-bit levels, the floor of the garbage
@@ -74,7 +101,9 @@ Limits
 ------
 The seam score is per pixel: a seam that the cut routed through low-cost
 pixels but that breaks a structure (misaligned mortar lines of a brick wall)
-scores near 1 and is not flagged. Repetition is judged from provenance, so
+scores near 1; the structure score sees it instead. Structure finer than the
+2 px scale (straight edges turned wavy, at the same coarse contrast) is not
+seen by either. Repetition is judged from provenance, so
 content repeated by a method without provenance (``source`` None) is not seen.
 The garbage score uses ``DETECT_QUERIES`` patches: a garbage region smaller than
 a few percent of the output may be missed.
@@ -88,7 +117,7 @@ import numpy as np
 from texcore import as_image, make_rng
 
 from . import metrics as _m
-from .structure import structure_scores
+from .structure import WINDOW, WINDOWS, sample_windows, structure_scores
 from .visibility import large_copy_share, recognisability, visibility_factor
 
 __all__ = ["FLAGS", "THRESHOLDS", "describe_flags", "detect_failures", "failure_scores", "flags_from_scores"]
@@ -312,6 +341,35 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
     }
 
 
+def _seam_scores(src, ex, *, tileable, ex_tileable) -> dict:
+    """seam_visibility of the whole provenance map, or of sample windows of a large one.
+
+    The seam cost is a mean over seam edges, so windows estimate it without
+    bias; above twice the windows' area the full pass (about 8 s at 2048 x
+    2048) is replaced by ``WINDOWS`` windows of ``WINDOW`` px, and the seam
+    count is scaled to the whole output.
+    """
+    H, W = src.shape[:2]
+    if H * W <= 2 * WINDOWS * WINDOW * WINDOW:
+        sv = _m.seam_visibility(src, ex, tileable=tileable, exemplar_tileable=ex_tileable)
+        return {"seam_ratio": sv["ratio"], "seam_mean_cost": sv["mean_seam_cost"],
+                "seam_edges": sv["seam_edges"], "exemplar_neighbour_diff": sv["exemplar_neighbour_diff"]}
+    n = cost = base = 0.0
+    area = 0
+    for y, x, h, w in sample_windows((H, W), WINDOW, WINDOWS, make_rng(3)):
+        sv = _m.seam_visibility(src[y:y + h, x:x + w], ex, exemplar_tileable=ex_tileable)
+        n += sv["seam_edges"]
+        cost += sv["mean_seam_cost"] * sv["seam_edges"]
+        base += sv["exemplar_neighbour_diff"] * sv["seam_edges"]
+        area += h * w
+    if n == 0:
+        return {"seam_ratio": 0.0, "seam_mean_cost": 0.0, "seam_edges": 0,
+                "exemplar_neighbour_diff": float(sv["exemplar_neighbour_diff"])}
+    mean, base = cost / n, base / n
+    return {"seam_ratio": mean / max(base, _LEVEL), "seam_mean_cost": mean,
+            "seam_edges": int(round(n * H * W / area)), "exemplar_neighbour_diff": base}
+
+
 def failure_scores(result, exemplar) -> dict:
     """The numbers behind :func:`detect_failures` (JSON-friendly floats and ints).
 
@@ -376,10 +434,7 @@ def failure_scores(result, exemplar) -> dict:
     rec = recognisability(ex)
     scores["recognisability"] = rec
     if src is not None:
-        sv = _m.seam_visibility(src, ex, tileable=tileable, exemplar_tileable=ex_tileable)
-        scores.update(seam_ratio=sv["ratio"], seam_mean_cost=sv["mean_seam_cost"],
-                      seam_edges=sv["seam_edges"],
-                      exemplar_neighbour_diff=sv["exemplar_neighbour_diff"])
+        scores.update(_seam_scores(src, ex, tileable=tileable, ex_tileable=ex_tileable))
         scores.update(_copy_scores(src, ex.shape, ex_tileable=ex_tileable, hole=hole,
                                    large_share=large_copy_share(rec)))
     else:

@@ -62,7 +62,7 @@ import math
 
 import numpy as np
 
-__all__ = ["COARSE_PATCH", "SCALES", "exemplar_structure", "structure_scores"]
+__all__ = ["COARSE_PATCH", "SCALES", "WINDOW", "WINDOWS", "exemplar_structure", "sample_windows", "structure_scores"]
 
 #: Box-filter widths at which structure is compared.
 SCALES = (2, 4)
@@ -99,8 +99,13 @@ def _box(img: np.ndarray, s: int) -> np.ndarray:
     return np.stack(chans, axis=-1)[:img.shape[0] - s + 1, :img.shape[1] - s + 1]
 
 
-def _crops(shape, side: int, k: int, rng):
-    """Up to k seeded side x side windows of an image (the whole image when it is small)."""
+def sample_windows(shape, side: int, k: int, rng):
+    """``(y, x, h, w)`` of k seeded side x side windows of an image: the central one first.
+
+    The whole image, once, when it fits in one window. The detectors judge a
+    large output from these windows, as the garbage score judges it from a
+    sample of its patches, so their cost does not grow with the output.
+    """
     H, W = shape[:2]
     if H <= side and W <= side:
         return [(0, 0, H, W)]
@@ -268,7 +273,7 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, seed: 
     rng = np.random.default_rng(seed)
     scores = {"structure_ratio": 0.0, "structure_tail": 0.0, "coarse_contrast": 1.0,
               "structure_content": 0.0}
-    windows = _crops(out.shape, WINDOW, WINDOWS, rng)
+    windows = sample_windows(out.shape, WINDOW, WINDOWS, rng)
     h, w = ex.shape[:2]
     for s in SCALES:
         if s not in info:

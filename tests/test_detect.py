@@ -340,3 +340,15 @@ def test_warning_lines_say_what_to_try():
     assert "window" in D.describe_flags({"verbatim": True}, {}, method="efros-leung")
     assert "block" in D.describe_flags({"seams": True}, {}, method="quilting")
     assert "\n" not in line and line.count(";") == len(D.FLAGS) - 1
+
+
+def test_seam_score_of_a_large_output_from_windows_matches_the_full_pass():
+    # Above 1.2 Mpx the seam score reads four 384 px windows; it estimates the
+    # mean seam cost per edge, whose spread over 590k pixels of 16 px blocks
+    # (about 4,600 blocks) is a percent or two.
+    ex = sample("pebbles")
+    r = block_shuffle(ex, (1280, 1280), 16)
+    s = D.failure_scores(r, ex)
+    full = D._m.seam_visibility(r.source, ex)
+    assert s["seam_ratio"] == pytest.approx(full["ratio"], rel=0.05)
+    assert s["seam_edges"] == pytest.approx(full["seam_edges"], rel=0.05)

@@ -10,8 +10,18 @@ import numpy as np
 import pytest
 
 import synth
-from conftest import sample, shared_texture
+from conftest import ROOT, _read_rgb, sample, shared_texture
 from synth import metrics
+
+MATERIALS = ROOT.parent / "shared" / "materials"
+
+
+def metal_grid(n=64):
+    """A crop of the Nexuiz floor_holes plate (an 8 px grid of bars); skips without ../shared."""
+    path = MATERIALS / "floor_holes" / "color.png"
+    if not path.exists():
+        pytest.skip(f"{path} not available")
+    return np.ascontiguousarray(_read_rgb(path)[:n, :n])
 
 
 def raised(result):
@@ -117,3 +127,27 @@ def test_seed_spread_of_a_clean_case():
     assert whole.mean() > 0
     assert whole.std(ddof=1) <= F_2_9_99 * se
     assert se / whole.mean() < 0.05
+
+
+def test_quilting_with_blocks_under_one_period_breaks_a_metal_grid():
+    ex = metal_grid()
+    broken = run(ex, 192, "quilting", block=6)
+    good = run(ex, 192, "quilting")
+    assert "structure" in raised(broken)
+    assert raised(good) == set()
+    assert broken.diagnostics["failure_scores"]["structure_tail"] > good.diagnostics["failure_scores"][
+        "structure_tail"]
+
+
+def test_pixel_fast_breaking_the_bars_of_a_metal_grid_is_flagged():
+    r = run(metal_grid(), 192, "pixel-fast")
+    assert "structure" in raised(r)
+
+
+@pytest.mark.parametrize("method", ["graphcut", "quilting"])
+def test_white_noise_copies_are_invisible(method):
+    # Graph cut and quilting continue copies of noise (verbatim share near 0.5
+    # or above), but a copy of white noise cannot be recognised.
+    ex = np.random.default_rng(7).random((64, 64), dtype=np.float32)
+    r = run(ex, 192, method)
+    assert raised(r) == set()
