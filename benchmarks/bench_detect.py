@@ -34,6 +34,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     ex = np.ascontiguousarray(np.tile(load_sample("pebbles"), (2, 2, 1))[:128, :128])
     rows = []
+    # One small run first, so that one-time imports (scikit-image's labelling, cv2) are not timed.
+    synth.synthesize(ex, (160, 160), method="quilting", seed=0)
     print(f"{'method':11s} {'out':>5s} {'synthesis s':>11s} {'detect s':>9s} {'share':>6s} {'structure s':>11s}")
     for side in args.sizes:
         for method in args.methods:
@@ -47,7 +49,8 @@ def main(argv=None) -> int:
             rows.append({"method": method, "side": side, "synthesis_s": syn, "detect_s": det,
                          "share": det / (syn + det), "structure_s": st})
             print(f"{method:11s} {side:5d} {syn:11.2f} {det:9.2f} {det / (syn + det):6.1%} {st:11.2f}")
-    print("share = detect / (synthesis + detect); exemplar 128x128 RGB (pebbles, tiled); one run each")
+    print("share = detect / (synthesis + detect); exemplar 128x128 RGB (pebbles, tiled); one run each, "
+          "after a warm-up run")
     out = ROOT / "benchmarks" / "results"
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench_detect.json").write_text(json.dumps({"rows": rows, "thresholds": detect.THRESHOLDS}, indent=2))

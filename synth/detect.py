@@ -2,7 +2,7 @@
 
 Every synthesis method ends with ``result.flags = detect_failures(result, exemplar)``.
 The detectors read the result's provenance map and bounded samples of its
-patches; above about 1.2 Mpx the seam and structure scores read a few sample
+patches; above about 0.6 Mpx the seam and structure scores read a few sample
 windows instead of the whole output, so what grows with the output is the
 copy labelling only (about 6 s for 2048x2048 in all, on the project's shared
 2-core machine; see benchmarks/bench_detect.py).
@@ -345,12 +345,12 @@ def _seam_scores(src, ex, *, tileable, ex_tileable) -> dict:
     """seam_visibility of the whole provenance map, or of sample windows of a large one.
 
     The seam cost is a mean over seam edges, so windows estimate it without
-    bias; above twice the windows' area the full pass (about 8 s at 2048 x
+    bias; above the windows' area the full pass (about 8 s at 2048 x
     2048) is replaced by ``WINDOWS`` windows of ``WINDOW`` px, and the seam
     count is scaled to the whole output.
     """
     H, W = src.shape[:2]
-    if H * W <= 2 * WINDOWS * WINDOW * WINDOW:
+    if H * W <= WINDOWS * WINDOW * WINDOW:
         sv = _m.seam_visibility(src, ex, tileable=tileable, exemplar_tileable=ex_tileable)
         return {"seam_ratio": sv["ratio"], "seam_mean_cost": sv["mean_seam_cost"],
                 "seam_edges": sv["seam_edges"], "exemplar_neighbour_diff": sv["exemplar_neighbour_diff"]}

@@ -287,11 +287,11 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, seed: 
         if not boxes:
             continue
         ref = max(e["heldout"], REFERENCE_FLOOR * e["random_pairs"], 2 * _LEVEL)
-        coh = []
+        queries = []
         for box, mask in boxes:
             qy, qx = _sample(box.shape, s, p, rng, mask, -(-QUERIES // len(boxes)))
-            coh.append(_nearest(_describe(box, s, p, qy, qx), e["db"]))
-        coh = np.concatenate(coh)
+            queries.append(_describe(box, s, p, qy, qx))
+        coh = _nearest(np.concatenate(queries), e["db"])
         # Completeness against an exemplar-sized part of the first (central) window:
         # a good output explains the exemplar there as well as the other half does.
         box0 = boxes[0][0]
@@ -306,7 +306,8 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, seed: 
         c_mean = float(coh.mean()) / ref if coh.size else 0.0
         c_tail = float(np.percentile(coh, 90)) / ref if coh.size else 0.0
         k_mean = float(comp.mean()) / ref if comp.size else 0.0
-        pooled = np.concatenate([b.reshape(-1, b.shape[-1]) for b, _ in boxes])
+        # Every other row and column: a box-filtered image is smooth at that step.
+        pooled = np.concatenate([b[::2, ::2].reshape(-1, b.shape[-1]) for b, _ in boxes])
         contrast = _std(pooled) / e["contrast"] if e["contrast"] > 2 * _LEVEL else 1.0
         scores.update({f"structure_coherence_s{s}": c_mean, f"structure_tail_s{s}": c_tail,
                        f"structure_completeness_s{s}": k_mean, f"coarse_contrast_s{s}": contrast})

@@ -343,7 +343,7 @@ def test_warning_lines_say_what_to_try():
 
 
 def test_seam_score_of_a_large_output_from_windows_matches_the_full_pass():
-    # Above 1.2 Mpx the seam score reads four 384 px windows; it estimates the
+    # Above 0.6 Mpx the seam score reads four 384 px windows; it estimates the
     # mean seam cost per edge, whose spread over 590k pixels of 16 px blocks
     # (about 4,600 blocks) is a percent or two.
     ex = sample("pebbles")
