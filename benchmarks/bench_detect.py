@@ -28,7 +28,8 @@ from texsynth.bundled import load_sample  # noqa: E402
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sizes", type=int, nargs="+", default=[1024, 2048], help="output sides (default: %(default)s)")
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1024, 2048],
+                    help="output sides (default: %(default)s)")
     ap.add_argument("--methods", nargs="+", default=["quilting", "graphcut", "pixel-fast"],
                     help="methods (default: %(default)s)")
     args = ap.parse_args(argv)
@@ -36,7 +37,8 @@ def main(argv=None) -> int:
     rows = []
     # One small run first, so that one-time imports (scikit-image's labelling, cv2) are not timed.
     synth.synthesize(ex, (160, 160), method="quilting", seed=0)
-    print(f"{'method':11s} {'out':>5s} {'synthesis s':>11s} {'detect s':>9s} {'share':>6s} {'structure s':>11s}")
+    print(f"{'method':11s} {'out':>5s} {'synthesis s':>11s} {'detect s':>9s} {'share':>6s} "
+          f"{'structure s':>11s}")
     for side in args.sizes:
         for method in args.methods:
             res = synth.synthesize(ex, (side, side), method=method, seed=0)
@@ -53,7 +55,8 @@ def main(argv=None) -> int:
           "after a warm-up run")
     out = ROOT / "benchmarks" / "results"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_detect.json").write_text(json.dumps({"rows": rows, "thresholds": detect.THRESHOLDS}, indent=2))
+    (out / "bench_detect.json").write_text(json.dumps({"rows": rows, "thresholds": detect.THRESHOLDS},
+                                                      indent=2))
     print(f"wrote {out / 'bench_detect.json'}")
     return 0
 

@@ -102,7 +102,8 @@ def main(argv=None) -> int:
         case, exs = by_id[cid]
         row, res = S.run_row(case, exs)
         entries.append({"exemplar": exs[case["exemplar"]], "output": res.image, "title": title_of(row),
-                        "color": {"yes": "darkgreen", "partial": "darkorange"}.get(row["detected"], "firebrick")})
+                        "color": {"yes": "darkgreen", "partial": "darkorange"}.get(row["detected"],
+                                                                                  "firebrick")})
         print(f"{cid:16s} raised={row['raised']} detected={row['detected']}")
     p = montage(entries, args.output, ncols=3,
                 suptitle="Known failure modes: exemplar (left, same pixel scale) | output (right). "

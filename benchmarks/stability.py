@@ -101,7 +101,8 @@ def cases(quick: bool) -> list[dict]:
           {"block": 6}, big, {"structure"}, "bricks broken and misaligned along the block seams (a maze); "
           "the cut hides the per-pixel steps"),
         c("gc-seams", "graph-cut seams: patch too small, structured", "brick", "graphcut",
-          {"patch": 6, "placement": "random"}, big, {"seams", "structure"}, "a mosaic of unrelated 6x6 pieces"),
+          {"patch": 6, "placement": "random"}, big, {"seams", "structure"},
+          "a mosaic of unrelated 6x6 pieces"),
         c("gc-good", "graph cut, default patch (control)", "brick", "graphcut", {}, big, set()),
         c("gc-repetition", "repetition: output >> exemplar", "small brick", "graphcut",
           {}, big, {"repetition"}, "the same brick corner everywhere"),
@@ -113,14 +114,16 @@ def cases(quick: bool) -> list[dict]:
           {"structure"}, "bricks dissolve into shards and grain: the structure is lost"),
         c("quilt-gradient", "non-stationary: gradient", "gradient", "quilting", {}, big,
           {"seams", "repetition", "structure"}, "ramps restart at every block column"),
-        c("pf-gradient", "non-stationary: gradient", "gradient", "pixel-fast", {}, big, {"seams", "structure"},
+        c("pf-gradient", "non-stationary: gradient", "gradient", "pixel-fast", {}, big,
+          {"seams", "structure"},
           "the ramp is lost (grey field) with faint wavy seams"),
         c("gc-photo", "non-stationary: photo (camera crop)", "camera", "graphcut", {}, big,
           {"seams", "repetition"}, "the face repeated all over, cut through"),
         c("gc-stripes", "periodic: stripes", "stripes", "graphcut", {}, big, set(),
           "clean but for one short phase break (a few pixels) near the middle"),
         c("el-checker", "periodic: checkerboard, EL small window", "checkerboard", "efros-leung",
-          {"window": 5}, el, {"garbage", "structure"}, "window smaller than a square: squares merge into blobs"),
+          {"window": 5}, el, {"garbage", "structure"},
+          "window smaller than a square: squares merge into blobs"),
         c("quilt-checker", "periodic: checkerboard", "checkerboard", "quilting", {}, big, set()),
         c("pf-noise", "pure noise", "noise", "pixel-fast", {}, big, set()),
         c("gc-noise", "pure noise", "noise", "graphcut", {}, big, set()),
@@ -202,7 +205,8 @@ def second_cases(quick: bool) -> list[dict]:
         c("grid-quilt", "quilting on a metal grid (control)", "metal grid", "quilting", {}, big, set()),
         c("diamond-gc", "periodic: small diamond plate", "diamond plate", "graphcut", {}, big, {"structure"},
           "lattice phase breaks (cut, crowded lozenges) along some seams; copies themselves invisible"),
-        c("diamond-quilt", "periodic: small diamond plate", "diamond plate", "quilting", {}, big, {"structure"},
+        c("diamond-quilt", "periodic: small diamond plate", "diamond plate", "quilting", {}, big,
+          {"structure"},
           "a column of cut lozenges; copies themselves invisible"),
         c("wnoise-gc", "white noise", "white noise", "graphcut", {}, big, set()),
         c("wnoise-quilt", "white noise", "white noise", "quilting", {}, big, set()),
@@ -325,8 +329,10 @@ def failure_table(title: str, case_list: list[dict], exs: dict, montage_path=Non
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="smaller exemplars and outputs (default: off)")
-    ap.add_argument("--seeds", type=int, default=None, help="seeds per stability cell (default: 3 quick, 5 full)")
-    ap.add_argument("--no-spread", action="store_true", help="skip the stability-over-seeds table (default: off)")
+    ap.add_argument("--seeds", type=int, default=None,
+                    help="seeds per stability cell (default: 3 quick, 5 full)")
+    ap.add_argument("--no-spread", action="store_true",
+                    help="skip the stability-over-seeds table (default: off)")
     ap.add_argument("--montage", default=None,
                     help="save exemplar|output of every failure-mode case to this PNG; the second set "
                          "goes to NAME-second.png (default: %(default)s)")
@@ -347,7 +353,8 @@ def main(argv=None) -> int:
               "smaller sizes some outputs differ (a smoke run, not the measurement)")
     print("visible = the failure seen in the output (by eye, from the --montage pictures); "
           "detected: yes = all of it raised (control: nothing raised), partial = some, NO = none")
-    print("scores: garb = garbage_ratio (flag > 2), seam = seam_ratio (> 1.5), strc = structure_ratio (> 0.8), "
+    print("scores: garb = garbage_ratio (flag > 2), seam = seam_ratio (> 1.5), "
+          "strc = structure_ratio (> 0.8), "
           "tail = structure_tail (> 1.15), ctr = coarse_contrast (< 0.75; structure flags need "
           "structure_content >= 0.4), verb = verbatim_visible (> 0.5), rep = repeated_share of recognisable "
           "copies (> 0.5), recog = recognisability; s = seconds")
@@ -370,7 +377,8 @@ def main(argv=None) -> int:
     print(f"\nstability over {seeds} seeds, exemplars {n_ex}x{n_ex} (mean ± std; "
           "flagged = share of runs with any flag; which flags in brackets)")
     print(f"{'exemplar':10s} {'method':11s} {'out':>4s} " + " ".join(f"{n:>17s}" for n in
-          ("coherence", "garbage ratio", "seam ratio", "verbatim share", "repeated share")) + f" {'flagged':>8s}")
+          ("coherence", "garbage ratio", "seam ratio", "verbatim share", "repeated share"))
+          + f" {'flagged':>8s}")
     for key in kinds:
         for method in synth.METHODS:
             side = sizes.get(method, 96 if args.quick else 128)

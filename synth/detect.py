@@ -533,7 +533,8 @@ REMEDIES = {
     "seams": {"quilting": "try a larger overlap or block, or graph cut",
               "graphcut": "try a larger patch or overlap",
               None: "try a larger block or patch, or graph cut"},
-    "structure": {"pixel-fast": "try quilting or graph cut with a block or patch of at least one texture element",
+    "structure": {"pixel-fast": ("try quilting or graph cut with a block or patch of at least one "
+                                 "texture element"),
                   "efros-leung": "try a larger window, or quilting or graph cut",
                   "quilting": "try a block of at least one texture element, or graph cut",
                   "graphcut": "try a patch of at least one texture element",
@@ -589,7 +590,8 @@ with a block or patch of at least one texture element
     if flags.get("verbatim"):
         r = s.get("verbatim_share")
         add("verbatim", "verbatim copying", f"one unchanged piece fills {100 * r:.0f}% of the largest copy "
-            "possible: the exemplar region used, or the output where that is smaller" if r is not None else "")
+            "possible: the exemplar region used, or the output where that is smaller"
+            if r is not None else "")
     if flags.get("repetition"):
         r = s.get("repeated_share")
         add("repetition", "repetition", f"{100 * r:.0f}% of the output repeats recognisable copies"

@@ -62,7 +62,8 @@ import math
 
 import numpy as np
 
-__all__ = ["COARSE_PATCH", "SCALES", "WINDOW", "WINDOWS", "exemplar_structure", "sample_windows", "structure_scores"]
+__all__ = ["COARSE_PATCH", "SCALES", "WINDOW", "WINDOWS", "exemplar_structure", "sample_windows",
+           "structure_scores"]
 
 #: Box-filter widths at which structure is compared.
 SCALES = (2, 4)
@@ -134,7 +135,9 @@ def _positions(shape, s, p, *, cap=None, n=None, rng=None):
 
 def _describe(box: np.ndarray, s: int, p: int, ys, xs) -> np.ndarray:
     off = np.arange(p) * s
-    return box[ys[:, None, None] + off[None, :, None], xs[:, None, None] + off[None, None, :]].reshape(len(ys), -1)
+    rows = ys[:, None, None] + off[None, :, None]
+    cols = xs[:, None, None] + off[None, None, :]
+    return box[rows, cols].reshape(len(ys), -1)
 
 
 def _nearest(q: np.ndarray, db: np.ndarray) -> np.ndarray:

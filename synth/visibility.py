@@ -30,8 +30,9 @@ Verbatim copying is scaled by ``min(1, recognisability / SEEN)``; a
 repeated copy counts as large once its area reaches the size at which it is
 recognised, ``LARGE_COPY`` of the exemplar area at ``REPEAT_AT`` (about a brick wall's
 recognisability: a quarter of a 64 px wall repeated is seen, a few bricks
-repeated are not) and shrinking or growing as ``1 / recognisability**2`` (the detectability of a pattern grows with
-contrast x sqrt(area), so the area needed grows as 1 / contrast^2), never
+repeated are not) and shrinking or growing as ``1 / recognisability**2``
+(the detectability of a pattern grows with contrast x sqrt(area), so the area
+needed grows as 1 / contrast^2), never
 under ``SMALLEST_LARGE`` of the exemplar area.
 
 References
