@@ -581,12 +581,17 @@ with a block or patch of at least one texture element
         add("seams", "visible seams", f"seam cost {r:.1f}x the exemplar's own neighbour steps"
             if r is not None else "")
     if flags.get("structure"):
-        c, r = s.get("coarse_contrast"), s.get("structure_ratio")
+        c, r, tail = s.get("coarse_contrast"), s.get("structure_ratio"), s.get("structure_tail")
         if c is not None and c < COARSE_CONTRAST:
             add("structure", "structure lost", f"coarse contrast {100 * c:.0f}% of the exemplar's")
+        elif r is not None and r > THRESHOLDS["structure"]:
+            add("structure", "structure broken", f"coarse patches {r:.1f}x as far from the exemplar "
+                "as its own halves")
+        elif tail is not None:
+            add("structure", "structure broken", f"the worst tenth of coarse patches {tail:.1f}x as far "
+                "from the exemplar as its own halves")
         else:
-            add("structure", "structure broken", f"coarse patches {r:.1f}x as far from the exemplar as "
-                "its own halves" if r is not None else "")
+            add("structure", "structure broken", "")
     if flags.get("verbatim"):
         r = s.get("verbatim_share")
         add("verbatim", "verbatim copying", f"one unchanged piece fills {100 * r:.0f}% of the largest copy "

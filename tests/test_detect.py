@@ -352,3 +352,10 @@ def test_seam_score_of_a_large_output_from_windows_matches_the_full_pass():
     full = D._m.seam_visibility(r.source, ex)
     assert s["seam_ratio"] == pytest.approx(full["ratio"], rel=0.05)
     assert s["seam_edges"] == pytest.approx(full["seam_edges"], rel=0.05)
+
+
+def test_structure_warning_names_the_score_that_raised_it():
+    tail_only = {"structure_ratio": 0.5, "structure_tail": 1.6, "coarse_contrast": 0.95}
+    assert "worst tenth of coarse patches 1.6x" in D.describe_flags({"structure": True}, tail_only)
+    lost = dict(tail_only, coarse_contrast=0.4)
+    assert "coarse contrast 40%" in D.describe_flags({"structure": True}, lost)
