@@ -190,3 +190,59 @@ def test_cli_notes_jpeg_compression_when_a_jpeg_fails_narrowly(tmp_path, capsys,
         assert ("8x8 blocks" in out and "PNG" in out) == noted, (ext, out)
     assert main(["tiling", str(tmp_path / "t.jpg"), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["note"] is None
+
+
+# ---------------------------------------------------------------- the peer's tiling mode
+
+def test_peer_command_adds_tiling_only_when_asked():
+    from texsynth.peer import peer_command
+
+    plain = peer_command("ts", "in.png", "out.png", (48, 64), seed=2, threads=1)
+    tiled = peer_command("ts", "in.png", "out.png", (48, 64), seed=2, threads=1, tiling=True)
+    assert "--tiling" not in plain
+    assert tiled.count("--tiling") == 1
+    # Global flags go before the subcommand, which takes the exemplar last.
+    assert tiled.index("--tiling") < tiled.index("generate") and tiled[-2:] == ["generate", "in.png"]
+    assert [a for a in tiled if a != "--tiling"] == plain
+    assert plain[plain.index("--out-size") + 1] == "64x48"
+
+
+def test_tileable_report_runs_the_peer_with_tiling(monkeypatch, tmp_path):
+    """run_peer_case(tileable=True) -> run_peer(tiling=True) -> --tiling on the command line
+    (the subprocess is mocked: the peer need not be installed)."""
+    import subprocess
+
+    import texsynth.peer as peer
+    from texsynth import sweep
+    from texsynth.io import write_image
+
+    seen = []
+
+    def fake_run(cmd, **kwargs):
+        seen.append(list(cmd))
+        out = cmd[cmd.index("-o") + 1]
+        w, h = (int(v) for v in cmd[cmd.index("--out-size") + 1].split("x"))
+        write_image(out, np.full((h, w, 3), 0.5, np.float32))
+        return subprocess.CompletedProcess(cmd, 0, "", "")
+
+    fake_bin = tmp_path / "texture-synthesis"
+    fake_bin.write_text("#!/bin/sh\n")
+    fake_bin.chmod(0o755)
+    monkeypatch.setattr(peer.subprocess, "run", fake_run)
+    ex = sample("pebbles")[:32, :32]
+    for tileable in (False, True):
+        rec, res = sweep.run_peer_case("pebbles", ex, (24, 40), binary=str(fake_bin), tileable=tileable,
+                                       full_metrics=False)
+        assert rec["error"] is None, rec["error"]
+        assert ("--tiling" in seen[-1]) is tileable
+        assert res.params["tileable"] is tileable and res.image.shape == (24, 40, 3)
+        assert ("--tiling" in res.diagnostics["command"]) is tileable
+
+
+@pytest.mark.skipif(__import__("texsynth.peer", fromlist=["find_peer"]).find_peer() is None,
+                    reason="texture-synthesis binary not installed")
+def test_real_peer_accepts_tiling():
+    from texsynth.peer import run_peer
+
+    res = run_peer(sample("pebbles")[:48, :48], (48, 48), seed=0, threads=1, tiling=True)
+    assert res.image.shape == (48, 48, 3) and res.params["tileable"] is True

@@ -20,7 +20,7 @@ import numpy as np
 from texcore import as_image, parse_size, restore_layout
 from synth.result import SynthesisResult
 
-__all__ = ["PEER_METHOD", "PeerError", "find_peer", "peer_version", "run_peer"]
+__all__ = ["PEER_METHOD", "PeerError", "find_peer", "peer_command", "peer_version", "run_peer"]
 
 #: The ``method`` name peer results and records carry.
 PEER_METHOD = "texture-synthesis"
@@ -92,6 +92,28 @@ def _to_exemplar_layout(img: np.ndarray, channels: int) -> np.ndarray:
     return np.dstack([rgb, np.ones(rgb.shape[:2], np.float32)])
 
 
+def peer_command(binary: str, exemplar_png, out_png, size, *, seed: int = 0,
+                 threads: int | None = None, tiling: bool = False) -> list[str]:
+    """The ``texture-synthesis generate`` command line :func:`run_peer` runs.
+
+    ``tiling=True`` adds the peer's ``--tiling`` flag (0.8.3: "Enables tiling of
+    the output image"), so that a comparison of tileable outputs gives the peer
+    its own tiling mode rather than judging its plain output's wrap seams.
+
+    Examples
+    --------
+    >>> " ".join(peer_command("ts", "in.png", "out.png", (48, 64), seed=3, tiling=True))
+    'ts --out-size 64x48 --seed 3 --no-progress --tiling -o out.png generate in.png'
+    """
+    h, w = parse_size(size)
+    cmd = [str(binary), "--out-size", f"{w}x{h}", "--seed", str(int(seed)), "--no-progress"]
+    if threads is not None:
+        cmd += ["--threads", str(int(threads))]
+    if tiling:
+        cmd.append("--tiling")
+    return cmd + ["-o", str(out_png), "generate", str(exemplar_png)]
+
+
 def run_peer(
     exemplar: np.ndarray,
     size,
@@ -100,6 +122,7 @@ def run_peer(
     binary: str | os.PathLike | None = None,
     threads: int | None = None,
     timeout: float = 600.0,
+    tiling: bool = False,
 ) -> SynthesisResult:
     """Run ``texture-synthesis generate`` with its default settings.
 
@@ -123,6 +146,9 @@ def run_peer(
         ``threads=1`` makes the output fully deterministic.
     timeout : float
         Seconds before the run is abandoned.
+    tiling : bool
+        Run the peer in its tiling mode (``--tiling``): the output wraps around,
+        as our methods' ``tileable=True`` outputs do.
 
     Returns
     -------
@@ -168,10 +194,7 @@ def run_peer(
     with tempfile.TemporaryDirectory(prefix="texsynth-peer-") as tmp:
         src, out = Path(tmp) / "exemplar.png", Path(tmp) / "out.png"
         write_image(src, img[..., 0] if channels == 1 else img)
-        cmd = [exe, "--out-size", f"{w}x{h}", "--seed", str(int(seed)), "--no-progress"]
-        if threads is not None:
-            cmd += ["--threads", str(int(threads))]
-        cmd += ["-o", str(out), "generate", str(src)]
+        cmd = peer_command(exe, src, out, (h, w), seed=seed, threads=threads, tiling=tiling)
         t0 = time.perf_counter()
         try:
             proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
@@ -187,7 +210,7 @@ def run_peer(
     if result.shape[:2] != (h, w):
         raise PeerError(f"texture-synthesis wrote {result.shape[1]}x{result.shape[0]}, asked for {w}x{h}")
     image = np.ascontiguousarray(_to_exemplar_layout(result, channels), dtype=np.float32)
-    params = {"seed": int(seed), "threads": threads, "settings": "defaults"}
+    params = {"seed": int(seed), "threads": threads, "settings": "defaults", "tileable": bool(tiling)}
     return SynthesisResult(
         image=restore_layout(image, was_2d),
         source=None,

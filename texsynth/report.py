@@ -558,7 +558,9 @@ def _method_card(run: MethodRun, exemplar, views, seam_scale: float, tileable: b
     # The 3-D views and the tiling verdict stay together: the verdict explains the seams they show.
     on_objects = [_figure(view, f"{run.method} on a {shape}", f"On a {shape}.")
                   for shape, view in (views.items() if isinstance(views, dict) else ())]
-    on_objects.append(_tiling_html(run.tiling, tileable and run.method in synth.METHODS))
+    # The peer runs with --tiling when the outputs are tileable, so its wrap is judged as ours.
+    tiled = tileable and (run.method in synth.METHODS or run.method == "texture-synthesis")
+    on_objects.append(_tiling_html(run.tiling, tiled))
     figs.append(f'<div class="row objects">{"".join(on_objects)}</div>')
     note = "" if isinstance(views, dict) else f'<p class="note">{_e(views)}</p>'
     note += plan_note
@@ -716,7 +718,7 @@ def build_report(
     title : str
         Page title.
     tileable : bool
-        Synthesize tileable outputs (the peer runs with its defaults, not tiling).
+        Synthesize tileable outputs (the peer runs with its defaults plus its ``--tiling`` mode).
     budget_s : float
         Time budget of each method on each exemplar (:func:`texsynth.plan.plan_run`):
         exact Efros-Leung runs downscaled, or is skipped, when its estimate exceeds it.
@@ -787,7 +789,7 @@ def build_report(
             if peer_bin is not None:
                 bar.set_postfix_str(f"{name}: texture-synthesis")
                 rec, res = run_peer_case(name, exemplar, ex_size, seed=seed, binary=peer_bin,
-                                         evaluate=budget_evaluate)
+                                         evaluate=budget_evaluate, tileable=tileable)
                 runs.append(MethodRun("texture-synthesis", "defaults", rec, res))
                 bar.update(1)
             for run in runs:
@@ -807,7 +809,7 @@ def build_report(
     shown = sorted({f"{w}×{h}" for h, w in sizes.values()})
     peer_note = (f"Peer: {_e(peer_version(peer_bin))} with its default settings (it does not report "
                  "provenance, so its copy and seam metrics and all flags but garbage are not available"
-                 + ("; it ran without its tiling mode" if tileable else "") + ")." if peer_bin else
+                 + ("; it ran in its tiling mode, --tiling" if tileable else "") + ")." if peer_bin else
                  "Peer: the Rust texture-synthesis command line was not included (not found or turned off).")
     size_text = (f"a {shown[0]}" if len(shown) == 1 else "an output (" + ", ".join(shown) + ")")
     intro = (f'<p class="lead">Each method synthesized {size_text}{" tileable" if tileable else ""} texture '

@@ -313,8 +313,11 @@ def run_peer_case(
     binary: str | None = None,
     full_metrics: bool = True,
     evaluate: Callable | None = None,
+    tileable: bool = False,
 ) -> tuple[dict, "synth.SynthesisResult | None"]:
     """Run the ``texture-synthesis`` peer on one exemplar; like :func:`run_case`.
+
+    ``tileable=True`` runs it in its tiling mode (``--tiling``).
 
     The peer's failure flags: ``garbage`` (read from the image alone); the
     others need provenance and are ``None``.
@@ -323,7 +326,7 @@ def run_peer_case(
 
     size = parse_size(size)
     try:
-        result = run_peer(exemplar, size, seed=seed, binary=binary)
+        result = run_peer(exemplar, size, seed=seed, binary=binary, tiling=tileable)
     except (PeerError, ValueError) as exc:
         return _record(name, PEER_METHOD, "defaults", {}, size, seed, None, {}, {}, str(exc)), None
     metrics, _, err = _score(result, exemplar, full_metrics, evaluate)
