@@ -52,6 +52,20 @@ def _positions(extent: int, block: int, step: int, tileable: bool, name: str) ->
     return pos
 
 
+def _wrap_left_width(xs: list[int], block: int, Wc: int) -> int:
+    """Width of the wrap-around strip at the left edge of a tileable row's first block.
+
+    The last block of the row above reaches across the wrap into columns
+    ``0 .. width-1`` of the rows the two rows share. Without a cut there, the first
+    block of the next row would overwrite those pixels up to its straight left edge
+    (column 0) and leave them facing that block's own pixels in column ``W - 1``:
+    an unmatched straight seam on the u wrap, in every row overlap. The first
+    block therefore gets a left strip as wide as that wrap overlap and is cut
+    along it like any other block.
+    """
+    return xs[-1] + block - Wc
+
+
 def _overlap_ssd(ex_pad, ex_sq, template, mask, n_pos):
     """SSD of ``template`` over the masked pixels at each of the ``n_pos`` block positions."""
     return masked_ssd_sum(ex_pad, ex_sq, template, mask)[: n_pos[0], : n_pos[1]]
@@ -90,6 +104,36 @@ def _pick(err, tolerance, energy, rng):
     return int(cand[rng.integers(len(cand))]), best, len(cand)
 
 
+#: Fewest candidates a wrap-around block compares by boundary-cut cost.
+WRAP_CANDIDATES = 32
+
+
+def _pick_wrap(err, tolerance, energy, ex_pad, cur, widths, n_pos, block):
+    """Candidate for a block that closes the torus, by the cost of its boundary cut.
+
+    The last block of a row (column) of a tileable output is matched on three or
+    four sides at once, so the best overlap error alone leaves it a worse seam
+    than an interior block gets, and the wrap-around seam stands out (it is what
+    :mod:`mapping.tiling` measures). Among the candidates within tolerance (at
+    least the ``WRAP_CANDIDATES`` best) the one whose minimum-error boundary cut
+    is cheapest is taken: the error along the cut is what shows. Deterministic
+    (ties go to the lower overlap error).
+    """
+    flat = err.ravel()
+    best = float(flat.min())
+    thr = best * (1.0 + tolerance) + _SSD_REL_EPS * energy
+    n_tol = int(np.count_nonzero(flat <= thr))
+    k = min(flat.size, max(n_tol, WRAP_CANDIDATES))
+    cand = np.argpartition(flat, k - 1)[:k] if k < flat.size else np.arange(flat.size)
+    cand = cand[np.lexsort((cand, flat[cand]))][: max(WRAP_CANDIDATES, 1)]
+    costs = []
+    for idx in cand:
+        sy, sx = divmod(int(idx), n_pos[1])
+        patch = ex_pad[sy: sy + block, sx: sx + block]
+        costs.append(boundary_mask(((patch - cur) ** 2).sum(axis=-1), **widths)[1])
+    return int(cand[int(np.argmin(costs))]), best, len(cand)
+
+
 # -------------------------------------------------------------------------- quilt
 def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_tileable,
                   rng, progress, guide=None, desc="quilting"):
@@ -126,6 +170,9 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 right=(x0 + block - Wc) if tileable and bx == n_x - 1 else 0,
                 bottom=(y0 + block - Hc) if tileable and by == n_y - 1 else 0,
             )
+            wrap_left = tileable and bx == 0 and by > 0
+            if wrap_left:
+                widths["left"] = _wrap_left_width(xs, block, Wc)
             if tileable:
                 win = np.ix_(rows, cols)
             else:  # plain slices are views: no gather
@@ -141,11 +188,19 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 energy = 0.0
             if guide is not None:
                 err, energy = guide(ex_pad, n_pos, win, mask, err, energy)
-            idx, best, k = _pick(err, tolerance, energy, rng)
+            wrap_block = tileable and (widths["right"] > 0 or widths["bottom"] > 0) and mask.any()
+            if wrap_block:
+                idx, best, k = _pick_wrap(err, tolerance, energy, ex_pad, cur, widths, n_pos, block)
+            else:
+                idx, best, k = _pick(err, tolerance, energy, rng)
             sy, sx = divmod(idx, n_pos[1])
             patch = ex_pad[sy: sy + block, sx: sx + block]
             if mask.any():
                 e = ((patch - cur) ** 2).sum(axis=-1)
+                if wrap_left:
+                    # Only the top rows of the wrap strip are filled yet: elsewhere the
+                    # cut is free (those pixels are new whatever side they fall on).
+                    e[~mask] = 0.0
                 new, cut_cost = boundary_mask(e, **widths)
                 new |= ~mask  # defensive: nothing unfilled may stay empty
                 total_cut += cut_cost
