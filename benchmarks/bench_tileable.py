@@ -118,7 +118,8 @@ def main(argv=None) -> int:
         cells = []
         for fmt in ("png", "jpeg"):
             s = r[fmt]
-            cells.append(" ".join(f"{s[c]:5.2f}" for c in CHECKS) + f" {s['max_z']:5.2f} {'yes' if s['tiles'] else 'NO':>5s}")
+            verdict = "yes" if s["tiles"] else "NO"
+            cells.append(" ".join(f"{s[c]:5.2f}" for c in CHECKS) + f" {s['max_z']:5.2f} {verdict:>5s}")
         flags = ",".join(k for k, v in r["flags"].items() if v) or "-"
         print(f"{r['texture']:20s} {r['method']:10s} {r['seed']:4d} | {cells[0]} |      {cells[1]} | {flags}")
     print()

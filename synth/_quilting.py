@@ -21,7 +21,7 @@ from texcore.params import ParameterError
 from texcore.progress import progress_bar
 
 from ._method import Job, Output, run_method
-from .boundary_cut import boundary_mask
+from .boundary_cut import boundary_mask, strip_cut_costs
 from .placement import masked_ssd_sum
 from .result import SynthesisResult
 from .seams import seam_costs_from_source
@@ -104,34 +104,35 @@ def _pick(err, tolerance, energy, rng):
     return int(cand[rng.integers(len(cand))]), best, len(cand)
 
 
-#: Fewest candidates a wrap-around block compares by boundary-cut cost.
+#: Fewest candidates a wrap-around block ranks by boundary-cut cost (16 and 64
+#: measured worse on benchmarks/bench_tileable.py: fewer choices, or blocks whose
+#: overlap error is too far from the best).
 WRAP_CANDIDATES = 32
 
 
-def _pick_wrap(err, tolerance, energy, ex_pad, cur, widths, n_pos, block):
-    """Candidate for a block that closes the torus, by the cost of its boundary cut.
+def _pick_wrap(err, ex_pad, cur, widths, n_pos, block):
+    """Candidate for a block that closes the torus, by the cost of its boundary cuts.
 
     The last block of a row (column) of a tileable output is matched on three or
-    four sides at once, so the best overlap error alone leaves it a worse seam
-    than an interior block gets, and the wrap-around seam stands out (it is what
-    :mod:`mapping.tiling` measures). Among the candidates within tolerance (at
-    least the ``WRAP_CANDIDATES`` best) the one whose minimum-error boundary cut
-    is cheapest is taken: the error along the cut is what shows. Deterministic
-    (ties go to the lower overlap error).
+    four sides at once, so its best overlap error is larger than an interior
+    block's, and a block drawn at random within tolerance of it leaves a wrap seam
+    that stands out (it is what :mod:`mapping.tiling` measures). Of the
+    ``WRAP_CANDIDATES`` lowest overlap errors the block whose minimum-error cuts
+    are cheapest is taken instead: the error along the cut is what shows. The
+    candidates are ranked by their strips cut one by one
+    (:func:`synth.boundary_cut.strip_cut_costs`, all in one batched programme); the
+    chosen block then gets the joined cut. Deterministic (ties go to the lower
+    overlap error, then the lower index).
     """
     flat = err.ravel()
-    best = float(flat.min())
-    thr = best * (1.0 + tolerance) + _SSD_REL_EPS * energy
-    n_tol = int(np.count_nonzero(flat <= thr))
-    k = min(flat.size, max(n_tol, WRAP_CANDIDATES))
+    k = min(flat.size, WRAP_CANDIDATES)
     cand = np.argpartition(flat, k - 1)[:k] if k < flat.size else np.arange(flat.size)
-    cand = cand[np.lexsort((cand, flat[cand]))][: max(WRAP_CANDIDATES, 1)]
-    costs = []
-    for idx in cand:
-        sy, sx = divmod(int(idx), n_pos[1])
-        patch = ex_pad[sy: sy + block, sx: sx + block]
-        costs.append(boundary_mask(((patch - cur) ** 2).sum(axis=-1), **widths)[1])
-    return int(cand[int(np.argmin(costs))]), best, len(cand)
+    cand = cand[np.lexsort((cand, flat[cand]))]
+    sy, sx = np.divmod(cand, n_pos[1])
+    ar = np.arange(block)
+    patches = ex_pad[(sy[:, None] + ar)[:, :, None], (sx[:, None] + ar)[:, None, :]]
+    costs = strip_cut_costs(((patches - cur) ** 2).sum(axis=-1), **widths)
+    return int(cand[int(np.argmin(costs))]), float(flat.min()), len(cand)
 
 
 # -------------------------------------------------------------------------- quilt
@@ -190,7 +191,7 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 err, energy = guide(ex_pad, n_pos, win, mask, err, energy)
             wrap_block = tileable and (widths["right"] > 0 or widths["bottom"] > 0) and mask.any()
             if wrap_block:
-                idx, best, k = _pick_wrap(err, tolerance, energy, ex_pad, cur, widths, n_pos, block)
+                idx, best, k = _pick_wrap(err, ex_pad, cur, widths, n_pos, block)
             else:
                 idx, best, k = _pick(err, tolerance, energy, rng)
             sy, sx = divmod(idx, n_pos[1])

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["min_error_cut", "boundary_mask", "SIDES"]
+__all__ = ["min_error_cut", "min_cut_costs", "strip_cut_costs", "boundary_mask", "SIDES"]
 
 #: Sides of a block, in the clockwise order in which the cut runs around it.
 SIDES = ("left", "top", "right", "bottom")
@@ -69,6 +69,65 @@ def min_error_cut(errors: np.ndarray) -> tuple[np.ndarray, float]:
         raise ValueError(f"errors must be a non-empty 2-D array, got shape {e.shape}")
     cuts, cost = _chain_cuts([e], [False], [False], None)
     return cuts[0], cost
+
+
+def min_cut_costs(errors: np.ndarray) -> np.ndarray:
+    """Costs of the minimum-error vertical cuts of a batch of strips, at once.
+
+    The cost of :func:`min_error_cut` for every strip of ``errors`` (K, rows,
+    width), by the same dynamic programme run over all K strips together (no
+    backtracking): ranking many candidate blocks by their cut costs then takes a
+    few NumPy operations per row rather than one Python-level programme per block.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> e = np.random.default_rng(0).random((3, 6, 4))
+    >>> bool(np.allclose(min_cut_costs(e), [min_error_cut(s)[1] for s in e]))
+    True
+    """
+    e = np.asarray(errors, dtype=np.float64)
+    if e.ndim != 3 or 0 in e.shape:
+        raise ValueError(f"errors must be a non-empty (K, rows, width) array, got shape {e.shape}")
+    K, L, w = e.shape
+    Dp = np.full((K, w + 2), np.inf)
+    Dp[:, 1:-1] = e[:, 0]
+    for t in range(1, L):
+        best = np.minimum(np.minimum(Dp[:, :-2], Dp[:, 1:-1]), Dp[:, 2:])
+        Dp[:, 1:-1] = best + e[:, t]
+    return Dp[:, 1:-1].min(axis=1)
+
+
+def strip_cut_costs(errors: np.ndarray, **widths: int) -> np.ndarray:
+    """Sum over the present sides of each block's independent strip cut costs.
+
+    ``errors`` is (K, n, n), one overlap error map per candidate block; ``widths``
+    the strip widths as for :func:`boundary_mask` (``left=``, ``top=``, ``right=``,
+    ``bottom=``). Each strip is cut on its own over its whole length (corners are
+    counted in both strips that share them, and the cuts are not joined), which
+    approximates the cost of :func:`boundary_mask`'s joined cut at a small
+    fraction of its price (one batched programme per side instead of one
+    programme per block, eight for a four-sided block): enough to rank candidate
+    blocks.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> e = np.random.default_rng(0).random((2, 8, 8))
+    >>> c = strip_cut_costs(e, left=2, top=3)
+    >>> bool(np.allclose(c, [min_error_cut(s[:, :2])[1] + min_error_cut(s[:3].T)[1] for s in e]))
+    True
+    """
+    e = np.asarray(errors, dtype=np.float64)
+    total = np.zeros(e.shape[0])
+    for side in SIDES:
+        w = int(widths.get(side, 0))
+        if w <= 0:
+            continue
+        strip = {"left": e[:, :, :w], "right": e[:, :, -w:],
+                 "top": e[:, :w, :].transpose(0, 2, 1), "bottom": e[:, -w:, :].transpose(0, 2, 1)}[side]
+        total += min_cut_costs(strip)
+    return total
 
 
 def _segment_costs(errors: np.ndarray, side: str, width: int) -> np.ndarray:

@@ -470,3 +470,97 @@ def test_transfer_alpha_one_ignores_target_and_bad_params():
     bad[0, 0] = np.nan
     with pytest.raises(ValueError, match="target"):
         transfer(ex, bad)
+
+
+# ---------------------------------------------------------------- tileable: the wrap seams
+
+def _wrap_first_block_keeps_the_row_above(res, block, overlap):
+    """Rows shared by two block rows: how many keep, at column 0, the copy that runs across
+    the wrap from column W - 1 (the last block of the row above), per row overlap."""
+    src = res.source
+    H, W = src.shape[:2]
+    step = block - overlap
+    n = max(2, -(-H // step))
+    ys = [(i * H) // n for i in range(n)]
+    kept = []
+    for by in range(1, n):
+        rows = np.arange(ys[by], ys[by - 1] + block)
+        same = (src[rows, 0, 0] == src[rows, W - 1, 0]) & (src[rows, 0, 1] == src[rows, W - 1, 1] + 1)
+        kept.append(int(same.sum()))
+    return kept
+
+
+def test_tileable_first_block_of_a_row_is_cut_against_the_wrap():
+    # The last block of a row reaches across the wrap into columns 0.. of the rows the
+    # next block row shares with it; the next row's first block is cut against that
+    # strip rather than overwriting it up to a straight edge, so in those rows column 0
+    # often keeps the copy that continues column W - 1 (seamless across the wrap).
+    ex = sample("gravel")
+    res = quilt(ex, (96, 96), block=24, tileable=True, seed=0)
+    exact_provenance(res, ex)
+    kept = _wrap_first_block_keeps_the_row_above(res, 24, res.params["overlap"])
+    assert sum(kept) > 0, kept
+    # The wrap strip of the first block is as wide as the last block's wrap overlap.
+    from synth._quilting import _positions, _wrap_left_width
+    xs = _positions(96, 24, 24 - res.params["overlap"], True, "width")
+    assert _wrap_left_width(xs, 24, 96) == xs[-1] + 24 - 96 >= res.params["overlap"]
+
+
+def test_wrap_blocks_take_the_cheapest_boundary_cut():
+    from synth._quilting import WRAP_CANDIDATES, _pick_wrap
+
+    rng = np.random.default_rng(0)
+    ex = rng.random((40, 40, 3)).astype(np.float32)
+    block = 12
+    cur = rng.random((block, block, 3)).astype(np.float32)
+    widths = dict(left=3, top=3, right=3, bottom=0)
+    n_pos = (40 - block + 1, 40 - block + 1)
+    err = rng.random(n_pos).astype(np.float32)
+    idx, best, k = _pick_wrap(err, ex, cur, widths, n_pos, block)
+    assert best == float(err.min()) and k == WRAP_CANDIDATES
+    cand = np.argsort(err.ravel(), kind="stable")[:WRAP_CANDIDATES]
+
+    def strip_costs(i):  # each present strip cut on its own, by the reference DP
+        sy, sx = divmod(int(i), n_pos[1])
+        e = ((ex[sy:sy + block, sx:sx + block] - cur) ** 2).sum(-1).astype(np.float64)
+        return (min_error_cut(e[:, :3])[1] + min_error_cut(e[:3, :].T)[1]
+                + min_error_cut(e[:, -3:])[1])
+
+    assert idx in cand
+    assert strip_costs(idx) == pytest.approx(min(strip_costs(i) for i in cand))
+    # The ranking is no stand-in for the block's overlap error: it picks another block here.
+    assert idx != cand[0]
+
+
+def test_batched_strip_cut_costs_match_the_reference_cut():
+    from synth.boundary_cut import min_cut_costs, strip_cut_costs
+
+    rng = np.random.default_rng(1)
+    e = rng.random((5, 10, 10))
+    np.testing.assert_allclose(min_cut_costs(e[:, :, :4]), [min_error_cut(s[:, :4])[1] for s in e])
+    want = [min_error_cut(s[:, :2])[1] + min_error_cut(s[-3:, :].T)[1] for s in e]
+    np.testing.assert_allclose(strip_cut_costs(e, left=2, bottom=3), want)
+    with pytest.raises(ValueError):
+        min_cut_costs(np.zeros((0, 3, 3)))
+
+
+def _worst_tiling_z(img):
+    from mapping.tiling import tiling_scores, verdict
+
+    s = tiling_scores(img)
+    return max(s[k]["worst_z"] for k in ("u", "v", "cylinder_seam", "sphere_seam")), verdict(s)
+
+
+@pytest.mark.parametrize("name,seed", [("pebbles", 0), ("pebbles", 2), ("brick", 2), ("walnut", 2)])
+def test_tileable_wrap_seam_is_no_worse_than_the_interior(name, seed):
+    # The rule of mapping.tiling (tests/test_tiling.py): a wrap seam fails when its jump
+    # is above every interior jump and z > 3 interior spreads. Here the wrap must stay
+    # within 2 spreads at every scale, for u, v, cylinder and sphere seams: the range
+    # of textures that tile by construction (calibration: largest z 1.9). Before the
+    # wrap fixes these outputs reached z 2.0-2.5 (pebbles 2.35 on the sphere).
+    ex = shared_texture(name) if name == "walnut" else sample(name)
+    res = quilt(ex, (2 * ex.shape[0], 2 * ex.shape[1]), tileable=True, seed=seed)
+    img = np.round(res.image * 255) / 255  # as stored in an 8-bit PNG
+    worst, (ok, reasons) = _worst_tiling_z(img)
+    assert ok, reasons
+    assert worst <= 2.0, (worst, reasons)
