@@ -276,7 +276,12 @@ def quilt(
         overlaps the first one across the wrap-around and is cut against it. The
         block steps are then spread evenly over the output size (overlaps are at
         least ``overlap``); each side must be large enough that the wrap overlaps
-        do not collide (about ``2 * block``).
+        do not collide (about ``2 * block``). The first block of each row is also
+        cut against the strip the row above laid across the wrap, and the blocks
+        that close the torus (matched on three or four sides) take, of the
+        ``WRAP_CANDIDATES`` lowest overlap errors, the one with the cheapest cuts
+        rather than a random one within tolerance, so the wrap seams are no worse
+        than the interior ones (``benchmarks/bench_tileable.py``).
     exemplar_tileable : bool
         The exemplar itself tiles: blocks may wrap around its border.
     seed : int or numpy.random.Generator
