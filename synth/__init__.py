@@ -26,7 +26,9 @@ synthesize_exemplars
 
 Every method takes a float32 exemplar (H, W[, C]) in [0, 1] and returns a
 :class:`SynthesisResult` with the image, its provenance map, diagnostics and
-failure flags. Each method's parameters are specified once in
+failure flags. :func:`make_tileable` keeps a photo and rebuilds a band along
+its wrap borders so that it tiles (hole filling with toroidal neighbourhoods).
+Each method's parameters are specified once in
 :mod:`synth.spec`; every method runs through one skeleton (``synth._method``).
 :mod:`synth.metrics` measures quality, :mod:`synth.detect` flags failures and
 :mod:`synth.boundary_cut` holds quilting's minimum error boundary cut.
@@ -59,6 +61,7 @@ _LAZY = {
     "synthesize_material": (".material", "synthesize_material"),
     "MaterialResult": (".material", "MaterialResult"),
     "synthesize_exemplars": (".exemplars", "synthesize_exemplars"),
+    "make_tileable": (".seamless", "make_tileable"),
 }
 _FUNCTIONS = {"efros-leung": "efros_leung", "pixel-fast": "pixel_fast", "quilting": "quilt",
               "graphcut": "graphcut"}
@@ -82,6 +85,7 @@ __all__ = [
     "SynthesisResult", "METHODS", "SPECS", "synthesize", "efros_leung", "pixel_fast", "quilt",
     "transfer", "graphcut", "metrics", "detect", "mincut", "spec", "boundary_cut",
     "apply_provenance", "synthesize_material", "MaterialResult", "synthesize_exemplars",
+    "make_tileable",
 ]
 
 

@@ -101,6 +101,8 @@ def _prepare(job: Job):
     H, W = job.size
     known = ~job.mask if st.hole else None
     hidden = job.exemplar_mask
+    if hidden is not None and not hidden.any():
+        hidden = None   # hiding nothing: the same bytes as without a mask
     blocked = None
     if known is not None or hidden is not None:
         blocked = np.zeros((h, w), bool)

@@ -112,6 +112,9 @@ def _validate(spec, exemplar, size, seed, tileable, channel_axis, progress, allo
                 "size", f"with a mask, the output is the exemplar itself ({h}x{w}); "
                 f"{{size}} must be None or ({h}, {w}), got {size!r}")
         H, W = h, w
+        if mask.all():
+            raise ParameterError("mask", "the {mask} covers every pixel: nothing is known to fill "
+                                 "the hole from")
         if not mask.any():
             warn(InputWarning(
                 "mask", "the {mask} selects no pixel to fill; the output is the input unchanged"))

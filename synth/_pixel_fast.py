@@ -58,10 +58,12 @@ from scipy.spatial import cKDTree
 
 from texcore.blas import single_thread_blas
 from texcore.memory import check_memory
-from texcore.params import largest_odd
+from texcore.params import ParameterError, largest_odd
 from texcore.progress import progress_bar
 
 from ._method import Job, Output, run_method
+from ._pixel_masks import PixelConstraints, hole_levels
+from .masks import smooth_fill, valid_sources
 from .result import SynthesisResult
 from .seams import seam_costs_from_source
 from .spec import PIXEL_FAST
@@ -232,8 +234,16 @@ def _gather_nb(lin_flat: np.ndarray, base: np.ndarray, lev: _Level, pw: int) -> 
     return np.take(lev.flat, idx, axis=0).reshape(len(base), -1)
 
 
-def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float):
-    """One correction pass over all pixels, in 2x2 interleaved subsets (in place)."""
+def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
+             valid=None, free=None, alias=None):
+    """One correction pass over all pixels, in 2x2 interleaved subsets (in place).
+
+    ``valid`` (bool per exemplar pixel, flat) drops candidates that point at
+    pixels never to copy; ``free`` (bool output map) limits the pass to those
+    pixels (hole filling); ``alias`` (a (coordinates, where) pair) replaces
+    the coordinates that coherent candidates start from there. See
+    :mod:`synth._pixel_masks`.
+    """
     oh, ow = S.shape[:2]
     R = max(lev.window // 2, 1)
     k = lev.sets.shape[1]
@@ -247,6 +257,8 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float):
         for sx in range(_SUB):
             pad = _padded_coords(S, R, (lev.h, lev.w), tileable)
             broken = _broken_map(pad, R, lev.window, sy, sx, _SUB)
+            if free is not None:
+                broken &= free[sy::_SUB, sx::_SUB]
             # Output pixels of this subset that need work, as (y, x).
             yy, xx = np.nonzero(broken)
             yy, xx = yy * _SUB + sy, xx * _SUB + sx
@@ -259,8 +271,14 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float):
             f = _gather_nb(lin_flat, base, lev, pw) @ lev.axes - lev.mu_proj
             # Coherent candidates: each 3x3 neighbour's source shifted back.
             q = base[:, None] + sh_off[None, :]
-            qy = np.take(pad_y, q) - sh_dy
-            qx = np.take(pad_x, q) - sh_dx
+            if alias is not None:
+                apad = _padded_coords(np.where(alias[1][..., None], alias[0], S), R,
+                                      (lev.h, lev.w), tileable)
+                qy = np.take(apad[..., 0].ravel(), q) - sh_dy
+                qx = np.take(apad[..., 1].ravel(), q) - sh_dx
+            else:
+                qy = np.take(pad_y, q) - sh_dy
+                qx = np.take(pad_x, q) - sh_dx
             # A shift that leaves the exemplar has no source; clamping it instead
             # would repeat the border column and grow streaks.
             off = (qy < 0) | (qy >= lev.h) | (qx < 0) | (qx >= lev.w)
@@ -281,8 +299,15 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float):
                 if kappa > 0 and k > 1:
                     # Favour continuing a neighbour's copy (Hertzmann's kappa).
                     dist *= 1 + kappa * lev.penal
+                if valid is not None:
+                    dist[~valid[cand]] = np.inf
                 arg = dist.argmin(axis=1)
                 best[sl] = cand[np.arange(m), arg]
+                if valid is not None:
+                    # No valid candidate: the pixel keeps its (valid) coordinate.
+                    stuck = c0 + np.flatnonzero(np.isinf(dist[np.arange(m), arg]))
+                    best[stuck] = S[yy[stuck], xx[stuck], 0].astype(np.int64) * lev.w \
+                        + S[yy[stuck], xx[stuck], 1]
             if stats is not None:
                 coherent_hits += float(((coh == best[:, None]) & ~off).any(axis=1).sum())
             S[yy, xx, 0] = best // lev.w
@@ -315,15 +340,21 @@ def _match_error(S, lev: _Level, tileable: bool) -> float:
 
 
 def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileable, rng, bar,
-                windows, level_passes, stats):
-    """The coarse-to-fine loop; returns the final coordinate map and finest level."""
+                windows, level_passes, stats, cons=None):
+    """The coarse-to-fine loop; returns the final coordinate map and finest level.
+
+    ``cons`` (:class:`synth._pixel_masks.PixelConstraints`) carries exemplar
+    masks and hole filling."""
     S = None
     lev = None
     for li, (exl, (oh, ow)) in enumerate(zip(pyr, shapes)):
         lh, lw = exl.shape[:2]
         lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims)
         windows.append(lev.window)
-        if S is None:
+        if S is None and cons is not None:
+            S = cons.init(li, exl, oh, ow, lev.window, tileable, rng)
+            npass = passes + 2
+        elif S is None:
             S = np.stack(
                 [rng.integers(0, lh, size=(oh, ow)), rng.integers(0, lw, size=(oh, ow))],
                 axis=-1,
@@ -334,18 +365,26 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
             up = np.repeat(np.repeat(S, 2, axis=0), 2, axis=1)[:oh, :ow] * 2
             up[..., 0] += (np.arange(oh) % 2)[:, None].astype(np.int32)
             up[..., 1] += (np.arange(ow) % 2)[None, :].astype(np.int32)
+            base = None if cons is None else np.stack(
+                [np.clip(up[..., 0], 0, lh - 1), np.clip(up[..., 1], 0, lw - 1)], axis=-1)
             if jitter > 0:
                 moved = rng.random((oh, ow)) < jitter
                 step = rng.integers(-1, 2, size=(oh, ow, 2)).astype(np.int32)
                 up += step * moved[..., None].astype(np.int32)
             up[..., 0] = np.clip(up[..., 0], 0, lh - 1)
             up[..., 1] = np.clip(up[..., 1], 0, lw - 1)
+            if cons is not None:
+                up = cons.upsampled(li, base, up)
             S = np.ascontiguousarray(up)
             npass = passes
         level_passes.append(npass)
         last = li == len(pyr) - 1
+        valid = None if cons is None else cons.valid_flat(li)
+        free = None if cons is None else cons.free(li)
+        alias = None if cons is None else cons.alias(li, lev.feat[:, :_SEARCH_DIMS], lev.window)
         for p in range(npass):
-            _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa)
+            _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa,
+                     valid=valid, free=free, alias=alias)
         bar.update(1)
     return S, lev
 
@@ -373,6 +412,8 @@ def pixel_fast(
     channel_axis: int | None = -1,
     progress: bool = False,
     allow_large: bool = False,
+    mask=None,
+    exemplar_mask=None,
 ) -> SynthesisResult:
     """Synthesize a texture quickly with parallel multiresolution (k-)coherence.
 
@@ -402,7 +443,10 @@ def pixel_fast(
     levels : int or None
         Pyramid levels. ``None`` picks the most levels whose coarsest exemplar
         keeps both sides >= 12 pixels (so 4 for 128x128, 3 for 48x48 and 64x64,
-        1 for exemplars under 24 pixels a side); an explicit value is clamped so
+        1 for exemplars under 24 pixels a side; for hole filling >= 48 pixels and
+        the hole at least 6 pixels deep there, :func:`synth._pixel_masks.hole_levels`;
+        with masks, lowered until the coarsest level keeps pixels that may be
+        copied); an explicit value is clamped so
         no level is below 1x1, with a :class:`~texcore.params.ClampWarning`.
         More levels give larger verbatim copies (lower patch coherence error but
         flagged as verbatim copying by :mod:`synth.detect`); fewer, smaller
@@ -437,6 +481,19 @@ def pixel_fast(
         Show a progress bar (over the levels) on stderr when it is a terminal.
     allow_large : bool
         Skip the memory check.
+    mask : array_like of bool, (h, w), optional
+        Hole filling: True marks the pixels of ``exemplar`` to synthesize from its
+        other pixels; ``size`` must be None or (h, w). Known pixels are fixed at
+        every level as their own coordinates; the hole is filled at the coarsest
+        level by exact Efros-Leung and refined with coherence at every finer
+        level, where the known pixels touching the hole offer the coordinate of
+        their best match elsewhere as candidate. Known pixels come out
+        bit-identical, ``source`` pointing at themselves.
+    exemplar_mask : array_like of bool, (h, w), optional
+        Exemplar pixels never to copy (True = hidden, e.g. alpha 0): no
+        coordinate points at one, at any level (a coarse pixel is a source only
+        when all its children may be; jitter onto one is undone). An error when
+        it hides every pixel.
 
     Returns
     -------
@@ -491,6 +548,7 @@ def pixel_fast(
     return run_method(
         PIXEL_FAST, _core, exemplar, size, seed=seed, tileable=tileable,
         channel_axis=channel_axis, progress=progress, allow_large=allow_large,
+        mask=mask, exemplar_mask=exemplar_mask,
         params=dict(window=window, candidates=candidates, levels=levels, passes=passes,
                     jitter=jitter, kappa=kappa, pca_dims=pca_dims),
     )
@@ -523,10 +581,20 @@ def _core(job: Job) -> Output:
                        f"the {job.shape_text} exemplar")
     # Each pyrDown halves a side, rounding up: the most levels before 1x1.
     max_levels = 1 + int(np.ceil(np.log2(max(h, w)))) if max(h, w) > 1 else 1
+    hole, hide = job.mask, job.exemplar_mask
+    hide = hide if hide is not None and hide.any() else None   # hiding nothing: as without
     if levels is None:
+        # Hole filling starts at a finer level: the known pixels carry the
+        # structure and the coarsest level is filled exactly (synth._pixel_masks);
+        # a 48 px level gave visibly better-aligned fills than 12 px on photos.
+        coarse = _MIN_COARSE_SIDE * (4 if hole is not None else 1)
         levels = 1
-        while min(h, w) >> levels >= _MIN_COARSE_SIDE:
+        while min(h, w) >> levels >= coarse:
             levels += 1
+        if hole is not None:
+            # ... and where the hole is still a few pixels deep (a thin band is
+            # filled better from a finer start: measured on seamless bands).
+            levels = min(levels, hole_levels(hole))
     else:
         levels = job.clamp("levels", levels, max_levels,
                            f"the {max_levels} pyramid levels of the {job.shape_text} exemplar")
@@ -540,7 +608,18 @@ def _core(job: Job) -> Output:
                      allow_large=job.allow_large, cause="window", values={"window": window})
     check_memory(nbytes, what=f"a {W}x{H} pixel-fast output", allow_large=job.allow_large)
 
-    pyr = _pyramid(ex, levels)[::-1]  # coarse to fine
+    cons = None
+    if hole is not None or hide is not None:
+        valid = valid_sources((h, w), hole, hide)
+        if not valid.any():
+            raise ParameterError("exemplar_mask", "every known pixel is hidden by the "
+                                 "{exemplar_mask}: nothing is left to copy")
+        levels = PixelConstraints.usable_levels(valid, levels)
+        pyr = _pyramid(smooth_fill(ex, valid), levels)[::-1]  # coarse to fine
+        cons = PixelConstraints(valid, [q.shape[:2] for q in pyr],
+                                None if hole is None else ~hole)
+    else:
+        pyr = _pyramid(ex, levels)[::-1]  # coarse to fine
     shapes = [(H, W)]
     for _ in range(levels - 1):
         ph, pw = shapes[-1]
@@ -553,7 +632,7 @@ def _core(job: Job) -> Output:
     try:
         with single_thread_blas():
             S, lev = _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims,
-                                 tileable, rng, bar, windows, level_passes, stats)
+                                 tileable, rng, bar, windows, level_passes, stats, cons)
     finally:
         bar.close()
 

@@ -21,6 +21,7 @@ from texcore.params import ParameterError
 from texcore.progress import progress_bar
 
 from ._method import Job, Output, run_method
+from ._quilt_masks import fit_block, hole_canvas, hole_cut, hole_positions
 from .boundary_cut import boundary_mask
 from .placement import masked_ssd_sum
 from .result import SynthesisResult
@@ -92,12 +93,17 @@ def _pick(err, tolerance, energy, rng):
 
 # -------------------------------------------------------------------------- quilt
 def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_tileable,
-                  rng, progress, guide=None, desc="quilting"):
+                  rng, progress, guide=None, desc="quilting", valid_pos=None, known=None):
     """Cover a (Hc, Wc) canvas with blocks at origins ys x xs; returns (source, stats).
 
     ``guide(ex_pad, n_pos, win, mask, ov_err, energy) -> (err, energy)`` may
     replace the overlap error of every candidate (texture transfer); without it
     the error is the overlap SSD alone. ``energy`` scales the rounding margin.
+    ``valid_pos`` (bool, one per block position) restricts the candidates
+    (exemplar masks). ``known`` (bool (Hc, Wc)) is hole filling on ``ex`` itself:
+    known pixels start filled with their own values and never change, blocks
+    without a hole pixel are skipped, and the cuts keep off the known pixels
+    (:mod:`synth._quilt_masks`).
     """
     eh, ew, C = ex.shape
     if exemplar_tileable:
@@ -111,6 +117,8 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
     out = np.zeros((Hc, Wc, C), np.float32)
     src = np.zeros((Hc, Wc, 2), np.int32)
     filled = np.zeros((Hc, Wc), bool)
+    if known is not None:
+        out, src, filled = hole_canvas(ex, known)
     ar = np.arange(block)
     n_y, n_x = len(ys), len(xs)
     total_cut = 0.0
@@ -130,6 +138,10 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 win = np.ix_(rows, cols)
             else:  # plain slices are views: no gather
                 win = (slice(y0, y0 + block), slice(x0, x0 + block))
+            free = None if known is None else ~known[win]
+            if free is not None and not free.any():
+                bar.update(1)
+                continue
             cur = np.ascontiguousarray(out[win])
             mask = filled[win]
             if mask.any():
@@ -141,12 +153,17 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 energy = 0.0
             if guide is not None:
                 err, energy = guide(ex_pad, n_pos, win, mask, err, energy)
+            if valid_pos is not None:
+                err = np.where(valid_pos, err, np.inf)
             idx, best, k = _pick(err, tolerance, energy, rng)
             sy, sx = divmod(idx, n_pos[1])
             patch = ex_pad[sy: sy + block, sx: sx + block]
             if mask.any():
                 e = ((patch - cur) ** 2).sum(axis=-1)
-                new, cut_cost = boundary_mask(e, **widths)
+                if free is None:
+                    new, cut_cost = boundary_mask(e, **widths)
+                else:
+                    new, cut_cost = hole_cut(e, free, widths)
                 new |= ~mask  # defensive: nothing unfilled may stay empty
                 total_cut += cut_cost
                 n_ov = int(mask.sum())
@@ -157,6 +174,8 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 n_matched += 1
             else:
                 new = np.ones((block, block), bool)
+            if free is not None:
+                new &= free
             ny, nx = np.nonzero(new)
             oy, ox = rows[ny], cols[nx]
             out[oy, ox] = patch[ny, nx]
@@ -190,6 +209,8 @@ def quilt(
     channel_axis: int | None = -1,
     progress: bool = False,
     allow_large: bool = False,
+    mask=None,
+    exemplar_mask=None,
 ) -> SynthesisResult:
     """Synthesize a texture by image quilting.
 
@@ -197,9 +218,10 @@ def quilt(
     ----------
     exemplar : array_like, (h, w) or (h, w, C)
         The example texture (float in [0, 1], or integers scaled by their range).
-    size : int or (int, int)
+    size : int or (int, int) or None
         Output (height, width); an int means square. Any size: the grid of blocks
-        is synthesized larger and cropped.
+        is synthesized larger and cropped. With ``mask``: None or the exemplar's
+        own size.
     block : int, optional
         Block side, >= 2. Default ``min(32, h, w)``. A block larger than the
         exemplar is clamped to its smaller side with a
@@ -231,6 +253,20 @@ def quilt(
         Show a progress bar on stderr (when it is a terminal).
     allow_large : bool
         Skip the memory guard.
+    mask : array_like of bool, (h, w), optional
+        Hole filling: True marks the pixels of ``exemplar`` to synthesize from the
+        rest of it. Blocks are laid on a grid over the hole's bounding box (plus
+        one overlap of context; the whole image, toroidally, with ``tileable``),
+        blocks without hole pixels are skipped, each block is matched against the
+        known and already filled pixels of its window, candidates are the blocks
+        lying wholly in the known pixels, and the minimum-error cuts keep off the
+        known pixels. Known pixels come out bit-identical with ``source`` pointing
+        at themselves. The default block shrinks (by 3/4 steps, down to 4) until
+        one fits the known pixels.
+    exemplar_mask : array_like of bool, (h, w), optional
+        Exemplar pixels never to copy (True = hidden, e.g. alpha 0): a block
+        containing one is never a candidate. An error when it hides every pixel
+        or leaves no whole block.
 
     Returns
     -------
@@ -266,7 +302,7 @@ def quilt(
     """
     return run_method(
         QUILTING, _core, exemplar, size, seed=seed, tileable=tileable, channel_axis=channel_axis,
-        progress=progress, allow_large=allow_large,
+        progress=progress, allow_large=allow_large, mask=mask, exemplar_mask=exemplar_mask,
         params=dict(block=block, overlap=overlap, tolerance=tolerance,
                     exemplar_tileable=exemplar_tileable),
     )
@@ -279,11 +315,21 @@ def _core(job: Job) -> Output:
     tolerance, exemplar_tileable, tileable = p["tolerance"], p["exemplar_tileable"], job.tileable
     H, W = job.size
     eh, ew, C = ex.shape
+    valid_pos, known = None, None
+    if job.mask is not None or (job.exemplar_mask is not None and job.exemplar_mask.any()):
+        block, overlap, valid_pos = fit_block(job, block, overlap, p["block"] is None,
+                                              p["overlap"] is None, exemplar_tileable)
     step = block - overlap
-    ys = _positions(H, block, step, tileable, "height")
-    xs = _positions(W, block, step, tileable, "width")
-    Hc = H if tileable else ys[-1] + block
-    Wc = W if tileable else xs[-1] + block
+    if job.mask is not None and not tileable:
+        ys, xs = hole_positions(job.mask, block, step)
+        Hc, Wc = H, W
+    else:
+        ys = _positions(H, block, step, tileable, "height")
+        xs = _positions(W, block, step, tileable, "width")
+        Hc = H if tileable else ys[-1] + block
+        Wc = W if tileable else xs[-1] + block
+    if job.mask is not None:
+        known = ~job.mask
     check_memory(
         Hc * Wc * (24 * C + 64), what=f"a {W}x{H} quilted output", allow_large=job.allow_large
     )
@@ -291,6 +337,7 @@ def _core(job: Job) -> Output:
     src, stats = _quilt_canvas(
         ex, ys, xs, Hc, Wc, block=block, tolerance=tolerance, tileable=tileable,
         exemplar_tileable=exemplar_tileable, rng=job.rng, progress=job.progress,
+        valid_pos=valid_pos, known=known,
     )
     src = np.ascontiguousarray(src[:H, :W])
     image = ex[src[..., 0], src[..., 1]]  # exact provenance by construction

@@ -213,6 +213,7 @@ QUILTING = MethodSpec(
               "candidates", low=0.0, metavar="T"),
         _EXEMPLAR_TILEABLE,
     ),
+    mask=True, exemplar_mask=True,
     sweep=({"block": 16}, {"block": 24}, {"block": 32}),
     quick=({"block": 8},),
 )
@@ -251,6 +252,7 @@ PIXEL_FAST = MethodSpec(
         Param("pca_dims", "int", 24, "PCA dimensions of the neighbourhood space", low=1,
               metavar="N"),
     ),
+    mask=True, exemplar_mask=True,
     sweep=({"window": 5, "candidates": 1}, {"window": 5, "candidates": 4},
            {"window": 7, "candidates": 4}),
     quick=({"window": 5, "candidates": 1},),

@@ -110,6 +110,13 @@ def register(subparsers) -> None:
                         + "): white pixels of this image (same size as INPUT) are synthesized from the "
                         "rest of INPUT; the output has INPUT's size. An all-black mask selects nothing: "
                         "the output is INPUT unchanged, with a warning (default: none)")
+    p.add_argument("--exemplar-mask", metavar="MASK", default=None,
+                   help="white pixels of this image (same size as INPUT) are never copied ("
+                        + ", ".join(m for m in METHOD_CHOICES if _spec(m).exemplar_mask)
+                        + "); added to the transparent pixels of an RGBA input (default: none)")
+    p.add_argument("--alpha-as-data", action="store_true",
+                   help="treat alpha as ordinary data; by default pixels with alpha 0 are never copied "
+                        "(default: off)")
     p.add_argument("--allow-large", action="store_true",
                    help="skip the guard against outputs needing more than half the free memory (default: off)")
     p.add_argument("--diagnostics", metavar="FILE.json", default=None,
@@ -137,6 +144,36 @@ def method_params(args) -> dict:
     return params
 
 
+def exemplar_mask_params(args, exemplars, spec) -> dict:
+    """``exemplar_mask`` from --exemplar-mask and the input's alpha (alpha 0 = never
+    copied, unless --alpha-as-data)."""
+    exemplar = exemplars[0]
+    hide = None
+    if args.exemplar_mask is not None:
+        if not spec.exemplar_mask:
+            with_mask = ", ".join(m for m in METHOD_CHOICES if _spec(m).exemplar_mask)
+            raise UsageError(f"--exemplar-mask is not available with --method {args.method}; "
+                             f"use --method {with_mask}")
+        if len(exemplars) > 1:
+            raise UsageError("--exemplar-mask takes one INPUT")
+        mask, _ = read_image_arg(args.exemplar_mask, what="exemplar mask")
+        if mask.shape[:2] != exemplar.shape[:2]:
+            raise UsageError(
+                f"exemplar mask is {mask.shape[1]}x{mask.shape[0]} but the input is "
+                f"{exemplar.shape[1]}x{exemplar.shape[0]}; they must match")
+        hide = (mask if mask.ndim == 2 else mask[..., :3].mean(axis=-1)) > 0.5
+    if not args.alpha_as_data and len(exemplars) == 1 and exemplar.ndim == 3 \
+            and exemplar.shape[2] in (2, 4):
+        transparent = exemplar[..., -1] == 0
+        if transparent.any():
+            if not spec.exemplar_mask:
+                warn(f"--method {args.method} cannot avoid the transparent pixels of the input; "
+                     "they may be copied", quiet=args.quiet)
+            else:
+                hide = transparent if hide is None else hide | transparent
+    return {} if hide is None else {"exemplar_mask": hide}
+
+
 def run(args) -> int:
     import synth  # imported here so `texsynth --help` stays fast
     from texcore import check_memory, parse_size
@@ -145,13 +182,15 @@ def run(args) -> int:
     exemplar, depth = exemplars[0], max(depths)
     material = material_inputs(args, exemplar, depth)
     guide_params, guide_size, guide_paths = guide_inputs(args, exemplar, len(exemplars))
-    inputs = list(args.input) + ([args.mask] if args.mask else []) + material.input_paths() + guide_paths
+    inputs = list(args.input) + [m for m in (args.mask, args.exemplar_mask) if m] \
+        + material.input_paths() + guide_paths
     channels = 1 if exemplar.ndim == 2 else exemplar.shape[2]
     out_path = check_output_arg(args.output, inputs=inputs, channels=channels, bit_depth=depth)
     outputs = material.check_outputs(out_path, inputs)
     if args.diagnostics:
         check_output_arg(args.diagnostics, inputs=inputs + outputs, extensions=(".json",))
     params = {**method_params(args), **guide_params}
+    params.update(exemplar_mask_params(args, exemplars, synth.SPECS[args.method]))
     if args.mask is not None:
         if len(exemplars) > 1:
             raise UsageError("--mask (hole filling) takes one INPUT")

@@ -1,0 +1,213 @@
+"""Hole filling and seamless tiles on photographs, against the Rust peer, in one run.
+
+    python benchmarks/bench_holes.py [--quick] [--efros-leung-on PHOTO...] [--seed N] [--pictures DIR]
+
+Prints two tables and writes benchmarks/results/holes.json.
+
+Photos: scikit-image's CC0 ``brick``, ``grass`` and ``gravel`` (512x512 grey),
+the central 400x400 crop. The hole is a three-lobed blob covering about 18 % of
+the image.
+
+Hole filling (our quilting, pixel-fast and exact Efros-Leung, ``mask=``; the
+peer's ``--inpaint`` with its defaults), per photo:
+- ``seconds``: wall time (the peer's includes its process start and PNG I/O);
+  ``x_peer`` = seconds / the peer's seconds on the same photo in this run;
+- ``known_kept``: share of known pixels bit-identical to the input (8-bit for
+  the peer, which reads and writes PNGs; ours compared as float32);
+- ``src_ok``: every hole pixel's ``source`` is a known pixel (None for the peer);
+- ``edge_ratio``: mean squared jump across the hole's border (known-hole
+  4-neighbour pairs) over the mean squared jump between known neighbours: about
+  1 when the fill joins its surroundings like the photo's own pixels do.
+
+Seamless tiles (``synth.make_tileable`` with pixel-fast and quilting; the peer's
+recipe: ``--inpaint`` of the same border band with ``--tiling``), band 50 px:
+- ``seconds``, ``x_peer`` as above;
+- ``wrap_before`` / ``wrap_after``: :func:`synth.metrics.wrap_seam_ratio` of the
+  photo and of the result (about 1 = the wrap border is an ordinary line);
+- ``tiles``: the :func:`mapping.tiling.verdict` (``texsynth tiling`` exit 0);
+- ``kept``: share of pixels outside the band that are unchanged;
+- ``band_edge``: the ``edge_ratio`` above for the band's inner border.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import synth  # noqa: E402
+from mapping.tiling import tiling_scores, verdict  # noqa: E402
+from synth.metrics import wrap_seam_ratio  # noqa: E402
+from synth.seamless import seamless_band_mask  # noqa: E402
+from texsynth.io import read_image, write_image  # noqa: E402
+from texsynth.peer import find_peer, peer_version  # noqa: E402
+
+PHOTOS = ["brick", "grass", "gravel"]
+
+
+def photo(name: str, side: int = 400) -> np.ndarray:
+    import skimage.data
+
+    img = getattr(skimage.data, name)()
+    o = (img.shape[0] - side) // 2
+    return np.ascontiguousarray(img[o:o + side, o:o + side].astype(np.float32) / 255.0)
+
+
+def blob_hole(shape, frac: float = 0.18) -> np.ndarray:
+    """A three-lobed blob, off centre, scaled to cover ``frac`` of the image."""
+    H, W = shape
+    yy, xx = np.mgrid[0:H, 0:W].astype(np.float64)
+    cy, cx = 0.5 * H, 0.47 * W
+    ang = np.arctan2(yy - cy, xx - cx)
+    rho = np.hypot(yy - cy, (xx - cx) / 1.25) / (1 + 0.2 * np.sin(3 * ang))
+    return rho < np.quantile(rho, frac)
+
+
+def edge_ratio(img: np.ndarray, hole: np.ndarray) -> float:
+    """Mean squared jump over known-hole neighbour pairs / over known-known pairs."""
+    img = img.astype(np.float64)
+    jumps, kinds = [], []
+    for axis in (0, 1):
+        a = np.swapaxes(img, 0, axis)
+        h = np.swapaxes(hole, 0, axis)
+        d = (a[1:] - a[:-1]) ** 2
+        jumps.append(d.reshape(d.shape[0], d.shape[1], -1).sum(-1).ravel())
+        kinds.append((h[1:].astype(int) + h[:-1]).ravel())
+    j, k = np.concatenate(jumps), np.concatenate(kinds)
+    border, known = j[k == 1], j[k == 0]
+    return float(border.mean() / max(known.mean(), 1e-12)) if len(border) else 1.0
+
+
+def run_peer_inpaint(img, keep, *, seed, tiling=False, binary=None):
+    """The peer's ``--inpaint``: black pixels of the map are resolved, white kept."""
+    exe = find_peer(binary)
+    if exe is None:
+        return None, None
+    h, w = img.shape[:2]
+    with tempfile.TemporaryDirectory(prefix="texsynth-inpaint-") as tmp:
+        src, msk, out = Path(tmp) / "in.png", Path(tmp) / "mask.png", Path(tmp) / "out.png"
+        write_image(src, img)
+        write_image(msk, keep.astype(np.float32))
+        cmd = [exe, "--out-size", f"{w}x{h}", "--seed", str(seed), "--no-progress",
+               "--inpaint", str(msk)] + (["--tiling"] if tiling else [])
+        cmd += ["-o", str(out), "generate", str(src)]
+        t0 = time.perf_counter()
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+        dt = time.perf_counter() - t0
+        if proc.returncode != 0:
+            raise RuntimeError(f"peer failed: {proc.stderr.strip()[-200:]}")
+        res = read_image(out)
+    res = res[..., :3].mean(axis=-1) if res.ndim == 3 else res
+    return np.ascontiguousarray(res, np.float32), dt
+
+
+def _q8(a):
+    return np.round(np.clip(a, 0, 1) * 255).astype(np.uint8)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="one photo (brick)")
+    ap.add_argument("--efros-leung-on", nargs="*", default=["brick"], metavar="PHOTO",
+                    help="photos to run exact Efros-Leung on (slow: minutes each; default: brick)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--band", type=int, default=50)
+    ap.add_argument("--pictures", default=None, help="write the filled pictures (PNG) to this folder")
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "holes.json"))
+    args = ap.parse_args(argv)
+    photos = PHOTOS[:1] if args.quick else PHOTOS
+    pics = Path(args.pictures) if args.pictures else None
+    if pics:
+        pics.mkdir(parents=True, exist_ok=True)
+
+    holes, tiles = [], []
+    for name in photos:
+        img = photo(name)
+        hole = blob_hole(img.shape)
+        peer_img, peer_s = run_peer_inpaint(img, ~hole, seed=args.seed)
+        rows = []
+        if peer_img is not None:
+            rows.append(dict(photo=name, method="texture-synthesis", seconds=peer_s,
+                             known_kept=float((_q8(peer_img)[~hole] == _q8(img)[~hole]).mean()),
+                             src_ok=None, edge_ratio=edge_ratio(peer_img, hole)))
+            if pics:
+                write_image(pics / f"hole_{name}_peer.png", peer_img)
+        for m in ["quilting", "pixel-fast"] + (["efros-leung"] if name in args.efros_leung_on else []):
+            t0 = time.perf_counter()
+            res = synth.synthesize(img, None, method=m, mask=hole, seed=args.seed)
+            dt = time.perf_counter() - t0
+            s = res.source[hole]
+            rows.append(dict(photo=name, method=m, seconds=dt,
+                             known_kept=float((res.image[~hole] == img[~hole]).mean()),
+                             src_ok=bool((~hole[s[:, 0], s[:, 1]]).all()),
+                             edge_ratio=edge_ratio(res.image, hole), flags=res.flags))
+            if pics:
+                write_image(pics / f"hole_{name}_{m}.png", res.image)
+        if pics:
+            write_image(pics / f"hole_{name}_input.png", np.where(hole, 0.0, img).astype(np.float32))
+        for r in rows:
+            r["hole_fraction"] = float(hole.mean())
+            r["x_peer"] = r["seconds"] / peer_s if peer_s else None
+        holes += rows
+
+        band = seamless_band_mask(img.shape, args.band)
+        inner = np.roll(band, (img.shape[0] // 2, img.shape[1] // 2), axis=(0, 1))
+        trows = []
+        before = wrap_seam_ratio(img)["ratio"]
+        p_img, p_s = run_peer_inpaint(img, ~band, seed=args.seed, tiling=True)
+        results = []
+        if p_img is not None:
+            results.append(("texture-synthesis", p_img, p_s,
+                            float((_q8(p_img)[~band] == _q8(img)[~band]).mean())))
+        for m in ("pixel-fast", "quilting"):
+            t0 = time.perf_counter()
+            res = synth.make_tileable(img, args.band, method=m, seed=args.seed)
+            dt = time.perf_counter() - t0
+            results.append((m, res.image, dt, float((res.image[~band] == img[~band]).mean())))
+        for m, out, dt, kept in results:
+            ok, _ = verdict(tiling_scores(out))
+            rolled = np.roll(out, (img.shape[0] // 2, img.shape[1] // 2), axis=(0, 1))
+            trows.append(dict(photo=name, method=m, seconds=dt, x_peer=dt / p_s if p_s else None,
+                              wrap_before=before, wrap_after=wrap_seam_ratio(out)["ratio"], tiles=bool(ok),
+                              kept=kept, band_edge=edge_ratio(rolled, inner)))
+            if pics:
+                write_image(pics / f"seamless_{name}_{m}.png", out)
+        tiles += trows
+
+    print("hole filling, 400x400 photos, hole %.0f %%" % (100 * holes[0]["hole_fraction"]))
+    print(f"{'photo':8s} {'method':18s} {'seconds':>8s} {'x_peer':>7s} {'known_kept':>10s} {'src_ok':>6s} "
+          f"{'edge_ratio':>10s}")
+    for r in holes:
+        xp = f"{r['x_peer']:.2f}" if r["x_peer"] is not None else "-"
+        print(f"{r['photo']:8s} {r['method']:18s} {r['seconds']:8.2f} {xp:>7s} {r['known_kept']:10.4f} "
+              f"{str(r['src_ok']):>6s} {r['edge_ratio']:10.2f}")
+    print(f"\nseamless tiles, band {args.band} px")
+    print(f"{'photo':8s} {'method':18s} {'seconds':>8s} {'x_peer':>7s} {'wrap_before':>11s} "
+          f"{'wrap_after':>10s} "
+          f"{'tiles':>5s} {'kept':>6s} {'band_edge':>9s}")
+    for r in tiles:
+        xp = f"{r['x_peer']:.2f}" if r["x_peer"] is not None else "-"
+        print(f"{r['photo']:8s} {r['method']:18s} {r['seconds']:8.2f} {xp:>7s} {r['wrap_before']:11.2f} "
+              f"{r['wrap_after']:10.2f} {str(r['tiles']):>5s} {r['kept']:6.3f} {r['band_edge']:9.2f}")
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    peer = find_peer()
+    out.write_text(json.dumps({
+        "benchmark": "holes", "seed": args.seed, "band": args.band, "machine": platform.machine(),
+        "peer": peer_version(peer) if peer else None, "holes": holes, "seamless": tiles,
+    }, indent=2, default=lambda o: o.item() if isinstance(o, np.generic) else str(o)))
+    print(f"\nwrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

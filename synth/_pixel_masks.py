@@ -1,0 +1,176 @@
+"""Exemplar masks and hole filling for pixel-fast synthesis.
+
+Pixel-fast keeps a map of exemplar coordinates per pyramid level. Masks enter it
+at four places, all here so the method's core stays one job:
+
+* *validity per level*: a coarse exemplar pixel may be a source only when all of
+  its 2x2 children may (:func:`synth.masks.shrink_valid`), so upsampling a valid
+  coordinate lands on valid pixels; candidates (coherent shifts, similarity
+  sets) that point at an invalid pixel are dropped, and jitter that would move a
+  coordinate onto one is undone;
+* *the coarsest level*: random coordinates are drawn among the valid pixels;
+  for hole filling the hole is filled there by exact Efros-Leung from the known
+  pixels (a few hundred pixels), because coherence from a known neighbour
+  points at the hole pixel itself (the image is its own exemplar) and random
+  coordinates would give the hole nothing to grow from;
+* *fixed pixels*: in hole filling, known pixels are their own coordinates at
+  every level, and only hole pixels are corrected;
+* *features*: hidden and hole pixels get a smooth continuation of their
+  surroundings (:func:`synth.masks.smooth_fill`) before the pyramid is built,
+  so neither blurring nor neighbourhood features see their contents.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .masks import shrink_valid
+
+__all__ = ["PixelConstraints", "hole_levels"]
+
+#: The hole's depth (largest distance to a known pixel) kept at the coarsest level.
+_HOLE_DEPTH = 6
+
+
+def hole_levels(hole: np.ndarray) -> int:
+    """Most pyramid levels at which the hole stays ``_HOLE_DEPTH`` pixels deep (>= 1).
+
+    The coarsest level is filled exactly and only refined above it: a start
+    where the hole is a few pixels deep leaves the structure to the exact fill
+    and the known pixels. On 400 px photos this chose 4 levels for an 18 % blob
+    and 3 for a 50 px seamless band, better joined than one level more or less.
+    """
+    import cv2
+
+    depth = float(cv2.distanceTransform(hole.astype(np.uint8), cv2.DIST_L2, 5).max())
+    levels = 1
+    while depth / 2 ** levels >= _HOLE_DEPTH:
+        levels += 1
+    return levels
+
+
+class PixelConstraints:
+    """Per-level masks of a pixel-fast run, coarse to fine.
+
+    Parameters
+    ----------
+    valid : ndarray of bool, (h, w)
+        Finest-level pixels that may be copied.
+    ex_shapes : list of (int, int)
+        Exemplar level shapes, coarse to fine.
+    known : ndarray of bool, (h, w), optional
+        Hole filling: the known pixels (output and exemplar are the same image).
+    """
+
+    def __init__(self, valid, ex_shapes, known=None):
+        self.valid = [valid]
+        self.known = None if known is None else [known]
+        for shape in ex_shapes[-2::-1]:
+            self.valid.append(shrink_valid(self.valid[-1], shape))
+            if self.known is not None:
+                self.known.append(shrink_valid(self.known[-1], shape))
+        self.valid.reverse()
+        if self.known is not None:
+            self.known.reverse()
+
+    @staticmethod
+    def usable_levels(valid, levels: int, minimum: int = 4) -> int:
+        """The most levels (at most ``levels``) whose coarsest validity map keeps
+        ``minimum`` valid pixels (fewer where the finest has fewer)."""
+        need = min(minimum, int(valid.sum()))
+        cur, n = valid, 1
+        while n < levels:
+            nxt = shrink_valid(cur, ((cur.shape[0] + 1) // 2, (cur.shape[1] + 1) // 2))
+            if nxt.sum() < need:
+                break
+            cur, n = nxt, n + 1
+        return n
+
+    def valid_flat(self, li: int) -> np.ndarray:
+        return self.valid[li].ravel()
+
+    def free(self, li: int):
+        """Output pixels a correction may change at level ``li`` (None: all)."""
+        return None if self.known is None else ~self.known[li]
+
+    def fix(self, li: int, S: np.ndarray) -> None:
+        """Known pixels are their own coordinates (in place)."""
+        if self.known is None:
+            return
+        yy, xx = np.nonzero(self.known[li])
+        S[yy, xx, 0], S[yy, xx, 1] = yy, xx
+
+    def init(self, li, exl, oh, ow, window, tileable, rng) -> np.ndarray:
+        """Coordinates of the coarsest level: random valid ones; hole filling
+        fills the hole by exact Efros-Leung where a window fits the known pixels."""
+        vy, vx = np.nonzero(self.valid[li])
+        pick = rng.integers(0, len(vy), size=(oh, ow))
+        S = np.stack([vy[pick], vx[pick]], axis=-1).astype(np.int32)
+        if self.known is None:
+            return S
+        self.fix(li, S)
+        known = self.known[li]
+        if known.all():
+            return S
+        from ._efros_leung import efros_leung
+
+        hidden = known & ~self.valid[li]
+        for w in range(min(window, 5) | 1, 0, -2):
+            try:
+                res = efros_leung(
+                    exl, None, mask=~known, exemplar_mask=hidden if hidden.any() else None,
+                    window=w, seed=int(rng.integers(1 << 31)), tileable=tileable,
+                )
+            except ValueError:
+                continue  # no window fits the known pixels at this size
+            hole = ~known
+            S[hole] = res.source[hole]
+            break
+        return S
+
+    def alias(self, li: int, feat: np.ndarray, window: int):
+        """Stand-in coordinates of the known pixels touching the hole, or None.
+
+        A known pixel is its own coordinate, so the coherent candidate it offers
+        its hole neighbour (``S[q] - d``) is the hole pixel itself, never valid:
+        the hole's border would get candidates only from inside the hole. Each
+        known pixel touching the hole therefore offers, instead, the valid pixel
+        outside its own vicinity whose neighbourhood feature is nearest to its own
+        (a k = 2 similarity set, searched for these pixels only).
+        """
+        if self.known is None:
+            return None
+        import cv2
+        from scipy.spatial import cKDTree
+
+        known = self.known[li]
+        hole = (~known).astype(np.uint8)
+        ring = known & (cv2.dilate(hole, np.ones((3, 3), np.uint8)) > 0)
+        if not ring.any():
+            return None
+        h, w = known.shape
+        vidx = np.flatnonzero(self.valid[li])
+        if len(vidx) < 2:
+            return None
+        ys, xs = np.nonzero(ring)
+        r = max(window // 2, 1)
+        kq = int(min(len(vidx), (2 * r + 1) ** 2 + 1))
+        f = feat.astype(np.float64)
+        _, nn = cKDTree(f[vidx]).query(f[ys * w + xs], k=kq)
+        cand = vidx[nn.reshape(len(ys), kq)]
+        far = (np.abs(cand // w - ys[:, None]) > r) | (np.abs(cand % w - xs[:, None]) > r)
+        first = np.argmax(far, axis=1)
+        ok = far[np.arange(len(ys)), first]
+        pick = cand[np.arange(len(ys)), first]
+        coords = np.zeros((h, w, 2), np.int32)
+        where = np.zeros((h, w), bool)
+        coords[ys[ok], xs[ok], 0] = pick[ok] // w
+        coords[ys[ok], xs[ok], 1] = pick[ok] % w
+        where[ys[ok], xs[ok]] = True
+        return coords, where
+
+    def upsampled(self, li: int, up: np.ndarray, jittered: np.ndarray) -> np.ndarray:
+        """``jittered`` with moves onto invalid pixels undone and known pixels fixed."""
+        ok = self.valid[li][jittered[..., 0], jittered[..., 1]]
+        out = np.where(ok[..., None], jittered, up).astype(np.int32)
+        self.fix(li, out)
+        return out

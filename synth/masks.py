@@ -1,0 +1,108 @@
+"""Exemplar masks and hole masks, shared by every synthesis method.
+
+Two kinds of mask, both (H, W) bool:
+
+* an **exemplar mask** (``exemplar_mask=``) marks exemplar pixels that must never
+  be copied (True = hidden; e.g. alpha 0 of an RGBA photo). ``source`` never
+  points at a hidden pixel;
+* a **hole mask** (``mask=``) marks the pixels of an image to synthesize from the
+  rest of the same image (True = hole). The output has the image's size, the
+  known pixels are kept bit for bit and their ``source`` is themselves.
+
+For hole filling the image is its own exemplar, so the pixels that may be copied
+are the known ones that the exemplar mask does not hide (:func:`valid_sources`).
+The masks themselves are validated once, by the method skeleton
+(:func:`synth._method.check_pixel_mask`).
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+__all__ = [
+    "shrink_valid",
+    "smooth_fill",
+    "valid_sources",
+    "valid_windows",
+]
+
+
+def valid_sources(shape, hole=None, exemplar_mask=None) -> np.ndarray:
+    """(H, W) bool: the pixels that may be copied (not in the hole, not hidden)."""
+    ok = np.ones(shape, bool)
+    if hole is not None:
+        ok &= ~hole
+    if exemplar_mask is not None:
+        ok &= ~exemplar_mask
+    return ok
+
+
+def valid_windows(valid: np.ndarray, bh: int, bw: int | None = None, *, wrap: bool = False) -> np.ndarray:
+    """Top-left positions whose ``bh x bw`` window lies wholly in ``valid``.
+
+    Shape ``(H - bh + 1, W - bw + 1)``, or ``(H, W)`` with ``wrap`` (windows
+    wrap around the image), from an integral image of the invalid pixels.
+
+    Examples
+    --------
+    >>> v = np.ones((4, 5), bool); v[1, 2] = False
+    >>> valid_windows(v, 2).astype(int).tolist()
+    [[1, 0, 0, 1], [1, 0, 0, 1], [1, 1, 1, 1]]
+    """
+    bw = bh if bw is None else bw
+    bad = (~valid).astype(np.int64)
+    if wrap:
+        bad = np.pad(bad, ((0, bh - 1), (0, bw - 1)), mode="wrap")
+    ii = np.zeros((bad.shape[0] + 1, bad.shape[1] + 1), np.int64)
+    ii[1:, 1:] = bad.cumsum(0).cumsum(1)
+    sums = ii[bh:, bw:] - ii[:-bh, bw:] - ii[bh:, :-bw] + ii[:-bh, :-bw]
+    return sums == 0
+
+
+def shrink_valid(valid: np.ndarray, shape) -> np.ndarray:
+    """Validity one pyramid level down: a coarse pixel is valid when all of its
+    (in-range) 2x2 children are, so that upsampling a valid coarse coordinate
+    ``2 s + (dy, dx)`` always lands on a valid fine pixel."""
+    h, w = valid.shape
+    ch, cw = shape
+    pad = np.ones((2 * ch, 2 * cw), bool)
+    pad[:h, :w] = valid
+    # Out-of-range children are clamped back onto the in-range child on upsampling.
+    if 2 * ch > h:
+        pad[h:, :w] = valid[h - 1:h, :]
+    if 2 * cw > w:
+        pad[:, w:] = pad[:, w - 1:w]
+    return pad.reshape(ch, 2, cw, 2).all(axis=(1, 3))
+
+
+def smooth_fill(image: np.ndarray, known: np.ndarray) -> np.ndarray:
+    """``image`` with the unknown pixels replaced by a smooth continuation of the
+    known ones (normalised convolution, finest scale that reaches each pixel).
+
+    The values only feed neighbourhood features and pyramid filtering (blur must
+    not smear arbitrary hole contents into known pixels); nothing is copied from
+    them.
+    """
+    if known.all():
+        return image
+    out = image.copy()
+    w = known.astype(np.float32)
+    todo = ~known
+    data = image * w[..., None]
+    sigma = 1.0
+    biggest = max(image.shape[:2])
+    while todo.any():
+        if sigma > biggest:
+            out[todo] = data.sum((0, 1)) / max(float(w.sum()), 1e-12)
+            break
+        k = int(2 * round(3 * sigma) + 1)
+        ws = cv2.GaussianBlur(w, (k, k), sigma, borderType=cv2.BORDER_REFLECT)
+        reach = todo & (ws > 1e-3)
+        if reach.any():
+            ds = np.stack([cv2.GaussianBlur(np.ascontiguousarray(data[..., c]), (k, k), sigma,
+                                            borderType=cv2.BORDER_REFLECT)
+                           for c in range(image.shape[2])], axis=-1)
+            out[reach] = ds[reach] / ws[reach][:, None]
+            todo &= ~reach
+        sigma *= 2.0
+    return np.clip(out, 0.0, 1.0).astype(np.float32)

@@ -1,0 +1,92 @@
+"""synth.make_tileable / texsynth seamless: the photo kept, a band rebuilt so that it tiles."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import sample
+from test_cli import assert_clean_error, texsynth
+
+import synth
+from mapping.tiling import tiling_scores, verdict
+from synth.seamless import check_band, make_tileable, seamless_band_mask
+
+
+def _photo(name="gravel", n=128):
+    skd = pytest.importorskip("skimage.data")
+    return np.ascontiguousarray(getattr(skd, name)()[:n, :n].astype(np.float32) / 255)
+
+
+def _line_jumps(img, axis):
+    """Mean squared jump across every line between neighbouring rows (axis 0) or
+    columns (axis 1), the wrap line (last -> first) last."""
+    nxt = np.roll(img, -1, axis=axis)
+    d = (img - nxt) ** 2
+    return d.mean(axis=1 - axis)
+
+
+def test_band_mask():
+    m = seamless_band_mask((10, 12), 3)
+    assert m[:1].all() and m[-2:].all() and not m[1:-2, 1:-2].any()
+    assert m[:, :1].all() and m[:, -2:].all()
+    assert check_band(None, (400, 400)) == 50
+    for bad, msg in [(0, "at least 1"), (-3, "at least 1"), (65, "wider than half"), (2.5, "an int")]:
+        with pytest.raises(ValueError, match=msg):
+            check_band(bad, (128, 130))
+
+
+@pytest.mark.parametrize("method", ["pixel-fast", "quilting"])
+@pytest.mark.parametrize("name", ["gravel", "brick"])
+def test_output_tiles_and_is_unchanged_outside_the_band(method, name):
+    photo = _photo(name)
+    assert not verdict(tiling_scores(photo))[0]          # the photo itself does not tile
+    res = make_tileable(photo, 24, method=method, seed=0, **({"block": 20} if method == "quilting" else {}))
+    out = res.image
+    keep = ~seamless_band_mask(photo.shape, 24)
+    assert out.shape == photo.shape
+    assert out[keep].tobytes() == photo[keep].tobytes()
+    ok, reasons = verdict(tiling_scores(out))
+    assert ok, reasons
+    # The wrap line looks like any interior line: its jump is no larger than the
+    # largest interior line jump (the photo's wrap line is many times larger).
+    for axis in (0, 1):
+        jumps = _line_jumps(out, axis)
+        assert jumps[-1] <= jumps[:-1].max(), (axis, jumps[-1], jumps[:-1].max())
+    assert res.diagnostics["wrap_seam_after"] < res.diagnostics["wrap_seam_before"] / 2
+    # Provenance: every pixel is a copy of the photo, the band's from outside it.
+    src = res.source
+    assert (out == photo[src[..., 0], src[..., 1]]).all()
+    band = ~keep
+    assert keep[src[band][:, 0], src[band][:, 1]].all()
+
+
+def test_rgb_deterministic_and_exemplar_mask():
+    photo = np.ascontiguousarray(sample("pebbles"))
+    hide = np.zeros(photo.shape[:2], bool)
+    hide[40:60, 40:60] = True
+    a = make_tileable(photo, 16, seed=3, exemplar_mask=hide)
+    b = make_tileable(photo, 16, seed=3, exemplar_mask=hide)
+    assert a.image.tobytes() == b.image.tobytes()
+    assert not hide[a.source[..., 0], a.source[..., 1]][seamless_band_mask(photo.shape, 16)].any()
+    with pytest.raises(ValueError, match="unknown method"):
+        make_tileable(photo, 16, method="nope")
+    assert synth.make_tileable is make_tileable
+
+
+def test_cli_seamless(tmp_path):
+    import cv2
+
+    photo = (_photo("gravel") * 255).astype(np.uint8)
+    src = tmp_path / "photo.png"
+    cv2.imwrite(str(src), photo)
+    out = tmp_path / "out.png"
+    proc = texsynth("seamless", src, "-o", out, "--band", 20, "-q")
+    assert proc.returncode == 0, proc.stderr
+    got = cv2.imread(str(out), cv2.IMREAD_UNCHANGED)
+    keep = ~seamless_band_mask(photo.shape, 20)
+    assert (got[keep] == photo[keep]).all()
+    assert texsynth("tiling", out).returncode == 0
+    assert texsynth("tiling", src).returncode == 1
+    for band, needle in [(65, "wider than half"), (0, "at least 1")]:
+        bad = tmp_path / f"bad{band}.png"
+        assert_clean_error(texsynth("seamless", src, "-o", bad, "--band", band), needle)
+        assert not bad.exists()

@@ -1,0 +1,59 @@
+"""``texsynth seamless``: keep a photo, rebuild a band along its wrap borders so that it tiles."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..clitools import (
+    add_common,
+    check_output_arg,
+    read_image_arg,
+    write_image_arg,
+)
+
+METHOD_CHOICES = ("pixel-fast", "quilting", "efros-leung")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "seamless",
+        help="make a photo tile: rebuild a band along its wrap borders, keep the rest",
+        description=(
+            "Make PHOTO tile seamlessly while keeping it: the photo is rolled by half its size, the "
+            "band across its wrap borders (now a central cross) is filled as a hole from the rest of "
+            "the photo with toroidal neighbourhoods, and the result is rolled back. The output has "
+            "the photo's size and is bit-identical outside the band; check it with 'texsynth tiling'."
+        ),
+    )
+    p.add_argument("photo", metavar="PHOTO", help="photo (PNG, JPEG, BMP, TIFF; grey, RGB or RGBA)")
+    add_common(p)
+    p.add_argument("--band", type=int, default=None, metavar="N",
+                   help="width in pixels of the rebuilt band across each wrap border, 1 to half the "
+                        "smaller side (default: max(2, smaller side / 8))")
+    p.add_argument("--method", choices=METHOD_CHOICES, default="pixel-fast",
+                   help="hole-filling method (default: %(default)s)")
+    p.add_argument("--alpha-as-data", action="store_true",
+                   help="treat alpha as ordinary data; by default pixels with alpha 0 are never copied "
+                        "(default: off)")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from synth.seamless import check_band, make_tileable
+
+    photo, depth = read_image_arg(args.photo, what="photo")
+    channels = 1 if photo.ndim == 2 else photo.shape[2]
+    out_path = check_output_arg(args.output, inputs=[args.photo], channels=channels, bit_depth=depth)
+    band = check_band(args.band, photo.shape[:2])   # a ParameterError names --band
+    hide = None
+    if not args.alpha_as_data and channels in (2, 4) and (photo[..., -1] == 0).any():
+        hide = photo[..., -1] == 0
+    result = make_tileable(photo, band, method=args.method, seed=args.seed, exemplar_mask=hide,
+                           progress=not args.quiet)
+    write_image_arg(str(out_path), result.image, bit_depth=depth, inputs=[args.photo])
+    if not args.quiet:
+        d = result.diagnostics
+        print(f"wrote {out_path} (band {band} px, {args.method}, wrap seam ratio "
+              f"{d['wrap_seam_before']:.2f} -> {d['wrap_seam_after']:.2f}, {result.elapsed:.2f} s)",
+              file=sys.stderr)
+    return 0
