@@ -226,7 +226,7 @@ def test_hole_filling_edge_cases():
     with pytest.warns(InputWarning, match="mask selects no pixel"):
         none = efros_leung(img, None, window=5, mask=np.zeros((16, 16), bool))
     assert none.image.tobytes() == img.tobytes()
-    with pytest.raises(ValueError, match="no candidate window"):
+    with pytest.raises(ValueError, match="covers every pixel"):
         efros_leung(img, None, window=5, mask=np.ones((16, 16), bool))
     holes = np.zeros((16, 16), bool)
     holes[::4, ::4] = True      # no 9x9 window avoids every hole
