@@ -87,6 +87,15 @@ structure_ratio, structure_tail, coarse_contrast
     and under 1.05 (tail) on the stability benchmark's 40 cases; these
     thresholds were set on those cases.
 
+For hole filling (and ``make_tileable``) the structure scores are those of
+:func:`synth.structure.fill_structure_scores`: the exemplar is the known part
+of the image only (patches touching the hole are no reference, whatever the
+hole held), coherence is sampled in the fill, completeness is not scored (the
+known part is kept by construction), the tail is taken over the reference's
+own tail and the coarse contrast over that of the hole's surroundings. The true
+hidden content scores about 1 there (new content, not copies), so the mean is
+flagged above ``FILL_STRUCTURE`` (1.25) instead of 0.8.
+
 Seams, verbatim copying and repetition are not flagged for a (near-)constant
 exemplar (standard deviation below two 8-bit levels, the floor of the garbage
 scale), where no seam or copy can be seen on a display.
@@ -135,6 +144,11 @@ THRESHOLDS = {
 }
 #: Tail (90th percentile) of the coarse coherence above which structure is broken.
 STRUCTURE_TAIL = 1.15
+#: Hole filling: mean coarse coherence ratio above which the fill's structure is
+#: broken. A fill is judged against unseen known content (the true hidden pixels
+#: score 0.5-1.05 on brick, grass and gravel), not against the copies a synthesis
+#: is made of, so its mean sits higher than a synthesis's; see fill_structure_scores.
+FILL_STRUCTURE = 1.25
 #: Coarse contrast of the output below this share of the exemplar's: structure dissolved.
 COARSE_CONTRAST = 0.75
 #: Exemplars whose coarse contrast is under this share of their contrast have no
@@ -430,11 +444,18 @@ def failure_scores(result, exemplar) -> dict:
         filled = ~((src[..., 0] == yy) & (src[..., 1] == xx))
     scores = _garbage_scores(out, ex, tileable=tileable, ex_tileable=ex_tileable,
                              query_mask=filled)
-    scores.update(structure_scores(out, ex, query_mask=filled))
-    rec = recognisability(ex)
+    # A fill is judged against the known part of its image only (see fill_structure_scores).
+    known = ~filled if filled is not None and ex.shape == out.shape else None
+    scores.update(structure_scores(out, ex, query_mask=filled, known=known))
+    # What the hole held in the input is no texture (often paint or zeros): the
+    # seam costs read exemplar pixels next to the sources, which may lie in the
+    # hole, so they, the exemplar's neighbour steps and its recognisability are
+    # read from the image as filled (known pixels are the input's).
+    seen = ex if known is None else np.where(known[..., None], ex, out)
+    rec = recognisability(seen)
     scores["recognisability"] = rec
     if src is not None:
-        scores.update(_seam_scores(src, ex, tileable=tileable, ex_tileable=ex_tileable))
+        scores.update(_seam_scores(src, seen, tileable=tileable, ex_tileable=ex_tileable))
         scores.update(_copy_scores(src, ex.shape, ex_tileable=ex_tileable, hole=hole,
                                    large_share=large_copy_share(rec)))
     else:
@@ -443,7 +464,7 @@ def failure_scores(result, exemplar) -> dict:
                       repeated_share=0.0, large_copies=0, coverage=0.0, reachable_share=0.0,
                       output_fits=0, large_copy_share=large_copy_share(rec))
     scores["verbatim_visible"] = scores["verbatim_share"] * visibility_factor(rec)
-    scores["exemplar_std"] = float(ex.std())
+    scores["exemplar_std"] = float(seen.std())
     me = diag.get("mean_error")
     if isinstance(me, (int, float, np.floating, np.integer)) and not isinstance(me, bool):
         scores["method_mean_error"] = float(me)
@@ -463,12 +484,13 @@ def flags_from_scores(scores: dict) -> dict:
     periodic = scores.get("self_similarity", 1.0) < PERIODIC
     copies_visible = visible and not periodic and not scores.get("output_fits", 0)
     has_structure = visible and scores.get("structure_content", 0.0) >= STRUCTURE_CONTENT
+    structure_limit = FILL_STRUCTURE if scores.get("structure_fill", 0) else THRESHOLDS["structure"]
     return {
         "garbage": bool(scores.get("garbage_ratio", 0.0) > THRESHOLDS["garbage"]),
         "seams": bool(visible and scores.get("seam_edges", 0) >= MIN_SEAM_EDGES
                       and scores.get("seam_ratio", 0.0) > THRESHOLDS["seams"]),
         "structure": bool(has_structure and (
-            scores.get("structure_ratio", 0.0) > THRESHOLDS["structure"]
+            scores.get("structure_ratio", 0.0) > structure_limit
             or scores.get("structure_tail", 0.0) > STRUCTURE_TAIL
             or scores.get("coarse_contrast", 1.0) < COARSE_CONTRAST)),
         "verbatim": bool(copies_visible and scores.get("verbatim_visible", 0.0) > THRESHOLDS["verbatim"]),
@@ -584,7 +606,7 @@ with a block or patch of at least one texture element
         c, r, tail = s.get("coarse_contrast"), s.get("structure_ratio"), s.get("structure_tail")
         if c is not None and c < COARSE_CONTRAST:
             add("structure", "structure lost", f"coarse contrast {100 * c:.0f}% of the exemplar's")
-        elif r is not None and r > THRESHOLDS["structure"]:
+        elif r is not None and r > (FILL_STRUCTURE if s.get("structure_fill") else THRESHOLDS["structure"]):
             add("structure", "structure broken", f"coarse patches {r:.1f}x as far from the exemplar "
                 "as its own halves")
         elif tail is not None:

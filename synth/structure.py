@@ -62,8 +62,8 @@ import math
 
 import numpy as np
 
-__all__ = ["COARSE_PATCH", "SCALES", "WINDOW", "WINDOWS", "exemplar_structure", "sample_windows",
-           "structure_scores"]
+__all__ = ["COARSE_PATCH", "SCALES", "WINDOW", "WINDOWS", "exemplar_structure", "fill_structure_scores",
+           "sample_windows", "structure_scores"]
 
 #: Box-filter widths at which structure is compared.
 SCALES = (2, 4)
@@ -238,7 +238,7 @@ def exemplar_structure(ex: np.ndarray) -> dict:
     return info
 
 
-def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, seed: int = 0) -> dict:
+def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=None, seed: int = 0) -> dict:
     """Coarse coherence, completeness and contrast of an output against its exemplar.
 
     Parameters
@@ -246,8 +246,12 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, seed: 
     out, ex : ndarray of float32, (H, W, C) and (h, w, C)
         Output and exemplar, same channel count, values in [0, 1].
     query_mask : ndarray of bool, (H, W), optional
-        Only output patches whose centre is True are sampled (hole filling:
-        the synthesized pixels).
+        Only output patches whose centre is True are sampled (the
+        synthesized pixels).
+    known : ndarray of bool, (H, W), optional
+        Hole filling: ``ex`` is the input image (``out``'s shape) and these
+        are its known pixels, the rest the hole. The scores are then those of
+        :func:`fill_structure_scores` (``query_mask`` defaults to ``~known``).
     seed : int
         Chooses the sampled patches.
 
@@ -272,6 +276,8 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, seed: 
     >>> s["structure_ratio"] < 0.5, round(s["coarse_contrast"], 2)
     (True, 1.0)
     """
+    if known is not None:
+        return fill_structure_scores(out, ex, known, filled=query_mask, seed=seed)
     info = exemplar_structure(ex)
     rng = np.random.default_rng(seed)
     scores = {"structure_ratio": 0.0, "structure_tail": 0.0, "coarse_contrast": 1.0,
@@ -330,3 +336,171 @@ def _sample(shape, s, p, rng, mask, n):
         else:
             ys, xs = ys[:n], xs[:n]
     return ys, xs
+
+
+#: Hole filling: the known pixels within this many pixels of the hole are the
+#: surroundings whose coarse contrast the fill must keep (two patch spans at the
+#: largest scale: near enough to share the fill's lighting in a photo).
+FILL_RING = 2 * COARSE_PATCH * max(SCALES)
+#: Hole filling: most known positions searched per scale. Denser than
+#: MAX_DATABASE: a fill's patches are new content at every phase, and a coarse
+#: database grid turns phase error into distance (a 400 px photo gets step 2).
+FILL_DATABASE = 4 * MAX_DATABASE
+
+
+def _window_sums(mask: np.ndarray, side: int) -> np.ndarray:
+    """Count of True pixels in each side x side window (top-left corners, valid part)."""
+    ii = np.zeros((mask.shape[0] + 1, mask.shape[1] + 1), np.int64)
+    ii[1:, 1:] = np.cumsum(np.cumsum(mask, axis=0, dtype=np.int64), axis=1)
+    return ii[side:, side:] - ii[:-side, side:] - ii[side:, :-side] + ii[:-side, :-side]
+
+
+def _grid_of(ok: np.ndarray, step: int):
+    sub = np.zeros_like(ok)
+    sub[::step, ::step] = ok[::step, ::step]
+    return np.nonzero(sub)
+
+
+def _pick(ok: np.ndarray, n: int, rng):
+    ys, xs = np.nonzero(ok)
+    if ys.size > n:
+        k = np.sort(rng.choice(ys.size, n, replace=False))
+        ys, xs = ys[k], xs[k]
+    return ys, xs
+
+
+def fill_structure_scores(out: np.ndarray, image: np.ndarray, known: np.ndarray, *, filled=None,
+                          seed: int = 0) -> dict:
+    """Coarse coherence and contrast of a hole fill against the known part of its image.
+
+    What :func:`structure_scores` measures for a synthesis, restated for a fill:
+    the exemplar is the known part of the image only (whatever the hole held
+    in the input is no reference), and the known part of the output is the
+    input by construction, so completeness is not scored.
+
+    * coherence: coarse patches centred in the fill against the coarse
+      patches of ``image`` whose footprint (``p * s`` pixels) touches no hole
+      pixel, over the held-out distance of the known part: the clean patches
+      of each half of the image (top/bottom, left/right) against those of
+      the other half, the worse split counting. Reference and fill are
+      searched on the same strided grid, so both pay the same phase error.
+    * contrast: the standard deviation of the box-filtered fill over that of
+      the box-filtered known pixels within :data:`FILL_RING` px of the hole
+      (its surroundings: in a photo the lighting varies across the image),
+      both after subtracting the output's local mean over
+      ``2 * FILL_RING + 1`` px (a gradient across the ring is no structure).
+    * content: the known part's coarse contrast share, as ``structure_content``.
+
+    Parameters
+    ----------
+    out, image : ndarray of float32, (H, W, C)
+        The result and the input image (the detectors' "exemplar").
+    known : ndarray of bool, (H, W)
+        The pixels kept from the input (the rest was filled).
+    filled : ndarray of bool, (H, W), optional
+        Where coherence queries are centred; default ``~known``.
+    seed : int
+        Chooses the sampled patches.
+
+    Returns
+    -------
+    dict
+        The keys of :func:`structure_scores` except the completeness terms,
+        and ``structure_fill`` = 1.
+
+    References
+    ----------
+    Simakov, Caspi, Shechtman, Irani. Summarizing Visual Data Using
+    Bidirectional Similarity. CVPR 2008 (coherence).
+    Efros, Leung. Texture Synthesis by Non-parametric Sampling. ICCV 1999 (hole filling).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> stripes = 0.5 + 0.4 * np.sin(2 * np.pi * np.arange(64, dtype=np.float32) / 12)
+    >>> img = np.repeat(stripes[None, :, None], 64, 0).astype(np.float32)
+    >>> known = np.ones((64, 64), bool)
+    >>> known[24:40, 24:40] = False
+    >>> s = fill_structure_scores(img, img, known)        # the stripes continued
+    >>> s["structure_ratio"] < 0.5, round(s["coarse_contrast"], 1)
+    (True, 1.0)
+    >>> flat = img.copy()
+    >>> flat[24:40, 24:40] = 0.5                          # a flat patch: contrast gone
+    >>> fill_structure_scores(flat, img, known)["coarse_contrast"] < 0.75
+    True
+    """
+    known = np.asarray(known, bool)
+    hole = ~known
+    filled = hole if filled is None else np.asarray(filled, bool)
+    rng = np.random.default_rng(seed)
+    scores = {"structure_ratio": 0.0, "structure_tail": 0.0, "coarse_contrast": 1.0,
+              "structure_content": 0.0, "structure_fill": 1}
+    if not filled.any() or not known.any():
+        return scores
+    import cv2
+
+    near = cv2.dilate(hole.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=FILL_RING) > 0
+    ring = near & known
+    sd_known = _std(image[known][None])
+    wide = 2 * FILL_RING + 1
+    detrended = out - np.stack([cv2.blur(np.ascontiguousarray(out[..., c]), (wide, wide),
+                                          borderType=cv2.BORDER_REFLECT) for c in range(out.shape[2])], -1)
+    for s in SCALES:
+        p = _patch_side(image.shape, s)
+        if p is None:
+            continue
+        span = s * p
+        box_ex, box_out = _box(image, s), _box(out, s)
+        # Dilated patches whose pixels are all known (the reference database), and
+        # those centred on a filled pixel (the queries).
+        clean = _window_sums(hole, span) == 0
+        c = (p - 1) * s // 2 + s // 2
+        ny, nx = clean.shape
+        centred = filled[c:c + ny, c:c + nx]
+        if not clean.any() or not centred.any():
+            continue
+        step = max(1, math.ceil(math.sqrt(int(clean.sum()) / FILL_DATABASE)))
+        db = _describe(box_ex, s, p, *_grid_of(clean, step))
+        coh = _nearest(_describe(box_out, s, p, *_pick(centred, QUERIES, rng)), db)
+        held = []
+        for axis in (0, 1):
+            n = image.shape[axis] // 2
+            idx = np.arange(clean.shape[axis])[:, None] if axis == 0 else np.arange(clean.shape[axis])[None]
+            halves = (clean & (idx + span <= n), clean & (idx >= n))
+            d = []
+            for qa, qb in (halves, halves[::-1]):
+                if qa.any() and qb.any():
+                    q = _describe(box_ex, s, p, *_pick(qa, REFERENCE_QUERIES, rng))
+                    d.append(_nearest(q, _describe(box_ex, s, p, *_grid_of(qb, step))))
+            if d:
+                d = np.concatenate(d)
+                held.append((float(d.mean()), float(np.percentile(d, 90))))
+        ay, ax = _pick(clean, REFERENCE_QUERIES, rng)
+        perm = rng.permutation(ay.size)
+        diff = _describe(box_ex, s, p, ay, ax) - _describe(box_ex, s, p, ay[perm], ax[perm])
+        random_pairs = float(np.sqrt((diff.astype(np.float64) ** 2).mean(axis=1)).mean())
+        floor = max(REFERENCE_FLOOR * random_pairs, 2 * _LEVEL)
+        ref = max(max((m for m, _ in held), default=0.0), floor)
+        ref_tail = max(max((t for _, t in held), default=0.0), floor)
+        # Box samples lying wholly in the fill, against those wholly in its surroundings,
+        # both of the output less its wide local mean (the ring is wider than a thin
+        # hole: a lighting gradient across it is no structure the fill lacks).
+        box_hp = _box(detrended, s)
+        in_fill = _window_sums(filled, s) == s * s
+        in_ring = _window_sums(ring, s) == s * s
+        coarse_ring = _std(box_hp[in_ring][None])
+        contrast = (_std(box_hp[in_fill][None]) / coarse_ring
+                    if coarse_ring > 2 * _LEVEL and in_fill.any() else 1.0)
+        bh, bw = box_ex.shape[:2]
+        coarse_known = _std(box_ex[(_window_sums(known, s) == s * s)[:bh, :bw]][None])
+        scores["structure_content"] = coarse_known / sd_known if sd_known > 0 else 0.0
+        # The tail against the reference's own tail: new content of a random texture
+        # has a spread of nearest distances, which a fill inherits (a synthesis made
+        # of verbatim copies has not, hence the mean there).
+        c_mean, c_tail = float(coh.mean()) / ref, float(np.percentile(coh, 90)) / ref_tail
+        scores.update({f"structure_coherence_s{s}": c_mean, f"structure_tail_s{s}": c_tail,
+                       f"coarse_contrast_s{s}": contrast})
+        scores["structure_ratio"] = max(scores["structure_ratio"], c_mean)
+        scores["structure_tail"] = max(scores["structure_tail"], c_tail)
+        scores["coarse_contrast"] = min(scores["coarse_contrast"], contrast)
+    return scores

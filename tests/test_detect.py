@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+import synth
 from conftest import sample, shared_texture
 from synth import detect as D
 from synth.result import SynthesisResult
@@ -359,3 +360,104 @@ def test_structure_warning_names_the_score_that_raised_it():
     assert "worst tenth of coarse patches 1.6x" in D.describe_flags({"structure": True}, tail_only)
     lost = dict(tail_only, coarse_contrast=0.4)
     assert "coarse contrast 40%" in D.describe_flags({"structure": True}, lost)
+
+
+# Hole filling: the structure score judges the fill against the known part of the image.
+
+def _photo_crop(name, side=256):
+    data = pytest.importorskip("skimage.data")
+    img = getattr(data, name)()
+    o = (img.shape[0] - side) // 2
+    return np.ascontiguousarray(img[o:o + side, o:o + side].astype(np.float32) / 255.0)
+
+
+def _blob(shape, frac=0.18):
+    H, W = shape
+    yy, xx = np.mgrid[0:H, 0:W].astype(np.float64)
+    ang = np.arctan2(yy - 0.5 * H, xx - 0.47 * W)
+    rho = np.hypot(yy - 0.5 * H, (xx - 0.47 * W) / 1.25) / (1 + 0.2 * np.sin(3 * ang))
+    return rho < np.quantile(rho, frac)
+
+
+def _hand_fill(img, hole, kind, block=16, seed=1):
+    """A broken fill built by hand: white noise, or blocks of known pixels shuffled into the hole."""
+    rng = np.random.default_rng(seed)
+    H, W = hole.shape
+    yy, xx = np.mgrid[0:H, 0:W]
+    src = np.stack([yy, xx], -1).astype(np.int32)
+    out = img.copy()
+    if kind == "noise":
+        ky, kx = np.nonzero(~hole)
+        j = rng.integers(0, ky.size, int(hole.sum()))
+        out[hole] = rng.random(int(hole.sum()), dtype=np.float32)
+        src[hole] = np.stack([ky[j], kx[j]], -1)
+    else:
+        for y in range(0, H, block):
+            for x in range(0, W, block):
+                m = hole[y:y + block, x:x + block]
+                if not m.any():
+                    continue
+                while True:
+                    sy, sx = rng.integers(0, H - block), rng.integers(0, W - block)
+                    if not hole[sy:sy + block, sx:sx + block].any():
+                        break
+                h, w = m.shape
+                out[y:y + h, x:x + w][m] = img[sy:sy + h, sx:sx + w][m]
+                src[y:y + h, x:x + w][m] = np.stack([yy[sy:sy + h, sx:sx + w],
+                                                     xx[sy:sy + h, sx:sx + w]], -1)[m]
+    return SynthesisResult(out, src, "hand", params={"mask": True})
+
+
+@pytest.mark.parametrize("name", ["gravel", "grass"])
+@pytest.mark.parametrize("method", ["pixel-fast", "quilting"])
+def test_good_hole_fills_are_not_flagged_structure(name, method):
+    img = _photo_crop(name)
+    hole = _blob(img.shape)
+    r = synth.synthesize(img, None, method=method, mask=hole, seed=0)
+    s = r.diagnostics["failure_scores"]
+    assert s["structure_fill"] == 1
+    assert not r.flags["structure"], s
+    assert not {"garbage", "verbatim", "repetition"} & {k for k, v in r.flags.items() if v}
+
+
+def test_good_seamless_band_is_not_flagged_structure():
+    r = synth.make_tileable(_photo_crop("grass"), 32)
+    assert not r.flags["structure"], r.diagnostics["fill"]["failure_scores"]
+    assert not r.flags["garbage"] and not r.flags["verbatim"] and not r.flags["repetition"]
+
+
+@pytest.mark.parametrize("name,kind", [("gravel", "noise"), ("grass", "noise"), ("brick", "noise"),
+                                       ("brick", "blocks")])
+def test_broken_hole_fills_are_flagged_structure(name, kind):
+    img = _photo_crop(name)
+    hole = _blob(img.shape)
+    r = _hand_fill(img, hole, kind)
+    s = D.failure_scores(r, img)
+    assert s["structure_fill"] == 1
+    assert D.flags_from_scores(s)["structure"], s
+
+
+def test_shuffled_blocks_of_a_stochastic_photo_are_flagged_seams():
+    # Shuffled gravel blocks keep the coarse statistics (every block is gravel) but
+    # their edges are unmatched: the seam score sees them.
+    img = _photo_crop("gravel")
+    flags = D.flags_from_scores(D.failure_scores(_hand_fill(img, _blob(img.shape), "blocks"), img))
+    assert flags["seams"]
+
+
+def test_fill_scores_ignore_what_the_hole_held():
+    # A hole painted white (or zeros) in the input is no texture: neither the
+    # structure reference nor the seam costs may read it.
+    img = _photo_crop("gravel")
+    hole = _blob(img.shape)
+    r = synth.synthesize(img, None, method="quilting", mask=hole, seed=0)
+    white = img.copy()
+    white[hole] = 1.0
+    a, b = D.failure_scores(r, img), D.failure_scores(r, white)
+    keys = [k for k in a if k.startswith(("structure", "coarse", "seam", "exemplar", "recognis"))]
+    assert {k: a[k] for k in keys} == {k: b[k] for k in keys}
+    assert D.flags_from_scores(b) == D.flags_from_scores(a) == {k: False for k in D.FLAGS}
+    # The true hidden content is new content of the same texture: about 1.
+    truth = SynthesisResult(img, r.source, "truth", params={"mask": True})
+    t = D.failure_scores(truth, white)
+    assert 0.6 < t["structure_ratio"] < 1.25 and not D.flags_from_scores(t)["structure"]

@@ -57,6 +57,11 @@ def test_output_tiles_and_is_unchanged_outside_the_band(method, name):
     assert (out == photo[src[..., 0], src[..., 1]]).all()
     band = ~keep
     assert keep[src[band][:, 0], src[band][:, 1]].all()
+    if name == "gravel":
+        # A stochastic photo's band is rebuilt cleanly: no structure flag (the fill is
+        # judged against the photo outside the band). The 128 px brick crop has too
+        # few bricks to rebuild a band from; its broken mortar lines are flagged.
+        assert not res.flags["structure"], res.diagnostics["fill"]["failure_scores"]
 
 
 def test_rgb_deterministic_and_exemplar_mask():
