@@ -40,11 +40,13 @@ from texcore.params import ParameterError
 from texcore.progress import progress_bar
 
 from ._method import Job, Output, run_method
+from .blend import blend_seams
 from .mincut import min_cut
-from .placement import choose_offset, masked_ssd
+from .placement import choose_offset, masked_ssd, valid_block_costs
 from .result import SynthesisResult
 from .seams import seam_costs_from_source
 from .spec import GRAPHCUT, PLACEMENTS
+from .wholepatch import WholePatchFill
 
 __all__ = ["graphcut", "PLACEMENTS"]
 
@@ -56,8 +58,14 @@ _REFINE_SHARE = 0.25  # share of the patch-sized cells re-patched per refinement
 class _Canvas:
     """The growing output with its provenance, coverage and seam costs."""
 
-    def __init__(self, ex, H, W, tileable, gradient_cost):
+    def __init__(self, ex, H, W, tileable, gradient_cost, valid=None):
         self.ex = ex
+        # Exemplar pixels that may be copied (None: all). Masked pixels are
+        # hard constraints: a covered pixel whose new value would be masked
+        # keeps the old one, an uncovered one is not taken by that patch.
+        self.valid = valid
+        # Output pixels no cut may change (hole filling: the known pixels).
+        self.locked = None
         self.h, self.w, self.c = ex.shape
         self.H, self.W = H, W
         self.tileable = tileable
@@ -133,12 +141,15 @@ class _Canvas:
         return m.astype(np.float64)
 
     # -- one patch -------------------------------------------------------
-    def place(self, q, size, e, backend):
+    def place(self, q, size, e, backend, claim=None):
         """Merge the exemplar block at ``e`` into the window at ``q`` by min-cut.
 
-        Returns the cut value (seam cost of the chosen labeling over the graph's
-        edges and constrained neighbours) and the number of pixels taken.
-        ``self.seam`` is not updated here: see :meth:`recompute_seams`.
+        ``claim`` (window-shaped bool, default all) limits which uncovered
+        pixels the patch takes; uncovered pixels outside it stay uncovered
+        and take no part in the cut. Returns the cut value (seam cost of the
+        chosen labeling over the graph's edges and constrained neighbours)
+        and the number of pixels taken. ``self.seam`` is not updated here:
+        see :meth:`recompute_seams`.
         """
         wh, ww = size
         R = self.window(q, size)
@@ -147,15 +158,26 @@ class _Canvas:
         bval = self.ex[ey:ey + wh, ex_:ex_ + ww]
         gy, gx = np.mgrid[0:wh, 0:ww].astype(np.int32)
         bsrc = np.stack([gy + ey, gx + ex_], axis=-1)
-        new = np.ones((wh, ww), bool)
+        take = ~cov if claim is None else ~cov & claim
+        fixed = None
+        if self.valid is not None:
+            bvalid = self.valid[ey:ey + wh, ex_:ex_ + ww]
+            take &= bvalid
+            fixed = cov & ~bvalid
+        if self.locked is not None:
+            lk = self.locked[R] & cov
+            fixed = lk if fixed is None else fixed | lk
+        new = take
         cut = 0.0
         if cov.any():
-            new, cut = self._cut(self.img[R], self.src[R], cov, self.pinned(q, size),
-                                 bval, bsrc, backend)
+            pin = self.pinned(q, size)
+            if fixed is not None:
+                pin |= fixed
+            new, cut = self._cut(self.img[R], self.src[R], cov, take, pin, bval, bsrc, backend)
         self._paste(R, new, bval, bsrc)
         return cut, int(new.sum())
 
-    def _cut(self, img, src, cov, pin, bval, bsrc, backend):
+    def _cut(self, img, src, cov, take, pin, bval, bsrc, backend):
         wh, ww = cov.shape
         ys = np.flatnonzero(cov.any(1))
         xs = np.flatnonzero(cov.any(0))
@@ -164,7 +186,7 @@ class _Canvas:
         y0, y1 = max(ys[0] - 1, 0), min(ys[-1] + 2, wh)
         x0, x1 = max(xs[0] - 1, 0), min(xs[-1] + 2, ww)
         bb = (slice(y0, y1), slice(x0, x1))
-        img, src, cv, B, Bs = img[bb], src[bb], cov[bb], bval[bb], bsrc[bb]
+        img, src, cv, B, Bs, tk = img[bb], src[bb], cov[bb], bval[bb], bsrc[bb], take[bb]
         n_pix = int(cv.sum())
         ids = np.full(cv.shape, -1, np.int64)
         ids[cv] = np.arange(n_pix)
@@ -193,7 +215,7 @@ class _Canvas:
             ids_s, ids_t = ids[S], ids[T]
             # One side uncovered: it takes B, so keeping the other side old
             # costs the seam between that old copy and B.
-            only_s, only_t = cs & ~ct, ct & ~cs
+            only_s, only_t = cs & tk[T], ct & tk[S]
             snk_cap[ids_s[only_s]] += m_sb[only_s]
             snk_cap[ids_t[only_t]] += m_bt[only_t]
             both = cs & ct
@@ -228,7 +250,7 @@ class _Canvas:
         res = min_cut(n_pix + n_seam, np.concatenate(us or empty), np.concatenate(vs or empty),
                       np.concatenate(cuv or empty), np.concatenate(cvu or empty),
                       src_cap, snk_cap, backend=backend)
-        new = np.ones((wh, ww), bool)
+        new = take.copy()
         sub = new[bb]
         sub[cv] = res.labels[:n_pix].astype(bool)
         return new, res.value
@@ -363,6 +385,10 @@ def graphcut(
     tileable: bool = False,
     gradient_cost: bool = False,
     feather: int = 0,
+    blend: str = "poisson",
+    blend_scale: float = 8.0,
+    mask=None,
+    exemplar_mask=None,
     backend: str = "pymaxflow",
     seed=0,
     channel_axis: int | None = -1,
@@ -469,8 +495,10 @@ def graphcut(
     return run_method(
         GRAPHCUT, core, exemplar, size, seed=seed, tileable=tileable, channel_axis=channel_axis,
         progress=progress, allow_large=allow_large,
+        mask=mask, exemplar_mask=exemplar_mask,
         params=dict(patch=patch, overlap=overlap, placement=placement, k=k, refine=refine,
-                    gradient_cost=gradient_cost, feather=feather, backend=backend),
+                    gradient_cost=gradient_cost, feather=feather, blend=blend,
+                    blend_scale=blend_scale, backend=backend),
     )
 
 
@@ -483,12 +511,15 @@ def _resolve_sizes(job: Job):
     patch, overlap = job.params["patch"], job.params["overlap"]
     tileable = job.tileable
     if patch is None:
-        # Half the exemplar side: larger patches repeat big verbatim copies in a
-        # 2x output (repetition flagged on 6 of 12 bundled-sample runs at 2/3 of
-        # the side, 0-1 of 12 at a half), smaller ones show more seams.
-        ph = min(64, max(1, h // 2)) if h > 2 else h
-        pw = min(64, max(1, w // 2)) if w > 2 else w
-        ph, pw = min(ph, h), min(pw, w)
+        # The whole exemplar is the patch (synth.wholepatch): a third of its
+        # side is claimed per placement, so no copy is a recognisable quarter
+        # of the exemplar; the margin (overlap) is where the cut works.
+        c = max(1, round(min(h, w) / 3))
+        cy, cx = min(c, h), min(c, w)
+        my = mx = cy // 2 if overlap is None else int(overlap)
+        lim_h, lim_w = (H - 1, W - 1) if tileable else (H, W)
+        wh, ww = min(cy + 2 * my, h, lim_h), min(cx + 2 * mx, w, lim_w)
+        return wh, ww, my, mx, (cy, cx)
     else:
         used = job.clamp("patch", patch, (h, w), f"the {job.shape_text} exemplar")
         ph, pw = (used, used) if isinstance(used, int) else used
@@ -505,7 +536,7 @@ def _resolve_sizes(job: Job):
                 "(each new patch must reach past the last one); use a smaller {overlap} or a "
                 "larger {patch}", {"overlap": overlap})
         ov_y = ov_x = min(overlap, max(side - 1, 0))
-    return wh, ww, ov_y, ov_x
+    return wh, ww, ov_y, ov_x, None
 
 
 def _core(job: Job, guide=None) -> Output:
@@ -523,40 +554,85 @@ def _core(job: Job, guide=None) -> Output:
     # are recomputed (about 800 MB at 2048x2048 RGB, measured).
     check_memory(H * W * (32 * C + 100) + (H * W * 8 * (2 * feather + 1) ** 2 if feather else 0),
                  what=f"a {W}x{H} graph-cut output", allow_large=job.allow_large)
-    wh, ww, ov_y, ov_x = _resolve_sizes(job)
-    sigma = float(ex.std())
+    wh, ww, ov_y, ov_x, claim = _resolve_sizes(job)
+    blend, blend_scale = p["blend"], p["blend_scale"]
+    hole = job.mask
+    if hole is not None and hole.all():
+        raise ParameterError("mask", "the {mask} covers the whole image: nothing is known to fill "
+                             "the hole from")
+    if hole is not None and tileable:
+        raise ParameterError("tileable", "{tileable} cannot be combined with a mask (the output is "
+                             "the input image)")
+    if hole is not None and not hole.any():  # warned by the skeleton: the input unchanged
+        yy, xx = np.mgrid[0:H, 0:W].astype(np.int32)
+        return Output(image=ex.copy(), source=np.stack([yy, xx], -1),
+                      seam_cost=np.zeros((H, W, 2), np.float32),
+                      params={"patch": None, "blend": blend}, diagnostics={"patches": 0})
+    # Exemplar pixels that may be copied: never the hole (hole filling copies
+    # from the known part of the image itself), never the exemplar mask.
+    valid = None if hole is None else ~hole
+    if job.exemplar_mask is not None:
+        valid = ~job.exemplar_mask if valid is None else valid & ~job.exemplar_mask
+        if not valid.any():
+            raise ParameterError("exemplar_mask", "the {exemplar_mask} and the {mask} hide every "
+                                 "pixel: nothing is left to copy")
+    sigma = float(ex.std() if valid is None else ex[valid].std())
     sigma2 = sigma * sigma
     ex_sq = np.ascontiguousarray((ex.astype(np.float32) ** 2).sum(-1))
 
-    canvas = _Canvas(ex, H, W, tileable, gradient_cost)
+    canvas = _Canvas(ex, H, W, tileable, gradient_cost, valid=valid)
+    if hole is not None:
+        yy, xx = np.mgrid[0:H, 0:W].astype(np.int32)
+        known = ~hole
+        canvas.img[known] = ex[known]
+        canvas.src[known] = np.stack([yy, xx], -1)[known]
+        canvas.covered[:] = known
+        canvas.locked = known
     cand = (h - wh + 1, w - ww + 1)
     match = placement != "random"
+    if valid is not None:
+        vf = valid.astype(np.float32)
+        ev, esq = np.ascontiguousarray(ex * vf[..., None]), np.ascontiguousarray(ex_sq * vf)
 
     def pick(q, mask, exclude=None):
         cost = None
         if match:
-            cost = masked_ssd(ex, ex_sq, canvas.img[canvas.window(q, (wh, ww))], mask)
+            win = canvas.img[canvas.window(q, (wh, ww))]
+            if valid is None:
+                cost = masked_ssd(ex, ex_sq, win, mask)
+            else:
+                cost, _ = valid_block_costs(ev, esq, vf, win, mask)
         if guide is not None:  # synth.guidance: guided synthesis / transfer
             cost = guide.cost(cost, q, (wh, ww))
         return choose_offset(cost, cand, strategy=placement, k=float(k), sigma2=sigma2,
                              rng=rng, exclude=exclude)
 
-    ys = _starts(H, wh, wh - ov_y, tileable)
-    xs = _starts(W, ww, ww - ov_x, tileable)
-    bar = progress_bar(len(ys) * len(xs), "graphcut", job.progress)
-    for qy in ys:
-        for qx in xs:
-            q = (qy, qx)
-            mask = canvas.covered[canvas.window(q, (wh, ww))]
-            if placement == "subpatch":
-                # Sub-patch matching: only the window's top-left quadrant,
-                # where the overlap strips of earlier patches meet, is matched.
-                sub = np.zeros_like(mask)
-                sub[:max(1, wh // 2), :max(1, ww // 2)] = True
-                if (mask & sub).any():
-                    mask = mask & sub
-            canvas.place(q, (wh, ww), pick(q, mask), backend)
-            bar.update(1)
+    if claim is not None or valid is not None:
+        if claim is None:  # a fixed patch with masks: claim the window less its overlaps
+            claim = (max(1, wh - 2 * ov_y), max(1, ww - 2 * ov_x))
+        bar = progress_bar(int((~canvas.covered).sum()), "graphcut", job.progress)
+        if guide is not None:
+            raise ParameterError("patch", "guided synthesis needs a fixed {patch} (the whole-exemplar "
+                                 "default has no guide term yet)")
+        WholePatchFill(canvas, claim, (ov_y, ov_x), k=float(k), sigma2=sigma2, match=match,
+                       rng=rng).run(backend, bar)
+    else:
+        ys = _starts(H, wh, wh - ov_y, tileable)
+        xs = _starts(W, ww, ww - ov_x, tileable)
+        bar = progress_bar(len(ys) * len(xs), "graphcut", job.progress)
+        for qy in ys:
+            for qx in xs:
+                q = (qy, qx)
+                mask = canvas.covered[canvas.window(q, (wh, ww))]
+                if placement == "subpatch":
+                    # Sub-patch matching: only the window's top-left quadrant,
+                    # where the overlap strips of earlier patches meet, is matched.
+                    sub = np.zeros_like(mask)
+                    sub[:max(1, wh // 2), :max(1, ww // 2)] = True
+                    if (mask & sub).any():
+                        mask = mask & sub
+                canvas.place(q, (wh, ww), pick(q, mask), backend)
+                bar.update(1)
     fill_patches = canvas.patches
 
     history = [float(canvas.recompute_seams().sum(dtype=np.float64))]
@@ -582,6 +658,7 @@ def _core(job: Job, guide=None) -> Output:
             mask = np.zeros((wh, ww), bool)
             ry, rx = max(1, wh // 4), max(1, ww // 4)
             mask[max(0, ly - ry):ly + ry + 1, max(0, lx - rx):lx + rx + 1] = True
+            mask &= canvas.covered[canvas.window((qy, qx), (wh, ww))]
             sy, sx = canvas.src[cy % H, cx % W]
             exclude = (int(sy) - ly, int(sx) - lx)
             _, n_new = canvas.place((qy, qx), (wh, ww), pick((qy, qx), mask, exclude), backend)
@@ -598,6 +675,10 @@ def _core(job: Job, guide=None) -> Output:
     img, src, blended = canvas.img, canvas.src, 0
     if feather:
         img, src, blended = _feather(canvas, int(feather))
+    elif blend == "poisson":
+        img, src, blended = blend_seams(canvas.img, canvas.src, ex, scale=float(blend_scale),
+                                        tileable=tileable, fixed=canvas.locked)
+    was_blended = bool(feather or blended)
     n_edges = _count_seam_edges(canvas.src, tileable)
     total = float(seam.sum(dtype=np.float64))
     return Output(
@@ -605,13 +686,15 @@ def _core(job: Job, guide=None) -> Output:
         source=src,
         seam_cost=seam,
         params={
-            "patch": [int(wh), int(ww)],
+            "patch": "whole" if p["patch"] is None else [int(wh), int(ww)],
             "overlap": [int(ov_y), int(ov_x)],
             "placement": placement,
             "k": float(k),
             "refine": int(refine),
             "gradient_cost": bool(gradient_cost),
             "feather": int(feather),
+            "blend": blend,
+            "blend_scale": float(blend_scale),
             "backend": backend,
         },
         diagnostics={
@@ -625,8 +708,9 @@ def _core(job: Job, guide=None) -> Output:
             "patch": [int(wh), int(ww)],
             "overlap": [int(ov_y), int(ov_x)],
             "sigma": sigma,
-            "feathered_pixels": int(blended),
+            "feathered_pixels": int(blended) if feather else 0,
+            "blended_pixels": int(blended),
         },
-        # Feathered seam pixels have source -1; the detectors judge the cut itself.
-        judged_source=canvas.src if feather else None,
+        # Blended seam pixels have source -1; the detectors judge the cut itself.
+        judged_source=canvas.src if was_blended else None,
     )

@@ -19,7 +19,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["masked_ssd", "masked_ssd_sum", "sample_log_weights", "choose_offset"]
+__all__ = ["masked_ssd", "masked_ssd_sum", "valid_block_costs", "sample_log_weights", "choose_offset"]
 
 
 def masked_ssd_sum(
@@ -138,3 +138,72 @@ def choose_offset(
             logw[ey, ex] = -np.inf
     idx = sample_log_weights(logw, rng)
     return divmod(idx, nx)
+
+
+def valid_block_costs(
+    exemplar_valid: np.ndarray,
+    exemplar_sq_valid: np.ndarray,
+    valid: np.ndarray,
+    window: np.ndarray,
+    mask: np.ndarray,
+    pad: tuple[int, int, int, int] = (0, 0, 0, 0),
+) -> tuple[np.ndarray, np.ndarray]:
+    """Mean squared difference over the pixels that count on both sides, for every block.
+
+    Like :func:`masked_ssd`, but exemplar pixels with ``valid`` False (an
+    exemplar mask, the hole of a hole-filling input) and, with ``pad``, block
+    pixels hanging off the exemplar do not count either: the cost of block
+    ``e`` is ``sum m v_e (O - E_e)^2 / (C sum m v_e)``. The four sums are plain
+    correlations (cv2.matchTemplate).
+
+    Parameters
+    ----------
+    exemplar_valid : ndarray of float32, (h, w, C)
+        The exemplar times ``valid`` (masked pixels zero).
+    exemplar_sq_valid : ndarray of float32, (h, w)
+        ``(exemplar ** 2).sum(-1) * valid``.
+    valid : ndarray of float32, (h, w)
+        1 where an exemplar pixel may be copied.
+    window, mask : as in :func:`masked_ssd`
+    pad : (top, bottom, left, right)
+        How far a block may hang off the exemplar on each side.
+
+    Returns
+    -------
+    cost : ndarray of float64, (h + top + bottom - ph + 1, w + left + right - pw + 1)
+        Index ``i`` is the block whose top-left is at ``i - (top, left)``;
+        ``inf`` where no pixel counts.
+    count : ndarray of float64, same shape
+        The number of pixels that count for each block.
+
+    Examples
+    --------
+    >>> ex = np.random.default_rng(0).random((8, 8, 3), dtype=np.float32)
+    >>> v = np.ones((8, 8), np.float32)
+    >>> c, n = valid_block_costs(ex, (ex ** 2).sum(-1), v, ex[2:6, 1:5], np.ones((4, 4)))
+    >>> tuple(int(i) for i in np.unravel_index(np.argmin(c), c.shape)), float(n.max())
+    ((2, 1), 16.0)
+    """
+    top, bottom, left, right = (int(p) for p in pad)
+
+    def padded(a):
+        if not (top or bottom or left or right):
+            return np.ascontiguousarray(a, dtype=np.float32)
+        return cv2.copyMakeBorder(np.ascontiguousarray(a, dtype=np.float32), top, bottom, left, right,
+                                  cv2.BORDER_CONSTANT, value=0)
+
+    ev, esq, v = padded(exemplar_valid), padded(exemplar_sq_valid), padded(valid)
+    if ev.ndim == 2:
+        ev = ev[..., None]
+    m = np.ascontiguousarray(mask, dtype=np.float32)
+    mw = np.ascontiguousarray(window * m[..., None], dtype=np.float32)
+    msq = np.ascontiguousarray((mw.astype(np.float32) * window).sum(-1), dtype=np.float32)
+    const = cv2.matchTemplate(v, msq, cv2.TM_CCORR).astype(np.float64)
+    cross = cv2.matchTemplate(ev, mw, cv2.TM_CCORR).astype(np.float64)
+    energy = cv2.matchTemplate(esq, m, cv2.TM_CCORR).astype(np.float64)
+    count = cv2.matchTemplate(v, m, cv2.TM_CCORR).astype(np.float64)
+    count = np.rint(count)  # sums of 0/1 products: integers up to DFT round-off
+    ssd = np.maximum(const - 2.0 * cross + energy, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cost = np.where(count > 0, ssd / (np.maximum(count, 1) * window.shape[-1]), np.inf)
+    return cost, count

@@ -181,10 +181,10 @@ _EXEMPLAR_TILEABLE = Param("exemplar_tileable", "bool", False,
 GRAPHCUT = MethodSpec(
     "graphcut", "graph-cut textures (Kwatra et al. 2003)",
     (
-        Param("patch", "int_or_pair", None, "patch side in pixels", low=1, metavar="N",
-              default_text="min(64, half the exemplar side)"),
+        Param("patch", "int_or_pair", None, "fixed patch side in pixels", low=1, metavar="N",
+              default_text="the whole exemplar at a translation, a third of its side claimed per patch"),
         Param("overlap", "int", None, "overlap of neighbouring patches in pixels, < patch", low=0,
-              metavar="N", default_text="a third of the patch"),
+              metavar="N", default_text="a third of a fixed patch; half the claim for the whole exemplar"),
         Param("placement", "choice", "entire", "patch placement strategy", choices=PLACEMENTS),
         Param("k", "float", 0.1, "placement temperature, P ~ exp(-C/(k sigma^2))", low=0.0,
               low_open=True, metavar="K"),
@@ -193,6 +193,11 @@ GRAPHCUT = MethodSpec(
         Param("gradient_cost", "bool", False, "gradient-normalised seam cost, eq. 5 of the paper"),
         Param("feather", "int", 0, "feather seams over N pixels (0: exact copies)", low=0, high=16,
               metavar="N"),
+        Param("blend", "choice", "poisson", "hide the low-frequency step along the cuts by "
+              "gradient-domain blending (blended pixels get source -1; the detectors judge the cut)",
+              choices=("none", "poisson")),
+        Param("blend_scale", "float", 8.0, "pixels over which a seam's step is spread", low=0.0,
+              low_open=True, metavar="PX"),
         Param("backend", "choice", "pymaxflow", "min-cut engine; networkx is the slow reference",
               choices=BACKENDS),
     ),
@@ -200,6 +205,7 @@ GRAPHCUT = MethodSpec(
            {"patch": 48, "placement": "entire"}, {"patch": 32, "placement": "subpatch"},
            {"patch": 32, "placement": "entire", "k": 0.01}),
     quick=({"patch": 12, "placement": "random"},),
+    mask=True, exemplar_mask=True,
 )
 
 QUILTING = MethodSpec(

@@ -5,9 +5,16 @@ import numpy as np
 import pytest
 from conftest import sample, shared_texture
 
-from synth._graphcut import _Canvas, graphcut
+import functools
+
+from synth._graphcut import _Canvas
+from synth._graphcut import graphcut as _graphcut
 from synth.seams import seam_costs_from_source
 from texcore.params import ClampWarning, InputWarning
+
+# The provenance and seam-cost invariants are about the cut itself: unblended
+# outputs (blending is tested in tests/test_blend.py).
+graphcut = functools.partial(_graphcut, blend="none")
 
 
 def rand_ex(shape=(24, 24, 3), seed=0):
@@ -290,3 +297,69 @@ def test_feathering_keeps_seams_visible_to_the_detector():
     assert feathered.flags["seams"] == plain.flags["seams"]
     assert feathered.diagnostics["failure_scores"]["seam_ratio"] == pytest.approx(
         plain.diagnostics["failure_scores"]["seam_ratio"])
+
+
+# ------------------------------------------------ whole-input patches, masks
+def test_whole_exemplar_default_is_exact_and_not_a_grid():
+    ex = sample("pebbles")
+    res = graphcut(ex, (150, 170), seed=2)
+    assert res.params["patch"] == "whole"
+    assert (res.source >= 0).all() and copied_exactly(res, ex)
+    np.testing.assert_allclose(res.seam_cost, seam_costs_from_source(res.source, ex), rtol=1e-5, atol=1e-5)
+    yy, xx = np.mgrid[0:150, 0:170]
+    offsets = np.unique((res.source - np.stack([yy, xx], -1)).reshape(-1, 2), axis=0)
+    # Translations are chosen freely, not on a grid, and no copy continues a
+    # neighbour's (which would grow one verbatim copy of the exemplar).
+    assert len(offsets) >= res.diagnostics["fill_patches"] // 2
+    assert not res.flags["verbatim"] and not res.flags["repetition"]
+
+
+@pytest.mark.parametrize("kw", [{}, {"patch": 16}, {"tileable": True}, {"blend": "poisson"}])
+def test_exemplar_mask_pixels_are_never_sources(kw):
+    ex = sample("pebbles")
+    h, w = ex.shape[:2]
+    em = np.zeros((h, w), bool)
+    em[h // 4:h // 2, w // 3:2 * w // 3] = True
+    em[::7, ::5] = True  # scattered hidden pixels too
+    res = _graphcut(ex, (90, 100), exemplar_mask=em, seed=4, **({"blend": "none"} | kw))
+    src = res.source
+    ok = src[..., 0] >= 0  # blended pixels (-1) are copies of nothing
+    assert ok.all() or kw.get("blend") == "poisson"
+    assert not em[src[ok][:, 0], src[ok][:, 1]].any()
+
+
+@pytest.mark.parametrize("blend", ["none", "poisson"])
+def test_hole_filling_keeps_known_pixels(blend):
+    ex = sample("pebbles")
+    h, w = ex.shape[:2]
+    hole = np.zeros((h, w), bool)
+    hole[h // 3:h // 3 + h // 3, w // 4:w // 4 + w // 3] = True
+    img = ex.copy()
+    img[hole] = 0.0  # whatever is in the hole must not matter
+    res = _graphcut(img, None, mask=hole, blend=blend, seed=1)
+    assert res.image.shape == img.shape
+    assert np.array_equal(res.image[~hole], img[~hole])
+    yy, xx = np.mgrid[0:h, 0:w]
+    assert np.array_equal(res.source[~hole], np.stack([yy, xx], -1)[~hole])
+    filled = res.source[hole]
+    filled = filled[filled[:, 0] >= 0]
+    assert (len(filled) > 0 or blend == "poisson") and not hole[filled[:, 0], filled[:, 1]].any()
+    if blend == "none":
+        assert copied_exactly(res, img)
+
+
+def test_mask_errors():
+    ex = rand_ex((32, 32, 3))
+    with pytest.raises(ValueError, match="mask must have"):
+        graphcut(ex, None, mask=np.zeros((31, 32), bool))
+    with pytest.raises(ValueError, match="whole image"):
+        graphcut(ex, None, mask=np.ones((32, 32), bool))
+    with pytest.warns(InputWarning, match="selects no pixel"):
+        r = graphcut(ex, None, mask=np.zeros((32, 32), bool))
+    assert np.array_equal(r.image, ex)
+    with pytest.raises(ValueError, match="hides every"):
+        graphcut(ex, 48, exemplar_mask=np.ones((32, 32), bool))
+    with pytest.raises(ValueError, match="size"):
+        graphcut(ex, 40, mask=np.eye(32, dtype=bool))
+    with pytest.raises(ValueError, match="blend"):
+        graphcut(ex, 40, blend="multiband")

@@ -1,0 +1,234 @@
+"""Hiding the low-frequency step a cut leaves: gradient-domain blending along seams.
+
+A seam between two copies A (left of the cut) and B (right of it) is invisible
+when the step across it is the texture's own step. The cut makes the step
+small where it can, but on soft content (sky, smoke, a blurred photo) any two
+copies differ by a smooth offset, and the seam shows as a line where that
+offset jumps. Kwatra et al. (2003, section 3.3) hide it by feathering or
+multi-resolution splining (Burt and Adelson 1983); here the output is
+corrected in the gradient domain (Perez, Gangnet and Blake 2003): across each
+seam edge (s, t) the target step is the mean of what the two copies would
+have there, ``((A(t) - A(s)) + (B(t) - B(s))) / 2``, elsewhere the output's
+own step, and the correction ``D`` minimises
+
+    sum_edges (D(t) - D(s) - r_e)^2 + lam * sum_p D(p)^2,
+
+with ``r_e = (A(t) - B(t) + A(s) - B(s)) / 2`` on seam edges (the target step
+minus the actual one) and 0 elsewhere. Only the seams' mismatch is spread, so
+the copies' detail is untouched: the correction is a smooth field that decays
+over ``scale`` pixels (``lam = 1 / scale^2``) from each seam. The screened
+Poisson system ``(lam + L) D = div r`` is diagonal in the DCT basis (reflected
+borders) or the DFT basis (tileable output, wrapping seams), so the solve costs
+two transforms per channel, any channel count; with ``fixed`` pixels (the known
+part of a hole-filling input, which must stay bit-identical) it is solved
+with conjugate gradients on the free pixels only.
+
+Pixels the blend changes by half an 8-bit level or more get ``source = -1``
+(they are no longer copies); the failure detectors judge the cut, not the
+blend (:func:`synth._finish.finish`, ``judged_source``).
+
+Material maps go through unchanged code (any channel count). A tangent-space
+normal map is no longer unit length after blending, as after any linear
+filter: renormalise it afterwards (``n = 2 * rgb - 1; n /= |n|``), or pass
+``channels`` to blend only some channels.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["BLENDS", "seam_residuals", "poisson_correction", "blend_seams"]
+
+#: Blend modes accepted by :func:`blend_seams` (and ``graphcut(blend=...)``).
+BLENDS = ("none", "poisson")
+
+_LEVEL = 0.5 / 255.0  # a change below half an 8-bit level leaves a pixel a copy
+
+
+def _lookup(ex, rows, cols):
+    h, w = ex.shape[:2]
+    return ex[np.clip(rows, 0, h - 1), np.clip(cols, 0, w - 1)]
+
+
+def seam_residuals(source, exemplar, *, tileable=False):
+    """Target-minus-actual step on every seam edge, per channel.
+
+    Parameters
+    ----------
+    source : ndarray of int, (H, W, 2)
+        Provenance of the cut output (no ``-1``).
+    exemplar : ndarray of float32, (h, w, C)
+    tileable : bool
+        Score the wrap-around edges too.
+
+    Returns
+    -------
+    rx, ry : ndarray of float32, (H, W, C)
+        ``rx[y, x]``: edge from (y, x) to its right neighbour, ``ry[y, x]``: to
+        its lower neighbour (wrapping when tileable, else the last column / row
+        is 0). Zero where both pixels continue the same copy.
+    """
+    src = np.asarray(source).astype(np.int64)
+    out = []
+    for dy, dx in ((0, 1), (1, 0)):
+        t = np.roll(src, shift=(-dy, -dx), axis=(0, 1))
+        same = (t[..., 0] - src[..., 0] == dy) & (t[..., 1] - src[..., 1] == dx)
+        a_s = _lookup(exemplar, src[..., 0], src[..., 1])
+        a_t = _lookup(exemplar, src[..., 0] + dy, src[..., 1] + dx)
+        b_s = _lookup(exemplar, t[..., 0] - dy, t[..., 1] - dx)
+        b_t = _lookup(exemplar, t[..., 0], t[..., 1])
+        r = 0.5 * ((a_t - b_t) + (a_s - b_s))
+        r[same] = 0.0
+        if not tileable:
+            if dx:
+                r[:, -1] = 0.0
+            else:
+                r[-1, :] = 0.0
+        out.append(r.astype(np.float32))
+    return out[0], out[1]
+
+
+def _divergence(rx, ry):
+    """(div r)(p) = sum of r over edges ending at p minus edges starting at p."""
+    return (np.roll(rx, 1, axis=1) - rx) + (np.roll(ry, 1, axis=0) - ry)
+
+
+def poisson_correction(rx, ry, *, scale=32.0, tileable=False, fixed=None):
+    """Solve ``(1/scale^2 + L) D = div r`` for the correction field ``D`` (H, W, C).
+
+    ``L`` is the graph Laplacian of the 4-neighbour grid (wrapping when
+    ``tileable``); pixels with ``fixed`` True keep ``D = 0`` (Dirichlet).
+    """
+    import scipy.fft as sfft
+
+    H, W, C = rx.shape
+    lam = 1.0 / float(scale) ** 2
+    div = _divergence(rx, ry)
+    if fixed is not None and fixed.any():
+        return _solve_fixed(div, lam, fixed, tileable)
+    if tileable:
+        ey = 2.0 - 2.0 * np.cos(2.0 * np.pi * np.arange(H) / H)
+        ex = 2.0 - 2.0 * np.cos(2.0 * np.pi * np.arange(W) / W)
+        den = (lam + ey[:, None] + ex[None, :]).astype(np.float32)
+        out = np.empty_like(div)
+        for c in range(C):
+            out[..., c] = np.real(sfft.ifft2(sfft.fft2(div[..., c]) / den)).astype(np.float32)
+        return out
+    ey = 2.0 - 2.0 * np.cos(np.pi * np.arange(H) / H)
+    ex = 2.0 - 2.0 * np.cos(np.pi * np.arange(W) / W)
+    den = (lam + ey[:, None] + ex[None, :]).astype(np.float32)
+    out = np.empty_like(div)
+    for c in range(C):
+        out[..., c] = sfft.idctn(sfft.dctn(div[..., c], type=2, norm="ortho") / den,
+                                 type=2, norm="ortho")
+    return out
+
+
+def _solve_fixed(div, lam, fixed, tileable):
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    H, W, C = div.shape
+    free = ~fixed
+    idx = np.full((H, W), -1, np.int64)
+    idx[free] = np.arange(int(free.sum()))
+    n = int(free.sum())
+    deg = np.zeros((H, W))
+    rows, cols = [], []
+    for dy, dx in ((0, 1), (1, 0)):
+        nb = np.roll(idx, shift=(-dy, -dx), axis=(0, 1))
+        valid = np.ones((H, W), bool)
+        if not tileable:
+            if dx:
+                valid[:, -1] = False
+            else:
+                valid[-1, :] = False
+        # An edge adds to the degree of both ends; to the off-diagonal only
+        # when both ends are free (a fixed end has D = 0).
+        deg += valid
+        deg += np.roll(valid, shift=(dy, dx), axis=(0, 1))
+        both = valid & free & (nb >= 0)
+        rows += [idx[both], nb[both]]
+        cols += [nb[both], idx[both]]
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    A = sp.csr_matrix((-np.ones(r.size), (r, c)), shape=(n, n))
+    A = A + sp.diags(deg[free] + lam)
+    out = np.zeros_like(div)
+    for ch in range(C):
+        sol, _ = spla.cg(A, div[..., ch][free].astype(np.float64), rtol=1e-6, maxiter=2000)
+        out[..., ch][free] = sol
+    return out
+
+
+def blend_seams(image, source, exemplar, *, scale=8.0, tileable=False, fixed=None, channels=None,
+                smooth=2.0):
+    """Gradient-domain blend of a cut output along its seams.
+
+    Parameters
+    ----------
+    image : ndarray of float32, (H, W, C)
+        The cut output (each pixel the exemplar at ``source``).
+    source : ndarray of int, (H, W, 2)
+    exemplar : ndarray of float32, (h, w, C)
+    scale : float
+        Pixels over which a seam's step is spread (``lam = 1 / scale^2``).
+    tileable : bool
+        The output wraps (seams across the wrap borders are blended too).
+    fixed : ndarray of bool, (H, W), optional
+        Pixels that must not change (hole filling: the known pixels).
+    channels : sequence of int, optional
+        Channels to blend (default all); the others stay copies.
+    smooth : float
+        The residuals are taken from the exemplar blurred by a Gaussian of
+        this sigma (pixels; 0: none): only the low-frequency part of the step
+        between two copies shows as a line, their fine detail differs
+        everywhere anyway, and correcting it would smear it over ``scale``.
+
+    Returns
+    -------
+    image : ndarray of float32, (H, W, C)
+        Blended, clipped to [0, 1].
+    source : ndarray of int32, (H, W, 2)
+        ``-1`` where a pixel changed by half an 8-bit level or more.
+    changed : int
+        Number of such pixels.
+
+    References
+    ----------
+    Perez, Gangnet, Blake. Poisson Image Editing. SIGGRAPH 2003.
+    Kwatra, Schoedl, Essa, Turk, Bobick. Graphcut Textures. SIGGRAPH 2003, section 3.3.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ex = np.linspace(0, 1, 64, dtype=np.float32).reshape(8, 8, 1)
+    >>> src = np.stack(np.mgrid[0:8, 0:8], -1).astype(np.int32)
+    >>> src[:, 4:, 0] = np.clip(src[:, 4:, 0] - 3, 0, 7)     # a seam at column 4
+    >>> img = ex[src[..., 0], src[..., 1]]
+    >>> out, s, n = blend_seams(img, src, ex, scale=8, smooth=0)
+    >>> bool(abs(out[:, 4] - out[:, 3]).mean() < abs(img[:, 4] - img[:, 3]).mean())
+    True
+    """
+    img = np.asarray(image, np.float32)
+    ex = np.asarray(exemplar, np.float32)
+    if ex.ndim == 2:
+        ex = ex[..., None]
+    if smooth > 0:
+        import cv2
+
+        blurred = cv2.GaussianBlur(ex, (0, 0), float(smooth), borderType=cv2.BORDER_REFLECT)
+        ex = blurred.reshape(ex.shape)
+    rx, ry = seam_residuals(source, ex, tileable=tileable)
+    sel = list(range(img.shape[2])) if channels is None else [int(c) for c in channels]
+    corr = poisson_correction(rx[..., sel], ry[..., sel], scale=scale, tileable=tileable, fixed=fixed)
+    out = img.copy()
+    out[..., sel] = np.clip(img[..., sel] + corr, 0.0, 1.0)
+    if fixed is not None:
+        out[fixed] = img[fixed]
+    changed = np.any(np.abs(out - img) >= _LEVEL, axis=-1)
+    # Below half an 8-bit level the change cannot be seen: such pixels stay
+    # exact copies, so ``source`` stays exact wherever it is not -1.
+    out[~changed] = img[~changed]
+    src = np.array(source, np.int32, copy=True)
+    src[changed] = -1
+    return out, src, int(changed.sum())

@@ -1,0 +1,186 @@
+"""Whole-input patches for graph-cut textures (Kwatra et al. 2003, sections 3-4).
+
+Kwatra et al. do not fix a patch size: the patch is the entire input at some
+translation, and the minimum cut decides which part of it is used. Here every
+placement offers the whole exemplar, at any translation that puts an exemplar
+region under the next uncovered part of the output (scanline order), and the
+translation is chosen by entire-patch matching: the mean squared difference
+between the exemplar and the covered output over the *window* around that
+region, for every translation at once (:func:`synth.placement.valid_block_costs`,
+partial windows hanging off the exemplar included), drawn with probability
+``~ exp(-C / (k sigma^2))``.
+
+Two sizes shape the result:
+
+* the *claim* ``c`` (default a third of the exemplar side): the uncovered
+  pixels a placement must take. It bounds how much of the output one copy
+  takes before later cuts trim it, so no copy covers more than about a quarter
+  of the exemplar, the size at which a repeated copy is recognisable (the
+  ``repetition`` detector's limit). Claiming the whole footprint, as the paper
+  does for 2x outputs, turns a 4x-area output into a grid of the same photo.
+* the *margin* (default ``c / 2``) of covered output around the claim that is
+  matched and that the cut may replace: the overlap in which the seam is
+  routed, so seams run where the copies agree.
+
+Exemplar pixels that must not be copied (``valid`` False: an exemplar mask, the
+hole of a hole-filling input) never count in the matching, never lie under the
+claim when any translation avoids them, and are hard constraints of the cut
+(:class:`synth.graphcut._Canvas`).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .placement import sample_log_weights, valid_block_costs
+
+__all__ = ["WholePatchFill", "first_uncovered"]
+
+# Translations whose window overlaps much less covered output than the best
+# are not compared with them: a mean over a few pixels is a noisy winner.
+_MIN_OVERLAP_SHARE = 0.5
+
+
+def first_uncovered(covered: np.ndarray, start: int = 0) -> int | None:
+    """Flat index of the first uncovered pixel at or after ``start`` (scanline), or None."""
+    flat = covered.ravel()
+    for lo in range(start, flat.size, 65536):
+        chunk = flat[lo:lo + 65536]
+        if not chunk.all():
+            return lo + int(np.argmin(chunk))
+    return None
+
+
+class WholePatchFill:
+    """Cover a graph-cut canvas with translated copies of the whole exemplar.
+
+    Parameters
+    ----------
+    canvas : synth.graphcut._Canvas
+        The output being built (its ``valid`` and ``locked`` masks are honoured).
+    claim : (int, int)
+        Rows and columns of uncovered output one placement takes.
+    margin : (int, int)
+        Covered output matched and open to the cut on each side of the claim.
+    k, sigma2 : float
+        Placement temperature and the exemplar's variance.
+    match : bool
+        Entire-patch matching (True) or uniform random translations.
+    """
+
+    def __init__(self, canvas, claim, margin, *, k, sigma2, match, rng):
+        self.cv = canvas
+        self.claim = claim
+        self.margin = margin
+        self.k, self.sigma2, self.match, self.rng = k, sigma2, match, rng
+        self.exclusion = (claim[0] // 2, claim[1] // 2)
+        ex = canvas.ex
+        v = np.ones(ex.shape[:2], np.float32) if canvas.valid is None else canvas.valid.astype(np.float32)
+        self.v = v
+        self.ev = np.ascontiguousarray(ex * v[..., None], dtype=np.float32)
+        self.esq = np.ascontiguousarray((ex.astype(np.float32) ** 2).sum(-1) * v, dtype=np.float32)
+        self.invalid = np.ascontiguousarray(1.0 - v, dtype=np.float32)
+
+    def _span(self, u, c, m, n_out):
+        """Window start, size and claim start within it along one axis."""
+        if self.cv.tileable:
+            size = min(c + 2 * m, n_out - 1) if n_out > 1 else 1
+            c = min(c, size)
+            lo = max(0, (size - c) // 2)
+            return (u - lo) % n_out, size, lo, c
+        c = min(c, n_out - u)
+        start = max(0, u - m)
+        stop = min(n_out, u + c + m)
+        return start, stop - start, u - start, c
+
+    def place_next(self, u, backend):
+        """Place one patch whose claim starts at output pixel ``u``; return pixels taken."""
+        cv = self.cv
+        h, w = cv.h, cv.w
+        qy, wh, ly, cy = self._span(u[0], min(self.claim[0], h), self.margin[0], cv.H)
+        qx, ww, lx, cx = self._span(u[1], min(self.claim[1], w), self.margin[1], cv.W)
+        # Blocks may hang off the exemplar by the window parts beside the claim,
+        # never under it: the claim always lies on exemplar pixels.
+        pad = (ly, wh - ly - cy, lx, ww - lx - cx)
+        R = cv.window((qy, qx), (wh, ww))
+        cov = cv.covered[R]
+        claim = np.zeros((wh, ww), bool)
+        claim[ly:ly + cy, lx:lx + cx] = True
+        claim &= ~cov
+        # Claimed pixels that would be copied from masked exemplar pixels (or
+        # from beyond it): only translations without any are candidates.
+        bad = _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0)
+        ok = bad < 0.5
+        if not ok.any():
+            # No translation keeps the whole claim clear: take what is clear,
+            # but at least the first uncovered pixel itself.
+            uy, ux = (u[0] - qy) % cv.H, (u[1] - qx) % cv.W
+            vpad = np.pad(self.v, ((pad[0], pad[1]), (pad[2], pad[3])))
+            ok = vpad[uy:uy + ok.shape[0], ux:ux + ok.shape[1]] > 0.5
+            if not ok.any():
+                raise ValueError("the exemplar mask leaves no pixel that can fill the output")
+        fresh = ok & ~self._continuations(R, cov, pad, ok.shape)
+        if fresh.any():  # else (small or mostly masked exemplars) allow them
+            ok = fresh
+        logw = np.where(ok, 0.0, -np.inf)
+        if self.match and cov.any() and self.sigma2 > 0:
+            cost, count = valid_block_costs(self.ev, self.esq, self.v, cv.img[R], cov, pad)
+            enough = ok & (count >= _MIN_OVERLAP_SHARE * count[ok].max())
+            if enough.any():
+                logw = np.where(enough, -cost / (self.k * self.sigma2), -np.inf)
+        i = sample_log_weights(logw, self.rng)
+        ey, ex_ = divmod(i, logw.shape[1])
+        ey, ex_ = ey - pad[0], ex_ - pad[2]
+        # Clip the window to the block's footprint on the exemplar.
+        y0, y1 = max(0, -ey), min(wh, h - ey)
+        x0, x1 = max(0, -ex_), min(ww, w - ex_)
+        q = ((qy + y0) % cv.H, (qx + x0) % cv.W) if cv.tileable else (qy + y0, qx + x0)
+        _, n = cv.place(q, (y1 - y0, x1 - x0), (ey + y0, ex_ + x0), backend, claim=claim[y0:y1, x0:x1])
+        return n
+
+    def _continuations(self, R, cov, pad, shape):
+        """Candidates within ``exclusion`` of continuing a copy already in the window.
+
+        The continuation of a neighbouring copy matches its overlap exactly, so
+        matching would always pick it and grow one verbatim copy of the whole
+        exemplar; a translation a few pixels off repeats the same content
+        shifted. Both are excluded.
+        """
+        near = np.zeros(shape, bool)
+        if not cov.any() or min(self.exclusion) <= 0:
+            return near
+        src = self.cv.src[R]
+        ly, lx = np.nonzero(cov)
+        off = np.unique(np.stack([src[ly, lx, 0] - ly, src[ly, lx, 1] - lx], -1), axis=0)
+        ry, rx = self.exclusion
+        for oy, ox in off + np.array([pad[0], pad[2]]):
+            near[max(0, oy - ry):max(0, oy + ry + 1), max(0, ox - rx):max(0, ox + rx + 1)] = True
+        return near
+
+    def run(self, backend, bar=None):
+        """Place patches until the canvas is covered; return the number placed."""
+        cv = self.cv
+        placed, start = 0, 0
+        while True:
+            idx = first_uncovered(cv.covered, start)
+            if idx is None:
+                return placed
+            start = idx
+            n = self.place_next(divmod(idx, cv.W), backend)
+            if n == 0:
+                raise ValueError("the exemplar mask leaves no pixel that can fill the output")
+            placed += 1
+            if bar is not None:
+                bar.update(n)
+
+
+def _correlate(a, templ, pad, fill):
+    """cv2 correlation of ``templ`` over ``a`` padded with ``fill`` (TM_CCORR)."""
+    import cv2
+
+    top, bottom, left, right = pad
+    ap = cv2.copyMakeBorder(np.ascontiguousarray(a, np.float32), top, bottom, left, right,
+                            cv2.BORDER_CONSTANT, value=fill)
+    if not templ.any():
+        return np.zeros((ap.shape[0] - templ.shape[0] + 1, ap.shape[1] - templ.shape[1] + 1))
+    return cv2.matchTemplate(ap, np.ascontiguousarray(templ, np.float32), cv2.TM_CCORR)
+
