@@ -502,7 +502,7 @@ def graphcut(
     )
 
 
-def _resolve_sizes(job: Job):
+def _resolve_sizes(job: Job, whole: bool = True):
     """Window side and overlap: the patch clamped to the data (with a warning), the
     overlap checked against it (an overlap >= the patch is an error)."""
     ex = job.exemplar
@@ -510,7 +510,7 @@ def _resolve_sizes(job: Job):
     H, W = job.size
     patch, overlap = job.params["patch"], job.params["overlap"]
     tileable = job.tileable
-    if patch is None:
+    if patch is None and whole:
         # The whole exemplar is the patch (synth.wholepatch): a third of its
         # side is claimed per placement, so no copy is a recognisable quarter
         # of the exemplar; the margin (overlap) is where the cut works.
@@ -520,6 +520,11 @@ def _resolve_sizes(job: Job):
         lim_h, lim_w = (H - 1, W - 1) if tileable else (H, W)
         wh, ww = min(cy + 2 * my, h, lim_h), min(cx + 2 * mx, w, lim_w)
         return wh, ww, my, mx, (cy, cx)
+    elif patch is None:
+        # Guided synthesis keeps the former default, min(64, half the side).
+        ph = min(64, max(1, h // 2)) if h > 2 else h
+        pw = min(64, max(1, w // 2)) if w > 2 else w
+        ph, pw = min(ph, h), min(pw, w)
     else:
         used = job.clamp("patch", patch, (h, w), f"the {job.shape_text} exemplar")
         ph, pw = (used, used) if isinstance(used, int) else used
@@ -554,7 +559,7 @@ def _core(job: Job, guide=None) -> Output:
     # are recomputed (about 800 MB at 2048x2048 RGB, measured).
     check_memory(H * W * (32 * C + 100) + (H * W * 8 * (2 * feather + 1) ** 2 if feather else 0),
                  what=f"a {W}x{H} graph-cut output", allow_large=job.allow_large)
-    wh, ww, ov_y, ov_x, claim = _resolve_sizes(job)
+    wh, ww, ov_y, ov_x, claim = _resolve_sizes(job, whole=guide is None)
     blend, blend_scale = p["blend"], p["blend_scale"]
     hole = job.mask
     if hole is not None and hole.all():
@@ -612,8 +617,8 @@ def _core(job: Job, guide=None) -> Output:
             claim = (max(1, wh - 2 * ov_y), max(1, ww - 2 * ov_x))
         bar = progress_bar(int((~canvas.covered).sum()), "graphcut", job.progress)
         if guide is not None:
-            raise ParameterError("patch", "guided synthesis needs a fixed {patch} (the whole-exemplar "
-                                 "default has no guide term yet)")
+            raise ParameterError("exemplar_mask", "guided synthesis does not take an {exemplar_mask} "
+                                 "or a {mask} yet")
         WholePatchFill(canvas, claim, (ov_y, ov_x), k=float(k), sigma2=sigma2, match=match,
                        rng=rng).run(backend, bar)
     else:
@@ -686,7 +691,7 @@ def _core(job: Job, guide=None) -> Output:
         source=src,
         seam_cost=seam,
         params={
-            "patch": "whole" if p["patch"] is None else [int(wh), int(ww)],
+            "patch": "whole" if claim is not None and p["patch"] is None else [int(wh), int(ww)],
             "overlap": [int(ov_y), int(ov_x)],
             "placement": placement,
             "k": float(k),
