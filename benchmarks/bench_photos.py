@@ -217,14 +217,22 @@ def main(argv=None) -> int:
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--docs", action="store_true", help="write docs/photo_tileable_2048.png")
     ap.add_argument("--methods", default=",".join(list(METHODS) + ["texture-synthesis"]))
+    ap.add_argument("--photos", default=None, help="comma-separated subset of the photos")
+    ap.add_argument("--sizes", default=None, help="comma-separated output sides; a trailing t = tileable")
+    ap.add_argument("--no-hole", action="store_true", help="skip the hole-filling row")
     args = ap.parse_args(argv)
     peer = None if args.no_peer else find_peer()
     sizes = [(512, False), (768, True)] if args.quick else [(1024, False), (2048, True)]
+    if args.sizes:
+        sizes = [(int(t.rstrip("t")), t.endswith("t")) for t in args.sizes.split(",")]
     methods = args.methods.split(",")
     (OUT / "photos").mkdir(parents=True, exist_ok=True)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for pname, ex in photos(args.quick).items():
+        chosen = photos(args.quick)
+        if args.photos:
+            chosen = {k: v for k, v in chosen.items() if k in args.photos.split(",")}
+        for pname, ex in chosen.items():
             for size, tileable in sizes:
                 for m in methods:
                     if m == "texture-synthesis":
@@ -250,8 +258,9 @@ def main(argv=None) -> int:
                         f"flags {','.join(row['flags']) or '-'}",
                         flush=True,
                     )
-        hole = hole_case(peer, tmp)
-        print("hole filling 400x400:", json.dumps(hole))
+        hole = None if args.no_hole else hole_case(peer, tmp)
+        if hole:
+            print("hole filling 400x400:", json.dumps(hole))
     # Speed ratios within this run: peer time / ours.
     ratios = {}
     for r in rows:
@@ -268,6 +277,8 @@ def main(argv=None) -> int:
     if ratios:
         print("peer time / graphcut time:", {k: round(v, 2) for k, v in ratios.items()})
     name = "photos_quick.json" if args.quick else "photos.json"
+    if args.photos or args.sizes:
+        name = name.replace(".json", "_subset.json")
     (OUT / name).write_text(
         json.dumps(
             {"rows": rows, "hole": hole, "peer_over_graphcut": ratios, "cpu_count": os.cpu_count()}, indent=2

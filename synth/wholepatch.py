@@ -80,24 +80,32 @@ class WholePatchFill:
         self.esq = np.ascontiguousarray((ex.astype(np.float32) ** 2).sum(-1) * v, dtype=np.float32)
         self.invalid = np.ascontiguousarray(1.0 - v, dtype=np.float32)
 
-    def _span(self, u, c, m, n_out):
-        """Window start, size and claim start within it along one axis."""
+    def _span(self, u, c, m, n_out, centred=False):
+        """Window start, size and claim start within it along one axis.
+
+        The claim starts at ``u`` (rows: the scanline's first uncovered row),
+        or is centred on it (columns of a hole: the hole may extend left of
+        the first uncovered pixel in the rows below).
+        """
         if self.cv.tileable:
             size = min(c + 2 * m, n_out - 1) if n_out > 1 else 1
             c = min(c, size)
             lo = max(0, (size - c) // 2)
             return (u - lo) % n_out, size, lo, c
-        c = min(c, n_out - u)
-        start = max(0, u - m)
-        stop = min(n_out, u + c + m)
-        return start, stop - start, u - start, c
+        c0 = max(0, u - c // 2) if centred else u
+        c0 = min(c0, max(0, n_out - c))
+        c = min(c, n_out - c0)
+        start = max(0, c0 - m)
+        stop = min(n_out, c0 + c + m)
+        return start, stop - start, c0 - start, c
 
     def place_next(self, u, backend):
         """Place one patch whose claim starts at output pixel ``u``; return pixels taken."""
         cv = self.cv
         h, w = cv.h, cv.w
         qy, wh, ly, cy = self._span(u[0], min(self.claim[0], h), self.margin[0], cv.H)
-        qx, ww, lx, cx = self._span(u[1], min(self.claim[1], w), self.margin[1], cv.W)
+        qx, ww, lx, cx = self._span(u[1], min(self.claim[1], w), self.margin[1], cv.W,
+                                    centred=cv.locked is not None)
         # Blocks may hang off the exemplar by the window parts beside the claim,
         # never under it: the claim always lies on exemplar pixels.
         pad = (ly, wh - ly - cy, lx, ww - lx - cx)
@@ -150,7 +158,12 @@ class WholePatchFill:
             return near
         src = self.cv.src[R]
         ly, lx = np.nonzero(cov)
-        off = np.unique(np.stack([src[ly, lx, 0] - ly, src[ly, lx, 1] - lx], -1), axis=0)
+        # One int64 key per offset: a 1-D unique is far cheaper than rows.
+        oy = (src[ly, lx, 0] - ly).astype(np.int64)
+        ox = (src[ly, lx, 1] - lx).astype(np.int64)
+        span = 4 * (self.cv.W + self.cv.w + 1)
+        keys = np.unique(oy * span + (ox + span // 2))
+        off = np.stack([keys // span, keys % span - span // 2], -1)
         ry, rx = self.exclusion
         for oy, ox in off + np.array([pad[0], pad[2]]):
             near[max(0, oy - ry):max(0, oy + ry + 1), max(0, ox - rx):max(0, ox + rx + 1)] = True

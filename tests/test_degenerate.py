@@ -16,7 +16,7 @@ FAST = {
     "efros-leung": {"window": 5},
     "pixel-fast": {},
     "quilting": {"block": 8},
-    "graphcut": {"patch": 8},
+    "graphcut": {"patch": 8, "blend": "none"},  # unblended: every pixel an exact copy
 }
 METHODS = list(FAST)
 
