@@ -254,7 +254,8 @@ def main(argv=None) -> int:
                         f"/4 {row['coherence_quarter']:.4f} compl {row['completeness_full']:.4f} "
                         f"/4 {row['completeness_quarter']:.4f} seam "
                         f"{'-' if row['seam_ratio'] is None else format(row['seam_ratio'], '.2f')} "
-                        f"step {row.get('step_full', float('nan')):.2f}/{row.get('step_blur2', float('nan')):.2f} "
+                        f"step {row.get('step_full', float('nan')):.2f}/"
+                        f"{row.get('step_blur2', float('nan')):.2f} "
                         f"flags {','.join(row['flags']) or '-'}",
                         flush=True,
                     )
