@@ -385,7 +385,7 @@ def graphcut(
     tileable: bool = False,
     gradient_cost: bool = False,
     feather: int = 0,
-    blend: str = "poisson",
+    blend: str = "auto",
     blend_scale: float = 8.0,
     mask=None,
     exemplar_mask=None,
@@ -405,9 +405,10 @@ def graphcut(
     size : int or (int, int)
         Output (height, width); an int means square.
     patch : int or (int, int), optional
-        Patch (window) size. Default ``min(64, half the exemplar side)``, so
-        matching has many exemplar blocks to choose from and a 2x output does
-        not repeat large verbatim copies. A patch larger than the exemplar is
+        Fixed patch (window) size. Default: the whole exemplar is the patch
+        (:mod:`synth.wholepatch`, Kwatra et al. sections 3-4), translated
+        anywhere, a third of its side claimed per placement; with a guide the
+        former default ``min(64, half the exemplar side)``. A patch larger than the exemplar is
         clamped to it with a :class:`~texcore.params.ClampWarning` (recorded in
         ``diagnostics["clamped"]``); one larger than the output is cropped to it
         (tileable: output side - 1).
@@ -445,6 +446,25 @@ def graphcut(
     feather : int
         Radius of a blend across seams (0: off). Blended pixels get
         ``source = -1``; ``seam_cost`` then describes the cut before blending.
+    blend : {"auto", "none", "poisson"}
+        Gradient-domain blending along the cuts (:mod:`synth.blend`, Perez et
+        al. 2003), which hides the low-frequency step a cut leaves on soft
+        content. ``"auto"``: only when the cut's seam ratio exceeds the
+        detectors' ``seams`` threshold (measured: on brick/grass/gravel the
+        cut's steps are already the texture's own and blending only perturbs
+        most pixels; on upscaled sky it cuts the step across seams 4x).
+        Blended pixels get ``source = -1``; the detectors judge the cut.
+    blend_scale : float
+        Pixels over which a seam's step is spread (default 8: the best
+        coherence at full and 1/4 resolution of 8, 32, 128).
+    mask : ndarray of bool, (h, w), optional
+        Hole filling: True where the exemplar (then the image to repair) is
+        synthesized from its known part; the output has its size, known
+        pixels are bit-identical hard constraints of every cut and point at
+        themselves in ``source``; hole pixels are never copied.
+    exemplar_mask : ndarray of bool, (h, w), optional
+        Exemplar pixels never copied: excluded from the claim of every patch
+        and hard constraints of every cut.
     backend : {"pymaxflow", "networkx"}
         Min-cut solver (networkx is a slow reference).
     seed : int or numpy.random.Generator
@@ -680,7 +700,13 @@ def _core(job: Job, guide=None) -> Output:
     img, src, blended = canvas.img, canvas.src, 0
     if feather:
         img, src, blended = _feather(canvas, int(feather))
-    elif blend == "poisson":
+    ratio = None
+    if blend == "auto" and not feather and guide is None:  # guided: the labels follow the cut
+        from .detect import THRESHOLDS
+        from .metrics import seam_visibility
+
+        ratio = float(seam_visibility(canvas.src, ex, tileable=tileable)["ratio"])
+    if not feather and (blend == "poisson" or (ratio is not None and ratio > THRESHOLDS["seams"])):
         img, src, blended = blend_seams(canvas.img, canvas.src, ex, scale=float(blend_scale),
                                         tileable=tileable, fixed=canvas.locked)
     was_blended = bool(feather or blended)
@@ -715,6 +741,7 @@ def _core(job: Job, guide=None) -> Output:
             "sigma": sigma,
             "feathered_pixels": int(blended) if feather else 0,
             "blended_pixels": int(blended),
+            "cut_seam_ratio": ratio,
         },
         # Blended seam pixels have source -1; the detectors judge the cut itself.
         judged_source=canvas.src if was_blended else None,

@@ -38,8 +38,9 @@ import numpy as np
 
 __all__ = ["BLENDS", "seam_residuals", "poisson_correction", "blend_seams"]
 
-#: Blend modes accepted by :func:`blend_seams` (and ``graphcut(blend=...)``).
-BLENDS = ("none", "poisson")
+#: Blend modes of ``graphcut(blend=...)``: ``"auto"`` blends only when the
+#: cut's seam ratio exceeds the detectors' ``seams`` threshold (soft content).
+BLENDS = ("auto", "none", "poisson")
 
 _LEVEL = 0.5 / 255.0  # a change below half an 8-bit level leaves a pixel a copy
 

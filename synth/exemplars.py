@@ -222,6 +222,8 @@ def synthesize_exemplars(exemplars, size, *, method: str = "graphcut", pad: int 
     was_2d = all(w for _, w in imgs)
     atlas = pack_atlas([im for im, _ in imgs], pad=pad, channel_axis=-1)
     masked = _accepts_exemplar_mask(method)
+    if method == "graphcut":
+        params.setdefault("blend", "none")  # provenance into the atlas stays exact
     if masked:
         params["exemplar_mask"] = atlas.mask
     res = synthesize(atlas.image, size, method=method, **params)

@@ -251,6 +251,10 @@ def synthesize_material(maps: Mapping, size, *, method: str = "graphcut", weight
             raise ValueError(f"normal map {n!r} must have at least 3 channels (RGB = (n + 1) / 2)")
     w = check_weights(names, weights, primary)
     stacks, slices = material_stack(layers, w, channel_axis=-1)
+    if method == "graphcut":
+        # Every map an exact copy unless blending is asked for (graph cut's
+        # "auto" blend may leave no pixel sourced on a small set).
+        params.setdefault("blend", "none")
     if several:
         res = synthesize_exemplars(stacks, size, method=method, **params)
     else:

@@ -193,9 +193,10 @@ GRAPHCUT = MethodSpec(
         Param("gradient_cost", "bool", False, "gradient-normalised seam cost, eq. 5 of the paper"),
         Param("feather", "int", 0, "feather seams over N pixels (0: exact copies)", low=0, high=16,
               metavar="N"),
-        Param("blend", "choice", "poisson", "hide the low-frequency step along the cuts by "
-              "gradient-domain blending (blended pixels get source -1; the detectors judge the cut)",
-              choices=("none", "poisson")),
+        Param("blend", "choice", "auto", "hide the low-frequency step along the cuts by "
+              "gradient-domain blending (blended pixels get source -1; the detectors judge the cut); "
+              "auto: only where the cut's seams would be flagged (soft content)",
+              choices=("auto", "none", "poisson")),
         Param("blend_scale", "float", 8.0, "pixels over which a seam's step is spread", low=0.0,
               low_open=True, metavar="PX"),
         Param("backend", "choice", "pymaxflow", "min-cut engine; networkx is the slow reference",

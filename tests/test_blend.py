@@ -74,4 +74,18 @@ def test_graphcut_blend_keeps_the_cut_for_the_detectors():
     assert np.array_equal(blended.source[keep], cut.source[keep])
     assert np.array_equal(blended.image[keep], cut.image[keep])
     assert blended.diagnostics["blended_pixels"] == int((~keep).sum())
-    assert np.array_equal(graphcut(ex, 120, seed=5).image, blended.image)  # deterministic
+    assert np.array_equal(graphcut(ex, 120, blend="poisson", seed=5).image, blended.image)  # deterministic
+
+
+def test_auto_blends_only_visible_cuts():
+    noise = np.random.default_rng(0).random((48, 48), dtype=np.float32)
+    r = graphcut(noise, 96, seed=1)  # uncorrelated: every seam is as faint as a pixel step
+    assert r.diagnostics["cut_seam_ratio"] <= 1.5 and r.diagnostics["blended_pixels"] == 0
+    assert (r.source >= 0).all()
+    sharp = sample("pebbles")
+    soft = np.repeat(np.repeat(sharp[::8, ::8], 8, axis=0), 8, axis=1)  # blocky-smooth upscale
+    import cv2
+
+    soft = cv2.GaussianBlur(soft, (0, 0), 4)
+    r = graphcut(soft, 150, seed=1)
+    assert r.diagnostics["cut_seam_ratio"] > 1.5 and r.diagnostics["blended_pixels"] > 0

@@ -95,7 +95,7 @@ def test_weights_enter_the_matching_and_only_their_ratio_counts(colour):
 
 
 def test_apply_provenance_any_dtype_and_channels(colour):
-    res = synth.graphcut(colour, (40, 56), patch=16, refine=0, seed=1)
+    res = synth.graphcut(colour, (40, 56), patch=16, refine=0, blend="none", seed=1)  # exact copies
     h, w = colour.shape[:2]
     for other in (np.arange(h * w, dtype=np.uint32).reshape(h, w),
                   np.random.default_rng(0).random((h, w, 7)).astype(np.float64),
