@@ -708,7 +708,7 @@ def _core(job: Job, guide=None) -> Output:
         ratio = float(seam_visibility(canvas.src, ex, tileable=tileable)["ratio"])
     if not feather and (blend == "poisson" or (ratio is not None and ratio > THRESHOLDS["seams"])):
         img, src, blended = blend_seams(canvas.img, canvas.src, ex, scale=float(blend_scale),
-                                        tileable=tileable, fixed=canvas.locked)
+                                        tileable=tileable, fixed=canvas.locked, valid=valid)
     was_blended = bool(feather or blended)
     n_edges = _count_seam_edges(canvas.src, tileable)
     total = float(seam.sum(dtype=np.float64))

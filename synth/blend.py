@@ -50,7 +50,7 @@ def _lookup(ex, rows, cols):
     return ex[np.clip(rows, 0, h - 1), np.clip(cols, 0, w - 1)]
 
 
-def seam_residuals(source, exemplar, *, tileable=False):
+def seam_residuals(source, exemplar, *, tileable=False, valid=None):
     """Target-minus-actual step on every seam edge, per channel.
 
     Parameters
@@ -60,6 +60,10 @@ def seam_residuals(source, exemplar, *, tileable=False):
     exemplar : ndarray of float32, (h, w, C)
     tileable : bool
         Score the wrap-around edges too.
+    valid : ndarray of bool, (h, w), optional
+        Exemplar pixels that may be read (an exemplar mask's complement, the
+        known part of a hole-filling input): an edge whose continuation reads
+        another pixel gets no residual, so hidden content never leaks in.
 
     Returns
     -------
@@ -79,6 +83,11 @@ def seam_residuals(source, exemplar, *, tileable=False):
         b_t = _lookup(exemplar, t[..., 0], t[..., 1])
         r = 0.5 * ((a_t - b_t) + (a_s - b_s))
         r[same] = 0.0
+        if valid is not None:
+            h, w = valid.shape
+            ok = (valid[np.clip(src[..., 0] + dy, 0, h - 1), np.clip(src[..., 1] + dx, 0, w - 1)]
+                  & valid[np.clip(t[..., 0] - dy, 0, h - 1), np.clip(t[..., 1] - dx, 0, w - 1)])
+            r[~ok] = 0.0
         if not tileable:
             if dx:
                 r[:, -1] = 0.0
@@ -162,7 +171,7 @@ def _solve_fixed(div, lam, fixed, tileable):
 
 
 def blend_seams(image, source, exemplar, *, scale=8.0, tileable=False, fixed=None, channels=None,
-                smooth=2.0):
+                smooth=2.0, valid=None):
     """Gradient-domain blend of a cut output along its seams.
 
     Parameters
@@ -179,6 +188,8 @@ def blend_seams(image, source, exemplar, *, scale=8.0, tileable=False, fixed=Non
         Pixels that must not change (hole filling: the known pixels).
     channels : sequence of int, optional
         Channels to blend (default all); the others stay copies.
+    valid : ndarray of bool, (h, w), optional
+        Exemplar pixels the residuals may read (see :func:`seam_residuals`).
     smooth : float
         The residuals are taken from the exemplar blurred by a Gaussian of
         this sigma (pixels; 0: none): only the low-frequency part of the step
@@ -217,9 +228,17 @@ def blend_seams(image, source, exemplar, *, scale=8.0, tileable=False, fixed=Non
     if smooth > 0:
         import cv2
 
-        blurred = cv2.GaussianBlur(ex, (0, 0), float(smooth), borderType=cv2.BORDER_REFLECT)
-        ex = blurred.reshape(ex.shape)
-    rx, ry = seam_residuals(source, ex, tileable=tileable)
+        def blur(a):
+            return cv2.GaussianBlur(a, (0, 0), float(smooth), borderType=cv2.BORDER_REFLECT).reshape(a.shape)
+
+        if valid is None:
+            ex = blur(ex)
+        else:
+            # Normalised convolution: hidden pixels do not bleed into the blur.
+            v = valid.astype(np.float32)
+            norm = np.maximum(blur(v), 1e-6)[..., None]
+            ex = np.where(valid[..., None], blur(ex * v[..., None]) / norm, ex)
+    rx, ry = seam_residuals(source, ex, tileable=tileable, valid=valid)
     sel = list(range(img.shape[2])) if channels is None else [int(c) for c in channels]
     corr = poisson_correction(rx[..., sel], ry[..., sel], scale=scale, tileable=tileable, fixed=fixed)
     out = img.copy()

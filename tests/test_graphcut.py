@@ -363,3 +363,25 @@ def test_mask_errors():
         graphcut(ex, 40, mask=np.eye(32, dtype=bool))
     with pytest.raises(ValueError, match="blend"):
         graphcut(ex, 40, blend="multiband")
+
+
+def test_cli_masks(tmp_path, capsys):
+    import cv2
+
+    from texsynth.cli import main
+
+    img = (sample("pebbles")[..., ::-1] * 255).astype(np.uint8)
+    h, w = img.shape[:2]
+    rgba = np.dstack([img, np.full((h, w), 255, np.uint8)])
+    rgba[h // 4:h // 2, w // 4:w // 2, 3] = 0  # a transparent region: never copied
+    cv2.imwrite(str(tmp_path / "ex.png"), rgba)
+    assert main(["synth", str(tmp_path / "ex.png"), "--size", "80x72", "-q", "--diagnostics",
+                 str(tmp_path / "d.json"), "-o", str(tmp_path / "out.png")]) == 0
+    out = cv2.imread(str(tmp_path / "out.png"), cv2.IMREAD_UNCHANGED)
+    assert out.shape == (72, 80, 4) and (out[..., 3] == 255).all()
+    cv2.imwrite(str(tmp_path / "small.png"), np.zeros((h - 1, w), np.uint8))
+    for flag in ("--mask", "--exemplar-mask"):
+        assert main(["synth", str(tmp_path / "ex.png"), flag, str(tmp_path / "small.png"),
+                     "-o", str(tmp_path / "bad.png")]) == 2
+        assert "must match" in capsys.readouterr().err
+    assert not (tmp_path / "bad.png").exists()
