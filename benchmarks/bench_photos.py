@@ -279,7 +279,9 @@ def main(argv=None) -> int:
         print("peer time / graphcut time:", {k: round(v, 2) for k, v in ratios.items()})
     name = "photos_quick.json" if args.quick else "photos.json"
     if args.photos or args.sizes:
-        name = name.replace(".json", "_subset.json")
+        parts = [(args.photos or "").replace(",", "-"), (args.sizes or "").replace(",", "-")]
+        tag = "_".join(p for p in parts if p)
+        name = name.replace(".json", f"_{tag}.json")
     (OUT / name).write_text(
         json.dumps(
             {"rows": rows, "hole": hole, "peer_over_graphcut": ratios, "cpu_count": os.cpu_count()}, indent=2
