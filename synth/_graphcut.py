@@ -582,9 +582,6 @@ def _core(job: Job, guide=None) -> Output:
     wh, ww, ov_y, ov_x, claim = _resolve_sizes(job, whole=guide is None)
     blend, blend_scale = p["blend"], p["blend_scale"]
     hole = job.mask
-    if hole is not None and hole.all():
-        raise ParameterError("mask", "the {mask} covers the whole image: nothing is known to fill "
-                             "the hole from")
     if hole is not None and tileable:
         raise ParameterError("tileable", "{tileable} cannot be combined with a mask (the output is "
                              "the input image)")

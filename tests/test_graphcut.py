@@ -352,7 +352,7 @@ def test_mask_errors():
     ex = rand_ex((32, 32, 3))
     with pytest.raises(ValueError, match="mask must have"):
         graphcut(ex, None, mask=np.zeros((31, 32), bool))
-    with pytest.raises(ValueError, match="whole image"):
+    with pytest.raises(ValueError, match="covers every pixel"):
         graphcut(ex, None, mask=np.ones((32, 32), bool))
     with pytest.warns(InputWarning, match="selects no pixel"):
         r = graphcut(ex, None, mask=np.zeros((32, 32), bool))
