@@ -63,6 +63,7 @@ from texcore.progress import progress_bar
 
 from ._method import Job, Output, run_method
 from ._pixel_masks import PixelConstraints, hole_levels
+from .appearance import appearance_space, neighbourhoods, pca
 from .masks import smooth_fill, valid_sources
 from .result import SynthesisResult
 from .seams import seam_costs_from_source
@@ -80,6 +81,15 @@ _SUB = 2
 #: PCA dimensions used for the similarity-set search (a k-d tree is fast only in
 #: few dimensions; the leading components carry most of the variance).
 _SEARCH_DIMS = 8
+#: Appearance-space dimensions (Lefebvre & Hoppe 2006: PCA of 5x5 colour
+#: neighbourhoods); 0 compares raw colours.
+_APP_DIMS = 8
+#: Weight of the occurrence penalty at the coarse levels (x the level's feature
+#: variance per unit of over-use); see ``_occurrence_penalty``.
+_OCCURRENCE = 0.1
+#: Side of the coarsest level's initial verbatim blocks, as a fraction of the
+#: coarsest exemplar side; see ``_initial_map``.
+_INIT_BLOCK = 0.25
 
 
 def _pyramid(ex: np.ndarray, levels: int) -> list[np.ndarray]:
@@ -93,31 +103,6 @@ def _pyramid(ex: np.ndarray, levels: int) -> list[np.ndarray]:
         )
         pyr.append(down.astype(np.float32))
     return pyr
-
-
-def _neighbourhoods(ex: np.ndarray, window: int) -> np.ndarray:
-    """(h*w, window*window*C) neighbourhood vectors, mirrored at the borders.
-
-    Mirroring (rather than replicating the edge) keeps a run of one repeated
-    border column from matching the exemplar perfectly, so such streaks are not
-    self-reinforcing.
-    """
-    r = window // 2
-    h, w, c = ex.shape
-    pad = np.pad(ex, ((r, r), (r, r), (0, 0)), mode="reflect" if min(h, w) > r else "symmetric")
-    view = np.lib.stride_tricks.sliding_window_view(pad, (window, window), axis=(0, 1))
-    # view: (h, w, C, win, win) -> order (dy, dx, channel) to match the output gather.
-    return np.ascontiguousarray(view.transpose(0, 1, 3, 4, 2).reshape(h * w, window * window * c))
-
-
-def _pca(x: np.ndarray, dims: int):
-    """Mean and the top ``dims`` principal axes (D, dims) of the rows of ``x``."""
-    mu = x.mean(axis=0, dtype=np.float64)
-    xc = x - mu.astype(np.float32)
-    cov = (xc.T.astype(np.float64) @ xc.astype(np.float64)) / max(len(x), 1)
-    vals, vecs = np.linalg.eigh(cov)
-    order = np.argsort(vals)[::-1][:dims]
-    return mu.astype(np.float32), np.ascontiguousarray(vecs[:, order], dtype=np.float32)
 
 
 def _similarity_sets(feat: np.ndarray, shape, k: int, exclude: int) -> np.ndarray:
@@ -169,17 +154,27 @@ def _padded_coords(S: np.ndarray, R: int, shape, tileable: bool) -> np.ndarray:
 
 
 class _Level:
-    """Precomputed data of one exemplar level."""
+    """Precomputed data of one exemplar level.
 
-    def __init__(self, ex: np.ndarray, window: int, k: int, dims: int):
+    ``ex`` holds the colours (what is copied and what the match error is
+    measured on); ``app`` the per-pixel vectors whose neighbourhoods are
+    compared, the appearance-space exemplar (or the colours themselves).
+    """
+
+    def __init__(self, ex: np.ndarray, app: np.ndarray, window: int, k: int, dims: int):
         self.ex = ex
         self.h, self.w, self.c = ex.shape
         self.window = window
-        self.flat = ex.reshape(-1, self.c)
-        nb = _neighbourhoods(ex, window)
-        self.mu, self.axes = _pca(nb, min(dims, nb.shape[1]))
+        self.flat = np.ascontiguousarray(app.reshape(self.h * self.w, -1), dtype=np.float32)
+        nb = neighbourhoods(app, window)
+        self.mu, self.axes, self.kept = pca(nb, min(dims, nb.shape[1]))
         self.mu_proj = self.mu @ self.axes
         self.feat = np.ascontiguousarray(nb @ self.axes - self.mu_proj)
+        del nb
+        # Feature-space scale of the occurrence penalty: the mean squared
+        # distance of a feature to the exemplar mean.
+        self.scale = float(np.einsum("nd,nd->", self.feat, self.feat, dtype=np.float64)
+                           / max(len(self.feat), 1))
         self.sets = _similarity_sets(
             self.feat[:, :_SEARCH_DIMS], (self.h, self.w), k, max(window // 2, 1)
         )
@@ -189,6 +184,27 @@ class _Level:
         self.penal = np.tile((np.arange(k) > 0).astype(np.float32), 9)
         offs = np.arange(window) - window // 2
         self.offsets = [(int(dy), int(dx)) for dy in offs for dx in offs]
+
+
+def _occurrence_penalty(S: np.ndarray, lev: _Level, weight: float) -> np.ndarray | None:
+    """(h*w,) additive candidate penalty from how often the output uses each
+    exemplar location (Kaspar et al.'s occurrence map).
+
+    Uses are counted over each location's window (a copied pixel brings its
+    neighbourhood along), divided by the count a perfectly even use would give;
+    the penalty is ``weight * scale * ratio``, so an over-used location costs
+    more than an under-used one and rare content is not washed out by the
+    texture's dominant mode.
+    """
+    if weight <= 0:
+        return None
+    n = lev.h * lev.w
+    counts = np.bincount((S[..., 0].astype(np.int64) * lev.w + S[..., 1]).ravel(),
+                         minlength=n).astype(np.float32).reshape(lev.h, lev.w)
+    win = lev.window
+    counts = cv2.blur(counts, (win, win), borderType=cv2.BORDER_REFLECT)
+    expected = S.shape[0] * S.shape[1] / n
+    return (np.float32(weight * lev.scale / expected) * counts).ravel()
 
 
 def _broken_map(pad: np.ndarray, R: int, window: int, sy: int = 0, sx: int = 0,
@@ -226,18 +242,21 @@ def _broken_map(pad: np.ndarray, R: int, window: int, sy: int = 0, sx: int = 0,
     return (nh + nv) > 0
 
 
-def _gather_nb(lin_flat: np.ndarray, base: np.ndarray, lev: _Level, pw: int) -> np.ndarray:
-    """(m, window*window*C) output neighbourhood colours, (dy, dx, channel) order,
-    of the pixels at flat padded positions ``base``."""
+def _gather_nb(lin_flat: np.ndarray, base: np.ndarray, lev: _Level, pw: int,
+               table: np.ndarray | None = None) -> np.ndarray:
+    """(m, window*window*D) output neighbourhoods, (dy, dx, channel) order, of the
+    pixels at flat padded positions ``base``: rows of ``table`` (default the
+    level's compared vectors ``lev.flat``) at the sources around each pixel."""
     offs = np.array([dy * pw + dx for dy, dx in lev.offsets], np.int64)
     idx = np.take(lin_flat, base[:, None] + offs[None, :])
-    return np.take(lev.flat, idx, axis=0).reshape(len(base), -1)
+    return np.take(lev.flat if table is None else table, idx, axis=0).reshape(len(base), -1)
 
 
 def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
-             valid=None, free=None, alias=None):
+             occurrence: float = 0.0, valid=None, free=None, alias=None):
     """One correction pass over all pixels, in 2x2 interleaved subsets (in place).
 
+    ``occurrence`` weighs the occurrence penalty (:func:`_occurrence_penalty`).
     ``valid`` (bool per exemplar pixel, flat) drops candidates that point at
     pixels never to copy; ``free`` (bool output map) limits the pass to those
     pixels (hole filling); ``alias`` (a (coordinates, where) pair) replaces
@@ -265,10 +284,10 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
             coherent_hits += broken.size - len(yy)
             if len(yy) == 0:
                 continue
+            occ = _occurrence_penalty(S, lev, occurrence)
             base = (yy + R).astype(np.int64) * pw + (xx + R)
             pad_y, pad_x = pad[..., 0].ravel(), pad[..., 1].ravel()
             lin_flat = pad_y.astype(np.int64) * lev.w + pad_x
-            f = _gather_nb(lin_flat, base, lev, pw) @ lev.axes - lev.mu_proj
             # Coherent candidates: each 3x3 neighbour's source shifted back.
             q = base[:, None] + sh_off[None, :]
             if alias is not None:
@@ -286,7 +305,8 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
             best = np.empty(len(yy), np.int64)
             for c0 in range(0, len(yy), _CHUNK):
                 sl = slice(c0, c0 + _CHUNK)
-                cs, fc = coh[sl], f[sl]
+                cs = coh[sl]
+                fc = _gather_nb(lin_flat, base[sl], lev, pw) @ lev.axes - lev.mu_proj
                 m = len(cs)
                 cand = np.take(lev.sets, cs, axis=0).reshape(m, 9 * k)
                 # |F - f|^2 = |F|^2 - 2 F.f + |f|^2.
@@ -295,10 +315,12 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
                 dist -= 2 * np.einsum("nkd,nd->nk", fs, fc)
                 dist += np.einsum("nd,nd->n", fc, fc)[:, None]
                 np.maximum(dist, 0, out=dist)
-                dist[np.repeat(off[sl], k, axis=1)] = np.inf
                 if kappa > 0 and k > 1:
                     # Favour continuing a neighbour's copy (Hertzmann's kappa).
                     dist *= 1 + kappa * lev.penal
+                if occ is not None:
+                    dist += np.take(occ, cand)
+                dist[np.repeat(off[sl], k, axis=1)] = np.inf
                 if valid is not None:
                     dist[~valid[cand]] = np.inf
                 arg = dist.argmin(axis=1)
@@ -328,15 +350,62 @@ def _match_error(S, lev: _Level, tileable: bool) -> float:
     if len(yy) == 0:
         return 0.0
     lin_flat = pad[..., 0].ravel().astype(np.int64) * lev.w + pad[..., 1].ravel()
-    table = _neighbourhoods(lev.ex, lev.window)
+    table = neighbourhoods(lev.ex, lev.window)
     base = (yy + R).astype(np.int64) * pw + (xx + R)
     src = S[yy, xx, 0].astype(np.int64) * lev.w + S[yy, xx, 1]
     total = 0.0
     for c0 in range(0, len(base), _CHUNK):
         sl = slice(c0, c0 + _CHUNK)
-        out = _gather_nb(lin_flat, base[sl], lev, pw)
+        out = _gather_nb(lin_flat, base[sl], lev, pw, lev.ex.reshape(-1, lev.c))
         total += float(np.square(out - np.take(table, src[sl], axis=0), dtype=np.float64).sum())
     return total / (oh * ow * len(lev.offsets) * lev.c)
+
+
+def _level_features(pyr: list[np.ndarray]) -> list[np.ndarray]:
+    """Per level (same order as ``pyr``, coarse to fine), the vectors whose
+    neighbourhoods the correction compares.
+
+    The finest level's appearance-space transform, downsampled with the colour
+    pyramid's filter: a coarse level then still sees fine structure (a thin
+    groove, a grid bar) as a feature, where its own blurred colours have lost
+    it. Transforming each level's own colours instead was measured worse on
+    every structured exemplar of the benchmark (completeness up to 2x the
+    peer's). ``_APP_DIMS == 0`` compares colours.
+    """
+    if _APP_DIMS <= 0:
+        return list(pyr)
+    out = [appearance_space(pyr[-1], dims=_APP_DIMS)]
+    for p in pyr[-2::-1]:
+        cur = out[-1]
+        down = np.stack([cv2.pyrDown(np.ascontiguousarray(cur[..., c]))
+                         for c in range(cur.shape[2])], axis=-1)
+        out.append(np.ascontiguousarray(down[: p.shape[0], : p.shape[1]], dtype=np.float32))
+    return out[::-1]
+
+
+def _initial_map(oh: int, ow: int, lh: int, lw: int, rng) -> np.ndarray:
+    """Coarsest-level coordinate map.
+
+    ``_INIT_BLOCK == 0``: every pixel a uniformly random exemplar location.
+    Otherwise the output is tiled by square blocks of side ``_INIT_BLOCK``
+    times the exemplar side, each a verbatim copy from a random offset: the
+    output then starts with the exemplar's own histogram and structure, where
+    independent random pixels are pulled by the correction towards the
+    texture's dominant mode (a rare colour washes out).
+    """
+    if _INIT_BLOCK <= 0:
+        return np.stack(
+            [rng.integers(0, lh, size=(oh, ow)), rng.integers(0, lw, size=(oh, ow))], axis=-1,
+        ).astype(np.int32)
+    b = max(1, min(lh, lw, round(_INIT_BLOCK * min(lh, lw))))
+    ny, nx = -(-oh // b), -(-ow // b)
+    oy = rng.integers(0, lh - b + 1, size=(ny, nx))
+    ox = rng.integers(0, lw - b + 1, size=(ny, nx))
+    yy, xx = np.arange(oh), np.arange(ow)
+    S = np.empty((oh, ow, 2), np.int32)
+    S[..., 0] = oy[yy // b][:, xx // b] + (yy % b)[:, None]
+    S[..., 1] = ox[yy // b][:, xx // b] + (xx % b)[None, :]
+    return S
 
 
 def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileable, rng, bar,
@@ -347,18 +416,18 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
     masks and hole filling."""
     S = None
     lev = None
-    for li, (exl, (oh, ow)) in enumerate(zip(pyr, shapes)):
+    feats = _level_features(pyr)
+    for li, (exl, app, (oh, ow)) in enumerate(zip(pyr, feats, shapes)):
         lh, lw = exl.shape[:2]
-        lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims)
+        last = li == len(pyr) - 1
+        lev = _Level(exl, app, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims)
         windows.append(lev.window)
         if S is None and cons is not None:
+            # Masks and holes start from their own valid coordinates.
             S = cons.init(li, exl, oh, ow, lev.window, tileable, rng)
             npass = passes + 2
         elif S is None:
-            S = np.stack(
-                [rng.integers(0, lh, size=(oh, ow)), rng.integers(0, lw, size=(oh, ow))],
-                axis=-1,
-            ).astype(np.int32)
+            S = _initial_map(oh, ow, lh, lw, rng)
             npass = passes + 2
         else:
             # Child (2y + dy, 2x + dx) continues its parent's copy at 2 S + (dy, dx).
@@ -378,12 +447,14 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
             S = np.ascontiguousarray(up)
             npass = passes
         level_passes.append(npass)
-        last = li == len(pyr) - 1
         valid = None if cons is None else cons.valid_flat(li)
         free = None if cons is None else cons.free(li)
         alias = None if cons is None else cons.alias(li, lev.feat[:, :_SEARCH_DIMS], lev.window)
+        # The finest level only repairs seams between copies already placed;
+        # balancing there cost coherence on the benchmark for no completeness.
+        occ = 0.0 if last else _OCCURRENCE
         for p in range(npass):
-            _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa,
+            _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa, occ,
                      valid=valid, free=free, alias=alias)
         bar.update(1)
     return S, lev
@@ -558,8 +629,9 @@ def _memory(H, W, C, h, w, window, k, pca_dims) -> int:
     """Peak bytes: coordinate maps and their padded/integral copies, the result
     (image, seam costs and their temporaries), one chunk of candidates, and the
     finest exemplar level's tables (about 400 bytes per output pixel were
-    measured at 1024x1024 RGB, detector included)."""
-    D = window * window * C
+    measured at 1024x1024 RGB, detector included). ``D`` is the length of a
+    compared neighbourhood: window**2 appearance-space vectors."""
+    D = window * window * (min(_APP_DIMS, 25 * C) if _APP_DIMS > 0 else C)
     d = min(pca_dims, D)
     return (
         H * W * (200 + 64 * C)
@@ -638,9 +710,6 @@ def _core(job: Job) -> Output:
 
     source = np.ascontiguousarray(S, dtype=np.int32)
     image = ex[source[..., 0], source[..., 1]]
-    nb = _neighbourhoods(lev.ex, lev.window)
-    total_var = float(nb.var(axis=0, dtype=np.float64).sum())
-    kept = float(lev.feat.var(axis=0, dtype=np.float64).sum())
     diagnostics = {
         "levels": int(levels),
         "passes": [int(x) for x in level_passes],
@@ -649,7 +718,7 @@ def _core(job: Job) -> Output:
         "match_error": float(_match_error(S, lev, tileable)),
         "coherent_fraction": float(stats.get("coherent_fraction", 1.0)),
         "verbatim_fraction": _verbatim_fraction(S, lev, tileable),
-        "pca_variance": min(1.0, kept / total_var) if total_var > 0 else 1.0,
+        "pca_variance": lev.kept,
     }
     params = {
         "window": int(window),

@@ -1,0 +1,188 @@
+"""Appearance-space exemplar transform (Lefebvre & Hoppe 2006).
+
+Synthesis that compares raw colours at a coarse pyramid level sees a blur: a
+thin groove, a mortar line or a grid bar has vanished from the colours long
+before the coarsest level. Lefebvre & Hoppe's remedy is to synthesize in an
+*appearance space*: every exemplar pixel is replaced by a short vector, the PCA
+projection of its (Gaussian-weighted) 5x5 colour neighbourhood, so a pixel's
+vector already says "on a horizontal dark edge" or "inside a bright blob".
+Neighbourhoods of such vectors then carry structure, not colour only, at a
+fraction of the dimensions a larger raw window would need.
+
+Optionally a *feature-distance* channel is appended to the colours before the
+transform: the signed distance to the exemplar's salient dark or bright
+features (grooves, lines, holes), clipped to a few pixels. It makes the position
+relative to a line part of every neighbourhood, which keeps lines continuous
+across seams.
+
+The module holds the neighbourhood extraction and the PCA used by
+:mod:`synth.pixel_fast` as well, so there is one implementation of each.
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+__all__ = ["appearance_space", "feature_distance", "neighbourhoods", "pca"]
+
+
+def neighbourhoods(img: np.ndarray, window: int) -> np.ndarray:
+    """(h*w, window*window*C) neighbourhood vectors, mirrored at the borders.
+
+    Rows are in (dy, dx, channel) order. Mirroring (rather than replicating the
+    edge) keeps a run of one repeated border column from matching the exemplar
+    perfectly, so such streaks are not self-reinforcing in a synthesis.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> neighbourhoods(np.zeros((4, 5, 3), np.float32), 3).shape
+    (20, 27)
+    """
+    r = window // 2
+    h, w, c = img.shape
+    pad = np.pad(img, ((r, r), (r, r), (0, 0)), mode="reflect" if min(h, w) > r else "symmetric")
+    view = np.lib.stride_tricks.sliding_window_view(pad, (window, window), axis=(0, 1))
+    # view: (h, w, C, win, win) -> order (dy, dx, channel).
+    return np.ascontiguousarray(view.transpose(0, 1, 3, 4, 2).reshape(h * w, window * window * c))
+
+
+def pca(x: np.ndarray, dims: int, *, max_rows: int = 8192) -> tuple[np.ndarray, np.ndarray, float]:
+    """Mean (D,), the top ``dims`` principal axes (D, dims) of the rows of ``x``,
+    and the share of the total variance those axes keep.
+
+    The covariance is estimated on an even subsample of at most ``max_rows``
+    rows (the leading axes of a texture's neighbourhoods are stable long before
+    that; the full product would cost D**2 per row). It is diagonalised exactly,
+    so the result is deterministic; each axis' sign is fixed (largest entry
+    positive).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.random.default_rng(0).random((100, 6), dtype=np.float32)
+    >>> mu, axes, kept = pca(x, 2)
+    >>> mu.shape, axes.shape, 0 < kept < 1
+    ((6,), (6, 2), True)
+    """
+    sub = x[:: max(1, len(x) // max_rows)]
+    mu = sub.mean(axis=0, dtype=np.float64)
+    xc = sub - mu.astype(np.float32)
+    cov = (xc.T @ xc).astype(np.float64) / max(len(sub), 1)
+    vals, vecs = np.linalg.eigh(cov)
+    order = np.argsort(vals)[::-1][:dims]
+    axes = vecs[:, order]
+    big = np.abs(axes).argmax(axis=0)
+    axes *= np.sign(axes[big, np.arange(axes.shape[1])] + 1e-300)
+    total = float(np.clip(vals, 0, None).sum())
+    kept = float(np.clip(vals[order], 0, None).sum()) / total if total > 0 else 1.0
+    return mu.astype(np.float32), np.ascontiguousarray(axes, dtype=np.float32), min(kept, 1.0)
+
+
+def feature_distance(image: np.ndarray, *, radius: float = 4.0, contrast: float = 1.0) -> np.ndarray:
+    """Signed, clipped distance to the salient thin features of ``image``, in [-1, 1].
+
+    Features are pixels whose luminance departs from its local mean (Gaussian,
+    sigma 3 px) by more than ``contrast`` standard deviations of that departure:
+    grooves, mortar, bars, holes. The value is ``+d / radius`` outside them and
+    ``-d / radius`` inside (``d`` the Euclidean distance to the nearest pixel of
+    the other kind), clipped to [-1, 1]. A featureless exemplar gives all ones.
+
+    Parameters
+    ----------
+    image : ndarray (h, w, C), float in [0, 1]
+    radius : float
+        Distance (pixels) at which the channel saturates.
+    contrast : float
+        Threshold of the feature mask, in standard deviations.
+
+    Returns
+    -------
+    ndarray (h, w) float32
+
+    References
+    ----------
+    Lefebvre, Hoppe. Appearance-Space Texture Synthesis. SIGGRAPH 2006, sec. 5
+    (feature distance).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> img = np.full((20, 20, 1), 0.8, np.float32); img[10] = 0.1
+    >>> fd = feature_distance(img)
+    >>> float(fd[10, 5]) < 0 < float(fd[2, 5])
+    True
+    """
+    lum = image.mean(axis=2).astype(np.float32)
+    high = lum - cv2.GaussianBlur(lum, (0, 0), 3.0, borderType=cv2.BORDER_REFLECT)
+    sd = float(high.std())
+    if sd < 1e-6:
+        return np.ones(lum.shape, np.float32)
+    mask = (np.abs(high) > contrast * sd).astype(np.uint8)
+    if mask.all() or not mask.any():
+        return np.ones(lum.shape, np.float32)
+    outside = cv2.distanceTransform(1 - mask, cv2.DIST_L2, 5)
+    inside = cv2.distanceTransform(mask, cv2.DIST_L2, 5)
+    return np.clip((outside - inside) / radius, -1.0, 1.0).astype(np.float32)
+
+
+def _gaussian_weights(window: int, c: int) -> np.ndarray:
+    """Per-entry weights of a (dy, dx, channel) neighbourhood vector: a Gaussian
+    of sigma window/4 per pixel, so the centre dominates as in the paper."""
+    offs = np.arange(window) - window // 2
+    g = np.exp(-(offs[:, None] ** 2 + offs[None, :] ** 2) / (2 * (window / 4.0) ** 2))
+    return np.repeat(np.sqrt(g / g.max()).ravel(), c).astype(np.float32)
+
+
+def appearance_space(
+    exemplar: np.ndarray,
+    *,
+    window: int = 5,
+    dims: int = 8,
+    feature_weight: float = 0.0,
+) -> np.ndarray:
+    """The exemplar transformed to appearance space: (h, w, dims) float32.
+
+    Each pixel becomes the PCA projection (centred) of its Gaussian-weighted
+    ``window x window`` colour neighbourhood. With ``feature_weight > 0`` the
+    signed feature distance (:func:`feature_distance`, times the weight) is
+    appended to the colours first, as an extra channel.
+
+    Parameters
+    ----------
+    exemplar : ndarray (h, w, C), float in [0, 1]
+    window : int
+        Odd neighbourhood side (5 in the paper).
+    dims : int
+        Appearance-space dimensions (8 in the paper); capped at the
+        neighbourhood length.
+    feature_weight : float
+        Weight of the feature-distance channel relative to a colour channel;
+        0 leaves it out.
+
+    Returns
+    -------
+    ndarray (h, w, d) float32, ``d = min(dims, window**2 * channels)``.
+
+    References
+    ----------
+    Lefebvre, Hoppe. Appearance-Space Texture Synthesis. SIGGRAPH 2006.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ex = np.random.default_rng(0).random((16, 16, 3), dtype=np.float32)
+    >>> appearance_space(ex).shape
+    (16, 16, 8)
+    """
+    ex = exemplar if exemplar.ndim == 3 else exemplar[..., None]
+    h, w, _ = ex.shape
+    if feature_weight > 0:
+        fd = feature_distance(ex) * np.float32(feature_weight)
+        ex = np.concatenate([ex, fd[..., None]], axis=2)
+    window = max(1, min(window, h if h % 2 else h - 1, w if w % 2 else w - 1))
+    c = ex.shape[2]
+    nb = neighbourhoods(np.ascontiguousarray(ex, dtype=np.float32), window)
+    nb = nb * _gaussian_weights(window, c)[None, :]
+    mu, axes, _ = pca(nb, min(dims, nb.shape[1]))
+    return np.ascontiguousarray((nb @ axes - mu @ axes).reshape(h, w, -1), dtype=np.float32)
