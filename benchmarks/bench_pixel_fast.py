@@ -1,35 +1,46 @@
 """Fast pixel synthesizer (``synth.pixel_fast``) against the Rust peer and Efros-Leung.
 
-    python benchmarks/bench_pixel_fast.py [--quick] [--peer PATH] [--json PATH]
+    python benchmarks/bench_pixel_fast.py [--quick] [--peer PATH] [--shared DIR] [--json PATH]
+                                          [--figures DIR]
 
 Everything is measured in one run, side by side, so the ratios are comparable on
 a shared machine:
 
-* main table: 128x128 exemplars -> 512x512, time and patch coherence error of
-  ``pixel_fast`` (default settings; its time includes the failure detector it
-  runs at the end) and of the Rust ``texture-synthesis`` CLI 0.8.3 (default
-  settings, ``generate``), run right after on the same 8-bit exemplar; the
-  speed ratio peer / ours. Exemplars: crinklepaper (stochastic), walnut
-  (semi-structured), nops (structured), all 128x128 natively in
-  ../shared/textures, plus the bundled sample pebbles (96x96, upscaled to
-  128x128 with bicubic interpolation);
+* main table: exemplars -> 512x512 (128 px ones; the small GIMP patterns at their
+  own size), and two 1024x1024 rows (a 300 px crop of a concrete photo and a
+  400 px smoke-like soft image with a rare strong colour, generated here, so no
+  licence is involved). Per exemplar: time of ``pixel_fast`` (defaults; its
+  time includes the failure detector it runs at the end) and of the Rust
+  ``texture-synthesis`` CLI 0.8.3 (defaults, ``generate``, seed 0) on the same
+  8-bit exemplar, their ratio, and patch coherence and completeness of both,
+  plus those of the previous pixel-fast algorithm ("before": colour-only
+  neighbourhoods, random-pixel coarsest level, no occurrence penalty), so the
+  table is the before/after ablation too. ``ok`` marks an exemplar where ours is
+  no worse than the peer on both metrics. Exemplars: crinklepaper (stochastic),
+  walnut, nops, pebbles (bundled sample, upscaled), and the structured brick,
+  parquet (parque1), bluesquares (crop 100) from ../shared/textures; a metal
+  grid (floor_holes, crop 128), panels (stone_blocks crop 128; concrete_stained,
+  brick_red downscaled to 128 with area averaging) from ../shared/materials;
 * scaling of ``pixel_fast`` with output area (sides 256, 512, 1024), window
   size (5, 7, 9) and similarity-set size k (1, 4) on walnut;
 * quality against the exact Efros-Leung method (``synth.efros_leung``, window
   11) on small cases (48x48 crops -> 64x64): the same coherence metric, ratio
   ours / Efros-Leung.
 
-Patch coherence error: mean over output 7x7 patches of the RMS difference (per
-pixel-channel) to the nearest exemplar 7x7 patch (``synth.metrics.
-patch_coherence``, exhaustive over the exemplar, on its default seeded subset of
-32768 query patches; a local exact fallback when the metrics module is absent).
+Patch coherence: mean over output 7x7 patches of the RMS difference (per
+pixel-channel) to the nearest exemplar patch (``synth.metrics.patch_coherence``);
+completeness: the same from exemplar patches to the nearest output patch
+(``synth.metrics.patch_completeness``), both on their default seeded subsets.
 
-Prints tables and writes benchmarks/results/pixel_fast.json. ``--quick`` runs tiny
-sizes as a smoke test.
+Prints tables and writes benchmarks/results/pixel_fast.json; ``--figures DIR``
+also writes the before / after / peer picture strips of the structured cases
+(docs/pixel_fast_structured.png, docs/pixel_fast_smoke.png in the README).
+``--quick`` runs tiny sizes as a smoke test.
 """
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
 import platform
@@ -48,9 +59,28 @@ sys.path.insert(0, str(ROOT))
 
 from synth import pixel_fast  # noqa: E402
 
+_PF = importlib.import_module(pixel_fast.__module__)  # the implementing module
 SHARED = ROOT.parent / "shared" / "textures"
 SHARED_NAMES = [("crinklepaper", "stochastic"), ("walnut", "semi-structured"),
                 ("nops", "structured")]
+#: (name, kind, file under ../shared, how it becomes the exemplar, output side).
+MAIN_CASES = [
+    ("crinklepaper", "stochastic", "textures/crinklepaper.png", "crop128", 512),
+    ("walnut", "semi-structured", "textures/walnut.png", "crop128", 512),
+    ("nops", "structured", "textures/nops.png", "crop128", 512),
+    ("pebbles", "bundled sample", None, "pebbles", 512),
+    ("brick", "bricks", "textures/brick.png", "native", 512),
+    ("parque1", "parquet", "textures/parque1.png", "native", 512),
+    ("bluesquares", "grid of squares", "textures/bluesquares.png", "crop100", 512),
+    ("floor_holes", "metal grid", "materials/floor_holes/color.png", "crop128", 512),
+    ("stone_blocks", "panels", "materials/stone_blocks/color.png", "crop128", 512),
+    ("concrete_stained", "panels, grooves", "materials/concrete_stained/color.png", "down128", 512),
+    ("brick_red", "bricks (photo)", "materials/brick_red/color.png", "down128", 512),
+    ("concrete", "photo, 300 px", "materials/concrete/color.png", "crop300", 1024),
+    ("smoke", "soft, rare colour", None, "smoke400", 1024),
+]
+#: Cases shown in the README's before/after figure.
+FIGURE_CASES = ["brick", "parque1", "floor_holes", "stone_blocks", "concrete_stained"]
 
 
 def coherence(out: np.ndarray, ex: np.ndarray, patch: int = 7) -> float:
@@ -83,6 +113,93 @@ def _coherence_local(out, ex, patch, queries=32768, seed=0):
 def quantize(img: np.ndarray) -> np.ndarray:
     """The exemplar as the peer sees it (8-bit), so both methods get the same input."""
     return (np.round(np.clip(img, 0, 1) * 255) / 255).astype(np.float32)
+
+
+def smoke_image(side: int = 400, seed: int = 0) -> np.ndarray:
+    """A smoke-like soft image: grey wisps (smooth fractal noise) on a near-white
+    background, with two or three rare strong orange puffs (about 4% of the
+    area). Generated, so free of any licence; a 400 px one is what the issue
+    asks pixel-fast to synthesize at 1024 without washing the orange out."""
+    rng = np.random.default_rng(seed)
+
+    def fractal(base, octaves, decay, blur):
+        acc = np.zeros((side, side), np.float32)
+        for o in range(octaves):
+            n = rng.standard_normal((base * 2**o, base * 2**o)).astype(np.float32)
+            n = cv2.resize(n, (side, side), interpolation=cv2.INTER_CUBIC)
+            acc += (cv2.GaussianBlur(n, (0, 0), blur) if blur else n) * decay**o
+        return (acc - acc.mean()) / acc.std()
+
+    dens = np.clip((fractal(4, 6, 0.55, 2.0) - 0.3) / 2.0, 0, 1) ** 1.2
+    rare = np.clip((fractal(3, 4, 0.5, 0) - 1.5) / 0.5, 0, 1)
+    white, grey = np.array([0.96, 0.96, 0.95]), np.array([0.35, 0.37, 0.42])
+    orange = np.array([0.90, 0.30, 0.05])
+    img = white * (1 - dens[..., None]) + grey * dens[..., None]
+    img = img * (1 - rare[..., None]) + orange * rare[..., None]
+    return quantize(img.astype(np.float32))
+
+
+def load_case(shared: Path, file: str | None, how: str) -> tuple[np.ndarray | None, str]:
+    """An exemplar of MAIN_CASES (None when its ../shared file is absent)."""
+    if how == "smoke400":
+        return smoke_image(400), "generated smoke-like image, 400x400 (smoke_image)"
+    if how == "pebbles":
+        img = cv2.cvtColor(cv2.imread(str(ROOT / "samples" / "pebbles.png")),
+                           cv2.COLOR_BGR2RGB).astype(np.float32) / 255
+        return (quantize(np.clip(cv2.resize(img, (128, 128), interpolation=cv2.INTER_CUBIC), 0, 1)),
+                "samples/pebbles.png 96x96 upscaled to 128x128 (bicubic)")
+    path = shared / file
+    if not path.exists():
+        return None, f"../shared/{file} absent"
+    img = cv2.cvtColor(cv2.imread(str(path), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+    img = img.astype(np.float32) / 255.0
+    note = f"../shared/{file}"
+    if how.startswith("crop"):
+        side = int(how[4:])
+        img, note = img[:side, :side], note + f" crop {side}x{side}"
+    elif how.startswith("down"):
+        side = int(how[4:])
+        img = np.clip(cv2.resize(img, (side, side), interpolation=cv2.INTER_AREA), 0, 1)
+        note += f" area-downscaled to {side}x{side}"
+    return quantize(np.ascontiguousarray(img)), note
+
+
+#: The module settings that reproduce pixel-fast before appearance space.
+_BEFORE = (("_APP_DIMS", 0), ("_OCCURRENCE", 0.0), ("_INIT_BLOCK", 0.0))
+
+
+class previous_algorithm:
+    """Context: pixel-fast as it was before appearance space (colour-only
+    neighbourhoods, random-pixel coarsest level, no occurrence penalty)."""
+
+    def __enter__(self):
+        self.saved = {k: getattr(_PF, k) for k, _ in _BEFORE}
+        for k, v in _BEFORE:
+            setattr(_PF, k, v)
+
+    def __exit__(self, *exc):
+        for k, v in self.saved.items():
+            setattr(_PF, k, v)
+
+
+def completeness(out: np.ndarray, ex: np.ndarray, patch: int = 7) -> float:
+    from synth.metrics import patch_completeness
+    return float(patch_completeness(out, ex, patch=patch)["mean"])
+
+
+def to_u8(img: np.ndarray) -> np.ndarray:
+    return cv2.cvtColor((np.clip(img, 0, 1) * 255).round().astype(np.uint8), cv2.COLOR_RGB2BGR)
+
+
+def figure_strip(ex, panels, crop: int) -> np.ndarray:
+    """Exemplar (at its own scale, padded) then each output's top-left crop."""
+    gap = np.full((crop, 4, 3), 255, np.uint8)
+    e = to_u8(ex[:crop, :crop])
+    e = np.pad(e, ((0, crop - e.shape[0]), (0, crop - e.shape[1]), (0, 0)), constant_values=255)
+    row = [e]
+    for img in panels:
+        row += [gap, to_u8(img[:crop, :crop])]
+    return np.hstack(row)
 
 
 def load(name: str, side: int) -> tuple[np.ndarray, str]:
@@ -132,6 +249,27 @@ def timed(ex, side, **kw):
     return time.perf_counter() - t0, res
 
 
+def write_figures(folder: Path, figures: dict) -> None:
+    """The README's pictures: per structured case a strip exemplar | before |
+    ours | peer (160 px crops at 1:1), and the smoke case (256 px crops)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for name in FIGURE_CASES:
+        if name in figures:
+            ex, before, ours, out = figures[name]
+            rows.append(figure_strip(ex, [p for p in (before, ours, out) if p is not None], 160))
+            rows.append(np.full((4, rows[-1].shape[1], 3), 255, np.uint8))
+    if rows:
+        cv2.imwrite(str(folder / "pixel_fast_structured.png"), np.vstack(rows[:-1]),
+                    [cv2.IMWRITE_PNG_COMPRESSION, 9])
+    if "smoke" in figures:
+        ex, before, ours, out = figures["smoke"]
+        panels = [cv2.resize(p, (256, 256), interpolation=cv2.INTER_AREA)
+                  for p in (before, ours, out) if p is not None]
+        strip = figure_strip(cv2.resize(ex, (256, 256), interpolation=cv2.INTER_AREA), panels, 256)
+        cv2.imwrite(str(folder / "pixel_fast_smoke.png"), strip, [cv2.IMWRITE_PNG_COMPRESSION, 9])
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="tiny sizes (smoke run)")
@@ -139,13 +277,20 @@ def main(argv=None) -> int:
                     "(default: found on PATH or in ~/.cargo/bin)")
     ap.add_argument("--json", default=str(ROOT / "benchmarks" / "results" / "pixel_fast.json"),
                     help="output JSON (default: %(default)s)")
+    ap.add_argument("--shared", default=str(ROOT.parent / "shared"),
+                    help="the shared textures/materials folder (default: %(default)s)")
+    ap.add_argument("--figures", default=None,
+                    help="folder for the README's before/after/peer figures (default: none)")
     args = ap.parse_args(argv)
+    global SHARED
+    shared = Path(args.shared)
+    SHARED = shared / "textures"
 
     ex_side, out_side = (48, 96) if args.quick else (128, 512)
     scale_sides = (64, 128, 192) if args.quick else (256, 512, 1024)
     windows = (5, 7) if args.quick else (5, 7, 9)
     el_ex, el_out = (24, 32) if args.quick else (48, 64)
-    names = SHARED_NAMES[:2] if args.quick else SHARED_NAMES + [("pebbles", "bundled sample")]
+    cases = MAIN_CASES[:2] + MAIN_CASES[6:7] if args.quick else MAIN_CASES
 
     peer = find_peer(args.peer)
     report = {
@@ -153,45 +298,67 @@ def main(argv=None) -> int:
                    f"Python {platform.python_version()}, NumPy {np.__version__}",
         "quick": args.quick, "exemplar_side": ex_side, "output_side": out_side,
         "peer": peer or None,
-        "peer_settings": "texture-synthesis 0.8.3 defaults: generate --out-size WxH",
-        "metric": "patch coherence error, 7x7, mean RMS per pixel-channel",
+        "peer_settings": "texture-synthesis 0.8.3 defaults: generate --out-size WxH --seed 0",
+        "metric": "patch coherence and completeness, 7x7, mean RMS per pixel-channel",
         "main": [], "scaling_area": [], "scaling_window": [], "scaling_k": [],
         "vs_efros_leung": [],
     }
     if peer is None:
         print("texture-synthesis not found (pass --peer PATH): peer columns skipped")
 
-    print(f"\n== {ex_side}x{ex_side} -> {out_side}x{out_side} ==")
-    print(f"{'exemplar':14s} {'kind':16s} {'ours s':>7s} {'ours coh':>9s} "
-          f"{'peer s':>7s} {'peer coh':>9s} {'speed x':>8s} {'coh ratio':>9s}  flags")
+    print("\n== pixel-fast (before -> ours) vs the peer; coherence / completeness, lower is better ==")
+    print(f"{'exemplar':17s} {'kind':18s} {'size':>12s} {'ours s':>6s} {'peer s':>6s} "
+          f"{'speed':>6s} | {'coh bef':>7s} {'ours':>7s} {'peer':>7s} | {'comp bef':>8s} "
+          f"{'ours':>7s} {'peer':>7s} | ok  flags")
+    figures: dict[str, tuple] = {}
     with tempfile.TemporaryDirectory() as tmpd:
         tmp = Path(tmpd)
-        for name, kind in names:
-            if name == "pebbles":
-                img = cv2.cvtColor(cv2.imread(str(ROOT / "samples" / "pebbles.png")),
-                                   cv2.COLOR_BGR2RGB).astype(np.float32) / 255
-                ex = quantize(np.clip(cv2.resize(img, (ex_side, ex_side),
-                                                 interpolation=cv2.INTER_CUBIC), 0, 1))
-                note = f"samples/pebbles.png 96x96 upscaled to {ex_side}x{ex_side} (bicubic)"
-            else:
-                ex, note = load(name, ex_side)
-            t_ours, res = timed(ex, out_side, seed=0)
-            row = {"exemplar": name, "kind": kind, "source": note, "ours_s": t_ours,
+        for name, kind, file, how, side in cases:
+            ex, note = load_case(shared, file, how)
+            if ex is None:
+                print(f"{name:17s} skipped: {note}")
+                continue
+            if args.quick:
+                ex, side = ex[:48, :48], 96
+            with previous_algorithm():
+                t_before, before = timed(ex, side, seed=0)
+            t_ours, res = timed(ex, side, seed=0)
+            size = f"{ex.shape[0]}->{side}"
+            row = {"exemplar": name, "kind": kind, "source": note, "exemplar_shape": list(ex.shape),
+                   "output_side": side, "ours_s": t_ours, "before_s": t_before,
                    "ours_coherence": coherence(res.image, ex),
+                   "ours_completeness": completeness(res.image, ex),
+                   "before_coherence": coherence(before.image, ex),
+                   "before_completeness": completeness(before.image, ex),
                    "ours_flags": res.flags, "ours_diagnostics": {
                        k: v for k, v in res.diagnostics.items() if k != "failure_scores"}}
+            out = None
             if peer:
-                t_peer, out = run_peer(peer, ex, out_side, tmp)
+                t_peer, out = run_peer(peer, ex, side, tmp)
                 row.update(peer_s=t_peer, peer_coherence=coherence(out, ex),
-                           speed_ratio=t_peer / t_ours)
+                           peer_completeness=completeness(out, ex), speed_ratio=t_peer / t_ours)
                 row["coherence_ratio"] = row["ours_coherence"] / row["peer_coherence"]
+                row["completeness_ratio"] = row["ours_completeness"] / row["peer_completeness"]
+                row["no_worse_than_peer"] = bool(row["coherence_ratio"] <= 1.0
+                                                 and row["completeness_ratio"] <= 1.0)
             report["main"].append(row)
+            if name in FIGURE_CASES or name == "smoke":
+                figures[name] = (ex, before.image, res.image, out)
             flags = ",".join(k for k, v in res.flags.items() if v) or "-"
-            peer_cols = (f"{row['peer_s']:7.2f} {row['peer_coherence']:9.4f} "
-                         f"{row['speed_ratio']:8.1f} {row['coherence_ratio']:9.2f}"
-                         if peer else f"{'-':>7s} {'-':>9s} {'-':>8s} {'-':>9s}")
-            print(f"{name:14s} {kind:16s} {t_ours:7.2f} {row['ours_coherence']:9.4f} "
-                  f"{peer_cols}  {flags}", flush=True)
+            if peer:
+                pc = (f"{row['peer_s']:6.1f} {row['speed_ratio']:5.1f}x | "
+                      f"{row['before_coherence']:7.4f} {row['ours_coherence']:7.4f} "
+                      f"{row['peer_coherence']:7.4f} | {row['before_completeness']:8.4f} "
+                      f"{row['ours_completeness']:7.4f} {row['peer_completeness']:7.4f} | "
+                      f"{'yes' if row['no_worse_than_peer'] else 'NO ':3s}")
+            else:
+                pc = (f"{'-':>6s} {'-':>6s} | {row['before_coherence']:7.4f} "
+                      f"{row['ours_coherence']:7.4f} {'-':>7s} | {row['before_completeness']:8.4f} "
+                      f"{row['ours_completeness']:7.4f} {'-':>7s} | -  ")
+            print(f"{name:17s} {kind:18s} {size:>12s} {t_ours:6.2f} {pc}  {flags}", flush=True)
+
+    if args.figures and figures:
+        write_figures(Path(args.figures), figures)
 
     ex, _ = load("walnut", ex_side)
     print(f"\n== scaling with output area (walnut {ex_side}x{ex_side}, window 7) ==")
@@ -212,7 +379,7 @@ def main(argv=None) -> int:
 
     print(f"\n== similarity-set size k (walnut, {out_side}x{out_side}) ==")
     for kk in (1, 4):
-        t, res = timed(ex, out_side, k=kk, seed=0)
+        t, res = timed(ex, out_side, candidates=kk, seed=0)
         c = coherence(res.image, ex)
         report["scaling_k"].append({"k": kk, "seconds": t, "coherence": c,
                                     "coherent_fraction": res.diagnostics["coherent_fraction"]})
@@ -241,11 +408,23 @@ def main(argv=None) -> int:
                   f" | ratio {c_o / c_el:.2f}", flush=True)
 
     if report["main"] and peer:
-        sp = [r["speed_ratio"] for r in report["main"]]
-        cr = [r["coherence_ratio"] for r in report["main"]]
-        report["summary"] = {"min_speed_ratio": min(sp), "max_coherence_ratio": max(cr)}
-        print(f"\nspeed ratio peer/ours: min {min(sp):.1f}x; "
-              f"coherence ours/peer: max {max(cr):.2f}")
+        main_rows = report["main"]
+        sp = {r["exemplar"]: r["speed_ratio"] for r in main_rows}
+        worse = [r["exemplar"] for r in main_rows if not r["no_worse_than_peer"]]
+        report["summary"] = {
+            "min_speed_ratio_512": min((v for r in main_rows if r["output_side"] == 512
+                                        for v in [sp[r["exemplar"]]]), default=None),
+            "min_speed_ratio_1024": min((v for r in main_rows if r["output_side"] == 1024
+                                         for v in [sp[r["exemplar"]]]), default=None),
+            "max_coherence_ratio": max(r["coherence_ratio"] for r in main_rows),
+            "max_completeness_ratio": max(r["completeness_ratio"] for r in main_rows),
+            "worse_than_peer": worse,
+        }
+        sm = report["summary"]
+        print(f"\nspeed ratio peer/ours: min {sm['min_speed_ratio_512'] or float('nan'):.1f}x at 512, "
+              f"{sm['min_speed_ratio_1024'] or float('nan'):.1f}x at 1024; ours/peer: coherence max "
+              f"{sm['max_coherence_ratio']:.2f}, completeness max {sm['max_completeness_ratio']:.2f}; "
+              f"worse than the peer on: {', '.join(worse) or 'none'}")
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(report, indent=2))

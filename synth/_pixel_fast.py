@@ -4,8 +4,12 @@ The output is held as a map of exemplar coordinates ``S`` (which is directly the
 provenance map), refined coarse to fine over a Gaussian pyramid of the exemplar,
 in the manner of Lefebvre & Hoppe's parallel synthesis:
 
-1. *Coarsest level*: every output pixel gets a uniformly random exemplar
-   coordinate; structure then emerges from the correction passes.
+1. *Coarsest level*: the output is tiled with small blocks (a quarter of the
+   coarsest exemplar side), each a verbatim copy from a random exemplar
+   offset; structure then grows from the correction passes. Independent random
+   pixels (the previous start) were pulled by the correction towards the
+   texture's dominant mode: a rare strong colour washed out and lines broke
+   into stubs. Blocks start with the exemplar's own histogram and structure.
 2. *Upsampling*: a child pixel ``(2y + dy, 2x + dx)`` inherits its parent's
    coordinate as ``2 S[y, x] + (dy, dx)``, so coherent patches stay coherent
    and grow with the resolution.
@@ -21,12 +25,19 @@ in the manner of Lefebvre & Hoppe's parallel synthesis:
    Pixels are split into 2x2 interleaved subsets updated one after the other
    (Lefebvre & Hoppe's sub-passes), each subset one vectorised NumPy step.
 
-Neighbourhoods are compared in a PCA-reduced space (``pca_dims`` components of
-the ``window**2 * C`` colours), which turns candidate scoring into gathers of
-short precomputed vectors plus one matrix product per subset. The similarity
-sets are an exact k-nearest-neighbour search (k-d tree) in the leading PCA
-components, excluding each location's own vicinity so the alternatives really
-lie elsewhere.
+Neighbourhoods are compared in *appearance space* (Lefebvre & Hoppe 2006,
+:mod:`synth.appearance`): every exemplar pixel is first replaced by the 8-D
+PCA projection of its Gaussian-weighted 5x5 colour neighbourhood, computed at
+the finest level and downsampled with the colour pyramid; the ``window**2 * 8``
+vectors of a synthesis neighbourhood are then PCA-reduced to ``pca_dims``
+components, which turns candidate scoring into gathers of short precomputed
+vectors plus one matrix product per subset. The similarity sets are an exact
+k-nearest-neighbour search (k-d tree) in the leading components, excluding
+each location's own vicinity so the alternatives really lie elsewhere.
+
+At the coarse levels an occurrence penalty (Kaspar et al. 2015) keeps the use
+of the exemplar balanced: a candidate's distance is raised in proportion to how
+often the output already uses its exemplar window, relative to an even use.
 
 A pixel whose whole window is one verbatim copy already matches its source
 exactly (distance 0, the best possible), so the correction skips it: the work
@@ -42,7 +53,12 @@ Defaults (window 7, k 1, 2 passes, jitter 0.1, 24 PCA dimensions, coarsest level
 nops) for patch coherence error together with the failure detectors of
 :mod:`synth.detect`: one more level or no jitter lowered the coherence error
 further but produced verbatim copies of over half the exemplar (flagged), and
-``k = 4`` cost about twice the time for no lower error. See
+``k = 4`` cost about twice the time for no lower error. The appearance space,
+block start and occurrence weight (0.1, coarse levels only) were chosen by a
+sweep at 128 -> 256 on 10 exemplars (stochastic, bricks, parquet, grids, panels)
+and a soft 200 px image with a rare colour -> 512, against the Rust peer, for coherence and
+completeness; ``k > 1`` and a 9x9 coarse window were measured there too and
+did not pay, nor did a feature-distance channel. See
 ``benchmarks/bench_pixel_fast.py``.
 
 Limits: the exemplar is taken as non-tileable (no ``exemplar_tileable``); on
@@ -581,8 +597,8 @@ def pixel_fast(
           was a coherent candidate ``S[p + d] - d`` (1 when ``k == 1``);
         - ``verbatim_fraction``: share of pixels whose whole window is one
           verbatim copy of the exemplar;
-        - ``pca_variance``: share of neighbourhood variance kept by the PCA
-          space at the finest level.
+        - ``pca_variance``: share of neighbourhood variance (of the
+          appearance-space vectors) kept by the PCA space at the finest level.
 
         ``seam_cost`` holds the Kwatra seam costs implied by the provenance.
 
@@ -602,6 +618,9 @@ def pixel_fast(
     References
     ----------
     Lefebvre, Hoppe. Parallel Controllable Texture Synthesis. SIGGRAPH 2005.
+    Lefebvre, Hoppe. Appearance-Space Texture Synthesis. SIGGRAPH 2006.
+    Kaspar, Neubert, Lischinski, Pauly, Kopf. Self Tuning Texture Optimization.
+    Eurographics 2015 (occurrence penalty).
     Tong, Zhang, Liu, Wang, Guo, Shum. Synthesis of Bidirectional Texture
     Functions on Arbitrary Surfaces. SIGGRAPH 2002 (k-coherence search).
     Ashikhmin. Synthesizing Natural Textures. I3D 2001.
@@ -625,13 +644,18 @@ def pixel_fast(
     )
 
 
+def _compared_len(window: int, C: int) -> int:
+    """Length of a compared neighbourhood: window**2 appearance-space vectors."""
+    return window * window * (min(_APP_DIMS, 25 * C) if _APP_DIMS > 0 else C)
+
+
 def _memory(H, W, C, h, w, window, k, pca_dims) -> int:
     """Peak bytes: coordinate maps and their padded/integral copies, the result
     (image, seam costs and their temporaries), one chunk of candidates, and the
     finest exemplar level's tables (about 400 bytes per output pixel were
     measured at 1024x1024 RGB, detector included). ``D`` is the length of a
     compared neighbourhood: window**2 appearance-space vectors."""
-    D = window * window * (min(_APP_DIMS, 25 * C) if _APP_DIMS > 0 else C)
+    D = _compared_len(window, C)
     d = min(pca_dims, D)
     return (
         H * W * (200 + 64 * C)
@@ -676,7 +700,7 @@ def _core(job: Job) -> Output:
     small = _memory(H, W, C, h, w, min(window, 7), k_eff, pca_dims)
     if window > 7 and small * 2 < nbytes and not job.allow_large:
         check_memory(nbytes, what=f"pixel-fast with {{window=}} (a {window}x{window} "
-                     f"neighbourhood of {window * window * C} values per exemplar pixel)",
+                     f"neighbourhood of {_compared_len(window, C)} values per exemplar pixel)",
                      allow_large=job.allow_large, cause="window", values={"window": window})
     check_memory(nbytes, what=f"a {W}x{H} pixel-fast output", allow_large=job.allow_large)
 

@@ -237,3 +237,85 @@ def test_empty_exemplar_and_memory_guard():
         pixel_fast(np.zeros((0, 5), np.float32), 8)
     with pytest.raises(ValueError, match="memory"):
         pixel_fast(sample("gravel"), 30000)
+
+
+def _impl():
+    """The module implementing pixel_fast (robust to it being renamed)."""
+    import importlib
+    return importlib.import_module(pixel_fast.__module__)
+
+
+#: Settings of the module that reproduce pixel-fast before appearance space,
+#: block initialisation and the occurrence penalty.
+_BEFORE = {"_APP_DIMS": 0, "_OCCURRENCE": 0.0, "_INIT_BLOCK": 0.0}
+
+
+def test_deterministic_for_a_seed_on_a_structured_tileable_case():
+    ex = sample("brick")[:64, :64]
+    a = pixel_fast(ex, (72, 80), tileable=True, seed=11)
+    b = pixel_fast(ex, (72, 80), tileable=True, seed=11)
+    assert a.image.tobytes() == b.image.tobytes()
+    assert np.array_equal(a.source, b.source)
+    assert _copied(a, ex)
+
+
+def test_appearance_vectors_tell_structural_positions_apart():
+    # Background pixels beside 1-px lines: left half horizontal lines, right half
+    # vertical ones. Every background pixel has the same colour, so a colour-only
+    # nearest neighbour cannot tell "just above a horizontal line" from "just left
+    # of a vertical one" (six such classes: chance is about 1/6 and the colour
+    # tie is broken by index). A 5x5 appearance vector encodes the position
+    # relative to the lines, so its nearest neighbour is of the same class
+    # except where its 5x5 window straddles the two halves (excluded).
+    from synth.appearance import appearance_space
+    ex = np.full((48, 48, 3), 0.8, np.float32)
+    ex[::4, :24] = 0.2
+    ex[:, 24::4] = 0.2
+    yy, xx = np.mgrid[:48, :48]
+    cls = np.where(xx < 24, yy % 4, 4 + xx % 4)
+    keep = (ex[..., 0] > 0.5) & (np.abs(xx - 23.5) > 3) & (xx > 3) & (xx < 44) & (yy > 3) & (yy < 44)
+
+    def nn_accuracy(feat):
+        f = feat.reshape(48 * 48, -1)[keep.ravel()].astype(np.float64)
+        c = cls.ravel()[keep.ravel()]
+        d = ((f[:, None, :] - f[None, :, :]) ** 2).sum(-1)
+        np.fill_diagonal(d, np.inf)
+        return float((c[d.argmin(1)] == c).mean())
+
+    assert nn_accuracy(appearance_space(ex)) > 0.95
+    assert nn_accuracy(ex) < 0.5
+
+
+def test_occurrence_penalty_is_flat_for_even_use_and_highest_where_overused():
+    impl = _impl()
+    ex = sample("gravel")[:32, :32]
+    lev = impl._Level(ex[..., None], ex[..., None], 5, 1, 8)
+    # Even use: the output tiles the exemplar exactly twice each way, so every
+    # location is used as often as an even use gives and the penalty is the
+    # weight times the level's feature scale everywhere.
+    yy, xx = np.mgrid[:64, :64]
+    S = np.stack([yy % 32, xx % 32], axis=-1).astype(np.int32)
+    pen = impl._occurrence_penalty(S, lev, 0.5)
+    assert np.allclose(pen, 0.5 * lev.scale, rtol=1e-5)
+    # Half of the output copying one 8x8 corner: that corner is over-used.
+    S[:32] = np.stack([yy[:32] % 8, xx[:32] % 8], axis=-1)
+    pen = impl._occurrence_penalty(S, lev, 0.5).reshape(32, 32)
+    assert pen[2:6, 2:6].min() > pen[16:, 16:].max()
+    assert impl._occurrence_penalty(S, lev, 0.0) is None
+
+
+def test_new_algorithm_is_more_complete_on_a_structured_photo(monkeypatch):
+    # Completeness (every exemplar patch found somewhere in the output) is what
+    # the block initialisation and the occurrence penalty are for. On the brick
+    # photo (96 -> 192) it measured 0.0024-0.0035 over 4 seeds, against
+    # 0.0047-0.0080 before. The test asks only that all 3 new runs beat all 3 old
+    # ones: if the change did nothing, that order would arise with probability
+    # 1/20 (3 of 6 exchangeable values ranked lowest).
+    from synth.metrics import patch_completeness
+    ex = np.ascontiguousarray(sample("brick")[:96, :96])
+    new = [patch_completeness(pixel_fast(ex, 192, seed=s).image, ex)["mean"] for s in range(3)]
+    impl = _impl()
+    for key, value in _BEFORE.items():
+        monkeypatch.setattr(impl, key, value)
+    old = [patch_completeness(pixel_fast(ex, 192, seed=s).image, ex)["mean"] for s in range(3)]
+    assert max(new) < min(old), (new, old)
