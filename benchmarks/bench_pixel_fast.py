@@ -98,13 +98,13 @@ def _coherence_local(out, ex, patch, queries=32768, seed=0):
     ex = ex if ex.ndim == 3 else ex[..., None]
     d = patch * patch * ex.shape[2]
     E = swv(ex, (patch, patch), axis=(0, 1)).reshape(-1, d).astype(np.float32)
-    O = swv(out, (patch, patch), axis=(0, 1)).reshape(-1, d).astype(np.float32)
-    if len(O) > queries:
-        O = O[np.sort(np.random.default_rng(seed).choice(len(O), queries, replace=False))]
+    Q = swv(out, (patch, patch), axis=(0, 1)).reshape(-1, d).astype(np.float32)
+    if len(Q) > queries:
+        Q = Q[np.sort(np.random.default_rng(seed).choice(len(Q), queries, replace=False))]
     e2 = (E.astype(np.float64) ** 2).sum(1)
-    best = np.empty(len(O))
-    for s in range(0, len(O), 2048):
-        o = O[s:s + 2048]
+    best = np.empty(len(Q))
+    for s in range(0, len(Q), 2048):
+        o = Q[s:s + 2048]
         dist = (o.astype(np.float64) ** 2).sum(1)[:, None] + e2[None] - 2 * (o @ E.T)
         best[s:s + 2048] = dist.min(1)
     return float(np.sqrt(np.maximum(best, 0) / d).mean())

@@ -32,8 +32,8 @@ def _coherence(out, ex, patch=7):
     ex = ex if ex.ndim == 3 else ex[..., None]
     d = patch * patch * ex.shape[2]
     E = swv(ex, (patch, patch), axis=(0, 1)).reshape(-1, d).astype(np.float64)
-    O = swv(out, (patch, patch), axis=(0, 1)).reshape(-1, d).astype(np.float64)
-    dist = (O**2).sum(1)[:, None] + (E**2).sum(1)[None] - 2 * O @ E.T
+    Q = swv(out, (patch, patch), axis=(0, 1)).reshape(-1, d).astype(np.float64)
+    dist = (Q**2).sum(1)[:, None] + (E**2).sum(1)[None] - 2 * Q @ E.T
     return float(np.sqrt(np.maximum(dist.min(1), 0) / d).mean())
 
 
