@@ -62,9 +62,13 @@ did not pay, nor did a feature-distance channel. See
 ``benchmarks/bench_pixel_fast.py``.
 
 Limits: the exemplar is taken as non-tileable (no ``exemplar_tileable``); on
-small exemplars (48x48 -> 64x64) the patch coherence error was 1.2-1.5x that
-of exact Efros-Leung (window 11); like every coherence method the output is a
-mosaic of verbatim copies joined at seams, with no blending.
+small exemplars (48x48 -> 64x64) the patch coherence error was 0.94-1.83x that
+of exact Efros-Leung (window 11; nops the worst); like every coherence method
+the output is a mosaic of verbatim copies joined at seams, with no blending.
+The block start makes the copies larger: the ``verbatim`` flag of
+:mod:`synth.detect` rose on some stochastic exemplars (crinklepaper, walnut at
+128 -> 512), and on a soft image the straight block edges can survive as cuts
+(coherence 2.25x the peer's on the benchmark's smoke image, completeness 0.14x).
 """
 from __future__ import annotations
 
