@@ -178,10 +178,12 @@ class _Level:
 
     ``ex`` holds the colours (what is copied and what the match error is
     measured on); ``app`` the per-pixel vectors whose neighbourhoods are
-    compared, the appearance-space exemplar (or the colours themselves).
+    compared, the appearance-space exemplar (default: the colours themselves).
     """
 
-    def __init__(self, ex: np.ndarray, app: np.ndarray, window: int, k: int, dims: int):
+    def __init__(self, ex: np.ndarray, window: int, k: int, dims: int,
+                 app: np.ndarray | None = None):
+        app = ex if app is None else app
         self.ex = ex
         self.h, self.w, self.c = ex.shape
         self.window = window
@@ -440,7 +442,7 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
     for li, (exl, app, (oh, ow)) in enumerate(zip(pyr, feats, shapes)):
         lh, lw = exl.shape[:2]
         last = li == len(pyr) - 1
-        lev = _Level(exl, app, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims)
+        lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims, app)
         windows.append(lev.window)
         if S is None and cons is not None:
             # Masks and holes start from their own valid coordinates.
@@ -474,8 +476,8 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
         # balancing there cost coherence on the benchmark for no completeness.
         occ = 0.0 if last else _OCCURRENCE
         for p in range(npass):
-            _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa, occ,
-                     valid=valid, free=free, alias=alias)
+            _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa,
+                     occurrence=occ, valid=valid, free=free, alias=alias)
         bar.update(1)
     return S, lev
 

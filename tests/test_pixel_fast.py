@@ -289,7 +289,7 @@ def test_appearance_vectors_tell_structural_positions_apart():
 def test_occurrence_penalty_is_flat_for_even_use_and_highest_where_overused():
     impl = _impl()
     ex = sample("gravel")[:32, :32]
-    lev = impl._Level(ex[..., None], ex[..., None], 5, 1, 8)
+    lev = impl._Level(ex[..., None], 5, 1, 8)
     # Even use: the output tiles the exemplar exactly twice each way, so every
     # location is used as often as an even use gives and the penalty is the
     # weight times the level's feature scale everywhere.
