@@ -31,7 +31,6 @@ import sys
 import time
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -39,6 +38,7 @@ sys.path.insert(0, str(ROOT))
 
 from texcore.blas import single_thread_blas  # noqa: E402
 from synth._efros_leung import efros_leung, efros_leung_reference  # noqa: E402
+from texsynth.io import read_rgb  # noqa: E402
 
 SHARED = ROOT.parent / "shared" / "textures"
 
@@ -47,8 +47,7 @@ def load_exemplar(name: str, side: int) -> tuple[np.ndarray, str]:
     path = SHARED / f"{name}.png"
     if not path.exists():
         path = ROOT / "samples" / "pebbles.png"
-    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    img = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB).astype(np.float32) / 255.0
+    img = read_rgb(path)
     return np.ascontiguousarray(img[:side, :side]), str(path.relative_to(ROOT.parent))
 
 

@@ -60,21 +60,13 @@ DISTANCE = 4.0
 
 
 def synthesized_texture(size: int) -> tuple[np.ndarray, str]:
-    """A tileable synthesized texture (image quilting of the pebbles sample), or the
-    bundled sample resized when synthesis is not importable."""
-    import cv2
-
+    """A tileable synthesized texture (image quilting of the pebbles sample)."""
+    import synth
     from texsynth.io import read_image
 
     ex = read_image(ROOT / "samples" / "pebbles.png")
-    try:
-        import synth
-
-        res = synth.quilt(ex, (size, size), tileable=True, seed=0)
-        return np.ascontiguousarray(res.image, np.float32), f"synth.quilt(pebbles, tileable, seed=0), {size}x{size}"
-    except Exception as exc:  # noqa: BLE001 - any failure: fall back, and say so
-        img = cv2.resize(ex, (size, size), interpolation=cv2.INTER_CUBIC)
-        return np.clip(img, 0, 1).astype(np.float32), f"samples/pebbles.png resized to {size} (synthesis failed: {exc})"
+    res = synth.quilt(ex, (size, size), tileable=True, seed=0)
+    return np.ascontiguousarray(res.image, np.float32), f"synth.quilt(pebbles, tileable, seed=0), {size}x{size}"
 
 
 def plane_view(theta_deg: float, size: int, texels: float, tex_side: int):

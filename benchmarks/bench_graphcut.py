@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 import statistics
 import subprocess
 import sys
@@ -47,16 +46,9 @@ SHARED = ROOT.parent / "shared" / "textures"
 STRUCTURED = ["brick", "parque1", "burlap", "bluesquares", "nops"]
 
 
-def read_rgb(path: Path) -> np.ndarray:
-    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if bgr is None:
-        raise FileNotFoundError(path)
-    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB).astype(np.float32) / 255.0
-
-
-def write_rgb(path: Path, img: np.ndarray) -> None:
-    u8 = (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)
-    cv2.imwrite(str(path), cv2.cvtColor(u8, cv2.COLOR_RGB2BGR))
+from texsynth.io import read_rgb  # noqa: E402
+from texsynth.io import write_image as write_rgb  # noqa: E402
+from texsynth.peer import find_peer, run_peer  # noqa: E402
 
 
 def load_exemplar(name: str, min_side: int = 128):
@@ -71,14 +63,6 @@ def load_exemplar(name: str, min_side: int = 128):
     return np.ascontiguousarray(img), (h, w), scale
 
 
-def find_peer(path: str | None):
-    for cand in (path, shutil.which("texture-synthesis"),
-                 os.path.expanduser("~/.cargo/bin/texture-synthesis")):
-        if cand and os.path.isfile(cand) and os.access(cand, os.X_OK):
-            return cand
-    return None
-
-
 def _children_cpu() -> float:
     import resource
 
@@ -86,15 +70,11 @@ def _children_cpu() -> float:
     return ru.ru_utime + ru.ru_stime
 
 
-def run_peer(peer: str, ex_png: Path, size: int, out_png: Path):
-    """Run the peer with default settings; (wall s, CPU s over all its threads, image)."""
-    cmd = [peer, "--out-size", f"{size}x{size}", "-o", str(out_png), "generate", str(ex_png)]
-    c0, t = _children_cpu(), time.perf_counter()
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    dt, cpu = time.perf_counter() - t, _children_cpu() - c0
-    if proc.returncode != 0 or not out_png.exists():
-        raise RuntimeError(f"peer failed ({proc.returncode}): {proc.stderr[-500:]}")
-    return dt, cpu, read_rgb(out_png)
+def timed_peer(peer: str, ex: np.ndarray, size: int):
+    """The peer (texsynth.peer) with default settings; (wall s, CPU s over all its threads, image)."""
+    c0 = _children_cpu()
+    res = run_peer(ex, (size, size), binary=peer)
+    return res.elapsed, _children_cpu() - c0, res.image
 
 
 def log(msg: str) -> None:
@@ -167,9 +147,7 @@ def peer_comparison(peer, ex, size, tmp, repeats):
         "ours_refine_passes": res.diagnostics["refine_passes"],
     }
     if peer:
-        ex_png = tmp / "peer_ex.png"
-        write_rgb(ex_png, ex)
-        dt, cpu, _ = run_peer(peer, ex_png, size, tmp / "peer_out.png")
+        dt, cpu, _ = timed_peer(peer, ex, size)
         row["peer_wall_s"] = dt
         row["peer_cpu_s"] = cpu
         row["speedup"] = dt / row["ours_median_s"]
@@ -217,9 +195,7 @@ def quality(peer, names, size, tmp):
             "ours_s": res.elapsed,
         }
         if peer:
-            ex_png = tmp / f"{name}.png"
-            write_rgb(ex_png, ex)
-            dt, _, img = run_peer(peer, ex_png, size, tmp / f"{name}_peer.png")
+            dt, _, img = timed_peer(peer, ex, size)
             row["peer_coherence"] = patch_coherence(img, ex)["mean"]
             row["peer_s"] = dt
         rows.append(row)

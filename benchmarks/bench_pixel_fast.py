@@ -44,10 +44,7 @@ import importlib
 import json
 import os
 import platform
-import shutil
-import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -58,6 +55,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from synth import pixel_fast  # noqa: E402
+from texsynth.io import read_rgb  # noqa: E402
+from texsynth.peer import find_peer, run_peer  # noqa: E402
 
 _PF = importlib.import_module(pixel_fast.__module__)  # the implementing module
 SHARED = ROOT.parent / "shared" / "textures"
@@ -84,30 +83,9 @@ FIGURE_CASES = ["brick", "parque1", "floor_holes", "stone_blocks", "concrete_sta
 
 
 def coherence(out: np.ndarray, ex: np.ndarray, patch: int = 7) -> float:
-    try:
-        from synth.metrics import patch_coherence
-    except ImportError:
-        return _coherence_local(out, ex, patch)
+    from synth.metrics import patch_coherence
+
     return float(patch_coherence(out, ex, patch=patch)["mean"])
-
-
-def _coherence_local(out, ex, patch, queries=32768, seed=0):
-    """Exact nearest-patch RMS by blocked matrix products, on a seeded query subset."""
-    from numpy.lib.stride_tricks import sliding_window_view as swv
-    out = out if out.ndim == 3 else out[..., None]
-    ex = ex if ex.ndim == 3 else ex[..., None]
-    d = patch * patch * ex.shape[2]
-    E = swv(ex, (patch, patch), axis=(0, 1)).reshape(-1, d).astype(np.float32)
-    Q = swv(out, (patch, patch), axis=(0, 1)).reshape(-1, d).astype(np.float32)
-    if len(Q) > queries:
-        Q = Q[np.sort(np.random.default_rng(seed).choice(len(Q), queries, replace=False))]
-    e2 = (E.astype(np.float64) ** 2).sum(1)
-    best = np.empty(len(Q))
-    for s in range(0, len(Q), 2048):
-        o = Q[s:s + 2048]
-        dist = (o.astype(np.float64) ** 2).sum(1)[:, None] + e2[None] - 2 * (o @ E.T)
-        best[s:s + 2048] = dist.min(1)
-    return float(np.sqrt(np.maximum(best, 0) / d).mean())
 
 
 def quantize(img: np.ndarray) -> np.ndarray:
@@ -208,8 +186,7 @@ def load(name: str, side: int) -> tuple[np.ndarray, str]:
     if not path.exists():
         path = ROOT / "samples" / "pebbles.png"
         note = f"samples/pebbles.png (stand-in: {name} absent)"
-    img = cv2.cvtColor(cv2.imread(str(path), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
-    img = img.astype(np.float32) / 255.0
+    img = read_rgb(path)
     h, w = img.shape[:2]
     if min(h, w) >= side:
         img = img[:side, :side]
@@ -221,26 +198,10 @@ def load(name: str, side: int) -> tuple[np.ndarray, str]:
     return quantize(img), note
 
 
-def find_peer(arg: str | None) -> str | None:
-    for cand in (arg, shutil.which("texture-synthesis"),
-                 os.path.expanduser("~/.cargo/bin/texture-synthesis")):
-        if cand and os.path.isfile(cand) and os.access(cand, os.X_OK):
-            return cand
-    return None
-
-
-def run_peer(peer: str, ex: np.ndarray, side: int, tmp: Path) -> tuple[float, np.ndarray]:
-    src, dst = tmp / "ex.png", tmp / "out.png"
-    cv2.imwrite(str(src), cv2.cvtColor((ex * 255).round().astype(np.uint8), cv2.COLOR_RGB2BGR))
-    if dst.exists():
-        dst.unlink()
-    t0 = time.perf_counter()
-    subprocess.run([peer, "--out-size", f"{side}x{side}", "--no-progress", "-o", str(dst),
-                    "generate", str(src)], check=True, stdout=subprocess.DEVNULL,
-                   stderr=subprocess.DEVNULL)
-    elapsed = time.perf_counter() - t0
-    out = cv2.cvtColor(cv2.imread(str(dst), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
-    return elapsed, out.astype(np.float32) / 255.0
+def peer_run(peer: str, ex: np.ndarray, side: int) -> tuple[float, np.ndarray]:
+    """The peer (texsynth.peer) with default settings: wall time and image."""
+    res = run_peer(ex, (side, side), binary=peer)
+    return res.elapsed, res.image
 
 
 def timed(ex, side, **kw):
@@ -321,51 +282,49 @@ def main(argv=None) -> int:
           f"{'speed':>6s} | {'coh bef':>7s} {'ours':>7s} {'peer':>7s} | {'comp bef':>8s} "
           f"{'ours':>7s} {'peer':>7s} | ok  flags")
     figures: dict[str, tuple] = {}
-    with tempfile.TemporaryDirectory() as tmpd:
-        tmp = Path(tmpd)
-        for name, kind, file, how, side in cases:
-            ex, note = load_case(shared, file, how)
-            if ex is None:
-                print(f"{name:17s} skipped: {note}")
-                continue
-            if args.quick:
-                ex, side = ex[:48, :48], 96
-            with previous_algorithm():
-                t_before, before = timed(ex, side, seed=0)
-            t_ours, res = timed(ex, side, seed=0)
-            size = f"{ex.shape[0]}->{side}"
-            row = {"exemplar": name, "kind": kind, "source": note, "exemplar_shape": list(ex.shape),
-                   "output_side": side, "ours_s": t_ours, "before_s": t_before,
-                   "ours_coherence": coherence(res.image, ex),
-                   "ours_completeness": completeness(res.image, ex),
-                   "before_coherence": coherence(before.image, ex),
-                   "before_completeness": completeness(before.image, ex),
-                   "ours_flags": res.flags, "ours_diagnostics": {
-                       k: v for k, v in res.diagnostics.items() if k != "failure_scores"}}
-            out = None
-            if peer:
-                t_peer, out = run_peer(peer, ex, side, tmp)
-                row.update(peer_s=t_peer, peer_coherence=coherence(out, ex),
-                           peer_completeness=completeness(out, ex), speed_ratio=t_peer / t_ours)
-                row["coherence_ratio"] = row["ours_coherence"] / row["peer_coherence"]
-                row["completeness_ratio"] = row["ours_completeness"] / row["peer_completeness"]
-                row["no_worse_than_peer"] = bool(row["coherence_ratio"] <= 1.0
-                                                 and row["completeness_ratio"] <= 1.0)
-            report["main"].append(row)
-            if name in FIGURE_CASES or name == "smoke":
-                figures[name] = (ex, before.image, res.image, out)
-            flags = ",".join(k for k, v in res.flags.items() if v) or "-"
-            if peer:
-                pc = (f"{row['peer_s']:6.1f} {row['speed_ratio']:5.1f}x | "
-                      f"{row['before_coherence']:7.4f} {row['ours_coherence']:7.4f} "
-                      f"{row['peer_coherence']:7.4f} | {row['before_completeness']:8.4f} "
-                      f"{row['ours_completeness']:7.4f} {row['peer_completeness']:7.4f} | "
-                      f"{'yes' if row['no_worse_than_peer'] else 'NO ':3s}")
-            else:
-                pc = (f"{'-':>6s} {'-':>6s} | {row['before_coherence']:7.4f} "
-                      f"{row['ours_coherence']:7.4f} {'-':>7s} | {row['before_completeness']:8.4f} "
-                      f"{row['ours_completeness']:7.4f} {'-':>7s} | -  ")
-            print(f"{name:17s} {kind:18s} {size:>12s} {t_ours:6.2f} {pc}  {flags}", flush=True)
+    for name, kind, file, how, side in cases:
+        ex, note = load_case(shared, file, how)
+        if ex is None:
+            print(f"{name:17s} skipped: {note}")
+            continue
+        if args.quick:
+            ex, side = ex[:48, :48], 96
+        with previous_algorithm():
+            t_before, before = timed(ex, side, seed=0)
+        t_ours, res = timed(ex, side, seed=0)
+        size = f"{ex.shape[0]}->{side}"
+        row = {"exemplar": name, "kind": kind, "source": note, "exemplar_shape": list(ex.shape),
+               "output_side": side, "ours_s": t_ours, "before_s": t_before,
+               "ours_coherence": coherence(res.image, ex),
+               "ours_completeness": completeness(res.image, ex),
+               "before_coherence": coherence(before.image, ex),
+               "before_completeness": completeness(before.image, ex),
+               "ours_flags": res.flags, "ours_diagnostics": {
+                   k: v for k, v in res.diagnostics.items() if k != "failure_scores"}}
+        out = None
+        if peer:
+            t_peer, out = peer_run(peer, ex, side)
+            row.update(peer_s=t_peer, peer_coherence=coherence(out, ex),
+                       peer_completeness=completeness(out, ex), speed_ratio=t_peer / t_ours)
+            row["coherence_ratio"] = row["ours_coherence"] / row["peer_coherence"]
+            row["completeness_ratio"] = row["ours_completeness"] / row["peer_completeness"]
+            row["no_worse_than_peer"] = bool(row["coherence_ratio"] <= 1.0
+                                             and row["completeness_ratio"] <= 1.0)
+        report["main"].append(row)
+        if name in FIGURE_CASES or name == "smoke":
+            figures[name] = (ex, before.image, res.image, out)
+        flags = ",".join(k for k, v in res.flags.items() if v) or "-"
+        if peer:
+            pc = (f"{row['peer_s']:6.1f} {row['speed_ratio']:5.1f}x | "
+                  f"{row['before_coherence']:7.4f} {row['ours_coherence']:7.4f} "
+                  f"{row['peer_coherence']:7.4f} | {row['before_completeness']:8.4f} "
+                  f"{row['ours_completeness']:7.4f} {row['peer_completeness']:7.4f} | "
+                  f"{'yes' if row['no_worse_than_peer'] else 'NO ':3s}")
+        else:
+            pc = (f"{'-':>6s} {'-':>6s} | {row['before_coherence']:7.4f} "
+                  f"{row['ours_coherence']:7.4f} {'-':>7s} | {row['before_completeness']:8.4f} "
+                  f"{row['ours_completeness']:7.4f} {'-':>7s} | -  ")
+        print(f"{name:17s} {kind:18s} {size:>12s} {t_ours:6.2f} {pc}  {flags}", flush=True)
 
     if args.figures and figures:
         write_figures(Path(args.figures), figures)
@@ -396,26 +355,22 @@ def main(argv=None) -> int:
         print(f"k {kk}: {t:7.2f} s  coherence {c:.4f}  coherent choices "
               f"{res.diagnostics['coherent_fraction']:.3f}")
 
-    try:
-        from synth import efros_leung
-    except ImportError:
-        efros_leung = None
-        print("\nsynth.efros_leung absent: quality comparison skipped")
-    if efros_leung is not None:
-        print(f"\n== quality vs exact Efros-Leung (window 11), "
-              f"{el_ex}x{el_ex} -> {el_out}x{el_out} ==")
-        for name, _ in SHARED_NAMES:
-            exs, _ = load(name, el_ex)
-            t0 = time.perf_counter()
-            ref = efros_leung(exs, el_out, seed=0)
-            t_el = time.perf_counter() - t0
-            t_o, ours = timed(exs, el_out, seed=0)
-            c_el, c_o = coherence(ref.image, exs), coherence(ours.image, exs)
-            report["vs_efros_leung"].append({"exemplar": name, "efros_leung_s": t_el,
-                                             "ours_s": t_o, "efros_leung_coherence": c_el,
-                                             "ours_coherence": c_o, "ratio": c_o / c_el})
-            print(f"{name:14s} EL {t_el:6.2f} s coh {c_el:.4f} | ours {t_o:5.2f} s coh {c_o:.4f}"
-                  f" | ratio {c_o / c_el:.2f}", flush=True)
+    from synth import efros_leung
+
+    print(f"\n== quality vs exact Efros-Leung (window 11), "
+          f"{el_ex}x{el_ex} -> {el_out}x{el_out} ==")
+    for name, _ in SHARED_NAMES:
+        exs, _ = load(name, el_ex)
+        t0 = time.perf_counter()
+        ref = efros_leung(exs, el_out, seed=0)
+        t_el = time.perf_counter() - t0
+        t_o, ours = timed(exs, el_out, seed=0)
+        c_el, c_o = coherence(ref.image, exs), coherence(ours.image, exs)
+        report["vs_efros_leung"].append({"exemplar": name, "efros_leung_s": t_el,
+                                         "ours_s": t_o, "efros_leung_coherence": c_el,
+                                         "ours_coherence": c_o, "ratio": c_o / c_el})
+        print(f"{name:14s} EL {t_el:6.2f} s coh {c_el:.4f} | ours {t_o:5.2f} s coh {c_o:.4f}"
+              f" | ratio {c_o / c_el:.2f}", flush=True)
 
     if report["main"] and peer:
         main_rows = report["main"]

@@ -34,7 +34,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from synth import quilt  # noqa: E402
+from synth import detect, metrics, quilt  # noqa: E402
+from texsynth.io import read_rgb  # noqa: E402
 
 SHARED = ROOT.parent / "shared" / "textures"
 SAMPLES = ROOT / "samples"
@@ -46,73 +47,24 @@ def load(name: str, side: int) -> np.ndarray:
     if not path.exists():
         path = SAMPLES / "pebbles.png"
         name = "pebbles"
-    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    img = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB).astype(np.float32) / 255.0
+    img = read_rgb(path)
     if min(img.shape[:2]) < side:
         img = cv2.resize(img, (side, side), interpolation=cv2.INTER_AREA)
     return np.ascontiguousarray(img[:side, :side]), name
 
 
-def _patches(img: np.ndarray, p: int) -> np.ndarray:
-    img = img.reshape(*img.shape[:2], -1)
-    win = np.lib.stride_tricks.sliding_window_view(img, (p, p), axis=(0, 1))
-    return win.reshape(-1, img.shape[2] * p * p)
-
-
-def patch_coherence(output, exemplar, *, patch=7, sample=6000, seed=0) -> dict:
-    """Exact nearest-exemplar-patch RMS distance for sampled output patches."""
-    try:
-        from synth.metrics import patch_coherence as pc  # the team's metric
-        res = pc(output, exemplar, patch=patch)
-        return {"mean": float(res["mean"]), "p95": float(res["p95"]), "source": "synth.metrics"}
-    except ImportError:
-        pass
-    out_p = _patches(output, patch).astype(np.float32)
-    ex_p = _patches(exemplar, patch).astype(np.float32)
-    rng = np.random.default_rng(seed)
-    if len(out_p) > sample:
-        out_p = out_p[rng.choice(len(out_p), sample, replace=False)]
-    ex_sq = (ex_p.astype(np.float64) ** 2).sum(1)
-    best = np.empty(len(out_p))
-    for i in range(0, len(out_p), 1024):
-        q = out_p[i: i + 1024]
-        d = ex_sq[None, :] - 2.0 * (q @ ex_p.T) + (q.astype(np.float64) ** 2).sum(1)[:, None]
-        best[i: i + 1024] = np.maximum(d.min(1), 0.0)
-    rms = np.sqrt(best / out_p.shape[1])
-    return {"mean": float(rms.mean()), "p95": float(np.percentile(rms, 95)),
-            "source": f"local exact, {len(out_p)} sampled patches"}
+def patch_coherence(output, exemplar, *, patch=7, seed=0) -> dict:
+    """The team's patch coherence (synth.metrics), labelled for the table."""
+    res = metrics.patch_coherence(output, exemplar, patch=patch, seed=seed)
+    return {"mean": float(res["mean"]), "p95": float(res["p95"]), "source": "synth.metrics"}
 
 
 def seam_visibility(result, exemplar, tileable=False) -> dict:
-    try:
-        from synth.metrics import seam_visibility as sv  # the team's metric
-        return {**sv(result.source, exemplar, tileable=tileable), "source": "synth.metrics"}
-    except ImportError:
-        pass
-    src = result.source.astype(np.int64)
-    cost = result.seam_cost
-    seam_h = np.any(src[:, 1:] - src[:, :-1] != np.array([0, 1]), axis=-1)
-    seam_v = np.any(src[1:] - src[:-1] != np.array([1, 0]), axis=-1)
-    n = int(seam_h.sum() + seam_v.sum())
-    total = float(cost[:, :-1, 0][seam_h].sum() + cost[:-1, :, 1][seam_v].sum())
-    ex = exemplar.reshape(*exemplar.shape[:2], -1).astype(np.float64)
-    nd = np.concatenate([np.linalg.norm(ex[:, 1:] - ex[:, :-1], axis=-1).ravel(),
-                         np.linalg.norm(ex[1:] - ex[:-1], axis=-1).ravel()]).mean()
-    mean = total / n if n else 0.0
-    return {"mean_seam_cost": mean, "exemplar_neighbour_diff": float(nd),
-            "ratio": mean / nd if nd else 0.0, "seam_edges": n,
-            "source": "local (baseline: mean neighbour difference)"}
+    return {**metrics.seam_visibility(result.source, exemplar, tileable=tileable), "source": "synth.metrics"}
 
 
 def wrap_ratio(image) -> float:
-    try:
-        from synth.metrics import wrap_seam_ratio
-        return float(wrap_seam_ratio(image)["ratio"])
-    except ImportError:
-        img = image.reshape(*image.shape[:2], -1).astype(np.float64)
-        u = ((img[:, 0] - img[:, -1]) ** 2).sum(-1).mean() / (np.diff(img, axis=1) ** 2).sum(-1).mean()
-        v = ((img[0] - img[-1]) ** 2).sum(-1).mean() / (np.diff(img, axis=0) ** 2).sum(-1).mean()
-        return float(max(u, v))
+    return float(metrics.wrap_seam_ratio(image)["ratio"])
 
 
 def no_cut(ex, side, block, tileable, seed):
@@ -143,12 +95,8 @@ def main(argv=None) -> int:
 
     # Time the synthesis itself: the failure detector (called at the end of every
     # method) is timed separately, since its cost does not scale with the area.
-    try:
-        import synth.detect as detect
-        real_detect = detect.detect_failures
-        detect.detect_failures = lambda result, exemplar: {}
-    except ImportError:
-        detect = real_detect = None
+    real_detect = detect.detect_failures
+    detect.detect_failures = lambda result, exemplar: {}
 
     rows = []
     t_all = time.perf_counter()
@@ -172,7 +120,7 @@ def main(argv=None) -> int:
                        "mean_overlap_error": res.diagnostics["mean_overlap_error"],
                        "mean_candidates": res.diagnostics["mean_candidates"]}
                 assert np.array_equal(res.image, ex[res.source[..., 0], res.source[..., 1]])
-                if real_detect is not None and side == sizes[0] and not tileable:
+                if side == sizes[0] and not tileable:
                     t1 = time.perf_counter()
                     row["flags"] = real_detect(res, ex)
                     row["detect_seconds"] = time.perf_counter() - t1

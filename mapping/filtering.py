@@ -63,6 +63,8 @@ from typing import Callable
 import cv2
 import numpy as np
 
+from texcore.arrays import as_image
+
 __all__ = [
     "FILTERS",
     "WRAPS",
@@ -85,18 +87,7 @@ WRAPS = ("repeat", "clamp", "mirror")
 def _as_texture(texture, name: str = "texture") -> tuple[np.ndarray, bool]:
     """(H, W, C) float32 contiguous and whether the input was 2-D. No range check:
     height fields and normal maps may lie outside [0, 1]."""
-    arr = np.asarray(texture)
-    if arr.dtype == object or not (np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
-        raise ValueError(f"{name} must be a numeric array, got dtype {arr.dtype}")
-    if arr.ndim not in (2, 3):
-        raise ValueError(f"{name} must be (H, W) or (H, W, C), got shape {arr.shape}")
-    if arr.shape[0] == 0 or arr.shape[1] == 0 or (arr.ndim == 3 and arr.shape[2] == 0):
-        raise ValueError(f"{name} is empty (shape {arr.shape})")
-    was_2d = arr.ndim == 2
-    if np.issubdtype(arr.dtype, np.integer):
-        arr = arr.astype(np.float32) / np.float32(np.iinfo(arr.dtype).max)
-    out = np.ascontiguousarray(arr if not was_2d else arr[..., None], dtype=np.float32)
-    return out, was_2d
+    return as_image(texture, name=name, check_range=False)
 
 
 def _check_wrap(wrap: str) -> str:

@@ -35,9 +35,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Hits", "SHAPES", "intersect", "cast", "surface_module", "tangents"]
+from mapping import SURFACES, surface
 
-SHAPES = ("plane", "cylinder", "sphere")
+__all__ = ["Hits", "SHAPES", "intersect", "cast", "tangents"]
+
+#: The shapes a ray can hit: the surfaces of :mod:`mapping`.
+SHAPES = SURFACES
 
 #: Shapes whose u coordinate is periodic (u = 0 and u = 1 are the same points).
 PERIODIC_U = {"plane": False, "cylinder": True, "sphere": True}
@@ -69,22 +72,13 @@ class Hits:
     direction: np.ndarray     # unit ray direction per pixel
 
 
-def surface_module(shape: str):
-    """The ``mapping`` module for ``shape`` (``mapping.plane`` etc.)."""
-    if shape not in SHAPES:
-        raise ValueError(f"shape must be one of {', '.join(SHAPES)}; got {shape!r}")
-    import importlib
-
-    return importlib.import_module(f"mapping.{shape}")
-
-
 def tangents(shape: str, u, v):
     """Surface tangents (P_u, P_v), each (..., 3), from ``mapping``.
 
     Uses ``mapping.<shape>.tangents(u, v)``; when the module does not offer it,
     falls back to central differences of ``forward`` (step 1e-6, error ~1e-12).
     """
-    mod = surface_module(shape)
+    mod = surface(shape)
     u = np.asarray(u, dtype=np.float64)
     v = np.asarray(v, dtype=np.float64)
     fn = getattr(mod, "tangents", None)
@@ -268,7 +262,7 @@ def intersect(shape: str, origin, dirs, dDdx=None, dDdy=None, *,
     if shape == "plane":
         ph[:, 2] = 0.0  # exactly on z = 0
     if th.size:
-        mod = surface_module(shape)
+        mod = surface(shape)
         nh = _outward_normal(shape, ph)
         uh, vh = mod.inverse(ph)
         uh = np.asarray(uh, np.float64).reshape(-1)

@@ -17,6 +17,7 @@ from numbers import Real
 import numpy as np
 
 from texcore import as_image, check_memory, parse_size, restore_layout
+from texcore.params import ParameterError
 
 from .bump import height_field, height_gradient, perturb_normal
 from .camera import Camera
@@ -103,7 +104,8 @@ def _lights(light, cam: Camera, intensity: float):
         return list(light)
     vec = np.asarray(light, dtype=np.float64)
     if vec.shape != (3,) or not np.isfinite(vec).all() or not np.any(vec):
-        raise ValueError(f"light must be a non-zero view-space 3-vector or Light(s), got {light!r}")
+        raise ParameterError("light", f"{{light}} must be a non-zero, finite view-space direction "
+                             f"(x, y, z), got {light!r}")
     world = vec[0] * cam.right + vec[1] * cam.true_up - vec[2] * cam.forward
     return [Light(direction=tuple(world), intensity=intensity)]
 

@@ -327,8 +327,18 @@ def efros_leung_reference(exemplar, size, *, window: int = 11, err_threshold: fl
     >>> efros_leung_reference(ex, 8, window=5).image.shape
     (8, 8)
     """
+    return _run(_reference_core, exemplar, size, **_own_args(locals()))
+
+
+def _own_args(args: dict) -> dict:
+    """The keyword arguments of a public function (both share one signature)."""
+    return {k: v for k, v in args.items() if k not in ("exemplar", "size")}
+
+
+def _run(core, exemplar, size, *, window, err_threshold, max_err_threshold, sigma, seed, tileable,
+         exemplar_tileable, mask, exemplar_mask, channel_axis, progress, allow_large):
     return run_method(
-        EFROS_LEUNG, _reference_core, exemplar, size, seed=seed, tileable=tileable,
+        EFROS_LEUNG, core, exemplar, size, seed=seed, tileable=tileable,
         channel_axis=channel_axis, progress=progress, allow_large=allow_large, mask=mask,
         exemplar_mask=exemplar_mask,
         params=dict(window=window, err_threshold=err_threshold,
@@ -736,14 +746,7 @@ def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
     >>> bool((res.image == ex[res.source[..., 0], res.source[..., 1]]).all())
     True
     """
-    return run_method(
-        EFROS_LEUNG, _core, exemplar, size, seed=seed, tileable=tileable,
-        channel_axis=channel_axis, progress=progress, allow_large=allow_large, mask=mask,
-        exemplar_mask=exemplar_mask,
-        params=dict(window=window, err_threshold=err_threshold,
-                    max_err_threshold=max_err_threshold, sigma=sigma,
-                    exemplar_tileable=exemplar_tileable),
-    )
+    return _run(_core, exemplar, size, **_own_args(locals()))
 
 
 def _core(job: Job) -> Output:

@@ -42,9 +42,9 @@ from texcore.progress import progress_bar
 from ._method import Job, Output, run_method
 from .blend import blend_seams
 from .mincut import min_cut
-from .placement import choose_offset, masked_ssd, valid_block_costs
+from .placement import block_origins, choose_offset, masked_ssd, valid_block_costs
 from .result import SynthesisResult
-from .seams import seam_costs_from_source
+from .seams import copy_breaks, seam_costs_from_source
 from .spec import GRAPHCUT, PLACEMENTS
 from .wholepatch import WholePatchFill
 
@@ -270,28 +270,6 @@ class _Canvas:
         """Seam costs of the whole output from its provenance (synth.seams)."""
         self.seam = seam_costs_from_source(self.src, self.ex, tileable=self.tileable)
         return self.seam
-
-
-def _count_seam_edges(src: np.ndarray, tileable: bool) -> int:
-    """Edges between neighbours copied with different offsets (seam edges)."""
-    n = 0
-    for axis in (0, 1):
-        diff = np.any(np.roll(src, -1, axis=axis) - src != np.eye(2, dtype=src.dtype)[axis], axis=-1)
-        if not tileable:
-            diff = diff[:-1] if axis == 0 else diff[:, :-1]
-        n += int(diff.sum())
-    return n
-
-
-def _starts(n_out: int, win: int, step: int, tileable: bool) -> list[int]:
-    """Window start positions covering [0, n_out) (a torus when tileable)."""
-    if tileable:
-        n = max(1, math.ceil(n_out / step))
-        return [int(round(k * n_out / n)) for k in range(n)]
-    if win >= n_out:
-        return [0]
-    n = math.ceil((n_out - win) / step) + 1
-    return [int(round(k * (n_out - win) / (n - 1))) for k in range(n)]
 
 
 def _pixel_error(seam: np.ndarray) -> np.ndarray:
@@ -639,8 +617,8 @@ def _core(job: Job, guide=None) -> Output:
         WholePatchFill(canvas, claim, (ov_y, ov_x), k=float(k), sigma2=sigma2, match=match,
                        rng=rng).run(backend, bar)
     else:
-        ys = _starts(H, wh, wh - ov_y, tileable)
-        xs = _starts(W, ww, ww - ov_x, tileable)
+        ys = block_origins(H, wh, wh - ov_y, tileable=tileable, inside=True)
+        xs = block_origins(W, ww, ww - ov_x, tileable=tileable, inside=True)
         bar = progress_bar(len(ys) * len(xs), "graphcut", job.progress)
         for qy in ys:
             for qx in xs:
@@ -707,7 +685,7 @@ def _core(job: Job, guide=None) -> Output:
         img, src, blended = blend_seams(canvas.img, canvas.src, ex, scale=float(blend_scale),
                                         tileable=tileable, fixed=canvas.locked, valid=valid)
     was_blended = bool(feather or blended)
-    n_edges = _count_seam_edges(canvas.src, tileable)
+    n_edges = int(copy_breaks(canvas.src, tileable=tileable).sum())
     total = float(seam.sum(dtype=np.float64))
     return Output(
         image=img,

@@ -502,11 +502,11 @@ def pixel_fast(
     pca_dims: int = 24,
     tileable: bool = False,
     seed=0,
+    mask=None,
+    exemplar_mask=None,
     channel_axis: int | None = -1,
     progress: bool = False,
     allow_large: bool = False,
-    mask=None,
-    exemplar_mask=None,
 ) -> SynthesisResult:
     """Synthesize a texture quickly with parallel multiresolution (k-)coherence.
 

@@ -12,7 +12,6 @@ The boundary cut itself lives in :mod:`synth.boundary_cut`, texture transfer in
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
@@ -23,7 +22,7 @@ from texcore.progress import progress_bar
 from ._method import Job, Output, run_method
 from ._quilt_masks import fit_block, hole_canvas, hole_cut, hole_positions
 from .boundary_cut import boundary_mask, strip_cut_costs
-from .placement import masked_ssd_sum
+from .placement import block_origins, masked_ssd_sum
 from .result import SynthesisResult
 from .seams import seam_costs_from_source
 from .spec import QUILTING
@@ -36,20 +35,19 @@ _SSD_REL_EPS = 64 * float(np.finfo(np.float32).eps)
 
 def _positions(extent: int, block: int, step: int, tileable: bool, name: str) -> list[int]:
     """Block origins along one axis, and the canvas extent they cover."""
+    pos = block_origins(extent, block, step, tileable=tileable)
     if not tileable:
-        n = 1 if extent <= block else math.ceil((extent - block) / step) + 1
-        return [i * step for i in range(n)]
+        return pos
     # On a torus the last block must overlap the first one, so the steps are
     # spread evenly (each <= step, hence overlaps >= the requested one).
-    n = max(2, math.ceil(extent / step))
-    pos = [(i * extent) // n for i in range(n)]
+    n = len(pos)
     steps = [pos[(i + 1) % n] - pos[i] if i < n - 1 else extent - pos[i] for i in range(n)]
     if min(steps) < 1 or steps[-1] + steps[-2] < block:
-        raise ValueError(
-            f"tileable {name} {extent} is too small for block={block} with overlap "
-            f"{block - step}: the wrap-around overlaps would collide; use {name} >= "
-            f"{2 * block}, a smaller block, or overlap <= block // 2"
-        )
+        raise ParameterError(
+            "size", f"a {{tileable}} output {name} of {extent} is too small for {{block=}} with overlap "
+            f"{block - step}: the wrap-around overlaps would collide; use a {{size}} {name} >= "
+            f"{2 * block}, a smaller {{block}}, or an {{overlap}} <= block // 2",
+            {"block": block, "tileable": True})
     return pos
 
 
@@ -265,11 +263,11 @@ def quilt(
     tileable: bool = False,
     exemplar_tileable: bool = False,
     seed=0,
+    mask=None,
+    exemplar_mask=None,
     channel_axis: int | None = -1,
     progress: bool = False,
     allow_large: bool = False,
-    mask=None,
-    exemplar_mask=None,
 ) -> SynthesisResult:
     """Synthesize a texture by image quilting.
 

@@ -19,11 +19,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from numbers import Integral
 
 import numpy as np
 
 from texcore.arrays import as_image
+from texcore.params import check_int
+
 from .result import SynthesisResult
 
 __all__ = ["Atlas", "map_to_exemplars", "pack_atlas", "synthesize_exemplars"]
@@ -96,9 +97,7 @@ def pack_atlas(exemplars, *, pad: int = DEFAULT_PAD, channel_axis: int | None = 
     >>> at.image.shape, at.offsets, int(at.mask.sum()) == at.mask.size - 64 - 60
     ((12, 26, 1), [(2, 2), (2, 14)], True)
     """
-    if not isinstance(pad, Integral) or isinstance(pad, bool) or pad < 1:
-        raise ValueError(f"pad must be an int >= 1, got {pad!r}")
-    pad = int(pad)
+    pad = check_int(pad, "pad", low=1)
     if isinstance(exemplars, np.ndarray) or not hasattr(exemplars, "__len__") or len(exemplars) == 0:
         raise ValueError("exemplars must be a non-empty sequence of images")
     imgs = [as_image(e, name=f"exemplar {i}", channel_axis=channel_axis)[0] for i, e in enumerate(exemplars)]

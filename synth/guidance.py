@@ -15,13 +15,12 @@ the block error of Efros & Freeman's transfer with Kwatra's placement rule
 """
 from __future__ import annotations
 
-import math
-from numbers import Real
-
 import numpy as np
 
 from texcore.arrays import as_image, parse_size
 from texcore.colour import luminance
+from texcore.params import check_float
+
 from .placement import masked_ssd
 from .result import SynthesisResult
 
@@ -29,10 +28,7 @@ __all__ = ["PlacementGuide", "graphcut_transfer", "guided_graphcut", "make_guide
 
 
 def _check_alpha(alpha) -> float:
-    if not isinstance(alpha, Real) or isinstance(alpha, bool) or not math.isfinite(alpha) \
-            or not 0.0 <= alpha <= 1.0:
-        raise ValueError(f"alpha must be a number in [0, 1], got {alpha!r}")
-    return float(alpha)
+    return check_float(alpha, "alpha", low=0.0, high=1.0)
 
 
 def match_statistics(target: np.ndarray, reference: np.ndarray) -> np.ndarray:

@@ -16,10 +16,42 @@ per patch independent of the output size.
 """
 from __future__ import annotations
 
+import math
+
 import cv2
 import numpy as np
 
-__all__ = ["masked_ssd", "masked_ssd_sum", "valid_block_costs", "sample_log_weights", "choose_offset"]
+__all__ = ["masked_ssd", "masked_ssd_sum", "valid_block_costs", "sample_log_weights", "choose_offset",
+           "block_origins"]
+
+
+def block_origins(extent: int, block: int, step: int, *, tileable: bool = False,
+                  inside: bool = False) -> list[int]:
+    """Origins of blocks of side ``block``, at most ``step`` apart, covering [0, extent).
+
+    ``tileable``: on a torus of circumference ``extent``, ``max(2, ceil(extent / step))``
+    origins spread evenly (``i * extent // n``), so every overlap, the wrap-around one
+    included, is at least ``block - step``. Otherwise origins ``0, step, 2 step, ...``
+    until a block reaches ``extent`` (the last may run past it: the caller crops, as
+    quilting does), or with ``inside`` spread evenly over ``[0, extent - block]`` so
+    every block lies inside (graph cut's windows).
+
+    Examples
+    --------
+    >>> block_origins(100, 32, 26), block_origins(100, 32, 26, inside=True)
+    ([0, 26, 52, 78], [0, 23, 45, 68])
+    >>> block_origins(100, 32, 26, tileable=True)
+    [0, 25, 50, 75]
+    """
+    if tileable:
+        n = max(2, math.ceil(extent / step))
+        return [(i * extent) // n for i in range(n)]
+    if extent <= block:
+        return [0]
+    n = math.ceil((extent - block) / step) + 1
+    if not inside:
+        return [i * step for i in range(n)]
+    return [int(round(i * (extent - block) / (n - 1))) for i in range(n)]
 
 
 def masked_ssd_sum(

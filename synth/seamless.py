@@ -17,7 +17,8 @@ from numbers import Integral
 import numpy as np
 
 from texcore.arrays import as_image, restore_layout
-from texcore.params import ParameterError
+from texcore.params import ParameterError, clamp_to_data
+from texcore.seeds import seed_record
 
 from ._method import check_pixel_mask
 from .metrics import wrap_seam_ratio
@@ -45,11 +46,8 @@ def check_band(band, shape) -> int:
     band = int(band)
     if band < 1:
         raise ParameterError("band", f"{{band}} must be at least 1 pixel, got {band}")
-    if band > limit:
-        raise ParameterError(
-            "band", f"{{band}}={band} is wider than half the image ({shape[1]}x{shape[0]}); "
-            f"use at most {limit}")
-    return band
+    # The one rule (texcore.params): valid, but wider than the image allows -> clamped.
+    return clamp_to_data("band", band, max(1, limit), f"half the {shape[1]}x{shape[0]} image")
 
 
 def seamless_band_mask(shape, band: int) -> np.ndarray:
@@ -171,7 +169,7 @@ def make_tileable(
         image=restore_layout(out, was_2d),
         source=np.ascontiguousarray(src),
         method=f"seamless-{method}",
-        params=dict(band=band, method=method, seed=int(seed) if isinstance(seed, Integral) else None,
+        params=dict(band=band, method=method, seed=seed_record(seed),
                     exemplar_mask=hide is not None, **{k: v for k, v in params.items()
                                                        if isinstance(v, (int, float, str, bool))}),
         diagnostics=dict(

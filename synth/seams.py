@@ -15,7 +15,48 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["seam_costs_from_source"]
+__all__ = ["seam_costs_from_source", "copy_breaks"]
+
+#: Edge directions: ``[..., 0]`` to the right neighbour, ``[..., 1]`` to the lower one.
+_DIRS = ((0, 1), (1, 0))
+
+
+def copy_breaks(source: np.ndarray, *, tileable: bool = False) -> np.ndarray:
+    """Where a neighbour does not continue a pixel's copy: the seam edges.
+
+    Parameters
+    ----------
+    source : ndarray of int, (H, W, 2)
+        Exemplar (row, col) of each output pixel.
+    tileable : bool
+        Also judge the wrap-around edges (last column to first, last row to first).
+
+    Returns
+    -------
+    breaks : ndarray of bool, (H, W, 2)
+        ``[..., 0]``: the right neighbour's source is not ``source + (0, 1)``;
+        ``[..., 1]``: the lower neighbour's is not ``source + (1, 0)``. Border
+        edges are False unless ``tileable``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> yy, xx = np.mgrid[0:2, 0:4]
+    >>> src = np.stack([yy, xx % 2], axis=-1)      # two copies side by side
+    >>> copy_breaks(src)[..., 0].astype(int).tolist()
+    [[0, 1, 0, 0], [0, 1, 0, 0]]
+    """
+    src = np.asarray(source).astype(np.int64)
+    out = np.zeros(src.shape[:2] + (2,), bool)
+    for axis, (dy, dx) in enumerate(_DIRS):
+        t = np.roll(src, shift=(-dy, -dx), axis=(0, 1))  # the neighbour's source
+        out[..., axis] = (t[..., 0] - src[..., 0] != dy) | (t[..., 1] - src[..., 1] != dx)
+        if not tileable:
+            if axis == 0:
+                out[:, -1, 0] = False
+            else:
+                out[-1, :, 1] = False
+    return out
 
 
 def _lookup(exemplar, rows, cols, wrap):
@@ -69,7 +110,8 @@ def seam_costs_from_source(
     src = np.asarray(source).astype(np.int64)
     H, W = src.shape[:2]
     out = np.zeros((H, W, 2), np.float32)
-    for axis, (dy, dx) in enumerate(((0, 1), (1, 0))):
+    breaks = copy_breaks(src, tileable=tileable)
+    for axis, (dy, dx) in enumerate(_DIRS):
         s = src
         t = np.roll(src, shift=(-dy, -dx), axis=(0, 1))  # neighbour's source
         # A(s), B(t) are the output values; A(t) = ex[s + d], B(s) = ex[t - d].
@@ -78,12 +120,6 @@ def seam_costs_from_source(
         a_t = _lookup(ex, s[..., 0] + dy, s[..., 1] + dx, exemplar_tileable)
         b_s = _lookup(ex, t[..., 0] - dy, t[..., 1] - dx, exemplar_tileable)
         cost = np.linalg.norm(a_s - b_s, axis=-1) + np.linalg.norm(a_t - b_t, axis=-1)
-        same = (t[..., 0] - s[..., 0] == dy) & (t[..., 1] - s[..., 1] == dx)
-        cost[same] = 0.0
-        if not tileable:
-            if axis == 0:
-                cost[:, -1] = 0.0
-            else:
-                cost[-1, :] = 0.0
+        cost[~breaks[..., axis]] = 0.0
         out[..., axis] = cost
     return out

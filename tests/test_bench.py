@@ -7,7 +7,6 @@ Most tests run with small stand-ins for the methods, the metrics and the detecto
 from __future__ import annotations
 
 import csv
-import importlib
 import json
 import os
 import sys
@@ -28,9 +27,6 @@ from conftest import sample
 from texsynth import sweep
 from texsynth.charts import chart_png_bytes, metric_key, pareto_front, speed_accuracy_chart
 from texsynth.peer import PEER_METHOD, find_peer, run_peer
-
-_MODULES = {"efros-leung": "efros_leung", "pixel-fast": "pixel_fast", "quilting": "quilting",
-            "graphcut": "graphcut"}
 
 
 # ---------------------------------------------------------------------------
@@ -63,7 +59,7 @@ def fake_synthesize(exemplar, size, *, method="graphcut", seed=0, **params):
 def fake_evaluate(result, exemplar, *, full=True):
     """A few metrics under the planned names; refuses results without provenance."""
     if result.source is None:
-        raise TypeError("stand-in evaluate needs provenance")
+        raise ValueError("stand-in evaluate needs provenance")
     img = np.asarray(result.image, np.float32)
     src = result.source
     return {
@@ -97,43 +93,6 @@ def install_standins(mp: pytest.MonkeyPatch) -> None:
 @pytest.fixture
 def standins(monkeypatch):
     install_standins(monkeypatch)
-
-
-def available(module: str) -> bool:
-    try:
-        importlib.import_module(module)
-        return True
-    except ImportError:
-        return False
-
-
-@pytest.fixture
-def real_or_standins(monkeypatch):
-    """The library's own methods, metrics and detectors where they exist, stand-ins elsewhere.
-
-    Returns the methods that are real.
-    """
-    real = synth.synthesize
-    landed = [m for m, mod in _MODULES.items() if available(f"synth.{mod}")]
-
-    def synthesize(exemplar, size, *, method="graphcut", **params):
-        if method in landed:
-            return real(exemplar, size, method=method, **params)
-        return fake_synthesize(exemplar, size, method=method, **params)
-
-    monkeypatch.setattr(synth, "synthesize", synthesize)
-    if not available("synth.metrics"):
-        metrics = types.ModuleType("synth.metrics")
-        metrics.evaluate = fake_evaluate
-        monkeypatch.setitem(sys.modules, "synth.metrics", metrics)
-        monkeypatch.setattr(synth, "metrics", metrics, raising=False)
-    if not available("synth.detect"):
-        detect = types.ModuleType("synth.detect")
-        detect.detect_failures = fake_detect
-        detect.describe_flags = lambda f: ", ".join(k for k, v in f.items() if v)
-        monkeypatch.setitem(sys.modules, "synth.detect", detect)
-        monkeypatch.setattr(synth, "detect", detect, raising=False)
-    return landed
 
 
 FAKE_PEER = textwrap.dedent("""\
@@ -333,7 +292,7 @@ def test_cli_bench_options(standins, tmp_path, capsys):
     assert _cli(["bench", "-o", str(ex), "--quick"]) == 2  # a file, not a folder
 
 
-def test_cli_bench_quick_with_the_real_library(real_or_standins, tmp_path):
+def test_cli_bench_quick_with_the_real_library(tmp_path):
     """End to end on one sample with every module that has landed."""
     out = tmp_path / "real"
     path = tmp_path / "pebbles.png"

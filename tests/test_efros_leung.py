@@ -22,10 +22,8 @@ el_mod = importlib.import_module("synth._efros_leung")
 def no_detector(monkeypatch):
     """The failure detector is someone else's and costs more than these tiny
     syntheses; its call is checked once, in test_detector_flags_are_set."""
-    try:
-        import synth.detect as detect
-    except ImportError:
-        return
+    import synth.detect as detect
+
     monkeypatch.setattr(detect, "detect_failures", lambda result, exemplar: {"stub": True})
 
 
@@ -189,10 +187,6 @@ def test_result_fields_and_json():
 
 def test_detector_flags_are_set(monkeypatch):
     monkeypatch.undo()
-    try:
-        import synth.detect  # noqa: F401
-    except ImportError:
-        pytest.skip("synth.detect not available yet")
     res = efros_leung(RGB, 12, window=5)
     assert set(res.flags) >= {"garbage", "seams", "verbatim", "repetition"}
 

@@ -111,9 +111,9 @@ def test_nearest_patch_search_is_exact():
 
 def test_search_across_many_blocks_is_exact(monkeypatch):
     # Small blocks force several query and database blocks and the database cache.
-    monkeypatch.setattr(M, "_QBLOCK", 7)
-    monkeypatch.setattr(M, "_DBLOCK", 13)
-    monkeypatch.setattr(M, "_QSUPER", 50)
+    monkeypatch.setattr(M.patches, "_QBLOCK", 7)  # the search module reads its own constants
+    monkeypatch.setattr(M.patches, "_DBLOCK", 13)
+    monkeypatch.setattr(M.patches, "_QSUPER", 50)
     rng = np.random.default_rng(2)
     ex = rng.random((14, 15), dtype=np.float32)
     out = rng.random((16, 16), dtype=np.float32)

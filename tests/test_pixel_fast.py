@@ -21,20 +21,9 @@ def _copied(res, ex):
 
 def _coherence(out, ex, patch=7):
     """Mean RMS distance from each output patch to its nearest exemplar patch."""
-    try:
-        from synth.metrics import patch_coherence
-    except ImportError:  # pragma: no cover - metrics written concurrently
-        pass
-    else:
-        return patch_coherence(out, ex, patch=patch)["mean"]
-    from numpy.lib.stride_tricks import sliding_window_view as swv
-    out = out if out.ndim == 3 else out[..., None]
-    ex = ex if ex.ndim == 3 else ex[..., None]
-    d = patch * patch * ex.shape[2]
-    E = swv(ex, (patch, patch), axis=(0, 1)).reshape(-1, d).astype(np.float64)
-    Q = swv(out, (patch, patch), axis=(0, 1)).reshape(-1, d).astype(np.float64)
-    dist = (Q**2).sum(1)[:, None] + (E**2).sum(1)[None] - 2 * Q @ E.T
-    return float(np.sqrt(np.maximum(dist.min(1), 0) / d).mean())
+    from synth.metrics import patch_coherence
+
+    return patch_coherence(out, ex, patch=patch)["mean"]
 
 
 @pytest.mark.parametrize("name", ["pebbles", "gravel"])

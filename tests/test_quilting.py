@@ -23,10 +23,8 @@ rng = np.random.default_rng(1234)
 def no_detector(monkeypatch):
     """Skip the failure detector (it scores patch coherence, the bulk of the time
     of a small output); test_failure_flags_are_filled undoes this."""
-    try:
-        import synth.detect as detect
-    except ImportError:
-        return
+    import synth.detect as detect
+
     monkeypatch.setattr(detect, "detect_failures", lambda result, exemplar: {})
 
 
@@ -218,7 +216,6 @@ def test_image_is_exemplar_at_source_and_seams_match(tileable):
 
 def test_failure_flags_are_filled(monkeypatch):
     monkeypatch.undo()  # the real detector
-    pytest.importorskip("synth.detect")
     res = quilt(sample("pebbles"), 48, block=16)
     assert set(res.flags) >= {"garbage", "seams", "verbatim", "repetition"}
 

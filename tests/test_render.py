@@ -629,7 +629,8 @@ def test_cli_render_bad_normal_map_exits_2(tmp_path, capsys, kind, needle):
     if kind == "gray":
         write_image(nm, np.full((8, 8), 0.5, np.float32))
     elif kind == "gray_alpha":  # read back as RGBA with R = G = B
-        Image = pytest.importorskip("PIL.Image")
+        from PIL import Image  # installed with scikit-image (a declared dependency)
+
         Image.fromarray(np.full((8, 8, 2), 128, np.uint8), "LA").save(nm)
     elif kind == "gray_rgb":
         write_image(nm, np.full((8, 8, 3), 0.7, np.float32))

@@ -14,7 +14,7 @@ import pytest
 
 
 from conftest import sample
-from test_bench import install_standins, make_fake_peer, real_or_standins, standins  # noqa: F401
+from test_bench import install_standins, make_fake_peer, standins  # noqa: F401
 
 from texsynth.report import build_report, provenance_image, provenance_key, seam_image, tile2x2
 
@@ -151,7 +151,7 @@ def test_cli_report_prints_the_page(standins, tmp_path, capsys):  # noqa: F811
     assert main(["report", str(ex), "-o", str(out), "--size", "big"]) == 2
 
 
-def test_report_with_the_real_library(real_or_standins, tmp_path):  # noqa: F811
+def test_report_with_the_real_library(tmp_path):
     """Every landed method, metric, detector and renderer, at a tiny size."""
     params = {"quilting": {"block": 8}, "graphcut": {"patch": 8}, "efros-leung": {"window": 5},
               "pixel-fast": {"window": 5}}

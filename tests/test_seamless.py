@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
+from texcore.params import ClampWarning
 from conftest import sample
 from test_cli import assert_clean_error, texsynth
 
@@ -12,7 +14,8 @@ from synth.seamless import check_band, make_tileable, seamless_band_mask
 
 
 def _photo(name="gravel", n=128):
-    skd = pytest.importorskip("skimage.data")
+    import skimage.data as skd  # a declared dependency
+
     return np.ascontiguousarray(getattr(skd, name)()[:n, :n].astype(np.float32) / 255)
 
 
@@ -29,9 +32,12 @@ def test_band_mask():
     assert m[:1].all() and m[-2:].all() and not m[1:-2, 1:-2].any()
     assert m[:, :1].all() and m[:, -2:].all()
     assert check_band(None, (400, 400)) == 50
-    for bad, msg in [(0, "at least 1"), (-3, "at least 1"), (65, "wider than half"), (2.5, "an int")]:
+    for bad, msg in [(0, "at least 1"), (-3, "at least 1"), (2.5, "an int")]:
         with pytest.raises(ValueError, match=msg):
             check_band(bad, (128, 130))
+    # The one rule: valid but wider than half the image allows -> clamped with a warning.
+    with pytest.warns(ClampWarning, match="band=65 is larger than half the 130x128 image; using 64"):
+        assert check_band(65, (128, 130)) == 64
 
 
 @pytest.mark.parametrize("method", ["pixel-fast", "quilting"])
@@ -91,7 +97,6 @@ def test_cli_seamless(tmp_path):
     assert (got[keep] == photo[keep]).all()
     assert texsynth("tiling", out).returncode == 0
     assert texsynth("tiling", src).returncode == 1
-    for band, needle in [(65, "wider than half"), (0, "at least 1")]:
-        bad = tmp_path / f"bad{band}.png"
-        assert_clean_error(texsynth("seamless", src, "-o", bad, "--band", band), needle)
-        assert not bad.exists()
+    bad = tmp_path / "bad0.png"
+    assert_clean_error(texsynth("seamless", src, "-o", bad, "--band", 0), "at least 1")
+    assert not bad.exists()

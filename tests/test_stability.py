@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 import synth
-from conftest import ROOT, _read_rgb, sample, shared_texture
+from conftest import ROOT, sample, shared_texture
 from synth import metrics
+from texsynth.io import read_rgb
 
 MATERIALS = ROOT.parent / "shared" / "materials"
 
@@ -21,7 +22,7 @@ def metal_grid(n=64):
     path = MATERIALS / "floor_holes" / "color.png"
     if not path.exists():
         pytest.skip(f"{path} not available")
-    return np.ascontiguousarray(_read_rgb(path)[:n, :n])
+    return np.ascontiguousarray(read_rgb(path)[:n, :n])
 
 
 def raised(result):

@@ -13,7 +13,8 @@ from mapping.tiling import POLE_LIMIT, tiling_scores, verdict
 
 
 def _photo_crop(y=40, x=200, size=128):
-    skd = pytest.importorskip("skimage.data")
+    import skimage.data as skd  # a declared dependency
+
     return np.ascontiguousarray(skd.brick()[y:y + size, x:x + size].astype(np.float32) / 255.0)
 
 
@@ -124,11 +125,9 @@ def test_tileable_pixel_fast_output_passes():
 # ---------------------------------------------------------------- CLI
 
 def _cli():
-    try:
-        from texsynth.cli import main
-        from texsynth.io import write_image
-    except ImportError as exc:  # the lead's CLI may not be there yet
-        pytest.skip(f"texsynth CLI not available: {exc}")
+    from texsynth.cli import main
+    from texsynth.io import write_image
+
     return main, write_image
 
 

@@ -108,10 +108,22 @@ def test_guided_graphcut_puts_labels_where_the_target_asks():
         guided_graphcut(ex, labels, target, placement="random")
 
 
+@pytest.mark.parametrize("method", ["quilting", "graphcut"])
+def test_a_block_larger_than_the_style_is_clamped_with_one_warning(files, method):
+    # The one rule (issue 13): valid but larger than the data allows -> clamp, one warning line.
+    p = texsynth("transfer", "style.png", "--guide", "guide.png", "--method", method, "--block", "500",
+                 "-o", "out.png", cwd=files)
+    assert p.returncode == 0, p.stderr
+    clamps = [ln for ln in p.stderr.splitlines() if "is larger than" in ln]
+    assert len(clamps) == 1 and clamps[0].startswith("texsynth: warning: --block 500 is larger than"), p.stderr
+    assert (files / "out.png").exists()
+
+
 @pytest.mark.parametrize("args,needle", [
     (["transfer", "style.png", "--guide", "guide.png", "--alpha", "1.5"], "--alpha"),
     (["transfer", "style.png", "--guide", "missing.png"], "no such file"),
-    (["transfer", "style.png", "--guide", "guide.png", "--block", "500"], "--block"),
+    (["transfer", "style.png", "--guide", "guide.png", "--block", "1"], "--block"),
+    (["transfer", "style.png", "--guide", "guide.png", "--method", "graphcut", "--alpha", "-1"], "--alpha"),
     (["transfer", "style.png", "--guide", "guide.png", "--method", "graphcut", "--iterations", "2"],
      "does not apply"),
     (["transfer", "style.png", "--guide", "style.png", "-o", "style.png"], "input file"),

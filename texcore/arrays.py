@@ -25,14 +25,17 @@ __all__ = [
 MAX_SIDE = 1 << 15
 
 
-def as_image(image, *, name: str = "exemplar", channel_axis: int | None = -1):
+def as_image(image, *, name: str = "exemplar", channel_axis: int | None = -1,
+             check_range: bool = True):
     """Return ``image`` as a C-contiguous float32 array of shape (H, W, C).
 
     Accepts 2-D grayscale (``channel_axis=None`` or a 2-D array), or 3-D arrays
     with the channels on ``channel_axis``. Integer input is scaled by its dtype's
     maximum (uint8 / 255, uint16 / 65535), bool to {0, 1}; other integer types
     raise (their range is ambiguous); floats must lie in [0, 1]. Non-contiguous
-    views are copied.
+    views are copied. ``check_range=False`` accepts any float values and any
+    integer type (scaled by its maximum) for data that is not a colour image
+    (height fields, normal maps), and any channel count.
 
     Returns
     -------
@@ -69,7 +72,7 @@ def as_image(image, *, name: str = "exemplar", channel_axis: int | None = -1):
         )
     if arr.size == 0 or arr.shape[0] == 0 or arr.shape[1] == 0:
         raise ParameterError(name, f"{{{name}}} is empty (shape {arr.shape[:2]})")
-    if arr.shape[2] > 16:
+    if arr.shape[2] > 16 and check_range:
         raise ParameterError(
             name, f"{{{name}}} has {arr.shape[2]} channels; expected at most 16 "
             "(is the channel axis right?)"
@@ -78,12 +81,16 @@ def as_image(image, *, name: str = "exemplar", channel_axis: int | None = -1):
         out = arr.astype(np.float32)
     elif arr.dtype in (np.uint8, np.uint16):
         out = arr.astype(np.float32) / np.float32(np.iinfo(arr.dtype).max)
+    elif np.issubdtype(arr.dtype, np.integer) and not check_range:
+        out = arr.astype(np.float32) / np.float32(np.iinfo(arr.dtype).max)
     elif np.issubdtype(arr.dtype, np.integer):
         # Other integer types have no agreed range (dividing an int64 by its
         # maximum would silently give a black image).
         raise ParameterError(
             name, f"{{{name}}} has dtype {arr.dtype}; pass uint8 or uint16 images, or floats in [0, 1]"
         )
+    elif not check_range:
+        out = arr.astype(np.float32, copy=False)
     else:
         out = arr.astype(np.float32, copy=False)
         if not np.isfinite(out).all():

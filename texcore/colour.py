@@ -21,8 +21,8 @@ def luminance(img: np.ndarray) -> np.ndarray:
     >>> import numpy as np
     >>> float(luminance(np.ones((2, 2, 3), np.float32))[0, 0])
     1.0
-    >>> luminance(np.array([[[1.0, 0.0, 0.0, 0.5]]], np.float32)).round(4).tolist()
-    [[0.2126]]
+    >>> round(float(luminance(np.array([[[1.0, 0.0, 0.0, 0.5]]], np.float32))[0, 0]), 4)
+    0.2126
     """
     a = np.asarray(img)
     dt = np.float64 if a.dtype == np.float64 else np.float32

@@ -162,12 +162,12 @@ def check_int(value, name: str, *, low: int | None = None, high: int | None = No
     >>> check_int(3, "passes", low=0)
     3
     """
-    rng = _range_text(low, high)
+    rng = (" " + _range_text(low, high)).rstrip()
     if not _is_int(value):
-        raise ParameterError(name, f"{{{name}}} must be an int {rng}, got {value!r}".replace("  ", " "))
+        raise ParameterError(name, f"{{{name}}} must be an int{rng}, got {value!r}")
     value = int(value)
     if (low is not None and value < low) or (high is not None and value > high):
-        raise ParameterError(name, f"{{{name}}} must be an int {rng}, got {value}")
+        raise ParameterError(name, f"{{{name}}} must be an int{rng}, got {value}")
     return value
 
 
@@ -180,7 +180,7 @@ def check_float(value, name: str, *, low: float | None = None, high: float | Non
     """
     rng = _range_text(low, high, low_open, high_open)
     if not isinstance(value, Real) or isinstance(value, bool) or not math.isfinite(value):
-        raise ParameterError(name, f"{{{name}}} must be a finite number {rng}, got {value!r}".rstrip())
+        raise ParameterError(name, f"{{{name}}} must be a finite number{(' ' + rng).rstrip()}, got {value!r}")
     value = float(value)
     bad = (low is not None and (value < low or (low_open and value == low))) or (
         high is not None and (value > high or (high_open and value == high)))

@@ -13,7 +13,7 @@ __all__ = ["make_rng", "seed_record"]
 def make_rng(seed) -> np.random.Generator:
     """A NumPy Generator from an int seed, None, or an existing Generator.
 
-    >>> make_rng(0).integers(10) == make_rng(0).integers(10)
+    >>> int(make_rng(0).integers(10)) == int(make_rng(0).integers(10))
     True
     """
     if isinstance(seed, np.random.Generator):

@@ -65,16 +65,17 @@ def flag_names(parser: argparse.ArgumentParser) -> dict:
     return names
 
 
-def _flag_function(parser):
-    names = flag_names(parser) if parser is not None else {}
+def _flag_function(parser, aliases=None):
+    names = {**(flag_names(parser) if parser is not None else {}), **(aliases or {})}
     return lambda name: names.get(name, name)
 
 
-def cli_text(message, parser=None) -> str:
+def cli_text(message, parser=None, aliases=None) -> str:
     """A library error or warning in command-line terms (``--allow-large``, not
-    ``allow_large=True``)."""
+    ``allow_large=True``); ``aliases`` maps parameters a subcommand spells
+    differently (``{"patch": "--block"}``)."""
     if isinstance(message, NamedMessage):
-        return message.cli_message(_flag_function(parser))
+        return message.cli_message(_flag_function(parser, aliases))
     return str(message)
 
 
@@ -96,7 +97,7 @@ def _glue_negative_values(argv):
 
 def main(argv=None) -> int:
     """Entry point of the ``texsynth`` console script."""
-    parser = None
+    parser, args = None, None
     try:
         parser = build_parser()
         argv = _glue_negative_values(list(sys.argv[1:] if argv is None else argv))
@@ -105,13 +106,15 @@ def main(argv=None) -> int:
             raise UsageError("no command given (see 'texsynth --help')")
         with warnings.catch_warnings():
             warnings.simplefilter("always", TexsynthWarning)
-            warnings.showwarning = _warning_printer(parser, getattr(args, "quiet", False))
+            warnings.showwarning = _warning_printer(parser, getattr(args, "quiet", False),
+                                                    getattr(args, "flag_aliases", None))
             return int(args.run(args) or 0)
     except UsageError as exc:
         print(f"texsynth: error: {exc}", file=sys.stderr)
         return 2
     except ParameterError as exc:  # the library's validation, named in CLI terms
-        print(f"texsynth: error: {cli_text(exc, parser)}", file=sys.stderr)
+        print(f"texsynth: error: {cli_text(exc, parser, getattr(args, 'flag_aliases', None))}",
+              file=sys.stderr)
         return 2
     except ValueError as exc:  # the library's validation: bad input, not a bug
         print(f"texsynth: error: {exc}", file=sys.stderr)
@@ -135,14 +138,14 @@ def main(argv=None) -> int:
         return 1
 
 
-def _warning_printer(parser, quiet: bool):
+def _warning_printer(parser, quiet: bool, aliases=None):
     """Project warnings as one ``texsynth: warning:`` line in CLI terms; others as usual."""
     default = warnings.showwarning
 
     def show(message, category, filename, lineno, file=None, line=None):
         if issubclass(category, TexsynthWarning):
             if not quiet:
-                print(f"texsynth: warning: {cli_text(message, parser)}", file=sys.stderr)
+                print(f"texsynth: warning: {cli_text(message, parser, aliases)}", file=sys.stderr)
             return
         default(message, category, filename, lineno, file, line)
 

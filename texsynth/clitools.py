@@ -58,7 +58,8 @@ def add_common(parser: argparse.ArgumentParser, *, output: bool = True, output_h
     if output:
         parser.add_argument(
             "-o", "--output", required=True, metavar="PATH",
-            help=output_help or "output file (.png, .jpg, .bmp, .tif); written atomically, never over an input (required)",
+            help=output_help
+            or "output file (.png, .jpg, .bmp, .tif); written atomically, never over an input (required)",
         )
 
 
@@ -105,38 +106,39 @@ def _same_file(a: Path, b: Path) -> bool:
 
 def check_output_arg(path: str, *, inputs=(), extensions=WRITABLE_EXTENSIONS,
                      channels: int | None = None, bit_depth: int | None = None,
-                     depth_source: str = "the input's 16 bits") -> Path:
+                     depth_source: str = "the input's 16 bits", what: str = "output") -> Path:
     """Validate an output path before any long work starts.
 
-    Refuses a path equal to an input, a missing or read-only folder, an
-    unsupported extension, and a format that cannot hold the image's alpha
-    channel (``channels`` 2 or 4) or its 16 bits (``bit_depth`` 16; the message
-    names ``depth_source``, e.g. "--bit-depth 16"), so a user never waits for a
-    run that cannot be saved as asked.
+    Refuses a path equal to an input, an existing folder, a missing or read-only
+    folder, an unsupported extension, and a format that cannot hold the image's
+    alpha channel (``channels`` 2 or 4) or its 16 bits (``bit_depth`` 16; the
+    message names ``depth_source``, e.g. "--bit-depth 16"), so a user never waits
+    for a run that cannot be saved as asked. ``what`` names the option in the
+    message (``"output"`` for ``-o``, ``"--diagnostics"``, ...).
     """
     out = Path(path)
+    if out.is_dir():
+        raise UsageError(f"{what} {out} is a folder; give a file name")
     if out.suffix.lower() not in extensions:
         raise UsageError(
-            f"output {out}: unsupported format {out.suffix or '(none)'}; use one of {', '.join(extensions)}"
+            f"{what} {out}: unsupported format {out.suffix or '(none)'}; use one of {', '.join(extensions)}"
         )
     if channels in (2, 4) and out.suffix.lower() in WRITABLE_EXTENSIONS and out.suffix.lower() not in ALPHA_EXTENSIONS:
-        raise UsageError(f"output {out}: {out.suffix} cannot store the alpha channel of the input; use .png")
+        raise UsageError(f"{what} {out}: {out.suffix} cannot store the alpha channel of the input; use .png")
     if (bit_depth == 16 and out.suffix.lower() in WRITABLE_EXTENSIONS
             and out.suffix.lower() not in SIXTEEN_BIT_EXTENSIONS):
-        raise UsageError(f"output {out}: {out.suffix} holds only 8 bits per channel, so {depth_source} "
+        raise UsageError(f"{what} {out}: {out.suffix} holds only 8 bits per channel, so {depth_source} "
                          "would be lost; use .png or .tif")
     for src in inputs:
         if src is not None and (_same_file(out, Path(src)) or out.resolve() == Path(src).resolve()):
-            raise UsageError(f"output {out} is the input file; refusing to overwrite it")
+            raise UsageError(f"{what} {out} is the input file {src}; refusing to overwrite it")
     folder = out.parent if str(out.parent) else Path(".")
     if not folder.is_dir():
-        raise UsageError(f"output folder {folder} does not exist")
+        raise UsageError(f"{what} folder {folder} does not exist")
     if not os.access(folder, os.W_OK | os.X_OK):
-        raise UsageError(f"output folder {folder} is not writable")
-    if out.is_dir():
-        raise UsageError(f"output {out} is a folder; give a file name")
+        raise UsageError(f"{what} folder {folder} is not writable")
     if out.exists() and not os.access(out, os.W_OK):
-        raise UsageError(f"output {out} is read-only")
+        raise UsageError(f"{what} {out} is read-only")
     return out
 
 

@@ -15,8 +15,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-__all__ = ["ImageFileError", "read_image", "write_image", "encode_png", "atomic_write_bytes", "atomic_write_text", "WRITABLE_EXTENSIONS",
-           "ALPHA_EXTENSIONS", "SIXTEEN_BIT_EXTENSIONS"]
+__all__ = ["ImageFileError", "read_image", "read_rgb", "write_image", "encode_png", "atomic_write_bytes",
+           "atomic_write_text", "WRITABLE_EXTENSIONS", "ALPHA_EXTENSIONS", "SIXTEEN_BIT_EXTENSIONS"]
 
 #: File extensions ``write_image`` can produce.
 WRITABLE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
@@ -51,6 +51,10 @@ def _check_readable(path: Path) -> bytes:
 _DECODER_ERRORS = re.compile(r"corrupt|error|premature|invalid|bad ", re.IGNORECASE)
 
 
+class _TooLarge(Exception):
+    """The decoder refused the declared image size."""
+
+
 def _decode_quietly(buf: np.ndarray):
     """``cv2.imdecode`` with the decoders' own stderr messages captured, not printed.
 
@@ -66,12 +70,26 @@ def _decode_quietly(buf: np.ndarray):
         os.dup2(sink.fileno(), 2)
         try:
             img = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+        except cv2.error as exc:
+            # OpenCV refuses, by assertion, a header that declares more pixels than
+            # its decoders allow (CV_IO_MAX_IMAGE_PIXELS): bad input, not a bug.
+            if "CV_IO_MAX_IMAGE_PIXELS" in str(exc) or "validateInputImageSize" in str(exc):
+                raise _TooLarge() from None
+            raise
         finally:
             os.dup2(saved, 2)
             os.close(saved)
         sink.seek(0)
         messages = sink.read().decode("utf-8", "replace").strip()
     return img, messages
+
+
+def _declared_size(data: bytes) -> str:
+    """``"WxH"`` from a PNG header, else ``""`` (only said in a message)."""
+    if data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR" and len(data) >= 24:
+        w, h = int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+        return f"{w}x{h}"
+    return ""
 
 
 def _png_complete(data: bytes) -> bool:
@@ -112,7 +130,13 @@ def read_image(path, *, return_depth: bool = False):
     data = _check_readable(path)
     if data[:8] == b"\x89PNG\r\n\x1a\n" and not _png_complete(data):
         raise ImageFileError(f"{path}: truncated PNG file")
-    img, messages = _decode_quietly(np.frombuffer(data, np.uint8))
+    try:
+        img, messages = _decode_quietly(np.frombuffer(data, np.uint8))
+    except _TooLarge:
+        size = _declared_size(data)
+        what = f"a {size} image" if size else "an image"
+        raise ImageFileError(f"{path}: the header declares {what}, more pixels than the image decoder "
+                             "allows; refusing to load it") from None
     if img is None:
         detail = f" ({messages.splitlines()[0]})" if messages else ""
         raise ImageFileError(f"{path}: not an image file OpenCV can decode (corrupt or unsupported){detail}")
@@ -171,6 +195,19 @@ def encode_png(image: np.ndarray, *, bit_depth: int = 8) -> bytes:
     if not ok:  # pragma: no cover - OpenCV failure
         raise ImageFileError("PNG encoding failed")
     return buf.tobytes()
+
+
+def read_rgb(path) -> np.ndarray:
+    """Read an image file as float32 RGB (H, W, 3): grey is repeated, alpha dropped.
+
+    For benchmarks and tests that compare colour textures.
+    """
+    img = read_image(path)
+    if img.ndim == 2:
+        img = img[..., None]
+    if img.shape[2] in (1, 2):
+        img = np.repeat(img[..., :1], 3, axis=2)
+    return np.ascontiguousarray(img[..., :3])
 
 
 def write_image(path, image: np.ndarray, *, bit_depth: int = 8) -> Path:

@@ -105,7 +105,7 @@ def estimate_seconds(method: str, exemplar_shape, size, params: dict | None = No
     """
     h, w = size
     if method == "efros-leung":
-        window = int((params or {}).get("window", 11))
+        window = _el_window(params)
         eh, ew = exemplar_shape[:2]
         windows = max(eh - window + 1, 1) * max(ew - window + 1, 1)
         return _EL_RATE * h * w * windows * (window / 11) ** 2
@@ -176,7 +176,7 @@ def plan_run(method: str, exemplar_shape, size, *, params: dict | None = None,
                        f"{method}: estimated {_duration(est)} for {size[1]}×{size[0]}, over the "
                        f"{budget_s:g} s budget; run at the size asked (its time is linear in the output "
                        "area).")
-    window = int((params or {}).get("window", 11))
+    window = _el_window(params)
     smallest = max(MIN_EL_EXEMPLAR, window + 2)
     for f in range(2, max(eh, ew) + 1):
         fh, fw = max(1, round(eh / f)), max(1, round(ew / f))
@@ -214,6 +214,13 @@ def downscale(image: np.ndarray, factor: int) -> np.ndarray:
     if img.ndim == 3 and out.ndim == 2:  # OpenCV drops a single channel
         out = out[..., None]
     return np.clip(out, 0.0, 1.0)
+
+
+def _el_window(params) -> int:
+    """Efros-Leung's window: the one asked for, else its spec's default."""
+    from synth.spec import SPECS
+
+    return int((params or {}).get("window", SPECS["efros-leung"].param("window").default))
 
 
 def scoring_queries(exemplar_shape, size, *, patch: int = 7, work: int = SCORING_WORK) -> tuple[int, int]:

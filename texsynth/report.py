@@ -228,7 +228,7 @@ def render_views(texture: np.ndarray, *, size: int = 160) -> dict[str, np.ndarra
     try:
         for shape in ("sphere", "cylinder"):
             views[shape] = np.asarray(render(texture, shape=shape, size=size), np.float32)
-    except Exception as exc:  # noqa: BLE001 - a broken renderer must not cost the report
+    except ValueError as exc:  # a texture the renderer refuses must not cost the report
         return f"3-D views omitted: render.scene.render failed ({type(exc).__name__}: {exc})."
     return views
 
@@ -430,13 +430,9 @@ def _flag_badges(record: dict, result, *, text_line: bool = True) -> str:
     if not raised:
         text = "no failure flagged" if not unknown else f"no {' or '.join(known)}"
         return f'<span class="badge ok">{_e(text)}</span> {na}'.strip()
-    text = ""
-    try:
-        from synth.detect import describe_flags
+    from synth.detect import describe_flags
 
-        text = describe_flags(known)
-    except ImportError:
-        pass
+    text = describe_flags(known)
     badges = " ".join(f'<span class="badge bad" title="{_e(text)}">{_e(n)}</span>' for n in raised)
     line = f' <span class="err">{_e(text)}</span>' if text and text_line else ""
     return badges + line + (f" {na}" if na else "")
@@ -501,8 +497,9 @@ def _metric_table(runs: list[MethodRun]) -> str:
     for r in records:
         keys += [k for k in r if k not in keys and k not in ("exemplar", "params", "error", "tiling", "plan",
                                                               "skipped")]
+    head_keys = ["method", "setting"] + [k for k in keys if k not in ("method", "setting")]
     full_head = "<tr>" + "".join(f'<th class="l">{_e(k)}</th>' if i < 2 else f"<th>{_e(k)}</th>"
-                                 for i, k in enumerate(["method", "setting"] + [k for k in keys if k not in ("method", "setting")])) + "</tr>"
+                                 for i, k in enumerate(head_keys)) + "</tr>"
     full_rows = []
     for r in records:
         vals = [r.get("method"), r.get("setting")] + [r.get(k) for k in keys if k not in ("method", "setting")]
@@ -809,7 +806,8 @@ def build_report(
     shown = sorted({f"{w}×{h}" for h, w in sizes.values()})
     peer_note = (f"Peer: {_e(peer_version(peer_bin))} with its default settings (it does not report "
                  "provenance, so its copy and seam metrics and all flags but garbage are not available"
-                 + ("; it ran in its tiling mode, --tiling" if tileable else "") + ")." if peer_bin else
+                 + ("; it ran in its tiling mode, --tiling" if tileable else "") + ")."
+                 if peer_bin else
                  "Peer: the Rust texture-synthesis command line was not included (not found or turned off).")
     size_text = (f"a {shown[0]}" if len(shown) == 1 else "an output (" + ", ".join(shown) + ")")
     intro = (f'<p class="lead">Each method synthesized {size_text}{" tileable" if tileable else ""} texture '

@@ -226,12 +226,9 @@ def flags_for(result, exemplar: np.ndarray) -> dict:
     """
     flags = dict(result.flags or {})
     if not flags and result.source is not None:
-        try:
-            from synth.detect import detect_failures
+        from synth.detect import detect_failures
 
-            flags = dict(detect_failures(result, exemplar))
-        except ImportError:
-            flags = {}
+        flags = dict(detect_failures(result, exemplar))
     return {name: (None if flags.get(name) is None else bool(flags[name])) for name in FLAG_NAMES} | {
         k: bool(v) for k, v in flags.items() if k not in FLAG_NAMES and v is not None
     }
@@ -262,11 +259,7 @@ def _score(result, exemplar, full, evaluate=None):
     try:
         return (evaluate_result(result, exemplar, full=full, evaluate=evaluate), flags_for(result, exemplar),
                 None)
-    except ImportError as exc:
-        return {}, flags_for(result, exemplar), f"metrics unavailable: {exc}"
-    except (KeyboardInterrupt, MemoryError):
-        raise
-    except Exception as exc:  # keep the run's time; say why its scores are missing
+    except ValueError as exc:  # a result the metrics refuse: keep the run's time, say why
         return {}, {}, f"metrics failed: {type(exc).__name__}: {exc}"
 
 
@@ -291,9 +284,7 @@ def run_case(
     t0 = time.perf_counter()
     try:
         result = synth.synthesize(exemplar, setting.size, method=setting.method, seed=seed, **setting.params)
-    except (KeyboardInterrupt, MemoryError):
-        raise
-    except Exception as exc:  # one broken setting must not end a long sweep
+    except ValueError as exc:  # a setting the method refuses must not end a long sweep (a bug still does)
         err = f"{type(exc).__name__}: {exc}"
         return _record(name, setting.method, setting.label, setting.params, setting.size, seed,
                        None, {}, {}, err), None

@@ -154,7 +154,7 @@ def _print_summary(records) -> None:
     print(f"{'method':<18} {'setting':<22} {'size':>8} {'time s':>8} {'s/MP':>8} "
           f"{'coherence':>10} {'complete':>9} flagged")
     for (m, s, h, w), rs in rows.items():
-        def mean(k):
+        def mean(k, rs=rs):
             vals = [r[k] for r in rs if k and isinstance(r.get(k), (int, float))]
             return f"{sum(vals) / len(vals):.4g}" if vals else "-"
         flagged = sum(any(r.get(k) for k in r if k.startswith("flag_")) for r in rs)

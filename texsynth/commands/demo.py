@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from ..clitools import add_common, add_peer_options, output_folder, parse_wh
 

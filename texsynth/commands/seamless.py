@@ -28,8 +28,8 @@ def register(subparsers) -> None:
     p.add_argument("photo", metavar="PHOTO", help="photo (PNG, JPEG, BMP, TIFF; grey, RGB or RGBA)")
     add_common(p)
     p.add_argument("--band", type=int, default=None, metavar="N",
-                   help="width in pixels of the rebuilt band across each wrap border, 1 to half the "
-                        "smaller side (default: max(2, smaller side / 8))")
+                   help="width in pixels of the rebuilt band across each wrap border, >= 1; wider than "
+                        "half the smaller side is clamped with a warning (default: max(2, smaller side / 8))")
     p.add_argument("--method", choices=METHOD_CHOICES, default="pixel-fast",
                    help="hole-filling method (default: %(default)s)")
     p.add_argument("--alpha-as-data", action="store_true",

@@ -188,7 +188,8 @@ def run(args) -> int:
     out_path = check_output_arg(args.output, inputs=inputs, channels=channels, bit_depth=depth)
     outputs = material.check_outputs(out_path, inputs)
     if args.diagnostics:
-        check_output_arg(args.diagnostics, inputs=inputs + outputs, extensions=(".json",))
+        check_output_arg(args.diagnostics, inputs=inputs + outputs, extensions=(".json",),
+                         what="--diagnostics")
     params = {**method_params(args), **guide_params}
     params.update(exemplar_mask_params(args, exemplars, synth.SPECS[args.method]))
     if args.mask is not None:
@@ -239,7 +240,7 @@ def run(args) -> int:
         try:
             atomic_write_text(args.diagnostics, json.dumps(record, indent=2, default=_jsonable))
         except OSError as exc:
-            raise UsageError(f"diagnostics {args.diagnostics}: {exc.strerror or exc}") from None
+            raise UsageError(f"--diagnostics {args.diagnostics}: {exc.strerror or exc}") from None
     from synth.detect import describe_flags
 
     warn(describe_flags(result.flags, result.diagnostics.get("failure_scores")), quiet=args.quiet)

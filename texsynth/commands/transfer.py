@@ -42,7 +42,8 @@ def register(subparsers) -> None:
     p.add_argument("--iterations", type=int, default=None, metavar="N",
                    help="quilting: passes with blocks a third smaller each time, 1 to 16 (default: 1)")
     p.add_argument("--block", type=int, default=None, metavar="N",
-                   help="block (quilting) or patch (graphcut) side in pixels (default: min(16, style side))")
+                   help="block (quilting) or patch (graphcut) side in pixels; larger than the style: clamped "
+                        "with a warning (default: min(16, style side))")
     p.add_argument("--overlap", type=int, default=None, metavar="N",
                    help="overlap in pixels (default: block/6 for quilting, patch/3 for graphcut)")
     p.add_argument("--tolerance", type=float, default=None, metavar="T",
@@ -53,12 +54,13 @@ def register(subparsers) -> None:
     p.add_argument("--allow-large", action="store_true",
                    help="skip the guard against outputs needing more than half the free memory "
                         "(default: off)")
-    p.set_defaults(run=run)
+    # Graph cut's "patch" is this command's --block (messages name the flag).
+    p.set_defaults(run=run, flag_aliases={"patch": "--block"})
 
 
 def _check(args):
-    if args.alpha is not None and not 0.0 <= args.alpha <= 1.0:
-        raise UsageError(f"--alpha must be in [0, 1], got {args.alpha}")
+    # Ranges and sizes are the library's to check (one rule: out of range is an
+    # error, a block larger than the style is clamped with a warning).
     if args.method == "graphcut":
         for opt in ("iterations", "tolerance"):
             if getattr(args, opt) is not None:
@@ -74,9 +76,6 @@ def run(args) -> int:
     guide, _ = read_image_arg(args.guide, what="guide")
     channels = 1 if style.ndim == 2 else style.shape[2]
     check_output_arg(args.output, inputs=inputs, channels=channels)
-    side = min(style.shape[:2])
-    if args.block is not None and not 2 <= args.block <= side:
-        raise UsageError(f"--block must be in [2, {side}] (the style's shorter side), got {args.block}")
     common = {"seed": args.seed, "progress": not args.quiet, "allow_large": args.allow_large,
               "match_luminance": not args.no_match_luminance}
     if args.method == "quilting":
