@@ -514,7 +514,14 @@ def _resolve_sizes(job: Job, whole: bool = True):
         # of the exemplar; the margin (overlap) is where the cut works.
         c = max(1, round(min(h, w) / 3))
         cy, cx = min(c, h), min(c, w)
-        my = mx = cy // 2 if overlap is None else int(overlap)
+        if overlap is None:
+            my = cy // 2
+        else:
+            # The margin around the claim cannot exceed what the exemplar holds
+            # (the one rule: larger than the data allows -> clamped, one warning).
+            my = job.clamp("overlap", int(overlap), max(0, (min(h, w) - c) // 2),
+                           f"the margin the {job.shape_text} exemplar leaves around a {c}-pixel claim")
+        mx = my
         lim_h, lim_w = (H - 1, W - 1) if tileable else (H, W)
         wh, ww = min(cy + 2 * my, h, lim_h), min(cx + 2 * mx, w, lim_w)
         return wh, ww, my, mx, (cy, cx)

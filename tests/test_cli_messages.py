@@ -57,10 +57,20 @@ def _no_api_terms(line: str):
 def test_graphcut_overlap_at_least_the_patch_is_an_error(tmp_path, exemplar, texsynth):
     # Issue 14 bug 2: it was clamped to patch - 1 (a 1-pixel step, 49 s).
     out = tmp_path / "o.png"
-    proc = texsynth("synth", exemplar, "-o", out, "--overlap", "100", "--size", "64x64")
+    proc = texsynth("synth", exemplar, "-o", out, "--patch", "48", "--overlap", "100", "--size", "64x64")
     assert_clean_error(proc, "--overlap 100", "--patch")
     _no_api_terms(proc.stderr)
     assert not out.exists()
+
+
+def test_graphcut_whole_exemplar_margin_is_clamped_with_one_warning(tmp_path, exemplar, texsynth):
+    # Whole-exemplar patches: --overlap is the margin around the claimed third; a
+    # margin larger than the exemplar leaves is clamped (the one rule), never a 1-px step.
+    out = tmp_path / "o.png"
+    proc = texsynth("synth", exemplar, "-o", out, "--overlap", "100", "--size", "64x64")
+    assert proc.returncode == 0, proc.stderr
+    clamps = [w for w in _warnings(proc.stderr) if "is larger than" in w]
+    assert len(clamps) == 1 and clamps[0].startswith("texsynth: warning: --overlap 100 is larger than"), clamps
 
 
 def test_quilting_overlap_at_least_the_block_is_an_error(tmp_path, exemplar, texsynth):
