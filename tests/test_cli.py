@@ -155,6 +155,23 @@ def test_sixteen_bit_in_sixteen_bit_out(tmp_path):
     assert cv2.imread(str(out), cv2.IMREAD_UNCHANGED).dtype == np.uint16
 
 
+def _wait_inside_command(proc, timeout=60.0):
+    """Wait until the child runs the command (OpenCV, imported by ``run``, is
+    loaded), so the interrupt lands inside the CLI's handler and not in the
+    interpreter's start-up, however loaded the machine is."""
+    maps = Path(f"/proc/{proc.pid}/maps")
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            if "cv2" in maps.read_text():
+                break
+        except OSError:  # no /proc (not Linux): fall back to a fixed wait
+            time.sleep(3.0)
+            break
+        time.sleep(0.1)
+    time.sleep(1.0)  # past the decoding, inside the synthesis
+
+
 def test_sigint_leaves_no_partial_output(tmp_path, exemplar):
     out = tmp_path / "o.png"
     proc = subprocess.Popen(
@@ -162,7 +179,7 @@ def test_sigint_leaves_no_partial_output(tmp_path, exemplar):
          "--method", "efros-leung", "--size", "400x400"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
-    time.sleep(3.0)  # past the imports, inside the synthesis
+    _wait_inside_command(proc)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err

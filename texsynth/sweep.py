@@ -51,7 +51,7 @@ BASE_FIELDS = (
     "time_s", "s_per_mpx", "error",
 )
 #: Failure-detector flags (synth.detect), one ``flag_<name>`` column each.
-FLAG_NAMES = ("garbage", "seams", "verbatim", "repetition")
+FLAG_NAMES = synth.detect.FLAGS
 
 
 @dataclass(frozen=True)

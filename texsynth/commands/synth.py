@@ -243,7 +243,7 @@ def run(args) -> int:
             raise UsageError(f"--diagnostics {args.diagnostics}: {exc.strerror or exc}") from None
     from synth.detect import describe_flags
 
-    warn(describe_flags(result.flags, result.diagnostics.get("failure_scores")), quiet=args.quiet)
+    warn(describe_flags(result.flags, result.diagnostics.get("failure_scores"), method=result.method), quiet=args.quiet)
     if not args.quiet:
         extra = f" and {', '.join(str(o) for o in outputs[1:])}" if len(outputs) > 1 else ""
         print(f"wrote {out_path}{extra} ({result.image.shape[1]}x{result.image.shape[0]}, "

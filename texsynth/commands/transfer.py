@@ -92,7 +92,7 @@ def run(args) -> int:
     write_image_arg(args.output, result.image, bit_depth=depth, inputs=inputs)
     from synth.detect import describe_flags
 
-    warn(describe_flags(result.flags, result.diagnostics.get("failure_scores")), quiet=args.quiet)
+    warn(describe_flags(result.flags, result.diagnostics.get("failure_scores"), method=result.method), quiet=args.quiet)
     if not args.quiet:
         print(f"wrote {args.output} ({result.image.shape[1]}x{result.image.shape[0]}, "
               f"{args.method} transfer, {result.elapsed:.2f} s)", file=sys.stderr)
