@@ -73,7 +73,8 @@ def fake_evaluate(result, exemplar, *, full=True):
 
 
 def fake_detect(result, exemplar):
-    return {"garbage": False, "seams": result.method == "quilting", "verbatim": False, "repetition": False}
+    return {"garbage": False, "seams": result.method == "quilting", "structure": False, "verbatim": False,
+            "repetition": False}
 
 
 def install_standins(mp: pytest.MonkeyPatch) -> None:

@@ -326,13 +326,15 @@ def run_peer_case(
 
 
 def _peer_flags(result, exemplar) -> dict:
-    # Only the garbage detector reads the image alone; seams, verbatim copying and
-    # repetition need provenance, which the peer does not give.
+    # Only the garbage and structure detectors read the image alone; seams, verbatim
+    # copying and repetition need provenance, which the peer does not give.
     flags = {n: None for n in FLAG_NAMES}
     try:
         from synth.detect import detect_failures
 
-        flags["garbage"] = bool(detect_failures(result, exemplar)["garbage"])
+        found = detect_failures(result, exemplar)
+        flags["garbage"] = bool(found["garbage"])
+        flags["structure"] = bool(found.get("structure", False))
     except (ImportError, KeyError, TypeError, AttributeError, ValueError, IndexError):
         pass
     return flags
