@@ -28,7 +28,8 @@ Usage: ``python benchmarks/bench_photos.py [--quick] [--no-peer] [--docs]``.
 tileable. Prints a table, writes ``benchmarks/results/photos.json`` (quick:
 ``photos_quick.json``) and the outputs as PNG under
 ``benchmarks/results/photos/``; ``--docs`` also writes the README figure
-(a 2048 tileable graph cut next to the peer's, downscaled).
+(a 2048 tileable graph cut next to the peer's, downscaled, and a full-resolution crop
+across the wrap corner: ``docs/photo_2048_vs_peer.png``).
 """
 
 from __future__ import annotations
@@ -215,7 +216,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-peer", action="store_true")
-    ap.add_argument("--docs", action="store_true", help="write docs/photo_tileable_2048.png")
+    ap.add_argument("--docs", action="store_true", help="write docs/photo_2048_vs_peer.png")
     ap.add_argument("--methods", default=",".join(list(METHODS) + ["texture-synthesis"]))
     ap.add_argument("--photos", default=None, help="comma-separated subset of the photos")
     ap.add_argument("--sizes", default=None, help="comma-separated output sides; a trailing t = tileable")
@@ -292,22 +293,24 @@ def main(argv=None) -> int:
     return 0
 
 
-def docs_figure(rows):
+def docs_figure(rows, side=352):
+    """Graph cut (left) and the peer (right): the whole output downscaled (top) and a full-resolution
+    crop across the wrap corner of the output tiled 2x2 (bottom), where a tiling seam would show."""
     size = max(r["size"] for r in rows)
     photo = next(r["photo"] for r in rows if r["size"] == size)
     tag = f"{photo}_{size}t"
-    a = cv2.imread(str(OUT / "photos" / f"{tag}_graphcut.png"))
-    b = cv2.imread(str(OUT / "photos" / f"{tag}_texture-synthesis.png"))
-    if a is None or b is None:
+    ims = [
+        cv2.imread(str(OUT / "photos" / f"{tag}_{m}.png"), cv2.IMREAD_GRAYSCALE)
+        for m in ("graphcut", "texture-synthesis")
+    ]
+    if any(x is None for x in ims):
         return
-    side = 384
-    pair = [cv2.resize(x, (side, side), interpolation=cv2.INTER_AREA) for x in (a, b)]
-    gap = np.full((side, 8, 3), 255, np.uint8)
-    cv2.imwrite(
-        str(ROOT / "docs" / "photo_tileable.png"),
-        np.hstack([pair[0], gap, pair[1]]),
-        [cv2.IMWRITE_PNG_COMPRESSION, 9],
-    )
+    top = [cv2.resize(x, (side, side), interpolation=cv2.INTER_AREA) for x in ims]
+    bottom = [np.roll(x, (side // 2, side // 2), axis=(0, 1))[:side, :side] for x in ims]
+    gap = np.full((side, 8), 255, np.uint8)
+    rows_ = [np.hstack([a, gap, b]) for a, b in (top, bottom)]
+    fig = np.vstack([rows_[0], np.full((8, rows_[0].shape[1]), 255, np.uint8), rows_[1]])
+    cv2.imwrite(str(ROOT / "docs" / "photo_2048_vs_peer.png"), fig, [cv2.IMWRITE_PNG_COMPRESSION, 9])
 
 
 if __name__ == "__main__":
