@@ -66,9 +66,7 @@ def photos(quick: bool) -> dict:
     for name in ("concrete", "bark"):
         p = MATERIALS / name / "color.png"
         if p.is_file():
-            out[f"{name}-color"] = (
-                cv2.cvtColor(cv2.imread(str(p)), cv2.COLOR_BGR2RGB).astype(np.float32) / 255
-            )
+            out[f"{name}-color"] = cv2.cvtColor(cv2.imread(str(p)), cv2.COLOR_BGR2RGB).astype(np.float32) / 255
     if quick:
         out = {k: out[k][:256, :256] for k in ("brick", "gravel-soft4x")}
     return out
@@ -93,9 +91,7 @@ def quarter(a):
 
 def seam_edges(src):
     """(lower, right) edge masks where the two pixels come from different copies."""
-    return [
-        np.any(np.roll(src, -1, axis=ax) - src != np.array(d), -1) for ax, d in ((0, (1, 0)), (1, (0, 1)))
-    ]
+    return [np.any(np.roll(src, -1, axis=ax) - src != np.array(d), -1) for ax, d in ((0, (1, 0)), (1, (0, 1)))]
 
 
 def seam_step(img, edges, ex, blur):
@@ -187,8 +183,28 @@ def run_peer(peer, ex, size, tileable, tmp, inpaint=None):
         "time_s": el,
         "peak_bytes_per_px": rss_kb * 1024 / (size * size),
         "seam_ratio": None,
-        "flags": [],
+        "flags": peer_flags(img, ex, tileable),
     }
+
+
+def peer_flags(img, ex, tileable):
+    """The flags of the detectors that read the image alone (garbage, structure); the others need
+    provenance, which the peer does not give."""
+    from synth.detect import detect_failures
+    from synth.result import SynthesisResult
+
+    r = SynthesisResult(
+        image=img.astype(np.float32),
+        source=None,
+        method="texture-synthesis",
+        params={"tileable": tileable},
+        diagnostics={},
+        seam_cost=None,
+        flags={},
+        elapsed=0.0,
+    )
+    found = detect_failures(r, ex)
+    return [k for k in ("garbage", "structure") if found.get(k)]
 
 
 def hole_case(peer, tmp):
@@ -243,9 +259,7 @@ def main(argv=None) -> int:
                     else:
                         img, row = run_ours(m, ex, size, tileable)
                     row.update(quality(img, ex, tileable))
-                    row.update(
-                        photo=pname, exemplar=list(ex.shape[:2]), size=size, tileable=tileable, method=m
-                    )
+                    row.update(photo=pname, exemplar=list(ex.shape[:2]), size=size, tileable=tileable, method=m)
                     rows.append(row)
                     tag = f"{pname}_{size}{'t' if tileable else ''}_{m}"
                     cv2.imwrite(str(OUT / "photos" / f"{tag}.png"), to_u8(img))
@@ -273,9 +287,7 @@ def main(argv=None) -> int:
                 if q["method"] == "texture-synthesis" and q["photo"] == r["photo"] and q["size"] == r["size"]
             ]
             if p:
-                ratios[f"{r['photo']}_{r['size']}{'t' if r['tileable'] else ''}"] = (
-                    p[0]["time_s"] / r["time_s"]
-                )
+                ratios[f"{r['photo']}_{r['size']}{'t' if r['tileable'] else ''}"] = p[0]["time_s"] / r["time_s"]
     if ratios:
         print("peer time / graphcut time:", {k: round(v, 2) for k, v in ratios.items()})
     name = "photos_quick.json" if args.quick else "photos.json"
@@ -284,9 +296,7 @@ def main(argv=None) -> int:
         tag = "_".join(p for p in parts if p)
         name = name.replace(".json", f"_{tag}.json")
     (OUT / name).write_text(
-        json.dumps(
-            {"rows": rows, "hole": hole, "peer_over_graphcut": ratios, "cpu_count": os.cpu_count()}, indent=2
-        )
+        json.dumps({"rows": rows, "hole": hole, "peer_over_graphcut": ratios, "cpu_count": os.cpu_count()}, indent=2)
     )
     if args.docs:
         docs_figure(rows)
