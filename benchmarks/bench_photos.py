@@ -291,8 +291,11 @@ def main(argv=None) -> int:
     if ratios:
         print("peer time / graphcut time:", {k: round(v, 2) for k, v in ratios.items()})
     name = "photos_quick.json" if args.quick else "photos.json"
-    if args.photos or args.sizes:
+    custom_methods = methods != ap.get_default("methods").split(",")
+    if args.photos or args.sizes or custom_methods:
+        # Subset runs must not overwrite each other's JSON.
         parts = [(args.photos or "").replace(",", "-"), (args.sizes or "").replace(",", "-")]
+        parts.append("-".join(methods) if custom_methods else "")
         tag = "_".join(p for p in parts if p)
         name = name.replace(".json", f"_{tag}.json")
     (OUT / name).write_text(
