@@ -28,7 +28,8 @@ Usage: ``python benchmarks/bench_photos.py [--quick] [--no-peer] [--docs]``.
 tileable. Prints a table, writes ``benchmarks/results/photos.json`` (quick:
 ``photos_quick.json``) and the outputs as PNG under
 ``benchmarks/results/photos/``; ``--docs`` also writes the README figure
-(a 2048 tileable graph cut next to the peer's, downscaled).
+(a 2048 tileable graph cut next to the peer's, downscaled, and a full-resolution crop
+across the wrap corner: ``docs/photo_2048_vs_peer.png``).
 """
 
 from __future__ import annotations
@@ -65,9 +66,7 @@ def photos(quick: bool) -> dict:
     for name in ("concrete", "bark"):
         p = MATERIALS / name / "color.png"
         if p.is_file():
-            out[f"{name}-color"] = (
-                cv2.cvtColor(cv2.imread(str(p)), cv2.COLOR_BGR2RGB).astype(np.float32) / 255
-            )
+            out[f"{name}-color"] = cv2.cvtColor(cv2.imread(str(p)), cv2.COLOR_BGR2RGB).astype(np.float32) / 255
     if quick:
         out = {k: out[k][:256, :256] for k in ("brick", "gravel-soft4x")}
     return out
@@ -92,9 +91,7 @@ def quarter(a):
 
 def seam_edges(src):
     """(lower, right) edge masks where the two pixels come from different copies."""
-    return [
-        np.any(np.roll(src, -1, axis=ax) - src != np.array(d), -1) for ax, d in ((0, (1, 0)), (1, (0, 1)))
-    ]
+    return [np.any(np.roll(src, -1, axis=ax) - src != np.array(d), -1) for ax, d in ((0, (1, 0)), (1, (0, 1)))]
 
 
 def seam_step(img, edges, ex, blur):
@@ -186,8 +183,28 @@ def run_peer(peer, ex, size, tileable, tmp, inpaint=None):
         "time_s": el,
         "peak_bytes_per_px": rss_kb * 1024 / (size * size),
         "seam_ratio": None,
-        "flags": [],
+        "flags": peer_flags(img, ex, tileable),
     }
+
+
+def peer_flags(img, ex, tileable):
+    """The flags of the detectors that read the image alone (garbage, structure); the others need
+    provenance, which the peer does not give."""
+    from synth.detect import detect_failures
+    from synth.result import SynthesisResult
+
+    r = SynthesisResult(
+        image=img.astype(np.float32),
+        source=None,
+        method="texture-synthesis",
+        params={"tileable": tileable},
+        diagnostics={},
+        seam_cost=None,
+        flags={},
+        elapsed=0.0,
+    )
+    found = detect_failures(r, ex)
+    return [k for k in ("garbage", "structure") if found.get(k)]
 
 
 def hole_case(peer, tmp):
@@ -215,7 +232,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-peer", action="store_true")
-    ap.add_argument("--docs", action="store_true", help="write docs/photo_tileable_2048.png")
+    ap.add_argument("--docs", action="store_true", help="write docs/photo_2048_vs_peer.png")
     ap.add_argument("--methods", default=",".join(list(METHODS) + ["texture-synthesis"]))
     ap.add_argument("--photos", default=None, help="comma-separated subset of the photos")
     ap.add_argument("--sizes", default=None, help="comma-separated output sides; a trailing t = tileable")
@@ -242,9 +259,7 @@ def main(argv=None) -> int:
                     else:
                         img, row = run_ours(m, ex, size, tileable)
                     row.update(quality(img, ex, tileable))
-                    row.update(
-                        photo=pname, exemplar=list(ex.shape[:2]), size=size, tileable=tileable, method=m
-                    )
+                    row.update(photo=pname, exemplar=list(ex.shape[:2]), size=size, tileable=tileable, method=m)
                     rows.append(row)
                     tag = f"{pname}_{size}{'t' if tileable else ''}_{m}"
                     cv2.imwrite(str(OUT / "photos" / f"{tag}.png"), to_u8(img))
@@ -272,42 +287,43 @@ def main(argv=None) -> int:
                 if q["method"] == "texture-synthesis" and q["photo"] == r["photo"] and q["size"] == r["size"]
             ]
             if p:
-                ratios[f"{r['photo']}_{r['size']}{'t' if r['tileable'] else ''}"] = (
-                    p[0]["time_s"] / r["time_s"]
-                )
+                ratios[f"{r['photo']}_{r['size']}{'t' if r['tileable'] else ''}"] = p[0]["time_s"] / r["time_s"]
     if ratios:
         print("peer time / graphcut time:", {k: round(v, 2) for k, v in ratios.items()})
     name = "photos_quick.json" if args.quick else "photos.json"
-    if args.photos or args.sizes:
+    custom_methods = methods != ap.get_default("methods").split(",")
+    if args.photos or args.sizes or custom_methods:
+        # Subset runs must not overwrite each other's JSON.
         parts = [(args.photos or "").replace(",", "-"), (args.sizes or "").replace(",", "-")]
+        parts.append("-".join(methods) if custom_methods else "")
         tag = "_".join(p for p in parts if p)
         name = name.replace(".json", f"_{tag}.json")
     (OUT / name).write_text(
-        json.dumps(
-            {"rows": rows, "hole": hole, "peer_over_graphcut": ratios, "cpu_count": os.cpu_count()}, indent=2
-        )
+        json.dumps({"rows": rows, "hole": hole, "peer_over_graphcut": ratios, "cpu_count": os.cpu_count()}, indent=2)
     )
     if args.docs:
         docs_figure(rows)
     return 0
 
 
-def docs_figure(rows):
+def docs_figure(rows, side=352):
+    """Graph cut (left) and the peer (right): the whole output downscaled (top) and a full-resolution
+    crop across the wrap corner of the output tiled 2x2 (bottom), where a tiling seam would show."""
     size = max(r["size"] for r in rows)
     photo = next(r["photo"] for r in rows if r["size"] == size)
     tag = f"{photo}_{size}t"
-    a = cv2.imread(str(OUT / "photos" / f"{tag}_graphcut.png"))
-    b = cv2.imread(str(OUT / "photos" / f"{tag}_texture-synthesis.png"))
-    if a is None or b is None:
+    ims = [
+        cv2.imread(str(OUT / "photos" / f"{tag}_{m}.png"), cv2.IMREAD_GRAYSCALE)
+        for m in ("graphcut", "texture-synthesis")
+    ]
+    if any(x is None for x in ims):
         return
-    side = 384
-    pair = [cv2.resize(x, (side, side), interpolation=cv2.INTER_AREA) for x in (a, b)]
-    gap = np.full((side, 8, 3), 255, np.uint8)
-    cv2.imwrite(
-        str(ROOT / "docs" / "photo_tileable.png"),
-        np.hstack([pair[0], gap, pair[1]]),
-        [cv2.IMWRITE_PNG_COMPRESSION, 9],
-    )
+    top = [cv2.resize(x, (side, side), interpolation=cv2.INTER_AREA) for x in ims]
+    bottom = [np.roll(x, (side // 2, side // 2), axis=(0, 1))[:side, :side] for x in ims]
+    gap = np.full((side, 8), 255, np.uint8)
+    rows_ = [np.hstack([a, gap, b]) for a, b in (top, bottom)]
+    fig = np.vstack([rows_[0], np.full((8, rows_[0].shape[1]), 255, np.uint8), rows_[1]])
+    cv2.imwrite(str(ROOT / "docs" / "photo_2048_vs_peer.png"), fig, [cv2.IMWRITE_PNG_COMPRESSION, 9])
 
 
 if __name__ == "__main__":
