@@ -324,6 +324,16 @@ def test_cli_bad_material_input(material_files, args, needle):
     assert sorted(os.listdir(d)) == before
 
 
+
+def test_cli_16_bit_map_into_jpeg_is_refused_before_work(material_files):
+    d, _ = material_files
+    before = sorted(os.listdir(d))
+    p = texsynth("synth", "color.png", "--with", "height=height.png", "--size", "48x48", "-o", "out.jpg", cwd=d)
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "16 bits of the height map" in lines[0], p.stderr
+    assert sorted(os.listdir(d)) == before
+
 def test_write_image_set_is_all_or_nothing(tmp_path):
     good = np.zeros((8, 8, 3), np.float32)
     bad = np.zeros((8, 8, 5), np.float32)  # no file format holds 5 channels

@@ -145,3 +145,14 @@ def test_bad_guides_are_one_line_and_write_nothing(files, args, needle):
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("texsynth: error: ") and needle in lines[0], p.stderr
     assert sorted(os.listdir(files)) == before
+
+
+def test_16_bit_style_into_jpeg_is_refused(files):
+    style = cv2.imread(str(files / "style.png")).astype(np.uint16) * 257
+    cv2.imwrite(str(files / "style16.png"), style)
+    before = sorted(os.listdir(files))
+    p = texsynth("transfer", "style16.png", "--guide", "guide.png", "-o", "out.jpg", cwd=files)
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "8 bits" in lines[0], p.stderr
+    assert sorted(os.listdir(files)) == before

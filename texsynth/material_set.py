@@ -100,8 +100,9 @@ class MaterialInputs:
         """Every output of the set, checked like -o (never an input, writable, right format)."""
         paths = self.output_paths(out)
         for name, path in zip(self.extra, paths[1:]):
-            img = self.extra[name][1]
-            check_output_arg(str(path), inputs=inputs, channels=1 if img.ndim == 2 else img.shape[2])
+            _, img, depth = self.extra[name]
+            check_output_arg(str(path), inputs=inputs, channels=1 if img.ndim == 2 else img.shape[2],
+                             bit_depth=depth, depth_source=f"the 16 bits of the {name} map")
         return paths
 
     def depths(self) -> list[int]:

@@ -335,7 +335,7 @@ def _peer_flags(result, exemplar) -> dict:
         found = detect_failures(result, exemplar)
         flags["garbage"] = bool(found["garbage"])
         flags["structure"] = bool(found.get("structure", False))
-    except (ImportError, KeyError, TypeError, AttributeError, ValueError, IndexError):
+    except ValueError:  # an image the detectors cannot compare (e.g. another channel count)
         pass
     return flags
 

@@ -75,7 +75,7 @@ def run(args) -> int:
     style, depth = read_image_arg(args.style, what="style")
     guide, _ = read_image_arg(args.guide, what="guide")
     channels = 1 if style.ndim == 2 else style.shape[2]
-    check_output_arg(args.output, inputs=inputs, channels=channels)
+    check_output_arg(args.output, inputs=inputs, channels=channels, bit_depth=depth)
     common = {"seed": args.seed, "progress": not args.quiet, "allow_large": args.allow_large,
               "match_luminance": not args.no_match_luminance}
     if args.method == "quilting":
