@@ -178,7 +178,8 @@ def guided_graphcut(exemplar, guide_exemplar, guide_target, *, alpha: float = 0.
     return res
 
 
-def graphcut_transfer(style, target, *, alpha: float = 0.5, patch=None, match_luminance: bool = True,
+def graphcut_transfer(style, target, *, alpha: float = 0.5, patch: int | None = None,
+                      overlap: int | None = None, match_luminance: bool = True,
                       channel_axis: int | None = -1, **params) -> SynthesisResult:
     """Texture transfer by graph cut: ``target``'s luminance rendered in ``style``'s texture.
 
@@ -197,6 +198,8 @@ def graphcut_transfer(style, target, *, alpha: float = 0.5, patch=None, match_lu
     patch : int, optional
         Patch side; default ``min(16, style side)`` (the guide is followed at
         the scale of a patch).
+    overlap : int, optional
+        Overlap of neighbouring patches; default a third of the patch.
     match_luminance : bool
     channel_axis, **params
         As in :func:`synth.graphcut`.
@@ -228,7 +231,8 @@ def graphcut_transfer(style, target, *, alpha: float = 0.5, patch=None, match_lu
         lt = match_statistics(lt[..., None], ls[..., None])[..., 0]
     if patch is None:
         patch = min(16, *st.shape[:2])
-    res = guided_graphcut(style, ls, lt, alpha=alpha, patch=patch, channel_axis=channel_axis, **params)
+    res = guided_graphcut(style, ls, lt, alpha=alpha, patch=patch, overlap=overlap,
+                          channel_axis=channel_axis, **params)
     res.method = "graphcut-transfer"
     res.params["match_luminance"] = bool(match_luminance)
     res.diagnostics["correspondence_error"] = float(((luminance(res.image) - lt) ** 2).mean())

@@ -22,7 +22,7 @@ from texcore.params import (ParameterError, check_bool, check_choice, check_floa
 
 from .mincut import BACKENDS
 
-__all__ = ["Param", "MethodSpec", "SPECS", "TRANSFER", "spec_for", "PLACEMENTS"]
+__all__ = ["Param", "MethodSpec", "SPECS", "TRANSFER", "GRAPHCUT_TRANSFER", "spec_for", "PLACEMENTS"]
 
 #: Placement strategies of graph cut.
 PLACEMENTS = ("random", "entire", "subpatch")
@@ -87,7 +87,11 @@ class Param:
 
     @property
     def cli_flag(self) -> str:
-        return self.flag or "--" + self.name.replace("_", "-")
+        if self.flag:
+            return self.flag
+        dashed = self.name.replace("_", "-")
+        # A switch that is on by default is offered as its negation.
+        return f"--no-{dashed}" if self.kind == "bool" and self.default is True else f"--{dashed}"
 
     @property
     def default_help(self) -> str:
@@ -273,7 +277,8 @@ TRANSFER = MethodSpec(
         Param("overlap", "int", None, "overlap of neighbouring blocks, < block", low=1, metavar="N",
               default_text="block/6 but at least 1"),
         Param("alpha", "float", None, "weight of the overlap error against the correspondence",
-              low=0.0, high=1.0, metavar="A", default_text="0.8 i/(N-1) + 0.1 for iteration i"),
+              low=0.0, high=1.0, metavar="A",
+              default_text="0.1; with N iterations the paper's schedule 0.8 i/(N-1) + 0.1"),
         Param("iterations", "int", 1, "passes, each with blocks a third smaller", low=1, high=16,
               metavar="N"),
         Param("tolerance", "float", 0.1, "candidate tolerance, as in quilting", low=0.0,
@@ -284,18 +289,34 @@ TRANSFER = MethodSpec(
     tileable=False,
 )
 
+GRAPHCUT_TRANSFER = MethodSpec(
+    "graphcut-transfer", "texture transfer by graph cut (the correspondence term in the placement cost)",
+    (
+        Param("patch", "int", None, "patch side", low=1, metavar="N", default_text="min(16, exemplar side)",
+              flag="--block"),
+        Param("overlap", "int", None, "overlap of neighbouring patches, < patch", low=0, metavar="N",
+              default_text="a third of the patch"),
+        Param("alpha", "float", 0.5, "weight of the overlap error against the correspondence",
+              low=0.0, high=1.0, metavar="A"),
+        TRANSFER.param("match_luminance"),
+    ),
+    tileable=False,
+)
+
 #: The synthesis methods of :func:`synth.synthesize` and ``texsynth synth``, by name.
 SPECS = {s.name: s for s in (GRAPHCUT, QUILTING, EFROS_LEUNG, PIXEL_FAST)}
 
 
 def spec_for(method: str) -> MethodSpec:
-    """The specification of ``method`` (a name of :data:`SPECS` or ``"quilting-transfer"``).
+    """The specification of ``method`` (a name of :data:`SPECS`, ``"quilting-transfer"`` or
+    ``"graphcut-transfer"``).
 
     >>> spec_for("graphcut").param("k").default
     0.1
     """
-    if method == TRANSFER.name:
-        return TRANSFER
+    for spec in (TRANSFER, GRAPHCUT_TRANSFER):
+        if method == spec.name:
+            return spec
     try:
         return SPECS[method]
     except KeyError:

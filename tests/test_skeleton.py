@@ -141,16 +141,22 @@ def test_no_function_shadows_a_module():
 def test_specs_are_consistent_with_the_functions_and_the_cli():
     import inspect
 
-    from texsynth.commands.synth import method_options
+    from synth.guidance import graphcut_transfer
+    from synth.spec import GRAPHCUT_TRANSFER, TRANSFER
+    from texsynth.commands.synth import method_specs
+    from texsynth.commands.transfer import TRANSFER_SPECS
+    from texsynth.spec_options import merged_options
 
-    for method, spec in SPECS.items():
-        fn = getattr(synth, synth._FUNCTIONS[method])
+    functions = [(spec, getattr(synth, synth._FUNCTIONS[method])) for method, spec in SPECS.items()]
+    functions += [(TRANSFER, synth.transfer), (GRAPHCUT_TRANSFER, graphcut_transfer)]
+    for spec, fn in functions:
         sig = inspect.signature(fn).parameters
         for p in spec.params:
-            assert p.name in sig, (method, p.name)
-            assert sig[p.name].default == p.default, (method, p.name)
-    for name, uses in method_options().items():
-        assert len({p.kind for _, p in uses}) == 1, name
+            assert p.name in sig, (spec.name, p.name)
+            assert sig[p.name].default == p.default, (spec.name, p.name)
+    for specs in (method_specs(), TRANSFER_SPECS):
+        for flag, uses in merged_options(specs).items():
+            assert len({p.kind for _, p in uses}) == 1, flag
 
 
 def test_sweep_comes_from_the_specs():

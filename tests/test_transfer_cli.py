@@ -156,3 +156,20 @@ def test_16_bit_style_into_jpeg_is_refused(files):
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and "8 bits" in lines[0], p.stderr
     assert sorted(os.listdir(files)) == before
+
+
+def test_transfer_options_come_from_the_specs():
+    from texsynth.cli import build_parser
+    from texsynth.clitools import UsageError
+    from texsynth.commands.transfer import TRANSFER_SPECS
+    from texsynth.spec_options import method_params
+
+    parse = build_parser().parse_args
+    args = parse(["transfer", "s.png", "--guide", "g.png", "-o", "o.png", "--method", "graphcut",
+                  "--block", "10", "--no-match-luminance"])
+    # --block is graph cut's patch; a switch on by default is offered as its negation.
+    assert method_params(args, TRANSFER_SPECS, "graphcut") == {"patch": 10, "match_luminance": False}
+    args = parse(["transfer", "s.png", "--guide", "g.png", "-o", "o.png", "--exemplar-tileable"])
+    assert method_params(args, TRANSFER_SPECS, "quilting") == {"exemplar_tileable": True}
+    with pytest.raises(UsageError, match="--exemplar-tileable does not apply to --method graphcut"):
+        method_params(args, TRANSFER_SPECS, "graphcut")

@@ -9,6 +9,7 @@ import numpy as np
 from ..clitools import UsageError, add_common, check_output_arg, parse_wh, read_image_arg, warn
 from ..guided import add_guide_options, guide_inputs
 from ..material_set import add_material_options, material_inputs, read_exemplars, write_image_set
+from ..spec_options import add_method_options, method_params
 
 METHOD_CHOICES = ("graphcut", "quilting", "efros-leung", "pixel-fast")
 
@@ -28,59 +29,11 @@ def _spec(method: str):
     return SPECS[method]
 
 
-def method_options() -> dict:
-    """Every method parameter offered on the command line, merged across methods:
-    name -> [(method, Param), ...], in the order of METHOD_CHOICES."""
+def method_specs() -> dict:
+    """The specifications behind the method options, in the order of METHOD_CHOICES."""
     from synth.spec import SPECS
 
-    merged: dict = {}
-    for method in METHOD_CHOICES:
-        for param in SPECS[method].params:
-            if param.cli:
-                merged.setdefault(param.name, []).append((method, param))
-    return merged
-
-
-def _option_help(uses) -> str:
-    """One help line: which methods, what, and every default."""
-    methods = ", ".join(m for m, _ in uses)
-    helps = {p.help for _, p in uses}
-    if len(helps) == 1:
-        text = f"{methods}: {uses[0][1].help}"
-    else:
-        text = "; ".join(f"{m}: {p.help}" for m, p in uses)
-    lows, highs = {p.low for _, p in uses}, {p.high for _, p in uses}
-    if len(lows) == len(highs) == 1 and None not in lows | highs:
-        text += f", in [{lows.pop():g}, {highs.pop():g}]"
-    defaults = {p.default_help for _, p in uses}
-    if len(defaults) == 1:
-        text += f" (default: {defaults.pop()})"
-    else:
-        text += " (default: " + "; ".join(f"{m} {p.default_help}" for m, p in uses) + ")"
-    choices = uses[0][1].choices
-    if choices:
-        text = text.replace(" (default:", f"; one of {', '.join(choices)} (default:", 1)
-    return text.replace("%", "%%")
-
-
-def _add_method_options(parser) -> None:
-    g = parser.add_argument_group(
-        "method options", "derived from each method's specification (synth.spec); an option "
-        "left unset keeps the method's own default")
-    for name, uses in method_options().items():
-        p = uses[0][1]
-        kinds = {q.kind for _, q in uses}
-        if len(kinds) != 1:  # pragma: no cover - a spec error, caught by the tests
-            raise TypeError(f"parameter {name} has different kinds across methods: {kinds}")
-        kw = dict(default=None, help=_option_help(uses), dest=name)
-        if p.kind == "bool":
-            kw["action"] = "store_true"
-        elif p.kind == "choice":
-            kw["choices"] = p.choices
-        else:
-            kw["type"] = float if p.kind == "float" else int
-            kw["metavar"] = p.metavar or "N"
-        g.add_argument(p.cli_flag, **kw)
+    return {m: SPECS[m] for m in METHOD_CHOICES}
 
 
 def register(subparsers) -> None:
@@ -124,24 +77,8 @@ def register(subparsers) -> None:
                         "(default: none)")
     add_material_options(p)
     add_guide_options(p)
-    _add_method_options(p)
+    add_method_options(p, method_specs())
     p.set_defaults(run=run)
-
-
-def method_params(args) -> dict:
-    """Keyword arguments for the chosen method from the options that were set."""
-    params = {}
-    for name, uses in method_options().items():
-        value = getattr(args, name)
-        if value is None:
-            continue
-        methods = [m for m, _ in uses]
-        if args.method not in methods:
-            flag = uses[0][1].cli_flag
-            raise UsageError(f"{flag} does not apply to --method {args.method} "
-                             f"(it is for {', '.join(sorted(methods))})")
-        params[name] = value
-    return params
 
 
 def exemplar_mask_params(args, exemplars, spec) -> dict:
@@ -190,7 +127,7 @@ def run(args) -> int:
     if args.diagnostics:
         check_output_arg(args.diagnostics, inputs=inputs + outputs, extensions=(".json",),
                          what="--diagnostics")
-    params = {**method_params(args), **guide_params}
+    params = {**method_params(args, method_specs(), args.method), **guide_params}
     params.update(exemplar_mask_params(args, exemplars, synth.SPECS[args.method]))
     if args.mask is not None:
         if len(exemplars) > 1:
