@@ -105,7 +105,9 @@ def cases(quick: bool) -> list[dict]:
           "a mosaic of unrelated 6x6 pieces"),
         c("gc-good", "graph cut, default patch (control)", "brick", "graphcut", {}, big, set()),
         c("gc-repetition", "repetition: output >> exemplar", "small brick", "graphcut",
-          {}, big, {"repetition"}, "the same brick corner everywhere"),
+          {}, big, {"repetition", "structure"},
+          "a grid of the same small blotches repeated all over; the bricks dissolve into grain with a few "
+          "shadow stubs (relabelled 2026-12-15 after the whole-exemplar graph-cut default)"),
         c("quilt-repetition", "repetition: output >> exemplar", "small brick", "quilting",
           {}, big, {"repetition", "verbatim"}, "a near-regular tiling of the whole exemplar"),
         c("pf-small", "small exemplar: structure lost", "small brick", "pixel-fast",
@@ -212,14 +214,20 @@ def second_cases(quick: bool) -> list[dict]:
         c("wnoise-quilt", "white noise", "white noise", "quilting", {}, big, set()),
         c("blocks-quilt6", "quilting block 6 on stone blocks", "stone blocks", "quilting", {"block": 6}, big,
           {"structure"}, "a maze of blocks"),
-        c("blocks-gc", "graph cut on stone blocks (control)", "stone blocks", "graphcut", {}, big, set()),
+        c("blocks-gc", "graph cut on stone blocks", "stone blocks", "graphcut", {}, big, {"structure"},
+          "courses offset by half a course along three diagonal cuts (relabelled 2026-12-15 on a second "
+          "look: the same misaligned mortar as the brick photo's cuts)"),
         c("blocks-pf", "pixel-fast on stone blocks", "stone blocks", "pixel-fast", {}, big, {"structure"},
           "courses break, mortar stubs"),
         c("concrete-gc", "graph cut on stained concrete (control)", "stained concrete", "graphcut", {}, big,
           set(), "slab joints of varied length, as in the exemplar"),
-        c("squares-pf", "pixel-fast on blue squares", "blue squares", "pixel-fast", {}, big, {"structure"},
-          "squares lose their straight edges and corners"),
-        c("squares-gc", "graph cut on blue squares (control)", "blue squares", "graphcut", {}, big, set()),
+        c("squares-pf", "pixel-fast on blue squares", "blue squares", "pixel-fast", {}, big,
+          {"structure", "seams", "repetition"},
+          "squares lose their straight edges and corners along wavy cut lines; the pair of black squares "
+          "appears three times"),
+        c("squares-gc", "graph cut on blue squares", "blue squares", "graphcut", {}, big, {"seams"},
+          "squares cut in half at the cuts and smeared where the blend spread the mismatch (a haze over "
+          "some squares at 1x); relabelled 2026-12-15 from clean on a second look"),
         c("parquet-quilt6", "quilting block 6 on parquet", "parquet", "quilting", {"block": 6}, big,
           {"structure"}),
         c("parquet-gc", "graph cut on parquet (control)", "parquet", "graphcut", {}, big, set()),
@@ -230,6 +238,82 @@ def second_cases(quick: bool) -> list[dict]:
         c("cat-quilt", "repetition: a 32 px photo crop", "cat fur", "quilting", {}, big,
           {"repetition", "verbatim"}),
     ]
+
+
+#: The photo set: 1024x1024 outputs of four methods (the peer included) from 256-512 px photographs
+#: (benchmarks/photo_set.py makes and caches them). Labelled by eye for broken structure only
+#: (looked at whole, at 1/2 and as 512 px full-resolution crops), with why; the other flags are
+#: listed, not judged.
+PHOTO_LABELS = [
+    ("brick", "graphcut", True, "mortar lines end at cuts where copies of different perspective tilt meet; "
+     "bricks truncated, columns lean in waves"),
+    ("brick", "quilting", True, "bricks merged into long slabs (horizontal mortar missing), mortar kinks"),
+    ("brick", "pixel-fast", True, "bricks stop short along a grid of cuts, mortar stubs"),
+    ("brick", "texture-synthesis", True, "bricks broken into jagged fragments, ragged mortar"),
+    ("grass", "graphcut", False, "blades and leaves as in the photo (leaf clusters repeat: not structure)"),
+    ("grass", "quilting", False, "blades and leaves as in the photo; faint horizontal streaks"),
+    ("grass", "pixel-fast", False, "blades and leaves as in the photo"),
+    ("grass", "texture-synthesis", False, "blades and leaves as in the photo (leaf clusters repeat)"),
+    ("gravel", "graphcut", False, "whole stones everywhere (a faint darker lattice: repetition, not structure)"),
+    ("gravel", "quilting", False, "whole stones everywhere"),
+    ("gravel", "pixel-fast", False, "whole stones everywhere"),
+    ("gravel", "texture-synthesis", False, "whole stones everywhere"),
+    ("bark", "graphcut", False, "crevices run on, no cut lines"),
+    ("bark", "quilting", False, "crevices run on, no cut lines"),
+    ("bark", "pixel-fast", False, "crevices run on, no cut lines"),
+    ("bark", "texture-synthesis", False, "short crevices in a regular diagonal pattern (repetition); no cut lines"),
+    ("stone_wall", "graphcut", True, "joints stop mid-block, blocks of mixed sizes, mortar stubs"),
+    ("stone_wall", "quilting", True, "courses kept but joints stubby, block lengths irregular"),
+    ("stone_wall", "pixel-fast", True, "jagged joints, blocks cut into pieces"),
+    ("stone_wall", "texture-synthesis", True, "blocks dissolved, joints in short fragments"),
+]
+
+
+def photo_table(make: bool) -> list[dict]:
+    """The photo set's structure verdicts (cached outputs; ``make``: synthesize the missing ones)."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import photo_set
+
+    from synth.detect import detect_failures
+
+    exs = photo_set.photo_exemplars()
+    rows = []
+    print("\nphoto set (1024x1024 from 256-512 px photos, seed 0; structure judged by eye, other flags listed)")
+    print(f"{'photo':11s} {'method':18s} {'f':>2s} {'visible':8s} {'raised':8s} {'detected':11s} "
+          f"{'strc':>5s} {'tail':>5s} {'ctr':>5s} {'cont':>5s}  other flags")
+    for photo, method, broken, why in PHOTO_LABELS:
+        if photo not in exs:
+            continue
+        res = photo_set.load(photo, method)
+        if res is None and make:
+            photo_set.make(photo, exs[photo], method)
+            res = photo_set.load(photo, method)
+        if res is None:
+            print(f"{photo:11s} {method:18s} (not cached: python benchmarks/photo_set.py)")
+            continue
+        flags = detect_failures(res, exs[photo])
+        s = res.diagnostics["failure_scores"]
+        expected = {"structure"} if broken else set()
+        raised = {"structure"} if flags["structure"] else set()
+        row = {"photo": photo, "method": method, "expected": sorted(expected), "raised": sorted(raised),
+               "other_flags": sorted(k for k in FLAGS if flags[k] and k != "structure"),
+               "detected": verdict(expected, raised), "note": why, "scores": s}
+        rows.append(row)
+        print(f"{photo:11s} {method:18s} {s.get('structure_factor', 1):2d} {'broken' if broken else '-':8s} "
+              f"{'broken' if raised else '-':8s} {row['detected']:11s} {s['structure_ratio']:5.2f} "
+              f"{s['structure_tail']:5.2f} {s['coarse_contrast']:5.2f} {s['structure_content']:5.2f}  "
+              f"{','.join(row['other_flags']) or '-'}")
+    for row in rows:
+        print(f"  {row['photo'] + '/' + row['method']:30s} {row['note']}")
+    return rows
+
+
+def photo_confusion(rows: list[dict]) -> dict:
+    v = {k: sum(r["detected"] == k for r in rows) for k in ("yes", "NO", "FALSE ALARM")}
+    return {"cases": len(rows), "verdicts": v,
+            "broken": sum(bool(r["expected"]) for r in rows),
+            "hit": sum(bool(r["expected"]) and bool(r["raised"]) for r in rows),
+            "false_alarm": sum(not r["expected"] and bool(r["raised"]) for r in rows)}
 
 
 def run_case(ex, method, params, side, seed):
@@ -333,6 +417,9 @@ def main(argv=None) -> int:
                     help="seeds per stability cell (default: 3 quick, 5 full)")
     ap.add_argument("--no-spread", action="store_true",
                     help="skip the stability-over-seeds table (default: off)")
+    ap.add_argument("--photos", action="store_true",
+                    help="also judge the photo set (1024 outputs cached by benchmarks/photo_set.py; "
+                         "missing ones are made, minutes each for the peer) (default: off)")
     ap.add_argument("--montage", default=None,
                     help="save exemplar|output of every failure-mode case to this PNG; the second set "
                          "goes to NAME-second.png (default: %(default)s)")
@@ -354,19 +441,26 @@ def main(argv=None) -> int:
     print("visible = the failure seen in the output (by eye, from the --montage pictures); "
           "detected: yes = all of it raised (control: nothing raised), partial = some, NO = none")
     print("scores: garb = garbage_ratio (flag > 2), seam = seam_ratio (> 1.5), "
-          "strc = structure_ratio (> 0.8), "
+          "strc = structure_ratio (> 1), "
           "tail = structure_tail (> 1.15), ctr = coarse_contrast (< 0.75; structure flags need "
           "structure_content >= 0.4), verb = verbatim_visible (> 0.5), rep = repeated_share of recognisable "
           "copies (> 0.5), recog = recognisability; s = seconds")
     print("photo = skimage.data.camera() crop, standing in for a non-stationary photo "
           "(no lightning photo offline)")
+    photo_rows = photo_table(make=True) if args.photos else []
     conf, conf2 = confusion(rows), confusion(rows2)
     print()
     print_confusion("failure-mode suite", conf)
     print_confusion("second set", conf2)
+    conf3 = photo_confusion(photo_rows) if photo_rows else None
+    if conf3:
+        v = conf3["verdicts"]
+        print(f"photo set (structure only): {v['yes']}/{conf3['cases']} right (broken {conf3['broken']}: "
+              f"hit {conf3['hit']}, missed {v['NO']}; false alarm on a clean output {conf3['false_alarm']})")
     spread = []
+    extra = {"photo_set": photo_rows, "photo_confusion": conf3}
     if args.no_spread:
-        _write(args, rows, rows2, conf, conf2, spread)
+        _write(args, rows, rows2, conf, conf2, spread, extra)
         return 0
 
     kinds = ["brick", "leather", "noise"]
@@ -403,16 +497,17 @@ def main(argv=None) -> int:
             tags = ",".join(k for k, v in which.items() if v)
             print(line + f" {flagged / seeds:8.0%}" + (f" [{tags}]" if tags else ""))
 
-    _write(args, rows, rows2, conf, conf2, spread)
+    _write(args, rows, rows2, conf, conf2, spread, extra)
     return 0
 
 
-def _write(args, rows, rows2, conf, conf2, spread):
+def _write(args, rows, rows2, conf, conf2, spread, extra):
     out = ROOT / "benchmarks" / "results"
     out.mkdir(parents=True, exist_ok=True)
     (out / "stability.json").write_text(json.dumps(
         {"quick": args.quick, "failure_modes": rows, "second_set": rows2,
-         "confusion": {"suite": conf, "second": conf2}, "seed_spread": spread}, indent=2, default=float))
+         "confusion": {"suite": conf, "second": conf2}, "seed_spread": spread, **extra},
+        indent=2, default=float))
     print(f"wrote {out / 'stability.json'}")
 
 

@@ -76,16 +76,25 @@ structure_ratio, structure_tail, coarse_contrast
     the exemplar (coherence) and exemplar patches against an exemplar-sized
     part of the output (completeness), over the exemplar's held-out distance
     at the same scale; and the box-filtered output's contrast over the
-    exemplar's. ``structure`` is flagged when the exemplar has coarse
-    structure (``structure_content`` >= ``STRUCTURE_CONTENT``, 0.4; white
-    noise has 0.25) and the mean ratio exceeds ``0.8``, or its 90th
-    percentile ``STRUCTURE_TAIL`` (1.15; seams cover part of the output, so
-    broken structure shows first in the tail), or the coarse contrast falls
-    under ``COARSE_CONTRAST`` (0.75: structure dissolved into grain). A new
-    sample of the texture is explained by the whole exemplar better than one
-    half of the exemplar by the other, so good results score 0.2-0.7 (mean)
-    and under 1.05 (tail) on the stability benchmark's 40 cases; these
-    thresholds were set on those cases.
+    exemplar's. An exemplar larger than 128 px is judged with it and the
+    output both downscaled to that size (``structure_factor``: 4 for a
+    512 px photo): nearest-patch distances fall as the database grows, so
+    scores are only comparable at matched database sizes, and at 1/4 a
+    photo's bricks, not its grain, fill the coarse patches. ``structure``
+    is flagged when the exemplar has coarse structure (``structure_content``
+    >= ``STRUCTURE_CONTENT``, 0.4; white noise has 0.25) and the mean ratio
+    exceeds ``1``: coarse patches farther from the exemplar, on average,
+    than its own unseen content (one half against the other) is, which
+    no new sample of the texture is (good outputs of grass, gravel and bark
+    photos score 0.77-0.98, patch methods on small exemplars 0.2-0.85: their
+    copies lie in the exemplar); or when its 90th percentile over the same
+    reference exceeds ``STRUCTURE_TAIL`` (1.15; seams cover part of the
+    output, so broken structure shows first in the tail: good photo
+    outputs 0.94-1.13, broken brick and stone-wall outputs 1.13-1.49); or
+    when the coarse contrast falls under ``COARSE_CONTRAST`` (0.75:
+    structure dissolved into grain). The labels these were checked on
+    (photos at 1024 by four methods, and the 40 small cases) are in
+    ``benchmarks/stability.py``.
 
 For hole filling (and ``make_tileable``) the structure scores are those of
 :func:`synth.structure.fill_structure_scores`: the exemplar is the known part
@@ -140,7 +149,7 @@ THRESHOLDS = {
     "seams": 1.5,         # seam_ratio
     "verbatim": 0.5,      # verbatim_visible
     "repetition": 0.5,    # repeated_share (large = recognisable copies only)
-    "structure": 0.8,     # structure_ratio (coarse coherence / completeness)
+    "structure": 1.0,     # structure_ratio (coarse coherence / completeness)
 }
 #: Tail (90th percentile) of the coarse coherence above which structure is broken.
 STRUCTURE_TAIL = 1.15
@@ -573,19 +582,22 @@ def _remedy(flag: str, method: str | None) -> str:
 
 
 def describe_flags(flags: dict, scores: dict | None = None, *, method: str | None = None) -> str:
-    """One line for the CLI warning, saying what to try; ``""`` when nothing is flagged.
+    """One line for the CLI warning: what was measured and what to try; ``""`` when nothing is flagged.
 
     ``method`` (the result's ``method``) makes the advice name that method's
     parameters; without it the advice names the options of every method.
+    Each measurement is stated against the exemplar itself (its own pixel
+    steps, its own halves), the yardstick the thresholds use, and only when
+    it is above the threshold, so the numbers read as "so many times worse".
 
     Examples
     --------
     >>> print(describe_flags({"garbage": False, "seams": True}, {"seam_ratio": 3.21}))
-    possible failure: visible seams (seam cost 3.2x the exemplar's own neighbour steps): try a larger \
-block or patch, or graph cut
+    possible failure: visible seams (the steps across the cuts between copies are 3.2x the exemplar's own \
+pixel-to-pixel steps): try a larger block or patch, or graph cut
     >>> print(describe_flags({"structure": True}, {"coarse_contrast": 0.4}, method="pixel-fast"))
-    possible failure: structure lost (coarse contrast 40% of the exemplar's): try quilting or graph cut \
-with a block or patch of at least one texture element
+    possible failure: structure lost (the large shapes keep 40% of the exemplar's contrast: they dissolved \
+into fine grain): try quilting or graph cut with a block or patch of at least one texture element
     >>> describe_flags({"garbage": False})
     ''
     """
@@ -595,32 +607,38 @@ with a block or patch of at least one texture element
     def add(flag, what, detail):
         parts.append(what + (f" ({detail})" if detail else "") + ": " + _remedy(flag, method))
 
+    element = "at the size of whole texture elements"
+    halves = "than one half of the exemplar matches the other"
     if flags.get("garbage"):
         r = s.get("garbage_ratio")
-        add("garbage", "garbage", f"patch error {r:.1f}x the exemplar's own" if r is not None else "")
+        add("garbage", "garbage", f"small patches of the output are {r:.1f}x farther from anything in the "
+            f"exemplar {halves}: content the exemplar does not have" if r is not None else "")
     if flags.get("seams"):
         r = s.get("seam_ratio")
-        add("seams", "visible seams", f"seam cost {r:.1f}x the exemplar's own neighbour steps"
-            if r is not None else "")
+        add("seams", "visible seams", f"the steps across the cuts between copies are {r:.1f}x the exemplar's "
+            "own pixel-to-pixel steps" if r is not None else "")
     if flags.get("structure"):
         c, r, tail = s.get("coarse_contrast"), s.get("structure_ratio"), s.get("structure_tail")
+        limit = FILL_STRUCTURE if s.get("structure_fill") else THRESHOLDS["structure"]
         if c is not None and c < COARSE_CONTRAST:
-            add("structure", "structure lost", f"coarse contrast {100 * c:.0f}% of the exemplar's")
-        elif r is not None and r > (FILL_STRUCTURE if s.get("structure_fill") else THRESHOLDS["structure"]):
-            add("structure", "structure broken", f"coarse patches {r:.1f}x as far from the exemplar "
-                "as its own halves")
-        elif tail is not None:
-            add("structure", "structure broken", f"the worst tenth of coarse patches {tail:.1f}x as far "
-                "from the exemplar as its own halves")
+            add("structure", "structure lost", f"the large shapes keep {100 * c:.0f}% of the exemplar's "
+                "contrast: they dissolved into fine grain")
+        elif r is not None and r > limit:
+            add("structure", "structure broken", f"{element}, the output matches the exemplar {r:.1f}x worse "
+                f"{halves}: shapes cut off or misaligned")
+        elif tail is not None and tail > STRUCTURE_TAIL:
+            add("structure", "structure broken", f"{element}, the worst tenth of the output matches the "
+                f"exemplar {tail:.1f}x worse than one half of the exemplar typically matches the other: "
+                "shapes cut off or misaligned at some seams")
         else:
             add("structure", "structure broken", "")
     if flags.get("verbatim"):
         r = s.get("verbatim_share")
-        add("verbatim", "verbatim copying", f"one unchanged piece fills {100 * r:.0f}% of the largest copy "
-            "possible: the exemplar region used, or the output where that is smaller"
+        add("verbatim", "verbatim copying", f"one unchanged piece of the exemplar covers {100 * r:.0f}% "
+            "of the largest copy possible: the exemplar region used, or the output where that is smaller"
             if r is not None else "")
     if flags.get("repetition"):
         r = s.get("repeated_share")
-        add("repetition", "repetition", f"{100 * r:.0f}% of the output repeats recognisable copies"
-            if r is not None else "")
+        add("repetition", "repetition", f"{100 * r:.0f}% of the output shows the same recognisable part of "
+            "the exemplar two or more times" if r is not None else "")
     return ("possible failure: " + "; ".join(parts)) if parts else ""

@@ -84,6 +84,10 @@ WINDOWS = 4
 #: same scale: a periodic exemplar's halves explain each other exactly, and one
 #: phase break of a few pixels must not count as broken structure.
 REFERENCE_FLOOR = 0.25
+#: Exemplars larger than this (shorter side, px) are judged with exemplar and output
+#: both downscaled by ``ceil(side / MATCHED_SIDE)`` (area averaging): see
+#: :func:`matched_factor`.
+MATCHED_SIDE = 128
 
 _LEVEL = 1.0 / 255.0
 _CACHE: dict = {}
@@ -184,12 +188,13 @@ def exemplar_structure(ex: np.ndarray) -> dict:
     Returns
     -------
     dict
-        ``{s: {"p", "heldout", "random_pairs", "contrast", "content", "db"}}``
+        ``{s: {"p", "heldout", "heldout_tail", "random_pairs", "contrast", "content", "db"}}``
         for each scale of :data:`SCALES` at which a patch fits, and
         ``"contrast"`` (the full-resolution standard deviation) and
         ``"random_pairs"`` (the full-resolution random-pair distance,
         ``sqrt(2)`` times it). ``heldout`` is the worse split's held-out
-        coarse patch distance, ``content`` the coarse contrast share.
+        coarse patch distance (``heldout_tail`` its 90th percentile), ``content`` the
+        coarse contrast share.
     """
     key = (hashlib.blake2b(ex.tobytes(), digest_size=16).digest(), ex.shape)
     if key in _CACHE:
@@ -216,7 +221,8 @@ def exemplar_structure(ex: np.ndarray) -> dict:
                 dy, dx = _positions(qb.shape, s, p, cap=MAX_DATABASE)
                 d.append(_nearest(_describe(qa, s, p, qy, qx), _describe(qb, s, p, dy, dx)))
             if d:
-                held.append(float(np.concatenate(d).mean()))
+                d = np.concatenate(d)
+                held.append((float(d.mean()), float(np.percentile(d, 90))))
         ay, ax = _positions(box.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
         by, bx = _positions(box.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
         by, bx = by[rng.permutation(by.size)], bx[rng.permutation(bx.size)]
@@ -226,7 +232,8 @@ def exemplar_structure(ex: np.ndarray) -> dict:
         coarse_sd = _std(box)
         info[s] = {
             "p": p,
-            "heldout": max(held) if held else 0.0,
+            "heldout": max((m for m, _ in held), default=0.0),
+            "heldout_tail": max((t for _, t in held), default=0.0),
             "random_pairs": random_pairs,
             "contrast": coarse_sd,
             "content": coarse_sd / sd if sd > 0 else 0.0,
@@ -236,6 +243,38 @@ def exemplar_structure(ex: np.ndarray) -> dict:
         _CACHE.pop(next(iter(_CACHE)))
     _CACHE[key] = info
     return info
+
+
+def matched_factor(shape) -> int:
+    """Downscaling factor at which an exemplar of ``shape`` is judged: ``ceil(side / MATCHED_SIDE)``.
+
+    Nearest-patch distances shrink as the database grows, and at a fixed
+    database cap a large exemplar is searched on a coarse grid of positions
+    whose phase error, not the content, then sets the distance (a 512 px photo
+    at the 2 px scale: every 7th position). Judged at about the size the
+    thresholds were derived on (64-128 px exemplars), the database holds the
+    same number of patches per exemplar, each scale spans the same share of a
+    texture element, and a 512 px photo's bricks are compared at the scale
+    where a person sees them break, not its grain.
+    """
+    return max(1, math.ceil(min(shape[0], shape[1]) / MATCHED_SIDE))
+
+
+def downscale(img: np.ndarray, f: int) -> np.ndarray:
+    """Area-average ``f x f`` blocks (the trailing partial block dropped); ``img`` itself for f = 1."""
+    if f == 1:
+        return img
+    h, w = img.shape[0] // f, img.shape[1] // f
+    c = img.shape[2]
+    return img[:h * f, :w * f].reshape(h, f, w, f, c).mean(axis=(1, 3), dtype=np.float32)
+
+
+def downscale_mask(mask: np.ndarray, f: int) -> np.ndarray:
+    """A block is True when any of its pixels is (a synthesized pixel keeps its patches sampled)."""
+    if f == 1:
+        return mask
+    h, w = mask.shape[0] // f, mask.shape[1] // f
+    return mask[:h * f, :w * f].reshape(h, f, w, f).any(axis=(1, 3))
 
 
 def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=None, seed: int = 0) -> dict:
@@ -278,11 +317,17 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
     """
     if known is not None:
         return fill_structure_scores(out, ex, known, filled=query_mask, seed=seed)
+    f = matched_factor(ex.shape)
+    ex = downscale(ex, f)
     info = exemplar_structure(ex)
     rng = np.random.default_rng(seed)
-    scores = {"structure_ratio": 0.0, "structure_tail": 0.0, "coarse_contrast": 1.0,
-              "structure_content": 0.0}
-    windows = sample_windows(out.shape, WINDOW, WINDOWS, rng)
+    scores = {"structure_ratio": 0.0, "structure_tail": 0.0, "structure_tail_ref": 0.0,
+              "coarse_contrast": 1.0, "structure_content": 0.0, "structure_factor": f}
+    # Windows of WINDOW px at the matched scale, read from the full-size output and
+    # downscaled one at a time (the cost and memory stay those of a few windows).
+    windows = [(downscale(out[y:y + hh, x:x + ww], f),
+                None if query_mask is None else downscale_mask(query_mask[y:y + hh, x:x + ww], f))
+               for y, x, hh, ww in sample_windows(out.shape, WINDOW * f, WINDOWS, rng)]
     h, w = ex.shape[:2]
     for s in SCALES:
         if s not in info:
@@ -290,12 +335,13 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
         e = info[s]
         p = e["p"]
         scores["structure_content"] = e["content"]
-        boxes = [(_box(out[y:y + hh, x:x + ww], s), None if query_mask is None
-                  else query_mask[y:y + hh, x:x + ww]) for y, x, hh, ww in windows]
+        boxes = [(_box(win, s), m) for win, m in windows]
         boxes = [(b, m) for b, m in boxes if _patch_fits(b.shape, s, p)]
         if not boxes:
             continue
-        ref = max(e["heldout"], REFERENCE_FLOOR * e["random_pairs"], 2 * _LEVEL)
+        floor = max(REFERENCE_FLOOR * e["random_pairs"], 2 * _LEVEL)
+        ref = max(e["heldout"], floor)
+        ref_tail = max(e["heldout_tail"], floor)
         queries = []
         for box, mask in boxes:
             qy, qx = _sample(box.shape, s, p, rng, mask, -(-QUERIES // len(boxes)))
@@ -313,15 +359,18 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
             ey, ex_ = _positions(ebox.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
             comp = _nearest(_describe(ebox, s, p, ey, ex_), _describe(win, s, p, wy, wx))
         c_mean = float(coh.mean()) / ref if coh.size else 0.0
-        c_tail = float(np.percentile(coh, 90)) / ref if coh.size else 0.0
+        c_p90 = float(np.percentile(coh, 90)) if coh.size else 0.0
+        c_tail, c_tail_ref = c_p90 / ref, c_p90 / ref_tail
         k_mean = float(comp.mean()) / ref if comp.size else 0.0
         # Every other row and column: a box-filtered image is smooth at that step.
         pooled = np.concatenate([b[::2, ::2].reshape(-1, b.shape[-1]) for b, _ in boxes])
         contrast = _std(pooled) / e["contrast"] if e["contrast"] > 2 * _LEVEL else 1.0
         scores.update({f"structure_coherence_s{s}": c_mean, f"structure_tail_s{s}": c_tail,
+                       f"structure_tail_ref_s{s}": c_tail_ref,
                        f"structure_completeness_s{s}": k_mean, f"coarse_contrast_s{s}": contrast})
         scores["structure_ratio"] = max(scores["structure_ratio"], c_mean, k_mean)
         scores["structure_tail"] = max(scores["structure_tail"], c_tail)
+        scores["structure_tail_ref"] = max(scores["structure_tail_ref"], c_tail_ref)
         scores["coarse_contrast"] = min(scores["coarse_contrast"], contrast)
     return scores
 

@@ -357,9 +357,23 @@ def test_seam_score_of_a_large_output_from_windows_matches_the_full_pass():
 
 def test_structure_warning_names_the_score_that_raised_it():
     tail_only = {"structure_ratio": 0.5, "structure_tail": 1.6, "coarse_contrast": 0.95}
-    assert "worst tenth of coarse patches 1.6x" in D.describe_flags({"structure": True}, tail_only)
+    assert "worst tenth of the output matches the exemplar 1.6x worse" in D.describe_flags(
+        {"structure": True}, tail_only)
+    mean = dict(tail_only, structure_ratio=1.3, structure_tail=1.1)
+    assert "the output matches the exemplar 1.3x worse" in D.describe_flags({"structure": True}, mean)
     lost = dict(tail_only, coarse_contrast=0.4)
-    assert "coarse contrast 40%" in D.describe_flags({"structure": True}, lost)
+    assert "keep 40% of the exemplar's contrast" in D.describe_flags({"structure": True}, lost)
+
+
+def test_warning_numbers_read_as_times_worse():
+    # A flag is stated only above its threshold, so no "0.9x as far" can appear.
+    import re
+
+    for flag, key in (("garbage", "garbage_ratio"), ("seams", "seam_ratio")):
+        line = D.describe_flags({flag: True}, {key: D.THRESHOLDS[flag] + 0.01})
+        assert all(float(x) >= 1 for x in re.findall(r"(\d+\.\d)x", line)), line
+    at = {"structure_ratio": D.THRESHOLDS["structure"] + 0.01, "structure_tail": 0.9, "coarse_contrast": 1}
+    assert re.search(r"1\.0x worse", D.describe_flags({"structure": True}, at))
 
 
 # Hole filling: the structure score judges the fill against the known part of the image.
@@ -461,3 +475,40 @@ def test_fill_scores_ignore_what_the_hole_held():
     truth = SynthesisResult(img, r.source, "truth", params={"mask": True})
     t = D.failure_scores(truth, white)
     assert 0.6 < t["structure_ratio"] < 1.25 and not D.flags_from_scores(t)["structure"]
+
+
+# Photo scale: a 256-512 px exemplar is judged at the matched size (downscaled to <= 128 px).
+def _photo(name, n):
+    import skimage.data
+
+    return np.ascontiguousarray(getattr(skimage.data, name)()[:n, :n].astype(np.float32) / 255)
+
+
+def test_large_exemplars_are_judged_at_the_matched_size():
+    from synth import structure as S
+
+    ex = _photo("brick", 512)
+    r = block_shuffle(ex[..., None], (768, 768), 64)
+    full = S.structure_scores(r.image[..., None], ex[..., None])
+    small = S.structure_scores(S.downscale(r.image[..., None], 4), S.downscale(ex[..., None], 4))
+    assert S.matched_factor(ex.shape) == 4 and full["structure_factor"] == 4
+    # The same windows, downscaled one at a time, as the whole output downscaled once.
+    assert full["structure_ratio"] == pytest.approx(small["structure_ratio"], rel=0.1)
+    assert S.matched_factor((128, 200)) == 1 and S.matched_factor((129, 129)) == 2
+
+
+def test_structure_flag_stays_off_for_a_good_photo_synthesis():
+    # Graph cut of a 256 px gravel crop to 512: whole stones, as a person sees it. Before
+    # the matched size it was flagged (mean ratio about 0.9 against a 0.8 threshold).
+    ex = _photo("gravel", 256)
+    r = synth.graphcut(ex, (512, 512), seed=0)
+    s = r.diagnostics["failure_scores"]
+    assert s["structure_factor"] == 2
+    assert not r.flags["structure"], s
+
+
+def test_structure_flag_sees_a_shuffled_brick_photo():
+    # 48 px blocks of the brick photo in random order: mortar lines end at every block edge.
+    ex = _photo("brick", 384)
+    r = block_shuffle(ex, (768, 768), 48)
+    assert D.detect_failures(r, ex)["structure"], D.failure_scores(r, ex)

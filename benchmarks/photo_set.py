@@ -1,0 +1,102 @@
+"""Photo-scale outputs for the detectors' third case set: 1024x1024 from 256-512 px photographs.
+
+Each case is (photo, method): graph cut, quilting and pixel-fast with their
+defaults, and the Rust peer (texture-synthesis 0.8.3, defaults), all at
+1024x1024, seed 0. The outputs are expensive (the peer takes minutes per
+photo on the shared machine), so they are made once and cached under
+``benchmarks/results/photo_set/`` (git-ignored): the image, and for our
+methods the provenance map and the parameters the detectors read.
+``benchmarks/stability.py --photos`` judges them; this script only makes them.
+
+    python benchmarks/photo_set.py [--only NAME,...] [--methods M,...]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+CACHE = ROOT / "benchmarks" / "results" / "photo_set"
+MATERIALS = ROOT.parent / "shared" / "materials"
+SIDE = 1024
+METHODS = ("graphcut", "quilting", "pixel-fast", "texture-synthesis")
+
+
+def photo_exemplars() -> dict[str, np.ndarray]:
+    """scikit-image's brick, grass, gravel (512 px grey) and Nexuiz colour maps when ../shared is present."""
+    import skimage.data as d
+
+    out = {n: getattr(d, n)().astype(np.float32) / 255 for n in ("brick", "grass", "gravel")}
+    for name in ("bark", "stone_wall"):
+        p = MATERIALS / name / "color.png"
+        if p.is_file():
+            from texsynth.io import read_image
+
+            out[name] = np.ascontiguousarray(read_image(p)[..., :3])
+    return out
+
+
+def cache_path(photo: str, method: str) -> Path:
+    return CACHE / f"{photo}_{SIDE}_{method}.npz"
+
+
+def make(photo: str, ex: np.ndarray, method: str) -> Path:
+    """Synthesize one case and cache it (image, source or none, params JSON, seconds)."""
+    import synth
+    from texsynth.peer import run_peer
+
+    t0 = time.perf_counter()
+    if method == "texture-synthesis":
+        r = run_peer(ex, (SIDE, SIDE), seed=0)
+    else:
+        r = synth.synthesize(ex, (SIDE, SIDE), method=method, seed=0)
+    el = time.perf_counter() - t0
+    CACHE.mkdir(parents=True, exist_ok=True)
+    path = cache_path(photo, method)
+    src = r.source if method != "texture-synthesis" and r.source is not None else np.zeros((0, 0, 2), np.int32)
+    params = {k: v for k, v in (r.params or {}).items() if isinstance(v, (bool, int, float, str))}
+    np.savez_compressed(path, image=np.asarray(r.image, np.float32), source=np.asarray(src, np.int32),
+                        params=json.dumps(params), seconds=el)
+    return path
+
+
+def load(photo: str, method: str):
+    """The cached case as a SynthesisResult (no flags: the caller runs the detectors), or None."""
+    from synth.result import SynthesisResult
+
+    path = cache_path(photo, method)
+    if not path.is_file():
+        return None
+    z = np.load(path)
+    src = z["source"]
+    return SynthesisResult(image=z["image"], source=src if src.size else None, method=method,
+                           params=json.loads(str(z["params"])), diagnostics={}, flags={},
+                           elapsed=float(z["seconds"]))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", default=None, help="comma-separated photos (default: all)")
+    ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--force", action="store_true", help="remake cached cases")
+    args = ap.parse_args(argv)
+    exs = photo_exemplars()
+    names = args.only.split(",") if args.only else list(exs)
+    for m in args.methods.split(","):
+        for name in names:
+            if cache_path(name, m).is_file() and not args.force:
+                continue
+            t0 = time.perf_counter()
+            p = make(name, exs[name], m)
+            print(f"{name:12s} {m:18s} {time.perf_counter() - t0:7.1f} s -> {p.name}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
