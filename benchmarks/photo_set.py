@@ -8,7 +8,7 @@ photo on the shared machine), so they are made once and cached under
 methods the provenance map and the parameters the detectors read.
 ``benchmarks/stability.py --photos`` judges them; this script only makes them.
 
-    python benchmarks/photo_set.py [--only NAME,...] [--methods M,...]
+    python benchmarks/photo_set.py [--only NAME,...] [--methods M,...] [--figure docs/structure_photos.png]
 """
 from __future__ import annotations
 
@@ -80,11 +80,42 @@ def load(photo: str, method: str):
                            elapsed=float(z["seconds"]))
 
 
+#: The README figure: (photo, method, caption): each output at 1/4 (1024 -> 256) over a
+#: full-resolution 256 px crop from its centre.
+FIGURE = [("brick", "graphcut", "brick, graph cut: broken"), ("stone_wall", "quilting", "stone wall, quilting: broken"),
+          ("grass", "quilting", "grass, quilting: fine"), ("gravel", "graphcut", "gravel, graph cut: fine")]
+
+
+def figure(path, side: int = 256) -> Path:
+    """Save the FIGURE panels (cached outputs) as one small grey PNG (structure needs no colour)."""
+    import cv2
+
+    cols = []
+    for photo, method, caption in FIGURE:
+        r = load(photo, method)
+        if r is None:
+            raise SystemExit(f"{photo}/{method} not cached: run python benchmarks/photo_set.py first")
+        img = np.clip(r.image, 0, 1)
+        img = np.repeat(img[..., None], 3, 2) if img.ndim == 2 else (np.repeat(img, 3, 2) if img.shape[2] == 1
+                                                                    else img[..., :3])
+        u8 = (img.mean(axis=2) * 255 + 0.5).astype(np.uint8)
+        whole = cv2.resize(u8, (side, side), interpolation=cv2.INTER_AREA)
+        c = (u8.shape[0] - side) // 2
+        band = np.full((24, side), 255, np.uint8)
+        cv2.putText(band, caption, (4, 17), cv2.FONT_HERSHEY_SIMPLEX, 0.45, 0, 1, cv2.LINE_AA)
+        cols.append(np.vstack([band, whole, np.full((6, side), 255, np.uint8), u8[c:c + side, c:c + side]]))
+    gap = np.full((cols[0].shape[0], 8), 255, np.uint8)
+    out = np.hstack([x for col in cols for x in (col, gap)][:-1])
+    cv2.imwrite(str(path), out, [cv2.IMWRITE_PNG_COMPRESSION, 9])
+    return Path(path)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", default=None, help="comma-separated photos (default: all)")
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--force", action="store_true", help="remake cached cases")
+    ap.add_argument("--figure", default=None, help="also write the README figure to this PNG (default: none)")
     args = ap.parse_args(argv)
     exs = photo_exemplars()
     names = args.only.split(",") if args.only else list(exs)
@@ -95,6 +126,8 @@ def main(argv=None) -> int:
             t0 = time.perf_counter()
             p = make(name, exs[name], m)
             print(f"{name:12s} {m:18s} {time.perf_counter() - t0:7.1f} s -> {p.name}", flush=True)
+    if args.figure:
+        print(f"figure: {figure(args.figure)}")
     return 0
 
 

@@ -44,9 +44,24 @@ structure content
     near 1 for a photograph or a ramp. An exemplar without coarse contrast has
     no structure to break or lose.
 
+Matched size
+------------
+An exemplar whose shorter side exceeds ``MATCHED_SIDE`` (128 px) is judged
+with it and the output both area-downscaled by ``ceil(side / 128)``
+(:func:`matched_factor`; 4 for a 512 px photo, 2 for 256 px). The held-out
+reference searches half the exemplar, the output the whole of it, under one
+database cap, so the two distances are only comparable at the size the
+thresholds were derived on, where every position is searched (the database
+cap covers a 128 px exemplar): at full size a 512 px photo was searched every
+7th position, and at the 2 px scale that phase error, not the content, set
+every distance (good grass and gravel outputs scored 0.9-1.0 there and were
+all flagged). Downscaled, the patches also span a 512 px photo's texture
+elements (its bricks), as they span a 64 px exemplar's.
+
 Cost: ``QUERIES`` output patches against at most ``MAX_DATABASE`` exemplar
-positions per scale, read from ``WINDOWS`` windows of ``WINDOW`` px (box
-filters of those windows only), so it does not grow with the output.
+positions per scale, read from ``WINDOWS`` windows of ``WINDOW`` px at the
+matched size (each read and downscaled on its own), so it does not grow with
+the output.
 
 References
 ----------
@@ -62,8 +77,8 @@ import math
 
 import numpy as np
 
-__all__ = ["COARSE_PATCH", "SCALES", "WINDOW", "WINDOWS", "exemplar_structure", "fill_structure_scores",
-           "sample_windows", "structure_scores"]
+__all__ = ["COARSE_PATCH", "MATCHED_SIDE", "SCALES", "WINDOW", "WINDOWS", "downscale", "exemplar_structure",
+           "fill_structure_scores", "matched_factor", "sample_windows", "structure_scores"]
 
 #: Box-filter widths at which structure is compared.
 SCALES = (2, 4)
@@ -73,8 +88,10 @@ COARSE_PATCH = 5
 QUERIES = 384
 #: Exemplar coarse patches sampled per scale (completeness, held-out reference).
 REFERENCE_QUERIES = 192
-#: Most exemplar positions searched per scale (a regular stride beyond that).
-MAX_DATABASE = 6144
+#: Most exemplar positions searched per scale (a regular stride beyond that): every
+#: position of an exemplar at the matched size (128 px: 120^2 at the 2 px scale), so the
+#: output and the held-out halves are both searched completely, as on a 64 px exemplar.
+MAX_DATABASE = 16384
 #: Side of the output windows the scores read, and how many: the cost stays that of
 #: a few 384 px windows however large the output (a uniform texture is judged from a
 #: sample of it, as the garbage score samples its patches).
