@@ -7,12 +7,15 @@ Prints two tables and writes benchmarks/results/stability.json:
    saves, ``--montage``), the flags the detectors raised, and whether the visible
    failure was detected (and whether anything was raised that is not visible);
 2. stability over seeds: for each method and exemplar kind, the spread (mean and
-   standard deviation) of each metric over several seeds and the rate of flagged runs.
+   standard deviation) of each metric over several seeds and the rate of flagged runs;
+3. with ``--photos``: the photo set, 1024x1024 outputs of four methods (the Rust peer
+   included) from 256-512 px photographs, cached by ``benchmarks/photo_set.py`` and labelled
+   by eye for broken structure (``PHOTO_LABELS``), with the ``structure`` verdict of each.
 
 The "photo" exemplar is a crop of ``skimage.data.camera()`` (the cameraman): it
 stands in for a non-stationary photograph (no lightning photo is available offline).
 
-    python benchmarks/stability.py [--quick] [--seeds N] [--montage PATH]
+    python benchmarks/stability.py [--quick] [--seeds N] [--montage PATH] [--photos] [--no-spread]
 """
 from __future__ import annotations
 

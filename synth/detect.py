@@ -86,11 +86,11 @@ structure_ratio, structure_tail, coarse_contrast
     exceeds ``1``: coarse patches farther from the exemplar, on average,
     than its own unseen content (one half against the other) is, which
     no new sample of the texture is (good outputs of grass, gravel and bark
-    photos score 0.77-0.98, patch methods on small exemplars 0.2-0.85: their
+    photos score 0.58-0.93, patch methods on small exemplars 0.2-0.85: their
     copies lie in the exemplar); or when its 90th percentile over the same
     reference exceeds ``STRUCTURE_TAIL`` (1.15; seams cover part of the
     output, so broken structure shows first in the tail: good photo
-    outputs 0.94-1.13, broken brick and stone-wall outputs 1.13-1.49); or
+    outputs 0.88-1.09, broken brick and stone-wall outputs 1.09-1.39); or
     when the coarse contrast falls under ``COARSE_CONTRAST`` (0.75:
     structure dissolved into grain). The labels these were checked on
     (photos at 1024 by four methods, and the 40 small cases) are in
