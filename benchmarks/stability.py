@@ -445,7 +445,7 @@ def main(argv=None) -> int:
           "detected: yes = all of it raised (control: nothing raised), partial = some, NO = none")
     print("scores: garb = garbage_ratio (flag > 2), seam = seam_ratio (> 1.5), "
           "strc = structure_ratio (> 1), "
-          "tail = structure_tail (> 1.15), ctr = coarse_contrast (< 0.75; structure flags need "
+          "tail = structure_tail (97th percentile, > 1.25), ctr = coarse_contrast (< 0.75; structure flags need "
           "structure_content >= 0.4), verb = verbatim_visible (> 0.5), rep = repeated_share of recognisable "
           "copies (> 0.5), recog = recognisability; s = seconds")
     print("photo = skimage.data.camera() crop, standing in for a non-stationary photo "

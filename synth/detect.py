@@ -87,10 +87,11 @@ structure_ratio, structure_tail, coarse_contrast
     than its own unseen content (one half against the other) is, which
     no new sample of the texture is (good outputs of grass, gravel and bark
     photos score 0.58-0.93, patch methods on small exemplars 0.2-0.85: their
-    copies lie in the exemplar); or when its 90th percentile over the same
-    reference exceeds ``STRUCTURE_TAIL`` (1.15; seams cover part of the
-    output, so broken structure shows first in the tail: good photo
-    outputs 0.88-1.09, broken brick and stone-wall outputs 1.09-1.39); or
+    copies lie in the exemplar); or when its 97th percentile over the same
+    reference exceeds ``STRUCTURE_TAIL`` (1.25; seams cover part of the
+    output, a few misaligned cuts under a tenth of it, so broken structure
+    shows first in the tail: good photo outputs reach 1.17, broken brick and
+    stone-wall outputs start at 1.33); or
     when the coarse contrast falls under ``COARSE_CONTRAST`` (0.75:
     structure dissolved into grain). The labels these were checked on
     (photos at 1024 by four methods, and the 40 small cases) are in
@@ -151,8 +152,10 @@ THRESHOLDS = {
     "repetition": 0.5,    # repeated_share (large = recognisable copies only)
     "structure": 1.0,     # structure_ratio (coarse coherence / completeness)
 }
-#: Tail (90th percentile) of the coarse coherence above which structure is broken.
-STRUCTURE_TAIL = 1.15
+#: Tail (97th percentile, synth.structure.TAIL_PERCENTILE) of the coarse coherence, over
+#: the held-out mean, above which structure is broken: good photo outputs reach 1.17
+#: (quilting on grass), broken brick and stone-wall outputs start at 1.33.
+STRUCTURE_TAIL = 1.25
 #: Hole filling: mean coarse coherence ratio above which the fill's structure is
 #: broken. A fill is judged against unseen known content (the true hidden pixels
 #: score 0.5-1.05 on brick, grass and gravel), not against the copies a synthesis
@@ -627,7 +630,7 @@ into fine grain): try quilting or graph cut with a block or patch of at least on
             add("structure", "structure broken", f"{element}, the output matches the exemplar {r:.1f}x worse "
                 f"{halves}: shapes cut off or misaligned")
         elif tail is not None and tail > STRUCTURE_TAIL:
-            add("structure", "structure broken", f"{element}, the worst tenth of the output matches the "
+            add("structure", "structure broken", f"{element}, the worst 3% of the output matches the "
                 f"exemplar {tail:.1f}x worse than one half of the exemplar typically matches the other: "
                 "shapes cut off or misaligned at some seams")
         else:

@@ -27,7 +27,7 @@ coarse coherence (broken structure)
     columns, the worse split counting. A new sample of the texture scores
     about 1 or less; structure broken along seams leaves coarse patches
     (line ends, offset junctions) that nothing in the exemplar explains. The
-    mean and the 90th percentile are kept: seams cover a part of the output
+    mean and the 97th percentile are kept: seams cover a part of the output
     only, so a failure shows first in the tail.
 coarse completeness (missing structure)
     The same from a sample of exemplar coarse patches to the nearest coarse
@@ -84,8 +84,14 @@ __all__ = ["COARSE_PATCH", "MATCHED_SIDE", "SCALES", "WINDOW", "WINDOWS", "downs
 SCALES = (2, 4)
 #: Side of a coarse patch in samples (it covers COARSE_PATCH * s pixels).
 COARSE_PATCH = 5
-#: Output coarse patches sampled per scale (coherence).
-QUERIES = 384
+#: Output coarse patches sampled per scale (coherence): enough that the tail
+#: (TAIL_PERCENTILE) rests on some 46 patches.
+QUERIES = 1536
+#: Percentile of the output's coarse distances kept as the tail: structure broken along a
+#: few cuts (courses offset at three seams) covers under a tenth of the coarse patches,
+#: so it shows above the 90th percentile only. (The 90th for a periodic exemplar, whose
+#: reference is floored: see structure_scores.)
+TAIL_PERCENTILE = 97
 #: Exemplar coarse patches sampled per scale (completeness, held-out reference).
 REFERENCE_QUERIES = 192
 #: Most exemplar positions searched per scale (a regular stride beyond that): every
@@ -316,7 +322,7 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
     dict
         For each scale ``s`` that fits: ``structure_coherence_s{s}`` (mean
         coarse coherence over the held-out reference), ``structure_tail_s{s}``
-        (its 90th percentile over the same), ``structure_completeness_s{s}``,
+        (its :data:`TAIL_PERCENTILE` (97th) percentile over the same), ``structure_completeness_s{s}``,
         ``coarse_contrast_s{s}``; and ``structure_ratio`` (the largest
         coherence or completeness ratio), ``structure_tail`` (the largest tail
         ratio), ``coarse_contrast`` (the smallest contrast ratio) and
@@ -376,8 +382,13 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
             ey, ex_ = _positions(ebox.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
             comp = _nearest(_describe(ebox, s, p, ey, ex_), _describe(win, s, p, wy, wx))
         c_mean = float(coh.mean()) / ref if coh.size else 0.0
-        c_p90 = float(np.percentile(coh, 90)) if coh.size else 0.0
-        c_tail, c_tail_ref = c_p90 / ref, c_p90 / ref_tail
+        # A periodic exemplar's halves explain each other exactly (the floor holds): there
+        # one phase break of a few pixels, a few percent of the patches, is no broken
+        # structure, so its tail stays the 90th percentile.
+        pct = TAIL_PERCENTILE if e["heldout"] > floor else 90
+        c_hi = float(np.percentile(coh, pct)) if coh.size else 0.0
+        c_tail = c_hi / ref
+        c_tail_ref = (float(np.percentile(coh, 90)) if coh.size else 0.0) / ref_tail
         k_mean = float(comp.mean()) / ref if comp.size else 0.0
         # Every other row and column: a box-filtered image is smooth at that step.
         pooled = np.concatenate([b[::2, ::2].reshape(-1, b.shape[-1]) for b, _ in boxes])

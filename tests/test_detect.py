@@ -357,7 +357,7 @@ def test_seam_score_of_a_large_output_from_windows_matches_the_full_pass():
 
 def test_structure_warning_names_the_score_that_raised_it():
     tail_only = {"structure_ratio": 0.5, "structure_tail": 1.6, "coarse_contrast": 0.95}
-    assert "worst tenth of the output matches the exemplar 1.6x worse" in D.describe_flags(
+    assert "worst 3% of the output matches the exemplar 1.6x worse" in D.describe_flags(
         {"structure": True}, tail_only)
     mean = dict(tail_only, structure_ratio=1.3, structure_tail=1.1)
     assert "the output matches the exemplar 1.3x worse" in D.describe_flags({"structure": True}, mean)
