@@ -86,12 +86,12 @@ structure_ratio, structure_tail, coarse_contrast
     exceeds ``1``: coarse patches farther from the exemplar, on average,
     than its own unseen content (one half against the other) is, which
     no new sample of the texture is (good outputs of grass, gravel and bark
-    photos score 0.58-0.93, patch methods on small exemplars 0.2-0.85: their
+    photos score 0.57-0.93, patch methods on small exemplars 0.2-0.85: their
     copies lie in the exemplar); or when its 97th percentile over the same
     reference exceeds ``STRUCTURE_TAIL`` (1.25; seams cover part of the
     output, a few misaligned cuts under a tenth of it, so broken structure
-    shows first in the tail: good photo outputs reach 1.17, broken brick and
-    stone-wall outputs start at 1.33); or
+    shows first in the tail: good photo outputs reach 1.16, broken brick and
+    stone-wall outputs start at 1.34); or
     when the coarse contrast falls under ``COARSE_CONTRAST`` (0.75:
     structure dissolved into grain). The labels these were checked on
     (photos at 1024 by four methods, and the 40 small cases) are in
@@ -153,8 +153,8 @@ THRESHOLDS = {
     "structure": 1.0,     # structure_ratio (coarse coherence / completeness)
 }
 #: Tail (97th percentile, synth.structure.TAIL_PERCENTILE) of the coarse coherence, over
-#: the held-out mean, above which structure is broken: good photo outputs reach 1.17
-#: (quilting on grass), broken brick and stone-wall outputs start at 1.33.
+#: the held-out mean, above which structure is broken: good photo outputs reach 1.16
+#: (quilting on grass), broken brick and stone-wall outputs start at 1.34.
 STRUCTURE_TAIL = 1.25
 #: Hole filling: mean coarse coherence ratio above which the fill's structure is
 #: broken. A fill is judged against unseen known content (the true hidden pixels
