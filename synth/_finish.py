@@ -11,13 +11,17 @@ from .result import SynthesisResult
 def finish(result: SynthesisResult, exemplar, started: float, *, judged_source=None) -> SynthesisResult:
     """Attach the failure flags and the wall time since ``started`` (perf_counter).
 
-    ``judged_source`` replaces ``result.source`` for the detectors, e.g. the
-    provenance before feathering, whose blended pixels have no single source.
+    ``judged_source`` replaces ``result.source`` for the detectors: the cut's
+    provenance before a seam blend (Poisson or feathering), whose blended pixels
+    have no single source; the seams are then judged on the blended image along
+    that cut (``detect_failures(..., blended=True)``).
     """
     t = time.perf_counter()
     judged = result if judged_source is None else dataclasses.replace(result, source=judged_source)
     # Looked up at call time, so tests and benchmarks can time the method alone.
-    result.flags = detect.detect_failures(judged, exemplar)
+    # The keyword only when set: stand-ins for the detector in tests take (result, exemplar).
+    kw = {"blended": True} if judged_source is not None else {}
+    result.flags = detect.detect_failures(judged, exemplar, **kw)
     result.diagnostics["detect_seconds"] = time.perf_counter() - t
     result.elapsed = time.perf_counter() - started
     return result

@@ -53,6 +53,9 @@ __all__ = ["graphcut", "PLACEMENTS"]
 _DIRS = ((0, 1), (1, 0))  # seam_cost[..., 0]: right neighbour, [..., 1]: lower
 _GRAD_EPS = 1e-3  # keeps the gradient-normalised cost finite in flat regions
 _REFINE_SHARE = 0.25  # share of the patch-sized cells re-patched per refinement pass
+#: Exemplars whose short side is below this get a fixed patch of half their
+#: side by default instead of the whole exemplar (see ``_resolve_sizes``).
+WHOLE_MIN_SIDE = 160
 
 
 class _Canvas:
@@ -385,7 +388,10 @@ def graphcut(
     patch : int or (int, int), optional
         Fixed patch (window) size. Default: the whole exemplar is the patch
         (:mod:`synth.wholepatch`, Kwatra et al. sections 3-4), translated
-        anywhere, a third of its side claimed per placement; with a guide the
+        anywhere, a third of its side claimed per placement; for an exemplar
+        whose short side is under ``WHOLE_MIN_SIDE`` (160) px a fixed patch of
+        half its side (measured: lower seam cost and better coherence on the
+        bundled pebbles and 10 small ../shared textures); with a guide the
         former default ``min(64, half the exemplar side)``. A patch larger than the exemplar is
         clamped to it with a :class:`~texcore.params.ClampWarning` (recorded in
         ``diagnostics["clamped"]``); one larger than the output is cropped to it
@@ -431,7 +437,9 @@ def graphcut(
         detectors' ``seams`` threshold (measured: on brick/grass/gravel the
         cut's steps are already the texture's own and blending only perturbs
         most pixels; on upscaled sky it cuts the step across seams 4x).
-        Blended pixels get ``source = -1``; the detectors judge the cut.
+        Blended pixels get ``source = -1``; the detectors find the seams from
+        the cut's provenance and judge the blended image along them
+        (:mod:`synth.seams`, ``M_vis``).
     blend_scale : float
         Pixels over which a seam's step is spread (default 8: the best
         coherence at full and 1/4 resolution of 8, 32, 128).
@@ -508,6 +516,11 @@ def _resolve_sizes(job: Job, whole: bool = True):
     H, W = job.size
     patch, overlap = job.params["patch"], job.params["overlap"]
     tileable = job.tileable
+    if patch is None and whole and min(h, w) < WHOLE_MIN_SIDE:
+        # Measured on small exemplars (benchmarks/bench_graphcut.py --small):
+        # a third of a small side claims too little for the cut to route
+        # through, so seams cost more and blending then touches every pixel.
+        patch = (max(1, h // 2), max(1, w // 2))
     if patch is None and whole:
         # The whole exemplar is the patch (synth.wholepatch): a third of its
         # side is claimed per placement, so no copy is a recognisable quarter
@@ -725,6 +738,7 @@ def _core(job: Job, guide=None) -> Output:
             "blended_pixels": int(blended),
             "cut_seam_ratio": ratio,
         },
-        # Blended seam pixels have source -1; the detectors judge the cut itself.
+        # Blended seam pixels have source -1: the detectors locate the seams from
+        # the cut's provenance and judge the blended image along them.
         judged_source=canvas.src if was_blended else None,
     )

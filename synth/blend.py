@@ -24,8 +24,13 @@ part of a hole-filling input, which must stay bit-identical) it is solved
 with conjugate gradients on the free pixels only.
 
 Pixels the blend changes by half an 8-bit level or more get ``source = -1``
-(they are no longer copies); the failure detectors judge the cut, not the
-blend (:func:`synth._finish.finish`, ``judged_source``).
+(they are no longer copies). The failure detectors locate the seams from the
+cut's provenance (:func:`synth._finish.finish`, ``judged_source``) and judge
+the blended image along them: ``M_vis`` of :mod:`synth.seams`, the distance of
+the output's step across a seam edge from either copy's own step. The blend
+makes that step the copies' mean where their mismatch is smooth; the detail
+it leaves alone (``smooth``) keeps a seam between unrelated copies visible and
+flagged.
 
 Material maps go through unchanged code (any channel count). A tangent-space
 normal map is no longer unit length after blending, as after any linear

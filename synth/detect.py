@@ -27,6 +27,13 @@ garbage_ratio
 seam_ratio
     :func:`synth.metrics.seam_visibility`: mean Kwatra seam cost per seam edge
     over the cost of a one-pixel slip of the exemplar (its own neighbour steps).
+    For a result blended along its seams (``blended``; graph cut's Poisson
+    blend, feathering) the seam edges are those of the cut and the cost is
+    Kwatra's M generalised to the visible image, ``M_vis`` (:mod:`synth.seams`):
+    the distance of the output's step across the edge from the step either
+    copy would have made, which is M itself for an unblended output. A blend
+    that removes a smooth offset between the copies lowers it; a
+    high-frequency mismatch, which no blend hides, keeps it.
     1 means seams as faint as the texture's own pixel-to-pixel steps, which is
     what a seam routed where the copies agree (graph cut, minimum-error
     boundary cut, pixel-by-pixel matching) achieves. Flagged above ``1.5``, with
@@ -367,23 +374,25 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
     }
 
 
-def _seam_scores(src, ex, *, tileable, ex_tileable) -> dict:
+def _seam_scores(src, ex, *, tileable, ex_tileable, image=None) -> dict:
     """seam_visibility of the whole provenance map, or of sample windows of a large one.
 
     The seam cost is a mean over seam edges, so windows estimate it without
     bias; above the windows' area the full pass (about 8 s at 2048 x
     2048) is replaced by ``WINDOWS`` windows of ``WINDOW`` px, and the seam
-    count is scaled to the whole output.
+    count is scaled to the whole output. ``image``: the blended output, judged
+    along the cut ``src`` records (``M_vis``, :mod:`synth.seams`).
     """
     H, W = src.shape[:2]
     if H * W <= WINDOWS * WINDOW * WINDOW:
-        sv = _m.seam_visibility(src, ex, tileable=tileable, exemplar_tileable=ex_tileable)
+        sv = _m.seam_visibility(src, ex, tileable=tileable, exemplar_tileable=ex_tileable, image=image)
         return {"seam_ratio": sv["ratio"], "seam_mean_cost": sv["mean_seam_cost"],
                 "seam_edges": sv["seam_edges"], "exemplar_neighbour_diff": sv["exemplar_neighbour_diff"]}
     n = cost = base = 0.0
     area = 0
     for y, x, h, w in sample_windows((H, W), WINDOW, WINDOWS, make_rng(3)):
-        sv = _m.seam_visibility(src[y:y + h, x:x + w], ex, exemplar_tileable=ex_tileable)
+        sv = _m.seam_visibility(src[y:y + h, x:x + w], ex, exemplar_tileable=ex_tileable,
+                                image=None if image is None else image[y:y + h, x:x + w])
         n += sv["seam_edges"]
         cost += sv["mean_seam_cost"] * sv["seam_edges"]
         base += sv["exemplar_neighbour_diff"] * sv["seam_edges"]
@@ -396,7 +405,7 @@ def _seam_scores(src, ex, *, tileable, ex_tileable) -> dict:
             "seam_edges": int(round(n * H * W / area)), "exemplar_neighbour_diff": base}
 
 
-def failure_scores(result, exemplar) -> dict:
+def failure_scores(result, exemplar, *, blended: bool = False) -> dict:
     """The numbers behind :func:`detect_failures` (JSON-friendly floats and ints).
 
     Parameters
@@ -407,6 +416,10 @@ def failure_scores(result, exemplar) -> dict:
         ``params["mask"]`` / ``params["hole_filling"]`` are read.
     exemplar : ndarray, (h, w) or (h, w, C)
         The exemplar the result was made from (for hole filling, the input image).
+    blended : bool
+        ``result.image`` was blended along the cut ``result.source`` records
+        (its pixels are no longer the copies): seams are scored on the image
+        along the cut (``M_vis`` of :mod:`synth.seams`), not on the copies.
 
     Returns
     -------
@@ -467,7 +480,8 @@ def failure_scores(result, exemplar) -> dict:
     rec = recognisability(seen)
     scores["recognisability"] = rec
     if src is not None:
-        scores.update(_seam_scores(src, seen, tileable=tileable, ex_tileable=ex_tileable))
+        scores.update(_seam_scores(src, seen, tileable=tileable, ex_tileable=ex_tileable,
+                                   image=out if blended else None))
         scores.update(_copy_scores(src, ex.shape, ex_tileable=ex_tileable, hole=hole,
                                    large_share=large_copy_share(rec)))
     else:
@@ -511,7 +525,7 @@ def flags_from_scores(scores: dict) -> dict:
     }
 
 
-def detect_failures(result, exemplar) -> dict:
+def detect_failures(result, exemplar, *, blended: bool = False) -> dict:
     """Flag garbage, visible seams, verbatim copying and repetition in a result.
 
     Cheap enough to run at the end of every synthesis: a fixed number of patch
@@ -524,6 +538,9 @@ def detect_failures(result, exemplar) -> dict:
     result : SynthesisResult
     exemplar : ndarray, (h, w) or (h, w, C)
         The exemplar the result was made from, in the result's channel layout.
+    blended : bool
+        The image was blended along the cut ``result.source`` records (see
+        :func:`failure_scores`).
 
     Returns
     -------
@@ -552,7 +569,7 @@ def detect_failures(result, exemplar) -> dict:
     >>> detect_failures(SynthesisResult(np.tile(noise, (4, 4)), tiled.source, "tile"), noise)["repetition"]
     False
     """
-    scores = failure_scores(result, exemplar)
+    scores = failure_scores(result, exemplar, blended=blended)
     diag = getattr(result, "diagnostics", None)
     if isinstance(diag, dict):
         # Kept with the result so the CLI and report can explain a flag without

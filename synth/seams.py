@@ -10,6 +10,17 @@ the pixel that A's copy would have placed at t, that is the exemplar at
 ``source[s] + (t - s)``. The norm is the Euclidean norm over channels. This works
 for any method that records provenance, so graph-cut seams, quilting seams and
 pixel-synthesis discontinuities are measured on one scale.
+
+Given the final image O (after a seam blend, whose pixels are no longer copies),
+the cost of the same edge is M generalised to what is visible: how far the
+output's step across the edge is from the step either copy would have made,
+
+    M_vis(s, t) = ||(O(t) - O(s)) - (A(t) - A(s))|| + ||(O(t) - O(s)) - (B(t) - B(s))||.
+
+For an unblended output (O(s) = A(s), O(t) = B(t)) the two terms are
+||B(t) - A(t)|| and ||B(s) - A(s)||: M_vis is M. A blend that removes a smooth
+offset between the copies makes the step the copies' own (small M_vis); a
+high-frequency mismatch cannot be blended away and still costs what it did.
 """
 from __future__ import annotations
 
@@ -76,6 +87,7 @@ def seam_costs_from_source(
     *,
     tileable: bool = False,
     exemplar_tileable: bool = False,
+    image: np.ndarray | None = None,
 ) -> np.ndarray:
     """Cost of every seam edge implied by a provenance map.
 
@@ -90,6 +102,11 @@ def seam_costs_from_source(
         last row to first).
     exemplar_tileable : bool
         Shifted exemplar coordinates wrap instead of clamping.
+    image : ndarray, (H, W) or (H, W, C), optional
+        The final output O (e.g. blended along the seams): the cost is then
+        ``M_vis`` (module docstring), the visible step's distance from either
+        copy's own step; without it, or for an image whose pixels are the
+        copies, Kwatra's M.
 
     Returns
     -------
@@ -103,12 +120,34 @@ def seam_costs_from_source(
     ----------
     Kwatra, Schoedl, Essa, Turk, Bobick. Graphcut Textures: Image and Video
     Synthesis Using Graph Cuts. SIGGRAPH 2003, section 3.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ex = np.linspace(0, 1, 64, dtype=np.float32).reshape(8, 8)
+    >>> yy, xx = np.mgrid[0:8, 0:8]
+    >>> src = np.stack([yy, np.where(xx < 4, xx, xx - 2)], -1)   # a seam after column 3
+    >>> cut = ex[src[..., 0], src[..., 1]]
+    >>> m = seam_costs_from_source(src, ex)
+    >>> bool(np.allclose(m, seam_costs_from_source(src, ex, image=cut)))
+    True
+    >>> shifted = cut + np.where(xx < 4, 0.0, 2 / 63)   # removes the step's offset
+    >>> float(seam_costs_from_source(src, ex, image=shifted)[0, 3, 0]) < 1e-6 < float(m[0, 3, 0])
+    True
     """
     ex = np.asarray(exemplar, dtype=np.float32)
     if ex.ndim == 2:
         ex = ex[..., None]
     src = np.asarray(source).astype(np.int64)
     H, W = src.shape[:2]
+    img = None
+    if image is not None:
+        img = np.asarray(image, dtype=np.float32)
+        if img.ndim == 2:
+            img = img[..., None]
+        if img.shape != (H, W, ex.shape[2]):
+            raise ValueError(f"image shape {img.shape} does not match source {src.shape[:2]} "
+                             f"and exemplar channels {ex.shape[2]}")
     out = np.zeros((H, W, 2), np.float32)
     breaks = copy_breaks(src, tileable=tileable)
     for axis, (dy, dx) in enumerate(_DIRS):
@@ -119,7 +158,12 @@ def seam_costs_from_source(
         b_t = _lookup(ex, t[..., 0], t[..., 1], exemplar_tileable)
         a_t = _lookup(ex, s[..., 0] + dy, s[..., 1] + dx, exemplar_tileable)
         b_s = _lookup(ex, t[..., 0] - dy, t[..., 1] - dx, exemplar_tileable)
-        cost = np.linalg.norm(a_s - b_s, axis=-1) + np.linalg.norm(a_t - b_t, axis=-1)
+        if img is None:
+            cost = np.linalg.norm(a_s - b_s, axis=-1) + np.linalg.norm(a_t - b_t, axis=-1)
+        else:
+            step = np.roll(img, shift=(-dy, -dx), axis=(0, 1)) - img  # O(t) - O(s)
+            cost = (np.linalg.norm(step - (a_t - a_s), axis=-1)
+                    + np.linalg.norm(step - (b_t - b_s), axis=-1))
         cost[~breaks[..., axis]] = 0.0
         out[..., axis] = cost
     return out

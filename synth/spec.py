@@ -186,7 +186,8 @@ GRAPHCUT = MethodSpec(
     "graphcut", "graph-cut textures (Kwatra et al. 2003)",
     (
         Param("patch", "int_or_pair", None, "fixed patch side in pixels", low=1, metavar="N",
-              default_text="the whole exemplar at a translation, a third of its side claimed per patch"),
+              default_text="the whole exemplar at a translation, a third of its side claimed per "
+              "patch; half the side for an exemplar under 160 px"),
         Param("overlap", "int", None, "overlap of neighbouring patches in pixels, < patch", low=0,
               metavar="N", default_text="a third of a fixed patch; half the claim for the whole exemplar"),
         Param("placement", "choice", "entire", "patch placement strategy", choices=PLACEMENTS),
@@ -198,7 +199,8 @@ GRAPHCUT = MethodSpec(
         Param("feather", "int", 0, "feather seams over N pixels (0: exact copies)", low=0, high=16,
               metavar="N"),
         Param("blend", "choice", "auto", "hide the low-frequency step along the cuts by "
-              "gradient-domain blending (blended pixels get source -1; the detectors judge the cut); "
+              "gradient-domain blending (blended pixels get source -1; the detectors judge the image "
+              "along the cut); "
               "auto: only where the cut's seams would be flagged (soft content)",
               choices=("auto", "none", "poisson")),
         Param("blend_scale", "float", 8.0, "pixels over which a seam's step is spread", low=0.0,

@@ -7,8 +7,10 @@ from conftest import sample, shared_texture
 
 import functools
 
-from synth._graphcut import _Canvas
+import synth._graphcut as gc_module
+from synth._graphcut import WHOLE_MIN_SIDE, _Canvas
 from synth._graphcut import graphcut as _graphcut
+from synth.detect import THRESHOLDS
 from synth.seams import seam_costs_from_source
 from texcore.params import ClampWarning, InputWarning
 
@@ -286,21 +288,34 @@ def test_bad_exemplar():
 
 
 def test_feathering_keeps_seams_visible_to_the_detector():
-    # Blended pixels have no single source (-1); the detectors must judge the cut
-    # before blending, so feathering cannot hide a mosaic of tiny patches.
+    # Blended pixels have no single source (-1); the detectors find the seams from
+    # the cut and judge the feathered image along them: feathering spreads a step
+    # between unrelated copies over a few pixels, which softens it but does not
+    # hide a mosaic of tiny patches.
     rng = np.random.default_rng(0)
     ex = rng.random((32, 32, 3), dtype=np.float32)
     ex = np.ascontiguousarray(np.repeat(np.repeat(ex[:8, :8], 4, 0), 4, 1))  # blocky: seams show
     plain = graphcut(ex, 64, patch=5, placement="random", seed=1)
     feathered = graphcut(ex, 64, patch=5, placement="random", seed=1, feather=2)
     assert (feathered.source[..., 0] < 0).any()
-    assert feathered.flags["seams"] == plain.flags["seams"]
-    assert feathered.diagnostics["failure_scores"]["seam_ratio"] == pytest.approx(
-        plain.diagnostics["failure_scores"]["seam_ratio"])
+    assert plain.flags["seams"] and feathered.flags["seams"]
+    cut = plain.diagnostics["failure_scores"]["seam_ratio"]
+    seen = feathered.diagnostics["failure_scores"]["seam_ratio"]
+    assert THRESHOLDS["seams"] < seen < cut
 
 
 # ------------------------------------------------ whole-input patches, masks
-def test_whole_exemplar_default_is_exact_and_not_a_grid():
+def test_small_exemplar_default_is_a_half_side_patch():
+    ex = sample("pebbles")  # 96 px: under WHOLE_MIN_SIDE
+    assert min(ex.shape[:2]) < WHOLE_MIN_SIDE
+    res = _graphcut(ex, (150, 170), seed=2)
+    assert res.params["patch"] == [48, 48]
+    assert res.diagnostics["blended_pixels"] == 0 and (res.source >= 0).all()
+
+
+def test_whole_exemplar_default_is_exact_and_not_a_grid(monkeypatch):
+    # The whole-exemplar logic on a small exemplar (the size rule switched off).
+    monkeypatch.setattr(gc_module, "WHOLE_MIN_SIDE", 0)
     ex = sample("pebbles")
     res = graphcut(ex, (150, 170), seed=2)
     assert res.params["patch"] == "whole"

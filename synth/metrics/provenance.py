@@ -162,6 +162,7 @@ def seam_visibility(
     *,
     tileable: bool = False,
     exemplar_tileable: bool = False,
+    image=None,
 ) -> dict:
     """Seam cost per seam edge against the exemplar's own neighbour differences.
 
@@ -170,7 +171,9 @@ def seam_visibility(
 
         M(s, t, A, B) = ||A(s) - B(s)|| + ||A(t) - B(t)||
 
-    from :func:`synth.seams.seam_costs_from_source`. The baseline is the same M
+    from :func:`synth.seams.seam_costs_from_source` (with ``image``, its
+    generalisation ``M_vis`` to the final image, which is M for an unblended
+    output: the seams of the cut as they look after blending). The baseline is the same M
     for the smallest possible change of copy: B is A slipped by one pixel along
     the edge (B = A shifted by d = t - s). Then A(s) - B(s) and A(t) - B(t) are
     differences of adjacent exemplar pixels, so the baseline is the mean of
@@ -196,6 +199,9 @@ def seam_visibility(
         Also score the output's wrap-around edges.
     exemplar_tileable : bool
         Shifted exemplar coordinates wrap instead of clamping.
+    image : ndarray, (H, W) or (H, W, C), optional
+        The final output, when it is not the copies themselves (blended along
+        the seams ``source`` records).
 
     Returns
     -------
@@ -221,7 +227,10 @@ def seam_visibility(
     ex, _ = as_image(exemplar, name="exemplar")
     src, ok, _ = _check_source(source, ex.shape)
     safe = np.where(ok[..., None], src, 0)
-    cost = seam_costs_from_source(safe, ex, tileable=tileable, exemplar_tileable=exemplar_tileable)
+    if image is not None:
+        image, _ = as_image(image, name="image")
+    cost = seam_costs_from_source(safe, ex, tileable=tileable, exemplar_tileable=exemplar_tileable,
+                                  image=image)
     H, W = src.shape[:2]
     counts, sums = [], []
     for axis, (dy, dx) in enumerate(((0, 1), (1, 0))):
