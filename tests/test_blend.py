@@ -69,7 +69,10 @@ def test_graphcut_blend_keeps_the_cut_for_the_detectors():
     blended = graphcut(ex, 120, blend="poisson", seed=5)
     assert blended.params["blend"] == "poisson"
     assert np.array_equal(blended.seam_cost, cut.seam_cost)
-    assert blended.flags == cut.flags
+    # The detectors locate the seams from the cut and judge the blended image along them.
+    fs_cut, fs_blend = (r.diagnostics["failure_scores"] for r in (cut, blended))
+    assert fs_blend["seam_edges"] == fs_cut["seam_edges"]
+    assert fs_blend["seam_ratio"] < fs_cut["seam_ratio"]
     keep = blended.source[..., 0] >= 0
     assert np.array_equal(blended.source[keep], cut.source[keep])
     assert np.array_equal(blended.image[keep], cut.image[keep])
