@@ -22,7 +22,16 @@ Measures, in one run (ratios, not absolute seconds, are the point):
    ordinary step inside the texture).
 4. docs/graphcut_placements.png: the three placement strategies side by side.
 
-Usage: ``python benchmarks/bench_graphcut.py [--quick] [--peer PATH]``. Writes
+5. ``--small`` (alone): the default patch on small exemplars, the bundled 96 px
+   pebbles and ../shared/textures of 82-156 px, each to twice its side, seeds 0
+   and 1: the whole exemplar (the size rule ``WHOLE_MIN_SIDE`` switched off)
+   against a fixed patch of half the side (what the default picks under
+   ``WHOLE_MIN_SIDE``), with ``blend="auto"``: the cut's seam ratio, the
+   detectors' seam ratio (judged on the image along the cut), the repeated
+   share, the blended share (``source = -1``), patch coherence and the flags.
+   Writes ``benchmarks/results/graphcut_small.json``.
+
+Usage: ``python benchmarks/bench_graphcut.py [--quick] [--peer PATH] [--small]``. Writes
 ``benchmarks/results/graphcut.json``.
 """
 from __future__ import annotations
@@ -202,6 +211,71 @@ def quality(peer, names, size, tmp):
     return rows
 
 
+SMALL = ["pebbles", "brick", "burlap", "bark", "ground1", "rain", "crinklepaper", "nops", "walnut",
+         "cracked", "stone33"]
+
+
+def small_exemplars(names=SMALL, seeds=(0, 1)):
+    """Whole exemplar against a half-side patch on small exemplars (item 5)."""
+    import synth._graphcut as gc
+    from synth.metrics import patch_coherence
+    from texsynth.bundled import load_sample
+
+    rows = []
+    for name in names:
+        if name == "pebbles":
+            ex = load_sample("pebbles")
+        elif (SHARED / f"{name}.png").is_file():
+            ex = read_rgb(SHARED / f"{name}.png")
+        else:
+            continue
+        h, w = ex.shape[:2]
+        size = 2 * max(h, w)
+        for variant in ("whole", "half"):
+            for seed in seeds:
+                saved = gc.WHOLE_MIN_SIDE
+                gc.WHOLE_MIN_SIDE = 0 if variant == "whole" else 10**9
+                try:
+                    t0 = time.perf_counter()
+                    r = gc.graphcut(ex, size, seed=seed)
+                    el = time.perf_counter() - t0
+                finally:
+                    gc.WHOLE_MIN_SIDE = saved
+                fs = r.diagnostics["failure_scores"]
+                rows.append({
+                    "exemplar": name, "hw": [h, w], "size": size, "variant": variant, "seed": seed,
+                    "patch": r.params["patch"], "cut_seam_ratio": r.diagnostics.get("cut_seam_ratio"),
+                    "seam_ratio": fs["seam_ratio"], "repeated_share": fs["repeated_share"],
+                    "blended_share": float((r.source[..., 0] < 0).mean()),
+                    "coherence": patch_coherence(r.image, ex)["mean"],
+                    "flags": [k for k, v in r.flags.items() if v], "time_s": el,
+                })
+                q = rows[-1]
+                cut = "-" if q["cut_seam_ratio"] is None else f"{q['cut_seam_ratio']:.2f}"
+                log(f"{name:12s} {h:3d}x{w:<3d} -> {size} {variant:5s} s{seed} cut {cut} seam "
+                    f"{q['seam_ratio']:.2f} rep {q['repeated_share']:.2f} blended {q['blended_share']:.2f} "
+                    f"coh {q['coherence']:.4f} flags {','.join(q['flags']) or '-'}")
+    return rows
+
+
+def print_small(rows):
+    print("\n5. Small exemplars to twice their side, seeds 0-1 (mean over seeds; flags: runs raising each)")
+    print(f"   {'exemplar':<12} {'variant':<6} {'cut seam':>8} {'seam':>5} {'blended':>7} {'coherence':>9}  flags")
+    for name in dict.fromkeys(r["exemplar"] for r in rows):
+        for variant in ("whole", "half"):
+            g = [r for r in rows if r["exemplar"] == name and r["variant"] == variant]
+            cut = [r["cut_seam_ratio"] for r in g if r["cut_seam_ratio"] is not None]
+            flags: dict = {}
+            for r in g:
+                for f in r["flags"]:
+                    flags[f] = flags.get(f, 0) + 1
+            print(f"   {name:<12} {variant:<6} {statistics.mean(cut) if cut else float('nan'):>8.2f} "
+                  f"{statistics.mean(r['seam_ratio'] for r in g):>5.2f} "
+                  f"{statistics.mean(r['blended_share'] for r in g):>7.2f} "
+                  f"{statistics.mean(r['coherence'] for r in g):>9.4f}  "
+                  + (", ".join(f"{k} {v}/{len(g)}" for k, v in flags.items()) or "-"))
+
+
 def placements_figure(path: Path, size: int):
     from synth import graphcut
 
@@ -236,6 +310,8 @@ def main(argv=None) -> int:
                     help="JSON output (default: %(default)s)")
     ap.add_argument("--trace-memory", action="store_true",
                     help="repeat the largest size under tracemalloc (default: %(default)s)")
+    ap.add_argument("--small", action="store_true",
+                    help="only item 5, the default patch on small exemplars (default: %(default)s)")
     ap.add_argument("--worker", nargs=2, help=argparse.SUPPRESS)
     ap.add_argument("--trace", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -243,6 +319,16 @@ def main(argv=None) -> int:
         worker(args.worker[0], int(args.worker[1]), args.trace)
         return 0
 
+    if args.small:
+        t0 = time.perf_counter()
+        rows = small_exemplars(SMALL[:2] if args.quick else SMALL, (0,) if args.quick else (0, 1))
+        print_small(rows)
+        out = ROOT / "benchmarks" / "results" / ("graphcut_small_quick.json" if args.quick else "graphcut_small.json")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps({"rows": rows, "cpu_count": os.cpu_count(),
+                                   "total_s": time.perf_counter() - t0}, indent=2))
+        print(f"wrote {out}")
+        return 0
     peer = find_peer(args.peer)
     if args.quick:
         cmp_size, sizes, trace_size, names, qsize, fig, repeats = 128, [64, 128], None, ["brick", "nops"], 96, 96, 1
