@@ -434,7 +434,9 @@ def graphcut(
         Gradient-domain blending along the cuts (:mod:`synth.blend`, Perez et
         al. 2003), which hides the low-frequency step a cut leaves on soft
         content. ``"auto"``: only when the cut's seam ratio exceeds the
-        detectors' ``seams`` threshold (measured: on brick/grass/gravel the
+        detectors' ``seams`` threshold and the copies are on average at least
+        ``2 * blend_scale`` wide (``diagnostics["copy_side"]``; a finer mosaic
+        would be changed throughout, washed out but still blocky) (measured: on brick/grass/gravel the
         cut's steps are already the texture's own and blending only perturbs
         most pixels; on upscaled sky it cuts the step across seams 4x).
         Blended pixels get ``source = -1``; the detectors find the seams from
@@ -696,16 +698,22 @@ def _core(job: Job, guide=None) -> Output:
     if feather:
         img, src, blended = _feather(canvas, int(feather))
     ratio = None
+    n_edges = int(copy_breaks(canvas.src, tileable=tileable).sum())
+    # A grid of c x c copies has 2 / c seam edges per pixel: the mean copy side.
+    copy_side = 2.0 * H * W / n_edges if n_edges else float("inf")
     if blend == "auto" and not feather and guide is None:  # guided: the labels follow the cut
         from .detect import THRESHOLDS
         from .metrics import seam_visibility
 
         ratio = float(seam_visibility(canvas.src, ex, tileable=tileable)["ratio"])
-    if not feather and (blend == "poisson" or (ratio is not None and ratio > THRESHOLDS["seams"])):
+    # The correction reaches blend_scale from each seam: copies narrower than
+    # twice that are changed throughout (washed out, still blocky: measured on
+    # 6 px patches of brick), so "auto" leaves such a mosaic as the cut made it.
+    auto = ratio is not None and ratio > THRESHOLDS["seams"] and copy_side >= 2 * float(blend_scale)
+    if not feather and (blend == "poisson" or auto):
         img, src, blended = blend_seams(canvas.img, canvas.src, ex, scale=float(blend_scale),
                                         tileable=tileable, fixed=canvas.locked, valid=valid)
     was_blended = bool(feather or blended)
-    n_edges = int(copy_breaks(canvas.src, tileable=tileable).sum())
     total = float(seam.sum(dtype=np.float64))
     return Output(
         image=img,
@@ -737,6 +745,7 @@ def _core(job: Job, guide=None) -> Output:
             "feathered_pixels": int(blended) if feather else 0,
             "blended_pixels": int(blended),
             "cut_seam_ratio": ratio,
+            "copy_side": copy_side,
         },
         # Blended seam pixels have source -1: the detectors locate the seams from
         # the cut's provenance and judge the blended image along them.

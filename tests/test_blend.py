@@ -92,3 +92,16 @@ def test_auto_blends_only_visible_cuts():
     soft = cv2.GaussianBlur(soft, (0, 0), 4)
     r = graphcut(soft, 150, seed=1)
     assert r.diagnostics["cut_seam_ratio"] > 1.5 and r.diagnostics["blended_pixels"] > 0
+
+
+def test_auto_leaves_a_mosaic_finer_than_the_blend_unblended():
+    # Copies narrower than twice blend_scale would be changed throughout (washed
+    # out, still blocky): "auto" keeps the cut, and the detector sees its seams.
+    ex = np.ascontiguousarray(sample("pebbles")[:48, :48])
+    r = graphcut(ex, 112, patch=6, placement="random", seed=0)
+    assert r.diagnostics["copy_side"] < 2 * r.params["blend_scale"]
+    assert r.diagnostics["cut_seam_ratio"] > 1.5
+    assert r.diagnostics["blended_pixels"] == 0 and (r.source >= 0).all()
+    assert r.flags["seams"]
+    forced = graphcut(ex, 112, patch=6, placement="random", seed=0, blend="poisson")
+    assert forced.diagnostics["blended_pixels"] > 0.9 * 112 * 112
