@@ -146,6 +146,8 @@ def run_ours(method, ex, size, tileable):
         "time_s": el,
         "peak_bytes_per_px": peak / (size * size),
         "seam_ratio": scores.get("seam_ratio"),
+        "cut_seam_ratio": r.diagnostics.get("cut_seam_ratio"),  # graph cut's, before any blend
+        "blended_share": float((r.source[..., 0] < 0).mean()) if r.source is not None else None,
         "flags": [k for k, v in r.flags.items() if v],
     }
     edges = None
@@ -272,6 +274,7 @@ def main(argv=None) -> int:
                         f"{'-' if row['seam_ratio'] is None else format(row['seam_ratio'], '.2f')} "
                         f"step {row.get('step_full', float('nan')):.2f}/"
                         f"{row.get('step_blur2', float('nan')):.2f} "
+                        f"blended {'-' if row.get('blended_share') is None else format(row['blended_share'], '.2f')} "
                         f"flags {','.join(row['flags']) or '-'}",
                         flush=True,
                     )
