@@ -523,6 +523,12 @@ def _resolve_sizes(job: Job, whole: bool = True):
         # a third of a small side claims too little for the cut to route
         # through, so seams cost more and blending then touches every pixel.
         patch = (max(1, h // 2), max(1, w // 2))
+        side = min(patch[0], patch[1], job.size[0] - job.tileable, job.size[1] - job.tileable)
+        if overlap is not None and side > 1:
+            # The patch is the default's, not the user's: an overlap it cannot
+            # hold is clamped (the one rule), as the whole exemplar's margin is.
+            overlap = job.clamp("overlap", int(overlap), side - 1,
+                                f"the {side}-pixel default patch of the {job.shape_text} exemplar allows")
     if patch is None and whole:
         # The whole exemplar is the patch (synth.wholepatch): a third of its
         # side is claimed per placement, so no copy is a recognisable quarter

@@ -64,8 +64,9 @@ def test_graphcut_overlap_at_least_the_patch_is_an_error(tmp_path, exemplar, tex
 
 
 def test_graphcut_whole_exemplar_margin_is_clamped_with_one_warning(tmp_path, exemplar, texsynth):
-    # Whole-exemplar patches: --overlap is the margin around the claimed third; a
-    # margin larger than the exemplar leaves is clamped (the one rule), never a 1-px step.
+    # Default patches: --overlap is the margin around the claimed third of the whole
+    # exemplar, or (under 160 px) the overlap of the default half-side patch; one larger
+    # than that allows is clamped (the one rule, the user gave no --patch), never a 1-px step.
     out = tmp_path / "o.png"
     proc = texsynth("synth", exemplar, "-o", out, "--overlap", "100", "--size", "64x64")
     assert proc.returncode == 0, proc.stderr
