@@ -32,8 +32,9 @@ seam_ratio
     Kwatra's M generalised to the visible image, ``M_vis`` (:mod:`synth.seams`):
     the distance of the output's step across the edge from the step either
     copy would have made, which is M itself for an unblended output. A blend
-    that removes a smooth offset between the copies lowers it; a
-    high-frequency mismatch, which no blend hides, keeps it.
+    that removes a smooth offset between the copies lowers it; mismatched
+    detail, which graph cut's blend leaves alone (it corrects the 2 px-blurred
+    mismatch only), keeps it.
     1 means seams as faint as the texture's own pixel-to-pixel steps, which is
     what a seam routed where the copies agree (graph cut, minimum-error
     boundary cut, pixel-by-pixel matching) achieves. Flagged above ``1.5``, with
