@@ -143,7 +143,7 @@ def load_case(shared: Path, file: str | None, how: str) -> tuple[np.ndarray | No
 
 
 #: The module settings that reproduce pixel-fast before appearance space.
-_BEFORE = (("_APP_DIMS", 0), ("_OCCURRENCE", 0.0), ("_INIT_BLOCK", 0.0))
+_BEFORE = (("_APP_DIMS", 0), ("_OCCURRENCE", 0.0), ("_INIT_BLOCK", 0.0), ("_EXHAUSTIVE_PAIRS", 0))
 
 
 class previous_algorithm:

@@ -110,6 +110,15 @@ _OCCURRENCE = 0.1
 #: Side of the coarsest level's initial verbatim blocks, as a fraction of the
 #: coarsest exemplar side; see ``_initial_map``.
 _INIT_BLOCK = 0.25
+#: Levels where (exemplar pixels x output pixels) is at most this many pairs
+#: search every exemplar location for every pixel, not only the coherent
+#: candidates; see ``_exhaustive_best``. 0 turns it off. At 2**26 pairs a
+#: pass costs about as much as a coherence pass at the finest level.
+_EXHAUSTIVE_PAIRS = 1 << 26
+#: Coherence bias of the full search's alternatives: their distance is
+#: multiplied by ``1 + _FULL_BIAS`` (Hertzmann's kappa), so a coherent candidate
+#: wins unless the best location elsewhere is that many times closer.
+_FULL_BIAS = 2.0
 
 
 def _pyramid(ex: np.ndarray, levels: int) -> list[np.ndarray]:
@@ -200,6 +209,7 @@ class _Level:
         self.sets = _similarity_sets(
             self.feat[:, :_SEARCH_DIMS], (self.h, self.w), k, max(window // 2, 1)
         )
+        self.feat_norm = np.einsum("nd,nd->n", self.feat, self.feat)
         self.set_feat = np.ascontiguousarray(self.feat[self.sets])  # (N, k, d)
         self.set_norm = np.einsum("nkd,nkd->nk", self.set_feat, self.set_feat)
         # Similarity-set alternatives (not the shifted neighbour source itself).
@@ -274,8 +284,56 @@ def _gather_nb(lin_flat: np.ndarray, base: np.ndarray, lev: _Level, pw: int,
     return np.take(lev.flat if table is None else table, idx, axis=0).reshape(len(base), -1)
 
 
+def _full_search(lh: int, lw: int, oh: int, ow: int) -> bool:
+    """Whether a level with a ``lh x lw`` exemplar and ``oh x ow`` output
+    searches every exemplar location (``_EXHAUSTIVE_PAIRS``): the coarse levels,
+    where the pairs are few; for a 128 px exemplar -> 512 the two coarsest, for
+    400 -> 1024 the three coarsest."""
+    return 0 < lh * lw * oh * ow <= _EXHAUSTIVE_PAIRS
+
+
+def _exhaustive_best(fc: np.ndarray, lev: _Level, occ: np.ndarray | None,
+                     dist: np.ndarray, cand: np.ndarray) -> np.ndarray:
+    """Best candidate among the coherent ones (``cand`` with distances ``dist``)
+    and *every* exemplar location, for output features ``fc``; both pay the
+    occurrence penalty ``occ``. Returns linear exemplar indices.
+
+    Coherent candidates can only continue a neighbour's copy, so where two
+    copies meet with content that neither continues (a cut through a blob of a
+    rare colour, the straight edge of a coarsest-level block), no candidate
+    fixes the seam and it survives to the finest level. A full search finds the
+    exemplar's own transition. Its alternatives pay the coherence bias
+    ``1 + _FULL_BIAS`` so that continuing a copy wins unless the location
+    elsewhere is clearly better (a weaker bias of 1 cost coherence on the
+    structured exemplars of the benchmark: more, shorter copies).
+    """
+    m = len(fc)
+    allf = lev.feat
+    norm = lev.feat_norm
+    step = max(1, (1 << 22) // max(len(allf), 1))
+    out = np.empty(m, np.int64)
+    for c0 in range(0, m, step):
+        sl = slice(c0, c0 + step)
+        f = fc[sl]
+        d = f @ allf.T
+        d *= -2
+        d += norm[None, :]
+        d += np.einsum("nd,nd->n", f, f)[:, None]
+        np.maximum(d, 0, out=d)
+        d *= 1 + _FULL_BIAS
+        if occ is not None:
+            d += occ[None, :]
+        a = d.argmin(axis=1)
+        best_all = d[np.arange(len(f)), a]
+        ac = dist[sl].argmin(axis=1)
+        best_coh = dist[sl][np.arange(len(f)), ac]
+        out[sl] = np.where(best_coh <= best_all, cand[sl][np.arange(len(f)), ac], a)
+    return out
+
+
 def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
-             occurrence: float = 0.0, valid=None, free=None, alias=None):
+             occurrence: float = 0.0, valid=None, free=None, alias=None,
+             exhaustive: bool = False):
     """One correction pass over all pixels, in 2x2 interleaved subsets (in place).
 
     ``occurrence`` weighs the occurrence penalty (:func:`_occurrence_penalty`).
@@ -283,7 +341,8 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
     pixels never to copy; ``free`` (bool output map) limits the pass to those
     pixels (hole filling); ``alias`` (a (coordinates, where) pair) replaces
     the coordinates that coherent candidates start from there. See
-    :mod:`synth._pixel_masks`.
+    :mod:`synth._pixel_masks`. ``exhaustive`` adds every exemplar location to
+    the candidates (:func:`_exhaustive_best`).
     """
     oh, ow = S.shape[:2]
     R = max(lev.window // 2, 1)
@@ -345,6 +404,9 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
                 dist[np.repeat(off[sl], k, axis=1)] = np.inf
                 if valid is not None:
                     dist[~valid[cand]] = np.inf
+                if exhaustive:
+                    best[sl] = _exhaustive_best(fc, lev, occ, dist, cand)
+                    continue
                 arg = dist.argmin(axis=1)
                 best[sl] = cand[np.arange(m), arg]
                 if valid is not None:
@@ -475,9 +537,12 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
         # The finest level only repairs seams between copies already placed;
         # balancing there cost coherence on the benchmark for no completeness.
         occ = 0.0 if last else _OCCURRENCE
+        # Coarse levels also search the whole exemplar, where that is cheap
+        # (masks keep their own candidate rules, synth._pixel_masks).
+        full = cons is None and _full_search(lh, lw, oh, ow)
         for p in range(npass):
             _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa,
-                     occurrence=occ, valid=valid, free=free, alias=alias)
+                     occurrence=occ, valid=valid, free=free, alias=alias, exhaustive=full)
         bar.update(1)
     return S, lev
 

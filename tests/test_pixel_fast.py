@@ -235,8 +235,8 @@ def _impl():
 
 
 #: Settings of the module that reproduce pixel-fast before appearance space,
-#: block initialisation and the occurrence penalty.
-_BEFORE = {"_APP_DIMS": 0, "_OCCURRENCE": 0.0, "_INIT_BLOCK": 0.0}
+#: block initialisation, the occurrence penalty and the coarse full search.
+_BEFORE = {"_APP_DIMS": 0, "_OCCURRENCE": 0.0, "_INIT_BLOCK": 0.0, "_EXHAUSTIVE_PAIRS": 0}
 
 
 def test_deterministic_for_a_seed_on_a_structured_tileable_case():
@@ -308,3 +308,42 @@ def test_new_algorithm_is_more_complete_on_a_structured_photo(monkeypatch):
         monkeypatch.setattr(impl, key, value)
     old = [patch_completeness(pixel_fast(ex, 192, seed=s).image, ex)["mean"] for s in range(3)]
     assert max(new) < min(old), (new, old)
+
+
+def test_full_search_takes_the_biased_best_of_coherent_and_every_location():
+    # The rule: the coherent candidate with the least distance wins unless some
+    # exemplar location's distance times (1 + bias), plus its occurrence
+    # penalty, is smaller. Checked against a float64 brute force; pairs whose two
+    # options lie within float32 rounding of each other are not judged.
+    impl = _impl()
+    rng = np.random.default_rng(3)
+    ex = rng.random((12, 10, 3), dtype=np.float32)
+    lev = impl._Level(ex, 5, 1, 8)
+    n = lev.h * lev.w
+    m = 300
+    fc = (lev.feat[rng.integers(0, n, m)]
+          + 0.3 * rng.standard_normal((m, lev.feat.shape[1]))).astype(np.float32)
+    cand = rng.integers(0, n, (m, 9))
+    occ = (0.05 * lev.scale * rng.random(n)).astype(np.float32)
+    f64 = lev.feat.astype(np.float64)
+    full = ((fc[:, None, :].astype(np.float64) - f64[None]) ** 2).sum(-1)
+    dist = np.take_along_axis(full, cand, axis=1) + occ[cand]
+    got = impl._exhaustive_best(fc, lev, occ, dist.astype(np.float32), cand)
+    biased = full * (1 + impl._FULL_BIAS) + occ[None, :]
+    coh_best, all_best = dist.min(1), biased.min(1)
+    want = np.where(coh_best <= all_best, cand[np.arange(m), dist.argmin(1)], biased.argmin(1))
+    clear = np.abs(coh_best - all_best) > 1e-4 * (1 + all_best)
+    assert clear.mean() > 0.9
+    assert np.array_equal(got[clear], want[clear])
+    # Both outcomes occur, so the test sees the bias at work.
+    assert 0 < (coh_best[clear] <= all_best[clear]).mean() < 1
+
+
+def test_full_search_only_at_the_levels_where_it_is_cheap():
+    # 128 -> 512 in 4 levels (exemplar 16..128, output 64..512): pairs
+    # 2**20, 2**24, 2**28, 2**32, so the two coarsest levels are searched in full.
+    impl = _impl()
+    sides = [(16, 64), (32, 128), (64, 256), (128, 512)]
+    assert [impl._full_search(e, e, o, o) for e, o in sides] == [True, True, False, False]
+    assert impl._full_search(1, 1, 1, 1)
+    assert not impl._full_search(0, 5, 5, 5)
