@@ -24,6 +24,15 @@ in the manner of Lefebvre & Hoppe's parallel synthesis:
    exemplar neighbourhood best matches the current output neighbourhood.
    Pixels are split into 2x2 interleaved subsets updated one after the other
    (Lefebvre & Hoppe's sub-passes), each subset one vectorised NumPy step.
+5. *Full search at the coarse levels*: where a level's exemplar pixels times
+   its output pixels are at most ``2**26`` (the two coarsest levels of 128 ->
+   512, the three coarsest of 400 -> 1024), every exemplar location is a
+   candidate too, its distance multiplied by 3 so that continuing a copy wins
+   unless a location elsewhere is clearly better. Coherent candidates only
+   continue a neighbour's copy: where two copies meet in content neither
+   continues (a cut through a blob of a rare colour, a coarsest-level block
+   edge, the exemplar's own border) the seam otherwise survives to the finest
+   level as a straight cut.
 
 Neighbourhoods are compared in *appearance space* (Lefebvre & Hoppe 2006,
 :mod:`synth.appearance`): every exemplar pixel is first replaced by the 8-D
@@ -58,17 +67,21 @@ block start and occurrence weight (0.1, coarse levels only) were chosen by a
 sweep at 128 -> 256 on 10 exemplars (stochastic, bricks, parquet, grids, panels)
 and a soft 200 px image with a rare colour -> 512, against the Rust peer, for coherence and
 completeness; ``k > 1`` and a 9x9 coarse window were measured there too and
-did not pay, nor did a feature-distance channel. See
+did not pay, nor did a feature-distance channel. The coarse full search and
+its bias (x3; x2 was worse than the peer on parquet and a grid of squares) were
+chosen on the full benchmark, 128 -> 512 and 400 -> 1024. See
 ``benchmarks/bench_pixel_fast.py``.
 
 Limits: the exemplar is taken as non-tileable (no ``exemplar_tileable``); on
-small exemplars (48x48 -> 64x64) the patch coherence error was 0.94-1.83x that
+small exemplars (48x48 -> 64x64) the patch coherence error was 0.97-1.69x that
 of exact Efros-Leung (window 11; nops the worst); like every coherence method
 the output is a mosaic of verbatim copies joined at seams, with no blending.
-The block start makes the copies larger: the ``verbatim`` flag of
-:mod:`synth.detect` rose on some stochastic exemplars (crinklepaper, walnut at
-128 -> 512), and on a soft image the straight block edges can survive as cuts
-(coherence 2.25x the peer's on the benchmark's smoke image, completeness 0.14x).
+The block start makes the copies larger; the coarse full search breaks
+most of them up again, but on the 96 and 128 px brick photos -> 512 one copy
+still covers 62-73% of the exemplar (``verbatim`` flag). On the benchmark's soft
+smoke image (400 -> 1024) the coherence error is 1.5x the peer's (completeness
+0.14x): the peer washes the rare colour out, and a few blobs cut straight by
+the exemplar's border remain.
 """
 from __future__ import annotations
 
