@@ -78,7 +78,7 @@ of exact Efros-Leung (window 11; nops the worst); like every coherence method
 the output is a mosaic of verbatim copies joined at seams, with no blending.
 The block start makes the copies larger; the coarse full search breaks
 most of them up again, but on the 96 and 128 px brick photos -> 512 one copy
-still covers 62-73% of the exemplar (``verbatim`` flag). On the benchmark's soft
+still covers 68-73% of the exemplar (``verbatim`` flag). On the benchmark's soft
 smoke image (400 -> 1024) the coherence error is 1.5x the peer's (completeness
 0.14x): the peer washes the rare colour out, and a few blobs cut straight by
 the exemplar's border remain.
