@@ -40,6 +40,7 @@ from texcore.params import ParameterError
 from texcore.progress import progress_bar
 
 from ._method import Job, Output, run_method
+from .bands import banded
 from .blend import blend_seams
 from .mincut import min_cut
 from .placement import block_origins, choose_offset, masked_ssd, valid_block_costs
@@ -74,7 +75,6 @@ class _Canvas:
         self.tileable = tileable
         self.img = np.zeros((H, W, self.c), np.float32)
         self.src = np.full((H, W, 2), -1, np.int32)
-        self.pid = np.full((H, W), -1, np.int32)
         self.covered = np.zeros((H, W), bool)
         self.seam = np.zeros((H, W, 2), np.float32)
         self.patches = 0
@@ -141,7 +141,8 @@ class _Canvas:
             den = (self.grad_at(axis, cxs) + self.grad_at(axis, cxt)
                    + self.grad_at(axis, cys) + self.grad_at(axis, cyt))
             m = m / (den + _GRAD_EPS)
-        return m.astype(np.float64)
+        # float32: exact in the float64 the solver reads (synth.mincut), at half the memory.
+        return m
 
     # -- one patch -------------------------------------------------------
     def place(self, q, size, e, backend, claim=None):
@@ -191,7 +192,7 @@ class _Canvas:
         bb = (slice(y0, y1), slice(x0, x1))
         img, src, cv, B, Bs, tk = img[bb], src[bb], cov[bb], bval[bb], bsrc[bb], take[bb]
         n_pix = int(cv.sum())
-        ids = np.full(cv.shape, -1, np.int64)
+        ids = np.full(cv.shape, -1, np.int32 if n_pix < 2**31 else np.int64)
         ids[cv] = np.arange(n_pix)
         src_cap = np.zeros(n_pix)
         snk_cap = np.zeros(n_pix)
@@ -204,24 +205,30 @@ class _Canvas:
             T = (slice(dy, bh), slice(dx, bw))
             d = np.array([dy, dx], np.int32)
             cs, ct = cv[S], cv[T]
-            if not (cs | ct).any():
-                continue
-            src_s, src_t = src[S], src[T]
-            a_ss, a_tt = img[S], img[T]          # A_s(s), A_t(t)
-            a_st = self.ex_at(src_s + d)         # A_s(t): copy at s continued to t
-            a_ts = self.ex_at(src_t - d)         # A_t(s)
-            b_s, b_t = B[S], B[T]
-            m_sb = self.pair_cost(axis, a_ss, a_st, b_s, b_t,
-                                  *((src_s, src_s + d, Bs[S], Bs[T]) if g else ()))
-            m_bt = self.pair_cost(axis, b_s, b_t, a_ts, a_tt,
-                                  *((Bs[S], Bs[T], src_t - d, src_t) if g else ()))
-            ids_s, ids_t = ids[S], ids[T]
             # One side uncovered: it takes B, so keeping the other side old
             # costs the seam between that old copy and B.
             only_s, only_t = cs & tk[T], ct & tk[S]
+            both = cs & ct
+            # Costs of the edges that enter the graph only: with a whole-exemplar
+            # patch the box is mostly claim, and full-box lookups were the peak
+            # memory of the synthesis. Element-wise, so the values are the same.
+            edge = only_s | only_t | both
+            if not edge.any():
+                continue
+            only_s, only_t, both = only_s[edge], only_t[edge], both[edge]
+            src_s, src_t = src[S][edge], src[T][edge]
+            a_ss, a_tt = img[S][edge], img[T][edge]     # A_s(s), A_t(t)
+            a_st = self.ex_at(src_s + d)         # A_s(t): copy at s continued to t
+            a_ts = self.ex_at(src_t - d)         # A_t(s)
+            b_s, b_t = B[S][edge], B[T][edge]
+            bs_s, bs_t = (Bs[S][edge], Bs[T][edge]) if g else (None, None)
+            m_sb = self.pair_cost(axis, a_ss, a_st, b_s, b_t,
+                                  *((src_s, src_s + d, bs_s, bs_t) if g else ()))
+            m_bt = self.pair_cost(axis, b_s, b_t, a_ts, a_tt,
+                                  *((bs_s, bs_t, src_t - d, src_t) if g else ()))
+            ids_s, ids_t = ids[S][edge], ids[T][edge]
             snk_cap[ids_s[only_s]] += m_sb[only_s]
             snk_cap[ids_t[only_t]] += m_bt[only_t]
-            both = cs & ct
             same = both & np.all(src_t - src_s == d, axis=-1)
             seam = both & ~same
             us.append(ids_s[same])
@@ -229,30 +236,35 @@ class _Canvas:
             cuv.append(m_sb[same])
             cvu.append(m_bt[same])
             if seam.any():
-                m_old = self.pair_cost(axis, a_ss, a_st, a_ts, a_tt,
-                                       *((src_s, src_s + d, src_t - d, src_t) if g else ()))
+                sa, sb_ = src_s[seam], src_t[seam]
+                m_old = self.pair_cost(axis, a_ss[seam], a_st[seam], a_ts[seam], a_tt[seam],
+                                       *((sa, sa + d, sb_ - d, sb_) if g else ()))
                 seam_s.append(ids_s[seam])
                 seam_t.append(ids_t[seam])
                 seam_a.append(m_sb[seam])
                 seam_b.append(m_bt[seam])
-                seam_old.append(m_old[seam])
+                seam_old.append(m_old)
+            del src_s, src_t, a_ss, a_tt, a_st, a_ts, b_s, b_t, m_sb, m_bt
         # Window pixels next to covered output outside the window stay old, so
         # every seam the cut creates lies inside the graph.
         src_cap[ids[pin[bb] & cv]] = np.inf
         n_seam = int(sum(a.size for a in seam_s))
         if n_seam:
             nodes = n_pix + np.arange(n_seam)
-            ca, cb = np.concatenate(seam_a), np.concatenate(seam_b)
-            us += [np.concatenate(seam_s), nodes]
-            vs += [nodes, np.concatenate(seam_t)]
+            ca, cb = _joined(seam_a, np.float32), _joined(seam_b, np.float32)
+            us += [_joined(seam_s, np.int64), nodes]
+            vs += [nodes, _joined(seam_t, np.int64)]
             cuv += [ca, cb]
             cvu += [ca, cb]
+            del nodes, ca, cb
             src_cap = np.concatenate([src_cap, np.zeros(n_seam)])
-            snk_cap = np.concatenate([snk_cap, np.concatenate(seam_old)])
-        empty = [np.zeros(0)]
-        res = min_cut(n_pix + n_seam, np.concatenate(us or empty), np.concatenate(vs or empty),
-                      np.concatenate(cuv or empty), np.concatenate(cvu or empty),
-                      src_cap, snk_cap, backend=backend)
+            snk_cap = np.concatenate([snk_cap, _joined(seam_old, np.float64)])
+        # Joined in the solver's dtypes, the pieces dropped: the graph's arrays
+        # exist once while it is solved (they are the peak memory of a placement).
+        u, v = _joined(us, np.int64), _joined(vs, np.int64)
+        c_uv, c_vu = _joined(cuv, np.float64), _joined(cvu, np.float64)
+        res = min_cut(n_pix + n_seam, u, v, c_uv, c_vu, src_cap, snk_cap, backend=backend)
+        del u, v, c_uv, c_vu
         new = take.copy()
         sub = new[bb]
         sub[cv] = res.labels[:n_pix].astype(bool)
@@ -260,8 +272,7 @@ class _Canvas:
 
     def _paste(self, R, new, bval, bsrc):
         views = isinstance(R[0], slice)
-        for arr, val in ((self.img, bval), (self.src, bsrc), (self.pid, self.patches),
-                         (self.covered, True)):
+        for arr, val in ((self.img, bval), (self.src, bsrc), (self.covered, True)):
             sub = arr[R]
             mask = new[..., None] if sub.ndim == 3 else new
             np.copyto(sub, val, where=mask)
@@ -271,8 +282,18 @@ class _Canvas:
 
     def recompute_seams(self):
         """Seam costs of the whole output from its provenance (synth.seams)."""
-        self.seam = seam_costs_from_source(self.src, self.ex, tileable=self.tileable)
+        # In bands of rows: the full-size pass's temporaries would be the peak
+        # memory of the whole synthesis (synth.bands).
+        self.seam = banded(seam_costs_from_source, self.src, tileable=self.tileable,
+                           out=np.empty((self.H, self.W, 2), np.float32), exemplar=self.ex)
         return self.seam
+
+
+def _joined(parts: list, dtype) -> np.ndarray:
+    """The parts concatenated in ``dtype`` (empty when there are none); the list is emptied."""
+    out = np.concatenate(parts, dtype=dtype) if parts else np.zeros(0, dtype)
+    parts.clear()
+    return out
 
 
 def _pixel_error(seam: np.ndarray) -> np.ndarray:
@@ -704,7 +725,8 @@ def _core(job: Job, guide=None) -> Output:
     if feather:
         img, src, blended = _feather(canvas, int(feather))
     ratio = None
-    n_edges = int(copy_breaks(canvas.src, tileable=tileable).sum())
+    n_edges = int(banded(copy_breaks, canvas.src, tileable=tileable,
+                         out=np.empty((H, W, 2), bool)).sum())
     # A grid of c x c copies has 2 / c seam edges per pixel: the mean copy side.
     copy_side = 2.0 * H * W / n_edges if n_edges else float("inf")
     if blend == "auto" and not feather and guide is None:  # guided: the labels follow the cut

@@ -41,6 +41,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .bands import row_bands, with_next_row
+
 __all__ = ["BLENDS", "seam_residuals", "poisson_correction", "blend_seams"]
 
 #: Blend modes of ``graphcut(blend=...)``: ``"auto"`` blends only when the
@@ -107,30 +109,68 @@ def _divergence(rx, ry):
     return (np.roll(rx, 1, axis=1) - rx) + (np.roll(ry, 1, axis=0) - ry)
 
 
+def _seam_divergence(source, exemplar, *, tileable, valid, channels):
+    """``_divergence(*seam_residuals(...))[..., channels]``, a band of rows at a time.
+
+    The full-size residuals and their int64 lookups would be the peak memory
+    of a graph-cut synthesis (~150 B per output pixel in colour); per band the
+    same element-wise operations give the same values (synth.bands). The
+    divergence at row y reads ``ry`` of row y - 1: the previous band's last
+    row, and for the first band the last row of the output (its residual is
+    0 unless the output wraps).
+    """
+    H, W = source.shape[:2]
+
+    def residuals(y0, y1):
+        band = with_next_row(source, y0, y1, tileable)
+        rx, ry = seam_residuals(band, exemplar, tileable=tileable, valid=valid)
+        return rx[:y1 - y0][..., channels], ry[:y1 - y0][..., channels]
+
+    div = np.empty((H, W, len(channels)), np.float32)
+    above = residuals(H - 1, H)[1][-1:]
+    for y0, y1 in row_bands(H, W):
+        rx, ry = residuals(y0, y1)
+        ry_up = np.concatenate([above, ry[:-1]])
+        div[y0:y1] = (np.roll(rx, 1, axis=1) - rx) + (ry_up - ry)
+        above = ry[-1:]
+    return div
+
+
+def _denominator(lam, ey, ex):
+    """``(lam + ey[:, None] + ex[None, :])`` in float32, without the float64 full-size temporary."""
+    den = np.empty((ey.size, ex.size), np.float32)
+    for y0, y1 in row_bands(ey.size, ex.size):
+        den[y0:y1] = lam + ey[y0:y1, None] + ex[None, :]
+    return den
+
+
 def poisson_correction(rx, ry, *, scale=32.0, tileable=False, fixed=None):
     """Solve ``(1/scale^2 + L) D = div r`` for the correction field ``D`` (H, W, C).
 
     ``L`` is the graph Laplacian of the 4-neighbour grid (wrapping when
     ``tileable``); pixels with ``fixed`` True keep ``D = 0`` (Dirichlet).
     """
+    return _solve(_divergence(rx, ry), 1.0 / float(scale) ** 2, tileable=tileable, fixed=fixed)
+
+
+def _solve(div, lam, *, tileable, fixed):
+    """The screened Poisson solve of :func:`poisson_correction` for a given divergence."""
     import scipy.fft as sfft
 
-    H, W, C = rx.shape
-    lam = 1.0 / float(scale) ** 2
-    div = _divergence(rx, ry)
+    H, W, C = div.shape
     if fixed is not None and fixed.any():
         return _solve_fixed(div, lam, fixed, tileable)
     if tileable:
         ey = 2.0 - 2.0 * np.cos(2.0 * np.pi * np.arange(H) / H)
         ex = 2.0 - 2.0 * np.cos(2.0 * np.pi * np.arange(W) / W)
-        den = (lam + ey[:, None] + ex[None, :]).astype(np.float32)
+        den = _denominator(lam, ey, ex)
         out = np.empty_like(div)
         for c in range(C):
             out[..., c] = np.real(sfft.ifft2(sfft.fft2(div[..., c]) / den)).astype(np.float32)
         return out
     ey = 2.0 - 2.0 * np.cos(np.pi * np.arange(H) / H)
     ex = 2.0 - 2.0 * np.cos(np.pi * np.arange(W) / W)
-    den = (lam + ey[:, None] + ex[None, :]).astype(np.float32)
+    den = _denominator(lam, ey, ex)
     out = np.empty_like(div)
     for c in range(C):
         out[..., c] = sfft.idctn(sfft.dctn(div[..., c], type=2, norm="ortho") / den,
@@ -243,17 +283,25 @@ def blend_seams(image, source, exemplar, *, scale=8.0, tileable=False, fixed=Non
             v = valid.astype(np.float32)
             norm = np.maximum(blur(v), 1e-6)[..., None]
             ex = np.where(valid[..., None], blur(ex * v[..., None]) / norm, ex)
-    rx, ry = seam_residuals(source, ex, tileable=tileable, valid=valid)
     sel = list(range(img.shape[2])) if channels is None else [int(c) for c in channels]
-    corr = poisson_correction(rx[..., sel], ry[..., sel], scale=scale, tileable=tileable, fixed=fixed)
-    out = img.copy()
-    out[..., sel] = np.clip(img[..., sel] + corr, 0.0, 1.0)
-    if fixed is not None:
-        out[fixed] = img[fixed]
-    changed = np.any(np.abs(out - img) >= _LEVEL, axis=-1)
-    # Below half an 8-bit level the change cannot be seen: such pixels stay
-    # exact copies, so ``source`` stays exact wherever it is not -1.
-    out[~changed] = img[~changed]
     src = np.array(source, np.int32, copy=True)
-    src[changed] = -1
-    return out, src, int(changed.sum())
+    div = _seam_divergence(src, ex, tileable=tileable, valid=valid, channels=sel)
+    corr = _solve(div, 1.0 / float(scale) ** 2, tileable=tileable, fixed=fixed)
+    del div
+    out = np.empty_like(img)
+    changed_total = 0
+    # Element-wise, so a band of rows at a time (synth.bands): no full-size temporaries.
+    for y0, y1 in row_bands(*img.shape[:2]):
+        im = img[y0:y1]
+        o = im.copy()
+        o[..., sel] = np.clip(im[..., sel] + corr[y0:y1], 0.0, 1.0)
+        if fixed is not None:
+            o[fixed[y0:y1]] = im[fixed[y0:y1]]
+        changed = np.any(np.abs(o - im) >= _LEVEL, axis=-1)
+        # Below half an 8-bit level the change cannot be seen: such pixels stay
+        # exact copies, so ``source`` stays exact wherever it is not -1.
+        o[~changed] = im[~changed]
+        out[y0:y1] = o
+        src[y0:y1][changed] = -1
+        changed_total += int(changed.sum())
+    return out, src, changed_total

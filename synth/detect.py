@@ -332,7 +332,8 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
         # Known pixels of a hole-filling result point at themselves by design.
         yy, xx = np.mgrid[0:H, 0:W]
         valid = ~((src[..., 0] == yy) & (src[..., 1] == xx))
-    labels, sizes, _ = _m.copy_components(src, (h, w), exemplar_tileable=ex_tileable, valid=valid)
+    labels, sizes, _ = _m.copy_components(src, (h, w), exemplar_tileable=ex_tileable, valid=valid,
+                                          offsets=False)
     n_valid = int(labels.size - sizes[0]) if sizes.size else 0
     if n_valid == 0:
         return {"largest_copy": 0, "verbatim_share": 0.0, "repeated_share": 0.0,

@@ -76,8 +76,13 @@ class WholePatchFill:
         ex = canvas.ex
         v = np.ones(ex.shape[:2], np.float32) if canvas.valid is None else canvas.valid.astype(np.float32)
         self.v = v
-        self.ev = np.ascontiguousarray(ex * v[..., None], dtype=np.float32)
-        self.esq = np.ascontiguousarray((ex.astype(np.float32) ** 2).sum(-1) * v, dtype=np.float32)
+        esq = (ex.astype(np.float32) ** 2).sum(-1)
+        if canvas.valid is None:  # nothing masked: no masked copies (x * 1 == x)
+            self.ev = np.ascontiguousarray(ex, dtype=np.float32)
+            self.esq = np.ascontiguousarray(esq, dtype=np.float32)
+        else:
+            self.ev = np.ascontiguousarray(ex * v[..., None], dtype=np.float32)
+            self.esq = np.ascontiguousarray(esq * v, dtype=np.float32)
         self.invalid = np.ascontiguousarray(1.0 - v, dtype=np.float32)
 
     def _span(self, u, c, m, n_out, centred=False):

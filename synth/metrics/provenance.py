@@ -5,12 +5,13 @@ import numpy as np
 
 from texcore import as_image
 
+from ..bands import row_bands, with_next_row
 from ..seams import seam_costs_from_source
 
 __all__ = ["copy_components", "copy_statistics", "seam_visibility"]
 
 
-def _check_source(source, exemplar_shape):
+def _check_source(source, exemplar_shape, *, convert=True):
     src = np.asarray(source)
     if src.ndim != 3 or src.shape[2] != 2 or src.shape[0] == 0 or src.shape[1] == 0:
         raise ValueError(f"source must have shape (H, W, 2), got {src.shape}")
@@ -19,14 +20,19 @@ def _check_source(source, exemplar_shape):
     shape = tuple(int(s) for s in tuple(exemplar_shape)[:2])
     if len(shape) != 2 or min(shape) < 1:
         raise ValueError(f"exemplar_shape must be (h, w[, C]) with h, w >= 1, got {exemplar_shape!r}")
+    if not convert:  # the caller converts band by band (synth.bands)
+        return src, None, shape
     src = src.astype(np.int64)
+    return src, _valid_source(src, shape), shape
+
+
+def _valid_source(src, shape):
     h, w = shape
-    valid = (src[..., 0] >= 0) & (src[..., 0] < h) & (src[..., 1] >= 0) & (src[..., 1] < w)
-    return src, valid, shape
+    return (src[..., 0] >= 0) & (src[..., 0] < h) & (src[..., 1] >= 0) & (src[..., 1] < w)
 
 
 def copy_components(source, exemplar_shape, *, exemplar_tileable: bool = False,
-                    valid=None):
+                    valid=None, offsets: bool = True):
     """Label the verbatim copies of a provenance map.
 
     A copy is a 4-connected region of output pixels with one offset
@@ -38,8 +44,9 @@ def copy_components(source, exemplar_shape, *, exemplar_tileable: bool = False,
         Component label per pixel, 0 for pixels without a valid source.
     sizes : ndarray of int
         ``sizes[k]`` pixels carry label ``k`` (``sizes[0]`` counts invalid pixels).
-    offsets : ndarray of int64, (H, W, 2)
-        The offset of each pixel.
+    offsets : ndarray of int64, (H, W, 2), or None
+        The offset of each pixel (None with ``offsets=False``, which saves
+        16 bytes per output pixel for callers that need the labels only).
 
     References
     ----------
@@ -56,22 +63,38 @@ def copy_components(source, exemplar_shape, *, exemplar_tileable: bool = False,
     """
     from skimage.measure import label
 
-    src, ok, (h, w) = _check_source(source, exemplar_shape)
-    if valid is not None:
-        ok = ok & valid
+    src, _, (h, w) = _check_source(source, exemplar_shape, convert=False)
     H, W = src.shape[:2]
-    yy, xx = np.mgrid[0:H, 0:W]
-    off = np.stack([src[..., 0] - yy, src[..., 1] - xx], axis=-1)
-    if exemplar_tileable:
-        off[..., 0] %= h
-        off[..., 1] %= w
-    # One integer key per offset; invalid pixels get a key no offset can have.
     span = W + w + 1
-    key = (off[..., 0] + H + h) * (2 * span) + (off[..., 1] + span)
-    key = np.where(ok, key, -1)
+    # One integer key per offset; invalid pixels get a key no offset can have.
+    # Computed a band of rows at a time (synth.bands): only the key and the
+    # labels are full size, not the int64 coordinates and offsets.
+    key = np.empty((H, W), np.int64)
+    for y0, y1 in row_bands(H, W):
+        off = _offsets(src, y0, y1, (h, w), exemplar_tileable)
+        ok = _valid_source(src[y0:y1], (h, w))
+        if valid is not None:
+            ok &= valid[y0:y1]
+        key[y0:y1] = np.where(ok, (off[..., 0] + H + h) * (2 * span) + (off[..., 1] + span), -1)
     labels = label(key, background=-1, connectivity=1)
+    del key
     sizes = np.bincount(labels.ravel())
+    if not offsets:
+        return labels, sizes, None
+    off = np.empty((H, W, 2), np.int64)
+    for y0, y1 in row_bands(H, W):
+        off[y0:y1] = _offsets(src, y0, y1, (h, w), exemplar_tileable)
     return labels, sizes, off
+
+
+def _offsets(src, y0, y1, shape, exemplar_tileable):
+    """``source - position`` of rows ``y0:y1`` (modulo the exemplar when it wraps), int64."""
+    s = src[y0:y1].astype(np.int64)
+    off = np.stack([s[..., 0] - np.arange(y0, y1)[:, None], s[..., 1] - np.arange(src.shape[1])], axis=-1)
+    if exemplar_tileable:
+        off[..., 0] %= shape[0]
+        off[..., 1] %= shape[1]
+    return off
 
 
 def copy_statistics(source, exemplar_shape, *, exemplar_tileable: bool = False) -> dict:
@@ -225,32 +248,40 @@ def seam_visibility(
     0
     """
     ex, _ = as_image(exemplar, name="exemplar")
-    src, ok, _ = _check_source(source, ex.shape)
-    safe = np.where(ok[..., None], src, 0)
+    full, _, shape = _check_source(source, ex.shape, convert=False)
     if image is not None:
         image, _ = as_image(image, name="image")
-    cost = seam_costs_from_source(safe, ex, tileable=tileable, exemplar_tileable=exemplar_tileable,
-                                  image=image)
-    H, W = src.shape[:2]
-    counts, sums = [], []
-    for axis, (dy, dx) in enumerate(((0, 1), (1, 0))):
-        t_ok = np.roll(ok, shift=(-dy, -dx), axis=(0, 1))
-        edge = ok & t_ok
-        t_src = np.roll(src, shift=(-dy, -dx), axis=(0, 1))
-        seam = edge & ~((t_src[..., 0] - src[..., 0] == dy) & (t_src[..., 1] - src[..., 1] == dx))
-        if exemplar_tileable:
-            h, w = ex.shape[:2]
-            seam &= ~(((t_src[..., 0] - src[..., 0] - dy) % h == 0)
-                      & ((t_src[..., 1] - src[..., 1] - dx) % w == 0))
-        if not tileable:
-            if axis == 0:
-                seam[:, -1] = False
-            else:
-                seam[-1, :] = False
-        elif (W if axis == 0 else H) < 2:
-            seam[:] = False  # a 1-pixel wrap edge joins a pixel to itself
-        counts.append(int(seam.sum()))
-        sums.append(float(cost[..., axis][seam].astype(np.float64).sum()))
+    H, W = full.shape[:2]
+    counts, sums = [0, 0], [0.0, 0.0]
+    # A band of rows (with the row below it) at a time: the int64 copies and
+    # lookups of a full-size pass would cost ~130 B per output pixel (synth.bands).
+    for y0, y1 in row_bands(H, W):
+        src = with_next_row(full, y0, y1, tileable).astype(np.int64)
+        n_rows = y1 - y0
+        ok = _valid_source(src, shape)
+        safe = np.where(ok[..., None], src, 0)
+        img = None if image is None else with_next_row(image, y0, y1, tileable)
+        cost = seam_costs_from_source(safe, ex, tileable=tileable, exemplar_tileable=exemplar_tileable,
+                                      image=img)
+        for axis, (dy, dx) in enumerate(((0, 1), (1, 0))):
+            t_ok = np.roll(ok, shift=(-dy, -dx), axis=(0, 1))
+            edge = ok & t_ok
+            t_src = np.roll(src, shift=(-dy, -dx), axis=(0, 1))
+            seam = edge & ~((t_src[..., 0] - src[..., 0] == dy) & (t_src[..., 1] - src[..., 1] == dx))
+            if exemplar_tileable:
+                h, w = ex.shape[:2]
+                seam &= ~(((t_src[..., 0] - src[..., 0] - dy) % h == 0)
+                          & ((t_src[..., 1] - src[..., 1] - dx) % w == 0))
+            if not tileable:
+                if axis == 0:
+                    seam[:, -1] = False
+                else:
+                    seam[-1, :] = False  # the bottom row (only the last band has no row below)
+            elif (W if axis == 0 else H) < 2:
+                seam[:] = False  # a 1-pixel wrap edge joins a pixel to itself
+            seam = seam[:n_rows]
+            counts[axis] += int(seam.sum())
+            sums[axis] += float(cost[:n_rows, :, axis][seam].astype(np.float64).sum())
     n = sum(counts)
     # Horizontal edges (axis 0) slip along columns: exemplar axis 1.
     base_h, base_v = _neighbour_m(ex, 1), _neighbour_m(ex, 0)
