@@ -76,12 +76,9 @@ class _Canvas:
         self.img = np.zeros((H, W, self.c), np.float32)
         self.src = np.full((H, W, 2), -1, np.int32)
         self.covered = np.zeros((H, W), bool)
-        self.seam = np.zeros((H, W, 2), np.float32)
+        self.seam = None  # set by recompute_seams once the output is covered
         self.patches = 0
-        # Edge-replicated copy: a coordinate one step off the exemplar reads its
-        # nearest pixel, exactly as synth.seams clamps.
-        pad = np.pad(ex, ((1, 1), (1, 1), (0, 0)), mode="edge")
-        self._flat = pad.reshape(-1, self.c)
+        self._flat = np.ascontiguousarray(ex).reshape(-1, self.c)
         self._pw = self.w + 2
         self.grad = None
         if gradient_cost:
@@ -98,8 +95,11 @@ class _Canvas:
         return (coords[..., 0] + 1) * self._pw + (coords[..., 1] + 1)
 
     def ex_at(self, coords):
-        """Exemplar at (..., 2) coordinates at most one step outside it."""
-        return self._flat[self._index(coords)]
+        """Exemplar at (..., 2) coordinates at most one step outside it: off the
+        exemplar, its nearest pixel, exactly as synth.seams clamps."""
+        rows = np.clip(coords[..., 0], 0, self.h - 1).astype(np.intp)
+        cols = np.clip(coords[..., 1], 0, self.w - 1)
+        return self._flat[rows * self.w + cols]
 
     def grad_at(self, axis, coords):
         return self.grad[axis][self._index(coords)]

@@ -30,6 +30,7 @@ __all__ = ["CutResult", "min_cut", "cut_value", "brute_force_cut", "BACKENDS"]
 
 #: Solver names accepted by :func:`min_cut`.
 BACKENDS = ("pymaxflow", "networkx")
+_EDGE_CHUNK = 1 << 16
 
 
 @dataclass
@@ -85,8 +86,12 @@ def _solve_pymaxflow(n, u, v, cap_uv, cap_vu, source_cap, sink_cap):
 
     g = maxflow.Graph[float](n, max(u.size, 1))
     ids = g.add_nodes(n)
-    if u.size:
-        g.add_edges(u, v, cap_uv, cap_vu)
+    # In chunks: PyMaxflow converts its arguments at ~30 bytes per edge, which
+    # for a whole-exemplar patch was the peak memory of the synthesis. The
+    # arcs go in in the same order, so the graph and its cut are the same.
+    for i in range(0, u.size, _EDGE_CHUNK):
+        j = i + _EDGE_CHUNK
+        g.add_edges(u[i:j], v[i:j], cap_uv[i:j], cap_vu[i:j])
     g.add_grid_tedges(ids, source_cap, sink_cap)
     value = g.maxflow()
     labels = g.get_grid_segments(ids).astype(np.uint8)

@@ -230,12 +230,19 @@ def valid_block_costs(
     m = np.ascontiguousarray(mask, dtype=np.float32)
     mw = np.ascontiguousarray(window * m[..., None], dtype=np.float32)
     msq = np.ascontiguousarray((mw.astype(np.float32) * window).sum(-1), dtype=np.float32)
-    const = cv2.matchTemplate(v, msq, cv2.TM_CCORR).astype(np.float64)
-    cross = cv2.matchTemplate(ev, mw, cv2.TM_CCORR).astype(np.float64)
-    energy = cv2.matchTemplate(esq, m, cv2.TM_CCORR).astype(np.float64)
+    # In place, in the order of ``max(const - 2 cross + energy, 0) / (count C)``
+    # (the same values): these maps are exemplar-sized, a large part of the
+    # peak memory of a whole-exemplar placement.
+    ssd = cv2.matchTemplate(ev, mw, cv2.TM_CCORR).astype(np.float64)
+    ssd *= 2.0
+    np.subtract(cv2.matchTemplate(v, msq, cv2.TM_CCORR).astype(np.float64), ssd, out=ssd)
+    ssd += cv2.matchTemplate(esq, m, cv2.TM_CCORR).astype(np.float64)
+    np.maximum(ssd, 0.0, out=ssd)
     count = cv2.matchTemplate(v, m, cv2.TM_CCORR).astype(np.float64)
-    count = np.rint(count)  # sums of 0/1 products: integers up to DFT round-off
-    ssd = np.maximum(const - 2.0 * cross + energy, 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cost = np.where(count > 0, ssd / (np.maximum(count, 1) * window.shape[-1]), np.inf)
-    return cost, count
+    np.rint(count, out=count)  # sums of 0/1 products: integers up to DFT round-off
+    den = np.maximum(count, 1)
+    den *= window.shape[-1]
+    ssd /= den
+    del den
+    ssd[~(count > 0)] = np.inf
+    return ssd, count

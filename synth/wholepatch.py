@@ -119,6 +119,21 @@ class WholePatchFill:
         claim = np.zeros((wh, ww), bool)
         claim[ly:ly + cy, lx:lx + cx] = True
         claim &= ~cov
+        logw = self._log_weights(u, qy, qx, R, cov, claim, pad)
+        i = sample_log_weights(logw, self.rng)
+        ey, ex_ = divmod(i, logw.shape[1])
+        del logw  # exemplar-sized, not needed during the cut
+        ey, ex_ = ey - pad[0], ex_ - pad[2]
+        # Clip the window to the block's footprint on the exemplar.
+        y0, y1 = max(0, -ey), min(wh, h - ey)
+        x0, x1 = max(0, -ex_), min(ww, w - ex_)
+        q = ((qy + y0) % cv.H, (qx + x0) % cv.W) if cv.tileable else (qy + y0, qx + x0)
+        _, n = cv.place(q, (y1 - y0, x1 - x0), (ey + y0, ex_ + x0), backend, claim=claim[y0:y1, x0:x1])
+        return n
+
+    def _log_weights(self, u, qy, qx, R, cov, claim, pad):
+        """Log sampling weight of every translation (-inf: not a candidate)."""
+        cv = self.cv
         # Claimed pixels that would be copied from masked exemplar pixels (or
         # from beyond it): only translations without any are candidates.
         bad = _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0)
@@ -140,15 +155,7 @@ class WholePatchFill:
             enough = ok & (count >= _MIN_OVERLAP_SHARE * count[ok].max())
             if enough.any():
                 logw = np.where(enough, -cost / (self.k * self.sigma2), -np.inf)
-        i = sample_log_weights(logw, self.rng)
-        ey, ex_ = divmod(i, logw.shape[1])
-        ey, ex_ = ey - pad[0], ex_ - pad[2]
-        # Clip the window to the block's footprint on the exemplar.
-        y0, y1 = max(0, -ey), min(wh, h - ey)
-        x0, x1 = max(0, -ex_), min(ww, w - ex_)
-        q = ((qy + y0) % cv.H, (qx + x0) % cv.W) if cv.tileable else (qy + y0, qx + x0)
-        _, n = cv.place(q, (y1 - y0, x1 - x0), (ey + y0, ex_ + x0), backend, claim=claim[y0:y1, x0:x1])
-        return n
+        return logw
 
     def _continuations(self, R, cov, pad, shape):
         """Candidates within ``exclusion`` of continuing a copy already in the window.
