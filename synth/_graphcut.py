@@ -54,6 +54,7 @@ __all__ = ["graphcut", "PLACEMENTS"]
 _DIRS = ((0, 1), (1, 0))  # seam_cost[..., 0]: right neighbour, [..., 1]: lower
 _GRAD_EPS = 1e-3  # keeps the gradient-normalised cost finite in flat regions
 _REFINE_SHARE = 0.25  # share of the patch-sized cells re-patched per refinement pass
+_EDGE_CHUNK = 1 << 16  # graph edges whose costs are computed at once (bounded temporaries)
 #: Exemplars whose short side is below this get a fixed patch of half their
 #: side by default instead of the whole exemplar (see ``_resolve_sizes``).
 WHOLE_MIN_SIDE = 160
@@ -209,42 +210,49 @@ class _Canvas:
             # costs the seam between that old copy and B.
             only_s, only_t = cs & tk[T], ct & tk[S]
             both = cs & ct
-            # Costs of the edges that enter the graph only: with a whole-exemplar
-            # patch the box is mostly claim, and full-box lookups were the peak
-            # memory of the synthesis. Element-wise, so the values are the same.
-            edge = only_s | only_t | both
-            if not edge.any():
-                continue
-            only_s, only_t, both = only_s[edge], only_t[edge], both[edge]
-            src_s, src_t = src[S][edge], src[T][edge]
-            a_ss, a_tt = img[S][edge], img[T][edge]     # A_s(s), A_t(t)
-            a_st = self.ex_at(src_s + d)         # A_s(t): copy at s continued to t
-            a_ts = self.ex_at(src_t - d)         # A_t(s)
-            b_s, b_t = B[S][edge], B[T][edge]
-            bs_s, bs_t = (Bs[S][edge], Bs[T][edge]) if g else (None, None)
-            m_sb = self.pair_cost(axis, a_ss, a_st, b_s, b_t,
-                                  *((src_s, src_s + d, bs_s, bs_t) if g else ()))
-            m_bt = self.pair_cost(axis, b_s, b_t, a_ts, a_tt,
-                                  *((bs_s, bs_t, src_t - d, src_t) if g else ()))
-            ids_s, ids_t = ids[S][edge], ids[T][edge]
-            snk_cap[ids_s[only_s]] += m_sb[only_s]
-            snk_cap[ids_t[only_t]] += m_bt[only_t]
-            same = both & np.all(src_t - src_s == d, axis=-1)
-            seam = both & ~same
-            us.append(ids_s[same])
-            vs.append(ids_t[same])
-            cuv.append(m_sb[same])
-            cvu.append(m_bt[same])
-            if seam.any():
-                sa, sb_ = src_s[seam], src_t[seam]
-                m_old = self.pair_cost(axis, a_ss[seam], a_st[seam], a_ts[seam], a_tt[seam],
-                                       *((sa, sa + d, sb_ - d, sb_) if g else ()))
-                seam_s.append(ids_s[seam])
-                seam_t.append(ids_t[seam])
-                seam_a.append(m_sb[seam])
-                seam_b.append(m_bt[seam])
-                seam_old.append(m_old)
-            del src_s, src_t, a_ss, a_tt, a_st, a_ts, b_s, b_t, m_sb, m_bt
+            # Costs of the edges that enter the graph only, a chunk of them at a
+            # time: with a whole-exemplar patch the box is mostly claim, and
+            # full-box lookups were the peak memory of the synthesis. The costs
+            # are element-wise and the arrays keep the edges' order, so the graph
+            # is the same.
+            edges = np.flatnonzero(only_s | only_t | both)
+            sink_s, sink_t = [], []
+            for k in range(0, edges.size, _EDGE_CHUNK):
+                r, c = np.divmod(edges[k:k + _EDGE_CHUNK], bw - dx)
+                rt, ctt = r + dy, c + dx
+                os_, ot_, bo = only_s[r, c], only_t[r, c], both[r, c]
+                src_s, src_t = src[r, c], src[rt, ctt]
+                a_ss, a_tt = img[r, c], img[rt, ctt]  # A_s(s), A_t(t)
+                a_st = self.ex_at(src_s + d)          # A_s(t): copy at s continued to t
+                a_ts = self.ex_at(src_t - d)          # A_t(s)
+                b_s, b_t = B[r, c], B[rt, ctt]
+                bs_s, bs_t = (Bs[r, c], Bs[rt, ctt]) if g else (None, None)
+                m_sb = self.pair_cost(axis, a_ss, a_st, b_s, b_t,
+                                      *((src_s, src_s + d, bs_s, bs_t) if g else ()))
+                m_bt = self.pair_cost(axis, b_s, b_t, a_ts, a_tt,
+                                      *((bs_s, bs_t, src_t - d, src_t) if g else ()))
+                ids_s, ids_t = ids[r, c], ids[rt, ctt]
+                sink_s.append((ids_s[os_], m_sb[os_]))
+                sink_t.append((ids_t[ot_], m_bt[ot_]))
+                same = bo & np.all(src_t - src_s == d, axis=-1)
+                seam = bo & ~same
+                us.append(ids_s[same])
+                vs.append(ids_t[same])
+                cuv.append(m_sb[same])
+                cvu.append(m_bt[same])
+                if seam.any():
+                    sa, sb_ = src_s[seam], src_t[seam]
+                    seam_old.append(self.pair_cost(axis, a_ss[seam], a_st[seam], a_ts[seam], a_tt[seam],
+                                                   *((sa, sa + d, sb_ - d, sb_) if g else ())))
+                    seam_s.append(ids_s[seam])
+                    seam_t.append(ids_t[seam])
+                    seam_a.append(m_sb[seam])
+                    seam_b.append(m_bt[seam])
+            # All s-side terms of the axis first, then the t-side ones, as sums
+            # in that order (a node can get one of each).
+            for part in (sink_s, sink_t):
+                if part:
+                    snk_cap[np.concatenate([i for i, _ in part])] += np.concatenate([m for _, m in part])
         # Window pixels next to covered output outside the window stay old, so
         # every seam the cut creates lies inside the graph.
         src_cap[ids[pin[bb] & cv]] = np.inf

@@ -245,16 +245,18 @@ def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None) -> dict:
         return _strided_grid(ny, nx, step), step
 
     # Output patches against the whole exemplar.
-    qv = _m._patch_view(out, p, tileable)
-    qy, qx = _m._grid(*qv.shape[:2])
     if query_mask is not None:
+        qv = _m._patch_view(out, p, tileable)
+        qy, qx = _m._grid(*qv.shape[:2])
         keep = query_mask[qy + p // 2, qx + p // 2] if not tileable else query_mask[
             (qy + p // 2) % out.shape[0], (qx + p // 2) % out.shape[1]]
         if keep.any():
             qy, qx = qy[keep], qx[keep]
-    if qy.size > DETECT_QUERIES:
-        pick = np.sort(rng.choice(qy.size, DETECT_QUERIES, replace=False))
-        qy, qx = qy[pick], qx[pick]
+        if qy.size > DETECT_QUERIES:
+            pick = np.sort(rng.choice(qy.size, DETECT_QUERIES, replace=False))
+            qy, qx = qy[pick], qx[pick]
+    else:
+        qv, qy, qx = _query_patches(out, p, tileable, rng)
     dv = _m._patch_view(ex, p, ex_tileable)
     (dy, dx), step = db_positions(dv)
     dim = p * p * out.shape[2]
@@ -282,6 +284,27 @@ def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None) -> dict:
         # random-pair distance: near 0 only if the exemplar repeats itself both ways.
         "self_similarity": held_out / random_pairs if random_pairs > 0 else 0.0,
     }
+
+
+def _query_patches(out, p, tileable, rng):
+    """The garbage score's sampled output patches as ``(view, qy, qx)`` for ``_nearest_ssd``.
+
+    The same draw as sampling the full grid of patch positions, without the
+    grid (16 bytes per output pixel) or, when the output wraps, its padded
+    copy: the drawn flat indices are turned into positions, and wrapped
+    patches are gathered with modular indices into a (1, n, C, p, p) view.
+    """
+    H, W = out.shape[:2]
+    ny, nx = (H, W) if tileable else (H - p + 1, W - p + 1)
+    n = ny * nx
+    pick = np.sort(rng.choice(n, DETECT_QUERIES, replace=False)) if n > DETECT_QUERIES else np.arange(n)
+    qy, qx = pick // nx, pick % nx
+    if not tileable:
+        return _m._patch_view(out, p, False), qy, qx
+    rows = (qy[:, None] + np.arange(p)) % H
+    cols = (qx[:, None] + np.arange(p)) % W
+    patches = out[rows[:, :, None], cols[:, None, :]].transpose(0, 3, 1, 2)  # (n, C, p, p)
+    return patches[None], np.zeros_like(qy), np.arange(qy.size)
 
 
 def _cross_reference(ex, axis, key):
