@@ -107,6 +107,7 @@ def worker(spec: dict) -> None:
     tracemalloc.stop()
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     px = spec["size"] ** 2
+    _save_views(spec, r.image)
     digest = hashlib.sha1(np.ascontiguousarray(r.image).tobytes() + np.asarray(r.source).tobytes()).hexdigest()
     print(json.dumps({
         **spec,
@@ -120,6 +121,21 @@ def worker(spec: dict) -> None:
         "blended_pixels": r.diagnostics.get("blended_pixels"),
         "hash": digest[:16],
     }))
+
+
+def _save_views(spec: dict, img: np.ndarray) -> None:
+    """The output at 1/4 and a 512 px full-resolution crop across the wrap corner, to look at."""
+    import cv2
+
+    d = OUT / "scale"
+    d.mkdir(parents=True, exist_ok=True)
+    name = f"{spec['method']}_{spec['exemplar']}_{spec['size']}{'t' if spec['tileable'] else ''}"
+    u8 = (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)
+    if u8.ndim == 3 and u8.shape[2] == 3:
+        u8 = cv2.cvtColor(u8, cv2.COLOR_RGB2BGR)
+    n = u8.shape[0]
+    cv2.imwrite(str(d / f"{name}_quarter.png"), cv2.resize(u8, (n // 4, n // 4), interpolation=cv2.INTER_AREA))
+    cv2.imwrite(str(d / f"{name}_crop.png"), np.roll(u8, (256, 256), axis=(0, 1))[:512, :512])
 
 
 def run_case(spec: dict, timeout: float = 1800) -> dict:

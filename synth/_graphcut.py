@@ -79,6 +79,7 @@ class _Canvas:
         self.covered = np.zeros((H, W), bool)
         self.seam = None  # set by recompute_seams once the output is covered
         self.patches = 0
+        self.newly_covered = 0  # pixels covered by the patches so far (progress)
         self._flat = np.ascontiguousarray(ex).reshape(-1, self.c)
         self._pw = self.w + 2
         self.grad = None
@@ -179,6 +180,7 @@ class _Canvas:
             if fixed is not None:
                 pin |= fixed
             new, cut = self._cut(self.img[R], self.src[R], cov, take, pin, bval, bsrc, backend)
+        self.newly_covered += int(np.count_nonzero(new & ~cov))
         self._paste(R, new, bval, bsrc)
         return cut, int(new.sum())
 
@@ -726,7 +728,10 @@ def _core(job: Job, guide=None) -> Output:
         history.append(float(canvas.recompute_seams().sum(dtype=np.float64)))
         if history[-1] >= history[-2] * (1 - 1e-6):
             break
-    bar.close()
+    # The blend of a large output takes a while: one more step, named, so the
+    # bar does not sit at 100 % or vanish meanwhile.
+    bar.total = (bar.total or 0) + 1
+    bar.set_postfix_str("blend", refresh=True)
 
     seam = canvas.seam
     img, src, blended = canvas.img, canvas.src, 0
@@ -749,6 +754,8 @@ def _core(job: Job, guide=None) -> Output:
     if not feather and (blend == "poisson" or auto):
         img, src, blended = blend_seams(canvas.img, canvas.src, ex, scale=float(blend_scale),
                                         tileable=tileable, fixed=canvas.locked, valid=valid)
+    bar.update(1)
+    bar.close()
     was_blended = bool(feather or blended)
     total = float(seam.sum(dtype=np.float64))
     return Output(

@@ -23,8 +23,8 @@ __all__ = ["BAND_PIXELS", "row_bands", "with_next_row", "banded"]
 BAND_PIXELS = 1 << 16
 
 
-def row_bands(H: int, W: int, pixels: int = BAND_PIXELS) -> Iterator[tuple[int, int]]:
-    """``(y0, y1)`` row ranges of about ``pixels`` pixels covering ``[0, H)``.
+def row_bands(H: int, W: int, pixels: int | None = None) -> Iterator[tuple[int, int]]:
+    """``(y0, y1)`` row ranges of about ``pixels`` (default :data:`BAND_PIXELS`) pixels covering ``[0, H)``.
 
     Examples
     --------
@@ -33,7 +33,7 @@ def row_bands(H: int, W: int, pixels: int = BAND_PIXELS) -> Iterator[tuple[int, 
     >>> list(row_bands(300, 256))
     [(0, 256), (256, 300)]
     """
-    rows = max(1, int(pixels) // max(1, int(W)))
+    rows = max(1, int(BAND_PIXELS if pixels is None else pixels) // max(1, int(W)))
     for y0 in range(0, H, rows):
         yield y0, min(H, y0 + rows)
 
@@ -57,7 +57,7 @@ def with_next_row(a: np.ndarray, y0: int, y1: int, tileable: bool) -> np.ndarray
 
 
 def banded(fn: Callable[..., np.ndarray], source: np.ndarray, *, tileable: bool, out: np.ndarray,
-           pixels: int = BAND_PIXELS, **kwargs) -> np.ndarray:
+           pixels: int | None = None, **kwargs) -> np.ndarray:
     """``out = fn(source, tileable=tileable, **kwargs)``, one band of rows at a time.
 
     ``fn`` maps an (h, W, ...) provenance map to an (h, W, ...) array whose row

@@ -190,12 +190,13 @@ class WholePatchFill:
             if idx is None:
                 return placed
             start = idx
+            before = cv.newly_covered
             n = self.place_next(divmod(idx, cv.W), backend)
             if n == 0:
                 raise ValueError("the exemplar mask leaves no pixel that can fill the output")
             placed += 1
-            if bar is not None:
-                bar.update(n)
+            if bar is not None:  # its total is the uncovered pixels: count those covered now
+                bar.update(cv.newly_covered - before)
 
 
 def _correlate(a, templ, pad, fill):
