@@ -22,14 +22,16 @@ the traced one (tracemalloc costs a few percent here); the peer rows run our
 graph cut once more untraced, next to the peer, for the speed ratio.
 
 Exemplars: a 400x400 crop of scikit-image's ``brick`` and the 512x512
-``grass`` (CC0 photographs, grey), ``gravel`` upscaled 2x to 1024 (grey), and
-../shared/materials ``concrete`` colour map upscaled 2x to 1024 (colour;
-skipped when ../shared is absent; tests and benchmarks only).
+``grass`` (CC0 photographs, grey), ``gravel`` upscaled 2x to 1024 (grey), a
+128 px ``gravel`` crop upscaled 4x to 512 (soft: the one where graph cut's
+Poisson blend runs), and ../shared/materials ``concrete`` colour map upscaled
+2x to 1024 (colour; skipped when ../shared is absent; tests and benchmarks only).
 
 Usage: ``python benchmarks/bench_scale.py [--quick] [--all] [--no-peer]``.
 The default run (about 20-25 minutes on the project's shared 2-core machine)
 covers every output size, tileable and not, from the 400 and 512 px
-exemplars, the 1024 px exemplars at 1024 and 2048, quilting and pixel-fast at
+exemplars, the 1024 px exemplars at 1024 and 2048, the soft one (blended) at
+2048 tileable, quilting and pixel-fast at
 1024 and 4096, and the peer at 400 -> 1024 and 400 -> 2048 tileable.
 ``--all``: every exemplar at every size, tileable and not (hours).
 ``--quick``: small sizes only (a minute or two). Prints a table and writes
@@ -66,6 +68,9 @@ def exemplar(name: str) -> np.ndarray:
         return np.ascontiguousarray(d.brick()[:400, :400].astype(np.float32) / 255)
     if name == "grass512":
         return d.grass().astype(np.float32) / 255
+    if name == "soft512":  # soft content, where the cut leaves steps and the Poisson blend runs
+        img = d.gravel()[:128, :128].astype(np.float32) / 255
+        return np.clip(cv2.resize(img, (512, 512), interpolation=cv2.INTER_CUBIC), 0, 1)
     if name == "gravel1024":
         return up2(d.gravel().astype(np.float32) / 255)
     if name == "concrete1024c":
@@ -190,7 +195,8 @@ def plan(quick: bool, full: bool) -> tuple[list[dict], list[tuple[str, int]]]:
     # The most telling cases first: a run cut short still has them.
     for ex, size, t in (("grass512", 1024, False), ("brick400", 1024, True), ("brick400", 2048, True),
                         ("concrete1024c", 1024, True), ("gravel1024", 1024, False), ("brick400", 4096, True),
-                        ("grass512", 4096, False), ("gravel1024", 2048, True), ("concrete1024c", 2048, False)):
+                        ("grass512", 4096, False), ("gravel1024", 2048, True), ("concrete1024c", 2048, False),
+                        ("soft512", 2048, True)):
         add(ex, "graphcut", size, t)
     for method in ("quilting", "pixel-fast"):
         for size in (1024, 4096):
