@@ -156,13 +156,17 @@ def run_case(spec: dict, timeout: float = 1800) -> dict:
 def run_peer_case(name: str, size: int) -> dict:
     import resource
 
-    from texsynth.peer import find_peer, run_peer
+    from texsynth.peer import PeerError, find_peer, run_peer
 
     if find_peer() is None:
         return {"exemplar": name, "size": size, "error": "peer not installed"}
     ex = exemplar(name)
     ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    res = run_peer(ex, (size, size), tiling=True)
+    try:
+        # The peer at 2048 takes 10+ minutes on a loaded shared machine.
+        res = run_peer(ex, (size, size), tiling=True, timeout=3600)
+    except PeerError as exc:
+        return {"exemplar": name, "size": size, "error": str(exc)}
     ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (ru1.ru_utime + ru1.ru_stime) - (ru0.ru_utime + ru0.ru_stime)
     return {"exemplar": name, "size": size, "tileable": True, "wall_s": res.elapsed, "cpu_s": cpu}
