@@ -181,7 +181,11 @@ def _nearest(q: np.ndarray, db: np.ndarray) -> np.ndarray:
     dn = np.einsum("ij,ij->i", db, db)
     best = np.full(len(q), np.inf, np.float32)
     for j in range(0, len(db), 4096):
-        d = dn[None, j:j + 4096] - 2.0 * (q @ db[j:j + 4096].T)
+        # In place (dn - 2 q.d, bit for bit): the 1536 x 4096 products are the
+        # detectors' largest temporaries, ~25 MB each (a third of the peak at 1 Mpx).
+        d = q @ db[j:j + 4096].T
+        d *= -2.0
+        d += dn[None, j:j + 4096]
         np.minimum(best, d.min(axis=1), out=best)
     ssd = np.maximum(best.astype(np.float64) + np.einsum("ij,ij->i", q, q), 0.0)
     return np.sqrt(ssd / q.shape[1])
