@@ -187,6 +187,7 @@ def _nearest(q: np.ndarray, db: np.ndarray) -> np.ndarray:
         d *= -2.0
         d += dn[None, j:j + 4096]
         np.minimum(best, d.min(axis=1), out=best)
+        del d  # else two products are alive while the next one is computed
     ssd = np.maximum(best.astype(np.float64) + np.einsum("ij,ij->i", q, q), 0.0)
     return np.sqrt(ssd / q.shape[1])
 

@@ -99,9 +99,10 @@ def test_graphcut_peak_memory_per_output_pixel(channels):
     coverage 1, seam costs 8 bytes per pixel), the blended image and its
     provenance (4C + 8) and the correction (4C), or at the end the copy labels
     and their keys (16): under 60 + 12C bytes per pixel. Everything else is a
-    band of ``BAND_PIXELS`` rows or a window of the exemplar's size: a fixed
-    amount, which at this size (0.56 Mpx, a 128 px exemplar) is at most a few
-    tens of bytes per output pixel; 150 leaves room for them and fails on any
+    band of ``BAND_PIXELS`` rows, a window of the exemplar's size or the
+    detectors' sampled patches (one 1536 x 4096 float32 ranking product, 25 MB):
+    a fixed amount, at this size (0.56 Mpx, a 128 px exemplar) about 45-75
+    bytes per output pixel; 150 leaves room for them and fails on any
     full-size temporary of 16 bytes per pixel or more that comes back per channel.
     """
     import skimage.data
