@@ -101,7 +101,13 @@ structure_ratio, structure_tail, coarse_contrast
     shows first in the tail: good photo outputs reach 1.16, broken brick and
     stone-wall outputs start at 1.34); or
     when the coarse contrast falls under ``COARSE_CONTRAST`` (0.75:
-    structure dissolved into grain). The labels these were checked on
+    structure dissolved into grain); or when the exemplar is not stationary
+    (``exemplar_nonstationarity`` > ``NONSTATIONARY``, 1: its halves farther
+    apart than random patches of it, as a ramp's are) and the output does
+    not fit in the exemplar region it copies from (a crop keeps the layout), whose layout a
+    stationary synthesis loses whatever it does, while every coarse patch it
+    makes is explained by the exemplar about as well as the far-apart
+    halves explain each other (the ratios above stay low). The labels these were checked on
     (photos at 1024 by four methods, and the 40 small cases) are in
     ``benchmarks/stability.py``.
 
@@ -169,6 +175,10 @@ STRUCTURE_TAIL = 1.25
 #: score 0.5-1.05 on brick, grass and gravel), not against the copies a synthesis
 #: is made of, so its mean sits higher than a synthesis's; see fill_structure_scores.
 FILL_STRUCTURE = 1.25
+#: Exemplar nonstationarity (held-out over random-pair coarse distance, synth.structure.nonstationarity)
+#: above which its halves differ more than random patches of it: a layout (a ramp), not a texture.
+#: 1 from the definition (a nearest distance below an average one for any stationary texture).
+NONSTATIONARY = 1.0
 #: Coarse contrast of the output below this share of the exemplar's: structure dissolved.
 COARSE_CONTRAST = 0.75
 #: Exemplars whose coarse contrast is under this share of their contrast have no
@@ -541,7 +551,8 @@ def flags_from_scores(scores: dict) -> dict:
         "seams": bool(visible and scores.get("seam_edges", 0) >= MIN_SEAM_EDGES
                       and scores.get("seam_ratio", 0.0) > THRESHOLDS["seams"]),
         "structure": bool(has_structure and (
-            scores.get("structure_ratio", 0.0) > structure_limit
+            (scores.get("exemplar_nonstationarity", 0.0) > NONSTATIONARY and not scores.get("output_fits", 0))
+            or scores.get("structure_ratio", 0.0) > structure_limit
             or scores.get("structure_tail", 0.0) > STRUCTURE_TAIL
             or scores.get("coarse_contrast", 1.0) < COARSE_CONTRAST)),
         "verbatim": bool(copies_visible and scores.get("verbatim_visible", 0.0) > THRESHOLDS["verbatim"]),
@@ -665,7 +676,13 @@ into fine grain): try quilting or graph cut with a block or patch of at least on
     if flags.get("structure"):
         c, r, tail = s.get("coarse_contrast"), s.get("structure_ratio"), s.get("structure_tail")
         limit = FILL_STRUCTURE if s.get("structure_fill") else THRESHOLDS["structure"]
-        if c is not None and c < COARSE_CONTRAST:
+        ns = s.get("exemplar_nonstationarity")
+        if ns is not None and ns > NONSTATIONARY:
+            parts.append(f"structure lost (the exemplar is not stationary: one half of it matches the other "
+                         f"{ns:.1f}x worse than random patches of it match, so its large-scale layout, a ramp or "
+                         "a scene, is no texture to repeat): synthesize from a part of the exemplar whose "
+                         "halves look alike")
+        elif c is not None and c < COARSE_CONTRAST:
             add("structure", "structure lost", f"the large shapes keep {100 * c:.0f}% of the exemplar's "
                 "contrast: they dissolved into fine grain")
         elif r is not None and r > limit:

@@ -37,6 +37,11 @@ coarse contrast (dissolved structure)
     The standard deviation of the box-filtered output over that of the
     box-filtered exemplar: a texture rebuilt as fine grain keeps its
     full-resolution contrast but loses the contrast of its large shapes.
+exemplar nonstationarity
+    The exemplar's held-out distance over its random-pair distance
+    (:func:`nonstationarity`): under 1 for any stationary texture, above 1
+    when one half differs from the other more than random patches do (a
+    ramp, a face), whose layout no stationary synthesis keeps.
 structure content
     The same box-filtered contrast of the exemplar over its own
     full-resolution contrast: about ``1 / s`` for white noise (box-filtering
@@ -78,7 +83,7 @@ import math
 import numpy as np
 
 __all__ = ["COARSE_PATCH", "MATCHED_SIDE", "SCALES", "WINDOW", "WINDOWS", "downscale", "exemplar_structure",
-           "fill_structure_scores", "matched_factor", "sample_windows", "structure_scores"]
+           "fill_structure_scores", "matched_factor", "nonstationarity", "sample_windows", "structure_scores"]
 
 #: Box-filter widths at which structure is compared.
 SCALES = (2, 4)
@@ -273,6 +278,23 @@ def exemplar_structure(ex: np.ndarray) -> dict:
     return info
 
 
+def nonstationarity(scale_info: dict) -> float:
+    """Held-out coarse distance over the random-pair distance at one scale (:func:`exemplar_structure`).
+
+    For a stationary exemplar each half holds content like the other's, so
+    the nearest patch of the other half is closer than a random patch of the
+    exemplar, and the ratio is below 1 whatever the texture (it is a minimum
+    over the other half's patches against an average over the exemplar's;
+    white noise, which has nothing to share, scores 0.6-0.9 at 32-128 px).
+    Above 1 the halves are farther apart than random pairs: their content
+    differs systematically (a ramp scores 1.1-1.6, its left half darker than
+    anything in its right half), so the exemplar's large-scale layout is
+    not a texture, and a stationary synthesis cannot keep it.
+    """
+    rp = scale_info["random_pairs"]
+    return float(scale_info["heldout"]) / rp if rp > 2 * _LEVEL else 0.0
+
+
 def matched_factor(shape) -> int:
     """Downscaling factor at which an exemplar of ``shape`` is judged: ``ceil(side / MATCHED_SIDE)``.
 
@@ -332,7 +354,9 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
         coherence or completeness ratio), ``structure_tail`` (the largest tail
         ratio), ``coarse_contrast`` (the smallest contrast ratio) and
         ``structure_content`` (the exemplar's coarse contrast share at the
-        largest scale; 0 when no scale fits).
+        largest scale; 0 when no scale fits) and ``exemplar_nonstationarity``
+        (the largest :func:`nonstationarity` over the scales: above 1, the
+        exemplar's halves differ more than random patches of it do).
 
     Examples
     --------
@@ -350,7 +374,8 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
     info = exemplar_structure(ex)
     rng = np.random.default_rng(seed)
     scores = {"structure_ratio": 0.0, "structure_tail": 0.0, "structure_tail_ref": 0.0,
-              "coarse_contrast": 1.0, "structure_content": 0.0, "structure_factor": f}
+              "coarse_contrast": 1.0, "structure_content": 0.0, "structure_factor": f,
+              "exemplar_nonstationarity": 0.0}
     # Windows of WINDOW px at the matched scale, read from the full-size output and
     # downscaled one at a time (the cost and memory stay those of a few windows).
     windows = [(downscale(out[y:y + hh, x:x + ww], f),
@@ -363,6 +388,7 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
         e = info[s]
         p = e["p"]
         scores["structure_content"] = e["content"]
+        scores["exemplar_nonstationarity"] = max(scores["exemplar_nonstationarity"], nonstationarity(e))
         boxes = [(_box(win, s), m) for win, m in windows]
         boxes = [(b, m) for b, m in boxes if _patch_fits(b.shape, s, p)]
         if not boxes:

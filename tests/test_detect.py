@@ -512,3 +512,38 @@ def test_structure_flag_sees_a_shuffled_brick_photo():
     ex = _photo("brick", 384)
     r = block_shuffle(ex, (768, 768), 48)
     assert D.detect_failures(r, ex)["structure"], D.failure_scores(r, ex)
+
+
+def _ramp(n=64):
+    xx = np.mgrid[0:n, 0:n][1]
+    return np.repeat((xx / (n - 1.0)).astype(np.float32)[..., None], 3, axis=2)
+
+
+def test_nonstationarity_is_under_one_for_stationary_exemplars_and_about_1_6_for_a_ramp():
+    from synth import structure as S
+
+    # Stationary: the nearest patch of the other half is a minimum over it, a random pair an
+    # average, so the ratio is under 1 for any texture, white noise (nothing shared) included.
+    for ex in (np.random.default_rng(3).random((64, 64, 3), dtype=np.float32), sample("pebbles"),
+               _bar_grid()):
+        info = S.exemplar_structure(np.asarray(ex if ex.ndim == 3 else ex[..., None], np.float32))
+        assert max(S.nonstationarity(info[s]) for s in S.SCALES if s in info) < 1.0
+    # A 64 px ramp at the 4 px scale (5x5 samples 4 px apart, 17 px span): left-half patches
+    # start at x = 0..13, the nearest right-half one at x = 30, so the held-out distance is
+    # the mean of (30 - x) / 63 = 0.373; random pairs of the 45 positions differ by 45 / 3 px
+    # on average, 0.238. Ratio 1.57, up to the 192 sampled pairs (5% standard error).
+    info = S.exemplar_structure(_ramp())
+    assert S.nonstationarity(info[4]) == pytest.approx(1.57, rel=0.15)
+
+
+def test_a_non_stationary_exemplar_is_flagged_structure_unless_the_output_is_a_crop():
+    ramp = _ramp()
+    shuffled = block_shuffle(ramp, (192, 192), 16)
+    s = D.failure_scores(shuffled, ramp)
+    assert s["exemplar_nonstationarity"] > D.NONSTATIONARY
+    assert D.detect_failures(shuffled, ramp)["structure"]
+    assert "not stationary" in D.describe_flags({"structure": True}, s)
+    assert not D.detect_failures(crop(ramp, 48, 48, 8, 8), ramp)["structure"]
+    # A stationary exemplar's shuffle is judged by the other scores only.
+    peb = sample("pebbles")
+    assert D.failure_scores(block_shuffle(peb, (192, 192), 16), peb)["exemplar_nonstationarity"] < 1.0
