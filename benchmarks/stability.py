@@ -106,11 +106,13 @@ def cases(quick: bool) -> list[dict]:
         c("gc-seams", "graph-cut seams: patch too small, structured", "brick", "graphcut",
           {"patch": 6, "placement": "random"}, big, {"seams", "structure"},
           "a mosaic of unrelated 6x6 pieces"),
-        c("gc-good", "graph cut, default patch (control)", "brick", "graphcut", {}, big, set()),
+        c("gc-good", "graph cut, default patch (control)", "brick", "graphcut", {}, big, set(),
+          "courses run on, a few notched stones (looked at again 2026-12-15 after the half-side patch "
+          "default for small exemplars: the whole-exemplar patch had left truncated stones)"),
         c("gc-repetition", "repetition: output >> exemplar", "small brick", "graphcut",
           {}, big, {"repetition", "structure"},
-          "a grid of the same small blotches repeated all over; the bricks dissolve into grain with a few "
-          "shadow stubs (relabelled 2026-12-15 after the whole-exemplar graph-cut default)"),
+          "the same small blotches repeated all over; the bricks dissolve into a maze of shadow stubs "
+          "(relabelled 2026-12-15 after the whole-exemplar graph-cut default; so again with the half-side patch)"),
         c("quilt-repetition", "repetition: output >> exemplar", "small brick", "quilting",
           {}, big, {"repetition", "verbatim"}, "a near-regular tiling of the whole exemplar"),
         c("pf-small", "small exemplar: structure lost", "small brick", "pixel-fast",
@@ -121,7 +123,8 @@ def cases(quick: bool) -> list[dict]:
           {"seams", "repetition", "structure"}, "ramps restart at every block column"),
         c("pf-gradient", "non-stationary: gradient", "gradient", "pixel-fast", {}, big,
           {"seams", "structure"},
-          "the ramp is lost (grey field) with faint wavy seams"),
+          "the ramp is lost: bright and dark blobs in wavy vertical bands, faint wavy seams (a non-stationary "
+          "exemplar: its halves differ more than random patches of it)"),
         c("gc-photo", "non-stationary: photo (camera crop)", "camera", "graphcut", {}, big,
           {"seams", "repetition"}, "the face repeated all over, cut through"),
         c("gc-stripes", "periodic: stripes", "stripes", "graphcut", {}, big, set(),
@@ -232,7 +235,7 @@ def second_cases(quick: bool) -> list[dict]:
           "squares cut in half at the cuts and smeared where the blend spread the mismatch (a haze over "
           "some squares at 1x); relabelled 2026-12-15 from clean on a second look"),
         c("parquet-quilt6", "quilting block 6 on parquet", "parquet", "quilting", {"block": 6}, big,
-          {"structure"}),
+          {"structure"}, "slats broken into 6 px pieces of grain: the basket weave is gone"),
         c("parquet-gc", "graph cut on parquet (control)", "parquet", "graphcut", {}, big, set()),
         c("walnut-el23", "EL lock-in: window too large", "walnut", "efros-leung", {"window": 23}, el,
           {"verbatim"}),
@@ -386,7 +389,7 @@ def failure_table(title: str, case_list: list[dict], exs: dict, montage_path=Non
     print(f"\n{title}")
     hdr = (f"{'case':16s} {'method':11s} {'setting':24s} {'out':>4s} {'visible':24s} "
            f"{'raised':30s} {'detected':11s} {'garb':>5s} {'seam':>5s} {'strc':>5s} {'tail':>5s} "
-           f"{'ctr':>5s} {'verb':>5s} {'rep':>5s} {'recog':>5s} {'s':>5s}")
+           f"{'ctr':>5s} {'ns':>5s} {'verb':>5s} {'rep':>5s} {'recog':>5s} {'s':>5s}")
     print(hdr)
     for case in case_list:
         row, res = run_row(case, exs)
@@ -396,7 +399,8 @@ def failure_table(title: str, case_list: list[dict], exs: dict, montage_path=Non
               f"{','.join(row['expected']) or '(clean)':24s} {','.join(row['raised']) or '(none)':30s} "
               f"{row['detected']:11s} {s.get('garbage_ratio', 0):5.2f} {s.get('seam_ratio', 0):5.2f} "
               f"{s.get('structure_ratio', 0):5.2f} {s.get('structure_tail', 0):5.2f} "
-              f"{s.get('coarse_contrast', 1):5.2f} {s.get('verbatim_visible', 0):5.2f} "
+              f"{s.get('coarse_contrast', 1):5.2f} {s.get('exemplar_nonstationarity', 0):5.2f} "
+              f"{s.get('verbatim_visible', 0):5.2f} "
               f"{s.get('repeated_share', 0):5.2f} {s.get('recognisability', 0):5.2f} {row['time_s']:5.1f}")
         if montage_path:
             shots.append({"exemplar": exs[case["exemplar"]], "output": res.image,
@@ -446,7 +450,8 @@ def main(argv=None) -> int:
     print("scores: garb = garbage_ratio (flag > 2), seam = seam_ratio (> 1.5), "
           "strc = structure_ratio (> 1), "
           "tail = structure_tail (97th percentile, > 1.25), ctr = coarse_contrast (< 0.75; structure flags need "
-          "structure_content >= 0.4), verb = verbatim_visible (> 0.5), rep = repeated_share of recognisable "
+          "structure_content >= 0.4), ns = exemplar_nonstationarity (> 1: the exemplar's halves differ more than random "
+          "patches of it, structure flagged unless the output is a crop), verb = verbatim_visible (> 0.5), rep = repeated_share of recognisable "
           "copies (> 0.5), recog = recognisability; s = seconds")
     print("photo = skimage.data.camera() crop, standing in for a non-stationary photo "
           "(no lightning photo offline)")
