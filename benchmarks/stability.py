@@ -254,7 +254,8 @@ PHOTO_LABELS = [
     ("brick", "graphcut", True, "mortar lines end at cuts where copies of different perspective tilt meet; "
      "bricks truncated, columns lean in waves"),
     ("brick", "quilting", True, "bricks merged into long slabs (horizontal mortar missing), mortar kinks"),
-    ("brick", "pixel-fast", True, "bricks stop short along a grid of cuts, mortar stubs"),
+    ("brick", "pixel-fast", True, "columns lean in waves, mortar lines end at cuts, bricks of uneven height "
+     "(looked at again 2026-12-15 after pixel-fast's whole-exemplar coarse search)"),
     ("brick", "texture-synthesis", True, "bricks broken into jagged fragments, ragged mortar"),
     ("grass", "graphcut", False, "blades and leaves as in the photo (leaf clusters repeat: not structure)"),
     ("grass", "quilting", False, "blades and leaves as in the photo; faint horizontal streaks"),
@@ -270,7 +271,8 @@ PHOTO_LABELS = [
     ("bark", "texture-synthesis", False, "short crevices in a regular diagonal pattern (repetition); no cut lines"),
     ("stone_wall", "graphcut", True, "joints stop mid-block, blocks of mixed sizes, mortar stubs"),
     ("stone_wall", "quilting", True, "courses kept but joints stubby, block lengths irregular"),
-    ("stone_wall", "pixel-fast", True, "jagged joints, blocks cut into pieces"),
+    ("stone_wall", "pixel-fast", True, "joints stop mid-block, T-shaped joint stubs, blocks of uneven length "
+     "(looked at again 2026-12-15)"),
     ("stone_wall", "texture-synthesis", True, "blocks dissolved, joints in short fragments"),
 ]
 
