@@ -680,7 +680,7 @@ into fine grain): try quilting or graph cut with a block or patch of at least on
         if ns is not None and ns > NONSTATIONARY:
             parts.append(f"structure lost (the exemplar is not stationary: one half of it matches the other "
                          f"{ns:.1f}x worse than random patches of it match, so its large-scale layout, a ramp or "
-                         "a scene, is no texture to repeat): synthesize from a part of the exemplar whose "
+                         "a scene, is no texture to repeat): try a stationary part of the exemplar, one whose "
                          "halves look alike")
         elif c is not None and c < COARSE_CONTRAST:
             add("structure", "structure lost", f"the large shapes keep {100 * c:.0f}% of the exemplar's "
