@@ -136,7 +136,9 @@ The seam score is per pixel: a seam that the cut routed through low-cost
 pixels but that breaks a structure (misaligned mortar lines of a brick wall)
 scores near 1; the structure score sees it instead. Structure finer than the
 2 px scale (straight edges turned wavy, at the same coarse contrast) is not
-seen by either. Repetition is judged from provenance, so
+seen by either, nor is broken structure from an exemplar that holds about one texture element
+(a 32 px brick corner: its halves explain each other hardly better than random patches, so no
+ratio over that reference is large). Repetition is judged from provenance, so
 content repeated by a method without provenance (``source`` None) is not seen.
 The garbage score uses ``DETECT_QUERIES`` patches: a garbage region smaller than
 a few percent of the output may be missed.
