@@ -556,7 +556,7 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
         for p in range(npass):
             _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa,
                      occurrence=occ, valid=valid, free=free, alias=alias, exhaustive=full)
-        bar.update(1)
+            bar.update(oh * ow)
     return S, lev
 
 
@@ -649,7 +649,8 @@ def pixel_fast(
     channel_axis : int or None
         Channel axis of a 3-D exemplar; ``None`` for 2-D grayscale.
     progress : bool
-        Show a progress bar (over the levels) on stderr when it is a terminal.
+        Show a progress bar (over the correction passes of every level, in pixels) on stderr when it is a
+        terminal.
     allow_large : bool
         Skip the memory check.
     mask : array_like of bool, (h, w), optional
@@ -808,7 +809,10 @@ def _core(job: Job) -> Output:
 
     windows, level_passes = [], []
     stats: dict = {}
-    bar = progress_bar(levels, "pixel-fast", job.progress)
+    # The bar counts pixel passes, so it moves within a level: the finest level
+    # is three quarters of the work.
+    work = sum(h * w * (passes + 2 if i == 0 else passes) for i, (h, w) in enumerate(shapes))
+    bar = progress_bar(work, "pixel-fast", job.progress)
     try:
         with single_thread_blas():
             S, lev = _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims,

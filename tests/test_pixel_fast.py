@@ -347,3 +347,31 @@ def test_full_search_only_at_the_levels_where_it_is_cheap():
     assert [impl._full_search(e, e, o, o) for e, o in sides] == [True, True, False, False]
     assert impl._full_search(1, 1, 1, 1)
     assert not impl._full_search(0, 5, 5, 5)
+
+
+def test_progress_bar_moves_within_levels_and_ends_full(monkeypatch):
+    """The bar counts pixel passes: one step per correction pass of a level's
+    output, so the finest level (most of the work) is several steps, and the
+    steps add up to the bar's total."""
+    import synth._pixel_fast as pf
+
+    bars = []
+
+    class Bar:
+        def __init__(self, total, desc, enabled):
+            self.total, self.steps = total, []
+            bars.append(self)
+
+        def update(self, k):
+            self.steps.append(k)
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(pf, "progress_bar", Bar)
+    ex = np.random.default_rng(0).random((32, 32), dtype=np.float32)
+    pf.pixel_fast(ex, (64, 64), levels=3, passes=2, seed=0, progress=True)
+    (bar,) = bars
+    assert sum(bar.steps) == bar.total
+    # Coarse to fine: 16x16 four passes (the coarsest gets two more), 32x32 and 64x64 two each.
+    assert bar.steps == [16 * 16] * 4 + [32 * 32] * 2 + [64 * 64] * 2
