@@ -96,7 +96,7 @@ def main(argv=None) -> int:
     # Time the synthesis itself: the failure detector (called at the end of every
     # method) is timed separately, since its cost does not scale with the area.
     real_detect = detect.detect_failures
-    detect.detect_failures = lambda result, exemplar: {}
+    detect.detect_failures = lambda result, exemplar, **kw: {}
 
     rows = []
     t_all = time.perf_counter()

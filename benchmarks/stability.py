@@ -76,6 +76,13 @@ def exemplars(quick: bool) -> dict[str, np.ndarray]:
     }
 
 
+def _case(cid, mode, ex, method, params, side, expected, note=""):
+    """One case: its id, failure mode, exemplar, method and parameters, output side, and the
+    flags a person expects from the picture."""
+    return {"id": cid, "mode": mode, "exemplar": ex, "method": method, "params": params,
+            "side": side, "expected": set(expected), "note": note}
+
+
 def cases(quick: bool) -> list[dict]:
     """Each failure mode: the exemplar, method, setting, output side and the visible failure.
 
@@ -87,9 +94,7 @@ def cases(quick: bool) -> list[dict]:
     el_big = 72 if quick else 96
     big = 128 if quick else 256
 
-    def c(cid, mode, ex, method, params, side, expected, note=""):
-        return {"id": cid, "mode": mode, "exemplar": ex, "method": method, "params": params,
-                "side": side, "expected": set(expected), "note": note}
+    c = _case
 
     return [
         c("el-garbage", "EL garbage: small window, structured", "brick", "efros-leung",
@@ -200,9 +205,7 @@ def second_cases(quick: bool) -> list[dict]:
     el = 48 if quick else 64
     big = 128 if quick else 256
 
-    def c(cid, mode, ex, method, params, side, expected, note=""):
-        return {"id": cid, "mode": mode, "exemplar": ex, "method": method, "params": params,
-                "side": side, "expected": set(expected), "note": note}
+    c = _case
 
     return [
         c("grid-quilt6", "quilting block 6 on a metal grid", "metal grid", "quilting", {"block": 6}, big,

@@ -19,9 +19,7 @@ def finish(result: SynthesisResult, exemplar, started: float, *, judged_source=N
     t = time.perf_counter()
     judged = result if judged_source is None else dataclasses.replace(result, source=judged_source)
     # Looked up at call time, so tests and benchmarks can time the method alone.
-    # The keyword only when set: stand-ins for the detector in tests take (result, exemplar).
-    kw = {"blended": True} if judged_source is not None else {}
-    result.flags = detect.detect_failures(judged, exemplar, **kw)
+    result.flags = detect.detect_failures(judged, exemplar, blended=judged_source is not None)
     result.diagnostics["detect_seconds"] = time.perf_counter() - t
     result.elapsed = time.perf_counter() - started
     return result

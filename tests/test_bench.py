@@ -72,7 +72,7 @@ def fake_evaluate(result, exemplar, *, full=True):
     }
 
 
-def fake_detect(result, exemplar):
+def fake_detect(result, exemplar, **kw):
     return {"garbage": False, "seams": result.method == "quilting", "structure": False, "verbatim": False,
             "repetition": False}
 

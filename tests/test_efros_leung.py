@@ -24,7 +24,7 @@ def no_detector(monkeypatch):
     syntheses; its call is checked once, in test_detector_flags_are_set."""
     import synth.detect as detect
 
-    monkeypatch.setattr(detect, "detect_failures", lambda result, exemplar: {"stub": True})
+    monkeypatch.setattr(detect, "detect_failures", lambda result, exemplar, **kw: {"stub": True})
 
 
 def crop(img, n):

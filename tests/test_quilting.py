@@ -25,7 +25,7 @@ def no_detector(monkeypatch):
     of a small output); test_failure_flags_are_filled undoes this."""
     import synth.detect as detect
 
-    monkeypatch.setattr(detect, "detect_failures", lambda result, exemplar: {})
+    monkeypatch.setattr(detect, "detect_failures", lambda result, exemplar, **kw: {})
 
 
 # ------------------------------------------------------------------ brute force

@@ -21,7 +21,7 @@ COMMON_PARAMS = {"size", "seed", "tileable", "mask", "exemplar_mask"}
 
 @pytest.fixture(autouse=True)
 def no_detector(monkeypatch):
-    monkeypatch.setattr(synth.detect, "detect_failures", lambda result, exemplar: {})
+    monkeypatch.setattr(synth.detect, "detect_failures", lambda result, exemplar, **kw: {})
 
 
 def run(method, ex=EX, size=(16, 20), **kw):
