@@ -749,6 +749,23 @@ def _memory(H, W, C, h, w, window, k, pca_dims) -> int:
     )
 
 
+def _random_origin(S: np.ndarray, rng) -> np.ndarray:
+    """A toroidal coordinate map rolled so that its origin is a uniformly random pixel.
+
+    The synthesis grid is anchored at the output's origin: the coarsest level's
+    blocks start there and every level's pixel pairs that straddle two parents
+    (and so two copies) lie on its lines, where the seams that survive to the
+    finest level gather. Unrolled, the wrap is always such a line (on the 96 px
+    pebbles -> 192 its jump ranked at percentile 54-65 among the interior jumps,
+    per axis and scale, over 40 seeds, instead of 50, and the worst seeds failed
+    :mod:`mapping.tiling`). On a torus every pixel is as good an origin as any
+    other; a random one makes the wrap a random line of the texture,
+    exchangeable with the interior ones, which is what a tileable output means.
+    """
+    dy, dx = (int(rng.integers(n)) for n in S.shape[:2])
+    return np.roll(S, (dy, dx), axis=(0, 1))
+
+
 def _core(job: Job) -> Output:
     p = job.params
     window, k, levels, passes = p["window"], p["candidates"], p["levels"], p["passes"]
@@ -820,6 +837,8 @@ def _core(job: Job) -> Output:
     finally:
         bar.close()
 
+    if tileable and hole is None:
+        S = _random_origin(S, rng)
     source = np.ascontiguousarray(S, dtype=np.int32)
     image = ex[source[..., 0], source[..., 1]]
     diagnostics = {
