@@ -136,6 +136,36 @@ def test_tileable_wrap_seam_looks_like_an_interior_line(source):
     assert passed >= 4, ranks
 
 
+def _grid_phase(source, axis):
+    """Parity p such that every pair (p + 2j, p + 2j + 1) along ``axis`` continues one copy."""
+    a = np.moveaxis(source, axis, 1)
+    step = np.array([0, 1]) if axis == 1 else np.array([1, 0])
+    cont = (a[:, 1:] == a[:, :-1] + step).all(axis=(0, 2))
+    phases = [p for p in (0, 1) if cont[p::2].all()]
+    assert len(phases) == 1, cont
+    return phases[0]
+
+
+def test_tileable_wrap_falls_anywhere_on_the_synthesis_grid():
+    # With no finest-level pass and no jitter the two children (2j, 2j + 1) of a coarse pixel
+    # continue its copy, so the parity of the unbroken pairs shows where the synthesis grid lies.
+    # Anchored at the output's origin, the wrap was always a pair straddling two coarse pixels (and
+    # the coarsest level's blocks), where the surviving seams gather: the demo's pebbles failed the
+    # tiling check at seed 0. A torus has no preferred origin, so tileable output picks a random one.
+    ex = sample("pebbles")[:48, :48]
+    kw = dict(levels=2, passes=0, jitter=0.0)
+    seen = {0: set(), 1: set()}
+    for seed in range(8):
+        res = pixel_fast(ex, (64, 64), tileable=True, seed=seed, **kw)
+        assert _copied(res, ex)
+        for axis in (0, 1):
+            seen[axis].add(_grid_phase(res.source, axis))
+        # Output with borders keeps its grid at the origin: a shift would move its border seam inside.
+        plain = pixel_fast(ex, (64, 64), seed=seed, **kw).source
+        assert _grid_phase(plain, 0) == _grid_phase(plain, 1) == 0
+    assert seen == {0: {0, 1}, 1: {0, 1}}, seen
+
+
 def test_non_tileable_output_does_not_wrap():
     # The criterion above has teeth: without toroidal neighbourhoods the wrap
     # line is an unmatched seam, ranked at the top.

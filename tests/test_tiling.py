@@ -122,6 +122,15 @@ def test_tileable_pixel_fast_output_passes():
     assert ok, reasons
 
 
+def test_tileable_pixel_fast_demo_job_passes():
+    # The README's main job (texsynth demo): the bundled pebbles at twice its side, seed 0. Before
+    # tileable pixel-fast moved its origin off the synthesis grid, its wrap fell on a cut through
+    # pebbles and the sphere seam failed (z 3.7).
+    res = synth.pixel_fast(sample("pebbles"), (192, 192), tileable=True, seed=0)
+    ok, reasons = verdict(tiling_scores(res.image))
+    assert ok, reasons
+
+
 # ---------------------------------------------------------------- CLI
 
 def _cli():
