@@ -643,7 +643,9 @@ def pixel_fast(
         variance kept is ``diagnostics["pca_variance"]``.
     tileable : bool
         Toroidal output neighbourhoods, so the result wraps seamlessly
-        (horizontally and vertically).
+        (horizontally and vertically). The origin of the torus is then a
+        random pixel, so the wrap is not a line of the synthesis grid, where
+        seams gather.
     seed : int or numpy.random.Generator
         Randomness; same input, parameters and seed give the same bytes.
     channel_axis : int or None
