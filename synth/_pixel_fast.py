@@ -685,7 +685,10 @@ def pixel_fast(
         - ``verbatim_fraction``: share of pixels whose whole window is one
           verbatim copy of the exemplar;
         - ``pca_variance``: share of neighbourhood variance (of the
-          appearance-space vectors) kept by the PCA space at the finest level.
+          appearance-space vectors) kept by the PCA space at the finest level;
+        - ``origin``: ``[dy, dx]``, where the synthesis grid's origin lies in a
+          tileable output (``[0, 0]`` otherwise); ``np.roll(image, (-dy, -dx),
+          axis=(0, 1))`` is the output as synthesized.
 
         ``seam_cost`` holds the Kwatra seam costs implied by the provenance.
 
@@ -751,8 +754,9 @@ def _memory(H, W, C, h, w, window, k, pca_dims) -> int:
     )
 
 
-def _random_origin(S: np.ndarray, rng) -> np.ndarray:
-    """A toroidal coordinate map rolled so that its origin is a uniformly random pixel.
+def _random_origin(S: np.ndarray, rng) -> tuple[np.ndarray, tuple[int, int]]:
+    """A toroidal coordinate map rolled so that its origin is a uniformly random pixel,
+    and the roll ``(dy, dx)``: where the synthesis grid's origin lies in the output.
 
     The synthesis grid is anchored at the output's origin: the coarsest level's
     blocks start there and every level's pixel pairs that straddle two parents
@@ -765,7 +769,7 @@ def _random_origin(S: np.ndarray, rng) -> np.ndarray:
     exchangeable with the interior ones, which is what a tileable output means.
     """
     dy, dx = (int(rng.integers(n)) for n in S.shape[:2])
-    return np.roll(S, (dy, dx), axis=(0, 1))
+    return np.roll(S, (dy, dx), axis=(0, 1)), (dy, dx)
 
 
 def _core(job: Job) -> Output:
@@ -839,8 +843,9 @@ def _core(job: Job) -> Output:
     finally:
         bar.close()
 
+    origin = (0, 0)
     if tileable and hole is None:
-        S = _random_origin(S, rng)
+        S, origin = _random_origin(S, rng)
     source = np.ascontiguousarray(S, dtype=np.int32)
     image = ex[source[..., 0], source[..., 1]]
     diagnostics = {
@@ -852,6 +857,7 @@ def _core(job: Job) -> Output:
         "coherent_fraction": float(stats.get("coherent_fraction", 1.0)),
         "verbatim_fraction": _verbatim_fraction(S, lev, tileable),
         "pca_variance": lev.kept,
+        "origin": [int(o) for o in origin],
     }
     params = {
         "window": int(window),

@@ -123,17 +123,22 @@ def test_tileable_wrap_seam_looks_like_an_interior_line(source):
     # uniform, so it still exceeds that percentile in 5% of runs per direction
     # (interior lines include seams too). Over 6 seeds x 2 directions the mean
     # rank is then 0.5 +- 0.083; require <= 0.75 (3 sigma), and the literal
-    # criterion on at least 4 of the 6 seeds.
+    # criterion on at least 4 of the 6 seeds. The output's origin is a random
+    # pixel of the torus, so a line broken by non-toroidal neighbourhoods would
+    # lie anywhere inside: judge the wrap as synthesized too (origin undone).
     ex = sample("gravel") if source == "gravel" else shared_texture(STOCHASTIC[0])
-    passed, ranks = 0, []
-    for seed in range(6):
-        res = pixel_fast(ex, (96, 112), tileable=True, seed=seed)
-        assert _copied(res, ex)
-        checks = _wrap_checks(res.image)
-        passed += all(ok for ok, _ in checks)
-        ranks += [r for _, r in checks]
-    assert np.mean(ranks) <= 0.75, ranks
-    assert passed >= 4, ranks
+    for frame in ("output", "synthesized"):
+        passed, ranks = 0, []
+        for seed in range(6):
+            res = pixel_fast(ex, (96, 112), tileable=True, seed=seed)
+            assert _copied(res, ex)
+            dy, dx = res.diagnostics["origin"]
+            img = res.image if frame == "output" else np.roll(res.image, (-dy, -dx), axis=(0, 1))
+            checks = _wrap_checks(img)
+            passed += all(ok for ok, _ in checks)
+            ranks += [r for _, r in checks]
+        assert np.mean(ranks) <= 0.75, (frame, ranks)
+        assert passed >= 4, (frame, ranks)
 
 
 def _grid_phase(source, axis):
@@ -160,6 +165,7 @@ def test_tileable_wrap_falls_anywhere_on_the_synthesis_grid():
         assert _copied(res, ex)
         for axis in (0, 1):
             seen[axis].add(_grid_phase(res.source, axis))
+            assert _grid_phase(res.source, axis) == res.diagnostics["origin"][axis] % 2
         # Output with borders keeps its grid at the origin: a shift would move its border seam inside.
         plain = pixel_fast(ex, (64, 64), seed=seed, **kw).source
         assert _grid_phase(plain, 0) == _grid_phase(plain, 1) == 0
