@@ -17,7 +17,12 @@ peer's ``--inpaint`` with its defaults), per photo:
 - ``src_ok``: every hole pixel's ``source`` is a known pixel (None for the peer);
 - ``edge_ratio``: mean squared jump across the hole's border (known-hole
   4-neighbour pairs) over the mean squared jump between known neighbours: about
-  1 when the fill joins its surroundings like the photo's own pixels do.
+  1 when the fill joins its surroundings like the photo's own pixels do;
+- ``contrast``: the fill's mean squared neighbour step 1-6 px inside the border
+  over the known pixels' (a blend that smears detail lowers it; the photo's own
+  hidden content scores 0.9-1.2);
+- each of our methods twice: as it ships (``blend="auto"``: a hole fill is
+  blended, :mod:`synth.blend`) and its cut alone (``blend="none"``, "(cut)").
 
 Seamless tiles (``synth.make_tileable`` with pixel-fast and quilting; the peer's
 recipe: ``--inpaint`` of the same border band with ``--tiling``), band 50 px:
@@ -26,7 +31,8 @@ recipe: ``--inpaint`` of the same border band with ``--tiling``), band 50 px:
   photo and of the result (about 1 = the wrap border is an ordinary line);
 - ``tiles``: the :func:`mapping.tiling.verdict` (``texsynth tiling`` exit 0);
 - ``kept``: share of pixels outside the band that are unchanged;
-- ``band_edge``: the ``edge_ratio`` above for the band's inner border.
+- ``band_edge``, ``contrast``: ``edge_ratio`` and ``contrast`` above for the band's
+  inner border; ours as shipped and as cut alone again.
 """
 from __future__ import annotations
 
@@ -87,6 +93,21 @@ def edge_ratio(img: np.ndarray, hole: np.ndarray) -> float:
     return float(border.mean() / max(known.mean(), 1e-12)) if len(border) else 1.0
 
 
+def fill_contrast(img: np.ndarray, hole: np.ndarray, depth: int = 6) -> float:
+    """Mean squared neighbour step 1-``depth`` px inside the hole over that of the known
+    pixels: below 1 where the fill is flatter than the photo (a blend that smears)."""
+    import cv2
+
+    img = img.reshape(img.shape[0], img.shape[1], -1).astype(np.float64)
+    d = cv2.distanceTransform(hole.astype(np.uint8), cv2.DIST_L2, 3)
+    g = np.zeros(img.shape[:2])
+    g[:-1] += ((img[1:] - img[:-1]) ** 2).sum(-1)
+    g[:, :-1] += ((img[:, 1:] - img[:, :-1]) ** 2).sum(-1)
+    known = ~cv2.dilate(hole.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    band = (d > 1) & (d <= depth)
+    return float(g[band].mean() / max(g[known].mean(), 1e-12)) if band.any() else 1.0
+
+
 def run_peer_inpaint(img, keep, *, seed, tiling=False, binary=None):
     """The peer's ``--inpaint``: black pixels of the map are resolved, white kept."""
     exe = find_peer(binary)
@@ -110,6 +131,23 @@ def run_peer_inpaint(img, keep, *, seed, tiling=False, binary=None):
     return np.ascontiguousarray(res, np.float32), dt
 
 
+FIGURE_PHOTOS = ("brick", "gravel")
+FIGURE_METHODS = ("quilting", "pixel-fast", "graphcut")
+
+
+def write_figure(path: Path, figure: dict) -> None:
+    """Rows of photos; columns: input, each method's cut and blended fill, the peer (1:1 crops)."""
+    cols = ["input", "quilting (cut)", "quilting", "pixel-fast", "graphcut", "texture-synthesis"]
+    rows = []
+    for ims in figure.values():
+        tiles = [np.asarray(ims[c]).reshape(ims["input"].shape[:2])[70:330, 40:330]
+                 for c in cols if c in ims]
+        gap = np.ones((tiles[0].shape[0], 6), np.float32)
+        rows.append(np.concatenate([x for t in tiles for x in (t, gap)][:-1], axis=1))
+    sep = np.ones((6, rows[0].shape[1]), np.float32)
+    write_image(path, np.concatenate([x for r in rows for x in (r, sep)][:-1], axis=0).astype(np.float32))
+
+
 def _q8(a):
     return np.round(np.clip(a, 0, 1) * 255).astype(np.uint8)
 
@@ -122,6 +160,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--band", type=int, default=50)
     ap.add_argument("--pictures", default=None, help="write the filled pictures (PNG) to this folder")
+    ap.add_argument("--figure", default=None,
+                    help="write a PNG montage of the brick and gravel fills around the hole (docs/holes.png)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "holes.json"))
     args = ap.parse_args(argv)
     photos = PHOTOS[:1] if args.quick else PHOTOS
@@ -129,7 +169,7 @@ def main(argv=None) -> int:
     if pics:
         pics.mkdir(parents=True, exist_ok=True)
 
-    holes, tiles = [], []
+    holes, tiles, figure = [], [], {}
     for name in photos:
         img = photo(name)
         hole = blob_hole(img.shape)
@@ -138,20 +178,31 @@ def main(argv=None) -> int:
         if peer_img is not None:
             rows.append(dict(photo=name, method="texture-synthesis", seconds=peer_s,
                              known_kept=float((_q8(peer_img)[~hole] == _q8(img)[~hole]).mean()),
-                             src_ok=None, edge_ratio=edge_ratio(peer_img, hole)))
+                             src_ok=None, edge_ratio=edge_ratio(peer_img, hole),
+                             contrast=fill_contrast(peer_img, hole)))
             if pics:
                 write_image(pics / f"hole_{name}_peer.png", peer_img)
-        for m in ["quilting", "pixel-fast"] + (["efros-leung"] if name in args.efros_leung_on else []):
+        methods = ["quilting", "pixel-fast", "graphcut"] + (["efros-leung"] if name in args.efros_leung_on
+                                                             else [])
+        # Each method as it ships (blend="auto": a hole fill is blended) and its cut alone.
+        for m, blend in [(m, b) for m in methods for b in ("auto", "none")]:
             t0 = time.perf_counter()
-            res = synth.synthesize(img, None, method=m, mask=hole, seed=args.seed)
+            res = synth.synthesize(img, None, method=m, mask=hole, seed=args.seed, blend=blend)
             dt = time.perf_counter() - t0
             s = res.source[hole]
-            rows.append(dict(photo=name, method=m, seconds=dt,
+            s = s[s[:, 0] >= 0]  # blended pixels are no copies
+            label = m if blend == "auto" else f"{m} (cut)"
+            rows.append(dict(photo=name, method=label, seconds=dt,
                              known_kept=float((res.image[~hole] == img[~hole]).mean()),
                              src_ok=bool((~hole[s[:, 0], s[:, 1]]).all()),
-                             edge_ratio=edge_ratio(res.image, hole), flags=res.flags))
-            if pics:
+                             edge_ratio=edge_ratio(res.image, hole),
+                             contrast=fill_contrast(res.image, hole), flags=res.flags))
+            if pics and blend == "auto":
                 write_image(pics / f"hole_{name}_{m}.png", res.image)
+            if m in FIGURE_METHODS and name in FIGURE_PHOTOS:
+                figure.setdefault(name, {"input": np.where(hole, 0.0, img)})[label] = res.image
+        if peer_img is not None and name in FIGURE_PHOTOS:
+            figure[name]["texture-synthesis"] = peer_img
         if pics:
             write_image(pics / f"hole_{name}_input.png", np.where(hole, 0.0, img).astype(np.float32))
         for r in rows:
@@ -168,36 +219,43 @@ def main(argv=None) -> int:
         if p_img is not None:
             results.append(("texture-synthesis", p_img, p_s,
                             float((_q8(p_img)[~band] == _q8(img)[~band]).mean())))
-        for m in ("pixel-fast", "quilting"):
+        for m, blend in [(m, b) for m in ("pixel-fast", "quilting") for b in ("auto", "none")]:
             t0 = time.perf_counter()
-            res = synth.make_tileable(img, args.band, method=m, seed=args.seed)
+            res = synth.make_tileable(img, args.band, method=m, seed=args.seed, blend=blend)
             dt = time.perf_counter() - t0
-            results.append((m, res.image, dt, float((res.image[~band] == img[~band]).mean())))
+            results.append((m if blend == "auto" else f"{m} (cut)", res.image, dt,
+                            float((res.image[~band] == img[~band]).mean())))
         for m, out, dt, kept in results:
             ok, _ = verdict(tiling_scores(out))
             rolled = np.roll(out, (img.shape[0] // 2, img.shape[1] // 2), axis=(0, 1))
             trows.append(dict(photo=name, method=m, seconds=dt, x_peer=dt / p_s if p_s else None,
                               wrap_before=before, wrap_after=wrap_seam_ratio(out)["ratio"], tiles=bool(ok),
-                              kept=kept, band_edge=edge_ratio(rolled, inner)))
-            if pics:
+                              kept=kept, band_edge=edge_ratio(rolled, inner),
+                              band_contrast=fill_contrast(rolled, inner)))
+            if pics and not m.endswith("(cut)"):
                 write_image(pics / f"seamless_{name}_{m}.png", out)
         tiles += trows
 
     print("hole filling, 400x400 photos, hole %.0f %%" % (100 * holes[0]["hole_fraction"]))
     print(f"{'photo':8s} {'method':18s} {'seconds':>8s} {'x_peer':>7s} {'known_kept':>10s} {'src_ok':>6s} "
-          f"{'edge_ratio':>10s}")
+          f"{'edge_ratio':>10s} {'contrast':>8s} flags")
     for r in holes:
         xp = f"{r['x_peer']:.2f}" if r["x_peer"] is not None else "-"
+        flags = ",".join(k for k, v in r.get("flags", {}).items() if v) or "-"
         print(f"{r['photo']:8s} {r['method']:18s} {r['seconds']:8.2f} {xp:>7s} {r['known_kept']:10.4f} "
-              f"{str(r['src_ok']):>6s} {r['edge_ratio']:10.2f}")
+              f"{str(r['src_ok']):>6s} {r['edge_ratio']:10.2f} {r['contrast']:8.2f} {flags}")
     print(f"\nseamless tiles, band {args.band} px")
     print(f"{'photo':8s} {'method':18s} {'seconds':>8s} {'x_peer':>7s} {'wrap_before':>11s} "
           f"{'wrap_after':>10s} "
-          f"{'tiles':>5s} {'kept':>6s} {'band_edge':>9s}")
+          f"{'tiles':>5s} {'kept':>6s} {'band_edge':>9s} {'contrast':>8s}")
     for r in tiles:
         xp = f"{r['x_peer']:.2f}" if r["x_peer"] is not None else "-"
         print(f"{r['photo']:8s} {r['method']:18s} {r['seconds']:8.2f} {xp:>7s} {r['wrap_before']:11.2f} "
-              f"{r['wrap_after']:10.2f} {str(r['tiles']):>5s} {r['kept']:6.3f} {r['band_edge']:9.2f}")
+              f"{r['wrap_after']:10.2f} {str(r['tiles']):>5s} {r['kept']:6.3f} {r['band_edge']:9.2f} "
+              f"{r['band_contrast']:8.2f}")
+    if args.figure and figure:
+        write_figure(Path(args.figure), figure)
+        print(f"wrote {args.figure}")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     peer = find_peer()

@@ -309,7 +309,7 @@ def _write(st, ys, xs, cand):
 def efros_leung_reference(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
                           max_err_threshold: float = 0.3, sigma: float | None = None,
                           seed=0, tileable: bool = False, exemplar_tileable: bool = False,
-                          mask=None, exemplar_mask=None, channel_axis: int | None = -1,
+                          blend: str = "auto", mask=None, exemplar_mask=None, channel_axis: int | None = -1,
                           progress: bool = False, allow_large: bool = False) -> SynthesisResult:
     """Efros-Leung synthesis one pixel at a time (slow, obviously correct).
 
@@ -336,14 +336,14 @@ def _own_args(args: dict) -> dict:
 
 
 def _run(core, exemplar, size, *, window, err_threshold, max_err_threshold, sigma, seed, tileable,
-         exemplar_tileable, mask, exemplar_mask, channel_axis, progress, allow_large):
+         exemplar_tileable, blend, mask, exemplar_mask, channel_axis, progress, allow_large):
     return run_method(
         EFROS_LEUNG, core, exemplar, size, seed=seed, tileable=tileable,
         channel_axis=channel_axis, progress=progress, allow_large=allow_large, mask=mask,
         exemplar_mask=exemplar_mask,
         params=dict(window=window, err_threshold=err_threshold,
                     max_err_threshold=max_err_threshold, sigma=sigma,
-                    exemplar_tileable=exemplar_tileable),
+                    exemplar_tileable=exemplar_tileable, blend=blend),
     )
 
 
@@ -651,8 +651,8 @@ def _grow(st, matcher, progress):
 
 def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
                 max_err_threshold: float = 0.3, sigma: float | None = None, seed=0,
-                tileable: bool = False, exemplar_tileable: bool = False, mask=None,
-                exemplar_mask=None, channel_axis: int | None = -1, progress: bool = False,
+                tileable: bool = False, exemplar_tileable: bool = False, blend: str = "auto",
+                mask=None, exemplar_mask=None, channel_axis: int | None = -1, progress: bool = False,
                 allow_large: bool = False) -> SynthesisResult:
     """Texture synthesis by non-parametric sampling (Efros & Leung), exact and batched.
 
@@ -694,6 +694,13 @@ def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
         Toroidal neighbourhoods on the output, so it tiles seamlessly.
     exemplar_tileable : bool
         Candidate windows wrap around the exemplar (all h x w centres).
+    blend : {"auto", "none", "poisson"}
+        Gradient-domain blending of the seams between copies (:mod:`synth.blend`;
+        Perez, Gangnet and Blake 2003). ``"auto"`` blends a hole fill (``mask``):
+        the known pixels cannot move to meet it, so the low-frequency step at the
+        hole's border is spread into the fill (the known pixels stay bit-identical).
+        ``"poisson"`` blends plain synthesis too. Blended pixels get
+        ``source = -1``; the detectors judge the blended image along the cut.
     mask : array_like of bool, (h, w), optional
         Hole filling: True marks the pixels of ``exemplar`` to synthesize, from the
         windows lying wholly in its unmasked pixels (ValueError when there are

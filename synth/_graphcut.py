@@ -41,7 +41,8 @@ from texcore.progress import progress_bar
 
 from ._method import Job, Output, run_method
 from .bands import banded
-from .blend import blend_seams
+from .blend import FILL_SMOOTH, blend_seams
+from .masks import smooth_fill
 from .mincut import min_cut
 from .placement import block_origins, choose_offset, masked_ssd, valid_block_costs
 from .result import SynthesisResult
@@ -464,7 +465,8 @@ def graphcut(
     blend : {"auto", "none", "poisson"}
         Gradient-domain blending along the cuts (:mod:`synth.blend`, Perez et
         al. 2003), which hides the low-frequency step a cut leaves on soft
-        content. ``"auto"``: only when the cut's seam ratio exceeds the
+        content. ``"auto"``: a hole fill (``mask``) always, since the known
+        pixels cannot move to meet it; otherwise only when the cut's seam ratio exceeds the
         detectors' ``seams`` threshold and the copies are on average at least
         ``2 * blend_scale`` wide (``diagnostics["copy_side"]``; a finer mosaic
         would be changed throughout, washed out but still blocky) (measured: on brick/grass/gravel the
@@ -636,6 +638,11 @@ def _core(job: Job, guide=None) -> Output:
             raise ParameterError("exemplar_mask", "the {exemplar_mask} and the {mask} hide every "
                                  "pixel: nothing is left to copy")
     sigma = float(ex.std() if valid is None else ex[valid].std())
+    if valid is not None:
+        # Seam costs read a copy's continuation, which can run into the hole or
+        # hidden pixels: they see a smooth continuation of the readable pixels,
+        # never what the hole held (nothing is copied from there either way).
+        ex = smooth_fill(ex, valid)
     sigma2 = sigma * sigma
     ex_sq = np.ascontiguousarray((ex.astype(np.float32) ** 2).sum(-1))
 
@@ -742,7 +749,8 @@ def _core(job: Job, guide=None) -> Output:
                          out=np.empty((H, W, 2), bool)).sum())
     # A grid of c x c copies has 2 / c seam edges per pixel: the mean copy side.
     copy_side = 2.0 * H * W / n_edges if n_edges else float("inf")
-    if blend == "auto" and not feather and guide is None:  # guided: the labels follow the cut
+    # Guided output keeps its labels along the cut; a hole fill is blended whatever its ratio.
+    if blend == "auto" and not feather and guide is None and canvas.locked is None:
         from .detect import THRESHOLDS
         from .metrics import seam_visibility
 
@@ -751,9 +759,11 @@ def _core(job: Job, guide=None) -> Output:
     # twice that are changed throughout (washed out, still blocky: measured on
     # 6 px patches of brick), so "auto" leaves such a mosaic as the cut made it.
     auto = ratio is not None and ratio > THRESHOLDS["seams"] and copy_side >= 2 * float(blend_scale)
-    if not feather and (blend == "poisson" or auto):
+    fill = canvas.locked is not None
+    if not feather and (blend == "poisson" or auto or (fill and blend == "auto")):
         img, src, blended = blend_seams(canvas.img, canvas.src, ex, scale=float(blend_scale),
-                                        tileable=tileable, fixed=canvas.locked, valid=valid)
+                                        tileable=tileable, fixed=canvas.locked, valid=valid,
+                                        smooth=FILL_SMOOTH if fill else 2.0)
     bar.update(1)
     bar.close()
     was_blended = bool(feather or blended)

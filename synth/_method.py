@@ -13,7 +13,7 @@ A core is ``core(job) -> Output``; it reads the validated inputs from the
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -22,6 +22,8 @@ from texcore.params import InputWarning, ParameterError, check_bool, clamp_to_da
 from texcore.seeds import make_rng, seed_record
 
 from ._finish import finish
+from .blend import FILL_SMOOTH, blend_seams
+from .masks import valid_sources
 from .result import SynthesisResult
 from .spec import MethodSpec
 
@@ -140,6 +142,21 @@ def make_job(spec: MethodSpec, exemplar, size, *, seed=0, tileable=False, channe
                      mask, exemplar_mask, dict(params or {}), False)[0]
 
 
+def _blend(job: Job, out: Output) -> Output:
+    """``blend=`` of a core that does not blend itself: gradient-domain blending of the
+    output's seams (:func:`synth.blend.blend_seams`); the detectors judge the cut."""
+    mode = job.params.get("blend", "none")
+    if mode == "none" or out.judged_source is not None or (mode == "auto" and job.mask is None):
+        return out
+    fill = job.mask is not None
+    valid = valid_sources(job.exemplar.shape[:2], job.mask, job.exemplar_mask)
+    img, src, n = blend_seams(out.image, out.source, job.exemplar, tileable=job.tileable,
+                              fixed=~job.mask if fill else None, valid=valid,
+                              smooth=FILL_SMOOTH if fill else 2.0)
+    diagnostics = dict(out.diagnostics, blended_pixels=int(n))
+    return replace(out, image=img, source=src, judged_source=out.source, diagnostics=diagnostics)
+
+
 def run_method(spec: MethodSpec, core, exemplar, size, *, seed, tileable, channel_axis,
                progress, allow_large, params: dict, mask=None, exemplar_mask=None,
                size_optional: bool = False) -> SynthesisResult:
@@ -152,13 +169,15 @@ def run_method(spec: MethodSpec, core, exemplar, size, *, seed, tileable, channe
     t0 = time.perf_counter()
     job, was_2d = _validate(spec, exemplar, size, seed, tileable, channel_axis, progress,
                             allow_large, mask, exemplar_mask, params, size_optional)
-    out = core(job)
+    out = _blend(job, core(job))
     if job.exemplar.shape[0] * job.exemplar.shape[1] == 1 and job.mask is None:
         warn(InputWarning(
             "exemplar", "the exemplar is 1x1 (a single pixel): the output is that colour repeated"))
     H, W = job.size
     resolved = {"size": [int(H), int(W)], "seed": seed_record(seed), "tileable": job.tileable}
     resolved.update(out.params)
+    if "blend" in job.params:
+        resolved.setdefault("blend", job.params["blend"])
     resolved["mask"] = job.mask is not None
     resolved["exemplar_mask"] = job.exemplar_mask is not None
     diagnostics = dict(out.diagnostics)

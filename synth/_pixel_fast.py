@@ -578,6 +578,7 @@ def pixel_fast(
     jitter: float = 0.1,
     kappa: float = 1.0,
     pca_dims: int = 24,
+    blend: str = "auto",
     tileable: bool = False,
     seed=0,
     mask=None,
@@ -641,6 +642,13 @@ def pixel_fast(
         Dimensions of the PCA space in which neighbourhoods are compared
         (default 24; capped at ``window**2 * C``). The share of neighbourhood
         variance kept is ``diagnostics["pca_variance"]``.
+    blend : {"auto", "none", "poisson"}
+        Gradient-domain blending of the seams between copies (:mod:`synth.blend`;
+        Perez, Gangnet and Blake 2003). ``"auto"`` blends a hole fill (``mask``):
+        the known pixels cannot move to meet it, so the low-frequency step at the
+        hole's border is spread into the fill (the known pixels stay bit-identical).
+        ``"poisson"`` blends plain synthesis too. Blended pixels get
+        ``source = -1``; the detectors judge the blended image along the cut.
     tileable : bool
         Toroidal output neighbourhoods, so the result wraps seamlessly
         (horizontally and vertically). The origin of the torus is then a
@@ -730,7 +738,7 @@ def pixel_fast(
         channel_axis=channel_axis, progress=progress, allow_large=allow_large,
         mask=mask, exemplar_mask=exemplar_mask,
         params=dict(window=window, candidates=candidates, levels=levels, passes=passes,
-                    jitter=jitter, kappa=kappa, pca_dims=pca_dims),
+                    jitter=jitter, kappa=kappa, pca_dims=pca_dims, blend=blend),
     )
 
 

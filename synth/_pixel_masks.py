@@ -118,7 +118,7 @@ class PixelConstraints:
             try:
                 res = efros_leung(
                     exl, None, mask=~known, exemplar_mask=hidden if hidden.any() else None,
-                    window=w, seed=int(rng.integers(1 << 31)), tileable=tileable,
+                    window=w, seed=int(rng.integers(1 << 31)), tileable=tileable, blend="none",
                 )
             except ValueError:
                 continue  # no window fits the known pixels at this size

@@ -262,6 +262,7 @@ def quilt(
     tolerance: float = 0.1,
     tileable: bool = False,
     exemplar_tileable: bool = False,
+    blend: str = "auto",
     seed=0,
     mask=None,
     exemplar_mask=None,
@@ -307,6 +308,13 @@ def quilt(
         than the interior ones (``benchmarks/bench_tileable.py``).
     exemplar_tileable : bool
         The exemplar itself tiles: blocks may wrap around its border.
+    blend : {"auto", "none", "poisson"}
+        Gradient-domain blending of the seams between copies (:mod:`synth.blend`;
+        Perez, Gangnet and Blake 2003). ``"auto"`` blends a hole fill (``mask``):
+        the known pixels cannot move to meet it, so the low-frequency step at the
+        hole's border is spread into the fill (the known pixels stay bit-identical).
+        ``"poisson"`` blends plain synthesis too. Blended pixels get
+        ``source = -1``; the detectors judge the blended image along the cut.
     seed : int or numpy.random.Generator
         Randomness; same input, parameters and seed give the same bytes.
     channel_axis : int or None
@@ -366,7 +374,7 @@ def quilt(
         QUILTING, _core, exemplar, size, seed=seed, tileable=tileable, channel_axis=channel_axis,
         progress=progress, allow_large=allow_large, mask=mask, exemplar_mask=exemplar_mask,
         params=dict(block=block, overlap=overlap, tolerance=tolerance,
-                    exemplar_tileable=exemplar_tileable),
+                    exemplar_tileable=exemplar_tileable, blend=blend),
     )
 
 

@@ -41,13 +41,24 @@ from __future__ import annotations
 
 import numpy as np
 
+from texcore.blas import single_thread_blas
+
 from .bands import row_bands, with_next_row
 
-__all__ = ["BLENDS", "seam_residuals", "poisson_correction", "blend_seams"]
+__all__ = ["BLENDS", "FILL_SMOOTH", "seam_residuals", "poisson_correction", "blend_seams"]
 
-#: Blend modes of ``graphcut(blend=...)``: ``"auto"`` blends only when the
-#: cut's seam ratio exceeds the detectors' ``seams`` threshold (soft content).
+#: Blend modes (``blend=``). Graph cut's ``"auto"`` blends a cut whose seam ratio
+#: exceeds the detectors' ``seams`` threshold (soft content); for every method
+#: ``"auto"`` blends a hole fill, whose known pixels cannot move to meet it.
 BLENDS = ("auto", "none", "poisson")
+
+#: ``smooth`` of a hole fill's blend. Measured on 18 % holes in three 400 px
+#: photos (benchmarks/bench_holes.py): the jump across the hole's border over
+#: the photo's own is 1.3-4.2 unblended, 0.9-2.2 with sigma 2 and 0.7-1.5
+#: with sigma 1, while the fill's contrast 1-6 px inside the border loses
+#: 3-15 % at sigma 1 (the peer's fills: border 1.4-1.6, contrast 0.65-0.92
+#: of the photo's).
+FILL_SMOOTH = 1.0
 
 _LEVEL = 0.5 / 255.0  # a change below half an 8-bit level leaves a pixel a copy
 
@@ -69,8 +80,9 @@ def seam_residuals(source, exemplar, *, tileable=False, valid=None):
         Score the wrap-around edges too.
     valid : ndarray of bool, (h, w), optional
         Exemplar pixels that may be read (an exemplar mask's complement, the
-        known part of a hole-filling input): an edge whose continuation reads
-        another pixel gets no residual, so hidden content never leaks in.
+        known part of a hole-filling input). Hidden content is never read: an
+        edge where only one copy's continuation is readable gets that copy's
+        mismatch alone, one where neither is gets no residual.
 
     Returns
     -------
@@ -88,13 +100,19 @@ def seam_residuals(source, exemplar, *, tileable=False, valid=None):
         a_t = _lookup(exemplar, src[..., 0] + dy, src[..., 1] + dx)
         b_s = _lookup(exemplar, t[..., 0] - dy, t[..., 1] - dx)
         b_t = _lookup(exemplar, t[..., 0], t[..., 1])
-        r = 0.5 * ((a_t - b_t) + (a_s - b_s))
-        r[same] = 0.0
-        if valid is not None:
+        if valid is None:
+            r = 0.5 * ((a_t - b_t) + (a_s - b_s))
+        else:
+            # Where only one copy continues across the edge onto readable pixels
+            # (a known pixel next to a hole: its continuation is the hole), the
+            # target step is that copy's own, and r is its mismatch alone.
             h, w = valid.shape
-            ok = (valid[np.clip(src[..., 0] + dy, 0, h - 1), np.clip(src[..., 1] + dx, 0, w - 1)]
-                  & valid[np.clip(t[..., 0] - dy, 0, h - 1), np.clip(t[..., 1] - dx, 0, w - 1)])
-            r[~ok] = 0.0
+            ok_a = valid[np.clip(src[..., 0] + dy, 0, h - 1), np.clip(src[..., 1] + dx, 0, w - 1)]
+            ok_b = valid[np.clip(t[..., 0] - dy, 0, h - 1), np.clip(t[..., 1] - dx, 0, w - 1)]
+            wa, wb = ok_a.astype(np.float32)[..., None], ok_b.astype(np.float32)[..., None]
+            both = np.maximum(wa + wb, 1.0)
+            r = (wa * (a_t - b_t) + wb * (a_s - b_s)) / both
+        r[same] = 0.0
         if not tileable:
             if dx:
                 r[:, -1] = 0.0
@@ -209,9 +227,12 @@ def _solve_fixed(div, lam, fixed, tileable):
     A = sp.csr_matrix((-np.ones(r.size), (r, c)), shape=(n, n))
     A = A + sp.diags(deg[free] + lam)
     out = np.zeros_like(div)
-    for ch in range(C):
-        sol, _ = spla.cg(A, div[..., ch][free].astype(np.float64), rtol=1e-6, maxiter=2000)
-        out[..., ch][free] = sol
+    # CG's vector products are thin: on several BLAS threads waking them costs
+    # more than the work (a 400 px hole: 1.3 s against 0.04 s on one, loaded).
+    with single_thread_blas():
+        for ch in range(C):
+            sol, _ = spla.cg(A, div[..., ch][free].astype(np.float64), rtol=1e-6, maxiter=2000)
+            out[..., ch][free] = sol
     return out
 
 

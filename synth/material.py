@@ -27,6 +27,7 @@ import numpy as np
 from texcore.arrays import as_image
 from .provenance import apply_provenance
 from .result import SynthesisResult
+from .spec import SPECS
 
 __all__ = [
     "MAX_STACK_CHANNELS",
@@ -251,9 +252,9 @@ def synthesize_material(maps: Mapping, size, *, method: str = "graphcut", weight
             raise ValueError(f"normal map {n!r} must have at least 3 channels (RGB = (n + 1) / 2)")
     w = check_weights(names, weights, primary)
     stacks, slices = material_stack(layers, w, channel_axis=-1)
-    if method == "graphcut":
-        # Every map an exact copy unless blending is asked for (graph cut's
-        # "auto" blend may leave no pixel sourced on a small set).
+    if method in SPECS and "blend" in SPECS[method].defaults():
+        # Every map an exact copy unless blending is asked for ("auto" blends
+        # hole fills, and graph cut's may leave no pixel sourced on a small set).
         params.setdefault("blend", "none")
     if several:
         res = synthesize_exemplars(stacks, size, method=method, **params)

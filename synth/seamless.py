@@ -162,9 +162,13 @@ def make_tileable(
     fill = fn(roll(img), None, mask=roll(hole), tileable=True, seed=seed, progress=progress, **kw)
     out = np.roll(np.asarray(fill.image).reshape(H, W, -1), (-sh, -sw), axis=(0, 1))
     src = np.roll(fill.source, (-sh, -sw), axis=(0, 1))
-    src = np.stack([(src[..., 0] - sh) % H, (src[..., 1] - sw) % W], axis=-1).astype(np.int32)
+    src = np.where(src < 0, -1,  # blended pixels have no source
+                   np.stack([(src[..., 0] - sh) % H, (src[..., 1] - sw) % W], axis=-1)).astype(np.int32)
     out = np.ascontiguousarray(out, dtype=np.float32)
-    seam = seam_costs_from_source(src, img, tileable=True)
+    # The fill's own seam costs describe its cut (before any blend, whose pixels
+    # have no source); the fill wraps, so they roll back like its pixels.
+    seam = (np.roll(fill.seam_cost, (-sh, -sw), axis=(0, 1)) if fill.seam_cost is not None
+            else seam_costs_from_source(src, img, tileable=True))
     result = SynthesisResult(
         image=restore_layout(out, was_2d),
         source=np.ascontiguousarray(src),

@@ -20,6 +20,7 @@ from typing import Any
 from texcore.params import (ParameterError, check_bool, check_choice, check_float, check_int,
                             check_odd_window)
 
+from .blend import BLENDS
 from .mincut import BACKENDS
 
 __all__ = ["Param", "MethodSpec", "SPECS", "TRANSFER", "GRAPHCUT_TRANSFER", "spec_for", "PLACEMENTS"]
@@ -179,6 +180,13 @@ class MethodSpec:
         return {p.name: p.validate(values.get(p.name, p.default)) for p in self.params}
 
 
+#: The blend of the methods whose core does not blend itself (the skeleton does,
+#: :func:`synth._method.run_method`).
+_FILL_BLEND = Param("blend", "choice", "auto", "hide the step where copies meet by "
+                    "gradient-domain blending (blended pixels get source -1); auto: hole fills only, "
+                    "whose known pixels cannot move to meet the fill; poisson: every output",
+                    choices=BLENDS)
+
 _EXEMPLAR_TILEABLE = Param("exemplar_tileable", "bool", False,
                            "the exemplar itself tiles, so windows or blocks may wrap around it")
 
@@ -201,8 +209,8 @@ GRAPHCUT = MethodSpec(
         Param("blend", "choice", "auto", "hide the low-frequency step along the cuts by "
               "gradient-domain blending (blended pixels get source -1; the detectors judge the image "
               "along the cut); "
-              "auto: only where the cut's seams would be flagged (soft content)",
-              choices=("auto", "none", "poisson")),
+              "auto: hole fills, and where the cut's seams would be flagged (soft content)",
+              choices=BLENDS),
         Param("blend_scale", "float", 8.0, "pixels over which a seam's step is spread", low=0.0,
               low_open=True, metavar="PX"),
         Param("backend", "choice", "pymaxflow", "min-cut engine; networkx is the slow reference",
@@ -225,6 +233,7 @@ QUILTING = MethodSpec(
         Param("tolerance", "float", 0.1, "blocks within (1+T) of the best overlap error are "
               "candidates", low=0.0, metavar="T"),
         _EXEMPLAR_TILEABLE,
+        _FILL_BLEND,
     ),
     mask=True, exemplar_mask=True,
     sweep=({"block": 16}, {"block": 24}, {"block": 32}),
@@ -242,6 +251,7 @@ EFROS_LEUNG = MethodSpec(
         Param("sigma", "float", None, "standard deviation of the Gaussian window weight, pixels",
               low=0.0, low_open=True, metavar="S", default_text="window/6.4"),
         _EXEMPLAR_TILEABLE,
+        _FILL_BLEND,
     ),
     mask=True, exemplar_mask=True,
     sweep=({"window": 7}, {"window": 11}),
@@ -264,6 +274,7 @@ PIXEL_FAST = MethodSpec(
               metavar="X"),
         Param("pca_dims", "int", 24, "PCA dimensions of the neighbourhood space", low=1,
               metavar="N"),
+        _FILL_BLEND,
     ),
     mask=True, exemplar_mask=True,
     sweep=({"window": 5, "candidates": 1}, {"window": 5, "candidates": 4},

@@ -5,6 +5,7 @@ from conftest import sample
 
 from synth.blend import blend_seams, poisson_correction, seam_residuals
 from synth import graphcut
+from synth.detect import THRESHOLDS
 
 
 def two_copies(ex, H, W, shift, col):
@@ -105,3 +106,62 @@ def test_auto_leaves_a_mosaic_finer_than_the_blend_unblended():
     assert r.flags["seams"]
     forced = graphcut(ex, 112, patch=6, placement="random", seed=0, blend="poisson")
     assert forced.diagnostics["blended_pixels"] > 0.9 * 112 * 112
+
+
+def test_one_sided_residual_where_the_other_continuation_is_hidden():
+    ex = np.random.default_rng(2).random((20, 20, 1), dtype=np.float32)
+    src = two_copies(ex, 12, 12, 5, 6)
+    valid = np.ones((20, 20), bool)
+    y = 3
+    valid[y, 6] = False                   # copy A's continuation across the seam is hidden
+    rx, _ = seam_residuals(src, ex, valid=valid)
+    # Only B continues onto readable pixels: target step B(t) - B(s), so r = A(s) - B(s).
+    np.testing.assert_allclose(rx[y, 5], ex[y, 5] - ex[y + 5, 5], rtol=1e-6)
+    valid[y + 5, 5] = False               # neither continues: no residual
+    rx, _ = seam_residuals(src, ex, valid=valid)
+    assert not np.any(rx[y, 5])
+
+
+def _lit_texture(n=64):
+    """Pebbles under a smooth light change: copies from elsewhere differ by an offset."""
+    tex = np.tile(np.ascontiguousarray(sample("pebbles")[:32, :32]), (n // 32, n // 32, 1))
+    yy, xx = np.mgrid[0:n, 0:n] / n
+    return np.clip(0.7 * tex + 0.3 * (0.5 + 0.5 * np.sin(2 * np.pi * (xx + 0.5 * yy)))[..., None],
+                   0, 1).astype(np.float32)
+
+
+def _border_jump(img, hole):
+    """Mean squared jump over hole-border neighbour pairs / over known-known pairs."""
+    out = []
+    for axis in (0, 1):
+        d = (np.diff(img, axis=axis) ** 2).sum(-1)
+        k = np.diff(hole.astype(int), axis=axis) != 0
+        both = ~(np.delete(hole, 0, axis) | np.delete(hole, -1, axis))
+        out.append((d[k], d[both]))
+    return np.concatenate([a for a, _ in out]).mean() / np.concatenate([b for _, b in out]).mean()
+
+
+@pytest.mark.parametrize("method", ["quilting", "pixel-fast", "graphcut", "efros-leung"])
+def test_hole_fill_blend_hides_the_border_and_never_reads_the_hole(method):
+    import synth
+
+    fn = {"quilting": lambda *a, **k: synth.quilt(*a, block=12, **k),
+          "pixel-fast": synth.pixel_fast, "graphcut": synth.graphcut,
+          "efros-leung": lambda *a, **k: synth.efros_leung(*a, window=7, **k)}[method]
+    img = _lit_texture()
+    hole = np.zeros(img.shape[:2], bool)
+    hole[20:44, 18:46] = True
+    cut = fn(img, None, mask=hole, seed=0, blend="none")
+    res = fn(img, None, mask=hole, seed=0)            # "auto" blends a hole fill
+    assert res.params["blend"] == "auto" and res.diagnostics["blended_pixels"] > 0
+    assert res.image[~hole].tobytes() == img[~hole].tobytes()
+    # The fill's light level is its copies' own; the blend spreads the step at the
+    # border into the hole, so the border jumps less than the cut's, and no more than
+    # a seam the detectors let pass (1.5x the texture's own steps; the cuts of the
+    # patch methods: 5-7x).
+    blended, unblended = _border_jump(res.image, hole), _border_jump(cut.image, hole)
+    assert blended < min(unblended, THRESHOLDS["seams"]), (blended, unblended)
+    # What the hole held is never read (residuals and blur use known pixels only).
+    other = img.copy()
+    other[hole] = 1.0
+    assert fn(other, None, mask=hole, seed=0).image.tobytes() == res.image.tobytes()

@@ -203,7 +203,7 @@ def test_hole_filling_keeps_known_pixels():
     img = crop(sample("pebbles"), 32)
     mask = np.zeros((32, 32), bool)
     mask[10:20, 12:25] = True
-    res = efros_leung(img, (32, 32), window=7, mask=mask, seed=3)
+    res = efros_leung(img, (32, 32), window=7, mask=mask, seed=3, blend="none")
     known = ~mask
     assert res.image[known].tobytes() == img[known].tobytes()
     yy, xx = np.nonzero(known)

@@ -194,13 +194,20 @@ def test_hole_filling_keeps_known_pixels(method, tileable):
         pytest.skip("covered by test_efros_leung")
     ex = _ex()
     hole = _blob((48, 48), 22, 26, 9)
-    res = METHODS[method](ex, None, mask=hole, seed=5, tileable=tileable)
-    assert res.image.shape == ex.shape
-    assert res.image[~hole].tobytes() == ex[~hole].tobytes()
+    cut = METHODS[method](ex, None, mask=hole, seed=5, tileable=tileable, blend="none")
+    res = METHODS[method](ex, None, mask=hole, seed=5, tileable=tileable)   # blended: the default
     yy, xx = np.nonzero(~hole)
-    assert (res.source[yy, xx, 0] == yy).all() and (res.source[yy, xx, 1] == xx).all()
-    assert _hits(hole, res.source) == 0                 # hole pixels copied from known ones
-    assert (res.image == ex[res.source[..., 0], res.source[..., 1]]).all()
+    for r in (cut, res):
+        assert r.image.shape == ex.shape
+        assert r.image[~hole].tobytes() == ex[~hole].tobytes()
+        assert (r.source[yy, xx, 0] == yy).all() and (r.source[yy, xx, 1] == xx).all()
+    assert _hits(hole, cut.source) == 0                 # hole pixels copied from known ones
+    assert (cut.image == ex[cut.source[..., 0], cut.source[..., 1]]).all()
+    # The blend changes hole pixels only; those it leaves are still the cut's copies.
+    kept = res.source[..., 0] >= 0
+    assert kept[~hole].all() and not kept[hole].all()
+    np.testing.assert_array_equal(res.source[kept], cut.source[kept])
+    assert (res.image[kept] == cut.image[kept]).all()
     again = METHODS[method](ex, None, mask=hole, seed=5, tileable=tileable)
     assert again.image.tobytes() == res.image.tobytes()
 

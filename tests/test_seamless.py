@@ -58,10 +58,13 @@ def test_output_tiles_and_is_unchanged_outside_the_band(method, name):
         jumps = _line_jumps(out, axis)
         assert jumps[-1] <= jumps[:-1].max(), (axis, jumps[-1], jumps[:-1].max())
     assert res.diagnostics["wrap_seam_after"] < res.diagnostics["wrap_seam_before"] / 2
-    # Provenance: every pixel is a copy of the photo, the band's from outside it.
+    # Provenance: every pixel the blend left is a copy of the photo, the band's from
+    # outside it; the blend changed band pixels only.
     src = res.source
-    assert (out == photo[src[..., 0], src[..., 1]]).all()
-    band = ~keep
+    copied = src[..., 0] >= 0
+    assert copied[keep].all() and copied.mean() > 0.5
+    assert (out[copied] == photo[src[copied][:, 0], src[copied][:, 1]]).all()
+    band = ~keep & copied
     assert keep[src[band][:, 0], src[band][:, 1]].all()
     if name == "gravel":
         # A stochastic photo's band is rebuilt cleanly: no structure flag (the fill is
@@ -97,6 +100,13 @@ def test_cli_seamless(tmp_path):
     assert (got[keep] == photo[keep]).all()
     assert texsynth("tiling", out).returncode == 0
     assert texsynth("tiling", src).returncode == 1
+    # --blend none: the band is exact copies of the photo (the library's blend="none").
+    exact = tmp_path / "exact.png"
+    assert texsynth("seamless", src, "-o", exact, "--band", 20, "-q", "--blend", "none").returncode == 0
+    want = make_tileable(_photo("gravel"), 20, seed=0, blend="none").image
+    np.testing.assert_array_equal(cv2.imread(str(exact), cv2.IMREAD_UNCHANGED),
+                                  np.round(np.clip(want, 0, 1) * 255).astype(np.uint8))
+    assert not (cv2.imread(str(exact), cv2.IMREAD_UNCHANGED) == got).all()
     bad = tmp_path / "bad0.png"
     assert_clean_error(texsynth("seamless", src, "-o", bad, "--band", 0), "at least 1")
     assert not bad.exists()

@@ -32,6 +32,10 @@ def register(subparsers) -> None:
                         "half the smaller side is clamped with a warning (default: max(2, smaller side / 8))")
     p.add_argument("--method", choices=METHOD_CHOICES, default="pixel-fast",
                    help="hole-filling method (default: %(default)s)")
+    p.add_argument("--blend", choices=("auto", "none"), default="auto",
+                   help="auto: spread the step where the band meets the photo into the band by "
+                        "gradient-domain blending (synth.blend); none: the band's pixels stay exact "
+                        "copies (default: %(default)s)")
     p.add_argument("--alpha-as-data", action="store_true",
                    help="treat alpha as ordinary data; by default pixels with alpha 0 are never copied "
                         "(default: off)")
@@ -49,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.alpha_as_data and channels in (2, 4) and (photo[..., -1] == 0).any():
         hide = photo[..., -1] == 0
     result = make_tileable(photo, band, method=args.method, seed=args.seed, exemplar_mask=hide,
-                           progress=not args.quiet)
+                           progress=not args.quiet, blend=args.blend)
     write_image_arg(str(out_path), result.image, bit_depth=depth, inputs=[args.photo])
     if not args.quiet:
         d = result.diagnostics
