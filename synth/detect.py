@@ -152,8 +152,9 @@ import numpy as np
 from texcore import as_image, make_rng
 
 from . import metrics as _m
-from .structure import WINDOW, WINDOWS, sample_windows, structure_scores
-from .visibility import large_copy_share, recognisability, visibility_factor
+from .pieces import correlation_width, piece_distance
+from .structure import WINDOW, WINDOWS, downscale, matched_factor, sample_windows, structure_scores
+from .visibility import SEEN, large_copy_share, recognisability, visibility_factor
 
 __all__ = ["FLAGS", "THRESHOLDS", "describe_flags", "detect_failures", "failure_scores", "flags_from_scores"]
 
@@ -181,6 +182,11 @@ FILL_STRUCTURE = 1.25
 #: above which its halves differ more than random patches of it: a layout (a ramp), not a texture.
 #: 1 from the definition (a nearest distance below an average one for any stationary texture).
 NONSTATIONARY = 1.0
+#: piece_ratio (side of the output's copy pieces over the exemplar's correlation width,
+#: synth.pieces) below which its elements are assembled from pieces of different elements.
+#: 1 from the definition (pieces smaller than an element); judged for recognisable
+#: exemplars only (recognisability >= synth.visibility.SEEN): small copies of grain look like grain.
+PIECES = 1.0
 #: Coarse contrast of the output below this share of the exemplar's: structure dissolved.
 COARSE_CONTRAST = 0.75
 #: Exemplars whose coarse contrast is under this share of their contrast have no
@@ -373,6 +379,8 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
     if n_valid == 0:
         return {"largest_copy": 0, "verbatim_share": 0.0, "repeated_share": 0.0,
                 "large_copies": 0, "coverage": 0.0, "output_fits": 0}
+    # A fill's known pixels are no copies: its pieces are not judged (None).
+    pieces = None if hole else piece_distance(labels)
     comp = sizes.copy()
     comp[0] = 0
     largest = int(comp.max())
@@ -408,6 +416,7 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
         "reachable_share": float(reachable) / (h * w),
         # A crop of the region is then a right answer, so a large copy is no failure.
         "output_fits": int(not hole and H <= region[0] and W <= region[1]),
+        "piece_distance": -1.0 if pieces is None else min(float(pieces), 1e6),
     }
 
 
@@ -440,6 +449,20 @@ def _seam_scores(src, ex, *, tileable, ex_tileable, image=None) -> dict:
     mean, base = cost / n, base / n
     return {"seam_ratio": mean / max(base, _LEVEL), "seam_mean_cost": mean,
             "seam_edges": int(round(n * H * W / area)), "exemplar_neighbour_diff": base}
+
+
+def _piece_scores(distance: float, ex: np.ndarray) -> dict:
+    """Copy pieces against the exemplar's correlation width, both at the structure scores' matched size.
+
+    ``piece_ratio`` is ``6 * piece_distance / correlation_width`` (:mod:`synth.pieces`), -1 when the
+    pieces were not measured (no provenance, a fill, a blended output).
+    """
+    f = matched_factor(ex.shape)
+    width = correlation_width(downscale(ex, f))
+    if distance < 0:
+        return {"correlation_width": width, "piece_ratio": -1.0}
+    side = 6.0 * distance / f
+    return {"correlation_width": width, "piece_ratio": min(1e6, side / width) if width > 0 else 1e6}
 
 
 def failure_scores(result, exemplar, *, blended: bool = False) -> dict:
@@ -525,13 +548,20 @@ def failure_scores(result, exemplar, *, blended: bool = False) -> dict:
         scores.update(seam_ratio=0.0, seam_mean_cost=0.0, seam_edges=0,
                       exemplar_neighbour_diff=0.0, largest_copy=0, verbatim_share=0.0,
                       repeated_share=0.0, large_copies=0, coverage=0.0, reachable_share=0.0,
-                      output_fits=0, large_copy_share=large_copy_share(rec))
+                      output_fits=0, large_copy_share=large_copy_share(rec), piece_distance=-1.0)
     scores["verbatim_visible"] = scores["verbatim_share"] * visibility_factor(rec)
+    scores.update(_piece_scores(scores.get("piece_distance", -1.0), ex))
     scores["exemplar_std"] = float(seen.std())
     me = diag.get("mean_error")
     if isinstance(me, (int, float, np.floating, np.integer)) and not isinstance(me, bool):
         scores["method_mean_error"] = float(me)
     return {k: (int(v) if isinstance(v, (int, np.integer)) else float(v)) for k, v in scores.items()}
+
+
+def _pieces_too_small(scores: dict) -> bool:
+    """Copies smaller than the exemplar's elements, of an exemplar whose copies can be recognised."""
+    ratio = scores.get("piece_ratio", -1.0)
+    return bool(0.0 <= ratio < PIECES and scores.get("recognisability", 0.0) >= SEEN)
 
 
 def flags_from_scores(scores: dict) -> dict:
@@ -556,7 +586,8 @@ def flags_from_scores(scores: dict) -> dict:
             (scores.get("exemplar_nonstationarity", 0.0) > NONSTATIONARY and not scores.get("output_fits", 0))
             or scores.get("structure_ratio", 0.0) > structure_limit
             or scores.get("structure_tail", 0.0) > STRUCTURE_TAIL
-            or scores.get("coarse_contrast", 1.0) < COARSE_CONTRAST)),
+            or scores.get("coarse_contrast", 1.0) < COARSE_CONTRAST
+            or _pieces_too_small(scores))),
         "verbatim": bool(copies_visible and scores.get("verbatim_visible", 0.0) > THRESHOLDS["verbatim"]),
         "repetition": bool(visible and not periodic
                            and scores.get("repeated_share", 0.0) > THRESHOLDS["repetition"]),
@@ -694,6 +725,12 @@ into fine grain): try quilting or graph cut with a block or patch of at least on
             add("structure", "structure broken", f"{element}, the worst 3% of the output matches the "
                 f"exemplar {tail:.1f}x worse than one half of the exemplar typically matches the other: "
                 "shapes cut off or misaligned at some seams")
+        elif _pieces_too_small(s):
+            f, width = s.get("structure_factor", 1), s.get("correlation_width", 0.0)
+            add("structure", "structure broken", f"the output is cut into copies about "
+                f"{s['piece_ratio'] * width * f:.0f} px across, smaller than the exemplar's elements (its "
+                f"correlation width, {width * f:.0f} px): each element is pieced together from parts of "
+                "different ones")
         else:
             add("structure", "structure broken", "")
     if flags.get("verbatim"):
