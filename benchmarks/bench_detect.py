@@ -3,7 +3,9 @@
 For each method and output size, synthesizes from a 128 px exemplar and reports
 the synthesis time without the detectors, the detectors' time
 (``detect_seconds``, measured inside the run) and its share; the structure
-score's own part is timed separately on the same result. Prints a table and
+score's own part is timed separately on the same result, and so is the piece score's
+(:mod:`synth.pieces`: the cut distance on the copy labels and the exemplar's
+correlation width; the labels themselves are the copy scores'). Prints a table and
 writes benchmarks/results/bench_detect.json.
 
     python benchmarks/bench_detect.py [--sizes 1024 2048] [--methods quilting graphcut pixel-fast]
@@ -22,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import synth  # noqa: E402
-from synth import detect, structure  # noqa: E402
+from synth import detect, metrics, pieces, structure  # noqa: E402
 from texsynth.bundled import load_sample  # noqa: E402
 
 
@@ -38,7 +40,7 @@ def main(argv=None) -> int:
     # One small run first, so that one-time imports (scikit-image's labelling, cv2) are not timed.
     synth.synthesize(ex, (160, 160), method="quilting", seed=0)
     print(f"{'method':11s} {'out':>5s} {'synthesis s':>11s} {'detect s':>9s} {'share':>6s} "
-          f"{'structure s':>11s}")
+          f"{'structure s':>11s} {'pieces s':>8s}")
     for side in args.sizes:
         for method in args.methods:
             res = synth.synthesize(ex, (side, side), method=method, seed=0)
@@ -48,9 +50,16 @@ def main(argv=None) -> int:
             t = time.perf_counter()
             structure.structure_scores(out, ex)
             st = time.perf_counter() - t
+            labels, _, _ = metrics.copy_components(res.source, ex.shape, offsets=False)
+            pieces._CACHE.clear()  # the correlation width is cached by content: time it too
+            t = time.perf_counter()
+            pieces.piece_distance(labels)
+            pieces.correlation_width(ex)
+            pc = time.perf_counter() - t
             rows.append({"method": method, "side": side, "synthesis_s": syn, "detect_s": det,
-                         "share": det / (syn + det), "structure_s": st})
-            print(f"{method:11s} {side:5d} {syn:11.2f} {det:9.2f} {det / (syn + det):6.1%} {st:11.2f}")
+                         "share": det / (syn + det), "structure_s": st, "pieces_s": pc})
+            print(f"{method:11s} {side:5d} {syn:11.2f} {det:9.2f} {det / (syn + det):6.1%} {st:11.2f} "
+                  f"{pc:8.3f}")
     print("share = detect / (synthesis + detect); exemplar 128x128 RGB (pebbles, tiled); one run each, "
           "after a warm-up run")
     out = ROOT / "benchmarks" / "results"

@@ -131,7 +131,9 @@ def cases(quick: bool) -> list[dict]:
           "the ramp is lost: bright and dark blobs in wavy vertical bands, faint wavy seams (a non-stationary "
           "exemplar: its halves differ more than random patches of it)"),
         c("gc-photo", "non-stationary: photo (camera crop)", "camera", "graphcut", {}, big,
-          {"seams", "repetition"}, "the face repeated all over, cut through"),
+          {"seams", "repetition", "structure"},
+          "the face repeated all over, cut through: heads truncated and joined to pieces of the camera "
+          "(structure added 2026-12-15 on a second look at 2x: the cuts break the face, not only show seams)"),
         c("gc-stripes", "periodic: stripes", "stripes", "graphcut", {}, big, set(),
           "clean but for one short phase break (a few pixels) near the middle"),
         c("el-checker", "periodic: checkerboard, EL small window", "checkerboard", "efros-leung",
@@ -291,7 +293,7 @@ def photo_table(make: bool) -> list[dict]:
     rows = []
     print("\nphoto set (1024x1024 from 256-512 px photos, seed 0; structure judged by eye, other flags listed)")
     print(f"{'photo':11s} {'method':18s} {'f':>2s} {'visible':8s} {'raised':8s} {'detected':11s} "
-          f"{'strc':>5s} {'tail':>5s} {'ctr':>5s} {'cont':>5s}  other flags")
+          f"{'strc':>5s} {'tail':>5s} {'ctr':>5s} {'cont':>5s} {'pcs':>6s}  other flags")
     for photo, method, broken, why in PHOTO_LABELS:
         if photo not in exs:
             continue
@@ -312,7 +314,8 @@ def photo_table(make: bool) -> list[dict]:
         rows.append(row)
         print(f"{photo:11s} {method:18s} {s.get('structure_factor', 1):2d} {'broken' if broken else '-':8s} "
               f"{'broken' if raised else '-':8s} {row['detected']:11s} {s['structure_ratio']:5.2f} "
-              f"{s['structure_tail']:5.2f} {s['coarse_contrast']:5.2f} {s['structure_content']:5.2f}  "
+              f"{s['structure_tail']:5.2f} {s['coarse_contrast']:5.2f} {s['structure_content']:5.2f} "
+              f"{s.get('piece_ratio', -1):6.2f}  "
               f"{','.join(row['other_flags']) or '-'}")
     for row in rows:
         print(f"  {row['photo'] + '/' + row['method']:30s} {row['note']}")
@@ -394,7 +397,7 @@ def failure_table(title: str, case_list: list[dict], exs: dict, montage_path=Non
     print(f"\n{title}")
     hdr = (f"{'case':16s} {'method':11s} {'setting':24s} {'out':>4s} {'visible':24s} "
            f"{'raised':30s} {'detected':11s} {'garb':>5s} {'seam':>5s} {'strc':>5s} {'tail':>5s} "
-           f"{'ctr':>5s} {'ns':>5s} {'verb':>5s} {'rep':>5s} {'recog':>5s} {'s':>5s}")
+           f"{'ctr':>5s} {'ns':>5s} {'pcs':>5s} {'verb':>5s} {'rep':>5s} {'recog':>5s} {'s':>5s}")
     print(hdr)
     for case in case_list:
         row, res = run_row(case, exs)
@@ -405,7 +408,7 @@ def failure_table(title: str, case_list: list[dict], exs: dict, montage_path=Non
               f"{row['detected']:11s} {s.get('garbage_ratio', 0):5.2f} {s.get('seam_ratio', 0):5.2f} "
               f"{s.get('structure_ratio', 0):5.2f} {s.get('structure_tail', 0):5.2f} "
               f"{s.get('coarse_contrast', 1):5.2f} {s.get('exemplar_nonstationarity', 0):5.2f} "
-              f"{s.get('verbatim_visible', 0):5.2f} "
+              f"{s.get('piece_ratio', -1):5.2f} {s.get('verbatim_visible', 0):5.2f} "
               f"{s.get('repeated_share', 0):5.2f} {s.get('recognisability', 0):5.2f} {row['time_s']:5.1f}")
         if montage_path:
             shots.append({"exemplar": exs[case["exemplar"]], "output": res.image,
@@ -456,7 +459,9 @@ def main(argv=None) -> int:
           "strc = structure_ratio (> 1), "
           "tail = structure_tail (97th percentile, > 1.25), ctr = coarse_contrast (< 0.75; structure flags need "
           "structure_content >= 0.4), ns = exemplar_nonstationarity (> 1: the exemplar's halves differ more than random "
-          "patches of it, structure flagged unless the output is a crop), verb = verbatim_visible (> 0.5), rep = repeated_share of recognisable "
+          "patches of it, structure flagged unless the output is a crop), pcs = piece_ratio (copy piece side over "
+          "the exemplar's correlation width; < 1 raises structure when recog >= 0.2; -1 not measured), "
+          "verb = verbatim_visible (> 0.5), rep = repeated_share of recognisable "
           "copies (> 0.5), recog = recognisability; s = seconds")
     print("photo = skimage.data.camera() crop, standing in for a non-stationary photo "
           "(no lightning photo offline)")

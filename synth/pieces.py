@@ -41,6 +41,8 @@ Kwatra, Schoedl, Essa, Turk, Bobick. Graphcut Textures. SIGGRAPH 2003
 (copies of the exemplar at offsets).
 Haralick, Shanmugam, Dinstein. Textural Features for Image Classification.
 IEEE SMC 1973 (second-order statistics; correlation over lags).
+Borgefors. Distance Transformations in Digital Images. CVGIP 1986 (the 5x5
+chamfer distance to the cuts).
 """
 from __future__ import annotations
 
@@ -135,16 +137,23 @@ def piece_distance(labels: np.ndarray) -> float | None:
     import cv2
 
     valid = labels > 0
-    if valid.mean() < MIN_VALID:
+    share = valid.mean()
+    if share < MIN_VALID:
         return None
+    dx = labels[:, :-1] != labels[:, 1:]
+    dy = labels[:-1] != labels[1:]
+    if share < 1:
+        dx &= valid[:, :-1] & valid[:, 1:]
+        dy &= valid[:-1] & valid[1:]
     cut = np.zeros(labels.shape, bool)
-    dx = valid[:, :-1] & valid[:, 1:] & (labels[:, :-1] != labels[:, 1:])
-    dy = valid[:-1] & valid[1:] & (labels[:-1] != labels[1:])
     cut[:, :-1] |= dx
     cut[:, 1:] |= dx
     cut[:-1] |= dy
     cut[1:] |= dy
     if not cut.any():
         return float("inf")
-    dist = cv2.distanceTransform((~cut).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    # The 5x5 chamfer distance (Borgefors 1986): within 2 % of the Euclidean one, a tenth of its cost.
+    dist = cv2.distanceTransform((~cut).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5)
+    if share == 1:
+        return float(dist.mean(dtype=np.float64))
     return float(dist[valid].mean(dtype=np.float64))
