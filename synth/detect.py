@@ -107,9 +107,23 @@ structure_ratio, structure_tail, coarse_contrast
     not fit in the exemplar region it copies from (a crop keeps the layout), whose layout a
     stationary synthesis loses whatever it does, while every coarse patch it
     makes is explained by the exemplar about as well as the far-apart
-    halves explain each other (the ratios above stay low). The labels these were checked on
+    halves explain each other (the ratios above stay low); or when the
+    output's copies are smaller than the exemplar's elements and its copies
+    can be recognised (``piece_ratio`` < ``PIECES``, 1, and
+    ``recognisability`` >= :data:`synth.visibility.SEEN`): each element is
+    then pieced together from parts of different ones, while every piece is
+    real content and the coarse patches stay close to the exemplar's (slats
+    cut into 6 px pieces of grain, a brick corner rebuilt from smaller
+    patches). The labels these were checked on
     (photos at 1024 by four methods, and the 40 small cases) are in
     ``benchmarks/stability.py``.
+piece_ratio, correlation_width
+    :mod:`synth.pieces`: six times the mean distance from a copied pixel to
+    the nearest cut between copies (the side of square pieces with that
+    mean distance) over the exemplar's correlation width (``sqrt`` of the
+    area of the lags where its autocorrelation exceeds 1/4), both at the
+    structure scores' matched size; -1 when not measured (no provenance,
+    hole filling, under half the output with a known source).
 
 For hole filling (and ``make_tileable``) the structure scores are those of
 :func:`synth.structure.fill_structure_scores`: the exemplar is the known part
@@ -136,9 +150,11 @@ The seam score is per pixel: a seam that the cut routed through low-cost
 pixels but that breaks a structure (misaligned mortar lines of a brick wall)
 scores near 1; the structure score sees it instead. Structure finer than the
 2 px scale (straight edges turned wavy, at the same coarse contrast) is not
-seen by either, nor is broken structure from an exemplar that holds about one texture element
-(a 32 px brick corner: its halves explain each other hardly better than random patches, so no
-ratio over that reference is large). Repetition is judged from provenance, so
+seen by either (pixel-fast's wavy-edged squares). Broken structure from an exemplar that holds
+about one texture element (a 32 px brick corner: its halves explain each other hardly better
+than random patches, so no ratio over that reference is large) is seen from the provenance
+only (``piece_ratio``), so not in the output of a method without one. Repetition is judged
+from provenance, so
 content repeated by a method without provenance (``source`` None) is not seen.
 The garbage score uses ``DETECT_QUERIES`` patches: a garbage region smaller than
 a few percent of the output may be missed.
