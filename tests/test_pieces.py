@@ -66,3 +66,27 @@ def test_small_pieces_are_judged_only_for_recognisable_exemplars():
     assert not D.flags_from_scores(dict(base, piece_ratio=1.2))["structure"]
     assert not D.flags_from_scores(dict(base, piece_ratio=-1.0))["structure"]  # not measured
     assert not D.flags_from_scores(dict(base, structure_content=0.3))["structure"]
+
+
+def test_block_shuffles_of_a_photo_crop_smaller_than_its_elements_are_flagged():
+    # Without ../shared: the cameraman (a recognisable exemplar, correlation width 32 px at
+    # 64 px) shuffled in 4 px blocks is pieced from parts of different elements; in 32 px
+    # blocks (pieces larger than the width) the piece rule stays silent.
+    from skimage import data
+
+    from test_detect import block_shuffle
+
+    ex = np.ascontiguousarray(data.camera()[100:228:2, 200:328:2, None].astype(np.float32) / 255)
+    small = D.failure_scores(block_shuffle(ex, (128, 128), 4), ex)
+    large = D.failure_scores(block_shuffle(ex, (128, 128), 32), ex)
+    assert small["recognisability"] >= synth.visibility.SEEN
+    assert small["piece_ratio"] < D.PIECES < large["piece_ratio"]
+    assert D._pieces_too_small(small) and not D._pieces_too_small(large)
+
+
+def test_piece_warning_says_how_large_the_copies_are():
+    s = {"structure_content": 0.8, "exemplar_std": 0.2, "piece_ratio": 0.5, "recognisability": 0.3,
+         "correlation_width": 12.0, "structure_factor": 1}
+    line = D.describe_flags(D.flags_from_scores(s), s, method="graphcut")
+    assert "copies about 6 px across" in line and "correlation width, 12 px" in line
+    assert line.endswith("try a patch of at least one texture element")
