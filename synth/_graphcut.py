@@ -424,7 +424,9 @@ def graphcut(
         whose short side is under ``WHOLE_MIN_SIDE`` (160) px a fixed patch of
         half its side (measured: lower seam cost and better coherence on the
         bundled pebbles and 10 small ../shared textures); with a guide the
-        former default ``min(64, half the exemplar side)``. A patch larger than the exemplar is
+        former default ``min(64, half the exemplar side)``, and so for hole filling
+        (``mask``), where a patch is matched against the known pixels around the
+        hole. A patch larger than the exemplar is
         clamped to it with a :class:`~texcore.params.ClampWarning` (recorded in
         ``diagnostics["clamped"]``); one larger than the output is cropped to it
         (tileable: output side - 1).
@@ -580,7 +582,7 @@ def _resolve_sizes(job: Job, whole: bool = True):
         wh, ww = min(cy + 2 * my, h, lim_h), min(cx + 2 * mx, w, lim_w)
         return wh, ww, my, mx, (cy, cx)
     elif patch is None:
-        # Guided synthesis keeps the former default, min(64, half the side).
+        # Guided synthesis and hole filling: min(64, half the side).
         ph = min(64, max(1, h // 2)) if h > 2 else h
         pw = min(64, max(1, w // 2)) if w > 2 else w
         ph, pw = min(ph, h), min(pw, w)
@@ -618,7 +620,12 @@ def _core(job: Job, guide=None) -> Output:
     # are recomputed (about 800 MB at 2048x2048 RGB, measured).
     check_memory(H * W * (32 * C + 100) + (H * W * 8 * (2 * feather + 1) ** 2 if feather else 0),
                  what=f"a {W}x{H} graph-cut output", allow_large=job.allow_large)
-    wh, ww, ov_y, ov_x, claim = _resolve_sizes(job, whole=guide is None)
+    # A hole fill matches a patch against the known pixels around it, so it needs a
+    # patch local to the hole's border: a whole-image translation is matched over
+    # the whole image and cut along the hole's border (bench_holes.py: a border
+    # jump 4.4-8.5x the photo's own steps, against 1.5-2.7x with 64 px patches).
+    wh, ww, ov_y, ov_x, claim = _resolve_sizes(job, whole=guide is None and job.mask is None)
+    whole = claim is not None
     blend, blend_scale = p["blend"], p["blend_scale"]
     hole = job.mask
     if hole is not None and tileable:
@@ -773,7 +780,7 @@ def _core(job: Job, guide=None) -> Output:
         source=src,
         seam_cost=seam,
         params={
-            "patch": "whole" if claim is not None and p["patch"] is None else [int(wh), int(ww)],
+            "patch": "whole" if whole else [int(wh), int(ww)],
             "overlap": [int(ov_y), int(ov_x)],
             "placement": placement,
             "k": float(k),

@@ -195,7 +195,8 @@ GRAPHCUT = MethodSpec(
     (
         Param("patch", "int_or_pair", None, "fixed patch side in pixels", low=1, metavar="N",
               default_text="the whole exemplar at a translation, a third of its side claimed per "
-              "patch; half the side for an exemplar under 160 px"),
+              "patch; half the side for an exemplar under 160 px; min(64, half the side) for "
+              "hole filling"),
         Param("overlap", "int", None, "overlap of neighbouring patches in pixels, < patch", low=0,
               metavar="N", default_text="a third of a fixed patch; half the claim for the whole exemplar"),
         Param("placement", "choice", "entire", "patch placement strategy", choices=PLACEMENTS),

@@ -165,3 +165,17 @@ def test_hole_fill_blend_hides_the_border_and_never_reads_the_hole(method):
     other = img.copy()
     other[hole] = 1.0
     assert fn(other, None, mask=hole, seed=0).image.tobytes() == res.image.tobytes()
+
+
+def test_graphcut_hole_fill_matches_patches_local_to_the_hole():
+    import skimage.data
+
+    img = np.ascontiguousarray(skimage.data.brick()[156:356, 156:356].astype(np.float32) / 255)
+    yy, xx = np.mgrid[0:200, 0:200]
+    hole = (yy - 100) ** 2 + (xx - 95) ** 2 < 45 ** 2
+    local = graphcut(img, None, mask=hole, seed=0, blend="none")
+    assert local.params["patch"] == [64, 64]            # min(64, half the side), not the whole image
+    # A window of the whole image is matched over all of it, not at the hole's border,
+    # and the cut there is forced along the border: its step is twice the local patch's.
+    wide = graphcut(img, None, mask=hole, seed=0, blend="none", patch=200)
+    assert _border_jump(local.image[..., None], hole) < 0.5 * _border_jump(wide.image[..., None], hole)
