@@ -4,22 +4,28 @@ from __future__ import annotations
 import dataclasses
 import time
 
+from texcore.progress import progress_bar
+
 from . import detect
 from .result import SynthesisResult
 
 
-def finish(result: SynthesisResult, exemplar, started: float, *, judged_source=None) -> SynthesisResult:
+def finish(result: SynthesisResult, exemplar, started: float, *, judged_source=None,
+           progress: bool = False) -> SynthesisResult:
     """Attach the failure flags and the wall time since ``started`` (perf_counter).
 
     ``judged_source`` replaces ``result.source`` for the detectors: the cut's
     provenance before a seam blend (Poisson or feathering), whose blended pixels
     have no single source; the seams are then judged on the blended image along
-    that cut (``detect_failures(..., blended=True)``).
+    that cut (``detect_failures(..., blended=True)``). ``progress``: a bar of its
+    own (seconds at 4096x4096).
     """
     t = time.perf_counter()
     judged = result if judged_source is None else dataclasses.replace(result, source=judged_source)
-    # Looked up at call time, so tests and benchmarks can time the method alone.
-    result.flags = detect.detect_failures(judged, exemplar, blended=judged_source is not None)
+    with progress_bar(detect.SCORE_STEPS, "checking for failures", progress) as bar:
+        # Looked up at call time, so tests and benchmarks can time the method alone.
+        result.flags = detect.detect_failures(judged, exemplar, blended=judged_source is not None,
+                                              progress=bar)
     result.diagnostics["detect_seconds"] = time.perf_counter() - t
     result.elapsed = time.perf_counter() - started
     return result

@@ -193,7 +193,7 @@ def run_method(spec: MethodSpec, core, exemplar, size, *, seed, tileable, channe
         seam_cost=out.seam_cost,
     )
     result = finish(result, restore_layout(job.exemplar, was_2d), t0,
-                    judged_source=out.judged_source)
+                    judged_source=out.judged_source, progress=job.progress)
     # The detectors read (H, W, C); the caller gets their own channel axis back.
     result.image = restore_layout(out.image, was_2d, channel_axis)
     return result

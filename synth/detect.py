@@ -481,7 +481,11 @@ def _piece_scores(distance: float, ex: np.ndarray) -> dict:
     return {"correlation_width": width, "piece_ratio": min(1e6, side / width) if width > 0 else 1e6}
 
 
-def failure_scores(result, exemplar, *, blended: bool = False) -> dict:
+#: Steps :func:`failure_scores` reports to a progress bar: garbage, structure, seams, copies.
+SCORE_STEPS = 4
+
+
+def failure_scores(result, exemplar, *, blended: bool = False, progress=None) -> dict:
     """The numbers behind :func:`detect_failures` (JSON-friendly floats and ints).
 
     Parameters
@@ -496,6 +500,8 @@ def failure_scores(result, exemplar, *, blended: bool = False) -> dict:
         ``result.image`` was blended along the cut ``result.source`` records
         (its pixels are no longer the copies): seams are scored on the image
         along the cut (``M_vis`` of :mod:`synth.seams`), not on the copies.
+    progress : tqdm-like, optional
+        Its ``update(n)`` is called after each of the :data:`SCORE_STEPS` groups of scores.
 
     Returns
     -------
@@ -543,11 +549,14 @@ def failure_scores(result, exemplar, *, blended: bool = False) -> dict:
         H, W = src.shape[:2]
         yy, xx = np.mgrid[0:H, 0:W]
         filled = ~((src[..., 0] == yy) & (src[..., 1] == xx))
+    step = progress.update if progress is not None else (lambda n: None)
     scores = _garbage_scores(out, ex, tileable=tileable, ex_tileable=ex_tileable,
                              query_mask=filled)
+    step(1)
     # A fill is judged against the known part of its image only (see fill_structure_scores).
     known = ~filled if filled is not None and ex.shape == out.shape else None
     scores.update(structure_scores(out, ex, query_mask=filled, known=known))
+    step(1)
     # What the hole held in the input is no texture (often paint or zeros): the
     # seam costs read exemplar pixels next to the sources, which may lie in the
     # hole, so they, the exemplar's neighbour steps and its recognisability are
@@ -558,6 +567,7 @@ def failure_scores(result, exemplar, *, blended: bool = False) -> dict:
     if src is not None:
         scores.update(_seam_scores(src, seen, tileable=tileable, ex_tileable=ex_tileable,
                                    image=out if blended else None))
+        step(1)
         scores.update(_copy_scores(src, ex.shape, ex_tileable=ex_tileable, hole=hole,
                                    large_share=large_copy_share(rec)))
     else:
@@ -567,6 +577,7 @@ def failure_scores(result, exemplar, *, blended: bool = False) -> dict:
                       output_fits=0, large_copy_share=large_copy_share(rec), piece_distance=-1.0)
     scores["verbatim_visible"] = scores["verbatim_share"] * visibility_factor(rec)
     scores.update(_piece_scores(scores.get("piece_distance", -1.0), ex))
+    step(1 if src is not None else 2)
     scores["exemplar_std"] = float(seen.std())
     me = diag.get("mean_error")
     if isinstance(me, (int, float, np.floating, np.integer)) and not isinstance(me, bool):
@@ -610,7 +621,7 @@ def flags_from_scores(scores: dict) -> dict:
     }
 
 
-def detect_failures(result, exemplar, *, blended: bool = False) -> dict:
+def detect_failures(result, exemplar, *, blended: bool = False, progress=None) -> dict:
     """Flag garbage, visible seams, verbatim copying and repetition in a result.
 
     Cheap enough to run at the end of every synthesis: a fixed number of patch
@@ -626,6 +637,8 @@ def detect_failures(result, exemplar, *, blended: bool = False) -> dict:
     blended : bool
         The image was blended along the cut ``result.source`` records (see
         :func:`failure_scores`).
+    progress : tqdm-like, optional
+        Advanced by one after each group of scores (:data:`SCORE_STEPS` in all).
 
     Returns
     -------
@@ -654,7 +667,7 @@ def detect_failures(result, exemplar, *, blended: bool = False) -> dict:
     >>> detect_failures(SynthesisResult(np.tile(noise, (4, 4)), tiled.source, "tile"), noise)["repetition"]
     False
     """
-    scores = failure_scores(result, exemplar, blended=blended)
+    scores = failure_scores(result, exemplar, blended=blended, progress=progress)
     diag = getattr(result, "diagnostics", None)
     if isinstance(diag, dict):
         # Kept with the result so the CLI and report can explain a flag without

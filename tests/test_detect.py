@@ -547,3 +547,38 @@ def test_a_non_stationary_exemplar_is_flagged_structure_unless_the_output_is_a_c
     # A stationary exemplar's shuffle is judged by the other scores only.
     peb = sample("pebbles")
     assert D.failure_scores(block_shuffle(peb, (192, 192), 16), peb)["exemplar_nonstationarity"] < 1.0
+
+
+def test_failure_check_has_its_own_progress_bar(monkeypatch):
+    """The detectors take seconds at 4096: a synthesis with progress=True shows a bar that
+    reaches its total over the score groups, and none without it."""
+    import synth._finish as fin
+
+    bars = []
+
+    class Bar:
+        def __init__(self, total, desc, enabled):
+            self.total, self.desc, self.enabled, self.n = total, desc, enabled, 0
+            bars.append(self)
+
+        def update(self, k):
+            self.n += k
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+    monkeypatch.setattr(fin, "progress_bar", Bar)
+    ex = sample("pebbles")[:32, :32]
+    for progress in (True, False):
+        synth.quilt(ex, 48, block=12, seed=0, progress=progress)
+        bar = bars[-1]
+        assert bar.enabled is progress and bar.n == bar.total == D.SCORE_STEPS
+    # Without provenance the seam and copy groups are skipped, and the bar still ends full.
+    r = synth.quilt(ex, 48, block=12, seed=0)
+    r.source = None
+    bar = Bar(D.SCORE_STEPS, "", True)
+    D.failure_scores(r, ex, progress=bar)
+    assert bar.n == D.SCORE_STEPS
