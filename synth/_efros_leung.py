@@ -695,12 +695,9 @@ def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
     exemplar_tileable : bool
         Candidate windows wrap around the exemplar (all h x w centres).
     blend : {"auto", "none", "poisson"}
-        Gradient-domain blending of the seams between copies (:mod:`synth.blend`;
-        Perez, Gangnet and Blake 2003). ``"auto"`` blends a hole fill (``mask``):
-        the known pixels cannot move to meet it, so the low-frequency step at the
-        hole's border is spread into the fill (the known pixels stay bit-identical).
-        ``"poisson"`` blends plain synthesis too. Blended pixels get
-        ``source = -1``; the detectors judge the blended image along the cut.
+        Gradient-domain blending of the seams (:mod:`synth.blend`): ``"auto"`` a hole
+        fill's, whose known pixels (kept bit-identical) cannot move to meet it;
+        ``"poisson"`` every output's; blended pixels get ``source = -1``.
     mask : array_like of bool, (h, w), optional
         Hole filling: True marks the pixels of ``exemplar`` to synthesize, from the
         windows lying wholly in its unmasked pixels (ValueError when there are

@@ -643,12 +643,9 @@ def pixel_fast(
         (default 24; capped at ``window**2 * C``). The share of neighbourhood
         variance kept is ``diagnostics["pca_variance"]``.
     blend : {"auto", "none", "poisson"}
-        Gradient-domain blending of the seams between copies (:mod:`synth.blend`;
-        Perez, Gangnet and Blake 2003). ``"auto"`` blends a hole fill (``mask``):
-        the known pixels cannot move to meet it, so the low-frequency step at the
-        hole's border is spread into the fill (the known pixels stay bit-identical).
-        ``"poisson"`` blends plain synthesis too. Blended pixels get
-        ``source = -1``; the detectors judge the blended image along the cut.
+        Gradient-domain blending of the seams (:mod:`synth.blend`): ``"auto"`` a hole
+        fill's, whose known pixels (kept bit-identical) cannot move to meet it;
+        ``"poisson"`` every output's; blended pixels get ``source = -1``.
     tileable : bool
         Toroidal output neighbourhoods, so the result wraps seamlessly
         (horizontally and vertically). The origin of the torus is then a
