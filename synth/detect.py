@@ -169,6 +169,7 @@ from texcore import as_image, make_rng
 
 from . import metrics as _m
 from .pieces import correlation_width, piece_distance
+from .staircases import staircase_scores
 from .structure import WINDOW, WINDOWS, downscale, matched_factor, sample_windows, structure_scores
 from .visibility import SEEN, large_copy_share, recognisability, visibility_factor
 
@@ -203,6 +204,10 @@ NONSTATIONARY = 1.0
 #: 1 from the definition (pieces smaller than an element); judged for recognisable
 #: exemplars only (recognisability >= synth.visibility.SEEN): small copies of grain look like grain.
 PIECES = 1.0
+#: staircase_ratio (the output's edge length in staircases over the exemplar's in short steps of
+#: any kind, synth.staircases) above which straight edges turned wavy; judged only for an exemplar
+#: whose edges are straight. 1 from the definition (staircases are made of short steps).
+STAIRCASES = 1.0
 #: Coarse contrast of the output below this share of the exemplar's: structure dissolved.
 COARSE_CONTRAST = 0.75
 #: Exemplars whose coarse contrast is under this share of their contrast have no
@@ -556,6 +561,10 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
     # A fill is judged against the known part of its image only (see fill_structure_scores).
     known = ~filled if filled is not None and ex.shape == out.shape else None
     scores.update(structure_scores(out, ex, query_mask=filled, known=known))
+    if known is None:
+        scores.update(staircase_scores(out, ex))
+    else:  # a fill's exemplar is its own image, hole included: not judged
+        scores.update(exemplar_stub_share=-1.0, staircase_share=-1.0, staircase_ratio=-1.0)
     step(1)
     # What the hole held in the input is no texture (often paint or zeros): the
     # seam costs read exemplar pixels next to the sources, which may lie in the
@@ -614,7 +623,8 @@ def flags_from_scores(scores: dict) -> dict:
             or scores.get("structure_ratio", 0.0) > structure_limit
             or scores.get("structure_tail", 0.0) > STRUCTURE_TAIL
             or scores.get("coarse_contrast", 1.0) < COARSE_CONTRAST
-            or _pieces_too_small(scores))),
+            or _pieces_too_small(scores)
+            or scores.get("staircase_ratio", -1.0) > STAIRCASES)),
         "verbatim": bool(copies_visible and scores.get("verbatim_visible", 0.0) > THRESHOLDS["verbatim"]),
         "repetition": bool(visible and not periodic
                            and scores.get("repeated_share", 0.0) > THRESHOLDS["repetition"]),
@@ -760,6 +770,10 @@ into fine grain): try quilting or graph cut with a block or patch of at least on
                 f"{s['piece_ratio'] * width * f:.0f} px across, smaller than the exemplar's elements (its "
                 f"correlation width, {width * f:.0f} px): each element is pieced together from parts of "
                 "different ones")
+        elif s.get("staircase_ratio", -1.0) > STAIRCASES:
+            add("structure", "structure broken", f"{100 * s['staircase_share']:.0f}% of the output's edges are "
+                f"staircases, {s['staircase_ratio']:.1f}x the exemplar's short steps: its straight edges "
+                "and corners turned wavy")
         else:
             add("structure", "structure broken", "")
     if flags.get("verbatim"):

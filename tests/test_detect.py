@@ -582,3 +582,46 @@ def test_failure_check_has_its_own_progress_bar(monkeypatch):
     bar = Bar(D.SCORE_STEPS, "", True)
     D.failure_scores(r, ex, progress=bar)
     assert bar.n == D.SCORE_STEPS
+
+
+def _checker_rgb(h, w, wave=0.0):
+    """An 8 px checkerboard (0.2 / 0.8), its edges displaced by a sine of ``wave`` px (period 12 px)."""
+    yy, xx = _grid(h, w)
+    wy = yy + np.round(wave * np.sin(xx * np.pi / 6))
+    wx = xx + np.round(wave * np.sin(yy * np.pi / 6))
+    g = ((wy // 8 + wx // 8) % 2) * 0.6 + 0.2
+    return np.repeat(g[..., None], 3, -1).astype(np.float32)
+
+
+def test_staircase_ratio_sees_straight_edges_turned_wavy():
+    # A checkerboard's edges are straight runs of 8 px: no stubs at all; a 1 px
+    # wave turns them into staircases of one-pixel steps.
+    ex = _checker_rgb(64, 64)
+    straight = D.failure_scores(SynthesisResult(_checker_rgb(192, 192), None, "tile"), ex)
+    wavy = D.failure_scores(SynthesisResult(_checker_rgb(192, 192, wave=1.0), None, "wavy"), ex)
+    assert straight["exemplar_stub_share"] == 0.0
+    assert straight["staircase_ratio"] == 0.0 and not D.flags_from_scores(straight)["structure"]
+    assert wavy["staircase_ratio"] > D.STAIRCASES
+    assert D.flags_from_scores(wavy)["structure"]
+
+
+def test_staircase_rule_raises_structure_above_one_only():
+    ex = _checker_rgb(64, 64)
+    s = D.failure_scores(SynthesisResult(_checker_rgb(192, 192), None, "tile"), ex)
+    assert not D.flags_from_scores(dict(s, staircase_ratio=0.9))["structure"]
+    assert D.flags_from_scores(dict(s, staircase_ratio=1.1))["structure"]
+    line = D.describe_flags(D.flags_from_scores(dict(s, staircase_ratio=3.0, staircase_share=0.06)),
+                            dict(s, staircase_ratio=3.0, staircase_share=0.06))
+    assert "6% of the output's edges are staircases, 3.0x" in line
+
+
+def test_staircases_are_not_judged_for_exemplars_without_straight_edges():
+    # Pebbles' outlines are curved and noise's edges are everywhere: stubs are
+    # their own edges (stub share over 1/4), so staircases say nothing there.
+    from synth.staircases import STRAIGHT, staircase_scores
+
+    for ex in (sample("pebbles"), np.random.default_rng(3).random((64, 64, 3), dtype=np.float32)):
+        ex = ex if ex.ndim == 3 else ex[..., None]
+        s = staircase_scores(ex, ex)
+        assert s["exemplar_stub_share"] >= STRAIGHT
+        assert s["staircase_ratio"] == -1.0

@@ -152,3 +152,20 @@ def test_white_noise_copies_are_invisible(method):
     ex = np.random.default_rng(7).random((64, 64), dtype=np.float32)
     r = run(ex, 192, method)
     assert raised(r) == set()
+
+
+def test_pixel_fast_turning_the_blue_squares_wavy_is_flagged_structure():
+    # Pixel-fast rebuilds the squares' straight edges as staircases along its cut
+    # lines (benchmarks/stability.py, squares-pf); graph cut keeps them straight
+    # (cut and smeared squares: seams, squares-gc). The squares' own edges are
+    # straight runs (stub share about 0.02).
+    ex = shared_texture("bluesquares", crop=64)
+    pf, gc = run(ex, 256, "pixel-fast"), run(ex, 256, "graphcut")
+    sp, sg = pf.diagnostics["failure_scores"], gc.diagnostics["failure_scores"]
+    from synth.staircases import staircase_scores
+
+    itself = staircase_scores(ex, ex)["staircase_ratio"]
+    assert sp["staircase_ratio"] > 1 > sg["staircase_ratio"]
+    assert sp["staircase_ratio"] > 2 * max(sg["staircase_ratio"], itself)
+    assert "structure" in raised(pf)
+    assert "structure" not in raised(gc)
