@@ -5,8 +5,11 @@ the synthesis time without the detectors, the detectors' time
 (``detect_seconds``, measured inside the run) and its share; the structure
 score's own part is timed separately on the same result, and so is the piece score's
 (:mod:`synth.pieces`: the cut distance on the copy labels and the exemplar's
-correlation width; the labels themselves are the copy scores'). Prints a table and
-writes benchmarks/results/bench_detect.json.
+correlation width; the labels themselves are the copy scores'), and so is the staircase
+score's (:mod:`synth.staircases`) twice: against the pebbles exemplar, whose edges are not
+straight, so only the exemplar is read (``stairs s``), and against a 128 px checkerboard, whose
+edges are, so the output's windows are read too (``stairs full s``, its cost when it judges).
+Prints a table and writes benchmarks/results/bench_detect.json.
 
     python benchmarks/bench_detect.py [--sizes 1024 2048] [--methods quilting graphcut pixel-fast]
 """
@@ -24,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import synth  # noqa: E402
-from synth import detect, metrics, pieces, structure  # noqa: E402
+from synth import detect, metrics, pieces, staircases, structure  # noqa: E402
 from texsynth.bundled import load_sample  # noqa: E402
 
 
@@ -36,11 +39,13 @@ def main(argv=None) -> int:
                     help="methods (default: %(default)s)")
     args = ap.parse_args(argv)
     ex = np.ascontiguousarray(np.tile(load_sample("pebbles"), (2, 2, 1))[:128, :128])
+    yy, xx = np.mgrid[0:128, 0:128]
+    checker = np.repeat((((yy // 8 + xx // 8) % 2) * 0.6 + 0.2)[..., None], ex.shape[2], -1).astype(np.float32)
     rows = []
     # One small run first, so that one-time imports (scikit-image's labelling, cv2) are not timed.
     synth.synthesize(ex, (160, 160), method="quilting", seed=0)
     print(f"{'method':11s} {'out':>5s} {'synthesis s':>11s} {'detect s':>9s} {'share':>6s} "
-          f"{'structure s':>11s} {'pieces s':>8s}")
+          f"{'structure s':>11s} {'pieces s':>8s} {'stairs s':>8s} {'stairs full s':>13s}")
     for side in args.sizes:
         for method in args.methods:
             res = synth.synthesize(ex, (side, side), method=method, seed=0)
@@ -56,10 +61,17 @@ def main(argv=None) -> int:
             pieces.piece_distance(labels)
             pieces.correlation_width(ex)
             pc = time.perf_counter() - t
+            stairs = []
+            for e in (ex, checker):
+                staircases._CACHE.clear()  # the exemplar's edges are cached by content: time them too
+                t = time.perf_counter()
+                staircases.staircase_scores(out, e)
+                stairs.append(time.perf_counter() - t)
             rows.append({"method": method, "side": side, "synthesis_s": syn, "detect_s": det,
-                         "share": det / (syn + det), "structure_s": st, "pieces_s": pc})
+                         "share": det / (syn + det), "structure_s": st, "pieces_s": pc,
+                         "staircases_s": stairs[0], "staircases_full_s": stairs[1]})
             print(f"{method:11s} {side:5d} {syn:11.2f} {det:9.2f} {det / (syn + det):6.1%} {st:11.2f} "
-                  f"{pc:8.3f}")
+                  f"{pc:8.3f} {stairs[0]:8.3f} {stairs[1]:13.3f}")
     print("share = detect / (synthesis + detect); exemplar 128x128 RGB (pebbles, tiled); one run each, "
           "after a warm-up run")
     out = ROOT / "benchmarks" / "results"

@@ -293,7 +293,7 @@ def photo_table(make: bool) -> list[dict]:
     rows = []
     print("\nphoto set (1024x1024 from 256-512 px photos, seed 0; structure judged by eye, other flags listed)")
     print(f"{'photo':11s} {'method':18s} {'f':>2s} {'visible':8s} {'raised':8s} {'detected':11s} "
-          f"{'strc':>5s} {'tail':>5s} {'ctr':>5s} {'cont':>5s} {'pcs':>6s}  other flags")
+          f"{'strc':>5s} {'tail':>5s} {'ctr':>5s} {'cont':>5s} {'pcs':>6s} {'stair':>6s}  other flags")
     for photo, method, broken, why in PHOTO_LABELS:
         if photo not in exs:
             continue
@@ -315,7 +315,7 @@ def photo_table(make: bool) -> list[dict]:
         print(f"{photo:11s} {method:18s} {s.get('structure_factor', 1):2d} {'broken' if broken else '-':8s} "
               f"{'broken' if raised else '-':8s} {row['detected']:11s} {s['structure_ratio']:5.2f} "
               f"{s['structure_tail']:5.2f} {s['coarse_contrast']:5.2f} {s['structure_content']:5.2f} "
-              f"{s.get('piece_ratio', -1):6.2f}  "
+              f"{s.get('piece_ratio', -1):6.2f} {s.get('staircase_ratio', -1):6.2f}  "
               f"{','.join(row['other_flags']) or '-'}")
     for row in rows:
         print(f"  {row['photo'] + '/' + row['method']:30s} {row['note']}")
@@ -397,7 +397,7 @@ def failure_table(title: str, case_list: list[dict], exs: dict, montage_path=Non
     print(f"\n{title}")
     hdr = (f"{'case':16s} {'method':11s} {'setting':24s} {'out':>4s} {'visible':24s} "
            f"{'raised':30s} {'detected':11s} {'garb':>5s} {'seam':>5s} {'strc':>5s} {'tail':>5s} "
-           f"{'ctr':>5s} {'ns':>5s} {'pcs':>5s} {'verb':>5s} {'rep':>5s} {'recog':>5s} {'s':>5s}")
+           f"{'ctr':>5s} {'ns':>5s} {'pcs':>5s} {'stair':>5s} {'verb':>5s} {'rep':>5s} {'recog':>5s} {'s':>5s}")
     print(hdr)
     for case in case_list:
         row, res = run_row(case, exs)
@@ -408,7 +408,8 @@ def failure_table(title: str, case_list: list[dict], exs: dict, montage_path=Non
               f"{row['detected']:11s} {s.get('garbage_ratio', 0):5.2f} {s.get('seam_ratio', 0):5.2f} "
               f"{s.get('structure_ratio', 0):5.2f} {s.get('structure_tail', 0):5.2f} "
               f"{s.get('coarse_contrast', 1):5.2f} {s.get('exemplar_nonstationarity', 0):5.2f} "
-              f"{s.get('piece_ratio', -1):5.2f} {s.get('verbatim_visible', 0):5.2f} "
+              f"{s.get('piece_ratio', -1):5.2f} {s.get('staircase_ratio', -1):5.2f} "
+              f"{s.get('verbatim_visible', 0):5.2f} "
               f"{s.get('repeated_share', 0):5.2f} {s.get('recognisability', 0):5.2f} {row['time_s']:5.1f}")
         if montage_path:
             shots.append({"exemplar": exs[case["exemplar"]], "output": res.image,
@@ -461,6 +462,8 @@ def main(argv=None) -> int:
           "structure_content >= 0.4), ns = exemplar_nonstationarity (> 1: the exemplar's halves differ more than random "
           "patches of it, structure flagged unless the output is a crop), pcs = piece_ratio (copy piece side over "
           "the exemplar's correlation width; < 1 raises structure when recog >= 0.2; -1 not measured), "
+          "stair = staircase_ratio (output edge length in staircases over the exemplar's short steps; > 1 "
+          "raises structure; -1: the exemplar's edges are not straight, not judged), "
           "verb = verbatim_visible (> 0.5), rep = repeated_share of recognisable "
           "copies (> 0.5), recog = recognisability; s = seconds")
     print("photo = skimage.data.camera() crop, standing in for a non-stationary photo "

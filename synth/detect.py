@@ -114,7 +114,9 @@ structure_ratio, structure_tail, coarse_contrast
     then pieced together from parts of different ones, while every piece is
     real content and the coarse patches stay close to the exemplar's (slats
     cut into 6 px pieces of grain, a brick corner rebuilt from smaller
-    patches). The labels these were checked on
+    patches); or when an exemplar whose edges are straight has them turned
+    into staircases (``staircase_ratio`` > ``STAIRCASES``, 1: pixel-fast's
+    wavy-edged squares, finer than the 2 px box filter). The labels these were checked on
     (photos at 1024 by four methods, and the 40 small cases) are in
     ``benchmarks/stability.py``.
 piece_ratio, correlation_width
@@ -124,6 +126,15 @@ piece_ratio, correlation_width
     area of the lags where its autocorrelation exceeds 1/4), both at the
     structure scores' matched size; -1 when not measured (no provenance,
     hole filling, under half the output with a known source).
+exemplar_stub_share, staircase_share, staircase_ratio
+    :mod:`synth.staircases`, at the structure scores' matched size and
+    windows: edge elements (pixel steps above the exemplar's 80th
+    percentile) in runs of at most 2 px along the edge are stubs, 8-connected
+    groups of 5 or more stubs are staircases; ``staircase_ratio`` is the
+    output's share of edge elements in staircases over the exemplar's stub
+    share. Judged (else -1) only for an exemplar with straight edges (stub
+    share under 1/4: a checkerboard, tiles, the blue squares pattern, the
+    brick photo; not stone, grass, fur or noise) and not for hole filling.
 
 For hole filling (and ``make_tileable``) the structure scores are those of
 :func:`synth.structure.fill_structure_scores`: the exemplar is the known part
@@ -150,7 +161,9 @@ The seam score is per pixel: a seam that the cut routed through low-cost
 pixels but that breaks a structure (misaligned mortar lines of a brick wall)
 scores near 1; the structure score sees it instead. Structure finer than the
 2 px scale (straight edges turned wavy, at the same coarse contrast) is not
-seen by either (pixel-fast's wavy-edged squares). Broken structure from an exemplar that holds
+seen by either; the staircase score sees it (pixel-fast's wavy-edged squares), but only
+for exemplars whose edges are straight and axis-aligned: wavy edges of a rotated or
+curved pattern are not judged. Broken structure from an exemplar that holds
 about one texture element (a 32 px brick corner: its halves explain each other hardly better
 than random patches, so no ratio over that reference is large) is seen from the provenance
 only (``piece_ratio``), so not in the output of a method without one. Repetition is judged
