@@ -1,7 +1,7 @@
 """Fast pixel synthesizer (``synth.pixel_fast``) against the Rust peer and Efros-Leung.
 
     python benchmarks/bench_pixel_fast.py [--quick] [--peer PATH] [--shared DIR] [--json PATH]
-                                          [--figures DIR]
+                                          [--figures DIR] [--only NAME[,NAME...]]
 
 Everything is measured in one run, side by side, so the ratios are comparable on
 a shared machine:
@@ -35,7 +35,8 @@ completeness: the same from exemplar patches to the nearest output patch
 Prints tables and writes benchmarks/results/pixel_fast.json; ``--figures DIR``
 also writes the before / after / peer picture strips of the structured cases
 (docs/pixel_fast_structured.png, docs/pixel_fast_smoke.png in the README).
-``--quick`` runs tiny sizes as a smoke test.
+``--quick`` runs tiny sizes as a smoke test; ``--only smoke`` (comma-separated
+names) runs just those rows of the main table and skips the other sections.
 """
 from __future__ import annotations
 
@@ -252,6 +253,8 @@ def main(argv=None) -> int:
                     help="the shared textures/materials folder (default: %(default)s)")
     ap.add_argument("--figures", default=None,
                     help="folder for the README's before/after/peer figures (default: none)")
+    ap.add_argument("--only", default=None,
+                    help="comma-separated exemplar names: just those main-table rows (default: all)")
     args = ap.parse_args(argv)
     global SHARED
     shared = Path(args.shared)
@@ -262,6 +265,12 @@ def main(argv=None) -> int:
     windows = (5, 7) if args.quick else (5, 7, 9)
     el_ex, el_out = (24, 32) if args.quick else (48, 64)
     cases = MAIN_CASES[:2] + MAIN_CASES[6:7] if args.quick else MAIN_CASES
+    if args.only:
+        names = args.only.split(",")
+        unknown = sorted(set(names) - {c[0] for c in MAIN_CASES})
+        if unknown:
+            ap.error(f"--only: unknown exemplar {', '.join(unknown)}")
+        cases = [c for c in MAIN_CASES if c[0] in names]
 
     peer = find_peer(args.peer)
     report = {
@@ -329,6 +338,8 @@ def main(argv=None) -> int:
     if args.figures and figures:
         write_figures(Path(args.figures), figures)
 
+    if args.only:
+        return _finish(report, args, peer)
     ex, _ = load("walnut", ex_side)
     print(f"\n== scaling with output area (walnut {ex_side}x{ex_side}, window 7) ==")
     base = None
@@ -371,7 +382,11 @@ def main(argv=None) -> int:
                                          "ours_coherence": c_o, "ratio": c_o / c_el})
         print(f"{name:14s} EL {t_el:6.2f} s coh {c_el:.4f} | ours {t_o:5.2f} s coh {c_o:.4f}"
               f" | ratio {c_o / c_el:.2f}", flush=True)
+    return _finish(report, args, peer)
 
+
+def _finish(report: dict, args, peer) -> int:
+    """Summary line and JSON."""
     if report["main"] and peer:
         main_rows = report["main"]
         sp = {r["exemplar"]: r["speed_ratio"] for r in main_rows}
