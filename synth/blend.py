@@ -56,7 +56,7 @@ BLENDS = ("auto", "none", "poisson")
 #: photos (benchmarks/bench_holes.py): the jump across the hole's border over
 #: the photo's own is 1.3-4.2 unblended, 0.9-2.2 with sigma 2 and 0.7-1.5
 #: with sigma 1, while the fill's contrast 1-6 px inside the border loses
-#: 3-15 % at sigma 1 (the peer's fills: border 1.4-1.6, contrast 0.65-0.92
+#: 3-15 % at sigma 1 (the peer's fills: border 1.3-1.6, contrast 0.69-0.90
 #: of the photo's).
 FILL_SMOOTH = 1.0
 
