@@ -85,11 +85,13 @@ the exemplar's border remain.
 """
 from __future__ import annotations
 
+import os
+
 import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
-from texcore.blas import single_thread_blas
+from texcore.blas import single_thread_blas, use_one_blas_thread
 from texcore.memory import check_memory
 from texcore.params import ParameterError, largest_odd
 from texcore.progress import progress_bar
@@ -109,6 +111,8 @@ __all__ = ["pixel_fast"]
 _MIN_COARSE_SIDE = 12
 #: Pixels scored per vectorised step; bounds the candidate-feature buffer.
 _CHUNK = 1 << 15
+#: Fewest pixels of a sub-pass worth splitting over threads.
+_SPLIT_MIN = 4096
 #: Interleaving of the parallel subpasses (2x2 subsets).
 _SUB = 2
 #: PCA dimensions used for the similarity-set search (a k-d tree is fast only in
@@ -344,6 +348,76 @@ def _exhaustive_best(fc: np.ndarray, lev: _Level, occ: np.ndarray | None,
     return out
 
 
+#: Threads the correction pass splits its pixels over (None: up to 2, the cores there are).
+THREADS: int | None = None
+_POOL: list = []
+
+
+def _threads() -> int:
+    if THREADS is not None:
+        return max(1, int(THREADS))
+    return max(1, min(2, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                      else os.cpu_count() or 1))
+
+
+def _map_chunks(work, n: int) -> None:
+    """``work(slice)`` over ``n`` pixels in chunks of at most ``_CHUNK``, split over
+    :func:`_threads` threads (each on one BLAS thread). Every pixel's candidates
+    read the coordinates as they were before the pass and each chunk writes its
+    own slice, so the result does not depend on the split or the scheduling."""
+    parts = _threads() if n >= _SPLIT_MIN else 1
+    size = min(_CHUNK, -(-n // parts))
+    chunks = [slice(c0, min(c0 + size, n)) for c0 in range(0, n, size)]
+    if parts == 1 or len(chunks) == 1:
+        for sl in chunks:
+            work(sl)
+        return
+    # One pool per process (a forked child cannot use its parent's threads).
+    if not _POOL or _POOL[0][:2] != (parts, os.getpid()):
+        from concurrent.futures import ThreadPoolExecutor
+
+        _POOL[:] = [(parts, os.getpid(), ThreadPoolExecutor(parts, initializer=use_one_blas_thread))]
+    for f in [_POOL[0][2].submit(work, sl) for sl in chunks]:
+        f.result()
+
+
+def _chunk_best(sl: slice, c: dict) -> None:
+    """Best candidate of the sub-pass pixels ``sl`` into ``c["best"]`` (see :func:`_correct`;
+    ``c`` holds the sub-pass's arrays)."""
+    coh, lin_flat, base, lev, pw, k = c["coh"], c["lin_flat"], c["base"], c["lev"], c["pw"], c["k"]
+    occ, off, valid, best, S, yy, xx = c["occ"], c["off"], c["valid"], c["best"], c["S"], c["yy"], c["xx"]
+    kappa, exhaustive = c["kappa"], c["exhaustive"]
+    c0 = sl.start
+    cs = coh[sl]
+    fc = _gather_nb(lin_flat, base[sl], lev, pw) @ lev.axes - lev.mu_proj
+    m = len(cs)
+    cand = np.take(lev.sets, cs, axis=0).reshape(m, 9 * k)
+    # |F - f|^2 = |F|^2 - 2 F.f + |f|^2.
+    fs = np.take(lev.set_feat, cs, axis=0).reshape(m, 9 * k, -1)
+    dist = np.take(lev.set_norm, cs, axis=0).reshape(m, 9 * k)
+    dist -= 2 * np.einsum("nkd,nd->nk", fs, fc)
+    dist += np.einsum("nd,nd->n", fc, fc)[:, None]
+    np.maximum(dist, 0, out=dist)
+    if kappa > 0 and k > 1:
+        # Favour continuing a neighbour's copy (Hertzmann's kappa).
+        dist *= 1 + kappa * lev.penal
+    if occ is not None:
+        dist += np.take(occ, cand)
+    dist[np.repeat(off[sl], k, axis=1)] = np.inf
+    if valid is not None:
+        dist[~valid[cand]] = np.inf
+    if exhaustive:
+        best[sl] = _exhaustive_best(fc, lev, occ, dist, cand)
+        return
+    arg = dist.argmin(axis=1)
+    best[sl] = cand[np.arange(m), arg]
+    if valid is not None:
+        # No valid candidate: the pixel keeps its (valid) coordinate.
+        stuck = c0 + np.flatnonzero(np.isinf(dist[np.arange(m), arg]))
+        best[stuck] = S[yy[stuck], xx[stuck], 0].astype(np.int64) * lev.w \
+            + S[yy[stuck], xx[stuck], 1]
+
+
 def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
              occurrence: float = 0.0, valid=None, free=None, alias=None,
              exhaustive: bool = False):
@@ -397,36 +471,9 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
             off = (qy < 0) | (qy >= lev.h) | (qx < 0) | (qx >= lev.w)
             coh = np.clip(qy, 0, lev.h - 1).astype(np.int64) * lev.w + np.clip(qx, 0, lev.w - 1)
             best = np.empty(len(yy), np.int64)
-            for c0 in range(0, len(yy), _CHUNK):
-                sl = slice(c0, c0 + _CHUNK)
-                cs = coh[sl]
-                fc = _gather_nb(lin_flat, base[sl], lev, pw) @ lev.axes - lev.mu_proj
-                m = len(cs)
-                cand = np.take(lev.sets, cs, axis=0).reshape(m, 9 * k)
-                # |F - f|^2 = |F|^2 - 2 F.f + |f|^2.
-                fs = np.take(lev.set_feat, cs, axis=0).reshape(m, 9 * k, -1)
-                dist = np.take(lev.set_norm, cs, axis=0).reshape(m, 9 * k)
-                dist -= 2 * np.einsum("nkd,nd->nk", fs, fc)
-                dist += np.einsum("nd,nd->n", fc, fc)[:, None]
-                np.maximum(dist, 0, out=dist)
-                if kappa > 0 and k > 1:
-                    # Favour continuing a neighbour's copy (Hertzmann's kappa).
-                    dist *= 1 + kappa * lev.penal
-                if occ is not None:
-                    dist += np.take(occ, cand)
-                dist[np.repeat(off[sl], k, axis=1)] = np.inf
-                if valid is not None:
-                    dist[~valid[cand]] = np.inf
-                if exhaustive:
-                    best[sl] = _exhaustive_best(fc, lev, occ, dist, cand)
-                    continue
-                arg = dist.argmin(axis=1)
-                best[sl] = cand[np.arange(m), arg]
-                if valid is not None:
-                    # No valid candidate: the pixel keeps its (valid) coordinate.
-                    stuck = c0 + np.flatnonzero(np.isinf(dist[np.arange(m), arg]))
-                    best[stuck] = S[yy[stuck], xx[stuck], 0].astype(np.int64) * lev.w \
-                        + S[yy[stuck], xx[stuck], 1]
+            ctx = dict(coh=coh, lin_flat=lin_flat, base=base, lev=lev, pw=pw, k=k, occ=occ, off=off,
+                       valid=valid, best=best, S=S, yy=yy, xx=xx, kappa=kappa, exhaustive=exhaustive)
+            _map_chunks(lambda sl, c=ctx: _chunk_best(sl, c), len(yy))
             if stats is not None:
                 coherent_hits += float(((coh == best[:, None]) & ~off).any(axis=1).sum())
             S[yy, xx, 0] = best // lev.w

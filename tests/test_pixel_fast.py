@@ -411,3 +411,24 @@ def test_progress_bar_moves_within_levels_and_ends_full(monkeypatch):
     assert sum(bar.steps) == bar.total
     # Coarse to fine: 16x16 four passes (the coarsest gets two more), 32x32 and 64x64 two each.
     assert bar.steps == [16 * 16] * 4 + [32 * 32] * 2 + [64 * 64] * 2
+
+
+def test_threads_split_the_correction_without_changing_a_byte(monkeypatch):
+    """Each sub-pass pixel's candidates read the coordinates from before the pass and each
+    chunk writes its own slice, so splitting over threads (in small chunks here, so that
+    every level splits) gives the bytes of one thread, masks and holes included."""
+    import synth._pixel_fast as impl
+
+    ex = sample("pebbles")[:48, :48]
+    hole = np.zeros((48, 48), bool)
+    hole[10:30, 12:34] = True
+    runs = {}
+    for threads in (1, 2):
+        monkeypatch.setattr(impl, "THREADS", threads)
+        monkeypatch.setattr(impl, "_SPLIT_MIN", 64)
+        monkeypatch.setattr(impl, "_CHUNK", 97)
+        runs[threads] = (pixel_fast(ex, 96, seed=3).image.tobytes(),
+                         pixel_fast(ex, 80, seed=1, tileable=True, candidates=4).image.tobytes(),
+                         pixel_fast(ex, None, mask=hole, seed=2).image.tobytes())
+    assert runs[1] == runs[2]
+    assert impl._POOL and impl._POOL[0][0] == 2        # the split ran on a pool of two
