@@ -174,11 +174,11 @@ a few percent of the output may be missed.
 """
 from __future__ import annotations
 
-import hashlib
 import math
 
 import numpy as np
 from texcore import as_image, make_rng
+from texcore.cache import BoundedCache, content_key
 
 from . import metrics as _m
 from .pieces import correlation_width, piece_distance
@@ -245,7 +245,7 @@ PERIODIC = 0.1
 
 _LEVEL = 1.0 / 255.0
 # Exemplar references by content: sweeps call the detector on one exemplar many times.
-_REFERENCE_CACHE: dict = {}
+_REFERENCE_CACHE = BoundedCache()
 
 
 def _images(result, exemplar):
@@ -314,15 +314,13 @@ def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None) -> dict:
     dim = p * p * out.shape[2]
     coh = np.sqrt(_m._nearest_ssd(qv, qy, qx, dv, dy, dx) / dim)
 
-    ref_key = (hashlib.blake2b(ex.tobytes(), digest_size=16).digest(), ex.shape, p, step)
+    ref_key = content_key(ex, p, step)
     if ref_key in _REFERENCE_CACHE:
         reference, random_pairs = _REFERENCE_CACHE[ref_key]
     else:
         # Its own generator: the reference depends on the exemplar alone.
-        reference, random_pairs = _reference(ex_a, ex_b, p, step, dim, make_rng(1))
-        if len(_REFERENCE_CACHE) >= 16:
-            _REFERENCE_CACHE.pop(next(iter(_REFERENCE_CACHE)))
-        _REFERENCE_CACHE[ref_key] = (reference, random_pairs)
+        reference, random_pairs = _REFERENCE_CACHE.put(
+            ref_key, _reference(ex_a, ex_b, p, step, dim, make_rng(1)))
     scale = max(reference, 0.1 * random_pairs, 2 * _LEVEL)
     c = float(coh.mean()) if coh.size else 0.0
     cross = _cross_reference(ex, 1 - axis, ref_key)
@@ -373,11 +371,7 @@ def _cross_reference(ex, axis, key):
     p = min(DETECT_PATCH, *a.shape[:2], *b.shape[:2])
     ny, nx = b.shape[0] - p + 1, b.shape[1] - p + 1
     step = max(1, math.ceil(math.sqrt(ny * nx / MAX_DATABASE)))
-    ref, _ = _reference(a, b, p, step, p * p * ex.shape[2], make_rng(2))
-    if len(_REFERENCE_CACHE) >= 16:
-        _REFERENCE_CACHE.pop(next(iter(_REFERENCE_CACHE)))
-    _REFERENCE_CACHE[ck] = ref
-    return ref
+    return _REFERENCE_CACHE.put(ck, _reference(a, b, p, step, p * p * ex.shape[2], make_rng(2))[0])
 
 
 def _reference(ex_a, ex_b, p, step, dim, rng):

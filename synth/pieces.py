@@ -46,9 +46,9 @@ chamfer distance to the cuts).
 """
 from __future__ import annotations
 
-import hashlib
-
 import numpy as np
+
+from texcore.cache import BoundedCache, content_key
 
 __all__ = ["CORRELATION_LEVEL", "correlation_width", "piece_distance"]
 
@@ -58,7 +58,7 @@ CORRELATION_LEVEL = 0.25
 #: (graph cut's blend marks the pixels it changed as unknown).
 MIN_VALID = 0.5
 
-_CACHE: dict = {}
+_CACHE = BoundedCache()
 
 
 def correlation_width(ex: np.ndarray) -> float:
@@ -84,7 +84,7 @@ def correlation_width(ex: np.ndarray) -> float:
     >>> 10 < correlation_width(blocks) < 16
     True
     """
-    key = (hashlib.blake2b(np.ascontiguousarray(ex).tobytes(), digest_size=16).digest(), ex.shape)
+    key = content_key(ex)
     if key in _CACHE:
         return _CACHE[key]
     from scipy import ndimage
@@ -106,10 +106,7 @@ def correlation_width(ex: np.ndarray) -> float:
     else:
         lobe, _ = ndimage.label(cov / cov[L, L] > CORRELATION_LEVEL)
         width = float(np.sqrt((lobe == lobe[L, L]).sum()))
-    if len(_CACHE) >= 16:
-        _CACHE.pop(next(iter(_CACHE)))
-    _CACHE[key] = width
-    return width
+    return _CACHE.put(key, width)
 
 
 def piece_distance(labels: np.ndarray) -> float | None:

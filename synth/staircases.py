@@ -58,9 +58,9 @@ a slanted one short runs, steps, of two).
 """
 from __future__ import annotations
 
-import hashlib
-
 import numpy as np
+
+from texcore.cache import BoundedCache, content_key
 
 from .structure import WINDOW, WINDOWS, downscale, matched_factor, sample_windows
 
@@ -80,7 +80,7 @@ MIN_EDGES = 64
 
 _LEVEL = 1.0 / 255.0
 _VERTICAL = np.array([[0, 1, 0], [0, 1, 0], [0, 1, 0]], bool)
-_CACHE: dict = {}
+_CACHE = BoundedCache()
 
 
 def _steps(img: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -142,7 +142,7 @@ def edge_runs(img: np.ndarray, threshold: float) -> tuple[int, int, int]:
 
 def exemplar_edges(ex: np.ndarray) -> dict:
     """The exemplar's edge threshold, edge element count and stub share (at the size given). Cached."""
-    key = (hashlib.blake2b(np.ascontiguousarray(ex).tobytes(), digest_size=16).digest(), ex.shape)
+    key = content_key(ex)
     if key in _CACHE:
         return _CACHE[key]
     sx, sy = _steps(ex)
@@ -150,10 +150,7 @@ def exemplar_edges(ex: np.ndarray) -> dict:
     t = max(float(np.quantile(steps, EDGE_QUANTILE)) if steps.size else 0.0, 2 * _LEVEL)
     edges, stubs, _ = edge_runs(ex, t)
     info = {"threshold": t, "edges": edges, "stub_share": stubs / edges if edges else 1.0}
-    if len(_CACHE) >= 16:
-        _CACHE.pop(next(iter(_CACHE)))
-    _CACHE[key] = info
-    return info
+    return _CACHE.put(key, info)
 
 
 def staircase_scores(out: np.ndarray, ex: np.ndarray, *, seed: int = 0) -> dict:

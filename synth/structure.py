@@ -77,10 +77,11 @@ Quantization. SIGGRAPH 2000 (texture structure lives at coarse levels).
 """
 from __future__ import annotations
 
-import hashlib
 import math
 
 import numpy as np
+
+from texcore.cache import BoundedCache, content_key
 
 __all__ = ["COARSE_PATCH", "MATCHED_SIDE", "SCALES", "WINDOW", "WINDOWS", "downscale", "exemplar_structure",
            "fill_structure_scores", "matched_factor", "nonstationarity", "sample_windows", "structure_scores"]
@@ -118,7 +119,7 @@ REFERENCE_FLOOR = 0.25
 MATCHED_SIDE = 128
 
 _LEVEL = 1.0 / 255.0
-_CACHE: dict = {}
+_CACHE = BoundedCache()
 
 
 def _box(img: np.ndarray, s: int) -> np.ndarray:
@@ -229,7 +230,7 @@ def exemplar_structure(ex: np.ndarray) -> dict:
         coarse patch distance (``heldout_tail`` its 90th percentile), ``content`` the
         coarse contrast share.
     """
-    key = (hashlib.blake2b(ex.tobytes(), digest_size=16).digest(), ex.shape)
+    key = content_key(ex)
     if key in _CACHE:
         return _CACHE[key]
     sd = _std(ex)
@@ -272,10 +273,7 @@ def exemplar_structure(ex: np.ndarray) -> dict:
             "content": coarse_sd / sd if sd > 0 else 0.0,
             "db": _describe(box, s, p, *db_pos),
         }
-    if len(_CACHE) >= 16:
-        _CACHE.pop(next(iter(_CACHE)))
-    _CACHE[key] = info
-    return info
+    return _CACHE.put(key, info)
 
 
 def nonstationarity(scale_info: dict) -> float:

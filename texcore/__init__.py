@@ -1,5 +1,5 @@
 """The shared base every package imports: image arrays, sizes, argument checks,
-the memory guard, seeds, luminance, progress bars and BLAS threading.
+the memory guard, seeds, luminance, progress bars, BLAS threading and content caches.
 
 Data flows one way: ``texcore`` <- ``synth``, ``mapping``, ``render`` <- ``texsynth``
 (the CLI). ``texcore`` imports none of them.
