@@ -24,7 +24,7 @@ peer's ``--inpaint`` with its defaults), per photo:
 - each of our methods twice: as it ships (``blend="auto"``: a hole fill is
   blended, :mod:`synth.blend`) and its cut alone (``blend="none"``, "(cut)").
 
-Seamless tiles (``synth.make_tileable`` with pixel-fast and quilting; the peer's
+Seamless tiles (``synth.make_tileable`` with pixel-fast, quilting and graph cut; the peer's
 recipe: ``--inpaint`` of the same border band with ``--tiling``), band 50 px:
 - ``seconds``, ``x_peer`` as above;
 - ``wrap_before`` / ``wrap_after``: :func:`synth.metrics.wrap_seam_ratio` of the
@@ -219,7 +219,7 @@ def main(argv=None) -> int:
         if p_img is not None:
             results.append(("texture-synthesis", p_img, p_s,
                             float((_q8(p_img)[~band] == _q8(img)[~band]).mean())))
-        for m, blend in [(m, b) for m in ("pixel-fast", "quilting") for b in ("auto", "none")]:
+        for m, blend in [(m, b) for m in ("pixel-fast", "quilting", "graphcut") for b in ("auto", "none")]:
             t0 = time.perf_counter()
             res = synth.make_tileable(img, args.band, method=m, seed=args.seed, blend=blend)
             dt = time.perf_counter() - t0

@@ -484,7 +484,8 @@ def graphcut(
         Hole filling: True where the exemplar (then the image to repair) is
         synthesized from its known part; the output has its size, known
         pixels are bit-identical hard constraints of every cut and point at
-        themselves in ``source``; hole pixels are never copied.
+        themselves in ``source``; hole pixels are never copied. With
+        ``tileable`` the image is a torus (:func:`synth.make_tileable`).
     exemplar_mask : ndarray of bool, (h, w), optional
         Exemplar pixels never copied: excluded from the claim of every patch
         and hard constraints of every cut.
@@ -628,9 +629,6 @@ def _core(job: Job, guide=None) -> Output:
     whole = claim is not None
     blend, blend_scale = p["blend"], p["blend_scale"]
     hole = job.mask
-    if hole is not None and tileable:
-        raise ParameterError("tileable", "{tileable} cannot be combined with a mask (the output is "
-                             "the input image)")
     if hole is not None and not hole.any():  # warned by the skeleton: the input unchanged
         yy, xx = np.mgrid[0:H, 0:W].astype(np.int32)
         return Output(image=ex.copy(), source=np.stack([yy, xx], -1),

@@ -93,7 +93,7 @@ def make_tileable(
         default ``max(2, min(H, W) // 8)``.
     method : str
         Hole-filling method: ``"pixel-fast"`` (default), ``"quilting"``,
-        ``"efros-leung"`` (slow), or ``"graphcut"`` where it takes a ``mask``.
+        ``"graphcut"`` or ``"efros-leung"`` (slow).
     seed : int or numpy.random.Generator
         Same input, parameters and seed give the same bytes.
     exemplar_mask : array_like of bool, (H, W), optional

@@ -40,7 +40,7 @@ def test_band_mask():
         assert check_band(65, (128, 130)) == 64
 
 
-@pytest.mark.parametrize("method", ["pixel-fast", "quilting"])
+@pytest.mark.parametrize("method", ["pixel-fast", "quilting", "graphcut"])
 @pytest.mark.parametrize("name", ["gravel", "brick"])
 def test_output_tiles_and_is_unchanged_outside_the_band(method, name):
     photo = _photo(name)

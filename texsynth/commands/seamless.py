@@ -11,7 +11,7 @@ from ..clitools import (
     write_image_arg,
 )
 
-METHOD_CHOICES = ("pixel-fast", "quilting", "efros-leung")
+METHOD_CHOICES = ("pixel-fast", "quilting", "graphcut", "efros-leung")
 
 
 def register(subparsers) -> None:
