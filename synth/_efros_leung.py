@@ -12,12 +12,11 @@ definition are in ``docs/efros_leung.md``.
 from __future__ import annotations
 
 import math
-import os
 import time
 
 import numpy as np
 
-from texcore.blas import single_thread_blas, use_one_blas_thread
+from texcore.blas import single_thread_blas, use_one_blas_thread, worker_threads
 from texcore.memory import check_memory
 from texcore.params import ParameterError, largest_odd
 from texcore.progress import progress_bar
@@ -43,12 +42,6 @@ THREADS = None
 _SPLIT_MIN = 1 << 18
 #: Batches timed each way (alternately) at the start of every _PROBE_EVERY.
 _PROBE, _PROBE_EVERY = 24, 400
-
-
-def _threads():
-    if THREADS is not None:
-        return max(1, int(THREADS))
-    return max(1, min(4, os.cpu_count() or 1))
 
 
 # --------------------------------------------------------------------------- setup
@@ -466,7 +459,7 @@ class _Matcher:
         # On a busy machine the threads mostly wait for each other, so both ways
         # are timed on the first batches of every _PROBE_EVERY and the faster
         # one is used until the next probe. The choice never changes the result.
-        parts = _threads() if M * screen.shape[0] >= _SPLIT_MIN else 1
+        parts = worker_threads(THREADS, 4) if M * screen.shape[0] >= _SPLIT_MIN else 1
         cuts = np.linspace(0, M, parts + 1).astype(int)
         self.whole = [(0, screen)]
         self.blocks = [(int(lo), screen[:, lo:hi]) for lo, hi in zip(cuts[:-1], cuts[1:])]

@@ -41,7 +41,7 @@ from texcore.progress import progress_bar
 
 from ._method import Job, Output, run_method
 from .bands import banded
-from .blend import FILL_SMOOTH, blend_seams
+from .blend import blend_seams
 from .masks import smooth_fill
 from .mincut import min_cut
 from .placement import block_origins, choose_offset, masked_ssd, valid_block_costs
@@ -754,8 +754,10 @@ def _core(job: Job, guide=None) -> Output:
                          out=np.empty((H, W, 2), bool)).sum())
     # A grid of c x c copies has 2 / c seam edges per pixel: the mean copy side.
     copy_side = 2.0 * H * W / n_edges if n_edges else float("inf")
-    # Guided output keeps its labels along the cut; a hole fill is blended whatever its ratio.
-    if blend == "auto" and not feather and guide is None and canvas.locked is None:
+    # Guided output keeps its labels along the cut. A hole fill is blended by the method
+    # skeleton, as every method's is (synth._method).
+    fill = canvas.locked is not None
+    if blend == "auto" and not feather and guide is None and not fill:
         from .detect import THRESHOLDS
         from .metrics import seam_visibility
 
@@ -764,11 +766,9 @@ def _core(job: Job, guide=None) -> Output:
     # twice that are changed throughout (washed out, still blocky: measured on
     # 6 px patches of brick), so "auto" leaves such a mosaic as the cut made it.
     auto = ratio is not None and ratio > THRESHOLDS["seams"] and copy_side >= 2 * float(blend_scale)
-    fill = canvas.locked is not None
-    if not feather and (blend == "poisson" or auto or (fill and blend == "auto")):
+    if not feather and not fill and (blend == "poisson" or auto):
         img, src, blended = blend_seams(canvas.img, canvas.src, ex, scale=float(blend_scale),
-                                        tileable=tileable, fixed=canvas.locked, valid=valid,
-                                        smooth=FILL_SMOOTH if fill else 2.0)
+                                        tileable=tileable, valid=valid)
     bar.update(1)
     bar.close()
     was_blended = bool(feather or blended)

@@ -22,7 +22,7 @@ from texcore.params import InputWarning, ParameterError, check_bool, clamp_to_da
 from texcore.seeds import make_rng, seed_record
 
 from ._finish import finish
-from .blend import FILL_SMOOTH, blend_seams
+from .blend import BLEND_SCALE, FILL_SMOOTH, SEAM_SMOOTH, blend_seams
 from .masks import valid_sources
 from .result import SynthesisResult
 from .spec import MethodSpec
@@ -143,16 +143,18 @@ def make_job(spec: MethodSpec, exemplar, size, *, seed=0, tileable=False, channe
 
 
 def _blend(job: Job, out: Output) -> Output:
-    """``blend=`` of a core that does not blend itself: gradient-domain blending of the
-    output's seams (:func:`synth.blend.blend_seams`); the detectors judge the cut."""
+    """``blend=``: gradient-domain blending of the output's seams (:func:`synth.blend.blend_seams`)
+    for every hole fill, and for plain output of a core that has not blended it itself (graph
+    cut's soft-content rule); the detectors judge the cut."""
     mode = job.params.get("blend", "none")
     if mode == "none" or out.judged_source is not None or (mode == "auto" and job.mask is None):
         return out
     fill = job.mask is not None
     valid = valid_sources(job.exemplar.shape[:2], job.mask, job.exemplar_mask)
     img, src, n = blend_seams(out.image, out.source, job.exemplar, tileable=job.tileable,
+                              scale=float(job.params.get("blend_scale", BLEND_SCALE)),
                               fixed=~job.mask if fill else None, valid=valid,
-                              smooth=FILL_SMOOTH if fill else 2.0)
+                              smooth=FILL_SMOOTH if fill else SEAM_SMOOTH)
     diagnostics = dict(out.diagnostics, blended_pixels=int(n))
     return replace(out, image=img, source=src, judged_source=out.source, diagnostics=diagnostics)
 

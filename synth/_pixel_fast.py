@@ -85,13 +85,14 @@ the exemplar's border remain.
 """
 from __future__ import annotations
 
+import functools
 import os
 
 import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
-from texcore.blas import single_thread_blas, use_one_blas_thread
+from texcore.blas import single_thread_blas, use_one_blas_thread, worker_threads
 from texcore.memory import check_memory
 from texcore.params import ParameterError, largest_odd
 from texcore.progress import progress_bar
@@ -353,19 +354,14 @@ THREADS: int | None = None
 _POOL: list = []
 
 
-def _threads() -> int:
-    if THREADS is not None:
-        return max(1, int(THREADS))
-    return max(1, min(2, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
-                      else os.cpu_count() or 1))
 
 
 def _map_chunks(work, n: int) -> None:
     """``work(slice)`` over ``n`` pixels in chunks of at most ``_CHUNK``, split over
-    :func:`_threads` threads (each on one BLAS thread). Every pixel's candidates
+    :data:`THREADS` threads (each on one BLAS thread). Every pixel's candidates
     read the coordinates as they were before the pass and each chunk writes its
     own slice, so the result does not depend on the split or the scheduling."""
-    parts = _threads() if n >= _SPLIT_MIN else 1
+    parts = worker_threads(THREADS, 2) if n >= _SPLIT_MIN else 1
     size = min(_CHUNK, -(-n // parts))
     chunks = [slice(c0, min(c0 + size, n)) for c0 in range(0, n, size)]
     if parts == 1 or len(chunks) == 1:
@@ -381,12 +377,10 @@ def _map_chunks(work, n: int) -> None:
         f.result()
 
 
-def _chunk_best(sl: slice, c: dict) -> None:
-    """Best candidate of the sub-pass pixels ``sl`` into ``c["best"]`` (see :func:`_correct`;
-    ``c`` holds the sub-pass's arrays)."""
-    coh, lin_flat, base, lev, pw, k = c["coh"], c["lin_flat"], c["base"], c["lev"], c["pw"], c["k"]
-    occ, off, valid, best, S, yy, xx = c["occ"], c["off"], c["valid"], c["best"], c["S"], c["yy"], c["xx"]
-    kappa, exhaustive = c["kappa"], c["exhaustive"]
+def _chunk_best(sl: slice, *, coh, lin_flat, base, lev, pw, k, occ, off, valid, best, S, yy, xx,
+                kappa, exhaustive) -> None:
+    """Best candidate of the sub-pass pixels ``sl`` into ``best`` (the arrays of one
+    sub-pass of :func:`_correct`)."""
     c0 = sl.start
     cs = coh[sl]
     fc = _gather_nb(lin_flat, base[sl], lev, pw) @ lev.axes - lev.mu_proj
@@ -471,9 +465,10 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
             off = (qy < 0) | (qy >= lev.h) | (qx < 0) | (qx >= lev.w)
             coh = np.clip(qy, 0, lev.h - 1).astype(np.int64) * lev.w + np.clip(qx, 0, lev.w - 1)
             best = np.empty(len(yy), np.int64)
-            ctx = dict(coh=coh, lin_flat=lin_flat, base=base, lev=lev, pw=pw, k=k, occ=occ, off=off,
-                       valid=valid, best=best, S=S, yy=yy, xx=xx, kappa=kappa, exhaustive=exhaustive)
-            _map_chunks(lambda sl, c=ctx: _chunk_best(sl, c), len(yy))
+            _map_chunks(functools.partial(
+                _chunk_best, coh=coh, lin_flat=lin_flat, base=base, lev=lev, pw=pw, k=k, occ=occ,
+                off=off, valid=valid, best=best, S=S, yy=yy, xx=xx, kappa=kappa, exhaustive=exhaustive),
+                len(yy))
             if stats is not None:
                 coherent_hits += float(((coh == best[:, None]) & ~off).any(axis=1).sum())
             S[yy, xx, 0] = best // lev.w

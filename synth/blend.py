@@ -45,13 +45,18 @@ from texcore.blas import single_thread_blas
 
 from .bands import row_bands, with_next_row
 
-__all__ = ["BLENDS", "FILL_SMOOTH", "seam_residuals", "poisson_correction", "blend_seams"]
+__all__ = ["BLENDS", "BLEND_SCALE", "FILL_SMOOTH", "SEAM_SMOOTH", "seam_residuals", "poisson_correction",
+           "blend_seams"]
 
 #: Blend modes (``blend=``). Graph cut's ``"auto"`` blends a cut whose seam ratio
 #: exceeds the detectors' ``seams`` threshold (soft content); for every method
 #: ``"auto"`` blends a hole fill, whose known pixels cannot move to meet it.
 BLENDS = ("auto", "none", "poisson")
 
+#: Pixels over which a seam's step is spread, by default.
+BLEND_SCALE = 8.0
+#: ``smooth`` of a blend of cuts between copies (see :func:`blend_seams`).
+SEAM_SMOOTH = 2.0
 #: ``smooth`` of a hole fill's blend. Measured on 18 % holes in three 400 px
 #: photos (benchmarks/bench_holes.py): the jump across the hole's border over
 #: the photo's own is 1.3-4.2 unblended, 0.9-2.2 with sigma 2 and 0.7-1.5
@@ -236,8 +241,8 @@ def _solve_fixed(div, lam, fixed, tileable):
     return out
 
 
-def blend_seams(image, source, exemplar, *, scale=8.0, tileable=False, fixed=None, channels=None,
-                smooth=2.0, valid=None):
+def blend_seams(image, source, exemplar, *, scale=BLEND_SCALE, tileable=False, fixed=None, channels=None,
+                smooth=SEAM_SMOOTH, valid=None):
     """Gradient-domain blend of a cut output along its seams.
 
     Parameters

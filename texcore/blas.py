@@ -18,7 +18,7 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["single_thread_blas", "use_one_blas_thread"]
+__all__ = ["single_thread_blas", "use_one_blas_thread", "worker_threads"]
 
 
 @lru_cache(maxsize=1)
@@ -35,6 +35,21 @@ def _set_threads_local():
             fn.argtypes, fn.restype = [ctypes.c_int], ctypes.c_int
             return fn
     return None
+
+
+def worker_threads(requested: int | None, cap: int) -> int:
+    """Threads to split a method's work over: ``requested`` when set, else the cores this
+    process may use, at most ``cap``.
+
+    >>> worker_threads(3, 2)
+    3
+    >>> 1 <= worker_threads(None, 2) <= 2
+    True
+    """
+    if requested is not None:
+        return max(1, int(requested))
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    return max(1, min(cap, cores))
 
 
 def use_one_blas_thread() -> None:
