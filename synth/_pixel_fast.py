@@ -45,8 +45,13 @@ k-nearest-neighbour search (k-d tree) in the leading components, excluding
 each location's own vicinity so the alternatives really lie elsewhere.
 
 At the coarse levels an occurrence penalty (Kaspar et al. 2015) keeps the use
-of the exemplar balanced: a candidate's distance is raised in proportion to how
-often the output already uses its exemplar window, relative to an even use.
+of the exemplar balanced: a candidate's distance is multiplied by one plus a
+weight times how often the output already uses its exemplar window, relative
+to an even use. Multiplied, not added: where every candidate matches almost
+exactly (a flat background), an added penalty chose by usage alone, the full
+search then moved every background pixel to the least-used matching location,
+and the faint fringes growing out of that scattered background joined badly
+(on the smoke image their error was 1.6-1.9x the peer's; now at or below it).
 
 A pixel whose whole window is one verbatim copy already matches its source
 exactly (distance 0, the best possible), so the correction skips it: the work
@@ -63,27 +68,29 @@ nops) for patch coherence error together with the failure detectors of
 :mod:`synth.detect`: one more level or no jitter lowered the coherence error
 further but produced verbatim copies of over half the exemplar (flagged), and
 ``k = 4`` cost about twice the time for no lower error. The appearance space,
-block start and occurrence weight (0.1, coarse levels only) were chosen by a
+block start and occurrence penalty (coarse levels only) were chosen by a
 sweep at 128 -> 256 on 10 exemplars (stochastic, bricks, parquet, grids, panels)
-and a soft 200 px image with a rare colour -> 512, against the Rust peer, for coherence and
-completeness; ``k > 1`` and a 9x9 coarse window were measured there too and
+and a soft 200 px image with a rare colour -> 512, against the Rust peer, for
+coherence and completeness (the penalty's weight, 0.3 since it multiplies, on
+the full benchmark and a 96 px brick -> 192, where 0.1 lost completeness and
+0.5 coherence); ``k > 1`` and a 9x9 coarse window were measured there too and
 did not pay, nor did a feature-distance channel. The coarse full search and
 its bias (x3; x2 was worse than the peer on parquet and a grid of squares) were
 chosen on the full benchmark, 128 -> 512 and 400 -> 1024. See
 ``benchmarks/bench_pixel_fast.py``.
 
 Limits: the exemplar is taken as non-tileable (no ``exemplar_tileable``); on
-small exemplars (48x48 -> 64x64) the patch coherence error was 0.97-1.69x that
+small exemplars (48x48 -> 64x64) the patch coherence error was 0.90-1.72x that
 of exact Efros-Leung (window 11; nops the worst); like every coherence method
 the output is a mosaic of verbatim copies joined at seams, with no blending.
 The block start makes the copies larger; the coarse full search breaks
 most of them up again, but on the 96 and 128 px brick photos -> 512 one copy
 still covers 68-73% of the exemplar (``verbatim`` flag). On the benchmark's soft
-smoke image (400 -> 1024) the coherence error is 1.6x the peer's at seed 0
-(completeness 0.24x): the peer places far less of the rare colour, but our
-seams in the wisps' faint fringes are also worse than its
-(``bench_pixel_fast.py --smoke-seeds 4`` splits the error by content), and a
-few blobs cut straight by the exemplar's border remain.
+smoke image (400 -> 1024) the coherence error is 1.4x the peer's over seeds 0-3
+(completeness better on 3 of 4): split by content (``bench_pixel_fast.py
+--smoke-seeds 4``) its wisps and their faint fringes are at or below the peer's
+error, but it keeps more of the rare colour than the peer, and a few blobs cut
+straight by the exemplar's border remain.
 """
 from __future__ import annotations
 
@@ -124,9 +131,9 @@ _SEARCH_DIMS = 8
 #: Appearance-space dimensions (Lefebvre & Hoppe 2006: PCA of 5x5 colour
 #: neighbourhoods); 0 compares raw colours.
 _APP_DIMS = 8
-#: Weight of the occurrence penalty at the coarse levels (x the level's feature
-#: variance per unit of over-use); see ``_occurrence_penalty``.
-_OCCURRENCE = 0.1
+#: Weight of the occurrence penalty at the coarse levels (relative distance
+#: increase per unit of over-use); see ``_occurrence_penalty``.
+_OCCURRENCE = 0.3
 #: Side of the coarsest level's initial verbatim blocks, as a fraction of the
 #: coarsest exemplar side; see ``_initial_map``.
 _INIT_BLOCK = 0.25
@@ -222,10 +229,6 @@ class _Level:
         self.mu_proj = self.mu @ self.axes
         self.feat = np.ascontiguousarray(nb @ self.axes - self.mu_proj)
         del nb
-        # Feature-space scale of the occurrence penalty: the mean squared
-        # distance of a feature to the exemplar mean.
-        self.scale = float(np.einsum("nd,nd->", self.feat, self.feat, dtype=np.float64)
-                           / max(len(self.feat), 1))
         self.sets = _similarity_sets(
             self.feat[:, :_SEARCH_DIMS], (self.h, self.w), k, max(window // 2, 1)
         )
@@ -239,14 +242,15 @@ class _Level:
 
 
 def _occurrence_penalty(S: np.ndarray, lev: _Level, weight: float) -> np.ndarray | None:
-    """(h*w,) additive candidate penalty from how often the output uses each
-    exemplar location (Kaspar et al.'s occurrence map).
+    """(h*w,) candidate penalty from how often the output uses each exemplar
+    location (Kaspar et al.'s occurrence map); a candidate's distance is
+    multiplied by ``1 + penalty``.
 
     Uses are counted over each location's window (a copied pixel brings its
     neighbourhood along), divided by the count a perfectly even use would give;
-    the penalty is ``weight * scale * ratio``, so an over-used location costs
-    more than an under-used one and rare content is not washed out by the
-    texture's dominant mode.
+    the penalty is ``weight * ratio``, so an over-used location costs more than
+    an under-used one and rare content is not washed out by the texture's
+    dominant mode, while candidates that match exactly stay tied.
     """
     if weight <= 0:
         return None
@@ -256,7 +260,7 @@ def _occurrence_penalty(S: np.ndarray, lev: _Level, weight: float) -> np.ndarray
     win = lev.window
     counts = cv2.blur(counts, (win, win), borderType=cv2.BORDER_REFLECT)
     expected = S.shape[0] * S.shape[1] / n
-    return (np.float32(weight * lev.scale / expected) * counts).ravel()
+    return (np.float32(weight / expected) * counts).ravel()
 
 
 def _broken_map(pad: np.ndarray, R: int, window: int, sy: int = 0, sx: int = 0,
@@ -316,7 +320,8 @@ def _exhaustive_best(fc: np.ndarray, lev: _Level, occ: np.ndarray | None,
                      dist: np.ndarray, cand: np.ndarray) -> np.ndarray:
     """Best candidate among the coherent ones (``cand`` with distances ``dist``)
     and *every* exemplar location, for output features ``fc``; both pay the
-    occurrence penalty ``occ``. Returns linear exemplar indices.
+    occurrence penalty ``occ`` (the coherent ones already in ``dist``). Returns
+    linear exemplar indices.
 
     Coherent candidates can only continue a neighbour's copy, so where two
     copies meet with content that neither continues (a cut through a blob of a
@@ -342,7 +347,7 @@ def _exhaustive_best(fc: np.ndarray, lev: _Level, occ: np.ndarray | None,
         np.maximum(d, 0, out=d)
         d *= 1 + _FULL_BIAS
         if occ is not None:
-            d += occ[None, :]
+            d *= 1 + occ[None, :]
         a = d.argmin(axis=1)
         best_all = d[np.arange(len(f)), a]
         ac = dist[sl].argmin(axis=1)
@@ -398,7 +403,7 @@ def _chunk_best(sl: slice, *, coh, lin_flat, base, lev, pw, k, occ, off, valid, 
         # Favour continuing a neighbour's copy (Hertzmann's kappa).
         dist *= 1 + kappa * lev.penal
     if occ is not None:
-        dist += np.take(occ, cand)
+        dist *= 1 + np.take(occ, cand)
     dist[np.repeat(off[sl], k, axis=1)] = np.inf
     if valid is not None:
         dist[~valid[cand]] = np.inf

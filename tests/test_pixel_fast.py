@@ -317,11 +317,11 @@ def test_occurrence_penalty_is_flat_for_even_use_and_highest_where_overused():
     lev = impl._Level(ex[..., None], 5, 1, 8)
     # Even use: the output tiles the exemplar exactly twice each way, so every
     # location is used as often as an even use gives and the penalty is the
-    # weight times the level's feature scale everywhere.
+    # weight everywhere.
     yy, xx = np.mgrid[:64, :64]
     S = np.stack([yy % 32, xx % 32], axis=-1).astype(np.int32)
     pen = impl._occurrence_penalty(S, lev, 0.5)
-    assert np.allclose(pen, 0.5 * lev.scale, rtol=1e-5)
+    assert np.allclose(pen, 0.5, rtol=1e-5)
     # Half of the output copying one 8x8 corner: that corner is over-used.
     S[:32] = np.stack([yy[:32] % 8, xx[:32] % 8], axis=-1)
     pen = impl._occurrence_penalty(S, lev, 0.5).reshape(32, 32)
@@ -348,8 +348,8 @@ def test_new_algorithm_is_more_complete_on_a_structured_photo(monkeypatch):
 
 def test_full_search_takes_the_biased_best_of_coherent_and_every_location():
     # The rule: the coherent candidate with the least distance wins unless some
-    # exemplar location's distance times (1 + bias), plus its occurrence
-    # penalty, is smaller. Checked against a float64 brute force; pairs whose two
+    # exemplar location's distance times (1 + bias), times one plus its
+    # occurrence penalty, is smaller. Checked against a float64 brute force; pairs whose two
     # options lie within float32 rounding of each other are not judged.
     impl = _impl()
     rng = np.random.default_rng(3)
@@ -360,12 +360,12 @@ def test_full_search_takes_the_biased_best_of_coherent_and_every_location():
     fc = (lev.feat[rng.integers(0, n, m)]
           + 0.3 * rng.standard_normal((m, lev.feat.shape[1]))).astype(np.float32)
     cand = rng.integers(0, n, (m, 9))
-    occ = (0.05 * lev.scale * rng.random(n)).astype(np.float32)
+    occ = (0.5 * rng.random(n)).astype(np.float32)
     f64 = lev.feat.astype(np.float64)
     full = ((fc[:, None, :].astype(np.float64) - f64[None]) ** 2).sum(-1)
-    dist = np.take_along_axis(full, cand, axis=1) + occ[cand]
+    dist = np.take_along_axis(full, cand, axis=1) * (1 + occ[cand])
     got = impl._exhaustive_best(fc, lev, occ, dist.astype(np.float32), cand)
-    biased = full * (1 + impl._FULL_BIAS) + occ[None, :]
+    biased = full * (1 + impl._FULL_BIAS) * (1 + occ[None, :])
     coh_best, all_best = dist.min(1), biased.min(1)
     want = np.where(coh_best <= all_best, cand[np.arange(m), dist.argmin(1)], biased.argmin(1))
     clear = np.abs(coh_best - all_best) > 1e-4 * (1 + all_best)
@@ -373,6 +373,29 @@ def test_full_search_takes_the_biased_best_of_coherent_and_every_location():
     assert np.array_equal(got[clear], want[clear])
     # Both outcomes occur, so the test sees the bias at work.
     assert 0 < (coh_best[clear] <= all_best[clear]).mean() < 1
+
+
+def test_an_exact_coherent_match_is_kept_however_often_its_source_is_used():
+    # The occurrence penalty multiplies distances, so a coherent candidate that
+    # matches exactly (distance 0, as on a flat background) stays at 0 and wins
+    # against every location, however over-used its source. An added penalty
+    # made an unused location with a near match win there instead, and the
+    # full search scattered flat backgrounds into single-pixel copies.
+    impl = _impl()
+    rng = np.random.default_rng(5)
+    ex = rng.random((12, 10, 3), dtype=np.float32)
+    lev = impl._Level(ex, 5, 1, 8)
+    n = lev.h * lev.w
+    m = 50
+    target = rng.integers(0, n, m)
+    fc = lev.feat[target].copy()  # each pixel matches `target` (nearly) exactly
+    cand = (target[:, None] + 1 + rng.integers(0, n - 1, (m, 9))) % n  # never `target`
+    occ = np.zeros(n, np.float32)
+    occ[cand] = 3.0  # the coherent sources are heavily over-used, `target` unused
+    dist = np.zeros((m, 9), np.float32)
+    dist[:, 1:] = 1.0
+    got = impl._exhaustive_best(fc, lev, occ, dist * (1 + occ[cand]), cand)
+    assert np.array_equal(got, cand[:, 0])
 
 
 def test_full_search_only_at_the_levels_where_it_is_cheap():
