@@ -60,10 +60,10 @@ import hashlib
 from collections import OrderedDict
 from typing import Callable
 
-import cv2
 import numpy as np
 
 from texcore.arrays import as_image
+from texcore.resample import area_resize
 
 __all__ = [
     "FILTERS",
@@ -202,20 +202,6 @@ def _pack(levels: list[np.ndarray]):
     return flat, off, hs, ws
 
 
-def _resize_area(tex: np.ndarray, h: int, w: int) -> np.ndarray:
-    """Box-filter ``tex`` to (h, w): an exact 2x2 (or 2x1) mean for even sides,
-    area-weighted for odd ones (cv2 INTER_AREA), in chunks of 4 channels."""
-    H, W, C = tex.shape
-    if (H == h or H == 2 * h) and (W == w or W == 2 * w):
-        fh, fw = H // h, W // w
-        return np.ascontiguousarray(tex.reshape(h, fh, w, fw, C).mean(axis=(1, 3), dtype=np.float32))
-    parts = []
-    for c0 in range(0, C, 4):
-        r = cv2.resize(tex[..., c0:c0 + 4], (w, h), interpolation=cv2.INTER_AREA)
-        parts.append(r.reshape(h, w, -1))
-    return np.ascontiguousarray(np.concatenate(parts, axis=-1), dtype=np.float32)
-
-
 def _derivs(dudx, dvdx, dudy, dvdy, what: str):
     if any(d is None for d in (dudx, dvdx, dudy, dvdy)):
         raise ValueError(
@@ -273,7 +259,7 @@ class MipMap:
         levels = [tex]
         while levels[-1].shape[0] > 1 or levels[-1].shape[1] > 1:
             h, w = levels[-1].shape[:2]
-            levels.append(_resize_area(levels[-1], max(1, h // 2), max(1, w // 2)))
+            levels.append(area_resize(levels[-1], max(1, h // 2), max(1, w // 2)))
         self.levels = levels
         self.shape = tex.shape[:2]
         self._packed = _pack(levels)
@@ -339,12 +325,12 @@ class RipMap:
         h, w = tex.shape[:2]
         row = [tex]  # halvings in u (width)
         while row[-1].shape[1] > 1:
-            row.append(_resize_area(row[-1], h, max(1, row[-1].shape[1] // 2)))
+            row.append(area_resize(row[-1], h, max(1, row[-1].shape[1] // 2)))
         levels = []
         for base in row:
             col = [base]  # halvings in v (height)
             while col[-1].shape[0] > 1:
-                col.append(_resize_area(col[-1], max(1, col[-1].shape[0] // 2), base.shape[1]))
+                col.append(area_resize(col[-1], max(1, col[-1].shape[0] // 2), base.shape[1]))
             levels.append(col)
         self.levels = levels
         self.shape = (h, w)

@@ -68,10 +68,10 @@ B. Galerne, Y. Gousseau, J.-M. Morel, "Random phase textures", IEEE TIP 20(1), 2
 """
 from __future__ import annotations
 
-import cv2
 import numpy as np
 
 from texcore.arrays import as_image
+from texcore.resample import area_resize
 
 from . import cylinder, filtering, sphere
 
@@ -110,13 +110,6 @@ def _ring_jumps(vals: np.ndarray) -> tuple[np.ndarray, float]:
     return interior, float((s * s).mean())
 
 
-def _halve_width(img: np.ndarray) -> np.ndarray:
-    h, w, c = img.shape
-    parts = [cv2.resize(np.ascontiguousarray(img[..., k:k + 4]), (w // 2, h), interpolation=cv2.INTER_AREA)
-             .reshape(h, w // 2, -1) for k in range(0, c, 4)]
-    return np.concatenate(parts, axis=-1)
-
-
 def _texture_space(img: np.ndarray, scales: int) -> dict:
     out = {}
     for name, arr in (("u", img), ("v", img.transpose(1, 0, 2))):
@@ -130,7 +123,7 @@ def _texture_space(img: np.ndarray, scales: int) -> dict:
             st = _pair_stats(interior, wrap)
             st["scale"] = 2 ** k
             rows.append(st)
-            cur = _halve_width(cur)
+            cur = area_resize(cur, cur.shape[0], cur.shape[1] // 2)
         out[name] = _summarise(rows)
     return out
 

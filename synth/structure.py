@@ -82,6 +82,7 @@ import math
 import numpy as np
 
 from texcore.cache import BoundedCache, content_key
+from texcore.resample import area_resize
 
 __all__ = ["COARSE_PATCH", "MATCHED_SIDE", "SCALES", "WINDOW", "WINDOWS", "downscale", "exemplar_structure",
            "fill_structure_scores", "matched_factor", "nonstationarity", "sample_windows", "structure_scores"]
@@ -313,8 +314,7 @@ def downscale(img: np.ndarray, f: int) -> np.ndarray:
     if f == 1:
         return img
     h, w = img.shape[0] // f, img.shape[1] // f
-    c = img.shape[2]
-    return img[:h * f, :w * f].reshape(h, f, w, f, c).mean(axis=(1, 3), dtype=np.float32)
+    return area_resize(img[:h * f, :w * f], h, w)
 
 
 def downscale_mask(mask: np.ndarray, f: int) -> np.ndarray:

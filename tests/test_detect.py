@@ -489,8 +489,8 @@ def test_large_exemplars_are_judged_at_the_matched_size():
 
     ex = _photo("brick", 512)
     r = block_shuffle(ex[..., None], (768, 768), 64)
-    full = S.structure_scores(r.image[..., None], ex[..., None])
-    small = S.structure_scores(S.downscale(r.image[..., None], 4), S.downscale(ex[..., None], 4))
+    full = S.structure_scores(r.image, ex[..., None])
+    small = S.structure_scores(S.downscale(r.image, 4), S.downscale(ex[..., None], 4))
     assert S.matched_factor(ex.shape) == 4 and full["structure_factor"] == 4
     # The same windows, downscaled one at a time, as the whole output downscaled once.
     assert full["structure_ratio"] == pytest.approx(small["structure_ratio"], rel=0.1)

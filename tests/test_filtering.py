@@ -236,3 +236,20 @@ def test_non_finite_coordinates_give_nan_without_warnings():
             out = F.sample(tex, u, v, filter=f, dudx=np.array([0.1, 0.1, np.nan, np.inf]),
                            dvdx=0.0, dudy=0.0, dvdy=0.1)
             assert np.all(np.isfinite(out[0])) and np.all(np.isnan(out[1:])), f
+
+
+def test_area_resize_keeps_every_channel_and_the_mean():
+    """texcore's one downscaler: whole factors are exact block means; other sizes
+    weigh partly covered pixels by area, so the image mean is kept (up to float
+    rounding), and stacks wider than OpenCV's 4 channels resize channel by channel."""
+    from texcore.resample import area_resize
+
+    rng = np.random.default_rng(0)
+    img = rng.random((9, 14, 6)).astype(np.float32)
+    odd = area_resize(img, 4, 5)
+    assert odd.shape == (4, 5, 6) and odd.dtype == np.float32
+    for c in range(6):
+        assert np.array_equal(odd[..., c], area_resize(img[..., c:c + 1], 4, 5)[..., 0])
+    assert np.allclose(odd.mean(axis=(0, 1)), img.mean(axis=(0, 1)), atol=1e-5)
+    whole = area_resize(img[:8, :14], 4, 7)
+    assert np.allclose(whole[1, 2], img[2:4, 4:6].mean(axis=(0, 1)), atol=1e-7)

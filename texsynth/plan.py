@@ -39,6 +39,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from texcore.resample import area_resize
+
 __all__ = [
     "DEFAULT_BUDGET_S",
     "MAX_AUTO_SIDE",
@@ -203,17 +205,13 @@ def downscale(image: np.ndarray, factor: int) -> np.ndarray:
     >>> downscale(np.ones((8, 6, 3), np.float32), 2).shape
     (4, 3, 3)
     """
-    import cv2
-
     img = np.asarray(image, np.float32)
     if factor == 1:
         return img
     h, w = img.shape[:2]
-    size = (max(1, round(w / factor)), max(1, round(h / factor)))
-    out = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
-    if img.ndim == 3 and out.ndim == 2:  # OpenCV drops a single channel
-        out = out[..., None]
-    return np.clip(out, 0.0, 1.0)
+    out = area_resize(img if img.ndim == 3 else img[..., None],
+                      max(1, round(h / factor)), max(1, round(w / factor)))
+    return np.clip(out if img.ndim == 3 else out[..., 0], 0.0, 1.0)
 
 
 def _el_window(params) -> int:
