@@ -346,16 +346,21 @@ def test_new_algorithm_is_more_complete_on_a_structured_photo(monkeypatch):
     assert max(new) < min(old), (new, old)
 
 
+def _random_level(seed: int):
+    """The implementation, a seeded generator and a level of a random 12x10 exemplar
+    (window 5, k 1, 8 PCA dims), with its pixel count."""
+    impl = _impl()
+    rng = np.random.default_rng(seed)
+    lev = impl._Level(rng.random((12, 10, 3), dtype=np.float32), 5, 1, 8)
+    return impl, rng, lev, lev.h * lev.w
+
+
 def test_full_search_takes_the_biased_best_of_coherent_and_every_location():
     # The rule: the coherent candidate with the least distance wins unless some
     # exemplar location's distance times (1 + bias), times one plus its
     # occurrence penalty, is smaller. Checked against a float64 brute force; pairs whose two
     # options lie within float32 rounding of each other are not judged.
-    impl = _impl()
-    rng = np.random.default_rng(3)
-    ex = rng.random((12, 10, 3), dtype=np.float32)
-    lev = impl._Level(ex, 5, 1, 8)
-    n = lev.h * lev.w
+    impl, rng, lev, n = _random_level(3)
     m = 300
     fc = (lev.feat[rng.integers(0, n, m)]
           + 0.3 * rng.standard_normal((m, lev.feat.shape[1]))).astype(np.float32)
@@ -381,11 +386,7 @@ def test_an_exact_coherent_match_is_kept_however_often_its_source_is_used():
     # against every location, however over-used its source. An added penalty
     # made an unused location with a near match win there instead, and the
     # full search scattered flat backgrounds into single-pixel copies.
-    impl = _impl()
-    rng = np.random.default_rng(5)
-    ex = rng.random((12, 10, 3), dtype=np.float32)
-    lev = impl._Level(ex, 5, 1, 8)
-    n = lev.h * lev.w
+    impl, rng, lev, n = _random_level(5)
     m = 50
     target = rng.integers(0, n, m)
     fc = lev.feat[target].copy()  # each pixel matches `target` (nearly) exactly
