@@ -32,7 +32,7 @@ The default run (about 20-25 minutes on the project's shared 2-core machine)
 covers every output size, tileable and not, from the 400 and 512 px
 exemplars, the 1024 px exemplars at 1024 and 2048, the soft one (blended) at
 2048 tileable, quilting and pixel-fast at
-1024 and 4096, and the peer at 400 -> 1024 and 400 -> 2048 tileable.
+1024 and 4096 (pixel-fast also from the 1024 px gravel), and the peer at 400 -> 1024 and 400 -> 2048 tileable.
 ``--all``: every exemplar at every size, tileable and not (hours).
 ``--quick``: small sizes only (a minute or two). Prints a table and writes
 ``benchmarks/results/scale.json`` (``scale_quick.json``).
@@ -205,6 +205,7 @@ def plan(quick: bool, full: bool) -> tuple[list[dict], list[tuple[str, int]]]:
     for method in ("quilting", "pixel-fast"):
         for size in (1024, 4096):
             add("grass512", method, size, False)
+    add("gravel1024", "pixel-fast", 1024, False)  # memory from a photo-sized exemplar
     return cases, [("brick400", 1024), ("brick400", 2048)]
 
 

@@ -108,7 +108,7 @@ from texcore.progress import progress_bar
 
 from ._method import Job, Output, run_method
 from ._pixel_masks import PixelConstraints, hole_levels
-from .appearance import appearance_space, neighbourhoods, pca
+from .appearance import appearance_space, neighbourhoods, projected_neighbourhoods
 from .masks import smooth_fill, valid_sources
 from .result import SynthesisResult
 from .seams import seam_costs_from_source
@@ -224,11 +224,9 @@ class _Level:
         self.h, self.w, self.c = ex.shape
         self.window = window
         self.flat = np.ascontiguousarray(app.reshape(self.h * self.w, -1), dtype=np.float32)
-        nb = neighbourhoods(app, window)
-        self.mu, self.axes, self.kept = pca(nb, min(dims, nb.shape[1]))
+        self.mu, self.axes, self.kept, self.feat = projected_neighbourhoods(
+            np.ascontiguousarray(app, dtype=np.float32), window, dims)
         self.mu_proj = self.mu @ self.axes
-        self.feat = np.ascontiguousarray(nb @ self.axes - self.mu_proj)
-        del nb
         self.sets = _similarity_sets(
             self.feat[:, :_SEARCH_DIMS], (self.h, self.w), k, max(window // 2, 1)
         )
@@ -496,14 +494,13 @@ def _match_error(S, lev: _Level, tileable: bool) -> float:
     if len(yy) == 0:
         return 0.0
     lin_flat = pad[..., 0].ravel().astype(np.int64) * lev.w + pad[..., 1].ravel()
-    table = neighbourhoods(lev.ex, lev.window)
     base = (yy + R).astype(np.int64) * pw + (xx + R)
     src = S[yy, xx, 0].astype(np.int64) * lev.w + S[yy, xx, 1]
     total = 0.0
     for c0 in range(0, len(base), _CHUNK):
         sl = slice(c0, c0 + _CHUNK)
         out = _gather_nb(lin_flat, base[sl], lev, pw, lev.ex.reshape(-1, lev.c))
-        total += float(np.square(out - np.take(table, src[sl], axis=0), dtype=np.float64).sum())
+        total += float(np.square(out - neighbourhoods(lev.ex, lev.window, src[sl]), dtype=np.float64).sum())
     return total / (oh * ow * len(lev.offsets) * lev.c)
 
 
@@ -795,16 +792,18 @@ def _compared_len(window: int, C: int) -> int:
 
 def _memory(H, W, C, h, w, window, k, pca_dims) -> int:
     """Peak bytes: coordinate maps and their padded/integral copies, the result
-    (image, seam costs and their temporaries), one chunk of candidates, and the
-    finest exemplar level's tables (about 400 bytes per output pixel were
-    measured at 1024x1024 RGB, detector included). ``D`` is the length of a
-    compared neighbourhood: window**2 appearance-space vectors."""
+    (image, seam costs and their temporaries), one chunk of candidates, the
+    finest exemplar level's tables and one chunk of its neighbourhoods being
+    projected (about 290 bytes per output pixel were traced at 512 -> 1024 and
+    480 at 1024 -> 1024, detector included). ``D`` is the length of a compared
+    neighbourhood: window**2 appearance-space vectors."""
     D = _compared_len(window, C)
     d = min(pca_dims, D)
     return (
         H * W * (200 + 64 * C)
         + _CHUNK * (9 * k * (d * 4 + 16) + D * 12)
-        + h * w * (D * 8 + (k + 1) * (d * 4 + 8) + 64)
+        + h * w * ((k + 1) * (d * 4 + 8) + 64)
+        + min(h * w, 1 << 16) * D * 8
     )
 
 

@@ -23,11 +23,21 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["appearance_space", "feature_distance", "neighbourhoods", "pca"]
+__all__ = ["appearance_space", "feature_distance", "neighbourhoods", "pca", "projected_neighbourhoods"]
 
 
-def neighbourhoods(img: np.ndarray, window: int) -> np.ndarray:
-    """(h*w, window*window*C) neighbourhood vectors, mirrored at the borders.
+def _window_view(img: np.ndarray, window: int) -> np.ndarray:
+    """(h, w, window, window, C) read-only view of ``img`` mirrored at its borders."""
+    r = window // 2
+    h, w, _ = img.shape
+    pad = np.pad(img, ((r, r), (r, r), (0, 0)), mode="reflect" if min(h, w) > r else "symmetric")
+    view = np.lib.stride_tricks.sliding_window_view(pad, (window, window), axis=(0, 1))
+    return view.transpose(0, 1, 3, 4, 2)  # (h, w, C, win, win) -> order (dy, dx, channel)
+
+
+def neighbourhoods(img: np.ndarray, window: int, rows: np.ndarray | None = None) -> np.ndarray:
+    """(h*w, window*window*C) neighbourhood vectors, mirrored at the borders;
+    with ``rows`` (linear pixel indices) only those pixels' vectors.
 
     Rows are in (dy, dx, channel) order. Mirroring (rather than replicating the
     edge) keeps a run of one repeated border column from matching the exemplar
@@ -39,15 +49,56 @@ def neighbourhoods(img: np.ndarray, window: int) -> np.ndarray:
     >>> neighbourhoods(np.zeros((4, 5, 3), np.float32), 3).shape
     (20, 27)
     """
-    r = window // 2
     h, w, c = img.shape
-    pad = np.pad(img, ((r, r), (r, r), (0, 0)), mode="reflect" if min(h, w) > r else "symmetric")
-    view = np.lib.stride_tricks.sliding_window_view(pad, (window, window), axis=(0, 1))
-    # view: (h, w, C, win, win) -> order (dy, dx, channel).
-    return np.ascontiguousarray(view.transpose(0, 1, 3, 4, 2).reshape(h * w, window * window * c))
+    view = _window_view(img, window)
+    if rows is not None:
+        view = view[rows // w, rows % w]
+    return np.ascontiguousarray(view.reshape(-1, window * window * c))
 
 
-def pca(x: np.ndarray, dims: int, *, max_rows: int = 8192) -> tuple[np.ndarray, np.ndarray, float]:
+def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
+                             weights: np.ndarray | None = None, chunk: int = 1 << 14):
+    """PCA (:func:`pca`) of ``img``'s neighbourhood vectors (times ``weights``
+    per entry, if given) and every pixel's centred projection, (h*w, dims):
+    ``(mu, axes, kept, feat)``. The same numbers as ``pca(neighbourhoods(img,
+    window) * weights, dims)`` and the projection of all of them, without ever
+    holding all h*w neighbourhoods (a 1000 px exemplar's 7x7 windows of 8-D
+    vectors are 1.6 GB); they are built about ``chunk`` pixels (whole image rows)
+    at a time.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> img = np.random.default_rng(0).random((20, 30, 3), dtype=np.float32)
+    >>> mu, axes, kept, feat = projected_neighbourhoods(img, 5, 4)
+    >>> nb = neighbourhoods(img, 5)
+    >>> bool(np.allclose(feat, nb @ axes - mu @ axes, atol=1e-5))
+    True
+    """
+    h, w, c = img.shape
+    n = h * w
+    dims = min(dims, window * window * c)
+    sub = neighbourhoods(img, window, np.arange(0, n, max(1, n // _PCA_ROWS)))
+    if weights is not None:
+        sub = sub * weights
+    mu, axes, kept = pca(sub, dims, max_rows=len(sub))
+    mu_proj = mu @ axes
+    feat = np.empty((n, axes.shape[1]), np.float32)
+    view = _window_view(img, window)
+    step = max(1, chunk // w)  # whole image rows: one copy of the view per chunk
+    for y0 in range(0, h, step):
+        nb = view[y0:y0 + step].reshape(-1, window * window * c)
+        if weights is not None:
+            nb = nb * weights
+        np.subtract(nb @ axes, mu_proj, out=feat[y0 * w:y0 * w + len(nb)])
+    return mu, axes, kept, feat
+
+
+#: Rows the PCA's covariance is estimated on (an even subsample).
+_PCA_ROWS = 8192
+
+
+def pca(x: np.ndarray, dims: int, *, max_rows: int = _PCA_ROWS) -> tuple[np.ndarray, np.ndarray, float]:
     """Mean (D,), the top ``dims`` principal axes (D, dims) of the rows of ``x``,
     and the share of the total variance those axes keep.
 
@@ -194,7 +245,6 @@ def appearance_space(
         ex = np.concatenate([ex, fd[..., None]], axis=2)
     window = max(1, min(window, h if h % 2 else h - 1, w if w % 2 else w - 1))
     c = ex.shape[2]
-    nb = neighbourhoods(np.ascontiguousarray(ex, dtype=np.float32), window)
-    nb = nb * _gaussian_weights(window, c)[None, :]
-    mu, axes, _ = pca(nb, min(dims, nb.shape[1]))
-    return np.ascontiguousarray((nb @ axes - mu @ axes).reshape(h, w, -1), dtype=np.float32)
+    *_, feat = projected_neighbourhoods(np.ascontiguousarray(ex, dtype=np.float32), window, dims,
+                                        weights=_gaussian_weights(window, c))
+    return feat.reshape(h, w, -1)

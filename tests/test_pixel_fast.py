@@ -476,3 +476,44 @@ def test_pca_with_fewer_rows_than_dimensions_matches_the_covariance_path():
     assert np.allclose(axes.T @ axes, np.eye(4), atol=1e-4)
     assert kept == pytest.approx(vals[::-1][:4].sum() / vals.clip(0).sum(), rel=1e-4)
     assert np.allclose(mu, x.mean(axis=0), atol=1e-6)
+
+
+def test_neighbourhood_projection_in_chunks_is_the_whole_table_projected(monkeypatch):
+    # pixel-fast never holds an exemplar's whole neighbourhood table (1.6 GB for a
+    # 1000 px photo); built a chunk of pixels at a time, the PCA must be the one
+    # of the whole table and every pixel's projection the same up to float32
+    # rounding of one dot product, whatever the chunk (including a ragged last one).
+    from synth.appearance import neighbourhoods, pca, projected_neighbourhoods
+
+    rng = np.random.default_rng(4)
+    img = rng.random((23, 31, 3), dtype=np.float32)
+    wts = rng.random(5 * 5 * 3).astype(np.float32)
+    table = neighbourhoods(img, 5) * wts
+    mu, axes, kept = pca(table, 6, max_rows=100)
+    rows = rng.integers(0, 23 * 31, 50)
+    assert np.array_equal(neighbourhoods(img, 5, rows), neighbourhoods(img, 5)[rows])
+    monkeypatch.setattr("synth.appearance._PCA_ROWS", 100)
+    for chunk in (37, 1 << 16):
+        m2, a2, k2, feat = projected_neighbourhoods(img, 5, 6, weights=wts, chunk=chunk)
+        assert np.array_equal(m2, mu) and np.array_equal(a2, axes) and k2 == kept
+        assert np.allclose(feat, table @ axes - mu @ axes, atol=1e-5)
+
+
+def test_a_photo_sized_exemplar_never_holds_its_whole_neighbourhood_table():
+    # The finest level's table of 7x7 appearance neighbourhoods of a 320 px
+    # exemplar is 320**2 * 392 float32 = 161 MB; pixel-fast projects it in chunks,
+    # so its whole traced peak stays under that table alone, and under the
+    # memory guard's estimate (which must not refuse what fits).
+    import tracemalloc
+
+    impl = _impl()
+    ex = np.random.default_rng(0).random((320, 320, 3), dtype=np.float32)
+    table = 320 * 320 * impl._compared_len(7, 3) * 4
+    tracemalloc.start()
+    try:
+        pixel_fast(ex, 96, seed=0)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 0.6 * table, (peak, table)
+    assert peak < impl._memory(96, 96, 3, 320, 320, 7, 1, 24)
