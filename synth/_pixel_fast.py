@@ -279,7 +279,13 @@ def _broken_map(pad: np.ndarray, R: int, window: int, sy: int = 0, sx: int = 0,
     bh[1:, 1:-1] = (pad[:, 1:, 0] != pad[:, :-1, 0]) | (pad[:, 1:, 1] != pad[:, :-1, 1] + 1)
     bv[1:-1, 1:] = (pad[1:, :, 0] != pad[:-1, :, 0] + 1) | (pad[1:, :, 1] != pad[:-1, :, 1])
     # bh[y+1, x+1]: pair (y, x)-(y, x+1) broken; bv[y+1, x+1]: pair (y, x)-(y+1, x).
-    ih, iv = bh.cumsum(0).cumsum(1), bv.cumsum(0).cumsum(1)
+    # Integral images in place, in int32: a sum past 2**31 (outputs over ~32k px a
+    # side) wraps, but every box sum below is a small count and comes out exact
+    # in the same modular arithmetic.
+    for ii in (bh, bv):
+        np.cumsum(ii, axis=0, out=ii)
+        np.cumsum(ii, axis=1, out=ii)
+    ih, iv = bh, bv
     oh, ow = ph - 2 * R, pw - 2 * R
     ny, nx = len(range(sy, oh, step)), len(range(sx, ow, step))
 
@@ -382,12 +388,29 @@ def _map_chunks(work, n: int) -> None:
         f.result()
 
 
-def _chunk_best(sl: slice, *, coh, lin_flat, base, lev, pw, k, occ, off, valid, best, S, yy, xx,
-                kappa, exhaustive) -> None:
-    """Best candidate of the sub-pass pixels ``sl`` into ``best`` (the arrays of one
-    sub-pass of :func:`_correct`)."""
+def _coherent(base, pad_y, pad_x, alias_pad, lev, shifts):
+    """Coherent candidates of the output pixels at padded linear positions
+    ``base``: each 3x3 neighbour's source shifted back (linear exemplar index),
+    and whether that shift leaves the exemplar (such a candidate has no source;
+    clamping it instead would repeat the border column and grow streaks)."""
+    sh_off, sh_dy, sh_dx = shifts
+    q = base[:, None] + sh_off[None, :]
+    ys, xs = (pad_y, pad_x) if alias_pad is None else alias_pad
+    qy = np.take(ys, q) - sh_dy
+    qx = np.take(xs, q) - sh_dx
+    off = (qy < 0) | (qy >= lev.h) | (qx < 0) | (qx >= lev.w)
+    coh = np.clip(qy, 0, lev.h - 1).astype(np.int64) * lev.w + np.clip(qx, 0, lev.w - 1)
+    return coh, off
+
+
+def _chunk_best(sl: slice, *, pad_y, pad_x, alias_pad, shifts, lin_flat, base, lev, pw, k, occ,
+                valid, best, hits, S, yy, xx, kappa, exhaustive) -> None:
+    """Best candidate of the sub-pass pixels ``sl`` into ``best``, and into ``hits``
+    (if given) whether it continues a neighbour's copy (the arrays of one sub-pass
+    of :func:`_correct`; the candidates are built here, a chunk at a time, so
+    their int64 buffers stay bounded at any output size)."""
     c0 = sl.start
-    cs = coh[sl]
+    cs, off_s = _coherent(base[sl], pad_y, pad_x, alias_pad, lev, shifts)
     fc = _gather_nb(lin_flat, base[sl], lev, pw) @ lev.axes - lev.mu_proj
     m = len(cs)
     cand = np.take(lev.sets, cs, axis=0).reshape(m, 9 * k)
@@ -402,19 +425,21 @@ def _chunk_best(sl: slice, *, coh, lin_flat, base, lev, pw, k, occ, off, valid, 
         dist *= 1 + kappa * lev.penal
     if occ is not None:
         dist *= 1 + np.take(occ, cand)
-    dist[np.repeat(off[sl], k, axis=1)] = np.inf
+    dist[np.repeat(off_s, k, axis=1)] = np.inf
     if valid is not None:
         dist[~valid[cand]] = np.inf
     if exhaustive:
         best[sl] = _exhaustive_best(fc, lev, occ, dist, cand)
-        return
-    arg = dist.argmin(axis=1)
-    best[sl] = cand[np.arange(m), arg]
-    if valid is not None:
-        # No valid candidate: the pixel keeps its (valid) coordinate.
-        stuck = c0 + np.flatnonzero(np.isinf(dist[np.arange(m), arg]))
-        best[stuck] = S[yy[stuck], xx[stuck], 0].astype(np.int64) * lev.w \
-            + S[yy[stuck], xx[stuck], 1]
+    else:
+        arg = dist.argmin(axis=1)
+        best[sl] = cand[np.arange(m), arg]
+        if valid is not None:
+            # No valid candidate: the pixel keeps its (valid) coordinate.
+            stuck = c0 + np.flatnonzero(np.isinf(dist[np.arange(m), arg]))
+            best[stuck] = S[yy[stuck], xx[stuck], 0].astype(np.int64) * lev.w \
+                + S[yy[stuck], xx[stuck], 1]
+    if hits is not None:
+        hits[sl] = ((cs == best[sl, None]) & ~off_s).any(axis=1)
 
 
 def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
@@ -433,12 +458,11 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
     oh, ow = S.shape[:2]
     R = max(lev.window // 2, 1)
     k = lev.sets.shape[1]
-    shifts = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)]
+    dirs = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)]
     coherent_hits = 0.0
     pw = ow + 2 * R
-    sh_off = np.array([dy * pw + dx for dy, dx in shifts], np.int64)
-    sh_dy = np.array([dy for dy, _ in shifts], np.int32)
-    sh_dx = np.array([dx for _, dx in shifts], np.int32)
+    shifts = (np.array([dy * pw + dx for dy, dx in dirs], np.int64),
+              np.array([dy for dy, _ in dirs], np.int32), np.array([dx for _, dx in dirs], np.int32))
     for sy in range(_SUB):
         for sx in range(_SUB):
             pad = _padded_coords(S, R, (lev.h, lev.w), tileable)
@@ -455,27 +479,19 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
             base = (yy + R).astype(np.int64) * pw + (xx + R)
             pad_y, pad_x = pad[..., 0].ravel(), pad[..., 1].ravel()
             lin_flat = pad_y.astype(np.int64) * lev.w + pad_x
-            # Coherent candidates: each 3x3 neighbour's source shifted back.
-            q = base[:, None] + sh_off[None, :]
+            alias_pad = None
             if alias is not None:
                 apad = _padded_coords(np.where(alias[1][..., None], alias[0], S), R,
                                       (lev.h, lev.w), tileable)
-                qy = np.take(apad[..., 0].ravel(), q) - sh_dy
-                qx = np.take(apad[..., 1].ravel(), q) - sh_dx
-            else:
-                qy = np.take(pad_y, q) - sh_dy
-                qx = np.take(pad_x, q) - sh_dx
-            # A shift that leaves the exemplar has no source; clamping it instead
-            # would repeat the border column and grow streaks.
-            off = (qy < 0) | (qy >= lev.h) | (qx < 0) | (qx >= lev.w)
-            coh = np.clip(qy, 0, lev.h - 1).astype(np.int64) * lev.w + np.clip(qx, 0, lev.w - 1)
+                alias_pad = (apad[..., 0].ravel(), apad[..., 1].ravel())
             best = np.empty(len(yy), np.int64)
+            hits = None if stats is None else np.empty(len(yy), bool)
             _map_chunks(functools.partial(
-                _chunk_best, coh=coh, lin_flat=lin_flat, base=base, lev=lev, pw=pw, k=k, occ=occ,
-                off=off, valid=valid, best=best, S=S, yy=yy, xx=xx, kappa=kappa, exhaustive=exhaustive),
-                len(yy))
-            if stats is not None:
-                coherent_hits += float(((coh == best[:, None]) & ~off).any(axis=1).sum())
+                _chunk_best, pad_y=pad_y, pad_x=pad_x, alias_pad=alias_pad, shifts=shifts,
+                lin_flat=lin_flat, base=base, lev=lev, pw=pw, k=k, occ=occ, valid=valid, best=best,
+                hits=hits, S=S, yy=yy, xx=xx, kappa=kappa, exhaustive=exhaustive), len(yy))
+            if hits is not None:
+                coherent_hits += float(hits.sum())
             S[yy, xx, 0] = best // lev.w
             S[yy, xx, 1] = best % lev.w
     if stats is not None:
@@ -792,16 +808,17 @@ def _compared_len(window: int, C: int) -> int:
 
 def _memory(H, W, C, h, w, window, k, pca_dims) -> int:
     """Peak bytes: coordinate maps and their padded/integral copies, the result
-    (image, seam costs and their temporaries), one chunk of candidates, the
-    finest exemplar level's tables and one chunk of its neighbourhoods being
-    projected (about 290 bytes per output pixel were traced at 512 -> 1024 and
-    480 at 1024 -> 1024, detector included). ``D`` is the length of a compared
-    neighbourhood: window**2 appearance-space vectors."""
+    (image, seam costs and their temporaries), one chunk of candidates per
+    thread, the finest exemplar level's tables and one chunk of its
+    neighbourhoods being projected (traced, detector included: 74 bytes per
+    output pixel at 512 -> 4096 grey, 241 at 512 -> 1024 and 433 at 1024 ->
+    1024, where the exemplar's share is large). ``D`` is the length of a
+    compared neighbourhood: window**2 appearance-space vectors."""
     D = _compared_len(window, C)
     d = min(pca_dims, D)
     return (
-        H * W * (200 + 64 * C)
-        + _CHUNK * (9 * k * (d * 4 + 16) + D * 12)
+        H * W * (80 + 24 * C)
+        + 2 * _CHUNK * (9 * k * (d * 4 + 16) + D * 12)
         + h * w * ((k + 1) * (d * 4 + 8) + 64)
         + min(h * w, 1 << 16) * D * 8
     )

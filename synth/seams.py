@@ -30,6 +30,8 @@ __all__ = ["seam_costs_from_source", "copy_breaks"]
 
 #: Edge directions: ``[..., 0]`` to the right neighbour, ``[..., 1]`` to the lower one.
 _DIRS = ((0, 1), (1, 0))
+#: Output pixels per band of :func:`seam_costs_from_source`.
+_BAND_PIXELS = 1 << 18
 
 
 def copy_breaks(source: np.ndarray, *, tileable: bool = False) -> np.ndarray:
@@ -138,7 +140,7 @@ def seam_costs_from_source(
     ex = np.asarray(exemplar, dtype=np.float32)
     if ex.ndim == 2:
         ex = ex[..., None]
-    src = np.asarray(source).astype(np.int64)
+    src = np.asarray(source)
     H, W = src.shape[:2]
     img = None
     if image is not None:
@@ -150,20 +152,25 @@ def seam_costs_from_source(
                              f"and exemplar channels {ex.shape[2]}")
     out = np.zeros((H, W, 2), np.float32)
     breaks = copy_breaks(src, tileable=tileable)
+    # Bands of rows keep the temporaries (four exemplar lookups, their steps,
+    # int64 coordinates: ~130 B per pixel) bounded at any output size.
+    band = max(1, _BAND_PIXELS // max(W, 1))
     for axis, (dy, dx) in enumerate(_DIRS):
-        s = src
-        t = np.roll(src, shift=(-dy, -dx), axis=(0, 1))  # neighbour's source
-        # A(s), B(t) are the output values; A(t) = ex[s + d], B(s) = ex[t - d].
-        a_s = _lookup(ex, s[..., 0], s[..., 1], exemplar_tileable)
-        b_t = _lookup(ex, t[..., 0], t[..., 1], exemplar_tileable)
-        a_t = _lookup(ex, s[..., 0] + dy, s[..., 1] + dx, exemplar_tileable)
-        b_s = _lookup(ex, t[..., 0] - dy, t[..., 1] - dx, exemplar_tileable)
-        if img is None:
-            cost = np.linalg.norm(a_s - b_s, axis=-1) + np.linalg.norm(a_t - b_t, axis=-1)
-        else:
-            step = np.roll(img, shift=(-dy, -dx), axis=(0, 1)) - img  # O(t) - O(s)
-            cost = (np.linalg.norm(step - (a_t - a_s), axis=-1)
-                    + np.linalg.norm(step - (b_t - b_s), axis=-1))
-        cost[~breaks[..., axis]] = 0.0
-        out[..., axis] = cost
+        for r0 in range(0, H, band):
+            rows = np.arange(r0, min(r0 + band, H))
+            s = src[rows].astype(np.int64)
+            t = np.roll(src[(rows + dy) % H], -dx, axis=1).astype(np.int64)  # neighbour's source
+            # A(s), B(t) are the output values; A(t) = ex[s + d], B(s) = ex[t - d].
+            a_s = _lookup(ex, s[..., 0], s[..., 1], exemplar_tileable)
+            b_t = _lookup(ex, t[..., 0], t[..., 1], exemplar_tileable)
+            a_t = _lookup(ex, s[..., 0] + dy, s[..., 1] + dx, exemplar_tileable)
+            b_s = _lookup(ex, t[..., 0] - dy, t[..., 1] - dx, exemplar_tileable)
+            if img is None:
+                cost = np.linalg.norm(a_s - b_s, axis=-1) + np.linalg.norm(a_t - b_t, axis=-1)
+            else:
+                step = np.roll(img[(rows + dy) % H], -dx, axis=1) - img[rows]  # O(t) - O(s)
+                cost = (np.linalg.norm(step - (a_t - a_s), axis=-1)
+                        + np.linalg.norm(step - (b_t - b_s), axis=-1))
+            cost[~breaks[rows, :, axis]] = 0.0
+            out[rows, :, axis] = cost
     return out

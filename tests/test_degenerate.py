@@ -126,7 +126,9 @@ def test_bad_sizes_are_value_errors(method, size):
 
 
 @pytest.mark.parametrize("method", METHODS)
-def test_memory_guard_names_size_and_memory(method):
+def test_memory_guard_names_size_and_memory(method, monkeypatch):
+    # 16 GiB free, whatever the machine: a 30000x30000 output needs more.
+    monkeypatch.setattr("texcore.memory.available_memory", lambda: 16 << 30)
     ex = rng.random((16, 16, 3)).astype(np.float32)
     with pytest.raises(ValueError, match=r"GiB"):
         run(method, ex, (30000, 30000))

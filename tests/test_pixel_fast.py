@@ -257,9 +257,12 @@ def test_non_finite_exemplar_raises(bad):
         pixel_fast(ex, 16)
 
 
-def test_empty_exemplar_and_memory_guard():
+def test_empty_exemplar_and_memory_guard(monkeypatch):
     with pytest.raises(ValueError, match="empty"):
         pixel_fast(np.zeros((0, 5), np.float32), 8)
+    # A 30000 px output needs tens of GiB: refused on a machine with 16 GiB free
+    # (fixed here, so the test does not depend on the machine it runs on).
+    monkeypatch.setattr("texcore.memory.available_memory", lambda: 16 << 30)
     with pytest.raises(ValueError, match="memory"):
         pixel_fast(sample("gravel"), 30000)
 
