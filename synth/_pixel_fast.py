@@ -231,7 +231,8 @@ class _Level:
             self.feat[:, :_SEARCH_DIMS], (self.h, self.w), k, max(window // 2, 1)
         )
         self.feat_norm = np.einsum("nd,nd->n", self.feat, self.feat)
-        self.set_feat = np.ascontiguousarray(self.feat[self.sets])  # (N, k, d)
+        # (N, k, d); with k = 1 each set is the location itself, so a view, not a copy.
+        self.set_feat = self.feat[:, None, :] if k == 1 else np.ascontiguousarray(self.feat[self.sets])
         self.set_norm = np.einsum("nkd,nkd->nk", self.set_feat, self.set_feat)
         # Similarity-set alternatives (not the shifted neighbour source itself).
         self.penal = np.tile((np.arange(k) > 0).astype(np.float32), 9)
@@ -811,7 +812,7 @@ def _memory(H, W, C, h, w, window, k, pca_dims) -> int:
     (image, seam costs and their temporaries), one chunk of candidates per
     thread, the finest exemplar level's tables and one chunk of its
     neighbourhoods being projected (traced, detector included: 74 bytes per
-    output pixel at 512 -> 4096 grey, 241 at 512 -> 1024 and 433 at 1024 ->
+    output pixel at 512 -> 4096 grey, 217 at 512 -> 1024 and 337 at 1024 ->
     1024, where the exemplar's share is large). ``D`` is the length of a
     compared neighbourhood: window**2 appearance-space vectors."""
     D = _compared_len(window, C)
