@@ -108,7 +108,7 @@ from texcore.progress import progress_bar
 
 from ._method import Job, Output, run_method
 from ._pixel_masks import PixelConstraints, hole_levels
-from .appearance import appearance_space, neighbourhoods, projected_neighbourhoods
+from .appearance import appearance_space, projected_neighbourhoods, window_view
 from .masks import smooth_fill, valid_sources
 from .result import SynthesisResult
 from .seams import seam_costs_from_source
@@ -512,12 +512,14 @@ def _match_error(S, lev: _Level, tileable: bool) -> float:
         return 0.0
     lin_flat = pad[..., 0].ravel().astype(np.int64) * lev.w + pad[..., 1].ravel()
     base = (yy + R).astype(np.int64) * pw + (xx + R)
-    src = S[yy, xx, 0].astype(np.int64) * lev.w + S[yy, xx, 1]
+    sy, sx = S[yy, xx, 0], S[yy, xx, 1]
+    exemplar_nb = window_view(lev.ex, lev.window)  # padded once, gathered per chunk
     total = 0.0
     for c0 in range(0, len(base), _CHUNK):
         sl = slice(c0, c0 + _CHUNK)
         out = _gather_nb(lin_flat, base[sl], lev, pw, lev.ex.reshape(-1, lev.c))
-        total += float(np.square(out - neighbourhoods(lev.ex, lev.window, src[sl]), dtype=np.float64).sum())
+        ref = exemplar_nb[sy[sl], sx[sl]].reshape(len(out), -1)
+        total += float(np.square(out - ref, dtype=np.float64).sum())
     return total / (oh * ow * len(lev.offsets) * lev.c)
 
 

@@ -23,11 +23,14 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["appearance_space", "feature_distance", "neighbourhoods", "pca", "projected_neighbourhoods"]
+__all__ = ["appearance_space", "feature_distance", "neighbourhoods", "pca", "projected_neighbourhoods",
+           "window_view"]
 
 
-def _window_view(img: np.ndarray, window: int) -> np.ndarray:
-    """(h, w, window, window, C) read-only view of ``img`` mirrored at its borders."""
+def window_view(img: np.ndarray, window: int) -> np.ndarray:
+    """(h, w, window, window, C) read-only view of every pixel's neighbourhood,
+    ``img`` mirrored at its borders: :func:`neighbourhoods` without the copy, for
+    callers that gather a few pixels' vectors many times."""
     r = window // 2
     h, w, _ = img.shape
     pad = np.pad(img, ((r, r), (r, r), (0, 0)), mode="reflect" if min(h, w) > r else "symmetric")
@@ -50,7 +53,7 @@ def neighbourhoods(img: np.ndarray, window: int, rows: np.ndarray | None = None)
     (20, 27)
     """
     h, w, c = img.shape
-    view = _window_view(img, window)
+    view = window_view(img, window)
     if rows is not None:
         view = view[rows // w, rows % w]
     return np.ascontiguousarray(view.reshape(-1, window * window * c))
@@ -84,7 +87,7 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     mu, axes, kept = pca(sub, dims, max_rows=len(sub))
     mu_proj = mu @ axes
     feat = np.empty((n, axes.shape[1]), np.float32)
-    view = _window_view(img, window)
+    view = window_view(img, window)
     step = max(1, chunk // w)  # whole image rows: one copy of the view per chunk
     for y0 in range(0, h, step):
         nb = view[y0:y0 + step].reshape(-1, window * window * c)
