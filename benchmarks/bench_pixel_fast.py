@@ -59,6 +59,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from figures import save_palette_png  # noqa: E402
 from synth import pixel_fast  # noqa: E402
 from texsynth.io import read_rgb  # noqa: E402
 from texsynth.peer import find_peer, run_peer  # noqa: E402
@@ -215,17 +216,6 @@ def timed(ex, side, **kw):
     return time.perf_counter() - t0, res
 
 
-def write_png(path: Path, bgr: np.ndarray) -> None:
-    """A README figure as a 256-colour PNG (a third of the size of full colour,
-    so it stays under 300 KB; Pillow comes with matplotlib), else full colour."""
-    try:
-        from PIL import Image
-    except ImportError:
-        cv2.imwrite(str(path), bgr, [cv2.IMWRITE_PNG_COMPRESSION, 9])
-        return
-    Image.fromarray(np.ascontiguousarray(bgr[..., ::-1])).quantize(256).save(str(path), optimize=True)
-
-
 def write_figures(folder: Path, figures: dict) -> None:
     """The README's pictures: per structured case a strip exemplar | before |
     ours | peer (160 px crops at 1:1), and the smoke case (256 px crops)."""
@@ -237,13 +227,13 @@ def write_figures(folder: Path, figures: dict) -> None:
             rows.append(figure_strip(ex, [p for p in (before, ours, out) if p is not None], 160))
             rows.append(np.full((4, rows[-1].shape[1], 3), 255, np.uint8))
     if rows:
-        write_png(folder / "pixel_fast_structured.png", np.vstack(rows[:-1]))
+        save_palette_png(folder / "pixel_fast_structured.png", np.vstack(rows[:-1])[..., ::-1])
     if "smoke" in figures:
         ex, before, ours, out = figures["smoke"]
         panels = [cv2.resize(p, (256, 256), interpolation=cv2.INTER_AREA)
                   for p in (before, ours, out) if p is not None]
         strip = figure_strip(cv2.resize(ex, (256, 256), interpolation=cv2.INTER_AREA), panels, 256)
-        write_png(folder / "pixel_fast_smoke.png", strip)
+        save_palette_png(folder / "pixel_fast_smoke.png", strip[..., ::-1])
 
 
 def main(argv=None) -> int:

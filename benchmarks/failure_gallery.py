@@ -79,13 +79,13 @@ def montage(entries, path, *, ncols: int = 3, cell_inches: float = 3.6, suptitle
 
 
 def _compact_png(path: Path) -> None:
-    """Rewrite a figure as a 256-colour PNG (Pillow comes with matplotlib): under a third of the bytes
-    of matplotlib's RGBA, and the README loads fast."""
+    """Rewrite matplotlib's RGBA figure as a 256-colour PNG (under a third of the bytes)."""
+    from figures import save_palette_png
     from PIL import Image
 
     with Image.open(path) as im:
-        small = im.convert("RGB").quantize(256)
-    small.save(path, optimize=True)
+        rgb = np.asarray(im.convert("RGB"))
+    save_palette_png(path, rgb)
 
 
 def title_of(row: dict) -> str:
