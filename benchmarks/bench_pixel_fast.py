@@ -176,7 +176,9 @@ def to_u8(img: np.ndarray) -> np.ndarray:
 
 
 def figure_strip(ex, panels, crop: int) -> np.ndarray:
-    """Exemplar (at its own scale, padded) then each output's top-left crop."""
+    """Exemplar (at its own scale, padded) then each output's top-left crop (no
+    larger than the smallest output, as in a ``--quick`` run)."""
+    crop = min([crop] + [min(p.shape[:2]) for p in panels])
     gap = np.full((crop, 4, 3), 255, np.uint8)
     e = to_u8(ex[:crop, :crop])
     e = np.pad(e, ((0, crop - e.shape[0]), (0, crop - e.shape[1]), (0, 0)), constant_values=255)
