@@ -4,9 +4,9 @@ For each method and output size, synthesizes from a 128 px exemplar and reports
 the synthesis time without the detectors, the detectors' time
 (``detect_seconds``, measured inside the run) and its share; the structure
 score's own part is timed separately on the same result, and so is the piece score's
-(:mod:`synth.pieces`: the cut distance on the copy labels and the exemplar's
+(:mod:`synth.detect.pieces`: the cut distance on the copy labels and the exemplar's
 correlation width; the labels themselves are the copy scores'), and so is the staircase
-score's (:mod:`synth.staircases`) twice: against the pebbles exemplar, whose edges are not
+score's (:mod:`synth.detect.staircases`) twice: against the pebbles exemplar, whose edges are not
 straight, so only the exemplar is read (``stairs s``), and against a 128 px checkerboard, whose
 edges are, so the output's windows are read too (``stairs full s``, its cost when it judges).
 Prints a table and writes benchmarks/results/bench_detect.json.
@@ -27,7 +27,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import synth  # noqa: E402
-from synth import detect, metrics, pieces, staircases, structure  # noqa: E402
+from synth import detect, metrics  # noqa: E402
+from synth.detect import pieces, staircases, structure  # noqa: E402
 from texsynth.bundled import load_sample  # noqa: E402
 
 

@@ -37,7 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from texcore.blas import single_thread_blas  # noqa: E402
-from synth._efros_leung import efros_leung, efros_leung_reference  # noqa: E402
+from synth.methods.efros_leung.core import efros_leung, efros_leung_reference  # noqa: E402
 from texsynth.io import read_rgb  # noqa: E402
 
 SHARED = ROOT.parent / "shared" / "textures"

@@ -217,7 +217,7 @@ SMALL = ["pebbles", "brick", "burlap", "bark", "ground1", "rain", "crinklepaper"
 
 def small_exemplars(names=SMALL, seeds=(0, 1)):
     """Whole exemplar against a half-side patch on small exemplars (item 5)."""
-    import synth._graphcut as gc
+    import synth.methods.graphcut.core as gc
     from synth.metrics import patch_coherence
     from texsynth.bundled import load_sample
 

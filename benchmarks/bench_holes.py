@@ -22,7 +22,7 @@ peer's ``--inpaint`` with its defaults), per photo:
   over the known pixels' (a blend that smears detail lowers it; the photo's own
   hidden content scores 0.9-1.2);
 - each of our methods twice: as it ships (``blend="auto"``: a hole fill is
-  blended, :mod:`synth.blend`) and its cut alone (``blend="none"``, "(cut)").
+  blended, :mod:`synth.steps.blend`) and its cut alone (``blend="none"``, "(cut)").
 
 Seamless tiles (``synth.make_tileable`` with pixel-fast, quilting and graph cut; the peer's
 recipe: ``--inpaint`` of the same border band with ``--tiling``), band 50 px:
@@ -53,7 +53,7 @@ sys.path.insert(0, str(ROOT))
 import synth  # noqa: E402
 from mapping.tiling import tiling_scores, verdict  # noqa: E402
 from synth.metrics import wrap_seam_ratio  # noqa: E402
-from synth.seamless import seamless_band_mask  # noqa: E402
+from synth.compose.seamless import seamless_band_mask  # noqa: E402
 from texsynth.io import read_image, write_image  # noqa: E402
 from texsynth.peer import find_peer, peer_version  # noqa: E402
 

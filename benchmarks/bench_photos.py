@@ -16,7 +16,7 @@ output's 7x7 patches to their nearest exemplar patch) and completeness (the
 other direction) at full resolution and at 1/4 (both images downscaled by
 area averaging: block artefacts and low-frequency steps show there), the
 seam ratio of the detectors and their flags (for a blended output: Kwatra's M
-generalised to the final image along the cut, ``M_vis`` of :mod:`synth.seams`),
+generalised to the final image along the cut, ``M_vis`` of :mod:`synth.steps.seams`),
 and the image-domain seam step (mean step across the cut edges of the *final*
 image over the exemplar's mean neighbour step, at full resolution and after a
 2 px Gaussian blur), which shows what blending does.

@@ -351,7 +351,7 @@ def main(argv=None) -> int:
         report["scaling_area"].append({"side": side, "seconds": t, "per_pixel_vs_first": rel})
         print(f"{side:5d}x{side:<5d} {t:7.2f} s   time per pixel x{rel:.2f} of the smallest")
 
-    import synth._pixel_fast as impl
+    import synth.methods.pixel_fast.core as impl
 
     big = scale_sides[-1]
     print(f"\n== correction threads (walnut {ex_side} -> {big}, best of 2; the same bytes) ==")

@@ -14,7 +14,7 @@ Quality, on each exemplar's smallest output:
   sample size is reported). ``synth.metrics.patch_coherence`` is used instead when
   it exists.
 - seam visibility (also for an ablation with straight seams instead of the DP
-  cut): mean seam cost per seam edge (``synth.seams`` cost, over the
+  cut): mean seam cost per seam edge (``synth.steps.seams`` cost, over the
   edges where the copy changes) divided by the exemplar's mean neighbour
   difference (mean Euclidean norm of the difference of 4-neighbours), so 1 means
   a seam is as visible as an ordinary step between neighbouring pixels.
@@ -68,7 +68,7 @@ def wrap_ratio(image) -> float:
 
 
 def no_cut(ex, side, block, tileable, seed):
-    import synth._quilting as q  # the module that calls boundary_mask
+    import synth.methods.quilting.core as q  # the module that calls boundary_mask
     real = q.boundary_mask
     q.boundary_mask = lambda errors, **widths: (np.ones(errors.shape, bool), 0.0)
     try:

@@ -5,7 +5,7 @@ drawn disc-and-bar image, 128x160) and the bundled ``gravel`` style (96x96,
 CC0; a grey photograph with a continuous range of tones, which transfer needs:
 the two-tone ``pebbles`` drawing reproduced only light and dark regions),
 runs Efros-Freeman transfer (``synth.transfer``, one iteration, block 12) and
-graph-cut transfer (``synth.guidance.graphcut_transfer``, patch 12) for
+graph-cut transfer (``synth.methods.graphcut.guidance.graphcut_transfer``, patch 12) for
 alpha = 0.1, 0.3, 0.5, 0.7, 0.9, 1.0 (1.0: the guide term is off, plain
 synthesis; the control). Measures, each case once, seed 0:
 
@@ -51,7 +51,7 @@ def guides() -> dict:
 
 def main(argv=None) -> int:
     import synth
-    from synth.guidance import graphcut_transfer
+    from synth.methods.graphcut.guidance import graphcut_transfer
     from synth.metrics import luminance, patch_coherence
     from texsynth.bundled import load_sample
 

@@ -3,7 +3,7 @@
 Pixel-fast (``squares-pf`` of ``benchmarks/stability.py``, seed 0) rebuilds the squares'
 straight edges as staircases along its cut lines; graph cut (``squares-gc``) keeps them
 straight. Each 128 px crop of the 256 px output is shown at 3x, left as made, right with the
-edge elements :mod:`synth.staircases` counts as staircases marked red.
+edge elements :mod:`synth.detect.staircases` counts as staircases marked red.
 
     python benchmarks/staircase_figure.py [--out docs/staircases.png]
 """
@@ -20,7 +20,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import synth  # noqa: E402
-from synth import staircases  # noqa: E402
+from synth.detect import staircases  # noqa: E402
 
 
 def staircase_mask(img: np.ndarray, threshold: float) -> np.ndarray:

@@ -21,7 +21,7 @@ synthesize_material
     A material set (colour, normal, height, ...) with one provenance.
 synthesize_exemplars
     One texture drawing from several exemplars.
-:mod:`synth.guidance`
+:mod:`synth.methods.graphcut.guidance`
     Guided graph-cut synthesis and graph-cut texture transfer.
 
 Every method takes a float32 exemplar (H, W[, C]) in [0, 1] and returns a
@@ -31,13 +31,12 @@ its wrap borders so that it tiles (hole filling with toroidal neighbourhoods).
 Each method's parameters are specified once in
 :mod:`synth.spec`; every method runs through one skeleton (``synth._method``).
 :mod:`synth.metrics` measures quality, :mod:`synth.detect` flags failures and
-:mod:`synth.boundary_cut` holds quilting's minimum error boundary cut.
+:mod:`synth.methods.quilting.boundary_cut` holds quilting's minimum error boundary cut.
 """
 from __future__ import annotations
 
-import importlib
-
 from . import spec
+from ._lazy import lazy_attributes
 from .result import SynthesisResult
 from .spec import SPECS
 
@@ -48,33 +47,26 @@ assert set(SPECS) == set(METHODS)
 # The methods and modules load on first use, so ``texsynth --help`` (which reads
 # the specs) stays fast. No function shares a name with a module.
 _LAZY = {
-    "efros_leung": ("._efros_leung", "efros_leung"),
-    "pixel_fast": ("._pixel_fast", "pixel_fast"),
-    "quilt": ("._quilting", "quilt"),
-    "transfer": ("._transfer", "transfer"),
-    "graphcut": ("._graphcut", "graphcut"),
+    "efros_leung": (".methods.efros_leung.core", "efros_leung"),
+    "pixel_fast": (".methods.pixel_fast.core", "pixel_fast"),
+    "quilt": (".methods.quilting.core", "quilt"),
+    "transfer": (".methods.quilting.texture_transfer", "transfer"),
+    "graphcut": (".methods.graphcut.core", "graphcut"),
     "metrics": (".metrics", None),
     "detect": (".detect", None),
-    "mincut": (".mincut", None),
-    "boundary_cut": (".boundary_cut", None),
-    "apply_provenance": (".provenance", "apply_provenance"),
-    "synthesize_material": (".material", "synthesize_material"),
-    "MaterialResult": (".material", "MaterialResult"),
-    "synthesize_exemplars": (".exemplars", "synthesize_exemplars"),
-    "make_tileable": (".seamless", "make_tileable"),
+    "mincut": (".methods.graphcut.mincut", None),
+    "boundary_cut": (".methods.quilting.boundary_cut", None),
+    "apply_provenance": (".compose.provenance", "apply_provenance"),
+    "synthesize_material": (".compose.material", "synthesize_material"),
+    "MaterialResult": (".compose.material", "MaterialResult"),
+    "synthesize_exemplars": (".compose.exemplars", "synthesize_exemplars"),
+    "make_tileable": (".compose.seamless", "make_tileable"),
 }
 _FUNCTIONS = {"efros-leung": "efros_leung", "pixel-fast": "pixel_fast", "quilting": "quilt",
               "graphcut": "graphcut"}
 
 
-def __getattr__(name):
-    if name in _LAZY:
-        module, attr = _LAZY[name]
-        mod = importlib.import_module(module, __name__)
-        value = mod if attr is None else getattr(mod, attr)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_attributes(__name__, _LAZY)
 
 
 def __dir__():
@@ -95,7 +87,7 @@ def synthesize(exemplar, size, *, method: str = "graphcut", exemplars=None, **pa
     A thin dispatcher for the CLI, benchmarks and reports; ``params`` go to the
     method's own function unchanged. ``exemplars=[a, b, ...]`` (with
     ``exemplar=None``) draws from several exemplars
-    (:func:`synth.exemplars.synthesize_exemplars`).
+    (:func:`synth.compose.exemplars.synthesize_exemplars`).
 
     Examples
     --------

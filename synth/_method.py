@@ -22,8 +22,8 @@ from texcore.params import InputWarning, ParameterError, check_bool, clamp_to_da
 from texcore.seeds import make_rng, seed_record
 
 from ._finish import finish
-from .blend import BLEND_SCALE, FILL_SMOOTH, SEAM_SMOOTH, blend_seams
-from .masks import valid_sources
+from .steps.blend import BLEND_SCALE, FILL_SMOOTH, SEAM_SMOOTH, blend_seams
+from .steps.masks import valid_sources
 from .result import SynthesisResult
 from .spec import MethodSpec
 
@@ -143,7 +143,7 @@ def make_job(spec: MethodSpec, exemplar, size, *, seed=0, tileable=False, channe
 
 
 def _blend(job: Job, out: Output) -> Output:
-    """``blend=``: gradient-domain blending of the output's seams (:func:`synth.blend.blend_seams`)
+    """``blend=``: gradient-domain blending of the output's seams (:func:`synth.steps.blend.blend_seams`)
     for every hole fill, and for plain output of a core that has not blended it itself (graph
     cut's soft-content rule); the detectors judge the cut."""
     mode = job.params.get("blend", "none")

@@ -40,7 +40,7 @@ class SynthesisResult:
     elapsed : float
         Wall time of the synthesis in seconds.
     source_exemplar : ndarray of int32, (H, W) or None
-        Synthesis from several exemplars (:mod:`synth.exemplars`): the index of
+        Synthesis from several exemplars (:mod:`synth.compose.exemplars`): the index of
         the exemplar each output pixel was copied from (``source`` then holds
         coordinates inside that exemplar; ``-1`` where blended). None for one
         exemplar.

@@ -20,8 +20,8 @@ from typing import Any
 from texcore.params import (ParameterError, check_bool, check_choice, check_float, check_int,
                             check_odd_window)
 
-from .blend import BLENDS
-from .mincut import BACKENDS
+from .steps.blend import BLENDS
+from .methods.graphcut.mincut import BACKENDS
 
 __all__ = ["Param", "MethodSpec", "SPECS", "TRANSFER", "GRAPHCUT_TRANSFER", "spec_for", "PLACEMENTS"]
 

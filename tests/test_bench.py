@@ -20,7 +20,7 @@ import pytest
 import synth
 from texcore.arrays import parse_size
 from synth.result import SynthesisResult
-from synth.seams import seam_costs_from_source
+from synth.steps.seams import seam_costs_from_source
 
 from conftest import sample
 

@@ -1,9 +1,9 @@
-"""Gradient-domain seam blending (synth.blend) and its use in graph cut."""
+"""Gradient-domain seam blending (synth.steps.blend) and its use in graph cut."""
 import numpy as np
 import pytest
 from conftest import sample
 
-from synth.blend import blend_seams, poisson_correction, seam_residuals
+from synth.steps.blend import blend_seams, poisson_correction, seam_residuals
 from synth import graphcut
 from synth.detect import THRESHOLDS
 

@@ -485,7 +485,7 @@ def _photo(name, n):
 
 
 def test_large_exemplars_are_judged_at_the_matched_size():
-    from synth import structure as S
+    from synth.detect import structure as S
 
     ex = _photo("brick", 512)
     r = block_shuffle(ex[..., None], (768, 768), 64)
@@ -520,7 +520,7 @@ def _ramp(n=64):
 
 
 def test_nonstationarity_is_under_one_for_stationary_exemplars_and_about_1_6_for_a_ramp():
-    from synth import structure as S
+    from synth.detect import structure as S
 
     # Stationary: the nearest patch of the other half is a minimum over it, a random pair an
     # average, so the ratio is under 1 for any texture, white noise (nothing shared) included.
@@ -618,7 +618,7 @@ def test_staircase_rule_raises_structure_above_one_only():
 def test_staircases_are_not_judged_for_exemplars_without_straight_edges():
     # Pebbles' outlines are curved and noise's edges are everywhere: stubs are
     # their own edges (stub share over 1/4), so staircases say nothing there.
-    from synth.staircases import STRAIGHT, staircase_scores
+    from synth.detect.staircases import STRAIGHT, staircase_scores
 
     for ex in (sample("pebbles"), np.random.default_rng(3).random((64, 64, 3), dtype=np.float32)):
         ex = ex if ex.ndim == 3 else ex[..., None]

@@ -11,11 +11,11 @@ import pytest
 
 import synth
 from conftest import sample, shared_texture
-from synth._efros_leung import efros_leung, efros_leung_reference
+from synth.methods.efros_leung.core import efros_leung, efros_leung_reference
 from texcore.params import ClampWarning, InputWarning
 
 # The implementation module, reached by its own name.
-el_mod = importlib.import_module("synth._efros_leung")
+el_mod = importlib.import_module("synth.methods.efros_leung.core")
 
 
 @pytest.fixture(autouse=True)

@@ -7,11 +7,11 @@ from conftest import sample, shared_texture
 
 import functools
 
-import synth._graphcut as gc_module
-from synth._graphcut import WHOLE_MIN_SIDE, _Canvas
-from synth._graphcut import graphcut as _graphcut
+import synth.methods.graphcut.core as gc_module
+from synth.methods.graphcut.core import WHOLE_MIN_SIDE, _Canvas
+from synth.methods.graphcut.core import graphcut as _graphcut
 from synth.detect import THRESHOLDS
-from synth.seams import seam_costs_from_source
+from synth.steps.seams import seam_costs_from_source
 from texcore.params import ClampWarning, InputWarning
 
 # The provenance and seam-cost invariants are about the cut itself: unblended

@@ -15,9 +15,10 @@ import pytest
 from conftest import sample
 
 import synth
-from synth import _pixel_masks, efros_leung, pixel_fast, quilt
-from synth._efros_leung import efros_leung_reference
-from synth.masks import shrink_valid, smooth_fill, valid_windows
+from synth import efros_leung, pixel_fast, quilt
+from synth.methods.pixel_fast import masks as _pixel_masks
+from synth.methods.efros_leung.core import efros_leung_reference
+from synth.steps.masks import shrink_valid, smooth_fill, valid_windows
 from texcore.params import InputWarning
 
 pf_mod = sys.modules[pixel_fast.__module__]   # the module, wherever the method lives

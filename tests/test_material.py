@@ -13,9 +13,9 @@ import pytest
 from conftest import sample
 
 import synth
-from synth.exemplars import map_to_exemplars, pack_atlas
-from synth.material import renormalize_normals
-from synth.provenance import sourced_coordinates
+from synth.compose.exemplars import map_to_exemplars, pack_atlas
+from synth.compose.material import renormalize_normals
+from synth.compose.provenance import sourced_coordinates
 from texsynth.clitools import UsageError
 from texsynth.material_set import write_image_set
 

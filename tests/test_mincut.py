@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from synth.mincut import brute_force_cut, cut_value, min_cut
+from synth.methods.graphcut.mincut import brute_force_cut, cut_value, min_cut
 
 
 def random_graph(rng, n, density=0.4, inf_share=0.0):

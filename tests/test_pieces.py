@@ -1,4 +1,4 @@
-"""Copy pieces against the exemplar's element size (synth.pieces and the structure flag it feeds)."""
+"""Copy pieces against the exemplar's element size (synth.detect.pieces and the structure flag it feeds)."""
 from __future__ import annotations
 
 import numpy as np
@@ -7,7 +7,7 @@ import pytest
 import synth
 from conftest import shared_texture
 from synth import detect as D
-from synth.pieces import correlation_width, piece_distance
+from synth.detect.pieces import correlation_width, piece_distance
 
 
 def test_piece_distance_gives_the_side_of_square_pieces():
@@ -41,7 +41,7 @@ def test_parquet_cut_into_block_6_pieces_is_flagged_but_graph_cut_is_not():
     gc = synth.synthesize(ex, (128, 128), method="graphcut", seed=0)
     st, sg = tiny.diagnostics["failure_scores"], gc.diagnostics["failure_scores"]
     assert st["piece_ratio"] < D.PIECES < sg["piece_ratio"]
-    assert st["recognisability"] >= synth.visibility.SEEN
+    assert st["recognisability"] >= synth.detect.visibility.SEEN
     assert tiny.flags["structure"] and not gc.flags["structure"]
     assert "copies about" in D.describe_flags(tiny.flags, st, method="quilting")
 
@@ -59,7 +59,7 @@ def test_a_brick_corner_rebuilt_from_smaller_pieces_is_flagged_but_its_tiling_is
 
 def test_small_pieces_are_judged_only_for_recognisable_exemplars():
     # Small copies of grain or of one period look like grain or the pattern: the rule
-    # needs recognisable content (synth.visibility.SEEN) and coarse structure.
+    # needs recognisable content (synth.detect.visibility.SEEN) and coarse structure.
     base = {"structure_content": 0.8, "exemplar_std": 0.2, "piece_ratio": 0.5, "recognisability": 0.3}
     assert D.flags_from_scores(base)["structure"]
     assert not D.flags_from_scores(dict(base, recognisability=0.1))["structure"]
@@ -79,7 +79,7 @@ def test_block_shuffles_of_a_photo_crop_smaller_than_its_elements_are_flagged():
     ex = np.ascontiguousarray(data.camera()[100:228:2, 200:328:2, None].astype(np.float32) / 255)
     small = D.failure_scores(block_shuffle(ex, (128, 128), 4), ex)
     large = D.failure_scores(block_shuffle(ex, (128, 128), 32), ex)
-    assert small["recognisability"] >= synth.visibility.SEEN
+    assert small["recognisability"] >= synth.detect.visibility.SEEN
     assert small["piece_ratio"] < D.PIECES < large["piece_ratio"]
     assert D._pieces_too_small(small) and not D._pieces_too_small(large)
 

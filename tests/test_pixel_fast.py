@@ -295,7 +295,7 @@ def test_appearance_vectors_tell_structural_positions_apart():
     # tie is broken by index). A 5x5 appearance vector encodes the position
     # relative to the lines, so its nearest neighbour is of the same class
     # except where its 5x5 window straddles the two halves (excluded).
-    from synth.appearance import appearance_space
+    from synth.methods.pixel_fast.appearance import appearance_space
     ex = np.full((48, 48, 3), 0.8, np.float32)
     ex[::4, :24] = 0.2
     ex[:, 24::4] = 0.2
@@ -416,7 +416,7 @@ def test_progress_bar_moves_within_levels_and_ends_full(monkeypatch):
     """The bar counts pixel passes: one step per correction pass of a level's
     output, so the finest level (most of the work) is several steps, and the
     steps add up to the bar's total."""
-    import synth._pixel_fast as pf
+    import synth.methods.pixel_fast.core as pf
 
     bars = []
 
@@ -444,7 +444,7 @@ def test_threads_split_the_correction_without_changing_a_byte(monkeypatch):
     """Each sub-pass pixel's candidates read the coordinates from before the pass and each
     chunk writes its own slice, so splitting over threads (in small chunks here, so that
     every level splits) gives the bytes of one thread, masks and holes included."""
-    import synth._pixel_fast as impl
+    import synth.methods.pixel_fast.core as impl
 
     ex = sample("pebbles")[:48, :48]
     hole = np.zeros((48, 48), bool)
@@ -465,7 +465,7 @@ def test_pca_with_fewer_rows_than_dimensions_matches_the_covariance_path():
     # A large window on a small exemplar gives more dimensions than rows; the
     # Gram-matrix path must find the same axes and kept variance as
     # diagonalising the full covariance.
-    from synth.appearance import pca
+    from synth.methods.pixel_fast.appearance import pca
 
     rng = np.random.default_rng(3)
     x = (rng.random((60, 5)) @ rng.random((5, 300)) + 0.01 * rng.random((60, 300))).astype(np.float32)
@@ -486,7 +486,7 @@ def test_neighbourhood_projection_in_chunks_is_the_whole_table_projected(monkeyp
     # 1000 px photo); built a chunk of pixels at a time, the PCA must be the one
     # of the whole table and every pixel's projection the same up to float32
     # rounding of one dot product, whatever the chunk (including a ragged last one).
-    from synth.appearance import neighbourhoods, pca, projected_neighbourhoods
+    from synth.methods.pixel_fast.appearance import neighbourhoods, pca, projected_neighbourhoods
 
     rng = np.random.default_rng(4)
     img = rng.random((23, 31, 3), dtype=np.float32)
@@ -495,7 +495,7 @@ def test_neighbourhood_projection_in_chunks_is_the_whole_table_projected(monkeyp
     mu, axes, kept = pca(table, 6, max_rows=100)
     rows = rng.integers(0, 23 * 31, 50)
     assert np.array_equal(neighbourhoods(img, 5, rows), neighbourhoods(img, 5)[rows])
-    monkeypatch.setattr("synth.appearance._PCA_ROWS", 100)
+    monkeypatch.setattr("synth.methods.pixel_fast.appearance._PCA_ROWS", 100)
     for chunk in (37, 1 << 16):
         m2, a2, k2, feat = projected_neighbourhoods(img, 5, 6, weights=wts, chunk=chunk)
         assert np.array_equal(m2, mu) and np.array_equal(a2, axes) and k2 == kept

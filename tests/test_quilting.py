@@ -12,8 +12,8 @@ from scipy import ndimage
 import synth
 from conftest import sample, shared_texture
 from synth import quilt
-from synth.boundary_cut import boundary_mask, min_error_cut
-from synth.seams import seam_costs_from_source
+from synth.methods.quilting.boundary_cut import boundary_mask, min_error_cut
+from synth.steps.seams import seam_costs_from_source
 from texcore.params import ClampWarning
 
 rng = np.random.default_rng(1234)
@@ -498,13 +498,13 @@ def test_tileable_first_block_of_a_row_is_cut_against_the_wrap():
     kept = _wrap_first_block_keeps_the_row_above(res, 24, res.params["overlap"])
     assert sum(kept) > 0, kept
     # The wrap strip of the first block is as wide as the last block's wrap overlap.
-    from synth._quilting import _positions, _wrap_left_width
+    from synth.methods.quilting.core import _positions, _wrap_left_width
     xs = _positions(96, 24, 24 - res.params["overlap"], True, "width")
     assert _wrap_left_width(xs, 24, 96) == xs[-1] + 24 - 96 >= res.params["overlap"]
 
 
 def test_wrap_blocks_take_the_cheapest_boundary_cut():
-    from synth._quilting import WRAP_CANDIDATES, _pick_wrap
+    from synth.methods.quilting.core import WRAP_CANDIDATES, _pick_wrap
 
     rng = np.random.default_rng(0)
     ex = rng.random((40, 40, 3)).astype(np.float32)
@@ -530,7 +530,7 @@ def test_wrap_blocks_take_the_cheapest_boundary_cut():
 
 
 def test_batched_strip_cut_costs_match_the_reference_cut():
-    from synth.boundary_cut import min_cut_costs, strip_cut_costs
+    from synth.methods.quilting.boundary_cut import min_cut_costs, strip_cut_costs
 
     rng = np.random.default_rng(1)
     e = rng.random((5, 10, 10))

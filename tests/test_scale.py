@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import synth
-import synth.bands as bands
-from synth import blend as _blend
+import synth.steps.bands as bands
+from synth.steps import blend as _blend
 from synth import metrics
-from synth.seams import copy_breaks, seam_costs_from_source
+from synth.steps.seams import copy_breaks, seam_costs_from_source
 
 
 def _patchy_source(H, W, h, w, seed, invalid=False):
@@ -126,7 +126,7 @@ def test_graphcut_peak_memory_per_output_pixel(channels):
 def test_progress_advances_in_small_steps(monkeypatch):
     """The whole-exemplar fill advances the bar by the pixels each placement
     takes (at most a claim), so it moves from the first placement on."""
-    import synth._graphcut as gc
+    import synth.methods.graphcut.core as gc
 
     steps = []
 

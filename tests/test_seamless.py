@@ -10,7 +10,7 @@ from test_cli import assert_clean_error, texsynth
 
 import synth
 from mapping.tiling import tiling_scores, verdict
-from synth.seamless import check_band, make_tileable, seamless_band_mask
+from synth.compose.seamless import check_band, make_tileable, seamless_band_mask
 
 
 def _photo(name="gravel", n=128):

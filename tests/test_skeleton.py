@@ -130,8 +130,8 @@ def test_exemplar_mask_is_never_copied_and_all_hidden_is_refused():
 
 
 def test_no_function_shadows_a_module():
-    for name, module in (("graphcut", "synth._graphcut"), ("efros_leung", "synth._efros_leung"),
-                         ("pixel_fast", "synth._pixel_fast"), ("quilt", "synth._quilting")):
+    for name, module in (("graphcut", "synth.methods.graphcut.core"), ("efros_leung", "synth.methods.efros_leung.core"),
+                         ("pixel_fast", "synth.methods.pixel_fast.core"), ("quilt", "synth.methods.quilting.core")):
         mod = importlib.import_module(module)
         assert getattr(mod, name) is getattr(synth, name)
         assert f"synth.{name}" not in sys.modules
@@ -141,7 +141,7 @@ def test_no_function_shadows_a_module():
 def test_specs_are_consistent_with_the_functions_and_the_cli():
     import inspect
 
-    from synth.guidance import graphcut_transfer
+    from synth.methods.graphcut.guidance import graphcut_transfer
     from synth.spec import GRAPHCUT_TRANSFER, TRANSFER
     from texsynth.commands.synth import method_specs
     from texsynth.commands.transfer import TRANSFER_SPECS

@@ -162,7 +162,7 @@ def test_pixel_fast_turning_the_blue_squares_wavy_is_flagged_structure():
     ex = shared_texture("bluesquares", crop=64)
     pf, gc = run(ex, 256, "pixel-fast"), run(ex, 256, "graphcut")
     sp, sg = pf.diagnostics["failure_scores"], gc.diagnostics["failure_scores"]
-    from synth.staircases import staircase_scores
+    from synth.detect.staircases import staircase_scores
 
     itself = staircase_scores(ex, ex)["staircase_ratio"]
     assert sp["staircase_ratio"] > 1 > sg["staircase_ratio"]

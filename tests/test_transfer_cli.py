@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import synth
-from synth.guidance import graphcut_transfer, guided_graphcut
+from synth.methods.graphcut.guidance import graphcut_transfer, guided_graphcut
 from synth.metrics import luminance
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,15 +1,15 @@
-"""The seams detector on blended outputs: Kwatra's M generalised to the final image (synth.seams)."""
+"""The seams detector on blended outputs: Kwatra's M generalised to the final image (synth.steps.seams)."""
 import cv2
 import numpy as np
 import pytest
 from conftest import sample
 
 import synth
-from synth.blend import blend_seams
+from synth.steps.blend import blend_seams
 from synth.detect import THRESHOLDS, failure_scores, flags_from_scores
 from synth.metrics import seam_visibility
 from synth.result import SynthesisResult
-from synth.seams import seam_costs_from_source
+from synth.steps.seams import seam_costs_from_source
 
 
 @pytest.mark.parametrize("method, kw", [

@@ -1,6 +1,6 @@
 """Guide maps for ``texsynth synth`` (``--guide-exemplar``, ``--guide-target``).
 
-Image analogies' guided synthesis with graph cut (:mod:`synth.guidance`): the
+Image analogies' guided synthesis with graph cut (:mod:`synth.methods.graphcut.guidance`): the
 exemplar's guide says what each exemplar pixel is, the target guide says what
 each output pixel should be; the output has the target guide's size.
 """
@@ -55,11 +55,11 @@ def guide_inputs(args, exemplar, n_exemplars: int = 1):
     if args.size is not None and parse_wh(args.size) != size:
         raise UsageError(f"--size {args.size} disagrees with --guide-target ({size[1]}x{size[0]}); "
                          "the output has the target guide's size (leave --size out)")
-    from synth.guidance import make_guide
+    from synth.methods.graphcut.guidance import make_guide
 
     guide = make_guide(exemplar.shape[:2], g_ex, g_t, alpha=alpha, tileable=args.tileable)
     params = {"guide": guide}
-    # As synth.guidance.graphcut_transfer: the guide is followed at the scale of
+    # As synth.methods.graphcut.guidance.graphcut_transfer: the guide is followed at the scale of
     # a patch, and greedier placement follows it (see guided_graphcut).
     if args.k is None:
         params["k"] = 0.01

@@ -2,7 +2,7 @@
 
 The bundled "cobbles" material (``samples/material``, CC0, drawn by
 ``samples/make_samples.py``) is synthesized as a set (one graph-cut
-provenance for all maps, :func:`synth.material.synthesize_material`), written
+provenance for all maps, :func:`synth.compose.material.synthesize_material`), written
 next to the report (``material-color.png``, ``material-normal.png``,
 ``material-height.png`` at 16 bit), checked bit for bit against the exemplar
 at the recorded source, and rendered on a sphere and a cylinder with the

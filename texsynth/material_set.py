@@ -2,8 +2,8 @@
 
 ``texsynth synth albedo.png --with normal=n.png --with height=h.png -o out.png``
 writes ``out.png``, ``out-normal.png`` and ``out-height.png``: one provenance
-for the whole set (:func:`synth.material.synthesize_material`). Several INPUTs
-draw one output from all of them (:func:`synth.exemplars.synthesize_exemplars`).
+for the whole set (:func:`synth.compose.material.synthesize_material`). Several INPUTs
+draw one output from all of them (:func:`synth.compose.exemplars.synthesize_exemplars`).
 Everything is checked before any work starts, and the set is written all or
 nothing.
 """
@@ -120,7 +120,7 @@ class MaterialInputs:
     def record(self, outputs) -> dict:
         if not self.extra:
             return {}
-        from synth.material import check_weights
+        from synth.compose.material import check_weights
 
         w = check_weights([PRIMARY, *self.extra], self.weights, PRIMARY)
         return {"material": {"maps": {n: str(o) for n, o in zip([PRIMARY, *self.extra], outputs)},
@@ -129,7 +129,7 @@ class MaterialInputs:
 
 def material_inputs(args, exemplar: np.ndarray, depth: int) -> MaterialInputs:
     """Parse and check ``--with``/``--weight``/``--normal-maps`` before any work."""
-    from synth.material import check_weights
+    from synth.compose.material import check_weights
 
     mat = MaterialInputs(exemplar, depth)
     pairs = parse_assignments(args.with_maps, "--with")

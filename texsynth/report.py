@@ -29,7 +29,7 @@ import numpy as np
 import synth
 from texcore.progress import progress_bar
 from texcore.arrays import parse_size
-from synth.seams import seam_costs_from_source
+from synth.steps.seams import seam_costs_from_source
 
 from . import __version__
 from .charts import chart_png_bytes, speed_accuracy_chart

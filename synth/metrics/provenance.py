@@ -5,8 +5,8 @@ import numpy as np
 
 from texcore import as_image
 
-from ..bands import row_bands, with_next_row
-from ..seams import seam_costs_from_source
+from ..steps.bands import row_bands, with_next_row
+from ..steps.seams import seam_costs_from_source
 
 __all__ = ["copy_components", "copy_statistics", "seam_visibility"]
 
@@ -20,7 +20,7 @@ def _check_source(source, exemplar_shape, *, convert=True):
     shape = tuple(int(s) for s in tuple(exemplar_shape)[:2])
     if len(shape) != 2 or min(shape) < 1:
         raise ValueError(f"exemplar_shape must be (h, w[, C]) with h, w >= 1, got {exemplar_shape!r}")
-    if not convert:  # the caller converts band by band (synth.bands)
+    if not convert:  # the caller converts band by band (synth.steps.bands)
         return src, None, shape
     src = src.astype(np.int64)
     return src, _valid_source(src, shape), shape
@@ -67,7 +67,7 @@ def copy_components(source, exemplar_shape, *, exemplar_tileable: bool = False,
     H, W = src.shape[:2]
     span = W + w + 1
     # One integer key per offset; invalid pixels get a key no offset can have.
-    # Computed a band of rows at a time (synth.bands): only the key and the
+    # Computed a band of rows at a time (synth.steps.bands): only the key and the
     # labels are full size, not the int64 coordinates and offsets.
     key = np.empty((H, W), np.int64)
     for y0, y1 in row_bands(H, W):
@@ -194,7 +194,7 @@ def seam_visibility(
 
         M(s, t, A, B) = ||A(s) - B(s)|| + ||A(t) - B(t)||
 
-    from :func:`synth.seams.seam_costs_from_source` (with ``image``, its
+    from :func:`synth.steps.seams.seam_costs_from_source` (with ``image``, its
     generalisation ``M_vis`` to the final image, which is M for an unblended
     output: the seams of the cut as they look after blending). The baseline is the same M
     for the smallest possible change of copy: B is A slipped by one pixel along
@@ -254,7 +254,7 @@ def seam_visibility(
     H, W = full.shape[:2]
     counts, sums = [0, 0], [0.0, 0.0]
     # A band of rows (with the row below it) at a time: the int64 copies and
-    # lookups of a full-size pass would cost ~130 B per output pixel (synth.bands).
+    # lookups of a full-size pass would cost ~130 B per output pixel (synth.steps.bands).
     for y0, y1 in row_bands(H, W):
         src = with_next_row(full, y0, y1, tileable).astype(np.int64)
         n_rows = y1 - y0

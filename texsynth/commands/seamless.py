@@ -34,7 +34,7 @@ def register(subparsers) -> None:
                    help="hole-filling method (default: %(default)s)")
     p.add_argument("--blend", choices=("auto", "none"), default="auto",
                    help="auto: spread the step where the band meets the photo into the band by "
-                        "gradient-domain blending (synth.blend); none: the band's pixels stay exact "
+                        "gradient-domain blending (synth.steps.blend); none: the band's pixels stay exact "
                         "copies (default: %(default)s)")
     p.add_argument("--alpha-as-data", action="store_true",
                    help="treat alpha as ordinary data; by default pixels with alpha 0 are never copied "
@@ -43,7 +43,7 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from synth.seamless import check_band, make_tileable
+    from synth.compose.seamless import check_band, make_tileable
 
     photo, depth = read_image_arg(args.photo, what="photo")
     channels = 1 if photo.ndim == 2 else photo.shape[2]

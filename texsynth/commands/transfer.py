@@ -52,7 +52,7 @@ def run(args) -> int:
     if args.method == "quilting":
         result = synth.transfer(style, guide, **params, **common)
     else:
-        from synth.guidance import graphcut_transfer
+        from synth.methods.graphcut.guidance import graphcut_transfer
 
         result = graphcut_transfer(style, guide, **params, **common)
     write_image_arg(args.output, result.image, bit_depth=depth, inputs=inputs)

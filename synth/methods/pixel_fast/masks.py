@@ -4,7 +4,7 @@ Pixel-fast keeps a map of exemplar coordinates per pyramid level. Masks enter it
 at four places, all here so the method's core stays one job:
 
 * *validity per level*: a coarse exemplar pixel may be a source only when all of
-  its 2x2 children may (:func:`synth.masks.shrink_valid`), so upsampling a valid
+  its 2x2 children may (:func:`synth.steps.masks.shrink_valid`), so upsampling a valid
   coordinate lands on valid pixels; candidates (coherent shifts, similarity
   sets) that point at an invalid pixel are dropped, and jitter that would move a
   coordinate onto one is undone;
@@ -16,14 +16,14 @@ at four places, all here so the method's core stays one job:
 * *fixed pixels*: in hole filling, known pixels are their own coordinates at
   every level, and only hole pixels are corrected;
 * *features*: hidden and hole pixels get a smooth continuation of their
-  surroundings (:func:`synth.masks.smooth_fill`) before the pyramid is built,
+  surroundings (:func:`synth.steps.masks.smooth_fill`) before the pyramid is built,
   so neither blurring nor neighbourhood features see their contents.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .masks import shrink_valid
+from ...steps.masks import shrink_valid
 
 __all__ = ["PixelConstraints", "hole_levels"]
 
@@ -111,7 +111,7 @@ class PixelConstraints:
         known = self.known[li]
         if known.all():
             return S
-        from ._efros_leung import efros_leung
+        from ..efros_leung.core import efros_leung
 
         hidden = known & ~self.valid[li]
         for w in range(min(window, 5) | 1, 0, -2):

@@ -19,7 +19,7 @@ import numpy as np
 from texcore.params import ParameterError
 
 from .boundary_cut import boundary_mask
-from .masks import valid_sources, valid_windows
+from ...steps.masks import valid_sources, valid_windows
 
 __all__ = ["fit_block", "hole_canvas", "hole_cut", "hole_positions"]
 

@@ -20,10 +20,10 @@ from texcore.arrays import as_image, restore_layout
 from texcore.params import ParameterError, clamp_to_data
 from texcore.seeds import seed_record
 
-from ._method import check_pixel_mask
-from .metrics import wrap_seam_ratio
-from .result import SynthesisResult
-from .seams import seam_costs_from_source
+from .._method import check_pixel_mask
+from ..metrics import wrap_seam_ratio
+from ..result import SynthesisResult
+from ..steps.seams import seam_costs_from_source
 
 __all__ = ["check_band", "make_tileable", "seamless_band_mask"]
 

@@ -7,7 +7,7 @@ element of the output is assembled from parts of different elements: slats
 of a parquet cut into 6 px pieces of grain, a 32 px brick corner rebuilt
 from 16 px patches into a maze of shadow stubs. Each piece is a true copy
 and each coarse patch looks like some part of the exemplar, so the patch
-and coarse scores (:mod:`synth.structure`) stay low; the sizes tell.
+and coarse scores (:mod:`synth.detect.structure`) stay low; the sizes tell.
 
 Piece size
 ----------
@@ -30,7 +30,7 @@ origin alone), 3 px for a 128 px grass or gravel photo, 10-16 px for a
 
 ``piece_ratio = 6 * piece_distance / correlation_width``: under 1 the
 output's pieces are smaller than the exemplar's elements. It only matters
-where copies can be seen (a recognisable exemplar, :mod:`synth.visibility`):
+where copies can be seen (a recognisable exemplar, :mod:`synth.detect.visibility`):
 a maze of small copies of grain or noise looks like grain or noise.
 
 References

@@ -5,14 +5,14 @@ its own would break the alignment; here the method runs once, on a *weighted
 stack* of the maps (their channels side by side, map ``i`` scaled by
 ``sqrt(w_i / max w)``, so a squared-difference matching cost weighs it by
 ``w_i``), and every map is then read through the one provenance
-(:func:`synth.provenance.apply_provenance`): each output pixel of every map is
+(:func:`synth.compose.provenance.apply_provenance`): each output pixel of every map is
 that map's pixel at the recorded source, bit for bit, in the map's own dtype.
 
 Blended pixels (``source == -1``: graph-cut ``feather`` and other seam
 blending) get the blended value of the stack with the weight undone, for every
 map in the stack; maps with weight 0 take no part in matching and are not in
 the stack, so they are copied from the cut there (see
-:func:`synth.provenance.sourced_coordinates`). A blended normal map is
+:func:`synth.compose.provenance.sourced_coordinates`). A blended normal map is
 renormalised: ``n = 2 rgb - 1``, ``n / |n|``, re-encoded ``(n + 1) / 2``.
 """
 from __future__ import annotations
@@ -26,8 +26,8 @@ import numpy as np
 
 from texcore.arrays import as_image
 from .provenance import apply_provenance
-from .result import SynthesisResult
-from .spec import SPECS
+from ..result import SynthesisResult
+from ..spec import SPECS
 
 __all__ = [
     "MAX_STACK_CHANNELS",
@@ -167,7 +167,7 @@ def synthesize_material(maps: Mapping, size, *, method: str = "graphcut", weight
         The maps, aligned pixel for pixel: the same height and width, any
         channel counts (1..16 in total for the weighted ones), float in [0, 1]
         or uint8/uint16. With several exemplars each value is a list holding
-        one map per exemplar (see :func:`synth.exemplars.synthesize_exemplars`).
+        one map per exemplar (see :func:`synth.compose.exemplars.synthesize_exemplars`).
     size : int or (int, int)
         Output (height, width).
     method : str
@@ -215,7 +215,7 @@ def synthesize_material(maps: Mapping, size, *, method: str = "graphcut", weight
     >>> m.maps["height"].dtype, bool((m.maps["height"] == height[src[..., 0], src[..., 1]]).all())
     (dtype('uint16'), True)
     """
-    from . import synthesize
+    from .. import synthesize
     from .exemplars import synthesize_exemplars
 
     if not isinstance(maps, Mapping) or not maps:

@@ -29,7 +29,7 @@ seam_ratio
     over the cost of a one-pixel slip of the exemplar (its own neighbour steps).
     For a result blended along its seams (``blended``; graph cut's Poisson
     blend, feathering) the seam edges are those of the cut and the cost is
-    Kwatra's M generalised to the visible image, ``M_vis`` (:mod:`synth.seams`):
+    Kwatra's M generalised to the visible image, ``M_vis`` (:mod:`synth.steps.seams`):
     the distance of the output's step across the edge from the step either
     copy would have made, which is M itself for an unblended output. A blend
     that removes a smooth offset between the copies lowers it; mismatched
@@ -65,13 +65,13 @@ verbatim_share
     continuation matches an overlap perfectly, so quilting and graph cut pick
     it whenever it is available): all are verbatim copying in fact.
 verbatim_visible
-    ``verbatim_share`` x :func:`synth.visibility.visibility_factor` of the
+    ``verbatim_share`` x :func:`synth.detect.visibility.visibility_factor` of the
     exemplar's ``recognisability`` (its distinctive coarse contrast; see
-    :mod:`synth.visibility`): a verbatim copy of white noise or of one
+    :mod:`synth.detect.visibility`): a verbatim copy of white noise or of one
     period of a pattern cannot be recognised, one of a brick wall or a photo can.
 repeated_share
     Share of the output lying in large copies (each at least
-    ``large_copy_share`` of the exemplar area, :func:`synth.visibility.large_copy_share`:
+    ``large_copy_share`` of the exemplar area, :func:`synth.detect.visibility.large_copy_share`:
     a quarter for a brick wall, a sixteenth for a photo or a ramp, more than
     the exemplar for noise, and at least ``MIN_COPY_PIXELS``) whose exemplar
     content is also reproduced by another large copy: the same recognisable
@@ -79,7 +79,7 @@ repeated_share
     exemplar scores 1, a crop 0 (one copy), pixel synthesis 0. Flagged above
     ``0.5``: most of the output is visibly repeated.
 structure_ratio, structure_tail, coarse_contrast
-    :func:`synth.structure.structure_scores`: at box-filter scales of 2 and
+    :func:`synth.detect.structure.structure_scores`: at box-filter scales of 2 and
     4 px (dilated 5x5 patches covering 10 and 20 px), output patches against
     the exemplar (coherence) and exemplar patches against an exemplar-sized
     part of the output (completeness), over the exemplar's held-out distance
@@ -110,7 +110,7 @@ structure_ratio, structure_tail, coarse_contrast
     halves explain each other (the ratios above stay low); or when the
     output's copies are smaller than the exemplar's elements and its copies
     can be recognised (``piece_ratio`` < ``PIECES``, 1, and
-    ``recognisability`` >= :data:`synth.visibility.SEEN`): each element is
+    ``recognisability`` >= :data:`synth.detect.visibility.SEEN`): each element is
     then pieced together from parts of different ones, while every piece is
     real content and the coarse patches stay close to the exemplar's (slats
     cut into 6 px pieces of grain, a brick corner rebuilt from smaller
@@ -120,14 +120,14 @@ structure_ratio, structure_tail, coarse_contrast
     (photos at 1024 by four methods, and the 40 small cases) are in
     ``benchmarks/stability.py``.
 piece_ratio, correlation_width
-    :mod:`synth.pieces`: six times the mean distance from a copied pixel to
+    :mod:`synth.detect.pieces`: six times the mean distance from a copied pixel to
     the nearest cut between copies (the side of square pieces with that
     mean distance) over the exemplar's correlation width (``sqrt`` of the
     area of the lags where its autocorrelation exceeds 1/4), both at the
     structure scores' matched size; -1 when not measured (no provenance,
     hole filling, under half the output with a known source).
 exemplar_stub_share, staircase_share, staircase_ratio
-    :mod:`synth.staircases`, at the structure scores' matched size and
+    :mod:`synth.detect.staircases`, at the structure scores' matched size and
     windows: edge elements (pixel steps above the exemplar's 80th
     percentile) in runs of at most 2 px along the edge are stubs, 8-connected
     groups of 5 or more stubs are staircases; ``staircase_ratio`` is the
@@ -137,7 +137,7 @@ exemplar_stub_share, staircase_share, staircase_ratio
     brick photo; not stone, grass, fur or noise) and not for hole filling.
 
 For hole filling (and ``make_tileable``) the structure scores are those of
-:func:`synth.structure.fill_structure_scores`: the exemplar is the known part
+:func:`synth.detect.structure.fill_structure_scores`: the exemplar is the known part
 of the image only (patches touching the hole are no reference, whatever the
 hole held), coherence is sampled in the fill, completeness is not scored (the
 known part is kept by construction), the tail is taken over the reference's
@@ -180,7 +180,7 @@ import numpy as np
 from texcore import as_image, make_rng
 from texcore.cache import BoundedCache, content_key
 
-from . import metrics as _m
+from .. import metrics as _m
 from .pieces import correlation_width, piece_distance
 from .staircases import staircase_scores
 from .structure import WINDOW, WINDOWS, downscale, matched_factor, sample_windows, structure_scores
@@ -199,7 +199,7 @@ THRESHOLDS = {
     "repetition": 0.5,    # repeated_share (large = recognisable copies only)
     "structure": 1.0,     # structure_ratio (coarse coherence / completeness)
 }
-#: Tail (97th percentile, synth.structure.TAIL_PERCENTILE) of the coarse coherence, over
+#: Tail (97th percentile, synth.detect.structure.TAIL_PERCENTILE) of the coarse coherence, over
 #: the held-out mean, above which structure is broken: good photo outputs reach 1.16
 #: (quilting on grass), broken brick and stone-wall outputs start at 1.34.
 STRUCTURE_TAIL = 1.25
@@ -208,17 +208,17 @@ STRUCTURE_TAIL = 1.25
 #: score 0.5-1.05 on brick, grass and gravel), not against the copies a synthesis
 #: is made of, so its mean sits higher than a synthesis's; see fill_structure_scores.
 FILL_STRUCTURE = 1.25
-#: Exemplar nonstationarity (held-out over random-pair coarse distance, synth.structure.nonstationarity)
+#: Exemplar nonstationarity (held-out over random-pair coarse distance, synth.detect.structure.nonstationarity)
 #: above which its halves differ more than random patches of it: a layout (a ramp), not a texture.
 #: 1 from the definition (a nearest distance below an average one for any stationary texture).
 NONSTATIONARY = 1.0
 #: piece_ratio (side of the output's copy pieces over the exemplar's correlation width,
-#: synth.pieces) below which its elements are assembled from pieces of different elements.
+#: synth.detect.pieces) below which its elements are assembled from pieces of different elements.
 #: 1 from the definition (pieces smaller than an element); judged for recognisable
-#: exemplars only (recognisability >= synth.visibility.SEEN): small copies of grain look like grain.
+#: exemplars only (recognisability >= synth.detect.visibility.SEEN): small copies of grain look like grain.
 PIECES = 1.0
 #: staircase_ratio (the output's edge length in staircases over the exemplar's in short steps of
-#: any kind, synth.staircases) above which straight edges turned wavy; judged only for an exemplar
+#: any kind, synth.detect.staircases) above which straight edges turned wavy; judged only for an exemplar
 #: whose edges are straight. 1 from the definition (staircases are made of short steps).
 STAIRCASES = 1.0
 #: Coarse contrast of the output below this share of the exemplar's: structure dissolved.
@@ -424,7 +424,7 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
     reachable = region[0] * region[1]
     verbatim = largest / float(max(1, min(n_valid, reachable)))
     # A copy counts as large (recognisable) from a size that depends on its
-    # content (synth.visibility.large_copy_share): a quarter of the exemplar
+    # content (synth.detect.visibility.large_copy_share): a quarter of the exemplar
     # for a brick wall, a sixteenth for a photo, never for noise.
     large_min = max(MIN_COPY_PIXELS, large_share * h * w)
     is_large = comp >= large_min
@@ -455,7 +455,7 @@ def _seam_scores(src, ex, *, tileable, ex_tileable, image=None) -> dict:
     bias; above the windows' area the full pass (about 8 s at 2048 x
     2048) is replaced by ``WINDOWS`` windows of ``WINDOW`` px, and the seam
     count is scaled to the whole output. ``image``: the blended output, judged
-    along the cut ``src`` records (``M_vis``, :mod:`synth.seams`).
+    along the cut ``src`` records (``M_vis``, :mod:`synth.steps.seams`).
     """
     H, W = src.shape[:2]
     if H * W <= WINDOWS * WINDOW * WINDOW:
@@ -482,7 +482,7 @@ def _seam_scores(src, ex, *, tileable, ex_tileable, image=None) -> dict:
 def _piece_scores(distance: float, ex: np.ndarray) -> dict:
     """Copy pieces against the exemplar's correlation width, both at the structure scores' matched size.
 
-    ``piece_ratio`` is ``6 * piece_distance / correlation_width`` (:mod:`synth.pieces`), -1 when the
+    ``piece_ratio`` is ``6 * piece_distance / correlation_width`` (:mod:`synth.detect.pieces`), -1 when the
     pieces were not measured (no provenance, a fill, a blended output).
     """
     f = matched_factor(ex.shape)
@@ -511,7 +511,7 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
     blended : bool
         ``result.image`` was blended along the cut ``result.source`` records
         (its pixels are no longer the copies): seams are scored on the image
-        along the cut (``M_vis`` of :mod:`synth.seams`), not on the copies.
+        along the cut (``M_vis`` of :mod:`synth.steps.seams`), not on the copies.
     progress : tqdm-like, optional
         Its ``update(n)`` is called after each of the :data:`SCORE_STEPS` groups of scores.
 

@@ -62,13 +62,13 @@ def banded(fn: Callable[..., np.ndarray], source: np.ndarray, *, tileable: bool,
 
     ``fn`` maps an (h, W, ...) provenance map to an (h, W, ...) array whose row
     ``y`` depends on rows ``y`` and ``y + 1`` only (wrapping when
-    ``tileable``), as :func:`synth.seams.seam_costs_from_source` and
-    :func:`synth.seams.copy_breaks` do. Each band is passed with the row below
+    ``tileable``), as :func:`synth.steps.seams.seam_costs_from_source` and
+    :func:`synth.steps.seams.copy_breaks` do. Each band is passed with the row below
     it; the extra row's own result (whose lower neighbour is wrong) is dropped.
 
     Examples
     --------
-    >>> from synth.seams import copy_breaks
+    >>> from synth.steps.seams import copy_breaks
     >>> src = np.random.default_rng(0).integers(0, 3, (7, 5, 2))
     >>> out = banded(copy_breaks, src, tileable=True, out=np.empty((7, 5, 2), bool), pixels=10)
     >>> bool((out == copy_breaks(src, tileable=True)).all())

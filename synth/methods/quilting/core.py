@@ -7,8 +7,8 @@ overlap. Each new block is one of the exemplar blocks whose overlap error
 along a minimum-error boundary cut through the overlap, found by dynamic
 programming, so every output pixel is a verbatim copy of one exemplar pixel.
 
-The boundary cut itself lives in :mod:`synth.boundary_cut`, texture transfer in
-:mod:`synth._transfer`.
+The boundary cut itself lives in :mod:`synth.methods.quilting.boundary_cut`, texture transfer in
+:mod:`synth.methods.quilting.texture_transfer`.
 """
 from __future__ import annotations
 
@@ -19,13 +19,13 @@ from texcore.memory import check_memory
 from texcore.params import ParameterError
 from texcore.progress import progress_bar
 
-from ._method import Job, Output, run_method
-from ._quilt_masks import fit_block, hole_canvas, hole_cut, hole_positions
+from ..._method import Job, Output, run_method
+from .masks import fit_block, hole_canvas, hole_cut, hole_positions
 from .boundary_cut import boundary_mask, strip_cut_costs
-from .placement import block_origins, masked_ssd_sum
-from .result import SynthesisResult
-from .seams import seam_costs_from_source
-from .spec import QUILTING
+from ...steps.placement import block_origins, masked_ssd_sum
+from ...result import SynthesisResult
+from ...steps.seams import seam_costs_from_source
+from ...spec import QUILTING
 
 __all__ = ["quilt"]
 
@@ -119,7 +119,7 @@ def _pick_wrap(err, ex_pad, cur, widths, n_pos, block):
     ``WRAP_CANDIDATES`` lowest overlap errors the block whose minimum-error cuts
     are cheapest is taken instead: the error along the cut is what shows. The
     candidates are ranked by their strips cut one by one
-    (:func:`synth.boundary_cut.strip_cut_costs`, all in one batched programme); the
+    (:func:`synth.methods.quilting.boundary_cut.strip_cut_costs`, all in one batched programme); the
     chosen block then gets the joined cut. Deterministic (ties go to the lower
     overlap error, then the lower index).
     """
@@ -149,7 +149,7 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
     (exemplar masks). ``known`` (bool (Hc, Wc)) is hole filling on ``ex`` itself:
     known pixels start filled with their own values and never change, blocks
     without a hole pixel are skipped, and the cuts keep off the known pixels
-    (:mod:`synth._quilt_masks`).
+    (:mod:`synth.methods.quilting.masks`).
     """
     eh, ew, C = ex.shape
     if exemplar_tileable:
@@ -309,7 +309,7 @@ def quilt(
     exemplar_tileable : bool
         The exemplar itself tiles: blocks may wrap around its border.
     blend : {"auto", "none", "poisson"}
-        Gradient-domain blending of the seams (:mod:`synth.blend`): ``"auto"`` a hole
+        Gradient-domain blending of the seams (:mod:`synth.steps.blend`): ``"auto"`` a hole
         fill's, whose known pixels (kept bit-identical) cannot move to meet it;
         ``"poisson"`` every output's; blended pixels get ``source = -1``.
     seed : int or numpy.random.Generator
@@ -339,7 +339,7 @@ def quilt(
     -------
     SynthesisResult
         ``image == exemplar[source]`` exactly (no blending); ``seam_cost`` from
-        :func:`synth.seams.seam_costs_from_source`; diagnostics ``blocks``,
+        :func:`synth.steps.seams.seam_costs_from_source`; diagnostics ``blocks``,
         ``grid``, ``mean_overlap_error`` (mean squared error per overlap pixel of
         the chosen blocks, summed over channels), ``total_cut_cost`` (sum of the
         squared-difference error along all cuts), ``mean_candidates`` (per block

@@ -6,7 +6,7 @@ placement offers the whole exemplar, at any translation that puts an exemplar
 region under the next uncovered part of the output (scanline order), and the
 translation is chosen by entire-patch matching: the mean squared difference
 between the exemplar and the covered output over the *window* around that
-region, for every translation at once (:func:`synth.placement.valid_block_costs`,
+region, for every translation at once (:func:`synth.steps.placement.valid_block_costs`,
 partial windows hanging off the exemplar included), drawn with probability
 ``~ exp(-C / (k sigma^2))``.
 
@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .placement import sample_log_weights, valid_block_costs
+from ...steps.placement import sample_log_weights, valid_block_costs
 
 __all__ = ["WholePatchFill", "first_uncovered"]
 

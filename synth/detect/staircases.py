@@ -4,7 +4,7 @@ An exemplar of axis-aligned shapes (tiles, squares, panels, a checkerboard)
 has edges that run straight for many pixels. A pixel method can rebuild such
 edges as staircases, wavy or slanted lines of one- and two-pixel steps, where
 a cut line runs through the squares: the corners go and the straight edges
-wave. The coarse scores (:mod:`synth.structure`) box-filter over 2 px and
+wave. The coarse scores (:mod:`synth.detect.structure`) box-filter over 2 px and
 more, where a staircase and a straight edge look alike, and every 7x7 patch
 of a staircase occurs at some corner of the exemplar; the runs along the
 edges tell.
@@ -44,8 +44,8 @@ ratio above 1 means more of the output's edge length lies in staircases
 than the exemplar has in short steps of any kind. -1 when not judged.
 
 The output is read as the structure scores read it: at the same matched
-size (:func:`synth.structure.matched_factor`) and from the same seeded
-windows (:func:`synth.structure.sample_windows`), so the cost stays that of
+size (:func:`synth.detect.structure.matched_factor`) and from the same seeded
+windows (:func:`synth.detect.structure.sample_windows`), so the cost stays that of
 a few 384 px windows.
 
 References

@@ -3,7 +3,7 @@
 The exemplars are packed into one atlas image, each padded on every side by
 ``pad`` pixels of its own mirror image (``numpy.pad(mode="symmetric")``, whose
 first ring repeats the border pixel, so a copy continued one step past an
-exemplar's border reads its nearest pixel, as :mod:`synth.seams` clamps).
+exemplar's border reads its nearest pixel, as :mod:`synth.steps.seams` clamps).
 Every atlas pixel therefore *belongs* to exactly one exemplar and equals one
 of its pixels: a method run on the atlas copies only exemplar pixels, and its
 provenance maps back to ``(exemplar, row, col)`` exactly, for any method.
@@ -25,7 +25,7 @@ import numpy as np
 from texcore.arrays import as_image
 from texcore.params import check_int
 
-from .result import SynthesisResult
+from ..result import SynthesisResult
 
 __all__ = ["Atlas", "map_to_exemplars", "pack_atlas", "synthesize_exemplars"]
 
@@ -158,7 +158,7 @@ def map_to_exemplars(source: np.ndarray, atlas: Atlas):
 
 
 def _accepts_exemplar_mask(method: str) -> bool:
-    from .spec import SPECS
+    from ..spec import SPECS
 
     return method in SPECS and SPECS[method].exemplar_mask
 
@@ -213,7 +213,7 @@ def synthesize_exemplars(exemplars, size, *, method: str = "graphcut", pad: int 
     >>> r.source_exemplar.shape, sorted(set(r.source_exemplar.ravel().tolist())) <= [0, 1]
     ((40, 40), True)
     """
-    from . import synthesize
+    from .. import synthesize
 
     if "exemplar_mask" in params:
         raise ValueError("exemplar_mask is not supported with several exemplars (the padding is the mask)")

@@ -35,7 +35,7 @@ in the manner of Lefebvre & Hoppe's parallel synthesis:
    level as a straight cut.
 
 Neighbourhoods are compared in *appearance space* (Lefebvre & Hoppe 2006,
-:mod:`synth.appearance`): every exemplar pixel is first replaced by the 8-D
+:mod:`synth.methods.pixel_fast.appearance`): every exemplar pixel is first replaced by the 8-D
 PCA projection of its Gaussian-weighted 5x5 colour neighbourhood, computed at
 the finest level and downsampled with the colour pyramid; the ``window**2 * 8``
 vectors of a synthesis neighbourhood are then PCA-reduced to ``pca_dims``
@@ -106,13 +106,13 @@ from texcore.memory import check_memory
 from texcore.params import ParameterError, largest_odd
 from texcore.progress import progress_bar
 
-from ._method import Job, Output, run_method
-from ._pixel_masks import PixelConstraints, hole_levels
+from ..._method import Job, Output, run_method
+from .masks import PixelConstraints, hole_levels
 from .appearance import appearance_space, projected_neighbourhoods, window_view
-from .masks import smooth_fill, valid_sources
-from .result import SynthesisResult
-from .seams import seam_costs_from_source
-from .spec import PIXEL_FAST
+from ...steps.masks import smooth_fill, valid_sources
+from ...result import SynthesisResult
+from ...steps.seams import seam_costs_from_source
+from ...spec import PIXEL_FAST
 
 __all__ = ["pixel_fast"]
 
@@ -453,7 +453,7 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
     pixels never to copy; ``free`` (bool output map) limits the pass to those
     pixels (hole filling); ``alias`` (a (coordinates, where) pair) replaces
     the coordinates that coherent candidates start from there. See
-    :mod:`synth._pixel_masks`. ``exhaustive`` adds every exemplar location to
+    :mod:`synth.methods.pixel_fast.masks`. ``exhaustive`` adds every exemplar location to
     the candidates (:func:`_exhaustive_best`).
     """
     oh, ow = S.shape[:2]
@@ -574,7 +574,7 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
                 windows, level_passes, stats, cons=None):
     """The coarse-to-fine loop; returns the final coordinate map and finest level.
 
-    ``cons`` (:class:`synth._pixel_masks.PixelConstraints`) carries exemplar
+    ``cons`` (:class:`synth.methods.pixel_fast.masks.PixelConstraints`) carries exemplar
     masks and hole filling."""
     S = None
     lev = None
@@ -616,7 +616,7 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
         # balancing there cost coherence on the benchmark for no completeness.
         occ = 0.0 if last else _OCCURRENCE
         # Coarse levels also search the whole exemplar, where that is cheap
-        # (masks keep their own candidate rules, synth._pixel_masks).
+        # (masks keep their own candidate rules, synth.methods.pixel_fast.masks).
         full = cons is None and _full_search(lh, lw, oh, ow)
         for p in range(npass):
             _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa,
@@ -681,7 +681,7 @@ def pixel_fast(
         Pyramid levels. ``None`` picks the most levels whose coarsest exemplar
         keeps both sides >= 12 pixels (so 4 for 128x128, 3 for 48x48 and 64x64,
         1 for exemplars under 24 pixels a side; for hole filling >= 48 pixels and
-        the hole at least 6 pixels deep there, :func:`synth._pixel_masks.hole_levels`;
+        the hole at least 6 pixels deep there, :func:`synth.methods.pixel_fast.masks.hole_levels`;
         with masks, lowered until the coarsest level keeps pixels that may be
         copied); an explicit value is clamped so
         no level is below 1x1, with a :class:`~texcore.params.ClampWarning`.
@@ -708,7 +708,7 @@ def pixel_fast(
         (default 24; capped at ``window**2 * C``). The share of neighbourhood
         variance kept is ``diagnostics["pca_variance"]``.
     blend : {"auto", "none", "poisson"}
-        Gradient-domain blending of the seams (:mod:`synth.blend`): ``"auto"`` a hole
+        Gradient-domain blending of the seams (:mod:`synth.steps.blend`): ``"auto"`` a hole
         fill's, whose known pixels (kept bit-identical) cannot move to meet it;
         ``"poisson"`` every output's; blended pixels get ``source = -1``.
     tileable : bool
@@ -862,7 +862,7 @@ def _core(job: Job) -> Output:
     hide = hide if hide is not None and hide.any() else None   # hiding nothing: as without
     if levels is None:
         # Hole filling starts at a finer level: the known pixels carry the
-        # structure and the coarsest level is filled exactly (synth._pixel_masks);
+        # structure and the coarsest level is filled exactly (synth.methods.pixel_fast.masks);
         # a 48 px level gave visibly better-aligned fills than 12 px on photos.
         coarse = _MIN_COARSE_SIDE * (4 if hole is not None else 1)
         levels = 1

@@ -21,10 +21,10 @@ from texcore.memory import check_memory
 from texcore.params import ParameterError, largest_odd
 from texcore.progress import progress_bar
 
-from ._method import Job, Output, run_method
-from .result import SynthesisResult
-from .seams import seam_costs_from_source
-from .spec import EFROS_LEUNG
+from ..._method import Job, Output, run_method
+from ...result import SynthesisResult
+from ...steps.seams import seam_costs_from_source
+from ...spec import EFROS_LEUNG
 
 __all__ = ["efros_leung", "efros_leung_reference"]
 
@@ -688,7 +688,7 @@ def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
     exemplar_tileable : bool
         Candidate windows wrap around the exemplar (all h x w centres).
     blend : {"auto", "none", "poisson"}
-        Gradient-domain blending of the seams (:mod:`synth.blend`): ``"auto"`` a hole
+        Gradient-domain blending of the seams (:mod:`synth.steps.blend`): ``"auto"`` a hole
         fill's, whose known pixels (kept bit-identical) cannot move to meet it;
         ``"poisson"`` every output's; blended pixels get ``source = -1``.
     mask : array_like of bool, (h, w), optional
@@ -717,7 +717,7 @@ def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
         pixels), ``passes``, ``pixels_synthesized``, ``candidate_windows`` (M),
         ``batches``, ``mean_batch``, ``mean_shortlist`` (windows per pixel given an
         exact distance), ``gemm_seconds``, ``threaded_batches``, ``detect_seconds``.
-        ``seam_cost`` from :func:`synth.seams.seam_costs_from_source`; ``flags`` from
+        ``seam_cost`` from :func:`synth.steps.seams.seam_costs_from_source`; ``flags`` from
         :func:`synth.detect.detect_failures`.
 
     Raises

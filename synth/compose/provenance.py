@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy import ndimage
 
-from .result import SynthesisResult
+from ..result import SynthesisResult
 
 __all__ = ["UNSOURCED", "apply_provenance", "sourced_coordinates"]
 
@@ -80,7 +80,7 @@ def apply_provenance(result, other_map, *, unsourced: str = "nearest", exemplar_
     the other map at the recorded source, bit for bit, in the other map's own
     dtype and channel count (uint8 and uint16 stay integer, any number of
     channels). With several exemplars (``result.source_exemplar`` set, see
-    :func:`synth.exemplars.synthesize_exemplars`) ``other_map`` is a sequence
+    :func:`synth.compose.exemplars.synthesize_exemplars`) ``other_map`` is a sequence
     holding one map per exemplar.
 
     Parameters
@@ -96,7 +96,7 @@ def apply_provenance(result, other_map, *, unsourced: str = "nearest", exemplar_
         :func:`sourced_coordinates`; clamped to the exemplar), i.e. the map as
         the cut left it before blending; ``"error"`` raises. To blend the other
         maps as well, synthesize them together as a material set
-        (:func:`synth.material.synthesize_material`).
+        (:func:`synth.compose.material.synthesize_material`).
     exemplar_shape : (int, int), optional
         Only with a bare provenance map: the exemplar size it points into
         (checked against ``other_map``; by default ``other_map``'s own size).
@@ -177,5 +177,5 @@ def _gather(m: np.ndarray, coords: np.ndarray, sourced: np.ndarray) -> np.ndarra
             )
     # Coordinates of copied pixels are inside the exemplar; only pixels filled
     # from a continued copy can step off it, and take its nearest pixel (as
-    # synth.seams does).
+    # synth.steps.seams does).
     return m[np.clip(r, 0, h - 1), np.clip(c, 0, w - 1)]

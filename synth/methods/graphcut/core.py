@@ -6,7 +6,7 @@ overlap with already covered pixels:
 
 * every 4-neighbour edge (s, t) costs Kwatra's matching quality
   M(s, t, A, B) = ||A(s) - B(s)|| + ||A(t) - B(t)|| (Euclidean norm over
-  channels, the same M as :mod:`synth.seams`), where A(t) is what copy A would
+  channels, the same M as :mod:`synth.steps.seams`), where A(t) is what copy A would
   have put at t (the exemplar at ``source[s] + (t - s)``);
 * pixels the output does not cover yet are constrained to B, pixels of the
   window whose outside neighbour is covered are constrained to the old output
@@ -24,7 +24,7 @@ probability ~ exp(-C / (k sigma^2))) and ``"subpatch"`` (only a sub-patch of
 the overlap is matched). The covering pass places windows on a regular grid
 with the requested overlap; refinement passes then re-patch the cells of
 highest seam cost, matched on the sub-patch around the error. Costs for all exemplar positions
-are computed at once by masked cross-correlation (:mod:`synth.placement`), over
+are computed at once by masked cross-correlation (:mod:`synth.steps.placement`), over
 a window of the output around the region being filled, so the work per patch
 does not depend on the output size.
 """
@@ -39,15 +39,15 @@ from texcore.memory import check_memory
 from texcore.params import ParameterError
 from texcore.progress import progress_bar
 
-from ._method import Job, Output, run_method
-from .bands import banded
-from .blend import blend_seams
-from .masks import smooth_fill
+from ..._method import Job, Output, run_method
+from ...steps.bands import banded
+from ...steps.blend import blend_seams
+from ...steps.masks import smooth_fill
 from .mincut import min_cut
-from .placement import block_origins, choose_offset, masked_ssd, valid_block_costs
-from .result import SynthesisResult
-from .seams import copy_breaks, seam_costs_from_source
-from .spec import GRAPHCUT, PLACEMENTS
+from ...steps.placement import block_origins, choose_offset, masked_ssd, valid_block_costs
+from ...result import SynthesisResult
+from ...steps.seams import copy_breaks, seam_costs_from_source
+from ...spec import GRAPHCUT, PLACEMENTS
 from .wholepatch import WholePatchFill
 
 __all__ = ["graphcut", "PLACEMENTS"]
@@ -99,7 +99,7 @@ class _Canvas:
 
     def ex_at(self, coords):
         """Exemplar at (..., 2) coordinates at most one step outside it: off the
-        exemplar, its nearest pixel, exactly as synth.seams clamps."""
+        exemplar, its nearest pixel, exactly as synth.steps.seams clamps."""
         rows = np.clip(coords[..., 0], 0, self.h - 1).astype(np.intp)
         cols = np.clip(coords[..., 1], 0, self.w - 1)
         return self._flat[rows * self.w + cols]
@@ -144,7 +144,7 @@ class _Canvas:
             den = (self.grad_at(axis, cxs) + self.grad_at(axis, cxt)
                    + self.grad_at(axis, cys) + self.grad_at(axis, cyt))
             m = m / (den + _GRAD_EPS)
-        # float32: exact in the float64 the solver reads (synth.mincut), at half the memory.
+        # float32: exact in the float64 the solver reads (synth.methods.graphcut.mincut), at half the memory.
         return m
 
     # -- one patch -------------------------------------------------------
@@ -292,9 +292,9 @@ class _Canvas:
         self.patches += 1
 
     def recompute_seams(self):
-        """Seam costs of the whole output from its provenance (synth.seams)."""
+        """Seam costs of the whole output from its provenance (synth.steps.seams)."""
         # In bands of rows: the full-size pass's temporaries would be the peak
-        # memory of the whole synthesis (synth.bands).
+        # memory of the whole synthesis (synth.steps.bands).
         self.seam = banded(seam_costs_from_source, self.src, tileable=self.tileable,
                            out=np.empty((self.H, self.W, 2), np.float32), exemplar=self.ex)
         return self.seam
@@ -372,7 +372,7 @@ def _feather(canvas: _Canvas, radius: int):
                 elif dx < 0:
                     valid[:, :-dx] = False
             wgt = math.exp(-(dy * dy + dx * dx) / (2 * sigma * sigma)) * valid
-            # Clamped like synth.seams (ex_at only reaches one step off the exemplar).
+            # Clamped like synth.steps.seams (ex_at only reaches one step off the exemplar).
             r = np.clip(src_q[..., 0] - dy, 0, canvas.h - 1)
             c = np.clip(src_q[..., 1] - dx, 0, canvas.w - 1)
             val = canvas.ex[r, c]
@@ -419,7 +419,7 @@ def graphcut(
         Output (height, width); an int means square.
     patch : int or (int, int), optional
         Fixed patch (window) size. Default: the whole exemplar is the patch
-        (:mod:`synth.wholepatch`, Kwatra et al. sections 3-4), translated
+        (:mod:`synth.methods.graphcut.wholepatch`, Kwatra et al. sections 3-4), translated
         anywhere, a third of its side claimed per placement; for an exemplar
         whose short side is under ``WHOLE_MIN_SIDE`` (160) px a fixed patch of
         half its side (measured: lower seam cost and better coherence on the
@@ -465,7 +465,7 @@ def graphcut(
         Radius of a blend across seams (0: off). Blended pixels get
         ``source = -1``; ``seam_cost`` then describes the cut before blending.
     blend : {"auto", "none", "poisson"}
-        Gradient-domain blending along the cuts (:mod:`synth.blend`, Perez et
+        Gradient-domain blending along the cuts (:mod:`synth.steps.blend`, Perez et
         al. 2003), which hides the low-frequency step a cut leaves on soft
         content. ``"auto"``: a hole fill (``mask``) always, since the known
         pixels cannot move to meet it; otherwise only when the cut's seam ratio exceeds the
@@ -476,7 +476,7 @@ def graphcut(
         most pixels; on upscaled sky it cuts the step across seams 4x).
         Blended pixels get ``source = -1``; the detectors find the seams from
         the cut's provenance and judge the blended image along them
-        (:mod:`synth.seams`, ``M_vis``).
+        (:mod:`synth.steps.seams`, ``M_vis``).
     blend_scale : float
         Pixels over which a seam's step is spread (default 8: the best
         coherence at full and 1/4 resolution of 8, 32, 128).
@@ -498,9 +498,9 @@ def graphcut(
         Progress bar on stderr.
     allow_large : bool
         Skip the memory check.
-    guide : synth.guidance.PlacementGuide, optional
+    guide : synth.methods.graphcut.guidance.PlacementGuide, optional
         A guide term added to the placement cost (guided synthesis and texture
-        transfer, :mod:`synth.guidance`); needs matched placement.
+        transfer, :mod:`synth.methods.graphcut.guidance`); needs matched placement.
 
     Returns
     -------
@@ -535,7 +535,7 @@ def graphcut(
     >>> bool((ex[r.source[..., 0], r.source[..., 1]] == r.image).all())
     True
     """
-    core = _core if guide is None else functools.partial(_core, guide=guide)  # synth.guidance
+    core = _core if guide is None else functools.partial(_core, guide=guide)  # synth.methods.graphcut.guidance
     return run_method(
         GRAPHCUT, core, exemplar, size, seed=seed, tileable=tileable, channel_axis=channel_axis,
         progress=progress, allow_large=allow_large,
@@ -566,7 +566,7 @@ def _resolve_sizes(job: Job, whole: bool = True):
             overlap = job.clamp("overlap", int(overlap), side - 1,
                                 f"the {side}-pixel default patch of the {job.shape_text} exemplar allows")
     if patch is None and whole:
-        # The whole exemplar is the patch (synth.wholepatch): a third of its
+        # The whole exemplar is the patch (synth.methods.graphcut.wholepatch): a third of its
         # side is claimed per placement, so no copy is a recognisable quarter
         # of the exemplar; the margin (overlap) is where the cut works.
         c = max(1, round(min(h, w) / 3))
@@ -617,7 +617,7 @@ def _core(job: Job, guide=None) -> Output:
         raise ParameterError("tileable", f"{{tileable}} output needs each side >= 2, got {H}x{W}")
     rng = job.rng
     h, w, C = ex.shape
-    # Peak: the canvas, plus synth.seams' full-size temporaries when seam costs
+    # Peak: the canvas, plus synth.steps.seams' full-size temporaries when seam costs
     # are recomputed (about 800 MB at 2048x2048 RGB, measured).
     check_memory(H * W * (32 * C + 100) + (H * W * 8 * (2 * feather + 1) ** 2 if feather else 0),
                  what=f"a {W}x{H} graph-cut output", allow_large=job.allow_large)
@@ -673,7 +673,7 @@ def _core(job: Job, guide=None) -> Output:
                 cost = masked_ssd(ex, ex_sq, win, mask)
             else:
                 cost, _ = valid_block_costs(ev, esq, vf, win, mask)
-        if guide is not None:  # synth.guidance: guided synthesis / transfer
+        if guide is not None:  # synth.methods.graphcut.guidance: guided synthesis / transfer
             cost = guide.cost(cost, q, (wh, ww))
         return choose_offset(cost, cand, strategy=placement, k=float(k), sigma2=sigma2,
                              rng=rng, exclude=exclude)
@@ -758,8 +758,8 @@ def _core(job: Job, guide=None) -> Output:
     # skeleton, as every method's is (synth._method).
     fill = canvas.locked is not None
     if blend == "auto" and not feather and guide is None and not fill:
-        from .detect import THRESHOLDS
-        from .metrics import seam_visibility
+        from ...detect import THRESHOLDS
+        from ...metrics import seam_visibility
 
         ratio = float(seam_visibility(canvas.src, ex, tileable=tileable)["ratio"])
     # The correction reaches blend_scale from each seam: copies narrower than

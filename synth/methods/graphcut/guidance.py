@@ -21,8 +21,8 @@ from texcore.arrays import as_image, parse_size
 from texcore.colour import luminance
 from texcore.params import check_float
 
-from .placement import masked_ssd
-from .result import SynthesisResult
+from ...steps.placement import masked_ssd
+from ...result import SynthesisResult
 
 __all__ = ["PlacementGuide", "graphcut_transfer", "guided_graphcut", "make_guide", "match_statistics"]
 
@@ -157,8 +157,8 @@ def guided_graphcut(exemplar, guide_exemplar, guide_target, *, alpha: float = 0.
     >>> guided_graphcut(ex, ge, gt, patch=8, refine=0).image.shape
     (40, 48, 3)
     """
-    from ._graphcut import graphcut
-    from .provenance import apply_provenance
+    from .core import graphcut
+    from ...compose.provenance import apply_provenance
 
     ex, _ = as_image(exemplar, name="exemplar", channel_axis=channel_axis)
     if params.get("placement") == "random":

@@ -8,11 +8,11 @@ from texcore.arrays import as_image
 from texcore.colour import luminance
 from texcore.memory import check_memory
 
-from ._method import Job, Output, run_method
-from ._quilting import _overlap_ssd, _positions, _quilt_canvas, block_sizes
-from .result import SynthesisResult
-from .seams import seam_costs_from_source
-from .spec import TRANSFER
+from ..._method import Job, Output, run_method
+from .core import _overlap_ssd, _positions, _quilt_canvas, block_sizes
+from ...result import SynthesisResult
+from ...steps.seams import seam_costs_from_source
+from ...spec import TRANSFER
 
 __all__ = ["transfer"]
 def transfer(

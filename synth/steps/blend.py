@@ -26,7 +26,7 @@ with conjugate gradients on the free pixels only.
 Pixels the blend changes by half an 8-bit level or more get ``source = -1``
 (they are no longer copies). The failure detectors locate the seams from the
 cut's provenance (:func:`synth._finish.finish`, ``judged_source``) and judge
-the blended image along them: ``M_vis`` of :mod:`synth.seams`, the distance of
+the blended image along them: ``M_vis`` of :mod:`synth.steps.seams`, the distance of
 the output's step across a seam edge from either copy's own step. The blend
 makes that step the copies' mean where their mismatch is smooth; the detail
 it leaves alone (``smooth``) keeps a seam between unrelated copies visible and
@@ -137,7 +137,7 @@ def _seam_divergence(source, exemplar, *, tileable, valid, channels):
 
     The full-size residuals and their int64 lookups would be the peak memory
     of a graph-cut synthesis (~150 B per output pixel in colour); per band the
-    same element-wise operations give the same values (synth.bands). The
+    same element-wise operations give the same values (synth.steps.bands). The
     divergence at row y reads ``ry`` of row y - 1: the previous band's last
     row, and for the first band the last row of the output (its residual is
     0 unless the output wraps).
@@ -316,7 +316,7 @@ def blend_seams(image, source, exemplar, *, scale=BLEND_SCALE, tileable=False, f
     del div
     out = np.empty_like(img)
     changed_total = 0
-    # Element-wise, so a band of rows at a time (synth.bands): no full-size temporaries.
+    # Element-wise, so a band of rows at a time (synth.steps.bands): no full-size temporaries.
     for y0, y1 in row_bands(*img.shape[:2]):
         im = img[y0:y1]
         o = im.copy()

@@ -9,7 +9,7 @@ a particular cluster of bricks is recognised at once.
 Recognisability
 ---------------
 Recognition works on the large shapes of a region, so the exemplar is seen
-at the coarsest structure scale (:mod:`synth.structure`: box filter over
+at the coarsest structure scale (:mod:`synth.detect.structure`: box filter over
 4 x 4 pixels, 5 x 5 samples 4 px apart, a 20 px window):
 
     recognisability = heldout_4 / random_pairs_1  x  content_4
