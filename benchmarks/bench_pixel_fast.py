@@ -351,20 +351,20 @@ def main(argv=None) -> int:
         report["scaling_area"].append({"side": side, "seconds": t, "per_pixel_vs_first": rel})
         print(f"{side:5d}x{side:<5d} {t:7.2f} s   time per pixel x{rel:.2f} of the smallest")
 
-    import synth.methods.pixel_fast.core as impl
+    from texcore.blas import set_threads
 
     big = scale_sides[-1]
     print(f"\n== correction threads (walnut {ex_side} -> {big}, best of 2; the same bytes) ==")
     first = None
     for threads in (1, 2):
-        impl.THREADS = threads
+        set_threads(threads)
         t, res = min((timed(ex, big, seed=0) for _ in range(2)), key=lambda tr: tr[0])
         digest = res.image.tobytes()
         first = first or (t, digest)
         report["threads"].append({"threads": threads, "seconds": t, "speedup": first[0] / t,
                                   "same_bytes": digest == first[1]})
         print(f"threads {threads}: {t:7.2f} s  x{first[0] / t:.2f}  same bytes {digest == first[1]}")
-    impl.THREADS = None
+    set_threads(None)
 
     print(f"\n== scaling with window size (walnut, {out_side}x{out_side}) ==")
     for win in windows:

@@ -77,29 +77,9 @@ def no_cut(ex, side, block, tileable, seed):
         q.boundary_mask = real
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="tiny sizes for a smoke run (default: %(default)s)")
-    ap.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
-    ap.add_argument("--sizes", type=int, nargs="+", default=None,
-                    help="output sides (default: 256 512 1024; --quick: 64 128)")
-    ap.add_argument("--exemplar-side", type=int, default=None,
-                    help="exemplar crop side (default: 128; --quick: 64)")
-    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "quilting.json"),
-                    help="JSON output path (default: %(default)s)")
-    args = ap.parse_args(argv)
-    sizes = args.sizes or ([64, 128] if args.quick else [256, 512, 1024])
-    ex_side = args.exemplar_side or (64 if args.quick else 128)
-    names = EXEMPLARS[:2] if args.quick else EXEMPLARS
-    block = min(32, ex_side // 2)
 
-    # Time the synthesis itself: the failure detector (called at the end of every
-    # method) is timed separately, since its cost does not scale with the area.
-    real_detect = detect.detect_failures
-    detect.detect_failures = lambda result, exemplar, **kw: {}
-
+def _run(args, names, ex_side, sizes, block):
     rows = []
-    t_all = time.perf_counter()
     quilt(load(names[0], ex_side)[0], 2 * block, block=block)  # warm-up (imports, cv2 init)
     for name in names:
         ex, name = load(name, ex_side)
@@ -122,7 +102,7 @@ def main(argv=None) -> int:
                 assert np.array_equal(res.image, ex[res.source[..., 0], res.source[..., 1]])
                 if side == sizes[0] and not tileable:
                     t1 = time.perf_counter()
-                    row["flags"] = real_detect(res, ex)
+                    row["flags"] = detect.detect_failures(res, ex)
                     row["detect_seconds"] = time.perf_counter() - t1
                 if side == sizes[0]:
                     row["coherence"] = patch_coherence(res.image, ex, seed=args.seed)
@@ -133,6 +113,30 @@ def main(argv=None) -> int:
                     row["seams_no_cut"] = seam_visibility(
                         no_cut(ex, side, block, tileable, args.seed), ex, tileable)
                 rows.append(row)
+    return rows
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="tiny sizes for a smoke run (default: %(default)s)")
+    ap.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    ap.add_argument("--sizes", type=int, nargs="+", default=None,
+                    help="output sides (default: 256 512 1024; --quick: 64 128)")
+    ap.add_argument("--exemplar-side", type=int, default=None,
+                    help="exemplar crop side (default: 128; --quick: 64)")
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "quilting.json"),
+                    help="JSON output path (default: %(default)s)")
+    args = ap.parse_args(argv)
+    sizes = args.sizes or ([64, 128] if args.quick else [256, 512, 1024])
+    ex_side = args.exemplar_side or (64 if args.quick else 128)
+    names = EXEMPLARS[:2] if args.quick else EXEMPLARS
+    block = min(32, ex_side // 2)
+
+    # Time the synthesis itself: the failure detector (called at the end of every
+    # method) is timed separately, since its cost does not scale with the area.
+    t_all = time.perf_counter()
+    with detect.detectors(False):
+        rows = _run(args, names, ex_side, sizes, block)
+
     total = time.perf_counter() - t_all
 
     print(f"image quilting, {ex_side}x{ex_side} exemplars, block {block}, overlap {max(1, block // 6)}, "

@@ -40,18 +40,14 @@ from ._lazy import lazy_attributes
 from .result import SynthesisResult
 from .spec import SPECS
 
-#: Method names accepted by :func:`synthesize` and the CLI.
-METHODS = ("efros-leung", "pixel-fast", "quilting", "graphcut")
-assert set(SPECS) == set(METHODS)
+#: Method names accepted by :func:`synthesize` and the CLI (the specs' names).
+METHODS = tuple(SPECS)
 
 # The methods and modules load on first use, so ``texsynth --help`` (which reads
 # the specs) stays fast. No function shares a name with a module.
 _LAZY = {
-    "efros_leung": (".methods.efros_leung.core", "efros_leung"),
-    "pixel_fast": (".methods.pixel_fast.core", "pixel_fast"),
-    "quilt": (".methods.quilting.core", "quilt"),
-    "transfer": (".methods.quilting.texture_transfer", "transfer"),
-    "graphcut": (".methods.graphcut.core", "graphcut"),
+    **{s.function_name: tuple(s.function.replace("synth.", ".", 1).split(":"))
+       for s in (*SPECS.values(), spec.TRANSFER)},
     "metrics": (".metrics", None),
     "detect": (".detect", None),
     "mincut": (".methods.graphcut.mincut", None),
@@ -62,8 +58,6 @@ _LAZY = {
     "synthesize_exemplars": (".compose.exemplars", "synthesize_exemplars"),
     "make_tileable": (".compose.seamless", "make_tileable"),
 }
-_FUNCTIONS = {"efros-leung": "efros_leung", "pixel-fast": "pixel_fast", "quilting": "quilt",
-              "graphcut": "graphcut"}
 
 
 __getattr__ = lazy_attributes(__name__, _LAZY)
@@ -74,7 +68,7 @@ def __dir__():
 
 
 __all__ = [
-    "SynthesisResult", "METHODS", "SPECS", "synthesize", "efros_leung", "pixel_fast", "quilt",
+    "SynthesisResult", "METHODS", "SPECS", "synthesize", "method_function", "efros_leung", "pixel_fast", "quilt",
     "transfer", "graphcut", "metrics", "detect", "mincut", "spec", "boundary_cut",
     "apply_provenance", "synthesize_material", "MaterialResult", "synthesize_exemplars",
     "make_tileable",
@@ -96,7 +90,7 @@ def synthesize(exemplar, size, *, method: str = "graphcut", exemplars=None, **pa
     >>> synth.synthesize(ex, (48, 48), method="quilting", block=16).image.shape
     (48, 48, 3)
     """
-    if method not in _FUNCTIONS:
+    if method not in SPECS:
         from texcore.params import ParameterError
 
         raise ParameterError("method", f"unknown {{method}} {method!r}; choose one of "
@@ -105,6 +99,15 @@ def synthesize(exemplar, size, *, method: str = "graphcut", exemplars=None, **pa
         if exemplar is not None:
             raise ValueError("give either exemplar or exemplars=[...], not both")
         return __getattr__("synthesize_exemplars")(exemplars, size, method=method, **params)
-    name = _FUNCTIONS[method]
-    function = globals()[name] if name in globals() else __getattr__(name)
-    return function(exemplar, size, **params)
+    return method_function(method)(exemplar, size, **params)
+
+
+def method_function(method: str):
+    """The public function of the method named ``method`` (a name of :data:`METHODS`).
+
+    >>> import synth
+    >>> synth.method_function("quilting") is synth.quilt
+    True
+    """
+    name = SPECS[method].function_name
+    return globals()[name] if name in globals() else __getattr__(name)

@@ -21,9 +21,13 @@ def finish(result: SynthesisResult, exemplar, started: float, *, judged_source=N
     own (seconds at 4096x4096).
     """
     t = time.perf_counter()
+    if not detect.detectors_on():
+        result.flags = {}
+        result.diagnostics["detect_seconds"] = 0.0
+        result.elapsed = t - started
+        return result
     judged = result if judged_source is None else dataclasses.replace(result, source=judged_source)
     with progress_bar(detect.SCORE_STEPS, "checking for failures", progress) as bar:
-        # Looked up at call time, so tests and benchmarks can time the method alone.
         result.flags = detect.detect_failures(judged, exemplar, blended=judged_source is not None,
                                               progress=bar)
     result.diagnostics["detect_seconds"] = time.perf_counter() - t

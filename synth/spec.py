@@ -28,7 +28,7 @@ __all__ = ["Param", "MethodSpec", "SPECS", "TRANSFER", "GRAPHCUT_TRANSFER", "spe
 #: Placement strategies of graph cut.
 PLACEMENTS = ("random", "entire", "subpatch")
 
-_KINDS = ("int", "float", "bool", "choice", "odd", "int_or_pair")
+_KINDS = ("int", "float", "bool", "choice", "odd", "int_or_pair", "object")
 
 
 @dataclass(frozen=True)
@@ -39,9 +39,10 @@ class Param:
     ----------
     name : str
         Keyword of the method's function.
-    kind : {"int", "float", "bool", "choice", "odd", "int_or_pair"}
+    kind : {"int", "float", "bool", "choice", "odd", "int_or_pair", "object"}
         ``odd``: an odd int >= 1 (windows); ``int_or_pair``: an int or a
-        (height, width) pair of ints (patch sizes).
+        (height, width) pair of ints (patch sizes); ``object``: a library-only
+        value the method checks itself (``cli=False``).
     default : object
         The default; ``None`` means "derived from the data", described by
         ``default_text``.
@@ -118,6 +119,8 @@ class Param:
             return check_bool(value, n)
         if self.kind == "choice":
             return check_choice(value, n, self.choices)
+        if self.kind == "object":
+            return value
         # int_or_pair
         if isinstance(value, (tuple, list)) and len(value) == 2:
             return tuple(check_int(v, n, low=self.low) for v in value)
@@ -150,11 +153,19 @@ class MethodSpec:
         Settings of the quick sweep.
     sweep_side : int
         Output side of the default sweep.
+    function : str
+        ``"module:name"`` of the method's public function (``synth.<name>``), imported
+        on first use.
+    seconds_per_pixel : float, optional
+        Planning rate: wall seconds per output pixel on the project's 2-core machine
+        (:mod:`texsynth.plan`); None for a method whose cost is not linear in the output.
     """
 
     name: str
     summary: str
     params: tuple
+    function: str = ""
+    seconds_per_pixel: float | None = None
     tileable: bool = True
     mask: bool = False
     exemplar_mask: bool = False
@@ -168,6 +179,16 @@ class MethodSpec:
 
     def param(self, name: str) -> Param:
         return self._by_name[name]
+
+    @property
+    def function_name(self) -> str:
+        """The public function's name (``synth.<function_name>``)."""
+        return self.function.partition(":")[2]
+
+    def arguments(self, values: dict) -> dict:
+        """The method's own parameters picked from ``values`` (a function's ``locals()``),
+        so a public function hands its keywords to the skeleton without listing them again."""
+        return {p.name: values[p.name] for p in self.params}
 
     def defaults(self) -> dict:
         return {p.name: p.default for p in self.params}
@@ -192,7 +213,8 @@ _EXEMPLAR_TILEABLE = Param("exemplar_tileable", "bool", False,
 
 GRAPHCUT = MethodSpec(
     "graphcut", "graph-cut textures (Kwatra et al. 2003)",
-    (
+    function="synth.methods.graphcut.core:graphcut", seconds_per_pixel=1.1e-5,
+    params=(
         Param("patch", "int_or_pair", None, "fixed patch side in pixels", low=1, metavar="N",
               default_text="the whole exemplar at a translation, a third of its side claimed per "
               "patch; half the side for an exemplar under 160 px; min(64, half the side) for "
@@ -216,6 +238,8 @@ GRAPHCUT = MethodSpec(
               low_open=True, metavar="PX"),
         Param("backend", "choice", "pymaxflow", "min-cut engine; networkx is the slow reference",
               choices=BACKENDS),
+        Param("guide", "object", None, "a guide term added to the placement cost (guided synthesis "
+              "and texture transfer, synth.methods.graphcut.guidance)", cli=False),
     ),
     sweep=({"patch": 32, "placement": "random"}, {"patch": 32, "placement": "entire"},
            {"patch": 48, "placement": "entire"}, {"patch": 32, "placement": "subpatch"},
@@ -226,7 +250,8 @@ GRAPHCUT = MethodSpec(
 
 QUILTING = MethodSpec(
     "quilting", "image quilting (Efros & Freeman 2001)",
-    (
+    function="synth.methods.quilting.core:quilt", seconds_per_pixel=1.5e-5,
+    params=(
         Param("block", "int", None, "block side in pixels", low=2, metavar="N",
               default_text="min(32, exemplar side)"),
         Param("overlap", "int", None, "overlap of neighbouring blocks in pixels, < block", low=1,
@@ -243,7 +268,8 @@ QUILTING = MethodSpec(
 
 EFROS_LEUNG = MethodSpec(
     "efros-leung", "exact pixel synthesis (Efros & Leung 1999); slow, use small sizes",
-    (
+    function="synth.methods.efros_leung.core:efros_leung",
+    params=(
         Param("window", "odd", 11, "odd neighbourhood side in pixels", metavar="N"),
         Param("err_threshold", "float", 0.1, "candidates within (1+E) of the best match", low=0.0,
               metavar="E"),
@@ -262,7 +288,8 @@ EFROS_LEUNG = MethodSpec(
 
 PIXEL_FAST = MethodSpec(
     "pixel-fast", "multiresolution k-coherence pixel synthesis (Lefebvre & Hoppe 2005)",
-    (
+    function="synth.methods.pixel_fast.core:pixel_fast", seconds_per_pixel=1.3e-5,
+    params=(
         Param("window", "odd", 7, "odd neighbourhood side in pixels", metavar="N"),
         Param("candidates", "int", 1, "k-coherence candidates per neighbour; 1 is plain coherence",
               low=1, metavar="K"),
@@ -285,7 +312,8 @@ PIXEL_FAST = MethodSpec(
 
 TRANSFER = MethodSpec(
     "quilting-transfer", "texture transfer by quilting (Efros & Freeman 2001, section 3)",
-    (
+    function="synth.methods.quilting.texture_transfer:transfer",
+    params=(
         Param("block", "int", None, "block side of the first iteration", low=2, metavar="N",
               default_text="min(16, exemplar side)"),
         Param("overlap", "int", None, "overlap of neighbouring blocks, < block", low=1, metavar="N",
@@ -305,7 +333,8 @@ TRANSFER = MethodSpec(
 
 GRAPHCUT_TRANSFER = MethodSpec(
     "graphcut-transfer", "texture transfer by graph cut (the correspondence term in the placement cost)",
-    (
+    function="synth.methods.graphcut.guidance:graphcut_transfer",
+    params=(
         Param("patch", "int", None, "patch side", low=1, metavar="N", default_text="min(16, exemplar side)",
               flag="--block"),
         Param("overlap", "int", None, "overlap of neighbouring patches, < patch", low=0, metavar="N",
@@ -317,8 +346,10 @@ GRAPHCUT_TRANSFER = MethodSpec(
     tileable=False,
 )
 
-#: The synthesis methods of :func:`synth.synthesize` and ``texsynth synth``, by name.
-SPECS = {s.name: s for s in (GRAPHCUT, QUILTING, EFROS_LEUNG, PIXEL_FAST)}
+#: The synthesis methods of :func:`synth.synthesize` and ``texsynth synth``, by name: adding a
+#: method is its spec here plus its package under ``synth/methods/`` (``synth.METHODS``, the
+#: command line's choices, the sweep, the run plan and the charts read this).
+SPECS = {s.name: s for s in (EFROS_LEUNG, PIXEL_FAST, QUILTING, GRAPHCUT)}
 
 
 def spec_for(method: str) -> MethodSpec:

@@ -35,6 +35,16 @@ def sample(name: str) -> np.ndarray:
 
 
 @pytest.fixture
+def no_detector():
+    """The failure detectors off (they cost more than the tiny syntheses of most tests); a test
+    that needs them turns them on with ``synth.detect.detectors(True)``."""
+    from synth.detect import detectors
+
+    with detectors(False):
+        yield
+
+
+@pytest.fixture
 def shared():
     return shared_texture
 

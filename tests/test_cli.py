@@ -155,21 +155,27 @@ def test_sixteen_bit_in_sixteen_bit_out(tmp_path):
     assert cv2.imread(str(out), cv2.IMREAD_UNCHANGED).dtype == np.uint16
 
 
-def _wait_inside_command(proc, timeout=60.0):
-    """Wait until the child runs the command (OpenCV, imported by ``run``, is
-    loaded), so the interrupt lands inside the CLI's handler and not in the
-    interpreter's start-up, however loaded the machine is."""
-    maps = Path(f"/proc/{proc.pid}/maps")
+def _default_sigint():
+    """In the child: SIGINT as a terminal would deliver it. A shell's background job (and
+    ``nohup``) starts with SIGINT ignored, which the child would inherit."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _wait_inside_command(proc, cpu_s=4.0, timeout=120.0):
+    """Wait until the child has spent ``cpu_s`` seconds of CPU: past the interpreter's start-up
+    and the imports (about 2 s of CPU), inside the synthesis, however loaded the machine is."""
+    stat = Path(f"/proc/{proc.pid}/stat")
+    tick = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline and proc.poll() is None:
         try:
-            if "cv2" in maps.read_text():
-                break
+            fields = stat.read_text().rsplit(")", 1)[1].split()
         except OSError:  # no /proc (not Linux): fall back to a fixed wait
-            time.sleep(3.0)
-            break
+            time.sleep(6.0)
+            return
+        if (int(fields[11]) + int(fields[12])) / tick >= cpu_s:  # utime + stime
+            return
         time.sleep(0.1)
-    time.sleep(1.0)  # past the decoding, inside the synthesis
 
 
 def test_sigint_leaves_no_partial_output(tmp_path, exemplar):
@@ -177,7 +183,7 @@ def test_sigint_leaves_no_partial_output(tmp_path, exemplar):
     proc = subprocess.Popen(
         [sys.executable, "-m", "texsynth.cli", "synth", str(exemplar), "-o", str(out),
          "--method", "efros-leung", "--size", "400x400"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint,
     )
     _wait_inside_command(proc)
     proc.send_signal(signal.SIGINT)

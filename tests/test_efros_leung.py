@@ -12,19 +12,15 @@ import pytest
 import synth
 from conftest import sample, shared_texture
 from synth.methods.efros_leung.core import efros_leung, efros_leung_reference
+from texcore import blas
 from texcore.params import ClampWarning, InputWarning
 
 # The implementation module, reached by its own name.
 el_mod = importlib.import_module("synth.methods.efros_leung.core")
 
 
-@pytest.fixture(autouse=True)
-def no_detector(monkeypatch):
-    """The failure detector is someone else's and costs more than these tiny
-    syntheses; its call is checked once, in test_detector_flags_are_set."""
-    import synth.detect as detect
-
-    monkeypatch.setattr(detect, "detect_failures", lambda result, exemplar, **kw: {"stub": True})
+# The detectors are off in this module (tests/conftest.py); the tests of the flags turn them on.
+pytestmark = pytest.mark.usefixtures("no_detector")
 
 
 def crop(img, n):
@@ -182,12 +178,12 @@ def test_result_fields_and_json():
     json.dumps(res.params)
     json.dumps(res.diagnostics)
     assert res.seam_cost.shape == (12, 16, 2)
-    assert res.flags == {"stub": True}
+    assert res.flags == {} and res.diagnostics["detect_seconds"] == 0.0  # detectors off here
 
 
-def test_detector_flags_are_set(monkeypatch):
-    monkeypatch.undo()
-    res = efros_leung(RGB, 12, window=5)
+def test_detector_flags_are_set():
+    with synth.detect.detectors(True):
+        res = efros_leung(RGB, 12, window=5)
     assert set(res.flags) >= {"garbage", "seams", "verbatim", "repetition"}
 
 
@@ -325,7 +321,8 @@ def test_fast_path_split_over_threads_matches_reference(case, monkeypatch):
     # Small cases stay on one thread; force the split of the windows into
     # column blocks (three, unevenly sized) that large exemplars get.
     monkeypatch.setattr(el_mod, "_SPLIT_MIN", 0)
-    monkeypatch.setattr(el_mod, "THREADS", 3)
+    monkeypatch.setattr(blas, "_THREADS", None)  # restored after the test
+    blas.set_threads(3)
     ex, size, kw = CASES[case]
     same(efros_leung(ex, size, **kw), efros_leung_reference(ex, size, **kw))
 
@@ -421,6 +418,7 @@ def test_one_stage_screening_still_matches_reference(monkeypatch):
 @pytest.mark.parametrize("case", ["rgb-w9", "tileable-w9"])
 def test_two_stage_screening_split_over_threads(case, monkeypatch):
     monkeypatch.setattr(el_mod, "_SPLIT_MIN", 0)
-    monkeypatch.setattr(el_mod, "THREADS", 3)
+    monkeypatch.setattr(blas, "_THREADS", None)  # restored after the test
+    blas.set_threads(3)
     ex, size, kw = TWO_STAGE_CASES[case]
     same(efros_leung(ex, size, **kw), efros_leung_reference(ex, size, **kw))

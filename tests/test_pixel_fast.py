@@ -445,13 +445,15 @@ def test_threads_split_the_correction_without_changing_a_byte(monkeypatch):
     chunk writes its own slice, so splitting over threads (in small chunks here, so that
     every level splits) gives the bytes of one thread, masks and holes included."""
     import synth.methods.pixel_fast.core as impl
+    from texcore import blas
 
     ex = sample("pebbles")[:48, :48]
     hole = np.zeros((48, 48), bool)
     hole[10:30, 12:34] = True
     runs = {}
+    monkeypatch.setattr(blas, "_THREADS", None)  # restored after the test
     for threads in (1, 2):
-        monkeypatch.setattr(impl, "THREADS", threads)
+        blas.set_threads(threads)
         monkeypatch.setattr(impl, "_SPLIT_MIN", 64)
         monkeypatch.setattr(impl, "_CHUNK", 97)
         runs[threads] = (pixel_fast(ex, 96, seed=3).image.tobytes(),

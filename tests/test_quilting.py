@@ -19,13 +19,8 @@ from texcore.params import ClampWarning
 rng = np.random.default_rng(1234)
 
 
-@pytest.fixture(autouse=True)
-def no_detector(monkeypatch):
-    """Skip the failure detector (it scores patch coherence, the bulk of the time
-    of a small output); test_failure_flags_are_filled undoes this."""
-    import synth.detect as detect
-
-    monkeypatch.setattr(detect, "detect_failures", lambda result, exemplar, **kw: {})
+# The detectors are off in this module (tests/conftest.py); the tests of the flags turn them on.
+pytestmark = pytest.mark.usefixtures("no_detector")
 
 
 # ------------------------------------------------------------------ brute force
@@ -214,9 +209,9 @@ def test_image_is_exemplar_at_source_and_seams_match(tileable):
     json.dumps(res.params), json.dumps(res.diagnostics)
 
 
-def test_failure_flags_are_filled(monkeypatch):
-    monkeypatch.undo()  # the real detector
-    res = quilt(sample("pebbles"), 48, block=16)
+def test_failure_flags_are_filled():
+    with synth.detect.detectors(True):
+        res = quilt(sample("pebbles"), 48, block=16)
     assert set(res.flags) >= {"garbage", "seams", "verbatim", "repetition"}
 
 

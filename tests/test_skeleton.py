@@ -3,6 +3,8 @@ records and returns the same way."""
 from __future__ import annotations
 
 import importlib
+import inspect
+import re
 import sys
 import warnings
 
@@ -19,9 +21,8 @@ SMALL = {"efros-leung": {"window": 5}, "pixel-fast": {}, "quilting": {"block": 8
 COMMON_PARAMS = {"size", "seed", "tileable", "mask", "exemplar_mask"}
 
 
-@pytest.fixture(autouse=True)
-def no_detector(monkeypatch):
-    monkeypatch.setattr(synth.detect, "detect_failures", lambda result, exemplar, **kw: {})
+# The detectors are off in this module (tests/conftest.py); the tests of the flags turn them on.
+pytestmark = pytest.mark.usefixtures("no_detector")
 
 
 def run(method, ex=EX, size=(16, 20), **kw):
@@ -87,7 +88,7 @@ def test_one_rule_larger_than_the_exemplar_is_clamped_with_one_warning(method, n
 def test_one_rule_out_of_range_and_inconsistent_pairs_are_errors(method, kw, name):
     kw = {"seed": 3, **kw}
     with pytest.raises(ParameterError) as info:
-        getattr(synth, synth._FUNCTIONS[method])(EX, (16, 20), **{**SMALL[method], **kw})
+        synth.method_function(method)(EX, (16, 20), **{**SMALL[method], **kw})
     assert info.value.name == name
 
 
@@ -139,15 +140,13 @@ def test_no_function_shadows_a_module():
 
 
 def test_specs_are_consistent_with_the_functions_and_the_cli():
-    import inspect
-
     from synth.methods.graphcut.guidance import graphcut_transfer
     from synth.spec import GRAPHCUT_TRANSFER, TRANSFER
     from texsynth.commands.synth import method_specs
     from texsynth.commands.transfer import TRANSFER_SPECS
     from texsynth.spec_options import merged_options
 
-    functions = [(spec, getattr(synth, synth._FUNCTIONS[method])) for method, spec in SPECS.items()]
+    functions = [(spec, synth.method_function(method)) for method, spec in SPECS.items()]
     functions += [(TRANSFER, synth.transfer), (GRAPHCUT_TRANSFER, graphcut_transfer)]
     for spec, fn in functions:
         sig = inspect.signature(fn).parameters
@@ -157,6 +156,57 @@ def test_specs_are_consistent_with_the_functions_and_the_cli():
     for specs in (method_specs(), TRANSFER_SPECS):
         for flag, uses in merged_options(specs).items():
             assert len({p.kind for _, p in uses}) == 1, flag
+
+
+def _documented(fn) -> set:
+    """Names in the numpydoc ``Parameters`` section of ``fn``'s docstring."""
+    doc = inspect.getdoc(fn)
+    section = doc.split("Parameters\n----------\n", 1)[1].split("\n\n", 1)[0] if doc else ""
+    section = re.split(r"\n(?:Returns|Raises|Examples|Notes|References)\n-+\n", section)[0]
+    names = set()
+    for line in section.splitlines():
+        m = re.match(r"^([A-Za-z_][\w, ]*) :", line)
+        if m:
+            names.update(n.strip() for n in m.group(1).split(","))
+    return names
+
+
+def test_every_spec_parameter_is_in_the_signature_and_the_docstring():
+    from synth.spec import GRAPHCUT_TRANSFER, TRANSFER
+
+    for spec in (*SPECS.values(), TRANSFER, GRAPHCUT_TRANSFER):
+        fn = synth.method_function(spec.name) if spec.name in SPECS else getattr(
+            importlib.import_module(spec.function.split(":")[0]), spec.function_name)
+        documented = _documented(fn)
+        missing = [p.name for p in spec.params if p.name not in documented]
+        assert not missing, (spec.name, missing)
+        assert spec.arguments({p.name: i for i, p in enumerate(spec.params)}) == {
+            p.name: i for i, p in enumerate(spec.params)}
+
+
+def test_a_new_graphcut_parameter_is_one_spec_line(monkeypatch):
+    """CONTRIBUTING.md's example: one Param line gives the flag, its help with the default, the
+    range check, the per-method refusal and the value handed to the method."""
+    import dataclasses
+
+    from synth.spec import GRAPHCUT
+    from texsynth import cli
+    from texsynth.clitools import UsageError
+    from texsynth.commands.synth import method_specs
+    from texsynth.spec_options import method_params
+
+    knob = Param("seam_knob", "float", 0.5, "a knob for this test", low=0.0, metavar="X")
+    monkeypatch.setitem(SPECS, "graphcut", dataclasses.replace(GRAPHCUT, params=GRAPHCUT.params + (knob,)))
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction").choices["synth"]
+    helptext = " ".join(sub.format_help().split())
+    assert "--seam-knob X" in helptext and "a knob for this test (default: 0.5)" in helptext
+    args = parser.parse_args(["synth", "in.png", "-o", "out.png", "--seam-knob", "2.5"])
+    assert method_params(args, method_specs(), "graphcut")["seam_knob"] == 2.5
+    with pytest.raises(UsageError, match="--seam-knob does not apply to --method quilting"):
+        method_params(args, method_specs(), "quilting")
+    with pytest.raises(ParameterError, match="seam_knob must be >= 0.0"):
+        SPECS["graphcut"].validate({"seam_knob": -1.0})
 
 
 def test_sweep_comes_from_the_specs():

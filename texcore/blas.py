@@ -18,7 +18,10 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["single_thread_blas", "use_one_blas_thread", "worker_threads"]
+__all__ = ["set_threads", "single_thread_blas", "use_one_blas_thread", "worker_threads"]
+
+#: Set by :func:`set_threads`; None: the ``TEXSYNTH_THREADS`` environment variable, else the cores.
+_THREADS: int | None = None
 
 
 @lru_cache(maxsize=1)
@@ -37,15 +40,31 @@ def _set_threads_local():
     return None
 
 
+def set_threads(n: int | None) -> None:
+    """Threads every method may split its work over (the one setting; the output bytes never
+    depend on it). ``None`` restores the default: the ``TEXSYNTH_THREADS`` environment variable
+    when set, else the cores this process may use, at most each method's own cap (2 for
+    pixel-fast's correction, 4 for exact Efros-Leung's matrix products).
+
+    >>> set_threads(1); worker_threads(None, 4)
+    1
+    >>> set_threads(None)
+    """
+    global _THREADS
+    _THREADS = None if n is None else max(1, int(n))
+
+
 def worker_threads(requested: int | None, cap: int) -> int:
-    """Threads to split a method's work over: ``requested`` when set, else the cores this
-    process may use, at most ``cap``.
+    """Threads to split a method's work over: ``requested`` when set, else the
+    :func:`set_threads` setting, else the cores this process may use, at most ``cap``.
 
     >>> worker_threads(3, 2)
     3
     >>> 1 <= worker_threads(None, 2) <= 2
     True
     """
+    if requested is None:
+        requested = _THREADS if _THREADS is not None else os.environ.get("TEXSYNTH_THREADS") or None
     if requested is not None:
         return max(1, int(requested))
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1

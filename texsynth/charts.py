@@ -19,19 +19,18 @@ matplotlib.use("Agg")  # headless: never needs a display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+import synth  # noqa: E402
+
 from .io import atomic_write_bytes  # noqa: E402
 
 __all__ = ["metric_key", "pareto_front", "aggregate", "speed_accuracy_figure", "speed_accuracy_chart",
            "chart_png_bytes", "METHOD_STYLE"]
 
+#: Colours and markers handed to the methods in the order of synth.METHODS.
+_PALETTE = (("#d62728", "o"), ("#ff7f0e", "s"), ("#2ca02c", "^"), ("#1f77b4", "D"), ("#9467bd", "v"),
+            ("#8c564b", "X"), ("#e377c2", "p"), ("#17becf", "h"))
 #: Colour and marker of each method (the peer in black).
-METHOD_STYLE = {
-    "efros-leung": ("#d62728", "o"),
-    "pixel-fast": ("#ff7f0e", "s"),
-    "quilting": ("#2ca02c", "^"),
-    "graphcut": ("#1f77b4", "D"),
-    "texture-synthesis": ("#111111", "*"),
-}
+METHOD_STYLE = {**dict(zip(synth.METHODS, _PALETTE)), "texture-synthesis": ("#111111", "*")}
 
 
 def metric_key(records: list[dict], word: str) -> str | None:

@@ -39,6 +39,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from synth.spec import SPECS
 from texcore.resample import area_resize
 
 __all__ = [
@@ -70,9 +71,10 @@ SCORING_WORK = 32768 * 8100
 # for a 400 px photo to 96x96 (9.9 s for the 96 px RGB pebbles to 192x192). Within a factor
 # of about 2 of those; the largest exemplars set the rate.
 _EL_RATE = 7e-8
-# Seconds per output pixel of the linear methods with a 400 px photo exemplar at 512x512
-# (2.3-2.7 s graph cut, 1.1-3.7 s quilting, 2.5-3.2 s pixel-fast, tileable or not), rounded up.
-_LINEAR_RATE = {"graphcut": 1.1e-5, "quilting": 1.5e-5, "pixel-fast": 1.3e-5}
+# The linear methods' rates are their specs' seconds_per_pixel (synth.spec), measured with a
+# 400 px photo exemplar at 512x512 (2.3-2.7 s graph cut, 1.1-3.7 s quilting, 2.5-3.2 s
+# pixel-fast, tileable or not), rounded up; this one is for a method that has none.
+_DEFAULT_RATE = 1.5e-5
 
 
 def _round8(x: float) -> int:
@@ -106,12 +108,14 @@ def estimate_seconds(method: str, exemplar_shape, size, params: dict | None = No
     98
     """
     h, w = size
-    if method == "efros-leung":
+    spec = SPECS.get(method)
+    if spec is not None and spec.seconds_per_pixel is None:  # exact Efros-Leung: a full search per pixel
         window = _el_window(params)
         eh, ew = exemplar_shape[:2]
         windows = max(eh - window + 1, 1) * max(ew - window + 1, 1)
         return _EL_RATE * h * w * windows * (window / 11) ** 2
-    return _LINEAR_RATE.get(method, 1.5e-5) * h * w
+    rate = spec.seconds_per_pixel if spec is not None else None
+    return (rate or _DEFAULT_RATE) * h * w
 
 
 @dataclass(frozen=True)
@@ -173,7 +177,7 @@ def plan_run(method: str, exemplar_shape, size, *, params: dict | None = None,
     est = estimate_seconds(method, (eh, ew), size, params)
     if est <= budget_s:
         return RunPlan(method, size, 1, False, est, budget_s)
-    if method != "efros-leung":
+    if method not in SPECS or SPECS[method].seconds_per_pixel is not None:
         return RunPlan(method, size, 1, False, est, budget_s,
                        f"{method}: estimated {_duration(est)} for {size[1]}×{size[0]}, over the "
                        f"{budget_s:g} s budget; run at the size asked (its time is linear in the output "
@@ -216,8 +220,6 @@ def downscale(image: np.ndarray, factor: int) -> np.ndarray:
 
 def _el_window(params) -> int:
     """Efros-Leung's window: the one asked for, else its spec's default."""
-    from synth.spec import SPECS
-
     return int((params or {}).get("window", SPECS["efros-leung"].param("window").default))
 
 

@@ -148,7 +148,7 @@ def make_tileable(
     if not synth.SPECS[method].mask:
         with_mask = ", ".join(m for m in synth.METHODS if synth.SPECS[m].mask)
         raise ParameterError("method", f"{{method}} {method!r} cannot fill holes; use {with_mask}")
-    fn = getattr(synth, synth._FUNCTIONS[method])
+    fn = synth.method_function(method)
     hide = None if exemplar_mask is None else check_pixel_mask(exemplar_mask, (H, W), "exemplar_mask")
     hole = seamless_band_mask((H, W), band)
     sh, sw = H // 2, W // 2

@@ -183,6 +183,7 @@ from texcore.cache import BoundedCache, content_key
 from .. import metrics as _m
 from .pieces import correlation_width, piece_distance
 from .staircases import staircase_scores
+from .switch import detectors, detectors_on  # noqa: F401 (public: synth.detect.detectors)
 from .structure import WINDOW, WINDOWS, downscale, matched_factor, sample_windows, structure_scores
 from .visibility import SEEN, large_copy_share, recognisability, visibility_factor
 

@@ -11,7 +11,10 @@ from ..clitools import (
     write_image_arg,
 )
 
-METHOD_CHOICES = ("pixel-fast", "quilting", "graphcut", "efros-leung")
+from synth.spec import SPECS
+
+#: Every method that fills holes can rebuild the band.
+METHOD_CHOICES = tuple(m for m, spec in SPECS.items() if spec.mask)
 
 
 def register(subparsers) -> None:

@@ -11,7 +11,8 @@ from ..guided import add_guide_options, guide_inputs
 from ..material_set import add_material_options, material_inputs, read_exemplars, write_image_set
 from ..spec_options import add_method_options, method_params
 
-METHOD_CHOICES = ("graphcut", "quilting", "efros-leung", "pixel-fast")
+from synth.spec import SPECS
+
 
 #: How bad arguments are treated: the same rule for every method (texcore.params).
 ARGUMENT_RULE = (
@@ -24,16 +25,12 @@ ARGUMENT_RULE = (
 
 
 def _spec(method: str):
-    from synth.spec import SPECS
-
     return SPECS[method]
 
 
 def method_specs() -> dict:
-    """The specifications behind the method options, in the order of METHOD_CHOICES."""
-    from synth.spec import SPECS
-
-    return {m: SPECS[m] for m in METHOD_CHOICES}
+    """The specifications behind the method options (synth.spec.SPECS)."""
+    return dict(SPECS)
 
 
 def register(subparsers) -> None:
@@ -51,7 +48,7 @@ def register(subparsers) -> None:
                    help="exemplar image (PNG, JPEG, BMP, TIFF; grey, RGB or RGBA; 8 or 16 bit); several "
                         "exemplars: one output drawing from all of them")
     add_common(p)
-    p.add_argument("--method", choices=METHOD_CHOICES, default="graphcut",
+    p.add_argument("--method", choices=SPECS, default="graphcut",
                    help="synthesis method (default: %(default)s)")
     p.add_argument("--size", metavar="WxH", default=None,
                    help="output size WIDTHxHEIGHT, e.g. 320x256; a single N means NxN "
@@ -59,13 +56,13 @@ def register(subparsers) -> None:
     p.add_argument("--tileable", action="store_true",
                    help="make the output tile seamlessly (wraps left-right and top-bottom) (default: off)")
     p.add_argument("--mask", metavar="MASK", default=None,
-                   help="hole filling (" + ", ".join(m for m in METHOD_CHOICES if _spec(m).mask)
+                   help="hole filling (" + ", ".join(m for m in SPECS if _spec(m).mask)
                         + "): white pixels of this image (same size as INPUT) are synthesized from the "
                         "rest of INPUT; the output has INPUT's size. An all-black mask selects nothing: "
                         "the output is INPUT unchanged, with a warning (default: none)")
     p.add_argument("--exemplar-mask", metavar="MASK", default=None,
                    help="white pixels of this image (same size as INPUT) are never copied ("
-                        + ", ".join(m for m in METHOD_CHOICES if _spec(m).exemplar_mask)
+                        + ", ".join(m for m in SPECS if _spec(m).exemplar_mask)
                         + "); added to the transparent pixels of an RGBA input (default: none)")
     p.add_argument("--alpha-as-data", action="store_true",
                    help="treat alpha as ordinary data; by default pixels with alpha 0 are never copied "
@@ -88,7 +85,7 @@ def exemplar_mask_params(args, exemplars, spec) -> dict:
     hide = None
     if args.exemplar_mask is not None:
         if not spec.exemplar_mask:
-            with_mask = ", ".join(m for m in METHOD_CHOICES if _spec(m).exemplar_mask)
+            with_mask = ", ".join(m for m in SPECS if _spec(m).exemplar_mask)
             raise UsageError(f"--exemplar-mask is not available with --method {args.method}; "
                              f"use --method {with_mask}")
         if len(exemplars) > 1:
@@ -134,7 +131,7 @@ def run(args) -> int:
             raise UsageError("--mask (hole filling) takes one INPUT")
         spec = synth.SPECS[args.method]
         if not spec.mask:
-            with_mask = ", ".join(m for m in METHOD_CHOICES if synth.SPECS[m].mask)
+            with_mask = ", ".join(m for m in SPECS if synth.SPECS[m].mask)
             raise UsageError(f"--mask (hole filling) is not available with --method {args.method}; "
                              f"use --method {with_mask}")
         if args.size is not None:

@@ -36,8 +36,7 @@ _CORE_MARGIN = 4           # the core is the central (window - _CORE_MARGIN)^2 p
 
 
 # ------------------------------------------------------------------- threads
-#: Threads of the fast path's matrix products (None: one per CPU, at most 4).
-THREADS = None
+# The fast path's matrix products split over up to 4 threads (texcore.blas.set_threads).
 #: Window-matrix size (M x K) below which one thread does all the work.
 _SPLIT_MIN = 1 << 18
 #: Batches timed each way (alternately) at the start of every _PROBE_EVERY.
@@ -334,9 +333,7 @@ def _run(core, exemplar, size, *, window, err_threshold, max_err_threshold, sigm
         EFROS_LEUNG, core, exemplar, size, seed=seed, tileable=tileable,
         channel_axis=channel_axis, progress=progress, allow_large=allow_large, mask=mask,
         exemplar_mask=exemplar_mask,
-        params=dict(window=window, err_threshold=err_threshold,
-                    max_err_threshold=max_err_threshold, sigma=sigma,
-                    exemplar_tileable=exemplar_tileable, blend=blend),
+        params=EFROS_LEUNG.arguments(locals()),
     )
 
 
@@ -459,7 +456,7 @@ class _Matcher:
         # On a busy machine the threads mostly wait for each other, so both ways
         # are timed on the first batches of every _PROBE_EVERY and the faster
         # one is used until the next probe. The choice never changes the result.
-        parts = worker_threads(THREADS, 4) if M * screen.shape[0] >= _SPLIT_MIN else 1
+        parts = worker_threads(None, 4) if M * screen.shape[0] >= _SPLIT_MIN else 1
         cuts = np.linspace(0, M, parts + 1).astype(int)
         self.whole = [(0, screen)]
         self.blocks = [(int(lo), screen[:, lo:hi]) for lo, hi in zip(cuts[:-1], cuts[1:])]

@@ -30,7 +30,6 @@ does not depend on the output size.
 """
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
@@ -535,14 +534,11 @@ def graphcut(
     >>> bool((ex[r.source[..., 0], r.source[..., 1]] == r.image).all())
     True
     """
-    core = _core if guide is None else functools.partial(_core, guide=guide)  # synth.methods.graphcut.guidance
     return run_method(
-        GRAPHCUT, core, exemplar, size, seed=seed, tileable=tileable, channel_axis=channel_axis,
+        GRAPHCUT, _core, exemplar, size, seed=seed, tileable=tileable, channel_axis=channel_axis,
         progress=progress, allow_large=allow_large,
         mask=mask, exemplar_mask=exemplar_mask,
-        params=dict(patch=patch, overlap=overlap, placement=placement, k=k, refine=refine,
-                    gradient_cost=gradient_cost, feather=feather, blend=blend,
-                    blend_scale=blend_scale, backend=backend),
+        params=GRAPHCUT.arguments(locals()),
     )
 
 
@@ -606,8 +602,9 @@ def _resolve_sizes(job: Job, whole: bool = True):
     return wh, ww, ov_y, ov_x, None
 
 
-def _core(job: Job, guide=None) -> Output:
+def _core(job: Job) -> Output:
     p = job.params
+    guide = p["guide"]  # synth.methods.graphcut.guidance: guided synthesis / transfer
     placement, k, refine, feather, backend = (p["placement"], p["k"], p["refine"], p["feather"],
                                               p["backend"])
     gradient_cost, tileable = p["gradient_cost"], job.tileable
@@ -633,7 +630,7 @@ def _core(job: Job, guide=None) -> Output:
         yy, xx = np.mgrid[0:H, 0:W].astype(np.int32)
         return Output(image=ex.copy(), source=np.stack([yy, xx], -1),
                       seam_cost=np.zeros((H, W, 2), np.float32),
-                      params={"patch": None, "blend": blend}, diagnostics={"patches": 0})
+                      params={"patch": None, "blend": blend, "guide": False}, diagnostics={"patches": 0})
     # Exemplar pixels that may be copied: never the hole (hole filling copies
     # from the known part of the image itself), never the exemplar mask.
     valid = None if hole is None else ~hole
@@ -788,6 +785,7 @@ def _core(job: Job, guide=None) -> Output:
             "blend": blend,
             "blend_scale": float(blend_scale),
             "backend": backend,
+            "guide": guide is not None,
         },
         diagnostics={
             "patches": int(canvas.patches),

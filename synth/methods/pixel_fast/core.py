@@ -361,8 +361,6 @@ def _exhaustive_best(fc: np.ndarray, lev: _Level, occ: np.ndarray | None,
     return out
 
 
-#: Threads the correction pass splits its pixels over (None: up to 2, the cores there are).
-THREADS: int | None = None
 _POOL: list = []
 
 
@@ -370,10 +368,10 @@ _POOL: list = []
 
 def _map_chunks(work, n: int) -> None:
     """``work(slice)`` over ``n`` pixels in chunks of at most ``_CHUNK``, split over
-    :data:`THREADS` threads (each on one BLAS thread). Every pixel's candidates
+    threads (:func:`texcore.blas.set_threads`; up to 2, each on one BLAS thread). Every pixel's candidates
     read the coordinates as they were before the pass and each chunk writes its
     own slice, so the result does not depend on the split or the scheduling."""
-    parts = worker_threads(THREADS, 2) if n >= _SPLIT_MIN else 1
+    parts = worker_threads(None, 2) if n >= _SPLIT_MIN else 1
     size = min(_CHUNK, -(-n // parts))
     chunks = [slice(c0, min(c0 + size, n)) for c0 in range(0, n, size)]
     if parts == 1 or len(chunks) == 1:
@@ -799,8 +797,7 @@ def pixel_fast(
         PIXEL_FAST, _core, exemplar, size, seed=seed, tileable=tileable,
         channel_axis=channel_axis, progress=progress, allow_large=allow_large,
         mask=mask, exemplar_mask=exemplar_mask,
-        params=dict(window=window, candidates=candidates, levels=levels, passes=passes,
-                    jitter=jitter, kappa=kappa, pca_dims=pca_dims, blend=blend),
+        params=PIXEL_FAST.arguments(locals()),
     )
 
 

@@ -370,8 +370,7 @@ def quilt(
     return run_method(
         QUILTING, _core, exemplar, size, seed=seed, tileable=tileable, channel_axis=channel_axis,
         progress=progress, allow_large=allow_large, mask=mask, exemplar_mask=exemplar_mask,
-        params=dict(block=block, overlap=overlap, tolerance=tolerance,
-                    exemplar_tileable=exemplar_tileable, blend=blend),
+        params=QUILTING.arguments(locals()),
     )
 
 

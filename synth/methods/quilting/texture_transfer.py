@@ -96,9 +96,7 @@ def transfer(
     return run_method(
         TRANSFER, core, exemplar, tgt.shape[:2], seed=seed, tileable=False,
         channel_axis=channel_axis, progress=progress, allow_large=allow_large,
-        params=dict(block=block, overlap=overlap, alpha=alpha, iterations=iterations,
-                    tolerance=tolerance, exemplar_tileable=exemplar_tileable,
-                    match_luminance=match_luminance),
+        params=TRANSFER.arguments(locals()),
     )
 
 
