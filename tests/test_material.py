@@ -349,7 +349,7 @@ def test_write_image_set_is_all_or_nothing(tmp_path):
 # ------------------------------------------------------------------ demo material
 def test_bundled_material_section(tmp_path):
     from texsynth.bundled import load_material
-    from texsynth.material_report import material_section
+    from texsynth.report.material import material_section
 
     mat = load_material()
     assert list(mat) == ["color", "normal", "height"] and mat["height"][1] == 16

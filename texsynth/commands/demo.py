@@ -38,7 +38,7 @@ def register(subparsers) -> None:
 
 def demo_material_section(out: Path, size, seed: int) -> str:
     """The material part of the demo: the bundled colour + normal + height set, synthesized as one."""
-    from ..material_report import material_section
+    from ..report.material import material_section
 
     return material_section(out, size=size, seed=seed)
 
@@ -49,7 +49,7 @@ def run(args) -> int:
 
     from ..bundled import load_sample
     from ..report import build_report
-    from ..material_report import MATERIAL_FILES
+    from ..report.material import MATERIAL_FILES
     from .report import REPORT_FILES, warn_failed_runs
 
     size = parse_size(parse_wh(args.size)) if args.size is not None else None

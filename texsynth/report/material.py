@@ -42,9 +42,9 @@ def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
     """
     import synth
 
-    from .bundled import load_material
-    from .material_set import write_image_set
-    from .report import _e, _figure, _zoom
+    from ..bundled import load_material
+    from ..material_set import write_image_set
+    from .html import display_zoom, escape, figure
 
     out_dir = Path(out_dir)
     maps = load_material()
@@ -62,17 +62,17 @@ def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
     views = {shape: render(m.maps["color"], shape, size=render_size, normal_map=m.maps["normal"],
                            supersample=2)
              for shape in ("sphere", "cylinder")}
-    zoom = _zoom(images["color"].shape)
+    zoom = display_zoom(images["color"].shape)
     h, w = size
     figs = [
-        _figure(images["color"], "exemplar colour", "exemplar: colour", zoom=zoom),
-        _figure(images["normal"], "exemplar normal map", "exemplar: normal map", zoom=zoom),
-        _figure(images["height"], "exemplar height", "exemplar: height (16 bit)", zoom=zoom),
-        _figure(m.maps["color"], "synthesized colour", f"set: colour {w}×{h}", zoom=zoom),
-        _figure(m.maps["normal"], "synthesized normal map", f"set: normal map {w}×{h}", zoom=zoom),
-        _figure(m.maps["height"], "synthesized height", f"set: height {w}×{h}", zoom=zoom),
+        figure(images["color"], "exemplar colour", "exemplar: colour", zoom=zoom),
+        figure(images["normal"], "exemplar normal map", "exemplar: normal map", zoom=zoom),
+        figure(images["height"], "exemplar height", "exemplar: height (16 bit)", zoom=zoom),
+        figure(m.maps["color"], "synthesized colour", f"set: colour {w}×{h}", zoom=zoom),
+        figure(m.maps["normal"], "synthesized normal map", f"set: normal map {w}×{h}", zoom=zoom),
+        figure(m.maps["height"], "synthesized height", f"set: height {w}×{h}", zoom=zoom),
     ]
-    figs += [_figure(v, f"material on a {s}", f"{s}, shaded with the set's normal map")
+    figs += [figure(v, f"material on a {s}", f"{s}, shaded with the set's normal map")
              for s, v in views.items()]
     verdict = ("every map is bit-exact at the recorded source" if exact
                else "MISMATCH: a map differs from the exemplar at the recorded source")
@@ -80,9 +80,9 @@ def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
         '<section id="material"><h2>Material set: colour + normal map + height</h2>'
         '<p class="lead">A material is several maps aligned pixel for pixel. The bundled "cobbles" set '
         "(drawn procedurally by <code>samples/make_samples.py</code>, CC0) was synthesized as one: "
-        f"{_e(method)} ran once on the weighted stack (colour 1, height 0.5, normal 0) and every map was "
+        f"{escape(method)} ran once on the weighted stack (colour 1, height 0.5, normal 0) and every map was "
         "read through its provenance, so the stones of the colour, the normals and the height coincide. "
-        f"Check: {_e(verdict)}. Files: {', '.join(_e(p.name) for p in files)}. The views shade the "
+        f"Check: {escape(verdict)}. Files: {', '.join(escape(p.name) for p in files)}. The views shade the "
         "synthesized colour with the synthesized normal map (tangent space, OpenGL green); the set "
         "is tileable, so the sphere and cylinder show no wrap seam.</p>"
         f'<div class="row">{"".join(figs)}</div></section>'

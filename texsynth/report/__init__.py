@@ -13,13 +13,14 @@ output larger than the exemplar; exact Efros-Leung downscaled or skipped when
 it would not fit its budget), and the page says what was chosen.
 
 Images are shown at their true pixel size; where they are enlarged, by whole
-factors and with ``image-rendering: pixelated``, the caption says so.
+factors and with ``image-rendering: pixelated``, the caption says so. The page's
+building blocks are in :mod:`texsynth.report.html`, its images in
+:mod:`texsynth.report.images`, the demo's material section in
+:mod:`texsynth.report.material`.
 """
 from __future__ import annotations
 
 import base64
-import html
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -29,13 +30,14 @@ import numpy as np
 import synth
 from texcore.progress import progress_bar
 from texcore.arrays import parse_size
-from synth.steps.seams import seam_costs_from_source
 
-from . import __version__
-from .charts import chart_png_bytes, speed_accuracy_chart
-from .io import atomic_write_text, encode_png
-from .plan import DEFAULT_BUDGET_S, MAX_AUTO_SIDE, RunPlan, budget_evaluate, downscale, plan_run, report_size
-from .sweep import FLAG_NAMES, Setting, run_case, run_peer_case, write_json
+from .. import __version__
+from ..charts import chart_png_bytes, speed_accuracy_chart
+from ..io import atomic_write_text
+from ..plan import DEFAULT_BUDGET_S, MAX_AUTO_SIDE, RunPlan, budget_evaluate, downscale, plan_run, report_size
+from ..sweep import FLAG_NAMES, Setting, run_case, run_peer_case, write_json
+from .html import display_zoom, escape, figure, fmt, page, png_data_uri
+from .images import provenance_image, provenance_key, render_views, seam_image, seam_strength, tile2x2
 
 __all__ = [
     "MethodRun",
@@ -48,9 +50,6 @@ __all__ = [
     "render_views",
     "tiling_check",
 ]
-
-#: Images narrower than this are enlarged by a whole factor for display.
-_MIN_DISPLAY = 192
 
 
 @dataclass
@@ -67,171 +66,8 @@ class MethodRun:
 
 
 # ---------------------------------------------------------------------------
-# Images
+# Tiling verdicts
 # ---------------------------------------------------------------------------
-
-def png_data_uri(image: np.ndarray) -> str:
-    """``data:image/png;base64,...`` of a float image in [0, 1] (grey, RGB or RGBA).
-
-    Examples
-    --------
-    >>> png_data_uri(np.zeros((2, 2), np.float32))[:22]
-    'data:image/png;base64,'
-    """
-    return "data:image/png;base64," + base64.b64encode(encode_png(np.clip(image, 0, 1))).decode("ascii")
-
-
-def _rgb(image: np.ndarray) -> np.ndarray:
-    img = np.asarray(image, np.float32)
-    if img.ndim == 2:
-        img = img[..., None]
-    if img.shape[2] == 1:
-        return np.repeat(img, 3, axis=2)
-    if img.shape[2] == 2:  # grey + alpha
-        return np.repeat(img[..., :1], 3, axis=2)
-    return img[..., :3]
-
-
-def tile2x2(image: np.ndarray) -> np.ndarray:
-    """The image repeated twice in each direction: seams at the wrap become visible.
-
-    Examples
-    --------
-    >>> tile2x2(np.zeros((3, 5), np.float32)).shape
-    (6, 10)
-    """
-    img = np.asarray(image)
-    return np.tile(img, (2, 2) + (1,) * (img.ndim - 2))
-
-
-def provenance_image(source: np.ndarray, exemplar_shape) -> np.ndarray:
-    """Visualise a provenance map: source row -> red, source column -> green.
-
-    Pixels not copied from the exemplar (``-1``) are blue. Smooth colour ramps
-    are verbatim copies; a confetti of colours is pixel-by-pixel synthesis.
-
-    Parameters
-    ----------
-    source : ndarray of int, (H, W, 2)
-    exemplar_shape : tuple
-        The exemplar's shape (only its first two entries are used).
-
-    Returns
-    -------
-    ndarray of float32, (H, W, 3)
-
-    Examples
-    --------
-    >>> src = np.zeros((2, 2, 2), np.int32); src[1, 1] = (9, 9)
-    >>> provenance_image(src, (10, 10))[1, 1].tolist()
-    [1.0, 1.0, 0.0]
-    """
-    src = np.asarray(source)
-    eh, ew = exemplar_shape[:2]
-    out = np.zeros(src.shape[:2] + (3,), np.float32)
-    out[..., 0] = src[..., 0] / max(eh - 1, 1)
-    out[..., 1] = src[..., 1] / max(ew - 1, 1)
-    missing = (src[..., 0] < 0) | (src[..., 1] < 0)
-    out[missing] = (0.0, 0.0, 1.0)
-    return np.clip(out, 0, 1)
-
-
-def provenance_key(exemplar_shape) -> np.ndarray:
-    """The colour every exemplar pixel gives in :func:`provenance_image`.
-
-    Examples
-    --------
-    >>> provenance_key((3, 3))[2, 0].tolist()
-    [1.0, 0.0, 0.0]
-    """
-    eh, ew = exemplar_shape[:2]
-    rows, cols = np.mgrid[0:eh, 0:ew]
-    return provenance_image(np.dstack([rows, cols]), exemplar_shape)
-
-
-def _seam_strength(result, exemplar) -> np.ndarray | None:
-    if result is None or result.source is None:
-        return None
-    cost = result.seam_cost
-    if cost is None:
-        tileable = bool((result.params or {}).get("tileable", False))
-        cost = seam_costs_from_source(result.source, exemplar, tileable=tileable)
-    cost = np.asarray(cost, np.float32)
-    # A pixel shows the costlier of its edges, including those to its left/upper neighbours.
-    right, down = cost[..., 0], cost[..., 1]
-    strength = np.maximum(right, down)
-    strength[:, 1:] = np.maximum(strength[:, 1:], right[:, :-1])
-    strength[1:, :] = np.maximum(strength[1:, :], down[:-1, :])
-    return strength
-
-
-def seam_image(strength: np.ndarray, texture: np.ndarray, *, scale: float) -> np.ndarray:
-    """Seam map: the texture dimmed, seam edges painted by cost (inferno colour map).
-
-    Parameters
-    ----------
-    strength : ndarray (H, W)
-        Seam cost per pixel (0 where the pixel continues its neighbours' copy).
-    texture : ndarray
-        The output, drawn faintly underneath for orientation.
-    scale : float
-        The cost drawn at full brightness (shared by all methods of an exemplar
-        so that the maps compare).
-
-    Returns
-    -------
-    ndarray of float32, (H, W, 3)
-
-    References
-    ----------
-    Kwatra et al., Graphcut Textures, SIGGRAPH 2003 (the seam cost).
-
-    Examples
-    --------
-    >>> seam_image(np.zeros((4, 4), np.float32), np.ones((4, 4), np.float32), scale=1.0).shape
-    (4, 4, 3)
-    """
-    from matplotlib import colormaps
-
-    base = 0.18 * _rgb(texture).mean(axis=2, keepdims=True).repeat(3, axis=2)
-    s = np.clip(np.asarray(strength, np.float32) / max(scale, 1e-6), 0, 1)
-    colours = colormaps["inferno"](0.25 + 0.75 * s)[..., :3].astype(np.float32)
-    seam = strength > 0
-    base[seam] = colours[seam]
-    return base
-
-
-def render_views(texture: np.ndarray, *, size: int = 160) -> dict[str, np.ndarray] | str:
-    """The texture on a sphere and a cylinder, via ``render.scene.render``.
-
-    Returns
-    -------
-    dict or str
-        ``{"sphere": image, "cylinder": image}``, or a note saying why there are none.
-
-    References
-    ----------
-    Blinn, "Models of light reflection for computer synthesized pictures", SIGGRAPH 1977
-    (the shading :mod:`render.scene` uses).
-
-    Examples
-    --------
-    >>> views = render_views(np.full((8, 8), 0.5, np.float32), size=16)   # doctest: +SKIP
-    >>> sorted(views)                                                    # doctest: +SKIP
-    ['cylinder', 'sphere']
-    """
-    try:
-        from render.scene import render
-    except ImportError as exc:
-        return f"3-D views omitted: render.scene is not available ({exc})."
-    views = {}
-    try:
-        for shape in ("sphere", "cylinder"):
-            views[shape] = np.asarray(render(texture, shape=shape, size=size), np.float32)
-    except ValueError as exc:  # a texture the renderer refuses must not cost the report
-        return f"3-D views omitted: render.scene.render failed ({type(exc).__name__}: {exc})."
-    return views
-
 
 _TILING_CHECKS = (("u", "u wrap (left/right)"), ("v", "v wrap (top/bottom)"),
                   ("cylinder_seam", "cylinder seam"), ("sphere_seam", "sphere seam"))
@@ -285,11 +121,11 @@ def _tiling_html(t: dict | None, tileable: bool) -> str:
     if not t:
         return ""
     if t.get("error"):
-        return f'<div class="tiling"><b>Tiling check</b><p class="note">not run: {_e(t["error"])}</p></div>'
+        return f'<div class="tiling"><b>Tiling check</b><p class="note">not run: {escape(t["error"])}</p></div>'
     verdict = ('<span class="badge ok">tiles</span>' if t["tiles"]
                else '<span class="badge bad">does not tile</span>')
     rows = "".join(
-        f'<tr><td class="l">{_e(label)}</td><td>{t["checks"][key]["z"]:.1f}</td>'
+        f'<tr><td class="l">{escape(label)}</td><td>{t["checks"][key]["z"]:.1f}</td>'
         f'<td class="l">{"ok" if t["checks"][key]["ok"] else "<b class=err>seam</b>"}</td></tr>'
         for key, label in _TILING_CHECKS)
     p = t["poles"]
@@ -305,136 +141,33 @@ def _tiling_html(t: dict | None, tileable: bool) -> str:
 
 
 # ---------------------------------------------------------------------------
-# HTML pieces
+# Sections (the HTML building blocks are in .html, the images in .images)
 # ---------------------------------------------------------------------------
-
-_CSS = """
-:root { --ink:#1d2430; --muted:#5b6472; --line:#dde2ea; --card:#f7f9fc; --bad:#c62828; --ok:#2e7d32; }
-* { box-sizing: border-box; }
-body { font: 14px/1.45 system-ui, -apple-system, "Segoe UI", Roboto, Helvetica, Arial, sans-serif;
-       color: var(--ink); margin: 0; padding: 20px 24px 48px; background: #fff; }
-h1 { font-size: 24px; margin: 0 0 4px; }
-h2 { font-size: 20px; margin: 36px 0 10px; padding-top: 14px; border-top: 3px solid var(--ink); }
-h3 { font-size: 15px; margin: 0; }
-p.lead, p.note, .muted { color: var(--muted); }
-p.lead { margin: 0 0 14px; max-width: 1100px; }
-img { max-width: none; display: block; background: #eee; }
-img.px { image-rendering: crisp-edges; image-rendering: pixelated; }
-figure { margin: 0; }
-figcaption { font-size: 12px; color: var(--muted); margin-top: 4px; }
-.row { display: flex; flex-wrap: wrap; gap: 12px; align-items: flex-start; }
-.exemplar { display: flex; gap: 18px; align-items: flex-start; margin-bottom: 14px; flex-wrap: wrap; }
-.card { background: var(--card); border: 1px solid var(--line); border-radius: 8px; padding: 12px 14px 14px;
-        margin: 12px 0; overflow-x: auto; }
-.card header { display: flex; gap: 12px; align-items: baseline; flex-wrap: wrap; margin-bottom: 10px; }
-.badge { display: inline-block; font-size: 11px; font-weight: 600; padding: 1px 8px; border-radius: 10px;
-         border: 1px solid currentColor; }
-.badge.bad { color: var(--bad); background: #fdecea; }
-.badge.ok { color: var(--ok); background: #edf7ee; }
-.badge.na { color: var(--muted); background: #f1f1f1; }
-table { border-collapse: collapse; font-size: 12px; margin: 8px 0; }
-th, td { border: 1px solid var(--line); padding: 3px 6px; text-align: right; white-space: nowrap; }
-th { background: #eef2f7; white-space: normal; vertical-align: bottom; }
-.scroll { overflow-x: auto; max-width: 100%; }
-td.l, th.l { text-align: left; }
-td.best { font-weight: 700; background: #e8f5e9; }
-details { margin: 6px 0 12px; }
-summary { cursor: pointer; color: var(--muted); }
-.legend { display: flex; gap: 10px; align-items: center; font-size: 12px; color: var(--muted); }
-.err { color: var(--bad); }
-footer { margin-top: 40px; color: var(--muted); font-size: 12px; }
-.tiling { max-width: 260px; font-size: 12px; }
-.row.objects { flex-wrap: nowrap; }
-.tiling table { margin: 4px 0; }
-.tiling p.note { margin: 2px 0; font-size: 11px; }
-ul.plan { margin: 4px 0 12px; color: var(--muted); max-width: 1100px; }
-"""
-
-# Runs before the body is parsed so that it also sees image load errors, then
-# records on <html> how many images decoded: a headless browser's --dump-dom shows it.
-_CHECK_JS = """
-(function () {
-  var errors = 0;
-  window.addEventListener('error', function () { errors += 1; }, true);
-  window.addEventListener('load', function () {
-    var imgs = Array.prototype.slice.call(document.images);
-    var ok = imgs.filter(function (i) { return i.complete && i.naturalWidth > 0; }).length;
-    var root = document.documentElement;
-    root.setAttribute('data-images-total', imgs.length);
-    root.setAttribute('data-images-loaded', ok);
-    root.setAttribute('data-errors', errors);
-    root.setAttribute('data-check', (ok === imgs.length && errors === 0) ? 'ok' : 'failed');
-  });
-})();
-"""
-
-
-def _e(text) -> str:
-    return html.escape(str(text), quote=True)
-
-
-def _zoom(shape, minimum: int = _MIN_DISPLAY) -> int:
-    side = max(shape[:2])
-    return 1 if side >= minimum else min(8, math.ceil(minimum / max(side, 1)))
-
-
-def _img(image, alt: str, *, zoom: int = 1) -> str:
-    h, w = np.asarray(image).shape[:2]
-    cls = ' class="px"' if zoom > 1 else ""
-    return (f'<img src="{png_data_uri(image)}" width="{w * zoom}" height="{h * zoom}" '
-            f'alt="{_e(alt)}"{cls}>')
-
-
-def _figure(image, alt: str, caption: str, *, zoom: int = 1) -> str:
-    h, w = np.asarray(image).shape[:2]
-    size = f"{w}×{h} px" + (f", shown {zoom}× enlarged" if zoom > 1 else ", true size")
-    # The caption wraps at the image's width (or a readable minimum), never widening the row.
-    width = max(w * zoom, 150)
-    return (f'<figure style="width:{width}px">{_img(image, alt, zoom=zoom)}<figcaption>{caption} '
-            f'<span class="muted">({size})</span></figcaption></figure>')
-
-
-def _fmt(v) -> str:
-    if v is None:
-        return "–"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if not math.isfinite(v):
-            return "–"
-        if v == 0:
-            return "0"
-        a = abs(v)
-        return f"{v:.3g}" if 1e-3 <= a < 1e4 else f"{v:.2e}"
-    return _e(v)
-
 
 def _flag_badges(record: dict, result, *, text_line: bool = True) -> str:
     flags = {n: record.get(f"flag_{n}") for n in FLAG_NAMES}
     if record.get("error"):
         what = "failed" if result is None else "scoring failed"
-        return f'<span class="badge bad" title="{_e(record["error"])}">{what}</span>'
+        return f'<span class="badge bad" title="{escape(record["error"])}">{what}</span>'
     known = {n: bool(v) for n, v in flags.items() if v is not None}
     unknown = [n for n in FLAG_NAMES if flags[n] is None]
     no_source = result is None or result.source is None
     why = ("no provenance: these detectors need it" if no_source
            else "the failure detectors (synth.detect) are not available")
     na_text = f"n/a: {', '.join(unknown)}" if text_line else "others n/a"
-    na = (f'<span class="badge na" title="{why}: {_e(", ".join(unknown))}">{_e(na_text)}</span>'
+    na = (f'<span class="badge na" title="{why}: {escape(", ".join(unknown))}">{escape(na_text)}</span>'
           if unknown else "")
     if not known:
         return f'<span class="badge na" title="{why}">flags n/a</span>'
     raised = [n for n, v in known.items() if v]
     if not raised:
         text = "no failure flagged" if not unknown else f"no {' or '.join(known)}"
-        return f'<span class="badge ok">{_e(text)}</span> {na}'.strip()
+        return f'<span class="badge ok">{escape(text)}</span> {na}'.strip()
     from synth.detect import describe_flags
 
     text = describe_flags(known)
-    badges = " ".join(f'<span class="badge bad" title="{_e(text)}">{_e(n)}</span>' for n in raised)
-    line = f' <span class="err">{_e(text)}</span>' if text and text_line else ""
+    badges = " ".join(f'<span class="badge bad" title="{escape(text)}">{escape(n)}</span>' for n in raised)
+    line = f' <span class="err">{escape(text)}</span>' if text and text_line else ""
     return badges + line + (f" {na}" if na else "")
 
 
@@ -473,24 +206,24 @@ def _metric_table(runs: list[MethodRun]) -> str:
     head = ('<tr><th class="l">method, setting</th><th class="l">failure flags</th>'
             '<th class="l" title="mapping.tiling verdict on the output">tiles?</th>'
             '<th>output</th><th>time (s)</th><th>× fastest</th>'
-            + "".join(f'<th title="{_e(k)}">{_e(h)}</th>' for h, k, _ in cols) + "</tr>")
+            + "".join(f'<th title="{escape(k)}">{escape(h)}</th>' for h, k, _ in cols) + "</tr>")
     rows = []
     for run in runs:
         r = run.record
         t_ok = (r.get("tiling") or {}).get("tiles")
         tiles = "–" if t_ok is None else ("yes" if t_ok else '<span class="err">no</span>')
         skipped = r.get("skipped")
-        cells = [f'<td class="l"><b>{_e(run.method)}</b> <span class="muted">{_e(run.label)}</span></td>',
+        cells = [f'<td class="l"><b>{escape(run.method)}</b> <span class="muted">{escape(run.label)}</span></td>',
                  f'<td class="l">{_flag_badges(r, run.result, text_line=False)}</td>' if not skipped
                  else '<td class="l"><span class="badge na">skipped (time budget)</span></td>',
                  f'<td class="l">{tiles}</td>', f"<td>{r.get('width')}×{r.get('height')}</td>"]
         t = r.get("time_s")
-        cells.append(f'<td class="{"best" if t is not None and best.get("time_s") == t else ""}">{_fmt(t)}</td>')
-        cells.append(f"<td>{_fmt(t / fastest) if t and fastest else '–'}</td>")
+        cells.append(f'<td class="{"best" if t is not None and best.get("time_s") == t else ""}">{fmt(t)}</td>')
+        cells.append(f"<td>{fmt(t / fastest) if t and fastest else '–'}</td>")
         for _, key, _ in cols:
             v = r.get(key)
             cls = "best" if v is not None and key in best and v == best[key] else ""
-            cells.append(f'<td class="{cls}">{_fmt(v)}</td>')
+            cells.append(f'<td class="{cls}">{fmt(v)}</td>')
         rows.append("<tr>" + "".join(cells) + "</tr>")
     # Every metric, for whoever wants the numbers behind the headline columns.
     keys = []
@@ -498,12 +231,12 @@ def _metric_table(runs: list[MethodRun]) -> str:
         keys += [k for k in r if k not in keys and k not in ("exemplar", "params", "error", "tiling", "plan",
                                                               "skipped")]
     head_keys = ["method", "setting"] + [k for k in keys if k not in ("method", "setting")]
-    full_head = "<tr>" + "".join(f'<th class="l">{_e(k)}</th>' if i < 2 else f"<th>{_e(k)}</th>"
+    full_head = "<tr>" + "".join(f'<th class="l">{escape(k)}</th>' if i < 2 else f"<th>{escape(k)}</th>"
                                  for i, k in enumerate(head_keys)) + "</tr>"
     full_rows = []
     for r in records:
         vals = [r.get("method"), r.get("setting")] + [r.get(k) for k in keys if k not in ("method", "setting")]
-        full_rows.append("<tr>" + "".join(f'<td class="l">{_fmt(v)}</td>' if i < 2 else f"<td>{_fmt(v)}</td>"
+        full_rows.append("<tr>" + "".join(f'<td class="l">{fmt(v)}</td>' if i < 2 else f"<td>{fmt(v)}</td>"
                                           for i, v in enumerate(vals)) + "</tr>")
     return (f"<div class=\"scroll\"><table>{head}{''.join(rows)}</table></div>"
             '<p class="note">Lower is better for coherence (output patches that are not in the exemplar: '
@@ -522,50 +255,50 @@ _TILE_FULL_SIDE = 256
 def _method_card(run: MethodRun, exemplar, views, seam_scale: float, tileable: bool) -> str:
     r, res = run.record, run.result
     t = r.get("time_s")
-    plan_note = f'<p class="note">{_e(run.plan.note)}</p>' if run.plan is not None and run.plan.note else ""
+    plan_note = f'<p class="note">{escape(run.plan.note)}</p>' if run.plan is not None and run.plan.note else ""
     if r.get("skipped"):
-        head = (f"<header><h3>{_e(run.method)}</h3><span class=\"muted\">{_e(run.label)}</span>"
+        head = (f"<header><h3>{escape(run.method)}</h3><span class=\"muted\">{escape(run.label)}</span>"
                 '<span class="badge na">skipped: time budget</span></header>')
         return f'<div class="card">{head}{plan_note}</div>'
-    head = (f"<header><h3>{_e(run.method)}</h3><span class=\"muted\">{_e(run.label)}"
+    head = (f"<header><h3>{escape(run.method)}</h3><span class=\"muted\">{escape(run.label)}"
             f"{' · ' + format(t, '.3g') + ' s' if t is not None else ''}</span>{_flag_badges(r, res)}</header>")
     if res is None:
-        return f'<div class="card">{head}<p class="err">Failed: {_e(r.get("error"))}</p>{plan_note}</div>'
+        return f'<div class="card">{head}<p class="err">Failed: {escape(r.get("error"))}</p>{plan_note}</div>'
     ex = run.exemplar if run.exemplar is not None else exemplar
     img = res.image
-    zoom = _zoom(img.shape)
+    zoom = display_zoom(img.shape)
     tiled, tile_note = tile2x2(img), ""
     if max(img.shape[:2]) > _TILE_FULL_SIDE:
         tiled, tile_note = downscale(tiled, 2), " Shown at half resolution."
     figs = [
-        _figure(img, f"{run.method} output", "Output.", zoom=zoom),
-        _figure(tiled, f"{run.method} tiled 2x2",
+        figure(img, f"{run.method} output", "Output.", zoom=zoom),
+        figure(tiled, f"{run.method} tiled 2x2",
                 "Tiled 2×2: repeats and wrap-around seams show here." + tile_note),
     ]
     if res.source is not None:
-        figs.append(_figure(provenance_image(res.source, ex.shape), f"{run.method} provenance",
+        figs.append(figure(provenance_image(res.source, ex.shape), f"{run.method} provenance",
                             "Provenance: source row → red, column → green. Smooth ramps = verbatim copies.",
                             zoom=zoom))
-        strength = _seam_strength(res, ex)
-        figs.append(_figure(seam_image(strength, img, scale=seam_scale), f"{run.method} seams",
+        strength = seam_strength(res, ex)
+        figs.append(figure(seam_image(strength, img, scale=seam_scale), f"{run.method} seams",
                             "Seams: bright = costly seam edge (same scale for all methods).", zoom=zoom))
     else:
         figs.append('<p class="note" style="max-width:220px">No provenance or seam map: this method '
                     "does not report where its pixels came from.</p>")
     # The 3-D views and the tiling verdict stay together: the verdict explains the seams they show.
-    on_objects = [_figure(view, f"{run.method} on a {shape}", f"On a {shape}.")
+    on_objects = [figure(view, f"{run.method} on a {shape}", f"On a {shape}.")
                   for shape, view in (views.items() if isinstance(views, dict) else ())]
     # The peer runs with --tiling when the outputs are tileable, so its wrap is judged as ours.
     tiled = tileable and (run.method in synth.METHODS or run.method == "texture-synthesis")
     on_objects.append(_tiling_html(run.tiling, tiled))
     figs.append(f'<div class="row objects">{"".join(on_objects)}</div>')
-    note = "" if isinstance(views, dict) else f'<p class="note">{_e(views)}</p>'
+    note = "" if isinstance(views, dict) else f'<p class="note">{escape(views)}</p>'
     note += plan_note
     used = {k: v for k, v in (r.get("params") or {}).items()
             if k not in ("progress", "allow_large", "channel_axis") and not isinstance(v, dict)}
     if used:
         shown = (f"{k}={'×'.join(map(str, v)) if isinstance(v, list) else v}" for k, v in used.items())
-        note += '<p class="note">Parameters used: ' + _e(", ".join(shown)) + "</p>"
+        note += '<p class="note">Parameters used: ' + escape(", ".join(shown)) + "</p>"
     return f'<div class="card">{head}<div class="row">{"".join(figs)}</div>{note}</div>'
 
 
@@ -582,8 +315,8 @@ def _plan_list(runs: list[MethodRun], size, budget_s: float) -> str:
             what = f"{p.size[1]}×{p.size[0]} from the exemplar downscaled {p.scale}×"
         else:
             what = f"{p.size[1]}×{p.size[0]}"
-        items.append(f"<li><b>{_e(run.method)}</b>: {_e(what)}, estimated {p.estimate_s:.2g} s"
-                     + (f" — {_e(p.note)}" if p.note else "") + "</li>")
+        items.append(f"<li><b>{escape(run.method)}</b>: {escape(what)}, estimated {p.estimate_s:.2g} s"
+                     + (f" — {escape(p.note)}" if p.note else "") + "</li>")
     return (f'<p class="note">What ran: {w}×{h} outputs, each method with a {budget_s:g} s time budget '
             f"(texsynth.plan).</p><ul class=\"plan\">{''.join(items)}</ul>")
 
@@ -591,30 +324,30 @@ def _plan_list(runs: list[MethodRun], size, budget_s: float) -> str:
 def _exemplar_section(name: str, exemplar: np.ndarray, runs: list[MethodRun], size, seed: int,
                       render_size: int, *, budget_s: float = DEFAULT_BUDGET_S, tileable: bool = False,
                       size_note: str = "") -> str:
-    zoom_ex = _zoom(exemplar.shape)
+    zoom_ex = display_zoom(exemplar.shape)
     key = provenance_key(exemplar.shape)
-    strengths = [_seam_strength(r.result, r.exemplar if r.exemplar is not None else exemplar) for r in runs]
+    strengths = [seam_strength(r.result, r.exemplar if r.exemplar is not None else exemplar) for r in runs]
     nonzero = np.concatenate([s[s > 0] for s in strengths if s is not None] or [np.zeros(0)])
     seam_scale = float(np.percentile(nonzero, 99)) if nonzero.size else 1.0
     h, w = size
     parts = [
-        f'<section id="{_e(name)}"><h2>{_e(name)}</h2>',
+        f'<section id="{escape(name)}"><h2>{escape(name)}</h2>',
         '<div class="exemplar">',
-        _figure(exemplar, f"exemplar {name}", "Exemplar.", zoom=1),
-        _figure(key, "provenance colour key", "Provenance colour key: the colour each exemplar pixel "
+        figure(exemplar, f"exemplar {name}", "Exemplar.", zoom=1),
+        figure(key, "provenance colour key", "Provenance colour key: the colour each exemplar pixel "
                 "gives to the output pixels copied from it.", zoom=zoom_ex),
         f'<p class="note" style="max-width:340px">{exemplar.shape[1]}×{exemplar.shape[0]} px, '
         f"{1 if exemplar.ndim == 2 else exemplar.shape[2]} channel(s). Every method below synthesized a "
         f"{w}×{h}{' tileable' if tileable else ''} output with seed {seed} (unless its plan below says "
-        f"otherwise). {_e(size_note)} Seam maps share one colour scale "
+        f"otherwise). {escape(size_note)} Seam maps share one colour scale "
         f"(full brightness = seam cost {seam_scale:.3g}).</p>",
         "</div>",
         _plan_list(runs, size, budget_s),
     ]
-    side = [_figure(exemplar, f"exemplar {name} enlarged", "<b>exemplar</b>", zoom=_zoom((h, w)))]
+    side = [figure(exemplar, f"exemplar {name} enlarged", "<b>exemplar</b>", zoom=display_zoom((h, w)))]
     for run in runs:
         t = run.record.get("time_s")
-        cap = f"<b>{_e(run.method)}</b>" + (f" · {t:.3g} s" if t is not None else "")
+        cap = f"<b>{escape(run.method)}</b>" + (f" · {t:.3g} s" if t is not None else "")
         if run.plan is not None and run.plan.scale > 1:
             cap += f" · exemplar downscaled {run.plan.scale}×"
         if run.result is not None:
@@ -622,11 +355,11 @@ def _exemplar_section(name: str, exemplar: np.ndarray, runs: list[MethodRun], si
             if tv is not None:
                 cap += " · tiles" if tv else ' · <span class="err">does not tile</span>'
             img = run.result.image
-            side.append(_figure(img, f"{run.method} output", cap, zoom=_zoom(img.shape)))
+            side.append(figure(img, f"{run.method} output", cap, zoom=display_zoom(img.shape)))
         elif run.record.get("skipped"):
             side.append(f'<p class="note" style="max-width:200px">{cap}: skipped (time budget)</p>')
         else:
-            err = _e(run.record.get("error"))
+            err = escape(run.record.get("error"))
             side.append(f'<p class="err" style="max-width:200px">{cap}: failed ({err})</p>')
     parts += ["<h3>Side by side</h3>", f'<div class="row">{"".join(side)}</div>',
               "<h3>Metrics and times</h3>", _metric_table(runs), "<h3>Each method in detail</h3>"]
@@ -637,19 +370,11 @@ def _exemplar_section(name: str, exemplar: np.ndarray, runs: list[MethodRun], si
                             title=f"{name}: speed versus accuracy ({w}×{h}, seed {seed})")
     uri = "data:image/png;base64," + base64.b64encode(chart).decode("ascii")
     parts.append(f'<h3>Speed versus accuracy</h3><figure><img src="{uri}" alt="speed versus accuracy chart '
-                 f'for {_e(name)}"><figcaption style="max-width:900px">Wall time (log scale) against patch '
+                 f'for {escape(name)}"><figcaption style="max-width:900px">Wall time (log scale) against patch '
                  "coherence and completeness errors; each marker is one method, ringed markers are on the "
                  "Pareto front (no other method is both faster and better).</figcaption></figure>")
     parts.append("</section>")
     return "\n".join(parts)
-
-
-def _page(title: str, body: str, meta: str) -> str:
-    return (
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-        f"<title>{_e(title)}</title>\n<style>{_CSS}</style>\n<script>{_CHECK_JS}</script>\n</head>\n"
-        f"<body>\n<h1>{_e(title)}</h1>\n{body}\n<footer>{meta}</footer>\n</body>\n</html>\n"
-    )
 
 
 # ---------------------------------------------------------------------------
@@ -741,7 +466,7 @@ def build_report(
     ...              out_dir="/tmp/texsynth-report")                # doctest: +SKIP
     PosixPath('/tmp/texsynth-report/index.html')
     """
-    from .peer import find_peer, peer_version
+    from ..peer import find_peer, peer_version
 
     if not exemplars:
         raise ValueError("build_report needs at least one exemplar")
@@ -804,7 +529,7 @@ def build_report(
                                               budget_s=budget_s, tileable=tileable, size_note=size_note))
 
     shown = sorted({f"{w}×{h}" for h, w in sizes.values()})
-    peer_note = (f"Peer: {_e(peer_version(peer_bin))} with its default settings (it does not report "
+    peer_note = (f"Peer: {escape(peer_version(peer_bin))} with its default settings (it does not report "
                  "provenance, so its copy and seam metrics and all flags but garbage are not available"
                  + ("; it ran in its tiling mode, --tiling" if tileable else "") + ")."
                  if peer_bin else
@@ -820,7 +545,7 @@ def build_report(
              "when it is used as a repeating texture), where each output pixel was copied from, where the "
              "seams are and how costly, the texture on 3-D shapes and the tiling check of mapping.tiling "
              f"(wrap, cylinder and sphere seams, poles). {peer_note}</p>"
-             '<p class="lead">Exemplars: ' + " · ".join(f'<a href="#{_e(n)}">{_e(n)}</a>' for n in exemplars)
+             '<p class="lead">Exemplars: ' + " · ".join(f'<a href="#{escape(n)}">{escape(n)}</a>' for n in exemplars)
              + "</p>")
     files = speed_accuracy_chart([r for r in all_records if not r.get("skipped")], out_dir / "speed_accuracy",
                                  title=f"Speed versus accuracy, mean over {len(exemplars)} exemplar(s)")
@@ -830,9 +555,9 @@ def build_report(
                      "seed": seed, "methods": chosen, "texsynth": __version__, "tileable": bool(tileable),
                      "budget_s": float(budget_s), "plans": plans,
                      "peer": peer_version(peer_bin) if peer_bin else None})
-    meta = (f"texsynth {__version__} · methods: {_e(', '.join(chosen))} · size {_e(', '.join(shown))} · "
+    meta = (f"texsynth {__version__} · methods: {escape(', '.join(chosen))} · size {escape(', '.join(shown))} · "
             f"seed {seed} · budget {budget_s:g} s per method · "
-            f"chart files: {_e(files[0].name)}, {_e(files[1].name)} · numbers: report.json · "
+            f"chart files: {escape(files[0].name)}, {escape(files[1].name)} · numbers: report.json · "
             "self-contained page: no network access needed.")
-    page = _page(title, intro + "\n".join([*sections, *extra_sections]), meta)
-    return atomic_write_text(out_dir / "index.html", page)
+    text = page(title, intro + "\n".join([*sections, *extra_sections]), meta)
+    return atomic_write_text(out_dir / "index.html", text)
