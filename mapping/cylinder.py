@@ -116,16 +116,16 @@ def normal(u, v) -> np.ndarray:
 def lecture_inverse(points) -> tuple[np.ndarray, np.ndarray]:
     """The lecture's formula ``(u, v) = ((sqrt(x² + y²) - |y|) / x, z)``, literally.
 
-    What it really is
-    -----------------
-    It does **not** invert :func:`forward`. On the unit circle write
+    Notes
+    -----
+    What it really is: it does **not** invert :func:`forward`. On the unit circle write
     ``x = sin ψ``, ``|y| = cos ψ`` with ψ in [-π/2, π/2] the signed angle of the
     point from the nearer of the two y half-axes (0, ±1). Then
 
-        u = (1 - cos ψ) / sin ψ = tan(ψ / 2) = x / (1 + |y|),
+        u = (1 - cos ψ) / sin ψ = tan(ψ / 2) = x / (1 + ``|y|``),
 
     the half-angle (Weierstrass) substitution, i.e. the inverse of the rational
-    parameterisation of the circle x = 2t/(1+t²), |y| = (1-t²)/(1+t²), or
+    parameterisation of the circle x = 2t/(1+t²), ``|y|`` = (1-t²)/(1+t²), or
     equivalently the 1-D stereographic projection of the circle from the point
     (0, -sign y) onto the x axis. Because of ``|y|`` the lower half circle is folded
     onto the upper one, so the map is 2-to-1 with range [-1, 1] (u = ±1 on the x

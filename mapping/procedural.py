@@ -223,7 +223,7 @@ def fbm(x, y, z=None, *, octaves: int = 5, lacunarity: float = 2.0, gain: float 
     """Fractional Brownian motion: sum over octaves k of gain^k · noise(lacunarity^k · p).
 
     Normalised by the sum of the weights, so the result stays about in [-1, 1]
-    ([0, 1] with ``turbulence=True``, which sums |noise|, Perlin's turbulence).
+    ([0, 1] with ``turbulence=True``, which sums ``|noise|``, Perlin's turbulence).
     2-D noise when ``z`` is None, else 3-D. With ``period``, octave k gets the
     period ``period · lacunarity^k``, so ``lacunarity`` must be an integer.
 
@@ -260,7 +260,7 @@ def fbm(x, y, z=None, *, octaves: int = 5, lacunarity: float = 2.0, gain: float 
 
 
 def turbulence(x, y, z=None, **kw) -> np.ndarray:
-    """Perlin's turbulence: :func:`fbm` of |noise| (in [0, 1]).
+    """Perlin's turbulence: :func:`fbm` of ``|noise|`` (in [0, 1]).
 
     Examples
     --------

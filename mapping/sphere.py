@@ -138,15 +138,15 @@ def normal(u, v) -> np.ndarray:
 def lecture_inverse(points) -> tuple[np.ndarray, np.ndarray]:
     """The lecture's formula ``(u, v) = ((1 - sqrt(1 - (x² + y²))) / (x² + y²)) · (x, y)``.
 
-    What it really is
-    -----------------
-    It does **not** invert :func:`forward`. On the unit sphere
-    sqrt(1 - x² - y²) = |z|, and (1 - |z|) / (1 - z²) = 1 / (1 + |z|), so
+    Notes
+    -----
+    What it really is: it does **not** invert :func:`forward`. On the unit sphere
+    sqrt(1 - x² - y²) = ``|z|``, and (1 - ``|z|``) / (1 - z²) = 1 / (1 + ``|z|``), so
 
-        (u, v) = (x, y) / (1 + |z|),
+        (u, v) = (x, y) / (1 + ``|z|``),
 
     which is the **stereographic projection** of the northern hemisphere from the
-    south pole (0, 0, -1) onto the equatorial plane (and, because only |z| is
+    south pole (0, 0, -1) onto the equatorial plane (and, because only ``|z|`` is
     seen, of the southern hemisphere from the north pole: the map is 2-to-1, both
     hemispheres land on the same unit disc u² + v² <= 1). It is conformal and has
     no pinching at the pole it is centred on (the pole maps to (0, 0)); its scale
@@ -157,10 +157,10 @@ def lecture_inverse(points) -> tuple[np.ndarray, np.ndarray]:
     :func:`stereographic_inverse`.
 
     The literal formula is 0/0 at the poles and loses digits near them
-    (1 - sqrt(1 - r²) cancels), and near the equator, where 1 - r² recovers |z|
-    only to about eps/|z| (errors up to ~1e-8 measured on a 61 x 61 grid); it
+    (1 - sqrt(1 - r²) cancels), and near the equator, where 1 - r² recovers ``|z|``
+    only to about eps/``|z|`` (errors up to ~1e-8 measured on a 61 x 61 grid); it
     is evaluated here as written, with the limit (0, 0) returned where x = y = 0.
-    :func:`stereographic_inverse` uses the exact form with |z|.
+    :func:`stereographic_inverse` uses the exact form with ``|z|``.
 
     Examples
     --------
@@ -204,7 +204,7 @@ def stereographic_inverse(points) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def stereographic_forward(u, v, hemisphere=1) -> np.ndarray:
     """Inverse of :func:`stereographic_inverse`: disc coordinates back to the sphere.
 
-    With s = 2(u, v) - 1 and r² = |s|², the point is
+    With s = 2(u, v) - 1 and r² = ``|s|²``, the point is
     ``(2 s, ±(1 - r²)) / (1 + r²)``; points outside the disc (r > 1) continue onto
     the other hemisphere.
 

@@ -122,7 +122,7 @@ def perturb_normal(normal, dpdu, dpdv, fu, fv) -> np.ndarray:
 
     Returns
     -------
-    (..., 3) unit normals n' ~ n + (F_u (n x P_v) + F_v (P_u x n)) / |P_u x P_v|
+    (..., 3) unit normals ``n' ~ n + (F_u (n x P_v) + F_v (P_u x n)) / |P_u x P_v|``
     for the surface displaced by F along ``normal`` (the perturbation changes
     sign where P_u x P_v points against ``normal``).
 

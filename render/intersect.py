@@ -215,7 +215,7 @@ def intersect(shape: str, origin, dirs, dDdx=None, dDdy=None, *,
     derivatives : {"analytic", "difference"}
         Ray differentials (exact to first order) or neighbour differences.
     max_derivative : float, optional
-        Clip |du/dx| etc. to this (near the sphere's poles du/dx grows without
+        Clip ``|du/dx|`` etc. to this (near the sphere's poles du/dx grows without
         bound). Default: no clipping (only non-finite values become 0).
     compact : bool
         Return only the hit rays: every field except ``mask`` is then an

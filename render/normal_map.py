@@ -89,7 +89,7 @@ def decode(rgb, *, convention: str = "opengl") -> np.ndarray:
     Returns
     -------
     ndarray (..., 3) float64
-        m / |m| with m = 2 RGB - 1 (green negated for DirectX); x and y within
+        ``m / |m|`` with m = 2 RGB - 1 (green negated for DirectX); x and y within
         :data:`SNAP` (2e-6) of 0, the float32 filters' rounding, are 0. A vector
         of zero length (opposite normals averaged away) decodes as (0, 0, 1),
         the unperturbed normal.
@@ -278,7 +278,7 @@ def from_height(height, *, scale: float = 1.0, extent=(1.0, 1.0), convention: st
         World units of height per unit of luminance (``bump_scale``).
     extent : (float, float)
         World length of one copy of the texture along u and along v, i.e.
-        |P_u| and |P_v| with respect to the repeated texture coordinates: 1 x 1
+        ``|P_u|`` and ``|P_v|`` with respect to the repeated texture coordinates: 1 x 1
         on the plane with ``repeat=(1, 1)``, (1 / ru, 1 / rv) with ``repeat=(ru, rv)``.
     convention : {"opengl", "directx"}
 
