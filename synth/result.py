@@ -35,8 +35,9 @@ class SynthesisResult:
         where the two pixels come from the same copy. The last column/row holds the
         wrap-around edge for tileable output and zero otherwise.
     flags : dict
-        Failure-detector flags (``garbage``, ``seams``, ``verbatim``,
-        ``repetition``), filled by :func:`synth.detect.detect_failures`.
+        Failure-detector flags (``garbage``, ``seams``, ``structure``, ``verbatim``,
+        ``repetition``), filled by :func:`synth.detect.detect_failures`; ``{}`` when the
+        detectors were off (:func:`synth.detect.detectors`).
     elapsed : float
         Wall time of the synthesis in seconds.
     source_exemplar : ndarray of int32, (H, W) or None
