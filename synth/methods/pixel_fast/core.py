@@ -1,96 +1,13 @@
 """Fast multiresolution pixel synthesis with (k-)coherence, parallel and vectorised.
 
-The output is held as a map of exemplar coordinates ``S`` (which is directly the
-provenance map), refined coarse to fine over a Gaussian pyramid of the exemplar,
-in the manner of Lefebvre & Hoppe's parallel synthesis:
-
-1. *Coarsest level*: the output is tiled with small blocks (a quarter of the
-   coarsest exemplar side), each a verbatim copy from a random exemplar
-   offset; structure then grows from the correction passes. Independent random
-   pixels (the previous start) were pulled by the correction towards the
-   texture's dominant mode: a rare strong colour washed out and lines broke
-   into stubs. Blocks start with the exemplar's own histogram and structure.
-2. *Upsampling*: a child pixel ``(2y + dy, 2x + dx)`` inherits its parent's
-   coordinate as ``2 S[y, x] + (dy, dx)``, so coherent patches stay coherent
-   and grow with the resolution.
-3. *Jitter* (``jitter=0.1`` of the pixels): a coordinate is displaced by one
-   exemplar pixel, which breaks up long verbatim copies and lets the
-   correction move seams to where the copies agree.
-4. *Correction passes*: every output pixel gathers candidates from its 3x3
-   neighbours ``p + d``: the neighbour's source shifted back, ``S[p + d] - d``
-   (coherence, Ashikhmin), plus, for ``k > 1``, that location's precomputed
-   similarity set (the ``k - 1`` exemplar locations with the most similar
-   neighbourhoods; k-coherence, Tong et al.). It takes the candidate whose
-   exemplar neighbourhood best matches the current output neighbourhood.
-   Pixels are split into 2x2 interleaved subsets updated one after the other
-   (Lefebvre & Hoppe's sub-passes), each subset one vectorised NumPy step.
-5. *Full search at the coarse levels*: where a level's exemplar pixels times
-   its output pixels are at most ``2**26`` (the two coarsest levels of 128 ->
-   512, the three coarsest of 400 -> 1024), every exemplar location is a
-   candidate too, its distance multiplied by 3 so that continuing a copy wins
-   unless a location elsewhere is clearly better. Coherent candidates only
-   continue a neighbour's copy: where two copies meet in content neither
-   continues (a cut through a blob of a rare colour, a coarsest-level block
-   edge, the exemplar's own border) the seam otherwise survives to the finest
-   level as a straight cut.
-
-Neighbourhoods are compared in *appearance space* (Lefebvre & Hoppe 2006,
-:mod:`synth.methods.pixel_fast.appearance`): every exemplar pixel is first replaced by the 8-D
-PCA projection of its Gaussian-weighted 5x5 colour neighbourhood, computed at
-the finest level and downsampled with the colour pyramid; the ``window**2 * 8``
-vectors of a synthesis neighbourhood are then PCA-reduced to ``pca_dims``
-components, which turns candidate scoring into gathers of short precomputed
-vectors plus one matrix product per subset. The similarity sets are an exact
-k-nearest-neighbour search (k-d tree) in the leading components, excluding
-each location's own vicinity so the alternatives really lie elsewhere.
-
-At the coarse levels an occurrence penalty (Kaspar et al. 2015) keeps the use
-of the exemplar balanced: a candidate's distance is multiplied by one plus a
-weight times how often the output already uses its exemplar window, relative
-to an even use. Multiplied, not added: where every candidate matches almost
-exactly (a flat background), an added penalty chose by usage alone, the full
-search then moved every background pixel to the least-used matching location,
-and the faint fringes growing out of that scattered background joined badly
-(on the smoke image their error was 1.6-1.9x the peer's; now at or below it).
-
-A pixel whose whole window is one verbatim copy already matches its source
-exactly (distance 0, the best possible), so the correction skips it: the work
-follows the seams, not the area. A coherent candidate that would fall off the
-exemplar is dropped rather than clamped, and exemplar neighbourhoods are
-mirrored at the border: clamping plus edge replication made runs of one
-repeated border column match perfectly and grow into streaks.
-
-Every output pixel is a bit-exact copy: ``image == exemplar[source]``.
-
-Defaults (window 7, k 1, 2 passes, jitter 0.1, 24 PCA dimensions, coarsest level
->= 12 pixels) were chosen on 128x128 exemplars -> 512x512 (crinklepaper, walnut,
-nops) for patch coherence error together with the failure detectors of
-:mod:`synth.detect`: one more level or no jitter lowered the coherence error
-further but produced verbatim copies of over half the exemplar (flagged), and
-``k = 4`` cost about twice the time for no lower error. The appearance space,
-block start and occurrence penalty (coarse levels only) were chosen by a
-sweep at 128 -> 256 on 10 exemplars (stochastic, bricks, parquet, grids, panels)
-and a soft 200 px image with a rare colour -> 512, against the Rust peer, for
-coherence and completeness (the penalty's weight, 0.3 since it multiplies, on
-the full benchmark and a 96 px brick -> 192, where 0.1 lost completeness and
-0.5 coherence); ``k > 1`` and a 9x9 coarse window were measured there too and
-did not pay, nor did a feature-distance channel. The coarse full search and
-its bias (x3; x2 was worse than the peer on parquet and a grid of squares) were
-chosen on the full benchmark, 128 -> 512 and 400 -> 1024. See
-``benchmarks/bench_pixel_fast.py``.
-
-Limits: the exemplar is taken as non-tileable (no ``exemplar_tileable``); on
-small exemplars (48x48 -> 64x64) the patch coherence error was 0.90-1.72x that
-of exact Efros-Leung (window 11; nops the worst); like every coherence method
-the output is a mosaic of verbatim copies joined at seams, with no blending.
-The block start makes the copies larger; the coarse full search breaks
-most of them up again, but on the 96 and 128 px brick photos -> 512 one copy
-still covers 68-73% of the exemplar (``verbatim`` flag). On the benchmark's soft
-smoke image (400 -> 1024) the coherence error is 1.4x the peer's over seeds 0-3
-(completeness better on 3 of 4): split by content (``bench_pixel_fast.py
---smoke-seeds 4``) its wisps and their faint fringes are at or below the peer's
-error, but it keeps more of the rare colour than the peer, and a few blobs cut
-straight by the exemplar's border remain.
+The output is a map of exemplar coordinates (the provenance map) refined coarse to fine over a
+Gaussian pyramid (Lefebvre & Hoppe 2005): block start at the coarsest level, coordinate
+upsampling, jitter, then correction passes in 2x2 sub-passes whose candidates are the neighbours'
+coherent sources (Ashikhmin), their similarity sets (k-coherence, Tong et al.) and, at the coarse
+levels, a full search, compared on PCA-reduced appearance-space neighbourhoods (Lefebvre & Hoppe
+2006) with an occurrence penalty (Kaspar et al. 2015). Every output pixel is a bit-exact copy:
+``image == exemplar[source]``. How each step works, why, and how the defaults were chosen:
+``docs/pixel_fast.md``.
 """
 from __future__ import annotations
 
