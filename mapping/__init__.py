@@ -15,6 +15,9 @@ procedural
     textures (marble, wood, stucco).
 tiling
     ``tiling_scores(texture) -> dict`` and ``verdict(scores) -> (bool, reasons)``.
+wang
+    Wang and corner tile sets on the plane: hashed ``layout``, ``compose`` of any
+    region, ``check_set`` of every adjacency, ``repeat_score``.
 
 Submodules load lazily, so ``import mapping`` is cheap.
 """
@@ -22,7 +25,7 @@ from __future__ import annotations
 
 import importlib
 
-_SUBMODULES = ("plane", "cylinder", "sphere", "filtering", "procedural", "tiling")
+_SUBMODULES = ("plane", "cylinder", "sphere", "filtering", "procedural", "tiling", "wang")
 SURFACES = ("plane", "cylinder", "sphere")
 
 __all__ = [*_SUBMODULES, "SURFACES", "surface"]

@@ -21,6 +21,9 @@ synthesize_material
     A material set (colour, normal, height, ...) with one provenance.
 synthesize_exemplars
     One texture drawing from several exemplars.
+wang_tiles
+    Wang (edge) and corner tile sets (Cohen et al. 2003; Lagae & Dutré 2006)
+    for surfaces of any size without a visible repeat (laid out by :mod:`mapping.wang`).
 :mod:`synth.guidance`
     Guided graph-cut synthesis and graph-cut texture transfer.
 
@@ -62,6 +65,7 @@ _LAZY = {
     "MaterialResult": (".material", "MaterialResult"),
     "synthesize_exemplars": (".exemplars", "synthesize_exemplars"),
     "make_tileable": (".seamless", "make_tileable"),
+    "wang_tiles": (".compose.wang", "wang_tiles"),
 }
 _FUNCTIONS = {"efros-leung": "efros_leung", "pixel-fast": "pixel_fast", "quilting": "quilt",
               "graphcut": "graphcut"}
@@ -85,7 +89,7 @@ __all__ = [
     "SynthesisResult", "METHODS", "SPECS", "synthesize", "efros_leung", "pixel_fast", "quilt",
     "transfer", "graphcut", "metrics", "detect", "mincut", "spec", "boundary_cut",
     "apply_provenance", "synthesize_material", "MaterialResult", "synthesize_exemplars",
-    "make_tileable",
+    "make_tileable", "wang_tiles",
 ]
 
 

@@ -61,7 +61,12 @@ def register(subparsers) -> None:
             "Exit status 0 when it tiles, 1 when it does not, 2 on bad input."
         ),
     )
-    p.add_argument("texture", metavar="TEXTURE", help="texture image (gray or colour), at least 16x16")
+    p.add_argument("texture", metavar="TEXTURE", nargs="?", default=None,
+                   help="texture image (gray or colour), at least 16x16 (or --wang DIR)")
+    p.add_argument("--wang", metavar="DIR", default=None,
+                   help="check a tile set written by 'texsynth wang' instead: every legal adjacency (each "
+                        "pair of tiles whose shared edge or corner colours agree), by the same rule as a "
+                        "wrap border; exit 0 only if all hold (default: off)")
     p.add_argument("--json", action="store_true",
                    help="print the scores and the verdict as JSON instead of text (default: off)")
     p.add_argument("--strict-poles", action="store_true",
@@ -78,6 +83,10 @@ def run(args: argparse.Namespace) -> int:
 
     if not 1 <= args.scales <= 6:
         raise UsageError(f"--scales must be between 1 and 6, got {args.scales}")
+    if (args.texture is None) == (args.wang is None):
+        raise UsageError("give a TEXTURE or --wang DIR (one of them)")
+    if args.wang is not None:
+        return run_wang(args)
     image, _ = read_image_arg(args.texture, what="texture")
     scores = tiling_scores(image, scales=args.scales)
     tiles, reasons = verdict(scores, strict_poles=args.strict_poles)
@@ -94,3 +103,28 @@ def run(args: argparse.Namespace) -> int:
         if note:
             print(f"note: {note}")
     return 0 if tiles else 1
+
+
+def run_wang(args: argparse.Namespace) -> int:
+    """``--wang DIR``: the table of every legal adjacency of a tile set."""
+    from mapping.wang import check_set
+
+    from .wang import load_set
+
+    meta, tiles, _, _ = load_set(args.wang)
+    res = check_set(tiles, meta["kind"], int(meta["colors"]), scales=args.scales)
+    if args.json:
+        print_json({"set": str(args.wang), **res})
+        return 0 if res["all_ok"] else 1
+    arrow = {"h": "left of", "v": "above"}
+    print(f"{args.wang}: {meta['kind']} set, {meta['colors']} colours, {len(tiles)} tiles of {meta['tile']} px, "
+          f"{res['count']} legal adjacencies (limit z {res['thresholds']['z']:g})")
+    print(f"  {'pair':<22} {'z':>6} {'worst z':>8} {'jump/median':>12}  verdict")
+    for r in res["pairs"]:
+        pair = f"{r['a']:>3} {arrow[r['direction']]:<7} {r['b']:>3}"
+        print(f"  {pair:<22} {r['z']:>6.2f} {r['worst_z']:>8.2f} {r['ratio']:>12.2f}  "
+              f"{'ok' if r['ok'] else 'FAIL: visible seam'}")
+    bad = sum(not r["ok"] for r in res["pairs"])
+    print(f"verdict: {'every adjacency is seamless' if not bad else f'{bad} adjacencies show a seam'} "
+          f"(worst z={res['worst_z']:.2f})")
+    return 0 if res["all_ok"] else 1
