@@ -83,7 +83,7 @@ def _geometry(tile: int) -> dict:
     # through the band of depth d = T/8. The shared sources recur wherever their
     # colour does, so the narrower their band, the weaker the lattice (grass,
     # 128 px tiles: centre forced from T/4 and h = T/16 left an autocorrelation
-    # of 0.34 at the tile period, T/8 and T/32 leave 0.23).
+    # of 0.34 at the tile period, T/8 and T/32 leave 0.23, 0.17 with bland sources).
     c0 = tile // 8
     return {"m": tile // 4, "h": max(2, tile // 32), "d": c0, "c0": c0, "c1": tile - c0}
 
@@ -150,15 +150,39 @@ class WangTiles:
 # -- sources -------------------------------------------------------------------------------
 
 
-def _shared_windows(shape, tile, count, rng) -> list[tuple[int, int]]:
-    """``count`` distinct square windows of :func:`required_side`, a quarter tile apart at least."""
-    H, W = shape
+def _blandness(ex, tile) -> np.ndarray:
+    """Per pixel: how far the exemplar's large-scale content there is from its average.
+
+    Squared distance of the exemplar blurred at a sixteenth of a tile from its
+    mean colour, in units of the blurred image's variance. A shared source
+    recurs wherever its colour does, so a distinctive blob in it (a moss patch
+    on concrete) would mark the lattice; sources are taken where this is low.
+    """
+    from scipy import ndimage
+
+    sigma = max(1.0, tile / 16)
+    blur = np.stack([ndimage.gaussian_filter(ex[..., c].astype(np.float64), sigma)
+                     for c in range(ex.shape[2])], -1)
+    dev = ((blur - blur.reshape(-1, ex.shape[2]).mean(0)) ** 2).sum(-1)
+    return dev / max(float(dev.mean()), 1e-12)
+
+
+def _shared_windows(ex, tile, count, rng) -> list[tuple[int, int]]:
+    """``count`` distinct square windows of :func:`required_side`, a quarter tile apart at least,
+    drawn at random among the blandest (see :func:`_blandness`)."""
+    from scipy import ndimage
+
+    H, W = ex.shape[:2]
     win = required_side(tile)
     step = max(1, tile // 4)
+    score = ndimage.uniform_filter(_blandness(ex, tile), size=win, mode="nearest")
     ys = np.arange(0, H - win + 1, step)
     xs = np.arange(0, W - win + 1, step)
     grid = [(int(y), int(x)) for y in ys for x in xs]
-    picks = rng.choice(len(grid), size=count, replace=False)
+    cost = np.array([score[y + win // 2, x + win // 2] for y, x in grid])
+    # Random among the blandest half, so the seed still varies the set.
+    cost = cost * (1.0 + rng.random(len(grid)))
+    picks = np.argsort(cost, kind="stable")[:count]
     out = []
     for i in picks:
         y, x = grid[int(i)]
@@ -458,7 +482,7 @@ def wang_tiles(exemplar, tile: int = 128, *, colors: int = 2, kind: str = "corne
     m, h = geo["m"], geo["h"]
     win = required_side(T)
     anchor = 1 + T // 2 + m  # from a window's corner to the edge line / lattice corner inside it
-    windows = _shared_windows(ex.shape[:2], T, (2 if kind == "edge" else 1) * colors, rng)
+    windows = _shared_windows(ex, T, (2 if kind == "edge" else 1) * colors, rng)
     if kind == "edge":
         side_off = 1 + m  # the T columns (rows) of an edge source, centred in its window
         anchors = {"h": [(y + anchor, x + side_off) for y, x in windows[:colors]],
@@ -513,6 +537,10 @@ def wang_tiles(exemplar, tile: int = 128, *, colors: int = 2, kind: str = "corne
                 allowed[forced[fy, fx], fy, fx] = True
                 labels = np.where(forced >= 0, forced, init)
                 order = list(rng.permutation(5))
+                # No unary pull towards the centre source: one (a quarter of the median
+                # colour distance per shared pixel) lowered the lattice peak (concrete,
+                # 256 px tiles: 0.19 -> 0.13) but straightened the cuts along the forced
+                # band into a grid that shows at 1:1.
                 labels = _alpha_expansion(imgs, allowed, labels, order)
             else:
                 labels = _quilt_tile(imgs, forced, kind, deep, geo["d"], T)

@@ -20,6 +20,17 @@ def _floats(text: str, n: int | None, option: str) -> tuple[float, ...]:
     return vals
 
 
+def _wang_texture(folder, n: int, seed: int):
+    """A periodic n x n block of a saved tile set's hashed layout."""
+    from mapping.wang import compose
+
+    from .wang import load_set
+
+    meta, tiles, _, _ = load_set(folder)
+    T = int(meta["tile"])
+    return compose(tiles, meta["kind"], int(meta["colors"]), (n * T, n * T), seed=seed, period=(n, n))
+
+
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "render",
@@ -35,7 +46,17 @@ def register(subparsers) -> None:
             "alpha = texture alpha x coverage, 0 on the background."
         ),
     )
-    p.add_argument("texture", metavar="TEXTURE", help="texture image (gray or colour)")
+    p.add_argument("texture", metavar="TEXTURE", nargs="?", default=None,
+                   help="texture image (gray or colour); or --wang DIR")
+    p.add_argument("--wang", metavar="DIR", default=None,
+                   help="texture the object with a tile set written by 'texsynth wang': a block of "
+                        "--wang-tiles x --wang-tiles tiles of its hashed layout, wrapping at the block's "
+                        "sides (so it repeats seamlessly), filtered like any texture, mipmaps across the "
+                        "tile borders included (default: off)")
+    p.add_argument("--wang-tiles", type=int, default=8, metavar="N",
+                   help="with --wang: tiles along each side of the block, 1 to 64 (default: %(default)s)")
+    p.add_argument("--layout-seed", type=int, default=0, metavar="N",
+                   help="with --wang: seed of the tile layout (default: %(default)s)")
     add_common(p, seed=False)
     p.add_argument("--shape", choices=("plane", "cylinder", "sphere"), default="sphere",
                    help="object to render (default: %(default)s)")
@@ -104,9 +125,16 @@ def run(args: argparse.Namespace) -> int:
     h, w = parse_wh(args.size)
     if args.bump and args.normal_map:
         raise UsageError("--bump and --normal-map both set the shading normal; give one of them")
-    inputs = [args.texture] + [x for x in (args.bump, args.normal_map) if x]
+    if (args.texture is None) == (args.wang is None):
+        raise UsageError("give a TEXTURE or --wang DIR (one of them)")
+    if not 1 <= args.wang_tiles <= 64:
+        raise UsageError(f"--wang-tiles must be between 1 and 64, got {args.wang_tiles}")
+    inputs = [x for x in (args.texture, args.bump, args.normal_map) if x]
     check_output_arg(args.output, inputs=inputs, bit_depth=args.bit_depth, depth_source="--bit-depth 16")
-    texture, _depth = read_image_arg(args.texture, "texture")
+    if args.wang is not None:
+        texture = _wang_texture(args.wang, args.wang_tiles, args.layout_seed)
+    else:
+        texture, _depth = read_image_arg(args.texture, "texture")
     check_output_arg(args.output, inputs=inputs, channels=1 if texture.ndim == 2 else texture.shape[2])
     bump = normal_map = None
     if args.bump:
@@ -143,6 +171,7 @@ def run(args: argparse.Namespace) -> int:
         import sys
 
         print(f"wrote {args.output} ({w}x{h}, {args.shape}, {args.filter}"
+              f"{f', tile set {args.wang}' if args.wang else ''}"
               f"{', bump' if bump is not None else ''}{', normal map' if normal_map is not None else ''})",
               file=sys.stderr)
     return 0
