@@ -8,6 +8,8 @@ that would show when the texture repeats jump out there); the provenance map
 sphere and a cylinder (when :mod:`render.scene` is available) beside the verdict
 of :mod:`mapping.tiling` (u/v wrap, cylinder and sphere seams, poles); the metric
 table with times; the failure flags; and the speed-versus-accuracy chart.
+:func:`large_surface_section` adds a large area covered by a repeated seamless
+tile and by a Wang/corner tile set, side by side with their repeat scores.
 Output sizes and per-method time budgets come from :mod:`texsynth.plan` (an
 output larger than the exemplar; exact Efros-Leung downscaled or skipped when
 it would not fit its budget), and the page says what was chosen.
@@ -47,6 +49,7 @@ __all__ = [
     "tile2x2",
     "render_views",
     "tiling_check",
+    "large_surface_section",
 ]
 
 #: Images narrower than this are enlarged by a whole factor for display.
@@ -836,3 +839,62 @@ def build_report(
             "self-contained page: no network access needed.")
     page = _page(title, intro + "\n".join([*sections, *extra_sections]), meta)
     return atomic_write_text(out_dir / "index.html", page)
+
+
+def large_surface_section(name: str, exemplar: np.ndarray, *, seed: int = 0, tile: int | None = None,
+                          tiles_across: int = 8, kind: str = "corner", colors: int = 2) -> str:
+    """The "large surface" section: one area covered by a repeated seamless tile and by a tile set.
+
+    The seamless tile is a tileable graph-cut output of ``tile`` px; the set is
+    :func:`synth.wang_tiles` (``kind``, ``colors``) with tiles of the same size,
+    laid out by :func:`mapping.wang.compose`. Each side shows its repeat score
+    (:func:`mapping.wang.repeat_score`: the autocorrelation at the tile period,
+    1 for an exact repeat) and the set's adjacency check.
+    """
+    from mapping.wang import check_set, compose, repeat_score
+    from synth.compose.wang import MIN_TILE, required_side
+    from texcore.params import ParameterError
+
+    ex = np.asarray(exemplar, np.float32)
+    side = min(ex.shape[:2])
+    if tile is None:
+        tile = max(MIN_TILE, min(128, ((side - 2) * 2 // 3) // 4 * 4))
+    head = f'<section id="large-{_e(name)}"><h2>Large surface: {_e(name)}</h2>'
+    if side < required_side(tile):
+        return (head + f'<p class="lead">{_e(name)} is {ex.shape[1]}×{ex.shape[0]}: too small for a tile set '
+                f"of {tile} px tiles (needs {required_side(tile)} px per side).</p></section>")
+    try:
+        ts = synth.wang_tiles(ex, tile=tile, kind=kind, colors=colors, seed=seed)
+    except ParameterError as exc:
+        return head + f'<p class="lead">No tile set: {_e(exc)}</p></section>'
+    single = synth.graphcut(ex, (tile, tile), tileable=True, seed=seed).image
+    area = tile * tiles_across
+    repeated = np.tile(single if single.ndim == 3 else single[..., None], (tiles_across, tiles_across, 1))
+    repeated = repeated if single.ndim == 3 else repeated[..., 0]
+    laid = compose(ts.images(), kind, colors, (area, area), seed=seed)
+    r_rep, r_set = repeat_score(repeated, tile), repeat_score(laid, tile)
+    chk = check_set(ts.images(), kind, colors)
+    shrink = max(1, -(-area // 512))
+    from texcore.resample import area_resize
+
+    def shown(img):
+        return area_resize(img, area // shrink, area // shrink) if shrink > 1 else img
+
+    scale = f", shown at 1/{shrink}" if shrink > 1 else ""
+    figs = [
+        _figure(shown(repeated), "repeated seamless tile",
+                f"one seamless {tile} px tile repeated {tiles_across}×{tiles_across}{scale}: repeat score "
+                f"{r_rep['peak']:.2f}"),
+        _figure(shown(laid), f"{kind} tile set",
+                f"{len(ts.tiles)} {kind} tiles ({colors} colours) in a hashed layout{scale}: repeat score "
+                f"{r_set['peak']:.2f}"),
+    ]
+    verdict = ("every legal adjacency passes the wrap-border rule" if chk["all_ok"]
+               else f"{sum(not r['ok'] for r in chk['pairs'])} adjacencies show a seam")
+    return (head + '<p class="lead">The same area covered by one seamless tile repeated and by a tile set '
+            "(mapping.wang: colours hashed per lattice corner or edge, so neighbouring tiles always agree). "
+            "The repeat score is the luminance autocorrelation at the tile period (1 for an exact repeat, "
+            f"about 0 for none; background {r_set['background']:.2f}). Tile check: {_e(verdict)} "
+            f"({chk['count']} adjacencies, worst z {chk['worst_z']:.1f}, limit {chk['thresholds']['z']:g}); "
+            f"set built in {ts.elapsed:.1f} s.</p>"
+            f'<div class="row">{"".join(figs)}</div></section>')

@@ -39,6 +39,9 @@ def register(subparsers) -> None:
                    help="synthesize tileable outputs (the tiling check then should pass) (default: off)")
     p.add_argument("--methods", metavar="M1,M2", default=None,
                    help="methods, comma-separated: efros-leung, pixel-fast, quilting, graphcut (default: all)")
+    p.add_argument("--large-surface", action="store_true",
+                   help="add a 'large surface' section per exemplar: 8x8 tiles of one repeated seamless tile "
+                        "beside a corner tile set's hashed layout, with their repeat scores (default: off)")
     add_peer_options(p)
     p.set_defaults(run=run)
 
@@ -61,8 +64,14 @@ def run(args) -> int:
         if peer is None:
             raise UsageError(f"--peer {args.peer}: not found or not executable")
     with output_folder(args.output, inputs=args.exemplars, writes=REPORT_FILES) as out:
+        extra = []
+        if args.large_surface:
+            from ..report import large_surface_section
+
+            extra = [large_surface_section(n, ex, seed=args.seed) for n, ex in exemplars.items()]
         index = build_report(exemplars, size=size, methods=methods, seed=args.seed, out_dir=out,
-                             progress=not args.quiet, peer=peer, tileable=args.tileable, budget_s=budget)
+                             progress=not args.quiet, peer=peer, tileable=args.tileable, budget_s=budget,
+                             extra_sections=extra)
     warn_failed_runs(out / "report.json", quiet=args.quiet)
     print(index)
     return 0
