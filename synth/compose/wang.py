@@ -508,7 +508,7 @@ def wang_tiles(exemplar, tile: int = 128, *, colors: int = 2, kind: str = "corne
     used_centres: list[tuple[int, int]] = []
     bar = progress_bar(len(codes), f"wang {kind} tiles", progress)
     try:
-        for k, code in enumerate(codes):
+        for code in codes:
             offs = _offsets(kind, code, anchors, T)
             forced = np.full((T, T), -1, np.int64)
             deep = None  # quilting: the shared labels through the whole cut band

@@ -169,8 +169,6 @@ def _write_set(args, ts, ex_depth, extra, out_dir) -> list[str]:
             for name in extra:
                 e[f"file-{name}"] = _tile_name(k, K, f"-{name}")
             entries.append(e)
-        from mapping.wang import KINDS  # noqa: F401 - the layout these files are meant for
-
         meta = {"format": FORMAT, "kind": ts.kind, "colors": ts.colors, "tile": ts.tile, "method": ts.method,
                 "seed": args.seed, "exemplar": str(args.input), "slots": list(_slots(ts.kind)),
                 "atlas": "atlas.png", "bit_depth": ex_depth, "tiles": entries,
