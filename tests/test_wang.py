@@ -267,3 +267,12 @@ def test_cli_tiling_wang_fails_on_a_broken_set(tmp_path, capsys, exemplar):
     assert main(["tiling", "--wang", str(out)]) == 1
     assert "FAIL" in capsys.readouterr().out
     assert main(["tiling", "--wang", str(tmp_path / "nope")]) == 2
+
+
+def test_report_large_surface_section(exemplar):
+    from texsynth.report import large_surface_section
+
+    html = large_surface_section("grass", exemplar[:64, :64], seed=0, tile=32, tiles_across=4)
+    assert html.count("<img") == 2 and "repeat score 1.00" in html
+    assert "every legal adjacency passes" in html
+    assert "too small" in large_surface_section("tiny", exemplar[:40, :40])

@@ -878,7 +878,10 @@ def large_surface_section(name: str, exemplar: np.ndarray, *, seed: int = 0, til
     from texcore.resample import area_resize
 
     def shown(img):
-        return area_resize(img, area // shrink, area // shrink) if shrink > 1 else img
+        if shrink == 1:
+            return img
+        small = area_resize(img if img.ndim == 3 else img[..., None], area // shrink, area // shrink)
+        return small if img.ndim == 3 else small[..., 0]
 
     scale = f", shown at 1/{shrink}" if shrink > 1 else ""
     figs = [
