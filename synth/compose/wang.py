@@ -21,8 +21,8 @@ so that tile pixel (y, x) of source L is exemplar pixel ``offset[L] + (y, x)``:
   straddling the edge and shared by both tiles on either side of it, so the
   tiles match along whole edges, corners included.
 * Each tile also has its own centre source (forced from T/8 inside its
-  sides, chosen among random candidates by how well it fits the shared
-  sources around it), so no two tiles repeat the same interior.
+  sides), the exemplar window that best fits the shared sources around it
+  away from the centres already used, so no two tiles repeat an interior.
 
 The free pixels between the forced regions take the labels of minimum seam
 cost: ``method="graphcut"`` by alpha-expansion moves (Boykov, Veksler, Zabih
@@ -58,7 +58,8 @@ SIDES = {"edge": ("n", "e", "s", "w"), "corner": ("nw", "ne", "se", "sw")}
 MIN_TILE = 16
 MAX_COLORS = 4
 _CENTRE = 4  # label of a tile's own source; 0..3 follow SIDES
-_CANDIDATES = 24
+#: Centre windows within this share of the best match are equally good.
+CENTRE_TOLERANCE = 0.1
 
 
 def tile_codes(colors: int) -> np.ndarray:
@@ -78,14 +79,42 @@ def tile_codes(colors: int) -> np.ndarray:
 
 def _geometry(tile: int) -> dict:
     # m: how far past the half tile a shared source may reach, room for the cut
-    # between the two corner sources along an edge; h: forced band along each
-    # side; the centre source is forced from T/8 inwards and quilting cuts run
-    # through the band of depth d = T/8. The shared sources recur wherever their
-    # colour does, so the narrower their band, the weaker the lattice (grass,
-    # 128 px tiles: centre forced from T/4 and h = T/16 left an autocorrelation
-    # of 0.34 at the tile period, T/8 and T/32 leave 0.23, 0.17 with bland sources).
-    c0 = tile // 8
-    return {"m": tile // 4, "h": max(2, tile // 32), "d": c0, "c0": c0, "c1": tile - c0}
+    # between the two corner sources along an edge. Each side of a tile has a
+    # random smooth depth profile p(t) in [lo, hi]: the side's shared source is
+    # forced where the depth from the side is below p, the centre source where
+    # it is at least p + w on every side, and the cuts run through the band of
+    # width w between. The band follows the profile, so the cuts wander: forced
+    # regions with straight edges (the centre forced from T/8, the shared ones
+    # to T/32) let the shortest cuts run straight along them, and on concrete
+    # those lines drew the lattice when the surface was seen shrunk. The shared
+    # sources recur wherever their colour does, so their band is kept narrow
+    # (grass, 128 px tiles: the centre forced from T/4 left an autocorrelation
+    # of 0.34 at the tile period, from T/8 0.23).
+    return {"m": tile // 4, "lo": max(1, tile // 64), "hi": max(2, tile // 8), "w": max(2, tile // 16),
+            "half": tile // 4}
+
+
+def _profiles(rng, tile: int) -> np.ndarray:
+    """(4, T) forced depths of the shared sources along the N, E, S, W sides (see :func:`_geometry`)."""
+    g = _geometry(tile)
+    t = np.arange(tile) / tile
+    out = []
+    for _ in range(4):
+        amp = rng.uniform(0.5, 1.0, 3) / np.arange(1, 4)
+        phase = rng.uniform(0, 2 * np.pi, 3)
+        f = sum(a * np.sin(2 * np.pi * (k + 1) * t + ph) for k, (a, ph) in enumerate(zip(amp, phase)))
+        f = (f - f.min()) / max(float(f.max() - f.min()), 1e-12)
+        out.append(np.rint(g["lo"] + (g["hi"] - g["lo"]) * f).astype(np.int64))
+    return np.stack(out)
+
+
+def _side_depths(tile: int, prof: np.ndarray):
+    """Depth of every pixel from each side (4, T, T) and each side's profile there (4, T, T)."""
+    T = tile
+    yy, xx = np.mgrid[0:T, 0:T]
+    depth = np.stack([yy, T - 1 - xx, T - 1 - yy, xx])
+    along = np.stack([xx, yy, xx, yy])
+    return depth, np.stack([prof[s][along[s]] for s in range(4)])
 
 
 def required_side(tile: int) -> int:
@@ -175,7 +204,13 @@ def _shared_windows(ex, tile, count, rng) -> list[tuple[int, int]]:
     H, W = ex.shape[:2]
     win = required_side(tile)
     step = max(1, tile // 4)
-    score = ndimage.uniform_filter(_blandness(ex, tile), size=win, mode="nearest")
+    # Scored on the cross a shared source shows along its edges (a band of an
+    # eighth of a tile either side of the window's middle row and column): a
+    # dark streak there drew a line along every edge of a concrete surface.
+    dev = _blandness(ex, tile)
+    band = max(1, tile // 4)
+    score = (ndimage.uniform_filter(dev, size=(band, tile), mode="nearest")
+             + ndimage.uniform_filter(dev, size=(tile, band), mode="nearest"))
     ys = np.arange(0, H - win + 1, step)
     xs = np.arange(0, W - win + 1, step)
     grid = [(int(y), int(x)) for y in ys for x in xs]
@@ -224,13 +259,14 @@ def _domains(kind, tile) -> np.ndarray:
     return np.stack([top & left, top & right, bottom & right, bottom & left])
 
 
-def _edge_ramps(tile) -> np.ndarray:
-    """Forced region of each edge source (4, T, T): depth h, tapering to the corners."""
-    T, h = tile, _geometry(tile)["h"]
+def _edge_ramps(tile, depth, limit) -> np.ndarray:
+    """Forced region of each edge source (4, T, T): below its profile, tapering to the corners."""
+    T = tile
     yy, xx = np.mgrid[0:T, 0:T]
-    along_x = np.minimum(np.minimum(h, (xx + 1) // 2), (T - xx) // 2)
-    along_y = np.minimum(np.minimum(h, (yy + 1) // 2), (T - yy) // 2)
-    return np.stack([yy < along_x, (T - 1 - xx) < along_y, (T - 1 - yy) < along_x, xx < along_y])
+    taper_x = np.minimum((xx + 1) // 2, (T - xx) // 2)
+    taper_y = np.minimum((yy + 1) // 2, (T - yy) // 2)
+    taper = np.stack([taper_x, taper_y, taper_x, taper_y])
+    return depth < np.minimum(limit, taper)
 
 
 # -- cuts ------------------------------------------------------------------------------------
@@ -479,7 +515,7 @@ def wang_tiles(exemplar, tile: int = 128, *, colors: int = 2, kind: str = "corne
     T, colors, kind, method = _check(ex.shape[:2], tile, colors, kind, method)
     rng = make_rng(seed)
     geo = _geometry(T)
-    m, h = geo["m"], geo["h"]
+    m = geo["m"]
     win = required_side(T)
     anchor = 1 + T // 2 + m  # from a window's corner to the edge line / lattice corner inside it
     windows = _shared_windows(ex, T, (2 if kind == "edge" else 1) * colors, rng)
@@ -492,11 +528,10 @@ def wang_tiles(exemplar, tile: int = 128, *, colors: int = 2, kind: str = "corne
     codes = tile_codes(colors)
     domains = _domains(kind, T)
     yy, xx = np.mgrid[0:T, 0:T]
-    centre = (yy >= geo["c0"]) & (yy < geo["c1"]) & (xx >= geo["c0"]) & (xx < geo["c1"])
 
     strips = {}
     if kind == "corner":
-        half = h if method == "graphcut" else geo["d"]
+        half = geo["half"]
         for a, b in itertools.product(range(colors), repeat=2):
             ka, kb = anchors["k"][a], anchors["k"][b]
             # A horizontal edge runs from its west corner a to its east corner b, a
@@ -510,16 +545,19 @@ def wang_tiles(exemplar, tile: int = 128, *, colors: int = 2, kind: str = "corne
     try:
         for code in codes:
             offs = _offsets(kind, code, anchors, T)
+            depth, limit = _side_depths(T, _profiles(rng, T))
+            centre = (depth >= limit + geo["w"]).all(axis=0)
+            band = int(limit.max()) + geo["w"]
             forced = np.full((T, T), -1, np.int64)
             deep = None  # quilting: the shared labels through the whole cut band
             if kind == "edge":
-                for s, ramp in enumerate(_edge_ramps(T)):
+                for s, ramp in enumerate(_edge_ramps(T, depth, limit)):
                     forced[ramp] = s
-                init = np.argmin(np.stack([yy, T - 1 - xx, T - 1 - yy, xx]), axis=0)
+                init = np.argmin(depth, axis=0)
             else:
                 nw, ne, se, sw = (int(c) for c in code)
                 full = _corner_ring(strips, nw, ne, se, sw, T)
-                ring = (yy < h) | (yy >= T - h) | (xx < h) | (xx >= T - h)
+                ring = (depth < limit).any(axis=0)
                 forced[ring] = full[ring]
                 deep = full
                 init = np.where(yy < T // 2, np.where(xx < T // 2, 0, 1), np.where(xx < T // 2, 3, 2))
@@ -543,7 +581,7 @@ def wang_tiles(exemplar, tile: int = 128, *, colors: int = 2, kind: str = "corne
                 # band into a grid that shows at 1:1.
                 labels = _alpha_expansion(imgs, allowed, labels, order)
             else:
-                labels = _quilt_tile(imgs, forced, kind, deep, geo["d"], T)
+                labels = _quilt_tile(imgs, forced, kind, deep, band, T)
             tiles.append(_tile_result(ex, was_2d, channel_axis, imgs, offs, labels, kind, code,
                                       method, T, colors, seed))
             bar.update(1)
@@ -554,7 +592,7 @@ def wang_tiles(exemplar, tile: int = 128, *, colors: int = 2, kind: str = "corne
     diag = {"windows": [list(w) for w in windows], "window_side": win,
             "anchors": {key: [list(a) for a in v] for key, v in anchors.items()},
             "centres": [list(c) for c in used_centres], "seam_cost": total,
-            "forced_band": h, "margin": m, "blended": 0}
+            "forced_depth": [geo["lo"], geo["hi"]], "cut_band": geo["w"], "margin": m, "blended": 0}
     return WangTiles(kind, colors, T, codes, tiles, method, params, diag, time.perf_counter() - t0)
 
 
@@ -575,25 +613,32 @@ def _corner_ring(strips, nw, ne, se, sw, T) -> np.ndarray:
 
 
 def _pick_centre(ex, offs, init, centre, forced, T, rng, used) -> tuple[int, int]:
-    """The centre window, among random candidates, that best continues the shared sources."""
-    H, W = ex.shape[:2]
-    cands = np.stack([rng.integers(0, H - T + 1, _CANDIDATES), rng.integers(0, W - T + 1, _CANDIDATES)], 1)
-    shared = _gather(ex, offs, (T, T))
+    """The centre window that best continues the shared sources around it.
+
+    Masked SSD against every exemplar window (Kwatra et al.'s matching, by
+    correlations), over the free ring where the centre meets the shared
+    sources; one at random among those within ``1 + CENTRE_TOLERANCE`` of the
+    best (the error tolerance of Efros & Freeman), away from centres already
+    used so that no two tiles repeat an interior. Brick, 256 px tiles: 24
+    random candidates left broken courses at most cuts; the search aligns them.
+    """
+    import cv2
+
     gy, gx = np.mgrid[0:T, 0:T]
-    ref = shared[np.clip(init, 0, 3), gy, gx]
-    # Fit on the ring where the centre meets the shared sources.
-    zone = ~centre & (forced < 0)
-    zy, zx = np.nonzero(zone)
-    costs = []
-    for cy, cx in cands:
-        d = ex[cy + zy, cx + zx] - ref[zy, zx]
-        cost = float((d * d).sum())
-        # A centre close to one already used would repeat that tile's interior.
-        if any(abs(int(cy) - uy) < T // 4 and abs(int(cx) - ux) < T // 4 for uy, ux in used):
-            cost = cost * 4 + 1e-9
-        costs.append(cost)
-    best = cands[int(np.argmin(costs))]
-    return int(best[0]), int(best[1])
+    ref = _gather(ex, offs, (T, T))[np.clip(init, 0, 3), gy, gx].astype(np.float32)
+    mask = (~centre & (forced < 0)).astype(np.float32)
+    e32 = np.ascontiguousarray(ex, np.float32)
+    cross = cv2.matchTemplate(e32, np.ascontiguousarray(ref * mask[..., None]), cv2.TM_CCORR)
+    energy = cv2.matchTemplate(np.ascontiguousarray((e32 * e32).sum(-1)), mask, cv2.TM_CCORR)
+    cost = np.maximum(float((ref * ref * mask[..., None]).sum()) - 2.0 * cross.astype(np.float64) + energy, 0.0)
+    for uy, ux in used:
+        cost[max(0, uy - T // 4):uy + T // 4, max(0, ux - T // 4):ux + T // 4] = np.inf
+    if not np.isfinite(cost).any():  # a small exemplar: every window near a used one
+        cost = np.nan_to_num(cost, posinf=0.0)
+    best = float(cost.min())
+    ys, xs = np.nonzero(cost <= best * (1 + CENTRE_TOLERANCE) + 1e-9)
+    i = int(rng.integers(len(ys)))
+    return int(ys[i]), int(xs[i])
 
 
 def _quilt_tile(imgs, forced, kind, deep, band, T) -> np.ndarray:
