@@ -1,7 +1,7 @@
 """Wang and corner tile sets against one repeated seamless tile: repeat visibility, seams, cost.
 
     python benchmarks/bench_wang.py [--quick] [--textures grass,gravel,mat:concrete,...] [--seed 0]
-                                    [--figures] [--out PATH]
+                                    [--tile PX] [--area PX] [--compose PX] [--colors N] [--figures] [--out PATH]
 
 Prints a table and writes benchmarks/results/wang.json (``--quick``: wang_quick.json).
 
@@ -105,8 +105,8 @@ def figure(name, repeated, laid, tile, docs: Path):
     save_palette_png(docs / f"wang_{name}_crop.png", np.hstack([rgb8(crop[0]), gap, rgb8(crop[1])]))
 
 
-def run_one(name, ex, tile, area, seed, figures, docs):
-    row = {"texture": name, "exemplar": list(ex.shape[:2]), "tile": tile, "area": area}
+def run_one(name, ex, tile, area, seed, figures, docs, colors=2):
+    row = {"texture": name, "exemplar": list(ex.shape[:2]), "tile": tile, "area": area, "colors": colors}
     res, dt, _ = traced(lambda: synth.graphcut(ex, (tile, tile), tileable=True, seed=seed))
     single = res.image
     s = tiling_scores(single)
@@ -116,9 +116,9 @@ def run_one(name, ex, tile, area, seed, figures, docs):
     row["single"].update(mw.repeat_score(repeated, tile))
     laid_corner = None
     for kind in ("edge", "corner"):
-        ts, dt, peak = traced(lambda: synth.wang_tiles(ex, tile=tile, kind=kind, colors=2, seed=seed))
-        chk = mw.check_set(ts.images(), kind, 2)
-        laid = mw.compose(ts.images(), kind, 2, (area, area), seed=seed)
+        ts, dt, peak = traced(lambda: synth.wang_tiles(ex, tile=tile, kind=kind, colors=colors, seed=seed))
+        chk = mw.check_set(ts.images(), kind, colors)
+        laid = mw.compose(ts.images(), kind, colors, (area, area), seed=seed)
         z = [p["worst_z"] for p in chk["pairs"]]
         row[kind] = {"build_s": dt, "build_peak_mb": peak / 2 ** 20, "tiles": len(ts.tiles),
                      "pairs": chk["count"], "all_ok": chk["all_ok"], "seam_z_max": max(z),
@@ -138,6 +138,7 @@ def main(argv=None) -> int:
     ap.add_argument("--tile", type=int, default=None)
     ap.add_argument("--area", type=int, default=None)
     ap.add_argument("--compose", type=int, default=None)
+    ap.add_argument("--colors", type=int, default=2, help="colours per edge (corner) of both sets")
     ap.add_argument("--figures", action="store_true", help="write docs/wang_<name>.png and _crop.png")
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args(argv)
@@ -152,14 +153,16 @@ def main(argv=None) -> int:
         if ex is None:
             print(f"skip {name}: not available", file=sys.stderr)
             continue
-        row, last = run_one(name.replace("mat:", ""), ex, tile, area, args.seed, args.figures, ROOT / "docs")
+        row, last = run_one(name.replace("mat:", ""), ex, tile, area, args.seed, args.figures, ROOT / "docs",
+                            colors=args.colors)
         rows.append(row)
         print(f"done {name}", file=sys.stderr, flush=True)
     cost = compose_cost(last, side) if last is not None else None
 
     hdr = (f"{'texture':<12} {'tile r(T)':>9} {'edge r(T)':>9} {'corner r(T)':>11} {'bg':>5} "
            f"{'tile wrap z':>11} {'edge seam z':>11} {'corner seam z':>13} {'edge build':>10} {'corner build':>12}")
-    print(f"repeat at the tile period over {area}x{area}, tile {tile} px, 2 colours (r = 1: exact repeat)")
+    print(f"repeat at the tile period over {area}x{area}, tile {tile} px, {args.colors} colours "
+          "(r = 1: exact repeat)")
     print(hdr)
     for r in rows:
         print(f"{r['texture']:<12} {r['single']['peak']:>9.3f} {r['edge']['peak']:>9.3f} {r['corner']['peak']:>11.3f} "
@@ -170,7 +173,8 @@ def main(argv=None) -> int:
         print(f"compose {side}x{side} RGB 8-bit: {cost['compose_s']:.2f} s, {cost['compose_bytes_per_px']:.2f} B/px "
               f"traced; PNG encode {cost['png_encode_s']:.2f} s, {cost['png_bytes_per_px']:.2f} B/px file")
     out.parent.mkdir(parents=True, exist_ok=True)
-    doc = {"rows": rows, "compose": cost, "tile": tile, "area": area, "seed": args.seed, "quick": args.quick,
+    doc = {"rows": rows, "compose": cost, "tile": tile, "area": area, "colors": args.colors, "seed": args.seed,
+           "quick": args.quick,
            "python": platform.python_version(), "machine": platform.machine()}
     out.write_text(json.dumps(doc, indent=1))
     print(f"wrote {out}")
