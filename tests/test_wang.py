@@ -197,6 +197,7 @@ def _write(tmp_path, name, img):
     (["--colors", "1"], "--colors must be at least 2"),
     (["--tile", "64"], "--tile 64 is larger than"),
     (["--tile", "18"], "multiple of 4"),
+    (["--compose", "0x5"], "--compose must be at least 1x1"),
 ])
 def test_cli_bad_input_is_one_line_exit_2_nothing_written(tmp_path, capsys, exemplar, args, word):
     ex = _write(tmp_path, "ex.png", exemplar)
@@ -205,6 +206,13 @@ def test_cli_bad_input_is_one_line_exit_2_nothing_written(tmp_path, capsys, exem
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("texsynth: error:") and word in err[0], err
     assert not out.exists()
+
+
+def test_cli_set_output_must_be_a_folder(tmp_path, capsys, exemplar):
+    ex = _write(tmp_path, "ex.png", exemplar)
+    assert main(["wang", ex, "-o", str(tmp_path / "floor.png"), "-q"]) == 2
+    assert "add --compose" in capsys.readouterr().err
+    assert not (tmp_path / "floor.png").exists()
 
 
 def test_cli_exemplar_too_small(tmp_path, capsys):

@@ -234,6 +234,11 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--with cuts maps while building a set; a saved set brings its own maps")
     size = parse_wh(args.compose, option="--compose") if args.compose is not None else None
     origin = _xy(args.origin, "--origin")
+    from ..io import WRITABLE_EXTENSIONS
+
+    if size is None and Path(args.output).suffix.lower() in WRITABLE_EXTENSIONS:
+        raise UsageError(f"-o {args.output} names an image, but a tile set is a folder: give a folder name, "
+                         "or add --compose WxH to write a surface")
     if size is None and Path(args.output).exists() and not Path(args.output).is_dir():
         raise UsageError(f"output {args.output} exists and is not a folder (the set is a folder of tiles)")
     if size is not None:
