@@ -9,122 +9,17 @@ from __future__ import annotations
 import csv
 import json
 import os
-import sys
-import textwrap
-import time
-import types
 
 import numpy as np
 import pytest
 
 import synth
-from texcore.arrays import parse_size
-from synth.result import SynthesisResult
-from synth.steps.seams import seam_costs_from_source
 
 from conftest import sample
 
 from texsynth import sweep
 from texsynth.charts import chart_png_bytes, metric_key, pareto_front, speed_accuracy_chart
 from texsynth.peer import PEER_METHOD, find_peer, run_peer
-
-
-# ---------------------------------------------------------------------------
-# Stand-ins (also imported by test_report.py)
-# ---------------------------------------------------------------------------
-
-def fake_synthesize(exemplar, size, *, method="graphcut", seed=0, **params):
-    """Copies random blocks: a valid result with provenance and seam costs."""
-    if method not in synth.METHODS:
-        raise ValueError(f"unknown method {method!r}")
-    if params.get("fail"):
-        raise ValueError("stand-in asked to fail")
-    h, w = parse_size(size)
-    ex = np.asarray(exemplar, np.float32)
-    eh, ew = ex.shape[:2]
-    rng = np.random.default_rng(seed)
-    b = int(params.get("block", params.get("patch", params.get("window", 8))))
-    src = np.zeros((h, w, 2), np.int32)
-    for y in range(0, h, b):
-        for x in range(0, w, b):
-            oy, ox = rng.integers(0, max(eh - b, 1)), rng.integers(0, max(ew - b, 1))
-            yy, xx = np.mgrid[y:min(y + b, h), x:min(x + b, w)]
-            src[y:y + b, x:x + b, 0] = np.minimum(oy + yy - y, eh - 1)
-            src[y:y + b, x:x + b, 1] = np.minimum(ox + xx - x, ew - 1)
-    time.sleep(0.002 * (1 + synth.METHODS.index(method)))
-    return SynthesisResult(image=ex[src[..., 0], src[..., 1]], source=src, method=method,
-                           params=dict(params), seam_cost=seam_costs_from_source(src, ex))
-
-
-def fake_evaluate(result, exemplar, *, full=True):
-    """A few metrics under the planned names; refuses results without provenance."""
-    if result.source is None:
-        raise ValueError("stand-in evaluate needs provenance")
-    img = np.asarray(result.image, np.float32)
-    src = result.source
-    return {
-        "coherence_mean": float(img.std()),
-        "coherence_p95": float(2 * img.std()),
-        "completeness_mean": float(abs(img.mean() - float(np.mean(exemplar)))),
-        "coverage": float(len(np.unique(src[..., 0] * 10000 + src[..., 1])) / np.prod(np.shape(exemplar)[:2])),
-        "largest_copy_share": float(src[0, 0, 0] + 1) / 100,
-        "wrap_ratio": 1.0,
-    }
-
-
-def fake_detect(result, exemplar, **kw):
-    return {"garbage": False, "seams": result.method == "quilting", "structure": False, "verbatim": False,
-            "repetition": False}
-
-
-def install_standins(mp: pytest.MonkeyPatch) -> None:
-    """Replace synth.synthesize, synth.metrics and synth.detect by the stand-ins."""
-    metrics = types.ModuleType("synth.metrics")
-    metrics.evaluate = fake_evaluate
-    detect = types.ModuleType("synth.detect")
-    detect.detect_failures = fake_detect
-    detect.describe_flags = lambda f: ", ".join(k for k, v in f.items() if v)
-    mp.setattr(synth, "synthesize", fake_synthesize)
-    mp.setitem(sys.modules, "synth.metrics", metrics)
-    mp.setitem(sys.modules, "synth.detect", detect)
-    mp.setattr(synth, "metrics", metrics, raising=False)
-    mp.setattr(synth, "detect", detect, raising=False)
-
-
-@pytest.fixture
-def standins(monkeypatch):
-    install_standins(monkeypatch)
-
-
-FAKE_PEER = textwrap.dedent("""\
-    #!{python}
-    # A stand-in texture-synthesis: writes an RGBA PNG of --out-size to -o.
-    import sys
-    import cv2, numpy as np
-    a = sys.argv[1:]
-    if "--version" in a:
-        print("texture-synthesis 0.0.0-fake"); sys.exit(0)
-    w, h = map(int, a[a.index("--out-size") + 1].split("x"))
-    seed = int(a[a.index("--seed") + 1])
-    ex = cv2.imread(a[-1], cv2.IMREAD_UNCHANGED)
-    img = np.random.default_rng(seed).integers(0, 256, (h, w, 4), dtype=np.uint8)
-    img[..., 3] = 255
-    cv2.imwrite(a[a.index("-o") + 1], img)
-""")
-
-
-def make_fake_peer(folder) -> str:
-    """An executable stand-in for the texture-synthesis binary in ``folder``."""
-    path = folder / "texture-synthesis"
-    path.write_text(FAKE_PEER.format(python=sys.executable))
-    path.chmod(0o755)
-    return str(path)
-
-
-@pytest.fixture
-def fake_peer(tmp_path):
-    (tmp_path / "bin").mkdir()
-    return make_fake_peer(tmp_path / "bin")
 
 
 # ---------------------------------------------------------------------------

@@ -19,36 +19,7 @@ import mapping.plane as mplane
 import mapping.sphere as msph
 from render.bump import bump_normals, height_field, height_gradient, luminance, perturb_normal
 
-TWO_PI = 2 * np.pi
-
-
-def _angle(a, b):
-    a = a / np.linalg.norm(a, axis=-1, keepdims=True)
-    b = b / np.linalg.norm(b, axis=-1, keepdims=True)
-    # atan2 of |a x b| and a.b is accurate for tiny angles (arccos is not).
-    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), (a * b).sum(-1))
-
-
-def _displaced_normal(mod, F, u, v, delta=1e-5):
-    """Unit normal of Q = P + F n by central differences, oriented like n."""
-    def Q(uu, vv):
-        return mod.forward(uu, vv) + F(uu, vv)[..., None] * mod.normal(uu, vv)
-
-    qu = (Q(u + delta, v) - Q(u - delta, v)) / (2 * delta)
-    qv = (Q(u, v + delta) - Q(u, v - delta)) / (2 * delta)
-    n = np.cross(qu, qv)
-    n *= np.sign((n * mod.normal(u, v)).sum(-1))[..., None]
-    return n / np.linalg.norm(n, axis=-1, keepdims=True)
-
-
-def _wave(amp, a=2, b=3):
-    """F = amp sin(2 pi a u) cos(2 pi b v): periodic, with known derivatives."""
-    F = lambda u, v: amp * np.sin(TWO_PI * a * u) * np.cos(TWO_PI * b * v)
-    Fu = lambda u, v: amp * TWO_PI * a * np.cos(TWO_PI * a * u) * np.cos(TWO_PI * b * v)
-    Fv = lambda u, v: -amp * TWO_PI * b * np.sin(TWO_PI * a * u) * np.sin(TWO_PI * b * v)
-    third = amp * ((TWO_PI * a) ** 3 + (TWO_PI * b) ** 3)  # bounds |F_uuu| + |F_vvv|
-    return F, Fu, Fv, third
-
+from conftest import TWO_PI, angle, displaced_normal, raster, wave
 
 def _grid(n=41, lo=0.0, hi=1.0):
     g = np.linspace(lo, hi, n)
@@ -86,22 +57,22 @@ def test_perturbation_follows_the_given_normal_when_tangents_are_flipped():
 
 def test_plane_bump_matches_displaced_surface_to_the_difference_error():
     u, v = _grid()
-    F, Fu, Fv, third = _wave(0.01)
+    F, Fu, Fv, third = wave(0.01)
     n = mplane.normal(u, v)
     pu, pv = mplane.tangents(u, v)
-    exact = _displaced_normal(mplane, F, u, v)
+    exact = displaced_normal(mplane, F, u, v)
     for h in (1e-2, 5e-3, 1e-4):
         got = bump_normals(n, pu, pv, u, v, F, scale=1.0, step=h)
-        err = _angle(got, exact).max()
+        err = angle(got, exact).max()
         bound = h * h / 6 * third + 1e-8
         assert err <= bound, (h, err, bound)
     # The error really is the O(h^2) of the central difference: halving h quarters it.
-    e1 = _angle(bump_normals(n, pu, pv, u, v, F, step=1e-2), exact).max()
-    e2 = _angle(bump_normals(n, pu, pv, u, v, F, step=5e-3), exact).max()
+    e1 = angle(bump_normals(n, pu, pv, u, v, F, step=1e-2), exact).max()
+    e2 = angle(bump_normals(n, pu, pv, u, v, F, step=5e-3), exact).max()
     assert 3.5 < e1 / e2 < 4.5
     # With the exact derivatives the formula is exact on the plane (no neglected terms).
     exact_blinn = perturb_normal(n, pu, pv, Fu(u, v), Fv(u, v))
-    assert _angle(exact_blinn, exact).max() < 1e-8
+    assert angle(exact_blinn, exact).max() < 1e-8
 
 
 # --------------------------------------------------------------------------- sphere
@@ -110,12 +81,12 @@ def test_plane_bump_matches_displaced_surface_to_the_difference_error():
 def test_sphere_bump_error_is_the_neglected_O_F_term(amp):
     u, v = _grid(61, 0.0, 1.0)
     v = 0.15 + 0.7 * v  # away from the poles, where P_u vanishes
-    F, Fu, Fv, third = _wave(amp)
+    F, Fu, Fv, third = wave(amp)
     n = msph.normal(u, v)
     pu, pv = msph.tangents(u, v)
-    exact = _displaced_normal(msph, F, u, v)
+    exact = displaced_normal(msph, F, u, v)
     got = bump_normals(n, pu, pv, u, v, F, scale=1.0)  # function: step 1e-4
-    err = _angle(got, exact)
+    err = angle(got, exact)
     # The perturbation g (exact derivatives) and the neglected-term prediction.
     area = np.linalg.norm(np.cross(pu, pv), axis=-1)
     g = (Fu(u, v)[..., None] * np.cross(n, pv) + Fv(u, v)[..., None] * np.cross(pu, n)) / area[..., None]
@@ -128,7 +99,7 @@ def test_sphere_bump_error_is_the_neglected_O_F_term(amp):
     bound = gn * np.abs(f) / (1 - np.abs(f)) + fd + 1e-8
     assert (err <= bound).all()
     # The bump itself is much larger than its error: the test is not vacuous.
-    tilt = _angle(got, n).max()
+    tilt = angle(got, n).max()
     assert tilt > 20 * err.max()
 
 
@@ -138,10 +109,10 @@ def test_sphere_bump_error_scales_like_F_squared():
     v = 0.2 + 0.6 * v
     errs = []
     for amp in (0.02, 0.01):
-        F = _wave(amp)[0]
+        F = wave(amp)[0]
         n = msph.normal(u, v)
         pu, pv = msph.tangents(u, v)
-        errs.append(_angle(bump_normals(n, pu, pv, u, v, F), _displaced_normal(msph, F, u, v)).max())
+        errs.append(angle(bump_normals(n, pu, pv, u, v, F), displaced_normal(msph, F, u, v)).max())
     assert 3.5 < errs[0] / errs[1] < 4.5
 
 
@@ -149,30 +120,21 @@ def test_wrong_normalisation_is_far_off_on_the_sphere():
     """The formula with a unit n but without 1/|P_u x P_v| exaggerates the bumps ~2 pi^2 times."""
     u, v = _grid(31)
     v = 0.2 + 0.6 * v
-    F, Fu, Fv, _ = _wave(0.005)
+    F, Fu, Fv, _ = wave(0.005)
     n = msph.normal(u, v)
     pu, pv = msph.tangents(u, v)
-    exact = _displaced_normal(msph, F, u, v)
+    exact = displaced_normal(msph, F, u, v)
     wrong = n + Fu(u, v)[..., None] * np.cross(n, pv) + Fv(u, v)[..., None] * np.cross(pu, n)
     right = perturb_normal(n, pu, pv, Fu(u, v), Fv(u, v))
-    assert _angle(wrong, exact).max() > 100 * _angle(right, exact).max()
+    assert angle(wrong, exact).max() > 100 * angle(right, exact).max()
 
 
 # ----------------------------------------------------------------------- image height
 
-def _raster(fn, h, w):
-    """fn at the texel centres of mapping.filtering's convention (v = 0 at the bottom row)."""
-    j = np.arange(w)
-    i = np.arange(h)
-    uu = (j[None, :] + 0.5) / w
-    vv = (h - i[:, None] - 0.5) / h
-    return fn(uu + 0 * vv, vv + 0 * uu)
-
-
 def test_image_height_field_derivatives_and_wrap():
     H = W = 128
     base = lambda u, v: 0.5 + 0.4 * np.sin(TWO_PI * u) * np.cos(TWO_PI * v)
-    img = _raster(base, H, W).astype(np.float32)
+    img = raster(base, H, W).astype(np.float32)
     F, step = height_field(img, scale=0.1)
     assert step == pytest.approx((1 / 128, 1 / 128))
     # Points across the whole square, including both sides of the u = 0 and v = 0 seams.
@@ -192,7 +154,7 @@ def test_image_height_field_derivatives_and_wrap():
 def test_image_height_steps_follow_a_non_square_texture():
     """One texel in u is 1/W, in v 1/H: the v slope on a wide image is right."""
     H, W = 16, 64
-    img = _raster(lambda u, v: 0.2 + 0.6 * (0.5 - 0.5 * np.cos(TWO_PI * v)), H, W)
+    img = raster(lambda u, v: 0.2 + 0.6 * (0.5 - 0.5 * np.cos(TWO_PI * v)), H, W)
     F, step = height_field(img.astype(np.float32), scale=1.0)
     assert step == pytest.approx((1 / 64, 1 / 16))
     v = np.linspace(0.2, 0.8, 9)
@@ -222,7 +184,7 @@ def test_render_bump_has_no_seam_on_the_sphere():
     from render.scene import View, render
 
     H = W = 64
-    img = _raster(lambda u, v: 0.5 + 0.5 * np.sin(TWO_PI * 3 * u) * np.sin(TWO_PI * 2 * v), H, W)
+    img = raster(lambda u, v: 0.5 + 0.5 * np.sin(TWO_PI * 3 * u) * np.sin(TWO_PI * 2 * v), H, W)
     white = np.full((4, 4), 0.8, np.float32)
     view = View(azimuth=0.0, elevation=0.0, distance=3.5, fov=36.0)  # seam down the middle
     out = render(white, "sphere", size=(96, 96), bump=img.astype(np.float32), bump_scale=0.03,

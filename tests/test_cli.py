@@ -14,34 +14,7 @@ import pytest
 
 from texsynth.cli import COMMANDS, build_parser
 
-ROOT = Path(__file__).resolve().parents[1]
-SAMPLE = ROOT / "samples" / "pebbles.png"
-
-
-def texsynth(*args, cwd=None, timeout=120):
-    return subprocess.run(
-        [sys.executable, "-m", "texsynth.cli", *map(str, args)],
-        capture_output=True, text=True, cwd=cwd, timeout=timeout,
-        env={**os.environ, "TEXSYNTH_DEBUG": ""},
-    )
-
-
-def assert_clean_error(proc, *needles):
-    assert proc.returncode == 2, (proc.returncode, proc.stderr)
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert lines[0].startswith("texsynth: error: ")
-    assert "Traceback" not in proc.stderr
-    for n in needles:
-        assert n in lines[0], lines[0]
-
-
-@pytest.fixture
-def exemplar(tmp_path):
-    p = tmp_path / "ex.png"
-    p.write_bytes(SAMPLE.read_bytes())
-    return p
-
+from conftest import SAMPLE, assert_clean_error, texsynth
 
 def _bad_file(tmp_path, kind):
     p = tmp_path / "bad.png"

@@ -9,10 +9,10 @@ import zlib
 import cv2
 import numpy as np
 import pytest
-from test_cli import SAMPLE, assert_clean_error
-from test_cli import texsynth as texsynth_process
-
 from texsynth.cli import main
+
+from conftest import assert_clean_error
+from conftest import texsynth as texsynth_process
 
 
 class Run:
@@ -36,13 +36,6 @@ def texsynth(capsys):
     return run
 
 
-
-
-@pytest.fixture
-def exemplar(tmp_path):
-    p = tmp_path / "ex.png"
-    p.write_bytes(SAMPLE.read_bytes())
-    return p
 
 
 def _warnings(stderr: str) -> list[str]:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import synth
-from conftest import sample, shared_texture
+from conftest import sample, shared_texture, skimage_photo
 from synth import detect as D
 from synth.result import SynthesisResult
 
@@ -478,16 +478,10 @@ def test_fill_scores_ignore_what_the_hole_held():
 
 
 # Photo scale: a 256-512 px exemplar is judged at the matched size (downscaled to <= 128 px).
-def _photo(name, n):
-    import skimage.data
-
-    return np.ascontiguousarray(getattr(skimage.data, name)()[:n, :n].astype(np.float32) / 255)
-
-
 def test_large_exemplars_are_judged_at_the_matched_size():
     from synth.detect import structure as S
 
-    ex = _photo("brick", 512)
+    ex = skimage_photo("brick", 512)
     r = block_shuffle(ex[..., None], (768, 768), 64)
     full = S.structure_scores(r.image, ex[..., None])
     small = S.structure_scores(S.downscale(r.image, 4), S.downscale(ex[..., None], 4))
@@ -500,7 +494,7 @@ def test_large_exemplars_are_judged_at_the_matched_size():
 def test_structure_flag_stays_off_for_a_good_photo_synthesis():
     # Graph cut of a 256 px gravel crop to 512: whole stones, as a person sees it. Before
     # the matched size it was flagged (mean ratio about 0.9 against a 0.8 threshold).
-    ex = _photo("gravel", 256)
+    ex = skimage_photo("gravel", 256)
     r = synth.graphcut(ex, (512, 512), seed=0)
     s = r.diagnostics["failure_scores"]
     assert s["structure_factor"] == 2
@@ -509,7 +503,7 @@ def test_structure_flag_stays_off_for_a_good_photo_synthesis():
 
 def test_structure_flag_sees_a_shuffled_brick_photo():
     # 48 px blocks of the brick photo in random order: mortar lines end at every block edge.
-    ex = _photo("brick", 384)
+    ex = skimage_photo("brick", 384)
     r = block_shuffle(ex, (768, 768), 48)
     assert D.detect_failures(r, ex)["structure"], D.failure_scores(r, ex)
 

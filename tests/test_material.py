@@ -3,14 +3,11 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
-from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
-from conftest import sample
+from conftest import assert_clean_error, sample, texsynth
 
 import synth
 from synth.compose.exemplars import map_to_exemplars, pack_atlas
@@ -19,7 +16,6 @@ from synth.compose.provenance import sourced_coordinates
 from texsynth.clitools import UsageError
 from texsynth.material_set import write_image_set
 
-ROOT = Path(__file__).resolve().parents[1]
 FAST = {
     "graphcut": {"patch": 16, "refine": 1},
     "quilting": {"block": 16},
@@ -246,13 +242,6 @@ def test_several_exemplars_need_equal_channels():
 
 
 # ------------------------------------------------------------------ command line
-def texsynth(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "texsynth.cli", *map(str, args)], check=False,
-                          capture_output=True,
-                          text=True, cwd=cwd, timeout=300,
-                          env={**os.environ, "PYTHONPATH": str(ROOT), "TEXSYNTH_DEBUG": ""})
-
-
 @pytest.fixture
 def material_files(tmp_path):
     """colour (8 bit RGB), height (16 bit grey), normal (8 bit RGB), coords (16 bit RGB)."""
@@ -318,9 +307,7 @@ def test_cli_bad_material_input(material_files, args, needle):
     (d / "out-dir.png").mkdir()
     before = sorted(os.listdir(d))
     p = texsynth("synth", "color.png", *args, "--size", "48x48", "-o", "out.png", cwd=d)
-    assert p.returncode == 2, p.stderr
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("texsynth: error: ") and needle in lines[0], p.stderr
+    assert_clean_error(p, needle)
     assert sorted(os.listdir(d)) == before
 
 

@@ -8,7 +8,7 @@ References and error budgets:
   on the plane, (1 + F, 1) on the unit cylinder (n_u = P_u, n_v = 0) and
   (1 + F, 1 + F) on the unit sphere (n_u = P_u, n_v = P_v): expand
   Q_u x Q_v and use P_u x n = -|P_u| B, n x P_v = -|P_v| T. It is checked
-  against the finite-difference normal of test_bump (error ~1e-9).
+  against the finite-difference normal of conftest.displaced_normal (error ~1e-9).
 * A map baked at texel centres and read bilinearly: per component the
   bilinear error is at most (h_u^2 / 8) max|m_uu| + (h_v^2 / 8) max|m_vv|;
   renormalising a unit vector perturbed by e turns it by at most asin|e|.
@@ -25,7 +25,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_bump import _angle, _displaced_normal, _raster, _wave
 
 import mapping.cylinder as mcyl
 import mapping.plane as mplane
@@ -35,6 +34,8 @@ from render.intersect import cast
 from render.normal_map import decode, encode, from_height, green_convention, perturb, tangent_frame
 from render.scene import View, render
 from render.shading import Light
+
+from conftest import angle, displaced_normal, raster, wave
 
 MODS = {"plane": mplane, "cylinder": mcyl, "sphere": msph}
 MATERIALS = Path(__file__).resolve().parents[1].parent / "shared" / "materials"
@@ -62,7 +63,7 @@ def _grid(shape, n=41):
 
 def _bake(fn, h, w):
     """Encode a tangent-normal function at mapping.filtering's texel centres."""
-    return encode(_raster(fn, h, w))
+    return encode(raster(fn, h, w))
 
 
 def _bilinear_bound(exact_m, H, W, vlo, vhi):
@@ -143,22 +144,22 @@ def test_tangent_frame_handedness_and_degenerate_tangents():
 @pytest.mark.parametrize("shape", ["plane", "cylinder", "sphere"])
 def test_perturb_gives_the_exact_normal_of_the_displaced_surface(shape):
     u, v = _grid(shape)
-    F, Fu, Fv, _ = _wave(0.02)
+    F, Fu, Fv, _ = wave(0.02)
     mod = MODS[shape]
     pu, pv = mod.tangents(u, v)
     m = _exact_tangent_normal(shape, F, Fu, Fv, u, v)
     got = perturb(mod.normal(u, v), pu, pv, m)
-    exact = _displaced_normal(mod, F, u, v)
-    assert _angle(got, exact).max() < 1e-8
+    exact = displaced_normal(mod, F, u, v)
+    assert angle(got, exact).max() < 1e-8
     np.testing.assert_allclose(np.linalg.norm(got, axis=-1), 1.0, atol=1e-14)
-    assert _angle(got, mod.normal(u, v)).max() > 0.1  # the perturbation is real
+    assert angle(got, mod.normal(u, v)).max() > 0.1  # the perturbation is real
 
 
 @pytest.mark.parametrize("shape", ["plane", "cylinder", "sphere"])
 def test_bilinear_normal_map_within_the_interpolation_error(shape):
     """A 64 x 64 map of the displaced surface, read bilinearly between texel centres."""
     H = W = 64
-    F, Fu, Fv, _ = _wave(0.01)
+    F, Fu, Fv, _ = wave(0.01)
     exact_m = lambda uu, vv: _exact_tangent_normal(shape, F, Fu, Fv, uu, vv)  # noqa: E731
     nm = _bake(exact_m, H, W)
     rng = np.random.default_rng(1)
@@ -169,17 +170,17 @@ def test_bilinear_normal_map_within_the_interpolation_error(shape):
     mod = MODS[shape]
     pu, pv = mod.tangents(u, v)
     got = perturb(mod.normal(u, v), pu, pv, decode(sample(nm, u, v, filter="bilinear", wrap="repeat")))
-    err = _angle(got, _displaced_normal(mod, F, u, v))
+    err = angle(got, displaced_normal(mod, F, u, v))
     bound = _bilinear_bound(exact_m, H, W, v.min(), v.max())
     assert err.max() <= bound, (err.max(), bound)
     # Not vacuous: the normals turn by much more than the bound.
-    assert _angle(got, mod.normal(u, v)).max() > 5 * bound
+    assert angle(got, mod.normal(u, v)).max() > 5 * bound
 
 
 def test_render_with_a_normal_map_shades_the_displaced_sphere():
     """End to end: diffuse shading N.L of the map's normals versus the exact displaced normal."""
     H = W = 128
-    F, Fu, Fv, _ = _wave(0.03)
+    F, Fu, Fv, _ = wave(0.03)
     exact_m = lambda uu, vv: _exact_tangent_normal("sphere", F, Fu, Fv, uu, vv)  # noqa: E731
     nm = _bake(exact_m, H, W)
     light = Light(direction=(0.3, -1.0, 0.6))
@@ -191,7 +192,7 @@ def test_render_with_a_normal_map_shades_the_displaced_sphere():
     hits = cast(view.camera("sphere", (96, 96)), "sphere")
     m = hits.mask & (hits.v > 0.15) & (hits.v < 0.85)
     L = np.array(light.direction) / np.linalg.norm(light.direction)
-    exact = _displaced_normal(msph, F, hits.u[m], hits.v[m])
+    exact = displaced_normal(msph, F, hits.u[m], hits.v[m])
     expected = np.clip(exact @ L, 0.0, 1.0)
     # |N1.L - N2.L| <= |N1 - N2| <= the angle; float32 output adds ~1e-7.
     err = np.abs(img[m] - expected)
@@ -207,7 +208,7 @@ def _height(h, w):
     """A smooth periodic height image in [0, 1]."""
     f = lambda u, v: (0.5 + 0.3 * np.sin(2 * np.pi * (2 * u + v)) * np.cos(2 * np.pi * v)  # noqa: E731
                       + 0.1 * np.cos(2 * np.pi * 3 * u))
-    return _raster(f, h, w).astype(np.float32)
+    return raster(f, h, w).astype(np.float32)
 
 
 def _reweighting_bound(nm, u, v):
@@ -250,13 +251,13 @@ def test_bump_equals_the_normal_map_baked_from_the_same_height():
         return bump, mapped
 
     b, m = both(CU, CV)
-    assert _angle(b, m).max() < 1e-5
+    assert angle(b, m).max() < 1e-5
     b, m = both(u, v)
-    err = _angle(b, m)
+    err = angle(b, m)
     bound = _reweighting_bound(nm, u, v) + 1e-5  # + float32 texels and height samples
     assert (err <= bound).all(), (err.max(), bound.max())
     # Not vacuous: the bumps tilt the normal far beyond the error allowed.
-    assert _angle(b, n).max() > 20 * bound.max()
+    assert angle(b, n).max() > 20 * bound.max()
 
     # The renderer: same rays, same bilinear filter; |Delta I| <= |Delta N| for diffuse shading.
     white = np.ones((4, 4), np.float32)

@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 
 
-from conftest import sample
-from test_bench import install_standins, make_fake_peer, standins  # noqa: F401
+from conftest import install_standins, make_fake_peer, sample
 
 from texsynth.report import build_report, provenance_image, provenance_key, seam_image, tile2x2
 
@@ -101,7 +100,7 @@ def test_page_content(report):
     assert (out / "report.json").exists()
 
 
-def test_missing_renderer_is_noted(standins, tmp_path, monkeypatch):  # noqa: F811
+def test_missing_renderer_is_noted(standins, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "render.scene", None)  # import fails
     index = build_report({"g": sample("gravel")[:24, :24]}, size=16, methods=["quilting"],
                          params={"quilting": {"block": 8}}, out_dir=tmp_path, peer=False)
@@ -109,7 +108,7 @@ def test_missing_renderer_is_noted(standins, tmp_path, monkeypatch):  # noqa: F8
     assert "3-D views omitted" in page and "On a sphere" not in page
 
 
-def test_failed_method_is_shown_not_fatal(standins, tmp_path):  # noqa: F811
+def test_failed_method_is_shown_not_fatal(standins, tmp_path):
     index = build_report({"g": sample("gravel")[:24, :24]}, size=16, methods=["quilting", "graphcut"],
                          params={"quilting": {"fail": True}, "graphcut": {"patch": 8}}, out_dir=tmp_path,
                          peer=False)
@@ -137,7 +136,7 @@ def test_build_report_rejects_bad_arguments(tmp_path):
         build_report({"g": sample("gravel")}, size=16, methods=["nope"], out_dir=tmp_path)
 
 
-def test_cli_report_prints_the_page(standins, tmp_path, capsys):  # noqa: F811
+def test_cli_report_prints_the_page(standins, tmp_path, capsys):
     from texsynth.cli import main
     from texsynth.io import write_image
 
@@ -189,7 +188,7 @@ def test_page_loads_in_headless_chromium(report, tmp_path):
     assert img.std() > 10  # something was drawn, not a blank page
 
 
-def test_cli_report_interrupted_leaves_nothing_it_created(standins, tmp_path, monkeypatch, capsys):  # noqa: F811
+def test_cli_report_interrupted_leaves_nothing_it_created(standins, tmp_path, monkeypatch, capsys):
     import texsynth.report
     from texsynth.cli import main
     from texsynth.io import write_image
@@ -251,7 +250,7 @@ def test_scoring_queries_bound_the_patch_searches():
     assert coh * 394 * 394 <= SCORING_WORK and coh >= 256 and com == 512
 
 
-def test_report_on_a_photo_sized_exemplar_plans_and_checks_tiling(standins, tmp_path):  # noqa: F811
+def test_report_on_a_photo_sized_exemplar_plans_and_checks_tiling(standins, tmp_path):
     import json
 
     ex = np.clip(cv2.resize(sample("gravel"), (160, 160)), 0, 1)
@@ -277,7 +276,7 @@ def test_report_on_a_photo_sized_exemplar_plans_and_checks_tiling(standins, tmp_
         _decode_png(attrs["src"])
 
 
-def test_report_skips_exact_efros_leung_when_no_downscale_fits(standins, tmp_path):  # noqa: F811
+def test_report_skips_exact_efros_leung_when_no_downscale_fits(standins, tmp_path):
     import json
 
     index = build_report({"g": sample("gravel")[:40, :40]}, methods=["efros-leung", "quilting"],

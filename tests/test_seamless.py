@@ -5,18 +5,11 @@ import numpy as np
 import pytest
 
 from texcore.params import ClampWarning
-from conftest import sample
-from test_cli import assert_clean_error, texsynth
+from conftest import assert_clean_error, sample, skimage_photo, texsynth
 
 import synth
 from mapping.tiling import tiling_scores, verdict
 from synth.compose.seamless import check_band, make_tileable, seamless_band_mask
-
-
-def _photo(name="gravel", n=128):
-    import skimage.data as skd  # a declared dependency
-
-    return np.ascontiguousarray(getattr(skd, name)()[:n, :n].astype(np.float32) / 255)
 
 
 def _line_jumps(img, axis):
@@ -43,7 +36,7 @@ def test_band_mask():
 @pytest.mark.parametrize("method", ["pixel-fast", "quilting", "graphcut"])
 @pytest.mark.parametrize("name", ["gravel", "brick"])
 def test_output_tiles_and_is_unchanged_outside_the_band(method, name):
-    photo = _photo(name)
+    photo = skimage_photo(name)
     assert not verdict(tiling_scores(photo))[0]          # the photo itself does not tile
     res = make_tileable(photo, 24, method=method, seed=0, **({"block": 20} if method == "quilting" else {}))
     out = res.image
@@ -89,7 +82,7 @@ def test_rgb_deterministic_and_exemplar_mask():
 def test_cli_seamless(tmp_path):
     import cv2
 
-    photo = (_photo("gravel") * 255).astype(np.uint8)
+    photo = (skimage_photo("gravel") * 255).astype(np.uint8)
     src = tmp_path / "photo.png"
     cv2.imwrite(str(src), photo)
     out = tmp_path / "out.png"
@@ -103,7 +96,7 @@ def test_cli_seamless(tmp_path):
     # --blend none: the band is exact copies of the photo (the library's blend="none").
     exact = tmp_path / "exact.png"
     assert texsynth("seamless", src, "-o", exact, "--band", 20, "-q", "--blend", "none").returncode == 0
-    want = make_tileable(_photo("gravel"), 20, seed=0, blend="none").image
+    want = make_tileable(skimage_photo("gravel"), 20, seed=0, blend="none").image
     np.testing.assert_array_equal(cv2.imread(str(exact), cv2.IMREAD_UNCHANGED),
                                   np.round(np.clip(want, 0, 1) * 255).astype(np.uint8))
     assert not (cv2.imread(str(exact), cv2.IMREAD_UNCHANGED) == got).all()

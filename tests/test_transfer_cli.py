@@ -2,9 +2,6 @@
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -14,8 +11,9 @@ import synth
 from synth.methods.graphcut.guidance import graphcut_transfer, guided_graphcut
 from synth.metrics import luminance
 
-ROOT = Path(__file__).resolve().parents[1]
-STYLE = ROOT / "samples" / "pebbles.png"
+from conftest import SAMPLE, assert_clean_error, texsynth
+
+STYLE = SAMPLE
 BLOCK = 12
 
 
@@ -42,12 +40,6 @@ def null_bound(h, w, block=BLOCK):
     step = block - max(1, block // 6)
     n = (h / step) * (w / step)
     return 5.0 / np.sqrt(n)
-
-
-def texsynth(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "texsynth.cli", *map(str, args)], check=False,
-                          capture_output=True, text=True, cwd=cwd, timeout=300,
-                          env={**os.environ, "PYTHONPATH": str(ROOT), "TEXSYNTH_DEBUG": ""})
 
 
 @pytest.fixture
@@ -141,9 +133,7 @@ def test_bad_guides_are_one_line_and_write_nothing(files, args, needle):
     if "-o" not in args:
         args = [*args, "-o", "out.png"]
     p = texsynth(*args, cwd=files)
-    assert p.returncode == 2, p.stderr
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("texsynth: error: ") and needle in lines[0], p.stderr
+    assert_clean_error(p, needle)
     assert sorted(os.listdir(files)) == before
 
 
