@@ -65,6 +65,44 @@ def samples():
     return sample
 
 
+# ---------------------------------------------------------------- exemplars and provenance
+
+def rand_ex(shape=(24, 24, 3), seed=0) -> np.ndarray:
+    """Uniform random float32 exemplar: no two blocks alike, so matches are unambiguous."""
+    return np.random.default_rng(seed).random(shape, dtype=np.float32)
+
+
+def copied_exactly(res, ex) -> bool:
+    """Every output pixel is the exemplar pixel its ``source`` names (grey or colour)."""
+    img = res.image.reshape(*res.image.shape[:2], -1)
+    exf = ex.reshape(*ex.shape[:2], -1)
+    return np.array_equal(img, exf[res.source[..., 0], res.source[..., 1]])
+
+
+def crop_source(h, w, y0, x0) -> np.ndarray:
+    """Provenance of an ``h x w`` crop of the exemplar at (y0, x0)."""
+    yy, xx = np.mgrid[0:h, 0:w]
+    return np.stack([yy + y0, xx + x0], axis=-1).astype(np.int32)
+
+
+def tile_source(ex_shape, ny, nx) -> np.ndarray:
+    """Provenance of ``ny x nx`` tiles of the whole exemplar."""
+    h, w = ex_shape[:2]
+    yy, xx = np.mgrid[0:ny * h, 0:nx * w]
+    return np.stack([yy % h, xx % w], axis=-1).astype(np.int32)
+
+
+def shuffle_source(ex_shape, out_hw, block, seed=0) -> np.ndarray:
+    """Blocks copied from uniformly random exemplar positions, no overlap, no cut."""
+    rng = np.random.default_rng(seed)
+    h, w = ex_shape[:2]
+    yy, xx = np.mgrid[0:out_hw[0], 0:out_hw[1]]
+    by, bx = yy // block, xx // block
+    oy = rng.integers(0, h - block + 1, (by.max() + 1, bx.max() + 1))
+    ox = rng.integers(0, w - block + 1, (by.max() + 1, bx.max() + 1))
+    return np.stack([oy[by, bx] + yy % block, ox[by, bx] + xx % block], axis=-1).astype(np.int32)
+
+
 # ---------------------------------------------------------------- photos
 
 def skimage_photo(name: str, n: int = 128) -> np.ndarray:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import synth
-from conftest import sample, shared_texture, skimage_photo
+from conftest import crop_source, sample, shared_texture, shuffle_source, skimage_photo, tile_source
 from synth import detect as D
 from synth.result import SynthesisResult
 
@@ -22,25 +22,15 @@ def result_from_source(ex, src, method="test", **params):
 
 
 def crop(ex, h, w, y0, x0):
-    yy, xx = _grid(h, w)
-    return result_from_source(ex, np.stack([yy + y0, xx + x0], -1), "crop")
+    return result_from_source(ex, crop_source(h, w, y0, x0), "crop")
 
 
 def tiling(ex, n):
-    h, w = ex.shape[:2]
-    yy, xx = _grid(n * h, n * w)
-    return result_from_source(ex, np.stack([yy % h, xx % w], -1), "tile")
+    return result_from_source(ex, tile_source(ex.shape, n, n), "tile")
 
 
 def block_shuffle(ex, out_hw, block, seed=0):
-    rng = np.random.default_rng(seed)
-    h, w = ex.shape[:2]
-    yy, xx = _grid(*out_hw)
-    by, bx = yy // block, xx // block
-    oy = rng.integers(0, h - block + 1, (by.max() + 1, bx.max() + 1))
-    ox = rng.integers(0, w - block + 1, (by.max() + 1, bx.max() + 1))
-    return result_from_source(ex, np.stack([oy[by, bx] + yy % block, ox[by, bx] + xx % block], -1),
-                              "shuffle")
+    return result_from_source(ex, shuffle_source(ex.shape, out_hw, block, seed), "shuffle")
 
 
 def pixel_permutation(ex, out_hw, seed=0):

@@ -3,7 +3,7 @@ import itertools
 
 import numpy as np
 import pytest
-from conftest import sample, shared_texture
+from conftest import copied_exactly, rand_ex, sample, shared_texture
 
 import functools
 
@@ -17,17 +17,6 @@ from texcore.params import ClampWarning, InputWarning
 # The provenance and seam-cost invariants are about the cut itself: unblended
 # outputs (blending is tested in tests/test_blend.py).
 graphcut = functools.partial(_graphcut, blend="none")
-
-
-def rand_ex(shape=(24, 24, 3), seed=0):
-    return np.random.default_rng(seed).random(shape, dtype=np.float32)
-
-
-def copied_exactly(res, ex):
-    ex3 = ex if ex.ndim == 3 else ex[..., None]
-    img = res.image if res.image.ndim == 3 else res.image[..., None]
-    src = res.source
-    return np.array_equal(ex3[src[..., 0], src[..., 1]], img)
 
 
 @pytest.mark.parametrize("placement", ["entire", "random", "subpatch"])

@@ -6,35 +6,13 @@ import json
 import numpy as np
 import pytest
 
-from conftest import sample, shared_texture
+from conftest import crop_source, sample, shared_texture, shuffle_source, tile_source
 from synth import metrics as M
 from synth.result import SynthesisResult
 
 
 def _grid(h, w):
     return np.mgrid[0:h, 0:w]
-
-
-def crop_source(h, w, y0, x0):
-    yy, xx = _grid(h, w)
-    return np.stack([yy + y0, xx + x0], axis=-1).astype(np.int32)
-
-
-def tile_source(ex_shape, ny, nx):
-    h, w = ex_shape[:2]
-    yy, xx = _grid(ny * h, nx * w)
-    return np.stack([yy % h, xx % w], axis=-1).astype(np.int32)
-
-
-def shuffle_source(ex_shape, out_hw, block, seed=0):
-    """Blocks copied from uniformly random exemplar positions, no overlap, no cut."""
-    rng = np.random.default_rng(seed)
-    h, w = ex_shape[:2]
-    yy, xx = _grid(*out_hw)
-    by, bx = yy // block, xx // block
-    oy = rng.integers(0, h - block + 1, (by.max() + 1, bx.max() + 1))
-    ox = rng.integers(0, w - block + 1, (by.max() + 1, bx.max() + 1))
-    return np.stack([oy[by, bx] + yy % block, ox[by, bx] + xx % block], axis=-1).astype(np.int32)
 
 
 def take(ex, src):

@@ -6,17 +6,11 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import STOCHASTIC, sample, shared_texture
+from conftest import STOCHASTIC, copied_exactly, sample, shared_texture
 
 import synth
 from synth import pixel_fast
 from texcore.params import ClampWarning
-
-
-def _copied(res, ex):
-    ex3 = ex if ex.ndim == 3 else ex[..., None]
-    img3 = res.image if res.image.ndim == 3 else res.image[..., None]
-    return np.array_equal(img3, ex3[res.source[..., 0], res.source[..., 1]])
 
 
 def _coherence(out, ex, patch=7):
@@ -36,7 +30,7 @@ def test_every_pixel_is_an_exact_exemplar_copy(name):
     assert res.source.dtype == np.int32 and res.source.shape == (80, 72, 2)
     assert res.source[..., 0].min() >= 0 and res.source[..., 0].max() < ex.shape[0]
     assert res.source[..., 1].min() >= 0 and res.source[..., 1].max() < ex.shape[1]
-    assert _copied(res, ex)
+    assert copied_exactly(res, ex)
     assert res.seam_cost is not None and res.seam_cost.shape == (80, 72, 2)
 
 
@@ -56,7 +50,7 @@ def test_constant_exemplar_gives_constant_output():
     ex = np.full((40, 40, 3), 0.25, np.float32)
     res = pixel_fast(ex, (50, 60))
     assert np.all(res.image == np.float32(0.25))
-    assert _copied(res, ex)
+    assert copied_exactly(res, ex)
 
 
 @pytest.mark.parametrize("channels", [None, 1, 3, 4])
@@ -66,7 +60,7 @@ def test_gray_rgb_rgba_shapes(channels):
     ex = rng.random(shape, dtype=np.float32)
     res = pixel_fast(ex, (45, 50), seed=1)
     assert res.image.shape == (45, 50) + shape[2:]
-    assert _copied(res, ex)
+    assert copied_exactly(res, ex)
 
 
 def test_channel_axis_first_and_uint8_input():
@@ -76,7 +70,7 @@ def test_channel_axis_first_and_uint8_input():
     hwc = np.moveaxis(ex, 0, -1).astype(np.float32) / 255
     assert res.image.shape == (3, 40, 40)  # the caller's channel axis comes back
     res.image = np.moveaxis(res.image, 0, -1)
-    assert _copied(res, hwc)
+    assert copied_exactly(res, hwc)
 
 
 @pytest.mark.parametrize("shape", [(1, 1), (1, 7), (2, 2), (3, 5, 3), (6, 6, 4)])
@@ -91,7 +85,7 @@ def test_tiny_exemplars(shape):
         res.diagnostics["clamped"])
     assert "window" in res.diagnostics["clamped"]
     assert res.image.shape == (9, 11) + shape[2:]
-    assert _copied(res, ex)
+    assert copied_exactly(res, ex)
     assert all(w <= min(shape[:2]) and w % 2 == 1 for w in res.diagnostics["windows"])
 
 
@@ -131,7 +125,7 @@ def test_tileable_wrap_seam_looks_like_an_interior_line(source):
         passed, ranks = 0, []
         for seed in range(6):
             res = pixel_fast(ex, (96, 112), tileable=True, seed=seed)
-            assert _copied(res, ex)
+            assert copied_exactly(res, ex)
             dy, dx = res.diagnostics["origin"]
             img = res.image if frame == "output" else np.roll(res.image, (-dy, -dx), axis=(0, 1))
             checks = _wrap_checks(img)
@@ -162,7 +156,7 @@ def test_tileable_wrap_falls_anywhere_on_the_synthesis_grid():
     seen = {0: set(), 1: set()}
     for seed in range(8):
         res = pixel_fast(ex, (64, 64), tileable=True, seed=seed, **kw)
-        assert _copied(res, ex)
+        assert copied_exactly(res, ex)
         for axis in (0, 1):
             seen[axis].add(_grid_phase(res.source, axis))
             assert _grid_phase(res.source, axis) == res.diagnostics["origin"][axis] % 2
@@ -197,7 +191,7 @@ def test_much_more_coherent_than_random_pixels():
 def test_k_coherence_path_and_diagnostics_are_json():
     ex = sample("brick")
     res = pixel_fast(ex, 64, candidates=3, kappa=0.5, passes=1, jitter=0.2, seed=5)
-    assert _copied(res, ex)
+    assert copied_exactly(res, ex)
     d = res.diagnostics
     for key in ("levels", "passes", "windows", "candidates", "match_error", "coherent_fraction",
                 "verbatim_fraction", "pca_variance"):
@@ -214,7 +208,7 @@ def test_k_coherence_path_and_diagnostics_are_json():
 def test_no_passes_is_upsampled_random_init():
     ex = sample("pebbles")
     res = pixel_fast(ex, 48, passes=0, levels=1)
-    assert _copied(res, ex)
+    assert copied_exactly(res, ex)
 
 
 def test_dispatch_by_name():
@@ -284,7 +278,7 @@ def test_deterministic_for_a_seed_on_a_structured_tileable_case():
     b = pixel_fast(ex, (72, 80), tileable=True, seed=11)
     assert a.image.tobytes() == b.image.tobytes()
     assert np.array_equal(a.source, b.source)
-    assert _copied(a, ex)
+    assert copied_exactly(a, ex)
 
 
 def test_appearance_vectors_tell_structural_positions_apart():

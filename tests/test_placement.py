@@ -21,6 +21,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.stats import chi2
 
+from conftest import rand_ex
 from synth.steps.placement import (block_origins, choose_offset, masked_ssd, masked_ssd_sum,
                                    sample_log_weights, valid_block_costs)
 
@@ -30,10 +31,6 @@ EPS32 = float(np.finfo(np.float32).eps)
 def cost_tolerance(mask, channels):
     n = float(np.count_nonzero(mask)) * channels
     return 3.0 * n * n * EPS32 + 1e-12
-
-
-def rand(shape, seed):
-    return np.random.default_rng(seed).random(shape, dtype=np.float32)
 
 
 # ---------------------------------------------------------------- block_origins
@@ -109,8 +106,8 @@ def brute_ssd_sum(ex, window, mask):
 ])
 def test_masked_ssd_matches_brute_force(ex_shape, win, channels, density, seed):
     rng = np.random.default_rng(seed)
-    ex = rand((*ex_shape, channels), seed)
-    window = rand((*win, channels), seed + 100)
+    ex = rand_ex((*ex_shape, channels), seed)
+    window = rand_ex((*win, channels), seed + 100)
     mask = rng.random(win) < density
     mask[0, 0] = True
     # Pixels outside the mask may hold anything: they must not count.
@@ -130,7 +127,7 @@ def test_masked_ssd_matches_brute_force(ex_shape, win, channels, density, seed):
 
 
 def test_masked_ssd_finds_a_copied_window_and_is_zero_for_an_empty_mask():
-    ex = rand((20, 23, 3), 5)
+    ex = rand_ex((20, 23, 3), 5)
     y, x = 7, 11
     mask = np.random.default_rng(5).random((6, 5)) < 0.5
     cost = masked_ssd(ex, (ex ** 2).sum(-1), ex[y:y + 6, x:x + 5], mask)
@@ -142,7 +139,7 @@ def test_masked_ssd_finds_a_copied_window_and_is_zero_for_an_empty_mask():
 
 def test_masked_ssd_sum_is_clamped_at_zero_where_round_off_dips_below():
     # An exact copy on large values: the expanded form cancels to round-off of either sign.
-    ex = 0.999 * np.ones((16, 16, 3), np.float32) + rand((16, 16, 3), 6) * 1e-3
+    ex = 0.999 * np.ones((16, 16, 3), np.float32) + rand_ex((16, 16, 3), 6) * 1e-3
     win = ex[3:13, 2:12].copy()
     got = masked_ssd_sum(ex, (ex ** 2).sum(-1), win, np.ones((10, 10), np.float32))
     assert (got >= 0).all()
@@ -175,10 +172,10 @@ def brute_valid_costs(ex, valid, window, mask, pad):
 @pytest.mark.parametrize("seed", [0, 1])
 def test_valid_block_costs_match_brute_force(pad, seed):
     rng = np.random.default_rng(seed)
-    ex = rand((12, 14, 3), seed)
+    ex = rand_ex((12, 14, 3), seed)
     valid = rng.random((12, 14)) < 0.7
     ex_junk = np.where(valid[..., None], ex, np.float32(50.0))  # masked pixels must not count
-    window = rand((5, 6, 3), seed + 10)
+    window = rand_ex((5, 6, 3), seed + 10)
     mask = rng.random((5, 6)) < 0.6
     mask[2, 3] = True
     v = valid.astype(np.float32)
@@ -196,8 +193,8 @@ def test_valid_block_costs_match_brute_force(pad, seed):
 
 
 def test_valid_block_costs_equal_masked_ssd_when_everything_is_valid():
-    ex = rand((15, 13, 3), 7)
-    win = rand((6, 4, 3), 8)
+    ex = rand_ex((15, 13, 3), 7)
+    win = rand_ex((6, 4, 3), 8)
     mask = np.random.default_rng(7).random((6, 4)) < 0.5
     mask[0, 0] = True
     esq = (ex ** 2).sum(-1)
@@ -208,8 +205,8 @@ def test_valid_block_costs_equal_masked_ssd_when_everything_is_valid():
 
 
 def test_valid_block_costs_grey_exemplar():
-    ex = rand((10, 9), 9)
-    win = rand((4, 3, 1), 10)
+    ex = rand_ex((10, 9), 9)
+    win = rand_ex((4, 3, 1), 10)
     mask = np.ones((4, 3), bool)
     v = np.ones((10, 9), np.float32)
     cost, _ = valid_block_costs(ex, ex ** 2, v, win, mask)

@@ -10,7 +10,7 @@ import pytest
 from scipy import ndimage
 
 import synth
-from conftest import sample, shared_texture
+from conftest import copied_exactly, sample, shared_texture
 from synth import quilt
 from synth.methods.quilting.boundary_cut import boundary_mask, min_error_cut
 from synth.steps.seams import seam_costs_from_source
@@ -186,19 +186,13 @@ def test_l_cut_old_region_hugs_corner():
 
 
 # -------------------------------------------------------------------- synthesis
-def exact_provenance(res, ex):
-    img = res.image.reshape(*res.image.shape[:2], -1)
-    exf = ex.reshape(*ex.shape[:2], -1)
-    np.testing.assert_array_equal(img, exf[res.source[..., 0], res.source[..., 1]])
-
-
 @pytest.mark.parametrize("tileable", [False, True])
 def test_image_is_exemplar_at_source_and_seams_match(tileable):
     ex = sample("pebbles")
     res = quilt(ex, (70, 83), block=20, tileable=tileable, seed=3)
     assert res.image.shape == (70, 83, 3) and res.image.dtype == np.float32
     assert res.source.dtype == np.int32 and res.source.shape == (70, 83, 2)
-    exact_provenance(res, ex)
+    assert copied_exactly(res, ex)
     np.testing.assert_array_equal(
         res.seam_cost, seam_costs_from_source(res.source, ex, tileable=tileable))
     d = res.diagnostics
@@ -220,7 +214,7 @@ def test_grayscale_and_exemplar_tileable_and_dispatch():
     assert ex.ndim == 2
     res = synth.synthesize(ex, 50, method="quilting", block=16, exemplar_tileable=True, seed=1)
     assert res.image.shape == (50, 50)
-    exact_provenance(res, ex)
+    assert copied_exactly(res, ex)
     np.testing.assert_array_equal(
         res.seam_cost, seam_costs_from_source(res.source, ex, exemplar_tileable=True))
 
@@ -264,7 +258,7 @@ def test_tileable_wraps_like_an_interior_line(name):
     ranks = []
     for seed in range(6):
         res = quilt(ex, (96, 112), block=24, tileable=True, seed=seed)
-        exact_provenance(res, ex)
+        assert copied_exactly(res, ex)
         ranks.append(wrap_ranks(res.image))
     ranks = np.array(ranks)
     assert (ranks > 0.95).sum(axis=0).max() <= 1, ranks
@@ -296,7 +290,7 @@ def test_tiny_exemplars(shape):
     ex = rng.random(shape).astype(np.float32)
     res = quilt(ex, (9, 7))
     assert res.image.shape[:2] == (9, 7)
-    exact_provenance(res, ex)
+    assert copied_exactly(res, ex)
 
 
 def test_one_pixel_exemplar_is_a_clear_error():
@@ -311,7 +305,7 @@ def test_output_smaller_than_a_block(size):
     ex = sample("pebbles")
     res = quilt(ex, size, block=32)
     assert res.image.shape[:2] == size
-    exact_provenance(res, ex)
+    assert copied_exactly(res, ex)
 
 
 @pytest.mark.parametrize("kwargs,match", [
@@ -381,7 +375,7 @@ def test_degenerate_shapes_valid_or_clear_error(shape):
             assert str(exc)
             continue
         assert res.image.shape[:2] == (12, 12)
-        exact_provenance(res, ex)
+        assert copied_exactly(res, ex)
 
 
 def test_layouts_and_dtypes():
@@ -389,17 +383,17 @@ def test_layouts_and_dtypes():
     rgba[:8, :, 3] = 0.0
     res = quilt(rgba, 20, block=8)
     assert res.image.shape == (20, 20, 4)
-    exact_provenance(res, rgba)
+    assert copied_exactly(res, rgba)
     many = rng.random((16, 16, 16)).astype(np.float32)
-    exact_provenance(quilt(many, 20, block=8), many)
+    assert copied_exactly(quilt(many, 20, block=8), many)
     chw = np.moveaxis(rgba, -1, 0)
     res2 = quilt(chw, 20, block=8, channel_axis=0)
     assert res2.image.shape == (4, 20, 20)  # the caller's channel axis comes back
     np.testing.assert_array_equal(np.moveaxis(res2.image, 0, -1), res.image)
     u16 = rng.integers(0, 65536, (16, 16, 3), dtype=np.uint16)
-    exact_provenance(quilt(u16, 12, block=8), u16.astype(np.float32) / 65535)
+    assert copied_exactly(quilt(u16, 12, block=8), u16.astype(np.float32) / 65535)
     view = rng.integers(0, 256, (32, 32, 3), dtype=np.uint8)[::2, ::-2]
-    exact_provenance(quilt(view, 12, block=8), view.astype(np.float32) / 255)
+    assert copied_exactly(quilt(view, 12, block=8), view.astype(np.float32) / 255)
 
 
 def test_random_parameters_never_crash():
@@ -416,7 +410,7 @@ def test_random_parameters_never_crash():
             assert "tileable" in str(exc)
             continue
         assert res.image.shape == (h, w, 3)
-        exact_provenance(res, ex)
+        assert copied_exactly(res, ex)
 
 
 # --------------------------------------------------------------------- transfer
@@ -432,7 +426,7 @@ def test_transfer_follows_target_and_keeps_provenance():
     target = _target()
     res = transfer(ex, target, block=12, iterations=2, seed=1)
     assert res.image.shape == (60, 80, 3) and res.method == "quilting-transfer"
-    exact_provenance(res, ex)
+    assert copied_exactly(res, ex)
     np.testing.assert_array_equal(res.seam_cost, seam_costs_from_source(res.source, ex))
     lum = _luminance(res.image)
     plain = _luminance(quilt(ex, (60, 80), block=12, seed=1).image)
@@ -451,7 +445,7 @@ def test_transfer_alpha_one_ignores_target_and_bad_params():
     ex = sample("brick")
     res = transfer(ex, _target(30, 30), block=10, alpha=1.0)
     assert res.image.shape == (30, 30)
-    exact_provenance(res, ex)
+    assert copied_exactly(res, ex)
     rgb_target = np.repeat(_target(20, 24)[..., None], 3, axis=-1)
     assert transfer(ex, rgb_target, block=8).image.shape == (20, 24)
     for kwargs, match in [(dict(alpha=1.5), "alpha"), (dict(alpha=float("nan")), "alpha"),
@@ -489,7 +483,7 @@ def test_tileable_first_block_of_a_row_is_cut_against_the_wrap():
     # often keeps the copy that continues column W - 1 (seamless across the wrap).
     ex = sample("gravel")
     res = quilt(ex, (96, 96), block=24, tileable=True, seed=0)
-    exact_provenance(res, ex)
+    assert copied_exactly(res, ex)
     kept = _wrap_first_block_keeps_the_row_above(res, 24, res.params["overlap"])
     assert sum(kept) > 0, kept
     # The wrap strip of the first block is as wide as the last block's wrap overlap.

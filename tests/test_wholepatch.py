@@ -16,6 +16,8 @@ from scipy.stats import chi2
 
 from synth.methods.graphcut.wholepatch import WholePatchFill, first_uncovered
 
+from conftest import rand_ex
+
 BACKEND = "pymaxflow"
 
 
@@ -23,10 +25,6 @@ def make_canvas(ex, H, W, *, tileable=False, valid=None):
     from synth.methods.graphcut.core import _Canvas  # graph cut's canvas: the fill's one client
 
     return _Canvas(ex, H, W, tileable, False, valid=valid)
-
-
-def rand_ex(shape, seed):
-    return np.random.default_rng(seed).random(shape, dtype=np.float32)
 
 
 def fill(ex, H, W, *, claim=(6, 6), margin=(3, 3), k=0.1, match=True, seed=0, tileable=False,
