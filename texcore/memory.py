@@ -1,11 +1,17 @@
 """The memory guard: refuse work that would need more than half of the free memory."""
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import os
 
 from .params import ParameterError
 
-__all__ = ["check_memory", "available_memory"]
+__all__ = ["check_memory", "available_memory", "memory_budget"]
+
+# A batch worker shares the machine with other workers: its jobs are held to
+# its own limit, not to the machine's free memory (texsynth.batch).
+_BUDGET: contextvars.ContextVar = contextvars.ContextVar("texsynth_memory_budget", default=None)
 
 
 def available_memory() -> int:
@@ -56,14 +62,48 @@ def check_memory(nbytes: int, *, what: str, allow_large: bool = False, cause: st
      use a smaller --size or --allow-large
     size
     """
+    budget = _BUDGET.get()
+    if budget is not None:
+        budget[1].append(int(nbytes))
     if allow_large:
         return
-    avail = available_memory()
+    avail, where = available_memory(), "free"
+    if budget is not None and budget[0] is not None and budget[0] < avail:
+        avail, where = budget[0], "memory limit of this worker"
     if nbytes > avail // 2:
         raise ParameterError(
             cause,
             f"{what} would need about {nbytes / 2**30:.1f} GiB of memory, "
-            f"more than half of the {avail / 2**30:.1f} GiB free; "
+            f"more than half of the {avail / 2**30:.1f} GiB {where}; "
             f"use a smaller {{{cause}}} or {{allow_large=}}",
             {**(values or {}), "allow_large": True},
         )
+
+
+@contextlib.contextmanager
+def memory_budget(limit: int | None = None):
+    """Hold :func:`check_memory` to ``limit`` bytes (when below the free memory)
+    inside the block, and collect every estimate it is given there.
+
+    Yields
+    ------
+    list of int
+        The estimates checked inside the block, in bytes, in call order.
+
+    Examples
+    --------
+    >>> with memory_budget(8 << 20) as seen:
+    ...     check_memory(1 << 20, what="a small output")
+    ...     try:
+    ...         check_memory(8 << 20, what="a large output")
+    ...     except ValueError as e:
+    ...         print(str(e).split(";")[0].split("half of the ")[1])
+    0.0 GiB memory limit of this worker
+    >>> seen
+    [1048576, 8388608]
+    """
+    token = _BUDGET.set((limit, []))
+    try:
+        yield _BUDGET.get()[1]
+    finally:
+        _BUDGET.reset(token)
