@@ -19,7 +19,7 @@ from . import __version__
 from .clitools import UsageError
 
 #: Subcommand modules under texsynth.commands, in the order --help lists them.
-COMMANDS = ("synth", "seamless", "transfer", "render", "tiling", "report", "bench", "demo")
+COMMANDS = ("synth", "batch", "seamless", "transfer", "render", "tiling", "report", "bench", "demo")
 
 
 class _Parser(argparse.ArgumentParser):
