@@ -398,6 +398,8 @@ def _resolve_rows(rows, defaults: dict, _unused, *, base: Path | None = None) ->
     jobs: list[BatchJob] = []
     names: dict = {}
     for raw, where in rows:
+        if isinstance(raw.get("name"), str):
+            where = f"{where} ({raw['name']})"
         for key in raw:
             if key not in ROW_KEYS and key not in options:
                 raise ManifestError(f"{where}: unknown key {key!r}"
@@ -416,7 +418,8 @@ def _resolve_rows(rows, defaults: dict, _unused, *, base: Path | None = None) ->
         if not isinstance(name, str) or not _NAME.match(name):
             raise ManifestError(f"{where}: name {name!r} must be letters, digits, '-', '_' or '.' "
                                 "(it becomes a folder name)")
-        where = f"{where} ({name})"
+        if "name" not in raw:
+            where = f"{where} ({name})"
         method = row.get("method", "graphcut")
         if method not in synth.SPECS:
             raise ManifestError(f"{where}: unknown method {method!r}; choose one of {', '.join(synth.METHODS)}")
@@ -688,7 +691,7 @@ def local_cluster(workers: int | None = None, *, memory_limit: int | None = None
     old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, memory_limit=limit,
-                               dashboard_address=None, env=env,
+                               dashboard_address=":0", scheduler_kwargs={"dashboard": False}, env=env,
                                silence_logs=logging.CRITICAL if quiet else logging.WARNING)
     finally:
         if main:
