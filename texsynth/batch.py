@@ -984,6 +984,22 @@ def write_summary(records: list[dict], out_dir, *, title: str | None = None) -> 
     return [out / n for n in SUMMARY_FILES]
 
 
+#: Above this many jobs the contact sheet embeds thumbnails of SMALL_THUMBNAIL px (height),
+#: so that a 10,000-job page stays loadable (a few KB a card instead of 30-80 KB).
+LARGE_BATCH = 300
+SMALL_THUMBNAIL = 48
+
+
+def _shrink_png(data: bytes, height: int) -> bytes:
+    import cv2
+
+    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+    if img is None or img.shape[0] <= height:
+        return data
+    w = max(1, round(img.shape[1] * height / img.shape[0]))
+    return cv2.imencode(".png", cv2.resize(img, (w, height), interpolation=cv2.INTER_AREA))[1].tobytes()
+
+
 def contact_sheet(records: list[dict], out_dir, *, title: str, meta: dict) -> str:
     """A self-contained HTML page: one card per job, thumbnails embedded."""
     import base64
@@ -991,10 +1007,12 @@ def contact_sheet(records: list[dict], out_dir, *, title: str, meta: dict) -> st
     from .report import _e, _page
 
     cards = []
+    small = len(records) > LARGE_BATCH
     for r in records:
         thumb = Path(out_dir) / r["name"] / "thumbnail.png"
         if r["status"] in ("done", "skipped") and thumb.is_file():
-            uri = "data:image/png;base64," + base64.b64encode(thumb.read_bytes()).decode("ascii")
+            data = _shrink_png(thumb.read_bytes(), SMALL_THUMBNAIL) if small else thumb.read_bytes()
+            uri = "data:image/png;base64," + base64.b64encode(data).decode("ascii")
             img = f'<img src="{uri}" alt="{_e(r["name"])}" title="{_e(r["name"])}">'
         else:
             img = '<div class="muted" style="width:160px;height:60px">no output</div>'
