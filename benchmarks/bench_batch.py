@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import shutil
 import sys
@@ -84,6 +85,54 @@ def make_jobs(paths: list[Path], n: int, size: int) -> list[batch.BatchJob]:
     return batch.read_manifest(manifest)
 
 
+_MEMORY_CHILD = """
+import json, pickle, sys
+from pathlib import Path
+from texsynth import batch
+from dataclasses import replace
+job = pickle.loads(bytes.fromhex(sys.argv[1]))
+blobs = [Path(f).read_bytes() for f in job.files]
+batch.run_job(replace(job, size=(32, 32)), blobs)  # the imports a first job pays, outside the measure
+rec = batch.run_job(job, blobs)
+print(json.dumps({k: rec.get(k) for k in ("status", "error", "peak_rss", "rss_before", "memory_estimate")}))
+"""
+
+
+def memory_pass(jobs, n: int) -> list[dict]:
+    """Each of ``n`` jobs (half graph cut, half pixel-fast) in a fresh process, after a 32 px
+    warm-up job (the imports): its RSS before the job is the warmed-up process's, so peak - before
+    is what the job needed (in a long-lived process, freed memory the allocator kept from earlier
+    jobs hides part of it)."""
+    import pickle
+    import subprocess
+
+    picked = []
+    for method in ("graphcut", "pixel-fast"):
+        picked += [j for j in jobs if j.method == method][: (n + 1) // 2]
+    rows = []
+    for job in picked[:n]:
+        out = subprocess.run([sys.executable, "-c", _MEMORY_CHILD, pickle.dumps(job).hex()], capture_output=True,
+                             text=True, check=True, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+        r = json.loads(out.stdout.strip().splitlines()[-1])
+        if r["status"] != "done":
+            raise RuntimeError(f"{job.name}: {r['error']}")
+        job_rss = r["peak_rss"] - r["rss_before"]
+        rows.append({"name": job.name, "method": job.method, "estimate_mb": r["memory_estimate"] / 2**20,
+                     "job_rss_mb": job_rss / 2**20, "peak_rss_mb": r["peak_rss"] / 2**20,
+                     "ratio": job_rss / r["memory_estimate"]})
+    return rows
+
+
+def print_memory(mem: list[dict]) -> None:
+    print(f"{'job':<24} {'method':<11} {'estimate MB':>12} {'job RSS MB':>11} {'peak RSS MB':>12} {'RSS/est':>8}")
+    for m in mem:
+        print(f"{m['name']:<24} {m['method']:<11} {m['estimate_mb']:12.1f} {m['job_rss_mb']:11.1f} "
+              f"{m['peak_rss_mb']:12.1f} {m['ratio']:8.2f}")
+    for method in sorted({m["method"] for m in mem}):
+        rs = [m["ratio"] for m in mem if m["method"] == method]
+        print(f"{method}: job RSS / estimate {min(rs):.2f} .. {max(rs):.2f} (median {np.median(rs):.2f})")
+
+
 def _noop(i):
     return i
 
@@ -122,11 +171,15 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=None, help="number of jobs (default: 24; 8 with --quick)")
     ap.add_argument("--side", type=int, default=None, help="exemplar side (default: 256; 96 with --quick)")
     ap.add_argument("--size", type=int, default=None, help="output side (default: 1024; 192 with --quick)")
+    ap.add_argument("--memory", type=int, default=None,
+                    help="jobs measured for memory, each in a fresh process (default: 6; 2 with --quick)")
+    ap.add_argument("--memory-only", action="store_true", help="only the memory pass")
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args(argv)
     n = args.jobs or (8 if args.quick else 24)
     side = args.side or (96 if args.quick else 256)
     size = args.size or (192 if args.quick else 1024)
+    args.memory = args.memory if args.memory is not None else (2 if args.quick else 6)
     out_json = args.out or ROOT / "benchmarks" / "results" / ("batch_quick.json" if args.quick else "batch.json")
     from texcore.memory import available_memory
 
@@ -136,13 +189,22 @@ def main(argv=None) -> int:
         src.mkdir()
         paths = exemplars(src, side)
         jobs = make_jobs(paths, n, size)
+        runs, latency, same, failed, overhead, table = {}, {}, None, [], None, []
+        if args.memory_only:
+            mem = memory_pass(jobs, args.memory)
+            print_memory(mem)
+            doc = {"benchmark": "bench_batch", "memory_only": True, "side": side, "size": size, "memory": mem,
+                   "machine": platform.node()}
+            out_json = out_json.with_name(out_json.stem + "_memory.json")
+            out_json.parent.mkdir(parents=True, exist_ok=True)
+            out_json.write_text(json.dumps(doc, indent=1))
+            print(f"wrote {out_json}")
+            return 0
         # Warm this process up (imports, caches) on a job outside the timed set.
         batch.run_batch(jobs[:1], work / "warm", workers=0, summary=False)
-        runs = {}
         t0 = time.perf_counter()
         loop = batch.run_batch(jobs, work / "loop", workers=0, summary=False)
         runs["loop"] = {"wall_s": time.perf_counter() - t0, "records": loop}
-        latency = {}
         for workers in (1, 2):
             t_start = time.perf_counter()
             with batch.local_cluster(workers) as (client, cpu_sets):
@@ -159,9 +221,8 @@ def main(argv=None) -> int:
         loop_per_job = runs["loop"]["wall_s"] / n
         overhead = (runs["1 worker"]["wall_s"] - runs["loop"]["wall_s"]) / n
         print(f"\n{n} jobs ({', '.join(sorted({j.method for j in jobs}))}), {side} -> {size} px, "
-              f"{len(paths)} exemplars; {platform.node()}, {len(batch.os.sched_getaffinity(0))} cores")
+              f"{len(paths)} exemplars; {platform.node()}, {len(os.sched_getaffinity(0))} cores")
         print(f"{'run':<10} {'wall s':>8} {'s/job':>7} {'jobs/min':>9} {'vs loop':>8} {'cluster start s':>16}")
-        table = []
         for name, run in runs.items():
             row = {"run": name, "wall_s": run["wall_s"], "s_per_job": run["wall_s"] / n,
                    "jobs_per_min": 60 * n / run["wall_s"], "speedup": runs["loop"]["wall_s"] / run["wall_s"],
@@ -177,24 +238,12 @@ def main(argv=None) -> int:
                   f"{lat['tasks_per_s']:.0f} empty tasks/s in a burst of {lat['burst_tasks']}")
         print(f"same bytes from the loop, 1 and 2 workers: {'yes' if same else 'NO'}"
               + (f"; failed: {failed}" if failed else ""))
-        mem = []
-        for r in runs["2 workers"]["records"]:
-            if r.get("peak_rss") and r.get("rss_before") and r.get("memory_estimate"):
-                job_rss = r["peak_rss"] - r["rss_before"]
-                mem.append({"name": r["name"], "method": r["method"], "estimate_mb": r["memory_estimate"] / 2**20,
-                            "job_rss_mb": job_rss / 2**20, "peak_rss_mb": r["peak_rss"] / 2**20,
-                            "ratio": job_rss / r["memory_estimate"]})
-        limit = runs["2 workers"]["records"][0].get("memory_limit")
-        print(f"\nmemory per job (2 workers; worker limit {limit / 2**30 if limit else float('nan'):.1f} GiB, "
-              f"free {available_memory() / 2**30:.1f} GiB):")
-        print(f"{'job':<24} {'method':<11} {'estimate MB':>12} {'job RSS MB':>11} {'peak RSS MB':>12} {'RSS/est':>8}")
-        for m in mem:
-            print(f"{m['name']:<24} {m['method']:<11} {m['estimate_mb']:12.1f} {m['job_rss_mb']:11.1f} "
-                  f"{m['peak_rss_mb']:12.1f} {m['ratio']:8.2f}")
+        mem = memory_pass(jobs, args.memory) if args.memory else []
         if mem:
-            for method in sorted({m["method"] for m in mem}):
-                rs = [m["ratio"] for m in mem if m["method"] == method]
-                print(f"{method}: job RSS / estimate {min(rs):.2f} .. {max(rs):.2f} (median {np.median(rs):.2f})")
+            limit = runs["2 workers"]["records"][0].get("memory_limit") if runs else None
+            print(f"\nmemory per job, each in a fresh process (a fresh worker); 2-worker limit "
+                  f"{limit / 2**30 if limit else float('nan'):.1f} GiB of {available_memory() / 2**30:.1f} GiB free:")
+            print_memory(mem)
         doc = {"benchmark": "bench_batch", "quick": args.quick, "jobs": n, "side": side, "size": size,
                "machine": platform.node(), "python": sys.version.split()[0], "table": table,
                "overhead_per_job_s": overhead, "overhead_share": overhead / loop_per_job,

@@ -172,6 +172,9 @@ def discover_jobs(folder, *, exclude=None, **defaults) -> list[BatchJob]:
     if not root.is_dir():
         raise ManifestError(f"{root}: no such folder")
     skip = Path(exclude).resolve() if exclude is not None else None
+    if skip is not None and skip == root.resolve():
+        raise ManifestError(f"the output folder {exclude} is the folder of the images; choose another "
+                            "(a subfolder is fine: it is skipped)")
     groups: dict = {}
     dirs = [root] + sorted(p for p in root.iterdir() if p.is_dir() and not p.name.startswith("."))
     for d in dirs:
@@ -547,7 +550,7 @@ def _worker_context():
         w = get_worker()
     except (ImportError, ValueError):
         return None, f"{os.uname().nodename}:{os.getpid()}", None
-    limit = getattr(getattr(w, "memory_manager", None), "memory_limit", None)
+    limit = getattr(getattr(w, "memory_manager", None), "memory_limit", None) or None  # 0: no limit
     return limit, f"{w.address} (pid {os.getpid()})", w.name
 
 
