@@ -6,7 +6,8 @@ from pathlib import Path
 import sys
 
 from ..clitools import UsageError, parse_wh
-from .synth import METHOD_CHOICES
+from ..spec_options import add_method_options, merged_options
+from .synth import METHOD_CHOICES, method_specs
 
 SCHEDULER_ENV = "TEXSYNTH_SCHEDULER"
 
@@ -41,6 +42,7 @@ def register(subparsers) -> None:
                    help="random seed, the first of the variants (default: 0)")
     g.add_argument("--variants", type=int, default=None, metavar="N",
                    help="N outputs per job, seeds SEED .. SEED+N-1, in folders <job>-s<seed> (default: 1)")
+    add_method_options(p, method_specs())
     r = p.add_argument_group("running")
     r.add_argument("--workers", type=int, default=None, metavar="N",
                    help="worker processes of the local Dask cluster, one job each; 0 runs the jobs one by one "
@@ -92,8 +94,16 @@ def run(args) -> int:
         raise UsageError("--workers is for the local cluster; the cluster at --scheduler has its own workers")
     if not os.path.exists(args.jobs):
         raise UsageError(f"{args.jobs}: no such folder or manifest")
+    options = {flag: uses for flag, uses in merged_options(method_specs()).items()
+               if getattr(args, uses[0][1].name) is not None}
     jobs = batch.load_jobs(args.jobs, exclude=args.output, method=args.method, size=args.size,
-                           tileable=args.tileable, seed=args.seed, variants=args.variants)
+                           tileable=args.tileable, seed=args.seed, variants=args.variants,
+                           **{uses[0][1].name: getattr(args, uses[0][1].name) for uses in options.values()})
+    methods = {j.method for j in jobs}
+    for flag, uses in options.items():
+        if not methods & {m for m, _ in uses}:
+            raise UsageError(f"{flag} does not apply to the jobs' method ({', '.join(sorted(methods))}); "
+                             f"it is for {', '.join(sorted(m for m, _ in uses))}")
     batch.check_out_dir(jobs, args.output)
     if args.dry_run:
         for job in jobs:
