@@ -687,6 +687,13 @@ def local_cluster(workers: int | None = None, *, memory_limit: int | None = None
     per = max(1, len(cpus) // n)
     threads = str(per)
     env = {k: threads for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+    # The worker's statistical profiler (every 10 ms) and event-loop tick (every 20 ms) take the
+    # GIL from the job's thread; on a loaded machine each handover waits for a time slice
+    # (graph cut 384 px on a 1-worker cluster: 5.4-7.5 s per job with them, 3.3-4.3 s without,
+    # against 2.6-3.7 s in a plain loop, in one run). Nobody watches them in a batch.
+    env.update({"DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False",
+                "DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL": "1s",
+                "DASK_DISTRIBUTED__ADMIN__SYSTEM_MONITOR__INTERVAL": "2s"})
     limit = memory_limit or max(1 << 28, available_memory() // n)
     # A terminal's Ctrl-C reaches the whole process group: the workers ignore it
     # (inherited at spawn) and the client stops them in order.
