@@ -233,6 +233,17 @@ def main(argv=None) -> int:
                   f"{row['speedup']:7.2f}x {cs:>16}")
         print(f"Dask cost per job (1 worker - loop) / jobs: {overhead * 1e3:.0f} ms "
               f"= {100 * overhead / loop_per_job:.1f} % of the loop's {loop_per_job:.2f} s per job")
+        # Split it: time inside the jobs (synth itself, slower where the worker gets less CPU) and
+        # time between them (shipping, scheduling, the client's writes).
+        inside = {k: sum(r["time_s"] for r in run["records"]) for k, run in runs.items()}
+        outside = {k: (run["wall_s"] - inside[k]) / n for k, run in runs.items()}
+        split = {"inside_ratio_1w": inside["1 worker"] / inside["loop"],
+                 "outside_per_job_s": {k: v for k, v in outside.items()},
+                 "outside_extra_1w_s": outside["1 worker"] - outside["loop"]}
+        print(f"  inside the jobs (synth): 1 worker {split['inside_ratio_1w']:.2f}x the loop's time; between "
+              f"jobs: {outside['loop'] * 1e3:.0f} ms per job in the loop, {outside['1 worker'] * 1e3:.0f} ms with "
+              f"1 worker (+{split['outside_extra_1w_s'] * 1e3:.0f} ms = "
+              f"{100 * split['outside_extra_1w_s'] / loop_per_job:.1f} % of the loop's time per job)")
         for w, lat in latency.items():
             print(f"scheduler, {w} worker(s): empty-task round trip {lat['round_trip_s'] * 1e3:.1f} ms, "
                   f"{lat['tasks_per_s']:.0f} empty tasks/s in a burst of {lat['burst_tasks']}")
@@ -246,7 +257,7 @@ def main(argv=None) -> int:
             print_memory(mem)
         doc = {"benchmark": "bench_batch", "quick": args.quick, "jobs": n, "side": side, "size": size,
                "machine": platform.node(), "python": sys.version.split()[0], "table": table,
-               "overhead_per_job_s": overhead, "overhead_share": overhead / loop_per_job,
+               "overhead_per_job_s": overhead, "overhead_share": overhead / loop_per_job, "split": split,
                "scheduler": latency, "same_bytes": same, "failed": failed, "memory": mem,
                "records": {k: [{f: r.get(f) for f in ("name", "method", "status", "time_s", "peak_rss",
                                                        "rss_before", "memory_estimate", "worker")}
