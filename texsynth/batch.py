@@ -1045,7 +1045,7 @@ def contact_sheet(records: list[dict], out_dir, *, title: str, meta: dict) -> st
                 + (" (unchanged, skipped)" if r["status"] == "skipped" else ""))
         maps = " | ".join(["colour" + (" (2x2 tiled)" if r.get("tileable") else ""), *(r.get("maps") or {})]) \
             if "src=" in img else ""
-        cards.append(f'<div class="card" style="flex:0 1 auto;max-width:520px;margin:0">'
+        cards.append(f'<div class="card" style="flex:0 1 auto;max-width:100%;margin:0">'
                      f'<h3>{_e(r["name"])}</h3>{img}<p class="muted">{_e(maps)}</p>'
                      f'<p class="muted">{line}</p>{state}</div>')
     counts = ", ".join(f"{meta[k]} {k}" for k in ("done", "skipped", "failed", "interrupted") if meta.get(k))

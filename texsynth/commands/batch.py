@@ -120,6 +120,10 @@ def run(args) -> int:
         except ImportError:
             raise UsageError("texsynth batch runs on Dask: pip install 'texsynth[batch]' "
                              "(or --workers 0 to run the jobs one by one without it)") from None
+    # After Ctrl-C the worker processes are stopped, and multiprocessing's resource tracker (a
+    # process of its own, started with the cluster) would add a warning about the semaphores it
+    # then cleans up: the CLI promises one line.
+    os.environ.setdefault("PYTHONWARNINGS", "ignore::UserWarning:multiprocessing.resource_tracker")
     from texcore.progress import progress_bar
 
     bar = progress_bar(len(jobs), "batch", enabled=not args.quiet)
