@@ -731,6 +731,7 @@ def stored_record(out_dir: Path, job: BatchJob, key: str) -> dict | None:
 
 def _write_job(out_dir: Path, name: str, files: dict, diagnostics: dict) -> None:
     """The job's folder, all files or none: built in a hidden folder, then renamed into place."""
+    from .commands.synth import _jsonable
     from .io import atomic_write_text
 
     tmp = out_dir / f"{_TMP_PREFIX}{name}-{os.getpid()}"
@@ -752,16 +753,6 @@ def _write_job(out_dir: Path, name: str, files: dict, diagnostics: dict) -> None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
         shutil.rmtree(old, ignore_errors=True)
-
-
-def _jsonable(o):
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (Path, set, tuple)):
-        return str(o) if isinstance(o, Path) else list(o)
-    raise TypeError(type(o).__name__)
 
 
 def _record(job: BatchJob, key: str, status: str, res: dict | None, out_dir: Path) -> dict:
@@ -968,6 +959,7 @@ CSV_COLUMNS = ("name", "status", "method", "size", "tileable", "seed", "time_s",
 def write_summary(records: list[dict], out_dir, *, title: str | None = None) -> list[Path]:
     """``batch.json``, ``batch.csv`` and the ``index.html`` contact sheet, each written atomically."""
     from . import __version__
+    from .commands.synth import _jsonable
     from .io import atomic_write_text
 
     out = Path(out_dir)
