@@ -247,3 +247,27 @@ def test_a_subcommand_that_fails_to_import_is_not_hidden(monkeypatch, capsys):
     assert main(["synth", "--help"]) == 1
     err = capsys.readouterr().err
     assert "internal error" in err and "tiling" in err
+
+
+def test_flag_warnings_are_short_and_the_measurements_go_to_verbose_and_diagnostics(tmp_path, texsynth):
+    # Issue 23: one short line per flag; -v adds the measurements; --quiet prints nothing.
+    import json
+
+    yy, xx = np.mgrid[0:64, 0:64]
+    ramp = tmp_path / "ramp.png"
+    cv2.imwrite(str(ramp), (np.dstack([yy * 4, xx * 4, (yy + xx) * 2]) % 256).astype(np.uint8))
+    out, diag = tmp_path / "o.png", tmp_path / "d.json"
+    args = ("synth", ramp, "-o", out, "--size", "128x128", "--method", "quilting")
+    plain = texsynth(*args, "--diagnostics", diag)
+    assert plain.returncode == 0, plain.stderr
+    flagged = [w for w in _warnings(plain.stderr) if "): " in w]
+    assert flagged and all(len(w) < 160 for w in flagged), flagged
+    assert not any(ch.isdigit() for w in flagged for ch in w)
+    assert "measured:" not in plain.stderr
+    record = json.loads(diag.read_text())
+    assert record["warnings"] == [w.removeprefix("texsynth: warning: ") for w in flagged]
+    assert len(record["measurements"]) == len(flagged)
+    verbose = texsynth(*args, "-v")
+    assert [w for w in _warnings(verbose.stderr) if "): " in w] == flagged
+    assert verbose.stderr.count("texsynth: measured: ") == len(flagged)
+    assert texsynth(*args, "--quiet").stderr == ""

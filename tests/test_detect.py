@@ -72,7 +72,7 @@ def test_one_copy_in_a_larger_output_is_flagged_verbatim_only():
     s = D.failure_scores(result_from_source(ex, src), ex)
     assert s["output_fits"] == 0 and s["verbatim_share"] > 0.5
     assert "verbatim" in raised(D.detect_failures(result_from_source(ex, src), ex))
-    assert "of the largest copy possible" in D.describe_flags({"verbatim": True}, s)
+    assert "of the largest copy possible" in D.explain_flags({"verbatim": True}, s)
 
 
 def test_white_noise_output_is_flagged_garbage():
@@ -332,15 +332,45 @@ def test_pixel_scrambled_structure_is_lost():
 
 def test_warning_lines_say_what_to_try():
     every = {k: True for k in D.FLAGS}
-    line = D.describe_flags(every, {})
-    for flag in D.FLAGS:
-        assert D.describe_flags({flag: True}, {}).count(": try") + D.describe_flags(
-            {flag: True}, {}).count(": use") == 1, flag
+    lines = D.warning_lines(every, {})
+    assert len(lines) == len(D.FLAGS)
+    for flag, line in zip(D.FLAGS, lines):
+        assert f"({flag}): " in line and (": try " in line or ": use " in line), line
     assert "larger exemplar" in D.describe_flags({"repetition": True})
-    assert "quilting or graph cut" in D.describe_flags({"structure": True}, {}, method="pixel-fast")
-    assert "window" in D.describe_flags({"verbatim": True}, {}, method="efros-leung")
-    assert "block" in D.describe_flags({"seams": True}, {}, method="quilting")
-    assert "\n" not in line and line.count(";") == len(D.FLAGS) - 1
+    assert "--method quilting or graphcut" in D.describe_flags({"structure": True}, {}, method="pixel-fast")
+    assert "--window" in D.describe_flags({"verbatim": True}, {}, method="efros-leung")
+    assert "--block" in D.describe_flags({"seams": True}, {}, method="quilting")
+
+
+#: Scores that raise each kind of warning (structure has one wording per score that raises it).
+_WARNING_SCORES = [
+    {"garbage_ratio": 3.0}, {"seam_ratio": 3.0, "seam_edges": 100},
+    {"structure_ratio": 1.5}, {"coarse_contrast": 0.4}, {"exemplar_nonstationarity": 2.0},
+    {"piece_ratio": 0.5, "recognisability": 0.5, "correlation_width": 9.0},
+    {"staircase_ratio": 3.0, "staircase_share": 0.1},
+    {"verbatim_visible": 0.9, "verbatim_share": 0.9}, {"repeated_share": 0.9},
+]
+
+
+@pytest.mark.parametrize("method", [None, "graphcut", "quilting", "efros-leung", "pixel-fast",
+                                    "texture-synthesis"])
+def test_every_warning_line_is_one_short_line(method):
+    # Issue 23: a warning a person reads at once; the numbers go to -v and --diagnostics.
+    base = {"structure_content": 0.8, "exemplar_std": 0.2, "self_similarity": 1.0}
+    kinds = set()
+    for extra in _WARNING_SCORES:
+        s = dict(base, **extra)
+        flags = D.flags_from_scores(s)
+        assert any(flags.values()), extra
+        lines = D.warning_lines(flags, s, method=method)
+        assert len(lines) == sum(flags.values())
+        for line in lines:
+            full = f"texsynth: warning: {line}"
+            assert "\n" not in full and len(full) < 160, full
+            assert not any(ch.isdigit() for ch in line), line  # measurements are for -v
+            kinds.add(line.split(" (")[0])
+        assert all(line.count(": ") >= 1 for line in D.explain_flags(flags, s).splitlines())
+    assert len(kinds) == len(_WARNING_SCORES)  # each kind of failure has its own words
 
 
 def test_seam_score_of_a_large_output_from_windows_matches_the_full_pass():
@@ -357,12 +387,12 @@ def test_seam_score_of_a_large_output_from_windows_matches_the_full_pass():
 
 def test_structure_warning_names_the_score_that_raised_it():
     tail_only = {"structure_ratio": 0.5, "structure_tail": 1.6, "coarse_contrast": 0.95}
-    assert "worst 3% of the output matches the exemplar 1.6x worse" in D.describe_flags(
+    assert "worst 3% of the output matches the exemplar 1.6x worse" in D.explain_flags(
         {"structure": True}, tail_only)
     mean = dict(tail_only, structure_ratio=1.3, structure_tail=1.1)
-    assert "the output matches the exemplar 1.3x worse" in D.describe_flags({"structure": True}, mean)
+    assert "the output matches the exemplar 1.3x worse" in D.explain_flags({"structure": True}, mean)
     lost = dict(tail_only, coarse_contrast=0.4)
-    assert "keep 40% of the exemplar's contrast" in D.describe_flags({"structure": True}, lost)
+    assert "keep 40% of the exemplar's contrast" in D.explain_flags({"structure": True}, lost)
 
 
 def test_warning_numbers_read_as_times_worse():
@@ -370,10 +400,10 @@ def test_warning_numbers_read_as_times_worse():
     import re
 
     for flag, key in (("garbage", "garbage_ratio"), ("seams", "seam_ratio")):
-        line = D.describe_flags({flag: True}, {key: D.THRESHOLDS[flag] + 0.01})
+        line = D.explain_flags({flag: True}, {key: D.THRESHOLDS[flag] + 0.01})
         assert all(float(x) >= 1 for x in re.findall(r"(\d+\.\d)x", line)), line
     at = {"structure_ratio": D.THRESHOLDS["structure"] + 0.01, "structure_tail": 0.9, "coarse_contrast": 1}
-    assert re.search(r"1\.0x worse", D.describe_flags({"structure": True}, at))
+    assert re.search(r"1\.0x worse", D.explain_flags({"structure": True}, at))
 
 
 # Hole filling: the structure score judges the fill against the known part of the image.
@@ -542,7 +572,8 @@ def test_a_non_stationary_exemplar_is_flagged_structure_unless_the_output_is_a_c
     s = D.failure_scores(shuffled, ramp)
     assert s["exemplar_nonstationarity"] > D.NONSTATIONARY
     assert D.detect_failures(shuffled, ramp)["structure"]
-    assert "not stationary" in D.describe_flags({"structure": True}, s)
+    assert "not stationary" in D.explain_flags({"structure": True}, s)
+    assert "not a uniform texture" in D.describe_flags({"structure": True}, s)
     assert not D.detect_failures(crop(ramp, 48, 48, 8, 8), ramp)["structure"]
     # A stationary exemplar's shuffle is judged by the other scores only.
     peb = sample("pebbles")
@@ -610,7 +641,7 @@ def test_staircase_rule_raises_structure_above_one_only():
     s = D.failure_scores(SynthesisResult(_checker_rgb(192, 192), None, "tile"), ex)
     assert not D.flags_from_scores(dict(s, staircase_ratio=0.9))["structure"]
     assert D.flags_from_scores(dict(s, staircase_ratio=1.1))["structure"]
-    line = D.describe_flags(D.flags_from_scores(dict(s, staircase_ratio=3.0, staircase_share=0.06)),
+    line = D.explain_flags(D.flags_from_scores(dict(s, staircase_ratio=3.0, staircase_share=0.06)),
                             dict(s, staircase_ratio=3.0, staircase_share=0.06))
     assert "6% of the output's edges are staircases, 3.0x" in line
 

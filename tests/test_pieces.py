@@ -43,7 +43,8 @@ def test_parquet_cut_into_block_6_pieces_is_flagged_but_graph_cut_is_not():
     assert st["piece_ratio"] < D.PIECES < sg["piece_ratio"]
     assert st["recognisability"] >= synth.detect.visibility.SEEN
     assert tiny.flags["structure"] and not gc.flags["structure"]
-    assert "copies about" in D.describe_flags(tiny.flags, st, method="quilting")
+    assert "copies about" in D.explain_flags(tiny.flags, st)
+    assert "pieced from parts" in D.describe_flags(tiny.flags, st, method="quilting")
 
 
 def test_a_brick_corner_rebuilt_from_smaller_pieces_is_flagged_but_its_tiling_is_not():
@@ -87,6 +88,7 @@ def test_block_shuffles_of_a_photo_crop_smaller_than_its_elements_are_flagged():
 def test_piece_warning_says_how_large_the_copies_are():
     s = {"structure_content": 0.8, "exemplar_std": 0.2, "piece_ratio": 0.5, "recognisability": 0.3,
          "correlation_width": 12.0, "structure_factor": 1}
-    line = D.describe_flags(D.flags_from_scores(s), s, method="graphcut")
+    line = D.explain_flags(D.flags_from_scores(s), s)
     assert "copies about 6 px across" in line and "correlation width, 12 px" in line
-    assert line.endswith("try a patch of at least one texture element")
+    assert D.describe_flags(D.flags_from_scores(s), s, method="graphcut").endswith(
+        "try a --patch of at least one whole element")

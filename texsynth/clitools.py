@@ -214,6 +214,18 @@ def print_json(obj) -> None:
     print(json.dumps(obj, indent=2, default=default, sort_keys=True))
 
 
+def warn_flags(result, *, quiet: bool = False, verbose: bool = False) -> None:
+    """The failure flags of a result: one short warning line each; with ``verbose`` the measurements too."""
+    from synth.detect import explain_flags, warning_lines
+
+    scores = (result.diagnostics or {}).get("failure_scores")
+    for line in warning_lines(result.flags or {}, scores, method=result.method):
+        warn(line, quiet=quiet)
+    if verbose and not quiet:
+        for line in explain_flags(result.flags or {}, scores).splitlines():
+            print(f"texsynth: measured: {line}", file=sys.stderr)
+
+
 def warn(message: str, *, quiet: bool = False) -> None:
     """One warning line on stderr, unless quiet."""
     if message and not quiet:

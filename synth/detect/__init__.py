@@ -186,7 +186,8 @@ from .staircases import staircase_scores
 from .structure import WINDOW, WINDOWS, downscale, matched_factor, sample_windows, structure_scores
 from .visibility import SEEN, large_copy_share, recognisability, visibility_factor
 
-__all__ = ["FLAGS", "THRESHOLDS", "describe_flags", "detect_failures", "failure_scores", "flags_from_scores"]
+__all__ = ["FLAGS", "THRESHOLDS", "describe_flags", "detect_failures", "explain_flags", "failure_scores",
+           "flags_from_scores", "warning_lines"]
 
 #: Every flag the detectors raise, in the order of the warning line.
 FLAGS = ("garbage", "seams", "structure", "verbatim", "repetition")
@@ -693,21 +694,36 @@ def detect_failures(result, exemplar, *, blended: bool = False, progress=None) -
     return flags_from_scores(scores)
 
 
-#: What to try for each flag, per method (``None``: any method).
+#: What to try for each flag, per method (``None``: any method), in the command line's options.
 REMEDIES = {
-    "garbage": {"efros-leung": "try a larger window", None: "try a larger patch or block, or graph cut"},
-    "seams": {"quilting": "try a larger overlap or block, or graph cut",
-              "graphcut": "try a larger patch or overlap",
-              None: "try a larger block or patch, or graph cut"},
-    "structure": {"pixel-fast": ("try quilting or graph cut with a block or patch of at least one "
-                                 "texture element"),
-                  "efros-leung": "try a larger window, or quilting or graph cut",
-                  "quilting": "try a block of at least one texture element, or graph cut",
-                  "graphcut": "try a patch of at least one texture element",
-                  None: "try a larger block or patch (at least one texture element), or another method"},
-    "verbatim": {"efros-leung": "try a smaller window or a larger exemplar",
-                 None: "try a smaller block or patch, another method, or a larger exemplar"},
-    "repetition": {None: "use a larger exemplar (or a smaller output)"},
+    "garbage": {"efros-leung": "try a larger --window",
+                "pixel-fast": "try a larger --window or --method graphcut",
+                None: "try a larger --block or --patch, or --method graphcut"},
+    "seams": {"quilting": "try --method graphcut or a larger --block and --overlap",
+              "graphcut": "try a larger --patch or --overlap",
+              "pixel-fast": "try --method graphcut",
+              None: "try --method graphcut or a larger --block"},
+    "structure": {"pixel-fast": "try --method quilting or graphcut with a whole-element --block or --patch",
+                  "efros-leung": "try a larger --window, or --method graphcut",
+                  "quilting": "try a --block of at least one whole element, or --method graphcut",
+                  "graphcut": "try a --patch of at least one whole element",
+                  None: "try a larger --block or --patch (a whole element), or another --method"},
+    "verbatim": {"efros-leung": "try a smaller --window or a larger exemplar",
+                 None: "try a smaller --block or --patch, another --method, or a larger exemplar"},
+    "repetition": {None: "use a larger exemplar or a smaller --size"},
+}
+
+#: What each flag looks like, in a person's words (``structure`` has one per score that raises it).
+SYMPTOMS = {
+    "garbage": "parts of the output look like nothing in the exemplar",
+    "seams": "visible block edges",
+    "structure": "texture elements broken (cut off or misaligned)",
+    "structure_lost": "washed out: large shapes dissolved into grain",
+    "structure_layout": "the exemplar is not a uniform texture: its layout is lost",
+    "structure_pieces": "elements pieced from parts of different ones",
+    "structure_stairs": "straight edges turned jagged",
+    "verbatim": "a large unchanged copy of the exemplar",
+    "repetition": "the same part of the exemplar repeats visibly",
 }
 
 
@@ -716,31 +732,86 @@ def _remedy(flag: str, method: str | None) -> str:
     return options.get(method, options[None])
 
 
-def describe_flags(flags: dict, scores: dict | None = None, *, method: str | None = None) -> str:
-    """One line for the CLI warning: what was measured and what to try; ``""`` when nothing is flagged.
+def _structure_kind(s: dict) -> str:
+    """Which of the structure scores raised the flag: the key of its symptom in SYMPTOMS."""
+    ns = s.get("exemplar_nonstationarity")
+    c = s.get("coarse_contrast")
+    if ns is not None and ns > NONSTATIONARY and not s.get("output_fits", 0):
+        return "structure_layout"
+    if c is not None and c < COARSE_CONTRAST:
+        return "structure_lost"
+    limit = FILL_STRUCTURE if s.get("structure_fill") else THRESHOLDS["structure"]
+    if s.get("structure_ratio", 0.0) > limit or s.get("structure_tail", 0.0) > STRUCTURE_TAIL:
+        return "structure"
+    if _pieces_too_small(s):
+        return "structure_pieces"
+    if s.get("staircase_ratio", -1.0) > STAIRCASES:
+        return "structure_stairs"
+    return "structure"
 
-    ``method`` (the result's ``method``) makes the advice name that method's
-    parameters; without it the advice names the options of every method.
-    Each measurement is stated against the exemplar itself (its own pixel
-    steps, its own halves), the yardstick the thresholds use, and only when
+
+def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None = None) -> list[str]:
+    """One short line per raised flag: what is wrong, the flag's name, what to try.
+
+    The lines are for people (at most about 140 characters, no numbers); the
+    measurements behind them are :func:`explain_flags` (``texsynth synth -v``)
+    and ``result.diagnostics["failure_scores"]`` (``--diagnostics``).
+
+    Examples
+    --------
+    >>> warning_lines({"seams": True}, method="quilting")
+    ['visible block edges (seams): try --method graphcut or a larger --block and --overlap']
+    >>> warning_lines({"garbage": False})
+    []
+    """
+    s = scores or {}
+    lines = []
+    for flag in FLAGS:
+        if not flags.get(flag):
+            continue
+        kind = _structure_kind(s) if flag == "structure" else flag
+        remedy = ("crop a part of the exemplar whose halves look alike" if kind == "structure_layout"
+                  else _remedy(flag, method))
+        lines.append(f"{SYMPTOMS[kind]} ({flag}): {remedy}")
+    return lines
+
+
+def describe_flags(flags: dict, scores: dict | None = None, *, method: str | None = None) -> str:
+    """The warning lines of :func:`warning_lines` joined by ``"; "``: ``""`` when nothing is flagged.
+
+    Examples
+    --------
+    >>> describe_flags({"repetition": True, "seams": False})
+    'the same part of the exemplar repeats visibly (repetition): use a larger exemplar or a smaller --size'
+    """
+    return "; ".join(warning_lines(flags, scores, method=method))
+
+
+def explain_flags(flags: dict, scores: dict | None = None) -> str:
+    """The measurements behind each raised flag, against the exemplar itself; ``""`` when nothing is flagged.
+
+    For ``texsynth synth -v`` and reports; the warning a person reads first is
+    :func:`warning_lines`.
+
+    One line per raised flag, ``flag: measurement``. Each measurement is
+    stated against the exemplar itself (its own pixel steps, its own halves),
+    the yardstick the thresholds use, and only when
     it is above the threshold, so the numbers read as "so many times worse".
 
     Examples
     --------
-    >>> print(describe_flags({"garbage": False, "seams": True}, {"seam_ratio": 3.21}))
-    possible failure: visible seams (the steps across the cuts between copies are 3.2x the exemplar's own \
-pixel-to-pixel steps): try a larger block or patch, or graph cut
-    >>> print(describe_flags({"structure": True}, {"coarse_contrast": 0.4}, method="pixel-fast"))
-    possible failure: structure lost (the large shapes keep 40% of the exemplar's contrast: they dissolved \
-into fine grain): try quilting or graph cut with a block or patch of at least one texture element
-    >>> describe_flags({"garbage": False})
+    >>> print(explain_flags({"garbage": False, "seams": True}, {"seam_ratio": 3.21}))
+    seams: the steps across the cuts between copies are 3.2x the exemplar's own pixel-to-pixel steps
+    >>> print(explain_flags({"structure": True}, {"coarse_contrast": 0.4}))
+    structure: the large shapes keep 40% of the exemplar's contrast: they dissolved into fine grain
+    >>> explain_flags({"garbage": False})
     ''
     """
     s = scores or {}
     parts = []
 
     def add(flag, what, detail):
-        parts.append(what + (f" ({detail})" if detail else "") + ": " + _remedy(flag, method))
+        parts.append(f"{flag}: " + (detail or what))
 
     element = "at the size of whole texture elements"
     halves = "than one half of the exemplar matches the other"
@@ -757,10 +828,9 @@ into fine grain): try quilting or graph cut with a block or patch of at least on
         limit = FILL_STRUCTURE if s.get("structure_fill") else THRESHOLDS["structure"]
         ns = s.get("exemplar_nonstationarity")
         if ns is not None and ns > NONSTATIONARY:
-            parts.append(f"structure lost (the exemplar is not stationary: one half of it matches the other "
+            parts.append(f"structure: the exemplar is not stationary: one half of it matches the other "
                          f"{ns:.1f}x worse than random patches of it match, so its large-scale layout, a ramp or "
-                         "a scene, is no texture to repeat): try a stationary part of the exemplar, one whose "
-                         "halves look alike")
+                         "a scene, is no texture to repeat")
         elif c is not None and c < COARSE_CONTRAST:
             add("structure", "structure lost", f"the large shapes keep {100 * c:.0f}% of the exemplar's "
                 "contrast: they dissolved into fine grain")
@@ -792,4 +862,4 @@ into fine grain): try quilting or graph cut with a block or patch of at least on
         r = s.get("repeated_share")
         add("repetition", "repetition", f"{100 * r:.0f}% of the output shows the same recognisable part of "
             "the exemplar two or more times" if r is not None else "")
-    return ("possible failure: " + "; ".join(parts)) if parts else ""
+    return "\n".join(parts)

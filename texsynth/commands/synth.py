@@ -6,7 +6,7 @@ import sys
 
 import numpy as np
 
-from ..clitools import UsageError, add_common, check_output_arg, parse_wh, read_image_arg, warn
+from ..clitools import UsageError, add_common, check_output_arg, parse_wh, read_image_arg, warn, warn_flags
 from ..guided import add_guide_options, guide_inputs
 from ..material_set import add_material_options, material_inputs, read_exemplars, write_image_set
 from ..spec_options import add_method_options, method_params
@@ -75,6 +75,8 @@ def register(subparsers) -> None:
     p.add_argument("--diagnostics", metavar="FILE.json", default=None,
                    help="also write parameters, diagnostics and failure flags to this .json file, atomically "
                         "(default: none)")
+    p.add_argument("-v", "--verbose", action="store_true",
+                   help="with each warning, the measurements behind it (default: off)")
     add_material_options(p)
     add_guide_options(p)
     add_method_options(p, method_specs())
@@ -172,15 +174,19 @@ def run(args) -> int:
     if args.diagnostics:
         from ..io import atomic_write_text
 
+        from synth.detect import explain_flags, warning_lines
+
+        scores = result.diagnostics.get("failure_scores")
         record = {"method": result.method, "params": result.params, "diagnostics": result.diagnostics,
-                  "flags": result.flags, "elapsed": result.elapsed, **material.record(outputs)}
+                  "flags": result.flags,
+                  "warnings": warning_lines(result.flags, scores, method=result.method),
+                  "measurements": explain_flags(result.flags, scores).splitlines(),
+                  "elapsed": result.elapsed, **material.record(outputs)}
         try:
             atomic_write_text(args.diagnostics, json.dumps(record, indent=2, default=_jsonable))
         except OSError as exc:
             raise UsageError(f"--diagnostics {args.diagnostics}: {exc.strerror or exc}") from None
-    from synth.detect import describe_flags
-
-    warn(describe_flags(result.flags, result.diagnostics.get("failure_scores"), method=result.method), quiet=args.quiet)
+    warn_flags(result, quiet=args.quiet, verbose=getattr(args, "verbose", False))
     if not args.quiet:
         extra = f" and {', '.join(str(o) for o in outputs[1:])}" if len(outputs) > 1 else ""
         print(f"wrote {out_path}{extra} ({result.image.shape[1]}x{result.image.shape[0]}, "

@@ -5,7 +5,7 @@ import sys
 
 from synth.spec import GRAPHCUT_TRANSFER, TRANSFER
 
-from ..clitools import add_common, check_output_arg, read_image_arg, warn, write_image_arg
+from ..clitools import add_common, check_output_arg, read_image_arg, warn_flags, write_image_arg
 from ..spec_options import add_method_options, flag_aliases, method_params
 
 #: --method -> the transfer's specification (its options derive from these).
@@ -29,6 +29,8 @@ def register(subparsers) -> None:
     p.add_argument("--guide", required=True, metavar="GUIDE",
                    help="guide image; the output has its size and follows its luminance (required)")
     add_common(p)
+    p.add_argument("-v", "--verbose", action="store_true",
+                   help="with each warning, the measurements behind it (default: off)")
     p.add_argument("--method", choices=tuple(TRANSFER_SPECS), default="quilting",
                    help="quilting (Efros & Freeman) or graphcut (guide term in the placement cost) "
                         "(default: %(default)s)")
@@ -56,9 +58,7 @@ def run(args) -> int:
 
         result = graphcut_transfer(style, guide, **params, **common)
     write_image_arg(args.output, result.image, bit_depth=depth, inputs=inputs)
-    from synth.detect import describe_flags
-
-    warn(describe_flags(result.flags, result.diagnostics.get("failure_scores"), method=result.method), quiet=args.quiet)
+    warn_flags(result, quiet=args.quiet, verbose=getattr(args, "verbose", False))
     if not args.quiet:
         print(f"wrote {args.output} ({result.image.shape[1]}x{result.image.shape[0]}, "
               f"{args.method} transfer, {result.elapsed:.2f} s)", file=sys.stderr)
