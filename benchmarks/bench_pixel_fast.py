@@ -30,7 +30,11 @@ a shared machine:
 Patch coherence: mean over output 7x7 patches of the RMS difference (per
 pixel-channel) to the nearest exemplar patch (``synth.metrics.patch_coherence``);
 completeness: the same from exemplar patches to the nearest output patch
-(``synth.metrics.patch_completeness``), both on their default seeded subsets.
+(``synth.metrics.patch_completeness``), both on their default seeded subsets;
+content-matched: ``synth.metrics.class_matched_quality`` (k = 4 appearance classes of
+the exemplar, each class at the exemplar's share, a missing share charged its
+completeness), and whether each class's output share is within 1.5x of the
+exemplar's wherever the peer's is (``shares``).
 
 Prints tables and writes benchmarks/results/pixel_fast.json; ``--figures DIR``
 also writes the before / after / peer picture strips of the structured cases
@@ -166,6 +170,21 @@ class previous_algorithm:
             setattr(_PF, k, v)
 
 
+def class_quality(out: np.ndarray, ex: np.ndarray) -> dict:
+    """Content-matched coherence and completeness (synth.metrics.class_matched_quality, k = 4)."""
+    from synth.metrics import class_matched_quality
+
+    return class_matched_quality(out, ex, k=4)
+
+
+def shares_ok(ours: dict, peer: dict, factor: float = 1.5) -> bool:
+    """Each class's output share within ``factor`` of the exemplar's wherever the peer's is (issue 23)."""
+    def within(r):
+        return 1 / factor <= r <= factor
+
+    return all(within(o) or not within(p) for o, p in zip(ours["share_ratio"], peer["share_ratio"]))
+
+
 def completeness(out: np.ndarray, ex: np.ndarray, patch: int = 7) -> float:
     from synth.metrics import patch_completeness
     return float(patch_completeness(out, ex, patch=patch)["mean"])
@@ -288,7 +307,7 @@ def main(argv=None) -> int:
     print("\n== pixel-fast (before -> ours) vs the peer; coherence / completeness, lower is better ==")
     print(f"{'exemplar':17s} {'kind':18s} {'size':>12s} {'ours s':>6s} {'peer s':>6s} "
           f"{'speed':>6s} | {'coh bef':>7s} {'ours':>7s} {'peer':>7s} | {'comp bef':>8s} "
-          f"{'ours':>7s} {'peer':>7s} | ok  flags")
+          f"{'ours':>7s} {'peer':>7s} | {'matched':>7s} {'peer':>7s} shares | ok  flags")
     figures: dict[str, tuple] = {}
     for name, kind, file, how, side in cases:
         ex, note = load_case(shared, file, how)
@@ -307,13 +326,18 @@ def main(argv=None) -> int:
                "ours_completeness": completeness(res.image, ex),
                "before_coherence": coherence(before.image, ex),
                "before_completeness": completeness(before.image, ex),
+               "ours_classes": class_quality(res.image, ex),
                "ours_flags": res.flags, "ours_diagnostics": {
                    k: v for k, v in res.diagnostics.items() if k != "failure_scores"}}
         out = None
         if peer:
             t_peer, out = peer_run(peer, ex, side)
             row.update(peer_s=t_peer, peer_coherence=coherence(out, ex),
-                       peer_completeness=completeness(out, ex), speed_ratio=t_peer / t_ours)
+                       peer_completeness=completeness(out, ex), speed_ratio=t_peer / t_ours,
+                       peer_classes=class_quality(out, ex))
+            row["class_coherence_ratio"] = (row["ours_classes"]["coherence_matched"]
+                                            / row["peer_classes"]["coherence_matched"])
+            row["shares_ok"] = shares_ok(row["ours_classes"], row["peer_classes"])
             row["coherence_ratio"] = row["ours_coherence"] / row["peer_coherence"]
             row["completeness_ratio"] = row["ours_completeness"] / row["peer_completeness"]
             row["no_worse_than_peer"] = bool(row["coherence_ratio"] <= 1.0
@@ -327,11 +351,14 @@ def main(argv=None) -> int:
                   f"{row['before_coherence']:7.4f} {row['ours_coherence']:7.4f} "
                   f"{row['peer_coherence']:7.4f} | {row['before_completeness']:8.4f} "
                   f"{row['ours_completeness']:7.4f} {row['peer_completeness']:7.4f} | "
+                  f"{row['ours_classes']['coherence_matched']:7.4f} "
+                  f"{row['peer_classes']['coherence_matched']:7.4f} {'ok' if row['shares_ok'] else 'NO':>6s} | "
                   f"{'yes' if row['no_worse_than_peer'] else 'NO ':3s}")
         else:
             pc = (f"{'-':>6s} {'-':>6s} | {row['before_coherence']:7.4f} "
                   f"{row['ours_coherence']:7.4f} {'-':>7s} | {row['before_completeness']:8.4f} "
-                  f"{row['ours_completeness']:7.4f} {'-':>7s} | -  ")
+                  f"{row['ours_completeness']:7.4f} {'-':>7s} | "
+                  f"{row['ours_classes']['coherence_matched']:7.4f} {'-':>7s} {'-':>6s} | -  ")
         print(f"{name:17s} {kind:18s} {size:>12s} {t_ours:6.2f} {pc}  {flags}", flush=True)
 
     if args.figures and figures:
@@ -483,13 +510,17 @@ def _finish(report: dict, args, peer) -> int:
                                          for v in [sp[r["exemplar"]]]), default=None),
             "max_coherence_ratio": max(r["coherence_ratio"] for r in main_rows),
             "max_completeness_ratio": max(r["completeness_ratio"] for r in main_rows),
+            "max_class_coherence_ratio": max(r["class_coherence_ratio"] for r in main_rows),
+            "shares_not_ok": [r["exemplar"] for r in main_rows if not r["shares_ok"]],
             "worse_than_peer": worse,
         }
         sm = report["summary"]
         print(f"\nspeed ratio peer/ours: min {sm['min_speed_ratio_512'] or float('nan'):.1f}x at 512, "
               f"{sm['min_speed_ratio_1024'] or float('nan'):.1f}x at 1024; ours/peer: coherence max "
-              f"{sm['max_coherence_ratio']:.2f}, completeness max {sm['max_completeness_ratio']:.2f}; "
-              f"worse than the peer on: {', '.join(worse) or 'none'}")
+              f"{sm['max_coherence_ratio']:.2f}, completeness max {sm['max_completeness_ratio']:.2f}, "
+              f"class-matched coherence max {sm['max_class_coherence_ratio']:.2f}; worse than the peer on: "
+              f"{', '.join(worse) or 'none'}; class shares off (> 1.5x where the peer's are not) on: "
+              f"{', '.join(sm['shares_not_ok']) or 'none'}")
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(report, indent=2))

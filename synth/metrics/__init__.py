@@ -53,6 +53,7 @@ import numpy as np
 from ._checks import _pair
 from .patches import (COHERENCE_QUERIES, COMPLETENESS_QUERIES, _gather, _grid,  # noqa: F401 (detect)
                       _nearest_rms, _nearest_ssd, _patch_view, patch_coherence, patch_completeness)
+from .classes import class_matched_quality, content_classes
 from .provenance import copy_components, copy_statistics, seam_visibility
 from .statistics import (GLCM_PROPERTIES, glcm_distance, glcm_properties, histogram_distance,
                          lbp_distance, luminance, wrap_seam_ratio)
@@ -60,6 +61,8 @@ from .statistics import (GLCM_PROPERTIES, glcm_distance, glcm_properties, histog
 __all__ = [
     "patch_coherence",
     "patch_completeness",
+    "class_matched_quality",
+    "content_classes",
     "copy_statistics",
     "copy_components",
     "seam_visibility",
