@@ -110,7 +110,7 @@ structure_ratio, structure_tail, coarse_contrast
     halves explain each other (the ratios above stay low); or when the
     output's copies are smaller than the exemplar's elements and its copies
     can be recognised (``piece_ratio`` < ``PIECES``, 1, and
-    ``recognisability`` >= :data:`synth.detect.visibility.SEEN`): each element is
+    ``recognisability`` >= ``PIECES_SEEN``, 0.3, distinct elements, not soft smoke): each element is
     then pieced together from parts of different ones, while every piece is
     real content and the coarse patches stay close to the exemplar's (slats
     cut into 6 px pieces of grain, a brick corner rebuilt from smaller
@@ -184,7 +184,7 @@ from .. import metrics as _m
 from .pieces import correlation_width, piece_distance
 from .staircases import staircase_scores
 from .structure import WINDOW, WINDOWS, downscale, matched_factor, sample_windows, structure_scores
-from .visibility import SEEN, large_copy_share, recognisability, visibility_factor
+from .visibility import large_copy_share, recognisability, visibility_factor
 
 __all__ = ["FLAGS", "THRESHOLDS", "describe_flags", "detect_failures", "explain_flags", "failure_scores",
            "flags_from_scores", "warning_lines"]
@@ -216,12 +216,17 @@ NONSTATIONARY = 1.0
 #: piece_ratio (side of the output's copy pieces over the exemplar's correlation width,
 #: synth.detect.pieces) below which its elements are assembled from pieces of different elements.
 #: 1 from the definition (pieces smaller than an element); judged for recognisable
-#: exemplars only (recognisability >= synth.detect.visibility.SEEN): small copies of grain look like grain.
+#: exemplars only (recognisability >= PIECES_SEEN): small copies of grain look like grain.
 PIECES = 1.0
 #: staircase_ratio (the output's edge length in staircases over the exemplar's in short steps of
 #: any kind, synth.detect.staircases) above which straight edges turned wavy; judged only for an exemplar
 #: whose edges are straight. 1 from the definition (staircases are made of short steps).
 STAIRCASES = 1.0
+#: Recognisability from which pieces smaller than an element are seen as broken elements
+#: (the piece rule of ``structure``): above soft content such as smoke (0.20, whose blobs cut
+#: along good seams still read as smoke at 1024) and grain, below the parquet slats (0.38), a brick
+#: corner (0.43) and a photo crop (0.53). Set on the calibration half of benchmarks/bench_verdicts.py.
+PIECES_SEEN = 0.3
 #: Coarse contrast of the output below this share of the exemplar's: structure dissolved.
 COARSE_CONTRAST = 0.75
 #: Exemplars whose coarse contrast is under this share of their contrast have no
@@ -603,9 +608,9 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
 
 
 def _pieces_too_small(scores: dict) -> bool:
-    """Copies smaller than the exemplar's elements, of an exemplar whose copies can be recognised."""
+    """Copies smaller than the exemplar's elements, of an exemplar whose elements are distinct."""
     ratio = scores.get("piece_ratio", -1.0)
-    return bool(0.0 <= ratio < PIECES and scores.get("recognisability", 0.0) >= SEEN)
+    return bool(0.0 <= ratio < PIECES and scores.get("recognisability", 0.0) >= PIECES_SEEN)
 
 
 def flags_from_scores(scores: dict) -> dict:

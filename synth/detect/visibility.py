@@ -33,7 +33,11 @@ recognisability: a quarter of a 64 px wall repeated is seen, a few bricks
 repeated are not) and shrinking or growing as ``1 / recognisability**2``
 (the detectability of a pattern grows with contrast x sqrt(area), so the area
 needed grows as 1 / contrast^2), never
-under ``SMALLEST_LARGE`` of the exemplar area.
+under ``SMALLEST_LARGE`` of the exemplar area, and never over ``LATTICE_SHARE`` for content
+recognisable at ``LATTICE_SEEN`` or more: copies of half the exemplar or more, shown twice or
+more, make a lattice a person sees at once in any content but grain and noise (a 4x4 tiling of
+the 512 px brick photo, recognisability 0.14, whose area law alone asks for copies larger than
+the exemplar itself).
 
 References
 ----------
@@ -46,7 +50,8 @@ from __future__ import annotations
 
 from .structure import SCALES, exemplar_structure
 
-__all__ = ["REPEAT_AT", "SEEN", "large_copy_share", "recognisability", "visibility_factor"]
+__all__ = ["LATTICE_SEEN", "LATTICE_SHARE", "REPEAT_AT", "SEEN", "large_copy_share", "recognisability",
+           "visibility_factor"]
 
 #: Recognisability at which a copy is fully recognisable: between a brick wall (0.26),
 #: whose verbatim copy is seen, and a regular wall of stone blocks (0.14) or fine grain
@@ -58,6 +63,10 @@ LARGE_COPY = 0.25
 REPEAT_AT = 0.3
 #: The smallest large copy, as a share of the exemplar area, however recognisable.
 SMALLEST_LARGE = 1.0 / 16.0
+#: The largest large copy, as a share of the exemplar area, for content recognisable at
+#: ``LATTICE_SEEN`` or more (between white noise and fine leather, 0.05, and the brick photo, 0.14).
+LATTICE_SHARE = 0.5
+LATTICE_SEEN = 0.1
 
 
 def recognisability(ex) -> float:
@@ -97,4 +106,5 @@ def large_copy_share(r: float) -> float:
     # Capped so that the number stays JSON-safe; no copy is a million exemplars large.
     if r <= 0:
         return 1e6
-    return float(min(1e6, max(SMALLEST_LARGE, LARGE_COPY * (REPEAT_AT / r) ** 2)))
+    share = min(1e6, max(SMALLEST_LARGE, LARGE_COPY * (REPEAT_AT / r) ** 2))
+    return float(min(share, LATTICE_SHARE) if r >= LATTICE_SEEN else share)

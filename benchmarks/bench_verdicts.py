@@ -1,0 +1,284 @@
+"""The flags against a person's verdicts at production sizes: a confusion table per flag on both halves.
+
+The cases are ``benchmarks/verdict_cases.py``'s (1024 and 2048 outputs, every
+method, the Rust peer, procedural failures), made once and cached; the labels
+(``benchmarks/verdict_labels.json``) were given by eye from each output shrunk
+and at 1:1 (``--sheets DIR`` writes the pictures they were judged from, and
+``--contact docs/verdicts.png`` the gallery of docs/verdicts.md). The
+exemplars are split into two halves (``HALVES``): the thresholds were set on
+the calibration half, and the held-out half reports precision and recall.
+
+A labelled failure class maps to the flag that should see it
+(``EXPECTED``); ``clean`` means no flag. Per flag, on each half: true and false
+positives, false negatives, true negatives, precision and recall; and the share
+of clean outputs with no flag at all.
+
+    python benchmarks/bench_verdicts.py [--cache DIR] [--rescore] [--sheets DIR] [--contact PNG]
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+import verdict_cases as vc  # noqa: E402
+
+import synth.detect as D  # noqa: E402
+
+LABELS = ROOT / "benchmarks" / "verdict_labels.json"
+RESULTS = ROOT / "benchmarks" / "results" / "verdicts.json"
+
+#: Failure class (as labelled) -> the flag that should raise it.
+EXPECTED = {
+    "seams": "seams",            # straight or blocky seams, visible block edges
+    "broken": "structure",       # broken elements: cut off, misaligned, jogging courses
+    "washed": "structure",       # washed out / dissolved
+    "verbatim": "verbatim",      # a large unchanged copy
+    "lattice": "repetition",     # a visible repeat lattice
+    "garbage": "garbage",        # content the exemplar does not have
+}
+
+
+def half_of(exemplar: str) -> str:
+    """``calibration`` or ``held-out``: a fixed split of the exemplars (by a hash of the name)."""
+    return "calibration" if hashlib.sha1(exemplar.encode()).digest()[0] % 2 == 0 else "held-out"
+
+
+def load_labels() -> dict:
+    return json.loads(LABELS.read_text()) if LABELS.is_file() else {}
+
+
+def _scores_version() -> str:
+    """A key of the detector code: cached scores are recomputed when it changes."""
+    h = hashlib.sha1()
+    for p in sorted((ROOT / "synth" / "detect").glob("*.py")) + [ROOT / "synth" / "metrics" / "provenance.py"]:
+        h.update(p.read_bytes())
+    return h.hexdigest()[:12]
+
+
+def score_all(cache: Path, rescore: bool) -> dict:
+    """Failure scores and detector seconds of every cached case (themselves cached in ``cache``)."""
+    exs = vc.exemplars()
+    store = cache / "scores.json"
+    version = _scores_version()
+    old = json.loads(store.read_text()) if store.is_file() else {}
+    if old.get("version") != version or rescore:
+        old = {"version": version, "cases": {}}
+    out = old["cases"]
+    for case in vc.cases():
+        if case["id"] in out or case["exemplar"] not in exs:
+            continue
+        r = vc.load(cache, case)
+        if r is None:
+            continue
+        ex = exs[case["exemplar"]]
+        t = time.perf_counter()
+        s = D.failure_scores(r, ex, blended=bool(r.params.get("blended", False)))
+        out[case["id"]] = {"scores": s, "detect_seconds": time.perf_counter() - t,
+                           "synth_seconds": r.elapsed}
+        store.write_text(json.dumps(old))
+    return out
+
+
+def confusion(rows: list[dict]) -> dict:
+    """Per flag: tp, fp, fn, tn, precision, recall; ``clean_quiet``: clean outputs with no flag."""
+    table = {}
+    for flag in D.FLAGS:
+        tp = fp = fn = tn = 0
+        for r in rows:
+            want = flag in r["expected"]
+            got = r["flags"][flag]
+            tp += want and got
+            fp += got and not want
+            fn += want and not got
+            tn += not want and not got
+        table[flag] = {"tp": tp, "fp": fp, "fn": fn, "tn": tn,
+                       "precision": tp / (tp + fp) if tp + fp else None,
+                       "recall": tp / (tp + fn) if tp + fn else None}
+    clean = [r for r in rows if not r["expected"]]
+    failed = [r for r in rows if r["expected"]]
+    table["clean_quiet"] = (sum(not any(r["flags"].values()) for r in clean), len(clean))
+    table["failures_seen"] = (sum(all(r["flags"][f] for f in r["expected"]) for r in failed), len(failed))
+    return table
+
+
+def print_confusion(name: str, t: dict) -> None:
+    def pct(v):
+        return "   -" if v is None else f"{100 * v:3.0f}%"
+
+    print(f"\n== {name}: flags against the labels ==")
+    print(f"{'flag':11s} {'TP':>3s} {'FP':>3s} {'FN':>3s} {'TN':>3s}  precision recall")
+    for flag in D.FLAGS:
+        c = t[flag]
+        print(f"{flag:11s} {c['tp']:3d} {c['fp']:3d} {c['fn']:3d} {c['tn']:3d}  {pct(c['precision']):>9s} "
+              f"{pct(c['recall']):>6s}")
+    q, n = t["clean_quiet"]
+    s, m = t["failures_seen"]
+    print(f"clean outputs with no flag: {q}/{n}; failures raised by the right flag(s): {s}/{m}")
+
+
+def _u8(img):
+    a = np.asarray(img, np.float32)
+    if a.ndim == 2 or a.shape[2] == 1:
+        a = np.repeat(a.reshape(a.shape[0], a.shape[1], 1), 3, -1)
+    return (np.clip(a[..., :3], 0, 1) * 255 + 0.5).astype(np.uint8)
+
+
+def panels(img, side: int):
+    """The output shrunk to ``side`` and a 1:1 ``side`` crop from its centre."""
+    import cv2
+
+    a = _u8(img)
+    small = cv2.resize(a, (side, side), interpolation=cv2.INTER_AREA)
+    y, x = (a.shape[0] - side) // 2, (a.shape[1] - side) // 2
+    return small, a[y:y + side, x:x + side]
+
+
+def write_sheets(folder: Path, cache: Path, ids: list[str], side: int = 400, per: int = 4) -> None:
+    """Labelling pictures: ``per`` cases a sheet, each shrunk and at 1:1 side by side."""
+    import cv2
+
+    folder.mkdir(parents=True, exist_ok=True)
+    by_id = {c["id"]: c for c in vc.cases()}
+    for i in range(0, len(ids), per):
+        rows = []
+        for cid in ids[i:i + per]:
+            r = vc.load(cache, by_id[cid])
+            small, crop = panels(r.image, side)
+            row = np.concatenate([small, np.full((side, 8, 3), 255, np.uint8), crop], 1)
+            bar = np.full((24, row.shape[1], 3), 255, np.uint8)
+            cv2.putText(bar, cid, (4, 17), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1, cv2.LINE_AA)
+            rows.append(np.concatenate([bar, row], 0))
+        cv2.imwrite(str(folder / f"sheet_{i // per:02d}.png"), np.concatenate(rows, 0)[..., ::-1])
+
+
+def write_contact(path: Path, cache: Path, rows: list[dict], side: int = 96, cols: int = 6) -> None:
+    """The gallery: each case shrunk and a 1:1 crop, its number and label under it."""
+    import cv2
+    from figures import save_palette_png
+
+    by_id = {c["id"]: c for c in vc.cases()}
+    cells = []
+    for n, row in enumerate(rows, 1):
+        r = vc.load(cache, by_id[row["id"]])
+        small, crop = panels(r.image, side)
+        pic = np.concatenate([small, np.full((side, 2, 3), 255, np.uint8), crop], 1)
+        bar = np.full((16, pic.shape[1], 3), 255, np.uint8)
+        text = f"{n} " + (",".join(row["label"]) or "clean")
+        cv2.putText(bar, text[:30], (2, 12), cv2.FONT_HERSHEY_SIMPLEX, 0.38, (0, 0, 0), 1, cv2.LINE_AA)
+        cell = np.concatenate([pic, bar], 0)
+        cells.append(np.pad(cell, ((2, 2), (2, 2), (0, 0)), constant_values=255))
+    while len(cells) % cols:
+        cells.append(np.full_like(cells[0], 255))
+    grid = np.concatenate([np.concatenate(cells[i:i + cols], 1) for i in range(0, len(cells), cols)], 0)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    save_palette_png(path, grid)
+
+
+def write_docs(path: Path, report: dict, contact: str | None) -> None:
+    """docs/verdicts.md (MyST Markdown): how the set was made, the confusion tables, every case and its label."""
+    def pct(v):
+        return "-" if v is None else f"{100 * v:.0f}%"
+
+    lines = ["# Verdicts at production sizes: the labelled set behind the flags", "",
+             "Every result carries failure flags (`synth.detect`), and `texsynth synth` prints one warning line",
+             "for each. This page is the labelled set they were calibrated on: outputs at 1024 and 2048",
+             "(tileable and not) of graph cut, quilting, pixel-fast and the Rust peer (`texture-synthesis`,",
+             "which records no provenance, so only its image is judged), and procedural failures (blocks pasted",
+             "without a cut, n x n repeats of the exemplar, blurred and foreign outputs), from scikit-image's",
+             "photos, `../shared` textures and material colour maps and a generated smoke exemplar.",
+             "Each was labelled by eye, shrunk and at 1:1, with the failure classes a person sees:",
+             "`seams` (straight or blocky seams), `broken` (broken elements), `verbatim` (a large unchanged copy),",
+             "`lattice` (a visible repeat lattice), `washed` (washed out / dissolved), `garbage`, or clean.",
+             "", "Made by `benchmarks/verdict_cases.py` (cached), judged by `benchmarks/bench_verdicts.py`;",
+             "labels in `benchmarks/verdict_labels.json`. A label maps to the flag that should raise it:",
+             "seams -> `seams`, broken and washed -> `structure`, verbatim -> `verbatim`, lattice -> `repetition`,",
+             "garbage -> `garbage`. The exemplars are split in two halves by a hash of their name",
+             "(`half_of`): thresholds were set on the calibration half; the held-out half reports.", ""]
+    for half, h in report["halves"].items():
+        t = h["confusion"]
+        exs = sorted({r["exemplar"] for r in report["rows"] if r["half"] == half})
+        lines += [f"## {half.capitalize()} half: {len(h['cases'])} cases", "",
+                  f"Exemplars: {', '.join(exs)}.", "",
+                  "| flag | TP | FP | FN | TN | precision | recall |", "|---|---:|---:|---:|---:|---:|---:|"]
+        for flag in D.FLAGS:
+            c = t[flag]
+            lines.append(f"| {flag} | {c['tp']} | {c['fp']} | {c['fn']} | {c['tn']} | {pct(c['precision'])} "
+                         f"| {pct(c['recall'])} |")
+        q, n = t["clean_quiet"]
+        f, m = t["failures_seen"]
+        lines += ["", f"Clean outputs with no flag: {q} of {n}; labelled failures raised by the right flag(s): "
+                  f"{f} of {m}.", ""]
+    lines += ["## The cases", ""]
+    if contact:
+        lines += [f"![Each case shrunk (left) and a 1:1 crop from its centre (right), numbered as below]({contact})",
+                  ""]
+    lines += ["| # | case | half | label | flags raised | note |", "|---:|---|---|---|---|---|"]
+    for n, r in enumerate(report["rows"], 1):
+        raised = ", ".join(f for f in D.FLAGS if r["flags"][f]) or "-"
+        lines.append(f"| {n} | `{r['id']}` | {r['half']} | {', '.join(r['label']) or 'clean'} | {raised} "
+                     f"| {r['note']} |")
+    path.write_text("\n".join(lines) + "\n")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--cache", type=Path, default=vc.CACHE, help="the cases' cache (default: %(default)s)")
+    ap.add_argument("--rescore", action="store_true", help="recompute every case's scores (default: off)")
+    ap.add_argument("--sheets", type=Path, default=None, help="write labelling pictures here (default: none)")
+    ap.add_argument("--unlabelled", action="store_true", help="with --sheets: only cases without a label")
+    ap.add_argument("--contact", type=Path, default=None, help="write the gallery PNG here (default: none)")
+    ap.add_argument("--docs", type=Path, default=None, help="write the MyST page here (default: none)")
+    ap.add_argument("--json", type=Path, default=RESULTS, help="results JSON (default: %(default)s)")
+    args = ap.parse_args(argv)
+    labels = load_labels()
+    scored = score_all(args.cache, args.rescore)
+    if args.sheets:
+        ids = [c["id"] for c in vc.cases() if c["id"] in scored and not (args.unlabelled and c["id"] in labels)]
+        write_sheets(args.sheets, args.cache, ids)
+    rows = []
+    print(f"{'case':44s} {'half':11s} {'label':18s} {'flags':28s} {'det s':>6s} {'syn s':>6s}")
+    for case in vc.cases():
+        cid = case["id"]
+        if cid not in scored or cid not in labels:
+            continue
+        s = scored[cid]["scores"]
+        flags = D.flags_from_scores(s)
+        label = labels[cid]["label"]
+        row = {"id": cid, "exemplar": case["exemplar"], "half": half_of(case["exemplar"]), "label": label,
+               "expected": sorted({EXPECTED[x] for x in label}), "flags": flags,
+               "note": labels[cid].get("note", ""), "detect_seconds": scored[cid]["detect_seconds"],
+               "synth_seconds": scored[cid]["synth_seconds"]}
+        rows.append(row)
+        raised = ",".join(f for f in D.FLAGS if flags[f]) or "-"
+        print(f"{cid:44s} {row['half']:11s} {','.join(label) or 'clean':18s} {raised:28s} "
+              f"{row['detect_seconds']:6.1f} {row['synth_seconds']:6.1f}")
+    report = {"labelled": len(rows), "halves": {}}
+    for half in ("calibration", "held-out"):
+        sub = [r for r in rows if r["half"] == half]
+        t = confusion(sub)
+        report["halves"][half] = {"cases": [r["id"] for r in sub], "confusion": t}
+        print_confusion(f"{half} half ({len(sub)} cases, exemplars "
+                        f"{', '.join(sorted({r['exemplar'] for r in sub}))})", t)
+    report["rows"] = rows
+    if args.contact:
+        write_contact(args.contact, args.cache, rows)
+    if args.docs:
+        write_docs(args.docs, report, args.contact.name if args.contact else None)
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(report, indent=2, default=str))
+    print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,86 @@
+"""The flags at production sizes (issue 23): the cases benchmarks/bench_verdicts.py calibrated them on.
+
+The clean 1024 photo syntheses take minutes on the shared 2-core machine, so they are
+``slow`` tests, run with ``TEXSYNTH_SLOW=1`` (or ``-m slow``); the rest is cheap (no synthesis).
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+from scipy.ndimage import gaussian_filter
+from skimage import data
+
+import synth
+from synth import detect as D
+from synth.result import SynthesisResult
+
+slow = pytest.mark.skipif(not os.environ.get("TEXSYNTH_SLOW"), reason="slow: set TEXSYNTH_SLOW=1")
+
+
+def _photo(name: str) -> np.ndarray:
+    return getattr(data, name)().astype(np.float32) / 255
+
+
+def _smoke(n: int = 256, seed: int = 5) -> np.ndarray:
+    """Soft red masses (blurred noise at three scales), as in benchmarks/verdict_cases.py."""
+    rng = np.random.default_rng(seed)
+    f = sum(gaussian_filter(rng.standard_normal((n, n)), s, mode="wrap") * s for s in (4, 10, 24))
+    a = 1 / (1 + np.exp(-1.6 * (f - f.mean()) / f.std()))
+    return np.dstack([0.1 + 0.8 * a, 0.08 + 0.25 * a ** 2, 0.1 + 0.1 * a]).clip(0, 1).astype(np.float32)
+
+
+def _blocks(ex: np.ndarray, side: int, block: int, seed: int = 0) -> SynthesisResult:
+    """Random exemplar blocks side by side, no overlap and no cut: straight block edges."""
+    rng = np.random.default_rng(seed)
+    h, w = ex.shape[:2]
+    img = np.zeros((side, side) + ex.shape[2:], np.float32)
+    src = np.zeros((side, side, 2), np.int32)
+    for y in range(0, side, block):
+        for x in range(0, side, block):
+            sy, sx = int(rng.integers(0, h - block + 1)), int(rng.integers(0, w - block + 1))
+            img[y:y + block, x:x + block] = ex[sy:sy + block, sx:sx + block]
+            src[y:y + block, x:x + block] = np.stack(np.mgrid[sy:sy + block, sx:sx + block], -1)
+    return SynthesisResult(img, src, "blocks")
+
+
+def _repeat(ex: np.ndarray, n: int) -> SynthesisResult:
+    h, w = ex.shape[:2]
+    yy, xx = np.mgrid[0:n * h, 0:n * w]
+    img = np.tile(ex, (n, n) + (1,) * (ex.ndim - 2))
+    return SynthesisResult(img, np.stack([yy % h, xx % w], -1).astype(np.int32), "tile")
+
+
+@pytest.mark.parametrize("block", [64, 128])
+def test_straight_block_edges_in_soft_content_raise_seams(block):
+    ex = _smoke()
+    flags = D.detect_failures(_blocks(ex, 1024, block), ex)
+    assert flags["seams"], flags
+
+
+@pytest.mark.parametrize("photo", ["brick", "grass"])
+def test_a_4x4_repeat_of_a_512_exemplar_at_2048_raises_repetition(photo):
+    # The brick photo's content is little recognisable (0.14), so its copies counted as large
+    # only above 1.15 exemplars: a 4x4 tiling was never a lattice (synth.detect.visibility.LATTICE_SHARE).
+    ex = _photo(photo)
+    r = _repeat(ex, 4)
+    assert r.image.shape[:2] == (2048, 2048)
+    flags = D.detect_failures(r, ex)
+    assert flags["repetition"], r.diagnostics if hasattr(r, "diagnostics") else flags
+
+
+def test_a_repeat_of_white_noise_stays_unflagged():
+    # The lattice rule is for content a person can recognise: tiled noise reads as noise.
+    ex = np.random.default_rng(0).random((128, 128), dtype=np.float32)
+    assert not D.detect_failures(_repeat(ex, 4), ex)["repetition"]
+
+
+@slow
+@pytest.mark.slow
+@pytest.mark.parametrize("photo", ["grass", "gravel"])
+@pytest.mark.parametrize("method", ["graphcut", "quilting", "pixel-fast"])
+def test_a_clean_photo_synthesis_at_1024_raises_no_flag(photo, method):
+    ex = _photo(photo)
+    r = synth.synthesize(ex, (1024, 1024), method=method, seed=1)
+    assert not any(r.flags.values()), {k: v for k, v in r.flags.items() if v}
