@@ -11,7 +11,10 @@ straight, so only the exemplar is read (``stairs s``), and against a 128 px chec
 edges are, so the output's windows are read too (``stairs full s``, its cost when it judges).
 Prints a table and writes benchmarks/results/bench_detect.json.
 
-    python benchmarks/bench_detect.py [--sizes 1024 2048] [--methods quilting graphcut pixel-fast]
+With ``--photo NAME`` the exemplar is a 512 px scikit-image photo (grass, gravel, brick), the
+production case, where the structure scores judge the output downscaled 4x.
+
+    python benchmarks/bench_detect.py [--sizes 1024 2048] [--methods quilting graphcut pixel-fast] [--photo grass]
 """
 from __future__ import annotations
 
@@ -38,9 +41,20 @@ def main(argv=None) -> int:
                     help="output sides (default: %(default)s)")
     ap.add_argument("--methods", nargs="+", default=["quilting", "graphcut", "pixel-fast"],
                     help="methods (default: %(default)s)")
+    ap.add_argument("--photo", default=None, help="a 512 px scikit-image photo as the exemplar "
+                    "(default: none, the 128 px pebbles)")
+    ap.add_argument("--json", type=Path, default=ROOT / "benchmarks" / "results" / "bench_detect.json",
+                    help="output JSON (default: %(default)s)")
     args = ap.parse_args(argv)
-    ex = np.ascontiguousarray(np.tile(load_sample("pebbles"), (2, 2, 1))[:128, :128])
-    yy, xx = np.mgrid[0:128, 0:128]
+    if args.photo:
+        import skimage.data
+
+        g = getattr(skimage.data, args.photo)().astype(np.float32) / 255
+        ex = np.ascontiguousarray(np.repeat(g[..., None], 3, -1))
+    else:
+        ex = np.ascontiguousarray(np.tile(load_sample("pebbles"), (2, 2, 1))[:128, :128])
+    n = ex.shape[0]
+    yy, xx = np.mgrid[0:n, 0:n]
     checker = np.repeat((((yy // 8 + xx // 8) % 2) * 0.6 + 0.2)[..., None], ex.shape[2], -1).astype(np.float32)
     rows = []
     # One small run first, so that one-time imports (scikit-image's labelling, cv2) are not timed.
@@ -73,13 +87,11 @@ def main(argv=None) -> int:
                          "staircases_s": stairs[0], "staircases_full_s": stairs[1]})
             print(f"{method:11s} {side:5d} {syn:11.2f} {det:9.2f} {det / (syn + det):6.1%} {st:11.2f} "
                   f"{pc:8.3f} {stairs[0]:8.3f} {stairs[1]:13.3f}")
-    print("share = detect / (synthesis + detect); exemplar 128x128 RGB (pebbles, tiled); one run each, "
-          "after a warm-up run")
-    out = ROOT / "benchmarks" / "results"
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_detect.json").write_text(json.dumps({"rows": rows, "thresholds": detect.THRESHOLDS},
-                                                      indent=2))
-    print(f"wrote {out / 'bench_detect.json'}")
+    what = f"{args.photo} {n}x{n} (scikit-image, grey as RGB)" if args.photo else "128x128 RGB (pebbles, tiled)"
+    print(f"share = detect / (synthesis + detect); exemplar {what}; one run each, after a warm-up run")
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps({"exemplar": what, "rows": rows, "thresholds": detect.THRESHOLDS}, indent=2))
+    print(f"wrote {args.json}")
     return 0
 
 

@@ -18,11 +18,11 @@ def finish(result: SynthesisResult, exemplar, started: float, *, judged_source=N
     provenance before a seam blend (Poisson or feathering), whose blended pixels
     have no single source; the seams are then judged on the blended image along
     that cut (``detect_failures(..., blended=True)``). ``progress``: a bar of its
-    own (seconds at 4096x4096).
+    own (seconds at 4096x4096), shown once the detectors have taken a second.
     """
     t = time.perf_counter()
     judged = result if judged_source is None else dataclasses.replace(result, source=judged_source)
-    with progress_bar(detect.SCORE_STEPS, "checking for failures", progress) as bar:
+    with progress_bar(detect.SCORE_STEPS, "checking for failures", progress, delay=1.0) as bar:
         # Looked up at call time, so tests and benchmarks can time the method alone.
         result.flags = detect.detect_failures(judged, exemplar, blended=judged_source is not None,
                                               progress=bar)

@@ -588,8 +588,9 @@ def test_failure_check_has_its_own_progress_bar(monkeypatch):
     bars = []
 
     class Bar:
-        def __init__(self, total, desc, enabled):
+        def __init__(self, total, desc, enabled, delay=0.0):
             self.total, self.desc, self.enabled, self.n = total, desc, enabled, 0
+            self.delay = delay
             bars.append(self)
 
         def update(self, k):
@@ -607,6 +608,7 @@ def test_failure_check_has_its_own_progress_bar(monkeypatch):
         synth.quilt(ex, 48, block=12, seed=0, progress=progress)
         bar = bars[-1]
         assert bar.enabled is progress and bar.n == bar.total == D.SCORE_STEPS
+        assert bar.delay == 1.0  # shown only once the detectors take more than a second (issue 23)
     # Without provenance the seam and copy groups are skipped, and the bar still ends full.
     r = synth.quilt(ex, 48, block=12, seed=0)
     r.source = None

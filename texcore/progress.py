@@ -6,9 +6,14 @@ import sys
 from tqdm import tqdm
 
 
-def progress_bar(total: int | None, desc: str, enabled: bool):
-    """A tqdm bar on stderr; disabled unless ``enabled`` and stderr is a terminal."""
+def progress_bar(total: int | None, desc: str, enabled: bool, *, delay: float = 0.0):
+    """A tqdm bar on stderr; disabled unless ``enabled`` and stderr is a terminal.
+
+    ``delay``: seconds before the bar appears, so that a step that is usually quick
+    shows nothing and a slow one still shows its progress.
+    """
     return tqdm(
+        delay=delay,
         total=total,
         desc=desc,
         file=sys.stderr,

@@ -79,6 +79,7 @@ from __future__ import annotations
 
 import math
 
+import cv2
 import numpy as np
 
 from texcore.cache import BoundedCache, content_key
@@ -314,6 +315,11 @@ def downscale(img: np.ndarray, f: int) -> np.ndarray:
     if f == 1:
         return img
     h, w = img.shape[0] // f, img.shape[1] // f
+    if img.shape[2] <= 4:
+        # OpenCV's area filter at a whole factor is the block mean too, about 10x faster
+        # than NumPy's strided mean on a 1024 px output (a second of the detectors' time).
+        small = cv2.resize(np.ascontiguousarray(img[:h * f, :w * f]), (w, h), interpolation=cv2.INTER_AREA)
+        return small.reshape(h, w, img.shape[2]).astype(np.float32, copy=False)
     return area_resize(img[:h * f, :w * f], h, w)
 
 
