@@ -37,7 +37,10 @@ seam_ratio
     mismatch only), keeps it.
     1 means seams as faint as the texture's own pixel-to-pixel steps, which is
     what a seam routed where the copies agree (graph cut, minimum-error
-    boundary cut, pixel-by-pixel matching) achieves. Flagged above ``1.5``, with
+    boundary cut, pixel-by-pixel matching) achieves. Flagged above ``1.5`` (kept
+    by the production-size calibration of issue 23: straight block edges start
+    at 2.2 there, but small outputs of patch 6 graph cut on brick, whose seams are
+    plain, score 1.5-2; its one false alarm is quilting on soft smoke, 1.73), with
     at least ``MIN_SEAM_EDGES`` seam edges: steps half as large again as the
     texture's own, lined up along a seam, which the eye picks out easily (line
     contrast thresholds are a few percent). In a Gaussian model of the texture
@@ -55,7 +58,10 @@ verbatim_share
     w // 2 from the border are candidates, so complete lock-in with
     window=23 on a 64x64 exemplar copies all of a region of about 42x42
     (under half the exemplar), which must count as 1, not 0.43.
-    Flagged when ``verbatim_visible`` (below) exceeds ``0.5``: more than half
+    Flagged when ``verbatim_visible`` (below) exceeds ``0.8`` (0.5 until the
+    production-size calibration: clean 1024 px outputs of 256-512 px exemplars,
+    quilting and pixel-fast, keep copies of up to 0.65 of the exemplar, which
+    no one sees in an output four times its area): most
     of a recognisable exemplar (or of the output) reproduced as one piece,
     unless the output fits inside that exemplar region (``output_fits``): a
     copy is then the expected answer. Patch methods use patches of at most about half the
@@ -196,14 +202,17 @@ FLAGS = ("garbage", "seams", "structure", "verbatim", "repetition")
 THRESHOLDS = {
     "garbage": 2.0,       # garbage_ratio
     "seams": 1.5,         # seam_ratio
-    "verbatim": 0.5,      # verbatim_visible
+    "verbatim": 0.8,      # verbatim_visible (0.5 before it)
     "repetition": 0.5,    # repeated_share (large = recognisable copies only)
     "structure": 1.0,     # structure_ratio (coarse coherence / completeness)
 }
 #: Tail (97th percentile, synth.detect.structure.TAIL_PERCENTILE) of the coarse coherence, over
 #: the held-out mean, above which structure is broken: good photo outputs reach 1.16
 #: (quilting on grass), broken brick and stone-wall outputs start at 1.34.
-STRUCTURE_TAIL = 1.25
+#: Set on the calibration half of benchmarks/bench_verdicts.py (1024 px outputs of 256-512 px
+#: exemplars): clean outputs reach 1.30 (graph cut on a brick-wall material), broken ones start at
+#: 1.41 (blocks of that wall, stone blocks cut into slivers); 1.25 before, from 128 px cases.
+STRUCTURE_TAIL = 1.35
 #: Hole filling: mean coarse coherence ratio above which the fill's structure is
 #: broken. A fill is judged against unseen known content (the true hidden pixels
 #: score 0.5-1.05 on brick, grass and gravel), not against the copies a synthesis
