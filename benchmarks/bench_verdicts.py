@@ -71,8 +71,11 @@ def score_all(cache: Path, rescore: bool) -> dict:
     store = cache / "scores.json"
     version = _scores_version()
     old = json.loads(store.read_text()) if store.is_file() else {}
-    if old.get("version") != version or rescore:
+    if rescore or not old:
         old = {"version": version, "cases": {}}
+    elif old.get("version") != version:
+        print(f"note: scores cached by detector code {old.get('version')}, now {version}: "
+              "pass --rescore for the current code's scores")
     out = old["cases"]
     for case in vc.cases():
         if case["id"] in out or case["exemplar"] not in exs:
@@ -203,7 +206,24 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
              "labels in `benchmarks/verdict_labels.json`. A label maps to the flag that should raise it:",
              "seams -> `seams`, broken and washed -> `structure`, verbatim -> `verbatim`, lattice -> `repetition`,",
              "garbage -> `garbage`. The exemplars are split in two halves by a hash of their name",
-             "(`half_of`): thresholds were set on the calibration half; the held-out half reports.", ""]
+             "(`half_of`): thresholds were set on the calibration half; the held-out half reports.", "",
+             "## What the calibration half set", "",
+             "Each threshold in the gap between the calibration half's clean outputs and its labelled failures:",
+             "",
+             f"* `structure` tail (`STRUCTURE_TAIL`) {D.STRUCTURE_TAIL} (was 1.25): clean 1024 px outputs reach 1.30,",
+             "  broken ones start at 1.41;",
+             f"* `structure` coarse contrast (`COARSE_CONTRAST`) {D.COARSE_CONTRAST} (was 0.75): blurred outputs keep",
+             "  0.52-0.53, clean outputs of a material with one rare bright plank that they leave out 0.68-0.72;",
+             f"* `structure` piece rule for recognisability >= `PIECES_SEEN` {D.PIECES_SEEN} (was 0.2): soft smoke",
+             "  (0.20) cut along good seams reads as smoke;",
+             f"* `verbatim` {D.THRESHOLDS['verbatim']} (was 0.5): clean outputs four times the exemplar's area keep",
+             "  copies of up to 0.65 of it, which nobody sees;",
+             "* `repetition`: a copy of half the exemplar or more counts as large for any content recognisable",
+             "  at 0.1 or more (`synth.detect.visibility.LATTICE_SHARE`), so a 4x4 repeat of the 512 px brick photo",
+             "  (0.14) is a lattice;",
+             f"* `seams` kept at {D.THRESHOLDS['seams']}: block edges start at 2.2 here, but small outputs of 6 px graph",
+             "  cut patches on brick, plainly seamed, score 1.5-2 (its one false alarm here: quilting on smoke, 1.73).",
+             ""]
     for half, h in report["halves"].items():
         t = h["confusion"]
         exs = sorted({r["exemplar"] for r in report["rows"] if r["half"] == half})

@@ -105,8 +105,11 @@ structure_ratio, structure_tail, coarse_contrast
     reference exceeds ``STRUCTURE_TAIL`` (1.25; seams cover part of the
     output, a few misaligned cuts under a tenth of it, so broken structure
     shows first in the tail: good photo outputs reach 1.16, broken brick and
-    stone-wall outputs start at 1.34); or
-    when the coarse contrast falls under ``COARSE_CONTRAST`` (0.75:
+    stone-wall outputs start at 1.34 at 128-512 px; raised to 1.35 by the
+    production-size calibration, where clean 1024 px outputs reach 1.30 and
+    broken ones start at 1.41, see benchmarks/bench_verdicts.py); or
+    when the coarse contrast falls under ``COARSE_CONTRAST`` (0.6, 0.75 before the
+    production-size calibration:
     structure dissolved into grain); or when the exemplar is not stationary
     (``exemplar_nonstationarity`` > ``NONSTATIONARY``, 1: its halves farther
     apart than random patches of it, as a ramp's are) and the output does
@@ -207,8 +210,7 @@ THRESHOLDS = {
     "structure": 1.0,     # structure_ratio (coarse coherence / completeness)
 }
 #: Tail (97th percentile, synth.detect.structure.TAIL_PERCENTILE) of the coarse coherence, over
-#: the held-out mean, above which structure is broken: good photo outputs reach 1.16
-#: (quilting on grass), broken brick and stone-wall outputs start at 1.34.
+#: the held-out mean, above which structure is broken.
 #: Set on the calibration half of benchmarks/bench_verdicts.py (1024 px outputs of 256-512 px
 #: exemplars): clean outputs reach 1.30 (graph cut on a brick-wall material), broken ones start at
 #: 1.41 (blocks of that wall, stone blocks cut into slivers); 1.25 before, from 128 px cases.
@@ -237,7 +239,10 @@ STAIRCASES = 1.0
 #: corner (0.43) and a photo crop (0.53). Set on the calibration half of benchmarks/bench_verdicts.py.
 PIECES_SEEN = 0.3
 #: Coarse contrast of the output below this share of the exemplar's: structure dissolved.
-COARSE_CONTRAST = 0.75
+#: Set on the calibration half of benchmarks/bench_verdicts.py: blurred (washed-out) 1024 px outputs
+#: of gravel and bark keep 0.52-0.53, clean outputs of a material whose one rare bright plank they
+#: leave out (flesh) 0.68-0.72; 0.75 before, from 128 px cases.
+COARSE_CONTRAST = 0.6
 #: Exemplars whose coarse contrast is under this share of their contrast have no
 #: structure to break (white noise: 1/4 at the 4 px scale).
 STRUCTURE_CONTENT = 0.4
