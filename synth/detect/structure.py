@@ -135,6 +135,11 @@ def _box(img: np.ndarray, s: int) -> np.ndarray:
     return np.stack(chans, axis=-1)[:img.shape[0] - s + 1, :img.shape[1] - s + 1]
 
 
+def _box_shape(shape, s: int) -> tuple:
+    """The shape :func:`_box` gives, without filtering."""
+    return (shape[0] - s + 1, shape[1] - s + 1) if s > 1 else tuple(shape[:2])
+
+
 def sample_windows(shape, side: int, k: int, rng):
     """``(y, x, h, w)`` of k seeded side x side windows of an image: the central one first.
 
@@ -214,12 +219,16 @@ def _std(img: np.ndarray) -> float:
     return float(np.sqrt(img.reshape(-1, img.shape[-1]).var(axis=0).mean())) if img.size else 0.0
 
 
-def exemplar_structure(ex: np.ndarray) -> dict:
+def exemplar_structure(ex: np.ndarray, *, largest_only: bool = False) -> dict:
     """Per-scale numbers of the exemplar alone (cached by content).
 
     Parameters
     ----------
     ex : ndarray of float32, (h, w, C)
+    largest_only : bool
+        Measure the largest scale that fits only (what the recognisability reads, on
+        the full-size exemplar: half the work). The same numbers as the full call
+        for that scale: the other scales' random draws are still made.
 
     Returns
     -------
@@ -235,6 +244,11 @@ def exemplar_structure(ex: np.ndarray) -> dict:
     key = content_key(ex)
     if key in _CACHE:
         return _CACHE[key]
+    fitting = [s for s in SCALES if _patch_side(ex.shape, s) is not None]
+    if largest_only and fitting:
+        part_key = ("largest",) + key
+        if part_key in _CACHE:
+            return _CACHE[part_key]
     sd = _std(ex)
     info: dict = {"contrast": sd, "random_pairs": math.sqrt(2.0) * sd}
     rng = np.random.default_rng(0)
@@ -242,26 +256,35 @@ def exemplar_structure(ex: np.ndarray) -> dict:
         p = _patch_side(ex.shape, s)
         if p is None:
             continue
-        box = _box(ex, s)
-        db_pos = _positions(box.shape, s, p, cap=MAX_DATABASE)
+        measure = not largest_only or s == fitting[-1]
+        box = _box(ex, s) if measure else None
+        shape = box.shape if measure else _box_shape(ex.shape, s)
         held = []
         for axis in (0, 1):
-            n = box.shape[axis] // 2
-            a = box[:n] if axis == 0 else box[:, :n]
-            b = box[n:] if axis == 0 else box[:, n:]
+            n = shape[axis] // 2
+            a_shape = (n, shape[1]) if axis == 0 else (shape[0], n)
+            b_shape = (shape[0] - n, shape[1]) if axis == 0 else (shape[0], shape[1] - n)
             d = []
-            for qa, qb in ((a, b), (b, a)):
-                if not (_patch_fits(qa.shape, s, p) and _patch_fits(qb.shape, s, p)):
+            for (qa_shape, qb_shape), half in (((a_shape, b_shape), 0), ((b_shape, a_shape), 1)):
+                if not (_patch_fits(qa_shape, s, p) and _patch_fits(qb_shape, s, p)):
                     continue
-                qy, qx = _positions(qa.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
+                qy, qx = _positions(qa_shape, s, p, n=REFERENCE_QUERIES, rng=rng)
+                if not measure:
+                    continue  # the draw is made all the same: the next scale's draws follow it
+                a = box[:n] if axis == 0 else box[:, :n]
+                b = box[n:] if axis == 0 else box[:, n:]
+                qa, qb = (a, b) if half == 0 else (b, a)
                 dy, dx = _positions(qb.shape, s, p, cap=MAX_DATABASE)
                 d.append(_nearest(_describe(qa, s, p, qy, qx), _describe(qb, s, p, dy, dx)))
             if d:
                 d = np.concatenate(d)
                 held.append((float(d.mean()), float(np.percentile(d, 90))))
-        ay, ax = _positions(box.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
-        by, bx = _positions(box.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
+        ay, ax = _positions(shape, s, p, n=REFERENCE_QUERIES, rng=rng)
+        by, bx = _positions(shape, s, p, n=REFERENCE_QUERIES, rng=rng)
         by, bx = by[rng.permutation(by.size)], bx[rng.permutation(bx.size)]
+        if not measure:
+            continue
+        db_pos = _positions(box.shape, s, p, cap=MAX_DATABASE)
         m = min(ay.size, by.size)
         diff = _describe(box, s, p, ay[:m], ax[:m]) - _describe(box, s, p, by[:m], bx[:m])
         random_pairs = float(np.sqrt((diff.astype(np.float64) ** 2).mean(axis=1)).mean()) if m else 0.0
@@ -275,6 +298,8 @@ def exemplar_structure(ex: np.ndarray) -> dict:
             "content": coarse_sd / sd if sd > 0 else 0.0,
             "db": _describe(box, s, p, *db_pos),
         }
+    if largest_only and fitting:
+        return _CACHE.put(part_key, info)
     return _CACHE.put(key, info)
 
 

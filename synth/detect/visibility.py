@@ -87,7 +87,7 @@ def recognisability(ex) -> float:
     >>> recognisability(ramp) > 0.5
     True
     """
-    info = exemplar_structure(ex)
+    info = exemplar_structure(ex, largest_only=True)
     scales = [s for s in SCALES if s in info]
     if not scales or info["random_pairs"] <= 0:
         # Too small for any coarse patch: every part of it is seen at once.
