@@ -48,6 +48,24 @@ EXPECTED = {
 }
 
 
+#: The thresholds before this calibration (repetition's lattice rule is in the scores, not here).
+BEFORE = {"STRUCTURE_TAIL": 1.25, "COARSE_CONTRAST": 0.75, "PIECES_SEEN": 0.2, "verbatim": 0.5}
+
+
+def flags_before(scores: dict) -> dict:
+    """The flags with the thresholds of :data:`BEFORE`."""
+    saved = (D.STRUCTURE_TAIL, D.COARSE_CONTRAST, D.PIECES_SEEN, dict(D.THRESHOLDS))
+    try:
+        D.STRUCTURE_TAIL, D.COARSE_CONTRAST, D.PIECES_SEEN = (BEFORE["STRUCTURE_TAIL"], BEFORE["COARSE_CONTRAST"],
+                                                             BEFORE["PIECES_SEEN"])
+        D.THRESHOLDS["verbatim"] = BEFORE["verbatim"]
+        return D.flags_from_scores(scores)
+    finally:
+        D.STRUCTURE_TAIL, D.COARSE_CONTRAST, D.PIECES_SEEN = saved[:3]
+        D.THRESHOLDS.clear()
+        D.THRESHOLDS.update(saved[3])
+
+
 def half_of(exemplar: str) -> str:
     """``calibration`` or ``held-out``: a fixed split of the exemplars (by a hash of the name)."""
     return "calibration" if hashlib.sha1(exemplar.encode()).digest()[0] % 2 == 0 else "held-out"
@@ -236,8 +254,14 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
                          f"| {pct(c['recall'])} |")
         q, n = t["clean_quiet"]
         f, m = t["failures_seen"]
+        b = h.get("confusion_before")
         lines += ["", f"Clean outputs with no flag: {q} of {n}; labelled failures raised by the right flag(s): "
-                  f"{f} of {m}.", ""]
+                  f"{f} of {m}."]
+        if b:
+            lines += [f"With the thresholds before this calibration: {b['clean_quiet'][0]} of {b['clean_quiet'][1]} "
+                      f"and {b['failures_seen'][0]} of {b['failures_seen'][1]} (repetition's lattice rule, a change "
+                      "in the scores, counted in both)."]
+        lines += [""]
     lines += ["## The cases", ""]
     if contact:
         lines += [f"![Each case shrunk (left) and a 1:1 crop from its centre (right), numbered as below]({contact})",
@@ -276,6 +300,7 @@ def main(argv=None) -> int:
         label = labels[cid]["label"]
         row = {"id": cid, "exemplar": case["exemplar"], "half": half_of(case["exemplar"]), "label": label,
                "expected": sorted({EXPECTED[x] for x in label}), "flags": flags,
+               "flags_before": flags_before(s),
                "note": labels[cid].get("note", ""), "detect_seconds": scored[cid]["detect_seconds"],
                "synth_seconds": scored[cid]["synth_seconds"]}
         rows.append(row)
@@ -289,6 +314,11 @@ def main(argv=None) -> int:
         report["halves"][half] = {"cases": [r["id"] for r in sub], "confusion": t}
         print_confusion(f"{half} half ({len(sub)} cases, exemplars "
                         f"{', '.join(sorted({r['exemplar'] for r in sub}))})", t)
+        b = confusion([dict(r, flags=r["flags_before"]) for r in sub])
+        report["halves"][half]["confusion_before"] = b
+        print(f"with the thresholds before this calibration ({BEFORE}): clean outputs with no flag "
+              f"{b['clean_quiet'][0]}/{b['clean_quiet'][1]}, failures raised by the right flag(s) "
+              f"{b['failures_seen'][0]}/{b['failures_seen'][1]}")
     report["rows"] = rows
     if args.contact:
         write_contact(args.contact, args.cache, rows)
