@@ -37,7 +37,10 @@ seam_ratio
     mismatch only), keeps it.
     1 means seams as faint as the texture's own pixel-to-pixel steps, which is
     what a seam routed where the copies agree (graph cut, minimum-error
-    boundary cut, pixel-by-pixel matching) achieves. Flagged above ``1.5``, with
+    boundary cut, pixel-by-pixel matching) achieves. Flagged above ``1.5`` (kept
+    by the production-size calibration of issue 23: straight block edges start
+    at 2.2 there, but small outputs of patch 6 graph cut on brick, whose seams are
+    plain, score 1.5-2; its one false alarm is quilting on soft smoke, 1.73), with
     at least ``MIN_SEAM_EDGES`` seam edges: steps half as large again as the
     texture's own, lined up along a seam, which the eye picks out easily (line
     contrast thresholds are a few percent). In a Gaussian model of the texture
@@ -55,7 +58,10 @@ verbatim_share
     w // 2 from the border are candidates, so complete lock-in with
     window=23 on a 64x64 exemplar copies all of a region of about 42x42
     (under half the exemplar), which must count as 1, not 0.43.
-    Flagged when ``verbatim_visible`` (below) exceeds ``0.5``: more than half
+    Flagged when ``verbatim_visible`` (below) exceeds ``0.8`` (0.5 until the
+    production-size calibration: clean 1024 px outputs of 256-512 px exemplars,
+    quilting and pixel-fast, keep copies of up to 0.65 of the exemplar, which
+    no one sees in an output four times its area): most
     of a recognisable exemplar (or of the output) reproduced as one piece,
     unless the output fits inside that exemplar region (``output_fits``): a
     copy is then the expected answer. Patch methods use patches of at most about half the
@@ -99,8 +105,11 @@ structure_ratio, structure_tail, coarse_contrast
     reference exceeds ``STRUCTURE_TAIL`` (1.25; seams cover part of the
     output, a few misaligned cuts under a tenth of it, so broken structure
     shows first in the tail: good photo outputs reach 1.16, broken brick and
-    stone-wall outputs start at 1.34); or
-    when the coarse contrast falls under ``COARSE_CONTRAST`` (0.75:
+    stone-wall outputs start at 1.34 at 128-512 px; raised to 1.35 by the
+    production-size calibration, where clean 1024 px outputs reach 1.30 and
+    broken ones start at 1.41, see benchmarks/bench_verdicts.py); or
+    when the coarse contrast falls under ``COARSE_CONTRAST`` (0.6, 0.75 before the
+    production-size calibration:
     structure dissolved into grain); or when the exemplar is not stationary
     (``exemplar_nonstationarity`` > ``NONSTATIONARY``, 1: its halves farther
     apart than random patches of it, as a ramp's are) and the output does
@@ -110,7 +119,7 @@ structure_ratio, structure_tail, coarse_contrast
     halves explain each other (the ratios above stay low); or when the
     output's copies are smaller than the exemplar's elements and its copies
     can be recognised (``piece_ratio`` < ``PIECES``, 1, and
-    ``recognisability`` >= :data:`synth.detect.visibility.SEEN`): each element is
+    ``recognisability`` >= ``PIECES_SEEN``, 0.3, distinct elements, not soft smoke): each element is
     then pieced together from parts of different ones, while every piece is
     real content and the coarse patches stay close to the exemplar's (slats
     cut into 6 px pieces of grain, a brick corner rebuilt from smaller
@@ -185,9 +194,10 @@ from .pieces import correlation_width, piece_distance
 from .staircases import staircase_scores
 from .switch import detectors, detectors_on  # noqa: F401 (public: synth.detect.detectors)
 from .structure import WINDOW, WINDOWS, downscale, matched_factor, sample_windows, structure_scores
-from .visibility import SEEN, large_copy_share, recognisability, visibility_factor
+from .visibility import large_copy_share, recognisability, visibility_factor
 
-__all__ = ["FLAGS", "THRESHOLDS", "describe_flags", "detect_failures", "failure_scores", "flags_from_scores"]
+__all__ = ["FLAGS", "THRESHOLDS", "describe_flags", "detect_failures", "explain_flags", "failure_scores",
+           "flags_from_scores", "warning_lines"]
 
 #: Every flag the detectors raise, in the order of the warning line.
 FLAGS = ("garbage", "seams", "structure", "verbatim", "repetition")
@@ -196,14 +206,16 @@ FLAGS = ("garbage", "seams", "structure", "verbatim", "repetition")
 THRESHOLDS = {
     "garbage": 2.0,       # garbage_ratio
     "seams": 1.5,         # seam_ratio
-    "verbatim": 0.5,      # verbatim_visible
+    "verbatim": 0.8,      # verbatim_visible (0.5 before it)
     "repetition": 0.5,    # repeated_share (large = recognisable copies only)
     "structure": 1.0,     # structure_ratio (coarse coherence / completeness)
 }
 #: Tail (97th percentile, synth.detect.structure.TAIL_PERCENTILE) of the coarse coherence, over
-#: the held-out mean, above which structure is broken: good photo outputs reach 1.16
-#: (quilting on grass), broken brick and stone-wall outputs start at 1.34.
-STRUCTURE_TAIL = 1.25
+#: the held-out mean, above which structure is broken.
+#: Set on the calibration half of benchmarks/bench_verdicts.py (1024 px outputs of 256-512 px
+#: exemplars): clean outputs reach 1.30 (graph cut on a brick-wall material), broken ones start at
+#: 1.41 (blocks of that wall, stone blocks cut into slivers); 1.25 before, from 128 px cases.
+STRUCTURE_TAIL = 1.35
 #: Hole filling: mean coarse coherence ratio above which the fill's structure is
 #: broken. A fill is judged against unseen known content (the true hidden pixels
 #: score 0.5-1.05 on brick, grass and gravel), not against the copies a synthesis
@@ -216,14 +228,22 @@ NONSTATIONARY = 1.0
 #: piece_ratio (side of the output's copy pieces over the exemplar's correlation width,
 #: synth.detect.pieces) below which its elements are assembled from pieces of different elements.
 #: 1 from the definition (pieces smaller than an element); judged for recognisable
-#: exemplars only (recognisability >= synth.detect.visibility.SEEN): small copies of grain look like grain.
+#: exemplars only (recognisability >= PIECES_SEEN): small copies of grain look like grain.
 PIECES = 1.0
 #: staircase_ratio (the output's edge length in staircases over the exemplar's in short steps of
 #: any kind, synth.detect.staircases) above which straight edges turned wavy; judged only for an exemplar
 #: whose edges are straight. 1 from the definition (staircases are made of short steps).
 STAIRCASES = 1.0
+#: Recognisability from which pieces smaller than an element are seen as broken elements
+#: (the piece rule of ``structure``): above soft content such as smoke (0.20, whose blobs cut
+#: along good seams still read as smoke at 1024) and grain, below the parquet slats (0.38), a brick
+#: corner (0.43) and a photo crop (0.53). Set on the calibration half of benchmarks/bench_verdicts.py.
+PIECES_SEEN = 0.3
 #: Coarse contrast of the output below this share of the exemplar's: structure dissolved.
-COARSE_CONTRAST = 0.75
+#: Set on the calibration half of benchmarks/bench_verdicts.py: blurred (washed-out) 1024 px outputs
+#: of gravel and bark keep 0.52-0.53, clean outputs of a material whose one rare bright plank they
+#: leave out (flesh) 0.68-0.72; 0.75 before, from 128 px cases.
+COARSE_CONTRAST = 0.6
 #: Exemplars whose coarse contrast is under this share of their contrast have no
 #: structure to break (white noise: 1/4 at the 4 px scale).
 STRUCTURE_CONTENT = 0.4
@@ -603,9 +623,9 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
 
 
 def _pieces_too_small(scores: dict) -> bool:
-    """Copies smaller than the exemplar's elements, of an exemplar whose copies can be recognised."""
+    """Copies smaller than the exemplar's elements, of an exemplar whose elements are distinct."""
     ratio = scores.get("piece_ratio", -1.0)
-    return bool(0.0 <= ratio < PIECES and scores.get("recognisability", 0.0) >= SEEN)
+    return bool(0.0 <= ratio < PIECES and scores.get("recognisability", 0.0) >= PIECES_SEEN)
 
 
 def flags_from_scores(scores: dict) -> dict:
@@ -694,21 +714,36 @@ def detect_failures(result, exemplar, *, blended: bool = False, progress=None) -
     return flags_from_scores(scores)
 
 
-#: What to try for each flag, per method (``None``: any method).
+#: What to try for each flag, per method (``None``: any method), in the command line's options.
 REMEDIES = {
-    "garbage": {"efros-leung": "try a larger window", None: "try a larger patch or block, or graph cut"},
-    "seams": {"quilting": "try a larger overlap or block, or graph cut",
-              "graphcut": "try a larger patch or overlap",
-              None: "try a larger block or patch, or graph cut"},
-    "structure": {"pixel-fast": ("try quilting or graph cut with a block or patch of at least one "
-                                 "texture element"),
-                  "efros-leung": "try a larger window, or quilting or graph cut",
-                  "quilting": "try a block of at least one texture element, or graph cut",
-                  "graphcut": "try a patch of at least one texture element",
-                  None: "try a larger block or patch (at least one texture element), or another method"},
-    "verbatim": {"efros-leung": "try a smaller window or a larger exemplar",
-                 None: "try a smaller block or patch, another method, or a larger exemplar"},
-    "repetition": {None: "use a larger exemplar (or a smaller output)"},
+    "garbage": {"efros-leung": "try a larger --window",
+                "pixel-fast": "try a larger --window or --method graphcut",
+                None: "try a larger --block or --patch, or --method graphcut"},
+    "seams": {"quilting": "try --method graphcut or a larger --block and --overlap",
+              "graphcut": "try a larger --patch or --overlap",
+              "pixel-fast": "try --method graphcut",
+              None: "try --method graphcut or a larger --block"},
+    "structure": {"pixel-fast": "try --method quilting or graphcut with a whole-element --block or --patch",
+                  "efros-leung": "try a larger --window, or --method graphcut",
+                  "quilting": "try a --block of at least one whole element, or --method graphcut",
+                  "graphcut": "try a --patch of at least one whole element",
+                  None: "try a larger --block or --patch (a whole element), or another --method"},
+    "verbatim": {"efros-leung": "try a smaller --window or a larger exemplar",
+                 None: "try a smaller --block or --patch, another --method, or a larger exemplar"},
+    "repetition": {None: "use a larger exemplar or a smaller --size"},
+}
+
+#: What each flag looks like, in a person's words (``structure`` has one per score that raises it).
+SYMPTOMS = {
+    "garbage": "parts of the output look like nothing in the exemplar",
+    "seams": "visible block edges",
+    "structure": "texture elements broken (cut off or misaligned)",
+    "structure_lost": "washed out: large shapes dissolved into grain",
+    "structure_layout": "the exemplar is not a uniform texture: its layout is lost",
+    "structure_pieces": "elements pieced from parts of different ones",
+    "structure_stairs": "straight edges turned jagged",
+    "verbatim": "a large unchanged copy of the exemplar",
+    "repetition": "the same part of the exemplar repeats visibly",
 }
 
 
@@ -717,31 +752,86 @@ def _remedy(flag: str, method: str | None) -> str:
     return options.get(method, options[None])
 
 
-def describe_flags(flags: dict, scores: dict | None = None, *, method: str | None = None) -> str:
-    """One line for the CLI warning: what was measured and what to try; ``""`` when nothing is flagged.
+def _structure_kind(s: dict) -> str:
+    """Which of the structure scores raised the flag: the key of its symptom in SYMPTOMS."""
+    ns = s.get("exemplar_nonstationarity")
+    c = s.get("coarse_contrast")
+    if ns is not None and ns > NONSTATIONARY and not s.get("output_fits", 0):
+        return "structure_layout"
+    if c is not None and c < COARSE_CONTRAST:
+        return "structure_lost"
+    limit = FILL_STRUCTURE if s.get("structure_fill") else THRESHOLDS["structure"]
+    if s.get("structure_ratio", 0.0) > limit or s.get("structure_tail", 0.0) > STRUCTURE_TAIL:
+        return "structure"
+    if _pieces_too_small(s):
+        return "structure_pieces"
+    if s.get("staircase_ratio", -1.0) > STAIRCASES:
+        return "structure_stairs"
+    return "structure"
 
-    ``method`` (the result's ``method``) makes the advice name that method's
-    parameters; without it the advice names the options of every method.
-    Each measurement is stated against the exemplar itself (its own pixel
-    steps, its own halves), the yardstick the thresholds use, and only when
+
+def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None = None) -> list[str]:
+    """One short line per raised flag: what is wrong, the flag's name, what to try.
+
+    The lines are for people (at most about 140 characters, no numbers); the
+    measurements behind them are :func:`explain_flags` (``texsynth synth -v``)
+    and ``result.diagnostics["failure_scores"]`` (``--diagnostics``).
+
+    Examples
+    --------
+    >>> warning_lines({"seams": True}, method="quilting")
+    ['visible block edges (seams): try --method graphcut or a larger --block and --overlap']
+    >>> warning_lines({"garbage": False})
+    []
+    """
+    s = scores or {}
+    lines = []
+    for flag in FLAGS:
+        if not flags.get(flag):
+            continue
+        kind = _structure_kind(s) if flag == "structure" else flag
+        remedy = ("crop a part of the exemplar whose halves look alike" if kind == "structure_layout"
+                  else _remedy(flag, method))
+        lines.append(f"{SYMPTOMS[kind]} ({flag}): {remedy}")
+    return lines
+
+
+def describe_flags(flags: dict, scores: dict | None = None, *, method: str | None = None) -> str:
+    """The warning lines of :func:`warning_lines` joined by ``"; "``: ``""`` when nothing is flagged.
+
+    Examples
+    --------
+    >>> describe_flags({"repetition": True, "seams": False})
+    'the same part of the exemplar repeats visibly (repetition): use a larger exemplar or a smaller --size'
+    """
+    return "; ".join(warning_lines(flags, scores, method=method))
+
+
+def explain_flags(flags: dict, scores: dict | None = None) -> str:
+    """The measurements behind each raised flag, against the exemplar itself; ``""`` when nothing is flagged.
+
+    For ``texsynth synth -v`` and reports; the warning a person reads first is
+    :func:`warning_lines`.
+
+    One line per raised flag, ``flag: measurement``. Each measurement is
+    stated against the exemplar itself (its own pixel steps, its own halves),
+    the yardstick the thresholds use, and only when
     it is above the threshold, so the numbers read as "so many times worse".
 
     Examples
     --------
-    >>> print(describe_flags({"garbage": False, "seams": True}, {"seam_ratio": 3.21}))
-    possible failure: visible seams (the steps across the cuts between copies are 3.2x the exemplar's own \
-pixel-to-pixel steps): try a larger block or patch, or graph cut
-    >>> print(describe_flags({"structure": True}, {"coarse_contrast": 0.4}, method="pixel-fast"))
-    possible failure: structure lost (the large shapes keep 40% of the exemplar's contrast: they dissolved \
-into fine grain): try quilting or graph cut with a block or patch of at least one texture element
-    >>> describe_flags({"garbage": False})
+    >>> print(explain_flags({"garbage": False, "seams": True}, {"seam_ratio": 3.21}))
+    seams: the steps across the cuts between copies are 3.2x the exemplar's own pixel-to-pixel steps
+    >>> print(explain_flags({"structure": True}, {"coarse_contrast": 0.4}))
+    structure: the large shapes keep 40% of the exemplar's contrast: they dissolved into fine grain
+    >>> explain_flags({"garbage": False})
     ''
     """
     s = scores or {}
     parts = []
 
     def add(flag, what, detail):
-        parts.append(what + (f" ({detail})" if detail else "") + ": " + _remedy(flag, method))
+        parts.append(f"{flag}: " + (detail or what))
 
     element = "at the size of whole texture elements"
     halves = "than one half of the exemplar matches the other"
@@ -758,10 +848,9 @@ into fine grain): try quilting or graph cut with a block or patch of at least on
         limit = FILL_STRUCTURE if s.get("structure_fill") else THRESHOLDS["structure"]
         ns = s.get("exemplar_nonstationarity")
         if ns is not None and ns > NONSTATIONARY:
-            parts.append(f"structure lost (the exemplar is not stationary: one half of it matches the other "
+            parts.append(f"structure: the exemplar is not stationary: one half of it matches the other "
                          f"{ns:.1f}x worse than random patches of it match, so its large-scale layout, a ramp or "
-                         "a scene, is no texture to repeat): try a stationary part of the exemplar, one whose "
-                         "halves look alike")
+                         "a scene, is no texture to repeat")
         elif c is not None and c < COARSE_CONTRAST:
             add("structure", "structure lost", f"the large shapes keep {100 * c:.0f}% of the exemplar's "
                 "contrast: they dissolved into fine grain")
@@ -793,4 +882,4 @@ into fine grain): try quilting or graph cut with a block or patch of at least on
         r = s.get("repeated_share")
         add("repetition", "repetition", f"{100 * r:.0f}% of the output shows the same recognisable part of "
             "the exemplar two or more times" if r is not None else "")
-    return ("possible failure: " + "; ".join(parts)) if parts else ""
+    return "\n".join(parts)
