@@ -178,17 +178,17 @@ def test_work_is_bounded():
     # costs only the linear provenance passes more, not 4x the patch searches.
     ex = sample("pebbles")
     calls = []
-    orig = D._m._nearest_ssd
+    orig = D.nearest_ssd
 
     def counting(qv, qy, qx, dv, dy, dx):
         calls.append((qy.size, dy.size))
         return orig(qv, qy, qx, dv, dy, dx)
 
-    D._m._nearest_ssd, saved = counting, D._m._nearest_ssd
+    D.nearest_ssd, saved = counting, D.nearest_ssd
     try:
         D.failure_scores(block_shuffle(ex, (512, 512), 32), ex)
     finally:
-        D._m._nearest_ssd = saved
+        D.nearest_ssd = saved
     assert all(q <= D.DETECT_QUERIES and d <= D.MAX_DATABASE for q, d in calls)
 
 

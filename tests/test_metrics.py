@@ -77,7 +77,7 @@ def test_nearest_patch_search_is_exact():
     out = rng.random((21, 23, 2), dtype=np.float32)
     out[3:12, 4:15] = ex[5:14, 2:13]  # part of it an exact copy
     want = brute_force_rms(out, ex, 5)
-    got = M._nearest_rms(out, ex, 5)
+    got = M.patches._nearest_rms(out, ex, 5)
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-6)
     c = M.patch_coherence(out, ex, patch=5, max_queries=None)
     assert c["mean"] == pytest.approx(want.mean(), abs=1e-6)
@@ -89,14 +89,16 @@ def test_nearest_patch_search_is_exact():
 
 def test_search_across_many_blocks_is_exact(monkeypatch):
     # Small blocks force several query and database blocks and the database cache.
-    monkeypatch.setattr(M.patches, "_QBLOCK", 7)  # the search module reads its own constants
-    monkeypatch.setattr(M.patches, "_DBLOCK", 13)
-    monkeypatch.setattr(M.patches, "_QSUPER", 50)
+    import synth._nearest as engine
+
+    monkeypatch.setattr(engine, "_QBLOCK", 7)  # the search engine reads its own constants
+    monkeypatch.setattr(engine, "_DBLOCK", 13)
+    monkeypatch.setattr(engine, "_QSUPER", 50)
     rng = np.random.default_rng(2)
     ex = rng.random((14, 15), dtype=np.float32)
     out = rng.random((16, 16), dtype=np.float32)
     out[2:12, 1:12] = ex[1:11, 3:14]
-    np.testing.assert_allclose(M._nearest_rms(out[..., None], ex[..., None], 3),
+    np.testing.assert_allclose(M.patches._nearest_rms(out[..., None], ex[..., None], 3),
                                brute_force_rms(out[..., None], ex[..., None], 3), atol=1e-6)
 
 
@@ -330,7 +332,7 @@ def test_exact_copy_among_near_duplicates_scores_zero():
              for k in range(1, 60)]
     tiles.insert(31, base.copy())
     ex = np.concatenate(tiles, axis=1)  # 3 x 180, patches aligned every 3 columns
-    d = M._nearest_rms(base, ex, 3)
+    d = M.patches._nearest_rms(base, ex, 3)
     assert d[0] == 0.0
 
 

@@ -190,6 +190,7 @@ from texcore import as_image, make_rng
 from texcore.cache import BoundedCache, content_key
 
 from .. import metrics as _m
+from .._nearest import gather, grid, nearest_ssd, patch_view
 from .pieces import correlation_width, piece_distance
 from .staircases import staircase_scores
 from .switch import detectors, detectors_on  # noqa: F401 (public: synth.detect.detectors)
@@ -291,7 +292,7 @@ def _is_hole_filling(result) -> bool:
 
 
 def _strided_grid(ny, nx, step):
-    return _m._grid(ny, nx, step)
+    return grid(ny, nx, step)
 
 
 def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None) -> dict:
@@ -319,8 +320,8 @@ def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None) -> dict:
 
     # Output patches against the whole exemplar.
     if query_mask is not None:
-        qv = _m._patch_view(out, p, tileable)
-        qy, qx = _m._grid(*qv.shape[:2])
+        qv = patch_view(out, p, tileable)
+        qy, qx = grid(*qv.shape[:2])
         keep = query_mask[qy + p // 2, qx + p // 2] if not tileable else query_mask[
             (qy + p // 2) % out.shape[0], (qx + p // 2) % out.shape[1]]
         if keep.any():
@@ -330,10 +331,10 @@ def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None) -> dict:
             qy, qx = qy[pick], qx[pick]
     else:
         qv, qy, qx = _query_patches(out, p, tileable, rng)
-    dv = _m._patch_view(ex, p, ex_tileable)
+    dv = patch_view(ex, p, ex_tileable)
     (dy, dx), step = db_positions(dv)
     dim = p * p * out.shape[2]
-    coh = np.sqrt(_m._nearest_ssd(qv, qy, qx, dv, dy, dx) / dim)
+    coh = np.sqrt(nearest_ssd(qv, qy, qx, dv, dy, dx) / dim)
 
     ref_key = content_key(ex, p, step)
     if ref_key in _REFERENCE_CACHE:
@@ -371,7 +372,7 @@ def _query_patches(out, p, tileable, rng):
     pick = np.sort(rng.choice(n, DETECT_QUERIES, replace=False)) if n > DETECT_QUERIES else np.arange(n)
     qy, qx = pick // nx, pick % nx
     if not tileable:
-        return _m._patch_view(out, p, False), qy, qx
+        return patch_view(out, p, False), qy, qx
     rows = (qy[:, None] + np.arange(p)) % H
     cols = (qx[:, None] + np.arange(p)) % W
     patches = out[rows[:, :, None], cols[:, None, :]].transpose(0, 3, 1, 2)  # (n, C, p, p)
@@ -399,17 +400,17 @@ def _reference(ex_a, ex_b, p, step, dim, rng):
     """Held-out reference: each half of the exemplar against the other."""
     ref, spread = [], []
     for qa, db in ((ex_a, ex_b), (ex_b, ex_a)):
-        av, bv = _m._patch_view(qa, p, False), _m._patch_view(db, p, False)
-        ay, ax = _m._grid(*av.shape[:2])
+        av, bv = patch_view(qa, p, False), patch_view(db, p, False)
+        ay, ax = grid(*av.shape[:2])
         if ay.size > REFERENCE_QUERIES:
             pick = np.sort(rng.choice(ay.size, REFERENCE_QUERIES, replace=False))
             ay, ax = ay[pick], ax[pick]
         by, bx = _strided_grid(bv.shape[0], bv.shape[1], step)
-        ref.append(np.sqrt(_m._nearest_ssd(av, ay, ax, bv, by, bx) / dim))
+        ref.append(np.sqrt(nearest_ssd(av, ay, ax, bv, by, bx) / dim))
         # Unrelated pairs: each sampled patch against a random other-half patch.
         j = rng.integers(0, by.size, size=ay.size)
-        a = _m._gather(av, ay, ax).astype(np.float64)
-        b = _m._gather(bv, by[j], bx[j]).astype(np.float64)
+        a = gather(av, ay, ax).astype(np.float64)
+        b = gather(bv, by[j], bx[j]).astype(np.float64)
         spread.append(np.sqrt(((a - b) ** 2).sum(axis=1) / dim))
     return float(np.concatenate(ref).mean()), float(np.concatenate(spread).mean())
 

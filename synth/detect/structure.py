@@ -85,6 +85,8 @@ import numpy as np
 from texcore.cache import BoundedCache, content_key
 from texcore.resample import area_resize
 
+from .._nearest import nearest_rows
+
 __all__ = ["COARSE_PATCH", "MATCHED_SIDE", "SCALES", "WINDOW", "WINDOWS", "downscale", "exemplar_structure",
            "fill_structure_scores", "matched_factor", "nonstationarity", "sample_windows", "structure_scores"]
 
@@ -180,31 +182,6 @@ def _describe(box: np.ndarray, s: int, p: int, ys, xs) -> np.ndarray:
     return box[rows, cols].reshape(len(ys), -1)
 
 
-def _nearest(q: np.ndarray, db: np.ndarray) -> np.ndarray:
-    """RMS distance (per sample) from each row of q to its nearest row of db.
-
-    Ranked with float32 matrix products (``||q||^2 - 2 q.d + ||d||^2``); the
-    rounding (about 1e-6 of the squared norms) is far below the differences
-    these ratios resolve, so no exact re-measurement is needed here.
-    """
-    if len(q) == 0 or len(db) == 0:
-        return np.zeros(len(q))
-    mu = db.mean(axis=0)
-    q, db = q - mu, db - mu
-    dn = np.einsum("ij,ij->i", db, db)
-    best = np.full(len(q), np.inf, np.float32)
-    for j in range(0, len(db), 4096):
-        # In place (dn - 2 q.d, bit for bit): the 1536 x 4096 products are the
-        # detectors' largest temporaries, ~25 MB each (a third of the peak at 1 Mpx).
-        d = q @ db[j:j + 4096].T
-        d *= -2.0
-        d += dn[None, j:j + 4096]
-        np.minimum(best, d.min(axis=1), out=best)
-        del d  # else two products are alive while the next one is computed
-    ssd = np.maximum(best.astype(np.float64) + np.einsum("ij,ij->i", q, q), 0.0)
-    return np.sqrt(ssd / q.shape[1])
-
-
 def _patch_side(shape, s: int) -> int | None:
     """COARSE_PATCH, or less so that a patch fits each half of the exemplar; None if even 2 does not."""
     half = (shape[0] // 2, shape[1])
@@ -275,7 +252,7 @@ def exemplar_structure(ex: np.ndarray, *, largest_only: bool = False) -> dict:
                 b = box[n:] if axis == 0 else box[:, n:]
                 qa, qb = (a, b) if half == 0 else (b, a)
                 dy, dx = _positions(qb.shape, s, p, cap=MAX_DATABASE)
-                d.append(_nearest(_describe(qa, s, p, qy, qx), _describe(qb, s, p, dy, dx)))
+                d.append(nearest_rows(_describe(qa, s, p, qy, qx), _describe(qb, s, p, dy, dx)))
             if d:
                 d = np.concatenate(d)
                 held.append((float(d.mean()), float(np.percentile(d, 90))))
@@ -429,7 +406,7 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
         for box, mask in boxes:
             qy, qx = _sample(box.shape, s, p, rng, mask, -(-QUERIES // len(boxes)))
             queries.append(_describe(box, s, p, qy, qx))
-        coh = _nearest(np.concatenate(queries), e["db"])
+        coh = nearest_rows(np.concatenate(queries), e["db"])
         # Completeness against an exemplar-sized part of the first (central) window:
         # a good output explains the exemplar there as well as the other half does.
         box0 = boxes[0][0]
@@ -440,7 +417,7 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
             wy, wx = _positions(win.shape, s, p, cap=MAX_DATABASE)
             ebox = _box(ex, s)
             ey, ex_ = _positions(ebox.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
-            comp = _nearest(_describe(ebox, s, p, ey, ex_), _describe(win, s, p, wy, wx))
+            comp = nearest_rows(_describe(ebox, s, p, ey, ex_), _describe(win, s, p, wy, wx))
         c_mean = float(coh.mean()) / ref if coh.size else 0.0
         # A periodic exemplar's halves explain each other exactly (the floor holds): there
         # one phase break of a few pixels, a few percent of the patches, is no broken
@@ -598,7 +575,7 @@ def fill_structure_scores(out: np.ndarray, image: np.ndarray, known: np.ndarray,
             continue
         step = max(1, math.ceil(math.sqrt(int(clean.sum()) / FILL_DATABASE)))
         db = _describe(box_ex, s, p, *_grid_of(clean, step))
-        coh = _nearest(_describe(box_out, s, p, *_pick(centred, QUERIES, rng)), db)
+        coh = nearest_rows(_describe(box_out, s, p, *_pick(centred, QUERIES, rng)), db)
         held = []
         for axis in (0, 1):
             n = image.shape[axis] // 2
@@ -608,7 +585,7 @@ def fill_structure_scores(out: np.ndarray, image: np.ndarray, known: np.ndarray,
             for qa, qb in (halves, halves[::-1]):
                 if qa.any() and qb.any():
                     q = _describe(box_ex, s, p, *_pick(qa, REFERENCE_QUERIES, rng))
-                    d.append(_nearest(q, _describe(box_ex, s, p, *_grid_of(qb, step))))
+                    d.append(nearest_rows(q, _describe(box_ex, s, p, *_grid_of(qb, step))))
             if d:
                 d = np.concatenate(d)
                 held.append((float(d.mean()), float(np.percentile(d, 90))))

@@ -51,8 +51,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._checks import _pair
-from .patches import (COHERENCE_QUERIES, COMPLETENESS_QUERIES, _gather, _grid,  # noqa: F401 (detect)
-                      _nearest_rms, _nearest_ssd, _patch_view, patch_coherence, patch_completeness)
+from .patches import COHERENCE_QUERIES, COMPLETENESS_QUERIES, patch_coherence, patch_completeness
 from .classes import class_matched_quality, content_classes
 from .provenance import copy_components, copy_statistics, seam_visibility
 from .statistics import (GLCM_PROPERTIES, glcm_distance, glcm_properties, histogram_distance,

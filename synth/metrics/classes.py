@@ -18,7 +18,8 @@ import numpy as np
 from texcore import make_rng
 
 from ._checks import _effective_patch, _pair, _pos_int
-from .patches import _nearest_rms, _patch_view, _sample_positions
+from .._nearest import patch_view
+from .patches import _nearest_rms, _sample_positions
 
 __all__ = ["content_classes", "class_matched_quality"]
 
@@ -176,12 +177,12 @@ def class_matched_quality(output, exemplar, *, k: int = 4, patch: int = 7, tilea
         return lab[(ys + r) % h, (xs + r) % w] if wrap else lab[ys + r, xs + r]
 
     # Coherence: a seeded sample of output patches, split by class afterwards.
-    qv = _patch_view(out, p, tileable)
+    qv = patch_view(out, p, tileable)
     qy, qx = _sample_positions(qv.shape[0], qv.shape[1], 1, max_queries, seed)
     coh_d = _nearest_rms(out, ex, p, q_wrap=tileable, db_wrap=exemplar_tileable, q_pos=(qy, qx))
     coh_c = centre_class(out_lab, qy, qx, tileable)
     # Completeness: up to CLASS_QUERIES exemplar patches of each class, against every output patch.
-    ev = _patch_view(ex, p, exemplar_tileable)
+    ev = patch_view(ex, p, exemplar_tileable)
     ey, ex_ = _sample_positions(ev.shape[0], ev.shape[1], 1, None, seed)
     ec = centre_class(ex_lab, ey, ex_, exemplar_tileable)
     rng = make_rng(seed)

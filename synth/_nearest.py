@@ -1,0 +1,170 @@
+"""The one nearest-patch engine of the metrics and the detectors (private).
+
+``nearest_ssd`` is exact: matrix products in float32 blocks (``||a||^2 - 2 a.b + ||b||^2``) rank
+each block, its best candidate is re-measured in float64 and exact duplicates are found by hashing,
+so a verbatim copy scores exactly 0 (:mod:`synth.metrics.patches`, the garbage score).
+``nearest_rows`` ranks descriptor rows in float32 without the re-measurement, for the structure
+scores' ratios, which need no more (:mod:`synth.detect.structure`).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+
+__all__ = ["patch_view", "grid", "gather", "row_hash", "nearest_ssd", "nearest_rows"]
+
+# Blocks of the distance matrix (1024 x 8192 float32 = 32 MiB): large enough for
+# threaded BLAS to pay off, small enough to stay in the last-level cache.
+_QBLOCK = 1024
+
+
+_DBLOCK = 8192
+
+
+# Queries are gathered this many at a time (65536 x 147 float32 = 38 MiB).
+_QSUPER = 1 << 16
+
+
+# Database patches are cached across query blocks up to this many bytes.
+_DB_CACHE_BYTES = 256 << 20
+
+
+def patch_view(img: np.ndarray, p: int, wrap: bool) -> np.ndarray:
+    """All p x p patches, (ny, nx, C, p, p), as a view (wrap: one per pixel)."""
+    if wrap:
+        img = np.pad(img, ((0, p - 1), (0, p - 1), (0, 0)), mode="wrap")
+    return sliding_window_view(img, (p, p), axis=(0, 1))
+
+
+def grid(ny: int, nx: int, stride: int = 1):
+    ys, xs = np.meshgrid(np.arange(0, ny, stride), np.arange(0, nx, stride), indexing="ij")
+    return ys.ravel(), xs.ravel()
+
+
+def gather(view: np.ndarray, ys: np.ndarray, xs: np.ndarray) -> np.ndarray:
+    # "+ 0" turns -0.0 into +0.0 so that equal values have equal bytes for hashing.
+    return view[ys, xs].reshape(len(ys), -1) + np.float32(0.0)
+
+
+_HASH_MULT = None
+
+
+def row_hash(rows: np.ndarray) -> np.ndarray:
+    """A 64-bit hash of each float32 row's bytes (collisions are verified)."""
+    global _HASH_MULT
+    d = rows.shape[1]
+    if _HASH_MULT is None or _HASH_MULT.size < d:
+        rng = np.random.default_rng(0x5EED)
+        _HASH_MULT = rng.integers(1, 2**63, size=max(d, 1024), dtype=np.uint64) | np.uint64(1)
+    bits = rows.view(np.uint32).astype(np.uint64)
+    with np.errstate(over="ignore"):
+        return (bits * _HASH_MULT[:d]).sum(axis=1, dtype=np.uint64)
+
+
+def nearest_ssd(query_view, qy, qx, db_view, dy, dx) -> np.ndarray:
+    """Exact smallest sum of squared differences from each query patch to the database.
+
+    Each (query block, database block) pair is ranked with one float32 GEMM
+    (``-2 q.b + ||b||^2``; ``||q||^2`` is constant per query); the block's best
+    candidate is re-measured directly in float64, so the result is a true
+    distance of a real database patch and exceeds the exact minimum by at most
+    the float32 ranking error (about 1e-5 on the sum of squares of centred
+    patches, below the gap between distinct 8-bit patches). Exact duplicates are
+    then found by hashing, so a verbatim copy gives exactly 0.
+    """
+    nq, nd = qy.size, dy.size
+    best = np.full(nq, np.inf)
+    if nq == 0 or nd == 0:
+        return best
+    # Centring on the database mean shrinks the norms and so the GEMM's rounding.
+    step = max(1, nd // 4096)
+    mu = gather(db_view, dy[::step], dx[::step]).mean(axis=0, dtype=np.float64).astype(np.float32)
+
+    max_bn = 0.0
+
+    def db_block(j0):
+        nonlocal max_bn
+        b = gather(db_view, dy[j0:j0 + _DBLOCK], dx[j0:j0 + _DBLOCK])
+        bc = b - mu
+        bn = np.einsum("ij,ij->i", bc, bc)
+        max_bn = max(max_bn, float(bn.max()))
+        return b, bc, bn
+
+    dim = mu.size
+    # Gather queries in super-blocks of at most ~64 MiB (many channels, big patches).
+    qsuper = max(_QBLOCK, min(_QSUPER, (64 << 20) // (4 * dim)) // _QBLOCK * _QBLOCK)
+    cache = nd * dim * 8 <= _DB_CACHE_BYTES and nq > qsuper
+    cached = {}
+    qn = np.empty(nq)
+    for s0 in range(0, nq, qsuper):
+        q = gather(query_view, qy[s0:s0 + qsuper], qx[s0:s0 + qsuper])
+        qc = q - mu
+        qn[s0:s0 + len(q)] = np.einsum("ij,ij->i", qc, qc)
+        qm2 = -2.0 * qc
+        del qc
+        sbest = best[s0:s0 + len(q)]
+        for j0 in range(0, nd, _DBLOCK):
+            if cache:
+                if j0 not in cached:
+                    cached[j0] = db_block(j0)
+                b, bc, bn = cached[j0]
+            else:
+                b, bc, bn = db_block(j0)
+            bct = bc.T  # BLAS reads the transpose in place
+            for i0 in range(0, len(q), _QBLOCK):
+                d = qm2[i0:i0 + _QBLOCK] @ bct
+                d += bn
+                arg = np.argmin(d, axis=1)
+                diff = q[i0:i0 + _QBLOCK].astype(np.float64) - b[arg]
+                exact = np.einsum("ij,ij->i", diff, diff)
+                np.minimum(sbest[i0:i0 + _QBLOCK], exact, out=sbest[i0:i0 + _QBLOCK])
+
+    # Exact duplicates the float32 ranking may have missed among near-ties. A
+    # missed duplicate leaves ``best`` within twice the GEMM's rounding bound
+    # (Higham: |error| <= D u (||q||^2 + ||b||^2) for centred patches), so only
+    # queries below that bound need the hash lookup.
+    tol = 4.0 * dim * 2.0**-24 * (qn + max_bn) + 1e-12
+    todo = np.flatnonzero((best > 0) & (best <= tol))
+    if todo.size:
+        hashes = np.concatenate([
+            row_hash(gather(db_view, dy[j0:j0 + _DBLOCK], dx[j0:j0 + _DBLOCK]))
+            for j0 in range(0, nd, _DBLOCK)])
+        order = np.argsort(hashes, kind="stable")
+        hashes = hashes[order]
+        for i0 in range(0, todo.size, qsuper):
+            idx = todo[i0:i0 + qsuper]
+            q = gather(query_view, qy[idx], qx[idx])
+            h = row_hash(q)
+            at = np.minimum(np.searchsorted(hashes, h), hashes.size - 1)
+            hit = hashes[at] == h
+            if hit.any():
+                cand = order[at[hit]]
+                b = gather(db_view, dy[cand], dx[cand])
+                same = (b == q[hit]).all(axis=1)
+                best[idx[hit][same]] = 0.0
+    return best
+
+
+def nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
+    """RMS distance (per sample) from each row of q to its nearest row of db.
+
+    Ranked with float32 matrix products (``||q||^2 - 2 q.d + ||d||^2``); the
+    rounding (about 1e-6 of the squared norms) is far below the differences
+    these ratios resolve, so no exact re-measurement is needed here.
+    """
+    if len(q) == 0 or len(db) == 0:
+        return np.zeros(len(q))
+    mu = db.mean(axis=0)
+    q, db = q - mu, db - mu
+    dn = np.einsum("ij,ij->i", db, db)
+    best = np.full(len(q), np.inf, np.float32)
+    for j in range(0, len(db), 4096):
+        # In place (dn - 2 q.d, bit for bit): the 1536 x 4096 products are the
+        # detectors' largest temporaries, ~25 MB each (a third of the peak at 1 Mpx).
+        d = q @ db[j:j + 4096].T
+        d *= -2.0
+        d += dn[None, j:j + 4096]
+        np.minimum(best, d.min(axis=1), out=best)
+        del d  # else two products are alive while the next one is computed
+    ssd = np.maximum(best.astype(np.float64) + np.einsum("ij,ij->i", q, q), 0.0)
+    return np.sqrt(ssd / q.shape[1])
