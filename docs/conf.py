@@ -79,20 +79,3 @@ html_theme_options = {
 }
 html_sidebars = {"**": ["sidebar-nav-bs"]}
 html_show_sourcelink = False
-
-# Pages that other branches add (docs/batch.md, docs/wang.md). Until they are merged, their
-# toctree lines in the user guide are dropped here, so it can name them and the build stays
-# warning-free either way.
-OPTIONAL_PAGES = ("batch", "wang")
-
-
-def _drop_missing_optional_pages(app, docname, source):
-    if docname != "user_guide":
-        return
-    missing = [p for p in OPTIONAL_PAGES if not (DOCS / f"{p}.md").exists() and not (DOCS / f"{p}.rst").exists()]
-    lines = source[0].splitlines(keepends=True)
-    source[0] = "".join(line for line in lines if line.strip() not in missing)
-
-
-def setup(app):
-    app.connect("source-read", _drop_missing_optional_pages)
