@@ -400,3 +400,24 @@ def test_cli_masks(tmp_path, capsys):
                      "-o", str(tmp_path / "bad.png")]) == 2
         assert "must match" in capsys.readouterr().err
     assert not (tmp_path / "bad.png").exists()
+
+
+def test_overlap_too_wide_for_the_patch_the_data_allows_is_clamped_to_half_of_it():
+    """Issue 24: an overlap clamped to patch - 1 advanced one pixel per patch."""
+    ex = rand_ex((64, 64, 3))
+    with pytest.warns(ClampWarning, match="overlap=100 is larger than half the 32-pixel default patch"):
+        r = graphcut(ex, 128, overlap=100, refine=0, seed=1)
+    assert r.params["overlap"] == [16, 16] and copied_exactly(r, ex)
+    assert r.diagnostics["clamped"]["overlap"] == {"requested": 100, "used": 16}
+    # Steps of 32 - 16 over 128 - 32 pixels: 7 windows a side, not 97.
+    assert r.diagnostics["fill_patches"] == 7 * 7
+    # An explicit patch cut down by the exemplar: the overlap sized for it is halved too.
+    with pytest.warns(ClampWarning) as rec:
+        r = graphcut(ex, 96, patch=100, overlap=90, refine=0)
+    assert sorted(w.message.name for w in rec) == ["overlap", "patch"]
+    assert r.params["patch"] == [64, 64] and r.params["overlap"] == [32, 32]
+    # The user's own consistent pair is kept, an inconsistent one refused.
+    r = graphcut(ex, 96, patch=24, overlap=12, refine=0)
+    assert r.params["overlap"] == [12, 12] and r.diagnostics["clamped"] == {}
+    with pytest.raises(ValueError, match="overlap"):
+        graphcut(ex, 96, patch=24, overlap=24)

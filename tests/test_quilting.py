@@ -561,3 +561,24 @@ def test_tileable_wrap_seam_is_no_worse_than_the_interior(name, seed):
     worst, (ok, reasons) = _worst_tiling_z(img)
     assert ok, reasons
     assert worst <= 2.0, (worst, reasons)
+
+
+def test_overlap_sized_for_a_clamped_block_is_clamped_to_half_of_it():
+    """Issue 24: a block clamped to the exemplar must not leave a one-pixel step."""
+    ex = sample("pebbles")[:40, :40]
+    with pytest.warns(ClampWarning) as rec:
+        res = quilt(ex, 64, block=64, overlap=39, seed=2)
+    assert sorted(w.message.name for w in rec) == ["block", "overlap"]
+    assert res.params["block"] == 40 and res.params["overlap"] == 20
+    assert res.diagnostics["clamped"]["overlap"] == {"requested": 39, "used": 20}
+    # Steps of 20 over 64 - 40 pixels: 3 blocks a side, not 25.
+    assert res.diagnostics["grid"] == [3, 3]
+    assert np.array_equal(res.image, ex[res.source[..., 0], res.source[..., 1]])
+    # The default block cut down by the exemplar halves a wide overlap too.
+    with pytest.warns(ClampWarning, match="overlap=23 is larger than half the 24-pixel block"):
+        res = quilt(ex[:24, :24], 48, overlap=23)
+    assert res.params["overlap"] == 12
+    # Within the user's own block nothing is clamped.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ClampWarning)
+        assert quilt(ex, 48, block=16, overlap=12).params["overlap"] == 12

@@ -562,9 +562,11 @@ def _resolve_sizes(job: Job, whole: bool = True):
         side = min(patch[0], patch[1], job.size[0] - job.tileable, job.size[1] - job.tileable)
         if overlap is not None and side > 1:
             # The patch is the default's, not the user's: an overlap it cannot
-            # hold is clamped (the one rule), as the whole exemplar's margin is.
-            overlap = job.clamp("overlap", int(overlap), side - 1,
-                                f"the {side}-pixel default patch of the {job.shape_text} exemplar allows")
+            # hold is clamped (the one rule), as the whole exemplar's margin is,
+            # to half the patch: patch - 1 would advance one pixel per patch
+            # (issue 24: 41 s for a 128 px output against 1.4 s).
+            overlap = job.clamp("overlap", int(overlap), side // 2,
+                                f"half the {side}-pixel default patch of the {job.shape_text} exemplar")
     if patch is None and whole:
         # The whole exemplar is the patch (synth.methods.graphcut.wholepatch): a third of its
         # side is claimed per placement, so no copy is a recognisable quarter
@@ -590,6 +592,8 @@ def _resolve_sizes(job: Job, whole: bool = True):
     else:
         used = job.clamp("patch", patch, (h, w), f"the {job.shape_text} exemplar")
         ph, pw = (used, used) if isinstance(used, int) else used
+    asked = patch if patch is not None else (ph, pw)
+    asked = min(asked) if isinstance(asked, (tuple, list)) else asked
     lim_h, lim_w = (H - 1, W - 1) if tileable else (H, W)
     wh, ww = min(ph, lim_h), min(pw, lim_w)
     if overlap is None:
@@ -597,6 +601,13 @@ def _resolve_sizes(job: Job, whole: bool = True):
         ov_y, ov_x = min(ov_y, max(wh - 1, 0)), min(ov_x, max(ww - 1, 0))
     else:
         side = min(wh, ww)
+        default = job.params["patch"] is None
+        if (default or overlap < asked and side < asked) and overlap > side // 2 and side > 1:
+            # The patch was cut down by the data (exemplar or output) or is the
+            # default: the overlap the user sized for a larger one is clamped to
+            # half of it, not to patch - 1, which would advance one pixel per patch.
+            overlap = job.clamp("overlap", int(overlap), side // 2,
+                                f"half the {side}-pixel patch the data allows")
         if overlap >= side and side > 1:
             raise ParameterError(
                 "overlap", f"{{overlap=}} must be smaller than the {side}-pixel {{patch}} "
@@ -680,7 +691,9 @@ def _core(job: Job, guide=None) -> Output:
 
     if claim is not None or valid is not None:
         if claim is None:  # a fixed patch with masks: claim the window less its overlaps
-            claim = (max(1, wh - 2 * ov_y), max(1, ww - 2 * ov_x))
+            # At least a third of the window (what the default overlap leaves), so
+            # a wide overlap cannot make each placement claim a pixel or two.
+            claim = (max(1, wh - 2 * ov_y, wh // 3), max(1, ww - 2 * ov_x, ww // 3))
         bar = progress_bar(int((~canvas.covered).sum()), "graphcut", job.progress)
         if guide is not None:
             raise ParameterError("exemplar_mask", "guided synthesis does not take an {exemplar_mask} "

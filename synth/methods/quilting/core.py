@@ -79,17 +79,28 @@ def block_sizes(job: Job, block, overlap, default_block: int) -> tuple[int, int]
         raise ParameterError(
             "exemplar", f"the exemplar is {ew}x{eh}; quilting needs at least 2x2 pixels "
             "(blocks of at least 2)")
+    asked = default_block if block is None else block
     if block is None:
         block = min(default_block, side)
     else:
         block = job.clamp("block", block, side, f"the {job.shape_text} exemplar")
     if overlap is None:
         overlap = max(1, block // 6)
-    elif overlap >= block:
+    elif block < asked and overlap < asked:
+        overlap = clamp_overlap(job, overlap, block)
+    if overlap >= block:
         raise ParameterError(
             "overlap", f"{{overlap=}} must be smaller than the {block}-pixel {{block}}; use a "
             "smaller {overlap} or a larger {block}", {"overlap": overlap})
     return block, overlap
+
+
+def clamp_overlap(job: Job, overlap: int, block: int) -> int:
+    """An overlap sized for a larger block than the data allows, clamped to half the
+    block (one :class:`~texcore.params.ClampWarning`): ``block - 1`` would step one
+    pixel per block (issue 24)."""
+    return max(1, job.clamp("overlap", int(overlap), max(1, block // 2),
+                            f"half the {block}-pixel block the data allows"))
 
 
 def _pick(err, tolerance, energy, rng):

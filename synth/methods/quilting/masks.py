@@ -34,9 +34,14 @@ def fit_block(job, block: int, overlap: int, auto_block: bool, auto_overlap: boo
     copied; the default block shrinks by 3/4 steps (down to 4) until one does."""
     h, w = job.exemplar.shape[:2]
     valid = valid_sources((h, w), job.mask, job.exemplar_mask)
+    first = block
     while True:
         pos = valid_windows(valid, block, wrap=exemplar_tileable)
         if pos.any():
+            if block < first and not auto_overlap:
+                from .core import clamp_overlap  # noqa: PLC0415 (core imports this module)
+
+                overlap = clamp_overlap(job, overlap, block)
             return block, overlap, pos
         if not auto_block or block <= 4:
             where = ("the known pixels outside the {exemplar_mask}"
@@ -46,7 +51,8 @@ def fit_block(job, block: int, overlap: int, auto_block: bool, auto_overlap: boo
             raise ParameterError(
                 "block", f"no {block}x{block} block lies wholly in {where}; use a smaller {{block}}")
         block = max(4, block * 3 // 4)
-        overlap = max(1, block // 6) if auto_overlap else min(overlap, block - 1)
+        if auto_overlap:
+            overlap = max(1, block // 6)
 
 
 def hole_canvas(ex, known):
