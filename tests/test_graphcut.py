@@ -421,3 +421,27 @@ def test_overlap_too_wide_for_the_patch_the_data_allows_is_clamped_to_half_of_it
     assert r.params["overlap"] == [12, 12] and r.diagnostics["clamped"] == {}
     with pytest.raises(ValueError, match="overlap"):
         graphcut(ex, 96, patch=24, overlap=24)
+
+
+def test_coarse_to_fine_search_finds_the_exhaustive_optimum_and_exact_costs():
+    """The refined candidates' costs are valid_block_costs' (all covered pixels
+    compared when fewer than ``samples``), and a window cut from the exemplar is
+    found at its own translation, off the coarse grid, hanging-off pads included."""
+    from synth.steps.placement import CoarseToFine, valid_block_costs
+
+    rng = np.random.default_rng(5)
+    ex = sample("pebbles").astype(np.float32)  # 96 px, structured
+    v = np.ones(ex.shape[:2], np.float32)
+    esq = (ex ** 2).sum(-1)
+    ctf = CoarseToFine(ex, esq, v, factor=3, n_best=4, samples=10 ** 6)
+    for pad, (y, x) in (((0, 0, 0, 0), (31, 17)), ((5, 7, 4, 9), (40, 53))):
+        win = ex[y:y + 40, x:x + 36]
+        cov = rng.random((40, 36)) < 0.6
+        idx, cost, count = ctf.costs(win, cov, pad)
+        full, n = valid_block_costs(ex, esq, v, win, cov, pad)
+        np.testing.assert_allclose(cost, full.ravel()[idx], rtol=1e-4, atol=1e-6)
+        np.testing.assert_array_equal(count, n.ravel()[idx])
+        best = np.unravel_index(idx[np.argmin(cost)], full.shape)
+        assert tuple(int(i) for i in best) == (y + pad[0], x + pad[2])
+        assert idx.size < full.size / 20  # a few small windows, not every translation
+

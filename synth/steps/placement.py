@@ -21,7 +21,7 @@ import math
 import cv2
 import numpy as np
 
-__all__ = ["masked_ssd", "masked_ssd_sum", "valid_block_costs", "sample_log_weights", "choose_offset",
+__all__ = ["masked_ssd", "masked_ssd_sum", "valid_block_costs", "sample_log_weights", "choose_offset", "CoarseToFine",
            "block_origins"]
 
 
@@ -246,3 +246,195 @@ def valid_block_costs(
     del den
     ssd[~(count > 0)] = np.inf
     return ssd, count
+
+
+def _zero_crop(a: np.ndarray, y0: int, y1: int, x0: int, x1: int) -> np.ndarray:
+    """``a[y0:y1, x0:x1]`` with zeros where the range leaves ``a`` (float32, contiguous)."""
+    h, w = a.shape[:2]
+    out = np.zeros((y1 - y0, x1 - x0) + a.shape[2:], np.float32)
+    sy0, sy1, sx0, sx1 = max(y0, 0), min(y1, h), max(x0, 0), min(x1, w)
+    if sy0 < sy1 and sx0 < sx1:
+        out[sy0 - y0:sy1 - y0, sx0 - x0:sx1 - x0] = a[sy0:sy1, sx0:sx1]
+    return out
+
+
+class CoarseToFine:
+    """Coarse-to-fine translation search for :func:`valid_block_costs` (Kwatra et al. 2003, sec. 4).
+
+    The exhaustive search correlates the whole window with the whole exemplar at
+    every placement: its cost grows with the exemplar's area. Here the costs of
+    every translation that is a multiple of ``factor`` are computed once on the
+    exemplar and the window box-filtered by ``factor`` (valid pixels and covered
+    pixels weighted by their share of each cell), the ``n_best`` cheapest
+    distinct ones are kept, and the full-resolution cost is computed for every
+    translation within half a coarse cell of each, over a fixed regular subset
+    of at most ``samples`` covered pixels (exact when the overlap has fewer):
+    a cost per placement that depends neither on the exemplar's area nor on the
+    window's. The caller samples among those refined candidates.
+
+    Parameters
+    ----------
+    exemplar_valid, exemplar_sq_valid, valid : as in :func:`valid_block_costs`
+    factor : int
+        Downscaling of the coarse level (>= 2).
+    n_best : int
+        Coarse candidates refined at full resolution.
+    samples : int
+        Covered pixels the full-resolution costs compare (a regular subset).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> ex = rng.random((64, 64, 3), dtype=np.float32)
+    >>> v = np.ones((64, 64), np.float32)
+    >>> ctf = CoarseToFine(ex, (ex ** 2).sum(-1), v, factor=2, n_best=4)
+    >>> idx, cost, count = ctf.costs(ex[21:45, 9:33], np.ones((24, 24)), (0, 0, 0, 0))
+    >>> [int(i) for i in np.unravel_index(idx[np.argmin(cost)], (41, 41))], float(cost.min()) < 1e-6
+    ([21, 9], True)
+    """
+
+    def __init__(self, exemplar_valid, exemplar_sq_valid, valid, *, factor: int, n_best: int = 8,
+                 samples: int = 2048):
+        from texcore.resample import area_resize
+
+        self.f = f = int(factor)
+        self.n_best = int(n_best)
+        self.samples = int(samples)
+        ev = np.asarray(exemplar_valid, np.float32)
+        if ev.ndim == 2:
+            ev = ev[..., None]
+        self.ev = np.ascontiguousarray(ev)
+        self.esq = np.ascontiguousarray(exemplar_sq_valid, np.float32)
+        self.v = np.ascontiguousarray(valid, np.float32)
+        self.all_valid = bool((self.v == 1).all())
+        h, w = self.v.shape
+        hc, wc = -(-h // f), -(-w // f)
+        # Padded with invalid pixels to whole cells: a partial cell counts its
+        # valid share only.
+        vp = _zero_crop(self.v, 0, hc * f, 0, wc * f)
+        evp = _zero_crop(self.ev, 0, hc * f, 0, wc * f)
+        vc = area_resize(vp[..., None], hc, wc)[..., 0]
+        # The mean of the valid pixels of each cell, weighted by their share.
+        mean = area_resize(evp, hc, wc) / np.maximum(vc, 1e-12)[..., None]
+        self.c_v = np.ascontiguousarray(vc)
+        self.c_ev = np.ascontiguousarray(mean * vc[..., None], np.float32)
+        self.c_esq = np.ascontiguousarray((mean * mean).sum(-1) * vc, np.float32)
+
+    def costs(self, window, mask, pad, ok=None):
+        """Refined candidates: flat indices into the grid of :func:`valid_block_costs`
+        with this ``pad``, their exact costs and counts. ``ok`` (bool, that grid):
+        the translations allowed (None: all). Empty arrays when the coarse level
+        sees no overlap (the caller then searches exhaustively)."""
+        from texcore.resample import area_resize
+
+        f = self.f
+        top, bottom, left, right = (int(p) for p in pad)
+        h, w = self.v.shape
+        ph, pw = mask.shape
+        ny, nx = h + top + bottom - ph + 1, w + left + right - pw + 1
+        empty = (np.zeros(0, np.intp), np.zeros(0), np.zeros(0))
+        phc, pwc = ph // f, pw // f
+        if phc < 1 or pwc < 1:
+            return empty
+        m = np.ascontiguousarray(mask[:phc * f, :pwc * f], np.float32)
+        win = np.asarray(window, np.float32)[:phc * f, :pwc * f]
+        if win.ndim == 2:
+            win = win[..., None]
+        mc = area_resize(m[..., None], phc, pwc)[..., 0]
+        if not (mc > 0).any():
+            return empty
+        wc = area_resize(win * m[..., None], phc, pwc) / np.maximum(mc, 1e-12)[..., None]
+        # Block top-left t = f T; grid index i = t + top. Coarse pads reach every
+        # translation the fine grid offers.
+        ct, cl = -(-top // f), -(-left // f)
+        cb, cr = -(-bottom // f) + 1, -(-right // f) + 1
+        cost, count = valid_block_costs(self.c_ev, self.c_esq, self.c_v, wc, mc, (ct, cb, cl, cr))
+        iy = f * (np.arange(cost.shape[0]) - ct) + top
+        ix = f * (np.arange(cost.shape[1]) - cl) + left
+        inside = ((iy >= 0) & (iy < ny))[:, None] & ((ix >= 0) & (ix < nx))[None, :]
+        if ok is not None:
+            allowed = np.zeros_like(inside)
+            yy, xx = np.nonzero(inside)
+            allowed[yy, xx] = ok[iy[yy], ix[xx]]
+            inside = allowed
+        good = inside & np.isfinite(cost)
+        if not good.any():
+            return empty
+        # Mostly off the overlap: a mean over a few cells is a noisy winner.
+        good &= count >= 0.5 * count[good].max()
+        flat = np.flatnonzero(good)
+        vals = cost.ravel()[flat]
+        # Each pick suppresses at most its 8 neighbours: the 9 n_best cheapest hold n_best picks.
+        top_n = min(flat.size, 9 * self.n_best)
+        if top_n < flat.size:
+            part = np.argpartition(vals, top_n - 1)[:top_n]
+            flat, vals = flat[part], vals[part]
+        order = flat[np.lexsort((flat, vals))]
+        picked: list[tuple[int, int]] = []
+        for o in order:
+            cy, cx = divmod(int(o), cost.shape[1])
+            if all(abs(cy - py) > 1 or abs(cx - px) > 1 for py, px in picked):
+                picked.append((cy, cx))
+                if len(picked) == self.n_best:
+                    break
+        # Every translation within half a coarse cell (rounded up) of each: the
+        # picks are at least 2 cells apart on one axis, so the windows are disjoint.
+        r = (f + 1) // 2
+        offs = []
+        for cy, cx in picked:
+            gy = np.arange(max(0, iy[cy] - r), min(ny, iy[cy] + r + 1))
+            gx = np.arange(max(0, ix[cx] - r), min(nx, ix[cx] + r + 1))
+            offs.append((gy[:, None] * nx + gx[None, :]).ravel())
+        idx = np.concatenate(offs)
+        cst, cnt = self._sampled_costs(window, mask, idx, nx, top, left)
+        return idx, cst, cnt
+
+    def _sampled_costs(self, window, mask, idx, nx, top, left):
+        """Exact mean squared difference of each translation in ``idx`` over a fixed,
+        regular subset of at most ``samples`` covered pixels (all of them when fewer):
+        the full-resolution comparison, at a cost independent of the window."""
+        py, px = np.nonzero(np.asarray(mask) > 0)
+        if py.size > self.samples:
+            keep = np.linspace(0, py.size - 1, self.samples).round().astype(np.intp)
+            py, px = py[keep], px[keep]
+        win = np.asarray(window, np.float32)
+        if win.ndim == 2:
+            win = win[..., None]
+        o = win[py, px]  # (S, C)
+        h, w = self.v.shape
+        ty, tx = np.divmod(idx, nx)
+        ty, tx = ty - top, tx - left  # block top-left on the exemplar
+        # Blocks whose samples all lie on the exemplar (most): one flat gather.
+        inside = ((ty + py.min() >= 0) & (ty + py.max() < h)
+                  & (tx + px.min() >= 0) & (tx + px.max() < w))
+        cost = np.empty(idx.size)
+        count = np.empty(idx.size)
+        ev = self.ev.reshape(h * w, -1)
+        vf = self.v.ravel()
+        pf = py * w + px
+        for sel, off in ((inside, False), (~inside, True)):
+            k = np.flatnonzero(sel)
+            if not k.size:
+                continue
+            if not off:
+                flat = (ty[k] * w + tx[k])[:, None] + pf[None, :]
+                if self.all_valid:  # every sample counts: the plain squared difference
+                    d = ev[flat]
+                    d -= o[None]
+                    err = np.einsum("ksc,ksc->ks", d, d)
+                    count[k] = pf.size
+                    cost[k] = err.sum(1, dtype=np.float64) / (pf.size * o.shape[1])
+                    continue
+                wgt = vf[flat]
+            else:  # hanging off: pixels beyond the exemplar do not count
+                ry, rx = ty[k][:, None] + py[None, :], tx[k][:, None] + px[None, :]
+                on = (ry >= 0) & (ry < h) & (rx >= 0) & (rx < w)
+                flat = np.clip(ry, 0, h - 1) * w + np.clip(rx, 0, w - 1)
+                wgt = vf[flat] * on
+            # ev is ex * v: for v in {0, 1}, ev - v O = v (E - O).
+            d = ev[flat] - o[None] * wgt[..., None]
+            err = np.einsum("ksc,ksc->ks", d, d) * wgt
+            count[k] = wgt.sum(1, dtype=np.float64)
+            cost[k] = err.sum(1, dtype=np.float64) / (np.maximum(count[k], 1) * o.shape[1])
+        cost[~(count > 0)] = np.inf
+        return cost, count

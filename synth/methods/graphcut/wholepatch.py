@@ -31,13 +31,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...steps.placement import sample_log_weights, valid_block_costs
+from ...steps.placement import CoarseToFine, sample_log_weights, valid_block_costs
 
 __all__ = ["WholePatchFill", "first_uncovered"]
 
 # Translations whose window overlaps much less covered output than the best
 # are not compared with them: a mean over a few pixels is a noisy winner.
 _MIN_OVERLAP_SHARE = 0.5
+#: Exemplar side per coarse-level pixel of the placement search (the factor is
+#: ``side // COARSE_SIDE``; below 2, the exhaustive search).
+COARSE_SIDE = 128
+#: Coarse candidates refined at full resolution.
+COARSE_CANDIDATES = 6
 
 
 def first_uncovered(covered: np.ndarray, start: int = 0) -> int | None:
@@ -84,6 +89,13 @@ class WholePatchFill:
             self.ev = np.ascontiguousarray(ex * v[..., None], dtype=np.float32)
             self.esq = np.ascontiguousarray(esq * v, dtype=np.float32)
         self.invalid = np.ascontiguousarray(1.0 - v, dtype=np.float32)
+        # Coarse-to-fine search (synth.steps.placement.CoarseToFine) on exemplars
+        # of at least 2 COARSE_SIDE pixels: the exhaustive one correlates the
+        # window with the whole exemplar at every placement.
+        f = min(min(ex.shape[:2]) // COARSE_SIDE, min(claim) // 16)
+        self.coarse = None
+        if match and canvas.valid is None and f >= 2:
+            self.coarse = CoarseToFine(self.ev, self.esq, self.v, factor=f, n_best=COARSE_CANDIDATES)
 
     def _span(self, u, c, m, n_out, centred=False):
         """Window start, size and claim start within it along one axis.
@@ -119,9 +131,9 @@ class WholePatchFill:
         claim = np.zeros((wh, ww), bool)
         claim[ly:ly + cy, lx:lx + cx] = True
         claim &= ~cov
-        logw = self._log_weights(u, qy, qx, R, cov, claim, pad)
+        idx, logw, nx = self._log_weights(u, qy, qx, R, cov, claim, pad)
         i = sample_log_weights(logw, self.rng)
-        ey, ex_ = divmod(i, logw.shape[1])
+        ey, ex_ = divmod(i if idx is None else int(idx[i]), nx)
         del logw  # exemplar-sized, not needed during the cut
         ey, ex_ = ey - pad[0], ex_ - pad[2]
         # Clip the window to the block's footprint on the exemplar.
@@ -132,12 +144,16 @@ class WholePatchFill:
         return n
 
     def _log_weights(self, u, qy, qx, R, cov, claim, pad):
-        """Log sampling weight of every translation (-inf: not a candidate)."""
+        """(indices, log weights, grid width): the log sampling weight of the
+        candidate translations (-inf: not a candidate), flat indices into the
+        grid of :func:`valid_block_costs` (None: every translation, in order)."""
         cv = self.cv
         # Claimed pixels that would be copied from masked exemplar pixels (or
         # from beyond it): only translations without any are candidates.
-        bad = _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0)
-        ok = bad < 0.5
+        if cv.valid is None:
+            ok = _claim_inside(claim, pad, (cv.h, cv.w))
+        else:
+            ok = _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0) < 0.5
         if not ok.any():
             # No translation keeps the whole claim clear: take what is clear,
             # but at least the first uncovered pixel itself.
@@ -149,13 +165,19 @@ class WholePatchFill:
         fresh = ok & ~self._continuations(R, cov, pad, ok.shape)
         if fresh.any():  # else (small or mostly masked exemplars) allow them
             ok = fresh
+        nx = ok.shape[1]
         logw = np.where(ok, 0.0, -np.inf)
         if self.match and cov.any() and self.sigma2 > 0:
+            if self.coarse is not None:
+                idx, cost, count = self.coarse.costs(cv.img[R], cov, pad, ok)
+                if idx.size:
+                    enough = count >= _MIN_OVERLAP_SHARE * count.max()
+                    return idx, np.where(enough, -cost / (self.k * self.sigma2), -np.inf), nx
             cost, count = valid_block_costs(self.ev, self.esq, self.v, cv.img[R], cov, pad)
             enough = ok & (count >= _MIN_OVERLAP_SHARE * count[ok].max())
             if enough.any():
                 logw = np.where(enough, -cost / (self.k * self.sigma2), -np.inf)
-        return logw
+        return None, logw, nx
 
     def _continuations(self, R, cov, pad, shape):
         """Candidates within ``exclusion`` of continuing a copy already in the window.
@@ -197,6 +219,24 @@ class WholePatchFill:
             placed += 1
             if bar is not None:  # its total is the uncovered pixels: count those covered now
                 bar.update(cv.newly_covered - before)
+
+
+def _claim_inside(claim, pad, shape):
+    """Translations (the grid of :func:`_correlate`) that keep every claimed pixel on
+    the exemplar: its bounding box decides, since the exemplar is a rectangle."""
+    top, bottom, left, right = pad
+    h, w = shape
+    ph, pw = claim.shape
+    ny, nx = h + top + bottom - ph + 1, w + left + right - pw + 1
+    ys, xs = np.flatnonzero(claim.any(1)), np.flatnonzero(claim.any(0))
+    if not ys.size:
+        return np.ones((ny, nx), bool)
+    # Block top-left t = i - top; claimed rows t + ys[0] .. t + ys[-1] within [0, h).
+    iy = np.arange(ny) - top
+    ix = np.arange(nx) - left
+    oky = (iy + ys[0] >= 0) & (iy + ys[-1] <= h - 1)
+    okx = (ix + xs[0] >= 0) & (ix + xs[-1] <= w - 1)
+    return oky[:, None] & okx[None, :]
 
 
 def _correlate(a, templ, pad, fill):
