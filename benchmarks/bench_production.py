@@ -1,0 +1,238 @@
+"""Issue 24's table: photos and materials at production sizes, every method and the peer in one run.
+
+For each case (an exemplar, an output side, tileable or not) and each method,
+in a fresh subprocess per run (so peak RSS is the run's own):
+
+* ``graphcut``: the default, with the coarse-to-fine placement search
+  (:class:`synth.steps.placement.CoarseToFine`);
+* ``graphcut-exhaustive``: the same with the former exhaustive search (every
+  translation correlated at full resolution; its bytes are the former default's);
+* ``quilting`` (coarse-to-fine block search) and ``quilting-exhaustive``;
+* ``pixel-fast`` with its defaults;
+* ``texture-synthesis``: the Rust peer 0.8.3, defaults (``--tiling`` when tileable).
+
+It records wall time and its ratio to the peer's, peak RSS growth per output
+pixel (ours: ``ru_maxrss`` after the run minus the RSS before it; the peer: its
+process's max RSS), patch coherence and completeness (:mod:`synth.metrics`, mean
+RMS per pixel-channel; lower is better) at full resolution and at 1/4 (both
+images area-downscaled), and the failure flags. The outputs are written under
+``benchmarks/results/production/`` (1/4 views and 512 px crops across the
+wrap corner) to look at.
+
+Exemplars (tests and benchmarks only; none is bundled): 400 px crops of
+scikit-image's CC0 ``gravel``, ``grass`` and ``brick`` photos (grey), and
+../shared/materials ``concrete`` and ``brick_red`` colour maps (512 px; those
+rows are skipped when ../shared is absent).
+
+Usage: ``python benchmarks/bench_production.py [--quick] [--no-peer] [--methods a,b]``.
+``--quick``: 256 px crops to 512 and 768 tileable (a few minutes with the
+peer). The full run takes about half an hour on the shared 2-core machine (the
+peer's 2048 tileable runs take minutes each). Prints the table and writes
+``benchmarks/results/production.json`` (``production_quick.json``).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+MATERIALS = ROOT.parent / "shared" / "materials"
+OUT = ROOT / "benchmarks" / "results"
+METHODS = ("graphcut", "graphcut-exhaustive", "quilting", "quilting-exhaustive", "pixel-fast",
+           "texture-synthesis")
+
+FULL = [("gravel400", 1024, False), ("grass400", 1024, False), ("brick400", 2048, True),
+        ("concrete512c", 1024, False), ("brick_red512c", 2048, True)]
+QUICK = [("gravel256", 512, False), ("brick256", 768, True)]
+
+
+def exemplar(name: str) -> np.ndarray:
+    import cv2
+    import skimage.data as d
+
+    side = int("".join(ch for ch in name if ch.isdigit()))
+    base = name.rstrip("c").rstrip("0123456789")
+    if name.endswith("c"):
+        img = cv2.imread(str(MATERIALS / base / "color.png"))
+        img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB).astype(np.float32) / 255
+    else:
+        img = getattr(d, base)().astype(np.float32) / 255
+    return np.ascontiguousarray(img[:side, :side])
+
+
+def available(name: str) -> bool:
+    return not name.endswith("c") or (MATERIALS / name.rstrip("c").rstrip("0123456789") / "color.png").is_file()
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def quarter(a):
+    import cv2
+
+    return cv2.resize(a, (max(8, a.shape[1] // 4), max(8, a.shape[0] // 4)), interpolation=cv2.INTER_AREA)
+
+
+def quality(img, ex, tileable) -> dict:
+    from synth.metrics import patch_coherence, patch_completeness
+
+    q = {}
+    for tag, (a, b) in (("full", (img, ex)), ("quarter", (quarter(img), quarter(ex)))):
+        q[f"coherence_{tag}"] = float(patch_coherence(a, b, tileable=tileable)["mean"])
+        q[f"completeness_{tag}"] = float(patch_completeness(a, b, tileable=tileable)["mean"])
+    return q
+
+
+def save_views(name: str, img: np.ndarray) -> None:
+    import cv2
+
+    d = OUT / "production"
+    d.mkdir(parents=True, exist_ok=True)
+    u8 = (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)
+    if u8.ndim == 3 and u8.shape[2] == 3:
+        u8 = cv2.cvtColor(u8, cv2.COLOR_RGB2BGR)
+    n = u8.shape[0]
+    cv2.imwrite(str(d / f"{name}_quarter.png"), cv2.resize(u8, (n // 4, n // 4), interpolation=cv2.INTER_AREA))
+    cv2.imwrite(str(d / f"{name}_crop.png"), np.roll(u8, (256, 256), axis=(0, 1))[:512, :512])
+    cv2.imwrite(str(d / f"{name}.png"), u8)
+
+
+def worker(spec: dict) -> None:
+    import resource
+    import warnings
+
+    warnings.simplefilter("ignore")
+    import synth
+    import synth.methods.graphcut.wholepatch as wholepatch
+    import synth.methods.quilting.core as quilting
+
+    method = spec["method"]
+    if method == "texture-synthesis":
+        print(json.dumps(peer_case(spec)))
+        return
+    if method.endswith("-exhaustive"):  # the former search: no coarse level for any exemplar
+        wholepatch.COARSE_SIDE = quilting.COARSE_SIDE = 1 << 30
+        method = method[:-len("-exhaustive")]
+    fn = {"graphcut": synth.graphcut, "quilting": synth.quilt, "pixel-fast": synth.pixel_fast}[method]
+    ex = exemplar(spec["exemplar"])
+    fn(ex[:96, :96], 128, seed=0)  # warm-up: imports, cv2 DFT and maxflow initialisation
+    rss0 = _rss_mb()
+    t = time.perf_counter()
+    r = fn(ex, spec["size"], seed=1, tileable=spec["tileable"])
+    wall = time.perf_counter() - t
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    px = spec["size"] ** 2
+    img = np.asarray(r.image)
+    save_views(f"{spec['method']}_{spec['exemplar']}_{spec['size']}{'t' if spec['tileable'] else ''}", img)
+    import hashlib
+
+    print(json.dumps({
+        **spec, "wall_s": wall, "rss_bytes_per_px": max(0.0, rss - rss0) * 2**20 / px,
+        "flags": sorted(k for k, v in r.flags.items() if v),
+        "hash": hashlib.sha1(img.tobytes() + np.asarray(r.source).tobytes()).hexdigest()[:16],
+        **quality(img, ex, spec["tileable"]),
+    }))
+
+
+def peer_case(spec: dict) -> dict:
+    import resource
+
+    from texsynth.peer import PeerError, find_peer, run_peer
+
+    if find_peer() is None:
+        return {**spec, "error": "peer not installed"}
+    ex = exemplar(spec["exemplar"])
+    try:
+        res = run_peer(ex, (spec["size"], spec["size"]), tiling=spec["tileable"], seed=1, timeout=3600)
+    except PeerError as exc:
+        return {**spec, "error": str(exc)}
+    rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # KiB, the largest child so far
+    img = np.asarray(res.image, np.float32)
+    save_views(f"peer_{spec['exemplar']}_{spec['size']}{'t' if spec['tileable'] else ''}", img)
+    return {**spec, "wall_s": res.elapsed, "rss_bytes_per_px": rss * 1024 / spec["size"] ** 2,
+            "flags": [], **quality(img, ex, spec["tileable"])}
+
+
+def run_case(spec: dict) -> dict:
+    # The peer too runs from a fresh process: RUSAGE_CHILDREN's max RSS is then its own.
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", json.dumps(spec)]
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=3600, env=env)
+    if proc.returncode != 0:
+        return {**spec, "error": (proc.stderr.strip().splitlines() or ["?"])[-1]}
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def table(rows: list[dict]) -> str:
+    """The issue's table: one line per case, one cell per method (time, x peer, B/px)."""
+    cases = list(dict.fromkeys((r["exemplar"], r["size"], r["tileable"]) for r in rows))
+    methods = [m for m in METHODS if any(r["method"] == m for r in rows)]
+    lines = ["| case | " + " | ".join(methods) + " |", "|---" * (len(methods) + 1) + "|"]
+    for case in cases:
+        by = {r["method"]: r for r in rows if (r["exemplar"], r["size"], r["tileable"]) == case}
+        peer = by.get("texture-synthesis", {}).get("wall_s")
+        cells = []
+        for m in methods:
+            r = by.get(m)
+            if r is None or "error" in r:
+                cells.append("-" if r is None else "error")
+                continue
+            x = f" ({peer / r['wall_s']:.1f}x)" if peer and m != "texture-synthesis" else ""
+            cells.append(f"{r['wall_s']:.1f} s{x}, {r['rss_bytes_per_px']:.0f} B/px")
+        ex, size, tile = case
+        lines.append(f"| {ex} -> {size}{' tileable' if tile else ''} | " + " | ".join(cells) + " |")
+    lines += ["", "| case | method | coherence full | completeness full | coherence 1/4 | completeness 1/4 | flags |",
+              "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if "error" in r:
+            continue
+        lines.append(f"| {r['exemplar']} -> {r['size']}{'t' if r['tileable'] else ''} | {r['method']} | "
+                     f"{r['coherence_full']:.4f} | {r['completeness_full']:.4f} | {r['coherence_quarter']:.4f} | "
+                     f"{r['completeness_quarter']:.4f} | {', '.join(r['flags']) or '-'} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="256 px crops to 512 and 768 tileable")
+    ap.add_argument("--no-peer", action="store_true")
+    ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--cases", default=None, help="comma-separated exemplar names to keep")
+    ap.add_argument("--worker", help=argparse.SUPPRESS)
+    a = ap.parse_args(argv)
+    if a.worker:
+        worker(json.loads(a.worker))
+        return 0
+    methods = [m for m in a.methods.split(",") if not (a.no_peer and m == "texture-synthesis")]
+    cases = [c for c in (QUICK if a.quick else FULL) if available(c[0])
+             and (a.cases is None or c[0] in a.cases.split(","))]
+    rows = []
+    OUT.mkdir(parents=True, exist_ok=True)
+    path = OUT / ("production_quick.json" if a.quick else "production.json")
+    for ex, size, tile in cases:
+        for m in methods:
+            t = time.perf_counter()
+            rows.append(run_case({"exemplar": ex, "size": size, "tileable": tile, "method": m}))
+            print(f"  {ex} -> {size}{'t' if tile else ''} {m}: {time.perf_counter() - t:.0f} s",
+                  file=sys.stderr, flush=True)
+            path.write_text(json.dumps({"quick": a.quick, "rows": rows}, indent=1))
+    print(table(rows))
+    print(f"wrote {path.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
