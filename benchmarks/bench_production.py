@@ -11,9 +11,10 @@ in a fresh subprocess per run (so peak RSS is the run's own):
 * ``pixel-fast`` with its defaults;
 * ``texture-synthesis``: the Rust peer 0.8.3, defaults (``--tiling`` when tileable).
 
-It records wall time and its ratio to the peer's, peak RSS growth per output
-pixel (ours: ``ru_maxrss`` after the run minus the RSS before it; the peer: its
-process's max RSS), patch coherence and completeness (:mod:`synth.metrics`, mean
+It records wall time and its ratio to the peer's, peak RSS per output pixel
+(the process's ``ru_maxrss``, interpreter and libraries included, as the issue
+measures it; for ours also the growth over the RSS before the run, the part
+that scales with the output, ``rss_growth_bytes_per_px``), patch coherence and completeness (:mod:`synth.metrics`, mean
 RMS per pixel-channel; lower is better) at full resolution and at 1/4 (both
 images area-downscaled), and the failure flags. The outputs are written under
 ``benchmarks/results/production/`` (1/4 views and 512 px crops across the
@@ -140,7 +141,8 @@ def worker(spec: dict) -> None:
     import hashlib
 
     print(json.dumps({
-        **spec, "wall_s": wall, "rss_bytes_per_px": max(0.0, rss - rss0) * 2**20 / px,
+        **spec, "wall_s": wall, "rss_bytes_per_px": rss * 2**20 / px,
+        "rss_growth_bytes_per_px": max(0.0, rss - rss0) * 2**20 / px,
         "flags": sorted(k for k, v in r.flags.items() if v),
         "hash": hashlib.sha1(img.tobytes() + np.asarray(r.source).tobytes()).hexdigest()[:16],
         **quality(img, ex, spec["tileable"]),
@@ -194,14 +196,15 @@ def table(rows: list[dict]) -> str:
             cells.append(f"{r['wall_s']:.1f} s{x}, {r['rss_bytes_per_px']:.0f} B/px")
         ex, size, tile = case
         lines.append(f"| {ex} -> {size}{' tileable' if tile else ''} | " + " | ".join(cells) + " |")
-    lines += ["", "| case | method | coherence full | completeness full | coherence 1/4 | completeness 1/4 | flags |",
-              "|---|---|---|---|---|---|---|"]
+    lines += ["", "| case | method | coherence full | completeness full | coherence 1/4 | completeness 1/4 | "
+              "RSS growth B/px | flags |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "error" in r:
             continue
         lines.append(f"| {r['exemplar']} -> {r['size']}{'t' if r['tileable'] else ''} | {r['method']} | "
                      f"{r['coherence_full']:.4f} | {r['completeness_full']:.4f} | {r['coherence_quarter']:.4f} | "
-                     f"{r['completeness_quarter']:.4f} | {', '.join(r['flags']) or '-'} |")
+                     f"{r['completeness_quarter']:.4f} | {r.get('rss_growth_bytes_per_px', float('nan')):.0f} | "
+                     f"{', '.join(r['flags']) or '-'} |")
     return "\n".join(lines)
 
 
