@@ -15,8 +15,9 @@ It records wall time and its ratio to the peer's, peak RSS per output pixel
 (the process's ``ru_maxrss``, interpreter and libraries included, as the issue
 measures it; for ours also the growth over the RSS before the run, the part
 that scales with the output, ``rss_growth_bytes_per_px``), patch coherence and completeness (:mod:`synth.metrics`, mean
-RMS per pixel-channel; lower is better) at full resolution and at 1/4 (both
-images area-downscaled), and the failure flags. The outputs are written under
+RMS per pixel-channel; lower is better) at full resolution (of a 2048 output:
+the 1024 px crop around its wrap corner) and at 1/4 (both images
+area-downscaled), and the failure flags. The outputs are written under
 ``benchmarks/results/production/`` (1/4 views and 512 px crops across the
 wrap corner) to look at.
 
@@ -25,11 +26,13 @@ scikit-image's CC0 ``gravel``, ``grass`` and ``brick`` photos (grey), and
 ../shared/materials ``concrete`` and ``brick_red`` colour maps (512 px; those
 rows are skipped when ../shared is absent).
 
-Usage: ``python benchmarks/bench_production.py [--quick] [--no-peer] [--methods a,b]``.
+Usage: ``python benchmarks/bench_production.py [--quick] [--no-peer] [--methods a,b] [--figure]``.
 ``--quick``: 256 px crops to 512 and 768 tileable (a few minutes with the
 peer). The full run takes about half an hour on the shared 2-core machine (the
 peer's 2048 tileable runs take minutes each). Prints the table and writes
-``benchmarks/results/production.json`` (``production_quick.json``).
+``benchmarks/results/production.json`` (``production_quick.json``); ``--figure``
+writes docs/speed.png from a full run's outputs (brick 400 -> 2048 tileable:
+before, after, the peer).
 """
 from __future__ import annotations
 
@@ -91,7 +94,14 @@ def quality(img, ex, tileable) -> dict:
     from synth.metrics import patch_coherence, patch_completeness
 
     q = {}
-    for tag, (a, b) in (("full", (img, ex)), ("quarter", (quarter(img), quarter(ex)))):
+    full = img
+    if img.shape[0] > 1024:
+        # Full-resolution patch metrics of a 2048 output on the 1024 px crop around
+        # its wrap corner (the wrap seams included; the whole image at 1/4).
+        n = img.shape[0]
+        full = np.roll(img, (512 - n // 2, 512 - n // 2), axis=(0, 1))[:1024, :1024] if tileable else img[:1024, :1024]
+        tileable = False
+    for tag, (a, b) in (("full", (full, ex)), ("quarter", (quarter(img), quarter(ex)))):
         q[f"coherence_{tag}"] = float(patch_coherence(a, b, tileable=tileable)["mean"])
         q[f"completeness_{tag}"] = float(patch_completeness(a, b, tileable=tileable)["mean"])
     return q
@@ -208,16 +218,46 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def figure(case: str = "brick400_2048t", side: int = 384) -> Path:
+    """docs/speed.png: before (exhaustive search) | after (coarse-to-fine) | the peer, for one
+    case of a run: the whole output shrunk (top) and a 1:1 crop across the wrap corner (bottom)."""
+    import cv2
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from figures import save_palette_png
+
+    d = OUT / "production"
+    cols = []
+    for tag in ("graphcut-exhaustive", "graphcut", "peer"):
+        q = cv2.imread(str(d / f"{tag}_{case}_quarter.png"), cv2.IMREAD_COLOR)
+        c = cv2.imread(str(d / f"{tag}_{case}_crop.png"), cv2.IMREAD_COLOR)
+        if q is None or c is None:
+            raise FileNotFoundError(f"{tag}_{case}: run the benchmark first")
+        q = cv2.resize(q, (side, side), interpolation=cv2.INTER_AREA)
+        c = c[(c.shape[0] - side) // 2:(c.shape[0] + side) // 2, (c.shape[1] - side) // 2:(c.shape[1] + side) // 2]
+        cols.append(np.vstack([q, np.full((6, side, 3), 255, np.uint8), c]))
+    gap = np.full((cols[0].shape[0], 6, 3), 255, np.uint8)
+    img = np.hstack([cols[0], gap, cols[1], gap, cols[2]])
+    path = ROOT / "docs" / "speed.png"
+    save_palette_png(path, cv2.cvtColor(img, cv2.COLOR_BGR2RGB))
+    return path
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="256 px crops to 512 and 768 tileable")
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--cases", default=None, help="comma-separated exemplar names to keep")
+    ap.add_argument("--resume", action="store_true", help="keep the rows of an earlier run's JSON")
+    ap.add_argument("--figure", action="store_true", help="only write docs/speed.png from a full run's outputs")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.worker:
         worker(json.loads(a.worker))
+        return 0
+    if a.figure:
+        print(f"wrote {figure().relative_to(ROOT)}")
         return 0
     methods = [m for m in a.methods.split(",") if not (a.no_peer and m == "texture-synthesis")]
     cases = [c for c in (QUICK if a.quick else FULL) if available(c[0])
@@ -225,8 +265,13 @@ def main(argv=None) -> int:
     rows = []
     OUT.mkdir(parents=True, exist_ok=True)
     path = OUT / ("production_quick.json" if a.quick else "production.json")
+    if a.resume and path.is_file():
+        rows = [r for r in json.loads(path.read_text())["rows"] if "error" not in r]
+    done = {(r["exemplar"], r["size"], r["tileable"], r["method"]) for r in rows}
     for ex, size, tile in cases:
         for m in methods:
+            if (ex, size, tile, m) in done:
+                continue
             t = time.perf_counter()
             rows.append(run_case({"exemplar": ex, "size": size, "tileable": tile, "method": m}))
             print(f"  {ex} -> {size}{'t' if tile else ''} {m}: {time.perf_counter() - t:.0f} s",
