@@ -7,7 +7,8 @@ in a fresh subprocess per run (so peak RSS is the run's own):
   (:class:`synth.steps.placement.CoarseToFine`);
 * ``graphcut-exhaustive``: the same with the former exhaustive search (every
   translation correlated at full resolution; its bytes are the former default's);
-* ``quilting`` (coarse-to-fine block search) and ``quilting-exhaustive``;
+* ``quilting`` and ``quilting-exhaustive`` (the same since the coarse-to-fine
+  block search was tried and dropped, docs/speed.md; kept to compare a new search);
 * ``pixel-fast`` with its defaults;
 * ``texture-synthesis``: the Rust peer 0.8.3, defaults (``--tiling`` when tileable).
 
@@ -135,7 +136,8 @@ def worker(spec: dict) -> None:
         print(json.dumps(peer_case(spec)))
         return
     if method.endswith("-exhaustive"):  # the former search: no coarse level for any exemplar
-        wholepatch.COARSE_SIDE = quilting.COARSE_SIDE = 1 << 30
+        wholepatch.COARSE_SIDE = 1 << 30
+        quilting.COARSE_SIDE = 1 << 30  # a search a quilting trial may add
         method = method[:-len("-exhaustive")]
     fn = {"graphcut": synth.graphcut, "quilting": synth.quilt, "pixel-fast": synth.pixel_fast}[method]
     ex = exemplar(spec["exemplar"])

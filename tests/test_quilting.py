@@ -583,33 +583,3 @@ def test_overlap_sized_for_a_clamped_block_is_clamped_to_half_of_it():
         warnings.simplefilter("error", ClampWarning)
         assert quilt(ex, 48, block=16, overlap=12).params["overlap"] == 12
 
-
-def test_coarse_to_fine_block_search_on_a_large_exemplar(monkeypatch):
-    """Exemplars of 2 COARSE_SIDE px and more search blocks coarse-to-fine: the
-    output is still exact copies and deterministic, and each matched block
-    compares only the few refined candidates, not every block position."""
-    import cv2
-
-    import synth.methods.quilting.core as qcore
-    from synth.steps.placement import CoarseToFine
-
-    ex = cv2.resize(sample("pebbles"), (2 * qcore.COARSE_SIDE,) * 2, interpolation=cv2.INTER_CUBIC)
-    ex = np.clip(ex, 0, 1).astype(np.float32)
-    calls = []
-    orig = CoarseToFine.costs
-
-    def costs(self, *a, **k):
-        out = orig(self, *a, **k)
-        calls.append(out[0].size)
-        return out
-
-    monkeypatch.setattr(CoarseToFine, "costs", costs)
-    a = quilt(ex, 96, block=24, seed=4)
-    b = quilt(ex, 96, block=24, seed=4)
-    assert np.array_equal(a.image, b.image) and np.array_equal(a.source, b.source)
-    assert np.array_equal(a.image, ex[a.source[..., 0], a.source[..., 1]])
-    grid = a.diagnostics["grid"]
-    assert len(calls) == 2 * (grid[0] * grid[1] - 1)  # every matched block, both runs
-    # A few windows of (2r + 1)^2 translations, r = ceil(f / 2), not every block position.
-    f = min(ex.shape[0] // qcore.COARSE_SIDE, 24 // 6)
-    assert 0 < max(calls) <= qcore.COARSE_CANDIDATES * (2 * ((f + 1) // 2) + 1) ** 2

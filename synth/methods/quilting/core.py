@@ -22,18 +22,12 @@ from texcore.progress import progress_bar
 from ..._method import Job, Output, run_method
 from .masks import fit_block, hole_canvas, hole_cut, hole_positions
 from .boundary_cut import boundary_mask, strip_cut_costs
-from ...steps.placement import CoarseToFine, block_origins, masked_ssd_sum
+from ...steps.placement import block_origins, masked_ssd_sum
 from ...result import SynthesisResult
 from ...steps.seams import seam_costs_from_source
 from ...spec import QUILTING
 
 __all__ = ["quilt"]
-
-#: Exemplar side per coarse-level pixel of the block search (factor
-#: ``side // COARSE_SIDE``, at most a sixth of the block; below 2, exhaustive).
-COARSE_SIDE = 128
-#: Coarse candidates refined at full resolution (tolerance picks among them).
-COARSE_CANDIDATES = 12
 
 # Relative rounding of cv2.matchTemplate's expanded-form SSD in float32 (measured
 # about 1e-7 of the summed energy, i.e. < 1 ulp); 64 ulps is a safe margin.
@@ -177,15 +171,6 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
         n_pos = (eh - block + 1, ew - block + 1)
 
     ex_sq = np.ascontiguousarray((ex_pad * ex_pad).sum(axis=-1))
-    # Coarse-to-fine block search (synth.steps.placement.CoarseToFine) on exemplars
-    # of at least 2 COARSE_SIDE pixels: the exhaustive one correlates every block
-    # with the whole exemplar. The overlap strips are narrow, so the factor stays
-    # at most a sixth of the block (about one overlap).
-    f = min(min(eh, ew) // COARSE_SIDE, block // 6)
-    coarse = None
-    if f >= 2 and not exemplar_tileable and known is None and guide is None and valid_pos is None:
-        coarse = CoarseToFine(ex, ex_sq, np.ones((eh, ew), np.float32), factor=f,
-                              n_best=COARSE_CANDIDATES)
     out = np.zeros((Hc, Wc, C), np.float32)
     src = np.zeros((Hc, Wc, 2), np.int32)
     filled = np.zeros((Hc, Wc), bool)
@@ -219,17 +204,10 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 continue
             cur = np.ascontiguousarray(out[win])
             mask = filled[win]
-            wrap_block = tileable and (widths["right"] > 0 or widths["bottom"] > 0) and mask.any()
-            refined = None
             if mask.any():
                 m32 = mask.astype(np.float32)
+                err = _overlap_ssd(ex_pad, ex_sq, cur, m32, n_pos)
                 energy = 2.0 * float((cur * cur)[mask].sum())
-                if coarse is not None and not wrap_block and guide is None and valid_pos is None:
-                    idx_c, cost_c, count_c = coarse.costs(cur, m32, (0, 0, 0, 0))
-                    if idx_c.size:  # the costs are means: back to sums over the overlap
-                        refined = idx_c, cost_c * count_c * C
-                if refined is None:
-                    err = _overlap_ssd(ex_pad, ex_sq, cur, m32, n_pos)
             else:
                 err = np.zeros(n_pos, np.float32)
                 energy = 0.0
@@ -237,10 +215,8 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 err, energy = guide(ex_pad, n_pos, win, mask, err, energy)
             if valid_pos is not None:
                 err = np.where(valid_pos, err, np.inf)
-            if refined is not None:
-                j, best, k = _pick(refined[1], tolerance, energy, rng)
-                idx = int(refined[0][j])
-            elif wrap_block:
+            wrap_block = tileable and (widths["right"] > 0 or widths["bottom"] > 0) and mask.any()
+            if wrap_block:
                 idx, best, k = _pick_wrap(err, ex_pad, cur, widths, n_pos, block)
             else:
                 idx, best, k = _pick(err, tolerance, energy, rng)
