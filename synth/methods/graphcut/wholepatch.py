@@ -8,7 +8,11 @@ translation is chosen by entire-patch matching: the mean squared difference
 between the exemplar and the covered output over the *window* around that
 region, for every translation at once (:func:`synth.steps.placement.valid_block_costs`,
 partial windows hanging off the exemplar included), drawn with probability
-``~ exp(-C / (k sigma^2))``.
+``~ exp(-C / (k sigma^2))``. On exemplars of at least 2 ``COARSE_SIDE`` pixels
+the translations are searched coarse-to-fine instead
+(:class:`synth.steps.placement.CoarseToFine`: a box-filtered level, the best few
+refined at full resolution, the draw among those), so the cost of a placement
+does not grow with the exemplar's area (docs/speed.md).
 
 Two sizes shape the result:
 
