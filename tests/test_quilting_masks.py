@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from synth.methods.quilting.boundary_cut import boundary_mask, min_error_cut
 from synth.methods.quilting.masks import fit_block, hole_canvas, hole_cut, hole_positions
-from texcore.params import ParameterError
+from texcore.params import ClampWarning, ParameterError, clamp_to_data
 
 
 # ---------------------------------------------------------------- hole_positions
@@ -156,7 +156,10 @@ def test_hole_cut_joins_the_corner_along_the_free_pixels():
 
 def job(valid_shape=(40, 40), hole=None, exemplar_mask=None, seed=0):
     ex = np.random.default_rng(seed).random((*valid_shape, 3), dtype=np.float32)
-    return types.SimpleNamespace(exemplar=ex, mask=hole, exemplar_mask=exemplar_mask)
+    clamped: dict = {}
+    return types.SimpleNamespace(exemplar=ex, mask=hole, exemplar_mask=exemplar_mask, clamped=clamped,
+                                 clamp=lambda name, value, limit, why, values=None: clamp_to_data(
+                                     name, value, limit, why, clamped, values=values))
 
 
 def brute_windows(valid, b, wrap):
@@ -193,9 +196,12 @@ def test_fit_block_shrinks_by_three_quarters_to_the_first_block_that_fits():
     block, overlap, pos = fit_block(j, 32, 5, True, True, False)
     assert block == 9 and overlap == max(1, 9 // 6)
     assert pos.sum() == 1 and pos[5, 20]
-    # A fixed overlap is kept when it fits, clamped below the block when it does not.
-    assert fit_block(j, 32, 5, True, False, False)[:2] == (9, 5)
-    assert fit_block(j, 32, 12, True, False, False)[:2] == (9, 8)
+    # A fixed overlap sized for the block asked for is clamped to half the block that fits, with one
+    # warning (block - 1 would step one pixel per block); one that fits that half is kept.
+    for asked in (5, 12):
+        with pytest.warns(ClampWarning, match="half the 9-pixel block"):
+            assert fit_block(job(exemplar_mask=hidden), 32, asked, True, False, False)[:2] == (9, 4)
+    assert fit_block(j, 32, 3, True, False, False)[:2] == (9, 3)
     # A block that fits is never shrunk.
     assert fit_block(j, 8, 3, True, True, False)[:2] == (8, 3)
 
