@@ -677,6 +677,7 @@ def local_cluster(workers: int | None = None, *, memory_limit: int | None = None
     import signal
     import threading
 
+    import dask
     from distributed import Client, LocalCluster
 
     from texcore.memory import available_memory
@@ -698,10 +699,18 @@ def local_cluster(workers: int | None = None, *, memory_limit: int | None = None
     # (inherited at spawn) and the client stops them in order.
     main = threading.current_thread() is threading.main_thread()
     old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    # Dask's nanny starts its workers with MALLOC_TRIM_THRESHOLD_=65536, which hands freed memory
+    # back to the system at once, so the methods' large temporaries are page-faulted in again at
+    # every allocation: graph cut 256 -> 1024 took 1.65x its time (measured; glibc's own dynamic
+    # threshold is what a plain loop gets). The workers keep Dask's other pre-spawn settings.
+    spawn = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
+             if k != "MALLOC_TRIM_THRESHOLD_"}
+    spawn.update(env)
     try:
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, memory_limit=limit,
-                               dashboard_address=":0", scheduler_kwargs={"dashboard": False}, env=env,
-                               silence_logs=logging.CRITICAL if quiet else logging.WARNING)
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": spawn}):
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, memory_limit=limit,
+                                   dashboard_address=":0", scheduler_kwargs={"dashboard": False}, env=env,
+                                   silence_logs=logging.CRITICAL if quiet else logging.WARNING)
     finally:
         if main:
             signal.signal(signal.SIGINT, old)
