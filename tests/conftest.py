@@ -279,3 +279,15 @@ def make_fake_peer(folder) -> str:
 def fake_peer(tmp_path):
     (tmp_path / "bin").mkdir()
     return make_fake_peer(tmp_path / "bin")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Tests marked ``slow`` run only with ``TEXSYNTH_SLOW=1`` (``.ci/run`` runs them), so the
+    suite stays within a few minutes on two cores."""
+    if os.environ.get("TEXSYNTH_SLOW"):
+        return
+    skip = pytest.mark.skip(reason="slow: set TEXSYNTH_SLOW=1")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
+

@@ -90,7 +90,7 @@ def test_band_size_does_not_change_graphcut_output(monkeypatch):
     assert a.flags == b.flags
 
 
-@pytest.mark.parametrize("channels", [1, 3])
+@pytest.mark.parametrize("channels", [1, pytest.param(3, marks=pytest.mark.slow)])
 def test_graphcut_peak_memory_per_output_pixel(channels):
     """Peak traced memory of a whole graph cut (placements, refinement, blend,
     detectors) stays under the production bound of 150 B per output pixel.
