@@ -49,6 +49,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from bench_scale import _rss_mb  # noqa: E402 (one RSS reader for the fresh-process benchmarks)
 MATERIALS = ROOT.parent / "shared" / "materials"
 OUT = ROOT / "benchmarks" / "results"
 METHODS = ("graphcut", "graphcut-exhaustive", "quilting", "quilting-exhaustive", "pixel-fast",
@@ -60,14 +62,14 @@ QUICK = [("gravel256", 512, False), ("brick256", 768, True)]
 
 
 def exemplar(name: str) -> np.ndarray:
-    import cv2
     import skimage.data as d
+
+    from texsynth.io import read_rgb
 
     side = int("".join(ch for ch in name if ch.isdigit()))
     base = name.rstrip("c").rstrip("0123456789")
     if name.endswith("c"):
-        img = cv2.imread(str(MATERIALS / base / "color.png"))
-        img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB).astype(np.float32) / 255
+        img = read_rgb(MATERIALS / base / "color.png")
     else:
         img = getattr(d, base)().astype(np.float32) / 255
     return np.ascontiguousarray(img[:side, :side])
@@ -77,18 +79,12 @@ def available(name: str) -> bool:
     return not name.endswith("c") or (MATERIALS / name.rstrip("c").rstrip("0123456789") / "color.png").is_file()
 
 
-def _rss_mb() -> float:
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024
-    return float("nan")
-
-
 def quarter(a):
-    import cv2
+    from texcore.resample import area_resize
 
-    return cv2.resize(a, (max(8, a.shape[1] // 4), max(8, a.shape[0] // 4)), interpolation=cv2.INTER_AREA)
+    a3 = a if a.ndim == 3 else a[..., None]
+    small = area_resize(a3, max(8, a.shape[0] // 4), max(8, a.shape[1] // 4))
+    return small if a.ndim == 3 else small[..., 0]
 
 
 def quality(img, ex, tileable) -> dict:
@@ -109,17 +105,16 @@ def quality(img, ex, tileable) -> dict:
 
 
 def save_views(name: str, img: np.ndarray) -> None:
-    import cv2
+    from texcore.resample import area_resize
+    from texsynth.io import write_image
 
     d = OUT / "production"
     d.mkdir(parents=True, exist_ok=True)
-    u8 = (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)
-    if u8.ndim == 3 and u8.shape[2] == 3:
-        u8 = cv2.cvtColor(u8, cv2.COLOR_RGB2BGR)
-    n = u8.shape[0]
-    cv2.imwrite(str(d / f"{name}_quarter.png"), cv2.resize(u8, (n // 4, n // 4), interpolation=cv2.INTER_AREA))
-    cv2.imwrite(str(d / f"{name}_crop.png"), np.roll(u8, (256, 256), axis=(0, 1))[:512, :512])
-    cv2.imwrite(str(d / f"{name}.png"), u8)
+    img = np.clip(img if img.ndim == 3 else img[..., None], 0, 1).astype(np.float32)
+    n = img.shape[0]
+    write_image(d / f"{name}_quarter.png", area_resize(img, n // 4, n // 4))
+    write_image(d / f"{name}_crop.png", np.roll(img, (256, 256), axis=(0, 1))[:512, :512])
+    write_image(d / f"{name}.png", img)
 
 
 def worker(spec: dict) -> None:
@@ -223,25 +218,25 @@ def table(rows: list[dict]) -> str:
 def figure(case: str = "brick400_2048t", side: int = 384) -> Path:
     """docs/speed.png: before (exhaustive search) | after (coarse-to-fine) | the peer, for one
     case of a run: the whole output shrunk (top) and a 1:1 crop across the wrap corner (bottom)."""
-    import cv2
-
-    sys.path.insert(0, str(ROOT / "benchmarks"))
     from figures import save_palette_png
+
+    from texcore.resample import area_resize
+    from texsynth.io import read_rgb
 
     d = OUT / "production"
     cols = []
     for tag in ("graphcut-exhaustive", "graphcut", "peer"):
-        q = cv2.imread(str(d / f"{tag}_{case}_quarter.png"), cv2.IMREAD_COLOR)
-        c = cv2.imread(str(d / f"{tag}_{case}_crop.png"), cv2.IMREAD_COLOR)
-        if q is None or c is None:
+        paths = [d / f"{tag}_{case}_{view}.png" for view in ("quarter", "crop")]
+        if not all(p.is_file() for p in paths):
             raise FileNotFoundError(f"{tag}_{case}: run the benchmark first")
-        q = cv2.resize(q, (side, side), interpolation=cv2.INTER_AREA)
+        q, c = ((read_rgb(p) * 255 + 0.5).astype(np.uint8) for p in paths)
+        q = (area_resize(q.astype(np.float32) / 255, side, side) * 255 + 0.5).astype(np.uint8)
         c = c[(c.shape[0] - side) // 2:(c.shape[0] + side) // 2, (c.shape[1] - side) // 2:(c.shape[1] + side) // 2]
         cols.append(np.vstack([q, np.full((6, side, 3), 255, np.uint8), c]))
     gap = np.full((cols[0].shape[0], 6, 3), 255, np.uint8)
     img = np.hstack([cols[0], gap, cols[1], gap, cols[2]])
     path = ROOT / "docs" / "speed.png"
-    save_palette_png(path, cv2.cvtColor(img, cv2.COLOR_BGR2RGB))
+    save_palette_png(path, img)
     return path
 
 
