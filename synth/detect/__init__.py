@@ -120,10 +120,6 @@ def _is_hole_filling(result) -> bool:
                 or (mask is not None and mask is not False))
 
 
-def _strided_grid(ny, nx, step):
-    return grid(ny, nx, step)
-
-
 def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None) -> dict:
     h, w = ex.shape[:2]
     axis = 0 if h >= w else 1
@@ -145,7 +141,7 @@ def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None) -> dict:
     def db_positions(view):
         ny, nx = view.shape[:2]
         step = max(1, math.ceil(math.sqrt(ny * nx / MAX_DATABASE)))
-        return _strided_grid(ny, nx, step), step
+        return grid(ny, nx, step), step
 
     # Output patches against the whole exemplar.
     if query_mask is not None:
@@ -234,7 +230,7 @@ def _reference(ex_a, ex_b, p, step, dim, rng):
         if ay.size > REFERENCE_QUERIES:
             pick = np.sort(rng.choice(ay.size, REFERENCE_QUERIES, replace=False))
             ay, ax = ay[pick], ax[pick]
-        by, bx = _strided_grid(bv.shape[0], bv.shape[1], step)
+        by, bx = grid(bv.shape[0], bv.shape[1], step)
         ref.append(np.sqrt(nearest_ssd(av, ay, ax, bv, by, bx) / dim))
         # Unrelated pairs: each sampled patch against a random other-half patch.
         j = rng.integers(0, by.size, size=ay.size)
