@@ -622,15 +622,13 @@ def _pick_centre(ex, offs, init, centre, forced, T, rng, used) -> tuple[int, int
     used so that no two tiles repeat an interior. Brick, 256 px tiles: 24
     random candidates left broken courses at most cuts; the search aligns them.
     """
-    import cv2
+    from ..steps.placement import masked_ssd_sum
 
     gy, gx = np.mgrid[0:T, 0:T]
     ref = _gather(ex, offs, (T, T))[np.clip(init, 0, 3), gy, gx].astype(np.float32)
     mask = (~centre & (forced < 0)).astype(np.float32)
     e32 = np.ascontiguousarray(ex, np.float32)
-    cross = cv2.matchTemplate(e32, np.ascontiguousarray(ref * mask[..., None]), cv2.TM_CCORR)
-    energy = cv2.matchTemplate(np.ascontiguousarray((e32 * e32).sum(-1)), mask, cv2.TM_CCORR)
-    cost = np.maximum(float((ref * ref * mask[..., None]).sum()) - 2.0 * cross.astype(np.float64) + energy, 0.0)
+    cost = masked_ssd_sum(e32, np.ascontiguousarray((e32 * e32).sum(-1)), ref, mask)
     for uy, ux in used:
         cost[max(0, uy - T // 4):uy + T // 4, max(0, ux - T // 4):ux + T // 4] = np.inf
     if not np.isfinite(cost).any():  # a small exemplar: every window near a used one
