@@ -211,6 +211,10 @@ _FILL_BLEND = Param("blend", "choice", "auto", "hide the step where copies meet 
 _EXEMPLAR_TILEABLE = Param("exemplar_tileable", "bool", False,
                            "the exemplar itself tiles, so windows or blocks may wrap around it")
 
+_EXEMPLAR_GROUPS = Param("exemplar_groups", "object", None,
+                         "which of several exemplars packed into one atlas each pixel belongs to; "
+                         "placements are balanced across them (synth.compose.exemplars)", cli=False)
+
 GRAPHCUT = MethodSpec(
     "graphcut", "graph-cut textures (Kwatra et al. 2003)",
     function="synth.methods.graphcut.core:graphcut", seconds_per_pixel=1.1e-5,
@@ -240,6 +244,7 @@ GRAPHCUT = MethodSpec(
               choices=BACKENDS),
         Param("guide", "object", None, "a guide term added to the placement cost (guided synthesis "
               "and texture transfer, synth.methods.graphcut.guidance)", cli=False),
+        _EXEMPLAR_GROUPS,
     ),
     sweep=({"patch": 32, "placement": "random"}, {"patch": 32, "placement": "entire"},
            {"patch": 48, "placement": "entire"}, {"patch": 32, "placement": "subpatch"},
@@ -260,6 +265,7 @@ QUILTING = MethodSpec(
               "candidates", low=0.0, metavar="T"),
         _EXEMPLAR_TILEABLE,
         _FILL_BLEND,
+        _EXEMPLAR_GROUPS,
     ),
     mask=True, exemplar_mask=True,
     sweep=({"block": 16}, {"block": 24}, {"block": 32}),

@@ -163,6 +163,12 @@ def _accepts_exemplar_mask(method: str) -> bool:
     return method in SPECS and SPECS[method].exemplar_mask
 
 
+def _accepts_groups(method: str) -> bool:
+    from ..spec import SPECS
+
+    return method in SPECS and any(p.name == "exemplar_groups" for p in SPECS[method].params)
+
+
 def synthesize_exemplars(exemplars, size, *, method: str = "graphcut", pad: int = DEFAULT_PAD,
                          channel_axis: int | None = -1, **params) -> SynthesisResult:
     """One texture drawing from several exemplars.
@@ -225,6 +231,10 @@ def synthesize_exemplars(exemplars, size, *, method: str = "graphcut", pad: int 
         params.setdefault("blend", "none")  # provenance into the atlas stays exact
     if masked:
         params["exemplar_mask"] = atlas.mask
+    if _accepts_groups(method):
+        # Each placement draws from one exemplar, the one whose share lags
+        # (synth.steps.placement.ExemplarGroups): every view contributes.
+        params.setdefault("exemplar_groups", np.where(atlas.mask, -1, atlas.owner).astype(np.int32))
     res = synthesize(atlas.image, size, method=method, **params)
     src = np.asarray(res.source)
     ok = np.all(src >= 0, axis=-1)

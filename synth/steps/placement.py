@@ -22,7 +22,7 @@ import cv2
 import numpy as np
 
 __all__ = ["masked_ssd", "masked_ssd_sum", "valid_block_costs", "sample_log_weights", "choose_offset", "CoarseToFine",
-           "block_origins"]
+           "block_origins", "ExemplarGroups", "FixedImageSSD"]
 
 
 def block_origins(extent: int, block: int, step: int, *, tileable: bool = False,
@@ -52,6 +52,152 @@ def block_origins(extent: int, block: int, step: int, *, tileable: bool = False,
     if not inside:
         return [i * step for i in range(n)]
     return [int(round(i * (extent - block) / (n - 1))) for i in range(n)]
+
+
+class ExemplarGroups:
+    """Several exemplars in one atlas: each placement draws from one of them, the
+    one drawn in proportion to how far its share of the output lags its target.
+
+    With several views of one material the best match over the whole atlas keeps
+    returning to the same few views (issue 24: one of four 256 px views took 0 %
+    of a graph-cut output), while the peer and Kwatra et al.'s random placement
+    sample every example. Here the exemplar is drawn first, with probability
+    proportional to its *deficit* ``max(0, t_g (N + n) - u_g)`` (``t_g`` its share
+    of the copyable pixels, ``u_g`` the output pixels it holds, ``N`` their sum,
+    ``n`` the pixels the placement will take): the deficits sum to ``n``, so one
+    is always positive, and a share that runs ahead gets no placements until the
+    others catch up. The match is then made within that exemplar only, which also
+    divides the search by the number of exemplars.
+
+    Parameters
+    ----------
+    groups : ndarray of int, (h, w)
+        The exemplar each atlas pixel belongs to (``-1``: none); each group's
+        pixels should fill its bounding box (the atlas's rectangles), since a
+        placement in group ``g`` searches that box.
+    valid : ndarray of bool, (h, w), optional
+        Atlas pixels that may be copied; a group's target share is its valid area.
+
+    Examples
+    --------
+    >>> g = np.repeat(np.arange(2), 4)[None].repeat(3, 0)  # two 3x4 exemplars side by side
+    >>> eg = ExemplarGroups(g)
+    >>> eg.boxes, eg.target.tolist()
+    ([(0, 0, 3, 4), (0, 4, 3, 8)], [0.5, 0.5])
+    >>> eg.usage[:] = [10, 0]
+    >>> eg.draw(4, np.random.default_rng(0))  # group 0 is 7 pixels ahead: group 1
+    1
+    """
+
+    def __init__(self, groups: np.ndarray, valid: np.ndarray | None = None):
+        g = np.asarray(groups)
+        if g.ndim != 2 or not np.issubdtype(g.dtype, np.integer):
+            raise ValueError(f"exemplar_groups must be a 2-D integer array, got {g.dtype} {g.shape}")
+        self.groups = np.ascontiguousarray(g, np.int32)
+        n = int(g.max()) + 1 if g.size else 0
+        self.n = n
+        ok = g >= 0 if valid is None else (g >= 0) & np.asarray(valid, bool)
+        area = np.bincount(g[ok], minlength=n).astype(np.float64)
+        self.target = area / max(area.sum(), 1.0)
+        self.boxes = []
+        for i in range(n):
+            ys, xs = np.nonzero(g == i)
+            self.boxes.append((int(ys.min()), int(xs.min()), int(ys.max()) + 1, int(xs.max()) + 1)
+                              if ys.size else (0, 0, 0, 0))
+        self.usage = np.zeros(n, np.int64)
+        self.draws = [0] * n  # placements drawn from each group
+
+    def shares(self) -> np.ndarray:
+        """Each group's share of the output pixels counted so far."""
+        return self.usage / max(int(self.usage.sum()), 1)
+
+    def count(self, src: np.ndarray, sign: int = 1) -> None:
+        """Add (``sign=-1``: remove) output pixels copied from atlas coordinates ``src`` (n, 2)."""
+        if src.size:
+            k = self.groups[src[:, 0], src[:, 1]]
+            self.usage += sign * np.bincount(k[k >= 0], minlength=self.n)
+
+    def draw(self, n_new: int, rng: np.random.Generator, allowed=None) -> int | None:
+        """The group of the next placement (None when no group is allowed)."""
+        ok = self.target > 0
+        if allowed is not None:
+            ok &= np.asarray(allowed, bool)
+        if not ok.any():
+            return None
+        total = float(self.usage.sum()) + max(int(n_new), 1)
+        deficit = np.where(ok, np.maximum(self.target * total - self.usage, 0.0), 0.0)
+        if deficit.sum() <= 0:  # every allowed group is ahead: by target share
+            deficit = np.where(ok, self.target, 0.0)
+        c = np.cumsum(deficit)
+        g = int(min(np.searchsorted(c, rng.random() * c[-1], side="right"), self.n - 1))
+        self.draws[g] += 1
+        return g
+
+
+class FixedImageSSD:
+    """:func:`masked_ssd_sum` over one image for many windows of one shape, the
+    image's Fourier transform computed once.
+
+    Each call then costs the transforms of the window (its channels and mask)
+    and one inverse transform: the channel sum of the cross term and the energy
+    term are added in the frequency domain (correlation theorem). The valid part
+    of a circular correlation over the image's own size holds no wrapped terms,
+    so no padding is needed. float64; equal to :func:`masked_ssd_sum` up to
+    rounding.
+
+    Parameters
+    ----------
+    image : ndarray of float32, (h, w, C)
+    image_sq : ndarray, (h, w)
+        ``(image ** 2).sum(-1)``.
+    window_shape : (int, int)
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> ex = rng.random((20, 24, 3), dtype=np.float32)
+    >>> win, m = rng.random((6, 5, 3), dtype=np.float32), rng.random((6, 5)) > 0.5
+    >>> ssd = FixedImageSSD(ex, (ex ** 2).sum(-1), (6, 5))
+    >>> ref = masked_ssd_sum(ex, (ex ** 2).sum(-1), win, m)
+    >>> ssd(win, m).shape, bool(np.allclose(ssd(win, m), ref, atol=1e-4))
+    ((15, 20), True)
+    """
+
+    def __init__(self, image: np.ndarray, image_sq: np.ndarray, window_shape: tuple[int, int]):
+        from scipy import fft
+
+        img = np.asarray(image, np.float32)
+        if img.ndim == 2:
+            img = img[..., None]
+        self.h, self.w = img.shape[:2]
+        self.ph, self.pw = (int(v) for v in window_shape)
+        self.fshape = (fft.next_fast_len(self.h, real=True), fft.next_fast_len(self.w, real=True))
+        # Channels first and with the energy as one more plane: one transform each.
+        planes = np.concatenate([np.moveaxis(img, -1, 0), np.asarray(image_sq, np.float32)[None]], 0)
+        self.F = fft.rfft2(planes, s=self.fshape, axes=(1, 2))
+
+    def __call__(self, window: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        from scipy import fft
+
+        m = np.asarray(mask, np.float32)
+        win = np.asarray(window, np.float32)
+        if win.ndim == 2:
+            win = win[..., None]
+        mw = win * m[..., None]
+        const = float((mw.astype(np.float64) * win).sum())
+        # Correlation = convolution with the flipped window; the cross terms
+        # weighted -2 and the mask against the energy plane, summed in the
+        # frequency domain. The window is small: rows transformed first, then
+        # the columns of the zero-padded result.
+        planes = np.concatenate([np.moveaxis(-2.0 * mw, -1, 0), m[None]], 0)[:, ::-1, ::-1]
+        rows = fft.rfft(planes, n=self.fshape[1], axis=2)
+        Ft = fft.fft(rows, n=self.fshape[0], axis=1)
+        spec = self.F[0] * Ft[0]
+        for c in range(1, len(Ft)):
+            spec += self.F[c] * Ft[c]
+        full = fft.irfft2(spec, s=self.fshape)
+        ssd = full[self.ph - 1:self.h, self.pw - 1:self.w].astype(np.float64) + const
+        return np.maximum(ssd, 0.0, out=ssd)
 
 
 def masked_ssd_sum(

@@ -43,7 +43,7 @@ from ...steps.bands import banded
 from ...steps.blend import blend_seams
 from ...steps.masks import smooth_fill
 from .mincut import min_cut
-from ...steps.placement import block_origins, choose_offset, masked_ssd, valid_block_costs
+from ...steps.placement import ExemplarGroups, block_origins, choose_offset, masked_ssd, valid_block_costs
 from ...result import SynthesisResult
 from ...steps.seams import copy_breaks, seam_costs_from_source
 from ...spec import GRAPHCUT, PLACEMENTS
@@ -58,6 +58,11 @@ _EDGE_CHUNK = 1 << 16  # graph edges whose costs are computed at once (bounded t
 #: Exemplars whose short side is below this get a fixed patch of half their
 #: side by default instead of the whole exemplar (see ``_resolve_sizes``).
 WHOLE_MIN_SIDE = 160
+#: Several exemplars: the largest share of an exemplar's short side one
+#: whole-exemplar placement claims (four views in a 2x2 atlas claim 0.69).
+GROUP_CLAIM_SHARE = 0.7
+#: Several exemplars: the fewest whole-exemplar claims the output holds per exemplar.
+GROUP_PLACEMENTS = 4
 
 
 class _Canvas:
@@ -79,6 +84,8 @@ class _Canvas:
         self.covered = np.zeros((H, W), bool)
         self.seam = None  # set by recompute_seams once the output is covered
         self.patches = 0
+        # Several exemplars (synth.steps.placement.ExemplarGroups): output pixels per exemplar.
+        self.groups = None
         self.newly_covered = 0  # pixels covered by the patches so far (progress)
         self._flat = np.ascontiguousarray(ex).reshape(-1, self.c)
         self._pw = self.w + 2
@@ -281,6 +288,9 @@ class _Canvas:
         return new, res.value
 
     def _paste(self, R, new, bval, bsrc):
+        if self.groups is not None:
+            self.groups.count(self.src[R][new & self.covered[R]], -1)
+            self.groups.count(bsrc[new])
         views = isinstance(R[0], slice)
         for arr, val in ((self.img, bval), (self.src, bsrc), (self.covered, True)):
             sub = arr[R]
@@ -407,6 +417,7 @@ def graphcut(
     progress: bool = False,
     allow_large: bool = False,
     guide=None,
+    exemplar_groups=None,
 ) -> SynthesisResult:
     """Synthesize a texture with graph-cut patch merging.
 
@@ -500,6 +511,15 @@ def graphcut(
     guide : synth.methods.graphcut.guidance.PlacementGuide, optional
         A guide term added to the placement cost (guided synthesis and texture
         transfer, :mod:`synth.methods.graphcut.guidance`); needs matched placement.
+    exemplar_groups : ndarray of int, (h, w), optional
+        Several exemplars packed into one atlas
+        (:func:`synth.compose.exemplars.synthesize_exemplars` passes it): the
+        exemplar each pixel belongs to, -1 for none (each one's pixels fill its
+        bounding box). Each placement copies from one exemplar, drawn in
+        proportion to how far its share of the output lags its share of the
+        atlas, and is matched within it
+        (:class:`synth.steps.placement.ExemplarGroups`); the whole-exemplar
+        patch is sized from the largest exemplar, not from the atlas.
 
     Returns
     -------
@@ -568,6 +588,16 @@ def _resolve_sizes(job: Job, whole: bool = True):
         # side is claimed per placement, so no copy is a recognisable quarter
         # of the exemplar; the margin (overlap) is where the cut works.
         c = max(1, round(min(h, w) / 3))
+        if job.params.get("exemplar_groups") is not None:
+            # Several exemplars in an atlas: sized from the atlas as for one
+            # exemplar (large copies, few seams), but a claim must fit inside
+            # each exemplar, since each placement copies from one of them, and
+            # the output must hold GROUP_PLACEMENTS claims per exemplar, or the
+            # shares cannot be balanced.
+            boxes = [b for b in ExemplarGroups(job.params["exemplar_groups"]).boxes if b[2] > b[0]]
+            side = min(min(b[2] - b[0], b[3] - b[1]) for b in boxes)
+            c = min(c, max(1, int(GROUP_CLAIM_SHARE * side)),
+                    max(1, int(math.sqrt(H * W / (GROUP_PLACEMENTS * len(boxes))))))
         cy, cx = min(c, h), min(c, w)
         if overlap is None:
             my = cy // 2
@@ -660,6 +690,15 @@ def _core(job: Job) -> Output:
     ex_sq = np.ascontiguousarray((ex.astype(np.float32) ** 2).sum(-1))
 
     canvas = _Canvas(ex, H, W, tileable, gradient_cost, valid=valid)
+    groups = p.get("exemplar_groups")
+    if groups is not None:
+        if np.shape(groups) != (h, w):
+            raise ParameterError("exemplar_groups", f"{{exemplar_groups}} must have the exemplar's shape "
+                                 f"{(h, w)}, got {np.shape(groups)}")
+        if hole is not None or guide is not None:
+            raise ParameterError("exemplar_groups", "{exemplar_groups} does not combine with a {mask} "
+                                 "or a {guide}")
+        canvas.groups = groups = ExemplarGroups(groups, valid)
     if hole is not None:
         yy, xx = np.mgrid[0:H, 0:W].astype(np.int32)
         known = ~hole
@@ -674,6 +713,25 @@ def _core(job: Job) -> Output:
         ev, esq = np.ascontiguousarray(ex * vf[..., None]), np.ascontiguousarray(ex_sq * vf)
 
     def pick(q, mask, exclude=None):
+        if groups is not None and match:
+            # Several exemplars: the exemplar first, by its share's deficit
+            # (ExemplarGroups.draw), then the block matched within its box,
+            # among those where the whole block fits.
+            fits = [b[2] - b[0] >= wh and b[3] - b[1] >= ww for b in groups.boxes]
+            g = groups.draw(int((~mask).sum()) or wh * ww // 4, rng, fits)
+            if g is not None:
+                y0, x0, y1, x1 = groups.boxes[g]
+                sub = (slice(y0, y1), slice(x0, x1))
+                win = canvas.img[canvas.window(q, (wh, ww))]
+                if valid is None:
+                    cost = masked_ssd(np.ascontiguousarray(ex[sub]), np.ascontiguousarray(ex_sq[sub]), win, mask)
+                else:
+                    cost, _ = valid_block_costs(np.ascontiguousarray(ev[sub]), np.ascontiguousarray(esq[sub]),
+                                                np.ascontiguousarray(vf[sub]), win, mask)
+                shift = None if exclude is None else (exclude[0] - y0, exclude[1] - x0)
+                ey, exx = choose_offset(cost, (y1 - y0 - wh + 1, x1 - x0 - ww + 1), strategy=placement,
+                                        k=float(k), sigma2=sigma2, rng=rng, exclude=shift)
+                return ey + y0, exx + x0
         cost = None
         if match:
             win = canvas.img[canvas.window(q, (wh, ww))]
@@ -686,7 +744,12 @@ def _core(job: Job) -> Output:
         return choose_offset(cost, cand, strategy=placement, k=float(k), sigma2=sigma2,
                              rng=rng, exclude=exclude)
 
-    if claim is not None or valid is not None:
+    # Several exemplars with a fixed patch that fits each whole and unmasked: the
+    # regular grid of windows, each drawn from one exemplar's box (see pick).
+    grid_groups = claim is None and groups is not None and all(
+        b[2] - b[0] >= wh and b[3] - b[1] >= ww and (valid is None or valid[b[0]:b[2], b[1]:b[3]].all())
+        for b in groups.boxes)
+    if claim is not None or (valid is not None and not grid_groups):
         if claim is None:  # a fixed patch with masks: claim the window less its overlaps
             # At least a third of the window (what the default overlap leaves), so
             # a wide overlap cannot make each placement claim a pixel or two.
@@ -696,7 +759,7 @@ def _core(job: Job) -> Output:
             raise ParameterError("exemplar_mask", "guided synthesis does not take an {exemplar_mask} "
                                  "or a {mask} yet")
         WholePatchFill(canvas, claim, (ov_y, ov_x), k=float(k), sigma2=sigma2, match=match,
-                       rng=rng).run(backend, bar)
+                       rng=rng, groups=groups).run(backend, bar)
     else:
         ys = block_origins(H, wh, wh - ov_y, tileable=tileable, inside=True)
         xs = block_origins(W, ww, ww - ov_x, tileable=tileable, inside=True)
@@ -799,6 +862,7 @@ def _core(job: Job) -> Output:
             "blend_scale": float(blend_scale),
             "backend": backend,
             "guide": guide is not None,
+            "exemplar_groups": groups is not None,
         },
         diagnostics={
             "patches": int(canvas.patches),
@@ -815,6 +879,7 @@ def _core(job: Job) -> Output:
             "blended_pixels": int(blended),
             "cut_seam_ratio": ratio,
             "copy_side": copy_side,
+            **({"group_draws": groups.draws} if groups is not None else {}),
         },
         # Blended seam pixels have source -1: the detectors locate the seams from
         # the cut's provenance and judge the blended image along them.

@@ -74,32 +74,58 @@ class WholePatchFill:
         Placement temperature and the exemplar's variance.
     match : bool
         Entire-patch matching (True) or uniform random translations.
+    groups : synth.steps.placement.ExemplarGroups, optional
+        Several exemplars in one atlas: each placement first draws an exemplar,
+        in proportion to how far its share of the output lags its target
+        (:meth:`~synth.steps.placement.ExemplarGroups.draw`), then translates
+        that exemplar only: its box of the atlas is the placement's exemplar, so
+        no copy straddles two of them.
     """
 
-    def __init__(self, canvas, claim, margin, *, k, sigma2, match, rng):
+    def __init__(self, canvas, claim, margin, *, k, sigma2, match, rng, groups=None):
         self.cv = canvas
         self.claim = claim
         self.margin = margin
         self.k, self.sigma2, self.match, self.rng = k, sigma2, match, rng
         self.exclusion = (claim[0] // 2, claim[1] // 2)
-        ex = canvas.ex
-        v = np.ones(ex.shape[:2], np.float32) if canvas.valid is None else canvas.valid.astype(np.float32)
-        self.v = v
+        self.groups = groups
+        boxes = [(0, 0, canvas.h, canvas.w)] if groups is None else groups.boxes
+        self.sources = [self._source(box, None if groups is None else g) for g, box in enumerate(boxes)]
+        self._use(self.sources[0])
+
+    def _source(self, box, g):
+        """The arrays one placement searches: the exemplar, or one group's box of the atlas."""
+        cv = self.cv
+        y0, x0, y1, x1 = box
+        ex = cv.ex[y0:y1, x0:x1]
+        valid = None if cv.valid is None else cv.valid[y0:y1, x0:x1]
+        if g is not None:
+            mine = self.groups.groups[y0:y1, x0:x1] == g
+            valid = mine if valid is None else valid & mine
+            if valid.all():
+                valid = None
+        v = np.ones(ex.shape[:2], np.float32) if valid is None else valid.astype(np.float32)
         esq = (ex.astype(np.float32) ** 2).sum(-1)
-        if canvas.valid is None:  # nothing masked: no masked copies (x * 1 == x)
-            self.ev = np.ascontiguousarray(ex, dtype=np.float32)
-            self.esq = np.ascontiguousarray(esq, dtype=np.float32)
+        if valid is None:  # nothing masked: no masked copies (x * 1 == x)
+            ev = np.ascontiguousarray(ex, dtype=np.float32)
+            esq = np.ascontiguousarray(esq, dtype=np.float32)
         else:
-            self.ev = np.ascontiguousarray(ex * v[..., None], dtype=np.float32)
-            self.esq = np.ascontiguousarray(esq * v, dtype=np.float32)
-        self.invalid = np.ascontiguousarray(1.0 - v, dtype=np.float32)
+            ev = np.ascontiguousarray(ex * v[..., None], dtype=np.float32)
+            esq = np.ascontiguousarray(esq * v, dtype=np.float32)
+        src = dict(off=(y0, x0), shape=ex.shape[:2], valid=valid, v=v, ev=ev, esq=esq,
+                   invalid=np.ascontiguousarray(1.0 - v, dtype=np.float32), coarse=None)
         # Coarse-to-fine search (synth.steps.placement.CoarseToFine) on exemplars
         # of at least 2 COARSE_SIDE pixels: the exhaustive one correlates the
         # window with the whole exemplar at every placement.
-        f = min(min(ex.shape[:2]) // COARSE_SIDE, min(claim) // 16)
-        self.coarse = None
-        if match and canvas.valid is None and f >= 2:
-            self.coarse = CoarseToFine(self.ev, self.esq, self.v, factor=f, n_best=COARSE_CANDIDATES)
+        f = min(min(ex.shape[:2]) // COARSE_SIDE, min(self.claim) // 16)
+        if self.match and valid is None and f >= 2:
+            src["coarse"] = CoarseToFine(ev, esq, v, factor=f, n_best=COARSE_CANDIDATES)
+        return src
+
+    def _use(self, src):
+        self.off, self.shape, self.valid = src["off"], src["shape"], src["valid"]
+        self.v, self.ev, self.esq, self.invalid = src["v"], src["ev"], src["esq"], src["invalid"]
+        self.coarse = src["coarse"]
 
     def _span(self, u, c, m, n_out, centred=False):
         """Window start, size and claim start within it along one axis.
@@ -123,7 +149,9 @@ class WholePatchFill:
     def place_next(self, u, backend):
         """Place one patch whose claim starts at output pixel ``u``; return pixels taken."""
         cv = self.cv
-        h, w = cv.h, cv.w
+        if self.groups is not None:
+            self._use(self.sources[self.groups.draw(self.claim[0] * self.claim[1], self.rng)])
+        h, w = self.shape
         qy, wh, ly, cy = self._span(u[0], min(self.claim[0], h), self.margin[0], cv.H)
         qx, ww, lx, cx = self._span(u[1], min(self.claim[1], w), self.margin[1], cv.W,
                                     centred=cv.locked is not None)
@@ -144,7 +172,8 @@ class WholePatchFill:
         y0, y1 = max(0, -ey), min(wh, h - ey)
         x0, x1 = max(0, -ex_), min(ww, w - ex_)
         q = ((qy + y0) % cv.H, (qx + x0) % cv.W) if cv.tileable else (qy + y0, qx + x0)
-        _, n = cv.place(q, (y1 - y0, x1 - x0), (ey + y0, ex_ + x0), backend, claim=claim[y0:y1, x0:x1])
+        e = (ey + y0 + self.off[0], ex_ + x0 + self.off[1])
+        _, n = cv.place(q, (y1 - y0, x1 - x0), e, backend, claim=claim[y0:y1, x0:x1])
         return n
 
     def _log_weights(self, u, qy, qx, R, cov, claim, pad):
@@ -154,8 +183,8 @@ class WholePatchFill:
         cv = self.cv
         # Claimed pixels that would be copied from masked exemplar pixels (or
         # from beyond it): only translations without any are candidates.
-        if cv.valid is None:
-            ok = _claim_inside(claim, pad, (cv.h, cv.w))
+        if self.valid is None:
+            ok = _claim_inside(claim, pad, self.shape)
         else:
             ok = _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0) < 0.5
         if not ok.any():
@@ -194,7 +223,7 @@ class WholePatchFill:
         near = np.zeros(shape, bool)
         if not cov.any() or min(self.exclusion) <= 0:
             return near
-        src = self.cv.src[R]
+        src = self.cv.src[R] - np.array(self.off, np.int32)
         ly, lx = np.nonzero(cov)
         # One int64 key per offset: a 1-D unique is far cheaper than rows.
         oy = (src[ly, lx, 0] - ly).astype(np.int64)

@@ -22,7 +22,7 @@ from texcore.progress import progress_bar
 from ..._method import Job, Output, run_method
 from .masks import fit_block, hole_canvas, hole_cut, hole_positions
 from .boundary_cut import boundary_mask, strip_cut_costs
-from ...steps.placement import block_origins, masked_ssd_sum
+from ...steps.placement import ExemplarGroups, FixedImageSSD, block_origins, masked_ssd_sum
 from ...result import SynthesisResult
 from ...steps.seams import seam_costs_from_source
 from ...spec import QUILTING
@@ -150,7 +150,7 @@ def _pick_wrap(err, ex_pad, cur, widths, n_pos, block):
 
 # -------------------------------------------------------------------------- quilt
 def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_tileable,
-                  rng, progress, guide=None, desc="quilting", valid_pos=None, known=None):
+                  rng, progress, guide=None, desc="quilting", valid_pos=None, known=None, groups=None):
     """Cover a (Hc, Wc) canvas with blocks at origins ys x xs; returns (source, stats).
 
     ``guide(ex_pad, n_pos, win, mask, ov_err, energy) -> (err, energy)`` may
@@ -160,7 +160,10 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
     (exemplar masks). ``known`` (bool (Hc, Wc)) is hole filling on ``ex`` itself:
     known pixels start filled with their own values and never change, blocks
     without a hole pixel are skipped, and the cuts keep off the known pixels
-    (:mod:`synth.methods.quilting.masks`).
+    (:mod:`synth.methods.quilting.masks`). ``groups``
+    (:class:`synth.steps.placement.ExemplarGroups`): several exemplars in one
+    atlas; each block is drawn from the exemplar whose share of the output lags
+    most and searched within its box only.
     """
     eh, ew, C = ex.shape
     if exemplar_tileable:
@@ -178,6 +181,12 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
         out, src, filled = hole_canvas(ex, known)
     ar = np.arange(block)
     n_y, n_x = len(ys), len(xs)
+    group_ok, box_ssd = None, {}
+    if groups is not None:
+        # Exemplars that hold a whole valid block.
+        group_ok = [b[2] - b[0] >= block and b[3] - b[1] >= block
+                    and (valid_pos is None or bool(valid_pos[b[0]:b[2] - block + 1, b[1]:b[3] - block + 1].any()))
+                    for b in groups.boxes]
     total_cut = 0.0
     err_sum, err_px, n_cand, n_matched, exact = 0.0, 0, 0, 0, 0
     bar = progress_bar(n_y * n_x, desc, progress)
@@ -204,22 +213,38 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 continue
             cur = np.ascontiguousarray(out[win])
             mask = filled[win]
+            # Several exemplars: the block is drawn from one exemplar (its share's
+            # deficit, ExemplarGroups.draw) and searched within its box only.
+            g = None if groups is None else groups.draw(int((~mask).sum()), rng, group_ok)
+            src_pad, grid, at, vpos = ex_pad, n_pos, (0, 0), valid_pos
+            if g is not None:
+                y0g, x0g, y1g, x1g = groups.boxes[g]
+                src_pad, at = ex_pad[y0g:y1g, x0g:x1g], (y0g, x0g)
+                grid = (y1g - y0g - block + 1, x1g - x0g - block + 1)
+                if valid_pos is not None:
+                    vpos = valid_pos[y0g:y0g + grid[0], x0g:x0g + grid[1]]
             if mask.any():
                 m32 = mask.astype(np.float32)
-                err = _overlap_ssd(ex_pad, ex_sq, cur, m32, n_pos)
+                if g is None:
+                    err = _overlap_ssd(ex_pad, ex_sq, cur, m32, n_pos)
+                else:
+                    if g not in box_ssd:  # the box's transform, once
+                        box_ssd[g] = FixedImageSSD(src_pad, ex_sq[y0g:y1g, x0g:x1g], (block, block))
+                    err = box_ssd[g](cur, m32)
                 energy = 2.0 * float((cur * cur)[mask].sum())
             else:
-                err = np.zeros(n_pos, np.float32)
+                err = np.zeros(grid, np.float32)
                 energy = 0.0
             if guide is not None:
                 err, energy = guide(ex_pad, n_pos, win, mask, err, energy)
-            if valid_pos is not None:
-                err = np.where(valid_pos, err, np.inf)
+            if vpos is not None:
+                err = np.where(vpos, err, np.inf)
             wrap_block = tileable and (widths["right"] > 0 or widths["bottom"] > 0) and mask.any()
             if wrap_block:
-                idx, best, k = _pick_wrap(err, ex_pad, cur, widths, n_pos, block)
+                idx, best, k = _pick_wrap(err, src_pad, cur, widths, grid, block)
             else:
                 idx, best, k = _pick(err, tolerance, energy, rng)
+            idx = (idx // grid[1] + at[0]) * n_pos[1] + idx % grid[1] + at[1]
             sy, sx = divmod(idx, n_pos[1])
             patch = ex_pad[sy: sy + block, sx: sx + block]
             if mask.any():
@@ -246,6 +271,10 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 new &= free
             ny, nx = np.nonzero(new)
             oy, ox = rows[ny], cols[nx]
+            if groups is not None:
+                was = filled[oy, ox]
+                groups.count(src[oy[was], ox[was]], -1)
+                groups.count(np.stack([(sy + ny) % eh, (sx + nx) % ew], -1))
             out[oy, ox] = patch[ny, nx]
             src[oy, ox, 0] = (sy + ny) % eh
             src[oy, ox, 1] = (sx + nx) % ew
@@ -277,6 +306,7 @@ def quilt(
     seed=0,
     mask=None,
     exemplar_mask=None,
+    exemplar_groups=None,
     channel_axis: int | None = -1,
     progress: bool = False,
     allow_large: bool = False,
@@ -345,6 +375,13 @@ def quilt(
         Exemplar pixels never to copy (True = hidden, e.g. alpha 0): a block
         containing one is never a candidate. An error when it hides every pixel
         or leaves no whole block.
+    exemplar_groups : ndarray of int, (h, w), optional
+        Several exemplars packed into one atlas
+        (:func:`synth.compose.exemplars.synthesize_exemplars` passes it): the
+        exemplar each pixel belongs to, -1 for none (each one's pixels fill its
+        bounding box). Each block comes from one exemplar, drawn in proportion
+        to how far its share of the output lags its share of the atlas, and is
+        searched within it only (:class:`synth.steps.placement.ExemplarGroups`).
 
     Returns
     -------
@@ -407,6 +444,14 @@ def _core(job: Job) -> Output:
         Wc = W if tileable else xs[-1] + block
     if job.mask is not None:
         known = ~job.mask
+    groups = p.get("exemplar_groups")
+    if groups is not None:
+        if np.shape(groups) != (eh, ew):
+            raise ParameterError("exemplar_groups", f"{{exemplar_groups}} must have the exemplar's shape "
+                                 f"{(eh, ew)}, got {np.shape(groups)}")
+        if job.mask is not None:
+            raise ParameterError("exemplar_groups", "{exemplar_groups} does not combine with a {mask}")
+        groups = ExemplarGroups(groups, None if job.exemplar_mask is None else ~job.exemplar_mask)
     check_memory(
         Hc * Wc * (24 * C + 64), what=f"a {W}x{H} quilted output", allow_large=job.allow_large
     )
@@ -414,7 +459,7 @@ def _core(job: Job) -> Output:
     src, stats = _quilt_canvas(
         ex, ys, xs, Hc, Wc, block=block, tolerance=tolerance, tileable=tileable,
         exemplar_tileable=exemplar_tileable, rng=job.rng, progress=job.progress,
-        valid_pos=valid_pos, known=known,
+        valid_pos=valid_pos, known=known, groups=groups,
     )
     src = np.ascontiguousarray(src[:H, :W])
     image = ex[src[..., 0], src[..., 1]]  # exact provenance by construction
@@ -424,5 +469,5 @@ def _core(job: Job) -> Output:
     return Output(
         image=image, source=src, seam_cost=seam, diagnostics=stats,
         params=dict(block=block, overlap=overlap, tolerance=tolerance,
-                    exemplar_tileable=exemplar_tileable),
+                    exemplar_tileable=exemplar_tileable, exemplar_groups=groups is not None),
     )

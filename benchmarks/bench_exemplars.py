@@ -1,0 +1,179 @@
+"""Several exemplars (issue 24): four views of one material, every method and the peer in one run.
+
+For each case (four views of one material, an output side) and each method of
+:func:`synth.compose.exemplars.synthesize_exemplars` (graph cut, quilting,
+pixel-fast, defaults, ``seed=1``) and the Rust peer ``texture-synthesis``
+(defaults, all four views passed to ``generate``), it records the wall time,
+its ratio to the peer's, each exemplar's share of the output (the provenance's;
+the peer has none), the failure flags, and patch coherence of the output
+against the view it mostly draws from (mean RMS per pixel-channel, lower is
+better: :func:`synth.metrics.patch_coherence` against the atlas of the views).
+
+Cases (tests and benchmarks only; none is bundled):
+
+* ``concrete``: the four 256 px quadrants of ../shared/materials/concrete's
+  512 px colour map -> 512 (skipped when ../shared is absent);
+* ``gravel``: the four 256 px quadrants of scikit-image's CC0 ``gravel`` photo
+  (grey) -> 512;
+* ``stone_wall``: quadrants of ../shared/materials/stone_wall's colour map;
+* ``walnut``: the four quadrants of ../shared/textures/walnut.png (a small
+  photo, 2x2 views) -> 4x its side.
+
+Usage: ``python benchmarks/bench_exemplars.py [--quick] [--no-peer] [--methods a,b]``.
+``--quick``: the ``concrete`` (or, without ../shared, ``gravel``) and ``walnut``
+cases only. Prints the table and writes ``benchmarks/results/exemplars.json``
+(``exemplars_quick.json``) and the outputs under
+``benchmarks/results/exemplars/`` to look at.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+SHARED = ROOT.parent / "shared"
+OUT = ROOT / "benchmarks" / "results"
+METHODS = ("graphcut", "quilting", "pixel-fast", "texture-synthesis")
+
+
+def _quadrants(img: np.ndarray, side: int | None = None) -> list[np.ndarray]:
+    h, w = img.shape[:2]
+    s = side or min(h, w) // 2
+    return [np.ascontiguousarray(img[y:y + s, x:x + s]) for y in (0, h - s) for x in (0, w - s)]
+
+
+def views(name: str) -> list[np.ndarray] | None:
+    """The four views of a case, or None when its source is absent."""
+    from texsynth.io import read_rgb
+
+    if name == "gravel":
+        import skimage.data as d
+
+        return _quadrants(d.gravel().astype(np.float32) / 255, 256)
+    path = {"concrete": SHARED / "materials" / "concrete" / "color.png",
+            "stone_wall": SHARED / "materials" / "stone_wall" / "color.png",
+            "walnut": SHARED / "textures" / "walnut.png"}[name]
+    if not path.is_file():
+        return None
+    img = read_rgb(path)
+    return _quadrants(img, 256 if min(img.shape[:2]) >= 512 else None)
+
+
+def run_peer_views(vs: list[np.ndarray], size: int, seed: int) -> tuple[np.ndarray, float]:
+    """The peer on all views (``generate a.png b.png ...``): its image and wall time."""
+    from texsynth.io import read_rgb, write_image
+    from texsynth.peer import find_peer, peer_command
+
+    exe = find_peer()
+    if exe is None:
+        raise RuntimeError("texture-synthesis not found")
+    with tempfile.TemporaryDirectory(prefix="bench-exemplars-") as tmp:
+        paths = []
+        for i, v in enumerate(vs):
+            p = Path(tmp) / f"view{i}.png"
+            write_image(p, v)
+            paths.append(str(p))
+        out = Path(tmp) / "out.png"
+        cmd = peer_command(exe, paths[0], out, (size, size), seed=seed) + paths[1:]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True, timeout=1200)
+        dt = time.perf_counter() - t0
+        return read_rgb(out), dt
+
+
+def coherence(img: np.ndarray, vs: list[np.ndarray]) -> float:
+    """Patch coherence (mean RMS) of each output patch against its best-matching view
+    (the same seeded patches for every view), averaged."""
+    from synth.metrics import patch_coherence
+
+    img3 = img if img.ndim == 3 else img[..., None]
+    best = None
+    for v in vs:
+        v3 = v if v.ndim == 3 else v[..., None]
+        if v3.shape[2] != img3.shape[2]:  # the peer returns RGB for grey views
+            v3 = np.repeat(v3[..., :1], img3.shape[2], axis=2)
+        d = np.asarray(patch_coherence(img3, v3, max_queries=8192, per_patch=True)["distances"], np.float64)
+        best = d if best is None else np.minimum(best, d)
+    return float(best.mean())
+
+
+def run_case(name: str, vs: list[np.ndarray], size: int, methods, seed: int) -> list[dict]:
+    import synth
+    from texsynth.io import write_image
+
+    rows = []
+    d = OUT / "exemplars"
+    d.mkdir(parents=True, exist_ok=True)
+    for method in methods:
+        if method == "texture-synthesis":
+            img, dt = run_peer_views(vs, size, seed)
+            if vs[0].ndim == 2:
+                img = img[..., 0]
+            shares, flags = None, []
+        else:
+            synth.synthesize_exemplars([v[:64, :64] for v in vs], 64, method=method, seed=0)  # warm-up
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                t0 = time.perf_counter()
+                r = synth.synthesize_exemplars(vs, size, method=method, seed=seed)
+                dt = time.perf_counter() - t0
+            img = r.image
+            shares = [round(float(s), 4) for s in r.diagnostics["exemplar_shares"]]
+            flags = sorted(f for f, v in r.flags.items() if v)
+        write_image(d / f"{name}_{method}.png", np.clip(img, 0, 1).astype(np.float32))
+        rows.append(dict(case=name, views=len(vs), view_side=int(vs[0].shape[0]), size=size,
+                         method=method, seconds=dt, shares=shares, flags=[str(f) for f in flags],
+                         coherence=coherence(np.clip(img, 0, 1).astype(np.float32), vs)))
+    peer = next((r["seconds"] for r in rows if r["method"] == "texture-synthesis"), None)
+    for r in rows:
+        r["ratio_to_peer"] = peer / r["seconds"] if peer else None
+    return rows
+
+
+def print_table(rows: list[dict]) -> None:
+    print(f"{'case':<11} {'method':<18} {'time s':>7} {'x peer':>7} {'coher':>6}  shares (%)        flags")
+    for r in rows:
+        sh = "-" if r["shares"] is None else " ".join(f"{100 * s:4.1f}" for s in r["shares"])
+        ratio = "-" if r["ratio_to_peer"] is None else f"{r['ratio_to_peer']:.2f}"
+        print(f"{r['case']:<11} {r['method']:<18} {r['seconds']:7.2f} {ratio:>7} {r['coherence']:6.4f}  "
+              f"{sh:<17} {','.join(r['flags']) or '-'}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="two small cases")
+    ap.add_argument("--no-peer", action="store_true", help="skip the Rust peer")
+    ap.add_argument("--methods", default=",".join(METHODS), help="comma-separated methods")
+    ap.add_argument("--seed", type=int, default=1)
+    a = ap.parse_args(argv)
+    methods = [m for m in a.methods.split(",") if m and not (a.no_peer and m == "texture-synthesis")]
+    cases = ["concrete", "gravel", "stone_wall", "walnut"]
+    if a.quick:
+        cases = ["concrete" if views("concrete") is not None else "gravel", "walnut"]
+    rows = []
+    for name in cases:
+        vs = views(name)
+        if vs is None:
+            print(f"{name}: skipped (../shared absent)")
+            continue
+        size = 512 if vs[0].shape[0] >= 256 else 4 * vs[0].shape[0]
+        rows += run_case(name, vs, size, methods, a.seed)
+    print_table(rows)
+    OUT.mkdir(parents=True, exist_ok=True)
+    path = OUT / ("exemplars_quick.json" if a.quick else "exemplars.json")
+    path.write_text(json.dumps(rows, indent=1))
+    print(f"wrote {path.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,97 @@
+"""Several exemplars: every view contributes (synth.steps.placement.ExemplarGroups, issue 24)."""
+import numpy as np
+import pytest
+
+import synth
+from synth.detect import detectors
+from synth.steps.placement import ExemplarGroups, FixedImageSSD, masked_ssd_sum
+from texcore.params import ParameterError
+
+
+@pytest.fixture(scope="module")
+def views():
+    # Four distinct 160 px views of one material: the quadrants of a 512 px photo
+    # (scikit-image's CC0 gravel). Before the balanced placement, graph cut left
+    # one of them at 0 % and another at 2.9 % of a 256 px output (seeds 0, 1).
+    import skimage.data
+
+    g = skimage.data.gravel().astype(np.float32) / 255
+    return [np.ascontiguousarray(g[y:y + 160, x:x + 160]) for y in (0, 352) for x in (0, 352)]
+
+
+def _check_provenance(r, vs):
+    k, sy, sx = r.source_exemplar, r.source[..., 0], r.source[..., 1]
+    assert (k >= 0).all()  # graph cut's several-exemplar default does not blend
+    rebuilt = np.choose(k, [v[np.clip(sy, 0, v.shape[0] - 1), np.clip(sx, 0, v.shape[1] - 1)] for v in vs])
+    np.testing.assert_array_equal(rebuilt, r.image)
+    assert r.diagnostics["padding_pixels"] == 0
+
+
+@pytest.mark.parametrize("method", ["graphcut", "quilting"])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_every_view_gets_a_tenth(views, method, seed):
+    # Four equal views: each one's target is a quarter; 10 % is the issue's floor.
+    with detectors(False):
+        r = synth.synthesize_exemplars(views, 256, method=method, seed=seed)
+    shares = r.diagnostics["exemplar_shares"]
+    assert len(shares) == 4 and min(shares) >= 0.10, shares
+    assert sum(shares) == pytest.approx(1.0)
+    assert r.params["exemplar_groups"] is True
+    _check_provenance(r, views)
+
+
+@pytest.mark.parametrize("method,params", [("graphcut", {"patch": 24}), ("quilting", {"block": 16})])
+def test_fixed_patches_balanced_and_deterministic(views, method, params):
+    vs = [v[:48, :48] for v in views]
+    with detectors(False):
+        a = synth.synthesize_exemplars(vs, 96, method=method, seed=3, **params)
+        b = synth.synthesize_exemplars(vs, 96, method=method, seed=3, **params)
+    assert a.image.tobytes() == b.image.tobytes()
+    assert np.array_equal(a.source_exemplar, b.source_exemplar)
+    assert min(a.diagnostics["exemplar_shares"]) >= 0.10, a.diagnostics["exemplar_shares"]
+    _check_provenance(a, vs)
+
+
+def test_deficit_draw_skips_a_group_that_is_ahead():
+    g = np.repeat(np.arange(3), 5)[None].repeat(4, 0)  # three 4x5 exemplars
+    eg = ExemplarGroups(g)
+    assert eg.boxes == [(0, 0, 4, 5), (0, 5, 4, 10), (0, 10, 4, 15)]
+    eg.usage[:] = [30, 0, 0]  # group 0 holds it all: its deficit (30 + 6) / 3 - 30 < 0
+    rng = np.random.default_rng(0)
+    drawn = {eg.draw(6, rng) for _ in range(50)}
+    assert drawn == {1, 2}
+    # A group that is not allowed (its box cannot hold the block) is never drawn.
+    assert {eg.draw(6, rng, [True, False, True]) for _ in range(50)} == {2}
+    assert eg.draw(6, rng, [False, False, False]) is None
+
+
+def test_counts_follow_the_output():
+    g = np.repeat(np.arange(2), 3)[None].repeat(3, 0)
+    eg = ExemplarGroups(g)
+    eg.count(np.array([[0, 0], [1, 4], [2, 5]]))
+    eg.count(np.array([[0, 0]]), -1)
+    assert eg.usage.tolist() == [0, 2]
+    assert eg.shares().tolist() == [0.0, 1.0]
+
+
+@pytest.mark.parametrize("channels", [1, 3])
+def test_fixed_image_ssd_matches_masked_ssd_sum(channels):
+    rng = np.random.default_rng(channels)
+    ex = rng.random((37, 41, channels), dtype=np.float32)
+    sq = (ex ** 2).sum(-1)
+    ssd = FixedImageSSD(ex, sq, (9, 7))
+    for _ in range(3):
+        win = rng.random((9, 7, channels), dtype=np.float32)
+        m = rng.random((9, 7)) < 0.4
+        ref = masked_ssd_sum(ex, sq, win, m)
+        got = ssd(win, m)
+        assert got.shape == ref.shape == (29, 35)
+        # float32 transforms: rounding of a few 1e-6 of the summed energy.
+        np.testing.assert_allclose(got, ref, atol=1e-5 * float(sq.max()) * m.sum() + 1e-6)
+
+
+@pytest.mark.parametrize("method", ["graphcut", "quilting"])
+def test_bad_groups_are_refused(method):
+    ex = np.random.default_rng(0).random((32, 32), dtype=np.float32)
+    with pytest.raises(ParameterError, match="exemplar_groups"):
+        synth.synthesize(ex, 48, method=method, exemplar_groups=np.zeros((8, 8), np.int32), seed=0)
