@@ -40,7 +40,8 @@ def test_every_view_gets_a_tenth(views, method, seed):
     _check_provenance(r, views)
 
 
-@pytest.mark.parametrize("method,params", [("graphcut", {"patch": 24}), ("quilting", {"block": 16})])
+@pytest.mark.parametrize("method,params", [("graphcut", {"patch": 24}), ("graphcut", {"patch": 24, "placement": "random"}),
+                                           ("quilting", {"block": 16})])
 def test_fixed_patches_balanced_and_deterministic(views, method, params):
     vs = [v[:48, :48] for v in views]
     with detectors(False):

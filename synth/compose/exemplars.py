@@ -14,6 +14,13 @@ patch or pixel straddles two exemplars
 or copies mirrored content. A method without ``exemplar_mask`` still gives
 exact per-exemplar provenance, but a patch may then straddle the padding
 (diagnostics ``padding_pixels`` counts the output pixels copied from it).
+
+Graph cut and quilting also take ``exemplar_groups`` (the exemplar of each atlas
+pixel): each placement draws its exemplar in proportion to how far that
+exemplar's share of the output lags its share of the atlas, and is matched
+within it (:class:`synth.steps.placement.ExemplarGroups`), so every view of a
+set contributes (issue 24: four 256 px views -> 512, graph cut had left one at
+0 %) and quilting searches one view per block instead of the whole atlas.
 """
 from __future__ import annotations
 
@@ -184,8 +191,9 @@ def synthesize_exemplars(exemplars, size, *, method: str = "graphcut", pad: int 
     size : int or (int, int)
         Output (height, width).
     method : str
-        One of :data:`synth.METHODS` (graph cut and pixel-fast are the methods
-        this is tested with).
+        One of :data:`synth.METHODS` (graph cut, quilting and pixel-fast are
+        the methods this is tested with; graph cut and quilting balance the
+        exemplars' shares, see the module summary).
     pad : int
         Mirror padding around each exemplar in the atlas (see :func:`pack_atlas`).
     channel_axis : int or None

@@ -518,8 +518,9 @@ def graphcut(
         bounding box). Each placement copies from one exemplar, drawn in
         proportion to how far its share of the output lags its share of the
         atlas, and is matched within it
-        (:class:`synth.steps.placement.ExemplarGroups`); the whole-exemplar
-        patch is sized from the largest exemplar, not from the atlas.
+        (:class:`synth.steps.placement.ExemplarGroups`). The whole-exemplar
+        patch is sized from the atlas, its claim capped to fit inside each
+        exemplar and so that the output holds four claims per exemplar.
 
     Returns
     -------
@@ -713,7 +714,7 @@ def _core(job: Job) -> Output:
         ev, esq = np.ascontiguousarray(ex * vf[..., None]), np.ascontiguousarray(ex_sq * vf)
 
     def pick(q, mask, exclude=None):
-        if groups is not None and match:
+        if groups is not None:
             # Several exemplars: the exemplar first, by its share's deficit
             # (ExemplarGroups.draw), then the block matched within its box,
             # among those where the whole block fits.
@@ -723,7 +724,9 @@ def _core(job: Job) -> Output:
                 y0, x0, y1, x1 = groups.boxes[g]
                 sub = (slice(y0, y1), slice(x0, x1))
                 win = canvas.img[canvas.window(q, (wh, ww))]
-                if valid is None:
+                if not match:
+                    cost = None
+                elif valid is None:
                     cost = masked_ssd(np.ascontiguousarray(ex[sub]), np.ascontiguousarray(ex_sq[sub]), win, mask)
                 else:
                     cost, _ = valid_block_costs(np.ascontiguousarray(ev[sub]), np.ascontiguousarray(esq[sub]),
