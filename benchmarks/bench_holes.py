@@ -5,13 +5,24 @@
 Prints two tables and writes benchmarks/results/holes.json.
 
 Photos: scikit-image's CC0 ``brick``, ``grass`` and ``gravel`` (512x512 grey),
-the central 400x400 crop. The hole is a three-lobed blob covering about 18 % of
-the image.
+the central 400x400 crop, and ``bark`` (``../shared/materials/bark/color.png``,
+256 px RGB, resized to 400 px) when ../shared is present. Two holes, each about
+18 % of the image: a three-lobed blob and a long, thin Z-shaped stroke.
+
+``--quick`` runs the speed cases only (issue 24): the Z stroke and the blob on
+bark (brick without ../shared), each method as it ships, and the peer; no
+Efros-Leung, no cut-alone rows, no seamless tiles. Before timing, each method
+fills a small image once, so that no row pays for Python's lazy imports
+(about a second in a fresh process; the peer's process start is in its time).
 
 Hole filling (our quilting, pixel-fast and exact Efros-Leung, ``mask=``; the
 peer's ``--inpaint`` with its defaults), per photo:
 - ``seconds``: wall time (the peer's includes its process start and PNG I/O);
-  ``x_peer`` = seconds / the peer's seconds on the same photo in this run;
+  ``x_peer`` = seconds / the peer's seconds on the same photo and hole in this
+  run (below 1: faster than the peer);
+- ``cpu``: CPU seconds, every thread (ours: the process's; the peer's: its
+  child process's), and ``cpu_x_peer``: the same ratio on CPU time, which a
+  loaded machine disturbs less than wall time;
 - ``known_kept``: share of known pixels bit-identical to the input (8-bit for
   the peer, which reads and writes PNGs; ours compared as float32);
 - ``src_ok``: every hole pixel's ``source`` is a known pixel (None for the peer);
@@ -38,6 +49,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import subprocess
 import sys
@@ -58,14 +70,43 @@ from texsynth.io import read_image, write_image  # noqa: E402
 from texsynth.peer import find_peer, peer_version  # noqa: E402
 
 PHOTOS = ["brick", "grass", "gravel"]
+HOLES = ["blob", "z"]
+BARK = ROOT.parent / "shared" / "materials" / "bark" / "color.png"
 
 
 def photo(name: str, side: int = 400) -> np.ndarray:
+    if name == "bark":
+        import cv2
+
+        img = read_image(BARK)[..., :3]
+        return np.ascontiguousarray(np.clip(cv2.resize(img, (side, side), interpolation=cv2.INTER_CUBIC),
+                                            0, 1).astype(np.float32))
     import skimage.data
 
     img = getattr(skimage.data, name)()
     o = (img.shape[0] - side) // 2
     return np.ascontiguousarray(img[o:o + side, o:o + side].astype(np.float32) / 255.0)
+
+
+def z_hole(shape, frac: float = 0.18) -> np.ndarray:
+    """A Z-shaped stroke (two bars and a diagonal), as thick as covers about ``frac`` of the image."""
+    import cv2
+
+    H, W = shape
+    pts = np.round(np.array([[0.15 * W, 0.2 * H], [0.85 * W, 0.2 * H], [0.15 * W, 0.8 * H],
+                             [0.85 * W, 0.8 * H]])).astype(np.int32)
+
+    def stroke(t):
+        m = np.zeros((H, W), np.uint8)
+        cv2.polylines(m, [pts], False, 1, thickness=int(t))
+        return m.astype(bool)
+
+    best = min(range(1, max(H, W) // 2), key=lambda t: abs(stroke(t).mean() - frac))
+    return stroke(best)
+
+
+def make_hole(kind: str, shape) -> np.ndarray:
+    return z_hole(shape) if kind == "z" else blob_hole(shape)
 
 
 def blob_hole(shape, frac: float = 0.18) -> np.ndarray:
@@ -108,8 +149,22 @@ def fill_contrast(img: np.ndarray, hole: np.ndarray, depth: int = 6) -> float:
     return float(g[band].mean() / max(g[known].mean(), 1e-12)) if band.any() else 1.0
 
 
+def _children_cpu() -> float:
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+#: CPU seconds of the last peer run (set by :func:`run_peer_inpaint`).
+PEER_CPU = 0.0
+
+
 def run_peer_inpaint(img, keep, *, seed, tiling=False, binary=None):
-    """The peer's ``--inpaint``: black pixels of the map are resolved, white kept."""
+    """The peer's ``--inpaint``: black pixels of the map are resolved, white kept
+    (:data:`PEER_CPU` is left holding its CPU seconds)."""
+    global PEER_CPU
+    PEER_CPU = _children_cpu()
     exe = find_peer(binary)
     if exe is None:
         return None, None
@@ -124,10 +179,13 @@ def run_peer_inpaint(img, keep, *, seed, tiling=False, binary=None):
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
         dt = time.perf_counter() - t0
+        global PEER_CPU
+        PEER_CPU = _children_cpu() - PEER_CPU
         if proc.returncode != 0:
             raise RuntimeError(f"peer failed: {proc.stderr.strip()[-200:]}")
         res = read_image(out)
-    res = res[..., :3].mean(axis=-1) if res.ndim == 3 else res
+    if res.ndim == 3:  # the PNG comes back RGB(A): as many channels as went in
+        res = res[..., :3] if img.ndim == 3 else res[..., :3].mean(axis=-1)
     return np.ascontiguousarray(res, np.float32), dt
 
 
@@ -152,11 +210,65 @@ def _q8(a):
     return np.round(np.clip(a, 0, 1) * 255).astype(np.uint8)
 
 
+def fill_rows(name, img, kind, hole, args, methods, blends, pics, figure):
+    """Rows of one photo and hole: the peer, then each method with each blend."""
+    peer_img, peer_s = run_peer_inpaint(img, ~hole, seed=args.seed)
+    peer_cpu = PEER_CPU
+    rows = []
+    if peer_img is not None:
+        rows.append(dict(photo=name, hole=kind, method="texture-synthesis", seconds=peer_s, cpu=peer_cpu,
+                         known_kept=float((_q8(peer_img)[~hole] == _q8(img)[~hole]).mean()),
+                         src_ok=None, edge_ratio=edge_ratio(peer_img, hole),
+                         contrast=fill_contrast(peer_img, hole)))
+        if pics:
+            write_image(pics / f"hole_{name}_{kind}_peer.png", peer_img)
+    # Each method as it ships (blend="auto": a hole fill is blended) and its cut alone.
+    for m, blend in [(m, b) for m in methods for b in blends]:
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = synth.synthesize(img, None, method=m, mask=hole, seed=args.seed, blend=blend)
+        dt, cpu = time.perf_counter() - t0, time.process_time() - c0
+        s = res.source[hole]
+        s = s[s[:, 0] >= 0]  # blended pixels are no copies
+        label = m if blend == "auto" else f"{m} (cut)"
+        rows.append(dict(photo=name, hole=kind, method=label, seconds=dt, cpu=cpu,
+                         detect_seconds=res.diagnostics.get("detect_seconds"),
+                         known_kept=float((res.image[~hole] == img[~hole]).mean()),
+                         src_ok=bool((~hole[s[:, 0], s[:, 1]]).all()),
+                         edge_ratio=edge_ratio(res.image, hole),
+                         contrast=fill_contrast(res.image, hole), flags=res.flags))
+        if pics and blend == "auto":
+            write_image(pics / f"hole_{name}_{kind}_{m}.png", res.image)
+        if kind == "blob" and m in FIGURE_METHODS and name in FIGURE_PHOTOS:
+            figure.setdefault(name, {"input": np.where(hole, 0.0, img)})[label] = res.image
+    if peer_img is not None and kind == "blob" and name in FIGURE_PHOTOS:
+        figure[name]["texture-synthesis"] = peer_img
+    if pics:
+        shown = np.where(hole[..., None] if img.ndim == 3 else hole, 0.0, img)
+        write_image(pics / f"hole_{name}_{kind}_input.png", shown.astype(np.float32))
+    for r in rows:
+        r["hole_fraction"] = float(hole.mean())
+        r["x_peer"] = r["seconds"] / peer_s if peer_s else None
+        r["cpu_x_peer"] = r["cpu"] / peer_cpu if peer_s and peer_cpu > 0 else None
+    return rows
+
+
+def warm_up(methods, channels: int) -> None:
+    """One small fill per method: Python's lazy imports are paid before the timed rows."""
+    rng = np.random.default_rng(0)
+    img = rng.random((96, 96, channels) if channels > 1 else (96, 96), dtype=np.float32)
+    with synth.detect.detectors(True):
+        for m in methods:
+            synth.synthesize(img, None, method=m, mask=blob_hole((96, 96)), seed=0)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="one photo (brick)")
+    ap.add_argument("--quick", action="store_true",
+                    help="the speed cases only: Z stroke and blob on bark (brick without ../shared), "
+                         "methods as they ship, the peer")
     ap.add_argument("--efros-leung-on", nargs="*", default=["brick"], metavar="PHOTO",
-                    help="photos to run exact Efros-Leung on (slow: minutes each; default: brick)")
+                    help="photos to run exact Efros-Leung on (slow: minutes each; default: brick; "
+                         "none with --quick)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--band", type=int, default=50)
     ap.add_argument("--pictures", default=None, help="write the filled pictures (PNG) to this folder")
@@ -164,51 +276,26 @@ def main(argv=None) -> int:
                     help="write a PNG montage of the brick and gravel fills around the hole (docs/holes.png)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "holes.json"))
     args = ap.parse_args(argv)
-    photos = PHOTOS[:1] if args.quick else PHOTOS
+    has_bark = BARK.is_file()
+    if args.quick:
+        photos = ["bark" if has_bark else "brick"]
+    else:
+        photos = PHOTOS + (["bark"] if has_bark else [])
     pics = Path(args.pictures) if args.pictures else None
     if pics:
         pics.mkdir(parents=True, exist_ok=True)
+    warm_up(["quilting", "pixel-fast", "graphcut"], 3 if "bark" in photos else 1)
 
     holes, tiles, figure = [], [], {}
     for name in photos:
         img = photo(name)
-        hole = blob_hole(img.shape)
-        peer_img, peer_s = run_peer_inpaint(img, ~hole, seed=args.seed)
-        rows = []
-        if peer_img is not None:
-            rows.append(dict(photo=name, method="texture-synthesis", seconds=peer_s,
-                             known_kept=float((_q8(peer_img)[~hole] == _q8(img)[~hole]).mean()),
-                             src_ok=None, edge_ratio=edge_ratio(peer_img, hole),
-                             contrast=fill_contrast(peer_img, hole)))
-            if pics:
-                write_image(pics / f"hole_{name}_peer.png", peer_img)
-        methods = ["quilting", "pixel-fast", "graphcut"] + (["efros-leung"] if name in args.efros_leung_on
-                                                             else [])
-        # Each method as it ships (blend="auto": a hole fill is blended) and its cut alone.
-        for m, blend in [(m, b) for m in methods for b in ("auto", "none")]:
-            t0 = time.perf_counter()
-            res = synth.synthesize(img, None, method=m, mask=hole, seed=args.seed, blend=blend)
-            dt = time.perf_counter() - t0
-            s = res.source[hole]
-            s = s[s[:, 0] >= 0]  # blended pixels are no copies
-            label = m if blend == "auto" else f"{m} (cut)"
-            rows.append(dict(photo=name, method=label, seconds=dt,
-                             known_kept=float((res.image[~hole] == img[~hole]).mean()),
-                             src_ok=bool((~hole[s[:, 0], s[:, 1]]).all()),
-                             edge_ratio=edge_ratio(res.image, hole),
-                             contrast=fill_contrast(res.image, hole), flags=res.flags))
-            if pics and blend == "auto":
-                write_image(pics / f"hole_{name}_{m}.png", res.image)
-            if m in FIGURE_METHODS and name in FIGURE_PHOTOS:
-                figure.setdefault(name, {"input": np.where(hole, 0.0, img)})[label] = res.image
-        if peer_img is not None and name in FIGURE_PHOTOS:
-            figure[name]["texture-synthesis"] = peer_img
-        if pics:
-            write_image(pics / f"hole_{name}_input.png", np.where(hole, 0.0, img).astype(np.float32))
-        for r in rows:
-            r["hole_fraction"] = float(hole.mean())
-            r["x_peer"] = r["seconds"] / peer_s if peer_s else None
-        holes += rows
+        for kind in HOLES:
+            el = [] if args.quick or kind != "blob" or name not in args.efros_leung_on else ["efros-leung"]
+            holes += fill_rows(name, img, kind, make_hole(kind, img.shape[:2]), args,
+                               ["quilting", "pixel-fast", "graphcut"] + el,
+                               ("auto",) if args.quick else ("auto", "none"), pics, figure)
+        if args.quick:
+            continue
 
         band = seamless_band_mask(img.shape, args.band)
         inner = np.roll(band, (img.shape[0] // 2, img.shape[1] // 2), axis=(0, 1))
@@ -236,18 +323,24 @@ def main(argv=None) -> int:
                 write_image(pics / f"seamless_{name}_{m}.png", out)
         tiles += trows
 
-    print("hole filling, 400x400 photos, hole %.0f %%" % (100 * holes[0]["hole_fraction"]))
-    print(f"{'photo':8s} {'method':18s} {'seconds':>8s} {'x_peer':>7s} {'known_kept':>10s} {'src_ok':>6s} "
-          f"{'edge_ratio':>10s} {'contrast':>8s} flags")
+    print("hole filling, 400x400 photos; holes: blob %.0f %%, Z stroke %.0f %%" % tuple(
+        100 * next((r["hole_fraction"] for r in holes if r["hole"] == k), 0.0) for k in HOLES))
+    print(f"{'photo':8s} {'hole':4s} {'method':18s} {'seconds':>8s} {'x_peer':>7s} {'cpu':>7s} {'cpu_x':>6s} "
+          f"{'known_kept':>10s} {'src_ok':>6s} {'edge_ratio':>10s} {'contrast':>8s} flags")
     for r in holes:
         xp = f"{r['x_peer']:.2f}" if r["x_peer"] is not None else "-"
+        cx = f"{r['cpu_x_peer']:.2f}" if r["cpu_x_peer"] is not None else "-"
         flags = ",".join(k for k, v in r.get("flags", {}).items() if v) or "-"
-        print(f"{r['photo']:8s} {r['method']:18s} {r['seconds']:8.2f} {xp:>7s} {r['known_kept']:10.4f} "
-              f"{str(r['src_ok']):>6s} {r['edge_ratio']:10.2f} {r['contrast']:8.2f} {flags}")
-    print(f"\nseamless tiles, band {args.band} px")
-    print(f"{'photo':8s} {'method':18s} {'seconds':>8s} {'x_peer':>7s} {'wrap_before':>11s} "
-          f"{'wrap_after':>10s} "
-          f"{'tiles':>5s} {'kept':>6s} {'band_edge':>9s} {'contrast':>8s}")
+        print(f"{r['photo']:8s} {r['hole']:4s} {r['method']:18s} {r['seconds']:8.2f} {xp:>7s} {r['cpu']:7.2f} "
+              f"{cx:>6s} {r['known_kept']:10.4f} {str(r['src_ok']):>6s} {r['edge_ratio']:10.2f} "
+              f"{r['contrast']:8.2f} {flags}")
+    if not tiles:
+        print("\n(--quick: no seamless tiles)")
+    else:
+        print(f"\nseamless tiles, band {args.band} px")
+        print(f"{'photo':8s} {'method':18s} {'seconds':>8s} {'x_peer':>7s} {'wrap_before':>11s} "
+              f"{'wrap_after':>10s} "
+              f"{'tiles':>5s} {'kept':>6s} {'band_edge':>9s} {'contrast':>8s}")
     for r in tiles:
         xp = f"{r['x_peer']:.2f}" if r["x_peer"] is not None else "-"
         print(f"{r['photo']:8s} {r['method']:18s} {r['seconds']:8.2f} {xp:>7s} {r['wrap_before']:11.2f} "
@@ -261,6 +354,7 @@ def main(argv=None) -> int:
     peer = find_peer()
     out.write_text(json.dumps({
         "benchmark": "holes", "seed": args.seed, "band": args.band, "machine": platform.machine(),
+        "quick": bool(args.quick), "cores": os.cpu_count(), "load_average": os.getloadavg(),
         "peer": peer_version(peer) if peer else None, "holes": holes, "seamless": tiles,
     }, indent=2, default=lambda o: o.item() if isinstance(o, np.generic) else str(o)))
     print(f"\nwrote {out}")

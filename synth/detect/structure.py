@@ -82,6 +82,7 @@ import math
 import cv2
 import numpy as np
 
+from texcore.blas import single_thread_blas
 from texcore.cache import BoundedCache, content_key
 from texcore.resample import area_resize
 
@@ -374,7 +375,12 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
     (True, 1.0)
     """
     if known is not None:
-        return fill_structure_scores(out, ex, known, filled=query_mask, seed=seed)
+        # A fill's nearest-row searches are thin products (192 queries against a
+        # known half): on several BLAS threads waking them costs more than the
+        # work (a 400 px photo: 3.4 s against 1.2 s on one thread, loaded 2-core
+        # machine; the values do not depend on it, texcore.blas).
+        with single_thread_blas():
+            return fill_structure_scores(out, ex, known, filled=query_mask, seed=seed)
     f = matched_factor(ex.shape)
     ex = downscale(ex, f)
     info = exemplar_structure(ex)

@@ -178,11 +178,11 @@ def poisson_correction(rx, ry, *, scale=32.0, tileable=False, fixed=None):
 
 def _solve(div, lam, *, tileable, fixed):
     """The screened Poisson solve of :func:`poisson_correction` for a given divergence."""
-    import scipy.fft as sfft
-
     H, W, C = div.shape
     if fixed is not None and fixed.any():
         return _solve_fixed(div, lam, fixed, tileable)
+    import scipy.fft as sfft  # here: a fill's solve needs none (its import is a second)
+
     if tileable:
         ey = 2.0 - 2.0 * np.cos(2.0 * np.pi * np.arange(H) / H)
         ex = 2.0 - 2.0 * np.cos(2.0 * np.pi * np.arange(W) / W)

@@ -22,7 +22,7 @@ import cv2
 import numpy as np
 
 __all__ = ["masked_ssd", "masked_ssd_sum", "valid_block_costs", "sample_log_weights", "choose_offset", "CoarseToFine",
-           "block_origins"]
+           "block_origins", "FixedSpectra"]
 
 
 def block_origins(extent: int, block: int, step: int, *, tileable: bool = False,
@@ -74,6 +74,97 @@ def masked_ssd_sum(
     energy = cv2.matchTemplate(exemplar_sq, m, cv2.TM_CCORR).astype(np.float64)
     ssd = const - 2.0 * cross + energy
     return np.maximum(ssd, 0.0, out=ssd)
+
+
+class FixedSpectra:
+    """Correlations of fixed images with changing templates, the images' DFTs computed once.
+
+    ``cv2.matchTemplate`` transforms the image at every call; a hole fill
+    correlates the same image (its known pixels) with a new window at every
+    placement, so here each image is transformed once, a call transforms the
+    templates only, and a weighted sum of correlations is one inverse
+    transform (correlation is linear). Values are those of
+    ``cv2.matchTemplate(..., TM_CCORR)`` up to float32 DFT round-off.
+
+    Parameters
+    ----------
+    images : sequence of ndarray, (h, w) each
+        The fixed images (float32).
+    max_template : (int, int)
+        The largest template the calls pass.
+    max_pad : int
+        The most the image is padded with zeros on any side (see :meth:`correlate`).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> a, t = rng.random((40, 50), dtype=np.float32), rng.random((8, 6), dtype=np.float32)
+    >>> fs = FixedSpectra([a], (8, 6))
+    >>> got = fs.correlate([(0, t)])
+    >>> bool(np.allclose(got, cv2.matchTemplate(a, t, cv2.TM_CCORR), atol=1e-3))
+    True
+    """
+
+    def __init__(self, images, max_template, max_pad: int = 0):
+        h, w = images[0].shape[:2]
+        self.shape = (h, w)
+        self.max_pad = int(max_pad)
+        # Circular correlation equals the zero-padded one when the transform
+        # holds the image plus the padding on both sides.
+        self.n = (cv2.getOptimalDFTSize(max(h + 2 * self.max_pad, int(max_template[0]))),
+                  cv2.getOptimalDFTSize(max(w + 2 * self.max_pad, int(max_template[1]))))
+        self.spectra = [self._dft(a) for a in images]
+
+    def fits(self, pad) -> bool:
+        """Whether :meth:`correlate` takes this ``pad`` (top, bottom, left, right)."""
+        return max(int(p) for p in pad) <= self.max_pad
+
+    @classmethod
+    def of_valid(cls, exemplar_valid, exemplar_sq_valid, valid, max_template, max_pad: int = 0):
+        """The spectra :func:`valid_block_costs` reads (its first three arguments)."""
+        ev = exemplar_valid if exemplar_valid.ndim == 3 else exemplar_valid[..., None]
+        images = [np.ascontiguousarray(ev[..., c], np.float32) for c in range(ev.shape[-1])]
+        return cls(images + [np.ascontiguousarray(exemplar_sq_valid, np.float32),
+                             np.ascontiguousarray(valid, np.float32)], max_template, max_pad)
+
+    def _dft(self, a):
+        buf = np.zeros(self.n, np.float32)
+        buf[:a.shape[0], :a.shape[1]] = a
+        return cv2.dft(buf, nonzeroRows=a.shape[0])
+
+    def correlate(self, terms, pad=(0, 0, 0, 0), cache: dict | None = None):
+        """``sum_k weight_k * matchTemplate(pad(images[i_k]), template_k, TM_CCORR)``.
+
+        ``terms``: (image index, template) pairs, or (image index, template,
+        weight); ``pad`` (top, bottom, left, right): zeros around the image, at
+        most ``max_pad``; ``cache``: a dict shared by calls with the same
+        templates (each is transformed once; keyed by the array's ``id``).
+        Float64, shape ``(h + top + bottom - th + 1, w + left + right - tw + 1)``.
+        """
+        top, bottom, left, right = (int(p) for p in pad)
+        if not self.fits(pad):
+            raise ValueError(f"pad {pad} exceeds max_pad={self.max_pad}")
+        th, tw = terms[0][1].shape[:2]
+        acc = None
+        seen: dict = {} if cache is None else cache  # a template given twice is transformed once
+        for term in terms:
+            i, t = term[0], term[1]
+            hit = seen.get(id(t))
+            if hit is None or hit[0] is not t:  # the object itself, not a reused id
+                hit = seen[id(t)] = (t, self._dft(np.asarray(t, np.float32)))
+            prod = cv2.mulSpectrums(self.spectra[i], hit[1], 0, conjB=True)
+            if len(term) > 2 and term[2] != 1:
+                prod *= np.float32(term[2])
+            acc = prod if acc is None else cv2.add(acc, prod)
+        full = cv2.idft(acc, flags=cv2.DFT_REAL_OUTPUT | cv2.DFT_SCALE)
+        ny, nx = self.shape[0] + top + bottom - th + 1, self.shape[1] + left + right - tw + 1
+        # Circular correlation: offset -top is row n - top, which holds the zeros
+        # of the padding as long as n >= h + pad.
+        rows = np.arange(-top, ny - top) % self.n[0]
+        cols = np.arange(-left, nx - left) % self.n[1]
+        if top or left:
+            return full[np.ix_(rows, cols)].astype(np.float64)
+        return full[:ny, :nx].astype(np.float64)
 
 
 def masked_ssd(
@@ -179,6 +270,7 @@ def valid_block_costs(
     window: np.ndarray,
     mask: np.ndarray,
     pad: tuple[int, int, int, int] = (0, 0, 0, 0),
+    spectra: FixedSpectra | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Mean squared difference over the pixels that count on both sides, for every block.
 
@@ -199,6 +291,11 @@ def valid_block_costs(
     window, mask : as in :func:`masked_ssd`
     pad : (top, bottom, left, right)
         How far a block may hang off the exemplar on each side.
+    spectra : FixedSpectra, optional
+        The DFTs of ``exemplar_valid``'s channels, ``exemplar_sq_valid`` and
+        ``valid``, in that order (:meth:`FixedSpectra.of_valid`): the same
+        costs from two inverse transforms, the exemplar not transformed again
+        (ignored where ``pad`` exceeds its ``max_pad``).
 
     Returns
     -------
@@ -217,6 +314,8 @@ def valid_block_costs(
     ((2, 1), 16.0)
     """
     top, bottom, left, right = (int(p) for p in pad)
+    if spectra is not None and spectra.fits((top, bottom, left, right)):
+        return _spectral_block_costs(spectra, window, mask, (top, bottom, left, right))
 
     def padded(a):
         if not (top or bottom or left or right):
@@ -244,6 +343,25 @@ def valid_block_costs(
     den *= window.shape[-1]
     ssd /= den
     del den
+    ssd[~(count > 0)] = np.inf
+    return ssd, count
+
+
+def _spectral_block_costs(spectra, window, mask, pad):
+    """:func:`valid_block_costs` from precomputed DFTs (same sums, two inverse DFTs)."""
+    win = window if window.ndim == 3 else window[..., None]
+    C = win.shape[-1]
+    m = np.ascontiguousarray(mask, dtype=np.float32)
+    mw = win * m[..., None]
+    msq = (mw * win).sum(-1)
+    cache: dict = {}
+    ssd = spectra.correlate([(c, mw[..., c], -2.0) for c in range(C)] + [(C, m), (C + 1, msq)], pad, cache)
+    np.maximum(ssd, 0.0, out=ssd)
+    count = spectra.correlate([(C + 1, m)], pad, cache)
+    np.rint(count, out=count)
+    den = np.maximum(count, 1)
+    den *= C
+    ssd /= den
     ssd[~(count > 0)] = np.inf
     return ssd, count
 
@@ -281,6 +399,9 @@ class CoarseToFine:
         Coarse candidates refined at full resolution.
     samples : int
         Covered pixels the full-resolution costs compare (a regular subset).
+    max_window, max_pad : int, optional
+        The largest window side and pad (default ``max_window``) the calls
+        pass: the coarse level's DFTs are then computed once (:class:`FixedSpectra`).
 
     Examples
     --------
@@ -294,7 +415,7 @@ class CoarseToFine:
     """
 
     def __init__(self, exemplar_valid, exemplar_sq_valid, valid, *, factor: int, n_best: int = 8,
-                 samples: int = 2048):
+                 samples: int = 2048, max_window: int | None = None, max_pad: int | None = None):
         from texcore.resample import area_resize
 
         self.f = f = int(factor)
@@ -319,6 +440,13 @@ class CoarseToFine:
         self.c_v = np.ascontiguousarray(vc)
         self.c_ev = np.ascontiguousarray(mean * vc[..., None], np.float32)
         self.c_esq = np.ascontiguousarray((mean * mean).sum(-1) * vc, np.float32)
+        # max_window (windows and pads at most this side): the coarse level's DFTs
+        # are computed once (FixedSpectra) instead of at every placement.
+        self.c_spectra = None
+        if max_window is not None:
+            side = -(-int(max_window) // f) + 1
+            pad = side if max_pad is None else -(-int(max_pad) // f) + 1
+            self.c_spectra = FixedSpectra.of_valid(self.c_ev, self.c_esq, self.c_v, (side, side), pad)
 
     def costs(self, window, mask, pad, ok=None):
         """Refined candidates: flat indices into the grid of :func:`valid_block_costs`
@@ -348,7 +476,8 @@ class CoarseToFine:
         # translation the fine grid offers.
         ct, cl = -(-top // f), -(-left // f)
         cb, cr = -(-bottom // f) + 1, -(-right // f) + 1
-        cost, count = valid_block_costs(self.c_ev, self.c_esq, self.c_v, wc, mc, (ct, cb, cl, cr))
+        cost, count = valid_block_costs(self.c_ev, self.c_esq, self.c_v, wc, mc, (ct, cb, cl, cr),
+                                        spectra=self.c_spectra)
         iy = f * (np.arange(cost.shape[0]) - ct) + top
         ix = f * (np.arange(cost.shape[1]) - cl) + left
         inside = ((iy >= 0) & (iy < ny))[:, None] & ((ix >= 0) & (ix < nx))[None, :]
@@ -386,8 +515,33 @@ class CoarseToFine:
             gx = np.arange(max(0, ix[cx] - r), min(nx, ix[cx] + r + 1))
             offs.append((gy[:, None] * nx + gx[None, :]).ravel())
         idx = np.concatenate(offs)
+        if self.c_spectra is not None:
+            return self._window_costs(window, mask, offs, nx, top, left)
         cst, cnt = self._sampled_costs(window, mask, idx, nx, top, left)
         return idx, cst, cnt
+
+    def _window_costs(self, window, mask, offs, nx, top, left):
+        """What :meth:`_sampled_costs` returns for the translations ``offs`` (one
+        rectangle of flat grid indices per pick), from one small correlation per
+        pick over the exemplar crop the rectangle reads (:func:`valid_block_costs`
+        on the same sampled pixels; float32 sums instead of float64)."""
+        py, px = np.nonzero(np.asarray(mask) > 0)
+        m = np.zeros(mask.shape, np.float32)
+        if py.size > self.samples:
+            keep = np.linspace(0, py.size - 1, self.samples).round().astype(np.intp)
+            py, px = py[keep], px[keep]
+        m[py, px] = 1.0
+        ph, pw = mask.shape
+        idx, cost, count = [], [], []
+        for o in offs:
+            gy, gx = np.divmod(o, nx)
+            y0, y1, x0, x1 = gy.min() - top, gy.max() - top + ph, gx.min() - left, gx.max() - left + pw
+            c, n = valid_block_costs(_zero_crop(self.ev, y0, y1, x0, x1), _zero_crop(self.esq, y0, y1, x0, x1),
+                                     _zero_crop(self.v, y0, y1, x0, x1), window, m)
+            idx.append(o)
+            cost.append(c[gy - gy.min(), gx - gx.min()])
+            count.append(n[gy - gy.min(), gx - gx.min()])
+        return np.concatenate(idx), np.concatenate(cost), np.concatenate(count)
 
     def _sampled_costs(self, window, mask, idx, nx, top, left):
         """Exact mean squared difference of each translation in ``idx`` over a fixed,

@@ -43,7 +43,7 @@ from ...steps.bands import banded
 from ...steps.blend import blend_seams
 from ...steps.masks import smooth_fill
 from .mincut import min_cut
-from ...steps.placement import block_origins, choose_offset, masked_ssd, valid_block_costs
+from ...steps.placement import FixedSpectra, block_origins, choose_offset, masked_ssd, valid_block_costs
 from ...result import SynthesisResult
 from ...steps.seams import copy_breaks, seam_costs_from_source
 from ...spec import GRAPHCUT, PLACEMENTS
@@ -669,9 +669,13 @@ def _core(job: Job) -> Output:
         canvas.locked = known
     cand = (h - wh + 1, w - ww + 1)
     match = placement != "random"
+    spectra = None
     if valid is not None:
         vf = valid.astype(np.float32)
         ev, esq = np.ascontiguousarray(ex * vf[..., None]), np.ascontiguousarray(ex_sq * vf)
+        if hole is not None and match:
+            # A fill's refinement matches windows against the same image each time.
+            spectra = FixedSpectra.of_valid(ev, esq, vf, (wh, ww))
 
     def pick(q, mask, exclude=None):
         cost = None
@@ -680,7 +684,7 @@ def _core(job: Job) -> Output:
             if valid is None:
                 cost = masked_ssd(ex, ex_sq, win, mask)
             else:
-                cost, _ = valid_block_costs(ev, esq, vf, win, mask)
+                cost, _ = valid_block_costs(ev, esq, vf, win, mask, spectra=spectra)
         if guide is not None:  # synth.methods.graphcut.guidance: guided synthesis / transfer
             cost = guide.cost(cost, q, (wh, ww))
         return choose_offset(cost, cand, strategy=placement, k=float(k), sigma2=sigma2,

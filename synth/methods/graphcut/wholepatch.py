@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...steps.placement import CoarseToFine, sample_log_weights, valid_block_costs
+from ...steps.placement import CoarseToFine, FixedSpectra, sample_log_weights, valid_block_costs
 
 __all__ = ["WholePatchFill", "first_uncovered"]
 
@@ -47,6 +47,8 @@ _MIN_OVERLAP_SHARE = 0.5
 COARSE_SIDE = 128
 #: Coarse candidates refined at full resolution.
 COARSE_CANDIDATES = 6
+#: Hole fills: the smallest window side at the coarse level of the search.
+FILL_COARSE_WINDOW = 32
 
 
 def first_uncovered(covered: np.ndarray, start: int = 0) -> int | None:
@@ -97,9 +99,21 @@ class WholePatchFill:
         # of at least 2 COARSE_SIDE pixels: the exhaustive one correlates the
         # window with the whole exemplar at every placement.
         f = min(min(ex.shape[:2]) // COARSE_SIDE, min(claim) // 16)
+        fill = canvas.locked is not None
+        side = max(claim) + 2 * max(margin)  # the largest window
+        self.spectra = None
+        if fill:
+            # A hole fill (issue 24): the image is the exemplar, and its fixed
+            # patch claims too little for the rule above; the window is matched on
+            # a level of at least FILL_COARSE_WINDOW px instead, and the
+            # exemplar's DFTs are computed once (FixedSpectra), not per placement.
+            f = min(min(ex.shape[:2]) // COARSE_SIDE, side // FILL_COARSE_WINDOW)
+            self.spectra = FixedSpectra([self.invalid, np.ones_like(self.invalid)], (side, side),
+                                        max(margin))
         self.coarse = None
-        if match and canvas.valid is None and f >= 2:
-            self.coarse = CoarseToFine(self.ev, self.esq, self.v, factor=f, n_best=COARSE_CANDIDATES)
+        if match and (canvas.valid is None or fill) and f >= 2:
+            self.coarse = CoarseToFine(self.ev, self.esq, self.v, factor=f, n_best=COARSE_CANDIDATES,
+                                       max_window=side if fill else None, max_pad=max(margin))
 
     def _span(self, u, c, m, n_out, centred=False):
         """Window start, size and claim start within it along one axis.
@@ -157,7 +171,8 @@ class WholePatchFill:
         if cv.valid is None:
             ok = _claim_inside(claim, pad, (cv.h, cv.w))
         else:
-            ok = _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0) < 0.5
+            ok = _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0,
+                            spectra=self.spectra) < 0.5
         if not ok.any():
             # No translation keeps the whole claim clear: take what is clear,
             # but at least the first uncovered pixel itself.
@@ -175,8 +190,11 @@ class WholePatchFill:
             if self.coarse is not None:
                 idx, cost, count = self.coarse.costs(cv.img[R], cov, pad, ok)
                 if idx.size:
-                    enough = count >= _MIN_OVERLAP_SHARE * count.max()
-                    return idx, np.where(enough, -cost / (self.k * self.sigma2), -np.inf), nx
+                    # The refined neighbours of a coarse pick need not be candidates
+                    # (a claim reaching into the hole of a fill).
+                    enough = (count >= _MIN_OVERLAP_SHARE * count.max()) & ok.ravel()[idx]
+                    if enough.any():
+                        return idx, np.where(enough, -cost / (self.k * self.sigma2), -np.inf), nx
             cost, count = valid_block_costs(self.ev, self.esq, self.v, cv.img[R], cov, pad)
             enough = ok & (count >= _MIN_OVERLAP_SHARE * count[ok].max())
             if enough.any():
@@ -243,11 +261,18 @@ def _claim_inside(claim, pad, shape):
     return oky[:, None] & okx[None, :]
 
 
-def _correlate(a, templ, pad, fill):
-    """cv2 correlation of ``templ`` over ``a`` padded with ``fill`` (TM_CCORR)."""
+def _correlate(a, templ, pad, fill, spectra=None):
+    """cv2 correlation of ``templ`` over ``a`` padded with ``fill`` (TM_CCORR); ``spectra``:
+    the :class:`~synth.steps.placement.FixedSpectra` of ``a`` and of ones of its shape."""
     import cv2
 
     top, bottom, left, right = pad
+    if spectra is not None and spectra.fits(pad) and templ.any():
+        # Padded with zeros, plus ``fill`` times the template's sum over the part
+        # hanging off (its sum less its correlation with the image's support).
+        out = spectra.correlate([(0, templ), (1, templ, -float(fill))], pad)
+        out += float(fill) * float(templ.astype(np.float64).sum())
+        return out
     ap = cv2.copyMakeBorder(np.ascontiguousarray(a, np.float32), top, bottom, left, right,
                             cv2.BORDER_CONSTANT, value=fill)
     if not templ.any():

@@ -111,15 +111,19 @@ class PixelConstraints:
         known = self.known[li]
         if known.all():
             return S
+        from ...detect import detectors
         from ..efros_leung.core import efros_leung
 
         hidden = known & ~self.valid[li]
         for w in range(min(window, 5) | 1, 0, -2):
             try:
-                res = efros_leung(
-                    exl, None, mask=~known, exemplar_mask=hidden if hidden.any() else None,
-                    window=w, seed=int(rng.integers(1 << 31)), tileable=tileable, blend="none",
-                )
+                # Only its provenance is used: the detectors judge the finished
+                # fill (on a 400 px photo they cost more than this whole level).
+                with detectors(False):
+                    res = efros_leung(
+                        exl, None, mask=~known, exemplar_mask=hidden if hidden.any() else None,
+                        window=w, seed=int(rng.integers(1 << 31)), tileable=tileable, blend="none",
+                    )
             except ValueError:
                 continue  # no window fits the known pixels at this size
             hole = ~known
@@ -155,12 +159,25 @@ class PixelConstraints:
         r = max(window // 2, 1)
         kq = int(min(len(vidx), (2 * r + 1) ** 2 + 1))
         f = feat.astype(np.float64)
-        _, nn = cKDTree(f[vidx]).query(f[ys * w + xs], k=kq)
-        cand = vidx[nn.reshape(len(ys), kq)]
-        far = (np.abs(cand // w - ys[:, None]) > r) | (np.abs(cand % w - xs[:, None]) > r)
-        first = np.argmax(far, axis=1)
-        ok = far[np.arange(len(ys)), first]
-        pick = cand[np.arange(len(ys)), first]
+        tree = cKDTree(f[vidx])
+        pick = np.zeros(len(ys), np.int64)
+        ok = np.zeros(len(ys), bool)
+        todo = np.arange(len(ys))
+        # The first neighbour outside the pixel's vicinity is usually among the
+        # nearest few: ask for more only where it is not (a 400 px photo's hole
+        # border: 1.9 s for every border pixel's kq = 122 neighbours at once).
+        k = min(kq, 8)
+        while todo.size:
+            _, nn = tree.query(f[ys[todo] * w + xs[todo]], k=k)
+            cand = vidx[nn.reshape(todo.size, k)]
+            far = (np.abs(cand // w - ys[todo, None]) > r) | (np.abs(cand % w - xs[todo, None]) > r)
+            first = np.argmax(far, axis=1)
+            hit = far[np.arange(todo.size), first]
+            pick[todo[hit]] = cand[np.arange(todo.size), first][hit]
+            ok[todo[hit]] = True
+            if k == kq:
+                break
+            todo, k = todo[~hit], min(kq, 4 * k)
         coords = np.zeros((h, w, 2), np.int32)
         where = np.zeros((h, w), bool)
         coords[ys[ok], xs[ok], 0] = pick[ok] // w

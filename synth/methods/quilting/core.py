@@ -22,7 +22,7 @@ from texcore.progress import progress_bar
 from ..._method import Job, Output, run_method
 from .masks import fit_block, hole_canvas, hole_cut, hole_positions
 from .boundary_cut import boundary_mask, strip_cut_costs
-from ...steps.placement import block_origins, masked_ssd_sum
+from ...steps.placement import FixedSpectra, block_origins, masked_ssd_sum
 from ...result import SynthesisResult
 from ...steps.seams import seam_costs_from_source
 from ...spec import QUILTING
@@ -68,6 +68,16 @@ def _wrap_left_width(xs: list[int], block: int, Wc: int) -> int:
 def _overlap_ssd(ex_pad, ex_sq, template, mask, n_pos):
     """SSD of ``template`` over the masked pixels at each of the ``n_pos`` block positions."""
     return masked_ssd_sum(ex_pad, ex_sq, template, mask)[: n_pos[0], : n_pos[1]]
+
+
+def _spectral_ssd(spectra, template, mask, n_pos):
+    """:func:`_overlap_ssd` from the image's precomputed DFTs (the same sum, one inverse DFT)."""
+    mw = template * mask[..., None]
+    C = template.shape[-1]
+    const = float((mw.astype(np.float64) * template).sum())
+    ssd = spectra.correlate([(c, mw[..., c], -2.0) for c in range(C)] + [(C, mask)])[: n_pos[0], : n_pos[1]]
+    ssd += const
+    return np.maximum(ssd, 0.0, out=ssd)
 
 
 def block_sizes(job: Job, block, overlap, default_block: int) -> tuple[int, int]:
@@ -171,6 +181,12 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
         n_pos = (eh - block + 1, ew - block + 1)
 
     ex_sq = np.ascontiguousarray((ex_pad * ex_pad).sum(axis=-1))
+    spectra = None
+    if known is not None and guide is None:
+        # A fill matches every block against the same image: its DFTs once
+        # (synth.steps.placement.FixedSpectra), not at each of the blocks.
+        spectra = FixedSpectra([np.ascontiguousarray(ex_pad[..., c]) for c in range(C)] + [ex_sq],
+                               (block, block))
     out = np.zeros((Hc, Wc, C), np.float32)
     src = np.zeros((Hc, Wc, 2), np.int32)
     filled = np.zeros((Hc, Wc), bool)
@@ -206,7 +222,10 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
             mask = filled[win]
             if mask.any():
                 m32 = mask.astype(np.float32)
-                err = _overlap_ssd(ex_pad, ex_sq, cur, m32, n_pos)
+                if spectra is None:
+                    err = _overlap_ssd(ex_pad, ex_sq, cur, m32, n_pos)
+                else:
+                    err = _spectral_ssd(spectra, cur, m32, n_pos)
                 energy = 2.0 * float((cur * cur)[mask].sum())
             else:
                 err = np.zeros(n_pos, np.float32)
