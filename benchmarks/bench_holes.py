@@ -179,7 +179,6 @@ def run_peer_inpaint(img, keep, *, seed, tiling=False, binary=None):
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
         dt = time.perf_counter() - t0
-        global PEER_CPU
         PEER_CPU = _children_cpu() - PEER_CPU
         if proc.returncode != 0:
             raise RuntimeError(f"peer failed: {proc.stderr.strip()[-200:]}")

@@ -20,6 +20,7 @@ import math
 
 import cv2
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 __all__ = ["masked_ssd", "masked_ssd_sum", "valid_block_costs", "sample_log_weights", "choose_offset", "CoarseToFine",
            "block_origins", "FixedSpectra"]
@@ -522,9 +523,9 @@ class CoarseToFine:
 
     def _window_costs(self, window, mask, offs, nx, top, left):
         """What :meth:`_sampled_costs` returns for the translations ``offs`` (one
-        rectangle of flat grid indices per pick), from one small correlation per
-        pick over the exemplar crop the rectangle reads (:func:`valid_block_costs`
-        on the same sampled pixels; float32 sums instead of float64)."""
+        rectangle of flat grid indices per pick), from one product per pick over
+        the exemplar crop the rectangle reads (the sums of :func:`valid_block_costs`
+        on the same sampled pixels, in float32 instead of float64)."""
         py, px = np.nonzero(np.asarray(mask) > 0)
         m = np.zeros(mask.shape, np.float32)
         if py.size > self.samples:
@@ -532,14 +533,26 @@ class CoarseToFine:
             py, px = py[keep], px[keep]
         m[py, px] = 1.0
         ph, pw = mask.shape
+        win = np.asarray(window, np.float32)
+        win = win if win.ndim == 3 else win[..., None]
+        C = win.shape[-1]
+        if getattr(self, "_stack", None) is None:
+            # One (h, w, C + 2) image: the three sums of the cost are one product.
+            self._stack = np.ascontiguousarray(np.concatenate([self.ev, self.esq[..., None], self.v[..., None]], -1))
+        mw = win * m[..., None]
+        templ = np.concatenate([-2.0 * mw, m[..., None], (mw * win).sum(-1)[..., None]], -1)
         idx, cost, count = [], [], []
         for o in offs:
             gy, gx = np.divmod(o, nx)
             y0, y1, x0, x1 = gy.min() - top, gy.max() - top + ph, gx.min() - left, gx.max() - left + pw
-            c, n = valid_block_costs(_zero_crop(self.ev, y0, y1, x0, x1), _zero_crop(self.esq, y0, y1, x0, x1),
-                                     _zero_crop(self.v, y0, y1, x0, x1), window, m)
+            crop = sliding_window_view(_zero_crop(self._stack, y0, y1, x0, x1), (ph, pw), axis=(0, 1))
+            ssd = np.einsum("ijcyx,yxc->ij", crop, templ).astype(np.float64)
+            n = np.rint(np.einsum("ijyx,yx->ij", crop[:, :, C + 1], m).astype(np.float64))
+            np.maximum(ssd, 0.0, out=ssd)
+            ssd /= np.maximum(n, 1) * C
+            ssd[~(n > 0)] = np.inf
             idx.append(o)
-            cost.append(c[gy - gy.min(), gx - gx.min()])
+            cost.append(ssd[gy - gy.min(), gx - gx.min()])
             count.append(n[gy - gy.min(), gx - gx.min()])
         return np.concatenate(idx), np.concatenate(cost), np.concatenate(count)
 

@@ -1,0 +1,227 @@
+"""Hole fills at speed (issue 24): the fixed-image DFTs, the coarse-to-fine fill search,
+the staged border aliases, and what a fill may touch.
+
+The speed itself is measured by ``benchmarks/bench_holes.py --quick`` (ratios
+against the peer in one run); here, that the faster paths compute what the
+slower ones did, and that a fill stays local, keeps its known pixels and is
+deterministic.
+"""
+from __future__ import annotations
+
+import sys
+
+import cv2
+import numpy as np
+import pytest
+from conftest import sample
+
+import synth
+from synth.methods.graphcut import wholepatch
+from synth.methods.pixel_fast import masks as pixel_masks
+from synth.methods.quilting import core as quilting_core
+from synth.steps.placement import FixedSpectra, valid_block_costs
+
+pf_mod = sys.modules[synth.pixel_fast.__module__]
+
+
+def _blob(shape, cy, cx, r):
+    yy, xx = np.mgrid[0:shape[0], 0:shape[1]]
+    return (yy - cy) ** 2 + (xx - cx) ** 2 / 1.5 < r * r
+
+
+def _photo(n):
+    """A textured grey image of side n (the bundled pebbles, tiled by reflection)."""
+    ex = sample("pebbles")
+    ex = ex if ex.ndim == 2 else ex.mean(-1)
+    reps = -(-n // min(ex.shape[:2])) + 1
+    big = np.block([[ex, ex[:, ::-1]], [ex[::-1], ex[::-1, ::-1]]])
+    big = np.tile(big, (reps, reps))
+    return np.ascontiguousarray(big[:n, :n], np.float32)
+
+
+# ------------------------------------------------------------ FixedSpectra
+@pytest.mark.parametrize("pad", [(0, 0, 0, 0), (5, 9, 3, 12), (12, 0, 12, 1)])
+def test_fixed_spectra_equal_match_template(pad):
+    rng = np.random.default_rng(1)
+    a = rng.random((70, 53), dtype=np.float32)
+    b = rng.random((70, 53), dtype=np.float32)
+    t = rng.random((17, 11), dtype=np.float32)
+    fs = FixedSpectra([a, b], (17, 11), max_pad=12)
+    ap = cv2.copyMakeBorder(a, *pad, cv2.BORDER_CONSTANT, value=0)
+    bp = cv2.copyMakeBorder(b, *pad, cv2.BORDER_CONSTANT, value=0)
+    want = cv2.matchTemplate(ap, t, cv2.TM_CCORR) - 2.0 * cv2.matchTemplate(bp, t, cv2.TM_CCORR)
+    got = fs.correlate([(0, t), (1, t, -2.0)], pad)
+    assert got.shape == want.shape
+    # float32 DFTs: round-off of a few units in the last place of sums of ~100 products
+    np.testing.assert_allclose(got, want, atol=1e-4 * float(np.abs(want).max()))
+    assert not fs.fits((13, 0, 0, 0))
+    with pytest.raises(ValueError):
+        fs.correlate([(0, t)], (13, 0, 0, 0))
+
+
+def test_valid_block_costs_from_spectra_equal_direct():
+    rng = np.random.default_rng(2)
+    ex = rng.random((60, 50, 3), dtype=np.float32)
+    v = (rng.random((60, 50)) > 0.2).astype(np.float32)
+    ev, esq = ex * v[..., None], (ex ** 2).sum(-1) * v
+    win = rng.random((16, 13, 3), dtype=np.float32)
+    m = rng.random((16, 13)) > 0.4
+    fs = FixedSpectra.of_valid(ev, esq, v, (16, 13), 8)
+    for pad in [(0, 0, 0, 0), (4, 8, 2, 7)]:
+        c0, n0 = valid_block_costs(ev, esq, v, win, m, pad)
+        c1, n1 = valid_block_costs(ev, esq, v, win, m, pad, spectra=fs)
+        np.testing.assert_array_equal(n0, n1)        # counts are rounded integers
+        fin = np.isfinite(c0)
+        np.testing.assert_array_equal(fin, np.isfinite(c1))
+        np.testing.assert_allclose(c1[fin], c0[fin], atol=1e-5)
+    # a pad beyond max_pad falls back to the direct correlations
+    c2, _ = valid_block_costs(ev, esq, v, win, m, (9, 0, 0, 0), spectra=fs)
+    c3, _ = valid_block_costs(ev, esq, v, win, m, (9, 0, 0, 0))
+    np.testing.assert_array_equal(c2, c3)
+
+
+def test_claim_correlation_from_spectra_equals_padded_one():
+    rng = np.random.default_rng(3)
+    invalid = (rng.random((80, 70)) > 0.8).astype(np.float32)
+    claim = (rng.random((24, 24)) > 0.3).astype(np.float32)
+    fs = FixedSpectra([invalid, np.ones_like(invalid)], (24, 24), 10)
+    for pad in [(0, 0, 0, 0), (10, 3, 0, 10)]:
+        a = wholepatch._correlate(invalid, claim, pad, 1.0)
+        b = wholepatch._correlate(invalid, claim, pad, 1.0, spectra=fs)
+        np.testing.assert_array_equal(a < 0.5, b < 0.5)
+        np.testing.assert_allclose(a, b, atol=1e-3)
+
+
+# ------------------------------------------------------------ the methods' fills
+def test_quilting_fill_from_spectra_makes_the_same_bytes(no_detector, monkeypatch):
+    img = _photo(96)
+    hole = _blob((96, 96), 50, 44, 14)
+    fast = synth.quilt(img, None, mask=hole, seed=3, block=16, blend="none")
+    monkeypatch.setattr(quilting_core, "FixedSpectra", lambda *a, **k: None)
+    slow = synth.quilt(img, None, mask=hole, seed=3, block=16, blend="none")
+    assert fast.image.tobytes() == slow.image.tobytes()
+    np.testing.assert_array_equal(fast.source, slow.source)
+
+
+def test_staged_alias_query_equals_the_full_query():
+    # The first neighbour outside a border pixel's vicinity, found with growing k,
+    # is the one the full k = (2r + 1)^2 + 1 query finds.
+    rng = np.random.default_rng(4)
+    tex = rng.random((48, 48, 1), dtype=np.float32)
+    tex = cv2.GaussianBlur(tex, (0, 0), 1.5)[..., None]   # near neighbours alike
+    hole = _blob((48, 48), 24, 24, 8)
+    cons = pixel_masks.PixelConstraints(~hole, [(48, 48)], ~hole)
+    lev = pf_mod._Level(tex, 7, 1, 24)
+    feat = lev.feat[:, :8]
+    coords, where = cons.alias(0, feat, 7)
+
+    from scipy.spatial import cKDTree
+
+    ring = ~hole & (cv2.dilate(hole.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
+    ys, xs = np.nonzero(ring)
+    vidx = np.flatnonzero(~hole)
+    r, w = 3, 48
+    kq = (2 * r + 1) ** 2 + 1
+    f = feat.astype(np.float64)
+    _, nn = cKDTree(f[vidx]).query(f[ys * w + xs], k=kq)
+    cand = vidx[nn]
+    far = (np.abs(cand // w - ys[:, None]) > r) | (np.abs(cand % w - xs[:, None]) > r)
+    first = np.argmax(far, axis=1)
+    ok = far[np.arange(len(ys)), first]
+    pick = cand[np.arange(len(ys)), first]
+    np.testing.assert_array_equal(where[ys, xs], ok)
+    np.testing.assert_array_equal(coords[ys[ok], xs[ok], 0], pick[ok] // w)
+    np.testing.assert_array_equal(coords[ys[ok], xs[ok], 1], pick[ok] % w)
+
+
+def test_pixel_fast_fill_runs_the_detectors_once(monkeypatch):
+    # The exact fill of the coarsest level is a means, not a result: only the
+    # finished fill is judged.
+    import synth._finish as fin
+
+    calls = []
+    real = fin.detect.detect_failures
+
+    def counting(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(fin.detect, "detect_failures", counting)
+    img = _photo(64)
+    hole = _blob((64, 64), 32, 32, 10)
+    res = synth.pixel_fast(img, None, mask=hole, seed=2)
+    assert len(calls) == 1 and set(res.flags) >= {"garbage", "seams"}
+
+
+@pytest.mark.parametrize("method", ["graphcut", "quilting", "pixel-fast"])
+def test_small_hole_on_a_large_image_stays_local(no_detector, method):
+    n = 128 if method == "pixel-fast" else 192   # pixel-fast's pyramid spans the image
+    img = _photo(n)
+    hole = _blob((n, n), n // 2 + 20, n // 2 - 30, 7)
+    res = synth.synthesize(img, None, method=method, mask=hole, seed=7)
+    # Only hole pixels change; known pixels are bit-identical and their own source.
+    changed = (res.image != img)
+    assert not changed[~hole].any()
+    yy, xx = np.nonzero(~hole)
+    assert (res.source[yy, xx, 0] == yy).all() and (res.source[yy, xx, 1] == xx).all()
+    s = res.source[hole]
+    s = s[s[:, 0] >= 0]
+    assert not hole[s[:, 0], s[:, 1]].any()
+    if method == "graphcut":
+        # a few placements around the hole, not a cover of the image
+        assert res.diagnostics["fill_patches"] <= 4
+    if method == "quilting":
+        # blocks on a grid over the hole's neighbourhood only
+        assert res.diagnostics["blocks"] <= 9
+    again = synth.synthesize(img, None, method=method, mask=hole, seed=7)
+    assert again.image.tobytes() == res.image.tobytes()
+    other = synth.synthesize(img, None, method=method, mask=hole, seed=8)
+    assert other.image.tobytes() != res.image.tobytes()
+
+
+def test_graphcut_fill_searches_coarse_to_fine_on_large_images(no_detector, monkeypatch):
+    # A fill of a 256 px image is searched on a 2x coarser level; each placement
+    # still claims only hole pixels and copies known ones.
+    seen = []
+    real = wholepatch.WholePatchFill.__init__
+
+    def spy(self, *a, **k):
+        real(self, *a, **k)
+        seen.append(self.coarse)
+
+    monkeypatch.setattr(wholepatch.WholePatchFill, "__init__", spy)
+    img = _photo(256)
+    hole = _blob((256, 256), 128, 128, 30)
+    res = synth.graphcut(img, None, mask=hole, seed=1, blend="none")
+    assert seen and seen[0] is not None and seen[0].f == 2
+    assert res.image[~hole].tobytes() == img[~hole].tobytes()
+    s = res.source[hole]
+    assert not hole[s[:, 0], s[:, 1]].any()
+    small = _photo(128)
+    seen.clear()
+    synth.graphcut(small, None, mask=_blob((128, 128), 64, 64, 12), seed=1, blend="none")
+    assert seen[0] is None        # below 2 COARSE_SIDE: the exhaustive search
+
+
+def test_coarse_to_fine_window_costs_equal_sampled_costs():
+    # The fill's refinement (one product per coarse pick) and the synthesis's
+    # sampled gather compute the same costs of the same translations.
+    from synth.steps.placement import CoarseToFine
+
+    rng = np.random.default_rng(5)
+    ex = rng.random((64, 64, 3), dtype=np.float32)
+    v = (rng.random((64, 64)) > 0.15).astype(np.float32)
+    ev, esq = ex * v[..., None], (ex ** 2).sum(-1) * v
+    fast = CoarseToFine(ev, esq, v, factor=2, n_best=4, max_window=24, max_pad=6)
+    slow = CoarseToFine(ev, esq, v, factor=2, n_best=4)
+    win = ex[20:44, 9:33] + np.float32(0.01) * rng.standard_normal((24, 24, 3), dtype=np.float32)
+    mask = np.ones((24, 24), bool)
+    mask[8:16, 8:16] = False
+    pad = (3, 6, 0, 5)
+    i1, c1, n1 = fast.costs(win, mask, pad)
+    i0, c0, n0 = slow.costs(win, mask, pad)
+    np.testing.assert_array_equal(np.sort(i1), np.sort(i0))
+    o1, o0 = np.argsort(i1), np.argsort(i0)
+    np.testing.assert_array_equal(n1[o1], n0[o0])
+    fin = np.isfinite(c0[o0])
+    np.testing.assert_allclose(c1[o1][fin], c0[o0][fin], rtol=1e-4, atol=1e-6)
