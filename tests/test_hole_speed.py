@@ -201,6 +201,10 @@ def test_graphcut_fill_searches_coarse_to_fine_on_large_images(no_detector, monk
     seen.clear()
     synth.graphcut(small, None, mask=_blob((128, 128), 64, 64, 12), seed=1, blend="none")
     assert seen[0] is None        # below 2 COARSE_SIDE: the exhaustive search
+    seen.clear()
+    tile = synth.graphcut(img, None, mask=hole, seed=1, blend="none", tileable=True)
+    assert seen[0] is None        # seamless bands: exhaustive too
+    assert tile.image[~hole].tobytes() == img[~hole].tobytes()
 
 
 def test_coarse_to_fine_window_costs_equal_sampled_costs():

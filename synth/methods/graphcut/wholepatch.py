@@ -111,9 +111,16 @@ class WholePatchFill:
             self.spectra = FixedSpectra([self.invalid, np.ones_like(self.invalid)], (side, side),
                                         max(margin))
         self.coarse = None
-        if match and (canvas.valid is None or fill) and f >= 2:
+        # Not for seamless tiles' bands (tileable fills): on a 400 px brick crop the
+        # coarse search gave a wrap seam ratio of 1.97 against 0.56-0.58 exhaustive
+        # (one seed; bench_holes.py's seamless table), so they keep the exhaustive
+        # search, from precomputed DFTs.
+        if match and (canvas.valid is None or (fill and not canvas.tileable)) and f >= 2:
             self.coarse = CoarseToFine(self.ev, self.esq, self.v, factor=f, n_best=COARSE_CANDIDATES,
                                        max_window=side if fill else None, max_pad=max(margin))
+        self.full = None
+        if fill and match and self.coarse is None:
+            self.full = FixedSpectra.of_valid(self.ev, self.esq, self.v, (side, side), max(margin))
 
     def _span(self, u, c, m, n_out, centred=False):
         """Window start, size and claim start within it along one axis.
@@ -195,7 +202,7 @@ class WholePatchFill:
                     enough = (count >= _MIN_OVERLAP_SHARE * count.max()) & ok.ravel()[idx]
                     if enough.any():
                         return idx, np.where(enough, -cost / (self.k * self.sigma2), -np.inf), nx
-            cost, count = valid_block_costs(self.ev, self.esq, self.v, cv.img[R], cov, pad)
+            cost, count = valid_block_costs(self.ev, self.esq, self.v, cv.img[R], cov, pad, spectra=self.full)
             enough = ok & (count >= _MIN_OVERLAP_SHARE * count[ok].max())
             if enough.any():
                 logw = np.where(enough, -cost / (self.k * self.sigma2), -np.inf)
