@@ -2,7 +2,7 @@
 
     python benchmarks/bench_holes.py [--quick] [--efros-leung-on PHOTO...] [--seed N] [--pictures DIR]
 
-Prints two tables and writes benchmarks/results/holes.json.
+Prints two tables and writes benchmarks/results/holes.json (``holes_quick.json`` with ``--quick``).
 
 Photos: scikit-image's CC0 ``brick``, ``grass`` and ``gravel`` (512x512 grey),
 the central 400x400 crop, and ``bark`` (``../shared/materials/bark/color.png``,
@@ -273,8 +273,11 @@ def main(argv=None) -> int:
     ap.add_argument("--pictures", default=None, help="write the filled pictures (PNG) to this folder")
     ap.add_argument("--figure", default=None,
                     help="write a PNG montage of the brick and gravel fills around the hole (docs/holes.png)")
-    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "holes.json"))
+    ap.add_argument("--out", default=None,
+                    help="JSON path (default benchmarks/results/holes.json, holes_quick.json with --quick)")
     args = ap.parse_args(argv)
+    if args.out is None:
+        args.out = str(ROOT / "benchmarks" / "results" / ("holes_quick.json" if args.quick else "holes.json"))
     has_bark = BARK.is_file()
     if args.quick:
         photos = ["bark" if has_bark else "brick"]
