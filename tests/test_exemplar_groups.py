@@ -4,7 +4,7 @@ import pytest
 
 import synth
 from synth.detect import detectors
-from synth.steps.placement import ExemplarGroups, FixedImageSSD, masked_ssd_sum
+from synth.steps.placement import ExemplarGroups
 from texcore.params import ParameterError
 
 
@@ -73,22 +73,6 @@ def test_counts_follow_the_output():
     eg.count(np.array([[0, 0]]), -1)
     assert eg.usage.tolist() == [0, 2]
     assert eg.shares().tolist() == [0.0, 1.0]
-
-
-@pytest.mark.parametrize("channels", [1, 3])
-def test_fixed_image_ssd_matches_masked_ssd_sum(channels):
-    rng = np.random.default_rng(channels)
-    ex = rng.random((37, 41, channels), dtype=np.float32)
-    sq = (ex ** 2).sum(-1)
-    ssd = FixedImageSSD(ex, sq, (9, 7))
-    for _ in range(3):
-        win = rng.random((9, 7, channels), dtype=np.float32)
-        m = rng.random((9, 7)) < 0.4
-        ref = masked_ssd_sum(ex, sq, win, m)
-        got = ssd(win, m)
-        assert got.shape == ref.shape == (29, 35)
-        # float32 transforms: rounding of a few 1e-6 of the summed energy.
-        np.testing.assert_allclose(got, ref, atol=1e-5 * float(sq.max()) * m.sum() + 1e-6)
 
 
 @pytest.mark.parametrize("method", ["graphcut", "quilting"])

@@ -20,7 +20,8 @@ pixel): each placement draws its exemplar in proportion to how far that
 exemplar's share of the output lags its share of the atlas, and is matched
 within it (:class:`synth.steps.placement.ExemplarGroups`), so every view of a
 set contributes (issue 24: four 256 px views -> 512, graph cut had left one at
-0 %) and quilting searches one view per block instead of the whole atlas.
+0 %) and quilting searches one view per block instead of the whole atlas
+(from its DFTs, computed once: :class:`synth.steps.placement.FixedSpectra`).
 """
 from __future__ import annotations
 

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...steps.placement import CoarseToFine, sample_log_weights, valid_block_costs
+from ...steps.placement import CoarseToFine, FixedSpectra, sample_log_weights, valid_block_costs
 
 __all__ = ["WholePatchFill", "first_uncovered"]
 
@@ -47,6 +47,8 @@ _MIN_OVERLAP_SHARE = 0.5
 COARSE_SIDE = 128
 #: Coarse candidates refined at full resolution.
 COARSE_CANDIDATES = 6
+#: Hole fills: the smallest window side at the coarse level of the search.
+FILL_COARSE_WINDOW = 32
 
 
 def first_uncovered(covered: np.ndarray, start: int = 0) -> int | None:
@@ -88,44 +90,73 @@ class WholePatchFill:
         self.margin = margin
         self.k, self.sigma2, self.match, self.rng = k, sigma2, match, rng
         self.exclusion = (claim[0] // 2, claim[1] // 2)
-        self.groups = groups
-        boxes = [(0, 0, canvas.h, canvas.w)] if groups is None else groups.boxes
-        self.sources = [self._source(box, None if groups is None else g) for g, box in enumerate(boxes)]
-        self._use(self.sources[0])
-
-    def _source(self, box, g):
-        """The arrays one placement searches: the exemplar, or one group's box of the atlas."""
-        cv = self.cv
-        y0, x0, y1, x1 = box
-        ex = cv.ex[y0:y1, x0:x1]
-        valid = None if cv.valid is None else cv.valid[y0:y1, x0:x1]
-        if g is not None:
-            mine = self.groups.groups[y0:y1, x0:x1] == g
-            valid = mine if valid is None else valid & mine
-            if valid.all():
-                valid = None
-        v = np.ones(ex.shape[:2], np.float32) if valid is None else valid.astype(np.float32)
+        ex = canvas.ex
+        v = np.ones(ex.shape[:2], np.float32) if canvas.valid is None else canvas.valid.astype(np.float32)
+        self.v = v
         esq = (ex.astype(np.float32) ** 2).sum(-1)
-        if valid is None:  # nothing masked: no masked copies (x * 1 == x)
-            ev = np.ascontiguousarray(ex, dtype=np.float32)
-            esq = np.ascontiguousarray(esq, dtype=np.float32)
+        if canvas.valid is None:  # nothing masked: no masked copies (x * 1 == x)
+            self.ev = np.ascontiguousarray(ex, dtype=np.float32)
+            self.esq = np.ascontiguousarray(esq, dtype=np.float32)
         else:
-            ev = np.ascontiguousarray(ex * v[..., None], dtype=np.float32)
-            esq = np.ascontiguousarray(esq * v, dtype=np.float32)
-        src = dict(off=(y0, x0), shape=ex.shape[:2], valid=valid, v=v, ev=ev, esq=esq,
-                   invalid=np.ascontiguousarray(1.0 - v, dtype=np.float32), coarse=None)
+            self.ev = np.ascontiguousarray(ex * v[..., None], dtype=np.float32)
+            self.esq = np.ascontiguousarray(esq * v, dtype=np.float32)
+        self.invalid = np.ascontiguousarray(1.0 - v, dtype=np.float32)
         # Coarse-to-fine search (synth.steps.placement.CoarseToFine) on exemplars
         # of at least 2 COARSE_SIDE pixels: the exhaustive one correlates the
         # window with the whole exemplar at every placement.
+        f = min(min(ex.shape[:2]) // COARSE_SIDE, min(claim) // 16)
+        fill = canvas.locked is not None
+        side = max(claim) + 2 * max(margin)  # the largest window
+        self.spectra = None
+        if fill:
+            # A hole fill (issue 24): the image is the exemplar, and its fixed
+            # patch claims too little for the rule above; the window is matched on
+            # a level of at least FILL_COARSE_WINDOW px instead, and the
+            # exemplar's DFTs are computed once (FixedSpectra), not per placement.
+            f = min(min(ex.shape[:2]) // COARSE_SIDE, side // FILL_COARSE_WINDOW)
+            self.spectra = FixedSpectra([self.invalid, np.ones_like(self.invalid)], (side, side),
+                                        max(margin))
+        self.coarse = None
+        # Not for seamless tiles' bands (tileable fills): on a 400 px brick crop the
+        # coarse search gave a wrap seam ratio of 1.97 against 0.56-0.58 exhaustive
+        # (one seed; bench_holes.py's seamless table), so they keep the exhaustive
+        # search, from precomputed DFTs.
+        if match and (canvas.valid is None or (fill and not canvas.tileable)) and f >= 2:
+            self.coarse = CoarseToFine(self.ev, self.esq, self.v, factor=f, n_best=COARSE_CANDIDATES,
+                                       max_window=side if fill else None, max_pad=max(margin))
+        self.full = None
+        if fill and match and self.coarse is None:
+            self.full = FixedSpectra.of_valid(self.ev, self.esq, self.v, (side, side), max(margin))
+        # The exemplar a placement searches: the whole one, or one group's box.
+        self.off, self.shape, self.valid = (0, 0), (canvas.h, canvas.w), canvas.valid
+        self.groups, self.sources = groups, None
+        if groups is not None:
+            self.sources = [self._source(box, g) for g, box in enumerate(groups.boxes)]
+
+    def _source(self, box, g):
+        """The arrays a placement from group ``g`` searches: its box of the atlas."""
+        cv = self.cv
+        y0, x0, y1, x1 = box
+        ex = cv.ex[y0:y1, x0:x1]
+        valid = self.groups.groups[y0:y1, x0:x1] == g
+        if cv.valid is not None:
+            valid &= cv.valid[y0:y1, x0:x1]
+        v = valid.astype(np.float32)
+        esq = (ex.astype(np.float32) ** 2).sum(-1)
+        valid = None if valid.all() else valid
+        src = dict(off=(y0, x0), shape=ex.shape[:2], valid=valid, v=v,
+                   ev=np.ascontiguousarray(ex * v[..., None], dtype=np.float32),
+                   esq=np.ascontiguousarray(esq * v, dtype=np.float32),
+                   invalid=np.ascontiguousarray(1.0 - v, dtype=np.float32), coarse=None)
         f = min(min(ex.shape[:2]) // COARSE_SIDE, min(self.claim) // 16)
         if self.match and valid is None and f >= 2:
-            src["coarse"] = CoarseToFine(ev, esq, v, factor=f, n_best=COARSE_CANDIDATES)
+            src["coarse"] = CoarseToFine(src["ev"], src["esq"], v, factor=f, n_best=COARSE_CANDIDATES)
         return src
 
     def _use(self, src):
         self.off, self.shape, self.valid = src["off"], src["shape"], src["valid"]
         self.v, self.ev, self.esq, self.invalid = src["v"], src["ev"], src["esq"], src["invalid"]
-        self.coarse = src["coarse"]
+        self.coarse, self.spectra, self.full = src["coarse"], None, None
 
     def _span(self, u, c, m, n_out, centred=False):
         """Window start, size and claim start within it along one axis.
@@ -186,7 +217,8 @@ class WholePatchFill:
         if self.valid is None:
             ok = _claim_inside(claim, pad, self.shape)
         else:
-            ok = _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0) < 0.5
+            ok = _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0,
+                            spectra=self.spectra) < 0.5
         if not ok.any():
             # No translation keeps the whole claim clear: take what is clear,
             # but at least the first uncovered pixel itself.
@@ -205,8 +237,13 @@ class WholePatchFill:
                 idx, cost, count = self.coarse.costs(cv.img[R], cov, pad, ok)
                 if idx.size:
                     enough = count >= _MIN_OVERLAP_SHARE * count.max()
-                    return idx, np.where(enough, -cost / (self.k * self.sigma2), -np.inf), nx
-            cost, count = valid_block_costs(self.ev, self.esq, self.v, cv.img[R], cov, pad)
+                    if self.valid is not None:
+                        # The refined neighbours of a coarse pick need not be candidates
+                        # (a claim reaching into the hole of a fill).
+                        enough &= ok.ravel()[idx]
+                    if enough.any():
+                        return idx, np.where(enough, -cost / (self.k * self.sigma2), -np.inf), nx
+            cost, count = valid_block_costs(self.ev, self.esq, self.v, cv.img[R], cov, pad, spectra=self.full)
             enough = ok & (count >= _MIN_OVERLAP_SHARE * count[ok].max())
             if enough.any():
                 logw = np.where(enough, -cost / (self.k * self.sigma2), -np.inf)
@@ -272,11 +309,18 @@ def _claim_inside(claim, pad, shape):
     return oky[:, None] & okx[None, :]
 
 
-def _correlate(a, templ, pad, fill):
-    """cv2 correlation of ``templ`` over ``a`` padded with ``fill`` (TM_CCORR)."""
+def _correlate(a, templ, pad, fill, spectra=None):
+    """cv2 correlation of ``templ`` over ``a`` padded with ``fill`` (TM_CCORR); ``spectra``:
+    the :class:`~synth.steps.placement.FixedSpectra` of ``a`` and of ones of its shape."""
     import cv2
 
     top, bottom, left, right = pad
+    if spectra is not None and spectra.fits(pad) and templ.any():
+        # Padded with zeros, plus ``fill`` times the template's sum over the part
+        # hanging off (its sum less its correlation with the image's support).
+        out = spectra.correlate([(0, templ), (1, templ, -float(fill))], pad)
+        out += float(fill) * float(templ.astype(np.float64).sum())
+        return out
     ap = cv2.copyMakeBorder(np.ascontiguousarray(a, np.float32), top, bottom, left, right,
                             cv2.BORDER_CONSTANT, value=fill)
     if not templ.any():
