@@ -5,9 +5,9 @@ For each case (four views of one material, an output side) and each method of
 pixel-fast, defaults, ``seed=1``) and the Rust peer ``texture-synthesis``
 (defaults, all four views passed to ``generate``), it records the wall time,
 its ratio to the peer's, each exemplar's share of the output (the provenance's;
-the peer has none), the failure flags, and patch coherence of the output
-against the view it mostly draws from (mean RMS per pixel-channel, lower is
-better: :func:`synth.metrics.patch_coherence` against the atlas of the views).
+the peer has none), the failure flags, and patch coherence (mean RMS per
+pixel-channel, lower is better, :func:`synth.metrics.patch_coherence`): for
+8192 seeded output patches, the distance to the nearest patch of any view.
 
 Cases (tests and benchmarks only; none is bundled):
 
