@@ -14,6 +14,14 @@ patch or pixel straddles two exemplars
 or copies mirrored content. A method without ``exemplar_mask`` still gives
 exact per-exemplar provenance, but a patch may then straddle the padding
 (diagnostics ``padding_pixels`` counts the output pixels copied from it).
+
+Graph cut and quilting also take ``exemplar_groups`` (the exemplar of each atlas
+pixel): each placement draws its exemplar in proportion to how far that
+exemplar's share of the output lags its share of the atlas, and is matched
+within it (:class:`synth.steps.placement.ExemplarGroups`), so every view of a
+set contributes (issue 24: four 256 px views -> 512, graph cut had left one at
+0 %) and quilting searches one view per block instead of the whole atlas
+(from its DFTs, computed once: :class:`synth.steps.placement.FixedSpectra`).
 """
 from __future__ import annotations
 
@@ -163,6 +171,12 @@ def _accepts_exemplar_mask(method: str) -> bool:
     return method in SPECS and SPECS[method].exemplar_mask
 
 
+def _accepts_groups(method: str) -> bool:
+    from ..spec import SPECS
+
+    return method in SPECS and any(p.name == "exemplar_groups" for p in SPECS[method].params)
+
+
 def synthesize_exemplars(exemplars, size, *, method: str = "graphcut", pad: int = DEFAULT_PAD,
                          channel_axis: int | None = -1, **params) -> SynthesisResult:
     """One texture drawing from several exemplars.
@@ -178,8 +192,9 @@ def synthesize_exemplars(exemplars, size, *, method: str = "graphcut", pad: int 
     size : int or (int, int)
         Output (height, width).
     method : str
-        One of :data:`synth.METHODS` (graph cut and pixel-fast are the methods
-        this is tested with).
+        One of :data:`synth.METHODS` (graph cut, quilting and pixel-fast are
+        the methods this is tested with; graph cut and quilting balance the
+        exemplars' shares, see the module summary).
     pad : int
         Mirror padding around each exemplar in the atlas (see :func:`pack_atlas`).
     channel_axis : int or None
@@ -225,6 +240,10 @@ def synthesize_exemplars(exemplars, size, *, method: str = "graphcut", pad: int 
         params.setdefault("blend", "none")  # provenance into the atlas stays exact
     if masked:
         params["exemplar_mask"] = atlas.mask
+    if _accepts_groups(method):
+        # Each placement draws from one exemplar, the one whose share lags
+        # (synth.steps.placement.ExemplarGroups): every view contributes.
+        params.setdefault("exemplar_groups", np.where(atlas.mask, -1, atlas.owner).astype(np.int32))
     res = synthesize(atlas.image, size, method=method, **params)
     src = np.asarray(res.source)
     ok = np.all(src >= 0, axis=-1)

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
 __all__ = ["masked_ssd", "masked_ssd_sum", "valid_block_costs", "sample_log_weights", "choose_offset", "CoarseToFine",
-           "block_origins", "FixedSpectra"]
+           "block_origins", "ExemplarGroups", "FixedSpectra"]
 
 
 def block_origins(extent: int, block: int, step: int, *, tileable: bool = False,
@@ -53,6 +53,86 @@ def block_origins(extent: int, block: int, step: int, *, tileable: bool = False,
     if not inside:
         return [i * step for i in range(n)]
     return [int(round(i * (extent - block) / (n - 1))) for i in range(n)]
+
+
+class ExemplarGroups:
+    """Several exemplars in one atlas: each placement draws from one of them, the
+    one drawn in proportion to how far its share of the output lags its target.
+
+    With several views of one material the best match over the whole atlas keeps
+    returning to the same few views (issue 24: one of four 256 px views took 0 %
+    of a graph-cut output), while the peer and Kwatra et al.'s random placement
+    sample every example. Here the exemplar is drawn first, with probability
+    proportional to its *deficit* ``max(0, t_g (N + n) - u_g)`` (``t_g`` its share
+    of the copyable pixels, ``u_g`` the output pixels it holds, ``N`` their sum,
+    ``n`` the pixels the placement will take): the deficits sum to ``n``, so one
+    is always positive, and a share that runs ahead gets no placements until the
+    others catch up. The match is then made within that exemplar only, which also
+    divides the search by the number of exemplars.
+
+    Parameters
+    ----------
+    groups : ndarray of int, (h, w)
+        The exemplar each atlas pixel belongs to (``-1``: none); each group's
+        pixels should fill its bounding box (the atlas's rectangles), since a
+        placement in group ``g`` searches that box.
+    valid : ndarray of bool, (h, w), optional
+        Atlas pixels that may be copied; a group's target share is its valid area.
+
+    Examples
+    --------
+    >>> g = np.repeat(np.arange(2), 4)[None].repeat(3, 0)  # two 3x4 exemplars side by side
+    >>> eg = ExemplarGroups(g)
+    >>> eg.boxes, eg.target.tolist()
+    ([(0, 0, 3, 4), (0, 4, 3, 8)], [0.5, 0.5])
+    >>> eg.usage[:] = [10, 0]
+    >>> eg.draw(4, np.random.default_rng(0))  # group 0 is 7 pixels ahead: group 1
+    1
+    """
+
+    def __init__(self, groups: np.ndarray, valid: np.ndarray | None = None):
+        g = np.asarray(groups)
+        if g.ndim != 2 or not np.issubdtype(g.dtype, np.integer):
+            raise ValueError(f"exemplar_groups must be a 2-D integer array, got {g.dtype} {g.shape}")
+        self.groups = np.ascontiguousarray(g, np.int32)
+        n = int(g.max()) + 1 if g.size else 0
+        self.n = n
+        ok = g >= 0 if valid is None else (g >= 0) & np.asarray(valid, bool)
+        area = np.bincount(g[ok], minlength=n).astype(np.float64)
+        self.target = area / max(area.sum(), 1.0)
+        self.boxes = []
+        for i in range(n):
+            ys, xs = np.nonzero(g == i)
+            self.boxes.append((int(ys.min()), int(xs.min()), int(ys.max()) + 1, int(xs.max()) + 1)
+                              if ys.size else (0, 0, 0, 0))
+        self.usage = np.zeros(n, np.int64)
+        self.draws = [0] * n  # placements drawn from each group
+
+    def shares(self) -> np.ndarray:
+        """Each group's share of the output pixels counted so far."""
+        return self.usage / max(int(self.usage.sum()), 1)
+
+    def count(self, src: np.ndarray, sign: int = 1) -> None:
+        """Add (``sign=-1``: remove) output pixels copied from atlas coordinates ``src`` (n, 2)."""
+        if src.size:
+            k = self.groups[src[:, 0], src[:, 1]]
+            self.usage += sign * np.bincount(k[k >= 0], minlength=self.n)
+
+    def draw(self, n_new: int, rng: np.random.Generator, allowed=None) -> int | None:
+        """The group of the next placement (None when no group is allowed)."""
+        ok = self.target > 0
+        if allowed is not None:
+            ok &= np.asarray(allowed, bool)
+        if not ok.any():
+            return None
+        total = float(self.usage.sum()) + max(int(n_new), 1)
+        deficit = np.where(ok, np.maximum(self.target * total - self.usage, 0.0), 0.0)
+        if deficit.sum() <= 0:  # every allowed group is ahead: by target share
+            deficit = np.where(ok, self.target, 0.0)
+        c = np.cumsum(deficit)
+        g = int(min(np.searchsorted(c, rng.random() * c[-1], side="right"), self.n - 1))
+        self.draws[g] += 1
+        return g
 
 
 def masked_ssd_sum(

@@ -76,9 +76,15 @@ class WholePatchFill:
         Placement temperature and the exemplar's variance.
     match : bool
         Entire-patch matching (True) or uniform random translations.
+    groups : synth.steps.placement.ExemplarGroups, optional
+        Several exemplars in one atlas: each placement first draws an exemplar,
+        in proportion to how far its share of the output lags its target
+        (:meth:`~synth.steps.placement.ExemplarGroups.draw`), then translates
+        that exemplar only: its box of the atlas is the placement's exemplar, so
+        no copy straddles two of them.
     """
 
-    def __init__(self, canvas, claim, margin, *, k, sigma2, match, rng):
+    def __init__(self, canvas, claim, margin, *, k, sigma2, match, rng, groups=None):
         self.cv = canvas
         self.claim = claim
         self.margin = margin
@@ -121,6 +127,36 @@ class WholePatchFill:
         self.full = None
         if fill and match and self.coarse is None:
             self.full = FixedSpectra.of_valid(self.ev, self.esq, self.v, (side, side), max(margin))
+        # The exemplar a placement searches: the whole one, or one group's box.
+        self.off, self.shape, self.valid = (0, 0), (canvas.h, canvas.w), canvas.valid
+        self.groups, self.sources = groups, None
+        if groups is not None:
+            self.sources = [self._source(box, g) for g, box in enumerate(groups.boxes)]
+
+    def _source(self, box, g):
+        """The arrays a placement from group ``g`` searches: its box of the atlas."""
+        cv = self.cv
+        y0, x0, y1, x1 = box
+        ex = cv.ex[y0:y1, x0:x1]
+        valid = self.groups.groups[y0:y1, x0:x1] == g
+        if cv.valid is not None:
+            valid &= cv.valid[y0:y1, x0:x1]
+        v = valid.astype(np.float32)
+        esq = (ex.astype(np.float32) ** 2).sum(-1)
+        valid = None if valid.all() else valid
+        src = dict(off=(y0, x0), shape=ex.shape[:2], valid=valid, v=v,
+                   ev=np.ascontiguousarray(ex * v[..., None], dtype=np.float32),
+                   esq=np.ascontiguousarray(esq * v, dtype=np.float32),
+                   invalid=np.ascontiguousarray(1.0 - v, dtype=np.float32), coarse=None)
+        f = min(min(ex.shape[:2]) // COARSE_SIDE, min(self.claim) // 16)
+        if self.match and valid is None and f >= 2:
+            src["coarse"] = CoarseToFine(src["ev"], src["esq"], v, factor=f, n_best=COARSE_CANDIDATES)
+        return src
+
+    def _use(self, src):
+        self.off, self.shape, self.valid = src["off"], src["shape"], src["valid"]
+        self.v, self.ev, self.esq, self.invalid = src["v"], src["ev"], src["esq"], src["invalid"]
+        self.coarse, self.spectra, self.full = src["coarse"], None, None
 
     def _span(self, u, c, m, n_out, centred=False):
         """Window start, size and claim start within it along one axis.
@@ -144,7 +180,9 @@ class WholePatchFill:
     def place_next(self, u, backend):
         """Place one patch whose claim starts at output pixel ``u``; return pixels taken."""
         cv = self.cv
-        h, w = cv.h, cv.w
+        if self.groups is not None:
+            self._use(self.sources[self.groups.draw(self.claim[0] * self.claim[1], self.rng)])
+        h, w = self.shape
         qy, wh, ly, cy = self._span(u[0], min(self.claim[0], h), self.margin[0], cv.H)
         qx, ww, lx, cx = self._span(u[1], min(self.claim[1], w), self.margin[1], cv.W,
                                     centred=cv.locked is not None)
@@ -165,7 +203,8 @@ class WholePatchFill:
         y0, y1 = max(0, -ey), min(wh, h - ey)
         x0, x1 = max(0, -ex_), min(ww, w - ex_)
         q = ((qy + y0) % cv.H, (qx + x0) % cv.W) if cv.tileable else (qy + y0, qx + x0)
-        _, n = cv.place(q, (y1 - y0, x1 - x0), (ey + y0, ex_ + x0), backend, claim=claim[y0:y1, x0:x1])
+        e = (ey + y0 + self.off[0], ex_ + x0 + self.off[1])
+        _, n = cv.place(q, (y1 - y0, x1 - x0), e, backend, claim=claim[y0:y1, x0:x1])
         return n
 
     def _log_weights(self, u, qy, qx, R, cov, claim, pad):
@@ -175,8 +214,8 @@ class WholePatchFill:
         cv = self.cv
         # Claimed pixels that would be copied from masked exemplar pixels (or
         # from beyond it): only translations without any are candidates.
-        if cv.valid is None:
-            ok = _claim_inside(claim, pad, (cv.h, cv.w))
+        if self.valid is None:
+            ok = _claim_inside(claim, pad, self.shape)
         else:
             ok = _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0,
                             spectra=self.spectra) < 0.5
@@ -198,7 +237,7 @@ class WholePatchFill:
                 idx, cost, count = self.coarse.costs(cv.img[R], cov, pad, ok)
                 if idx.size:
                     enough = count >= _MIN_OVERLAP_SHARE * count.max()
-                    if cv.valid is not None:
+                    if self.valid is not None:
                         # The refined neighbours of a coarse pick need not be candidates
                         # (a claim reaching into the hole of a fill).
                         enough &= ok.ravel()[idx]
@@ -221,7 +260,7 @@ class WholePatchFill:
         near = np.zeros(shape, bool)
         if not cov.any() or min(self.exclusion) <= 0:
             return near
-        src = self.cv.src[R]
+        src = self.cv.src[R] - np.array(self.off, np.int32)
         ly, lx = np.nonzero(cov)
         # One int64 key per offset: a 1-D unique is far cheaper than rows.
         oy = (src[ly, lx, 0] - ly).astype(np.int64)
