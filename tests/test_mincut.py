@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from synth.methods.graphcut.mincut import brute_force_cut, cut_value, min_cut
+from synth.methods.graphcut.mincut import banded_min_cut, brute_force_cut, cut_value, min_cut
 
 
 def random_graph(rng, n, density=0.4, inf_share=0.0):
@@ -74,3 +74,72 @@ def test_empty_and_bad_input():
         min_cut(2, [0], [2], [1.0], [1.0], [0, 0], [0, 0])
     with pytest.raises(ValueError, match="same length"):
         min_cut(2, [0], [1], [1.0, 2.0], [1.0], [0, 0], [0, 0])
+
+
+def grid_graph(rng, h, w, seam_cost=False):
+    """A 4-connected h x w grid: the left column tied to the source, the right one to
+    the sink, random edge costs (the shape of a graph-cut texture's overlap)."""
+    ids = np.arange(h * w).reshape(h, w)
+    u = np.concatenate([ids[:, :-1].ravel(), ids[:-1, :].ravel()])
+    v = np.concatenate([ids[:, 1:].ravel(), ids[1:, :].ravel()])
+    cuv = rng.random(u.size) ** 3
+    cvu = cuv.copy() if not seam_cost else rng.random(u.size) ** 3
+    src = np.zeros(h * w)
+    snk = np.zeros(h * w)
+    src[ids[:, 0]] = np.inf
+    snk[ids[:, -1]] = np.inf
+    return h * w, u, v, cuv, cvu, src, snk
+
+
+def cells_of(h, w, f):
+    yy, xx = np.mgrid[0:h, 0:w]
+    return ((yy // f) * -(-w // f) + xx // f).ravel(), (-(-h // f), -(-w // f))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_banded_cut_is_a_cut_never_cheaper_than_the_minimum(seed):
+    rng = np.random.default_rng(300 + seed)
+    h, w = int(rng.integers(8, 30)), int(rng.integers(8, 30))
+    g = grid_graph(rng, h, w, seam_cost=seed % 2 == 1)
+    exact = min_cut(*g)
+    cells, grid = cells_of(h, w, 2 + seed % 3)
+    r = banded_min_cut(*g, cells, grid, radius=1, passes=seed % 2)
+    fg = finite_caps(g)
+    # Its value is its labeling's, which cuts no hard constraint, and no
+    # labeling beats the minimum cut.
+    assert cut_value(r.labels, *fg[1:]) == pytest.approx(r.value, rel=1e-12)
+    assert r.value >= exact.value * (1 - 1e-12)
+    # With a band over the whole grid it is the minimum cut itself.
+    full = banded_min_cut(*g, cells, grid, radius=max(grid))
+    assert full.value == pytest.approx(exact.value, rel=1e-9)
+
+
+def test_banded_cut_is_optimal_within_its_band():
+    # Brute force over every labeling of the free nodes, the others as returned,
+    # finds nothing cheaper: the cut is the banded graph's minimum.
+    rng = np.random.default_rng(7)
+    checked = 0
+    for trial in range(40):
+        g = grid_graph(rng, 4, 8, seam_cost=trial % 2 == 1)
+        cells, grid = cells_of(4, 8, 2)
+        r = banded_min_cut(*g, cells, grid, radius=0)
+        free = np.flatnonzero(r.free)
+        if not 0 < free.size <= 16:
+            continue
+        n, u, v, cuv, cvu, src, snk = finite_caps(g)
+        codes = np.arange(1 << free.size)
+        lab = np.repeat(r.labels[None].astype(bool), codes.size, 0)
+        lab[:, free] = (codes[:, None] >> np.arange(free.size)) & 1
+        vals = (lab * src).sum(1) + (~lab * snk).sum(1)
+        vals += ((~lab[:, u] & lab[:, v]) * cuv).sum(1) + ((lab[:, u] & ~lab[:, v]) * cvu).sum(1)
+        assert r.value == pytest.approx(vals.min(), rel=1e-9)
+        checked += 1
+    assert checked >= 10
+
+
+def test_banded_cut_bad_cells():
+    g = grid_graph(np.random.default_rng(0), 4, 4)
+    with pytest.raises(ValueError, match="cells"):
+        banded_min_cut(*g, np.zeros(3, int), (1, 1))
+    with pytest.raises(ValueError, match="backend"):
+        banded_min_cut(*g, np.zeros(16, int), (1, 1), backend="boykov")

@@ -42,7 +42,7 @@ from ..._method import Job, Output, run_method
 from ...steps.bands import banded
 from ...steps.blend import blend_seams
 from ...steps.masks import smooth_fill
-from .mincut import min_cut
+from .mincut import banded_min_cut, min_cut
 from ...steps.placement import block_origins, choose_offset, masked_ssd, valid_block_costs
 from ...result import SynthesisResult
 from ...steps.seams import copy_breaks, seam_costs_from_source
@@ -55,6 +55,14 @@ _DIRS = ((0, 1), (1, 0))  # seam_cost[..., 0]: right neighbour, [..., 1]: lower
 _GRAD_EPS = 1e-3  # keeps the gradient-normalised cost finite in flat regions
 _REFINE_SHARE = 0.25  # share of the patch-sized cells re-patched per refinement pass
 _EDGE_CHUNK = 1 << 16  # graph edges whose costs are computed at once (bounded temporaries)
+#: Cuts of graphs with at least this many pixel nodes would be banded
+#: (:func:`synth.methods.graphcut.mincut.banded_min_cut`: a graph of cells of
+#: ``BAND_CELL`` pixels first, then the pixels within ``BAND_RADIUS`` cells of its
+#: cut). Off (None): measured 2.5x faster cuts but 1.5-8 % dearer seams, most of it
+#: in the refinement, and worse completeness on gravel (docs/speed.md).
+BAND_MIN_NODES: int | None = None
+BAND_CELL = 2
+BAND_RADIUS = 3
 #: Exemplars whose short side is below this get a fixed patch of half their
 #: side by default instead of the whole exemplar (see ``_resolve_sizes``).
 WHOLE_MIN_SIDE = 160
@@ -273,7 +281,17 @@ class _Canvas:
         # exist once while it is solved (they are the peak memory of a placement).
         u, v = _joined(us, np.int64), _joined(vs, np.int64)
         c_uv, c_vu = _joined(cuv, np.float64), _joined(cvu, np.float64)
-        res = min_cut(n_pix + n_seam, u, v, c_uv, c_vu, src_cap, snk_cap, backend=backend)
+        if BAND_MIN_NODES is not None and n_pix >= BAND_MIN_NODES:
+            # Coarse to fine: the full graph's flow is most of a large placement's time.
+            py, px = np.nonzero(cv)
+            ncx = -(-bw // BAND_CELL)
+            cells = (py // BAND_CELL) * ncx + px // BAND_CELL
+            if n_seam:  # a seam node lies in the cell of its edge's first pixel
+                cells = np.concatenate([cells, cells[u[u.size - 2 * n_seam:u.size - n_seam]]])
+            res = banded_min_cut(n_pix + n_seam, u, v, c_uv, c_vu, src_cap, snk_cap, cells,
+                                 (-(-bh // BAND_CELL), ncx), radius=BAND_RADIUS, backend=backend)
+        else:
+            res = min_cut(n_pix + n_seam, u, v, c_uv, c_vu, src_cap, snk_cap, backend=backend)
         del u, v, c_uv, c_vu
         new = take.copy()
         sub = new[bb]

@@ -19,6 +19,9 @@ the sum of all finite capacities, so no finite cut ever uses them.
 Two solvers: ``"pymaxflow"`` (PyMaxflow, Boykov-Kolmogorov; the engine) and
 ``"networkx"`` (``networkx.minimum_cut``; the slow reference used in tests).
 :func:`brute_force_cut` enumerates every labeling of tiny graphs.
+:func:`banded_min_cut` solves a large graph whose nodes lie on a grid coarse to
+fine (Lombaert, Sun, Grady, Xu, ICCV 2005): a contracted graph first, then the
+full-resolution graph of a band around the coarse cut only.
 """
 from __future__ import annotations
 
@@ -26,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CutResult", "min_cut", "cut_value", "brute_force_cut", "BACKENDS"]
+__all__ = ["CutResult", "min_cut", "banded_min_cut", "cut_value", "brute_force_cut", "BACKENDS"]
 
 #: Solver names accepted by :func:`min_cut`.
 BACKENDS = ("pymaxflow", "networkx")
@@ -35,10 +38,12 @@ _EDGE_CHUNK = 1 << 16
 
 @dataclass
 class CutResult:
-    """A minimum cut: its value and the side of every node (0 source, 1 sink)."""
+    """A minimum cut: its value and the side of every node (0 source, 1 sink);
+    for a banded cut, also the nodes its last pass left free (``free``)."""
 
     value: float
     labels: np.ndarray
+    free: np.ndarray | None = None
 
 
 def _prepare(n_nodes, u, v, cap_uv, cap_vu, source_cap, sink_cap):
@@ -175,6 +180,168 @@ def min_cut(
     solve = _solve_pymaxflow if backend == "pymaxflow" else _solve_networkx
     value, labels = solve(*args)
     return CutResult(value, labels)
+
+
+def _contract(groups, n_groups, u, v, cap_uv, cap_vu, source_cap, sink_cap):
+    """The graph with every group of nodes merged into one node: its cuts are
+    exactly the cuts of the full graph that give each group one label."""
+    gu, gv = groups[u], groups[v]
+    cross = gu != gv
+    gu, gv, cuv, cvu = gu[cross], gv[cross], cap_uv[cross], cap_vu[cross]
+    # Parallel arcs summed (one edge per pair of groups, lower group first).
+    flip = gu > gv
+    a, b = np.where(flip, gv, gu), np.where(flip, gu, gv)
+    c_ab, c_ba = np.where(flip, cvu, cuv), np.where(flip, cuv, cvu)
+    keys, inv = np.unique(a * n_groups + b, return_inverse=True)
+    c_ab = np.bincount(inv, c_ab, keys.size)
+    c_ba = np.bincount(inv, c_ba, keys.size)
+    return (n_groups, keys // n_groups, keys % n_groups, c_ab, c_ba,
+            np.bincount(groups, source_cap, n_groups), np.bincount(groups, sink_cap, n_groups))
+
+
+def _restrict(free, fixed, u, v, cap_uv, cap_vu, source_cap, sink_cap):
+    """The graph of the ``free`` nodes, the others held at the labels ``fixed``:
+    an arc to a held node becomes a terminal arc, so its cuts are exactly the
+    full graph's cuts that agree with ``fixed`` off the free nodes."""
+    n = int(free.sum())
+    new = np.full(free.size, -1, np.int64)
+    new[free] = np.arange(n)
+    fu, fv = free[u], free[v]
+    src = source_cap[free].copy()
+    snk = sink_cap[free].copy()
+    # u free, v held: v on the source side cuts v -> u when u goes to the sink
+    # (a source arc of u), v on the sink side cuts u -> v when u stays (a sink arc).
+    for mine, other, out_cap, in_cap in ((u, v, cap_uv, cap_vu), (v, u, cap_vu, cap_uv)):
+        sel = free[mine] & ~free[other]
+        held = fixed[other[sel]].astype(bool)
+        idx = new[mine[sel]]
+        src += np.bincount(idx[~held], in_cap[sel][~held], n)
+        snk += np.bincount(idx[held], out_cap[sel][held], n)
+    both = fu & fv
+    return n, new[u[both]], new[v[both]], cap_uv[both], cap_vu[both], src, snk
+
+
+def banded_min_cut(
+    n_nodes: int,
+    u,
+    v,
+    cap_uv,
+    cap_vu,
+    source_cap,
+    sink_cap,
+    cells,
+    grid: tuple[int, int],
+    *,
+    radius: int = 1,
+    passes: int = 0,
+    backend: str = "pymaxflow",
+) -> CutResult:
+    """Minimum cut of a grid graph restricted to a band around its coarse cut.
+
+    The nodes are grouped into the cells of a coarse grid; the graph with each
+    cell contracted to one node is cut first (its cuts are the full graph's cuts
+    that are constant on cells), then the full graph is cut again with only the
+    nodes of cells within ``radius`` cells of a coarse label change free, every
+    other node held at its cell's label. The result is the minimum cut of that
+    banded graph: optimal among all labelings that agree with the coarse cut
+    outside the band, and never cheaper than :func:`min_cut`'s. Its cost is
+    the band's size, not the graph's.
+
+    Parameters
+    ----------
+    n_nodes, u, v, cap_uv, cap_vu, source_cap, sink_cap
+        The graph, as for :func:`min_cut`.
+    cells : array_like of int, (n_nodes,)
+        Flat cell index of each node in the coarse grid (``row * grid[1] + col``).
+    grid : (int, int)
+        Rows and columns of the coarse grid.
+    radius : int
+        Cells on each side of a coarse label change (8-neighbourhood) that are free.
+    passes : int
+        Further cuts, each over the band of cells within ``radius`` of the last
+        cut, while its value falls.
+    backend : {"pymaxflow", "networkx"}
+        Solver of both cuts.
+
+    Returns
+    -------
+    CutResult
+        ``value``: the full graph's value of the labeling (infinite capacities
+        replaced as in :func:`min_cut`); ``labels`` (uint8); ``free``: the
+        nodes the labeling was optimised over (bool).
+
+    References
+    ----------
+    Lombaert, Sun, Grady, Xu. A Multilevel Banded Graph Cuts Method for Fast
+    Image Segmentation. ICCV 2005.
+
+    Examples
+    --------
+    >>> r = banded_min_cut(4, [0, 1, 2], [1, 2, 3], [3.0, 1.0, 3.0], [3.0, 1.0, 3.0],
+    ...                    [9.0, 0, 0, 0], [0, 0, 0, 9.0], [0, 0, 1, 1], (1, 2))
+    >>> r.value, r.labels.tolist()
+    (1.0, [0, 0, 1, 1])
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown min-cut backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    n, u, v, cap_uv, cap_vu, source_cap, sink_cap = _prepare(
+        n_nodes, u, v, cap_uv, cap_vu, source_cap, sink_cap)
+    if n == 0:
+        return CutResult(0.0, np.zeros(0, np.uint8))
+    gy, gx = int(grid[0]), int(grid[1])
+    cells = np.asarray(cells, np.int64).ravel()
+    if cells.shape != (n,) or cells.min() < 0 or cells.max() >= gy * gx:
+        raise ValueError(f"cells must give each of the {n} nodes a cell of the {gy}x{gx} grid")
+    solve = _solve_pymaxflow if backend == "pymaxflow" else _solve_networkx
+    graph = (u, v, cap_uv, cap_vu, source_cap, sink_cap)
+    _, coarse = solve(*_contract(cells, gy * gx, *graph))
+    # Label changes between occupied neighbouring cells (8-neighbourhood), widened.
+    occupied = np.zeros(gy * gx, bool)
+    occupied[cells] = True
+    lab = np.where(occupied, coarse.astype(np.int8), -1).reshape(gy, gx)
+    pad = np.pad(lab, 1, constant_values=-1)
+    change = np.zeros((gy, gx), bool)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            nb = pad[1 + dy:1 + dy + gy, 1 + dx:1 + dx + gx]
+            change |= (nb >= 0) & (lab >= 0) & (nb != lab)
+    r = int(radius)
+    band = _widen(change, r)
+    labels = coarse[cells].astype(np.uint8)
+    free = band.ravel()[cells]
+    value, last = np.inf, np.zeros(n, bool)
+    for _ in range(1 + int(passes)):
+        if not free.any():
+            break
+        _, sub = solve(*_restrict(free, labels, *graph))
+        trial = labels.copy()
+        trial[free] = sub
+        # Each pass is optimal over a band that holds the last labeling, so the
+        # value never rises; stop when it no longer falls.
+        new_value = cut_value(trial, *graph)
+        if new_value >= value:
+            break
+        labels, value, last = trial, new_value, free
+        # The next band: the cells within radius of the fine cut just found.
+        cut = labels[u] != labels[v]
+        change = np.zeros(gy * gx, bool)
+        change[cells[u[cut]]] = True
+        change[cells[v[cut]]] = True
+        free = _widen(change.reshape(gy, gx), r).ravel()[cells]
+    return CutResult(cut_value(labels, *graph), labels, last)
+
+
+def _widen(mask, r):
+    """``mask`` dilated by ``r`` cells (a square neighbourhood)."""
+    if r <= 0 or not mask.any():
+        return mask
+    gy, gx = mask.shape
+    pad = np.pad(mask, r)
+    out = np.zeros_like(mask)
+    for dy in range(2 * r + 1):
+        for dx in range(2 * r + 1):
+            out |= pad[dy:dy + gy, dx:dx + gx]
+    return out
 
 
 def brute_force_cut(n_nodes, u, v, cap_uv, cap_vu, source_cap, sink_cap) -> CutResult:
