@@ -40,6 +40,16 @@ def test_provenance_and_seam_costs_exact(placement):
     assert d["patches"] > 1
 
 
+@pytest.mark.parametrize("tileable", [False, True])
+def test_seam_map_after_refinement_is_a_full_pass(tileable):
+    # Refinement passes recompute only the rows pasted into (and the row above
+    # each); the map must be bit-identical to a pass over the whole output.
+    ex = sample("pebbles")
+    res = graphcut(ex, (90, 70), patch=24, refine=3, tileable=tileable, blend="none", seed=5)
+    assert res.diagnostics["refine_passes"] >= 1
+    np.testing.assert_array_equal(res.seam_cost, seam_costs_from_source(res.source, ex, tileable=tileable))
+
+
 def test_grayscale_in_grayscale_out():
     ex = sample("brick")
     res = graphcut(ex, 64, patch=24, seed=1)

@@ -39,7 +39,7 @@ from texcore.params import ParameterError
 from texcore.progress import progress_bar
 
 from ..._method import Job, Output, run_method
-from ...steps.bands import banded
+from ...steps.bands import banded, row_bands, with_next_row
 from ...steps.blend import blend_seams
 from ...steps.masks import smooth_fill
 from .mincut import banded_min_cut, min_cut
@@ -86,6 +86,7 @@ class _Canvas:
         self.src = np.full((H, W, 2), -1, np.int32)
         self.covered = np.zeros((H, W), bool)
         self.seam = None  # set by recompute_seams once the output is covered
+        self._dirty = None  # rows pasted into since the last recompute_seams
         self.patches = 0
         self.newly_covered = 0  # pixels covered by the patches so far (progress)
         self._flat = np.ascontiguousarray(ex).reshape(-1, self.c)
@@ -211,6 +212,8 @@ class _Canvas:
         us, vs, cuv, cvu = [], [], [], []
         seam_s, seam_t, seam_a, seam_b, seam_old = [], [], [], [], []
         bh, bw = cv.shape
+        src_f, img_f = src.reshape(-1, 2), img.reshape(-1, img.shape[-1])
+        B_f, Bs_f, ids_f = B.reshape(-1, B.shape[-1]), Bs.reshape(-1, 2), ids.ravel()
         for axis, (dy, dx) in enumerate(_DIRS):
             S = (slice(0, bh - dy), slice(0, bw - dx))
             T = (slice(dy, bh), slice(dx, bw))
@@ -228,20 +231,23 @@ class _Canvas:
             edges = np.flatnonzero(only_s | only_t | both)
             sink_s, sink_t = [], []
             for k in range(0, edges.size, _EDGE_CHUNK):
-                r, c = np.divmod(edges[k:k + _EDGE_CHUNK], bw - dx)
-                rt, ctt = r + dy, c + dx
-                os_, ot_, bo = only_s[r, c], only_t[r, c], both[r, c]
-                src_s, src_t = src[r, c], src[rt, ctt]
-                a_ss, a_tt = img[r, c], img[rt, ctt]  # A_s(s), A_t(t)
+                e = edges[k:k + _EDGE_CHUNK]
+                # Flat indices into the box: one take per array instead of a 2-D
+                # fancy index (same elements, same order: the same graph).
+                ks = e + (e // (bw - dx)) * dx
+                kt = ks + (dy * bw + dx)
+                os_, ot_, bo = only_s.take(e), only_t.take(e), both.take(e)
+                src_s, src_t = src_f.take(ks, 0), src_f.take(kt, 0)
+                a_ss, a_tt = img_f.take(ks, 0), img_f.take(kt, 0)  # A_s(s), A_t(t)
                 a_st = self.ex_at(src_s + d)          # A_s(t): copy at s continued to t
                 a_ts = self.ex_at(src_t - d)          # A_t(s)
-                b_s, b_t = B[r, c], B[rt, ctt]
-                bs_s, bs_t = (Bs[r, c], Bs[rt, ctt]) if g else (None, None)
+                b_s, b_t = B_f.take(ks, 0), B_f.take(kt, 0)
+                bs_s, bs_t = (Bs_f.take(ks, 0), Bs_f.take(kt, 0)) if g else (None, None)
                 m_sb = self.pair_cost(axis, a_ss, a_st, b_s, b_t,
                                       *((src_s, src_s + d, bs_s, bs_t) if g else ()))
                 m_bt = self.pair_cost(axis, b_s, b_t, a_ts, a_tt,
                                       *((bs_s, bs_t, src_t - d, src_t) if g else ()))
-                ids_s, ids_t = ids[r, c], ids[rt, ctt]
+                ids_s, ids_t = ids_f.take(ks), ids_f.take(kt)
                 sink_s.append((ids_s[os_], m_sb[os_]))
                 sink_t.append((ids_t[ot_], m_bt[ot_]))
                 same = bo & np.all(src_t - src_s == d, axis=-1)
@@ -300,6 +306,9 @@ class _Canvas:
 
     def _paste(self, R, new, bval, bsrc):
         views = isinstance(R[0], slice)
+        if self._dirty is not None:  # rows whose seam costs recompute_seams must redo
+            rows = np.arange(self.H)[R[0]] if views else R[0].ravel()
+            self._dirty[rows[new.any(1)]] = True
         for arr, val in ((self.img, bval), (self.src, bsrc), (self.covered, True)):
             sub = arr[R]
             mask = new[..., None] if sub.ndim == 3 else new
@@ -309,11 +318,26 @@ class _Canvas:
         self.patches += 1
 
     def recompute_seams(self):
-        """Seam costs of the whole output from its provenance (synth.steps.seams)."""
-        # In bands of rows: the full-size pass's temporaries would be the peak
-        # memory of the whole synthesis (synth.steps.bands).
-        self.seam = banded(seam_costs_from_source, self.src, tileable=self.tileable,
-                           out=np.empty((self.H, self.W, 2), np.float32), exemplar=self.ex)
+        """Seam costs of the whole output from its provenance (synth.steps.seams).
+
+        After the first call only the rows pasted into since, and the row above
+        each (its lower edges), are computed again: a row's costs depend on it and
+        the row below only, so the map is the same as a full pass's.
+        """
+        if self.seam is None:
+            # In bands of rows: the full-size pass's temporaries would be the peak
+            # memory of the whole synthesis (synth.steps.bands).
+            self.seam = banded(seam_costs_from_source, self.src, tileable=self.tileable,
+                               out=np.empty((self.H, self.W, 2), np.float32), exemplar=self.ex)
+        else:
+            dirty = self._dirty | np.roll(self._dirty, -1)
+            edges = np.flatnonzero(np.diff(np.concatenate([[0], dirty.astype(np.int8), [0]])))
+            for y0, y1 in zip(edges[::2], edges[1::2]):
+                for a, b in row_bands(int(y1 - y0), self.W):
+                    a, b = a + int(y0), b + int(y0)
+                    part = with_next_row(self.src, a, b, self.tileable)
+                    self.seam[a:b] = seam_costs_from_source(part, self.ex, tileable=self.tileable)[:b - a]
+        self._dirty = np.zeros(self.H, bool)
         return self.seam
 
 
