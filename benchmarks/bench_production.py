@@ -5,6 +5,10 @@ in a fresh subprocess per run (so peak RSS is the run's own):
 
 * ``graphcut``: the default, with the coarse-to-fine placement search
   (:class:`synth.steps.placement.CoarseToFine`);
+* ``graphcut-base``: the default graph cut of the checkout given by ``--base``
+  (the code before a change, in the same run);
+* ``graphcut-band``: the default with the banded min-cut of the fill's windows
+  (:func:`synth.methods.graphcut.mincut.banded_min_cut`; off by default);
 * ``graphcut-exhaustive``: the same with the former exhaustive search (every
   translation correlated at full resolution; its bytes are the former default's);
 * ``quilting`` and ``quilting-exhaustive`` (the same since the coarse-to-fine
@@ -27,7 +31,7 @@ scikit-image's CC0 ``gravel``, ``grass`` and ``brick`` photos (grey), and
 ../shared/materials ``concrete`` and ``brick_red`` colour maps (512 px; those
 rows are skipped when ../shared is absent).
 
-Usage: ``python benchmarks/bench_production.py [--quick] [--no-peer] [--methods a,b] [--figure]``.
+Usage: ``python benchmarks/bench_production.py [--quick] [--no-peer] [--methods a,b] [--base DIR] [--figure]``.
 ``--quick``: 256 px crops to 512 and 768 tileable (a few minutes with the
 peer). The full run takes about half an hour on the shared 2-core machine (the
 peer's 2048 tileable runs take minutes each). Prints the table and writes
@@ -53,8 +57,11 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_scale import _rss_mb  # noqa: E402 (one RSS reader for the fresh-process benchmarks)
 MATERIALS = ROOT.parent / "shared" / "materials"
 OUT = ROOT / "benchmarks" / "results"
-METHODS = ("graphcut", "graphcut-exhaustive", "quilting", "quilting-exhaustive", "pixel-fast",
-           "texture-synthesis")
+METHODS = ("graphcut-base", "graphcut", "graphcut-band", "graphcut-exhaustive", "quilting",
+           "quilting-exhaustive", "pixel-fast", "texture-synthesis")
+#: Methods run by default (``graphcut-base`` needs ``--base``; ``graphcut-band`` is opt-in).
+DEFAULT_METHODS = ("graphcut", "graphcut-exhaustive", "quilting", "quilting-exhaustive", "pixel-fast",
+                   "texture-synthesis")
 
 FULL = [("gravel400", 1024, False), ("grass400", 1024, False), ("brick400", 2048, True),
         ("concrete512c", 1024, False), ("brick_red512c", 2048, True)]
@@ -130,6 +137,11 @@ def worker(spec: dict) -> None:
     if method == "texture-synthesis":
         print(json.dumps(peer_case(spec)))
         return
+    if method == "graphcut-band":  # the banded cut of the fill's windows (off by default)
+        import synth.methods.graphcut.core as gc_core
+
+        gc_core.BAND_MIN_NODES, gc_core.BAND_COVERED = 16384, False
+        method = "graphcut"
     if method.endswith("-exhaustive"):  # the former search: no coarse level for any exemplar
         wholepatch.COARSE_SIDE = 1 << 30
         quilting.COARSE_SIDE = 1 << 30  # a search a quilting trial may add
@@ -175,14 +187,21 @@ def peer_case(spec: dict) -> dict:
             "flags": [], **quality(img, ex, spec["tileable"])}
 
 
-def run_case(spec: dict) -> dict:
+def run_case(spec: dict, base: Path | None = None) -> dict:
     # The peer too runs from a fresh process: RUSAGE_CHILDREN's max RSS is then its own.
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", json.dumps(spec)]
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    root, run = ROOT, spec
+    if spec["method"] == "graphcut-base":
+        # The default graph cut of another checkout (the code before a change), by its
+        # own copy of this script; its views land under that checkout's results.
+        if base is None:
+            return {**spec, "error": "graphcut-base needs --base"}
+        root, run = base, {**spec, "method": "graphcut"}
+    cmd = [sys.executable, str(root / "benchmarks" / "bench_production.py"), "--worker", json.dumps(run)]
+    env = dict(os.environ, PYTHONPATH=str(root))
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=3600, env=env)
     if proc.returncode != 0:
         return {**spec, "error": (proc.stderr.strip().splitlines() or ["?"])[-1]}
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    return {**json.loads(proc.stdout.strip().splitlines()[-1]), "method": spec["method"]}
 
 
 def table(rows: list[dict]) -> str:
@@ -244,7 +263,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="256 px crops to 512 and 768 tileable")
     ap.add_argument("--no-peer", action="store_true")
-    ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--methods", default=",".join(DEFAULT_METHODS), help=f"of {', '.join(METHODS)}")
+    ap.add_argument("--base", type=Path, default=None,
+                    help="a checkout whose default graph cut runs as graphcut-base (e.g. `git archive main`)")
+    ap.add_argument("--out", default=None, help="JSON name under benchmarks/results/ (default production[_quick].json)")
     ap.add_argument("--cases", default=None, help="comma-separated exemplar names to keep")
     ap.add_argument("--resume", action="store_true", help="keep the rows of an earlier run's JSON")
     ap.add_argument("--figure", action="store_true", help="only write docs/speed.png from a full run's outputs")
@@ -261,7 +283,7 @@ def main(argv=None) -> int:
              and (a.cases is None or c[0] in a.cases.split(","))]
     rows = []
     OUT.mkdir(parents=True, exist_ok=True)
-    path = OUT / ("production_quick.json" if a.quick else "production.json")
+    path = OUT / (a.out or ("production_quick.json" if a.quick else "production.json"))
     if a.resume and path.is_file():
         rows = [r for r in json.loads(path.read_text())["rows"] if "error" not in r]
     done = {(r["exemplar"], r["size"], r["tileable"], r["method"]) for r in rows}
@@ -270,7 +292,7 @@ def main(argv=None) -> int:
             if (ex, size, tile, m) in done:
                 continue
             t = time.perf_counter()
-            rows.append(run_case({"exemplar": ex, "size": size, "tileable": tile, "method": m}))
+            rows.append(run_case({"exemplar": ex, "size": size, "tileable": tile, "method": m}, a.base))
             print(f"  {ex} -> {size}{'t' if tile else ''} {m}: {time.perf_counter() - t:.0f} s",
                   file=sys.stderr, flush=True)
             path.write_text(json.dumps({"quick": a.quick, "rows": rows}, indent=1))

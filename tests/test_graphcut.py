@@ -50,6 +50,19 @@ def test_seam_map_after_refinement_is_a_full_pass(tileable):
     np.testing.assert_array_equal(res.seam_cost, seam_costs_from_source(res.source, ex, tileable=tileable))
 
 
+def test_banded_cuts_still_make_an_exact_mosaic(monkeypatch):
+    # The opt-in banded min-cut (synth.methods.graphcut.mincut.banded_min_cut) on
+    # every fill window: the output is still made of exact copies with exact seam costs.
+    monkeypatch.setattr(gc_module, "BAND_MIN_NODES", 1)
+    ex = sample("pebbles")
+    res = graphcut(ex, (96, 80), patch=32, refine=1, blend="none", seed=2)
+    assert copied_exactly(res, ex)
+    np.testing.assert_array_equal(res.seam_cost, seam_costs_from_source(res.source, ex))
+    monkeypatch.setattr(gc_module, "BAND_MIN_NODES", None)
+    exact = graphcut(ex, (96, 80), patch=32, refine=1, blend="none", seed=2)
+    assert not np.array_equal(exact.source, res.source)  # the band did run
+
+
 def test_grayscale_in_grayscale_out():
     ex = sample("brick")
     res = graphcut(ex, 64, patch=24, seed=1)

@@ -59,10 +59,12 @@ _EDGE_CHUNK = 1 << 16  # graph edges whose costs are computed at once (bounded t
 #: (:func:`synth.methods.graphcut.mincut.banded_min_cut`: a graph of cells of
 #: ``BAND_CELL`` pixels first, then the pixels within ``BAND_RADIUS`` cells of its
 #: cut). Off (None): measured 2.5x faster cuts but 1.5-8 % dearer seams, most of it
-#: in the refinement, and worse completeness on gravel (docs/speed.md).
+#: in the refinement (benchmarks/bench_production.py's ``graphcut-band`` runs it
+#: on the fill's windows only).
 BAND_MIN_NODES: int | None = None
 BAND_CELL = 2
 BAND_RADIUS = 3
+BAND_COVERED = False  # also band the cuts of fully covered windows (refinement)
 #: Exemplars whose short side is below this get a fixed patch of half their
 #: side by default instead of the whole exemplar (see ``_resolve_sizes``).
 WHOLE_MIN_SIDE = 160
@@ -287,7 +289,7 @@ class _Canvas:
         # exist once while it is solved (they are the peak memory of a placement).
         u, v = _joined(us, np.int64), _joined(vs, np.int64)
         c_uv, c_vu = _joined(cuv, np.float64), _joined(cvu, np.float64)
-        if BAND_MIN_NODES is not None and n_pix >= BAND_MIN_NODES:
+        if BAND_MIN_NODES is not None and n_pix >= BAND_MIN_NODES and (BAND_COVERED or not cov.all()):
             # Coarse to fine: the full graph's flow is most of a large placement's time.
             py, px = np.nonzero(cv)
             ncx = -(-bw // BAND_CELL)
