@@ -150,9 +150,9 @@ def worker(spec: dict) -> None:
     ex = exemplar(spec["exemplar"])
     fn(ex[:96, :96], 128, seed=0)  # warm-up: imports, cv2 DFT and maxflow initialisation
     rss0 = _rss_mb()
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     r = fn(ex, spec["size"], seed=1, tileable=spec["tileable"])
-    wall = time.perf_counter() - t
+    wall, cpu = time.perf_counter() - t, time.process_time() - c
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     px = spec["size"] ** 2
     img = np.asarray(r.image)
@@ -160,7 +160,9 @@ def worker(spec: dict) -> None:
     import hashlib
 
     print(json.dumps({
-        **spec, "wall_s": wall, "rss_bytes_per_px": rss * 2**20 / px,
+        # CPU seconds of the process (all its threads): less sensitive than the wall
+        # time to other work on a shared machine.
+        **spec, "wall_s": wall, "cpu_s": cpu, "rss_bytes_per_px": rss * 2**20 / px,
         "rss_growth_bytes_per_px": max(0.0, rss - rss0) * 2**20 / px,
         "flags": sorted(k for k, v in r.flags.items() if v),
         "hash": hashlib.sha1(img.tobytes() + np.asarray(r.source).tobytes()).hexdigest()[:16],
@@ -180,10 +182,12 @@ def peer_case(spec: dict) -> dict:
         res = run_peer(ex, (spec["size"], spec["size"]), tiling=spec["tileable"], seed=1, timeout=3600)
     except PeerError as exc:
         return {**spec, "error": str(exc)}
-    rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # KiB, the largest child so far
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    rss = ru.ru_maxrss  # KiB, the largest child so far
     img = np.asarray(res.image, np.float32)
     save_views(f"peer_{spec['exemplar']}_{spec['size']}{'t' if spec['tileable'] else ''}", img)
-    return {**spec, "wall_s": res.elapsed, "rss_bytes_per_px": rss * 1024 / spec["size"] ** 2,
+    return {**spec, "wall_s": res.elapsed, "cpu_s": ru.ru_utime + ru.ru_stime,
+            "rss_bytes_per_px": rss * 1024 / spec["size"] ** 2,
             "flags": [], **quality(img, ex, spec["tileable"])}
 
 
@@ -219,7 +223,8 @@ def table(rows: list[dict]) -> str:
                 cells.append("-" if r is None else "error")
                 continue
             x = f" ({peer / r['wall_s']:.1f}x)" if peer and m != "texture-synthesis" else ""
-            cells.append(f"{r['wall_s']:.1f} s{x}, {r['rss_bytes_per_px']:.0f} B/px")
+            cpu = f", CPU {r['cpu_s']:.1f} s" if "cpu_s" in r else ""
+            cells.append(f"{r['wall_s']:.1f} s{x}{cpu}, {r['rss_bytes_per_px']:.0f} B/px")
         ex, size, tile = case
         lines.append(f"| {ex} -> {size}{' tileable' if tile else ''} | " + " | ".join(cells) + " |")
     lines += ["", "| case | method | coherence full | completeness full | coherence 1/4 | completeness 1/4 | "
