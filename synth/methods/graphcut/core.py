@@ -39,10 +39,10 @@ from texcore.params import ParameterError
 from texcore.progress import progress_bar
 
 from ..._method import Job, Output, run_method
-from ...steps.bands import banded
+from ...steps.bands import banded, row_bands, with_next_row
 from ...steps.blend import blend_seams
 from ...steps.masks import smooth_fill
-from .mincut import min_cut
+from .mincut import banded_min_cut, min_cut
 from ...steps.placement import (ExemplarGroups, FixedSpectra, block_origins, choose_offset, masked_ssd,
                                 valid_block_costs)
 from ...result import SynthesisResult
@@ -56,6 +56,16 @@ _DIRS = ((0, 1), (1, 0))  # seam_cost[..., 0]: right neighbour, [..., 1]: lower
 _GRAD_EPS = 1e-3  # keeps the gradient-normalised cost finite in flat regions
 _REFINE_SHARE = 0.25  # share of the patch-sized cells re-patched per refinement pass
 _EDGE_CHUNK = 1 << 16  # graph edges whose costs are computed at once (bounded temporaries)
+#: Cuts of graphs with at least this many pixel nodes would be banded
+#: (:func:`synth.methods.graphcut.mincut.banded_min_cut`: a graph of cells of
+#: ``BAND_CELL`` pixels first, then the pixels within ``BAND_RADIUS`` cells of its
+#: cut). Off (None): measured 2.5x faster cuts but 1.5-8 % dearer seams, most of it
+#: in the refinement (benchmarks/bench_production.py's ``graphcut-band`` runs it
+#: on the fill's windows only).
+BAND_MIN_NODES: int | None = None
+BAND_CELL = 2
+BAND_RADIUS = 3
+BAND_COVERED = False  # also band the cuts of fully covered windows (refinement)
 #: Exemplars whose short side is below this get a fixed patch of half their
 #: side by default instead of the whole exemplar (see ``_resolve_sizes``).
 WHOLE_MIN_SIDE = 160
@@ -84,6 +94,7 @@ class _Canvas:
         self.src = np.full((H, W, 2), -1, np.int32)
         self.covered = np.zeros((H, W), bool)
         self.seam = None  # set by recompute_seams once the output is covered
+        self._dirty = None  # rows pasted into since the last recompute_seams
         self.patches = 0
         # Several exemplars (synth.steps.placement.ExemplarGroups): output pixels per exemplar.
         self.groups = None
@@ -211,6 +222,8 @@ class _Canvas:
         us, vs, cuv, cvu = [], [], [], []
         seam_s, seam_t, seam_a, seam_b, seam_old = [], [], [], [], []
         bh, bw = cv.shape
+        src_f, img_f = src.reshape(-1, 2), img.reshape(-1, img.shape[-1])
+        B_f, Bs_f, ids_f = B.reshape(-1, B.shape[-1]), Bs.reshape(-1, 2), ids.ravel()
         for axis, (dy, dx) in enumerate(_DIRS):
             S = (slice(0, bh - dy), slice(0, bw - dx))
             T = (slice(dy, bh), slice(dx, bw))
@@ -228,20 +241,23 @@ class _Canvas:
             edges = np.flatnonzero(only_s | only_t | both)
             sink_s, sink_t = [], []
             for k in range(0, edges.size, _EDGE_CHUNK):
-                r, c = np.divmod(edges[k:k + _EDGE_CHUNK], bw - dx)
-                rt, ctt = r + dy, c + dx
-                os_, ot_, bo = only_s[r, c], only_t[r, c], both[r, c]
-                src_s, src_t = src[r, c], src[rt, ctt]
-                a_ss, a_tt = img[r, c], img[rt, ctt]  # A_s(s), A_t(t)
+                e = edges[k:k + _EDGE_CHUNK]
+                # Flat indices into the box: one take per array instead of a 2-D
+                # fancy index (same elements, same order: the same graph).
+                ks = e + (e // (bw - dx)) * dx
+                kt = ks + (dy * bw + dx)
+                os_, ot_, bo = only_s.take(e), only_t.take(e), both.take(e)
+                src_s, src_t = src_f.take(ks, 0), src_f.take(kt, 0)
+                a_ss, a_tt = img_f.take(ks, 0), img_f.take(kt, 0)  # A_s(s), A_t(t)
                 a_st = self.ex_at(src_s + d)          # A_s(t): copy at s continued to t
                 a_ts = self.ex_at(src_t - d)          # A_t(s)
-                b_s, b_t = B[r, c], B[rt, ctt]
-                bs_s, bs_t = (Bs[r, c], Bs[rt, ctt]) if g else (None, None)
+                b_s, b_t = B_f.take(ks, 0), B_f.take(kt, 0)
+                bs_s, bs_t = (Bs_f.take(ks, 0), Bs_f.take(kt, 0)) if g else (None, None)
                 m_sb = self.pair_cost(axis, a_ss, a_st, b_s, b_t,
                                       *((src_s, src_s + d, bs_s, bs_t) if g else ()))
                 m_bt = self.pair_cost(axis, b_s, b_t, a_ts, a_tt,
                                       *((bs_s, bs_t, src_t - d, src_t) if g else ()))
-                ids_s, ids_t = ids[r, c], ids[rt, ctt]
+                ids_s, ids_t = ids_f.take(ks), ids_f.take(kt)
                 sink_s.append((ids_s[os_], m_sb[os_]))
                 sink_t.append((ids_t[ot_], m_bt[ot_]))
                 same = bo & np.all(src_t - src_s == d, axis=-1)
@@ -281,7 +297,17 @@ class _Canvas:
         # exist once while it is solved (they are the peak memory of a placement).
         u, v = _joined(us, np.int64), _joined(vs, np.int64)
         c_uv, c_vu = _joined(cuv, np.float64), _joined(cvu, np.float64)
-        res = min_cut(n_pix + n_seam, u, v, c_uv, c_vu, src_cap, snk_cap, backend=backend)
+        if BAND_MIN_NODES is not None and n_pix >= BAND_MIN_NODES and (BAND_COVERED or not cov.all()):
+            # Coarse to fine: the full graph's flow is most of a large placement's time.
+            py, px = np.nonzero(cv)
+            ncx = -(-bw // BAND_CELL)
+            cells = (py // BAND_CELL) * ncx + px // BAND_CELL
+            if n_seam:  # a seam node lies in the cell of its edge's first pixel
+                cells = np.concatenate([cells, cells[u[u.size - 2 * n_seam:u.size - n_seam]]])
+            res = banded_min_cut(n_pix + n_seam, u, v, c_uv, c_vu, src_cap, snk_cap, cells,
+                                 (-(-bh // BAND_CELL), ncx), radius=BAND_RADIUS, backend=backend)
+        else:
+            res = min_cut(n_pix + n_seam, u, v, c_uv, c_vu, src_cap, snk_cap, backend=backend)
         del u, v, c_uv, c_vu
         new = take.copy()
         sub = new[bb]
@@ -293,6 +319,9 @@ class _Canvas:
             self.groups.count(self.src[R][new & self.covered[R]], -1)
             self.groups.count(bsrc[new])
         views = isinstance(R[0], slice)
+        if self._dirty is not None:  # rows whose seam costs recompute_seams must redo
+            rows = np.arange(self.H)[R[0]] if views else R[0].ravel()
+            self._dirty[rows[new.any(1)]] = True
         for arr, val in ((self.img, bval), (self.src, bsrc), (self.covered, True)):
             sub = arr[R]
             mask = new[..., None] if sub.ndim == 3 else new
@@ -302,11 +331,26 @@ class _Canvas:
         self.patches += 1
 
     def recompute_seams(self):
-        """Seam costs of the whole output from its provenance (synth.steps.seams)."""
-        # In bands of rows: the full-size pass's temporaries would be the peak
-        # memory of the whole synthesis (synth.steps.bands).
-        self.seam = banded(seam_costs_from_source, self.src, tileable=self.tileable,
-                           out=np.empty((self.H, self.W, 2), np.float32), exemplar=self.ex)
+        """Seam costs of the whole output from its provenance (synth.steps.seams).
+
+        After the first call only the rows pasted into since, and the row above
+        each (its lower edges), are computed again: a row's costs depend on it and
+        the row below only, so the map is the same as a full pass's.
+        """
+        if self.seam is None:
+            # In bands of rows: the full-size pass's temporaries would be the peak
+            # memory of the whole synthesis (synth.steps.bands).
+            self.seam = banded(seam_costs_from_source, self.src, tileable=self.tileable,
+                               out=np.empty((self.H, self.W, 2), np.float32), exemplar=self.ex)
+        else:
+            dirty = self._dirty | np.roll(self._dirty, -1)
+            edges = np.flatnonzero(np.diff(np.concatenate([[0], dirty.astype(np.int8), [0]])))
+            for y0, y1 in zip(edges[::2], edges[1::2]):
+                for a, b in row_bands(int(y1 - y0), self.W):
+                    a, b = a + int(y0), b + int(y0)
+                    part = with_next_row(self.src, a, b, self.tileable)
+                    self.seam[a:b] = seam_costs_from_source(part, self.ex, tileable=self.tileable)[:b - a]
+        self._dirty = np.zeros(self.H, bool)
         return self.seam
 
 
