@@ -12,7 +12,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy import ndimage
 
 from ..result import SynthesisResult
 
@@ -50,6 +49,8 @@ def sourced_coordinates(source: np.ndarray, source_exemplar: np.ndarray | None =
         return src, None if source_exemplar is None else np.asarray(source_exemplar, np.int64)
     if missing.all():
         raise ValueError("the provenance map has no sourced pixel at all (every source is -1)")
+    from scipy import ndimage  # here: importing SciPy costs every CLI run ~25 MB of RSS
+
     _, (iy, ix) = ndimage.distance_transform_edt(missing, return_indices=True)
     yy, xx = np.mgrid[0:src.shape[0], 0:src.shape[1]]
     cont = src[iy, ix] + np.stack([yy - iy, xx - ix], axis=-1)

@@ -276,9 +276,12 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
     large_min = max(MIN_COPY_PIXELS, large_share * h * w)
     is_large = comp >= large_min
     in_large = is_large[labels]
-    ex_idx = (src[..., 0].astype(np.int64) % h) * w + (src[..., 1].astype(np.int64) % w)
+    # int32 where the exemplar's indices fit, and the used-twice test gathered as
+    # bools: the same numbers with a quarter of the output-sized temporaries.
+    it = np.int32 if h * w < 2**31 else np.int64
+    ex_idx = (src[..., 0].astype(it) % h) * w + (src[..., 1].astype(it) % w)
     uses = np.bincount(ex_idx[in_large], minlength=h * w)
-    repeated = in_large & (uses[ex_idx] >= 2)
+    repeated = in_large & (uses >= 2)[ex_idx]
     used = np.zeros(h * w, bool)
     used[ex_idx[labels > 0]] = True
     return {

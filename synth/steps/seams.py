@@ -59,16 +59,16 @@ def copy_breaks(source: np.ndarray, *, tileable: bool = False) -> np.ndarray:
     >>> copy_breaks(src)[..., 0].astype(int).tolist()
     [[0, 1, 0, 0], [0, 1, 0, 0]]
     """
-    src = np.asarray(source).astype(np.int64)
+    # int32 and slices, not int64 and np.roll: exemplar coordinates fit, and the
+    # temporaries are a quarter of the size (this runs on every full-size output).
+    src = np.asarray(source).astype(np.int32, copy=False)
     out = np.zeros(src.shape[:2] + (2,), bool)
-    for axis, (dy, dx) in enumerate(_DIRS):
-        t = np.roll(src, shift=(-dy, -dx), axis=(0, 1))  # the neighbour's source
-        out[..., axis] = (t[..., 0] - src[..., 0] != dy) | (t[..., 1] - src[..., 1] != dx)
-        if not tileable:
-            if axis == 0:
-                out[:, -1, 0] = False
-            else:
-                out[-1, :, 1] = False
+    right, below = out[..., 0], out[..., 1]
+    right[:, :-1] = (src[:, 1:, 0] != src[:, :-1, 0]) | (src[:, 1:, 1] - src[:, :-1, 1] != 1)
+    below[:-1] = (src[1:, :, 0] - src[:-1, :, 0] != 1) | (src[1:, :, 1] != src[:-1, :, 1])
+    if tileable:  # the wrap-around edges: last column to first, last row to first
+        right[:, -1] = (src[:, 0, 0] != src[:, -1, 0]) | (src[:, 0, 1] - src[:, -1, 1] != 1)
+        below[-1] = (src[0, :, 0] - src[-1, :, 0] != 1) | (src[0, :, 1] != src[-1, :, 1])
     return out
 
 

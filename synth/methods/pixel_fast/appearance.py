@@ -85,6 +85,7 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     if weights is not None:
         sub = sub * weights
     mu, axes, kept = pca(sub, dims, max_rows=len(sub))
+    del sub  # not held through the projection below (13 MB for 7x7 windows of 8-D vectors)
     mu_proj = mu @ axes
     feat = np.empty((n, axes.shape[1]), np.float32)
     view = window_view(img, window)

@@ -16,7 +16,6 @@ import os
 
 import cv2
 import numpy as np
-from scipy.spatial import cKDTree
 
 from texcore.blas import single_thread_blas, use_one_blas_thread, worker_threads
 from texcore.memory import check_memory
@@ -37,7 +36,7 @@ __all__ = ["pixel_fast"]
 #: random initialisation has enough distinct neighbourhoods to organise.
 _MIN_COARSE_SIDE = 12
 #: Pixels scored per vectorised step; bounds the candidate-feature buffer.
-_CHUNK = 1 << 15
+_CHUNK = 1 << 12
 #: Fewest pixels of a sub-pass worth splitting over threads.
 _SPLIT_MIN = 4096
 #: Interleaving of the parallel subpasses (2x2 subsets).
@@ -90,7 +89,10 @@ def _similarity_sets(feat: np.ndarray, shape, k: int, exclude: int) -> np.ndarra
         return sets
     vicinity = (2 * exclude + 1) ** 2
     kq = min(n, k - 1 + vicinity)
-    # Exact search in the reduced space; the tree is deterministic.
+    # Exact search in the reduced space; the tree is deterministic. Imported here:
+    # SciPy costs ~35 MB of RSS, and the default (k = 1) never needs it.
+    from scipy.spatial import cKDTree
+
     _, nn = cKDTree(feat.astype(np.float64)).query(feat.astype(np.float64), k=kq)
     nn = nn.reshape(n, kq)
     own = np.arange(n)
@@ -394,7 +396,9 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
             occ = _occurrence_penalty(S, lev, occurrence)
             base = (yy + R).astype(np.int64) * pw + (xx + R)
             pad_y, pad_x = pad[..., 0].ravel(), pad[..., 1].ravel()
-            lin_flat = pad_y.astype(np.int64) * lev.w + pad_x
+            del pad, broken  # the planes above are copies; each is output-sized
+            # int32 where the exemplar's linear indices fit: the same values at half the size.
+            lin_flat = pad_y.astype(np.int32 if lev.h * lev.w < 2**31 else np.int64, copy=False) * lev.w + pad_x
             alias_pad = None
             if alias is not None:
                 apad = _padded_coords(np.where(alias[1][..., None], alias[0], S), R,
@@ -517,6 +521,7 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
                 moved = rng.random((oh, ow)) < jitter
                 step = rng.integers(-1, 2, size=(oh, ow, 2)).astype(np.int32)
                 up += step * moved[..., None].astype(np.int32)
+                del moved, step  # output-sized: not kept through the level's passes
             up[..., 0] = np.clip(up[..., 0], 0, lh - 1)
             up[..., 1] = np.clip(up[..., 1], 0, lw - 1)
             if cons is not None:
