@@ -5,7 +5,8 @@ for every method (Efros-Leung is exempt: it is only for small outputs), with
 exemplars up to 1024 px. It measures the whole process as a user runs it, so
 each case here is one fresh ``python -m texsynth.cli synth EXEMPLAR -o OUT
 --method M --size N --seed 1 -q`` process, and its peak RSS is the child's own
-``ru_maxrss`` (``os.wait4``): interpreter, libraries and the run's arrays. A
+``ru_maxrss`` (``os.wait4``; this process imports no NumPy, as a forked
+child's count starts at its parent's size): interpreter, libraries and the run's arrays. A
 byte is 1/2**20 MiB, so 150 B/px at 1024x1024 is 150 MiB.
 
 With ``--baseline DIR`` (a checkout of an earlier commit, e.g. ``git archive
@@ -39,8 +40,6 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "benchmarks"))
 OUT = ROOT / "benchmarks" / "results"
 GOAL = 150.0
 
@@ -79,12 +78,14 @@ def run_case(tree: Path, case: str, exemplars: Path, work: Path) -> dict:
 
 
 def write_exemplars(names, folder: Path) -> None:
-    from bench_scale import exemplar
-    from texsynth.io import write_image
-
-    for name in names:
-        img = exemplar(name)
-        write_image(folder / f"{name}.png", img if img.ndim == 3 else img[..., None])
+    """The exemplars as PNG files, written by a child process: a forked child's
+    ``ru_maxrss`` starts at its parent's RSS, so this process imports no NumPy."""
+    code = ("import sys; from bench_scale import exemplar; from texsynth.io import write_image\n"
+            "for n in sys.argv[2:]:\n"
+            "    img = exemplar(n)\n"
+            "    write_image(f'{sys.argv[1]}/{n}.png', img if img.ndim == 3 else img[..., None])\n")
+    env = dict(os.environ, PYTHONPATH=f"{ROOT}{os.pathsep}{ROOT / 'benchmarks'}")
+    subprocess.run([sys.executable, "-c", code, str(folder), *names], check=True, env=env)
 
 
 def main() -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 import dataclasses
 import time
 
+from texcore.memory import release_freed
 from texcore.progress import progress_bar
 
 from . import detect
@@ -27,6 +28,7 @@ def finish(result: SynthesisResult, exemplar, started: float, *, judged_source=N
         result.elapsed = t - started
         return result
     judged = result if judged_source is None else dataclasses.replace(result, source=judged_source)
+    release_freed()  # the synthesis' freed temporaries, before the detectors' own
     with progress_bar(detect.SCORE_STEPS, "checking for failures", progress, delay=1.0) as bar:
         result.flags = detect.detect_failures(judged, exemplar, blended=judged_source is not None,
                                               progress=bar)

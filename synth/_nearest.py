@@ -98,10 +98,9 @@ def nearest_ssd(query_view, qy, qx, db_view, dy, dx) -> np.ndarray:
     qn = np.empty(nq)
     for s0 in range(0, nq, qsuper):
         q = gather(query_view, qy[s0:s0 + qsuper], qx[s0:s0 + qsuper])
-        qc = q - mu
-        qn[s0:s0 + len(q)] = np.einsum("ij,ij->i", qc, qc)
-        qm2 = -2.0 * qc
-        del qc
+        qm2 = q - mu
+        qn[s0:s0 + len(q)] = np.einsum("ij,ij->i", qm2, qm2)
+        qm2 *= -2.0  # in place: the same float32 products as -2.0 * (q - mu), one copy fewer
         sbest = best[s0:s0 + len(q)]
         for j0 in range(0, nd, _DBLOCK):
             if cache:

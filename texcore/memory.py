@@ -7,7 +7,7 @@ import os
 
 from .params import ParameterError
 
-__all__ = ["check_memory", "available_memory", "memory_budget"]
+__all__ = ["check_memory", "available_memory", "memory_budget", "release_freed"]
 
 # A batch worker shares the machine with other workers: its jobs are held to
 # its own limit, not to the machine's free memory (texsynth.batch).
@@ -20,6 +20,39 @@ def available_memory() -> int:
         return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES")
     except (ValueError, OSError, AttributeError):  # pragma: no cover - non-POSIX
         return 8 << 30
+
+
+_TRIM: list = []
+
+
+def release_freed() -> bool:
+    """Hand the heap's free pages back to the system (glibc's ``malloc_trim``).
+
+    glibc keeps freed blocks below its mmap threshold (which grows to 32 MiB once
+    a large array is freed) in the process heap, so the resident size after a
+    step of temporaries stays at that step's peak, and the next step's peak adds
+    on top: the failure detectors after a 1024x1024 synthesis took a graph cut's
+    peak RSS from 111 to 153 MiB that way. Called between such steps it costs a
+    few milliseconds; elsewhere (not glibc) it does nothing.
+
+    Returns
+    -------
+    bool
+        Whether anything was given back.
+
+    Examples
+    --------
+    >>> release_freed() in (True, False)
+    True
+    """
+    if not _TRIM:
+        try:
+            import ctypes
+
+            _TRIM.append(ctypes.CDLL(None).malloc_trim)
+        except (OSError, AttributeError, TypeError):  # not glibc
+            _TRIM.append(None)
+    return bool(_TRIM[0](0)) if _TRIM[0] is not None else False
 
 
 def check_memory(nbytes: int, *, what: str, allow_large: bool = False, cause: str = "size",

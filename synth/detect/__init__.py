@@ -17,6 +17,7 @@ import math
 import numpy as np
 from texcore import as_image, make_rng
 from texcore.cache import BoundedCache, content_key
+from texcore.memory import release_freed
 
 from .. import metrics as _m
 from .._nearest import gather, grid, nearest_ssd, patch_view
@@ -414,10 +415,14 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
     step = progress.update if progress is not None else (lambda n: None)
     scores = _garbage_scores(out, ex, tileable=tileable, ex_tileable=ex_tileable,
                              query_mask=filled)
+    # Each detector's temporaries are freed before the next: without the trims
+    # their peaks add up in the resident size (texcore.memory.release_freed).
+    release_freed()
     step(1)
     # A fill is judged against the known part of its image only (see fill_structure_scores).
     known = ~filled if filled is not None and ex.shape == out.shape else None
     scores.update(structure_scores(out, ex, query_mask=filled, known=known))
+    release_freed()
     if known is None:
         scores.update(staircase_scores(out, ex))
     else:  # a fill's exemplar is its own image, hole included: not judged
@@ -433,6 +438,7 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
     if src is not None:
         scores.update(_seam_scores(src, seen, tileable=tileable, ex_tileable=ex_tileable,
                                    image=out if blended else None))
+        release_freed()
         step(1)
         scores.update(_copy_scores(src, ex.shape, ex_tileable=ex_tileable, hole=hole,
                                    large_share=large_copy_share(rec)))

@@ -23,6 +23,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from texcore.memory import release_freed
+
 __all__ = ["appearance_space", "feature_distance", "neighbourhoods", "pca", "projected_neighbourhoods",
            "window_view"]
 
@@ -86,6 +88,7 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
         sub = sub * weights
     mu, axes, kept = pca(sub, dims, max_rows=len(sub))
     del sub  # not held through the projection below (13 MB for 7x7 windows of 8-D vectors)
+    release_freed()  # nor kept resident: the chunks below are larger blocks than it freed
     mu_proj = mu @ axes
     feat = np.empty((n, axes.shape[1]), np.float32)
     view = window_view(img, window)

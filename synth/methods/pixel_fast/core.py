@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 from texcore.blas import single_thread_blas, use_one_blas_thread, worker_threads
-from texcore.memory import check_memory
+from texcore.memory import check_memory, release_freed
 from texcore.params import ParameterError, largest_odd
 from texcore.progress import progress_bar
 
@@ -542,6 +542,7 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
             _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa,
                      occurrence=occ, valid=valid, free=free, alias=alias, exhaustive=full)
             bar.update(oh * ow)
+        release_freed()  # the passes' freed temporaries, before the next level's tables
     return S, lev
 
 
