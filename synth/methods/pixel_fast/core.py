@@ -36,7 +36,9 @@ __all__ = ["pixel_fast"]
 #: random initialisation has enough distinct neighbourhoods to organise.
 _MIN_COARSE_SIDE = 12
 #: Pixels scored per vectorised step; bounds the candidate-feature buffer.
-_CHUNK = 1 << 12
+_CHUNK = 1 << 15
+#: Pixels whose candidates are scored at once within a chunk (see ``_chunk_best``).
+_ROWS = 1 << 12
 #: Fewest pixels of a sub-pass worth splitting over threads.
 _SPLIT_MIN = 4096
 #: Interleaving of the parallel subpasses (2x2 subsets).
@@ -227,8 +229,10 @@ def _gather_nb(lin_flat: np.ndarray, base: np.ndarray, lev: _Level, pw: int,
     """(m, window*window*D) output neighbourhoods, (dy, dx, channel) order, of the
     pixels at flat padded positions ``base``: rows of ``table`` (default the
     level's compared vectors ``lev.flat``) at the sources around each pixel."""
-    offs = np.array([dy * pw + dx for dy, dx in lev.offsets], np.int64)
-    idx = np.take(lin_flat, base[:, None] + offs[None, :])
+    # int32 positions where the padded map's size allows (half the index buffer).
+    it = np.int32 if len(lin_flat) < 2**31 else np.int64
+    offs = np.array([dy * pw + dx for dy, dx in lev.offsets], it)
+    idx = np.take(lin_flat, base.astype(it)[:, None] + offs[None, :])
     return np.take(lev.flat if table is None else table, idx, axis=0).reshape(len(base), -1)
 
 
@@ -326,38 +330,49 @@ def _chunk_best(sl: slice, *, pad_y, pad_x, alias_pad, shifts, lin_flat, base, l
     """Best candidate of the sub-pass pixels ``sl`` into ``best``, and into ``hits``
     (if given) whether it continues a neighbour's copy (the arrays of one sub-pass
     of :func:`_correct`; the candidates are built here, a chunk at a time, so
-    their int64 buffers stay bounded at any output size)."""
-    c0 = sl.start
-    cs, off_s = _coherent(base[sl], pad_y, pad_x, alias_pad, lev, shifts)
-    fc = _gather_nb(lin_flat, base[sl], lev, pw) @ lev.axes - lev.mu_proj
-    m = len(cs)
-    cand = np.take(lev.sets, cs, axis=0).reshape(m, 9 * k)
-    # |F - f|^2 = |F|^2 - 2 F.f + |f|^2.
-    fs = np.take(lev.set_feat, cs, axis=0).reshape(m, 9 * k, -1)
-    dist = np.take(lev.set_norm, cs, axis=0).reshape(m, 9 * k)
-    dist -= 2 * np.einsum("nkd,nd->nk", fs, fc)
-    dist += np.einsum("nd,nd->n", fc, fc)[:, None]
-    np.maximum(dist, 0, out=dist)
-    if kappa > 0 and k > 1:
-        # Favour continuing a neighbour's copy (Hertzmann's kappa).
-        dist *= 1 + kappa * lev.penal
-    if occ is not None:
-        dist *= 1 + np.take(occ, cand)
-    dist[np.repeat(off_s, k, axis=1)] = np.inf
-    if valid is not None:
-        dist[~valid[cand]] = np.inf
-    if exhaustive:
-        best[sl] = _exhaustive_best(fc, lev, occ, dist, cand)
-    else:
-        arg = dist.argmin(axis=1)
-        best[sl] = cand[np.arange(m), arg]
+    their int64 buffers stay bounded at any output size).
+
+    The neighbourhoods are projected for the whole chunk at once: BLAS rounds a
+    row of a product differently with the number of rows, so the chunk sets the
+    bytes of the output. The candidates are then scored ``_ROWS`` pixels at a
+    time (row by row the same numbers), which bounds their buffers far below
+    the chunk's; the full search keeps the whole chunk (its products too)."""
+    fc_all = _gather_nb(lin_flat, base[sl], lev, pw) @ lev.axes - lev.mu_proj
+    rows = len(fc_all) if exhaustive else _ROWS
+    for r0 in range(0, len(fc_all), rows):
+        fc = fc_all[r0:r0 + rows]
+        sub = slice(sl.start + r0, sl.start + r0 + len(fc))
+        c0 = sub.start
+        cs, off_s = _coherent(base[sub], pad_y, pad_x, alias_pad, lev, shifts)
+        m = len(cs)
+        cand = np.take(lev.sets, cs, axis=0).reshape(m, 9 * k)
+        # |F - f|^2 = |F|^2 - 2 F.f + |f|^2.
+        fs = np.take(lev.set_feat, cs, axis=0).reshape(m, 9 * k, -1)
+        dist = np.take(lev.set_norm, cs, axis=0).reshape(m, 9 * k)
+        dist -= 2 * np.einsum("nkd,nd->nk", fs, fc)
+        del fs
+        dist += np.einsum("nd,nd->n", fc, fc)[:, None]
+        np.maximum(dist, 0, out=dist)
+        if kappa > 0 and k > 1:
+            # Favour continuing a neighbour's copy (Hertzmann's kappa).
+            dist *= 1 + kappa * lev.penal
+        if occ is not None:
+            dist *= 1 + np.take(occ, cand)
+        dist[np.repeat(off_s, k, axis=1)] = np.inf
         if valid is not None:
-            # No valid candidate: the pixel keeps its (valid) coordinate.
-            stuck = c0 + np.flatnonzero(np.isinf(dist[np.arange(m), arg]))
-            best[stuck] = S[yy[stuck], xx[stuck], 0].astype(np.int64) * lev.w \
-                + S[yy[stuck], xx[stuck], 1]
-    if hits is not None:
-        hits[sl] = ((cs == best[sl, None]) & ~off_s).any(axis=1)
+            dist[~valid[cand]] = np.inf
+        if exhaustive:
+            best[sub] = _exhaustive_best(fc, lev, occ, dist, cand)
+        else:
+            arg = dist.argmin(axis=1)
+            best[sub] = cand[np.arange(m), arg]
+            if valid is not None:
+                # No valid candidate: the pixel keeps its (valid) coordinate.
+                stuck = c0 + np.flatnonzero(np.isinf(dist[np.arange(m), arg]))
+                best[stuck] = S[yy[stuck], xx[stuck], 0].astype(np.int64) * lev.w \
+                    + S[yy[stuck], xx[stuck], 1]
+        if hits is not None:
+            hits[sub] = ((cs == best[sub, None]) & ~off_s).any(axis=1)
 
 
 def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
