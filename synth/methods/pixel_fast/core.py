@@ -745,20 +745,25 @@ def _compared_len(window: int, C: int) -> int:
 
 
 def _memory(H, W, C, h, w, window, k, pca_dims) -> int:
-    """Peak bytes: coordinate maps and their padded/integral copies, the result
-    (image, seam costs and their temporaries), one chunk of candidates per
-    thread, the finest exemplar level's tables and one chunk of its
-    neighbourhoods being projected (traced, detector included: 74 bytes per
-    output pixel at 512 -> 4096 grey, 217 at 512 -> 1024 and 337 at 1024 ->
-    1024, where the exemplar's share is large). ``D`` is the length of a
-    compared neighbourhood: window**2 appearance-space vectors."""
+    """Peak bytes above the bare process: coordinate maps and their padded and
+    integral copies, the result (image, seam costs and their temporaries), per
+    thread one chunk of neighbourhoods being projected (float32, and its int32
+    positions) and one block of candidates being scored, the finest exemplar
+    level's tables and one chunk of its neighbourhoods being projected (or
+    its PCA's sample). ``D`` is the length of a compared neighbourhood: window**2
+    appearance-space vectors. Compared with the peak RSS above the bare process
+    that ``benchmarks/bench_memory.py`` measures (512 -> 1024 grey: 1.2x)."""
     D = _compared_len(window, C)
     d = min(pca_dims, D)
+    chunk = min(_CHUNK, max(1, H * W // 8))  # a sub-pass is a quarter of the pixels, over two threads
     return (
         H * W * (80 + 24 * C)
-        + 2 * _CHUNK * (9 * k * (d * 4 + 16) + D * 12)
+        + 2 * chunk * (D * 4 + window * window * 8)
+        + 2 * min(_ROWS, chunk) * 9 * k * (d * 4 + 24)
         + h * w * ((k + 1) * (d * 4 + 8) + 64)
-        + min(h * w, 1 << 16) * D * 8
+        # A chunk of the level's neighbourhoods being projected, or the PCA's
+        # sample of them (two copies and the centred one), whichever is larger.
+        + max(min(h * w, max(w, 1 << 14)) * D * 4, min(h * w, 8192) * D * 12)
     )
 
 
