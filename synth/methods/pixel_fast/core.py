@@ -16,10 +16,9 @@ import os
 
 import cv2
 import numpy as np
-from scipy.spatial import cKDTree
 
 from texcore.blas import single_thread_blas, use_one_blas_thread, worker_threads
-from texcore.memory import check_memory
+from texcore.memory import check_memory, release_freed
 from texcore.params import ParameterError, largest_odd
 from texcore.progress import progress_bar
 
@@ -38,6 +37,8 @@ __all__ = ["pixel_fast"]
 _MIN_COARSE_SIDE = 12
 #: Pixels scored per vectorised step; bounds the candidate-feature buffer.
 _CHUNK = 1 << 15
+#: Pixels whose candidates are scored at once within a chunk (see ``_chunk_best``).
+_ROWS = 1 << 12
 #: Fewest pixels of a sub-pass worth splitting over threads.
 _SPLIT_MIN = 4096
 #: Interleaving of the parallel subpasses (2x2 subsets).
@@ -90,7 +91,10 @@ def _similarity_sets(feat: np.ndarray, shape, k: int, exclude: int) -> np.ndarra
         return sets
     vicinity = (2 * exclude + 1) ** 2
     kq = min(n, k - 1 + vicinity)
-    # Exact search in the reduced space; the tree is deterministic.
+    # Exact search in the reduced space; the tree is deterministic. Imported here:
+    # SciPy costs ~35 MB of RSS, and the default (k = 1) never needs it.
+    from scipy.spatial import cKDTree
+
     _, nn = cKDTree(feat.astype(np.float64)).query(feat.astype(np.float64), k=kq)
     nn = nn.reshape(n, kq)
     own = np.arange(n)
@@ -225,8 +229,10 @@ def _gather_nb(lin_flat: np.ndarray, base: np.ndarray, lev: _Level, pw: int,
     """(m, window*window*D) output neighbourhoods, (dy, dx, channel) order, of the
     pixels at flat padded positions ``base``: rows of ``table`` (default the
     level's compared vectors ``lev.flat``) at the sources around each pixel."""
-    offs = np.array([dy * pw + dx for dy, dx in lev.offsets], np.int64)
-    idx = np.take(lin_flat, base[:, None] + offs[None, :])
+    # int32 positions where the padded map's size allows (half the index buffer).
+    it = np.int32 if len(lin_flat) < 2**31 else np.int64
+    offs = np.array([dy * pw + dx for dy, dx in lev.offsets], it)
+    idx = np.take(lin_flat, base.astype(it)[:, None] + offs[None, :])
     return np.take(lev.flat if table is None else table, idx, axis=0).reshape(len(base), -1)
 
 
@@ -324,38 +330,49 @@ def _chunk_best(sl: slice, *, pad_y, pad_x, alias_pad, shifts, lin_flat, base, l
     """Best candidate of the sub-pass pixels ``sl`` into ``best``, and into ``hits``
     (if given) whether it continues a neighbour's copy (the arrays of one sub-pass
     of :func:`_correct`; the candidates are built here, a chunk at a time, so
-    their int64 buffers stay bounded at any output size)."""
-    c0 = sl.start
-    cs, off_s = _coherent(base[sl], pad_y, pad_x, alias_pad, lev, shifts)
-    fc = _gather_nb(lin_flat, base[sl], lev, pw) @ lev.axes - lev.mu_proj
-    m = len(cs)
-    cand = np.take(lev.sets, cs, axis=0).reshape(m, 9 * k)
-    # |F - f|^2 = |F|^2 - 2 F.f + |f|^2.
-    fs = np.take(lev.set_feat, cs, axis=0).reshape(m, 9 * k, -1)
-    dist = np.take(lev.set_norm, cs, axis=0).reshape(m, 9 * k)
-    dist -= 2 * np.einsum("nkd,nd->nk", fs, fc)
-    dist += np.einsum("nd,nd->n", fc, fc)[:, None]
-    np.maximum(dist, 0, out=dist)
-    if kappa > 0 and k > 1:
-        # Favour continuing a neighbour's copy (Hertzmann's kappa).
-        dist *= 1 + kappa * lev.penal
-    if occ is not None:
-        dist *= 1 + np.take(occ, cand)
-    dist[np.repeat(off_s, k, axis=1)] = np.inf
-    if valid is not None:
-        dist[~valid[cand]] = np.inf
-    if exhaustive:
-        best[sl] = _exhaustive_best(fc, lev, occ, dist, cand)
-    else:
-        arg = dist.argmin(axis=1)
-        best[sl] = cand[np.arange(m), arg]
+    their int64 buffers stay bounded at any output size).
+
+    The neighbourhoods are projected for the whole chunk at once: BLAS rounds a
+    row of a product differently with the number of rows, so the chunk sets the
+    bytes of the output. The candidates are then scored ``_ROWS`` pixels at a
+    time (row by row the same numbers), which bounds their buffers far below
+    the chunk's; the full search keeps the whole chunk (its products too)."""
+    fc_all = _gather_nb(lin_flat, base[sl], lev, pw) @ lev.axes - lev.mu_proj
+    rows = len(fc_all) if exhaustive else _ROWS
+    for r0 in range(0, len(fc_all), rows):
+        fc = fc_all[r0:r0 + rows]
+        sub = slice(sl.start + r0, sl.start + r0 + len(fc))
+        c0 = sub.start
+        cs, off_s = _coherent(base[sub], pad_y, pad_x, alias_pad, lev, shifts)
+        m = len(cs)
+        cand = np.take(lev.sets, cs, axis=0).reshape(m, 9 * k)
+        # |F - f|^2 = |F|^2 - 2 F.f + |f|^2.
+        fs = np.take(lev.set_feat, cs, axis=0).reshape(m, 9 * k, -1)
+        dist = np.take(lev.set_norm, cs, axis=0).reshape(m, 9 * k)
+        dist -= 2 * np.einsum("nkd,nd->nk", fs, fc)
+        del fs
+        dist += np.einsum("nd,nd->n", fc, fc)[:, None]
+        np.maximum(dist, 0, out=dist)
+        if kappa > 0 and k > 1:
+            # Favour continuing a neighbour's copy (Hertzmann's kappa).
+            dist *= 1 + kappa * lev.penal
+        if occ is not None:
+            dist *= 1 + np.take(occ, cand)
+        dist[np.repeat(off_s, k, axis=1)] = np.inf
         if valid is not None:
-            # No valid candidate: the pixel keeps its (valid) coordinate.
-            stuck = c0 + np.flatnonzero(np.isinf(dist[np.arange(m), arg]))
-            best[stuck] = S[yy[stuck], xx[stuck], 0].astype(np.int64) * lev.w \
-                + S[yy[stuck], xx[stuck], 1]
-    if hits is not None:
-        hits[sl] = ((cs == best[sl, None]) & ~off_s).any(axis=1)
+            dist[~valid[cand]] = np.inf
+        if exhaustive:
+            best[sub] = _exhaustive_best(fc, lev, occ, dist, cand)
+        else:
+            arg = dist.argmin(axis=1)
+            best[sub] = cand[np.arange(m), arg]
+            if valid is not None:
+                # No valid candidate: the pixel keeps its (valid) coordinate.
+                stuck = c0 + np.flatnonzero(np.isinf(dist[np.arange(m), arg]))
+                best[stuck] = S[yy[stuck], xx[stuck], 0].astype(np.int64) * lev.w \
+                    + S[yy[stuck], xx[stuck], 1]
+        if hits is not None:
+            hits[sub] = ((cs == best[sub, None]) & ~off_s).any(axis=1)
 
 
 def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
@@ -394,7 +411,9 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
             occ = _occurrence_penalty(S, lev, occurrence)
             base = (yy + R).astype(np.int64) * pw + (xx + R)
             pad_y, pad_x = pad[..., 0].ravel(), pad[..., 1].ravel()
-            lin_flat = pad_y.astype(np.int64) * lev.w + pad_x
+            del pad, broken  # the planes above are copies; each is output-sized
+            # int32 where the exemplar's linear indices fit: the same values at half the size.
+            lin_flat = pad_y.astype(np.int32 if lev.h * lev.w < 2**31 else np.int64, copy=False) * lev.w + pad_x
             alias_pad = None
             if alias is not None:
                 apad = _padded_coords(np.where(alias[1][..., None], alias[0], S), R,
@@ -517,6 +536,7 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
                 moved = rng.random((oh, ow)) < jitter
                 step = rng.integers(-1, 2, size=(oh, ow, 2)).astype(np.int32)
                 up += step * moved[..., None].astype(np.int32)
+                del moved, step  # output-sized: not kept through the level's passes
             up[..., 0] = np.clip(up[..., 0], 0, lh - 1)
             up[..., 1] = np.clip(up[..., 1], 0, lw - 1)
             if cons is not None:
@@ -537,6 +557,7 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
             _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa,
                      occurrence=occ, valid=valid, free=free, alias=alias, exhaustive=full)
             bar.update(oh * ow)
+        release_freed()  # the passes' freed temporaries, before the next level's tables
     return S, lev
 
 
@@ -724,20 +745,25 @@ def _compared_len(window: int, C: int) -> int:
 
 
 def _memory(H, W, C, h, w, window, k, pca_dims) -> int:
-    """Peak bytes: coordinate maps and their padded/integral copies, the result
-    (image, seam costs and their temporaries), one chunk of candidates per
-    thread, the finest exemplar level's tables and one chunk of its
-    neighbourhoods being projected (traced, detector included: 74 bytes per
-    output pixel at 512 -> 4096 grey, 217 at 512 -> 1024 and 337 at 1024 ->
-    1024, where the exemplar's share is large). ``D`` is the length of a
-    compared neighbourhood: window**2 appearance-space vectors."""
+    """Peak bytes above the bare process: coordinate maps and their padded and
+    integral copies, the result (image, seam costs and their temporaries), per
+    thread one chunk of neighbourhoods being projected (float32, and its int32
+    positions) and one block of candidates being scored, the finest exemplar
+    level's tables and one chunk of its neighbourhoods being projected (or
+    its PCA's sample). ``D`` is the length of a compared neighbourhood: window**2
+    appearance-space vectors. Compared with the peak RSS above the bare process
+    that ``benchmarks/bench_memory.py`` measures (512 -> 1024 grey: 1.2x)."""
     D = _compared_len(window, C)
     d = min(pca_dims, D)
+    chunk = min(_CHUNK, max(1, H * W // 8))  # a sub-pass is a quarter of the pixels, over two threads
     return (
         H * W * (80 + 24 * C)
-        + 2 * _CHUNK * (9 * k * (d * 4 + 16) + D * 12)
+        + 2 * chunk * (D * 4 + window * window * 8)
+        + 2 * min(_ROWS, chunk) * 9 * k * (d * 4 + 24)
         + h * w * ((k + 1) * (d * 4 + 8) + 64)
-        + min(h * w, 1 << 16) * D * 8
+        # A chunk of the level's neighbourhoods being projected, or the PCA's
+        # sample of them (two copies and the centred one), whichever is larger.
+        + max(min(h * w, max(w, 1 << 14)) * D * 4, min(h * w, 8192) * D * 12)
     )
 
 
