@@ -227,6 +227,8 @@ GRAPHCUT = MethodSpec(
         Param("refine", "int", 2, "refinement passes over the worst seams, stopping early when "
               "the seam cost stops falling", low=0, metavar="N"),
         Param("gradient_cost", "bool", False, "gradient-normalised seam cost, eq. 5 of the paper"),
+        Param("period", "bool", True, "keep a regular exemplar's period (brick courses, tiles): "
+              "patches only at translations of its autocorrelation lattice, when it has one"),
         Param("feather", "int", 0, "feather seams over N pixels (0: exact copies)", low=0, high=16,
               metavar="N"),
         Param("blend", "choice", "auto", "hide the low-frequency step along the cuts by "

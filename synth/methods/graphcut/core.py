@@ -43,6 +43,7 @@ from ...steps.bands import banded
 from ...steps.blend import blend_seams
 from ...steps.masks import smooth_fill
 from .mincut import min_cut
+from ...steps.period import find_lattice
 from ...steps.placement import block_origins, choose_offset, masked_ssd, valid_block_costs
 from ...result import SynthesisResult
 from ...steps.seams import copy_breaks, seam_costs_from_source
@@ -78,6 +79,8 @@ class _Canvas:
         self.src = np.full((H, W, 2), -1, np.int32)
         self.covered = np.zeros((H, W), bool)
         self.seam = None  # set by recompute_seams once the output is covered
+        self.lattice = None  # the exemplar's period (synth.steps.period), when placements keep it
+        self._anchor = None
         self.patches = 0
         self.newly_covered = 0  # pixels covered by the patches so far (progress)
         self._flat = np.ascontiguousarray(ex).reshape(-1, self.c)
@@ -131,6 +134,16 @@ class _Canvas:
             v %= lim
             pin[sl] |= self.covered[v, cols] if line == "r" else self.covered[rows, v]
         return pin
+
+    def anchor(self):
+        """Offset (source - position) of the first covered pixel in scanline order:
+        the phase every placement keeps when the exemplar is periodic (a hole fill's
+        known pixels point at themselves: 0)."""
+        if self._anchor is None:
+            i = int(np.argmax(self.covered.ravel()))
+            y, x = divmod(i, self.W)
+            self._anchor = (int(self.src[y, x, 0]) - y, int(self.src[y, x, 1]) - x)
+        return self._anchor
 
     # -- costs -----------------------------------------------------------
     def pair_cost(self, axis, xs, xt, ys, yt, cxs=None, cxt=None, cys=None, cyt=None):
@@ -396,6 +409,7 @@ def graphcut(
     refine: int = 2,
     tileable: bool = False,
     gradient_cost: bool = False,
+    period: bool = True,
     feather: int = 0,
     blend: str = "auto",
     blend_scale: float = 8.0,
@@ -460,6 +474,16 @@ def graphcut(
         M / (||G_A(s)|| + ||G_A(t)|| + ||G_B(s)|| + ||G_B(t)||). It is not a
         metric, so the seam-node cut is then no longer guaranteed optimal with
         old seams. ``seam_cost`` always records the plain M.
+    period : bool
+        Keep a regular exemplar's period: when its autocorrelation has a
+        lattice of peaks (:func:`synth.steps.period.find_lattice`: brick
+        courses, tiles, blocks), every patch is placed at an offset that
+        differs from the first copy's by a lattice vector (within
+        ``Lattice.tol`` pixels, where the matching decides), so courses and
+        mortar lines stay aligned across every cut. An exemplar without a
+        significant period (grass, gravel, bark, smoke) is placed as with
+        False, with the same bytes. On a tileable output whose side is not a
+        multiple of the period the wrap-around seam still jogs.
     feather : int
         Radius of a blend across seams (0: off). Blended pixels get
         ``source = -1``; ``seam_cost`` then describes the cut before blending.
@@ -660,6 +684,11 @@ def _core(job: Job) -> Output:
     ex_sq = np.ascontiguousarray((ex.astype(np.float32) ** 2).sum(-1))
 
     canvas = _Canvas(ex, H, W, tileable, gradient_cost, valid=valid)
+    # A regular exemplar's period (synth.steps.period): placements keep the first
+    # copy's phase, so courses do not jog at the cuts. Guided synthesis follows
+    # its guide instead.
+    lattice = find_lattice(ex) if p["period"] and guide is None else None
+    canvas.lattice = lattice
     if hole is not None:
         yy, xx = np.mgrid[0:H, 0:W].astype(np.int32)
         known = ~hole
@@ -683,7 +712,16 @@ def _core(job: Job) -> Output:
                 cost, _ = valid_block_costs(ev, esq, vf, win, mask)
         if guide is not None:  # synth.methods.graphcut.guidance: guided synthesis / transfer
             cost = guide.cost(cost, q, (wh, ww))
-        return choose_offset(cost, cand, strategy=placement, k=float(k), sigma2=sigma2,
+        strategy = placement
+        if lattice is not None and canvas.covered.any():
+            ey, ex_ = np.ogrid[0:cand[0], 0:cand[1]]
+            oy, ox = canvas.anchor()
+            keep = lattice.allows(ey - q[0] - oy, ex_ - q[1] - ox)
+            if keep.any():
+                # Off-lattice blocks are not candidates (uniformly among the rest for "random").
+                cost = np.where(keep, np.zeros(cand) if cost is None else cost, np.inf)
+                strategy = "entire" if placement == "random" else placement
+        return choose_offset(cost, cand, strategy=strategy, k=float(k), sigma2=sigma2,
                              rng=rng, exclude=exclude)
 
     if claim is not None or valid is not None:
@@ -794,6 +832,7 @@ def _core(job: Job) -> Output:
             "k": float(k),
             "refine": int(refine),
             "gradient_cost": bool(gradient_cost),
+            "period": bool(p["period"]),
             "feather": int(feather),
             "blend": blend,
             "blend_scale": float(blend_scale),
@@ -815,6 +854,8 @@ def _core(job: Job) -> Output:
             "blended_pixels": int(blended),
             "cut_seam_ratio": ratio,
             "copy_side": copy_side,
+            "lattice": None if lattice is None else [list(lattice.b1),
+                                                     None if lattice.b2 is None else list(lattice.b2)],
         },
         # Blended seam pixels have source -1: the detectors locate the seams from
         # the cut's provenance and judge the blended image along them.

@@ -47,6 +47,9 @@ _MIN_OVERLAP_SHARE = 0.5
 COARSE_SIDE = 128
 #: Coarse candidates refined at full resolution.
 COARSE_CANDIDATES = 6
+#: Most lattice points costed one by one (a periodic exemplar's placements,
+#: synth.steps.period); a finer period is left to the coarse search.
+_LATTICE_POINTS = 4096
 
 
 def first_uncovered(covered: np.ndarray, start: int = 0) -> int | None:
@@ -170,8 +173,21 @@ class WholePatchFill:
         if fresh.any():  # else (small or mostly masked exemplars) allow them
             ok = fresh
         nx = ok.shape[1]
+        phased = None
+        if cv.lattice is not None and cov.any():
+            phased = self._in_phase(qy, qx, pad, ok.shape)
+            if (ok & phased).any():
+                ok = ok & phased
+            else:
+                phased = None
         logw = np.where(ok, 0.0, -np.inf)
         if self.match and cov.any() and self.sigma2 > 0:
+            if self.coarse is not None and phased is not None:
+                found = self._lattice_costs(cv.img[R], cov, qy, qx, pad, ok)
+                if found is not None:
+                    idx, cost, count = found
+                    enough = count >= _MIN_OVERLAP_SHARE * count.max()
+                    return idx, np.where(enough, -cost / (self.k * self.sigma2), -np.inf), nx
             if self.coarse is not None:
                 idx, cost, count = self.coarse.costs(cv.img[R], cov, pad, ok)
                 if idx.size:
@@ -182,6 +198,43 @@ class WholePatchFill:
             if enough.any():
                 logw = np.where(enough, -cost / (self.k * self.sigma2), -np.inf)
         return None, logw, nx
+
+    def _in_phase(self, qy, qx, pad, shape):
+        """Translations (the grid of :func:`valid_block_costs`) whose offset keeps the
+        period: it differs from the canvas's anchor by a lattice vector, within its tolerance."""
+        oy, ox = self.cv.anchor()
+        iy, ix = np.ogrid[0:shape[0], 0:shape[1]]
+        return self.cv.lattice.allows(iy - pad[0] - qy - oy, ix - pad[2] - qx - ox)
+
+    def _lattice_costs(self, window, cov, qy, qx, pad, ok):
+        """Exact (sampled) costs of the in-phase candidates: first at the lattice
+        points themselves, then within the tolerance around the best few. Like
+        the coarse-to-fine search, the work does not grow with the exemplar's
+        area beyond one cost per lattice point. None when there are too many
+        lattice points (a period of a few pixels: the coarse search keeps the phase)."""
+        lat = self.cv.lattice
+        oy, ox = self.cv.anchor()
+        shape = ok.shape
+        iy, ix = np.ogrid[0:shape[0], 0:shape[1]]
+        exact = ok & (lat.residual(iy - pad[0] - qy - oy, ix - pad[2] - qx - ox) < 0.5)
+        pts = np.flatnonzero(exact)
+        if pts.size == 0 or pts.size > _LATTICE_POINTS:
+            return None
+        top, left = pad[0], pad[2]
+        c = self.coarse
+        cost, _ = c._sampled_costs(window, cov, pts, shape[1], top, left)
+        best = pts[np.argsort(cost, kind="stable")[:COARSE_CANDIDATES]]
+        r = lat.tol
+        offs = []
+        for b in best:
+            by, bx = divmod(int(b), shape[1])
+            gy = np.arange(max(0, by - r), min(shape[0], by + r + 1))
+            gx = np.arange(max(0, bx - r), min(shape[1], bx + r + 1))
+            offs.append((gy[:, None] * shape[1] + gx[None, :]).ravel())
+        idx = np.unique(np.concatenate(offs))
+        idx = idx[ok.ravel()[idx]]
+        cst, cnt = c._sampled_costs(window, cov, idx, shape[1], top, left)
+        return idx, cst, cnt
 
     def _continuations(self, R, cov, pad, shape):
         """Candidates within ``exclusion`` of continuing a copy already in the window.

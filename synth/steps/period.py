@@ -1,0 +1,344 @@
+"""The exemplar's period: the lattice of its autocorrelation peaks, and the translations that keep it.
+
+A regular texture (brick courses, tiles, blocks) repeats along two lattice
+vectors ``b1``, ``b2``: its autocorrelation has peaks at every ``i b1 + j b2``.
+A patch method that copies the exemplar at an offset (exemplar position minus
+output position) which differs from its neighbour's by something else than a
+lattice vector puts the two copies out of phase, and the mortar lines jog at
+the cut between them: half a brick sideways, a course up. Restricting the
+offsets to ``o0 + lattice`` (within a few pixels, where the matching cost
+decides) keeps every course aligned, as a block method keeps them when its
+overlap spans a mortar line (Efros and Freeman 2001; Liu, Lin and Hays,
+"Near-regular texture analysis and manipulation", SIGGRAPH 2004, find the
+lattice the same way, from the autocorrelation's peaks).
+
+:func:`find_lattice` returns None when the exemplar has no significant period
+(grass, gravel, bark, smoke, stone): the methods then place as before, with
+the same bytes.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Lattice", "find_lattice", "autocorrelation", "phase_jogs"]
+
+#: A peak counts when it rises this far above the lowest autocorrelation on the
+#: straight line from the origin to it (a dip, then a repeat) ...
+PROMINENCE = 0.2
+#: ... and the lattice is kept when its points (``b1``, ``b2``, ``b1 + b2``, ``b1 - b2``)
+#: correlate this much on average (1 at the origin).
+MIN_PEAK = 0.2
+#: Shortest period (pixels): below it the cut's own matching keeps the phase.
+MIN_PERIOD = 6
+
+
+@dataclass(frozen=True)
+class Lattice:
+    """A translation lattice ``{i b1 + j b2}`` (``b2`` None: periodic along ``b1`` only).
+
+    Attributes
+    ----------
+    b1, b2 : (int, int)
+        (dy, dx) lattice vectors, Lagrange-Gauss reduced (shortest first).
+    strength : float
+        Mean autocorrelation at the lattice points checked (1: exactly periodic).
+    tol : int
+        Pixels (per axis) around a lattice point that still count as on it:
+        the drift of the autocorrelation's peaks from the lattice points
+        (0 for an exact period; a photo's drifts), where the matching cost picks.
+    """
+
+    b1: tuple[int, int]
+    b2: tuple[int, int] | None
+    strength: float
+    tol: int
+
+    def residual(self, dy: np.ndarray, dx: np.ndarray) -> np.ndarray:
+        """Chebyshev distance (pixels) of offsets ``(dy, dx)`` to the nearest lattice point."""
+        dy = np.asarray(dy, np.float64)
+        dx = np.asarray(dx, np.float64)
+        b1 = np.asarray(self.b1, np.float64)
+        if self.b2 is None:
+            n = np.hypot(*b1)
+            along = (dy * b1[0] + dx * b1[1]) / n
+            return np.abs(along - np.round(along / n) * n)
+        b2 = np.asarray(self.b2, np.float64)
+        det = b1[0] * b2[1] - b1[1] * b2[0]
+        u = (dy * b2[1] - dx * b2[0]) / det
+        v = (dx * b1[0] - dy * b1[1]) / det
+        ru, rv = np.round(u), np.round(v)
+        best = None
+        # The rounded coordinates are the nearest point of a reduced basis up to one step.
+        for su in (-1, 0, 1):
+            for sv in (-1, 0, 1):
+                py = (ru + su) * b1[0] + (rv + sv) * b2[0]
+                px = (ru + su) * b1[1] + (rv + sv) * b2[1]
+                r = np.maximum(np.abs(dy - py), np.abs(dx - px))
+                best = r if best is None else np.minimum(best, r)
+        return best
+
+    def allows(self, dy: np.ndarray, dx: np.ndarray) -> np.ndarray:
+        """Whether offsets ``(dy, dx)`` (relative to the anchor's) keep the period."""
+        return self.residual(dy, dx) <= self.tol + 1e-9
+
+
+def autocorrelation(gray: np.ndarray) -> np.ndarray:
+    """Normalised autocorrelation of a 2-D image, lags centred: ``a[h//2 + dy, w//2 + dx]``.
+
+    Linear (zero-padded), each lag divided by its overlap's area, so a
+    non-tileable exemplar's borders do not fake a peak; 1 at lag 0.
+    """
+    g = np.asarray(gray, np.float64)
+    g = g - g.mean()
+    h, w = g.shape
+    s = (2 * h, 2 * w)
+    F = np.fft.rfft2(g, s)
+    a = np.fft.irfft2(F * np.conj(F), s)
+    ones = np.fft.rfft2(np.ones_like(g), s)
+    n = np.fft.irfft2(ones * np.conj(ones), s)
+    a = np.fft.fftshift(a / np.maximum(np.rint(n), 1))
+    a = a[h - h // 2:h - h // 2 + h, w - w // 2:w - w // 2 + w]
+    c = a[h // 2, w // 2]
+    return a / c if c > 0 else np.zeros_like(a)
+
+
+def _line_min(a: np.ndarray, c: tuple[int, int], d: tuple[int, int]) -> float:
+    n = int(max(abs(d[0]), abs(d[1])))
+    t = np.linspace(0.0, 1.0, n + 1)
+    ys = np.rint(c[0] + t * d[0]).astype(int)
+    xs = np.rint(c[1] + t * d[1]).astype(int)
+    return float(a[ys, xs].min())
+
+
+def _reduce(b1, b2):
+    """Lagrange-Gauss reduction of a 2-D integer basis (shortest vectors first)."""
+    b1, b2 = np.array(b1, np.int64), np.array(b2, np.int64)
+    if b1 @ b1 > b2 @ b2:
+        b1, b2 = b2, b1
+    while True:
+        m = int(np.round((b1 @ b2) / (b1 @ b1)))
+        if m == 0:
+            break
+        b2 = b2 - m * b1
+        if b2 @ b2 >= b1 @ b1:
+            break
+        b1, b2 = b2, b1
+    return b1, b2
+
+
+def _lattice_score(a, c, b1, b2, lim):
+    """Mean of ``a`` at the lattice points (origin excluded) within ``lim`` of ``c``."""
+    n = int(max(lim) // max(1, min(np.hypot(*b1), np.hypot(*b2)))) + 2
+    i, j = np.mgrid[-n:n + 1, -n:n + 1]
+    py = i * b1[0] + j * b2[0]
+    px = i * b1[1] + j * b2[1]
+    keep = (np.abs(py) <= lim[0]) & (np.abs(px) <= lim[1]) & ((py != 0) | (px != 0))
+    if keep.sum() < 4:
+        return None
+    return float(a[c[0] + py[keep], c[1] + px[keep]].mean())
+
+
+def _drift(a, c, b1, b2, lim, r):
+    """How far (pixels, Chebyshev) the autocorrelation's peaks lie from the lattice
+    points in range: 0 for an exact period, more for a photo whose period drifts
+    (perspective, uneven courses). The 3rd quartile over the points, at most ``r``."""
+    h, w = a.shape
+    n = int(max(lim) // max(1.0, np.hypot(*b1))) + 2
+    pts = [np.multiply(i, b1) + (0 if b2 is None else np.multiply(j, b2))
+           for i in range(-n, n + 1) for j in ((0,) if b2 is None else range(-n, n + 1))]
+    drifts = []
+    for p in pts:
+        if (p == 0).all() or abs(p[0]) > lim[0] or abs(p[1]) > lim[1]:
+            continue
+        y, x = c[0] + int(p[0]), c[1] + int(p[1])
+        y0, x0 = max(0, y - r), max(0, x - r)
+        win = a[y0:y + r + 1, x0:x + r + 1]
+        my, mx = np.unravel_index(int(np.argmax(win)), win.shape)
+        drifts.append(max(abs(y0 + my - y), abs(x0 + mx - x)))
+    if not drifts:
+        return r
+    return int(min(r, np.ceil(np.percentile(drifts, 75))))
+
+
+def _canon(v):
+    """The one of ``v`` and ``-v`` in the upper half-plane (dy > 0, or dy == 0 and dx > 0)."""
+    y, x = int(v[0]), int(v[1])
+    return (y, x) if (y > 0 or (y == 0 and x > 0)) else (-y, -x)
+
+
+def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1) -> Lattice | None:
+    """The exemplar's translation lattice from its autocorrelation peaks, or None.
+
+    Peaks are local maxima (5x5) of the normalised autocorrelation of the
+    exemplar's grey levels, at lags of at least ``MIN_PERIOD`` and at most a
+    quarter of the exemplar side, of at least ``MIN_PEAK``, that rise
+    ``PROMINENCE`` above the lowest value on the line from the origin. Of the
+    pairs of the 12 strongest, the finest lattice whose points in range
+    correlate on average within 0.85 of the best pair's is kept (a coarser
+    sub-lattice correlates as well, a wrong finer one does not), if that mean
+    is at least ``MIN_PEAK``. ``tol`` is how far the peaks drift from its
+    points (3rd quartile); when they drift as far as an eighth of the period,
+    there is no lattice (a perspective photo, uneven slabs).
+
+    Parameters
+    ----------
+    exemplar : ndarray, (h, w) or (h, w, C)
+        Float image.
+    channel_axis : int or None
+        Axis of the channels (None: 2-D grey).
+
+    Returns
+    -------
+    Lattice or None
+        None when no significant period is found (irregular textures).
+
+    References
+    ----------
+    Liu, Lin, Hays. Near-regular texture analysis and manipulation. ACM
+    SIGGRAPH 2004 (autocorrelation peaks as the lattice).
+
+    Examples
+    --------
+    >>> yy, xx = np.mgrid[0:96, 0:96]
+    >>> row = yy // 12
+    >>> brick = ((yy % 12 < 2) | ((xx + 12 * (row % 2)) % 24 < 2)).astype(np.float32)
+    >>> lat = find_lattice(brick, channel_axis=None)
+    >>> lat.b1, lat.b2
+    ((12, 12), (12, -12))
+    >>> bool(lat.allows(36, 12)), bool(lat.allows(12, 0))
+    (True, False)
+    >>> find_lattice(np.random.default_rng(0).random((96, 96)), channel_axis=None) is None
+    True
+    """
+    ex = np.asarray(exemplar, np.float64)
+    if channel_axis is not None and ex.ndim == 3:
+        ex = np.moveaxis(ex, channel_axis, -1).mean(-1)
+    h, w = ex.shape
+    if min(h, w) < 4 * MIN_PERIOD or not ex.std() > 0:
+        return None
+    a = autocorrelation(ex)
+    from scipy.ndimage import maximum_filter
+
+    c = (h // 2, w // 2)
+    yy, xx = np.mgrid[0:h, 0:w]
+    dy, dx = yy - c[0], xx - c[1]
+    upper = (dy > 0) | ((dy == 0) & (dx > 0))
+    cheb = np.maximum(np.abs(dy), np.abs(dx))
+    # Lags up to a quarter of each side: four repeats within the exemplar, and
+    # the overlap each lag averages over is at least 9/16 of it.
+    near = (np.abs(dy) <= h // 4) & (np.abs(dx) <= w // 4) & (cheb >= MIN_PERIOD)
+    peak = (a == maximum_filter(a, size=5, mode="nearest")) & upper & near & (a >= MIN_PEAK)
+    cand = []
+    for y, x in zip(*np.nonzero(peak)):
+        d = (int(y - c[0]), int(x - c[1]))
+        if a[y, x] - _line_min(a, c, d) >= PROMINENCE:
+            cand.append((float(a[y, x]), d))
+    if not cand:
+        return None
+    # The strongest peaks, then the pair of them whose lattice correlates best at
+    # every one of its points in range; of nearly as good ones, the finest (a
+    # coarser sub-lattice correlates as well, a too fine one does not).
+    cand = sorted(cand, key=lambda vd: (-vd[0], vd[1]))[:12]
+    loose = maximum_filter(a, size=3, mode="nearest")  # a photo's period drifts by a pixel
+    lim = (h // 4, w // 4)
+    best = []
+    for i, (_, p) in enumerate(cand):
+        for _, q in cand[i + 1:]:
+            if abs(p[0] * q[1] - p[1] * q[0]) <= 0.25 * np.hypot(*p) * np.hypot(*q):
+                continue
+            r1, r2 = _reduce(p, q)
+            if min(np.abs(r1).max(), np.abs(r2).max()) < MIN_PERIOD:
+                continue  # a ridge (stripes) or noise, not two periods
+            score = _lattice_score(loose, c, r1, r2, lim)
+            if score is not None:
+                best.append((score, abs(int(r1[0] * r2[1] - r1[1] * r2[0])), _canon(r1), _canon(r2)))
+    if not best:
+        # Periodic along one direction only (stripes, planks): not handled yet.
+        return None
+    top = max(s for s, *_ in best)
+    strength, _, b1, b2 = min((b for b in best if b[0] >= 0.85 * top), key=lambda b: (b[1], -b[0]))
+    periods = [np.hypot(*b1), np.hypot(*b2)]
+    if strength < MIN_PEAK:
+        return None
+    cap = max(1, int(min(periods) // 8))
+    tol = _drift(a, c, b1, b2, lim, cap)
+    if tol >= cap:
+        # The peaks wander as far as they were looked for: no lattice (a
+        # perspective photo, slabs of uneven width).
+        return None
+    return Lattice(tuple(int(v) for v in b1), None if b2 is None else tuple(int(v) for v in b2),
+                   strength, tol)
+
+
+def phase_jogs(source: np.ndarray, lattice: Lattice, *, tileable: bool = False) -> dict:
+    """How often the cuts of a patch-based output break the exemplar's period.
+
+    At every 4-neighbour pair of output pixels copied from different copies
+    (their sources do not continue each other), the two copies' offsets
+    (source minus position) differ by a vector; the cut keeps the period when
+    it is a lattice vector (within ``lattice.tol``), and jogs the courses
+    otherwise.
+
+    Parameters
+    ----------
+    source : ndarray of int, (H, W, 2)
+        Exemplar coordinates of each output pixel (-1: blended, skipped).
+    lattice : Lattice
+        The exemplar's lattice (:func:`find_lattice`).
+    tileable : bool
+        Count the wrap-around pairs too.
+
+    Returns
+    -------
+    dict
+        ``cut_edges`` (pairs across a cut), ``jog_edges`` (those out of
+        phase), ``jog_share`` (their share, 0 when there is no cut) and
+        ``in_phase_area`` (share of pixels whose offset is in phase with the
+        most common offset's).
+
+    Examples
+    --------
+    >>> lat = Lattice((0, 8), (8, 0), 1.0, 0)
+    >>> yy, xx = np.mgrid[0:16, 0:16]
+    >>> src = np.stack([yy, xx], -1)
+    >>> src[:, 8:, 1] += 8   # a second copy a period away: in phase
+    >>> phase_jogs(src, lat)["jog_share"]
+    0.0
+    >>> src[:, 8:, 0] += 4   # half a period down: every cut edge jogs
+    >>> phase_jogs(src, lat)["jog_share"]
+    1.0
+    """
+    src = np.asarray(source, np.int64)
+    H, W = src.shape[:2]
+    pos = np.stack(np.mgrid[0:H, 0:W], -1)
+    off = src - pos
+    good = (src >= 0).all(-1)
+    cut = jog = 0
+    for axis in (0, 1):
+        if tileable:
+            o2, g2 = np.roll(off, -1, axis), np.roll(good, -1, axis)
+            o1, g1 = off, good
+            # Wrapping rows/columns: the neighbour's position is one circumference on.
+            o2 = o2.copy()
+            if axis == 0:
+                o2[-1, :, 0] += H
+            else:
+                o2[:, -1, 1] += W
+        else:
+            sl1 = (slice(0, H - 1), slice(None)) if axis == 0 else (slice(None), slice(0, W - 1))
+            sl2 = (slice(1, H), slice(None)) if axis == 0 else (slice(None), slice(1, W))
+            o1, o2, g1, g2 = off[sl1], off[sl2], good[sl1], good[sl2]
+        d = o2 - o1
+        brk = g1 & g2 & (d != 0).any(-1)
+        cut += int(brk.sum())
+        jog += int((brk & ~lattice.allows(d[..., 0], d[..., 1])).sum())
+    flat = off[good]
+    area = 0.0
+    if flat.size:
+        keys, counts = np.unique(flat, axis=0, return_counts=True)
+        oy, ox = keys[int(np.argmax(counts))]
+        area = float(lattice.allows(flat[:, 0] - oy, flat[:, 1] - ox).mean())
+    return {"cut_edges": cut, "jog_edges": jog, "jog_share": jog / cut if cut else 0.0,
+            "in_phase_area": area}

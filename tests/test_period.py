@@ -1,0 +1,92 @@
+"""synth.steps.period and graph cut's period-keeping placement (issue 24: brick courses kept).
+
+A procedural running-bond brick (courses of 8 px, bricks of 16, a random tone
+per brick and per-pixel noise, so the matching cost barely sees the 2 px
+mortar) has the lattice (8, 8), (8, -8). Graph cut without the period places
+copies at any offset and about half of its cut edges jog the courses; with it
+every copy's offset differs from the first's by a lattice vector, so no cut
+edge jogs (``phase_jogs`` counts exactly, the exemplar's period being exact).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import rand_ex, skimage_photo
+from synth import graphcut
+from synth.steps.period import Lattice, find_lattice, phase_jogs
+
+
+def brick(side, course=8, length=16, seed=0):
+    rng = np.random.default_rng(seed)
+    yy, xx = np.mgrid[0:side, 0:side]
+    row = yy // course
+    shift = (xx + (length // 2) * (row % 2))
+    tone = rng.random((row.max() + 2, shift.max() // length + 2))
+    img = 0.35 + 0.4 * tone[row, shift // length] + 0.15 * rng.random((side, side))
+    img[(yy % course < 2) | (shift % length < 2)] = 0.2
+    return np.repeat(img[..., None], 3, -1).astype(np.float32)
+
+
+def same_lattice(lat, vectors):
+    """Whether ``lat`` generates the lattice of ``vectors`` (each basis in the other's lattice)."""
+    other = Lattice(vectors[0], vectors[1], 1.0, 0)
+    return (all(other.allows(*v) for v in (lat.b1, lat.b2))
+            and all(lat.allows(*v) for v in vectors))
+
+
+def test_lattice_of_running_bond():
+    lat = find_lattice(brick(64))
+    assert lat is not None and lat.b2 is not None
+    assert same_lattice(lat, ((8, 8), (0, 16)))
+    assert lat.tol == 0  # an exact period
+    # Half a brick sideways or half a course down is off the lattice.
+    assert not lat.allows(0, 8) and not lat.allows(4, 0) and lat.allows(8, -8)
+
+
+def test_lattice_of_a_grid_and_of_stripes():
+    yy, xx = np.mgrid[0:96, 0:96]
+    grid = (((yy % 12) < 3) | ((xx % 20) < 3)).astype(np.float32)
+    assert same_lattice(find_lattice(grid, channel_axis=None), ((12, 0), (0, 20)))
+    stripes = ((xx % 10) < 3).astype(np.float32) + 0.1 * np.random.default_rng(0).random((96, 96))
+    # Periodic along x only: not handled (placed as before), never a false 2-D lattice.
+    assert find_lattice(stripes, channel_axis=None) is None
+
+
+@pytest.mark.parametrize("photo", ["grass", "gravel"])
+def test_no_lattice_in_irregular_textures(photo):
+    assert find_lattice(skimage_photo(photo, 160), channel_axis=None) is None
+    assert find_lattice(rand_ex((96, 96, 3))) is None
+
+
+def test_phase_jogs_counts_out_of_phase_cuts():
+    lat = Lattice((8, 8), (8, -8), 1.0, 0)
+    yy, xx = np.mgrid[0:32, 0:32]
+    src = np.stack([yy, xx], -1)
+    src[16:] += (8, 8)  # a lattice vector: in phase, no jog
+    assert phase_jogs(src, lat)["jog_share"] == 0.0
+    src[16:, :, 1] += 8  # now (8, 16): half a brick off
+    j = phase_jogs(src, lat)
+    assert j["cut_edges"] == 32 and j["jog_edges"] == 32 and j["in_phase_area"] == 0.5
+
+
+@pytest.mark.parametrize("side,out", [(64, 128), (160, 192)])
+def test_graphcut_keeps_courses(side, out):
+    """Fixed patches (64 px exemplar) and the whole-exemplar placement (160 px)."""
+    ex = brick(side)
+    lat = find_lattice(ex)
+    kept = graphcut(ex, out, tileable=True, seed=1)
+    free = graphcut(ex, out, tileable=True, seed=1, period=False)
+    assert kept.diagnostics["lattice"] is not None
+    jk = phase_jogs(kept.source, lat, tileable=True)
+    jf = phase_jogs(free.source, lat, tileable=True)
+    assert jk["cut_edges"] > 0 and jk["jog_share"] == 0.0 and jk["in_phase_area"] == 1.0
+    assert jf["jog_share"] > 0.2  # measured 0.45-0.58: the test shows the change has an effect
+
+
+def test_irregular_exemplar_same_bytes():
+    ex = skimage_photo("gravel", 64)
+    a = graphcut(ex, 96, seed=3)
+    b = graphcut(ex, 96, seed=3, period=False)
+    assert a.diagnostics["lattice"] is None
+    assert np.array_equal(a.image, b.image) and np.array_equal(a.source, b.source)
