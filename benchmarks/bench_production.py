@@ -9,6 +9,9 @@ in a fresh subprocess per run (so peak RSS is the run's own):
   translation correlated at full resolution; its bytes are the former default's);
 * ``quilting`` and ``quilting-exhaustive`` (the same since the coarse-to-fine
   block search was tried and dropped, docs/speed.md; kept to compare a new search);
+* ``graphcut-noperiod``: the default with ``period=False`` (placements at any
+  translation, as before the period was kept; the same bytes on exemplars
+  without a lattice);
 * ``pixel-fast`` with its defaults;
 * ``texture-synthesis``: the Rust peer 0.8.3, defaults (``--tiling`` when tileable).
 
@@ -18,7 +21,11 @@ measures it; for ours also the growth over the RSS before the run, the part
 that scales with the output, ``rss_growth_bytes_per_px``), patch coherence and completeness (:mod:`synth.metrics`, mean
 RMS per pixel-channel; lower is better) at full resolution (of a 2048 output:
 the 1024 px crop around its wrap corner) and at 1/4 (both images
-area-downscaled), and the failure flags. The outputs are written under
+area-downscaled), and the failure flags. On a regular exemplar (one with a
+lattice, :func:`synth.steps.period.find_lattice`: the brick and stone
+materials) also the course alignment: the share of cut edges whose two copies
+are out of phase (:func:`synth.steps.period.phase_jogs`, 0 = every course
+aligned) and the staircase ratio (:mod:`synth.detect.staircases`). The outputs are written under
 ``benchmarks/results/production/`` (1/4 views and 512 px crops across the
 wrap corner) to look at.
 
@@ -53,12 +60,12 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_scale import _rss_mb  # noqa: E402 (one RSS reader for the fresh-process benchmarks)
 MATERIALS = ROOT.parent / "shared" / "materials"
 OUT = ROOT / "benchmarks" / "results"
-METHODS = ("graphcut", "graphcut-exhaustive", "quilting", "quilting-exhaustive", "pixel-fast",
+METHODS = ("graphcut", "graphcut-noperiod", "graphcut-exhaustive", "quilting", "quilting-exhaustive", "pixel-fast",
            "texture-synthesis")
 
 FULL = [("gravel400", 1024, False), ("grass400", 1024, False), ("brick400", 2048, True),
-        ("concrete512c", 1024, False), ("brick_red512c", 2048, True)]
-QUICK = [("gravel256", 512, False), ("brick256", 768, True)]
+        ("concrete512c", 1024, False), ("brick_red512c", 2048, True), ("stone_blocks256c", 1024, True)]
+QUICK = [("gravel256", 512, False), ("brick256", 768, True), ("brick_red256c", 768, True)]
 
 
 def exemplar(name: str) -> np.ndarray:
@@ -104,6 +111,21 @@ def quality(img, ex, tileable) -> dict:
     return q
 
 
+def alignment(img, ex, tileable, source=None) -> dict:
+    """Course alignment on a regular exemplar: {} when it has no lattice."""
+    from synth.detect.staircases import staircase_scores
+    from synth.steps.period import find_lattice, phase_jogs
+
+    lat = find_lattice(ex, channel_axis=-1 if ex.ndim == 3 else None)
+    if lat is None:
+        return {}
+    out = {"staircase_ratio": float(staircase_scores(img, ex)["staircase_ratio"])}
+    if source is not None:
+        j = phase_jogs(np.asarray(source), lat, tileable=tileable)
+        out.update(jog_share=j["jog_share"], in_phase_area=j["in_phase_area"])
+    return out
+
+
 def save_views(name: str, img: np.ndarray) -> None:
     from texcore.resample import area_resize
     from texsynth.io import write_image
@@ -130,6 +152,9 @@ def worker(spec: dict) -> None:
     if method == "texture-synthesis":
         print(json.dumps(peer_case(spec)))
         return
+    kw = {}
+    if method == "graphcut-noperiod":
+        kw, method = {"period": False}, "graphcut"
     if method.endswith("-exhaustive"):  # the former search: no coarse level for any exemplar
         wholepatch.COARSE_SIDE = 1 << 30
         quilting.COARSE_SIDE = 1 << 30  # a search a quilting trial may add
@@ -139,7 +164,7 @@ def worker(spec: dict) -> None:
     fn(ex[:96, :96], 128, seed=0)  # warm-up: imports, cv2 DFT and maxflow initialisation
     rss0 = _rss_mb()
     t = time.perf_counter()
-    r = fn(ex, spec["size"], seed=1, tileable=spec["tileable"])
+    r = fn(ex, spec["size"], seed=1, tileable=spec["tileable"], **kw)
     wall = time.perf_counter() - t
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     px = spec["size"] ** 2
@@ -152,7 +177,7 @@ def worker(spec: dict) -> None:
         "rss_growth_bytes_per_px": max(0.0, rss - rss0) * 2**20 / px,
         "flags": sorted(k for k, v in r.flags.items() if v),
         "hash": hashlib.sha1(img.tobytes() + np.asarray(r.source).tobytes()).hexdigest()[:16],
-        **quality(img, ex, spec["tileable"]),
+        **quality(img, ex, spec["tileable"]), **alignment(img, ex, spec["tileable"], r.source),
     }))
 
 
@@ -172,7 +197,7 @@ def peer_case(spec: dict) -> dict:
     img = np.asarray(res.image, np.float32)
     save_views(f"peer_{spec['exemplar']}_{spec['size']}{'t' if spec['tileable'] else ''}", img)
     return {**spec, "wall_s": res.elapsed, "rss_bytes_per_px": rss * 1024 / spec["size"] ** 2,
-            "flags": [], **quality(img, ex, spec["tileable"])}
+            "flags": [], **quality(img, ex, spec["tileable"]), **alignment(img, ex, spec["tileable"])}
 
 
 def run_case(spec: dict) -> dict:
@@ -212,6 +237,15 @@ def table(rows: list[dict]) -> str:
                      f"{r['coherence_full']:.4f} | {r['completeness_full']:.4f} | {r['coherence_quarter']:.4f} | "
                      f"{r['completeness_quarter']:.4f} | {r.get('rss_growth_bytes_per_px', float('nan')):.0f} | "
                      f"{', '.join(r['flags']) or '-'} |")
+    aligned = [r for r in rows if "error" not in r and "staircase_ratio" in r]
+    if aligned:
+        lines += ["", "| case | method | cut edges out of phase | area in phase | staircase ratio |",
+                  "|---|---|---|---|---|"]
+        for r in aligned:
+            jog = f"{r['jog_share']:.3f}" if "jog_share" in r else "-"
+            area = f"{r['in_phase_area']:.3f}" if "in_phase_area" in r else "-"
+            lines.append(f"| {r['exemplar']} -> {r['size']}{'t' if r['tileable'] else ''} | {r['method']} | "
+                         f"{jog} | {area} | {r['staircase_ratio']:.2f} |")
     return "\n".join(lines)
 
 

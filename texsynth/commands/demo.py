@@ -38,9 +38,9 @@ def register(subparsers) -> None:
 
 def demo_material_section(out: Path, size, seed: int) -> str:
     """The material part of the demo: the bundled colour + normal + height set, synthesized as one."""
-    from ..report.material import material_section
+    from ..report.material import DEMO_MATERIAL_METHOD, material_section
 
-    return material_section(out, size=size, seed=seed)
+    return material_section(out, size=size, seed=seed, method=DEMO_MATERIAL_METHOD)
 
 
 def run(args) -> int:

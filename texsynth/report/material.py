@@ -18,6 +18,15 @@ __all__ = ["material_section", "MATERIAL_FILES"]
 
 #: The files the section writes next to the report.
 MATERIAL_FILES = ("material-color.png", "material-normal.png", "material-height.png")
+#: The method the demo synthesizes the cobbles with. Graph cut (patches of 64 px on
+#: the 128 px set, or 96, or the whole exemplar, with or without the gradient cost)
+#: cuts straight through stones, in colour and height, and raises ``seams``
+#: (issue 24); pixel-fast rebuilds them pixel by pixel along the mortar and no
+#: detector flags it (looked at 2x, 256 tileable, seed 0).
+DEMO_MATERIAL_METHOD = "pixel-fast"
+_WHY = {"pixel-fast": "Pixel-fast is used here: graph cut's patches on this 128 px set of irregular stones "
+                      "leave straight cuts through stones (its seams flag is raised), while pixel-fast "
+                      "rebuilds the stones along their mortar. "}
 
 def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
                      method: str = "graphcut") -> str:
@@ -82,7 +91,7 @@ def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
         "(drawn procedurally by <code>samples/make_samples.py</code>, CC0) was synthesized as one: "
         f"{escape(method)} ran once on the weighted stack (colour 1, height 0.5, normal 0) and every map was "
         "read through its provenance, so the stones of the colour, the normals and the height coincide. "
-        f"Check: {escape(verdict)}. Files: {', '.join(escape(p.name) for p in files)}. The views shade the "
+        f"{escape(_WHY.get(method, ''))}Check: {escape(verdict)}. Files: {', '.join(escape(p.name) for p in files)}. The views shade the "
         "synthesized colour with the synthesized normal map (tangent space, OpenGL green); the set "
         "is tileable, so the sphere and cylinder show no wrap seam.</p>"
         f'<div class="row">{"".join(figs)}</div></section>'
