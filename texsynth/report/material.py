@@ -91,7 +91,8 @@ def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
         "(drawn procedurally by <code>samples/make_samples.py</code>, CC0) was synthesized as one: "
         f"{escape(method)} ran once on the weighted stack (colour 1, height 0.5, normal 0) and every map was "
         "read through its provenance, so the stones of the colour, the normals and the height coincide. "
-        f"{escape(_WHY.get(method, ''))}Check: {escape(verdict)}. Files: {', '.join(escape(p.name) for p in files)}. The views shade the "
+        f"{escape(_WHY.get(method, ''))}"
+        f"Check: {escape(verdict)}. Files: {', '.join(escape(p.name) for p in files)}. The views shade the "
         "synthesized colour with the synthesized normal map (tangent space, OpenGL green); the set "
         "is tileable, so the sphere and cylinder show no wrap seam.</p>"
         f'<div class="row">{"".join(figs)}</div></section>'
