@@ -32,6 +32,8 @@ PROMINENCE = 0.2
 MIN_PEAK = 0.2
 #: Shortest period (pixels): below it the cut's own matching keeps the phase.
 MIN_PERIOD = 6
+#: Of the lattices whose points correlate within this share of the best one, the finest is kept.
+_NEAR_BEST = 0.9
 
 
 @dataclass(frozen=True)
@@ -258,7 +260,7 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1) -> Latt
         # Periodic along one direction only (stripes, planks): not handled yet.
         return None
     top = max(s for s, *_ in best)
-    strength, _, b1, b2 = min((b for b in best if b[0] >= 0.85 * top), key=lambda b: (b[1], -b[0]))
+    strength, _, b1, b2 = min((b for b in best if b[0] >= _NEAR_BEST * top), key=lambda b: (b[1], -b[0]))
     periods = [np.hypot(*b1), np.hypot(*b2)]
     if strength < MIN_PEAK:
         return None

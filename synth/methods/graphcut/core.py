@@ -702,7 +702,8 @@ def _core(job: Job) -> Output:
         vf = valid.astype(np.float32)
         ev, esq = np.ascontiguousarray(ex * vf[..., None]), np.ascontiguousarray(ex_sq * vf)
 
-    def pick(q, mask, exclude=None):
+    def pick(q, mask, exclude=None, phase_only=False):
+        """The block to place at ``q``; None when ``phase_only`` and no block keeps the period."""
         cost = None
         if match:
             win = canvas.img[canvas.window(q, (wh, ww))]
@@ -717,10 +718,14 @@ def _core(job: Job) -> Output:
             ey, ex_ = np.ogrid[0:cand[0], 0:cand[1]]
             oy, ox = canvas.anchor()
             keep = lattice.allows(ey - q[0] - oy, ex_ - q[1] - ox)
+            if exclude is not None and 0 <= exclude[0] < cand[0] and 0 <= exclude[1] < cand[1]:
+                keep[exclude] = False
             if keep.any():
                 # Off-lattice blocks are not candidates (uniformly among the rest for "random").
                 cost = np.where(keep, np.zeros(cand) if cost is None else cost, np.inf)
                 strategy = "entire" if placement == "random" else placement
+            elif phase_only:
+                return None
         return choose_offset(cost, cand, strategy=strategy, k=float(k), sigma2=sigma2,
                              rng=rng, exclude=exclude)
 
@@ -780,7 +785,10 @@ def _core(job: Job) -> Output:
             mask &= canvas.covered[canvas.window((qy, qx), (wh, ww))]
             sy, sx = canvas.src[cy % H, cx % W]
             exclude = (int(sy) - ly, int(sx) - lx)
-            _, n_new = canvas.place((qy, qx), (wh, ww), pick((qy, qx), mask, exclude), backend)
+            # A refinement patch out of phase would jog the courses it is meant to mend:
+            # with a period, none is placed where no in-phase block exists.
+            e = pick((qy, qx), mask, exclude, phase_only=True)
+            _, n_new = (0, 0) if e is None else canvas.place((qy, qx), (wh, ww), e, backend)
             if n_new == 0:
                 stale[cell] = err
             bar.update(1)

@@ -170,16 +170,20 @@ class WholePatchFill:
             if not ok.any():
                 raise ValueError("the exemplar mask leaves no pixel that can fill the output")
         fresh = ok & ~self._continuations(R, cov, pad, ok.shape)
-        if fresh.any():  # else (small or mostly masked exemplars) allow them
-            ok = fresh
-        nx = ok.shape[1]
         phased = None
         if cv.lattice is not None and cov.any():
             phased = self._in_phase(qy, qx, pad, ok.shape)
-            if (ok & phased).any():
-                ok = ok & phased
+            # The phase matters more than avoiding a continuation: a few lattice
+            # translations on a small exemplar may all continue a neighbour.
+            if (fresh & phased).any():
+                fresh = fresh & phased
+            elif (ok & phased).any():
+                fresh = ok & phased
             else:
                 phased = None
+        if fresh.any():  # else (small or mostly masked exemplars) allow them
+            ok = fresh
+        nx = ok.shape[1]
         logw = np.where(ok, 0.0, -np.inf)
         if self.match and cov.any() and self.sigma2 > 0:
             if self.coarse is not None and phased is not None:
