@@ -6,11 +6,10 @@ A patch method that copies the exemplar at an offset (exemplar position minus
 output position) which differs from its neighbour's by something else than a
 lattice vector puts the two copies out of phase, and the mortar lines jog at
 the cut between them: half a brick sideways, a course up. Restricting the
-offsets to ``o0 + lattice`` (within a few pixels, where the matching cost
-decides) keeps every course aligned, as a block method keeps them when its
-overlap spans a mortar line (Efros and Freeman 2001; Liu, Lin and Hays,
-"Near-regular texture analysis and manipulation", SIGGRAPH 2004, find the
-lattice the same way, from the autocorrelation's peaks).
+offsets to ``o0 + lattice`` (within the drift of the exemplar's own peaks,
+where the matching cost decides) keeps every course aligned (Liu, Lin and
+Hays, "Near-regular texture analysis and manipulation", SIGGRAPH 2004, find
+the lattice the same way, from the autocorrelation's peaks).
 
 :func:`find_lattice` returns None when the exemplar has no significant period
 (grass, gravel, bark, smoke, stone): the methods then place as before, with

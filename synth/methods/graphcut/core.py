@@ -482,8 +482,10 @@ def graphcut(
         ``Lattice.tol`` pixels, where the matching decides), so courses and
         mortar lines stay aligned across every cut. An exemplar without a
         significant period (grass, gravel, bark, smoke) is placed as with
-        False, with the same bytes. On a tileable output whose side is not a
-        multiple of the period the wrap-around seam still jogs.
+        False, with the same bytes. A refinement patch with no in-phase block
+        is not placed. On a tileable output whose side is not a multiple of
+        the period the wrap-around seam still jogs. ``diagnostics["lattice"]``:
+        the lattice used (None: none).
     feather : int
         Radius of a blend across seams (0: off). Blended pixels get
         ``source = -1``; ``seam_cost`` then describes the cut before blending.
