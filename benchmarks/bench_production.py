@@ -13,6 +13,9 @@ in a fresh subprocess per run (so peak RSS is the run's own):
   translation correlated at full resolution; its bytes are the former default's);
 * ``quilting`` and ``quilting-exhaustive`` (the same since the coarse-to-fine
   block search was tried and dropped, docs/speed.md; kept to compare a new search);
+* ``graphcut-noperiod``: the default with ``period=False`` (placements at any
+  translation, as before the period was kept; the same bytes on exemplars
+  without a lattice);
 * ``pixel-fast`` with its defaults;
 * ``texture-synthesis``: the Rust peer 0.8.3, defaults (``--tiling`` when tileable).
 
@@ -22,7 +25,11 @@ measures it; for ours also the growth over the RSS before the run, the part
 that scales with the output, ``rss_growth_bytes_per_px``), patch coherence and completeness (:mod:`synth.metrics`, mean
 RMS per pixel-channel; lower is better) at full resolution (of a 2048 output:
 the 1024 px crop around its wrap corner) and at 1/4 (both images
-area-downscaled), and the failure flags. The outputs are written under
+area-downscaled), and the failure flags. On a regular exemplar (one with a
+lattice, :func:`synth.steps.period.find_lattice`: the brick and stone
+materials) also the course alignment: the share of cut edges whose two copies
+are out of phase (:func:`synth.steps.period.phase_jogs`, 0 = every course
+aligned) and the staircase ratio (:mod:`synth.detect.staircases`). The outputs are written under
 ``benchmarks/results/production/`` (1/4 views and 512 px crops across the
 wrap corner) to look at.
 
@@ -57,15 +64,15 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_scale import _rss_mb  # noqa: E402 (one RSS reader for the fresh-process benchmarks)
 MATERIALS = ROOT.parent / "shared" / "materials"
 OUT = ROOT / "benchmarks" / "results"
-METHODS = ("graphcut-base", "graphcut", "graphcut-band", "graphcut-exhaustive", "quilting",
+METHODS = ("graphcut-base", "graphcut", "graphcut-noperiod", "graphcut-band", "graphcut-exhaustive", "quilting",
            "quilting-exhaustive", "pixel-fast", "texture-synthesis")
 #: Methods run by default (``graphcut-base`` needs ``--base``; ``graphcut-band`` is opt-in).
-DEFAULT_METHODS = ("graphcut", "graphcut-exhaustive", "quilting", "quilting-exhaustive", "pixel-fast",
-                   "texture-synthesis")
+DEFAULT_METHODS = ("graphcut", "graphcut-noperiod", "graphcut-exhaustive", "quilting", "quilting-exhaustive",
+                   "pixel-fast", "texture-synthesis")
 
 FULL = [("gravel400", 1024, False), ("grass400", 1024, False), ("brick400", 2048, True),
-        ("concrete512c", 1024, False), ("brick_red512c", 2048, True)]
-QUICK = [("gravel256", 512, False), ("brick256", 768, True)]
+        ("concrete512c", 1024, False), ("brick_red512c", 2048, True), ("stone_blocks256c", 1024, True)]
+QUICK = [("gravel256", 512, False), ("brick256", 768, True), ("brick_red256c", 768, True)]
 
 
 def exemplar(name: str) -> np.ndarray:
@@ -111,6 +118,21 @@ def quality(img, ex, tileable) -> dict:
     return q
 
 
+def alignment(img, ex, tileable, source=None) -> dict:
+    """Course alignment on a regular exemplar: {} when it has no lattice."""
+    from synth.detect.staircases import staircase_scores
+    from synth.steps.period import find_lattice, phase_jogs
+
+    lat = find_lattice(ex, channel_axis=-1 if ex.ndim == 3 else None)
+    if lat is None:
+        return {}
+    out = {"staircase_ratio": float(staircase_scores(img, ex)["staircase_ratio"])}
+    if source is not None:
+        j = phase_jogs(np.asarray(source), lat, tileable=tileable)
+        out.update(jog_share=j["jog_share"], in_phase_area=j["in_phase_area"])
+    return out
+
+
 def save_views(name: str, img: np.ndarray) -> None:
     from texcore.resample import area_resize
     from texsynth.io import write_image
@@ -137,7 +159,10 @@ def worker(spec: dict) -> None:
     if method == "texture-synthesis":
         print(json.dumps(peer_case(spec)))
         return
-    if method == "graphcut-band":  # the banded cut of the fill's windows (off by default)
+    kw = {}
+    if method == "graphcut-noperiod":
+        kw, method = {"period": False}, "graphcut"
+    elif method == "graphcut-band":  # the banded cut of the fill's windows (off by default)
         import synth.methods.graphcut.core as gc_core
 
         gc_core.BAND_MIN_NODES, gc_core.BAND_COVERED = 16384, False
@@ -151,7 +176,7 @@ def worker(spec: dict) -> None:
     fn(ex[:96, :96], 128, seed=0)  # warm-up: imports, cv2 DFT and maxflow initialisation
     rss0 = _rss_mb()
     t, c = time.perf_counter(), time.process_time()
-    r = fn(ex, spec["size"], seed=1, tileable=spec["tileable"])
+    r = fn(ex, spec["size"], seed=1, tileable=spec["tileable"], **kw)
     wall, cpu = time.perf_counter() - t, time.process_time() - c
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     px = spec["size"] ** 2
@@ -166,7 +191,7 @@ def worker(spec: dict) -> None:
         "rss_growth_bytes_per_px": max(0.0, rss - rss0) * 2**20 / px,
         "flags": sorted(k for k, v in r.flags.items() if v),
         "hash": hashlib.sha1(img.tobytes() + np.asarray(r.source).tobytes()).hexdigest()[:16],
-        **quality(img, ex, spec["tileable"]),
+        **quality(img, ex, spec["tileable"]), **alignment(img, ex, spec["tileable"], r.source),
     }))
 
 
@@ -188,7 +213,8 @@ def peer_case(spec: dict) -> dict:
     save_views(f"peer_{spec['exemplar']}_{spec['size']}{'t' if spec['tileable'] else ''}", img)
     return {**spec, "wall_s": res.elapsed, "cpu_s": ru.ru_utime + ru.ru_stime,
             "rss_bytes_per_px": rss * 1024 / spec["size"] ** 2,
-            "flags": [], **quality(img, ex, spec["tileable"])}
+            "flags": [], **quality(img, ex, spec["tileable"]),
+            **alignment(img, ex, spec["tileable"])}
 
 
 def run_case(spec: dict, base: Path | None = None) -> dict:
@@ -236,6 +262,15 @@ def table(rows: list[dict]) -> str:
                      f"{r['coherence_full']:.4f} | {r['completeness_full']:.4f} | {r['coherence_quarter']:.4f} | "
                      f"{r['completeness_quarter']:.4f} | {r.get('rss_growth_bytes_per_px', float('nan')):.0f} | "
                      f"{', '.join(r['flags']) or '-'} |")
+    aligned = [r for r in rows if "error" not in r and "staircase_ratio" in r]
+    if aligned:
+        lines += ["", "| case | method | cut edges out of phase | area in phase | staircase ratio |",
+                  "|---|---|---|---|---|"]
+        for r in aligned:
+            jog = f"{r['jog_share']:.3f}" if "jog_share" in r else "-"
+            area = f"{r['in_phase_area']:.3f}" if "in_phase_area" in r else "-"
+            lines.append(f"| {r['exemplar']} -> {r['size']}{'t' if r['tileable'] else ''} | {r['method']} | "
+                         f"{jog} | {area} | {r['staircase_ratio']:.2f} |")
     return "\n".join(lines)
 
 

@@ -43,6 +43,7 @@ from ...steps.bands import banded, row_bands, with_next_row
 from ...steps.blend import blend_seams
 from ...steps.masks import smooth_fill
 from .mincut import banded_min_cut, min_cut
+from ...steps.period import find_lattice
 from ...steps.placement import (ExemplarGroups, FixedSpectra, block_origins, choose_offset, masked_ssd,
                                 valid_block_costs)
 from ...result import SynthesisResult
@@ -95,6 +96,8 @@ class _Canvas:
         self.covered = np.zeros((H, W), bool)
         self.seam = None  # set by recompute_seams once the output is covered
         self._dirty = None  # rows pasted into since the last recompute_seams
+        self.lattice = None  # the exemplar's period (synth.steps.period), when placements keep it
+        self._anchor = None
         self.patches = 0
         # Several exemplars (synth.steps.placement.ExemplarGroups): output pixels per exemplar.
         self.groups = None
@@ -150,6 +153,16 @@ class _Canvas:
             v %= lim
             pin[sl] |= self.covered[v, cols] if line == "r" else self.covered[rows, v]
         return pin
+
+    def anchor(self):
+        """Offset (source - position) of the first covered pixel in scanline order:
+        the phase every placement keeps when the exemplar is periodic (a hole fill's
+        known pixels point at themselves: 0)."""
+        if self._anchor is None:
+            i = int(np.argmax(self.covered.ravel()))
+            y, x = divmod(i, self.W)
+            self._anchor = (int(self.src[y, x, 0]) - y, int(self.src[y, x, 1]) - x)
+        return self._anchor
 
     # -- costs -----------------------------------------------------------
     def pair_cost(self, axis, xs, xt, ys, yt, cxs=None, cxt=None, cys=None, cyt=None):
@@ -451,6 +464,7 @@ def graphcut(
     refine: int = 2,
     tileable: bool = False,
     gradient_cost: bool = False,
+    period: bool = True,
     feather: int = 0,
     blend: str = "auto",
     blend_scale: float = 8.0,
@@ -516,6 +530,18 @@ def graphcut(
         M / (||G_A(s)|| + ||G_A(t)|| + ||G_B(s)|| + ||G_B(t)||). It is not a
         metric, so the seam-node cut is then no longer guaranteed optimal with
         old seams. ``seam_cost`` always records the plain M.
+    period : bool
+        Keep a regular exemplar's period: when its autocorrelation has a
+        lattice of peaks (:func:`synth.steps.period.find_lattice`: brick
+        courses, tiles, blocks), every patch is placed at an offset that
+        differs from the first copy's by a lattice vector (within
+        ``Lattice.tol`` pixels, where the matching decides), so courses and
+        mortar lines stay aligned across every cut. An exemplar without a
+        significant period (grass, gravel, bark, smoke) is placed as with
+        False, with the same bytes. A refinement patch with no in-phase block
+        is not placed. On a tileable output whose side is not a multiple of
+        the period the wrap-around seam still jogs. ``diagnostics["lattice"]``:
+        the lattice used (None: none).
     feather : int
         Radius of a blend across seams (0: off). Blended pixels get
         ``source = -1``; ``seam_cost`` then describes the cut before blending.
@@ -745,6 +771,11 @@ def _core(job: Job) -> Output:
             raise ParameterError("exemplar_groups", "{exemplar_groups} does not combine with a {mask} "
                                  "or a {guide}")
         canvas.groups = groups = ExemplarGroups(groups, valid)
+    # A regular exemplar's period (synth.steps.period): placements keep the first
+    # copy's phase, so courses do not jog at the cuts. Guided synthesis follows
+    # its guide instead, and an atlas of several exemplars has no one period.
+    lattice = find_lattice(ex) if p["period"] and guide is None and groups is None else None
+    canvas.lattice = lattice
     if hole is not None:
         yy, xx = np.mgrid[0:H, 0:W].astype(np.int32)
         known = ~hole
@@ -762,7 +793,8 @@ def _core(job: Job) -> Output:
             # A fill's refinement matches windows against the same image each time.
             spectra = FixedSpectra.of_valid(ev, esq, vf, (wh, ww))
 
-    def pick(q, mask, exclude=None):
+    def pick(q, mask, exclude=None, phase_only=False):
+        """The block to place at ``q``; None when ``phase_only`` and no block keeps the period."""
         if groups is not None:
             # Several exemplars: the exemplar first, by its share's deficit
             # (ExemplarGroups.draw), then the block matched within its box,
@@ -793,7 +825,20 @@ def _core(job: Job) -> Output:
                 cost, _ = valid_block_costs(ev, esq, vf, win, mask, spectra=spectra)
         if guide is not None:  # synth.methods.graphcut.guidance: guided synthesis / transfer
             cost = guide.cost(cost, q, (wh, ww))
-        return choose_offset(cost, cand, strategy=placement, k=float(k), sigma2=sigma2,
+        strategy = placement
+        if lattice is not None and canvas.covered.any():
+            ey, ex_ = np.ogrid[0:cand[0], 0:cand[1]]
+            oy, ox = canvas.anchor()
+            keep = lattice.allows(ey - q[0] - oy, ex_ - q[1] - ox)
+            if exclude is not None and 0 <= exclude[0] < cand[0] and 0 <= exclude[1] < cand[1]:
+                keep[exclude] = False
+            if keep.any():
+                # Off-lattice blocks are not candidates (uniformly among the rest for "random").
+                cost = np.where(keep, np.zeros(cand) if cost is None else cost, np.inf)
+                strategy = "entire" if placement == "random" else placement
+            elif phase_only:
+                return None
+        return choose_offset(cost, cand, strategy=strategy, k=float(k), sigma2=sigma2,
                              rng=rng, exclude=exclude)
 
     # Several exemplars with a fixed patch that fits each whole and unmasked: the
@@ -857,7 +902,10 @@ def _core(job: Job) -> Output:
             mask &= canvas.covered[canvas.window((qy, qx), (wh, ww))]
             sy, sx = canvas.src[cy % H, cx % W]
             exclude = (int(sy) - ly, int(sx) - lx)
-            _, n_new = canvas.place((qy, qx), (wh, ww), pick((qy, qx), mask, exclude), backend)
+            # A refinement patch out of phase would jog the courses it is meant to mend:
+            # with a period, none is placed where no in-phase block exists.
+            e = pick((qy, qx), mask, exclude, phase_only=True)
+            _, n_new = (0, 0) if e is None else canvas.place((qy, qx), (wh, ww), e, backend)
             if n_new == 0:
                 stale[cell] = err
             bar.update(1)
@@ -909,6 +957,7 @@ def _core(job: Job) -> Output:
             "k": float(k),
             "refine": int(refine),
             "gradient_cost": bool(gradient_cost),
+            "period": bool(p["period"]),
             "feather": int(feather),
             "blend": blend,
             "blend_scale": float(blend_scale),
@@ -932,6 +981,8 @@ def _core(job: Job) -> Output:
             "cut_seam_ratio": ratio,
             "copy_side": copy_side,
             **({"group_draws": groups.draws} if groups is not None else {}),
+            "lattice": None if lattice is None else [list(lattice.b1),
+                                                     None if lattice.b2 is None else list(lattice.b2)],
         },
         # Blended seam pixels have source -1: the detectors locate the seams from
         # the cut's provenance and judge the blended image along them.
