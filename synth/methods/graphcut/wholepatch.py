@@ -256,11 +256,9 @@ class WholePatchFill:
             if self.coarse is not None:
                 idx, cost, count = self.coarse.costs(cv.img[R], cov, pad, ok)
                 if idx.size:
-                    enough = count >= _MIN_OVERLAP_SHARE * count.max()
-                    if self.valid is not None:
-                        # The refined neighbours of a coarse pick need not be candidates
-                        # (a claim reaching into the hole of a fill).
-                        enough &= ok.ravel()[idx]
+                    # The refined neighbours of a coarse pick need not be candidates (a
+                    # claim off the exemplar or in a fill's hole, a continuation).
+                    enough = (count >= _MIN_OVERLAP_SHARE * count.max()) & ok.ravel()[idx]
                     if enough.any():
                         return idx, np.where(enough, -cost / (self.k * self.sigma2), -np.inf), nx
             cost, count = valid_block_costs(self.ev, self.esq, self.v, cv.img[R], cov, pad, spectra=self.full)
