@@ -22,6 +22,7 @@ from texcore.progress import progress_bar
 from ..._method import Job, Output, run_method
 from .masks import fit_block, hole_canvas, hole_cut, hole_positions
 from .boundary_cut import boundary_mask, strip_cut_costs
+from .search import BlockSearch
 from ...steps.placement import block_origins, masked_ssd_sum
 from ...result import SynthesisResult
 from ...steps.seams import seam_costs_from_source
@@ -170,7 +171,7 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
         ex_pad = ex
         n_pos = (eh - block + 1, ew - block + 1)
 
-    ex_sq = np.ascontiguousarray((ex_pad * ex_pad).sum(axis=-1))
+    search = BlockSearch(ex_pad, n_pos, block)
     out = np.zeros((Hc, Wc, C), np.float32)
     src = np.zeros((Hc, Wc, 2), np.int32)
     filled = np.zeros((Hc, Wc), bool)
@@ -204,22 +205,26 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 continue
             cur = np.ascontiguousarray(out[win])
             mask = filled[win]
-            if mask.any():
-                m32 = mask.astype(np.float32)
-                err = _overlap_ssd(ex_pad, ex_sq, cur, m32, n_pos)
-                energy = 2.0 * float((cur * cur)[mask].sum())
-            else:
-                err = np.zeros(n_pos, np.float32)
-                energy = 0.0
-            if guide is not None:
-                err, energy = guide(ex_pad, n_pos, win, mask, err, energy)
-            if valid_pos is not None:
-                err = np.where(valid_pos, err, np.inf)
             wrap_block = tileable and (widths["right"] > 0 or widths["bottom"] > 0) and mask.any()
-            if wrap_block:
-                idx, best, k = _pick_wrap(err, ex_pad, cur, widths, n_pos, block)
+            if mask.any() and guide is None and not wrap_block:
+                # The same rule as _pick, on exact errors, without a full error map.
+                energy = 2.0 * float((cur * cur)[mask].sum())
+                idx, best, k = search.pick(cur, mask, tolerance, _SSD_REL_EPS * energy, rng, valid_pos)
             else:
-                idx, best, k = _pick(err, tolerance, energy, rng)
+                if mask.any():
+                    err = search.ssd(cur, mask)
+                    energy = 2.0 * float((cur * cur)[mask].sum())
+                else:
+                    err = np.zeros(n_pos, np.float32)
+                    energy = 0.0
+                if guide is not None:
+                    err, energy = guide(ex_pad, n_pos, win, mask, err, energy)
+                if valid_pos is not None:
+                    err = np.where(valid_pos, err, np.inf)
+                if wrap_block:
+                    idx, best, k = _pick_wrap(err, ex_pad, cur, widths, n_pos, block)
+                else:
+                    idx, best, k = _pick(err, tolerance, energy, rng)
             sy, sx = divmod(idx, n_pos[1])
             patch = ex_pad[sy: sy + block, sx: sx + block]
             if mask.any():

@@ -1,0 +1,207 @@
+"""Quilting's block search: the overlap error of every exemplar block, by FFT on a cached spectrum.
+
+The overlap error of the block at ``t`` is the masked SSD
+``sum_m T^2 - 2 sum_c (m T_c * E_c)(t) + (m * sum_c E_c^2)(t)`` (``*`` is
+cross-correlation). ``cv2.matchTemplate`` transforms the exemplar again on
+every call, and its multi-channel path is about 3x slower than its
+single-channel one; here the exemplar's spectrum (each channel, and of
+``sum_c E_c^2``) is computed once, so a block costs one transform of the
+zero-padded template per channel, the spectral products and one inverse
+transform. The energy term depends only on the mask, which repeats from block
+to block (a few shapes: first row, first column, the L of the interior), so
+its map is cached per mask.
+
+:meth:`BlockSearch.pick` applies the paper's rule exactly at about a third of
+that cost on colour exemplars: the SSD is the same in any orthonormal colour
+basis, and in the exemplar's principal colour axes the first one or two
+channels carry nearly all of it, so their SSD is a lower bound that only a few
+positions pass; those get the exact error (float64, directly), and the
+candidates are those within ``1 + tolerance`` of the exact best.
+"""
+from __future__ import annotations
+
+from collections import OrderedDict
+
+import cv2
+import numpy as np
+
+#: Most positions :meth:`BlockSearch.pick` evaluates exactly; when more pass the
+#: bound (a flat exemplar: everything matches), it correlates every channel instead.
+EXACT_CAP = 4096
+
+#: The colour channels the bound keeps leave at most this share of the
+#: exemplar's colour variance out.
+BOUND_RESIDUAL = 0.03
+
+#: Relative error of a float32 DFT correlation (measured about 1e-6 of
+#: ``const + energy``); the bound subtracts 20x that, so it stays a bound.
+_DFT_REL = 2e-5
+
+#: Energy maps kept (one per distinct overlap mask; a plain output has four,
+#: a tileable one a few more, a hole fill many).
+ENERGY_CACHE = 6
+
+
+class BlockSearch:
+    """Masked SSD of a block template against every block position of an exemplar.
+
+    Parameters
+    ----------
+    ex_pad : ndarray of float32, (h, w, C)
+        The exemplar (wrap-padded by ``block - 1`` when it tiles).
+    n_pos : (int, int)
+        Block positions along each axis (``h - block + 1``, or the exemplar's own
+        size when it tiles); ``n_pos + block - 1 <= (h, w)``.
+    block : int
+        The template's side.
+
+    Notes
+    -----
+    The transforms are real DFTs (``cv2.dft``, CCS-packed) of sizes at least
+    ``(h, w)`` (``cv2.getOptimalDFTSize``), zero-padded: the circular correlation
+    equals the linear one at every position in ``n_pos``. Values agree with
+    :func:`synth.steps.placement.masked_ssd_sum` to float32 DFT rounding (the
+    same expanded form, clamped at 0).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> ex = rng.random((40, 40, 3), dtype=np.float32)
+    >>> s = BlockSearch(ex, (33, 33), 8)
+    >>> m = np.zeros((8, 8), bool); m[:2] = True; m[:, :2] = True
+    >>> err = s.ssd(ex[5:13, 7:15], m)
+    >>> tuple(int(i) for i in np.unravel_index(np.argmin(err), err.shape)), float(err.min()) < 1e-4
+    ((5, 7), True)
+    """
+
+    def __init__(self, ex_pad: np.ndarray, n_pos: tuple[int, int], block: int):
+        h, w, C = ex_pad.shape
+        self.ex = ex_pad
+        self.n_pos = (int(n_pos[0]), int(n_pos[1]))
+        self.block = int(block)
+        self.shape = (cv2.getOptimalDFTSize(h), cv2.getOptimalDFTSize(w))
+        self._buf = np.zeros(self.shape, np.float32)
+        self.spectra = [self._dft(ex_pad[..., c], h) for c in range(C)]
+        sq = (ex_pad.astype(np.float32) ** 2).sum(axis=-1)
+        self.sq_spectrum = self._dft(sq, h)
+        self._energy: OrderedDict[bytes, np.ndarray] = OrderedDict()
+        # The bound's colour basis: the leading principal axes of the exemplar's
+        # colours (all of them for grey, or when the colours spread evenly).
+        if C > 1:
+            x = ex_pad.reshape(-1, C).astype(np.float64)
+            x = x - x.mean(axis=0)
+            var, axes = np.linalg.eigh(x.T @ x)
+            var, axes = var[::-1], axes[:, ::-1]
+            left = 1.0 - np.cumsum(var) / max(float(var.sum()), 1e-300)
+            k = int(np.argmax(left <= BOUND_RESIDUAL)) + 1 if (left <= BOUND_RESIDUAL).any() else C
+            self.axes = np.ascontiguousarray(axes[:, :k], np.float32)
+            if k < C:
+                rot = ex_pad.reshape(-1, C) @ self.axes
+                rot = rot.reshape(h, w, k)
+                self._bound_spectra = [self._dft(rot[..., j], h) for j in range(k)]
+                self._bound_sq = self._dft((rot * rot).sum(axis=-1), h)
+            else:
+                self.axes = None
+        else:
+            self.axes = None
+        self._bound_energy: OrderedDict[bytes, np.ndarray] = OrderedDict()
+
+    def _dft(self, a: np.ndarray, rows: int) -> np.ndarray:
+        """Spectrum of ``a`` zero-padded to the transform size (only ``rows`` are non-zero)."""
+        buf = self._buf
+        h, w = a.shape
+        buf[:h, :w] = a
+        out = cv2.dft(buf, nonzeroRows=rows)
+        buf[:h, :w] = 0.0
+        return out
+
+    def _correlate(self, pairs) -> np.ndarray:
+        """``sum (a * spectrum)`` over (template, spectrum) pairs, at every block position."""
+        acc = None
+        b = self.block
+        for a, spec in pairs:
+            prod = cv2.mulSpectrums(spec, self._dft(a, b), 0, conjB=True)
+            acc = prod if acc is None else cv2.add(acc, prod, dst=acc)
+        full = cv2.dft(acc, flags=cv2.DFT_INVERSE | cv2.DFT_REAL_OUTPUT | cv2.DFT_SCALE)
+        return full[: self.n_pos[0], : self.n_pos[1]]
+
+    def energy(self, mask: np.ndarray, bound: bool = False) -> np.ndarray:
+        """``(m * sum_c E_c^2)(t)`` for every position (float32), cached per mask
+        (``bound``: of the bound's colour channels)."""
+        cache = self._bound_energy if bound else self._energy
+        key = np.packbits(mask).tobytes() + bytes(str(mask.shape), "ascii")
+        e = cache.get(key)
+        if e is None:
+            spec = self._bound_sq if bound else self.sq_spectrum
+            e = self._correlate([(mask.astype(np.float32), spec)]).copy()
+            cache[key] = e
+            if len(cache) > ENERGY_CACHE:
+                cache.popitem(last=False)
+        else:
+            cache.move_to_end(key)
+        return e
+
+    def exact(self, idx: np.ndarray, window: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        """The masked SSD of the blocks at flat positions ``idx``, directly in float64."""
+        my, mx = np.nonzero(mask)
+        ref = window[my, mx].astype(np.float64)
+        out = np.empty(idx.size)
+        ey, ex = np.divmod(np.asarray(idx, np.intp), self.n_pos[1])
+        for i in range(0, idx.size, 512):
+            d = self.ex[ey[i:i + 512, None] + my, ex[i:i + 512, None] + mx].astype(np.float64)
+            d -= ref
+            out[i:i + 512] = np.einsum("kpc,kpc->k", d, d)
+        return out
+
+    def pick(self, window, mask, tolerance: float, margin: float, rng, valid=None):
+        """The paper's choice: a block drawn uniformly among those whose overlap SSD is at
+        most ``best * (1 + tolerance) + margin``; returns (flat index, best, candidates).
+
+        Exact: every block passing the lower bound (the SSD in the leading colour
+        channels, minus the DFT's rounding) gets its exact error, and the true
+        candidates all pass it. ``valid`` (bool, ``n_pos``): the blocks allowed.
+        The random draw is the one :func:`synth.methods.quilting.core._pick` makes.
+        """
+        mask = np.asarray(mask, bool)
+        if self.axes is None:
+            lb = self.ssd(window, mask)
+            scale = float(np.einsum("pc,pc->", window[mask], window[mask], dtype=np.float64))
+            scale += float(self.energy(mask).max())
+        else:
+            rot = window @ self.axes
+            lb = self._ssd(rot, mask, self._bound_spectra, True)
+            scale = float(np.einsum("pc,pc->", rot[mask], rot[mask], dtype=np.float64))
+            scale += float(self.energy(mask, True).max())
+        lb -= _DFT_REL * scale
+        flat = lb.ravel()
+        if valid is not None:
+            flat[~np.asarray(valid, bool).ravel()] = np.inf
+        first = int(np.argmin(flat))
+        upper = float(self.exact(np.array([first]), window, mask)[0])
+        passed = np.flatnonzero(flat <= upper * (1.0 + tolerance) + margin)
+        if passed.size > EXACT_CAP:  # the bound prunes too little: every channel, by DFT
+            err = self.ssd(window, mask).ravel()
+            if valid is not None:
+                err[~np.asarray(valid, bool).ravel()] = np.inf
+            best = float(err.min())
+            cand = np.flatnonzero(err <= best * (1.0 + tolerance) + margin)
+        else:
+            err = self.exact(passed, window, mask)
+            best = float(err.min())
+            cand = passed[err <= best * (1.0 + tolerance) + margin]
+        return int(cand[rng.integers(len(cand))]), best, len(cand)
+
+    def ssd(self, window: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        """Sum of squared differences over the ``mask`` pixels of ``window`` (block x block x C),
+        for every block position: float64 of shape ``n_pos``, clamped at 0."""
+        return self._ssd(window, np.asarray(mask, bool), self.spectra, False)
+
+    def _ssd(self, window, mask, spectra, bound):
+        mw = np.where(mask[..., None], window, 0.0).astype(np.float32)
+        const = float((mw.astype(np.float64) * window).sum())
+        cross = self._correlate((mw[..., c], spec) for c, spec in enumerate(spectra))
+        ssd = cross.astype(np.float64)
+        ssd *= -2.0
+        ssd += const
+        ssd += self.energy(mask, bound)
+        return np.maximum(ssd, 0.0, out=ssd)
