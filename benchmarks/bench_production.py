@@ -7,8 +7,10 @@ in a fresh subprocess per run (so peak RSS is the run's own):
   (:class:`synth.steps.placement.CoarseToFine`);
 * ``graphcut-exhaustive``: the same with the former exhaustive search (every
   translation correlated at full resolution; its bytes are the former default's);
-* ``quilting`` and ``quilting-exhaustive`` (the same since the coarse-to-fine
-  block search was tried and dropped, docs/speed.md; kept to compare a new search);
+* ``quilting``: the default block search (a DFT on the exemplar's cached
+  spectrum, the tolerance rule applied exactly behind a colour lower bound,
+  :mod:`synth.methods.quilting.search`); ``quilting-exhaustive``: the former
+  search (``cv2.matchTemplate`` of the whole template per block; the former bytes);
 * ``pixel-fast`` with its defaults;
 * ``texture-synthesis``: the Rust peer 0.8.3, defaults (``--tiling`` when tileable).
 
@@ -132,7 +134,7 @@ def worker(spec: dict) -> None:
         return
     if method.endswith("-exhaustive"):  # the former search: no coarse level for any exemplar
         wholepatch.COARSE_SIDE = 1 << 30
-        quilting.COARSE_SIDE = 1 << 30  # a search a quilting trial may add
+        quilting.BLOCK_SEARCH = "matchtemplate"
         method = method[:-len("-exhaustive")]
     fn = {"graphcut": synth.graphcut, "quilting": synth.quilt, "pixel-fast": synth.pixel_fast}[method]
     ex = exemplar(spec["exemplar"])

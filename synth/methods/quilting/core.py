@@ -34,6 +34,13 @@ __all__ = ["quilt"]
 # about 1e-7 of the summed energy, i.e. < 1 ulp); 64 ulps is a safe margin.
 _SSD_REL_EPS = 64 * float(np.finfo(np.float32).eps)
 
+#: The block search: ``"dft"`` (:mod:`synth.methods.quilting.search`, the
+#: default) or ``"matchtemplate"``, the former one (a ``cv2.matchTemplate`` of the
+#: whole template per block; same candidates up to float32 rounding), kept for
+#: ``benchmarks/bench_production.py``'s before/after.
+BLOCK_SEARCH = "dft"
+
+
 def _positions(extent: int, block: int, step: int, tileable: bool, name: str) -> list[int]:
     """Block origins along one axis, and the canvas extent they cover."""
     pos = block_origins(extent, block, step, tileable=tileable)
@@ -172,6 +179,7 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
         n_pos = (eh - block + 1, ew - block + 1)
 
     search = BlockSearch(ex_pad, n_pos, block)
+    ex_sq = None if BLOCK_SEARCH == "dft" else np.ascontiguousarray((ex_pad * ex_pad).sum(axis=-1))
     out = np.zeros((Hc, Wc, C), np.float32)
     src = np.zeros((Hc, Wc, 2), np.int32)
     filled = np.zeros((Hc, Wc), bool)
@@ -206,12 +214,15 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
             cur = np.ascontiguousarray(out[win])
             mask = filled[win]
             wrap_block = tileable and (widths["right"] > 0 or widths["bottom"] > 0) and mask.any()
-            if mask.any() and guide is None and not wrap_block:
+            if mask.any() and guide is None and not wrap_block and BLOCK_SEARCH == "dft":
                 # The same rule as _pick, on exact errors, without a full error map.
                 energy = 2.0 * float((cur * cur)[mask].sum())
                 idx, best, k = search.pick(cur, mask, tolerance, _SSD_REL_EPS * energy, rng, valid_pos)
             else:
-                if mask.any():
+                if mask.any() and BLOCK_SEARCH != "dft":
+                    err = _overlap_ssd(ex_pad, ex_sq, cur, mask.astype(np.float32), n_pos)
+                    energy = 2.0 * float((cur * cur)[mask].sum())
+                elif mask.any():
                     err = search.ssd(cur, mask)
                     energy = 2.0 * float((cur * cur)[mask].sum())
                 else:
