@@ -37,6 +37,10 @@ BOUND_RESIDUAL = 0.03
 #: ``const + energy``); the bound subtracts 20x that, so it stays a bound.
 _DFT_REL = 2e-5
 
+#: Coarse positions :meth:`BlockSearch.pick_coarse` refines at full resolution
+#: (each with its 3x3 neighbourhood).
+COARSE_CANDIDATES = 128
+
 #: Energy maps kept (one per distinct overlap mask; a plain output has four,
 #: a tileable one a few more, a hole fill many).
 ENERGY_CACHE = 6
@@ -74,7 +78,7 @@ class BlockSearch:
     ((5, 7), True)
     """
 
-    def __init__(self, ex_pad: np.ndarray, n_pos: tuple[int, int], block: int):
+    def __init__(self, ex_pad: np.ndarray, n_pos: tuple[int, int], block: int, *, colour_bound: bool = True):
         h, w, C = ex_pad.shape
         self.ex = ex_pad
         self.n_pos = (int(n_pos[0]), int(n_pos[1]))
@@ -87,7 +91,7 @@ class BlockSearch:
         self._energy: OrderedDict[bytes, np.ndarray] = OrderedDict()
         # The bound's colour basis: the leading principal axes of the exemplar's
         # colours (all of them for grey, or when the colours spread evenly).
-        if C > 1:
+        if C > 1 and colour_bound:
             x = ex_pad.reshape(-1, C).astype(np.float64)
             x = x - x.mean(axis=0)
             var, axes = np.linalg.eigh(x.T @ x)
@@ -105,6 +109,60 @@ class BlockSearch:
         else:
             self.axes = None
         self._bound_energy: OrderedDict[bytes, np.ndarray] = OrderedDict()
+        self._coarse = None
+        self._flat = np.ascontiguousarray(ex_pad).reshape(h * w, C)
+
+    def _bound_channels(self, a: np.ndarray) -> np.ndarray:
+        return a if self.axes is None else a @ self.axes
+
+    def pick_coarse(self, window, mask, tolerance: float, margin: float, rng, factor: int = 2):
+        """:meth:`pick` among the blocks near the ``COARSE_CANDIDATES`` best of a coarse level.
+
+        The exemplar's bound channels and the template are area-downscaled by
+        ``factor`` (the template's cells weighted by their share of covered
+        pixels); the cheapest coarse translations, each with the full-resolution
+        translations within one pixel of it, get their exact error, and the
+        paper's rule draws among those within ``1 + tolerance`` of the best of them.
+        An approximation of :meth:`pick` (the true best may be missed) for
+        exemplars too large for the full search.
+        """
+        from texcore.resample import area_resize
+
+        f = int(factor)
+        b = self.block
+        bc = b // f
+        if self._coarse is None or self._coarse[0] != f:
+            rot = np.ascontiguousarray(self._bound_channels(self.ex), np.float32)
+            h, w = rot.shape[:2]
+            small = area_resize(rot[: h // f * f, : w // f * f], h // f, w // f)
+            n_c = (min(self.n_pos[0] // f, h // f - bc + 1), min(self.n_pos[1] // f, w // f - bc + 1))
+            self._coarse = (f, BlockSearch(np.ascontiguousarray(small), n_c, bc, colour_bound=False),
+                            rot.reshape(h * w, -1))
+        coarse, flat_rot = self._coarse[1], self._coarse[2]
+        mask = np.asarray(mask, bool)
+        m = mask[: bc * f, : bc * f].astype(np.float32)
+        win = self._bound_channels(window[: bc * f, : bc * f]).astype(np.float32)
+        mc = area_resize(m[..., None], bc, bc)[..., 0]
+        wc = area_resize(win * m[..., None], bc, bc) / np.maximum(mc, 1e-12)[..., None]
+        cost = coarse.ssd(np.ascontiguousarray(wc, np.float32), mc.astype(np.float32)).ravel()
+        r = min(COARSE_CANDIDATES, cost.size)
+        top = np.argpartition(cost, r - 1)[:r] if r < cost.size else np.arange(cost.size)
+        cy, cx = np.divmod(top, coarse.n_pos[1])
+        d = np.arange(-1, 2)
+        fy = np.clip(f * cy[:, None, None] + d[None, :, None], 0, self.n_pos[0] - 1)
+        fx = np.clip(f * cx[:, None, None] + d[None, None, :], 0, self.n_pos[1] - 1)
+        idx = np.unique((fy * self.n_pos[1] + fx).ravel())
+        # Exact among these: the bound channels' SSD first (a float32 gather of
+        # one or two channels), the full error where it passes.
+        rot = self._bound_channels(window).astype(np.float32)
+        lb = self._gather_ssd(flat_rot, idx, rot, mask, np.float32)
+        lb -= _DFT_REL * (lb.max() + 1.0)  # float32 rounding of the gather
+        upper = float(self.exact(idx[[int(np.argmin(lb))]], window, mask)[0])
+        idx = idx[lb <= upper * (1.0 + tolerance) + margin]
+        err = self.exact(idx, window, mask)
+        best = float(err.min())
+        cand = idx[err <= best * (1.0 + tolerance) + margin]
+        return int(cand[rng.integers(len(cand))]), best, len(cand)
 
     def _dft(self, a: np.ndarray, rows: int) -> np.ndarray:
         """Spectrum of ``a`` zero-padded to the transform size (only ``rows`` are non-zero)."""
@@ -129,7 +187,7 @@ class BlockSearch:
         """``(m * sum_c E_c^2)(t)`` for every position (float32), cached per mask
         (``bound``: of the bound's colour channels)."""
         cache = self._bound_energy if bound else self._energy
-        key = np.packbits(mask).tobytes() + bytes(str(mask.shape), "ascii")
+        key = (np.packbits(mask) if mask.dtype == bool else mask).tobytes() + bytes(str(mask.shape), "ascii")
         e = cache.get(key)
         if e is None:
             spec = self._bound_sq if bound else self.sq_spectrum
@@ -143,14 +201,21 @@ class BlockSearch:
 
     def exact(self, idx: np.ndarray, window: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """The masked SSD of the blocks at flat positions ``idx``, directly in float64."""
+        return self._gather_ssd(self._flat, idx, window, mask, np.float64)
+
+    def _gather_ssd(self, flat_ex, idx, window, mask, dtype):
+        """SSD over the mask of the blocks at ``idx``, from the flattened image ``flat_ex``."""
+        w = self.ex.shape[1]
         my, mx = np.nonzero(mask)
-        ref = window[my, mx].astype(np.float64)
-        out = np.empty(idx.size)
+        ref = window[my, mx].astype(dtype)
+        pix = my * w + mx
         ey, ex = np.divmod(np.asarray(idx, np.intp), self.n_pos[1])
-        for i in range(0, idx.size, 512):
-            d = self.ex[ey[i:i + 512, None] + my, ex[i:i + 512, None] + mx].astype(np.float64)
+        start = ey * w + ex
+        out = np.empty(idx.size)
+        for i in range(0, idx.size, 256):
+            d = np.take(flat_ex, start[i:i + 256, None] + pix, axis=0).astype(dtype, copy=False)
             d -= ref
-            out[i:i + 512] = np.einsum("kpc,kpc->k", d, d)
+            out[i:i + 256] = np.einsum("kpc,kpc->k", d, d, dtype=np.float64)
         return out
 
     def pick(self, window, mask, tolerance: float, margin: float, rng, valid=None):
@@ -197,7 +262,8 @@ class BlockSearch:
         return self._ssd(window, np.asarray(mask, bool), self.spectra, False)
 
     def _ssd(self, window, mask, spectra, bound):
-        mw = np.where(mask[..., None], window, 0.0).astype(np.float32)
+        # ``mask``: bool, or float weights (a coarse level's share of each cell).
+        mw = (window * mask[..., None]).astype(np.float32)
         const = float((mw.astype(np.float64) * window).sum())
         cross = self._correlate((mw[..., c], spec) for c, spec in enumerate(spectra))
         ssd = cross.astype(np.float64)

@@ -1,0 +1,135 @@
+"""Quilting's block search (synth.methods.quilting.search): the DFT errors against
+the direct sums, the exact tolerance rule against brute force, the coarse level,
+and the same bytes as the former matchTemplate search."""
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+import pytest
+
+import synth.methods.quilting.core as core
+from synth import quilt
+from synth.methods.quilting.search import BlockSearch
+from synth.steps.placement import masked_ssd_sum
+
+pytestmark = pytest.mark.usefixtures("no_detector")
+
+
+def brute_ssd(ex, window, mask, n_pos):
+    """The masked SSD of every block position, directly in float64."""
+    b = mask.shape[0]
+    e = ex.astype(np.float64)
+    out = np.empty(n_pos)
+    my, mx = np.nonzero(mask)
+    ref = window[my, mx].astype(np.float64)
+    for y in range(n_pos[0]):
+        for x in range(n_pos[1]):
+            out[y, x] = ((e[y:y + b, x:x + b][my, mx] - ref) ** 2).sum()
+    return out
+
+
+def l_mask(b, ov):
+    m = np.zeros((b, b), bool)
+    m[:ov] = True
+    m[:, :ov] = True
+    return m
+
+
+def correlated_colour(shape, seed):
+    """Colours that spread mostly along one axis (so the colour bound keeps one channel)."""
+    rng = np.random.default_rng(seed)
+    lum = rng.random(shape[:2], dtype=np.float32)
+    tint = 0.05 * rng.random(shape[:2] + (3,), dtype=np.float32)
+    return np.clip(lum[..., None] * np.array([0.9, 0.7, 0.5], np.float32) + tint, 0, 1).astype(np.float32)
+
+
+@pytest.mark.parametrize("channels", [1, 3])
+def test_dft_errors_match_direct_sums(channels):
+    rng = np.random.default_rng(0)
+    ex = rng.random((45, 38, channels), dtype=np.float32)  # sizes the DFT pads
+    b = 9
+    s = BlockSearch(ex, (45 - b + 1, 38 - b + 1), b)
+    for mask in (l_mask(b, 2), rng.random((b, b)) < 0.5):
+        win = rng.random((b, b, channels), dtype=np.float32)
+        got = s.ssd(win, mask)
+        want = brute_ssd(ex, win, mask, s.n_pos)
+        # float32 DFT of sums of about 2 * |mask| * C terms of size <= 1
+        assert np.abs(got - want).max() <= 1e-5 * 2 * mask.sum() * channels
+        np.testing.assert_allclose(got, masked_ssd_sum(ex, (ex ** 2).sum(-1), win, mask.astype(np.float32))
+                                   [: s.n_pos[0], : s.n_pos[1]], atol=1e-5 * 2 * mask.sum() * channels)
+
+
+@pytest.mark.parametrize("channels,seed", [(1, 1), (3, 2), (3, 3)])
+def test_pick_draws_among_exactly_the_papers_candidates(channels, seed):
+    """The candidates within (1 + tolerance) of the best, by brute force, are the set
+    pick draws from: over many draws it returns each of them and nothing else."""
+    ex = correlated_colour((40, 40), seed) if channels == 3 else \
+        np.random.default_rng(seed).random((40, 40, 1), dtype=np.float32)
+    b, ov, tol = 8, 2, 0.2
+    s = BlockSearch(ex, (33, 33), b)
+    if channels == 3:
+        assert s.axes is not None and s.axes.shape[1] < 3  # the bound is on fewer channels
+    mask = l_mask(b, ov)
+    rng = np.random.default_rng(seed)
+    # A template from elsewhere: several blocks come within tolerance of the best.
+    win = correlated_colour((b, b), seed + 10) if channels == 3 else rng.random((b, b, 1), dtype=np.float32)
+    valid = rng.random(s.n_pos) < 0.8
+    brute = brute_ssd(ex, win, mask, s.n_pos)
+    brute[~valid] = np.inf
+    best = brute.min()
+    margin = 1e-9
+    want = set(np.flatnonzero(brute.ravel() <= best * (1 + tol) + margin).tolist())
+    assert 1 < len(want) < brute.size // 4
+    got, bests = set(), set()
+    draws = np.random.default_rng(0)
+    for _ in range(30 * len(want)):  # misses one of n with probability < n exp(-30)
+        idx, b_, k = s.pick(win, mask, tol, margin, draws, valid)
+        got.add(idx)
+        bests.add(round(b_, 9))
+        assert k == len(want)
+    assert got == want
+    assert bests == {round(best, 9)}
+
+
+def test_pick_keeps_every_exact_match():
+    """A template cut from a periodic exemplar matches every period exactly: all of them
+    are candidates (the margin rule), whatever the DFT's rounding."""
+    rng = np.random.default_rng(5)
+    tile = rng.random((6, 6, 3), dtype=np.float32)
+    ex = np.tile(tile, (7, 7, 1))  # 42 x 42, period 6
+    b = 10
+    s = BlockSearch(ex, (33, 33), b)
+    mask = l_mask(b, 3)
+    win = ex[4:14, 7:17].copy()
+    energy = 2.0 * float((win[mask] ** 2).sum())
+    _, best, k = s.pick(win, mask, 0.0, core._SSD_REL_EPS * energy, rng)
+    assert best == 0.0
+    ys, xs = np.arange(4 % 6, 33, 6), np.arange(7 % 6, 33, 6)
+    assert k == len(ys) * len(xs)
+
+
+def test_coarse_pick_finds_an_exact_continuation():
+    """On a smooth exemplar the coarse level ranks the template's own source first."""
+    rng = np.random.default_rng(6)
+    ex = np.clip(np.cumsum(np.cumsum(rng.standard_normal((96, 96, 3)), 0), 1) / 60 + 0.5, 0, 1)
+    ex = np.ascontiguousarray(ex, np.float32)
+    b = 16
+    s = BlockSearch(ex, (81, 81), b)
+    mask = l_mask(b, 3)
+    win = ex[37:53, 22:38].copy()
+    energy = 2.0 * float((win[mask] ** 2).sum())
+    idx, best, k = s.pick_coarse(win, mask, 0.0, core._SSD_REL_EPS * energy, rng)
+    assert best == 0.0 and divmod(idx, 81) == (37, 22)
+
+
+@pytest.mark.parametrize("kw", [dict(size=90), dict(size=96, tileable=True),
+                                dict(size=80, exemplar_tileable=True, block=12, overlap=4)])
+def test_same_bytes_as_the_former_search(kw, monkeypatch):
+    ex = correlated_colour((48, 48), 7)
+    out = {}
+    for mode in ("dft", "matchtemplate"):
+        monkeypatch.setattr(core, "BLOCK_SEARCH", mode)
+        r = quilt(ex, kw["size"], seed=3, **{k: v for k, v in kw.items() if k != "size"})
+        out[mode] = hashlib.sha1(np.asarray(r.image).tobytes() + np.asarray(r.source).tobytes()).hexdigest()
+    assert out["dft"] == out["matchtemplate"]
