@@ -11,6 +11,8 @@ in a fresh subprocess per run (so peak RSS is the run's own):
   spectrum, the tolerance rule applied exactly behind a colour lower bound,
   :mod:`synth.methods.quilting.search`); ``quilting-exhaustive``: the former
   search (``cv2.matchTemplate`` of the whole template per block; the former bytes);
+  ``quilting-exact``: the default without its coarse level for exemplars of
+  768 px and more (the exact rule everywhere);
 * ``pixel-fast`` with its defaults;
 * ``texture-synthesis``: the Rust peer 0.8.3, defaults (``--tiling`` when tileable).
 
@@ -27,7 +29,8 @@ wrap corner) to look at.
 Exemplars (tests and benchmarks only; none is bundled): 400 px crops of
 scikit-image's CC0 ``gravel``, ``grass`` and ``brick`` photos (grey), and
 ../shared/materials ``concrete`` and ``brick_red`` colour maps (512 px; those
-rows are skipped when ../shared is absent).
+rows are skipped when ../shared is absent), and ``concrete1024u``, the concrete
+map upscaled 2x (Lanczos) as a 1024 px exemplar.
 
 Usage: ``python benchmarks/bench_production.py [--quick] [--no-peer] [--methods a,b] [--figure]``.
 ``--quick``: 256 px crops to 512 and 768 tileable (a few minutes with the
@@ -55,11 +58,11 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_scale import _rss_mb  # noqa: E402 (one RSS reader for the fresh-process benchmarks)
 MATERIALS = ROOT.parent / "shared" / "materials"
 OUT = ROOT / "benchmarks" / "results"
-METHODS = ("graphcut", "graphcut-exhaustive", "quilting", "quilting-exhaustive", "pixel-fast",
+METHODS = ("graphcut", "graphcut-exhaustive", "quilting", "quilting-exact", "quilting-exhaustive", "pixel-fast",
            "texture-synthesis")
 
 FULL = [("gravel400", 1024, False), ("grass400", 1024, False), ("brick400", 2048, True),
-        ("concrete512c", 1024, False), ("brick_red512c", 2048, True)]
+        ("concrete512c", 1024, False), ("brick_red512c", 2048, True), ("concrete1024u", 2048, True)]
 QUICK = [("gravel256", 512, False), ("brick256", 768, True)]
 
 
@@ -69,7 +72,14 @@ def exemplar(name: str) -> np.ndarray:
     from texsynth.io import read_rgb
 
     side = int("".join(ch for ch in name if ch.isdigit()))
-    base = name.rstrip("c").rstrip("0123456789")
+    base = name.rstrip("cu").rstrip("0123456789")
+    if name.endswith("u"):
+        # A 1024 px exemplar: the 512 px colour map upscaled 2x (Lanczos), the
+        # same material at twice the texel density (no 1024 px map is shared).
+        import cv2
+
+        img = read_rgb(MATERIALS / base / "color.png")[:side // 2, :side // 2]
+        return np.ascontiguousarray(np.clip(cv2.resize(img, (side, side), interpolation=cv2.INTER_LANCZOS4), 0, 1))
     if name.endswith("c"):
         img = read_rgb(MATERIALS / base / "color.png")
     else:
@@ -78,7 +88,7 @@ def exemplar(name: str) -> np.ndarray:
 
 
 def available(name: str) -> bool:
-    return not name.endswith("c") or (MATERIALS / name.rstrip("c").rstrip("0123456789") / "color.png").is_file()
+    return not name.endswith(("c", "u")) or (MATERIALS / name.rstrip("cu").rstrip("0123456789") / "color.png").is_file()
 
 
 def quarter(a):
@@ -132,6 +142,9 @@ def worker(spec: dict) -> None:
     if method == "texture-synthesis":
         print(json.dumps(peer_case(spec)))
         return
+    if method == "quilting-exact":  # the exact rule at every exemplar size (no coarse level)
+        quilting.COARSE_SIDE = 1 << 30
+        method = "quilting"
     if method.endswith("-exhaustive"):  # the former search: no coarse level for any exemplar
         wholepatch.COARSE_SIDE = 1 << 30
         quilting.BLOCK_SEARCH = "matchtemplate"

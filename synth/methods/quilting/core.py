@@ -40,6 +40,12 @@ _SSD_REL_EPS = 64 * float(np.finfo(np.float32).eps)
 #: ``benchmarks/bench_production.py``'s before/after.
 BLOCK_SEARCH = "dft"
 
+#: Exemplars with at least this many block positions along each axis search a
+#: coarse level first (:meth:`~synth.methods.quilting.search.BlockSearch.pick_coarse`):
+#: the full search's cost grows with the exemplar's area (a 1024 px exemplar
+#: was slower than the peer). Smaller exemplars get the exact rule.
+COARSE_SIDE = 768
+
 
 def _positions(extent: int, block: int, step: int, tileable: bool, name: str) -> list[int]:
     """Block origins along one axis, and the canvas extent they cover."""
@@ -179,6 +185,7 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
         n_pos = (eh - block + 1, ew - block + 1)
 
     search = BlockSearch(ex_pad, n_pos, block)
+    coarse = min(n_pos) >= COARSE_SIDE and valid_pos is None
     ex_sq = None if BLOCK_SEARCH == "dft" else np.ascontiguousarray((ex_pad * ex_pad).sum(axis=-1))
     out = np.zeros((Hc, Wc, C), np.float32)
     src = np.zeros((Hc, Wc, 2), np.int32)
@@ -217,7 +224,10 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
             if mask.any() and guide is None and not wrap_block and BLOCK_SEARCH == "dft":
                 # The same rule as _pick, on exact errors, without a full error map.
                 energy = 2.0 * float((cur * cur)[mask].sum())
-                idx, best, k = search.pick(cur, mask, tolerance, _SSD_REL_EPS * energy, rng, valid_pos)
+                if coarse:
+                    idx, best, k = search.pick_coarse(cur, mask, tolerance, _SSD_REL_EPS * energy, rng)
+                else:
+                    idx, best, k = search.pick(cur, mask, tolerance, _SSD_REL_EPS * energy, rng, valid_pos)
             else:
                 if mask.any() and BLOCK_SEARCH != "dft":
                     err = _overlap_ssd(ex_pad, ex_sq, cur, mask.astype(np.float32), n_pos)

@@ -156,7 +156,8 @@ class BlockSearch:
         # one or two channels), the full error where it passes.
         rot = self._bound_channels(window).astype(np.float32)
         lb = self._gather_ssd(flat_rot, idx, rot, mask, np.float32)
-        lb -= _DFT_REL * (lb.max() + 1.0)  # float32 rounding of the gather
+        my, mx = np.nonzero(mask)
+        lb -= _DFT_REL * (2.0 * float(np.square(rot[my, mx], dtype=np.float64).sum()) + lb.max())  # float32 rounding
         upper = float(self.exact(idx[[int(np.argmin(lb))]], window, mask)[0])
         idx = idx[lb <= upper * (1.0 + tolerance) + margin]
         err = self.exact(idx, window, mask)
