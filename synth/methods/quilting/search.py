@@ -110,6 +110,8 @@ class BlockSearch:
             self.axes = None
         self._bound_energy: OrderedDict[bytes, np.ndarray] = OrderedDict()
         self._coarse = None
+        self._energy_max: dict[int, float] = {}
+        self._invalid = None
         self._flat = np.ascontiguousarray(ex_pad).reshape(h * w, C)
 
     def _bound_channels(self, a: np.ndarray) -> np.ndarray:
@@ -194,8 +196,9 @@ class BlockSearch:
             spec = self._bound_sq if bound else self.sq_spectrum
             e = self._correlate([(mask.astype(np.float32), spec)]).copy()
             cache[key] = e
+            self._energy_max[id(e)] = float(e.max())
             if len(cache) > ENERGY_CACHE:
-                cache.popitem(last=False)
+                del self._energy_max[id(cache.popitem(last=False)[1])]
         else:
             cache.move_to_end(key)
         return e
@@ -229,19 +232,23 @@ class BlockSearch:
         The random draw is the one :func:`synth.methods.quilting.core._pick` makes.
         """
         mask = np.asarray(mask, bool)
-        if self.axes is None:
-            lb = self.ssd(window, mask)
-            scale = float(np.einsum("pc,pc->", window[mask], window[mask], dtype=np.float64))
-            scale += float(self.energy(mask).max())
-        else:
-            rot = window @ self.axes
-            lb = self._ssd(rot, mask, self._bound_spectra, True)
-            scale = float(np.einsum("pc,pc->", rot[mask], rot[mask], dtype=np.float64))
-            scale += float(self.energy(mask, True).max())
-        lb -= _DFT_REL * scale
+        bound = self.axes is not None
+        win = window @ self.axes if bound else window
+        mw = (win * mask[..., None]).astype(np.float32)
+        const = float((mw.astype(np.float64) * win).sum())
+        lb = self._correlate((mw[..., c], spec) for c, spec in
+                             enumerate(self._bound_spectra if bound else self.spectra))
+        energy = self.energy(mask, bound)
+        # In float32, in place (an exemplar-sized map per block): its rounding is
+        # far below the margin taken off, which keeps it a lower bound.
+        lb *= np.float32(-2.0)
+        lb += np.float32(const - _DFT_REL * (const + self._energy_max[id(energy)]))
+        lb += energy
         flat = lb.ravel()
         if valid is not None:
-            flat[~np.asarray(valid, bool).ravel()] = np.inf
+            if self._invalid is None or self._invalid[0] is not valid:
+                self._invalid = (valid, np.flatnonzero(~np.asarray(valid, bool).ravel()))
+            flat[self._invalid[1]] = np.inf
         first = int(np.argmin(flat))
         upper = float(self.exact(np.array([first]), window, mask)[0])
         passed = np.flatnonzero(flat <= upper * (1.0 + tolerance) + margin)
