@@ -262,6 +262,7 @@ def main(argv=None) -> int:
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--cases", default=None, help="comma-separated exemplar names to keep")
     ap.add_argument("--resume", action="store_true", help="keep the rows of an earlier run's JSON")
+    ap.add_argument("--json", type=Path, default=None, help="JSON path (default: benchmarks/results/production[_quick].json)")
     ap.add_argument("--figure", action="store_true", help="only write docs/speed.png from a full run's outputs")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
@@ -276,7 +277,7 @@ def main(argv=None) -> int:
              and (a.cases is None or c[0] in a.cases.split(","))]
     rows = []
     OUT.mkdir(parents=True, exist_ok=True)
-    path = OUT / ("production_quick.json" if a.quick else "production.json")
+    path = a.json or OUT / ("production_quick.json" if a.quick else "production.json")
     if a.resume and path.is_file():
         rows = [r for r in json.loads(path.read_text())["rows"] if "error" not in r]
     done = {(r["exemplar"], r["size"], r["tileable"], r["method"]) for r in rows}
@@ -290,7 +291,7 @@ def main(argv=None) -> int:
                   file=sys.stderr, flush=True)
             path.write_text(json.dumps({"quick": a.quick, "rows": rows}, indent=1))
     print(table(rows))
-    print(f"wrote {path.relative_to(ROOT)}")
+    print(f"wrote {path}")
     return 0
 
 
