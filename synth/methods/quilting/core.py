@@ -391,6 +391,16 @@ def quilt(
         non-finite tolerance, tileable output too small for the block), or too much
         memory needed.
 
+    Notes
+    -----
+    The block search (:mod:`synth.methods.quilting.search`) correlates each
+    block's overlap with the exemplar by DFT on its cached spectrum and applies
+    the tolerance rule to exact errors. An exemplar with ``COARSE_SIDE`` (768)
+    or more block positions along each axis is searched on a half-resolution
+    level first, and the rule draws among the blocks around its 128 best
+    matches: an approximation (the best block may be missed) that keeps the
+    cost per block from growing with the exemplar's area.
+
     References
     ----------
     Efros, Freeman. Image Quilting for Texture Synthesis and Transfer.
