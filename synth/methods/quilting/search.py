@@ -244,14 +244,14 @@ class BlockSearch:
         lb *= np.float32(-2.0)
         lb += np.float32(const - _DFT_REL * (const + self._energy_max[id(energy)]))
         lb += energy
-        flat = lb.ravel()
+        # lb is a view of the DFT's output (not copied); its flat indices are row-major.
         if valid is not None:
             if self._invalid is None or self._invalid[0] is not valid:
-                self._invalid = (valid, np.flatnonzero(~np.asarray(valid, bool).ravel()))
-            flat[self._invalid[1]] = np.inf
-        first = int(np.argmin(flat))
+                self._invalid = (valid, ~np.asarray(valid, bool))
+            lb[self._invalid[1]] = np.inf
+        first = int(np.argmin(lb))
         upper = float(self.exact(np.array([first]), window, mask)[0])
-        passed = np.flatnonzero(flat <= upper * (1.0 + tolerance) + margin)
+        passed = np.flatnonzero(lb <= upper * (1.0 + tolerance) + margin)
         if passed.size > EXACT_CAP:  # the bound prunes too little: every channel, by DFT
             err = self.ssd(window, mask).ravel()
             if valid is not None:
