@@ -11,8 +11,8 @@ in a fresh subprocess per run (so peak RSS is the run's own):
   spectrum, the tolerance rule applied exactly behind a colour lower bound,
   :mod:`synth.methods.quilting.search`); ``quilting-exhaustive``: the former
   search (``cv2.matchTemplate`` of the whole template per block; the former bytes);
-  ``quilting-exact``: the default without its coarse level for exemplars of
-  768 px and more (the exact rule everywhere);
+  ``quilting-coarse``: with the coarse level for exemplars of 768+ block
+  positions (``COARSE_SIDE = 768``; off by default);
 * ``pixel-fast`` with its defaults;
 * ``texture-synthesis``: the Rust peer 0.8.3, defaults (``--tiling`` when tileable).
 
@@ -58,7 +58,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_scale import _rss_mb  # noqa: E402 (one RSS reader for the fresh-process benchmarks)
 MATERIALS = ROOT.parent / "shared" / "materials"
 OUT = ROOT / "benchmarks" / "results"
-METHODS = ("graphcut", "graphcut-exhaustive", "quilting", "quilting-exact", "quilting-exhaustive", "pixel-fast",
+METHODS = ("graphcut", "graphcut-exhaustive", "quilting", "quilting-coarse", "quilting-exhaustive", "pixel-fast",
            "texture-synthesis")
 
 FULL = [("gravel400", 1024, False), ("grass400", 1024, False), ("brick400", 2048, True),
@@ -142,8 +142,8 @@ def worker(spec: dict) -> None:
     if method == "texture-synthesis":
         print(json.dumps(peer_case(spec)))
         return
-    if method == "quilting-exact":  # the exact rule at every exemplar size (no coarse level)
-        quilting.COARSE_SIDE = 1 << 30
+    if method == "quilting-coarse":  # the coarse level for large exemplars (off by default)
+        quilting.COARSE_SIDE = 768
         method = "quilting"
     if method.endswith("-exhaustive"):  # the former search: no coarse level for any exemplar
         wholepatch.COARSE_SIDE = 1 << 30

@@ -40,11 +40,12 @@ _SSD_REL_EPS = 64 * float(np.finfo(np.float32).eps)
 #: ``benchmarks/bench_production.py``'s before/after.
 BLOCK_SEARCH = "dft"
 
-#: Exemplars with at least this many block positions along each axis search a
-#: coarse level first (:meth:`~synth.methods.quilting.search.BlockSearch.pick_coarse`):
-#: the full search's cost grows with the exemplar's area (a 1024 px exemplar
-#: was slower than the peer). Smaller exemplars get the exact rule.
-COARSE_SIDE = 768
+#: Exemplars with at least this many block positions along each axis would search
+#: a coarse level first (:meth:`~synth.methods.quilting.search.BlockSearch.pick_coarse`).
+#: Off: on a 1024 px exemplar (concrete upscaled 2x -> 448) it was only 1.2-1.35x
+#: faster than the exact rule and its overlap error 12 % higher (cut cost 16 %),
+#: so every exemplar gets the exact rule.
+COARSE_SIDE = 1 << 30
 
 
 def _positions(extent: int, block: int, step: int, tileable: bool, name: str) -> list[int]:
@@ -395,11 +396,8 @@ def quilt(
     -----
     The block search (:mod:`synth.methods.quilting.search`) correlates each
     block's overlap with the exemplar by DFT on its cached spectrum and applies
-    the tolerance rule to exact errors. An exemplar with ``COARSE_SIDE`` (768)
-    or more block positions along each axis is searched on a half-resolution
-    level first, and the rule draws among the blocks around its 128 best
-    matches: an approximation (the best block may be missed) that keeps the
-    cost per block from growing with the exemplar's area.
+    the tolerance rule to exact errors, so its cost per block still grows with
+    the exemplar's area.
 
     References
     ----------

@@ -125,8 +125,10 @@ class BlockSearch:
         pixels); the cheapest coarse translations, each with the full-resolution
         translations within one pixel of it, get their exact error, and the
         paper's rule draws among those within ``1 + tolerance`` of the best of them.
-        An approximation of :meth:`pick` (the true best may be missed) for
-        exemplars too large for the full search.
+        An approximation of :meth:`pick` (the true best may be missed); quilting
+        uses it only with ``synth.methods.quilting.core.COARSE_SIDE`` lowered
+        (off by default: on a 1024 px exemplar it was 1.2-1.35x faster with a
+        12 % higher overlap error).
         """
         from texcore.resample import area_resize
 
