@@ -11,8 +11,12 @@ in a fresh subprocess per run (so peak RSS is the run's own):
   (:func:`synth.methods.graphcut.mincut.banded_min_cut`; off by default);
 * ``graphcut-exhaustive``: the same with the former exhaustive search (every
   translation correlated at full resolution; its bytes are the former default's);
-* ``quilting`` and ``quilting-exhaustive`` (the same since the coarse-to-fine
-  block search was tried and dropped, docs/speed.md; kept to compare a new search);
+* ``quilting``: the default block search (a DFT on the exemplar's cached
+  spectrum, the tolerance rule applied exactly behind a colour lower bound,
+  :mod:`synth.methods.quilting.search`); ``quilting-exhaustive``: the former
+  search (``cv2.matchTemplate`` of the whole template per block; the former bytes);
+  ``quilting-coarse``: with the coarse level for exemplars of 768+ block
+  positions (``COARSE_SIDE = 768``; off by default);
 * ``graphcut-noperiod``: the default with ``period=False`` (placements at any
   translation, as before the period was kept; the same bytes on exemplars
   without a lattice);
@@ -36,7 +40,8 @@ wrap corner) to look at.
 Exemplars (tests and benchmarks only; none is bundled): 400 px crops of
 scikit-image's CC0 ``gravel``, ``grass`` and ``brick`` photos (grey), and
 ../shared/materials ``concrete`` and ``brick_red`` colour maps (512 px; those
-rows are skipped when ../shared is absent).
+rows are skipped when ../shared is absent), and ``concrete1024u``, the concrete
+map upscaled 2x (Lanczos) as a 1024 px exemplar.
 
 Usage: ``python benchmarks/bench_production.py [--quick] [--no-peer] [--methods a,b] [--base DIR] [--figure]``.
 ``--quick``: 256 px crops to 512 and 768 tileable (a few minutes with the
@@ -65,13 +70,14 @@ from bench_scale import _rss_mb  # noqa: E402 (one RSS reader for the fresh-proc
 MATERIALS = ROOT.parent / "shared" / "materials"
 OUT = ROOT / "benchmarks" / "results"
 METHODS = ("graphcut-base", "graphcut", "graphcut-noperiod", "graphcut-band", "graphcut-exhaustive", "quilting",
-           "quilting-exhaustive", "pixel-fast", "texture-synthesis")
-#: Methods run by default (``graphcut-base`` needs ``--base``; ``graphcut-band`` is opt-in).
+           "quilting-coarse", "quilting-exhaustive", "pixel-fast", "texture-synthesis")
+#: Methods run by default (``graphcut-base`` needs ``--base``; ``graphcut-band`` and ``quilting-coarse`` are opt-in).
 DEFAULT_METHODS = ("graphcut", "graphcut-noperiod", "graphcut-exhaustive", "quilting", "quilting-exhaustive",
                    "pixel-fast", "texture-synthesis")
 
 FULL = [("gravel400", 1024, False), ("grass400", 1024, False), ("brick400", 2048, True),
-        ("concrete512c", 1024, False), ("brick_red512c", 2048, True), ("stone_blocks256c", 1024, True)]
+        ("concrete512c", 1024, False), ("brick_red512c", 2048, True), ("stone_blocks256c", 1024, True),
+        ("concrete1024u", 2048, True)]
 QUICK = [("gravel256", 512, False), ("brick256", 768, True), ("brick_red256c", 768, True)]
 
 
@@ -81,7 +87,14 @@ def exemplar(name: str) -> np.ndarray:
     from texsynth.io import read_rgb
 
     side = int("".join(ch for ch in name if ch.isdigit()))
-    base = name.rstrip("c").rstrip("0123456789")
+    base = name.rstrip("cu").rstrip("0123456789")
+    if name.endswith("u"):
+        # A 1024 px exemplar: the 512 px colour map upscaled 2x (Lanczos), the
+        # same material at twice the texel density (no 1024 px map is shared).
+        import cv2
+
+        img = read_rgb(MATERIALS / base / "color.png")[:side // 2, :side // 2]
+        return np.ascontiguousarray(np.clip(cv2.resize(img, (side, side), interpolation=cv2.INTER_LANCZOS4), 0, 1))
     if name.endswith("c"):
         img = read_rgb(MATERIALS / base / "color.png")
     else:
@@ -90,7 +103,7 @@ def exemplar(name: str) -> np.ndarray:
 
 
 def available(name: str) -> bool:
-    return not name.endswith("c") or (MATERIALS / name.rstrip("c").rstrip("0123456789") / "color.png").is_file()
+    return not name.endswith(("c", "u")) or (MATERIALS / name.rstrip("cu").rstrip("0123456789") / "color.png").is_file()
 
 
 def quarter(a):
@@ -167,9 +180,12 @@ def worker(spec: dict) -> None:
 
         gc_core.BAND_MIN_NODES, gc_core.BAND_COVERED = 16384, False
         method = "graphcut"
+    elif method == "quilting-coarse":  # the coarse level for large exemplars (off by default)
+        quilting.COARSE_SIDE = 768
+        method = "quilting"
     if method.endswith("-exhaustive"):  # the former search: no coarse level for any exemplar
         wholepatch.COARSE_SIDE = 1 << 30
-        quilting.COARSE_SIDE = 1 << 30  # a search a quilting trial may add
+        quilting.BLOCK_SEARCH = "matchtemplate"
         method = method[:-len("-exhaustive")]
     fn = {"graphcut": synth.graphcut, "quilting": synth.quilt, "pixel-fast": synth.pixel_fast}[method]
     ex = exemplar(spec["exemplar"])
@@ -337,7 +353,7 @@ def main(argv=None) -> int:
                   file=sys.stderr, flush=True)
             path.write_text(json.dumps({"quick": a.quick, "rows": rows}, indent=1))
     print(table(rows))
-    print(f"wrote {path.relative_to(ROOT)}")
+    print(f"wrote {path}")
     return 0
 
 

@@ -94,10 +94,11 @@ def test_claim_correlation_from_spectra_equals_padded_one():
 
 # ------------------------------------------------------------ the methods' fills
 def test_quilting_fill_from_spectra_makes_the_same_bytes(no_detector, monkeypatch):
+    # The cached-spectrum search (quilting.search) against the former per-block matchTemplate.
     img = _photo(96)
     hole = _blob((96, 96), 50, 44, 14)
     fast = synth.quilt(img, None, mask=hole, seed=3, block=16, blend="none")
-    monkeypatch.setattr(quilting_core, "FixedSpectra", lambda *a, **k: None)
+    monkeypatch.setattr(quilting_core, "BLOCK_SEARCH", "matchtemplate")
     slow = synth.quilt(img, None, mask=hole, seed=3, block=16, blend="none")
     assert fast.image.tobytes() == slow.image.tobytes()
     np.testing.assert_array_equal(fast.source, slow.source)

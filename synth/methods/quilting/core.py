@@ -22,7 +22,8 @@ from texcore.progress import progress_bar
 from ..._method import Job, Output, run_method
 from .masks import fit_block, hole_canvas, hole_cut, hole_positions
 from .boundary_cut import boundary_mask, strip_cut_costs
-from ...steps.placement import ExemplarGroups, FixedSpectra, block_origins, masked_ssd_sum
+from .search import BlockSearch
+from ...steps.placement import ExemplarGroups, block_origins, masked_ssd_sum
 from ...result import SynthesisResult
 from ...steps.seams import seam_costs_from_source
 from ...spec import QUILTING
@@ -32,6 +33,20 @@ __all__ = ["quilt"]
 # Relative rounding of cv2.matchTemplate's expanded-form SSD in float32 (measured
 # about 1e-7 of the summed energy, i.e. < 1 ulp); 64 ulps is a safe margin.
 _SSD_REL_EPS = 64 * float(np.finfo(np.float32).eps)
+
+#: The block search: ``"dft"`` (:mod:`synth.methods.quilting.search`, the
+#: default) or ``"matchtemplate"``, the former one (a ``cv2.matchTemplate`` of the
+#: whole template per block; same candidates up to float32 rounding), kept for
+#: ``benchmarks/bench_production.py``'s before/after.
+BLOCK_SEARCH = "dft"
+
+#: Exemplars with at least this many block positions along each axis would search
+#: a coarse level first (:meth:`~synth.methods.quilting.search.BlockSearch.pick_coarse`).
+#: Off: on a 1024 px exemplar (concrete upscaled 2x -> 448) it was only 1.2-1.35x
+#: faster than the exact rule and its overlap error 12 % higher (cut cost 16 %),
+#: so every exemplar gets the exact rule.
+COARSE_SIDE = 1 << 30
+
 
 def _positions(extent: int, block: int, step: int, tileable: bool, name: str) -> list[int]:
     """Block origins along one axis, and the canvas extent they cover."""
@@ -68,16 +83,6 @@ def _wrap_left_width(xs: list[int], block: int, Wc: int) -> int:
 def _overlap_ssd(ex_pad, ex_sq, template, mask, n_pos):
     """SSD of ``template`` over the masked pixels at each of the ``n_pos`` block positions."""
     return masked_ssd_sum(ex_pad, ex_sq, template, mask)[: n_pos[0], : n_pos[1]]
-
-
-def _spectral_ssd(spectra, template, mask, n_pos):
-    """:func:`_overlap_ssd` from the image's precomputed DFTs (the same sum, one inverse DFT)."""
-    mw = template * mask[..., None]
-    C = template.shape[-1]
-    const = float((mw.astype(np.float64) * template).sum())
-    ssd = spectra.correlate([(c, mw[..., c], -2.0) for c in range(C)] + [(C, mask)])[: n_pos[0], : n_pos[1]]
-    ssd += const
-    return np.maximum(ssd, 0.0, out=ssd)
 
 
 def block_sizes(job: Job, block, overlap, default_block: int) -> tuple[int, int]:
@@ -183,13 +188,9 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
         ex_pad = ex
         n_pos = (eh - block + 1, ew - block + 1)
 
-    ex_sq = np.ascontiguousarray((ex_pad * ex_pad).sum(axis=-1))
-    spectra = None
-    if known is not None and guide is None:
-        # A fill matches every block against the same image: its DFTs once
-        # (synth.steps.placement.FixedSpectra), not at each of the blocks.
-        spectra = FixedSpectra([np.ascontiguousarray(ex_pad[..., c]) for c in range(C)] + [ex_sq],
-                               (block, block))
+    search = BlockSearch(ex_pad, n_pos, block)
+    coarse = min(n_pos) >= COARSE_SIDE and valid_pos is None
+    ex_sq = None if BLOCK_SEARCH == "dft" else np.ascontiguousarray((ex_pad * ex_pad).sum(axis=-1))
     out = np.zeros((Hc, Wc, C), np.float32)
     src = np.zeros((Hc, Wc, 2), np.int32)
     filled = np.zeros((Hc, Wc), bool)
@@ -197,7 +198,7 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
         out, src, filled = hole_canvas(ex, known)
     ar = np.arange(block)
     n_y, n_x = len(ys), len(xs)
-    group_ok, box_ssd = None, {}
+    group_ok, box_search = None, {}
     if groups is not None:
         # Exemplars that hold a whole valid block.
         group_ok = [b[2] - b[0] >= block and b[3] - b[1] >= block
@@ -232,37 +233,45 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
             # Several exemplars: the block is drawn from one exemplar (its share's
             # deficit, ExemplarGroups.draw) and searched within its box only.
             g = None if groups is None else groups.draw(int((~mask).sum()), rng, group_ok)
-            src_pad, grid, at, vpos = ex_pad, n_pos, (0, 0), valid_pos
+            src_pad, grid, at, vpos, srch = ex_pad, n_pos, (0, 0), valid_pos, search
             if g is not None:
                 y0g, x0g, y1g, x1g = groups.boxes[g]
                 src_pad, at = ex_pad[y0g:y1g, x0g:x1g], (y0g, x0g)
                 grid = (y1g - y0g - block + 1, x1g - x0g - block + 1)
                 if valid_pos is not None:
                     vpos = valid_pos[y0g:y0g + grid[0], x0g:x0g + grid[1]]
-            if mask.any():
-                m32 = mask.astype(np.float32)
-                if g is not None:
-                    if g not in box_ssd:  # the box's DFTs, once
-                        box_ssd[g] = FixedSpectra([np.ascontiguousarray(src_pad[..., c]) for c in range(C)]
-                                                  + [np.ascontiguousarray(ex_sq[y0g:y1g, x0g:x1g])], (block, block))
-                    err = _spectral_ssd(box_ssd[g], cur, m32, grid)
-                elif spectra is None:
-                    err = _overlap_ssd(ex_pad, ex_sq, cur, m32, n_pos)
-                else:
-                    err = _spectral_ssd(spectra, cur, m32, n_pos)
-                energy = 2.0 * float((cur * cur)[mask].sum())
-            else:
-                err = np.zeros(grid, np.float32)
-                energy = 0.0
-            if guide is not None:
-                err, energy = guide(ex_pad, n_pos, win, mask, err, energy)
-            if vpos is not None:
-                err = np.where(vpos, err, np.inf)
+                if g not in box_search:  # the box's spectra, once
+                    box_search[g] = BlockSearch(np.ascontiguousarray(src_pad), grid, block)
+                srch = box_search[g]
             wrap_block = tileable and (widths["right"] > 0 or widths["bottom"] > 0) and mask.any()
-            if wrap_block:
-                idx, best, k = _pick_wrap(err, src_pad, cur, widths, grid, block)
+            if mask.any() and guide is None and not wrap_block and BLOCK_SEARCH == "dft":
+                # The same rule as _pick, on exact errors, without a full error map.
+                energy = 2.0 * float((cur * cur)[mask].sum())
+                if coarse and g is None:
+                    idx, best, k = srch.pick_coarse(cur, mask, tolerance, _SSD_REL_EPS * energy, rng)
+                else:
+                    idx, best, k = srch.pick(cur, mask, tolerance, _SSD_REL_EPS * energy, rng, vpos)
             else:
-                idx, best, k = _pick(err, tolerance, energy, rng)
+                if mask.any() and BLOCK_SEARCH != "dft":
+                    err = _overlap_ssd(np.ascontiguousarray(src_pad),
+                                       np.ascontiguousarray(ex_sq[at[0]:at[0] + src_pad.shape[0],
+                                                                  at[1]:at[1] + src_pad.shape[1]]),
+                                       cur, mask.astype(np.float32), grid)
+                    energy = 2.0 * float((cur * cur)[mask].sum())
+                elif mask.any():
+                    err = srch.ssd(cur, mask)
+                    energy = 2.0 * float((cur * cur)[mask].sum())
+                else:
+                    err = np.zeros(grid, np.float32)
+                    energy = 0.0
+                if guide is not None:
+                    err, energy = guide(ex_pad, n_pos, win, mask, err, energy)
+                if vpos is not None:
+                    err = np.where(vpos, err, np.inf)
+                if wrap_block:
+                    idx, best, k = _pick_wrap(err, src_pad, cur, widths, grid, block)
+                else:
+                    idx, best, k = _pick(err, tolerance, energy, rng)
             idx = (idx // grid[1] + at[0]) * n_pos[1] + idx % grid[1] + at[1]
             sy, sx = divmod(idx, n_pos[1])
             patch = ex_pad[sy: sy + block, sx: sx + block]
@@ -420,6 +429,13 @@ def quilt(
         Bad image, size or parameters (block, overlap out of range, negative or
         non-finite tolerance, tileable output too small for the block), or too much
         memory needed.
+
+    Notes
+    -----
+    The block search (:mod:`synth.methods.quilting.search`) correlates each
+    block's overlap with the exemplar by DFT on its cached spectrum and applies
+    the tolerance rule to exact errors, so its cost per block still grows with
+    the exemplar's area.
 
     References
     ----------
