@@ -35,8 +35,10 @@ __all__ = ["pixel_fast"]
 #: The coarsest exemplar level keeps at least this many pixels per side, so the
 #: random initialisation has enough distinct neighbourhoods to organise.
 _MIN_COARSE_SIDE = 12
-#: Pixels scored per vectorised step; bounds the candidate-feature buffer.
-_CHUNK = 1 << 15
+#: Pixels scored per vectorised step; bounds the candidate-feature buffer (and so
+#: the peak memory: 1 << 15 held 380 B per output pixel at 1024, 1 << 12 230, at
+#: the same speed).
+_CHUNK = 1 << 12
 #: Pixels whose candidates are scored at once within a chunk (see ``_chunk_best``).
 _ROWS = 1 << 12
 #: Fewest pixels of a sub-pass worth splitting over threads.
