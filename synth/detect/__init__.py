@@ -263,10 +263,11 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
     # from (its bounding box), not the whole exemplar. Efros-Leung with a
     # window k only has the (h - k + 1) x (w - k + 1) centres away from the
     # border to copy from, so complete lock-in covers just that region.
-    ys, xs = src[..., 0][labels > 0], src[..., 1][labels > 0]
-    if ex_tileable or ys.size == 0:
+    copied = None if sizes[0] == 0 else labels > 0  # None: every pixel is copied
+    if ex_tileable:
         region = (h, w)
     else:
+        ys, xs = (src[..., 0], src[..., 1]) if copied is None else (src[..., 0][copied], src[..., 1][copied])
         region = (int(ys.max()) - int(ys.min()) + 1, int(xs.max()) - int(xs.min()) + 1)
     reachable = region[0] * region[1]
     verbatim = largest / float(max(1, min(n_valid, reachable)))
@@ -275,16 +276,21 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
     # for a brick wall, a sixteenth for a photo, never for noise.
     large_min = max(MIN_COPY_PIXELS, large_share * h * w)
     is_large = comp >= large_min
-    in_large = is_large[labels]
-    ex_idx = (src[..., 0].astype(np.int64) % h) * w + (src[..., 1].astype(np.int64) % w)
-    uses = np.bincount(ex_idx[in_large], minlength=h * w)
-    repeated = in_large & (uses[ex_idx] >= 2)
+    # Exemplar pixel index of each source (int32 where it fits: half the memory traffic).
+    dt = (np.int32 if h * w < 2**31 and np.issubdtype(src.dtype, np.signedinteger) and src.dtype.itemsize <= 4
+          else np.int64)
+    ex_idx = (src[..., 0].astype(dt, copy=False) % h) * w + (src[..., 1].astype(dt, copy=False) % w)
+    repeated = 0
+    if is_large.any():  # else no pixel lies in a large copy
+        large_idx = ex_idx[is_large[labels]]
+        uses = np.bincount(large_idx, minlength=h * w)
+        repeated = int(np.count_nonzero(uses[large_idx] >= 2))
     used = np.zeros(h * w, bool)
-    used[ex_idx[labels > 0]] = True
+    used[ex_idx if copied is None else ex_idx[copied]] = True
     return {
         "largest_copy": largest,
         "verbatim_share": min(1.0, float(verbatim)) if largest >= MIN_COPY_PIXELS else 0.0,
-        "repeated_share": float(repeated.sum()) / n_valid,
+        "repeated_share": float(repeated) / n_valid,
         "large_copies": int(is_large.sum()),
         "large_copy_share": float(large_share),
         "coverage": float(used.mean()),

@@ -216,7 +216,8 @@ def exemplar_structure(ex: np.ndarray, *, largest_only: bool = False) -> dict:
         ``"random_pairs"`` (the full-resolution random-pair distance,
         ``sqrt(2)`` times it). ``heldout`` is the worse split's held-out
         coarse patch distance (``heldout_tail`` its 90th percentile), ``content`` the
-        coarse contrast share.
+        coarse contrast share, ``db`` the coarse patches searched by the coherence (None with
+        ``largest_only``).
     """
     key = content_key(ex)
     if key in _CACHE:
@@ -273,7 +274,8 @@ def exemplar_structure(ex: np.ndarray, *, largest_only: bool = False) -> dict:
             "random_pairs": random_pairs,
             "contrast": coarse_sd,
             "content": coarse_sd / sd if sd > 0 else 0.0,
-            "db": _describe(box, s, p, *db_pos),
+            # The coherence database: only the structure scores read it, not the recognisability.
+            "db": None if largest_only else _describe(box, s, p, *db_pos),
         }
     if largest_only and fitting:
         return _CACHE.put(part_key, info)

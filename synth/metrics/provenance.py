@@ -69,7 +69,8 @@ def copy_components(source, exemplar_shape, *, exemplar_tileable: bool = False,
     # One integer key per offset; invalid pixels get a key no offset can have.
     # Computed a band of rows at a time (synth.steps.bands): only the key and the
     # labels are full size, not the int64 coordinates and offsets.
-    key = np.empty((H, W), np.int64)
+    # int32 keys where every key fits (labelling them takes about half the time of int64 keys).
+    key = np.empty((H, W), np.int32 if (2 * h + H + 1) * 2 * span < 2**31 else np.int64)
     for y0, y1 in row_bands(H, W):
         off = _offsets(src, y0, y1, (h, w), exemplar_tileable)
         ok = _valid_source(src[y0:y1], (h, w))

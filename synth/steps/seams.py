@@ -59,16 +59,22 @@ def copy_breaks(source: np.ndarray, *, tileable: bool = False) -> np.ndarray:
     >>> copy_breaks(src)[..., 0].astype(int).tolist()
     [[0, 1, 0, 0], [0, 1, 0, 0]]
     """
-    src = np.asarray(source).astype(np.int64)
+    src = np.asarray(source)
+    if not np.issubdtype(src.dtype, np.signedinteger) or src.dtype.itemsize < 4:
+        src = src.astype(np.int64)
     out = np.zeros(src.shape[:2] + (2,), bool)
-    for axis, (dy, dx) in enumerate(_DIRS):
-        t = np.roll(src, shift=(-dy, -dx), axis=(0, 1))  # the neighbour's source
-        out[..., axis] = (t[..., 0] - src[..., 0] != dy) | (t[..., 1] - src[..., 1] != dx)
-        if not tileable:
-            if axis == 0:
-                out[:, -1, 0] = False
-            else:
-                out[-1, :, 1] = False
+    # Each neighbour is a shifted slice (no rolled copy of the map): the right
+    # neighbour of column j is column j + 1, the wrap edge column 0.
+    y, x = src[..., 0], src[..., 1]
+    right = out[:, :-1, 0]
+    np.not_equal(y[:, 1:], y[:, :-1], out=right)
+    right |= (x[:, 1:] - x[:, :-1]) != 1
+    down = out[:-1, :, 1]
+    np.not_equal(x[1:], x[:-1], out=down)
+    down |= (y[1:] - y[:-1]) != 1
+    if tileable:
+        out[:, -1, 0] = (y[:, 0] != y[:, -1]) | (x[:, 0] - x[:, -1] != 1)
+        out[-1, :, 1] = (x[0] != x[-1]) | (y[0] - y[-1] != 1)
     return out
 
 
@@ -152,14 +158,21 @@ def seam_costs_from_source(
                              f"and exemplar channels {ex.shape[2]}")
     out = np.zeros((H, W, 2), np.float32)
     breaks = copy_breaks(src, tileable=tileable)
-    # Bands of rows keep the temporaries (four exemplar lookups, their steps,
-    # int64 coordinates: ~130 B per pixel) bounded at any output size.
+    # Only the seam edges are costed (every other edge costs 0 by definition): a
+    # few percent of the edges for a patch method, so the lookups shrink with
+    # them. Bands of rows keep the temporaries (the break positions, four
+    # exemplar lookups, int64 coordinates) bounded at any output size.
     band = max(1, _BAND_PIXELS // max(W, 1))
     for axis, (dy, dx) in enumerate(_DIRS):
         for r0 in range(0, H, band):
-            rows = np.arange(r0, min(r0 + band, H))
-            s = src[rows].astype(np.int64)
-            t = np.roll(src[(rows + dy) % H], -dx, axis=1).astype(np.int64)  # neighbour's source
+            r1 = min(r0 + band, H)
+            ry, cx = np.nonzero(breaks[r0:r1, :, axis])
+            if ry.size == 0:
+                continue
+            ry += r0
+            ty, tx = (ry + dy) % H, (cx + dx) % W  # the neighbour t of each seam pixel s
+            s = src[ry, cx].astype(np.int64)
+            t = src[ty, tx].astype(np.int64)  # neighbour's source
             # A(s), B(t) are the output values; A(t) = ex[s + d], B(s) = ex[t - d].
             a_s = _lookup(ex, s[..., 0], s[..., 1], exemplar_tileable)
             b_t = _lookup(ex, t[..., 0], t[..., 1], exemplar_tileable)
@@ -168,9 +181,8 @@ def seam_costs_from_source(
             if img is None:
                 cost = np.linalg.norm(a_s - b_s, axis=-1) + np.linalg.norm(a_t - b_t, axis=-1)
             else:
-                step = np.roll(img[(rows + dy) % H], -dx, axis=1) - img[rows]  # O(t) - O(s)
+                step = img[ty, tx] - img[ry, cx]  # O(t) - O(s)
                 cost = (np.linalg.norm(step - (a_t - a_s), axis=-1)
                         + np.linalg.norm(step - (b_t - b_s), axis=-1))
-            cost[~breaks[rows, :, axis]] = 0.0
-            out[rows, :, axis] = cost
+            out[ry, cx, axis] = cost
     return out
