@@ -9,12 +9,19 @@ correlation width; the labels themselves are the copy scores'), and so is the st
 score's (:mod:`synth.detect.staircases`) twice: against the pebbles exemplar, whose edges are not
 straight, so only the exemplar is read (``stairs s``), and against a 128 px checkerboard, whose
 edges are, so the output's windows are read too (``stairs full s``, its cost when it judges).
+Each synthesis starts with the detectors' exemplar caches empty, as a ``texsynth synth`` run
+does (``--warm`` keeps them from the warm-up run, as a sweep over one exemplar does). The
+share is given twice: of wall time (``share``, what a user waits) and of CPU time
+(``cpu share``: the process's CPU seconds, every thread; the detectors' own are measured
+by judging the result once more, caches emptied again), which a loaded machine
+disturbs less than the wall time.
 Prints a table and writes benchmarks/results/bench_detect.json.
 
 With ``--photo NAME`` the exemplar is a 512 px scikit-image photo (grass, gravel, brick), the
 production case, where the structure scores judge the output downscaled 4x.
 
     python benchmarks/bench_detect.py [--sizes 1024 2048] [--methods quilting graphcut pixel-fast] [--photo grass]
+                                      [--warm]
 """
 from __future__ import annotations
 
@@ -35,6 +42,14 @@ from synth.detect import pieces, staircases, structure  # noqa: E402
 from texsynth.bundled import load_sample  # noqa: E402
 
 
+def clear_caches() -> None:
+    """Empty the detectors' caches of exemplar work (a new process starts with them empty)."""
+    from synth.detect import _REFERENCE_CACHE
+
+    for cache in (_REFERENCE_CACHE, structure._CACHE, pieces._CACHE, staircases._CACHE):
+        cache.clear()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[1024, 2048],
@@ -45,6 +60,8 @@ def main(argv=None) -> int:
                     "(default: none, the 128 px pebbles)")
     ap.add_argument("--json", type=Path, default=ROOT / "benchmarks" / "results" / "bench_detect.json",
                     help="output JSON (default: %(default)s)")
+    ap.add_argument("--warm", action="store_true", help="keep the detectors' exemplar caches between runs "
+                    "(default: emptied before each synthesis, as in one texsynth synth run)")
     args = ap.parse_args(argv)
     if args.photo:
         import skimage.data
@@ -60,12 +77,23 @@ def main(argv=None) -> int:
     # One small run first, so that one-time imports (scikit-image's labelling, cv2) are not timed.
     synth.synthesize(ex, (160, 160), method="quilting", seed=0)
     print(f"{'method':11s} {'out':>5s} {'synthesis s':>11s} {'detect s':>9s} {'share':>6s} "
+          f"{'synth cpu s':>11s} {'detect cpu s':>12s} {'cpu share':>9s} "
           f"{'structure s':>11s} {'pieces s':>8s} {'stairs s':>8s} {'stairs full s':>13s}")
     for side in args.sizes:
         for method in args.methods:
+            if not args.warm:
+                clear_caches()
+            cpu = time.process_time()
             res = synth.synthesize(ex, (side, side), method=method, seed=0)
+            cpu = time.process_time() - cpu
             det = float(res.diagnostics["detect_seconds"])
             syn = float(res.elapsed) - det
+            if not args.warm:
+                clear_caches()
+            det_cpu = time.process_time()
+            detect.failure_scores(res, ex)
+            det_cpu = time.process_time() - det_cpu
+            syn_cpu = cpu - det_cpu
             out = np.asarray(res.image, np.float32)
             t = time.perf_counter()
             structure.structure_scores(out, ex)
@@ -83,14 +111,19 @@ def main(argv=None) -> int:
                 staircases.staircase_scores(out, e)
                 stairs.append(time.perf_counter() - t)
             rows.append({"method": method, "side": side, "synthesis_s": syn, "detect_s": det,
-                         "share": det / (syn + det), "structure_s": st, "pieces_s": pc,
+                         "share": det / (syn + det), "synthesis_cpu_s": syn_cpu, "detect_cpu_s": det_cpu,
+                         "cpu_share": det_cpu / cpu, "structure_s": st, "pieces_s": pc,
                          "staircases_s": stairs[0], "staircases_full_s": stairs[1]})
-            print(f"{method:11s} {side:5d} {syn:11.2f} {det:9.2f} {det / (syn + det):6.1%} {st:11.2f} "
-                  f"{pc:8.3f} {stairs[0]:8.3f} {stairs[1]:13.3f}")
+            print(f"{method:11s} {side:5d} {syn:11.2f} {det:9.2f} {det / (syn + det):6.1%} "
+                  f"{syn_cpu:11.2f} {det_cpu:12.2f} {det_cpu / cpu:9.1%} {st:11.2f} "
+                  f"{pc:8.3f} {stairs[0]:8.3f} {stairs[1]:13.3f}", flush=True)
     what = f"{args.photo} {n}x{n} (scikit-image, grey as RGB)" if args.photo else "128x128 RGB (pebbles, tiled)"
-    print(f"share = detect / (synthesis + detect); exemplar {what}; one run each, after a warm-up run")
+    caches = "kept from the warm-up run" if args.warm else "emptied before each synthesis"
+    print(f"share = detect / (synthesis + detect), of wall and of CPU time; exemplar {what}; one run each, "
+          f"after a warm-up run; detector caches {caches}")
     args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps({"exemplar": what, "rows": rows, "thresholds": detect.THRESHOLDS}, indent=2))
+    args.json.write_text(json.dumps({"exemplar": what, "warm": args.warm, "rows": rows,
+                                     "thresholds": detect.THRESHOLDS}, indent=2))
     print(f"wrote {args.json}")
     return 0
 
