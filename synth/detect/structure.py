@@ -81,6 +81,7 @@ import math
 
 import cv2
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 from texcore.cache import BoundedCache, content_key
 from texcore.resample import area_resize
@@ -182,6 +183,21 @@ def _describe(box: np.ndarray, s: int, p: int, ys, xs) -> np.ndarray:
     return box[rows, cols].reshape(len(ys), -1)
 
 
+def _describe_grid(box: np.ndarray, s: int, p: int) -> np.ndarray:
+    """``_describe`` at the capped strided grid of ``_positions(box.shape, s, p, cap=MAX_DATABASE)``.
+
+    The same rows, copied from a strided view of the patches instead of gathered
+    by index: about half the time of the gather for a database.
+    """
+    ny, nx = box.shape[0] - s * (p - 1), box.shape[1] - s * (p - 1)
+    if ny < 1 or nx < 1:
+        return np.zeros((0, p * p * box.shape[2]), box.dtype)
+    step = max(1, math.ceil(math.sqrt(ny * nx / MAX_DATABASE)))
+    span = s * (p - 1) + 1
+    view = sliding_window_view(box, (span, span), axis=(0, 1))[0:ny:step, 0:nx:step, :, ::s, ::s]
+    return np.ascontiguousarray(view.transpose(0, 1, 3, 4, 2)).reshape(-1, p * p * box.shape[2])
+
+
 def _patch_side(shape, s: int) -> int | None:
     """COARSE_PATCH, or less so that a patch fits each half of the exemplar; None if even 2 does not."""
     half = (shape[0] // 2, shape[1])
@@ -252,8 +268,7 @@ def exemplar_structure(ex: np.ndarray, *, largest_only: bool = False) -> dict:
                 a = box[:n] if axis == 0 else box[:, :n]
                 b = box[n:] if axis == 0 else box[:, n:]
                 qa, qb = (a, b) if half == 0 else (b, a)
-                dy, dx = _positions(qb.shape, s, p, cap=MAX_DATABASE)
-                d.append(nearest_rows(_describe(qa, s, p, qy, qx), _describe(qb, s, p, dy, dx)))
+                d.append(nearest_rows(_describe(qa, s, p, qy, qx), _describe_grid(qb, s, p)))
             if d:
                 d = np.concatenate(d)
                 held.append((float(d.mean()), float(np.percentile(d, 90))))
@@ -262,7 +277,6 @@ def exemplar_structure(ex: np.ndarray, *, largest_only: bool = False) -> dict:
         by, bx = by[rng.permutation(by.size)], bx[rng.permutation(bx.size)]
         if not measure:
             continue
-        db_pos = _positions(box.shape, s, p, cap=MAX_DATABASE)
         m = min(ay.size, by.size)
         diff = _describe(box, s, p, ay[:m], ax[:m]) - _describe(box, s, p, by[:m], bx[:m])
         random_pairs = float(np.sqrt((diff.astype(np.float64) ** 2).mean(axis=1)).mean()) if m else 0.0
@@ -275,7 +289,7 @@ def exemplar_structure(ex: np.ndarray, *, largest_only: bool = False) -> dict:
             "contrast": coarse_sd,
             "content": coarse_sd / sd if sd > 0 else 0.0,
             # The coherence database: only the structure scores read it, not the recognisability.
-            "db": None if largest_only else _describe(box, s, p, *db_pos),
+            "db": None if largest_only else _describe_grid(box, s, p),
         }
     if largest_only and fitting:
         return _CACHE.put(part_key, info)
@@ -416,10 +430,9 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
         win = box0[y0:y0 + h, x0:x0 + w]
         comp = np.zeros(0)
         if _patch_fits(win.shape, s, p):
-            wy, wx = _positions(win.shape, s, p, cap=MAX_DATABASE)
             ebox = _box(ex, s)
             ey, ex_ = _positions(ebox.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
-            comp = nearest_rows(_describe(ebox, s, p, ey, ex_), _describe(win, s, p, wy, wx))
+            comp = nearest_rows(_describe(ebox, s, p, ey, ex_), _describe_grid(win, s, p))
         c_mean = float(coh.mean()) / ref if coh.size else 0.0
         # A periodic exemplar's halves explain each other exactly (the floor holds): there
         # one phase break of a few pixels, a few percent of the patches, is no broken
