@@ -8,8 +8,12 @@ scores' ratios, which need no more (:mod:`synth.detect.structure`).
 """
 from __future__ import annotations
 
+from contextlib import nullcontext
+
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
+
+from texcore.blas import single_thread_blas
 
 __all__ = ["patch_view", "grid", "gather", "row_hash", "nearest_ssd", "nearest_rows"]
 
@@ -27,6 +31,16 @@ _QSUPER = 1 << 16
 
 # Database patches are cached across query blocks up to this many bytes.
 _DB_CACHE_BYTES = 256 << 20
+
+# Searches with fewer query rows than this run their products on one BLAS thread:
+# waking OpenBLAS's threads for a thin product costs more than the product (texcore.blas;
+# the detectors' 192-512-query searches took 5-8x the CPU time on two threads). The
+# results do not depend on it: each output element is computed by one thread either way.
+_THIN = 1024
+
+
+def _blas_for(rows: int):
+    return single_thread_blas() if rows < _THIN else nullcontext()
 
 
 def patch_view(img: np.ndarray, p: int, wrap: bool) -> np.ndarray:
@@ -76,6 +90,12 @@ def nearest_ssd(query_view, qy, qx, db_view, dy, dx) -> np.ndarray:
     best = np.full(nq, np.inf)
     if nq == 0 or nd == 0:
         return best
+    with _blas_for(nq):
+        return _nearest_ssd(query_view, qy, qx, db_view, dy, dx, best)
+
+
+def _nearest_ssd(query_view, qy, qx, db_view, dy, dx, best):
+    nq, nd = qy.size, dy.size
     # Centring on the database mean shrinks the norms and so the GEMM's rounding.
     step = max(1, nd // 4096)
     mu = gather(db_view, dy[::step], dx[::step]).mean(axis=0, dtype=np.float64).astype(np.float32)
@@ -154,6 +174,11 @@ def nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
     """
     if len(q) == 0 or len(db) == 0:
         return np.zeros(len(q))
+    with _blas_for(len(q)):
+        return _nearest_rows(q, db)
+
+
+def _nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
     mu = db.mean(axis=0)
     q, db = q - mu, db - mu
     dn = np.einsum("ij,ij->i", db, db)
