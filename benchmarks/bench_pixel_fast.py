@@ -41,6 +41,12 @@ also writes the before / after / peer picture strips of the structured cases
 (docs/pixel_fast_structured.png, docs/pixel_fast_smoke.png in the README).
 ``--quick`` runs tiny sizes as a smoke test; ``--only smoke`` (comma-separated
 names) runs just those rows of the main table and skips the other sections.
+``--goal`` measures issue 23's class-matched goal on every exemplar of the main table (smoke
+included, at their full sizes; with ``--quick``, the quick sizes): pixel-fast's class-matched
+coherence against the peer's, and each class's share (output over exemplar) of both, with a
+``goal`` column (matched coherence <= the peer's and ``shares`` ok); it skips the "before" runs
+and the other sections, and ``--peer-cache DIR`` keeps the peer's outputs between runs (keyed by
+the exemplar's bytes, the size and the seed).
 ``--smoke-seeds 4`` adds the smoke case at seeds 0-3, ours and the peer, with the
 coherence split by content class (orange, grey, faint fringe, white) and the
 content-matched coherence: the class errors weighted by the exemplar's class
@@ -225,10 +231,51 @@ def load(name: str, side: int) -> tuple[np.ndarray, str]:
     return quantize(img), note
 
 
-def peer_run(peer: str, ex: np.ndarray, side: int) -> tuple[float, np.ndarray]:
-    """The peer (texsynth.peer) with default settings: wall time and image."""
+def peer_run(peer: str, ex: np.ndarray, side: int, cache: str | None = None) -> tuple[float, np.ndarray]:
+    """The peer (texsynth.peer) with default settings: wall time and image.
+
+    With ``cache`` (a folder) the image and time are kept there under a hash of the
+    exemplar's bytes and the size, and read back on the next run: the peer is the
+    slowest part of a run, and its output does not depend on our code.
+    """
+    path = None
+    if cache:
+        import hashlib
+
+        key = hashlib.sha1(ex.tobytes() + repr((ex.shape, side, 0)).encode()).hexdigest()[:16]
+        path = Path(cache) / f"peer_{key}.npz"
+        if path.is_file():
+            z = np.load(path)
+            return float(z["elapsed"]), z["image"]
     res = run_peer(ex, (side, side), binary=peer)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(path, image=res.image, elapsed=res.elapsed)
     return res.elapsed, res.image
+
+
+def class_goal_table(rows: list[dict]) -> None:
+    """Issue 23's class-matched goal per exemplar: ours against the peer, and each class's share ratio."""
+    print("\n== class-matched goal (synth.metrics.class_matched_quality, k = 4): pixel-fast vs the peer ==")
+    print("share ratio = class's output share / exemplar share, ours | peer; '*' marks a class outside "
+          "1/1.5-1.5x while the peer's is within (a fail)")
+    print(f"{'exemplar':17s} {'size':>9s} {'matched':>8s} {'peer':>8s} {'ratio':>6s} | "
+          f"{'exemplar shares':27s} | {'share ratios ours | peer':49s} | goal")
+    for r in rows:
+        o, p = r["ours_classes"], r["peer_classes"]
+
+        def within(v):
+            return 1 / 1.5 <= v <= 1.5
+
+        ratios = "  ".join(f"{a:4.2f}|{b:4.2f}{'*' if within(b) and not within(a) else ' '}"
+                          for a, b in zip(o["share_ratio"], p["share_ratio"]))
+        shares = " ".join(f"{e:.3f}" for e in o["exemplar_shares"])
+        size = f"{r['exemplar_shape'][0]}->{r['output_side']}"
+        print(f"{r['exemplar']:17s} {size:>9s} {o['coherence_matched']:8.5f} {p['coherence_matched']:8.5f} "
+              f"{r['class_coherence_ratio']:6.2f} | {shares:27s} | {ratios:49s} | "
+              f"{'met' if r['class_goal'] else 'FAIL'}")
+    met = sum(r["class_goal"] for r in rows)
+    print(f"class-matched goal met on {met} of {len(rows)} exemplars")
 
 
 def timed(ex, side, **kw):
@@ -273,6 +320,11 @@ def main(argv=None) -> int:
                          "per content class (default: 0, off)")
     ap.add_argument("--only", default=None,
                     help="comma-separated exemplar names: just those main-table rows (default: all)")
+    ap.add_argument("--goal", action="store_true",
+                    help="issue 23's class-matched goal on every main-table exemplar (or --only's): "
+                         "no 'before' runs, no other sections (default: off)")
+    ap.add_argument("--peer-cache", default=None, metavar="DIR",
+                    help="keep the peer's outputs here and reuse them (default: none, always run)")
     args = ap.parse_args(argv)
     global SHARED
     shared = Path(args.shared)
@@ -282,7 +334,7 @@ def main(argv=None) -> int:
     scale_sides = (64, 128, 192) if args.quick else (256, 512, 1024)
     windows = (5, 7) if args.quick else (5, 7, 9)
     el_ex, el_out = (24, 32) if args.quick else (48, 64)
-    cases = MAIN_CASES[:2] + MAIN_CASES[6:7] if args.quick else MAIN_CASES
+    cases = MAIN_CASES[:2] + MAIN_CASES[6:7] if args.quick and not args.goal else MAIN_CASES
     if args.only:
         names = args.only.split(",")
         unknown = sorted(set(names) - {c[0] for c in MAIN_CASES})
@@ -316,34 +368,38 @@ def main(argv=None) -> int:
             continue
         if args.quick:
             ex, side = ex[:48, :48], 96
-        with previous_algorithm():
-            t_before, before = timed(ex, side, seed=0)
+        if args.goal:
+            t_before, before = float("nan"), None
+        else:
+            with previous_algorithm():
+                t_before, before = timed(ex, side, seed=0)
         t_ours, res = timed(ex, side, seed=0)
         size = f"{ex.shape[0]}->{side}"
         row = {"exemplar": name, "kind": kind, "source": note, "exemplar_shape": list(ex.shape),
                "output_side": side, "ours_s": t_ours, "before_s": t_before,
                "ours_coherence": coherence(res.image, ex),
                "ours_completeness": completeness(res.image, ex),
-               "before_coherence": coherence(before.image, ex),
-               "before_completeness": completeness(before.image, ex),
+               "before_coherence": float("nan") if before is None else coherence(before.image, ex),
+               "before_completeness": float("nan") if before is None else completeness(before.image, ex),
                "ours_classes": class_quality(res.image, ex),
                "ours_flags": res.flags, "ours_diagnostics": {
                    k: v for k, v in res.diagnostics.items() if k != "failure_scores"}}
         out = None
         if peer:
-            t_peer, out = peer_run(peer, ex, side)
+            t_peer, out = peer_run(peer, ex, side, args.peer_cache)
             row.update(peer_s=t_peer, peer_coherence=coherence(out, ex),
                        peer_completeness=completeness(out, ex), speed_ratio=t_peer / t_ours,
                        peer_classes=class_quality(out, ex))
             row["class_coherence_ratio"] = (row["ours_classes"]["coherence_matched"]
                                             / row["peer_classes"]["coherence_matched"])
             row["shares_ok"] = shares_ok(row["ours_classes"], row["peer_classes"])
+            row["class_goal"] = bool(row["class_coherence_ratio"] <= 1.0 and row["shares_ok"])
             row["coherence_ratio"] = row["ours_coherence"] / row["peer_coherence"]
             row["completeness_ratio"] = row["ours_completeness"] / row["peer_completeness"]
             row["no_worse_than_peer"] = bool(row["coherence_ratio"] <= 1.0
                                              and row["completeness_ratio"] <= 1.0)
         report["main"].append(row)
-        if name in FIGURE_CASES or name == "smoke":
+        if (name in FIGURE_CASES or name == "smoke") and before is not None:
             figures[name] = (ex, before.image, res.image, out)
         flags = ",".join(k for k, v in res.flags.items() if v) or "-"
         if peer:
@@ -366,7 +422,9 @@ def main(argv=None) -> int:
 
     if args.smoke_seeds > 0:
         smoke_by_seed(report, peer, args.smoke_seeds, 256 if args.quick else 1024)
-    if args.only:
+    if args.goal and peer:
+        class_goal_table(report["main"])
+    if args.only or args.goal:
         return _finish(report, args, peer)
     ex, _ = load("walnut", ex_side)
     print(f"\n== scaling with output area (walnut {ex_side}x{ex_side}, window 7) ==")
@@ -512,6 +570,7 @@ def _finish(report: dict, args, peer) -> int:
             "max_completeness_ratio": max(r["completeness_ratio"] for r in main_rows),
             "max_class_coherence_ratio": max(r["class_coherence_ratio"] for r in main_rows),
             "shares_not_ok": [r["exemplar"] for r in main_rows if not r["shares_ok"]],
+            "class_goal_not_met": [r["exemplar"] for r in main_rows if not r["class_goal"]],
             "worse_than_peer": worse,
         }
         sm = report["summary"]
