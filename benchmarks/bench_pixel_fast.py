@@ -247,11 +247,15 @@ def peer_run(peer: str, ex: np.ndarray, side: int, cache: str | None = None) -> 
         if path.is_file():
             z = np.load(path)
             return float(z["elapsed"]), z["image"]
-    res = run_peer(ex, (side, side), binary=peer)
+    res = run_peer(ex, (side, side), binary=peer, timeout=PEER_TIMEOUT)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         np.savez(path, image=res.image, elapsed=res.elapsed)
     return res.elapsed, res.image
+
+
+#: Seconds the peer may take for one output (its 1024 px rows take minutes on a loaded machine).
+PEER_TIMEOUT = 3600.0
 
 
 def class_goal_table(rows: list[dict]) -> None:
