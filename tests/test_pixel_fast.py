@@ -109,7 +109,8 @@ def _wrap_checks(img):
     return out
 
 
-@pytest.mark.parametrize("source", ["gravel", "shared"])
+# The ../shared case repeats the gravel check at a larger size: slow (CI's second step).
+@pytest.mark.parametrize("source", ["gravel", pytest.param("shared", marks=pytest.mark.slow)])
 def test_tileable_wrap_seam_looks_like_an_interior_line(source):
     # The issue's criterion: the wrap line's mean squared jump is no larger than
     # the 95th percentile of the interior lines' jumps. A wrap line that truly
@@ -326,6 +327,7 @@ def test_occurrence_penalty_is_flat_for_even_use_and_highest_where_overused():
     assert impl._occurrence_penalty(S, lev, 0.0) is None
 
 
+@pytest.mark.slow
 def test_new_algorithm_is_more_complete_on_a_structured_photo(monkeypatch):
     # Completeness (every exemplar patch found somewhere in the output) is what
     # the block initialisation and the occurrence penalty are for. On the brick
