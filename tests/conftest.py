@@ -291,3 +291,18 @@ def pytest_collection_modifyitems(config, items):
         if "slow" in item.keywords:
             item.add_marker(skip)
 
+
+
+def patchy_source(H, W, h, w, seed, *, rects=12, max_side=9, invalid=False):
+    """A provenance map of a tiling with random rectangles of other copies: breaks along their
+    borders (``invalid``: five pixels set to -1, not copied)."""
+    rng = np.random.default_rng(seed)
+    yy, xx = np.mgrid[0:H, 0:W]
+    src = np.stack([yy % h, xx % w], -1)
+    for _ in range(rects):
+        y, x = rng.integers(0, H), rng.integers(0, W)
+        sl = (slice(y, y + rng.integers(2, max_side)), slice(x, x + rng.integers(2, max_side)))
+        src[sl] = (src[sl] + rng.integers(0, max(h, w), 2)) % (h, w)
+    if invalid:
+        src[rng.integers(0, H, 5), rng.integers(0, W, 5)] = -1
+    return src

@@ -7,19 +7,10 @@ import pytest
 from scipy import ndimage
 
 from synth import metrics
+from conftest import patchy_source
 from synth.steps.seams import copy_breaks, seam_costs_from_source
 
 
-def _patchy(H, W, h, w, seed):
-    """Random rectangles of copies over a tiling: breaks along their borders."""
-    rng = np.random.default_rng(seed)
-    yy, xx = np.mgrid[0:H, 0:W]
-    src = np.stack([yy % h, xx % w], -1)
-    for _ in range(10):
-        y, x = rng.integers(0, H), rng.integers(0, W)
-        sl = (slice(y, y + rng.integers(2, 7)), slice(x, x + rng.integers(2, 7)))
-        src[sl] = (src[sl] + rng.integers(0, max(h, w), 2)) % (h, w)
-    return src
 
 
 def _breaks_by_roll(src, tileable):
@@ -61,7 +52,7 @@ def _costs_everywhere(src, ex, tileable, ex_tileable, img):
 @pytest.mark.parametrize("dtype", [np.int16, np.int32, np.int64, np.uint8])
 @pytest.mark.parametrize("shape", [(13, 9), (1, 7), (7, 1), (1, 1)])
 def test_copy_breaks_match_their_definition(dtype, shape):
-    src = _patchy(*shape, 5, 6, 0).astype(dtype)
+    src = patchy_source(*shape, 5, 6, 0, rects=10, max_side=7).astype(dtype)
     for tileable in (False, True):
         assert np.array_equal(copy_breaks(src, tileable=tileable), _breaks_by_roll(src, tileable))
 
@@ -72,7 +63,7 @@ def test_copy_breaks_match_their_definition(dtype, shape):
 def test_seam_costs_at_the_breaks_equal_the_costs_everywhere(tileable, ex_tileable, blended):
     rng = np.random.default_rng(1)
     ex = rng.random((7, 8, 3), dtype=np.float32)
-    src = _patchy(19, 15, 7, 8, 2).astype(np.int32)
+    src = patchy_source(19, 15, 7, 8, 2, rects=10, max_side=7).astype(np.int32)
     src[3, 4] = (-1, 9)  # shifted lookups off the exemplar: clamped or wrapped
     img = rng.random((19, 15, 3), dtype=np.float32) if blended else None
     got = seam_costs_from_source(src, ex, tileable=tileable, exemplar_tileable=ex_tileable, image=img)
@@ -83,7 +74,7 @@ def test_seam_costs_at_the_breaks_equal_the_costs_everywhere(tileable, ex_tileab
 def test_copy_labels_are_the_regions_of_one_offset():
     """Each label is one 4-connected region of one offset, whatever the key's integer type."""
     h, w = 6, 5
-    src = _patchy(23, 17, h, w, 3)
+    src = patchy_source(23, 17, h, w, 3, rects=10, max_side=7)
     src[5, 5] = (-1, -1)  # no source
     labels, sizes, off = metrics.copy_components(src, (h, w))
     assert labels[5, 5] == 0 and sizes[0] == 1

@@ -11,21 +11,10 @@ import synth
 import synth.steps.bands as bands
 from synth.steps import blend as _blend
 from synth import metrics
+from conftest import patchy_source
 from synth.steps.seams import copy_breaks, seam_costs_from_source
 
 
-def _patchy_source(H, W, h, w, seed, invalid=False):
-    """A provenance map of random rectangles of copies, with breaks in every band."""
-    rng = np.random.default_rng(seed)
-    yy, xx = np.mgrid[0:H, 0:W]
-    src = np.stack([yy % h, xx % w], -1)
-    for _ in range(12):
-        y, x = rng.integers(0, H), rng.integers(0, W)
-        sl = (slice(y, y + rng.integers(2, 9)), slice(x, x + rng.integers(2, 9)))
-        src[sl] = (src[sl] + rng.integers(0, max(h, w), 2)) % (h, w)
-    if invalid:
-        src[rng.integers(0, H, 5), rng.integers(0, W, 5)] = -1
-    return src.astype(np.int32)
 
 
 @pytest.fixture
@@ -37,7 +26,7 @@ def tiny_bands(monkeypatch):
 @pytest.mark.parametrize("tileable", [False, True])
 def test_banded_passes_equal_full_passes(tiny_bands, tileable):
     ex = np.random.default_rng(1).random((9, 11, 3), dtype=np.float32)
-    src = _patchy_source(17, 10, 9, 11, 2)
+    src = patchy_source(17, 10, 9, 11, 2).astype(np.int32)
     for fn, out, kw in ((seam_costs_from_source, np.empty((17, 10, 2), np.float32), {"exemplar": ex}),
                         (copy_breaks, np.empty((17, 10, 2), bool), {})):
         got = bands.banded(fn, src, tileable=tileable, out=out, **kw)
@@ -47,7 +36,7 @@ def test_banded_passes_equal_full_passes(tiny_bands, tileable):
 @pytest.mark.parametrize("tileable", [False, True])
 def test_banded_seam_divergence_is_bit_identical(tiny_bands, tileable):
     ex = np.random.default_rng(3).random((9, 11, 2), dtype=np.float32)
-    src = _patchy_source(15, 8, 9, 11, 4)
+    src = patchy_source(15, 8, 9, 11, 4).astype(np.int32)
     valid = np.random.default_rng(5).random((9, 11)) > 0.2
     for v in (None, valid):
         want = _blend._divergence(*_blend.seam_residuals(src, ex, tileable=tileable, valid=v))
@@ -58,7 +47,7 @@ def test_banded_seam_divergence_is_bit_identical(tiny_bands, tileable):
 @pytest.mark.parametrize("tileable", [False, True])
 def test_banded_metrics_match_one_band(monkeypatch, tileable):
     ex = np.random.default_rng(6).random((9, 11), dtype=np.float32)
-    src = _patchy_source(14, 9, 9, 11, 7, invalid=True)
+    src = patchy_source(14, 9, 9, 11, 7, invalid=True).astype(np.int32)
     monkeypatch.setattr(bands, "BAND_PIXELS", 1 << 30)
     sv = metrics.seam_visibility(src, ex, tileable=tileable)
     labels, sizes, off = metrics.copy_components(src, ex.shape, exemplar_tileable=tileable)
