@@ -194,6 +194,7 @@ class FixedSpectra:
         # holds the image plus the padding on both sides.
         self.n = (cv2.getOptimalDFTSize(max(h + 2 * self.max_pad, int(max_template[0]))),
                   cv2.getOptimalDFTSize(max(w + 2 * self.max_pad, int(max_template[1]))))
+        self._buf = np.zeros(self.n, np.float32)  # one zero-padded input for every transform
         self.spectra = [self._dft(a) for a in images]
 
     def fits(self, pad) -> bool:
@@ -209,18 +210,21 @@ class FixedSpectra:
                              np.ascontiguousarray(valid, np.float32)], max_template, max_pad)
 
     def _dft(self, a):
-        buf = np.zeros(self.n, np.float32)
-        buf[:a.shape[0], :a.shape[1]] = a
-        return cv2.dft(buf, nonzeroRows=a.shape[0])
+        buf, (h, w) = self._buf, a.shape[:2]
+        buf[:h, :w] = a
+        out = cv2.dft(buf, nonzeroRows=h)
+        buf[:h, :w] = 0.0
+        return out
 
-    def correlate(self, terms, pad=(0, 0, 0, 0), cache: dict | None = None):
+    def correlate(self, terms, pad=(0, 0, 0, 0), cache: dict | None = None, dtype=np.float64):
         """``sum_k weight_k * matchTemplate(pad(images[i_k]), template_k, TM_CCORR)``.
 
         ``terms``: (image index, template) pairs, or (image index, template,
         weight); ``pad`` (top, bottom, left, right): zeros around the image, at
         most ``max_pad``; ``cache``: a dict shared by calls with the same
         templates (each is transformed once; keyed by the array's ``id``).
-        Float64, shape ``(h + top + bottom - th + 1, w + left + right - tw + 1)``.
+        Shape ``(h + top + bottom - th + 1, w + left + right - tw + 1)``, as
+        ``dtype`` (None: the transform's float32, a view of it without ``pad``).
         """
         top, bottom, left, right = (int(p) for p in pad)
         if not self.fits(pad):
@@ -243,9 +247,8 @@ class FixedSpectra:
         # of the padding as long as n >= h + pad.
         rows = np.arange(-top, ny - top) % self.n[0]
         cols = np.arange(-left, nx - left) % self.n[1]
-        if top or left:
-            return full[np.ix_(rows, cols)].astype(np.float64)
-        return full[:ny, :nx].astype(np.float64)
+        out = full[np.ix_(rows, cols)] if top or left else full[:ny, :nx]
+        return out if dtype is None else out.astype(dtype)
 
 
 def masked_ssd(

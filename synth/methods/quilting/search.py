@@ -22,8 +22,9 @@ from __future__ import annotations
 
 from collections import OrderedDict
 
-import cv2
 import numpy as np
+
+from ...steps.placement import FixedSpectra
 
 #: Most positions :meth:`BlockSearch.pick` evaluates exactly; when more pass the
 #: bound (a flat exemplar: everything matches), it correlates every channel instead.
@@ -83,11 +84,7 @@ class BlockSearch:
         self.ex = ex_pad
         self.n_pos = (int(n_pos[0]), int(n_pos[1]))
         self.block = int(block)
-        self.shape = (cv2.getOptimalDFTSize(h), cv2.getOptimalDFTSize(w))
-        self._buf = np.zeros(self.shape, np.float32)
-        self.spectra = [self._dft(ex_pad[..., c], h) for c in range(C)]
-        sq = (ex_pad.astype(np.float32) ** 2).sum(axis=-1)
-        self.sq_spectrum = self._dft(sq, h)
+        images = [ex_pad[..., c] for c in range(C)] + [(ex_pad.astype(np.float32) ** 2).sum(axis=-1)]
         self._energy: OrderedDict[bytes, np.ndarray] = OrderedDict()
         # The bound's colour basis: the leading principal axes of the exemplar's
         # colours (all of them for grey, or when the colours spread evenly).
@@ -100,14 +97,17 @@ class BlockSearch:
             k = int(np.argmax(left <= BOUND_RESIDUAL)) + 1 if (left <= BOUND_RESIDUAL).any() else C
             self.axes = np.ascontiguousarray(axes[:, :k], np.float32)
             if k < C:
-                rot = ex_pad.reshape(-1, C) @ self.axes
-                rot = rot.reshape(h, w, k)
-                self._bound_spectra = [self._dft(rot[..., j], h) for j in range(k)]
-                self._bound_sq = self._dft((rot * rot).sum(axis=-1), h)
+                rot = (ex_pad.reshape(-1, C) @ self.axes).reshape(h, w, k)
+                images += [rot[..., j] for j in range(k)] + [(rot * rot).sum(axis=-1)]
             else:
                 self.axes = None
         else:
             self.axes = None
+        # Images 0..C-1: the channels, C: their squares' sum; then the bound's
+        # channels and their squares' sum.
+        self.fs = FixedSpectra([np.ascontiguousarray(a, np.float32) for a in images], (self.block, self.block))
+        self._channels, self._sq = list(range(C)), C
+        self._bound_channels_idx, self._bound_sq = list(range(C + 1, len(images) - 1)), len(images) - 1
         self._bound_energy: OrderedDict[bytes, np.ndarray] = OrderedDict()
         self._coarse = None
         self._energy_max: dict[int, float] = {}
@@ -169,24 +169,10 @@ class BlockSearch:
         cand = idx[err <= best * (1.0 + tolerance) + margin]
         return int(cand[rng.integers(len(cand))]), best, len(cand)
 
-    def _dft(self, a: np.ndarray, rows: int) -> np.ndarray:
-        """Spectrum of ``a`` zero-padded to the transform size (only ``rows`` are non-zero)."""
-        buf = self._buf
-        h, w = a.shape
-        buf[:h, :w] = a
-        out = cv2.dft(buf, nonzeroRows=rows)
-        buf[:h, :w] = 0.0
-        return out
-
-    def _correlate(self, pairs) -> np.ndarray:
-        """``sum (a * spectrum)`` over (template, spectrum) pairs, at every block position."""
-        acc = None
-        b = self.block
-        for a, spec in pairs:
-            prod = cv2.mulSpectrums(spec, self._dft(a, b), 0, conjB=True)
-            acc = prod if acc is None else cv2.add(acc, prod, dst=acc)
-        full = cv2.dft(acc, flags=cv2.DFT_INVERSE | cv2.DFT_REAL_OUTPUT | cv2.DFT_SCALE)
-        return full[: self.n_pos[0], : self.n_pos[1]]
+    def _correlate(self, terms) -> np.ndarray:
+        """``sum (template * image)`` over (image index, template) terms at every block
+        position: float32, a view of the inverse transform."""
+        return self.fs.correlate(list(terms), dtype=None)[: self.n_pos[0], : self.n_pos[1]]
 
     def energy(self, mask: np.ndarray, bound: bool = False) -> np.ndarray:
         """``(m * sum_c E_c^2)(t)`` for every position (float32), cached per mask
@@ -195,8 +181,7 @@ class BlockSearch:
         key = (np.packbits(mask) if mask.dtype == bool else mask).tobytes() + bytes(str(mask.shape), "ascii")
         e = cache.get(key)
         if e is None:
-            spec = self._bound_sq if bound else self.sq_spectrum
-            e = self._correlate([(mask.astype(np.float32), spec)]).copy()
+            e = self._correlate([(self._bound_sq if bound else self._sq, mask.astype(np.float32))]).copy()
             cache[key] = e
             self._energy_max[id(e)] = float(e.max())
             if len(cache) > ENERGY_CACHE:
@@ -238,8 +223,8 @@ class BlockSearch:
         win = window @ self.axes if bound else window
         mw = (win * mask[..., None]).astype(np.float32)
         const = float((mw.astype(np.float64) * win).sum())
-        lb = self._correlate((mw[..., c], spec) for c, spec in
-                             enumerate(self._bound_spectra if bound else self.spectra))
+        lb = self._correlate((i, mw[..., c]) for c, i in
+                             enumerate(self._bound_channels_idx if bound else self._channels))
         energy = self.energy(mask, bound)
         # In float32, in place (an exemplar-sized map per block): its rounding is
         # far below the margin taken off, which keeps it a lower bound.
@@ -269,13 +254,13 @@ class BlockSearch:
     def ssd(self, window: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """Sum of squared differences over the ``mask`` pixels of ``window`` (block x block x C),
         for every block position: float64 of shape ``n_pos``, clamped at 0."""
-        return self._ssd(window, np.asarray(mask, bool), self.spectra, False)
+        return self._ssd(window, np.asarray(mask, bool), self._channels, False)
 
-    def _ssd(self, window, mask, spectra, bound):
+    def _ssd(self, window, mask, channels, bound):
         # ``mask``: bool, or float weights (a coarse level's share of each cell).
         mw = (window * mask[..., None]).astype(np.float32)
         const = float((mw.astype(np.float64) * window).sum())
-        cross = self._correlate((mw[..., c], spec) for c, spec in enumerate(spectra))
+        cross = self._correlate((i, mw[..., c]) for c, i in enumerate(channels))
         ssd = cross.astype(np.float64)
         ssd *= -2.0
         ssd += const
