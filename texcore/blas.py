@@ -5,8 +5,10 @@ splits each over its threads, and waking them costs more than the product
 itself: 1.5-10x the wall time of one thread on a loaded 2-core machine
 (measured in ``benchmarks/bench_efros_leung.py`` and ``bench_pixel_fast.py``).
 OpenBLAS's *thread-local* setting changes only the calling thread, so other
-threads, and other libraries, keep their own. Results do not depend on it:
-each output element is computed by one thread either way. Without NumPy's
+threads, and other libraries, keep their own. Results can depend on it:
+OpenBLAS may pick another kernel split for a thin product on more threads,
+which moves the last float32 bits, so a caller that needs the same bytes on
+every machine runs such products on one thread always. Without NumPy's
 bundled OpenBLAS these helpers do nothing.
 """
 from __future__ import annotations
