@@ -230,3 +230,40 @@ def test_coarse_to_fine_window_costs_equal_sampled_costs():
     np.testing.assert_array_equal(n1[o1], n0[o0])
     fin = np.isfinite(c0[o0])
     np.testing.assert_allclose(c1[o1][fin], c0[o0][fin], rtol=1e-4, atol=1e-6)
+
+
+# ------------------------------------------------------------ pixel-fast's levels
+def _stroke(shape, thickness):
+    m = np.zeros(shape, np.uint8)
+    h, w = shape
+    pts = np.array([[w // 8, h // 5], [7 * w // 8, h // 5], [w // 8, 4 * h // 5], [7 * w // 8, 4 * h // 5]],
+                   np.int32)
+    cv2.polylines(m, [pts], False, 1, thickness=thickness)
+    return m.astype(bool)
+
+
+def _depth_levels(hole):
+    """The levels of the depth rule alone (the hole ``_HOLE_DEPTH`` px deep)."""
+    depth = float(cv2.distanceTransform(hole.astype(np.uint8), cv2.DIST_L2, 5).max())
+    levels = 1
+    while depth / 2 ** levels >= pixel_masks._HOLE_DEPTH:
+        levels += 1
+    return levels
+
+
+def test_hole_levels_start_a_long_thin_hole_coarser():
+    # A Z-shaped stroke 25 px thick on 400 px (16 %, like issue 24's): the depth
+    # rule alone starts at 200 px, where the exact fill compares ~6600 hole pixels
+    # with ~33,000 known; one level more keeps half the depth rule's depth.
+    z = _stroke((400, 400), 25)
+    assert _depth_levels(z) == 2 and pixel_masks.hole_levels(z) == 3
+    n = float(z.sum())
+    assert n * (z.size - n) / 16 > pixel_masks._EXACT_WORK >= n * (z.size - n) / 16 ** 2
+    # A blob and the default seamless band (an eighth of the side) keep theirs.
+    from synth.compose.seamless import seamless_band_mask
+
+    for hole in (_blob((400, 400), 200, 190, 80), seamless_band_mask((400, 400), 50),
+                 seamless_band_mask((1024, 1024), 128)):
+        assert pixel_masks.hole_levels(hole) == _depth_levels(hole)
+    # Never shallower than half the depth rule's depth: a 3 px line stays at 1 level.
+    assert pixel_masks.hole_levels(_stroke((400, 400), 3)) == 1

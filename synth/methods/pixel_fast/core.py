@@ -619,7 +619,8 @@ def pixel_fast(
         Pyramid levels. ``None`` picks the most levels whose coarsest exemplar
         keeps both sides >= 12 pixels (so 4 for 128x128, 3 for 48x48 and 64x64,
         1 for exemplars under 24 pixels a side; for hole filling >= 48 pixels and
-        the hole at least 6 pixels deep there, :func:`synth.methods.pixel_fast.masks.hole_levels`;
+        the hole at least 6 pixels deep there, or 3 where a long, thin hole would make the
+        exact fill of that level large, :func:`synth.methods.pixel_fast.masks.hole_levels`;
         with masks, lowered until the coarsest level keeps pixels that may be
         copied); an explicit value is clamped so
         no level is below 1x1, with a :class:`~texcore.params.ClampWarning`.

@@ -29,21 +29,44 @@ __all__ = ["PixelConstraints", "hole_levels"]
 
 #: The hole's depth (largest distance to a known pixel) kept at the coarsest level.
 _HOLE_DEPTH = 6
+#: Most comparisons (hole pixels x known pixels at the coarsest level) of the
+#: exact fill there before a long, thin hole starts one level coarser.
+_EXACT_WORK = 1e8
 
 
 def hole_levels(hole: np.ndarray) -> int:
-    """Most pyramid levels at which the hole stays ``_HOLE_DEPTH`` pixels deep (>= 1).
+    """Most pyramid levels at which the hole stays ``_HOLE_DEPTH`` pixels deep (>= 1),
+    or half that where the exact fill of the coarsest level would be large.
 
     The coarsest level is filled exactly and only refined above it: a start
     where the hole is a few pixels deep leaves the structure to the exact fill
     and the known pixels. On 400 px photos this chose 4 levels for an 18 % blob
     and 3 for a 50 px seamless band, better joined than one level more or less.
+
+    The exact fill compares every hole pixel of the coarsest level with every
+    known one, so a long, thin hole (shallow, yet as many pixels as a blob)
+    made it most of the fill's time: issue 24's 18 % Z-shaped stroke on a
+    400 px photo (23 px deep at its corners) started at 200 px, 7200 hole
+    pixels against 33,000 known (1.1 of 3.2 CPU seconds). While that product
+    exceeds ``_EXACT_WORK`` and the hole stays ``_HOLE_DEPTH / 2`` deep, one
+    more level is added (the stroke then starts at 100 px, 5.8 px deep). On
+    that stroke (benchmarks/bench_holes.py --quick, docs/holes.md) the bark's
+    cracks then run through the fill instead of a smeared band along it
+    (contrast 0.77 -> 0.86, edge ratio 0.95 -> 1.11; the peer 0.86 / 1.73).
+    The blob and the band above stay below the budget (about 1e6 and 2e7;
+    the default band, an eighth of the side, about 5e7 at any size) and keep
+    their levels; thinner bands start one level coarser (16 px on 400 px:
+    10.9 -> 2.2 CPU s, wrap seam ratio 1.38 -> 0.96).
     """
     import cv2
 
     depth = float(cv2.distanceTransform(hole.astype(np.uint8), cv2.DIST_L2, 5).max())
     levels = 1
     while depth / 2 ** levels >= _HOLE_DEPTH:
+        levels += 1
+    n_hole = float(np.count_nonzero(hole))
+    work = n_hole * (hole.size - n_hole)  # at the finest level; / 16 per level
+    while work / 16.0 ** (levels - 1) > _EXACT_WORK and depth / 2 ** levels >= _HOLE_DEPTH / 2:
         levels += 1
     return levels
 
