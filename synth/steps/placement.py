@@ -20,7 +20,7 @@ import math
 
 import cv2
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
+from numpy.lib.stride_tricks import as_strided
 
 __all__ = ["masked_ssd", "masked_ssd_sum", "valid_block_costs", "sample_log_weights", "choose_offset", "CoarseToFine",
            "block_origins", "ExemplarGroups", "FixedSpectra"]
@@ -245,10 +245,21 @@ class FixedSpectra:
         ny, nx = self.shape[0] + top + bottom - th + 1, self.shape[1] + left + right - tw + 1
         # Circular correlation: offset -top is row n - top, which holds the zeros
         # of the padding as long as n >= h + pad.
-        rows = np.arange(-top, ny - top) % self.n[0]
-        cols = np.arange(-left, nx - left) % self.n[1]
-        out = full[np.ix_(rows, cols)] if top or left else full[:ny, :nx]
-        return out if dtype is None else out.astype(dtype)
+        if not (top or left):
+            out = full[:ny, :nx]
+            return out if dtype is None else out.astype(dtype)
+        # Rows -top..ny-top-1 (mod n) are two slices, as are the columns: copied
+        # (and cast) by slices, a fifth of the time of the equivalent fancy index.
+        out = np.empty((ny, nx), full.dtype if dtype is None else dtype)
+        n0, n1 = self.n
+        ry = [(slice(0, top), slice(n0 - top, n0))] if top else []
+        rx = [(slice(0, left), slice(n1 - left, n1))] if left else []
+        ry.append((slice(top, ny), slice(0, ny - top)))
+        rx.append((slice(left, nx), slice(0, nx - left)))
+        for oy, fy in ry:
+            for ox, fx in rx:
+                out[oy, ox] = full[fy, fx]
+        return out
 
 
 def masked_ssd(
@@ -566,9 +577,14 @@ class CoarseToFine:
         ix = f * (np.arange(cost.shape[1]) - cl) + left
         inside = ((iy >= 0) & (iy < ny))[:, None] & ((ix >= 0) & (ix < nx))[None, :]
         if ok is not None:
+            # The coarse rows and columns inside the grid are one range each, the
+            # fine ones they stand for every f-th: a strided slice of ``ok``.
             allowed = np.zeros_like(inside)
-            yy, xx = np.nonzero(inside)
-            allowed[yy, xx] = ok[iy[yy], ix[xx]]
+            ry = np.flatnonzero((iy >= 0) & (iy < ny))
+            rx = np.flatnonzero((ix >= 0) & (ix < nx))
+            if ry.size and rx.size:
+                allowed[ry[0]:ry[-1] + 1, rx[0]:rx[-1] + 1] = \
+                    ok[iy[ry[0]]:iy[ry[-1]] + 1:f, ix[rx[0]]:ix[rx[-1]] + 1:f]
             inside = allowed
         good = inside & np.isfinite(cost)
         if not good.any():
@@ -593,22 +609,24 @@ class CoarseToFine:
         # Every translation within half a coarse cell (rounded up) of each: the
         # picks are at least 2 cells apart on one axis, so the windows are disjoint.
         r = (f + 1) // 2
-        offs = []
+        offs, rects = [], []
         for cy, cx in picked:
             gy = np.arange(max(0, iy[cy] - r), min(ny, iy[cy] + r + 1))
             gx = np.arange(max(0, ix[cx] - r), min(nx, ix[cx] + r + 1))
             offs.append((gy[:, None] * nx + gx[None, :]).ravel())
-        idx = np.concatenate(offs)
+            rects.append((gy, gx))
         if self.c_spectra is not None:
-            return self._window_costs(window, mask, offs, nx, top, left)
+            return self._window_costs(window, mask, offs, rects, top, left)
+        idx = np.concatenate(offs)
         cst, cnt = self._sampled_costs(window, mask, idx, nx, top, left)
         return idx, cst, cnt
 
-    def _window_costs(self, window, mask, offs, nx, top, left):
+    def _window_costs(self, window, mask, offs, rects, top, left):
         """What :meth:`_sampled_costs` returns for the translations ``offs`` (one
-        rectangle of flat grid indices per pick), from one product per pick over
-        the exemplar crop the rectangle reads (the sums of :func:`valid_block_costs`
-        on the same sampled pixels, in float32 instead of float64)."""
+        rectangle of flat grid indices per pick, raster order; ``rects``: its rows
+        and columns), from one product per pick over the exemplar crop the
+        rectangle reads (the sums of :func:`valid_block_costs` on the same sampled
+        pixels, in float32 instead of float64)."""
         py, px = np.nonzero(np.asarray(mask) > 0)
         m = np.zeros(mask.shape, np.float32)
         if py.size > self.samples:
@@ -624,20 +642,22 @@ class CoarseToFine:
             self._stack = np.ascontiguousarray(np.concatenate([self.ev, self.esq[..., None], self.v[..., None]], -1))
         mw = win * m[..., None]
         templ = np.concatenate([-2.0 * mw, m[..., None], (mw * win).sum(-1)[..., None]], -1)
-        idx, cost, count = [], [], []
-        for o in offs:
-            gy, gx = np.divmod(o, nx)
-            y0, y1, x0, x1 = gy.min() - top, gy.max() - top + ph, gx.min() - left, gx.max() - left + pw
-            crop = sliding_window_view(_zero_crop(self._stack, y0, y1, x0, x1), (ph, pw), axis=(0, 1))
+        cost, count = [], []
+        for gy, gx in rects:
+            y0, y1, x0, x1 = int(gy[0]) - top, int(gy[-1]) - top + ph, int(gx[0]) - left, int(gx[-1]) - left + pw
+            a = _zero_crop(self._stack, y0, y1, x0, x1)
+            # sliding_window_view's view of the (ph, pw) windows, built directly:
+            # the same array, without its Python overhead (900 calls per fill).
+            s0, s1, s2 = a.strides
+            crop = as_strided(a, (len(gy), len(gx), C + 2, ph, pw), (s0, s1, s2, s0, s1), writeable=False)
             ssd = np.einsum("ijcyx,yxc->ij", crop, templ).astype(np.float64)
             n = np.rint(np.einsum("ijyx,yx->ij", crop[:, :, C + 1], m).astype(np.float64))
             np.maximum(ssd, 0.0, out=ssd)
             ssd /= np.maximum(n, 1) * C
             ssd[~(n > 0)] = np.inf
-            idx.append(o)
-            cost.append(ssd[gy - gy.min(), gx - gx.min()])
-            count.append(n[gy - gy.min(), gx - gx.min()])
-        return np.concatenate(idx), np.concatenate(cost), np.concatenate(count)
+            cost.append(ssd.ravel())     # the rectangle in raster order, as offs
+            count.append(n.ravel())
+        return np.concatenate(offs), np.concatenate(cost), np.concatenate(count)
 
     def _sampled_costs(self, window, mask, idx, nx, top, left):
         """Exact mean squared difference of each translation in ``idx`` over a fixed,

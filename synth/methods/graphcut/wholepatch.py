@@ -33,6 +33,8 @@ claim when any translation avoids them, and are hard constraints of the cut
 """
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import numpy as np
 
 from ...steps.placement import CoarseToFine, FixedSpectra, sample_log_weights, valid_block_costs
@@ -49,6 +51,9 @@ COARSE_SIDE = 128
 COARSE_CANDIDATES = 6
 #: Hole fills: the smallest window side at the coarse level of the search.
 FILL_COARSE_WINDOW = 32
+#: Hole fills: bytes per image pixel of the claim-validity maps kept for reuse
+#: (``WholePatchFill._claim_ok``), at least one map.
+CLAIM_CACHE_BYTES_PER_PIXEL = 16
 #: Most lattice points costed one by one (a periodic exemplar's placements,
 #: synth.steps.period); a finer period is left to the coarse search.
 _LATTICE_POINTS = 4096
@@ -135,6 +140,8 @@ class WholePatchFill:
         self.groups, self.sources = groups, None
         if groups is not None:
             self.sources = [self._source(box, g) for g, box in enumerate(groups.boxes)]
+        self._ok_cache: OrderedDict = OrderedDict()
+        self._ok_bytes = 0
 
     def _source(self, box, g):
         """The arrays a placement from group ``g`` searches: its box of the atlas."""
@@ -220,8 +227,7 @@ class WholePatchFill:
         if self.valid is None:
             ok = _claim_inside(claim, pad, self.shape)
         else:
-            ok = _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0,
-                            spectra=self.spectra) < 0.5
+            ok = self._claim_ok(claim, pad)
         if not ok.any():
             # No translation keeps the whole claim clear: take what is clear,
             # but at least the first uncovered pixel itself.
@@ -266,6 +272,34 @@ class WholePatchFill:
             if enough.any():
                 logw = np.where(enough, -cost / (self.k * self.sigma2), -np.inf)
         return None, logw, nx
+
+    def _claim_ok(self, claim, pad):
+        """Translations whose claimed pixels all lie on valid exemplar pixels.
+
+        A correlation over the whole image, which depends on the claim's shape
+        and the pad alone: in a hole fill, successive placements often claim the
+        same shape (a whole claim box inside the hole, the same rows left of a
+        stroke's edge), so the last few maps are kept, up to
+        ``CLAIM_CACHE_BYTES_PER_PIXEL`` per image pixel (issue 24: 101 of the
+        150 placements of an 18 % Z-shaped stroke on a 400 px photo reuse one).
+        Several exemplars switch the masks per placement: no reuse there.
+        """
+        if self.groups is not None:
+            return _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0,
+                              spectra=self.spectra) < 0.5
+        key = (claim.shape, tuple(int(p) for p in pad), np.packbits(claim).tobytes())
+        ok = self._ok_cache.get(key)
+        if ok is not None:
+            self._ok_cache.move_to_end(key)
+            return ok
+        ok = _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0, spectra=self.spectra) < 0.5
+        ok.flags.writeable = False   # shared by the placements that reuse it
+        self._ok_cache[key] = ok
+        self._ok_bytes += ok.nbytes
+        budget = CLAIM_CACHE_BYTES_PER_PIXEL * self.cv.H * self.cv.W
+        while self._ok_bytes > budget and len(self._ok_cache) > 1:
+            self._ok_bytes -= self._ok_cache.popitem(last=False)[1].nbytes
+        return ok
 
     def _in_phase(self, qy, qx, pad, shape):
         """Translations (the grid of :func:`valid_block_costs`) whose offset keeps the
