@@ -267,3 +267,46 @@ def test_hole_levels_start_a_long_thin_hole_coarser():
         assert pixel_masks.hole_levels(hole) == _depth_levels(hole)
     # Never shallower than half the depth rule's depth: a 3 px line stays at 1 level.
     assert pixel_masks.hole_levels(_stroke((400, 400), 3)) == 1
+
+
+# ------------------------------------------------------------ graph cut's claim maps
+def test_graphcut_fill_reuses_claim_maps_with_the_same_bytes(no_detector, monkeypatch):
+    # A thin stroke: successive placements claim the same shape, and the map of
+    # translations that keep the claim on known pixels is reused; the fill is
+    # the one a fresh correlation per placement makes.
+    img = _photo(128)
+    hole = _stroke((128, 128), 9)
+    calls = []
+    real = wholepatch._correlate
+
+    def counting(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(wholepatch, "_correlate", counting)
+    cached = synth.graphcut(img, None, mask=hole, seed=2, blend="none")
+    n_cached = len(calls)
+    assert 0 < n_cached < cached.diagnostics["fill_patches"]
+
+    def fresh(self, claim, pad):
+        return real(self.invalid, claim.astype(np.float32), pad, fill=1.0, spectra=self.spectra) < 0.5
+
+    monkeypatch.setattr(wholepatch.WholePatchFill, "_claim_ok", fresh)
+    plain = synth.graphcut(img, None, mask=hole, seed=2, blend="none")
+    assert cached.image.tobytes() == plain.image.tobytes()
+    np.testing.assert_array_equal(cached.source, plain.source)
+    # The kept maps stay within their budget (at least one).
+    seen = []
+    real_init = wholepatch.WholePatchFill.__init__
+
+    def spy(self, *a, **k):
+        real_init(self, *a, **k)
+        seen.append(self)
+
+    monkeypatch.undo()
+    monkeypatch.setattr(wholepatch.WholePatchFill, "__init__", spy)
+    synth.graphcut(img, None, mask=hole, seed=2, blend="none")
+    fill = seen[0]
+    budget = wholepatch.CLAIM_CACHE_BYTES_PER_PIXEL * 128 * 128
+    assert fill._ok_bytes == sum(v.nbytes for v in fill._ok_cache.values())
+    assert len(fill._ok_cache) >= 1 and (fill._ok_bytes <= budget or len(fill._ok_cache) == 1)
