@@ -308,5 +308,5 @@ def test_graphcut_fill_reuses_claim_maps_with_the_same_bytes(no_detector, monkey
     synth.graphcut(img, None, mask=hole, seed=2, blend="none")
     fill = seen[0]
     budget = wholepatch.CLAIM_CACHE_BYTES_PER_PIXEL * 128 * 128
-    assert fill._ok_bytes == sum(v.nbytes for v in fill._ok_cache.values())
+    assert fill._ok_bytes == sum(bits.nbytes for bits, _ in fill._ok_cache.values())
     assert len(fill._ok_cache) >= 1 and (fill._ok_bytes <= budget or len(fill._ok_cache) == 1)

@@ -279,26 +279,30 @@ class WholePatchFill:
         A correlation over the whole image, which depends on the claim's shape
         and the pad alone: in a hole fill, successive placements often claim the
         same shape (a whole claim box inside the hole, the same rows left of a
-        stroke's edge), so the last few maps are kept, up to
-        ``CLAIM_CACHE_BYTES_PER_PIXEL`` per image pixel (issue 24: 101 of the
-        150 placements of an 18 % Z-shaped stroke on a 400 px photo reuse one).
+        stroke's edge), so the last maps are kept, as bits, up to
+        ``CLAIM_CACHE_BYTES_PER_PIXEL`` per image pixel (issue 24, 400 px
+        photo: 103 of the 150 placements of an 18 % Z-shaped stroke and 59 of
+        the 123 of a blob reuse one).
         Several exemplars switch the masks per placement: no reuse there.
         """
         if self.groups is not None:
             return _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0,
                               spectra=self.spectra) < 0.5
         key = (claim.shape, tuple(int(p) for p in pad), np.packbits(claim).tobytes())
-        ok = self._ok_cache.get(key)
-        if ok is not None:
+        hit = self._ok_cache.get(key)
+        if hit is not None:
             self._ok_cache.move_to_end(key)
-            return ok
+            bits, shape = hit
+            return np.unpackbits(bits, count=shape[0] * shape[1]).reshape(shape).view(bool)
         ok = _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0, spectra=self.spectra) < 0.5
-        ok.flags.writeable = False   # shared by the placements that reuse it
-        self._ok_cache[key] = ok
-        self._ok_bytes += ok.nbytes
+        # Kept as bits: a blob's border claims many shapes (a 400 px fill: all
+        # its maps in 2.5 MB packed, against 17 of them unpacked).
+        bits = np.packbits(ok)
+        self._ok_cache[key] = (bits, ok.shape)
+        self._ok_bytes += bits.nbytes
         budget = CLAIM_CACHE_BYTES_PER_PIXEL * self.cv.H * self.cv.W
         while self._ok_bytes > budget and len(self._ok_cache) > 1:
-            self._ok_bytes -= self._ok_cache.popitem(last=False)[1].nbytes
+            self._ok_bytes -= self._ok_cache.popitem(last=False)[1][0].nbytes
         return ok
 
     def _in_phase(self, qy, qx, pad, shape):
