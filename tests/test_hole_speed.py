@@ -230,3 +230,83 @@ def test_coarse_to_fine_window_costs_equal_sampled_costs():
     np.testing.assert_array_equal(n1[o1], n0[o0])
     fin = np.isfinite(c0[o0])
     np.testing.assert_allclose(c1[o1][fin], c0[o0][fin], rtol=1e-4, atol=1e-6)
+
+
+# ------------------------------------------------------------ pixel-fast's levels
+def _stroke(shape, thickness):
+    m = np.zeros(shape, np.uint8)
+    h, w = shape
+    pts = np.array([[w // 8, h // 5], [7 * w // 8, h // 5], [w // 8, 4 * h // 5], [7 * w // 8, 4 * h // 5]],
+                   np.int32)
+    cv2.polylines(m, [pts], False, 1, thickness=thickness)
+    return m.astype(bool)
+
+
+def _depth_levels(hole):
+    """The levels of the depth rule alone (the hole ``_HOLE_DEPTH`` px deep)."""
+    depth = float(cv2.distanceTransform(hole.astype(np.uint8), cv2.DIST_L2, 5).max())
+    levels = 1
+    while depth / 2 ** levels >= pixel_masks._HOLE_DEPTH:
+        levels += 1
+    return levels
+
+
+def test_hole_levels_start_a_long_thin_hole_coarser():
+    # A Z-shaped stroke 25 px thick on 400 px (16 %, like issue 24's): the depth
+    # rule alone starts at 200 px, where the exact fill compares ~6600 hole pixels
+    # with ~33,000 known; one level more keeps half the depth rule's depth.
+    z = _stroke((400, 400), 25)
+    assert _depth_levels(z) == 2 and pixel_masks.hole_levels(z) == 3
+    n = float(z.sum())
+    assert n * (z.size - n) / 16 > pixel_masks._EXACT_WORK >= n * (z.size - n) / 16 ** 2
+    # A blob and the default seamless band (an eighth of the side) keep theirs.
+    from synth.compose.seamless import seamless_band_mask
+
+    for hole in (_blob((400, 400), 200, 190, 80), seamless_band_mask((400, 400), 50),
+                 seamless_band_mask((1024, 1024), 128)):
+        assert pixel_masks.hole_levels(hole) == _depth_levels(hole)
+    # Never shallower than half the depth rule's depth: a 3 px line stays at 1 level.
+    assert pixel_masks.hole_levels(_stroke((400, 400), 3)) == 1
+
+
+# ------------------------------------------------------------ graph cut's claim maps
+def test_graphcut_fill_reuses_claim_maps_with_the_same_bytes(no_detector, monkeypatch):
+    # A thin stroke: successive placements claim the same shape, and the map of
+    # translations that keep the claim on known pixels is reused; the fill is
+    # the one a fresh correlation per placement makes.
+    img = _photo(128)
+    hole = _stroke((128, 128), 9)
+    calls = []
+    real = wholepatch._correlate
+
+    def counting(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(wholepatch, "_correlate", counting)
+    cached = synth.graphcut(img, None, mask=hole, seed=2, blend="none")
+    n_cached = len(calls)
+    assert 0 < n_cached < cached.diagnostics["fill_patches"]
+
+    def fresh(self, claim, pad):
+        return real(self.invalid, claim.astype(np.float32), pad, fill=1.0, spectra=self.spectra) < 0.5
+
+    monkeypatch.setattr(wholepatch.WholePatchFill, "_claim_ok", fresh)
+    plain = synth.graphcut(img, None, mask=hole, seed=2, blend="none")
+    assert cached.image.tobytes() == plain.image.tobytes()
+    np.testing.assert_array_equal(cached.source, plain.source)
+    # The kept maps stay within their budget (at least one).
+    seen = []
+    real_init = wholepatch.WholePatchFill.__init__
+
+    def spy(self, *a, **k):
+        real_init(self, *a, **k)
+        seen.append(self)
+
+    monkeypatch.undo()
+    monkeypatch.setattr(wholepatch.WholePatchFill, "__init__", spy)
+    synth.graphcut(img, None, mask=hole, seed=2, blend="none")
+    fill = seen[0]
+    budget = wholepatch.CLAIM_CACHE_BYTES_PER_PIXEL * 128 * 128
+    assert fill._ok_bytes == sum(bits.nbytes for bits, _ in fill._ok_cache.values())
+    assert len(fill._ok_cache) >= 1 and (fill._ok_bytes <= budget or len(fill._ok_cache) == 1)
