@@ -52,14 +52,30 @@ EXPECTED = {
 BEFORE = {"STRUCTURE_TAIL": 1.25, "COARSE_CONTRAST": 0.75, "PIECES_SEEN": 0.2, "verbatim": 0.5}
 
 
+#: The rules of the second calibration round (their thresholds), off in :func:`flags_first_round`.
+SECOND_ROUND = ("APPEARANCE", "WHOLE_COPY")
+
+
+def flags_first_round(scores: dict) -> dict:
+    """The flags of the first calibration round: today's thresholds, without :data:`SECOND_ROUND`'s rules."""
+    saved = {k: getattr(D, k) for k in SECOND_ROUND}
+    try:
+        for k in SECOND_ROUND:
+            setattr(D, k, float("inf"))
+        return D.flags_from_scores(scores)
+    finally:
+        for k, v in saved.items():
+            setattr(D, k, v)
+
+
 def flags_before(scores: dict) -> dict:
-    """The flags with the thresholds of :data:`BEFORE`."""
+    """The flags with the thresholds of :data:`BEFORE` (and without the second round's rules)."""
     saved = (D.STRUCTURE_TAIL, D.COARSE_CONTRAST, D.PIECES_SEEN, dict(D.THRESHOLDS))
     try:
         D.STRUCTURE_TAIL, D.COARSE_CONTRAST, D.PIECES_SEEN = (BEFORE["STRUCTURE_TAIL"], BEFORE["COARSE_CONTRAST"],
                                                              BEFORE["PIECES_SEEN"])
         D.THRESHOLDS["verbatim"] = BEFORE["verbatim"]
-        return D.flags_from_scores(scores)
+        return flags_first_round(scores)
     finally:
         D.STRUCTURE_TAIL, D.COARSE_CONTRAST, D.PIECES_SEEN = saved[:3]
         D.THRESHOLDS.clear()
@@ -300,7 +316,7 @@ def main(argv=None) -> int:
         label = labels[cid]["label"]
         row = {"id": cid, "exemplar": case["exemplar"], "half": half_of(case["exemplar"]), "label": label,
                "expected": sorted({EXPECTED[x] for x in label}), "flags": flags,
-               "flags_before": flags_before(s),
+               "flags_before": flags_before(s), "flags_first_round": flags_first_round(s),
                "note": labels[cid].get("note", ""), "detect_seconds": scored[cid]["detect_seconds"],
                "synth_seconds": scored[cid]["synth_seconds"]}
         rows.append(row)
@@ -316,6 +332,11 @@ def main(argv=None) -> int:
                         f"{', '.join(sorted({r['exemplar'] for r in sub}))})", t)
         b = confusion([dict(r, flags=r["flags_before"]) for r in sub])
         report["halves"][half]["confusion_before"] = b
+        f1 = confusion([dict(r, flags=r["flags_first_round"]) for r in sub])
+        report["halves"][half]["confusion_first_round"] = f1
+        print(f"without the second round's rules ({', '.join(SECOND_ROUND)}): clean outputs with no flag "
+              f"{f1['clean_quiet'][0]}/{f1['clean_quiet'][1]}, failures raised by the right flag(s) "
+              f"{f1['failures_seen'][0]}/{f1['failures_seen'][1]}")
         print(f"with the thresholds before this calibration ({BEFORE}): clean outputs with no flag "
               f"{b['clean_quiet'][0]}/{b['clean_quiet'][1]}, failures raised by the right flag(s) "
               f"{b['failures_seen'][0]}/{b['failures_seen'][1]}")

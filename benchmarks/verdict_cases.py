@@ -82,10 +82,15 @@ def cases() -> list[dict]:
         c("grass", "repeat", 2048), c("brick", "repeat", 2048), c("flesh", "repeat", 2048),
         c("gravel", "repeat", 1024), c("stone33", "repeat", 1024),
         c("smoke", "blocks", 2048, block=192),
+        # Repeats of calibration exemplars recognisable under SEEN (0.2): the whole-copy rule of verbatim.
+        c("concrete_soft", "repeat", 1024), c("stone_blocks", "repeat", 2048),
     ]
     # Made from the graph-cut outputs above (cached), so after them.
     derived = [c("smoke", "blur", 1024), c("gravel", "blur", 1024), c("bark", "blur", 1024),
                c("grass", "foreign", 1024), c("brick_red", "foreign", 1024)]
+    # Foreign content in the exemplar's colours (gravel's graph cut histogram-matched to it, per channel):
+    # the calibration half's examples of garbage that only the appearance distance sees.
+    derived += [c(ex, "foreign", 1024, matched=1) for ex in ("bark", "concrete_soft", "smoke", "flesh")]
     synth, peer = [], []
     order = ("grass", "smoke", "brick_red", "gravel", "stone_blocks", "brick", "bark", "concrete_soft",
              "flesh", "floor_holes", "stone_wall_crop", "pink_marble", "stone33", "parque1", "cracked",
@@ -161,6 +166,10 @@ def make_case(case: dict, exs: dict, cache: Path | None = None):
             img = gaussian_filter(img, (6, 6, 0)).astype(np.float32)
         else:  # another texture's output judged against this exemplar: content it does not have
             src = None
+            if case["params"].get("matched"):
+                from skimage.exposure import match_histograms
+
+                img = match_histograms(img, ex, channel_axis=-1).astype(np.float32)
     elif m == PEER:
         r = run_peer(ex[..., 0] if ex.shape[2] == 1 else ex, (side, side), seed=1, tiling=t)
         img, src = np.asarray(r.image, np.float32), None

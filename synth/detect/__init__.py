@@ -21,11 +21,12 @@ from texcore.memory import release_freed
 
 from .. import metrics as _m
 from .._nearest import gather, grid, nearest_ssd, patch_view
+from .appearance import appearance_scores
 from .pieces import correlation_width, piece_distance
 from .staircases import staircase_scores
 from .switch import detectors, detectors_on  # noqa: F401 (public: synth.detect.detectors)
 from .structure import WINDOW, WINDOWS, downscale, matched_factor, sample_windows, structure_scores
-from .visibility import large_copy_share, recognisability, visibility_factor
+from .visibility import LATTICE_SEEN, large_copy_share, recognisability, visibility_factor
 
 __all__ = ["FLAGS", "THRESHOLDS", "describe_flags", "detect_failures", "explain_flags", "failure_scores",
            "flags_from_scores", "warning_lines"]
@@ -94,6 +95,20 @@ LARGE_COPY = 0.25
 MIN_SEAM_EDGES = 8
 #: Held-out / random-pair patch distance below which the exemplar is periodic.
 PERIODIC = 0.1
+#: verbatim_share from which one copy is the whole exemplar (the region used) unchanged: a verbatim copy
+#: for any content recognisable at synth.detect.visibility.LATTICE_SEEN or more, however far under SEEN.
+#: Set on the calibration half of benchmarks/bench_verdicts.py: clean outputs keep copies of up to
+#: 0.76 of it, n x n repeats of a 256 px soft concrete crop and stone-block material (0.15-0.17) 1.0.
+WHOLE_COPY = 0.95
+#: appearance_ratio (synth.detect.appearance: local orientation and anisotropy histograms against the
+#: exemplar's, in units of its halves' difference) above which the content is of another kind: garbage.
+#: Judged for exemplars recognisable at LATTICE_SEEN or more (the histograms of fine grids and noise
+#: alias: clean outputs of a 256 px grid of 8 px holes score 1.9-2.9) whose large shapes survive
+#: (coarse_contrast >= COARSE_CONTRAST: a washed-out output is a loss, not foreign content).
+#: Set on the calibration half of benchmarks/bench_verdicts.py, in the middle of its gap: clean outputs
+#: reach 1.53 (quilting on a brick wall), gravel histogram-matched to the colours of four other
+#: exemplars (content of another kind in the right colours) starts at 2.02.
+APPEARANCE = 1.75
 
 _LEVEL = 1.0 / 255.0
 # Exemplar references by content: sweeps call the detector on one exemplar many times.
@@ -418,6 +433,10 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
     step = progress.update if progress is not None else (lambda n: None)
     scores = _garbage_scores(out, ex, tileable=tileable, ex_tileable=ex_tileable,
                              query_mask=filled)
+    if filled is None:
+        scores.update(appearance_scores(out, ex))
+    else:  # a fill is mostly the known image: its histograms say little about the hole
+        scores.update(appearance_distance=-1.0, appearance_reference=-1.0, appearance_ratio=-1.0)
     # Each detector's temporaries are freed before the next: without the trims
     # their peaks add up in the resident size (texcore.memory.release_freed).
     release_freed()
@@ -466,6 +485,19 @@ def _pieces_too_small(scores: dict) -> bool:
     return bool(0.0 <= ratio < PIECES and scores.get("recognisability", 0.0) >= PIECES_SEEN)
 
 
+def _foreign(scores: dict) -> bool:
+    """Content of another kind than the exemplar's (appearance_ratio over APPEARANCE), not washed out."""
+    return bool(scores.get("appearance_ratio", -1.0) > APPEARANCE
+                and scores.get("recognisability", 0.0) >= LATTICE_SEEN
+                and scores.get("coarse_contrast", 1.0) >= COARSE_CONTRAST)
+
+
+def _whole_copy(scores: dict) -> bool:
+    """One unchanged copy of the whole exemplar, of content recognisable at LATTICE_SEEN or more."""
+    return bool(scores.get("verbatim_share", 0.0) >= WHOLE_COPY
+                and scores.get("recognisability", 0.0) >= LATTICE_SEEN)
+
+
 def flags_from_scores(scores: dict) -> dict:
     """Apply :data:`THRESHOLDS` to :func:`failure_scores`' numbers."""
     # Below two 8-bit levels of contrast (the floor of the garbage scale too)
@@ -481,7 +513,7 @@ def flags_from_scores(scores: dict) -> dict:
     has_structure = visible and scores.get("structure_content", 0.0) >= STRUCTURE_CONTENT
     structure_limit = FILL_STRUCTURE if scores.get("structure_fill", 0) else THRESHOLDS["structure"]
     return {
-        "garbage": bool(scores.get("garbage_ratio", 0.0) > THRESHOLDS["garbage"]),
+        "garbage": bool(scores.get("garbage_ratio", 0.0) > THRESHOLDS["garbage"] or _foreign(scores)),
         "seams": bool(visible and scores.get("seam_edges", 0) >= MIN_SEAM_EDGES
                       and scores.get("seam_ratio", 0.0) > THRESHOLDS["seams"]),
         "structure": bool(has_structure and (
@@ -491,7 +523,8 @@ def flags_from_scores(scores: dict) -> dict:
             or scores.get("coarse_contrast", 1.0) < COARSE_CONTRAST
             or _pieces_too_small(scores)
             or scores.get("staircase_ratio", -1.0) > STAIRCASES)),
-        "verbatim": bool(copies_visible and scores.get("verbatim_visible", 0.0) > THRESHOLDS["verbatim"]),
+        "verbatim": bool(copies_visible and (scores.get("verbatim_visible", 0.0) > THRESHOLDS["verbatim"]
+                                             or _whole_copy(scores))),
         "repetition": bool(visible and not periodic
                            and scores.get("repeated_share", 0.0) > THRESHOLDS["repetition"]),
     }
@@ -675,8 +708,12 @@ def explain_flags(flags: dict, scores: dict | None = None) -> str:
     halves = "than one half of the exemplar matches the other"
     if flags.get("garbage"):
         r = s.get("garbage_ratio")
-        add("garbage", "garbage", f"small patches of the output are {r:.1f}x farther from anything in the "
-            f"exemplar {halves}: content the exemplar does not have" if r is not None else "")
+        if r is not None and r <= THRESHOLDS["garbage"] and _foreign(s):
+            add("garbage", "garbage", f"the output's local orientations and their strength differ from the "
+                f"exemplar's {s['appearance_ratio']:.1f}x more than its two halves differ: content of another kind")
+        else:
+            add("garbage", "garbage", f"small patches of the output are {r:.1f}x farther from anything in the "
+                f"exemplar {halves}: content the exemplar does not have" if r is not None else "")
     if flags.get("seams"):
         r = s.get("seam_ratio")
         add("seams", "visible seams", f"the steps across the cuts between copies are {r:.1f}x the exemplar's "

@@ -1,0 +1,120 @@
+"""The appearance distance of the garbage flag: local orientation and anisotropy statistics against the exemplar's.
+
+The garbage ratio compares small patches, and content of another texture with
+the exemplar's colours and grain (gravel judged against grass) can match those
+patches as well as the exemplar's own halves do. What differs is how the
+content is organised: blades run one way, stones are round. The structure
+tensor (Bigun and Granlund 1987) measures that at every pixel, at full and half
+resolution: the dominant orientation, and the coherence (0 isotropic, 1 one
+direction). The output's histograms of both (orientation weighted by edge
+energy x coherence, 16 bins; coherence, 10 bins) are compared with the
+exemplar's by their L1 distance, in units of the same distance between the
+exemplar's own halves (the worse of the two splits):
+
+    appearance_ratio = sum_scales L1(output, exemplar) / sum_scales L1(half, other half)
+
+A texture synthesized from the exemplar stays near 1 (it is made of the
+exemplar's own content, and the output is larger than a half); content from
+elsewhere lands well above it.
+
+References
+----------
+Bigun, Granlund. Optimal orientation detection of linear symmetry. ICCV 1987.
+Efros, Leung. Texture Synthesis by Non-parametric Sampling. ICCV 1999 (garbage).
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.ndimage import sobel, uniform_filter
+from texcore import make_rng
+from texcore.cache import BoundedCache, content_key
+
+from .structure import WINDOW, WINDOWS, sample_windows
+
+__all__ = ["appearance_scores", "appearance_histograms"]
+
+#: Resolutions (box-filter factors) of the histograms: 1 and 2 (coarser ones alias fine grids).
+SCALES = (1, 2)
+#: Side of the structure tensor's averaging window (pixels at each scale).
+TENSOR = 4
+ORIENTATION_BINS = 16
+COHERENCE_BINS = 10
+
+_CACHE = BoundedCache()
+
+
+def _gray(img: np.ndarray) -> np.ndarray:
+    return np.asarray(img, np.float32).mean(axis=-1) if img.ndim == 3 else np.asarray(img, np.float32)
+
+
+def _histograms(gray: np.ndarray) -> list[np.ndarray]:
+    """Orientation and coherence histograms (each summing to 1) of one grey image, per scale."""
+    out = []
+    for s in SCALES:
+        h, w = gray.shape[0] // s * s, gray.shape[1] // s * s
+        g = gray[:h, :w].reshape(h // s, s, w // s, s).mean((1, 3)) if s > 1 else gray
+        g = g.astype(np.float64)
+        gy, gx = sobel(g, 0), sobel(g, 1)
+        jxx, jyy, jxy = (uniform_filter(a, TENSOR) for a in (gx * gx, gy * gy, gx * gy))
+        tr = jxx + jyy
+        coh = np.sqrt((jxx - jyy) ** 2 + 4 * jxy ** 2) / np.maximum(tr, 1e-12)
+        ang = 0.5 * np.arctan2(2 * jxy, jxx - jyy)
+        b = ((ang + np.pi / 2) / np.pi * ORIENTATION_BINS).astype(np.int64).clip(0, ORIENTATION_BINS - 1)
+        ori = np.bincount(b.ravel(), weights=(tr * coh).ravel(), minlength=ORIENTATION_BINS)
+        out.append(ori / ori.sum() if ori.sum() > 0 else ori)
+        c = np.histogram(coh, bins=COHERENCE_BINS, range=(0.0, 1.0))[0].astype(np.float64)
+        out.append(c / max(1.0, c.sum()))
+    return out
+
+
+def appearance_histograms(img: np.ndarray, *, windows: bool = False) -> list[np.ndarray]:
+    """The histograms of :func:`appearance_scores` for an image (HxW or HxWxC).
+
+    ``windows``: above ``WINDOWS`` x ``WINDOW``^2 pixels, read ``WINDOWS`` sample windows
+    of ``WINDOW`` px (:func:`synth.detect.structure.sample_windows`) instead of the whole image.
+    """
+    g = _gray(img)
+    H, W = g.shape
+    if not windows or H * W <= WINDOWS * WINDOW * WINDOW:
+        return _histograms(g)
+    parts = [_histograms(g[y:y + h, x:x + w]) for y, x, h, w in sample_windows((H, W), WINDOW, WINDOWS,
+                                                                                make_rng(4))]
+    return [np.mean([p[i] for p in parts], axis=0) for i in range(len(parts[0]))]
+
+
+def _l1(a: list[np.ndarray], b: list[np.ndarray]) -> float:
+    return float(sum(np.abs(x - y).sum() for x, y in zip(a, b)))
+
+
+def appearance_scores(out: np.ndarray, ex: np.ndarray) -> dict:
+    """``appearance_distance``, ``appearance_reference`` and their ratio ``appearance_ratio``.
+
+    Parameters
+    ----------
+    out, ex : ndarray of float32, (H, W, C) and (h, w, C)
+        The output and its exemplar.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> yy, xx = np.mgrid[0:96, 0:96]
+    >>> rng = np.random.default_rng(0)
+    >>> stripes = (np.sin(xx / 2.0) + 0.3 * rng.random((96, 96)))[..., None].astype(np.float32)
+    >>> rings = (np.sin(np.hypot(yy - 48, xx - 48) / 2.0) + 0.3 * rng.random((96, 96)))[..., None]
+    >>> appearance_scores(stripes, stripes)["appearance_ratio"] < 0.5
+    True
+    >>> appearance_scores(rings.astype(np.float32), stripes)["appearance_ratio"] > 2
+    True
+    """
+    key = content_key(ex, "appearance")
+    if key in _CACHE:
+        ref_h, ref = _CACHE[key]
+    else:
+        h, w = ex.shape[:2]
+        ref_h = _histograms(_gray(ex))
+        splits = [(ex[:h // 2], ex[h // 2:]), (ex[:, :w // 2], ex[:, w // 2:])]
+        ref = max(_l1(_histograms(_gray(a)), _histograms(_gray(b))) for a, b in splits)
+        ref_h, ref = _CACHE.put(key, (ref_h, ref))
+    d = _l1(appearance_histograms(out, windows=True), ref_h)
+    return {"appearance_distance": d, "appearance_reference": ref,
+            "appearance_ratio": d / ref if ref > 0 else 0.0}
