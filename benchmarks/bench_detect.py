@@ -5,7 +5,8 @@ the synthesis time without the detectors, the detectors' time
 (``detect_seconds``, measured inside the run) and its share; the structure
 score's own part is timed separately on the same result, and so is the piece score's
 (:mod:`synth.detect.pieces`: the cut distance on the copy labels and the exemplar's
-correlation width; the labels themselves are the copy scores'), and so is the staircase
+correlation width; the labels themselves are the copy scores'), and so is the appearance
+score's (:mod:`synth.detect.appearance`, ``appear s``), and the staircase
 score's (:mod:`synth.detect.staircases`) twice: against the pebbles exemplar, whose edges are not
 straight, so only the exemplar is read (``stairs s``), and against a 128 px checkerboard, whose
 edges are, so the output's windows are read too (``stairs full s``, its cost when it judges).
@@ -38,7 +39,7 @@ sys.path.insert(0, str(ROOT))
 
 import synth  # noqa: E402
 from synth import detect, metrics  # noqa: E402
-from synth.detect import pieces, staircases, structure  # noqa: E402
+from synth.detect import appearance, pieces, staircases, structure  # noqa: E402
 from texsynth.bundled import load_sample  # noqa: E402
 
 
@@ -46,7 +47,7 @@ def clear_caches() -> None:
     """Empty the detectors' caches of exemplar work (a new process starts with them empty)."""
     from synth.detect import _REFERENCE_CACHE
 
-    for cache in (_REFERENCE_CACHE, structure._CACHE, pieces._CACHE, staircases._CACHE):
+    for cache in (_REFERENCE_CACHE, structure._CACHE, pieces._CACHE, staircases._CACHE, appearance._CACHE):
         cache.clear()
 
 
@@ -78,7 +79,7 @@ def main(argv=None) -> int:
     synth.synthesize(ex, (160, 160), method="quilting", seed=0)
     print(f"{'method':11s} {'out':>5s} {'synthesis s':>11s} {'detect s':>9s} {'share':>6s} "
           f"{'synth cpu s':>11s} {'detect cpu s':>12s} {'cpu share':>9s} "
-          f"{'structure s':>11s} {'pieces s':>8s} {'stairs s':>8s} {'stairs full s':>13s}")
+          f"{'structure s':>11s} {'pieces s':>8s} {'stairs s':>8s} {'stairs full s':>13s} {'appear s':>8s}")
     for side in args.sizes:
         for method in args.methods:
             if not args.warm:
@@ -110,13 +111,17 @@ def main(argv=None) -> int:
                 t = time.perf_counter()
                 staircases.staircase_scores(out, e)
                 stairs.append(time.perf_counter() - t)
+            appearance._CACHE.clear()  # the exemplar's histograms are cached by content: time them too
+            t = time.perf_counter()
+            appearance.appearance_scores(out, ex)
+            ap_s = time.perf_counter() - t
             rows.append({"method": method, "side": side, "synthesis_s": syn, "detect_s": det,
                          "share": det / (syn + det), "synthesis_cpu_s": syn_cpu, "detect_cpu_s": det_cpu,
                          "cpu_share": det_cpu / cpu, "structure_s": st, "pieces_s": pc,
-                         "staircases_s": stairs[0], "staircases_full_s": stairs[1]})
+                         "staircases_s": stairs[0], "staircases_full_s": stairs[1], "appearance_s": ap_s})
             print(f"{method:11s} {side:5d} {syn:11.2f} {det:9.2f} {det / (syn + det):6.1%} "
                   f"{syn_cpu:11.2f} {det_cpu:12.2f} {det_cpu / cpu:9.1%} {st:11.2f} "
-                  f"{pc:8.3f} {stairs[0]:8.3f} {stairs[1]:13.3f}", flush=True)
+                  f"{pc:8.3f} {stairs[0]:8.3f} {stairs[1]:13.3f} {ap_s:8.3f}", flush=True)
     what = f"{args.photo} {n}x{n} (scikit-image, grey as RGB)" if args.photo else "128x128 RGB (pebbles, tiled)"
     caches = "kept from the warm-up run" if args.warm else "emptied before each synthesis"
     print(f"share = detect / (synthesis + detect), of wall and of CPU time; exemplar {what}; one run each, "

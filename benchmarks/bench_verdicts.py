@@ -257,6 +257,44 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
              "  (0.14) is a lattice;",
              f"* `seams` kept at {D.THRESHOLDS['seams']}: block edges start at 2.2 here, but small outputs of 6 px graph",
              "  cut patches on brick, plainly seamed, score 1.5-2 (its one false alarm here: quilting on smoke, 1.73).",
+             "",
+             "## The second round: two new rules (issue 23's held-out misses)",
+             "",
+             "Designed and set on the calibration half only, which first got examples of the two failure classes",
+             "it lacked (six new cases, labelled by eye at 1:1 and shrunk like the rest):",
+             "",
+             "* four `foreign-matched1` cases: gravel's graph cut histogram-matched per channel to bark, the soft",
+             "  concrete, smoke and flesh (stones in the exemplar's colours: garbage that the colour-blind patch",
+             "  match of `garbage_ratio` cannot see, 0.9 for three of them);",
+             "* two `repeat` cases of exemplars recognisable under `SEEN` (soft concrete 0.17, stone blocks 0.15).",
+             "",
+             f"* `garbage` also rises when `appearance_ratio` > `APPEARANCE` {D.APPEARANCE}",
+             "  (`synth.detect.appearance`: histograms of the structure tensor's orientation and coherence at full",
+             "  and half resolution, L1 against the exemplar's, in units of the same distance between the",
+             "  exemplar's halves), for exemplars recognisable at 0.1 or more whose output keeps its large shapes",
+             "  (coarse contrast >= `COARSE_CONTRAST`). Clean calibration outputs reach 1.53, the matched foreign",
+             "  ones start at 2.02; a grid of 8 px holes (recognisability 0.06) aliases to 1.9-2.9 and is not judged.",
+             f"* `verbatim` also rises when one copy is the whole exemplar (`verbatim_share` >= `WHOLE_COPY`"
+             f" {D.WHOLE_COPY})",
+             "  of content recognisable at 0.1 or more: clean outputs keep at most 0.76, repeats 1.0.",
+             "",
+             "Tried on the calibration half and left out, since they did not separate its clean outputs from its",
+             "failures: the share of cut edges out of the exemplar's period (`synth.steps.period.phase_jogs`; the",
+             "clean graph cut of the brick wall at 1024t has 64 % of its cut edges a quarter period or more off",
+             "the lattice, the jogging 2048t one 62 %), the longest straight seam and the costliest long seam",
+             "between two copies (bark's visible graph-cut seam costs 1.56x the exemplar's steps, clean outputs'",
+             "long seams up to 2.1x), a displacement histogram of reused exemplar regions, and the output's own",
+             "autocorrelation lattice (it finds exact repeats, which are flagged already, and not the pink-marble",
+             "motif lattice). Their misses stay (see the tables).",
+             "",
+             "What this round does not reach: the goal (held-out: no flag on >= 95 % of clean outputs, the right",
+             "flag on >= 90 % of failures). Still missed on the held-out half: the structure false alarm on",
+             "cracked pixel-fast 1024t (tail 1.45, over `STRUCTURE_TAIL`, and calibration failures start at",
+             "1.41), the pink-marble quilting motif lattice, and the pink-marble graph cut's broken veins. The",
+             "appearance rule costs precision: four calibration failures (block-pasted smoke, quilted soft concrete,",
+             "blurred smoke, the peer's stone blocks) also get `garbage`, besides their right flag; none of the",
+             "clean outputs does. It is weaker for small exemplars (their halves differ more). The cached",
+             "`brick_red_graphcut_2048t` predates graph cut's period lock (issue 24), which keeps its courses now.",
              ""]
     for half, h in report["halves"].items():
         t = h["confusion"]
@@ -274,9 +312,13 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
         lines += ["", f"Clean outputs with no flag: {q} of {n}; labelled failures raised by the right flag(s): "
                   f"{f} of {m}."]
         if b:
-            lines += [f"With the thresholds before this calibration: {b['clean_quiet'][0]} of {b['clean_quiet'][1]} "
+            lines += [f"With the thresholds before the first calibration: {b['clean_quiet'][0]} of {b['clean_quiet'][1]} "
                       f"and {b['failures_seen'][0]} of {b['failures_seen'][1]} (repetition's lattice rule, a change "
                       "in the scores, counted in both)."]
+        f1 = h.get("confusion_first_round")
+        if f1:
+            lines += [f"Without the second round's rules: {f1['clean_quiet'][0]} of {f1['clean_quiet'][1]} "
+                      f"and {f1['failures_seen'][0]} of {f1['failures_seen'][1]}."]
         lines += [""]
     lines += ["## The cases", ""]
     if contact:

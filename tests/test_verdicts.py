@@ -76,6 +76,37 @@ def test_a_repeat_of_white_noise_stays_unflagged():
     assert not D.detect_failures(_repeat(ex, 4), ex)["repetition"]
 
 
+def test_a_repeat_of_the_brick_photo_is_a_verbatim_copy():
+    # Its recognisability (0.14) under SEEN scales a copy's weight down to 0.7, under the verbatim threshold;
+    # a copy of the whole exemplar is still the exemplar, shown unchanged (synth.detect.WHOLE_COPY).
+    ex = _photo("brick")
+    s = D.failure_scores(_repeat(ex, 2), ex)
+    assert D.visibility.LATTICE_SEEN <= s["recognisability"] < D.visibility.SEEN, s["recognisability"]
+    assert s["verbatim_visible"] <= D.THRESHOLDS["verbatim"] and s["verbatim_share"] >= D.WHOLE_COPY, s
+    assert D.flags_from_scores(s)["verbatim"]
+
+
+def test_a_repeat_of_white_noise_is_no_verbatim_copy():
+    ex = np.random.default_rng(0).random((128, 128), dtype=np.float32)
+    assert not D.detect_failures(_repeat(ex, 4), ex)["verbatim"]
+
+
+def test_foreign_content_in_the_exemplar_colours_raises_garbage():
+    # Gravel with grass's grey levels matches grass's small patches as well as grass's own halves do
+    # (garbage_ratio under 1): only its organisation, round stones against blades, tells it apart.
+    from skimage.exposure import match_histograms
+
+    ex = _photo("grass")
+    gravel = match_histograms(_photo("gravel"), ex).astype(np.float32)
+    s = D.failure_scores(SynthesisResult(gravel, None, "foreign"), ex)
+    assert s["garbage_ratio"] < D.THRESHOLDS["garbage"] and s["appearance_ratio"] > D.APPEARANCE, s
+    assert D.flags_from_scores(s)["garbage"]
+    # The exemplar's own quadrants, shuffled (straight block edges, but grass): no garbage.
+    shuffled = np.block([[ex[256:, 256:], ex[256:, :256]], [ex[:256, 256:], ex[:256, :256]]])
+    s = D.failure_scores(SynthesisResult(shuffled, None, "blocks"), ex)
+    assert s["appearance_ratio"] < 1.0 and not D.flags_from_scores(s)["garbage"], s
+
+
 @slow
 @pytest.mark.slow
 @pytest.mark.parametrize("photo", ["grass", "gravel"])

@@ -53,14 +53,13 @@ def _histograms(gray: np.ndarray) -> list[np.ndarray]:
     for s in SCALES:
         h, w = gray.shape[0] // s * s, gray.shape[1] // s * s
         g = gray[:h, :w].reshape(h // s, s, w // s, s).mean((1, 3)) if s > 1 else gray
-        g = g.astype(np.float64)
         gy, gx = sobel(g, 0), sobel(g, 1)
         jxx, jyy, jxy = (uniform_filter(a, TENSOR) for a in (gx * gx, gy * gy, gx * gy))
         tr = jxx + jyy
-        coh = np.sqrt((jxx - jyy) ** 2 + 4 * jxy ** 2) / np.maximum(tr, 1e-12)
+        coh = np.sqrt((jxx - jyy) ** 2 + 4 * jxy ** 2) / np.maximum(tr, np.float32(1e-12))
         ang = 0.5 * np.arctan2(2 * jxy, jxx - jyy)
         b = ((ang + np.pi / 2) / np.pi * ORIENTATION_BINS).astype(np.int64).clip(0, ORIENTATION_BINS - 1)
-        ori = np.bincount(b.ravel(), weights=(tr * coh).ravel(), minlength=ORIENTATION_BINS)
+        ori = np.bincount(b.ravel(), weights=(tr * coh).ravel().astype(np.float64), minlength=ORIENTATION_BINS)
         out.append(ori / ori.sum() if ori.sum() > 0 else ori)
         c = np.histogram(coh, bins=COHERENCE_BINS, range=(0.0, 1.0))[0].astype(np.float64)
         out.append(c / max(1.0, c.sum()))
@@ -73,12 +72,12 @@ def appearance_histograms(img: np.ndarray, *, windows: bool = False) -> list[np.
     ``windows``: above ``WINDOWS`` x ``WINDOW``^2 pixels, read ``WINDOWS`` sample windows
     of ``WINDOW`` px (:func:`synth.detect.structure.sample_windows`) instead of the whole image.
     """
-    g = _gray(img)
-    H, W = g.shape
+    H, W = img.shape[:2]
     if not windows or H * W <= WINDOWS * WINDOW * WINDOW:
-        return _histograms(g)
-    parts = [_histograms(g[y:y + h, x:x + w]) for y, x, h, w in sample_windows((H, W), WINDOW, WINDOWS,
-                                                                                make_rng(4))]
+        return _histograms(_gray(img))
+    # Each window is made grey on its own: the whole image never is (50 M floats at 4096 RGB).
+    parts = [_histograms(_gray(img[y:y + h, x:x + w])) for y, x, h, w in sample_windows((H, W), WINDOW, WINDOWS,
+                                                                                         make_rng(4))]
     return [np.mean([p[i] for p in parts], axis=0) for i in range(len(parts[0]))]
 
 
