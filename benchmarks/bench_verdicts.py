@@ -271,9 +271,9 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
              f"* `garbage` also rises when `appearance_ratio` > `APPEARANCE` {D.APPEARANCE}",
              "  (`synth.detect.appearance`: histograms of the structure tensor's orientation and coherence at full",
              "  and half resolution, L1 against the exemplar's, in units of the same distance between the",
-             "  exemplar's halves), for exemplars recognisable at 0.1 or more whose output keeps its large shapes",
-             "  (coarse contrast >= `COARSE_CONTRAST`). Clean calibration outputs reach 1.53, the matched foreign",
-             "  ones start at 2.02; a grid of 8 px holes (recognisability 0.06) aliases to 1.9-2.9 and is not judged.",
+             "  exemplar's halves), when the output keeps its large shapes (coarse contrast >= `COARSE_CONTRAST`:",
+             "  a washed-out output is a loss, not foreign content). Clean calibration outputs reach 1.50 (quilting",
+             "  on the brick wall), the matched foreign ones start at 2.03.",
              f"* `verbatim` also rises when one copy is the whole exemplar (`verbatim_share` >= `WHOLE_COPY`"
              f" {D.WHOLE_COPY})",
              "  of content recognisable at 0.1 or more: clean outputs keep at most 0.76, repeats 1.0.",
@@ -295,6 +295,13 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
              "blurred smoke, the peer's stone blocks) also get `garbage`, besides their right flag; none of the",
              "clean outputs does. It is weaker for small exemplars (their halves differ more). The cached",
              "`brick_red_graphcut_2048t` predates graph cut's period lock (issue 24), which keeps its courses now.",
+             "",
+             "Cost of the new rules: the whole-copy rule reads scores already there; the appearance score reads",
+             "four 384 px windows of the output (the seam score's windows) and the exemplar once (cached by",
+             "content): 0.16 CPU s cold, 0.09 s with the exemplar cached, the same at 1024, 2048 and 4096 (best",
+             "of 7, from the 512 px grass photo). That is 1.5-2.5 points of the detectors' CPU share at 1024 from",
+             "that photo (`benchmarks/bench_detect.py --photo grass --sizes 1024`, column `appear s`), where the",
+             "share is 10-21 % in all: the issue's 10 % is not met there, before or after.",
              ""]
     for half, h in report["halves"].items():
         t = h["confusion"]

@@ -102,12 +102,11 @@ PERIODIC = 0.1
 WHOLE_COPY = 0.95
 #: appearance_ratio (synth.detect.appearance: local orientation and anisotropy histograms against the
 #: exemplar's, in units of its halves' difference) above which the content is of another kind: garbage.
-#: Judged for exemplars recognisable at LATTICE_SEEN or more (the histograms of fine grids and noise
-#: alias: clean outputs of a 256 px grid of 8 px holes score 1.9-2.9) whose large shapes survive
-#: (coarse_contrast >= COARSE_CONTRAST: a washed-out output is a loss, not foreign content).
+#: Judged when the output's large shapes survive (coarse_contrast >= COARSE_CONTRAST: a washed-out
+#: output is a loss, not foreign content).
 #: Set on the calibration half of benchmarks/bench_verdicts.py, in the middle of its gap: clean outputs
-#: reach 1.53 (quilting on a brick wall), gravel histogram-matched to the colours of four other
-#: exemplars (content of another kind in the right colours) starts at 2.02.
+#: reach 1.50 (quilting on a brick wall), gravel histogram-matched to the colours of four other
+#: exemplars (content of another kind in the right colours) starts at 2.03.
 APPEARANCE = 1.75
 
 _LEVEL = 1.0 / 255.0
@@ -488,7 +487,6 @@ def _pieces_too_small(scores: dict) -> bool:
 def _foreign(scores: dict) -> bool:
     """Content of another kind than the exemplar's (appearance_ratio over APPEARANCE), not washed out."""
     return bool(scores.get("appearance_ratio", -1.0) > APPEARANCE
-                and scores.get("recognisability", 0.0) >= LATTICE_SEEN
                 and scores.get("coarse_contrast", 1.0) >= COARSE_CONTRAST)
 
 

@@ -47,8 +47,8 @@ def _gray(img: np.ndarray) -> np.ndarray:
     return np.asarray(img, np.float32).mean(axis=-1) if img.ndim == 3 else np.asarray(img, np.float32)
 
 
-def _histograms(gray: np.ndarray) -> list[np.ndarray]:
-    """Orientation and coherence histograms (each summing to 1) of one grey image, per scale."""
+def _fields(gray: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Per scale: each pixel's orientation bin, orientation weight (edge energy x coherence) and coherence."""
     out = []
     for s in SCALES:
         h, w = gray.shape[0] // s * s, gray.shape[1] // s * s
@@ -59,11 +59,26 @@ def _histograms(gray: np.ndarray) -> list[np.ndarray]:
         coh = np.sqrt((jxx - jyy) ** 2 + 4 * jxy ** 2) / np.maximum(tr, np.float32(1e-12))
         ang = 0.5 * np.arctan2(2 * jxy, jxx - jyy)
         b = ((ang + np.pi / 2) / np.pi * ORIENTATION_BINS).astype(np.int64).clip(0, ORIENTATION_BINS - 1)
-        ori = np.bincount(b.ravel(), weights=(tr * coh).ravel().astype(np.float64), minlength=ORIENTATION_BINS)
+        out.append((b, tr * coh, coh))
+    return out
+
+
+def _from_fields(fields, part=(slice(None), slice(None))) -> list[np.ndarray]:
+    """The histograms of :func:`_fields`' maps, of the part ``(rows, cols)`` (full-resolution slices)."""
+    out = []
+    for s, (b, wgt, coh) in zip(SCALES, fields):
+        sl = tuple(slice(None if p.start is None else p.start // s, None if p.stop is None else p.stop // s)
+                   for p in part)
+        ori = np.bincount(b[sl].ravel(), weights=wgt[sl].ravel().astype(np.float64), minlength=ORIENTATION_BINS)
         out.append(ori / ori.sum() if ori.sum() > 0 else ori)
-        c = np.histogram(coh, bins=COHERENCE_BINS, range=(0.0, 1.0))[0].astype(np.float64)
+        c = np.histogram(coh[sl], bins=COHERENCE_BINS, range=(0.0, 1.0))[0].astype(np.float64)
         out.append(c / max(1.0, c.sum()))
     return out
+
+
+def _histograms(gray: np.ndarray) -> list[np.ndarray]:
+    """Orientation and coherence histograms (each summing to 1) of one grey image, per scale."""
+    return _from_fields(_fields(gray))
 
 
 def appearance_histograms(img: np.ndarray, *, windows: bool = False) -> list[np.ndarray]:
@@ -110,9 +125,13 @@ def appearance_scores(out: np.ndarray, ex: np.ndarray) -> dict:
         ref_h, ref = _CACHE[key]
     else:
         h, w = ex.shape[:2]
-        ref_h = _histograms(_gray(ex))
-        splits = [(ex[:h // 2], ex[h // 2:]), (ex[:, :w // 2], ex[:, w // 2:])]
-        ref = max(_l1(_histograms(_gray(a)), _histograms(_gray(b))) for a, b in splits)
+        # One pass over the exemplar: its halves' histograms are parts of its maps (a 4 px tensor window
+        # reads across the split, which changes a few rows' worth of a half's counts).
+        fields = _fields(_gray(ex))
+        ref_h = _from_fields(fields)
+        top, bottom = (slice(0, h // 2), slice(None)), (slice(h // 2, None), slice(None))
+        left, right = (slice(None), slice(0, w // 2)), (slice(None), slice(w // 2, None))
+        ref = max(_l1(_from_fields(fields, a), _from_fields(fields, b)) for a, b in ((top, bottom), (left, right)))
         ref_h, ref = _CACHE.put(key, (ref_h, ref))
     d = _l1(appearance_histograms(out, windows=True), ref_h)
     return {"appearance_distance": d, "appearance_reference": ref,
