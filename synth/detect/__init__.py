@@ -392,8 +392,9 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
         ``largest_copy``, ``repeated_share``, ``large_copies``, ``coverage``,
         ``exemplar_std``, ``self_similarity`` (periodicity test), ``reachable_share``
         (exemplar region the sources span), ``appearance_ratio`` (with ``appearance_distance`` and
-        ``appearance_reference``: :mod:`synth.detect.appearance`, -1 for a fill), and ``method_mean_error`` when the method reported a
-        ``mean_error`` diagnostic (recorded, not used: its units are the method's).
+        ``appearance_reference``: :mod:`synth.detect.appearance`, -1 for a fill), and
+        ``method_mean_error`` when the method reported a ``mean_error`` diagnostic (recorded, not
+        used: its units are the method's).
 
     References
     ----------
