@@ -409,8 +409,9 @@ def test_full_search_only_at_the_levels_where_it_is_cheap():
 
 
 def test_progress_bar_moves_within_levels_and_ends_full(monkeypatch):
-    """The bar counts pixel passes: one step per correction pass of a level's
-    output, so the finest level (most of the work) is several steps, and the
+    """The bar counts pixel passes: each correction pass of a level advances it
+    by the level's output size, in steps as the pass's 2x2 subsets and their
+    chunks finish (a finest pass at 4096 takes many seconds, issue 24), and the
     steps add up to the bar's total."""
     import synth.methods.pixel_fast.core as pf
 
@@ -432,8 +433,13 @@ def test_progress_bar_moves_within_levels_and_ends_full(monkeypatch):
     pf.pixel_fast(ex, (64, 64), levels=3, passes=2, seed=0, progress=True)
     (bar,) = bars
     assert sum(bar.steps) == bar.total
-    # Coarse to fine: 16x16 four passes (the coarsest gets two more), 32x32 and 64x64 two each.
-    assert bar.steps == [16 * 16] * 4 + [32 * 32] * 2 + [64 * 64] * 2
+    assert all(k > 0 for k in bar.steps)
+    # Coarse to fine: 16x16 four passes (the coarsest gets two more), 32x32 and 64x64 two each;
+    # every pass ends on its own boundary, after at least one step per subset.
+    ends = np.cumsum([16 * 16] * 4 + [32 * 32] * 2 + [64 * 64] * 2)
+    reached = np.cumsum(bar.steps)
+    assert set(ends) <= set(reached)
+    assert all(np.count_nonzero((reached > lo) & (reached <= hi)) >= 4 for lo, hi in zip(ends[:-1], ends[1:]))
 
 
 def test_threads_split_the_correction_without_changing_a_byte(monkeypatch):

@@ -291,25 +291,42 @@ _POOL: list = []
 
 
 
-def _map_chunks(work, n: int) -> None:
+def _tick(bar, shown, done: int, n: int) -> None:
+    """Advance ``bar`` to ``done / n`` of the current subset's units (``shown``, see :func:`_correct`)."""
+    target = shown[0] + (shown[1] - shown[0]) * done // n
+    if bar is not None and target > shown[2]:
+        bar.update(target - shown[2])
+        shown[2] = target
+
+
+def _tick_chunk(bar, shown, n: int, sl: slice) -> None:
+    _tick(bar, shown, sl.stop, n)
+
+
+def _map_chunks(work, n: int, done=None) -> None:
     """``work(slice)`` over ``n`` pixels in chunks of at most ``_CHUNK``, split over
     threads (:func:`texcore.blas.set_threads`; up to 2, each on one BLAS thread). Every pixel's candidates
     read the coordinates as they were before the pass and each chunk writes its
-    own slice, so the result does not depend on the split or the scheduling."""
+    own slice, so the result does not depend on the split or the scheduling.
+    ``done(slice)``: called in the calling thread after each chunk, in order
+    (the progress bar)."""
     parts = worker_threads(None, 2) if n >= _SPLIT_MIN else 1
     size = min(_CHUNK, -(-n // parts))
     chunks = [slice(c0, min(c0 + size, n)) for c0 in range(0, n, size)]
+    done = done or (lambda sl: None)
     if parts == 1 or len(chunks) == 1:
         for sl in chunks:
             work(sl)
+            done(sl)
         return
     # One pool per process (a forked child cannot use its parent's threads).
     if not _POOL or _POOL[0][:2] != (parts, os.getpid()):
         from concurrent.futures import ThreadPoolExecutor
 
         _POOL[:] = [(parts, os.getpid(), ThreadPoolExecutor(parts, initializer=use_one_blas_thread))]
-    for f in [_POOL[0][2].submit(work, sl) for sl in chunks]:
+    for sl, f in [(sl, _POOL[0][2].submit(work, sl)) for sl in chunks]:
         f.result()
+        done(sl)
 
 
 def _coherent(base, pad_y, pad_x, alias_pad, lev, shifts):
@@ -379,7 +396,7 @@ def _chunk_best(sl: slice, *, pad_y, pad_x, alias_pad, shifts, lin_flat, base, l
 
 def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
              occurrence: float = 0.0, valid=None, free=None, alias=None,
-             exhaustive: bool = False):
+             exhaustive: bool = False, bar=None):
     """One correction pass over all pixels, in 2x2 interleaved subsets (in place).
 
     ``occurrence`` weighs the occurrence penalty (:func:`_occurrence_penalty`).
@@ -388,13 +405,15 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
     pixels (hole filling); ``alias`` (a (coordinates, where) pair) replaces
     the coordinates that coherent candidates start from there. See
     :mod:`synth.methods.pixel_fast.masks`. ``exhaustive`` adds every exemplar location to
-    the candidates (:func:`_exhaustive_best`).
+    the candidates (:func:`_exhaustive_best`). ``bar``: advanced by ``oh * ow``
+    in all, as the subsets' chunks finish (a pass at 4096 takes many seconds).
     """
     oh, ow = S.shape[:2]
     R = max(lev.window // 2, 1)
     k = lev.sets.shape[1]
     dirs = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)]
     coherent_hits = 0.0
+    shown = [0, 0, 0]  # the bar: this subset's first and end unit, units reported so far
     pw = ow + 2 * R
     shifts = (np.array([dy * pw + dx for dy, dx in dirs], np.int64),
               np.array([dy for dy, _ in dirs], np.int32), np.array([dx for _, dx in dirs], np.int32))
@@ -408,7 +427,12 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
             yy, xx = np.nonzero(broken)
             yy, xx = yy * _SUB + sy, xx * _SUB + sx
             coherent_hits += broken.size - len(yy)
+            # The subset's share of the bar (the four subsets partition the
+            # output), spread over the chunks that do its work.
+            shown[0] = shown[1]
+            shown[1] += broken.size
             if len(yy) == 0:
+                _tick(bar, shown, 1, 1)
                 continue
             occ = _occurrence_penalty(S, lev, occurrence)
             base = (yy + R).astype(np.int64) * pw + (xx + R)
@@ -426,7 +450,8 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
             _map_chunks(functools.partial(
                 _chunk_best, pad_y=pad_y, pad_x=pad_x, alias_pad=alias_pad, shifts=shifts,
                 lin_flat=lin_flat, base=base, lev=lev, pw=pw, k=k, occ=occ, valid=valid, best=best,
-                hits=hits, S=S, yy=yy, xx=xx, kappa=kappa, exhaustive=exhaustive), len(yy))
+                hits=hits, S=S, yy=yy, xx=xx, kappa=kappa, exhaustive=exhaustive), len(yy),
+                done=None if bar is None else functools.partial(_tick_chunk, bar, shown, len(yy)))
             if hits is not None:
                 coherent_hits += float(hits.sum())
             S[yy, xx, 0] = best // lev.w
@@ -557,8 +582,7 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
         full = cons is None and _full_search(lh, lw, oh, ow)
         for p in range(npass):
             _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa,
-                     occurrence=occ, valid=valid, free=free, alias=alias, exhaustive=full)
-            bar.update(oh * ow)
+                     occurrence=occ, valid=valid, free=free, alias=alias, exhaustive=full, bar=bar)
         release_freed()  # the passes' freed temporaries, before the next level's tables
     return S, lev
 
