@@ -42,7 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 SHARED = ROOT.parent / "shared"
 OUT = ROOT / "benchmarks" / "results"
-METHODS = ("graphcut", "quilting", "pixel-fast", "texture-synthesis")
+METHODS = ("graphcut", "quilting", "quilting-oneview", "pixel-fast", "texture-synthesis")
 
 
 def _quadrants(img: np.ndarray, side: int | None = None) -> list[np.ndarray]:
@@ -120,11 +120,16 @@ def run_case(name: str, vs: list[np.ndarray], size: int, methods, seed: int) -> 
                 img = img[..., 0]
             shares, flags = None, []
         else:
-            synth.synthesize_exemplars([v[:64, :64] for v in vs], 64, method=method, seed=0)  # warm-up
+            import synth.methods.quilting.core as quilting
+
+            # quilting-oneview: the former rule (the view drawn first, then searched alone).
+            quilting.GROUP_SEARCH = "one" if method == "quilting-oneview" else "all"
+            run = "quilting" if method == "quilting-oneview" else method
+            synth.synthesize_exemplars([v[:64, :64] for v in vs], 64, method=run, seed=0)  # warm-up
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 t0 = time.perf_counter()
-                r = synth.synthesize_exemplars(vs, size, method=method, seed=seed)
+                r = synth.synthesize_exemplars(vs, size, method=run, seed=seed)
                 dt = time.perf_counter() - t0
             img = r.image
             shares = [round(float(s), 4) for s in r.diagnostics["exemplar_shares"]]

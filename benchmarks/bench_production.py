@@ -15,8 +15,9 @@ in a fresh subprocess per run (so peak RSS is the run's own):
   spectrum, the tolerance rule applied exactly behind a colour lower bound,
   :mod:`synth.methods.quilting.search`); ``quilting-exhaustive``: the former
   search (``cv2.matchTemplate`` of the whole template per block; the former bytes);
-  ``quilting-coarse``: with the coarse level for exemplars of 768+ block
-  positions (``COARSE_SIDE = 768``; off by default);
+  ``quilting-exact``: the exact tolerance rule on every exemplar (the coarse
+  level for exemplars of 768+ block positions, ``COARSE_SIDE``, off: the
+  former default's bytes, the 1024 px exemplar's "before");
 * ``graphcut-noperiod``: the default with ``period=False`` (placements at any
   translation, as before the period was kept; the same bytes on exemplars
   without a lattice);
@@ -70,8 +71,8 @@ from bench_scale import _rss_mb  # noqa: E402 (one RSS reader for the fresh-proc
 MATERIALS = ROOT.parent / "shared" / "materials"
 OUT = ROOT / "benchmarks" / "results"
 METHODS = ("graphcut-base", "graphcut", "graphcut-noperiod", "graphcut-band", "graphcut-exhaustive", "quilting",
-           "quilting-coarse", "quilting-exhaustive", "pixel-fast", "texture-synthesis")
-#: Methods run by default (``graphcut-base`` needs ``--base``; ``graphcut-band`` and ``quilting-coarse`` are opt-in).
+           "quilting-exact", "quilting-exhaustive", "pixel-fast", "texture-synthesis")
+#: Methods run by default (``graphcut-base`` needs ``--base``; ``graphcut-band`` and ``quilting-exact`` are opt-in).
 DEFAULT_METHODS = ("graphcut", "graphcut-noperiod", "graphcut-exhaustive", "quilting", "quilting-exhaustive",
                    "pixel-fast", "texture-synthesis")
 
@@ -180,8 +181,8 @@ def worker(spec: dict) -> None:
 
         gc_core.BAND_MIN_NODES, gc_core.BAND_COVERED = 16384, False
         method = "graphcut"
-    elif method == "quilting-coarse":  # the coarse level for large exemplars (off by default)
-        quilting.COARSE_SIDE = 768
+    elif method == "quilting-exact":  # no coarse level for any exemplar (the former default)
+        quilting.COARSE_SIDE = 1 << 30
         method = "quilting"
     if method.endswith("-exhaustive"):  # the former search: no coarse level for any exemplar
         wholepatch.COARSE_SIDE = 1 << 30
@@ -207,6 +208,7 @@ def worker(spec: dict) -> None:
         "rss_growth_bytes_per_px": max(0.0, rss - rss0) * 2**20 / px,
         "flags": sorted(k for k, v in r.flags.items() if v),
         "hash": hashlib.sha1(img.tobytes() + np.asarray(r.source).tobytes()).hexdigest()[:16],
+        **{k: r.diagnostics[k] for k in ("mean_overlap_error", "total_cut_cost") if k in r.diagnostics},
         **quality(img, ex, spec["tileable"]), **alignment(img, ex, spec["tileable"], r.source),
     }))
 

@@ -133,3 +133,35 @@ def test_same_bytes_as_the_former_search(kw, monkeypatch):
         r = quilt(ex, kw["size"], seed=3, **{k: v for k, v in kw.items() if k != "size"})
         out[mode] = hashlib.sha1(np.asarray(r.image).tobytes() + np.asarray(r.source).tobytes()).hexdigest()
     assert out["dft"] == out["matchtemplate"]
+
+
+@pytest.mark.parametrize("shape", [(300, 200), (64, 64)])
+def test_smallest_is_the_k_smallest(shape):
+    from synth.methods.quilting.search import _smallest
+
+    rng = np.random.default_rng(1)
+    a = rng.random(shape, dtype=np.float32)
+    for k in (1, 7, 128, a.size - 1, a.size):
+        got = np.sort(_smallest(a, k))
+        assert np.array_equal(got, np.sort(np.argsort(a, axis=None, kind="stable")[:k]))
+    ties = np.zeros(shape, np.float32)  # every value equal: the sample's threshold keeps them all
+    assert len(np.unique(_smallest(ties, 50))) == 50
+
+
+def test_coarse_level_on_large_exemplars_stays_close_to_the_exact_rule(monkeypatch):
+    """Exemplars with COARSE_SIDE block positions or more search the coarse level
+    first (issue 24: 1024 px exemplars); the provenance stays exact, the bytes
+    deterministic, and the overlaps match within a few per cent of the exact rule
+    (here the threshold is lowered so that a small exemplar takes that path)."""
+    ex = correlated_colour((96, 96), 5)
+    out, err = {}, {}
+    for side in (1 << 30, 32, 32):
+        monkeypatch.setattr(core, "COARSE_SIDE", side)
+        r = quilt(ex, 128, block=16, seed=2)
+        assert np.array_equal(r.image, ex[r.source[..., 0], r.source[..., 1]])
+        key = "exact" if side > 1000 else "coarse"
+        h = hashlib.sha1(np.asarray(r.source).tobytes()).hexdigest()
+        assert out.setdefault(key, h) == h
+        err[key] = r.diagnostics["mean_overlap_error"]
+    assert out["coarse"] != out["exact"]
+    assert err["coarse"] <= 1.25 * err["exact"], err

@@ -118,8 +118,9 @@ class ExemplarGroups:
             k = self.groups[src[:, 0], src[:, 1]]
             self.usage += sign * np.bincount(k[k >= 0], minlength=self.n)
 
-    def draw(self, n_new: int, rng: np.random.Generator, allowed=None) -> int | None:
-        """The group of the next placement (None when no group is allowed)."""
+    def deficits(self, n_new: int, allowed=None) -> np.ndarray | None:
+        """Each group's weight for the next placement of ``n_new`` pixels: its deficit
+        (the target share where every allowed group is ahead); None when no group is allowed."""
         ok = self.target > 0
         if allowed is not None:
             ok &= np.asarray(allowed, bool)
@@ -129,6 +130,13 @@ class ExemplarGroups:
         deficit = np.where(ok, np.maximum(self.target * total - self.usage, 0.0), 0.0)
         if deficit.sum() <= 0:  # every allowed group is ahead: by target share
             deficit = np.where(ok, self.target, 0.0)
+        return deficit
+
+    def draw(self, n_new: int, rng: np.random.Generator, allowed=None) -> int | None:
+        """The group of the next placement (None when no group is allowed)."""
+        deficit = self.deficits(n_new, allowed)
+        if deficit is None:
+            return None
         c = np.cumsum(deficit)
         g = int(min(np.searchsorted(c, rng.random() * c[-1], side="right"), self.n - 1))
         self.draws[g] += 1

@@ -22,7 +22,7 @@ from texcore.progress import progress_bar
 from ..._method import Job, Output, run_method
 from .masks import fit_block, hole_canvas, hole_cut, hole_positions
 from .boundary_cut import boundary_mask, strip_cut_costs
-from .search import BlockSearch
+from .search import BlockSearch, weighted_draw
 from ...steps.placement import ExemplarGroups, block_origins, masked_ssd_sum
 from ...result import SynthesisResult
 from ...steps.seams import seam_costs_from_source
@@ -40,12 +40,19 @@ _SSD_REL_EPS = 64 * float(np.finfo(np.float32).eps)
 #: ``benchmarks/bench_production.py``'s before/after.
 BLOCK_SEARCH = "dft"
 
-#: Exemplars with at least this many block positions along each axis would search
-#: a coarse level first (:meth:`~synth.methods.quilting.search.BlockSearch.pick_coarse`).
-#: Off: on a 1024 px exemplar (concrete upscaled 2x -> 448) it was only 1.2-1.35x
-#: faster than the exact rule and its overlap error 12 % higher (cut cost 16 %),
-#: so every exemplar gets the exact rule.
-COARSE_SIDE = 1 << 30
+#: Exemplars with at least this many block positions along each axis search a
+#: coarse level first (:meth:`~synth.methods.quilting.search.BlockSearch.pick_coarse`):
+#: the exact rule's transform grows with the exemplar's area, and at 1024 px it
+#: made quilting slower than the peer (issue 24). Exemplars up to about 800 px
+#: keep the exact rule (and their bytes). Measured in
+#: ``benchmarks/bench_production.py`` (``quilting-exact``).
+COARSE_SIDE = 768
+
+#: Several exemplars: ``"all"`` searches every view for each block and draws
+#: among the candidates within tolerance by their views' deficits; ``"one"``
+#: draws the view first (its deficit) and searches it only (the former rule:
+#: coherence 0.0042 -> 0.0062 on four views, issue 24).
+GROUP_SEARCH = "all"
 
 
 def _positions(extent: int, block: int, step: int, tileable: bool, name: str) -> list[int]:
@@ -118,15 +125,16 @@ def clamp_overlap(job: Job, overlap: int, block: int) -> int:
                             f"half the {block}-pixel block the data allows"))
 
 
-def _pick(err, tolerance, energy, rng):
-    """Index of a candidate within (1 + tolerance) of the best error."""
+def _pick(err, tolerance, energy, rng, weights=None):
+    """Index of a candidate within (1 + tolerance) of the best error (drawn by
+    ``weights(cand)`` when given, :func:`~synth.methods.quilting.search.weighted_draw`)."""
     best = float(err.min())
     # When the best match is exact (best == 0) the relative rule alone would keep
     # only positions whose float32 rounding happened to give 0, so an absolute
     # margin of a few ulps of the summed energy is added.
     thr = best * (1.0 + tolerance) + _SSD_REL_EPS * energy
     cand = np.flatnonzero(err.ravel() <= thr)
-    return int(cand[rng.integers(len(cand))]), best, len(cand)
+    return int(cand[weighted_draw(cand, rng, weights)]), best, len(cand)
 
 
 #: Fewest candidates a wrap-around block ranks by boundary-cut cost (16 and 64
@@ -204,6 +212,18 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
         group_ok = [b[2] - b[0] >= block and b[3] - b[1] >= block
                     and (valid_pos is None or bool(valid_pos[b[0]:b[2] - block + 1, b[1]:b[3] - block + 1].any()))
                     for b in groups.boxes]
+    group_pos = None
+    if groups is not None and GROUP_SEARCH == "all":
+        # The view whose box holds the whole block at each position (-1: none):
+        # one search of the atlas per block, its candidates drawn by their views' deficits.
+        group_pos = np.full(n_pos, -1, np.int32)
+        for i, (y0g, x0g, y1g, x1g) in enumerate(groups.boxes):
+            if group_ok[i]:
+                group_pos[y0g:y1g - block + 1, x0g:x1g - block + 1] = i
+        if valid_pos is not None:
+            group_pos[~valid_pos] = -1
+        valid_pos, coarse = group_pos >= 0, False
+        group_flat = group_pos.ravel()
     total_cut = 0.0
     err_sum, err_px, n_cand, n_matched, exact = 0.0, 0, 0, 0, 0
     bar = progress_bar(n_y * n_x, desc, progress)
@@ -232,7 +252,12 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
             mask = filled[win]
             # Several exemplars: the block is drawn from one exemplar (its share's
             # deficit, ExemplarGroups.draw) and searched within its box only.
-            g = None if groups is None else groups.draw(int((~mask).sum()), rng, group_ok)
+            g, weights = None, None
+            if group_pos is not None:
+                deficit = groups.deficits(int((~mask).sum()), group_ok)
+                weights = lambda cand, d=deficit: d[group_flat[cand]]  # noqa: E731
+            elif groups is not None:
+                g = groups.draw(int((~mask).sum()), rng, group_ok)
             src_pad, grid, at, vpos, srch = ex_pad, n_pos, (0, 0), valid_pos, search
             if g is not None:
                 y0g, x0g, y1g, x1g = groups.boxes[g]
@@ -250,7 +275,7 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 if coarse and g is None:
                     idx, best, k = srch.pick_coarse(cur, mask, tolerance, _SSD_REL_EPS * energy, rng)
                 else:
-                    idx, best, k = srch.pick(cur, mask, tolerance, _SSD_REL_EPS * energy, rng, vpos)
+                    idx, best, k = srch.pick(cur, mask, tolerance, _SSD_REL_EPS * energy, rng, vpos, weights)
             else:
                 if mask.any() and BLOCK_SEARCH != "dft":
                     err = _overlap_ssd(np.ascontiguousarray(src_pad),
@@ -271,9 +296,11 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 if wrap_block:
                     idx, best, k = _pick_wrap(err, src_pad, cur, widths, grid, block)
                 else:
-                    idx, best, k = _pick(err, tolerance, energy, rng)
+                    idx, best, k = _pick(err, tolerance, energy, rng, weights)
             idx = (idx // grid[1] + at[0]) * n_pos[1] + idx % grid[1] + at[1]
             sy, sx = divmod(idx, n_pos[1])
+            if group_pos is not None and group_pos[sy, sx] >= 0:
+                groups.draws[int(group_pos[sy, sx])] += 1
             patch = ex_pad[sy: sy + block, sx: sx + block]
             if mask.any():
                 e = ((patch - cur) ** 2).sum(axis=-1)

@@ -47,6 +47,37 @@ COARSE_CANDIDATES = 128
 ENERGY_CACHE = 6
 
 
+def weighted_draw(cand: np.ndarray, rng, weights=None) -> int:
+    """Index into ``cand`` drawn uniformly, or in proportion to ``weights(cand)``
+    (uniformly when those are all 0)."""
+    if weights is not None:
+        w = np.asarray(weights(cand), np.float64)
+        c = np.cumsum(w)
+        if c[-1] > 0:
+            return int(min(np.searchsorted(c, rng.random() * c[-1], side="right"), len(cand) - 1))
+    return int(rng.integers(len(cand)))
+
+
+def _smallest(a: np.ndarray, k: int) -> np.ndarray:
+    """Flat indices of the ``k`` smallest values of ``a`` (any order; ties broken
+    deterministically).
+
+    A full ``argpartition`` of an exemplar-sized map per block costs as much as
+    the coarse correlation itself; a threshold from a 1/16 sample keeps a few
+    times ``k`` values, and only those are partitioned.
+    """
+    flat = a.ravel()
+    if k >= flat.size:
+        return np.arange(flat.size)
+    sample = flat[::16]
+    j = min(sample.size - 1, 4 * k // 16 + 8)
+    thr = np.partition(sample, j)[j]
+    near = np.flatnonzero(flat <= thr)
+    if near.size < k:  # the sample missed (a map with many ties): all of it
+        return np.argpartition(flat, k - 1)[:k]
+    return near[np.argpartition(flat[near], k - 1)[:k]]
+
+
 class BlockSearch:
     """Masked SSD of a block template against every block position of an exemplar.
 
@@ -126,9 +157,9 @@ class BlockSearch:
         translations within one pixel of it, get their exact error, and the
         paper's rule draws among those within ``1 + tolerance`` of the best of them.
         An approximation of :meth:`pick` (the true best may be missed); quilting
-        uses it only with ``synth.methods.quilting.core.COARSE_SIDE`` lowered
-        (off by default: on a 1024 px exemplar it was 1.2-1.35x faster with a
-        12 % higher overlap error).
+        uses it for exemplars with ``synth.methods.quilting.core.COARSE_SIDE``
+        block positions or more along each axis, where the coarse transform
+        costs a quarter of the full one.
         """
         from texcore.resample import area_resize
 
@@ -148,9 +179,15 @@ class BlockSearch:
         win = self._bound_channels(window[: bc * f, : bc * f]).astype(np.float32)
         mc = area_resize(m[..., None], bc, bc)[..., 0]
         wc = area_resize(win * m[..., None], bc, bc) / np.maximum(mc, 1e-12)[..., None]
-        cost = coarse.ssd(np.ascontiguousarray(wc, np.float32), mc.astype(np.float32)).ravel()
-        r = min(COARSE_CANDIDATES, cost.size)
-        top = np.argpartition(cost, r - 1)[:r] if r < cost.size else np.arange(cost.size)
+        # Only the ranking matters here: the constant ``sum m T^2`` is left out and
+        # the map stays the transform's float32, in place (no exemplar-sized
+        # float64 copies per block).
+        mc = np.ascontiguousarray(mc, np.float32)
+        wmc = np.ascontiguousarray(wc * mc[..., None], np.float32)
+        cost = coarse._correlate((i, wmc[..., c]) for c, i in enumerate(coarse._channels))
+        cost *= np.float32(-2.0)
+        cost += coarse.energy(mc)
+        top = _smallest(cost, COARSE_CANDIDATES)
         cy, cx = np.divmod(top, coarse.n_pos[1])
         d = np.arange(-1, 2)
         fy = np.clip(f * cy[:, None, None] + d[None, :, None], 0, self.n_pos[0] - 1)
@@ -209,14 +246,16 @@ class BlockSearch:
             out[i:i + 256] = np.einsum("kpc,kpc->k", d, d, dtype=np.float64)
         return out
 
-    def pick(self, window, mask, tolerance: float, margin: float, rng, valid=None):
+    def pick(self, window, mask, tolerance: float, margin: float, rng, valid=None, weights=None):
         """The paper's choice: a block drawn uniformly among those whose overlap SSD is at
         most ``best * (1 + tolerance) + margin``; returns (flat index, best, candidates).
 
         Exact: every block passing the lower bound (the SSD in the leading colour
         channels, minus the DFT's rounding) gets its exact error, and the true
         candidates all pass it. ``valid`` (bool, ``n_pos``): the blocks allowed.
-        The random draw is the one :func:`synth.methods.quilting.core._pick` makes.
+        The random draw is the one :func:`synth.methods.quilting.core._pick` makes;
+        ``weights(cand) -> w`` draws candidate ``i`` with probability proportional
+        to ``w[i]`` instead (several exemplars: each candidate's view's deficit).
         """
         mask = np.asarray(mask, bool)
         bound = self.axes is not None
@@ -249,7 +288,7 @@ class BlockSearch:
             err = self.exact(passed, window, mask)
             best = float(err.min())
             cand = passed[err <= best * (1.0 + tolerance) + margin]
-        return int(cand[rng.integers(len(cand))]), best, len(cand)
+        return int(cand[weighted_draw(cand, rng, weights)]), best, len(cand)
 
     def ssd(self, window: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """Sum of squared differences over the ``mask`` pixels of ``window`` (block x block x C),
