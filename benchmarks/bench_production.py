@@ -42,9 +42,15 @@ Exemplars (tests and benchmarks only; none is bundled): 400 px crops of
 scikit-image's CC0 ``gravel``, ``grass`` and ``brick`` photos (grey), and
 ../shared/materials ``concrete`` and ``brick_red`` colour maps (512 px; those
 rows are skipped when ../shared is absent), and ``concrete1024u``, the concrete
-map upscaled 2x (Lanczos) as a 1024 px exemplar.
+map upscaled 2x (Lanczos) as a 1024 px exemplar (no 1024 px map is shared),
+to 2048 and to 1024 tileable (the latter: the peer's run in minutes on a
+loaded machine).
 
-Usage: ``python benchmarks/bench_production.py [--quick] [--no-peer] [--methods a,b] [--base DIR] [--figure]``.
+Usage: ``python benchmarks/bench_production.py [--quick] [--no-peer] [--methods a,b] [--base DIR] [--figure]
+[--cases a,b] [--size N] [--no-quality] [--score [--coherence-queries N]]``.
+``--no-quality`` records time and memory only and keeps the outputs; ``--score``
+then fills in the quality columns from them (a 1024 px exemplar's metrics at
+the default 32768 coherence queries took longer than its synthesis).
 ``--quick``: 256 px crops to 512 and 768 tileable (a few minutes with the
 peer). The full run takes about half an hour on the shared 2-core machine (the
 peer's 2048 tileable runs take minutes each). Prints the table and writes
@@ -78,7 +84,7 @@ DEFAULT_METHODS = ("graphcut", "graphcut-noperiod", "graphcut-exhaustive", "quil
 
 FULL = [("gravel400", 1024, False), ("grass400", 1024, False), ("brick400", 2048, True),
         ("concrete512c", 1024, False), ("brick_red512c", 2048, True), ("stone_blocks256c", 1024, True),
-        ("concrete1024u", 2048, True)]
+        ("concrete1024u", 2048, True), ("concrete1024u", 1024, True)]
 QUICK = [("gravel256", 512, False), ("brick256", 768, True), ("brick_red256c", 768, True)]
 
 
@@ -115,6 +121,11 @@ def quarter(a):
     return small if a.ndim == 3 else small[..., 0]
 
 
+#: Coherence query patches (None: the metric's default, 32768); ``--score``'s
+#: ``--coherence-queries`` lowers it where the default takes longer than the run.
+COHERENCE_QUERIES = None
+
+
 def quality(img, ex, tileable) -> dict:
     from synth.metrics import patch_coherence, patch_completeness
 
@@ -127,7 +138,8 @@ def quality(img, ex, tileable) -> dict:
         full = np.roll(img, (512 - n // 2, 512 - n // 2), axis=(0, 1))[:1024, :1024] if tileable else img[:1024, :1024]
         tileable = False
     for tag, (a, b) in (("full", (full, ex)), ("quarter", (quarter(img), quarter(ex)))):
-        q[f"coherence_{tag}"] = float(patch_coherence(a, b, tileable=tileable)["mean"])
+        kw = {} if COHERENCE_QUERIES is None else {"max_queries": COHERENCE_QUERIES}
+        q[f"coherence_{tag}"] = float(patch_coherence(a, b, tileable=tileable, **kw)["mean"])
         q[f"completeness_{tag}"] = float(patch_completeness(a, b, tileable=tileable)["mean"])
     return q
 
@@ -209,7 +221,8 @@ def worker(spec: dict) -> None:
         "flags": sorted(k for k, v in r.flags.items() if v),
         "hash": hashlib.sha1(img.tobytes() + np.asarray(r.source).tobytes()).hexdigest()[:16],
         **{k: r.diagnostics[k] for k in ("mean_overlap_error", "total_cut_cost") if k in r.diagnostics},
-        **quality(img, ex, spec["tileable"]), **alignment(img, ex, spec["tileable"], r.source),
+        **({} if spec.get("no_quality") else
+           {**quality(img, ex, spec["tileable"]), **alignment(img, ex, spec["tileable"], r.source)}),
     }))
 
 
@@ -230,9 +243,21 @@ def peer_case(spec: dict) -> dict:
     img = np.asarray(res.image, np.float32)
     save_views(f"peer_{spec['exemplar']}_{spec['size']}{'t' if spec['tileable'] else ''}", img)
     return {**spec, "wall_s": res.elapsed, "cpu_s": ru.ru_utime + ru.ru_stime,
-            "rss_bytes_per_px": rss * 1024 / spec["size"] ** 2,
-            "flags": [], **quality(img, ex, spec["tileable"]),
-            **alignment(img, ex, spec["tileable"])}
+            "rss_bytes_per_px": rss * 1024 / spec["size"] ** 2, "flags": [],
+            **({} if spec.get("no_quality") else
+               {**quality(img, ex, spec["tileable"]), **alignment(img, ex, spec["tileable"])})}
+
+
+def score(row: dict) -> dict:
+    """The quality columns of a ``--no-quality`` row, from its saved output image."""
+    from texsynth.io import read_rgb
+
+    tag = "peer" if row["method"] == "texture-synthesis" else row["method"]
+    path = OUT / "production" / f"{tag}_{row['exemplar']}_{row['size']}{'t' if row['tileable'] else ''}.png"
+    ex = exemplar(row["exemplar"])
+    img = read_rgb(path)
+    img = img if ex.ndim == 3 else img[..., 0]
+    return {**row, **quality(img, ex, row["tileable"]), **alignment(img, ex, row["tileable"])}
 
 
 def run_case(spec: dict, base: Path | None = None) -> dict:
@@ -274,7 +299,7 @@ def table(rows: list[dict]) -> str:
     lines += ["", "| case | method | coherence full | completeness full | coherence 1/4 | completeness 1/4 | "
               "RSS growth B/px | flags |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        if "error" in r:
+        if "error" in r or "coherence_full" not in r:
             continue
         lines.append(f"| {r['exemplar']} -> {r['size']}{'t' if r['tileable'] else ''} | {r['method']} | "
                      f"{r['coherence_full']:.4f} | {r['completeness_full']:.4f} | {r['coherence_quarter']:.4f} | "
@@ -326,8 +351,16 @@ def main(argv=None) -> int:
                     help="a checkout whose default graph cut runs as graphcut-base (e.g. `git archive main`)")
     ap.add_argument("--out", default=None, help="JSON name under benchmarks/results/ (default production[_quick].json)")
     ap.add_argument("--cases", default=None, help="comma-separated exemplar names to keep")
+    ap.add_argument("--size", type=int, default=None, help="keep the cases with this output side only")
     ap.add_argument("--resume", action="store_true", help="keep the rows of an earlier run's JSON")
     ap.add_argument("--figure", action="store_true", help="only write docs/speed.png from a full run's outputs")
+    ap.add_argument("--no-quality", action="store_true",
+                    help="time only (the quality metrics of a 1024 px exemplar take longer than the run); "
+                    "the outputs are saved for --score")
+    ap.add_argument("--score", action="store_true",
+                    help="fill in the quality of the JSON's rows that lack it, from their saved outputs")
+    ap.add_argument("--coherence-queries", type=int, default=None,
+                    help="with --score: coherence query patches (default the metric's 32768)")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.worker:
@@ -336,9 +369,20 @@ def main(argv=None) -> int:
     if a.figure:
         print(f"wrote {figure().relative_to(ROOT)}")
         return 0
+    if a.score:
+        global COHERENCE_QUERIES
+        COHERENCE_QUERIES = a.coherence_queries
+        path = OUT / (a.out or ("production_quick.json" if a.quick else "production.json"))
+        data = json.loads(path.read_text())
+        for i, r in enumerate(data["rows"]):
+            if "error" not in r and "coherence_full" not in r and (a.cases is None or r["exemplar"] in a.cases):
+                data["rows"][i] = {**score(r), "coherence_queries": a.coherence_queries}
+                path.write_text(json.dumps(data, indent=1))
+        print(table(data["rows"]))
+        return 0
     methods = [m for m in a.methods.split(",") if not (a.no_peer and m == "texture-synthesis")]
     cases = [c for c in (QUICK if a.quick else FULL) if available(c[0])
-             and (a.cases is None or c[0] in a.cases.split(","))]
+             and (a.cases is None or c[0] in a.cases.split(",")) and (a.size is None or c[1] == a.size)]
     rows = []
     OUT.mkdir(parents=True, exist_ok=True)
     path = OUT / (a.out or ("production_quick.json" if a.quick else "production.json"))
@@ -350,7 +394,8 @@ def main(argv=None) -> int:
             if (ex, size, tile, m) in done:
                 continue
             t = time.perf_counter()
-            rows.append(run_case({"exemplar": ex, "size": size, "tileable": tile, "method": m}, a.base))
+            spec = {"exemplar": ex, "size": size, "tileable": tile, "method": m}
+            rows.append(run_case({**spec, "no_quality": True} if a.no_quality else spec, a.base))
             print(f"  {ex} -> {size}{'t' if tile else ''} {m}: {time.perf_counter() - t:.0f} s",
                   file=sys.stderr, flush=True)
             path.write_text(json.dumps({"quick": a.quick, "rows": rows}, indent=1))

@@ -439,6 +439,7 @@ def test_progress_bar_moves_within_levels_and_ends_full(monkeypatch):
     ends = np.cumsum([16 * 16] * 4 + [32 * 32] * 2 + [64 * 64] * 2)
     reached = np.cumsum(bar.steps)
     assert set(ends) <= set(reached)
+    assert bar.total == ends[-1] + 64 * 64  # and the match error of the diagnostics: one more finest step
     assert all(np.count_nonzero((reached > lo) & (reached <= hi)) >= 4 for lo, hi in zip(ends[:-1], ends[1:]))
 
 

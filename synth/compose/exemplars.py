@@ -20,8 +20,9 @@ pixel): each placement draws its exemplar in proportion to how far that
 exemplar's share of the output lags its share of the atlas, and is matched
 within it (:class:`synth.steps.placement.ExemplarGroups`), so every view of a
 set contributes (issue 24: four 256 px views -> 512, graph cut had left one at
-0 %) and quilting searches one view per block instead of the whole atlas
-(from its DFTs, computed once: :class:`synth.steps.placement.FixedSpectra`).
+0 %). Quilting searches every view for each block (from the atlas's DFTs,
+computed once: :class:`synth.steps.placement.FixedSpectra`) and draws among
+the candidates within tolerance by their views' deficits.
 """
 from __future__ import annotations
 

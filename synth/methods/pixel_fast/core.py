@@ -460,16 +460,19 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
         stats["coherent_fraction"] = coherent_hits / (oh * ow)
 
 
-def _match_error(S, lev: _Level, tileable: bool) -> float:
+def _match_error(S, lev: _Level, tileable: bool, bar=None) -> float:
     """Mean squared colour difference (per window pixel and channel) between each
     output neighbourhood and the exemplar neighbourhood of its source; pixels
-    inside a verbatim copy contribute exactly 0 and are skipped."""
+    inside a verbatim copy contribute exactly 0 and are skipped. ``bar``:
+    advanced by ``oh * ow`` in all, chunk by chunk."""
     R = max(lev.window // 2, 1)
     oh, ow = S.shape[:2]
+    shown = [0, oh * ow, 0]
     pw = ow + 2 * R
     pad = _padded_coords(S, R, (lev.h, lev.w), tileable)
     yy, xx = np.nonzero(_broken_map(pad, R, lev.window))
     if len(yy) == 0:
+        _tick(bar, shown, 1, 1)
         return 0.0
     lin_flat = pad[..., 0].ravel().astype(np.int64) * lev.w + pad[..., 1].ravel()
     base = (yy + R).astype(np.int64) * pw + (xx + R)
@@ -481,6 +484,7 @@ def _match_error(S, lev: _Level, tileable: bool) -> float:
         out = _gather_nb(lin_flat, base[sl], lev, pw, lev.ex.reshape(-1, lev.c))
         ref = exemplar_nb[sy[sl], sx[sl]].reshape(len(out), -1)
         total += float(np.square(out - ref, dtype=np.float64).sum())
+        _tick(bar, shown, min(c0 + _CHUNK, len(base)), len(base))
     return total / (oh * ow * len(lev.offsets) * lev.c)
 
 
@@ -872,15 +876,17 @@ def _core(job: Job) -> Output:
     windows, level_passes = [], []
     stats: dict = {}
     # The bar counts pixel passes, so it moves within a level: the finest level
-    # is three quarters of the work.
+    # is three quarters of the work. The match error of the diagnostics is one
+    # more finest-level step (at 4096 it took a tenth of the run with no update).
     work = sum(h * w * (passes + 2 if i == 0 else passes) for i, (h, w) in enumerate(shapes))
-    bar = progress_bar(work, "pixel-fast", job.progress)
+    bar = progress_bar(work + H * W, "pixel-fast", job.progress)
     try:
         with single_thread_blas():
             S, lev = _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims,
                                  tileable, rng, bar, windows, level_passes, stats, cons)
-    finally:
+    except BaseException:
         bar.close()
+        raise
 
     origin = (0, 0)
     if tileable and hole is None:
@@ -892,12 +898,13 @@ def _core(job: Job) -> Output:
         "passes": [int(x) for x in level_passes],
         "windows": [int(x) for x in windows],
         "candidates": int(lev.sets.shape[1]),
-        "match_error": float(_match_error(S, lev, tileable)),
+        "match_error": float(_match_error(S, lev, tileable, bar)),
         "coherent_fraction": float(stats.get("coherent_fraction", 1.0)),
         "verbatim_fraction": _verbatim_fraction(S, lev, tileable),
         "pca_variance": lev.kept,
         "origin": [int(o) for o in origin],
     }
+    bar.close()
     params = {
         "window": int(window),
         "candidates": int(k),

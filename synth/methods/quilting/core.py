@@ -435,8 +435,11 @@ def quilt(
         (:func:`synth.compose.exemplars.synthesize_exemplars` passes it): the
         exemplar each pixel belongs to, -1 for none (each one's pixels fill its
         bounding box). Each block comes from one exemplar, drawn in proportion
-        to how far its share of the output lags its share of the atlas, and is
-        searched within it only (:class:`synth.steps.placement.ExemplarGroups`).
+        to how far its share of the output lags its share of the atlas
+        (:class:`synth.steps.placement.ExemplarGroups`): every exemplar is
+        searched, and among the candidates within tolerance (blocks lying
+        wholly in one exemplar) one is drawn with probability proportional to
+        its exemplar's deficit.
 
     Returns
     -------
@@ -461,8 +464,13 @@ def quilt(
     -----
     The block search (:mod:`synth.methods.quilting.search`) correlates each
     block's overlap with the exemplar by DFT on its cached spectrum and applies
-    the tolerance rule to exact errors, so its cost per block still grows with
-    the exemplar's area.
+    the tolerance rule to exact errors. On exemplars with ``COARSE_SIDE`` (768)
+    block positions or more along each axis (about 800 px) it ranks the blocks
+    on a half-resolution level first and applies the rule to the exact errors
+    of the best ranked ones and their neighbours, so a 1024 px exemplar costs
+    about what a 512 px one does. With ``exemplar_groups`` every exemplar is
+    searched for each block, and the candidate is drawn in proportion to its
+    exemplar's deficit.
 
     References
     ----------
