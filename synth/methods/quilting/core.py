@@ -250,8 +250,9 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 continue
             cur = np.ascontiguousarray(out[win])
             mask = filled[win]
-            # Several exemplars: the block is drawn from one exemplar (its share's
-            # deficit, ExemplarGroups.draw) and searched within its box only.
+            # Several exemplars: every view searched, the candidates drawn by their
+            # views' deficits (GROUP_SEARCH "all"); or the view drawn first
+            # (ExemplarGroups.draw) and searched within its box only ("one").
             g, weights = None, None
             if group_pos is not None:
                 deficit = groups.deficits(int((~mask).sum()), group_ok)
