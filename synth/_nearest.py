@@ -182,13 +182,21 @@ def _nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
     q, db = q - mu, db - mu
     dn = np.einsum("ij,ij->i", db, db)
     best = np.full(len(q), np.inf, np.float32)
+    # -2 q: scaling by a power of two is exact, so (-2 q).d is -2 (q.d) bit for
+    # bit, without a pass over each product to scale it.
+    q2 = np.float32(-2.0) * q
+    rows = max(1, (1 << 17) // 4096)
     for j in range(0, len(db), 4096):
         # In place (dn - 2 q.d, bit for bit): the 1536 x 4096 products are the
         # detectors' largest temporaries, ~25 MB each (a third of the peak at 1 Mpx).
-        d = q @ db[j:j + 4096].T
-        d *= -2.0
-        d += dn[None, j:j + 4096]
-        np.minimum(best, d.min(axis=1), out=best)
+        # The product keeps its shape (BLAS rounds by it); the sum and minimum run
+        # over bands of its rows that stay in cache (the same numbers).
+        d = q2 @ db[j:j + 4096].T
+        dnj = dn[None, j:j + 4096]
+        for r0 in range(0, len(d), rows):
+            band = d[r0:r0 + rows]
+            band += dnj
+            np.minimum(best[r0:r0 + rows], band.min(axis=1), out=best[r0:r0 + rows])
         del d  # else two products are alive while the next one is computed
     ssd = np.maximum(best.astype(np.float64) + np.einsum("ij,ij->i", q, q), 0.0)
     return np.sqrt(ssd / q.shape[1])

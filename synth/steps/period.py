@@ -96,11 +96,24 @@ def autocorrelation(gray: np.ndarray) -> np.ndarray:
     h, w = g.shape
     s = (2 * h, 2 * w)
     F = np.fft.rfft2(g, s)
-    a = np.fft.irfft2(F * np.conj(F), s)
-    ones = np.fft.rfft2(np.ones_like(g), s)
-    n = np.fft.irfft2(ones * np.conj(ones), s)
-    a = np.fft.fftshift(a / np.maximum(np.rint(n), 1))
-    a = a[h - h // 2:h - h // 2 + h, w - w // 2:w - w // 2 + w]
+    del g
+    # The power spectrum into the conjugate's buffer, not a third full-size
+    # complex array (32 MiB each at a 1024 px exemplar); in this operand order
+    # NumPy rounds it as ``F * conj(F)``.
+    power = np.conj(F)
+    np.multiply(power, F, out=power)
+    del F
+    full = np.fft.irfft2(power, s)
+    del power
+    # Only the lags within half a side are kept: pick them (what fftshift and
+    # the crop would keep) before dividing. Each lag's overlap has
+    # (h - |dy|) (w - |dx|) pixels: the integers the transform of a box of
+    # ones rounds to, without its two transforms.
+    dy = np.arange(-(h // 2), h - h // 2)
+    dx = np.arange(-(w // 2), w - w // 2)
+    a = full[np.ix_(dy % s[0], dx % s[1])]
+    del full
+    a /= np.maximum(np.outer(h - np.abs(dy), w - np.abs(dx)), 1).astype(np.float64)
     c = a[h // 2, w // 2]
     return a / c if c > 0 else np.zeros_like(a)
 
@@ -213,9 +226,11 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1) -> Latt
     >>> find_lattice(np.random.default_rng(0).random((96, 96)), channel_axis=None) is None
     True
     """
-    ex = np.asarray(exemplar, np.float64)
+    ex = np.asarray(exemplar)
     if channel_axis is not None and ex.ndim == 3:
-        ex = np.moveaxis(ex, channel_axis, -1).mean(-1)
+        # The grey levels in float64 without a float64 copy of every channel.
+        ex = np.moveaxis(ex, channel_axis, -1).mean(-1, dtype=np.float64)
+    ex = np.asarray(ex, np.float64)
     h, w = ex.shape
     if min(h, w) < 4 * MIN_PERIOD or not ex.std() > 0:
         return None
@@ -223,8 +238,8 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1) -> Latt
     from scipy.ndimage import maximum_filter
 
     c = (h // 2, w // 2)
-    yy, xx = np.mgrid[0:h, 0:w]
-    dy, dx = yy - c[0], xx - c[1]
+    # Broadcast lags, not full-size coordinate planes (8 MiB each at 1024 px).
+    dy, dx = np.arange(h)[:, None] - c[0], np.arange(w)[None, :] - c[1]
     upper = (dy > 0) | ((dy == 0) & (dx > 0))
     cheb = np.maximum(np.abs(dy), np.abs(dx))
     # Lags up to a quarter of each side: four repeats within the exemplar, and
