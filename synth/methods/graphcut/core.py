@@ -389,13 +389,22 @@ def _refine_targets(seam, cell, share, stale):
     """
     H, W = seam.shape[:2]
     ch, cw = cell
-    err = _pixel_error(seam).astype(np.float64)
     ny, nx = math.ceil(H / ch), math.ceil(W / cw)
-    pad = np.zeros((ny * ch, nx * cw))
-    pad[:H, :W] = err
-    yy, xx = np.ogrid[0:ny * ch, 0:nx * cw]
-    blocks = lambda a: a.reshape(ny, ch, nx, cw).sum(axis=(1, 3))  # noqa: E731
-    tot, sy, sx = blocks(pad), blocks(pad * yy), blocks(pad * xx)
+    err = _pixel_error(seam)
+    _, xx = np.ogrid[0:ch, 0:nx * cw]
+    blocks = lambda a: a.reshape(-1, ch, nx, cw).sum(axis=(1, 3))[0]  # noqa: E731
+    # A row of cells at a time, zero-padded to whole cells and in float64: the
+    # same sums per cell as over the padded output at once, without three
+    # output-sized float64 arrays (the peak memory of a 1024 output).
+    tot, sy, sx = (np.empty((ny, nx)) for _ in range(3))
+    band = np.zeros((ch, nx * cw))
+    for i in range(ny):
+        rows = err[i * ch:(i + 1) * ch]
+        band[:len(rows), :W] = rows
+        band[len(rows):] = 0
+        tot[i] = blocks(band)
+        sy[i] = blocks(band * np.arange(i * ch, (i + 1) * ch, dtype=np.float64)[:, None])
+        sx[i] = blocks(band * xx)
     order = np.argsort(-tot, axis=None, kind="stable")
     count = max(1, int(round(share * ny * nx)))
     out = []
