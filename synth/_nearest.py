@@ -185,18 +185,12 @@ def _nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
     # -2 q: scaling by a power of two is exact, so (-2 q).d is -2 (q.d) bit for
     # bit, without a pass over each product to scale it.
     q2 = np.float32(-2.0) * q
-    rows = max(1, (1 << 17) // 4096)
     for j in range(0, len(db), 4096):
         # In place (dn - 2 q.d, bit for bit): the 1536 x 4096 products are the
         # detectors' largest temporaries, ~25 MB each (a third of the peak at 1 Mpx).
-        # The product keeps its shape (BLAS rounds by it); the sum and minimum run
-        # over bands of its rows that stay in cache (the same numbers).
         d = q2 @ db[j:j + 4096].T
-        dnj = dn[None, j:j + 4096]
-        for r0 in range(0, len(d), rows):
-            band = d[r0:r0 + rows]
-            band += dnj
-            np.minimum(best[r0:r0 + rows], band.min(axis=1), out=best[r0:r0 + rows])
+        d += dn[None, j:j + 4096]
+        np.minimum(best, d.min(axis=1), out=best)
         del d  # else two products are alive while the next one is computed
     ssd = np.maximum(best.astype(np.float64) + np.einsum("ij,ij->i", q, q), 0.0)
     return np.sqrt(ssd / q.shape[1])
