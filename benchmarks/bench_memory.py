@@ -16,15 +16,18 @@ and the output files' hashes say whether the bytes changed. The process floor
 (``import texsynth.cli`` alone) is measured for each tree too.
 
 Exemplars (scikit-image's CC0 photographs, grey): ``grass512`` (512 px),
-``brick400`` (a 400 px crop), ``gravel1024`` (``gravel`` upscaled 2x).
+``brick400`` (a 400 px crop), ``gravel1024`` (``gravel`` upscaled 2x); and
+``concrete1024c``, the ``../shared/materials`` concrete colour map upscaled to
+1024 px (RGB; its cases are skipped when ../shared is absent).
 
 Usage::
 
     python benchmarks/bench_memory.py [--baseline DIR] [--quick] [--cases M:EX:SIZE[t],...]
 
-The default cases are every method from ``grass512`` at 1024 and 2048 and
-pixel-fast from ``gravel1024`` at 2048; ``--quick`` runs the three methods at
-1024 only. Prints a table and writes ``benchmarks/results/memory.json``
+The default cases are every method from ``grass512`` at 1024 and 2048,
+pixel-fast from ``gravel1024`` at 2048, and every method from
+``concrete1024c`` at 1024 and at 2048 tileable (issue 24's exemplars up to
+1024 px); ``--quick`` runs the three methods from ``grass512`` at 1024 only. Prints a table and writes ``benchmarks/results/memory.json``
 (``memory_quick.json``).
 """
 from __future__ import annotations
@@ -42,10 +45,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results"
 GOAL = 150.0
+MATERIAL = ROOT.parent / "shared" / "materials" / "concrete" / "color.png"
 
 DEFAULT = ("graphcut:grass512:1024", "pixel-fast:grass512:1024", "quilting:grass512:1024",
            "graphcut:grass512:2048", "pixel-fast:grass512:2048", "quilting:grass512:2048",
-           "pixel-fast:gravel1024:2048")
+           "pixel-fast:gravel1024:2048",
+           "graphcut:concrete1024c:1024", "pixel-fast:concrete1024c:1024", "quilting:concrete1024c:1024",
+           "graphcut:concrete1024c:2048t", "pixel-fast:concrete1024c:2048t", "quilting:concrete1024c:2048t")
 QUICK = DEFAULT[:3]
 
 
@@ -95,6 +101,11 @@ def main() -> None:
     ap.add_argument("--cases", help="comma-separated METHOD:EXEMPLAR:SIZE[t] (t: tileable)")
     args = ap.parse_args()
     cases = args.cases.split(",") if args.cases else list(QUICK if args.quick else DEFAULT)
+    # bench_scale.available, without importing bench_scale (and so NumPy) here.
+    skipped = [c for c in cases if c.split(":")[1] == "concrete1024c" and not MATERIAL.is_file()]
+    if skipped:
+        print("skipped (no ../shared/materials): " + ", ".join(skipped), file=sys.stderr)
+    cases = [c for c in cases if c not in skipped]
     trees = [("after", ROOT)] + ([("before", args.baseline.resolve())] if args.baseline else [])
     OUT.mkdir(parents=True, exist_ok=True)
     path = OUT / ("memory_quick.json" if args.quick else "memory.json")
