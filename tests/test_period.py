@@ -90,3 +90,25 @@ def test_irregular_exemplar_same_bytes():
     b = graphcut(ex, 96, seed=3, period=False)
     assert a.diagnostics["lattice"] is None
     assert np.array_equal(a.image, b.image) and np.array_equal(a.source, b.source)
+
+
+@pytest.mark.parametrize("shape", [(12, 12), (13, 9), (8, 17)])
+def test_autocorrelation_is_the_overlap_normalised_sum(shape):
+    """Against its definition, lag by lag: the sum over the overlap of the
+    centred image and its shift, over the overlap's area, over lag 0's value
+    (float64 throughout, so only round-off of the transforms separates them)."""
+    from synth.steps.period import autocorrelation
+
+    g = np.random.default_rng(3).random(shape)
+    a = autocorrelation(g)
+    h, w = shape
+    c = g - g.mean()
+    want = np.empty((h, w))
+    for i, dy in enumerate(range(-(h // 2), h - h // 2)):
+        for j, dx in enumerate(range(-(w // 2), w - w // 2)):
+            p = c[max(0, -dy):h - max(0, dy), max(0, -dx):w - max(0, dx)]
+            q = c[max(0, dy):h - max(0, -dy), max(0, dx):w - max(0, -dx)]
+            want[i, j] = (p * q).sum() / p.size
+    want /= want[h // 2, w // 2]
+    assert a.shape == (h, w)
+    np.testing.assert_allclose(a, want, atol=1e-12)
