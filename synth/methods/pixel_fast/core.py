@@ -518,6 +518,9 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
     for li, (exl, app, (oh, ow)) in enumerate(zip(pyr, feats, shapes)):
         lh, lw = exl.shape[:2]
         last = li == len(pyr) - 1
+        # The coarser level's tables go before this level's are built: S carries
+        # all it passes on, and its projection chunks would stack on them.
+        lev = None
         lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims, app)
         windows.append(lev.window)
         if S is None and cons is not None:
