@@ -457,3 +457,31 @@ def test_coarse_to_fine_search_finds_the_exhaustive_optimum_and_exact_costs():
         assert tuple(int(i) for i in best) == (y + pad[0], x + pad[2])
         assert idx.size < full.size / 20  # a few small windows, not every translation
 
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_per_pixel_edge_costs_build_the_same_graph_as_lookups(seed, monkeypatch):
+    # _Canvas._cut computes edge costs from per-pixel ||A - B|| without the gradient
+    # term; the graph (edges, capacities, order) must be bit-identical to the one
+    # built from looked-up copy continuations (pair_cost), old seams included.
+    rng = np.random.default_rng(80 + seed)
+    ex = rng.random((14, 14, 3), dtype=np.float32)
+    H, W = 7, 8
+    labels = rng.integers(0, 3, size=(H, W))
+    labels[0, 0] = 0
+    if seed % 2:
+        labels[rng.random((H, W)) < 0.3] = -1  # partial overlap: boundary edges
+    offs = {i: (int(rng.integers(0, 7)), int(rng.integers(0, 6))) for i in range(3)}
+    e = (int(rng.integers(0, 7)), int(rng.integers(0, 6)))
+    graphs = []
+    real = gc_module.min_cut
+    monkeypatch.setattr(gc_module, "min_cut", lambda *a, **k: graphs.append(a) or real(*a, **k))
+    for lookup in (False, True):
+        canvas = _canvas_with_copies(ex, H, W, offs, labels)
+        canvas.lookup_edges = lookup
+        canvas.place((0, 0), (H, W), e, "pymaxflow")
+    assert len(graphs) == 2
+    n_seam = graphs[0][0] - int((labels >= 0).sum())
+    assert n_seam > 0  # old seams were in the graph
+    for a, b in zip(*graphs):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))

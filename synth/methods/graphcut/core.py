@@ -67,6 +67,7 @@ BAND_MIN_NODES: int | None = None
 BAND_CELL = 2
 BAND_RADIUS = 3
 BAND_COVERED = False  # also band the cuts of fully covered windows (refinement)
+BAND_FILL = True  # band the cuts of windows with uncovered pixels (the covering pass)
 #: Exemplars whose short side is below this get a fixed patch of half their
 #: side by default instead of the whole exemplar (see ``_resolve_sizes``).
 WHOLE_MIN_SIDE = 160
@@ -79,6 +80,10 @@ GROUP_PLACEMENTS = 4
 
 class _Canvas:
     """The growing output with its provenance, coverage and seam costs."""
+
+    #: Every edge's cost from looked-up values (:meth:`pair_cost`) even without the
+    #: gradient term: the reference the per-pixel costs are tested against.
+    lookup_edges = False
 
     def __init__(self, ex, H, W, tileable, gradient_cost, valid=None):
         self.ex = ex
@@ -237,6 +242,20 @@ class _Canvas:
         bh, bw = cv.shape
         src_f, img_f = src.reshape(-1, 2), img.reshape(-1, img.shape[-1])
         B_f, Bs_f, ids_f = B.reshape(-1, B.shape[-1]), Bs.reshape(-1, 2), ids.ravel()
+        per_pixel = not g and not self.lookup_edges
+        if per_pixel:
+            # Without the gradient term an edge's cost is a sum of two per-pixel
+            # terms, and where both ends are one old copy (A_s(t) = A(t), A_t(s) =
+            # A(s)) both terms are ||A - B|| at its ends: computed once per pixel
+            # for both axes. Only seam and boundary edges look up continuations.
+            diff = img_f - B_f
+            d0 = _norm(diff)
+            del diff
+            # One int64 key per pixel for its copy's offset (source - position):
+            # an edge joins one copy where the keys of its ends agree.
+            py, px = np.divmod(np.arange(bh * bw, dtype=np.int64), bw)
+            key = (src_f[:, 0] - py) * (4 * (bw + self.w + 1)) + (src_f[:, 1] - px)
+            del py, px
         for axis, (dy, dx) in enumerate(_DIRS):
             S = (slice(0, bh - dy), slice(0, bw - dx))
             T = (slice(dy, bh), slice(dx, bw))
@@ -260,6 +279,11 @@ class _Canvas:
                 ks = e + (e // (bw - dx)) * dx
                 kt = ks + (dy * bw + dx)
                 os_, ot_, bo = only_s.take(e), only_t.take(e), both.take(e)
+                ids_s, ids_t = ids_f.take(ks), ids_f.take(kt)
+                if per_pixel:
+                    self._edge_costs(axis, d, ks, kt, os_, ot_, bo, d0, key, src_f, img_f, B_f, ids_s, ids_t,
+                                     sink_s, sink_t, us, vs, cuv, cvu, seam_s, seam_t, seam_a, seam_b, seam_old)
+                    continue
                 src_s, src_t = src_f.take(ks, 0), src_f.take(kt, 0)
                 a_ss, a_tt = img_f.take(ks, 0), img_f.take(kt, 0)  # A_s(s), A_t(t)
                 a_st = self.ex_at(src_s + d)          # A_s(t): copy at s continued to t
@@ -270,7 +294,6 @@ class _Canvas:
                                       *((src_s, src_s + d, bs_s, bs_t) if g else ()))
                 m_bt = self.pair_cost(axis, b_s, b_t, a_ts, a_tt,
                                       *((bs_s, bs_t, src_t - d, src_t) if g else ()))
-                ids_s, ids_t = ids_f.take(ks), ids_f.take(kt)
                 sink_s.append((ids_s[os_], m_sb[os_]))
                 sink_t.append((ids_t[ot_], m_bt[ot_]))
                 same = bo & np.all(src_t - src_s == d, axis=-1)
@@ -310,7 +333,7 @@ class _Canvas:
         # exist once while it is solved (they are the peak memory of a placement).
         u, v = _joined(us, np.int64), _joined(vs, np.int64)
         c_uv, c_vu = _joined(cuv, np.float64), _joined(cvu, np.float64)
-        if BAND_MIN_NODES is not None and n_pix >= BAND_MIN_NODES and (BAND_COVERED or not cov.all()):
+        if BAND_MIN_NODES is not None and n_pix >= BAND_MIN_NODES and (BAND_COVERED if cov.all() else BAND_FILL):
             # Coarse to fine: the full graph's flow is most of a large placement's time.
             py, px = np.nonzero(cv)
             ncx = -(-bw // BAND_CELL)
@@ -326,6 +349,41 @@ class _Canvas:
         sub = new[bb]
         sub[cv] = res.labels[:n_pix].astype(bool)
         return new, res.value
+
+    def _edge_costs(self, axis, d, ks, kt, os_, ot_, bo, d0, key, src_f, img_f, B_f, ids_s, ids_t,
+                    sink_s, sink_t, us, vs, cuv, cvu, seam_s, seam_t, seam_a, seam_b, seam_old):
+        """One chunk of :meth:`_cut`'s edges without the gradient term, from the
+        per-pixel ``||A - B||`` (``d0``): the same costs, in the same order, as
+        :meth:`pair_cost` of the looked-up values."""
+        same = bo & (key.take(ks) == key.take(kt))
+        seam = bo & ~same
+        d_s, d_t = d0.take(ks), d0.take(kt)
+        m = d_s + d_t  # M(s, t, A, B) of an edge inside one old copy A, both ways
+        # M(s, t, A_s, B) = ||A_s(s) - B(s)|| + ||A_s(t) - B(t)||: A_s(t) looked up
+        # where t is not A_s (uncovered, or an old seam).
+        m_sb, m_bt = m.copy(), m
+        st = os_ | seam
+        if st.any():
+            a_st = self.ex_at(src_f.take(ks[st], 0) + d)
+            m_sb[st] = d_s[st] + _norm(a_st - B_f.take(kt[st], 0))
+        ts = ot_ | seam
+        if ts.any():
+            a_ts = self.ex_at(src_f.take(kt[ts], 0) - d)
+            m_bt[ts] = _norm(B_f.take(ks[ts], 0) - a_ts) + d_t[ts]
+        sink_s.append((ids_s[os_], m_sb[os_]))
+        sink_t.append((ids_t[ot_], m_bt[ot_]))
+        us.append(ids_s[same])
+        vs.append(ids_t[same])
+        cuv.append(m_sb[same])
+        cvu.append(m_bt[same])
+        if seam.any():
+            # The old seam M(s, t, A_s, A_t), from the continuations of both copies.
+            a_st_s, a_ts_s = (self.ex_at(src_f.take(ks[seam], 0) + d), self.ex_at(src_f.take(kt[seam], 0) - d))
+            seam_old.append(_norm(img_f.take(ks[seam], 0) - a_ts_s) + _norm(a_st_s - img_f.take(kt[seam], 0)))
+            seam_s.append(ids_s[seam])
+            seam_t.append(ids_t[seam])
+            seam_a.append(m_sb[seam])
+            seam_b.append(m_bt[seam])
 
     def _paste(self, R, new, bval, bsrc):
         if self.groups is not None:
@@ -365,6 +423,11 @@ class _Canvas:
                     self.seam[a:b] = seam_costs_from_source(part, self.ex, tileable=self.tileable)[:b - a]
         self._dirty = np.zeros(self.H, bool)
         return self.seam
+
+
+def _norm(d: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis, as :meth:`_Canvas.pair_cost` computes it."""
+    return np.sqrt(np.einsum("...c,...c->...", d, d))
 
 
 def _joined(parts: list, dtype) -> np.ndarray:
