@@ -9,6 +9,8 @@ in a fresh subprocess per run (so peak RSS is the run's own):
   (the code before a change, in the same run);
 * ``graphcut-band``: the default with the banded min-cut of the fill's windows
   (:func:`synth.methods.graphcut.mincut.banded_min_cut`; off by default);
+* ``graphcut-bandrefine``: the default with the banded min-cut of the
+  refinement's (fully covered) windows only (``BAND_FILL = False``; off by default);
 * ``graphcut-exhaustive``: the same with the former exhaustive search (every
   translation correlated at full resolution; its bytes are the former default's);
 * ``quilting``: the default block search (a DFT on the exemplar's cached
@@ -69,9 +71,10 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_scale import _rss_mb  # noqa: E402 (one RSS reader for the fresh-process benchmarks)
 MATERIALS = ROOT.parent / "shared" / "materials"
 OUT = ROOT / "benchmarks" / "results"
-METHODS = ("graphcut-base", "graphcut", "graphcut-noperiod", "graphcut-band", "graphcut-exhaustive", "quilting",
-           "quilting-coarse", "quilting-exhaustive", "pixel-fast", "texture-synthesis")
-#: Methods run by default (``graphcut-base`` needs ``--base``; ``graphcut-band`` and ``quilting-coarse`` are opt-in).
+METHODS = ("graphcut-base", "graphcut", "graphcut-noperiod", "graphcut-band", "graphcut-bandrefine",
+           "graphcut-exhaustive", "quilting", "quilting-coarse", "quilting-exhaustive", "pixel-fast", "texture-synthesis")
+#: Methods run by default (``graphcut-base`` needs ``--base``; ``graphcut-band``, ``graphcut-bandrefine`` and
+#: ``quilting-coarse`` are opt-in).
 DEFAULT_METHODS = ("graphcut", "graphcut-noperiod", "graphcut-exhaustive", "quilting", "quilting-exhaustive",
                    "pixel-fast", "texture-synthesis")
 
@@ -179,6 +182,11 @@ def worker(spec: dict) -> None:
         import synth.methods.graphcut.core as gc_core
 
         gc_core.BAND_MIN_NODES, gc_core.BAND_COVERED = 16384, False
+        method = "graphcut"
+    elif method == "graphcut-bandrefine":  # the banded cut of the refinement's windows only (off)
+        import synth.methods.graphcut.core as gc_core
+
+        gc_core.BAND_MIN_NODES, gc_core.BAND_COVERED, gc_core.BAND_FILL = 16384, True, False
         method = "graphcut"
     elif method == "quilting-coarse":  # the coarse level for large exemplars (off by default)
         quilting.COARSE_SIDE = 768
