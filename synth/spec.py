@@ -268,6 +268,8 @@ QUILTING = MethodSpec(
         _EXEMPLAR_TILEABLE,
         _FILL_BLEND,
         _EXEMPLAR_GROUPS,
+        Param("period", "bool", True, "keep a regular exemplar's period (brick courses, tiles): "
+              "blocks only at translations of its autocorrelation lattice, when it has one"),
     ),
     mask=True, exemplar_mask=True,
     sweep=({"block": 16}, {"block": 24}, {"block": 32}),
@@ -311,6 +313,8 @@ PIXEL_FAST = MethodSpec(
         Param("pca_dims", "int", 24, "PCA dimensions of the neighbourhood space", low=1,
               metavar="N"),
         _FILL_BLEND,
+        Param("period", "bool", True, "keep a regular exemplar's period (brick courses, tiles): "
+              "copies only at offsets in one phase of its autocorrelation lattice, when it has one"),
     ),
     mask=True, exemplar_mask=True,
     sweep=({"window": 5, "candidates": 1}, {"window": 5, "candidates": 4},

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Lattice", "find_lattice", "autocorrelation", "phase_jogs"]
+__all__ = ["Lattice", "PhaseTable", "find_lattice", "autocorrelation", "phase_jogs"]
 
 #: A peak counts when it rises this far above the lowest autocorrelation on the
 #: straight line from the origin to it (a dip, then a repeat) ...
@@ -83,6 +83,86 @@ class Lattice:
     def allows(self, dy: np.ndarray, dx: np.ndarray) -> np.ndarray:
         """Whether offsets ``(dy, dx)`` (relative to the anchor's) keep the period."""
         return self.residual(dy, dx) <= self.tol + 1e-9
+
+
+#: Largest phase table (entries) :meth:`PhaseTable.of` builds; a lattice whose
+#: axis periods multiply to more is not tabled (the method then does not keep it).
+MAX_TABLE = 1 << 22
+
+
+@dataclass(frozen=True)
+class PhaseTable:
+    """Whether integer offsets keep a lattice's phase, by one table lookup.
+
+    An integer lattice contains ``(ny, 0)`` and ``(0, nx)`` for some axis
+    periods ``ny``, ``nx`` (divisors of its determinant), so
+    :meth:`Lattice.allows` is periodic in ``dy`` modulo ``ny`` and in ``dx``
+    modulo ``nx``: ``table[dy % ny, dx % nx]``. Pixel and block searches test
+    every candidate of every pixel, where the lookup is much cheaper than
+    :meth:`Lattice.residual`.
+
+    Attributes
+    ----------
+    table : ndarray of bool, (ny, nx)
+        ``table[dy % ny, dx % nx] == lattice.allows(dy, dx)``.
+    lattice : Lattice
+        The (scaled) lattice tabled.
+
+    Examples
+    --------
+    >>> t = PhaseTable.of(Lattice((32, 32), (32, -32), 1.0, 0))
+    >>> t.table.shape, bool(t.allows(64, 0)), bool(t.allows(32, 32)), bool(t.allows(0, 32))
+    ((64, 64), True, True, False)
+    >>> PhaseTable.of(Lattice((32, 32), (32, -32), 1.0, 0), scale=8).table.shape
+    (8, 8)
+    >>> PhaseTable.of(Lattice((32, 32), (32, -32), 1.0, 0), scale=64) is None  # not integral
+    True
+    """
+
+    table: np.ndarray
+    lattice: Lattice
+
+    @classmethod
+    def of(cls, lattice: Lattice | None, scale: int = 1) -> PhaseTable | None:
+        """The table of ``lattice`` divided by ``scale`` (a pyramid level's), or None
+        when there is none: no lattice, one axis only, vectors not integral at that
+        scale, a trivial lattice (every offset in phase) or too large a table."""
+        if lattice is None or lattice.b2 is None:
+            return None
+        b = np.array([lattice.b1, lattice.b2], np.int64)
+        if (b % scale).any():
+            return None
+        b //= scale
+        det = abs(int(b[0, 0] * b[1, 1] - b[0, 1] * b[1, 0]))
+        tol = -(-lattice.tol // scale)
+        if det < 2 or (2 * tol + 1) ** 2 >= det:
+            return None
+        ny = det // int(np.gcd.reduce([det, int(b[0, 1]), int(b[1, 1])]))
+        nx = det // int(np.gcd.reduce([det, int(b[0, 0]), int(b[1, 0])]))
+        if ny * nx > MAX_TABLE:
+            return None
+        lat = Lattice(tuple(int(v) for v in b[0]), tuple(int(v) for v in b[1]), lattice.strength, tol)
+        dy, dx = np.mgrid[0:ny, 0:nx]
+        return cls(lat.allows(dy, dx), lat)
+
+    def allows(self, dy, dx) -> np.ndarray:
+        """Whether offsets ``(dy, dx)`` (integers, relative to the anchor's) keep the period."""
+        ny, nx = self.table.shape
+        return self.table[np.mod(dy, ny), np.mod(dx, nx)]
+
+    def anchor(self, dy: np.ndarray, dx: np.ndarray) -> tuple[int, int]:
+        """The phase most of the offsets ``(dy, dx)`` keep: an offset ``a`` such that
+        ``allows(dy - a[0], dx - a[1])`` holds for the most of them (the lowest
+        such ``a`` modulo the axis periods; deterministic)."""
+        ny, nx = self.table.shape
+        hist = np.bincount((np.mod(dy, ny) * nx + np.mod(dx, nx)).ravel().astype(np.int64),
+                           minlength=ny * nx).reshape(ny, nx).astype(np.float64)
+        # count[a] = sum_c hist[c] table[c - a]: a circular correlation (exact
+        # integers after rounding: the counts are far below 2**52).
+        count = np.fft.irfft2(np.fft.rfft2(hist) * np.conj(np.fft.rfft2(self.table.astype(np.float64))),
+                              s=(ny, nx))
+        i = int(np.argmax(np.rint(count)))
+        return divmod(i, nx)
 
 
 def autocorrelation(gray: np.ndarray) -> np.ndarray:

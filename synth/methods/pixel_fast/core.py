@@ -26,6 +26,7 @@ from ..._method import Job, Output, run_method
 from .masks import PixelConstraints, hole_levels
 from .appearance import appearance_space, projected_neighbourhoods, window_view
 from ...steps.masks import smooth_fill, valid_sources
+from ...steps.period import PhaseTable, find_lattice
 from ...result import SynthesisResult
 from ...steps.seams import seam_costs_from_source
 from ...spec import PIXEL_FAST
@@ -247,7 +248,7 @@ def _full_search(lh: int, lw: int, oh: int, ow: int) -> bool:
 
 
 def _exhaustive_best(fc: np.ndarray, lev: _Level, occ: np.ndarray | None,
-                     dist: np.ndarray, cand: np.ndarray) -> np.ndarray:
+                     dist: np.ndarray, cand: np.ndarray, phase=None) -> np.ndarray:
     """Best candidate among the coherent ones (``cand`` with distances ``dist``)
     and *every* exemplar location, for output features ``fc``; both pay the
     occurrence penalty ``occ`` (the coherent ones already in ``dist``). Returns
@@ -261,6 +262,10 @@ def _exhaustive_best(fc: np.ndarray, lev: _Level, occ: np.ndarray | None,
     ``1 + _FULL_BIAS`` so that continuing a copy wins unless the location
     elsewhere is clearly better (a weaker bias of 1 cost coherence on the
     structured exemplars of the benchmark: more, shorter copies).
+
+    ``phase`` (a :class:`synth.steps.period.PhaseTable`, the anchor offset and
+    the pixels' (y, x)): only the locations whose offset keeps the period are
+    searched (``dist`` is already restricted to the in-phase coherent ones).
     """
     m = len(fc)
     allf = lev.feat
@@ -278,6 +283,18 @@ def _exhaustive_best(fc: np.ndarray, lev: _Level, occ: np.ndarray | None,
         d *= 1 + _FULL_BIAS
         if occ is not None:
             d *= 1 + occ[None, :]
+        if phase is not None:
+            table, (ay, ax), py, px = phase
+            n_y, n_x = table.table.shape
+            ey, ex = np.arange(lev.h), np.arange(lev.w)
+            # The in-phase locations depend on the pixel's position modulo the
+            # axis periods only: one (h, w) lookup per such class.
+            cy, cx = (py[sl] + ay) % n_y, (px[sl] + ax) % n_x
+            cls = cy * n_x + cx
+            for c in np.unique(cls):
+                rows = np.flatnonzero(cls == c)
+                off = np.flatnonzero(~table.table[(ey - c // n_x) % n_y][:, (ex - c % n_x) % n_x])
+                d[rows[:, None], off[None, :]] = np.inf
         a = d.argmin(axis=1)
         best_all = d[np.arange(len(f)), a]
         ac = dist[sl].argmin(axis=1)
@@ -328,7 +345,7 @@ def _coherent(base, pad_y, pad_x, alias_pad, lev, shifts):
 
 
 def _chunk_best(sl: slice, *, pad_y, pad_x, alias_pad, shifts, lin_flat, base, lev, pw, k, occ,
-                valid, best, hits, S, yy, xx, kappa, exhaustive) -> None:
+                valid, best, hits, S, yy, xx, kappa, exhaustive, phase=None) -> None:
     """Best candidate of the sub-pass pixels ``sl`` into ``best``, and into ``hits``
     (if given) whether it continues a neighbour's copy (the arrays of one sub-pass
     of :func:`_correct`; the candidates are built here, a chunk at a time, so
@@ -363,10 +380,22 @@ def _chunk_best(sl: slice, *, pad_y, pad_x, alias_pad, shifts, lin_flat, base, l
         dist[np.repeat(off_s, k, axis=1)] = np.inf
         if valid is not None:
             dist[~valid[cand]] = np.inf
+        free_dist = None
+        if phase is not None:
+            # Candidates whose offset breaks the period are dropped; a pixel with
+            # none in phase (a whole neighbourhood out of it) chooses as before.
+            table, (ay, ax) = phase
+            py, px = yy[sub, None] + ay, xx[sub, None] + ax
+            free_dist = dist
+            dist = np.where(table.allows(cand // lev.w - py, cand % lev.w - px), dist, np.inf)
         if exhaustive:
-            best[sub] = _exhaustive_best(fc, lev, occ, dist, cand)
+            best[sub] = _exhaustive_best(fc, lev, occ, dist, cand,
+                                         None if phase is None else (table, (ay, ax), yy[sub], xx[sub]))
         else:
             arg = dist.argmin(axis=1)
+            if free_dist is not None:
+                none = np.isinf(dist[np.arange(m), arg])
+                arg[none] = free_dist[none].argmin(axis=1)
             best[sub] = cand[np.arange(m), arg]
             if valid is not None:
                 # No valid candidate: the pixel keeps its (valid) coordinate.
@@ -379,7 +408,7 @@ def _chunk_best(sl: slice, *, pad_y, pad_x, alias_pad, shifts, lin_flat, base, l
 
 def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
              occurrence: float = 0.0, valid=None, free=None, alias=None,
-             exhaustive: bool = False):
+             exhaustive: bool = False, phase=None):
     """One correction pass over all pixels, in 2x2 interleaved subsets (in place).
 
     ``occurrence`` weighs the occurrence penalty (:func:`_occurrence_penalty`).
@@ -388,7 +417,9 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
     pixels (hole filling); ``alias`` (a (coordinates, where) pair) replaces
     the coordinates that coherent candidates start from there. See
     :mod:`synth.methods.pixel_fast.masks`. ``exhaustive`` adds every exemplar location to
-    the candidates (:func:`_exhaustive_best`).
+    the candidates (:func:`_exhaustive_best`). ``phase`` (a
+    :class:`synth.steps.period.PhaseTable` and the anchor offset) keeps the
+    candidates to the offsets in the anchor's phase.
     """
     oh, ow = S.shape[:2]
     R = max(lev.window // 2, 1)
@@ -426,7 +457,7 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
             _map_chunks(functools.partial(
                 _chunk_best, pad_y=pad_y, pad_x=pad_x, alias_pad=alias_pad, shifts=shifts,
                 lin_flat=lin_flat, base=base, lev=lev, pw=pw, k=k, occ=occ, valid=valid, best=best,
-                hits=hits, S=S, yy=yy, xx=xx, kappa=kappa, exhaustive=exhaustive), len(yy))
+                hits=hits, S=S, yy=yy, xx=xx, kappa=kappa, exhaustive=exhaustive, phase=phase), len(yy))
             if hits is not None:
                 coherent_hits += float(hits.sum())
             S[yy, xx, 0] = best // lev.w
@@ -481,7 +512,7 @@ def _level_features(pyr: list[np.ndarray]) -> list[np.ndarray]:
     return out[::-1]
 
 
-def _initial_map(oh: int, ow: int, lh: int, lw: int, rng) -> np.ndarray:
+def _initial_map(oh: int, ow: int, lh: int, lw: int, rng, phase: PhaseTable | None = None) -> np.ndarray:
     """Coarsest-level coordinate map.
 
     ``_INIT_BLOCK == 0``: every pixel a uniformly random exemplar location.
@@ -489,7 +520,10 @@ def _initial_map(oh: int, ow: int, lh: int, lw: int, rng) -> np.ndarray:
     times the exemplar side, each a verbatim copy from a random offset: the
     output then starts with the exemplar's own histogram and structure, where
     independent random pixels are pulled by the correction towards the
-    texture's dominant mode (a rare colour washes out).
+    texture's dominant mode (a rare colour washes out). With a ``phase`` (the
+    exemplar's period at this level, :class:`synth.steps.period.PhaseTable`)
+    each block's offset is moved to the nearest one in the first block's
+    phase, so the blocks start with aligned courses.
     """
     if _INIT_BLOCK <= 0:
         return np.stack(
@@ -499,6 +533,15 @@ def _initial_map(oh: int, ow: int, lh: int, lw: int, rng) -> np.ndarray:
     ny, nx = -(-oh // b), -(-ow // b)
     oy = rng.integers(0, lh - b + 1, size=(ny, nx))
     ox = rng.integers(0, lw - b + 1, size=(ny, nx))
+    if phase is not None:
+        py, px = np.mgrid[0:lh - b + 1, 0:lw - b + 1]
+        for i in range(ny):
+            for j in range(nx):
+                ok = phase.allows(py - i * b - int(oy[0, 0]), px - j * b - int(ox[0, 0]))
+                if ok.any():
+                    d = np.maximum(np.abs(py - oy[i, j]), np.abs(px - ox[i, j]))
+                    f = int(np.argmin(np.where(ok, d, d.max() + 1)))
+                    oy[i, j], ox[i, j] = py.flat[f], px.flat[f]
     yy, xx = np.arange(oh), np.arange(ow)
     S = np.empty((oh, ow, 2), np.int32)
     S[..., 0] = oy[yy // b][:, xx // b] + (yy % b)[:, None]
@@ -507,11 +550,16 @@ def _initial_map(oh: int, ow: int, lh: int, lw: int, rng) -> np.ndarray:
 
 
 def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileable, rng, bar,
-                windows, level_passes, stats, cons=None):
+                windows, level_passes, stats, cons=None, lattice=None):
     """The coarse-to-fine loop; returns the final coordinate map and finest level.
 
     ``cons`` (:class:`synth.methods.pixel_fast.masks.PixelConstraints`) carries exemplar
-    masks and hole filling."""
+    masks and hole filling. ``lattice`` (:class:`synth.steps.period.Lattice`, of
+    the finest level) keeps the exemplar's period at every level where it is
+    whole pixels (the lattice divided by the level's scale is integral and not
+    trivial): the coarsest level's blocks start in one phase, and each level's
+    candidates keep the phase most of its pixels have (upsampling doubles an
+    offset, so a phase kept at one level is kept at the next)."""
     S = None
     lev = None
     feats = _level_features(pyr)
@@ -520,12 +568,13 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
         last = li == len(pyr) - 1
         lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims, app)
         windows.append(lev.window)
+        table = PhaseTable.of(lattice, 1 << (len(pyr) - 1 - li))
         if S is None and cons is not None:
             # Masks and holes start from their own valid coordinates.
             S = cons.init(li, exl, oh, ow, lev.window, tileable, rng)
             npass = passes + 2
         elif S is None:
-            S = _initial_map(oh, ow, lh, lw, rng)
+            S = _initial_map(oh, ow, lh, lw, rng, table)
             npass = passes + 2
         else:
             # Child (2y + dy, 2x + dx) continues its parent's copy at 2 S + (dy, dx).
@@ -555,9 +604,13 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
         # Coarse levels also search the whole exemplar, where that is cheap
         # (masks keep their own candidate rules, synth.methods.pixel_fast.masks).
         full = cons is None and _full_search(lh, lw, oh, ow)
+        phase = None
+        if table is not None:
+            yy, xx = np.ogrid[0:oh, 0:ow]
+            phase = (table, table.anchor(S[..., 0] - yy, S[..., 1] - xx))
         for p in range(npass):
             _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa,
-                     occurrence=occ, valid=valid, free=free, alias=alias, exhaustive=full)
+                     occurrence=occ, valid=valid, free=free, alias=alias, exhaustive=full, phase=phase)
             bar.update(oh * ow)
         release_freed()  # the passes' freed temporaries, before the next level's tables
     return S, lev
@@ -589,6 +642,7 @@ def pixel_fast(
     channel_axis: int | None = -1,
     progress: bool = False,
     allow_large: bool = False,
+    period: bool = True,
 ) -> SynthesisResult:
     """Synthesize a texture quickly with parallel multiresolution (k-)coherence.
 
@@ -676,6 +730,18 @@ def pixel_fast(
         coordinate points at one, at any level (a coarse pixel is a source only
         when all its children may be; jitter onto one is undone). An error when
         it hides every pixel.
+    period : bool
+        Keep a regular exemplar's period: when its autocorrelation has a
+        lattice of peaks (:func:`synth.steps.period.find_lattice`: brick
+        courses, tiles), the coarsest level's blocks start at offsets
+        (exemplar position minus output position) that differ by lattice
+        vectors, and at every level where the lattice is whole pixels the
+        candidates (coherent and full-search) are limited to offsets in the
+        phase most pixels have; a pixel with no such candidate chooses as
+        without. So mortar lines run on where copies meet. An exemplar without
+        a significant period (grass, gravel, smoke), and any fill or exemplar
+        mask, is synthesized as with False, with the same bytes.
+        ``diagnostics["lattice"]``: the lattice used (None: none).
 
     Returns
     -------
@@ -839,6 +905,9 @@ def _core(job: Job) -> Output:
                                 None if hole is None else ~hole)
     else:
         pyr = _pyramid(ex, levels)[::-1]  # coarse to fine
+    # A regular exemplar's period (synth.steps.period), as graph cut and quilting
+    # keep it; masks and fills keep their own candidate rules.
+    lattice = find_lattice(ex) if p["period"] and cons is None else None
     shapes = [(H, W)]
     for _ in range(levels - 1):
         ph, pw = shapes[-1]
@@ -854,7 +923,7 @@ def _core(job: Job) -> Output:
     try:
         with single_thread_blas():
             S, lev = _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims,
-                                 tileable, rng, bar, windows, level_passes, stats, cons)
+                                 tileable, rng, bar, windows, level_passes, stats, cons, lattice)
     finally:
         bar.close()
 
@@ -873,6 +942,8 @@ def _core(job: Job) -> Output:
         "verbatim_fraction": _verbatim_fraction(S, lev, tileable),
         "pca_variance": lev.kept,
         "origin": [int(o) for o in origin],
+        "lattice": None if lattice is None else [list(lattice.b1),
+                                                 None if lattice.b2 is None else list(lattice.b2)],
     }
     params = {
         "window": int(window),
@@ -882,6 +953,7 @@ def _core(job: Job) -> Output:
         "jitter": float(jitter),
         "kappa": float(kappa),
         "pca_dims": int(pca_dims),
+        "period": bool(p["period"]),
     }
     return Output(image=image, source=source, params=params, diagnostics=diagnostics,
                   seam_cost=seam_costs_from_source(source, ex, tileable=tileable))

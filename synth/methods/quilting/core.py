@@ -23,6 +23,7 @@ from ..._method import Job, Output, run_method
 from .masks import fit_block, hole_canvas, hole_cut, hole_positions
 from .boundary_cut import boundary_mask, strip_cut_costs
 from .search import BlockSearch
+from ...steps.period import PhaseTable, find_lattice
 from ...steps.placement import ExemplarGroups, block_origins, masked_ssd_sum
 from ...result import SynthesisResult
 from ...steps.seams import seam_costs_from_source
@@ -165,7 +166,8 @@ def _pick_wrap(err, ex_pad, cur, widths, n_pos, block):
 
 # -------------------------------------------------------------------------- quilt
 def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_tileable,
-                  rng, progress, guide=None, desc="quilting", valid_pos=None, known=None, groups=None):
+                  rng, progress, guide=None, desc="quilting", valid_pos=None, known=None, groups=None,
+                  lattice=None):
     """Cover a (Hc, Wc) canvas with blocks at origins ys x xs; returns (source, stats).
 
     ``guide(ex_pad, n_pos, win, mask, ov_err, energy) -> (err, energy)`` may
@@ -178,7 +180,11 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
     (:mod:`synth.methods.quilting.masks`). ``groups``
     (:class:`synth.steps.placement.ExemplarGroups`): several exemplars in one
     atlas; each block is drawn from the exemplar whose share of the output lags
-    most and searched within its box only.
+    most and searched within its box only. ``lattice``
+    (:class:`synth.steps.period.Lattice`): a regular exemplar's period; every
+    block after the first (a fill's: every block, the known pixels being the
+    first copy) is drawn among the positions whose offset keeps the first
+    copy's phase, where there is one.
     """
     eh, ew, C = ex.shape
     if exemplar_tileable:
@@ -189,7 +195,13 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
         n_pos = (eh - block + 1, ew - block + 1)
 
     search = BlockSearch(ex_pad, n_pos, block)
-    coarse = min(n_pos) >= COARSE_SIDE and valid_pos is None
+    phase = PhaseTable.of(lattice)
+    # The offset (source - position) every block keeps modulo the lattice: the
+    # first block's, or a fill's known pixels' (themselves: 0).
+    anchor = (0, 0) if phase is not None and known is not None else None
+    coarse = min(n_pos) >= COARSE_SIDE and valid_pos is None and phase is None
+    if phase is not None:
+        pos_y, pos_x = np.arange(n_pos[0]), np.arange(n_pos[1])
     ex_sq = None if BLOCK_SEARCH == "dft" else np.ascontiguousarray((ex_pad * ex_pad).sum(axis=-1))
     out = np.zeros((Hc, Wc, C), np.float32)
     src = np.zeros((Hc, Wc, 2), np.int32)
@@ -234,6 +246,14 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
             # deficit, ExemplarGroups.draw) and searched within its box only.
             g = None if groups is None else groups.draw(int((~mask).sum()), rng, group_ok)
             src_pad, grid, at, vpos, srch = ex_pad, n_pos, (0, 0), valid_pos, search
+            if anchor is not None:
+                # Only the translations that keep the period (synth.steps.period), as
+                # graph cut places; where none is allowed (masks), any as before.
+                keep = phase.allows((pos_y - y0 - anchor[0])[:, None], (pos_x - x0 - anchor[1])[None, :])
+                if vpos is not None:
+                    keep &= vpos
+                if keep.any():
+                    vpos = keep
             if g is not None:
                 y0g, x0g, y1g, x1g = groups.boxes[g]
                 src_pad, at = ex_pad[y0g:y1g, x0g:x1g], (y0g, x0g)
@@ -274,6 +294,8 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                     idx, best, k = _pick(err, tolerance, energy, rng)
             idx = (idx // grid[1] + at[0]) * n_pos[1] + idx % grid[1] + at[1]
             sy, sx = divmod(idx, n_pos[1])
+            if phase is not None and anchor is None:
+                anchor = (sy - y0, sx - x0)
             patch = ex_pad[sy: sy + block, sx: sx + block]
             if mask.any():
                 e = ((patch - cur) ** 2).sum(axis=-1)
@@ -338,6 +360,7 @@ def quilt(
     channel_axis: int | None = -1,
     progress: bool = False,
     allow_large: bool = False,
+    period: bool = True,
 ) -> SynthesisResult:
     """Synthesize a texture by image quilting.
 
@@ -410,6 +433,17 @@ def quilt(
         bounding box). Each block comes from one exemplar, drawn in proportion
         to how far its share of the output lags its share of the atlas, and is
         searched within it only (:class:`synth.steps.placement.ExemplarGroups`).
+    period : bool
+        Keep a regular exemplar's period: when its autocorrelation has a
+        lattice of peaks (:func:`synth.steps.period.find_lattice`: brick
+        courses, tiles), every block after the first is drawn among the
+        positions whose offset (exemplar position minus output position)
+        differs from the first block's by a lattice vector, so mortar lines run
+        on across every cut (the tolerance rule applies among those). An
+        exemplar without a significant period (grass, gravel, bark, smoke) is
+        quilted as with False, with the same bytes; so are several exemplars.
+        A tileable output whose size is not a multiple of the period still jogs
+        at the wrap. ``diagnostics["lattice"]``: the lattice used (None: none).
 
     Returns
     -------
@@ -490,12 +524,17 @@ def _core(job: Job) -> Output:
     check_memory(
         Hc * Wc * (24 * C + 64), what=f"a {W}x{H} quilted output", allow_large=job.allow_large
     )
+    # A regular exemplar's period (synth.steps.period), as graph cut keeps it; an
+    # atlas of several exemplars has no one period.
+    lattice = find_lattice(ex) if p["period"] and groups is None else None
 
     src, stats = _quilt_canvas(
         ex, ys, xs, Hc, Wc, block=block, tolerance=tolerance, tileable=tileable,
         exemplar_tileable=exemplar_tileable, rng=job.rng, progress=job.progress,
-        valid_pos=valid_pos, known=known, groups=groups,
+        valid_pos=valid_pos, known=known, groups=groups, lattice=lattice,
     )
+    stats["lattice"] = None if lattice is None else [
+        list(lattice.b1), None if lattice.b2 is None else list(lattice.b2)]
     src = np.ascontiguousarray(src[:H, :W])
     image = ex[src[..., 0], src[..., 1]]  # exact provenance by construction
     seam = seam_costs_from_source(
@@ -504,5 +543,6 @@ def _core(job: Job) -> Output:
     return Output(
         image=image, source=src, seam_cost=seam, diagnostics=stats,
         params=dict(block=block, overlap=overlap, tolerance=tolerance,
-                    exemplar_tileable=exemplar_tileable, exemplar_groups=groups is not None),
+                    exemplar_tileable=exemplar_tileable, exemplar_groups=groups is not None,
+                    period=bool(p["period"])),
     )

@@ -112,6 +112,7 @@ class BlockSearch:
         self._coarse = None
         self._energy_max: dict[int, float] = {}
         self._invalid = None
+        self._few = (None, None)  # (valid, its flat indices when they are few)
         self._flat = np.ascontiguousarray(ex_pad).reshape(h * w, C)
 
     def _bound_channels(self, a: np.ndarray) -> np.ndarray:
@@ -219,6 +220,17 @@ class BlockSearch:
         The random draw is the one :func:`synth.methods.quilting.core._pick` makes.
         """
         mask = np.asarray(mask, bool)
+        if valid is not None and valid is not self._few[0]:
+            allowed = np.flatnonzero(valid)
+            self._few = (valid, allowed if allowed.size <= EXACT_CAP else None)
+        if valid is not None and self._few[1] is not None:
+            # Few blocks allowed (a lattice's phase, a tight mask): their exact
+            # errors directly, the same rule without the exemplar-wide bound.
+            allowed = self._few[1]
+            err = self.exact(allowed, window, mask)
+            best = float(err.min())
+            cand = allowed[err <= best * (1.0 + tolerance) + margin]
+            return int(cand[rng.integers(len(cand))]), best, len(cand)
         bound = self.axes is not None
         win = window @ self.axes if bound else window
         mw = (win * mask[..., None]).astype(np.float32)
