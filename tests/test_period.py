@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from conftest import rand_ex, skimage_photo
-from synth import graphcut
-from synth.steps.period import Lattice, find_lattice, phase_jogs
+from synth import graphcut, pixel_fast, quilt
+from synth.steps.period import Lattice, PhaseTable, find_lattice, phase_jogs
 
 
 def brick(side, course=8, length=16, seed=0):
@@ -88,5 +88,57 @@ def test_irregular_exemplar_same_bytes():
     ex = skimage_photo("gravel", 64)
     a = graphcut(ex, 96, seed=3)
     b = graphcut(ex, 96, seed=3, period=False)
+    assert a.diagnostics["lattice"] is None
+    assert np.array_equal(a.image, b.image) and np.array_equal(a.source, b.source)
+
+
+@pytest.mark.parametrize("b1,b2,tol", [((8, 8), (8, -8), 0), ((12, 5), (3, -17), 1), ((0, 20), (12, 0), 2)])
+def test_phase_table_is_the_lattice(b1, b2, tol):
+    lat = Lattice(b1, b2, 1.0, tol)
+    table = PhaseTable.of(lat)
+    dy, dx = np.mgrid[-90:90, -90:90]
+    assert np.array_equal(table.allows(dy, dx), lat.allows(dy, dx))
+    # A pyramid level's: the lattice halved where it stays integral, none where not.
+    assert (PhaseTable.of(lat, 2) is None) == bool(np.any(np.array([b1, b2]) % 2))
+
+
+def test_phase_table_anchor_is_the_majority_phase():
+    table = PhaseTable.of(Lattice((8, 8), (8, -8), 1.0, 0))
+    rng = np.random.default_rng(0)
+    i, j = rng.integers(-5, 5, (2, 700))
+    oy = np.r_[3 + 8 * i + 8 * j, rng.integers(0, 64, 300)]
+    ox = np.r_[5 + 8 * i - 8 * j, rng.integers(0, 64, 300)]
+    a = table.anchor(oy, ox)
+    assert table.allows(a[0] - 3, a[1] - 5)  # the 70 % phase, whatever representative
+
+
+def _jogs(method, ex, lat, **kw):
+    res = {m: method(ex, 128, tileable=True, seed=1, period=m, **kw) for m in (True, False)}
+    return res[True], {m: phase_jogs(r.source, lat, tileable=True) for m, r in res.items()}
+
+
+def test_quilting_keeps_courses():
+    ex = brick(64)
+    lat = find_lattice(ex)
+    kept, j = _jogs(quilt, ex, lat, block=16)
+    assert kept.diagnostics["lattice"] is not None
+    assert j[True]["cut_edges"] > 0 and j[True]["jog_share"] == 0.0 and j[True]["in_phase_area"] == 1.0
+    assert j[False]["jog_share"] > 0.2  # the change has an effect
+
+
+def test_pixel_fast_keeps_courses():
+    ex = brick(64)
+    lat = find_lattice(ex)
+    kept, j = _jogs(pixel_fast, ex, lat)
+    assert kept.diagnostics["lattice"] is not None
+    assert j[True]["cut_edges"] > 0 and j[True]["jog_share"] <= 0.02
+    assert j[False]["jog_share"] > 0.2
+
+
+@pytest.mark.parametrize("method", [quilt, pixel_fast])
+def test_irregular_exemplar_same_bytes_quilting_pixel_fast(method):
+    ex = skimage_photo("gravel", 64)
+    a = method(ex, 96, seed=3)
+    b = method(ex, 96, seed=3, period=False)
     assert a.diagnostics["lattice"] is None
     assert np.array_equal(a.image, b.image) and np.array_equal(a.source, b.source)

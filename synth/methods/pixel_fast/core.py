@@ -272,34 +272,41 @@ def _exhaustive_best(fc: np.ndarray, lev: _Level, occ: np.ndarray | None,
     norm = lev.feat_norm
     step = max(1, (1 << 22) // max(len(allf), 1))
     out = np.empty(m, np.int64)
+    cols = None
+    if phase is not None:
+        table, (ay, ax), py, px = phase
+        n_y, n_x = table.table.shape
+        cls = ((py + ay) % n_y) * n_x + (px + ax) % n_x
+        ey, ex = np.arange(lev.h), np.arange(lev.w)
+        # The in-phase locations depend on the pixel's position modulo the axis
+        # periods only: one (h, w) lookup per such class, and each class is
+        # searched against its own locations (a 1/det share of the exemplar).
+        cols = {int(c): np.flatnonzero(table.table[(ey - c // n_x) % n_y][:, (ex - c % n_x) % n_x])
+                for c in np.unique(cls)}
     for c0 in range(0, m, step):
         sl = slice(c0, c0 + step)
-        f = fc[sl]
-        d = f @ allf.T
-        d *= -2
-        d += norm[None, :]
-        d += np.einsum("nd,nd->n", f, f)[:, None]
-        np.maximum(d, 0, out=d)
-        d *= 1 + _FULL_BIAS
-        if occ is not None:
-            d *= 1 + occ[None, :]
-        if phase is not None:
-            table, (ay, ax), py, px = phase
-            n_y, n_x = table.table.shape
-            ey, ex = np.arange(lev.h), np.arange(lev.w)
-            # The in-phase locations depend on the pixel's position modulo the
-            # axis periods only: one (h, w) lookup per such class.
-            cy, cx = (py[sl] + ay) % n_y, (px[sl] + ax) % n_x
-            cls = cy * n_x + cx
-            for c in np.unique(cls):
-                rows = np.flatnonzero(cls == c)
-                off = np.flatnonzero(~table.table[(ey - c // n_x) % n_y][:, (ex - c % n_x) % n_x])
-                d[rows[:, None], off[None, :]] = np.inf
-        a = d.argmin(axis=1)
-        best_all = d[np.arange(len(f)), a]
+        groups = [(slice(None), None)] if cols is None else [
+            (np.flatnonzero(cls[sl] == c), cols[c]) for c in np.unique(cls[sl]).tolist()]
+        a = np.empty(len(fc[sl]), np.int64)
+        best_all = np.empty(len(fc[sl]), np.result_type(fc, allf))
+        for rows, where in groups:
+            f = fc[sl][rows]
+            loc = allf if where is None else allf[where]
+            d = f @ loc.T
+            d *= -2
+            d += (norm if where is None else norm[where])[None, :]
+            d += np.einsum("nd,nd->n", f, f)[:, None]
+            np.maximum(d, 0, out=d)
+            d *= 1 + _FULL_BIAS
+            if occ is not None:
+                d *= 1 + (occ if where is None else occ[where])[None, :]
+            arg = d.argmin(axis=1)
+            best_all[rows] = d[np.arange(len(f)), arg]
+            a[rows] = arg if where is None else where[arg]
         ac = dist[sl].argmin(axis=1)
-        best_coh = dist[sl][np.arange(len(f)), ac]
-        out[sl] = np.where(best_coh <= best_all, cand[sl][np.arange(len(f)), ac], a)
+        n = len(ac)
+        best_coh = dist[sl][np.arange(n), ac]
+        out[sl] = np.where(best_coh <= best_all, cand[sl][np.arange(n), ac], a)
     return out
 
 
