@@ -11,8 +11,10 @@ candidates at any offset, the former bytes):
   share of the area in the most common copy's phase;
 * the staircase ratio (:mod:`synth.detect.staircases`) and the structure
   ratio (:mod:`synth.detect.structure`, from the run's own failure scores);
-* patch coherence and completeness at full resolution (the 1024 px crop across
-  the wrap corner) and at 1/4 (``benchmarks/bench_production.py``'s ``quality``);
+* patch coherence and completeness (:mod:`synth.metrics`) at full resolution,
+  on the ``--crop`` px crop across the wrap corner (1024 as in
+  ``benchmarks/bench_production.py``; 512 is 4x cheaper), and at 1/4 (the whole
+  output and the exemplar area-downscaled);
 * wall and CPU time (ratios within this run only: the machine is shared).
 
 Irregular exemplars (scikit-image's gravel and grass photos, bench_pixel_fast's
@@ -20,7 +22,7 @@ smoke image; 256 px to 512) check that ``period`` changes nothing there: the
 ``same bytes`` column compares the image and provenance hashes of the two runs.
 
 Usage: ``python benchmarks/bench_period.py [--quick] [--methods quilting,pixel-fast,graphcut]
-[--cases brick_red512c,...]``. ``--quick``: brick_red's 256 px crop to 768 tileable.
+[--cases brick_red512c,...] [--size N] [--crop N] [--out NAME]``. ``--quick``: brick_red's 256 px crop to 768 tileable.
 Prints the table and writes ``benchmarks/results/period.json`` (``period_quick.json``);
 1:1 crops across the wrap corner land in ``benchmarks/results/period/`` to look at.
 """
@@ -40,11 +42,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from bench_production import alignment, available, exemplar, quality  # noqa: E402
+from bench_production import alignment, available, exemplar, quarter  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results"
-REGULAR = [("brick_red512c", 2048), ("brick_dark512c", 2048), ("brick_green512c", 2048),
-           ("stone_blocks256c", 2048), ("stone_wall256c", 2048)]
+REGULAR = [("brick_red512c", 2048), ("stone_blocks256c", 2048), ("brick_dark512c", 2048),
+           ("stone_wall256c", 2048), ("brick_green512c", 2048)]
 IRREGULAR = [("gravel256", 512), ("grass256", 512), ("smoke256", 512)]
 QUICK = [("brick_red256c", 768), ("gravel256", 512)]
 
@@ -57,7 +59,20 @@ def load(name: str) -> np.ndarray:
     return exemplar(name)
 
 
-def run(method: str, name: str, size: int, period: bool, views: bool) -> dict:
+def quality(img, ex, crop: int) -> dict:
+    """Patch coherence and completeness of a tileable output: full resolution on the
+    ``crop`` px crop across its wrap corner, and the whole at 1/4."""
+    from synth.metrics import patch_coherence, patch_completeness
+
+    full = np.roll(img, (crop // 2, crop // 2), axis=(0, 1))[:crop, :crop]  # the wrap corner at its centre
+    q = {}
+    for tag, (a, b, t) in (("full", (full, ex, False)), ("quarter", (quarter(img), quarter(ex), True))):
+        q[f"coherence_{tag}"] = float(patch_coherence(a, b, tileable=t)["mean"])
+        q[f"completeness_{tag}"] = float(patch_completeness(a, b, tileable=t)["mean"])
+    return q
+
+
+def run(method: str, name: str, size: int, period: bool, views: bool, crop: int = 1024) -> dict:
     import synth
 
     fn = {"graphcut": synth.graphcut, "quilting": synth.quilt, "pixel-fast": synth.pixel_fast}[method]
@@ -80,7 +95,7 @@ def run(method: str, name: str, size: int, period: bool, views: bool) -> dict:
         img3 = img if img.ndim == 3 else img[..., None]
         write_image(d / f"{tag}_{name}_{size}t_crop.png",
                     np.clip(np.roll(img3, (256, 256), axis=(0, 1))[:512, :512], 0, 1).astype(np.float32))
-        row.update(quality(img, ex, True), **alignment(img, ex, True, r.source))
+        row.update(quality(img, ex, min(crop, size)), **alignment(img, ex, True, r.source))
     return row
 
 
@@ -115,29 +130,32 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="brick_red 256 -> 768 tileable and gravel 256 -> 512")
     ap.add_argument("--methods", default="quilting,pixel-fast", help="of quilting, pixel-fast, graphcut")
     ap.add_argument("--cases", default=None, help="comma-separated exemplar names to keep")
+    ap.add_argument("--size", type=int, default=None, help="output side of the regular cases (default 2048)")
+    ap.add_argument("--crop", type=int, default=1024, help="side of the full-resolution metrics' crop")
+    ap.add_argument("--out", default=None, help="JSON name under benchmarks/results/ (default period[_quick].json)")
     a = ap.parse_args(argv)
     warnings.simplefilter("ignore")
     import synth
 
     synth.pixel_fast(load("gravel256")[:64, :64], 96, seed=0)  # warm-up: imports, thread pool
     synth.quilt(load("gravel256")[:64, :64], 96, seed=0)
-    cases = [(c, s, True) for c, s in (QUICK[:1] if a.quick else REGULAR)]
+    cases = [(c, a.size or s, True) for c, s in (QUICK[:1] if a.quick else REGULAR)]
     cases += [(c, s, False) for c, s in (QUICK[1:] if a.quick else IRREGULAR)]
     cases = [c for c in cases if available(c[0]) and (a.cases is None or c[0] in a.cases.split(","))]
     rows = []
+    OUT.mkdir(parents=True, exist_ok=True)
+    path = OUT / (a.out or ("period_quick.json" if a.quick else "period.json"))
     for name, size, regular in cases:
         for method in a.methods.split(","):
             for period in (True, False):
                 if method == "graphcut" and not period and regular:
                     continue  # graph cut's before/after is bench_production's
-                rows.append(run(method, name, size, period, views=regular))
+                rows.append(run(method, name, size, period, views=regular, crop=a.crop))
                 r = rows[-1]
                 print(f"{name} {r['method']}: {r['wall_s']:.1f} s, out of phase "
                       f"{r.get('jog_share', float('nan')):.3f}", file=sys.stderr, flush=True)
+                path.write_text(json.dumps(rows, indent=1))  # after each run: a long run keeps its rows
     print(table(rows))
-    OUT.mkdir(parents=True, exist_ok=True)
-    path = OUT / ("period_quick.json" if a.quick else "period.json")
-    path.write_text(json.dumps(rows, indent=1))
     print(f"wrote {path.relative_to(ROOT)}")
     return 0
 
