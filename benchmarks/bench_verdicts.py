@@ -52,14 +52,30 @@ EXPECTED = {
 BEFORE = {"STRUCTURE_TAIL": 1.25, "COARSE_CONTRAST": 0.75, "PIECES_SEEN": 0.2, "verbatim": 0.5}
 
 
+#: The rules of the second calibration round (their thresholds), off in :func:`flags_first_round`.
+SECOND_ROUND = ("APPEARANCE", "WHOLE_COPY")
+
+
+def flags_first_round(scores: dict) -> dict:
+    """The flags of the first calibration round: today's thresholds, without :data:`SECOND_ROUND`'s rules."""
+    saved = {k: getattr(D, k) for k in SECOND_ROUND}
+    try:
+        for k in SECOND_ROUND:
+            setattr(D, k, float("inf"))
+        return D.flags_from_scores(scores)
+    finally:
+        for k, v in saved.items():
+            setattr(D, k, v)
+
+
 def flags_before(scores: dict) -> dict:
-    """The flags with the thresholds of :data:`BEFORE`."""
+    """The flags with the thresholds of :data:`BEFORE` (and without the second round's rules)."""
     saved = (D.STRUCTURE_TAIL, D.COARSE_CONTRAST, D.PIECES_SEEN, dict(D.THRESHOLDS))
     try:
         D.STRUCTURE_TAIL, D.COARSE_CONTRAST, D.PIECES_SEEN = (BEFORE["STRUCTURE_TAIL"], BEFORE["COARSE_CONTRAST"],
                                                              BEFORE["PIECES_SEEN"])
         D.THRESHOLDS["verbatim"] = BEFORE["verbatim"]
-        return D.flags_from_scores(scores)
+        return flags_first_round(scores)
     finally:
         D.STRUCTURE_TAIL, D.COARSE_CONTRAST, D.PIECES_SEEN = saved[:3]
         D.THRESHOLDS.clear()
@@ -241,6 +257,51 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
              "  (0.14) is a lattice;",
              f"* `seams` kept at {D.THRESHOLDS['seams']}: block edges start at 2.2 here, but small outputs of 6 px graph",
              "  cut patches on brick, plainly seamed, score 1.5-2 (its one false alarm here: quilting on smoke, 1.73).",
+             "",
+             "## The second round: two new rules (issue 23's held-out misses)",
+             "",
+             "Designed and set on the calibration half only, which first got examples of the two failure classes",
+             "it lacked (six new cases, labelled by eye at 1:1 and shrunk like the rest):",
+             "",
+             "* four `foreign-matched1` cases: gravel's graph cut histogram-matched per channel to bark, the soft",
+             "  concrete, smoke and flesh (stones in the exemplar's colours: garbage that the colour-blind patch",
+             "  match of `garbage_ratio` cannot see, 0.9 for three of them);",
+             "* two `repeat` cases of exemplars recognisable under `SEEN` (soft concrete 0.17, stone blocks 0.15).",
+             "",
+             f"* `garbage` also rises when `appearance_ratio` > `APPEARANCE` {D.APPEARANCE}",
+             "  (`synth.detect.appearance`: histograms of the structure tensor's orientation and coherence at full",
+             "  and half resolution, L1 against the exemplar's, in units of the same distance between the",
+             "  exemplar's halves), when the output keeps its large shapes (coarse contrast >= `COARSE_CONTRAST`:",
+             "  a washed-out output is a loss, not foreign content). Clean calibration outputs reach 1.50 (quilting",
+             "  on the brick wall), the matched foreign ones start at 2.03.",
+             f"* `verbatim` also rises when one copy is the whole exemplar (`verbatim_share` >= `WHOLE_COPY`"
+             f" {D.WHOLE_COPY})",
+             "  of content recognisable at 0.1 or more: clean outputs keep at most 0.76, repeats 1.0.",
+             "",
+             "Tried on the calibration half and left out, since they did not separate its clean outputs from its",
+             "failures: the share of cut edges out of the exemplar's period (`synth.steps.period.phase_jogs`; the",
+             "clean graph cut of the brick wall at 1024t has 64 % of its cut edges a quarter period or more off",
+             "the lattice, the jogging 2048t one 62 %), the longest straight seam and the costliest long seam",
+             "between two copies (bark's visible graph-cut seam costs 1.56x the exemplar's steps, clean outputs'",
+             "long seams up to 2.1x), a displacement histogram of reused exemplar regions, and the output's own",
+             "autocorrelation lattice (it finds exact repeats, which are flagged already, and not the pink-marble",
+             "motif lattice). Their misses stay (see the tables).",
+             "",
+             "What this round does not reach: the goal (held-out: no flag on >= 95 % of clean outputs, the right",
+             "flag on >= 90 % of failures). Still missed on the held-out half: the structure false alarm on",
+             "cracked pixel-fast 1024t (tail 1.45, over `STRUCTURE_TAIL`, and calibration failures start at",
+             "1.41), the pink-marble quilting motif lattice, and the pink-marble graph cut's broken veins. The",
+             "appearance rule costs precision: four calibration failures (block-pasted smoke, quilted soft concrete,",
+             "blurred smoke, the peer's stone blocks) also get `garbage`, besides their right flag; none of the",
+             "clean outputs does. It is weaker for small exemplars (their halves differ more). The cached",
+             "`brick_red_graphcut_2048t` predates graph cut's period lock (issue 24), which keeps its courses now.",
+             "",
+             "Cost of the new rules: the whole-copy rule reads scores already there; the appearance score reads",
+             "four 384 px windows of the output (the seam score's windows) and the exemplar once (cached by",
+             "content): 0.16 CPU s cold, 0.09 s with the exemplar cached, the same at 1024, 2048 and 4096 (best",
+             "of 7, from the 512 px grass photo). That is 1.5-2.5 points of the detectors' CPU share at 1024 from",
+             "that photo (`benchmarks/bench_detect.py --photo grass --sizes 1024`, column `appear s`), where the",
+             "share is 10-21 % in all: the issue's 10 % is not met there, before or after.",
              ""]
     for half, h in report["halves"].items():
         t = h["confusion"]
@@ -258,9 +319,13 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
         lines += ["", f"Clean outputs with no flag: {q} of {n}; labelled failures raised by the right flag(s): "
                   f"{f} of {m}."]
         if b:
-            lines += [f"With the thresholds before this calibration: {b['clean_quiet'][0]} of {b['clean_quiet'][1]} "
+            lines += [f"With the thresholds before the first calibration: {b['clean_quiet'][0]} of {b['clean_quiet'][1]} "
                       f"and {b['failures_seen'][0]} of {b['failures_seen'][1]} (repetition's lattice rule, a change "
                       "in the scores, counted in both)."]
+        f1 = h.get("confusion_first_round")
+        if f1:
+            lines += [f"Without the second round's rules: {f1['clean_quiet'][0]} of {f1['clean_quiet'][1]} "
+                      f"and {f1['failures_seen'][0]} of {f1['failures_seen'][1]}."]
         lines += [""]
     lines += ["## The cases", ""]
     if contact:
@@ -300,7 +365,7 @@ def main(argv=None) -> int:
         label = labels[cid]["label"]
         row = {"id": cid, "exemplar": case["exemplar"], "half": half_of(case["exemplar"]), "label": label,
                "expected": sorted({EXPECTED[x] for x in label}), "flags": flags,
-               "flags_before": flags_before(s),
+               "flags_before": flags_before(s), "flags_first_round": flags_first_round(s),
                "note": labels[cid].get("note", ""), "detect_seconds": scored[cid]["detect_seconds"],
                "synth_seconds": scored[cid]["synth_seconds"]}
         rows.append(row)
@@ -316,6 +381,11 @@ def main(argv=None) -> int:
                         f"{', '.join(sorted({r['exemplar'] for r in sub}))})", t)
         b = confusion([dict(r, flags=r["flags_before"]) for r in sub])
         report["halves"][half]["confusion_before"] = b
+        f1 = confusion([dict(r, flags=r["flags_first_round"]) for r in sub])
+        report["halves"][half]["confusion_first_round"] = f1
+        print(f"without the second round's rules ({', '.join(SECOND_ROUND)}): clean outputs with no flag "
+              f"{f1['clean_quiet'][0]}/{f1['clean_quiet'][1]}, failures raised by the right flag(s) "
+              f"{f1['failures_seen'][0]}/{f1['failures_seen'][1]}")
         print(f"with the thresholds before this calibration ({BEFORE}): clean outputs with no flag "
               f"{b['clean_quiet'][0]}/{b['clean_quiet'][1]}, failures raised by the right flag(s) "
               f"{b['failures_seen'][0]}/{b['failures_seen'][1]}")

@@ -315,25 +315,42 @@ _POOL: list = []
 
 
 
-def _map_chunks(work, n: int) -> None:
+def _tick(bar, shown, done: int, n: int) -> None:
+    """Advance ``bar`` to ``done / n`` of the current subset's units (``shown``, see :func:`_correct`)."""
+    target = shown[0] + (shown[1] - shown[0]) * done // n
+    if bar is not None and target > shown[2]:
+        bar.update(target - shown[2])
+        shown[2] = target
+
+
+def _tick_chunk(bar, shown, n: int, sl: slice) -> None:
+    _tick(bar, shown, sl.stop, n)
+
+
+def _map_chunks(work, n: int, done=None) -> None:
     """``work(slice)`` over ``n`` pixels in chunks of at most ``_CHUNK``, split over
     threads (:func:`texcore.blas.set_threads`; up to 2, each on one BLAS thread). Every pixel's candidates
     read the coordinates as they were before the pass and each chunk writes its
-    own slice, so the result does not depend on the split or the scheduling."""
+    own slice, so the result does not depend on the split or the scheduling.
+    ``done(slice)``: called in the calling thread after each chunk, in order
+    (the progress bar)."""
     parts = worker_threads(None, 2) if n >= _SPLIT_MIN else 1
     size = min(_CHUNK, -(-n // parts))
     chunks = [slice(c0, min(c0 + size, n)) for c0 in range(0, n, size)]
+    done = done or (lambda sl: None)
     if parts == 1 or len(chunks) == 1:
         for sl in chunks:
             work(sl)
+            done(sl)
         return
     # One pool per process (a forked child cannot use its parent's threads).
     if not _POOL or _POOL[0][:2] != (parts, os.getpid()):
         from concurrent.futures import ThreadPoolExecutor
 
         _POOL[:] = [(parts, os.getpid(), ThreadPoolExecutor(parts, initializer=use_one_blas_thread))]
-    for f in [_POOL[0][2].submit(work, sl) for sl in chunks]:
+    for sl, f in [(sl, _POOL[0][2].submit(work, sl)) for sl in chunks]:
         f.result()
+        done(sl)
 
 
 def _coherent(base, pad_y, pad_x, alias_pad, lev, shifts):
@@ -415,7 +432,7 @@ def _chunk_best(sl: slice, *, pad_y, pad_x, alias_pad, shifts, lin_flat, base, l
 
 def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
              occurrence: float = 0.0, valid=None, free=None, alias=None,
-             exhaustive: bool = False, phase=None):
+             exhaustive: bool = False, phase=None, bar=None):
     """One correction pass over all pixels, in 2x2 interleaved subsets (in place).
 
     ``occurrence`` weighs the occurrence penalty (:func:`_occurrence_penalty`).
@@ -426,13 +443,15 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
     :mod:`synth.methods.pixel_fast.masks`. ``exhaustive`` adds every exemplar location to
     the candidates (:func:`_exhaustive_best`). ``phase`` (a
     :class:`synth.steps.period.PhaseTable` and the anchor offset) keeps the
-    candidates to the offsets in the anchor's phase.
+    candidates to the offsets in the anchor's phase. ``bar``: advanced by ``oh * ow``
+    in all, as the subsets' chunks finish (a pass at 4096 takes many seconds).
     """
     oh, ow = S.shape[:2]
     R = max(lev.window // 2, 1)
     k = lev.sets.shape[1]
     dirs = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)]
     coherent_hits = 0.0
+    shown = [0, 0, 0]  # the bar: this subset's first and end unit, units reported so far
     pw = ow + 2 * R
     shifts = (np.array([dy * pw + dx for dy, dx in dirs], np.int64),
               np.array([dy for dy, _ in dirs], np.int32), np.array([dx for _, dx in dirs], np.int32))
@@ -446,7 +465,12 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
             yy, xx = np.nonzero(broken)
             yy, xx = yy * _SUB + sy, xx * _SUB + sx
             coherent_hits += broken.size - len(yy)
+            # The subset's share of the bar (the four subsets partition the
+            # output), spread over the chunks that do its work.
+            shown[0] = shown[1]
+            shown[1] += broken.size
             if len(yy) == 0:
+                _tick(bar, shown, 1, 1)
                 continue
             occ = _occurrence_penalty(S, lev, occurrence)
             base = (yy + R).astype(np.int64) * pw + (xx + R)
@@ -464,7 +488,8 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
             _map_chunks(functools.partial(
                 _chunk_best, pad_y=pad_y, pad_x=pad_x, alias_pad=alias_pad, shifts=shifts,
                 lin_flat=lin_flat, base=base, lev=lev, pw=pw, k=k, occ=occ, valid=valid, best=best,
-                hits=hits, S=S, yy=yy, xx=xx, kappa=kappa, exhaustive=exhaustive, phase=phase), len(yy))
+                hits=hits, S=S, yy=yy, xx=xx, kappa=kappa, exhaustive=exhaustive, phase=phase), len(yy),
+                done=None if bar is None else functools.partial(_tick_chunk, bar, shown, len(yy)))
             if hits is not None:
                 coherent_hits += float(hits.sum())
             S[yy, xx, 0] = best // lev.w
@@ -473,16 +498,19 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
         stats["coherent_fraction"] = coherent_hits / (oh * ow)
 
 
-def _match_error(S, lev: _Level, tileable: bool) -> float:
+def _match_error(S, lev: _Level, tileable: bool, bar=None) -> float:
     """Mean squared colour difference (per window pixel and channel) between each
     output neighbourhood and the exemplar neighbourhood of its source; pixels
-    inside a verbatim copy contribute exactly 0 and are skipped."""
+    inside a verbatim copy contribute exactly 0 and are skipped. ``bar``:
+    advanced by ``oh * ow`` in all, chunk by chunk."""
     R = max(lev.window // 2, 1)
     oh, ow = S.shape[:2]
+    shown = [0, oh * ow, 0]
     pw = ow + 2 * R
     pad = _padded_coords(S, R, (lev.h, lev.w), tileable)
     yy, xx = np.nonzero(_broken_map(pad, R, lev.window))
     if len(yy) == 0:
+        _tick(bar, shown, 1, 1)
         return 0.0
     lin_flat = pad[..., 0].ravel().astype(np.int64) * lev.w + pad[..., 1].ravel()
     base = (yy + R).astype(np.int64) * pw + (xx + R)
@@ -494,6 +522,7 @@ def _match_error(S, lev: _Level, tileable: bool) -> float:
         out = _gather_nb(lin_flat, base[sl], lev, pw, lev.ex.reshape(-1, lev.c))
         ref = exemplar_nb[sy[sl], sx[sl]].reshape(len(out), -1)
         total += float(np.square(out - ref, dtype=np.float64).sum())
+        _tick(bar, shown, min(c0 + _CHUNK, len(base)), len(base))
     return total / (oh * ow * len(lev.offsets) * lev.c)
 
 
@@ -617,8 +646,8 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
             phase = (table, table.anchor(S[..., 0] - yy, S[..., 1] - xx))
         for p in range(npass):
             _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa,
-                     occurrence=occ, valid=valid, free=free, alias=alias, exhaustive=full, phase=phase)
-            bar.update(oh * ow)
+                     occurrence=occ, valid=valid, free=free, alias=alias, exhaustive=full, phase=phase,
+                     bar=bar)
         release_freed()  # the passes' freed temporaries, before the next level's tables
     return S, lev
 
@@ -680,7 +709,8 @@ def pixel_fast(
         Pyramid levels. ``None`` picks the most levels whose coarsest exemplar
         keeps both sides >= 12 pixels (so 4 for 128x128, 3 for 48x48 and 64x64,
         1 for exemplars under 24 pixels a side; for hole filling >= 48 pixels and
-        the hole at least 6 pixels deep there, :func:`synth.methods.pixel_fast.masks.hole_levels`;
+        the hole at least 6 pixels deep there, or 3 where a long, thin hole would make the
+        exact fill of that level large, :func:`synth.methods.pixel_fast.masks.hole_levels`;
         with masks, lowered until the coarsest level keeps pixels that may be
         copied); an explicit value is clamped so
         no level is below 1x1, with a :class:`~texcore.params.ClampWarning`.
@@ -924,15 +954,17 @@ def _core(job: Job) -> Output:
     windows, level_passes = [], []
     stats: dict = {}
     # The bar counts pixel passes, so it moves within a level: the finest level
-    # is three quarters of the work.
+    # is three quarters of the work. The match error of the diagnostics is one
+    # more finest-level step (at 4096 it took a tenth of the run with no update).
     work = sum(h * w * (passes + 2 if i == 0 else passes) for i, (h, w) in enumerate(shapes))
-    bar = progress_bar(work, "pixel-fast", job.progress)
+    bar = progress_bar(work + H * W, "pixel-fast", job.progress)
     try:
         with single_thread_blas():
             S, lev = _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims,
                                  tileable, rng, bar, windows, level_passes, stats, cons, lattice)
-    finally:
+    except BaseException:
         bar.close()
+        raise
 
     origin = (0, 0)
     if tileable and hole is None:
@@ -944,7 +976,7 @@ def _core(job: Job) -> Output:
         "passes": [int(x) for x in level_passes],
         "windows": [int(x) for x in windows],
         "candidates": int(lev.sets.shape[1]),
-        "match_error": float(_match_error(S, lev, tileable)),
+        "match_error": float(_match_error(S, lev, tileable, bar)),
         "coherent_fraction": float(stats.get("coherent_fraction", 1.0)),
         "verbatim_fraction": _verbatim_fraction(S, lev, tileable),
         "pca_variance": lev.kept,
@@ -952,6 +984,7 @@ def _core(job: Job) -> Output:
         "lattice": None if lattice is None else [list(lattice.b1),
                                                  None if lattice.b2 is None else list(lattice.b2)],
     }
+    bar.close()
     params = {
         "window": int(window),
         "candidates": int(k),
