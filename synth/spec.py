@@ -203,6 +203,8 @@ class MethodSpec:
 
 #: The blend of the methods whose core does not blend itself (the skeleton does,
 #: :func:`synth._method.run_method`).
+_PERIOD = Param("period", "bool", True, "keep a regular exemplar's period (brick courses, tiles): "
+                "copies only at translations of its autocorrelation lattice, when it has one")
 _FILL_BLEND = Param("blend", "choice", "auto", "hide the step where copies meet by "
                     "gradient-domain blending (blended pixels get source -1); auto: hole fills only, "
                     "whose known pixels cannot move to meet the fill; poisson: every output",
@@ -231,8 +233,7 @@ GRAPHCUT = MethodSpec(
         Param("refine", "int", 2, "refinement passes over the worst seams, stopping early when "
               "the seam cost stops falling", low=0, metavar="N"),
         Param("gradient_cost", "bool", False, "gradient-normalised seam cost, eq. 5 of the paper"),
-        Param("period", "bool", True, "keep a regular exemplar's period (brick courses, tiles): "
-              "patches only at translations of its autocorrelation lattice, when it has one"),
+        _PERIOD,
         Param("feather", "int", 0, "feather seams over N pixels (0: exact copies)", low=0, high=16,
               metavar="N"),
         Param("blend", "choice", "auto", "hide the low-frequency step along the cuts by "
@@ -268,8 +269,7 @@ QUILTING = MethodSpec(
         _EXEMPLAR_TILEABLE,
         _FILL_BLEND,
         _EXEMPLAR_GROUPS,
-        Param("period", "bool", True, "keep a regular exemplar's period (brick courses, tiles): "
-              "blocks only at translations of its autocorrelation lattice, when it has one"),
+        _PERIOD,
     ),
     mask=True, exemplar_mask=True,
     sweep=({"block": 16}, {"block": 24}, {"block": 32}),
@@ -313,8 +313,7 @@ PIXEL_FAST = MethodSpec(
         Param("pca_dims", "int", 24, "PCA dimensions of the neighbourhood space", low=1,
               metavar="N"),
         _FILL_BLEND,
-        Param("period", "bool", True, "keep a regular exemplar's period (brick courses, tiles): "
-              "copies only at offsets in one phase of its autocorrelation lattice, when it has one"),
+        _PERIOD,
     ),
     mask=True, exemplar_mask=True,
     sweep=({"window": 5, "candidates": 1}, {"window": 5, "candidates": 4},
