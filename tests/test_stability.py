@@ -131,18 +131,24 @@ def test_seed_spread_of_a_clean_case():
 
 
 def test_quilting_with_blocks_under_one_period_breaks_a_metal_grid():
+    # Without the period lock (period=False) blocks smaller than one period break the grid;
+    # with it (the default) every block keeps the grid's phase, whatever its size.
     ex = metal_grid()
-    broken = run(ex, 192, "quilting", block=6)
-    good = run(ex, 192, "quilting")
+    broken = run(ex, 192, "quilting", block=6, period=False)
+    kept = run(ex, 192, "quilting", block=6)
+    good = run(ex, 192, "quilting", period=False)
     assert "structure" in raised(broken)
-    assert raised(good) == set()
-    assert broken.diagnostics["failure_scores"]["structure_tail"] > good.diagnostics["failure_scores"][
-        "structure_tail"]
+    assert raised(good) == set() and raised(kept) == set()
+    tail = {k: r.diagnostics["failure_scores"]["structure_tail"] for k, r in
+            (("broken", broken), ("kept", kept), ("good", good))}
+    assert tail["broken"] > max(tail["good"], tail["kept"])
 
 
 def test_pixel_fast_breaking_the_bars_of_a_metal_grid_is_flagged():
-    r = run(metal_grid(), 192, "pixel-fast")
-    assert "structure" in raised(r)
+    broken = run(metal_grid(), 192, "pixel-fast", period=False)
+    assert "structure" in raised(broken)
+    kept = run(metal_grid(), 192, "pixel-fast")  # the period lock keeps the bars whole
+    assert kept.diagnostics["lattice"] is not None and raised(kept) == set()
 
 
 @pytest.mark.parametrize("method", ["graphcut", "quilting"])

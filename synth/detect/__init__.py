@@ -108,6 +108,10 @@ WHOLE_COPY = 0.95
 #: reach 1.50 (quilting on a brick wall), gravel histogram-matched to the colours of four other
 #: exemplars (content of another kind in the right colours) starts at 2.03.
 APPEARANCE = 1.75
+#: Smallest exemplar side the appearance rule judges: the halves of a smaller one are too few
+#: pixels for their difference to be the yardstick (a 48 px checkerboard tiled at another phase
+#: of the half-resolution grid scores 4-5). Every exemplar of the verdict set is 156 px or more.
+APPEARANCE_MIN_SIDE = 128
 
 _LEVEL = 1.0 / 255.0
 # Exemplar references by content: sweeps call the detector on one exemplar many times.
@@ -392,7 +396,8 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
         ``largest_copy``, ``repeated_share``, ``large_copies``, ``coverage``,
         ``exemplar_std``, ``self_similarity`` (periodicity test), ``reachable_share``
         (exemplar region the sources span), ``appearance_ratio`` (with ``appearance_distance`` and
-        ``appearance_reference``: :mod:`synth.detect.appearance`, -1 for a fill), and
+        ``appearance_reference``: :mod:`synth.detect.appearance`, -1 for a fill or an exemplar under
+        ``APPEARANCE_MIN_SIDE``), and
         ``method_mean_error`` when the method reported a ``mean_error`` diagnostic (recorded, not
         used: its units are the method's).
 
@@ -434,7 +439,7 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
     step = progress.update if progress is not None else (lambda n: None)
     scores = _garbage_scores(out, ex, tileable=tileable, ex_tileable=ex_tileable,
                              query_mask=filled)
-    if filled is None:
+    if filled is None and min(ex.shape[:2]) >= APPEARANCE_MIN_SIDE:
         scores.update(appearance_scores(out, ex))
     else:  # a fill is mostly the known image: its histograms say little about the hole
         scores.update(appearance_distance=-1.0, appearance_reference=-1.0, appearance_ratio=-1.0)
