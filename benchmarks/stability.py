@@ -330,7 +330,15 @@ def photo_confusion(rows: list[dict]) -> dict:
             "false_alarm": sum(not r["expected"] and bool(r["raised"]) for r in rows)}
 
 
+#: The failure modes were judged by eye on outputs made before quilting and pixel-fast kept a
+#: regular exemplar's period (2026-12-23); the suite keeps those outputs (period=False changes
+#: nothing on exemplars without a lattice). With the default, quilting and pixel-fast keep the
+#: metal grid, stone blocks and other lattices whole (tests/test_stability.py, docs/speed.md).
+FORMER_PERIOD = {"quilting": {"period": False}, "pixel-fast": {"period": False}}
+
+
 def run_case(ex, method, params, side, seed):
+    params = {**FORMER_PERIOD.get(method, {}), **params}
     t0 = time.perf_counter()
     res = synth.synthesize(ex, (side, side), method=method, seed=seed, **params)
     elapsed = time.perf_counter() - t0
