@@ -136,8 +136,8 @@ def quality(img, ex, tileable) -> dict:
     q = {}
     full = img
     if img.shape[0] > 1024:
-        # Full-resolution patch metrics of a 2048 output on the 1024 px crop around
-        # its wrap corner (the wrap seams included; the whole image at 1/4).
+        # Full-resolution patch metrics of a 2048 output on its central 1024 px crop
+        # (every round's tables so far; the whole image, wrap included, at 1/4).
         n = img.shape[0]
         full = np.roll(img, (512 - n // 2, 512 - n // 2), axis=(0, 1))[:1024, :1024] if tileable else img[:1024, :1024]
         tileable = False
@@ -163,7 +163,7 @@ def alignment(img, ex, tileable, source=None) -> dict:
     return out
 
 
-def save_views(name: str, img: np.ndarray) -> None:
+def save_views(name: str, img: np.ndarray, tileable: bool = False) -> None:
     from texcore.resample import area_resize
     from texsynth.io import write_image
 
@@ -172,7 +172,10 @@ def save_views(name: str, img: np.ndarray) -> None:
     img = np.clip(img if img.ndim == 3 else img[..., None], 0, 1).astype(np.float32)
     n = img.shape[0]
     write_image(d / f"{name}_quarter.png", area_resize(img, n // 4, n // 4))
-    write_image(d / f"{name}_crop.png", np.roll(img, (256, 256), axis=(0, 1))[:512, :512])
+    # A tileable output's crop straddles its wrap corner (where a bad wrap shows); any other's is
+    # its centre (rolling it would put the image's own borders in the crop as a cross).
+    shift = (256, 256) if tileable else (256 - n // 2, 256 - img.shape[1] // 2)
+    write_image(d / f"{name}_crop.png", np.roll(img, shift, axis=(0, 1))[:512, :512])
     write_image(d / f"{name}.png", img)
 
 
@@ -219,7 +222,8 @@ def worker(spec: dict) -> None:
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     px = spec["size"] ** 2
     img = np.asarray(r.image)
-    save_views(f"{spec['method']}_{spec['exemplar']}_{spec['size']}{'t' if spec['tileable'] else ''}", img)
+    save_views(f"{spec['method']}_{spec['exemplar']}_{spec['size']}{'t' if spec['tileable'] else ''}", img,
+               spec["tileable"])
     import hashlib
 
     print(json.dumps({
@@ -250,7 +254,7 @@ def peer_case(spec: dict) -> dict:
     ru = resource.getrusage(resource.RUSAGE_CHILDREN)
     rss = ru.ru_maxrss  # KiB, the largest child so far
     img = np.asarray(res.image, np.float32)
-    save_views(f"peer_{spec['exemplar']}_{spec['size']}{'t' if spec['tileable'] else ''}", img)
+    save_views(f"peer_{spec['exemplar']}_{spec['size']}{'t' if spec['tileable'] else ''}", img, spec["tileable"])
     return {**spec, "wall_s": res.elapsed, "cpu_s": ru.ru_utime + ru.ru_stime,
             "rss_bytes_per_px": rss * 1024 / spec["size"] ** 2, "flags": [],
             **({} if spec.get("no_quality") else
