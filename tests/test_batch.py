@@ -195,6 +195,12 @@ def test_corrupt_image_is_recorded_and_the_others_succeed(tmp_path, cluster, cap
     assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["gravel", "pebbles"]
 
 
+def _default_sigint():
+    """In the child: SIGINT as a terminal delivers it (a run started in the background, as CI
+    may be, ignores SIGINT, and the child would inherit that and finish every job)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_exits_130_keeps_finished_jobs(tmp_path, cluster):
     client, _ = cluster
     folder = _inputs(tmp_path)
@@ -207,7 +213,8 @@ def test_ctrl_c_exits_130_keeps_finished_jobs(tmp_path, cluster):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen([sys.executable, "-m", "texsynth.cli", "batch", str(manifest), "-o", str(out),
                              "--scheduler", client.scheduler.address],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=_default_sigint)
     deadline = time.monotonic() + 90
     while time.monotonic() < deadline and not any(out.glob("*/diagnostics.json")):
         time.sleep(0.05)
