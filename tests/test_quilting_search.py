@@ -92,18 +92,23 @@ def test_pick_draws_among_exactly_the_papers_candidates(channels, seed):
     assert bests == {round(best, 9)}
 
 
+def _l_template(ex, b, y, x):
+    """A search of ``ex``'s b-pixel blocks, the block at (y, x) as the template with an
+    L-shaped overlap of 3, and the quilting margin for its energy."""
+    s = BlockSearch(ex, (ex.shape[0] - b + 1, ex.shape[1] - b + 1), b)
+    mask = l_mask(b, 3)
+    win = ex[y:y + b, x:x + b].copy()
+    return s, win, mask, core._SSD_REL_EPS * 2.0 * float((win[mask] ** 2).sum())
+
+
 def test_pick_keeps_every_exact_match():
     """A template cut from a periodic exemplar matches every period exactly: all of them
     are candidates (the margin rule), whatever the DFT's rounding."""
     rng = np.random.default_rng(5)
     tile = rng.random((6, 6, 3), dtype=np.float32)
     ex = np.tile(tile, (7, 7, 1))  # 42 x 42, period 6
-    b = 10
-    s = BlockSearch(ex, (33, 33), b)
-    mask = l_mask(b, 3)
-    win = ex[4:14, 7:17].copy()
-    energy = 2.0 * float((win[mask] ** 2).sum())
-    _, best, k = s.pick(win, mask, 0.0, core._SSD_REL_EPS * energy, rng)
+    s, win, mask, margin = _l_template(ex, 10, 4, 7)
+    _, best, k = s.pick(win, mask, 0.0, margin, rng)
     assert best == 0.0
     ys, xs = np.arange(4 % 6, 33, 6), np.arange(7 % 6, 33, 6)
     assert k == len(ys) * len(xs)
@@ -114,12 +119,8 @@ def test_coarse_pick_finds_an_exact_continuation():
     rng = np.random.default_rng(6)
     ex = np.clip(np.cumsum(np.cumsum(rng.standard_normal((96, 96, 3)), 0), 1) / 60 + 0.5, 0, 1)
     ex = np.ascontiguousarray(ex, np.float32)
-    b = 16
-    s = BlockSearch(ex, (81, 81), b)
-    mask = l_mask(b, 3)
-    win = ex[37:53, 22:38].copy()
-    energy = 2.0 * float((win[mask] ** 2).sum())
-    idx, best, k = s.pick_coarse(win, mask, 0.0, core._SSD_REL_EPS * energy, rng)
+    s, win, mask, margin = _l_template(ex, 16, 37, 22)
+    idx, best, k = s.pick_coarse(win, mask, 0.0, margin, rng)
     assert best == 0.0 and divmod(idx, 81) == (37, 22)
 
 

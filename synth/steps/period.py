@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Lattice", "PhaseTable", "find_lattice", "autocorrelation", "phase_jogs"]
+__all__ = ["Lattice", "PhaseTable", "find_lattice", "autocorrelation", "phase_jogs", "lattice_record"]
 
 #: A peak counts when it rises this far above the lowest autocorrelation on the
 #: straight line from the origin to it (a dip, then a repeat) ...
@@ -270,7 +270,7 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1) -> Latt
     quarter of the exemplar side, of at least ``MIN_PEAK``, that rise
     ``PROMINENCE`` above the lowest value on the line from the origin. Of the
     pairs of the 12 strongest, the finest lattice whose points in range
-    correlate on average within 0.85 of the best pair's is kept (a coarser
+    correlate on average within ``_NEAR_BEST`` (0.9) of the best pair's is kept (a coarser
     sub-lattice correlates as well, a wrong finer one does not), if that mean
     is at least ``MIN_PEAK``. ``tol`` is how far the peaks drift from its
     points (3rd quartile); when they drift as far as an eighth of the period,
@@ -366,6 +366,13 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1) -> Latt
         return None
     return Lattice(tuple(int(v) for v in b1), None if b2 is None else tuple(int(v) for v in b2),
                    strength, tol)
+
+
+def lattice_record(lattice: Lattice | None) -> list | None:
+    """The methods' ``diagnostics["lattice"]``: ``[b1, b2]`` as lists (None: no lattice)."""
+    if lattice is None:
+        return None
+    return [list(lattice.b1), None if lattice.b2 is None else list(lattice.b2)]
 
 
 def phase_jogs(source: np.ndarray, lattice: Lattice, *, tileable: bool = False) -> dict:

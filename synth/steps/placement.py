@@ -22,8 +22,8 @@ import cv2
 import numpy as np
 from numpy.lib.stride_tricks import as_strided
 
-__all__ = ["masked_ssd", "masked_ssd_sum", "valid_block_costs", "sample_log_weights", "choose_offset", "CoarseToFine",
-           "block_origins", "ExemplarGroups", "FixedSpectra"]
+__all__ = ["masked_ssd", "masked_ssd_sum", "valid_block_costs", "sample_log_weights", "draw_weighted",
+           "choose_offset", "CoarseToFine", "block_origins", "ExemplarGroups", "FixedSpectra"]
 
 
 def block_origins(extent: int, block: int, step: int, *, tileable: bool = False,
@@ -137,8 +137,7 @@ class ExemplarGroups:
         deficit = self.deficits(n_new, allowed)
         if deficit is None:
             return None
-        c = np.cumsum(deficit)
-        g = int(min(np.searchsorted(c, rng.random() * c[-1], side="right"), self.n - 1))
+        g = draw_weighted(deficit, rng)
         self.draws[g] += 1
         return g
 
@@ -317,6 +316,24 @@ def masked_ssd(
     return masked_ssd_sum(exemplar, exemplar_sq, window, m) / (n * exemplar.shape[2])
 
 
+def draw_weighted(weights, rng: np.random.Generator) -> int:
+    """A flat index drawn with probability proportional to the non-negative
+    ``weights`` (one ``rng.random()``), uniformly when they are all 0.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> draw_weighted([0.0, 3.0, 0.0], rng)
+    1
+    >>> sorted({draw_weighted([0.0, 0.0], rng) for _ in range(50)})
+    [0, 1]
+    """
+    c = np.cumsum(np.asarray(weights, np.float64).ravel())
+    if c.size and c[-1] > 0:
+        return int(min(np.searchsorted(c, rng.random() * c[-1], side="right"), c.size - 1))
+    return int(rng.integers(c.size))
+
+
 def sample_log_weights(logw: np.ndarray, rng: np.random.Generator) -> int:
     """Draw a flat index with probability proportional to ``exp(logw)``.
 
@@ -328,9 +345,7 @@ def sample_log_weights(logw: np.ndarray, rng: np.random.Generator) -> int:
     top = flat.max()
     if not np.isfinite(top):
         return int(rng.integers(flat.size))
-    p = np.exp(flat - top)
-    c = np.cumsum(p)
-    return int(min(np.searchsorted(c, rng.random() * c[-1], side="right"), flat.size - 1))
+    return draw_weighted(np.exp(flat - top), rng)
 
 
 def choose_offset(

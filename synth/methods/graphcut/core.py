@@ -43,7 +43,7 @@ from ...steps.bands import banded, row_bands, with_next_row
 from ...steps.blend import blend_seams
 from ...steps.masks import smooth_fill
 from .mincut import banded_min_cut, min_cut
-from ...steps.period import find_lattice
+from ...steps.period import find_lattice, lattice_record
 from ...steps.placement import (ExemplarGroups, FixedSpectra, block_origins, choose_offset, masked_ssd,
                                 valid_block_costs)
 from ...result import SynthesisResult
@@ -1053,8 +1053,7 @@ def _core(job: Job) -> Output:
             "cut_seam_ratio": ratio,
             "copy_side": copy_side,
             **({"group_draws": groups.draws} if groups is not None else {}),
-            "lattice": None if lattice is None else [list(lattice.b1),
-                                                     None if lattice.b2 is None else list(lattice.b2)],
+            "lattice": lattice_record(lattice),
         },
         # Blended seam pixels have source -1: the detectors locate the seams from
         # the cut's provenance and judge the blended image along them.

@@ -26,7 +26,7 @@ from ..._method import Job, Output, run_method
 from .masks import PixelConstraints, hole_levels
 from .appearance import appearance_space, projected_neighbourhoods, window_view
 from ...steps.masks import smooth_fill, valid_sources
-from ...steps.period import PhaseTable, find_lattice
+from ...steps.period import PhaseTable, find_lattice, lattice_record
 from ...result import SynthesisResult
 from ...steps.seams import seam_costs_from_source
 from ...spec import PIXEL_FAST
@@ -984,8 +984,7 @@ def _core(job: Job) -> Output:
         "verbatim_fraction": _verbatim_fraction(S, lev, tileable),
         "pca_variance": lev.kept,
         "origin": [int(o) for o in origin],
-        "lattice": None if lattice is None else [list(lattice.b1),
-                                                 None if lattice.b2 is None else list(lattice.b2)],
+        "lattice": lattice_record(lattice),
     }
     bar.close()
     params = {

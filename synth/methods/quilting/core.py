@@ -23,7 +23,7 @@ from ..._method import Job, Output, run_method
 from .masks import fit_block, hole_canvas, hole_cut, hole_positions
 from .boundary_cut import boundary_mask, strip_cut_costs
 from .search import BlockSearch, weighted_draw
-from ...steps.period import PhaseTable, find_lattice
+from ...steps.period import PhaseTable, find_lattice, lattice_record
 from ...steps.placement import ExemplarGroups, block_origins, masked_ssd_sum
 from ...result import SynthesisResult
 from ...steps.seams import seam_costs_from_source
@@ -569,8 +569,7 @@ def _core(job: Job) -> Output:
         exemplar_tileable=exemplar_tileable, rng=job.rng, progress=job.progress,
         valid_pos=valid_pos, known=known, groups=groups, lattice=lattice,
     )
-    stats["lattice"] = None if lattice is None else [
-        list(lattice.b1), None if lattice.b2 is None else list(lattice.b2)]
+    stats["lattice"] = lattice_record(lattice)
     src = np.ascontiguousarray(src[:H, :W])
     image = ex[src[..., 0], src[..., 1]]  # exact provenance by construction
     seam = seam_costs_from_source(

@@ -24,7 +24,7 @@ from collections import OrderedDict
 
 import numpy as np
 
-from ...steps.placement import FixedSpectra
+from ...steps.placement import FixedSpectra, draw_weighted
 
 #: Most positions :meth:`BlockSearch.pick` evaluates exactly; when more pass the
 #: bound (a flat exemplar: everything matches), it correlates every channel instead.
@@ -50,12 +50,7 @@ ENERGY_CACHE = 6
 def weighted_draw(cand: np.ndarray, rng, weights=None) -> int:
     """Index into ``cand`` drawn uniformly, or in proportion to ``weights(cand)``
     (uniformly when those are all 0)."""
-    if weights is not None:
-        w = np.asarray(weights(cand), np.float64)
-        c = np.cumsum(w)
-        if c[-1] > 0:
-            return int(min(np.searchsorted(c, rng.random() * c[-1], side="right"), len(cand) - 1))
-    return int(rng.integers(len(cand)))
+    return int(rng.integers(len(cand))) if weights is None else draw_weighted(weights(cand), rng)
 
 
 def _smallest(a: np.ndarray, k: int) -> np.ndarray:
