@@ -34,8 +34,9 @@ _DB_CACHE_BYTES = 256 << 20
 
 # Searches with fewer query rows than this run their products on one BLAS thread:
 # waking OpenBLAS's threads for a thin product costs more than the product (texcore.blas;
-# the detectors' 192-512-query searches took 5-8x the CPU time on two threads). The
-# results do not depend on it: each output element is computed by one thread either way.
+# the detectors' 192-512-query searches took 5-8x the CPU time on two threads). Always
+# one thread, not the machine's count: OpenBLAS may split a thin product differently on
+# more threads and move its last float32 bits, and the scores must be the same everywhere.
 _THIN = 1024
 
 
