@@ -965,28 +965,26 @@ def _core(job: Job) -> Output:
         with single_thread_blas():
             S, lev = _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims,
                                  tileable, rng, bar, windows, level_passes, stats, cons, lattice)
-    except BaseException:
-        bar.close()
-        raise
 
-    origin = (0, 0)
-    if tileable and hole is None:
-        S, origin = _random_origin(S, rng)
-    source = np.ascontiguousarray(S, dtype=np.int32)
-    image = ex[source[..., 0], source[..., 1]]
-    diagnostics = {
-        "levels": int(levels),
-        "passes": [int(x) for x in level_passes],
-        "windows": [int(x) for x in windows],
-        "candidates": int(lev.sets.shape[1]),
-        "match_error": float(_match_error(S, lev, tileable, bar)),
-        "coherent_fraction": float(stats.get("coherent_fraction", 1.0)),
-        "verbatim_fraction": _verbatim_fraction(S, lev, tileable),
-        "pca_variance": lev.kept,
-        "origin": [int(o) for o in origin],
-        "lattice": lattice_record(lattice),
-    }
-    bar.close()
+        origin = (0, 0)
+        if tileable and hole is None:
+            S, origin = _random_origin(S, rng)
+        source = np.ascontiguousarray(S, dtype=np.int32)
+        image = ex[source[..., 0], source[..., 1]]
+        diagnostics = {
+            "levels": int(levels),
+            "passes": [int(x) for x in level_passes],
+            "windows": [int(x) for x in windows],
+            "candidates": int(lev.sets.shape[1]),
+            "match_error": float(_match_error(S, lev, tileable, bar)),
+            "coherent_fraction": float(stats.get("coherent_fraction", 1.0)),
+            "verbatim_fraction": _verbatim_fraction(S, lev, tileable),
+            "pca_variance": lev.kept,
+            "origin": [int(o) for o in origin],
+            "lattice": lattice_record(lattice),
+        }
+    finally:
+        bar.close()
     params = {
         "window": int(window),
         "candidates": int(k),
