@@ -82,6 +82,37 @@ def flags_before(scores: dict) -> dict:
         D.THRESHOLDS.update(saved[3])
 
 
+def tail_spread(ex: np.ndarray) -> dict:
+    """Per scale, the exemplar's own held-out 90th-percentile coarse distance over its held-out mean.
+
+    The yardstick of :func:`flags_spread_tail`: a sparse exemplar (thin cracks on a flat ground) has
+    heavy-tailed held-out distances, so a new sample of it reaches a high tail over the mean too.
+    Read from :func:`synth.detect.structure.exemplar_structure` (cached), at the matched size.
+    """
+    from synth.detect import structure as st
+
+    ex = ex if ex.ndim == 3 else ex[..., None]
+    info = st.exemplar_structure(st.downscale(ex, st.matched_factor(ex.shape)))
+    out = {}
+    for s in st.SCALES:
+        if s in info:
+            floor = max(st.REFERENCE_FLOOR * info[s]["random_pairs"], 2 * st._LEVEL)
+            out[s] = max(info[s]["heldout_tail"], floor) / max(info[s]["heldout"], floor)
+    return out
+
+
+def flags_spread_tail(scores: dict, spread: dict) -> dict:
+    """A candidate of the third round, not adopted: the tail rule also needs the tail over the exemplar's own.
+
+    At each scale the coarse tail counts only where it exceeds :func:`tail_spread` too (the worst 3 % of
+    the output's coarse patches fit worse than the worst 10 % of the exemplar's own halves).
+    """
+    s = dict(scores)
+    s["structure_tail"] = max((scores.get(f"structure_tail_s{k}", 0.0) for k, v in spread.items()
+                               if scores.get(f"structure_tail_s{k}", 0.0) > v), default=0.0)
+    return D.flags_from_scores(s)
+
+
 def half_of(exemplar: str) -> str:
     """``calibration`` or ``held-out``: a fixed split of the exemplars (by a hash of the name)."""
     return "calibration" if hashlib.sha1(exemplar.encode()).digest()[0] % 2 == 0 else "held-out"
@@ -226,13 +257,18 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
     def pct(v):
         return "-" if v is None else f"{100 * v:.0f}%"
 
+    sides = {}
+    for r in report["rows"]:
+        sides[r["exemplar"]] = r.get("exemplar_side", 0)
+    under = sorted((n for n, v in sides.items() if v < D.APPEARANCE_MIN_SIDE), key=lambda n: (sides[n], n))
+    small = ("here " + ", ".join(f"{n} ({sides[n]} px)" for n in under)) if under else "none here"
     lines = ["# Verdicts at production sizes: the labelled set behind the flags", "",
              "Every result carries failure flags (`synth.detect`), and `texsynth synth` prints one warning line",
              "for each. This page is the labelled set they were calibrated on: outputs at 1024 and 2048",
              "(tileable and not) of graph cut, quilting, pixel-fast and the Rust peer (`texture-synthesis`,",
              "which records no provenance, so only its image is judged), and procedural failures (blocks pasted",
              "without a cut, n x n repeats of the exemplar, blurred and foreign outputs), from scikit-image's",
-             "photos, `../shared` textures and material colour maps and a generated smoke exemplar.",
+             "photos, `../shared` textures, material colour maps and one normal map, and a generated smoke exemplar.",
              "Each was labelled by eye, shrunk and at 1:1, with the failure classes a person sees:",
              "`seams` (straight or blocky seams), `broken` (broken elements), `verbatim` (a large unchanged copy),",
              "`lattice` (a visible repeat lattice), `washed` (washed out / dissolved), `garbage`, or clean.",
@@ -274,6 +310,10 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
              "  exemplar's halves), when the output keeps its large shapes (coarse contrast >= `COARSE_CONTRAST`:",
              "  a washed-out output is a loss, not foreign content). Clean calibration outputs reach 1.50 (quilting",
              "  on the brick wall), the matched foreign ones start at 2.03.",
+             f"  Exemplars under {D.APPEARANCE_MIN_SIDE} px are not judged by it (`APPEARANCE_MIN_SIDE`, added after",
+             f"  this round; {small}).",
+             "  Rescored with it, parque1's three outputs lose their appearance ratios (0.52-1.26, all under",
+             "  `APPEARANCE`): no flag changes; the third round's ground1 and rock outputs would score 0.30-0.87.",
              f"* `verbatim` also rises when one copy is the whole exemplar (`verbatim_share` >= `WHOLE_COPY`"
              f" {D.WHOLE_COPY})",
              "  of content recognisable at 0.1 or more: clean outputs keep at most 0.76, repeats 1.0.",
@@ -287,7 +327,7 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
              "autocorrelation lattice (it finds exact repeats, which are flagged already, and not the pink-marble",
              "motif lattice). Their misses stay (see the tables).",
              "",
-             "What this round does not reach: the goal (held-out: no flag on >= 95 % of clean outputs, the right",
+             "What this round did not reach: the goal (held-out: no flag on >= 95 % of clean outputs, the right",
              "flag on >= 90 % of failures). Still missed on the held-out half: the structure false alarm on",
              "cracked pixel-fast 1024t (tail 1.45, over `STRUCTURE_TAIL`, and calibration failures start at",
              "1.41), the pink-marble quilting motif lattice, and the pink-marble graph cut's broken veins. The",
@@ -302,6 +342,66 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
              "of 7, from the 512 px grass photo). That is 1.5-2.5 points of the detectors' CPU share at 1024 from",
              "that photo (`benchmarks/bench_detect.py --photo grass --sizes 1024`, column `appear s`), where the",
              "share is 10-21 % in all: the issue's 10 % is not met there, before or after.",
+             "",
+             "## The third round: the calibration half gets the three held-out misses' classes; no rule adopted",
+             "",
+             "How this round worked. The three held-out misses were looked at first, at 1:1 and with their scores",
+             "(which makes the held-out half a little less blind for this round's decisions; it is said here). Then",
+             "the calibration half got cases of the classes it lacked, judged by eye at 1:1 and shrunk like the",
+             "rest, each labelled with what was seen, which was not always what was sought. The new exemplars",
+             "were named so that `half_of` puts them in the calibration half (the split stays the name hash);",
+             "none is a held-out exemplar or a crop of one:",
+             "",
+             "* `ground1` (a 100 px photo of cracked dry mud, `../shared/textures`), the cracked clean outputs:",
+             "  pixel-fast at 1024 and 1024t is clean, and its 1024t output raises `structure` (coarse tail 1.39,",
+             "  at the 2 px scale): the calibration half's own copy of the cracked false alarm. Graph cut (1024",
+             "  and 1024t) and quilting (1024) show the crack cells as diagonal streaks on a near-regular grid,",
+             "  plain shrunk: motif lattices, the class of the pink-marble quilting miss. None raises a flag.",
+             "* `concrete_cracks` (a 256 px crack-rich quarter of the concrete material's normal map): sought as",
+             "  a cracked clean output, but all three methods at 1024t cut its long cracks into short dashes and",
+             "  stubs: broken long thin elements, the class of the pink-marble veins. Their coarse tails are",
+             "  0.29-0.31: the exemplar is mostly flat ground, its halves' distance is under the reference floor",
+             "  (a quarter of its random-pair distance), so the floor is the yardstick and a broken crack, a few",
+             "  patches, moves nothing. `structure` is blind to them.",
+             "* `rock` (80 x 127 px stone wall photo) quilted at 1024: stones smeared into horizontal bands with",
+             "  straight edges between them, broken and seamed; missed by both (seam ratio 1.15, tail 1.01).",
+             "",
+             "What separates the cracked clean outputs from the calibration failures, in the scores: the",
+             "exemplar's own held-out coarse distances are heavy-tailed (their 90th percentile over their mean:",
+             "cracked 1.87 and ground1 1.48 at the 2 px scale; the exemplars of the calibration failures that",
+             "the tail rule catches 1.29-1.30), so a new sample of a sparse crack network reaches a high tail",
+             "over the mean by itself. A rule",
+             "built on it separates the calibration half: the tail counts only where it also exceeds that",
+             "spread (`flags_spread_tail` here). Calibration: ground1's false alarm goes (tail over spread",
+             "0.94, failures from 1.045: a 5 % gap on each side of the rule's 1). It was not adopted: on the",
+             "held-out half it removes the cracked false alarm but loses three failures (brick pixel-fast",
+             "1024t 0.97, stone-wall quilting 0.98, the pink-marble blocks 0.94), 12 of 12 clean and 10 of 15",
+             "failures against today's 11 and 13. The other measures tried either leave cracked pixel-fast",
+             "inside the failures' range (its tail over its own coarse mean, 2.5, failures 1.9-2.7; its tail at",
+             "4 px, 1.04, failures from 1.02) or, set in the calibration gap, lose held-out failures too: the",
+             "output's coarse mean (ground1 0.41, failures from 0.53) loses the pink-marble blocks (0.23) and",
+             "keeps the cracked alarm (0.58); the 90th percentile over the held-out 90th (ground1 0.70,",
+             "failures from 0.81, cracked 0.60) loses brick pixel-fast (0.72) and the pink-marble blocks",
+             "(0.57). `STRUCTURE_TAIL` stays: with ground1 (1.39) the calibration half has a clean",
+             "output between its failures (1.36 and 1.41), and 1.40 would trade that false alarm for the peer's",
+             "broken brick wall.",
+             "",
+             "Tried for the motif lattices (ground1 graph cut and quilting, held-out pink-marble quilting) and",
+             "left, since none separates them from the clean outputs: exact copies at one offset",
+             "in the source map (the largest share of pixels whose source recurs at one output offset: 2.1 % for",
+             "the pink-marble quilting lattice, 2.3 % for its clean pixel-fast output; ground1 2.3 % and 2.2 %:",
+             "the lattice is made of near copies, not exact ones), concentrated reuse of exemplar regions (the",
+             "most reused 16 px region 2.6-3.4x the mean reuse in the quilting lattices, up to 10.5x in clean",
+             "quilting outputs), the output's autocorrelation peaks (0.08 against 0.07 on pink marble), and",
+             "spectral peak prominence (pink marble 25 against 26). `repeated_share` is higher on the clean",
+             "outputs (0.34 against 0.21). For broken thin elements, line ends per length of the output's",
+             "thin lines (top-hat ridges, skeletonized) over the exemplar's: pink-marble graph cut 0.91,",
+             "concrete_cracks 1.10-1.22, clean outputs up to 1.34; not separating either.",
+             "",
+             "So the third round changes no flag and no threshold: it adds the cases (so that the tables",
+             "below count these misses on the calibration half too) and the record of what did not work.",
+             "Detector cost is unchanged (no new score; the spread candidate would read the exemplar numbers",
+             "the structure score has cached).",
              ""]
     for half, h in report["halves"].items():
         t = h["confusion"]
@@ -326,6 +426,10 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
         if f1:
             lines += [f"Without the second round's rules: {f1['clean_quiet'][0]} of {f1['clean_quiet'][1]} "
                       f"and {f1['failures_seen'][0]} of {f1['failures_seen'][1]}."]
+        sp = h.get("confusion_spread_tail")
+        if sp:
+            lines += [f"With the third round's spread-gated tail (not adopted): {sp['clean_quiet'][0]} of "
+                      f"{sp['clean_quiet'][1]} and {sp['failures_seen'][0]} of {sp['failures_seen'][1]}."]
         lines += [""]
     lines += ["## The cases", ""]
     if contact:
@@ -354,6 +458,8 @@ def main(argv=None) -> int:
     if args.sheets:
         ids = [c["id"] for c in vc.cases() if c["id"] in scored and not (args.unlabelled and c["id"] in labels)]
         write_sheets(args.sheets, args.cache, ids)
+    exs = vc.exemplars()
+    spreads = {name: tail_spread(ex) for name, ex in exs.items()}
     rows = []
     print(f"{'case':44s} {'half':11s} {'label':18s} {'flags':28s} {'det s':>6s} {'syn s':>6s}")
     for case in vc.cases():
@@ -366,6 +472,8 @@ def main(argv=None) -> int:
         row = {"id": cid, "exemplar": case["exemplar"], "half": half_of(case["exemplar"]), "label": label,
                "expected": sorted({EXPECTED[x] for x in label}), "flags": flags,
                "flags_before": flags_before(s), "flags_first_round": flags_first_round(s),
+               "flags_spread_tail": flags_spread_tail(s, spreads[case["exemplar"]]),
+               "exemplar_side": int(min(exs[case["exemplar"]].shape[:2])),
                "note": labels[cid].get("note", ""), "detect_seconds": scored[cid]["detect_seconds"],
                "synth_seconds": scored[cid]["synth_seconds"]}
         rows.append(row)
@@ -386,6 +494,11 @@ def main(argv=None) -> int:
         print(f"without the second round's rules ({', '.join(SECOND_ROUND)}): clean outputs with no flag "
               f"{f1['clean_quiet'][0]}/{f1['clean_quiet'][1]}, failures raised by the right flag(s) "
               f"{f1['failures_seen'][0]}/{f1['failures_seen'][1]}")
+        sp = confusion([dict(r, flags=r["flags_spread_tail"]) for r in sub])
+        report["halves"][half]["confusion_spread_tail"] = sp
+        print(f"with the spread-gated tail (a candidate, not adopted): clean outputs with no flag "
+              f"{sp['clean_quiet'][0]}/{sp['clean_quiet'][1]}, failures raised by the right flag(s) "
+              f"{sp['failures_seen'][0]}/{sp['failures_seen'][1]}")
         print(f"with the thresholds before this calibration ({BEFORE}): clean outputs with no flag "
               f"{b['clean_quiet'][0]}/{b['clean_quiet'][1]}, failures raised by the right flag(s) "
               f"{b['failures_seen'][0]}/{b['failures_seen'][1]}")

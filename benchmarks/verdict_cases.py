@@ -56,7 +56,12 @@ def exemplars() -> dict[str, np.ndarray]:
     mats = {m: _read(SHARED / "materials" / m / "color.png") for m in
             ("brick_red", "stone_blocks", "bark", "concrete_stained", "flesh", "floor_holes", "stone_wall")}
     tex = {t: _read(SHARED / "textures" / f"{t}.png") for t in ("pink_marble", "stone33", "crinklepaper",
-                                                              "parque1", "cracked")}
+                                                              "parque1", "cracked", "ground1", "rock")}
+    # Thin cracks on a flat ground (sparse: its coarse patch distances are heavy-tailed, like cracked's):
+    # a crack-rich quarter of the concrete material's normal map.
+    normal = _read(SHARED / "materials" / "concrete" / "normal.png")
+    if normal is not None:
+        out["concrete_cracks"] = np.ascontiguousarray(normal[256:512, 128:384])
     out.update({k: v for k, v in {**mats, **tex}.items() if v is not None})
     if "concrete_stained" in out:  # a soft crop
         out["concrete_soft"] = np.ascontiguousarray(out.pop("concrete_stained")[128:384, 128:384])
@@ -104,7 +109,12 @@ def cases() -> list[dict]:
     big = [c("brick_red", "graphcut", 2048, True), c("brick_red", "pixel-fast", 2048, True),
            c("grass", "quilting", 2048, True), c("smoke", "quilting", 2048), c("gravel", "graphcut", 2048),
            c("grass", PEER, 2048, True)]
-    return proc + synth + derived + peer + big
+    # The third round: calibration examples of what its half lacked (issue 23's held-out misses): clean
+    # outputs of a sparse crack exemplar, and small exemplars quilted at 1024 (motifs reused many times).
+    third = [c("concrete_cracks", m, 1024, True) for m in ("graphcut", "quilting", "pixel-fast")]
+    third += [c("ground1", "quilting", 1024), c("ground1", "pixel-fast", 1024), c("rock", "quilting", 1024)]
+    third += [c("ground1", "graphcut", 1024)] + [c("ground1", m, 1024, True) for m in ("graphcut", "pixel-fast")]
+    return proc + synth + derived + peer + big + third
 
 
 def _blocks(ex, side, block, rng):

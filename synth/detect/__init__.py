@@ -110,7 +110,8 @@ WHOLE_COPY = 0.95
 APPEARANCE = 1.75
 #: Smallest exemplar side the appearance rule judges: the halves of a smaller one are too few
 #: pixels for their difference to be the yardstick (a 48 px checkerboard tiled at another phase
-#: of the half-resolution grid scores 4-5). Every exemplar of the verdict set is 156 px or more.
+#: of the half-resolution grid scores 4-5). Of the verdict set's exemplars, parque1 (64 px), ground1 and rock
+#: (100 and 80 px) are under it; none of their flags depends on it (docs/verdicts.md).
 APPEARANCE_MIN_SIDE = 128
 
 _LEVEL = 1.0 / 255.0
