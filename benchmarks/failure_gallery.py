@@ -5,6 +5,9 @@ each as the exemplar (at its true scale relative to the output) next to the
 output, titled with the method, the setting and the flags the detectors raised.
 
     python benchmarks/failure_gallery.py [--quick] [-o docs/failures.png]
+
+The cases on an exemplar with a lattice run with ``period=False`` as in the stability
+benchmark (their titles say so); the last row shows three of them with the default.
 """
 from __future__ import annotations
 
@@ -27,6 +30,9 @@ GALLERY = [
 ]
 #: Case ids of the stability benchmark's second set shown below them (structured textures, noise).
 GALLERY_SECOND = ["grid-quilt6", "grid-pf", "grid-gc", "blocks-quilt6", "parquet-quilt6", "wnoise-gc"]
+#: The last row: cases above made again with the default (period=True), which keeps the lattice
+#: (the rows above use period=False, ``stability.FORMER_PERIOD``, the outputs their labels judge).
+GALLERY_PERIOD = ["grid-quilt6", "grid-pf", "blocks-quilt6"]
 
 
 def _rgb(img: np.ndarray) -> np.ndarray:
@@ -91,7 +97,8 @@ def _compact_png(path: Path) -> None:
 def title_of(row: dict) -> str:
     """Three-line label: failure mode; method, setting, size; visible vs raised."""
     raised = ", ".join(row["raised"]) or "none"
-    visible = ", ".join(row["expected"]) or "none (control)"
+    kept = row["params"].get("period") is True
+    visible = ", ".join(row["expected"]) or ("none (period kept)" if kept else "none (control)")
     return (f"{row['mode']}\n{row['method']} {row['setting']}, "
             f"{row['exemplar_shape'][0]}px -> {row['side']}px\n"
             f"visible: {visible} | raised: {raised} | detected: {row['detected']}")
@@ -108,9 +115,14 @@ def main(argv=None) -> int:
     exs, exs2 = S.exemplars(args.quick), S.second_exemplars(args.quick)
     by_id = {c["id"]: (c, exs) for c in S.cases(args.quick)}
     by_id.update({c["id"]: (c, exs2) for c in S.second_cases(args.quick)})
+    period_cases, period_exs = S.period_cases(args.quick)
+    by_period = {c["id"]: c for c in period_cases}
     entries = []
-    for cid in GALLERY + GALLERY_SECOND:
-        case, exs = by_id[cid]
+    for cid in GALLERY + GALLERY_SECOND + [f"{c}+period" for c in GALLERY_PERIOD]:
+        if cid.endswith("+period"):
+            case, exs = by_period[cid[:-len("+period")]], period_exs
+        else:
+            case, exs = by_id[cid]
         row, res = S.run_row(case, exs)
         entries.append({"exemplar": exs[case["exemplar"]], "output": res.image, "title": title_of(row),
                         "color": {"yes": "darkgreen", "partial": "darkorange"}.get(row["detected"],
@@ -118,7 +130,9 @@ def main(argv=None) -> int:
         print(f"{cid:16s} raised={row['raised']} detected={row['detected']}")
     p = montage(entries, args.output, ncols=3,
                 suptitle="Known failure modes: exemplar (left, same pixel scale) | output (right). "
-                          "Title colour: green = detected, orange = partly, red = missed")
+                          "Title colour: green = detected, orange = partly, red = missed.\n"
+                          "Lattice exemplars with period=False (the outputs the labels judge); "
+                          "last row: the default, period=True, keeps the lattice")
     print(f"wrote {p}")
     return 0
 

@@ -1,11 +1,14 @@
 """Where methods fail: the known failure modes reproduced, and whether the detectors see them.
 
-Prints two tables and writes benchmarks/results/stability.json:
+Prints these tables and writes benchmarks/results/stability.json:
 
-1. failure modes: each (exemplar, method, setting) case with the failure that is
-   visible in its output (``expected``: judged by eye from the montage this script
-   saves, ``--montage``), the flags the detectors raised, and whether the visible
-   failure was detected (and whether anything was raised that is not visible);
+1. failure modes, in two sets of 20 cases: each (exemplar, method, setting) case with the
+   failure that is visible in its output (``expected``: judged by eye from the montage this
+   script saves, ``--montage``), the flags the detectors raised, and whether the visible
+   failure was detected (and whether anything was raised that is not visible). Made with
+   ``period=False`` (``FORMER_PERIOD``), the outputs the labels were judged on; then the
+   default (``period=True``) on the ten cases whose exemplar has a lattice (``PERIOD_DEFAULT``,
+   labelled by eye too: most of those failures are gone), and a confusion table of each;
 2. stability over seeds: for each method and exemplar kind, the spread (mean and
    standard deviation) of each metric over several seeds and the rate of flagged runs;
 3. with ``--photos``: the photo set, 1024x1024 outputs of four methods (the Rust peer
@@ -211,7 +214,8 @@ def second_cases(quick: bool) -> list[dict]:
 
     return [
         c("grid-quilt6", "quilting block 6 on a metal grid", "metal grid", "quilting", {"block": 6}, big,
-          {"structure"}, "block under one 8 px period: the grid breaks along the seams"),
+          {"structure"}, "block under one 8 px period: the grid breaks along the seams (looked at again "
+          "2026-12-23: milder than in earlier rounds' outputs, holes widened across a few seams, plain at 4x)"),
         c("grid-pf", "pixel-fast on a metal grid", "metal grid", "pixel-fast", {}, big, {"structure"},
           "bars broken, holes merged in patches"),
         c("grid-gc", "graph cut on a metal grid (control)", "metal grid", "graphcut", {}, big, set()),
@@ -330,11 +334,49 @@ def photo_confusion(rows: list[dict]) -> dict:
             "false_alarm": sum(not r["expected"] and bool(r["raised"]) for r in rows)}
 
 
-#: The failure modes were judged by eye on outputs made before quilting and pixel-fast kept a
-#: regular exemplar's period (2026-12-23); the suite keeps those outputs (period=False changes
-#: nothing on exemplars without a lattice). With the default, quilting and pixel-fast keep the
-#: metal grid, stone blocks and other lattices whole (tests/test_stability.py, docs/speed.md).
-FORMER_PERIOD = {"quilting": {"period": False}, "pixel-fast": {"period": False}}
+#: The failure modes were judged by eye on outputs made before the methods kept a regular
+#: exemplar's period (graph cut's placement since 2026-12-23 17:47, quilting and pixel-fast since
+#: 18:52), so the suite makes its outputs with period=False: on the exemplars with a lattice
+#: (checkerboard, metal grid, diamond plate, stone blocks) the default would no longer show the
+#: failure the label names. Without a lattice period=False changes nothing. What the default does
+#: on those cases is the third table (``PERIOD_DEFAULT``).
+FORMER_PERIOD = {"graphcut": {"period": False}, "quilting": {"period": False}, "pixel-fast": {"period": False}}
+
+
+def lattice_of(ex: np.ndarray):
+    """The lattice the methods find in ``ex`` (None: none, and ``period`` changes nothing)."""
+    from synth.steps.period import find_lattice
+
+    return find_lattice(ex, channel_axis=-1 if ex.ndim == 3 else None)
+
+
+def has_lattice(ex: np.ndarray) -> bool:
+    return lattice_of(ex) is not None
+
+
+#: The cases the period changes (a method of ``FORMER_PERIOD`` on an exemplar with a lattice), made
+#: with the default (period=True), and what is visible in those outputs: judged by eye at 2x and as
+#: 4x crops (2026-12-23, the ``--montage`` NAME-period.png picture), with the share of cut edges out
+#: of phase (``jog``, :func:`synth.steps.period.phase_jogs`) beside period=False's.
+PERIOD_DEFAULT = {
+    "quilt-checker": (set(), "clean, as with period=False (jog 0 / 0.22: the checkerboard's breaks "
+                             "are not visible either way)"),
+    "grid-quilt6": (set(), "every hole and bar in phase (period=False: jog 0.11, holes widened "
+                           "across a few seams, plain at 4x)"),
+    "grid-pf": (set(), "bars whole, holes in phase (period=False: jog 0.19, bars broken in patches)"),
+    "grid-gc": (set(), "clean, as with period=False (jog 0 either way)"),
+    "grid-quilt": (set(), "the same bytes as period=False (clean)"),
+    "diamond-gc": (set(), "every lozenge in phase (period=False: jog 0.42, crowded and cut lozenges "
+                          "along the seams)"),
+    "diamond-quilt": ({"structure"}, "still broken: a patch of missing and crowded lozenges below the "
+                                     "centre, a line of cut lozenges at the top right (jog 0.23 against "
+                                     "0.34); not raised (tail 1.21)"),
+    "blocks-quilt6": (set(), "courses and joints aligned, even with block 6 (period=False: a maze of "
+                             "blocks)"),
+    "blocks-gc": (set(), "every course aligned (period=False: courses offset by half a course along "
+                         "the cuts)"),
+    "blocks-pf": (set(), "every course aligned (period=False: courses break, mortar stubs)"),
+}
 
 
 def run_case(ex, method, params, side, seed):
@@ -364,16 +406,25 @@ def run_row(case: dict, exs: dict, seed: int = 0):
     res, elapsed, m = run_case(ex, case["method"], case["params"], case["side"], seed)
     raised = {k for k in FLAGS if res.flags.get(k)}
     expected = case["expected"]
+    # Name the pinned period=False where it changes the output (an exemplar with a lattice).
+    params = dict(case["params"])
+    if "period" not in params and case["method"] in FORMER_PERIOD and has_lattice(ex):
+        params.update(FORMER_PERIOD[case["method"]])
     row = {
         "id": case["id"], "mode": case["mode"], "exemplar": case["exemplar"],
-        "exemplar_shape": list(ex.shape), "method": case["method"], "params": case["params"],
-        "setting": ",".join(f"{k}={v}" for k, v in case["params"].items()) or "defaults",
+        "exemplar_shape": list(ex.shape), "method": case["method"], "params": params,
+        "setting": ",".join(f"{k}={v}" for k, v in params.items()) or "defaults",
         "side": case["side"], "expected": sorted(expected), "raised": sorted(raised),
         "missed": sorted(expected - raised), "false_alarms": sorted(raised - expected),
         "detected": verdict(expected, raised), "note": case.get("note", ""),
         "time_s": elapsed, "metrics": m,
         "scores": (res.diagnostics or {}).get("failure_scores", {}),
     }
+    lat = lattice_of(ex)
+    if lat is not None and res.source is not None:
+        from synth.steps.period import phase_jogs
+
+        row["jog_share"] = float(phase_jogs(np.asarray(res.source), lat)["jog_share"])
     return row, res
 
 
@@ -434,6 +485,36 @@ def failure_table(title: str, case_list: list[dict], exs: dict, montage_path=Non
     return rows
 
 
+def period_cases(quick: bool) -> tuple[list[dict], dict]:
+    """The cases of both sets that the period changes, made with the default (``period=True``)
+    and labelled from ``PERIOD_DEFAULT``; and the exemplars of both sets."""
+    exs = {**exemplars(quick), **second_exemplars(quick)}
+    out = []
+    for case in cases(quick) + second_cases(quick):
+        if case["id"] not in PERIOD_DEFAULT:
+            continue
+        expected, note = PERIOD_DEFAULT[case["id"]]
+        out.append({**case, "params": {**case["params"], "period": True}, "expected": set(expected),
+                    "note": note})
+    return out, exs
+
+
+def period_table(quick: bool, former: list[dict], montage_path=None) -> list[dict]:
+    """Third table: the default's outputs on the cases the period changes, with each case's share
+    of cut edges out of phase, period=False (the rows in ``former``) / the default."""
+    case_list, exs = period_cases(quick)
+    rows = failure_table("default period (period=True) on the cases it changes (the two sets above "
+                         "use period=False)", case_list, exs, montage_path)
+    before = {r["id"]: r for r in former}
+    print(f"  {'case':16s} {'jog period=False':>16s} {'jog default':>11s}  raised period=False -> default")
+    for r in rows:
+        b = before.get(r["id"], {})
+        jb, ja = b.get("jog_share"), r.get("jog_share")
+        print(f"  {r['id']:16s} {'-' if jb is None else f'{jb:.3f}':>16s} {'-' if ja is None else f'{ja:.3f}':>11s}  "
+              f"{','.join(b.get('raised', [])) or '(none)'} -> {','.join(r['raised']) or '(none)'}")
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="smaller exemplars and outputs (default: off)")
@@ -459,35 +540,42 @@ def main(argv=None) -> int:
     rows2 = failure_table("second set (other textures: Nexuiz materials, other GIMP patterns, scikit-image "
                           "photos, a synthetic diamond plate)", second_cases(args.quick),
                           second_exemplars(args.quick), second_path)
+    period_path = None if not args.montage else Path(args.montage).with_name(
+        Path(args.montage).stem + "-period" + Path(args.montage).suffix)
+    rows3 = period_table(args.quick, rows + rows2, period_path)
     if args.quick:
         print("NOTE --quick: the 'visible' column was judged by eye at the full sizes; at these "
               "smaller sizes some outputs differ (a smoke run, not the measurement)")
     print("visible = the failure seen in the output (by eye, from the --montage pictures); "
           "detected: yes = all of it raised (control: nothing raised), partial = some, NO = none")
-    print("scores: garb = garbage_ratio (flag > 2), seam = seam_ratio (> 1.5), "
-          "strc = structure_ratio (> 1), "
-          "tail = structure_tail (97th percentile, > 1.25), ctr = coarse_contrast (< 0.75; structure flags need "
-          "structure_content >= 0.4), ns = exemplar_nonstationarity (> 1: the exemplar's halves differ more than random "
+    d, t = synth.detect, synth.detect.THRESHOLDS
+    print(f"scores (the thresholds of synth.detect): garb = garbage_ratio (flag > {t['garbage']:g}), "
+          f"seam = seam_ratio (> {t['seams']:g}), strc = structure_ratio (> {t['structure']:g}), "
+          f"tail = structure_tail (97th percentile, > {d.STRUCTURE_TAIL:g}), ctr = coarse_contrast "
+          f"(< {d.COARSE_CONTRAST:g}; structure flags need structure_content >= {d.STRUCTURE_CONTENT:g}), "
+          f"ns = exemplar_nonstationarity (> {d.NONSTATIONARY:g}: the exemplar's halves differ more than random "
           "patches of it, structure flagged unless the output is a crop), pcs = piece_ratio (copy piece side over "
-          "the exemplar's correlation width; < 1 raises structure when recog >= 0.2; -1 not measured), "
-          "stair = staircase_ratio (output edge length in staircases over the exemplar's short steps; > 1 "
-          "raises structure; -1: the exemplar's edges are not straight, not judged), "
-          "verb = verbatim_visible (> 0.5), rep = repeated_share of recognisable "
-          "copies (> 0.5), recog = recognisability; s = seconds")
+          f"the exemplar's correlation width; < {d.PIECES:g} raises structure when recog >= {d.PIECES_SEEN:g}; "
+          "-1 not measured), stair = staircase_ratio (output edge length in staircases over the exemplar's short "
+          f"steps; > {d.STAIRCASES:g} raises structure; -1: the exemplar's edges are not straight, not judged), "
+          f"verb = verbatim_visible (> {t['verbatim']:g}), rep = repeated_share of recognisable "
+          f"copies (> {t['repetition']:g}), recog = recognisability; s = seconds")
     print("photo = skimage.data.camera() crop, standing in for a non-stationary photo "
           "(no lightning photo offline)")
     photo_rows = photo_table(make=True) if args.photos else []
-    conf, conf2 = confusion(rows), confusion(rows2)
+    conf, conf2, conf_p = confusion(rows), confusion(rows2), confusion(rows3)
     print()
     print_confusion("failure-mode suite", conf)
     print_confusion("second set", conf2)
+    print_confusion("default period (cases the period changes)", conf_p)
     conf3 = photo_confusion(photo_rows) if photo_rows else None
     if conf3:
         v = conf3["verdicts"]
         print(f"photo set (structure only): {v['yes']}/{conf3['cases']} right (broken {conf3['broken']}: "
               f"hit {conf3['hit']}, missed {v['NO']}; false alarm on a clean output {conf3['false_alarm']})")
     spread = []
-    extra = {"photo_set": photo_rows, "photo_confusion": conf3}
+    extra = {"photo_set": photo_rows, "photo_confusion": conf3, "period_default": rows3,
+             "period_confusion": conf_p}
     if args.no_spread:
         _write(args, rows, rows2, conf, conf2, spread, extra)
         return 0
