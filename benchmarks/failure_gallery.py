@@ -95,13 +95,13 @@ def _compact_png(path: Path) -> None:
 
 
 def title_of(row: dict) -> str:
-    """Three-line label: failure mode; method, setting, size; visible vs raised."""
+    """Four-line label: failure mode; method, setting, size; visible; raised and the verdict."""
     raised = ", ".join(row["raised"]) or "none"
     kept = row["params"].get("period") is True
     visible = ", ".join(row["expected"]) or ("none (period kept)" if kept else "none (control)")
     return (f"{row['mode']}\n{row['method']} {row['setting']}, "
             f"{row['exemplar_shape'][0]}px -> {row['side']}px\n"
-            f"visible: {visible} | raised: {raised} | detected: {row['detected']}")
+            f"visible: {visible}\nraised: {raised} | detected: {row['detected']}")
 
 
 def main(argv=None) -> int:

@@ -1,7 +1,8 @@
 """Photo-scale outputs for the detectors' third case set: 1024x1024 from 256-512 px photographs.
 
 Each case is (photo, method): graph cut, quilting and pixel-fast with their
-defaults, and the Rust peer (texture-synthesis 0.8.3, defaults), all at
+defaults but ``period=False`` (which changes only ``stone_wall``, the one photo with a
+lattice), and the Rust peer (texture-synthesis 0.8.3, defaults), all at
 1024x1024, seed 0. The outputs are expensive (the peer takes minutes per
 photo on the shared machine), so they are made once and cached under
 ``benchmarks/results/photo_set/`` (git-ignored): the image, and for our
@@ -55,7 +56,9 @@ def make(photo: str, ex: np.ndarray, method: str) -> Path:
     if method == "texture-synthesis":
         r = run_peer(ex, (SIDE, SIDE), seed=0)
     else:
-        r = synth.synthesize(ex, (SIDE, SIDE), method=method, seed=0)
+        # period=False: the labels judge outputs made before the methods kept a regular exemplar's
+        # period (stone_wall has a lattice), as in stability.FORMER_PERIOD.
+        r = synth.synthesize(ex, (SIDE, SIDE), method=method, seed=0, period=False)
     el = time.perf_counter() - t0
     CACHE.mkdir(parents=True, exist_ok=True)
     path = cache_path(photo, method)
