@@ -30,8 +30,10 @@ It records wall time and its ratio to the peer's, peak RSS per output pixel
 (the process's ``ru_maxrss``, interpreter and libraries included, as the issue
 measures it; for ours also the growth over the RSS before the run, the part
 that scales with the output, ``rss_growth_bytes_per_px``), patch coherence and completeness (:mod:`synth.metrics`, mean
-RMS per pixel-channel; lower is better) at full resolution (of a 2048 output:
-the 1024 px crop around its wrap corner) and at 1/4 (both images
+RMS per pixel-channel; lower is better) at full resolution (of a 2048 tileable
+output: the 1024 px crop centred on its wrap corner, where its seams live, as
+``bench_period.py`` judges it; and, as ``*_full_centre``, the central 1024 px crop
+that the tables of rounds 1-3 reported as "full") and at 1/4 (both images
 area-downscaled), and the failure flags. On a regular exemplar (one with a
 lattice, :func:`synth.steps.period.find_lattice`: the brick and stone
 materials) also the course alignment: the share of cut edges whose two copies
@@ -130,19 +132,32 @@ def quarter(a):
 COHERENCE_QUERIES = None
 
 
+def full_views(img: np.ndarray, tileable: bool) -> dict:
+    """The full-resolution views the patch metrics judge, by tag: the whole output up to 1024 px;
+    of a larger one a 1024 px crop: for a tileable output the crop centred on its wrap corner
+    (``full``: the output rolled by half its size, where a tileable output's seams live, as
+    ``bench_period.py`` judges it) and its central crop (``full_centre``, what the tables of
+    rounds 1-3 called "full"); for any other its top-left corner."""
+    n = img.shape[0]
+    if n <= 1024:
+        return {"full": img}
+    if not tileable:
+        return {"full": img[:1024, :1024]}
+    c = n // 2
+    return {"full": np.roll(img, (c, c), axis=(0, 1))[c - 512:c + 512, c - 512:c + 512],
+            "full_centre": img[c - 512:c + 512, c - 512:c + 512]}
+
+
 def quality(img, ex, tileable) -> dict:
     from synth.metrics import patch_coherence, patch_completeness
 
     q = {}
-    full = img
+    views = full_views(img, tileable)
     if img.shape[0] > 1024:
-        # Full-resolution patch metrics of a 2048 output on its central 1024 px crop
-        # (every round's tables so far; the whole image, wrap included, at 1/4).
-        n = img.shape[0]
-        full = np.roll(img, (512 - n // 2, 512 - n // 2), axis=(0, 1))[:1024, :1024] if tileable else img[:1024, :1024]
+        # A crop has no wrap; nor, as in every round's tables, has the 1/4 view of a 2048 output.
         tileable = False
-    for tag, (a, b) in (("full", (full, ex)), ("quarter", (quarter(img), quarter(ex)))):
-        kw = {} if COHERENCE_QUERIES is None else {"max_queries": COHERENCE_QUERIES}
+    kw = {} if COHERENCE_QUERIES is None else {"max_queries": COHERENCE_QUERIES}
+    for tag, (a, b) in (*((t, (v, ex)) for t, v in views.items()), ("quarter", (quarter(img), quarter(ex)))):
         q[f"coherence_{tag}"] = float(patch_coherence(a, b, tileable=tileable, **kw)["mean"])
         q[f"completeness_{tag}"] = float(patch_completeness(a, b, tileable=tileable)["mean"])
     return q
@@ -309,13 +324,18 @@ def table(rows: list[dict]) -> str:
             cells.append(f"{r['wall_s']:.1f} s{x}{cpu}, {r['rss_bytes_per_px']:.0f} B/px")
         ex, size, tile = case
         lines.append(f"| {ex} -> {size}{' tileable' if tile else ''} | " + " | ".join(cells) + " |")
-    lines += ["", "| case | method | coherence full | completeness full | coherence 1/4 | completeness 1/4 | "
-              "RSS growth B/px | flags |", "|---|---|---|---|---|---|---|---|"]
+    lines += ["", "full: the whole output; of a 2048 tileable one the 1024 px crop centred on its wrap corner "
+              "(centre: its central 1024 px crop, the \"full\" of rounds 1-3)", "",
+              "| case | method | coherence full | completeness full | coherence / completeness full, centre | "
+              "coherence 1/4 | completeness 1/4 | RSS growth B/px | flags |", "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "error" in r or "coherence_full" not in r:
             continue
+        centre = (f"{r['coherence_full_centre']:.4f} / {r['completeness_full_centre']:.4f}"
+                  if "coherence_full_centre" in r else "-")
         lines.append(f"| {r['exemplar']} -> {r['size']}{'t' if r['tileable'] else ''} | {r['method']} | "
-                     f"{r['coherence_full']:.4f} | {r['completeness_full']:.4f} | {r['coherence_quarter']:.4f} | "
+                     f"{r['coherence_full']:.4f} | {r['completeness_full']:.4f} | {centre} | "
+                     f"{r['coherence_quarter']:.4f} | "
                      f"{r['completeness_quarter']:.4f} | {r.get('rss_growth_bytes_per_px', float('nan')):.0f} | "
                      f"{', '.join(r['flags']) or '-'} |")
     aligned = [r for r in rows if "error" not in r and "staircase_ratio" in r]

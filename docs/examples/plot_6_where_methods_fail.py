@@ -14,7 +14,8 @@ next to a run with sensible settings:
   piece verbatim. It is a matter of chance: on this exemplar seed 1 locks in, seed 0 does not
   (over seeds, 20-40 % of runs with an output no larger than the exemplar lock in).
 
-The failure pages of the documentation measure the detectors on 40 cases and a photo set
+The failure pages of the documentation measure the detectors on 40 cases, the ten of them on
+regular exemplars again with the default ``period=True``, and a photo set
 (``python benchmarks/stability.py``).
 """
 
