@@ -355,12 +355,13 @@ def has_lattice(ex: np.ndarray) -> bool:
 
 
 #: The cases the period changes (a method of ``FORMER_PERIOD`` on an exemplar with a lattice), made
-#: with the default (period=True), and what is visible in those outputs: judged by eye at 2x and as
-#: 4x crops (2026-12-23, the ``--montage`` NAME-period.png picture), with the share of cut edges out
-#: of phase (``jog``, :func:`synth.steps.period.phase_jogs`) beside period=False's.
+#: with the default (period=True), and what is visible in those outputs: judged by eye at 2x (the
+#: metal grid also as 4x crops; 2026-12-23, the ``--montage`` NAME-period.png picture), with the
+#: share of cut edges out of phase (``jog``, :func:`synth.steps.period.phase_jogs`) beside
+#: period=False's.
 PERIOD_DEFAULT = {
-    "quilt-checker": (set(), "clean, as with period=False (jog 0 / 0.22: the checkerboard's breaks "
-                             "are not visible either way)"),
+    "quilt-checker": (set(), "clean, as with period=False (jog 0.22 without the period, 0 with it: "
+                             "the checkerboard's breaks are not visible either way)"),
     "grid-quilt6": (set(), "every hole and bar in phase (period=False: jog 0.11, holes widened "
                            "across a few seams, plain at 4x)"),
     "grid-pf": (set(), "bars whole, holes in phase (period=False: jog 0.19, bars broken in patches)"),
