@@ -528,7 +528,8 @@ def main(argv=None) -> int:
                          "missing ones are made, minutes each for the peer) (default: off)")
     ap.add_argument("--montage", default=None,
                     help="save exemplar|output of every failure-mode case to this PNG; the second set "
-                         "goes to NAME-second.png (default: %(default)s)")
+                         "goes to NAME-second.png, the default-period cases to NAME-period.png "
+                         "(default: %(default)s)")
     args = ap.parse_args(argv)
     seeds = args.seeds or (3 if args.quick else 5)
     exs = exemplars(args.quick)
