@@ -21,8 +21,10 @@ Prints a table and writes benchmarks/results/bench_detect.json.
 With ``--photo NAME`` the exemplar is a 512 px scikit-image photo (grass, gravel, brick), the
 production case, where the structure scores judge the output downscaled 4x.
 
-    python benchmarks/bench_detect.py [--sizes 1024 2048] [--methods quilting graphcut pixel-fast] [--photo grass]
-                                      [--warm]
+A size with a ``t`` suffix (``2048t``) makes a tileable output.
+
+    python benchmarks/bench_detect.py [--sizes 1024 2048t 4096] [--methods quilting graphcut pixel-fast]
+                                      [--photo grass] [--warm]
 """
 from __future__ import annotations
 
@@ -53,8 +55,8 @@ def clear_caches() -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sizes", type=int, nargs="+", default=[1024, 2048],
-                    help="output sides (default: %(default)s)")
+    ap.add_argument("--sizes", nargs="+", default=["1024", "2048"],
+                    help="output sides, a t suffix for tileable (default: %(default)s)")
     ap.add_argument("--methods", nargs="+", default=["quilting", "graphcut", "pixel-fast"],
                     help="methods (default: %(default)s)")
     ap.add_argument("--photo", default=None, help="a 512 px scikit-image photo as the exemplar "
@@ -80,12 +82,13 @@ def main(argv=None) -> int:
     print(f"{'method':11s} {'out':>5s} {'synthesis s':>11s} {'detect s':>9s} {'share':>6s} "
           f"{'synth cpu s':>11s} {'detect cpu s':>12s} {'cpu share':>9s} "
           f"{'structure s':>11s} {'pieces s':>8s} {'stairs s':>8s} {'stairs full s':>13s} {'appear s':>8s}")
-    for side in args.sizes:
+    for size in args.sizes:
+        side, tileable = int(size.rstrip("t")), size.endswith("t")
         for method in args.methods:
             if not args.warm:
                 clear_caches()
             cpu = time.process_time()
-            res = synth.synthesize(ex, (side, side), method=method, seed=0)
+            res = synth.synthesize(ex, (side, side), method=method, seed=0, tileable=tileable)
             cpu = time.process_time() - cpu
             det = float(res.diagnostics["detect_seconds"])
             syn = float(res.elapsed) - det
@@ -115,11 +118,11 @@ def main(argv=None) -> int:
             t = time.perf_counter()
             appearance.appearance_scores(out, ex)
             ap_s = time.perf_counter() - t
-            rows.append({"method": method, "side": side, "synthesis_s": syn, "detect_s": det,
+            rows.append({"method": method, "side": side, "tileable": tileable, "synthesis_s": syn, "detect_s": det,
                          "share": det / (syn + det), "synthesis_cpu_s": syn_cpu, "detect_cpu_s": det_cpu,
                          "cpu_share": det_cpu / cpu, "structure_s": st, "pieces_s": pc,
                          "staircases_s": stairs[0], "staircases_full_s": stairs[1], "appearance_s": ap_s})
-            print(f"{method:11s} {side:5d} {syn:11.2f} {det:9.2f} {det / (syn + det):6.1%} "
+            print(f"{method:11s} {size:>5s} {syn:11.2f} {det:9.2f} {det / (syn + det):6.1%} "
                   f"{syn_cpu:11.2f} {det_cpu:12.2f} {det_cpu / cpu:9.1%} {st:11.2f} "
                   f"{pc:8.3f} {stairs[0]:8.3f} {stairs[1]:13.3f} {ap_s:8.3f}", flush=True)
     what = f"{args.photo} {n}x{n} (scikit-image, grey as RGB)" if args.photo else "128x128 RGB (pebbles, tiled)"
