@@ -3,8 +3,9 @@
 ``nearest_ssd`` is exact: matrix products in float32 blocks (``||a||^2 - 2 a.b + ||b||^2``) rank
 each block, its best candidate is re-measured in float64 and exact duplicates are found by hashing,
 so a verbatim copy scores exactly 0 (:mod:`synth.metrics.patches`, the garbage score).
-``nearest_rows`` ranks descriptor rows in float32 without the re-measurement, for the structure
-scores' ratios, which need no more (:mod:`synth.detect.structure`).
+``nearest_rows`` is exact too, for the structure scores' descriptor rows (:mod:`synth.detect.structure`):
+float32 ranking, the best candidate re-measured in float64, and rows skipped that a lower bound
+rules out.
 """
 from __future__ import annotations
 
@@ -168,30 +169,111 @@ def _nearest_ssd(query_view, qy, qx, db_view, dy, dx, best):
 def nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
     """RMS distance (per sample) from each row of q to its nearest row of db.
 
-    Ranked with float32 matrix products (``||q||^2 - 2 q.d + ||d||^2``); the
-    rounding (about 1e-6 of the squared norms) is far below the differences
-    these ratios resolve, so no exact re-measurement is needed here.
+    Exact up to float rounding: candidates are ranked with float32 matrix
+    products (``-2 q.d + ||d||^2``) and each query's best candidate is
+    re-measured in float64, so a row that occurs in db scores 0. Rows of db
+    that cannot be nearest are skipped: for rows of ``D`` samples,
+    ``D (mean(q) - mean(d))^2 <= ||q - d||^2`` (Cauchy-Schwarz), so with db
+    sorted by row mean, only the rows whose mean lies within
+    ``sqrt(U / D)`` of the query's can beat a distance ``U`` already found
+    (``U`` from the rows of nearby mean first, plus the float32 ranking's
+    rounding bound). Copied content finds its own row at once and skips
+    nearly all the others.
     """
     if len(q) == 0 or len(db) == 0:
         return np.zeros(len(q))
-    with _blas_for(len(q)):
+    # Blocks of at most _ROWS_QBLOCK query rows: thin products, on one BLAS thread.
+    with single_thread_blas():
         return _nearest_rows(q, db)
 
 
+# Query rows per block of nearest_rows (sorted by row mean, so a block's rows have close means),
+# database rows of its first guess and per product; searches of fewer query rows than
+# _ROWS_PRUNED rank every row (sorting the database would cost more than it saves).
+_ROWS_QBLOCK = 128
+_ROWS_FIRST = 1024
+_ROWS_DBLOCK = 1024
+_ROWS_PRUNED = 512
+
+
 def _nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
+    q0, db0 = q, db
     mu = db.mean(axis=0)
     q, db = q - mu, db - mu
+    nq, nd = len(q), len(db)
+    dim = q.shape[1]
+    if nq < _ROWS_PRUNED:
+        # -2 q: scaling by a power of two is exact, so (-2 q).d is -2 (q.d) bit for bit.
+        q2 = np.float32(-2.0) * q
+        dn = np.einsum("ij,ij->i", db, db)
+        best, arg = _rank(q2, db, dn, 0, min(nd, _ROWS_DBLOCK))
+        everyone = np.arange(nq)
+        for j in range(_ROWS_DBLOCK, nd, _ROWS_DBLOCK):
+            _update(best, arg, everyone, *_rank(q2, db, dn, j, min(nd, j + _ROWS_DBLOCK)))
+        return _measure(q0, db0, arg)
+    dmean = db.mean(axis=1, dtype=np.float64)
+    order = np.argsort(dmean, kind="stable")
+    dmean = dmean[order]
+    db = db[order]
     dn = np.einsum("ij,ij->i", db, db)
-    best = np.full(len(q), np.inf, np.float32)
-    # -2 q: scaling by a power of two is exact, so (-2 q).d is -2 (q.d) bit for
-    # bit, without a pass over each product to scale it.
-    q2 = np.float32(-2.0) * q
-    for j in range(0, len(db), 4096):
-        # In place (dn - 2 q.d, bit for bit): the 1536 x 4096 products are the
-        # detectors' largest temporaries, ~25 MB each (a third of the peak at 1 Mpx).
-        d = q2 @ db[j:j + 4096].T
-        d += dn[None, j:j + 4096]
-        np.minimum(best, d.min(axis=1), out=best)
-        del d  # else two products are alive while the next one is computed
-    ssd = np.maximum(best.astype(np.float64) + np.einsum("ij,ij->i", q, q), 0.0)
-    return np.sqrt(ssd / q.shape[1])
+    qmean = q.mean(axis=1, dtype=np.float64)
+    qn = np.einsum("ij,ij->i", q, q).astype(np.float64)
+    # Higham's bound on the float32 ranking error of a (centred) pair, doubled: a row skipped by the
+    # mean bound is farther than the found distance by more than the ranking could misjudge.
+    tol = 4.0 * dim * 2.0 ** -24 * (qn + float(dn.max())) + 1e-12
+    pick = np.empty(nq, np.intp)
+    qorder = np.argsort(qmean, kind="stable")
+    first = min(nd, _ROWS_FIRST)
+    for i0 in range(0, nq, _ROWS_QBLOCK):
+        rows = qorder[i0:i0 + _ROWS_QBLOCK]
+        qm, qr = qmean[rows], qn[rows] + tol[rows]
+        q2 = np.float32(-2.0) * q[rows]
+        mid = int(np.searchsorted(dmean, float(np.median(qm))))
+        left = min(max(0, mid - first // 2), nd - first)
+        right = left + first
+        best, arg = _rank(q2, db, dn, left, right)
+        # Then outwards, a block of rows at a time, each for the queries whose reach (from their
+        # best so far: it only shrinks) still covers the block's nearest mean.
+        while left > 0 or right < nd:
+            reach = np.sqrt(np.maximum(best + qr, 0.0) / dim) * (1 + 1e-6) + 1e-9
+            grew = False
+            if left > 0:
+                sel = np.flatnonzero(qm - reach <= dmean[left - 1])
+                if sel.size:
+                    j0 = max(0, left - _ROWS_DBLOCK)
+                    _update(best, arg, sel, *_rank(q2[sel], db, dn, j0, left))
+                    left, grew = j0, True
+                else:
+                    left = 0
+            if right < nd:
+                sel = np.flatnonzero(qm + reach >= dmean[right])
+                if sel.size:
+                    j1 = min(nd, right + _ROWS_DBLOCK)
+                    _update(best, arg, sel, *_rank(q2[sel], db, dn, right, j1))
+                    right, grew = j1, True
+                else:
+                    right = nd
+            if not grew:
+                break
+        pick[rows] = order[arg]
+    return _measure(q0, db0, pick)
+
+
+def _measure(q: np.ndarray, db: np.ndarray, pick: np.ndarray) -> np.ndarray:
+    """RMS distance in float64 from each row of q to its chosen row of db (0 for an equal row)."""
+    diff = q.astype(np.float64) - db[pick]
+    return np.sqrt(np.einsum("ij,ij->i", diff, diff) / q.shape[1])
+
+
+def _update(best, arg, sel, b, barg) -> None:
+    """Keep the better of the best so far and a block's (the earlier row on a tie)."""
+    better = b < best[sel]
+    best[sel[better]], arg[sel[better]] = b[better], barg[better]
+
+
+def _rank(q2: np.ndarray, db: np.ndarray, dn: np.ndarray, j0: int, j1: int):
+    """Smallest ``dn - 2 q.d`` of each row of ``q2`` (``-2 q``) over db rows j0:j1, and its row."""
+    d = q2 @ db[j0:j1].T
+    d += dn[None, j0:j1]
+    arg = np.argmin(d, axis=1)
+    return d[np.arange(len(d)), arg].astype(np.float64), arg + j0
