@@ -115,6 +115,18 @@ def _nearest_ssd(query_view, qy, qx, db_view, dy, dx, best):
     dim = mu.size
     # Gather queries in super-blocks of at most ~64 MiB (many channels, big patches).
     qsuper = max(_QBLOCK, min(_QSUPER, (64 << 20) // (4 * dim)) // _QBLOCK * _QBLOCK)
+    if _ROWS_PRUNED <= nq < _THIN and nd * dim * 4 <= _DB_CACHE_BYTES:
+        # A thin search (the detectors' 512 output patches): one candidate per query from the
+        # mean-pruned ranking of nearest_rows, re-measured in float64 as below.
+        q = gather(query_view, qy, qx)
+        b = gather(db_view, dy, dx)
+        qc, bc = q - mu, b - mu
+        pick = _nearest_pick(qc, bc)
+        diff = q.astype(np.float64) - b[pick]
+        best[:] = np.einsum("ij,ij->i", diff, diff)
+        qn = np.einsum("ij,ij->i", qc, qc).astype(np.float64)
+        max_bn = float(np.einsum("ij,ij->i", bc, bc).max())
+        return _exact_duplicates(query_view, qy, qx, db_view, dy, dx, best, qn, max_bn, qsuper, dim)
     cache = nd * dim * 8 <= _DB_CACHE_BYTES and nq > qsuper
     cached = {}
     qn = np.empty(nq)
@@ -140,6 +152,12 @@ def _nearest_ssd(query_view, qy, qx, db_view, dy, dx, best):
                 exact = np.einsum("ij,ij->i", diff, diff)
                 np.minimum(sbest[i0:i0 + _QBLOCK], exact, out=sbest[i0:i0 + _QBLOCK])
 
+    return _exact_duplicates(query_view, qy, qx, db_view, dy, dx, best, qn, max_bn, qsuper, dim)
+
+
+def _exact_duplicates(query_view, qy, qx, db_view, dy, dx, best, qn, max_bn, qsuper, dim):
+    """``best`` with 0 for the queries that have an exact duplicate in the database."""
+    nd = dy.size
     # Exact duplicates the float32 ranking may have missed among near-ties. A
     # missed duplicate leaves ``best`` within twice the GEMM's rounding bound
     # (Higham: |error| <= D u (||q||^2 + ||b||^2) for centred patches), so only
@@ -197,9 +215,12 @@ _ROWS_PRUNED = 512
 
 
 def _nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
-    q0, db0 = q, db
     mu = db.mean(axis=0)
-    q, db = q - mu, db - mu
+    return _measure(q, db, _nearest_pick(q - mu, db - mu))
+
+
+def _nearest_pick(q: np.ndarray, db: np.ndarray) -> np.ndarray:
+    """The row of db nearest each row of q by float32 ranking (both centred on db's mean)."""
     nq, nd = len(q), len(db)
     dim = q.shape[1]
     if nq < _ROWS_PRUNED:
@@ -210,7 +231,7 @@ def _nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
         everyone = np.arange(nq)
         for j in range(_ROWS_DBLOCK, nd, _ROWS_DBLOCK):
             _update(best, arg, everyone, *_rank(q2, db, dn, j, min(nd, j + _ROWS_DBLOCK)))
-        return _measure(q0, db0, arg)
+        return arg
     dmean = db.mean(axis=1, dtype=np.float64)
     order = np.argsort(dmean, kind="stable")
     dmean = dmean[order]
@@ -256,7 +277,7 @@ def _nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
             if not grew:
                 break
         pick[rows] = order[arg]
-    return _measure(q0, db0, pick)
+    return pick
 
 
 def _measure(q: np.ndarray, db: np.ndarray, pick: np.ndarray) -> np.ndarray:
