@@ -117,7 +117,7 @@ def _nearest_ssd(query_view, qy, qx, db_view, dy, dx, best):
     qsuper = max(_QBLOCK, min(_QSUPER, (64 << 20) // (4 * dim)) // _QBLOCK * _QBLOCK)
     if _ROWS_PRUNED <= nq < _THIN and nd * dim * 4 <= _DB_CACHE_BYTES:
         # A thin search (the detectors' 512 output patches): one candidate per query from the
-        # mean-pruned ranking of nearest_rows, re-measured in float64 as below.
+        # pruned ranking of nearest_rows, re-measured in float64 as below.
         q = gather(query_view, qy, qx)
         b = gather(db_view, dy, dx)
         qc, bc = q - mu, b - mu
@@ -190,13 +190,13 @@ def nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
     Exact up to float rounding: candidates are ranked with float32 matrix
     products (``-2 q.d + ||d||^2``) and each query's best candidate is
     re-measured in float64, so a row that occurs in db scores 0. Rows of db
-    that cannot be nearest are skipped: for rows of ``D`` samples,
-    ``D (mean(q) - mean(d))^2 <= ||q - d||^2`` (Cauchy-Schwarz), so with db
-    sorted by row mean, only the rows whose mean lies within
-    ``sqrt(U / D)`` of the query's can beat a distance ``U`` already found
-    (``U`` from the rows of nearby mean first, plus the float32 ranking's
-    rounding bound). Copied content finds its own row at once and skips
-    nearly all the others.
+    that cannot be nearest are skipped: for a unit vector ``u``,
+    ``(u.q - u.d)^2 <= ||q - d||^2`` (Cauchy-Schwarz), so with db sorted by
+    ``u.d`` (``u`` its principal axis), only the rows whose projection lies
+    within ``sqrt(U)`` of the query's can beat a squared distance ``U``
+    already found (``U`` from the rows of nearby projection first, plus the
+    float32 ranking's rounding bound). Copied content finds its own row at
+    once and skips nearly all the others.
     """
     if len(q) == 0 or len(db) == 0:
         return np.zeros(len(q))
@@ -205,13 +205,13 @@ def nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
         return _nearest_rows(q, db)
 
 
-# Query rows per block of nearest_rows (sorted by row mean, so a block's rows have close means),
+# Query rows per block of nearest_rows (sorted by projection, so a block's rows lie close),
 # database rows of its first guess and per product; searches of fewer query rows than
 # _ROWS_PRUNED rank every row (sorting the database would cost more than it saves).
 _ROWS_QBLOCK = 128
 _ROWS_FIRST = 1024
 _ROWS_DBLOCK = 1024
-_ROWS_PRUNED = 512
+_ROWS_PRUNED = 256
 
 
 def _nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
@@ -232,34 +232,35 @@ def _nearest_pick(q: np.ndarray, db: np.ndarray) -> np.ndarray:
         for j in range(_ROWS_DBLOCK, nd, _ROWS_DBLOCK):
             _update(best, arg, everyone, *_rank(q2, db, dn, j, min(nd, j + _ROWS_DBLOCK)))
         return arg
-    dmean = db.mean(axis=1, dtype=np.float64)
-    order = np.argsort(dmean, kind="stable")
-    dmean = dmean[order]
+    axis = _principal_axis(db)
+    dkey = db @ axis
+    order = np.argsort(dkey, kind="stable")
+    dkey = dkey[order]
     db = db[order]
     dn = np.einsum("ij,ij->i", db, db)
-    qmean = q.mean(axis=1, dtype=np.float64)
+    qkey = q @ axis
     qn = np.einsum("ij,ij->i", q, q).astype(np.float64)
     # Higham's bound on the float32 ranking error of a (centred) pair, doubled: a row skipped by the
-    # mean bound is farther than the found distance by more than the ranking could misjudge.
+    # projection bound is farther than the found distance by more than the ranking could misjudge.
     tol = 4.0 * dim * 2.0 ** -24 * (qn + float(dn.max())) + 1e-12
     pick = np.empty(nq, np.intp)
-    qorder = np.argsort(qmean, kind="stable")
+    qorder = np.argsort(qkey, kind="stable")
     first = min(nd, _ROWS_FIRST)
     for i0 in range(0, nq, _ROWS_QBLOCK):
         rows = qorder[i0:i0 + _ROWS_QBLOCK]
-        qm, qr = qmean[rows], qn[rows] + tol[rows]
+        qm, qr = qkey[rows], qn[rows] + tol[rows]
         q2 = np.float32(-2.0) * q[rows]
-        mid = int(np.searchsorted(dmean, float(np.median(qm))))
+        mid = int(np.searchsorted(dkey, float(np.median(qm))))
         left = min(max(0, mid - first // 2), nd - first)
         right = left + first
         best, arg = _rank(q2, db, dn, left, right)
         # Then outwards, a block of rows at a time, each for the queries whose reach (from their
-        # best so far: it only shrinks) still covers the block's nearest mean.
+        # best so far: it only shrinks) still covers the block's nearest projection.
         while left > 0 or right < nd:
-            reach = np.sqrt(np.maximum(best + qr, 0.0) / dim) * (1 + 1e-6) + 1e-9
+            reach = np.sqrt(np.maximum(best + qr, 0.0)) * (1 + 1e-6) + 1e-9
             grew = False
             if left > 0:
-                sel = np.flatnonzero(qm - reach <= dmean[left - 1])
+                sel = np.flatnonzero(qm - reach <= dkey[left - 1])
                 if sel.size:
                     j0 = max(0, left - _ROWS_DBLOCK)
                     _update(best, arg, sel, *_rank(q2[sel], db, dn, j0, left))
@@ -267,7 +268,7 @@ def _nearest_pick(q: np.ndarray, db: np.ndarray) -> np.ndarray:
                 else:
                     left = 0
             if right < nd:
-                sel = np.flatnonzero(qm + reach >= dmean[right])
+                sel = np.flatnonzero(qm + reach >= dkey[right])
                 if sel.size:
                     j1 = min(nd, right + _ROWS_DBLOCK)
                     _update(best, arg, sel, *_rank(q2[sel], db, dn, right, j1))
@@ -278,6 +279,26 @@ def _nearest_pick(q: np.ndarray, db: np.ndarray) -> np.ndarray:
                 break
         pick[rows] = order[arg]
     return pick
+
+
+def _principal_axis(db: np.ndarray) -> np.ndarray:
+    """A unit vector (float64) near db's principal axis: power iterations from the uniform axis.
+
+    Any unit vector ``u`` bounds a distance, ``(u.(q - d))^2 <= ||q - d||^2``; along the
+    principal axis the projections spread most, so the bound prunes most (the uniform
+    axis, a row's mean, pruned half as well on coarse patches of a brick photo). Estimated
+    from at most 1024 rows, by a few power iterations (an eigensolver took 2 ms at 147
+    columns; the bound holds for any axis, so no convergence is needed).
+    """
+    sample = db[::max(1, len(db) // 1024)].astype(np.float64)
+    u = np.full(db.shape[1], 1.0)
+    for _ in range(8):
+        u = sample.T @ (sample @ u)
+        n = np.sqrt(u @ u)
+        if not n > 0:
+            return np.full(db.shape[1], 1.0 / np.sqrt(db.shape[1]))
+        u /= n
+    return u
 
 
 def _measure(q: np.ndarray, db: np.ndarray, pick: np.ndarray) -> np.ndarray:
