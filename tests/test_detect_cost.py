@@ -87,3 +87,89 @@ def test_copy_labels_are_the_regions_of_one_offset():
             assert values.size == 1  # one region, one label
         n += k
     assert n == labels.max() == sizes.size - 1
+
+
+def _nearest_exact(q, db):
+    """nearest_rows' definition: the RMS distance to the nearest row, every pair in float64."""
+    q, db = q.astype(np.float64), db.astype(np.float64)
+    d = ((q[:, None, :] - db[None]) ** 2).sum(-1)
+    return np.sqrt(d.min(axis=1) / q.shape[1])
+
+
+def _clustered_rows(rng, n, dim, centres=6, spread=0.02):
+    """Rows around a few centres (coarse patches of a texture are far from uniform noise)."""
+    c = rng.random((centres, dim), dtype=np.float32)
+    return (c[rng.integers(0, centres, n)] + spread * rng.standard_normal((n, dim))).astype(np.float32)
+
+
+@pytest.mark.parametrize("nq", [40, 300, 700])
+@pytest.mark.parametrize("kind", ["noise", "clustered"])
+def test_nearest_rows_is_the_exact_nearest_distance(monkeypatch, nq, kind):
+    """Pruned by the projection bound or not, each distance is the exact minimum up to the float32
+    ranking's rounding, and a query that is a database row scores exactly 0."""
+    from synth import _nearest as engine
+
+    # Small blocks: the outward search crosses many blocks on both sides.
+    monkeypatch.setattr(engine, "_ROWS_QBLOCK", 64)
+    monkeypatch.setattr(engine, "_ROWS_FIRST", 96)
+    monkeypatch.setattr(engine, "_ROWS_DBLOCK", 80)
+    rng = np.random.default_rng(nq)
+    dim = 75
+    make = (lambda n: rng.random((n, dim), dtype=np.float32)) if kind == "noise" else (
+        lambda n: _clustered_rows(rng, n, dim))
+    db = make(1500)
+    q = make(nq)
+    copies = rng.choice(1500, nq // 4, replace=False)
+    q[:copies.size] = db[copies]
+    got = engine.nearest_rows(q, db)
+    want = _nearest_exact(q, db)
+    # A float32 ranking may pick a rival within its rounding bound (Higham, ~1e-6 of the squared norms).
+    assert np.all(got >= want - 1e-12)
+    assert np.allclose(got ** 2, want ** 2, rtol=0, atol=1e-5)
+    assert np.all(got[:copies.size] == 0.0)
+
+
+def test_nearest_ssd_thin_search_gives_the_block_search_distances(monkeypatch):
+    """The detectors' 512-query search (one candidate per query, pruned) gives the distances of the
+    full block search: the same exact float64 minimum, zeros for verbatim copies."""
+    from synth import _nearest as engine
+
+    rng = np.random.default_rng(3)
+    ex = rng.random((40, 44, 3), dtype=np.float32)
+    yy, xx = np.mgrid[0:64, 0:64]
+    out = ex[(yy // 16 * 7 + yy % 16) % 34, (xx // 16 * 5 + xx % 16) % 38].copy()  # copies of 16 px blocks
+    out[40:] = rng.random((24, 64, 3), dtype=np.float32)  # and new content
+    qv, dv = engine.patch_view(out, 7, False), engine.patch_view(ex, 7, False)
+    pick = np.sort(rng.choice(58 * 58, 600, replace=False))
+    qy, qx = pick // 58, pick % 58
+    dy, dx = engine.grid(34, 38)
+    thin = engine.nearest_ssd(qv, qy, qx, dv, dy, dx)
+    monkeypatch.setattr(engine, "_ROWS_PRUNED", 10**6)  # the block search for every size
+    full = engine.nearest_ssd(qv, qy, qx, dv, dy, dx)
+    assert np.allclose(thin, full, rtol=1e-6, atol=1e-9)
+    assert np.array_equal(thin == 0, full == 0) and (full == 0).sum() > 100
+
+
+def test_appearance_maps_are_scipys_up_to_rounding():
+    """The structure tensor from OpenCV's filters is scipy.ndimage's (reflected borders, the even
+    window one pixel further back), to float32 rounding; the channel mean is NumPy's bit for bit."""
+    from synth.detect import appearance as A
+
+    rng = np.random.default_rng(0)
+    img = rng.random((61, 70, 3), dtype=np.float32)
+    for c in (1, 2, 3, 4):
+        assert np.array_equal(A._gray(img[..., :c] if c < 4 else np.dstack([img, img[..., :1]])),
+                              (img[..., :c] if c < 4 else np.dstack([img, img[..., :1]])).mean(axis=-1))
+    g = A._gray(img)
+    for s, (b, wgt, coh) in zip(A.SCALES, A._fields(g)):
+        h, w = g.shape[0] // s * s, g.shape[1] // s * s
+        small = g[:h, :w].reshape(h // s, s, w // s, s).mean((1, 3)) if s > 1 else g
+        gy, gx = ndimage.sobel(small, 0), ndimage.sobel(small, 1)
+        jxx, jyy, jxy = (ndimage.uniform_filter(a, A.TENSOR) for a in (gx * gx, gy * gy, gx * gy))
+        tr = jxx + jyy
+        want = np.sqrt((jxx - jyy) ** 2 + 4 * jxy ** 2) / np.maximum(tr, np.float32(1e-12))
+        assert np.allclose(coh, want, rtol=0, atol=1e-4)
+        assert np.allclose(wgt, tr * want, rtol=1e-4, atol=1e-6)
+        ang = 0.5 * np.arctan2(2 * jxy, jxx - jyy)
+        ref = ((ang + np.pi / 2) / np.pi * A.ORIENTATION_BINS).astype(np.int64).clip(0, A.ORIENTATION_BINS - 1)
+        assert (b != ref).mean() < 1e-3  # only pixels on a bin edge may move
