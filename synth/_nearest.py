@@ -233,12 +233,12 @@ def _nearest_pick(q: np.ndarray, db: np.ndarray) -> np.ndarray:
             _update(best, arg, everyone, *_rank(q2, db, dn, j, min(nd, j + _ROWS_DBLOCK)))
         return arg
     axis = _principal_axis(db)
-    dkey = db @ axis
+    dkey = _project(db, axis)
     order = np.argsort(dkey, kind="stable")
     dkey = dkey[order]
     db = db[order]
     dn = np.einsum("ij,ij->i", db, db)
-    qkey = q @ axis
+    qkey = _project(q, axis)
     qn = np.einsum("ij,ij->i", q, q).astype(np.float64)
     # Higham's bound on the float32 ranking error of a (centred) pair, doubled: a row skipped by the
     # projection bound is farther than the found distance by more than the ranking could misjudge.
@@ -299,6 +299,11 @@ def _principal_axis(db: np.ndarray) -> np.ndarray:
             return np.full(db.shape[1], 1.0 / np.sqrt(db.shape[1]))
         u /= n
     return u
+
+
+def _project(rows: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """``rows @ axis`` in float64, 8192 rows at a time (no float64 copy of a large database)."""
+    return np.concatenate([rows[j:j + 8192].astype(np.float64) @ axis for j in range(0, len(rows), 8192)])
 
 
 def _measure(q: np.ndarray, db: np.ndarray, pick: np.ndarray) -> np.ndarray:
