@@ -485,3 +485,26 @@ def test_per_pixel_edge_costs_build_the_same_graph_as_lookups(seed, monkeypatch)
     assert n_seam > 0  # old seams were in the graph
     for a, b in zip(*graphs):
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+
+
+def test_wrapped_paste_matches_a_gather_and_scatter():
+    # _paste writes a window that wraps the torus as its rectangles in place: the
+    # same canvas as the gather / copyto / scatter it replaced.
+    rng = np.random.default_rng(3)
+    ex = rng.random((40, 40, 3), dtype=np.float32)
+    cv = _Canvas(ex, 50, 60, True, False)
+    ref = [a.copy() for a in (cv.img, cv.src, cv.covered)]
+    for q in ((45, 52), (0, 0), (10, 55), (47, 3)):
+        R = cv.window(q, (20, 25))
+        new = rng.random((20, 25)) < 0.6
+        bval = ex[5:25, 7:32]
+        gy, gx = np.mgrid[0:20, 0:25].astype(np.int32)
+        bsrc = np.stack([gy + 5, gx + 7], -1)
+        cv._paste(R, new, bval, bsrc)
+        for arr, val in zip(ref, (bval, bsrc, True)):
+            sub = arr[R]
+            np.copyto(sub, val, where=new[..., None] if sub.ndim == 3 else new)
+            arr[R] = sub
+        for a, b in zip(ref, (cv.img, cv.src, cv.covered)):
+            np.testing.assert_array_equal(a, b)
+

@@ -393,12 +393,21 @@ class _Canvas:
         if self._dirty is not None:  # rows whose seam costs recompute_seams must redo
             rows = np.arange(self.H)[R[0]] if views else R[0].ravel()
             self._dirty[rows[new.any(1)]] = True
-        for arr, val in ((self.img, bval), (self.src, bsrc), (self.covered, True)):
-            sub = arr[R]
-            mask = new[..., None] if sub.ndim == 3 else new
-            np.copyto(sub, val, where=mask)
-            if not views:
-                arr[R] = sub
+        # A provenance pair of int32 is one int64: one masked copy per pixel instead
+        # of two (the same bytes), which was most of a paste.
+        src, bs = self.src, bsrc
+        if src.flags.c_contiguous and bs.flags.c_contiguous and bs.dtype == src.dtype == np.int32:
+            src, bs = src.view(np.int64), bs.view(np.int64)
+        # A window that wraps (tileable) is pasted as its up to four rectangles, in
+        # place, instead of gathered and scattered back.
+        rows = [(0, new.shape[0], R[0])] if views else _runs(R[0].ravel())
+        cols = [(0, new.shape[1], R[1])] if views else _runs(R[1].ravel())
+        for a, b, rs in rows:
+            for c, d, cs in cols:
+                m = new[a:b, c:d]
+                for arr, val in ((self.img, bval), (src, bs), (self.covered, True)):
+                    sub = arr[rs, cs]
+                    np.copyto(sub, val if val is True else val[a:b, c:d], where=m[..., None] if sub.ndim == 3 else m)
         self.patches += 1
 
     def recompute_seams(self):
@@ -423,6 +432,14 @@ class _Canvas:
                     self.seam[a:b] = seam_costs_from_source(part, self.ex, tileable=self.tileable)[:b - a]
         self._dirty = np.zeros(self.H, bool)
         return self.seam
+
+
+def _runs(idx: np.ndarray) -> list:
+    """(start, stop, output slice) of each run of consecutive output indices in ``idx``
+    (a wrapped window's rows or columns: one run, or two across the wrap)."""
+    cut = np.flatnonzero(np.diff(idx) != 1) + 1
+    bounds = [0, *cut.tolist(), idx.size]
+    return [(a, b, slice(int(idx[a]), int(idx[a]) + b - a)) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
 def _norm(d: np.ndarray) -> np.ndarray:

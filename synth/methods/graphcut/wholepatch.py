@@ -353,13 +353,16 @@ class WholePatchFill:
         near = np.zeros(shape, bool)
         if not cov.any() or min(self.exclusion) <= 0:
             return near
-        src = self.cv.src[R] - np.array(self.off, np.int32)
-        ly, lx = np.nonzero(cov)
+        src = self.cv.src[R]
         # One int64 key per offset: a 1-D unique is far cheaper than rows.
-        oy = (src[ly, lx, 0] - ly).astype(np.int64)
-        ox = (src[ly, lx, 1] - lx).astype(np.int64)
         span = 4 * (self.cv.W + self.cv.w + 1)
-        keys = np.unique(oy * span + (ox + span // 2))
+        key = ((src[..., 0] - self.off[0]).astype(np.int64) - np.arange(cov.shape[0])[:, None]) * span
+        key += (src[..., 1] - self.off[1]).astype(np.int64) - np.arange(cov.shape[1]) + span // 2
+        # A copy's pixels come in runs along the rows: the first covered pixel of each
+        # run holds every key there is (the same set, a few hundred pixels, not the window).
+        first = cov.copy()
+        first[:, 1:] &= ~cov[:, :-1] | (key[:, 1:] != key[:, :-1])
+        keys = np.unique(key[first])
         off = np.stack([keys // span, keys % span - span // 2], -1)
         ry, rx = self.exclusion
         for oy, ox in off + np.array([pad[0], pad[2]]):
