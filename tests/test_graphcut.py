@@ -487,6 +487,16 @@ def test_per_pixel_edge_costs_build_the_same_graph_as_lookups(seed, monkeypatch)
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
 
 
+def test_refine_targets_share_the_output_area():
+    # A 1024 output in 341 px cells has a fourth row and column of 1 px cells: the
+    # count by cells (16) gave 4 targets, the share of the area gives 2 (0.25 * 9.02).
+    seam = np.random.default_rng(0).random((1024, 1024, 2)).astype(np.float32)
+    by_cells = gc_module._refine_targets(seam, (341, 341), 0.25, {})
+    by_area = gc_module._refine_targets(seam, (341, 341), 0.25, {}, by_area=True)
+    assert len(by_cells) == 4 and len(by_area) == 2
+    assert by_area == by_cells[:2]  # the same worst cells, worst first
+
+
 def test_wrapped_paste_matches_a_gather_and_scatter():
     # _paste writes a window that wraps the torus as its rectangles in place: the
     # same canvas as the gather / copyto / scatter it replaced.
@@ -508,3 +518,18 @@ def test_wrapped_paste_matches_a_gather_and_scatter():
         for a, b in zip(ref, (cv.img, cv.src, cv.covered)):
             np.testing.assert_array_equal(a, b)
 
+
+def test_whole_patch_refinement_stops_at_a_small_gain(monkeypatch):
+    ex = rand_ex((WHOLE_MIN_SIDE, WHOLE_MIN_SIDE, 3), seed=4)
+    full = graphcut(ex, 256, refine=3, seed=1).diagnostics
+    assert full["refine_passes"] >= 2
+    # Every pass gains less than all of the seam cost: one pass, then the stop.
+    monkeypatch.setattr(gc_module, "REFINE_MIN_GAIN", 1.0)
+    one = graphcut(ex, 256, refine=3, seed=1).diagnostics
+    assert one["refine_passes"] == 1
+    assert one["seam_cost_history"] == full["seam_cost_history"][:2]
+    # Fixed patches keep the former rule (passes while the cost falls at all): on
+    # pebbles each of three passes gains under 1 %, and all three run.
+    fixed = graphcut(sample("pebbles"), 120, patch=24, refine=3, seed=3).diagnostics
+    h = fixed["seam_cost_history"]
+    assert fixed["refine_passes"] == 3 and all(b < a for a, b in zip(h, h[1:]))

@@ -55,7 +55,10 @@ __all__ = ["graphcut", "PLACEMENTS"]
 
 _DIRS = ((0, 1), (1, 0))  # seam_cost[..., 0]: right neighbour, [..., 1]: lower
 _GRAD_EPS = 1e-3  # keeps the gradient-normalised cost finite in flat regions
-_REFINE_SHARE = 0.25  # share of the patch-sized cells re-patched per refinement pass
+_REFINE_SHARE = 0.25  # share of the patch-sized cells (whole-exemplar patch: of the area) re-patched per pass
+#: Refinement stops after a pass that lowers the total seam cost by less than this
+#: share (issue 24: gravel 400 -> 1024, 0.45 % and 0.5 % for its two passes).
+REFINE_MIN_GAIN = 0.01
 _EDGE_CHUNK = 1 << 16  # graph edges whose costs are computed at once (bounded temporaries)
 #: Cuts of graphs with at least this many pixel nodes would be banded
 #: (:func:`synth.methods.graphcut.mincut.banded_min_cut`: a graph of cells of
@@ -460,12 +463,14 @@ def _pixel_error(seam: np.ndarray) -> np.ndarray:
     return right + down + np.roll(right, 1, axis=1) + np.roll(down, 1, axis=0)
 
 
-def _refine_targets(seam, cell, share, stale):
+def _refine_targets(seam, cell, share, stale, by_area=False):
     """Worst patch-sized cells, worst first: (cell, error, centre) triples.
 
     The centre is the cell's seam-cost centroid. Cells in ``stale`` (cell ->
     error when a refinement patch there changed nothing) are skipped while
     their error is unchanged, so passes move on instead of retrying them.
+    ``share`` of the cells, or with ``by_area`` as many cells as cover that share
+    of the output's area.
     """
     H, W = seam.shape[:2]
     ch, cw = cell
@@ -486,7 +491,9 @@ def _refine_targets(seam, cell, share, stale):
         sy[i] = blocks(band * np.arange(i * ch, (i + 1) * ch, dtype=np.float64)[:, None])
         sx[i] = blocks(band * xx)
     order = np.argsort(-tot, axis=None, kind="stable")
-    count = max(1, int(round(share * ny * nx)))
+    # ``by_area``: the share of the output's area, not of the cells (an output a pixel
+    # wider than three cells has a fourth column of one-pixel cells, which doubled the count).
+    count = max(1, int(round(share * (H * W / (ch * cw) if by_area else ny * nx))))
     out = []
     for idx in order:
         if len(out) == count:
@@ -610,7 +617,10 @@ def graphcut(
         Maximum number of refinement passes after the output is covered. Each
         pass re-patches the worst quarter of the patch-sized cells (window
         centred on their seam-cost centroid); stops early when the total seam
-        cost stops falling.
+        cost stops falling. With the whole-exemplar patch (the default), a pass
+        re-patches the worst cells that make a quarter of the output's area, and
+        refinement stops after a pass that lowers the total seam cost by less
+        than ``REFINE_MIN_GAIN`` (1 %).
     tileable : bool
         Patch offsets live on a torus and the graph has wrap-around edges, so
         the output tiles seamlessly (needs each output side >= 2).
@@ -966,10 +976,15 @@ def _core(job: Job) -> Output:
     fill_patches = canvas.patches
 
     history = [float(canvas.recompute_seams().sum(dtype=np.float64))]
+    # The whole-exemplar default (issue 24) re-patches a quarter of the output's area
+    # per pass and stops at a pass that gains less than REFINE_MIN_GAIN; fixed
+    # patches, fills, guides and several exemplars keep the former rules (and bytes).
+    whole_rules = whole and groups is None and hole is None and guide is None
+    min_gain = REFINE_MIN_GAIN if whole_rules else 1e-6
     passes = 0
     stale: dict = {}
     for _ in range(refine):
-        targets = _refine_targets(canvas.seam, (wh, ww), _REFINE_SHARE, stale)
+        targets = _refine_targets(canvas.seam, (wh, ww), _REFINE_SHARE, stale, by_area=whole_rules)
         if not targets:
             break
         bar.total = (bar.total or 0) + len(targets)
@@ -1000,7 +1015,7 @@ def _core(job: Job) -> Output:
             bar.update(1)
         passes += 1
         history.append(float(canvas.recompute_seams().sum(dtype=np.float64)))
-        if history[-1] >= history[-2] * (1 - 1e-6):
+        if history[-1] >= history[-2] * (1 - min_gain):
             break
     # The blend of a large output takes a while: one more step, named, so the
     # bar does not sit at 100 % or vanish meanwhile.
