@@ -25,7 +25,6 @@ Efros, Leung. Texture Synthesis by Non-parametric Sampling. ICCV 1999 (garbage).
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import sobel, uniform_filter
 from texcore import make_rng
 from texcore.cache import BoundedCache, content_key
 
@@ -49,6 +48,10 @@ def _gray(img: np.ndarray) -> np.ndarray:
 
 def _fields(gray: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """Per scale: each pixel's orientation bin, orientation weight (edge energy x coherence) and coherence."""
+    # Imported here: SciPy's ~27 MB of RSS would be resident through every
+    # synthesis (this module is imported with the methods), not the detectors only.
+    from scipy.ndimage import sobel, uniform_filter
+
     out = []
     for s in SCALES:
         h, w = gray.shape[0] // s * s, gray.shape[1] // s * s

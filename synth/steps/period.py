@@ -262,6 +262,16 @@ def _canon(v):
     return (y, x) if (y > 0 or (y == 0 and x > 0)) else (-y, -x)
 
 
+def _max_filter(a: np.ndarray, size: int) -> np.ndarray:
+    """``scipy.ndimage.maximum_filter(a, size, mode="nearest")``, the same values
+    (a maximum is exact; "nearest" is OpenCV's replicated border), from OpenCV:
+    every method looks for a period first, and importing SciPy for it kept its
+    ~27 MB of RSS resident through the whole synthesis."""
+    import cv2
+
+    return cv2.dilate(a, np.ones((size, size), np.uint8), borderType=cv2.BORDER_REPLICATE)
+
+
 def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1) -> Lattice | None:
     """The exemplar's translation lattice from its autocorrelation peaks, or None.
 
@@ -315,7 +325,6 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1) -> Latt
     if min(h, w) < 4 * MIN_PERIOD or not ex.std() > 0:
         return None
     a = autocorrelation(ex)
-    from scipy.ndimage import maximum_filter
 
     c = (h // 2, w // 2)
     # Broadcast lags, not full-size coordinate planes (8 MiB each at 1024 px).
@@ -325,7 +334,7 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1) -> Latt
     # Lags up to a quarter of each side: four repeats within the exemplar, and
     # the overlap each lag averages over is at least 9/16 of it.
     near = (np.abs(dy) <= h // 4) & (np.abs(dx) <= w // 4) & (cheb >= MIN_PERIOD)
-    peak = (a == maximum_filter(a, size=5, mode="nearest")) & upper & near & (a >= MIN_PEAK)
+    peak = (a == _max_filter(a, 5)) & upper & near & (a >= MIN_PEAK)
     cand = []
     for y, x in zip(*np.nonzero(peak)):
         d = (int(y - c[0]), int(x - c[1]))
@@ -337,7 +346,7 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1) -> Latt
     # every one of its points in range; of nearly as good ones, the finest (a
     # coarser sub-lattice correlates as well, a too fine one does not).
     cand = sorted(cand, key=lambda vd: (-vd[0], vd[1]))[:12]
-    loose = maximum_filter(a, size=3, mode="nearest")  # a photo's period drifts by a pixel
+    loose = _max_filter(a, 3)  # a photo's period drifts by a pixel
     lim = (h // 4, w // 4)
     best = []
     for i, (_, p) in enumerate(cand):

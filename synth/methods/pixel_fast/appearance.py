@@ -93,11 +93,19 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     feat = np.empty((n, axes.shape[1]), np.float32)
     view = window_view(img, window)
     step = max(1, chunk // w)  # whole image rows: one copy of the view per chunk
+    # One buffer for every chunk's copy: a new array per chunk was made while the
+    # last was still held, two chunks at once (49 of the 122 MiB traced peak of
+    # a 512 -> 1024 pixel-fast run). The rows multiplied are the same, so the
+    # projections are the same numbers.
+    buf = np.empty((min(step, h) * w, window * window * c), np.float32)
     for y0 in range(0, h, step):
-        nb = view[y0:y0 + step].reshape(-1, window * window * c)
+        rows = view[y0:y0 + step]
+        nb = buf[:rows.shape[0] * w]
+        np.copyto(nb.reshape(rows.shape), rows)
         if weights is not None:
-            nb = nb * weights
+            nb *= weights
         np.subtract(nb @ axes, mu_proj, out=feat[y0 * w:y0 * w + len(nb)])
+    del buf, nb, view
     return mu, axes, kept, feat
 
 

@@ -162,6 +162,13 @@ class _Level:
         self.penal = np.tile((np.arange(k) > 0).astype(np.float32), 9)
         offs = np.arange(window) - window // 2
         self.offsets = [(int(dy), int(dx)) for dy in offs for dx in offs]
+        self.k = int(self.sets.shape[1])
+
+    def drop_tables(self) -> None:
+        """Free the search tables (about 30 floats per exemplar pixel), keeping what
+        the match error and the diagnostics read (colours, window, offsets)."""
+        for name in ("flat", "feat", "sets", "feat_norm", "set_feat", "set_norm"):
+            setattr(self, name, None)
 
 
 def _occurrence_penalty(S: np.ndarray, lev: _Level, weight: float) -> np.ndarray | None:
@@ -471,6 +478,7 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
             shown[1] += broken.size
             if len(yy) == 0:
                 _tick(bar, shown, 1, 1)
+                del pad, broken
                 continue
             occ = _occurrence_penalty(S, lev, occurrence)
             base = (yy + R).astype(np.int64) * pw + (xx + R)
@@ -494,6 +502,9 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
                 coherent_hits += float(hits.sum())
             S[yy, xx, 0] = best // lev.w
             S[yy, xx, 1] = best % lev.w
+            # Dropped before the next subset builds its own (output-sized, about
+            # 20 MB at 1024: held across it, they stacked on its padded map).
+            del pad_y, pad_x, lin_flat, alias_pad, base, best, hits, yy, xx, occ
     if stats is not None:
         stats["coherent_fraction"] = coherent_hits / (oh * ow)
 
@@ -587,7 +598,8 @@ def _initial_map(oh: int, ow: int, lh: int, lw: int, rng, phase: PhaseTable | No
 
 def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileable, rng, bar,
                 windows, level_passes, stats, cons=None, lattice=None):
-    """The coarse-to-fine loop; returns the final coordinate map and finest level.
+    """The coarse-to-fine loop; returns the final coordinate map and finest level
+    (its search tables dropped, :meth:`_Level.drop_tables`).
 
     ``cons`` (:class:`synth.methods.pixel_fast.masks.PixelConstraints`) carries exemplar
     masks and hole filling. ``lattice`` (:class:`synth.steps.period.Lattice`, of
@@ -651,7 +663,13 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
             _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa,
                      occurrence=occ, valid=valid, free=free, alias=alias, exhaustive=full, phase=phase,
                      bar=bar)
-        release_freed()  # the passes' freed temporaries, before the next level's tables
+            release_freed()  # the pass's freed temporaries, before the next pass's
+    # The finest level's tables are the largest arrays of the run (a 1024 px
+    # exemplar: 144 MB); the match error and the detectors that follow do not
+    # read them.
+    del feats, app, alias, valid
+    lev.drop_tables()
+    release_freed()
     return S, lev
 
 
@@ -975,7 +993,7 @@ def _core(job: Job) -> Output:
             "levels": int(levels),
             "passes": [int(x) for x in level_passes],
             "windows": [int(x) for x in windows],
-            "candidates": int(lev.sets.shape[1]),
+            "candidates": lev.k,
             "match_error": float(_match_error(S, lev, tileable, bar)),
             "coherent_fraction": float(stats.get("coherent_fraction", 1.0)),
             "verbatim_fraction": _verbatim_fraction(S, lev, tileable),
