@@ -7,7 +7,7 @@ import os
 
 from .params import ParameterError
 
-__all__ = ["check_memory", "available_memory", "memory_budget", "release_freed"]
+__all__ = ["check_memory", "available_memory", "memory_budget", "release_freed", "limit_arenas"]
 
 # A batch worker shares the machine with other workers: its jobs are held to
 # its own limit, not to the machine's free memory (texsynth.batch).
@@ -53,6 +53,37 @@ def release_freed() -> bool:
         except (OSError, AttributeError, TypeError):  # not glibc
             _TRIM.append(None)
     return bool(_TRIM[0](0)) if _TRIM[0] is not None else False
+
+
+def limit_arenas(n: int = 1) -> bool:
+    """Let glibc's malloc keep at most ``n`` arenas (``mallopt(M_ARENA_MAX, n)``).
+
+    Each thread that allocates gets an arena of its own (up to 8 per core), and
+    an arena keeps the pages of the blocks freed in it: pixel-fast's two worker
+    threads each held their chunks' freed buffers, 13 MB of a 512 -> 1024 run's
+    peak RSS (benchmarks/bench_memory.py). With one arena the threads reuse one
+    heap's free blocks. It is a process-wide setting, for an application's
+    entry point (the ``texsynth`` command calls it): it must come before the
+    threads allocate, and the library does not change it by itself. Elsewhere
+    (not glibc) it does nothing.
+
+    Returns
+    -------
+    bool
+        Whether the limit was set.
+
+    Examples
+    --------
+    >>> limit_arenas(8) in (True, False)
+    True
+    """
+    try:
+        import ctypes
+
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError, TypeError):  # pragma: no cover - not glibc
+        return False
+    return bool(mallopt(-8, int(n)))  # M_ARENA_MAX
 
 
 def check_memory(nbytes: int, *, what: str, allow_large: bool = False, cause: str = "size",

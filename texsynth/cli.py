@@ -13,6 +13,7 @@ import re
 import sys
 import warnings
 
+from texcore.memory import limit_arenas
 from texcore.params import NamedMessage, ParameterError, TexsynthWarning
 
 from . import __version__
@@ -97,6 +98,9 @@ def _glue_negative_values(argv):
 
 def main(argv=None) -> int:
     """Entry point of the ``texsynth`` console script."""
+    # One malloc arena for the worker threads (texcore.memory.limit_arenas):
+    # less peak RSS, the same results.
+    limit_arenas(1)
     parser, args = None, None
     try:
         parser = build_parser()

@@ -106,6 +106,7 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
             nb *= weights
         np.subtract(nb @ axes, mu_proj, out=feat[y0 * w:y0 * w + len(nb)])
     del buf, nb, view
+    release_freed()  # the buffer, before the caller's next tables are built on top
     return mu, axes, kept, feat
 
 

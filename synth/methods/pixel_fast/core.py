@@ -206,18 +206,21 @@ def _broken_map(pad: np.ndarray, R: int, window: int, sy: int = 0, sx: int = 0,
     """
     r = window // 2
     ph, pw = pad.shape[:2]
-    bh = np.zeros((ph + 1, pw + 1), np.int32)
-    bv = np.zeros((ph + 1, pw + 1), np.int32)
-    bh[1:, 1:-1] = (pad[:, 1:, 0] != pad[:, :-1, 0]) | (pad[:, 1:, 1] != pad[:, :-1, 1] + 1)
-    bv[1:-1, 1:] = (pad[1:, :, 0] != pad[:-1, :, 0] + 1) | (pad[1:, :, 1] != pad[:-1, :, 1])
-    # bh[y+1, x+1]: pair (y, x)-(y, x+1) broken; bv[y+1, x+1]: pair (y, x)-(y+1, x).
-    # Integral images in place, in int32: a sum past 2**31 (outputs over ~32k px a
-    # side) wraps, but every box sum below is a small count and comes out exact
-    # in the same modular arithmetic.
-    for ii in (bh, bv):
+
+    def integral(horizontal):
+        # bh[y+1, x+1]: pair (y, x)-(y, x+1) broken; bv[y+1, x+1]: pair (y, x)-(y+1, x).
+        # Integral images in place, in int32: a sum past 2**31 (outputs over ~32k px a
+        # side) wraps, but every box sum below is a small count and comes out exact
+        # in the same modular arithmetic. One at a time: each is output-sized.
+        ii = np.zeros((ph + 1, pw + 1), np.int32)
+        if horizontal:
+            ii[1:, 1:-1] = (pad[:, 1:, 0] != pad[:, :-1, 0]) | (pad[:, 1:, 1] != pad[:, :-1, 1] + 1)
+        else:
+            ii[1:-1, 1:] = (pad[1:, :, 0] != pad[:-1, :, 0] + 1) | (pad[1:, :, 1] != pad[:-1, :, 1])
         np.cumsum(ii, axis=0, out=ii)
         np.cumsum(ii, axis=1, out=ii)
-    ih, iv = bh, bv
+        return ii
+
     oh, ow = ph - 2 * R, pw - 2 * R
     ny, nx = len(range(sy, oh, step)), len(range(sx, ow, step))
 
@@ -228,10 +231,10 @@ def _broken_map(pad: np.ndarray, R: int, window: int, sy: int = 0, sx: int = 0,
                 - ii[rows(y1), cols(x0)] + ii[rows(y0), cols(x0)])
 
     # Horizontal pairs with left pixel at rows y-r..y+r, cols x-r..x+r-1.
-    nh = box(ih, -r, r + 1, -r, r)
+    n = box(integral(True), -r, r + 1, -r, r)
     # Vertical pairs with top pixel at rows y-r..y+r-1, cols x-r..x+r.
-    nv = box(iv, -r, r, -r, r + 1)
-    return (nh + nv) > 0
+    n += box(integral(False), -r, r, -r, r + 1)
+    return n > 0
 
 
 def _gather_nb(lin_flat: np.ndarray, base: np.ndarray, lev: _Level, pw: int,
@@ -360,22 +363,27 @@ def _map_chunks(work, n: int, done=None) -> None:
         done(sl)
 
 
-def _coherent(base, pad_y, pad_x, alias_pad, lev, shifts):
+def _coherent(base, lin_flat, alias_pad, lev, shifts):
     """Coherent candidates of the output pixels at padded linear positions
     ``base``: each 3x3 neighbour's source shifted back (linear exemplar index),
     and whether that shift leaves the exemplar (such a candidate has no source;
-    clamping it instead would repeat the border column and grow streaks)."""
+    clamping it instead would repeat the border column and grow streaks).
+    ``lin_flat``: the padded map's linear sources (every one on the exemplar,
+    so its row and column are exact)."""
     sh_off, sh_dy, sh_dx = shifts
     q = base[:, None] + sh_off[None, :]
-    ys, xs = (pad_y, pad_x) if alias_pad is None else alias_pad
-    qy = np.take(ys, q) - sh_dy
-    qx = np.take(xs, q) - sh_dx
+    if alias_pad is None:
+        qy, qx = np.divmod(np.take(lin_flat, q), lin_flat.dtype.type(lev.w))
+    else:
+        qy, qx = np.take(alias_pad[0], q), np.take(alias_pad[1], q)
+    qy -= sh_dy
+    qx -= sh_dx
     off = (qy < 0) | (qy >= lev.h) | (qx < 0) | (qx >= lev.w)
     coh = np.clip(qy, 0, lev.h - 1).astype(np.int64) * lev.w + np.clip(qx, 0, lev.w - 1)
     return coh, off
 
 
-def _chunk_best(sl: slice, *, pad_y, pad_x, alias_pad, shifts, lin_flat, base, lev, pw, k, occ,
+def _chunk_best(sl: slice, *, alias_pad, shifts, lin_flat, base, lev, pw, k, occ,
                 valid, best, hits, S, yy, xx, kappa, exhaustive, phase=None) -> None:
     """Best candidate of the sub-pass pixels ``sl`` into ``best``, and into ``hits``
     (if given) whether it continues a neighbour's copy (the arrays of one sub-pass
@@ -393,7 +401,7 @@ def _chunk_best(sl: slice, *, pad_y, pad_x, alias_pad, shifts, lin_flat, base, l
         fc = fc_all[r0:r0 + rows]
         sub = slice(sl.start + r0, sl.start + r0 + len(fc))
         c0 = sub.start
-        cs, off_s = _coherent(base[sub], pad_y, pad_x, alias_pad, lev, shifts)
+        cs, off_s = _coherent(base[sub], lin_flat, alias_pad, lev, shifts)
         m = len(cs)
         cand = np.take(lev.sets, cs, axis=0).reshape(m, 9 * k)
         # |F - f|^2 = |F|^2 - 2 F.f + |f|^2.
@@ -482,10 +490,14 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
                 continue
             occ = _occurrence_penalty(S, lev, occurrence)
             base = (yy + R).astype(np.int64) * pw + (xx + R)
-            pad_y, pad_x = pad[..., 0].ravel(), pad[..., 1].ravel()
-            del pad, broken  # the planes above are copies; each is output-sized
-            # int32 where the exemplar's linear indices fit: the same values at half the size.
-            lin_flat = pad_y.astype(np.int32 if lev.h * lev.w < 2**31 else np.int64, copy=False) * lev.w + pad_x
+            # int32 where the exemplar's linear indices fit: the same values at half
+            # the size. The coherent candidates decode rows and columns from it
+            # (two output-sized planes fewer).
+            lin_flat = pad[..., 0].astype(np.int32 if lev.h * lev.w < 2**31 else np.int64)
+            lin_flat *= lev.w
+            lin_flat += pad[..., 1]
+            lin_flat = lin_flat.ravel()
+            del pad, broken
             alias_pad = None
             if alias is not None:
                 apad = _padded_coords(np.where(alias[1][..., None], alias[0], S), R,
@@ -494,7 +506,7 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
             best = np.empty(len(yy), np.int64)
             hits = None if stats is None else np.empty(len(yy), bool)
             _map_chunks(functools.partial(
-                _chunk_best, pad_y=pad_y, pad_x=pad_x, alias_pad=alias_pad, shifts=shifts,
+                _chunk_best, alias_pad=alias_pad, shifts=shifts,
                 lin_flat=lin_flat, base=base, lev=lev, pw=pw, k=k, occ=occ, valid=valid, best=best,
                 hits=hits, S=S, yy=yy, xx=xx, kappa=kappa, exhaustive=exhaustive, phase=phase), len(yy),
                 done=None if bar is None else functools.partial(_tick_chunk, bar, shown, len(yy)))
@@ -504,7 +516,7 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
             S[yy, xx, 1] = best % lev.w
             # Dropped before the next subset builds its own (output-sized, about
             # 20 MB at 1024: held across it, they stacked on its padded map).
-            del pad_y, pad_x, lin_flat, alias_pad, base, best, hits, yy, xx, occ
+            del lin_flat, alias_pad, base, best, hits, yy, xx, occ
     if stats is not None:
         stats["coherent_fraction"] = coherent_hits / (oh * ow)
 
@@ -523,7 +535,11 @@ def _match_error(S, lev: _Level, tileable: bool, bar=None) -> float:
     if len(yy) == 0:
         _tick(bar, shown, 1, 1)
         return 0.0
-    lin_flat = pad[..., 0].ravel().astype(np.int64) * lev.w + pad[..., 1].ravel()
+    # As in _correct: int32 where the exemplar's linear indices fit (the same values).
+    lin_flat = pad[..., 0].astype(np.int32 if lev.h * lev.w < 2**31 else np.int64)
+    lin_flat *= lev.w
+    lin_flat += pad[..., 1]
+    lin_flat = lin_flat.ravel()
     base = (yy + R).astype(np.int64) * pw + (xx + R)
     sy, sx = S[yy, xx, 0], S[yy, xx, 1]
     exemplar_nb = window_view(lev.ex, lev.window)  # padded once, gathered per chunk
@@ -596,6 +612,36 @@ def _initial_map(oh: int, ow: int, lh: int, lw: int, rng, phase: PhaseTable | No
     return S
 
 
+def _upsampled(S, oh, ow, lh, lw, jitter, rng, cons=None) -> np.ndarray:
+    """The next finer level's coordinate map: child (2y + dy, 2x + dx) continues its
+    parent's copy at 2 S + (dy, dx), a ``jitter`` share of the pixels moved by up
+    to one pixel. ``cons``: (:class:`synth.methods.pixel_fast.masks.PixelConstraints`,
+    level index)."""
+    up = np.repeat(np.repeat(S, 2, axis=0), 2, axis=1)[:oh, :ow]
+    up *= 2
+    up[..., 0] += (np.arange(oh) % 2)[:, None].astype(np.int32)
+    up[..., 1] += (np.arange(ow) % 2)[None, :].astype(np.int32)
+    base = None if cons is None else np.stack(
+        [np.clip(up[..., 0], 0, lh - 1), np.clip(up[..., 1], 0, lw - 1)], axis=-1)
+    if jitter > 0:
+        # The same draws as rng.random((oh, ow)) in one call (doubles come one
+        # after another from the stream), without its float64 plane.
+        moved = np.empty((oh, ow), bool)
+        rows = max(1, (1 << 16) // max(ow, 1))
+        for y0 in range(0, oh, rows):
+            moved[y0:y0 + rows] = rng.random((min(rows, oh - y0), ow)) < jitter
+        step = rng.integers(-1, 2, size=(oh, ow, 2))  # int64, in one call: the same draws
+        step *= moved[..., None]
+        del moved
+        np.add(up, step, out=up, casting="unsafe")  # values -1..1: exact in int32
+        del step
+    up[..., 0] = np.clip(up[..., 0], 0, lh - 1)
+    up[..., 1] = np.clip(up[..., 1], 0, lw - 1)
+    if cons is not None:
+        up = cons[0].upsampled(cons[1], base, up)
+    return np.ascontiguousarray(up)
+
+
 def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileable, rng, bar,
                 windows, level_passes, stats, cons=None, lattice=None):
     """The coarse-to-fine loop; returns the final coordinate map and finest level
@@ -617,34 +663,23 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
         # The coarser level's tables go before this level's are built: S carries
         # all it passes on, and its projection chunks would stack on them.
         lev = None
+        fresh = S is None
+        if not fresh:
+            # Before this level's tables too: the upsampling's output-sized
+            # temporaries were the peak of a 512 -> 1024 run on top of them.
+            S = _upsampled(S, oh, ow, lh, lw, jitter, rng, None if cons is None else (cons, li))
+            npass = passes
+            release_freed()
         lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims, app)
         windows.append(lev.window)
         table = PhaseTable.of(lattice, 1 << (len(pyr) - 1 - li))
-        if S is None and cons is not None:
+        if fresh and cons is not None:
             # Masks and holes start from their own valid coordinates.
             S = cons.init(li, exl, oh, ow, lev.window, tileable, rng)
             npass = passes + 2
-        elif S is None:
+        elif fresh:
             S = _initial_map(oh, ow, lh, lw, rng, table)
             npass = passes + 2
-        else:
-            # Child (2y + dy, 2x + dx) continues its parent's copy at 2 S + (dy, dx).
-            up = np.repeat(np.repeat(S, 2, axis=0), 2, axis=1)[:oh, :ow] * 2
-            up[..., 0] += (np.arange(oh) % 2)[:, None].astype(np.int32)
-            up[..., 1] += (np.arange(ow) % 2)[None, :].astype(np.int32)
-            base = None if cons is None else np.stack(
-                [np.clip(up[..., 0], 0, lh - 1), np.clip(up[..., 1], 0, lw - 1)], axis=-1)
-            if jitter > 0:
-                moved = rng.random((oh, ow)) < jitter
-                step = rng.integers(-1, 2, size=(oh, ow, 2)).astype(np.int32)
-                up += step * moved[..., None].astype(np.int32)
-                del moved, step  # output-sized: not kept through the level's passes
-            up[..., 0] = np.clip(up[..., 0], 0, lh - 1)
-            up[..., 1] = np.clip(up[..., 1], 0, lw - 1)
-            if cons is not None:
-                up = cons.upsampled(li, base, up)
-            S = np.ascontiguousarray(up)
-            npass = passes
         level_passes.append(npass)
         valid = None if cons is None else cons.valid_flat(li)
         free = None if cons is None else cons.free(li)
@@ -664,6 +699,7 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
                      occurrence=occ, valid=valid, free=free, alias=alias, exhaustive=full, phase=phase,
                      bar=bar)
             release_freed()  # the pass's freed temporaries, before the next pass's
+        feats[li] = None  # this level's vectors (held by ``app`` until the next level's)
     # The finest level's tables are the largest arrays of the run (a 1024 px
     # exemplar: 144 MB); the match error and the detectors that follow do not
     # read them.
