@@ -525,3 +525,26 @@ def test_a_photo_sized_exemplar_never_holds_its_whole_neighbourhood_table():
         tracemalloc.stop()
     assert peak < 0.6 * table, (peak, table)
     assert peak < impl._memory(96, 96, 3, 320, 320, 7, 1, 24)
+
+
+def test_upsampling_draws_the_jitter_as_one_call():
+    # _upsampled draws the jitter's doubles in row chunks (no float64 plane): the
+    # stream must be the one of a single rng.random((oh, ow)), and the map the
+    # one of the plain formulation (issue 24's memory work keeps the bytes).
+    from synth.methods.pixel_fast import core as impl
+
+    g = np.random.default_rng(1)
+    oh, ow, lh, lw = 301, 260, 200, 150
+    S = np.stack([g.integers(0, lh // 2, (151, 130)), g.integers(0, lw // 2, (151, 130))], -1).astype(np.int32)
+    r1, r2 = np.random.default_rng(7), np.random.default_rng(7)
+    up = np.repeat(np.repeat(S, 2, axis=0), 2, axis=1)[:oh, :ow] * 2
+    up[..., 0] += (np.arange(oh) % 2)[:, None].astype(np.int32)
+    up[..., 1] += (np.arange(ow) % 2)[None, :].astype(np.int32)
+    moved = r1.random((oh, ow)) < 0.1
+    up += r1.integers(-1, 2, size=(oh, ow, 2)).astype(np.int32) * moved[..., None].astype(np.int32)
+    up[..., 0] = np.clip(up[..., 0], 0, lh - 1)
+    up[..., 1] = np.clip(up[..., 1], 0, lw - 1)
+    got = impl._upsampled(S, oh, ow, lh, lw, 0.1, r2)
+    assert got.dtype == np.int32 and got.flags.c_contiguous
+    np.testing.assert_array_equal(got, up)
+    assert r1.random() == r2.random()  # the same number of draws
