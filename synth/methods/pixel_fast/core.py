@@ -151,10 +151,11 @@ class _Level:
         self.mu, self.axes, self.kept, self.feat = projected_neighbourhoods(
             np.ascontiguousarray(app, dtype=np.float32), window, dims)
         self.mu_proj = self.mu @ self.axes
-        self.sets = _similarity_sets(
+        # k = 1: each set is the location itself, and a candidate is its own index
+        # (no table: 8 bytes per exemplar pixel).
+        self.sets = None if k == 1 else _similarity_sets(
             self.feat[:, :_SEARCH_DIMS], (self.h, self.w), k, max(window // 2, 1)
         )
-        self.feat_norm = np.einsum("nd,nd->n", self.feat, self.feat)
         # (N, k, d); with k = 1 each set is the location itself, so a view, not a copy.
         self.set_feat = self.feat[:, None, :] if k == 1 else np.ascontiguousarray(self.feat[self.sets])
         self.set_norm = np.einsum("nkd,nkd->nk", self.set_feat, self.set_feat)
@@ -162,7 +163,12 @@ class _Level:
         self.penal = np.tile((np.arange(k) > 0).astype(np.float32), 9)
         offs = np.arange(window) - window // 2
         self.offsets = [(int(dy), int(dx)) for dy in offs for dx in offs]
-        self.k = int(self.sets.shape[1])
+        self.k = 1 if self.sets is None else int(self.sets.shape[1])
+
+    @functools.cached_property
+    def feat_norm(self) -> np.ndarray:
+        """Squared norms of ``feat``, for the full search (built where a level runs one)."""
+        return np.einsum("nd,nd->n", self.feat, self.feat)
 
     def drop_tables(self) -> None:
         """Free the search tables (about 30 floats per exemplar pixel), keeping what
@@ -403,7 +409,7 @@ def _chunk_best(sl: slice, *, alias_pad, shifts, lin_flat, base, lev, pw, k, occ
         c0 = sub.start
         cs, off_s = _coherent(base[sub], lin_flat, alias_pad, lev, shifts)
         m = len(cs)
-        cand = np.take(lev.sets, cs, axis=0).reshape(m, 9 * k)
+        cand = cs if lev.sets is None else np.take(lev.sets, cs, axis=0).reshape(m, 9 * k)
         # |F - f|^2 = |F|^2 - 2 F.f + |f|^2.
         fs = np.take(lev.set_feat, cs, axis=0).reshape(m, 9 * k, -1)
         dist = np.take(lev.set_norm, cs, axis=0).reshape(m, 9 * k)
@@ -463,7 +469,7 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
     """
     oh, ow = S.shape[:2]
     R = max(lev.window // 2, 1)
-    k = lev.sets.shape[1]
+    k = lev.k
     dirs = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)]
     coherent_hits = 0.0
     shown = [0, 0, 0]  # the bar: this subset's first and end unit, units reported so far
