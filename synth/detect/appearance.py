@@ -59,10 +59,6 @@ def _gray(img: np.ndarray) -> np.ndarray:
 
 def _fields(gray: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """Per scale: each pixel's orientation bin, orientation weight (edge energy x coherence) and coherence."""
-    # Imported here: SciPy's ~27 MB of RSS would be resident through every
-    # synthesis (this module is imported with the methods), not the detectors only.
-    from scipy.ndimage import sobel, uniform_filter
-
     out = []
     for s in SCALES:
         h, w = gray.shape[0] // s * s, gray.shape[1] // s * s
