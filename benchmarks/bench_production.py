@@ -54,7 +54,8 @@ Usage: ``python benchmarks/bench_production.py [--quick] [--no-peer] [--methods 
 then fills in the quality columns from them (a 1024 px exemplar's metrics at
 the default 32768 coherence queries took longer than its synthesis).
 ``--quick``: 256 px crops to 512 and 768 tileable (a few minutes with the
-peer). The full run takes about half an hour on the shared 2-core machine (the
+peer). ``--large``: ``concrete1024u`` -> 2048 tileable only
+(``production_large.json``; the peer takes several minutes). The full run takes about half an hour on the shared 2-core machine (the
 peer's 2048 tileable runs take minutes each). Prints the table and writes
 ``benchmarks/results/production.json`` (``production_quick.json``); ``--figure``
 writes docs/speed.png from a full run's outputs (brick 400 -> 2048 tileable:
@@ -90,6 +91,8 @@ FULL = [("gravel400", 1024, False), ("grass400", 1024, False), ("brick400", 2048
         ("concrete512c", 1024, False), ("brick_red512c", 2048, True), ("stone_blocks256c", 1024, True),
         ("concrete1024u", 2048, True), ("concrete1024u", 1024, True)]
 QUICK = [("gravel256", 512, False), ("brick256", 768, True), ("brick_red256c", 768, True)]
+#: ``--large``: the 1024 px exemplar to 2048 tileable alone (the peer takes minutes on it).
+LARGE = [("concrete1024u", 2048, True)]
 
 
 def exemplar(name: str) -> np.ndarray:
@@ -358,6 +361,8 @@ def figure(case: str = "brick400_2048t", side: int = 384) -> Path:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="256 px crops to 512 and 768 tileable")
+    ap.add_argument("--large", action="store_true",
+                    help="the 1024 px exemplar to 2048 tileable only (production_large.json)")
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--methods", default=",".join(DEFAULT_METHODS), help=f"of {', '.join(METHODS)}")
     ap.add_argument("--base", type=Path, default=None,
@@ -385,7 +390,8 @@ def main(argv=None) -> int:
     if a.score:
         global COHERENCE_QUERIES
         COHERENCE_QUERIES = a.coherence_queries
-        path = OUT / (a.out or ("production_quick.json" if a.quick else "production.json"))
+        path = OUT / (a.out or ("production_quick.json" if a.quick else "production_large.json" if a.large
+                                else "production.json"))
         data = json.loads(path.read_text())
         for i, r in enumerate(data["rows"]):
             if "error" not in r and "coherence_full" not in r and (a.cases is None or r["exemplar"] in a.cases):
@@ -394,11 +400,12 @@ def main(argv=None) -> int:
         print(table(data["rows"]))
         return 0
     methods = [m for m in a.methods.split(",") if not (a.no_peer and m == "texture-synthesis")]
-    cases = [c for c in (QUICK if a.quick else FULL) if available(c[0])
+    cases = [c for c in (QUICK if a.quick else LARGE if a.large else FULL) if available(c[0])
              and (a.cases is None or c[0] in a.cases.split(",")) and (a.size is None or c[1] == a.size)]
     rows = []
     OUT.mkdir(parents=True, exist_ok=True)
-    path = OUT / (a.out or ("production_quick.json" if a.quick else "production.json"))
+    path = OUT / (a.out or ("production_quick.json" if a.quick else "production_large.json" if a.large
+                            else "production.json"))
     if a.resume and path.is_file():
         rows = [r for r in json.loads(path.read_text())["rows"] if "error" not in r]
     done = {(r["exemplar"], r["size"], r["tileable"], r["method"]) for r in rows}
