@@ -98,3 +98,26 @@ def test_searching_every_view_matches_better_than_one_view(views, monkeypatch):
         assert min(r.diagnostics["exemplar_shares"]) >= 0.10, r.diagnostics["exemplar_shares"]
         _check_provenance(r, views)
     assert err["all"] < 0.9 * err["one"], err
+
+
+def test_coarse_level_on_a_large_atlas(views, monkeypatch):
+    """An atlas of GROUP_COARSE_POSITIONS allowed blocks or more (four 256 px views)
+    searches a coarse level first (issue 24: quilting as fast as graph cut there);
+    here the threshold is lowered so that four 160 px views take that path. Every
+    view keeps a tenth, the provenance stays exact, the bytes deterministic, and the
+    overlaps match within a few per cent of the exact rule (measured 1-6 % worse on
+    seeds 0-2)."""
+    import synth.methods.quilting.core as core
+
+    err, out = {}, {}
+    for positions in (1 << 30, 1, 1):
+        monkeypatch.setattr(core, "GROUP_COARSE_POSITIONS", positions)
+        with detectors(False):
+            r = synth.synthesize_exemplars(views, 256, method="quilting", seed=1)
+        key = "exact" if positions > 1 else "coarse"
+        assert out.setdefault(key, r.image.tobytes()) == r.image.tobytes()
+        err[key] = r.diagnostics["mean_overlap_error"]
+        assert min(r.diagnostics["exemplar_shares"]) >= 0.10, r.diagnostics["exemplar_shares"]
+        _check_provenance(r, views)
+    assert out["coarse"] != out["exact"]
+    assert err["coarse"] <= 1.25 * err["exact"], err

@@ -166,3 +166,22 @@ def test_coarse_level_on_large_exemplars_stays_close_to_the_exact_rule(monkeypat
         err[key] = r.diagnostics["mean_overlap_error"]
     assert out["coarse"] != out["exact"]
     assert err["coarse"] <= 1.25 * err["exact"], err
+
+
+def test_coarse_pick_keeps_to_the_allowed_blocks():
+    """With ``valid`` the coarse search refines allowed blocks only (several exemplars:
+    blocks lying wholly in one view), and still finds an allowed exact continuation."""
+    rng = np.random.default_rng(6)
+    ex = np.clip(np.cumsum(np.cumsum(rng.standard_normal((96, 96, 3)), 0), 1) / 60 + 0.5, 0, 1)
+    ex = np.ascontiguousarray(ex, np.float32)
+    s, win, mask, margin = _l_template(ex, 16, 37, 22)
+    valid = np.zeros(s.n_pos, bool)
+    valid[:, 40:] = True  # the template's own source (37, 22) is not allowed
+    draws = np.random.default_rng(0)
+    for _ in range(20):
+        idx, best, k = s.pick_coarse(win, mask, 0.1, margin, draws, valid=valid)
+        assert valid.ravel()[idx] and best > 0.0 and k >= 1
+    valid = valid.copy()  # a new object: the search caches its masks per ``valid`` array
+    valid[:, 15:30] = True
+    idx, best, k = s.pick_coarse(win, mask, 0.0, margin, draws, valid=valid, candidates=8)
+    assert best == 0.0 and divmod(idx, 81) == (37, 22)

@@ -21,8 +21,9 @@ exemplar's share of the output lags its share of the atlas, and is matched
 within it (:class:`synth.steps.placement.ExemplarGroups`), so every view of a
 set contributes (issue 24: four 256 px views -> 512, graph cut had left one at
 0 %). Quilting searches every view for each block (from the atlas's DFTs,
-computed once: :class:`synth.steps.placement.FixedSpectra`) and draws among
-the candidates within tolerance by their views' deficits.
+computed once: :class:`synth.steps.placement.FixedSpectra`; a large atlas on
+its half-resolution level first) and draws among the candidates within
+tolerance by their views' deficits.
 """
 from __future__ import annotations
 

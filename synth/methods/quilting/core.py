@@ -55,6 +55,16 @@ COARSE_SIDE = 768
 #: coherence 0.0042 -> 0.0062 on four views, issue 24).
 GROUP_SEARCH = "all"
 
+#: Several exemplars (``GROUP_SEARCH`` "all"): an atlas with at least this many
+#: allowed block positions in all searches a coarse level first, as one large
+#: exemplar does from ``COARSE_SIDE``. Four 256 px views have about 200k.
+GROUP_COARSE_POSITIONS = 1 << 17
+
+#: Coarse translations refined per block there (of ``search.COARSE_CANDIDATES``
+#: for one large exemplar): on four 256 px views 32 matched as well as 128
+#: (coherence 0.0040 against 0.0039, seeds 1-3) at a third of the refinement's cost.
+GROUP_COARSE_CANDIDATES = 32
+
 
 def _positions(extent: int, block: int, step: int, tileable: bool, name: str) -> list[int]:
     """Block origins along one axis, and the canvas extent they cover."""
@@ -234,7 +244,8 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 group_pos[y0g:y1g - block + 1, x0g:x1g - block + 1] = i
         if valid_pos is not None:
             group_pos[~valid_pos] = -1
-        valid_pos, coarse = group_pos >= 0, False
+        valid_pos = group_pos >= 0
+        coarse = int(valid_pos.sum()) >= GROUP_COARSE_POSITIONS
         group_flat = group_pos.ravel()
     total_cut = 0.0
     err_sum, err_px, n_cand, n_matched, exact = 0.0, 0, 0, 0, 0
@@ -294,7 +305,9 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 # The same rule as _pick, on exact errors, without a full error map.
                 energy = 2.0 * float((cur * cur)[mask].sum())
                 if coarse and g is None:
-                    idx, best, k = srch.pick_coarse(cur, mask, tolerance, _SSD_REL_EPS * energy, rng)
+                    idx, best, k = srch.pick_coarse(
+                        cur, mask, tolerance, _SSD_REL_EPS * energy, rng, valid=vpos, weights=weights,
+                        candidates=None if group_pos is None else GROUP_COARSE_CANDIDATES)
                 else:
                     idx, best, k = srch.pick(cur, mask, tolerance, _SSD_REL_EPS * energy, rng, vpos, weights)
             else:
@@ -505,7 +518,9 @@ def quilt(
     of the best ranked ones and their neighbours, so a 1024 px exemplar costs
     about what a 512 px one does. With ``exemplar_groups`` every exemplar is
     searched for each block, and the candidate is drawn in proportion to its
-    exemplar's deficit.
+    exemplar's deficit; an atlas with ``GROUP_COARSE_POSITIONS`` allowed
+    blocks or more (four 256 px views) is ranked on its half-resolution level
+    first, the best ``GROUP_COARSE_CANDIDATES`` refined as above.
 
     References
     ----------

@@ -139,12 +139,15 @@ class BlockSearch:
         self._energy_max: dict[int, float] = {}
         self._invalid = None
         self._few = (None, None)  # (valid, its flat indices when they are few)
+        self._coarse_bad = None  # (valid, factor, the coarse translations it leaves none of)
+        self._masked: dict[int, tuple] = {}  # id(coarse energy map) -> (map, valid, map + inf mask)
         self._flat = np.ascontiguousarray(ex_pad).reshape(h * w, C)
 
     def _bound_channels(self, a: np.ndarray) -> np.ndarray:
         return a if self.axes is None else a @ self.axes
 
-    def pick_coarse(self, window, mask, tolerance: float, margin: float, rng, factor: int = 2):
+    def pick_coarse(self, window, mask, tolerance: float, margin: float, rng, factor: int = 2,
+                    valid=None, weights=None, candidates: int | None = None):
         """:meth:`pick` among the blocks near the ``COARSE_CANDIDATES`` best of a coarse level.
 
         The exemplar's bound channels and the template are area-downscaled by
@@ -155,7 +158,11 @@ class BlockSearch:
         An approximation of :meth:`pick` (the true best may be missed); quilting
         uses it for exemplars with ``synth.methods.quilting.core.COARSE_SIDE``
         block positions or more along each axis, where the coarse transform
-        costs a quarter of the full one.
+        costs a quarter of the full one, and for several exemplars' atlases of
+        ``GROUP_COARSE_POSITIONS`` or more. ``valid`` and ``weights`` as in
+        :meth:`pick`: a coarse translation is ranked when one of its
+        full-resolution neighbours is allowed, and only allowed ones are refined.
+        ``candidates``: coarse translations refined (default ``COARSE_CANDIDATES``).
         """
         from texcore.resample import area_resize
 
@@ -179,28 +186,60 @@ class BlockSearch:
         # the map stays the transform's float32, in place (no exemplar-sized
         # float64 copies per block).
         mc = np.ascontiguousarray(mc, np.float32)
-        wmc = np.ascontiguousarray(wc * mc[..., None], np.float32)
+        # The -2 of the cross term goes into the template: a power of two scales every
+        # step of the transform exactly, so the map is the same bit for bit.
+        wmc = np.ascontiguousarray(wc * mc[..., None], np.float32) * np.float32(-2.0)
         cost = coarse._correlate((i, wmc[..., c]) for c, i in enumerate(coarse._channels))
-        cost *= np.float32(-2.0)
-        cost += coarse.energy(mc)
-        top = _smallest(cost, COARSE_CANDIDATES)
+        energy = coarse.energy(mc)
+        if valid is not None:  # +inf where no refined neighbour is allowed, folded into the energy
+            energy = self._masked_energy(energy, valid, f, coarse.n_pos)
+        cost += energy
+        top = _smallest(cost, COARSE_CANDIDATES if candidates is None else int(candidates))
         cy, cx = np.divmod(top, coarse.n_pos[1])
         d = np.arange(-1, 2)
         fy = np.clip(f * cy[:, None, None] + d[None, :, None], 0, self.n_pos[0] - 1)
         fx = np.clip(f * cx[:, None, None] + d[None, None, :], 0, self.n_pos[1] - 1)
         idx = np.unique((fy * self.n_pos[1] + fx).ravel())
+        if valid is not None:
+            idx = idx[np.asarray(valid, bool).ravel()[idx]]
         # Exact among these: the bound channels' SSD first (a float32 gather of
         # one or two channels), the full error where it passes.
         rot = self._bound_channels(window).astype(np.float32)
-        lb = self._gather_ssd(flat_rot, idx, rot, mask, np.float32)
-        my, mx = np.nonzero(mask)
-        lb -= _DFT_REL * (2.0 * float(np.square(rot[my, mx], dtype=np.float64).sum()) + lb.max())  # float32 rounding
-        upper = float(self.exact(idx[[int(np.argmin(lb))]], window, mask)[0])
+        nz = np.nonzero(mask)
+        lb = self._gather_ssd(flat_rot, idx, rot, mask, np.float32, nz)
+        lb -= _DFT_REL * (2.0 * float(np.square(rot[nz], dtype=np.float64).sum()) + lb.max())  # float32 rounding
+        upper = float(self._gather_ssd(self._flat, idx[[int(np.argmin(lb))]], window, mask, np.float64, nz)[0])
         idx = idx[lb <= upper * (1.0 + tolerance) + margin]
-        err = self.exact(idx, window, mask)
+        err = self._gather_ssd(self._flat, idx, window, mask, np.float64, nz)
         best = float(err.min())
         cand = idx[err <= best * (1.0 + tolerance) + margin]
-        return int(cand[rng.integers(len(cand))]), best, len(cand)
+        return int(cand[weighted_draw(cand, rng, weights)]), best, len(cand)
+
+    def _masked_energy(self, energy, valid, f: int, n_c) -> np.ndarray:
+        """``energy`` (a coarse map) with +inf where :meth:`_coarse_invalid`; cached per map."""
+        hit = self._masked.get(id(energy))
+        if hit is None or hit[0] is not energy or hit[1] is not valid:
+            hit = (energy, valid, np.where(self._coarse_invalid(valid, f, n_c), np.float32(np.inf), energy))
+            self._masked[id(energy)] = hit
+            if len(self._masked) > ENERGY_CACHE:
+                del self._masked[next(iter(self._masked))]
+        return hit[2]
+
+    def _coarse_invalid(self, valid, f: int, n_c) -> np.ndarray:
+        """The coarse translations none of whose refined neighbours (``f * c + (-1..1)``
+        per axis, clipped as :meth:`pick_coarse` clips them) is in ``valid``; cached per ``valid``."""
+        hit = self._coarse_bad
+        if hit is not None and hit[0] is valid and hit[1] == f:
+            return hit[2]
+        v = np.asarray(valid, bool)
+        ok = np.zeros(n_c, bool)
+        for dy in (-1, 0, 1):
+            ry = np.clip(f * np.arange(n_c[0]) + dy, 0, self.n_pos[0] - 1)
+            for dx in (-1, 0, 1):
+                rx = np.clip(f * np.arange(n_c[1]) + dx, 0, self.n_pos[1] - 1)
+                ok |= v[np.ix_(ry, rx)]
+        self._coarse_bad = (valid, f, ~ok)
+        return self._coarse_bad[2]
 
     def _correlate(self, terms) -> np.ndarray:
         """``sum (template * image)`` over (image index, template) terms at every block
@@ -227,10 +266,11 @@ class BlockSearch:
         """The masked SSD of the blocks at flat positions ``idx``, directly in float64."""
         return self._gather_ssd(self._flat, idx, window, mask, np.float64)
 
-    def _gather_ssd(self, flat_ex, idx, window, mask, dtype):
-        """SSD over the mask of the blocks at ``idx``, from the flattened image ``flat_ex``."""
+    def _gather_ssd(self, flat_ex, idx, window, mask, dtype, nz=None):
+        """SSD over the mask of the blocks at ``idx``, from the flattened image ``flat_ex``
+        (``nz``: ``np.nonzero(mask)`` when the caller has it)."""
         w = self.ex.shape[1]
-        my, mx = np.nonzero(mask)
+        my, mx = np.nonzero(mask) if nz is None else nz
         ref = window[my, mx].astype(dtype)
         pix = my * w + mx
         ey, ex = np.divmod(np.asarray(idx, np.intp), self.n_pos[1])
