@@ -4,8 +4,10 @@ For each case (four views of one material, an output side) and each method of
 :func:`synth.compose.exemplars.synthesize_exemplars` (graph cut, quilting,
 pixel-fast, defaults, ``seed=1``) and the Rust peer ``texture-synthesis``
 (defaults, all four views passed to ``generate``), it records the wall time,
-its ratio to the peer's, each exemplar's share of the output (the provenance's;
-the peer has none), the failure flags, and patch coherence (mean RMS per
+its ratio to the peer's, the CPU time (the process's, all threads; less
+sensitive than the wall time to other work on a shared machine), each
+exemplar's share of the output (the provenance's; the peer has none), the
+failure flags, and patch coherence (mean RMS per
 pixel-channel, lower is better, :func:`synth.metrics.patch_coherence`): for
 8192 seeded output patches, the distance to the nearest patch of any view.
 
@@ -42,7 +44,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 SHARED = ROOT.parent / "shared"
 OUT = ROOT / "benchmarks" / "results"
-METHODS = ("graphcut", "quilting", "quilting-oneview", "pixel-fast", "texture-synthesis")
+METHODS = ("graphcut", "quilting", "quilting-exact", "quilting-oneview", "pixel-fast", "texture-synthesis")
 
 
 def _quadrants(img: np.ndarray, side: int | None = None) -> list[np.ndarray]:
@@ -108,7 +110,11 @@ def coherence(img: np.ndarray, vs: list[np.ndarray]) -> float:
 
 def run_case(name: str, vs: list[np.ndarray], size: int, methods, seed: int) -> list[dict]:
     import synth
+    import synth.detect as detect
+    import synth.methods.quilting.core as quilting
     from texsynth.io import write_image
+
+    coarse_positions = quilting.GROUP_COARSE_POSITIONS
 
     rows = []
     d = OUT / "exemplars"
@@ -116,27 +122,34 @@ def run_case(name: str, vs: list[np.ndarray], size: int, methods, seed: int) -> 
     for method in methods:
         if method == "texture-synthesis":
             img, dt = run_peer_views(vs, size, seed)
+            cpu = None
             if vs[0].ndim == 2:
                 img = img[..., 0]
             shares, flags = None, []
         else:
             import synth.methods.quilting.core as quilting
 
-            # quilting-oneview: the former rule (the view drawn first, then searched alone).
+            # quilting-oneview: the former rule (the view drawn first, then searched alone);
+            # quilting-exact: every view searched at full resolution (no coarse level for a
+            # large atlas, GROUP_COARSE_POSITIONS: the former default's bytes).
             quilting.GROUP_SEARCH = "one" if method == "quilting-oneview" else "all"
-            run = "quilting" if method == "quilting-oneview" else method
+            quilting.GROUP_COARSE_POSITIONS = 1 << 62 if method == "quilting-exact" else coarse_positions
+            run = "quilting" if method.startswith("quilting") else method
             synth.synthesize_exemplars([v[:64, :64] for v in vs], 64, method=run, seed=0)  # warm-up
+            # The failure detectors cache their reference per exemplar (the atlas): without
+            # this the case's first method paid it for the others. Each pays it, as one run does.
+            detect._REFERENCE_CACHE.clear()
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 r = synth.synthesize_exemplars(vs, size, method=run, seed=seed)
-                dt = time.perf_counter() - t0
+                dt, cpu = time.perf_counter() - t0, time.process_time() - c0
             img = r.image
             shares = [round(float(s), 4) for s in r.diagnostics["exemplar_shares"]]
             flags = sorted(f for f, v in r.flags.items() if v)
         write_image(d / f"{name}_{method}.png", np.clip(img, 0, 1).astype(np.float32))
         rows.append(dict(case=name, views=len(vs), view_side=int(vs[0].shape[0]), size=size,
-                         method=method, seconds=dt, shares=shares, flags=[str(f) for f in flags],
+                         method=method, seconds=dt, cpu_s=cpu, shares=shares, flags=[str(f) for f in flags],
                          coherence=coherence(np.clip(img, 0, 1).astype(np.float32), vs)))
     peer = next((r["seconds"] for r in rows if r["method"] == "texture-synthesis"), None)
     for r in rows:
@@ -145,11 +158,12 @@ def run_case(name: str, vs: list[np.ndarray], size: int, methods, seed: int) -> 
 
 
 def print_table(rows: list[dict]) -> None:
-    print(f"{'case':<11} {'method':<18} {'time s':>7} {'x peer':>7} {'coher':>6}  shares (%)        flags")
+    print(f"{'case':<11} {'method':<18} {'time s':>7} {'CPU s':>6} {'x peer':>7} {'coher':>6}  shares (%)        flags")
     for r in rows:
         sh = "-" if r["shares"] is None else " ".join(f"{100 * s:4.1f}" for s in r["shares"])
         ratio = "-" if r["ratio_to_peer"] is None else f"{r['ratio_to_peer']:.2f}"
-        print(f"{r['case']:<11} {r['method']:<18} {r['seconds']:7.2f} {ratio:>7} {r['coherence']:6.4f}  "
+        cpu = "-" if r.get("cpu_s") is None else f"{r['cpu_s']:.2f}"
+        print(f"{r['case']:<11} {r['method']:<18} {r['seconds']:7.2f} {cpu:>6} {ratio:>7} {r['coherence']:6.4f}  "
               f"{sh:<17} {','.join(r['flags']) or '-'}")
 
 
