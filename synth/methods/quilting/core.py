@@ -60,10 +60,13 @@ GROUP_SEARCH = "all"
 #: exemplar does from ``COARSE_SIDE``. Four 256 px views have about 200k.
 GROUP_COARSE_POSITIONS = 1 << 17
 
-#: Coarse translations refined per block there (of ``search.COARSE_CANDIDATES``
-#: for one large exemplar): on four 256 px views 32 matched as well as 128
-#: (coherence 0.0040 against 0.0039, seeds 1-3) at a third of the refinement's cost.
+#: Coarse translations refined per block there (``search.COARSE_CANDIDATES`` for
+#: one large exemplar), chosen from the best ``GROUP_COARSE_SCREEN`` coarse ones by
+#: their full-resolution bound at their own translation. On four 256 px concrete
+#: views (seeds 1-6) the ``structure`` flag rose on 5 of 6 outputs with the 32 best
+#: coarse refined unscreened (1 of 6 with the exact search), on none screened.
 GROUP_COARSE_CANDIDATES = 32
+GROUP_COARSE_SCREEN = 256
 
 
 def _positions(extent: int, block: int, step: int, tileable: bool, name: str) -> list[int]:
@@ -307,7 +310,8 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 if coarse and g is None:
                     idx, best, k = srch.pick_coarse(
                         cur, mask, tolerance, _SSD_REL_EPS * energy, rng, valid=vpos, weights=weights,
-                        candidates=None if group_pos is None else GROUP_COARSE_CANDIDATES)
+                        candidates=None if group_pos is None else GROUP_COARSE_CANDIDATES,
+                        screen=None if group_pos is None else GROUP_COARSE_SCREEN)
                 else:
                     idx, best, k = srch.pick(cur, mask, tolerance, _SSD_REL_EPS * energy, rng, vpos, weights)
             else:
@@ -520,7 +524,8 @@ def quilt(
     searched for each block, and the candidate is drawn in proportion to its
     exemplar's deficit; an atlas with ``GROUP_COARSE_POSITIONS`` allowed
     blocks or more (four 256 px views) is ranked on its half-resolution level
-    first, the best ``GROUP_COARSE_CANDIDATES`` refined as above.
+    first, and the best ``GROUP_COARSE_CANDIDATES`` of its best
+    ``GROUP_COARSE_SCREEN`` are refined as above.
 
     References
     ----------

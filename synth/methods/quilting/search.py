@@ -147,7 +147,7 @@ class BlockSearch:
         return a if self.axes is None else a @ self.axes
 
     def pick_coarse(self, window, mask, tolerance: float, margin: float, rng, factor: int = 2,
-                    valid=None, weights=None, candidates: int | None = None):
+                    valid=None, weights=None, candidates: int | None = None, screen: int | None = None):
         """:meth:`pick` among the blocks near the ``COARSE_CANDIDATES`` best of a coarse level.
 
         The exemplar's bound channels and the template are area-downscaled by
@@ -162,7 +162,10 @@ class BlockSearch:
         ``GROUP_COARSE_POSITIONS`` or more. ``valid`` and ``weights`` as in
         :meth:`pick`: a coarse translation is ranked when one of its
         full-resolution neighbours is allowed, and only allowed ones are refined.
-        ``candidates``: coarse translations refined (default ``COARSE_CANDIDATES``).
+        ``candidates``: coarse translations refined (default ``COARSE_CANDIDATES``);
+        ``screen``: when larger, that many coarse translations are ranked again by
+        the bound channels' SSD at their own (even) full-resolution translation
+        and the best ``candidates`` of them refined.
         """
         from texcore.resample import area_resize
 
@@ -194,7 +197,18 @@ class BlockSearch:
         if valid is not None:  # +inf where no refined neighbour is allowed, folded into the energy
             energy = self._masked_energy(energy, valid, f, coarse.n_pos)
         cost += energy
-        top = _smallest(cost, COARSE_CANDIDATES if candidates is None else int(candidates))
+        k = COARSE_CANDIDATES if candidates is None else int(candidates)
+        if screen and screen > k:
+            # Screened: the best ``screen`` coarse translations ranked again by the bound
+            # channels' SSD at full resolution on their own (even) translation, the best
+            # ``k`` of those refined.
+            top = _smallest(cost, int(screen))
+            cy, cx = np.divmod(top, coarse.n_pos[1])
+            at = (np.minimum(f * cy, self.n_pos[0] - 1) * self.n_pos[1] + np.minimum(f * cx, self.n_pos[1] - 1))
+            win_b = self._bound_channels(window).astype(np.float32)
+            top = top[_smallest(self._gather_ssd(flat_rot, at, win_b, mask, np.float32), k)]
+        else:
+            top = _smallest(cost, k)
         cy, cx = np.divmod(top, coarse.n_pos[1])
         d = np.arange(-1, 2)
         fy = np.clip(f * cy[:, None, None] + d[None, :, None], 0, self.n_pos[0] - 1)
