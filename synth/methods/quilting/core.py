@@ -64,7 +64,8 @@ GROUP_COARSE_POSITIONS = 1 << 17
 #: one large exemplar), chosen from the best ``GROUP_COARSE_SCREEN`` coarse ones by
 #: their full-resolution bound at their own translation. On four 256 px concrete
 #: views (seeds 1-6) the ``structure`` flag rose on 5 of 6 outputs with the 32 best
-#: coarse refined unscreened (1 of 6 with the exact search), on none screened.
+#: coarse refined unscreened (1 of 6 with the exact search), on none screened; the
+#: price is coherence (seeds 1-3: 0.0036 exact, 0.0040 unscreened, 0.0044 screened).
 GROUP_COARSE_CANDIDATES = 32
 GROUP_COARSE_SCREEN = 256
 
