@@ -44,7 +44,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 SHARED = ROOT.parent / "shared"
 OUT = ROOT / "benchmarks" / "results"
-METHODS = ("graphcut", "quilting", "quilting-exact", "quilting-oneview", "pixel-fast", "texture-synthesis")
+METHODS = ("graphcut", "quilting", "quilting-coarse", "quilting-oneview", "pixel-fast", "texture-synthesis")
 
 
 def _quadrants(img: np.ndarray, side: int | None = None) -> list[np.ndarray]:
@@ -130,10 +130,10 @@ def run_case(name: str, vs: list[np.ndarray], size: int, methods, seed: int) -> 
             import synth.methods.quilting.core as quilting
 
             # quilting-oneview: the former rule (the view drawn first, then searched alone);
-            # quilting-exact: every view searched at full resolution (no coarse level for a
-            # large atlas, GROUP_COARSE_POSITIONS: the former default's bytes).
+            # quilting-coarse: the atlas ranked on its half-resolution level first whatever
+            # its size (the default does so from GROUP_COARSE_POSITIONS only).
             quilting.GROUP_SEARCH = "one" if method == "quilting-oneview" else "all"
-            quilting.GROUP_COARSE_POSITIONS = 1 << 62 if method == "quilting-exact" else coarse_positions
+            quilting.GROUP_COARSE_POSITIONS = 1 if method == "quilting-coarse" else coarse_positions
             run = "quilting" if method.startswith("quilting") else method
             synth.synthesize_exemplars([v[:64, :64] for v in vs], 64, method=run, seed=0)  # warm-up
             # The failure detectors cache their reference per exemplar (the atlas): without

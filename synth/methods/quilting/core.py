@@ -55,10 +55,11 @@ COARSE_SIDE = 768
 #: coherence 0.0042 -> 0.0062 on four views, issue 24).
 GROUP_SEARCH = "all"
 
-#: Several exemplars (``GROUP_SEARCH`` "all"): an atlas with at least this many
-#: allowed block positions in all searches a coarse level first, as one large
-#: exemplar does from ``COARSE_SIDE``. Four 256 px views have about 200k.
-GROUP_COARSE_POSITIONS = 1 << 17
+#: Several exemplars (``GROUP_SEARCH`` "all"): an atlas with at least as many
+#: allowed block positions as one ``COARSE_SIDE`` exemplar searches a coarse level
+#: first. Four 256 px views (about 200k) stay exact: there the coarse level saved
+#: 24 % of the time and cost coherence (below), a bad trade at 1.7 s.
+GROUP_COARSE_POSITIONS = COARSE_SIDE * COARSE_SIDE
 
 #: Coarse translations refined per block there (``search.COARSE_CANDIDATES`` for
 #: one large exemplar), chosen from the best ``GROUP_COARSE_SCREEN`` coarse ones by
