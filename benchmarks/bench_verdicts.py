@@ -404,6 +404,18 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
              "below count these misses on the calibration half too) and the record of what did not work.",
              "Detector cost is unchanged (no new score; the spread candidate would read the exemplar numbers",
              "the structure score has cached).",
+             "",
+             "## The fourth round: clean regular outputs with today's defaults raise `structure`",
+             "",
+             "The cached stone_blocks outputs were made before quilting and pixel-fast kept a regular",
+             "exemplar's period, and are broken. With today's defaults all three methods keep every course",
+             "and joint of stone_blocks at 1024 tileable (looked at 1:1 across the wrap corner and shrunk), and",
+             "all three raise `structure` (cases 92-94): their coarse tail at the 2 px scale is 1.39-1.43, over",
+             "`STRUCTURE_TAIL` and as high as the broken outputs' 1.43-1.48, while at the 4 px scale they stay",
+             "at 0.98-0.99 (its broken outputs 1.16-1.50). A false alarm on the outputs the period was built for. A second",
+             "condition, the 4 px tail over 1.0 as well, would separate them on the calibration half, but by 3 %",
+             "(the lowest calibration failure the tail catches has 1.02 there: concrete_soft pixel-fast); it",
+             "was not adopted in this round and is a candidate for the next.",
              ""]
     for half, h in report["halves"].items():
         t = h["confusion"]

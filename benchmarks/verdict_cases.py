@@ -114,7 +114,10 @@ def cases() -> list[dict]:
     third = [c("concrete_cracks", m, 1024, True) for m in ("graphcut", "quilting", "pixel-fast")]
     third += [c("ground1", "quilting", 1024), c("ground1", "pixel-fast", 1024), c("rock", "quilting", 1024)]
     third += [c("ground1", "graphcut", 1024)] + [c("ground1", m, 1024, True) for m in ("graphcut", "pixel-fast")]
-    return proc + synth + derived + peer + big + third
+    # The fourth round: a regular material with today's defaults (the period kept: clean courses), which
+    # the cached stone_blocks outputs (made before quilting and pixel-fast kept it) do not show.
+    fourth = [c("stone_blocks", m, 1024, True) for m in ("graphcut", "quilting", "pixel-fast")]
+    return proc + synth + derived + peer + big + third + fourth
 
 
 def _blocks(ex, side, block, rng):
