@@ -115,3 +115,12 @@ def test_a_clean_photo_synthesis_at_1024_raises_no_flag(photo, method):
     ex = _photo(photo)
     r = synth.synthesize(ex, (1024, 1024), method=method, seed=1)
     assert not any(r.flags.values()), {k: v for k, v in r.flags.items() if v}
+
+
+@pytest.mark.parametrize(("tail_s4", "flagged"), [(0.99, False), (1.02, True)])
+def test_the_coarse_tail_counts_only_when_the_coarsest_scale_fits_worse(tail_s4, flagged):
+    """A clean period-kept wall (stone_blocks 1024t) reaches the tail at 2 px only (1.39-1.43,
+    4 px 0.98-0.99); the calibration failures the tail catches are over 1 at the coarsest."""
+    scores = {"exemplar_std": 0.2, "structure_content": 1.0, "structure_tail": 1.43,
+              "structure_tail_s2": 1.43, "structure_tail_s4": tail_s4}
+    assert D.flags_from_scores(scores)["structure"] is flagged

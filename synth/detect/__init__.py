@@ -48,6 +48,13 @@ THRESHOLDS = {
 #: exemplars): clean outputs reach 1.30 (graph cut on a brick-wall material), broken ones start at
 #: 1.41 (blocks of that wall, stone blocks cut into slivers); 1.25 before, from 128 px cases.
 STRUCTURE_TAIL = 1.35
+#: The tail counts only where the tail at the coarsest scale (whole elements) is above this too
+#: (1: the worst output patches fit worse than the exemplar's own halves typically do). Clean
+#: outputs of a regular wall with its period kept (stone_blocks 1024t, calibration half) reach the
+#: tail at 2 px only (1.39-1.43; 4 px 0.98-0.99); the calibration failures the tail catches have 1.02
+#: or more at the coarsest scale, and a diamond lattice broken along a few seams (failure suite)
+#: shows at 4 px only (2.2; 2 px 0.2-0.3).
+STRUCTURE_TAIL_COARSEST = 1.0
 #: Hole filling: mean coarse coherence ratio above which the fill's structure is
 #: broken. A fill is judged against unseen known content (the true hidden pixels
 #: score 0.5-1.05 on brick, grass and gravel), not against the copies a synthesis
@@ -525,7 +532,7 @@ def flags_from_scores(scores: dict) -> dict:
         "structure": bool(has_structure and (
             (scores.get("exemplar_nonstationarity", 0.0) > NONSTATIONARY and not scores.get("output_fits", 0))
             or scores.get("structure_ratio", 0.0) > structure_limit
-            or scores.get("structure_tail", 0.0) > STRUCTURE_TAIL
+            or _tail_broken(scores)
             or scores.get("coarse_contrast", 1.0) < COARSE_CONTRAST
             or _pieces_too_small(scores)
             or scores.get("staircase_ratio", -1.0) > STAIRCASES)),
@@ -629,6 +636,13 @@ def _remedy(flag: str, method: str | None) -> str:
     return options.get(method, options[None])
 
 
+def _tail_broken(s: dict) -> bool:
+    """The coarse tail's rule: over STRUCTURE_TAIL at some scale, over STRUCTURE_TAIL_COARSEST at the coarsest."""
+    tails = {int(k[len("structure_tail_s"):]): v for k, v in s.items() if k.startswith("structure_tail_s")}
+    coarsest = tails[max(tails)] if tails else np.inf
+    return s.get("structure_tail", 0.0) > STRUCTURE_TAIL and coarsest > STRUCTURE_TAIL_COARSEST
+
+
 def _structure_kind(s: dict) -> str:
     """Which of the structure scores raised the flag: the key of its symptom in SYMPTOMS."""
     ns = s.get("exemplar_nonstationarity")
@@ -638,7 +652,7 @@ def _structure_kind(s: dict) -> str:
     if c is not None and c < COARSE_CONTRAST:
         return "structure_lost"
     limit = FILL_STRUCTURE if s.get("structure_fill") else THRESHOLDS["structure"]
-    if s.get("structure_ratio", 0.0) > limit or s.get("structure_tail", 0.0) > STRUCTURE_TAIL:
+    if s.get("structure_ratio", 0.0) > limit or _tail_broken(s):
         return "structure"
     if _pieces_too_small(s):
         return "structure_pieces"
@@ -738,7 +752,7 @@ def explain_flags(flags: dict, scores: dict | None = None) -> str:
         elif r is not None and r > limit:
             add("structure", "structure broken", f"{element}, the output matches the exemplar {r:.1f}x worse "
                 f"{halves}: shapes cut off or misaligned")
-        elif tail is not None and tail > STRUCTURE_TAIL:
+        elif tail is not None and _tail_broken(s):
             add("structure", "structure broken", f"{element}, the worst 3% of the output matches the "
                 f"exemplar {tail:.1f}x worse than one half of the exemplar typically matches the other: "
                 "shapes cut off or misaligned at some seams")
