@@ -201,10 +201,10 @@ class MethodSpec:
         return {p.name: p.validate(values.get(p.name, p.default)) for p in self.params}
 
 
-#: The blend of the methods whose core does not blend itself (the skeleton does,
-#: :func:`synth._method.run_method`).
 _PERIOD = Param("period", "bool", True, "keep a regular exemplar's period (brick courses, tiles): "
                 "copies only at translations of its autocorrelation lattice, when it has one")
+#: The blend of the methods whose core does not blend itself (the skeleton does,
+#: :func:`synth._method.run_method`).
 _FILL_BLEND = Param("blend", "choice", "auto", "hide the step where copies meet by "
                     "gradient-domain blending (blended pixels get source -1); auto: hole fills only, "
                     "whose known pixels cannot move to meet the fill; poisson: every output",

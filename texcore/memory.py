@@ -74,7 +74,9 @@ def limit_arenas(n: int = 1) -> bool:
 
     Examples
     --------
-    >>> limit_arenas(8) in (True, False)
+    At the start of an application, before any thread allocates:
+
+    >>> limit_arenas(1)  # doctest: +SKIP
     True
     """
     try:

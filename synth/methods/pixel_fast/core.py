@@ -112,6 +112,15 @@ def _similarity_sets(feat: np.ndarray, shape, k: int, exclude: int) -> np.ndarra
     return sets
 
 
+def _linear_sources(pad: np.ndarray, lev: _Level) -> np.ndarray:
+    """The padded map's sources as flat exemplar indices, raveled: int32 where they
+    fit (the same values at half the size of int64)."""
+    lin = pad[..., 0].astype(np.int32 if lev.h * lev.w < 2**31 else np.int64)
+    lin *= lev.w
+    lin += pad[..., 1]
+    return lin.ravel()
+
+
 def _padded_coords(S: np.ndarray, R: int, shape, tileable: bool) -> np.ndarray:
     """Coordinate map padded by ``R`` pixels on each side.
 
@@ -496,13 +505,9 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
                 continue
             occ = _occurrence_penalty(S, lev, occurrence)
             base = (yy + R).astype(np.int64) * pw + (xx + R)
-            # int32 where the exemplar's linear indices fit: the same values at half
-            # the size. The coherent candidates decode rows and columns from it
-            # (two output-sized planes fewer).
-            lin_flat = pad[..., 0].astype(np.int32 if lev.h * lev.w < 2**31 else np.int64)
-            lin_flat *= lev.w
-            lin_flat += pad[..., 1]
-            lin_flat = lin_flat.ravel()
+            # The coherent candidates decode rows and columns from it (two
+            # output-sized planes fewer).
+            lin_flat = _linear_sources(pad, lev)
             del pad, broken
             alias_pad = None
             if alias is not None:
@@ -541,11 +546,7 @@ def _match_error(S, lev: _Level, tileable: bool, bar=None) -> float:
     if len(yy) == 0:
         _tick(bar, shown, 1, 1)
         return 0.0
-    # As in _correct: int32 where the exemplar's linear indices fit (the same values).
-    lin_flat = pad[..., 0].astype(np.int32 if lev.h * lev.w < 2**31 else np.int64)
-    lin_flat *= lev.w
-    lin_flat += pad[..., 1]
-    lin_flat = lin_flat.ravel()
+    lin_flat = _linear_sources(pad, lev)
     base = (yy + R).astype(np.int64) * pw + (xx + R)
     sy, sx = S[yy, xx, 0], S[yy, xx, 1]
     exemplar_nb = window_view(lev.ex, lev.window)  # padded once, gathered per chunk

@@ -525,8 +525,9 @@ def quilt(
     about what a 512 px one does. With ``exemplar_groups`` every exemplar is
     searched for each block, and the candidate is drawn in proportion to its
     exemplar's deficit; an atlas with ``GROUP_COARSE_POSITIONS`` allowed
-    blocks or more (four 256 px views) is ranked on its half-resolution level
-    first, and the best ``GROUP_COARSE_CANDIDATES`` of its best
+    blocks or more (as many as one ``COARSE_SIDE`` exemplar has; four 256 px
+    views have a third of that) is ranked on its half-resolution level first,
+    and the best ``GROUP_COARSE_CANDIDATES`` of its best
     ``GROUP_COARSE_SCREEN`` are refined as above.
 
     References
