@@ -124,3 +124,21 @@ def test_the_coarse_tail_counts_only_when_the_coarsest_scale_fits_worse(tail_s4,
     scores = {"exemplar_std": 0.2, "structure_content": 1.0, "structure_tail": 1.43,
               "structure_tail_s2": 1.43, "structure_tail_s4": tail_s4}
     assert D.flags_from_scores(scores)["structure"] is flagged
+
+
+@pytest.mark.parametrize(("width", "flagged"), [(4.36, False), (5.57, True), (-1.0, True)])
+def test_the_coarse_tail_is_not_judged_for_an_exemplar_of_fine_elements(width, flagged):
+    """A clean pixel-fast output of a fine crack network (ground1 1024t, correlation width 4.36 px) reaches
+    the tail at both scales; the calibration failures the tail catches have elements 5.57 px or wider.
+    A width of -1 (none measured) leaves the tail judged."""
+    scores = {"exemplar_std": 0.2, "structure_content": 1.0, "structure_tail": 1.39,
+              "structure_tail_s2": 1.39, "structure_tail_s4": 1.23, "correlation_width": width}
+    assert D.flags_from_scores(scores)["structure"] is flagged
+
+
+def test_the_coarse_tail_is_judged_for_a_periodic_exemplar_of_fine_elements():
+    """A small lattice (an 8 px grid, correlation width 3.6 px) broken along a few seams shows in the tail only."""
+    scores = {"exemplar_std": 0.2, "structure_content": 1.0, "structure_tail": 1.73, "structure_tail_s2": 1.2,
+              "structure_tail_s4": 1.73, "correlation_width": 3.61, "self_similarity": 0.055}
+    assert D.flags_from_scores(scores)["structure"]
+    assert not D.flags_from_scores(dict(scores, self_similarity=0.45))["structure"]

@@ -55,6 +55,16 @@ STRUCTURE_TAIL = 1.35
 #: or more at the coarsest scale, and a diamond lattice broken along a few seams (failure suite)
 #: shows at 4 px only (2.2; 2 px 0.2-0.3).
 STRUCTURE_TAIL_COARSEST = 1.0
+#: The tail is judged only for an exemplar whose elements are at least this wide (its correlation width
+#: at the matched size, synth.detect.pieces.correlation_width, px). Narrower ones (a fine crack network,
+#: grass blades, gravel grain) put several elements in each coarse patch (10 px at the 2 px scale), so any
+#: new arrangement of them, which every synthesis makes, leaves coarse patches the exemplar lacks: their
+#: tail measures a new arrangement, not broken elements. Set on the calibration half of
+#: benchmarks/bench_verdicts.py, in the middle of its gap: the clean pixel-fast ground1 1024t (4.36) raised
+#: the tail, the failures it catches start at 5.57 (brick_red). Not for a periodic exemplar (self_similarity
+#: under PERIODIC): a small lattice broken along a few seams (the failure suite's 8 px metal grid and
+#: diamond plate, 3.0-3.6 px) shows in the tail only.
+STRUCTURE_TAIL_MIN_WIDTH = 4.95
 #: Hole filling: mean coarse coherence ratio above which the fill's structure is
 #: broken. A fill is judged against unseen known content (the true hidden pixels
 #: score 0.5-1.05 on brick, grass and gravel), not against the copies a synthesis
@@ -637,10 +647,16 @@ def _remedy(flag: str, method: str | None) -> str:
 
 
 def _tail_broken(s: dict) -> bool:
-    """The coarse tail's rule: over STRUCTURE_TAIL at some scale, over STRUCTURE_TAIL_COARSEST at the coarsest."""
+    """The coarse tail's rule: over STRUCTURE_TAIL at some scale, STRUCTURE_TAIL_COARSEST at the coarsest.
+
+    Not for a non-periodic exemplar whose elements are narrower than STRUCTURE_TAIL_MIN_WIDTH (see there).
+    """
     tails = {int(k[len("structure_tail_s"):]): v for k, v in s.items() if k.startswith("structure_tail_s")}
     coarsest = tails[max(tails)] if tails else np.inf
-    return s.get("structure_tail", 0.0) > STRUCTURE_TAIL and coarsest > STRUCTURE_TAIL_COARSEST
+    # A periodic exemplar's arrangement is its lattice: there a new arrangement is a phase break.
+    fine = (0.0 <= s.get("correlation_width", np.inf) < STRUCTURE_TAIL_MIN_WIDTH
+            and s.get("self_similarity", 1.0) >= PERIODIC)
+    return s.get("structure_tail", 0.0) > STRUCTURE_TAIL and coarsest > STRUCTURE_TAIL_COARSEST and not fine
 
 
 def _structure_kind(s: dict) -> str:
