@@ -70,14 +70,16 @@ def flags_first_round(scores: dict) -> dict:
 
 def flags_before(scores: dict) -> dict:
     """The flags with the thresholds of :data:`BEFORE` (and without the second round's rules)."""
-    saved = (D.STRUCTURE_TAIL, D.COARSE_CONTRAST, D.PIECES_SEEN, dict(D.THRESHOLDS))
+    saved = (D.STRUCTURE_TAIL, D.COARSE_CONTRAST, D.PIECES_SEEN, dict(D.THRESHOLDS), D.STRUCTURE_TAIL_MIN_WIDTH)
     try:
         D.STRUCTURE_TAIL, D.COARSE_CONTRAST, D.PIECES_SEEN = (BEFORE["STRUCTURE_TAIL"], BEFORE["COARSE_CONTRAST"],
                                                              BEFORE["PIECES_SEEN"])
         D.THRESHOLDS["verbatim"] = BEFORE["verbatim"]
+        D.STRUCTURE_TAIL_MIN_WIDTH = 0.0  # the fifth round's fine-element rule off: every tail judged
         return flags_first_round(scores)
     finally:
         D.STRUCTURE_TAIL, D.COARSE_CONTRAST, D.PIECES_SEEN = saved[:3]
+        D.STRUCTURE_TAIL_MIN_WIDTH = saved[4]
         D.THRESHOLDS.clear()
         D.THRESHOLDS.update(saved[3])
 
@@ -419,6 +421,72 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
              "only (2.2) and stay flagged, so its tables are unchanged. Calibration: 22 -> 25 of 29 clean",
              "outputs quiet, failures unchanged (24 of 38);",
              "held-out: unchanged (11 of 12, 13 of 15; cracked pixel-fast's false alarm has 1.04 at 4 px).",
+             "",
+             "## The fifth round: no tail for exemplars of fine elements; provenance scores tried, none adopted",
+             "",
+             "How this round worked. Designed on the calibration half; the held-out half reports. One",
+             "caveat: the list of correlation widths that suggested the rule was printed for every case, held-out",
+             "ones included (cracked 2.65, grass 3.0, brick 5.00), so the held-out half was not blind when the",
+             "threshold was placed. It was placed in the middle of the calibration gap and not moved after:",
+             "held-out brick, at 5.00, is 1 % over it, a fragile catch.",
+             "",
+             "What separates the cracked false alarm from the calibration failures with the same tail: the size",
+             "of the exemplar's elements. The calibration half's own copy of it, clean pixel-fast ground1 1024t",
+             "(tails 1.39 at 2 px and 1.23 at 4 px, inside the failures' ranges at both scales), has a correlation",
+             "width of 4.36 px at the matched size (`synth.detect.pieces.correlation_width`), cracked 2.65; every",
+             "calibration failure the tail catches has 5.57 px or more. A coarse patch spans 10 px at the 2 px",
+             "scale and 20 px at 4 px, so a patch of a fine crack network holds several cells, and any new",
+             "arrangement of them, which every synthesis makes, leaves coarse patches the exemplar lacks: the",
+             "tail then measures a new arrangement, not broken elements. The tail is now judged only for exemplars",
+             f"whose correlation width is at least `STRUCTURE_TAIL_MIN_WIDTH` ({D.STRUCTURE_TAIL_MIN_WIDTH} px, the middle of",
+             "4.36 and 5.57), or that are periodic (`self_similarity` under `PERIODIC`: there a new arrangement",
+             "is a phase break). The first version had no periodic exemption and lost the failure suite's 8 px",
+             "metal grid and diamond plate lattices (3.0-3.6 px), broken along a few seams and seen by the tail",
+             "only (second set 16 -> 13 of 20); with it the suite's flags are the same on all 50 cases",
+             "(`stability.py --quick --no-spread`: 17/20, 16/20, 9/10 before and after). The mean, contrast,",
+             "piece and staircase rules still judge fine-grained exemplars. Cost: none (both numbers are there).",
+             "Calibration: 25 -> 26 of 29 clean outputs quiet, failures unchanged (24 of 38). Held-out: 11 -> 12 of",
+             "12 clean quiet (cracked pixel-fast), failures unchanged (13 of 15); the foreign grass case loses",
+             "its extra `structure` (it keeps `garbage`, its label).",
+             "",
+             "The question whether the exemplar's held-out distances are computed at the output's scale: they",
+             "are; exemplar and output windows are downscaled by the same matched factor (1 for ground1, 2 for",
+             "cracked). The halves search half the exemplar and the output all of it, which makes the reference",
+             "larger, not smaller: not the cause. Other scores where ground1's false alarm lies outside the",
+             "calibration failures' range leave cracked inside it (`garbage_ratio` 0.32 against 0.77 and more,",
+             "cracked 0.65; the 2 px coarse mean 0.41 against 0.54 and more, cracked 0.58).",
+             "",
+             "Tried from the provenance (`benchmarks/verdict_provenance.py` prints them per case; the Rust peer",
+             "has no provenance, so its outputs could only ever keep the output-only rules):",
+             "",
+             "* motif lattices, per exemplar region: for exemplar pixels on a 6 px grid, the share of their uses",
+             "  with a partner at their most common output displacement (12 px bins), median over the pixels.",
+             "  Calibration lattices (ground1 graph cut 1024 and 1024t, quilting) 0.070-0.088; calibration clean",
+             "  outputs 0.070-0.250 (ground1 pixel-fast 0.070-0.086); only whole-exemplar repeats stand out",
+             "  (0.75-0.88, flagged already). Held-out (reported): the pink-marble lattice 0.084, its clean",
+             "  pixel-fast output 0.086. Also measured in scratch scripts and left: the share of pixels whose",
+             "  source recurs within 6 px at one output vector (best of the 40 most common displacements;",
+             "  ground1 lattices 0.067-0.072, clean period-kept stone_blocks 1024t 0.084-0.098, clean gravel",
+             "  graph cut 0.32); the concentration of copy-pair displacements (each pair of copies with a shared",
+             "  source counted once: ground1 lattices 1.84-1.97 times uniform, its clean pixel-fast 2.02); and,",
+             "  from the image, the largest low-frequency peak of the blurred output's spectrum (24-256 px",
+             "  wavelengths, over the radial mean: ground1 lattices 9.8-16.6, clean crinklepaper up to 18.5,",
+             "  period-kept walls 36). The sources of the lattice outputs are as scattered as the clean ones':",
+             "  the lattice is made of different exemplar regions of similar content, not of one region placed",
+             "  on a grid. 0.7-0.9 s per 1024 output, too, which the detectors' budget does not have.",
+             "* broken thin elements along provenance seams: the exemplar's thin lines (top-hat and black-hat",
+             "  response 3 standard deviations over its mean, elongated components); at each seam edge, a line",
+             "  that the copy on one side continues in the exemplar with none within 2 px on the other side ends",
+             "  there; those ends per output area over the exemplar's own line ends per area. Calibration broken",
+             "  cracks (concrete_cracks 1024t) 0.36-1.68, clean outputs up to 3.22 (period-kept stone_blocks",
+             "  graph cut 1024t) and 1.40 (flesh quilting). Held-out (reported): pink-marble graph cut 0.92, its",
+             "  clean pixel-fast 0.67. A first version (ridges over the exemplar's 90th or 95th ridge percentile,",
+             "  the share of ridges arriving at a seam that end there, over the chance rate) gave 0.7-1.1 for",
+             "  every case. Quilting's broken cracks are cut along the crack, not across it (the seams cross",
+             "  lines 6 % of the time there), which a crossing count cannot see.",
+             "",
+             "Still missed on the held-out half: the pink-marble quilting motif lattice (`repetition`) and the",
+             "pink-marble graph cut's broken veins (`structure`): 13 of 15 failures, under the 90 % goal.",
              ""]
     for half, h in report["halves"].items():
         t = h["confusion"]
