@@ -261,7 +261,8 @@ QUILTING = MethodSpec(
     function="synth.methods.quilting.core:quilt", seconds_per_pixel=1.5e-5,
     params=(
         Param("block", "int", None, "block side in pixels", low=2, metavar="N",
-              default_text="min(32, exemplar side)"),
+              default_text="min(32, exemplar side); smaller on a small regular exemplar, so that "
+              "every block can keep its period"),
         Param("overlap", "int", None, "overlap of neighbouring blocks in pixels, < block", low=1,
               metavar="N", default_text="block/6 but at least 1"),
         Param("tolerance", "float", 0.1, "blocks within (1+T) of the best overlap error are "

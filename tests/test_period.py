@@ -164,3 +164,31 @@ def test_irregular_exemplar_same_bytes_quilting_pixel_fast(method):
     b = method(ex, 96, seed=3, period=False)
     assert a.diagnostics["lattice"] is None
     assert np.array_equal(a.image, b.image) and np.array_equal(a.source, b.source)
+
+
+@pytest.mark.parametrize("b1,b2,tol", [((12, 12), (12, -12), 0), ((8, 0), (0, 6), 0), ((5, 2), (-1, 4), 1)])
+def test_phase_table_covers_is_every_box(b1, b2, tol):
+    table = PhaseTable.of(Lattice(b1, b2, 1.0, tol))
+    ny, nx = table.table.shape
+    big = np.tile(table.table, (2, 2))
+    for hy in range(1, ny + 2):
+        for hx in range(1, nx + 2):
+            boxes = np.lib.stride_tricks.sliding_window_view(big, (min(hy, ny), min(hx, nx)))[:ny, :nx]
+            every = bool(boxes.any(axis=(2, 3)).all())
+            assert table.covers(hy, hx) == every, (hy, hx)
+
+
+@pytest.mark.parametrize("tileable", [False, True])
+def test_quilting_default_block_keeps_a_small_exemplars_period(tileable):
+    # 32 px of 16 px periods: the 32 px default block has one position, out of phase
+    # with the first block almost everywhere; the default shrinks to a block whose
+    # positions hold an in-phase one for every block.
+    ex = brick(32)
+    lat = find_lattice(ex)
+    assert lat is not None
+    kept = quilt(ex, 96, seed=1, tileable=tileable)
+    old = quilt(ex, 96, seed=1, tileable=tileable, block=32)  # a block given is kept
+    assert kept.params["block"] < 32 == old.params["block"]
+    j_kept, j_old = (phase_jogs(r.source, lat, tileable=tileable) for r in (kept, old))
+    assert j_kept["cut_edges"] > 0 and j_kept["jog_share"] == 0.0
+    assert j_old["jog_share"] > 0.5

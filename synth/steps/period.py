@@ -150,6 +150,32 @@ class PhaseTable:
         ny, nx = self.table.shape
         return self.table[np.mod(dy, ny), np.mod(dx, nx)]
 
+    def covers(self, hy: int, hx: int) -> bool:
+        """Whether every ``hy`` x ``hx`` box of offsets holds one that keeps the phase.
+
+        A block search over an ``hy`` x ``hx`` grid of exemplar positions finds
+        an in-phase block for every output position only then; otherwise some
+        blocks have none and fall back to any offset (the lattice breaks there).
+
+        Examples
+        --------
+        >>> t = PhaseTable.of(Lattice((12, 12), (12, -12), 1.0, 0))   # a diamond lattice
+        >>> t.covers(17, 17), t.covers(24, 24), t.covers(24, 12)
+        (False, True, True)
+        """
+        ny, nx = self.table.shape
+        if hy >= ny and hx >= nx:
+            return True  # every residue is in the box
+        if hy < 1 or hx < 1:
+            return False
+        # Circular box sums by cumulative sums along each axis (separable).
+        t = self.table.astype(np.int32)
+        hy, hx = min(hy, ny), min(hx, nx)
+        c = np.concatenate([np.zeros((1, nx), np.int32), np.cumsum(np.vstack([t, t[:hy - 1]]), 0)])
+        rows = c[hy:hy + ny] - c[:ny]
+        c = np.concatenate([np.zeros((ny, 1), np.int32), np.cumsum(np.hstack([rows, rows[:, :hx - 1]]), 1)], 1)
+        return bool(((c[:, hx:hx + nx] - c[:, :nx]) > 0).all())
+
     def anchor(self, dy: np.ndarray, dx: np.ndarray) -> tuple[int, int]:
         """The phase most of the offsets ``(dy, dx)`` keep: an offset ``a`` such that
         ``allows(dy - a[0], dx - a[1])`` holds for the most of them (the lowest

@@ -133,6 +133,41 @@ def block_sizes(job: Job, block, overlap, default_block: int) -> tuple[int, int]
     return block, overlap
 
 
+def period_block(lattice, block: int, overlap: int, shape: tuple[int, int], free_overlap: bool) -> tuple[int, int]:
+    """The default block and overlap, the block shrunk so that every block can keep the period.
+
+    Blocks are searched over the ``(h - block + 1) x (w - block + 1)`` exemplar
+    positions. On a small regular exemplar (a 48 px diamond plate: lattice
+    (12, 12), (12, -12), 17 x 17 positions for 32 px blocks) some output
+    positions then have no position in phase with the first block, and those
+    blocks fell back to any offset: the lattice broke along their cuts. The
+    largest smaller block whose positions hold an in-phase one for every output
+    position (:meth:`~synth.steps.period.PhaseTable.covers`) is used instead;
+    the overlap follows it when it is the default. Nothing changes when the
+    positions already cover the lattice, without a lattice, or when no block
+    larger than the overlap (and 1) covers it.
+
+    Examples
+    --------
+    >>> from synth.steps.period import Lattice
+    >>> period_block(Lattice((12, 12), (12, -12), 1.0, 0), 32, 5, (48, 48), True)
+    (25, 4)
+    >>> period_block(Lattice((12, 12), (12, -12), 1.0, 0), 32, 5, (96, 96), True)
+    (32, 5)
+    >>> period_block(None, 32, 5, (48, 48), True)
+    (32, 5)
+    """
+    phase = PhaseTable.of(lattice)
+    h, w = shape
+    if phase is None or phase.covers(h - block + 1, w - block + 1):
+        return block, overlap
+    lo = 2 if free_overlap else max(2, overlap + 1)
+    for b in range(block - 1, lo - 1, -1):
+        if phase.covers(h - b + 1, w - b + 1):
+            return b, (max(1, b // 6) if free_overlap else overlap)
+    return block, overlap
+
+
 def clamp_overlap(job: Job, overlap: int, block: int) -> int:
     """An overlap sized for a larger block than the data allows, clamped to half the
     block (one :class:`~texcore.params.ClampWarning`): ``block - 1`` would step one
@@ -423,6 +458,9 @@ def quilt(
         Block side, >= 2. Default ``min(32, h, w)``. A block larger than the
         exemplar is clamped to its smaller side with a
         :class:`~texcore.params.ClampWarning` (recorded in ``diagnostics["clamped"]``).
+        With ``period`` on a small regular exemplar, the default is the largest
+        smaller block whose positions keep the period everywhere
+        (:func:`period_block`; a 48 px diamond plate of 24 px periods: 25).
     overlap : int, optional
         Overlap between neighbouring blocks, 1..block-1 (an overlap >= the block
         is an error). Default ``block // 6`` (at least 1), as in the paper.
@@ -558,9 +596,14 @@ def _core(job: Job) -> Output:
     H, W = job.size
     eh, ew, C = ex.shape
     valid_pos, known = None, None
+    # A regular exemplar's period (synth.steps.period), as graph cut keeps it; an
+    # atlas of several exemplars has no one period.
+    lattice = find_lattice(ex) if p["period"] and p.get("exemplar_groups") is None else None
     if job.mask is not None or (job.exemplar_mask is not None and job.exemplar_mask.any()):
         block, overlap, valid_pos = fit_block(job, block, overlap, p["block"] is None,
                                               p["overlap"] is None, exemplar_tileable)
+    elif p["block"] is None and not exemplar_tileable:
+        block, overlap = period_block(lattice, block, overlap, (eh, ew), p["overlap"] is None)
     step = block - overlap
     if job.mask is not None and not tileable:
         ys, xs = hole_positions(job.mask, block, step)
@@ -583,10 +626,6 @@ def _core(job: Job) -> Output:
     check_memory(
         Hc * Wc * (24 * C + 64), what=f"a {W}x{H} quilted output", allow_large=job.allow_large
     )
-    # A regular exemplar's period (synth.steps.period), as graph cut keeps it; an
-    # atlas of several exemplars has no one period.
-    lattice = find_lattice(ex) if p["period"] and groups is None else None
-
     src, stats = _quilt_canvas(
         ex, ys, xs, Hc, Wc, block=block, tolerance=tolerance, tileable=tileable,
         exemplar_tileable=exemplar_tileable, rng=job.rng, progress=job.progress,
