@@ -21,6 +21,8 @@ Irregular exemplars (scikit-image's gravel and grass photos, bench_pixel_fast's
 smoke image; 256 px to 512) check that ``period`` changes nothing there: the
 ``same bytes`` column compares the image and provenance hashes of the two runs.
 
+The small diamond plates (``SMALL``) show the block size against the period.
+
 Usage: ``python benchmarks/bench_period.py [--quick] [--methods quilting,pixel-fast,graphcut]
 [--cases brick_red512c,...] [--size N] [--crop N] [--out NAME]``. ``--quick``: brick_red's 256 px crop to 768 tileable.
 Prints the table and writes ``benchmarks/results/period.json`` (``period_quick.json``);
@@ -49,9 +51,17 @@ REGULAR = [("brick_red512c", 2048), ("stone_blocks256c", 2048), ("brick_dark512c
            ("stone_wall256c", 2048), ("brick_green512c", 2048)]
 IRREGULAR = [("gravel256", 512), ("grass256", 512), ("smoke256", 512)]
 QUICK = [("brick_red256c", 768), ("gravel256", 512)]
+#: Small regular exemplars (benchmarks/stability.py's diamond plate: 12 px cells, and 8 px cells at 32 px),
+#: to 240 tileable (a multiple of both periods: no jog at the wrap); quilting also with its former default
+#: block 32 (``quilting-b32``), whose positions cannot keep the diamond lattice everywhere.
+SMALL = [("diamond48", 240), ("plate32", 240)]
 
 
 def load(name: str) -> np.ndarray:
+    if name.startswith(("diamond", "plate")):
+        from stability import diamond_plate
+
+        return diamond_plate(int(name.removeprefix("diamond").removeprefix("plate")), 12 if name.startswith("diamond") else 8)
     if name.startswith("smoke"):
         from bench_pixel_fast import smoke_image
 
@@ -72,16 +82,17 @@ def quality(img, ex, crop: int) -> dict:
     return q
 
 
-def run(method: str, name: str, size: int, period: bool, views: bool, crop: int = 1024) -> dict:
+def run(method: str, name: str, size: int, period: bool, views: bool, crop: int = 1024,
+        block: int | None = None) -> dict:
     import synth
 
     fn = {"graphcut": synth.graphcut, "quilting": synth.quilt, "pixel-fast": synth.pixel_fast}[method]
     ex = load(name)
     t, c = time.perf_counter(), time.process_time()
-    r = fn(ex, size, seed=1, tileable=True, period=period)
+    r = fn(ex, size, seed=1, tileable=True, period=period, **({} if block is None else {"block": block}))
     wall, cpu = time.perf_counter() - t, time.process_time() - c
     img = np.asarray(r.image)
-    tag = f"{method}{'' if period else '-noperiod'}"
+    tag = f"{method}{'' if block is None else f'-b{block}'}{'' if period else '-noperiod'}"
     row = {"exemplar": name, "size": size, "method": tag, "wall_s": wall, "cpu_s": cpu,
            "lattice": r.diagnostics.get("lattice"),
            "hash": hashlib.sha1(img.tobytes() + np.asarray(r.source).tobytes()).hexdigest()[:16],
@@ -140,6 +151,7 @@ def main(argv=None) -> int:
     synth.pixel_fast(load("gravel256")[:64, :64], 96, seed=0)  # warm-up: imports, thread pool
     synth.quilt(load("gravel256")[:64, :64], 96, seed=0)
     cases = [(c, a.size or s, True) for c, s in (QUICK[:1] if a.quick else REGULAR)]
+    cases += [] if a.quick else [(c, s, True) for c, s in SMALL]
     cases += [(c, s, False) for c, s in (QUICK[1:] if a.quick else IRREGULAR)]
     cases = [c for c in cases if available(c[0]) and (a.cases is None or c[0] in a.cases.split(","))]
     rows = []
@@ -151,6 +163,8 @@ def main(argv=None) -> int:
                 if method == "graphcut" and not period and regular:
                     continue  # graph cut's before/after is bench_production's
                 rows.append(run(method, name, size, period, views=regular, crop=a.crop))
+                if method == "quilting" and period and name in dict(SMALL):
+                    rows.append(run(method, name, size, period, views=regular, crop=a.crop, block=32))
                 r = rows[-1]
                 print(f"{name} {r['method']}: {r['wall_s']:.1f} s, out of phase "
                       f"{r.get('jog_share', float('nan')):.3f}", file=sys.stderr, flush=True)
