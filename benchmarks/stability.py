@@ -369,9 +369,10 @@ PERIOD_DEFAULT = {
     "grid-quilt": (set(), "the same bytes as period=False (clean)"),
     "diamond-gc": (set(), "every lozenge in phase (period=False: jog 0.42, crowded and cut lozenges "
                           "along the seams)"),
-    "diamond-quilt": ({"structure"}, "still broken: a patch of missing and crowded lozenges below the "
-                                     "centre, a line of cut lozenges at the top right (jog 0.23 against "
-                                     "0.34); not raised (tail 1.21)"),
+    "diamond-quilt": (set(), "every lozenge in phase at 2x with the default block (25 px since it keeps "
+                             "the period: jog 0; the 32 px block: a patch of missing and crowded lozenges "
+                             "below the centre, a line of cut lozenges at the top right, jog 0.22, "
+                             "not raised, tail 1.21)"),
     "blocks-quilt6": (set(), "courses and joints aligned, even with block 6 (period=False: a maze of "
                              "blocks)"),
     "blocks-gc": (set(), "every course aligned (period=False: courses offset by half a course along "
