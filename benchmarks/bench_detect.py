@@ -19,12 +19,14 @@ disturbs less than the wall time.
 Prints a table and writes benchmarks/results/bench_detect.json.
 
 With ``--photo NAME`` the exemplar is a 512 px scikit-image photo (grass, gravel, brick), the
-production case, where the structure scores judge the output downscaled 4x.
+production case, where the structure scores judge the output downscaled 4x. ``--side N`` crops
+the photo's centre to N px (``--photo gravel --side 256``: a 256 px exemplar, judged downscaled 2x),
+or tiles the pebbles to N px without a photo.
 
 A size with a ``t`` suffix (``2048t``) makes a tileable output.
 
     python benchmarks/bench_detect.py [--sizes 1024 2048t 4096] [--methods quilting graphcut pixel-fast]
-                                      [--photo grass] [--warm]
+                                      [--photo grass] [--side 256] [--warm]
 """
 from __future__ import annotations
 
@@ -61,6 +63,8 @@ def main(argv=None) -> int:
                     help="methods (default: %(default)s)")
     ap.add_argument("--photo", default=None, help="a 512 px scikit-image photo as the exemplar "
                     "(default: none, the 128 px pebbles)")
+    ap.add_argument("--side", type=int, default=None, help="exemplar side: the photo's centre crop, or the "
+                    "pebbles tiled (default: the whole 512 px photo, or 128 px pebbles)")
     ap.add_argument("--json", type=Path, default=ROOT / "benchmarks" / "results" / "bench_detect.json",
                     help="output JSON (default: %(default)s)")
     ap.add_argument("--warm", action="store_true", help="keep the detectors' exemplar caches between runs "
@@ -70,9 +74,15 @@ def main(argv=None) -> int:
         import skimage.data
 
         g = getattr(skimage.data, args.photo)().astype(np.float32) / 255
+        if args.side:
+            y0, x0 = (g.shape[0] - args.side) // 2, (g.shape[1] - args.side) // 2
+            g = g[max(0, y0):max(0, y0) + args.side, max(0, x0):max(0, x0) + args.side]
         ex = np.ascontiguousarray(np.repeat(g[..., None], 3, -1))
     else:
-        ex = np.ascontiguousarray(np.tile(load_sample("pebbles"), (2, 2, 1))[:128, :128])
+        side = args.side or 128
+        pebbles = load_sample("pebbles")
+        reps = -(-side // pebbles.shape[0])
+        ex = np.ascontiguousarray(np.tile(pebbles, (reps, reps, 1))[:side, :side])
     n = ex.shape[0]
     yy, xx = np.mgrid[0:n, 0:n]
     checker = np.repeat((((yy // 8 + xx // 8) % 2) * 0.6 + 0.2)[..., None], ex.shape[2], -1).astype(np.float32)
@@ -100,7 +110,7 @@ def main(argv=None) -> int:
             syn_cpu = cpu - det_cpu
             out = np.asarray(res.image, np.float32)
             t = time.perf_counter()
-            structure.structure_scores(out, ex)
+            structure.structure_scores(out, ex, source=res.source)  # as failure_scores calls it
             st = time.perf_counter() - t
             labels, _, _ = metrics.copy_components(res.source, ex.shape, offsets=False)
             pieces._CACHE.clear()  # the correlation width is cached by content: time it too
@@ -125,7 +135,8 @@ def main(argv=None) -> int:
             print(f"{method:11s} {size:>5s} {syn:11.2f} {det:9.2f} {det / (syn + det):6.1%} "
                   f"{syn_cpu:11.2f} {det_cpu:12.2f} {det_cpu / cpu:9.1%} {st:11.2f} "
                   f"{pc:8.3f} {stairs[0]:8.3f} {stairs[1]:13.3f} {ap_s:8.3f}", flush=True)
-    what = f"{args.photo} {n}x{n} (scikit-image, grey as RGB)" if args.photo else "128x128 RGB (pebbles, tiled)"
+    what = (f"{args.photo} {n}x{n} (scikit-image, grey as RGB{', centre crop' if args.side else ''})"
+            if args.photo else f"{n}x{n} RGB (pebbles, tiled)")
     caches = "kept from the warm-up run" if args.warm else "emptied before each synthesis"
     print(f"share = detect / (synthesis + detect), of wall and of CPU time; exemplar {what}; one run each, "
           f"after a warm-up run; detector caches {caches}")

@@ -173,3 +173,85 @@ def test_appearance_maps_are_scipys_up_to_rounding():
         ang = 0.5 * np.arctan2(2 * jxy, jxx - jyy)
         ref = ((ang + np.pi / 2) / np.pi * A.ORIENTATION_BINS).astype(np.int64).clip(0, A.ORIENTATION_BINS - 1)
         assert (b != ref).mean() < 1e-3  # only pixels on a bin edge may move
+
+
+def _block_copies(ex, H, W, block, seed):
+    """An output of ``block`` px copies of ``ex`` at random offsets, with its provenance, and a band
+    of new content (noise) whose provenance points at the exemplar all the same (as a blend's does)."""
+    rng = np.random.default_rng(seed)
+    h, w = ex.shape[:2]
+    src = np.zeros((H, W, 2), np.int32)
+    for y in range(0, H, block):
+        for x in range(0, W, block):
+            oy, ox = rng.integers(0, h - block + 1), rng.integers(0, w - block + 1)
+            yy, xx = np.mgrid[0:min(block, H - y), 0:min(block, W - x)]
+            src[y:y + block, x:x + block] = np.stack([oy + yy, ox + xx], -1)
+    out = ex[src[..., 0], src[..., 1]].copy()
+    out[H // 3:H // 3 + 24] = rng.random((24, W, ex.shape[2]), dtype=np.float32)
+    return out, src
+
+
+@pytest.mark.parametrize("side, block", [(64, 24), (160, 40)])  # matched factor 1 and 2
+def test_structure_scores_from_the_provenance_are_the_searched_scores(monkeypatch, side, block):
+    """Rows the provenance shows to be copies score 0 without a search: every score is the one the
+    search gives, for the copies, the new band, and sources off the matched size's grid (odd offsets)."""
+    from synth.detect import structure
+
+    searched_rows = []
+    search = structure.nearest_rows
+    monkeypatch.setattr(structure, "nearest_rows", lambda q, db: searched_rows.append(len(q)) or search(q, db))
+    rng = np.random.default_rng(side)
+    ex = np.clip(np.cumsum(rng.random((side, side, 3), dtype=np.float32) - 0.5, 1) / 8 + 0.5, 0, 1)
+    ex = np.ascontiguousarray(ex, np.float32)
+    out, src = _block_copies(ex, 2 * side + 8, 2 * side + 4, block, 1)
+    structure._CACHE.clear()
+    searched = structure.structure_scores(out, ex)
+    n_searched = sum(searched_rows)
+    shortcut = structure.structure_scores(out, ex, source=src)
+    assert sum(searched_rows) - n_searched < 0.8 * n_searched  # the copies were not searched
+    assert shortcut.keys() == searched.keys()
+    for k in searched:
+        assert shortcut[k] == pytest.approx(searched[k], rel=1e-9, abs=1e-12), k
+
+
+@pytest.mark.parametrize("tileable", [False, True])
+def test_garbage_scores_from_the_provenance_are_the_searched_scores(monkeypatch, tileable):
+    import synth.detect as D
+
+    searched_rows = []
+    search = D.nearest_ssd
+    monkeypatch.setattr(D, "nearest_ssd", lambda qv, qy, *a: searched_rows.append(qy.size) or search(qv, qy, *a))
+
+    rng = np.random.default_rng(2)
+    ex = rng.random((48, 52, 3), dtype=np.float32)
+    out, src = _block_copies(ex, 96, 100, 20, 3)
+    D._REFERENCE_CACHE.clear()
+    searched = D._garbage_scores(out, ex, tileable=tileable, ex_tileable=False)
+    shortcut = D._garbage_scores(out, ex, tileable=tileable, ex_tileable=False, source=src)
+    assert searched_rows[-1] < 0.8 * D.DETECT_QUERIES  # the copies were not searched
+    assert shortcut == searched  # the search gives copies exactly 0 too (synth._nearest)
+    assert 0 < searched["coherence_sample"]
+
+
+def test_one_call_box_filter_and_float64_std_are_the_per_channel_ones():
+    from synth.detect import structure
+
+    rng = np.random.default_rng(4)
+    for c in (1, 3, 4, 5):
+        img = rng.random((37, 41, c), dtype=np.float32)
+        for s in (2, 4):
+            per_channel = np.stack([structure._box(img[..., k:k + 1], s)[..., 0] for k in range(c)], -1)
+            assert np.array_equal(structure._box(img, s), per_channel)  # bit for bit
+        want = np.sqrt(img.reshape(-1, c).astype(np.float64).var(axis=0).mean())
+        assert structure._std(img) == pytest.approx(want, rel=1e-12)
+
+
+def test_seam_costs_at_given_breaks_are_the_costs_there():
+    rng = np.random.default_rng(5)
+    ex = rng.random((7, 8, 3), dtype=np.float32)
+    src = patchy_source(19, 15, 7, 8, 2, rects=10, max_side=7).astype(np.int32)
+    full = seam_costs_from_source(src, ex, tileable=True)
+    some = copy_breaks(src, tileable=True) & (rng.random((19, 15, 2)) < 0.5)
+    got = seam_costs_from_source(src, ex, tileable=True, breaks=some)
+    assert np.array_equal(got, np.where(some, full, 0))
+    assert some.sum() > 5

@@ -147,7 +147,7 @@ def _is_hole_filling(result) -> bool:
                 or (mask is not None and mask is not False))
 
 
-def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None) -> dict:
+def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None, source=None) -> dict:
     h, w = ex.shape[:2]
     axis = 0 if h >= w else 1
     n = ex.shape[axis]
@@ -182,11 +182,16 @@ def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None) -> dict:
             pick = np.sort(rng.choice(qy.size, DETECT_QUERIES, replace=False))
             qy, qx = qy[pick], qx[pick]
     else:
-        qv, qy, qx = _query_patches(out, p, tileable, rng)
+        qv, qy, qx, at = _query_patches(out, p, tileable, rng)
     dv = patch_view(ex, p, ex_tileable)
     (dy, dx), step = db_positions(dv)
     dim = p * p * out.shape[2]
-    coh = np.sqrt(nearest_ssd(qv, qy, qx, dv, dy, dx) / dim)
+    ssd = np.zeros(qy.size)
+    todo = np.arange(qy.size)
+    if source is not None and query_mask is None:
+        todo = np.flatnonzero(~_copied_patches(source, at, qv, qy, qx, dv, step))
+    ssd[todo] = nearest_ssd(qv, qy[todo], qx[todo], dv, dy, dx)
+    coh = np.sqrt(ssd / dim)
 
     ref_key = content_key(ex, p, step)
     if ref_key in _REFERENCE_CACHE:
@@ -210,8 +215,29 @@ def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None) -> dict:
     }
 
 
+def _copied_patches(source, at, qv, qy, qx, dv, step):
+    """Which query patches equal, value for value, the database patch at their top-left pixel's source.
+
+    Their nearest distance is exactly 0 (what the search gives a verbatim copy), found from the
+    provenance without searching: most of a patch method's output is copies. Any other patch, and
+    any whose source is off the database grid, is left to the search. The provenance only
+    proposes the candidate and the comparison decides, so a blended or wrong map costs nothing.
+    ``at``: the queries' top-left pixels in the output (``qy, qx`` index ``qv``).
+    """
+    ny, nx = dv.shape[:2]
+    src = np.asarray(source)[at[0], at[1]].astype(np.int64)
+    a, b = src[:, 0], src[:, 1]
+    ok = (a >= 0) & (a < ny) & (b >= 0) & (b < nx) & (a % step == 0) & (b % step == 0)
+    hit = np.zeros(qy.size, bool)
+    if ok.any():
+        k = np.flatnonzero(ok)
+        hit[k] = (gather(qv, qy[k], qx[k]) == gather(dv, a[k], b[k])).all(axis=1)
+    return hit
+
+
 def _query_patches(out, p, tileable, rng):
-    """The garbage score's sampled output patches as ``(view, qy, qx)`` for ``_nearest_ssd``.
+    """The garbage score's sampled output patches as ``(view, qy, qx, (y, x))`` for ``_nearest_ssd``
+    (``y, x``: their top-left pixels in the output).
 
     The same draw as sampling the full grid of patch positions, without the
     grid (16 bytes per output pixel) or, when the output wraps, its padded
@@ -224,11 +250,11 @@ def _query_patches(out, p, tileable, rng):
     pick = np.sort(rng.choice(n, DETECT_QUERIES, replace=False)) if n > DETECT_QUERIES else np.arange(n)
     qy, qx = pick // nx, pick % nx
     if not tileable:
-        return patch_view(out, p, False), qy, qx
+        return patch_view(out, p, False), qy, qx, (qy, qx)
     rows = (qy[:, None] + np.arange(p)) % H
     cols = (qx[:, None] + np.arange(p)) % W
     patches = out[rows[:, :, None], cols[:, None, :]].transpose(0, 3, 1, 2)  # (n, C, p, p)
-    return patches[None], np.zeros_like(qy), np.arange(qy.size)
+    return patches[None], np.zeros_like(qy), np.arange(qy.size), (qy, qx)
 
 
 def _cross_reference(ex, axis, key):
@@ -446,7 +472,7 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
         filled = ~((src[..., 0] == yy) & (src[..., 1] == xx))
     step = progress.update if progress is not None else (lambda n: None)
     scores = _garbage_scores(out, ex, tileable=tileable, ex_tileable=ex_tileable,
-                             query_mask=filled)
+                             query_mask=filled, source=src)
     if filled is None and min(ex.shape[:2]) >= APPEARANCE_MIN_SIDE:
         scores.update(appearance_scores(out, ex))
     else:  # a fill is mostly the known image: its histograms say little about the hole
@@ -457,7 +483,8 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
     step(1)
     # A fill is judged against the known part of its image only (see fill_structure_scores).
     known = ~filled if filled is not None and ex.shape == out.shape else None
-    scores.update(structure_scores(out, ex, query_mask=filled, known=known))
+    scores.update(structure_scores(out, ex, query_mask=filled, known=known,
+                                   source=src if filled is None else None))
     release_freed()
     if known is None:
         scores.update(staircase_scores(out, ex))

@@ -134,6 +134,11 @@ def _box(img: np.ndarray, s: int) -> np.ndarray:
         return img
     import cv2
 
+    if img.shape[2] <= 4:
+        # All channels in one call: the same sums per channel (bit for bit), without the
+        # per-channel copies and the stack (a third of the time on the output windows).
+        box = cv2.blur(np.ascontiguousarray(img), (s, s), anchor=(0, 0), borderType=cv2.BORDER_REPLICATE)
+        return box.reshape(img.shape)[:img.shape[0] - s + 1, :img.shape[1] - s + 1]
     chans = [cv2.blur(np.ascontiguousarray(img[..., c]), (s, s), anchor=(0, 0),
                       borderType=cv2.BORDER_REPLICATE) for c in range(img.shape[2])]
     return np.stack(chans, axis=-1)[:img.shape[0] - s + 1, :img.shape[1] - s + 1]
@@ -210,7 +215,16 @@ def _patch_side(shape, s: int) -> int | None:
 
 
 def _std(img: np.ndarray) -> float:
-    return float(np.sqrt(img.reshape(-1, img.shape[-1]).var(axis=0).mean())) if img.size else 0.0
+    """The root of the channels' mean variance (population), accumulated in float64."""
+    if not img.size:
+        return 0.0
+    flat = img.reshape(-1, img.shape[-1])
+    if flat.shape[1] <= 4:
+        # OpenCV's one pass in float64: 50x faster than NumPy's float32 variance of the pooled
+        # output boxes, and nearer the exact value (NumPy's float32 sums moved its 5th digit).
+        _, sd = cv2.meanStdDev(np.ascontiguousarray(flat, np.float32).reshape(-1, 1, flat.shape[1]))
+        return float(np.sqrt((sd.ravel() ** 2).mean()))
+    return float(np.sqrt(flat.var(axis=0, dtype=np.float64).mean()))
 
 
 def exemplar_structure(ex: np.ndarray, *, largest_only: bool = False) -> dict:
@@ -350,7 +364,8 @@ def downscale_mask(mask: np.ndarray, f: int) -> np.ndarray:
     return mask[:h * f, :w * f].reshape(h, f, w, f).any(axis=(1, 3))
 
 
-def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=None, seed: int = 0) -> dict:
+def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=None, seed: int = 0,
+                     source=None) -> dict:
     """Coarse coherence, completeness and contrast of an output against its exemplar.
 
     Parameters
@@ -366,6 +381,9 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
         :func:`fill_structure_scores` (``query_mask`` defaults to ``~known``).
     seed : int
         Chooses the sampled patches.
+    source : ndarray of int, (H, W, 2), optional
+        The output's provenance: a coarse patch equal to the exemplar's at its source is a
+        verbatim copy, distance 0 without a search (the same numbers; see :func:`_copied_rows`).
 
     Returns
     -------
@@ -407,7 +425,7 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
     # Windows of WINDOW px at the matched scale, read from the full-size output and
     # downscaled one at a time (the cost and memory stay those of a few windows).
     windows = [(downscale(out[y:y + hh, x:x + ww], f),
-                None if query_mask is None else downscale_mask(query_mask[y:y + hh, x:x + ww], f))
+                None if query_mask is None else downscale_mask(query_mask[y:y + hh, x:x + ww], f), (y, x))
                for y, x, hh, ww in sample_windows(out.shape, WINDOW * f, WINDOWS, rng)]
     h, w = ex.shape[:2]
     for s in SCALES:
@@ -417,18 +435,26 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
         p = e["p"]
         scores["structure_content"] = e["content"]
         scores["exemplar_nonstationarity"] = max(scores["exemplar_nonstationarity"], nonstationarity(e))
-        boxes = [(_box(win, s), m) for win, m in windows]
-        boxes = [(b, m) for b, m in boxes if _patch_fits(b.shape, s, p)]
+        boxes = [(_box(win, s), m, at) for win, m, at in windows]
+        boxes = [(b, m, at) for b, m, at in boxes if _patch_fits(b.shape, s, p)]
         if not boxes:
             continue
         floor = max(REFERENCE_FLOOR * e["random_pairs"], 2 * _LEVEL)
         ref = max(e["heldout"], floor)
         ref_tail = max(e["heldout_tail"], floor)
-        queries = []
-        for box, mask in boxes:
+        queries, copied = [], []
+        for box, mask, at in boxes:
             qy, qx = _sample(box.shape, s, p, rng, mask, -(-QUERIES // len(boxes)))
             queries.append(_describe(box, s, p, qy, qx))
-        coh = nearest_rows(np.concatenate(queries), e["db"])
+            if source is not None:
+                copied.append(_copied_rows(queries[-1], source, at, qy, qx, f, (h, w), s, p, e["db"]))
+        queries = np.concatenate(queries)
+        if copied:
+            copied = np.concatenate(copied)
+            coh = np.zeros(len(queries))
+            coh[~copied] = nearest_rows(queries[~copied], e["db"])
+        else:
+            coh = nearest_rows(queries, e["db"])
         # Completeness against an exemplar-sized part of the first (central) window:
         # a good output explains the exemplar there as well as the other half does.
         box0 = boxes[0][0]
@@ -449,7 +475,7 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
         c_tail_ref = (float(np.percentile(coh, 90)) if coh.size else 0.0) / ref_tail
         k_mean = float(comp.mean()) / ref if comp.size else 0.0
         # Every other row and column: a box-filtered image is smooth at that step.
-        pooled = np.concatenate([b[::2, ::2].reshape(-1, b.shape[-1]) for b, _ in boxes])
+        pooled = np.concatenate([b[::2, ::2].reshape(-1, b.shape[-1]) for b, _, _ in boxes])
         contrast = _std(pooled) / e["contrast"] if e["contrast"] > 2 * _LEVEL else 1.0
         scores.update({f"structure_coherence_s{s}": c_mean, f"structure_tail_s{s}": c_tail,
                        f"structure_tail_ref_s{s}": c_tail_ref,
@@ -459,6 +485,30 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
         scores["structure_tail_ref"] = max(scores["structure_tail_ref"], c_tail_ref)
         scores["coarse_contrast"] = min(scores["coarse_contrast"], contrast)
     return scores
+
+
+def _copied_rows(rows, source, at, qy, qx, f, shape, s, p, db) -> np.ndarray:
+    """Which coarse patches ``rows`` (at ``qy, qx`` of a window whose top-left output pixel is ``at``)
+    equal, value for value, the database row of the exemplar position their top-left pixel was copied from.
+
+    Their nearest distance is exactly 0, what the search gives them: a patch method's output is
+    mostly copies. The candidate is read from the provenance (``f``: the matched size's factor, so
+    the source must lie on the exemplar's ``f``-pixel grid; ``shape``: the exemplar at that size);
+    the comparison decides, so a blended or wrong map only leaves more rows to the search.
+    """
+    ny, nx = shape[0] - s + 1 - s * (p - 1), shape[1] - s + 1 - s * (p - 1)
+    step = max(1, math.ceil(math.sqrt(ny * nx / MAX_DATABASE)))
+    src = np.asarray(source)[at[0] + f * qy, at[1] + f * qx].astype(np.int64)
+    a, b = src[:, 0], src[:, 1]
+    ok = (a >= 0) & (b >= 0) & (a % (f * step) == 0) & (b % (f * step) == 0)
+    a, b = a // f, b // f
+    ok &= (a < ny) & (b < nx)
+    hit = np.zeros(len(rows), bool)
+    if ok.any():
+        k = np.flatnonzero(ok)
+        index = (a[k] // step) * len(range(0, nx, step)) + b[k] // step
+        hit[k] = (rows[k] == db[index]).all(axis=1)
+    return hit
 
 
 def _sample(shape, s, p, rng, mask, n):

@@ -6,7 +6,7 @@ import numpy as np
 from texcore import as_image
 
 from ..steps.bands import row_bands, with_next_row
-from ..steps.seams import seam_costs_from_source
+from ..steps.seams import copy_breaks, seam_costs_from_source
 
 __all__ = ["copy_components", "copy_statistics", "seam_visibility"]
 
@@ -262,13 +262,18 @@ def seam_visibility(
         ok = _valid_source(src, shape)
         safe = np.where(ok[..., None], src, 0)
         img = None if image is None else with_next_row(image, y0, y1, tileable)
-        cost = seam_costs_from_source(safe, ex, tileable=tileable, exemplar_tileable=exemplar_tileable,
-                                      image=img)
+        # The copy breaks from shifted slices (synth.steps.seams.copy_breaks), not rolled copies of
+        # the band: the same edges (the wrap edge in the last column and row when tileable).
+        breaks = None if exemplar_tileable else copy_breaks(src, tileable=True)
+        seams = np.zeros(src.shape[:2] + (2,), bool)
         for axis, (dy, dx) in enumerate(((0, 1), (1, 0))):
             t_ok = np.roll(ok, shift=(-dy, -dx), axis=(0, 1))
             edge = ok & t_ok
-            t_src = np.roll(src, shift=(-dy, -dx), axis=(0, 1))
-            seam = edge & ~((t_src[..., 0] - src[..., 0] == dy) & (t_src[..., 1] - src[..., 1] == dx))
+            if breaks is not None:
+                seam = edge & breaks[..., axis]
+            else:
+                t_src = np.roll(src, shift=(-dy, -dx), axis=(0, 1))
+                seam = edge & ~((t_src[..., 0] - src[..., 0] == dy) & (t_src[..., 1] - src[..., 1] == dx))
             if exemplar_tileable:
                 h, w = ex.shape[:2]
                 seam &= ~(((t_src[..., 0] - src[..., 0] - dy) % h == 0)
@@ -280,7 +285,12 @@ def seam_visibility(
                     seam[-1, :] = False  # the bottom row (only the last band has no row below)
             elif (W if axis == 0 else H) < 2:
                 seam[:] = False  # a 1-pixel wrap edge joins a pixel to itself
-            seam = seam[:n_rows]
+            seams[:n_rows, :, axis] = seam[:n_rows]
+        # Costed at these seam edges only (the same values as at every copy break).
+        cost = seam_costs_from_source(safe, ex, tileable=tileable, exemplar_tileable=exemplar_tileable,
+                                      image=img, breaks=seams)
+        for axis in (0, 1):
+            seam = seams[:n_rows, :, axis]
             counts[axis] += int(seam.sum())
             sums[axis] += float(cost[:n_rows, :, axis][seam].astype(np.float64).sum())
     n = sum(counts)

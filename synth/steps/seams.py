@@ -96,6 +96,7 @@ def seam_costs_from_source(
     tileable: bool = False,
     exemplar_tileable: bool = False,
     image: np.ndarray | None = None,
+    breaks: np.ndarray | None = None,
 ) -> np.ndarray:
     """Cost of every seam edge implied by a provenance map.
 
@@ -115,6 +116,9 @@ def seam_costs_from_source(
         ``M_vis`` (module docstring), the visible step's distance from either
         copy's own step; without it, or for an image whose pixels are the
         copies, Kwatra's M.
+    breaks : ndarray of bool, (H, W, 2), optional
+        Only these edges are costed (the rest are 0): some of the copy breaks (default: all of
+        them, :func:`copy_breaks`), for a caller that already knows which edges it reads.
 
     Returns
     -------
@@ -157,7 +161,8 @@ def seam_costs_from_source(
             raise ValueError(f"image shape {img.shape} does not match source {src.shape[:2]} "
                              f"and exemplar channels {ex.shape[2]}")
     out = np.zeros((H, W, 2), np.float32)
-    breaks = copy_breaks(src, tileable=tileable)
+    if breaks is None:
+        breaks = copy_breaks(src, tileable=tileable)
     # Only the seam edges are costed (every other edge costs 0 by definition): a
     # few percent of the edges for a patch method, so the lookups shrink with
     # them. Bands of rows keep the temporaries (the break positions, four
