@@ -464,7 +464,15 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
         if _patch_fits(win.shape, s, p):
             ebox = _box(ex, s)
             ey, ex_ = _positions(ebox.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
-            comp = nearest_rows(_describe(ebox, s, p, ey, ex_), _describe_grid(win, s, p))
+            rows, wdb = _describe(ebox, s, p, ey, ex_), _describe_grid(win, s, p)
+            if source is None:
+                comp = nearest_rows(rows, wdb)
+            else:
+                at = boxes[0][2]
+                copied = _copied_in_window(rows, ey, ex_, source, (at[0] + f * y0, at[1] + f * x0), f,
+                                           win.shape, ebox.shape, s, p, wdb)
+                comp = np.zeros(len(rows))
+                comp[~copied] = nearest_rows(rows[~copied], wdb)
         c_mean = float(coh.mean()) / ref if coh.size else 0.0
         # A periodic exemplar's halves explain each other exactly (the floor holds): there
         # one phase break of a few pixels, a few percent of the patches, is no broken
@@ -508,6 +516,31 @@ def _copied_rows(rows, source, at, qy, qx, f, shape, s, p, db) -> np.ndarray:
         k = np.flatnonzero(ok)
         index = (a[k] // step) * len(range(0, nx, step)) + b[k] // step
         hit[k] = (rows[k] == db[index]).all(axis=1)
+    return hit
+
+
+def _copied_in_window(rows, ey, ex_, source, at, f, win_shape, ebox_shape, s, p, db) -> np.ndarray:
+    """Which exemplar coarse patches ``rows`` (at ``ey, ex_``) equal a row of the window's database
+    ``db`` copied from their position, by the provenance (the window's top-left output pixel ``at``).
+
+    The completeness counterpart of :func:`_copied_rows`: each database position proposes the
+    exemplar position its top-left pixel was copied from, and the comparison decides.
+    """
+    ny, nx = win_shape[0] - s * (p - 1), win_shape[1] - s * (p - 1)
+    step = max(1, math.ceil(math.sqrt(ny * nx / MAX_DATABASE)))
+    gy, gx = np.mgrid[0:ny:step, 0:nx:step]
+    src = np.asarray(source)[at[0] + f * gy.ravel(), at[1] + f * gx.ravel()].astype(np.int64)
+    a, b = src[:, 0], src[:, 1]
+    ok = (a >= 0) & (b >= 0) & (a % f == 0) & (b % f == 0)
+    a, b = a // f, b // f
+    ok &= (a < ebox_shape[0]) & (b < ebox_shape[1])
+    found = np.full(ebox_shape[:2], -1, np.intp)
+    found[a[ok], b[ok]] = np.flatnonzero(ok)
+    cand = found[ey, ex_]
+    hit = np.zeros(len(rows), bool)
+    k = np.flatnonzero(cand >= 0)
+    if k.size:
+        hit[k] = (rows[k] == db[cand[k]]).all(axis=1)
     return hit
 
 
