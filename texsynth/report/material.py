@@ -18,15 +18,17 @@ __all__ = ["material_section", "MATERIAL_FILES"]
 
 #: The files the section writes next to the report.
 MATERIAL_FILES = ("material-color.png", "material-normal.png", "material-height.png")
-#: The method the demo synthesizes the cobbles with. Graph cut (patches of 64 px on
-#: the 128 px set, or 96, or the whole exemplar, with or without the gradient cost)
-#: cuts straight through stones, in colour and height, and raises ``seams``
-#: (issue 24); pixel-fast rebuilds them pixel by pixel along the mortar and no
-#: detector flags it (looked at 2x, 256 tileable, seed 0).
+#: The method the demo synthesizes the cobbles with. Graph cut (patches of 48-128 px,
+#: subpatch placement, wide overlaps, the gradient cost) and quilting (blocks of
+#: 32-64 px) cut straight through stones, in colour and height, and raise ``seams``;
+#: pixel-fast leaves no straight cut, but some stones are fragments or lose part of
+#: their mortar, unflagged (issue 24; ``benchmarks/demo_material_sweep.py``, 2x, 256
+#: tileable, seeds 0-2: no setting tried keeps every stone whole on all three seeds).
 DEMO_MATERIAL_METHOD = "pixel-fast"
-_WHY = {"pixel-fast": "Pixel-fast is used here: graph cut's patches on this 128 px set of irregular stones "
-                      "leave straight cuts through stones (its seams flag is raised), while pixel-fast "
-                      "rebuilds the stones along their mortar. "}
+_WHY = {"pixel-fast": "Pixel-fast is used here: graph cut's patches and quilting's blocks on this 128 px set "
+                      "of irregular stones leave straight cuts through stones (their seams flag is raised). "
+                      "Pixel-fast leaves no straight cut, but some of its stones are fragments or lose part "
+                      "of their mortar (the height map shows it most), which no detector flags. "}
 
 def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
                      method: str = "graphcut") -> str:
