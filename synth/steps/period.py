@@ -175,27 +175,39 @@ def autocorrelation(gray: np.ndarray) -> np.ndarray:
     g = g - g.mean()
     h, w = g.shape
     s = (2 * h, 2 * w)
-    F = np.fft.rfft2(g, s)
+    # rfft2 and irfft2 are 1-D transforms along one axis, then the other, each
+    # line on its own: done here in strips of lines, keeping only the lags within
+    # half a side (what fftshift and the crop keep), they give the same numbers
+    # as the whole-array transforms without their full-size (2h, w + 1) complex
+    # arrays and temporaries (96 -> 24 MiB traced at a 1024 px exemplar).
+    R = np.fft.rfft(g, s[1], axis=1)  # rfft2's first pass, (h, w + 1)
     del g
-    # The power spectrum into the conjugate's buffer, not a third full-size
-    # complex array (32 MiB each at a 1024 px exemplar); in this operand order
-    # NumPy rounds it as ``F * conj(F)``.
-    power = np.conj(F)
-    np.multiply(power, F, out=power)
-    del F
-    full = np.fft.irfft2(power, s)
-    del power
-    # Only the lags within half a side are kept: pick them (what fftshift and
-    # the crop would keep) before dividing. Each lag's overlap has
-    # (h - |dy|) (w - |dx|) pixels: the integers the transform of a box of
-    # ones rounds to, without its two transforms.
     dy = np.arange(-(h // 2), h - h // 2)
     dx = np.arange(-(w // 2), w - w // 2)
-    a = full[np.ix_(dy % s[0], dx % s[1])]
-    del full
+    rows, cols = dy % s[0], dx % s[1]
+    strip = 64
+    for c0 in range(0, R.shape[1], strip):
+        F = np.fft.fft(R[:, c0:c0 + strip], s[0], axis=0)
+        # The power spectrum into the conjugate's buffer; in this operand order
+        # NumPy rounds it as ``F * conj(F)``.
+        power = np.conj(F)
+        np.multiply(power, F, out=power)
+        del F
+        # irfft2's first pass, only the kept rows, in place of the columns read.
+        R[:, c0:c0 + strip] = np.fft.ifft(power, s[0], axis=0)[rows]
+        del power
+    a = np.empty((h, w), np.float64)
+    for r0 in range(0, h, strip):
+        a[r0:r0 + strip] = np.fft.irfft(R[r0:r0 + strip], s[1], axis=1)[:, cols]
+    del R
+    # Each lag's overlap has (h - |dy|) (w - |dx|) pixels: the integers the
+    # transform of a box of ones rounds to, without its two transforms.
     a /= np.maximum(np.outer(h - np.abs(dy), w - np.abs(dx)), 1).astype(np.float64)
     c = a[h // 2, w // 2]
-    return a / c if c > 0 else np.zeros_like(a)
+    if not c > 0:
+        return np.zeros_like(a)
+    a /= c
+    return a
 
 
 def _line_min(a: np.ndarray, c: tuple[int, int], d: tuple[int, int]) -> float:
