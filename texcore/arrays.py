@@ -33,7 +33,8 @@ def as_image(image, *, name: str = "exemplar", channel_axis: int | None = -1,
     with the channels on ``channel_axis``. Integer input is scaled by its dtype's
     maximum (uint8 / 255, uint16 / 65535), bool to {0, 1}; other integer types
     raise (their range is ambiguous); floats must lie in [0, 1]. Non-contiguous
-    views are copied. ``check_range=False`` accepts any float values and any
+    views are copied; a C-contiguous float32 array in [0, 1] is returned as a
+    read-only view of itself, not copied. ``check_range=False`` accepts any float values and any
     integer type (scaled by its maximum) for data that is not a colour image
     (height fields, normal maps), and any channel count.
 
@@ -100,8 +101,16 @@ def as_image(image, *, name: str = "exemplar", channel_axis: int | None = -1,
             raise ParameterError(
                 name, f"{{{name}}} values must lie in [0, 1] for float input, got [{lo:.4g}, {hi:.4g}]"
             )
-        out = np.clip(out, 0.0, 1.0)
-    return np.ascontiguousarray(out, dtype=np.float32), was_2d
+        if lo < 0 or hi > 1:
+            out = np.clip(out, 0.0, 1.0)
+    out = np.ascontiguousarray(out, dtype=np.float32)
+    if check_range and np.may_share_memory(out, image):
+        # The caller's own float32 array, not a copy (a 1024 px RGB exemplar is 12 MB,
+        # and a synthesis validates it again in its detectors): read-only, so that
+        # no method writes into the caller's data through it.
+        out = out.view()
+        out.flags.writeable = False
+    return out, was_2d
 
 
 def restore_layout(img: np.ndarray, was_2d: bool, channel_axis: int | None = -1) -> np.ndarray:
