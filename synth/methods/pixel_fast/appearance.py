@@ -62,14 +62,18 @@ def neighbourhoods(img: np.ndarray, window: int, rows: np.ndarray | None = None)
 
 
 def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
-                             weights: np.ndarray | None = None, chunk: int = 1 << 14):
+                             weights: np.ndarray | None = None, chunk: int = 1 << 14,
+                             dtype=np.float32):
     """PCA (:func:`pca`) of ``img``'s neighbourhood vectors (times ``weights``
     per entry, if given) and every pixel's centred projection, (h*w, dims):
     ``(mu, axes, kept, feat)``. The same numbers as ``pca(neighbourhoods(img,
     window) * weights, dims)`` and the projection of all of them, without ever
     holding all h*w neighbourhoods (a 1000 px exemplar's 7x7 windows of 8-D
     vectors are 1.6 GB); they are built about ``chunk`` pixels (whole image rows)
-    at a time.
+    at a time, each strip of rows mirrored on its own (the same values as
+    :func:`window_view`'s, without its padded copy of the whole image).
+    ``dtype``: of ``feat`` (float16 halves it; the projections are float32,
+    rounded to it). ``img`` may be float16 (converted a strip at a time).
 
     Examples
     --------
@@ -83,15 +87,25 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     h, w, c = img.shape
     n = h * w
     dims = min(dims, window * window * c)
-    sub = neighbourhoods(img, window, np.arange(0, n, max(1, n // _PCA_ROWS)))
+    r = window // 2
+    # The padded row (column) of each padded row (column): np.pad's mirroring is
+    # per axis, so indexing with these gives window_view's values without its
+    # padded copy of the whole image (32 MB for a 1024 px level of 8-D vectors).
+    mode = "reflect" if min(h, w) > r else "symmetric"
+    prow, pcol = np.pad(np.arange(h), r, mode=mode), np.pad(np.arange(w), r, mode=mode)
+    rows = np.arange(0, n, max(1, n // _PCA_ROWS))
+    win = np.arange(window)
+    sub = img[prow[(rows // w)[:, None, None] + win[None, :, None]],
+              pcol[(rows % w)[:, None, None] + win[None, None, :]]].reshape(len(rows), -1)
+    if sub.dtype != np.float32:
+        sub = _float32(sub)
     if weights is not None:
         sub = sub * weights
     mu, axes, kept = pca(sub, dims, max_rows=len(sub))
     del sub  # not held through the projection below (13 MB for 7x7 windows of 8-D vectors)
     release_freed()  # nor kept resident: the chunks below are larger blocks than it freed
     mu_proj = mu @ axes
-    feat = np.empty((n, axes.shape[1]), np.float32)
-    view = window_view(img, window)
+    feat = np.empty((n, axes.shape[1]), dtype)
     step = max(1, chunk // w)  # whole image rows: one copy of the view per chunk
     # One buffer for every chunk's copy: a new array per chunk was made while the
     # last was still held, two chunks at once (49 of the 122 MiB traced peak of
@@ -99,15 +113,30 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     # projections are the same numbers.
     buf = np.empty((min(step, h) * w, window * window * c), np.float32)
     for y0 in range(0, h, step):
-        rows = view[y0:y0 + step]
+        y1 = min(y0 + step, h)
+        strip = img[prow[y0:y1 + 2 * r][:, None], pcol[None, :]]
+        if strip.dtype != np.float32:
+            strip = _float32(strip)
+        rows = np.lib.stride_tricks.sliding_window_view(
+            strip, (window, window), axis=(0, 1)).transpose(0, 1, 3, 4, 2)
         nb = buf[:rows.shape[0] * w]
         np.copyto(nb.reshape(rows.shape), rows)
+        del rows, strip
         if weights is not None:
             nb *= weights
         np.subtract(nb @ axes, mu_proj, out=feat[y0 * w:y0 * w + len(nb)])
-    del buf, nb, view
+    del buf, nb
     release_freed()  # the buffer, before the caller's next tables are built on top
     return mu, axes, kept, feat
+
+
+def _float32(a: np.ndarray) -> np.ndarray:
+    """A float16 array in float32, converted exactly by OpenCV (SIMD; NumPy's
+    ``astype`` is several times slower)."""
+    if a.size == 0:
+        return a.astype(np.float32)
+    rows = np.ascontiguousarray(a).reshape(len(a), -1)
+    return cv2.multiply(rows, 1.0, dtype=cv2.CV_32F).reshape(a.shape)
 
 
 #: Rows the PCA's covariance is estimated on (an even subsample).

@@ -63,6 +63,12 @@ _INIT_BLOCK = 0.25
 #: candidates; see ``_exhaustive_best``. 0 turns it off. At 2**26 pairs a
 #: pass costs about as much as a coherence pass at the finest level.
 _EXHAUSTIVE_PAIRS = 1 << 26
+#: A level whose float32 search tables (about 128 bytes per exemplar pixel) would
+#: exceed both ``_HALF_MIN`` bytes and ``_HALF_TABLES`` bytes per output pixel keeps
+#: them in float16 (see ``_half_tables``): a 1024 px exemplar's finest level is
+#: 128 MB, as much as everything else of a 1024x1024 output.
+_HALF_TABLES = 16
+_HALF_MIN = 1 << 24
 #: Coherence bias of the full search's alternatives: their distance is
 #: multiplied by ``1 + _FULL_BIAS`` (Hertzmann's kappa), so a coherent candidate
 #: wins unless the best location elsewhere is that many times closer.
@@ -80,6 +86,32 @@ def _pyramid(ex: np.ndarray, levels: int) -> list[np.ndarray]:
         )
         pyr.append(down.astype(np.float32))
     return pyr
+
+
+def _half_tables(lh: int, lw: int, oh: int, ow: int) -> bool:
+    """Whether a level with a ``lh x lw`` exemplar and an ``oh x ow`` output keeps
+    its tables in float16 (``_HALF_TABLES``, ``_HALF_MIN``): for the default
+    compared length, a 400 px or larger exemplar at up to 2.5x its side. Not
+    where the level runs the full search (a tiny output), which reads the
+    tables whole."""
+    nbytes = lh * lw * 4 * (_SEARCH_TABLE_DIMS + (_APP_DIMS or 3))
+    return nbytes > max(_HALF_MIN, _HALF_TABLES * oh * ow) and not _full_search(lh, lw, oh, ow)
+
+
+#: Floats per exemplar pixel of a level's projected features (``pca_dims``' default),
+#: for ``_half_tables``' size estimate.
+_SEARCH_TABLE_DIMS = 24
+
+
+def _as_float32(a: np.ndarray) -> np.ndarray:
+    """``a`` in float32: float16 tables' rows, converted exactly by OpenCV (SIMD;
+    NumPy's ``astype`` is ten times slower here, a tenth of a pass)."""
+    if a.dtype == np.float32:
+        return a
+    if a.size == 0:
+        return a.astype(np.float32)
+    rows = np.ascontiguousarray(a).reshape(-1, a.shape[-1])
+    return cv2.multiply(rows, 1.0, dtype=cv2.CV_32F).reshape(a.shape)
 
 
 def _similarity_sets(feat: np.ndarray, shape, k: int, exclude: int) -> np.ndarray:
@@ -151,14 +183,21 @@ class _Level:
     """
 
     def __init__(self, ex: np.ndarray, window: int, k: int, dims: int,
-                 app: np.ndarray | None = None):
+                 app: np.ndarray | None = None, half: bool = False):
         app = ex if app is None else app
         self.ex = ex
         self.h, self.w, self.c = ex.shape
         self.window = window
-        self.flat = np.ascontiguousarray(app.reshape(self.h * self.w, -1), dtype=np.float32)
+        # ``half`` (k = 1 only): the compared vectors and the projected features in
+        # float16, 64 of 128 bytes per exemplar pixel fewer; rows are converted
+        # back exactly (_as_float32) as they are gathered, so only the stored
+        # values' rounding differs (a relative 2**-11).
+        half = half and k == 1
+        self.flat = np.ascontiguousarray(app.reshape(self.h * self.w, -1),
+                                         dtype=np.float16 if half else np.float32)
         self.mu, self.axes, self.kept, self.feat = projected_neighbourhoods(
-            np.ascontiguousarray(app, dtype=np.float32), window, dims)
+            np.ascontiguousarray(app, dtype=np.float16 if half else np.float32), window, dims,
+            **({"dtype": np.float16, "chunk": 1 << 12} if half else {}))
         self.mu_proj = self.mu @ self.axes
         # k = 1: each set is the location itself, and a candidate is its own index
         # (no table: 8 bytes per exemplar pixel).
@@ -167,7 +206,14 @@ class _Level:
         )
         # (N, k, d); with k = 1 each set is the location itself, so a view, not a copy.
         self.set_feat = self.feat[:, None, :] if k == 1 else np.ascontiguousarray(self.feat[self.sets])
-        self.set_norm = np.einsum("nkd,nkd->nk", self.set_feat, self.set_feat)
+        if half:
+            # The norms of the values the distances will see (converted rows).
+            self.set_norm = np.empty((self.h * self.w, 1), np.float32)
+            for r0 in range(0, len(self.feat), 1 << 16):
+                f = _as_float32(self.feat[r0:r0 + (1 << 16)])
+                self.set_norm[r0:r0 + len(f), 0] = np.einsum("nd,nd->n", f, f)
+        else:
+            self.set_norm = np.einsum("nkd,nkd->nk", self.set_feat, self.set_feat)
         # Similarity-set alternatives (not the shifted neighbour source itself).
         self.penal = np.tile((np.arange(k) > 0).astype(np.float32), 9)
         offs = np.arange(window) - window // 2
@@ -261,7 +307,7 @@ def _gather_nb(lin_flat: np.ndarray, base: np.ndarray, lev: _Level, pw: int,
     it = np.int32 if len(lin_flat) < 2**31 else np.int64
     offs = np.array([dy * pw + dx for dy, dx in lev.offsets], it)
     idx = np.take(lin_flat, base.astype(it)[:, None] + offs[None, :])
-    return np.take(lev.flat if table is None else table, idx, axis=0).reshape(len(base), -1)
+    return _as_float32(np.take(lev.flat if table is None else table, idx, axis=0)).reshape(len(base), -1)
 
 
 def _full_search(lh: int, lw: int, oh: int, ow: int) -> bool:
@@ -420,7 +466,7 @@ def _chunk_best(sl: slice, *, alias_pad, shifts, lin_flat, base, lev, pw, k, occ
         m = len(cs)
         cand = cs if lev.sets is None else np.take(lev.sets, cs, axis=0).reshape(m, 9 * k)
         # |F - f|^2 = |F|^2 - 2 F.f + |f|^2.
-        fs = np.take(lev.set_feat, cs, axis=0).reshape(m, 9 * k, -1)
+        fs = _as_float32(np.take(lev.set_feat, cs, axis=0)).reshape(m, 9 * k, -1)
         dist = np.take(lev.set_norm, cs, axis=0).reshape(m, 9 * k)
         dist -= 2 * np.einsum("nkd,nd->nk", fs, fc)
         del fs
@@ -560,7 +606,7 @@ def _match_error(S, lev: _Level, tileable: bool, bar=None) -> float:
     return total / (oh * ow * len(lev.offsets) * lev.c)
 
 
-def _level_features(pyr: list[np.ndarray]) -> list[np.ndarray]:
+def _level_features(pyr: list[np.ndarray], half: bool = False) -> list[np.ndarray]:
     """Per level (same order as ``pyr``, coarse to fine), the vectors whose
     neighbourhoods the correction compares.
 
@@ -569,7 +615,9 @@ def _level_features(pyr: list[np.ndarray]) -> list[np.ndarray]:
     groove, a grid bar) as a feature, where its own blurred colours have lost
     it. Transforming each level's own colours instead was measured worse on
     every structured exemplar of the benchmark (completeness up to 2x the
-    peer's). ``_APP_DIMS == 0`` compares colours.
+    peer's). ``_APP_DIMS == 0`` compares colours. ``half``: the finest level's
+    vectors in float16 (its tables will be, ``_half_tables``), after the coarser
+    levels are made from the float32 ones.
     """
     if _APP_DIMS <= 0:
         return list(pyr)
@@ -579,6 +627,8 @@ def _level_features(pyr: list[np.ndarray]) -> list[np.ndarray]:
         down = np.stack([cv2.pyrDown(np.ascontiguousarray(cur[..., c]))
                          for c in range(cur.shape[2])], axis=-1)
         out.append(np.ascontiguousarray(down[: p.shape[0], : p.shape[1]], dtype=np.float32))
+    if half:
+        out[0] = out[0].astype(np.float16)
     return out[::-1]
 
 
@@ -663,8 +713,14 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
     offset, so a phase kept at one level is kept at the next)."""
     S = None
     lev = None
-    feats = _level_features(pyr)
-    for li, (exl, app, (oh, ow)) in enumerate(zip(pyr, feats, shapes)):
+    # Float16 tables where they would be large (``_half_tables``); not with masks
+    # or k > 1, which keep their own tables.
+    halves = cons is None and k == 1
+    feats = _level_features(pyr, halves and _half_tables(*pyr[-1].shape[:2], *shapes[-1]))
+    for li in range(len(pyr)):
+        # By index: zip's reused result tuple would hold this level's vectors
+        # (32 MB at a 1024 px exemplar) after ``feats[li]`` lets them go.
+        exl, app, (oh, ow) = pyr[li], feats[li], shapes[li]
         lh, lw = exl.shape[:2]
         last = li == len(pyr) - 1
         # The coarser level's tables go before this level's are built: S carries
@@ -677,7 +733,11 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
             S = _upsampled(S, oh, ow, lh, lw, jitter, rng, None if cons is None else (cons, li))
             npass = passes
             release_freed()
-        lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims, app)
+        half = halves and _half_tables(lh, lw, oh, ow)
+        lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims, app, half)
+        if half:
+            # Not read again: the level holds its float16 vectors.
+            feats[li] = app = None
         windows.append(lev.window)
         table = PhaseTable.of(lattice, 1 << (len(pyr) - 1 - li))
         if fresh and cons is not None:
