@@ -25,9 +25,10 @@ Usage::
     python benchmarks/bench_memory.py [--baseline DIR] [--quick] [--cases M:EX:SIZE[t],...]
 
 The default cases are every method from ``grass512`` at 1024 and 2048,
-pixel-fast from ``gravel1024`` at 2048, and every method from
-``concrete1024c`` at 1024 and at 2048 tileable (issue 24's exemplars up to
-1024 px); ``--quick`` runs the three methods from ``grass512`` at 1024 only. Prints a table and writes ``benchmarks/results/memory.json``
+pixel-fast from it at 4096, and every method from ``gravel1024`` at 1024 and
+2048 and from ``concrete1024c`` at 1024 and at 2048 tileable (issue 24's
+exemplars up to 1024 px); ``--quick`` runs the three methods from ``grass512``
+at 1024 only. Prints a table and writes ``benchmarks/results/memory.json``
 (``memory_quick.json``).
 """
 from __future__ import annotations
@@ -49,7 +50,9 @@ MATERIAL = ROOT.parent / "shared" / "materials" / "concrete" / "color.png"
 
 DEFAULT = ("graphcut:grass512:1024", "pixel-fast:grass512:1024", "quilting:grass512:1024",
            "graphcut:grass512:2048", "pixel-fast:grass512:2048", "quilting:grass512:2048",
-           "pixel-fast:gravel1024:2048",
+           "pixel-fast:grass512:4096",
+           "graphcut:gravel1024:1024", "pixel-fast:gravel1024:1024", "quilting:gravel1024:1024",
+           "graphcut:gravel1024:2048", "pixel-fast:gravel1024:2048", "quilting:gravel1024:2048",
            "graphcut:concrete1024c:1024", "pixel-fast:concrete1024c:1024", "quilting:concrete1024c:1024",
            "graphcut:concrete1024c:2048t", "pixel-fast:concrete1024c:2048t", "quilting:concrete1024c:2048t")
 QUICK = DEFAULT[:3]
