@@ -938,7 +938,11 @@ def pixel_fast(
     -----
     Time is linear in the output area (the skipped verbatim interiors make it
     sub-linear in practice). Exemplar preprocessing (PCA per level; for
-    ``k > 1`` the k-d tree search) is linear-ish in the exemplar area.
+    ``k > 1`` the k-d tree search) is linear-ish in the exemplar area. A
+    level whose search tables would be large beside the output (a 400 px or
+    larger exemplar at up to 2.5x its side; ``k == 1``, no masks) keeps them
+    in float16, half the memory; its distances see the tables' values rounded
+    to float16.
 
     References
     ----------
