@@ -54,13 +54,10 @@ def test_projected_neighbourhoods_from_strips_are_the_mirrored_windows(shape, wi
     mu, axes, _, feat = projected_neighbourhoods(img, window, 6, chunk=64)
     want = neighbourhoods(img, window) @ axes - mu @ axes
     assert np.allclose(feat, want, atol=1e-5)
-    # A float16 table of a float16 image: the float32 projection of the same
-    # (rounded) values, rounded once more.
-    img16 = img.astype(np.float16)
-    mu16, axes16, _, feat16 = projected_neighbourhoods(img16, window, 6, dtype=np.float16, chunk=64)
-    want16 = neighbourhoods(img16.astype(np.float32), window) @ axes16 - mu16 @ axes16
+    # A float16 table: the float32 projections, rounded once (a relative 2**-11).
+    _, _, _, feat16 = projected_neighbourhoods(img, window, 6, dtype=np.float16, chunk=64)
     assert feat16.dtype == np.float16
-    assert np.allclose(feat16.astype(np.float32), want16, rtol=2e-3, atol=2e-3)
+    assert np.allclose(feat16.astype(np.float32), want, rtol=2**-10, atol=1e-4)
 
 
 def test_half_tables_rule():
@@ -92,7 +89,7 @@ def test_float16_tables_copy_exactly_and_match_as_well(monkeypatch):
     monkeypatch.setattr(core, "_HALF_MIN", 0)
     monkeypatch.setattr(core, "_HALF_TABLES", 0)
     half = pixel_fast(ex, 96, seed=1)
-    assert dtypes and all(d == (np.float16, np.float16) for d in dtypes)
+    assert dtypes and all(d == (np.float16, np.float32) for d in dtypes)
     ys, xs = half.source[..., 0], half.source[..., 1]
     assert np.array_equal(half.image, ex[ys, xs])
     # float16 rounding (a relative 2**-11) changes near-ties only: the match error

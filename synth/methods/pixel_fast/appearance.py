@@ -73,7 +73,7 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     at a time, each strip of rows mirrored on its own (the same values as
     :func:`window_view`'s, without its padded copy of the whole image).
     ``dtype``: of ``feat`` (float16 halves it; the projections are float32,
-    rounded to it). ``img`` may be float16 (converted a strip at a time).
+    rounded to it).
 
     Examples
     --------
@@ -97,8 +97,6 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     win = np.arange(window)
     sub = img[prow[(rows // w)[:, None, None] + win[None, :, None]],
               pcol[(rows % w)[:, None, None] + win[None, None, :]]].reshape(len(rows), -1)
-    if sub.dtype != np.float32:
-        sub = _float32(sub)
     if weights is not None:
         sub = sub * weights
     mu, axes, kept = pca(sub, dims, max_rows=len(sub))
@@ -115,8 +113,6 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     for y0 in range(0, h, step):
         y1 = min(y0 + step, h)
         strip = img[prow[y0:y1 + 2 * r][:, None], pcol[None, :]]
-        if strip.dtype != np.float32:
-            strip = _float32(strip)
         rows = np.lib.stride_tricks.sliding_window_view(
             strip, (window, window), axis=(0, 1)).transpose(0, 1, 3, 4, 2)
         nb = buf[:rows.shape[0] * w]
@@ -128,15 +124,6 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     del buf, nb
     release_freed()  # the buffer, before the caller's next tables are built on top
     return mu, axes, kept, feat
-
-
-def _float32(a: np.ndarray) -> np.ndarray:
-    """A float16 array in float32, converted exactly by OpenCV (SIMD; NumPy's
-    ``astype`` is several times slower)."""
-    if a.size == 0:
-        return a.astype(np.float32)
-    rows = np.ascontiguousarray(a).reshape(len(a), -1)
-    return cv2.multiply(rows, 1.0, dtype=cv2.CV_32F).reshape(a.shape)
 
 
 #: Rows the PCA's covariance is estimated on (an even subsample).

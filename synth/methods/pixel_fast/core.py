@@ -65,8 +65,9 @@ _INIT_BLOCK = 0.25
 _EXHAUSTIVE_PAIRS = 1 << 26
 #: A level whose float32 search tables (about 128 bytes per exemplar pixel) would
 #: exceed both ``_HALF_MIN`` bytes and ``_HALF_TABLES`` bytes per output pixel keeps
-#: them in float16 (see ``_half_tables``): a 1024 px exemplar's finest level is
-#: 128 MB, as much as everything else of a 1024x1024 output.
+#: its projected features (96 of them) in float16 (see ``_half_tables``): a 1024 px
+#: exemplar's finest level is 128 MB, as much as everything else of a 1024x1024
+#: output.
 _HALF_TABLES = 16
 _HALF_MIN = 1 << 24
 #: Coherence bias of the full search's alternatives: their distance is
@@ -188,15 +189,15 @@ class _Level:
         self.ex = ex
         self.h, self.w, self.c = ex.shape
         self.window = window
-        # ``half`` (k = 1 only): the compared vectors and the projected features in
-        # float16, 64 of 128 bytes per exemplar pixel fewer; rows are converted
-        # back exactly (_as_float32) as they are gathered, so only the stored
-        # values' rounding differs (a relative 2**-11).
+        # ``half`` (k = 1 only): the projected features in float16, 48 of 128 bytes
+        # per exemplar pixel fewer; rows are converted back exactly (_as_float32)
+        # as they are gathered, so only the stored values' rounding differs (a
+        # relative 2**-11). The compared vectors stay float32: converting their
+        # gathered neighbourhoods (49 rows per pixel) cost a tenth of a pass.
         half = half and k == 1
-        self.flat = np.ascontiguousarray(app.reshape(self.h * self.w, -1),
-                                         dtype=np.float16 if half else np.float32)
+        self.flat = np.ascontiguousarray(app.reshape(self.h * self.w, -1), dtype=np.float32)
         self.mu, self.axes, self.kept, self.feat = projected_neighbourhoods(
-            np.ascontiguousarray(app, dtype=np.float16 if half else np.float32), window, dims,
+            np.ascontiguousarray(app, dtype=np.float32), window, dims,
             **({"dtype": np.float16, "chunk": 1 << 12} if half else {}))
         self.mu_proj = self.mu @ self.axes
         # k = 1: each set is the location itself, and a candidate is its own index
@@ -307,7 +308,7 @@ def _gather_nb(lin_flat: np.ndarray, base: np.ndarray, lev: _Level, pw: int,
     it = np.int32 if len(lin_flat) < 2**31 else np.int64
     offs = np.array([dy * pw + dx for dy, dx in lev.offsets], it)
     idx = np.take(lin_flat, base.astype(it)[:, None] + offs[None, :])
-    return _as_float32(np.take(lev.flat if table is None else table, idx, axis=0)).reshape(len(base), -1)
+    return np.take(lev.flat if table is None else table, idx, axis=0).reshape(len(base), -1)
 
 
 def _full_search(lh: int, lw: int, oh: int, ow: int) -> bool:
@@ -606,7 +607,7 @@ def _match_error(S, lev: _Level, tileable: bool, bar=None) -> float:
     return total / (oh * ow * len(lev.offsets) * lev.c)
 
 
-def _level_features(pyr: list[np.ndarray], half: bool = False) -> list[np.ndarray]:
+def _level_features(pyr: list[np.ndarray]) -> list[np.ndarray]:
     """Per level (same order as ``pyr``, coarse to fine), the vectors whose
     neighbourhoods the correction compares.
 
@@ -615,9 +616,7 @@ def _level_features(pyr: list[np.ndarray], half: bool = False) -> list[np.ndarra
     groove, a grid bar) as a feature, where its own blurred colours have lost
     it. Transforming each level's own colours instead was measured worse on
     every structured exemplar of the benchmark (completeness up to 2x the
-    peer's). ``_APP_DIMS == 0`` compares colours. ``half``: the finest level's
-    vectors in float16 (its tables will be, ``_half_tables``), after the coarser
-    levels are made from the float32 ones.
+    peer's). ``_APP_DIMS == 0`` compares colours.
     """
     if _APP_DIMS <= 0:
         return list(pyr)
@@ -627,8 +626,6 @@ def _level_features(pyr: list[np.ndarray], half: bool = False) -> list[np.ndarra
         down = np.stack([cv2.pyrDown(np.ascontiguousarray(cur[..., c]))
                          for c in range(cur.shape[2])], axis=-1)
         out.append(np.ascontiguousarray(down[: p.shape[0], : p.shape[1]], dtype=np.float32))
-    if half:
-        out[0] = out[0].astype(np.float16)
     return out[::-1]
 
 
@@ -716,11 +713,8 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
     # Float16 tables where they would be large (``_half_tables``); not with masks
     # or k > 1, which keep their own tables.
     halves = cons is None and k == 1
-    feats = _level_features(pyr, halves and _half_tables(*pyr[-1].shape[:2], *shapes[-1]))
-    for li in range(len(pyr)):
-        # By index: zip's reused result tuple would hold this level's vectors
-        # (32 MB at a 1024 px exemplar) after ``feats[li]`` lets them go.
-        exl, app, (oh, ow) = pyr[li], feats[li], shapes[li]
+    feats = _level_features(pyr)
+    for li, (exl, app, (oh, ow)) in enumerate(zip(pyr, feats, shapes)):
         lh, lw = exl.shape[:2]
         last = li == len(pyr) - 1
         # The coarser level's tables go before this level's are built: S carries
@@ -735,9 +729,6 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
             release_freed()
         half = halves and _half_tables(lh, lw, oh, ow)
         lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims, app, half)
-        if half:
-            # Not read again: the level holds its float16 vectors.
-            feats[li] = app = None
         windows.append(lev.window)
         table = PhaseTable.of(lattice, 1 << (len(pyr) - 1 - li))
         if fresh and cons is not None:
@@ -940,9 +931,9 @@ def pixel_fast(
     sub-linear in practice). Exemplar preprocessing (PCA per level; for
     ``k > 1`` the k-d tree search) is linear-ish in the exemplar area. A
     level whose search tables would be large beside the output (a 400 px or
-    larger exemplar at up to 2.5x its side; ``k == 1``, no masks) keeps them
-    in float16, half the memory; its distances see the tables' values rounded
-    to float16.
+    larger exemplar at up to 2.5x its side; ``k == 1``, no masks) keeps its
+    projected features in float16 (96 -> 48 of 128 bytes per exemplar pixel);
+    its distances see their values rounded to float16.
 
     References
     ----------
