@@ -313,6 +313,7 @@ PIXEL_FAST = MethodSpec(
         Param("pca_dims", "int", 24, "PCA dimensions of the neighbourhood space", low=1,
               metavar="N"),
         _FILL_BLEND,
+        _EXEMPLAR_GROUPS,
         _PERIOD,
     ),
     mask=True, exemplar_mask=True,

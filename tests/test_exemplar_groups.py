@@ -75,7 +75,7 @@ def test_counts_follow_the_output():
     assert eg.shares().tolist() == [0.0, 1.0]
 
 
-@pytest.mark.parametrize("method", ["graphcut", "quilting"])
+@pytest.mark.parametrize("method", ["graphcut", "quilting", "pixel-fast"])
 def test_bad_groups_are_refused(method):
     ex = np.random.default_rng(0).random((32, 32), dtype=np.float32)
     with pytest.raises(ParameterError, match="exemplar_groups"):
@@ -121,3 +121,47 @@ def test_coarse_level_on_a_large_atlas(views, monkeypatch):
         _check_provenance(r, views)
     assert out["coarse"] != out["exact"]
     assert err["coarse"] <= 1.25 * err["exact"], err
+
+
+def test_pixel_fast_favours_the_lagging_views(views, monkeypatch):
+    """Pixel-fast scales a lagging view's candidate distances by its share ratio at
+    the coarse levels (issue 24): on seed 3 one of the four gravel views took 0 %
+    without it (``_VIEW_FLOOR = 1`` turns it off: the former bytes), 20-30 % each
+    with it (seeds 0-3 measured 20-30 %)."""
+    import synth.methods.pixel_fast.core as core
+
+    with detectors(False):
+        r = synth.synthesize_exemplars(views, 256, method="pixel-fast", seed=3)
+        monkeypatch.setattr(core, "_VIEW_FLOOR", 1.0)
+        off = synth.synthesize_exemplars(views, 256, method="pixel-fast", seed=3)
+    assert min(r.diagnostics["exemplar_shares"]) >= 0.10, r.diagnostics["exemplar_shares"]
+    assert min(off.diagnostics["exemplar_shares"]) < 0.10, off.diagnostics["exemplar_shares"]
+    assert r.params["exemplar_groups"] is True
+    _check_provenance(r, views)
+
+
+def test_pixel_fast_view_penalty_follows_the_shares():
+    from synth.methods.pixel_fast.core import _VIEW_FLOOR, _Views
+
+    g = np.repeat(np.arange(2), 4)[None].repeat(4, 0)  # two 4x4 views side by side
+    g[:, 3] = -1  # a hidden column in view 0: its target is 12 of 28 pixels
+    v = _Views(g, [(2, 4), (4, 8)])
+    assert v.target.tolist() == pytest.approx([12 / 28, 16 / 28])
+    # A coarse location takes its top-left pixel's view (no validity maps given here).
+    assert v.levels[0].tolist() == [[0, 0, 1, 1], [0, 0, 1, 1]]
+    S = np.zeros((2, 3, 2), np.int32)  # six output pixels, all from view 0 at level 1
+    t = v.penalty(S, 1).reshape(4, 8)
+    assert (t[:, :3] == 0).all() and (t[:, 3] == 0).all()  # view 0 is ahead; hidden: none
+    assert np.allclose(t[:, 4:], _VIEW_FLOOR - 1.0)  # view 1 holds nothing: the floor
+    S[0, :, 1] = 5  # half of them from view 1: ratio (1/2) / (16/28) = 7/8
+    assert np.allclose(v.penalty(S, 1).reshape(4, 8)[:, 4:], 7 / 8 - 1.0)
+    assert (v.penalty(S, 1).reshape(4, 8)[:, :3] == 0).all()  # view 0 at 7/6 of its share
+
+
+def test_pixel_fast_groups_refuse_a_hole():
+    ex = np.random.default_rng(0).random((32, 32), dtype=np.float32)
+    hole = np.zeros((32, 32), bool)
+    hole[10:20, 10:20] = True
+    with pytest.raises(ParameterError, match="exemplar_groups"):
+        synth.synthesize(ex, None, method="pixel-fast", mask=hole,
+                         exemplar_groups=np.zeros((32, 32), np.int32), seed=0)

@@ -23,7 +23,9 @@ set contributes (issue 24: four 256 px views -> 512, graph cut had left one at
 0 %). Quilting searches every view for each block (from the atlas's DFTs,
 computed once: :class:`synth.steps.placement.FixedSpectra`; a large atlas on
 its half-resolution level first) and draws among the candidates within
-tolerance by their views' deficits.
+tolerance by their views' deficits. Pixel-fast takes them too: at its coarse
+levels a view that lags its share has its candidates' distances scaled by how
+far it lags (one of four concrete views had kept 2-5 % of the output).
 """
 from __future__ import annotations
 
@@ -195,8 +197,8 @@ def synthesize_exemplars(exemplars, size, *, method: str = "graphcut", pad: int 
         Output (height, width).
     method : str
         One of :data:`synth.METHODS` (graph cut, quilting and pixel-fast are
-        the methods this is tested with; graph cut and quilting balance the
-        exemplars' shares, see the module summary).
+        the methods this is tested with, and balance the exemplars' shares,
+        see the module summary).
     pad : int
         Mirror padding around each exemplar in the atlas (see :func:`pack_atlas`).
     channel_axis : int or None

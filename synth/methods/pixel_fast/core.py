@@ -186,6 +186,75 @@ class _Level:
             setattr(self, name, None)
 
 
+#: Several exemplars: the lowest factor on a lagging view's candidate distances
+#: (see ``_Views.penalty``).
+_VIEW_FLOOR = 0.25
+
+
+class _Views:
+    """Several exemplars packed into one atlas (``exemplar_groups``): the view of
+    every exemplar location at every level, and each view's target share.
+
+    Parameters
+    ----------
+    groups : ndarray of int, (h, w)
+        The view of each finest-level atlas pixel (-1: none).
+    ex_shapes : list of (int, int)
+        Exemplar level shapes, coarse to fine.
+    valid_levels : list of ndarray of bool, optional
+        Per level, the locations that may be copied
+        (:class:`~synth.methods.pixel_fast.masks.PixelConstraints`); a coarse
+        location takes the view of its top-left finest pixel, which an allowed
+        location shares with all of its pixels (the padding between views is
+        hidden).
+    """
+
+    def __init__(self, groups: np.ndarray, ex_shapes, valid_levels=None):
+        g0 = np.asarray(groups)
+        h, w = g0.shape
+        self.n = int(g0.max()) + 1 if g0.size else 0
+        self.levels = []
+        for li, (lh, lw) in enumerate(ex_shapes):
+            s = 1 << (len(ex_shapes) - 1 - li)
+            gl = g0[np.minimum(np.arange(lh) * s, h - 1)][:, np.minimum(np.arange(lw) * s, w - 1)]
+            if valid_levels is not None:
+                gl = np.where(valid_levels[li], gl, -1)
+            self.levels.append(np.ascontiguousarray(gl, np.int32))
+        fine = self.levels[-1]
+        area = np.bincount(fine[fine >= 0], minlength=self.n).astype(np.float64)
+        self.target = area / max(area.sum(), 1.0)
+
+    def shares(self, S: np.ndarray, li: int) -> np.ndarray:
+        """Each view's share of the output pixels of coordinate map ``S`` at level ``li``."""
+        g = self.levels[li][S[..., 0], S[..., 1]]
+        return np.bincount(g[g >= 0], minlength=self.n) / max(g.size, 1)
+
+    def penalty(self, S: np.ndarray, li: int) -> np.ndarray:
+        """(h*w,) term added to the occurrence penalty at level ``li``: a view holding
+        the ratio ``r < 1`` of its target share has its locations' candidate
+        distances scaled by ``max(r, _VIEW_FLOOR)``; views at or above their share
+        are left as they are.
+
+        The correction's candidates are coherent ones, so a view whose
+        neighbourhoods match the others' a little worse loses every seam and
+        shrinks pass after pass (issue 24: one of four 256 px concrete views kept
+        2-5 % of a 512 px output). Favouring the lagging view in proportion to its
+        lag, as graph cut and quilting draw placements by their views' deficits
+        (:class:`synth.steps.placement.ExemplarGroups`), stops that: 17.8-22.5 %
+        for that view on seeds 1-6, patch coherence within the seeds' spread
+        (``benchmarks/bench_exemplars.py``). Measured and rejected there: half
+        this strength (a view left at 5 %), a penalty on the views ahead (times
+        ``1 + 3 (r - 1)`` still left one at 9 %), scaling both ways (balanced,
+        coherence 6 % worse), and starting the coarsest level from verbatim
+        blocks of views drawn in proportion (a view at 0 %: the correction, not
+        the start, washes it out).
+        """
+        r = self.shares(S, li) / np.maximum(self.target, 1e-12)
+        t = np.maximum(np.minimum(r, 1.0), _VIEW_FLOOR) - 1.0
+        g = self.levels[li].ravel()
+        return np.where(g >= 0, t[np.maximum(g, 0)], 0.0).astype(np.float32)
+
+
 def _occurrence_penalty(S: np.ndarray, lev: _Level, weight: float) -> np.ndarray | None:
     """(h*w,) candidate penalty from how often the output uses each exemplar
     location (Kaspar et al.'s occurrence map); a candidate's distance is
@@ -462,7 +531,7 @@ def _chunk_best(sl: slice, *, alias_pad, shifts, lin_flat, base, lev, pw, k, occ
 
 def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
              occurrence: float = 0.0, valid=None, free=None, alias=None,
-             exhaustive: bool = False, phase=None, bar=None):
+             exhaustive: bool = False, phase=None, bar=None, view_occ=None):
     """One correction pass over all pixels, in 2x2 interleaved subsets (in place).
 
     ``occurrence`` weighs the occurrence penalty (:func:`_occurrence_penalty`).
@@ -475,6 +544,8 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
     :class:`synth.steps.period.PhaseTable` and the anchor offset) keeps the
     candidates to the offsets in the anchor's phase. ``bar``: advanced by ``oh * ow``
     in all, as the subsets' chunks finish (a pass at 4096 takes many seconds).
+    ``view_occ(S)``: a term added to the occurrence penalty, recomputed per subset
+    (several exemplars, :meth:`_Views.penalty`).
     """
     oh, ow = S.shape[:2]
     R = max(lev.window // 2, 1)
@@ -504,6 +575,9 @@ def _correct(S, lev: _Level, tileable: bool, stats: dict | None, kappa: float,
                 del pad, broken
                 continue
             occ = _occurrence_penalty(S, lev, occurrence)
+            if view_occ is not None:
+                t = view_occ(S)
+                occ = t if occ is None else occ + t
             base = (yy + R).astype(np.int64) * pw + (xx + R)
             # The coherent candidates decode rows and columns from it (two
             # output-sized planes fewer).
@@ -650,7 +724,7 @@ def _upsampled(S, oh, ow, lh, lw, jitter, rng, cons=None) -> np.ndarray:
 
 
 def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileable, rng, bar,
-                windows, level_passes, stats, cons=None, lattice=None):
+                windows, level_passes, stats, cons=None, lattice=None, views=None):
     """The coarse-to-fine loop; returns the final coordinate map and finest level
     (its search tables dropped, :meth:`_Level.drop_tables`).
 
@@ -660,7 +734,9 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
     whole pixels (the lattice divided by the level's scale is integral and not
     trivial): the coarsest level's blocks start in one phase, and each level's
     candidates keep the phase most of its pixels have (upsampling doubles an
-    offset, so a phase kept at one level is kept at the next)."""
+    offset, so a phase kept at one level is kept at the next). ``views``
+    (:class:`_Views`): several exemplars in one atlas, the lagging ones favoured
+    at the coarse levels."""
     S = None
     lev = None
     feats = _level_features(pyr)
@@ -701,10 +777,13 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
         if table is not None:
             yy, xx = np.ogrid[0:oh, 0:ow]
             phase = (table, table.anchor(S[..., 0] - yy, S[..., 1] - xx))
+        # Several exemplars: the lagging views favoured where the occurrence
+        # penalty applies (their shares are settled by the finest level).
+        view_occ = None if views is None or last else functools.partial(views.penalty, li=li)
         for p in range(npass):
             _correct(S, lev, tileable, stats if (last and p == npass - 1) else None, kappa,
                      occurrence=occ, valid=valid, free=free, alias=alias, exhaustive=full, phase=phase,
-                     bar=bar)
+                     bar=bar, view_occ=view_occ)
             release_freed()  # the pass's freed temporaries, before the next pass's
         feats[li] = None  # this level's vectors (held by ``app`` until the next level's)
     # The finest level's tables are the largest arrays of the run (a 1024 px
@@ -739,6 +818,7 @@ def pixel_fast(
     seed=0,
     mask=None,
     exemplar_mask=None,
+    exemplar_groups=None,
     channel_axis: int | None = -1,
     progress: bool = False,
     allow_large: bool = False,
@@ -843,6 +923,15 @@ def pixel_fast(
         a significant period (grass, gravel, smoke), and any fill or exemplar
         mask, is synthesized as with False, with the same bytes.
         ``diagnostics["lattice"]``: the lattice used (None: none).
+    exemplar_groups : ndarray of int, (h, w), optional
+        Several exemplars packed into one atlas
+        (:func:`synth.compose.exemplars.synthesize_exemplars` passes it): the
+        exemplar each pixel belongs to, -1 for none. At the coarse levels a
+        view holding less than its share of the atlas's copyable area has its
+        candidates' distances scaled by how far it lags (``_Views.penalty``),
+        so every view contributes, as graph cut's and quilting's placements
+        are drawn by their views' deficits. Not with ``mask``; the period is
+        not kept (an atlas has no one period).
 
     Returns
     -------
@@ -1006,9 +1095,18 @@ def _core(job: Job) -> Output:
                                 None if hole is None else ~hole)
     else:
         pyr = _pyramid(ex, levels)[::-1]  # coarse to fine
+    views = None
+    groups = p.get("exemplar_groups")
+    if groups is not None:
+        if np.shape(groups) != (h, w):
+            raise ParameterError("exemplar_groups", f"{{exemplar_groups}} must have the exemplar's shape "
+                                 f"{(h, w)}, got {np.shape(groups)}")
+        if hole is not None:
+            raise ParameterError("exemplar_groups", "{exemplar_groups} does not combine with a {mask}")
+        views = _Views(groups, [q.shape[:2] for q in pyr], None if cons is None else cons.valid)
     # A regular exemplar's period (synth.steps.period), as graph cut and quilting
     # keep it; masks and fills keep their own candidate rules.
-    lattice = find_lattice(ex) if p["period"] and cons is None else None
+    lattice = find_lattice(ex) if p["period"] and cons is None and views is None else None
     shapes = [(H, W)]
     for _ in range(levels - 1):
         ph, pw = shapes[-1]
@@ -1025,7 +1123,7 @@ def _core(job: Job) -> Output:
     try:
         with single_thread_blas():
             S, lev = _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims,
-                                 tileable, rng, bar, windows, level_passes, stats, cons, lattice)
+                                 tileable, rng, bar, windows, level_passes, stats, cons, lattice, views)
 
         origin = (0, 0)
         if tileable and hole is None:
@@ -1055,6 +1153,7 @@ def _core(job: Job) -> Output:
         "kappa": float(kappa),
         "pca_dims": int(pca_dims),
         "period": bool(p["period"]),
+        "exemplar_groups": views is not None,
     }
     return Output(image=image, source=source, params=params, diagnostics=diagnostics,
                   seam_cost=seam_costs_from_source(source, ex, tileable=tileable))
