@@ -74,6 +74,18 @@ BAND_FILL = True  # band the cuts of windows with uncovered pixels (the covering
 #: Exemplars whose short side is below this get a fixed patch of half their
 #: side by default instead of the whole exemplar (see ``_resolve_sizes``).
 WHOLE_MIN_SIDE = 160
+#: Most pixels of covered output matched and open to the cut on each side of a
+#: whole-exemplar claim (the default margin, half the claim, capped): the cut's
+#: graph is this band, so without a cap its nodes grow with the exemplar's area
+#: (issue 24: a 1024 px exemplar's 170 px margins made 300k-node fill cuts of
+#: 3 s each). 85 is the margin of a 512 px exemplar, so up to 513 px nothing changes.
+WHOLE_MAX_MARGIN = 85
+#: Largest side of a whole-exemplar refinement window (and of the cells whose seam
+#: cost ranks them): a 1024 px exemplar's 682 px window was a 465k-node cut and
+#: PyMaxflow's 140 MB graph. 342 is a 512 px exemplar's window, so up to 513 px
+#: nothing changes (Kwatra et al. 2003, section 3.2, refine the region of highest
+#: seam error; it need not be the exemplar's size).
+REFINE_MAX_SIDE = 342
 #: Several exemplars: the largest share of an exemplar's short side one
 #: whole-exemplar placement claims (four views in a 2x2 atlas claim 0.69).
 GROUP_CLAIM_SHARE = 0.7
@@ -771,7 +783,7 @@ def _resolve_sizes(job: Job, whole: bool = True):
                     max(1, int(math.sqrt(H * W / (GROUP_PLACEMENTS * len(boxes))))))
         cy, cx = min(c, h), min(c, w)
         if overlap is None:
-            my = cy // 2
+            my = min(cy // 2, WHOLE_MAX_MARGIN)
         else:
             # The margin around the claim cannot exceed what the exemplar holds
             # (the one rule: larger than the data allows -> clamped, one warning).
@@ -981,6 +993,11 @@ def _core(job: Job) -> Output:
     # patches, fills, guides and several exemplars keep the former rules (and bytes).
     whole_rules = whole and groups is None and hole is None and guide is None
     min_gain = REFINE_MIN_GAIN if whole_rules else 1e-6
+    patch_size = (wh, ww)
+    if whole_rules and max(wh, ww) > REFINE_MAX_SIDE:
+        # pick() reads these: the refinement's windows and their candidates.
+        wh, ww = min(wh, REFINE_MAX_SIDE), min(ww, REFINE_MAX_SIDE)
+        cand = (h - wh + 1, w - ww + 1)
     passes = 0
     stale: dict = {}
     for _ in range(refine):
@@ -1055,7 +1072,7 @@ def _core(job: Job) -> Output:
         source=src,
         seam_cost=seam,
         params={
-            "patch": "whole" if whole else [int(wh), int(ww)],
+            "patch": "whole" if whole else [int(patch_size[0]), int(patch_size[1])],
             "overlap": [int(ov_y), int(ov_x)],
             "placement": placement,
             "k": float(k),
@@ -1077,7 +1094,8 @@ def _core(job: Job) -> Output:
             "seam_cost_history": history,
             "seam_edges": n_edges,
             "mean_seam_cost": total / n_edges if n_edges else 0.0,
-            "patch": [int(wh), int(ww)],
+            "patch": [int(patch_size[0]), int(patch_size[1])],
+            "refine_window": [int(wh), int(ww)],
             "overlap": [int(ov_y), int(ov_x)],
             "sigma": sigma,
             "feathered_pixels": int(blended) if feather else 0,
