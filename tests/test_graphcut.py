@@ -533,3 +533,27 @@ def test_whole_patch_refinement_stops_at_a_small_gain(monkeypatch):
     fixed = graphcut(sample("pebbles"), 120, patch=24, refine=3, seed=3).diagnostics
     h = fixed["seam_cost_history"]
     assert fixed["refine_passes"] == 3 and all(b < a for a, b in zip(h, h[1:]))
+
+
+def test_whole_patch_margin_and_refinement_window_are_capped(monkeypatch):
+    # A large exemplar's default margin and refinement window are capped in pixels
+    # (issue 24), so its cuts do not grow with its area; below the caps nothing changes.
+    ex = rand_ex((WHOLE_MIN_SIDE, WHOLE_MIN_SIDE, 3), seed=4)
+    ref = graphcut(ex, 160, refine=2, seed=1)
+    d = ref.diagnostics
+    c = round(WHOLE_MIN_SIDE / 3)
+    assert d["overlap"] == [c // 2] * 2 and d["refine_window"] == d["patch"] == [c + 2 * (c // 2)] * 2
+    monkeypatch.setattr(gc_module, "WHOLE_MAX_MARGIN", 12)
+    monkeypatch.setattr(gc_module, "REFINE_MAX_SIDE", 60)
+    cap = graphcut(ex, 160, refine=2, seed=1)
+    d = cap.diagnostics
+    assert d["overlap"] == [12, 12] and d["patch"] == [c + 24] * 2 and d["refine_window"] == [60, 60]
+    assert d["refine_patches"] > 0 and (cap.source >= 0).all() and copied_exactly(cap, ex)
+    np.testing.assert_allclose(cap.seam_cost, seam_costs_from_source(cap.source, ex), rtol=1e-5, atol=1e-6)
+    # An explicit overlap is the user's: not capped.
+    assert graphcut(ex, 96, overlap=20, refine=0, seed=1).diagnostics["overlap"] == [20, 20]
+    monkeypatch.setattr(gc_module, "WHOLE_MAX_MARGIN", c // 2)
+    monkeypatch.setattr(gc_module, "REFINE_MAX_SIDE", c + 2 * (c // 2))
+    same = graphcut(ex, 160, refine=2, seed=1)
+    np.testing.assert_array_equal(same.image, ref.image)
+    np.testing.assert_array_equal(same.source, ref.source)
