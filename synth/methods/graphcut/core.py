@@ -78,11 +78,11 @@ WHOLE_MIN_SIDE = 160
 #: whole-exemplar claim (the default margin, half the claim, capped): the cut's
 #: graph is this band, so without a cap its nodes grow with the exemplar's area
 #: (issue 24: a 1024 px exemplar's 170 px margins made 300k-node fill cuts of
-#: 3 s each). 85 is the margin of a 512 px exemplar, so up to 513 px nothing changes.
+#: 3 s each). 85 is the margin of a 512 px exemplar, so up to 514 px nothing changes.
 WHOLE_MAX_MARGIN = 85
 #: Largest side of a whole-exemplar refinement window (and of the cells whose seam
-#: cost ranks them): a 1024 px exemplar's 682 px window was a 465k-node cut and
-#: PyMaxflow's 140 MB graph. 342 is a 512 px exemplar's window, so up to 513 px
+#: cost ranks them): a 1024 px exemplar's 681 px window was a 465k-node cut and
+#: PyMaxflow's 140 MB graph. a 512 px exemplar's is 341, so up to 514 px
 #: nothing changes (Kwatra et al. 2003, section 3.2, refine the region of highest
 #: seam error; it need not be the exemplar's size).
 REFINE_MAX_SIDE = 342
