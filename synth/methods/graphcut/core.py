@@ -82,7 +82,7 @@ WHOLE_MIN_SIDE = 160
 WHOLE_MAX_MARGIN = 85
 #: Largest side of a whole-exemplar refinement window (and of the cells whose seam
 #: cost ranks them): a 1024 px exemplar's 681 px window was a 465k-node cut and
-#: PyMaxflow's 140 MB graph. a 512 px exemplar's is 341, so up to 514 px
+#: PyMaxflow's 140 MB graph; a 512 px exemplar's is 341, so up to 514 px
 #: nothing changes (Kwatra et al. 2003, section 3.2, refine the region of highest
 #: seam error; it need not be the exemplar's size).
 REFINE_MAX_SIDE = 342
