@@ -70,6 +70,9 @@ _EXHAUSTIVE_PAIRS = 1 << 26
 #: output.
 _HALF_TABLES = 16
 _HALF_MIN = 1 << 24
+#: Floats per exemplar pixel of a level's projected features (``pca_dims``' default),
+#: for ``_half_tables``' size estimate.
+_SEARCH_TABLE_DIMS = 24
 #: Coherence bias of the full search's alternatives: their distance is
 #: multiplied by ``1 + _FULL_BIAS`` (Hertzmann's kappa), so a coherent candidate
 #: wins unless the best location elsewhere is that many times closer.
@@ -97,11 +100,6 @@ def _half_tables(lh: int, lw: int, oh: int, ow: int) -> bool:
     tables whole."""
     nbytes = lh * lw * 4 * (_SEARCH_TABLE_DIMS + (_APP_DIMS or 3))
     return nbytes > max(_HALF_MIN, _HALF_TABLES * oh * ow) and not _full_search(lh, lw, oh, ow)
-
-
-#: Floats per exemplar pixel of a level's projected features (``pca_dims``' default),
-#: for ``_half_tables``' size estimate.
-_SEARCH_TABLE_DIMS = 24
 
 
 def _as_float32(a: np.ndarray) -> np.ndarray:
