@@ -33,11 +33,18 @@ def window_view(img: np.ndarray, window: int) -> np.ndarray:
     """(h, w, window, window, C) read-only view of every pixel's neighbourhood,
     ``img`` mirrored at its borders: :func:`neighbourhoods` without the copy, for
     callers that gather a few pixels' vectors many times."""
-    r = window // 2
-    h, w, _ = img.shape
-    pad = np.pad(img, ((r, r), (r, r), (0, 0)), mode="reflect" if min(h, w) > r else "symmetric")
+    prow, pcol = _padded_indices(img.shape[0], img.shape[1], window // 2)
+    pad = img[prow[:, None], pcol[None, :]]
     view = np.lib.stride_tricks.sliding_window_view(pad, (window, window), axis=(0, 1))
     return view.transpose(0, 1, 3, 4, 2)  # (h, w, C, win, win) -> order (dy, dx, channel)
+
+
+def _padded_indices(h: int, w: int, r: int) -> tuple[np.ndarray, np.ndarray]:
+    """The image row (column) of each row (column) of the image mirrored by ``r`` px at its
+    borders: mirroring is separable, so ``img[prow[:, None], pcol]`` is the padded image, and a
+    few pixels' neighbourhoods or a strip of rows can be read without padding all of it."""
+    mode = "reflect" if min(h, w) > r else "symmetric"
+    return np.pad(np.arange(h), r, mode=mode), np.pad(np.arange(w), r, mode=mode)
 
 
 def neighbourhoods(img: np.ndarray, window: int, rows: np.ndarray | None = None) -> np.ndarray:
@@ -55,10 +62,12 @@ def neighbourhoods(img: np.ndarray, window: int, rows: np.ndarray | None = None)
     (20, 27)
     """
     h, w, c = img.shape
-    view = window_view(img, window)
-    if rows is not None:
-        view = view[rows // w, rows % w]
-    return np.ascontiguousarray(view.reshape(-1, window * window * c))
+    if rows is None:
+        return np.ascontiguousarray(window_view(img, window).reshape(-1, window * window * c))
+    prow, pcol = _padded_indices(h, w, window // 2)
+    win = np.arange(window)
+    return img[prow[(rows // w)[:, None, None] + win[None, :, None]],
+               pcol[(rows % w)[:, None, None] + win[None, None, :]]].reshape(len(rows), -1)
 
 
 def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
@@ -88,15 +97,10 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     n = h * w
     dims = min(dims, window * window * c)
     r = window // 2
-    # The padded row (column) of each padded row (column): np.pad's mirroring is
-    # per axis, so indexing with these gives window_view's values without its
-    # padded copy of the whole image (32 MB for a 1024 px level of 8-D vectors).
-    mode = "reflect" if min(h, w) > r else "symmetric"
-    prow, pcol = np.pad(np.arange(h), r, mode=mode), np.pad(np.arange(w), r, mode=mode)
-    rows = np.arange(0, n, max(1, n // _PCA_ROWS))
-    win = np.arange(window)
-    sub = img[prow[(rows // w)[:, None, None] + win[None, :, None]],
-              pcol[(rows % w)[:, None, None] + win[None, None, :]]].reshape(len(rows), -1)
+    # Strips of rows mirrored on their own: window_view's values without its padded
+    # copy of the whole image (32 MB for a 1024 px level of 8-D vectors).
+    prow, pcol = _padded_indices(h, w, r)
+    sub = neighbourhoods(img, window, np.arange(0, n, max(1, n // _PCA_ROWS)))
     if weights is not None:
         sub = sub * weights
     mu, axes, kept = pca(sub, dims, max_rows=len(sub))
