@@ -214,14 +214,14 @@ def worker(spec: dict) -> None:
     if method == "graphcut-noperiod":
         kw, method = {"period": False}, "graphcut"
     elif method == "graphcut-band":  # the banded cut of the fill's windows (off by default)
-        import synth.methods.graphcut.core as gc_core
+        import synth.methods.graphcut.canvas as gc_canvas
 
-        gc_core.BAND_MIN_NODES, gc_core.BAND_COVERED = 16384, False
+        gc_canvas.BAND_MIN_NODES, gc_canvas.BAND_COVERED = 16384, False
         method = "graphcut"
     elif method == "graphcut-bandrefine":  # the banded cut of the refinement's windows only (off)
-        import synth.methods.graphcut.core as gc_core
+        import synth.methods.graphcut.canvas as gc_canvas
 
-        gc_core.BAND_MIN_NODES, gc_core.BAND_COVERED, gc_core.BAND_FILL = 16384, True, False
+        gc_canvas.BAND_MIN_NODES, gc_canvas.BAND_COVERED, gc_canvas.BAND_FILL = 16384, True, False
         method = "graphcut"
     elif method == "quilting-exact":  # no coarse level for any exemplar (the former default)
         quilting.COARSE_SIDE = 1 << 30

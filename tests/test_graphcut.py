@@ -7,8 +7,11 @@ from conftest import copied_exactly, rand_ex, sample, shared_texture
 
 import functools
 
+import synth.methods.graphcut.canvas as canvas_module
 import synth.methods.graphcut.core as gc_module
-from synth.methods.graphcut.core import WHOLE_MIN_SIDE, _Canvas
+import synth.methods.graphcut.refine as refine_module
+from synth.methods.graphcut.canvas import _Canvas
+from synth.methods.graphcut.core import WHOLE_MIN_SIDE
 from synth.methods.graphcut.core import graphcut as _graphcut
 from synth.detect import THRESHOLDS
 from synth.steps.seams import seam_costs_from_source
@@ -53,12 +56,12 @@ def test_seam_map_after_refinement_is_a_full_pass(tileable):
 def test_banded_cuts_still_make_an_exact_mosaic(monkeypatch):
     # The opt-in banded min-cut (synth.methods.graphcut.mincut.banded_min_cut) on
     # every fill window: the output is still made of exact copies with exact seam costs.
-    monkeypatch.setattr(gc_module, "BAND_MIN_NODES", 1)
+    monkeypatch.setattr(canvas_module, "BAND_MIN_NODES", 1)
     ex = sample("pebbles")
     res = graphcut(ex, (96, 80), patch=32, refine=1, blend="none", seed=2)
     assert copied_exactly(res, ex)
     np.testing.assert_array_equal(res.seam_cost, seam_costs_from_source(res.source, ex))
-    monkeypatch.setattr(gc_module, "BAND_MIN_NODES", None)
+    monkeypatch.setattr(canvas_module, "BAND_MIN_NODES", None)
     exact = graphcut(ex, (96, 80), patch=32, refine=1, blend="none", seed=2)
     assert not np.array_equal(exact.source, res.source)  # the band did run
 
@@ -474,8 +477,8 @@ def test_per_pixel_edge_costs_build_the_same_graph_as_lookups(seed, monkeypatch)
     offs = {i: (int(rng.integers(0, 7)), int(rng.integers(0, 6))) for i in range(3)}
     e = (int(rng.integers(0, 7)), int(rng.integers(0, 6)))
     graphs = []
-    real = gc_module.min_cut
-    monkeypatch.setattr(gc_module, "min_cut", lambda *a, **k: graphs.append(a) or real(*a, **k))
+    real = canvas_module.min_cut
+    monkeypatch.setattr(canvas_module, "min_cut", lambda *a, **k: graphs.append(a) or real(*a, **k))
     for lookup in (False, True):
         canvas = _canvas_with_copies(ex, H, W, offs, labels)
         canvas.lookup_edges = lookup
@@ -491,8 +494,8 @@ def test_refine_targets_share_the_output_area():
     # A 1024 output in 341 px cells has a fourth row and column of 1 px cells: the
     # count by cells (16) gave 4 targets, the share of the area gives 2 (0.25 * 9.02).
     seam = np.random.default_rng(0).random((1024, 1024, 2)).astype(np.float32)
-    by_cells = gc_module._refine_targets(seam, (341, 341), 0.25, {})
-    by_area = gc_module._refine_targets(seam, (341, 341), 0.25, {}, by_area=True)
+    by_cells = refine_module._refine_targets(seam, (341, 341), 0.25, {})
+    by_area = refine_module._refine_targets(seam, (341, 341), 0.25, {}, by_area=True)
     assert len(by_cells) == 4 and len(by_area) == 2
     assert by_area == by_cells[:2]  # the same worst cells, worst first
 

@@ -22,7 +22,7 @@ BACKEND = "pymaxflow"
 
 
 def make_canvas(ex, H, W, *, tileable=False, valid=None):
-    from synth.methods.graphcut.core import _Canvas  # graph cut's canvas: the fill's one client
+    from synth.methods.graphcut.canvas import _Canvas  # graph cut's canvas: the fill's one client
 
     return _Canvas(ex, H, W, tileable, False, valid=valid)
 

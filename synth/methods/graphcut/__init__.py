@@ -1,6 +1,7 @@
 """Graph-cut textures (Kwatra, Schödl, Essa, Turk & Bobick 2003).
 
-``core`` places patches and cuts seams, ``mincut`` solves the cuts (PyMaxflow,
+``core`` runs the method, ``canvas`` places patches and cuts seams, ``refine``
+picks the cells to re-patch and feathers, ``mincut`` solves the cuts (PyMaxflow,
 networkx as the reference), ``wholepatch`` places the whole exemplar, ``guidance``
 guided synthesis and graph-cut texture transfer.
 """

@@ -29,7 +29,7 @@ Two sizes shape the result:
 Exemplar pixels that must not be copied (``valid`` False: an exemplar mask, the
 hole of a hole-filling input) never count in the matching, never lie under the
 claim when any translation avoids them, and are hard constraints of the cut
-(:class:`synth.graphcut._Canvas`).
+(:class:`synth.methods.graphcut.canvas._Canvas`).
 """
 from __future__ import annotations
 
@@ -74,7 +74,7 @@ class WholePatchFill:
 
     Parameters
     ----------
-    canvas : synth.graphcut._Canvas
+    canvas : synth.methods.graphcut.canvas._Canvas
         The output being built (its ``valid`` and ``locked`` masks are honoured).
     claim : (int, int)
         Rows and columns of uncovered output one placement takes.
