@@ -158,8 +158,15 @@ def load_case(shared: Path, file: str | None, how: str) -> tuple[np.ndarray | No
     return quantize(np.ascontiguousarray(img)), note
 
 
-#: The module settings that reproduce pixel-fast before appearance space.
-_BEFORE = (("_APP_DIMS", 0), ("_OCCURRENCE", 0.0), ("_INIT_BLOCK", 0.0), ("_EXHAUSTIVE_PAIRS", 0))
+#: The module settings that reproduce pixel-fast before appearance space (the
+#: step module that reads each, None for the core).
+_BEFORE = ((("levels", "_APP_DIMS"), 0), ((None, "_OCCURRENCE"), 0.0), ((None, "_INIT_BLOCK"), 0.0),
+           (("search", "_EXHAUSTIVE_PAIRS"), 0))
+
+
+def _step(name):
+    """The implementing module, or its step module ``name`` beside it."""
+    return _PF if name is None else importlib.import_module(_PF.__name__.rsplit(".", 1)[0] + "." + name)
 
 
 class previous_algorithm:
@@ -167,13 +174,13 @@ class previous_algorithm:
     neighbourhoods, random-pixel coarsest level, no occurrence penalty)."""
 
     def __enter__(self):
-        self.saved = {k: getattr(_PF, k) for k, _ in _BEFORE}
+        self.saved = {k: getattr(_step(k[0]), k[1]) for k, _ in _BEFORE}
         for k, v in _BEFORE:
-            setattr(_PF, k, v)
+            setattr(_step(k[0]), k[1], v)
 
     def __exit__(self, *exc):
         for k, v in self.saved.items():
-            setattr(_PF, k, v)
+            setattr(_step(k[0]), k[1], v)
 
 
 def class_quality(out: np.ndarray, ex: np.ndarray) -> dict:

@@ -128,11 +128,11 @@ def test_pixel_fast_favours_the_lagging_views(views, monkeypatch):
     the coarse levels (issue 24): on seed 3 one of the four gravel views took 0 %
     without it (``_VIEW_FLOOR = 1`` turns it off: the former bytes), 20-30 % each
     with it (seeds 0-3 measured 20-30 %)."""
-    import synth.methods.pixel_fast.core as core
+    import synth.methods.pixel_fast.levels as levels
 
     with detectors(False):
         r = synth.synthesize_exemplars(views, 256, method="pixel-fast", seed=3)
-        monkeypatch.setattr(core, "_VIEW_FLOOR", 1.0)
+        monkeypatch.setattr(levels, "_VIEW_FLOOR", 1.0)
         off = synth.synthesize_exemplars(views, 256, method="pixel-fast", seed=3)
     assert min(r.diagnostics["exemplar_shares"]) >= 0.10, r.diagnostics["exemplar_shares"]
     assert min(off.diagnostics["exemplar_shares"]) < 0.10, off.diagnostics["exemplar_shares"]
@@ -141,7 +141,7 @@ def test_pixel_fast_favours_the_lagging_views(views, monkeypatch):
 
 
 def test_pixel_fast_view_penalty_follows_the_shares():
-    from synth.methods.pixel_fast.core import _VIEW_FLOOR, _Views
+    from synth.methods.pixel_fast.levels import _VIEW_FLOOR, _Views
 
     g = np.repeat(np.arange(2), 4)[None].repeat(4, 0)  # two 4x4 views side by side
     g[:, 3] = -1  # a hidden column in view 0: its target is 12 of 28 pixels

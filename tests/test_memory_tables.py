@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from synth import pixel_fast
-from synth.methods.pixel_fast import core
+from synth.methods.pixel_fast import levels, search
 from synth.methods.pixel_fast.appearance import neighbourhoods, projected_neighbourhoods
 from synth.steps.period import autocorrelation
 from texcore.arrays import as_image
@@ -62,11 +62,11 @@ def test_projected_neighbourhoods_from_strips_are_the_mirrored_windows(shape, wi
 
 def test_half_tables_rule():
     # A 1024 px exemplar at 1024 and 2048 (tables 128 MiB), 512 and 400 px at 1024.
-    assert core._half_tables(1024, 1024, 1024, 1024) and core._half_tables(1024, 1024, 2048, 2048)
-    assert core._half_tables(512, 512, 1024, 1024) and core._half_tables(400, 400, 1024, 1024)
+    assert levels._half_tables(1024, 1024, 1024, 1024) and levels._half_tables(1024, 1024, 2048, 2048)
+    assert levels._half_tables(512, 512, 1024, 1024) and levels._half_tables(400, 400, 1024, 1024)
     # Small tables, or small beside the output, stay float32 (the same bytes as before).
-    assert not core._half_tables(300, 300, 1024, 1024) and not core._half_tables(128, 128, 512, 512)
-    assert not core._half_tables(512, 512, 2048, 2048) and not core._half_tables(1024, 1024, 4096, 4096)
+    assert not levels._half_tables(300, 300, 1024, 1024) and not levels._half_tables(128, 128, 512, 512)
+    assert not levels._half_tables(512, 512, 2048, 2048) and not levels._half_tables(1024, 1024, 4096, 4096)
 
 
 def test_float16_tables_copy_exactly_and_match_as_well(monkeypatch):
@@ -76,18 +76,18 @@ def test_float16_tables_copy_exactly_and_match_as_well(monkeypatch):
     # A smooth random texture (blurred noise), so neighbourhoods are matchable.
     ex = cv2.GaussianBlur(rng.random((64, 64, 3), dtype=np.float32), (0, 0), 1.5)
     ex = (ex - ex.min()) / (ex.max() - ex.min())
-    monkeypatch.setattr(core, "_EXHAUSTIVE_PAIRS", 0)  # a half level never runs the full search
+    monkeypatch.setattr(search, "_EXHAUSTIVE_PAIRS", 0)  # a half level never runs the full search
     ref = pixel_fast(ex, 96, seed=1)
     dtypes = []
-    init = core._Level.__init__
+    init = levels._Level.__init__
 
     def spy(self, *args, **kwargs):
         init(self, *args, **kwargs)
         dtypes.append((self.feat.dtype, self.flat.dtype))
 
-    monkeypatch.setattr(core._Level, "__init__", spy)
-    monkeypatch.setattr(core, "_HALF_MIN", 0)
-    monkeypatch.setattr(core, "_HALF_TABLES", 0)
+    monkeypatch.setattr(levels._Level, "__init__", spy)
+    monkeypatch.setattr(levels, "_HALF_MIN", 0)
+    monkeypatch.setattr(levels, "_HALF_TABLES", 0)
     half = pixel_fast(ex, 96, seed=1)
     assert dtypes and all(d == (np.float16, np.float32) for d in dtypes)
     ys, xs = half.source[..., 0], half.source[..., 1]

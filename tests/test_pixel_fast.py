@@ -262,15 +262,19 @@ def test_empty_exemplar_and_memory_guard(monkeypatch):
         pixel_fast(sample("gravel"), 30000)
 
 
-def _impl():
-    """The module implementing pixel_fast (robust to it being renamed)."""
+def _impl(step: str | None = None):
+    """The module implementing pixel_fast (robust to it being renamed), or its
+    ``step`` module beside it (``"levels"``, ``"search"``, ``"correct"``)."""
     import importlib
-    return importlib.import_module(pixel_fast.__module__)
+    name = pixel_fast.__module__
+    return importlib.import_module(name if step is None else name.rsplit(".", 1)[0] + "." + step)
 
 
-#: Settings of the module that reproduce pixel-fast before appearance space,
-#: block initialisation, the occurrence penalty and the coarse full search.
-_BEFORE = {"_APP_DIMS": 0, "_OCCURRENCE": 0.0, "_INIT_BLOCK": 0.0, "_EXHAUSTIVE_PAIRS": 0}
+#: Settings of the modules that reproduce pixel-fast before appearance space,
+#: block initialisation, the occurrence penalty and the coarse full search
+#: (keyed by step module, None for the core).
+_BEFORE = {("levels", "_APP_DIMS"): 0, (None, "_OCCURRENCE"): 0.0, (None, "_INIT_BLOCK"): 0.0,
+           ("search", "_EXHAUSTIVE_PAIRS"): 0}
 
 
 def test_deterministic_for_a_seed_on_a_structured_tileable_case():
@@ -310,9 +314,9 @@ def test_appearance_vectors_tell_structural_positions_apart():
 
 
 def test_occurrence_penalty_is_flat_for_even_use_and_highest_where_overused():
-    impl = _impl()
+    impl = _impl("search")
     ex = sample("gravel")[:32, :32]
-    lev = impl._Level(ex[..., None], 5, 1, 8)
+    lev = _impl("levels")._Level(ex[..., None], 5, 1, 8)
     # Even use: the output tiles the exemplar exactly twice each way, so every
     # location is used as often as an even use gives and the penalty is the
     # weight everywhere.
@@ -338,19 +342,18 @@ def test_new_algorithm_is_more_complete_on_a_structured_photo(monkeypatch):
     from synth.metrics import patch_completeness
     ex = np.ascontiguousarray(sample("brick")[:96, :96])
     new = [patch_completeness(pixel_fast(ex, 192, seed=s).image, ex)["mean"] for s in range(3)]
-    impl = _impl()
-    for key, value in _BEFORE.items():
-        monkeypatch.setattr(impl, key, value)
+    for (step, key), value in _BEFORE.items():
+        monkeypatch.setattr(_impl(step), key, value)
     old = [patch_completeness(pixel_fast(ex, 192, seed=s).image, ex)["mean"] for s in range(3)]
     assert max(new) < min(old), (new, old)
 
 
 def _random_level(seed: int):
-    """The implementation, a seeded generator and a level of a random 12x10 exemplar
+    """The search module, a seeded generator and a level of a random 12x10 exemplar
     (window 5, k 1, 8 PCA dims), with its pixel count."""
-    impl = _impl()
+    impl = _impl("search")
     rng = np.random.default_rng(seed)
-    lev = impl._Level(rng.random((12, 10, 3), dtype=np.float32), 5, 1, 8)
+    lev = _impl("levels")._Level(rng.random((12, 10, 3), dtype=np.float32), 5, 1, 8)
     return impl, rng, lev, lev.h * lev.w
 
 
@@ -401,7 +404,7 @@ def test_an_exact_coherent_match_is_kept_however_often_its_source_is_used():
 def test_full_search_only_at_the_levels_where_it_is_cheap():
     # 128 -> 512 in 4 levels (exemplar 16..128, output 64..512): pairs
     # 2**20, 2**24, 2**28, 2**32, so the two coarsest levels are searched in full.
-    impl = _impl()
+    impl = _impl("search")
     sides = [(16, 64), (32, 128), (64, 256), (128, 512)]
     assert [impl._full_search(e, e, o, o) for e, o in sides] == [True, True, False, False]
     assert impl._full_search(1, 1, 1, 1)
@@ -447,7 +450,7 @@ def test_threads_split_the_correction_without_changing_a_byte(monkeypatch):
     """Each sub-pass pixel's candidates read the coordinates from before the pass and each
     chunk writes its own slice, so splitting over threads (in small chunks here, so that
     every level splits) gives the bytes of one thread, masks and holes included."""
-    import synth.methods.pixel_fast.core as impl
+    import synth.methods.pixel_fast.search as impl
     from texcore import blas
 
     ex = sample("pebbles")[:48, :48]
