@@ -68,6 +68,23 @@ def flags_first_round(scores: dict) -> dict:
             setattr(D, k, v)
 
 
+#: The rules of the sixth round (their thresholds and the value that turns each off), off in
+#: :func:`flags_fifth_round`.
+SIXTH_ROUND = {"FINE_CONTRAST": 0.0, "PHASE_JOGS": float("inf")}
+
+
+def flags_fifth_round(scores: dict) -> dict:
+    """The flags as the fifth round left them: today's, without :data:`SIXTH_ROUND`'s rules."""
+    saved = {k: getattr(D, k) for k in SIXTH_ROUND}
+    try:
+        for k, off in SIXTH_ROUND.items():
+            setattr(D, k, off)
+        return D.flags_from_scores(scores)
+    finally:
+        for k, v in saved.items():
+            setattr(D, k, v)
+
+
 def flags_before(scores: dict) -> dict:
     """The flags with the thresholds of :data:`BEFORE` (and without the second round's rules)."""
     saved = (D.STRUCTURE_TAIL, D.COARSE_CONTRAST, D.PIECES_SEEN, dict(D.THRESHOLDS), D.STRUCTURE_TAIL_MIN_WIDTH)
@@ -76,7 +93,14 @@ def flags_before(scores: dict) -> dict:
                                                              BEFORE["PIECES_SEEN"])
         D.THRESHOLDS["verbatim"] = BEFORE["verbatim"]
         D.STRUCTURE_TAIL_MIN_WIDTH = 0.0  # the fifth round's fine-element rule off: every tail judged
-        return flags_first_round(scores)
+        saved6 = {k: getattr(D, k) for k in SIXTH_ROUND}
+        try:
+            for k, off in SIXTH_ROUND.items():
+                setattr(D, k, off)
+            return flags_first_round(scores)
+        finally:
+            for k, v in saved6.items():
+                setattr(D, k, v)
     finally:
         D.STRUCTURE_TAIL, D.COARSE_CONTRAST, D.PIECES_SEEN = saved[:3]
         D.STRUCTURE_TAIL_MIN_WIDTH = saved[4]
@@ -511,6 +535,10 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
         if f1:
             lines += [f"Without the second round's rules: {f1['clean_quiet'][0]} of {f1['clean_quiet'][1]} "
                       f"and {f1['failures_seen'][0]} of {f1['failures_seen'][1]}."]
+        f5 = h.get("confusion_fifth_round")
+        if f5:
+            lines += [f"Without the sixth round's rules (as the fifth round left them): {f5['clean_quiet'][0]} of "
+                      f"{f5['clean_quiet'][1]} and {f5['failures_seen'][0]} of {f5['failures_seen'][1]}."]
         sp = h.get("confusion_spread_tail")
         if sp:
             lines += [f"With the third round's spread-gated tail (not adopted): {sp['clean_quiet'][0]} of "
@@ -557,6 +585,7 @@ def main(argv=None) -> int:
         row = {"id": cid, "exemplar": case["exemplar"], "half": half_of(case["exemplar"]), "label": label,
                "expected": sorted({EXPECTED[x] for x in label}), "flags": flags,
                "flags_before": flags_before(s), "flags_first_round": flags_first_round(s),
+               "flags_fifth_round": flags_fifth_round(s),
                "flags_spread_tail": flags_spread_tail(s, spreads[case["exemplar"]]),
                "exemplar_side": int(min(exs[case["exemplar"]].shape[:2])),
                "note": labels[cid].get("note", ""), "detect_seconds": scored[cid]["detect_seconds"],
@@ -579,6 +608,17 @@ def main(argv=None) -> int:
         print(f"without the second round's rules ({', '.join(SECOND_ROUND)}): clean outputs with no flag "
               f"{f1['clean_quiet'][0]}/{f1['clean_quiet'][1]}, failures raised by the right flag(s) "
               f"{f1['failures_seen'][0]}/{f1['failures_seen'][1]}")
+        f5 = confusion([dict(r, flags=r["flags_fifth_round"]) for r in sub])
+        report["halves"][half]["confusion_fifth_round"] = f5
+        print(f"without the sixth round's rules ({', '.join(SIXTH_ROUND)}): clean outputs with no flag "
+              f"{f5['clean_quiet'][0]}/{f5['clean_quiet'][1]}, failures raised by the right flag(s) "
+              f"{f5['failures_seen'][0]}/{f5['failures_seen'][1]}")
+        for r in sub:
+            if r["flags"] != r["flags_fifth_round"]:
+                def names(f):
+                    return ",".join(k for k in D.FLAGS if f[k]) or "-"
+                print(f"  changed by the sixth round: {r['id']} ({','.join(r['label']) or 'clean'}): "
+                      f"{names(r['flags_fifth_round'])} -> {names(r['flags'])}")
         sp = confusion([dict(r, flags=r["flags_spread_tail"]) for r in sub])
         report["halves"][half]["confusion_spread_tail"] = sp
         print(f"with the spread-gated tail (a candidate, not adopted): clean outputs with no flag "

@@ -338,6 +338,7 @@ _WARNING_SCORES = [
     {"structure_ratio": 1.5}, {"coarse_contrast": 0.4}, {"exemplar_nonstationarity": 2.0},
     {"piece_ratio": 0.5, "recognisability": 0.5, "correlation_width": 9.0},
     {"staircase_ratio": 3.0, "staircase_share": 0.1},
+    {"fine_contrast": 0.2}, {"phase_jog_share": 0.9},
     {"verbatim_visible": 0.9, "verbatim_share": 0.9}, {"repeated_share": 0.9},
 ]
 

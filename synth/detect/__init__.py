@@ -22,6 +22,7 @@ from texcore.memory import release_freed
 from .. import metrics as _m
 from .._nearest import gather, grid, nearest_ssd, patch_view
 from .appearance import appearance_scores
+from .detail import fine_contrast, phase_scores
 from .pieces import correlation_width, piece_distance
 from .staircases import staircase_scores
 from .switch import detectors, detectors_on  # noqa: F401 (public: synth.detect.detectors)
@@ -130,6 +131,20 @@ APPEARANCE = 1.75
 #: of the half-resolution grid scores 4-5). Of the verdict set's exemplars, parque1 (64 px), ground1 and rock
 #: (100 and 80 px) are under it; none of their flags depends on it (docs/verdicts.md).
 APPEARANCE_MIN_SIDE = 128
+#: fine_contrast (synth.detect.detail: the output's fine detail, what a 1 px blur removes, over the
+#: exemplar's) below which the output is washed out: structure. Half the grain gone, in a person's words.
+#: Set on the calibration half of benchmarks/bench_verdicts.py, in its gap: blurred outputs (sigma 6 px) keep
+#: 0.01-0.19 (smoke 0.19, whose large shapes survive, so the coarse contrast misses it at 0.81); every
+#: other calibration output 0.53 or more (quilting's broken cracks; its clean outputs 0.91 or more), and
+#: the new user's trial's clean outputs 0.92-1.32.
+FINE_CONTRAST = 0.5
+#: phase_jog_share (synth.detect.detail: cut edges whose copies are out of the exemplar's period) above
+#: which the pattern of a periodic exemplar (self_similarity under PERIODIC, with a lattice) jogs at its
+#: cuts: structure. Judged whatever the coarse content (STRUCTURE_CONTENT): the provenance says it directly.
+#: Clean outputs of periodic exemplars keep the period at every cut (0-0.002: floor_holes and stone_blocks
+#: with the period kept, the trial's 32 px plate), quilting's block 32 on that plate cuts out of phase at
+#: every cut (1.0); a quarter of the cuts is plain at 1:1.
+PHASE_JOGS = 0.25
 
 _LEVEL = 1.0 / 255.0
 # Exemplar references by content: sweeps call the detector on one exemplar many times.
@@ -483,6 +498,8 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
     step = progress.update if progress is not None else (lambda n: None)
     scores = _garbage_scores(out, ex, tileable=tileable, ex_tileable=ex_tileable,
                              query_mask=filled, source=src)
+    # A fill is mostly the known image, whose detail is the exemplar's own: not judged.
+    scores["fine_contrast"] = fine_contrast(out, ex) if filled is None else -1.0
     if filled is None and min(ex.shape[:2]) >= APPEARANCE_MIN_SIDE:
         scores.update(appearance_scores(out, ex))
     else:  # a fill is mostly the known image: its histograms say little about the hole
@@ -515,11 +532,15 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
         step(1)
         scores.update(_copy_scores(src, ex.shape, ex_tileable=ex_tileable, hole=hole,
                                    large_share=large_copy_share(rec)))
+        # Only a periodic exemplar's period is exact enough to judge a cut by (see phase_scores).
+        if not hole and scores["self_similarity"] < PERIODIC:
+            scores.update(phase_scores(src, ex, tileable=tileable))
     else:
         scores.update(seam_ratio=0.0, seam_mean_cost=0.0, seam_edges=0,
                       exemplar_neighbour_diff=0.0, largest_copy=0, verbatim_share=0.0,
                       repeated_share=0.0, large_copies=0, coverage=0.0, reachable_share=0.0,
                       output_fits=0, large_copy_share=large_copy_share(rec), piece_distance=-1.0)
+    scores.setdefault("phase_jog_share", -1.0)
     scores["verbatim_visible"] = scores["verbatim_share"] * visibility_factor(rec)
     scores.update(_piece_scores(scores.get("piece_distance", -1.0), ex))
     step(1 if src is not None else 2)
@@ -539,7 +560,17 @@ def _pieces_too_small(scores: dict) -> bool:
 def _foreign(scores: dict) -> bool:
     """Content of another kind than the exemplar's (appearance_ratio over APPEARANCE), not washed out."""
     return bool(scores.get("appearance_ratio", -1.0) > APPEARANCE
-                and scores.get("coarse_contrast", 1.0) >= COARSE_CONTRAST)
+                and scores.get("coarse_contrast", 1.0) >= COARSE_CONTRAST and not _washed(scores))
+
+
+def _washed(scores: dict) -> bool:
+    """Fine detail blurred away: fine_contrast under FINE_CONTRAST (-1: not judged)."""
+    return bool(0.0 <= scores.get("fine_contrast", -1.0) < FINE_CONTRAST)
+
+
+def _out_of_phase(scores: dict) -> bool:
+    """A periodic exemplar's pattern jogs at the cuts: phase_jog_share over PHASE_JOGS (-1: not judged)."""
+    return bool(scores.get("phase_jog_share", -1.0) > PHASE_JOGS)
 
 
 def _whole_copy(scores: dict) -> bool:
@@ -572,7 +603,8 @@ def flags_from_scores(scores: dict) -> dict:
             or _tail_broken(scores)
             or scores.get("coarse_contrast", 1.0) < COARSE_CONTRAST
             or _pieces_too_small(scores)
-            or scores.get("staircase_ratio", -1.0) > STAIRCASES)),
+            or scores.get("staircase_ratio", -1.0) > STAIRCASES)
+            or (visible and (_washed(scores) or _out_of_phase(scores)))),
         "verbatim": bool(copies_visible and (scores.get("verbatim_visible", 0.0) > THRESHOLDS["verbatim"]
                                              or _whole_copy(scores))),
         "repetition": bool(visible and not periodic
@@ -663,8 +695,18 @@ SYMPTOMS = {
     "structure_layout": "the exemplar is not a uniform texture: its layout is lost",
     "structure_pieces": "elements pieced from parts of different ones",
     "structure_stairs": "straight edges turned jagged",
+    "structure_blurred": "washed out: the fine detail is blurred away",
+    "structure_phase": "the pattern's rows or cells jog out of line at cuts",
     "verbatim": "a large unchanged copy of the exemplar",
     "repetition": "the same part of the exemplar repeats visibly",
+}
+
+
+#: What to try for a symptom whose remedy does not depend on the method.
+KIND_REMEDIES = {
+    "structure_layout": "crop a part of the exemplar whose halves look alike",
+    "structure_phase": "try the default --block or --patch (they keep the period)",
+    "structure_blurred": "try --method graphcut or quilting (they copy the exemplar's pixels unchanged)",
 }
 
 
@@ -694,6 +736,10 @@ def _structure_kind(s: dict) -> str:
         return "structure_layout"
     if c is not None and c < COARSE_CONTRAST:
         return "structure_lost"
+    if _out_of_phase(s):
+        return "structure_phase"
+    if _washed(s):
+        return "structure_blurred"
     limit = FILL_STRUCTURE if s.get("structure_fill") else THRESHOLDS["structure"]
     if s.get("structure_ratio", 0.0) > limit or _tail_broken(s):
         return "structure"
@@ -724,8 +770,7 @@ def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None
         if not flags.get(flag):
             continue
         kind = _structure_kind(s) if flag == "structure" else flag
-        remedy = ("crop a part of the exemplar whose halves look alike" if kind == "structure_layout"
-                  else _remedy(flag, method))
+        remedy = KIND_REMEDIES.get(kind) or _remedy(flag, method)
         lines.append(f"{SYMPTOMS[kind]} ({flag}): {remedy}")
     return lines
 
@@ -792,6 +837,12 @@ def explain_flags(flags: dict, scores: dict | None = None) -> str:
         elif c is not None and c < COARSE_CONTRAST:
             add("structure", "structure lost", f"the large shapes keep {100 * c:.0f}% of the exemplar's "
                 "contrast: they dissolved into fine grain")
+        elif _out_of_phase(s):
+            add("structure", "structure broken", f"{100 * s['phase_jog_share']:.0f}% of the cuts between copies "
+                "put them out of the exemplar's period: its rows or cells jog there")
+        elif _washed(s):
+            add("structure", "structure lost", f"the output keeps {100 * s['fine_contrast']:.0f}% of the "
+                "exemplar's fine detail: it is blurred")
         elif r is not None and r > limit:
             add("structure", "structure broken", f"{element}, the output matches the exemplar {r:.1f}x worse "
                 f"{halves}: shapes cut off or misaligned")

@@ -422,7 +422,7 @@ def lattice_record(lattice: Lattice | None) -> list | None:
     return [list(lattice.b1), None if lattice.b2 is None else list(lattice.b2)]
 
 
-def phase_jogs(source: np.ndarray, lattice: Lattice, *, tileable: bool = False) -> dict:
+def phase_jogs(source: np.ndarray, lattice: Lattice, *, tileable: bool = False, area: bool = True) -> dict:
     """How often the cuts of a patch-based output break the exemplar's period.
 
     At every 4-neighbour pair of output pixels copied from different copies
@@ -439,6 +439,9 @@ def phase_jogs(source: np.ndarray, lattice: Lattice, *, tileable: bool = False) 
         The exemplar's lattice (:func:`find_lattice`).
     tileable : bool
         Count the wrap-around pairs too.
+    area : bool
+        Compute ``in_phase_area`` (a sort of every pixel's offset: most of the
+        cost; the detectors read the edge counts only and pass False).
 
     Returns
     -------
@@ -446,7 +449,7 @@ def phase_jogs(source: np.ndarray, lattice: Lattice, *, tileable: bool = False) 
         ``cut_edges`` (pairs across a cut), ``jog_edges`` (those out of
         phase), ``jog_share`` (their share, 0 when there is no cut) and
         ``in_phase_area`` (share of pixels whose offset is in phase with the
-        most common offset's).
+        most common offset's; absent with ``area=False``).
 
     Examples
     --------
@@ -483,7 +486,10 @@ def phase_jogs(source: np.ndarray, lattice: Lattice, *, tileable: bool = False) 
         d = o2 - o1
         brk = g1 & g2 & (d != 0).any(-1)
         cut += int(brk.sum())
-        jog += int((brk & ~lattice.allows(d[..., 0], d[..., 1])).sum())
+        db = d[brk]  # the lattice test on the cut edges only
+        jog += int(np.count_nonzero(~lattice.allows(db[:, 0], db[:, 1])))
+    if not area:
+        return {"cut_edges": cut, "jog_edges": jog, "jog_share": jog / cut if cut else 0.0}
     flat = off[good]
     area = 0.0
     if flat.size:
