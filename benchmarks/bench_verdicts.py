@@ -278,6 +278,75 @@ def write_contact(path: Path, cache: Path, rows: list[dict], side: int = 96, col
     save_palette_png(path, grid)
 
 
+def _sixth_round(report: dict) -> list[str]:
+    """docs/verdicts.md's section on the sixth round: its rules, and the cases they changed (from ``report``)."""
+    def names(f):
+        return ", ".join(k for k in D.FLAGS if f[k]) or "-"
+
+    def tally(half, key):
+        c = report["halves"][half][key]
+        return f"{c['clean_quiet'][0]} of {c['clean_quiet'][1]} clean quiet, {c['failures_seen'][0]} of " \
+               f"{c['failures_seen'][1]} failures"
+
+    changed = [f"`{r['id']}` ({r['half']}, {', '.join(r['label']) or 'clean'}): {names(r['flags_fifth_round'])} -> "
+               f"{names(r['flags'])}" for r in report["rows"] if r["flags"] != r["flags_fifth_round"]]
+    return [
+        "## The sixth round: washed-out fine detail and out-of-phase cuts",
+        "",
+        "How this round worked. The calibration half's 14 misses were listed by class from a script that",
+        "prints the calibration half only, and their pictures opened (shrunk and 1:1); the candidate scores",
+        "were computed on the calibration half and the new user's trial (`benchmarks/new_user_trial.py`,",
+        "whose exemplars are outside the verdict set but for grass, the held-out half's grass photo: its",
+        "trial outputs were seen, so the held-out half was not wholly blind); the held-out tables were read",
+        "once, after the thresholds were set and committed.",
+        "",
+        "The misses by class: washed (smoke blurred, 1), broken (brick_red graph cut 2048t jogging, the",
+        "three concrete_cracks outputs, soft concrete graph cut and quilting, parque1 graph cut and",
+        "pixel-fast, rock quilting: 9), lattice (ground1 graph cut 1024 and 1024t, quilting: 3), seams",
+        "(bark graph cut: 1; rock quilting is broken and seamed).",
+        "",
+        f"* `structure` also rises when `fine_contrast` < `FINE_CONTRAST` ({D.FINE_CONTRAST})",
+        "  (`synth.detect.detail`: the standard deviation of what a 1 px Gaussian blur removes, the output's",
+        "  over the exemplar's, four 192 px windows of each). The blurred smoke keeps its large shapes (coarse",
+        "  contrast 0.81, over `COARSE_CONTRAST`) and 0.19 of its fine detail; the blurred gravel and bark",
+        "  0.01-0.02; every other calibration output 0.53 or more (quilting's broken cracks), its clean ones",
+        "  0.91 or more, the trial's clean outputs 0.92-1.32. A washed-out output raises no appearance",
+        "  `garbage` any more (the blurred smoke had it): a loss, not foreign content, as for the coarse",
+        "  contrast. Cost: 0.002 CPU s for a grey 1024 output, 0.018 s for colour (5 % of the detectors' time",
+        "  there).",
+        f"* `structure` also rises when `phase_jog_share` > `PHASE_JOGS` ({D.PHASE_JOGS}), for a periodic exemplar",
+        "  (`self_similarity` under `PERIODIC`) with a lattice (`synth.steps.period.find_lattice`): the share",
+        "  of cut edges whose copies are not a lattice vector apart (`synth.steps.period.phase_jogs`),",
+        "  judged whatever the coarse content. On the trial's 32 px diamond plate, quilting with a user's",
+        "  block 32 cuts out of phase at every cut (1.0; content 0.29 kept `structure` off before); graph",
+        "  cut, quilting and pixel-fast with their defaults 0.0. No exemplar of the verdict set is periodic",
+        "  by that test but the generated smoke (0.07), which has no lattice, so the rule changes nothing",
+        "  there; the failure suite (`stability.py --quick --no-spread`) keeps all 50 of its flags (17/20,",
+        "  16/20, 10/10 before and after). Near-regular photos are left out on purpose: the brick_red",
+        "  outputs have a lattice (32, 32), (32, -32), and the clean ones cut out of phase on 61-100 % of their",
+        "  cut edges (along the mortar, where nobody sees it), as much as the jogging 2048t one (100 %); the",
+        "  stone_blocks outputs separate (clean 0.0, broken 0.84-0.94) but are flagged by the tail already.",
+        "  Cost: 0.01 CPU s at 256, 0.05 s at 1024 and over (sample windows), periodic exemplars only.",
+        "",
+        "Measured and not adopted: `fine_contrast` also separates the calibration half's broken cracks",
+        "(concrete_cracks, 0.53-0.79) from its clean outputs (0.91 or more), but a rule there would sit 7 %",
+        "from the cleanest calibration outputs and from the trial's clean grass quilting (0.92); a",
+        "piece rule for parque1's scrambled slats (piece ratio 1.12-1.41, over `PIECES`) would need",
+        "`PIECES` raised to 1.5 and a recognisability gate between crinklepaper (0.335, clean at 1.07-1.64)",
+        "and parque1 (0.378): fitted to two exemplars, not a class. The seams false alarms (quilting on",
+        "smoke 1.73, crinklepaper 1.64, the trial's water 1.92) overlap the labelled faint seams (smoke",
+        "quilting 2048, 1.77): no threshold separates them.",
+        "",
+        f"With the sixth round: calibration {tally('calibration', 'confusion')} (before: "
+        f"{tally('calibration', 'confusion_fifth_round')}); held-out {tally('held-out', 'confusion')} (before: "
+        f"{tally('held-out', 'confusion_fifth_round')}). The trial agrees on 16 of 21 judged outputs (15 before:",
+        "quilting --block 32 on the plate now raises `structure`). Cases whose flags changed:",
+        "",
+        *[f"* {c}" for c in changed],
+        "",
+    ]
+
+
 def write_docs(path: Path, report: dict, contact: str | None) -> None:
     """docs/verdicts.md (MyST Markdown): how the set was made, the confusion tables, every case and its label."""
     def pct(v):
@@ -512,6 +581,7 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
              "Still missed on the held-out half: the pink-marble quilting motif lattice (`repetition`) and the",
              "pink-marble graph cut's broken veins (`structure`): 13 of 15 failures, under the 90 % goal.",
              ""]
+    lines += _sixth_round(report)
     for half, h in report["halves"].items():
         t = h["confusion"]
         exs = sorted({r["exemplar"] for r in report["rows"] if r["half"] == half})
