@@ -695,7 +695,7 @@ SYMPTOMS = {
     "structure_layout": "the exemplar is not a uniform texture: its layout is lost",
     "structure_pieces": "elements pieced from parts of different ones",
     "structure_stairs": "straight edges turned jagged",
-    "structure_blurred": "washed out: the fine detail is blurred away",
+    "structure_blurred": "washed out: fine detail blurred away",
     "structure_phase": "the pattern's rows or cells jog out of line at cuts",
     "verbatim": "a large unchanged copy of the exemplar",
     "repetition": "the same part of the exemplar repeats visibly",
@@ -706,7 +706,7 @@ SYMPTOMS = {
 KIND_REMEDIES = {
     "structure_layout": "crop a part of the exemplar whose halves look alike",
     "structure_phase": "try the default --block or --patch (they keep the period)",
-    "structure_blurred": "try --method graphcut or quilting (they copy the exemplar's pixels unchanged)",
+    "structure_blurred": "try --method graphcut or quilting (they copy pixels unchanged)",
 }
 
 
