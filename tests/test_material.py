@@ -334,7 +334,7 @@ def test_write_image_set_is_all_or_nothing(tmp_path):
 
 
 # ------------------------------------------------------------------ demo material
-@pytest.mark.parametrize("method", ["graphcut", "pixel-fast"])  # the section's default, the demo's
+@pytest.mark.parametrize("method", ["graphcut", "cells"])  # the section's default, the demo's
 def test_bundled_material_section(tmp_path, method):
     from texsynth.bundled import load_material
     from texsynth.report.material import material_section
@@ -343,7 +343,7 @@ def test_bundled_material_section(tmp_path, method):
     assert list(mat) == ["color", "normal", "height"] and mat["height"][1] == 16
     assert mat["color"][0].shape[:2] == mat["height"][0].shape[:2]
     html = material_section(tmp_path, size=(48, 64), seed=0, render_size=32, method=method)
-    assert ("straight cuts through stones" in html) == (method == "pixel-fast")
+    assert ("The stones are placed whole" in html) == (method == "cells")
     assert "every map is bit-exact at the recorded source" in html and "MISMATCH" not in html
     assert html.count("data:image/png;base64,") == 8  # 6 maps, sphere, cylinder
     height = cv2.imread(str(tmp_path / "material-height.png"), cv2.IMREAD_UNCHANGED)

@@ -1,8 +1,9 @@
 """The material section of the demo report: a colour + normal + height set synthesized as one.
 
 The bundled "cobbles" material (``samples/material``, CC0, drawn by
-``samples/make_samples.py``) is synthesized as a set (one graph-cut
-provenance for all maps, :func:`synth.compose.material.synthesize_material`), written
+``samples/make_samples.py``) is synthesized as a set (one provenance for all
+maps: whole stones placed by :func:`synth.compose.cells.synthesize_cells`, or a
+method through :func:`synth.compose.material.synthesize_material`), written
 next to the report (``material-color.png``, ``material-normal.png``,
 ``material-height.png`` at 16 bit), checked bit for bit against the exemplar
 at the recorded source, and rendered on a sphere and a cylinder with the
@@ -18,17 +19,25 @@ __all__ = ["material_section", "MATERIAL_FILES"]
 
 #: The files the section writes next to the report.
 MATERIAL_FILES = ("material-color.png", "material-normal.png", "material-height.png")
-#: The method the demo synthesizes the cobbles with. Graph cut (patches of 48-128 px,
-#: subpatch placement, wide overlaps, the gradient cost) and quilting (blocks of
-#: 32-64 px) cut straight through stones, in colour and height, and raise ``seams``;
-#: pixel-fast leaves no straight cut, but some stones are fragments or lose part of
-#: their mortar, unflagged (issue 24; ``benchmarks/demo_material_sweep.py``, 2x, 256
-#: tileable, seeds 0-2: no setting tried keeps every stone whole on all three seeds).
-DEMO_MATERIAL_METHOD = "pixel-fast"
-_WHY = {"pixel-fast": "Pixel-fast is used here: graph cut's patches and quilting's blocks on this 128 px set "
-                      "of irregular stones leave straight cuts through stones (their seams flag is raised). "
-                      "Pixel-fast leaves no straight cut, but some of its stones are fragments or lose part "
-                      "of their mortar (the height map shows it most), which no detector flags. "}
+#: The method the demo synthesizes the cobbles with: whole-cell placement
+#: (:func:`synth.compose.cells.synthesize_cells`). A pixel cut between two copies of
+#: irregular stones crosses stones (their mortar networks meet at points), so graph cut
+#: (the default) and quilting cut straight through stones on every setting tried, and
+#: pixel-fast leaves fragments (issue 24; ``benchmarks/demo_material_sweep.py``).
+DEMO_MATERIAL_METHOD = "cells"
+_WHY = {
+    "cells": "The stones are placed whole: copies of the exemplar are laid window by window as graph "
+             "cut lays patches, but the cut between copies runs over whole stones (a minimum cut "
+             "choosing which stones stay), and gaps get single stones or mortar. Graph cut, the "
+             "toolkit's default, is not used here: any pixel seam between two copies of these "
+             "irregular stones runs through stones. Each of the exemplar's 38 stones recurs about "
+             "four times in a 256 px output (the repetition flag may say so). ",
+    "pixel-fast": "Pixel-fast is used here: graph cut's patches and quilting's blocks on this 128 px set "
+                  "of irregular stones leave straight cuts through stones (their seams flag is raised). "
+                  "Pixel-fast leaves no straight cut, but some of its stones are fragments or lose part "
+                  "of their mortar (the height map shows it most), which no detector flags. ",
+}
+
 
 def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
                      method: str = "graphcut") -> str:
@@ -44,7 +53,8 @@ def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
     render_size : int
         Side of the sphere and cylinder views.
     method : str
-        A method of :data:`synth.METHODS`.
+        A method of :data:`synth.METHODS`, or ``"cells"``
+        (:func:`synth.compose.cells.synthesize_cells`).
 
     Returns
     -------
@@ -63,8 +73,13 @@ def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
     if size is None:
         size = (2 * images["color"].shape[0], 2 * images["color"].shape[1])
     # Height enters matching and cuts (the stones' shapes), the normals follow it.
-    m = synth.synthesize_material(images, size, method=method, seed=seed, weights={"color": 1, "height": 0.5},
-                                  tileable=True)
+    weights = {"color": 1, "height": 0.5}
+    if method == "cells":
+        from synth.compose.cells import synthesize_cells
+
+        m = synthesize_cells(images, size, seed=seed, weights=weights)
+    else:
+        m = synth.synthesize_material(images, size, method=method, seed=seed, weights=weights, tileable=True)
     src = m.result.source
     exact = all(np.array_equal(m.maps[n], images[n][src[..., 0], src[..., 1]]) for n in images)
     files = write_image_set([(out_dir / f"material-{n}.png", m.maps[n], maps[n][1]) for n in images])
@@ -91,8 +106,9 @@ def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
         '<section id="material"><h2>Material set: colour + normal map + height</h2>'
         '<p class="lead">A material is several maps aligned pixel for pixel. The bundled "cobbles" set '
         "(drawn procedurally by <code>samples/make_samples.py</code>, CC0) was synthesized as one: "
-        f"{escape(method)} ran once on the weighted stack (colour 1, height 0.5, normal 0) and every map was "
-        "read through its provenance, so the stones of the colour, the normals and the height coincide. "
+        + (f"{escape(method)} ran once on the weighted stack (colour 1, height 0.5, normal 0) and every map was "
+           if method != "cells" else "the stones were found in the height map, placed whole, and every map was ")
+        + "read through its provenance, so the stones of the colour, the normals and the height coincide. "
         f"{escape(_WHY.get(method, ''))}"
         f"Check: {escape(verdict)}. Files: {', '.join(escape(p.name) for p in files)}. The views shade the "
         "synthesized colour with the synthesized normal map (tangent space, OpenGL green); the set "
