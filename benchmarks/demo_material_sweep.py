@@ -10,7 +10,8 @@ setting's wall seconds (one run, a shared machine: compare within the run)
 and the flags its result raises; JSON: ``benchmarks/results/demo_material_sweep.json``.
 
 A setting is the method, its parameters and the set's weights (``_w``; the
-demo's are colour 1, height 0.5). ``_pad`` wraps the exemplar by N px on
+demo's are colour 1, height 0.5); ``cells`` is
+:func:`synth.compose.cells.synthesize_cells` (whole stones), the demo's. ``_pad`` wraps the exemplar by N px on
 each side (the set tiles), a trial of toroidal neighbourhoods.
 
 Usage: ``python benchmarks/demo_material_sweep.py [--out DIR] [--seeds 0,1,2] [NAME ...]``.
@@ -79,6 +80,10 @@ CONFIGS = {
     "q-t-tol3": ("quilting", {"exemplar_tileable": True, "tolerance": 3.0}),
     "q-t-b48o16-tol1": ("quilting", {"exemplar_tileable": True, "tolerance": 1.0, "block": 48, "overlap": 16}),
     "el-w11": ("efros-leung", {"window": 11}),
+    # Whole stones (synth.compose.cells): the demo's since the sixth round.
+    "cells": ("cells", {}),
+    "cells-c64": ("cells", {"candidates": 64}),
+    "cells-m2": ("cells", {"margin": 2}),
 }
 
 
@@ -103,8 +108,13 @@ def run(name: str, seed: int, maps: dict, out: Path) -> dict:
     pad = params.pop("_pad", 0)
     ex = {n: np.pad(a, [(pad, pad), (pad, pad)] + [(0, 0)] * (a.ndim - 2), mode="wrap") for n, a in maps.items()}
     t = time.perf_counter()
-    m = synth.synthesize_material(ex, (256, 256), method=method, seed=seed, weights=weights, tileable=True,
-                                  progress=False, **params)
+    if method == "cells":
+        from synth.compose.cells import synthesize_cells
+
+        m = synthesize_cells(ex, (256, 256), seed=seed, weights=weights, **params)
+    else:
+        m = synth.synthesize_material(ex, (256, 256), method=method, seed=seed, weights=weights, tileable=True,
+                                      progress=False, **params)
     wall = time.perf_counter() - t
     pic = np.concatenate([_rgb8(m.maps["color"]), np.full((256, 4, 3), 255, np.uint8), _rgb8(m.maps["height"])], 1)
     write_image(out / f"{name}-s{seed}.png", pic.repeat(2, 0).repeat(2, 1).astype(np.float32) / 255)

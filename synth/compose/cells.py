@@ -29,7 +29,7 @@ __all__ = ["stone_cells", "synthesize_cells"]
 #: A conflict the cut may not keep (both stones of an overlapping pair).
 _BIG = 1e12
 #: Deep mortar: below this share of the stone level (the groove between two stones).
-_DEEP = 0.34
+_DEEP = 0.15
 #: A gap pixel within this distance (px) of its stone takes that copy's rim.
 _RIM = 2.0
 #: Offsets drawn per accepted candidate before the separation rule is halved.
@@ -102,6 +102,20 @@ def stone_cells(height: np.ndarray, *, level: float = 0.3, exemplar_tileable: bo
         labels -= 1  # index 0 was mortar
     areas = np.bincount(labels[labels >= 0], minlength=int(labels.max()) + 1 if labels.size else 0)
     return labels, areas.astype(np.int64), stone
+
+
+def _without_slivers(labels, areas, min_width):
+    """Stones at least ``min_width`` px across everywhere they are widest (twice the largest
+    inscribed radius), renumbered; slivers become mortar. A row of thin Voronoi slivers is a
+    real part of a drawn exemplar but reads as a smear of stone fragments once copied alone."""
+    if min_width <= 1:
+        return labels, areas
+    inside = ndi.distance_transform_edt(np.pad(labels >= 0, 1, mode="wrap"))[1:-1, 1:-1]
+    radius = ndi.maximum(inside, labels + 1, np.arange(1, areas.size + 1))
+    keep = 2 * np.asarray(radius) >= min_width
+    lut = np.full(areas.size + 1, -1, np.int32)
+    lut[1:][keep] = np.arange(int(keep.sum()))
+    return lut[labels + 1], areas[keep]
 
 
 def _level_set(height, level):
@@ -295,6 +309,7 @@ def synthesize_cells(
     candidates: int = 32,
     separation: int = 16,
     min_area: int = 30,
+    min_width: int = 8,
     exemplar_tileable: bool = True,
     seed=0,
 ):
@@ -329,6 +344,9 @@ def synthesize_cells(
         two copies: copies in phase would repeat the exemplar.
     min_area : int
         Smallest stone used to fill a gap.
+    min_width : int
+        Stones narrower than this everywhere (twice their largest inscribed
+        radius, px) are not used: slivers, which read as fragments.
     exemplar_tileable : bool
         The exemplar tiles (stones continue across its edges); otherwise
         stones touching its edges are not used.
@@ -380,7 +398,8 @@ def synthesize_cells(
         if np.asarray(maps[n]).shape[:2] != shape:
             raise ValueError(f"map {n!r} is not the size of the {height!r} map")
     for name, v, lo in (("margin", margin, 1), ("window", window, 8), ("candidates", candidates, 1),
-                        ("separation", separation, 0), ("min_area", min_area, 1)):
+                        ("separation", separation, 0), ("min_area", min_area, 1),
+                        ("min_width", min_width, 1)):
         if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < lo:
             raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
     H, W = parse_size(size)
@@ -389,6 +408,9 @@ def synthesize_cells(
     labels, areas, stone_mask = stone_cells(maps[height], level=level, exemplar_tileable=exemplar_tileable)
     if not areas.size:
         raise ValueError(f"no stone in the {height!r} map at level {level}")
+    labels, areas = _without_slivers(labels, areas, min_width)
+    if not areas.size:
+        raise ValueError(f"no stone in the {height!r} map is {min_width} px wide")
     rng = make_rng(seed)
     own, stone_src, stones, offsets = _place_copies(labels, areas, H, W, rng, window, candidates, separation,
                                                     margin)
@@ -404,7 +426,8 @@ def synthesize_cells(
     res = SynthesisResult(
         image=image, source=src, method="cells",
         params={"level": level, "margin": margin, "window": window, "candidates": candidates,
-                "separation": separation, "min_area": min_area, "exemplar_tileable": exemplar_tileable,
+                "separation": separation, "min_area": min_area, "min_width": min_width,
+                "exemplar_tileable": exemplar_tileable,
                 "seed": seed, "tileable": True},
         diagnostics={"stones": len(stones), "copies": len(offsets), "copy_offsets": [list(o) for o in offsets],
                      "gap_stones": len(stones) - n_copied,
