@@ -52,10 +52,10 @@ def test_every_stone_whole_and_apart(cobbles, seed):
         assert np.unique(src[sel][:, 0] * labels.shape[1] + src[sel][:, 1]).size == sizes[k]
         inner = sel & np.roll(sel, -1, 1), sel & np.roll(sel, -1, 0)
         assert cont[..., 0][inner[0]].all() and cont[..., 1][inner[1]].all()
-    # Slivers (under min_width, 8 px, across) are not used; the exemplar has five.
-    kept, kept_areas = _without_slivers(labels, areas, 8)
+    # Slivers (under min_width, 10 px, across) are not used; the exemplar has seven.
+    kept, kept_areas = _without_slivers(labels, areas, 10)
     sliver = (labels >= 0) & (kept < 0)
-    assert kept_areas.size == areas.size - 5 and not sliver[src[..., 0], src[..., 1]].any()
+    assert kept_areas.size == areas.size - 7 and not sliver[src[..., 0], src[..., 1]].any()
 
 
 def test_maps_exact_and_deterministic(cobbles):

@@ -309,7 +309,7 @@ def synthesize_cells(
     candidates: int = 32,
     separation: int = 16,
     min_area: int = 30,
-    min_width: int = 8,
+    min_width: int = 10,
     exemplar_tileable: bool = True,
     seed=0,
 ):

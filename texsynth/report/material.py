@@ -30,8 +30,8 @@ _WHY = {
              "cut lays patches, but the cut between copies runs over whole stones (a minimum cut "
              "choosing which stones stay), and gaps get single stones or mortar. Graph cut, the "
              "toolkit's default, is not used here: any pixel seam between two copies of these "
-             "irregular stones runs through stones. Each of the exemplar's 38 stones recurs about "
-             "four times in a 256 px output (the repetition flag may say so). ",
+             "irregular stones runs through stones. Each of the exemplar's 31 stones (its 7 thin "
+             "slivers are left out) recurs 4-5 times in a 256 px output. ",
     "pixel-fast": "Pixel-fast is used here: graph cut's patches and quilting's blocks on this 128 px set "
                   "of irregular stones leave straight cuts through stones (their seams flag is raised). "
                   "Pixel-fast leaves no straight cut, but some of its stones are fragments or lose part "
