@@ -1,18 +1,6 @@
-"""Whole-cell synthesis of cellular materials (cobbles, stones, tiles) from their height map.
-
-A pixel cut between two copies of an irregular cell pattern crosses cells:
-the copies' mortar networks meet at points, not along paths, so no seam
-of graph cut or quilting can keep every stone whole. Here the unit of a
-placement is a cell. The exemplar's stones are the connected regions of
-high height; output copies of the exemplar are placed window by window
-(Kwatra et al.'s patch placement on a torus) and, where a new copy's
-stones meet the stones already placed, which stones of either side stay
-is a minimum cut: a maximum-weight independent set of the bipartite
-conflict graph (König; weights the stones' areas). Gaps that remain are
-filled with single stones where one fits whole, the rest is mortar
-copied from the exemplar's mortar. Every map is read through the one
-provenance, so the maps stay bit-exact copies.
-"""
+"""Whole-cell synthesis of cellular materials (cobbles, stones, tiles) from their height map:
+copies of the exemplar placed as graph cut places patches, merged by a minimum cut over
+whole stones instead of pixels (:func:`synthesize_cells`)."""
 from __future__ import annotations
 
 import time
@@ -365,6 +353,18 @@ def synthesize_cells(
     ValueError
         No ``height`` map, maps of other sizes, a bad parameter, or no stone
         in the height map.
+
+    Notes
+    -----
+    A pixel cut between two copies of an irregular cell pattern crosses
+    cells: the copies' mortar networks meet at points, not along paths, so
+    no seam of graph cut or quilting keeps every stone whole. Here the unit
+    of a placement is a stone (a connected region of high height). Copies
+    are placed window by window on the output torus; where a copy's stones
+    meet the stones already placed, which stones of either side stay is a
+    minimum cut: the maximum-weight independent set of the bipartite
+    conflict graph (Koenig's theorem; weights the stones' areas). Gaps then
+    take single stones where one fits whole; the rest is mortar.
 
     References
     ----------
