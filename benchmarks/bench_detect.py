@@ -50,8 +50,10 @@ from texsynth.bundled import load_sample  # noqa: E402
 def clear_caches() -> None:
     """Empty the detectors' caches of exemplar work (a new process starts with them empty)."""
     from synth.detect import _REFERENCE_CACHE
+    from synth.metrics import provenance
 
-    for cache in (_REFERENCE_CACHE, structure._CACHE, pieces._CACHE, staircases._CACHE, appearance._CACHE):
+    for cache in (_REFERENCE_CACHE, structure._CACHE, pieces._CACHE, staircases._CACHE, appearance._CACHE,
+                  provenance._NEIGHBOUR_CACHE):
         cache.clear()
 
 

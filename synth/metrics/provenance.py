@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from texcore import as_image
+from texcore.cache import BoundedCache, content_key
 
 from ..steps.bands import row_bands, with_next_row
 from ..steps.seams import copy_breaks, seam_costs_from_source
@@ -163,6 +164,18 @@ def copy_statistics(source, exemplar_shape, *, exemplar_tileable: bool = False) 
 
 
 _DIFF_FLOOR = 1.0 / 255.0
+# Exemplar baselines of seam_visibility by content (see _neighbour_ms).
+_NEIGHBOUR_CACHE = BoundedCache()
+
+
+def _neighbour_ms(ex: np.ndarray) -> tuple[float, float]:
+    """Mean Kwatra M of a one-pixel slip of the exemplar along x and along y (cached by content)."""
+    # The detectors judge several windows of one output against one exemplar: its baselines are
+    # computed once, not once per window (for a 1024 px exemplar, two passes over 12 MiB each time).
+    key = content_key(ex)
+    if key not in _NEIGHBOUR_CACHE:
+        _NEIGHBOUR_CACHE.put(key, (_neighbour_m(ex, 1), _neighbour_m(ex, 0)))
+    return _NEIGHBOUR_CACHE[key]
 
 
 def _neighbour_m(ex: np.ndarray, axis: int) -> float:
@@ -170,8 +183,14 @@ def _neighbour_m(ex: np.ndarray, axis: int) -> float:
     n = ex.shape[axis]
     if n < 2:
         return 0.0
-    diff = np.diff(ex, axis=axis)
-    step = np.linalg.norm(diff, axis=-1)  # ||E(a) - E(a + d)|| for every a
+    H, W = ex.shape[:2]
+    step = np.empty((H - 1, W) if axis == 0 else (H, W - 1), np.result_type(ex.dtype, np.float32))
+    # ||E(a) - E(a + d)|| for every a, a band of rows at a time: the same values as one
+    # full-size np.diff and norm (each element is its own channel sum), without their
+    # full-size temporaries (3x the exemplar's size).
+    for y0, y1 in row_bands(step.shape[0], W):
+        part = np.diff(ex[y0:y1 + 1], axis=0) if axis == 0 else np.diff(ex[y0:y1], axis=1)
+        step[y0:y1] = np.linalg.norm(part, axis=-1)
     if n < 3:
         return float(2.0 * step.mean())
     first = [slice(None)] * 2
@@ -295,7 +314,7 @@ def seam_visibility(
             sums[axis] += float(cost[:n_rows, :, axis][seam].astype(np.float64).sum())
     n = sum(counts)
     # Horizontal edges (axis 0) slip along columns: exemplar axis 1.
-    base_h, base_v = _neighbour_m(ex, 1), _neighbour_m(ex, 0)
+    base_h, base_v = _neighbour_ms(ex)
     if n:
         base = (counts[0] * base_h + counts[1] * base_v) / n
         mean_cost = sum(sums) / n
