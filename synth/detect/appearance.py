@@ -57,28 +57,89 @@ def _gray(img: np.ndarray) -> np.ndarray:
     return total / np.float32(img.shape[-1])
 
 
+def _scaled(gray: np.ndarray, s: int) -> np.ndarray:
+    """The grey image at scale ``s``: its ``s x s`` block means (float32, contiguous)."""
+    h, w = gray.shape[0] // s * s, gray.shape[1] // s * s
+    # OpenCV's area filter at a whole factor is the block mean (50x faster than the strided one).
+    g = (cv2.resize(np.ascontiguousarray(gray[:h, :w]), (w // s, h // s), interpolation=cv2.INTER_AREA)
+         if s > 1 else gray)
+    return np.ascontiguousarray(g, np.float32)
+
+
+def _field_maps(g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One scale's maps of :func:`_fields`: orientation bin, orientation weight and coherence per pixel."""
+    # OpenCV's Sobel and box filters, with scipy.ndimage's borders and window (reflected edge,
+    # an even window reaching one pixel further back): the same maps up to float32 rounding
+    # (scipy's sobel and uniform_filter, 10x the time), an ulp or so.
+    gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3, borderType=cv2.BORDER_REFLECT)
+    gx = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3, borderType=cv2.BORDER_REFLECT)
+    jxx, jyy, jxy = (cv2.blur(a, (TENSOR, TENSOR), borderType=cv2.BORDER_REFLECT)
+                     for a in (gx * gx, gy * gy, gx * gy))
+    tr = jxx + jyy
+    coh = np.sqrt((jxx - jyy) ** 2 + 4 * jxy ** 2) / np.maximum(tr, np.float32(1e-12))
+    ang = 0.5 * np.arctan2(2 * jxy, jxx - jyy)
+    b = ((ang + np.pi / 2) / np.pi * ORIENTATION_BINS).astype(np.int64).clip(0, ORIENTATION_BINS - 1)
+    return b, tr * coh, coh
+
+
 def _fields(gray: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """Per scale: each pixel's orientation bin, orientation weight (edge energy x coherence) and coherence."""
-    out = []
+    return [_field_maps(_scaled(gray, s)) for s in SCALES]
+
+
+#: Rows of one scale's image whose maps are made at a time for the exemplar's histograms, and the rows
+#: read on either side of them: the Sobel reaches 1 row, the tensor window 2 back and 1 on (3 in all).
+STRIP_ROWS = 128
+_HALO = 4
+
+
+def _part_histograms(fields_rows, r0: int, r1: int, row_split: int, col_split: int):
+    """Unnormalised histograms of rows ``r0:r1`` of one scale's maps, whole and per half.
+
+    Returns (5, ORIENTATION_BINS) orientation weights and (5, COHERENCE_BINS) counts for the whole,
+    top (rows under ``row_split``), bottom, left (columns under ``col_split``) and right.
+    """
+    b, wgt, coh = fields_rows
+    top = slice(0, max(0, min(r1, row_split) - r0))
+    bottom = slice(max(0, row_split - r0), None)
+    parts = ((slice(None), slice(None)), (top, slice(None)), (bottom, slice(None)),
+             (slice(None), slice(0, col_split)), (slice(None), slice(col_split, None)))
+    ori = np.zeros((len(parts), ORIENTATION_BINS))
+    cnt = np.zeros((len(parts), COHERENCE_BINS))
+    for k, sl in enumerate(parts):
+        if b[sl].size:
+            ori[k] = np.bincount(b[sl].ravel(), weights=wgt[sl].ravel().astype(np.float64),
+                                 minlength=ORIENTATION_BINS)
+            cnt[k] = np.histogram(coh[sl], bins=COHERENCE_BINS, range=(0.0, 1.0))[0]
+    return ori, cnt
+
+
+def _exemplar_histograms(gray: np.ndarray) -> list[list[np.ndarray]]:
+    """:func:`_from_fields` of the whole image and of its top, bottom, left and right halves.
+
+    The maps are made a strip of :data:`STRIP_ROWS` rows at a time (each read with ``_HALO`` rows
+    either side, so its maps are those of the whole image but for a box filter's float32 rounding),
+    and only histograms are kept: for a 1024 px exemplar the detectors' peak was the full-size maps
+    (52 MiB), the strips' are a few MiB. The halves are ``_from_fields``' parts at each scale.
+    """
+    h, w = gray.shape
+    hists = [[] for _ in range(5)]
     for s in SCALES:
-        h, w = gray.shape[0] // s * s, gray.shape[1] // s * s
-        # OpenCV's area filter at a whole factor is the block mean (50x faster than the strided one).
-        g = (cv2.resize(np.ascontiguousarray(gray[:h, :w]), (w // s, h // s), interpolation=cv2.INTER_AREA)
-             if s > 1 else gray)
-        # OpenCV's Sobel and box filters, with scipy.ndimage's borders and window (reflected edge,
-        # an even window reaching one pixel further back): the same maps up to float32 rounding
-        # (scipy's sobel and uniform_filter, 10x the time), an ulp or so.
-        g = np.ascontiguousarray(g, np.float32)
-        gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3, borderType=cv2.BORDER_REFLECT)
-        gx = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3, borderType=cv2.BORDER_REFLECT)
-        jxx, jyy, jxy = (cv2.blur(a, (TENSOR, TENSOR), borderType=cv2.BORDER_REFLECT)
-                         for a in (gx * gx, gy * gy, gx * gy))
-        tr = jxx + jyy
-        coh = np.sqrt((jxx - jyy) ** 2 + 4 * jxy ** 2) / np.maximum(tr, np.float32(1e-12))
-        ang = 0.5 * np.arctan2(2 * jxy, jxx - jyy)
-        b = ((ang + np.pi / 2) / np.pi * ORIENTATION_BINS).astype(np.int64).clip(0, ORIENTATION_BINS - 1)
-        out.append((b, tr * coh, coh))
-    return out
+        g = _scaled(gray, s)
+        ori = np.zeros((5, ORIENTATION_BINS))
+        cnt = np.zeros((5, COHERENCE_BINS))
+        for r0 in range(0, g.shape[0], STRIP_ROWS):
+            r1 = min(g.shape[0], r0 + STRIP_ROWS)
+            a, z = max(0, r0 - _HALO), min(g.shape[0], r1 + _HALO)
+            maps = tuple(m[r0 - a:r1 - a] for m in _field_maps(g[a:z]))
+            o, c = _part_histograms(maps, r0, r1, (h // 2) // s, (w // 2) // s)
+            ori += o
+            cnt += c
+        for k in range(5):
+            total = ori[k].sum()
+            hists[k].append(ori[k] / total if total > 0 else ori[k])
+            hists[k].append(cnt[k] / max(1.0, cnt[k].sum()))
+    return hists
 
 
 def _from_fields(fields, part=(slice(None), slice(None))) -> list[np.ndarray]:
@@ -142,14 +203,10 @@ def appearance_scores(out: np.ndarray, ex: np.ndarray) -> dict:
     if key in _CACHE:
         ref_h, ref = _CACHE[key]
     else:
-        h, w = ex.shape[:2]
         # One pass over the exemplar: its halves' histograms are parts of its maps (a 4 px tensor window
         # reads across the split, which changes a few rows' worth of a half's counts).
-        fields = _fields(_gray(ex))
-        ref_h = _from_fields(fields)
-        top, bottom = (slice(0, h // 2), slice(None)), (slice(h // 2, None), slice(None))
-        left, right = (slice(None), slice(0, w // 2)), (slice(None), slice(w // 2, None))
-        ref = max(_l1(_from_fields(fields, a), _from_fields(fields, b)) for a, b in ((top, bottom), (left, right)))
+        ref_h, top, bottom, left, right = _exemplar_histograms(_gray(ex))
+        ref = max(_l1(top, bottom), _l1(left, right))
         ref_h, ref = _CACHE.put(key, (ref_h, ref))
     d = _l1(appearance_histograms(out, windows=True), ref_h)
     return {"appearance_distance": d, "appearance_reference": ref,
