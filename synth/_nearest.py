@@ -24,6 +24,7 @@ _QBLOCK = 1024
 
 
 _DBLOCK = 8192
+_HASH_BLOCK = 2048
 
 
 # Queries are gathered this many at a time (65536 x 147 float32 = 38 MiB).
@@ -119,13 +120,18 @@ def _nearest_ssd(query_view, qy, qx, db_view, dy, dx, best):
         # A thin search (the detectors' 512 output patches): one candidate per query from the
         # pruned ranking of nearest_rows, re-measured in float64 as below.
         q = gather(query_view, qy, qx)
-        b = gather(db_view, dy, dx)
-        qc, bc = q - mu, b - mu
+        qc = q - mu
+        # The centred database only, centred in place (the same float32 values as b - mu): the
+        # picked rows are gathered again below, so the uncentred copy is never held beside it and
+        # the sorted copy nearest_rows makes (a 16384-patch database is 9.6 MB each).
+        bc = gather(db_view, dy, dx)
+        bc -= mu
+        max_bn = float(np.einsum("ij,ij->i", bc, bc).max())
         pick = _nearest_pick(qc, bc)
-        diff = q.astype(np.float64) - b[pick]
+        del bc
+        diff = q.astype(np.float64) - gather(db_view, dy[pick], dx[pick])
         best[:] = np.einsum("ij,ij->i", diff, diff)
         qn = np.einsum("ij,ij->i", qc, qc).astype(np.float64)
-        max_bn = float(np.einsum("ij,ij->i", bc, bc).max())
         return _exact_duplicates(query_view, qy, qx, db_view, dy, dx, best, qn, max_bn, qsuper, dim)
     cache = nd * dim * 8 <= _DB_CACHE_BYTES and nq > qsuper
     cached = {}
@@ -165,9 +171,11 @@ def _exact_duplicates(query_view, qy, qx, db_view, dy, dx, best, qn, max_bn, qsu
     tol = 4.0 * dim * 2.0**-24 * (qn + max_bn) + 1e-12
     todo = np.flatnonzero((best > 0) & (best <= tol))
     if todo.size:
+        # Hashed _HASH_BLOCK rows at a time: each row's hash is its own, and the uint64
+        # temporaries of a block are 4x its float32 rows.
         hashes = np.concatenate([
-            row_hash(gather(db_view, dy[j0:j0 + _DBLOCK], dx[j0:j0 + _DBLOCK]))
-            for j0 in range(0, nd, _DBLOCK)])
+            row_hash(gather(db_view, dy[j0:j0 + _HASH_BLOCK], dx[j0:j0 + _HASH_BLOCK]))
+            for j0 in range(0, nd, _HASH_BLOCK)])
         order = np.argsort(hashes, kind="stable")
         hashes = hashes[order]
         for i0 in range(0, todo.size, qsuper):
