@@ -16,11 +16,12 @@ import math
 
 import numpy as np
 from texcore import as_image, make_rng
-from texcore.cache import BoundedCache, content_key
+from texcore.cache import BoundedCache, content_key, unchanged
 from texcore.memory import release_freed
 
 from .. import metrics as _m
 from .._nearest import gather, grid, nearest_ssd, patch_view
+from ..steps.bands import row_bands
 from .appearance import appearance_scores
 from .pieces import correlation_width, piece_distance
 from .staircases import staircase_scores
@@ -342,7 +343,11 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
     # Exemplar pixel index of each source (int32 where it fits: half the memory traffic).
     dt = (np.int32 if h * w < 2**31 and np.issubdtype(src.dtype, np.signedinteger) and src.dtype.itemsize <= 4
           else np.int64)
-    ex_idx = (src[..., 0].astype(dt, copy=False) % h) * w + (src[..., 1].astype(dt, copy=False) % w)
+    ex_idx = np.empty((H, W), dt)
+    # A band of rows at a time (synth.steps.bands): the same indices without three full-size temporaries.
+    for y0, y1 in row_bands(H, W):
+        band = src[y0:y1]
+        ex_idx[y0:y1] = (band[..., 0].astype(dt, copy=False) % h) * w + (band[..., 1].astype(dt, copy=False) % w)
     repeated = 0
     if is_large.any():  # else no pixel lies in a large copy
         large_idx = ex_idx[is_large[labels]]
@@ -464,6 +469,12 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
     1.0
     """
     out, ex = _images(result, exemplar)
+    # Several detectors look up their exemplar caches by its content: it is hashed once.
+    with unchanged(ex):
+        return _failure_scores(result, out, ex, blended=blended, progress=progress)
+
+
+def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     params = getattr(result, "params", None) or {}
     diag = getattr(result, "diagnostics", None) or {}
     tileable = bool(params.get("tileable", False))
