@@ -255,3 +255,57 @@ def test_seam_costs_at_given_breaks_are_the_costs_there():
     got = seam_costs_from_source(src, ex, tileable=True, breaks=some)
     assert np.array_equal(got, np.where(some, full, 0))
     assert some.sum() > 5
+
+
+@pytest.mark.parametrize("shape", [(37, 41, 3), (9, 30, 1), (64, 33, 2)])
+def test_exemplar_histograms_from_strips_are_the_whole_maps(monkeypatch, shape):
+    """Strips with a halo give the histograms of the whole image's maps and of its halves."""
+    from synth.detect import appearance as A
+
+    img = np.random.default_rng(6).random(shape, dtype=np.float32)
+    gray = A._gray(img)
+    fields = A._fields(gray)
+    h, w = gray.shape
+    parts = [(slice(None), slice(None)), (slice(0, h // 2), slice(None)), (slice(h // 2, None), slice(None)),
+             (slice(None), slice(0, w // 2)), (slice(None), slice(w // 2, None))]
+    want = [A._from_fields(fields, p) for p in parts]
+    for rows in (5, 8, 1000):  # several strips (halo reaching past a strip's neighbour too), and one
+        monkeypatch.setattr(A, "STRIP_ROWS", rows)
+        got = A._exemplar_histograms(gray)
+        for a, b in zip(got, want):
+            for x, y in zip(a, b):
+                np.testing.assert_allclose(x, y, rtol=1e-12, atol=1e-15)
+
+
+def test_seam_baselines_in_bands_are_the_full_size_ones(monkeypatch):
+    from synth.metrics import provenance as P
+    from synth.steps import bands
+
+    def full(ex, axis):  # the definition on the whole exemplar at once
+        step = np.linalg.norm(np.diff(ex, axis=axis), axis=-1)
+        if ex.shape[axis] < 3:
+            return float(2.0 * step.mean())
+        a = step[:-1] if axis == 0 else step[:, :-1]
+        b = step[1:] if axis == 0 else step[:, 1:]
+        return float((a + b).mean())
+
+    monkeypatch.setattr(bands, "BAND_PIXELS", 40)  # several bands of a few rows
+    rng = np.random.default_rng(7)
+    for shape in [(2, 5, 3), (5, 2, 1), (23, 17, 3), (40, 3, 4)]:
+        ex = rng.random(shape, dtype=np.float32)
+        P._NEIGHBOUR_CACHE.clear()
+        assert P._neighbour_ms(ex) == (full(ex, 1), full(ex, 0))  # bit for bit
+        assert P._neighbour_ms(ex) == (full(ex, 1), full(ex, 0))  # cached
+
+
+def test_unchanged_keeps_digests_only_inside_the_block():
+    from texcore.cache import content_key, unchanged
+
+    a = np.random.default_rng(8).random((16, 16, 3), dtype=np.float32)
+    before = content_key(a, 1)
+    with unchanged(a):
+        assert content_key(a, 1) == before
+        assert content_key(a[:], 1) == before  # a view with its layout
+        assert content_key(a[:8], 1) == content_key(a[:8].copy(), 1)  # another layout: hashed
+    a[0, 0, 0] += 1
+    assert content_key(a, 1) != before  # outside the block the bytes are read again
