@@ -351,8 +351,11 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
     repeated = 0
     if is_large.any():  # else no pixel lies in a large copy
         large_idx = ex_idx[is_large[labels]]
-        uses = np.bincount(large_idx, minlength=h * w)
-        repeated = int(np.count_nonzero(uses[large_idx] >= 2))
+        # The exemplar pixels used twice or more, then looked up per pixel as bools: the same count
+        # without an int64 count per copied pixel (8 B per output pixel).
+        reused = np.bincount(large_idx, minlength=h * w) >= 2
+        repeated = int(np.count_nonzero(reused[large_idx]))
+        del reused, large_idx
     used = np.zeros(h * w, bool)
     used[ex_idx if copied is None else ex_idx[copied]] = True
     return {
@@ -535,6 +538,9 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     scores.update(_piece_scores(scores.get("piece_distance", -1.0), ex))
     step(1 if src is not None else 2)
     scores["exemplar_std"] = float(seen.std())
+    # The last scores' temporaries (copy labels, distance map) are not left in the resident size
+    # for what follows the judgement (the command line's encoding of the image, a report).
+    release_freed()
     me = diag.get("mean_error")
     if isinstance(me, (int, float, np.floating, np.integer)) and not isinstance(me, bool):
         scores["method_mean_error"] = float(me)
