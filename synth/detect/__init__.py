@@ -16,11 +16,12 @@ import math
 
 import numpy as np
 from texcore import as_image, make_rng
-from texcore.cache import BoundedCache, content_key
+from texcore.cache import BoundedCache, content_key, unchanged
 from texcore.memory import release_freed
 
 from .. import metrics as _m
 from .._nearest import gather, grid, nearest_ssd, patch_view
+from ..steps.bands import row_bands
 from .appearance import appearance_scores
 from .detail import fine_contrast, phase_scores
 from .pieces import correlation_width, piece_distance
@@ -357,12 +358,19 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
     # Exemplar pixel index of each source (int32 where it fits: half the memory traffic).
     dt = (np.int32 if h * w < 2**31 and np.issubdtype(src.dtype, np.signedinteger) and src.dtype.itemsize <= 4
           else np.int64)
-    ex_idx = (src[..., 0].astype(dt, copy=False) % h) * w + (src[..., 1].astype(dt, copy=False) % w)
+    ex_idx = np.empty((H, W), dt)
+    # A band of rows at a time (synth.steps.bands): the same indices without three full-size temporaries.
+    for y0, y1 in row_bands(H, W):
+        band = src[y0:y1]
+        ex_idx[y0:y1] = (band[..., 0].astype(dt, copy=False) % h) * w + (band[..., 1].astype(dt, copy=False) % w)
     repeated = 0
     if is_large.any():  # else no pixel lies in a large copy
         large_idx = ex_idx[is_large[labels]]
-        uses = np.bincount(large_idx, minlength=h * w)
-        repeated = int(np.count_nonzero(uses[large_idx] >= 2))
+        # The exemplar pixels used twice or more, then looked up per pixel as bools: the same count
+        # without an int64 count per copied pixel (8 B per output pixel).
+        reused = np.bincount(large_idx, minlength=h * w) >= 2
+        repeated = int(np.count_nonzero(reused[large_idx]))
+        del reused, large_idx
     used = np.zeros(h * w, bool)
     used[ex_idx if copied is None else ex_idx[copied]] = True
     return {
@@ -479,6 +487,12 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
     1.0
     """
     out, ex = _images(result, exemplar)
+    # Several detectors look up their exemplar caches by its content: it is hashed once.
+    with unchanged(ex):
+        return _failure_scores(result, out, ex, blended=blended, progress=progress)
+
+
+def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     params = getattr(result, "params", None) or {}
     diag = getattr(result, "diagnostics", None) or {}
     tileable = bool(params.get("tileable", False))
@@ -545,6 +559,9 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
     scores.update(_piece_scores(scores.get("piece_distance", -1.0), ex))
     step(1 if src is not None else 2)
     scores["exemplar_std"] = float(seen.std())
+    # The last scores' temporaries (copy labels, distance map) are not left in the resident size
+    # for what follows the judgement (the command line's encoding of the image, a report).
+    release_freed()
     me = diag.get("mean_error")
     if isinstance(me, (int, float, np.floating, np.integer)) and not isinstance(me, bool):
         scores["method_mean_error"] = float(me)
