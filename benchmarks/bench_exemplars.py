@@ -19,9 +19,17 @@ Cases (tests and benchmarks only; none is bundled):
   (grey) -> 512;
 * ``stone_wall``: quadrants of ../shared/materials/stone_wall's colour map;
 * ``walnut``: the four quadrants of ../shared/textures/walnut.png (a small
-  photo, 2x2 views) -> 4x its side.
+  photo, 2x2 views) -> 4x its side;
+* ``concrete2``, ``concrete3``: the first two or three of ``concrete``'s views -> 512;
+* ``concrete_sizes``: views of different sizes from concrete's colour map (256, 192
+  and 128 px squares from three corners) -> 512.
 
-Usage: ``python benchmarks/bench_exemplars.py [--quick] [--no-peer] [--methods a,b]``.
+Methods ``quilting-few``, ``quilting-coarse``, ``quilting-oneview``: quilting with
+``GROUP_SEARCH = "few"`` (each block searches the most lagging view and its
+overlap's own), the atlas's coarse level whatever its size, or ``"one"``.
+
+Usage: ``python benchmarks/bench_exemplars.py [--quick] [--no-peer] [--methods a,b] [--cases a,b]
+[--seed N] [--out NAME]``.
 ``--quick``: the ``concrete`` (or, without ../shared, ``gravel``) and ``walnut``
 cases only. Prints the table and writes ``benchmarks/results/exemplars.json``
 (``exemplars_quick.json``) and the outputs under
@@ -44,7 +52,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 SHARED = ROOT.parent / "shared"
 OUT = ROOT / "benchmarks" / "results"
-METHODS = ("graphcut", "quilting", "quilting-coarse", "quilting-oneview", "pixel-fast", "texture-synthesis")
+METHODS = ("graphcut", "quilting", "quilting-few", "quilting-coarse", "quilting-oneview", "pixel-fast",
+           "texture-synthesis")
+#: Every case; ``--quick`` runs two of them.
+CASES = ("concrete", "gravel", "stone_wall", "walnut", "concrete2", "concrete3", "concrete_sizes")
 
 
 def _quadrants(img: np.ndarray, side: int | None = None) -> list[np.ndarray]:
@@ -61,6 +72,17 @@ def views(name: str) -> list[np.ndarray] | None:
         import skimage.data as d
 
         return _quadrants(d.gravel().astype(np.float32) / 255, 256)
+    if name in ("concrete2", "concrete3"):
+        vs = views("concrete")
+        return None if vs is None else vs[:int(name[-1])]
+    if name == "concrete_sizes":
+        path = SHARED / "materials" / "concrete" / "color.png"
+        if not path.is_file():
+            return None
+        img = read_rgb(path)
+        h, w = img.shape[:2]
+        return [np.ascontiguousarray(img[:256, :256]), np.ascontiguousarray(img[h - 192:, :192]),
+                np.ascontiguousarray(img[:128, w - 128:])]
     path = {"concrete": SHARED / "materials" / "concrete" / "color.png",
             "stone_wall": SHARED / "materials" / "stone_wall" / "color.png",
             "walnut": SHARED / "textures" / "walnut.png"}[name]
@@ -132,7 +154,7 @@ def run_case(name: str, vs: list[np.ndarray], size: int, methods, seed: int) -> 
             # quilting-oneview: the former rule (the view drawn first, then searched alone);
             # quilting-coarse: the atlas ranked on its half-resolution level first whatever
             # its size (the default does so from GROUP_COARSE_POSITIONS only).
-            quilting.GROUP_SEARCH = "one" if method == "quilting-oneview" else "all"
+            quilting.GROUP_SEARCH = {"quilting-oneview": "one", "quilting-few": "few"}.get(method, "all")
             quilting.GROUP_COARSE_POSITIONS = 1 if method == "quilting-coarse" else coarse_positions
             run = "quilting" if method.startswith("quilting") else method
             synth.synthesize_exemplars([v[:64, :64] for v in vs], 64, method=run, seed=0)  # warm-up
@@ -147,10 +169,12 @@ def run_case(name: str, vs: list[np.ndarray], size: int, methods, seed: int) -> 
             img = r.image
             shares = [round(float(s), 4) for s in r.diagnostics["exemplar_shares"]]
             flags = sorted(f for f, v in r.flags.items() if v)
-        write_image(d / f"{name}_{method}.png", np.clip(img, 0, 1).astype(np.float32))
-        rows.append(dict(case=name, views=len(vs), view_side=int(vs[0].shape[0]), size=size,
+        tag = "" if seed == 1 else f"_s{seed}"
+        write_image(d / f"{name}_{method}{tag}.png", np.clip(img, 0, 1).astype(np.float32))
+        rows.append(dict(case=name, views=len(vs), view_side=int(vs[0].shape[0]),
+                         view_sides=[int(v.shape[0]) for v in vs], size=size,
                          method=method, seconds=dt, cpu_s=cpu, shares=shares, flags=[str(f) for f in flags],
-                         coherence=coherence(np.clip(img, 0, 1).astype(np.float32), vs)))
+                         seed=seed, coherence=coherence(np.clip(img, 0, 1).astype(np.float32), vs)))
     peer = next((r["seconds"] for r in rows if r["method"] == "texture-synthesis"), None)
     for r in rows:
         r["ratio_to_peer"] = peer / r["seconds"] if peer else None
@@ -158,12 +182,12 @@ def run_case(name: str, vs: list[np.ndarray], size: int, methods, seed: int) -> 
 
 
 def print_table(rows: list[dict]) -> None:
-    print(f"{'case':<11} {'method':<18} {'time s':>7} {'CPU s':>6} {'x peer':>7} {'coher':>6}  shares (%)        flags")
+    print(f"{'case':<14} {'seed':>4} {'method':<18} {'time s':>7} {'CPU s':>6} {'x peer':>7} {'coher':>7}  shares (%)        flags")
     for r in rows:
         sh = "-" if r["shares"] is None else " ".join(f"{100 * s:4.1f}" for s in r["shares"])
         ratio = "-" if r["ratio_to_peer"] is None else f"{r['ratio_to_peer']:.2f}"
         cpu = "-" if r.get("cpu_s") is None else f"{r['cpu_s']:.2f}"
-        print(f"{r['case']:<11} {r['method']:<18} {r['seconds']:7.2f} {cpu:>6} {ratio:>7} {r['coherence']:6.4f}  "
+        print(f"{r['case']:<14} {r.get('seed', '-'):>4} {r['method']:<18} {r['seconds']:7.2f} {cpu:>6} {ratio:>7} {r['coherence']:7.5f}  "
               f"{sh:<17} {','.join(r['flags']) or '-'}")
 
 
@@ -172,10 +196,15 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="two small cases")
     ap.add_argument("--no-peer", action="store_true", help="skip the Rust peer")
     ap.add_argument("--methods", default=",".join(METHODS), help="comma-separated methods")
+    ap.add_argument("--cases", default=None, help=f"comma-separated cases of {', '.join(CASES)} (default: "
+                    "the first four)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--seeds", default=None, help="comma-separated seeds, each case run with each (default: --seed)")
+    ap.add_argument("--out", default=None, help="JSON name under benchmarks/results/ (default: exemplars.json, "
+                    "exemplars_quick.json with --quick)")
     a = ap.parse_args(argv)
     methods = [m for m in a.methods.split(",") if m and not (a.no_peer and m == "texture-synthesis")]
-    cases = ["concrete", "gravel", "stone_wall", "walnut"]
+    cases = list(CASES[:4]) if a.cases is None else [c for c in a.cases.split(",") if c]
     if a.quick:
         cases = ["concrete" if views("concrete") is not None else "gravel", "walnut"]
     rows = []
@@ -185,10 +214,11 @@ def main(argv=None) -> int:
             print(f"{name}: skipped (../shared absent)")
             continue
         size = 512 if vs[0].shape[0] >= 256 else 4 * vs[0].shape[0]
-        rows += run_case(name, vs, size, methods, a.seed)
+        for seed in ([int(x) for x in a.seeds.split(",")] if a.seeds else [a.seed]):
+            rows += run_case(name, vs, size, methods, seed)
     print_table(rows)
     OUT.mkdir(parents=True, exist_ok=True)
-    path = OUT / ("exemplars_quick.json" if a.quick else "exemplars.json")
+    path = OUT / (a.out or ("exemplars_quick.json" if a.quick else "exemplars.json"))
     path.write_text(json.dumps(rows, indent=1))
     print(f"wrote {path.relative_to(ROOT)}")
     return 0

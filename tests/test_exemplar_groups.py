@@ -165,3 +165,23 @@ def test_pixel_fast_groups_refuse_a_hole():
     with pytest.raises(ParameterError, match="exemplar_groups"):
         synth.synthesize(ex, None, method="pixel-fast", mask=hole,
                          exemplar_groups=np.zeros((32, 32), np.int32), seed=0)
+
+
+def test_searching_a_few_views(views, monkeypatch):
+    """GROUP_SEARCH "few": each block searches the most lagging view and the view its
+    overlap came from, each on its own spectra. Its overlaps match between those of
+    "one" and "all" (measured on seeds 0-2: 0.73-0.84x "one"'s error, 1.06-1.12x
+    "all"'s), every view keeps a tenth, the provenance stays exact, the bytes
+    deterministic."""
+    import synth.methods.quilting.core as core
+
+    err, out = {}, {}
+    for mode in ("one", "few", "all", "few"):
+        monkeypatch.setattr(core, "GROUP_SEARCH", mode)
+        with detectors(False):
+            r = synth.synthesize_exemplars(views, 256, method="quilting", seed=0)
+        assert out.setdefault(mode, r.image.tobytes() + r.source.tobytes()) == r.image.tobytes() + r.source.tobytes()
+        err[mode] = r.diagnostics["mean_overlap_error"]
+        assert min(r.diagnostics["exemplar_shares"]) >= 0.10, r.diagnostics["exemplar_shares"]
+        _check_provenance(r, views)
+    assert err["few"] < 0.9 * err["one"] and err["few"] <= 1.25 * err["all"], err

@@ -230,3 +230,23 @@ def test_fit_block_without_auto_block_refuses_a_block_that_does_not_fit(which, w
     assert err.value.name == "block"
     assert words in str(err.value) and "5x5" in str(err.value)
     assert fit_block(job((20, 20), hole=hole, exemplar_mask=hidden), 4, 1, False, True, False)[0] == 4
+
+
+@pytest.mark.parametrize("ties", [False, True])
+def test_narrow_strips_cut_as_the_vectorised_programme(ties, monkeypatch):
+    # Strips up to _NARROW wide run the programme's rows on Python floats: the same
+    # cuts and costs, bit for bit, as the numpy rows (ties included).
+    import synth.methods.quilting.boundary_cut as bc
+
+    rng = np.random.default_rng(7)
+    cases = []
+    for _ in range(60):
+        n = int(rng.integers(4, 24))
+        e = rng.integers(0, 3, (n, n)).astype(float) if ties else rng.random((n, n)) ** 3
+        kw = {s: int(rng.integers(0, n // 3 + 1)) for s in ("left", "top", "right", "bottom")}
+        cases.append((e, kw))
+    fast = [boundary_mask(e, **kw) for e, kw in cases]
+    monkeypatch.setattr(bc, "_NARROW", 0)
+    for (e, kw), (new, cost) in zip(cases, fast):
+        ref_new, ref_cost = boundary_mask(e, **kw)
+        assert np.array_equal(new, ref_new) and cost == ref_cost

@@ -185,3 +185,43 @@ def test_coarse_pick_keeps_to_the_allowed_blocks():
     valid[:, 15:30] = True
     idx, best, k = s.pick_coarse(win, mask, 0.0, margin, draws, valid=valid, candidates=8)
     assert best == 0.0 and divmod(idx, 81) == (37, 22)
+
+
+def test_pick_among_one_search_is_pick():
+    # Over one search, pick_among applies pick's rule: the same candidates and draw.
+    from synth.methods.quilting.search import pick_among
+
+    rng0 = np.random.default_rng(5)
+    ex = rng0.random((48, 48, 3), dtype=np.float32)
+    s = BlockSearch(ex, (41, 41), 8)
+    m = np.zeros((8, 8), bool)
+    m[:2] = True
+    m[:, :2] = True
+    for k in range(6):
+        win = ex[k:k + 8, 3 * k:3 * k + 8] + 0.05 * rng0.random((8, 8, 3), dtype=np.float32)
+        a = s.pick(win, m, 0.3, 1e-6, np.random.default_rng(k))
+        b = pick_among([(s, None)], win, m, 0.3, 1e-6, np.random.default_rng(k))
+        assert b[0] == 0 and b[1:] == a
+
+
+def test_pick_among_keeps_every_candidate_of_several_searches():
+    # Two halves of one exemplar searched together: the candidates are those of the
+    # brute-force rule over both halves' blocks, and a half's weight 0 draws from the other.
+    from synth.methods.quilting.search import pick_among
+
+    rng = np.random.default_rng(1)
+    ex = rng.random((30, 40, 3), dtype=np.float32)
+    halves = [np.ascontiguousarray(ex[:, :20]), np.ascontiguousarray(ex[:, 20:])]
+    searches = [(BlockSearch(h, (23, 13), 8), None) for h in halves]
+    m = np.zeros((8, 8), bool)
+    m[:3] = True
+    win = ex[4:12, 24:32] + 0.1 * rng.random((8, 8, 3), dtype=np.float32)
+    errs = [brute_ssd(h, win, m, (23, 13)).ravel() for h in halves]
+    best = min(e.min() for e in errs)
+    want = {(i, j) for i, e in enumerate(errs) for j in np.flatnonzero(e <= best * 1.5 + 1e-6)}
+    got = {pick_among(searches, win, m, 0.5, 1e-6, np.random.default_rng(s))[:2] for s in range(200)}
+    assert got <= want and len(got) >= min(len(want), 3)
+    assert pick_among(searches, win, m, 0.5, 1e-6, rng, weights=lambda w: w == 0)[3] == len(want)
+    only = {pick_among(searches, win, m, 0.5, 1e-6, np.random.default_rng(s),
+                       weights=lambda w: (w == 0).astype(float))[0] for s in range(50)}
+    assert only == ({0} if any(i == 0 for i, _ in want) else {1})

@@ -158,6 +158,38 @@ def _side_mask(cut: np.ndarray, side: str, n: int) -> np.ndarray:
     return canon.T[::-1, ::-1]
 
 
+#: Strips at most this wide run the programme's rows as Python floats
+#: (:func:`_narrow_rows`): a default 5 px overlap costs a few numpy calls per
+#: row otherwise, a tenth of a block's time.
+_NARROW = 12
+
+
+def _narrow_rows(Dp, cc, t0, n_entry, prev_tab, entered) -> None:
+    """The row loop of :func:`_chain_cuts` on Python floats, in place on ``Dp``.
+
+    The same float64 operations as the vectorised loop (minimum of the three
+    predecessors, plus the cell's cost; entering from the previous strip on
+    ties), so the table is the same bit for bit.
+    """
+    L, w = cc.shape
+    rows = Dp.tolist()
+    ccl = cc.tolist()
+    Lp = prev_tab.shape[0] if prev_tab is not None else 0
+    for t in range(t0 + 1, L):
+        p, c, r = rows[t - 1], ccl[t], rows[t]
+        for a in range(w):
+            m = p[a] if p[a] < p[a + 1] else p[a + 1]
+            if p[a + 2] < m:
+                m = p[a + 2]
+            r[a + 1] = m + c[a]
+        if t < n_entry:
+            enter = float(prev_tab[Lp - 1 - t, t])
+            if enter <= r[t + 1]:
+                r[t + 1] = enter
+                entered.append(t)
+    Dp[:] = rows
+
+
 def _chain_cuts(costs, has_pred, has_succ, start):
     """One dynamic programme along a chain of strips joined at corners.
 
@@ -209,18 +241,21 @@ def _chain_cuts(costs, has_pred, has_succ, start):
             starts = [(0, a) for a in range(w)]
         n_entry = min(w, costs[k - 1].shape[1]) if prev_tab is not None else 0
         Lp = prev_tab.shape[0] if prev_tab is not None else 0
-        tmp = np.empty(w)
-        for t in range(t0 + 1, L):
-            np.minimum(Dp[t - 1, :-2], Dp[t - 1, 1:-1], out=tmp)
-            np.minimum(tmp, Dp[t - 1, 2:], out=tmp)
-            np.add(tmp, cc[t], out=D[t])
-            if t < n_entry:
-                enter = prev_tab[Lp - 1 - t, t]
-                # Ties go to entering here: the later meeting point, so the two
-                # cuts never touch twice on the diagonal.
-                if enter <= D[t, t]:
-                    D[t, t] = enter
-                    entered.append(t)
+        if w <= _NARROW:
+            _narrow_rows(Dp, cc, t0, n_entry, prev_tab, entered)
+        else:
+            tmp = np.empty(w)
+            for t in range(t0 + 1, L):
+                np.minimum(Dp[t - 1, :-2], Dp[t - 1, 1:-1], out=tmp)
+                np.minimum(tmp, Dp[t - 1, 2:], out=tmp)
+                np.add(tmp, cc[t], out=D[t])
+                if t < n_entry:
+                    enter = prev_tab[Lp - 1 - t, t]
+                    # Ties go to entering here: the later meeting point, so the two
+                    # cuts never touch twice on the diagonal.
+                    if enter <= D[t, t]:
+                        D[t, t] = enter
+                        entered.append(t)
         # Predecessors of all rows at once (any argmin is an optimal predecessor).
         if L > 1:
             trip = np.stack((Dp[:-1, :-2], Dp[:-1, 1:-1], Dp[:-1, 2:]))

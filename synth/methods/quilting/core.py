@@ -22,7 +22,7 @@ from texcore.progress import progress_bar
 from ..._method import Job, Output, run_method
 from .masks import fit_block, hole_canvas, hole_cut, hole_positions
 from .boundary_cut import boundary_mask, strip_cut_costs
-from .search import BlockSearch, weighted_draw
+from .search import BlockSearch, pick_among, weighted_draw
 from ...steps.period import PhaseTable, find_lattice, lattice_record
 from ...steps.placement import ExemplarGroups, block_origins, masked_ssd_sum
 from ...result import SynthesisResult
@@ -49,11 +49,22 @@ BLOCK_SEARCH = "dft"
 #: ``benchmarks/bench_production.py`` (``quilting-exact``).
 COARSE_SIDE = 768
 
-#: Several exemplars: ``"all"`` searches every view for each block and draws
-#: among the candidates within tolerance by their views' deficits; ``"one"``
-#: draws the view first (its deficit) and searches it only (the former rule:
-#: coherence 0.0042 -> 0.0062 on four views, issue 24).
+#: Several exemplars: ``"all"`` searches every view for each block (the whole
+#: atlas's transform) and draws among the candidates within tolerance by their
+#: views' deficits; ``"few"`` searches only the ``GROUP_VIEWS`` views whose
+#: shares lag most and the view most of the block's overlap was copied from,
+#: each on its own spectra, with the same rule among their blocks; ``"one"``
+#: draws the view first (its deficit) and searches it only. On four 256 px
+#: concrete views -> 512 (seeds 1-6, ``benchmarks/bench_exemplars.py``), coherence
+#: 0.0037 (0.0033-0.0039) with "all", 0.0042 (0.0037-0.0045) with "few" at 0.65x
+#: its CPU time, still 1.1-1.2x graph cut's, 0.0062 with "one": "all" stays.
+#: An atlas searched on its coarse level (``GROUP_COARSE_POSITIONS``) is
+#: searched whole in either case.
 GROUP_SEARCH = "all"
+
+#: Views searched per block by their deficit (``GROUP_SEARCH`` "few"), besides
+#: the view the block's overlap comes from (2: coherence 0.0041, 0.75x "all"'s CPU).
+GROUP_VIEWS = 1
 
 #: Several exemplars (``GROUP_SEARCH`` "all"): an atlas with at least as many
 #: allowed block positions as one ``COARSE_SIDE`` exemplar searches a coarse level
@@ -176,6 +187,25 @@ def clamp_overlap(job: Job, overlap: int, block: int) -> int:
                             f"half the {block}-pixel block the data allows"))
 
 
+def _views_to_search(deficit, groups, overlap_src, allowed) -> list[int]:
+    """The views one block searches (``GROUP_SEARCH`` "few"), ascending: the
+    ``GROUP_VIEWS`` allowed ones with the largest deficit (ties to the lower
+    index) and the view most of the overlap's pixels ``overlap_src`` (atlas
+    coordinates, (n, 2)) were copied from, so the block may continue it."""
+    order = [int(v) for v in np.argsort(-np.asarray(deficit), kind="stable") if allowed[int(v)]]
+    sel = set(order[:GROUP_VIEWS])
+    if overlap_src.size:
+        own = groups.groups[overlap_src[:, 0], overlap_src[:, 1]]
+        own = own[own >= 0]
+        if own.size:
+            v = int(np.argmax(np.bincount(own, minlength=groups.n)))
+            if allowed[v]:
+                sel.add(v)
+    if not sel:
+        sel.add(order[0])
+    return sorted(sel)
+
+
 def _pick(err, tolerance, energy, rng, weights=None):
     """Index of a candidate within (1 + tolerance) of the best error (drawn by
     ``weights(cand)`` when given, :func:`~synth.methods.quilting.search.weighted_draw`)."""
@@ -252,7 +282,7 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
         ex_pad = ex
         n_pos = (eh - block + 1, ew - block + 1)
 
-    search = BlockSearch(ex_pad, n_pos, block)
+    search = None  # the whole exemplar's, built when first needed (a few views' search may never)
     phase = PhaseTable.of(lattice)
     # The offset (source - position) every block keeps modulo the lattice: the
     # first block's, or a fill's known pixels' (themselves: 0).
@@ -275,7 +305,7 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                     and (valid_pos is None or bool(valid_pos[b[0]:b[2] - block + 1, b[1]:b[3] - block + 1].any()))
                     for b in groups.boxes]
     group_pos = None
-    if groups is not None and GROUP_SEARCH == "all":
+    if groups is not None and GROUP_SEARCH in ("all", "few"):
         # The view whose box holds the whole block at each position (-1: none):
         # one search of the atlas per block, its candidates drawn by their views' deficits.
         group_pos = np.full(n_pos, -1, np.int32)
@@ -287,6 +317,8 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
         valid_pos = group_pos >= 0
         coarse = int(valid_pos.sum()) >= GROUP_COARSE_POSITIONS
         group_flat = group_pos.ravel()
+    few = group_pos is not None and GROUP_SEARCH == "few" and not coarse
+    view_search = {}  # view -> (its box's search, its allowed blocks or None)
     total_cut = 0.0
     err_sum, err_px, n_cand, n_matched, exact = 0.0, 0, 0, 0, 0
     bar = progress_bar(n_y * n_x, desc, progress)
@@ -322,6 +354,10 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 weights = lambda cand, d=deficit: d[group_flat[cand]]  # noqa: E731
             elif groups is not None:
                 g = groups.draw(int((~mask).sum()), rng, group_ok)
+            wrap_block = tileable and (widths["right"] > 0 or widths["bottom"] > 0) and mask.any()
+            use_few = few and mask.any() and guide is None and not wrap_block and BLOCK_SEARCH == "dft"
+            if search is None and not use_few:
+                search = BlockSearch(ex_pad, n_pos, block)
             src_pad, grid, at, vpos, srch = ex_pad, n_pos, (0, 0), valid_pos, search
             if anchor is not None:
                 # Only the translations that keep the period (synth.steps.period), as
@@ -340,11 +376,27 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 if g not in box_search:  # the box's spectra, once
                     box_search[g] = BlockSearch(np.ascontiguousarray(src_pad), grid, block)
                 srch = box_search[g]
-            wrap_block = tileable and (widths["right"] > 0 or widths["bottom"] > 0) and mask.any()
             if mask.any() and guide is None and not wrap_block and BLOCK_SEARCH == "dft":
                 # The same rule as _pick, on exact errors, without a full error map.
                 energy = 2.0 * float((cur * cur)[mask].sum())
-                if coarse and g is None:
+                if use_few:
+                    # A few views, each on its own box's spectra (a quarter of the atlas's
+                    # transform for four views): those lagging most, and the overlap's own.
+                    sel = _views_to_search(deficit, groups, src[win][mask], group_ok)
+                    for v in sel:
+                        if v not in view_search:
+                            y0g, x0g, y1g, x1g = groups.boxes[v]
+                            gv = (y1g - y0g - block + 1, x1g - x0g - block + 1)
+                            ok_v = group_pos[y0g:y0g + gv[0], x0g:x0g + gv[1]] == v
+                            view_search[v] = (BlockSearch(np.ascontiguousarray(ex_pad[y0g:y1g, x0g:x1g]), gv, block),
+                                              None if ok_v.all() else ok_v)
+                    s_i, i, best, k = pick_among(
+                        [view_search[v] for v in sel], cur, mask, tolerance, _SSD_REL_EPS * energy, rng,
+                        weights=np.asarray(deficit)[sel].__getitem__)
+                    y0g, x0g = groups.boxes[sel[s_i]][:2]
+                    gw = view_search[sel[s_i]][0].n_pos[1]
+                    idx = (i // gw + y0g) * n_pos[1] + i % gw + x0g
+                elif coarse and g is None:
                     idx, best, k = srch.pick_coarse(
                         cur, mask, tolerance, _SSD_REL_EPS * energy, rng, valid=vpos, weights=weights,
                         candidates=None if group_pos is None else GROUP_COARSE_CANDIDATES,

@@ -296,6 +296,30 @@ class BlockSearch:
             out[i:i + 256] = np.einsum("kpc,kpc->k", d, d, dtype=np.float64)
         return out
 
+    def lower_bound(self, window, mask, valid=None) -> tuple[np.ndarray, float]:
+        """A lower bound of the overlap SSD at every block position (float32, +inf
+        where not ``valid``) and the exact SSD at its minimum (an upper bound of
+        the best): the first step of :meth:`pick`."""
+        bound = self.axes is not None
+        win = window @ self.axes if bound else window
+        mw = (win * mask[..., None]).astype(np.float32)
+        const = float((mw.astype(np.float64) * win).sum())
+        lb = self._correlate((i, mw[..., c]) for c, i in
+                             enumerate(self._bound_channels_idx if bound else self._channels))
+        energy = self.energy(mask, bound)
+        # In float32, in place (an exemplar-sized map per block): its rounding is
+        # far below the margin taken off, which keeps it a lower bound.
+        lb *= np.float32(-2.0)
+        lb += np.float32(const - _DFT_REL * (const + self._energy_max[id(energy)]))
+        lb += energy
+        # lb is a view of the DFT's output (not copied); its flat indices are row-major.
+        if valid is not None:
+            if self._invalid is None or self._invalid[0] is not valid:
+                self._invalid = (valid, ~np.asarray(valid, bool))
+            lb[self._invalid[1]] = np.inf
+        first = int(np.argmin(lb))
+        return lb, float(self.exact(np.array([first]), window, mask)[0])
+
     def pick(self, window, mask, tolerance: float, margin: float, rng, valid=None, weights=None):
         """The paper's choice: a block drawn uniformly among those whose overlap SSD is at
         most ``best * (1 + tolerance) + margin``; returns (flat index, best, candidates).
@@ -319,25 +343,7 @@ class BlockSearch:
             best = float(err.min())
             cand = allowed[err <= best * (1.0 + tolerance) + margin]
             return int(cand[weighted_draw(cand, rng, weights)]), best, len(cand)
-        bound = self.axes is not None
-        win = window @ self.axes if bound else window
-        mw = (win * mask[..., None]).astype(np.float32)
-        const = float((mw.astype(np.float64) * win).sum())
-        lb = self._correlate((i, mw[..., c]) for c, i in
-                             enumerate(self._bound_channels_idx if bound else self._channels))
-        energy = self.energy(mask, bound)
-        # In float32, in place (an exemplar-sized map per block): its rounding is
-        # far below the margin taken off, which keeps it a lower bound.
-        lb *= np.float32(-2.0)
-        lb += np.float32(const - _DFT_REL * (const + self._energy_max[id(energy)]))
-        lb += energy
-        # lb is a view of the DFT's output (not copied); its flat indices are row-major.
-        if valid is not None:
-            if self._invalid is None or self._invalid[0] is not valid:
-                self._invalid = (valid, ~np.asarray(valid, bool))
-            lb[self._invalid[1]] = np.inf
-        first = int(np.argmin(lb))
-        upper = float(self.exact(np.array([first]), window, mask)[0])
+        lb, upper = self.lower_bound(window, mask, valid)
         passed = np.flatnonzero(lb <= upper * (1.0 + tolerance) + margin)
         if passed.size > EXACT_CAP:  # the bound prunes too little: every channel, by DFT
             err = self.ssd(window, mask).ravel()
@@ -366,3 +372,47 @@ class BlockSearch:
         ssd += const
         ssd += self.energy(mask, bound)
         return np.maximum(ssd, 0.0, out=ssd)
+
+
+def pick_among(searches, window, mask, tolerance: float, margin: float, rng, weights=None):
+    """:meth:`BlockSearch.pick` over the blocks of several searches at once (several
+    exemplars: the views searched for one block).
+
+    The tolerance rule applies to the best exact error over all of them: each
+    search's lower bound keeps the blocks within ``1 + tolerance`` of the smallest
+    upper bound, those get their exact error, and the candidates are those within
+    ``1 + tolerance`` of the best (plus ``margin``). ``searches``: (search, valid)
+    pairs (``valid`` as in :meth:`BlockSearch.pick`, or None); ``weights(s) -> w``
+    weighs search ``s``'s candidates (uniform when None or all 0). Returns
+    (search index, flat index in it, best error, candidates).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> ex = rng.random((40, 40, 3), dtype=np.float32)
+    >>> a, b = BlockSearch(ex[:, :20], (33, 13), 8), BlockSearch(ex[:, 20:], (33, 13), 8)
+    >>> m = np.zeros((8, 8), bool); m[:2] = True
+    >>> s, i, best, k = pick_among([(a, None), (b, None)], ex[5:13, 27:35], m, 0.0, 1e-6, rng)
+    >>> s, divmod(i, 13), best < 1e-4
+    (1, (5, 7), True)
+    """
+    mask = np.asarray(mask, bool)
+    bounds = [s.lower_bound(window, mask, v) for s, v in searches]
+    thr = min(u for _, u in bounds) * (1.0 + tolerance) + margin
+    passed = [np.flatnonzero(lb <= thr) for lb, _ in bounds]
+    if sum(p.size for p in passed) > EXACT_CAP:  # the bound prunes too little: every channel, by DFT
+        errs = []
+        for (s, v) in searches:
+            e = s.ssd(window, mask).ravel()
+            if v is not None:
+                e[~np.asarray(v, bool).ravel()] = np.inf
+            errs.append(e)
+        passed = [np.arange(e.size) for e in errs]
+    else:
+        errs = [s.exact(p, window, mask) for (s, _), p in zip(searches, passed)]
+    best = min(float(e.min()) for e in errs if e.size)
+    keep = [p[e <= best * (1.0 + tolerance) + margin] for p, e in zip(passed, errs)]
+    which = np.concatenate([np.full(k.size, i, np.intp) for i, k in enumerate(keep)])
+    cand = np.concatenate(keep)
+    j = weighted_draw(which, rng, None if weights is None else lambda w: np.asarray(weights(w), np.float64))
+    return int(which[j]), int(cand[j]), best, len(cand)
