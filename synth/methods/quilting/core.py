@@ -55,11 +55,11 @@ COARSE_SIDE = 768
 #: shares lag most and the view most of the block's overlap was copied from,
 #: each on its own spectra, with the same rule among their blocks; ``"one"``
 #: draws the view first (its deficit) and searches it only. On four 256 px
-#: concrete views -> 512 (seeds 1-6, ``benchmarks/bench_exemplars.py``), coherence
-#: 0.0037 (0.0033-0.0039) with "all", 0.0042 (0.0037-0.0045) with "few" at 0.65x
-#: its CPU time, still 1.1-1.2x graph cut's, 0.0062 with "one": "all" stays.
-#: An atlas searched on its coarse level (``GROUP_COARSE_POSITIONS``) is
-#: searched whole in either case.
+#: concrete views -> 512 (seeds 1-6 in one run, ``benchmarks/bench_exemplars.py``):
+#: coherence 0.0037 (0.0033-0.0039) with "all", 0.0042 (0.0037-0.0045, worse on
+#: every seed) with "few" at 0.70x its CPU time (1.03x graph cut's), 0.0062 with
+#: "one" (the coarse level: 0.0043): "all" stays. An atlas searched on its
+#: coarse level (``GROUP_COARSE_POSITIONS``) is searched whole in either case.
 GROUP_SEARCH = "all"
 
 #: Views searched per block by their deficit (``GROUP_SEARCH`` "few"), besides
