@@ -100,7 +100,8 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     # Strips of rows mirrored on their own: window_view's values without its padded
     # copy of the whole image (32 MB for a 1024 px level of 8-D vectors).
     prow, pcol = _padded_indices(h, w, r)
-    sub = neighbourhoods(img, window, np.arange(0, n, max(1, n // _PCA_ROWS)))
+    # float32 (a float16 image's values, exactly; a float32 one's sample as it is).
+    sub = np.asarray(neighbourhoods(img, window, np.arange(0, n, max(1, n // _PCA_ROWS))), np.float32)
     if weights is not None:
         sub = sub * weights
     mu, axes, kept = pca(sub, dims, max_rows=len(sub))
@@ -117,6 +118,10 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     for y0 in range(0, h, step):
         y1 = min(y0 + step, h)
         strip = img[prow[y0:y1 + 2 * r][:, None], pcol[None, :]]
+        if strip.dtype != np.float32:
+            # Converted once per strip, exactly, by OpenCV: the window copy below
+            # converting float16 itself took as long as the projection.
+            strip = cv2.multiply(strip.reshape(-1, c), 1.0, dtype=cv2.CV_32F).reshape(strip.shape)
         rows = np.lib.stride_tricks.sliding_window_view(
             strip, (window, window), axis=(0, 1)).transpose(0, 1, 3, 4, 2)
         nb = buf[:rows.shape[0] * w]

@@ -135,7 +135,10 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
     # or k > 1, which keep their own tables.
     halves = cons is None and k == 1
     feats = _level_features(pyr)
-    for li, (exl, app, (oh, ow)) in enumerate(zip(pyr, feats, shapes)):
+    for li in range(len(pyr)):
+        # Indexed, not zipped: zip's reused result tuple would hold this level's
+        # vectors after the level drops them.
+        exl, app, (oh, ow) = pyr[li], feats[li], shapes[li]
         lh, lw = exl.shape[:2]
         last = li == len(pyr) - 1
         # The coarser level's tables go before this level's are built: S carries
@@ -149,6 +152,13 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
             npass = passes
             release_freed()
         half = halves and _half_tables(lh, lw, oh, ow)
+        if half:
+            # The level keeps its vectors in float16 (_Level): the float32 ones (a
+            # 1024 px exemplar's are 32 MB) go before its tables are built.
+            app16 = app.astype(np.float16)
+            feats[li] = app = None
+            release_freed()
+            app, app16 = app16, None
         lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims, app, half)
         windows.append(lev.window)
         table = PhaseTable.of(lattice, 1 << (len(pyr) - 1 - li))

@@ -66,16 +66,19 @@ class _Level:
         self.ex = ex
         self.h, self.w, self.c = ex.shape
         self.window = window
-        # ``half`` (k = 1 only): the projected features in float16, 48 of 128 bytes
-        # per exemplar pixel fewer; rows are converted back exactly (_as_float32)
-        # as they are gathered, so only the stored values' rounding differs (a
-        # relative 2**-11). The compared vectors stay float32: converting their
-        # gathered neighbourhoods (49 rows per pixel) cost a tenth of a pass.
+        # ``half`` (k = 1 only): the projected features and the compared vectors in
+        # float16, 64 of 128 bytes per exemplar pixel fewer; rows are converted
+        # back exactly (_as_float32) as they are gathered, so only the stored
+        # values' rounding differs (a relative 2**-11). The features are the
+        # projections of the rounded vectors, the ones the output's neighbourhoods
+        # are gathered from.
         half = half and k == 1
-        self.flat = np.ascontiguousarray(app.reshape(self.h * self.w, -1), dtype=np.float32)
+        self.half = half
+        self.flat = np.ascontiguousarray(app.reshape(self.h * self.w, -1),
+                                         dtype=np.float16 if half else np.float32)
         self.mu, self.axes, self.kept, self.feat = projected_neighbourhoods(
-            np.ascontiguousarray(app, dtype=np.float32), window, dims,
-            **({"dtype": np.float16, "chunk": 1 << 12} if half else {}))
+            self.flat.reshape(self.h, self.w, -1) if half else np.ascontiguousarray(app, dtype=np.float32),
+            window, dims, **({"dtype": np.float16, "chunk": 1 << 12} if half else {}))
         self.mu_proj = self.mu @ self.axes
         # k = 1: each set is the location itself, and a candidate is its own index
         # (no table: 8 bytes per exemplar pixel).

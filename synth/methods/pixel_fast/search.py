@@ -18,8 +18,13 @@ if TYPE_CHECKING:
 #: the peak memory: 1 << 15 held 380 B per output pixel at 1024, 1 << 12 230, at
 #: the same speed).
 _CHUNK = 1 << 12
-#: Pixels whose candidates are scored at once within a chunk (see ``_chunk_best``).
-_ROWS = 1 << 12
+#: Pixels whose candidates are scored at once within a chunk (see ``_chunk_best``;
+#: row by row the same numbers at any value, 1 << 12 held 4 MB more per thread).
+_ROWS = 1 << 10
+#: Pixels whose neighbourhoods are gathered and projected at once within a chunk
+#: at a float16 level (``_Level.half``): its vectors are converted to float32 a
+#: block at a time, so neither copy is chunk-sized.
+_PROJ_ROWS = 1 << 10
 #: Fewest pixels of a sub-pass worth splitting over threads.
 _SPLIT_MIN = 4096
 #: Levels where (exemplar pixels x output pixels) is at most this many pairs
@@ -239,8 +244,17 @@ def _chunk_best(sl: slice, *, alias_pad, shifts, lin_flat, base, lev, pw, k, occ
     row of a product differently with the number of rows, so the chunk sets the
     bytes of the output. The candidates are then scored ``_ROWS`` pixels at a
     time (row by row the same numbers), which bounds their buffers far below
-    the chunk's; the full search keeps the whole chunk (its products too)."""
-    fc_all = _gather_nb(lin_flat, base[sl], lev, pw) @ lev.axes - lev.mu_proj
+    the chunk's; the full search keeps the whole chunk (its products too). A
+    float16 level (``lev.half``) gathers and projects ``_PROJ_ROWS`` pixels at a
+    time instead (so its bytes are those of these blocks)."""
+    if lev.half:
+        fc_all = np.empty((sl.stop - sl.start, lev.axes.shape[1]), np.float32)
+        for b0 in range(0, len(fc_all), _PROJ_ROWS):
+            nb = _as_float32(_gather_nb(lin_flat, base[sl][b0:b0 + _PROJ_ROWS], lev, pw))
+            np.subtract(nb @ lev.axes, lev.mu_proj, out=fc_all[b0:b0 + len(nb)])
+            del nb
+    else:
+        fc_all = _gather_nb(lin_flat, base[sl], lev, pw) @ lev.axes - lev.mu_proj
     rows = len(fc_all) if exhaustive else _ROWS
     for r0 in range(0, len(fc_all), rows):
         fc = fc_all[r0:r0 + rows]
