@@ -84,12 +84,19 @@ def test_float16_tables_copy_exactly_and_match_as_well(monkeypatch):
     def spy(self, *args, **kwargs):
         init(self, *args, **kwargs)
         dtypes.append((self.feat.dtype, self.flat.dtype))
+        # The features are the projections of the stored (rounded) vectors, which
+        # the output's neighbourhoods are gathered from, rounded once more.
+        vec = self.flat.astype(np.float32).reshape(self.h, self.w, -1)
+        want = neighbourhoods(vec, self.window) @ self.axes - self.mu_proj
+        assert np.allclose(self.feat.astype(np.float32), want, rtol=2**-10, atol=1e-4)
 
     monkeypatch.setattr(levels._Level, "__init__", spy)
     monkeypatch.setattr(levels, "_HALF_MIN", 0)
     monkeypatch.setattr(levels, "_HALF_TABLES", 0)
     half = pixel_fast(ex, 96, seed=1)
-    assert dtypes and all(d == (np.float16, np.float32) for d in dtypes)
+    # Both the projected features and the compared vectors in float16 (issue 24:
+    # 64 of 128 bytes per exemplar pixel fewer).
+    assert dtypes and all(d == (np.float16, np.float16) for d in dtypes)
     ys, xs = half.source[..., 0], half.source[..., 1]
     assert np.array_equal(half.image, ex[ys, xs])
     # float16 rounding (a relative 2**-11) changes near-ties only: the match error
