@@ -36,7 +36,7 @@ from ...steps.seams import copy_breaks
 from ...spec import GRAPHCUT, PLACEMENTS
 from .canvas import _Canvas
 from .refine import _feather, _refine_targets
-from .wholepatch import WholePatchFill
+from .wholepatch import SPREAD_MIN_SIDE, WholePatchFill
 
 __all__ = ["graphcut", "PLACEMENTS"]
 
@@ -470,8 +470,10 @@ def _core(job: Job) -> Output:
         if guide is not None:
             raise ParameterError("exemplar_mask", "guided synthesis does not take an {exemplar_mask} "
                                  "or a {mask} yet")
+        # Whole-exemplar copies from a large exemplar are spread over it (wholepatch.SPREAD_MIN_SIDE).
+        spread = whole and groups is None and min(h, w) >= SPREAD_MIN_SIDE
         WholePatchFill(canvas, claim, (ov_y, ov_x), k=float(k), sigma2=sigma2, match=match,
-                       rng=rng, groups=groups).run(backend, bar)
+                       rng=rng, groups=groups, spread=spread).run(backend, bar)
     else:
         ys = block_origins(H, wh, wh - ov_y, tileable=tileable, inside=True)
         xs = block_origins(W, ww, ww - ov_x, tileable=tileable, inside=True)

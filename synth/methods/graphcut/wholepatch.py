@@ -54,6 +54,13 @@ FILL_COARSE_WINDOW = 32
 #: Hole fills: bytes per image pixel of the claim-validity maps kept for reuse
 #: (``WholePatchFill._claim_ok``), at least one map.
 CLAIM_CACHE_BYTES_PER_PIXEL = 16
+#: Spread placements (``spread=True``): a candidate's claim box may hold at most
+#: this many more earlier copies per pixel, on its mean, than the least-used box
+#: of the exemplar (see ``WholePatchFill``).
+REUSE_SLACK = 0.5
+#: Exemplars whose short side is at least this spread their copies by default
+#: (``synth.methods.graphcut``; smaller ones keep their bytes).
+SPREAD_MIN_SIDE = 515
 #: Most lattice points costed one by one (a periodic exemplar's placements,
 #: synth.steps.period); a finer period is left to the coarse search.
 _LATTICE_POINTS = 4096
@@ -90,9 +97,19 @@ class WholePatchFill:
         (:meth:`~synth.steps.placement.ExemplarGroups.draw`), then translates
         that exemplar only: its box of the atlas is the placement's exemplar, so
         no copy straddles two of them.
+    spread : bool
+        Spread the copies over the exemplar: only translations whose claim box
+        on the exemplar has been copied at most ``REUSE_SLACK`` times per pixel
+        more (its mean) than the least-copied box are candidates. Matching
+        with a low temperature otherwise feeds on itself: a placement's best
+        match is the region its neighbours came from, shifted past the
+        continuation exclusion, so a large exemplar's output is built from
+        one part of it (issue 24: a 1024 px concrete map at 1024, a third of
+        its rows never copied). Efros and Freeman (2001) and Kwatra et al.
+        (2003) draw among good matches for the same reason.
     """
 
-    def __init__(self, canvas, claim, margin, *, k, sigma2, match, rng, groups=None):
+    def __init__(self, canvas, claim, margin, *, k, sigma2, match, rng, groups=None, spread=False):
         self.cv = canvas
         self.claim = claim
         self.margin = margin
@@ -142,6 +159,8 @@ class WholePatchFill:
             self.sources = [self._source(box, g) for g, box in enumerate(groups.boxes)]
         self._ok_cache: OrderedDict = OrderedDict()
         self._ok_bytes = 0
+        # Output pixels copied from each exemplar pixel so far (spread only).
+        self.uses = np.zeros(ex.shape[:2], np.float32) if spread and groups is None else None
 
     def _source(self, box, g):
         """The arrays a placement from group ``g`` searches: its box of the atlas."""
@@ -214,8 +233,42 @@ class WholePatchFill:
         x0, x1 = max(0, -ex_), min(ww, w - ex_)
         q = ((qy + y0) % cv.H, (qx + x0) % cv.W) if cv.tileable else (qy + y0, qx + x0)
         e = (ey + y0 + self.off[0], ex_ + x0 + self.off[1])
+        if self.uses is not None:
+            self._count(R, -1.0)
         _, n = cv.place(q, (y1 - y0, x1 - x0), e, backend, claim=claim[y0:y1, x0:x1])
+        if self.uses is not None:
+            self._count(R, 1.0)
         return n
+
+    def _count(self, R, sign):
+        """Add ``sign`` to ``uses`` at the sources of the window's covered pixels
+        (the cut rewrites only pixels inside the window)."""
+        cov = self.cv.covered[R]
+        src = self.cv.src[R][cov]
+        h, w = self.uses.shape
+        n = np.bincount(src[:, 0].astype(np.int64) * w + src[:, 1], minlength=h * w)
+        self.uses += sign * n.reshape(h, w).astype(np.float32)
+
+    def _least_used(self, claim, pad, ok):
+        """``ok`` less the translations whose claim box is much more copied than
+        the least-copied one's (``REUSE_SLACK``). Grid index (i, j) puts the
+        block's top-left on exemplar pixel (i - pad top, j - pad left), so the
+        claimed pixels' box means are one box filter."""
+        import cv2
+
+        ys, xs = np.flatnonzero(claim.any(1)), np.flatnonzero(claim.any(0))
+        if not ys.size:
+            return ok
+        cy, cx = ys[-1] - ys[0] + 1, xs[-1] - xs[0] + 1
+        S = cv2.integral(self.uses, sdepth=cv2.CV_64F)
+        ny, nx = ok.shape
+        y0 = np.clip(np.arange(ny) - pad[0] + ys[0], 0, S.shape[0] - 1)
+        x0 = np.clip(np.arange(nx) - pad[2] + xs[0], 0, S.shape[1] - 1)
+        y1, x1 = np.minimum(y0 + cy, S.shape[0] - 1), np.minimum(x0 + cx, S.shape[1] - 1)
+        r = (S[y1][:, x1] - S[y0][:, x1] - S[y1][:, x0] + S[y0][:, x0]) / float(cy * cx)
+        if not ok.any():
+            return ok
+        return ok & (r <= r[ok].min() + REUSE_SLACK)
 
     def _log_weights(self, u, qy, qx, R, cov, claim, pad):
         """(indices, log weights, grid width): the log sampling weight of the
@@ -250,6 +303,8 @@ class WholePatchFill:
                 phased = None
         if fresh.any():  # else (small or mostly masked exemplars) allow them
             ok = fresh
+        if self.uses is not None and cov.any():
+            ok = self._least_used(claim, pad, ok)
         nx = ok.shape[1]
         logw = np.where(ok, 0.0, -np.inf)
         if self.match and cov.any() and self.sigma2 > 0:
