@@ -7,7 +7,8 @@ Variants of the whole-exemplar default, each run in a fresh subprocess:
   the fourth round's bytes;
 * ``capped``: the caps (85 / 342), no spread: the fifth round's bytes;
 * ``default``: this checkout's default (the caps, copies spread over the
-  exemplar: ``synth.methods.graphcut.wholepatch.SPREAD_MIN_SIDE``, ``REUSE_SLACK``).
+  exemplar: ``synth.methods.graphcut.wholepatch.SPREAD_MIN_SIDE``, ``REUSE_SLACK``);
+* ``slackX``: the default with ``REUSE_SLACK = X`` (``slack1.5``).
 
 For every exemplar, output side (tileable) and seed it records the process CPU
 seconds of the synthesis, the seam cost, the exemplar coverage of the
@@ -75,6 +76,10 @@ def worker(spec: dict) -> dict:
         gc.SPREAD_MIN_SIDE = 1 << 30
     if spec["variant"] == "uncapped":
         gc.WHOLE_MAX_MARGIN, gc.REFINE_MAX_SIDE = 170, 681
+    if spec["variant"].startswith("slack"):  # slack1.5: the default with REUSE_SLACK = 1.5
+        import synth.methods.graphcut.wholepatch as wp
+
+        wp.REUSE_SLACK = float(spec["variant"][5:])
     bp.COHERENCE_QUERIES = 8192
     ex = exemplar(spec["exemplar"])
     t = time.process_time()

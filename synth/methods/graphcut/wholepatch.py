@@ -56,8 +56,10 @@ FILL_COARSE_WINDOW = 32
 CLAIM_CACHE_BYTES_PER_PIXEL = 16
 #: Spread placements (``spread=True``): a candidate's claim box may hold at most
 #: this many more earlier copies per pixel, on its mean, than the least-used box
-#: of the exemplar (see ``WholePatchFill``).
-REUSE_SLACK = 0.5
+#: of the exemplar (see ``WholePatchFill``). concrete1024u, seeds 1-3: 0.5 used 0.95
+#: of the exemplar at 2048 tileable for 33 % more CPU than no spread (more seams to
+#: refine); 2.0 uses 0.92 for 3 % (``benchmarks/bench_graphcut_large.py``, ``slack2``).
+REUSE_SLACK = 2.0
 #: Exemplars whose short side is at least this spread their copies by default
 #: (``synth.methods.graphcut``; smaller ones keep their bytes).
 SPREAD_MIN_SIDE = 515
