@@ -9,12 +9,13 @@ rules out.
 """
 from __future__ import annotations
 
+import os
 from contextlib import nullcontext
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from texcore.blas import single_thread_blas
+from texcore.blas import single_thread_blas, use_one_blas_thread, worker_threads
 
 __all__ = ["patch_view", "grid", "gather", "row_hash", "nearest_ssd", "nearest_rows"]
 
@@ -235,10 +236,20 @@ def _nearest_pick(q: np.ndarray, db: np.ndarray) -> np.ndarray:
         # -2 q: scaling by a power of two is exact, so (-2 q).d is -2 (q.d) bit for bit.
         q2 = np.float32(-2.0) * q
         dn = np.einsum("ij,ij->i", db, db)
-        best, arg = _rank(q2, db, dn, 0, min(nd, _ROWS_DBLOCK))
         everyone = np.arange(nq)
-        for j in range(_ROWS_DBLOCK, nd, _ROWS_DBLOCK):
-            _update(best, arg, everyone, *_rank(q2, db, dn, j, min(nd, j + _ROWS_DBLOCK)))
+
+        def scan(starts):
+            best, arg = _rank(q2, db, dn, starts[0], min(nd, starts[0] + _ROWS_DBLOCK))
+            for j in starts[1:]:
+                _update(best, arg, everyone, *_rank(q2, db, dn, j, min(nd, j + _ROWS_DBLOCK)))
+            return best, arg
+
+        # The database's blocks in order, split into runs scanned by separate threads; a
+        # later run's pick replaces an earlier one's only when strictly better, as in one scan.
+        parts = _split(list(range(0, nd, _ROWS_DBLOCK)), nq * nd, scan)
+        best, arg = parts[0]
+        for b, a in parts[1:]:
+            _update(best, arg, everyone, b, a)
         return arg
     axis = _principal_axis(db)
     dkey = _project(db, axis)
@@ -254,8 +265,12 @@ def _nearest_pick(q: np.ndarray, db: np.ndarray) -> np.ndarray:
     pick = np.empty(nq, np.intp)
     qorder = np.argsort(qkey, kind="stable")
     first = min(nd, _ROWS_FIRST)
-    for i0 in range(0, nq, _ROWS_QBLOCK):
-        rows = qorder[i0:i0 + _ROWS_QBLOCK]
+
+    def blocks(starts):
+        for i0 in starts:
+            _pruned_block(qorder[i0:i0 + _ROWS_QBLOCK])
+
+    def _pruned_block(rows):
         qm, qr = qkey[rows], qn[rows] + tol[rows]
         q2 = np.float32(-2.0) * q[rows]
         mid = int(np.searchsorted(dkey, float(np.median(qm))))
@@ -286,7 +301,33 @@ def _nearest_pick(q: np.ndarray, db: np.ndarray) -> np.ndarray:
             if not grew:
                 break
         pick[rows] = order[arg]
+
+    # Each block of queries searches on its own and writes its own rows: threads
+    # splitting the blocks give the same picks.
+    _split(list(range(0, nq, _ROWS_QBLOCK)), nq * nd, blocks)
     return pick
+
+
+#: Row pairs (queries x database) from which a search is split over threads.
+_SPLIT_PAIRS = 1 << 21
+_POOL: list = []
+
+
+def _split(starts: list, pairs: int, fn):
+    """``fn(run)`` for consecutive runs of ``starts``, over up to 2 threads
+    (:func:`texcore.blas.worker_threads`, each on one BLAS thread) when the search
+    compares ``pairs`` rows or more; the results in order."""
+    n = worker_threads(None, 2) if pairs >= _SPLIT_PAIRS and len(starts) > 1 else 1
+    runs = [starts[i * len(starts) // n:(i + 1) * len(starts) // n] for i in range(n)]
+    if n == 1:
+        return [fn(starts)]
+    if not _POOL or _POOL[0][:2] != (n, os.getpid()):  # a forked child cannot use its parent's threads
+        from concurrent.futures import ThreadPoolExecutor
+
+        _POOL[:] = [(n, os.getpid(), ThreadPoolExecutor(n, initializer=use_one_blas_thread))]
+    futures = [_POOL[0][2].submit(fn, r) for r in runs[1:]]
+    first = fn(runs[0])
+    return [first] + [f.result() for f in futures]
 
 
 def _principal_axis(db: np.ndarray) -> np.ndarray:

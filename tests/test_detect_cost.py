@@ -129,6 +129,31 @@ def test_nearest_rows_is_the_exact_nearest_distance(monkeypatch, nq, kind):
     assert np.all(got[:copies.size] == 0.0)
 
 
+@pytest.mark.parametrize("nq", [40, 300])
+def test_nearest_rows_split_over_threads_gives_the_same_picks(monkeypatch, nq):
+    """Split over two threads (runs of database blocks, or of query blocks when pruned) the
+    search picks the rows of one thread, ties included (rows repeated in the database)."""
+    from synth import _nearest as engine
+
+    monkeypatch.setattr(engine, "_ROWS_QBLOCK", 64)
+    monkeypatch.setattr(engine, "_ROWS_DBLOCK", 80)
+    rng = np.random.default_rng(nq + 1)
+    db = _clustered_rows(rng, 1500, 48)
+    db[750:] = db[:750]  # every row twice: ties across the halves the threads scan
+    q = _clustered_rows(rng, nq, 48)
+    mu = db.mean(axis=0)
+    monkeypatch.setattr(engine, "worker_threads", lambda requested, cap: 1)
+    one = engine._nearest_pick(q - mu, db - mu)
+    monkeypatch.setattr(engine, "worker_threads", lambda requested, cap: 2)
+    monkeypatch.setattr(engine, "_SPLIT_PAIRS", 0)
+    calls = []
+    split = engine._split
+    monkeypatch.setattr(engine, "_split", lambda starts, pairs, fn: calls.append(len(starts)) or split(starts, pairs, fn))
+    two = engine._nearest_pick(q - mu, db - mu)
+    assert calls and calls[0] > 1
+    np.testing.assert_array_equal(one, two)
+
+
 def test_nearest_ssd_thin_search_gives_the_block_search_distances(monkeypatch):
     """The detectors' 512-query search (one candidate per query, pruned) gives the distances of the
     full block search: the same exact float64 minimum, zeros for verbatim copies."""
