@@ -87,20 +87,23 @@ def correlation_width(ex: np.ndarray) -> float:
     key = content_key(ex)
     if key in _CACHE:
         return _CACHE[key]
+    import cv2
     from scipy import ndimage
 
     g = ex.mean(axis=2, dtype=np.float64)
     g = g - g.mean()
     h, w = g.shape
     L = max(1, min(h, w) // 2)
-    shape = (h + L + 1, w + L + 1)
+    # Any transform size past h + L holds the lags up to L without wrapping; a fast one
+    # (2^a 3^b 5^c) is several times quicker than h + L + 1 itself (a prime for 512 px).
+    shape = (cv2.getOptimalDFTSize(h + L + 1), cv2.getOptimalDFTSize(w + L + 1))
     spec = np.fft.rfft2(g, s=shape)
     cov = np.fft.fftshift(np.fft.irfft2(spec * np.conj(spec), s=shape))
-    ones = np.fft.rfft2(np.ones_like(g), s=shape)
-    count = np.fft.fftshift(np.fft.irfft2(ones * np.conj(ones), s=shape))
     cy, cx = shape[0] // 2, shape[1] // 2
-    win = (slice(cy - L, cy + L + 1), slice(cx - L, cx + L + 1))
-    cov = cov[win] / np.maximum(np.rint(count[win]), 1.0)
+    # The pixels each lag overlaps, exactly (the former transform of ones, rounded).
+    lag = np.abs(np.arange(-L, L + 1))
+    count = np.maximum((h - lag)[:, None] * (w - lag)[None, :], 1).astype(np.float64)
+    cov = cov[cy - L:cy + L + 1, cx - L:cx + L + 1] / count
     if cov[L, L] <= 1e-12:
         width = 0.0  # constant: no elements
     else:
