@@ -9,13 +9,12 @@ rules out.
 """
 from __future__ import annotations
 
-import os
 from contextlib import nullcontext
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from texcore.blas import single_thread_blas, use_one_blas_thread, worker_threads
+from texcore.blas import single_thread_blas, worker_pool, worker_threads
 
 __all__ = ["patch_view", "grid", "gather", "row_hash", "nearest_ssd", "nearest_rows"]
 
@@ -310,7 +309,6 @@ def _nearest_pick(q: np.ndarray, db: np.ndarray) -> np.ndarray:
 
 #: Row pairs (queries x database) from which a search is split over threads.
 _SPLIT_PAIRS = 1 << 21
-_POOL: list = []
 
 
 def _split(starts: list, pairs: int, fn):
@@ -321,11 +319,7 @@ def _split(starts: list, pairs: int, fn):
     runs = [starts[i * len(starts) // n:(i + 1) * len(starts) // n] for i in range(n)]
     if n == 1:
         return [fn(starts)]
-    if not _POOL or _POOL[0][:2] != (n, os.getpid()):  # a forked child cannot use its parent's threads
-        from concurrent.futures import ThreadPoolExecutor
-
-        _POOL[:] = [(n, os.getpid(), ThreadPoolExecutor(n, initializer=use_one_blas_thread))]
-    futures = [_POOL[0][2].submit(fn, r) for r in runs[1:]]
+    futures = [worker_pool(n).submit(fn, r) for r in runs[1:]]
     first = fn(runs[0])
     return [first] + [f.result() for f in futures]
 

@@ -458,6 +458,8 @@ def test_threads_split_the_correction_without_changing_a_byte(monkeypatch):
     hole[10:30, 12:34] = True
     runs = {}
     monkeypatch.setattr(blas, "_THREADS", None)  # restored after the test
+    pools = []
+    monkeypatch.setattr(impl, "worker_pool", lambda n: pools.append(n) or blas.worker_pool(n))
     for threads in (1, 2):
         blas.set_threads(threads)
         monkeypatch.setattr(impl, "_SPLIT_MIN", 64)
@@ -466,7 +468,7 @@ def test_threads_split_the_correction_without_changing_a_byte(monkeypatch):
                          pixel_fast(ex, 80, seed=1, tileable=True, candidates=4).image.tobytes(),
                          pixel_fast(ex, None, mask=hole, seed=2).image.tobytes())
     assert runs[1] == runs[2]
-    assert impl._POOL and impl._POOL[0][0] == 2        # the split ran on a pool of two
+    assert pools and set(pools) == {2}                 # the split ran on a pool of two
 
 
 def test_pca_with_fewer_rows_than_dimensions_matches_the_covariance_path():

@@ -20,7 +20,7 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["set_threads", "single_thread_blas", "use_one_blas_thread", "worker_threads"]
+__all__ = ["set_threads", "single_thread_blas", "use_one_blas_thread", "worker_pool", "worker_threads"]
 
 #: Set by :func:`set_threads`; None: the ``TEXSYNTH_THREADS`` environment variable, else the cores.
 _THREADS: int | None = None
@@ -78,6 +78,22 @@ def use_one_blas_thread() -> None:
     fn = _set_threads_local()
     if fn is not None:
         fn(1)
+
+
+_POOLS: dict = {}
+
+
+def worker_pool(n: int):
+    """This process's pool of ``n`` threads, each on one BLAS thread (made on first use).
+
+    Keyed by the process too: a forked child cannot use its parent's threads.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    key = (int(n), os.getpid())
+    if key not in _POOLS:
+        _POOLS[key] = ThreadPoolExecutor(int(n), initializer=use_one_blas_thread)
+    return _POOLS[key]
 
 
 class single_thread_blas:

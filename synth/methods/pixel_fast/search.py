@@ -3,13 +3,12 @@ pixel, the chunked scoring of a sub-pass over threads, the full search of the
 coarse levels and the occurrence penalty."""
 from __future__ import annotations
 
-import os
 from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
 
-from texcore.blas import use_one_blas_thread, worker_threads
+from texcore.blas import worker_pool, worker_threads
 
 if TYPE_CHECKING:
     from .levels import _Level
@@ -184,7 +183,6 @@ def _exhaustive_best(fc: np.ndarray, lev: _Level, occ: np.ndarray | None,
     return out
 
 
-_POOL: list = []
 
 
 def _map_chunks(work, n: int, done=None) -> None:
@@ -203,12 +201,8 @@ def _map_chunks(work, n: int, done=None) -> None:
             work(sl)
             done(sl)
         return
-    # One pool per process (a forked child cannot use its parent's threads).
-    if not _POOL or _POOL[0][:2] != (parts, os.getpid()):
-        from concurrent.futures import ThreadPoolExecutor
-
-        _POOL[:] = [(parts, os.getpid(), ThreadPoolExecutor(parts, initializer=use_one_blas_thread))]
-    for sl, f in [(sl, _POOL[0][2].submit(work, sl)) for sl in chunks]:
+    pool = worker_pool(parts)
+    for sl, f in [(sl, pool.submit(work, sl)) for sl in chunks]:
         f.result()
         done(sl)
 
