@@ -86,7 +86,9 @@ _POOLS: dict = {}
 def worker_pool(n: int):
     """This process's pool of ``n`` threads, each on one BLAS thread (made on first use).
 
-    Keyed by the process too: a forked child cannot use its parent's threads.
+    Keyed by the process too: a forked child cannot use its parent's threads. The pool
+    is shared, so a task must not wait on another task of it (both could be queued
+    behind tasks that wait): callers run their first part themselves and submit the rest.
     """
     from concurrent.futures import ThreadPoolExecutor
 
