@@ -9,13 +9,13 @@ from collections.abc import Mapping
 import cv2
 import numpy as np
 from scipy import ndimage as ndi
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from ..result import SynthesisResult
 
 __all__ = ["stone_cells", "synthesize_cells"]
 
-#: A conflict the cut may not keep (both stones of an overlapping pair).
-_BIG = 1e12
 #: Deep mortar: below this share of the stone level (the groove between two stones).
 _DEEP = 0.15
 #: A gap pixel within this distance (px) of its stone takes that copy's rim.
@@ -66,28 +66,19 @@ def stone_cells(height: np.ndarray, *, level: float = 0.3, exemplar_tileable: bo
         raise ValueError(f"level must lie in (0, 1), got {level!r}")
     stone = _level_set(h, level)
     lab, n = ndi.label(stone)
-    parent = np.arange(n + 1)
-
-    def find(a):
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
+    # Stones joined across the exemplar's edges (it tiles), or those touching an edge
+    # joined to the mortar, node 0 (it does not): the components of that graph.
     if exemplar_tileable:
-        for a, b in ((lab[:, -1], lab[:, 0]), (lab[-1, :], lab[0, :])):
-            for x, y in zip(a.tolist(), b.tolist()):
-                if x and y and find(x) != find(y):
-                    rx, ry = find(x), find(y)
-                    parent[max(rx, ry)] = min(rx, ry)
+        a = np.concatenate([lab[:, -1], lab[-1, :]])
+        b = np.concatenate([lab[:, 0], lab[0, :]])
     else:
-        for edge in (lab[0], lab[-1], lab[:, 0], lab[:, -1]):
-            parent[edge[edge > 0]] = 0
-    roots = np.array([find(i) for i in range(n + 1)])
-    _, inv = np.unique(roots[lab], return_inverse=True)
-    labels = inv.reshape(lab.shape).astype(np.int32)
-    if (roots[lab] == 0).any():
-        labels -= 1  # index 0 was mortar
+        a = np.concatenate([lab[0], lab[-1], lab[:, 0], lab[:, -1]])
+        b = np.zeros_like(a)
+    keep = (a > 0) & ((b > 0) | (not exemplar_tileable))
+    graph = coo_matrix((np.ones(int(keep.sum())), (a[keep], b[keep])), shape=(n + 1, n + 1))
+    # Components numbered in order of their smallest label: the mortar's, 0, is component 0 (-1 here).
+    _, comp = connected_components(graph, directed=False)
+    labels = comp[lab].astype(np.int32) - 1
     areas = np.bincount(labels[labels >= 0], minlength=int(labels.max()) + 1 if labels.size else 0)
     return labels, areas.astype(np.int64), stone
 
@@ -119,19 +110,14 @@ def _independent_set(wa, wb, pairs, fixed_a):
     conflict), b -> sink (w_b) is a minimum-weight vertex cover; its
     complement keeps the most area with no conflicting pair.
     """
-    import maxflow
+    from ..methods.graphcut.mincut import min_cut
 
     na, nb = len(wa), len(wb)
-    g = maxflow.Graph[float](na + nb, max(len(pairs), 1))
-    ids = g.add_nodes(na + nb)
-    src = np.concatenate([np.where(fixed_a, _BIG, wa), np.zeros(nb)])
-    snk = np.concatenate([np.zeros(na), wb])
-    g.add_grid_tedges(np.asarray(ids), src, snk)
-    for i, j in pairs:
-        g.add_edge(int(i), int(na + j), _BIG, 0)
-    g.maxflow()
-    seg = g.get_grid_segments(np.asarray(ids))  # True: sink side
-    return ~seg[:na], seg[na:]
+    inf = np.full(len(pairs), np.inf)
+    side = min_cut(na + nb, pairs[:, 0], na + pairs[:, 1], inf, np.zeros(len(pairs)),
+                   np.concatenate([np.where(fixed_a, np.inf, wa), np.zeros(nb)]),
+                   np.concatenate([np.zeros(na), wb])).labels.astype(bool)  # True: sink side
+    return ~side[:na], side[na:]
 
 
 def _torus_sep(a, b, shape):
