@@ -329,8 +329,9 @@ def synthesize_cells(
     Returns
     -------
     MaterialResult
-        ``result.method`` is ``"cells"``; ``diagnostics``: ``stones``,
-        ``copies``, ``copy_offsets`` (output = exemplar + offset), ``gap_stones``, ``mortar_share`` (output) and
+        ``result.method`` is ``"cells"``; ``diagnostics``: ``stones`` (placed),
+        ``exemplar_stones`` (used) and ``slivers`` (left out), ``copies``,
+        ``copy_offsets`` (output = exemplar + offset), ``gap_stones``, ``mortar_share`` (output) and
         ``exemplar_mortar_share``, ``remapped_mortar`` (pixels whose copy had
         stone there).
 
@@ -394,6 +395,7 @@ def synthesize_cells(
     labels, areas, stone_mask = stone_cells(maps[height], level=level, exemplar_tileable=exemplar_tileable)
     if not areas.size:
         raise ValueError(f"no stone in the {height!r} map at level {level}")
+    n_found = areas.size
     labels, areas = _without_slivers(labels, areas, min_width)
     if not areas.size:
         raise ValueError(f"no stone in the {height!r} map is {min_width} px wide")
@@ -415,7 +417,9 @@ def synthesize_cells(
                 "separation": separation, "min_area": min_area, "min_width": min_width,
                 "exemplar_tileable": exemplar_tileable,
                 "seed": seed, "tileable": True},
-        diagnostics={"stones": len(stones), "copies": len(offsets), "copy_offsets": [list(o) for o in offsets],
+        diagnostics={"stones": len(stones), "exemplar_stones": int(areas.size),
+                     "slivers": int(n_found - areas.size), "copies": len(offsets),
+                     "copy_offsets": [list(o) for o in offsets],
                      "gap_stones": len(stones) - n_copied,
                      "mortar_share": float((own < 0).mean()),
                      "exemplar_mortar_share": float(1 - stone_mask.mean()), "remapped_mortar": remapped},

@@ -30,8 +30,7 @@ _WHY = {
              "cut lays patches, but the cut between copies runs over whole stones (a minimum cut "
              "choosing which stones stay), and gaps get single stones or mortar. Graph cut, the "
              "toolkit's default, is not used here: any pixel seam between two copies of these "
-             "irregular stones runs through stones. Each of the exemplar's 31 stones (its 7 thin "
-             "slivers are left out) recurs 4-5 times in a 256 px output. ",
+             "irregular stones runs through stones. ",
     "pixel-fast": "Pixel-fast is used here: graph cut's patches and quilting's blocks on this 128 px set "
                   "of irregular stones leave straight cuts through stones (their seams flag is raised). "
                   "Pixel-fast leaves no straight cut, but some of its stones are fragments or lose part "
@@ -109,9 +108,16 @@ def material_section(out_dir, *, size, seed: int = 0, render_size: int = 160,
         + (f"{escape(method)} ran once on the weighted stack (colour 1, height 0.5, normal 0) and every map was "
            if method != "cells" else "the stones were found in the height map, placed whole, and every map was ")
         + "read through its provenance, so the stones of the colour, the normals and the height coincide. "
-        f"{escape(_WHY.get(method, ''))}"
+        f"{escape(_WHY.get(method, ''))}{escape(_cells_counts(m.result.diagnostics) if method == 'cells' else '')}"
         f"Check: {escape(verdict)}. Files: {', '.join(escape(p.name) for p in files)}. The views shade the "
         "synthesized colour with the synthesized normal map (tangent space, OpenGL green); the set "
         "is tileable, so the sphere and cylinder show no wrap seam.</p>"
         f'<div class="row">{"".join(figs)}</div></section>'
     )
+
+
+def _cells_counts(diag: dict) -> str:
+    """How often each exemplar stone recurs in the output, from the run's diagnostics."""
+    used, placed = diag["exemplar_stones"], diag["stones"]
+    slivers = f" (its {diag['slivers']} thin slivers are left out)" if diag["slivers"] else ""
+    return f"Each of the exemplar's {used} stones{slivers} recurs {placed / used:.1f} times on average here. "
