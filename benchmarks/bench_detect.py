@@ -2,7 +2,10 @@
 
 For each method and output size, synthesizes from a 128 px exemplar and reports
 the synthesis time without the detectors, the detectors' time
-(``detect_seconds``, measured inside the run) and its share; the structure
+(``detect_seconds``, measured inside the run: what a user waits for after the synthesis) and
+its share, and the seconds of their work on the exemplar alone done in a background thread
+during the synthesis (``ahead s``, ``detect_reference_seconds``; none for an output under
+``synth._method.REFERENCES_AHEAD`` times the exemplar's pixels); the structure
 score's own part is timed separately on the same result, and so is the piece score's
 (:mod:`synth.detect.pieces`: the cut distance on the copy labels and the exemplar's
 correlation width; the labels themselves are the copy scores'), and so is the appearance
@@ -91,7 +94,7 @@ def main(argv=None) -> int:
     rows = []
     # One small run first, so that one-time imports (scikit-image's labelling, cv2) are not timed.
     synth.synthesize(ex, (160, 160), method="quilting", seed=0)
-    print(f"{'method':11s} {'out':>5s} {'synthesis s':>11s} {'detect s':>9s} {'share':>6s} "
+    print(f"{'method':11s} {'out':>5s} {'synthesis s':>11s} {'detect s':>9s} {'share':>6s} {'ahead s':>7s} "
           f"{'synth cpu s':>11s} {'detect cpu s':>12s} {'cpu share':>9s} "
           f"{'structure s':>11s} {'pieces s':>8s} {'stairs s':>8s} {'stairs full s':>13s} {'appear s':>8s}")
     for size in args.sizes:
@@ -103,6 +106,7 @@ def main(argv=None) -> int:
             res = synth.synthesize(ex, (side, side), method=method, seed=0, tileable=tileable)
             cpu = time.process_time() - cpu
             det = float(res.diagnostics["detect_seconds"])
+            ahead = float(res.diagnostics.get("detect_reference_seconds", 0.0))
             syn = float(res.elapsed) - det
             if not args.warm:
                 clear_caches()
@@ -131,10 +135,10 @@ def main(argv=None) -> int:
             appearance.appearance_scores(out, ex)
             ap_s = time.perf_counter() - t
             rows.append({"method": method, "side": side, "tileable": tileable, "synthesis_s": syn, "detect_s": det,
-                         "share": det / (syn + det), "synthesis_cpu_s": syn_cpu, "detect_cpu_s": det_cpu,
+                         "share": det / (syn + det), "ahead_s": ahead, "synthesis_cpu_s": syn_cpu, "detect_cpu_s": det_cpu,
                          "cpu_share": det_cpu / cpu, "structure_s": st, "pieces_s": pc,
                          "staircases_s": stairs[0], "staircases_full_s": stairs[1], "appearance_s": ap_s})
-            print(f"{method:11s} {size:>5s} {syn:11.2f} {det:9.2f} {det / (syn + det):6.1%} "
+            print(f"{method:11s} {size:>5s} {syn:11.2f} {det:9.2f} {det / (syn + det):6.1%} {ahead:7.2f} "
                   f"{syn_cpu:11.2f} {det_cpu:12.2f} {det_cpu / cpu:9.1%} {st:11.2f} "
                   f"{pc:8.3f} {stairs[0]:8.3f} {stairs[1]:13.3f} {ap_s:8.3f}", flush=True)
     what = (f"{args.photo} {n}x{n} (scikit-image, grey as RGB{', centre crop' if args.side else ''})"

@@ -2,8 +2,10 @@
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
 
+from texcore.blas import threads_here, use_one_blas_thread
 from texcore.memory import release_freed
 from texcore.progress import progress_bar
 
@@ -11,8 +13,44 @@ from . import detect
 from .result import SynthesisResult
 
 
+def start_references(exemplar, size, *, tileable: bool, exemplar_tileable: bool):
+    """Start the detectors' work on the exemplar alone (:func:`synth.detect.prepare_references`)
+    in a background thread, and return what :func:`finish` waits for: a function that joins it
+    and gives its seconds (None when the detectors are off).
+
+    It runs on one thread and one BLAS thread: on a core the method leaves idle (graph cut
+    synthesizes on one), otherwise beside the method's own threads. The judgement reads its
+    caches only once it has finished, so the scores are those computed in line; should it
+    fail, the judgement computes them itself (and raises what they raise).
+    """
+    if not detect.detectors_on():
+        return None
+    took = []
+
+    def work():
+        use_one_blas_thread()
+        t = time.perf_counter()
+        try:
+            with threads_here(1):
+                detect.prepare_references(exemplar, size, tileable=tileable,
+                                          exemplar_tileable=exemplar_tileable)
+        except Exception:  # noqa: BLE001 - a cache warm-up; the judgement computes and raises
+            pass
+        release_freed()  # its temporaries, not left in the resident size under the method's peak
+        took.append(time.perf_counter() - t)
+
+    thread = threading.Thread(target=work, name="texsynth-detector-references", daemon=True)
+    thread.start()
+
+    def wait() -> float:
+        thread.join()
+        return took[0] if took else 0.0
+
+    return wait
+
+
 def finish(result: SynthesisResult, exemplar, started: float, *, judged_source=None,
-           progress: bool = False) -> SynthesisResult:
+           progress: bool = False, references=None) -> SynthesisResult:
     """Attach the failure flags and the wall time since ``started`` (perf_counter).
 
     ``judged_source`` replaces ``result.source`` for the detectors: the cut's
@@ -20,8 +58,12 @@ def finish(result: SynthesisResult, exemplar, started: float, *, judged_source=N
     have no single source; the seams are then judged on the blended image along
     that cut (``detect_failures(..., blended=True)``). ``progress``: a bar of its
     own (seconds at 4096x4096), shown once the detectors have taken a second.
+    ``references``: what :func:`start_references` returned, waited for first (its seconds
+    are ``diagnostics["detect_reference_seconds"]``; ``detect_seconds`` counts the wait).
     """
     t = time.perf_counter()
+    if references is not None:
+        result.diagnostics["detect_reference_seconds"] = references()
     if not detect.detectors_on():
         result.flags = {}
         result.diagnostics["detect_seconds"] = 0.0

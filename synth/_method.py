@@ -21,7 +21,7 @@ from texcore.arrays import as_image, parse_size, restore_layout
 from texcore.params import InputWarning, ParameterError, check_bool, clamp_to_data, warn
 from texcore.seeds import make_rng, seed_record
 
-from ._finish import finish
+from ._finish import finish, start_references
 from .steps.blend import BLEND_SCALE, FILL_SMOOTH, SEAM_SMOOTH, blend_seams
 from .steps.masks import valid_sources
 from .result import SynthesisResult
@@ -159,6 +159,11 @@ def _blend(job: Job, out: Output) -> Output:
     return replace(out, image=img, source=src, judged_source=out.source, diagnostics=diagnostics)
 
 
+#: Outputs of at least this many times the exemplar's pixels have the detectors' exemplar work done
+#: during the synthesis (synth._finish.start_references): a 512 px photo to 1024, 1024 px to 2048.
+REFERENCES_AHEAD = 4
+
+
 def run_method(spec: MethodSpec, core, exemplar, size, *, seed, tileable, channel_axis,
                progress, allow_large, params: dict, mask=None, exemplar_mask=None,
                size_optional: bool = False) -> SynthesisResult:
@@ -171,6 +176,14 @@ def run_method(spec: MethodSpec, core, exemplar, size, *, seed, tileable, channe
     t0 = time.perf_counter()
     job, was_2d = _validate(spec, exemplar, size, seed, tileable, channel_axis, progress,
                             allow_large, mask, exemplar_mask, params, size_optional)
+    # The detectors' work on the exemplar alone runs meanwhile: not for a fill (its exemplar is the
+    # image being filled), nor for an output under REFERENCES_AHEAD exemplars, which the references'
+    # temporaries (up to ~25 B per exemplar pixel) would raise the method's peak memory for.
+    h, w = job.exemplar.shape[:2]
+    ahead = job.mask is None and job.size[0] * job.size[1] >= REFERENCES_AHEAD * h * w
+    references = start_references(job.exemplar, job.size, tileable=job.tileable,
+                                  exemplar_tileable=bool(job.params.get("exemplar_tileable", False))
+                                  ) if ahead else None
     out = _blend(job, core(job))
     if job.exemplar.shape[0] * job.exemplar.shape[1] == 1 and job.mask is None:
         warn(InputWarning(
@@ -195,7 +208,7 @@ def run_method(spec: MethodSpec, core, exemplar, size, *, seed, tileable, channe
         seam_cost=out.seam_cost,
     )
     result = finish(result, restore_layout(job.exemplar, was_2d), t0,
-                    judged_source=out.judged_source, progress=job.progress)
+                    judged_source=out.judged_source, progress=job.progress, references=references)
     # The detectors read (H, W, C); the caller gets their own channel axis back.
     result.image = restore_layout(out.image, was_2d, channel_axis)
     return result

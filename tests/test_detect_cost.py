@@ -319,8 +319,8 @@ def test_seam_baselines_in_bands_are_the_full_size_ones(monkeypatch):
     for shape in [(2, 5, 3), (5, 2, 1), (23, 17, 3), (40, 3, 4)]:
         ex = rng.random(shape, dtype=np.float32)
         P._NEIGHBOUR_CACHE.clear()
-        assert P._neighbour_ms(ex) == (full(ex, 1), full(ex, 0))  # bit for bit
-        assert P._neighbour_ms(ex) == (full(ex, 1), full(ex, 0))  # cached
+        assert P.neighbour_baselines(ex) == (full(ex, 1), full(ex, 0))  # bit for bit
+        assert P.neighbour_baselines(ex) == (full(ex, 1), full(ex, 0))  # cached
 
 
 def test_unchanged_keeps_digests_only_inside_the_block():
@@ -334,3 +334,65 @@ def test_unchanged_keeps_digests_only_inside_the_block():
         assert content_key(a[:8], 1) == content_key(a[:8].copy(), 1)  # another layout: hashed
     a[0, 0, 0] += 1
     assert content_key(a, 1) != before  # outside the block the bytes are read again
+
+
+def _exemplar_caches(staircases=True):
+    """The detectors' caches of exemplar work (the staircase score's: milliseconds, left to the judgement)."""
+    from synth import detect
+    from synth.detect import appearance, pieces, structure
+    from synth.detect import staircases as S
+    from synth.metrics import provenance
+
+    return (detect._REFERENCE_CACHE, structure._CACHE, pieces._CACHE, appearance._CACHE,
+            provenance._NEIGHBOUR_CACHE) + ((S._CACHE,) if staircases else ())
+
+
+@pytest.mark.parametrize("ex_shape, out_side, tileable, ex_tileable", [
+    ((140, 150, 3), 200, False, False),  # judged at the matched size, appearance rule on
+    ((60, 40, 1), 80, True, False),      # a grey exemplar, a tileable output
+    ((48, 48, 3), 5, False, True),       # an output smaller than the garbage patch (it clamps it)
+])
+def test_prepared_references_are_what_the_judgement_reads(ex_shape, out_side, tileable, ex_tileable):
+    """prepare_references fills the exemplar caches the judgement reads (the staircase score's aside):
+    the judgement adds no entry to them and gives the scores it gives from empty caches."""
+    from synth import detect
+    from synth.result import SynthesisResult
+
+    rng = np.random.default_rng(5)
+    ex = rng.random(ex_shape, dtype=np.float32)
+    src = np.stack([rng.integers(0, ex_shape[0], (out_side, out_side)),
+                    rng.integers(0, ex_shape[1], (out_side, out_side))], -1).astype(np.int32)
+    img = ex[src[..., 0], src[..., 1]]
+    res = SynthesisResult(img, src, "test", params={"tileable": tileable, "exemplar_tileable": ex_tileable})
+    caches = _exemplar_caches(staircases=False)
+    for c in _exemplar_caches():
+        c.clear()
+    cold = detect.failure_scores(res, ex)
+    for c in _exemplar_caches():
+        c.clear()
+    detect.prepare_references(ex, (out_side, out_side), tileable=tileable, exemplar_tileable=ex_tileable)
+    prepared = [set(c) for c in caches]
+    assert detect.failure_scores(res, ex) == cold
+    assert [set(c) for c in caches] == prepared
+
+
+def test_a_synthesis_judges_with_the_references_it_prepared_meanwhile():
+    """run_method prepares the references in a background thread for an output of REFERENCES_AHEAD
+    exemplars or more: the flags and scores are those judged from empty caches, and the judgement
+    waits for the thread (its seconds recorded)."""
+    import synth
+    from synth import _method, detect
+
+    ex = np.random.default_rng(1).random((96, 96, 3), dtype=np.float32)
+    side = int(np.ceil(96 * np.sqrt(_method.REFERENCES_AHEAD)))
+    for c in _exemplar_caches():
+        c.clear()
+    res = synth.quilt(ex, side, block=24, seed=3)
+    assert res.diagnostics["detect_reference_seconds"] > 0
+    scores = res.diagnostics["failure_scores"]
+    for c in _exemplar_caches():
+        c.clear()
+    assert detect.failure_scores(res, ex) == scores
+    assert "detect_reference_seconds" not in synth.quilt(ex, side - 8, block=24, seed=3).diagnostics
+    with detect.detectors(False):
+        assert "detect_reference_seconds" not in synth.quilt(ex, side, block=24, seed=3).diagnostics

@@ -13,6 +13,8 @@ bundled OpenBLAS these helpers do nothing.
 """
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import ctypes
 import glob
 import os
@@ -20,10 +22,13 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["set_threads", "single_thread_blas", "use_one_blas_thread", "worker_pool", "worker_threads"]
+__all__ = ["set_threads", "single_thread_blas", "threads_here", "use_one_blas_thread", "worker_pool",
+           "worker_threads"]
 
 #: Set by :func:`set_threads`; None: the ``TEXSYNTH_THREADS`` environment variable, else the cores.
 _THREADS: int | None = None
+#: Set by :func:`threads_here`: a cap for the work of this thread (or task) only.
+_HERE: contextvars.ContextVar = contextvars.ContextVar("texcore_threads_here", default=None)
 
 
 @lru_cache(maxsize=1)
@@ -65,12 +70,32 @@ def worker_threads(requested: int | None, cap: int) -> int:
     >>> 1 <= worker_threads(None, 2) <= 2
     True
     """
+    here = _HERE.get()
     if requested is None:
         requested = _THREADS if _THREADS is not None else os.environ.get("TEXSYNTH_THREADS") or None
     if requested is not None:
-        return max(1, int(requested))
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-    return max(1, min(cap, cores))
+        n = max(1, int(requested))
+    else:
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+        n = max(1, min(cap, cores))
+    return n if here is None else min(n, here)
+
+
+@contextlib.contextmanager
+def threads_here(n: int):
+    """Inside the block, work split by :func:`worker_threads` uses at most ``n`` threads, in this
+    thread only (a context variable): background work that must not take the threads of the
+    work in the foreground.
+
+    >>> with threads_here(1):
+    ...     worker_threads(3, 4)
+    1
+    """
+    token = _HERE.set(max(1, int(n)))
+    try:
+        yield
+    finally:
+        _HERE.reset(token)
 
 
 def use_one_blas_thread() -> None:

@@ -21,17 +21,19 @@ from texcore.memory import release_freed
 
 from .. import metrics as _m
 from .._nearest import gather, grid, nearest_ssd, patch_view
+from ..metrics.provenance import neighbour_baselines
 from ..steps.bands import row_bands
-from .appearance import appearance_scores
+from .appearance import appearance_scores, exemplar_appearance
 from .detail import fine_contrast, phase_scores
 from .pieces import correlation_width, piece_distance
 from .staircases import staircase_scores
 from .switch import detectors, detectors_on  # noqa: F401 (public: synth.detect.detectors)
-from .structure import WINDOW, WINDOWS, downscale, matched_factor, sample_windows, structure_scores
+from .structure import (WINDOW, WINDOWS, downscale, exemplar_structure, matched_factor, sample_windows,
+                        structure_scores)
 from .visibility import LATTICE_SEEN, large_copy_share, recognisability, visibility_factor
 
 __all__ = ["FLAGS", "THRESHOLDS", "describe_flags", "detect_failures", "explain_flags", "failure_scores",
-           "flags_from_scores", "warning_lines"]
+           "flags_from_scores", "prepare_references", "warning_lines"]
 
 #: Every flag the detectors raise, in the order of the warning line.
 FLAGS = ("garbage", "seams", "structure", "verbatim", "repetition")
@@ -173,29 +175,53 @@ def _is_hole_filling(result) -> bool:
                 or (mask is not None and mask is not False))
 
 
+def _halves(ex):
+    """The exemplar's split along its longer side: ``(axis, first half, second half)``."""
+    axis = 0 if ex.shape[0] >= ex.shape[1] else 1
+    half = ex.shape[axis] // 2
+    sl_a, sl_b = [slice(None)] * 2, [slice(None)] * 2
+    sl_a[axis], sl_b[axis] = slice(0, half), slice(half, ex.shape[axis])
+    return axis, ex[tuple(sl_a)], ex[tuple(sl_b)]
+
+
+def _garbage_patch(out_shape, tileable, ex, ex_tileable) -> int:
+    """The garbage score's patch side: DETECT_PATCH, clamped to the images that do not wrap."""
+    _, ex_a, ex_b = _halves(ex)
+    p = DETECT_PATCH
+    for shape, wrap in ((out_shape, tileable), (ex.shape, ex_tileable), (ex_a.shape, False),
+                        (ex_b.shape, False)):
+        if not wrap:
+            p = min(p, shape[0], shape[1])
+    return p
+
+
+def _database_step(ex_shape, p, wrap) -> int:
+    """The stride of the searched exemplar patch positions (at most about MAX_DATABASE of them)."""
+    ny, nx = (ex_shape[0], ex_shape[1]) if wrap else (ex_shape[0] - p + 1, ex_shape[1] - p + 1)
+    return max(1, math.ceil(math.sqrt(ny * nx / MAX_DATABASE)))
+
+
+def _garbage_reference(ex, p, ex_tileable) -> tuple[float, float, float | None]:
+    """The exemplar's held-out patch distance (its halves against each other), random-pair
+    distance and the other split's held-out distance (cached by content)."""
+    axis, ex_a, ex_b = _halves(ex)
+    step = _database_step(ex.shape, p, ex_tileable)
+    ref_key = content_key(ex, p, step)
+    if ref_key in _REFERENCE_CACHE:
+        reference, random_pairs = _REFERENCE_CACHE[ref_key]
+    else:
+        # Its own generator: the reference depends on the exemplar alone.
+        reference, random_pairs = _REFERENCE_CACHE.put(
+            ref_key, _reference(ex_a, ex_b, p, step, p * p * ex.shape[2], make_rng(1)))
+    return reference, random_pairs, _cross_reference(ex, 1 - axis, ref_key)
+
+
 def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None, source=None) -> dict:
-    h, w = ex.shape[:2]
-    axis = 0 if h >= w else 1
-    n = ex.shape[axis]
-    if n < 2:
+    if max(ex.shape[:2]) < 2:
         return {"coherence_sample": 0.0, "coherence_reference": 0.0,
                 "random_patch_distance": 0.0, "garbage_ratio": 0.0, "self_similarity": 1.0}
-    half = n // 2
-    sl_a = [slice(None)] * 2
-    sl_b = [slice(None)] * 2
-    sl_a[axis], sl_b[axis] = slice(0, half), slice(half, n)
-    ex_a, ex_b = ex[tuple(sl_a)], ex[tuple(sl_b)]
-    p = DETECT_PATCH
-    for img, wrap in ((out, tileable), (ex, ex_tileable), (ex_a, False), (ex_b, False)):
-        if not wrap:
-            p = min(p, img.shape[0], img.shape[1])
+    p = _garbage_patch(out.shape, tileable, ex, ex_tileable)
     rng = make_rng(0)
-
-    def db_positions(view):
-        ny, nx = view.shape[:2]
-        step = max(1, math.ceil(math.sqrt(ny * nx / MAX_DATABASE)))
-        return grid(ny, nx, step), step
-
     # Output patches against the whole exemplar.
     if query_mask is not None:
         qv = patch_view(out, p, tileable)
@@ -210,7 +236,8 @@ def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None, source=N
     else:
         qv, qy, qx, at = _query_patches(out, p, tileable, rng)
     dv = patch_view(ex, p, ex_tileable)
-    (dy, dx), step = db_positions(dv)
+    step = _database_step(ex.shape, p, ex_tileable)
+    dy, dx = grid(*dv.shape[:2], step)
     dim = p * p * out.shape[2]
     ssd = np.zeros(qy.size)
     todo = np.arange(qy.size)
@@ -219,16 +246,9 @@ def _garbage_scores(out, ex, *, tileable, ex_tileable, query_mask=None, source=N
     ssd[todo] = nearest_ssd(qv, qy[todo], qx[todo], dv, dy, dx)
     coh = np.sqrt(ssd / dim)
 
-    ref_key = content_key(ex, p, step)
-    if ref_key in _REFERENCE_CACHE:
-        reference, random_pairs = _REFERENCE_CACHE[ref_key]
-    else:
-        # Its own generator: the reference depends on the exemplar alone.
-        reference, random_pairs = _REFERENCE_CACHE.put(
-            ref_key, _reference(ex_a, ex_b, p, step, dim, make_rng(1)))
+    reference, random_pairs, cross = _garbage_reference(ex, p, ex_tileable)
     scale = max(reference, 0.1 * random_pairs, 2 * _LEVEL)
     c = float(coh.mean()) if coh.size else 0.0
-    cross = _cross_reference(ex, 1 - axis, ref_key)
     held_out = max(reference, cross) if cross is not None else reference
     return {
         "coherence_sample": c,
@@ -295,8 +315,7 @@ def _cross_reference(ex, axis, key):
     a = ex[:half] if axis == 0 else ex[:, :half]
     b = ex[half:] if axis == 0 else ex[:, half:]
     p = min(DETECT_PATCH, *a.shape[:2], *b.shape[:2])
-    ny, nx = b.shape[0] - p + 1, b.shape[1] - p + 1
-    step = max(1, math.ceil(math.sqrt(ny * nx / MAX_DATABASE)))
+    step = _database_step(b.shape, p, False)
     return _REFERENCE_CACHE.put(ck, _reference(a, b, p, step, p * p * ex.shape[2], make_rng(2))[0])
 
 
@@ -490,6 +509,41 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
     # Several detectors look up their exemplar caches by its content: it is hashed once.
     with unchanged(ex):
         return _failure_scores(result, out, ex, blended=blended, progress=progress)
+
+
+def prepare_references(exemplar, size, *, tileable: bool = False, exemplar_tileable: bool = False) -> None:
+    """Compute what the detectors read from the exemplar alone into their caches, where
+    :func:`failure_scores` of a ``size`` output finds it (the same numbers).
+
+    About 40 % of a 1024 px judgement from a 512 px exemplar (the held-out references of the
+    garbage and structure scores, the edge, appearance and seam baselines); a method computes
+    them in a background thread while it synthesizes (``synth._finish.start_references``), so
+    a user waits for the output's part only. Not for hole filling, whose exemplar is the
+    filled image. The staircase score's edges (2 ms) are left to the judgement: their labelling
+    would load SciPy (20 MiB) under the method's peak.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from synth.result import SynthesisResult
+    >>> ex = np.random.default_rng(0).random((64, 64, 3), dtype=np.float32)
+    >>> prepare_references(ex, (48, 48))
+    >>> r = SynthesisResult(ex[:48, :48], np.stack(np.mgrid[0:48, 0:48], -1).astype(np.int32), "crop")
+    >>> failure_scores(r, ex)["verbatim_share"]
+    1.0
+    """
+    ex, _ = as_image(exemplar, name="exemplar")
+    with unchanged(ex):
+        if max(ex.shape[:2]) >= 2:
+            _garbage_reference(ex, _garbage_patch(tuple(size), tileable, ex, exemplar_tileable),
+                               exemplar_tileable)
+        small = downscale(ex, matched_factor(ex.shape))
+        exemplar_structure(small)
+        correlation_width(small)
+        recognisability(ex)
+        if min(ex.shape[:2]) >= APPEARANCE_MIN_SIDE:
+            exemplar_appearance(ex)
+        neighbour_baselines(ex)
 
 
 def _failure_scores(result, out, ex, *, blended, progress) -> dict:

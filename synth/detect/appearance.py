@@ -31,7 +31,7 @@ from texcore.cache import BoundedCache, content_key
 
 from .structure import WINDOW, WINDOWS, sample_windows
 
-__all__ = ["appearance_scores", "appearance_histograms"]
+__all__ = ["appearance_scores", "appearance_histograms", "exemplar_appearance"]
 
 #: Resolutions (box-filter factors) of the histograms: 1 and 2 (coarser ones alias fine grids).
 SCALES = (1, 2)
@@ -179,6 +179,17 @@ def _l1(a: list[np.ndarray], b: list[np.ndarray]) -> float:
     return float(sum(np.abs(x - y).sum() for x, y in zip(a, b)))
 
 
+def exemplar_appearance(ex: np.ndarray) -> tuple[list[np.ndarray], float]:
+    """The exemplar's histograms and its halves' difference (the yardstick), cached by content."""
+    key = content_key(ex, "appearance")
+    if key in _CACHE:
+        return _CACHE[key]
+    # One pass over the exemplar: its halves' histograms are parts of its maps (a 4 px tensor window
+    # reads across the split, which changes a few rows' worth of a half's counts).
+    ref_h, top, bottom, left, right = _exemplar_histograms(_gray(ex))
+    return _CACHE.put(key, (ref_h, max(_l1(top, bottom), _l1(left, right))))
+
+
 def appearance_scores(out: np.ndarray, ex: np.ndarray) -> dict:
     """``appearance_distance``, ``appearance_reference`` and their ratio ``appearance_ratio``.
 
@@ -199,15 +210,7 @@ def appearance_scores(out: np.ndarray, ex: np.ndarray) -> dict:
     >>> appearance_scores(rings.astype(np.float32), stripes)["appearance_ratio"] > 2
     True
     """
-    key = content_key(ex, "appearance")
-    if key in _CACHE:
-        ref_h, ref = _CACHE[key]
-    else:
-        # One pass over the exemplar: its halves' histograms are parts of its maps (a 4 px tensor window
-        # reads across the split, which changes a few rows' worth of a half's counts).
-        ref_h, top, bottom, left, right = _exemplar_histograms(_gray(ex))
-        ref = max(_l1(top, bottom), _l1(left, right))
-        ref_h, ref = _CACHE.put(key, (ref_h, ref))
+    ref_h, ref = exemplar_appearance(ex)
     d = _l1(appearance_histograms(out, windows=True), ref_h)
     return {"appearance_distance": d, "appearance_reference": ref,
             "appearance_ratio": d / ref if ref > 0 else 0.0}

@@ -88,7 +88,6 @@ def correlation_width(ex: np.ndarray) -> float:
     if key in _CACHE:
         return _CACHE[key]
     import cv2
-    from scipy import ndimage
 
     g = ex.mean(axis=2, dtype=np.float64)
     g = g - g.mean()
@@ -107,7 +106,9 @@ def correlation_width(ex: np.ndarray) -> float:
     if cov[L, L] <= 1e-12:
         width = 0.0  # constant: no elements
     else:
-        lobe, _ = ndimage.label(cov / cov[L, L] > CORRELATION_LEVEL)
+        # The lobe about lag 0: its 4-connected component (OpenCV's labelling, not SciPy's, so that
+        # the references prepared during a synthesis do not load SciPy under the method's peak).
+        _, lobe = cv2.connectedComponents((cov / cov[L, L] > CORRELATION_LEVEL).astype(np.uint8), connectivity=4)
         width = float(np.sqrt((lobe == lobe[L, L]).sum()))
     return _CACHE.put(key, width)
 

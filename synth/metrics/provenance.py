@@ -9,7 +9,7 @@ from texcore.cache import BoundedCache, content_key
 from ..steps.bands import row_bands, with_next_row
 from ..steps.seams import copy_breaks, seam_costs_from_source
 
-__all__ = ["copy_components", "copy_statistics", "seam_visibility"]
+__all__ = ["copy_components", "copy_statistics", "neighbour_baselines", "seam_visibility"]
 
 
 def _check_source(source, exemplar_shape, *, convert=True):
@@ -164,11 +164,11 @@ def copy_statistics(source, exemplar_shape, *, exemplar_tileable: bool = False) 
 
 
 _DIFF_FLOOR = 1.0 / 255.0
-# Exemplar baselines of seam_visibility by content (see _neighbour_ms).
+# Exemplar baselines of seam_visibility by content (see neighbour_baselines).
 _NEIGHBOUR_CACHE = BoundedCache()
 
 
-def _neighbour_ms(ex: np.ndarray) -> tuple[float, float]:
+def neighbour_baselines(ex: np.ndarray) -> tuple[float, float]:
     """Mean Kwatra M of a one-pixel slip of the exemplar along x and along y (cached by content)."""
     # The detectors judge several windows of one output against one exemplar: its baselines are
     # computed once, not once per window (for a 1024 px exemplar, two passes over 12 MiB each time).
@@ -314,7 +314,7 @@ def seam_visibility(
             sums[axis] += float(cost[:n_rows, :, axis][seam].astype(np.float64).sum())
     n = sum(counts)
     # Horizontal edges (axis 0) slip along columns: exemplar axis 1.
-    base_h, base_v = _neighbour_ms(ex)
+    base_h, base_v = neighbour_baselines(ex)
     if n:
         base = (counts[0] * base_h + counts[1] * base_v) / n
         mean_cost = sum(sums) / n
