@@ -13,7 +13,7 @@ from . import detect
 from .result import SynthesisResult
 
 
-def start_references(exemplar, size, *, tileable: bool, exemplar_tileable: bool):
+def start_references(exemplar, size, *, tileable: bool, exemplar_tileable: bool, mask=None):
     """Start the detectors' work on the exemplar alone (:func:`synth.detect.prepare_references`)
     in a background thread, and return what :func:`finish` waits for: a function that joins it
     and gives its seconds (None when the detectors are off).
@@ -33,7 +33,7 @@ def start_references(exemplar, size, *, tileable: bool, exemplar_tileable: bool)
         try:
             with threads_here(1):
                 detect.prepare_references(exemplar, size, tileable=tileable,
-                                          exemplar_tileable=exemplar_tileable)
+                                          exemplar_tileable=exemplar_tileable, mask=mask)
         except Exception:  # noqa: BLE001 - a cache warm-up; the judgement computes and raises
             pass
         release_freed()  # its temporaries, not left in the resident size under the method's peak

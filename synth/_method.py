@@ -176,14 +176,14 @@ def run_method(spec: MethodSpec, core, exemplar, size, *, seed, tileable, channe
     t0 = time.perf_counter()
     job, was_2d = _validate(spec, exemplar, size, seed, tileable, channel_axis, progress,
                             allow_large, mask, exemplar_mask, params, size_optional)
-    # The detectors' work on the exemplar alone runs meanwhile: not for a fill (its exemplar is the
-    # image being filled), nor for an output under REFERENCES_AHEAD exemplars, which the references'
-    # temporaries (up to ~25 B per exemplar pixel) would raise the method's peak memory for.
+    # The detectors' work on the exemplar alone (for a fill: on the image and its hole) runs
+    # meanwhile; not for a synthesis under REFERENCES_AHEAD exemplars, whose peak memory the
+    # references' temporaries (up to ~25 B per exemplar pixel) would raise.
     h, w = job.exemplar.shape[:2]
-    ahead = job.mask is None and job.size[0] * job.size[1] >= REFERENCES_AHEAD * h * w
+    ahead = job.mask is not None or job.size[0] * job.size[1] >= REFERENCES_AHEAD * h * w
     references = start_references(job.exemplar, job.size, tileable=job.tileable,
-                                  exemplar_tileable=bool(job.params.get("exemplar_tileable", False))
-                                  ) if ahead else None
+                                  exemplar_tileable=bool(job.params.get("exemplar_tileable", False)),
+                                  mask=job.mask) if ahead else None
     out = _blend(job, core(job))
     if job.exemplar.shape[0] * job.exemplar.shape[1] == 1 and job.mask is None:
         warn(InputWarning(

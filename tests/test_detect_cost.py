@@ -396,3 +396,25 @@ def test_a_synthesis_judges_with_the_references_it_prepared_meanwhile():
     assert "detect_reference_seconds" not in synth.quilt(ex, side - 8, block=24, seed=3).diagnostics
     with detect.detectors(False):
         assert "detect_reference_seconds" not in synth.quilt(ex, side, block=24, seed=3).diagnostics
+
+
+def test_a_fill_judges_with_the_structure_reference_it_prepared_meanwhile():
+    """A hole fill prepares its image's references while it fills: the same scores as judged
+    from empty caches, and the fill's structure reference is not computed again."""
+    import synth
+    from synth import detect
+    from synth.detect import structure
+
+    rng = np.random.default_rng(4)
+    img = rng.random((120, 120, 3), dtype=np.float32)
+    hole = np.zeros((120, 120), bool)
+    hole[40:70, 30:90] = True
+    for c in _exemplar_caches():
+        c.clear()
+    res = synth.synthesize(img, None, method="quilting", mask=hole, seed=2, blend="none")  # judged as is
+    assert res.diagnostics["detect_reference_seconds"] > 0
+    assert any(k[0] == "fill" for k in structure._CACHE)
+    scores = res.diagnostics["failure_scores"]
+    for c in _exemplar_caches():
+        c.clear()
+    assert detect.failure_scores(res, img) == scores

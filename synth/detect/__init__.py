@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 from texcore import as_image, make_rng
+from texcore.blas import single_thread_blas
 from texcore.cache import BoundedCache, content_key, unchanged
 from texcore.memory import release_freed
 
@@ -28,8 +29,8 @@ from .detail import fine_contrast, phase_scores
 from .pieces import correlation_width, piece_distance
 from .staircases import staircase_scores
 from .switch import detectors, detectors_on  # noqa: F401 (public: synth.detect.detectors)
-from .structure import (WINDOW, WINDOWS, downscale, exemplar_structure, matched_factor, sample_windows,
-                        structure_scores)
+from .structure import (WINDOW, WINDOWS, downscale, exemplar_structure, fill_reference, matched_factor,
+                        sample_windows, structure_scores)
 from .visibility import LATTICE_SEEN, large_copy_share, recognisability, visibility_factor
 
 __all__ = ["FLAGS", "THRESHOLDS", "describe_flags", "detect_failures", "explain_flags", "failure_scores",
@@ -511,16 +512,19 @@ def failure_scores(result, exemplar, *, blended: bool = False, progress=None) ->
         return _failure_scores(result, out, ex, blended=blended, progress=progress)
 
 
-def prepare_references(exemplar, size, *, tileable: bool = False, exemplar_tileable: bool = False) -> None:
+def prepare_references(exemplar, size, *, tileable: bool = False, exemplar_tileable: bool = False,
+                       mask=None) -> None:
     """Compute what the detectors read from the exemplar alone into their caches, where
     :func:`failure_scores` of a ``size`` output finds it (the same numbers).
 
     About 40 % of a 1024 px judgement from a 512 px exemplar (the held-out references of the
     garbage and structure scores, the edge, appearance and seam baselines); a method computes
     them in a background thread while it synthesizes (``synth._finish.start_references``), so
-    a user waits for the output's part only. Not for hole filling, whose exemplar is the
-    filled image. The staircase score's edges (2 ms) are left to the judgement: their labelling
-    would load SciPy (20 MiB) under the method's peak.
+    a user waits for the output's part only. For hole filling (``mask``: the hole), what is read
+    from the input image and its hole alone: the garbage reference and the fill's structure
+    reference (:func:`synth.detect.structure.fill_reference`), most of a fill's judgement. The
+    staircase score's edges (2 ms) are left to the judgement: their labelling would load SciPy
+    (20 MiB) under the method's peak.
 
     Examples
     --------
@@ -537,6 +541,12 @@ def prepare_references(exemplar, size, *, tileable: bool = False, exemplar_tilea
         if max(ex.shape[:2]) >= 2:
             _garbage_reference(ex, _garbage_patch(tuple(size), tileable, ex, exemplar_tileable),
                                exemplar_tileable)
+        if mask is not None:
+            hole = np.asarray(mask, bool)
+            if hole.any() and not hole.all():
+                with single_thread_blas():  # as structure_scores judges a fill
+                    fill_reference(ex, ~hole, hole)
+            return
         small = downscale(ex, matched_factor(ex.shape))
         exemplar_structure(small)
         correlation_width(small)

@@ -587,6 +587,65 @@ def _pick(ok: np.ndarray, n: int, rng):
     return ys, xs
 
 
+def fill_reference(image: np.ndarray, known: np.ndarray, filled: np.ndarray, *, seed: int = 0) -> dict:
+    """What :func:`fill_structure_scores` reads from the input image and its masks alone (cached by
+    content): per scale, the clean patches' database, the fill's query positions, the held-out
+    reference (mean and tail) and the coarse contrast share of the known part.
+
+    The random draws are those of one pass over the scales (queries, held-out halves, random pairs),
+    so the scores are the same whether this was computed ahead (during the fill) or in line.
+    """
+    key = ("fill", seed) + content_key(image) + content_key(known) + content_key(filled)
+    if key in _CACHE:
+        return _CACHE[key]
+    hole = ~known
+    rng = np.random.default_rng(seed)
+    sd_known = _std(image[known][None])
+    info: dict = {}
+    for s in SCALES:
+        p = _patch_side(image.shape, s)
+        if p is None:
+            continue
+        span = s * p
+        box_ex = _box(image, s)
+        # Dilated patches whose pixels are all known (the reference database), and
+        # those centred on a filled pixel (the queries).
+        clean = _window_sums(hole, span) == 0
+        c = (p - 1) * s // 2 + s // 2
+        ny, nx = clean.shape
+        centred = filled[c:c + ny, c:c + nx]
+        if not clean.any() or not centred.any():
+            continue
+        step = max(1, math.ceil(math.sqrt(int(clean.sum()) / FILL_DATABASE)))
+        db = _describe(box_ex, s, p, *_grid_of(clean, step))
+        queries = _pick(centred, QUERIES, rng)
+        held = []
+        for axis in (0, 1):
+            n = image.shape[axis] // 2
+            idx = np.arange(clean.shape[axis])[:, None] if axis == 0 else np.arange(clean.shape[axis])[None]
+            halves = (clean & (idx + span <= n), clean & (idx >= n))
+            d = []
+            for qa, qb in (halves, halves[::-1]):
+                if qa.any() and qb.any():
+                    q = _describe(box_ex, s, p, *_pick(qa, REFERENCE_QUERIES, rng))
+                    d.append(nearest_rows(q, _describe(box_ex, s, p, *_grid_of(qb, step))))
+            if d:
+                d = np.concatenate(d)
+                held.append((float(d.mean()), float(np.percentile(d, 90))))
+        ay, ax = _pick(clean, REFERENCE_QUERIES, rng)
+        perm = rng.permutation(ay.size)
+        diff = _describe(box_ex, s, p, ay, ax) - _describe(box_ex, s, p, ay[perm], ax[perm])
+        random_pairs = float(np.sqrt((diff.astype(np.float64) ** 2).mean(axis=1)).mean())
+        floor = max(REFERENCE_FLOOR * random_pairs, 2 * _LEVEL)
+        bh, bw = box_ex.shape[:2]
+        coarse_known = _std(box_ex[(_window_sums(known, s) == s * s)[:bh, :bw]][None])
+        info[s] = {"p": p, "db": db, "queries": queries,
+                   "ref": max(max((m for m, _ in held), default=0.0), floor),
+                   "ref_tail": max(max((t for _, t in held), default=0.0), floor),
+                   "content": coarse_known / sd_known if sd_known > 0 else 0.0}
+    return _CACHE.put(key, info)
+
+
 def fill_structure_scores(out: np.ndarray, image: np.ndarray, known: np.ndarray, *, filled=None,
                           seed: int = 0) -> dict:
     """Coarse coherence and contrast of a hole fill against the known part of its image.
@@ -650,56 +709,23 @@ def fill_structure_scores(out: np.ndarray, image: np.ndarray, known: np.ndarray,
     known = np.asarray(known, bool)
     hole = ~known
     filled = hole if filled is None else np.asarray(filled, bool)
-    rng = np.random.default_rng(seed)
     scores = {"structure_ratio": 0.0, "structure_tail": 0.0, "coarse_contrast": 1.0,
               "structure_content": 0.0, "structure_fill": 1}
     if not filled.any() or not known.any():
         return scores
     import cv2
 
+    info = fill_reference(image, known, filled, seed=seed)
     near = cv2.dilate(hole.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=FILL_RING) > 0
     ring = near & known
-    sd_known = _std(image[known][None])
     wide = 2 * FILL_RING + 1
     detrended = out - np.stack([cv2.blur(np.ascontiguousarray(out[..., c]), (wide, wide),
                                           borderType=cv2.BORDER_REFLECT) for c in range(out.shape[2])], -1)
     for s in SCALES:
-        p = _patch_side(image.shape, s)
-        if p is None:
+        if s not in info:
             continue
-        span = s * p
-        box_ex, box_out = _box(image, s), _box(out, s)
-        # Dilated patches whose pixels are all known (the reference database), and
-        # those centred on a filled pixel (the queries).
-        clean = _window_sums(hole, span) == 0
-        c = (p - 1) * s // 2 + s // 2
-        ny, nx = clean.shape
-        centred = filled[c:c + ny, c:c + nx]
-        if not clean.any() or not centred.any():
-            continue
-        step = max(1, math.ceil(math.sqrt(int(clean.sum()) / FILL_DATABASE)))
-        db = _describe(box_ex, s, p, *_grid_of(clean, step))
-        coh = nearest_rows(_describe(box_out, s, p, *_pick(centred, QUERIES, rng)), db)
-        held = []
-        for axis in (0, 1):
-            n = image.shape[axis] // 2
-            idx = np.arange(clean.shape[axis])[:, None] if axis == 0 else np.arange(clean.shape[axis])[None]
-            halves = (clean & (idx + span <= n), clean & (idx >= n))
-            d = []
-            for qa, qb in (halves, halves[::-1]):
-                if qa.any() and qb.any():
-                    q = _describe(box_ex, s, p, *_pick(qa, REFERENCE_QUERIES, rng))
-                    d.append(nearest_rows(q, _describe(box_ex, s, p, *_grid_of(qb, step))))
-            if d:
-                d = np.concatenate(d)
-                held.append((float(d.mean()), float(np.percentile(d, 90))))
-        ay, ax = _pick(clean, REFERENCE_QUERIES, rng)
-        perm = rng.permutation(ay.size)
-        diff = _describe(box_ex, s, p, ay, ax) - _describe(box_ex, s, p, ay[perm], ax[perm])
-        random_pairs = float(np.sqrt((diff.astype(np.float64) ** 2).mean(axis=1)).mean())
-        floor = max(REFERENCE_FLOOR * random_pairs, 2 * _LEVEL)
-        ref = max(max((m for m, _ in held), default=0.0), floor)
-        ref_tail = max(max((t for _, t in held), default=0.0), floor)
+        e = info[s]
+        coh = nearest_rows(_describe(_box(out, s), s, e["p"], *e["queries"]), e["db"])
         # Box samples lying wholly in the fill, against those wholly in its surroundings,
         # both of the output less its wide local mean (the ring is wider than a thin
         # hole: a lighting gradient across it is no structure the fill lacks).
@@ -709,13 +735,11 @@ def fill_structure_scores(out: np.ndarray, image: np.ndarray, known: np.ndarray,
         coarse_ring = _std(box_hp[in_ring][None])
         contrast = (_std(box_hp[in_fill][None]) / coarse_ring
                     if coarse_ring > 2 * _LEVEL and in_fill.any() else 1.0)
-        bh, bw = box_ex.shape[:2]
-        coarse_known = _std(box_ex[(_window_sums(known, s) == s * s)[:bh, :bw]][None])
-        scores["structure_content"] = coarse_known / sd_known if sd_known > 0 else 0.0
+        scores["structure_content"] = e["content"]
         # The tail against the reference's own tail: new content of a random texture
         # has a spread of nearest distances, which a fill inherits (a synthesis made
         # of verbatim copies has not, hence the mean there).
-        c_mean, c_tail = float(coh.mean()) / ref, float(np.percentile(coh, 90)) / ref_tail
+        c_mean, c_tail = float(coh.mean()) / e["ref"], float(np.percentile(coh, 90)) / e["ref_tail"]
         scores.update({f"structure_coherence_s{s}": c_mean, f"structure_tail_s{s}": c_tail,
                        f"coarse_contrast_s{s}": contrast})
         scores["structure_ratio"] = max(scores["structure_ratio"], c_mean)
