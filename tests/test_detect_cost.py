@@ -336,6 +336,35 @@ def test_unchanged_keeps_digests_only_inside_the_block():
     assert content_key(a, 1) != before  # outside the block the bytes are read again
 
 
+def test_a_full_bounded_cache_takes_puts_from_several_threads():
+    """The references' background thread and a method may fill one cache at once: eviction holds."""
+    import sys
+    import threading
+
+    from texcore.cache import BoundedCache
+
+    cache, errors = BoundedCache(limit=4), []
+
+    def fill(base):
+        try:
+            for i in range(20000):
+                cache.put((base, i), i)
+        except Exception as exc:  # noqa: BLE001 - what the test looks for
+            errors.append(exc)
+
+    switch = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # threads switch often enough to meet inside an eviction
+    try:
+        threads = [threading.Thread(target=fill, args=(b,)) for b in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(switch)
+    assert not errors and len(cache) <= 4
+
+
 def _exemplar_caches(staircases=True):
     """The detectors' caches of exemplar work (the staircase score's: milliseconds, left to the judgement)."""
     from synth import detect

@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import hashlib
+import threading
 
 import numpy as np
 
@@ -84,10 +85,14 @@ class BoundedCache(dict):
     def __init__(self, limit: int = 16):
         super().__init__()
         self.limit = int(limit)
+        # The detectors' references are computed in a background thread while a method
+        # may fill the same caches (synth._finish.start_references): eviction iterates.
+        self._lock = threading.Lock()
 
     def put(self, key, value):
         """Store ``value`` under ``key`` and return it."""
-        if key not in self and len(self) >= self.limit:
-            self.pop(next(iter(self)))
-        self[key] = value
+        with self._lock:
+            if key not in self and len(self) >= self.limit:
+                self.pop(next(iter(self)))
+            self[key] = value
         return value
