@@ -518,7 +518,8 @@ def prepare_references(exemplar, size, *, tileable: bool = False, exemplar_tilea
     :func:`failure_scores` of a ``size`` output finds it (the same numbers).
 
     About 40 % of a 1024 px judgement from a 512 px exemplar (the held-out references of the
-    garbage and structure scores, the edge, appearance and seam baselines); a method computes
+    garbage and structure scores, the recognisability, the appearance and seam baselines, the
+    correlation width); a method computes
     them in a background thread while it synthesizes (``synth._finish.start_references``), so
     a user waits for the output's part only. For hole filling (``mask``: the hole), what is read
     from the input image and its hole alone: the garbage reference and the fill's structure
