@@ -90,7 +90,8 @@ from texcore.resample import area_resize
 from .._nearest import nearest_rows
 
 __all__ = ["COARSE_PATCH", "MATCHED_SIDE", "SCALES", "WINDOW", "WINDOWS", "downscale", "exemplar_structure",
-           "fill_reference", "fill_structure_scores", "matched_factor", "nonstationarity", "sample_windows", "structure_scores"]
+           "fill_reference", "fill_structure_scores", "matched_factor", "nonstationarity", "sample_windows",
+           "structure_scores"]
 
 #: Box-filter widths at which structure is compared.
 SCALES = (2, 4)
