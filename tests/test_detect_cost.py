@@ -447,3 +447,26 @@ def test_a_fill_judges_with_the_structure_reference_it_prepared_meanwhile():
     for c in _exemplar_caches():
         c.clear()
     assert detect.failure_scores(res, img) == scores
+
+
+def test_a_failing_reference_thread_leaves_the_judgement_to_compute_them(monkeypatch):
+    """The background work is a cache warm-up: if it raises, the judgement computes the references
+    itself and the scores are the same."""
+    import synth
+    from synth import _method, detect
+
+    ex = np.random.default_rng(2).random((64, 64, 3), dtype=np.float32)
+    side = int(np.ceil(64 * np.sqrt(_method.REFERENCES_AHEAD)))
+    for c in _exemplar_caches():
+        c.clear()
+    expected = synth.quilt(ex, side, block=16, seed=1).diagnostics["failure_scores"]
+
+    def broken(*a, **k):
+        raise RuntimeError("no references today")
+
+    monkeypatch.setattr(detect, "prepare_references", broken)
+    for c in _exemplar_caches():
+        c.clear()
+    res = synth.quilt(ex, side, block=16, seed=1)
+    assert res.diagnostics["failure_scores"] == expected
+    assert res.diagnostics["detect_reference_seconds"] >= 0
