@@ -470,3 +470,38 @@ def test_a_failing_reference_thread_leaves_the_judgement_to_compute_them(monkeyp
     res = synth.quilt(ex, side, block=16, seed=1)
     assert res.diagnostics["failure_scores"] == expected
     assert res.diagnostics["detect_reference_seconds"] >= 0
+
+
+@pytest.mark.parametrize("band", [1 << 20, 97, 5])
+def test_label_equal_is_scikit_images_labelling(monkeypatch, band):
+    """texcore.regions.label_equal gives skimage.measure.label's labels (connectivity 1, the same
+    numbering), whether the map is labelled whole or in bands of rows joined across their edges."""
+    from skimage.measure import label
+
+    from texcore import regions
+
+    monkeypatch.setattr(regions, "BAND_PIXELS", band)
+    rng = np.random.default_rng(band)
+    for trial in range(12):
+        H, W = int(rng.integers(1, 90)), int(rng.integers(1, 90))
+        if trial % 2:  # blocks of one value, as a patch method's copies
+            key = np.kron(rng.integers(0, 9, (H // 5 + 1, W // 5 + 1)), np.ones((5, 5), np.int64))[:H, :W]
+        else:
+            key = rng.integers(0, 3, (H, W))
+        key[rng.random((H, W)) < 0.05] = -1
+        np.testing.assert_array_equal(regions.label_equal(key, -1), label(key, background=-1, connectivity=1))
+
+
+def test_stubs_are_the_short_vertical_runs_scipy_labels():
+    """The staircase score's stubs (runs of at most STUB_RUN along axis 0) by run lengths, as
+    scipy.ndimage.label with a vertical structure gives them."""
+    from synth.detect import staircases as S
+
+    rng = np.random.default_rng(3)
+    vertical = np.array([[0, 1, 0], [0, 1, 0], [0, 1, 0]], bool)
+    for shape in [(0, 5), (5, 0), (1, 1)] + [tuple(rng.integers(1, 60, 2)) for _ in range(10)]:
+        e = rng.random(shape) < rng.random()
+        lab, _ = ndimage.label(e, structure=vertical)
+        length = np.bincount(lab.ravel(), minlength=1)
+        length[0] = S.STUB_RUN + 1
+        np.testing.assert_array_equal(S._stubs(e), length[lab] <= S.STUB_RUN)

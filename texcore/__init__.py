@@ -1,6 +1,6 @@
 """The shared base every package imports: image arrays, sizes, argument checks,
-the memory guard, seeds, luminance, area resampling, progress bars, BLAS threading and
-content caches.
+the memory guard, seeds, luminance, area resampling, progress bars, BLAS threading,
+content caches and connected regions.
 
 Data flows one way: ``texcore`` <- ``synth``, ``mapping``, ``render`` <- ``texsynth``
 (the CLI). ``texcore`` imports none of them.

@@ -58,6 +58,7 @@ a slanted one short runs, steps, of two).
 """
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from texcore.cache import BoundedCache, content_key
@@ -79,7 +80,6 @@ STRAIGHT = 0.25
 MIN_EDGES = 64
 
 _LEVEL = 1.0 / 255.0
-_VERTICAL = np.array([[0, 1, 0], [0, 1, 0], [0, 1, 0]], bool)
 _CACHE = BoundedCache()
 
 
@@ -93,14 +93,17 @@ def _steps(img: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _stubs(edges: np.ndarray) -> np.ndarray:
     """Edge elements in runs of at most STUB_RUN along axis 0."""
-    from scipy import ndimage
-
-    lab, n = ndimage.label(edges, structure=_VERTICAL)
-    if n == 0:
-        return np.zeros_like(edges)
-    length = np.bincount(lab.ravel())
+    h, w = edges.shape
+    # Each column with a False after it, read in order: a run's id is the count of run starts so far.
+    cols = np.zeros((w, h + 1), bool)
+    cols[:, :h] = edges.T
+    flat = cols.ravel()
+    start = flat.copy()
+    start[1:] &= ~flat[:-1]
+    run = np.cumsum(start) * flat
+    length = np.bincount(run, minlength=1)
     length[0] = STUB_RUN + 1
-    return length[lab] <= STUB_RUN
+    return (length[run] <= STUB_RUN).reshape(w, h + 1)[:, :h].T
 
 
 def edge_runs(img: np.ndarray, threshold: float) -> tuple[int, int, int]:
@@ -121,8 +124,6 @@ def edge_runs(img: np.ndarray, threshold: float) -> tuple[int, int, int]:
     >>> edge_runs((xx > yy).astype(np.float32)[..., None], 0.5)         # a 45-degree edge: all staircase
     (62, 62, 62)
     """
-    from scipy import ndimage
-
     sx, sy = _steps(img)
     ex, ey = sx > threshold, sy > threshold
     # Vertical edge elements run along y, horizontal ones along x.
@@ -133,7 +134,7 @@ def edge_runs(img: np.ndarray, threshold: float) -> tuple[int, int, int]:
     count[:-1, :] += stub_y
     stairs = 0
     if count.any():
-        lab, _ = ndimage.label(count > 0, structure=np.ones((3, 3), bool))
+        _, lab = cv2.connectedComponents((count > 0).astype(np.uint8), connectivity=8)
         size = np.bincount(lab.ravel(), weights=count.ravel())
         size[0] = 0
         stairs = int(count[size[lab] >= STAIRCASE].sum())

@@ -5,6 +5,7 @@ import numpy as np
 
 from texcore import as_image
 from texcore.cache import BoundedCache, content_key
+from texcore.regions import label_equal
 
 from ..steps.bands import row_bands, with_next_row
 from ..steps.seams import copy_breaks, seam_costs_from_source
@@ -62,8 +63,6 @@ def copy_components(source, exemplar_shape, *, exemplar_tileable: bool = False,
     >>> sizes[1:].tolist()
     [32, 32]
     """
-    from skimage.measure import label
-
     src, _, (h, w) = _check_source(source, exemplar_shape, convert=False)
     H, W = src.shape[:2]
     span = W + w + 1
@@ -78,7 +77,7 @@ def copy_components(source, exemplar_shape, *, exemplar_tileable: bool = False,
         if valid is not None:
             ok &= valid[y0:y1]
         key[y0:y1] = np.where(ok, (off[..., 0] + H + h) * (2 * span) + (off[..., 1] + span), -1)
-    labels = label(key, background=-1, connectivity=1)
+    labels = label_equal(key, -1)  # scikit-image's labels, without importing SciPy (texcore.regions)
     del key
     sizes = np.bincount(labels.ravel())
     if not offsets:
