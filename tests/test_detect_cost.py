@@ -490,6 +490,7 @@ def test_label_equal_is_scikit_images_labelling(monkeypatch, band):
             key = rng.integers(0, 3, (H, W))
         key[rng.random((H, W)) < 0.05] = -1
         np.testing.assert_array_equal(regions.label_equal(key, -1), label(key, background=-1, connectivity=1))
+    assert regions.label_equal(np.zeros((0, 4), int), -1).shape == (0, 4)
 
 
 def test_stubs_are_the_short_vertical_runs_scipy_labels():

@@ -1,11 +1,11 @@
-"""Connected regions of an image by OpenCV's labelling, in bands of rows.
+"""Connected regions of equal value by OpenCV's labelling, in bands of rows.
 
-The detectors label a provenance map's copies (regions of one offset) and an
-edge map's runs at the end of every synthesis. scikit-image's and SciPy's
-labelling would import ``scipy.ndimage`` there, about 0.12 s of a command-line
-run; OpenCV's labels binary images only, so regions of equal value are
-labelled on a grid of twice the resolution whose odd pixels join equal
-neighbours. Bands of rows keep that grid and its labels small at any size.
+The detectors label a provenance map's copies (regions of one offset) at the end
+of every synthesis. scikit-image's labelling would import ``scipy.ndimage``
+there, about 0.12 s of a command-line run; OpenCV's labels binary images only,
+so regions of equal value are labelled on a grid of twice the resolution whose
+odd pixels join equal neighbours. Bands of rows keep that grid and its labels
+small at any size.
 """
 from __future__ import annotations
 
@@ -56,6 +56,8 @@ def label_equal(key: np.ndarray, background) -> np.ndarray:
     key = np.asarray(key)
     H, W = key.shape
     labels = np.zeros((H, W), np.int32)
+    if not labels.size:
+        return labels
     rows = max(1, BAND_PIXELS // max(W, 1))
     # Union-find over the bands' labels: a region crossing a band's top row is joined to the
     # one above it, each set under its smallest label (its first appearance).
