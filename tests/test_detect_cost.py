@@ -365,15 +365,14 @@ def test_a_full_bounded_cache_takes_puts_from_several_threads():
     assert not errors and len(cache) <= 4
 
 
-def _exemplar_caches(staircases=True):
-    """The detectors' caches of exemplar work (the staircase score's: milliseconds, left to the judgement)."""
+def _exemplar_caches():
+    """The detectors' caches of exemplar work."""
     from synth import detect
-    from synth.detect import appearance, pieces, structure
-    from synth.detect import staircases as S
+    from synth.detect import appearance, pieces, staircases, structure
     from synth.metrics import provenance
 
     return (detect._REFERENCE_CACHE, structure._CACHE, pieces._CACHE, appearance._CACHE,
-            provenance._NEIGHBOUR_CACHE) + ((S._CACHE,) if staircases else ())
+            provenance._NEIGHBOUR_CACHE, staircases._CACHE)
 
 
 @pytest.mark.parametrize("ex_shape, out_side, tileable, ex_tileable", [
@@ -382,8 +381,8 @@ def _exemplar_caches(staircases=True):
     ((48, 48, 3), 5, False, True),       # an output smaller than the garbage patch (it clamps it)
 ])
 def test_prepared_references_are_what_the_judgement_reads(ex_shape, out_side, tileable, ex_tileable):
-    """prepare_references fills the exemplar caches the judgement reads (the staircase score's aside):
-    the judgement adds no entry to them and gives the scores it gives from empty caches."""
+    """prepare_references fills every exemplar cache the judgement reads: the judgement adds no
+    entry and gives the scores it gives from empty caches."""
     from synth import detect
     from synth.result import SynthesisResult
 
@@ -393,11 +392,11 @@ def test_prepared_references_are_what_the_judgement_reads(ex_shape, out_side, ti
                     rng.integers(0, ex_shape[1], (out_side, out_side))], -1).astype(np.int32)
     img = ex[src[..., 0], src[..., 1]]
     res = SynthesisResult(img, src, "test", params={"tileable": tileable, "exemplar_tileable": ex_tileable})
-    caches = _exemplar_caches(staircases=False)
-    for c in _exemplar_caches():
+    caches = _exemplar_caches()
+    for c in caches:
         c.clear()
     cold = detect.failure_scores(res, ex)
-    for c in _exemplar_caches():
+    for c in caches:
         c.clear()
     detect.prepare_references(ex, (out_side, out_side), tileable=tileable, exemplar_tileable=ex_tileable)
     prepared = [set(c) for c in caches]

@@ -27,7 +27,7 @@ from ..steps.bands import row_bands
 from .appearance import appearance_scores, exemplar_appearance
 from .detail import fine_contrast, phase_scores
 from .pieces import correlation_width, piece_distance
-from .staircases import staircase_scores
+from .staircases import exemplar_edges, staircase_scores
 from .switch import detectors, detectors_on  # noqa: F401 (public: synth.detect.detectors)
 from .structure import (WINDOW, WINDOWS, downscale, exemplar_structure, fill_reference, matched_factor,
                         sample_windows, structure_scores)
@@ -518,14 +518,12 @@ def prepare_references(exemplar, size, *, tileable: bool = False, exemplar_tilea
     :func:`failure_scores` of a ``size`` output finds it (the same numbers).
 
     About 40 % of a 1024 px judgement from a 512 px exemplar (the held-out references of the
-    garbage and structure scores, the recognisability, the appearance and seam baselines, the
-    correlation width); a method computes
-    them in a background thread while it synthesizes (``synth._finish.start_references``), so
-    a user waits for the output's part only. For hole filling (``mask``: the hole), what is read
-    from the input image and its hole alone: the garbage reference and the fill's structure
-    reference (:func:`synth.detect.structure.fill_reference`), most of a fill's judgement. The
-    staircase score's edges (2 ms) are left to the judgement: their labelling would load SciPy
-    (20 MiB) under the method's peak.
+    garbage and structure scores, the recognisability, the appearance, edge and seam baselines,
+    the correlation width); a method computes them in a background thread while it synthesizes
+    (``synth._finish.start_references``), so a user waits for the output's part only. For hole
+    filling (``mask``: the hole), what is read from the input image and its hole alone: the
+    garbage reference and the fill's structure reference
+    (:func:`synth.detect.structure.fill_reference`), most of a fill's judgement.
 
     Examples
     --------
@@ -550,6 +548,7 @@ def prepare_references(exemplar, size, *, tileable: bool = False, exemplar_tilea
             return
         small = downscale(ex, matched_factor(ex.shape))
         exemplar_structure(small)
+        exemplar_edges(small)
         correlation_width(small)
         recognisability(ex)
         if min(ex.shape[:2]) >= APPEARANCE_MIN_SIDE:
