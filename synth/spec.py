@@ -223,8 +223,9 @@ GRAPHCUT = MethodSpec(
     params=(
         Param("patch", "int_or_pair", None, "fixed patch side in pixels", low=1, metavar="N",
               default_text="the whole exemplar at a translation, a third of its side claimed per "
-              "patch; half the side for an exemplar under 160 px; min(64, half the side) for "
-              "hole filling"),
+              "patch; half the side for an exemplar under 160 px; a quarter of the short side "
+              "within 64-96 (at most half) for hole filling, min(64, half the side) for seamless "
+              "tiles and guides"),
         Param("overlap", "int", None, "overlap of neighbouring patches in pixels, < patch", low=0,
               metavar="N", default_text="a third of a fixed patch; half the claim for the whole exemplar"),
         Param("placement", "choice", "entire", "patch placement strategy", choices=PLACEMENTS),

@@ -9,6 +9,7 @@ deterministic.
 from __future__ import annotations
 
 import sys
+import threading
 
 import cv2
 import numpy as np
@@ -310,3 +311,59 @@ def test_graphcut_fill_reuses_claim_maps_with_the_same_bytes(no_detector, monkey
     budget = wholepatch.CLAIM_CACHE_BYTES_PER_PIXEL * 128 * 128
     assert fill._ok_bytes == sum(bits.nbytes for bits, _ in fill._ok_cache.values())
     assert len(fill._ok_cache) >= 1 and (fill._ok_bytes <= budget or len(fill._ok_cache) == 1)
+
+
+def test_pixel_fast_fill_tables_built_ahead_make_the_same_bytes(no_detector, monkeypatch):
+    # The finest level's tables built on a second thread while the coarse levels fill
+    # are the tables built in line: the same fill, byte for byte.
+    img = _photo(192)
+    hole = _stroke((192, 192), 12)
+    built = []
+    real = pf_mod._finest_ahead
+
+    def spy(*a, **k):
+        built.append(real(*a, **k))
+        return built[-1]
+
+    monkeypatch.setattr(pf_mod, "_finest_ahead", spy)
+    ahead = synth.pixel_fast(img, None, mask=hole, seed=2, blend="none")
+    assert built and built[0] is not None
+    monkeypatch.setattr(pf_mod, "_finest_ahead", lambda *a, **k: None)
+    inline = synth.pixel_fast(img, None, mask=hole, seed=2, blend="none")
+    assert ahead.image.tobytes() == inline.image.tobytes()
+    np.testing.assert_array_equal(ahead.source, inline.source)
+
+
+def test_pixel_fast_fill_tables_ahead_raise_in_the_method(no_detector, monkeypatch):
+    # A failure of the tables' thread is the method's own error, not a silent fallback.
+    real = pf_mod._Level.__init__
+    threads = []
+
+    def broken(self, ex, *a, **k):
+        if ex.shape[0] == 192:  # the finest level only: the one built ahead
+            threads.append(threading.current_thread() is not threading.main_thread())
+            raise RuntimeError("tables")
+        real(self, ex, *a, **k)
+
+    monkeypatch.setattr(pf_mod._Level, "__init__", broken)
+    with pytest.raises(RuntimeError, match="tables"):
+        synth.pixel_fast(_photo(192), None, mask=_stroke((192, 192), 12), seed=0)
+    assert threads == [True]
+
+
+def test_graphcut_fill_patch_grows_with_the_image_but_not_for_seamless_bands(no_detector):
+    # A quarter of the short side within FILL_PATCH; seamless tiles' bands keep 64.
+    from synth.methods.graphcut.core import FILL_PATCH
+
+    img = _photo(400)
+    hole = _blob((400, 400), 200, 190, 12)
+    assert synth.graphcut(img, None, mask=hole, seed=0).params["patch"] == [FILL_PATCH[1]] * 2
+    small = _photo(200)
+    assert synth.graphcut(small, None, mask=_blob((200, 200), 100, 95, 12),
+                          seed=0).params["patch"] == [64, 64]
+    # make_tileable's fill: the band along the wrap borders, filled tileable.
+    from synth.compose.seamless import seamless_band_mask
+
+    band = seamless_band_mask((300, 300), 12)
+    tile = synth.graphcut(_photo(300), None, mask=band, tileable=True, seed=0)
+    assert tile.params["patch"] == [64, 64]

@@ -64,6 +64,14 @@ REFINE_MAX_SIDE = 342
 GROUP_CLAIM_SHARE = 0.7
 #: Several exemplars: the fewest whole-exemplar claims the output holds per exemplar.
 GROUP_PLACEMENTS = 4
+#: Hole fills: the default patch is a quarter of the image's short side, within
+#: these bounds (and at most half the side). The upper one makes fewer, larger
+#: placements on photos of 400 px and more (issue 24: a 400 px fill 1.3x
+#: faster, its border step 1.15 -> 1.22 and contrast 0.79 -> 0.85 on average over
+#: 24 fills); below 256 px the patch stays 64 (a 200 px photo's border step
+#: rose 1.07 -> 1.17 with 96), and so for seamless tiles' bands (a 400 px brick
+#: tile's band smeared with 96: contrast 1.15 -> 0.71).
+FILL_PATCH = (64, 96)
 
 def graphcut(
     exemplar: np.ndarray,
@@ -105,9 +113,11 @@ def graphcut(
         whose short side is under ``WHOLE_MIN_SIDE`` (160) px a fixed patch of
         half its side (measured: lower seam cost and better coherence on the
         bundled pebbles and 10 small ../shared textures); with a guide the
-        former default ``min(64, half the exemplar side)``, and so for hole filling
-        (``mask``), where a patch is matched against the known pixels around the
-        hole. A patch larger than the exemplar is
+        former default ``min(64, half the exemplar side)``, and so for a
+        tileable hole fill (seamless tiles); for other hole filling (``mask``),
+        where a patch is matched against the known pixels around the hole, a
+        quarter of the image's short side within ``FILL_PATCH`` (64-96 px, at
+        most half the side). A patch larger than the exemplar is
         clamped to it with a :class:`~texcore.params.ClampWarning` (recorded in
         ``diagnostics["clamped"]``); one larger than the output is cropped to it
         (tileable: output side - 1).
@@ -298,9 +308,12 @@ def _resolve_sizes(job: Job, whole: bool = True):
         wh, ww = min(cy + 2 * my, h, lim_h), min(cx + 2 * mx, w, lim_w)
         return wh, ww, my, mx, (cy, cx)
     elif patch is None:
-        # Guided synthesis and hole filling: min(64, half the side).
-        ph = min(64, max(1, h // 2)) if h > 2 else h
-        pw = min(64, max(1, w // 2)) if w > 2 else w
+        # Guided synthesis and seamless tiles' bands: min(64, half the side);
+        # other hole fills: FILL_PATCH.
+        lo, hi = FILL_PATCH if job.mask is not None and not tileable else (64, 64)
+        side = min(hi, max(lo, min(h, w) // 4))
+        ph = min(side, max(1, h // 2)) if h > 2 else h
+        pw = min(side, max(1, w // 2)) if w > 2 else w
         ph, pw = min(ph, h), min(pw, w)
     else:
         used = job.clamp("patch", patch, (h, w), f"the {job.shape_text} exemplar")

@@ -18,7 +18,7 @@ import functools
 
 import numpy as np
 
-from texcore.blas import single_thread_blas
+from texcore.blas import single_thread_blas, use_one_blas_thread
 from texcore.memory import check_memory, release_freed
 from texcore.params import ParameterError, largest_odd
 from texcore.progress import progress_bar
@@ -115,6 +115,42 @@ def _upsampled(S, oh, ow, lh, lw, jitter, rng, cons=None) -> np.ndarray:
     return np.ascontiguousarray(up)
 
 
+def _build_level(li, *, pyr, feats, shapes, window, k, pca_dims, halves, cons):
+    """Level ``li``'s tables (:class:`_Level`) and a fill's stand-ins for its hole
+    border (:meth:`PixelConstraints.alias`): work on the exemplar alone."""
+    exl, app, (oh, ow) = pyr[li], feats[li], shapes[li]
+    lh, lw = exl.shape[:2]
+    half = halves and _half_tables(lh, lw, oh, ow)
+    if half:
+        # The level keeps its vectors in float16 (_Level): the float32 ones (a
+        # 1024 px exemplar's are 32 MB) go before its tables are built.
+        app16 = app.astype(np.float16)
+        feats[li] = app = None
+        release_freed()
+        app, app16 = app16, None
+    lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims, app, half)
+    alias = None if cons is None else cons.alias(li, lev.feat[:, :_SEARCH_DIMS], lev.window)
+    return lev, alias
+
+
+def _finest_ahead(build, levels: int, fill: bool):
+    """For a hole fill, the finest level's tables built on a second thread (one BLAS
+    thread, as the method's own products) while the coarse levels are filled: a
+    future, or None (built in line).
+
+    Not for syntheses: their correction already runs on two threads, and the tables
+    built early sit under the upsampling's output-sized temporaries (512 -> 1024:
+    137 -> 143 B/px, 4 % faster)."""
+    if levels < 2 or not fill:
+        return None
+    import concurrent.futures
+
+    pool = concurrent.futures.ThreadPoolExecutor(1, "texsynth-pixel-fast-tables", use_one_blas_thread)
+    future = pool.submit(build, levels - 1)
+    pool.shutdown(wait=False)  # the thread ends with its one task
+    return future
+
+
 def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileable, rng, bar,
                 windows, level_passes, stats, cons=None, lattice=None, views=None):
     """The coarse-to-fine loop; returns the final coordinate map and finest level
@@ -135,10 +171,13 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
     # or k > 1, which keep their own tables.
     halves = cons is None and k == 1
     feats = _level_features(pyr)
+    build = functools.partial(_build_level, pyr=pyr, feats=feats, shapes=shapes, window=window, k=k,
+                              pca_dims=pca_dims, halves=halves, cons=cons)
+    ahead = _finest_ahead(build, len(pyr), cons is not None and cons.known is not None)
     for li in range(len(pyr)):
         # Indexed, not zipped: zip's reused result tuple would hold this level's
         # vectors after the level drops them.
-        exl, app, (oh, ow) = pyr[li], feats[li], shapes[li]
+        exl, (oh, ow) = pyr[li], shapes[li]
         lh, lw = exl.shape[:2]
         last = li == len(pyr) - 1
         # The coarser level's tables go before this level's are built: S carries
@@ -151,15 +190,7 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
             S = _upsampled(S, oh, ow, lh, lw, jitter, rng, None if cons is None else (cons, li))
             npass = passes
             release_freed()
-        half = halves and _half_tables(lh, lw, oh, ow)
-        if half:
-            # The level keeps its vectors in float16 (_Level): the float32 ones (a
-            # 1024 px exemplar's are 32 MB) go before its tables are built.
-            app16 = app.astype(np.float16)
-            feats[li] = app = None
-            release_freed()
-            app, app16 = app16, None
-        lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims, app, half)
+        lev, alias = ahead.result() if last and ahead is not None else build(li)
         windows.append(lev.window)
         table = PhaseTable.of(lattice, 1 << (len(pyr) - 1 - li))
         if fresh and cons is not None:
@@ -172,7 +203,6 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
         level_passes.append(npass)
         valid = None if cons is None else cons.valid_flat(li)
         free = None if cons is None else cons.free(li)
-        alias = None if cons is None else cons.alias(li, lev.feat[:, :_SEARCH_DIMS], lev.window)
         # The finest level only repairs seams between copies already placed;
         # balancing there cost coherence on the benchmark for no completeness.
         occ = 0.0 if last else _OCCURRENCE
@@ -191,11 +221,11 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
                      occurrence=occ, valid=valid, free=free, alias=alias, exhaustive=full, phase=phase,
                      bar=bar, view_occ=view_occ)
             release_freed()  # the pass's freed temporaries, before the next pass's
-        feats[li] = None  # this level's vectors (held by ``app`` until the next level's)
+        feats[li] = None  # this level's vectors
     # The finest level's tables are the largest arrays of the run (a 1024 px
     # exemplar: 144 MB); the match error and the detectors that follow do not
     # read them.
-    del feats, app, alias, valid
+    del feats, alias, valid
     lev.drop_tables()
     release_freed()
     return S, lev

@@ -181,8 +181,9 @@ class PixelConstraints:
         ys, xs = np.nonzero(ring)
         r = max(window // 2, 1)
         kq = int(min(len(vidx), (2 * r + 1) ** 2 + 1))
-        f = feat.astype(np.float64)
-        tree = cKDTree(f[vidx])
+        # The valid rows only, in the float64 the tree keeps (a float64 copy of
+        # the whole level as well was 64 MB of a 1024 px fill's peak).
+        tree = cKDTree(np.asarray(feat[vidx], np.float64))
         pick = np.zeros(len(ys), np.int64)
         ok = np.zeros(len(ys), bool)
         todo = np.arange(len(ys))
@@ -191,7 +192,7 @@ class PixelConstraints:
         # border: 1.9 s for every border pixel's kq = 122 neighbours at once).
         k = min(kq, 8)
         while todo.size:
-            _, nn = tree.query(f[ys[todo] * w + xs[todo]], k=k)
+            _, nn = tree.query(np.asarray(feat[ys[todo] * w + xs[todo]], np.float64), k=k)
             cand = vidx[nn.reshape(todo.size, k)]
             far = (np.abs(cand // w - ys[todo, None]) > r) | (np.abs(cand % w - xs[todo, None]) > r)
             first = np.argmax(far, axis=1)
