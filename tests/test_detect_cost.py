@@ -2,6 +2,8 @@
 only, the breaks from shifted slices, and copy labels from int32 keys."""
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 import pytest
 from scipy import ndimage
@@ -469,6 +471,62 @@ def test_a_failing_reference_thread_leaves_the_judgement_to_compute_them(monkeyp
     res = synth.quilt(ex, side, block=16, seed=1)
     assert res.diagnostics["failure_scores"] == expected
     assert res.diagnostics["detect_reference_seconds"] >= 0
+
+
+@pytest.mark.parametrize("fill", [False, True])
+def test_structure_scores_beside_the_others_are_the_in_line_ones(monkeypatch, fill):
+    """The structure scores run on a second thread during the judgement: the same scores, in
+    the same order, as computed one after the other on the calling thread."""
+    import synth
+    from synth import detect
+
+    rng = np.random.default_rng(6)
+    ex = rng.random((96, 96, 3), dtype=np.float32)
+    hole = np.zeros((96, 96), bool)
+    hole[30:60, 20:70] = True
+    with detect.detectors(False):
+        res = (synth.synthesize(ex, None, method="quilting", mask=hole, seed=1, blend="none") if fill
+               else synth.quilt(ex, 160, block=24, seed=1))
+    threads = []
+    real = detect._structure_part
+
+    def where(*a):
+        threads.append(threading.current_thread() is not threading.main_thread())
+        return real(*a)
+
+    monkeypatch.setattr(detect, "_structure_part", where)
+    for c in _exemplar_caches():
+        c.clear()
+    beside = detect.failure_scores(res, ex)
+    assert threads == [True]
+
+    class InLine:
+        def __init__(self, fn, *a):
+            self.value = fn(*a)
+
+        def result(self):
+            return self.value
+
+    monkeypatch.setattr(detect, "_beside", InLine)
+    for c in _exemplar_caches():
+        c.clear()
+    in_line = detect.failure_scores(res, ex)
+    assert list(beside.items()) == list(in_line.items())
+
+
+def test_a_failing_structure_thread_raises_in_the_judgement(monkeypatch):
+    from synth import detect
+    from synth.result import SynthesisResult
+
+    ex = np.random.default_rng(7).random((48, 48), dtype=np.float32)
+    res = SynthesisResult(ex[:32, :32], np.stack(np.mgrid[0:32, 0:32], -1).astype(np.int32), "crop")
+
+    def broken(*a, **k):
+        raise RuntimeError("structure")
+
+    monkeypatch.setattr(detect, "structure_scores", broken)
+    with pytest.raises(RuntimeError, match="structure"):
+        detect.failure_scores(res, ex)
 
 
 @pytest.mark.parametrize("band", [1 << 20, 97, 5])

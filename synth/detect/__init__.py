@@ -574,6 +574,11 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
         yy, xx = np.mgrid[0:H, 0:W]
         filled = ~((src[..., 0] == yy) & (src[..., 1] == xx))
     step = progress.update if progress is not None else (lambda n: None)
+    # A fill is judged against the known part of its image only (see fill_structure_scores).
+    known = ~filled if filled is not None and ex.shape == out.shape else None
+    # The structure scores, a third to a half of a judgement, run on a second thread
+    # beside the others (each reads the images alone): the same numbers.
+    structure = _beside(_structure_part, out, ex, filled, known, src)
     scores = _garbage_scores(out, ex, tileable=tileable, ex_tileable=ex_tileable,
                              query_mask=filled, source=src)
     # A fill is mostly the known image, whose detail is the exemplar's own: not judged.
@@ -586,38 +591,32 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     # their peaks add up in the resident size (texcore.memory.release_freed).
     release_freed()
     step(1)
-    # A fill is judged against the known part of its image only (see fill_structure_scores).
-    known = ~filled if filled is not None and ex.shape == out.shape else None
-    scores.update(structure_scores(out, ex, query_mask=filled, known=known,
-                                   source=src if filled is None else None))
-    release_freed()
-    if known is None:
-        scores.update(staircase_scores(out, ex))
-    else:  # a fill's exemplar is its own image, hole included: not judged
-        scores.update(exemplar_stub_share=-1.0, staircase_share=-1.0, staircase_ratio=-1.0)
-    step(1)
     # What the hole held in the input is no texture (often paint or zeros): the
     # seam costs read exemplar pixels next to the sources, which may lie in the
     # hole, so they, the exemplar's neighbour steps and its recognisability are
     # read from the image as filled (known pixels are the input's).
     seen = ex if known is None else np.where(known[..., None], ex, out)
     rec = recognisability(seen)
-    scores["recognisability"] = rec
+    rest = {"recognisability": rec}
     if src is not None:
-        scores.update(_seam_scores(src, seen, tileable=tileable, ex_tileable=ex_tileable,
-                                   image=out if blended else None))
+        rest.update(_seam_scores(src, seen, tileable=tileable, ex_tileable=ex_tileable,
+                                 image=out if blended else None))
         release_freed()
-        step(1)
-        scores.update(_copy_scores(src, ex.shape, ex_tileable=ex_tileable, hole=hole,
-                                   large_share=large_copy_share(rec)))
+        rest.update(_copy_scores(src, ex.shape, ex_tileable=ex_tileable, hole=hole,
+                                 large_share=large_copy_share(rec)))
         # Only a periodic exemplar's period is exact enough to judge a cut by (see phase_scores).
         if not hole and scores["self_similarity"] < PERIODIC:
-            scores.update(phase_scores(src, ex, tileable=tileable))
+            rest.update(phase_scores(src, ex, tileable=tileable))
     else:
-        scores.update(seam_ratio=0.0, seam_mean_cost=0.0, seam_edges=0,
-                      exemplar_neighbour_diff=0.0, largest_copy=0, verbatim_share=0.0,
-                      repeated_share=0.0, large_copies=0, coverage=0.0, reachable_share=0.0,
-                      output_fits=0, large_copy_share=large_copy_share(rec), piece_distance=-1.0)
+        rest.update(seam_ratio=0.0, seam_mean_cost=0.0, seam_edges=0,
+                    exemplar_neighbour_diff=0.0, largest_copy=0, verbatim_share=0.0,
+                    repeated_share=0.0, large_copies=0, coverage=0.0, reachable_share=0.0,
+                    output_fits=0, large_copy_share=large_copy_share(rec), piece_distance=-1.0)
+    scores.update(structure.result())  # in the order the scores were always listed
+    step(1)
+    if src is not None:
+        step(1)
+    scores.update(rest)
     scores.setdefault("phase_jog_share", -1.0)
     scores["verbatim_visible"] = scores["verbatim_share"] * visibility_factor(rec)
     scores.update(_piece_scores(scores.get("piece_distance", -1.0), ex))
@@ -630,6 +629,31 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     if isinstance(me, (int, float, np.floating, np.integer)) and not isinstance(me, bool):
         scores["method_mean_error"] = float(me)
     return {k: (int(v) if isinstance(v, (int, np.integer)) else float(v)) for k, v in scores.items()}
+
+
+def _structure_part(out, ex, filled, known, src) -> dict:
+    """The structure and staircase scores of :func:`failure_scores`."""
+    scores = structure_scores(out, ex, query_mask=filled, known=known,
+                              source=src if filled is None else None)
+    release_freed()
+    if known is None:
+        scores.update(staircase_scores(out, ex))
+    else:  # a fill's exemplar is its own image, hole included: not judged
+        scores.update(exemplar_stub_share=-1.0, staircase_share=-1.0, staircase_ratio=-1.0)
+    return scores
+
+
+def _beside(fn, *args):
+    """``fn(*args)`` started on a new thread in this thread's context (the
+    :func:`~texcore.cache.unchanged` digests, :func:`~texcore.blas.threads_here`):
+    a future whose ``result()`` waits for it and raises what it raised."""
+    import concurrent.futures
+    import contextvars
+
+    pool = concurrent.futures.ThreadPoolExecutor(1, "texsynth-detectors")
+    future = pool.submit(contextvars.copy_context().run, fn, *args)
+    pool.shutdown(wait=False)
+    return future
 
 
 def _pieces_too_small(scores: dict) -> bool:
