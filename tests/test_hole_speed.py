@@ -252,6 +252,45 @@ def _depth_levels(hole):
     return levels
 
 
+def test_coarse_to_fine_draw_takes_the_match_and_never_the_excluded_block():
+    # A fill's refinement draws among the refined candidates by Kwatra's rule: a near-zero
+    # temperature takes the exact match; excluded, the match is never drawn.
+    from synth.steps.placement import CoarseToFine
+
+    rng = np.random.default_rng(8)
+    ex = rng.random((64, 64, 3), dtype=np.float32)
+    v = np.ones((64, 64), np.float32)
+    ctf = CoarseToFine(ex, (ex ** 2).sum(-1), v, factor=2, n_best=4, max_window=24, max_pad=6)
+    win, mask = ex[20:44, 10:34], np.ones((24, 24), bool)
+    draw = np.random.default_rng(0)
+    assert ctf.draw(win, mask, k=1e-6, sigma2=1.0, rng=draw) == (20, 10)
+    picks = {ctf.draw(win, mask, k=1.0, sigma2=1.0, rng=draw, exclude=(20, 10)) for _ in range(50)}
+    assert (20, 10) not in picks and all(p is not None for p in picks)
+
+
+def test_graphcut_fill_refinement_draws_coarse_to_fine(no_detector, monkeypatch):
+    # The fill's refinement passes search as its placements do; the fill still copies known
+    # pixels only and is the same for the same seed.
+    from synth.steps.placement import CoarseToFine
+
+    calls = []
+    real = CoarseToFine.draw
+
+    def spy(self, *a, **k):
+        calls.append(1)
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(CoarseToFine, "draw", spy)
+    img = _photo(256)
+    hole = _blob((256, 256), 128, 128, 30)
+    res = synth.graphcut(img, None, mask=hole, seed=1, blend="none")
+    assert calls
+    s = res.source[hole]
+    assert not hole[s[:, 0], s[:, 1]].any()
+    again = synth.graphcut(img, None, mask=hole, seed=1, blend="none")
+    assert res.image.tobytes() == again.image.tobytes()
+
+
 def test_hole_levels_start_a_long_thin_hole_coarser():
     # A Z-shaped stroke 25 px thick on 400 px (16 %, like issue 24's): the depth
     # rule alone starts at 200 px, where the exact fill compares ~6600 hole pixels

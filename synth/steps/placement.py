@@ -644,6 +644,22 @@ class CoarseToFine:
         cst, cnt = self._sampled_costs(window, mask, idx, nx, top, left)
         return idx, cst, cnt
 
+    def draw(self, window, mask, *, k: float, sigma2: float, rng, exclude=None):
+        """A block position (top-left) drawn among :meth:`costs`' refined candidates (no pad,
+        every translation allowed) with probability ``exp(-C / (k sigma^2))``, as
+        :func:`choose_offset` draws on the whole grid; ``exclude`` is never drawn. None when
+        the coarse level sees no overlap or every candidate is excluded."""
+        ny, nx = self.v.shape[0] - mask.shape[0] + 1, self.v.shape[1] - mask.shape[1] + 1
+        idx, cost, _ = self.costs(window, mask, (0, 0, 0, 0))
+        if not idx.size:
+            return None
+        logw = -cost / (k * sigma2) if sigma2 > 0 else np.where(np.isfinite(cost), 0.0, -np.inf)
+        if exclude is not None and 0 <= exclude[0] < ny and 0 <= exclude[1] < nx:
+            logw[idx == exclude[0] * nx + exclude[1]] = -np.inf
+        if not np.isfinite(logw).any():
+            return None
+        return divmod(int(idx[sample_log_weights(logw, rng)]), nx)
+
     def _window_costs(self, window, mask, offs, rects, top, left):
         """What :meth:`_sampled_costs` returns for the translations ``offs`` (one
         rectangle of flat grid indices per pick, raster order; ``rects``: its rows

@@ -421,6 +421,8 @@ def _core(job: Job) -> Output:
             # A fill's refinement matches windows against the same image each time.
             spectra = FixedSpectra.of_valid(ev, esq, vf, (wh, ww))
 
+    placer = None  # the claim-driven covering pass (WholePatchFill), once made
+
     def pick(q, mask, exclude=None, phase_only=False):
         """The block to place at ``q``; None when ``phase_only`` and no block keeps the period."""
         if groups is not None:
@@ -449,7 +451,13 @@ def _core(job: Job) -> Output:
             win = canvas.img[canvas.window(q, (wh, ww))]
             if valid is None:
                 cost = masked_ssd(ex, ex_sq, win, mask)
-            else:
+            elif hole is not None and lattice is None and placer is not None and placer.coarse is not None:
+                # A fill's refinement searches coarse to fine too, as its placements
+                # did: the full-resolution search was 16 % of a 1024 px fill.
+                drawn = placer.coarse.draw(win, mask, k=float(k), sigma2=sigma2, rng=rng, exclude=exclude)
+                if drawn is not None:
+                    return drawn
+            if cost is None and valid is not None:
                 cost, _ = valid_block_costs(ev, esq, vf, win, mask, spectra=spectra)
         if guide is not None:  # synth.methods.graphcut.guidance: guided synthesis / transfer
             cost = guide.cost(cost, q, (wh, ww))
@@ -485,8 +493,9 @@ def _core(job: Job) -> Output:
                                  "or a {mask} yet")
         # Whole-exemplar copies from a large exemplar are spread over it (wholepatch.SPREAD_MIN_SIDE).
         spread = whole and groups is None and min(h, w) >= SPREAD_MIN_SIDE
-        WholePatchFill(canvas, claim, (ov_y, ov_x), k=float(k), sigma2=sigma2, match=match,
-                       rng=rng, groups=groups, spread=spread).run(backend, bar)
+        placer = WholePatchFill(canvas, claim, (ov_y, ov_x), k=float(k), sigma2=sigma2, match=match,
+                                rng=rng, groups=groups, spread=spread)
+        placer.run(backend, bar)
     else:
         ys = block_origins(H, wh, wh - ov_y, tileable=tileable, inside=True)
         xs = block_origins(W, ww, ww - ov_x, tileable=tileable, inside=True)
