@@ -406,3 +406,28 @@ def test_graphcut_fill_patch_grows_with_the_image_but_not_for_seamless_bands(no_
     band = seamless_band_mask((300, 300), 12)
     tile = synth.graphcut(_photo(300), None, mask=band, tileable=True, seed=0)
     assert tile.params["patch"] == [64, 64]
+
+
+def test_quilting_fill_of_a_large_image_searches_coarse_to_fine(no_detector, monkeypatch):
+    # As many allowed blocks as a COARSE_SIDE exemplar has (here lowered to fit a small image):
+    # the fill's blocks are searched on the coarse level first; it copies known pixels only.
+    from synth.methods.quilting.search import BlockSearch
+
+    calls = []
+    real = BlockSearch.pick_coarse
+
+    def spy(self, *a, **k):
+        calls.append(1)
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(BlockSearch, "pick_coarse", spy)
+    img = _photo(160)
+    hole = _blob((160, 160), 80, 76, 20)
+    synth.quilt(img, None, mask=hole, seed=1, block=16)
+    assert not calls                      # 160 px: exact
+    monkeypatch.setattr(quilting_core, "GROUP_COARSE_POSITIONS", 64 * 64)
+    res = synth.quilt(img, None, mask=hole, seed=1, block=16)
+    assert calls
+    assert res.image[~hole].tobytes() == img[~hole].tobytes()
+    s = res.source[hole]
+    assert not hole[s[:, 0], s[:, 1]].any()

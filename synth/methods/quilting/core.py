@@ -288,6 +288,11 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
     # first block's, or a fill's known pixels' (themselves: 0).
     anchor = (0, 0) if phase is not None and known is not None else None
     coarse = min(n_pos) >= COARSE_SIDE and valid_pos is None and phase is None
+    if known is not None and phase is None and valid_pos is not None:
+        # A fill of a large image (as many allowed blocks as a COARSE_SIDE exemplar) searches
+        # its coarse level first too: the exact search correlated every block with the whole
+        # image (issue 24: a 2048 px fill 35 -> 12 s, its border step 1.61 -> 1.71).
+        coarse = int(valid_pos.sum()) >= GROUP_COARSE_POSITIONS
     if phase is not None:
         pos_y, pos_x = np.arange(n_pos[0]), np.arange(n_pos[1])
     ex_sq = None if BLOCK_SEARCH == "dft" else np.ascontiguousarray((ex_pad * ex_pad).sum(axis=-1))
