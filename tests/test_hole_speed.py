@@ -30,6 +30,19 @@ def _blob(shape, cy, cx, r):
     return (yy - cy) ** 2 + (xx - cx) ** 2 / 1.5 < r * r
 
 
+def _counted(monkeypatch, owner, name) -> list:
+    """``owner.name`` wrapped to record what each call returns (the list returned)."""
+    calls = []
+    real = getattr(owner, name)
+
+    def spy(*a, **k):
+        calls.append(real(*a, **k))
+        return calls[-1]
+
+    monkeypatch.setattr(owner, name, spy)
+    return calls
+
+
 def _photo(n):
     """A textured grey image of side n (the bundled pebbles, tiled by reflection)."""
     ex = sample("pebbles")
@@ -273,14 +286,7 @@ def test_graphcut_fill_refinement_draws_coarse_to_fine(no_detector, monkeypatch)
     # pixels only and is the same for the same seed.
     from synth.steps.placement import CoarseToFine
 
-    calls = []
-    real = CoarseToFine.draw
-
-    def spy(self, *a, **k):
-        calls.append(1)
-        return real(self, *a, **k)
-
-    monkeypatch.setattr(CoarseToFine, "draw", spy)
+    calls = _counted(monkeypatch, CoarseToFine, "draw")
     img = _photo(256)
     hole = _blob((256, 256), 128, 128, 30)
     res = synth.graphcut(img, None, mask=hole, seed=1, blend="none")
@@ -316,14 +322,8 @@ def test_graphcut_fill_reuses_claim_maps_with_the_same_bytes(no_detector, monkey
     # the one a fresh correlation per placement makes.
     img = _photo(128)
     hole = _stroke((128, 128), 9)
-    calls = []
     real = wholepatch._correlate
-
-    def counting(*a, **k):
-        calls.append(1)
-        return real(*a, **k)
-
-    monkeypatch.setattr(wholepatch, "_correlate", counting)
+    calls = _counted(monkeypatch, wholepatch, "_correlate")
     cached = synth.graphcut(img, None, mask=hole, seed=2, blend="none")
     n_cached = len(calls)
     assert 0 < n_cached < cached.diagnostics["fill_patches"]
@@ -357,14 +357,7 @@ def test_pixel_fast_fill_tables_built_ahead_make_the_same_bytes(no_detector, mon
     # are the tables built in line: the same fill, byte for byte.
     img = _photo(192)
     hole = _stroke((192, 192), 12)
-    built = []
-    real = pf_mod._finest_ahead
-
-    def spy(*a, **k):
-        built.append(real(*a, **k))
-        return built[-1]
-
-    monkeypatch.setattr(pf_mod, "_finest_ahead", spy)
+    built = _counted(monkeypatch, pf_mod, "_finest_ahead")
     ahead = synth.pixel_fast(img, None, mask=hole, seed=2, blend="none")
     assert built and built[0] is not None
     monkeypatch.setattr(pf_mod, "_finest_ahead", lambda *a, **k: None)
@@ -413,14 +406,7 @@ def test_quilting_fill_of_a_large_image_searches_coarse_to_fine(no_detector, mon
     # the fill's blocks are searched on the coarse level first; it copies known pixels only.
     from synth.methods.quilting.search import BlockSearch
 
-    calls = []
-    real = BlockSearch.pick_coarse
-
-    def spy(self, *a, **k):
-        calls.append(1)
-        return real(self, *a, **k)
-
-    monkeypatch.setattr(BlockSearch, "pick_coarse", spy)
+    calls = _counted(monkeypatch, BlockSearch, "pick_coarse")
     img = _photo(160)
     hole = _blob((160, 160), 80, 76, 20)
     synth.quilt(img, None, mask=hole, seed=1, block=16)

@@ -73,6 +73,7 @@ GROUP_PLACEMENTS = 4
 #: tile's band smeared with 96: contrast 1.15 -> 0.71).
 FILL_PATCH = (64, 96)
 
+
 def graphcut(
     exemplar: np.ndarray,
     size,
