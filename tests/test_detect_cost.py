@@ -501,13 +501,13 @@ def test_structure_scores_beside_the_others_are_the_in_line_ones(monkeypatch, fi
     assert threads == [True]
 
     class InLine:
-        def __init__(self, fn, *a):
+        def __init__(self, fn, *a, **k):
             self.value = fn(*a)
 
         def result(self):
             return self.value
 
-    monkeypatch.setattr(detect, "_beside", InLine)
+    monkeypatch.setattr(detect, "beside", InLine)
     for c in _exemplar_caches():
         c.clear()
     in_line = detect.failure_scores(res, ex)

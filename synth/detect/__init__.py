@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 from texcore import as_image, make_rng
+from texcore.background import beside
 from texcore.blas import single_thread_blas
 from texcore.cache import BoundedCache, content_key, unchanged
 from texcore.memory import release_freed
@@ -578,7 +579,7 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     known = ~filled if filled is not None and ex.shape == out.shape else None
     # The structure scores, a third to a half of a judgement, run on a second thread
     # beside the others (each reads the images alone): the same numbers.
-    structure = _beside(_structure_part, out, ex, filled, known, src)
+    structure = beside(_structure_part, out, ex, filled, known, src, name="texsynth-detectors")
     scores = _garbage_scores(out, ex, tileable=tileable, ex_tileable=ex_tileable,
                              query_mask=filled, source=src)
     # A fill is mostly the known image, whose detail is the exemplar's own: not judged.
@@ -641,19 +642,6 @@ def _structure_part(out, ex, filled, known, src) -> dict:
     else:  # a fill's exemplar is its own image, hole included: not judged
         scores.update(exemplar_stub_share=-1.0, staircase_share=-1.0, staircase_ratio=-1.0)
     return scores
-
-
-def _beside(fn, *args):
-    """``fn(*args)`` started on a new thread in this thread's context (the
-    :func:`~texcore.cache.unchanged` digests, :func:`~texcore.blas.threads_here`):
-    a future whose ``result()`` waits for it and raises what it raised."""
-    import concurrent.futures
-    import contextvars
-
-    pool = concurrent.futures.ThreadPoolExecutor(1, "texsynth-detectors")
-    future = pool.submit(contextvars.copy_context().run, fn, *args)
-    pool.shutdown(wait=False)
-    return future
 
 
 def _pieces_too_small(scores: dict) -> bool:

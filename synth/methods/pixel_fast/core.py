@@ -18,7 +18,8 @@ import functools
 
 import numpy as np
 
-from texcore.blas import single_thread_blas, use_one_blas_thread
+from texcore.background import beside
+from texcore.blas import single_thread_blas
 from texcore.memory import check_memory, release_freed
 from texcore.params import ParameterError, largest_odd
 from texcore.progress import progress_bar
@@ -136,19 +137,14 @@ def _build_level(li, *, pyr, feats, shapes, window, k, pca_dims, halves, cons):
 def _finest_ahead(build, levels: int, fill: bool):
     """For a hole fill, the finest level's tables built on a second thread (one BLAS
     thread, as the method's own products) while the coarse levels are filled: a
-    future, or None (built in line).
+    :class:`texcore.background.Beside`, or None (built in line).
 
     Not for syntheses: their correction already runs on two threads, and the tables
     built early sit under the upsampling's output-sized temporaries (512 -> 1024:
     137 -> 143 B/px, 4 % faster)."""
     if levels < 2 or not fill:
         return None
-    import concurrent.futures
-
-    pool = concurrent.futures.ThreadPoolExecutor(1, "texsynth-pixel-fast-tables", use_one_blas_thread)
-    future = pool.submit(build, levels - 1)
-    pool.shutdown(wait=False)  # the thread ends with its one task
-    return future
+    return beside(build, levels - 1, one_blas_thread=True, name="texsynth-pixel-fast-tables")
 
 
 def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileable, rng, bar,
