@@ -2,10 +2,10 @@
 from __future__ import annotations
 
 import dataclasses
-import threading
 import time
 
-from texcore.blas import threads_here, use_one_blas_thread
+from texcore.background import beside
+from texcore.blas import threads_here
 from texcore.memory import release_freed
 from texcore.progress import progress_bar
 
@@ -25,10 +25,8 @@ def start_references(exemplar, size, *, tileable: bool, exemplar_tileable: bool,
     """
     if not detect.detectors_on():
         return None
-    took = []
 
-    def work():
-        use_one_blas_thread()
+    def work() -> float:
         t = time.perf_counter()
         try:
             with threads_here(1):
@@ -37,16 +35,9 @@ def start_references(exemplar, size, *, tileable: bool, exemplar_tileable: bool,
         except Exception:  # noqa: BLE001 - a cache warm-up; the judgement computes and raises
             pass
         release_freed()  # its temporaries, not left in the resident size under the method's peak
-        took.append(time.perf_counter() - t)
+        return time.perf_counter() - t
 
-    thread = threading.Thread(target=work, name="texsynth-detector-references", daemon=True)
-    thread.start()
-
-    def wait() -> float:
-        thread.join()
-        return took[0] if took else 0.0
-
-    return wait
+    return beside(work, one_blas_thread=True, name="texsynth-detector-references").result
 
 
 def finish(result: SynthesisResult, exemplar, started: float, *, judged_source=None,
