@@ -163,9 +163,10 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
     at the coarse levels."""
     S = None
     lev = None
-    # Float16 tables where they would be large (``_half_tables``); not with masks
-    # or k > 1, which keep their own tables.
-    halves = cons is None and k == 1
+    # Float16 tables where they would be large (``_half_tables``), hole fills included
+    # (a 1024 px fill 449 -> 372 B/px, the same border step and contrast on 24 400 px
+    # fills); not with exemplar masks or k > 1, which keep their own tables.
+    halves = k == 1 and (cons is None or cons.known is not None)
     feats = _level_features(pyr)
     build = functools.partial(_build_level, pyr=pyr, feats=feats, shapes=shapes, window=window, k=k,
                               pca_dims=pca_dims, halves=halves, cons=cons)
