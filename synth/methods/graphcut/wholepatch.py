@@ -308,7 +308,6 @@ class WholePatchFill:
         if self.uses is not None and cov.any():
             ok = self._least_used(claim, pad, ok)
         nx = ok.shape[1]
-        logw = np.where(ok, 0.0, -np.inf)
         if self.match and cov.any() and self.sigma2 > 0:
             if self.coarse is not None and phased is not None:
                 found = self._lattice_costs(cv.img[R], cov, qy, qx, pad, ok)
@@ -327,8 +326,10 @@ class WholePatchFill:
             cost, count = valid_block_costs(self.ev, self.esq, self.v, cv.img[R], cov, pad, spectra=self.full)
             enough = ok & (count >= _MIN_OVERLAP_SHARE * count[ok].max())
             if enough.any():
-                logw = np.where(enough, -cost / (self.k * self.sigma2), -np.inf)
-        return None, logw, nx
+                return None, np.where(enough, -cost / (self.k * self.sigma2), -np.inf), nx
+        # Built only here: an image-sized map per placement (6 % of a 1024 px fill) that the
+        # searches above replace.
+        return None, np.where(ok, 0.0, -np.inf), nx
 
     def _claim_ok(self, claim, pad):
         """Translations whose claimed pixels all lie on valid exemplar pixels.
