@@ -220,7 +220,7 @@ def main(argv=None) -> int:
     OUT.mkdir(parents=True, exist_ok=True)
     path = OUT / (a.out or ("exemplars_quick.json" if a.quick else "exemplars.json"))
     path.write_text(json.dumps(rows, indent=1))
-    print(f"wrote {path.relative_to(ROOT)}")
+    print(f"wrote {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}")
     return 0
 
 

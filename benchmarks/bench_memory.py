@@ -141,7 +141,7 @@ def main() -> None:
     ok = [r for r in rows if r["tree"] == "after" and not r["rc"]]
     over = [r["case"] for r in ok if r["bytes_per_px"] > GOAL]
     print(f"goal <= {GOAL:.0f} B/px: " + ("met by every case" if not over else "missed by " + ", ".join(over)))
-    print(f"wrote {path.relative_to(ROOT)}")
+    print(f"wrote {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}")
 
 
 if __name__ == "__main__":

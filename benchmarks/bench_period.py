@@ -170,7 +170,7 @@ def main(argv=None) -> int:
                       f"{r.get('jog_share', float('nan')):.3f}", file=sys.stderr, flush=True)
                 path.write_text(json.dumps(rows, indent=1))  # after each run: a long run keeps its rows
     print(table(rows))
-    print(f"wrote {path.relative_to(ROOT)}")
+    print(f"wrote {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}")
     return 0
 
 

@@ -314,7 +314,7 @@ def main() -> None:
     if worst is not None:
         print(f"\ngraph cut: largest peak traced memory {worst:.1f} B per output pixel (goal <= 150)")
     save()
-    print(f"wrote {path.relative_to(ROOT)}")
+    print(f"wrote {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}")
 
 
 if __name__ == "__main__":
