@@ -183,8 +183,6 @@ def _exhaustive_best(fc: np.ndarray, lev: _Level, occ: np.ndarray | None,
     return out
 
 
-
-
 def _map_chunks(work, n: int, done=None) -> None:
     """``work(slice)`` over ``n`` pixels in chunks of at most ``_CHUNK``, split over
     threads (:func:`texcore.blas.set_threads`; up to 2, each on one BLAS thread). Every pixel's candidates
