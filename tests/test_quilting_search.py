@@ -225,3 +225,54 @@ def test_pick_among_keeps_every_candidate_of_several_searches():
     only = {pick_among(searches, win, m, 0.5, 1e-6, np.random.default_rng(s),
                        weights=lambda w: (w == 0).astype(float))[0] for s in range(50)}
     assert only == ({0} if any(i == 0 for i, _ in want) else {1})
+
+
+def test_banded_search_matches_the_whole_one(monkeypatch):
+    """Two bands of rows on two threads (BandedSpectra) give the whole transform's errors to
+    DFT rounding, the same bytes on one thread as on two, and the same candidates."""
+    from texcore.blas import set_threads
+
+    from synth.methods.quilting import search
+    from synth.steps.placement import BandedSpectra
+
+    ex = correlated_colour((57, 50), 8)
+    b = 9
+    n_pos = (57 - b + 1, 50 - b + 1)
+    whole = BlockSearch(ex, n_pos, b)
+    assert not isinstance(whole.fs, BandedSpectra)  # made now: too small for bands
+    monkeypatch.setattr(search, "BAND_MIN_PIXELS", 0)
+    banded = BlockSearch(ex, n_pos, b)
+    assert isinstance(banded.fs, BandedSpectra)
+    rng = np.random.default_rng(9)
+    mask = l_mask(b, 3)
+    win = correlated_colour((b, b), 11)
+    want = brute_ssd(ex, win, mask, n_pos)
+    got = banded.ssd(win, mask)
+    assert got.shape == want.shape
+    assert np.abs(got - want).max() <= 1e-5 * 2 * mask.sum() * 3
+    lb, _ = banded.lower_bound(win, mask)
+    assert (lb <= want + 1e-9).all()
+    try:
+        set_threads(1)
+        one = banded.ssd(win, mask)
+    finally:
+        set_threads(None)
+    assert one.tobytes() == got.tobytes()
+    valid = rng.random(n_pos) < 0.7
+    for s in (whole, banded):
+        draws = np.random.default_rng(1)
+        s.result = [s.pick(win, mask, 0.3, 1e-9, draws, valid) for _ in range(20)]
+    assert whole.result == banded.result
+
+
+def test_coarse_search_builds_no_full_resolution_spectra():
+    """A large exemplar's coarse search reads the exemplar directly: the full-resolution
+    spectra (seven or more exemplar-sized arrays) are never made."""
+    rng = np.random.default_rng(6)
+    ex = np.ascontiguousarray(np.clip(np.cumsum(np.cumsum(rng.standard_normal((96, 96, 3)), 0), 1) / 60 + 0.5,
+                                      0, 1), np.float32)
+    s, win, mask, margin = _l_template(ex, 16, 37, 22)
+    s.pick_coarse(win, mask, 0.0, margin, rng)
+    assert s._fs is None
+    s.ssd(win, mask)
+    assert s._fs is not None

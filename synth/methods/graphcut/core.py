@@ -495,7 +495,7 @@ def _core(job: Job) -> Output:
         # Whole-exemplar copies from a large exemplar are spread over it (wholepatch.SPREAD_MIN_SIDE).
         spread = whole and groups is None and min(h, w) >= SPREAD_MIN_SIDE
         placer = WholePatchFill(canvas, claim, (ov_y, ov_x), k=float(k), sigma2=sigma2, match=match,
-                                rng=rng, groups=groups, spread=spread)
+                                rng=rng, groups=groups, spread=spread, ex_sq=ex_sq)
         placer.run(backend, bar)
     else:
         ys = block_origins(H, wh, wh - ov_y, tileable=tileable, inside=True)

@@ -111,28 +111,32 @@ class WholePatchFill:
         (2003) draw among good matches for the same reason.
     """
 
-    def __init__(self, canvas, claim, margin, *, k, sigma2, match, rng, groups=None, spread=False):
+    def __init__(self, canvas, claim, margin, *, k, sigma2, match, rng, groups=None, spread=False,
+                 ex_sq=None):
         self.cv = canvas
         self.claim = claim
         self.margin = margin
         self.k, self.sigma2, self.match, self.rng = k, sigma2, match, rng
         self.exclusion = (claim[0] // 2, claim[1] // 2)
         ex = canvas.ex
+        fill = canvas.locked is not None
         v = np.ones(ex.shape[:2], np.float32) if canvas.valid is None else canvas.valid.astype(np.float32)
         self.v = v
-        esq = (ex.astype(np.float32) ** 2).sum(-1)
+        # ``ex_sq``: the caller's ``(ex ** 2).sum(-1)``, the same numbers (an exemplar-sized
+        # array fewer for a 1024 px exemplar).
+        esq = (ex.astype(np.float32) ** 2).sum(-1) if ex_sq is None else ex_sq
         if canvas.valid is None:  # nothing masked: no masked copies (x * 1 == x)
             self.ev = np.ascontiguousarray(ex, dtype=np.float32)
             self.esq = np.ascontiguousarray(esq, dtype=np.float32)
         else:
             self.ev = np.ascontiguousarray(ex * v[..., None], dtype=np.float32)
             self.esq = np.ascontiguousarray(esq * v, dtype=np.float32)
-        self.invalid = np.ascontiguousarray(1.0 - v, dtype=np.float32)
+        # Read by the claim test of masked exemplars and fills only (_claim_ok).
+        self.invalid = None if canvas.valid is None and not fill else np.ascontiguousarray(1.0 - v, dtype=np.float32)
         # Coarse-to-fine search (synth.steps.placement.CoarseToFine) on exemplars
         # of at least 2 COARSE_SIDE pixels: the exhaustive one correlates the
         # window with the whole exemplar at every placement.
         f = min(min(ex.shape[:2]) // COARSE_SIDE, min(claim) // 16)
-        fill = canvas.locked is not None
         side = max(claim) + 2 * max(margin)  # the largest window
         self.spectra = None
         if fill:

@@ -24,7 +24,7 @@ from collections import OrderedDict
 
 import numpy as np
 
-from ...steps.placement import FixedSpectra, draw_weighted
+from ...steps.placement import BandedSpectra, FixedSpectra, draw_weighted
 
 #: Most positions :meth:`BlockSearch.pick` evaluates exactly; when more pass the
 #: bound (a flat exemplar: everything matches), it correlates every channel instead.
@@ -41,6 +41,11 @@ _DFT_REL = 2e-5
 #: Coarse positions :meth:`BlockSearch.pick_coarse` refines at full resolution
 #: (each with its 3x3 neighbourhood).
 COARSE_CANDIDATES = 128
+
+#: Exemplars of at least this many pixels correlate in two bands of rows on two
+#: threads (:class:`synth.steps.placement.BandedSpectra`): 1.3-1.7x faster from
+#: 512 px, slower below 300 px.
+BAND_MIN_PIXELS = 384 * 384
 
 #: Energy maps kept (one per distinct overlap mask; a plain output has four,
 #: a tileable one a few more, a hole fill many).
@@ -105,15 +110,16 @@ class BlockSearch:
     ((5, 7), True)
     """
 
-    def __init__(self, ex_pad: np.ndarray, n_pos: tuple[int, int], block: int, *, colour_bound: bool = True):
+    def __init__(self, ex_pad: np.ndarray, n_pos: tuple[int, int], block: int, *, colour_bound: bool = True,
+                 banded: bool = True):
         h, w, C = ex_pad.shape
         self.ex = ex_pad
         self.n_pos = (int(n_pos[0]), int(n_pos[1]))
         self.block = int(block)
-        images = [ex_pad[..., c] for c in range(C)] + [(ex_pad.astype(np.float32) ** 2).sum(axis=-1)]
         self._energy: OrderedDict[bytes, np.ndarray] = OrderedDict()
         # The bound's colour basis: the leading principal axes of the exemplar's
         # colours (all of them for grey, or when the colours spread evenly).
+        self.axes = None
         if C > 1 and colour_bound:
             x = ex_pad.reshape(-1, C).astype(np.float64)
             x = x - x.mean(axis=0)
@@ -121,19 +127,15 @@ class BlockSearch:
             var, axes = var[::-1], axes[:, ::-1]
             left = 1.0 - np.cumsum(var) / max(float(var.sum()), 1e-300)
             k = int(np.argmax(left <= BOUND_RESIDUAL)) + 1 if (left <= BOUND_RESIDUAL).any() else C
-            self.axes = np.ascontiguousarray(axes[:, :k], np.float32)
             if k < C:
-                rot = (ex_pad.reshape(-1, C) @ self.axes).reshape(h, w, k)
-                images += [rot[..., j] for j in range(k)] + [(rot * rot).sum(axis=-1)]
-            else:
-                self.axes = None
-        else:
-            self.axes = None
+                self.axes = np.ascontiguousarray(axes[:, :k], np.float32)
         # Images 0..C-1: the channels, C: their squares' sum; then the bound's
-        # channels and their squares' sum.
-        self.fs = FixedSpectra([np.ascontiguousarray(a, np.float32) for a in images], (self.block, self.block))
+        # channels and their squares' sum (their spectra: :attr:`fs`).
+        k = 0 if self.axes is None else self.axes.shape[1]
         self._channels, self._sq = list(range(C)), C
-        self._bound_channels_idx, self._bound_sq = list(range(C + 1, len(images) - 1)), len(images) - 1
+        self._bound_channels_idx, self._bound_sq = list(range(C + 1, C + 1 + k)), C + 1 + k if k else C
+        self._fs = None
+        self.banded = banded
         self._bound_energy: OrderedDict[bytes, np.ndarray] = OrderedDict()
         self._coarse = None
         self._energy_max: dict[int, float] = {}
@@ -142,6 +144,23 @@ class BlockSearch:
         self._coarse_bad = None  # (valid, factor, the coarse translations it leaves none of)
         self._masked: dict[int, tuple] = {}  # id(coarse energy map) -> (map, valid, map + inf mask)
         self._flat = np.ascontiguousarray(ex_pad).reshape(h * w, C)
+
+    @property
+    def fs(self) -> FixedSpectra:
+        """The images' spectra, made on first use: a large exemplar's coarse search
+        (:meth:`pick_coarse`) never reads them, and they are 7-9 exemplar-sized arrays."""
+        if self._fs is None:
+            ex = self.ex
+            h, w, C = ex.shape
+            images = [ex[..., c] for c in range(C)] + [(ex.astype(np.float32) ** 2).sum(axis=-1)]
+            if self.axes is not None:
+                rot = (ex.reshape(-1, C) @ self.axes).reshape(h, w, -1)
+                images += [rot[..., j] for j in range(rot.shape[-1])] + [(rot * rot).sum(axis=-1)]
+            images = [np.ascontiguousarray(a, np.float32) for a in images]
+            banded = self.banded and h * w >= BAND_MIN_PIXELS and h >= 2 * self.block
+            self._fs = (BandedSpectra(images, (self.block, self.block), self.n_pos) if banded
+                        else FixedSpectra(images, (self.block, self.block)))
+        return self._fs
 
     def _bound_channels(self, a: np.ndarray) -> np.ndarray:
         return a if self.axes is None else a @ self.axes
@@ -177,7 +196,8 @@ class BlockSearch:
             h, w = rot.shape[:2]
             small = area_resize(rot[: h // f * f, : w // f * f], h // f, w // f)
             n_c = (min(self.n_pos[0] // f, h // f - bc + 1), min(self.n_pos[1] // f, w // f - bc + 1))
-            self._coarse = (f, BlockSearch(np.ascontiguousarray(small), n_c, bc, colour_bound=False),
+            self._coarse = (f, BlockSearch(np.ascontiguousarray(small), n_c, bc, colour_bound=False,
+                                                 banded=False),
                             rot.reshape(h * w, -1))
         coarse, flat_rot = self._coarse[1], self._coarse[2]
         mask = np.asarray(mask, bool)
@@ -255,10 +275,18 @@ class BlockSearch:
         self._coarse_bad = (valid, f, ~ok)
         return self._coarse_bad[2]
 
-    def _correlate(self, terms) -> np.ndarray:
+    def _correlate(self, terms, then=None) -> np.ndarray:
         """``sum (template * image)`` over (image index, template) terms at every block
-        position: float32, a view of the inverse transform."""
-        return self.fs.correlate(list(terms), dtype=None)[: self.n_pos[0], : self.n_pos[1]]
+        position: float32, a view of the inverse transform (or the bands' output).
+        ``then(rows, first_row)``: applied in place to the map's rows (each band's on
+        its own thread)."""
+        fs = self.fs
+        if isinstance(fs, BandedSpectra):
+            return fs.correlate(terms, then=then)
+        out = fs.correlate(list(terms), dtype=None)[: self.n_pos[0], : self.n_pos[1]]
+        if then is not None:
+            then(out, 0)
+        return out
 
     def energy(self, mask: np.ndarray, bound: bool = False) -> np.ndarray:
         """``(m * sum_c E_c^2)(t)`` for every position (float32), cached per mask
@@ -304,19 +332,25 @@ class BlockSearch:
         win = window @ self.axes if bound else window
         mw = (win * mask[..., None]).astype(np.float32)
         const = float((mw.astype(np.float64) * win).sum())
-        lb = self._correlate((i, mw[..., c]) for c, i in
-                             enumerate(self._bound_channels_idx if bound else self._channels))
         energy = self.energy(mask, bound)
-        # In float32, in place (an exemplar-sized map per block): its rounding is
-        # far below the margin taken off, which keeps it a lower bound.
-        lb *= np.float32(-2.0)
-        lb += np.float32(const - _DFT_REL * (const + self._energy_max[id(energy)]))
-        lb += energy
-        # lb is a view of the DFT's output (not copied); its flat indices are row-major.
-        if valid is not None:
-            if self._invalid is None or self._invalid[0] is not valid:
-                self._invalid = (valid, ~np.asarray(valid, bool))
-            lb[self._invalid[1]] = np.inf
+        shift = np.float32(const - _DFT_REL * (const + self._energy_max[id(energy)]))
+        if valid is not None and (self._invalid is None or self._invalid[0] is not valid):
+            self._invalid = (valid, ~np.asarray(valid, bool))
+        invalid = None if valid is None else self._invalid[1]
+
+        def finish(part, r0):
+            # In float32, in place (an exemplar-sized map per block): its rounding is
+            # far below the margin taken off, which keeps it a lower bound.
+            rows = slice(r0, r0 + len(part))
+            part *= np.float32(-2.0)
+            part += shift
+            part += energy[rows]
+            if invalid is not None:
+                part[invalid[rows]] = np.inf
+
+        # Flat indices of lb are row-major.
+        lb = self._correlate(((i, mw[..., c]) for c, i in
+                              enumerate(self._bound_channels_idx if bound else self._channels)), finish)
         first = int(np.argmin(lb))
         return lb, float(self.exact(np.array([first]), window, mask)[0])
 
