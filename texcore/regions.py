@@ -15,7 +15,7 @@ import numpy as np
 __all__ = ["label_equal"]
 
 #: Output pixels per band (its labelling grid holds four times as many).
-BAND_PIXELS = 1 << 20
+BAND_PIXELS = 1 << 18
 
 
 def _band_labels(key: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, int]:
