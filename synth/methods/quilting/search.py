@@ -110,8 +110,7 @@ class BlockSearch:
     ((5, 7), True)
     """
 
-    def __init__(self, ex_pad: np.ndarray, n_pos: tuple[int, int], block: int, *, colour_bound: bool = True,
-                 banded: bool = True):
+    def __init__(self, ex_pad: np.ndarray, n_pos: tuple[int, int], block: int, *, colour_bound: bool = True):
         h, w, C = ex_pad.shape
         self.ex = ex_pad
         self.n_pos = (int(n_pos[0]), int(n_pos[1]))
@@ -135,7 +134,6 @@ class BlockSearch:
         self._channels, self._sq = list(range(C)), C
         self._bound_channels_idx, self._bound_sq = list(range(C + 1, C + 1 + k)), C + 1 + k if k else C
         self._fs = None
-        self.banded = banded
         self._bound_energy: OrderedDict[bytes, np.ndarray] = OrderedDict()
         self._coarse = None
         self._energy_max: dict[int, float] = {}
@@ -148,7 +146,7 @@ class BlockSearch:
     @property
     def fs(self) -> FixedSpectra:
         """The images' spectra, made on first use: a large exemplar's coarse search
-        (:meth:`pick_coarse`) never reads them, and they are 7-9 exemplar-sized arrays."""
+        (:meth:`pick_coarse`) never reads them, and they are up to eight exemplar-sized arrays."""
         if self._fs is None:
             ex = self.ex
             h, w, C = ex.shape
@@ -157,7 +155,7 @@ class BlockSearch:
                 rot = (ex.reshape(-1, C) @ self.axes).reshape(h, w, -1)
                 images += [rot[..., j] for j in range(rot.shape[-1])] + [(rot * rot).sum(axis=-1)]
             images = [np.ascontiguousarray(a, np.float32) for a in images]
-            banded = self.banded and h * w >= BAND_MIN_PIXELS and h >= 2 * self.block
+            banded = h * w >= BAND_MIN_PIXELS and h >= 2 * self.block
             self._fs = (BandedSpectra(images, (self.block, self.block), self.n_pos) if banded
                         else FixedSpectra(images, (self.block, self.block)))
         return self._fs
@@ -196,8 +194,7 @@ class BlockSearch:
             h, w = rot.shape[:2]
             small = area_resize(rot[: h // f * f, : w // f * f], h // f, w // f)
             n_c = (min(self.n_pos[0] // f, h // f - bc + 1), min(self.n_pos[1] // f, w // f - bc + 1))
-            self._coarse = (f, BlockSearch(np.ascontiguousarray(small), n_c, bc, colour_bound=False,
-                                                 banded=False),
+            self._coarse = (f, BlockSearch(np.ascontiguousarray(small), n_c, bc, colour_bound=False),
                             rot.reshape(h * w, -1))
         coarse, flat_rot = self._coarse[1], self._coarse[2]
         mask = np.asarray(mask, bool)
