@@ -477,8 +477,15 @@ def test_per_pixel_edge_costs_build_the_same_graph_as_lookups(seed, monkeypatch)
     offs = {i: (int(rng.integers(0, 7)), int(rng.integers(0, 6))) for i in range(3)}
     e = (int(rng.integers(0, 7)), int(rng.integers(0, 6)))
     graphs = []
-    real = canvas_module.min_cut
-    monkeypatch.setattr(canvas_module, "min_cut", lambda *a, **k: graphs.append(a) or real(*a, **k))
+    real = canvas_module.min_cut_chunks
+
+    def spy(n, us, vs, cuv, cvu, src, snk, **k):
+        # The graph as the solver sees it: the chunks joined in its dtypes.
+        graphs.append((n, *(np.concatenate(p, dtype=d) for p, d in
+                            zip((us, vs, cuv, cvu), (np.int64, np.int64, np.float64, np.float64))), src, snk))
+        return real(n, us, vs, cuv, cvu, src, snk, **k)
+
+    monkeypatch.setattr(canvas_module, "min_cut_chunks", spy)
     for lookup in (False, True):
         canvas = _canvas_with_copies(ex, H, W, offs, labels)
         canvas.lookup_edges = lookup

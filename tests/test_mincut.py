@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from synth.methods.graphcut.mincut import banded_min_cut, brute_force_cut, cut_value, min_cut
+from synth.methods.graphcut.mincut import banded_min_cut, brute_force_cut, cut_value, min_cut, min_cut_chunks
 
 
 def random_graph(rng, n, density=0.4, inf_share=0.0):
@@ -74,6 +74,39 @@ def test_empty_and_bad_input():
         min_cut(2, [0], [2], [1.0], [1.0], [0, 0], [0, 0])
     with pytest.raises(ValueError, match="same length"):
         min_cut(2, [0], [1], [1.0, 2.0], [1.0], [0, 0], [0, 0])
+
+
+def _chunks(a, bounds):
+    return [a[i:j] for i, j in zip(bounds[:-1], bounds[1:])]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_chunked_cut_is_the_joined_one(seed):
+    """Edges given in chunks (as the canvas builds them, float32 costs and int32 ids among
+    them) give min_cut's graph: the same value and labels, bit for bit; the lists are emptied."""
+    rng = np.random.default_rng(300 + seed)
+    g = grid_graph(rng, int(rng.integers(3, 30)), int(rng.integers(3, 30)), seam_cost=seed % 2 == 1)
+    n, u, v, cuv, cvu, src, snk = g
+    cuv, cvu = cuv.astype(np.float32), cvu.astype(np.float32)
+    cuv[rng.random(cuv.size) < 0.05] = np.inf
+    bounds = np.unique(np.r_[0, rng.integers(0, u.size, 4), u.size])
+    parts = [_chunks(u.astype(np.int32), bounds), _chunks(v, bounds), _chunks(cuv, bounds), _chunks(cvu, bounds)]
+    for backend in ("pymaxflow", "networkx"):
+        want = min_cut(n, u, v, cuv, cvu, src, snk, backend=backend)
+        lists = [list(p) for p in parts]
+        got = min_cut_chunks(n, *lists, src, snk, backend=backend)
+        assert got.value == want.value and got.labels.tobytes() == want.labels.tobytes()
+        assert all(not p for p in lists)
+
+
+def test_chunked_cut_bad_input():
+    with pytest.raises(ValueError, match="same lengths"):
+        min_cut_chunks(2, [[0]], [[1]], [[1.0, 2.0]], [[1.0]], [0, 0], [0, 0])
+    with pytest.raises(ValueError, match="endpoints"):
+        min_cut_chunks(2, [[0]], [[2]], [[1.0]], [[1.0]], [0, 0], [0, 0])
+    with pytest.raises(ValueError, match="non-negative"):
+        min_cut_chunks(2, [[0]], [[1]], [[np.nan]], [[1.0]], [0, 0], [0, 0])
+    assert min_cut_chunks(0, [], [], [], [], [], []).labels.size == 0
 
 
 def grid_graph(rng, h, w, seam_cost=False):

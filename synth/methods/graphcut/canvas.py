@@ -23,7 +23,7 @@ import numpy as np
 
 from ...steps.bands import banded, row_bands, with_next_row
 from ...steps.seams import seam_costs_from_source
-from .mincut import banded_min_cut, min_cut
+from .mincut import banded_min_cut, min_cut_chunks
 
 _DIRS = ((0, 1), (1, 0))  # seam_cost[..., 0]: right neighbour, [..., 1]: lower
 _GRAD_EPS = 1e-3  # keeps the gradient-normalised cost finite in flat regions
@@ -292,12 +292,10 @@ class _Canvas:
             del nodes, ca, cb
             src_cap = np.concatenate([src_cap, np.zeros(n_seam)])
             snk_cap = np.concatenate([snk_cap, _joined(seam_old, np.float64)])
-        # Joined in the solver's dtypes, the pieces dropped: the graph's arrays
-        # exist once while it is solved (they are the peak memory of a placement).
-        u, v = _joined(us, np.int64), _joined(vs, np.int64)
-        c_uv, c_vu = _joined(cuv, np.float64), _joined(cvu, np.float64)
         if BAND_MIN_NODES is not None and n_pix >= BAND_MIN_NODES and (BAND_COVERED if cov.all() else BAND_FILL):
             # Coarse to fine: the full graph's flow is most of a large placement's time.
+            u, v = _joined(us, np.int64), _joined(vs, np.int64)
+            c_uv, c_vu = _joined(cuv, np.float64), _joined(cvu, np.float64)
             py, px = np.nonzero(cv)
             ncx = -(-bw // BAND_CELL)
             cells = (py // BAND_CELL) * ncx + px // BAND_CELL
@@ -305,9 +303,12 @@ class _Canvas:
                 cells = np.concatenate([cells, cells[u[u.size - 2 * n_seam:u.size - n_seam]]])
             res = banded_min_cut(n_pix + n_seam, u, v, c_uv, c_vu, src_cap, snk_cap, cells,
                                  (-(-bh // BAND_CELL), ncx), radius=BAND_RADIUS, backend=backend)
+            del u, v, c_uv, c_vu
         else:
-            res = min_cut(n_pix + n_seam, u, v, c_uv, c_vu, src_cap, snk_cap, backend=backend)
-        del u, v, c_uv, c_vu
+            # The edge chunks go to the solver as they are, dropped as they enter its graph:
+            # no joined copy of them beside the graph while it is solved (the peak memory
+            # of a whole-exemplar placement).
+            res = min_cut_chunks(n_pix + n_seam, us, vs, cuv, cvu, src_cap, snk_cap, backend=backend)
         new = take.copy()
         sub = new[bb]
         sub[cv] = res.labels[:n_pix].astype(bool)

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CutResult", "min_cut", "banded_min_cut", "cut_value", "brute_force_cut", "BACKENDS"]
+__all__ = ["CutResult", "min_cut", "min_cut_chunks", "banded_min_cut", "cut_value", "brute_force_cut", "BACKENDS"]
 
 #: Solver names accepted by :func:`min_cut`.
 BACKENDS = ("pymaxflow", "networkx")
@@ -59,19 +59,31 @@ def _prepare(n_nodes, u, v, cap_uv, cap_vu, source_cap, sink_cap):
             "u, v, cap_uv and cap_vu must have the same length, got "
             f"{u.size}, {v.size}, {cap_uv.size}, {cap_vu.size}"
         )
-    source_cap = np.broadcast_to(np.asarray(source_cap, np.float64), (n,)).copy()
-    sink_cap = np.broadcast_to(np.asarray(sink_cap, np.float64), (n,)).copy()
-    if u.size and (u.min() < 0 or v.min() < 0 or u.max() >= n or v.max() >= n):
-        raise ValueError(f"edge endpoints must lie in [0, {n - 1}]")
+    source_cap, sink_cap = _terminals(n, source_cap, sink_cap)
+    _check_ends(u, v, n)
     caps = (cap_uv, cap_vu, source_cap, sink_cap)
-    for c in caps:
-        if np.isnan(c).any() or (c < 0).any():
-            raise ValueError("capacities must be non-negative numbers (inf allowed)")
-    finite = sum(float(c[np.isfinite(c)].sum()) for c in caps)
-    big = 2.0 * finite + 1.0
+    big = _big(caps)
     for c in caps:
         c[~np.isfinite(c)] = big
     return n, u, v, cap_uv, cap_vu, source_cap, sink_cap
+
+
+def _terminals(n, source_cap, sink_cap):
+    return (np.broadcast_to(np.asarray(source_cap, np.float64), (n,)).copy(),
+            np.broadcast_to(np.asarray(sink_cap, np.float64), (n,)).copy())
+
+
+def _check_ends(u, v, n):
+    if u.size and (u.min() < 0 or v.min() < 0 or u.max() >= n or v.max() >= n):
+        raise ValueError(f"edge endpoints must lie in [0, {n - 1}]")
+
+
+def _big(caps) -> float:
+    """The finite stand-in for infinite capacities: more than every finite one together."""
+    for c in caps:
+        if np.isnan(c).any() or (c < 0).any():
+            raise ValueError("capacities must be non-negative numbers (inf allowed)")
+    return 2.0 * sum(float(c[np.isfinite(c)].sum()) for c in caps) + 1.0
 
 
 def cut_value(labels, u, v, cap_uv, cap_vu, source_cap, sink_cap) -> float:
@@ -180,6 +192,62 @@ def min_cut(
     solve = _solve_pymaxflow if backend == "pymaxflow" else _solve_networkx
     value, labels = solve(*args)
     return CutResult(value, labels)
+
+
+def min_cut_chunks(n_nodes: int, us: list, vs: list, caps_uv: list, caps_vu: list, source_cap, sink_cap, *,
+                   backend: str = "pymaxflow") -> CutResult:
+    """:func:`min_cut` of edges given as lists of chunks, which are emptied.
+
+    The concatenations of ``us``, ``vs``, ``caps_uv`` and ``caps_vu`` are
+    :func:`min_cut`'s ``u``, ``v``, ``cap_uv`` and ``cap_vu`` (chunk ``i`` of each
+    has one length). PyMaxflow's graph is built a chunk at a time, each dropped
+    once added, so a large cut's joined edge arrays (32 B per edge in the solver's
+    dtypes) do not exist beside the graph while it is solved (the peak memory of
+    a whole-exemplar synthesis). The arcs go in in the same order, so the graph,
+    cut and labels are :func:`min_cut`'s; other backends join the chunks first.
+
+    Examples
+    --------
+    >>> r = min_cut_chunks(3, [[0], [1]], [[1], [2]], [[1.0], [4.0]], [[1.0], [4.0]], [5.0, 0, 0], [0, 0, 5.0])
+    >>> r.value, r.labels.tolist()
+    (1.0, [0, 1, 1])
+    """
+    if backend != "pymaxflow":
+        joined = [np.concatenate(p, dtype=d) if p else np.zeros(0, d)
+                  for p, d in zip((us, vs, caps_uv, caps_vu), (np.int64, np.int64, np.float64, np.float64))]
+        for p in (us, vs, caps_uv, caps_vu):
+            p.clear()
+        return min_cut(n_nodes, *joined, source_cap, sink_cap, backend=backend)
+    import maxflow
+
+    n = int(n_nodes)
+    if n < 0:
+        raise ValueError(f"n_nodes must be >= 0, got {n_nodes}")
+    sizes = [np.size(a) for a in us]
+    if [[np.size(a) for a in p] for p in (vs, caps_uv, caps_vu)] != [sizes] * 3:
+        raise ValueError("the chunks of us, vs, caps_uv and caps_vu must have the same lengths")
+    source_cap, sink_cap = _terminals(n, source_cap, sink_cap)
+    # min_cut's stand-in for inf, from the joined capacities as it sums them (the same value).
+    joined = [np.concatenate(p, dtype=np.float64) if p else np.zeros(0) for p in (caps_uv, caps_vu)]
+    big = _big((*joined, source_cap, sink_cap))
+    del joined
+    for c in (source_cap, sink_cap):
+        c[~np.isfinite(c)] = big
+    if n == 0:
+        return CutResult(0.0, np.zeros(0, np.uint8))
+    g = maxflow.Graph[float](n, max(sum(sizes), 1))
+    ids = g.add_nodes(n)
+    for i in range(len(us)):
+        u, v = np.asarray(us[i], np.int64).ravel(), np.asarray(vs[i], np.int64).ravel()
+        _check_ends(u, v, n)
+        c_uv, c_vu = (np.asarray(p[i], np.float64).ravel() for p in (caps_uv, caps_vu))
+        us[i] = vs[i] = caps_uv[i] = caps_vu[i] = None
+        g.add_edges(u, v, np.where(np.isfinite(c_uv), c_uv, big), np.where(np.isfinite(c_vu), c_vu, big))
+    for p in (us, vs, caps_uv, caps_vu):
+        p.clear()
+    g.add_grid_tedges(ids, source_cap, sink_cap)
+    value = g.maxflow()
+    return CutResult(float(value), g.get_grid_segments(ids).astype(np.uint8))
 
 
 def _contract(groups, n_groups, u, v, cap_uv, cap_vu, source_cap, sink_cap):
