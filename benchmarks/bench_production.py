@@ -6,7 +6,8 @@ in a fresh subprocess per run (so peak RSS is the run's own):
 * ``graphcut``: the default, with the coarse-to-fine placement search
   (:class:`synth.steps.placement.CoarseToFine`);
 * ``graphcut-base``: the default graph cut of the checkout given by ``--base``
-  (the code before a change, in the same run); ``pixel-fast-base`` likewise;
+  (the code before a change, in the same run); ``pixel-fast-base`` and
+  ``quilting-base`` likewise;
 * ``graphcut-band``: the default with the banded min-cut of the fill's windows
   (:func:`synth.methods.graphcut.mincut.banded_min_cut`; off by default);
 * ``graphcut-bandrefine``: the default with the banded min-cut of the
@@ -83,7 +84,7 @@ MATERIALS = ROOT.parent / "shared" / "materials"
 OUT = ROOT / "benchmarks" / "results"
 METHODS = ("graphcut-base", "graphcut", "graphcut-noperiod", "graphcut-band", "graphcut-bandrefine",
            "graphcut-exhaustive", "quilting", "quilting-exact", "quilting-exhaustive", "pixel-fast",
-           "texture-synthesis", "pixel-fast-base")
+           "texture-synthesis", "pixel-fast-base", "quilting-base")
 #: Methods run by default (``graphcut-base`` needs ``--base``; ``graphcut-band``, ``graphcut-bandrefine`` and
 #: ``quilting-exact`` are opt-in).
 DEFAULT_METHODS = ("graphcut", "graphcut-noperiod", "graphcut-exhaustive", "quilting", "quilting-exhaustive",
@@ -294,7 +295,7 @@ def score(row: dict) -> dict:
 def run_case(spec: dict, base: Path | None = None) -> dict:
     # The peer too runs from a fresh process: RUSAGE_CHILDREN's max RSS is then its own.
     root, run = ROOT, spec
-    if spec["method"] in ("graphcut-base", "pixel-fast-base"):
+    if spec["method"].endswith("-base"):
         # The default graph cut of another checkout (the code before a change), by its
         # own copy of this script; its views land under that checkout's results.
         if base is None:
