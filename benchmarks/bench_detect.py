@@ -5,7 +5,7 @@ the synthesis time without the detectors, the detectors' time
 (``detect_seconds``, measured inside the run: what a user waits for after the synthesis) and
 its share, and the seconds of their work on the exemplar alone done in a background thread
 during the synthesis (``ahead s``, ``detect_reference_seconds``; none for an output under
-``synth._method.REFERENCES_AHEAD`` times the exemplar's pixels); the structure
+``synth.detect.SPLIT_MIN_RATIO`` times the exemplar's pixels); the structure
 score's own part is timed separately on the same result, and so is the piece score's
 (:mod:`synth.detect.pieces`: the cut distance on the copy labels and the exemplar's
 correlation width; the labels themselves are the copy scores'), and so is the appearance

@@ -21,6 +21,7 @@ from texcore.arrays import as_image, parse_size, restore_layout
 from texcore.params import InputWarning, ParameterError, check_bool, clamp_to_data, warn
 from texcore.seeds import make_rng, seed_record
 
+from . import detect
 from ._finish import finish, start_references
 from .steps.blend import BLEND_SCALE, FILL_SMOOTH, SEAM_SMOOTH, blend_seams
 from .steps.masks import valid_sources
@@ -159,11 +160,6 @@ def _blend(job: Job, out: Output) -> Output:
     return replace(out, image=img, source=src, judged_source=out.source, diagnostics=diagnostics)
 
 
-#: Outputs of at least this many times the exemplar's pixels have the detectors' exemplar work done
-#: during the synthesis (synth._finish.start_references): a 512 px photo to 1024, 1024 px to 2048.
-REFERENCES_AHEAD = 4
-
-
 def run_method(spec: MethodSpec, core, exemplar, size, *, seed, tileable, channel_axis,
                progress, allow_large, params: dict, mask=None, exemplar_mask=None,
                size_optional: bool = False) -> SynthesisResult:
@@ -177,10 +173,8 @@ def run_method(spec: MethodSpec, core, exemplar, size, *, seed, tileable, channe
     job, was_2d = _validate(spec, exemplar, size, seed, tileable, channel_axis, progress,
                             allow_large, mask, exemplar_mask, params, size_optional)
     # The detectors' work on the exemplar alone (for a fill: on the image and its hole) runs
-    # meanwhile; not for a synthesis under REFERENCES_AHEAD exemplars, whose peak memory the
-    # references' temporaries (up to ~25 B per exemplar pixel) would raise.
-    h, w = job.exemplar.shape[:2]
-    ahead = job.mask is not None or job.size[0] * job.size[1] >= REFERENCES_AHEAD * h * w
+    # meanwhile, where the detectors split their work (synth.detect.split_work).
+    ahead = detect.split_work(job.size, job.exemplar.shape, job.mask is not None)
     references = start_references(job.exemplar, job.size, tileable=job.tileable,
                                   exemplar_tileable=bool(job.params.get("exemplar_tileable", False)),
                                   mask=job.mask) if ahead else None

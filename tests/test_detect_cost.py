@@ -407,14 +407,14 @@ def test_prepared_references_are_what_the_judgement_reads(ex_shape, out_side, ti
 
 
 def test_a_synthesis_judges_with_the_references_it_prepared_meanwhile():
-    """run_method prepares the references in a background thread for an output of REFERENCES_AHEAD
+    """run_method prepares the references in a background thread for an output of SPLIT_MIN_RATIO
     exemplars or more: the flags and scores are those judged from empty caches, and the judgement
     waits for the thread (its seconds recorded)."""
     import synth
-    from synth import _method, detect
+    from synth import detect
 
     ex = np.random.default_rng(1).random((96, 96, 3), dtype=np.float32)
-    side = int(np.ceil(96 * np.sqrt(_method.REFERENCES_AHEAD)))
+    side = int(np.ceil(96 * np.sqrt(detect.SPLIT_MIN_RATIO)))
     for c in _exemplar_caches():
         c.clear()
     res = synth.quilt(ex, side, block=24, seed=3)
@@ -454,10 +454,10 @@ def test_a_failing_reference_thread_leaves_the_judgement_to_compute_them(monkeyp
     """The background work is a cache warm-up: if it raises, the judgement computes the references
     itself and the scores are the same."""
     import synth
-    from synth import _method, detect
+    from synth import detect
 
     ex = np.random.default_rng(2).random((64, 64, 3), dtype=np.float32)
-    side = int(np.ceil(64 * np.sqrt(_method.REFERENCES_AHEAD)))
+    side = int(np.ceil(64 * np.sqrt(detect.SPLIT_MIN_RATIO)))
     for c in _exemplar_caches():
         c.clear()
     expected = synth.quilt(ex, side, block=16, seed=1).diagnostics["failure_scores"]
@@ -475,8 +475,9 @@ def test_a_failing_reference_thread_leaves_the_judgement_to_compute_them(monkeyp
 
 @pytest.mark.parametrize("fill", [False, True])
 def test_structure_scores_beside_the_others_are_the_in_line_ones(monkeypatch, fill):
-    """The structure scores run on a second thread during the judgement: the same scores, in
-    the same order, as computed one after the other on the calling thread."""
+    """The structure scores run on a second thread during the judgement of a fill or of an
+    output of SPLIT_MIN_RATIO exemplars: the same scores, in the same order, as computed one
+    after the other on the calling thread."""
     import synth
     from synth import detect
 
@@ -484,9 +485,10 @@ def test_structure_scores_beside_the_others_are_the_in_line_ones(monkeypatch, fi
     ex = rng.random((96, 96, 3), dtype=np.float32)
     hole = np.zeros((96, 96), bool)
     hole[30:60, 20:70] = True
+    side = int(np.ceil(96 * np.sqrt(detect.SPLIT_MIN_RATIO)))
     with detect.detectors(False):
         res = (synth.synthesize(ex, None, method="quilting", mask=hole, seed=1, blend="none") if fill
-               else synth.quilt(ex, 160, block=24, seed=1))
+               else synth.quilt(ex, side, block=24, seed=1))
     threads = []
     real = detect._structure_part
 
@@ -512,6 +514,27 @@ def test_structure_scores_beside_the_others_are_the_in_line_ones(monkeypatch, fi
         c.clear()
     in_line = detect.failure_scores(res, ex)
     assert list(beside.items()) == list(in_line.items())
+
+
+def test_structure_scores_stay_in_line_from_an_exemplar_as_large_as_the_output(monkeypatch):
+    """From an exemplar about as large as the output (its tables are the run's memory peak)
+    the structure scores run on the calling thread, and no references are prepared ahead."""
+    import synth
+    from synth import detect
+
+    ex = np.random.default_rng(8).random((96, 96, 3), dtype=np.float32)
+    threads = []
+    real = detect._structure_part
+
+    def where(*a):
+        threads.append(threading.current_thread() is not threading.main_thread())
+        return real(*a)
+
+    monkeypatch.setattr(detect, "_structure_part", where)
+    res = synth.quilt(ex, 128, block=24, seed=1)
+    assert threads == [False]
+    assert "detect_reference_seconds" not in res.diagnostics
+    assert not detect.split_work((128, 128), ex.shape, False) and detect.split_work((96, 96), ex.shape, True)
 
 
 def test_a_failing_structure_thread_raises_in_the_judgement(monkeypatch):

@@ -153,6 +153,26 @@ PHASE_JOGS = 0.25
 
 _LEVEL = 1.0 / 255.0
 # Exemplar references by content: sweeps call the detector on one exemplar many times.
+#: Fills and outputs of at least this many times the exemplar's pixels split the detectors' work
+#: over two threads (:func:`split_work`).
+SPLIT_MIN_RATIO = 4
+
+
+def split_work(out_shape, ex_shape, fill: bool) -> bool:
+    """Whether the detectors work on a second thread: their part on the exemplar alone beside
+    the synthesis (:func:`prepare_references`, started by ``synth._method``), and the structure
+    scores beside the others in the judgement.
+
+    For fills, and outputs of ``SPLIT_MIN_RATIO`` times the exemplar's pixels or more (a 512 px
+    photo to 1024, 1024 px to 2048). From an exemplar about as large as the output, whose
+    tables set the run's peak memory, the two threads' temporaries at once raise it (the
+    references' about 25 B per exemplar pixel; the structure scores beside the others:
+    quilting from a 1024 px exemplar to 1024, 147-151 MiB in line against 158-162 MiB, 3 %
+    more wall time), so the work stays on the calling thread there.
+    """
+    return bool(fill) or out_shape[0] * out_shape[1] >= SPLIT_MIN_RATIO * ex_shape[0] * ex_shape[1]
+
+
 _REFERENCE_CACHE = BoundedCache()
 
 
@@ -579,7 +599,11 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     known = ~filled if filled is not None and ex.shape == out.shape else None
     # The structure scores, a third to a half of a judgement, run on a second thread
     # beside the others (each reads the images alone): the same numbers.
-    structure = beside(_structure_part, out, ex, filled, known, src, name="texsynth-detectors")
+    if split_work(out.shape, ex.shape, filled is not None):
+        structure = beside(_structure_part, out, ex, filled, known, src, name="texsynth-detectors").result
+    else:
+        part = _structure_part(out, ex, filled, known, src)
+        structure = lambda: part  # noqa: E731
     scores = _garbage_scores(out, ex, tileable=tileable, ex_tileable=ex_tileable,
                              query_mask=filled, source=src)
     # A fill is mostly the known image, whose detail is the exemplar's own: not judged.
@@ -613,7 +637,7 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
                     exemplar_neighbour_diff=0.0, largest_copy=0, verbatim_share=0.0,
                     repeated_share=0.0, large_copies=0, coverage=0.0, reachable_share=0.0,
                     output_fits=0, large_copy_share=large_copy_share(rec), piece_distance=-1.0)
-    scores.update(structure.result())  # in the order the scores were always listed
+    scores.update(structure())  # in the order the scores were always listed
     step(1)
     if src is not None:
         step(1)
