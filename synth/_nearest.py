@@ -59,8 +59,14 @@ def grid(ny: int, nx: int, stride: int = 1):
 
 
 def gather(view: np.ndarray, ys: np.ndarray, xs: np.ndarray) -> np.ndarray:
-    # "+ 0" turns -0.0 into +0.0 so that equal values have equal bytes for hashing.
-    return view[ys, xs].reshape(len(ys), -1) + np.float32(0.0)
+    # "+ 0" turns -0.0 into +0.0 so that equal values have equal bytes for hashing; in place
+    # on the gathered copy (a 16384-patch database is 9.6 MB, and two at once were the
+    # judgement's peak memory from a 1024 px exemplar).
+    rows = view[ys, xs].reshape(len(ys), -1)
+    if rows.dtype != np.float32:
+        return rows + np.float32(0.0)
+    rows += np.float32(0.0)
+    return rows
 
 
 _HASH_MULT = None

@@ -22,6 +22,20 @@ def test_rgb_order_is_converted_once(tmp_path):
     assert np.array_equal(cv2.imread(str(tmp_path / "back.png")), rgb[..., ::-1])
 
 
+@pytest.mark.parametrize("bit_depth", [8, 16])
+def test_quantized_in_bands_as_at_once(tmp_path, monkeypatch, bit_depth):
+    """Writing quantizes a band of rows at a time: the file holds round(clip(x) * scale),
+    the values of one pass over the whole image, out-of-range values clipped."""
+    import texsynth.io as io
+
+    monkeypatch.setattr(io, "_QUANTIZE_PIXELS", 100)  # bands of a few rows, one short
+    img = (np.random.default_rng(3).random((37, 29, 3), dtype=np.float32) * 1.2 - 0.1).astype(np.float32)
+    write_image(tmp_path / "q.png", img, bit_depth=bit_depth)
+    scale, dtype = (65535.0, np.uint16) if bit_depth == 16 else (255.0, np.uint8)
+    want = np.round(np.clip(img, 0.0, 1.0) * scale).astype(dtype)[..., ::-1]
+    assert np.array_equal(cv2.imread(str(tmp_path / "q.png"), cv2.IMREAD_UNCHANGED), want)
+
+
 def test_gray_stays_one_channel(tmp_path):
     g = (np.arange(20, dtype=np.uint8) * 12).reshape(4, 5)
     cv2.imwrite(str(tmp_path / "g.png"), g)

@@ -171,6 +171,10 @@ def read_image(path, *, return_depth: bool = False):
     return (out, depth) if return_depth else out
 
 
+#: Pixels quantized at once when an image is written.
+_QUANTIZE_PIXELS = 1 << 18
+
+
 def _to_file_layout(image: np.ndarray, bit_depth: int) -> np.ndarray:
     img = np.asarray(image, dtype=np.float32)
     if img.ndim == 3 and img.shape[2] == 1:
@@ -183,7 +187,14 @@ def _to_file_layout(image: np.ndarray, bit_depth: int) -> np.ndarray:
         raise ImageFileError("image contains NaN or infinity")
     scale = 65535.0 if bit_depth == 16 else 255.0
     dtype = np.uint16 if bit_depth == 16 else np.uint8
-    q = np.round(np.clip(img, 0.0, 1.0) * scale).astype(dtype)
+    # round(clip(img) * scale), a band of rows at a time: the float temporaries are one
+    # band's, not two or three copies of the image (24 MiB of a 1024 px colour output).
+    q = np.empty(img.shape, dtype)
+    rows = max(1, _QUANTIZE_PIXELS // max(1, img.shape[1]))
+    for y0 in range(0, img.shape[0], rows):
+        band = np.clip(img[y0:y0 + rows], 0.0, 1.0)
+        band *= np.float32(scale)
+        q[y0:y0 + rows] = np.round(band, out=band)
     if q.ndim == 3:
         q = cv2.cvtColor(q, cv2.COLOR_RGB2BGR if q.shape[2] == 3 else cv2.COLOR_RGBA2BGRA)
     return q
