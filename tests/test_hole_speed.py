@@ -106,6 +106,25 @@ def test_claim_correlation_from_spectra_equals_padded_one():
         np.testing.assert_allclose(a, b, atol=1e-3)
 
 
+def test_claim_correlation_in_bands_gives_the_same_test():
+    """The claim test's correlation in two bands of rows (BandedSpectra, large fills) keeps the
+    same translations as the whole one: its counts are whole numbers, far from the 0.5 cut."""
+    from synth.steps.placement import BandedSpectra
+
+    rng = np.random.default_rng(4)
+    invalid = (rng.random((90, 70)) > 0.7).astype(np.float32)
+    claim = (rng.random((24, 20)) > 0.3).astype(np.float32)
+    whole = FixedSpectra([invalid, np.ones_like(invalid)], (24, 24), 10)
+    bands = BandedSpectra([invalid, np.ones_like(invalid)], (24, 24), 10)
+    for pad in [(0, 0, 0, 0), (10, 3, 0, 10), (2, 10, 7, 1)]:
+        a = wholepatch._correlate(invalid, claim, pad, 1.0, spectra=whole)
+        b = wholepatch._correlate(invalid, claim, pad, 1.0, spectra=bands)
+        want = wholepatch._correlate(invalid, claim, pad, 1.0)
+        assert a.shape == b.shape == want.shape
+        np.testing.assert_array_equal(b < 0.5, want < 0.5)
+        np.testing.assert_allclose(b, want, atol=1e-3)
+
+
 # ------------------------------------------------------------ the methods' fills
 def test_quilting_fill_from_spectra_makes_the_same_bytes(no_detector, monkeypatch):
     # The cached-spectrum search (quilting.search) against the former per-block matchTemplate.
@@ -350,6 +369,21 @@ def test_graphcut_fill_reuses_claim_maps_with_the_same_bytes(no_detector, monkey
     budget = wholepatch.CLAIM_CACHE_BYTES_PER_PIXEL * 128 * 128
     assert fill._ok_bytes == sum(bits.nbytes for bits, _ in fill._ok_cache.values())
     assert len(fill._ok_cache) >= 1 and (fill._ok_bytes <= budget or len(fill._ok_cache) == 1)
+
+
+def test_graphcut_fill_with_banded_claims_makes_the_same_bytes(no_detector, monkeypatch):
+    from synth.steps.placement import BandedSpectra
+
+    img = _photo(256)
+    hole = _stroke((256, 256), 15)
+    monkeypatch.setattr(wholepatch, "CLAIM_BAND_PIXELS", 10**12)
+    whole = synth.graphcut(img, None, mask=hole, seed=2, blend="none")
+    monkeypatch.setattr(wholepatch, "CLAIM_BAND_PIXELS", 0)
+    calls = _counted(monkeypatch, BandedSpectra, "correlate")
+    banded = synth.graphcut(img, None, mask=hole, seed=2, blend="none")
+    assert calls
+    assert whole.image.tobytes() == banded.image.tobytes()
+    np.testing.assert_array_equal(whole.source, banded.source)
 
 
 def test_pixel_fast_fill_tables_built_ahead_make_the_same_bytes(no_detector, monkeypatch):

@@ -273,49 +273,65 @@ class BandedSpectra:
     """:class:`FixedSpectra` of two bands of the images' rows, correlated on two threads.
 
     One template's correlation with a 512 px image is about a millisecond of
-    transforms, and a block search waits for it with the second core idle; the
-    top band (with ``max_template[0] - 1`` rows of the next) gives the first half
-    of the output's rows and the bottom band the rest, on two threads (OpenCV
-    releases the GIL): the same correlation, up to float32 DFT rounding, in
-    0.6x the wall time on two cores for a 528 px image. Each band transforms
-    the template itself. Without padding; the bands are the same whatever the
-    thread count (:func:`texcore.blas.worker_threads`), so are the values.
+    transforms, and a search waits for it with the second core idle. The image's
+    top half (with ``max_template[0] - 1`` rows of the bottom one) gives the first
+    output rows and its bottom half the rest, on two threads (OpenCV releases the
+    GIL): the same correlation, up to float32 DFT rounding, in 0.6x the wall time
+    on two cores for a 528 px image. Each band transforms the templates itself;
+    the top band takes the top padding, the bottom band the bottom padding. The
+    bands are the same whatever the thread count
+    (:func:`texcore.blas.worker_threads`), and so are the values.
 
     Parameters
     ----------
-    images, max_template
-        As for :class:`FixedSpectra`.
-    shape : (int, int)
-        The output's shape (at most ``image - max_template + 1`` per axis).
+    images, max_template, max_pad
+        As for :class:`FixedSpectra` (at least ``2 * max_template[0]`` rows).
 
     Examples
     --------
     >>> rng = np.random.default_rng(0)
     >>> a, t = rng.random((60, 50), dtype=np.float32), rng.random((8, 6), dtype=np.float32)
-    >>> got = BandedSpectra([a], (8, 6), (53, 45)).correlate([(0, t)])
-    >>> bool(np.allclose(got, cv2.matchTemplate(a, t, cv2.TM_CCORR), atol=1e-3))
+    >>> banded = BandedSpectra([a], (8, 6), max_pad=3)
+    >>> got = banded.correlate([(0, t)], (3, 2, 0, 1))
+    >>> want = cv2.matchTemplate(cv2.copyMakeBorder(a, 3, 2, 0, 1, cv2.BORDER_CONSTANT), t, cv2.TM_CCORR)
+    >>> bool(np.allclose(got, want, atol=1e-3))
     True
     """
 
-    def __init__(self, images, max_template, shape):
-        th = int(max_template[0])
-        self.shape = (int(shape[0]), int(shape[1]))
-        self.cut = max(1, self.shape[0] // 2)  # the bottom band's first output row
-        self.bands = [FixedSpectra([a[:self.cut + th - 1] for a in images], max_template),
-                      FixedSpectra([a[self.cut:] for a in images], max_template)]
+    def __init__(self, images, max_template, max_pad: int = 0):
+        h = images[0].shape[0]
+        self.shape = images[0].shape[:2]
+        self.max_pad = int(max_pad)
+        self.split = h // 2  # the bottom band's first image row
+        rows = self.split + int(max_template[0]) - 1
+        self.bands = [FixedSpectra([a[:rows] for a in images], max_template, max_pad),
+                      FixedSpectra([a[self.split:] for a in images], max_template, max_pad)]
 
-    def correlate(self, terms, then=None) -> np.ndarray:
-        """:meth:`FixedSpectra.correlate` without ``pad``, float32 of ``shape``;
-        ``then(rows, first_row)`` is applied in place to each band's rows on its thread."""
+    def fits(self, pad) -> bool:
+        """Whether :meth:`correlate` takes this ``pad`` (top, bottom, left, right)."""
+        return max(int(p) for p in pad) <= self.max_pad
+
+    def correlate(self, terms, pad=(0, 0, 0, 0), cache: dict | None = None, dtype=np.float64,
+                  then=None) -> np.ndarray:
+        """:meth:`FixedSpectra.correlate` (``dtype`` None: float32); ``then(rows, first_row)``
+        is applied in place to each band's rows of the output, on its thread."""
         from texcore.blas import worker_pool, worker_threads
 
         terms = list(terms)
-        out = np.empty(self.shape, np.float32)
-        halves = ((out[:self.cut], 0), (out[self.cut:], self.cut))
+        top, bottom, left, right = (int(p) for p in pad)
+        th, tw = terms[0][1].shape[:2]
+        h, w = self.shape
+        out = np.empty((h + top + bottom - th + 1, w + left + right - tw + 1),
+                       np.float32 if dtype is None else dtype)
+        # Output row o reads image rows o - top ..: the top band's rows hold every row before
+        # top + split, the bottom band's output row 0 is the output's row top + split.
+        cut = top + self.split
+        parts = ((out[:cut], 0, (top, 0, left, right)), (out[cut:], cut, (0, bottom, left, right)))
+        caches = (None, None) if cache is None else (cache.setdefault("top", {}), cache.setdefault("bottom", {}))
 
         def band(i):
-            rows, r0 = halves[i]
-            rows[...] = self.bands[i].correlate(terms, dtype=None)[:len(rows), :self.shape[1]]
+            rows, r0, p = parts[i]
+            rows[...] = self.bands[i].correlate(terms, p, caches[i], dtype=None)[:len(rows)]
             if then is not None:
                 then(rows, r0)
 

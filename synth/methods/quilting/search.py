@@ -155,9 +155,10 @@ class BlockSearch:
                 rot = (ex.reshape(-1, C) @ self.axes).reshape(h, w, -1)
                 images += [rot[..., j] for j in range(rot.shape[-1])] + [(rot * rot).sum(axis=-1)]
             images = [np.ascontiguousarray(a, np.float32) for a in images]
-            banded = h * w >= BAND_MIN_PIXELS and h >= 2 * self.block
-            self._fs = (BandedSpectra(images, (self.block, self.block), self.n_pos) if banded
-                        else FixedSpectra(images, (self.block, self.block)))
+            # Bands give the whole output (every position), which the block grid then is.
+            banded = (h * w >= BAND_MIN_PIXELS and h >= 2 * self.block
+                      and self.n_pos == (h - self.block + 1, w - self.block + 1))
+            self._fs = (BandedSpectra if banded else FixedSpectra)(images, (self.block, self.block))
         return self._fs
 
     def _bound_channels(self, a: np.ndarray) -> np.ndarray:
@@ -279,7 +280,7 @@ class BlockSearch:
         its own thread)."""
         fs = self.fs
         if isinstance(fs, BandedSpectra):
-            return fs.correlate(terms, then=then)
+            return fs.correlate(terms, dtype=None, then=then)
         out = fs.correlate(list(terms), dtype=None)[: self.n_pos[0], : self.n_pos[1]]
         if then is not None:
             then(out, 0)
