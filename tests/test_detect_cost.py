@@ -473,6 +473,21 @@ def test_a_failing_reference_thread_leaves_the_judgement_to_compute_them(monkeyp
     assert res.diagnostics["detect_reference_seconds"] >= 0
 
 
+def _structure_threads(monkeypatch) -> list:
+    """Whether each call of the judgement's structure part ran off the main thread (the list)."""
+    from synth import detect
+
+    threads = []
+    real = detect._structure_part
+
+    def where(*a):
+        threads.append(threading.current_thread() is not threading.main_thread())
+        return real(*a)
+
+    monkeypatch.setattr(detect, "_structure_part", where)
+    return threads
+
+
 @pytest.mark.parametrize("fill", [False, True])
 def test_structure_scores_beside_the_others_are_the_in_line_ones(monkeypatch, fill):
     """The structure scores run on a second thread during the judgement of a fill or of an
@@ -489,14 +504,7 @@ def test_structure_scores_beside_the_others_are_the_in_line_ones(monkeypatch, fi
     with detect.detectors(False):
         res = (synth.synthesize(ex, None, method="quilting", mask=hole, seed=1, blend="none") if fill
                else synth.quilt(ex, side, block=24, seed=1))
-    threads = []
-    real = detect._structure_part
-
-    def where(*a):
-        threads.append(threading.current_thread() is not threading.main_thread())
-        return real(*a)
-
-    monkeypatch.setattr(detect, "_structure_part", where)
+    threads = _structure_threads(monkeypatch)
     for c in _exemplar_caches():
         c.clear()
     beside = detect.failure_scores(res, ex)
@@ -523,14 +531,7 @@ def test_structure_scores_stay_in_line_from_an_exemplar_as_large_as_the_output(m
     from synth import detect
 
     ex = np.random.default_rng(8).random((96, 96, 3), dtype=np.float32)
-    threads = []
-    real = detect._structure_part
-
-    def where(*a):
-        threads.append(threading.current_thread() is not threading.main_thread())
-        return real(*a)
-
-    monkeypatch.setattr(detect, "_structure_part", where)
+    threads = _structure_threads(monkeypatch)
     res = synth.quilt(ex, 128, block=24, seed=1)
     assert threads == [False]
     assert "detect_reference_seconds" not in res.diagnostics
