@@ -152,7 +152,7 @@ FINE_CONTRAST = 0.5
 PHASE_JOGS = 0.25
 
 _LEVEL = 1.0 / 255.0
-# Exemplar references by content: sweeps call the detector on one exemplar many times.
+
 #: Fills and outputs of at least this many times the exemplar's pixels split the detectors' work
 #: over two threads (:func:`split_work`).
 SPLIT_MIN_RATIO = 4
@@ -173,6 +173,7 @@ def split_work(out_shape, ex_shape, fill: bool) -> bool:
     return bool(fill) or out_shape[0] * out_shape[1] >= SPLIT_MIN_RATIO * ex_shape[0] * ex_shape[1]
 
 
+# Exemplar references by content: sweeps call the detector on one exemplar many times.
 _REFERENCE_CACHE = BoundedCache()
 
 
