@@ -34,6 +34,8 @@ __all__ = ["CutResult", "min_cut", "min_cut_chunks", "banded_min_cut", "cut_valu
 #: Solver names accepted by :func:`min_cut`.
 BACKENDS = ("pymaxflow", "networkx")
 _EDGE_CHUNK = 1 << 16
+#: Graphs of :func:`min_cut_chunks` with at least this many edges trim the heap first.
+_TRIM_EDGES = 1 << 18
 
 
 @dataclass
@@ -235,6 +237,13 @@ def min_cut_chunks(n_nodes: int, us: list, vs: list, caps_uv: list, caps_vu: lis
         c[~np.isfinite(c)] = big
     if n == 0:
         return CutResult(0.0, np.zeros(0, np.uint8))
+    if sum(sizes) >= _TRIM_EDGES:
+        # The heap's free pages back to the system before the graph is built: a large cut
+        # is the peak of its placement, so what the placement's search freed would sit
+        # under it (texcore.memory.release_freed).
+        from texcore.memory import release_freed
+
+        release_freed()
     g = maxflow.Graph[float](n, max(sum(sizes), 1))
     ids = g.add_nodes(n)
     for i in range(len(us)):
