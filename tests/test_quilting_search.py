@@ -276,3 +276,28 @@ def test_coarse_search_builds_no_full_resolution_spectra():
     assert s._fs is None
     s.ssd(win, mask)
     assert s._fs is not None
+
+
+def test_banded_quilting_makes_the_same_bytes_on_any_thread_count(monkeypatch):
+    """A whole synthesis with the banded search: the bytes of the whole-transform search, on one
+    thread as on two (the candidates are decided by exact errors)."""
+    from texcore.blas import set_threads
+
+    from synth.methods.quilting import search
+    from synth.steps.placement import BandedSpectra
+
+    calls = []
+    real = BandedSpectra.correlate
+    monkeypatch.setattr(BandedSpectra, "correlate", lambda self, *a, **k: calls.append(1) or real(self, *a, **k))
+    ex = correlated_colour((72, 72), 12)
+    out = {}
+    for name, band, threads in (("whole", 10**9, None), ("bands", 0, None), ("bands1", 0, 1)):
+        monkeypatch.setattr(search, "BAND_MIN_PIXELS", band)
+        set_threads(threads)
+        try:
+            r = quilt(ex, 150, block=16, seed=4)
+        finally:
+            set_threads(None)
+        out[name] = hashlib.sha1(np.asarray(r.image).tobytes() + np.asarray(r.source).tobytes()).hexdigest()
+    assert calls  # the banded runs used the bands
+    assert out["whole"] == out["bands"] == out["bands1"]
