@@ -372,13 +372,14 @@ def test_graphcut_fill_reuses_claim_maps_with_the_same_bytes(no_detector, monkey
 
 
 def test_graphcut_fill_with_banded_claims_makes_the_same_bytes(no_detector, monkeypatch):
+    from synth.steps import placement
     from synth.steps.placement import BandedSpectra
 
     img = _photo(256)
     hole = _stroke((256, 256), 15)
-    monkeypatch.setattr(wholepatch, "CLAIM_BAND_PIXELS", 10**12)
+    monkeypatch.setattr(placement, "BAND_MIN_PIXELS", 10**12)
     whole = synth.graphcut(img, None, mask=hole, seed=2, blend="none")
-    monkeypatch.setattr(wholepatch, "CLAIM_BAND_PIXELS", 0)
+    monkeypatch.setattr(placement, "BAND_MIN_PIXELS", 0)
     calls = _counted(monkeypatch, BandedSpectra, "correlate")
     banded = synth.graphcut(img, None, mask=hole, seed=2, blend="none")
     assert calls

@@ -232,7 +232,7 @@ def test_banded_search_matches_the_whole_one(monkeypatch):
     DFT rounding, the same bytes on one thread as on two, and the same candidates."""
     from texcore.blas import set_threads
 
-    from synth.methods.quilting import search
+    from synth.steps import placement
     from synth.steps.placement import BandedSpectra
 
     ex = correlated_colour((57, 50), 8)
@@ -240,7 +240,7 @@ def test_banded_search_matches_the_whole_one(monkeypatch):
     n_pos = (57 - b + 1, 50 - b + 1)
     whole = BlockSearch(ex, n_pos, b)
     assert not isinstance(whole.fs, BandedSpectra)  # made now: too small for bands
-    monkeypatch.setattr(search, "BAND_MIN_PIXELS", 0)
+    monkeypatch.setattr(placement, "BAND_MIN_PIXELS", 0)
     banded = BlockSearch(ex, n_pos, b)
     assert isinstance(banded.fs, BandedSpectra)
     rng = np.random.default_rng(9)
@@ -283,7 +283,7 @@ def test_banded_quilting_makes_the_same_bytes_on_any_thread_count(monkeypatch):
     thread as on two (the candidates are decided by exact errors)."""
     from texcore.blas import set_threads
 
-    from synth.methods.quilting import search
+    from synth.steps import placement
     from synth.steps.placement import BandedSpectra
 
     calls = []
@@ -292,7 +292,7 @@ def test_banded_quilting_makes_the_same_bytes_on_any_thread_count(monkeypatch):
     ex = correlated_colour((72, 72), 12)
     out = {}
     for name, band, threads in (("whole", 10**9, None), ("bands", 0, None), ("bands1", 0, 1)):
-        monkeypatch.setattr(search, "BAND_MIN_PIXELS", band)
+        monkeypatch.setattr(placement, "BAND_MIN_PIXELS", band)
         set_threads(threads)
         try:
             r = quilt(ex, 150, block=16, seed=4)

@@ -269,6 +269,20 @@ class FixedSpectra:
         return out
 
 
+#: Images of at least this many pixels are correlated in two bands of rows on two threads
+#: (:func:`fixed_spectra`): a correlation with a 528 px image 0.99 -> 0.58 ms, 1024 px
+#: 4.5 -> 2.6 ms, 512 px with a 48 px template 0.87 -> 0.68 ms, but 256 px 0.22 -> 0.24 ms.
+BAND_MIN_PIXELS = 384 * 384
+
+
+def fixed_spectra(images, max_template, max_pad: int = 0):
+    """:class:`BandedSpectra` of ``images`` where they are large enough for two bands to pay
+    (``BAND_MIN_PIXELS``, at least twice the template's height), else :class:`FixedSpectra`."""
+    h, w = images[0].shape[:2]
+    banded = h * w >= BAND_MIN_PIXELS and h >= 2 * int(max_template[0])
+    return (BandedSpectra if banded else FixedSpectra)(images, max_template, max_pad)
+
+
 class BandedSpectra:
     """:class:`FixedSpectra` of two bands of the images' rows, correlated on two threads.
 

@@ -37,7 +37,7 @@ from collections import OrderedDict
 
 import numpy as np
 
-from ...steps.placement import BandedSpectra, CoarseToFine, FixedSpectra, sample_log_weights, valid_block_costs
+from ...steps.placement import CoarseToFine, FixedSpectra, fixed_spectra, sample_log_weights, valid_block_costs
 
 __all__ = ["WholePatchFill", "first_uncovered"]
 
@@ -54,10 +54,6 @@ FILL_COARSE_WINDOW = 32
 #: Hole fills: bytes per image pixel of the claim-validity maps kept for reuse
 #: (``WholePatchFill._claim_ok``), at least one map.
 CLAIM_CACHE_BYTES_PER_PIXEL = 16
-
-#: Fills of images of at least this many pixels correlate the claim test in two bands of rows
-#: on two threads (:class:`synth.steps.placement.BandedSpectra`).
-CLAIM_BAND_PIXELS = 384 * 384
 #: Spread placements (``spread=True``): a candidate's claim box may hold at most
 #: this many more earlier copies per pixel, on its mean, than the least-used box
 #: of the exemplar (see ``WholePatchFill``). concrete1024u, seeds 1-3: 0.5 used 0.95
@@ -149,11 +145,9 @@ class WholePatchFill:
             # a level of at least FILL_COARSE_WINDOW px instead, and the
             # exemplar's DFTs are computed once (FixedSpectra), not per placement.
             f = min(min(ex.shape[:2]) // COARSE_SIDE, side // FILL_COARSE_WINDOW)
-            # The claim test's counts are whole numbers, so the bands' rounding cannot change
-            # it: on two threads where the image is large (its misses are a fifth of a fill).
-            banded = ex.shape[0] * ex.shape[1] >= CLAIM_BAND_PIXELS and ex.shape[0] >= 2 * side
-            claims = BandedSpectra if banded else FixedSpectra
-            self.spectra = claims([self.invalid, np.ones_like(self.invalid)], (side, side), max(margin))
+            # The claim test's counts are whole numbers, so two bands' rounding (large images,
+            # on two threads: its misses are a fifth of a fill) cannot change it.
+            self.spectra = fixed_spectra([self.invalid, np.ones_like(self.invalid)], (side, side), max(margin))
         self.coarse = None
         # Not for seamless tiles' bands (tileable fills): on a 400 px brick crop the
         # coarse search gave a wrap seam ratio of 1.97 against 0.56-0.58 exhaustive

@@ -24,7 +24,7 @@ from collections import OrderedDict
 
 import numpy as np
 
-from ...steps.placement import BandedSpectra, FixedSpectra, draw_weighted
+from ...steps.placement import BandedSpectra, FixedSpectra, draw_weighted, fixed_spectra
 
 #: Most positions :meth:`BlockSearch.pick` evaluates exactly; when more pass the
 #: bound (a flat exemplar: everything matches), it correlates every channel instead.
@@ -41,11 +41,6 @@ _DFT_REL = 2e-5
 #: Coarse positions :meth:`BlockSearch.pick_coarse` refines at full resolution
 #: (each with its 3x3 neighbourhood).
 COARSE_CANDIDATES = 128
-
-#: Exemplars of at least this many pixels correlate in two bands of rows on two
-#: threads (:class:`synth.steps.placement.BandedSpectra`): 1.3-1.7x faster from
-#: 512 px, slower below 300 px.
-BAND_MIN_PIXELS = 384 * 384
 
 #: Energy maps kept (one per distinct overlap mask; a plain output has four,
 #: a tileable one a few more, a hole fill many).
@@ -155,10 +150,10 @@ class BlockSearch:
                 rot = (ex.reshape(-1, C) @ self.axes).reshape(h, w, -1)
                 images += [rot[..., j] for j in range(rot.shape[-1])] + [(rot * rot).sum(axis=-1)]
             images = [np.ascontiguousarray(a, np.float32) for a in images]
-            # Bands give the whole output (every position), which the block grid then is.
-            banded = (h * w >= BAND_MIN_PIXELS and h >= 2 * self.block
-                      and self.n_pos == (h - self.block + 1, w - self.block + 1))
-            self._fs = (BandedSpectra if banded else FixedSpectra)(images, (self.block, self.block))
+            # Bands (large exemplars, synth.steps.placement.fixed_spectra) give the whole
+            # output: only where that is the block grid.
+            whole = self.n_pos == (h - self.block + 1, w - self.block + 1)
+            self._fs = (fixed_spectra if whole else FixedSpectra)(images, (self.block, self.block))
         return self._fs
 
     def _bound_channels(self, a: np.ndarray) -> np.ndarray:
