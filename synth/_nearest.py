@@ -9,12 +9,13 @@ rules out.
 """
 from __future__ import annotations
 
+import functools
 from contextlib import nullcontext
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from texcore.blas import single_thread_blas, worker_pool, worker_threads
+from texcore.blas import run_split, single_thread_blas, worker_threads
 
 __all__ = ["patch_view", "grid", "gather", "row_hash", "nearest_ssd", "nearest_rows"]
 
@@ -323,11 +324,7 @@ def _split(starts: list, pairs: int, fn):
     compares ``pairs`` rows or more; the results in order."""
     n = worker_threads(None, 2) if pairs >= _SPLIT_PAIRS and len(starts) > 1 else 1
     runs = [starts[i * len(starts) // n:(i + 1) * len(starts) // n] for i in range(n)]
-    if n == 1:
-        return [fn(starts)]
-    futures = [worker_pool(n).submit(fn, r) for r in runs[1:]]
-    first = fn(runs[0])
-    return [first] + [f.result() for f in futures]
+    return run_split([functools.partial(fn, r) for r in runs], n)
 
 
 def _principal_axis(db: np.ndarray) -> np.ndarray:

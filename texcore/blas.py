@@ -22,7 +22,7 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["set_threads", "single_thread_blas", "threads_here", "use_one_blas_thread", "worker_pool",
+__all__ = ["run_split", "set_threads", "single_thread_blas", "threads_here", "use_one_blas_thread", "worker_pool",
            "worker_threads"]
 
 #: Set by :func:`set_threads`; None: the ``TEXSYNTH_THREADS`` environment variable, else the cores.
@@ -121,6 +121,22 @@ def worker_pool(n: int):
     if key not in _POOLS:
         _POOLS[key] = ThreadPoolExecutor(int(n), initializer=use_one_blas_thread)
     return _POOLS[key]
+
+
+def run_split(calls, n: int) -> list:
+    """``[c() for c in calls]``: the first call on this thread, the others meanwhile on
+    the ``n``-thread :func:`worker_pool` (all on this thread, in order, when ``n`` is 1);
+    the results in order.
+
+    >>> run_split([lambda: 1, lambda: 2], 2)
+    [1, 2]
+    """
+    calls = list(calls)
+    if n <= 1 or len(calls) < 2:
+        return [c() for c in calls]
+    futures = [worker_pool(n).submit(c) for c in calls[1:]]
+    first = calls[0]()
+    return [first] + [f.result() for f in futures]
 
 
 class single_thread_blas:

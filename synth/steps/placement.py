@@ -329,7 +329,7 @@ class BandedSpectra:
                   then=None) -> np.ndarray:
         """:meth:`FixedSpectra.correlate` (``dtype`` None: float32); ``then(rows, first_row)``
         is applied in place to each band's rows of the output, on its thread."""
-        from texcore.blas import worker_pool, worker_threads
+        from texcore.blas import run_split, worker_threads
 
         terms = list(terms)
         top, bottom, left, right = (int(p) for p in pad)
@@ -349,13 +349,7 @@ class BandedSpectra:
             if then is not None:
                 then(rows, r0)
 
-        n = worker_threads(None, 2)
-        later = worker_pool(n).submit(band, 1) if n > 1 else None
-        band(0)
-        if later is None:
-            band(1)
-        else:
-            later.result()
+        run_split([lambda: band(0), lambda: band(1)], worker_threads(None, 2))
         return out
 
 
