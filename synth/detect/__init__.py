@@ -639,9 +639,7 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
                     repeated_share=0.0, large_copies=0, coverage=0.0, reachable_share=0.0,
                     output_fits=0, large_copy_share=large_copy_share(rec), piece_distance=-1.0)
     scores.update(structure())  # in the order the scores were always listed
-    step(1)
-    if src is not None:
-        step(1)
+    step(2 if src is not None else 1)  # the structure scores' step, and the seam and copy scores'
     scores.update(rest)
     scores.setdefault("phase_jog_share", -1.0)
     scores["verbatim_visible"] = scores["verbatim_share"] * visibility_factor(rec)
