@@ -147,7 +147,7 @@ def test_staged_alias_query_equals_the_full_query():
     cons = pixel_masks.PixelConstraints(~hole, [(48, 48)], ~hole)
     lev = pf_mod._Level(tex, 7, 1, 24)
     feat = lev.feat[:, :8]
-    coords, where = cons.alias(0, feat, 7)
+    coords, where = cons.alias(0, lambda idx: feat[idx], 7)
 
     from scipy.spatial import cKDTree
 

@@ -373,7 +373,7 @@ def test_pixel_fast_alias_of_hole_border_is_valid_and_elsewhere():
     hole = _blob((64, 64), 32, 32, 10)
     cons = _pixel_masks.PixelConstraints(~hole, [(64, 64)], ~hole)
     lev = pf_mod._Level(tex, 7, 1, 24)
-    coords, where = cons.alias(0, lev.feat[:, :8], 7)
+    coords, where = cons.alias(0, lambda idx: lev.feat[idx, :8], 7)
     ring = ~hole & (np.abs(np.diff(np.pad(hole, 1).astype(int), axis=0))[:-1, 1:-1]
                     | np.abs(np.diff(np.pad(hole, 1).astype(int), axis=1))[1:-1, :-1]).astype(bool)
     assert where[ring].mean() > 0.9 and not where[hole].any()

@@ -1,12 +1,13 @@
-"""Memory from large exemplars (issue 24): the same numbers with fewer copies, and float16 tables."""
+"""Memory from large exemplars (issue 24): the same numbers with fewer copies, and int8 tables."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
 from synth import pixel_fast
-from synth.methods.pixel_fast import levels, search
+from synth.methods.pixel_fast import core, levels, search
 from synth.methods.pixel_fast.appearance import neighbourhoods, projected_neighbourhoods
+from synth.methods.pixel_fast.codes import Codes, quantized
 from synth.steps.period import autocorrelation
 from texcore.arrays import as_image
 
@@ -54,51 +55,89 @@ def test_projected_neighbourhoods_from_strips_are_the_mirrored_windows(shape, wi
     mu, axes, _, feat = projected_neighbourhoods(img, window, 6, chunk=64)
     want = neighbourhoods(img, window) @ axes - mu @ axes
     assert np.allclose(feat, want, atol=1e-5)
-    # A float16 table: the float32 projections, rounded once (a relative 2**-11).
-    _, _, _, feat16 = projected_neighbourhoods(img, window, 6, dtype=np.float16, chunk=64)
-    assert feat16.dtype == np.float16
-    assert np.allclose(feat16.astype(np.float32), want, rtol=2**-10, atol=1e-4)
+    # Int8 codes: the float32 projections, each within half a step of its column
+    # (the scale is twice the sample's largest magnitude, so nothing clips here).
+    _, _, _, codes = projected_neighbourhoods(img, window, 6, dtype=np.int8, chunk=64)
+    assert isinstance(codes, Codes) and codes.q.dtype == np.int8
+    err = np.abs(codes.rows(np.arange(len(codes))) - want)
+    assert (err <= codes.scale / 2 + 1e-6).all()
+    # From an int8 image with a scale per channel: the projections of the decoded values.
+    q = quantized(img)
+    _, axes_q, _, feat_q = projected_neighbourhoods(q.q.reshape(img.shape), window, 6, scale=q.scale, chunk=64)
+    dec = q.rows(np.arange(len(q))).reshape(img.shape)
+    mu_d, axes_d, _, feat_d = projected_neighbourhoods(dec, window, 6, chunk=64)
+    assert np.allclose(feat_q, feat_d, atol=1e-5) and np.allclose(axes_q, axes_d, atol=1e-6)
 
 
-def test_half_tables_rule():
+def test_quantized_keeps_every_value_within_half_a_step():
+    a = np.random.default_rng(4).normal(size=(1000, 5)).astype(np.float32) * np.array([1, 10, 0.1, 3, 0], np.float32)
+    c = quantized(a, chunk=128)
+    back = c.rows(np.arange(1000))
+    assert c.q.dtype == np.int8 and np.abs(c.q).max() <= 127
+    assert (np.abs(back - a) <= c.scale / 2 + 1e-7).all()
+    # The largest magnitude of each (nonzero) column is a code of +-127: the whole range is used.
+    assert (np.abs(c.q[:, :4]).max(axis=0) == 127).all() and (back[:, 4] == 0).all()
+    assert np.array_equal(c.rows(np.array([[3, 4], [5, 6]]), dims=2), back[[[3, 4], [5, 6]], :2])
+
+
+def test_compact_tables_rule():
     # A 1024 px exemplar at 1024 and 2048 (tables 128 MiB), 512 and 400 px at 1024.
-    assert levels._half_tables(1024, 1024, 1024, 1024) and levels._half_tables(1024, 1024, 2048, 2048)
-    assert levels._half_tables(512, 512, 1024, 1024) and levels._half_tables(400, 400, 1024, 1024)
+    assert levels._compact_tables(1024, 1024, 1024, 1024) and levels._compact_tables(1024, 1024, 2048, 2048)
+    assert levels._compact_tables(512, 512, 1024, 1024) and levels._compact_tables(400, 400, 1024, 1024)
     # Small tables, or small beside the output, stay float32 (the same bytes as before).
-    assert not levels._half_tables(300, 300, 1024, 1024) and not levels._half_tables(128, 128, 512, 512)
-    assert not levels._half_tables(512, 512, 2048, 2048) and not levels._half_tables(1024, 1024, 4096, 4096)
+    assert not levels._compact_tables(300, 300, 1024, 1024) and not levels._compact_tables(128, 128, 512, 512)
+    assert not levels._compact_tables(512, 512, 2048, 2048) and not levels._compact_tables(1024, 1024, 4096, 4096)
 
 
-def test_float16_tables_copy_exactly_and_match_as_well(monkeypatch):
+def test_int8_tables_copy_exactly_and_match_as_well(monkeypatch):
     import cv2
 
     rng = np.random.default_rng(3)
     # A smooth random texture (blurred noise), so neighbourhoods are matchable.
     ex = cv2.GaussianBlur(rng.random((64, 64, 3), dtype=np.float32), (0, 0), 1.5)
     ex = (ex - ex.min()) / (ex.max() - ex.min())
-    monkeypatch.setattr(search, "_EXHAUSTIVE_PAIRS", 0)  # a half level never runs the full search
+    monkeypatch.setattr(search, "_EXHAUSTIVE_PAIRS", 0)  # a compact level never runs the full search
     ref = pixel_fast(ex, 96, seed=1)
-    dtypes = []
+    kinds = []
     init = levels._Level.__init__
 
     def spy(self, *args, **kwargs):
         init(self, *args, **kwargs)
-        dtypes.append((self.feat.dtype, self.flat.dtype))
-        # The features are the projections of the stored (rounded) vectors, which
-        # the output's neighbourhoods are gathered from, rounded once more.
-        vec = self.flat.astype(np.float32).reshape(self.h, self.w, -1)
+        kinds.append((type(self.feat), type(self.flat), self.set_norm))
+        # The features are the projections of the decoded vectors, which the
+        # output's neighbourhoods are gathered from, within half a step of each
+        # column's codes.
+        vec = self.flat.rows(np.arange(len(self.flat))).reshape(self.h, self.w, -1)
         want = neighbourhoods(vec, self.window) @ self.axes - self.mu_proj
-        assert np.allclose(self.feat.astype(np.float32), want, rtol=2**-10, atol=1e-4)
+        err = np.abs(self.feat.rows(np.arange(len(self.feat))) - want)
+        assert (err <= self.feat.scale / 2 + 1e-5).all()
 
     monkeypatch.setattr(levels._Level, "__init__", spy)
-    monkeypatch.setattr(levels, "_HALF_MIN", 0)
-    monkeypatch.setattr(levels, "_HALF_TABLES", 0)
-    half = pixel_fast(ex, 96, seed=1)
-    # Both the projected features and the compared vectors in float16 (issue 24:
-    # 64 of 128 bytes per exemplar pixel fewer).
-    assert dtypes and all(d == (np.float16, np.float16) for d in dtypes)
-    ys, xs = half.source[..., 0], half.source[..., 1]
-    assert np.array_equal(half.image, ex[ys, xs])
-    # float16 rounding (a relative 2**-11) changes near-ties only: the match error
-    # stays within 10 % of the float32 tables' with the same search.
-    assert half.diagnostics["match_error"] <= 1.1 * ref.diagnostics["match_error"]
+    monkeypatch.setattr(levels, "_COMPACT_MIN", 0)
+    monkeypatch.setattr(levels, "_COMPACT_TABLES", 0)
+    small = pixel_fast(ex, 96, seed=1)
+    # Both the projected features and the compared vectors as int8 codes, and no
+    # stored norms (issue 24: 32 of 128 bytes per exemplar pixel).
+    assert kinds and all(k == (Codes, Codes, None) for k in kinds)
+    ys, xs = small.source[..., 0], small.source[..., 1]
+    assert np.array_equal(small.image, ex[ys, xs])
+    # The codes' rounding changes near-ties only: the match error stays within
+    # 10 % of the float32 tables' with the same search.
+    assert small.diagnostics["match_error"] <= 1.1 * ref.diagnostics["match_error"]
+
+
+def test_upsampling_draws_its_moves_in_bands_as_one_call_would():
+    # 600 columns: bands of 109 rows (64k pixels), so three bands and a short one.
+    S = np.random.default_rng(0).integers(0, 40, size=(160, 300, 2)).astype(np.int32)
+    oh, ow, jitter = 319, 600, 0.3
+    rng = np.random.default_rng(9)
+    got = core._upsampled(S, oh, ow, 80, 80, jitter, rng)
+    # The formula with every draw in one call (the float64 plane and the int64 moves whole).
+    ref_rng = np.random.default_rng(9)
+    up = np.repeat(np.repeat(S, 2, axis=0), 2, axis=1)[:oh, :ow] * 2
+    up[..., 0] += (np.arange(oh) % 2)[:, None]
+    up[..., 1] += (np.arange(ow) % 2)[None, :]
+    moved = ref_rng.random((oh, ow)) < jitter
+    up = up + ref_rng.integers(-1, 2, size=(oh, ow, 2)) * moved[..., None]
+    assert np.array_equal(got, np.clip(up, 0, 79))
+    assert rng.random() == ref_rng.random()  # the stream is left where one call leaves it

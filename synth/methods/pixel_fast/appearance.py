@@ -25,6 +25,8 @@ import numpy as np
 
 from texcore.memory import release_freed
 
+from .codes import Codes, as_float32
+
 __all__ = ["appearance_space", "feature_distance", "neighbourhoods", "pca", "projected_neighbourhoods",
            "window_view"]
 
@@ -72,7 +74,7 @@ def neighbourhoods(img: np.ndarray, window: int, rows: np.ndarray | None = None)
 
 def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
                              weights: np.ndarray | None = None, chunk: int = 1 << 14,
-                             dtype=np.float32):
+                             dtype=np.float32, scale: np.ndarray | None = None):
     """PCA (:func:`pca`) of ``img``'s neighbourhood vectors (times ``weights``
     per entry, if given) and every pixel's centred projection, (h*w, dims):
     ``(mu, axes, kept, feat)``. The same numbers as ``pca(neighbourhoods(img,
@@ -81,8 +83,12 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     vectors are 1.6 GB); they are built about ``chunk`` pixels (whole image rows)
     at a time, each strip of rows mirrored on its own (the same values as
     :func:`window_view`'s, without its padded copy of the whole image).
-    ``dtype``: of ``feat`` (float16 halves it; the projections are float32,
-    rounded to it).
+    ``dtype``: of ``feat`` (the projections are float32, rounded to it);
+    ``np.int8`` gives :class:`~synth.methods.pixel_fast.codes.Codes`, each
+    column's scale set from the PCA sample's projections (twice their largest
+    magnitude, so that the rare pixels beyond the sample's range are seldom
+    clipped). ``scale`` (per channel): ``img`` holds int8 codes of the values
+    ``img * scale`` (:func:`~synth.methods.pixel_fast.codes.quantized`).
 
     Examples
     --------
@@ -101,14 +107,20 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     # copy of the whole image (32 MB for a 1024 px level of 8-D vectors).
     prow, pcol = _padded_indices(h, w, r)
     # float32 (a float16 image's values, exactly; a float32 one's sample as it is).
-    sub = np.asarray(neighbourhoods(img, window, np.arange(0, n, max(1, n // _PCA_ROWS))), np.float32)
+    sub = as_float32(neighbourhoods(img, window, np.arange(0, n, max(1, n // _PCA_ROWS))))
+    if scale is not None:
+        sub = sub * np.tile(np.asarray(scale, np.float32), window * window)
     if weights is not None:
         sub = sub * weights
     mu, axes, kept = pca(sub, dims, max_rows=len(sub))
+    if np.dtype(dtype) == np.int8:
+        peak = np.abs((sub - mu) @ axes).max(axis=0) if len(sub) else np.ones(axes.shape[1], np.float32)
+        feat = Codes(n, axes.shape[1], np.maximum(2 * peak, 1e-30) / 127)
+    else:
+        feat = np.empty((n, axes.shape[1]), dtype)
     del sub  # not held through the projection below (13 MB for 7x7 windows of 8-D vectors)
     release_freed()  # nor kept resident: the chunks below are larger blocks than it freed
     mu_proj = mu @ axes
-    feat = np.empty((n, axes.shape[1]), dtype)
     step = max(1, chunk // w)  # whole image rows: one copy of the view per chunk
     # One buffer for every chunk's copy: a new array per chunk was made while the
     # last was still held, two chunks at once (49 of the 122 MiB traced peak of
@@ -118,10 +130,11 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     for y0 in range(0, h, step):
         y1 = min(y0 + step, h)
         strip = img[prow[y0:y1 + 2 * r][:, None], pcol[None, :]]
-        if strip.dtype != np.float32:
-            # Converted once per strip, exactly, by OpenCV: the window copy below
-            # converting float16 itself took as long as the projection.
-            strip = cv2.multiply(strip.reshape(-1, c), 1.0, dtype=cv2.CV_32F).reshape(strip.shape)
+        # Converted once per strip, exactly, by OpenCV: the window copy below
+        # converting float16 itself took as long as the projection.
+        strip = as_float32(strip)
+        if scale is not None:
+            strip *= scale
         rows = np.lib.stride_tricks.sliding_window_view(
             strip, (window, window), axis=(0, 1)).transpose(0, 1, 3, 4, 2)
         nb = buf[:rows.shape[0] * w]
@@ -129,7 +142,12 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
         del rows, strip
         if weights is not None:
             nb *= weights
-        np.subtract(nb @ axes, mu_proj, out=feat[y0 * w:y0 * w + len(nb)])
+        if isinstance(feat, Codes):
+            proj = nb @ axes
+            proj -= mu_proj
+            feat.put(y0 * w, proj)
+        else:
+            np.subtract(nb @ axes, mu_proj, out=feat[y0 * w:y0 * w + len(nb)])
     del buf, nb
     release_freed()  # the buffer, before the caller's next tables are built on top
     return mu, axes, kept, feat

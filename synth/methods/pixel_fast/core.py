@@ -26,7 +26,8 @@ from texcore.progress import progress_bar
 
 from ..._method import Job, Output, run_method
 from .masks import PixelConstraints, hole_levels
-from .levels import (_SEARCH_DIMS, _Level, _Views, _compared_len, _half_tables, _level_features,
+from .codes import Codes, quantized, table_rows
+from .levels import (_SEARCH_DIMS, _Level, _Views, _compared_len, _compact_tables, _level_features,
                      _pyramid)
 from .search import _CHUNK, _ROWS, _full_search
 from .correct import _correct, _match_error, _verbatim_fraction
@@ -104,11 +105,14 @@ def _upsampled(S, oh, ow, lh, lw, jitter, rng, cons=None) -> np.ndarray:
         rows = max(1, (1 << 16) // max(ow, 1))
         for y0 in range(0, oh, rows):
             moved[y0:y0 + rows] = rng.random((min(rows, oh - y0), ow)) < jitter
-        step = rng.integers(-1, 2, size=(oh, ow, 2))  # int64, in one call: the same draws
-        step *= moved[..., None]
-        del moved
-        np.add(up, step, out=up, casting="unsafe")  # values -1..1: exact in int32
-        del step
+        # The moves in bands of rows too: the same draws as one int64 call of
+        # (oh, ow, 2) (the 32-bit draws' leftover half is the generator's state),
+        # without its 16 MB at 1024 x 1024, the peak of the finest level's start.
+        for y0 in range(0, oh, rows):
+            step = rng.integers(-1, 2, size=(min(rows, oh - y0), ow, 2))
+            step *= moved[y0:y0 + rows, :, None]
+            np.add(up[y0:y0 + rows], step, out=up[y0:y0 + rows], casting="unsafe")  # -1..1: exact
+        del moved, step
     up[..., 0] = np.clip(up[..., 0], 0, lh - 1)
     up[..., 1] = np.clip(up[..., 1], 0, lw - 1)
     if cons is not None:
@@ -116,21 +120,15 @@ def _upsampled(S, oh, ow, lh, lw, jitter, rng, cons=None) -> np.ndarray:
     return np.ascontiguousarray(up)
 
 
-def _build_level(li, *, pyr, feats, shapes, window, k, pca_dims, halves, cons):
+def _build_level(li, *, pyr, feats, window, k, pca_dims, cons):
     """Level ``li``'s tables (:class:`_Level`) and a fill's stand-ins for its hole
     border (:meth:`PixelConstraints.alias`): work on the exemplar alone."""
-    exl, app, (oh, ow) = pyr[li], feats[li], shapes[li]
+    exl, app = pyr[li], feats[li]
     lh, lw = exl.shape[:2]
-    half = halves and _half_tables(lh, lw, oh, ow)
-    if half:
-        # The level keeps its vectors in float16 (_Level): the float32 ones (a
-        # 1024 px exemplar's are 32 MB) go before its tables are built.
-        app16 = app.astype(np.float16)
-        feats[li] = app = None
-        release_freed()
-        app, app16 = app16, None
-    lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims, app, half)
-    alias = None if cons is None else cons.alias(li, lev.feat[:, :_SEARCH_DIMS], lev.window)
+    lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims, app,
+                 isinstance(app, Codes))
+    alias = None if cons is None else cons.alias(
+        li, functools.partial(table_rows, lev.feat, dims=_SEARCH_DIMS), lev.window)
     return lev, alias
 
 
@@ -163,13 +161,18 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
     at the coarse levels."""
     S = None
     lev = None
-    # Float16 tables where they would be large (``_half_tables``), hole fills included
-    # (a 1024 px fill 449 -> 372 B/px, the same border step and contrast on 24 400 px
-    # fills); not with exemplar masks or k > 1, which keep their own tables.
-    halves = k == 1 and (cons is None or cons.known is not None)
+    # Int8 tables where they would be large (``_compact_tables``), hole fills included;
+    # not with exemplar masks or k > 1, which keep their own tables.
     feats = _level_features(pyr)
-    build = functools.partial(_build_level, pyr=pyr, feats=feats, shapes=shapes, window=window, k=k,
-                              pca_dims=pca_dims, halves=halves, cons=cons)
+    if k == 1 and (cons is None or cons.known is not None):
+        for li, (exl, (oh, ow)) in enumerate(zip(pyr, shapes)):
+            if _compact_tables(*exl.shape[:2], oh, ow):
+                # As codes at once (_Level): the float32 vectors (a 1024 px
+                # exemplar's are 32 MB) are not held through the coarse levels.
+                feats[li] = quantized(feats[li])
+                release_freed()
+    build = functools.partial(_build_level, pyr=pyr, feats=feats, window=window, k=k,
+                              pca_dims=pca_dims, cons=cons)
     ahead = _finest_ahead(build, len(pyr), cons is not None and cons.known is not None)
     for li in range(len(pyr)):
         # Indexed, not zipped: zip's reused result tuple would hold this level's
@@ -396,8 +399,9 @@ def pixel_fast(
     ``k > 1`` the k-d tree search) is linear-ish in the exemplar area. A
     level whose search tables would be large beside the output (a 400 px or
     larger exemplar at up to 2.5x its side; ``k == 1``, no masks) keeps its
-    projected features in float16 (96 -> 48 of 128 bytes per exemplar pixel);
-    its distances see their values rounded to float16.
+    compared vectors and projected features as int8 codes with a scale per
+    column (128 -> 36 bytes per exemplar pixel); its distances see their values
+    rounded to those codes.
 
     References
     ----------

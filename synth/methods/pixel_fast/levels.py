@@ -9,7 +9,8 @@ import cv2
 import numpy as np
 
 from .appearance import appearance_space, projected_neighbourhoods
-from .search import _as_float32, _full_search, _similarity_sets
+from .codes import Codes, quantized
+from .search import _full_search, _similarity_sets
 
 #: PCA dimensions used for the similarity-set search (a k-d tree is fast only in
 #: few dimensions; the leading components carry most of the variance).
@@ -18,14 +19,14 @@ _SEARCH_DIMS = 8
 #: neighbourhoods); 0 compares raw colours.
 _APP_DIMS = 8
 #: A level whose float32 search tables (about 128 bytes per exemplar pixel) would
-#: exceed both ``_HALF_MIN`` bytes and ``_HALF_TABLES`` bytes per output pixel keeps
-#: its projected features (96 of them) in float16 (see ``_half_tables``): a 1024 px
-#: exemplar's finest level is 128 MB, as much as everything else of a 1024x1024
-#: output.
-_HALF_TABLES = 16
-_HALF_MIN = 1 << 24
+#: exceed both ``_COMPACT_MIN`` bytes and ``_COMPACT_TABLES`` bytes per output pixel
+#: keeps its compared vectors and projected features as int8 codes (see
+#: ``_compact_tables``): a 1024 px exemplar's finest level is 128 MB in float32,
+#: as much as everything else of a 1024x1024 output.
+_COMPACT_TABLES = 16
+_COMPACT_MIN = 1 << 24
 #: Floats per exemplar pixel of a level's projected features (``pca_dims``' default),
-#: for ``_half_tables``' size estimate.
+#: for ``_compact_tables``' size estimate.
 _SEARCH_TABLE_DIMS = 24
 
 
@@ -42,14 +43,14 @@ def _pyramid(ex: np.ndarray, levels: int) -> list[np.ndarray]:
     return pyr
 
 
-def _half_tables(lh: int, lw: int, oh: int, ow: int) -> bool:
+def _compact_tables(lh: int, lw: int, oh: int, ow: int) -> bool:
     """Whether a level with a ``lh x lw`` exemplar and an ``oh x ow`` output keeps
-    its tables in float16 (``_HALF_TABLES``, ``_HALF_MIN``): for the default
-    compared length, a 400 px or larger exemplar at up to 2.5x its side. Not
-    where the level runs the full search (a tiny output), which reads the
+    its tables as int8 codes (``_COMPACT_TABLES``, ``_COMPACT_MIN``): for the
+    default compared length, a 400 px or larger exemplar at up to 2.5x its side.
+    Not where the level runs the full search (a tiny output), which reads the
     tables whole."""
     nbytes = lh * lw * 4 * (_SEARCH_TABLE_DIMS + (_APP_DIMS or 3))
-    return nbytes > max(_HALF_MIN, _HALF_TABLES * oh * ow) and not _full_search(lh, lw, oh, ow)
+    return nbytes > max(_COMPACT_MIN, _COMPACT_TABLES * oh * ow) and not _full_search(lh, lw, oh, ow)
 
 
 class _Level:
@@ -61,39 +62,46 @@ class _Level:
     """
 
     def __init__(self, ex: np.ndarray, window: int, k: int, dims: int,
-                 app: np.ndarray | None = None, half: bool = False):
+                 app: np.ndarray | None = None, compact: bool = False):
         app = ex if app is None else app
         self.ex = ex
         self.h, self.w, self.c = ex.shape
         self.window = window
-        # ``half`` (k = 1 only): the projected features and the compared vectors in
-        # float16, 64 of 128 bytes per exemplar pixel fewer; rows are converted
-        # back exactly (_as_float32) as they are gathered, so only the stored
-        # values' rounding differs (a relative 2**-11). The features are the
-        # projections of the rounded vectors, the ones the output's neighbourhoods
-        # are gathered from.
-        half = half and k == 1
-        self.half = half
-        self.flat = np.ascontiguousarray(app.reshape(self.h * self.w, -1),
-                                         dtype=np.float16 if half else np.float32)
-        self.mu, self.axes, self.kept, self.feat = projected_neighbourhoods(
-            self.flat.reshape(self.h, self.w, -1) if half else np.ascontiguousarray(app, dtype=np.float32),
-            window, dims, **({"dtype": np.float16, "chunk": 1 << 12} if half else {}))
+        # ``compact`` (k = 1 only): the compared vectors and their projected
+        # features as int8 codes (:mod:`.codes`), 32 of 128 bytes per exemplar
+        # pixel; rows are decoded to float32 as they are gathered, so only the
+        # stored values' rounding differs (a step of 1/127 of twice a column's
+        # sampled range). The features are the projections of the decoded
+        # vectors, the ones the output's neighbourhoods are gathered from.
+        compact = compact and k == 1
+        self.compact = compact
+        if compact:
+            self.flat = app if isinstance(app, Codes) else quantized(app)
+            self.mu, self.axes, self.kept, self.feat = projected_neighbourhoods(
+                self.flat.q.reshape(self.h, self.w, -1), window, dims, dtype=np.int8,
+                scale=self.flat.scale, chunk=1 << 12)
+        else:
+            self.flat = np.ascontiguousarray(app.reshape(self.h * self.w, -1), dtype=np.float32)
+            self.mu, self.axes, self.kept, self.feat = projected_neighbourhoods(
+                self.flat.reshape(self.h, self.w, -1), window, dims)
         self.mu_proj = self.mu @ self.axes
+        # The output's neighbourhoods of codes are projected with the scales in the
+        # axes (a multiply per gathered value fewer: a sixth of a pass).
+        self.nb_axes = (np.tile(self.flat.scale, window * window)[:, None] * self.axes
+                        if compact else self.axes)
         # k = 1: each set is the location itself, and a candidate is its own index
         # (no table: 8 bytes per exemplar pixel).
         self.sets = None if k == 1 else _similarity_sets(
             self.feat[:, :_SEARCH_DIMS], (self.h, self.w), k, max(window // 2, 1)
         )
-        # (N, k, d); with k = 1 each set is the location itself, so a view, not a copy.
-        self.set_feat = self.feat[:, None, :] if k == 1 else np.ascontiguousarray(self.feat[self.sets])
-        if half:
-            # The norms of the values the distances will see (converted rows).
-            self.set_norm = np.empty((self.h * self.w, 1), np.float32)
-            for r0 in range(0, len(self.feat), 1 << 16):
-                f = _as_float32(self.feat[r0:r0 + (1 << 16)])
-                self.set_norm[r0:r0 + len(f), 0] = np.einsum("nd,nd->n", f, f)
+        if compact:
+            # A candidate's features are its own row of the codes, and its
+            # distances are taken from the decoded rows (no norms: 4 bytes per
+            # exemplar pixel).
+            self.set_feat, self.set_norm = self.feat, None
         else:
+            # (N, k, d); with k = 1 each set is the location itself, so a view, not a copy.
+            self.set_feat = self.feat[:, None, :] if k == 1 else np.ascontiguousarray(self.feat[self.sets])
             self.set_norm = np.einsum("nkd,nkd->nk", self.set_feat, self.set_feat)
         # Similarity-set alternatives (not the shifted neighbour source itself).
         self.penal = np.tile((np.arange(k) > 0).astype(np.float32), 9)
@@ -109,7 +117,7 @@ class _Level:
     def drop_tables(self) -> None:
         """Free the search tables (about 30 floats per exemplar pixel), keeping what
         the match error and the diagnostics read (colours, window, offsets)."""
-        for name in ("flat", "feat", "sets", "feat_norm", "set_feat", "set_norm"):
+        for name in ("flat", "feat", "sets", "feat_norm", "set_feat", "set_norm", "nb_axes"):
             setattr(self, name, None)
 
 

@@ -154,7 +154,7 @@ class PixelConstraints:
             break
         return S
 
-    def alias(self, li: int, feat: np.ndarray, window: int):
+    def alias(self, li: int, feat, window: int):
         """Stand-in coordinates of the known pixels touching the hole, or None.
 
         A known pixel is its own coordinate, so the coherent candidate it offers
@@ -162,7 +162,8 @@ class PixelConstraints:
         the hole's border would get candidates only from inside the hole. Each
         known pixel touching the hole therefore offers, instead, the valid pixel
         outside its own vicinity whose neighbourhood feature is nearest to its own
-        (a k = 2 similarity set, searched for these pixels only).
+        (a k = 2 similarity set, searched for these pixels only). ``feat(idx)``:
+        the level's search features of exemplar pixels ``idx``.
         """
         if self.known is None:
             return None
@@ -181,9 +182,13 @@ class PixelConstraints:
         ys, xs = np.nonzero(ring)
         r = max(window // 2, 1)
         kq = int(min(len(vidx), (2 * r + 1) ** 2 + 1))
-        # The valid rows only, in the float64 the tree keeps (a float64 copy of
-        # the whole level as well was 64 MB of a 1024 px fill's peak).
-        tree = cKDTree(np.asarray(feat[vidx], np.float64))
+        # The valid rows only, in the float64 the tree keeps, filled in blocks (a
+        # float64 copy of the whole level as well was 64 MB of a 1024 px fill's peak).
+        pts = np.empty((len(vidx), feat(vidx[:1]).shape[1]), np.float64)
+        for r0 in range(0, len(vidx), 1 << 16):
+            pts[r0:r0 + (1 << 16)] = feat(vidx[r0:r0 + (1 << 16)])
+        tree = cKDTree(pts)
+        del pts
         pick = np.zeros(len(ys), np.int64)
         ok = np.zeros(len(ys), bool)
         todo = np.arange(len(ys))
@@ -192,7 +197,7 @@ class PixelConstraints:
         # border: 1.9 s for every border pixel's kq = 122 neighbours at once).
         k = min(kq, 8)
         while todo.size:
-            _, nn = tree.query(np.asarray(feat[ys[todo] * w + xs[todo]], np.float64), k=k)
+            _, nn = tree.query(np.asarray(feat(ys[todo] * w + xs[todo]), np.float64), k=k)
             cand = vidx[nn.reshape(todo.size, k)]
             far = (np.abs(cand // w - ys[todo, None]) > r) | (np.abs(cand % w - xs[todo, None]) > r)
             first = np.argmax(far, axis=1)

@@ -10,6 +10,8 @@ import numpy as np
 
 from texcore.blas import worker_pool, worker_threads
 
+from .codes import Codes, table_rows
+
 if TYPE_CHECKING:
     from .levels import _Level
 
@@ -21,7 +23,7 @@ _CHUNK = 1 << 12
 #: row by row the same numbers at any value, 1 << 12 held 4 MB more per thread).
 _ROWS = 1 << 10
 #: Pixels whose neighbourhoods are gathered and projected at once within a chunk
-#: at a float16 level (``_Level.half``): its vectors are converted to float32 a
+#: at a compact level (``_Level.compact``): its codes are decoded to float32 a
 #: block at a time, so neither copy is chunk-sized.
 _PROJ_ROWS = 1 << 10
 #: Fewest pixels of a sub-pass worth splitting over threads.
@@ -35,17 +37,6 @@ _EXHAUSTIVE_PAIRS = 1 << 26
 #: multiplied by ``1 + _FULL_BIAS`` (Hertzmann's kappa), so a coherent candidate
 #: wins unless the best location elsewhere is that many times closer.
 _FULL_BIAS = 2.0
-
-
-def _as_float32(a: np.ndarray) -> np.ndarray:
-    """``a`` in float32: float16 tables' rows, converted exactly by OpenCV (SIMD;
-    NumPy's ``astype`` is ten times slower here, a tenth of a pass)."""
-    if a.dtype == np.float32:
-        return a
-    if a.size == 0:
-        return a.astype(np.float32)
-    rows = np.ascontiguousarray(a).reshape(-1, a.shape[-1])
-    return cv2.multiply(rows, 1.0, dtype=cv2.CV_32F).reshape(a.shape)
 
 
 def _similarity_sets(feat: np.ndarray, shape, k: int, exclude: int) -> np.ndarray:
@@ -104,12 +95,17 @@ def _gather_nb(lin_flat: np.ndarray, base: np.ndarray, lev: _Level, pw: int,
                table: np.ndarray | None = None) -> np.ndarray:
     """(m, window*window*D) output neighbourhoods, (dy, dx, channel) order, of the
     pixels at flat padded positions ``base``: rows of ``table`` (default the
-    level's compared vectors ``lev.flat``) at the sources around each pixel."""
+    level's compared vectors ``lev.flat``) at the sources around each pixel.
+    Codes (a compact level's ``lev.flat``) come undecoded: ``lev.nb_axes``
+    projects them with their scales."""
     # int32 positions where the padded map's size allows (half the index buffer).
     it = np.int32 if len(lin_flat) < 2**31 else np.int64
     offs = np.array([dy * pw + dx for dy, dx in lev.offsets], it)
     idx = np.take(lin_flat, base.astype(it)[:, None] + offs[None, :])
-    return np.take(lev.flat if table is None else table, idx, axis=0).reshape(len(base), -1)
+    table = lev.flat if table is None else table
+    if isinstance(table, Codes):
+        return table.codes(idx).reshape(len(base), -1)
+    return np.take(table, idx, axis=0).reshape(len(base), -1)
 
 
 def _full_search(lh: int, lw: int, oh: int, ow: int) -> bool:
@@ -237,13 +233,13 @@ def _chunk_best(sl: slice, *, alias_pad, shifts, lin_flat, base, lev, pw, k, occ
     bytes of the output. The candidates are then scored ``_ROWS`` pixels at a
     time (row by row the same numbers), which bounds their buffers far below
     the chunk's; the full search keeps the whole chunk (its products too). A
-    float16 level (``lev.half``) gathers and projects ``_PROJ_ROWS`` pixels at a
-    time instead (so its bytes are those of these blocks)."""
-    if lev.half:
+    compact level (``lev.compact``) gathers and projects ``_PROJ_ROWS`` pixels at
+    a time instead (so its bytes are those of these blocks)."""
+    if lev.compact:
         fc_all = np.empty((sl.stop - sl.start, lev.axes.shape[1]), np.float32)
         for b0 in range(0, len(fc_all), _PROJ_ROWS):
-            nb = _as_float32(_gather_nb(lin_flat, base[sl][b0:b0 + _PROJ_ROWS], lev, pw))
-            np.subtract(nb @ lev.axes, lev.mu_proj, out=fc_all[b0:b0 + len(nb)])
+            nb = _gather_nb(lin_flat, base[sl][b0:b0 + _PROJ_ROWS], lev, pw)
+            np.subtract(nb @ lev.nb_axes, lev.mu_proj, out=fc_all[b0:b0 + len(nb)])
             del nb
     else:
         fc_all = _gather_nb(lin_flat, base[sl], lev, pw) @ lev.axes - lev.mu_proj
@@ -255,13 +251,18 @@ def _chunk_best(sl: slice, *, alias_pad, shifts, lin_flat, base, lev, pw, k, occ
         cs, off_s = _coherent(base[sub], lin_flat, alias_pad, lev, shifts)
         m = len(cs)
         cand = cs if lev.sets is None else np.take(lev.sets, cs, axis=0).reshape(m, 9 * k)
-        # |F - f|^2 = |F|^2 - 2 F.f + |f|^2.
-        fs = _as_float32(np.take(lev.set_feat, cs, axis=0)).reshape(m, 9 * k, -1)
-        dist = np.take(lev.set_norm, cs, axis=0).reshape(m, 9 * k)
-        dist -= 2 * np.einsum("nkd,nd->nk", fs, fc)
+        fs = table_rows(lev.set_feat, cs).reshape(m, 9 * k, -1)
+        if lev.set_norm is None:
+            # Decoded rows (a compact level): |F - f|^2 directly, no stored norms.
+            fs -= fc[:, None, :]
+            dist = np.einsum("nkd,nkd->nk", fs, fs)
+        else:
+            # |F - f|^2 = |F|^2 - 2 F.f + |f|^2.
+            dist = np.take(lev.set_norm, cs, axis=0).reshape(m, 9 * k)
+            dist -= 2 * np.einsum("nkd,nd->nk", fs, fc)
+            dist += np.einsum("nd,nd->n", fc, fc)[:, None]
+            np.maximum(dist, 0, out=dist)
         del fs
-        dist += np.einsum("nd,nd->n", fc, fc)[:, None]
-        np.maximum(dist, 0, out=dist)
         if kappa > 0 and k > 1:
             # Favour continuing a neighbour's copy (Hertzmann's kappa).
             dist *= 1 + kappa * lev.penal
