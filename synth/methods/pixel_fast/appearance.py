@@ -106,7 +106,7 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     # Strips of rows mirrored on their own: window_view's values without its padded
     # copy of the whole image (32 MB for a 1024 px level of 8-D vectors).
     prow, pcol = _padded_indices(h, w, r)
-    # float32 (a float16 image's values, exactly; a float32 one's sample as it is).
+    # float32 (an int8 or float16 image's values, exactly; a float32 one's sample as it is).
     sub = as_float32(neighbourhoods(img, window, np.arange(0, n, max(1, n // _PCA_ROWS))))
     if scale is not None:
         sub = sub * np.tile(np.asarray(scale, np.float32), window * window)
@@ -131,7 +131,7 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
         y1 = min(y0 + step, h)
         strip = img[prow[y0:y1 + 2 * r][:, None], pcol[None, :]]
         # Converted once per strip, exactly, by OpenCV: the window copy below
-        # converting float16 itself took as long as the projection.
+        # converting float16 or int8 itself took as long as the projection.
         strip = as_float32(strip)
         if scale is not None:
             strip *= scale
