@@ -137,9 +137,12 @@ def test_quilting_fill_from_spectra_makes_the_same_bytes(no_detector, monkeypatc
     np.testing.assert_array_equal(fast.source, slow.source)
 
 
-def test_staged_alias_query_equals_the_full_query():
+@pytest.mark.parametrize("block", [1 << 18, 300])
+def test_staged_alias_query_equals_the_full_query(block, monkeypatch):
     # The first neighbour outside a border pixel's vicinity, found with growing k,
-    # is the one the full k = (2r + 1)^2 + 1 query finds.
+    # is the one the full k = (2r + 1)^2 + 1 query finds, with one tree or one per
+    # block of valid pixels (the nearest of the blocks' own).
+    monkeypatch.setattr(pixel_masks, "_ALIAS_BLOCK", block)
     rng = np.random.default_rng(4)
     tex = rng.random((48, 48, 1), dtype=np.float32)
     tex = cv2.GaussianBlur(tex, (0, 0), 1.5)[..., None]   # near neighbours alike

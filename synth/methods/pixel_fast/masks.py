@@ -71,6 +71,39 @@ def hole_levels(hole: np.ndarray) -> int:
     return levels
 
 
+#: Valid rows per k-d tree of :meth:`PixelConstraints.alias`.
+_ALIAS_BLOCK = 1 << 18
+
+
+def _first_far(tree, idx, queries, ys, xs, w: int, r: int, kq: int):
+    """Per query pixel ``(ys, xs)``, the nearest of ``tree``'s points (the exemplar
+    pixels ``idx``) outside its vicinity (Chebyshev distance > ``r``) among its
+    ``kq`` nearest: (distance, pixel), inf where none is.
+
+    The first far neighbour is usually among the nearest few: ask for more only
+    where it is not (a 400 px photo's hole border: 1.9 s for every border pixel's
+    kq = 122 neighbours at once)."""
+    dist = np.full(len(ys), np.inf)
+    pick = np.zeros(len(ys), np.int64)
+    todo = np.arange(len(ys))
+    k = min(kq, 8)
+    while todo.size:
+        d, nn = tree.query(queries[todo], k=k)
+        d, nn = d.reshape(todo.size, k), nn.reshape(todo.size, k)
+        cand = idx[np.minimum(nn, len(idx) - 1)]
+        far = (np.isfinite(d) & ((np.abs(cand // w - ys[todo, None]) > r)
+                                 | (np.abs(cand % w - xs[todo, None]) > r)))
+        first = np.argmax(far, axis=1)
+        rows = np.arange(todo.size)
+        hit = far[rows, first]
+        dist[todo[hit]] = d[rows, first][hit]
+        pick[todo[hit]] = cand[rows, first][hit]
+        if k == kq:
+            break
+        todo, k = todo[~hit], min(kq, 4 * k)
+    return dist, pick
+
+
 class PixelConstraints:
     """Per-level masks of a pixel-fast run, coarse to fine.
 
@@ -182,31 +215,21 @@ class PixelConstraints:
         ys, xs = np.nonzero(ring)
         r = max(window // 2, 1)
         kq = int(min(len(vidx), (2 * r + 1) ** 2 + 1))
-        # The valid rows only, in the float64 the tree keeps, filled in blocks (a
-        # float64 copy of the whole level as well was 64 MB of a 1024 px fill's peak).
-        pts = np.empty((len(vidx), feat(vidx[:1]).shape[1]), np.float64)
-        for r0 in range(0, len(vidx), 1 << 16):
-            pts[r0:r0 + (1 << 16)] = feat(vidx[r0:r0 + (1 << 16)])
-        tree = cKDTree(pts)
-        del pts
+        queries = np.asarray(feat(ys * w + xs), np.float64)
+        # One k-d tree per block of valid rows, in the float64 the tree keeps: the
+        # nearest far neighbour of all is the nearest of the blocks' own (ties go
+        # to the earlier block). A tree of a whole 1024 px level and its points
+        # were 77 MB of a fill's peak; a block's (256k rows) are about 24.
+        best = np.full(len(ys), np.inf)
         pick = np.zeros(len(ys), np.int64)
-        ok = np.zeros(len(ys), bool)
-        todo = np.arange(len(ys))
-        # The first neighbour outside the pixel's vicinity is usually among the
-        # nearest few: ask for more only where it is not (a 400 px photo's hole
-        # border: 1.9 s for every border pixel's kq = 122 neighbours at once).
-        k = min(kq, 8)
-        while todo.size:
-            _, nn = tree.query(np.asarray(feat(ys[todo] * w + xs[todo]), np.float64), k=k)
-            cand = vidx[nn.reshape(todo.size, k)]
-            far = (np.abs(cand // w - ys[todo, None]) > r) | (np.abs(cand % w - xs[todo, None]) > r)
-            first = np.argmax(far, axis=1)
-            hit = far[np.arange(todo.size), first]
-            pick[todo[hit]] = cand[np.arange(todo.size), first][hit]
-            ok[todo[hit]] = True
-            if k == kq:
-                break
-            todo, k = todo[~hit], min(kq, 4 * k)
+        for b0 in range(0, len(vidx), _ALIAS_BLOCK):
+            part = vidx[b0:b0 + _ALIAS_BLOCK]
+            tree = cKDTree(np.asarray(feat(part), np.float64))
+            d, c = _first_far(tree, part, queries, ys, xs, w, r, int(min(kq, len(part))))
+            del tree
+            closer = d < best
+            best[closer], pick[closer] = d[closer], c[closer]
+        ok = np.isfinite(best)
         coords = np.zeros((h, w, 2), np.int32)
         where = np.zeros((h, w), bool)
         coords[ys[ok], xs[ok], 0] = pick[ok] // w
