@@ -242,14 +242,14 @@ def exemplar_structure(ex: np.ndarray, *, largest_only: bool = False) -> dict:
     Returns
     -------
     dict
-        ``{s: {"p", "heldout", "heldout_tail", "random_pairs", "contrast", "content", "db"}}``
+        ``{s: {"p", "heldout", "heldout_tail", "random_pairs", "contrast", "content", "box"}}``
         for each scale of :data:`SCALES` at which a patch fits, and
         ``"contrast"`` (the full-resolution standard deviation) and
         ``"random_pairs"`` (the full-resolution random-pair distance,
         ``sqrt(2)`` times it). ``heldout`` is the worse split's held-out
         coarse patch distance (``heldout_tail`` its 90th percentile), ``content`` the
-        coarse contrast share, ``db`` the coarse patches searched by the coherence (None with
-        ``largest_only``).
+        coarse contrast share, ``box`` the exemplar pooled at the scale, whose patches the
+        coherence searches (None with ``largest_only``).
     """
     key = content_key(ex)
     if key in _CACHE:
@@ -304,8 +304,11 @@ def exemplar_structure(ex: np.ndarray, *, largest_only: bool = False) -> dict:
             "random_pairs": random_pairs,
             "contrast": coarse_sd,
             "content": coarse_sd / sd if sd > 0 else 0.0,
-            # The coherence database: only the structure scores read it, not the recognisability.
-            "db": None if largest_only else _describe_grid(box, s, p),
+            # What the coherence database is made from (``_database``): only the structure
+            # scores read it, not the recognisability. The box, not the patches, is kept
+            # (0.75 of the 7.5 MB a 1024 px exemplar's patches held from a synthesis's
+            # start, where the references are prepared during it, to its judgement).
+            "box": None if largest_only else box,
         }
     if largest_only and fitting:
         return _CACHE.put(part_key, info)
@@ -444,18 +447,20 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
         ref = max(e["heldout"], floor)
         ref_tail = max(e["heldout_tail"], floor)
         queries, copied = [], []
+        db = _describe_grid(e["box"], s, p)
         for box, mask, at in boxes:
             qy, qx = _sample(box.shape, s, p, rng, mask, -(-QUERIES // len(boxes)))
             queries.append(_describe(box, s, p, qy, qx))
             if source is not None:
-                copied.append(_copied_rows(queries[-1], source, at, qy, qx, f, (h, w), s, p, e["db"]))
+                copied.append(_copied_rows(queries[-1], source, at, qy, qx, f, (h, w), s, p, db))
         queries = np.concatenate(queries)
         if copied:
             copied = np.concatenate(copied)
             coh = np.zeros(len(queries))
-            coh[~copied] = nearest_rows(queries[~copied], e["db"])
+            coh[~copied] = nearest_rows(queries[~copied], db)
         else:
-            coh = nearest_rows(queries, e["db"])
+            coh = nearest_rows(queries, db)
+        del db
         # Completeness against an exemplar-sized part of the first (central) window:
         # a good output explains the exemplar there as well as the other half does.
         box0 = boxes[0][0]
