@@ -69,6 +69,20 @@ def test_projected_neighbourhoods_from_strips_are_the_mirrored_windows(shape, wi
     assert np.allclose(feat_q, feat_d, atol=1e-5) and np.allclose(axes_q, axes_d, atol=1e-6)
 
 
+def test_int8_features_of_a_period_the_even_sample_aliases_do_not_clip():
+    # 8 px stripes, 256 px wide: the PCA's even sample (every 8th pixel) sees one phase,
+    # whose projections are zero on some axes; the codes' scales come from pixels drawn at
+    # random, so every pixel's features stay within half a step.
+    img = np.tile(((np.arange(256) % 8) < 4).astype(np.float32)[None, :, None], (256, 1, 1))
+    img += np.float32(0.1) * (np.arange(256) % 3 == 0)[:, None, None]
+    mu, axes, _, codes = projected_neighbourhoods(img, 7, 12, dtype=np.int8)
+    n = img.shape[0] * img.shape[1]
+    want = np.concatenate([neighbourhoods(img, 7, np.arange(i, min(i + 8192, n))) @ axes
+                           for i in range(0, n, 8192)]) - mu @ axes
+    err = np.abs(codes.rows(np.arange(n)) - want)
+    assert (err <= codes.scale / 2 + 1e-6).all()
+
+
 def test_quantized_keeps_every_value_within_half_a_step():
     a = np.random.default_rng(4).normal(size=(1000, 5)).astype(np.float32) * np.array([1, 10, 0.1, 3, 0], np.float32)
     c = quantized(a, chunk=128)

@@ -85,9 +85,9 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     :func:`window_view`'s, without its padded copy of the whole image).
     ``dtype``: of ``feat`` (the projections are float32, rounded to it);
     ``np.int8`` gives :class:`~synth.methods.pixel_fast.codes.Codes`, each
-    column's scale set from the PCA sample's projections (twice their largest
-    magnitude, so that the rare pixels beyond the sample's range are seldom
-    clipped). ``scale`` (per channel): ``img`` holds int8 codes of the values
+    column's scale set from the projections of ``_PCA_ROWS`` pixels drawn at
+    random (twice their largest magnitude, so that the rare pixels beyond the
+    sample's range are seldom clipped). ``scale`` (per channel): ``img`` holds int8 codes of the values
     ``img * scale`` (:func:`~synth.methods.pixel_fast.codes.quantized`).
 
     Examples
@@ -113,12 +113,22 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     if weights is not None:
         sub = sub * weights
     mu, axes, kept = pca(sub, dims, max_rows=len(sub))
+    del sub  # not held through the projection below (13 MB for 7x7 windows of 8-D vectors)
     if np.dtype(dtype) == np.int8:
-        peak = np.abs((sub - mu) @ axes).max(axis=0) if len(sub) else np.ones(axes.shape[1], np.float32)
+        # The codes' scales from the projections of pixels drawn at random: the PCA's
+        # evenly strided sample can alias with the exemplar's period (8 px stripes
+        # seen at one phase) and miss the largest projections, which would then clip.
+        probe = np.sort(np.random.default_rng(0).choice(n, min(n, _PCA_ROWS), replace=False))
+        probe = as_float32(neighbourhoods(img, window, probe))
+        if scale is not None:
+            probe *= np.tile(np.asarray(scale, np.float32), window * window)
+        if weights is not None:
+            probe *= weights
+        peak = np.abs((probe - mu) @ axes).max(axis=0)
+        del probe
         feat = Codes(n, axes.shape[1], np.maximum(2 * peak, 1e-30) / 127)
     else:
         feat = np.empty((n, axes.shape[1]), dtype)
-    del sub  # not held through the projection below (13 MB for 7x7 windows of 8-D vectors)
     release_freed()  # nor kept resident: the chunks below are larger blocks than it freed
     mu_proj = mu @ axes
     step = max(1, chunk // w)  # whole image rows: one copy of the view per chunk
