@@ -304,10 +304,10 @@ def exemplar_structure(ex: np.ndarray, *, largest_only: bool = False) -> dict:
             "random_pairs": random_pairs,
             "contrast": coarse_sd,
             "content": coarse_sd / sd if sd > 0 else 0.0,
-            # What the coherence database is made from (``_database``): only the structure
-            # scores read it, not the recognisability. The box, not the patches, is kept
-            # (0.75 of the 7.5 MB a 1024 px exemplar's patches held from a synthesis's
-            # start, where the references are prepared during it, to its judgement).
+            # What the coherence database is made from (``_describe_grid``, by the
+            # structure scores; the recognisability does not read it). The box, not its
+            # patches, is kept: 0.75 of the 7.5 MB that a 1024 px exemplar's patches
+            # held from the references' preparation to the judgement.
             "box": None if largest_only else box,
         }
     if largest_only and fitting:

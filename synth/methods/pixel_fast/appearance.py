@@ -87,8 +87,9 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     ``np.int8`` gives :class:`~synth.methods.pixel_fast.codes.Codes`, each
     column's scale set from the projections of ``_PCA_ROWS`` pixels drawn at
     random (twice their largest magnitude, so that the rare pixels beyond the
-    sample's range are seldom clipped). ``scale`` (per channel): ``img`` holds int8 codes of the values
-    ``img * scale`` (:func:`~synth.methods.pixel_fast.codes.quantized`).
+    sample's range are seldom clipped). ``scale`` (per channel): ``img`` holds
+    int8 codes of the values ``img * scale``
+    (:func:`~synth.methods.pixel_fast.codes.quantized`).
 
     Examples
     --------

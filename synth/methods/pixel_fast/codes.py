@@ -72,8 +72,8 @@ class Codes:
         # much). Threads may share the block: it is only ever replaced, whole.
         tiled = self._tiled
         if tiled is None or len(tiled) < len(flat) or tiled.shape[1] != flat.shape[1]:
-            tiled = np.ascontiguousarray(np.broadcast_to(self.scale[:dims], (max(len(flat), 1 << 12), flat.shape[1])))
-            self._tiled = tiled
+            shape = (max(len(flat), 1 << 12), flat.shape[1])
+            tiled = self._tiled = np.ascontiguousarray(np.broadcast_to(self.scale[:dims], shape))
         return cv2.multiply(flat, tiled[:len(flat)], dtype=cv2.CV_32F).reshape(raw.shape)
 
 

@@ -400,7 +400,7 @@ def pixel_fast(
     level whose search tables would be large beside the output (a 400 px or
     larger exemplar at up to 2.5x its side; ``k == 1``, no masks) keeps its
     compared vectors and projected features as int8 codes with a scale per
-    column (128 -> 36 bytes per exemplar pixel); its distances see their values
+    column (128 -> 32 bytes per exemplar pixel); its distances see their values
     rounded to those codes.
 
     References
