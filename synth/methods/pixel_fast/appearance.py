@@ -108,11 +108,13 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
     # copy of the whole image (32 MB for a 1024 px level of 8-D vectors).
     prow, pcol = _padded_indices(h, w, r)
     # float32 (an int8 or float16 image's values, exactly; a float32 one's sample as it is).
-    sub = as_float32(neighbourhoods(img, window, np.arange(0, n, max(1, n // _PCA_ROWS))))
-    if scale is not None:
-        sub = sub * np.tile(np.asarray(scale, np.float32), window * window)
+    # One factor per neighbourhood entry: the codes' scale of its channel, times its weight.
+    entry = None if scale is None else np.tile(np.asarray(scale, np.float32), window * window)
     if weights is not None:
-        sub = sub * weights
+        entry = weights if entry is None else entry * weights
+    sub = as_float32(neighbourhoods(img, window, np.arange(0, n, max(1, n // _PCA_ROWS))))
+    if entry is not None:
+        sub = sub * entry
     mu, axes, kept = pca(sub, dims, max_rows=len(sub))
     del sub  # not held through the projection below (13 MB for 7x7 windows of 8-D vectors)
     if np.dtype(dtype) == np.int8:
@@ -121,10 +123,8 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
         # seen at one phase) and miss the largest projections, which would then clip.
         probe = np.sort(np.random.default_rng(0).choice(n, min(n, _PCA_ROWS), replace=False))
         probe = as_float32(neighbourhoods(img, window, probe))
-        if scale is not None:
-            probe *= np.tile(np.asarray(scale, np.float32), window * window)
-        if weights is not None:
-            probe *= weights
+        if entry is not None:
+            probe *= entry
         peak = np.abs((probe - mu) @ axes).max(axis=0)
         del probe
         feat = Codes(n, axes.shape[1], np.maximum(2 * peak, 1e-30) / 127)
@@ -144,15 +144,13 @@ def projected_neighbourhoods(img: np.ndarray, window: int, dims: int, *,
         # Converted once per strip, exactly, by OpenCV: the window copy below
         # converting float16 or int8 itself took as long as the projection.
         strip = as_float32(strip)
-        if scale is not None:
-            strip *= scale
         rows = np.lib.stride_tricks.sliding_window_view(
             strip, (window, window), axis=(0, 1)).transpose(0, 1, 3, 4, 2)
         nb = buf[:rows.shape[0] * w]
         np.copyto(nb.reshape(rows.shape), rows)
         del rows, strip
-        if weights is not None:
-            nb *= weights
+        if entry is not None:
+            nb *= entry
         if isinstance(feat, Codes):
             proj = nb @ axes
             proj -= mu_proj

@@ -26,7 +26,7 @@ from texcore.progress import progress_bar
 
 from ..._method import Job, Output, run_method
 from .masks import PixelConstraints, hole_levels
-from .codes import Codes, quantized, table_rows
+from .codes import quantized, table_rows
 from .levels import (_SEARCH_DIMS, _Level, _Views, _compared_len, _compact_tables, _level_features,
                      _pyramid)
 from .search import _CHUNK, _ROWS, _full_search
@@ -125,8 +125,7 @@ def _build_level(li, *, pyr, feats, window, k, pca_dims, cons):
     border (:meth:`PixelConstraints.alias`): work on the exemplar alone."""
     exl, app = pyr[li], feats[li]
     lh, lw = exl.shape[:2]
-    lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims, app,
-                 isinstance(app, Codes))
+    lev = _Level(exl, largest_odd(min(window, lh, lw)), min(k, lh * lw), pca_dims, app)
     alias = None if cons is None else cons.alias(
         li, functools.partial(table_rows, lev.feat, dims=_SEARCH_DIMS), lev.window)
     return lev, alias

@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 
 from .appearance import appearance_space, projected_neighbourhoods
-from .codes import Codes, quantized
+from .codes import Codes
 from .search import _full_search, _similarity_sets
 
 #: PCA dimensions used for the similarity-set search (a k-d tree is fast only in
@@ -62,21 +62,23 @@ class _Level:
     """
 
     def __init__(self, ex: np.ndarray, window: int, k: int, dims: int,
-                 app: np.ndarray | None = None, compact: bool = False):
+                 app: np.ndarray | Codes | None = None):
         app = ex if app is None else app
         self.ex = ex
         self.h, self.w, self.c = ex.shape
         self.window = window
-        # ``compact`` (k = 1 only): the compared vectors and their projected
-        # features as int8 codes (:mod:`.codes`), 32 of 128 bytes per exemplar
-        # pixel; rows are decoded to float32 as they are gathered, so only the
-        # stored values' rounding differs (a step of 1/127 of twice a column's
+        # Vectors given as int8 codes (:mod:`.codes`; k = 1 only) make a compact
+        # level: its projected features are codes too, 32 of 128 bytes per
+        # exemplar pixel; rows are decoded to float32 as they are gathered, so only
+        # the stored values' rounding differs (a step of 1/127 of twice a column's
         # sampled range). The features are the projections of the decoded
         # vectors, the ones the output's neighbourhoods are gathered from.
-        compact = compact and k == 1
+        compact = isinstance(app, Codes)
+        if compact and k != 1:
+            raise ValueError("int8 vectors need k = 1")
         self.compact = compact
         if compact:
-            self.flat = app if isinstance(app, Codes) else quantized(app)
+            self.flat = app
             self.mu, self.axes, self.kept, self.feat = projected_neighbourhoods(
                 self.flat.q.reshape(self.h, self.w, -1), window, dims, dtype=np.int8,
                 scale=self.flat.scale, chunk=1 << 12)
