@@ -438,6 +438,27 @@ def test_overlap_too_wide_for_the_patch_the_data_allows_is_clamped_to_half_of_it
         graphcut(ex, 96, patch=24, overlap=24)
 
 
+def test_coarse_to_fine_costs_in_chunks_of_candidates_are_the_same_numbers(monkeypatch):
+    # _sampled_costs gathers a bounded chunk of candidates at a time (a 1024 px RGB
+    # exemplar's placement held 50 MB at once): the costs and counts, bit for bit.
+    from synth.steps import placement
+    from synth.steps.placement import CoarseToFine
+
+    rng = np.random.default_rng(6)
+    ex = sample("pebbles").astype(np.float32)
+    v = (rng.random(ex.shape[:2]) > 0.1).astype(np.float32)
+    esq = (ex ** 2).sum(-1)
+    win, cov = ex[20:60, 10:46], rng.random((40, 36)) < 0.6
+    for valid in (np.ones_like(v), v):
+        ctf = CoarseToFine(ex * valid[..., None], esq * valid, valid, factor=3, n_best=4, samples=300)
+        whole = ctf.costs(win, cov, (5, 7, 4, 9))
+        monkeypatch.setattr(placement, "_GATHER_ELEMENTS", 1000)  # 1 candidate per chunk
+        chunked = ctf.costs(win, cov, (5, 7, 4, 9))
+        monkeypatch.undo()
+        for a, b in zip(whole, chunked):
+            assert a.tobytes() == b.tobytes()
+
+
 def test_coarse_to_fine_search_finds_the_exhaustive_optimum_and_exact_costs():
     """The refined candidates' costs are valid_block_costs' (all covered pixels
     compared when fewer than ``samples``), and a window cut from the exemplar is

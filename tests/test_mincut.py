@@ -94,9 +94,13 @@ def test_chunked_cut_is_the_joined_one(seed):
     for backend in ("pymaxflow", "networkx"):
         want = min_cut(n, u, v, cuv, cvu, src, snk, backend=backend)
         lists = [list(p) for p in parts]
-        got = min_cut_chunks(n, *lists, src, snk, backend=backend)
+        s, t = np.asarray(src, np.float64).copy(), np.asarray(snk, np.float64).copy()
+        got = min_cut_chunks(n, *lists, s, t, backend=backend)
         assert got.value == want.value and got.labels.tobytes() == want.labels.tobytes()
         assert all(not p for p in lists)
+        if backend == "pymaxflow":  # float64 terminals are used in place: inf -> the stand-in
+            fin = np.isfinite(src)
+            assert np.isfinite(s).all() and np.array_equal(s[fin], np.asarray(src)[fin])
 
 
 def test_chunked_cut_bad_input():

@@ -273,6 +273,8 @@ class FixedSpectra:
 #: (:func:`fixed_spectra`): a correlation with a 528 px image 0.99 -> 0.58 ms, 1024 px
 #: 4.5 -> 2.6 ms, 512 px with a 48 px template 0.87 -> 0.68 ms, but 256 px 0.22 -> 0.24 ms.
 BAND_MIN_PIXELS = 384 * 384
+#: Gathered float32 sample values per chunk of :class:`CoarseToFine`'s refined candidates.
+_GATHER_ELEMENTS = 1 << 18
 
 
 def fixed_spectra(images, max_template, max_pad: int = 0):
@@ -805,29 +807,32 @@ class CoarseToFine:
         ev = self.ev.reshape(h * w, -1)
         vf = self.v.ravel()
         pf = py * w + px
+        # A chunk of candidates at a time: their gathered samples were 50 MB at once for a
+        # 1024 px RGB exemplar's placement (the peak of its synthesis); row by row the same sums.
+        rows = max(1, _GATHER_ELEMENTS // max(1, pf.size * ev.shape[1]))
         for sel, off in ((inside, False), (~inside, True)):
-            k = np.flatnonzero(sel)
-            if not k.size:
-                continue
-            if not off:
-                flat = (ty[k] * w + tx[k])[:, None] + pf[None, :]
-                if self.all_valid:  # every sample counts: the plain squared difference
-                    d = ev[flat]
-                    d -= o[None]
-                    err = np.einsum("ksc,ksc->ks", d, d)
-                    count[k] = pf.size
-                    cost[k] = err.sum(1, dtype=np.float64) / (pf.size * o.shape[1])
-                    continue
-                wgt = vf[flat]
-            else:  # hanging off: pixels beyond the exemplar do not count
-                ry, rx = ty[k][:, None] + py[None, :], tx[k][:, None] + px[None, :]
-                on = (ry >= 0) & (ry < h) & (rx >= 0) & (rx < w)
-                flat = np.clip(ry, 0, h - 1) * w + np.clip(rx, 0, w - 1)
-                wgt = vf[flat] * on
-            # ev is ex * v: for v in {0, 1}, ev - v O = v (E - O).
-            d = ev[flat] - o[None] * wgt[..., None]
-            err = np.einsum("ksc,ksc->ks", d, d) * wgt
-            count[k] = wgt.sum(1, dtype=np.float64)
-            cost[k] = err.sum(1, dtype=np.float64) / (np.maximum(count[k], 1) * o.shape[1])
+            chosen = np.flatnonzero(sel)
+            for i in range(0, chosen.size, rows):
+                k = chosen[i:i + rows]
+                if not off:
+                    flat = (ty[k] * w + tx[k])[:, None] + pf[None, :]
+                    if self.all_valid:  # every sample counts: the plain squared difference
+                        d = ev[flat]
+                        d -= o[None]
+                        err = np.einsum("ksc,ksc->ks", d, d)
+                        count[k] = pf.size
+                        cost[k] = err.sum(1, dtype=np.float64) / (pf.size * o.shape[1])
+                        continue
+                    wgt = vf[flat]
+                else:  # hanging off: pixels beyond the exemplar do not count
+                    ry, rx = ty[k][:, None] + py[None, :], tx[k][:, None] + px[None, :]
+                    on = (ry >= 0) & (ry < h) & (rx >= 0) & (rx < w)
+                    flat = np.clip(ry, 0, h - 1) * w + np.clip(rx, 0, w - 1)
+                    wgt = vf[flat] * on
+                # ev is ex * v: for v in {0, 1}, ev - v O = v (E - O).
+                d = ev[flat] - o[None] * wgt[..., None]
+                err = np.einsum("ksc,ksc->ks", d, d) * wgt
+                count[k] = wgt.sum(1, dtype=np.float64)
+                cost[k] = err.sum(1, dtype=np.float64) / (np.maximum(count[k], 1) * o.shape[1])
         cost[~(count > 0)] = np.inf
         return cost, count

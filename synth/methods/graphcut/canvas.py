@@ -162,8 +162,6 @@ class _Canvas:
         cov = self.covered[R]
         ey, ex_ = e
         bval = self.ex[ey:ey + wh, ex_:ex_ + ww]
-        gy, gx = np.mgrid[0:wh, 0:ww].astype(np.int32)
-        bsrc = np.stack([gy + ey, gx + ex_], axis=-1)
         take = ~cov if claim is None else ~cov & claim
         fixed = None
         if self.valid is not None:
@@ -179,9 +177,11 @@ class _Canvas:
             pin = self.pinned(q, size)
             if fixed is not None:
                 pin |= fixed
+            # The block's sources are read by the gradient term only, until the paste.
+            bsrc = _block_source(e, size) if self.grad is not None else None
             new, cut = self._cut(self.img[R], self.src[R], cov, take, pin, bval, bsrc, backend)
         self.newly_covered += int(np.count_nonzero(new & ~cov))
-        self._paste(R, new, bval, bsrc)
+        self._paste(R, new, bval, _block_source(e, size))
         return cut, int(new.sum())
 
     def _cut(self, img, src, cov, take, pin, bval, bsrc, backend):
@@ -193,7 +193,7 @@ class _Canvas:
         y0, y1 = max(ys[0] - 1, 0), min(ys[-1] + 2, wh)
         x0, x1 = max(xs[0] - 1, 0), min(xs[-1] + 2, ww)
         bb = (slice(y0, y1), slice(x0, x1))
-        img, src, cv, B, Bs, tk = img[bb], src[bb], cov[bb], bval[bb], bsrc[bb], take[bb]
+        img, src, cv, B, tk = img[bb], src[bb], cov[bb], bval[bb], take[bb]
         n_pix = int(cv.sum())
         ids = np.full(cv.shape, -1, np.int32 if n_pix < 2**31 else np.int64)
         ids[cv] = np.arange(n_pix)
@@ -204,7 +204,8 @@ class _Canvas:
         seam_s, seam_t, seam_a, seam_b, seam_old = [], [], [], [], []
         bh, bw = cv.shape
         src_f, img_f = src.reshape(-1, 2), img.reshape(-1, img.shape[-1])
-        B_f, Bs_f, ids_f = B.reshape(-1, B.shape[-1]), Bs.reshape(-1, 2), ids.ravel()
+        B_f, ids_f = B.reshape(-1, B.shape[-1]), ids.ravel()
+        Bs_f = bsrc[bb].reshape(-1, 2) if g else None
         per_pixel = not g and not self.lookup_edges
         if per_pixel:
             # Without the gradient term an edge's cost is a sum of two per-pixel
@@ -281,6 +282,9 @@ class _Canvas:
         # Window pixels next to covered output outside the window stay old, so
         # every seam the cut creates lies inside the graph.
         src_cap[ids[pin[bb] & cv]] = np.inf
+        # The edge costs' inputs go before the graph is built and solved (the peak):
+        # the flat copies of the box (13-21 MB for a 1024 px exemplar's placement).
+        src_f = img_f = B_f = Bs_f = ids_f = d0 = key = ids = edges = only_s = only_t = both = None
         n_seam = int(sum(a.size for a in seam_s))
         if n_seam:
             nodes = n_pix + np.arange(n_seam)
@@ -396,6 +400,15 @@ class _Canvas:
                     self.seam[a:b] = seam_costs_from_source(part, self.ex, tileable=self.tileable)[:b - a]
         self._dirty = np.zeros(self.H, bool)
         return self.seam
+
+
+def _block_source(e, size) -> np.ndarray:
+    """(h, w, 2) int32 exemplar coordinates of the block of ``size`` at ``e``."""
+    (ey, ex_), (wh, ww) = e, size
+    out = np.empty((wh, ww, 2), np.int32)
+    out[..., 0] = np.arange(ey, ey + wh, dtype=np.int32)[:, None]
+    out[..., 1] = np.arange(ex_, ex_ + ww, dtype=np.int32)
+    return out
 
 
 def _runs(idx: np.ndarray) -> list:

@@ -25,9 +25,13 @@ full-resolution graph of a band around the coarse cut only.
 """
 from __future__ import annotations
 
+import itertools
+
 from dataclasses import dataclass
 
 import numpy as np
+
+from texcore.memory import release_freed
 
 __all__ = ["CutResult", "min_cut", "min_cut_chunks", "banded_min_cut", "cut_value", "brute_force_cut", "BACKENDS"]
 
@@ -70,9 +74,12 @@ def _prepare(n_nodes, u, v, cap_uv, cap_vu, source_cap, sink_cap):
     return n, u, v, cap_uv, cap_vu, source_cap, sink_cap
 
 
-def _terminals(n, source_cap, sink_cap):
-    return (np.broadcast_to(np.asarray(source_cap, np.float64), (n,)).copy(),
-            np.broadcast_to(np.asarray(sink_cap, np.float64), (n,)).copy())
+def _terminals(n, source_cap, sink_cap, in_place=False):
+    """Float64 copies of the terminal capacities, or with ``in_place`` the arrays
+    themselves where they are float64 vectors of ``n`` already."""
+    return tuple(c if in_place and isinstance(c, np.ndarray) and c.dtype == np.float64 and c.shape == (n,)
+                 and c.flags.writeable else np.broadcast_to(np.asarray(c, np.float64), (n,)).copy()
+                 for c in (source_cap, sink_cap))
 
 
 def _check_ends(u, v, n):
@@ -82,10 +89,12 @@ def _check_ends(u, v, n):
 
 def _big(caps) -> float:
     """The finite stand-in for infinite capacities: more than every finite one together."""
-    for c in caps:
+    total = 0.0
+    for c in caps:  # one pass: ``caps`` may be a generator of temporary copies
         if np.isnan(c).any() or (c < 0).any():
             raise ValueError("capacities must be non-negative numbers (inf allowed)")
-    return 2.0 * sum(float(c[np.isfinite(c)].sum()) for c in caps) + 1.0
+        total += float(c[np.isfinite(c)].sum())
+    return 2.0 * total + 1.0
 
 
 def cut_value(labels, u, v, cap_uv, cap_vu, source_cap, sink_cap) -> float:
@@ -200,6 +209,10 @@ def min_cut_chunks(n_nodes: int, us: list, vs: list, caps_uv: list, caps_vu: lis
                    backend: str = "pymaxflow") -> CutResult:
     """:func:`min_cut` of edges given as lists of chunks, which are emptied.
 
+    Terminal capacities given as float64 arrays of ``n_nodes`` are used in place
+    (their infinite entries become the finite stand-in), not copied: like the
+    chunks, they are the caller's to give up.
+
     The concatenations of ``us``, ``vs``, ``caps_uv`` and ``caps_vu`` are
     :func:`min_cut`'s ``u``, ``v``, ``cap_uv`` and ``cap_vu`` (chunk ``i`` of each
     has one length). PyMaxflow's graph is built a chunk at a time, each dropped
@@ -228,21 +241,21 @@ def min_cut_chunks(n_nodes: int, us: list, vs: list, caps_uv: list, caps_vu: lis
     sizes = [np.size(a) for a in us]
     if [[np.size(a) for a in p] for p in (vs, caps_uv, caps_vu)] != [sizes] * 3:
         raise ValueError("the chunks of us, vs, caps_uv and caps_vu must have the same lengths")
-    source_cap, sink_cap = _terminals(n, source_cap, sink_cap)
-    # min_cut's stand-in for inf, from the joined capacities as it sums them (the same value).
-    joined = [np.concatenate(p, dtype=np.float64) if p else np.zeros(0) for p in (caps_uv, caps_vu)]
-    big = _big((*joined, source_cap, sink_cap))
-    del joined
+    source_cap, sink_cap = _terminals(n, source_cap, sink_cap, in_place=True)
+    # The stand-in for inf from the chunks' sums: no joined copy of the capacities (the
+    # peak of a large cut). It may differ from min_cut's in the last bits; any value over
+    # the finite total gives the same cut and flow.
+    big = _big(itertools.chain((np.asarray(c, np.float64) for p in (caps_uv, caps_vu) for c in p),
+                               (source_cap, sink_cap)))
     for c in (source_cap, sink_cap):
         c[~np.isfinite(c)] = big
     if n == 0:
         return CutResult(0.0, np.zeros(0, np.uint8))
-    if sum(sizes) >= _TRIM_EDGES:
+    large = sum(sizes) >= _TRIM_EDGES
+    if large:
         # The heap's free pages back to the system before the graph is built: a large cut
         # is the peak of its placement, so what the placement's search freed would sit
         # under it (texcore.memory.release_freed).
-        from texcore.memory import release_freed
-
         release_freed()
     g = maxflow.Graph[float](n, max(sum(sizes), 1))
     ids = g.add_nodes(n)
@@ -256,7 +269,13 @@ def min_cut_chunks(n_nodes: int, us: list, vs: list, caps_uv: list, caps_vu: lis
         p.clear()
     g.add_grid_tedges(ids, source_cap, sink_cap)
     value = g.maxflow()
-    return CutResult(float(value), g.get_grid_segments(ids).astype(np.uint8))
+    res = CutResult(float(value), g.get_grid_segments(ids).astype(np.uint8))
+    if large:
+        # And the graph's pages after it: the next search's buffers (OpenCV's, in its
+        # worker threads' heaps) would otherwise add to them.
+        del g
+        release_freed()
+    return res
 
 
 def _contract(groups, n_groups, u, v, cap_uv, cap_vu, source_cap, sink_cap):

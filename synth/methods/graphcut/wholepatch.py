@@ -252,9 +252,10 @@ class WholePatchFill:
         (the cut rewrites only pixels inside the window)."""
         cov = self.cv.covered[R]
         src = self.cv.src[R][cov]
-        h, w = self.uses.shape
-        n = np.bincount(src[:, 0].astype(np.int64) * w + src[:, 1], minlength=h * w)
-        self.uses += sign * n.reshape(h, w).astype(np.float32)
+        # Unbuffered adds into the flat view: the same whole counts as a bincount, without
+        # its two exemplar-sized arrays (the peak of a 1024 px exemplar's run) and faster.
+        np.add.at(self.uses.reshape(-1), src[:, 0].astype(np.int64) * self.uses.shape[1] + src[:, 1],
+                  np.float32(sign))
 
     def _least_used(self, claim, pad, ok):
         """``ok`` less the translations whose claim box is much more copied than

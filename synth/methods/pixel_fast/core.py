@@ -221,6 +221,8 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
                      bar=bar, view_occ=view_occ)
             release_freed()  # the pass's freed temporaries, before the next pass's
         feats[li] = None  # this level's vectors
+        if not last:
+            pyr[li] = None  # and its exemplar (the caller's list: it reads none after)
     # The finest level's tables are the largest arrays of the run (a 1024 px
     # exemplar: 144 MB); the match error and the detectors that follow do not
     # read them.
