@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import threading
 
+import cv2
 import numpy as np
 import pytest
 from scipy import ndimage
@@ -266,9 +267,13 @@ def test_one_call_box_filter_and_float64_std_are_the_per_channel_ones():
     rng = np.random.default_rng(4)
     for c in (1, 3, 4, 5):
         img = rng.random((37, 41, c), dtype=np.float32)
-        for s in (2, 4):
+        for s in (2, 4, 37):
             per_channel = np.stack([structure._box(img[..., k:k + 1], s)[..., 0] for k in range(c)], -1)
-            assert np.array_equal(structure._box(img, s), per_channel)  # bit for bit
+            box = structure._box(img, s)
+            assert np.array_equal(box, per_channel)  # bit for bit
+            if c <= 4:  # the valid part, moved to the front of the filter's buffer: no copy to read it
+                full = cv2.blur(img, (s, s), anchor=(0, 0), borderType=cv2.BORDER_REPLICATE).reshape(img.shape)
+                assert box.flags.c_contiguous and np.array_equal(box, full[:38 - s, :42 - s])
         want = np.sqrt(img.reshape(-1, c).astype(np.float64).var(axis=0).mean())
         assert structure._std(img) == pytest.approx(want, rel=1e-12)
 

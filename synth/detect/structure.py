@@ -129,6 +129,18 @@ _LEVEL = 1.0 / 255.0
 _CACHE = BoundedCache()
 
 
+def _valid_part(flat: np.ndarray, shape, s: int) -> np.ndarray:
+    """The valid part (the top-left ``h - s + 1`` by ``w - s + 1``) of the C-order image
+    ``flat`` of ``shape``, moved to the front of its own buffer, row by row: a contiguous
+    array without a copy (its standard deviation's copy was 12 MB for a 1024 px RGB exemplar)."""
+    h, w, c = shape
+    vh, vw = h - s + 1, w - s + 1
+    row = vw * c
+    for y in range(1, vh):  # row 0 is in place; each row moves to before its old start
+        flat[y * row:(y + 1) * row] = flat[y * w * c:y * w * c + row]
+    return flat[:vh * row].reshape(vh, vw, c)
+
+
 def _box(img: np.ndarray, s: int) -> np.ndarray:
     """Mean over the s x s window whose top-left corner is each pixel (valid part)."""
     if s == 1:
@@ -139,7 +151,7 @@ def _box(img: np.ndarray, s: int) -> np.ndarray:
         # All channels in one call: the same sums per channel (bit for bit), without the
         # per-channel copies and the stack (a third of the time on the output windows).
         box = cv2.blur(np.ascontiguousarray(img), (s, s), anchor=(0, 0), borderType=cv2.BORDER_REPLICATE)
-        return box.reshape(img.shape)[:img.shape[0] - s + 1, :img.shape[1] - s + 1]
+        return _valid_part(box.reshape(-1), img.shape, s)
     chans = [cv2.blur(np.ascontiguousarray(img[..., c]), (s, s), anchor=(0, 0),
                       borderType=cv2.BORDER_REPLICATE) for c in range(img.shape[2])]
     return np.stack(chans, axis=-1)[:img.shape[0] - s + 1, :img.shape[1] - s + 1]
