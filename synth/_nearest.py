@@ -126,19 +126,30 @@ def _nearest_ssd(query_view, qy, qx, db_view, dy, dx, best):
     if _ROWS_PRUNED <= nq < _THIN and nd * dim * 4 <= _DB_CACHE_BYTES:
         # A thin search (the detectors' 512 output patches): one candidate per query from the
         # pruned ranking of nearest_rows, re-measured in float64 as below.
-        q = gather(query_view, qy, qx)
-        qc = q - mu
-        # The centred database only, centred in place (the same float32 values as b - mu): the
-        # picked rows are gathered again below, so the uncentred copy is never held beside it and
-        # the sorted copy nearest_rows makes (a 16384-patch database is 9.6 MB each).
-        bc = gather(db_view, dy, dx)
-        bc -= mu
+        # The queries and the database centred in place (the same float32 values as q - mu), the
+        # database gathered in its projection's order: the queries and the picked rows are gathered
+        # again below, so no uncentred or unsorted copy is held beside them (9.6 MB each for a
+        # 16384-patch database; a 1024 px exemplar's reference held three such arrays at once).
+        qc = gather(query_view, qy, qx)
+        qc -= mu
+
+        def centred(sel):
+            rows = gather(db_view, dy[sel], dx[sel])
+            rows -= mu
+            return rows
+
+        # _nearest_pick's axis, keys and order, from the rows they read.
+        axis = _principal_axis(centred(slice(None, None, _axis_step(nd))))
+        dkey = np.concatenate([_project(centred(slice(j, j + 8192)), axis) for j in range(0, nd, 8192)])
+        order = np.argsort(dkey, kind="stable")
+        bc = centred(order)
         max_bn = float(np.einsum("ij,ij->i", bc, bc).max())
-        pick = _nearest_pick(qc, bc)
+        pick = _pruned_pick(qc, bc, dkey[order], order, axis)
         del bc
-        diff = q.astype(np.float64) - gather(db_view, dy[pick], dx[pick])
-        best[:] = np.einsum("ij,ij->i", diff, diff)
         qn = np.einsum("ij,ij->i", qc, qc).astype(np.float64)
+        del qc
+        diff = gather(query_view, qy, qx).astype(np.float64) - gather(db_view, dy[pick], dx[pick])
+        best[:] = np.einsum("ij,ij->i", diff, diff)
         return _exact_duplicates(query_view, qy, qx, db_view, dy, dx, best, qn, max_bn, qsuper, dim)
     cache = nd * dim * 8 <= _DB_CACHE_BYTES and nq > qsuper
     cached = {}
@@ -237,7 +248,6 @@ def _nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
 def _nearest_pick(q: np.ndarray, db: np.ndarray) -> np.ndarray:
     """The row of db nearest each row of q by float32 ranking (both centred on db's mean)."""
     nq, nd = len(q), len(db)
-    dim = q.shape[1]
     if nq < _ROWS_PRUNED:
         # -2 q: scaling by a power of two is exact, so (-2 q).d is -2 (q.d) bit for bit.
         q2 = np.float32(-2.0) * q
@@ -257,11 +267,17 @@ def _nearest_pick(q: np.ndarray, db: np.ndarray) -> np.ndarray:
         for b, a in parts[1:]:
             _update(best, arg, everyone, b, a)
         return arg
-    axis = _principal_axis(db)
+    axis = _principal_axis(db[::_axis_step(nd)])
     dkey = _project(db, axis)
     order = np.argsort(dkey, kind="stable")
-    dkey = dkey[order]
-    db = db[order]
+    return _pruned_pick(q, db[order], dkey[order], order, axis)
+
+
+def _pruned_pick(q: np.ndarray, db: np.ndarray, dkey: np.ndarray, order: np.ndarray, axis: np.ndarray):
+    """:func:`_nearest_pick`'s pruned search on the database sorted by its projection on
+    ``axis`` (``dkey``, ascending; ``order``: the sorted rows' original indices)."""
+    nq, nd = len(q), len(db)
+    dim = q.shape[1]
     dn = np.einsum("ij,ij->i", db, db)
     qkey = _project(q, axis)
     qn = np.einsum("ij,ij->i", q, q).astype(np.float64)
@@ -327,8 +343,14 @@ def _split(starts: list, pairs: int, fn):
     return run_split([functools.partial(fn, r) for r in runs], n)
 
 
-def _principal_axis(db: np.ndarray) -> np.ndarray:
-    """A unit vector (float64) near db's principal axis: power iterations from the uniform axis.
+def _axis_step(n: int) -> int:
+    """The stride of the database rows that :func:`_principal_axis` is estimated from."""
+    return max(1, n // 1024)
+
+
+def _principal_axis(sample: np.ndarray) -> np.ndarray:
+    """A unit vector (float64) near the principal axis of a database, from ``sample``, every
+    :func:`_axis_step`-th of its rows: power iterations from the uniform axis.
 
     Any unit vector ``u`` bounds a distance, ``(u.(q - d))^2 <= ||q - d||^2``; along the
     principal axis the projections spread most, so the bound prunes most (the uniform
@@ -336,13 +358,14 @@ def _principal_axis(db: np.ndarray) -> np.ndarray:
     from at most 1024 rows, by a few power iterations (an eigensolver took 2 ms at 147
     columns; the bound holds for any axis, so no convergence is needed).
     """
-    sample = db[::max(1, len(db) // 1024)].astype(np.float64)
-    u = np.full(db.shape[1], 1.0)
+    sample = sample.astype(np.float64)
+    d = sample.shape[1]
+    u = np.full(d, 1.0)
     for _ in range(8):
         u = sample.T @ (sample @ u)
         n = np.sqrt(u @ u)
         if not n > 0:
-            return np.full(db.shape[1], 1.0 / np.sqrt(db.shape[1]))
+            return np.full(d, 1.0 / np.sqrt(d))
         u /= n
     return u
 
