@@ -367,7 +367,7 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
     valid = None
     if hole:
         # Known pixels of a hole-filling result point at themselves by design.
-        yy, xx = np.mgrid[0:H, 0:W]
+        yy, xx = np.ogrid[0:H, 0:W]
         valid = ~((src[..., 0] == yy) & (src[..., 1] == xx))
     labels, sizes, _ = _m.copy_components(src, (h, w), exemplar_tileable=ex_tileable, valid=valid,
                                           offsets=False)
@@ -593,7 +593,7 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     filled = None
     if hole and src is not None:
         H, W = src.shape[:2]
-        yy, xx = np.mgrid[0:H, 0:W]
+        yy, xx = np.ogrid[0:H, 0:W]  # broadcast: no int64 grids of the output (16 MB each at 1024)
         filled = ~((src[..., 0] == yy) & (src[..., 1] == xx))
     step = progress.update if progress is not None else (lambda n: None)
     # A fill is judged against the known part of its image only (see fill_structure_scores).

@@ -151,6 +151,8 @@ def _box(img: np.ndarray, s: int) -> np.ndarray:
         # All channels in one call: the same sums per channel (bit for bit), without the
         # per-channel copies and the stack (a third of the time on the output windows).
         box = cv2.blur(np.ascontiguousarray(img), (s, s), anchor=(0, 0), borderType=cv2.BORDER_REPLICATE)
+        if s > min(img.shape[:2]):  # no valid part (tiny images): as sliced before
+            return box.reshape(img.shape)[:img.shape[0] - s + 1, :img.shape[1] - s + 1]
         return _valid_part(box.reshape(-1), img.shape, s)
     chans = [cv2.blur(np.ascontiguousarray(img[..., c]), (s, s), anchor=(0, 0),
                       borderType=cv2.BORDER_REPLICATE) for c in range(img.shape[2])]

@@ -207,9 +207,12 @@ def _solve_fixed(div, lam, fixed, tileable):
 
     H, W, C = div.shape
     free = ~fixed
-    idx = np.full((H, W), -1, np.int64)
-    idx[free] = np.arange(int(free.sum()))
     n = int(free.sum())
+    # int32 indices and the matrix built once from its entries (off-diagonal -1, diagonal
+    # degree + lam; the canonical CSR of A + diags, the same numbers): a 1024 px fill's
+    # int64 grids, edge lists and second matrix were the peak memory of its run.
+    idx = np.full((H, W), -1, np.int32)
+    idx[free] = np.arange(n, dtype=np.int32)
     deg = np.zeros((H, W))
     rows, cols = [], []
     for dy, dx in ((0, 1), (1, 0)):
@@ -225,12 +228,19 @@ def _solve_fixed(div, lam, fixed, tileable):
         deg += valid
         deg += np.roll(valid, shift=(dy, dx), axis=(0, 1))
         both = valid & free & (nb >= 0)
-        rows += [idx[both], nb[both]]
-        cols += [nb[both], idx[both]]
-    r = np.concatenate(rows)
-    c = np.concatenate(cols)
-    A = sp.csr_matrix((-np.ones(r.size), (r, c)), shape=(n, n))
-    A = A + sp.diags(deg[free] + lam)
+        a, b = idx[both], nb[both]
+        rows += [a, b]
+        cols += [b, a]
+        del nb, valid, both, a, b
+    diag = np.arange(n, dtype=np.int32)
+    r = np.concatenate(rows + [diag])
+    c = np.concatenate(cols + [diag])
+    del rows, cols, idx
+    m = r.size - n
+    data = np.concatenate([-np.ones(m), deg[free] + lam])
+    del deg
+    A = sp.csr_matrix((data, (r, c)), shape=(n, n))
+    del r, c, data
     out = np.zeros_like(div)
     # CG's vector products are thin: on several BLAS threads waking them costs
     # more than the work (a 400 px hole: 1.3 s against 0.04 s on one, loaded).

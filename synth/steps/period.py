@@ -463,11 +463,13 @@ def phase_jogs(source: np.ndarray, lattice: Lattice, *, tileable: bool = False, 
     >>> phase_jogs(src, lat)["jog_share"]
     1.0
     """
-    src = np.asarray(source, np.int64)
+    src = np.asarray(source)
     H, W = src.shape[:2]
-    pos = np.stack(np.mgrid[0:H, 0:W], -1)
-    off = src - pos
     good = (src >= 0).all(-1)
+    # Offsets made in place in one int64 copy (a position grid beside it was 48 MB at 1024).
+    off = src.astype(np.int64)
+    off[..., 0] -= np.arange(H)[:, None]
+    off[..., 1] -= np.arange(W)
     cut = jog = 0
     for axis in (0, 1):
         if tileable:

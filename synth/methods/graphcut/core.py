@@ -406,10 +406,11 @@ def _core(job: Job) -> Output:
     lattice = find_lattice(ex) if p["period"] and guide is None and groups is None else None
     canvas.lattice = lattice
     if hole is not None:
-        yy, xx = np.mgrid[0:H, 0:W].astype(np.int32)
         known = ~hole
         canvas.img[known] = ex[known]
-        canvas.src[known] = np.stack([yy, xx], -1)[known]
+        # Known pixels are their own sources (no position grids: 24 MB at 1024, held to the end).
+        canvas.src[..., 0] = np.where(known, np.arange(H, dtype=np.int32)[:, None], -1)
+        canvas.src[..., 1] = np.where(known, np.arange(W, dtype=np.int32)[None, :], -1)
         canvas.covered[:] = known
         canvas.locked = known
     cand = (h - wh + 1, w - ww + 1)
@@ -495,7 +496,8 @@ def _core(job: Job) -> Output:
         # Whole-exemplar copies from a large exemplar are spread over it (wholepatch.SPREAD_MIN_SIDE).
         spread = whole and groups is None and min(h, w) >= SPREAD_MIN_SIDE
         placer = WholePatchFill(canvas, claim, (ov_y, ov_x), k=float(k), sigma2=sigma2, match=match,
-                                rng=rng, groups=groups, spread=spread, ex_sq=ex_sq)
+                                rng=rng, groups=groups, spread=spread, ex_sq=ex_sq,
+                                masked=None if valid is None else (ev, esq, vf))
         placer.run(backend, bar)
     else:
         ys = block_origins(H, wh, wh - ov_y, tileable=tileable, inside=True)

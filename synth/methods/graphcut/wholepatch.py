@@ -112,7 +112,7 @@ class WholePatchFill:
     """
 
     def __init__(self, canvas, claim, margin, *, k, sigma2, match, rng, groups=None, spread=False,
-                 ex_sq=None):
+                 ex_sq=None, masked=None):
         self.cv = canvas
         self.claim = claim
         self.margin = margin
@@ -120,17 +120,21 @@ class WholePatchFill:
         self.exclusion = (claim[0] // 2, claim[1] // 2)
         ex = canvas.ex
         fill = canvas.locked is not None
-        v = np.ones(ex.shape[:2], np.float32) if canvas.valid is None else canvas.valid.astype(np.float32)
-        self.v = v
-        # ``ex_sq``: the caller's ``(ex ** 2).sum(-1)``, the same numbers (an exemplar-sized
-        # array fewer for a 1024 px exemplar).
+        # ``ex_sq``: the caller's ``(ex ** 2).sum(-1)``; ``masked``: its ``(ex * v, ex_sq * v, v)``
+        # for a canvas with a validity map ``v``. The same numbers, with no exemplar-sized copies
+        # (four of them for a 1024 px fill).
         esq = (ex.astype(np.float32) ** 2).sum(-1) if ex_sq is None else ex_sq
         if canvas.valid is None:  # nothing masked: no masked copies (x * 1 == x)
+            v = np.ones(ex.shape[:2], np.float32)
             self.ev = np.ascontiguousarray(ex, dtype=np.float32)
             self.esq = np.ascontiguousarray(esq, dtype=np.float32)
+        elif masked is not None:
+            self.ev, self.esq, v = masked
         else:
+            v = canvas.valid.astype(np.float32)
             self.ev = np.ascontiguousarray(ex * v[..., None], dtype=np.float32)
             self.esq = np.ascontiguousarray(esq * v, dtype=np.float32)
+        self.v = v
         # Read by the claim test of masked exemplars and fills only (_claim_ok).
         self.invalid = None if canvas.valid is None and not fill else np.ascontiguousarray(1.0 - v, dtype=np.float32)
         # Coarse-to-fine search (synth.steps.placement.CoarseToFine) on exemplars
