@@ -46,6 +46,30 @@ def test_correction_solves_the_screened_poisson_system(tileable):
     np.testing.assert_allclose(lam * d + lap, div, atol=1e-4)
 
 
+@pytest.mark.parametrize("tileable", [False, True])
+def test_fixed_solve_is_the_screened_system_with_dirichlet_pixels(tileable):
+    # The sparse solve of fills (fixed pixels D = 0): on every free pixel
+    # (lam + deg) D - sum of free neighbours' D = div, deg counting every grid neighbour.
+    from synth.steps.blend import _solve
+
+    rng = np.random.default_rng(2)
+    div = rng.normal(size=(9, 11, 2)).astype(np.float32)
+    fixed = rng.random((9, 11)) < 0.4
+    lam = 1 / 4.0 ** 2
+    d = _solve(div, lam, tileable=tileable, fixed=fixed).astype(np.float64)
+    assert np.all(d[fixed] == 0)
+    H, W = fixed.shape
+    res = np.zeros_like(d)
+    for y in range(H):
+        for x in range(W):
+            if fixed[y, x]:
+                continue
+            nbs = [(y + dy, x + dx) for dy, dx in ((1, 0), (-1, 0), (0, 1), (0, -1))]
+            nbs = [(a % H, b % W) for a, b in nbs] if tileable else [(a, b) for a, b in nbs if 0 <= a < H and 0 <= b < W]
+            res[y, x] = (lam + len(nbs)) * d[y, x] - sum(d[a, b] for a, b in nbs) - div[y, x]
+    np.testing.assert_allclose(res, 0, atol=1e-4)
+
+
 def test_fixed_pixels_stay_and_sources_mark_changes():
     ex = np.linspace(0, 1, 24 * 24 * 5, dtype=np.float32).reshape(24, 24, 5)  # 5 channels
     src = two_copies(ex, 24, 24, 7, 12)
