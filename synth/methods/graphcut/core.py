@@ -16,6 +16,8 @@ does not depend on the output size.
 """
 from __future__ import annotations
 
+import functools
+
 import math
 
 import numpy as np
@@ -415,13 +417,15 @@ def _core(job: Job) -> Output:
         canvas.locked = known
     cand = (h - wh + 1, w - ww + 1)
     match = placement != "random"
-    spectra = None
     if valid is not None:
         vf = valid.astype(np.float32)
         ev, esq = np.ascontiguousarray(ex * vf[..., None]), np.ascontiguousarray(ex_sq * vf)
-        if hole is not None and match:
-            # A fill's refinement matches windows against the same image each time.
-            spectra = FixedSpectra.of_valid(ev, esq, vf, (wh, ww))
+
+    @functools.cache
+    def fill_spectra():
+        # A fill's refinement matches windows against the same image each time; made on first
+        # use, as its coarse search mostly serves it (33 MB of DFTs for a 1024 px image).
+        return FixedSpectra.of_valid(ev, esq, vf, (wh, ww)) if hole is not None and match else None
 
     placer = None  # the claim-driven covering pass (WholePatchFill), once made
 
@@ -460,7 +464,7 @@ def _core(job: Job) -> Output:
                 if drawn is not None:
                     return drawn
             if cost is None and valid is not None:
-                cost, _ = valid_block_costs(ev, esq, vf, win, mask, spectra=spectra)
+                cost, _ = valid_block_costs(ev, esq, vf, win, mask, spectra=fill_spectra())
         if guide is not None:  # synth.methods.graphcut.guidance: guided synthesis / transfer
             cost = guide.cost(cost, q, (wh, ww))
         strategy = placement
