@@ -138,13 +138,9 @@ def _nearest_ssd(query_view, qy, qx, db_view, dy, dx, best):
             rows -= mu
             return rows
 
-        # _nearest_pick's axis, keys and order, from the rows they read.
-        axis = _principal_axis(centred(slice(None, None, _axis_step(nd))))
-        dkey = np.concatenate([_project(centred(slice(j, j + 8192)), axis) for j in range(0, nd, 8192)])
-        order = np.argsort(dkey, kind="stable")
-        bc = centred(order)
+        bc, *sort = _sorted_database(centred, nd)
         max_bn = float(np.einsum("ij,ij->i", bc, bc).max())
-        pick = _pruned_pick(qc, bc, dkey[order], order, axis)
+        pick = _pruned_pick(qc, bc, *sort)
         del bc
         qn = np.einsum("ij,ij->i", qc, qc).astype(np.float64)
         del qc
@@ -242,7 +238,27 @@ _ROWS_PRUNED = 256
 
 def _nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
     mu = db.mean(axis=0)
-    return _measure(q, db, _nearest_pick(q - mu, db - mu))
+    if len(q) < _ROWS_PRUNED:
+        return _measure(q, db, _nearest_pick(q - mu, db - mu))
+
+    def centred(sel):
+        rows = db[sel]  # a view for a slice, a copy (centred in place) for indices
+        return rows - mu if isinstance(sel, slice) else np.subtract(rows, mu, out=rows)
+
+    # The centred database made sorted at once: not an unsorted centred copy beside it
+    # (a fill's 65k-patch database: 14 MB each).
+    return _measure(q, db, _pruned_pick(q - mu, *_sorted_database(centred, len(db))))
+
+
+def _sorted_database(centred, n: int):
+    """(rows, keys, order, axis) for :func:`_pruned_pick`: the centred database sorted by its
+    projection on its principal axis, from ``centred(sel)``, its centred rows at a slice or an
+    index array (made for the sorted order directly: no centred copy of the whole in any other
+    order). The same numbers as :func:`_nearest_pick` computes from the centred database."""
+    axis = _principal_axis(centred(slice(None, None, _axis_step(n))))
+    dkey = np.concatenate([_project(centred(slice(j, j + 8192)), axis) for j in range(0, n, 8192)])
+    order = np.argsort(dkey, kind="stable")
+    return centred(order), dkey[order], order, axis
 
 
 def _nearest_pick(q: np.ndarray, db: np.ndarray) -> np.ndarray:
@@ -267,10 +283,7 @@ def _nearest_pick(q: np.ndarray, db: np.ndarray) -> np.ndarray:
         for b, a in parts[1:]:
             _update(best, arg, everyone, b, a)
         return arg
-    axis = _principal_axis(db[::_axis_step(nd)])
-    dkey = _project(db, axis)
-    order = np.argsort(dkey, kind="stable")
-    return _pruned_pick(q, db[order], dkey[order], order, axis)
+    return _pruned_pick(q, *_sorted_database(db.__getitem__, nd))
 
 
 def _pruned_pick(q: np.ndarray, db: np.ndarray, dkey: np.ndarray, order: np.ndarray, axis: np.ndarray):

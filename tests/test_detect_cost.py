@@ -261,6 +261,16 @@ def test_garbage_scores_from_the_provenance_are_the_searched_scores(monkeypatch,
     assert 0 < searched["coherence_sample"]
 
 
+def test_window_sums_count_the_true_pixels_of_each_window():
+    from synth.detect.structure import _window_sums
+
+    rng = np.random.default_rng(5)
+    m = rng.random((23, 31)) < 0.4
+    for side in (1, 4, 23):
+        want = [[m[y:y + side, x:x + side].sum() for x in range(31 - side + 1)] for y in range(23 - side + 1)]
+        assert np.array_equal(_window_sums(m, side), want)
+
+
 def test_one_call_box_filter_and_float64_std_are_the_per_channel_ones():
     from synth.detect import structure
 

@@ -588,9 +588,14 @@ FILL_DATABASE = 4 * MAX_DATABASE
 
 def _window_sums(mask: np.ndarray, side: int) -> np.ndarray:
     """Count of True pixels in each side x side window (top-left corners, valid part)."""
-    ii = np.zeros((mask.shape[0] + 1, mask.shape[1] + 1), np.int64)
-    ii[1:, 1:] = np.cumsum(np.cumsum(mask, axis=0, dtype=np.int64), axis=1)
-    return ii[side:, side:] - ii[:-side, side:] - ii[side:, :-side] + ii[:-side, :-side]
+    # OpenCV's int32 integral image and the differences in place: the same counts without
+    # NumPy's int64 cumulative sums (five image-sized int64 arrays at once at 1024).
+    ii = cv2.integral(np.ascontiguousarray(mask, np.uint8), sdepth=cv2.CV_32S)
+    out = ii[side:, side:].copy()
+    out -= ii[:-side, side:]
+    out -= ii[side:, :-side]
+    out += ii[:-side, :-side]
+    return out
 
 
 def _grid_of(ok: np.ndarray, step: int):
@@ -739,8 +744,10 @@ def fill_structure_scores(out: np.ndarray, image: np.ndarray, known: np.ndarray,
     near = cv2.dilate(hole.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=FILL_RING) > 0
     ring = near & known
     wide = 2 * FILL_RING + 1
-    detrended = out - np.stack([cv2.blur(np.ascontiguousarray(out[..., c]), (wide, wide),
-                                          borderType=cv2.BORDER_REFLECT) for c in range(out.shape[2])], -1)
+    detrended = np.empty_like(out)  # a channel at a time: no stack of the blurs beside it
+    for c in range(out.shape[2]):
+        np.subtract(out[..., c], cv2.blur(np.ascontiguousarray(out[..., c]), (wide, wide),
+                                          borderType=cv2.BORDER_REFLECT), out=detrended[..., c])
     for s in SCALES:
         if s not in info:
             continue
