@@ -152,8 +152,10 @@ class PixelConstraints:
         """Known pixels are their own coordinates (in place)."""
         if self.known is None:
             return
-        yy, xx = np.nonzero(self.known[li])
-        S[yy, xx, 0], S[yy, xx, 1] = yy, xx
+        known = self.known[li]
+        # Broadcast rows and columns: no int64 index arrays of the known pixels (13 MB at 1024).
+        np.copyto(S[..., 0], np.arange(known.shape[0])[:, None], where=known, casting="unsafe")
+        np.copyto(S[..., 1], np.arange(known.shape[1])[None, :], where=known, casting="unsafe")
 
     def init(self, li, exl, oh, ow, window, tileable, rng) -> np.ndarray:
         """Coordinates of the coarsest level: random valid ones; hole filling
@@ -240,6 +242,6 @@ class PixelConstraints:
     def upsampled(self, li: int, up: np.ndarray, jittered: np.ndarray) -> np.ndarray:
         """``jittered`` with moves onto invalid pixels undone and known pixels fixed."""
         ok = self.valid[li][jittered[..., 0], jittered[..., 1]]
-        out = np.where(ok[..., None], jittered, up).astype(np.int32)
+        out = np.where(ok[..., None], jittered, up).astype(np.int32, copy=False)
         self.fix(li, out)
         return out
