@@ -108,7 +108,6 @@ def _canvas_with_copies(ex, H, W, offsets_map, covered):
         c.src[sel, 0] = yy[sel] + oy
         c.src[sel, 1] = xx[sel] + ox
     c.covered = covered >= 0
-    c.img[c.covered] = ex[c.src[c.covered, 0], c.src[c.covered, 1]]
     c.recompute_seams()
     return c
 

@@ -33,7 +33,6 @@ def fill(ex, H, W, *, claim=(6, 6), margin=(3, 3), k=0.1, match=True, seed=0, ti
     if hole is not None:  # hole filling, as graph cut sets it up: known pixels are themselves, locked
         known = ~hole
         yy, xx = np.mgrid[0:H, 0:W].astype(np.int32)
-        cv.img[known] = ex[known]
         cv.src[known] = np.stack([yy, xx], -1)[known]
         cv.covered[:] = known
         cv.locked = known
@@ -175,7 +174,6 @@ def test_matching_finds_an_exact_match_that_is_not_a_continuation(seed):
     H = W = 16
     cv = make_canvas(ex, H, W)
     yy, xx = np.mgrid[0:6, 0:W]
-    cv.img[:6] = ex[yy + 1, xx + 1]
     cv.src[:6] = np.stack([yy + 1, xx + 1], -1)
     cv.covered[:6] = True
     f = WholePatchFill(cv, (6, 6), (3, 3), k=1e-3, sigma2=float(ex.var()), match=True,
@@ -205,7 +203,6 @@ def test_without_matching_the_exact_match_is_just_one_of_many():
     for seed in range(8):
         cv = make_canvas(ex, 16, 16)
         yy, xx = np.mgrid[0:6, 0:16]
-        cv.img[:6] = ex[yy + 1, xx + 1]
         cv.src[:6] = np.stack([yy + 1, xx + 1], -1)
         cv.covered[:6] = True
         WholePatchFill(cv, (6, 6), (3, 3), k=1e-3, sigma2=float(ex.var()), match=False,

@@ -59,7 +59,6 @@ class _Canvas:
         self.h, self.w, self.c = ex.shape
         self.H, self.W = H, W
         self.tileable = tileable
-        self.img = np.zeros((H, W, self.c), np.float32)
         self.src = np.full((H, W, 2), -1, np.int32)
         self.covered = np.zeros((H, W), bool)
         self.seam = None  # set by recompute_seams once the output is covered
@@ -81,6 +80,35 @@ class _Canvas:
                 np.pad(np.linalg.norm(g, axis=-1), 1, mode="edge").ravel().astype(np.float32)
                 for g in (gx, gy)
             )
+
+    # -- the output -------------------------------------------------------
+    # It is not stored: every covered pixel is the exemplar's at its source (12 MB fewer for a
+    # 1024 px RGB output); a window's values are gathered when read.
+    def values(self, R) -> np.ndarray:
+        """The output in the window ``R`` (:meth:`window`'s index), 0 where uncovered."""
+        return self._gather(self.src[R], self.covered[R])
+
+    @property
+    def img(self) -> np.ndarray:
+        """The whole output (H, W, C), 0 where uncovered (a new array)."""
+        return self._gather(self.src, self.covered)
+
+    def _gather(self, src, cov):
+        """The exemplar at ``src`` ((..., 2), any leading shape ``cov.shape``), 0 where ``cov`` is
+        False, gathered in bands of the first axis (bounded index temporaries)."""
+        out = np.empty(cov.shape + (self.c,), self._flat.dtype)
+        rows = max(1, _EDGE_CHUNK // max(1, int(np.prod(cov.shape[1:]))))
+        for a in range(0, cov.shape[0], rows):
+            c = cov[a:a + rows].reshape(-1)
+            sb = src[a:a + rows].reshape(-1, 2)
+            idx = sb[:, 0].astype(np.intp)
+            idx *= self.w
+            idx += sb[:, 1]
+            idx[~c] = 0
+            o = out[a:a + rows].reshape(-1, self.c)
+            self._flat.take(idx, axis=0, out=o)
+            o[~c] = 0
+        return out
 
     # -- lookups ---------------------------------------------------------
     def _index(self, coords):
@@ -179,12 +207,12 @@ class _Canvas:
                 pin |= fixed
             # The block's sources are read by the gradient term only, until the paste.
             bsrc = _block_source(e, size) if self.grad is not None else None
-            new, cut = self._cut(self.img[R], self.src[R], cov, take, pin, bval, bsrc, backend)
+            new, cut = self._cut(self.src[R], cov, take, pin, bval, bsrc, backend)
         self.newly_covered += int(np.count_nonzero(new & ~cov))
         self._paste(R, new, bval, _block_source(e, size))
         return cut, int(new.sum())
 
-    def _cut(self, img, src, cov, take, pin, bval, bsrc, backend):
+    def _cut(self, src, cov, take, pin, bval, bsrc, backend):
         wh, ww = cov.shape
         ys = np.flatnonzero(cov.any(1))
         xs = np.flatnonzero(cov.any(0))
@@ -193,7 +221,7 @@ class _Canvas:
         y0, y1 = max(ys[0] - 1, 0), min(ys[-1] + 2, wh)
         x0, x1 = max(xs[0] - 1, 0), min(xs[-1] + 2, ww)
         bb = (slice(y0, y1), slice(x0, x1))
-        img, src, cv, B, tk = img[bb], src[bb], cov[bb], bval[bb], take[bb]
+        src, cv, B, tk = src[bb], cov[bb], bval[bb], take[bb]
         n_pix = int(cv.sum())
         ids = np.full(cv.shape, -1, np.int32 if n_pix < 2**31 else np.int64)
         ids[cv] = np.arange(n_pix)
@@ -203,7 +231,8 @@ class _Canvas:
         us, vs, cuv, cvu = [], [], [], []
         seam_s, seam_t, seam_a, seam_b, seam_old = [], [], [], [], []
         bh, bw = cv.shape
-        src_f, img_f = src.reshape(-1, 2), img.reshape(-1, img.shape[-1])
+        src_f = src.reshape(-1, 2)
+        img_f = self._gather(src_f, cv.ravel())  # the old output's values in the box
         B_f, ids_f = B.reshape(-1, B.shape[-1]), ids.ravel()
         Bs_f = bsrc[bb].reshape(-1, 2) if g else None
         per_pixel = not g and not self.lookup_edges
@@ -373,7 +402,7 @@ class _Canvas:
         for a, b, rs in rows:
             for c, d, cs in cols:
                 m = new[a:b, c:d]
-                for arr, val in ((self.img, bval), (src, bs), (self.covered, True)):
+                for arr, val in ((src, bs), (self.covered, True)):
                     sub = arr[rs, cs]
                     np.copyto(sub, val if val is True else val[a:b, c:d], where=m[..., None] if sub.ndim == 3 else m)
         self.patches += 1

@@ -409,7 +409,6 @@ def _core(job: Job) -> Output:
     canvas.lattice = lattice
     if hole is not None:
         known = ~hole
-        canvas.img[known] = ex[known]
         # Known pixels are their own sources (no position grids: 24 MB at 1024, held to the end).
         canvas.src[..., 0] = np.where(known, np.arange(H, dtype=np.int32)[:, None], -1)
         canvas.src[..., 1] = np.where(known, np.arange(W, dtype=np.int32)[None, :], -1)
@@ -440,7 +439,7 @@ def _core(job: Job) -> Output:
             if g is not None:
                 y0, x0, y1, x1 = groups.boxes[g]
                 sub = (slice(y0, y1), slice(x0, x1))
-                win = canvas.img[canvas.window(q, (wh, ww))]
+                win = canvas.values(canvas.window(q, (wh, ww)))
                 if not match:
                     cost = None
                 elif valid is None:
@@ -454,7 +453,7 @@ def _core(job: Job) -> Output:
                 return ey + y0, exx + x0
         cost = None
         if match:
-            win = canvas.img[canvas.window(q, (wh, ww))]
+            win = canvas.values(canvas.window(q, (wh, ww)))
             if valid is None:
                 cost = masked_ssd(ex, ex_sq, win, mask)
             elif hole is not None and lattice is None and placer is not None and placer.coarse is not None:
@@ -575,9 +574,6 @@ def _core(job: Job) -> Output:
     bar.set_postfix_str("blend", refresh=True)
 
     seam = canvas.seam
-    img, src, blended = canvas.img, canvas.src, 0
-    if feather:
-        img, src, blended = _feather(canvas, int(feather))
     ratio = None
     n_edges = int(banded(copy_breaks, canvas.src, tileable=tileable,
                          out=np.empty((H, W, 2), bool)).sum())
@@ -591,12 +587,16 @@ def _core(job: Job) -> Output:
         from ...metrics import seam_visibility
 
         ratio = float(seam_visibility(canvas.src, ex, tileable=tileable)["ratio"])
+    # The output gathered from its sources after that measure's temporaries are gone.
+    img, src, blended = canvas.img, canvas.src, 0
+    if feather:
+        img, src, blended = _feather(canvas, int(feather))
     # The correction reaches blend_scale from each seam: copies narrower than
     # twice that are changed throughout (washed out, still blocky: measured on
     # 6 px patches of brick), so "auto" leaves such a mosaic as the cut made it.
     auto = ratio is not None and ratio > THRESHOLDS["seams"] and copy_side >= 2 * float(blend_scale)
     if not feather and not fill and (blend == "poisson" or auto):
-        img, src, blended = blend_seams(canvas.img, canvas.src, ex, scale=float(blend_scale),
+        img, src, blended = blend_seams(img, canvas.src, ex, scale=float(blend_scale),
                                         tileable=tileable, valid=valid)
     bar.update(1)
     bar.close()

@@ -65,7 +65,7 @@ def _feather(canvas: _Canvas, radius: int):
     """Average, near seams, the values every nearby copy would put at a pixel."""
     H, W = canvas.H, canvas.W
     src = canvas.src.astype(np.int64)
-    acc = np.zeros_like(canvas.img, dtype=np.float64)
+    acc = np.zeros((H, W, canvas.c), np.float64)
     wsum = np.zeros((H, W))
     mixed = np.zeros((H, W), bool)
     off = src - np.stack(np.mgrid[0:H, 0:W], axis=-1)
