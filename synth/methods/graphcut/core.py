@@ -17,7 +17,6 @@ does not depend on the output size.
 from __future__ import annotations
 
 import functools
-
 import math
 
 import numpy as np

@@ -26,7 +26,6 @@ full-resolution graph of a band around the coarse cut only.
 from __future__ import annotations
 
 import itertools
-
 from dataclasses import dataclass
 
 import numpy as np
