@@ -94,6 +94,21 @@ def test_exemplar_mask_is_never_a_source(method):
     assert res.params["exemplar_mask"] is True
 
 
+@pytest.mark.parametrize("method", ["graphcut", "quilting", "pixel-fast"])
+def test_fill_keeps_known_pixels_the_exemplar_mask_hides(method):
+    # Hidden known pixels are not copied from, but they are the input's and stay as they are
+    # (graph cut's canvas read its smooth continuation there).
+    import synth
+
+    img = np.random.default_rng(0).random((64, 64, 3)).astype(np.float32)
+    hole = _blob((64, 64), 40, 40, 8)
+    hide = np.zeros((64, 64), bool)
+    hide[4:18, 4:18] = True
+    res = synth.synthesize(img, None, method=method, mask=hole, exemplar_mask=hide, seed=0)
+    assert np.array_equal(res.image[~hole], img[~hole])
+    assert not hide[res.source[hole, 0], res.source[hole, 1]].any()
+
+
 def test_quilting_blocks_with_a_hidden_pixel_are_never_candidates():
     # Hidden rows every 8: a 7-row block is visible only when its origin row is
     # 1 mod 8, so every block copied must start there.

@@ -590,6 +590,11 @@ def _core(job: Job) -> Output:
     img, src, blended = canvas.img, canvas.src, 0
     if feather:
         img, src, blended = _feather(canvas, int(feather))
+    if fill and job.exemplar_mask is not None:
+        # Known pixels hidden from copying are their own sources too, but the canvas reads
+        # its smooth continuation there: the input's own values are kept.
+        kept = canvas.locked & job.exemplar_mask
+        img[kept] = job.exemplar[kept]
     # The correction reaches blend_scale from each seam: copies narrower than
     # twice that are changed throughout (washed out, still blocky: measured on
     # 6 px patches of brick), so "auto" leaves such a mosaic as the cut made it.
