@@ -131,14 +131,19 @@ _CACHE = BoundedCache()
 
 def _valid_part(flat: np.ndarray, shape, s: int) -> np.ndarray:
     """The valid part (the top-left ``h - s + 1`` by ``w - s + 1``) of the C-order image
-    ``flat`` of ``shape``, moved to the front of its own buffer, row by row: a contiguous
-    array without a copy (its standard deviation's copy was 12 MB for a 1024 px RGB exemplar)."""
+    ``flat`` of ``shape``, moved to the front of its own buffer, a band of rows at a time: a
+    contiguous array without a full copy (its standard deviation's copy was 12 MB for a
+    1024 px RGB exemplar)."""
     h, w, c = shape
     vh, vw = h - s + 1, w - s + 1
-    row = vw * c
-    for y in range(1, vh):  # row 0 is in place; each row moves to before its old start
-        flat[y * row:(y + 1) * row] = flat[y * w * c:y * w * c + row]
-    return flat[:vh * row].reshape(vh, vw, c)
+    image = flat.reshape(h, w, c)
+    out = flat[:vh * vw * c].reshape(vh, vw, c)
+    # A band lands before its own rows' start and never on a later band's: NumPy buffers
+    # the overlap within a band (a band's size), so the bands go in order.
+    for y0 in range(0, vh, 64):
+        y1 = min(y0 + 64, vh)
+        out[y0:y1] = image[y0:y1, :vw]
+    return out
 
 
 def _box(img: np.ndarray, s: int) -> np.ndarray:

@@ -201,15 +201,15 @@ class _Canvas:
             fixed = lk if fixed is None else fixed | lk
         new = take
         cut = 0.0
+        # The block's sources are read by the gradient term only, until the paste.
+        bsrc = _block_source(e, size) if self.grad is not None else None
         if cov.any():
             pin = self.pinned(q, size)
             if fixed is not None:
                 pin |= fixed
-            # The block's sources are read by the gradient term only, until the paste.
-            bsrc = _block_source(e, size) if self.grad is not None else None
             new, cut = self._cut(self.src[R], cov, take, pin, bval, bsrc, backend)
         self.newly_covered += int(np.count_nonzero(new & ~cov))
-        self._paste(R, new, bval, _block_source(e, size))
+        self._paste(R, new, bval, _block_source(e, size) if bsrc is None else bsrc)
         return cut, int(new.sum())
 
     def _cut(self, src, cov, take, pin, bval, bsrc, backend):
