@@ -59,11 +59,19 @@ def grid(ny: int, nx: int, stride: int = 1):
     return ys.ravel(), xs.ravel()
 
 
+_GATHER_ROWS = 2048
+
+
 def gather(view: np.ndarray, ys: np.ndarray, xs: np.ndarray) -> np.ndarray:
-    # "+ 0" turns -0.0 into +0.0 so that equal values have equal bytes for hashing; in place
-    # on the gathered copy (a 16384-patch database is 9.6 MB, and two at once were the
-    # judgement's peak memory from a 1024 px exemplar).
-    rows = view[ys, xs].reshape(len(ys), -1)
+    # Indexing a patch view keeps the image's (y, x, C) order in memory, so flattening the
+    # whole gather to rows would copy it (a 16384-patch database is 9.6 MB, and two at once
+    # were the judgement's peak from a 1024 px exemplar): gathered in chunks into the rows.
+    n = len(ys)
+    rows = np.empty((n,) + view.shape[2:], view.dtype)
+    for i in range(0, n, _GATHER_ROWS):
+        rows[i:i + _GATHER_ROWS] = view[ys[i:i + _GATHER_ROWS], xs[i:i + _GATHER_ROWS]]
+    rows = rows.reshape(n, -1)
+    # "+ 0" turns -0.0 into +0.0 so that equal values have equal bytes for hashing.
     if rows.dtype != np.float32:
         return rows + np.float32(0.0)
     rows += np.float32(0.0)
@@ -234,6 +242,10 @@ _ROWS_QBLOCK = 128
 _ROWS_FIRST = 1024
 _ROWS_DBLOCK = 1024
 _ROWS_PRUNED = 256
+# Rows projected at a time: 8192 rows' centred and float64 copies (14 MB for 7 px RGB patches) were
+# freed into the heap at each step and ratcheted a 1024 px exemplar's judgement up by 8 MB. (BLAS may
+# round another chunking's keys in the last bits; the pruning bound allows for any key rounding.)
+_PROJECT_ROWS = 2048
 
 
 def _nearest_rows(q: np.ndarray, db: np.ndarray) -> np.ndarray:
@@ -256,7 +268,8 @@ def _sorted_database(centred, n: int):
     index array (made for the sorted order directly: no centred copy of the whole in any other
     order). The same numbers as :func:`_nearest_pick` computes from the centred database."""
     axis = _principal_axis(centred(slice(None, None, _axis_step(n))))
-    dkey = np.concatenate([_project(centred(slice(j, j + 8192)), axis) for j in range(0, n, 8192)])
+    dkey = np.concatenate([_project(centred(slice(j, j + _PROJECT_ROWS)), axis)
+                           for j in range(0, n, _PROJECT_ROWS)])
     order = np.argsort(dkey, kind="stable")
     return centred(order), dkey[order], order, axis
 
@@ -384,8 +397,10 @@ def _principal_axis(sample: np.ndarray) -> np.ndarray:
 
 
 def _project(rows: np.ndarray, axis: np.ndarray) -> np.ndarray:
-    """``rows @ axis`` in float64, 8192 rows at a time (no float64 copy of a large database)."""
-    return np.concatenate([rows[j:j + 8192].astype(np.float64) @ axis for j in range(0, len(rows), 8192)])
+    """``rows @ axis`` in float64, :data:`_PROJECT_ROWS` rows at a time (no float64 copy of a
+    large database)."""
+    return np.concatenate([rows[j:j + _PROJECT_ROWS].astype(np.float64) @ axis
+                           for j in range(0, len(rows), _PROJECT_ROWS)])
 
 
 def _measure(q: np.ndarray, db: np.ndarray, pick: np.ndarray) -> np.ndarray:

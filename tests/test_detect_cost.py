@@ -178,6 +178,28 @@ def test_nearest_ssd_thin_search_gives_the_block_search_distances(monkeypatch):
     assert np.array_equal(thin == 0, full == 0) and (full == 0).sum() > 100
 
 
+def test_gathers_and_projections_in_chunks_are_the_whole_ones(monkeypatch):
+    # Patches gathered in chunks into their rows (indexing a patch view keeps the image's
+    # layout, so flattening the whole gather copied it): the same bytes as in one piece. Projected
+    # a few rows at a time: BLAS may round a product of other shape in the last bits, which the
+    # pruned search's bound allows for (its picks stay exact).
+    from synth import _nearest as engine
+
+    rng = np.random.default_rng(4)
+    img = rng.random((50, 47, 3), dtype=np.float32)
+    img[3, 4] = -0.0
+    view = engine.patch_view(img, 5, False)
+    ys, xs = engine.grid(*view.shape[:2], 2)
+    whole = view[ys, xs].reshape(len(ys), -1) + np.float32(0.0)
+    axis = rng.standard_normal(whole.shape[1])
+    proj = whole.astype(np.float64) @ axis
+    monkeypatch.setattr(engine, "_GATHER_ROWS", 7)
+    monkeypatch.setattr(engine, "_PROJECT_ROWS", 9)
+    rows = engine.gather(view, ys, xs)
+    assert rows.flags.c_contiguous and rows.tobytes() == whole.tobytes()
+    np.testing.assert_allclose(engine._project(rows, axis), proj, rtol=1e-13, atol=1e-13)
+
+
 def test_appearance_maps_are_scipys_up_to_rounding():
     """The structure tensor from OpenCV's filters is scipy.ndimage's (reflected borders, the even
     window one pixel further back), to float32 rounding; the channel mean is NumPy's bit for bit."""

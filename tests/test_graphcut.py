@@ -458,6 +458,23 @@ def test_coarse_to_fine_costs_in_chunks_of_candidates_are_the_same_numbers(monke
             assert a.tobytes() == b.tobytes()
 
 
+def test_coarse_to_fine_with_a_broadcast_map_of_ones_gives_the_dense_maps_costs():
+    # An unmasked exemplar's validity is a broadcast view (no 4 MB map of ones at 1024 px):
+    # the same candidates, costs and counts, off-exemplar pads included.
+    from synth.steps.placement import CoarseToFine
+
+    rng = np.random.default_rng(7)
+    ex = sample("pebbles").astype(np.float32)
+    esq = (ex ** 2).sum(-1)
+    win, cov = ex[20:60, 10:46], rng.random((40, 36)) < 0.6
+    dense = CoarseToFine(ex, esq, np.ones(ex.shape[:2], np.float32), factor=3, n_best=4, samples=300)
+    view = CoarseToFine(ex, esq, np.broadcast_to(np.float32(1), ex.shape[:2]), factor=3, n_best=4, samples=300)
+    assert view.v.strides == (0, 0)
+    for pad in ((0, 0, 0, 0), (5, 7, 4, 9)):
+        for a, b in zip(dense.costs(win, cov, pad), view.costs(win, cov, pad)):
+            assert a.tobytes() == b.tobytes()
+
+
 def test_coarse_to_fine_search_finds_the_exhaustive_optimum_and_exact_costs():
     """The refined candidates' costs are valid_block_costs' (all covered pixels
     compared when fewer than ``samples``), and a window cut from the exemplar is

@@ -150,17 +150,25 @@ def masked_ssd_sum(
 ) -> np.ndarray:
     """Sum of squared differences over the masked window pixels, for every exemplar block.
 
-    The expanded form sum(M E^2) - 2 sum(M T E) + sum(M T^2): two plain
-    correlations (cv2.matchTemplate picks direct or DFT, any channel count),
-    about twice as fast as cv2's masked TM_SQDIFF. Clamped at 0, where DFT
-    round-off dips below it. Shapes as in :func:`masked_ssd`; float64.
+    The expanded form sum(M E^2) - 2 sum(M T E) + sum(M T^2): plain
+    correlations (cv2.matchTemplate picks direct or DFT), about twice as fast
+    as cv2's masked TM_SQDIFF. Clamped at 0, where DFT round-off dips below
+    it. Shapes as in :func:`masked_ssd`; float64.
     """
     m = np.ascontiguousarray(mask, dtype=np.float32)
     mw = np.ascontiguousarray(window * m[..., None], dtype=np.float32)
     const = float((mw.astype(np.float64) * window).sum())
-    cross = cv2.matchTemplate(exemplar, mw, cv2.TM_CCORR).astype(np.float64)
-    energy = cv2.matchTemplate(exemplar_sq, m, cv2.TM_CCORR).astype(np.float64)
-    ssd = const - 2.0 * cross + energy
+    # The cross term a channel at a time, summed in float64: OpenCV's multi-channel
+    # correlation holds every channel's double-precision DFT at once (38 MB for a 342 px
+    # window on a 1024 px RGB exemplar, the peak of a graph cut refinement; 18 MB so, and
+    # up to 2x faster). Its sum rounds unlike OpenCV's in the last float32 bits.
+    ssd = np.zeros((exemplar.shape[0] - m.shape[0] + 1, exemplar.shape[1] - m.shape[1] + 1))
+    for c in range(exemplar.shape[2]):
+        ssd -= cv2.matchTemplate(np.ascontiguousarray(exemplar[..., c]), np.ascontiguousarray(mw[..., c]),
+                                 cv2.TM_CCORR)
+    ssd *= 2.0
+    ssd += const
+    ssd += cv2.matchTemplate(exemplar_sq, m, cv2.TM_CCORR)
     return np.maximum(ssd, 0.0, out=ssd)
 
 
@@ -399,7 +407,9 @@ def masked_ssd(
     out_shape = (h - ph + 1, w - pw + 1)
     if n == 0:
         return np.zeros(out_shape)
-    return masked_ssd_sum(exemplar, exemplar_sq, window, m) / (n * exemplar.shape[2])
+    ssd = masked_ssd_sum(exemplar, exemplar_sq, window, m)
+    ssd /= n * exemplar.shape[2]
+    return ssd
 
 
 def draw_weighted(weights, rng: np.random.Generator) -> int:
@@ -630,7 +640,9 @@ class CoarseToFine:
             ev = ev[..., None]
         self.ev = np.ascontiguousarray(ev)
         self.esq = np.ascontiguousarray(exemplar_sq_valid, np.float32)
-        self.v = np.ascontiguousarray(valid, np.float32)
+        v = np.asarray(valid, np.float32)
+        # A broadcast map of ones (nothing masked) stays a view: every read below copies or crops.
+        self.v = v if v.strides == (0, 0) else np.ascontiguousarray(v)
         self.all_valid = bool((self.v == 1).all())
         h, w = self.v.shape
         hc, wc = -(-h // f), -(-w // f)
@@ -805,7 +817,7 @@ class CoarseToFine:
         cost = np.empty(idx.size)
         count = np.empty(idx.size)
         ev = self.ev.reshape(h * w, -1)
-        vf = self.v.ravel()
+        vf = None if self.all_valid else self.v.ravel()
         pf = py * w + px
         # A chunk of candidates at a time: their gathered samples were 50 MB at once for a
         # 1024 px RGB exemplar's placement (the peak of its synthesis); row by row the same sums.
@@ -828,7 +840,7 @@ class CoarseToFine:
                     ry, rx = ty[k][:, None] + py[None, :], tx[k][:, None] + px[None, :]
                     on = (ry >= 0) & (ry < h) & (rx >= 0) & (rx < w)
                     flat = np.clip(ry, 0, h - 1) * w + np.clip(rx, 0, w - 1)
-                    wgt = vf[flat] * on
+                    wgt = on.astype(np.float32) if vf is None else vf[flat] * on
                 # ev is ex * v: for v in {0, 1}, ev - v O = v (E - O).
                 d = ev[flat] - o[None] * wgt[..., None]
                 err = np.einsum("ksc,ksc->ks", d, d) * wgt

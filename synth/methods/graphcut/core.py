@@ -501,6 +501,8 @@ def _core(job: Job) -> Output:
                                 rng=rng, groups=groups, spread=spread, ex_sq=ex_sq,
                                 masked=None if valid is None else (ev, esq, vf))
         placer.run(backend, bar)
+        if hole is None:  # only a fill's refinement draws from it: its use counts go (4 MB at 1024)
+            placer = None
     else:
         ys = block_origins(H, wh, wh - ov_y, tileable=tileable, inside=True)
         xs = block_origins(W, ww, ww - ov_x, tileable=tileable, inside=True)

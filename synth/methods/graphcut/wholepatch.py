@@ -124,8 +124,8 @@ class WholePatchFill:
         # for a canvas with a validity map ``v``. The same numbers, with no exemplar-sized copies
         # (four of them for a 1024 px fill).
         esq = (ex.astype(np.float32) ** 2).sum(-1) if ex_sq is None else ex_sq
-        if canvas.valid is None:  # nothing masked: no masked copies (x * 1 == x)
-            v = np.ones(ex.shape[:2], np.float32)
+        if canvas.valid is None:  # nothing masked: no masked copies (x * 1 == x), no map of ones
+            v = np.broadcast_to(np.float32(1.0), ex.shape[:2])
             self.ev = np.ascontiguousarray(ex, dtype=np.float32)
             self.esq = np.ascontiguousarray(esq, dtype=np.float32)
         elif masked is not None:
