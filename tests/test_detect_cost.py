@@ -200,6 +200,24 @@ def test_gathers_and_projections_in_chunks_are_the_whole_ones(monkeypatch):
     np.testing.assert_allclose(engine._project(rows, axis), proj, rtol=1e-13, atol=1e-13)
 
 
+def test_a_fill_is_judged_on_the_image_as_filled_without_a_copy_when_it_kept_the_known_pixels(monkeypatch):
+    from synth import detect
+    from synth.steps import bands
+
+    monkeypatch.setattr(bands, "BAND_PIXELS", 64)  # several bands
+    rng = np.random.default_rng(8)
+    image = rng.random((40, 30, 3), dtype=np.float32)
+    known = rng.random((40, 30)) > 0.3
+    out = np.where(known[..., None], image, rng.random((40, 30, 3), dtype=np.float32))
+    assert detect._as_filled(image, out, known) is out
+    changed = out.copy()
+    changed[35, 4] += 0.5  # a known pixel the fill changed: the judgement reads the input's
+    known[35, 4] = True
+    seen = detect._as_filled(image, changed, known)
+    assert seen is not changed
+    np.testing.assert_array_equal(seen, np.where(known[..., None], image, changed))
+
+
 def test_appearance_maps_are_scipys_up_to_rounding():
     """The structure tensor from OpenCV's filters is scipy.ndimage's (reflected borders, the even
     window one pixel further back), to float32 rounding; the channel mean is NumPy's bit for bit."""

@@ -621,7 +621,7 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     # seam costs read exemplar pixels next to the sources, which may lie in the
     # hole, so they, the exemplar's neighbour steps and its recognisability are
     # read from the image as filled (known pixels are the input's).
-    seen = ex if known is None else np.where(known[..., None], ex, out)
+    seen = ex if known is None else _as_filled(ex, out, known)
     rec = recognisability(seen)
     rest = {"recognisability": rec}
     if src is not None:
@@ -653,6 +653,17 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     if isinstance(me, (int, float, np.floating, np.integer)) and not isinstance(me, bool):
         scores["method_mean_error"] = float(me)
     return {k: (int(v) if isinstance(v, (int, np.integer)) else float(v)) for k, v in scores.items()}
+
+
+def _as_filled(image, out, known):
+    """The image as filled: ``image`` where ``known``, ``out`` elsewhere; ``out`` itself where
+    its known pixels are the image's, as every method's fill keeps them (no image-sized copy:
+    12 MB of a 1024 px fill's judgement)."""
+    for y0, y1 in row_bands(*known.shape):
+        k = known[y0:y1]
+        if not np.array_equal(out[y0:y1][k], image[y0:y1][k]):
+            return np.where(known[..., None], image, out)
+    return out
 
 
 def _structure_part(out, ex, filled, known, src) -> dict:
