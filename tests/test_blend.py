@@ -56,7 +56,7 @@ def test_fixed_solve_is_the_screened_system_with_dirichlet_pixels(tileable):
     div = rng.normal(size=(9, 11, 2)).astype(np.float32)
     fixed = rng.random((9, 11)) < 0.4
     lam = 1 / 4.0 ** 2
-    d = _solve(div, lam, tileable=tileable, fixed=fixed).astype(np.float64)
+    d = _solve(div.copy(), lam, tileable=tileable, fixed=fixed).astype(np.float64)  # it takes div's place
     assert np.all(d[fixed] == 0)
     H, W = fixed.shape
     res = np.zeros_like(d)
@@ -203,3 +203,25 @@ def test_graphcut_hole_fill_matches_patches_local_to_the_hole():
     # and the cut there is forced along the border: its step is twice the local patch's.
     wide = graphcut(img, None, mask=hole, seed=0, blend="none", patch=200)
     assert _border_jump(local.image[..., None], hole) < 0.5 * _border_jump(wide.image[..., None], hole)
+
+
+@pytest.mark.parametrize("shape,sigma", [((37, 53, 3), 1.0), ((61, 47, 1), 2.0), ((40, 211, 4), 1.0)])
+def test_normalised_blur_in_bands_is_the_full_size_one(monkeypatch, shape, sigma):
+    # A fill's exemplar is its whole image: blurred in bands with a halo past the kernel's
+    # reach, the values of the full-size normalised convolution, bit for bit.
+    import cv2
+
+    from synth.steps import blend
+
+    rng = np.random.default_rng(9)
+    ex = rng.random(shape, dtype=np.float32)
+    valid = rng.random(shape[:2]) > 0.25
+    valid[shape[0] // 3:, : shape[1] // 2] = False
+
+    def blur(a):
+        return cv2.GaussianBlur(a, (0, 0), sigma, borderType=cv2.BORDER_REFLECT).reshape(a.shape)
+
+    v = valid.astype(np.float32)
+    want = np.where(valid[..., None], blur(ex * v[..., None]) / np.maximum(blur(v), 1e-6)[..., None], ex)
+    monkeypatch.setattr(blend, "_BLUR_BAND_PIXELS", 7 * shape[1])  # bands of 7 rows
+    assert blend._normalised_blur(ex, valid, sigma).tobytes() == want.tobytes()

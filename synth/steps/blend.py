@@ -66,6 +66,7 @@ SEAM_SMOOTH = 2.0
 FILL_SMOOTH = 1.0
 
 _LEVEL = 0.5 / 255.0  # a change below half an 8-bit level leaves a pixel a copy
+_BLUR_BAND_PIXELS = 1 << 18  # rows blurred at a time (_normalised_blur): halos add 5-15 %
 
 
 def _lookup(ex, rows, cols):
@@ -177,7 +178,8 @@ def poisson_correction(rx, ry, *, scale=32.0, tileable=False, fixed=None):
 
 
 def _solve(div, lam, *, tileable, fixed):
-    """The screened Poisson solve of :func:`poisson_correction` for a given divergence."""
+    """The screened Poisson solve of :func:`poisson_correction` for a given divergence
+    (float32, overwritten by the solution when pixels are ``fixed``)."""
     H, W, C = div.shape
     if fixed is not None and fixed.any():
         return _solve_fixed(div, lam, fixed, tileable)
@@ -213,7 +215,7 @@ def _solve_fixed(div, lam, fixed, tileable):
     # int64 grids, edge lists and second matrix were the peak memory of its run.
     idx = np.full((H, W), -1, np.int32)
     idx[free] = np.arange(n, dtype=np.int32)
-    deg = np.zeros((H, W))
+    deg = np.zeros((H, W), np.uint8)  # whole numbers up to 4: exact (float64 was 32 MB at 2048)
     rows, cols = [], []
     for dy, dx in ((0, 1), (1, 0)):
         nb = np.roll(idx, shift=(-dy, -dx), axis=(0, 1))
@@ -241,13 +243,44 @@ def _solve_fixed(div, lam, fixed, tileable):
     del deg
     A = sp.csr_matrix((data, (r, c)), shape=(n, n))
     del r, c, data
-    out = np.zeros_like(div)
+    # The solution takes the divergence's place, a channel once its right-hand side is read
+    # (an image-sized array fewer at the blend's peak: 48 MB at 2048).
+    out = div
     # CG's vector products are thin: on several BLAS threads waking them costs
     # more than the work (a 400 px hole: 1.3 s against 0.04 s on one, loaded).
     with single_thread_blas():
         for ch in range(C):
-            sol, _ = spla.cg(A, div[..., ch][free].astype(np.float64), rtol=1e-6, maxiter=2000)
-            out[..., ch][free] = sol
+            plane = out[..., ch]
+            rhs = plane[free].astype(np.float64)
+            plane[fixed] = 0.0
+            sol, _ = spla.cg(A, rhs, rtol=1e-6, maxiter=2000)
+            del rhs
+            plane[free] = sol
+    return out
+
+
+def _blurred(a, sigma):
+    import cv2
+
+    return cv2.GaussianBlur(a, (0, 0), sigma, borderType=cv2.BORDER_REFLECT).reshape(a.shape)
+
+
+def _normalised_blur(ex, valid, sigma):
+    """``ex`` blurred by normalised convolution where ``valid`` (hidden pixels keep their
+    values and do not bleed into the blur), in bands of rows: a fill's exemplar is its image, and the
+    full-size weights, products and quotients were 112 MB at 2048 px (the blend's peak then).
+    Each band is blurred with a halo past the kernel's reach, so the values are the
+    full-size blur's (the same width: OpenCV's vector code runs the same way on every row)."""
+    H = ex.shape[0]
+    halo = int(4 * sigma) + 2  # OpenCV's float32 kernel reaches 4 sigma
+    out = np.empty_like(ex)
+    for y0, y1 in row_bands(H, ex.shape[1], _BLUR_BAND_PIXELS):
+        a, z = max(0, y0 - halo), min(H, y1 + halo)
+        v = valid[a:z].astype(np.float32)
+        norm = np.maximum(_blurred(v, sigma), 1e-6)[y0 - a:y1 - a, :, None]
+        band = _blurred(ex[a:z] * v[..., None], sigma)[y0 - a:y1 - a]
+        band /= norm
+        out[y0:y1] = np.where(valid[y0:y1, :, None], band, ex[y0:y1])
     return out
 
 
@@ -307,18 +340,7 @@ def blend_seams(image, source, exemplar, *, scale=BLEND_SCALE, tileable=False, f
     if ex.ndim == 2:
         ex = ex[..., None]
     if smooth > 0:
-        import cv2
-
-        def blur(a):
-            return cv2.GaussianBlur(a, (0, 0), float(smooth), borderType=cv2.BORDER_REFLECT).reshape(a.shape)
-
-        if valid is None:
-            ex = blur(ex)
-        else:
-            # Normalised convolution: hidden pixels do not bleed into the blur.
-            v = valid.astype(np.float32)
-            norm = np.maximum(blur(v), 1e-6)[..., None]
-            ex = np.where(valid[..., None], blur(ex * v[..., None]) / norm, ex)
+        ex = _blurred(ex, float(smooth)) if valid is None else _normalised_blur(ex, valid, float(smooth))
     sel = list(range(img.shape[2])) if channels is None else [int(c) for c in channels]
     src = np.array(source, np.int32, copy=True)
     div = _seam_divergence(src, ex, tileable=tileable, valid=valid, channels=sel)
