@@ -203,6 +203,60 @@ def _solve(div, lam, *, tileable, fixed):
     return out
 
 
+def _laplacian(free, lam, tileable):
+    """``(data, indices, indptr)`` of the screened Laplacian on the ``free`` pixels in raster order:
+    ``lam + deg`` on the diagonal (``deg`` counts every grid neighbour, fixed ones too), -1 per
+    free neighbour (summed where one pixel is a neighbour twice: wrapping images 1-2 px wide);
+    the canonical CSR (sorted indices) that SciPy makes from the entries, written a band of rows at
+    a time: the entries' coordinate lists and SciPy's converted copy were 108 MB at once for a
+    2048 px fill, the peak of its run."""
+    H, W = free.shape
+    n = int(free.sum())
+    idx = np.full((H, W), -1, np.int32)
+    idx[free] = np.arange(n, dtype=np.int32)
+    absent = np.iinfo(np.int32).max  # sorts after every column
+    # At most 5 entries a row; the unused tail of the buffers is never read.
+    indices = np.empty(5 * n, np.int32)
+    data = np.empty(5 * n)
+    indptr = np.zeros(n + 1, np.int64 if 5 * n >= 2**31 else np.int32)
+    at = row = 0
+    for y0, y1 in row_bands(H, W):
+        yy, xx = np.nonzero(free[y0:y1])
+        if not yy.size:
+            continue
+        yy += y0
+        me = idx[yy, xx]
+        # The five-point stencil: up, left, the pixel, right, down.
+        cols = np.full((yy.size, 5), absent, np.int32)
+        cols[:, 2] = me
+        deg = np.zeros(yy.size, np.uint8)
+        for k, (dy, dx) in zip((0, 1, 3, 4), ((-1, 0), (0, -1), (0, 1), (1, 0))):
+            ny, nx = yy + dy, xx + dx
+            if tileable:
+                ny %= H
+                nx %= W
+                on = np.ones(yy.size, bool)
+            else:
+                on = (ny >= 0) & (ny < H) & (nx >= 0) & (nx < W)
+                ny, nx = ny.clip(0, H - 1), nx.clip(0, W - 1)
+            deg += on
+            nb = idx[ny, nx]
+            cols[:, k] = np.where(on & (nb >= 0), nb, absent)
+        cols.sort(axis=1)
+        times = (cols[:, :, None] == cols[:, None, :]).sum(2)  # each column's entries in its row
+        keep = cols != absent
+        keep[:, 1:] &= cols[:, 1:] != cols[:, :-1]
+        vals = np.where(cols == me[:, None], deg[:, None] + lam - (times - 1), -times.astype(np.float64))
+        counts = keep.sum(1)
+        k = int(counts.sum())
+        indices[at:at + k] = cols[keep]
+        data[at:at + k] = vals[keep]
+        indptr[row + 1:row + 1 + yy.size] = at + np.cumsum(counts)
+        at += k
+        row += yy.size
+    return data[:at], indices[:at], indptr
+
+
 def _solve_fixed(div, lam, fixed, tileable):
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
@@ -210,39 +264,7 @@ def _solve_fixed(div, lam, fixed, tileable):
     H, W, C = div.shape
     free = ~fixed
     n = int(free.sum())
-    # int32 indices and the matrix built once from its entries (off-diagonal -1, diagonal
-    # degree + lam; the canonical CSR of A + diags, the same numbers): a 1024 px fill's
-    # int64 grids, edge lists and second matrix were the peak memory of its run.
-    idx = np.full((H, W), -1, np.int32)
-    idx[free] = np.arange(n, dtype=np.int32)
-    deg = np.zeros((H, W), np.uint8)  # whole numbers up to 4: exact (float64 was 32 MB at 2048)
-    rows, cols = [], []
-    for dy, dx in ((0, 1), (1, 0)):
-        nb = np.roll(idx, shift=(-dy, -dx), axis=(0, 1))
-        valid = np.ones((H, W), bool)
-        if not tileable:
-            if dx:
-                valid[:, -1] = False
-            else:
-                valid[-1, :] = False
-        # An edge adds to the degree of both ends; to the off-diagonal only
-        # when both ends are free (a fixed end has D = 0).
-        deg += valid
-        deg += np.roll(valid, shift=(dy, dx), axis=(0, 1))
-        both = valid & free & (nb >= 0)
-        a, b = idx[both], nb[both]
-        rows += [a, b]
-        cols += [b, a]
-        del nb, valid, both, a, b
-    diag = np.arange(n, dtype=np.int32)
-    r = np.concatenate(rows + [diag])
-    c = np.concatenate(cols + [diag])
-    del rows, cols, idx
-    m = r.size - n
-    data = np.concatenate([-np.ones(m), deg[free] + lam])
-    del deg
-    A = sp.csr_matrix((data, (r, c)), shape=(n, n))
-    del r, c, data
+    A = sp.csr_matrix(_laplacian(free, lam, tileable), shape=(n, n))
     # The solution takes the divergence's place, a channel once its right-hand side is read
     # (an image-sized array fewer at the blend's peak: 48 MB at 2048).
     out = div
