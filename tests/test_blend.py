@@ -225,3 +225,37 @@ def test_normalised_blur_in_bands_is_the_full_size_one(monkeypatch, shape, sigma
     want = np.where(valid[..., None], blur(ex * v[..., None]) / np.maximum(blur(v), 1e-6)[..., None], ex)
     monkeypatch.setattr(blend, "_BLUR_BAND_PIXELS", 7 * shape[1])  # bands of 7 rows
     assert blend._normalised_blur(ex, valid, sigma).tobytes() == want.tobytes()
+
+
+@pytest.mark.parametrize("shape", [(9, 11), (1, 5), (2, 7), (6, 2), (1, 1)])
+@pytest.mark.parametrize("tileable", [False, True])
+def test_fill_laplacian_is_the_canonical_csr_of_its_definition(monkeypatch, shape, tileable):
+    # Written a band of rows at a time: lam + deg on the diagonal (every grid neighbour, a
+    # wrapping 1-2 px image's twice), -1 per free neighbour occurrence, sorted indices.
+    import scipy.sparse as sp
+
+    from synth.steps import bands, blend
+
+    monkeypatch.setattr(bands, "BAND_PIXELS", 5)
+    rng = np.random.default_rng(10)
+    free = rng.random(shape) < 0.7
+    free.flat[0] = True
+    lam = 1 / 7.0 ** 2
+    H, W = shape
+    ids = -np.ones(shape, int)
+    ids[free] = np.arange(free.sum())
+    want = np.zeros((free.sum(),) * 2)
+    for y, x in zip(*np.nonzero(free)):
+        for dy, dx in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            a, b = y + dy, x + dx
+            if tileable:
+                a, b = a % H, b % W
+            elif not (0 <= a < H and 0 <= b < W):
+                continue
+            want[ids[y, x], ids[y, x]] += 1
+            if free[a, b]:
+                want[ids[y, x], ids[a, b]] -= 1
+    want[np.diag_indices_from(want)] += lam
+    A = sp.csr_matrix(blend._laplacian(free, lam, tileable), shape=want.shape)
+    assert A.has_sorted_indices and np.all(np.diff(A.indptr) >= 1)
+    np.testing.assert_allclose(A.toarray(), want, rtol=0, atol=1e-12)

@@ -88,21 +88,22 @@ def smooth_fill(image: np.ndarray, known: np.ndarray) -> np.ndarray:
     out = image.copy()
     w = known.astype(np.float32)
     todo = ~known
-    data = image * w[..., None]
     sigma = 1.0
     biggest = max(image.shape[:2])
     while todo.any():
         if sigma > biggest:
-            out[todo] = data.sum((0, 1)) / max(float(w.sum()), 1e-12)
+            out[todo] = (image * w[..., None]).sum((0, 1)) / max(float(w.sum()), 1e-12)
             break
         k = int(2 * round(3 * sigma) + 1)
         ws = cv2.GaussianBlur(w, (k, k), sigma, borderType=cv2.BORDER_REFLECT)
         reach = todo & (ws > 1e-3)
         if reach.any():
-            ds = np.stack([cv2.GaussianBlur(np.ascontiguousarray(data[..., c]), (k, k), sigma,
-                                            borderType=cv2.BORDER_REFLECT)
-                           for c in range(image.shape[2])], axis=-1)
-            out[reach] = ds[reach] / ws[reach][:, None]
+            # A channel at a time: a fill's image-sized weighted copy and its blurred stack
+            # were 200 MB at once at 2048 px (the same values: each channel on its own).
+            wr = ws[reach]
+            for c in range(image.shape[2]):
+                ds = cv2.GaussianBlur(image[..., c] * w, (k, k), sigma, borderType=cv2.BORDER_REFLECT)
+                out[..., c][reach] = ds[reach] / wr
             todo &= ~reach
         sigma *= 2.0
     return np.clip(out, 0.0, 1.0).astype(np.float32)
