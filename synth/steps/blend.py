@@ -261,7 +261,6 @@ def _solve_fixed(div, lam, fixed, tileable):
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
-    H, W, C = div.shape
     free = ~fixed
     n = int(free.sum())
     A = sp.csr_matrix(_laplacian(free, lam, tileable), shape=(n, n))
@@ -271,7 +270,7 @@ def _solve_fixed(div, lam, fixed, tileable):
     # CG's vector products are thin: on several BLAS threads waking them costs
     # more than the work (a 400 px hole: 1.3 s against 0.04 s on one, loaded).
     with single_thread_blas():
-        for ch in range(C):
+        for ch in range(div.shape[2]):
             plane = out[..., ch]
             rhs = plane[free].astype(np.float64)
             plane[fixed] = 0.0
