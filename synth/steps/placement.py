@@ -774,15 +774,15 @@ class CoarseToFine:
         win = np.asarray(window, np.float32)
         win = win if win.ndim == 3 else win[..., None]
         C = win.shape[-1]
-        if getattr(self, "_stack", None) is None:
-            # One (h, w, C + 2) image: the three sums of the cost are one product.
-            self._stack = np.ascontiguousarray(np.concatenate([self.ev, self.esq[..., None], self.v[..., None]], -1))
         mw = win * m[..., None]
         templ = np.concatenate([-2.0 * mw, m[..., None], (mw * win).sum(-1)[..., None]], -1)
         cost, count = [], []
         for gy, gx in rects:
             y0, y1, x0, x1 = int(gy[0]) - top, int(gy[-1]) - top + ph, int(gx[0]) - left, int(gx[-1]) - left + pw
-            a = _zero_crop(self._stack, y0, y1, x0, x1)
+            # One (.., .., C + 2) crop: the three sums of the cost are one product. Stacked
+            # for the crop alone (the whole exemplar's stack was 80 MB for a 2048 px fill).
+            a = np.concatenate([_zero_crop(self.ev, y0, y1, x0, x1), _zero_crop(self.esq[..., None], y0, y1, x0, x1),
+                                _zero_crop(self.v[..., None], y0, y1, x0, x1)], -1)
             # sliding_window_view's view of the (ph, pw) windows, built directly:
             # the same array, without its Python overhead (900 calls per fill).
             s0, s1, s2 = a.strides

@@ -54,6 +54,9 @@ FILL_COARSE_WINDOW = 32
 #: Hole fills: bytes per image pixel of the claim-validity maps kept for reuse
 #: (``WholePatchFill._claim_ok``), at least one map.
 CLAIM_CACHE_BYTES_PER_PIXEL = 16
+#: Hole fills: the most bytes those maps take (at 2048 px, 16 per pixel were 46 MB of the fill's
+#: peak; 16 MB serve nearly the same reuse: 1355 of 1489 placements against 1357).
+CLAIM_CACHE_MAX_BYTES = 16 << 20
 #: Spread placements (``spread=True``): a candidate's claim box may hold at most
 #: this many more earlier copies per pixel, on its mean, than the least-used box
 #: of the exemplar (see ``WholePatchFill``). concrete1024u, seeds 1-3: 0.5 used 0.95
@@ -348,7 +351,7 @@ class WholePatchFill:
         and the pad alone: in a hole fill, successive placements often claim the
         same shape (a whole claim box inside the hole, the same rows left of a
         stroke's edge), so the last maps are kept, as bits, up to
-        ``CLAIM_CACHE_BYTES_PER_PIXEL`` per image pixel (issue 24, 400 px
+        ``CLAIM_CACHE_BYTES_PER_PIXEL`` per image pixel and ``CLAIM_CACHE_MAX_BYTES`` (issue 24, 400 px
         photo: 103 of the 150 placements of an 18 % Z-shaped stroke and 59 of
         the 123 of a blob reuse one).
         Several exemplars switch the masks per placement: no reuse there.
@@ -368,7 +371,7 @@ class WholePatchFill:
         bits = np.packbits(ok)
         self._ok_cache[key] = (bits, ok.shape)
         self._ok_bytes += bits.nbytes
-        budget = CLAIM_CACHE_BYTES_PER_PIXEL * self.cv.H * self.cv.W
+        budget = min(CLAIM_CACHE_BYTES_PER_PIXEL * self.cv.H * self.cv.W, CLAIM_CACHE_MAX_BYTES)
         while self._ok_bytes > budget and len(self._ok_cache) > 1:
             self._ok_bytes -= self._ok_cache.popitem(last=False)[1][0].nbytes
         return ok
