@@ -642,3 +642,15 @@ def test_stubs_are_the_short_vertical_runs_scipy_labels():
         length = np.bincount(lab.ravel(), minlength=1)
         length[0] = S.STUB_RUN + 1
         np.testing.assert_array_equal(S._stubs(e), length[lab] <= S.STUB_RUN)
+
+
+@pytest.mark.parametrize("shape,dtype", [((33, 17, 3), np.float32), ((50, 2), np.float64), ((9, 9, 1), np.float32),
+                                         ((20, 7, 4), np.float64), ((6, 5, 9), np.float32)])
+def test_channel_norm_is_numpys_norm_over_the_last_axis_bit_for_bit(shape, dtype):
+    # The seam costs and the neighbour baselines take it: the scores and outputs stay the same.
+    from texcore.arrays import channel_norm
+
+    x = (np.random.default_rng(11).standard_normal(shape) * 3).astype(dtype)
+    got = channel_norm(x)
+    assert got.dtype == np.linalg.norm(x, axis=-1).dtype
+    assert got.tobytes() == np.linalg.norm(x, axis=-1).tobytes()

@@ -18,6 +18,7 @@ __all__ = [
     "as_image",
     "restore_layout",
     "parse_size",
+    "channel_norm",
     "MAX_SIDE",
 ]
 
@@ -130,6 +131,29 @@ def restore_layout(img: np.ndarray, was_2d: bool, channel_axis: int | None = -1)
     if channel_axis is None or channel_axis in (-1, 2):
         return img
     return np.moveaxis(img, -1, channel_axis)
+
+
+def channel_norm(a: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last (channel) axis: ``np.linalg.norm(a, axis=-1)``.
+
+    A running sum of the squared channels, as NumPy's reduction takes it over fewer than 8
+    terms, so the same values bit for bit, without its strided reduction over a short axis
+    (10x the time for RGB). Eight channels or more are left to NumPy (pairwise sums).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.random.default_rng(0).random((4, 5, 3), dtype=np.float32)
+    >>> bool(np.array_equal(channel_norm(x), np.linalg.norm(x, axis=-1)))
+    True
+    """
+    a = np.asarray(a)
+    if a.shape[-1] >= 8 or not np.issubdtype(a.dtype, np.floating):
+        return np.linalg.norm(a, axis=-1)
+    total = np.square(a[..., 0])
+    for c in range(1, a.shape[-1]):
+        total += np.square(a[..., c])
+    return np.sqrt(total, out=total)
 
 
 def parse_size(size, *, name: str = "size") -> tuple[int, int]:

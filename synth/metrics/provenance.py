@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from texcore import as_image
+from texcore.arrays import channel_norm
 from texcore.cache import BoundedCache, content_key
 from texcore.regions import label_equal
 
@@ -189,7 +190,7 @@ def _neighbour_m(ex: np.ndarray, axis: int) -> float:
     # full-size temporaries (3x the exemplar's size).
     for y0, y1 in row_bands(step.shape[0], W):
         part = np.diff(ex[y0:y1 + 1], axis=0) if axis == 0 else np.diff(ex[y0:y1], axis=1)
-        step[y0:y1] = np.linalg.norm(part, axis=-1)
+        step[y0:y1] = channel_norm(part)
     if n < 3:
         return float(2.0 * step.mean())
     first = [slice(None)] * 2

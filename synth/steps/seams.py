@@ -25,6 +25,7 @@ high-frequency mismatch cannot be blended away and still costs what it did.
 from __future__ import annotations
 
 import numpy as np
+from texcore.arrays import channel_norm
 
 __all__ = ["seam_costs_from_source", "copy_breaks"]
 
@@ -184,10 +185,9 @@ def seam_costs_from_source(
             a_t = _lookup(ex, s[..., 0] + dy, s[..., 1] + dx, exemplar_tileable)
             b_s = _lookup(ex, t[..., 0] - dy, t[..., 1] - dx, exemplar_tileable)
             if img is None:
-                cost = np.linalg.norm(a_s - b_s, axis=-1) + np.linalg.norm(a_t - b_t, axis=-1)
+                cost = channel_norm(a_s - b_s) + channel_norm(a_t - b_t)
             else:
                 step = img[ty, tx] - img[ry, cx]  # O(t) - O(s)
-                cost = (np.linalg.norm(step - (a_t - a_s), axis=-1)
-                        + np.linalg.norm(step - (b_t - b_s), axis=-1))
+                cost = channel_norm(step - (a_t - a_s)) + channel_norm(step - (b_t - b_s))
             out[ry, cx, axis] = cost
     return out
