@@ -619,7 +619,7 @@ def _pick(ok: np.ndarray, n: int, rng):
 
 def fill_reference(image: np.ndarray, known: np.ndarray, filled: np.ndarray, *, seed: int = 0) -> dict:
     """What :func:`fill_structure_scores` reads from the input image and its masks alone (cached by
-    content): per scale, the clean patches' database, the fill's query positions, the held-out
+    content): per scale, the clean patches' database positions, the fill's query positions, the held-out
     reference (mean and tail) and the coarse contrast share of the known part.
 
     The random draws are those of one pass over the scales (queries, held-out halves, random pairs),
@@ -647,7 +647,9 @@ def fill_reference(image: np.ndarray, known: np.ndarray, filled: np.ndarray, *, 
         if not clean.any() or not centred.any():
             continue
         step = max(1, math.ceil(math.sqrt(int(clean.sum()) / FILL_DATABASE)))
-        db = _describe(box_ex, s, p, *_grid_of(clean, step))
+        # The database's positions, not its patches: they are gathered again for the judgement,
+        # so the reference prepared during a fill holds no 28 MB of patches through it.
+        db_at = _grid_of(clean, step)
         queries = _pick(centred, QUERIES, rng)
         held = []
         for axis in (0, 1):
@@ -669,7 +671,7 @@ def fill_reference(image: np.ndarray, known: np.ndarray, filled: np.ndarray, *, 
         floor = max(REFERENCE_FLOOR * random_pairs, 2 * _LEVEL)
         bh, bw = box_ex.shape[:2]
         coarse_known = _std(box_ex[(_window_sums(known, s) == s * s)[:bh, :bw]][None])
-        info[s] = {"p": p, "db": db, "queries": queries,
+        info[s] = {"p": p, "db_at": db_at, "queries": queries,
                    "ref": max(max((m for m, _ in held), default=0.0), floor),
                    "ref_tail": max(max((t for _, t in held), default=0.0), floor),
                    "content": coarse_known / sd_known if sd_known > 0 else 0.0}
@@ -757,7 +759,8 @@ def fill_structure_scores(out: np.ndarray, image: np.ndarray, known: np.ndarray,
         if s not in info:
             continue
         e = info[s]
-        coh = nearest_rows(_describe(_box(out, s), s, e["p"], *e["queries"]), e["db"])
+        coh = nearest_rows(_describe(_box(out, s), s, e["p"], *e["queries"]),
+                           _describe(_box(image, s), s, e["p"], *e["db_at"]))
         # Box samples lying wholly in the fill, against those wholly in its surroundings,
         # both of the output less its wide local mean (the ring is wider than a thin
         # hole: a lighting gradient across it is no structure the fill lacks).
