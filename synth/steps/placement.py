@@ -607,6 +607,7 @@ class CoarseToFine:
     Parameters
     ----------
     exemplar_valid, exemplar_sq_valid, valid : as in :func:`valid_block_costs`
+        (``exemplar_sq_valid`` None: made from ``exemplar_valid`` if a search reads it)
     factor : int
         Downscaling of the coarse level (>= 2).
     n_best : int
@@ -639,7 +640,7 @@ class CoarseToFine:
         if ev.ndim == 2:
             ev = ev[..., None]
         self.ev = np.ascontiguousarray(ev)
-        self.esq = np.ascontiguousarray(exemplar_sq_valid, np.float32)
+        self._esq = None if exemplar_sq_valid is None else np.ascontiguousarray(exemplar_sq_valid, np.float32)
         v = np.asarray(valid, np.float32)
         # A broadcast map of ones (nothing masked) stays a view: every read below copies or crops.
         self.v = v if v.strides == (0, 0) else np.ascontiguousarray(v)
@@ -663,6 +664,14 @@ class CoarseToFine:
             side = -(-int(max_window) // f) + 1
             pad = side if max_pad is None else -(-int(max_pad) // f) + 1
             self.c_spectra = FixedSpectra.of_valid(self.c_ev, self.c_esq, self.c_v, (side, side), pad)
+
+    @property
+    def esq(self):
+        """``exemplar_sq_valid``; when given as None, ``(exemplar_valid ** 2).sum(-1)``, made when
+        first read (the same numbers for a validity of 0 and 1)."""
+        if self._esq is None:
+            self._esq = np.ascontiguousarray((self.ev ** 2).sum(-1), np.float32)
+        return self._esq
 
     def costs(self, window, mask, pad, ok=None):
         """Refined candidates: flat indices into the grid of :func:`valid_block_costs`

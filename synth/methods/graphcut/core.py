@@ -389,7 +389,12 @@ def _core(job: Job) -> Output:
         # never what the hole held (nothing is copied from there either way).
         ex = smooth_fill(ex, valid)
     sigma2 = sigma * sigma
-    ex_sq = np.ascontiguousarray((ex.astype(np.float32) ** 2).sum(-1))
+
+    @functools.cache
+    def ex_sq():
+        # Made when first read (the refinement's search, masks): the covering pass of an
+        # unmasked exemplar reads none, and its cuts are the run's peak (4 MB at 1024 px).
+        return np.ascontiguousarray((ex.astype(np.float32) ** 2).sum(-1))
 
     canvas = _Canvas(ex, H, W, tileable, gradient_cost, valid=valid)
     groups = p.get("exemplar_groups")
@@ -417,7 +422,7 @@ def _core(job: Job) -> Output:
     match = placement != "random"
     if valid is not None:
         vf = valid.astype(np.float32)
-        ev, esq = np.ascontiguousarray(ex * vf[..., None]), np.ascontiguousarray(ex_sq * vf)
+        ev, esq = np.ascontiguousarray(ex * vf[..., None]), np.ascontiguousarray(ex_sq() * vf)
 
     @functools.cache
     def fill_spectra():
@@ -442,7 +447,7 @@ def _core(job: Job) -> Output:
                 if not match:
                     cost = None
                 elif valid is None:
-                    cost = masked_ssd(np.ascontiguousarray(ex[sub]), np.ascontiguousarray(ex_sq[sub]), win, mask)
+                    cost = masked_ssd(np.ascontiguousarray(ex[sub]), np.ascontiguousarray(ex_sq()[sub]), win, mask)
                 else:
                     cost, _ = valid_block_costs(np.ascontiguousarray(ev[sub]), np.ascontiguousarray(esq[sub]),
                                                 np.ascontiguousarray(vf[sub]), win, mask)
@@ -454,7 +459,7 @@ def _core(job: Job) -> Output:
         if match:
             win = canvas.values(canvas.window(q, (wh, ww)))
             if valid is None:
-                cost = masked_ssd(ex, ex_sq, win, mask)
+                cost = masked_ssd(ex, ex_sq(), win, mask)
             elif hole is not None and lattice is None and placer is not None and placer.coarse is not None:
                 # A fill's refinement searches coarse to fine too, as its placements
                 # did: the full-resolution search was 16 % of a 1024 px fill.

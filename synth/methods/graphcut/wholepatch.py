@@ -123,20 +123,24 @@ class WholePatchFill:
         self.exclusion = (claim[0] // 2, claim[1] // 2)
         ex = canvas.ex
         fill = canvas.locked is not None
-        # ``ex_sq``: the caller's ``(ex ** 2).sum(-1)``; ``masked``: its ``(ex * v, ex_sq * v, v)``
-        # for a canvas with a validity map ``v``. The same numbers, with no exemplar-sized copies
-        # (four of them for a 1024 px fill).
-        esq = (ex.astype(np.float32) ** 2).sum(-1) if ex_sq is None else ex_sq
+        # ``ex_sq``: a function giving the caller's ``(ex ** 2).sum(-1)``; ``masked``: its
+        # ``(ex * v, ex_sq * v, v)`` for a canvas with a validity map ``v``. The same numbers, with no
+        # exemplar-sized copies (four of them for a 1024 px fill).
+        if ex_sq is None:
+            def ex_sq():
+                return (ex.astype(np.float32) ** 2).sum(-1)
+        self._esq = None
         if canvas.valid is None:  # nothing masked: no masked copies (x * 1 == x), no map of ones
             v = np.broadcast_to(np.float32(1.0), ex.shape[:2])
             self.ev = np.ascontiguousarray(ex, dtype=np.float32)
-            self.esq = np.ascontiguousarray(esq, dtype=np.float32)
+            # Read only by the exhaustive search (small exemplars, or no coarse match): made then.
+            self._make_esq = lambda: np.ascontiguousarray(ex_sq(), dtype=np.float32)
         elif masked is not None:
-            self.ev, self.esq, v = masked
+            self.ev, self._esq, v = masked
         else:
             v = canvas.valid.astype(np.float32)
             self.ev = np.ascontiguousarray(ex * v[..., None], dtype=np.float32)
-            self.esq = np.ascontiguousarray(esq * v, dtype=np.float32)
+            self._esq = np.ascontiguousarray(ex_sq() * v, dtype=np.float32)
         self.v = v
         # Read by the claim test of masked exemplars and fills only (_claim_ok).
         self.invalid = None if canvas.valid is None and not fill else np.ascontiguousarray(1.0 - v, dtype=np.float32)
@@ -161,7 +165,7 @@ class WholePatchFill:
         # (one seed; bench_holes.py's seamless table), so they keep the exhaustive
         # search, from precomputed DFTs.
         if match and (canvas.valid is None or (fill and not canvas.tileable)) and f >= 2:
-            self.coarse = CoarseToFine(self.ev, self.esq, self.v, factor=f, n_best=COARSE_CANDIDATES,
+            self.coarse = CoarseToFine(self.ev, self._esq, self.v, factor=f, n_best=COARSE_CANDIDATES,
                                        max_window=side if fill else None, max_pad=max(margin))
         self.full = None
         if fill and match and self.coarse is None:
@@ -175,6 +179,17 @@ class WholePatchFill:
         self._ok_bytes = 0
         # Output pixels copied from each exemplar pixel so far (spread only).
         self.uses = np.zeros(ex.shape[:2], np.float32) if spread and groups is None else None
+
+    @property
+    def esq(self):
+        """``(ex ** 2).sum(-1)`` of the exemplar searched (times its validity)."""
+        if self._esq is None:
+            self._esq = self._make_esq()
+        return self._esq
+
+    @esq.setter
+    def esq(self, value):
+        self._esq = value
 
     def _source(self, box, g):
         """The arrays a placement from group ``g`` searches: its box of the atlas."""
