@@ -179,7 +179,7 @@ def poisson_correction(rx, ry, *, scale=32.0, tileable=False, fixed=None):
 
 def _solve(div, lam, *, tileable, fixed):
     """The screened Poisson solve of :func:`poisson_correction` for a given divergence
-    (float32, overwritten by the solution when pixels are ``fixed``)."""
+    (overwritten by the solution when pixels are ``fixed``: both callers own it)."""
     H, W, C = div.shape
     if fixed is not None and fixed.any():
         return _solve_fixed(div, lam, fixed, tileable)

@@ -337,21 +337,22 @@ class WholePatchFill:
             ok = self._least_used(claim, pad, ok)
         nx = ok.shape[1]
         if self.match and cov.any() and self.sigma2 > 0:
+            win = cv.values(R)  # gathered once for whichever search below takes it
             if self.coarse is not None and phased is not None:
-                found = self._lattice_costs(cv.values(R), cov, qy, qx, pad, ok)
+                found = self._lattice_costs(win, cov, qy, qx, pad, ok)
                 if found is not None:
                     idx, cost, count = found
                     enough = count >= _MIN_OVERLAP_SHARE * count.max()
                     return idx, np.where(enough, -cost / (self.k * self.sigma2), -np.inf), nx
             if self.coarse is not None:
-                idx, cost, count = self.coarse.costs(cv.values(R), cov, pad, ok)
+                idx, cost, count = self.coarse.costs(win, cov, pad, ok)
                 if idx.size:
                     # The refined neighbours of a coarse pick need not be candidates (a
                     # claim off the exemplar or in a fill's hole, a continuation).
                     enough = (count >= _MIN_OVERLAP_SHARE * count.max()) & ok.ravel()[idx]
                     if enough.any():
                         return idx, np.where(enough, -cost / (self.k * self.sigma2), -np.inf), nx
-            cost, count = valid_block_costs(self.ev, self.esq, self.v, cv.values(R), cov, pad, spectra=self.full)
+            cost, count = valid_block_costs(self.ev, self.esq, self.v, win, cov, pad, spectra=self.full)
             enough = ok & (count >= _MIN_OVERLAP_SHARE * count[ok].max())
             if enough.any():
                 return None, np.where(enough, -cost / (self.k * self.sigma2), -np.inf), nx
