@@ -144,8 +144,10 @@ def run(args) -> int:
                 f"mask is {mask.shape[1]}x{mask.shape[0]} but the input is "
                 f"{exemplar.shape[1]}x{exemplar.shape[0]}; they must match"
             )
-        gray = mask if mask.ndim == 2 else mask[..., :3].mean(axis=-1)
-        params["mask"] = gray > 0.5
+        # Only the boolean hole is kept: the decoded mask (4 B per pixel, 12 for a colour PNG)
+        # would otherwise stay in this frame through the whole fill.
+        params["mask"] = (mask if mask.ndim == 2 else mask[..., :3].mean(axis=-1)) > 0.5
+        del mask
         size = exemplar.shape[:2]
     elif guide_size is not None:
         size = parse_size(guide_size)
