@@ -1,6 +1,7 @@
 """Hole filling and seamless tiles on photographs, against the Rust peer, in one run.
 
-    python benchmarks/bench_holes.py [--quick] [--efros-leung-on PHOTO...] [--seed N] [--pictures DIR]
+    python benchmarks/bench_holes.py [--quick] [--side N] [--photos NAME...] [--efros-leung-on PHOTO...]
+                                     [--seed N] [--pictures DIR]
 
 Prints two tables and writes benchmarks/results/holes.json (``holes_quick.json`` with ``--quick``).
 
@@ -8,6 +9,10 @@ Photos: scikit-image's CC0 ``brick``, ``grass`` and ``gravel`` (512x512 grey),
 the central 400x400 crop, and ``bark`` (``../shared/materials/bark/color.png``,
 256 px RGB, resized to 400 px) when ../shared is present. Two holes, each about
 18 % of the image: a three-lobed blob and a long, thin Z-shaped stroke.
+``--side`` sets the images' side (smaller photos resized) and ``--photos`` picks
+them, ../shared/materials colour maps too: ``--quick --side 1024 --photos bark
+brick_red concrete`` are production-size fills (brick_red has a lattice, which
+graph cut's placements keep).
 
 ``--quick`` runs the speed cases only (issue 24): the Z stroke and the blob on
 bark (brick without ../shared), each method as it ships, and the peer; no
@@ -71,21 +76,26 @@ from texsynth.peer import find_peer, peer_version  # noqa: E402
 
 PHOTOS = ["brick", "grass", "gravel"]
 HOLES = ["blob", "z"]
-BARK = ROOT.parent / "shared" / "materials" / "bark" / "color.png"
+MATERIALS = ROOT.parent / "shared" / "materials"
+BARK = MATERIALS / "bark" / "color.png"
 
 
 def photo(name: str, side: int = 400) -> np.ndarray:
-    if name == "bark":
-        import cv2
+    """A scikit-image photo's central crop (resized where it is smaller than ``side``), or a
+    ``../shared/materials`` colour map (``bark``, ``brick_red``, ...) resized to ``side``."""
+    import cv2
 
-        img = read_image(BARK)[..., :3]
-        return np.ascontiguousarray(np.clip(cv2.resize(img, (side, side), interpolation=cv2.INTER_CUBIC),
-                                            0, 1).astype(np.float32))
-    import skimage.data
+    if name in PHOTOS:
+        import skimage.data
 
-    img = getattr(skimage.data, name)()
-    o = (img.shape[0] - side) // 2
-    return np.ascontiguousarray(img[o:o + side, o:o + side].astype(np.float32) / 255.0)
+        img = getattr(skimage.data, name)().astype(np.float32) / 255.0
+        if min(img.shape[:2]) >= side:
+            o = (img.shape[0] - side) // 2
+            return np.ascontiguousarray(img[o:o + side, o:o + side])
+    else:
+        img = read_image(MATERIALS / name / "color.png")[..., :3]
+    return np.ascontiguousarray(np.clip(cv2.resize(img, (side, side), interpolation=cv2.INTER_CUBIC),
+                                        0, 1).astype(np.float32))
 
 
 def z_hole(shape, frac: float = 0.18) -> np.ndarray:
@@ -268,6 +278,11 @@ def main(argv=None) -> int:
     ap.add_argument("--efros-leung-on", nargs="*", default=["brick"], metavar="PHOTO",
                     help="photos to run exact Efros-Leung on (slow: minutes each; default: brick; "
                          "none with --quick)")
+    ap.add_argument("--side", type=int, default=400,
+                    help="image side in pixels (default: %(default)s; photos smaller than it are resized)")
+    ap.add_argument("--photos", nargs="*", default=None, metavar="NAME",
+                    help="scikit-image photos or ../shared/materials colour maps (brick_red: a periodic "
+                         "one) to fill instead (default: " + ", ".join(PHOTOS) + " and bark; bark with --quick)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--band", type=int, default=50)
     ap.add_argument("--pictures", default=None, help="write the filled pictures (PNG) to this folder")
@@ -279,18 +294,20 @@ def main(argv=None) -> int:
     if args.out is None:
         args.out = str(ROOT / "benchmarks" / "results" / ("holes_quick.json" if args.quick else "holes.json"))
     has_bark = BARK.is_file()
-    if args.quick:
+    if args.photos:
+        photos = args.photos
+    elif args.quick:
         photos = ["bark" if has_bark else "brick"]
     else:
         photos = PHOTOS + (["bark"] if has_bark else [])
     pics = Path(args.pictures) if args.pictures else None
     if pics:
         pics.mkdir(parents=True, exist_ok=True)
-    warm_up(["quilting", "pixel-fast", "graphcut"], 3 if "bark" in photos else 1)
+    warm_up(["quilting", "pixel-fast", "graphcut"], 1 if set(photos) <= set(PHOTOS) else 3)
 
     holes, tiles, figure = [], [], {}
     for name in photos:
-        img = photo(name)
+        img = photo(name, args.side)
         for kind in HOLES:
             el = [] if args.quick or kind != "blob" or name not in args.efros_leung_on else ["efros-leung"]
             holes += fill_rows(name, img, kind, make_hole(kind, img.shape[:2]), args,
@@ -325,7 +342,7 @@ def main(argv=None) -> int:
                 write_image(pics / f"seamless_{name}_{m}.png", out)
         tiles += trows
 
-    print("hole filling, 400x400 photos; holes: blob %.0f %%, Z stroke %.0f %%" % tuple(
+    print(f"hole filling, {args.side}x{args.side} photos; holes: blob %.0f %%, Z stroke %.0f %%" % tuple(
         100 * next((r["hole_fraction"] for r in holes if r["hole"] == k), 0.0) for k in HOLES))
     print(f"{'photo':8s} {'hole':4s} {'method':18s} {'seconds':>8s} {'x_peer':>7s} {'cpu':>7s} {'cpu_x':>6s} "
           f"{'known_kept':>10s} {'src_ok':>6s} {'edge_ratio':>10s} {'contrast':>8s} flags")

@@ -124,6 +124,21 @@ def test_phase_table_is_the_lattice(b1, b2, tol):
     assert (PhaseTable.of(lat, 2) is None) == bool(np.any(np.array([b1, b2]) % 2))
 
 
+@pytest.mark.parametrize("b1,b2,tol", [((8, 8), (8, -8), 0), ((12, 5), (3, -17), 1), ((0, 20), (12, 0), 2),
+                                       ((0, 128), (256, 0), 2), ((0, 9), None, 1), ((1, 0), (0, 1), 0)])
+@pytest.mark.parametrize("exact", [False, True])
+def test_allows_grid_is_allows_on_the_grid(b1, b2, tol, exact):
+    # Tabled lattices, one-axis and trivial ones (no table: the residual), grids smaller and
+    # larger than a period, offsets of either sign.
+    lat = Lattice(b1, b2, 1.0, tol)
+    for (y0, x0), shape in [((0, 0), (1, 1)), ((-37, 5), (40, 300)), ((301, -999), (300, 7)),
+                            ((-5, -260), (520, 260))]:
+        iy, ix = np.ogrid[0:shape[0], 0:shape[1]]
+        want = lat.residual(iy + y0, ix + x0) < 0.5 if exact else lat.allows(iy + y0, ix + x0)
+        got = lat.allows_grid(y0, x0, shape, exact=exact)
+        assert got.shape == shape and np.array_equal(got, want)
+
+
 def test_phase_table_anchor_is_the_majority_phase():
     table = PhaseTable.of(Lattice((8, 8), (8, -8), 1.0, 0))
     rng = np.random.default_rng(0)

@@ -17,6 +17,8 @@ the same bytes.
 """
 from __future__ import annotations
 
+import dataclasses
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -83,6 +85,32 @@ class Lattice:
     def allows(self, dy: np.ndarray, dx: np.ndarray) -> np.ndarray:
         """Whether offsets ``(dy, dx)`` (relative to the anchor's) keep the period."""
         return self.residual(dy, dx) <= self.tol + 1e-9
+
+    def allows_grid(self, dy0: int, dx0: int, shape: tuple[int, int], *, exact: bool = False) -> np.ndarray:
+        """``allows(dy0 + iy, dx0 + ix)`` for the row and column indices ``iy``, ``ix`` of ``shape``
+        (``exact``: the lattice points only, tolerance 0), by a lookup in the lattice's
+        :class:`PhaseTable`: a graph-cut fill tests every image position of every placement,
+        and :meth:`residual`'s nine candidate points took 58 ms at 1024 px, the most of a brick
+        photo's fill (a minute). The same booleans (the table is :meth:`allows` itself, periodic);
+        a lattice without a table (one axis, a trivial or too large one) takes :meth:`residual`.
+
+        Examples
+        --------
+        >>> lat = Lattice((0, 12), (8, 6), 1.0, 1)
+        >>> iy, ix = np.ogrid[0:40, 0:50]
+        >>> bool((lat.allows_grid(-7, 3, (40, 50)) == lat.allows(iy - 7, ix + 3)).all())
+        True
+        """
+        table = _table(self, exact)
+        if table is None:
+            iy, ix = np.ogrid[0:shape[0], 0:shape[1]]
+            return self.residual(dy0 + iy, dx0 + ix) <= (0 if exact else self.tol) + 1e-9
+        # One period of the grid's rows and columns, then tiled (a copy, not a gather per position).
+        H, W = int(shape[0]), int(shape[1])
+        ny, nx = table.shape
+        ry, rx = min(H, ny), min(W, nx)
+        one = table[(dy0 + np.arange(ry)) % ny][:, (dx0 + np.arange(rx)) % nx]
+        return np.tile(one, (-(-H // ry), -(-W // rx)))[:H, :W]
 
 
 #: Largest phase table (entries) :meth:`PhaseTable.of` builds; a lattice whose
@@ -189,6 +217,13 @@ class PhaseTable:
                               s=(ny, nx))
         i = int(np.argmax(np.rint(count)))
         return divmod(i, nx)
+
+
+@functools.lru_cache(maxsize=8)
+def _table(lattice: Lattice, exact: bool) -> np.ndarray | None:
+    """:meth:`Lattice.allows_grid`'s table (tolerance 0 when ``exact``), or None."""
+    t = PhaseTable.of(dataclasses.replace(lattice, tol=0) if exact else lattice)
+    return None if t is None else t.table
 
 
 def autocorrelation(gray: np.ndarray) -> np.ndarray:

@@ -472,9 +472,8 @@ def _core(job: Job) -> Output:
             cost = guide.cost(cost, q, (wh, ww))
         strategy = placement
         if lattice is not None and canvas.covered.any():
-            ey, ex_ = np.ogrid[0:cand[0], 0:cand[1]]
             oy, ox = canvas.anchor()
-            keep = lattice.allows(ey - q[0] - oy, ex_ - q[1] - ox)
+            keep = lattice.allows_grid(-q[0] - oy, -q[1] - ox, cand)
             if exclude is not None and 0 <= exclude[0] < cand[0] and 0 <= exclude[1] < cand[1]:
                 keep[exclude] = False
             if keep.any():

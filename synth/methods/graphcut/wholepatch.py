@@ -396,8 +396,7 @@ class WholePatchFill:
         """Translations (the grid of :func:`valid_block_costs`) whose offset keeps the
         period: it differs from the canvas's anchor by a lattice vector, within its tolerance."""
         oy, ox = self.cv.anchor()
-        iy, ix = np.ogrid[0:shape[0], 0:shape[1]]
-        return self.cv.lattice.allows(iy - pad[0] - qy - oy, ix - pad[2] - qx - ox)
+        return self.cv.lattice.allows_grid(-pad[0] - qy - oy, -pad[2] - qx - ox, shape)
 
     def _lattice_costs(self, window, cov, qy, qx, pad, ok):
         """Exact (sampled) costs of the in-phase candidates: first at the lattice
@@ -408,8 +407,7 @@ class WholePatchFill:
         lat = self.cv.lattice
         oy, ox = self.cv.anchor()
         shape = ok.shape
-        iy, ix = np.ogrid[0:shape[0], 0:shape[1]]
-        exact = ok & (lat.residual(iy - pad[0] - qy - oy, ix - pad[2] - qx - ox) < 0.5)
+        exact = ok & lat.allows_grid(-pad[0] - qy - oy, -pad[2] - qx - ox, shape, exact=True)
         pts = np.flatnonzero(exact)
         if pts.size == 0 or pts.size > _LATTICE_POINTS:
             return None
