@@ -169,18 +169,47 @@ def score_all(cache: Path, rescore: bool) -> dict:
               "pass --rescore for the current code's scores")
     out = old["cases"]
     for case in vc.cases():
-        if case["id"] in out or case["exemplar"] not in exs:
+        if case["exemplar"] not in exs or (case["id"] in out and "image_sha1" in out[case["id"]]):
             continue
         r = vc.load(cache, case)
         if r is None:
+            continue
+        if case["id"] in out:  # scored before the outputs' hashes were kept
+            out[case["id"]]["image_sha1"] = image_sha1(r.image)
             continue
         ex = exs[case["exemplar"]]
         t = time.perf_counter()
         s = D.failure_scores(r, ex, blended=bool(r.params.get("blended", False)))
         out[case["id"]] = {"scores": s, "detect_seconds": time.perf_counter() - t,
-                           "synth_seconds": r.elapsed}
+                           "synth_seconds": r.elapsed, "image_sha1": image_sha1(r.image)}
         store.write_text(json.dumps(old))
+    store.write_text(json.dumps(old))
     return out
+
+
+def image_sha1(image) -> str:
+    """The key of an output's bytes that a label was given on (``verdict_labels.json``'s ``image_sha1``)."""
+    return hashlib.sha1(np.ascontiguousarray(image, np.float32).tobytes()).hexdigest()[:16]
+
+
+def stale_labels(labels: dict, scored: dict) -> list[str]:
+    """Cases whose cached output is not the one labelled: the methods changed its bytes since (or it
+    was labelled before the hashes were kept). Their labels describe other pictures: they are
+    left out of the tables until a person judges them again (``--sheets DIR --unlabelled``, then
+    ``--pin``)."""
+    return [cid for cid, lab in labels.items()
+            if cid in scored and lab.get("image_sha1") != scored[cid].get("image_sha1")]
+
+
+def pin_labels(labels: dict, scored: dict) -> int:
+    """Record each labelled case's output hash in ``verdict_labels.json`` (after judging them)."""
+    n = 0
+    for cid, lab in labels.items():
+        if cid in scored and lab.get("image_sha1") != scored[cid]["image_sha1"]:
+            lab["image_sha1"] = scored[cid]["image_sha1"]
+            n += 1
+    LABELS.write_text(json.dumps(labels, indent=1, ensure_ascii=False) + "\n")
+    return n
 
 
 def confusion(rows: list[dict]) -> dict:
@@ -278,6 +307,41 @@ def write_contact(path: Path, cache: Path, rows: list[dict], side: int = 96, col
     save_palette_png(path, grid)
 
 
+def _seventh_round(report: dict) -> list[str]:
+    """docs/verdicts.md's section on the seventh round: the outputs made again and judged again."""
+    def tally(half):
+        c = report["halves"][half]["confusion"]
+        return f"{c['clean_quiet'][0]} of {c['clean_quiet'][1]} clean quiet, {c['failures_seen'][0]} of " \
+               f"{c['failures_seen'][1]} failures"
+
+    return [
+        "## The seventh round: the outputs made again, and judged again",
+        "",
+        "The cache of the earlier rounds was gone, and `verdict_cases.py` made every case again with the",
+        "code of 2026-12-24: 36 of the 94 came out with other bytes than the ones labelled (the methods had",
+        "changed since: the kept period, the masked SSD's rounding, the refinement's search), found by",
+        "comparing each case's cell of the gallery with the previous gallery (a mean difference of more",
+        "than 2.5 levels; the other 58 cells within 2.2, the palette's noise). The 36 were judged again by",
+        "eye, shrunk and at 1:1 (six random 1:1 crops where the centre said little); the flags of four of",
+        "them were seen first (the table changes that led here). 31 keep their label. Five changed: the",
+        "three stone_blocks 1024 outputs, broken -> clean (the period is kept now: courses aligned, whole",
+        "blocks); brick_red graph cut 2048t, broken -> clean (no jog in the centre, right of it where the",
+        "jog was, or in six random crops); pink-marble graph cut 1024t, broken -> broken and lattice (the",
+        "vein motif repeats in rows, plain shrunk). No threshold changed.",
+        "",
+        "Each label now records the hash of the output it was given on (`image_sha1` in",
+        "`verdict_labels.json`). `bench_verdicts.py` leaves out of the tables, and lists, every case whose",
+        "cached output is not the one labelled (`--sheets DIR --unlabelled` draws them; `--pin` records",
+        "the hashes once they are judged again), so a change to a method can no longer make the tables",
+        "judge pictures nobody looked at.",
+        "",
+        f"On today's outputs: calibration {tally('calibration')}; held-out {tally('held-out')}. The",
+        "held-out misses are the pink-marble lattices (quilting's, and now graph cut's beside its broken",
+        "veins, which `structure` misses too).",
+        "",
+    ]
+
+
 def _sixth_round(report: dict) -> list[str]:
     """docs/verdicts.md's section on the sixth round: its rules, and the cases they changed (from ``report``)."""
     def names(f):
@@ -337,12 +401,16 @@ def _sixth_round(report: dict) -> list[str]:
         "smoke 1.73, crinklepaper 1.64, the trial's water 1.92) overlap the labelled faint seams (smoke",
         "quilting 2048, 1.77): no threshold separates them.",
         "",
-        f"With the sixth round: calibration {tally('calibration', 'confusion')} (before: "
-        f"{tally('calibration', 'confusion_fifth_round')}); held-out {tally('held-out', 'confusion')} (before: "
-        f"{tally('held-out', 'confusion_fifth_round')}). The trial agrees on 16 of 21 judged outputs (15 before:",
-        "quilting --block 32 on the plate now raises `structure`). Cases whose flags changed:",
+        # As that round measured them, on the outputs then labelled (the seventh round made them again).
+        "With the sixth round: calibration 26 of 29 clean quiet, 25 of 38 failures (before: 26 of 29 clean",
+        "quiet, 24 of 38 failures); held-out 12 of 12 clean quiet, 13 of 15 failures (before: the same).",
+        "The trial agrees on 16 of 21 judged outputs (15 before: quilting --block 32 on the plate now",
+        "raises `structure`). On today's outputs, the cases whose flags the sixth round's rules change:",
         "",
         *[f"* {c}" for c in changed],
+        f"* calibration {tally('calibration', 'confusion')} with them, {tally('calibration', 'confusion_fifth_round')}"
+        f" without; held-out {tally('held-out', 'confusion')} with them, {tally('held-out', 'confusion_fifth_round')}"
+        " without.",
         "",
     ]
 
@@ -582,6 +650,7 @@ def write_docs(path: Path, report: dict, contact: str | None) -> None:
              "pink-marble graph cut's broken veins (`structure`): 13 of 15 failures, under the 90 % goal.",
              ""]
     lines += _sixth_round(report)
+    lines += _seventh_round(report)
     for half, h in report["halves"].items():
         t = h["confusion"]
         exs = sorted({r["exemplar"] for r in report["rows"] if r["half"] == half})
@@ -631,15 +700,23 @@ def main(argv=None) -> int:
     ap.add_argument("--cache", type=Path, default=vc.CACHE, help="the cases' cache (default: %(default)s)")
     ap.add_argument("--rescore", action="store_true", help="recompute every case's scores (default: off)")
     ap.add_argument("--sheets", type=Path, default=None, help="write labelling pictures here (default: none)")
-    ap.add_argument("--unlabelled", action="store_true", help="with --sheets: only cases without a label")
+    ap.add_argument("--unlabelled", action="store_true",
+                    help="with --sheets: only cases without a label or whose output changed since it was labelled")
+    ap.add_argument("--pin", action="store_true",
+                    help="record the cached outputs' hashes in the labels (after judging them again) and stop")
     ap.add_argument("--contact", type=Path, default=None, help="write the gallery PNG here (default: none)")
     ap.add_argument("--docs", type=Path, default=None, help="write the MyST page here (default: none)")
     ap.add_argument("--json", type=Path, default=RESULTS, help="results JSON (default: %(default)s)")
     args = ap.parse_args(argv)
     labels = load_labels()
     scored = score_all(args.cache, args.rescore)
+    if args.pin:
+        print(f"pinned {pin_labels(labels, scored)} labels to their cached outputs in {LABELS}")
+        return 0
+    stale = set(stale_labels(labels, scored))
     if args.sheets:
-        ids = [c["id"] for c in vc.cases() if c["id"] in scored and not (args.unlabelled and c["id"] in labels)]
+        ids = [c["id"] for c in vc.cases() if c["id"] in scored
+               and not (args.unlabelled and c["id"] in labels and c["id"] not in stale)]
         write_sheets(args.sheets, args.cache, ids)
     exs = vc.exemplars()
     spreads = {name: tail_spread(ex) for name, ex in exs.items()}
@@ -647,7 +724,7 @@ def main(argv=None) -> int:
     print(f"{'case':44s} {'half':11s} {'label':18s} {'flags':28s} {'det s':>6s} {'syn s':>6s}")
     for case in vc.cases():
         cid = case["id"]
-        if cid not in scored or cid not in labels:
+        if cid not in scored or cid not in labels or cid in stale:
             continue
         s = scored[cid]["scores"]
         flags = D.flags_from_scores(s)
@@ -664,7 +741,10 @@ def main(argv=None) -> int:
         raised = ",".join(f for f in D.FLAGS if flags[f]) or "-"
         print(f"{cid:44s} {row['half']:11s} {','.join(label) or 'clean':18s} {raised:28s} "
               f"{row['detect_seconds']:6.1f} {row['synth_seconds']:6.1f}")
-    report = {"labelled": len(rows), "halves": {}}
+    if stale:
+        print(f"\nnote: {len(stale)} cases left out, their outputs are not the ones labelled (judge them again: "
+              f"--sheets DIR --unlabelled, then --pin): {', '.join(sorted(stale))}")
+    report = {"labelled": len(rows), "stale": sorted(stale), "halves": {}}
     for half in ("calibration", "held-out"):
         sub = [r for r in rows if r["half"] == half]
         t = confusion(sub)
