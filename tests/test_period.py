@@ -207,3 +207,31 @@ def test_quilting_default_block_keeps_a_small_exemplars_period(tileable):
     j_kept, j_old = (phase_jogs(r.source, lat, tileable=tileable) for r in (kept, old))
     assert j_kept["cut_edges"] > 0 and j_kept["jog_share"] == 0.0
     assert j_old["jog_share"] > 0.5
+
+
+def test_graphcut_fill_of_a_periodic_image_keeps_courses(monkeypatch):
+    """A 256 px brick wall with a hole: the covering pass and the refinement (its in-phase
+    candidates, ``WholePatchFill.lattice_draw``) place every copy in phase, and the known
+    pixels stay."""
+    from synth.methods.graphcut import wholepatch
+
+    img = brick(256)
+    yy, xx = np.mgrid[0:256, 0:256]
+    hole = ((yy - 120) / 60.0) ** 2 + ((xx - 130) / 70.0) ** 2 < 1
+    drawn = []
+    orig = wholepatch.WholePatchFill.lattice_draw
+
+    def spy(self, *a, **k):
+        drawn.append(orig(self, *a, **k))
+        return drawn[-1]
+
+    monkeypatch.setattr(wholepatch.WholePatchFill, "lattice_draw", spy)
+    r = graphcut(img, None, mask=hole, seed=1)
+    assert r.diagnostics["lattice"] is not None and r.diagnostics["refine_patches"] > 0
+    assert any(d is not None for d in drawn)  # the refinement drew among in-phase candidates
+    assert np.array_equal(r.image[~hole], img[~hole])
+    # The cut's provenance (before the blend), judged by the lattice the fill kept.
+    cut = graphcut(img, None, mask=hole, seed=1, blend="none").source
+    b1, b2 = r.diagnostics["lattice"]
+    j = phase_jogs(cut, Lattice(tuple(b1), tuple(b2), 1.0, 0))
+    assert j["cut_edges"] > 0 and j["jog_share"] == 0.0

@@ -460,10 +460,14 @@ def _core(job: Job) -> Output:
             win = canvas.values(canvas.window(q, (wh, ww)))
             if valid is None:
                 cost = masked_ssd(ex, ex_sq(), win, mask)
-            elif hole is not None and lattice is None and placer is not None and placer.coarse is not None:
-                # A fill's refinement searches coarse to fine too, as its placements
-                # did: the full-resolution search was 16 % of a 1024 px fill.
-                drawn = placer.coarse.draw(win, mask, k=float(k), sigma2=sigma2, rng=rng, exclude=exclude)
+            elif hole is not None and placer is not None and placer.coarse is not None:
+                # A fill's refinement searches as its placements did (coarse to fine, or a
+                # periodic image's in-phase candidates): the full-resolution search was 16 %
+                # of a 1024 px fill and a fifth of a 2048 px brick wall's.
+                if lattice is None:
+                    drawn = placer.coarse.draw(win, mask, k=float(k), sigma2=sigma2, rng=rng, exclude=exclude)
+                else:
+                    drawn = placer.lattice_draw(win, mask, q, k=float(k), sigma2=sigma2, rng=rng, exclude=exclude)
                 if drawn is not None:
                     return drawn
             if cost is None and valid is not None:

@@ -427,6 +427,27 @@ class WholePatchFill:
         cst, cnt = c._sampled_costs(window, cov, idx, shape[1], top, left)
         return idx, cst, cnt
 
+    def lattice_draw(self, window, mask, q, *, k: float, sigma2: float, rng, exclude=None):
+        """A refinement block (top-left, no pad) of a fill with a lattice, drawn as
+        :meth:`CoarseToFine.draw` draws for the other fills: among the in-phase candidates
+        :meth:`_lattice_costs` refines, by ``exp(-C / (k sigma^2))``; ``exclude`` never.
+        None when it finds none (then the exhaustive search decides): the exhaustive one
+        correlated the window with the whole image, 107 ms a pick for a 2048 px fill."""
+        if self.coarse is None or self.cv.lattice is None or sigma2 <= 0:
+            return None
+        ny, nx = self.v.shape[0] - mask.shape[0] + 1, self.v.shape[1] - mask.shape[1] + 1
+        ok = np.ones((ny, nx), bool)
+        if exclude is not None and 0 <= exclude[0] < ny and 0 <= exclude[1] < nx:
+            ok[exclude] = False
+        found = self._lattice_costs(window, mask, int(q[0]), int(q[1]), (0, 0, 0, 0), ok)
+        if found is None or not found[0].size:
+            return None
+        idx, cost, count = found
+        logw = np.where(count >= _MIN_OVERLAP_SHARE * count.max(), -cost / (k * sigma2), -np.inf)
+        if not np.isfinite(logw).any():
+            return None
+        return divmod(int(idx[sample_log_weights(logw, rng)]), nx)
+
     def _continuations(self, R, cov, pad, shape):
         """Candidates within ``exclusion`` of continuing a copy already in the window.
 
