@@ -88,11 +88,11 @@ class Lattice:
 
     def allows_grid(self, dy0: int, dx0: int, shape: tuple[int, int], *, exact: bool = False) -> np.ndarray:
         """``allows(dy0 + iy, dx0 + ix)`` for the row and column indices ``iy``, ``ix`` of ``shape``
-        (``exact``: the lattice points only, tolerance 0), by a lookup in the lattice's
-        :class:`PhaseTable`: a graph-cut fill tests every image position of every placement,
-        and :meth:`residual`'s nine candidate points took 58 ms at 1024 px, the most of a brick
-        photo's fill (a minute). The same booleans (the table is :meth:`allows` itself, periodic);
-        a lattice without a table (one axis, a trivial or too large one) takes :meth:`residual`.
+        (``exact``: the lattice points only, tolerance 0), looked up in the lattice's
+        :class:`PhaseTable` (the same booleans: the table is :meth:`allows`, periodic). A graph-cut
+        fill tests every image position at every placement, where :meth:`residual`'s nine
+        candidate points were most of a periodic image's fill. A lattice without a table (one
+        axis, a trivial or too large one) takes :meth:`residual`.
 
         Examples
         --------
