@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import sys
 
+import cv2
 import numpy as np
 import pytest
 from conftest import sample
@@ -79,6 +80,24 @@ def test_smooth_fill_keeps_known_and_stays_in_range():
     # The fill continues its surroundings: it is near the ring's mean, not black.
     ring = known & _blob((32, 32), 16, 16, 11)
     assert abs(out[~known].mean() - img[ring].mean()) < 0.15
+
+
+def test_smooth_fill_of_a_wide_hole_matches_the_full_resolution_blur(monkeypatch):
+    # Past PYRAMID_SIGMA the blurs run on a reduced grid: the filled values stay those of the
+    # full-resolution kernels to a fraction of an 8-bit level (measured at 2048 px: 0.31 at
+    # 99.9 %), and the known pixels are untouched.
+    import synth.steps.masks as masks
+
+    rng = np.random.default_rng(0)
+    img = cv2.GaussianBlur(rng.random((384, 384, 3), dtype=np.float32), (0, 0), 3)
+    known = ~_blob((384, 384), 190, 200, 150)
+    fast = smooth_fill(img, known)
+    monkeypatch.setattr(masks, "PYRAMID_SIGMA", float("inf"))
+    full = smooth_fill(img, known)
+    assert (fast[known] == img[known]).all()
+    d = np.abs(fast - full)[~known] * 255
+    assert (d > 0).mean() > 0.05  # the hole's centre took the reduced grid
+    assert d.mean() < 0.1 and np.percentile(d, 99) < 1.0
 
 
 # ------------------------------------------------------------ exemplar masks
