@@ -94,35 +94,40 @@ def test_valid_block_costs_from_spectra_equal_direct():
     np.testing.assert_array_equal(c2, c3)
 
 
-def test_claim_correlation_from_spectra_equals_padded_one():
+def _claim_reference(invalid, claim, pad):
+    """The claim test by definition: the claim over the image padded with invalid pixels."""
+    ap = cv2.copyMakeBorder(invalid, *pad, cv2.BORDER_CONSTANT, value=1.0)
+    return cv2.matchTemplate(ap, claim.astype(np.float32), cv2.TM_CCORR) < 0.5
+
+
+@pytest.mark.parametrize("banded", [False, True])
+def test_claim_test_of_the_invalid_box_is_the_padded_correlation(banded, monkeypatch):
+    """The claim test correlates the box of the invalid pixels only (translations missing it
+    keep the claim clear when they keep it on the exemplar): the same translations as the
+    whole image padded with invalid pixels, with the box's DFTs (in one or two bands of rows)
+    or without, for holes anywhere, none, or the whole image."""
+    from synth.steps import placement
+
+    monkeypatch.setattr(placement, "BAND_MIN_PIXELS", 0 if banded else 10**12)
     rng = np.random.default_rng(3)
-    invalid = (rng.random((80, 70)) > 0.8).astype(np.float32)
-    claim = (rng.random((24, 24)) > 0.3).astype(np.float32)
-    fs = FixedSpectra([invalid, np.ones_like(invalid)], (24, 24), 10)
-    for pad in [(0, 0, 0, 0), (10, 3, 0, 10)]:
-        a = wholepatch._correlate(invalid, claim, pad, 1.0)
-        b = wholepatch._correlate(invalid, claim, pad, 1.0, spectra=fs)
-        np.testing.assert_array_equal(a < 0.5, b < 0.5)
-        np.testing.assert_allclose(a, b, atol=1e-3)
-
-
-def test_claim_correlation_in_bands_gives_the_same_test():
-    """The claim test's correlation in two bands of rows (BandedSpectra, large fills) keeps the
-    same translations as the whole one: its counts are whole numbers, far from the 0.5 cut."""
-    from synth.steps.placement import BandedSpectra
-
-    rng = np.random.default_rng(4)
-    invalid = (rng.random((90, 70)) > 0.7).astype(np.float32)
-    claim = (rng.random((24, 20)) > 0.3).astype(np.float32)
-    whole = FixedSpectra([invalid, np.ones_like(invalid)], (24, 24), 10)
-    bands = BandedSpectra([invalid, np.ones_like(invalid)], (24, 24), 10)
-    for pad in [(0, 0, 0, 0), (10, 3, 0, 10), (2, 10, 7, 1)]:
-        a = wholepatch._correlate(invalid, claim, pad, 1.0, spectra=whole)
-        b = wholepatch._correlate(invalid, claim, pad, 1.0, spectra=bands)
-        want = wholepatch._correlate(invalid, claim, pad, 1.0)
-        assert a.shape == b.shape == want.shape
-        np.testing.assert_array_equal(b < 0.5, want < 0.5)
-        np.testing.assert_allclose(b, want, atol=1e-3)
+    holes = np.zeros((90, 80), np.float32)
+    holes[30:61, 12:47] = rng.random((31, 35)) > 0.6
+    edge = np.zeros((90, 80), np.float32)
+    edge[:, 70:] = 1.0
+    for invalid in (holes, edge, np.zeros((90, 80), np.float32), (rng.random((90, 80)) > 0.9).astype(np.float32)):
+        spectra = wholepatch.InvalidBox(invalid, max_claim=(24, 24))
+        plain = wholepatch.InvalidBox(invalid)
+        if banded and invalid.any():
+            assert isinstance(spectra.spectra, placement.BandedSpectra) == (spectra.box.shape[0] >= 48)
+        for window, (y0, y1, x0, x1) in [((24, 24), (0, 24, 0, 24)), ((40, 36), (8, 30, 5, 21)),
+                                         ((30, 30), (29, 30, 0, 30))]:
+            claim = np.zeros(window, bool)
+            claim[y0:y1, x0:x1] = rng.random((y1 - y0, x1 - x0)) > 0.3
+            for pad in [(0, 0, 0, 0), (10, 3, 0, 10), (2, 10, 7, 1)]:
+                want = _claim_reference(invalid, claim, pad)
+                for test in (spectra, plain):
+                    got = test.clear(claim, pad, wholepatch._claim_inside(claim, pad, invalid.shape))
+                    np.testing.assert_array_equal(got, want)
 
 
 # ------------------------------------------------------------ the methods' fills
@@ -344,14 +349,13 @@ def test_graphcut_fill_reuses_claim_maps_with_the_same_bytes(no_detector, monkey
     # the one a fresh correlation per placement makes.
     img = _photo(128)
     hole = _stroke((128, 128), 9)
-    real = wholepatch._correlate
-    calls = _counted(monkeypatch, wholepatch, "_correlate")
+    calls = _counted(monkeypatch, wholepatch.InvalidBox, "clear")
     cached = synth.graphcut(img, None, mask=hole, seed=2, blend="none")
     n_cached = len(calls)
     assert 0 < n_cached < cached.diagnostics["fill_patches"]
 
     def fresh(self, claim, pad):
-        return real(self.invalid, claim.astype(np.float32), pad, fill=1.0, spectra=self.spectra) < 0.5
+        return self.invalid.clear(claim, pad, wholepatch._claim_inside(claim, pad, self.shape))
 
     monkeypatch.setattr(wholepatch.WholePatchFill, "_claim_ok", fresh)
     plain = synth.graphcut(img, None, mask=hole, seed=2, blend="none")

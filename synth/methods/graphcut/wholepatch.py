@@ -142,23 +142,22 @@ class WholePatchFill:
             self.ev = np.ascontiguousarray(ex * v[..., None], dtype=np.float32)
             self._esq = np.ascontiguousarray(ex_sq() * v, dtype=np.float32)
         self.v = v
-        # Read by the claim test of masked exemplars and fills only (_claim_ok).
-        self.invalid = None if canvas.valid is None and not fill else np.ascontiguousarray(1.0 - v, dtype=np.float32)
         # Coarse-to-fine search (synth.steps.placement.CoarseToFine) on exemplars
         # of at least 2 COARSE_SIDE pixels: the exhaustive one correlates the
         # window with the whole exemplar at every placement.
         f = min(min(ex.shape[:2]) // COARSE_SIDE, min(claim) // 16)
         side = max(claim) + 2 * max(margin)  # the largest window
-        self.spectra = None
         if fill:
             # A hole fill (issue 24): the image is the exemplar, and its fixed
             # patch claims too little for the rule above; the window is matched on
             # a level of at least FILL_COARSE_WINDOW px instead, and the
             # exemplar's DFTs are computed once (FixedSpectra), not per placement.
             f = min(min(ex.shape[:2]) // COARSE_SIDE, side // FILL_COARSE_WINDOW)
-            # The claim test's counts are whole numbers, so two bands' rounding (large images,
-            # on two threads: its misses are a fifth of a fill) cannot change it.
-            self.spectra = fixed_spectra([self.invalid, np.ones_like(self.invalid)], (side, side), max(margin))
+        # Read by the claim test of masked exemplars and fills only (_claim_ok); a fill's
+        # hole transformed once, as the searches' exemplar is.
+        self.invalid = None
+        if canvas.valid is not None:
+            self.invalid = InvalidBox(1.0 - v, max_claim=claim if fill else None)
         self.coarse = None
         # Not for seamless tiles' bands (tileable fills): on a 400 px brick crop the
         # coarse search gave a wrap seam ratio of 1.97 against 0.56-0.58 exhaustive
@@ -205,7 +204,7 @@ class WholePatchFill:
         src = dict(off=(y0, x0), shape=ex.shape[:2], valid=valid, v=v,
                    ev=np.ascontiguousarray(ex * v[..., None], dtype=np.float32),
                    esq=np.ascontiguousarray(esq * v, dtype=np.float32),
-                   invalid=np.ascontiguousarray(1.0 - v, dtype=np.float32), coarse=None)
+                   invalid=InvalidBox(1.0 - v), coarse=None)
         f = min(min(ex.shape[:2]) // COARSE_SIDE, min(self.claim) // 16)
         if self.match and valid is None and f >= 2:
             src["coarse"] = CoarseToFine(src["ev"], src["esq"], v, factor=f, n_best=COARSE_CANDIDATES)
@@ -214,7 +213,7 @@ class WholePatchFill:
     def _use(self, src):
         self.off, self.shape, self.valid = src["off"], src["shape"], src["valid"]
         self.v, self.ev, self.esq, self.invalid = src["v"], src["ev"], src["esq"], src["invalid"]
-        self.coarse, self.spectra, self.full = src["coarse"], None, None
+        self.coarse, self.full = src["coarse"], None
 
     def _span(self, u, c, m, n_out, centred=False):
         """Window start, size and claim start within it along one axis.
@@ -363,25 +362,24 @@ class WholePatchFill:
     def _claim_ok(self, claim, pad):
         """Translations whose claimed pixels all lie on valid exemplar pixels.
 
-        A correlation over the whole image, which depends on the claim's shape
-        and the pad alone: in a hole fill, successive placements often claim the
-        same shape (a whole claim box inside the hole, the same rows left of a
-        stroke's edge), so the last maps are kept, as bits, up to
+        A correlation with the invalid pixels (:class:`InvalidBox`), which depends
+        on the claim's shape and the pad alone: in a hole fill, successive placements
+        often claim the same shape (a whole claim box inside the hole, the same rows
+        left of a stroke's edge), so the last maps are kept, as bits, up to
         ``CLAIM_CACHE_BYTES_PER_PIXEL`` per image pixel and ``CLAIM_CACHE_MAX_BYTES`` (issue 24, 400 px
         photo: 103 of the 150 placements of an 18 % Z-shaped stroke and 59 of
         the 123 of a blob reuse one).
         Several exemplars switch the masks per placement: no reuse there.
         """
         if self.groups is not None:
-            return _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0,
-                              spectra=self.spectra) < 0.5
+            return self.invalid.clear(claim, pad, _claim_inside(claim, pad, self.shape))
         key = (claim.shape, tuple(int(p) for p in pad), np.packbits(claim).tobytes())
         hit = self._ok_cache.get(key)
         if hit is not None:
             self._ok_cache.move_to_end(key)
             bits, shape = hit
             return np.unpackbits(bits, count=shape[0] * shape[1]).reshape(shape).view(bool)
-        ok = _correlate(self.invalid, claim.astype(np.float32), pad, fill=1.0, spectra=self.spectra) < 0.5
+        ok = self.invalid.clear(claim, pad, _claim_inside(claim, pad, self.shape))
         # Kept as bits: a blob's border claims many shapes (a 400 px fill: all
         # its maps in 2.5 MB packed, against 17 of them unpacked).
         bits = np.packbits(ok)
@@ -511,21 +509,61 @@ def _claim_inside(claim, pad, shape):
     return oky[:, None] & okx[None, :]
 
 
-def _correlate(a, templ, pad, fill, spectra=None):
-    """cv2 correlation of ``templ`` over ``a`` padded with ``fill`` (TM_CCORR); ``spectra``:
-    the :class:`~synth.steps.placement.FixedSpectra` of ``a`` and of ones of its shape."""
-    import cv2
+class InvalidBox:
+    """An exemplar's invalid pixels (``1 - v``: masked, a fill's hole) cut to their
+    bounding box, for the claim test (:meth:`WholePatchFill._claim_ok`).
 
-    top, bottom, left, right = pad
-    if spectra is not None and spectra.fits(pad) and templ.any():
-        # Padded with zeros, plus ``fill`` times the template's sum over the part
-        # hanging off (its sum less its correlation with the image's support).
-        out = spectra.correlate([(0, templ), (1, templ, -float(fill))], pad)
-        out += float(fill) * float(templ.astype(np.float64).sum())
-        return out
-    ap = cv2.copyMakeBorder(np.ascontiguousarray(a, np.float32), top, bottom, left, right,
-                            cv2.BORDER_CONSTANT, value=fill)
-    if not templ.any():
-        return np.zeros((ap.shape[0] - templ.shape[0] + 1, ap.shape[1] - templ.shape[1] + 1))
-    return cv2.matchTemplate(ap, np.ascontiguousarray(templ, np.float32), cv2.TM_CCORR)
+    A translation whose claim misses the box keeps the claim on valid pixels
+    whenever it keeps it on the exemplar (:func:`_claim_inside`), so only the
+    translations that meet the box are correlated: a third of a 2048 px image
+    for a blob-shaped hole (issue 24), where the whole image, padded with ones,
+    was correlated before.
 
+    Parameters
+    ----------
+    invalid : ndarray, (h, w)
+        1 where a pixel must not be copied, else 0.
+    max_claim : (int, int), optional
+        The largest claim box: the box's DFT is then computed once
+        (:func:`~synth.steps.placement.fixed_spectra`; a fill's placements all
+        correlate the same hole), else ``cv2.matchTemplate`` transforms it per call.
+    """
+
+    def __init__(self, invalid: np.ndarray, max_claim=None):
+        ys, xs = np.flatnonzero(invalid.any(1)), np.flatnonzero(invalid.any(0))
+        self.origin, self.box, self.spectra = None, None, None
+        if ys.size:
+            self.origin = (int(ys[0]), int(xs[0]))
+            self.box = np.ascontiguousarray(invalid[ys[0]:ys[-1] + 1, xs[0]:xs[-1] + 1], np.float32)
+        self.max_claim = max_claim
+        if self.box is not None and max_claim is not None:
+            # The claim test's counts are whole numbers, so two bands' rounding (large
+            # holes, on two threads) cannot change it.
+            self.spectra = fixed_spectra([self.box], max_claim, max(max_claim) - 1)
+
+    def clear(self, claim: np.ndarray, pad, ok: np.ndarray) -> np.ndarray:
+        """``ok`` (the grid of :func:`_claim_inside`, modified) less the translations
+        that put a claimed pixel on an invalid one."""
+        import cv2
+
+        ys, xs = np.flatnonzero(claim.any(1)), np.flatnonzero(claim.any(0))
+        if self.box is None or not ys.size:
+            return ok
+        c = np.ascontiguousarray(claim[ys[0]:ys[-1] + 1, xs[0]:xs[-1] + 1], np.float32)
+        ch, cw = c.shape
+        around = (ch - 1, ch - 1, cw - 1, cw - 1)  # every overlap of the claim box with the box
+        mc = self.max_claim
+        if self.spectra is not None and ch <= mc[0] and cw <= mc[1]:
+            hits = self.spectra.correlate([(0, c)], around, dtype=None)
+        else:
+            hits = cv2.matchTemplate(cv2.copyMakeBorder(self.box, *around, cv2.BORDER_CONSTANT, value=0.0),
+                                     c, cv2.TM_CCORR)
+        # hits[a, b]: the claim box at row a - (ch - 1) of the box, i.e. the window
+        # (claim box at its row ys[0]) at grid row origin - (ch - 1) - ys[0] + top.
+        i0 = self.origin[0] - (ch - 1) - int(ys[0]) + int(pad[0])
+        j0 = self.origin[1] - (cw - 1) - int(xs[0]) + int(pad[2])
+        a0, b0 = max(0, -i0), max(0, -j0)
+        a1, b1 = min(hits.shape[0], ok.shape[0] - i0), min(hits.shape[1], ok.shape[1] - j0)
+        if a1 > a0 and b1 > b0:
+            ok[i0 + a0:i0 + a1, j0 + b0:j0 + b1] &= hits[a0:a1, b0:b1] < 0.5
+        return ok
