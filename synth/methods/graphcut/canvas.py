@@ -119,7 +119,7 @@ class _Canvas:
         exemplar, its nearest pixel, exactly as synth.steps.seams clamps."""
         rows = np.clip(coords[..., 0], 0, self.h - 1).astype(np.intp)
         cols = np.clip(coords[..., 1], 0, self.w - 1)
-        return self._flat[rows * self.w + cols]
+        return np.take(self._flat, rows * self.w + cols, axis=0)  # not [..]: a per-row loop
 
     def grad_at(self, axis, coords):
         return self.grad[axis][self._index(coords)]
