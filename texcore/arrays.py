@@ -19,6 +19,7 @@ __all__ = [
     "restore_layout",
     "parse_size",
     "channel_norm",
+    "pixels_at",
     "MAX_SIDE",
 ]
 
@@ -181,3 +182,26 @@ def parse_size(size, *, name: str = "size") -> tuple[int, int]:
             name, f"{{{name}}} of height {h} and width {w} is absurd: each side must be at most {MAX_SIDE} pixels"
         )
     return h, w
+
+
+def pixels_at(image: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """``image[rows, cols]`` for in-range integer coordinates of any (equal) shape.
+
+    The same values, gathered as one ``np.take`` of flat indices: NumPy's
+    indexing with two arrays copies pixel by pixel, 4-5x slower for a 3-channel
+    image (a 2048 px output's pixels at their sources: 142 against 31 ms).
+    Coordinates must lie in the image (no negative wrap-around).
+
+    Examples
+    --------
+    >>> img = np.arange(24, dtype=np.float32).reshape(2, 4, 3)
+    >>> rows, cols = np.array([[1, 0]]), np.array([[3, 2]])
+    >>> bool(np.array_equal(pixels_at(img, rows, cols), img[rows, cols]))
+    True
+    """
+    if not image.flags.c_contiguous:
+        return image[rows, cols]
+    h, w = image.shape[:2]
+    idx = np.asarray(rows, np.intp) * w
+    idx += cols
+    return np.take(image.reshape((h * w,) + image.shape[2:]), idx, axis=0)

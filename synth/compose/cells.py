@@ -12,6 +12,8 @@ from scipy import ndimage as ndi
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from texcore.arrays import pixels_at
+
 from ..result import SynthesisResult
 
 __all__ = ["stone_cells", "synthesize_cells"]
@@ -410,7 +412,7 @@ def synthesize_cells(
 
     w = check_weights(names, weights, names[0])
     stack = material_stack({n: [np.asarray(maps[n])] for n in names}, w)[0][0]
-    image = stack[src[..., 0], src[..., 1]]
+    image = pixels_at(stack, src[..., 0], src[..., 1])
     res = SynthesisResult(
         image=image, source=src, method="cells",
         params={"level": level, "margin": margin, "window": window, "candidates": candidates,

@@ -13,6 +13,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from texcore.arrays import pixels_at
+
 from ..result import SynthesisResult
 
 __all__ = ["UNSOURCED", "apply_provenance", "sourced_coordinates"]
@@ -179,4 +181,4 @@ def _gather(m: np.ndarray, coords: np.ndarray, sourced: np.ndarray) -> np.ndarra
     # Coordinates of copied pixels are inside the exemplar; only pixels filled
     # from a continued copy can step off it, and take its nearest pixel (as
     # synth.steps.seams does).
-    return m[np.clip(r, 0, h - 1), np.clip(c, 0, w - 1)]
+    return pixels_at(m, np.clip(r, 0, h - 1), np.clip(c, 0, w - 1))

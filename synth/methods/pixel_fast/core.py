@@ -18,6 +18,7 @@ import functools
 
 import numpy as np
 
+from texcore.arrays import pixels_at
 from texcore.background import beside
 from texcore.blas import single_thread_blas
 from texcore.memory import check_memory, release_freed
@@ -559,7 +560,7 @@ def _core(job: Job) -> Output:
         if tileable and hole is None:
             S, origin = _random_origin(S, rng)
         source = np.ascontiguousarray(S, dtype=np.int32)
-        image = ex[source[..., 0], source[..., 1]]
+        image = pixels_at(ex, source[..., 0], source[..., 1])
         diagnostics = {
             "levels": int(levels),
             "passes": [int(x) for x in level_passes],

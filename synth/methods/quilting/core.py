@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from texcore.arrays import pixels_at
 from texcore.memory import check_memory
 from texcore.params import ParameterError
 from texcore.progress import progress_bar
@@ -690,7 +691,7 @@ def _core(job: Job) -> Output:
     )
     stats["lattice"] = lattice_record(lattice)
     src = np.ascontiguousarray(src[:H, :W])
-    image = ex[src[..., 0], src[..., 1]]  # exact provenance by construction
+    image = pixels_at(ex, src[..., 0], src[..., 1])  # exact provenance by construction
     seam = seam_costs_from_source(
         src, ex, tileable=tileable, exemplar_tileable=exemplar_tileable
     )

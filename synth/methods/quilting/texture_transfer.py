@@ -4,7 +4,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from texcore.arrays import as_image
+from texcore.arrays import as_image, pixels_at
 from texcore.colour import luminance
 from texcore.memory import check_memory
 
@@ -167,7 +167,7 @@ def _core(job: Job, tgt: np.ndarray) -> Output:
             desc=f"transfer {it + 1}/{iterations}",
         )
         src = np.ascontiguousarray(src[:H, :W])
-        prev = ex[src[..., 0], src[..., 1]]
+        prev = pixels_at(ex, src[..., 0], src[..., 1])
         per_iter.append(dict(block=b, overlap=ov, alpha=a, blocks=stats["blocks"],
                              total_cut_cost=stats["total_cut_cost"]))
 
