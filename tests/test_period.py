@@ -209,6 +209,23 @@ def test_quilting_default_block_keeps_a_small_exemplars_period(tileable):
     assert j_old["jog_share"] > 0.5
 
 
+def test_pixel_fast_fill_of_a_periodic_image_keeps_courses():
+    """A 256 px running bond of 16 px courses with a hole: the fill keeps the known pixels'
+    phase (their offset is 0), so no cut jogs the courses; without the lattice most do."""
+    img = brick(256, course=16, length=32)
+    yy, xx = np.mgrid[0:256, 0:256]
+    hole = ((yy - 120) / 60.0) ** 2 + ((xx - 130) / 70.0) ** 2 < 1
+    kept = pixel_fast(img, None, mask=hole, seed=1, blend="none")
+    free = pixel_fast(img, None, mask=hole, seed=1, blend="none", period=False)
+    assert kept.diagnostics["lattice"] is not None and free.diagnostics["lattice"] is None
+    lat = find_lattice(img)
+    j_kept, j_free = (phase_jogs(r.source, lat) for r in (kept, free))
+    assert j_kept["cut_edges"] > 0 and j_kept["jog_share"] == 0.0
+    assert j_free["jog_share"] > 0.3  # the change has an effect
+    for r in (kept, free):
+        assert np.array_equal(r.image[~hole], img[~hole])
+
+
 def test_graphcut_fill_of_a_periodic_image_keeps_courses(monkeypatch):
     """A 256 px brick wall with a hole: the covering pass and the refinement (its in-phase
     candidates, ``WholePatchFill.lattice_draw``) place every copy in phase, and the known

@@ -521,10 +521,12 @@ def _core(job: Job) -> Output:
             raise ParameterError("exemplar_mask", "every known pixel is hidden by the "
                                  "{exemplar_mask}: nothing is left to copy")
         levels = PixelConstraints.usable_levels(valid, levels)
-        pyr = _pyramid(smooth_fill(ex, valid), levels)[::-1]  # coarse to fine
+        filled = smooth_fill(ex, valid)
+        pyr = _pyramid(filled, levels)[::-1]  # coarse to fine
         cons = PixelConstraints(valid, [q.shape[:2] for q in pyr],
                                 None if hole is None else ~hole)
     else:
+        filled = None
         pyr = _pyramid(ex, levels)[::-1]  # coarse to fine
     views = None
     groups = p.get("exemplar_groups")
@@ -536,8 +538,17 @@ def _core(job: Job) -> Output:
             raise ParameterError("exemplar_groups", "{exemplar_groups} does not combine with a {mask}")
         views = _Views(groups, [q.shape[:2] for q in pyr], None if cons is None else cons.valid)
     # A regular exemplar's period (synth.steps.period), as graph cut and quilting
-    # keep it; masks and fills keep their own candidate rules.
-    lattice = find_lattice(ex) if p["period"] and cons is None and views is None else None
+    # keep it; in a fill, the known pixels' own phase (their offset is 0), read from the
+    # image with its hole smoothly continued, as graph cut reads it. Exemplar masks and
+    # tileable fills (whose wrap need not hold a whole number of periods) keep their own
+    # candidate rules.
+    lattice = None
+    if p["period"] and views is None and hide is None:
+        if cons is None:
+            lattice = find_lattice(ex)
+        elif not tileable:
+            lattice = find_lattice(filled)
+    del filled
     shapes = [(H, W)]
     for _ in range(levels - 1):
         ph, pw = shapes[-1]
