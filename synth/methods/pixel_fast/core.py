@@ -350,9 +350,11 @@ def pixel_fast(
         vectors, and at every level where the lattice is whole pixels the
         candidates (coherent and full-search) are limited to offsets in the
         phase most pixels have; a pixel with no such candidate chooses as
-        without. So mortar lines run on where copies meet. An exemplar without
-        a significant period (grass, gravel, smoke), and any fill or exemplar
-        mask, is synthesized as with False, with the same bytes.
+        without. So mortar lines run on where copies meet. A hole fill keeps
+        the phase of the known pixels (the lattice read from the image with
+        its hole smoothly continued). An exemplar without a significant period
+        (grass, gravel, smoke), a tileable fill and an exemplar mask are
+        synthesized as with False, with the same bytes.
         ``diagnostics["lattice"]``: the lattice used (None: none).
     exemplar_groups : ndarray of int, (h, w), optional
         Several exemplars packed into one atlas
