@@ -6,8 +6,11 @@ output, where a jog in the courses shows first. The exemplar is a colour map of
 ../shared/materials (Nexuiz, GPL-2.0-or-later), so the figure goes to docs/ only.
 
     python benchmarks/figure_period.py [--exemplar stone_wall256c] [--size 1024] [--crop 320]
+    python benchmarks/figure_period.py --fill
 
 Writes docs/period.jpg (JPEG: a photo-like figure); skips (exit 0) without ../shared.
+``--fill``: pixel-fast's hole fills of 1024 px brick and stone colour maps (``bench_holes.py``'s
+images and holes) with and without the period, 1:1 crops across the hole, to docs/period_fill.jpg.
 """
 from __future__ import annotations
 
@@ -30,7 +33,10 @@ def main(argv=None) -> int:
     ap.add_argument("--size", type=int, default=1024)
     ap.add_argument("--crop", type=int, default=320)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--fill", action="store_true", help="the fills' figure instead")
     args = ap.parse_args(argv)
+    if args.fill:
+        return fill_figure(args.seed)
     if not available(args.exemplar):
         print(f"figure_period: {args.exemplar} needs ../shared/materials; skipped")
         return 0
@@ -58,6 +64,42 @@ def main(argv=None) -> int:
     fig = np.vstack([x for r in rows for x in (r, sep)][:-1])
     write_image(ROOT / "docs" / "period.jpg", fig.astype(np.float32) / 255)
     print("wrote docs/period.jpg")
+    return 0
+
+
+def _labelled(image, label):
+    import cv2
+
+    cell = np.ascontiguousarray((np.clip(image, 0, 1) * 255).round().astype(np.uint8))
+    cell[:26] //= 3  # a dark band under the label
+    cv2.putText(cell, label, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
+    return cell
+
+
+def fill_figure(seed: int) -> int:
+    """Pixel-fast fills with and without the period: each row one image and hole, 1:1 crops."""
+    from bench_holes import MATERIALS, make_hole, photo
+
+    if not MATERIALS.is_dir():
+        print("figure_period --fill: needs ../shared/materials; skipped")
+        return 0
+    import synth
+    from texsynth.io import write_image
+
+    gap, rows = 8, []
+    for name, kind, (y0, x0) in (("brick_dark", "blob", (230, 170)), ("stone_blocks", "z", (300, 300))):
+        img = photo(name, 1024)
+        hole = make_hole(kind, img.shape[:2])
+        cells = []
+        for period in (True, False):
+            res = synth.pixel_fast(img, None, mask=hole, seed=seed, period=period)
+            label = f"{name}, {kind} hole, period {'on' if period else 'off'}"
+            cells.append(_labelled(res.image[y0:y0 + 400, x0:x0 + 460], label))
+            print(f"{label}: flags {[k for k, v in res.flags.items() if v] or '-'}")
+        rows.append(np.hstack([cells[0], np.full((400, gap, 3), 255, np.uint8), cells[1]]))
+    sep = np.full((gap, rows[0].shape[1], 3), 255, np.uint8)
+    write_image(ROOT / "docs" / "period_fill.jpg", np.vstack([rows[0], sep, rows[1]]).astype(np.float32) / 255)
+    print("wrote docs/period_fill.jpg")
     return 0
 
 
