@@ -211,7 +211,8 @@ def test_quilting_default_block_keeps_a_small_exemplars_period(tileable):
 
 def test_pixel_fast_fill_of_a_periodic_image_keeps_courses():
     """A 256 px running bond of 16 px courses with a hole: the fill keeps the known pixels'
-    phase (their offset is 0), so no cut jogs the courses; without the lattice most do."""
+    phase (their offset is 0), so no cut jogs the courses; without the lattice most do, and
+    ``structure`` says so."""
     img = brick(256, course=16, length=32)
     yy, xx = np.mgrid[0:256, 0:256]
     hole = ((yy - 120) / 60.0) ** 2 + ((xx - 130) / 70.0) ** 2 < 1
@@ -224,6 +225,9 @@ def test_pixel_fast_fill_of_a_periodic_image_keeps_courses():
     assert j_free["jog_share"] > 0.3  # the change has an effect
     for r in (kept, free):
         assert np.array_equal(r.image[~hole], img[~hole])
+    # A fill made without the image's period is judged by the phase of its cuts: broken.
+    assert kept.diagnostics["failure_scores"]["phase_jog_share"] == -1.0 and not kept.flags["structure"]
+    assert free.diagnostics["failure_scores"]["phase_jog_share"] > 0.25 and free.flags["structure"]
 
 
 def test_graphcut_fill_of_a_periodic_image_keeps_courses(monkeypatch):

@@ -598,12 +598,16 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     step = progress.update if progress is not None else (lambda n: None)
     # A fill is judged against the known part of its image only (see fill_structure_scores).
     known = ~filled if filled is not None and ex.shape == out.shape else None
+    # A fill made without its image's period (no lattice kept by the method; tileable fills
+    # wrap a band no method fills in phase) is judged by the phase of its cuts.
+    phase = known is not None and src is not None and not tileable and diag.get("lattice") is None
     # The structure scores, a third to a half of a judgement, run on a second thread
     # beside the others (each reads the images alone): the same numbers.
     if split_work(out.shape, ex.shape, filled is not None):
-        structure = beside(_structure_part, out, ex, filled, known, src, name="texsynth-detectors").result
+        structure = beside(_structure_part, out, ex, filled, known, src, phase,
+                           name="texsynth-detectors").result
     else:
-        part = _structure_part(out, ex, filled, known, src)
+        part = _structure_part(out, ex, filled, known, src, phase)
         structure = lambda: part  # noqa: E731
     scores = _garbage_scores(out, ex, tileable=tileable, ex_tileable=ex_tileable,
                              query_mask=filled, source=src)
@@ -630,7 +634,8 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
         release_freed()
         rest.update(_copy_scores(src, ex.shape, ex_tileable=ex_tileable, hole=hole,
                                  large_share=large_copy_share(rec)))
-        # Only a periodic exemplar's period is exact enough to judge a cut by (see phase_scores).
+        # Only a periodic exemplar's period is exact enough to judge a cut by (see phase_scores;
+        # a fill's phase is judged in _structure_part).
         if not hole and scores["self_similarity"] < PERIODIC:
             rest.update(phase_scores(src, ex, tileable=tileable))
     else:
@@ -666,8 +671,9 @@ def _as_filled(image, out, known):
     return out
 
 
-def _structure_part(out, ex, filled, known, src) -> dict:
-    """The structure and staircase scores of :func:`failure_scores`."""
+def _structure_part(out, ex, filled, known, src, phase) -> dict:
+    """The structure and staircase scores of :func:`failure_scores`, and (``phase``) a fill's
+    phase."""
     scores = structure_scores(out, ex, query_mask=filled, known=known,
                               source=src if filled is None else None)
     release_freed()
@@ -675,6 +681,13 @@ def _structure_part(out, ex, filled, known, src) -> dict:
         scores.update(staircase_scores(out, ex))
     else:  # a fill's exemplar is its own image, hole included: not judged
         scores.update(exemplar_stub_share=-1.0, staircase_share=-1.0, staircase_ratio=-1.0)
+        if phase:
+            # The known pixels fix a fill's phase (their offset is 0), which the methods keep
+            # when they find the image's lattice; a fill made without it jogs a regular image's
+            # courses where a person looks (pixel-fast's 1024 px brick and stone fills with
+            # period=False: 0.87-0.98 of the cut edges, with the period 0-0.06). The lattice is
+            # the filled image's (its known pixels are the input's).
+            scores.update(phase_scores(src, out, tileable=False))
     return scores
 
 

@@ -95,7 +95,8 @@ def phase_scores(src: np.ndarray, ex: np.ndarray, *, tileable: bool) -> dict:
     those windows (a mean over cut edges, estimated without bias by them).
     Call it for a periodic exemplar only: a near-regular photo (a brick wall)
     has a lattice too, but its clean outputs cut out of phase along mortar
-    lines, where nobody sees it.
+    lines, where nobody sees it. A hole fill is judged whatever its image: its
+    known pixels fix the phase (``synth.detect``).
 
     Examples
     --------
