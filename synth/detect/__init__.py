@@ -598,9 +598,10 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     step = progress.update if progress is not None else (lambda n: None)
     # A fill is judged against the known part of its image only (see fill_structure_scores).
     known = ~filled if filled is not None and ex.shape == out.shape else None
-    # A fill made without its image's period (no lattice kept by the method; tileable fills
-    # wrap a band no method fills in phase) is judged by the phase of its cuts.
-    phase = known is not None and src is not None and not tileable and diag.get("lattice") is None
+    # A fill made without looking for its image's period (period=False, Efros-Leung; where the
+    # method looked, it kept the lattice it found or found none) is judged by the phase of its
+    # cuts. Tileable fills wrap a band no method fills in phase: not judged.
+    phase = known is not None and src is not None and not tileable and not params.get("period", False)
     # The structure scores, a third to a half of a judgement, run on a second thread
     # beside the others (each reads the images alone): the same numbers.
     if split_work(out.shape, ex.shape, filled is not None):
@@ -683,9 +684,9 @@ def _structure_part(out, ex, filled, known, src, phase) -> dict:
         scores.update(exemplar_stub_share=-1.0, staircase_share=-1.0, staircase_ratio=-1.0)
         if phase:
             # The known pixels fix a fill's phase (their offset is 0), which the methods keep
-            # when they find the image's lattice; a fill made without it jogs a regular image's
-            # courses where a person looks (pixel-fast's 1024 px brick and stone fills with
-            # period=False: 0.87-0.98 of the cut edges, with the period 0-0.06). The lattice is
+            # when they look for the image's lattice; a fill made without it jogs a regular
+            # image's courses where a person looks (1024 px brick and stone fills with
+            # period=False: 0.90-1.00 of the cut edges, with the period 0-0.06). The lattice is
             # the filled image's (its known pixels are the input's).
             scores.update(phase_scores(src, out, tileable=False))
     return scores
