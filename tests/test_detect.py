@@ -643,3 +643,12 @@ def test_staircases_are_not_judged_for_exemplars_without_straight_edges():
         s = staircase_scores(ex, ex)
         assert s["exemplar_stub_share"] >= STRAIGHT
         assert s["staircase_ratio"] == -1.0
+
+
+def test_phase_warning_says_what_keeps_the_period():
+    # Cuts out of phase come from a --block or --patch off the period or --no-period (a fill);
+    # Efros-Leung has neither, and graph cut keeps the period.
+    s = {"structure_content": 0.8, "exemplar_std": 0.2, "self_similarity": 1.0, "phase_jog_share": 0.9}
+    flags = D.flags_from_scores(s)
+    assert "--no-period" in D.warning_lines(flags, s, method="pixel-fast")[0]
+    assert "--method graphcut" in D.warning_lines(flags, s, method="efros-leung")[0]

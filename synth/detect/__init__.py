@@ -843,10 +843,12 @@ SYMPTOMS = {
 }
 
 
-#: What to try for a symptom whose remedy does not depend on the method.
+#: What to try for a symptom of its own (per method, as REMEDIES, where that matters).
 KIND_REMEDIES = {
     "structure_layout": "crop a part of the exemplar whose halves look alike",
-    "structure_phase": "try the default --block or --patch (they keep the period)",
+    # Cuts out of phase: a --block or --patch off the period, or --no-period (a fill).
+    "structure_phase": {"efros-leung": "try --method graphcut (it keeps the period)",
+                        None: "drop --no-period; the default --block or --patch keep the period"},
     "structure_blurred": "try --method graphcut or quilting (they copy pixels unchanged)",
 }
 
@@ -911,7 +913,10 @@ def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None
         if not flags.get(flag):
             continue
         kind = _structure_kind(s) if flag == "structure" else flag
-        remedy = KIND_REMEDIES.get(kind) or _remedy(flag, method)
+        remedy = KIND_REMEDIES.get(kind)
+        if isinstance(remedy, dict):
+            remedy = remedy.get(method, remedy[None])
+        remedy = remedy or _remedy(flag, method)
         lines.append(f"{SYMPTOMS[kind]} ({flag}): {remedy}")
     return lines
 
