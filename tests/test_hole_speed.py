@@ -126,7 +126,7 @@ def test_claim_test_of_the_invalid_box_is_the_padded_correlation(banded, monkeyp
             for pad in [(0, 0, 0, 0), (10, 3, 0, 10), (2, 10, 7, 1)]:
                 want = _claim_reference(invalid, claim, pad)
                 for test in (spectra, plain):
-                    got = test.clear(claim, pad, wholepatch._claim_inside(claim, pad, invalid.shape))
+                    got = test.allowed(claim, pad, invalid.shape)
                     np.testing.assert_array_equal(got, want)
 
 
@@ -349,13 +349,13 @@ def test_graphcut_fill_reuses_claim_maps_with_the_same_bytes(no_detector, monkey
     # the one a fresh correlation per placement makes.
     img = _photo(128)
     hole = _stroke((128, 128), 9)
-    calls = _counted(monkeypatch, wholepatch.InvalidBox, "clear")
+    calls = _counted(monkeypatch, wholepatch.InvalidBox, "allowed")
     cached = synth.graphcut(img, None, mask=hole, seed=2, blend="none")
     n_cached = len(calls)
     assert 0 < n_cached < cached.diagnostics["fill_patches"]
 
     def fresh(self, claim, pad):
-        return self.invalid.clear(claim, pad, wholepatch._claim_inside(claim, pad, self.shape))
+        return self.invalid.allowed(claim, pad, self.shape)
 
     monkeypatch.setattr(wholepatch.WholePatchFill, "_claim_ok", fresh)
     plain = synth.graphcut(img, None, mask=hole, seed=2, blend="none")

@@ -372,14 +372,14 @@ class WholePatchFill:
         Several exemplars switch the masks per placement: no reuse there.
         """
         if self.groups is not None:
-            return self.invalid.clear(claim, pad, _claim_inside(claim, pad, self.shape))
+            return self.invalid.allowed(claim, pad, self.shape)
         key = (claim.shape, tuple(int(p) for p in pad), np.packbits(claim).tobytes())
         hit = self._ok_cache.get(key)
         if hit is not None:
             self._ok_cache.move_to_end(key)
             bits, shape = hit
             return np.unpackbits(bits, count=shape[0] * shape[1]).reshape(shape).view(bool)
-        ok = self.invalid.clear(claim, pad, _claim_inside(claim, pad, self.shape))
+        ok = self.invalid.allowed(claim, pad, self.shape)
         # Kept as bits: a blob's border claims many shapes (a 400 px fill: all
         # its maps in 2.5 MB packed, against 17 of them unpacked).
         bits = np.packbits(ok)
@@ -541,11 +541,12 @@ class InvalidBox:
             # holes, on two threads) cannot change it.
             self.spectra = fixed_spectra([self.box], max_claim, max(max_claim) - 1)
 
-    def clear(self, claim: np.ndarray, pad, ok: np.ndarray) -> np.ndarray:
-        """``ok`` (the grid of :func:`_claim_inside`, modified) less the translations
-        that put a claimed pixel on an invalid one."""
+    def allowed(self, claim: np.ndarray, pad, shape) -> np.ndarray:
+        """Translations (the grid of :func:`_claim_inside` for an exemplar of ``shape``) that
+        keep every claimed pixel on a valid one."""
         import cv2
 
+        ok = _claim_inside(claim, pad, shape)
         ys, xs = np.flatnonzero(claim.any(1)), np.flatnonzero(claim.any(0))
         if self.box is None or not ys.size:
             return ok
