@@ -88,6 +88,36 @@ def test_fixed_pixels_stay_and_sources_mark_changes():
     assert after < 0.1 * before
 
 
+@pytest.mark.parametrize("hole", ["inside", "on_borders", "two_holes"])
+def test_fill_blend_from_the_holes_box_is_the_whole_images(monkeypatch, hole):
+    # A fill's correction is solved on the box around its free pixels; the same system,
+    # so the same bytes as solving on the whole image (valid sources, any channel count).
+    import synth.steps.blend as blend
+
+    rng = np.random.default_rng(3)
+    ex = rng.random((40, 36, 4), dtype=np.float32)
+    src = np.stack(np.mgrid[0:40, 0:36], -1).astype(np.int32)
+    free = np.zeros((40, 36), bool)
+    if hole == "inside":
+        free[12:25, 9:30] = True
+    elif hole == "on_borders":
+        free[:9, :13] = True  # the top and left borders
+        free[20:30, :5] = True
+    else:
+        free[5:9, 4:8] = True
+        free[27:31, 25:31] = True
+    src[free] = rng.integers(0, [40, 36], size=(int(free.sum()), 2))
+    img = ex[src[..., 0], src[..., 1]]
+    valid = ~free
+    box = blend._free_box(~free)
+    assert box is not None and box[0].stop - box[0].start < 40
+    got = blend_seams(img, src, ex, scale=6, fixed=~free, valid=valid, smooth=1.0)
+    monkeypatch.setattr(blend, "_free_box", lambda fixed: None)
+    want = blend_seams(img, src, ex, scale=6, fixed=~free, valid=valid, smooth=1.0)
+    assert got[2] == want[2] > 0
+    assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+
+
 def test_graphcut_blend_keeps_the_cut_for_the_detectors():
     ex = sample("pebbles")
     cut = graphcut(ex, 120, blend="none", seed=5)

@@ -305,6 +305,20 @@ def _normalised_blur(ex, valid, sigma):
     return out
 
 
+def _free_box(fixed: np.ndarray):
+    """Slices of the box around the pixels not ``fixed`` grown by one pixel (their neighbours),
+    or None when that is the whole image or no pixel is free."""
+    rows, cols = np.flatnonzero(~fixed.all(axis=1)), np.flatnonzero(~fixed.all(axis=0))
+    if not rows.size:
+        return None
+    H, W = fixed.shape
+    y0, y1 = max(int(rows[0]) - 1, 0), min(int(rows[-1]) + 2, H)
+    x0, x1 = max(int(cols[0]) - 1, 0), min(int(cols[-1]) + 2, W)
+    if (y0, y1, x0, x1) == (0, H, 0, W):
+        return None
+    return slice(y0, y1), slice(x0, x1)
+
+
 def blend_seams(image, source, exemplar, *, scale=BLEND_SCALE, tileable=False, fixed=None, channels=None,
                 smooth=SEAM_SMOOTH, valid=None):
     """Gradient-domain blend of a cut output along its seams.
@@ -364,10 +378,18 @@ def blend_seams(image, source, exemplar, *, scale=BLEND_SCALE, tileable=False, f
         ex = _blurred(ex, float(smooth)) if valid is None else _normalised_blur(ex, valid, float(smooth))
     sel = list(range(img.shape[2])) if channels is None else [int(c) for c in channels]
     src = np.array(source, np.int32, copy=True)
-    div = _seam_divergence(src, ex, tileable=tileable, valid=valid, channels=sel)
+    box = None if fixed is None or tileable else _free_box(fixed)
+    if box is None:
+        result = out = np.empty_like(img)
+        src_box = src
+    else:
+        # Only the free pixels move, and their equations read their own edges: the
+        # same system and the same correction from the box around them alone.
+        result = img.copy()
+        img, out, src_box, fixed = img[box], result[box], src[box], fixed[box]
+    div = _seam_divergence(src_box, ex, tileable=tileable, valid=valid, channels=sel)
     corr = _solve(div, 1.0 / float(scale) ** 2, tileable=tileable, fixed=fixed)
     del div
-    out = np.empty_like(img)
     changed_total = 0
     # Element-wise, so a band of rows at a time (synth.steps.bands): no full-size temporaries.
     for y0, y1 in row_bands(*img.shape[:2]):
@@ -381,6 +403,6 @@ def blend_seams(image, source, exemplar, *, scale=BLEND_SCALE, tileable=False, f
         # exact copies, so ``source`` stays exact wherever it is not -1.
         o[~changed] = im[~changed]
         out[y0:y1] = o
-        src[y0:y1][changed] = -1
+        src_box[y0:y1][changed] = -1
         changed_total += int(changed.sum())
-    return out, src, changed_total
+    return result, src, changed_total
