@@ -16,20 +16,23 @@ and the output files' hashes say whether the bytes changed. The process floor
 (``import texsynth.cli`` alone) is measured for each tree too.
 
 Exemplars (scikit-image's CC0 photographs, grey): ``grass512`` (512 px),
-``brick400`` (a 400 px crop), ``gravel1024`` (``gravel`` upscaled 2x); and
-``concrete1024c``, the ``../shared/materials`` concrete colour map upscaled to
-1024 px (RGB; its cases are skipped when ../shared is absent).
+``brick400`` (a 400 px crop), ``gravel1024`` (``gravel`` upscaled 2x); and from the
+``../shared/materials`` colour maps (RGB; their cases are skipped when ../shared is absent)
+``concrete1024c``, the concrete upscaled to 1024 px, and ``bark256c``, the second bark set's
+256 px map.
 
 Usage::
 
     python benchmarks/bench_memory.py [--baseline DIR] [--quick] [--cases M:EX:SIZE[t],...]
 
 The default cases are every method from ``grass512`` at 1024 and 2048,
-pixel-fast from it at 4096, and every method from ``gravel1024`` at 1024 and
+pixel-fast from it at 4096, every method from ``gravel1024`` at 1024 and
 2048 and from ``concrete1024c`` at 1024 and at 2048 tileable (issue 24's
-exemplars up to 1024 px); ``--quick`` runs the three methods from ``grass512``
-at 1024 only. Prints a table and writes ``benchmarks/results/memory.json``
-(``memory_quick.json``).
+exemplars up to 1024 px), and every method from ``bark256c`` at 1024 (16 times the
+exemplar's pixels: the detectors' references and structure scores run on a second thread);
+``--quick`` runs the three methods from ``grass512`` at 1024 only. ``--repeat N`` runs each
+case N times per tree and reports the largest peak (it varies with the threads' timing).
+Prints a table and writes ``benchmarks/results/memory.json`` (``memory_quick.json``).
 """
 from __future__ import annotations
 
@@ -46,7 +49,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results"
 GOAL = 150.0
-MATERIAL = ROOT.parent / "shared" / "materials" / "concrete" / "color.png"
+MATERIALS = ROOT.parent / "shared" / "materials"
+#: As bench_scale.MATERIAL_EXEMPLARS (not imported: this process imports no NumPy).
+MATERIAL_EXEMPLARS = {"concrete1024c": "concrete", "bark256c": "bark2"}
 
 DEFAULT = ("graphcut:grass512:1024", "pixel-fast:grass512:1024", "quilting:grass512:1024",
            "graphcut:grass512:2048", "pixel-fast:grass512:2048", "quilting:grass512:2048",
@@ -54,7 +59,8 @@ DEFAULT = ("graphcut:grass512:1024", "pixel-fast:grass512:1024", "quilting:grass
            "graphcut:gravel1024:1024", "pixel-fast:gravel1024:1024", "quilting:gravel1024:1024",
            "graphcut:gravel1024:2048", "pixel-fast:gravel1024:2048", "quilting:gravel1024:2048",
            "graphcut:concrete1024c:1024", "pixel-fast:concrete1024c:1024", "quilting:concrete1024c:1024",
-           "graphcut:concrete1024c:2048t", "pixel-fast:concrete1024c:2048t", "quilting:concrete1024c:2048t")
+           "graphcut:concrete1024c:2048t", "pixel-fast:concrete1024c:2048t", "quilting:concrete1024c:2048t",
+           "graphcut:bark256c:1024", "pixel-fast:bark256c:1024", "quilting:bark256c:1024")
 QUICK = DEFAULT[:3]
 
 
@@ -102,10 +108,13 @@ def main() -> None:
     ap.add_argument("--baseline", type=Path, help="a checkout of the code to compare against")
     ap.add_argument("--quick", action="store_true", help="the three methods at 1024 only")
     ap.add_argument("--cases", help="comma-separated METHOD:EXEMPLAR:SIZE[t] (t: tileable)")
+    ap.add_argument("--repeat", type=int, default=1, help="runs of each case per tree (default: 1); "
+                    "the table gives the largest peak")
     args = ap.parse_args()
     cases = args.cases.split(",") if args.cases else list(QUICK if args.quick else DEFAULT)
     # bench_scale.available, without importing bench_scale (and so NumPy) here.
-    skipped = [c for c in cases if c.split(":")[1] == "concrete1024c" and not MATERIAL.is_file()]
+    skipped = [c for c in cases if c.split(":")[1] in MATERIAL_EXEMPLARS
+               and not (MATERIALS / MATERIAL_EXEMPLARS[c.split(":")[1]] / "color.png").is_file()]
     if skipped:
         print("skipped (no ../shared/materials): " + ", ".join(skipped), file=sys.stderr)
     cases = [c for c in cases if c not in skipped]
@@ -120,7 +129,8 @@ def main() -> None:
         for label, tree in trees:
             floors[label] = _child(tree, ["-c", "import texsynth.cli"])["rss_mib"]
         for case in cases:
-            for label, tree in trees[::-1]:  # the baseline first, then this tree, case by case
+            # The baseline first, then this tree, case by case (and run by run).
+            for label, tree in [t for _ in range(max(1, args.repeat)) for t in trees[::-1]]:
                 r = run_case(tree, case, tmp, tmp)
                 r["tree"] = label
                 rows.append(r)
@@ -132,14 +142,20 @@ def main() -> None:
     print("| case | before B/px | after B/px | CPU after/before | same bytes |")
     print("|---|---|---|---|---|")
     for case in cases:
-        by = {r["tree"]: r for r in rows if r["case"] == case}
+        # Each tree's run with the largest peak (a failed run first).
+        by = {}
+        for r in rows:
+            if r["case"] == case:
+                k = by.get(r["tree"])
+                if k is None or (r["rc"], r["bytes_per_px"]) > (k["rc"], k["bytes_per_px"]):
+                    by[r["tree"]] = r
         a, b = by["after"], by.get("before")
         cell = lambda r: "error" if r is None or r["rc"] else f"{r['bytes_per_px']:.0f}"  # noqa: E731
         ratio = f"{a['cpu_s'] / b['cpu_s']:.2f}" if b and not (a["rc"] or b["rc"]) else "-"
         same = ("yes" if a.get("hash") == b.get("hash") else "NO") if b else "-"
         print(f"| {case} | {cell(b) if b else '-'} | {cell(a)} | {ratio} | {same} |")
     ok = [r for r in rows if r["tree"] == "after" and not r["rc"]]
-    over = [r["case"] for r in ok if r["bytes_per_px"] > GOAL]
+    over = list(dict.fromkeys(r["case"] for r in ok if r["bytes_per_px"] > GOAL))
     print(f"goal <= {GOAL:.0f} B/px: " + ("met by every case" if not over else "missed by " + ", ".join(over)))
     print(f"wrote {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}")
 

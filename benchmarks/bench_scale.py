@@ -73,14 +73,20 @@ def exemplar(name: str) -> np.ndarray:
         return np.clip(cv2.resize(img, (512, 512), interpolation=cv2.INTER_CUBIC), 0, 1)
     if name == "gravel1024":
         return up2(d.gravel().astype(np.float32) / 255)
-    if name == "concrete1024c":
-        img = cv2.imread(str(MATERIALS / "concrete" / "color.png"))
-        return np.ascontiguousarray(up2(cv2.cvtColor(img, cv2.COLOR_BGR2RGB).astype(np.float32) / 255))
+    if name in MATERIAL_EXEMPLARS:
+        img = cv2.imread(str(MATERIALS / MATERIAL_EXEMPLARS[name] / "color.png"))
+        img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB).astype(np.float32) / 255
+        return np.ascontiguousarray(up2(img) if name == "concrete1024c" else img)
     raise ValueError(name)
 
 
+#: Exemplars read from ``../shared/materials`` (the set's colour map): the concrete upscaled to
+#: 1024 px, the second bark set as it is (256 px).
+MATERIAL_EXEMPLARS = {"concrete1024c": "concrete", "bark256c": "bark2"}
+
+
 def available(name: str) -> bool:
-    return name != "concrete1024c" or (MATERIALS / "concrete" / "color.png").is_file()
+    return name not in MATERIAL_EXEMPLARS or (MATERIALS / MATERIAL_EXEMPLARS[name] / "color.png").is_file()
 
 
 def _rss_mb() -> float:

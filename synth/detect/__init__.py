@@ -629,6 +629,11 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     seen = ex if known is None else _as_filled(ex, out, known)
     rec = recognisability(seen)
     rest = {"recognisability": rec}
+    # Joined before the seam and copy scores: their labels and distance maps beside the
+    # structure scores' temporaries set a 1024 px judgement's peak (a graph cut from a
+    # 256 px bark, 141-161 MiB; 136-138 with the structure scores in line), and the two
+    # threads' parts before it take about as long.
+    part = structure()
     if src is not None:
         rest.update(_seam_scores(src, seen, tileable=tileable, ex_tileable=ex_tileable,
                                  image=out if blended else None))
@@ -644,7 +649,7 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
                     exemplar_neighbour_diff=0.0, largest_copy=0, verbatim_share=0.0,
                     repeated_share=0.0, large_copies=0, coverage=0.0, reachable_share=0.0,
                     output_fits=0, large_copy_share=large_copy_share(rec), piece_distance=-1.0)
-    scores.update(structure())  # in the order the scores were always listed
+    scores.update(part)  # in the order the scores were always listed
     step(2 if src is not None else 1)  # the structure scores' step, and the seam and copy scores'
     scores.update(rest)
     scores.setdefault("phase_jog_share", -1.0)
