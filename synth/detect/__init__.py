@@ -630,9 +630,9 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     rec = recognisability(seen)
     rest = {"recognisability": rec}
     # Joined before the seam and copy scores: their labels and distance maps beside the
-    # structure scores' temporaries set a 1024 px judgement's peak (a graph cut from a
-    # 256 px bark, 141-161 MiB; 136-138 with the structure scores in line), and the two
-    # threads' parts before it take about as long.
+    # structure scores' temporaries set a 1024 px run's peak where the threads met (from a
+    # 256 px bark map, the largest of four runs 155-164 B/px for the three methods, 142 with
+    # the join here), and the two threads' parts before it take about as long.
     part = structure()
     if src is not None:
         rest.update(_seam_scores(src, seen, tileable=tileable, ex_tileable=ex_tileable,
