@@ -44,6 +44,7 @@ import numpy as np
 from texcore.blas import single_thread_blas
 
 from .bands import row_bands, with_next_row
+from .seams import _lookup
 
 __all__ = ["BLENDS", "BLEND_SCALE", "FILL_SMOOTH", "SEAM_SMOOTH", "seam_residuals", "poisson_correction",
            "blend_seams"]
@@ -67,11 +68,6 @@ FILL_SMOOTH = 1.0
 
 _LEVEL = 0.5 / 255.0  # a change below half an 8-bit level leaves a pixel a copy
 _BLUR_BAND_PIXELS = 1 << 18  # rows blurred at a time (_normalised_blur): halos add 5-15 %
-
-
-def _lookup(ex, rows, cols):
-    h, w = ex.shape[:2]
-    return ex[np.clip(rows, 0, h - 1), np.clip(cols, 0, w - 1)]
 
 
 def seam_residuals(source, exemplar, *, tileable=False, valid=None):
@@ -102,10 +98,10 @@ def seam_residuals(source, exemplar, *, tileable=False, valid=None):
     for dy, dx in ((0, 1), (1, 0)):
         t = np.roll(src, shift=(-dy, -dx), axis=(0, 1))
         same = (t[..., 0] - src[..., 0] == dy) & (t[..., 1] - src[..., 1] == dx)
-        a_s = _lookup(exemplar, src[..., 0], src[..., 1])
-        a_t = _lookup(exemplar, src[..., 0] + dy, src[..., 1] + dx)
-        b_s = _lookup(exemplar, t[..., 0] - dy, t[..., 1] - dx)
-        b_t = _lookup(exemplar, t[..., 0], t[..., 1])
+        a_s = _lookup(exemplar, src[..., 0], src[..., 1], False)
+        a_t = _lookup(exemplar, src[..., 0] + dy, src[..., 1] + dx, False)
+        b_s = _lookup(exemplar, t[..., 0] - dy, t[..., 1] - dx, False)
+        b_t = _lookup(exemplar, t[..., 0], t[..., 1], False)
         if valid is None:
             r = 0.5 * ((a_t - b_t) + (a_s - b_s))
         else:

@@ -25,7 +25,7 @@ high-frequency mismatch cannot be blended away and still costs what it did.
 from __future__ import annotations
 
 import numpy as np
-from texcore.arrays import channel_norm
+from texcore.arrays import channel_norm, pixels_at
 
 __all__ = ["seam_costs_from_source", "copy_breaks"]
 
@@ -87,7 +87,7 @@ def _lookup(exemplar, rows, cols, wrap):
         # A shifted coordinate can fall off the exemplar when the copy did not
         # reach the neighbour; its nearest available pixel is the best stand-in.
         rows, cols = np.clip(rows, 0, h - 1), np.clip(cols, 0, w - 1)
-    return exemplar[rows, cols]
+    return pixels_at(exemplar, rows, cols)
 
 
 def seam_costs_from_source(
