@@ -160,6 +160,21 @@ def _blend(job: Job, out: Output) -> Output:
     return replace(out, image=img, source=src, judged_source=out.source, diagnostics=diagnostics)
 
 
+def at_largest(params: dict, exemplar_shape) -> list[str]:
+    """The size options (``block``, ``patch``, ``window``) of resolved ``params`` that are already the
+    largest the exemplar allows: the whole exemplar, or its short side (the next odd window past it):
+    the warnings then advise no larger one (:func:`synth.detect.warning_lines`)."""
+    side = min(exemplar_shape[:2])
+    out = []
+    for name, step in (("block", 1), ("patch", 1), ("window", 2)):
+        value = params.get(name)
+        if value is None:
+            continue
+        if isinstance(value, str) or max(np.atleast_1d(value)) + step > side:  # "whole"
+            out.append(name)
+    return out
+
+
 def run_method(spec: MethodSpec, core, exemplar, size, *, seed, tileable, channel_axis,
                progress, allow_large, params: dict, mask=None, exemplar_mask=None,
                size_optional: bool = False) -> SynthesisResult:
@@ -193,6 +208,7 @@ def run_method(spec: MethodSpec, core, exemplar, size, *, seed, tileable, channe
     if out.seam_cost is not None:
         diagnostics["seam_cost_total"] = float(out.seam_cost.sum(dtype=np.float64))
     diagnostics["clamped"] = dict(job.clamped)
+    diagnostics["at_largest"] = at_largest(resolved, job.exemplar.shape)
     result = SynthesisResult(
         image=restore_layout(out.image, was_2d),
         source=out.source,

@@ -237,7 +237,7 @@ def install_standins(mp: pytest.MonkeyPatch) -> None:
     metrics.evaluate = fake_evaluate
     detect = types.ModuleType("synth.detect")
     detect.detect_failures = fake_detect
-    detect.describe_flags = lambda f: ", ".join(k for k, v in f.items() if v)
+    detect.describe_flags = lambda f, *args, **kwargs: ", ".join(k for k, v in f.items() if v)
     mp.setattr(synth, "synthesize", fake_synthesize)
     mp.setitem(sys.modules, "synth.metrics", metrics)
     mp.setitem(sys.modules, "synth.detect", detect)

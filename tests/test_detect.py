@@ -332,6 +332,49 @@ def test_warning_lines_say_what_to_try():
     assert "--block" in D.describe_flags({"seams": True}, {}, method="quilting")
 
 
+@pytest.mark.parametrize("method", sorted(synth.spec.SPECS))
+def test_warnings_advise_only_the_methods_own_options(method):
+    # What to try must be something the user can do: an option of this method (or one every
+    # method has), never --method <this method>, never a larger option already at its largest.
+    import re
+
+    spec = synth.spec.spec_for(method)
+    own = {p.cli_flag for p in spec.params} | {"--method", "--size", "--no-period"}
+    sizes = [p.name for p in spec.params if p.name in ("block", "patch", "window")]
+    base = {"structure_content": 0.8, "exemplar_std": 0.2, "self_similarity": 1.0}
+    for largest in ((), sizes):
+        for extra in _WARNING_SCORES:
+            s = dict(base, **extra)
+            for line in D.warning_lines(D.flags_from_scores(s), s, method=method, at_largest=largest):
+                # Options of another method the line proposes count as that method's.
+                named = [synth.spec.spec_for(m) for m in synth.spec.SPECS if m != method and m in line]
+                allowed = own.union(*({p.cli_flag for p in o.params} for o in named))
+                for option in re.findall(r"--[a-z][a-z-]*", line):
+                    assert option in allowed, (method, line)
+                assert f"--method {method}" not in line and f"or {method} " not in line, line
+                for name in largest:
+                    assert f"larger --{name}" not in line and f"--{name} of at least" not in line, line
+
+
+def test_at_largest_names_the_options_the_exemplar_caps():
+    from synth._method import at_largest
+
+    assert at_largest({"block": 20, "overlap": 3}, (20, 48, 3)) == ["block"]
+    assert at_largest({"block": 19}, (20, 48, 3)) == []
+    assert at_largest({"patch": "whole"}, (512, 512, 3)) == ["patch"]
+    assert at_largest({"patch": [64, 64]}, (128, 128, 3)) == []
+    assert at_largest({"window": 5}, (6, 6, 3)) == ["window"]  # 7 would not fit
+    assert at_largest({"window": 5}, (7, 7, 3)) == []
+    ex = sample("pebbles")[:20, :20]
+    r = synth.quilt(ex, (64, 64), seed=0)
+    assert r.params["block"] == 20 and r.diagnostics["at_largest"] == ["block"]
+    lines = D.warning_lines({"seams": True}, {}, method="quilting", at_largest=r.diagnostics["at_largest"])
+    assert lines == ["visible block edges (seams): try --method graphcut"]
+    assert D.warning_lines({"structure": True}, {"structure_ratio": 9.0}, method="graphcut",
+                           at_largest=["patch"]) == [
+        "texture elements broken (cut off or misaligned) (structure): use a larger exemplar"]
+
+
 #: Scores that raise each kind of warning (structure has one wording per score that raises it).
 _WARNING_SCORES = [
     {"garbage_ratio": 3.0}, {"seam_ratio": 3.0, "seam_edges": 100},

@@ -13,6 +13,7 @@ import synth
 from conftest import copied_exactly, sample, shared_texture
 from synth import quilt
 from synth.methods.quilting.boundary_cut import boundary_mask, min_error_cut
+from texcore.params import InputWarning
 from synth.steps.seams import seam_costs_from_source
 from texcore.params import ClampWarning
 
@@ -572,3 +573,19 @@ def test_overlap_sized_for_a_clamped_block_is_clamped_to_half_of_it():
         warnings.simplefilter("error", ClampWarning)
         assert quilt(ex, 48, block=16, overlap=12).params["overlap"] == 12
 
+
+
+def test_an_exemplar_a_few_pixels_thin_is_warned_of():
+    # A strip (a greyscale image read through [..., :3], say) holds only tiny blocks: quilting
+    # then places about as many blocks as pixels, slowly; the user hears why and what to use.
+    from synth._method import make_job
+    from synth.methods.quilting.core import block_sizes
+    from synth.spec import QUILTING
+
+    strip = np.random.default_rng(0).random((512, 3, 3), dtype=np.float32)
+    with pytest.warns(InputWarning, match=r"3x512 exemplar holds 3-pixel blocks only.*method='graphcut'"):
+        assert block_sizes(make_job(QUILTING, strip, 512), None, None, 32) == (3, 1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        block_sizes(make_job(QUILTING, strip, 64), None, None, 32)  # 1024 blocks: quick
+        block_sizes(make_job(QUILTING, strip[:, :2].repeat(4, 1), 512), None, None, 32)  # 8 px blocks

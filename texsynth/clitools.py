@@ -218,11 +218,12 @@ def warn_flags(result, *, quiet: bool = False, verbose: bool = False) -> None:
     """The failure flags of a result: one short warning line each; with ``verbose`` the measurements too."""
     from synth.detect import explain_flags, warning_lines
 
-    scores = (result.diagnostics or {}).get("failure_scores")
-    for line in warning_lines(result.flags or {}, scores, method=result.method):
+    diagnostics = result.diagnostics or {}
+    for line in warning_lines(result.flags or {}, diagnostics.get("failure_scores"), method=result.method,
+                              at_largest=diagnostics.get("at_largest", ())):
         warn(line, quiet=quiet)
     if verbose and not quiet:
-        for line in explain_flags(result.flags or {}, scores).splitlines():
+        for line in explain_flags(result.flags or {}, diagnostics.get("failure_scores")).splitlines():
             print(f"texsynth: measured: {line}", file=sys.stderr)
 
 

@@ -39,7 +39,8 @@ for title, method, side, params in cases:
     results.append((title, res))
     raised = [f for f, v in res.flags.items() if v] or ["none"]
     print(f"{title}: flags {', '.join(raised)}")
-    message = detect.describe_flags(res.flags, res.diagnostics["failure_scores"], method=method)
+    message = detect.describe_flags(res.flags, res.diagnostics["failure_scores"], method=method,
+                                    at_largest=res.diagnostics["at_largest"])
     if message:
         print("   ", message)
 

@@ -813,24 +813,34 @@ def detect_failures(result, exemplar, *, blended: bool = False, progress=None) -
     return flags_from_scores(scores)
 
 
-#: What to try for each flag, per method (``None``: any method), in the command line's options.
+#: What to try for each flag, per method (``None``: any other method, the peer's included): the
+#: verb and its alternatives, each in the method's own command-line options. An alternative that
+#: asks for a larger ``--block``, ``--patch`` or ``--window`` is left out where the run's is already
+#: the largest the exemplar allows (``at_largest``); :data:`FALLBACK` when none is left.
 REMEDIES = {
-    "garbage": {"efros-leung": "try a larger --window",
-                "pixel-fast": "try a larger --window or --method graphcut",
-                None: "try a larger --block or --patch, or --method graphcut"},
-    "seams": {"quilting": "try --method graphcut or a larger --block and --overlap",
-              "graphcut": "try a larger --patch or --overlap",
-              "pixel-fast": "try --method graphcut",
-              None: "try --method graphcut or a larger --block"},
-    "structure": {"pixel-fast": "try --method quilting or graphcut with a whole-element --block or --patch",
-                  "efros-leung": "try a larger --window, or --method graphcut",
-                  "quilting": "try a --block of at least one whole element, or --method graphcut",
-                  "graphcut": "try a --patch of at least one whole element",
-                  None: "try a larger --block or --patch (a whole element), or another --method"},
-    "verbatim": {"efros-leung": "try a smaller --window or a larger exemplar",
-                 None: "try a smaller --block or --patch, another --method, or a larger exemplar"},
-    "repetition": {None: "use a larger exemplar or a smaller --size"},
+    "garbage": {"efros-leung": ("try", "a larger --window"),
+                "pixel-fast": ("try", "a larger --window", "--method graphcut"),
+                "quilting": ("try", "a larger --block", "--method graphcut"),
+                "graphcut": ("try", "a larger --patch"),
+                None: ("try", "--method graphcut")},
+    "seams": {"quilting": ("try", "--method graphcut", "a larger --block and --overlap"),
+              "graphcut": ("try", "a larger --patch", "a larger --overlap"),
+              None: ("try", "--method graphcut")},
+    "structure": {"pixel-fast": ("try", "--method quilting or graphcut with a whole-element --block or --patch"),
+                  "efros-leung": ("try", "a larger --window", "--method graphcut"),
+                  "quilting": ("try", "a --block of at least one whole element", "--method graphcut"),
+                  "graphcut": ("try", "a --patch of at least one whole element"),
+                  None: ("try", "--method graphcut with a --patch of at least one whole element")},
+    "verbatim": {"efros-leung": ("try", "a smaller --window", "a larger exemplar"),
+                 "pixel-fast": ("try", "a larger --jitter", "a larger exemplar"),
+                 "quilting": ("try", "a smaller --block", "another --method", "a larger exemplar"),
+                 "graphcut": ("try", "a smaller --patch", "another --method", "a larger exemplar"),
+                 None: ("try", "another --method", "a larger exemplar")},
+    "repetition": {None: ("use", "a larger exemplar", "a smaller --size")},
 }
+
+#: What to try where a flag's remedies all ask for a larger option that is at its largest.
+FALLBACK = ("use", "a larger exemplar")
 
 #: What each flag looks like, in a person's words (``structure`` has one per score that raises it).
 SYMPTOMS = {
@@ -853,14 +863,26 @@ KIND_REMEDIES = {
     "structure_layout": "crop a part of the exemplar whose halves look alike",
     # Cuts out of phase: a --block or --patch off the period, or --no-period (a fill).
     "structure_phase": {"efros-leung": "try --method graphcut (it keeps the period)",
-                        None: "drop --no-period; the default --block or --patch keep the period"},
-    "structure_blurred": "try --method graphcut or quilting (they copy pixels unchanged)",
+                        "pixel-fast": "drop --no-period (the default keeps the period)",
+                        "quilting": "drop --no-period; the default --block keeps the period",
+                        "graphcut": "drop --no-period; the default --patch keeps the period",
+                        None: "try --method graphcut (it keeps the period)"},
+    "structure_blurred": {"graphcut": "try --method quilting (it copies pixels unchanged)",
+                          "quilting": "try --method graphcut (it copies pixels unchanged)",
+                          None: "try --method graphcut or quilting (they copy pixels unchanged)"},
 }
 
 
-def _remedy(flag: str, method: str | None) -> str:
+def _remedy(flag: str, method: str | None, at_largest=()) -> str:
+    """The flag's remedy for the method as one phrase ("try A, B or C"), without the alternatives
+    that grow an option already at its largest."""
     options = REMEDIES[flag]
-    return options.get(method, options[None])
+    verb, *alternatives = options.get(method, options[None])
+    grown = {f"larger --{name}" for name in at_largest} | {f"--{name} of at least" for name in at_largest}
+    kept = [a for a in alternatives if not any(g in a for g in grown)]
+    if not kept:
+        verb, *kept = FALLBACK
+    return f"{verb} {', '.join(kept[:-1])} or {kept[-1]}" if len(kept) > 1 else f"{verb} {kept[0]}"
 
 
 def _tail_broken(s: dict) -> bool:
@@ -898,17 +920,23 @@ def _structure_kind(s: dict) -> str:
     return "structure"
 
 
-def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None = None) -> list[str]:
+def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None = None,
+                  at_largest=()) -> list[str]:
     """One short line per raised flag: what is wrong, the flag's name, what to try.
 
     The lines are for people (at most about 140 characters, no numbers); the
     measurements behind them are :func:`explain_flags` (``texsynth synth -v``)
-    and ``result.diagnostics["failure_scores"]`` (``--diagnostics``).
+    and ``result.diagnostics["failure_scores"]`` (``--diagnostics``). What to
+    try is in ``method``'s own options, never a larger one of ``at_largest``
+    (the options already the largest the exemplar allows:
+    ``result.diagnostics["at_largest"]``).
 
     Examples
     --------
     >>> warning_lines({"seams": True}, method="quilting")
     ['visible block edges (seams): try --method graphcut or a larger --block and --overlap']
+    >>> warning_lines({"seams": True}, method="graphcut", at_largest=["patch"])
+    ['visible block edges (seams): try a larger --overlap']
     >>> warning_lines({"garbage": False})
     []
     """
@@ -921,12 +949,13 @@ def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None
         remedy = KIND_REMEDIES.get(kind)
         if isinstance(remedy, dict):
             remedy = remedy.get(method, remedy[None])
-        remedy = remedy or _remedy(flag, method)
+        remedy = remedy or _remedy(flag, method, at_largest)
         lines.append(f"{SYMPTOMS[kind]} ({flag}): {remedy}")
     return lines
 
 
-def describe_flags(flags: dict, scores: dict | None = None, *, method: str | None = None) -> str:
+def describe_flags(flags: dict, scores: dict | None = None, *, method: str | None = None,
+                   at_largest=()) -> str:
     """The warning lines of :func:`warning_lines` joined by ``"; "``: ``""`` when nothing is flagged.
 
     Examples
@@ -934,7 +963,7 @@ def describe_flags(flags: dict, scores: dict | None = None, *, method: str | Non
     >>> describe_flags({"repetition": True, "seams": False})
     'the same part of the exemplar repeats visibly (repetition): use a larger exemplar or a smaller --size'
     """
-    return "; ".join(warning_lines(flags, scores, method=method))
+    return "; ".join(warning_lines(flags, scores, method=method, at_largest=at_largest))
 
 
 def explain_flags(flags: dict, scores: dict | None = None) -> str:

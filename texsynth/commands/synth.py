@@ -178,7 +178,8 @@ def run(args) -> int:
         scores = result.diagnostics.get("failure_scores")
         record = {"method": result.method, "params": result.params, "diagnostics": result.diagnostics,
                   "flags": result.flags,
-                  "warnings": warning_lines(result.flags, scores, method=result.method),
+                  "warnings": warning_lines(result.flags, scores, method=result.method,
+                                            at_largest=result.diagnostics.get("at_largest", ())),
                   "measurements": explain_flags(result.flags, scores).splitlines(),
                   "elapsed": result.elapsed, **material.record(outputs)}
         try:

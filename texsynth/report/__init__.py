@@ -168,7 +168,9 @@ def _flag_badges(record: dict, result, *, text_line: bool = True) -> str:
         return f'<span class="badge ok">{escape(text)}</span> {na}'.strip()
     from synth.detect import describe_flags
 
-    text = describe_flags(known)
+    diag = getattr(result, "diagnostics", None) or {}
+    text = describe_flags(known, diag.get("failure_scores"), method=getattr(result, "method", None),
+                          at_largest=diag.get("at_largest", ()))
     badges = " ".join(f'<span class="badge bad" title="{escape(text)}">{escape(n)}</span>' for n in raised)
     line = f' <span class="err">{escape(text)}</span>' if text and text_line else ""
     return badges + line + (f" {na}" if na else "")

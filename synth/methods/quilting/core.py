@@ -17,7 +17,7 @@ import numpy as np
 
 from texcore.arrays import pixels_at
 from texcore.memory import check_memory
-from texcore.params import ParameterError
+from texcore.params import InputWarning, ParameterError, warn
 from texcore.progress import progress_bar
 
 from ..._method import Job, Output, run_method
@@ -35,6 +35,12 @@ __all__ = ["quilt"]
 # Relative rounding of cv2.matchTemplate's expanded-form SSD in float32 (measured
 # about 1e-7 of the summed energy, i.e. < 1 ulp); 64 ulps is a safe margin.
 _SSD_REL_EPS = 64 * float(np.finfo(np.float32).eps)
+
+#: Blocks under this side (an exemplar a few pixels thin), at least SLOW_BLOCKS of them, are warned
+#: of: quilting then places about as many blocks as pixels (a 3 px wide strip to 512 px: 65k
+#: blocks, 12 s; graph cut 0.7 s).
+SMALL_BLOCK = 8
+SLOW_BLOCKS = 1 << 14
 
 #: The block search: ``"dft"`` (:mod:`synth.methods.quilting.search`, the
 #: default) or ``"matchtemplate"``, the former one (a ``cv2.matchTemplate`` of the
@@ -142,6 +148,11 @@ def block_sizes(job: Job, block, overlap, default_block: int) -> tuple[int, int]
         raise ParameterError(
             "overlap", f"{{overlap=}} must be smaller than the {block}-pixel {{block}}; use a "
             "smaller {overlap} or a larger {block}", {"overlap": overlap})
+    H, W = job.size
+    if block < SMALL_BLOCK and -(-H // (block - overlap)) * -(-W // (block - overlap)) >= SLOW_BLOCKS:
+        # A strip or a thumbnail: a few pixels a block, so about as many blocks as pixels to place.
+        warn(InputWarning("exemplar", f"the {job.shape_text} exemplar holds {block}-pixel blocks only: "
+                          "quilting is slow and keeps no larger shapes; try {method=}", {"method": "graphcut"}))
     return block, overlap
 
 
