@@ -185,3 +185,27 @@ def test_searching_a_few_views(views, monkeypatch):
         assert min(r.diagnostics["exemplar_shares"]) >= 0.10, r.diagnostics["exemplar_shares"]
         _check_provenance(r, views)
     assert err["few"] < 0.9 * err["one"] and err["few"] <= 1.25 * err["all"], err
+
+
+def test_several_exemplars_are_judged_side_by_side_not_as_the_atlas():
+    # The detectors see the views laid side by side (pack_atlas(pad=0)) and the provenance in
+    # that layout: the atlas's mirror padding is content of its own, against which four 128 px
+    # views of a stone wall, synthesized with broken courses, read as "garbage" for every method.
+    from pathlib import Path
+
+    from synth.compose.exemplars import pack_atlas
+    from texsynth.io import read_rgb
+
+    path = Path(__file__).resolve().parents[1].parent / "shared" / "materials" / "stone_wall" / "color.png"
+    if not path.is_file():
+        pytest.skip(f"{path} not available")
+    wall = read_rgb(path)
+    vs = [np.ascontiguousarray(wall[y:y + 128, x:x + 128]) for y in (0, 128) for x in (0, 128)]
+    side = pack_atlas(vs, pad=0)
+    np.testing.assert_array_equal(side.image, wall[:256, :256])
+    r = synth.synthesize(None, 384, exemplars=vs, method="graphcut", seed=1)
+    assert r.flags["structure"] and not r.flags["garbage"], r.flags
+    at = np.asarray(side.offsets)[r.source_exemplar]
+    judged = synth.result.SynthesisResult(r.image, (r.source + at).astype(np.int32), "graphcut",
+                                          params=r.params)
+    assert synth.detect.failure_scores(judged, side.image) == pytest.approx(r.diagnostics["failure_scores"])

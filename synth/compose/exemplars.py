@@ -30,11 +30,12 @@ far it lags (one of four concrete views had kept 2-5 % of the output).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from texcore.arrays import as_image
+from texcore.arrays import as_image, parse_size
 from texcore.params import check_int
 
 from ..result import SynthesisResult
@@ -93,8 +94,9 @@ def pack_atlas(exemplars, *, pad: int = DEFAULT_PAD, channel_axis: int | None = 
     exemplars : sequence of array_like
         At least one image, all with the same number of channels.
     pad : int
-        Padding around every exemplar in pixels, >= 1 (gaps between exemplars
-        are ``2 * pad`` wide).
+        Padding around every exemplar in pixels (gaps between exemplars are
+        ``2 * pad`` wide); 0 lays them side by side (what the failure detectors
+        judge several exemplars' output against, :func:`synthesize_exemplars`).
     channel_axis : int or None
 
     Returns
@@ -109,7 +111,7 @@ def pack_atlas(exemplars, *, pad: int = DEFAULT_PAD, channel_axis: int | None = 
     >>> at.image.shape, at.offsets, int(at.mask.sum()) == at.mask.size - 64 - 60
     ((12, 26, 1), [(2, 2), (2, 14)], True)
     """
-    pad = check_int(pad, "pad", low=1)
+    pad = check_int(pad, "pad", low=0)
     if isinstance(exemplars, np.ndarray) or not hasattr(exemplars, "__len__") or len(exemplars) == 0:
         raise ValueError("exemplars must be a non-empty sequence of images")
     imgs = [as_image(e, name=f"exemplar {i}", channel_axis=channel_axis)[0] for i, e in enumerate(exemplars)]
@@ -216,7 +218,8 @@ def synthesize_exemplars(exemplars, size, *, method: str = "graphcut", pad: int 
         ``exemplar_shares`` (share of output pixels from each), ``atlas_shape``,
         ``exemplar_masked`` (whether the method honoured the padding mask) and
         ``padding_pixels`` (output pixels copied from padding; 0 when masked).
-        ``seam_cost`` and the failure flags are those of the atlas run.
+        ``seam_cost`` is that of the atlas run; the failure flags judge the output against
+        the exemplars side by side (``pack_atlas(exemplars, pad=0)``), not the atlas.
 
     References
     ----------
@@ -232,8 +235,10 @@ def synthesize_exemplars(exemplars, size, *, method: str = "graphcut", pad: int 
     >>> r.source_exemplar.shape, sorted(set(r.source_exemplar.ravel().tolist())) <= [0, 1]
     ((40, 40), True)
     """
-    from .. import synthesize
+    from .. import detect, synthesize
+    from .._finish import finish, start_references
 
+    started = time.perf_counter()
     if "exemplar_mask" in params:
         raise ValueError("exemplar_mask is not supported with several exemplars (the padding is the mask)")
     imgs = [as_image(e, name=f"exemplar {i}", channel_axis=channel_axis) for i, e in enumerate(exemplars)]
@@ -248,12 +253,24 @@ def synthesize_exemplars(exemplars, size, *, method: str = "graphcut", pad: int 
         # Each placement draws from one exemplar, the one whose share lags
         # (synth.steps.placement.ExemplarGroups): every view contributes.
         params.setdefault("exemplar_groups", np.where(atlas.mask, -1, atlas.owner).astype(np.int32))
-    res = synthesize(atlas.image, size, method=method, **params)
+    # The detectors judge the output against the exemplars side by side, not against the atlas:
+    # its mirror padding, a content of its own, turned broken stone courses from four 128 px
+    # views (benchmarks/bench_exemplars.py, stone_wall) into "garbage" for every method.
+    views = pack_atlas([im for im, _ in imgs], pad=0, channel_axis=-1)
+    references = start_references(views.image, parse_size(size), tileable=bool(params.get("tileable", False)),
+                                  exemplar_tileable=False)
+    with detect.detectors(False):
+        res = synthesize(atlas.image, size, method=method, **params)
     src = np.asarray(res.source)
     ok = np.all(src >= 0, axis=-1)
     padding = int(atlas.mask[src[..., 0][ok], src[..., 1][ok]].sum())
     ex_idx, local = map_to_exemplars(src, atlas)
     counts = np.bincount(ex_idx[ex_idx >= 0], minlength=len(imgs))
+    if detect.detectors_on():
+        at = np.asarray(views.offsets, np.int32)[np.maximum(ex_idx, 0)]
+        res.source = np.where(ok[..., None], local + at, -1).astype(np.int32)
+        res = finish(res, views.image, started, progress=bool(params.get("progress", False)),
+                     references=references)
     res.source = local
     res.source_exemplar = ex_idx
     if was_2d and res.image.ndim == 3:
