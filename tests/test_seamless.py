@@ -103,3 +103,20 @@ def test_cli_seamless(tmp_path):
     bad = tmp_path / "bad0.png"
     assert_clean_error(texsynth("seamless", src, "-o", bad, "--band", 0), "at least 1")
     assert not bad.exists()
+
+
+def test_cli_seamless_warns_of_its_flags(tmp_path):
+    # Stripes whose period does not divide the image cannot tile without breaking at the wrap:
+    # the band's fill raises structure, and the command says so in its own options (issue 23).
+    import cv2
+
+    stripes = (np.sin(np.arange(128) / 3.0)[None, :] * 0.5 + 0.5).repeat(128, 0)
+    src = tmp_path / "stripes.png"
+    cv2.imwrite(str(src), np.round(stripes * 255).astype(np.uint8))
+    proc = texsynth("seamless", src, "-o", tmp_path / "out.png", "--method", "quilting")
+    assert proc.returncode == 0, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("texsynth: warning:")]
+    assert lines == ["texsynth: warning: texture elements broken (cut off or misaligned) (structure): "
+                     "try another --method or --band"], proc.stderr
+    quiet = texsynth("seamless", src, "-o", tmp_path / "q.png", "--method", "quilting", "-q")
+    assert quiet.returncode == 0 and quiet.stderr == ""

@@ -113,7 +113,7 @@ def make_tileable(
         copied there (outside the band: itself). Diagnostics: ``band``,
         ``band_fraction``, ``wrap_seam_before`` and ``wrap_seam_after``
         (:func:`synth.metrics.wrap_seam_ratio`), and the fill's own diagnostics
-        under ``fill``; ``flags`` are the fill's.
+        under ``fill``; ``flags`` are the fill's, ``failure_scores`` its scores.
 
     Raises
     ------
@@ -183,6 +183,8 @@ def make_tileable(
             wrap_seam_after=wrap_seam_ratio(out)["ratio"],
             seam_cost=float(seam.sum()),
             fill=dict(fill.diagnostics),
+            # What the flags (the fill's) were raised from, where every result keeps it.
+            failure_scores=fill.diagnostics.get("failure_scores"),
         ),
         seam_cost=seam,
         flags=dict(fill.flags),

@@ -842,6 +842,10 @@ REMEDIES = {
 #: What to try where a flag's remedies all ask for a larger option that is at its largest.
 FALLBACK = ("use", "a larger exemplar")
 
+#: What to try for any flag of a photo made to tile (``seamless-<method>``, ``texsynth seamless``,
+#: whose options are the band, the method and the blend).
+SEAMLESS_REMEDY = "try another --method or --band"
+
 #: What each flag looks like, in a person's words (``structure`` has one per score that raises it).
 SYMPTOMS = {
     "garbage": "parts of the output look like nothing in the exemplar",
@@ -946,7 +950,7 @@ def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None
         if not flags.get(flag):
             continue
         kind = _structure_kind(s) if flag == "structure" else flag
-        remedy = KIND_REMEDIES.get(kind)
+        remedy = SEAMLESS_REMEDY if (method or "").startswith("seamless-") else KIND_REMEDIES.get(kind)
         if isinstance(remedy, dict):
             remedy = remedy.get(method, remedy[None])
         remedy = remedy or _remedy(flag, method, at_largest)

@@ -8,6 +8,7 @@ from ..clitools import (
     add_common,
     check_output_arg,
     read_image_arg,
+    warn_flags,
     write_image_arg,
 )
 
@@ -58,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
     result = make_tileable(photo, band, method=args.method, seed=args.seed, exemplar_mask=hide,
                            progress=not args.quiet, blend=args.blend)
     write_image_arg(str(out_path), result.image, bit_depth=depth, inputs=[args.photo])
+    warn_flags(result, quiet=args.quiet)
     if not args.quiet:
         d = result.diagnostics
         print(f"wrote {out_path} (band {band} px, {args.method}, wrap seam ratio "
