@@ -301,3 +301,14 @@ def test_banded_quilting_makes_the_same_bytes_on_any_thread_count(monkeypatch):
         out[name] = hashlib.sha1(np.asarray(r.image).tobytes() + np.asarray(r.source).tobytes()).hexdigest()
     assert calls  # the banded runs used the bands
     assert out["whole"] == out["bands"] == out["bands1"]
+
+
+def test_colour_scatter_in_bands_is_the_direct_one():
+    # The bound's colour basis from the exemplar's scatter matrix, summed a band of rows at a
+    # time (no float64 copies of a large exemplar): the same matrix to rounding, the same axes.
+    from synth.methods.quilting.search import _scatter
+
+    x = np.random.default_rng(4).random((3 * (1 << 16) + 123, 3), dtype=np.float32)
+    x[:, 1] = 0.7 * x[:, 0] + 0.1 * x[:, 1]
+    d = x.astype(np.float64) - x.astype(np.float64).mean(axis=0)
+    np.testing.assert_allclose(_scatter(x), d.T @ d, rtol=1e-12)

@@ -73,6 +73,22 @@ def _smallest(a: np.ndarray, k: int) -> np.ndarray:
     return near[np.argpartition(flat[near], k - 1)[:k]]
 
 
+def _scatter(x: np.ndarray) -> np.ndarray:
+    """``(x - mean).T @ (x - mean)`` in float64 for (n, C) float32 rows, a band of rows at a time:
+    the float64 copy and its centred copy of a 1024 px exemplar were 48 MB at once."""
+    n = x.shape[0]
+    mean = np.zeros(x.shape[1])
+    step = 1 << 16
+    for i in range(0, n, step):
+        mean += x[i:i + step].sum(axis=0, dtype=np.float64)
+    mean /= max(n, 1)
+    out = np.zeros((x.shape[1], x.shape[1]))
+    for i in range(0, n, step):
+        d = x[i:i + step].astype(np.float64) - mean
+        out += d.T @ d
+    return out
+
+
 class BlockSearch:
     """Masked SSD of a block template against every block position of an exemplar.
 
@@ -115,9 +131,7 @@ class BlockSearch:
         # colours (all of them for grey, or when the colours spread evenly).
         self.axes = None
         if C > 1 and colour_bound:
-            x = ex_pad.reshape(-1, C).astype(np.float64)
-            x = x - x.mean(axis=0)
-            var, axes = np.linalg.eigh(x.T @ x)
+            var, axes = np.linalg.eigh(_scatter(ex_pad.reshape(-1, C)))
             var, axes = var[::-1], axes[:, ::-1]
             left = 1.0 - np.cumsum(var) / max(float(var.sum()), 1e-300)
             k = int(np.argmax(left <= BOUND_RESIDUAL)) + 1 if (left <= BOUND_RESIDUAL).any() else C
