@@ -13,9 +13,8 @@ import synth
 from conftest import copied_exactly, sample, shared_texture
 from synth import quilt
 from synth.methods.quilting.boundary_cut import boundary_mask, min_error_cut
-from texcore.params import InputWarning
 from synth.steps.seams import seam_costs_from_source
-from texcore.params import ClampWarning
+from texcore.params import ClampWarning, InputWarning
 
 rng = np.random.default_rng(1234)
 
@@ -572,7 +571,6 @@ def test_overlap_sized_for_a_clamped_block_is_clamped_to_half_of_it():
     with warnings.catch_warnings():
         warnings.simplefilter("error", ClampWarning)
         assert quilt(ex, 48, block=16, overlap=12).params["overlap"] == 12
-
 
 
 def test_an_exemplar_a_few_pixels_thin_is_warned_of():
