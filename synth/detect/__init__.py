@@ -836,7 +836,10 @@ REMEDIES = {
                  "quilting": ("try", "a smaller --block", "another --method", "a larger exemplar"),
                  "graphcut": ("try", "a smaller --patch", "another --method", "a larger exemplar"),
                  None: ("try", "another --method", "a larger exemplar")},
-    "repetition": {None: ("use", "a larger exemplar", "a smaller --size")},
+    # Jitter breaks pixel-fast's coherent copies (the bundled pebbles to 192: repetition raised at
+    # jitter 0 and 0.1, not at 0.3; the verbatim share 0.31 -> 0.26 from 0 to 0.5).
+    "repetition": {"pixel-fast": ("try", "a larger --jitter", "a larger exemplar", "a smaller --size"),
+                   None: ("use", "a larger exemplar", "a smaller --size")},
 }
 
 #: What to try where a flag's remedies all ask for a larger option that is at its largest.
