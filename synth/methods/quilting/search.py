@@ -76,14 +76,10 @@ def _smallest(a: np.ndarray, k: int) -> np.ndarray:
 def _scatter(x: np.ndarray) -> np.ndarray:
     """``(x - mean).T @ (x - mean)`` in float64 for (n, C) float32 rows, a band of rows at a time:
     the float64 copy and its centred copy of a 1024 px exemplar were 48 MB at once."""
-    n = x.shape[0]
-    mean = np.zeros(x.shape[1])
-    step = 1 << 16
-    for i in range(0, n, step):
-        mean += x[i:i + step].sum(axis=0, dtype=np.float64)
-    mean /= max(n, 1)
+    mean = x.mean(axis=0, dtype=np.float64)  # NumPy casts in buffers: no full float64 copy
     out = np.zeros((x.shape[1], x.shape[1]))
-    for i in range(0, n, step):
+    step = 1 << 16
+    for i in range(0, x.shape[0], step):
         d = x[i:i + step].astype(np.float64) - mean
         out += d.T @ d
     return out
