@@ -284,3 +284,59 @@ def test_report_large_surface_section(exemplar):
     assert html.count("<img") == 2 and "repeat score 1.00" in html
     assert "every legal adjacency passes" in html
     assert "too small" in large_surface_section("tiny", exemplar[:40, :40])
+
+
+@pytest.mark.parametrize("kind", ["edge", "corner"])
+def test_a_regular_exemplar_keeps_its_period_across_every_cut(kind):
+    # test_period's running bond (lattice (8, 8), (0, 16)), whose period a 32 px tile holds: without
+    # the period the cuts of a composed surface jog its courses, with it no cut does, inside a tile
+    # or between tiles (phase_jogs counts exactly: the period is exact).
+    from synth.steps.period import find_lattice, phase_jogs
+    from test_period import brick
+
+    ex = brick(96)
+    lat = find_lattice(ex)
+    share = {}
+    for period in (True, False):
+        ts = synth.wang_tiles(ex, tile=T, kind=kind, period=period, seed=3)
+        src = mw.compose(ts.sources(), kind, 2, (8 * T, 8 * T), seed=1)
+        share[period] = phase_jogs(src, lat)["jog_share"]
+        assert (ts.diagnostics["lattice"] is not None) == period
+    assert share[True] == 0.0
+    assert share[False] > 0.2
+
+
+def test_a_tile_off_the_period_warns_and_names_one_on_it():
+    from synth.steps.period import find_lattice
+    from test_period import brick
+    from texcore.params import InputWarning
+
+    ex = brick(96)
+    with pytest.warns(InputWarning, match=r"tile=36 is not a whole number of the exemplar's periods.*"
+                                          r"a tile of \d+ keeps it") as rec:
+        ts = synth.wang_tiles(ex, tile=36, seed=3)
+    assert ts.diagnostics["lattice"] is None
+    hint = int(str(rec[0].message).rsplit("a tile of ", 1)[1].split()[0])
+    lat = find_lattice(ex)
+    assert lat.allows(hint, 0) and lat.allows(0, hint) and hint % 4 == 0
+
+
+def test_an_exemplar_without_a_period_gives_the_same_set_either_way(exemplar, sets):
+    off = synth.wang_tiles(exemplar, tile=T, kind="corner", period=False, seed=3)
+    assert np.array_equal(off.images(), sets["corner", "graphcut"].images())
+    assert sets["corner", "graphcut"].diagnostics["lattice"] is None
+
+
+def test_cli_keeps_the_period_and_says_when_the_tile_cannot(tmp_path, capsys):
+    from test_period import brick
+
+    ex = _write(tmp_path, "brick.png", brick(96))
+    for flag, kept in (([], True), (["--no-period"], False)):
+        out = tmp_path / f"set{len(flag)}"
+        assert main(["wang", ex, "-o", str(out), "-q", "--tile", str(T), *flag]) == 0
+        meta = json.loads((out / "wang.json").read_text())
+        assert meta["period"] is kept and (meta["diagnostics"]["lattice"] is not None) == kept
+    capsys.readouterr()
+    assert main(["wang", ex, "-o", str(tmp_path / "off"), "--tile", "36"]) == 0
+    err = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert len(err) == 1 and "--tile 36 is not" in err[0] and "a --tile of 32 keeps it" in err[0], err

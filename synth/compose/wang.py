@@ -23,6 +23,10 @@ so that tile pixel (y, x) of source L is exemplar pixel ``offset[L] + (y, x)``:
 * Each tile also has its own centre source (forced from T/8 inside its
   sides), the exemplar window that best fits the shared sources around it
   away from the centres already used, so no two tiles repeat an interior.
+* A regular exemplar (brick courses, blocks: :func:`synth.steps.period.find_lattice`)
+  keeps its period: every source window is placed at a lattice translation of
+  the first, and the tile a whole number of periods, so every cut, inside a
+  tile and between tiles, joins copies in phase and no course jogs.
 
 The free pixels between the forced regions take the labels of minimum seam
 cost: ``method="graphcut"`` by alpha-expansion moves (Boykov, Veksler, Zabih
@@ -43,9 +47,11 @@ import numpy as np
 import synth
 from synth.result import SynthesisResult
 from texcore.arrays import as_image, restore_layout
-from texcore.params import ParameterError, check_choice, check_int
+from texcore.params import InputWarning, ParameterError, check_choice, check_int, warn
 from texcore.progress import progress_bar
 from texcore.seeds import make_rng, seed_record
+
+from ..steps.period import find_lattice, lattice_record
 
 __all__ = ["WangTiles", "wang_tiles", "KINDS", "METHODS", "SIDES", "tile_codes", "required_side"]
 
@@ -196,9 +202,15 @@ def _blandness(ex, tile) -> np.ndarray:
     return dev / max(float(dev.mean()), 1e-12)
 
 
-def _shared_windows(ex, tile, count, rng) -> list[tuple[int, int]]:
+def _shared_windows(ex, tile, count, rng, lattice=None, shifts=None):
     """``count`` distinct square windows of :func:`required_side`, a quarter tile apart at least,
-    drawn at random among the blandest (see :func:`_blandness`)."""
+    drawn at random among the blandest (see :func:`_blandness`).
+
+    With a ``lattice``, every window after the first is drawn among the corners whose anchor (the
+    corner plus its ``shifts`` entry) is a lattice translation of the first window's, a quarter
+    tile from the others where one is (a small exemplar may hold a single phase: windows then
+    coincide, and the set keeps the period with fewer sources); None when a window has none.
+    """
     from scipy import ndimage
 
     H, W = ex.shape[:2]
@@ -217,14 +229,50 @@ def _shared_windows(ex, tile, count, rng) -> list[tuple[int, int]]:
     cost = np.array([score[y + win // 2, x + win // 2] for y, x in grid])
     # Random among the blandest half, so the seed still varies the set.
     cost = cost * (1.0 + rng.random(len(grid)))
-    picks = np.argsort(cost, kind="stable")[:count]
+    picks = np.argsort(cost, kind="stable")[:count if lattice is None else 1]
     out = []
     for i in picks:
         y, x = grid[int(i)]
         # Off-grid jitter so the sources do not sit on a lattice of the exemplar.
         jy, jx = rng.integers(0, step, size=2)
         out.append((int(min(y + jy, H - win)), int(min(x + jx, W - win))))
+    if lattice is None:
+        return out
+    cy, cx = (a.ravel() for a in np.mgrid[0:H - win + 1, 0:W - win + 1])
+    ref = np.add(out[0], shifts[0])
+    for sy, sx in shifts[1:count]:
+        ok = lattice.allows(cy + sy - ref[0], cx + sx - ref[1])
+        if not ok.any():
+            return None
+        far = ok.copy()
+        for py, px in out:
+            far &= np.maximum(np.abs(cy - py), np.abs(cx - px)) >= step
+        pick = np.flatnonzero(far if far.any() else ok)
+        c = score[cy[pick] + win // 2, cx[pick] + win // 2] * (1.0 + rng.random(pick.size))
+        i = pick[int(np.argmin(c))]
+        out.append((int(cy[i]), int(cx[i])))
     return out
+
+
+def _set_lattice(ex, tile: int, period: bool):
+    """The exemplar's lattice when the set keeps its period (None: no lattice, or ``period`` off).
+
+    Tiles are laid a tile apart, so the lattice must hold ``(tile, 0)`` and ``(0, tile)``; where
+    it does not, the period cannot be kept across tiles and a warning names the tiles that can.
+    """
+    lattice = find_lattice(ex) if period else None
+    if lattice is None or lattice.b2 is None:
+        return None
+    if lattice.allows(tile, 0) and lattice.allows(0, tile):
+        return lattice
+    largest = (min(ex.shape[:2]) - 2) * 2 // 3
+    fits = [t for t in range(MIN_TILE, largest + 1, 4) if lattice.allows(t, 0) and lattice.allows(0, t)]
+    hint = (f"a {{tile}} of {min(fits, key=lambda t: (abs(t - tile), t))} keeps it" if fits
+            else "no {tile} this exemplar allows keeps it")
+    warn(InputWarning("tile", f"{{tile=}} is not a whole number of the exemplar's periods {lattice.b1} and "
+                              f"{lattice.b2}: the period is not kept and courses jog at the tile edges; {hint}",
+                      {"tile": tile}))
+    return None
 
 
 def _window_count(shape, tile) -> int:
@@ -455,7 +503,8 @@ def _check(ex_shape, tile, colors, kind, method):
 
 
 def wang_tiles(exemplar, tile: int = 128, *, colors: int = 2, kind: str = "corner", method: str = "graphcut",
-               seed=None, channel_axis: int | None = -1, progress: bool = False) -> WangTiles:
+               period: bool = True, seed=None, channel_axis: int | None = -1,
+               progress: bool = False) -> WangTiles:
     """Build a complete Wang (edge) or corner tile set from an exemplar.
 
     Parameters
@@ -474,6 +523,13 @@ def wang_tiles(exemplar, tile: int = 128, *, colors: int = 2, kind: str = "corne
     method : {"graphcut", "quilting"}
         Seams inside a tile: alpha-expansion graph cuts or minimum error
         boundary cuts.
+    period : bool
+        Keep a regular exemplar's period (brick courses, blocks): when its
+        autocorrelation has a lattice (:func:`synth.steps.period.find_lattice`)
+        that holds the tile, every source is placed at a lattice translation of
+        the others, so no cut jogs the courses; a tile that is no whole number of
+        periods gets a warning naming one that is. An exemplar without a period
+        (grass, gravel, bark) gives the same set either way.
     seed : int, Generator or None
         Source windows and centre candidates.
     channel_axis : int or None
@@ -518,9 +574,19 @@ def wang_tiles(exemplar, tile: int = 128, *, colors: int = 2, kind: str = "corne
     m = geo["m"]
     win = required_side(T)
     anchor = 1 + T // 2 + m  # from a window's corner to the edge line / lattice corner inside it
-    windows = _shared_windows(ex, T, (2 if kind == "edge" else 1) * colors, rng)
+    lattice = _set_lattice(ex, T, period)
+    side_off = 1 + m  # edge tiles: the T columns (rows) of an edge source, centred in its window
+    shifts = ([(anchor, side_off)] * colors + [(side_off, anchor)] * colors if kind == "edge"
+              else [(anchor, anchor)] * colors)
+    count = (2 if kind == "edge" else 1) * colors
+    windows = _shared_windows(ex, T, count, rng, lattice, shifts)
+    if windows is None:
+        warn(InputWarning("exemplar", f"the exemplar is too small to place every shared source in phase "
+                                      f"with its period {lattice.b1}, {lattice.b2}: its courses may jog "
+                                      "at the tile edges; try a smaller {tile}"))
+        lattice = None
+        windows = _shared_windows(ex, T, count, rng)
     if kind == "edge":
-        side_off = 1 + m  # the T columns (rows) of an edge source, centred in its window
         anchors = {"h": [(y + anchor, x + side_off) for y, x in windows[:colors]],
                    "v": [(y + side_off, x + anchor) for y, x in windows[colors:]]}
     else:
@@ -563,7 +629,7 @@ def wang_tiles(exemplar, tile: int = 128, *, colors: int = 2, kind: str = "corne
                 init = np.where(yy < T // 2, np.where(xx < T // 2, 0, 1), np.where(xx < T // 2, 3, 2))
                 init = np.where(full >= 0, full, init)
             init = np.where(forced >= 0, forced, init)
-            cpos = _pick_centre(ex, offs, init, centre, forced, T, rng, used_centres)
+            cpos = _pick_centre(ex, offs, init, centre, forced, T, rng, used_centres, lattice)
             used_centres.append(cpos)
             offs = np.vstack([offs, np.array([cpos], np.int64)])
             forced[centre] = _CENTRE
@@ -588,8 +654,9 @@ def wang_tiles(exemplar, tile: int = 128, *, colors: int = 2, kind: str = "corne
     finally:
         bar.close()
     total = float(sum(t.diagnostics["seam_cost"] for t in tiles))
-    params = {"tile": T, "colors": colors, "kind": kind, "method": method, "seed": seed_record(seed)}
-    diag = {"windows": [list(w) for w in windows], "window_side": win,
+    params = {"tile": T, "colors": colors, "kind": kind, "method": method, "period": bool(period),
+              "seed": seed_record(seed)}
+    diag = {"windows": [list(w) for w in windows], "window_side": win, "lattice": lattice_record(lattice),
             "anchors": {key: [list(a) for a in v] for key, v in anchors.items()},
             "centres": [list(c) for c in used_centres], "seam_cost": total,
             "forced_depth": [geo["lo"], geo["hi"]], "cut_band": geo["w"], "margin": m, "blended": 0}
@@ -612,7 +679,7 @@ def _corner_ring(strips, nw, ne, se, sw, T) -> np.ndarray:
     return full
 
 
-def _pick_centre(ex, offs, init, centre, forced, T, rng, used) -> tuple[int, int]:
+def _pick_centre(ex, offs, init, centre, forced, T, rng, used, lattice=None) -> tuple[int, int]:
     """The centre window that best continues the shared sources around it.
 
     Masked SSD against every exemplar window (Kwatra et al.'s matching, by
@@ -621,6 +688,7 @@ def _pick_centre(ex, offs, init, centre, forced, T, rng, used) -> tuple[int, int
     best (the error tolerance of Efros & Freeman), away from centres already
     used so that no two tiles repeat an interior. Brick, 256 px tiles: 24
     random candidates left broken courses at most cuts; the search aligns them.
+    With a ``lattice``, only windows in phase with the shared sources are candidates.
     """
     from ..steps.placement import masked_ssd_sum
 
@@ -629,10 +697,15 @@ def _pick_centre(ex, offs, init, centre, forced, T, rng, used) -> tuple[int, int
     mask = (~centre & (forced < 0)).astype(np.float32)
     e32 = np.ascontiguousarray(ex, np.float32)
     cost = masked_ssd_sum(e32, np.ascontiguousarray((e32 * e32).sum(-1)), ref, mask)
+    phase = None if lattice is None else lattice.allows_grid(-int(offs[0, 0]), -int(offs[0, 1]), cost.shape)
+    if phase is not None:
+        cost[~phase] = np.inf
     for uy, ux in used:
         cost[max(0, uy - T // 4):uy + T // 4, max(0, ux - T // 4):ux + T // 4] = np.inf
     if not np.isfinite(cost).any():  # a small exemplar: every window near a used one
         cost = np.nan_to_num(cost, posinf=0.0)
+        if phase is not None:
+            cost[~phase] = np.inf
     best = float(cost.min())
     ys, xs = np.nonzero(cost <= best * (1 + CENTRE_TOLERANCE) + 1e-9)
     i = int(rng.integers(len(ys)))

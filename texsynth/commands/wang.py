@@ -57,6 +57,10 @@ def register(subparsers) -> None:
     p.add_argument("--method", choices=("graphcut", "quilting"), default="graphcut",
                    help="seams inside each tile: alpha-expansion graph cuts or minimum error boundary cuts "
                         "(faster) (default: %(default)s)")
+    p.add_argument("--no-period", dest="period", action="store_false",
+                   help="switch off: keep a regular exemplar's period (brick courses, blocks): every source "
+                        "at a translation of its autocorrelation lattice, when it has one that the tile "
+                        "holds (default: on)")
     p.add_argument("--with", dest="with_maps", action="append", default=None, metavar="NAME=PATH",
                    help="another map of the material (normal, height ...), the exemplar's size, cut into the "
                         "same tiles; repeatable (default: none)")
@@ -170,8 +174,8 @@ def _write_set(args, ts, ex_depth, extra, out_dir) -> list[str]:
                 e[f"file-{name}"] = _tile_name(k, K, f"-{name}")
             entries.append(e)
         meta = {"format": FORMAT, "kind": ts.kind, "colors": ts.colors, "tile": ts.tile, "method": ts.method,
-                "seed": args.seed, "exemplar": str(args.input), "slots": list(_slots(ts.kind)),
-                "atlas": "atlas.png", "bit_depth": ex_depth, "tiles": entries,
+                "period": ts.params["period"], "seed": args.seed, "exemplar": str(args.input),
+                "slots": list(_slots(ts.kind)), "atlas": "atlas.png", "bit_depth": ex_depth, "tiles": entries,
                 "materials": {n: {"atlas": f"atlas-{n}.png", "map": p} for n, (p, _, _) in extra.items()},
                 "layout": "mapping.wang: colours hashed per edge (edge) or lattice corner (corner); tile k has "
                           "the base-colors digits of k as its colours, most significant first",
@@ -252,7 +256,7 @@ def run(args: argparse.Namespace) -> int:
         exemplar, depth = read_image_arg(args.input, what="exemplar")
         extra = _material_maps(args, exemplar)
         ts = synth.wang_tiles(exemplar, tile=args.tile, colors=args.colors, kind=args.kind, method=args.method,
-                              seed=args.seed, progress=not args.quiet)
+                              period=args.period, seed=args.seed, progress=not args.quiet)
         if size is None:
             _write_set(args, ts, depth, extra, args.output)
             if not args.quiet:

@@ -26,6 +26,7 @@ import base64
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
+import warnings
 
 import numpy as np
 
@@ -580,7 +581,7 @@ def large_surface_section(name: str, exemplar: np.ndarray, *, seed: int = 0, til
     """
     from mapping.wang import check_set, compose, repeat_score
     from synth.compose.wang import MIN_TILE, required_side
-    from texcore.params import ParameterError
+    from texcore.params import ParameterError, TexsynthWarning
 
     ex = np.asarray(exemplar, np.float32)
     side = min(ex.shape[:2])
@@ -591,9 +592,14 @@ def large_surface_section(name: str, exemplar: np.ndarray, *, seed: int = 0, til
         return (head + f'<p class="lead">{escape(name)} is {ex.shape[1]}×{ex.shape[0]}: too small for a tile set '
                 f"of {tile} px tiles (needs {required_side(tile)} px per side).</p></section>")
     try:
-        ts = synth.wang_tiles(ex, tile=tile, kind=kind, colors=colors, seed=seed)
+        # What the set warns about (a tile that is no whole number of a regular exemplar's periods)
+        # is said on the page, where the reader sees its tiles.
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", TexsynthWarning)
+            ts = synth.wang_tiles(ex, tile=tile, kind=kind, colors=colors, seed=seed)
     except ParameterError as exc:
         return head + f'<p class="lead">No tile set: {escape(exc)}</p></section>'
+    notes = "".join(f" Note: {escape(w.message)}." for w in caught if isinstance(w.message, TexsynthWarning))
     single = synth.graphcut(ex, (tile, tile), tileable=True, seed=seed).image
     area = tile * tiles_across
     repeated = np.tile(single if single.ndim == 3 else single[..., None], (tiles_across, tiles_across, 1))
@@ -626,5 +632,5 @@ def large_surface_section(name: str, exemplar: np.ndarray, *, seed: int = 0, til
             "The repeat score is the luminance autocorrelation at the tile period (1 for an exact repeat, "
             f"about 0 for none; background {r_set['background']:.2f}). Tile check: {escape(verdict)} "
             f"({chk['count']} adjacencies, worst z {chk['worst_z']:.1f}, limit {chk['thresholds']['z']:g}); "
-            f"set built in {ts.elapsed:.1f} s.</p>"
+            f"set built in {ts.elapsed:.1f} s.{notes}</p>"
             f'<div class="row">{"".join(figs)}</div></section>')
