@@ -120,3 +120,21 @@ def test_cli_seamless_warns_of_its_flags(tmp_path):
                      "try another --method or --band"], proc.stderr
     quiet = texsynth("seamless", src, "-o", tmp_path / "q.png", "--method", "quilting", "-q")
     assert quiet.returncode == 0 and quiet.stderr == ""
+
+
+@pytest.mark.parametrize("method,side,band", [("pixel-fast", 128, 32), ("graphcut", 96, 12)])
+def test_a_band_keeps_the_period_of_an_image_a_whole_number_of_periods(method, side, band):
+    # test_period's running bond (lattice (8, 8), (0, 16)): at 96 and 128 px the image holds a whole
+    # number of courses and bricks, so the band can meet both sides of the wrap in phase; with the
+    # period no cut jogs a course (phase_jogs counts exactly: the period is exact), without it some
+    # do. At 100 px the wrap cannot be in phase: no lattice is kept (the band as before).
+    from synth.steps.period import find_lattice, phase_jogs
+    from test_period import brick
+
+    img = brick(side)
+    lat = find_lattice(img)
+    share = {p: phase_jogs(make_tileable(img, band, method=method, seed=1, period=p).source, lat,
+                           tileable=True)["jog_share"] for p in (True, False)}
+    assert share[True] == 0.0
+    assert share[False] > 0.15
+    assert make_tileable(brick(100), band, method=method, seed=1).diagnostics["fill"]["lattice"] is None

@@ -263,10 +263,10 @@ def _set_lattice(ex, tile: int, period: bool):
     lattice = find_lattice(ex) if period else None
     if lattice is None or lattice.b2 is None:
         return None
-    if lattice.allows(tile, 0) and lattice.allows(0, tile):
+    if lattice.wraps(tile, tile):
         return lattice
     largest = (min(ex.shape[:2]) - 2) * 2 // 3
-    fits = [t for t in range(MIN_TILE, largest + 1, 4) if lattice.allows(t, 0) and lattice.allows(0, t)]
+    fits = [t for t in range(MIN_TILE, largest + 1, 4) if lattice.wraps(t, t)]
     hint = (f"a {{tile}} of {min(fits, key=lambda t: (abs(t - tile), t))} keeps it" if fits
             else "no {tile} this exemplar allows keeps it")
     warn(InputWarning("tile", f"{{tile=}} is not a whole number of the exemplar's periods {lattice.b1} and "

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Lattice", "PhaseTable", "find_lattice", "autocorrelation", "phase_jogs", "lattice_record"]
+__all__ = ["Lattice", "PhaseTable", "find_lattice", "wrapping_lattice", "autocorrelation", "phase_jogs",
+           "lattice_record"]
 
 #: A peak counts when it rises this far above the lowest autocorrelation on the
 #: straight line from the origin to it (a dip, then a repeat) ...
@@ -85,6 +86,16 @@ class Lattice:
     def allows(self, dy: np.ndarray, dx: np.ndarray) -> np.ndarray:
         """Whether offsets ``(dy, dx)`` (relative to the anchor's) keep the period."""
         return self.residual(dy, dx) <= self.tol + 1e-9
+
+    def wraps(self, h: int, w: int) -> bool:
+        """Whether an ``h`` x ``w`` torus holds a whole number of periods along both axes
+        (``(h, 0)`` and ``(0, w)`` are lattice vectors): only then can a tileable output, a tile
+        laid a tile apart or a seamless band keep the period across its wrap.
+
+        >>> Lattice((8, 8), (0, 16), 1.0, 0).wraps(32, 32), Lattice((8, 8), (0, 16), 1.0, 0).wraps(24, 32)
+        (True, False)
+        """
+        return bool(self.allows(h, 0) and self.allows(0, w))
 
     def allows_grid(self, dy0: int, dx0: int, shape: tuple[int, int], *, exact: bool = False) -> np.ndarray:
         """``allows(dy0 + iy, dx0 + ix)`` for the row and column indices ``iy``, ``ix`` of ``shape``
@@ -448,6 +459,13 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1) -> Latt
         return None
     return Lattice(tuple(int(v) for v in b1), None if b2 is None else tuple(int(v) for v in b2),
                    strength, tol)
+
+
+def wrapping_lattice(image: np.ndarray, shape: tuple[int, int]) -> Lattice | None:
+    """:func:`find_lattice` of ``image`` when an ``shape`` torus holds it (:meth:`Lattice.wraps`), else None:
+    the period a tileable fill of that size can keep across its wrap."""
+    lattice = find_lattice(image)
+    return lattice if lattice is not None and lattice.b2 is not None and lattice.wraps(*shape) else None
 
 
 def lattice_record(lattice: Lattice | None) -> list | None:

@@ -29,7 +29,7 @@ from ..._method import Job, Output, run_method
 from ...steps.bands import banded
 from ...steps.blend import blend_seams
 from ...steps.masks import smooth_fill
-from ...steps.period import find_lattice, lattice_record
+from ...steps.period import find_lattice, lattice_record, wrapping_lattice
 from ...steps.placement import (ExemplarGroups, FixedSpectra, block_origins, choose_offset, masked_ssd,
                                 valid_block_costs)
 from ...result import SynthesisResult
@@ -409,7 +409,15 @@ def _core(job: Job) -> Output:
     # A regular exemplar's period (synth.steps.period): placements keep the first
     # copy's phase, so courses do not jog at the cuts. Guided synthesis follows
     # its guide instead, and an atlas of several exemplars has no one period.
-    lattice = find_lattice(ex) if p["period"] and guide is None and groups is None else None
+    if not p["period"] or guide is not None or groups is not None:
+        lattice = None
+    elif hole is not None and tileable:
+        # A seamless band's hole holds the image's own wrap: its period is read from the image
+        # as given (the smooth continuation of a wide band hides it), and kept only where the
+        # image is a whole number of periods (synth.methods.pixel_fast does the same).
+        lattice = wrapping_lattice(job.exemplar, (H, W))
+    else:
+        lattice = find_lattice(ex)
     canvas.lattice = lattice
     if hole is not None:
         known = ~hole

@@ -33,7 +33,7 @@ from .levels import (_SEARCH_DIMS, _Level, _Views, _compared_len, _compact_table
 from .search import _CHUNK, _ROWS, _full_search
 from .correct import _correct, _match_error, _verbatim_fraction
 from ...steps.masks import smooth_fill, valid_sources
-from ...steps.period import PhaseTable, find_lattice, lattice_record
+from ...steps.period import PhaseTable, find_lattice, lattice_record, wrapping_lattice
 from ...result import SynthesisResult
 from ...steps.seams import seam_costs_from_source
 from ...spec import PIXEL_FAST
@@ -541,15 +541,18 @@ def _core(job: Job) -> Output:
         views = _Views(groups, [q.shape[:2] for q in pyr], None if cons is None else cons.valid)
     # A regular exemplar's period (synth.steps.period), as graph cut and quilting
     # keep it; in a fill, the known pixels' own phase (their offset is 0), read from the
-    # image with its hole smoothly continued, as graph cut reads it. Exemplar masks and
-    # tileable fills (whose wrap need not hold a whole number of periods) keep their own
-    # candidate rules.
+    # image with its hole smoothly continued, as graph cut reads it. A tileable fill (a
+    # seamless band, whose hole holds the image's own wrap) reads it from the image as
+    # given, and keeps it only where the image is a whole number of periods: elsewhere its
+    # wrap cannot be in phase. Exemplar masks keep their own candidate rules.
     lattice = None
     if p["period"] and views is None and hide is None:
         if cons is None:
             lattice = find_lattice(ex)
         elif not tileable:
             lattice = find_lattice(filled)
+        else:
+            lattice = wrapping_lattice(ex, (H, W))
     del filled
     shapes = [(H, W)]
     for _ in range(levels - 1):
