@@ -52,11 +52,34 @@ class Job:
     exemplar_mask: np.ndarray | None
     params: dict
     clamped: dict = field(default_factory=dict)
+    #: The nearest size a tileable output keeps the exemplar's period across its wrap at,
+    #: where the requested one does not (:meth:`check_wrap`; ``diagnostics["period_size"]``).
+    period_size: tuple | None = None
 
     def clamp(self, name: str, value, limit, why: str, values=None):
         """``min(value, limit)``; when it clamps, one :class:`ClampWarning` and a
         record in ``diagnostics["clamped"]``."""
         return clamp_to_data(name, value, limit, why, self.clamped, values=values)
+
+    def check_wrap(self, lattice) -> None:
+        """A tileable synthesis of a regular exemplar (``lattice``, the period the core keeps) whose
+        size holds no whole number of its periods jogs the courses where it wraps, whatever the
+        method: one :class:`InputWarning` naming the nearest size that holds them."""
+        if not self.tileable or self.mask is not None or lattice is None or lattice.b2 is None:
+            return
+        H, W = self.size
+        if lattice.wraps(H, W):
+            return
+        reach = 2 * (int(np.abs(np.array([lattice.b1, lattice.b2])).sum()) + 1)
+
+        def nearest(n, vector):
+            return next((m for d in range(reach) for m in (n - d, n + d) if m >= 1 and lattice.allows(*vector(m))),
+                        n)
+
+        self.period_size = (nearest(H, lambda m: (m, 0)), nearest(W, lambda m: (0, m)))
+        h, w = self.period_size
+        warn(InputWarning("size", f"a tileable {W}x{H} output holds no whole number of the exemplar's periods: "
+                                  f"its courses jog at the wrap; a {{size}} of {w}x{h} keeps them"))
 
     @property
     def shape_text(self) -> str:
@@ -208,6 +231,8 @@ def run_method(spec: MethodSpec, core, exemplar, size, *, seed, tileable, channe
     if out.seam_cost is not None:
         diagnostics["seam_cost_total"] = float(out.seam_cost.sum(dtype=np.float64))
     diagnostics["clamped"] = dict(job.clamped)
+    if job.period_size is not None:
+        diagnostics["period_size"] = [int(v) for v in job.period_size]
     diagnostics["at_largest"] = at_largest(resolved, job.exemplar.shape)
     result = SynthesisResult(
         image=restore_layout(out.image, was_2d),

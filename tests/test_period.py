@@ -256,3 +256,36 @@ def test_graphcut_fill_of_a_periodic_image_keeps_courses(monkeypatch):
     b1, b2 = r.diagnostics["lattice"]
     j = phase_jogs(cut, Lattice(tuple(b1), tuple(b2), 1.0, 0))
     assert j["cut_edges"] > 0 and j["jog_share"] == 0.0
+
+
+@pytest.mark.parametrize("method", [graphcut, quilt, pixel_fast])
+def test_a_tileable_size_off_the_period_warns_and_names_one_on_it(method):
+    # The running bond's lattice (8, 8), (0, 16) holds (h, 0) and (0, w) for multiples of 16 only:
+    # a 100 px tileable output jogs its courses at the wrap, whatever the method; 96 px does not.
+    from synth.detect import result_warnings
+    from texcore.params import InputWarning
+
+    ex = brick(64)
+    with pytest.warns(InputWarning, match=r"a tileable 100x100 output holds no whole number of the exemplar's periods.*"
+                                          r"a size of 96x96 keeps them"):
+        res = method(ex, 100, tileable=True, seed=1)
+    assert res.diagnostics["period_size"] == [96, 96]
+    if res.flags["structure"]:
+        assert any("--size of 96x96" in line for line in result_warnings(res))
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", InputWarning)
+        assert "period_size" not in method(ex, 96, tileable=True, seed=1).diagnostics
+        assert "period_size" not in method(ex, 100, seed=1).diagnostics  # not tileable: no wrap
+
+
+def test_cli_says_which_tileable_size_keeps_the_period(tmp_path, capsys):
+    from texsynth.cli import main
+    from texsynth.io import write_image
+
+    ex = str(write_image(tmp_path / "brick.png", brick(64)))
+    assert main(["synth", ex, "-o", str(tmp_path / "out.png"), "--size", "100", "--tileable", "--seed", "1"]) == 0
+    err = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert any("a tileable 100x100 output" in line and "a --size of 96x96 keeps them" in line for line in err), err
+    assert all(len(line) < 160 for line in err)

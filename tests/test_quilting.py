@@ -2,6 +2,7 @@
 provenance, determinism, tileable wrap-around, parameter checking."""
 from __future__ import annotations
 
+import contextlib
 import itertools
 import warnings
 
@@ -545,7 +546,10 @@ def test_tileable_wrap_seam_is_no_worse_than_the_interior(name, seed):
     # of textures that tile by construction (calibration: largest z 1.9). Before the
     # wrap fixes these outputs reached z 2.0-2.5 (pebbles 2.35 on the sphere).
     ex = shared_texture(name) if name == "walnut" else sample(name)
-    res = quilt(ex, (2 * ex.shape[0], 2 * ex.shape[1]), tileable=True, seed=seed)
+    # The brick photo's lattice does not divide 192 px: told so, and its wrap still passes the rule.
+    with (pytest.warns(InputWarning, match="no whole number of the exemplar's periods") if name == "brick"
+          else contextlib.nullcontext()):
+        res = quilt(ex, (2 * ex.shape[0], 2 * ex.shape[1]), tileable=True, seed=seed)
     img = np.round(res.image * 255) / 255  # as stored in an 8-bit PNG
     worst, (ok, reasons) = _worst_tiling_z(img)
     assert ok, reasons

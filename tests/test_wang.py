@@ -312,8 +312,8 @@ def test_a_tile_off_the_period_warns_and_names_one_on_it():
     from texcore.params import InputWarning
 
     ex = brick(96)
-    with pytest.warns(InputWarning, match=r"tile=36 is not a whole number of the exemplar's periods.*"
-                                          r"a tile of \d+ keeps it") as rec:
+    with pytest.warns(InputWarning, match=r"tile=36 holds no whole number of the exemplar's periods.*"
+                                          r"a tile of \d+ keeps them") as rec:
         ts = synth.wang_tiles(ex, tile=36, seed=3)
     assert ts.diagnostics["lattice"] is None
     hint = int(str(rec[0].message).rsplit("a tile of ", 1)[1].split()[0])
@@ -339,4 +339,5 @@ def test_cli_keeps_the_period_and_says_when_the_tile_cannot(tmp_path, capsys):
     capsys.readouterr()
     assert main(["wang", ex, "-o", str(tmp_path / "off"), "--tile", "36"]) == 0
     err = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
-    assert len(err) == 1 and "--tile 36 is not" in err[0] and "a --tile of 32 keeps it" in err[0], err
+    assert len(err) == 1 and "--tile 36 holds no" in err[0] and "a --tile of 32 keeps them" in err[0], err
+    assert len(err[0]) < 160

@@ -143,13 +143,17 @@ def main(argv=None) -> int:
 
 
 def _warning_printer(parser, quiet: bool, aliases=None):
-    """Project warnings as one ``texsynth: warning:`` line in CLI terms; others as usual."""
+    """Project warnings as one ``texsynth: warning:`` line in CLI terms, each line once per command
+    (the demo runs four methods on one sample); others as usual."""
     default = warnings.showwarning
+    shown = set()
 
     def show(message, category, filename, lineno, file=None, line=None):
         if issubclass(category, TexsynthWarning):
-            if not quiet:
-                print(f"texsynth: warning: {cli_text(message, parser, aliases)}", file=sys.stderr)
+            text = f"texsynth: warning: {cli_text(message, parser, aliases)}"
+            if not quiet and text not in shown:
+                shown.add(text)
+                print(text, file=sys.stderr)
             return
         default(message, category, filename, lineno, file, line)
 

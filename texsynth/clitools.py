@@ -216,11 +216,10 @@ def print_json(obj) -> None:
 
 def warn_flags(result, *, quiet: bool = False, verbose: bool = False) -> None:
     """The failure flags of a result: one short warning line each; with ``verbose`` the measurements too."""
-    from synth.detect import explain_flags, warning_lines
+    from synth.detect import explain_flags, result_warnings
 
     diagnostics = result.diagnostics or {}
-    for line in warning_lines(result.flags or {}, diagnostics.get("failure_scores"), method=result.method,
-                              at_largest=diagnostics.get("at_largest", ())):
+    for line in result_warnings(result):
         warn(line, quiet=quiet)
     if verbose and not quiet:
         for line in explain_flags(result.flags or {}, diagnostics.get("failure_scores")).splitlines():

@@ -267,11 +267,10 @@ def _set_lattice(ex, tile: int, period: bool):
         return lattice
     largest = (min(ex.shape[:2]) - 2) * 2 // 3
     fits = [t for t in range(MIN_TILE, largest + 1, 4) if lattice.wraps(t, t)]
-    hint = (f"a {{tile}} of {min(fits, key=lambda t: (abs(t - tile), t))} keeps it" if fits
-            else "no {tile} this exemplar allows keeps it")
-    warn(InputWarning("tile", f"{{tile=}} is not a whole number of the exemplar's periods {lattice.b1} and "
-                              f"{lattice.b2}: the period is not kept and courses jog at the tile edges; {hint}",
-                      {"tile": tile}))
+    hint = (f"a {{tile}} of {min(fits, key=lambda t: (abs(t - tile), t))} keeps them" if fits
+            else "no {tile} this exemplar allows keeps them")
+    warn(InputWarning("tile", f"{{tile=}} holds no whole number of the exemplar's periods: its courses jog at "
+                              f"the tile edges; {hint}", {"tile": tile}))
     return None
 
 

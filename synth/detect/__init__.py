@@ -35,7 +35,7 @@ from .structure import (WINDOW, WINDOWS, downscale, exemplar_structure, fill_ref
 from .visibility import LATTICE_SEEN, large_copy_share, recognisability, visibility_factor
 
 __all__ = ["FLAGS", "THRESHOLDS", "describe_flags", "detect_failures", "explain_flags", "failure_scores",
-           "flags_from_scores", "prepare_references", "warning_lines"]
+           "flags_from_scores", "prepare_references", "result_warnings", "warning_lines"]
 
 #: Every flag the detectors raise, in the order of the warning line.
 FLAGS = ("garbage", "seams", "structure", "verbatim", "repetition")
@@ -928,7 +928,7 @@ def _structure_kind(s: dict) -> str:
 
 
 def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None = None,
-                  at_largest=()) -> list[str]:
+                  at_largest=(), period_size=None) -> list[str]:
     """One short line per raised flag: what is wrong, the flag's name, what to try.
 
     The lines are for people (at most about 140 characters, no numbers); the
@@ -936,7 +936,9 @@ def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None
     and ``result.diagnostics["failure_scores"]`` (``--diagnostics``). What to
     try is in ``method``'s own options, never a larger one of ``at_largest``
     (the options already the largest the exemplar allows:
-    ``result.diagnostics["at_largest"]``).
+    ``result.diagnostics["at_largest"]``). ``period_size`` (``result.diagnostics["period_size"]``:
+    a tileable output whose size holds no whole number of a regular exemplar's periods, whose courses
+    jog at the wrap) makes the size the remedy of a broken structure.
 
     Examples
     --------
@@ -944,6 +946,8 @@ def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None
     ['visible block edges (seams): try --method graphcut or a larger --block and --overlap']
     >>> warning_lines({"seams": True}, method="graphcut", at_largest=["patch"])
     ['visible block edges (seams): try a larger --overlap']
+    >>> warning_lines({"structure": True}, method="graphcut", period_size=[1024, 1024])[0].split(": ")[1]
+    'try a --size of 1024x1024, a whole number of periods'
     >>> warning_lines({"garbage": False})
     []
     """
@@ -956,13 +960,15 @@ def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None
         remedy = SEAMLESS_REMEDY if (method or "").startswith("seamless-") else KIND_REMEDIES.get(kind)
         if isinstance(remedy, dict):
             remedy = remedy.get(method, remedy[None])
+        if flag == "structure" and period_size is not None:
+            remedy = f"try a --size of {period_size[1]}x{period_size[0]}, a whole number of periods"
         remedy = remedy or _remedy(flag, method, at_largest)
         lines.append(f"{SYMPTOMS[kind]} ({flag}): {remedy}")
     return lines
 
 
 def describe_flags(flags: dict, scores: dict | None = None, *, method: str | None = None,
-                   at_largest=()) -> str:
+                   at_largest=(), period_size=None) -> str:
     """The warning lines of :func:`warning_lines` joined by ``"; "``: ``""`` when nothing is flagged.
 
     Examples
@@ -970,7 +976,16 @@ def describe_flags(flags: dict, scores: dict | None = None, *, method: str | Non
     >>> describe_flags({"repetition": True, "seams": False})
     'the same part of the exemplar repeats visibly (repetition): use a larger exemplar or a smaller --size'
     """
-    return "; ".join(warning_lines(flags, scores, method=method, at_largest=at_largest))
+    return "; ".join(warning_lines(flags, scores, method=method, at_largest=at_largest, period_size=period_size))
+
+
+def result_warnings(result) -> list[str]:
+    """:func:`warning_lines` of a :class:`~synth.result.SynthesisResult`: its flags, scores and method,
+    and what its diagnostics say about its options (``at_largest``, ``period_size``)."""
+    diagnostics = getattr(result, "diagnostics", None) or {}
+    return warning_lines(getattr(result, "flags", None) or {}, diagnostics.get("failure_scores"),
+                         method=getattr(result, "method", None), at_largest=diagnostics.get("at_largest", ()),
+                         period_size=diagnostics.get("period_size"))
 
 
 def explain_flags(flags: dict, scores: dict | None = None) -> str:

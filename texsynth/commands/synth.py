@@ -173,13 +173,12 @@ def run(args) -> int:
     if args.diagnostics:
         from ..io import atomic_write_text
 
-        from synth.detect import explain_flags, warning_lines
+        from synth.detect import explain_flags, result_warnings
 
         scores = result.diagnostics.get("failure_scores")
         record = {"method": result.method, "params": result.params, "diagnostics": result.diagnostics,
                   "flags": result.flags,
-                  "warnings": warning_lines(result.flags, scores, method=result.method,
-                                            at_largest=result.diagnostics.get("at_largest", ())),
+                  "warnings": result_warnings(result),
                   "measurements": explain_flags(result.flags, scores).splitlines(),
                   "elapsed": result.elapsed, **material.record(outputs)}
         try:

@@ -171,7 +171,7 @@ def _flag_badges(record: dict, result, *, text_line: bool = True) -> str:
 
     diag = getattr(result, "diagnostics", None) or {}
     text = describe_flags(known, diag.get("failure_scores"), method=getattr(result, "method", None),
-                          at_largest=diag.get("at_largest", ()))
+                          at_largest=diag.get("at_largest", ()), period_size=diag.get("period_size"))
     badges = " ".join(f'<span class="badge bad" title="{escape(text)}">{escape(n)}</span>' for n in raised)
     line = f' <span class="err">{escape(text)}</span>' if text and text_line else ""
     return badges + line + (f" {na}" if na else "")

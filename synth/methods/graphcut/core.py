@@ -166,9 +166,11 @@ def graphcut(
         mortar lines stay aligned across every cut. An exemplar without a
         significant period (grass, gravel, bark, smoke) is placed as with
         False, with the same bytes. A refinement patch with no in-phase block
-        is not placed. On a tileable output whose side is not a multiple of
-        the period the wrap-around seam still jogs. ``diagnostics["lattice"]``:
-        the lattice used (None: none).
+        is not placed. A tileable output whose size holds no whole number of
+        periods still jogs at the wrap: an ``InputWarning`` names the
+        nearest size that does (``diagnostics["period_size"]``). A seamless
+        band keeps the period only where the image holds whole periods.
+        ``diagnostics["lattice"]``: the lattice used (None: none).
     feather : int
         Radius of a blend across seams (0: off). Blended pixels get
         ``source = -1``; ``seam_cost`` then describes the cut before blending.
@@ -418,6 +420,7 @@ def _core(job: Job) -> Output:
         lattice = wrapping_lattice(job.exemplar, (H, W))
     else:
         lattice = find_lattice(ex)
+        job.check_wrap(lattice)
     canvas.lattice = lattice
     if hole is not None:
         known = ~hole

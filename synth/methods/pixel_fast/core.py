@@ -352,9 +352,13 @@ def pixel_fast(
         phase most pixels have; a pixel with no such candidate chooses as
         without. So mortar lines run on where copies meet. A hole fill keeps
         the phase of the known pixels (the lattice read from the image with
-        its hole smoothly continued). An exemplar without a significant period
-        (grass, gravel, smoke), a tileable fill and an exemplar mask are
-        synthesized as with False, with the same bytes.
+        its hole smoothly continued); a tileable fill (a seamless band) only
+        where the image holds a whole number of periods (read from the image as
+        given). A tileable output whose size holds none jogs at the wrap: an
+        ``InputWarning`` names the nearest size that does
+        (``diagnostics["period_size"]``). An exemplar without a significant
+        period (grass, gravel, smoke) and an exemplar mask are synthesized as
+        with False, with the same bytes.
         ``diagnostics["lattice"]``: the lattice used (None: none).
     exemplar_groups : ndarray of int, (h, w), optional
         Several exemplars packed into one atlas
@@ -549,6 +553,7 @@ def _core(job: Job) -> Output:
     if p["period"] and views is None and hide is None:
         if cons is None:
             lattice = find_lattice(ex)
+            job.check_wrap(lattice)
         elif not tileable:
             lattice = find_lattice(filled)
         else:

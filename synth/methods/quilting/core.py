@@ -599,8 +599,10 @@ def quilt(
         on across every cut (the tolerance rule applies among those). An
         exemplar without a significant period (grass, gravel, bark, smoke) is
         quilted as with False, with the same bytes; so are several exemplars.
-        A tileable output whose size is not a multiple of the period still jogs
-        at the wrap. ``diagnostics["lattice"]``: the lattice used (None: none).
+        A tileable output whose size holds no whole number of periods still jogs
+        at the wrap: an ``InputWarning`` names the nearest size that does
+        (``diagnostics["period_size"]``). ``diagnostics["lattice"]``: the lattice
+        used (None: none).
 
     Returns
     -------
@@ -668,6 +670,7 @@ def _core(job: Job) -> Output:
     # A regular exemplar's period (synth.steps.period), as graph cut keeps it; an
     # atlas of several exemplars has no one period.
     lattice = find_lattice(ex) if p["period"] and p.get("exemplar_groups") is None else None
+    job.check_wrap(lattice)
     if job.mask is not None or (job.exemplar_mask is not None and job.exemplar_mask.any()):
         block, overlap, valid_pos = fit_block(job, block, overlap, p["block"] is None,
                                               p["overlap"] is None, exemplar_tileable)
