@@ -18,6 +18,16 @@ This is repeated at coarser scales (the texture box-filtered by 2, 4 along the
 direction, while at least ``MIN_PAIRS = 24`` pairs remain), because a seam in a texture with
 fine noise on top of larger structures shows at the larger scales.
 
+A regular texture (brick courses, blocks) has jumps of its own at every joint, and a game
+texture's wrap often runs along one: ``phase_match`` tests that wrap against its phase of the
+period. When the interior jumps repeat with a period ``P`` (their autocorrelation at least
+``PERIODIC = 0.5`` there) that divides the side, the interior pairs at the wrap's phase (pair
+index ≡ side - 1 mod ``P``) are its *phase mates*; ``phase_match`` is the distance of the wrap
+pair (its two columns, pixel by pixel) to the nearest mate pair, over the median distance of each
+mate pair to its nearest other mate (-1: no period, or one that does not divide the side). A
+wrap that continues the pattern is one more mate (about 1); a course that jogs at the wrap
+matches none (the two columns come from different phases of the pattern).
+
 On objects (through :mod:`mapping.cylinder` / :mod:`mapping.sphere` and
 :func:`mapping.filtering.sample`, as a renderer would see it): rings of points
 around the cylinder (all heights) and the sphere (latitudes within ±60°), mapped
@@ -33,7 +43,10 @@ Verdict thresholds (:func:`verdict`)
 ------------------------------------
 A border or seam fails at a scale when its jump is both more than
 ``Z_LIMIT = 3`` spreads above the interior median (z > 3) **and** larger than every
-interior jump. For a texture that tiles, the wrap pair is just another
+interior jump, unless its phase match is at most ``PHASE_MATCH = 2.5`` (the wrap runs along a
+joint of the texture's own period, as the interior's joints do: the stone-block, brick and
+floor-hole maps of ``../shared/materials``, 0.6-2.0, which tile when looked at; brick_green's normal
+map, whose wrap columns differ from its joints', 5.2-21). For a texture that tiles, the wrap pair is just another
 neighbour pair, so its z is a draw from the interior's own distribution (z <= 1
 at the 95th percentile); 3 spreads leaves room for the few interior pairs
 beyond p95 and for the coarser scales (several tests per texture). Calibration
@@ -75,15 +88,54 @@ from texcore.resample import area_resize
 
 from . import cylinder, filtering, sphere
 
-__all__ = ["tiling_scores", "verdict", "Z_LIMIT", "POLE_LIMIT", "MIN_PAIRS"]
+__all__ = ["tiling_scores", "verdict", "Z_LIMIT", "POLE_LIMIT", "MIN_PAIRS", "PERIODIC", "PHASE_MATCH"]
 
 Z_LIMIT = 3.0
 POLE_LIMIT = 0.05
 MIN_PAIRS = 24
 MIN_SIDE = 16
+PERIODIC = 0.5
+PHASE_MATCH = 2.5
+#: Mate pairs and rows compared by :func:`_phase_match` at most (evenly spread).
+_MATES, _ROWS = 16, 256
 
 
-def _pair_stats(interior: np.ndarray, wrap: float) -> dict:
+def _period(interior: np.ndarray) -> int | None:
+    """The period of the jump sequence: the strongest local peak of its (unbiased, normalised)
+    autocorrelation at lags 2 to a third of its length, when it reaches ``PERIODIC``."""
+    x = interior - interior.mean()
+    n = x.size
+    if n < 12 or not x.std() > 0:
+        return None
+    f = np.fft.rfft(x, 2 * n)
+    a = np.fft.irfft(f * np.conj(f), 2 * n)[:n] / (x @ x) * n / (n - np.arange(n))
+    lags = np.arange(2, n // 3)
+    peaks = lags[(a[lags] >= a[lags - 1]) & (a[lags] >= a[lags + 1]) & (a[lags] >= PERIODIC)]
+    return int(peaks[np.argmax(a[peaks])]) if peaks.size else None
+
+
+def _phase_match(vals: np.ndarray, interior: np.ndarray) -> float:
+    """``phase_match`` of the wrap pair of ``vals`` (R, N, C), whose pair jumps are ``interior``
+    (see the module docstring); -1 without a period that divides N."""
+    N = vals.shape[1]
+    P = _period(interior)
+    if P is None or N % P:
+        return -1.0
+    mates = np.arange((N - 1) % P, N - 1, P)
+    if mates.size < 2:
+        return -1.0
+    mates = mates[np.linspace(0, mates.size - 1, min(mates.size, _MATES)).astype(int)]
+    rows = vals[::max(1, vals.shape[0] // _ROWS)]
+    prof = np.stack([rows[:, mates], rows[:, mates + 1]], axis=1)  # (r, 2, M, C)
+    wrap = np.stack([rows[:, N - 1], rows[:, 0]], axis=1)  # (r, 2, C)
+    d = ((prof[:, :, :, None] - prof[:, :, None]) ** 2).mean(axis=(0, 1, 4))  # (M, M)
+    np.fill_diagonal(d, np.inf)
+    ref = float(np.median(d.min(axis=1)))
+    dw = float(((prof - wrap[:, :, None]) ** 2).mean(axis=(0, 1, 3)).min())
+    return dw / max(ref, 1e-12)
+
+
+def _pair_stats(interior: np.ndarray, wrap: float, phase_match: float = -1.0) -> dict:
     """Score one wrap jump against the interior jumps (1-D array)."""
     med = float(np.median(interior))
     q95 = float(np.quantile(interior, 0.95))
@@ -99,6 +151,7 @@ def _pair_stats(interior: np.ndarray, wrap: float) -> dict:
         "z": float((wrap - med) / spread),
         "percentile": float(np.mean(interior < wrap) * 100.0),
         "exceeds_max": bool(wrap > mx * (1 + 1e-6) + 1e-12),
+        "phase_match": float(phase_match),
     }
 
 
@@ -120,7 +173,7 @@ def _texture_space(img: np.ndarray, scales: int) -> dict:
                 break
             c = cur.astype(np.float64)
             interior, wrap = _ring_jumps(c)
-            st = _pair_stats(interior, wrap)
+            st = _pair_stats(interior, wrap, _phase_match(c, interior))
             st["scale"] = 2 ** k
             rows.append(st)
             cur = area_resize(cur, cur.shape[0], cur.shape[1] // 2)
@@ -156,7 +209,7 @@ def _object_seam(tex: np.ndarray, surf, v_range, scales: int, max_rows: int) -> 
                                 dudx=1.0 / n, dvdx=0.0, dudy=0.0, dvdy=(hi - lo) / nr)
         vals = vals.reshape(nr, n, -1).astype(np.float64)
         interior, wrap = _ring_jumps(vals)
-        st = _pair_stats(interior, wrap)
+        st = _pair_stats(interior, wrap, _phase_match(vals, interior))
         st["scale"] = 2 ** k
         rows.append(st)
     return _summarise(rows)
@@ -238,7 +291,9 @@ def verdict(scores: dict, *, strict_poles: bool = False, z_limit: float = Z_LIMI
     """Decide from :func:`tiling_scores` whether the texture tiles, with one reason per check.
 
     A border/seam fails when, at any scale, z > ``z_limit`` and the jump exceeds
-    every interior jump. Pole pinching (ratio > ``pole_limit``) fails only with
+    every interior jump, unless the wrap matches its phase of the texture's own
+    period (``0 <= phase_match <= PHASE_MATCH``: it runs along a joint, as the
+    interior's joints do). Pole pinching (ratio > ``pole_limit``) fails only with
     ``strict_poles``.
 
     Returns
@@ -257,13 +312,17 @@ def verdict(scores: dict, *, strict_poles: bool = False, z_limit: float = Z_LIMI
     reasons = []
     for key, label in _LABELS.items():
         s = scores[key]
-        bad = [r for r in s["scales"] if r["z"] > z_limit and r["exceeds_max"]]
+        high = [r for r in s["scales"] if r["z"] > z_limit and r["exceeds_max"]]
+        bad = [r for r in high if not 0.0 <= r.get("phase_match", -1.0) <= PHASE_MATCH]
         worst = max(bad or s["scales"], key=lambda r: r["z"])
         msg = (f"{label}: jump {worst['ratio']:.2f}x the interior median, z={worst['z']:.1f} "
                f"(limit {z_limit:g}), percentile {worst['percentile']:.0f} at scale {worst['scale']}")
         if bad:
             tiles = False
             reasons.append("FAIL " + msg + ", above every interior jump: visible seam")
+        elif high:
+            reasons.append("ok   " + msg + ", along a joint of the texture's own period (phase match "
+                           f"{max(r['phase_match'] for r in high):.2f}, limit {PHASE_MATCH:g})")
         else:
             reasons.append("ok   " + msg)
     p = scores["poles"]

@@ -9,7 +9,7 @@ import pytest
 from conftest import sample, shared_texture
 import synth
 from mapping import procedural as P
-from mapping.tiling import POLE_LIMIT, tiling_scores, verdict
+from mapping.tiling import POLE_LIMIT, Z_LIMIT, tiling_scores, verdict
 
 
 def _photo_crop(y=40, x=200, size=128):
@@ -254,3 +254,38 @@ def test_real_peer_accepts_tiling():
 
     res = run_peer(sample("pebbles")[:48, :48], (48, 48), seed=0, threads=1, tiling=True)
     assert res.image.shape == (48, 48, 3) and res.params["tileable"] is True
+
+
+def test_a_wrap_along_the_period_s_joints_is_matched_to_its_phase():
+    # test_period's running bond tiles at 96 px, mortar rows and joints at its wrap: the wrap pair
+    # matches its phase mates (the joints of its own period) as they match each other; with the
+    # left 40 columns half a course down, the courses jog at the wrap and it matches none.
+    from mapping.tiling import PHASE_MATCH
+    from test_period import brick
+
+    img = brick(96)
+    assert tiling_scores(img)["u"]["phase_match"] <= 1.5
+    jog = img.copy()
+    jog[:, :40] = np.roll(jog[:, :40], 4, axis=0)
+    assert tiling_scores(jog)["u"]["phase_match"] > PHASE_MATCH
+    noise = np.random.default_rng(0).random((64, 64), dtype=np.float32)
+    assert tiling_scores(noise)["u"]["phase_match"] == -1.0  # no period: the rule does not apply
+
+
+def test_game_textures_whose_wrap_runs_along_a_mortar_line_tile():
+    # stone_blocks' and stone_wall's colour maps tile (looked at across the wrap corner at 2x), but
+    # their wrap joint is a little stronger than every interior one (z 5.6 and 16.4, above every
+    # interior jump): it matches its phase of the period (1.7, 0.7), so they pass.
+    from pathlib import Path
+
+    from texsynth.io import read_image
+
+    materials = Path(__file__).resolve().parents[1].parent / "shared" / "materials"
+    if not materials.is_dir():
+        pytest.skip(f"{materials} not available")
+    for name in ("stone_blocks", "stone_wall"):
+        s = tiling_scores(read_image(materials / name / "color.png"))
+        assert s["u"]["z"] > Z_LIMIT and s["u"]["exceeds_max"]
+        ok, reasons = verdict(s)
+        assert ok, reasons
+        assert any("along a joint of the texture's own period" in r for r in reasons)
