@@ -289,3 +289,20 @@ def test_cli_says_which_tileable_size_keeps_the_period(tmp_path, capsys):
     err = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
     assert any("a tileable 100x100 output" in line and "a --size of 96x96 keeps them" in line for line in err), err
     assert all(len(line) < 160 for line in err)
+
+
+@pytest.mark.parametrize("hole_kind", ["blob", "stroke"])
+def test_a_fill_reads_the_period_of_its_known_pixels_whatever_the_hole_holds(hole_kind):
+    # The running bond with an 18-25 % hole painted white: the known pixels' lattice is the
+    # image's (the same offsets in phase), and a graph-cut fill keeps it (no cut jogs a course).
+    img = brick(128)
+    yy, xx = np.mgrid[0:128, 0:128]
+    hole = (np.hypot(yy - 64, xx - 64) < 30) if hole_kind == "blob" else (np.abs(yy - xx) < 14)
+    painted = img.copy()
+    painted[hole] = 1.0
+    truth = find_lattice(img)
+    lat = find_lattice(painted, known=~hole)
+    dy, dx = np.mgrid[-40:41, -40:41]
+    assert lat is not None and np.array_equal(lat.allows(dy, dx), truth.allows(dy, dx))
+    res = graphcut(painted, None, mask=hole, seed=1, blend="none")
+    assert phase_jogs(res.source, truth)["jog_share"] == 0.0

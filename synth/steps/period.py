@@ -237,23 +237,65 @@ def _table(lattice: Lattice, exact: bool) -> np.ndarray | None:
     return None if t is None else t.table
 
 
-def autocorrelation(gray: np.ndarray) -> np.ndarray:
+def autocorrelation(gray: np.ndarray, known: np.ndarray | None = None) -> np.ndarray:
     """Normalised autocorrelation of a 2-D image, lags centred: ``a[h//2 + dy, w//2 + dx]``.
 
     Linear (zero-padded), each lag divided by its overlap's area, so a
-    non-tileable exemplar's borders do not fake a peak; 1 at lag 0.
+    non-tileable exemplar's borders do not fake a peak; 1 at lag 0. With ``known``
+    (bool, the image's shape: a fill's known pixels), only pairs of known pixels
+    count, and each lag is the correlation coefficient of its pairs (their centred
+    products over the root of the two sides' energies), so what the hole holds, and
+    how many pairs a lag has, do not count.
     """
     g = np.asarray(gray, np.float64)
-    g = g - g.mean()
     h, w = g.shape
-    s = (2 * h, 2 * w)
-    # rfft2 and irfft2 are 1-D transforms along one axis, then the other, each
-    # line on its own: done here in strips of lines, keeping only the lags within
-    # half a side (what fftshift and the crop keep), they give the same numbers
-    # as the whole-array transforms without their full-size (2h, w + 1) complex
-    # arrays and temporaries (96 -> 24 MiB traced at a 1024 px exemplar).
-    R = np.fft.rfft(g, s[1], axis=1)  # rfft2's first pass, (h, w + 1)
+    if known is not None:
+        known = np.asarray(known, bool)
+        x = np.where(known, g - g[known].mean(), 0.0)
+        del g
+        m = known.astype(np.float64)
+        a = _sums(_rows(x, w), None, h, w)
+        # The energies of each lag's two sides: sum x(p)^2 over the p whose p + d is known, and over
+        # the p + d whose p is.
+        x *= x
+        energy = _sums(_rows(x, w), _rows(m, w), h, w)
+        energy *= _sums(_rows(m, w), _rows(x, w), h, w)
+        del x, m
+        a /= np.sqrt(np.maximum(energy, 1e-30))
+        a[energy <= 1e-30] = 0.0
+        return a
+    R = _rows(g - g.mean(), w)
     del g
+    a = _sums(R, None, h, w)
+    del R
+    dy = np.arange(-(h // 2), h - h // 2)
+    dx = np.arange(-(w // 2), w - w // 2)
+    # Each lag's overlap has (h - |dy|) (w - |dx|) pixels: the integers the
+    # transform of a box of ones rounds to, without its two transforms.
+    a /= np.maximum(np.outer(h - np.abs(dy), w - np.abs(dx)), 1).astype(np.float64)
+    c = a[h // 2, w // 2]
+    if not c > 0:
+        return np.zeros_like(a)
+    a /= c
+    return a
+
+
+def _rows(g: np.ndarray, w: int) -> np.ndarray:
+    """rfft2's first pass of a zero-padded (2h, 2w) transform: each row, (h, w + 1) complex."""
+    return np.fft.rfft(g, 2 * w, axis=1)
+
+
+def _sums(R: np.ndarray, R2: np.ndarray | None, h: int, w: int) -> np.ndarray:
+    """``sum_p a(p) b(p + d)`` for the lags within half a side, centred, from the rows' transforms
+    ``R`` of ``a`` (overwritten) and ``R2`` of ``b`` (None: ``b = a``).
+
+    rfft2 and irfft2 are 1-D transforms along one axis, then the other, each
+    line on its own: done here in strips of lines, keeping only the lags within
+    half a side (what fftshift and the crop keep), they give the same numbers
+    as the whole-array transforms without their full-size (2h, w + 1) complex
+    arrays and temporaries (96 -> 24 MiB traced at a 1024 px exemplar).
+    """
+    s = (2 * h, 2 * w)
     dy = np.arange(-(h // 2), h - h // 2)
     dx = np.arange(-(w // 2), w - w // 2)
     rows, cols = dy % s[0], dx % s[1]
@@ -263,7 +305,7 @@ def autocorrelation(gray: np.ndarray) -> np.ndarray:
         # The power spectrum into the conjugate's buffer; in this operand order
         # NumPy rounds it as ``F * conj(F)``.
         power = np.conj(F)
-        np.multiply(power, F, out=power)
+        np.multiply(power, F if R2 is None else np.fft.fft(R2[:, c0:c0 + strip], s[0], axis=0), out=power)
         del F
         # irfft2's first pass, only the kept rows, in place of the columns read.
         R[:, c0:c0 + strip] = np.fft.ifft(power, s[0], axis=0)[rows]
@@ -271,14 +313,6 @@ def autocorrelation(gray: np.ndarray) -> np.ndarray:
     a = np.empty((h, w), np.float64)
     for r0 in range(0, h, strip):
         a[r0:r0 + strip] = np.fft.irfft(R[r0:r0 + strip], s[1], axis=1)[:, cols]
-    del R
-    # Each lag's overlap has (h - |dy|) (w - |dx|) pixels: the integers the
-    # transform of a box of ones rounds to, without its two transforms.
-    a /= np.maximum(np.outer(h - np.abs(dy), w - np.abs(dx)), 1).astype(np.float64)
-    c = a[h // 2, w // 2]
-    if not c > 0:
-        return np.zeros_like(a)
-    a /= c
     return a
 
 
@@ -356,7 +390,8 @@ def _max_filter(a: np.ndarray, size: int) -> np.ndarray:
     return cv2.dilate(a, np.ones((size, size), np.uint8), borderType=cv2.BORDER_REPLICATE)
 
 
-def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1) -> Lattice | None:
+def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1,
+                 known: np.ndarray | None = None) -> Lattice | None:
     """The exemplar's translation lattice from its autocorrelation peaks, or None.
 
     Peaks are local maxima (5x5) of the normalised autocorrelation of the
@@ -376,6 +411,9 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1) -> Latt
         Float image.
     channel_axis : int or None
         Axis of the channels (None: 2-D grey).
+    known : ndarray of bool, (h, w), optional
+        Read these pixels only (a fill's known part: whatever its hole holds, paint or
+        a smooth continuation, is no part of the period).
 
     Returns
     -------
@@ -406,9 +444,9 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1) -> Latt
         ex = np.moveaxis(ex, channel_axis, -1).mean(-1, dtype=np.float64)
     ex = np.asarray(ex, np.float64)
     h, w = ex.shape
-    if min(h, w) < 4 * MIN_PERIOD or not ex.std() > 0:
+    if min(h, w) < 4 * MIN_PERIOD or not (ex.std() if known is None else ex[known].std()) > 0:
         return None
-    a = autocorrelation(ex)
+    a = autocorrelation(ex, known)
 
     c = (h // 2, w // 2)
     # Broadcast lags, not full-size coordinate planes (8 MiB each at 1024 px).
@@ -461,10 +499,10 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1) -> Latt
                    strength, tol)
 
 
-def wrapping_lattice(image: np.ndarray, shape: tuple[int, int]) -> Lattice | None:
-    """:func:`find_lattice` of ``image`` when an ``shape`` torus holds it (:meth:`Lattice.wraps`), else None:
-    the period a tileable fill of that size can keep across its wrap."""
-    lattice = find_lattice(image)
+def wrapping_lattice(image: np.ndarray, shape: tuple[int, int], known: np.ndarray | None = None) -> Lattice | None:
+    """:func:`find_lattice` of ``image`` (its ``known`` pixels) when an ``shape`` torus holds it
+    (:meth:`Lattice.wraps`), else None: the period a tileable fill of that size can keep across its wrap."""
+    lattice = find_lattice(image, known=known)
     return lattice if lattice is not None and lattice.b2 is not None and lattice.wraps(*shape) else None
 
 

@@ -418,6 +418,8 @@ def _core(job: Job) -> Output:
         # as given (the smooth continuation of a wide band hides it), and kept only where the
         # image is a whole number of periods (synth.methods.pixel_fast does the same).
         lattice = wrapping_lattice(job.exemplar, (H, W))
+    elif hole is not None:
+        lattice = find_lattice(job.exemplar, known=~hole)  # the known pixels' period, whatever the hole holds
     else:
         lattice = find_lattice(ex)
         job.check_wrap(lattice)

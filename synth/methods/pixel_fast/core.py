@@ -351,8 +351,8 @@ def pixel_fast(
         candidates (coherent and full-search) are limited to offsets in the
         phase most pixels have; a pixel with no such candidate chooses as
         without. So mortar lines run on where copies meet. A hole fill keeps
-        the phase of the known pixels (the lattice read from the image with
-        its hole smoothly continued); a tileable fill (a seamless band) only
+        the phase of the known pixels (the lattice read from them alone); a
+        tileable fill (a seamless band) only
         where the image holds a whole number of periods (read from the image as
         given). A tileable output whose size holds none jogs at the wrap: an
         ``InputWarning`` names the nearest size that does
@@ -545,7 +545,7 @@ def _core(job: Job) -> Output:
         views = _Views(groups, [q.shape[:2] for q in pyr], None if cons is None else cons.valid)
     # A regular exemplar's period (synth.steps.period), as graph cut and quilting
     # keep it; in a fill, the known pixels' own phase (their offset is 0), read from the
-    # image with its hole smoothly continued, as graph cut reads it. A tileable fill (a
+    # known pixels alone (synth.steps.period.find_lattice's known). A tileable fill (a
     # seamless band, whose hole holds the image's own wrap) reads it from the image as
     # given, and keeps it only where the image is a whole number of periods: elsewhere its
     # wrap cannot be in phase. Exemplar masks keep their own candidate rules.
@@ -555,7 +555,7 @@ def _core(job: Job) -> Output:
             lattice = find_lattice(ex)
             job.check_wrap(lattice)
         elif not tileable:
-            lattice = find_lattice(filled)
+            lattice = find_lattice(ex, known=~hole)
         else:
             lattice = wrapping_lattice(ex, (H, W))
     del filled

@@ -669,7 +669,12 @@ def _core(job: Job) -> Output:
     valid_pos, known = None, None
     # A regular exemplar's period (synth.steps.period), as graph cut keeps it; an
     # atlas of several exemplars has no one period.
-    lattice = find_lattice(ex) if p["period"] and p.get("exemplar_groups") is None else None
+    lattice = None
+    if p["period"] and p.get("exemplar_groups") is None:
+        # A fill's period is its known pixels', whatever the hole holds (a seamless band's holds
+        # the image's own wrap, read as given).
+        fill = job.mask is not None and not tileable
+        lattice = find_lattice(ex, known=~job.mask if fill else None)
     job.check_wrap(lattice)
     if job.mask is not None or (job.exemplar_mask is not None and job.exemplar_mask.any()):
         block, overlap, valid_pos = fit_block(job, block, overlap, p["block"] is None,
