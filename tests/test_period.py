@@ -292,9 +292,11 @@ def test_cli_says_which_tileable_size_keeps_the_period(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("hole_kind", ["blob", "stroke"])
-def test_a_fill_reads_the_period_of_its_known_pixels_whatever_the_hole_holds(hole_kind):
+@pytest.mark.parametrize("method", [graphcut, pixel_fast])
+def test_a_fill_reads_the_period_of_its_known_pixels_whatever_the_hole_holds(hole_kind, method):
     # The running bond with an 18-25 % hole painted white: the known pixels' lattice is the
-    # image's (the same offsets in phase), and a graph-cut fill keeps it (no cut jogs a course).
+    # image's (the same offsets in phase), and the fill keeps it (no cut jogs a course; pixel-fast's
+    # exact Efros-Leung start is moved into the known pixels' phase).
     img = brick(128)
     yy, xx = np.mgrid[0:128, 0:128]
     hole = (np.hypot(yy - 64, xx - 64) < 30) if hole_kind == "blob" else (np.abs(yy - xx) < 14)
@@ -304,5 +306,30 @@ def test_a_fill_reads_the_period_of_its_known_pixels_whatever_the_hole_holds(hol
     lat = find_lattice(painted, known=~hole)
     dy, dx = np.mgrid[-40:41, -40:41]
     assert lat is not None and np.array_equal(lat.allows(dy, dx), truth.allows(dy, dx))
-    res = graphcut(painted, None, mask=hole, seed=1, blend="none")
+    res = method(painted, None, mask=hole, seed=1, blend="none")
     assert phase_jogs(res.source, truth)["jog_share"] == 0.0
+
+
+def test_a_pixel_fast_fill_of_large_blocks_starts_in_the_known_pixels_phase():
+    # stone_wall's 256 px map (lattice (64, -64), (64, 64)) with a painted blob: pixel-fast's exact
+    # Efros-Leung start knew no period and its correction found no in-phase candidate inside the
+    # hole (0.96 of the cut edges out of phase with the smoothly continued image's lattice, 0.26
+    # with the known pixels'); started in phase, no cut jogs. Its seamless band the same (0.97).
+    from pathlib import Path
+
+    from synth.compose.seamless import make_tileable
+    from texsynth.io import read_rgb
+
+    path = Path(__file__).resolve().parents[1].parent / "shared" / "materials" / "stone_wall" / "color.png"
+    if not path.exists():
+        pytest.skip(f"{path} not available")
+    img = read_rgb(path)
+    truth = find_lattice(img)
+    yy, xx = np.mgrid[0:256, 0:256]
+    hole = np.hypot(yy - 128, xx - 128) < 43
+    painted = img.copy()
+    painted[hole] = 1.0
+    res = pixel_fast(painted, None, mask=hole, seed=0, blend="none")
+    assert phase_jogs(res.source, truth)["jog_share"] == 0.0
+    band = make_tileable(img, method="pixel-fast", seed=0)
+    assert phase_jogs(band.source, truth, tileable=True)["jog_share"] == 0.0

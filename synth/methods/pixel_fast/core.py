@@ -194,8 +194,11 @@ def _synthesize(pyr, shapes, window, k, passes, jitter, kappa, pca_dims, tileabl
         windows.append(lev.window)
         table = PhaseTable.of(lattice, 1 << (len(pyr) - 1 - li))
         if fresh and cons is not None:
-            # Masks and holes start from their own valid coordinates.
+            # Masks and holes start from their own valid coordinates (a hole's in the known
+            # pixels' phase, where the period is kept).
             S = cons.init(li, exl, oh, ow, lev.window, tileable, rng)
+            if table is not None:
+                cons.in_phase(li, S, table.lattice, tileable)
             npass = passes + 2
         elif fresh:
             S = _initial_map(oh, ow, lh, lw, rng, table)
