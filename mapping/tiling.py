@@ -43,10 +43,10 @@ Verdict thresholds (:func:`verdict`)
 ------------------------------------
 A border or seam fails at a scale when its jump is both more than
 ``Z_LIMIT = 3`` spreads above the interior median (z > 3) **and** larger than every
-interior jump, unless its phase match is at most ``PHASE_MATCH = 2.5`` (the wrap runs along a
-joint of the texture's own period, as the interior's joints do: the stone-block, brick and
-floor-hole maps of ``../shared/materials``, 0.6-2.0, which tile when looked at; brick_green's normal
-map, whose wrap columns differ from its joints', 5.2-21). For a texture that tiles, the wrap pair is just another
+interior jump, unless its phase match is at most ``PHASE_MATCH = 2.5``: the wrap runs along a
+joint of the texture's own period, as the interior's joints do (the stone-block and brick maps of
+``../shared/materials`` that tile when looked at: 0.6-2.0; brick_green's normal map, whose wrap
+columns differ from its joints': 2.2-21). For a texture that tiles, the wrap pair is just another
 neighbour pair, so its z is a draw from the interior's own distribution (z <= 1
 at the 95th percentile); 3 spreads leaves room for the few interior pairs
 beyond p95 and for the coarser scales (several tests per texture). Calibration

@@ -240,7 +240,7 @@ def _shared_windows(ex, tile, count, rng, lattice=None, shifts=None):
         return out
     cy, cx = (a.ravel() for a in np.mgrid[0:H - win + 1, 0:W - win + 1])
     ref = np.add(out[0], shifts[0])
-    for sy, sx in shifts[1:count]:
+    for sy, sx in shifts[1:]:
         ok = lattice.allows(cy + sy - ref[0], cx + sx - ref[1])
         if not ok.any():
             return None
