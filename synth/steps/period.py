@@ -251,19 +251,22 @@ def autocorrelation(gray: np.ndarray, known: np.ndarray | None = None) -> np.nda
     h, w = g.shape
     if known is not None:
         known = np.asarray(known, bool)
-        x = np.where(known, g - g[known].mean(), 0.0)
+        # In float32: in float64 these transforms set a 2048 px quilting fill's peak RSS (646 MiB,
+        # against 512 before and 535 so), and a lattice's peaks need no more precision.
+        x = np.where(known, g - g[known].mean(), 0.0).astype(np.float32)
         del g
-        m = known.astype(np.float64)
         a = _sums(_rows(x, w), None, h, w)
         # The energies of each lag's two sides: sum x(p)^2 over the p whose p + d is known, and over
         # the p + d whose p is.
         x *= x
-        energy = _sums(_rows(x, w), _rows(m, w), h, w)
-        energy *= _sums(_rows(m, w), _rows(x, w), h, w)
-        del x, m
-        a /= np.sqrt(np.maximum(energy, 1e-30))
+        rm = _rows(known.astype(np.float32), w)
+        energy = _sums(_rows(x, w), rm, h, w)
+        energy *= _sums(rm, _rows(x, w), h, w)
+        del x, rm
+        np.maximum(energy, 1e-30, out=energy)
+        a /= np.sqrt(energy)
         a[energy <= 1e-30] = 0.0
-        return a
+        return a.astype(np.float64)
     R = _rows(g - g.mean(), w)
     del g
     a = _sums(R, None, h, w)
@@ -310,7 +313,7 @@ def _sums(R: np.ndarray, R2: np.ndarray | None, h: int, w: int) -> np.ndarray:
         # irfft2's first pass, only the kept rows, in place of the columns read.
         R[:, c0:c0 + strip] = np.fft.ifft(power, s[0], axis=0)[rows]
         del power
-    a = np.empty((h, w), np.float64)
+    a = np.empty((h, w), R.real.dtype)
     for r0 in range(0, h, strip):
         a[r0:r0 + strip] = np.fft.irfft(R[r0:r0 + strip], s[1], axis=1)[:, cols]
     return a
