@@ -137,4 +137,9 @@ def test_a_band_keeps_the_period_of_an_image_a_whole_number_of_periods(method, s
                            tileable=True)["jog_share"] for p in (True, False)}
     assert share[True] == 0.0
     assert share[False] > 0.15
-    assert make_tileable(brick(100), band, method=method, seed=1).diagnostics["fill"]["lattice"] is None
+    from texcore.params import InputWarning
+
+    with pytest.warns(InputWarning, match="the 100x100 photo holds no whole number of its periods.*"
+                                          "a crop to 96x96 can"):
+        odd = make_tileable(brick(100), band, method=method, seed=1)
+    assert odd.diagnostics["fill"]["lattice"] is None

@@ -17,18 +17,36 @@ from numbers import Integral
 import numpy as np
 
 from texcore.arrays import as_image, restore_layout
-from texcore.params import ParameterError, clamp_to_data
+from texcore.params import InputWarning, ParameterError, clamp_to_data, warn
 from texcore.seeds import seed_record
 
 from .._method import check_pixel_mask
 from ..metrics import wrap_seam_ratio
 from ..result import SynthesisResult
+from ..steps.period import find_lattice
 from ..steps.seams import seam_costs_from_source
 
 __all__ = ["check_band", "make_tileable", "seamless_band_mask"]
 
 #: Methods that can fill a hole toroidally, by the name of :data:`synth.METHODS`.
 SEAMLESS_METHODS = ("pixel-fast", "quilting", "efros-leung", "graphcut")
+
+
+def _check_whole_periods(img: np.ndarray) -> None:
+    """A regular photo (brick courses, blocks) that holds no whole number of its periods cannot keep
+    them across its wrap, whatever fills the band: one :class:`InputWarning` naming the largest crop
+    that can (the methods keep the period in the band only where the photo holds whole periods)."""
+    lattice = find_lattice(img)
+    if lattice is None or lattice.b2 is None:
+        return
+    H, W = img.shape[:2]
+    if lattice.wraps(H, W):
+        return
+    crop = [next((m for m in range(n, 0, -1) if lattice.allows(*vector(m))), 0)
+            for n, vector in ((H, lambda m: (m, 0)), (W, lambda m: (0, m)))]
+    hint = f"a crop to {crop[1]}x{crop[0]} can" if min(crop) > 0 else "no crop of it can"
+    warn(InputWarning("image", f"the {W}x{H} photo holds no whole number of its periods: the band cannot keep "
+                               f"its courses across the wrap; {hint}"))
 
 
 def check_band(band, shape) -> int:
@@ -152,6 +170,8 @@ def make_tileable(
     hide = None if exemplar_mask is None else check_pixel_mask(exemplar_mask, (H, W), "exemplar_mask")
     hole = seamless_band_mask((H, W), band)
     sh, sw = H // 2, W // 2
+    if params.get("period", True):
+        _check_whole_periods(img)
 
     def roll(a):
         return np.roll(a, (sh, sw), axis=(0, 1))
