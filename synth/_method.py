@@ -70,13 +70,7 @@ class Job:
         H, W = self.size
         if lattice.wraps(H, W):
             return
-        reach = 2 * (int(np.abs(np.array([lattice.b1, lattice.b2])).sum()) + 1)
-
-        def nearest(n, vector):
-            return next((m for d in range(reach) for m in (n - d, n + d) if m >= 1 and lattice.allows(*vector(m))),
-                        n)
-
-        self.period_size = (nearest(H, lambda m: (m, 0)), nearest(W, lambda m: (0, m)))
+        self.period_size = (lattice.whole_length(H, 0) or H, lattice.whole_length(W, 1) or W)
         h, w = self.period_size
         warn(InputWarning("size", f"a tileable {W}x{H} output holds no whole number of the exemplar's periods: "
                                   f"its courses jog at the wrap; a {{size}} of {w}x{h} keeps them"))

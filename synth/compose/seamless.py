@@ -42,9 +42,8 @@ def _check_whole_periods(img: np.ndarray) -> None:
     H, W = img.shape[:2]
     if lattice.wraps(H, W):
         return
-    crop = [next((m for m in range(n, 0, -1) if lattice.allows(*vector(m))), 0)
-            for n, vector in ((H, lambda m: (m, 0)), (W, lambda m: (0, m)))]
-    hint = f"a crop to {crop[1]}x{crop[0]} can" if min(crop) > 0 else "no crop of it can"
+    h, w = lattice.whole_length(H, 0, at_most=True), lattice.whole_length(W, 1, at_most=True)
+    hint = f"a crop to {w}x{h} can" if h and w else "no crop of it can"
     warn(InputWarning("image", f"the {W}x{H} photo holds no whole number of its periods: the band cannot keep "
                                f"its courses across the wrap; {hint}"))
 

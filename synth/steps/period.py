@@ -68,20 +68,42 @@ class Lattice:
             n = np.hypot(*b1)
             along = (dy * b1[0] + dx * b1[1]) / n
             return np.abs(along - np.round(along / n) * n)
+        best = None
+        for py, px in self.points_near(dy, dx):
+            r = np.maximum(np.abs(dy - py), np.abs(dx - px))
+            best = r if best is None else np.minimum(best, r)
+        return best
+
+    def points_near(self, dy: np.ndarray, dx: np.ndarray):
+        """The nine lattice points ``(py, px)`` (float arrays like ``dy``) around offsets ``(dy, dx)``,
+        among them the nearest: the rounded coordinates of a reduced basis, up to one step."""
+        dy = np.asarray(dy, np.float64)
+        dx = np.asarray(dx, np.float64)
+        b1 = np.asarray(self.b1, np.float64)
         b2 = np.asarray(self.b2, np.float64)
         det = b1[0] * b2[1] - b1[1] * b2[0]
-        u = (dy * b2[1] - dx * b2[0]) / det
-        v = (dx * b1[0] - dy * b1[1]) / det
-        ru, rv = np.round(u), np.round(v)
-        best = None
-        # The rounded coordinates are the nearest point of a reduced basis up to one step.
+        ru = np.round((dy * b2[1] - dx * b2[0]) / det)
+        rv = np.round((dx * b1[0] - dy * b1[1]) / det)
         for su in (-1, 0, 1):
             for sv in (-1, 0, 1):
-                py = (ru + su) * b1[0] + (rv + sv) * b2[0]
-                px = (ru + su) * b1[1] + (rv + sv) * b2[1]
-                r = np.maximum(np.abs(dy - py), np.abs(dx - px))
-                best = r if best is None else np.minimum(best, r)
-        return best
+                yield (ru + su) * b1[0] + (rv + sv) * b2[0], (ru + su) * b1[1] + (rv + sv) * b2[1]
+
+    def whole_length(self, n: int, axis: int, *, at_most: bool = False) -> int:
+        """The length nearest ``n`` (at most ``n`` with ``at_most``) along ``axis`` (0: rows, 1:
+        columns) that holds a whole number of periods, ``(m, 0)`` or ``(0, m)`` a lattice vector;
+        0 when none is within reach.
+
+        >>> Lattice((8, 8), (0, 16), 1.0, 0).whole_length(100, 0), Lattice((8, 8), (0, 16), 1.0, 0).whole_length(
+        ...     110, 1, at_most=True)
+        (96, 96)
+        """
+        def holds(m):
+            return m >= 1 and bool(self.allows(m, 0) if axis == 0 else self.allows(0, m))
+
+        if at_most:
+            return next((m for m in range(n, 0, -1) if holds(m)), 0)
+        reach = 2 * (int(np.abs(np.array([self.b1, self.b2])).sum()) + 1)
+        return next((m for d in range(reach) for m in (n - d, n + d) if holds(m)), 0)
 
     def allows(self, dy: np.ndarray, dx: np.ndarray) -> np.ndarray:
         """Whether offsets ``(dy, dx)`` (relative to the anchor's) keep the period."""

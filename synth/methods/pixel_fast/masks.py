@@ -209,27 +209,19 @@ class PixelConstraints:
         yy, xx = np.nonzero(hole)
         oy = S[yy, xx, 0].astype(np.float64) - yy
         ox = S[yy, xx, 1].astype(np.float64) - xx
-        b1, b2 = (np.asarray(b, np.float64) for b in (lattice.b1, lattice.b2))
-        det = b1[0] * b2[1] - b1[1] * b2[0]
-        u = np.round((oy * b2[1] - ox * b2[0]) / det)
-        v = np.round((ox * b1[0] - oy * b1[1]) / det)
         best = np.full(yy.size, np.inf)
         new = S[yy, xx].copy()
-        # The rounded coordinates are the nearest point of a reduced basis up to one step.
-        for su in (-1, 0, 1):
-            for sv in (-1, 0, 1):
-                py = (u + su) * b1[0] + (v + sv) * b2[0]
-                px = (u + su) * b1[1] + (v + sv) * b2[1]
-                ty, tx = (yy + py).astype(np.int64), (xx + px).astype(np.int64)
-                if tileable:
-                    ty, tx = ty % h, tx % w
-                inside = (ty >= 0) & (ty < h) & (tx >= 0) & (tx < w)
-                ok = inside.copy()
-                ok[inside] = valid[ty[inside], tx[inside]]
-                dist = (py - oy) ** 2 + (px - ox) ** 2
-                take = ok & (dist < best)
-                best[take] = dist[take]
-                new[take, 0], new[take, 1] = ty[take], tx[take]
+        for py, px in lattice.points_near(oy, ox):
+            ty, tx = (yy + py).astype(np.int64), (xx + px).astype(np.int64)
+            if tileable:
+                ty, tx = ty % h, tx % w
+            inside = (ty >= 0) & (ty < h) & (tx >= 0) & (tx < w)
+            ok = inside.copy()
+            ok[inside] = valid[ty[inside], tx[inside]]
+            dist = (py - oy) ** 2 + (px - ox) ** 2
+            take = ok & (dist < best)
+            best[take] = dist[take]
+            new[take, 0], new[take, 1] = ty[take], tx[take]
         S[yy, xx] = new
 
     def alias(self, li: int, feat, window: int):
