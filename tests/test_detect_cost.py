@@ -611,7 +611,8 @@ def test_a_failing_structure_thread_raises_in_the_judgement(monkeypatch):
 @pytest.mark.parametrize("band", [1 << 20, 97, 5])
 def test_label_equal_is_scikit_images_labelling(monkeypatch, band):
     """texcore.regions.label_equal gives skimage.measure.label's labels (connectivity 1, the same
-    numbering), whether the map is labelled whole or in bands of rows joined across their edges."""
+    numbering), whether the map is labelled whole or in bands of rows joined across their edges,
+    and when the labels are written over the key itself."""
     from skimage.measure import label
 
     from texcore import regions
@@ -625,8 +626,14 @@ def test_label_equal_is_scikit_images_labelling(monkeypatch, band):
         else:
             key = rng.integers(0, 3, (H, W))
         key[rng.random((H, W)) < 0.05] = -1
-        np.testing.assert_array_equal(regions.label_equal(key, -1), label(key, background=-1, connectivity=1))
+        want = label(key, background=-1, connectivity=1)
+        np.testing.assert_array_equal(regions.label_equal(key, -1), want)
+        over = key.astype(np.int32)  # written over its own key, as the copy labels are
+        assert regions.label_equal(over, -1, out=over) is over
+        np.testing.assert_array_equal(over, want)
     assert regions.label_equal(np.zeros((0, 4), int), -1).shape == (0, 4)
+    with pytest.raises(ValueError, match="int32"):
+        regions.label_equal(np.zeros((3, 4), int), -1, out=np.zeros((3, 4), np.int64))
 
 
 def test_stubs_are_the_short_vertical_runs_scipy_labels():

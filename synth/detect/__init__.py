@@ -361,6 +361,11 @@ def _reference(ex_a, ex_b, p, step, dim, rng):
     return float(np.concatenate(ref).mean()), float(np.concatenate(spread).mean())
 
 
+#: Output pixels per band of the copy scores' exemplar indices (each band's counts are
+#: exemplar-sized: few, large bands).
+COPY_BAND_PIXELS = 1 << 20
+
+
 def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) -> dict:
     h, w = ex_shape[:2]
     H, W = src.shape[:2]
@@ -397,24 +402,30 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
     # for a brick wall, a sixteenth for a photo, never for noise.
     large_min = max(MIN_COPY_PIXELS, large_share * h * w)
     is_large = comp >= large_min
-    # Exemplar pixel index of each source (int32 where it fits: half the memory traffic).
+    # Exemplar pixel index of each source (int32 where it fits: half the memory traffic), made a
+    # band of rows at a time twice over (synth.steps.bands) rather than kept: the map-sized index
+    # and its gathers were most of a 2048 px output's copy scores.
     dt = (np.int32 if h * w < 2**31 and np.issubdtype(src.dtype, np.signedinteger) and src.dtype.itemsize <= 4
           else np.int64)
-    ex_idx = np.empty((H, W), dt)
-    # A band of rows at a time (synth.steps.bands): the same indices without three full-size temporaries.
-    for y0, y1 in row_bands(H, W):
+
+    def exemplar_index(y0, y1):
         band = src[y0:y1]
-        ex_idx[y0:y1] = (band[..., 0].astype(dt, copy=False) % h) * w + (band[..., 1].astype(dt, copy=False) % w)
-    repeated = 0
-    if is_large.any():  # else no pixel lies in a large copy
-        large_idx = ex_idx[is_large[labels]]
-        # The exemplar pixels used twice or more, then looked up per pixel as bools: the same count
-        # without an int64 count per copied pixel (8 B per output pixel).
-        reused = np.bincount(large_idx, minlength=h * w) >= 2
-        repeated = int(np.count_nonzero(reused[large_idx]))
-        del reused, large_idx
+        return (band[..., 0].astype(dt, copy=False) % h) * w + (band[..., 1].astype(dt, copy=False) % w)
+
+    bands = list(row_bands(H, W, COPY_BAND_PIXELS))
     used = np.zeros(h * w, bool)
-    used[ex_idx if copied is None else ex_idx[copied]] = True
+    # How often each exemplar pixel is a large copy's source (else no pixel lies in a large copy).
+    uses = np.zeros(h * w, np.int64) if is_large.any() else None
+    for y0, y1 in bands:
+        idx = exemplar_index(y0, y1)
+        used[idx if copied is None else idx[copied[y0:y1]]] = True
+        if uses is not None:
+            uses += np.bincount(idx[is_large[labels[y0:y1]]], minlength=h * w)
+    repeated = 0
+    if uses is not None:
+        reused = uses >= 2
+        for y0, y1 in bands:
+            repeated += int(np.count_nonzero(reused[exemplar_index(y0, y1)[is_large[labels[y0:y1]]]]))
     return {
         "largest_copy": largest,
         "verbatim_share": min(1.0, float(verbatim)) if largest >= MIN_COPY_PIXELS else 0.0,

@@ -78,9 +78,15 @@ def copy_components(source, exemplar_shape, *, exemplar_tileable: bool = False,
         if valid is not None:
             ok &= valid[y0:y1]
         key[y0:y1] = np.where(ok, (off[..., 0] + H + h) * (2 * span) + (off[..., 1] + span), -1)
-    labels = label_equal(key, -1)  # scikit-image's labels, without importing SciPy (texcore.regions)
+    # scikit-image's labels without importing SciPy (texcore.regions), over the key when it is
+    # int32 (no second map-sized array).
+    labels = label_equal(key, -1, out=key if key.dtype == np.int32 else None)
     del key
-    sizes = np.bincount(labels.ravel())
+    # Counted a band of rows at a time: bincount widens its input to int64, a map-sized copy.
+    n = int(labels.max()) + 1 if labels.size else 1
+    sizes = np.zeros(n, np.int64)
+    for y0, y1 in row_bands(H, W):
+        sizes += np.bincount(labels[y0:y1].ravel(), minlength=n)
     if not offsets:
         return labels, sizes, None
     off = np.empty((H, W, 2), np.int64)
