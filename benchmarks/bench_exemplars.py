@@ -130,13 +130,20 @@ def coherence(img: np.ndarray, vs: list[np.ndarray]) -> float:
     return float(best.mean())
 
 
+def _quilting_defaults() -> tuple[str, int]:
+    import synth.methods.quilting.core as quilting
+
+    return quilting.GROUP_SEARCH, quilting.GROUP_COARSE_POSITIONS
+
+
+_QUILTING = _quilting_defaults()
+
+
 def run_case(name: str, vs: list[np.ndarray], size: int, methods, seed: int) -> list[dict]:
     import synth
     import synth.detect as detect
     import synth.methods.quilting.core as quilting
     from texsynth.io import write_image
-
-    coarse_positions = quilting.GROUP_COARSE_POSITIONS
 
     rows = []
     d = OUT / "exemplars"
@@ -154,8 +161,10 @@ def run_case(name: str, vs: list[np.ndarray], size: int, methods, seed: int) -> 
             # quilting-oneview: the former rule (the view drawn first, then searched alone);
             # quilting-coarse: the atlas ranked on its half-resolution level first whatever
             # its size (the default does so from GROUP_COARSE_POSITIONS only).
-            quilting.GROUP_SEARCH = {"quilting-oneview": "one", "quilting-few": "few"}.get(method, "all")
-            quilting.GROUP_COARSE_POSITIONS = 1 if method == "quilting-coarse" else coarse_positions
+            # From the module's own defaults each time: a variant's setting must not carry over to
+            # the next case's plain quilting (it did, and its rows were the variant's).
+            quilting.GROUP_SEARCH = {"quilting-oneview": "one", "quilting-few": "few"}.get(method, _QUILTING[0])
+            quilting.GROUP_COARSE_POSITIONS = 1 if method == "quilting-coarse" else _QUILTING[1]
             run = "quilting" if method.startswith("quilting") else method
             synth.synthesize_exemplars([v[:64, :64] for v in vs], 64, method=run, seed=0)  # warm-up
             # The failure detectors cache their reference per exemplar (the atlas): without
