@@ -361,8 +361,8 @@ def _reference(ex_a, ex_b, p, step, dim, rng):
     return float(np.concatenate(ref).mean()), float(np.concatenate(spread).mean())
 
 
-#: Output pixels per band of the copy scores' exemplar indices (each band's counts are
-#: exemplar-sized: few, large bands).
+#: Output pixels per band of the copy scores' exemplar indices (at least the exemplar's: each
+#: band's counts are exemplar-sized).
 COPY_BAND_PIXELS = 1 << 20
 
 
@@ -412,15 +412,21 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
         band = src[y0:y1]
         return (band[..., 0].astype(dt, copy=False) % h) * w + (band[..., 1].astype(dt, copy=False) % w)
 
-    bands = list(row_bands(H, W, COPY_BAND_PIXELS))
+    # Bands of at least the exemplar's pixels: each band's counts are exemplar-sized.
+    bands = list(row_bands(H, W, max(COPY_BAND_PIXELS, h * w)))
     used = np.zeros(h * w, bool)
-    # How often each exemplar pixel is a large copy's source (else no pixel lies in a large copy).
-    uses = np.zeros(h * w, np.int64) if is_large.any() else None
+    # How often each exemplar pixel is a large copy's source (None: no pixel lies in a large copy).
+    uses = None
     for y0, y1 in bands:
         idx = exemplar_index(y0, y1)
         used[idx if copied is None else idx[copied[y0:y1]]] = True
-        if uses is not None:
-            uses += np.bincount(idx[is_large[labels[y0:y1]]], minlength=h * w)
+        if is_large.any():
+            counts = np.bincount(idx[is_large[labels[y0:y1]]], minlength=h * w)
+            if uses is None:
+                uses = counts
+            else:
+                uses += counts
+            del counts
     repeated = 0
     if uses is not None:
         reused = uses >= 2

@@ -56,10 +56,16 @@ def fit_block(job, block: int, overlap: int, auto_block: bool, auto_overlap: boo
 
 
 def hole_canvas(ex, known):
-    """Canvas, provenance and filled map of hole filling: known pixels are themselves."""
-    out = np.where(known[..., None], ex, 0.0).astype(np.float32)
-    yy, xx = np.mgrid[0:ex.shape[0], 0:ex.shape[1]]
-    src = np.stack([yy, xx], axis=-1).astype(np.int32)
+    """Canvas, provenance and filled map of hole filling: known pixels are themselves.
+
+    Written into the arrays returned (a float64 canvas and int64 coordinate grids were
+    64 MB of transients at 1024 px, a fill's peak)."""
+    H, W = known.shape
+    out = np.zeros(ex.shape, np.float32)
+    np.copyto(out, ex, where=known[..., None])
+    src = np.empty((H, W, 2), np.int32)
+    src[..., 0] = np.arange(H, dtype=np.int32)[:, None]
+    src[..., 1] = np.arange(W, dtype=np.int32)[None, :]
     return out, src, known.copy()
 
 
