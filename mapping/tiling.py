@@ -46,7 +46,10 @@ A border or seam fails at a scale when its jump is both more than
 interior jump, unless its phase match is at most ``PHASE_MATCH = 2.5``: the wrap runs along a
 joint of the texture's own period, as the interior's joints do (the stone-block and brick maps of
 ``../shared/materials`` that tile when looked at: 0.6-2.0; brick_green's normal map, whose wrap
-columns differ from its joints': 2.2-21). For a texture that tiles, the wrap pair is just another
+columns differ from its joints': 2.2-21), or its jump is at most ``RATIO_LIMIT = 1.5`` times the
+interior median: where the interior jumps are all alike (floor_holes' grid of holes averaged out
+at the coarsest scale) a wrap 1.1x their median is many spreads above it and still no seam a
+person sees; the photo crops that fail do so at 2.4-475x. For a texture that tiles, the wrap pair is just another
 neighbour pair, so its z is a draw from the interior's own distribution (z <= 1
 at the 95th percentile); 3 spreads leaves room for the few interior pairs
 beyond p95 and for the coarser scales (several tests per texture). Calibration
@@ -88,7 +91,8 @@ from texcore.resample import area_resize
 
 from . import cylinder, filtering, sphere
 
-__all__ = ["tiling_scores", "verdict", "Z_LIMIT", "POLE_LIMIT", "MIN_PAIRS", "PERIODIC", "PHASE_MATCH"]
+__all__ = ["tiling_scores", "verdict", "visible_seam", "Z_LIMIT", "POLE_LIMIT", "MIN_PAIRS", "PERIODIC",
+           "PHASE_MATCH", "RATIO_LIMIT"]
 
 Z_LIMIT = 3.0
 POLE_LIMIT = 0.05
@@ -96,6 +100,7 @@ MIN_PAIRS = 24
 MIN_SIDE = 16
 PERIODIC = 0.5
 PHASE_MATCH = 2.5
+RATIO_LIMIT = 1.5
 #: Mate pairs and rows compared by :func:`_phase_match` at most (evenly spread).
 _MATES, _ROWS = 16, 256
 
@@ -286,15 +291,27 @@ _LABELS = {
 }
 
 
+def visible_seam(row: dict, z_limit: float = Z_LIMIT) -> bool:
+    """Whether one scale's wrap jump is a seam a person sees: z above ``z_limit``, above every
+    interior jump, more than ``RATIO_LIMIT`` times their median, and not along a joint of the
+    texture's own period (see the module docstring).
+
+    ``row``: one entry of ``tiling_scores(texture)[check]["scales"]`` (or of
+    :func:`mapping.wang.check_set`'s seams).
+    """
+    return bool(row["z"] > z_limit and row["exceeds_max"] and row["ratio"] > RATIO_LIMIT
+                and not 0.0 <= row.get("phase_match", -1.0) <= PHASE_MATCH)
+
+
 def verdict(scores: dict, *, strict_poles: bool = False, z_limit: float = Z_LIMIT,
             pole_limit: float = POLE_LIMIT) -> tuple[bool, list[str]]:
     """Decide from :func:`tiling_scores` whether the texture tiles, with one reason per check.
 
-    A border/seam fails when, at any scale, z > ``z_limit`` and the jump exceeds
-    every interior jump, unless the wrap matches its phase of the texture's own
-    period (``0 <= phase_match <= PHASE_MATCH``: it runs along a joint, as the
-    interior's joints do). Pole pinching (ratio > ``pole_limit``) fails only with
-    ``strict_poles``.
+    A border/seam fails when, at any scale, z > ``z_limit``, the jump exceeds
+    every interior jump and is more than ``RATIO_LIMIT`` times their median, unless
+    the wrap matches its phase of the texture's own period (``0 <= phase_match <=
+    PHASE_MATCH``: it runs along a joint, as the interior's joints do). Pole
+    pinching (ratio > ``pole_limit``) fails only with ``strict_poles``.
 
     Returns
     -------
@@ -313,16 +330,20 @@ def verdict(scores: dict, *, strict_poles: bool = False, z_limit: float = Z_LIMI
     for key, label in _LABELS.items():
         s = scores[key]
         high = [r for r in s["scales"] if r["z"] > z_limit and r["exceeds_max"]]
-        bad = [r for r in high if not 0.0 <= r.get("phase_match", -1.0) <= PHASE_MATCH]
+        strong = [r for r in high if r["ratio"] > RATIO_LIMIT]
+        bad = [r for r in strong if visible_seam(r, z_limit)]
         worst = max(bad or s["scales"], key=lambda r: r["z"])
         msg = (f"{label}: jump {worst['ratio']:.2f}x the interior median, z={worst['z']:.1f} "
                f"(limit {z_limit:g}), percentile {worst['percentile']:.0f} at scale {worst['scale']}")
         if bad:
             tiles = False
             reasons.append("FAIL " + msg + ", above every interior jump: visible seam")
-        elif high:
+        elif strong:
             reasons.append("ok   " + msg + ", along a joint of the texture's own period (phase match "
-                           f"{max(r['phase_match'] for r in high):.2f}, limit {PHASE_MATCH:g})")
+                           f"{max(r['phase_match'] for r in strong):.2f}, limit {PHASE_MATCH:g})")
+        elif high:
+            reasons.append("ok   " + msg + f", above the interior's narrow spread but at most {RATIO_LIMIT:g}x "
+                           "its median: no visible seam")
         else:
             reasons.append("ok   " + msg)
     p = scores["poles"]

@@ -27,8 +27,9 @@ Check
 Every legal pair (A left of B with A's east colour(s) equal to B's west, A
 above B likewise) is placed side by side and the jump across the shared edge
 is scored against the jumps between the pair's other neighbouring columns
-(rows) by the wrap-border rule of :mod:`mapping.tiling`: it fails when, at
-some scale, z > ``Z_LIMIT`` and the jump exceeds every interior jump.
+(rows) by the wrap-border rule of :mod:`mapping.tiling`
+(:func:`~mapping.tiling.visible_seam`): it fails when, at some scale, z > ``Z_LIMIT``,
+the jump exceeds every interior jump and is more than ``RATIO_LIMIT`` times their median.
 
 References
 ----------
@@ -45,7 +46,7 @@ import numpy as np
 
 from texcore.resample import area_resize
 
-from .tiling import MIN_PAIRS, Z_LIMIT, _pair_stats
+from .tiling import MIN_PAIRS, Z_LIMIT, _pair_stats, visible_seam
 
 __all__ = ["KINDS", "tile_codes", "tile_index", "edge_colours", "layout", "compose", "compose_bands",
            "legal_pairs", "check_set", "repeat_score"]
@@ -276,7 +277,7 @@ def check_set(tiles, kind: str, colors: int, *, scales: int = 3, z_limit: float 
         else:
             pair = np.concatenate([t[a], t[b]], axis=0).transpose(1, 0, 2)
         s = _seam_scores(pair, T, scales)
-        bad = [r for r in s["scales"] if r["z"] > z_limit and r["exceeds_max"]]
+        bad = [r for r in s["scales"] if visible_seam(r, z_limit)]
         rows.append({"direction": direction, "a": a, "b": b, "z": s["z"], "worst_z": s["worst_z"],
                      "ratio": s["scales"][0]["ratio"], "ok": not bad})
     return {"kind": kind, "colors": colors, "tile": T, "count": len(rows), "pairs": rows,

@@ -184,9 +184,9 @@ def test_cli_notes_jpeg_compression_when_a_jpeg_fails_narrowly(tmp_path, capsys,
     tex = P.periodic_noise((64, 64), period=4, channels=3)
     real = T.tiling_scores(tex)
     narrow = copy.deepcopy(real)  # the sphere seam just over the limit, as quilting --tileable as JPEG
-    narrow["sphere_seam"]["scales"][0].update(z=3.8, exceeds_max=True)
+    narrow["sphere_seam"]["scales"][0].update(z=3.8, ratio=2.0, exceeds_max=True)
     far = copy.deepcopy(real)
-    far["u"]["scales"][0].update(z=9.0, exceeds_max=True)
+    far["u"]["scales"][0].update(z=9.0, ratio=6.0, exceeds_max=True)
     for ext in (".jpg", ".png"):
         write_image(tmp_path / f"t{ext}", tex)
     cases = [(".jpg", narrow, True), (".png", narrow, False), (".jpg", far, False), (".jpg", real, False)]
@@ -289,3 +289,32 @@ def test_game_textures_whose_wrap_runs_along_a_mortar_line_tile():
         ok, reasons = verdict(s)
         assert ok, reasons
         assert any("along a joint of the texture's own period" in r for r in reasons)
+
+
+def test_a_wrap_jump_barely_above_alike_interior_jumps_is_no_seam():
+    # Where the interior jumps are all alike (a grid of holes averaged out at a coarse scale), a wrap
+    # 1.1x their median is many spreads above it: no seam a person sees (floor_holes' height and
+    # normal maps, which tile). The same wrap at twice the median still fails.
+    from mapping.tiling import RATIO_LIMIT
+
+    rng = np.random.default_rng(0)
+    s = tiling_scores(rng.random((64, 64), dtype=np.float32))
+    row = s["u"]["scales"][-1]
+    row.update(ratio=1.1, z=4.0, exceeds_max=True, phase_match=-1.0)
+    ok, reasons = verdict(s)
+    assert ok and f"at most {RATIO_LIMIT:g}x" in reasons[0], reasons
+    row.update(ratio=2.0)
+    assert not verdict(s)[0]
+
+    from pathlib import Path
+
+    from texsynth.io import read_image
+
+    materials = Path(__file__).resolve().parents[1].parent / "shared" / "materials"
+    if not materials.is_dir():
+        pytest.skip(f"{materials} not available")
+    for name in ("height.png", "normal.png"):
+        s = tiling_scores(read_image(materials / "floor_holes" / name))
+        assert any(r["z"] > Z_LIMIT and r["exceeds_max"] for r in s["u"]["scales"])
+        ok, reasons = verdict(s)
+        assert ok, reasons

@@ -35,9 +35,10 @@ def jpeg_note(path, scores: dict, tiles: bool) -> str | None:
     """
     if tiles or not _is_jpeg(path):
         return None
+    from mapping.tiling import visible_seam
+
     limit = scores["thresholds"]["z"]
-    failing = [r["z"] for key in _CHECKS for r in scores[key]["scales"]
-               if r["z"] > limit and r["exceeds_max"]]
+    failing = [r["z"] for key in _CHECKS for r in scores[key]["scales"] if visible_seam(r, limit)]
     if not failing or max(failing) > JPEG_NEAR * limit:
         return None
     return (f"{Path(path).name} is a JPEG and fails narrowly (worst z={max(failing):.1f}, limit {limit:g}): "
@@ -55,8 +56,9 @@ def register(subparsers) -> None:
             "wrap-around borders against the interior's neighbour jumps (at 1, 2, 4x scale), "
             "the discontinuity across the u = 0 seam when mapped on a cylinder and a sphere, "
             "and the pinching at the sphere's poles. A border or seam fails when its jump is "
-            "more than 3 interior spreads (p95 - median) above the interior median and larger "
-            "than every interior jump. A JPEG that fails narrowly gets a note: its 8x8 compression "
+            "more than 3 interior spreads (p95 - median) above the interior median, larger "
+            "than every interior jump and more than 1.5x their median, unless it runs along a "
+            "joint of the texture's own period. A JPEG that fails narrowly gets a note: its 8x8 compression "
             "blocks do not wrap, which alone can push a tileable texture over the limit; check the PNG. "
             "Exit status 0 when it tiles, 1 when it does not, 2 on bad input."
         ),

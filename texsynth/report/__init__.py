@@ -100,7 +100,7 @@ def tiling_check(texture: np.ndarray) -> dict:
     >>> t["tiles"], sorted(t["checks"])
     (True, ['cylinder_seam', 'sphere_seam', 'u', 'v'])
     """
-    from mapping.tiling import tiling_scores, verdict
+    from mapping.tiling import tiling_scores, verdict, visible_seam
 
     try:
         scores = tiling_scores(texture)
@@ -111,7 +111,7 @@ def tiling_check(texture: np.ndarray) -> dict:
     checks = {}
     for key, _ in _TILING_CHECKS:
         rows = scores[key]["scales"]
-        ok = not any(r["z"] > limit and r["exceeds_max"] for r in rows)
+        ok = not any(visible_seam(r, limit) for r in rows)
         checks[key] = {"ok": bool(ok), "z": float(max(r["z"] for r in rows))}
     p = scores["poles"]
     pl = scores["thresholds"]["pole"]
