@@ -29,7 +29,7 @@ def exemplar():
 
 @pytest.fixture(scope="module")
 def sets(exemplar):
-    return {(k, m): synth.wang_tiles(exemplar, tile=T, kind=k, method=m, seed=3) for k, m in KINDS_METHODS}
+    return {(k, m): synth.wang_tiles(exemplar, tile=T, kind=k, method=m, colors=2, seed=3) for k, m in KINDS_METHODS}
 
 
 @pytest.mark.parametrize("kind,method", KINDS_METHODS)
@@ -50,7 +50,7 @@ def test_illegal_adjacencies_are_caught(kind):
     from mapping.procedural import periodic_noise
 
     ex = periodic_noise((96, 96), period=(6, 6), seed=0, channels=3)
-    ts = synth.wang_tiles(ex, tile=T, kind=kind, seed=3)
+    ts = synth.wang_tiles(ex, tile=T, kind=kind, colors=2, seed=3)
     imgs, codes = ts.images(), ts.codes
     e, w = (1, 3) if kind == "edge" else (2, 3)  # edge: E against W; corner: SE against SW
     pairs = [(a, b) for a in range(16) for b in range(16) if codes[a, e] != codes[b, w]]
@@ -115,7 +115,7 @@ def test_provenance_per_tile(sets, exemplar, kind, method):
 
 
 def test_same_seed_same_set(exemplar, sets):
-    again = synth.wang_tiles(exemplar, tile=T, kind="corner", seed=3)
+    again = synth.wang_tiles(exemplar, tile=T, kind="corner", colors=2, seed=3)
     assert np.array_equal(again.images(), sets["corner", "graphcut"].images())
 
 
@@ -231,9 +231,10 @@ def test_cli_set_check_compose_render(tmp_path, capsys, exemplar):
     out = tmp_path / "set"
     assert main(["wang", ex, "-o", str(out), "-q", "--tile", str(T), "--with", f"height={height}"]) == 0
     meta = json.loads((out / "wang.json").read_text())
-    assert meta["kind"] == "corner" and len(meta["tiles"]) == 16
-    assert meta["tiles"][6]["colors"] == {"nw": 0, "ne": 1, "se": 1, "sw": 0}
-    assert read_image(out / "atlas.png").shape[:2] == (4 * T, 4 * T)
+    # The defaults: a corner set of three colours (at two the tile grid shows on most exemplars).
+    assert meta["kind"] == "corner" and meta["colors"] == 3 and len(meta["tiles"]) == 81
+    assert meta["tiles"][7]["colors"] == {"nw": 0, "ne": 0, "se": 2, "sw": 1}  # 7 = 0021 in base 3
+    assert read_image(out / "atlas.png").shape[:2] == (9 * T, 9 * T)
     prov = np.load(out / "provenance.npz")["source"]
     h = read_image(out / "tile_06-height.png")
     assert np.array_equal(h, exemplar[::-1][prov[6][..., 0], prov[6][..., 1]])  # the map follows the colour
@@ -244,13 +245,13 @@ def test_cli_set_check_compose_render(tmp_path, capsys, exemplar):
     capsys.readouterr()
     assert main(["tiling", "--wang", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "128 legal adjacencies" in text and "every adjacency is seamless" in text
+    assert "1458 legal adjacencies" in text and "every adjacency is seamless" in text
 
     floor = tmp_path / "floor.png"
     assert main(["wang", str(out), "--compose", "200x120", "--origin", "-5,7", "-o", str(floor), "-q"]) == 0
     img = read_image(floor)
-    tiles = np.stack([read_image(out / f"tile_{k:02d}.png") for k in range(16)])
-    assert np.array_equal(img, mw.compose(tiles, "corner", 2, (120, 200), origin=(7, -5), seed=0))
+    tiles = np.stack([read_image(out / f"tile_{k:02d}.png") for k in range(81)])
+    assert np.array_equal(img, mw.compose(tiles, "corner", 3, (120, 200), origin=(7, -5), seed=0))
     assert read_image(tmp_path / "floor-height.png").shape[:2] == (120, 200)
 
     plane = tmp_path / "plane.png"
@@ -298,7 +299,7 @@ def test_a_regular_exemplar_keeps_its_period_across_every_cut(kind):
     lat = find_lattice(ex)
     share = {}
     for period in (True, False):
-        ts = synth.wang_tiles(ex, tile=T, kind=kind, period=period, seed=3)
+        ts = synth.wang_tiles(ex, tile=T, kind=kind, period=period, colors=2, seed=3)
         src = mw.compose(ts.sources(), kind, 2, (8 * T, 8 * T), seed=1)
         share[period] = phase_jogs(src, lat)["jog_share"]
         assert (ts.diagnostics["lattice"] is not None) == period
@@ -314,7 +315,7 @@ def test_a_tile_off_the_period_warns_and_names_one_on_it():
     ex = brick(96)
     with pytest.warns(InputWarning, match=r"tile=36 holds no whole number of the exemplar's periods.*"
                                           r"a tile of \d+ keeps them") as rec:
-        ts = synth.wang_tiles(ex, tile=36, seed=3)
+        ts = synth.wang_tiles(ex, tile=36, colors=2, seed=3)
     assert ts.diagnostics["lattice"] is None
     hint = int(str(rec[0].message).rsplit("a tile of ", 1)[1].split()[0])
     lat = find_lattice(ex)
@@ -322,7 +323,7 @@ def test_a_tile_off_the_period_warns_and_names_one_on_it():
 
 
 def test_an_exemplar_without_a_period_gives_the_same_set_either_way(exemplar, sets):
-    off = synth.wang_tiles(exemplar, tile=T, kind="corner", period=False, seed=3)
+    off = synth.wang_tiles(exemplar, tile=T, kind="corner", period=False, colors=2, seed=3)
     assert np.array_equal(off.images(), sets["corner", "graphcut"].images())
     assert sets["corner", "graphcut"].diagnostics["lattice"] is None
 
@@ -341,3 +342,15 @@ def test_cli_keeps_the_period_and_says_when_the_tile_cannot(tmp_path, capsys):
     err = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
     assert len(err) == 1 and "--tile 36 holds no" in err[0] and "a --tile of 32 keeps them" in err[0], err
     assert len(err[0]) < 160
+
+
+def test_a_quilted_corner_set_whose_forced_pixels_leave_no_cut_still_builds():
+    # From a 160 px grass crop (and every 512 px photo) a corner set cut by quilting has tiles whose
+    # forced corner pixels leave the boundary cut no path: with them at an infinite cost its
+    # backtrack ran off the band (IndexError). The cut crosses the fewest of them, they win, and the
+    # set tiles.
+    ex = np.ascontiguousarray(_grass(160))
+    ts = synth.wang_tiles(ex, tile=T, kind="corner", method="quilting", colors=2, seed=3)
+    assert mw.check_set(ts.images(), "corner", 2)["all_ok"]
+    with pytest.raises(ValueError, match="finite"):
+        synth.boundary_cut.min_error_cut(np.array([[1.0, np.inf], [np.inf, np.inf]]))

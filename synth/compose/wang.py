@@ -63,7 +63,16 @@ METHODS = ("graphcut", "quilting")
 SIDES = {"edge": ("n", "e", "s", "w"), "corner": ("nw", "ne", "se", "sw")}
 MIN_TILE = 16
 MAX_COLORS = 4
+#: The default tile side.
+TILE = 128
+#: The default colours per edge (corner). At two (16 tiles) the tile grid shows on most
+#: photographs and materials shrunk (gravel, grass, concrete, flesh: each shared source recurs at
+#: half the edges of its kind); at three (81 tiles, about four times the build time) mostly not.
+COLORS = 3
 _CENTRE = 4  # label of a tile's own source; 0..3 follow SIDES
+#: Cost of crossing a forced pixel in a quilting cut: above any path's error (each pixel's is at
+#: most the channel count, a path a tile side long).
+_FORCED_COST = 2.0 ** 24
 #: Centre windows within this share of the best match are equally good.
 CENTRE_TOLERANCE = 0.1
 
@@ -421,7 +430,12 @@ def _quilt_band(imgs, labels, new, forced, band, side) -> np.ndarray:
     lo = np.where(need_new.any(axis=0), band - 1 - np.argmax(need_new[::-1], axis=0), 0)
     hi = np.where(need_old.any(axis=0), np.argmax(need_old, axis=0) - 1, band - 1)
     bad = (rows < lo) | (rows > hi)
-    err[bad] = np.inf
+    # A surcharge, not +inf: where the forced pixels leave no path (lo above hi in a column, or
+    # steeper than one row per column) the cut still exists, through the fewest of them, and they
+    # win afterwards (_quilt_tile). An infinite cost left the cut's table without a finite entry
+    # and its backtrack off the band: a traceback for every corner set cut by quilting from a
+    # 512 px photo.
+    err[bad] += _FORCED_COST
     path, _ = synth.boundary_cut.min_error_cut(err.T)
     take = rows <= path[None, :]
     out = flip(labels.copy())
@@ -501,7 +515,7 @@ def _check(ex_shape, tile, colors, kind, method):
     return tile, colors, kind, method
 
 
-def wang_tiles(exemplar, tile: int = 128, *, colors: int = 2, kind: str = "corner", method: str = "graphcut",
+def wang_tiles(exemplar, tile: int = TILE, *, colors: int = COLORS, kind: str = "corner", method: str = "graphcut",
                period: bool = True, seed=None, channel_axis: int | None = -1,
                progress: bool = False) -> WangTiles:
     """Build a complete Wang (edge) or corner tile set from an exemplar.
@@ -514,7 +528,9 @@ def wang_tiles(exemplar, tile: int = 128, *, colors: int = 2, kind: str = "corne
         Tile side in pixels, a multiple of 4, at least 16.
     colors : int
         Colours per edge (corner), 2 to 4; the set has ``colors ** 4`` tiles
-        (every colouring), so any layout of colours has its tile.
+        (every colouring), so any layout of colours has its tile. Three by
+        default (81 tiles): at two (16) the tile grid shows on most exemplars
+        shrunk.
     kind : {"corner", "edge"}
         Coloured corners (Lagae & Dutré; the default), which match along
         whole edges, corners included, or coloured edges (Cohen et al.), whose

@@ -26,6 +26,8 @@ SET_FILE = "wang.json"
 
 
 def register(subparsers) -> None:
+    from synth.compose.wang import COLORS, MAX_COLORS, TILE
+
     p = subparsers.add_parser(
         "wang",
         help="build a Wang (edge) or corner tile set from an exemplar, or compose a surface of any size from one",
@@ -46,11 +48,12 @@ def register(subparsers) -> None:
     add_common(p, output_help="output folder of the set (created if missing); with --compose, the output "
                               "image (.png, .tif; maps of --with are written next to it as OUT-NAME.png) "
                               "(required)")
-    p.add_argument("--tile", type=int, default=128, metavar="PX",
+    p.add_argument("--tile", type=int, default=TILE, metavar="PX",
                    help="tile side in pixels, a multiple of 4, at least 16; the exemplar needs 1.5 x tile + 2 "
                         "pixels per side (default: %(default)s)")
-    p.add_argument("--colors", type=int, default=2, metavar="N",
-                   help="colours per edge (corner), 2 to 4; the set has N**4 tiles (default: %(default)s)")
+    p.add_argument("--colors", type=int, default=COLORS, metavar="N",
+                   help=f"colours per edge (corner), 2 to {MAX_COLORS}; the set has N**4 tiles (2: 16 tiles, "
+                        "whose grid shows on most exemplars shrunk) (default: %(default)s)")
     p.add_argument("--kind", choices=("edge", "corner"), default="corner",
                    help="coloured edges (Wang tiles) or coloured corners, which have no corner artefact "
                         "(default: %(default)s)")

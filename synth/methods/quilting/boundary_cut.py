@@ -67,6 +67,10 @@ def min_error_cut(errors: np.ndarray) -> tuple[np.ndarray, float]:
     e = np.asarray(errors, dtype=np.float64)
     if e.ndim != 2 or e.size == 0:
         raise ValueError(f"errors must be a non-empty 2-D array, got shape {e.shape}")
+    if not np.isfinite(e).all():
+        # Every row needs a finite entry its neighbours' can reach, or the backtrack has nowhere to go:
+        # a barrier is a large finite cost, which the cut crosses only where it must.
+        raise ValueError("errors must be finite (use a large finite cost for pixels the cut must avoid)")
     cuts, cost = _chain_cuts([e], [False], [False], None)
     return cuts[0], cost
 
