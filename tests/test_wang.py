@@ -281,8 +281,9 @@ def test_cli_tiling_wang_fails_on_a_broken_set(tmp_path, capsys, exemplar):
 def test_report_large_surface_section(exemplar):
     from texsynth.report import large_surface_section
 
-    html = large_surface_section("grass", exemplar[:64, :64], seed=0, tile=32, tiles_across=4)
+    html = large_surface_section("grass", exemplar, seed=0, tile=32, tiles_across=4)
     assert html.count("<img") == 2 and "repeat score 1.00" in html
+    assert "81 corner tiles (3 colours)" in html  # the default set, as texsynth wang builds it
     assert "every legal adjacency passes" in html
     assert "too small" in large_surface_section("tiny", exemplar[:40, :40])
 
@@ -354,3 +355,16 @@ def test_a_quilted_corner_set_whose_forced_pixels_leave_no_cut_still_builds():
     assert mw.check_set(ts.images(), "corner", 2)["all_ok"]
     with pytest.raises(ValueError, match="finite"):
         synth.boundary_cut.min_error_cut(np.array([[1.0, np.inf], [np.inf, np.inf]]))
+
+
+def test_the_default_colours_are_three_where_the_exemplar_holds_their_windows():
+    from texcore.params import ParameterError
+
+    # A 64 px exemplar holds four distinct 50 px source windows for 32 px tiles: a corner set of three
+    # colours needs three, an edge set six, so the edge set falls back to two; asked for, three
+    # is refused with the remedy.
+    ex = _grass(64)
+    assert synth.wang_tiles(ex, tile=T, kind="corner", seed=3).colors == 3
+    assert synth.wang_tiles(ex, tile=T, kind="edge", seed=3).colors == 2
+    with pytest.raises(ParameterError, match="an edge set of 3 colours.*fewer colours"):
+        synth.wang_tiles(ex, tile=T, kind="edge", colors=3, seed=3)

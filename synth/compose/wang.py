@@ -65,9 +65,10 @@ MIN_TILE = 16
 MAX_COLORS = 4
 #: The default tile side.
 TILE = 128
-#: The default colours per edge (corner). At two (16 tiles) the tile grid shows on most
-#: photographs and materials shrunk (gravel, grass, concrete, flesh: each shared source recurs at
-#: half the edges of its kind); at three (81 tiles, about four times the build time) mostly not.
+#: The default colours per edge (corner), where the exemplar holds their source windows (else 2).
+#: At two (16 tiles) the tile grid shows on most photographs and materials shrunk (gravel, grass,
+#: concrete, flesh: each shared source recurs at half the edges of its kind); at three (81 tiles,
+#: about four times the build time) mostly not.
 COLORS = 3
 _CENTRE = 4  # label of a tile's own source; 0..3 follow SIDES
 #: Cost of crossing a forced pixel in a quilting cut: above any path's error (each pixel's is at
@@ -488,8 +489,11 @@ def _corner_strip(ex, ka, kb, tile, half, method, vertical: bool) -> np.ndarray:
 def _check(ex_shape, tile, colors, kind, method):
     kind = check_choice(kind, "kind", KINDS)
     method = check_choice(method, "method", METHODS)
-    colors = check_int(colors, "colors", low=2, high=MAX_COLORS)
     tile = check_int(tile, "tile", low=MIN_TILE)
+    if colors is None:  # the default: COLORS where the exemplar holds their windows, else two
+        fits = tile % 4 == 0 and _window_count(ex_shape, tile) >= (2 if kind == "edge" else 1) * COLORS
+        colors = COLORS if fits else 2
+    colors = check_int(colors, "colors", low=2, high=MAX_COLORS)
     if tile % 4:
         raise ParameterError("tile", f"{{tile}} must be a multiple of 4, got {tile}")
     H, W = ex_shape
@@ -508,14 +512,15 @@ def _check(ex_shape, tile, colors, kind, method):
     have = _window_count(ex_shape, tile)
     if have < shared:
         raise ParameterError(
-            "exemplar", f"the {W}x{H} exemplar is too small for a {kind} set of {colors} colours with "
+            "exemplar", f"the {W}x{H} exemplar is too small for {'an' if kind == 'edge' else 'a'} {kind} set of "
+                        f"{colors} colours with "
                         f"{tile} px tiles: it holds {have} distinct {need}x{need} source windows (a quarter "
                         f"tile apart) and the set needs {shared}; use a larger exemplar, a smaller tile or "
                         "fewer colours")
     return tile, colors, kind, method
 
 
-def wang_tiles(exemplar, tile: int = TILE, *, colors: int = COLORS, kind: str = "corner", method: str = "graphcut",
+def wang_tiles(exemplar, tile: int = TILE, *, colors: int | None = None, kind: str = "corner", method: str = "graphcut",
                period: bool = True, seed=None, channel_axis: int | None = -1,
                progress: bool = False) -> WangTiles:
     """Build a complete Wang (edge) or corner tile set from an exemplar.
@@ -526,11 +531,12 @@ def wang_tiles(exemplar, tile: int = TILE, *, colors: int = COLORS, kind: str = 
         At least :func:`required_side` (1.5 ``tile`` + 2) pixels per side.
     tile : int
         Tile side in pixels, a multiple of 4, at least 16.
-    colors : int
+    colors : int, optional
         Colours per edge (corner), 2 to 4; the set has ``colors ** 4`` tiles
-        (every colouring), so any layout of colours has its tile. Three by
-        default (81 tiles): at two (16) the tile grid shows on most exemplars
-        shrunk.
+        (every colouring), so any layout of colours has its tile. By default
+        three (81 tiles; at two, 16, the tile grid shows on most exemplars
+        shrunk), or two where the exemplar holds too few distinct source
+        windows for three (a 256 px exemplar's edge set of 128 px tiles).
     kind : {"corner", "edge"}
         Coloured corners (Lagae & Dutré; the default), which match along
         whole edges, corners included, or coloured edges (Cohen et al.), whose

@@ -51,9 +51,10 @@ def register(subparsers) -> None:
     p.add_argument("--tile", type=int, default=TILE, metavar="PX",
                    help="tile side in pixels, a multiple of 4, at least 16; the exemplar needs 1.5 x tile + 2 "
                         "pixels per side (default: %(default)s)")
-    p.add_argument("--colors", type=int, default=COLORS, metavar="N",
+    p.add_argument("--colors", type=int, default=None, metavar="N",
                    help=f"colours per edge (corner), 2 to {MAX_COLORS}; the set has N**4 tiles (2: 16 tiles, "
-                        "whose grid shows on most exemplars shrunk) (default: %(default)s)")
+                        f"whose grid shows on most exemplars shrunk) (default: {COLORS}, or 2 where the "
+                        "exemplar holds too few source windows for them)")
     p.add_argument("--kind", choices=("edge", "corner"), default="corner",
                    help="coloured edges (Wang tiles) or coloured corners, which have no corner artefact "
                         "(default: %(default)s)")
@@ -230,7 +231,7 @@ def run(args: argparse.Namespace) -> int:
     import synth
     from texcore.memory import check_memory
 
-    if args.colors < 2:
+    if args.colors is not None and args.colors < 2:
         raise UsageError(f"--colors must be at least 2 (one colour is a single repeated tile: use "
                          f"'texsynth synth --tileable'), got {args.colors}")
     src = Path(args.input)

@@ -570,11 +570,11 @@ def build_report(
 
 
 def large_surface_section(name: str, exemplar: np.ndarray, *, seed: int = 0, tile: int | None = None,
-                          tiles_across: int = 8, kind: str = "corner", colors: int = 2) -> str:
+                          tiles_across: int = 8, kind: str = "corner", colors: int | None = None) -> str:
     """The "large surface" section: one area covered by a repeated seamless tile and by a tile set.
 
     The seamless tile is a tileable graph-cut output of ``tile`` px; the set is
-    :func:`synth.wang_tiles` (``kind``, ``colors``) with tiles of the same size,
+    :func:`synth.wang_tiles` (``kind``, ``colors``: None for its default) with tiles of the same size,
     laid out by :func:`mapping.wang.compose`. Each side shows its repeat score
     (:func:`mapping.wang.repeat_score`: the autocorrelation at the tile period,
     1 for an exact repeat) and the set's adjacency check.
@@ -600,6 +600,7 @@ def large_surface_section(name: str, exemplar: np.ndarray, *, seed: int = 0, til
     except ParameterError as exc:
         return head + f'<p class="lead">No tile set: {escape(exc)}</p></section>'
     notes = "".join(f" Note: {escape(w.message)}." for w in caught if isinstance(w.message, TexsynthWarning))
+    colors = ts.colors
     single = synth.graphcut(ex, (tile, tile), tileable=True, seed=seed).image
     area = tile * tiles_across
     repeated = np.tile(single if single.ndim == 3 else single[..., None], (tiles_across, tiles_across, 1))
