@@ -585,7 +585,7 @@ def wang_tiles(exemplar, tile: int = TILE, *, colors: int | None = None, kind: s
     >>> ex = np.random.default_rng(0).random((64, 64), dtype=np.float32)
     >>> ts = synth.wang_tiles(ex, tile=16, kind="corner", seed=0)
     >>> len(ts.tiles), ts.tiles[0].image.shape, int((ts.sources() < 0).sum())
-    (16, (16, 16), 0)
+    (81, (16, 16), 0)
     """
     t0 = time.perf_counter()
     ex, was_2d = as_image(exemplar, channel_axis=channel_axis)
