@@ -113,6 +113,20 @@ def test_exemplar_mask_is_never_a_source(method):
     assert res.params["exemplar_mask"] is True
 
 
+def test_graphcut_copies_from_the_strip_an_exemplar_mask_leaves():
+    # A mask hiding all but a 60 px strip of a 256 px photo: graph cut's default claims, a third of the
+    # whole exemplar, found no placement ("the exemplar mask leaves no pixel that can fill the
+    # output"); sized from the strip, as a crop to it would be, they fit.
+    import skimage.data as skd
+
+    ex = skd.grass()[:256, :256].astype(np.float32) / 255
+    hide = np.ones((256, 256), bool)
+    hide[:, :60] = False
+    res = synth.graphcut(ex, (160, 160), exemplar_mask=hide, blend="none", seed=0)
+    assert res.image.shape == (160, 160) and _hits(hide, res.source) == 0
+    assert (res.image == ex[res.source[..., 0], res.source[..., 1]]).all()
+
+
 @pytest.mark.parametrize("method", ["graphcut", "quilting", "pixel-fast"])
 def test_fill_keeps_known_pixels_the_exemplar_mask_hides(method):
     # Hidden known pixels are not copied from, but they are the input's and stay as they are

@@ -79,6 +79,20 @@ def test_lower_alpha_follows_the_guide_more():
         np.testing.assert_array_equal(close.image, style[s[..., 0], s[..., 1]])
 
 
+def test_a_target_whose_remapped_tones_leave_the_unit_range_is_transferred():
+    # A target of wide contrast remapped to a style's low-contrast statistics leaves [0, 1]; graph
+    # cut refused it as a bad --guide-target (quilting never did). Clipped, it is transferred.
+    from synth.methods.graphcut.guidance import match_statistics
+
+    style = np.random.default_rng(0).random((48, 48, 3), dtype=np.float32)
+    target = np.full((40, 40), 0.5, np.float32)
+    target[:2, :5], target[-2:, -5:] = 0.0, 1.0  # rare extremes: the remap takes them far out
+    lt = match_statistics(target[..., None], luminance(style)[..., None])
+    assert lt.min() < 0 and lt.max() > 1
+    res = graphcut_transfer(style, target, patch=8, seed=0)
+    assert res.image.shape == (40, 40, 3)
+
+
 def test_guided_graphcut_puts_labels_where_the_target_asks():
     # Exemplar: left half one texture, right half another; the label map says which.
     rng = np.random.default_rng(0)

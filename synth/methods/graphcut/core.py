@@ -271,6 +271,13 @@ def _resolve_sizes(job: Job, whole: bool = True):
     H, W = job.size
     patch, overlap = job.params["patch"], job.params["overlap"]
     tileable = job.tileable
+    if patch is None and whole and job.exemplar_mask is not None:
+        # The pixels a masked exemplar may copy size its default patch, as a crop to them would:
+        # claims of a third of the whole exemplar left no placement on the strip a mask leaves
+        # (60 px of a 256 px map: "the exemplar mask leaves no pixel that can fill the output").
+        keep = ~job.exemplar_mask
+        rows, cols = np.flatnonzero(keep.any(1)), np.flatnonzero(keep.any(0))
+        h, w = int(rows[-1] - rows[0] + 1), int(cols[-1] - cols[0] + 1)
     if patch is None and whole and min(h, w) < WHOLE_MIN_SIDE:
         # Measured on small exemplars (benchmarks/bench_graphcut.py --small):
         # a third of a small side claims too little for the cut to route

@@ -228,7 +228,9 @@ def graphcut_transfer(style, target, *, alpha: float = 0.5, patch: int | None = 
     tg, _ = as_image(target, name="target", channel_axis=channel_axis)
     ls, lt = luminance(st), luminance(tg)
     if match_luminance:
-        lt = match_statistics(lt[..., None], ls[..., None])[..., 0]
+        # Clipped to the range a guide has: a target whose remapped tones leave [0, 1] (a dark
+        # brick map in grass's statistics) was refused as if the user had given a bad guide.
+        lt = np.clip(match_statistics(lt[..., None], ls[..., None])[..., 0], 0.0, 1.0)
     if patch is None:
         patch = min(16, *st.shape[:2])
     res = guided_graphcut(style, ls, lt, alpha=alpha, patch=patch, overlap=overlap,
