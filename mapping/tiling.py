@@ -331,7 +331,7 @@ def verdict(scores: dict, *, strict_poles: bool = False, z_limit: float = Z_LIMI
         s = scores[key]
         high = [r for r in s["scales"] if r["z"] > z_limit and r["exceeds_max"]]
         strong = [r for r in high if r["ratio"] > RATIO_LIMIT]
-        bad = [r for r in strong if visible_seam(r, z_limit)]
+        bad = [r for r in s["scales"] if visible_seam(r, z_limit)]
         worst = max(bad or s["scales"], key=lambda r: r["z"])
         msg = (f"{label}: jump {worst['ratio']:.2f}x the interior median, z={worst['z']:.1f} "
                f"(limit {z_limit:g}), percentile {worst['percentile']:.0f} at scale {worst['scale']}")
