@@ -86,6 +86,19 @@ def test_output_smaller_than_a_patch(method):
 
 
 @pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("size", [(1, 24), (24, 1), (1, 1)])
+def test_a_one_pixel_strip_from_a_large_exemplar_is_judged_without_error(method, size):
+    # From a 256 px exemplar the detectors judge at half size: a 1 px strip has no window at that
+    # scale, and OpenCV's resize refused its empty size (an internal error on the command line).
+    ex = np.random.default_rng(0).random((256, 256, 3), dtype=np.float32)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TexsynthWarning)
+        res = run(method, ex, size)
+    assert_valid(res, ex, size)
+    assert "failure_scores" in res.diagnostics
+
+
+@pytest.mark.parametrize("method", METHODS)
 def test_constant_image_gives_constant_output(method):
     ex = np.full((16, 16, 3), 0.25, np.float32)
     res = run(method, ex, (20, 20))

@@ -25,6 +25,7 @@ from .. import metrics as _m
 from .._nearest import gather, grid, nearest_ssd, patch_view
 from ..metrics.provenance import neighbour_baselines
 from ..steps.bands import row_bands
+from .appearance import SCALES as APPEARANCE_SCALES
 from .appearance import appearance_scores, exemplar_appearance
 from .detail import fine_contrast, phase_scores
 from .pieces import correlation_width, piece_distance
@@ -631,9 +632,9 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
                              query_mask=filled, source=src)
     # A fill is mostly the known image, whose detail is the exemplar's own: not judged.
     scores["fine_contrast"] = fine_contrast(out, ex) if filled is None else -1.0
-    if filled is None and min(ex.shape[:2]) >= APPEARANCE_MIN_SIDE:
+    if filled is None and min(ex.shape[:2]) >= APPEARANCE_MIN_SIDE and min(out.shape[:2]) >= max(APPEARANCE_SCALES):
         scores.update(appearance_scores(out, ex))
-    else:  # a fill is mostly the known image: its histograms say little about the hole
+    else:  # a fill is mostly the known image: its histograms say little about the hole (nor a 1 px strip)
         scores.update(appearance_distance=-1.0, appearance_reference=-1.0, appearance_ratio=-1.0)
     # Each detector's temporaries are freed before the next: without the trims
     # their peaks add up in the resident size (texcore.memory.release_freed).

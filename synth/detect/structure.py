@@ -446,10 +446,12 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
               "coarse_contrast": 1.0, "structure_content": 0.0, "structure_factor": f,
               "exemplar_nonstationarity": 0.0}
     # Windows of WINDOW px at the matched scale, read from the full-size output and
-    # downscaled one at a time (the cost and memory stay those of a few windows).
+    # downscaled one at a time (the cost and memory stay those of a few windows). An output
+    # narrower than the factor has none: it is not judged (a 1x300 output from a 256 px
+    # exemplar crashed OpenCV's resize with an empty size).
     windows = [(downscale(out[y:y + hh, x:x + ww], f),
                 None if query_mask is None else downscale_mask(query_mask[y:y + hh, x:x + ww], f), (y, x))
-               for y, x, hh, ww in sample_windows(out.shape, WINDOW * f, WINDOWS, rng)]
+               for y, x, hh, ww in sample_windows(out.shape, WINDOW * f, WINDOWS, rng) if min(hh, ww) >= f]
     h, w = ex.shape[:2]
     for s in SCALES:
         if s not in info:
