@@ -404,8 +404,8 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
     large_min = max(MIN_COPY_PIXELS, large_share * h * w)
     is_large = comp >= large_min
     # Exemplar pixel index of each source (int32 where it fits: half the memory traffic), made a
-    # band of rows at a time twice over (synth.steps.bands) rather than kept: the map-sized index
-    # and its gathers were most of a 2048 px output's copy scores.
+    # band of rows at a time (synth.steps.bands) rather than kept: the map-sized index and its
+    # gathers were most of a 2048 px output's copy scores.
     dt = (np.int32 if h * w < 2**31 and np.issubdtype(src.dtype, np.signedinteger) and src.dtype.itemsize <= 4
           else np.int64)
 
@@ -428,11 +428,8 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
             else:
                 uses += counts
             del counts
-    repeated = 0
-    if uses is not None:
-        reused = uses >= 2
-        for y0, y1 in bands:
-            repeated += int(np.count_nonzero(reused[exemplar_index(y0, y1)[is_large[labels[y0:y1]]]]))
+    # The large copies' pixels whose exemplar pixel they use twice or more: those uses, summed.
+    repeated = 0 if uses is None else int(uses[uses >= 2].sum())
     return {
         "largest_copy": largest,
         "verbatim_share": min(1.0, float(verbatim)) if largest >= MIN_COPY_PIXELS else 0.0,

@@ -71,13 +71,26 @@ def copy_components(source, exemplar_shape, *, exemplar_tileable: bool = False,
     # Computed a band of rows at a time (synth.steps.bands): only the key and the
     # labels are full size, not the int64 coordinates and offsets.
     # int32 keys where every key fits (labelling them takes about half the time of int64 keys).
-    key = np.empty((H, W), np.int32 if (2 * h + H + 1) * 2 * span < 2**31 else np.int64)
+    kt = np.int32 if (2 * h + H + 1) * 2 * span < 2**31 else np.int64
+    key = np.empty((H, W), kt)
+    # The offsets in the key's own type, in place: int64 offset stacks were half the labelling's
+    # time (an invalid source's key may wrap around; it is replaced by -1).
+    ys, xs = np.arange(H, dtype=kt)[:, None], np.arange(W, dtype=kt)[None, :]
     for y0, y1 in row_bands(H, W):
-        off = _offsets(src, y0, y1, (h, w), exemplar_tileable)
-        ok = _valid_source(src[y0:y1], (h, w))
+        band = src[y0:y1]
+        oy = band[..., 0].astype(kt) - ys[y0:y1]
+        ox = band[..., 1].astype(kt) - xs
+        if exemplar_tileable:
+            oy %= h
+            ox %= w
+        oy += H + h
+        oy *= 2 * span
+        oy += ox
+        oy += span
+        ok = _valid_source(band, (h, w))
         if valid is not None:
             ok &= valid[y0:y1]
-        key[y0:y1] = np.where(ok, (off[..., 0] + H + h) * (2 * span) + (off[..., 1] + span), -1)
+        key[y0:y1] = np.where(ok, oy, -1)
     # scikit-image's labels without importing SciPy (texcore.regions), over the key when it is
     # int32 (no second map-sized array).
     labels = label_equal(key, -1, out=key if key.dtype == np.int32 else None)
