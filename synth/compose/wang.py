@@ -344,6 +344,18 @@ def _pair_cost(imgs, la, lb, ys, xs) -> np.ndarray:
     return np.sqrt((d * d).sum(axis=-1))
 
 
+def _label_distances(imgs) -> np.ndarray:
+    """``D[a, b, y, x]``: :func:`_pair_cost` of labels a and b at every pixel (float32, symmetric),
+    each pair computed once as it computes it, so a gather of D gives its values bit for bit."""
+    L = imgs.shape[0]
+    D = np.zeros((L, L) + imgs.shape[1:3], np.float32)
+    for a in range(L):
+        for b in range(a + 1, L):
+            d = imgs[a] - imgs[b]
+            D[a, b] = D[b, a] = np.sqrt((d * d).sum(axis=-1))
+    return D
+
+
 def _edges(shape):
     h, w = shape
     yy, xx = np.mgrid[0:h, 0:w]
@@ -371,34 +383,40 @@ def _alpha_expansion(imgs, allowed, labels, order, cycles=2) -> np.ndarray:
     h, w = labels.shape
     edges = _edges((h, w))
     py, px, qy, qx = edges
+    # Every pair of labels' colour distance per pixel, once: each move gathers its costs from it
+    # instead of gathering and differencing the label images again (7 of a 3-colour set's 11 s).
+    D = _label_distances(imgs)
     for _ in range(cycles):
         changed = False
         for alpha in order:
             var = allowed[alpha] & (labels != alpha)
             if not var.any():
                 continue
-            lp, lq = labels[py, px], labels[qy, qx]
-            a = np.where(lp == lq, 0.0, _pair_cost(imgs, lp, lq, py, px) + _pair_cost(imgs, lp, lq, qy, qx))
-            al = np.full_like(lp, alpha)
-            b = _pair_cost(imgs, lp, al, py, px) + _pair_cost(imgs, lp, al, qy, qx)  # p keeps, q -> alpha
-            c = _pair_cost(imgs, al, lq, py, px) + _pair_cost(imgs, al, lq, qy, qx)  # p -> alpha, q keeps
+            # Only the edges with a pixel free to switch enter the move (in their order).
+            vp, vq = var[py, px], var[qy, qx]
+            rel = vp | vq
+            vp, vq = vp[rel], vq[rel]
+            ey, ex_, fy, fx = py[rel], px[rel], qy[rel], qx[rel]
+            lp, lq = labels[ey, ex_], labels[fy, fx]
+            a = np.where(lp == lq, 0.0, D[lp, lq, ey, ex_] + D[lp, lq, fy, fx])
+            b = D[lp, alpha, ey, ex_] + D[lp, alpha, fy, fx]  # p keeps, q -> alpha
+            c = D[alpha, lq, ey, ex_] + D[alpha, lq, fy, fx]  # p -> alpha, q keeps
             b = np.where(lp == alpha, 0.0, b)
             c = np.where(lq == alpha, 0.0, c)
-            vp, vq = var[py, px], var[qy, qx]
             ids = np.full((h, w), -1, np.int64)
             ids[var] = np.arange(int(var.sum()))
             u1 = np.zeros(int(var.sum()))
             both = vp & vq
             # E(xp, xq) = A + (C - A) xp - C xq + (B + C - A) (1 - xp) xq (with D = 0).
-            np.add.at(u1, ids[py[both], px[both]], (c - a)[both])
-            np.add.at(u1, ids[qy[both], qx[both]], -c[both])
+            np.add.at(u1, ids[ey[both], ex_[both]], (c - a)[both])
+            np.add.at(u1, ids[fy[both], fx[both]], -c[both])
             only_p = vp & ~vq
-            np.add.at(u1, ids[py[only_p], px[only_p]], (c - a)[only_p])
+            np.add.at(u1, ids[ey[only_p], ex_[only_p]], (c - a)[only_p])
             only_q = vq & ~vp
-            np.add.at(u1, ids[qy[only_q], qx[only_q]], (b - a)[only_q])
+            np.add.at(u1, ids[fy[only_q], fx[only_q]], (b - a)[only_q])
             pair = np.maximum(b + c - a, 0.0)[both]
             cut = synth.mincut.min_cut(
-                u1.size, ids[py[both], px[both]], ids[qy[both], qx[both]], pair, np.zeros_like(pair),
+                u1.size, ids[ey[both], ex_[both]], ids[fy[both], fx[both]], pair, np.zeros_like(pair),
                 np.maximum(u1, 0.0), np.maximum(-u1, 0.0))
             switch = cut.labels.astype(bool)
             if switch.any():
