@@ -338,15 +338,9 @@ def _gather(ex, offsets, shape) -> np.ndarray:
     return ex[r, c]
 
 
-def _pair_cost(imgs, la, lb, ys, xs) -> np.ndarray:
-    """|I_la - I_lb| at the pixels (ys, xs) (L2 over channels), for label arrays la, lb."""
-    d = imgs[la, ys, xs] - imgs[lb, ys, xs]
-    return np.sqrt((d * d).sum(axis=-1))
-
-
 def _label_distances(imgs) -> np.ndarray:
-    """``D[a, b, y, x]``: :func:`_pair_cost` of labels a and b at every pixel (float32, symmetric),
-    each pair computed once as it computes it, so a gather of D gives its values bit for bit."""
+    """``D[a, b, y, x]`` = |I_a - I_b| at every pixel (L2 over channels; float32, symmetric, 0 on
+    the diagonal): the seam costs gather from it."""
     L = imgs.shape[0]
     D = np.zeros((L, L) + imgs.shape[1:3], np.float32)
     for a in range(L):
@@ -368,7 +362,8 @@ def _seam_energy(imgs, labels, edges) -> np.ndarray:
     """Kwatra's cost M(p, q) of every neighbour edge, 0 where both share a label."""
     py, px, qy, qx = edges
     lp, lq = labels[py, px], labels[qy, qx]
-    cost = _pair_cost(imgs, lp, lq, py, px) + _pair_cost(imgs, lp, lq, qy, qx)
+    D = _label_distances(imgs)
+    cost = D[lp, lq, py, px] + D[lp, lq, qy, qx]
     return np.where(lp == lq, 0.0, cost)
 
 
@@ -508,12 +503,13 @@ def _check(ex_shape, tile, colors, kind, method):
     kind = check_choice(kind, "kind", KINDS)
     method = check_choice(method, "method", METHODS)
     tile = check_int(tile, "tile", low=MIN_TILE)
-    if colors is None:  # the default: COLORS where the exemplar holds their windows, else two
-        fits = tile % 4 == 0 and _window_count(ex_shape, tile) >= (2 if kind == "edge" else 1) * COLORS
-        colors = COLORS if fits else 2
-    colors = check_int(colors, "colors", low=2, high=MAX_COLORS)
     if tile % 4:
         raise ParameterError("tile", f"{{tile}} must be a multiple of 4, got {tile}")
+    have = _window_count(ex_shape, tile)
+    per_colour = 2 if kind == "edge" else 1
+    if colors is None:  # the default: COLORS where the exemplar holds their windows, else two
+        colors = COLORS if have >= per_colour * COLORS else 2
+    colors = check_int(colors, "colors", low=2, high=MAX_COLORS)
     H, W = ex_shape
     need = required_side(tile)
     if min(H, W) < required_side(MIN_TILE) + MIN_TILE // 4:
@@ -526,8 +522,7 @@ def _check(ex_shape, tile, colors, kind, method):
             "tile", f"{{tile=}} is larger than a {W}x{H} exemplar allows: each shared source is a "
                     f"{need}x{need} window (1.5 tiles + 2 px); use a {{tile}} of {largest} or less",
             {"tile": tile})
-    shared = (2 if kind == "edge" else 1) * colors
-    have = _window_count(ex_shape, tile)
+    shared = per_colour * colors
     if have < shared:
         raise ParameterError(
             "exemplar", f"the {W}x{H} exemplar is too small for {'an' if kind == 'edge' else 'a'} {kind} set of "

@@ -418,16 +418,13 @@ def _copy_scores(src, ex_shape, *, ex_tileable, hole, large_share=LARGE_COPY) ->
     used = np.zeros(h * w, bool)
     # How often each exemplar pixel is a large copy's source (None: no pixel lies in a large copy).
     uses = None
+    any_large = bool(is_large.any())
     for y0, y1 in bands:
         idx = exemplar_index(y0, y1)
         used[idx if copied is None else idx[copied[y0:y1]]] = True
-        if is_large.any():
+        if any_large:
             counts = np.bincount(idx[is_large[labels[y0:y1]]], minlength=h * w)
-            if uses is None:
-                uses = counts
-            else:
-                uses += counts
-            del counts
+            uses = counts if uses is None else np.add(uses, counts, out=uses)
     # The large copies' pixels whose exemplar pixel they use twice or more: those uses, summed.
     repeated = 0 if uses is None else int(uses[uses >= 2].sum())
     return {
