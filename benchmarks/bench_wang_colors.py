@@ -8,7 +8,9 @@ present), a corner set (``synth.wang_tiles``, graph-cut seams, the period kept) 
 (16 tiles) and of three (81 tiles), both with ``tile`` px tiles; each lays out the same
 ``area`` x ``area`` surface (:func:`mapping.wang.compose`, the same layout seed), scored by
 :func:`mapping.wang.repeat_score` at the tile period (``peak``: 1 for an exact repeat; ``bg``: its
-background off the lattice). Prints a table of peak, background and build time per colour count and
+background off the lattice), and each set's joins by :func:`mapping.wang.check_set` (how many show a
+seam; ``texsynth wang`` warns when any does) and its time. Prints a table of peak, background, build
+time and joins per colour count and
 writes benchmarks/results/wang_colors.json; ``--figure`` writes docs/wang_colors.jpg (per exemplar,
 the surface at two colours and at three shrunk to 384 px, then a 256 px corner of each at 1:1).
 """
@@ -43,8 +45,12 @@ def run_one(ex: np.ndarray, tile: int, area: int, seed: int) -> tuple[dict, dict
         build = time.perf_counter() - t0
         surface = mw.compose(ts.images(), ts.kind, colors, (area, area), seed=seed)
         rep = mw.repeat_score(surface, tile)
+        t0 = time.perf_counter()
+        chk = mw.check_set(ts.images(), ts.kind, colors)
+        check = time.perf_counter() - t0
         rows[colors] = {"tiles": colors ** 4, "build_s": build, "peak": rep["peak"], "background": rep["background"],
-                        "all_ok": bool(mw.check_set(ts.images(), ts.kind, colors)["all_ok"])}
+                        "all_ok": bool(chk["all_ok"]), "joins": chk["count"],
+                        "joins_with_seam": sum(not p["ok"] for p in chk["pairs"]), "check_s": check}
         surfaces[colors] = surface
     return rows, surfaces
 
@@ -96,12 +102,15 @@ def main(argv=None) -> int:
     print(f"corner sets, {args.tile} px tiles, {args.area}x{args.area} surface; r(T): the luminance "
           "autocorrelation at the tile period (1 = exact repeat), bg its background")
     print(f"{'texture':<12} {'r(T) 2':>7} {'r(T) 3':>7} {'bg 2':>5} {'bg 3':>5} {'build 2':>8} {'build 3':>8} "
-          f"{'ratio':>6} {'seams ok':>8}")
+          f"{'ratio':>6} {'seams 2':>8} {'seams 3':>9} {'check 3':>8}")
     for r in results:
         a, b = r["colors2"], r["colors3"]
         print(f"{r['texture']:<12} {a['peak']:7.3f} {b['peak']:7.3f} {a['background']:5.2f} {b['background']:5.2f} "
               f"{a['build_s']:7.1f}s {b['build_s']:7.1f}s {b['build_s'] / a['build_s']:6.1f} "
-              f"{str(a['all_ok'] and b['all_ok']):>8}")
+              f"{a['joins_with_seam']:>4}/{a['joins']:<3} {b['joins_with_seam']:>4}/{b['joins']:<4} "
+              f"{100 * b['check_s'] / b['build_s']:7.0f}%")
+    print("seams N: joins with a seam (mapping.wang.check_set, as texsynth wang warns) of the legal joins; "
+          "check 3: its time over the 3-colour build's")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"tile": args.tile, "area": args.area, "seed": args.seed, "rows": results},
                                    indent=1))

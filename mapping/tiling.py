@@ -142,22 +142,24 @@ def _phase_match(vals: np.ndarray, interior: np.ndarray) -> float:
 
 def _pair_stats(interior: np.ndarray, wrap: float, phase_match: float = -1.0) -> dict:
     """Score one wrap jump against the interior jumps (1-D array)."""
-    med = float(np.median(interior))
-    q95 = float(np.quantile(interior, 0.95))
-    mx = float(interior.max())
-    spread = max(q95 - med, 0.01 * med, 1e-12)
-    return {
-        "wrap_msj": float(wrap),
-        "interior_median": med,
-        "interior_p95": q95,
-        "interior_max": mx,
-        # Finite even for a constant interior, so the scores stay valid JSON.
-        "ratio": float(wrap / med) if med > 0 else (1.0 if wrap <= 1e-12 else float(wrap / 1e-12)),
-        "z": float((wrap - med) / spread),
-        "percentile": float(np.mean(interior < wrap) * 100.0),
-        "exceeds_max": bool(wrap > mx * (1 + 1e-6) + 1e-12),
-        "phase_match": float(phase_match),
-    }
+    return _pair_stats_many(np.asarray(interior)[None], np.array([wrap]), phase_match)[0]
+
+
+def _pair_stats_many(interior: np.ndarray, wrap: np.ndarray, phase_match: float = -1.0) -> list[dict]:
+    """:func:`_pair_stats` of P wrap jumps (P,) against their interiors (P, N) at once."""
+    med = np.median(interior, axis=-1)
+    q95 = np.quantile(interior, 0.95, axis=-1)
+    mx = interior.max(axis=-1)
+    spread = np.maximum(np.maximum(q95 - med, 0.01 * med), 1e-12)
+    # Finite even for a constant interior, so the scores stay valid JSON.
+    ratio = np.where(med > 0, wrap / np.where(med > 0, med, 1.0), np.where(wrap <= 1e-12, 1.0, wrap / 1e-12))
+    z = (wrap - med) / spread
+    percentile = (interior < wrap[:, None]).mean(axis=-1) * 100.0
+    exceeds = wrap > mx * (1 + 1e-6) + 1e-12
+    return [{"wrap_msj": float(wrap[i]), "interior_median": float(med[i]), "interior_p95": float(q95[i]),
+             "interior_max": float(mx[i]), "ratio": float(ratio[i]), "z": float(z[i]),
+             "percentile": float(percentile[i]), "exceeds_max": bool(exceeds[i]),
+             "phase_match": float(phase_match)} for i in range(len(wrap))]
 
 
 def _ring_jumps(vals: np.ndarray) -> tuple[np.ndarray, float]:

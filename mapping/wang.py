@@ -44,9 +44,8 @@ import itertools
 
 import numpy as np
 
-from texcore.resample import area_resize
 
-from .tiling import MIN_PAIRS, Z_LIMIT, _pair_stats, visible_seam
+from .tiling import MIN_PAIRS, Z_LIMIT, _pair_stats_many, visible_seam
 
 __all__ = ["KINDS", "tile_codes", "tile_index", "edge_colours", "layout", "compose", "compose_bands",
            "legal_pairs", "check_set", "repeat_score"]
@@ -227,24 +226,43 @@ def legal_pairs(kind: str, colors: int) -> list[tuple[str, int, int]]:
     return out + [("v", int(a), int(b)) for a, b in zip(*np.nonzero(v))]
 
 
-def _seam_scores(pair: np.ndarray, seam: int, scales: int) -> dict:
-    """Jump between columns seam-1 and seam of (H, W, C) against its other column jumps."""
-    rows = []
-    cur = pair.astype(np.float64)
-    k = 0
-    while k < scales:
-        d = cur[:, 1:] - cur[:, :-1]
-        jumps = (d * d).mean(axis=(0, 2))
-        interior = np.delete(jumps, seam - 1)
-        st = _pair_stats(interior, float(jumps[seam - 1]))
-        st["scale"] = 2 ** k
-        rows.append(st)
-        k += 1
-        if seam % 2 or (cur.shape[1] // 2 - 1) < MIN_PAIRS:
-            break
-        cur = area_resize(cur, cur.shape[0], cur.shape[1] // 2)
-        seam //= 2
-    return {"scales": rows, "worst_z": max(r["z"] for r in rows), "z": rows[0]["z"]}
+def _tile_columns(t: np.ndarray, scales: int, chunk: int = 16) -> list:
+    """Per scale, for a (K, T, n, C) stack: each tile's column jumps (K, n - 1) and its first and
+    last columns; each next scale is the stack box-halved along the columns, while the halving
+    keeps a whole number of columns and ``MIN_PAIRS`` jumps. A join's jumps are then its two tiles'
+    and one more, so every tile's are computed once for all the joins it takes part in."""
+    K, H, n, C = t.shape
+    widths = [n]
+    while len(widths) < scales and widths[-1] % 2 == 0 and widths[-1] - 1 >= MIN_PAIRS:
+        widths.append(widths[-1] // 2)
+    levels = [(np.empty((K, w - 1)), np.empty((K, H, C)), np.empty((K, H, C))) for w in widths]
+    for k0 in range(0, K, chunk):  # a few tiles at a time: small temporaries, reused
+        cur = t[k0:k0 + chunk].astype(np.float64)
+        for i, (jumps, first, last) in enumerate(levels):
+            d = np.diff(cur, axis=2)
+            jumps[k0:k0 + chunk] = np.einsum("kinc,kinc->kn", d, d) / (H * C)
+            first[k0:k0 + chunk], last[k0:k0 + chunk] = cur[:, :, 0], cur[:, :, -1]
+            if i + 1 < len(levels):
+                cur = 0.5 * (cur[:, :, 0::2] + cur[:, :, 1::2])  # the box halving of mapping.tiling's scales
+    return levels
+
+
+def _join_scores(levels: list, a: np.ndarray, b: np.ndarray, chunk: int = 512) -> list[dict]:
+    """For each join, the jump where tile ``a``'s last column meets tile ``b``'s first against the
+    columns' other jumps, at every scale of ``levels`` (:func:`_tile_columns`)."""
+    out = [{"scales": []} for _ in range(len(a))]
+    for k, (jumps, first, last) in enumerate(levels):
+        for i in range(0, len(a), chunk):  # bounded temporaries for large sets of large tiles
+            ia, ib = a[i:i + chunk], b[i:i + chunk]
+            s = first[ib] - last[ia]
+            stats = _pair_stats_many(np.concatenate([jumps[ia], jumps[ib]], axis=1), (s * s).mean(axis=(1, 2)))
+            for row, st in zip(out[i:i + chunk], stats):
+                st["scale"] = 2 ** k
+                row["scales"].append(st)
+    for row in out:
+        row["worst_z"] = max(r["z"] for r in row["scales"])
+        row["z"] = row["scales"][0]["z"]
+    return out
 
 
 def check_set(tiles, kind: str, colors: int, *, scales: int = 3, z_limit: float = Z_LIMIT) -> dict:
@@ -266,17 +284,20 @@ def check_set(tiles, kind: str, colors: int, *, scales: int = 3, z_limit: float 
     t = _tiles_array(tiles)
     if t.ndim == 3:
         t = t[..., None]
-    t = t.astype(np.float32)
+    t = np.asarray(t, np.float32)
     if t.shape[0] != colors ** 4:
         raise ValueError(f"a {kind} set of {colors} colours has {colors ** 4} tiles, got {t.shape[0]}")
     T = t.shape[1]
+    # "v" joins (a above b) are "h" joins of the transposed tiles.
+    levels = {"h": _tile_columns(t, scales), "v": _tile_columns(t.transpose(0, 2, 1, 3), scales)}
+    pairs = legal_pairs(kind, colors)
+    scores = {}
+    for d in ("h", "v"):
+        a, b = (np.array([p[i] for p in pairs if p[0] == d], np.int64) for i in (1, 2))
+        scores[d] = iter(_join_scores(levels[d], a, b))
     rows = []
-    for direction, a, b in legal_pairs(kind, colors):
-        if direction == "h":
-            pair = np.concatenate([t[a], t[b]], axis=1)
-        else:
-            pair = np.concatenate([t[a], t[b]], axis=0).transpose(1, 0, 2)
-        s = _seam_scores(pair, T, scales)
+    for direction, a, b in pairs:
+        s = next(scores[direction])
         bad = [r for r in s["scales"] if visible_seam(r, z_limit)]
         rows.append({"direction": direction, "a": a, "b": b, "z": s["z"], "worst_z": s["worst_z"],
                      "ratio": s["scales"][0]["ratio"], "ok": not bad})

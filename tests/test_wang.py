@@ -54,10 +54,45 @@ def test_illegal_adjacencies_are_caught(kind):
     imgs, codes = ts.images(), ts.codes
     e, w = (1, 3) if kind == "edge" else (2, 3)  # edge: E against W; corner: SE against SW
     pairs = [(a, b) for a in range(16) for b in range(16) if codes[a, e] != codes[b, w]]
-    fails = [mw._seam_scores(np.concatenate([imgs[a], imgs[b]], 1), T, 3)["worst_z"] > Z_LIMIT
-             for a, b in pairs]
+    fails = [_pair_reference(imgs[a], imgs[b])[-1]["z"] > Z_LIMIT for a, b in pairs]
     assert np.mean(fails) > 0.3
     assert mw.check_set(imgs, kind, 2)["all_ok"]
+
+
+def _pair_reference(left, right, scales=3):
+    """The wrap rule on the two tiles side by side, as written out: column jumps of the pair, the
+    one between the tiles against the rest, then the pair box-halved along the columns."""
+    from mapping.tiling import MIN_PAIRS, _pair_stats
+    from texcore.resample import area_resize
+
+    cur = np.concatenate([left, right], axis=1).astype(np.float64)
+    cur = cur[..., None] if cur.ndim == 2 else cur
+    seam, rows = left.shape[1], []
+    for _ in range(scales):
+        d = cur[:, 1:] - cur[:, :-1]
+        jumps = (d * d).mean(axis=(0, 2))
+        rows.append(_pair_stats(np.delete(jumps, seam - 1), float(jumps[seam - 1])))
+        if seam % 2 or seam - 1 < MIN_PAIRS:
+            break
+        cur = area_resize(cur, cur.shape[0], cur.shape[1] // 2)
+        seam //= 2
+    return rows
+
+
+@pytest.mark.parametrize("kind", ["edge", "corner"])
+def test_check_set_scores_each_join_as_the_pair_side_by_side(sets, kind):
+    # check_set reads each tile's column jumps once for all its joins: the same scores, every join
+    # and scale, as the rule applied to the two tiles concatenated.
+    imgs = sets[kind, "graphcut"].images()
+    res = mw.check_set(imgs, kind, 2)
+    for r in res["pairs"]:
+        a, b = imgs[r["a"]], imgs[r["b"]]
+        if r["direction"] == "v":
+            a, b = a.T, b.T
+        ref = _pair_reference(a, b)
+        assert r["z"] == pytest.approx(ref[0]["z"], rel=1e-5, abs=1e-6)
+        assert r["worst_z"] == pytest.approx(max(x["z"] for x in ref), rel=1e-5, abs=1e-6)
+        assert r["ratio"] == pytest.approx(ref[0]["ratio"], rel=1e-5)
 
 
 @pytest.mark.parametrize("kind,method", KINDS_METHODS)
@@ -278,6 +313,33 @@ def test_cli_tiling_wang_fails_on_a_broken_set(tmp_path, capsys, exemplar):
     assert main(["tiling", "--wang", str(tmp_path / "nope")]) == 2
 
 
+def test_cli_wang_says_when_joins_of_its_set_show_a_seam(tmp_path, capsys, monkeypatch, exemplar):
+    real = synth.wang_tiles
+
+    def broken(*args, **kwargs):  # a set whose tile 0 is a ramp: a step at each of its joins
+        ts = real(*args, **kwargs)
+        ts.tiles[0].image = np.tile(np.linspace(0, 1, T, dtype=np.float32), (T, 1))
+        return ts
+
+    ex = _write(tmp_path, "ex.png", exemplar)
+    out = tmp_path / "set"
+    assert main(["wang", ex, "-o", str(out), "--tile", str(T), "--colors", "2"]) == 0
+    assert "warning" not in capsys.readouterr().err
+    assert json.loads((out / "wang.json").read_text())["joins"]["with_seam"] == 0
+    monkeypatch.setattr(synth, "wang_tiles", broken)
+    assert main(["wang", ex, "-o", str(tmp_path / "bad"), "--tile", str(T), "--colors", "2"]) == 0
+    err = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    joins = json.loads((tmp_path / "bad" / "wang.json").read_text())["joins"]
+    assert joins["count"] == 128 and joins["with_seam"] >= 1 and joins["worst"][0]["worst_z"] > Z_LIMIT
+    assert err == [f"texsynth: warning: {joins['with_seam']} of 128 tile joins show a seam (seams): "
+                   "try a smaller --tile"]
+    # Composing from the saved set says so again; -q says nothing.
+    assert main(["wang", str(tmp_path / "bad"), "--compose", "40x40", "-o", str(tmp_path / "f.png")]) == 0
+    assert "tile joins show a seam" in capsys.readouterr().err
+    assert main(["wang", ex, "--compose", "40x40", "-o", str(tmp_path / "g.png"), "-q", "--tile", str(T)]) == 0
+    assert capsys.readouterr().err == ""
+
+
 def test_report_large_surface_section(exemplar):
     from texsynth.report import large_surface_section
 
@@ -341,8 +403,10 @@ def test_cli_keeps_the_period_and_says_when_the_tile_cannot(tmp_path, capsys):
     capsys.readouterr()
     assert main(["wang", ex, "-o", str(tmp_path / "off"), "--tile", "36"]) == 0
     err = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
-    assert len(err) == 1 and "--tile 36 holds no" in err[0] and "a --tile of 32 keeps them" in err[0], err
-    assert len(err[0]) < 160
+    assert "--tile 36 holds no" in err[0] and "a --tile of 32 keeps them" in err[0], err
+    # The courses that jog at the tile edges are joins with a seam, and the set's check says so.
+    assert len(err) == 2 and "tile joins show a seam" in err[1], err
+    assert all(len(line) < 160 for line in err)
 
 
 def test_a_quilted_corner_set_whose_forced_pixels_leave_no_cut_still_builds():

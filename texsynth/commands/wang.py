@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..clitools import UsageError, add_common, check_output_arg, output_folder, parse_wh, read_image_arg
+from ..clitools import UsageError, add_common, check_output_arg, output_folder, parse_wh, read_image_arg, warn
 
 #: Format tag of ``wang.json``.
 FORMAT = "texsynth-wang/1"
@@ -143,7 +143,7 @@ def load_set(folder) -> tuple[dict, np.ndarray, dict, int]:
     return meta, tiles, maps, depth
 
 
-def _write_set(args, ts, ex_depth, extra, out_dir) -> list[str]:
+def _write_set(args, ts, ex_depth, extra, out_dir) -> tuple[list[str], str | None]:
     from ..io import atomic_write_bytes, atomic_write_text, write_image
 
     K = len(ts.tiles)
@@ -152,6 +152,7 @@ def _write_set(args, ts, ex_depth, extra, out_dir) -> list[str]:
     writes = [*names, "atlas.png", "provenance.npz", SET_FILE]
     for name in extra:
         writes += [_tile_name(k, K, f"-{name}") for k in range(K)] + [f"atlas-{name}.png"]
+    joins = judge_joins(ts)
     with output_folder(out_dir, inputs=[args.input, *(p for p, _, _ in extra.values())], writes=writes) as out:
         entries = []
         stacks = {"": (ts.images(), ex_depth)}
@@ -183,9 +184,30 @@ def _write_set(args, ts, ex_depth, extra, out_dir) -> list[str]:
                 "materials": {n: {"atlas": f"atlas-{n}.png", "map": p} for n, (p, _, _) in extra.items()},
                 "layout": "mapping.wang: colours hashed per edge (edge) or lattice corner (corner); tile k has "
                           "the base-colors digits of k as its colours, most significant first",
-                "elapsed_s": ts.elapsed, "diagnostics": ts.diagnostics}
+                "elapsed_s": ts.elapsed, "diagnostics": ts.diagnostics, "joins": joins}
         atomic_write_text(out / SET_FILE, json.dumps(meta, indent=2, sort_keys=True) + "\n")
-    return writes
+    return writes, joins_warning(joins)
+
+
+def judge_joins(ts) -> dict:
+    """Every legal join of a built set scored by :func:`mapping.wang.check_set` (the wrap rule of
+    ``texsynth tiling``), summarised for ``wang.json``."""
+    from mapping.wang import check_set
+
+    chk = check_set(ts.images(), ts.kind, ts.colors)
+    bad = sorted((p for p in chk["pairs"] if not p["ok"]), key=lambda p: -p["worst_z"])
+    return {"count": chk["count"], "with_seam": len(bad), "worst_z": chk["worst_z"], "colors": ts.colors,
+            "worst": [{"direction": p["direction"], "a": p["a"], "b": p["b"], "worst_z": p["worst_z"]}
+                      for p in bad[:10]],
+            "rule": "mapping.wang.check_set", "thresholds": chk["thresholds"]}
+
+
+def joins_warning(joins: dict | None) -> str | None:
+    """One warning line when some joins of a set (:func:`judge_joins`) show a seam."""
+    if not joins or not joins.get("with_seam"):
+        return None
+    return (f"{joins['with_seam']} of {joins['count']} tile joins show a seam (seams): try a smaller --tile"
+            + (" or --colors 2" if joins.get("colors", 2) > 2 else ""))
 
 
 def _slots(kind):
@@ -255,6 +277,7 @@ def run(args: argparse.Namespace) -> int:
     if from_set:
         meta, tiles, maps, depth = load_set(src)
         kind, colors = meta["kind"], int(meta["colors"])
+        warn(joins_warning(meta.get("joins")), quiet=args.quiet)  # sets written before the joins were judged: none
         stacks = {"": (tiles, depth), **{f"-{n}": td for n, td in maps.items()}}
     else:
         exemplar, depth = read_image_arg(args.input, what="exemplar")
@@ -262,11 +285,13 @@ def run(args: argparse.Namespace) -> int:
         ts = synth.wang_tiles(exemplar, tile=args.tile, colors=args.colors, kind=args.kind, method=args.method,
                               period=args.period, seed=args.seed, progress=not args.quiet)
         if size is None:
-            _write_set(args, ts, depth, extra, args.output)
+            _, line = _write_set(args, ts, depth, extra, args.output)
             if not args.quiet:
                 print(f"wrote {len(ts.tiles)} {ts.kind} tiles of {ts.tile} px to {args.output} "
                       f"({ts.elapsed:.1f} s; check with 'texsynth tiling --wang {args.output}')", file=sys.stderr)
+            warn(line, quiet=args.quiet)
             return 0
+        warn(joins_warning(judge_joins(ts)), quiet=args.quiet)
         kind, colors = ts.kind, ts.colors
         stacks = {"": (ts.images(), depth), **{f"-{n}": (ts.apply(img), d) for n, (_, img, d) in extra.items()}}
     h, w = size
