@@ -127,6 +127,6 @@ def run_wang(args: argparse.Namespace) -> int:
         print(f"  {pair:<22} {r['z']:>6.2f} {r['worst_z']:>8.2f} {r['ratio']:>12.2f}  "
               f"{'ok' if r['ok'] else 'FAIL: visible seam'}")
     bad = sum(not r["ok"] for r in res["pairs"])
-    print(f"verdict: {'every adjacency is seamless' if not bad else f'{bad} adjacencies show a seam'} "
-          f"(worst z={res['worst_z']:.2f})")
+    said = "every adjacency is seamless" if not bad else f"{bad} of {res['count']} adjacencies show a seam"
+    print(f"verdict: {said} (worst z={res['worst_z']:.2f})")
     return 0 if res["all_ok"] else 1

@@ -627,7 +627,7 @@ def large_surface_section(name: str, exemplar: np.ndarray, *, seed: int = 0, til
                 f"{r_set['peak']:.2f}"),
     ]
     verdict = ("every legal adjacency passes the wrap-border rule" if chk["all_ok"]
-               else f"{sum(not r['ok'] for r in chk['pairs'])} adjacencies show a seam")
+               else f"{sum(not r['ok'] for r in chk['pairs'])} of {chk['count']} adjacencies show a seam")
     return (head + '<p class="lead">The same area covered by one seamless tile repeated and by a tile set '
             "(mapping.wang: colours hashed per lattice corner or edge, so neighbouring tiles always agree). "
             "The repeat score is the luminance autocorrelation at the tile period (1 for an exact repeat, "
