@@ -11,6 +11,8 @@ output, where a jog in the courses shows first. The exemplar is a colour map of
 Writes docs/period.jpg (JPEG: a photo-like figure); skips (exit 0) without ../shared.
 ``--fill``: pixel-fast's hole fills of 1024 px brick and stone colour maps (``bench_holes.py``'s
 images and holes) with and without the period, 1:1 crops across the hole, to docs/period_fill.jpg.
+``--stripes``: concrete_stained's colour map (formwork joints straight across, every 128 rows) to
+1024 by each method with and without its period, shrunk to 384 px, to docs/period_stripes.jpg.
 """
 from __future__ import annotations
 
@@ -34,9 +36,12 @@ def main(argv=None) -> int:
     ap.add_argument("--crop", type=int, default=320)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--fill", action="store_true", help="the fills' figure instead")
+    ap.add_argument("--stripes", action="store_true", help="the stripes' figure instead")
     args = ap.parse_args(argv)
     if args.fill:
         return fill_figure(args.seed)
+    if args.stripes:
+        return stripes_figure(args.seed)
     if not available(args.exemplar):
         print(f"figure_period: {args.exemplar} needs ../shared/materials; skipped")
         return 0
@@ -74,6 +79,33 @@ def _labelled(image, label):
     cell[:26] //= 3  # a dark band under the label
     cv2.putText(cell, label, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
     return cell
+
+
+def stripes_figure(seed: int, side: int = 384) -> int:
+    """Each method on concrete_stained, with and without the period: one row per method, shrunk."""
+    if not available("concrete_stained512c"):
+        print("figure_period --stripes: needs ../shared/materials; skipped")
+        return 0
+    import synth
+    from texcore.resample import area_resize
+    from texsynth.io import write_image
+
+    ex = exemplar("concrete_stained512c")
+    gap, rows = 8, []
+    for method in ("graphcut", "quilting", "pixel-fast"):
+        cells = []
+        for period in (True, False):
+            res = synth.synthesize(ex, 1024, method=method, seed=seed, period=period)
+            flags = [k for k, v in res.flags.items() if v]
+            label = f"{method}, period {'on' if period else 'off'}: {', '.join(flags) or 'no flag'}"
+            cells.append(_labelled(area_resize(res.image, side, side), label))
+            print(label)
+        rows.append(np.hstack([cells[0], np.full((side, gap, 3), 255, np.uint8), cells[1]]))
+    sep = np.full((gap, rows[0].shape[1], 3), 255, np.uint8)
+    fig = np.vstack([x for r in rows for x in (r, sep)][:-1])
+    write_image(ROOT / "docs" / "period_stripes.jpg", fig.astype(np.float32) / 255)
+    print("wrote docs/period_stripes.jpg")
+    return 0
 
 
 def fill_figure(seed: int) -> int:

@@ -49,8 +49,40 @@ def test_lattice_of_a_grid_and_of_stripes():
     grid = (((yy % 12) < 3) | ((xx % 20) < 3)).astype(np.float32)
     assert same_lattice(find_lattice(grid, channel_axis=None), ((12, 0), (0, 20)))
     stripes = ((xx % 10) < 3).astype(np.float32) + 0.1 * np.random.default_rng(0).random((96, 96))
-    # Periodic along x only: not handled (placed as before), never a false 2-D lattice.
-    assert find_lattice(stripes, channel_axis=None) is None
+    # Periodic along x only: multiples of the period across the stripes, any shift along them.
+    lat = find_lattice(stripes, channel_axis=None)
+    assert same_lattice(lat, ((0, 10), (1, 0)))
+    assert bool(lat.allows(37, 20)) and not bool(lat.allows(0, 5))
+    assert find_lattice(stripes.T.copy(), channel_axis=None).b2 == (10, 0)
+    # At a coarser pyramid level the stripes' unit vector stays (a 2-D lattice's would not be whole).
+    table = PhaseTable.of(Lattice((1, 0), (0, 10), 1.0, 0), scale=2)
+    assert table.table.shape == (1, 5) and bool(table.allows(3, 5)) and not bool(table.allows(0, 2))
+
+
+def boards(side, period=16, seed=0):
+    """Formwork boards: a dark 2 px joint every ``period`` rows, straight across, on a smooth
+    irregular ground (the rows between joints are no repeat of each other)."""
+    from scipy.ndimage import gaussian_filter
+
+    rng = np.random.default_rng(seed)
+    img = 0.5 + 0.6 * gaussian_filter(rng.standard_normal((side, side)), 3, mode="wrap")
+    img += 0.05 * rng.random((side, side))
+    img[np.arange(side) % period < 2] = 0.1
+    return np.repeat(np.clip(img, 0, 1)[..., None], 3, -1).astype(np.float32)
+
+
+@pytest.mark.parametrize("method,kw", [(graphcut, {}), (quilt, {"block": 16}), (pixel_fast, {})])
+def test_every_method_keeps_the_joints_of_boards(method, kw):
+    # Stripes (concrete_stained's formwork lines): with the period every cut keeps the joints
+    # straight and whole; without it a sixth or more of the cut edges jog them (0.16-0.19
+    # for graph cut and quilting: the matching cost alone keeps most joints on this ground).
+    ex = boards(64)
+    lat = find_lattice(ex)
+    assert same_lattice(lat, ((16, 0), (0, 1)))
+    kept, j = _jogs(method, ex, lat, **kw)
+    assert kept.diagnostics["lattice"] is not None
+    assert j[True]["cut_edges"] > 0 and j[True]["jog_share"] <= 0.01, j[True]
+    assert j[False]["jog_share"] > 0.1, j[False]
 
 
 @pytest.mark.parametrize("photo", ["grass", "gravel"])

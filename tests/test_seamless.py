@@ -116,8 +116,12 @@ def test_cli_seamless_warns_of_its_flags(tmp_path):
     proc = texsynth("seamless", src, "-o", tmp_path / "out.png", "--method", "quilting")
     assert proc.returncode == 0, proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("texsynth: warning:")]
-    assert lines == ["texsynth: warning: texture elements broken (cut off or misaligned) (structure): "
-                     "try another --method or --band"], proc.stderr
+    # The stripes' period (19 px, synth.steps.period's stripes) is known, so the command names
+    # the crop that holds a whole number of them, before the band's flag.
+    assert len(lines) == 2 and all(len(ln) < 160 for ln in lines), proc.stderr
+    assert "holds no whole number of its periods" in lines[0] and "a crop to 114x128" in lines[0]
+    assert lines[1] == ("texsynth: warning: texture elements broken (cut off or misaligned) (structure): "
+                        "try another --method or --band"), proc.stderr
     quiet = texsynth("seamless", src, "-o", tmp_path / "q.png", "--method", "quilting", "-q")
     assert quiet.returncode == 0 and quiet.stderr == ""
 

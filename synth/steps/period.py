@@ -138,12 +138,7 @@ class Lattice:
         if table is None:
             iy, ix = np.ogrid[0:shape[0], 0:shape[1]]
             return self.residual(dy0 + iy, dx0 + ix) <= (0 if exact else self.tol) + 1e-9
-        # One period of the grid's rows and columns, then tiled (a copy, not a gather per position).
-        H, W = int(shape[0]), int(shape[1])
-        ny, nx = table.shape
-        ry, rx = min(H, ny), min(W, nx)
-        one = table[(dy0 + np.arange(ry)) % ny][:, (dx0 + np.arange(rx)) % nx]
-        return np.tile(one, (-(-H // ry), -(-W // rx)))[:H, :W]
+        return _tiled(table, dy0, dx0, shape)
 
 
 #: Largest phase table (entries) :meth:`PhaseTable.of` builds; a lattice whose
@@ -191,9 +186,11 @@ class PhaseTable:
         if lattice is None or lattice.b2 is None:
             return None
         b = np.array([lattice.b1, lattice.b2], np.int64)
-        if (b % scale).any():
+        # Stripes' unit vector (any shift along them, :func:`_stripes`) holds at every scale.
+        scaled = np.abs(b).sum(axis=1) > 1
+        if (b[scaled] % scale).any():
             return None
-        b //= scale
+        b[scaled] //= scale
         det = abs(int(b[0, 0] * b[1, 1] - b[0, 1] * b[1, 0]))
         tol = -(-lattice.tol // scale)
         if det < 2 or (2 * tol + 1) ** 2 >= det:
@@ -210,6 +207,16 @@ class PhaseTable:
         """Whether offsets ``(dy, dx)`` (integers, relative to the anchor's) keep the period."""
         ny, nx = self.table.shape
         return self.table[np.mod(dy, ny), np.mod(dx, nx)]
+
+    def allows_grid(self, dy0: int, dx0: int, shape: tuple[int, int]) -> np.ndarray:
+        """``allows(dy0 + iy, dx0 + ix)`` for the row and column indices of ``shape``.
+
+        >>> t = PhaseTable.of(Lattice((0, 12), (8, 6), 1.0, 1))
+        >>> iy, ix = np.ogrid[0:40, 0:50]
+        >>> bool((t.allows_grid(-7, 3, (40, 50)) == t.allows(iy - 7, ix + 3)).all())
+        True
+        """
+        return _tiled(self.table, dy0, dx0, shape)
 
     def covers(self, hy: int, hx: int) -> bool:
         """Whether every ``hy`` x ``hx`` box of offsets holds one that keeps the phase.
@@ -250,6 +257,16 @@ class PhaseTable:
                               s=(ny, nx))
         i = int(np.argmax(np.rint(count)))
         return divmod(i, nx)
+
+
+def _tiled(table: np.ndarray, dy0: int, dx0: int, shape: tuple[int, int]) -> np.ndarray:
+    """``table[(dy0 + iy) % ny, (dx0 + ix) % nx]`` over ``shape``: one period of the grid's rows
+    and columns, then tiled (a copy, not a gather per position)."""
+    H, W = int(shape[0]), int(shape[1])
+    ny, nx = table.shape
+    ry, rx = min(H, ny), min(W, nx)
+    one = table[(dy0 + np.arange(ry)) % ny][:, (dx0 + np.arange(rx)) % nx]
+    return np.tile(one, (-(-H // ry), -(-W // rx)))[:H, :W]
 
 
 @functools.lru_cache(maxsize=8)
@@ -472,8 +489,13 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1,
     if min(h, w) < 4 * MIN_PERIOD or not (ex.std() if known is None else ex[known].std()) > 0:
         return None
     a = autocorrelation(ex, known)
+    c, lim = (h // 2, w // 2), (h // 4, w // 4)
+    return _grid(a, c, lim) or _stripes(a, c, lim)
 
-    c = (h // 2, w // 2)
+
+def _grid(a: np.ndarray, c: tuple[int, int], lim: tuple[int, int]) -> Lattice | None:
+    """:func:`find_lattice`'s two-vector lattice of the autocorrelation ``a`` (origin ``c``), or None."""
+    h, w = a.shape
     # Broadcast lags, not full-size coordinate planes (8 MiB each at 1024 px).
     dy, dx = np.arange(h)[:, None] - c[0], np.arange(w)[None, :] - c[1]
     upper = (dy > 0) | ((dy == 0) & (dx > 0))
@@ -494,7 +516,6 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1,
     # coarser sub-lattice correlates as well, a too fine one does not).
     cand = sorted(cand, key=lambda vd: (-vd[0], vd[1]))[:12]
     loose = _max_filter(a, 3)  # a photo's period drifts by a pixel
-    lim = (h // 4, w // 4)
     best = []
     for i, (_, p) in enumerate(cand):
         for _, q in cand[i + 1:]:
@@ -507,8 +528,7 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1,
             if score is not None:
                 best.append((score, abs(int(r1[0] * r2[1] - r1[1] * r2[0])), _canon(r1), _canon(r2)))
     if not best:
-        # Periodic along one direction only (stripes, planks): not handled yet.
-        return None
+        return None  # periodic along one direction at most (stripes: _stripes)
     top = max(s for s, *_ in best)
     strength, _, b1, b2 = min((b for b in best if b[0] >= _NEAR_BEST * top), key=lambda b: (b[1], -b[0]))
     periods = [np.hypot(*b1), np.hypot(*b2)]
@@ -522,6 +542,44 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1,
         return None
     return Lattice(tuple(int(v) for v in b1), None if b2 is None else tuple(int(v) for v in b2),
                    strength, tol)
+
+
+def _stripes(a: np.ndarray, c: tuple[int, int], lim: tuple[int, int]) -> Lattice | None:
+    """Stripes along the rows (or the columns): a period ``P`` across them, any shift along them.
+
+    The autocorrelation then has a ridge: at the lag ``P`` across, at least ``MIN_PEAK`` for every
+    lag along within a quarter side (its minimum over them, so a 2-D pattern's isolated peaks do
+    not count), and ``PROMINENCE`` above the lowest ridge value between the origin and ``P``. As a
+    lattice: ``(P, 0)`` and ``(0, 1)`` (or ``(0, P)`` and ``(1, 0)``), whose translations are the
+    multiples of ``P`` across, any along, so the methods keep it as they keep a 2-D one. Of the
+    ridges within ``_NEAR_BEST`` of the strongest, the finest period is kept; stripes both ways
+    are a grid, which the 2-D search did not find: None.
+    """
+    found = []
+    for axis in (0, 1):
+        n, m = lim[axis], lim[1 - axis]
+        win = a[c[0]:c[0] + n + 1, c[1] - m:c[1] + m + 1] if axis == 0 else \
+            a[c[0] - m:c[0] + m + 1, c[1]:c[1] + n + 1].T
+        ridge = win.min(axis=1)  # ridge[d]: the least correlation at lag d across, over every lag along
+        lags = [d for d in range(MIN_PERIOD, n + 1)
+                if ridge[d] >= MIN_PEAK and ridge[d] >= ridge[d - 1] and (d == n or ridge[d] >= ridge[d + 1])
+                and ridge[d] - ridge[1:d + 1].min() >= PROMINENCE]
+        if lags:
+            top = max(ridge[d] for d in lags)
+            P = min(d for d in lags if ridge[d] >= _NEAR_BEST * top)
+            # How far the ridge's peaks at P, 2P, ... drift from them (as _drift, per axis).
+            cap = max(1, P // 8)
+            drifts = [int(np.argmax(ridge[k - cap:k + cap + 1])) - cap
+                      for k in range(P, n - cap + 1, P)] or [0]
+            tol = int(min(cap, np.ceil(np.percentile(np.abs(drifts), 75))))
+            if tol < cap:
+                found.append((axis, P, float(ridge[P]), tol))
+    if len(found) != 1:
+        return None
+    axis, P, strength, tol = found[0]
+    across, along = ((P, 0), (0, 1)) if axis == 0 else ((0, P), (1, 0))
+    b1, b2 = (along, across) if P > 1 else (across, along)
+    return Lattice(_canon(b1), _canon(b2), strength, tol)
 
 
 def wrapping_lattice(image: np.ndarray, shape: tuple[int, int], known: np.ndarray | None = None) -> Lattice | None:

@@ -305,8 +305,6 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
         # its coarse level first too: the exact search correlated every block with the whole
         # image (issue 24: a 2048 px fill 35 -> 12 s, its border step 1.61 -> 1.71).
         coarse = int(valid_pos.sum()) >= GROUP_COARSE_POSITIONS
-    if phase is not None:
-        pos_y, pos_x = np.arange(n_pos[0]), np.arange(n_pos[1])
     ex_sq = None if BLOCK_SEARCH == "dft" else np.ascontiguousarray((ex_pad * ex_pad).sum(axis=-1))
     out = np.zeros((Hc, Wc, C), np.float32)
     src = np.zeros((Hc, Wc, 2), np.int32)
@@ -379,7 +377,7 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
             if anchor is not None:
                 # Only the translations that keep the period (synth.steps.period), as
                 # graph cut places; where none is allowed (masks), any as before.
-                keep = phase.allows((pos_y - y0 - anchor[0])[:, None], (pos_x - x0 - anchor[1])[None, :])
+                keep = phase.allows_grid(-y0 - anchor[0], -x0 - anchor[1], n_pos)
                 if vpos is not None:
                     keep &= vpos
                 if keep.any():

@@ -29,6 +29,12 @@ from ...steps.placement import BandedSpectra, FixedSpectra, draw_weighted, fixed
 #: Most positions :meth:`BlockSearch.pick` evaluates exactly; when more pass the
 #: bound (a flat exemplar: everything matches), it correlates every channel instead.
 EXACT_CAP = 4096
+#: Few allowed blocks are evaluated exactly, without the bound's correlation, while their
+#: overlap pixels number at most this many per block position of the exemplar (the
+#: correlation's cost): a brick wall's phase allows about one position in 1000 (exact), a
+#: stripe's in 128 (a 512 px board map with 300-pixel overlaps: 2.6 ms a block exactly,
+#: 1 ms by the bound).
+EXACT_WORK = 1.0
 
 #: The colour channels the bound keeps leave at most this share of the
 #: exemplar's colour variance out.
@@ -372,9 +378,11 @@ class BlockSearch:
         if valid is not None and valid is not self._few[0]:
             allowed = np.flatnonzero(valid)
             self._few = (valid, allowed if allowed.size <= EXACT_CAP else None)
-        if valid is not None and self._few[1] is not None:
+        if valid is not None and self._few[1] is not None and (
+                self._few[1].size * int(mask.sum()) <= EXACT_WORK * self.n_pos[0] * self.n_pos[1]):
             # Few blocks allowed (a lattice's phase, a tight mask): their exact
-            # errors directly, the same rule without the exemplar-wide bound.
+            # errors directly, the same rule without the exemplar-wide bound, and the
+            # same candidates (the bound passes every one of them).
             allowed = self._few[1]
             err = self.exact(allowed, window, mask)
             best = float(err.min())
