@@ -32,6 +32,10 @@ PROMINENCE = 0.2
 #: ... and the lattice is kept when its points (``b1``, ``b2``, ``b1 + b2``, ``b1 - b2``)
 #: correlate this much on average (1 at the origin).
 MIN_PEAK = 0.2
+#: A 2-D lattice's basis points must rise this far above the ridge of stripes at their lag across
+#: (:func:`find_lattice`): the walls of ../shared/materials rise 0.18-0.40 above their courses' ridge,
+#: the false lattice along concrete_stained's ridge that a fill's masked autocorrelation showed 0.01-0.03.
+OVER_RIDGE = 0.1
 #: Shortest period (pixels): below it the cut's own matching keeps the phase.
 MIN_PERIOD = 6
 #: Of the lattices whose points correlate within this share of the best one, the finest is kept.
@@ -490,7 +494,17 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1,
         return None
     a = autocorrelation(ex, known)
     c, lim = (h // 2, w // 2), (h // 4, w // 4)
-    return _grid(a, c, lim) or _stripes(a, c, lim)
+    grid, stripes = _grid(a, c, lim), _stripes(a, c, lim)
+    if grid is not None and stripes is not None:
+        # A 2-D lattice whose basis points stand no higher than the stripes' ridge at their lag
+        # across is the ridge's noise (a fill's masked autocorrelation shows such peaks along it):
+        # a wall's bricks and blocks stand well above their courses' ridge.
+        axis = 0 if stripes.b2[0] else 1
+        ridge = _ridge(a, c, lim, axis)
+        if any(abs(v[axis]) <= lim[axis] and a[c[0] + v[0], c[1] + v[1]] - ridge[abs(v[axis])] < OVER_RIDGE
+               for v in (grid.b1, grid.b2)):
+            return stripes
+    return grid or stripes
 
 
 def _grid(a: np.ndarray, c: tuple[int, int], lim: tuple[int, int]) -> Lattice | None:
@@ -544,6 +558,14 @@ def _grid(a: np.ndarray, c: tuple[int, int], lim: tuple[int, int]) -> Lattice | 
                    strength, tol)
 
 
+def _ridge(a: np.ndarray, c: tuple[int, int], lim: tuple[int, int], axis: int) -> np.ndarray:
+    """``ridge[d]``: the least autocorrelation at lag ``d`` across ``axis`` (0: across the rows),
+    over every lag along within a quarter side, for ``d`` from 0 to that quarter."""
+    n, m = lim[axis], lim[1 - axis]
+    win = a[c[0]:c[0] + n + 1, c[1] - m:c[1] + m + 1] if axis == 0 else a[c[0] - m:c[0] + m + 1, c[1]:c[1] + n + 1].T
+    return win.min(axis=1)
+
+
 def _stripes(a: np.ndarray, c: tuple[int, int], lim: tuple[int, int]) -> Lattice | None:
     """Stripes along the rows (or the columns): a period ``P`` across them, any shift along them.
 
@@ -557,10 +579,8 @@ def _stripes(a: np.ndarray, c: tuple[int, int], lim: tuple[int, int]) -> Lattice
     """
     found = []
     for axis in (0, 1):
-        n, m = lim[axis], lim[1 - axis]
-        win = a[c[0]:c[0] + n + 1, c[1] - m:c[1] + m + 1] if axis == 0 else \
-            a[c[0] - m:c[0] + m + 1, c[1]:c[1] + n + 1].T
-        ridge = win.min(axis=1)  # ridge[d]: the least correlation at lag d across, over every lag along
+        n = lim[axis]
+        ridge = _ridge(a, c, lim, axis)
         lags = [d for d in range(MIN_PERIOD, n + 1)
                 if ridge[d] >= MIN_PEAK and ridge[d] >= ridge[d - 1] and (d == n or ridge[d] >= ridge[d + 1])
                 and ridge[d] - ridge[1:d + 1].min() >= PROMINENCE]
