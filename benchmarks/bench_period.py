@@ -2,7 +2,8 @@
 
 For each regular exemplar (one with a lattice, :func:`synth.steps.period.find_lattice`:
 ../shared/materials ``brick_red``, ``brick_dark``, ``brick_green`` (512 px) and
-``stone_blocks``, ``stone_wall`` (256 px) colour maps) to 2048 tileable, each method
+``stone_blocks``, ``stone_wall`` (256 px) colour maps, and ``concrete_stained``'s stripes (512 px))
+to 2048 tileable, each method
 with ``period=True`` (the default) and ``period=False`` (``-noperiod``: blocks or
 candidates at any offset, the former bytes):
 
@@ -48,7 +49,7 @@ from bench_production import alignment, available, exemplar, quarter  # noqa: E4
 
 OUT = ROOT / "benchmarks" / "results"
 REGULAR = [("brick_red512c", 2048), ("stone_blocks256c", 2048), ("brick_dark512c", 2048),
-           ("stone_wall256c", 2048), ("brick_green512c", 2048)]
+           ("stone_wall256c", 2048), ("brick_green512c", 2048), ("concrete_stained512c", 2048)]
 IRREGULAR = [("gravel256", 512), ("grass256", 512), ("smoke256", 512)]
 QUICK = [("brick_red256c", 768), ("gravel256", 512)]
 #: Small regular exemplars (benchmarks/stability.py's diamond plate: 12 px cells, and 8 px cells at 32 px),

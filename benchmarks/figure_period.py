@@ -45,31 +45,10 @@ def main(argv=None) -> int:
     if not available(args.exemplar):
         print(f"figure_period: {args.exemplar} needs ../shared/materials; skipped")
         return 0
-    import cv2
-
-    import synth
-    from texsynth.io import write_image
-
-    ex = exemplar(args.exemplar)
-    c, gap = args.crop, 8
-    rows = []
-    for method in ("graphcut", "quilting", "pixel-fast"):
-        cells = []
-        for period in (True, False):
-            res = synth.synthesize(ex, args.size, method=method, tileable=True, seed=args.seed, period=period)
-            corner = np.roll(res.image, (c // 2, c // 2), axis=(0, 1))[:c, :c]
-            label = f"{method}, period {'on' if period else 'off'}"
-            cell = np.ascontiguousarray((corner * 255).round().astype(np.uint8))
-            cell[:26] //= 3  # a dark band under the label
-            cv2.putText(cell, label, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
-            cells.append(cell)
-            print(f"{label}: flags {[k for k, v in res.flags.items() if v] or '-'}")
-        rows.append(np.hstack([cells[0], np.full((c, gap, 3), 255, np.uint8), cells[1]]))
-    sep = np.full((gap, rows[0].shape[1], 3), 255, np.uint8)
-    fig = np.vstack([x for r in rows for x in (r, sep)][:-1])
-    write_image(ROOT / "docs" / "period.jpg", fig.astype(np.float32) / 255)
-    print("wrote docs/period.jpg")
-    return 0
+    c = args.crop
+    # 1:1 crops across the wrap corner of tileable outputs, where a jog in the courses shows first.
+    return _methods_figure(exemplar(args.exemplar), args.size, lambda im: np.roll(im, (c // 2, c // 2), (0, 1))[:c, :c],
+                           "period.jpg", args.seed, tileable=True)
 
 
 def _labelled(image, label):
@@ -81,31 +60,45 @@ def _labelled(image, label):
     return cell
 
 
-def stripes_figure(seed: int, side: int = 384) -> int:
-    """Each method on concrete_stained, with and without the period: one row per method, shrunk."""
-    if not available("concrete_stained512c"):
-        print("figure_period --stripes: needs ../shared/materials; skipped")
-        return 0
-    import synth
-    from texcore.resample import area_resize
+def _write_grid(rows: list, name: str) -> int:
+    """Rows of (period on, period off) cells, 8 px apart, to docs/NAME."""
     from texsynth.io import write_image
 
-    ex = exemplar("concrete_stained512c")
-    gap, rows = 8, []
+    gap = 8
+    rows = [np.hstack([a, np.full((a.shape[0], gap, 3), 255, np.uint8), b]) for a, b in rows]
+    sep = np.full((gap, rows[0].shape[1], 3), 255, np.uint8)
+    fig = np.vstack([x for r in rows for x in (r, sep)][:-1])
+    write_image(ROOT / "docs" / name, fig.astype(np.float32) / 255)
+    print(f"wrote docs/{name}")
+    return 0
+
+
+def _methods_figure(ex, size: int, view, name: str, seed: int, tileable: bool = False) -> int:
+    """One row per method, its output with and without the period, each cell ``view(image)``."""
+    import synth
+
+    rows = []
     for method in ("graphcut", "quilting", "pixel-fast"):
         cells = []
         for period in (True, False):
-            res = synth.synthesize(ex, 1024, method=method, seed=seed, period=period)
+            res = synth.synthesize(ex, size, method=method, tileable=tileable, seed=seed, period=period)
             flags = [k for k, v in res.flags.items() if v]
             label = f"{method}, period {'on' if period else 'off'}: {', '.join(flags) or 'no flag'}"
-            cells.append(_labelled(area_resize(res.image, side, side), label))
+            cells.append(_labelled(view(res.image), label))
             print(label)
-        rows.append(np.hstack([cells[0], np.full((side, gap, 3), 255, np.uint8), cells[1]]))
-    sep = np.full((gap, rows[0].shape[1], 3), 255, np.uint8)
-    fig = np.vstack([x for r in rows for x in (r, sep)][:-1])
-    write_image(ROOT / "docs" / "period_stripes.jpg", fig.astype(np.float32) / 255)
-    print("wrote docs/period_stripes.jpg")
-    return 0
+        rows.append(cells)
+    return _write_grid(rows, name)
+
+
+def stripes_figure(seed: int, side: int = 384) -> int:
+    """Each method on concrete_stained, with and without the period, shrunk."""
+    if not available("concrete_stained512c"):
+        print("figure_period --stripes: needs ../shared/materials; skipped")
+        return 0
+    from texcore.resample import area_resize
+
+    return _methods_figure(exemplar("concrete_stained512c"), 1024, lambda im: area_resize(im, side, side),
+                           "period_stripes.jpg", seed)
 
 
 def fill_figure(seed: int) -> int:
@@ -116,9 +109,8 @@ def fill_figure(seed: int) -> int:
         print("figure_period --fill: needs ../shared/materials; skipped")
         return 0
     import synth
-    from texsynth.io import write_image
 
-    gap, rows = 8, []
+    rows = []
     for name, kind, (y0, x0) in (("brick_dark", "blob", (230, 170)), ("stone_blocks", "z", (300, 300))):
         img = photo(name, 1024)
         hole = make_hole(kind, img.shape[:2])
@@ -128,11 +120,8 @@ def fill_figure(seed: int) -> int:
             label = f"{name}, {kind} hole, period {'on' if period else 'off'}"
             cells.append(_labelled(res.image[y0:y0 + 400, x0:x0 + 460], label))
             print(f"{label}: flags {[k for k, v in res.flags.items() if v] or '-'}")
-        rows.append(np.hstack([cells[0], np.full((400, gap, 3), 255, np.uint8), cells[1]]))
-    sep = np.full((gap, rows[0].shape[1], 3), 255, np.uint8)
-    write_image(ROOT / "docs" / "period_fill.jpg", np.vstack([rows[0], sep, rows[1]]).astype(np.float32) / 255)
-    print("wrote docs/period_fill.jpg")
-    return 0
+        rows.append(cells)
+    return _write_grid(rows, "period_fill.jpg")
 
 
 if __name__ == "__main__":
