@@ -54,9 +54,10 @@ def clear_caches() -> None:
     """Empty the detectors' caches of exemplar work (a new process starts with them empty)."""
     from synth.detect import _REFERENCE_CACHE
     from synth.metrics import provenance
+    from synth.steps import period
 
     for cache in (_REFERENCE_CACHE, structure._CACHE, pieces._CACHE, staircases._CACHE, appearance._CACHE,
-                  provenance._NEIGHBOUR_CACHE):
+                  provenance._NEIGHBOUR_CACHE, period._CACHE):
         cache.clear()
 
 

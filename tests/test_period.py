@@ -59,6 +59,17 @@ def test_lattice_of_a_grid_and_of_stripes():
     assert table.table.shape == (1, 5) and bool(table.allows(3, 5)) and not bool(table.allows(0, 2))
 
 
+def test_stripes_out_of_phase_are_flagged_and_in_phase_are_not():
+    # The phase rule of the detectors judges stripes too (synth.detect.detail.has_stripes):
+    # pixel-fast without the period jogs about half of its cut edges here (0.46).
+    ex = boards(96, 24)
+    kept = pixel_fast(ex, 192, seed=1)
+    free = pixel_fast(ex, 192, seed=1, period=False)
+    sk, sf = kept.diagnostics["failure_scores"], free.diagnostics["failure_scores"]
+    assert sk["phase_jog_share"] <= 0.01 and not kept.flags["structure"], sk["phase_jog_share"]
+    assert sf["phase_jog_share"] > 0.25 and free.flags["structure"], sf["phase_jog_share"]
+
+
 def boards(side, period=16, seed=0):
     """Formwork boards: a dark 2 px joint every ``period`` rows, straight across, on a smooth
     irregular ground (the rows between joints are no repeat of each other)."""

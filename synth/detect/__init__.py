@@ -27,7 +27,7 @@ from ..metrics.provenance import neighbour_baselines
 from ..steps.bands import row_bands
 from .appearance import SCALES as APPEARANCE_SCALES
 from .appearance import appearance_scores, exemplar_appearance
-from .detail import fine_contrast, phase_scores
+from .detail import fine_contrast, has_stripes, phase_scores
 from .pieces import correlation_width, piece_distance
 from .staircases import exemplar_edges, staircase_scores
 from .switch import detectors, detectors_on  # noqa: F401 (public: synth.detect.detectors)
@@ -149,7 +149,8 @@ FINE_CONTRAST = 0.5
 #: cuts: structure. Judged whatever the coarse content (STRUCTURE_CONTENT): the provenance says it directly.
 #: Clean outputs of periodic exemplars keep the period at every cut (0-0.002: floor_holes and stone_blocks
 #: with the period kept, the trial's 32 px plate), quilting's block 32 on that plate cuts out of phase at
-#: every cut (1.0); a quarter of the cuts is plain at 1:1.
+#: every cut (1.0); a quarter of the cuts is plain at 1:1. Stripes straight across are judged too
+#: (concrete_stained's formwork joints at 1024: 0 with the period kept, 0.81 for quilting without it).
 PHASE_JOGS = 0.25
 
 _LEVEL = 1.0 / 255.0
@@ -652,9 +653,9 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
         release_freed()
         rest.update(_copy_scores(src, ex.shape, ex_tileable=ex_tileable, hole=hole,
                                  large_share=large_copy_share(rec)))
-        # Only a periodic exemplar's period is exact enough to judge a cut by (see phase_scores;
-        # a fill's phase is judged in _structure_part).
-        if not hole and scores["self_similarity"] < PERIODIC:
+        # Only a periodic exemplar's period, or stripes', is exact enough to judge a cut by (see
+        # phase_scores; a fill's phase is judged in _structure_part).
+        if not hole and (scores["self_similarity"] < PERIODIC or has_stripes(ex)):
             rest.update(phase_scores(src, ex, tileable=tileable))
     else:
         rest.update(seam_ratio=0.0, seam_mean_cost=0.0, seam_edges=0,

@@ -18,12 +18,11 @@ from __future__ import annotations
 import cv2
 import numpy as np
 from texcore import make_rng
-from texcore.cache import BoundedCache, content_key
 
 from ..steps.period import find_lattice, phase_jogs
 from .structure import WINDOW, WINDOWS, sample_windows
 
-__all__ = ["fine_contrast", "phase_scores"]
+__all__ = ["fine_contrast", "has_stripes", "phase_scores"]
 
 #: Gaussian sigma (px) of the fine-detail score: the finest scale a display shows.
 FINE_SIGMA = 1.0
@@ -34,7 +33,6 @@ FINE_WINDOW = 192
 #: has none to lose: its ratio is not judged (-1).
 FINE_FLOOR = 0.25 / 255.0
 
-_LATTICES = BoundedCache()
 
 
 def _fine_std(img: np.ndarray) -> float:
@@ -81,11 +79,12 @@ def fine_contrast(out: np.ndarray, ex: np.ndarray) -> float:
     return _windows_fine_std(out) / ref
 
 
-def _lattice(ex: np.ndarray):
-    key = content_key(ex, "lattice")
-    if key in _LATTICES:
-        return _LATTICES[key]
-    return _LATTICES.put(key, find_lattice(ex))
+
+
+def has_stripes(ex: np.ndarray) -> bool:
+    """Whether the exemplar's period is stripes straight across (:attr:`Lattice.stripes`, cached)."""
+    lat = find_lattice(ex)  # cached by content: the method's own, mostly
+    return lat is not None and lat.stripes
 
 
 def phase_scores(src: np.ndarray, ex: np.ndarray, *, tileable: bool) -> dict:
@@ -95,8 +94,10 @@ def phase_scores(src: np.ndarray, ex: np.ndarray, *, tileable: bool) -> dict:
     those windows (a mean over cut edges, estimated without bias by them).
     Call it for a periodic exemplar only: a near-regular photo (a brick wall)
     has a lattice too, but its clean outputs cut out of phase along mortar
-    lines, where nobody sees it. A hole fill is judged whatever its image: its
-    known pixels fix the phase (``synth.detect``).
+    lines, where nobody sees it. Stripes straight across (:func:`has_stripes`)
+    are judged too: their joints run the whole width, so a cut out of their
+    phase starts or ends one, in plain view. A hole fill is judged whatever its
+    image: its known pixels fix the phase (``synth.detect``).
 
     Examples
     --------
@@ -109,7 +110,7 @@ def phase_scores(src: np.ndarray, ex: np.ndarray, *, tileable: bool) -> dict:
     >>> phase_scores(src, ex, tileable=False)["phase_jog_share"]
     1.0
     """
-    lat = _lattice(ex)
+    lat = find_lattice(ex)  # cached by content: the method's own, mostly
     if lat is None:
         return {"phase_jog_share": -1.0, "phase_cut_edges": 0}
     H, W = src.shape[:2]

@@ -22,6 +22,7 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
+from texcore.cache import BoundedCache, content_key
 
 __all__ = ["Lattice", "PhaseTable", "find_lattice", "wrapping_lattice", "autocorrelation", "phase_jogs",
            "lattice_record"]
@@ -36,6 +37,8 @@ MIN_PEAK = 0.2
 #: (:func:`find_lattice`): the walls of ../shared/materials rise 0.18-0.40 above their courses' ridge,
 #: the false lattice along concrete_stained's ridge that a fill's masked autocorrelation showed 0.01-0.03.
 OVER_RIDGE = 0.1
+#: :func:`find_lattice` of whole exemplars, by content.
+_CACHE = BoundedCache(8)
 #: Shortest period (pixels): below it the cut's own matching keeps the phase.
 MIN_PERIOD = 6
 #: Of the lattices whose points correlate within this share of the best one, the finest is kept.
@@ -62,6 +65,12 @@ class Lattice:
     b2: tuple[int, int] | None
     strength: float
     tol: int
+
+    @property
+    def stripes(self) -> bool:
+        """Periodic across straight rows or columns only (:func:`find_lattice`'s ridge): one basis
+        vector is a unit step along them."""
+        return self.b2 is not None and 1 in (abs(self.b1[0]) + abs(self.b1[1]), abs(self.b2[0]) + abs(self.b2[1]))
 
     def residual(self, dy: np.ndarray, dx: np.ndarray) -> np.ndarray:
         """Chebyshev distance (pixels) of offsets ``(dy, dx)`` to the nearest lattice point."""
@@ -484,6 +493,16 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1,
     >>> find_lattice(np.random.default_rng(0).random((96, 96)), channel_axis=None) is None
     True
     """
+    if known is None:
+        # Cached by content: the method looks first, the detectors then read the same exemplar.
+        key = content_key(np.asarray(exemplar), channel_axis, "lattice")
+        if key in _CACHE:
+            return _CACHE[key]
+        return _CACHE.put(key, _find_lattice(exemplar, channel_axis, None))
+    return _find_lattice(exemplar, channel_axis, known)
+
+
+def _find_lattice(exemplar, channel_axis, known) -> Lattice | None:
     ex = np.asarray(exemplar)
     if channel_axis is not None and ex.ndim == 3:
         # The grey levels in float64 without a float64 copy of every channel.
