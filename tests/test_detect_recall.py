@@ -84,3 +84,23 @@ def test_phase_is_not_judged_for_an_exemplar_that_is_not_periodic():
     ex = _grain()
     s = D.failure_scores(_result(ex, _copies(ex, 128, 32)), ex)
     assert s["self_similarity"] >= D.PERIODIC and s["phase_jog_share"] == -1.0
+
+
+def test_a_fine_grid_shifted_a_pixel_is_no_foreign_content():
+    # An 8 px grid of holes aliases at the half-resolution scale differently at each phase of its
+    # 2 px blocks: a copy of the exemplar shifted by a pixel moved its histograms 9-14x its
+    # halves' difference (garbage for floor_holes' own copies at 512 tileable). The yardstick
+    # spans the exemplar's own phases now: about 1.
+    from synth.detect.appearance import appearance_scores
+
+    yy, xx = np.mgrid[0:256, 0:256]
+    rng = np.random.default_rng(0)
+    ex = np.where((yy % 8 - 3.5) ** 2 + (xx % 8 - 3.5) ** 2 < 6, 0.15, 0.6) + 0.02 * rng.random((256, 256))
+    ex = ex.astype(np.float32)[..., None]
+    tiled = np.tile(ex, (2, 2, 1))
+    for shift in ((1, 0), (0, 1), (1, 1), (3, 5)):
+        assert appearance_scores(np.roll(tiled, shift, (0, 1)), ex)["appearance_ratio"] < 0.8 * D.APPEARANCE
+    # Content organised otherwise still stands out: diagonal slots (2.1; the rule reads
+    # orientation, not pitch: holes on a 12 px pitch score 0.9).
+    other = np.where((xx + yy) % 8 < 3, 0.15, 0.6).astype(np.float32)[..., None]
+    assert appearance_scores(np.tile(other, (2, 2, 1)), ex)["appearance_ratio"] > D.APPEARANCE

@@ -122,24 +122,28 @@ def _exemplar_histograms(gray: np.ndarray) -> list[list[np.ndarray]]:
     and only histograms are kept: for a 1024 px exemplar the detectors' peak was the full-size maps
     (52 MiB), the strips' are a few MiB. The halves are ``_from_fields``' parts at each scale.
     """
-    h, w = gray.shape
     hists = [[] for _ in range(5)]
     for s in SCALES:
-        g = _scaled(gray, s)
-        ori = np.zeros((5, ORIENTATION_BINS))
-        cnt = np.zeros((5, COHERENCE_BINS))
-        for r0 in range(0, g.shape[0], STRIP_ROWS):
-            r1 = min(g.shape[0], r0 + STRIP_ROWS)
-            a, z = max(0, r0 - _HALO), min(g.shape[0], r1 + _HALO)
-            maps = tuple(m[r0 - a:r1 - a] for m in _field_maps(g[a:z]))
-            o, c = _part_histograms(maps, r0, r1, (h // 2) // s, (w // 2) // s)
-            ori += o
-            cnt += c
-        for k in range(5):
-            total = ori[k].sum()
-            hists[k].append(ori[k] / total if total > 0 else ori[k])
-            hists[k].append(cnt[k] / max(1.0, cnt[k].sum()))
+        for k, part in enumerate(_scale_histograms(gray, s)):
+            hists[k] += part
     return hists
+
+
+def _scale_histograms(gray: np.ndarray, s: int) -> list[list[np.ndarray]]:
+    """:func:`_exemplar_histograms` at scale ``s`` alone: per part, its two normalised histograms."""
+    h, w = gray.shape
+    g = _scaled(gray, s)
+    ori = np.zeros((5, ORIENTATION_BINS))
+    cnt = np.zeros((5, COHERENCE_BINS))
+    for r0 in range(0, g.shape[0], STRIP_ROWS):
+        r1 = min(g.shape[0], r0 + STRIP_ROWS)
+        a, z = max(0, r0 - _HALO), min(g.shape[0], r1 + _HALO)
+        maps = tuple(m[r0 - a:r1 - a] for m in _field_maps(g[a:z]))
+        o, c = _part_histograms(maps, r0, r1, (h // 2) // s, (w // 2) // s)
+        ori += o
+        cnt += c
+    return [[ori[k] / ori[k].sum() if ori[k].sum() > 0 else ori[k], cnt[k] / max(1.0, cnt[k].sum())]
+            for k in range(5)]
 
 
 def _from_fields(fields, part=(slice(None), slice(None))) -> list[np.ndarray]:
@@ -186,8 +190,18 @@ def exemplar_appearance(ex: np.ndarray) -> tuple[list[np.ndarray], float]:
         return _CACHE[key]
     # One pass over the exemplar: its halves' histograms are parts of its maps (a 4 px tensor window
     # reads across the split, which changes a few rows' worth of a half's counts).
-    ref_h, top, bottom, left, right = _exemplar_histograms(_gray(ex))
-    return _CACHE.put(key, (ref_h, max(_l1(top, bottom), _l1(left, right))))
+    gray = _gray(ex)
+    ref_h, top, bottom, left, right = _exemplar_histograms(gray)
+    # The yardstick also spans the exemplar at the other phases of the coarser scales' grids: a
+    # fine regular pattern aliases differently at each (floor_holes' 8 px holes, shifted a pixel,
+    # moved 2.2x its halves' difference: garbage for a copy of itself), other content hardly at
+    # all (a tenth of its halves' difference or less). Only the coarser scales: at scale 1 a
+    # shift changes a border row.
+    coarse = [2 * i + j for i, s in enumerate(SCALES) if s > 1 for j in (0, 1)]
+    phases = [_l1([ref_h[i] for i in coarse],
+                  [x for s in SCALES if s > 1 for x in _scale_histograms(np.ascontiguousarray(gray[dy:, dx:]), s)[0]])
+              for dy, dx in ((1, 0), (0, 1), (1, 1))]
+    return _CACHE.put(key, (ref_h, max(_l1(top, bottom), _l1(left, right), *phases)))
 
 
 def appearance_scores(out: np.ndarray, ex: np.ndarray) -> dict:
