@@ -44,7 +44,6 @@ import itertools
 
 import numpy as np
 
-
 from .tiling import MIN_PAIRS, Z_LIMIT, _pair_stats_many, visible_seam
 
 __all__ = ["KINDS", "tile_codes", "tile_index", "edge_colours", "layout", "compose", "compose_bands",

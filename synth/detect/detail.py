@@ -34,7 +34,6 @@ FINE_WINDOW = 192
 FINE_FLOOR = 0.25 / 255.0
 
 
-
 def _fine_std(img: np.ndarray) -> float:
     img = np.ascontiguousarray(img, np.float32)
     blur = cv2.GaussianBlur(img, (0, 0), FINE_SIGMA, borderType=cv2.BORDER_REFLECT).reshape(img.shape)
@@ -77,8 +76,6 @@ def fine_contrast(out: np.ndarray, ex: np.ndarray) -> float:
     if ref < FINE_FLOOR:
         return -1.0
     return _windows_fine_std(out) / ref
-
-
 
 
 def has_stripes(ex: np.ndarray) -> bool:

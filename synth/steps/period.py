@@ -11,6 +11,9 @@ where the matching cost decides) keeps every course aligned (Liu, Lin and
 Hays, "Near-regular texture analysis and manipulation", SIGGRAPH 2004, find
 the lattice the same way, from the autocorrelation's peaks).
 
+Stripes straight across (formwork joints, boards) have a ridge in their
+autocorrelation rather than peaks: their lattice is ``(P, 0)``, ``(0, 1)``,
+multiples of the period across and any shift along (:attr:`Lattice.stripes`).
 :func:`find_lattice` returns None when the exemplar has no significant period
 (grass, gravel, bark, smoke, stone): the methods then place as before, with
 the same bytes.
@@ -473,7 +476,8 @@ def find_lattice(exemplar: np.ndarray, *, channel_axis: int | None = -1,
     Returns
     -------
     Lattice or None
-        None when no significant period is found (irregular textures).
+        None when no significant period is found (irregular textures); for stripes
+        straight across, ``(P, 0)`` and ``(0, 1)`` (or the transposed pair).
 
     References
     ----------
@@ -617,8 +621,7 @@ def _stripes(a: np.ndarray, c: tuple[int, int], lim: tuple[int, int]) -> Lattice
         return None
     axis, P, strength, tol = found[0]
     across, along = ((P, 0), (0, 1)) if axis == 0 else ((0, P), (1, 0))
-    b1, b2 = (along, across) if P > 1 else (across, along)
-    return Lattice(_canon(b1), _canon(b2), strength, tol)
+    return Lattice(along, across, strength, tol)  # shortest first, as the 2-D search reduces them
 
 
 def wrapping_lattice(image: np.ndarray, shape: tuple[int, int], known: np.ndarray | None = None) -> Lattice | None:

@@ -31,7 +31,7 @@ from ...steps.placement import BandedSpectra, FixedSpectra, draw_weighted, fixed
 EXACT_CAP = 4096
 #: Few allowed blocks are evaluated exactly, without the bound's correlation, while their
 #: overlap pixels number at most this many per block position of the exemplar (the
-#: correlation's cost): a brick wall's phase allows about one position in 1000 (exact), a
+#: correlation's cost): a brick wall's phase allows one position in 2048 (exact), a
 #: stripe's in 128 (a 512 px board map with 300-pixel overlaps: 2.6 ms a block exactly,
 #: 1 ms by the bound).
 EXACT_WORK = 1.0
