@@ -197,10 +197,12 @@ def exemplar_appearance(ex: np.ndarray) -> tuple[list[np.ndarray], float]:
     # moved 2.2x its halves' difference: garbage for a copy of itself), other content hardly at
     # all (a tenth of its halves' difference or less). Only the coarser scales: at scale 1 a
     # shift changes a border row.
-    coarse = [2 * i + j for i, s in enumerate(SCALES) if s > 1 for j in (0, 1)]
-    phases = [_l1([ref_h[i] for i in coarse],
-                  [x for s in SCALES if s > 1 for x in _scale_histograms(np.ascontiguousarray(gray[dy:, dx:]), s)[0]])
-              for dy, dx in ((1, 0), (0, 1), (1, 1))]
+    coarse = [i for i, s in enumerate(SCALES) if s > 1]
+    ref_coarse = [x for i in coarse for x in ref_h[2 * i:2 * i + 2]]  # two histograms per scale
+    phases = []
+    for dy, dx in ((1, 0), (0, 1), (1, 1)):
+        shifted = np.ascontiguousarray(gray[dy:, dx:])
+        phases.append(_l1(ref_coarse, [x for i in coarse for x in _scale_histograms(shifted, SCALES[i])[0]]))
     return _CACHE.put(key, (ref_h, max(_l1(top, bottom), _l1(left, right), *phases)))
 
 

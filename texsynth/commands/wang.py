@@ -143,7 +143,7 @@ def load_set(folder) -> tuple[dict, np.ndarray, dict, int]:
     return meta, tiles, maps, depth
 
 
-def _write_set(args, ts, ex_depth, extra, out_dir) -> tuple[list[str], str | None]:
+def _write_set(args, ts, ex_depth, extra, out_dir, joins: dict) -> list[str]:
     from ..io import atomic_write_bytes, atomic_write_text, write_image
 
     K = len(ts.tiles)
@@ -152,7 +152,6 @@ def _write_set(args, ts, ex_depth, extra, out_dir) -> tuple[list[str], str | Non
     writes = [*names, "atlas.png", "provenance.npz", SET_FILE]
     for name in extra:
         writes += [_tile_name(k, K, f"-{name}") for k in range(K)] + [f"atlas-{name}.png"]
-    joins = judge_joins(ts)
     with output_folder(out_dir, inputs=[args.input, *(p for p, _, _ in extra.values())], writes=writes) as out:
         entries = []
         stacks = {"": (ts.images(), ex_depth)}
@@ -186,7 +185,7 @@ def _write_set(args, ts, ex_depth, extra, out_dir) -> tuple[list[str], str | Non
                           "the base-colors digits of k as its colours, most significant first",
                 "elapsed_s": ts.elapsed, "diagnostics": ts.diagnostics, "joins": joins}
         atomic_write_text(out / SET_FILE, json.dumps(meta, indent=2, sort_keys=True) + "\n")
-    return writes, joins_warning(joins)
+    return writes
 
 
 def judge_joins(ts) -> dict:
@@ -284,14 +283,15 @@ def run(args: argparse.Namespace) -> int:
         extra = _material_maps(args, exemplar)
         ts = synth.wang_tiles(exemplar, tile=args.tile, colors=args.colors, kind=args.kind, method=args.method,
                               period=args.period, seed=args.seed, progress=not args.quiet)
+        joins = judge_joins(ts)
         if size is None:
-            _, line = _write_set(args, ts, depth, extra, args.output)
+            _write_set(args, ts, depth, extra, args.output, joins)
             if not args.quiet:
                 print(f"wrote {len(ts.tiles)} {ts.kind} tiles of {ts.tile} px to {args.output} "
                       f"({ts.elapsed:.1f} s; check with 'texsynth tiling --wang {args.output}')", file=sys.stderr)
-            warn(line, quiet=args.quiet)
+            warn(joins_warning(joins), quiet=args.quiet)
             return 0
-        warn(joins_warning(judge_joins(ts)), quiet=args.quiet)
+        warn(joins_warning(joins), quiet=args.quiet)
         kind, colors = ts.kind, ts.colors
         stacks = {"": (ts.images(), depth), **{f"-{n}": (ts.apply(img), d) for n, (_, img, d) in extra.items()}}
     h, w = size
