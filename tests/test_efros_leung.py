@@ -247,6 +247,18 @@ def test_tileable_wrap_seam_looks_like_an_interior_line(name):
 
 
 # ------------------------------------------------------------- degenerate input
+def test_a_run_of_minutes_says_so_before_it_starts(monkeypatch):
+    # Every pixel meets every window: 512 px to 1024 is some 20 minutes, which a user should hear
+    # of first (pytest makes the warning an error: the small run below raises none).
+    h, w = RGB.shape[:2]
+    efros_leung(RGB, 16, window=5)
+    monkeypatch.setattr(el_mod, "_LONG_RUN", 0.0)
+    # The pixels to fill are all but the 3x3 seed; the windows all 5x5 ones inside the exemplar.
+    with pytest.warns(InputWarning, match=f"compares {16 * 16 - 9} pixels with {(h - 4) * (w - 4)} windows each "
+                      r"\(about 0 min on 2 cores\): try method='pixel-fast'"):
+        efros_leung(RGB, 16, window=5)
+
+
 def test_one_pixel_exemplar():
     ex = np.full((1, 1, 3), 0.7, np.float32)
     with pytest.warns(InputWarning, match="1x1"):

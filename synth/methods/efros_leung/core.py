@@ -18,7 +18,7 @@ import numpy as np
 
 from texcore.blas import single_thread_blas, use_one_blas_thread, worker_threads
 from texcore.memory import check_memory
-from texcore.params import ParameterError, largest_odd
+from texcore.params import InputWarning, ParameterError, largest_odd, warn
 from texcore.progress import progress_bar
 
 from ..._method import Job, Output, run_method
@@ -33,6 +33,11 @@ _MAX_BATCH = 2048          # rows of one matrix product
 _PAIR_ELEMS = 1 << 20      # float64 elements per exact-distance chunk
 _CORE_MIN = 9              # smallest window screened in two stages (module docstring)
 _CORE_MARGIN = 4           # the core is the central (window - _CORE_MARGIN)^2 positions
+#: Multiply-adds a second of the window products on two cores (a 512 px grey exemplar to 256 px
+#: and a 64 px colour one: 2.8e10 either way), for the estimate of a long run's time.
+_RATE = 2.5e10
+#: A run estimated longer than this (seconds on two cores) warns before it starts.
+_LONG_RUN = 120.0
 
 
 # ------------------------------------------------------------------- threads
@@ -182,6 +187,12 @@ def _prepare(job: Job):
     wp = W + 2 * hp
     st.flat_offsets = (np.arange(window)[:, None] * wp + np.arange(window)[None, :]).ravel()
     st.to_fill = int(H * W - st.filled[inner].sum())
+    seconds = st.to_fill * M * D / _RATE
+    if seconds > _LONG_RUN:
+        # Every pixel is compared with every window: a production size takes hours, silently.
+        took = f"{seconds / 60:.0f} min" if seconds < 5400 else f"{seconds / 3600:.0f} h"
+        warn(InputWarning("size", f"Efros-Leung compares {st.to_fill} pixels with {M} windows each (about {took} "
+                          "on 2 cores): try {method=} or a smaller {size}", {"method": "pixel-fast"}))
     st.max_err = st.max_err_threshold0
     st.relaxations = 0
     st.passes = 0
@@ -722,6 +733,13 @@ def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
     ValueError
         Even window, size < 1, non-finite input, bad thresholds, a mask of the
         wrong shape or without any candidate window (:class:`~texcore.params.ParameterError`).
+
+    Warns
+    -----
+    InputWarning
+        When the run would take more than about two minutes on two cores (every pixel is
+        compared with every window: a 512 px exemplar to 1024 px is some 20 minutes), naming
+        ``method="pixel-fast"``, its fast counterpart.
 
     References
     ----------
