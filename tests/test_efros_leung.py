@@ -114,6 +114,34 @@ def test_exact_distances_do_not_depend_on_the_other_rows():
     assert one.tobytes() == pairs.tobytes()
 
 
+def test_equal_windows_are_measured_once_with_the_same_bytes():
+    # A flat region ties every window: its equal windows are measured once per pixel (the
+    # shortlist is then the exemplar); the choice among them is the reference's, bit for bit.
+    ex = RGB.copy()
+    ex[:, : ex.shape[1] // 2 + 3] = 0.5
+    ids = el_mod._equal_windows(np.ascontiguousarray(
+        np.lib.stride_tricks.sliding_window_view(ex, (5, 5), axis=(0, 1)).transpose(0, 1, 3, 4, 2)
+        .reshape(-1, 25, 3)))
+    assert (ids < np.arange(ids.size)).sum() > ids.size // 4  # many windows equal an earlier one
+    for kw in (dict(window=5, seed=1), dict(window=5, seed=2, tileable=True)):
+        fast = efros_leung(ex, (14, 15), **kw)
+        same(fast, efros_leung_reference(ex, (14, 15), **kw))
+        assert fast.diagnostics["mean_shortlist"] > el_mod._DEDUPE
+    mask = np.zeros(ex.shape[:2], bool)
+    mask[5:12, 3:14] = True
+    same(efros_leung(ex, None, window=5, mask=mask, seed=3), efros_leung_reference(ex, None, window=5, mask=mask, seed=3))
+
+
+def test_equal_windows_survive_a_hash_collision(monkeypatch):
+    rng = np.random.default_rng(0)
+    patches = rng.random((6, 4, 1), dtype=np.float32)
+    patches[3] = patches[1]
+    assert el_mod._equal_windows(patches).tolist() == [0, 1, 2, 1, 4, 5]
+    # Every hash equal: no window is taken for another it differs from (each keeps its own).
+    monkeypatch.setattr(el_mod, "row_hash", lambda rows: np.zeros(len(rows), np.uint64))
+    assert el_mod._equal_windows(patches).tolist() == [0, 1, 2, 3, 4, 5]
+
+
 def test_screening_bound_keeps_every_candidate():
     # A periodic exemplar plus noise far below float32's resolution of the
     # expanded SSD: many windows tie within the matrix product's rounding error.

@@ -22,6 +22,7 @@ from texcore.params import InputWarning, ParameterError, largest_odd, warn
 from texcore.progress import progress_bar
 
 from ..._method import Job, Output, run_method
+from ..._nearest import row_hash
 from ...result import SynthesisResult
 from ...steps.seams import seam_costs_from_source
 from ...spec import EFROS_LEUNG
@@ -33,6 +34,7 @@ _MAX_BATCH = 2048          # rows of one matrix product
 _PAIR_ELEMS = 1 << 20      # float64 elements per exact-distance chunk
 _CORE_MIN = 9              # smallest window screened in two stages (module docstring)
 _CORE_MARGIN = 4           # the core is the central (window - _CORE_MARGIN)^2 positions
+_DEDUPE = 8                # shortlisted windows per pixel from which equal windows are measured once
 #: Multiply-adds a second of the window products on two cores (a 512 px grey exemplar to 256 px
 #: and a 64 px colour one: 2.8e10 either way), for the estimate of a long run's time.
 _RATE = 2.5e10
@@ -251,6 +253,23 @@ def _templates(st, ys, xs):
     return tmpl, weight, wc
 
 
+def _equal_windows(patches):
+    """For each window, the index of the first window equal to it bit for bit (hashed, verified)."""
+    M = len(patches)
+    rows = patches.reshape(M, -1)
+    h = np.concatenate([row_hash(rows[j:j + 4096]) for j in range(0, M, 4096)])
+    order = np.argsort(h, kind="stable")
+    runs = np.r_[True, h[order][1:] != h[order][:-1]]
+    ids = np.empty(M, np.int64)
+    ids[order] = order[np.flatnonzero(runs)[np.cumsum(runs) - 1]]  # a run's first is its lowest index
+    dup = np.flatnonzero(ids != np.arange(M))
+    for j in range(0, dup.size, 4096):
+        part = dup[j:j + 4096]
+        other = part[~(rows[part] == rows[ids[part]]).all(axis=1)]  # a hash collision
+        ids[other] = other
+    return ids
+
+
 def _exact_distances(tmpl, weight, wc, patches):
     """Normalised masked SSD of paired rows, float64, independent of the other rows.
 
@@ -459,6 +478,8 @@ class _Matcher:
         else:
             screen = self.bt
         self.shortlisted = 0
+        # The first window equal to each (None: not looked for yet; False: all differ).
+        self.window_ids = None
         self.gemm_seconds = 0.0
         self.split_batches = 0
         # The batches are too small for OpenBLAS's own threads (see
@@ -528,6 +549,29 @@ class _Matcher:
         return 3.0 * self.gamma * (np.sqrt(es64) + math.sqrt(self.maxp2 / self.st.C)) ** 2 \
             * 1.01 + 1e-12
 
+    def _exact(self, tmpl, weight, wc, pix, cand):
+        """:func:`_exact_distances` of the shortlisted (pixel, window) pairs, a chunk at a time.
+
+        Where a flat region ties every window the shortlist is the whole exemplar per pixel:
+        equal windows then give the same distance bit for bit, so each is measured once
+        (a flat 512 px photo's seamless band: 20 s, nearly all of it here).
+        """
+        st, inv = self.st, None
+        if len(pix) > _DEDUPE * max(1, len(tmpl)) and self.window_ids is not False:
+            if self.window_ids is None:
+                ids = _equal_windows(st.patches)
+                self.window_ids = False if (ids == np.arange(st.M)).all() else ids
+            if self.window_ids is not False:
+                key = pix.astype(np.int64) * st.M + self.window_ids[cand]
+                _, keep, inv = np.unique(key, return_index=True, return_inverse=True)
+                pix, cand = pix[keep], cand[keep]
+        d = np.empty(len(pix), np.float64)
+        step = max(1, _PAIR_ELEMS // max(1, st.D))
+        for a0 in range(0, len(pix), step):
+            p, c = pix[a0:a0 + step], cand[a0:a0 + step]
+            d[a0:a0 + step] = _exact_distances(tmpl[p], weight[p], wc[p], st.patches[c])
+        return d if inv is None else d[inv]
+
     def match(self, tmpl, weight, wc, u):
         """Picked candidate index and its error for each row."""
         st = self.st
@@ -588,15 +632,7 @@ class _Matcher:
             # (flatnonzero + divmod: ten times faster than a 2-D nonzero here.)
             pix, cand = np.divmod(np.flatnonzero(g <= bound), st.M)
         self.shortlisted += len(pix)
-        if len(pix) <= _PAIR_ELEMS // max(1, D):
-            d = _exact_distances(tmpl[pix], weight[pix], wc[pix], st.patches[cand])
-        else:
-            d = np.empty(len(pix), np.float64)
-            step = max(1, _PAIR_ELEMS // max(1, D))
-            for a0 in range(0, len(pix), step):
-                p, c = pix[a0:a0 + step], cand[a0:a0 + step]
-                d[a0:a0 + step] = _exact_distances(tmpl[p], weight[p], wc[p],
-                                                   st.patches[c])
+        d = self._exact(tmpl, weight, wc, pix, cand)
         # Segmented version of _pick: the shortlist is sorted by (pixel, window).
         if len(pix) == n:                     # one shortlisted window per pixel
             return cand, d
