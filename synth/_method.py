@@ -18,6 +18,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from texcore.arrays import as_image, parse_size, restore_layout
+from texcore.colour import flat_colours
 from texcore.params import InputWarning, ParameterError, check_bool, clamp_to_data, warn
 from texcore.seeds import make_rng, seed_record
 
@@ -168,6 +169,9 @@ def _blend(job: Job, out: Output) -> Output:
     if mode == "none" or out.judged_source is not None or (mode == "auto" and job.mask is None):
         return out
     fill = job.mask is not None
+    if mode == "auto" and flat_colours(job.exemplar, ignore=job.mask):
+        # A blend makes colours a flat-colour image lacks: smears across its edges.
+        return replace(out, diagnostics=dict(out.diagnostics, flat_colours=True))
     valid = valid_sources(job.exemplar.shape[:2], job.mask, job.exemplar_mask)
     img, src, n = blend_seams(out.image, out.source, job.exemplar, tileable=job.tileable,
                               scale=float(job.params.get("blend_scale", BLEND_SCALE)),

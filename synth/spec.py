@@ -207,7 +207,8 @@ _PERIOD = Param("period", "bool", True, "keep a regular exemplar's period (brick
 #: :func:`synth._method.run_method`).
 _FILL_BLEND = Param("blend", "choice", "auto", "hide the step where copies meet by "
                     "gradient-domain blending (blended pixels get source -1); auto: hole fills only, "
-                    "whose known pixels cannot move to meet the fill; poisson: every output",
+                    "whose known pixels cannot move to meet the fill, unless of flat colours; "
+                    "poisson: every output",
                     choices=BLENDS)
 
 _EXEMPLAR_TILEABLE = Param("exemplar_tileable", "bool", False,
@@ -240,7 +241,8 @@ GRAPHCUT = MethodSpec(
         Param("blend", "choice", "auto", "hide the low-frequency step along the cuts by "
               "gradient-domain blending (blended pixels get source -1; the detectors judge the image "
               "along the cut); "
-              "auto: hole fills, and where the cut's seams would be flagged (soft content)",
+              "auto: hole fills, and where the cut's seams would be flagged (soft content), "
+              "never on flat colours",
               choices=BLENDS),
         Param("blend_scale", "float", 8.0, "pixels over which a seam's step is spread", low=0.0,
               low_open=True, metavar="PX"),

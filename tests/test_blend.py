@@ -162,6 +162,66 @@ def test_auto_leaves_a_mosaic_finer_than_the_blend_unblended():
     assert forced.diagnostics["blended_pixels"] > 0.9 * 112 * 112
 
 
+def _cells(side=96, seed=0):
+    """Flat-colour cells with dark outlines (cartoon or flat-shaded art), float32 RGB."""
+    rng = np.random.default_rng(seed)
+    yy, xx = np.mgrid[0:side, 0:side]
+    pts = rng.random((14, 2)) * side
+    lab = np.argmin([(yy - py) ** 2 + (xx - px) ** 2 for py, px in pts], axis=0)
+    img = np.array([[0.2, 0.5, 0.8], [0.3, 0.7, 0.35], [0.8, 0.65, 0.25], [0.7, 0.3, 0.3]], np.float32)[lab % 4]
+    img[(lab != np.roll(lab, 1, 0)) | (lab != np.roll(lab, 1, 1))] = 0.08
+    return img
+
+
+def test_flat_colours_are_flat_and_photos_gradients_and_jpegs_are_not():
+    import cv2
+    from conftest import skimage_photo
+
+    from texcore.colour import flat_colours
+
+    cells = _cells()
+    assert flat_colours(cells)
+    assert flat_colours(np.kron(np.random.default_rng(1).integers(0, 5, (12, 12)) / 4.0, np.ones((8, 8))))  # pixel art
+    for name in ("gravel", "grass", "brick"):
+        assert not flat_colours(skimage_photo(name))
+    ramp = np.round(np.tile(np.linspace(0.3, 0.6, 256), (64, 1)) * 255) / 255  # 8-bit: equal runs, 1-level steps
+    assert not flat_colours(ramp) and not flat_colours(ramp.T)
+    stripes = np.round((np.sin(np.arange(128) / 3.0) * 0.5 + 0.5) * 255)[None].repeat(64, 0) / 255
+    assert not flat_colours(stripes)  # equal along the stripes only
+    _, jpg = cv2.imencode(".jpg", np.round(cells * 255).astype(np.uint8), [cv2.IMWRITE_JPEG_QUALITY, 90])
+    assert not flat_colours(cv2.imdecode(jpg, cv2.IMREAD_COLOR) / 255.0)  # ringing is soft
+    # What a fill's hole holds is not counted: flat cells with a smooth smudge in the hole.
+    smudged = cells.copy()
+    hole = np.zeros(cells.shape[:2], bool)
+    hole[16:80, 16:80] = True
+    smudged[16:80, 16:80] = np.linspace(0.2, 0.4, 64 * 64 * 3, dtype=np.float32).reshape(64, 64, 3)
+    assert not flat_colours(smudged) and flat_colours(smudged, ignore=hole)
+
+
+@pytest.mark.parametrize("method", ["quilting", "pixel-fast", "graphcut", "efros-leung"])
+def test_a_flat_colour_image_is_never_blended_by_auto(method):
+    # A blend smears flat colours into ones the image lacks: "auto" leaves the cut (the same bytes
+    # as "none"), so every colour of a fill is one of the image's.
+    import synth
+
+    fn = {"quilting": lambda *a, **k: synth.quilt(*a, block=16, **k), "pixel-fast": synth.pixel_fast,
+          "graphcut": synth.graphcut, "efros-leung": lambda *a, **k: synth.efros_leung(*a, window=7, **k)}[method]
+    img = _cells()
+    hole = np.zeros(img.shape[:2], bool)
+    hole[30:62, 28:70] = True
+    res = fn(img, None, mask=hole, seed=0)
+    assert res.diagnostics["flat_colours"] and res.diagnostics.get("blended_pixels", 0) == 0
+    assert res.image.tobytes() == fn(img, None, mask=hole, seed=0, blend="none").image.tobytes()
+    palette = {tuple(c) for c in img.reshape(-1, 3)}
+    assert {tuple(c) for c in res.image[hole]} <= palette
+    if method == "graphcut":  # graph cut's own soft-content rule, on a plain output
+        plain = synth.graphcut(img, 160, seed=0)
+        assert plain.diagnostics["flat_colours"] and plain.diagnostics["blended_pixels"] == 0
+        assert (plain.source >= 0).all()
+    # Its blend is still there when asked for.
+    assert fn(img, None, mask=hole, seed=0, blend="poisson").diagnostics["blended_pixels"] > 0
+
+
 def test_one_sided_residual_where_the_other_continuation_is_hidden():
     ex = np.random.default_rng(2).random((20, 20, 1), dtype=np.float32)
     src = two_copies(ex, 12, 12, 5, 6)

@@ -733,8 +733,9 @@ def efros_leung(exemplar, size, *, window: int = 11, err_threshold: float = 0.1,
         Candidate windows wrap around the exemplar (all h x w centres).
     blend : {"auto", "none", "poisson"}
         Gradient-domain blending of the seams (:mod:`synth.steps.blend`): ``"auto"`` a hole
-        fill's, whose known pixels (kept bit-identical) cannot move to meet it;
-        ``"poisson"`` every output's; blended pixels get ``source = -1``.
+        fill's, whose known pixels (kept bit-identical) cannot move to meet it, unless the
+        image is of flat colours (:func:`texcore.colour.flat_colours`: a blend would smear its
+        edges); ``"poisson"`` every output's; blended pixels get ``source = -1``.
     mask : array_like of bool, (h, w), optional
         Hole filling: True marks the pixels of ``exemplar`` to synthesize, from the
         windows lying wholly in its unmasked pixels (ValueError when there are

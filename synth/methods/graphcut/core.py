@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from texcore.colour import flat_colours
 from texcore.memory import check_memory
 from texcore.params import ParameterError
 from texcore.progress import progress_bar
@@ -177,8 +178,11 @@ def graphcut(
     blend : {"auto", "none", "poisson"}
         Gradient-domain blending along the cuts (:mod:`synth.steps.blend`, Perez et
         al. 2003), which hides the low-frequency step a cut leaves on soft
-        content. ``"auto"``: a hole fill (``mask``) always, since the known
-        pixels cannot move to meet it; otherwise only when the cut's seam ratio exceeds the
+        content. ``"auto"``: never on an image of flat colours
+        (:func:`texcore.colour.flat_colours`: cartoon, pixel art, masks), whose edges a blend
+        smears into colours it lacks (``diagnostics["flat_colours"]``); otherwise a hole fill
+        (``mask``) always, since the known
+        pixels cannot move to meet it, and other output only when the cut's seam ratio exceeds the
         detectors' ``seams`` threshold and the copies are on average at least
         ``2 * blend_scale`` wide (``diagnostics["copy_side"]``; a finer mosaic
         would be changed throughout, washed out but still blocky) (measured: on brick/grass/gravel the
@@ -611,7 +615,9 @@ def _core(job: Job) -> Output:
     # Guided output keeps its labels along the cut. A hole fill is blended by the method
     # skeleton, as every method's is (synth._method).
     fill = canvas.locked is not None
-    if blend == "auto" and not feather and guide is None and not fill:
+    # A blend makes colours a flat-colour exemplar lacks (texcore.colour.flat_colours).
+    flat = blend == "auto" and not fill and flat_colours(ex)
+    if blend == "auto" and not feather and guide is None and not fill and not flat:
         from ...detect import THRESHOLDS
         from ...metrics import seam_visibility
 
@@ -670,6 +676,7 @@ def _core(job: Job) -> Output:
             "feathered_pixels": int(blended) if feather else 0,
             "blended_pixels": int(blended),
             "cut_seam_ratio": ratio,
+            "flat_colours": bool(flat),
             "copy_side": copy_side,
             **({"group_draws": groups.draws} if groups is not None else {}),
             "lattice": lattice_record(lattice),

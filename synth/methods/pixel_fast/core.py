@@ -316,8 +316,9 @@ def pixel_fast(
         variance kept is ``diagnostics["pca_variance"]``.
     blend : {"auto", "none", "poisson"}
         Gradient-domain blending of the seams (:mod:`synth.steps.blend`): ``"auto"`` a hole
-        fill's, whose known pixels (kept bit-identical) cannot move to meet it;
-        ``"poisson"`` every output's; blended pixels get ``source = -1``.
+        fill's, whose known pixels (kept bit-identical) cannot move to meet it, unless the
+        image is of flat colours (:func:`texcore.colour.flat_colours`: a blend would smear its
+        edges); ``"poisson"`` every output's; blended pixels get ``source = -1``.
     tileable : bool
         Toroidal output neighbourhoods, so the result wraps seamlessly
         (horizontally and vertically). The origin of the torus is then a

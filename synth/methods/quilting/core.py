@@ -554,8 +554,9 @@ def quilt(
         The exemplar itself tiles: blocks may wrap around its border.
     blend : {"auto", "none", "poisson"}
         Gradient-domain blending of the seams (:mod:`synth.steps.blend`): ``"auto"`` a hole
-        fill's, whose known pixels (kept bit-identical) cannot move to meet it;
-        ``"poisson"`` every output's; blended pixels get ``source = -1``.
+        fill's, whose known pixels (kept bit-identical) cannot move to meet it, unless the
+        image is of flat colours (:func:`texcore.colour.flat_colours`: a blend would smear its
+        edges); ``"poisson"`` every output's; blended pixels get ``source = -1``.
     seed : int or numpy.random.Generator
         Randomness; same input, parameters and seed give the same bytes.
     channel_axis : int or None
