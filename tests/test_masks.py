@@ -385,6 +385,30 @@ def test_cli_transparent_pixels_are_never_copied(tmp_path, photo_files, method):
     assert proc.returncode == 0, proc.stderr
 
 
+def test_cli_says_when_much_of_the_input_is_transparent(tmp_path):
+    # A sprite sheet on a transparent background gives an output of its sprites packed edge to edge:
+    # the command says so, and how to keep the transparency (one line; none under a quarter, or -q).
+    import cv2
+    from test_cli import texsynth
+
+    img = np.zeros((48, 48, 4), np.uint8)
+    img[..., :3] = np.random.default_rng(0).integers(0, 256, (48, 48, 3))
+    img[:30, :, 3] = 255  # 37.5 % transparent
+    src = tmp_path / "sprites.png"
+    cv2.imwrite(str(src), img)
+    note = "38% of the input is transparent (alpha 0) and never copied: --alpha-as-data synthesizes the transparency too"
+    for cmd, args in (("synth", ["--size", "40x40", "--method", "quilting"]), ("seamless", [])):
+        proc = texsynth(cmd, src, "-o", tmp_path / f"{cmd}.png", *args)
+        lines = [ln for ln in proc.stderr.splitlines() if "transparent" in ln]
+        assert proc.returncode == 0 and len(lines) == 1 and len(lines[0]) < 160, proc.stderr
+        assert lines[0] == "texsynth: warning: " + note.replace("input", "photo" if cmd == "seamless" else "input")
+        for quiet in (["-q"], ["--alpha-as-data"]):
+            assert "transparent" not in texsynth(cmd, src, "-o", tmp_path / f"{cmd}2.png", *args, *quiet).stderr
+    img[:40, :, 3] = 255  # 17 %: no line
+    cv2.imwrite(str(src), img)
+    assert "transparent" not in texsynth("synth", src, "-o", tmp_path / "o3.png", "--size", "40x40").stderr
+
+
 def test_cli_exemplar_mask_file(tmp_path, photo_files):
     import cv2
     from test_cli import texsynth

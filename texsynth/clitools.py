@@ -214,6 +214,25 @@ def print_json(obj) -> None:
     print(json.dumps(obj, indent=2, default=default, sort_keys=True))
 
 
+#: Share of an input's pixels transparent (alpha 0) from which the command says they are not copied.
+TRANSPARENT_NOTE = 0.25
+
+
+def transparent_pixels(image: np.ndarray, args, what: str = "input") -> np.ndarray | None:
+    """The pixels of an input with alpha that are never copied (alpha 0; None without any, or with
+    ``--alpha-as-data``), with a warning when they are much of it: the output is then made of the
+    rest only (a sprite sheet's leaves packed edge to edge), which a user may not expect."""
+    if args.alpha_as_data or image.ndim != 3 or image.shape[2] not in (2, 4):
+        return None
+    hidden = image[..., -1] == 0
+    if not hidden.any():
+        return None
+    if hidden.mean() >= TRANSPARENT_NOTE:
+        warn(f"{hidden.mean():.0%} of the {what} is transparent (alpha 0) and never copied: "
+             "--alpha-as-data synthesizes the transparency too", quiet=args.quiet)
+    return hidden
+
+
 def warn_flags(result, *, quiet: bool = False, verbose: bool = False) -> None:
     """The failure flags of a result: one short warning line each; with ``verbose`` the measurements too."""
     from synth.detect import explain_flags, result_warnings

@@ -8,6 +8,7 @@ from ..clitools import (
     add_common,
     check_output_arg,
     read_image_arg,
+    transparent_pixels,
     warn_flags,
     write_image_arg,
 )
@@ -53,9 +54,7 @@ def run(args: argparse.Namespace) -> int:
     channels = 1 if photo.ndim == 2 else photo.shape[2]
     out_path = check_output_arg(args.output, inputs=[args.photo], channels=channels, bit_depth=depth)
     band = check_band(args.band, photo.shape[:2])   # a ParameterError names --band
-    hide = None
-    if not args.alpha_as_data and channels in (2, 4) and (photo[..., -1] == 0).any():
-        hide = photo[..., -1] == 0
+    hide = transparent_pixels(photo, args, what="photo")
     result = make_tileable(photo, band, method=args.method, seed=args.seed, exemplar_mask=hide,
                            progress=not args.quiet, blend=args.blend)
     write_image_arg(str(out_path), result.image, bit_depth=depth, inputs=[args.photo])

@@ -6,7 +6,8 @@ import sys
 
 import numpy as np
 
-from ..clitools import UsageError, add_common, check_output_arg, parse_wh, read_image_arg, warn, warn_flags
+from ..clitools import (UsageError, add_common, check_output_arg, parse_wh, read_image_arg, transparent_pixels,
+                        warn_flags)
 from ..guided import add_guide_options, guide_inputs
 from ..material_set import add_material_options, material_inputs, read_exemplars, write_image_set
 from ..spec_options import add_method_options, method_params
@@ -98,15 +99,10 @@ def exemplar_mask_params(args, exemplars, spec) -> dict:
                 f"exemplar mask is {mask.shape[1]}x{mask.shape[0]} but the input is "
                 f"{exemplar.shape[1]}x{exemplar.shape[0]}; they must match")
         hide = (mask if mask.ndim == 2 else mask[..., :3].mean(axis=-1)) > 0.5
-    if not args.alpha_as_data and len(exemplars) == 1 and exemplar.ndim == 3 \
-            and exemplar.shape[2] in (2, 4):
-        transparent = exemplar[..., -1] == 0
-        if transparent.any():
-            if not spec.exemplar_mask:
-                warn(f"--method {args.method} cannot avoid the transparent pixels of the input; "
-                     "they may be copied", quiet=args.quiet)
-            else:
-                hide = transparent if hide is None else hide | transparent
+    if len(exemplars) == 1 and spec.exemplar_mask:
+        transparent = transparent_pixels(exemplar, args)
+        if transparent is not None:
+            hide = transparent if hide is None else hide | transparent
     return {} if hide is None else {"exemplar_mask": hide}
 
 
