@@ -162,11 +162,11 @@ def test_auto_leaves_a_mosaic_finer_than_the_blend_unblended():
     assert forced.diagnostics["blended_pixels"] > 0.9 * 112 * 112
 
 
-def _cells(side=96, seed=0):
+def _cells(side=96, seed=0, cells=14):
     """Flat-colour cells with dark outlines (cartoon or flat-shaded art), float32 RGB."""
     rng = np.random.default_rng(seed)
     yy, xx = np.mgrid[0:side, 0:side]
-    pts = rng.random((14, 2)) * side
+    pts = rng.random((cells, 2)) * side
     lab = np.argmin([(yy - py) ** 2 + (xx - px) ** 2 for py, px in pts], axis=0)
     img = np.array([[0.2, 0.5, 0.8], [0.3, 0.7, 0.35], [0.8, 0.65, 0.25], [0.7, 0.3, 0.3]], np.float32)[lab % 4]
     img[(lab != np.roll(lab, 1, 0)) | (lab != np.roll(lab, 1, 1))] = 0.08

@@ -340,6 +340,42 @@ def test_cli_wang_says_when_joins_of_its_set_show_a_seam(tmp_path, capsys, monke
     assert capsys.readouterr().err == ""
 
 
+def test_wang_says_when_the_cuts_inside_its_tiles_show(tmp_path, capsys, exemplar):
+    # Every join of a set may match while the cuts inside its tiles show (a soft material's copies
+    # meeting in steps, flat cells cut straight along the forced bands): a sample of the tiled plane
+    # is scored. Grass's set is clean; the same set with each tile's copies shuffled in 8 px blocks
+    # is not.
+    import copy
+
+    from texsynth.commands.wang import judge_surface
+
+    grass = synth.wang_tiles(exemplar, tile=T, colors=2, seed=3)
+    clean = judge_surface(grass, exemplar)
+    assert clean["side"] == 8 * T and not clean["with_seams"] and clean["seam_ratio"] < clean["threshold"]
+    rng = np.random.default_rng(0)
+    shuffled = copy.deepcopy(grass)
+    for t in shuffled.tiles:
+        for y in range(0, T, 8):
+            for x in range(0, T, 8):
+                oy, ox = rng.integers(0, exemplar.shape[0] - 8, 2)
+                t.source[y:y + 8, x:x + 8] = np.stack(np.mgrid[oy:oy + 8, ox:ox + 8], -1)
+    cut = judge_surface(shuffled, exemplar)
+    assert cut["with_seams"] and cut["seam_ratio"] > 1.2 * cut["threshold"]
+    # From the command line: brick courses jogging at a tile off the period (see below); composing from
+    # the saved set says so again, -q says nothing.
+    from test_period import brick
+
+    ex = _write(tmp_path, "brick.png", brick(96))
+    line = "texsynth: warning: cuts inside the tiles show (seams): try another --method or --tile"
+    assert main(["wang", ex, "-o", str(tmp_path / "off"), "--tile", "36"]) == 0
+    assert line in capsys.readouterr().err.splitlines()
+    assert json.loads((tmp_path / "off" / "wang.json").read_text())["surface"]["with_seams"]
+    assert main(["wang", str(tmp_path / "off"), "--compose", "40x40", "-o", str(tmp_path / "f.png")]) == 0
+    assert line in capsys.readouterr().err.splitlines()
+    assert main(["wang", str(tmp_path / "off"), "--compose", "40x40", "-o", str(tmp_path / "g.png"), "-q"]) == 0
+    assert capsys.readouterr().err == ""
+
+
 def test_report_large_surface_section(exemplar):
     from texsynth.report import large_surface_section
 
@@ -404,8 +440,9 @@ def test_cli_keeps_the_period_and_says_when_the_tile_cannot(tmp_path, capsys):
     assert main(["wang", ex, "-o", str(tmp_path / "off"), "--tile", "36"]) == 0
     err = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
     assert "--tile 36 holds no" in err[0] and "a --tile of 32 keeps them" in err[0], err
-    # The courses that jog at the tile edges are joins with a seam, and the set's check says so.
-    assert len(err) == 2 and "tile joins show a seam" in err[1], err
+    # The courses that jog at the tile edges are joins with a seam, and cuts that show inside the
+    # tiles: the set's checks say so.
+    assert len(err) == 3 and "tile joins show a seam" in err[1] and "cuts inside the tiles show" in err[2], err
     assert all(len(line) < 160 for line in err)
 
 

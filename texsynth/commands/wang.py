@@ -143,7 +143,7 @@ def load_set(folder) -> tuple[dict, np.ndarray, dict, int]:
     return meta, tiles, maps, depth
 
 
-def _write_set(args, ts, ex_depth, extra, out_dir, joins: dict) -> list[str]:
+def _write_set(args, ts, ex_depth, extra, out_dir, joins: dict, surface: dict) -> list[str]:
     from ..io import atomic_write_bytes, atomic_write_text, write_image
 
     K = len(ts.tiles)
@@ -183,7 +183,7 @@ def _write_set(args, ts, ex_depth, extra, out_dir, joins: dict) -> list[str]:
                 "materials": {n: {"atlas": f"atlas-{n}.png", "map": p} for n, (p, _, _) in extra.items()},
                 "layout": "mapping.wang: colours hashed per edge (edge) or lattice corner (corner); tile k has "
                           "the base-colors digits of k as its colours, most significant first",
-                "elapsed_s": ts.elapsed, "diagnostics": ts.diagnostics, "joins": joins}
+                "elapsed_s": ts.elapsed, "diagnostics": ts.diagnostics, "joins": joins, "surface": surface}
         atomic_write_text(out / SET_FILE, json.dumps(meta, indent=2, sort_keys=True) + "\n")
     return writes
 
@@ -199,6 +199,35 @@ def judge_joins(ts) -> dict:
             "worst": [{"direction": p["direction"], "a": p["a"], "b": p["b"], "worst_z": p["worst_z"]}
                       for p in bad[:10]],
             "rule": "mapping.wang.check_set", "thresholds": chk["thresholds"]}
+
+
+#: Largest side of the sample of the tiled plane whose cuts :func:`judge_surface` scores (eight tiles).
+SURFACE_SIDE = 1024
+
+
+def judge_surface(ts, exemplar) -> dict:
+    """The cuts inside the tiles, which the joins' check does not see (flat cells cut straight along the
+    forced bands, a soft material's copies meeting in steps): Kwatra's seam cost per seam edge of a
+    sample of the tiled plane (eight tiles a side, at most :data:`SURFACE_SIDE`) over the exemplar's own
+    steps (:func:`synth.metrics.seam_visibility`), against the detectors' ``seams`` threshold."""
+    from mapping.wang import compose
+    from synth.detect import MIN_SEAM_EDGES, THRESHOLDS
+    from synth.metrics import seam_visibility
+
+    side = min(SURFACE_SIDE, 8 * ts.tile)
+    sv = seam_visibility(compose(ts.sources(), ts.kind, ts.colors, (side, side)), exemplar)
+    # As the detectors: under two 8-bit levels of contrast no seam can be seen.
+    seen = bool(np.asarray(exemplar).std() >= 2 / 255 and sv["seam_edges"] >= MIN_SEAM_EDGES)
+    return {"side": side, "seam_ratio": sv["ratio"], "seam_edges": sv["seam_edges"],
+            "with_seams": bool(seen and sv["ratio"] > THRESHOLDS["seams"]), "threshold": THRESHOLDS["seams"],
+            "rule": "synth.metrics.seam_visibility"}
+
+
+def surface_warning(surface: dict | None) -> str | None:
+    """One warning line when the cuts inside a set's tiles show (:func:`judge_surface`)."""
+    if not surface or not surface.get("with_seams"):
+        return None
+    return "cuts inside the tiles show (seams): try another --method or --tile"
 
 
 def joins_warning(joins: dict | None) -> str | None:
@@ -276,22 +305,25 @@ def run(args: argparse.Namespace) -> int:
     if from_set:
         meta, tiles, maps, depth = load_set(src)
         kind, colors = meta["kind"], int(meta["colors"])
-        warn(joins_warning(meta.get("joins")), quiet=args.quiet)  # sets written before the joins were judged: none
+        # Sets written before the joins or the cuts were judged: no line.
+        for line in (joins_warning(meta.get("joins")), surface_warning(meta.get("surface"))):
+            warn(line, quiet=args.quiet)
         stacks = {"": (tiles, depth), **{f"-{n}": td for n, td in maps.items()}}
     else:
         exemplar, depth = read_image_arg(args.input, what="exemplar")
         extra = _material_maps(args, exemplar)
         ts = synth.wang_tiles(exemplar, tile=args.tile, colors=args.colors, kind=args.kind, method=args.method,
                               period=args.period, seed=args.seed, progress=not args.quiet)
-        joins = judge_joins(ts)
+        joins, surface = judge_joins(ts), judge_surface(ts, exemplar)
         if size is None:
-            _write_set(args, ts, depth, extra, args.output, joins)
+            _write_set(args, ts, depth, extra, args.output, joins, surface)
             if not args.quiet:
                 print(f"wrote {len(ts.tiles)} {ts.kind} tiles of {ts.tile} px to {args.output} "
                       f"({ts.elapsed:.1f} s; check with 'texsynth tiling --wang {args.output}')", file=sys.stderr)
-            warn(joins_warning(joins), quiet=args.quiet)
+        for line in (joins_warning(joins), surface_warning(surface)):
+            warn(line, quiet=args.quiet)
+        if size is None:
             return 0
-        warn(joins_warning(joins), quiet=args.quiet)
         kind, colors = ts.kind, ts.colors
         stacks = {"": (ts.images(), depth), **{f"-{n}": (ts.apply(img), d) for n, (_, img, d) in extra.items()}}
     h, w = size
