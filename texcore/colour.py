@@ -48,13 +48,13 @@ def flat_colours(img: np.ndarray, ignore: np.ndarray | None = None) -> bool:
     """Whether an image is made of flat colours with hard edges: cartoon and flat-shaded art,
     pixel art, masks and ID maps.
 
-    Most 4-neighbour pairs along each axis are exactly equal (``FLAT_EQUAL``), and of the pairs that differ few
-    differ by less than 2 % in every channel (``FLAT_SOFT``): no soft gradient. A gradient-domain
-    blend makes colours such an image does not have (smears across its edges), so the methods'
-    ``blend="auto"`` leaves it unblended. Photographs (grain: few equal pairs) and smooth 8-bit
-    content (sky, height maps: equal pairs, but their steps are one or two levels) are not flat;
-    nor is a flat-colour image saved as a JPEG (its ringing is soft). Read on every fourth row
-    pair; ``ignore`` (bool, (H, W)): pixels whose pairs are not counted (a hole's paint).
+    Along each axis most 4-neighbour pairs are exactly equal (``FLAT_EQUAL``), and of the pairs
+    that differ few differ by less than 2 % in every channel (``FLAT_SOFT``): no soft gradient. A
+    gradient-domain blend makes colours such an image does not have (smears across its edges), so
+    the methods' ``blend="auto"`` leaves it unblended. Photographs (grain: few equal pairs) and
+    smooth 8-bit content (sky, height maps: equal pairs, but their steps are one or two levels) are
+    not flat; nor is a flat-colour image saved as a JPEG (its ringing is soft). Read on every fourth
+    row pair; ``ignore`` (bool, (H, W)): pixels whose pairs are not counted (a hole's paint).
 
     Examples
     --------

@@ -554,7 +554,7 @@ class _Matcher:
 
         Where a flat region ties every window the shortlist is the whole exemplar per pixel:
         equal windows then give the same distance bit for bit, so each is measured once
-        (a flat 512 px photo's seamless band: 20 s, nearly all of it here).
+        (pixel-fast's seamless band of a flat 512 px image: 20 s, nearly all of it here).
         """
         st, inv = self.st, None
         if len(pix) > _DEDUPE * max(1, len(tmpl)) and self.window_ids is not False:
