@@ -239,9 +239,28 @@ BAD = {
                             "maps = { normal = \"pebbles.png\" }\n", "job 1 (m): map normal"),
     "missing file": ("[[job]]\nname = \"a\"\ninput = \"pebbles.png\"\n[[job]]\nname = \"z\"\n"
                      "input = \"nope.png\"\n", "job 2 (z): input"),
+    "bad in_size": ("[[job]]\nname = \"a\"\ninput = \"pebbles.png\"\nin_size = \"big\"\n",
+                    "job 1 (a): in_size must look like WIDTHxHEIGHT"),
     "duplicate name": ("[[job]]\nname = \"a\"\ninput = \"pebbles.png\"\n[[job]]\nname = \"a\"\n"
                        "input = \"gravel.png\"\n", "job 2 (a): duplicate job name 'a'"),
 }
+
+
+def test_in_size_resizes_each_exemplar_as_synth_does(tmp_path):
+    # A manifest's in_size (and --in-size for every job) is texsynth synth's: the default size is twice
+    # the resized exemplar, and the bytes are synth's.
+    folder = _inputs(tmp_path)
+    manifest = _manifest(folder, "in_size = 32\n[[job]]\nname = \"p\"\ninput = \"pebbles.png\"\n"
+                                 "method = \"quilting\"\n[[job]]\nname = \"q\"\ninput = \"pebbles.png\"\n"
+                                 "method = \"quilting\"\nin_size = \"24x16\"\n")
+    jobs = batch.read_manifest(manifest)
+    assert [j.size for j in jobs] == [(64, 64), (32, 48)] and "--in-size" in jobs[0].options()
+    records = batch.run_batch(jobs, tmp_path / "out", workers=0, summary=False)
+    assert [r["status"] for r in records] == ["done"] * 2, [r["error"] for r in records]
+    ref = tmp_path / "ref.png"
+    assert cli.main(["synth", str(folder / "pebbles.png"), "-o", str(ref), "-q", "--method", "quilting",
+                     "--in-size", "24x16"]) == 0
+    assert (tmp_path / "out" / "q" / "q.png").read_bytes() == ref.read_bytes()
 
 
 @pytest.mark.parametrize("case", list(BAD))

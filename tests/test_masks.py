@@ -378,6 +378,11 @@ def test_cli_transparent_pixels_are_never_copied(tmp_path, photo_files, method):
     assert proc.returncode == 0, proc.stderr
     got = cv2.imread(str(out), cv2.IMREAD_UNCHANGED)
     assert got.shape == (40, 40, 4) and (got[..., 3] > 0).all()
+    # Resized first (--in-size), the transparent pixels are still never copied.
+    proc = texsynth("synth", photo_files["rgba"], "-o", out, "--method", method, "--size", "40x40", "-q",
+                    "--in-size", "24", *extra)
+    assert proc.returncode == 0, proc.stderr
+    assert (cv2.imread(str(out), cv2.IMREAD_UNCHANGED)[..., 3] > 0).all()
     # With --alpha-as-data alpha is ordinary data and transparent pixels may be copied.
     out2 = tmp_path / "out2.png"
     proc = texsynth("synth", photo_files["rgba"], "-o", out2, "--method", method, "--size", "40x40", "-q",

@@ -275,6 +275,47 @@ def test_cli_material_set_bit_exact(material_files):
     assert rec["material"]["weights"] == {"color": 1.0, "height": 0.5, "normal": 0.0, "coords": 0.0}
 
 
+def test_cli_in_size_resizes_the_exemplar_and_its_maps_alike(material_files):
+    # The peer's --in-size: INPUT and every map aligned with it are resized first (area-averaged where
+    # they shrink, normals renormalised); a single N is the longer side, the aspect kept, and the output
+    # is twice the resized exemplar by default. The coords map, resized like the others, still points
+    # into the resized exemplar: the maps stay aligned.
+    d, files = material_files
+    cv2.imwrite(str(d / "wide.png"), np.zeros((30, 60, 3), np.uint8))
+    p = texsynth("synth", "wide.png", "--in-size", "20", "-q", "-o", "w.png", cwd=d)
+    assert p.returncode == 0, p.stderr
+    assert cv2.imread(str(d / "w.png")).shape == (20, 40, 3)  # 10x20 resized, doubled
+    p = texsynth("synth", "color.png", "--with", "normal=normal.png", "--with", "height=height.png",
+                 "--in-size", "20x20", "--size", "32x32", "-q", "-o", "out.png", "--diagnostics", "d.json", cwd=d)
+    assert p.returncode == 0, p.stderr
+    normal = cv2.imread(str(d / "out-normal.png"), cv2.IMREAD_UNCHANGED)[..., ::-1] / 255.0
+    assert normal.shape == (32, 32, 3)
+    assert np.abs(np.linalg.norm(2 * normal - 1, axis=-1) - 1).max() < 0.02  # unit vectors, 8-bit rounding
+    height = cv2.imread(str(d / "out-height.png"), cv2.IMREAD_UNCHANGED)
+    assert height.dtype == np.uint16 and height.shape == (32, 32)
+    # Every output colour is a pixel of the exemplar resized, 2x2 means of the 40 px one.
+    small = files["color"].astype(np.float64).reshape(20, 2, 20, 2, 3).mean(axis=(1, 3))
+    out = cv2.imread(str(d / "out.png"))[..., ::-1].astype(np.float64)
+    palette = np.round(small).reshape(-1, 3)
+    assert all(np.abs(palette - c).max(axis=1).min() <= 1 for c in out.reshape(-1, 3)[::37])
+    for args, needle in ((["--in-size", "0"], "at least 1"), (["--in-size", "big"], "WIDTHxHEIGHT"),
+                         (["--in-size", "20", "--mask", "height.png"], "cannot be combined with --mask")):
+        assert_clean_error(texsynth("synth", "color.png", *args, "-o", "bad.png", cwd=d), needle)
+        assert not (d / "bad.png").exists()
+
+
+def test_cli_names_in_size_for_an_exemplar_of_a_phone_photo_s_size(tmp_path):
+    # Past 2048 px every method is slow (a 4000x3000 photo to 2048: graph cut 105 s, 12 s from 1024 px).
+    cv2.imwrite(str(tmp_path / "long.png"), np.random.default_rng(0).integers(0, 256, (8, 2049, 3), np.uint8))
+    p = texsynth("synth", "long.png", "--size", "16x16", "--method", "quilting", "-o", "a.png", cwd=tmp_path)
+    lines = [ln for ln in p.stderr.splitlines() if "makes every method slow" in ln]
+    assert p.returncode == 0 and len(lines) == 1 and len(lines[0]) < 160, p.stderr
+    assert "a 2049x8 exemplar" in lines[0] and "--in-size 1024" in lines[0]
+    p = texsynth("synth", "long.png", "--size", "16x16", "--method", "quilting", "-o", "b.png", "--in-size",
+                 "512", cwd=tmp_path)
+    assert p.returncode == 0 and "makes every method slow" not in p.stderr, p.stderr
+
+
 def test_cli_several_exemplars(material_files):
     d, _ = material_files
     p = texsynth("synth", "color.png", "color.png", "--size", "64x64", "-q", "-o", "multi.png",

@@ -48,7 +48,7 @@ MAP_SUFFIXES = {"normal": "normal", "nrm": "normal", "height": "height", "disp":
 COLOUR_SUFFIXES = ("color", "colour", "albedo", "basecolor", "diffuse")
 IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 #: Keys of a manifest row besides the method options of the specs.
-ROW_KEYS = ("name", "input", "maps", "method", "size", "tileable", "seed", "variants", "weights",
+ROW_KEYS = ("name", "input", "maps", "method", "size", "in_size", "tileable", "seed", "variants", "weights",
             "normal_maps", "alpha_as_data", "allow_large")
 #: Keys the top of a manifest may set for every row.
 DEFAULT_KEYS = tuple(k for k in ROW_KEYS if k not in ("name", "input", "maps"))
@@ -80,6 +80,7 @@ class BatchJob:
     maps: tuple = ()
     method: str = "graphcut"
     size: tuple | None = None
+    in_size: str | None = None
     tileable: bool = False
     seed: int = 0
     params: tuple = ()
@@ -103,6 +104,8 @@ class BatchJob:
         argv = ["--method", self.method, "--seed", str(self.seed)]
         if self.size is not None:
             argv += ["--size", f"{self.size[1]}x{self.size[0]}"]
+        if self.in_size is not None:
+            argv += ["--in-size", self.in_size]
         if self.tileable:
             argv.append("--tileable")
         if self.alpha_as_data:
@@ -355,6 +358,22 @@ def _seeds(row: dict, where: str) -> list[int]:
     return list(range(seed, seed + variants))
 
 
+def _in_size(value, where) -> str:
+    """A row's ``in_size`` as the ``--in-size`` text (``"WxH"``, or ``"N"`` for the longer side)."""
+    from .clitools import UsageError
+    from .material_set import in_size_shape
+
+    if isinstance(value, (list, tuple)) and len(value) == 2:
+        value = f"{value[0]}x{value[1]}"
+    if isinstance(value, bool) or not isinstance(value, (int, str)):
+        raise ManifestError(f"{where}: in_size must be \"WIDTHxHEIGHT\", N or [W, H], got {value!r}")
+    try:
+        in_size_shape(str(value), (1, 1))
+    except UsageError as exc:
+        raise ManifestError(f"{where}: {exc}".replace("--in-size", "in_size")) from None
+    return str(value).strip()
+
+
 def _size(value, where):
     from .clitools import UsageError, parse_wh
 
@@ -488,11 +507,16 @@ def _resolve_rows(rows, defaults: dict, _unused, *, base: Path | None = None) ->
             chans = {1 if s[2:] == () else s[2] for s in shapes[:len(paths)]}
             if len(chans) > 1:
                 raise ManifestError(f"{where}: the exemplars must have the same number of channels")
+        in_size = _in_size(row["in_size"], where) if row.get("in_size") is not None else None
+        if not errors and in_size is not None:
+            from .material_set import in_size_shape
+
+            shapes[0] = in_size_shape(in_size, shapes[0][:2])
         size = _size(row["size"], where) if row.get("size") is not None else (
             None if errors else (2 * shapes[0][0], 2 * shapes[0][1]))
         seeds = _seeds(row, where)
         job = BatchJob(name=name, inputs=tuple(str(p) for p in paths),
-                       maps=tuple((m, str(p)) for m, p in map_paths), method=method, size=size,
+                       maps=tuple((m, str(p)) for m, p in map_paths), method=method, size=size, in_size=in_size,
                        seed=seeds[0], params=tuple(params),
                        weights=tuple(sorted((k, float(v)) for k, v in weights.items())),
                        normal_maps=tuple(normal_maps) if normal_maps is not None else None,

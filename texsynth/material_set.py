@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .clitools import UsageError, check_output_arg, read_image_arg
+from .clitools import UsageError, check_output_arg, parse_wh, read_image_arg
 from .io import ImageFileError, write_image
 
 __all__ = [
@@ -105,6 +105,17 @@ class MaterialInputs:
                              bit_depth=depth, depth_source=f"the 16 bits of the {name} map")
         return paths
 
+    def normal_names(self) -> list[str]:
+        """The maps read as normal maps: ``--normal-maps``, else every name with "normal" in it."""
+        names = [PRIMARY, *self.extra]
+        return self.normal_maps if self.normal_maps is not None else [n for n in names if "normal" in n.lower()]
+
+    def resize(self, shape) -> None:
+        """Every map resized to ``shape`` (``--in-size``), normal maps renormalised."""
+        normals = self.normal_names()
+        self.exemplar = resize_map(self.exemplar, shape, normal=PRIMARY in normals)
+        self.extra = {n: (p, resize_map(img, shape, normal=n in normals), d) for n, (p, img, d) in self.extra.items()}
+
     def depths(self) -> list[int]:
         return [self.depth] + [d for _, _, d in self.extra.values()]
 
@@ -174,13 +185,48 @@ def material_inputs(args, exemplar: np.ndarray, depth: int) -> MaterialInputs:
         for n in mat.normal_maps:
             if n not in mat.extra and n != PRIMARY:
                 raise UsageError(f"--normal-maps {n}: no such map (maps: {', '.join(names)})")
-    normals = mat.normal_maps if mat.normal_maps is not None else [n for n in names if "normal" in n.lower()]
-    for n in normals:
+    for n in mat.normal_names():
         img = exemplar if n == PRIMARY else mat.extra[n][1]
         if img.ndim != 3 or img.shape[2] < 3:
             raise UsageError(f"normal map {n} must be RGB (RGB = (n + 1) / 2), it has "
                              f"{1 if img.ndim == 2 else img.shape[2]} channel(s)")
     return mat
+
+
+def in_size_shape(text: str, shape) -> tuple[int, int]:
+    """``--in-size``: ``WxH``, or a single ``N`` for the longer side of ``shape`` (aspect kept)."""
+    if re.fullmatch(r"\s*\d+\s*", str(text)):
+        n = int(text)
+        if n < 1:
+            raise UsageError(f"--in-size must be at least 1, got {text!r}")
+        h, w = shape
+        scale = n / max(h, w)
+        return max(1, round(h * scale)), max(1, round(w * scale))
+    return parse_wh(text, option="--in-size")
+
+
+def resize_map(img: np.ndarray, shape, *, normal: bool = False) -> np.ndarray:
+    """An exemplar-aligned image resized to ``shape``: area-averaged where it shrinks (no aliasing),
+    bicubic where it grows; a normal map's vectors are then renormalised."""
+    import cv2
+
+    from synth.compose.material import renormalize_normals
+    from texcore.resample import area_resize
+
+    h, w = (int(v) for v in shape)
+    if img.shape[:2] == (h, w):
+        return img
+    a = img if img.ndim == 3 else img[..., None]
+    if h <= a.shape[0] and w <= a.shape[1]:
+        out = area_resize(np.asarray(a, np.float32), h, w)
+    else:
+        out = np.concatenate([cv2.resize(np.ascontiguousarray(a[..., c:c + 4], np.float32), (w, h),
+                                         interpolation=cv2.INTER_CUBIC).reshape(h, w, -1)
+                              for c in range(0, a.shape[2], 4)], axis=-1)
+        out = np.clip(out, 0.0, 1.0)
+    if normal:
+        out = renormalize_normals(out)
+    return out if img.ndim == 3 else np.ascontiguousarray(out[..., 0])
 
 
 def write_image_set(items, *, inputs=()) -> list[Path]:

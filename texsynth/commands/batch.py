@@ -36,6 +36,9 @@ def register(subparsers) -> None:
                    help="synthesis method (default: graphcut)")
     g.add_argument("--size", metavar="WxH", default=None,
                    help="output size WIDTHxHEIGHT or N (default: twice the exemplar in each direction)")
+    g.add_argument("--in-size", metavar="WxH", default=None,
+                   help="resize each exemplar (and its maps) first: WIDTHxHEIGHT, or N for its longer side "
+                        "(default: as read)")
     g.add_argument("--tileable", action="store_const", const=True, default=None,
                    help="make the outputs tile seamlessly (default: off)")
     g.add_argument("--seed", type=int, default=None, metavar="N",
@@ -89,6 +92,10 @@ def run(args) -> int:
         raise UsageError(f"--seed must be a non-negative int, got {args.seed}")
     if args.size is not None:
         parse_wh(args.size)  # the option's own message, before any file is read
+    if args.in_size is not None:
+        from ..material_set import in_size_shape
+
+        in_size_shape(args.in_size, (1, 1))
     scheduler = args.scheduler or os.environ.get(SCHEDULER_ENV) or None
     if scheduler and args.workers is not None:
         raise UsageError("--workers is for the local cluster; the cluster at --scheduler has its own workers")
@@ -96,7 +103,7 @@ def run(args) -> int:
         raise UsageError(f"{args.jobs}: no such folder or manifest")
     options = {flag: uses for flag, uses in merged_options(method_specs()).items()
                if getattr(args, uses[0][1].name) is not None}
-    jobs = batch.load_jobs(args.jobs, exclude=args.output, method=args.method, size=args.size,
+    jobs = batch.load_jobs(args.jobs, exclude=args.output, method=args.method, size=args.size, in_size=args.in_size,
                            tileable=args.tileable, seed=args.seed, variants=args.variants,
                            **{uses[0][1].name: getattr(args, uses[0][1].name) for uses in options.values()})
     methods = {j.method for j in jobs}

@@ -6,10 +6,11 @@ import sys
 
 import numpy as np
 
-from ..clitools import (UsageError, add_common, check_output_arg, parse_wh, read_image_arg, transparent_pixels,
+from ..clitools import (UsageError, add_common, check_output_arg, parse_wh, read_image_arg, transparent_pixels, warn,
                         warn_flags)
 from ..guided import add_guide_options, guide_inputs
-from ..material_set import add_material_options, material_inputs, read_exemplars, write_image_set
+from ..material_set import (add_material_options, in_size_shape, material_inputs, read_exemplars, resize_map,
+                            write_image_set)
 from ..spec_options import add_method_options, method_params
 
 from synth.spec import SPECS
@@ -54,6 +55,10 @@ def register(subparsers) -> None:
     p.add_argument("--size", metavar="WxH", default=None,
                    help="output size WIDTHxHEIGHT, e.g. 320x256; a single N means NxN "
                         "(default: twice the exemplar in each direction)")
+    p.add_argument("--in-size", metavar="WxH", default=None,
+                   help="resize INPUT first (with its --with maps and --exemplar-mask): WIDTHxHEIGHT, or a "
+                        "single N for its longer side, aspect kept; texture elements shrink with it, and "
+                        "every method runs faster from a smaller exemplar (default: as read)")
     p.add_argument("--tileable", action="store_true",
                    help="make the output tile seamlessly (wraps left-right and top-bottom) (default: off)")
     p.add_argument("--mask", metavar="MASK", default=None,
@@ -106,6 +111,28 @@ def exemplar_mask_params(args, exemplars, spec) -> dict:
     return {} if hide is None else {"exemplar_mask": hide}
 
 
+#: An exemplar whose longer side is over this many pixels gets a line naming --in-size.
+LARGE_EXEMPLAR = 2048
+
+
+def _resize_inputs(args, exemplars, material, params) -> list:
+    """``--in-size``: the exemplars and every input aligned with them (maps, the exemplar mask) resized
+    alike, once their sizes have been checked against each other; ``params`` in place."""
+    from texcore.resample import area_resize
+
+    if args.mask is not None:
+        raise UsageError("--in-size cannot be combined with --mask: a hole is filled in the image at its size")
+    if "guide" in params:
+        raise UsageError("--in-size cannot be combined with guided synthesis: resize the guides with INPUT")
+    shapes = [in_size_shape(args.in_size, e.shape[:2]) for e in exemplars]
+    material.resize(shapes[0])
+    resized = [material.exemplar] + [resize_map(e, s) for e, s in zip(exemplars[1:], shapes[1:])]
+    hide = params.get("exemplar_mask")
+    if hide is not None:  # hidden where most of a resized pixel was
+        params["exemplar_mask"] = area_resize(hide[..., None].astype(np.float32), *shapes[0])[..., 0] > 0.5
+    return resized
+
+
 def run(args) -> int:
     import synth  # imported here so `texsynth --help` stays fast
     from texcore import check_memory, parse_size
@@ -124,6 +151,13 @@ def run(args) -> int:
                          what="--diagnostics")
     params = {**method_params(args, method_specs(), args.method), **guide_params}
     params.update(exemplar_mask_params(args, exemplars, synth.SPECS[args.method]))
+    if args.in_size is not None:
+        exemplars = _resize_inputs(args, exemplars, material, params)
+        exemplar = material.exemplar = exemplars[0]
+    elif max(exemplar.shape[:2]) > LARGE_EXEMPLAR and args.mask is None:
+        # A phone photo (4000x3000) to 2048: graph cut 105 s, quilting 201 s; from 1024 px 12 s and 35 s.
+        warn(f"a {exemplar.shape[1]}x{exemplar.shape[0]} exemplar makes every method slow (each searches all "
+             "of it): try --in-size 1024 (its elements shrink too) or a crop of it", quiet=args.quiet)
     if args.mask is not None:
         if len(exemplars) > 1:
             raise UsageError("--mask (hole filling) takes one INPUT")
