@@ -376,6 +376,21 @@ def test_wang_says_when_the_cuts_inside_its_tiles_show(tmp_path, capsys, exempla
     assert capsys.readouterr().err == ""
 
 
+def test_cli_wang_in_size_resizes_the_exemplar_and_its_maps(tmp_path, capsys, exemplar):
+    # As texsynth synth --in-size: the set is cut from the exemplar resized first, its maps with it; a
+    # saved set is composed at its own size.
+    ex = _write(tmp_path, "ex.png", exemplar)  # 96 px
+    height = _write(tmp_path, "h.png", exemplar[..., None].repeat(3, -1) if exemplar.ndim == 2 else exemplar)
+    out = tmp_path / "set"
+    assert main(["wang", ex, "-o", str(out), "--tile", str(T), "--colors", "2", "--in-size", "64",
+                 "--with", f"height={height}", "-q"]) == 0
+    meta = json.loads((out / "wang.json").read_text())
+    src = np.load(out / "provenance.npz")["source"]
+    assert meta["tile"] == T and src.max() < 64  # every source in the 64 px exemplar
+    assert main(["wang", str(out), "--compose", "40x40", "-o", str(tmp_path / "f.png"), "--in-size", "32"]) == 2
+    assert "saved set" in capsys.readouterr().err
+
+
 def test_report_large_surface_section(exemplar):
     from texsynth.report import large_surface_section
 

@@ -205,6 +205,20 @@ def in_size_shape(text: str, shape) -> tuple[int, int]:
     return parse_wh(text, option="--in-size")
 
 
+#: An exemplar whose longer side is over this many pixels gets a line naming --in-size.
+LARGE_EXEMPLAR = 2048
+
+
+def large_exemplar_line(shape) -> str | None:
+    """The warning for an exemplar of a phone photo's size (None under :data:`LARGE_EXEMPLAR`): a
+    4000x3000 one to 2048 took graph cut 105 s, quilting 201 s, a corner set 124 s; from 1024 px graph
+    cut 12 s, quilting 35 s."""
+    if max(shape[:2]) <= LARGE_EXEMPLAR:
+        return None
+    return (f"a {shape[1]}x{shape[0]} exemplar makes every method slow (each searches all of it): "
+            "try --in-size 1024 (its elements shrink too) or a crop of it")
+
+
 def resize_map(img: np.ndarray, shape, *, normal: bool = False) -> np.ndarray:
     """An exemplar-aligned image resized to ``shape``: area-averaged where it shrinks (no aliasing),
     bicubic where it grows; a normal map's vectors are then renormalised."""

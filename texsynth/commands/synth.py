@@ -9,8 +9,8 @@ import numpy as np
 from ..clitools import (UsageError, add_common, check_output_arg, parse_wh, read_image_arg, transparent_pixels, warn,
                         warn_flags)
 from ..guided import add_guide_options, guide_inputs
-from ..material_set import (add_material_options, in_size_shape, material_inputs, read_exemplars, resize_map,
-                            write_image_set)
+from ..material_set import (add_material_options, in_size_shape, large_exemplar_line, material_inputs, read_exemplars,
+                            resize_map, write_image_set)
 from ..spec_options import add_method_options, method_params
 
 from synth.spec import SPECS
@@ -111,10 +111,6 @@ def exemplar_mask_params(args, exemplars, spec) -> dict:
     return {} if hide is None else {"exemplar_mask": hide}
 
 
-#: An exemplar whose longer side is over this many pixels gets a line naming --in-size.
-LARGE_EXEMPLAR = 2048
-
-
 def _resize_inputs(args, exemplars, material, params) -> list:
     """``--in-size``: the exemplars and every input aligned with them (maps, the exemplar mask) resized
     alike, once their sizes have been checked against each other; ``params`` in place."""
@@ -154,10 +150,8 @@ def run(args) -> int:
     if args.in_size is not None:
         exemplars = _resize_inputs(args, exemplars, material, params)
         exemplar = material.exemplar = exemplars[0]
-    elif max(exemplar.shape[:2]) > LARGE_EXEMPLAR and args.mask is None:
-        # A phone photo (4000x3000) to 2048: graph cut 105 s, quilting 201 s; from 1024 px 12 s and 35 s.
-        warn(f"a {exemplar.shape[1]}x{exemplar.shape[0]} exemplar makes every method slow (each searches all "
-             "of it): try --in-size 1024 (its elements shrink too) or a crop of it", quiet=args.quiet)
+    elif args.mask is None:
+        warn(large_exemplar_line(exemplar.shape), quiet=args.quiet)
     if args.mask is not None:
         if len(exemplars) > 1:
             raise UsageError("--mask (hole filling) takes one INPUT")

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..clitools import UsageError, add_common, check_output_arg, output_folder, parse_wh, read_image_arg, warn
+from ..material_set import in_size_shape, large_exemplar_line, resize_map
 
 #: Format tag of ``wang.json``.
 FORMAT = "texsynth-wang/1"
@@ -65,6 +66,9 @@ def register(subparsers) -> None:
                    help="switch off: keep a regular exemplar's period (brick courses, blocks): every source "
                         "at a translation of its autocorrelation lattice, when it has one that the tile "
                         "holds (default: on)")
+    p.add_argument("--in-size", metavar="WxH", default=None,
+                   help="resize the exemplar (and its --with maps) first: WIDTHxHEIGHT, or N for its longer "
+                        "side, aspect kept (default: as read)")
     p.add_argument("--with", dest="with_maps", action="append", default=None, metavar="NAME=PATH",
                    help="another map of the material (normal, height ...), the exemplar's size, cut into the "
                         "same tiles; repeatable (default: none)")
@@ -290,6 +294,8 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"INPUT {src} is a folder: composing from a saved set needs --compose WxH")
     if from_set and args.with_maps:
         raise UsageError("--with cuts maps while building a set; a saved set brings its own maps")
+    if from_set and args.in_size:
+        raise UsageError("--in-size resizes the exemplar while building a set; a saved set's tiles have their size")
     size = parse_wh(args.compose, option="--compose") if args.compose is not None else None
     origin = _xy(args.origin, "--origin")
     from ..io import WRITABLE_EXTENSIONS
@@ -312,6 +318,13 @@ def run(args: argparse.Namespace) -> int:
     else:
         exemplar, depth = read_image_arg(args.input, what="exemplar")
         extra = _material_maps(args, exemplar)
+        if args.in_size is None:
+            warn(large_exemplar_line(exemplar.shape), quiet=args.quiet)
+        else:
+            shape = in_size_shape(args.in_size, exemplar.shape[:2])
+            exemplar = resize_map(exemplar, shape)
+            extra = {n: (path, resize_map(img, shape, normal="normal" in n.lower()), d)
+                     for n, (path, img, d) in extra.items()}
         ts = synth.wang_tiles(exemplar, tile=args.tile, colors=args.colors, kind=args.kind, method=args.method,
                               period=args.period, seed=args.seed, progress=not args.quiet)
         joins, surface = judge_joins(ts), judge_surface(ts, exemplar)
