@@ -358,33 +358,35 @@ def _seeds(row: dict, where: str) -> list[int]:
     return list(range(seed, seed + variants))
 
 
-def _in_size(value, where) -> str:
-    """A row's ``in_size`` as the ``--in-size`` text (``"WxH"``, or ``"N"`` for the longer side)."""
+def _wh(value, key: str, where: str, parse):
+    """A row's ``WxH`` / N / [W, H] value of ``key``, read by ``parse(text)`` (a UsageError: one line)."""
     from .clitools import UsageError
-    from .material_set import in_size_shape
 
     if isinstance(value, (list, tuple)) and len(value) == 2:
         value = f"{value[0]}x{value[1]}"
     if isinstance(value, bool) or not isinstance(value, (int, str)):
-        raise ManifestError(f"{where}: in_size must be \"WIDTHxHEIGHT\", N or [W, H], got {value!r}")
+        raise ManifestError(f"{where}: {key} must be \"WIDTHxHEIGHT\", N or [W, H], got {value!r}")
     try:
-        in_size_shape(str(value), (1, 1))
+        return parse(str(value).strip())
     except UsageError as exc:
-        raise ManifestError(f"{where}: {exc}".replace("--in-size", "in_size")) from None
-    return str(value).strip()
+        raise ManifestError(f"{where}: {exc}") from None
+
+
+def _in_size(value, where) -> str:
+    """A row's ``in_size`` as the ``--in-size`` text (``"WxH"``, or ``"N"`` for the longer side)."""
+    from .material_set import in_size_shape
+
+    def check(text: str) -> str:
+        in_size_shape(text, (1, 1), option="in_size")
+        return text
+
+    return _wh(value, "in_size", where, check)
 
 
 def _size(value, where):
-    from .clitools import UsageError, parse_wh
+    from .clitools import parse_wh
 
-    if isinstance(value, (list, tuple)) and len(value) == 2:
-        value = f"{value[0]}x{value[1]}"
-    if isinstance(value, bool) or not isinstance(value, (int, str)):
-        raise ManifestError(f"{where}: size must be \"WIDTHxHEIGHT\", N or [W, H], got {value!r}")
-    try:
-        return parse_wh(str(value), option="size")
-    except UsageError as exc:
-        raise ManifestError(f"{where}: {exc}") from None
+    return _wh(value, "size", where, lambda text: parse_wh(text, option="size"))
 
 
 class _Images:

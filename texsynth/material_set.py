@@ -193,16 +193,16 @@ def material_inputs(args, exemplar: np.ndarray, depth: int) -> MaterialInputs:
     return mat
 
 
-def in_size_shape(text: str, shape) -> tuple[int, int]:
+def in_size_shape(text: str, shape, option: str = "--in-size") -> tuple[int, int]:
     """``--in-size``: ``WxH``, or a single ``N`` for the longer side of ``shape`` (aspect kept)."""
     if re.fullmatch(r"\s*\d+\s*", str(text)):
         n = int(text)
         if n < 1:
-            raise UsageError(f"--in-size must be at least 1, got {text!r}")
+            raise UsageError(f"{option} must be at least 1, got {text!r}")
         h, w = shape
         scale = n / max(h, w)
         return max(1, round(h * scale)), max(1, round(w * scale))
-    return parse_wh(text, option="--in-size")
+    return parse_wh(text, option=option)
 
 
 #: An exemplar whose longer side is over this many pixels gets a line naming --in-size.
@@ -220,27 +220,16 @@ def large_exemplar_line(shape) -> str | None:
 
 
 def resize_map(img: np.ndarray, shape, *, normal: bool = False) -> np.ndarray:
-    """An exemplar-aligned image resized to ``shape``: area-averaged where it shrinks (no aliasing),
-    bicubic where it grows; a normal map's vectors are then renormalised."""
-    import cv2
-
+    """An exemplar-aligned image resized to ``shape`` (:func:`texcore.resample.resize`); a normal
+    map's vectors are then renormalised."""
     from synth.compose.material import renormalize_normals
-    from texcore.resample import area_resize
+    from texcore.resample import resize
 
     h, w = (int(v) for v in shape)
     if img.shape[:2] == (h, w):
         return img
-    a = img if img.ndim == 3 else img[..., None]
-    if h <= a.shape[0] and w <= a.shape[1]:
-        out = area_resize(np.asarray(a, np.float32), h, w)
-    else:
-        out = np.concatenate([cv2.resize(np.ascontiguousarray(a[..., c:c + 4], np.float32), (w, h),
-                                         interpolation=cv2.INTER_CUBIC).reshape(h, w, -1)
-                              for c in range(0, a.shape[2], 4)], axis=-1)
-        out = np.clip(out, 0.0, 1.0)
-    if normal:
-        out = renormalize_normals(out)
-    return out if img.ndim == 3 else np.ascontiguousarray(out[..., 0])
+    out = resize(img, h, w)
+    return renormalize_normals(out) if normal else out
 
 
 def write_image_set(items, *, inputs=()) -> list[Path]:

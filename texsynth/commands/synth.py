@@ -114,7 +114,7 @@ def exemplar_mask_params(args, exemplars, spec) -> dict:
 def _resize_inputs(args, exemplars, material, params) -> list:
     """``--in-size``: the exemplars and every input aligned with them (maps, the exemplar mask) resized
     alike, once their sizes have been checked against each other; ``params`` in place."""
-    from texcore.resample import area_resize
+    from texcore.resample import resize
 
     if args.mask is not None:
         raise UsageError("--in-size cannot be combined with --mask: a hole is filled in the image at its size")
@@ -125,7 +125,7 @@ def _resize_inputs(args, exemplars, material, params) -> list:
     resized = [material.exemplar] + [resize_map(e, s) for e, s in zip(exemplars[1:], shapes[1:])]
     hide = params.get("exemplar_mask")
     if hide is not None:  # hidden where most of a resized pixel was
-        params["exemplar_mask"] = area_resize(hide[..., None].astype(np.float32), *shapes[0])[..., 0] > 0.5
+        params["exemplar_mask"] = resize(hide.astype(np.float32), *shapes[0]) > 0.5
     return resized
 
 
