@@ -19,7 +19,7 @@ from conftest import sample
 
 from texsynth import sweep
 from texsynth.charts import chart_png_bytes, metric_key, pareto_front, speed_accuracy_chart
-from texsynth.peer import PEER_METHOD, find_peer, run_peer
+from texsynth.peer import PEER_METHOD, PeerError, find_peer, run_peer
 
 
 # ---------------------------------------------------------------------------
@@ -134,6 +134,17 @@ def test_peer_runs_and_its_provenance_metrics_are_none(standins, fake_peer):
     assert rec["flag_garbage"] is False  # the stand-in detector reads the image only
     missing, _ = sweep.run_peer_case("brick", grey, 8, binary="/nonexistent/texture-synthesis")
     assert "not found" in missing["error"]
+
+
+def test_a_peer_panic_is_reported_by_its_message(tmp_path):
+    # A Rust panic ends with the backtrace's note; the message is the line after "panicked at".
+    panics = tmp_path / "texture-synthesis"
+    panics.write_text("#!/bin/sh\necho \"thread 'main' panicked at src/sample.rs:264:52:\" >&2\n"
+                      "echo 'called `Option::unwrap()` on a `None` value' >&2\n"
+                      "echo 'note: run with `RUST_BACKTRACE=1` for a backtrace' >&2\nexit 101\n")
+    panics.chmod(0o755)
+    with pytest.raises(PeerError, match=r"exit 101\): panicked: called `Option::unwrap\(\)`"):
+        run_peer(sample("brick")[:16, :16], 8, binary=panics)
 
 
 @pytest.mark.skipif(find_peer() is None, reason="texture-synthesis binary not installed")

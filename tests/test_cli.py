@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from texsynth.cli import COMMANDS, build_parser
+from texsynth.io import file_named_folder
 
 from conftest import SAMPLE, assert_clean_error, texsynth
 
@@ -226,3 +227,14 @@ def test_report_refuses_to_overwrite_its_exemplar(tmp_path, exemplar):
 
 def test_no_command_is_a_one_line_error():
     assert_clean_error(texsynth(), "no command")
+
+
+@pytest.mark.parametrize("command, name", [("report", "page.html"), ("bench", "bench.json"), ("batch", "out.csv")])
+def test_folder_output_named_like_a_file_is_refused(tmp_path, exemplar, command, name):
+    # `-o page.html` once made a folder called page.html; now it says -o is a folder, and makes nothing.
+    first = exemplar.parent if command == "batch" else exemplar
+    proc = texsynth(command, first, "-o", tmp_path / name)
+    assert_clean_error(proc, name, "folder")
+    assert not (tmp_path / name).exists()
+    (tmp_path / "v1.json").mkdir()  # an existing folder of that name is the user's choice
+    assert file_named_folder(tmp_path / "v1.json") is None

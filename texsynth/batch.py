@@ -829,12 +829,16 @@ def _clean_stale(out_dir: Path) -> None:
 
 
 def check_out_dir(jobs, out_dir) -> Path:
-    """Refuse an output folder that is a file, not writable, or would overwrite an input."""
+    """Refuse an output folder that is a file, named like one, not writable, or would overwrite an input."""
+    from .io import file_named_folder
+
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ManifestError(f"output {out} exists and is not a folder")
     if out.is_dir() and not os.access(out, os.W_OK | os.X_OK):
         raise ManifestError(f"output folder {out} is not writable")
+    if (why := file_named_folder(out)) is not None:
+        raise ManifestError(f"-o {why}")
     for job in jobs:
         folder = (out / job.name).resolve()
         for f in job.files:

@@ -17,6 +17,7 @@ from .io import (
     SIXTEEN_BIT_EXTENSIONS,
     WRITABLE_EXTENSIONS,
     ImageFileError,
+    file_named_folder,
     read_image,
     write_image,
 )
@@ -161,6 +162,8 @@ def _check_output_folder(out: Path, inputs, writes) -> None:
         raise UsageError(f"output {out} exists and is not a folder")
     if out.is_dir() and not os.access(out, os.W_OK | os.X_OK):
         raise UsageError(f"output folder {out} is not writable")
+    if (why := file_named_folder(out)) is not None:
+        raise UsageError(f"-o {why}")
 
 
 @contextlib.contextmanager

@@ -16,7 +16,8 @@ import cv2
 import numpy as np
 
 __all__ = ["ImageFileError", "read_image", "read_rgb", "write_image", "encode_png", "atomic_write_bytes",
-           "atomic_write_text", "WRITABLE_EXTENSIONS", "ALPHA_EXTENSIONS", "SIXTEEN_BIT_EXTENSIONS"]
+           "atomic_write_text", "WRITABLE_EXTENSIONS", "ALPHA_EXTENSIONS", "SIXTEEN_BIT_EXTENSIONS",
+           "file_named_folder"]
 
 #: File extensions ``write_image`` can produce.
 WRITABLE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
@@ -24,6 +25,8 @@ WRITABLE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 SIXTEEN_BIT_EXTENSIONS = (".png", ".tif", ".tiff")
 #: Extensions whose files can hold an alpha channel.
 ALPHA_EXTENSIONS = (".png", ".tif", ".tiff", ".bmp")
+#: Suffixes of the files a command writes: a folder output given one of them was meant as a file.
+FILE_EXTENSIONS = WRITABLE_EXTENSIONS + (".html", ".htm", ".json", ".csv", ".svg", ".txt")
 #: Refuse to decode images larger than this many pixels (a decompression bomb guard).
 MAX_PIXELS = 1 << 28
 
@@ -302,3 +305,22 @@ def atomic_write_bytes(path, data: bytes) -> Path:
 def atomic_write_text(path, text: str) -> Path:
     """Write a UTF-8 text file atomically (see :func:`atomic_write_bytes`)."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def file_named_folder(path) -> str | None:
+    """Why an output folder that does not exist yet is named like a file (``-o report.html``), or None.
+
+    Commands that write several files take a folder; creating ``report.html/``
+    or ``bench.json/`` instead of the file the user named surprises everyone.
+
+    Examples
+    --------
+    >>> file_named_folder("out/report.html")
+    'out/report.html names a file (.html), but this command writes a folder of files: give a folder name'
+    >>> file_named_folder("out/v1.2") is None
+    True
+    """
+    p = Path(path)
+    if p.is_dir() or p.suffix.lower() not in FILE_EXTENSIONS:
+        return None
+    return f"{path} names a file ({p.suffix}), but this command writes a folder of files: give a folder name"

@@ -114,6 +114,20 @@ def peer_command(binary: str, exemplar_png, out_png, size, *, seed: int = 0,
     return cmd + ["-o", str(out_png), "generate", str(exemplar_png)]
 
 
+def _failure_line(text: str) -> str:
+    """The line of the peer's output that says why it failed: a Rust panic's message (the line after
+    ``panicked at``: its last lines are the backtrace's note), else the last line.
+
+    >>> _failure_line("thread 'main' panicked at src/x.rs:1:2:\\nindex out of bounds\\nnote: run with RUST_BACKTRACE")
+    'panicked: index out of bounds'
+    """
+    lines = [ln.strip() for ln in text.strip().splitlines() if ln.strip()]
+    for i, ln in enumerate(lines[:-1]):
+        if "panicked at" in ln:
+            return f"panicked: {lines[i + 1]}"
+    return lines[-1] if lines else "no output"
+
+
 def run_peer(
     exemplar: np.ndarray,
     size,
@@ -204,8 +218,8 @@ def run_peer(
             raise PeerError(f"cannot run {exe}: {exc}") from None
         elapsed = time.perf_counter() - t0
         if proc.returncode != 0 or not out.is_file():
-            msg = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["no output"]
-            raise PeerError(f"texture-synthesis failed (exit {proc.returncode}): {msg[0]}")
+            raise PeerError(f"texture-synthesis failed (exit {proc.returncode}): "
+                            f"{_failure_line(proc.stderr or proc.stdout)}")
         result = read_image(out)
     if result.shape[:2] != (h, w):
         raise PeerError(f"texture-synthesis wrote {result.shape[1]}x{result.shape[0]}, asked for {w}x{h}")
