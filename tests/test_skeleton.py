@@ -158,6 +158,17 @@ def test_specs_are_consistent_with_the_functions_and_the_cli():
             assert len({p.kind for _, p in uses}) == 1, flag
 
 
+def test_help_shared_by_several_methods_is_said_once():
+    from texsynth.commands.synth import method_specs
+    from texsynth.spec_options import _option_help, merged_options
+
+    for flag, uses in merged_options(method_specs()).items():
+        text = _option_help(uses)
+        for _, p in uses:
+            assert text.count(p.help.replace("%", "%%")) == 1, (flag, text)
+        assert all(m in text for m, _ in uses), flag
+
+
 def _documented(fn) -> set:
     """Names in the numpydoc ``Parameters`` section of ``fn``'s docstring."""
     doc = inspect.getdoc(fn)

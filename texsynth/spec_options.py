@@ -31,11 +31,13 @@ def _option_help(uses) -> str:
     methods = ", ".join(m for m, _ in uses)
     if uses[0][1].cli_flag.startswith("--no-"):
         methods += ": switch off"
-    helps = {p.help for _, p in uses}
-    if len(helps) == 1:
+    by_help: dict = {}  # help text -> its methods, in order: a text shared by several is said once
+    for m, p in uses:
+        by_help.setdefault(p.help, []).append(m)
+    if len(by_help) == 1:
         text = f"{methods}: {uses[0][1].help}"
     else:
-        text = "; ".join(f"{m}: {p.help}" for m, p in uses)
+        text = "; ".join(f"{', '.join(ms)}: {h}" for h, ms in by_help.items())
     lows, highs = {p.low for _, p in uses}, {p.high for _, p in uses}
     if len(lows) == len(highs) == 1 and None not in lows | highs:
         text += f", in [{lows.pop():g}, {highs.pop():g}]"
