@@ -572,6 +572,25 @@ def test_structure_flag_sees_a_shuffled_brick_photo():
     assert D.detect_failures(r, ex)["structure"], D.failure_scores(r, ex)
 
 
+@pytest.mark.parametrize("method", ["graphcut", "quilting", "pixel-fast"])
+def test_a_swatch_smaller_than_the_exemplar_raises_no_flag(method):
+    # 128 px from the 512 px grass photo (a sixteenth of it, often one verbatim crop) was flagged
+    # structure by every method, 64 px garbage too: its completeness and its orientation
+    # histograms were held against the exemplar's halves, samples 8-32 times its size.
+    ex = skimage_photo("grass", 512)
+    for side in (64, 128):
+        r = synth.synthesize(ex, (side, side), method=method, seed=0)
+        assert not any(r.flags.values()), (side, r.flags)
+
+
+def test_a_small_shuffled_brick_swatch_is_still_flagged():
+    # The small-swatch rule drops the comparisons such a swatch cannot pass, not the flag: 32 px
+    # blocks of the brick photo at 160 px (a tenth of it) still end mortar lines at every edge.
+    ex = skimage_photo("brick", 512)
+    r = block_shuffle(ex, (160, 160), 32)
+    assert D.detect_failures(r, ex)["structure"] or D.detect_failures(r, ex)["seams"]
+
+
 def _ramp(n=64):
     xx = np.mgrid[0:n, 0:n][1]
     return np.repeat((xx / (n - 1.0)).astype(np.float32)[..., None], 3, axis=2)

@@ -627,9 +627,11 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
                              query_mask=filled, source=src)
     # A fill is mostly the known image, whose detail is the exemplar's own: not judged.
     scores["fine_contrast"] = fine_contrast(out, ex) if filled is None else -1.0
-    if filled is None and min(ex.shape[:2]) >= APPEARANCE_MIN_SIDE and min(out.shape[:2]) >= max(APPEARANCE_SCALES):
+    if (filled is None and min(ex.shape[:2]) >= APPEARANCE_MIN_SIDE and min(out.shape[:2]) >= max(APPEARANCE_SCALES)
+            and _holds_a_half(out.shape, ex.shape)):
         scores.update(appearance_scores(out, ex))
-    else:  # a fill is mostly the known image: its histograms say little about the hole (nor a 1 px strip)
+    else:  # a fill is mostly the known image: its histograms say little about the hole (nor a 1 px strip,
+        # nor a swatch smaller than the exemplar's halves, the yardstick)
         scores.update(appearance_distance=-1.0, appearance_reference=-1.0, appearance_ratio=-1.0)
     # Each detector's temporaries are freed before the next: without the trims
     # their peaks add up in the resident size (texcore.memory.release_freed).
@@ -714,6 +716,13 @@ def _pieces_too_small(scores: dict) -> bool:
     """Copies smaller than the exemplar's elements, of an exemplar whose elements are distinct."""
     ratio = scores.get("piece_ratio", -1.0)
     return bool(0.0 <= ratio < PIECES and scores.get("recognisability", 0.0) >= PIECES_SEEN)
+
+
+def _holds_a_half(out_shape, ex_shape) -> bool:
+    """The output has at least half the exemplar's pixels, the size of the halves whose difference is the
+    yardstick of the appearance and structure scores: a smaller swatch is a sample too small to compare
+    (a verbatim 64 px crop of the 512 px grass photo scored appearance 4.1 and completeness 1.5)."""
+    return 2 * out_shape[0] * out_shape[1] >= ex_shape[0] * ex_shape[1]
 
 
 def _foreign(scores: dict) -> bool:

@@ -488,7 +488,8 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
         y0, x0 = max(0, (box0.shape[0] - h) // 2), max(0, (box0.shape[1] - w) // 2)
         win = box0[y0:y0 + h, x0:x0 + w]
         comp = np.zeros(0)
-        if _patch_fits(win.shape, s, p):
+        # A window under half the exemplar (a small output) cannot hold what the other half holds.
+        if _patch_fits(win.shape, s, p) and 2 * win.shape[0] * win.shape[1] >= h * w:
             ebox = _box(ex, s)
             ey, ex_ = _positions(ebox.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
             rows, wdb = _describe(ebox, s, p, ey, ex_), _describe_grid(win, s, p)
