@@ -177,3 +177,31 @@ def test_transfer_options_come_from_the_specs():
     assert method_params(args, TRANSFER_SPECS, "quilting") == {"exemplar_tileable": True}
     with pytest.raises(UsageError, match="--exemplar-tileable does not apply to --method graphcut"):
         method_params(args, TRANSFER_SPECS, "graphcut")
+
+
+def test_a_transfer_is_not_judged_by_the_exemplars_arrangement():
+    # The guide sets a transfer's arrangement: grass onto the camera-man and the astronaut was
+    # flagged structure (coarse patches, orientation histograms unlike the exemplar's halves).
+    from skimage import data
+    from skimage.transform import resize
+
+    ex = data.grass()[:256, :256].astype(np.float32) / 255
+    for guide, side in ((data.camera(), 192), (data.astronaut(), 160)):
+        g = resize(guide.astype(np.float32) / 255, (side, side), anti_aliasing=True).astype(np.float32)
+        r = synth.transfer(ex, g, seed=0)
+        assert r.diagnostics["failure_scores"]["guided"] == 1
+        assert not any(r.flags.values()), r.flags
+
+
+def test_a_transfer_keeps_the_flags_a_guide_cannot_explain():
+    from synth import detect as D
+
+    guided = {"guided": 1, "exemplar_std": 0.2, "structure_content": 0.9, "structure_ratio": 3.0,
+              "appearance_ratio": 5.0, "coarse_contrast": 1.0, "verbatim_share": 1.0, "verbatim_visible": 1.0}
+    assert not any(D.flags_from_scores(guided).values())
+    assert D.flags_from_scores({**guided, "guided": 0})["structure"]  # the same numbers of a synthesis
+    assert D.flags_from_scores({**guided, "fine_contrast": 0.3})["structure"]  # blurred
+    assert D.flags_from_scores({**guided, "seam_edges": 100, "seam_ratio": 3.0})["seams"]
+    assert D.flags_from_scores({**guided, "garbage_ratio": 3.0})["garbage"]
+    line, = D.warning_lines({"structure": True}, {"fine_contrast": 0.3}, method="graphcut-transfer")
+    assert line.endswith("try --method quilting (it copies pixels unchanged)")

@@ -678,6 +678,8 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     me = diag.get("mean_error")
     if isinstance(me, (int, float, np.floating, np.integer)) and not isinstance(me, bool):
         scores["method_mean_error"] = float(me)
+    # A transfer or guided synthesis arranges the texture as its guide says: see flags_from_scores.
+    scores["guided"] = int(bool(params.get("guide")) or str(getattr(result, "method", "")).endswith("-transfer"))
     return {k: (int(v) if isinstance(v, (int, np.integer)) else float(v)) for k, v in scores.items()}
 
 
@@ -761,20 +763,27 @@ def flags_from_scores(scores: dict) -> dict:
     copies_visible = visible and not periodic and not scores.get("output_fits", 0)
     has_structure = visible and scores.get("structure_content", 0.0) >= STRUCTURE_CONTENT
     structure_limit = FILL_STRUCTURE if scores.get("structure_fill", 0) else THRESHOLDS["structure"]
+    # A transfer (or guided synthesis) puts the texture where its guide says: the coarse arrangement,
+    # the orientation histograms and a large copy (of an exemplar-like guide) are the guide's, not
+    # failures; its cuts, blur, small-patch garbage and repeats still are. Judged as a synthesis,
+    # every transfer of three materials onto two photos raised structure, most garbage too.
+    guided = bool(scores.get("guided", 0))
+    washed = visible and _washed(scores)
     return {
-        "garbage": bool(scores.get("garbage_ratio", 0.0) > THRESHOLDS["garbage"] or _foreign(scores)),
+        "garbage": bool(scores.get("garbage_ratio", 0.0) > THRESHOLDS["garbage"]
+                        or (not guided and _foreign(scores))),
         "seams": bool(visible and scores.get("seam_edges", 0) >= MIN_SEAM_EDGES
                       and scores.get("seam_ratio", 0.0) > THRESHOLDS["seams"]),
-        "structure": bool(has_structure and (
+        "structure": bool(washed) if guided else bool(has_structure and (
             (scores.get("exemplar_nonstationarity", 0.0) > NONSTATIONARY and not scores.get("output_fits", 0))
             or scores.get("structure_ratio", 0.0) > structure_limit
             or _tail_broken(scores)
             or scores.get("coarse_contrast", 1.0) < COARSE_CONTRAST
             or _pieces_too_small(scores)
             or scores.get("staircase_ratio", -1.0) > STAIRCASES)
-            or (visible and (_washed(scores) or _out_of_phase(scores)))),
-        "verbatim": bool(copies_visible and (scores.get("verbatim_visible", 0.0) > THRESHOLDS["verbatim"]
-                                             or _whole_copy(scores))),
+            or washed or (visible and _out_of_phase(scores))),
+        "verbatim": bool(copies_visible and not guided
+                         and (scores.get("verbatim_visible", 0.0) > THRESHOLDS["verbatim"] or _whole_copy(scores))),
         "repetition": bool(visible and not periodic
                            and scores.get("repeated_share", 0.0) > THRESHOLDS["repetition"]),
     }
@@ -844,9 +853,14 @@ REMEDIES = {
                 "pixel-fast": ("try", "a larger --window", "--method graphcut"),
                 "quilting": ("try", "a larger --block", "--method graphcut"),
                 "graphcut": ("try", "a larger --patch"),
+                # Texture transfer (texsynth transfer): both methods take --block; the guide sets the size.
+                "quilting-transfer": ("try", "a larger --block", "--method graphcut"),
+                "graphcut-transfer": ("try", "a larger --block"),
                 None: ("try", "--method graphcut")},
     "seams": {"quilting": ("try", "--method graphcut", "a larger --block and --overlap"),
               "graphcut": ("try", "a larger --patch", "a larger --overlap"),
+              "quilting-transfer": ("try", "--method graphcut", "a larger --block and --overlap"),
+              "graphcut-transfer": ("try", "a larger --block", "a larger --overlap"),
               None: ("try", "--method graphcut")},
     "structure": {"pixel-fast": ("try", "--method quilting or graphcut with a whole-element --block or --patch"),
                   "efros-leung": ("try", "a larger --window", "--method graphcut"),
@@ -861,6 +875,7 @@ REMEDIES = {
     # Jitter breaks pixel-fast's coherent copies (the bundled pebbles to 192: repetition raised at
     # jitter 0 and 0.1, not at 0.3; the verbatim share 0.31 -> 0.26 from 0 to 0.5).
     "repetition": {"pixel-fast": ("try", "a larger --jitter", "a larger exemplar", "a smaller --size"),
+                   "quilting-transfer": ("use", "a larger exemplar"), "graphcut-transfer": ("use", "a larger exemplar"),
                    None: ("use", "a larger exemplar", "a smaller --size")},
 }
 
@@ -897,6 +912,7 @@ KIND_REMEDIES = {
                         "graphcut": "drop --no-period; the default --patch keeps the period",
                         None: "try --method graphcut (it keeps the period)"},
     "structure_blurred": {"graphcut": "try --method quilting (it copies pixels unchanged)",
+                          "graphcut-transfer": "try --method quilting (it copies pixels unchanged)",
                           "quilting": "try --method graphcut (it copies pixels unchanged)",
                           None: "try --method graphcut or quilting (they copy pixels unchanged)"},
 }
