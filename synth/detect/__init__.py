@@ -31,8 +31,8 @@ from .detail import fine_contrast, has_stripes, phase_scores
 from .pieces import correlation_width, piece_distance
 from .staircases import exemplar_edges, staircase_scores
 from .switch import detectors, detectors_on  # noqa: F401 (public: synth.detect.detectors)
-from .structure import (WINDOW, WINDOWS, downscale, exemplar_structure, fill_reference, matched_factor,
-                        sample_windows, structure_scores)
+from .structure import (WINDOW, WINDOWS, downscale, exemplar_structure, fill_reference, holds_a_half,
+                        matched_factor, sample_windows, structure_scores)
 from .visibility import LATTICE_SEEN, large_copy_share, recognisability, visibility_factor
 
 __all__ = ["FLAGS", "THRESHOLDS", "describe_flags", "detect_failures", "explain_flags", "failure_scores",
@@ -628,7 +628,7 @@ def _failure_scores(result, out, ex, *, blended, progress) -> dict:
     # A fill is mostly the known image, whose detail is the exemplar's own: not judged.
     scores["fine_contrast"] = fine_contrast(out, ex) if filled is None else -1.0
     if (filled is None and min(ex.shape[:2]) >= APPEARANCE_MIN_SIDE and min(out.shape[:2]) >= max(APPEARANCE_SCALES)
-            and _holds_a_half(out.shape, ex.shape)):
+            and holds_a_half(out.shape, ex.shape)):
         scores.update(appearance_scores(out, ex))
     else:  # a fill is mostly the known image: its histograms say little about the hole (nor a 1 px strip,
         # nor a swatch smaller than the exemplar's halves, the yardstick)
@@ -720,13 +720,6 @@ def _pieces_too_small(scores: dict) -> bool:
     return bool(0.0 <= ratio < PIECES and scores.get("recognisability", 0.0) >= PIECES_SEEN)
 
 
-def _holds_a_half(out_shape, ex_shape) -> bool:
-    """The output has at least half the exemplar's pixels, the size of the halves whose difference is the
-    yardstick of the appearance and structure scores: a smaller swatch is a sample too small to compare
-    (a verbatim 64 px crop of the 512 px grass photo scored appearance 4.1 and completeness 1.5)."""
-    return 2 * out_shape[0] * out_shape[1] >= ex_shape[0] * ex_shape[1]
-
-
 def _foreign(scores: dict) -> bool:
     """Content of another kind than the exemplar's (appearance_ratio over APPEARANCE), not washed out."""
     return bool(scores.get("appearance_ratio", -1.0) > APPEARANCE
@@ -766,7 +759,7 @@ def flags_from_scores(scores: dict) -> dict:
     # A transfer (or guided synthesis) puts the texture where its guide says: the coarse arrangement,
     # the orientation histograms and a large copy (of an exemplar-like guide) are the guide's, not
     # failures; its cuts, blur, small-patch garbage and repeats still are. Judged as a synthesis,
-    # every transfer of three materials onto two photos raised structure, most garbage too.
+    # all 12 transfers of three styles onto two photos raised structure, 7 garbage too.
     guided = bool(scores.get("guided", 0))
     washed = visible and _washed(scores)
     return {

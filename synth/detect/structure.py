@@ -90,8 +90,8 @@ from texcore.resample import area_resize
 from .._nearest import nearest_rows
 
 __all__ = ["COARSE_PATCH", "MATCHED_SIDE", "SCALES", "WINDOW", "WINDOWS", "downscale", "exemplar_structure",
-           "fill_reference", "fill_structure_scores", "matched_factor", "nonstationarity", "sample_windows",
-           "structure_scores"]
+           "fill_reference", "fill_structure_scores", "holds_a_half", "matched_factor", "nonstationarity",
+           "sample_windows", "structure_scores"]
 
 #: Box-filter widths at which structure is compared.
 SCALES = (2, 4)
@@ -387,6 +387,14 @@ def downscale_mask(mask: np.ndarray, f: int) -> np.ndarray:
     return mask[:h * f, :w * f].reshape(h, f, w, f).any(axis=(1, 3))
 
 
+def holds_a_half(shape, ex_shape) -> bool:
+    """An image of ``shape`` has at least half the pixels of one of ``ex_shape``: the size of the
+    exemplar's halves, whose difference is the yardstick of the structure and appearance scores. A
+    smaller swatch is a sample too small to hold against them (a verbatim 64 px crop of the 512 px
+    grass photo scored appearance 4.1 and completeness 1.5: flagged garbage and structure)."""
+    return 2 * shape[0] * shape[1] >= ex_shape[0] * ex_shape[1]
+
+
 def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=None, seed: int = 0,
                      source=None) -> dict:
     """Coarse coherence, completeness and contrast of an output against its exemplar.
@@ -489,7 +497,7 @@ def structure_scores(out: np.ndarray, ex: np.ndarray, *, query_mask=None, known=
         win = box0[y0:y0 + h, x0:x0 + w]
         comp = np.zeros(0)
         # A window under half the exemplar (a small output) cannot hold what the other half holds.
-        if _patch_fits(win.shape, s, p) and 2 * win.shape[0] * win.shape[1] >= h * w:
+        if _patch_fits(win.shape, s, p) and holds_a_half(win.shape, (h, w)):
             ebox = _box(ex, s)
             ey, ex_ = _positions(ebox.shape, s, p, n=REFERENCE_QUERIES, rng=rng)
             rows, wdb = _describe(ebox, s, p, ey, ex_), _describe_grid(win, s, p)
