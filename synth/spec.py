@@ -341,6 +341,9 @@ TRANSFER = MethodSpec(
               metavar="N"),
         Param("tolerance", "float", 0.1, "candidate tolerance, as in quilting", low=0.0,
               metavar="T"),
+        Param("reuse", "float", 0.01, "cost of each earlier use of a block, in units of the exemplar's "
+              "luminance variance: a flat part of the guide takes varied blocks, not one repeated (0: "
+              "the paper's)", low=0.0, metavar="R"),
         _EXEMPLAR_TILEABLE,
         Param("match_luminance", "bool", True, "remap the target's luminance to the exemplar's"),
     ),

@@ -205,3 +205,29 @@ def test_a_transfer_keeps_the_flags_a_guide_cannot_explain():
     assert D.flags_from_scores({**guided, "garbage_ratio": 3.0})["garbage"]
     line, = D.warning_lines({"structure": True}, {"fine_contrast": 0.3}, method="graphcut-transfer")
     assert line.endswith("try --method quilting (it copies pixels unchanged)")
+
+
+def _use_counts(result, shape):
+    s = result.source.reshape(-1, 2)
+    return np.bincount(s[:, 0] * shape[1] + s[:, 1], minlength=shape[0] * shape[1])
+
+
+def test_a_flat_guide_takes_varied_blocks_with_the_reuse_cost():
+    # A disc on a flat ground: without the reuse cost (the paper's rule) one block matches the flat
+    # ground best everywhere and repeats on the block grid (half the output from blocks used ten
+    # times as often as the average); with it the ground takes turns among many blocks.
+    from texsynth.bundled import load_sample
+
+    style = load_sample("gravel")
+    yy, xx = np.mgrid[0:128, 0:128]
+    guide = np.where((yy - 64) ** 2 + (xx - 64) ** 2 < 30 ** 2, 0.25, 0.6).astype(np.float32)
+    runs = {r: synth.transfer(style, guide, seed=0, block=12, reuse=r) for r in (0.0, 0.01)}
+    hot = {}
+    for r, res in runs.items():
+        uses = _use_counts(res, style.shape)
+        hot[r] = uses[uses >= 10 * uses.sum() / (uses > 0).sum()].sum() / uses.sum()
+        assert np.corrcoef(luminance(res.image).ravel(), guide.ravel())[0, 1] > 0.5, r  # still the disc
+    assert hot[0.0] > 0.3 and hot[0.01] < 0.05, hot
+    assert (_use_counts(runs[0.01], style.shape) > 0).mean() > 1.5 * (_use_counts(runs[0.0], style.shape) > 0).mean()
+    again = synth.transfer(style, guide, seed=0, block=12, reuse=0.01)
+    assert np.array_equal(again.image, runs[0.01].image)

@@ -267,7 +267,7 @@ def _pick_wrap(err, ex_pad, cur, widths, n_pos, block):
 # -------------------------------------------------------------------------- quilt
 def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_tileable,
                   rng, progress, guide=None, desc="quilting", valid_pos=None, known=None, groups=None,
-                  lattice=None):
+                  lattice=None, picked=None):
     """Cover a (Hc, Wc) canvas with blocks at origins ys x xs; returns (source, stats).
 
     ``guide(ex_pad, n_pos, win, mask, ov_err, energy) -> (err, energy)`` may
@@ -284,7 +284,8 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
     (:class:`synth.steps.period.Lattice`): a regular exemplar's period; every
     block after the first (a fill's: every block, the known pixels being the
     first copy) is drawn among the positions whose offset keeps the first
-    copy's phase, where there is one.
+    copy's phase, where there is one. ``picked(sy, sx)`` is told each block's exemplar position
+    once it is chosen (texture transfer's reuse penalty).
     """
     eh, ew, C = ex.shape
     if exemplar_tileable:
@@ -441,6 +442,8 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                     idx, best, k = _pick(err, tolerance, energy, rng, weights)
             idx = (idx // grid[1] + at[0]) * n_pos[1] + idx % grid[1] + at[1]
             sy, sx = divmod(idx, n_pos[1])
+            if picked is not None:
+                picked(sy, sx)
             if phase is not None and anchor is None:
                 anchor = (sy - y0, sx - x0)
             if group_pos is not None and group_pos[sy, sx] >= 0:
