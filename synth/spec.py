@@ -361,6 +361,9 @@ GRAPHCUT_TRANSFER = MethodSpec(
         Param("alpha", "float", 0.5, "weight of the overlap error against the correspondence",
               low=0.0, high=1.0, metavar="A"),
         TRANSFER.param("match_luminance"),
+        Param("reuse", "float", 1.0, "each earlier use of a block divides its odds in the placement's "
+              "draw by e^R: a flat part of the guide takes varied blocks, not one repeated (0: off)",
+              low=0.0, metavar="R"),
     ),
     tileable=False,
 )

@@ -221,13 +221,19 @@ def test_a_flat_guide_takes_varied_blocks_with_the_reuse_cost():
     style = load_sample("gravel")
     yy, xx = np.mgrid[0:128, 0:128]
     guide = np.where((yy - 64) ** 2 + (xx - 64) ** 2 < 30 ** 2, 0.25, 0.6).astype(np.float32)
-    runs = {r: synth.transfer(style, guide, seed=0, block=12, reuse=r) for r in (0.0, 0.01)}
-    hot = {}
-    for r, res in runs.items():
-        uses = _use_counts(res, style.shape)
-        hot[r] = uses[uses >= 10 * uses.sum() / (uses > 0).sum()].sum() / uses.sum()
-        assert np.corrcoef(luminance(res.image).ravel(), guide.ravel())[0, 1] > 0.5, r  # still the disc
-    assert hot[0.0] > 0.3 and hot[0.01] < 0.05, hot
-    assert (_use_counts(runs[0.01], style.shape) > 0).mean() > 1.5 * (_use_counts(runs[0.0], style.shape) > 0).mean()
+    for transfer, on in ((synth.transfer, 0.01), (graphcut_transfer, 1.0)):
+        runs = {r: transfer(style, guide, seed=0, reuse=r, **{"block" if transfer is synth.transfer else "patch": 12})
+                for r in (0.0, on)}
+        hot, used, corr = {}, {}, {}
+        for r, res in runs.items():
+            uses = _use_counts(res, style.shape)
+            hot[r] = uses[uses >= 10 * uses.sum() / (uses > 0).sum()].sum() / uses.sum()
+            used[r] = (uses > 0).mean()
+            corr[r] = np.corrcoef(luminance(res.image).ravel(), guide.ravel())[0, 1]
+        # Quilting 0.51 -> 0, graph cut 0.22 -> 0 of the output from such blocks; the disc still
+        # followed (correlation 0.65 -> 0.59, 0.56 -> 0.50).
+        assert hot[0.0] > 0.15 and hot[on] < 0.05, (transfer, hot)
+        assert used[on] > 1.5 * used[0.0], (transfer, used)
+        assert corr[on] > corr[0.0] - 0.1 and corr[on] > 0.45, (transfer, corr)
     again = synth.transfer(style, guide, seed=0, block=12, reuse=0.01)
-    assert np.array_equal(again.image, runs[0.01].image)
+    assert np.array_equal(again.image, synth.transfer(style, guide, seed=0, block=12).image)

@@ -497,7 +497,7 @@ def _core(job: Job) -> Output:
             if cost is None and valid is not None:
                 cost, _ = valid_block_costs(ev, esq, vf, win, mask, spectra=fill_spectra())
         if guide is not None:  # synth.methods.graphcut.guidance: guided synthesis / transfer
-            cost = guide.cost(cost, q, (wh, ww))
+            cost = guide.reuse_cost(guide.cost(cost, q, (wh, ww)), float(k) * sigma2)
         strategy = placement
         if lattice is not None and canvas.covered.any():
             oy, ox = canvas.anchor()
@@ -510,8 +510,10 @@ def _core(job: Job) -> Output:
                 strategy = "entire" if placement == "random" else placement
             elif phase_only:
                 return None
-        return choose_offset(cost, cand, strategy=strategy, k=float(k), sigma2=sigma2,
-                             rng=rng, exclude=exclude)
+        off = choose_offset(cost, cand, strategy=strategy, k=float(k), sigma2=sigma2, rng=rng, exclude=exclude)
+        if guide is not None:
+            guide.picked(off, (wh, ww))
+        return off
 
     # Several exemplars with a fixed patch that fits each whole and unmasked: the
     # regular grid of windows, each drawn from one exemplar's box (see pick).

@@ -54,9 +54,12 @@ class PlacementGuide:
         Weight of the overlap (texture) term; ``1 - alpha`` weighs the guide.
     tileable : bool
         Windows wrap around the target.
+    reuse : float
+        Each earlier use of a block's content divides its odds in the placement's draw by
+        ``e^reuse`` (:meth:`reuse_cost`; the picks are told by :meth:`picked`).
     """
 
-    def __init__(self, source, target, *, alpha: float, tileable: bool = False):
+    def __init__(self, source, target, *, alpha: float, tileable: bool = False, reuse: float = 0.0):
         s = np.asarray(source, np.float32)
         t = np.asarray(target, np.float32)
         s = s[..., None] if s.ndim == 2 else s
@@ -70,6 +73,8 @@ class PlacementGuide:
         self.target = np.ascontiguousarray(t)
         self.alpha = _check_alpha(alpha)
         self.tileable = bool(tileable)
+        self.reuse = check_float(reuse, "reuse", low=0.0)
+        self.uses = None  # per block position of the current window size, once a block is picked
 
     def window(self, q, size) -> np.ndarray:
         (qy, qx), (wh, ww) = q, size
@@ -85,9 +90,27 @@ class PlacementGuide:
         base = 0.0 if overlap_cost is None else overlap_cost
         return self.alpha * base + (1.0 - self.alpha) * g
 
+    def reuse_cost(self, cost, unit: float):
+        """``cost`` plus ``reuse`` x ``unit`` per earlier use of each block: with the placement's draw
+        ``exp(-C / unit)`` (``unit = k sigma^2``) each use divides a block's odds by ``e^reuse``."""
+        if self.uses is None or self.uses.shape != cost.shape:
+            return cost
+        return cost + (self.reuse * unit) * self.uses
+
+    def picked(self, offset, size) -> None:
+        """Count a placed block (its top-left exemplar position) and the positions within half a
+        block of it, which share most of its pixels."""
+        if self.reuse <= 0:
+            return
+        h, w = self.source.shape[0] - size[0] + 1, self.source.shape[1] - size[1] + 1
+        if self.uses is None or self.uses.shape != (h, w):
+            self.uses = np.zeros((h, w), np.float32)
+        (y, x), r = offset, min(size) // 2
+        self.uses[max(0, y - r):y + r + 1, max(0, x - r):x + r + 1] += 1.0
+
 
 def make_guide(exemplar_shape, guide_exemplar, guide_target, *, alpha: float = 0.5, tileable: bool = False,
-               channel_axis: int | None = -1) -> PlacementGuide:
+               channel_axis: int | None = -1, reuse: float = 0.0) -> PlacementGuide:
     """A :class:`PlacementGuide` from two guide images, checked against the exemplar's size.
 
     Raises
@@ -107,11 +130,11 @@ def make_guide(exemplar_shape, guide_exemplar, guide_target, *, alpha: float = 0
         raise ValueError(f"guide_exemplar has {ge.shape[2]} channel(s), guide_target {gt.shape[2]}; "
                          "they must match")
     parse_size(gt.shape[:2], name="guide_target size")
-    return PlacementGuide(ge, gt, alpha=alpha, tileable=tileable)
+    return PlacementGuide(ge, gt, alpha=alpha, tileable=tileable, reuse=reuse)
 
 
 def guided_graphcut(exemplar, guide_exemplar, guide_target, *, alpha: float = 0.5, tileable: bool = False,
-                    channel_axis: int | None = -1, **params) -> SynthesisResult:
+                    channel_axis: int | None = -1, reuse: float = 0.0, **params) -> SynthesisResult:
     """Graph-cut synthesis steered by a pair of guide maps (image analogies, the peer's guided mode).
 
     Parameters
@@ -125,6 +148,9 @@ def guided_graphcut(exemplar, guide_exemplar, guide_target, *, alpha: float = 0.
         Weight of the overlap term; ``1 - alpha`` weighs the guide.
     tileable, channel_axis
         As in :func:`synth.graphcut`.
+    reuse : float
+        Each earlier use of a block's content divides its odds in the placement's draw
+        (``exp(-C / (k sigma^2))``) by ``e^reuse``; 0, the default here, draws as Kwatra et al.
     **params
         Passed to :func:`synth.graphcut` (``placement`` must not be ``"random"``;
         ``k`` defaults to 0.01 here, greedier than plain synthesis).
@@ -164,7 +190,7 @@ def guided_graphcut(exemplar, guide_exemplar, guide_target, *, alpha: float = 0.
     if params.get("placement") == "random":
         raise ValueError("a guide needs matched placement (entire or subpatch), not random")
     guide = make_guide(ex.shape[:2], guide_exemplar, guide_target, alpha=alpha, tileable=tileable,
-                       channel_axis=channel_axis)
+                       channel_axis=channel_axis, reuse=reuse)
     size = guide.target.shape[:2]
     # Greedier than plain synthesis: with k = 0.1 the draw ignored much of the
     # guide (luminance correlation 0.79 against 0.94 at k = 0.01, alpha 0.5,
@@ -179,7 +205,7 @@ def guided_graphcut(exemplar, guide_exemplar, guide_target, *, alpha: float = 0.
 
 
 def graphcut_transfer(style, target, *, alpha: float = 0.5, patch: int | None = None,
-                      overlap: int | None = None, match_luminance: bool = True,
+                      overlap: int | None = None, match_luminance: bool = True, reuse: float = 1.0,
                       channel_axis: int | None = -1, **params) -> SynthesisResult:
     """Texture transfer by graph cut: ``target``'s luminance rendered in ``style``'s texture.
 
@@ -195,6 +221,11 @@ def graphcut_transfer(style, target, *, alpha: float = 0.5, patch: int | None = 
         Only its luminance is used; the output has its size.
     alpha : float in [0, 1]
         Weight of the overlap term; ``1 - alpha`` weighs the correspondence.
+    reuse : float
+        As in :func:`guided_graphcut`, 1 by default: where the target is flat one block matches
+        best everywhere and, without it, repeats on the patch grid (gravel onto the camera-man's
+        coat: 33 % of the output from blocks used ten times as often as the average; 0.5 % at 1,
+        for a 7 % lower correlation with the guide).
     patch : int, optional
         Patch side; default ``min(16, style side)`` (the guide is followed at
         the scale of a patch).
@@ -233,7 +264,7 @@ def graphcut_transfer(style, target, *, alpha: float = 0.5, patch: int | None = 
         lt = np.clip(match_statistics(lt[..., None], ls[..., None])[..., 0], 0.0, 1.0)
     if patch is None:
         patch = min(16, *st.shape[:2])
-    res = guided_graphcut(style, ls, lt, alpha=alpha, patch=patch, overlap=overlap,
+    res = guided_graphcut(style, ls, lt, alpha=alpha, patch=patch, overlap=overlap, reuse=reuse,
                           channel_axis=channel_axis, **params)
     res.method = "graphcut-transfer"
     res.params["match_luminance"] = bool(match_luminance)
