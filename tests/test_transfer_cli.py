@@ -237,3 +237,19 @@ def test_a_flat_guide_takes_varied_blocks_with_the_reuse_cost():
         assert corr[on] > corr[0.0] - 0.1 and corr[on] > 0.45, (transfer, corr)
     again = synth.transfer(style, guide, seed=0, block=12, reuse=0.01)
     assert np.array_equal(again.image, synth.transfer(style, guide, seed=0, block=12).image)
+
+
+def test_in_size_resizes_the_style_first(files):
+    # The peer's --in-size: the same bytes as the library's transfer from the resized style.
+    from texcore.resample import resize
+    from texsynth.io import read_image
+
+    p = texsynth("transfer", "style.png", "--guide", "guide.png", "--in-size", "64", "--block", 8, "-q",
+                 "-o", "out.png", cwd=files)
+    assert p.returncode == 0, p.stderr
+    style = read_image(files / "style.png")
+    small = resize(style, 64 * style.shape[0] // max(style.shape[:2]), 64 * style.shape[1] // max(style.shape[:2]))
+    want = synth.transfer(small, read_image(files / "guide.png"), block=8, seed=0).image
+    assert np.array_equal(read_image(files / "out.png"), np.round(np.clip(want, 0, 1) * 255) / 255)
+    assert_clean_error(texsynth("transfer", "style.png", "--guide", "guide.png", "--in-size", "0", "-o", "x.png",
+                                cwd=files), "--in-size")
