@@ -205,6 +205,27 @@ def in_size_shape(text: str, shape, option: str = "--in-size") -> tuple[int, int
     return parse_wh(text, option=option)
 
 
+def add_in_size_option(parser, resized: str = "the exemplar") -> None:
+    """``--in-size``, the peer's option, for every command that reads an exemplar: ``resized`` names what
+    it resizes."""
+    parser.add_argument("--in-size", metavar="WxH", default=None,
+                        help=f"resize {resized} first: WIDTHxHEIGHT, or a single N for its longer side, aspect "
+                             "kept; texture elements shrink with it, and every method runs faster from a "
+                             "smaller exemplar (default: as read)")
+
+
+def sized_exemplar(img: np.ndarray, args) -> tuple[np.ndarray, tuple[int, int] | None]:
+    """The exemplar as ``--in-size`` asks, and the shape its aligned maps take (None: as read, with the
+    line of :func:`large_exemplar_line` when it is that large)."""
+    if args.in_size is None:
+        from .clitools import warn
+
+        warn(large_exemplar_line(img.shape), quiet=args.quiet)
+        return img, None
+    shape = in_size_shape(args.in_size, img.shape[:2])
+    return resize_map(img, shape), shape
+
+
 #: An exemplar whose longer side is over this many pixels gets a line naming --in-size.
 LARGE_EXEMPLAR = 2048
 

@@ -6,6 +6,7 @@ from pathlib import Path
 import sys
 
 from ..clitools import UsageError, parse_wh
+from ..material_set import add_in_size_option, in_size_shape
 from ..spec_options import add_method_options, merged_options
 from .synth import method_specs
 
@@ -36,9 +37,7 @@ def register(subparsers) -> None:
                    help="synthesis method (default: graphcut)")
     g.add_argument("--size", metavar="WxH", default=None,
                    help="output size WIDTHxHEIGHT or N (default: twice the exemplar in each direction)")
-    g.add_argument("--in-size", metavar="WxH", default=None,
-                   help="resize each exemplar (and its maps) first: WIDTHxHEIGHT, or N for its longer side "
-                        "(default: as read)")
+    add_in_size_option(g, "each exemplar (and its maps)")
     g.add_argument("--tileable", action="store_const", const=True, default=None,
                    help="make the outputs tile seamlessly (default: off)")
     g.add_argument("--seed", type=int, default=None, metavar="N",
@@ -93,8 +92,6 @@ def run(args) -> int:
     if args.size is not None:
         parse_wh(args.size)  # the option's own message, before any file is read
     if args.in_size is not None:
-        from ..material_set import in_size_shape
-
         in_size_shape(args.in_size, (1, 1))
     scheduler = args.scheduler or os.environ.get(SCHEDULER_ENV) or None
     if scheduler and args.workers is not None:

@@ -9,8 +9,8 @@ import numpy as np
 from ..clitools import (UsageError, add_common, check_output_arg, parse_wh, read_image_arg, transparent_pixels, warn,
                         warn_flags)
 from ..guided import add_guide_options, guide_inputs
-from ..material_set import (add_material_options, in_size_shape, large_exemplar_line, material_inputs, read_exemplars,
-                            resize_map, write_image_set)
+from ..material_set import (add_in_size_option, add_material_options, in_size_shape, large_exemplar_line,
+                            material_inputs, read_exemplars, resize_map, write_image_set)
 from ..spec_options import add_method_options, method_params
 
 from synth.spec import SPECS
@@ -55,10 +55,7 @@ def register(subparsers) -> None:
     p.add_argument("--size", metavar="WxH", default=None,
                    help="output size WIDTHxHEIGHT, e.g. 320x256; a single N means NxN "
                         "(default: twice the exemplar in each direction)")
-    p.add_argument("--in-size", metavar="WxH", default=None,
-                   help="resize INPUT first (with its --with maps and --exemplar-mask): WIDTHxHEIGHT, or a "
-                        "single N for its longer side, aspect kept; texture elements shrink with it, and "
-                        "every method runs faster from a smaller exemplar (default: as read)")
+    add_in_size_option(p, "INPUT (with its --with maps and --exemplar-mask)")
     p.add_argument("--tileable", action="store_true",
                    help="make the output tile seamlessly (wraps left-right and top-bottom) (default: off)")
     p.add_argument("--mask", metavar="MASK", default=None,

@@ -5,8 +5,8 @@ import sys
 
 from synth.spec import GRAPHCUT_TRANSFER, TRANSFER
 
-from ..clitools import add_common, check_output_arg, read_image_arg, warn, warn_flags, write_image_arg
-from ..material_set import in_size_shape, large_exemplar_line, resize_map
+from ..clitools import add_common, check_output_arg, read_image_arg, warn_flags, write_image_arg
+from ..material_set import add_in_size_option, sized_exemplar
 from ..spec_options import add_method_options, flag_aliases, method_params
 
 #: --method -> the transfer's specification (its options derive from these).
@@ -35,9 +35,7 @@ def register(subparsers) -> None:
     p.add_argument("--method", choices=tuple(TRANSFER_SPECS), default="quilting",
                    help="quilting (Efros & Freeman) or graphcut (guide term in the placement cost) "
                         "(default: %(default)s)")
-    p.add_argument("--in-size", metavar="WxH", default=None,
-                   help="resize STYLE first: WIDTHxHEIGHT, or a single N for its longer side, aspect kept; "
-                        "its texture elements shrink with it, and the transfer runs faster (default: as read)")
+    add_in_size_option(p, "STYLE")
     p.add_argument("--allow-large", action="store_true",
                    help="skip the guard against outputs needing more than half the free memory "
                         "(default: off)")
@@ -52,10 +50,7 @@ def run(args) -> int:
     inputs = [args.style, args.guide]
     style, depth = read_image_arg(args.style, what="style")
     guide, _ = read_image_arg(args.guide, what="guide")
-    if args.in_size is None:
-        warn(large_exemplar_line(style.shape), quiet=args.quiet)
-    else:
-        style = resize_map(style, in_size_shape(args.in_size, style.shape[:2]))
+    style, _ = sized_exemplar(style, args)
     channels = 1 if style.ndim == 2 else style.shape[2]
     check_output_arg(args.output, inputs=inputs, channels=channels, bit_depth=depth)
     common = {"seed": args.seed, "progress": not args.quiet, "allow_large": args.allow_large}

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..clitools import UsageError, add_common, check_output_arg, output_folder, parse_wh, read_image_arg, warn
-from ..material_set import in_size_shape, large_exemplar_line, resize_map
+from ..material_set import add_in_size_option, resize_map, sized_exemplar
 
 #: Format tag of ``wang.json``.
 FORMAT = "texsynth-wang/1"
@@ -66,9 +66,7 @@ def register(subparsers) -> None:
                    help="switch off: keep a regular exemplar's period (brick courses, blocks): every source "
                         "at a translation of its autocorrelation lattice, when it has one that the tile "
                         "holds (default: on)")
-    p.add_argument("--in-size", metavar="WxH", default=None,
-                   help="resize the exemplar (and its --with maps) first: WIDTHxHEIGHT, or N for its longer "
-                        "side, aspect kept (default: as read)")
+    add_in_size_option(p, "the exemplar (and its --with maps)")
     p.add_argument("--with", dest="with_maps", action="append", default=None, metavar="NAME=PATH",
                    help="another map of the material (normal, height ...), the exemplar's size, cut into the "
                         "same tiles; repeatable (default: none)")
@@ -318,11 +316,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         exemplar, depth = read_image_arg(args.input, what="exemplar")
         extra = _material_maps(args, exemplar)
-        if args.in_size is None:
-            warn(large_exemplar_line(exemplar.shape), quiet=args.quiet)
-        else:
-            shape = in_size_shape(args.in_size, exemplar.shape[:2])
-            exemplar = resize_map(exemplar, shape)
+        exemplar, shape = sized_exemplar(exemplar, args)
+        if shape is not None:
             extra = {n: (path, resize_map(img, shape, normal="normal" in n.lower()), d)
                      for n, (path, img, d) in extra.items()}
         ts = synth.wang_tiles(exemplar, tile=args.tile, colors=args.colors, kind=args.kind, method=args.method,
