@@ -169,19 +169,19 @@ def score_all(cache: Path, rescore: bool) -> dict:
               "pass --rescore for the current code's scores")
     out = old["cases"]
     for case in vc.cases():
-        if case["exemplar"] not in exs or (case["id"] in out and "image_sha1" in out[case["id"]]):
+        if case["exemplar"] not in exs:
             continue
         r = vc.load(cache, case)
         if r is None:
             continue
-        if case["id"] in out:  # scored before the outputs' hashes were kept
-            out[case["id"]]["image_sha1"] = image_sha1(r.image)
-            continue
+        sha = image_sha1(r.image)
+        if out.get(case["id"], {}).get("image_sha1") == sha:
+            continue  # scored on these bytes (a case made again with other bytes is scored again)
         ex = exs[case["exemplar"]]
         t = time.perf_counter()
         s = D.failure_scores(r, ex, blended=bool(r.params.get("blended", False)))
         out[case["id"]] = {"scores": s, "detect_seconds": time.perf_counter() - t,
-                           "synth_seconds": r.elapsed, "image_sha1": image_sha1(r.image)}
+                           "synth_seconds": r.elapsed, "image_sha1": sha}
         store.write_text(json.dumps(old))
     store.write_text(json.dumps(old))
     return out

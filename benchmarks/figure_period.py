@@ -13,6 +13,10 @@ Writes docs/period.jpg (JPEG: a photo-like figure); skips (exit 0) without ../sh
 images and holes) with and without the period, 1:1 crops across the hole, to docs/period_fill.jpg.
 ``--stripes``: concrete_stained's colour map (formwork joints straight across, every 128 rows) to
 1024 by each method with and without its period, shrunk to 384 px, to docs/period_stripes.jpg.
+``--ladder``: quilting from a 256 px crop of scikit-image's brick wall (vertical mortar lines every
+36 px, a stripes lattice) to 1024, seeds 1 and 2, with the rule that draws a block beside a copy
+of itself again (``REPEAT_RADIUS``) and without it (the former draws), 1:1 crops, to
+docs/quilting_ladder.jpg (works without ../shared).
 """
 from __future__ import annotations
 
@@ -37,7 +41,10 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--fill", action="store_true", help="the fills' figure instead")
     ap.add_argument("--stripes", action="store_true", help="the stripes' figure instead")
+    ap.add_argument("--ladder", action="store_true", help="quilting's ladder figure instead")
     args = ap.parse_args(argv)
+    if args.ladder:
+        return ladder_figure()
     if args.fill:
         return fill_figure(args.seed)
     if args.stripes:
@@ -122,6 +129,31 @@ def fill_figure(seed: int) -> int:
             print(f"{label}: flags {[k for k, v in res.flags.items() if v] or '-'}")
         rows.append(cells)
     return _write_grid(rows, "period_fill.jpg")
+
+
+def ladder_figure(crop: int = 400) -> int:
+    """Quilting on a stripes lattice, with and without the rule against a block beside itself."""
+    import skimage.data
+
+    import synth
+    import synth.methods.quilting.core as core
+
+    ex = skimage.data.brick()[128:384, 128:384].astype(np.float32) / 255
+    rows, rule = [], core.REPEAT_BACK
+    try:
+        for seed in (1, 2):
+            cells = []
+            for back in (rule, 0):
+                core.REPEAT_BACK = back
+                res = synth.quilt(ex, 1024, seed=seed, channel_axis=None)
+                flags = [k for k, v in res.flags.items() if v]
+                label = f"seed {seed}, {'no block beside itself' if back else 'former draws'}: {', '.join(flags) or 'no flag'}"
+                cells.append(_labelled(np.repeat(res.image[:crop, :crop, None], 3, -1), label))
+                print(f"{label} (drawn again: {res.diagnostics['repeats_redrawn']} of {res.diagnostics['blocks']})")
+            rows.append(cells)
+    finally:
+        core.REPEAT_BACK = rule
+    return _write_grid(rows, "quilting_ladder.jpg")
 
 
 if __name__ == "__main__":

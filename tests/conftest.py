@@ -238,6 +238,7 @@ def install_standins(mp: pytest.MonkeyPatch) -> None:
     detect = types.ModuleType("synth.detect")
     detect.detect_failures = fake_detect
     detect.describe_flags = lambda f, *args, **kwargs: ", ".join(k for k, v in f.items() if v)
+    detect.warning_context = lambda result: {}
     mp.setattr(synth, "synthesize", fake_synthesize)
     mp.setitem(sys.modules, "synth.metrics", metrics)
     mp.setitem(sys.modules, "synth.detect", detect)

@@ -332,6 +332,25 @@ def test_warning_lines_say_what_to_try():
     assert "--block" in D.describe_flags({"seams": True}, {}, method="quilting")
 
 
+def test_out_of_phase_cuts_with_the_period_kept_do_not_ask_to_drop_no_period():
+    """Pixel-fast on a 96 px high strip of scikit-image's brick wall (a stripes lattice, its period
+    kept, the default) jogs its mortar lines at the cuts: the warning said "drop --no-period", an
+    option the user had not given. With the period kept it names what does keep it; with
+    ``period=False`` it still says to drop ``--no-period``."""
+    import skimage.data
+
+    ex = skimage.data.brick()[200:296].astype(np.float32) / 255
+    with D.detectors(True):
+        res = synth.pixel_fast(ex, (96, 512), seed=1, channel_axis=None)
+    line, = D.result_warnings(res)
+    assert "rows or cells jog" in line and "--no-period" not in line and "--method graphcut" in line, line
+    jogs = {"structure": True}, {"phase_jog_share": 0.5}
+    for method in ("quilting", "graphcut", "pixel-fast"):
+        kept = D.describe_flags(*jogs, method=method, period=True)
+        assert "--no-period" not in kept and ("default" in kept or "graphcut" in kept), kept
+        assert "drop --no-period" in D.describe_flags(*jogs, method=method, period=False)
+
+
 @pytest.mark.parametrize("method", sorted(synth.spec.SPECS))
 def test_warnings_advise_only_the_methods_own_options(method):
     # What to try must be something the user can do: an option of this method (or one every

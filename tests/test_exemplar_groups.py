@@ -108,18 +108,27 @@ def test_coarse_level_on_a_large_atlas(views, monkeypatch):
     overlaps match within a few per cent of the exact rule (measured 1-6 % worse on
     seeds 0-2)."""
     import synth.methods.quilting.core as core
+    from synth.methods.quilting.search import BlockSearch
 
-    err, out = {}, {}
+    coarse_picks = []
+    pick_coarse = BlockSearch.pick_coarse
+    monkeypatch.setattr(BlockSearch, "pick_coarse",
+                        lambda self, *a, **k: coarse_picks.append(1) or pick_coarse(self, *a, **k))
+    err, out, picks = {}, {}, {}
     for positions in (1 << 30, 1, 1):
         monkeypatch.setattr(core, "GROUP_COARSE_POSITIONS", positions)
+        coarse_picks.clear()
         with detectors(False):
             r = synth.synthesize_exemplars(views, 256, method="quilting", seed=1)
         key = "exact" if positions > 1 else "coarse"
         assert out.setdefault(key, r.image.tobytes()) == r.image.tobytes()
+        picks[key] = len(coarse_picks)
         err[key] = r.diagnostics["mean_overlap_error"]
         assert min(r.diagnostics["exemplar_shares"]) >= 0.10, r.diagnostics["exemplar_shares"]
         _check_provenance(r, views)
-    assert out["coarse"] != out["exact"]
+    # Every block but the first (nothing to match) searched the coarse level on the lowered
+    # threshold, none on the default one.
+    assert picks["exact"] == 0 and picks["coarse"] >= r.diagnostics["blocks"] - 1, picks
     assert err["coarse"] <= 1.25 * err["exact"], err
 
 

@@ -591,3 +591,52 @@ def test_an_exemplar_a_few_pixels_thin_is_warned_of():
         warnings.simplefilter("error")
         block_sizes(make_job(QUILTING, strip, 64), None, None, 32)  # 1024 blocks: quick
         block_sizes(make_job(QUILTING, strip[:, :2].repeat(4, 1), 512), None, None, 32)  # 8 px blocks
+
+
+# ------------------------------------------------------------------ no block beside itself
+def _block_positions(res):
+    """Each block's exemplar position (its centre's source less its offset in the block)."""
+    b, o = res.params["block"], res.params["overlap"]
+    H, W = res.image.shape[:2]
+    step = b - o
+    out = {}
+    for by in range((H - o - 1) // step + 1):
+        for bx in range((W - o - 1) // step + 1):
+            cy, cx = min(by * step + b // 2, H - 1), min(bx * step + b // 2, W - 1)
+            out[by, bx] = res.source[cy, cx] - (cy - by * step, cx - bx * step)
+    return out
+
+
+def test_no_block_beside_a_copy_of_itself():
+    """A 256 px crop of scikit-image's brick wall has a stripes lattice (vertical mortar lines every
+    36 px): the period left a few columns of candidates, and the blocks copying down the exemplar
+    stuck at its bottom edge, copying the same bottom blocks again and again (ladders of mortar
+    rungs: half the blocks at 1024 beside a copy of themselves). With a period a block is drawn
+    again when it lands within half a block of the exemplar position of the blocks above or left
+    of it (REPEAT_RADIUS), so none is within a quarter block of its neighbour's."""
+    import skimage.data
+
+    ex = skimage.data.brick()[128:384, 128:384].astype(np.float32) / 255
+    res = quilt(ex, (256, 512), seed=1, channel_axis=None)
+    assert res.diagnostics["lattice"] == [[1, 0], [0, 36]]
+    assert res.diagnostics["repeats_redrawn"] > 0
+    pos = _block_positions(res)
+    beside = [(k, v) for k, v in pos.items()
+              for q in (pos.get((k[0] - 1, k[1])), pos.get((k[0], k[1] - 1))) if q is not None
+              and np.abs(v - q).max() <= res.params["block"] // 4]
+    assert not beside, beside[:3]
+
+
+
+def test_no_redraw_without_a_period(monkeypatch):
+    """Without a period the rule is off (there it spread growing garbage: flesh's cream label): the
+    bytes are those without it."""
+    import skimage.data
+
+    import synth.methods.quilting.core as core
+
+    gravel = skimage.data.gravel().astype(np.float32) / 255
+    res = quilt(gravel, 192, seed=1, channel_axis=None)
+    assert res.diagnostics["repeats_redrawn"] == 0
+    monkeypatch.setattr(core, "REPEAT_BACK", 0)
+    assert quilt(gravel, 192, seed=1, channel_axis=None).image.tobytes() == res.image.tobytes()

@@ -36,7 +36,7 @@ from .structure import (WINDOW, WINDOWS, downscale, exemplar_structure, fill_ref
 from .visibility import LATTICE_SEEN, large_copy_share, recognisability, visibility_factor
 
 __all__ = ["FLAGS", "THRESHOLDS", "describe_flags", "detect_failures", "explain_flags", "failure_scores",
-           "flags_from_scores", "prepare_references", "result_warnings", "warning_lines"]
+           "flags_from_scores", "prepare_references", "result_warnings", "warning_context", "warning_lines"]
 
 #: Every flag the detectors raise, in the order of the warning line.
 FLAGS = ("garbage", "seams", "structure", "verbatim", "repetition")
@@ -904,6 +904,11 @@ KIND_REMEDIES = {
                         "quilting": "drop --no-period; the default --block keeps the period",
                         "graphcut": "drop --no-period; the default --patch keeps the period",
                         None: "try --method graphcut (it keeps the period)"},
+    # The same with the period kept: a --block or --patch too large for its positions, or a lattice
+    # that drifts (a photo; stripes that leave few columns), whose copies graph cut places whole.
+    "structure_phase_kept": {"quilting": "try the default --block or --method graphcut",
+                             "graphcut": "try the default --patch or a larger --overlap",
+                             None: "try --method graphcut (it keeps the period)"},
     "structure_blurred": {"graphcut": "try --method quilting (it copies pixels unchanged)",
                           "graphcut-transfer": "try --method quilting (it copies pixels unchanged)",
                           "quilting": "try --method graphcut (it copies pixels unchanged)",
@@ -959,7 +964,7 @@ def _structure_kind(s: dict) -> str:
 
 
 def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None = None,
-                  at_largest=(), period_size=None) -> list[str]:
+                  at_largest=(), period_size=None, period: bool = False) -> list[str]:
     """One short line per raised flag: what is wrong, the flag's name, what to try.
 
     The lines are for people (at most about 140 characters, no numbers); the
@@ -969,7 +974,9 @@ def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None
     (the options already the largest the exemplar allows:
     ``result.diagnostics["at_largest"]``). ``period_size`` (``result.diagnostics["period_size"]``:
     a tileable output whose size holds no whole number of a regular exemplar's periods, whose courses
-    jog at the wrap) makes the size the remedy of a broken structure.
+    jog at the wrap) makes the size the remedy of a broken structure. ``period``: the method was asked
+    to keep the exemplar's period (``result.params["period"]``), so cuts that still jog call for
+    another method, not for dropping ``--no-period``.
 
     Examples
     --------
@@ -979,6 +986,8 @@ def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None
     ['visible block edges (seams): try a larger --overlap']
     >>> warning_lines({"structure": True}, method="graphcut", period_size=[1024, 1024])[0].split(": ")[1]
     'try a --size of 1024x1024, a whole number of periods'
+    >>> warning_lines({"structure": True}, {"phase_jog_share": 0.4}, method="quilting", period=True)
+    ["the pattern's rows or cells jog out of line at cuts (structure): try the default --block or --method graphcut"]
     >>> warning_lines({"garbage": False})
     []
     """
@@ -988,7 +997,8 @@ def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None
         if not flags.get(flag):
             continue
         kind = _structure_kind(s) if flag == "structure" else flag
-        remedy = SEAMLESS_REMEDY if (method or "").startswith("seamless-") else KIND_REMEDIES.get(kind)
+        key = "structure_phase_kept" if kind == "structure_phase" and period else kind
+        remedy = SEAMLESS_REMEDY if (method or "").startswith("seamless-") else KIND_REMEDIES.get(key)
         if isinstance(remedy, dict):
             remedy = remedy.get(method, remedy[None])
         if flag == "structure" and period_size is not None:
@@ -999,7 +1009,7 @@ def warning_lines(flags: dict, scores: dict | None = None, *, method: str | None
 
 
 def describe_flags(flags: dict, scores: dict | None = None, *, method: str | None = None,
-                   at_largest=(), period_size=None) -> str:
+                   at_largest=(), period_size=None, period: bool = False) -> str:
     """The warning lines of :func:`warning_lines` joined by ``"; "``: ``""`` when nothing is flagged.
 
     Examples
@@ -1007,16 +1017,24 @@ def describe_flags(flags: dict, scores: dict | None = None, *, method: str | Non
     >>> describe_flags({"repetition": True, "seams": False})
     'the same part of the exemplar repeats visibly (repetition): use a larger exemplar or a smaller --size'
     """
-    return "; ".join(warning_lines(flags, scores, method=method, at_largest=at_largest, period_size=period_size))
+    return "; ".join(warning_lines(flags, scores, method=method, at_largest=at_largest, period_size=period_size,
+                                   period=period))
+
+
+def warning_context(result) -> dict:
+    """What :func:`warning_lines` reads of a :class:`~synth.result.SynthesisResult` besides its flags
+    and scores: its method, and what its parameters and diagnostics say about its options."""
+    diagnostics = getattr(result, "diagnostics", None) or {}
+    return dict(method=getattr(result, "method", None), at_largest=diagnostics.get("at_largest", ()),
+                period_size=diagnostics.get("period_size"),
+                period=bool((getattr(result, "params", None) or {}).get("period")))
 
 
 def result_warnings(result) -> list[str]:
-    """:func:`warning_lines` of a :class:`~synth.result.SynthesisResult`: its flags, scores and method,
-    and what its diagnostics say about its options (``at_largest``, ``period_size``)."""
+    """:func:`warning_lines` of a :class:`~synth.result.SynthesisResult` (:func:`warning_context`)."""
     diagnostics = getattr(result, "diagnostics", None) or {}
     return warning_lines(getattr(result, "flags", None) or {}, diagnostics.get("failure_scores"),
-                         method=getattr(result, "method", None), at_largest=diagnostics.get("at_largest", ()),
-                         period_size=diagnostics.get("period_size"))
+                         **warning_context(result))
 
 
 def explain_flags(flags: dict, scores: dict | None = None) -> str:

@@ -167,11 +167,10 @@ def _flag_badges(record: dict, result, *, text_line: bool = True) -> str:
     if not raised:
         text = "no failure flagged" if not unknown else f"no {' or '.join(known)}"
         return f'<span class="badge ok">{escape(text)}</span> {na}'.strip()
-    from synth.detect import describe_flags
+    from synth.detect import describe_flags, warning_context
 
     diag = getattr(result, "diagnostics", None) or {}
-    text = describe_flags(known, diag.get("failure_scores"), method=getattr(result, "method", None),
-                          at_largest=diag.get("at_largest", ()), period_size=diag.get("period_size"))
+    text = describe_flags(known, diag.get("failure_scores"), **warning_context(result))
     badges = " ".join(f'<span class="badge bad" title="{escape(text)}">{escape(n)}</span>' for n in raised)
     line = f' <span class="err">{escape(text)}</span>' if text and text_line else ""
     return badges + line + (f" {na}" if na else "")
