@@ -126,6 +126,28 @@ def test_cli_seamless_warns_of_its_flags(tmp_path):
     assert quiet.returncode == 0 and quiet.stderr == ""
 
 
+def test_cli_seamless_says_when_the_photo_tiles_already(tmp_path):
+    """Most game material maps tile already: rebuilding their band can only blur or break it (a
+    mortar joint smudged on a stone wall), so the command says so; a photo that does not tile,
+    and --quiet, get no such line."""
+    import cv2
+
+    from mapping.procedural import periodic_noise
+
+    tile = tmp_path / "tile.png"
+    cv2.imwrite(str(tile), np.round(periodic_noise(64, period=4) * 255).astype(np.uint8))
+    assert texsynth("tiling", tile).returncode == 0
+    proc = texsynth("seamless", tile, "-o", tmp_path / "out.png")
+    assert proc.returncode == 0, proc.stderr
+    line, = [ln for ln in proc.stderr.splitlines() if "already tiles" in ln]
+    assert line.startswith("texsynth: warning: ") and len(line) < 160 + len(str(tile)), line
+    assert (tmp_path / "out.png").exists()
+    photo = tmp_path / "photo.png"
+    cv2.imwrite(str(photo), (skimage_photo("gravel")[:128, :128] * 255).astype(np.uint8))
+    assert "already tiles" not in texsynth("seamless", photo, "-o", tmp_path / "p.png").stderr
+    assert texsynth("seamless", tile, "-o", tmp_path / "q.png", "-q").stderr == ""
+
+
 @pytest.mark.parametrize("method,side,band", [("pixel-fast", 128, 32), ("graphcut", 96, 12)])
 def test_a_band_keeps_the_period_of_an_image_a_whole_number_of_periods(method, side, band):
     # test_period's running bond (lattice (8, 8), (0, 16)): at 96 and 128 px the image holds a whole

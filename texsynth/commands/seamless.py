@@ -47,6 +47,18 @@ def register(subparsers) -> None:
     p.set_defaults(run=run)
 
 
+def tiles_already(photo) -> bool:
+    """Whether ``photo`` already tiles on a plane: no seam a person sees at its left/right and
+    top/bottom wrap borders at any scale (:func:`mapping.tiling.visible_seam`, which also lets a
+    border run along the texture's own joints). Most game material maps do."""
+    from mapping.tiling import MIN_SIDE, tiling_scores, visible_seam
+
+    if min(photo.shape[:2]) < MIN_SIDE:
+        return False
+    scores = tiling_scores(photo)
+    return not any(visible_seam(row) for check in ("u", "v") for row in scores[check]["scales"])
+
+
 def run(args: argparse.Namespace) -> int:
     from synth.compose.seamless import check_band, make_tileable
 
@@ -55,6 +67,10 @@ def run(args: argparse.Namespace) -> int:
     out_path = check_output_arg(args.output, inputs=[args.photo], channels=channels, bit_depth=depth)
     band = check_band(args.band, photo.shape[:2])   # a ParameterError names --band
     hide = transparent_pixels(photo, args, what="photo")
+    if not args.quiet and tiles_already(photo):
+        # Rebuilding the band of a photo that tiles can only blur or break what was there.
+        print(f"texsynth: warning: {args.photo} already tiles (no seam at its wrap borders): "
+              "it may serve as it is; the band is rebuilt anyway", file=sys.stderr)
     result = make_tileable(photo, band, method=args.method, seed=args.seed, exemplar_mask=hide,
                            progress=not args.quiet, blend=args.blend)
     write_image_arg(str(out_path), result.image, bit_depth=depth, inputs=[args.photo])
