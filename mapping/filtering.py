@@ -193,13 +193,15 @@ def _bilinear(tex: np.ndarray, u: np.ndarray, v: np.ndarray, wrap: str) -> np.nd
 
 
 def _pack(levels: list[np.ndarray]):
-    """Concatenate textures into one (N, C) array with per-level offsets and sizes."""
+    """Concatenate textures into one (N, C) array with per-level offsets and sizes, and the
+    levels again as views of it (one copy of the pyramid in memory, not two)."""
     sizes = [lv.shape[0] * lv.shape[1] for lv in levels]
     off = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
     hs = np.array([lv.shape[0] for lv in levels], np.int64)
     ws = np.array([lv.shape[1] for lv in levels], np.int64)
     flat = np.concatenate([lv.reshape(-1, lv.shape[2]) for lv in levels], axis=0)
-    return flat, off, hs, ws
+    views = [flat[o:o + n].reshape(lv.shape) for o, n, lv in zip(off, sizes, levels)]
+    return (flat, off, hs, ws), views
 
 
 def _derivs(dudx, dvdx, dudy, dvdy, what: str):
@@ -260,9 +262,8 @@ class MipMap:
         while levels[-1].shape[0] > 1 or levels[-1].shape[1] > 1:
             h, w = levels[-1].shape[:2]
             levels.append(area_resize(levels[-1], max(1, h // 2), max(1, w // 2)))
-        self.levels = levels
         self.shape = tex.shape[:2]
-        self._packed = _pack(levels)
+        self._packed, self.levels = _pack(levels)
 
     @property
     def n_levels(self) -> int:
@@ -332,10 +333,11 @@ class RipMap:
             while col[-1].shape[0] > 1:
                 col.append(area_resize(col[-1], max(1, col[-1].shape[0] // 2), base.shape[1]))
             levels.append(col)
-        self.levels = levels
         self.shape = (h, w)
         # Level (a, b) is packed at index a * n_v + b.
-        self._packed = _pack([lv for col in levels for lv in col])
+        self._packed, views = _pack([lv for col in levels for lv in col])
+        n_v = len(levels[0])
+        self.levels = [views[a * n_v:(a + 1) * n_v] for a in range(len(levels))]
 
     @property
     def n_levels(self) -> tuple[int, int]:
@@ -391,6 +393,9 @@ class RipMap:
 
 _CACHE: OrderedDict = OrderedDict()
 _CACHE_SIZE = 4
+#: Most bytes the kept pyramids hold (the newest is kept whatever its size): a batch's tiling
+#: checks of new 1024 px outputs kept four pyramids, 130 MiB a worker never read again.
+_CACHE_BYTES = 64 << 20
 
 
 def pyramid(texture, kind: str = "mipmap"):
@@ -419,7 +424,8 @@ def pyramid(texture, kind: str = "mipmap"):
         return _CACHE[key]
     pyr = MipMap(arr) if kind == "mipmap" else RipMap(arr)
     _CACHE[key] = pyr
-    while len(_CACHE) > _CACHE_SIZE:
+    while len(_CACHE) > 1 and (len(_CACHE) > _CACHE_SIZE
+                               or sum(p._packed[0].nbytes for p in _CACHE.values()) > _CACHE_BYTES):
         _CACHE.popitem(last=False)
     return pyr
 

@@ -196,9 +196,8 @@ def _summarise(rows: list[dict]) -> dict:
     return first
 
 
-def _object_seam(tex: np.ndarray, surf, v_range, scales: int, max_rows: int) -> dict:
-    h, w = tex.shape[:2]
-    pyr = filtering.pyramid(tex, "mipmap")
+def _object_seam(pyr: filtering.MipMap, surf, v_range, scales: int, max_rows: int) -> dict:
+    h, w = pyr.shape
     rows = []
     for k in range(scales):
         n = w // 2 ** k
@@ -278,8 +277,11 @@ def tiling_scores(texture, *, scales: int = 3, max_rows: int = 256) -> dict:
         raise ValueError(f"scales must be an int >= 1, got {scales!r}")
     scores = {"shape": [h, w]}
     scores.update(_texture_space(img, scales))
-    scores["cylinder_seam"] = _object_seam(img, cylinder, (0.0, 1.0), scales, max_rows)
-    scores["sphere_seam"] = _object_seam(img, sphere, (1.0 / 6.0, 5.0 / 6.0), scales, max_rows)
+    # A pyramid of its own, not filtering.pyramid's cache: a batch's or a report's checks of new
+    # outputs kept the last four there (130 MiB of a worker's memory at 1024 px).
+    pyr = filtering.MipMap(img)
+    scores["cylinder_seam"] = _object_seam(pyr, cylinder, (0.0, 1.0), scales, max_rows)
+    scores["sphere_seam"] = _object_seam(pyr, sphere, (1.0 / 6.0, 5.0 / 6.0), scales, max_rows)
     scores["poles"] = _poles(img)
     scores["thresholds"] = {"z": Z_LIMIT, "pole": POLE_LIMIT}
     return scores

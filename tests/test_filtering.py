@@ -159,6 +159,31 @@ def test_prebuilt_pyramid_and_cache():
     assert np.array_equal(F.sample(r, u, 0.4, filter="bilinear"), F.sample(tex, u, 0.4))
 
 
+def test_pyramids_hold_one_copy_and_the_cache_a_bounded_size(monkeypatch):
+    """A pyramid's levels are views of its packed array (one copy, not two), and the cache keeps
+    at most _CACHE_BYTES of them besides the newest: a batch's tiling checks of new 1024 px
+    outputs kept four pyramids, 130 MiB a worker never read again. The tiling check builds its
+    own pyramid and leaves the cache as it was."""
+    from mapping.tiling import tiling_scores
+
+    rng = np.random.default_rng(8)
+    tex = rng.random((64, 48, 3)).astype(np.float32)
+    for pyr in (F.MipMap(tex), F.RipMap(tex)):
+        flat = pyr._packed[0]
+        levels = pyr.levels if pyr.kind == "mipmap" else [lv for col in pyr.levels for lv in col]
+        assert all(np.shares_memory(lv, flat) for lv in levels)
+        assert flat.nbytes == sum(lv.nbytes for lv in levels)
+    np.testing.assert_array_equal(F.MipMap(tex).levels[0], tex)
+    monkeypatch.setattr(F, "_CACHE", type(F._CACHE)())
+    monkeypatch.setattr(F, "_CACHE_BYTES", int(1.5 * F.MipMap(tex)._packed[0].nbytes))
+    first, second = F.pyramid(tex), F.pyramid(tex + 0.1)
+    assert list(F._CACHE.values()) == [second] and F.pyramid(tex + 0.1) is second
+    assert F.pyramid(tex) is not first  # evicted: built again
+    before = list(F._CACHE)
+    tiling_scores(rng.random((64, 64)).astype(np.float32))
+    assert list(F._CACHE) == before
+
+
 def test_supersample_reference_known_values():
     tex = np.array([[0.0, 1.0], [1.0, 0.0]], np.float32)
     # A footprint covering the whole (repeating) texture averages it.

@@ -614,7 +614,7 @@ def run_job(job: BatchJob, blobs: list, cpu_sets: dict | None = None) -> dict:
     (synth's ``--diagnostics`` record plus time, peak memory, the memory
     guard's estimate and the tiling verdict) and ``worker``.
     """
-    from texcore.memory import memory_budget
+    from texcore.memory import memory_budget, release_freed
 
     import synth
 
@@ -674,6 +674,9 @@ def run_job(job: BatchJob, blobs: list, cpu_sets: dict | None = None) -> dict:
                 "tiling": tiling, "outputs": [p.name for p in outputs]}
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+        # The job's freed temporaries back to the system: a worker that keeps them starts each
+        # next job that much higher (12 material sets at 1024 on two workers: 127 -> 280 MiB).
+        release_freed()
 
 
 def _input_bytes(data: bytes | None, path: str, digest: str) -> bytes:
