@@ -14,8 +14,8 @@ images and holes) with and without the period, 1:1 crops across the hole, to doc
 ``--stripes``: concrete_stained's colour map (formwork joints straight across, every 128 rows) to
 1024 by each method with and without its period, shrunk to 384 px, to docs/period_stripes.jpg.
 ``--ladder``: quilting from a 256 px crop of scikit-image's brick wall (vertical mortar lines every
-36 px, a stripes lattice) to 1024, seeds 1 and 2, with the rule that draws a block beside a copy
-of itself again (``REPEAT_RADIUS``) and without it (the former draws), 1:1 crops, to
+36 px, a stripes lattice) to 1024, seeds 1 and 2, with the rule that keeps a block from beside a
+copy of itself (``REPEAT_RADIUS``) and without it (the former draws), 1:1 crops, to
 docs/quilting_ladder.jpg (works without ../shared).
 """
 from __future__ import annotations
@@ -149,7 +149,7 @@ def ladder_figure(crop: int = 400) -> int:
                 flags = [k for k, v in res.flags.items() if v]
                 label = f"seed {seed}, {'no block beside itself' if back else 'former draws'}: {', '.join(flags) or 'no flag'}"
                 cells.append(_labelled(np.repeat(res.image[:crop, :crop, None], 3, -1), label))
-                print(f"{label} (drawn again: {res.diagnostics['repeats_redrawn']} of {res.diagnostics['blocks']})")
+                print(label)
             rows.append(cells)
     finally:
         core.REPEAT_BACK = rule

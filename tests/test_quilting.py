@@ -607,28 +607,33 @@ def _block_positions(res):
     return out
 
 
-def test_no_block_beside_a_copy_of_itself():
+def _beside_itself(res) -> float:
+    """The share of blocks within a quarter block of the exemplar position of the block above or left."""
+    pos = _block_positions(res)
+    r = res.params["block"] // 4
+    return np.mean([any(q is not None and np.abs(v - q).max() <= r
+                        for q in (pos.get((by - 1, bx)), pos.get((by, bx - 1)))) for (by, bx), v in pos.items()])
+
+
+def test_no_block_beside_a_copy_of_itself(monkeypatch):
     """A 256 px crop of scikit-image's brick wall has a stripes lattice (vertical mortar lines every
     36 px): the period left a few columns of candidates, and the blocks copying down the exemplar
     stuck at its bottom edge, copying the same bottom blocks again and again (ladders of mortar
-    rungs: half the blocks at 1024 beside a copy of themselves). With a period a block is drawn
-    again when it lands within half a block of the exemplar position of the blocks above or left
-    of it (REPEAT_RADIUS), so none is within a quarter block of its neighbour's."""
+    rungs). With a period a block is not drawn within half a block of the exemplar position of the
+    blocks above or left of it (REPEAT_RADIUS) where another is allowed."""
     import skimage.data
+
+    import synth.methods.quilting.core as core
 
     ex = skimage.data.brick()[128:384, 128:384].astype(np.float32) / 255
     res = quilt(ex, (256, 512), seed=1, channel_axis=None)
     assert res.diagnostics["lattice"] == [[1, 0], [0, 36]]
-    assert res.diagnostics["repeats_redrawn"] > 0
-    pos = _block_positions(res)
-    beside = [(k, v) for k, v in pos.items()
-              for q in (pos.get((k[0] - 1, k[1])), pos.get((k[0], k[1] - 1))) if q is not None
-              and np.abs(v - q).max() <= res.params["block"] // 4]
-    assert not beside, beside[:3]
+    assert _beside_itself(res) == 0
+    monkeypatch.setattr(core, "REPEAT_BACK", 0)  # the former draws: the ladders
+    assert _beside_itself(quilt(ex, (256, 512), seed=1, channel_axis=None)) > 0.15  # 0.18
 
 
-
-def test_no_redraw_without_a_period(monkeypatch):
+def test_no_repeat_rule_without_a_period(monkeypatch):
     """Without a period the rule is off (there it spread growing garbage: flesh's cream label): the
     bytes are those without it."""
     import skimage.data
@@ -637,6 +642,6 @@ def test_no_redraw_without_a_period(monkeypatch):
 
     gravel = skimage.data.gravel().astype(np.float32) / 255
     res = quilt(gravel, 192, seed=1, channel_axis=None)
-    assert res.diagnostics["repeats_redrawn"] == 0
+    assert res.diagnostics["lattice"] is None
     monkeypatch.setattr(core, "REPEAT_BACK", 0)
     assert quilt(gravel, 192, seed=1, channel_axis=None).image.tobytes() == res.image.tobytes()

@@ -264,18 +264,18 @@ def _pick_wrap(err, ex_pad, cur, widths, n_pos, block):
     return int(cand[int(np.argmin(costs))]), float(flat.min()), len(cand)
 
 
-#: With a regular exemplar's period kept, a block drawn within ``REPEAT_RADIUS`` x the block side
-#: (both axes) of the exemplar position of one of the ``REPEAT_BACK`` blocks above or left of it is
-#: drawn again away from all of them: the same block beside itself repeats its content a step away.
-#: The period leaves one position in ``det`` (a stripes lattice: one column in its period), and on a
-#: 256 px crop of scikit-image's brick wall (vertical mortar lines every 36 px) the blocks copying
-#: down the exemplar stuck at its bottom edge and took the same bottom blocks again and again:
-#: ladders of mortar rungs, half the blocks at 1024 beside a copy of themselves (structure tail
-#: 2.5-2.8 over seeds 1-3; 1.1-1.4 with the rule, no ladder seen). A quarter block, or one block
-#: back, left ladders of two alternating blocks. With a period 0-4 % of the blocks are drawn again
-#: elsewhere (brick_red, stone_blocks, floor_holes). Without a period the rule is off: there it spread
-#: growing garbage (flesh's cream label, a column of it on 2 of 6 seeds, became a triangle up to a
-#: third of the output), while its gains were small (ground1's streaks a little weaker).
+#: With a regular exemplar's period kept, a block is not drawn within ``REPEAT_RADIUS`` x the block
+#: side (both axes) of the exemplar position of one of the ``REPEAT_BACK`` blocks above or left of
+#: it, where another in-phase position is left: the same block beside itself repeats its content a
+#: step away. The period leaves one position in ``det`` (a stripes lattice: one column in its
+#: period), and on a 256 px crop of scikit-image's brick wall (vertical mortar lines every 36 px)
+#: the blocks copying down the exemplar stuck at its bottom edge and took the same bottom blocks
+#: again and again: ladders of mortar rungs, half the blocks at 1024 beside a copy of themselves
+#: (structure tail 2.5-2.8 over seeds 1-3; 1.1-1.5 over seeds 1-4 with the rule, no ladder seen).
+#: A quarter block, or one block back, left ladders of two alternating blocks. Without a period the
+#: rule is off: there (as a second draw away from the neighbours) it spread growing garbage
+#: (flesh's cream label, a column of it on 2 of 6 seeds, became a triangle up to a third of the
+#: output), while its gains were small (ground1's streaks a little weaker).
 REPEAT_RADIUS = 0.5
 REPEAT_BACK = 2
 
@@ -284,12 +284,6 @@ def _neighbour_picks(picks, by, bx):
     """The exemplar positions of the blocks above and left of block (by, bx) that are placed."""
     near = [(by - d, bx) for d in range(1, REPEAT_BACK + 1)] + [(by, bx - d) for d in range(1, REPEAT_BACK + 1)]
     return [picks[y, x] for y, x in near if y >= 0 and x >= 0 and picks[y, x, 0] >= 0]
-
-
-def _repeats_neighbour(picks, by, bx, sy, sx, block) -> bool:
-    """Whether exemplar position (sy, sx) is within the repeat radius of a neighbour's pick."""
-    r = int(REPEAT_RADIUS * block)
-    return any(abs(py - sy) <= r and abs(px - sx) <= r for py, px in _neighbour_picks(picks, by, bx))
 
 
 def _away_from_neighbours(picks, by, bx, n_pos, block) -> np.ndarray:
@@ -377,7 +371,6 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
     total_cut = 0.0
     err_sum, err_px, n_cand, n_matched, exact = 0.0, 0, 0, 0, 0
     picks = np.full((n_y, n_x, 2), -1, np.int64)  # each block's exemplar position (-1: none yet)
-    redrawn = 0
     bar = progress_bar(n_y * n_x, desc, progress)
     for by, y0 in enumerate(ys):
         rows = (y0 + ar) % Hc
@@ -423,7 +416,9 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 if vpos is not None:
                     keep &= vpos
                 if keep.any():
-                    vpos = keep
+                    # Nor beside a copy of itself (REPEAT_RADIUS), where another is allowed.
+                    away = keep & _away_from_neighbours(picks, by, bx, n_pos, block)
+                    vpos = away if away.any() else keep
             if g is not None:
                 y0g, x0g, y1g, x1g = groups.boxes[g]
                 src_pad, at = ex_pad[y0g:y1g, x0g:x1g], (y0g, x0g)
@@ -433,67 +428,56 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
                 if g not in box_search:  # the box's spectra, once
                     box_search[g] = BlockSearch(np.ascontiguousarray(src_pad), grid, block)
                 srch = box_search[g]
-            for redraw in (False, True):
-                if mask.any() and guide is None and not wrap_block and BLOCK_SEARCH == "dft":
-                    # The same rule as _pick, on exact errors, without a full error map.
-                    energy = 2.0 * float((cur * cur)[mask].sum())
-                    if use_few:
-                        # A few views, each on its own box's spectra (a quarter of the atlas's
-                        # transform for four views): those lagging most, and the overlap's own.
-                        sel = _views_to_search(deficit, groups, src[win][mask], group_ok)
-                        for v in sel:
-                            if v not in view_search:
-                                y0g, x0g, y1g, x1g = groups.boxes[v]
-                                gv = (y1g - y0g - block + 1, x1g - x0g - block + 1)
-                                ok_v = group_pos[y0g:y0g + gv[0], x0g:x0g + gv[1]] == v
-                                box = np.ascontiguousarray(ex_pad[y0g:y1g, x0g:x1g])
-                                view_search[v] = (BlockSearch(box, gv, block), None if ok_v.all() else ok_v)
-                        s_i, i, best, k = pick_among(
-                            [view_search[v] for v in sel], cur, mask, tolerance, _SSD_REL_EPS * energy, rng,
-                            weights=np.asarray(deficit)[sel].__getitem__)
-                        y0g, x0g = groups.boxes[sel[s_i]][:2]
-                        gw = view_search[sel[s_i]][0].n_pos[1]
-                        idx = (i // gw + y0g) * n_pos[1] + i % gw + x0g
-                    elif coarse and g is None:
-                        idx, best, k = srch.pick_coarse(
-                            cur, mask, tolerance, _SSD_REL_EPS * energy, rng, valid=vpos, weights=weights,
-                            candidates=None if group_pos is None else GROUP_COARSE_CANDIDATES,
-                            screen=None if group_pos is None else GROUP_COARSE_SCREEN)
-                    else:
-                        idx, best, k = srch.pick(cur, mask, tolerance, _SSD_REL_EPS * energy, rng, vpos, weights)
+            if mask.any() and guide is None and not wrap_block and BLOCK_SEARCH == "dft":
+                # The same rule as _pick, on exact errors, without a full error map.
+                energy = 2.0 * float((cur * cur)[mask].sum())
+                if use_few:
+                    # A few views, each on its own box's spectra (a quarter of the atlas's
+                    # transform for four views): those lagging most, and the overlap's own.
+                    sel = _views_to_search(deficit, groups, src[win][mask], group_ok)
+                    for v in sel:
+                        if v not in view_search:
+                            y0g, x0g, y1g, x1g = groups.boxes[v]
+                            gv = (y1g - y0g - block + 1, x1g - x0g - block + 1)
+                            ok_v = group_pos[y0g:y0g + gv[0], x0g:x0g + gv[1]] == v
+                            view_search[v] = (BlockSearch(np.ascontiguousarray(ex_pad[y0g:y1g, x0g:x1g]), gv, block),
+                                              None if ok_v.all() else ok_v)
+                    s_i, i, best, k = pick_among(
+                        [view_search[v] for v in sel], cur, mask, tolerance, _SSD_REL_EPS * energy, rng,
+                        weights=np.asarray(deficit)[sel].__getitem__)
+                    y0g, x0g = groups.boxes[sel[s_i]][:2]
+                    gw = view_search[sel[s_i]][0].n_pos[1]
+                    idx = (i // gw + y0g) * n_pos[1] + i % gw + x0g
+                elif coarse and g is None:
+                    idx, best, k = srch.pick_coarse(
+                        cur, mask, tolerance, _SSD_REL_EPS * energy, rng, valid=vpos, weights=weights,
+                        candidates=None if group_pos is None else GROUP_COARSE_CANDIDATES,
+                        screen=None if group_pos is None else GROUP_COARSE_SCREEN)
                 else:
-                    if mask.any() and BLOCK_SEARCH != "dft":
-                        err = _overlap_ssd(np.ascontiguousarray(src_pad),
-                                           np.ascontiguousarray(ex_sq[at[0]:at[0] + src_pad.shape[0],
-                                                                      at[1]:at[1] + src_pad.shape[1]]),
-                                           cur, mask.astype(np.float32), grid)
-                        energy = 2.0 * float((cur * cur)[mask].sum())
-                    elif mask.any():
-                        err = srch.ssd(cur, mask)
-                        energy = 2.0 * float((cur * cur)[mask].sum())
-                    else:
-                        err = np.zeros(grid, np.float32)
-                        energy = 0.0
-                    if guide is not None:
-                        err, energy = guide(ex_pad, n_pos, win, mask, err, energy)
-                    if vpos is not None:
-                        err = np.where(vpos, err, np.inf)
-                    if wrap_block:
-                        idx, best, k = _pick_wrap(err, src_pad, cur, widths, grid, block)
-                    else:
-                        idx, best, k = _pick(err, tolerance, energy, rng, weights)
-                sy, sx = divmod((idx // grid[1] + at[0]) * n_pos[1] + idx % grid[1] + at[1], n_pos[1])
-                if redraw or anchor is None or wrap_block or not _repeats_neighbour(picks, by, bx, sy, sx, block):
-                    break
-                # The same exemplar block beside itself, on a period's few allowed positions
-                # (REPEAT_RADIUS): drawn again away from its neighbours' where another is allowed.
-                away = _away_from_neighbours(picks, by, bx, n_pos, block)[at[0]:at[0] + grid[0], at[1]:at[1] + grid[1]]
+                    idx, best, k = srch.pick(cur, mask, tolerance, _SSD_REL_EPS * energy, rng, vpos, weights)
+            else:
+                if mask.any() and BLOCK_SEARCH != "dft":
+                    err = _overlap_ssd(np.ascontiguousarray(src_pad),
+                                       np.ascontiguousarray(ex_sq[at[0]:at[0] + src_pad.shape[0],
+                                                                  at[1]:at[1] + src_pad.shape[1]]),
+                                       cur, mask.astype(np.float32), grid)
+                    energy = 2.0 * float((cur * cur)[mask].sum())
+                elif mask.any():
+                    err = srch.ssd(cur, mask)
+                    energy = 2.0 * float((cur * cur)[mask].sum())
+                else:
+                    err = np.zeros(grid, np.float32)
+                    energy = 0.0
+                if guide is not None:
+                    err, energy = guide(ex_pad, n_pos, win, mask, err, energy)
                 if vpos is not None:
-                    away &= vpos
-                if not away.any():
-                    break
-                vpos = away
-                redrawn += 1
+                    err = np.where(vpos, err, np.inf)
+                if wrap_block:
+                    idx, best, k = _pick_wrap(err, src_pad, cur, widths, grid, block)
+                else:
+                    idx, best, k = _pick(err, tolerance, energy, rng, weights)
+            idx = (idx // grid[1] + at[0]) * n_pos[1] + idx % grid[1] + at[1]
+            sy, sx = divmod(idx, n_pos[1])
             picks[by, bx] = sy, sx
             if picked is not None:
                 picked(sy, sx)
@@ -544,7 +528,6 @@ def _quilt_canvas(ex, ys, xs, Hc, Wc, *, block, tolerance, tileable, exemplar_ti
         total_cut_cost=total_cut,
         mean_candidates=n_cand / n_matched if n_matched else 0.0,
         exact_matches=int(exact),
-        repeats_redrawn=redrawn,
     )
     return src, stats
 
