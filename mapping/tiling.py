@@ -91,7 +91,7 @@ from texcore.resample import area_resize
 
 from . import cylinder, filtering, sphere
 
-__all__ = ["tiling_scores", "verdict", "visible_seam", "Z_LIMIT", "POLE_LIMIT", "MIN_PAIRS", "PERIODIC",
+__all__ = ["tiling_scores", "verdict", "visible_seam", "seam_at", "Z_LIMIT", "POLE_LIMIT", "MIN_PAIRS", "PERIODIC",
            "PHASE_MATCH", "RATIO_LIMIT"]
 
 Z_LIMIT = 3.0
@@ -305,6 +305,17 @@ def visible_seam(row: dict, z_limit: float = Z_LIMIT) -> bool:
     """
     return bool(row["z"] > z_limit and row["exceeds_max"] and row["ratio"] > RATIO_LIMIT
                 and not 0.0 <= row.get("phase_match", -1.0) <= PHASE_MATCH)
+
+
+def seam_at(scores: dict, check: str, z_limit: float = Z_LIMIT) -> bool:
+    """Whether one check of :func:`tiling_scores` (``"u"``, ``"v"``, ``"cylinder_seam"``,
+    ``"sphere_seam"``) shows a seam a person sees at any scale (:func:`visible_seam`).
+
+    >>> from mapping.procedural import periodic_noise
+    >>> seam_at(tiling_scores(periodic_noise(64, period=4)), "u")
+    False
+    """
+    return any(visible_seam(row, z_limit) for row in scores[check]["scales"])
 
 
 def verdict(scores: dict, *, strict_poles: bool = False, z_limit: float = Z_LIMIT,

@@ -49,14 +49,14 @@ def register(subparsers) -> None:
 
 def tiles_already(photo) -> bool:
     """Whether ``photo`` already tiles on a plane: no seam a person sees at its left/right and
-    top/bottom wrap borders at any scale (:func:`mapping.tiling.visible_seam`, which also lets a
-    border run along the texture's own joints). Most game material maps do."""
-    from mapping.tiling import MIN_SIDE, tiling_scores, visible_seam
+    top/bottom wrap borders at any scale (:func:`mapping.tiling.seam_at`, which lets a border run
+    along the texture's own joints). Most game material maps do."""
+    from mapping.tiling import MIN_SIDE, seam_at, tiling_scores
 
     if min(photo.shape[:2]) < MIN_SIDE:
         return False
     scores = tiling_scores(photo)
-    return not any(visible_seam(row) for check in ("u", "v") for row in scores[check]["scales"])
+    return not (seam_at(scores, "u") or seam_at(scores, "v"))
 
 
 def run(args: argparse.Namespace) -> int:

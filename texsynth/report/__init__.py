@@ -100,7 +100,7 @@ def tiling_check(texture: np.ndarray) -> dict:
     >>> t["tiles"], sorted(t["checks"])
     (True, ['cylinder_seam', 'sphere_seam', 'u', 'v'])
     """
-    from mapping.tiling import tiling_scores, verdict, visible_seam
+    from mapping.tiling import seam_at, tiling_scores, verdict
 
     try:
         scores = tiling_scores(texture)
@@ -110,9 +110,8 @@ def tiling_check(texture: np.ndarray) -> dict:
     limit = scores["thresholds"]["z"]
     checks = {}
     for key, _ in _TILING_CHECKS:
-        rows = scores[key]["scales"]
-        ok = not any(visible_seam(r, limit) for r in rows)
-        checks[key] = {"ok": bool(ok), "z": float(max(r["z"] for r in rows))}
+        checks[key] = {"ok": not seam_at(scores, key, limit),
+                       "z": float(max(r["z"] for r in scores[key]["scales"]))}
     p = scores["poles"]
     pl = scores["thresholds"]["pole"]
     return {"tiles": bool(tiles), "checks": checks,
