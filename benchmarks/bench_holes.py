@@ -1,9 +1,10 @@
 """Hole filling and seamless tiles on photographs, against the Rust peer, in one run.
 
-    python benchmarks/bench_holes.py [--quick] [--side N] [--photos NAME...] [--efros-leung-on PHOTO...]
-                                     [--seed N] [--pictures DIR]
+    python benchmarks/bench_holes.py [--quick | --seamless] [--side N] [--photos NAME...]
+                                     [--efros-leung-on PHOTO...] [--seed N] [--band N] [--pictures DIR]
 
-Prints two tables and writes benchmarks/results/holes.json (``holes_quick.json`` with ``--quick``).
+Prints two tables and writes benchmarks/results/holes.json (``holes_quick.json`` with ``--quick``,
+``holes_seamless.json`` with ``--seamless``).
 
 Photos: scikit-image's CC0 ``brick``, ``grass`` and ``gravel`` (512x512 grey),
 the central 400x400 crop, and ``bark`` (``../shared/materials/bark/color.png``,
@@ -19,6 +20,8 @@ bark (brick without ../shared), each method as it ships, and the peer; no
 Efros-Leung, no cut-alone rows, no seamless tiles. Before timing, each method
 fills a small image once, so that no row pays for Python's lazy imports
 (about a second in a fresh process; the peer's process start is in its time).
+``--seamless`` runs the seamless tiles only, each method as it ships, and the peer:
+``--seamless --side 2048 --photos gravel`` is a production-size photo made to tile.
 
 Hole filling (our quilting, pixel-fast and exact Efros-Leung, ``mask=``; the
 peer's ``--inpaint`` with its defaults), per photo:
@@ -284,7 +287,10 @@ def main(argv=None) -> int:
                     help="scikit-image photos or ../shared/materials colour maps (brick_red: a periodic "
                          "one) to fill instead (default: " + ", ".join(PHOTOS) + " and bark; bark with --quick)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--band", type=int, default=50)
+    ap.add_argument("--seamless", action="store_true",
+                    help="the seamless tiles only: methods as they ship, the peer")
+    ap.add_argument("--band", type=int, default=None,
+                    help="seamless band in pixels (default: an eighth of --side, 50 at 400)")
     ap.add_argument("--pictures", default=None, help="write the filled pictures (PNG) to this folder")
     ap.add_argument("--figure", default=None,
                     help="write a PNG montage of the brick and gravel fills around the hole (docs/holes.png)")
@@ -292,7 +298,12 @@ def main(argv=None) -> int:
                     help="JSON path (default benchmarks/results/holes.json, holes_quick.json with --quick)")
     args = ap.parse_args(argv)
     if args.out is None:
-        args.out = str(ROOT / "benchmarks" / "results" / ("holes_quick.json" if args.quick else "holes.json"))
+        name = "holes_quick" if args.quick else "holes_seamless" if args.seamless else "holes"
+        args.out = str(ROOT / "benchmarks" / "results" / f"{name}.json")
+    if args.quick and args.seamless:
+        ap.error("--quick and --seamless are exclusive")
+    if args.band is None:
+        args.band = max(2, args.side // 8)
     has_bark = BARK.is_file()
     if args.photos:
         photos = args.photos
@@ -308,7 +319,7 @@ def main(argv=None) -> int:
     holes, tiles, figure = [], [], {}
     for name in photos:
         img = photo(name, args.side)
-        for kind in HOLES:
+        for kind in () if args.seamless else HOLES:
             el = [] if args.quick or kind != "blob" or name not in args.efros_leung_on else ["efros-leung"]
             holes += fill_rows(name, img, kind, make_hole(kind, img.shape[:2]), args,
                                ["quilting", "pixel-fast", "graphcut"] + el,
@@ -325,7 +336,8 @@ def main(argv=None) -> int:
         if p_img is not None:
             results.append(("texture-synthesis", p_img, p_s,
                             float((_q8(p_img)[~band] == _q8(img)[~band]).mean())))
-        for m, blend in [(m, b) for m in ("pixel-fast", "quilting", "graphcut") for b in ("auto", "none")]:
+        blends = ("auto",) if args.seamless else ("auto", "none")
+        for m, blend in [(m, b) for m in ("pixel-fast", "quilting", "graphcut") for b in blends]:
             t0 = time.perf_counter()
             res = synth.make_tileable(img, args.band, method=m, seed=args.seed, blend=blend)
             dt = time.perf_counter() - t0
@@ -342,17 +354,18 @@ def main(argv=None) -> int:
                 write_image(pics / f"seamless_{name}_{m}.png", out)
         tiles += trows
 
-    print(f"hole filling, {args.side}x{args.side} photos; holes: blob %.0f %%, Z stroke %.0f %%" % tuple(
-        100 * next((r["hole_fraction"] for r in holes if r["hole"] == k), 0.0) for k in HOLES))
-    print(f"{'photo':8s} {'hole':4s} {'method':18s} {'seconds':>8s} {'x_peer':>7s} {'cpu':>7s} {'cpu_x':>6s} "
-          f"{'known_kept':>10s} {'src_ok':>6s} {'edge_ratio':>10s} {'contrast':>8s} flags")
-    for r in holes:
-        xp = f"{r['x_peer']:.2f}" if r["x_peer"] is not None else "-"
-        cx = f"{r['cpu_x_peer']:.2f}" if r["cpu_x_peer"] is not None else "-"
-        flags = ",".join(k for k, v in r.get("flags", {}).items() if v) or "-"
-        print(f"{r['photo']:8s} {r['hole']:4s} {r['method']:18s} {r['seconds']:8.2f} {xp:>7s} {r['cpu']:7.2f} "
-              f"{cx:>6s} {r['known_kept']:10.4f} {str(r['src_ok']):>6s} {r['edge_ratio']:10.2f} "
-              f"{r['contrast']:8.2f} {flags}")
+    if holes:
+        print(f"hole filling, {args.side}x{args.side} photos; holes: blob %.0f %%, Z stroke %.0f %%" % tuple(
+            100 * next((r["hole_fraction"] for r in holes if r["hole"] == k), 0.0) for k in HOLES))
+        print(f"{'photo':8s} {'hole':4s} {'method':18s} {'seconds':>8s} {'x_peer':>7s} {'cpu':>7s} {'cpu_x':>6s} "
+              f"{'known_kept':>10s} {'src_ok':>6s} {'edge_ratio':>10s} {'contrast':>8s} flags")
+        for r in holes:
+            xp = f"{r['x_peer']:.2f}" if r["x_peer"] is not None else "-"
+            cx = f"{r['cpu_x_peer']:.2f}" if r["cpu_x_peer"] is not None else "-"
+            flags = ",".join(k for k, v in r.get("flags", {}).items() if v) or "-"
+            print(f"{r['photo']:8s} {r['hole']:4s} {r['method']:18s} {r['seconds']:8.2f} {xp:>7s} {r['cpu']:7.2f} "
+                  f"{cx:>6s} {r['known_kept']:10.4f} {str(r['src_ok']):>6s} {r['edge_ratio']:10.2f} "
+                  f"{r['contrast']:8.2f} {flags}")
     if not tiles:
         print("\n(--quick: no seamless tiles)")
     else:

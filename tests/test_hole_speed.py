@@ -17,6 +17,7 @@ import pytest
 from conftest import sample
 
 import synth
+from synth.compose.seamless import seamless_band_mask
 from synth.methods.graphcut import wholepatch
 from synth.methods.pixel_fast import masks as pixel_masks
 from synth.methods.quilting import core as quilting_core
@@ -245,8 +246,25 @@ def test_graphcut_fill_searches_coarse_to_fine_on_large_images(no_detector, monk
     assert seen[0] is None        # below 2 COARSE_SIDE: the exhaustive search
     seen.clear()
     tile = synth.graphcut(img, None, mask=hole, seed=1, blend="none", tileable=True)
-    assert seen[0] is None        # seamless bands: exhaustive too
+    assert seen[0] is None        # seamless bands of small images: exhaustive too
     assert tile.image[~hole].tobytes() == img[~hole].tobytes()
+
+
+def test_graphcut_band_of_a_large_image_searches_coarse_to_fine(no_detector, monkeypatch):
+    # A seamless band of an image over BAND_EXHAUSTIVE_PIXELS is searched coarse to fine among
+    # BAND_CANDIDATES picks (here the bound is lowered so that a 256 px image is large); the
+    # band is rebuilt from known pixels only, the rest of the image kept, the same bytes twice.
+    seen = _counted(monkeypatch, wholepatch, "CoarseToFine")
+    monkeypatch.setattr(wholepatch, "BAND_EXHAUSTIVE_PIXELS", 200 * 200)
+    img = _photo(256)
+    runs = [synth.make_tileable(img, 32, method="graphcut", seed=3, blend="none") for _ in range(2)]
+    assert seen and seen[0].n_best == wholepatch.BAND_CANDIDATES
+    band = seamless_band_mask(img.shape, 32)
+    out, src = runs[0].image, runs[0].source
+    assert out[~band].tobytes() == img[~band].tobytes()
+    s = src[band]
+    assert (s >= 0).all() and not band[s[:, 0], s[:, 1]].any()
+    assert runs[1].image.tobytes() == out.tobytes()
 
 
 def test_coarse_to_fine_window_costs_equal_sampled_costs():

@@ -49,6 +49,19 @@ _MIN_OVERLAP_SHARE = 0.5
 COARSE_SIDE = 128
 #: Coarse candidates refined at full resolution.
 COARSE_CANDIDATES = 6
+#: Seamless bands (tileable fills) of images of more than this many pixels are searched coarse to
+#: fine: the exhaustive search correlates every window with the whole image, 470 s for the band of
+#: a 2048 px photo (the peer: 80 s). Smaller images keep it and their bytes (a 400 px brick crop's
+#: wrap seam ratio was 0.56-0.58 exhaustive, 1.97 coarse with the fills' settings).
+BAND_EXHAUSTIVE_PIXELS = 512 * 512
+#: Their coarse picks: a band's window is matched on both sides of the cross, and 6 picks left
+#: straight seams and broken mortar in a 1024 px brick photo's band (band edge ratio 3.6 and 5.9
+#: on seeds 1-2, exhaustive 2.7 and 1.2); 24 keep it (3.0, 2.5) for the same time.
+BAND_CANDIDATES = 24
+#: Their smallest window side at the coarse level: 16 px searches a 2048 px photo's band on a level
+#: half as fine as FILL_COARSE_WINDOW does, 2.2-2.5x faster, the band's edge ratio the same or
+#: lower (gravel 1.99 -> 1.84, bark 2.42 -> 2.18, brick 1.38 -> 1.37); 11 px broke mortar (10.5).
+BAND_COARSE_WINDOW = 16
 #: Hole fills: the smallest window side at the coarse level of the search.
 FILL_COARSE_WINDOW = 32
 #: Hole fills: bytes per image pixel of the claim-validity maps kept for reuse
@@ -147,24 +160,25 @@ class WholePatchFill:
         # window with the whole exemplar at every placement.
         f = min(min(ex.shape[:2]) // COARSE_SIDE, min(claim) // 16)
         side = max(claim) + 2 * max(margin)  # the largest window
+        # A seamless tile's band (a tileable fill): exhaustive on a small image (BAND_EXHAUSTIVE_PIXELS).
+        band = fill and canvas.tileable
+        large_band = band and ex.shape[0] * ex.shape[1] > BAND_EXHAUSTIVE_PIXELS
         if fill:
             # A hole fill (issue 24): the image is the exemplar, and its fixed
             # patch claims too little for the rule above; the window is matched on
             # a level of at least FILL_COARSE_WINDOW px instead, and the
             # exemplar's DFTs are computed once (FixedSpectra), not per placement.
-            f = min(min(ex.shape[:2]) // COARSE_SIDE, side // FILL_COARSE_WINDOW)
+            f = min(min(ex.shape[:2]) // COARSE_SIDE,
+                    side // (BAND_COARSE_WINDOW if large_band else FILL_COARSE_WINDOW))
         # Read by the claim test of masked exemplars and fills only (_claim_ok); a fill's
         # hole transformed once, as the searches' exemplar is.
         self.invalid = None
         if canvas.valid is not None:
             self.invalid = InvalidBox(1.0 - v, max_claim=claim if fill else None)
         self.coarse = None
-        # Not for seamless tiles' bands (tileable fills): on a 400 px brick crop the
-        # coarse search gave a wrap seam ratio of 1.97 against 0.56-0.58 exhaustive
-        # (one seed; bench_holes.py's seamless table), so they keep the exhaustive
-        # search, from precomputed DFTs.
-        if match and (canvas.valid is None or (fill and not canvas.tileable)) and f >= 2:
-            self.coarse = CoarseToFine(self.ev, self._esq, self.v, factor=f, n_best=COARSE_CANDIDATES,
+        if match and (canvas.valid is None or (fill and (large_band or not band))) and f >= 2:
+            self.coarse = CoarseToFine(self.ev, self._esq, self.v, factor=f,
+                                       n_best=BAND_CANDIDATES if band else COARSE_CANDIDATES,
                                        max_window=side if fill else None, max_pad=max(margin))
         self.full = None
         if fill and match and self.coarse is None:
