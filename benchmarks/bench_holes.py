@@ -295,7 +295,8 @@ def main(argv=None) -> int:
     ap.add_argument("--figure", default=None,
                     help="write a PNG montage of the brick and gravel fills around the hole (docs/holes.png)")
     ap.add_argument("--out", default=None,
-                    help="JSON path (default benchmarks/results/holes.json, holes_quick.json with --quick)")
+                    help="JSON path (default benchmarks/results/holes.json, holes_quick.json with --quick, "
+                         "holes_seamless.json with --seamless)")
     args = ap.parse_args(argv)
     if args.out is None:
         name = "holes_quick" if args.quick else "holes_seamless" if args.seamless else "holes"
